@@ -31,13 +31,30 @@ def measure(levels: int = 3) -> dict:
             stamps.append(time.perf_counter() - start)
         lines.append(line)
 
-    res = dynscale.optimize_timing(case.robot, case.trajectory, case.limits, levels=levels,
-                                   target=TARGET_T, simulate=False, progress=progress)
-    reached = next((stamps[k] for k, lv in enumerate(res.levels)
-                    if lv.certified_T <= TARGET_T and k < len(stamps)), float("inf"))
-    return {"T": res.T, "certified": res.certified, "reached": reached,
-            "levels": [(lv.intervals, lv.certified_T, lv.solve_time) for lv in res.levels],
-            "total": time.perf_counter() - start}
+    res = dynscale.optimize_timing(
+        case.robot,
+        case.trajectory,
+        case.limits,
+        levels=levels,
+        target=TARGET_T,
+        simulate=False,
+        progress=progress,
+    )
+    reached = next(
+        (
+            stamps[k]
+            for k, lv in enumerate(res.levels)
+            if lv.certified_T <= TARGET_T and k < len(stamps)
+        ),
+        float("inf"),
+    )
+    return {
+        "T": res.T,
+        "certified": res.certified,
+        "reached": reached,
+        "levels": [(lv.intervals, lv.certified_T, lv.solve_time) for lv in res.levels],
+        "total": time.perf_counter() - start,
+    }
 
 
 def bench_optimize():
@@ -48,8 +65,11 @@ def bench_optimize():
     m = measure()
     per_level = ", ".join(f"{n}: {fmt_time(t)} (T = {T:.4f} s)" for n, T, t in m["levels"])
     return Row(
-        "optimize (Case I elastic)", fmt_time(m["reached"]), "uniform T = 0.3943 s",
-        f"T = {m['T']:.4f} s", f"T ≤ {TARGET_T} s within {TARGET_SECONDS:.0f} s",
+        "optimize (Case I elastic)",
+        fmt_time(m["reached"]),
+        "uniform T = 0.3943 s",
+        f"T = {m['T']:.4f} s",
+        f"T ≤ {TARGET_T} s within {TARGET_SECONDS:.0f} s",
         m["certified"] and m["reached"] <= TARGET_SECONDS,
         f"time to reach the target; per level {per_level}",
     )
@@ -57,8 +77,10 @@ def bench_optimize():
 
 def main() -> int:
     m = measure()
-    print(f"Case I elastic: T = {m['T']:.6f} s (certified {m['certified']}), target "
-          f"T ≤ {TARGET_T} s reached after {m['reached']:.2f} s, total {m['total']:.2f} s")
+    print(
+        f"Case I elastic: T = {m['T']:.6f} s (certified {m['certified']}), target "
+        f"T ≤ {TARGET_T} s reached after {m['reached']:.2f} s, total {m['total']:.2f} s"
+    )
     for n, T, t in m["levels"]:
         print(f"  {n:4d} intervals: T = {T:.6f} s, {t:.2f} s")
     return 0 if m["certified"] and m["reached"] <= TARGET_SECONDS else 1

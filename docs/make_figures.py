@@ -26,8 +26,9 @@ def main() -> Path:
     ):
         u = dense.scaled_torque(lam)[:, joint]
         (line,) = ax.plot(dense.times, u, style, label=label)
-        ax.plot(result.times, result.scaled_torque(lam)[:, joint], "o", ms=3,
-                color=line.get_color())
+        ax.plot(
+            result.times, result.scaled_torque(lam)[:, joint], "o", ms=3, color=line.get_color()
+        )
     ax.axhline(limit, color="k", lw=0.8)
     ax.set_xlim(0.40, 0.50)
     ax.set_ylim(limit * 0.985, limit * 1.004)

@@ -20,8 +20,12 @@ def oracle_torque(case, lam, times):
     d = scale_derivatives(case.trajectory.derivatives(times), lam)
     tau, grav = inverse_dynamics_jets(d, gravity=bool(np.any(robot.gravity)))
     tl = tau + grav
-    fq, ft, jm, k = (robot.link_friction, robot.motor_friction, robot.rotor_inertia,
-                     robot.stiffness)
+    fq, ft, jm, k = (
+        robot.link_friction,
+        robot.motor_friction,
+        robot.rotor_inertia,
+        robot.stiffness,
+    )
     tl[0] += fq * d[1]
     tl[1] += fq * d[2]
     tl[2] += fq * d[3]
@@ -91,11 +95,14 @@ def test_empty_set_is_certified_and_explained():
     assert "joint 1" in result.message and "gravity" in result.message
 
 
-@pytest.mark.parametrize(("kwargs", "match"), [
-    ({"rtol": 0.0}, "rtol: expected a number in"),
-    ({"rtol": 2.0}, "rtol: expected a number in"),
-    ({"initial_samples": 1}, "initial_samples: expected an int >= 2"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"rtol": 0.0}, "rtol: expected a number in"),
+        ({"rtol": 2.0}, "rtol: expected a number in"),
+        ({"initial_samples": 1}, "initial_samples: expected an int >= 2"),
+    ],
+)
 def test_bad_certify_arguments(kwargs, match):
     case = ds.paper_case("I")
     with pytest.raises(ValueError, match=match):
@@ -125,8 +132,7 @@ def test_hole_between_samples_is_found():
 
 def test_unbounded_set_is_certified():
     case = ds.paper_case("I")
-    result = ds.scale_certified(case.robot, case.trajectory, [ds.Deflection(0.1)],
-                                model="rigid")
+    result = ds.scale_certified(case.robot, case.trajectory, [ds.Deflection(0.1)], model="rigid")
     assert result.certified and str(result.feasible) == "(0, ∞)"
 
 
@@ -145,6 +151,11 @@ def test_rigid_certified_ends_match_a_dense_grid():
     for name in ("I", "II"):
         case = ds.paper_case(name)
         result = ds.scale_certified(case.robot, case.trajectory, case.limits, model="rigid")
-        dense = ds.scale(case.robot, case.trajectory, case.limits, model="rigid",
-                         samples=np.linspace(0, 1, 100 * result.certificate.samples))
+        dense = ds.scale(
+            case.robot,
+            case.trajectory,
+            case.limits,
+            model="rigid",
+            samples=np.linspace(0, 1, 100 * result.certificate.samples),
+        )
         assert result.feasible.isclose(dense.feasible, rtol=1e-6)

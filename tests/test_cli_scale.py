@@ -26,8 +26,9 @@ def _run(capsys, *argv: str) -> tuple[int, str, str]:
 
 @pytest.mark.parametrize("number,case", [(1, "I"), (2, "II"), (3, "III")])
 def test_scale_json_matches_paper_json(capsys, number, case):
-    code, out, err = _run(capsys, "scale", str(EXAMPLES / f"case{number}.toml"),
-                          "--samples", "51", "--json")
+    code, out, err = _run(
+        capsys, "scale", str(EXAMPLES / f"case{number}.toml"), "--samples", "51", "--json"
+    )
     assert code == 0 and err == ""
     mine = json.loads(out)
     code, out, _ = _run(capsys, "paper", "--case", case, "--json")
@@ -41,8 +42,16 @@ def test_scale_table(capsys):
     assert code == 0 and err == ""
     assert out.startswith("case2: Section 5, case II")
     assert "scaling: 51 equally spaced samples" in out
-    for label in ("Λ(joint 1)", "Λ(joint 2)", "λ_max", "λ_min", "fastest T/λ_max [s]",
-                  "slowest T/λ_min [s]", "λ_max set by", "λ_min set by"):
+    for label in (
+        "Λ(joint 1)",
+        "Λ(joint 2)",
+        "λ_max",
+        "λ_min",
+        "fastest T/λ_max [s]",
+        "slowest T/λ_min [s]",
+        "λ_max set by",
+        "λ_min set by",
+    ):
         assert re.search(rf"^{re.escape(label)} +\| ", out, re.M), label
     head = next(line for line in out.splitlines() if "| elastic" in line)
     assert "| rigid" in head
@@ -63,8 +72,11 @@ def test_scale_certified_by_default(capsys):
 
 
 def test_scale_samples_in_job_file(capsys, tmp_path):
-    text = (EXAMPLES / "case1.toml").read_text().replace(
-        'models = ["elastic", "rigid"]', 'models = ["rigid"]\nsamples = 51')
+    text = (
+        (EXAMPLES / "case1.toml")
+        .read_text()
+        .replace('models = ["elastic", "rigid"]', 'models = ["rigid"]\nsamples = 51')
+    )
     (tmp_path / "job.toml").write_text(text)
     _, out, _ = _run(capsys, "scale", str(tmp_path / "job.toml"), "--json")
     data = json.loads(out)
@@ -73,8 +85,17 @@ def test_scale_samples_in_job_file(capsys, tmp_path):
 
 def test_scale_plots_and_report(capsys, tmp_path):
     plots, report = tmp_path / "figs", tmp_path / "out" / "report.md"
-    code, out, _ = _run(capsys, "scale", str(EXAMPLES / "case1.toml"), "--samples", "21",
-                        "--plots", str(plots), "--report", str(report))
+    code, out, _ = _run(
+        capsys,
+        "scale",
+        str(EXAMPLES / "case1.toml"),
+        "--samples",
+        "21",
+        "--plots",
+        str(plots),
+        "--report",
+        str(report),
+    )
     assert code == 0
     names = sorted(p.name for p in plots.glob("*.png"))
     assert "case1_sets.png" in names and "case1_elastic_torques_lambda_max.png" in names
@@ -91,8 +112,9 @@ def test_scale_plots_and_report(capsys, tmp_path):
 
 def test_scale_report_without_plots_dir(capsys, tmp_path):
     report = tmp_path / "r.md"
-    code, _, _ = _run(capsys, "scale", str(EXAMPLES / "case3.toml"), "--samples", "21",
-                      "--report", str(report))
+    code, _, _ = _run(
+        capsys, "scale", str(EXAMPLES / "case3.toml"), "--samples", "21", "--report", str(report)
+    )
     assert code == 0
     assert (tmp_path / "r_figures" / "case3_sets.png").is_file()
     assert "](r_figures/case3_sets.png)" in report.read_text()
@@ -102,8 +124,15 @@ def test_scale_report_without_plots_dir(capsys, tmp_path):
 def test_shipped_robot_jobs_write_report_and_figures(capsys, tmp_path, name, dof):
     plots = tmp_path / name
     report = plots / "report.md"
-    code, out, err = _run(capsys, "scale", str(EXAMPLES / f"{name}.toml"), "--plots",
-                          str(plots), "--report", str(report))
+    code, out, err = _run(
+        capsys,
+        "scale",
+        str(EXAMPLES / f"{name}.toml"),
+        "--plots",
+        str(plots),
+        "--report",
+        str(report),
+    )
     assert code == 0 and err == ""
     assert f"{dof} joints" in out and "scaling: certified" in out
     assert f"Λ(joint {dof})" in out
@@ -117,12 +146,17 @@ def test_shipped_robot_jobs_write_report_and_figures(capsys, tmp_path, name, dof
 
 def test_scale_bad_job_file_exit_2(capsys, tmp_path):
     path = tmp_path / "bad.toml"
-    path.write_text((EXAMPLES / "case1.toml").read_text().replace("stiffness = 100.0",
-                                                                   "stiffness = [100, 1, 2]"))
+    path.write_text(
+        (EXAMPLES / "case1.toml")
+        .read_text()
+        .replace("stiffness = 100.0", "stiffness = [100, 1, 2]")
+    )
     code, out, err = _run(capsys, "scale", str(path))
     assert code == 2 and out == ""
-    assert err == (f"dynscale: error: {path}: elasticity.stiffness: expected 1 or 2 positive "
-                   "values (one per joint), got 3 values\n")
+    assert err == (
+        f"dynscale: error: {path}: elasticity.stiffness: expected 1 or 2 positive "
+        "values (one per joint), got 3 values\n"
+    )
 
 
 def test_scale_missing_job_file_exit_2(capsys, tmp_path):
@@ -140,8 +174,18 @@ def test_scale_bad_samples_exit_2(capsys):
 
 def test_console_script_runs():
     out = subprocess.run(
-        [sys.executable, "-m", "dynscale.cli", "scale", str(EXAMPLES / "case1.toml"),
-         "--samples", "11", "--json"],
-        capture_output=True, text=True, check=True,
+        [
+            sys.executable,
+            "-m",
+            "dynscale.cli",
+            "scale",
+            str(EXAMPLES / "case1.toml"),
+            "--samples",
+            "11",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
     )
     assert json.loads(out.stdout)["cases"]["case1"]["elastic"]["feasible"]

@@ -60,27 +60,57 @@ class NanTrajectory:
 @pytest.mark.parametrize(
     ("build", "exc", "message"),
     [
-        (lambda: RestToRest([0, 0], [1, 2, 3], 1.0), ValueError,
-         "qf: expected 2 values like q0, got 3"),
-        (lambda: ConstantVelocity([0, 0], [1], 1.0), ValueError,
-         "qf: expected 2 values like q0, got 1"),
-        (lambda: RestToRest([[0, 0]], [[1, 2]], 1.0), ValueError,
-         "q0: expected shape (n), got (1, 2)"),
-        (lambda: RestToRest([np.nan, 0], [1, 2], 1.0), ValueError,
-         "q0: expected finite values, got [nan, 0]"),
-        (lambda: RestToRest([0, 0], [np.inf, 2], 1.0), ValueError,
-         "qf: expected finite values, got [inf, 2]"),
-        (lambda: RestToRest([0, 0], [1, 2], 0.0), ValueError,
-         "duration: expected a positive number, got 0.0"),
-        (lambda: RestToRest([0, 0], [1, 2], np.nan), ValueError,
-         "duration: expected a positive number, got nan"),
+        (
+            lambda: RestToRest([0, 0], [1, 2, 3], 1.0),
+            ValueError,
+            "qf: expected 2 values like q0, got 3",
+        ),
+        (
+            lambda: ConstantVelocity([0, 0], [1], 1.0),
+            ValueError,
+            "qf: expected 2 values like q0, got 1",
+        ),
+        (
+            lambda: RestToRest([[0, 0]], [[1, 2]], 1.0),
+            ValueError,
+            "q0: expected shape (n), got (1, 2)",
+        ),
+        (
+            lambda: RestToRest([np.nan, 0], [1, 2], 1.0),
+            ValueError,
+            "q0: expected finite values, got [nan, 0]",
+        ),
+        (
+            lambda: RestToRest([0, 0], [np.inf, 2], 1.0),
+            ValueError,
+            "qf: expected finite values, got [inf, 2]",
+        ),
+        (
+            lambda: RestToRest([0, 0], [1, 2], 0.0),
+            ValueError,
+            "duration: expected a positive number, got 0.0",
+        ),
+        (
+            lambda: RestToRest([0, 0], [1, 2], np.nan),
+            ValueError,
+            "duration: expected a positive number, got nan",
+        ),
         (lambda: RestToRest(["a"], [1], 1.0), TypeError, "q0: expected numbers, got ['a']"),
-        (lambda: SplineTrajectory([0, 1, 2], [[0, 0], [np.nan, 1], [0, 0]]), ValueError,
-         "waypoints: expected finite values"),
-        (lambda: SplineTrajectory([0, 1, 2], [[0, 0], [1, 1]]), ValueError,
-         "waypoints: expected shape (3, n), got (2, 2)"),
-        (lambda: SplineTrajectory([0, 1, 1], [[0], [1], [0]]), ValueError,
-         "times: expected at least 2 strictly increasing values"),
+        (
+            lambda: SplineTrajectory([0, 1, 2], [[0, 0], [np.nan, 1], [0, 0]]),
+            ValueError,
+            "waypoints: expected finite values",
+        ),
+        (
+            lambda: SplineTrajectory([0, 1, 2], [[0, 0], [1, 1]]),
+            ValueError,
+            "waypoints: expected shape (3, n), got (2, 2)",
+        ),
+        (
+            lambda: SplineTrajectory([0, 1, 1], [[0], [1], [0]]),
+            ValueError,
+            "times: expected at least 2 strictly increasing values",
+        ),
     ],
 )
 def test_bad_trajectories(build, exc, message) -> None:
@@ -104,20 +134,32 @@ def test_nan_in_trajectory_derivatives(case) -> None:
 @pytest.mark.parametrize(
     ("kwargs", "exc", "message"),
     [
-        ({"stiffness": [100.0, 100.0, 100.0]}, ValueError,
-         "stiffness: expected 1 or 2 positive values, got [100, 100, 100]"),
+        (
+            {"stiffness": [100.0, 100.0, 100.0]},
+            ValueError,
+            "stiffness: expected 1 or 2 positive values, got [100, 100, 100]",
+        ),
         ({"stiffness": 0.0}, ValueError, "stiffness: expected 2 positive values, got 0.0"),
         ({"stiffness": [100.0, -1.0]}, ValueError, "stiffness: expected 2 positive values"),
         ({"stiffness": np.nan}, ValueError, "stiffness: expected 2 positive values, got nan"),
         ({"stiffness": "stiff"}, TypeError, "stiffness: expected numbers, got 'stiff'"),
         ({"rotor_inertia": 0.0}, ValueError, "rotor_inertia: expected 2 positive values, got 0.0"),
         ({"rotor_inertia": [0.05, -0.05]}, ValueError, "rotor_inertia: expected 2 positive"),
-        ({"link_friction": -0.1}, ValueError,
-         "link_friction: expected 2 non-negative values, got -0.1"),
-        ({"motor_friction": [0.0, -0.1]}, ValueError,
-         "motor_friction: expected 2 non-negative values, got [0, -0.1]"),
-        ({"motor_friction": [0.1, 0.1, 0.1]}, ValueError,
-         "motor_friction: expected 1 or 2 non-negative values"),
+        (
+            {"link_friction": -0.1},
+            ValueError,
+            "link_friction: expected 2 non-negative values, got -0.1",
+        ),
+        (
+            {"motor_friction": [0.0, -0.1]},
+            ValueError,
+            "motor_friction: expected 2 non-negative values, got [0, -0.1]",
+        ),
+        (
+            {"motor_friction": [0.1, 0.1, 0.1]},
+            ValueError,
+            "motor_friction: expected 1 or 2 non-negative values",
+        ),
     ],
 )
 def test_bad_elasticity(kwargs, exc, message) -> None:
@@ -132,11 +174,13 @@ def test_zero_friction_is_fine() -> None:
 
 def test_bad_gravity_and_locked_joints(case) -> None:
     with raises(ValueError, "gravity: expected shape (3), got (2,)"):
-        ElasticRobot.from_model(case.robot.model, stiffness=1.0, rotor_inertia=1.0,
-                                gravity=[0.0, -9.81])
+        ElasticRobot.from_model(
+            case.robot.model, stiffness=1.0, rotor_inertia=1.0, gravity=[0.0, -9.81]
+        )
     with raises(ValueError, "locked_joints: no joint named 'elbow' in the model"):
-        ElasticRobot.from_urdf(_data_urdf(), locked_joints=("elbow",), stiffness=1.0,
-                               rotor_inertia=1.0)
+        ElasticRobot.from_urdf(
+            _data_urdf(), locked_joints=("elbow",), stiffness=1.0, rotor_inertia=1.0
+        )
 
 
 def _data_urdf() -> Path:
@@ -182,8 +226,7 @@ def test_unsupported_urdf_joint(tmp_path, kind: str, name: str, pinocchio_type: 
         ElasticRobot.from_urdf(path, stiffness=100.0, rotor_inertia=0.01)
     assert isinstance(info.value, ValueError)
     # Locking the offending joint leaves a supported one-joint robot.
-    robot = ElasticRobot.from_urdf(path, locked_joints=(name,), stiffness=100.0,
-                                   rotor_inertia=0.01)
+    robot = ElasticRobot.from_urdf(path, locked_joints=(name,), stiffness=100.0, rotor_inertia=0.01)
     assert robot.joint_names == ("shoulder",)
 
 
@@ -210,25 +253,43 @@ def test_bad_urdf_files(tmp_path) -> None:
 @pytest.mark.parametrize(
     ("limits", "exc", "message"),
     [
-        ([90.0, 30.0, 10.0], ValueError,
-         "limits: expected 1 or 2 positive motor torque limits U (N·m), got [90.0, 30.0, 10.0]"),
+        (
+            [90.0, 30.0, 10.0],
+            ValueError,
+            "limits: expected 1 or 2 positive motor torque limits U (N·m), got [90.0, 30.0, 10.0]",
+        ),
         ([90.0, 0.0], ValueError, "limits: expected 1 or 2 positive motor torque limits"),
         ([90.0, -30.0], ValueError, "limits: expected 1 or 2 positive motor torque limits"),
         ([np.inf, 30.0], ValueError, "limits: expected 1 or 2 positive motor torque limits"),
         ("fast", TypeError, "limits: expected numbers, got 'fast'"),
         ([], ValueError, "limits: expected at least one limit, got none"),
-        (MotorTorque([1.0, 2.0, 3.0]), ValueError,
-         "torque.upper: expected 1 or 2 values, got shape (3,)"),
+        (
+            MotorTorque([1.0, 2.0, 3.0]),
+            ValueError,
+            "torque.upper: expected 1 or 2 values, got shape (3,)",
+        ),
         (MotorTorque(-1.0), ValueError, "torque.upper: expected 2 positive values, got [-1.0]"),
         (Velocity(0.0), ValueError, "velocity.maximum: expected 2 positive values, got [0.0]"),
-        (Deflection(np.nan), ValueError,
-         "deflection.maximum: expected 2 positive values, got [nan]"),
-        ([Velocity(1.0), Velocity([1.0, 2.0, 3.0])], ValueError,
-         "velocity.maximum: expected 1 or 2 values, got shape (3,)"),
-        (TorqueSpeed(10.0, -1.0), ValueError,
-         "torque_speed.slope: expected 2 non-negative values, got [-1.0]"),
-        (MotorTorque(upper=[1.0, 1.0], lower=[2.0, 0.0]), ValueError,
-         "torque.lower: expected values below torque.upper, got 2 >= 1 for joint 1"),
+        (
+            Deflection(np.nan),
+            ValueError,
+            "deflection.maximum: expected 2 positive values, got [nan]",
+        ),
+        (
+            [Velocity(1.0), Velocity([1.0, 2.0, 3.0])],
+            ValueError,
+            "velocity.maximum: expected 1 or 2 values, got shape (3,)",
+        ),
+        (
+            TorqueSpeed(10.0, -1.0),
+            ValueError,
+            "torque_speed.slope: expected 2 non-negative values, got [-1.0]",
+        ),
+        (
+            MotorTorque(upper=[1.0, 1.0], lower=[2.0, 0.0]),
+            ValueError,
+            "torque.lower: expected values below torque.upper, got 2 >= 1 for joint 1",
+        ),
     ],
 )
 def test_bad_limits(case, limits, exc, message) -> None:
@@ -244,8 +305,9 @@ def test_gravity_alone_exceeds_the_limits() -> None:
     result = scale(case.robot, case.trajectory, [1.0, 1.0])
     assert not result.success and result.feasible.is_empty
     assert result.lambda_max == 0.0 and result.fastest_time == float("inf")
-    assert re.search(r"no scaling meets the torque limit of joint 1 at t = \S+ s: .*gravity",
-                     result.message), result.message
+    assert re.search(
+        r"no scaling meets the torque limit of joint 1 at t = \S+ s: .*gravity", result.message
+    ), result.message
     assert "Λ = ∅" in str(result)
     # Any λ then breaks the limit, though the simulation still tracks the motion.
     check = verify(case.robot, case.trajectory, [1.0, 1.0], 0.4, samples=1001)
@@ -299,9 +361,11 @@ def test_wrong_types_and_joint_counts(case) -> None:
     with raises(TypeError, "trajectory: expected a Trajectory (with duration and derivatives)"):
         simulate(case.robot, [0.0, 1.0], 1.0)
     short = RestToRest([0.0], [1.0], 1.0)
-    for call in (lambda: scale(case.robot, short, case.limits),
-                 lambda: simulate(case.robot, short, 1.0),
-                 lambda: verify(case.robot, short, case.limits, 1.0)):
+    for call in (
+        lambda: scale(case.robot, short, case.limits),
+        lambda: simulate(case.robot, short, 1.0),
+        lambda: verify(case.robot, short, case.limits, 1.0),
+    ):
         with raises(ValueError, "trajectory: expected 2 joints like the robot, got 1"):
             call()
 
@@ -315,8 +379,11 @@ def test_wrong_types_and_joint_counts(case) -> None:
         ({"lam": np.nan}, ValueError, "lam: expected a positive number, got nan"),
         ({"lam": [1.0, 2.0]}, ValueError, "lam: expected a positive number, got [1, 2]"),
         ({"lam": "fast"}, TypeError, "lam: expected numbers, got 'fast'"),
-        ({"lam": 1.0, "method": "RK45"}, ValueError,
-         "method: expected one of 'DOP853', 'Radau', got 'RK45'"),
+        (
+            {"lam": 1.0, "method": "RK45"},
+            ValueError,
+            "method: expected one of 'DOP853', 'Radau', got 'RK45'",
+        ),
         ({"lam": 1.0, "rtol": 0.0}, ValueError, "rtol: expected a positive number, got 0.0"),
         ({"lam": 1.0, "atol": -1.0}, ValueError, "atol: expected a positive number, got -1.0"),
         ({"lam": 1.0, "plant": "robot"}, TypeError, "plant: expected an ElasticRobot, got str"),
@@ -328,8 +395,9 @@ def test_bad_simulation_arguments(case, kwargs, exc, message) -> None:
 
 
 def test_plant_with_other_joint_count(case) -> None:
-    plant = ElasticRobot.from_model(pin.buildSampleModelManipulator(), stiffness=1.0,
-                                    rotor_inertia=1.0)
+    plant = ElasticRobot.from_model(
+        pin.buildSampleModelManipulator(), stiffness=1.0, rotor_inertia=1.0
+    )
     with raises(ValueError, "plant: expected 2 joints like the robot, got 6"):
         simulate(case.robot, case.trajectory, 1.0, plant=plant)
 
@@ -339,8 +407,10 @@ def test_plant_with_other_joint_count(case) -> None:
     [
         ({"rtol": -1e-6}, "rtol: expected a positive number, got -1e-06"),
         ({"tracking_tolerance": 0.0}, "tracking_tolerance: expected a positive number, got 0.0"),
-        ({"integration_tolerance": 0.0},
-         "integration_tolerance: expected a positive number, got 0.0"),
+        (
+            {"integration_tolerance": 0.0},
+            "integration_tolerance: expected a positive number, got 0.0",
+        ),
     ],
 )
 def test_bad_verify_tolerances(case, kwargs, message) -> None:

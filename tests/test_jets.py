@@ -88,8 +88,11 @@ def _robot(gravity: bool, friction: bool, k: float = 100.0, j: float = 0.05) -> 
     f = (0.02, 0.013) if friction else 0.0
     fm = (0.011, 0.035) if friction else 0.0
     return dynscale.planar_2r(
-        gravity=gravity, stiffness=(k, 1.7 * k), rotor_inertia=(j, 0.6 * j),
-        link_friction=f, motor_friction=fm,
+        gravity=gravity,
+        stiffness=(k, 1.7 * k),
+        rotor_inertia=(j, 0.6 * j),
+        link_friction=f,
+        motor_friction=fm,
     )
 
 
@@ -145,8 +148,14 @@ def test_2r_lambda_coefficients_match_oracle(
 
 @pytest.mark.slow
 @settings(max_examples=400, deadline=None)
-@given(model=st.sampled_from(["elastic", "rigid"]), gravity=st.booleans(),
-       friction=st.booleans(), traj=fourier_2r, k=st.floats(5.0, 1e5), j=st.floats(1e-3, 2.0))
+@given(
+    model=st.sampled_from(["elastic", "rigid"]),
+    gravity=st.booleans(),
+    friction=st.booleans(),
+    traj=fourier_2r,
+    k=st.floats(5.0, 1e5),
+    j=st.floats(1e-3, 2.0),
+)
 def test_2r_lambda_coefficients_match_oracle_many(
     model: str, gravity: bool, friction: bool, traj: Fourier, k: float, j: float
 ) -> None:
@@ -176,8 +185,9 @@ def _check_lambda_coefficients(
     # Coefficients A0..A4, recovered from the five values by solving the Vandermonde system.
     values = np.stack([ref[model] for ref in direct])  # (5, S, n)
     vander = np.vander(LAMS, 5, increasing=True)
-    coeffs = np.moveaxis(np.linalg.solve(vander, values.reshape(5, -1)).reshape(values.shape),
-                         0, -1)
+    coeffs = np.moveaxis(
+        np.linalg.solve(vander, values.reshape(5, -1)).reshape(values.shape), 0, -1
+    )
     for h in range(5):
         # Each coefficient relative to the torque scale: recovery loses ~cond(V) · eps of it.
         scale = max(float(np.max(np.abs(values))), 1e-300)
@@ -237,8 +247,9 @@ def _pin_jets(model: pin.Model, gravity: np.ndarray, d: np.ndarray) -> dict[str,
 _FD8 = np.array([1 / 280, -4 / 105, 1 / 5, -4 / 5, 0.0, 4 / 5, -1 / 5, 4 / 105, -1 / 280])
 
 
-def _fd_second(model: pin.Model, gravity: np.ndarray, traj: Fourier, t: np.ndarray,
-               h: float) -> tuple[np.ndarray, np.ndarray]:
+def _fd_second(
+    model: pin.Model, gravity: np.ndarray, traj: Fourier, t: np.ndarray, h: float
+) -> tuple[np.ndarray, np.ndarray]:
     """τ̈ and g̈ by differentiating Pinocchio's exact τ̇ and ġ along the trajectory."""
     offsets = np.arange(-4, 5) * h
     grid = (t[:, None] + offsets[None, :]).ravel()
@@ -270,8 +281,9 @@ def _branching_model() -> pin.Model:
         placement = pin.SE3(pin.exp3(rng.normal(size=3)), 0.3 * rng.normal(size=3))
         jid = model.addJoint(parent, joint, placement, f"j{k + 1}")
         a = rng.normal(size=(3, 3))
-        inertia = pin.Inertia(rng.uniform(0.5, 2.0), 0.1 * rng.normal(size=3),
-                              0.01 * (a @ a.T) + 0.005 * np.eye(3))
+        inertia = pin.Inertia(
+            rng.uniform(0.5, 2.0), 0.1 * rng.normal(size=3), 0.01 * (a @ a.T) + 0.005 * np.eye(3)
+        )
         model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
     model.gravity = pin.Motion(np.array([0.4, -1.1, -9.7]), np.zeros(3))
     return model
@@ -329,8 +341,13 @@ def test_full_torque_matches_pinocchio_rnea_with_gravity(pinocchio_robots) -> No
     poly = lambda_polynomials(robot, derivs, dynamics_jets(robot, derivs), "rigid")
     heavy = _with_gravity(robot.model, robot.gravity)
     data = heavy.createData()
-    ref = np.array([
-        pin.rnea(heavy, data, derivs[0, s], derivs[1, s], derivs[2, s])
-        for s in range(derivs.shape[1])
-    ]) + robot.rotor_inertia * derivs[2]
+    ref = (
+        np.array(
+            [
+                pin.rnea(heavy, data, derivs[0, s], derivs[1, s], derivs[2, s])
+                for s in range(derivs.shape[1])
+            ]
+        )
+        + robot.rotor_inertia * derivs[2]
+    )
     assert_close(polyval(poly.torque, 1.0), ref, 1e-10, "rigid u")

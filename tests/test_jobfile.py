@@ -57,8 +57,13 @@ def _base(**tables) -> dict:
     data = {
         "robot": {"model": "planar_2r", "gravity": False},
         "elasticity": {"stiffness": 100.0, "rotor_inertia": 0.05},
-        "trajectory": {"type": "rest_to_rest", "units": "deg", "q0": [-90, 0],
-                       "qf": [30, 60], "duration": 1.0},
+        "trajectory": {
+            "type": "rest_to_rest",
+            "units": "deg",
+            "q0": [-90, 0],
+            "qf": [30, 60],
+            "duration": 1.0,
+        },
         "limits": {"torque": [90, 30]},
     }
     for key, value in tables.items():
@@ -79,8 +84,12 @@ def _panda(**tables) -> dict:
     data = {
         "robot": {"model": "panda"},
         "elasticity": {"stiffness": [12000] * 4 + [3000] * 3, "rotor_inertia": 0.1},
-        "trajectory": {"type": "rest_to_rest", "q0": [0, 0, 0, -1.6, 0, 1.6, 0.8],
-                       "qf": [0.3, 0.3, 0, -1.3, 0.2, 1.8, 1.0], "duration": 0.8},
+        "trajectory": {
+            "type": "rest_to_rest",
+            "q0": [0, 0, 0, -1.6, 0, 1.6, 0.8],
+            "qf": [0.3, 0.3, 0, -1.3, 0.2, 1.8, 1.0],
+            "duration": 0.8,
+        },
         "limits": {"torque": "urdf"},
     }
     data.update(tables)
@@ -96,8 +105,7 @@ def test_section5_job_files_give_the_paper_sets(number, case):
     mine = job.run(samples=51)
     paper = paper_case(case)
     for model in ("elastic", "rigid"):
-        ref = dynscale.scale(paper.robot, paper.trajectory, paper.limits, samples=51,
-                             model=model)
+        ref = dynscale.scale(paper.robot, paper.trajectory, paper.limits, samples=51, model=model)
         assert mine[model].to_dict() == ref.to_dict()
         np.testing.assert_array_equal(mine[model].feasible.lo, ref.feasible.lo)
         np.testing.assert_array_equal(mine[model].feasible.hi, ref.feasible.hi)
@@ -149,8 +157,9 @@ def test_sampled_panda_job_file():
 
 def test_examples_readme_runs(monkeypatch):
     monkeypatch.chdir(ROOT)
-    result = doctest.testfile(str(EXAMPLES / "README.md"), module_relative=False,
-                              optionflags=doctest.ELLIPSIS)
+    result = doctest.testfile(
+        str(EXAMPLES / "README.md"), module_relative=False, optionflags=doctest.ELLIPSIS
+    )
     assert result.attempted > 5 and result.failed == 0
 
 
@@ -214,16 +223,23 @@ def test_bad_torque_bounds_name_the_field():
     with pytest.raises(JobFileError) as info:
         job_from_dict(data)
     assert info.value.field == "limits.torque.lower"
-    assert str(info.value) == ("limits.torque.lower: expected values below torque.upper, got "
-                               "40 >= 30 for joint 2")
+    assert str(info.value) == (
+        "limits.torque.lower: expected values below torque.upper, got 40 >= 30 for joint 2"
+    )
 
 
 def test_gravity_vector_and_friction():
-    job = job_from_dict(_base(
-        robot={"model": "planar_2r", "gravity": [0.0, -1.62, 0.0]},
-        elasticity={"stiffness": [100, 200], "rotor_inertia": 0.05, "link_friction": 0.01,
-                    "motor_friction": [0.0, 0.02]},
-    ))
+    job = job_from_dict(
+        _base(
+            robot={"model": "planar_2r", "gravity": [0.0, -1.62, 0.0]},
+            elasticity={
+                "stiffness": [100, 200],
+                "rotor_inertia": 0.05,
+                "link_friction": 0.01,
+                "motor_friction": [0.0, 0.02],
+            },
+        )
+    )
     np.testing.assert_array_equal(job.robot.gravity, [0.0, -1.62, 0.0])
     np.testing.assert_array_equal(job.robot.stiffness, [100, 200])
     np.testing.assert_array_equal(job.robot.motor_friction, [0.0, 0.02])
@@ -249,10 +265,17 @@ def test_every_limit_kind():
 
 
 def test_spline_trajectory_fields():
-    job = job_from_dict(_base(trajectory={
-        "type": "spline", "times": [0, 0.5, 1.2], "waypoints": [[0, 0], [0.5, 1], [1, 0]],
-        "degree": 7, "rest": True,
-    }))
+    job = job_from_dict(
+        _base(
+            trajectory={
+                "type": "spline",
+                "times": [0, 0.5, 1.2],
+                "waypoints": [[0, 0], [0.5, 1], [1, 0]],
+                "degree": 7,
+                "rest": True,
+            }
+        )
+    )
     assert job.trajectory.degree == 7 and job.trajectory.duration == pytest.approx(1.2)
 
 
@@ -260,28 +283,34 @@ def test_urdf_robot_with_locked_joint(tmp_path):
     src = resources.files("dynscale") / "data" / "planar_2r.urdf"
     with resources.as_file(src) as path:
         shutil.copy(path, tmp_path / "arm.urdf")
-    job = job_from_dict(_base(
-        robot={"urdf": "arm.urdf", "locked_joints": ["joint2"], "gravity": True},
-        trajectory={"type": "rest_to_rest", "q0": [0.0], "qf": [1.0], "duration": 1.0},
-        limits={"torque": "urdf"},
-    ), base=tmp_path)
+    job = job_from_dict(
+        _base(
+            robot={"urdf": "arm.urdf", "locked_joints": ["joint2"], "gravity": True},
+            trajectory={"type": "rest_to_rest", "q0": [0.0], "qf": [1.0], "duration": 1.0},
+            limits={"torque": "urdf"},
+        ),
+        base=tmp_path,
+    )
     assert job.robot.dof == 1 and job.robot.joint_names == ("joint1",)
     np.testing.assert_array_equal(job.robot.gravity, [0, 0, -9.81])
     assert job.limits[0].upper.tolist() == [90.0]
 
 
 def test_rotor_inertia_from_the_model():
-    job = job_from_dict({
-        "robot": {"model": "talos_arm"},
-        "elasticity": {"stiffness": 5000, "rotor_inertia": "model"},
-        "trajectory": {"type": "rest_to_rest", "q0": [0] * 6, "qf": [0.2] * 6, "duration": 1},
-        "limits": {"torque": 50},
-    })
+    job = job_from_dict(
+        {
+            "robot": {"model": "talos_arm"},
+            "elasticity": {"stiffness": 5000, "rotor_inertia": "model"},
+            "trajectory": {"type": "rest_to_rest", "q0": [0] * 6, "qf": [0.2] * 6, "duration": 1},
+            "limits": {"torque": 50},
+        }
+    )
     model = job.robot.model
     assert job.robot.dof == 6
     np.testing.assert_allclose(job.robot.rotor_inertia, 1e-5 * 100.0**2)
-    np.testing.assert_allclose(job.robot.rotor_inertia,
-                               model.rotorInertia * model.rotorGearRatio**2)
+    np.testing.assert_allclose(
+        job.robot.rotor_inertia, model.rotorInertia * model.rotorGearRatio**2
+    )
 
 
 @pytest.mark.parametrize("suffix", [".npy", ".npz", ".csv"])
@@ -322,13 +351,15 @@ def test_sampled_trajectory_reproduces_a_quintic_exactly():
     traj = fit_samples(t, q)
     assert traj.dof == 2 and traj.duration == pytest.approx(2.0)
     grid = np.linspace(0.0, 2.0, 17)
-    want = np.stack([
-        np.column_stack([grid**5 - 2 * grid**3 + grid, 0.5 * grid**4 - grid]),
-        np.column_stack([5 * grid**4 - 6 * grid**2 + 1, 2 * grid**3 - 1]),
-        np.column_stack([20 * grid**3 - 12 * grid, 6 * grid**2]),
-        np.column_stack([60 * grid**2 - 12, 12 * grid]),
-        np.column_stack([120 * grid, np.full_like(grid, 12.0)]),
-    ])
+    want = np.stack(
+        [
+            np.column_stack([grid**5 - 2 * grid**3 + grid, 0.5 * grid**4 - grid]),
+            np.column_stack([5 * grid**4 - 6 * grid**2 + 1, 2 * grid**3 - 1]),
+            np.column_stack([20 * grid**3 - 12 * grid, 6 * grid**2]),
+            np.column_stack([60 * grid**2 - 12, 12 * grid]),
+            np.column_stack([120 * grid, np.full_like(grid, 12.0)]),
+        ]
+    )
     np.testing.assert_allclose(traj.derivatives(grid), want, rtol=0, atol=1e-6)
     assert np.all(traj.fit_error < 1e-6)
     with pytest.raises(ValueError, match=r"t: expected times in \[0, 2\]"):
@@ -337,9 +368,11 @@ def test_sampled_trajectory_reproduces_a_quintic_exactly():
 
 def test_job_in_code_and_result_summary():
     job = Job(
-        name="case1", robot=dynscale.planar_2r(),
+        name="case1",
+        robot=dynscale.planar_2r(),
         trajectory=dynscale.RestToRest(np.radians([-90, 0]), np.radians([30, 60]), 1.0),
-        limits=dynscale.MotorTorque([90.0, 30.0]), samples=51,
+        limits=dynscale.MotorTorque([90.0, 30.0]),
+        samples=51,
     )
     result = job.run()
     assert isinstance(result, JobResult) and set(result) == {"elastic", "rigid"}
@@ -355,11 +388,19 @@ def test_job_in_code_and_result_summary():
 
 def test_job_in_code_is_checked():
     with pytest.raises(JobFileError, match="trajectory: expected 2 joints like the robot, got 3"):
-        Job("x", dynscale.planar_2r(), dynscale.RestToRest([0, 0, 0], [1, 1, 1], 1.0),
-            dynscale.MotorTorque([1.0, 1.0]))
+        Job(
+            "x",
+            dynscale.planar_2r(),
+            dynscale.RestToRest([0, 0, 0], [1, 1, 1], 1.0),
+            dynscale.MotorTorque([1.0, 1.0]),
+        )
     with pytest.raises(JobFileError, match=r"limits\.torque\.upper: expected 1 or 2 values"):
-        Job("x", dynscale.planar_2r(), dynscale.RestToRest([0, 0], [1, 1], 1.0),
-            dynscale.MotorTorque([1.0, 1.0, 1.0]))
+        Job(
+            "x",
+            dynscale.planar_2r(),
+            dynscale.RestToRest([0, 0], [1, 1], 1.0),
+            dynscale.MotorTorque([1.0, 1.0, 1.0]),
+        )
     with pytest.raises(JobFileTypeError, match="robot: expected an ElasticRobot"):
         Job("x", "panda", dynscale.RestToRest([0], [1], 1.0), dynscale.MotorTorque(1.0))
 
@@ -394,13 +435,16 @@ def test_error_missing_table(table):
     assert _error(_base(**{table: None})) == f"[{table}]: missing required table"
 
 
-@pytest.mark.parametrize("table,key,message", [
-    ("elasticity", "stiffness", "elasticity.stiffness: missing required field (K, N·m/rad"),
-    ("elasticity", "rotor_inertia", "elasticity.rotor_inertia: missing required field (J,"),
-    ("trajectory", "duration", "trajectory.duration: missing required field (T in seconds)"),
-    ("trajectory", "q0", "trajectory.q0: missing required field (2 start positions)"),
-    ("trajectory", "type", "trajectory.type: missing required field (one of 'rest_to_rest',"),
-])
+@pytest.mark.parametrize(
+    "table,key,message",
+    [
+        ("elasticity", "stiffness", "elasticity.stiffness: missing required field (K, N·m/rad"),
+        ("elasticity", "rotor_inertia", "elasticity.rotor_inertia: missing required field (J,"),
+        ("trajectory", "duration", "trajectory.duration: missing required field (T in seconds)"),
+        ("trajectory", "q0", "trajectory.q0: missing required field (2 start positions)"),
+        ("trajectory", "type", "trajectory.type: missing required field (one of 'rest_to_rest',"),
+    ],
+)
 def test_error_missing_field(table, key, message):
     data = _base()
     del data[table][key]
@@ -414,73 +458,144 @@ def test_error_missing_robot_source():
     assert _error(_base(robot={"model": "ur5", "urdf": "x.urdf"})).endswith("got both")
 
 
-@pytest.mark.parametrize("data,message", [
-    (_base(robot={"model": 5}), "robot.model: expected a string, got a number (5)"),
-    (_base(robot={"model": "planar_2r", "gravity": "yes"}),
-     "robot.gravity: expected true, false or [gx, gy, gz] in m/s², got a string ('yes')"),
-    (_base(elasticity={"stiffness": True, "rotor_inertia": 0.05}),
-     "elasticity.stiffness: expected a number or an array of numbers, got a boolean (true)"),
-    (_base(elasticity={"stiffness": [100, "a"], "rotor_inertia": 0.05}),
-     "elasticity.stiffness: expected an array of numbers, got an array holding a string ('a')"),
-    (_base(robot=[1, 2]), "robot: expected a table, got an array of 2"),
-    ({**_base(), "samples": 5.5}, "samples: expected an integer >= 2, got a number (5.5)"),
-    ({**_base(), "samples": "many"}, "samples: expected an integer >= 2, got a string ('many')"),
-    ({**_base(), "name": 3}, "name: expected a string, got a number (3)"),
-    (_base(trajectory={"type": "rest_to_rest", "q0": "zero", "qf": [0, 0], "duration": 1}),
-     "trajectory.q0: expected a number or an array of numbers, got a string ('zero')"),
-    (_base(trajectory={"type": "spline", "times": [0, 1], "waypoints": [[0, 0], [1, 1]],
-                       "rest": "yes"}),
-     "trajectory.rest: expected true or false, got a string ('yes')"),
-    (_base(limits={"torque_speed": 3.0}),
-     "limits.torque_speed: expected a table {stall = ..., slope = ...}, got a number (3.0)"),
-    (_base(limits={"torque": "effort"}),
-     "limits.torque: expected numbers or 'urdf', got a string ('effort')"),
-])
+@pytest.mark.parametrize(
+    "data,message",
+    [
+        (_base(robot={"model": 5}), "robot.model: expected a string, got a number (5)"),
+        (
+            _base(robot={"model": "planar_2r", "gravity": "yes"}),
+            "robot.gravity: expected true, false or [gx, gy, gz] in m/s², got a string ('yes')",
+        ),
+        (
+            _base(elasticity={"stiffness": True, "rotor_inertia": 0.05}),
+            "elasticity.stiffness: expected a number or an array of numbers, got a boolean (true)",
+        ),
+        (
+            _base(elasticity={"stiffness": [100, "a"], "rotor_inertia": 0.05}),
+            "elasticity.stiffness: expected an array of numbers, got an array holding a string ('a')",  # noqa: E501
+        ),
+        (_base(robot=[1, 2]), "robot: expected a table, got an array of 2"),
+        ({**_base(), "samples": 5.5}, "samples: expected an integer >= 2, got a number (5.5)"),
+        (
+            {**_base(), "samples": "many"},
+            "samples: expected an integer >= 2, got a string ('many')",
+        ),
+        ({**_base(), "name": 3}, "name: expected a string, got a number (3)"),
+        (
+            _base(trajectory={"type": "rest_to_rest", "q0": "zero", "qf": [0, 0], "duration": 1}),
+            "trajectory.q0: expected a number or an array of numbers, got a string ('zero')",
+        ),
+        (
+            _base(
+                trajectory={
+                    "type": "spline",
+                    "times": [0, 1],
+                    "waypoints": [[0, 0], [1, 1]],
+                    "rest": "yes",
+                }
+            ),
+            "trajectory.rest: expected true or false, got a string ('yes')",
+        ),
+        (
+            _base(limits={"torque_speed": 3.0}),
+            "limits.torque_speed: expected a table {stall = ..., slope = ...}, got a number (3.0)",
+        ),
+        (
+            _base(limits={"torque": "effort"}),
+            "limits.torque: expected numbers or 'urdf', got a string ('effort')",
+        ),
+    ],
+)
 def test_error_wrong_type(data, message):
     with pytest.raises(JobFileError) as info:
         job_from_dict(data)
     assert str(info.value) == message
 
 
-@pytest.mark.parametrize("data,message", [
-    (_base(elasticity={"stiffness": -1.0, "rotor_inertia": 0.05}),
-     "elasticity.stiffness: expected 2 positive values, got [-1, -1]"),
-    (_base(limits={"torque": [90, 0]}), "limits.torque: expected 2 positive values, got [90, 0]"),
-    (_base(trajectory={"type": "rest_to_rest", "q0": [0, 0], "qf": [1, 1], "duration": 0}),
-     "trajectory.duration: expected a positive number, got 0"),
-    (_base(limits={"torque": {"lower": [100, -30], "upper": [90, 30]}}),
-     "limits.torque.lower: expected values below torque.upper, got 100 >= 90 for joint 1"),
-    (_base(trajectory={"type": "spline", "times": [0, 1, 1], "waypoints": [[0, 0]] * 3}),
-     "trajectory.times: expected at least 2 strictly increasing values"),
-    (_base(trajectory={"type": "spline", "times": [0, 1], "waypoints": [[0, 0], [1, 1]],
-                       "degree": 4}),
-     "trajectory.degree: expected 5, 7 or 9 (a C⁴ spline), got a number (4)"),
-    ({**_base(), "models": ["elastic", "flexible"]},
-     "models[1]: expected one of 'elastic', 'rigid', got 'flexible'"),
-    (_base(limits={"acceleration": "urdf"}),
-     "limits.acceleration: expected numbers in rad/s² (the URDF has no acceleration limits), "
-     "got 'urdf'"),
-    (_base(elasticity={"stiffness": 100.0, "rotor_inertia": "model"}),
-     "elasticity.rotor_inertia: expected numbers for planar_2r (it has no rotor data), "
-     "got 'model'"),
-])
+@pytest.mark.parametrize(
+    "data,message",
+    [
+        (
+            _base(elasticity={"stiffness": -1.0, "rotor_inertia": 0.05}),
+            "elasticity.stiffness: expected 2 positive values, got [-1, -1]",
+        ),
+        (
+            _base(limits={"torque": [90, 0]}),
+            "limits.torque: expected 2 positive values, got [90, 0]",
+        ),
+        (
+            _base(trajectory={"type": "rest_to_rest", "q0": [0, 0], "qf": [1, 1], "duration": 0}),
+            "trajectory.duration: expected a positive number, got 0",
+        ),
+        (
+            _base(limits={"torque": {"lower": [100, -30], "upper": [90, 30]}}),
+            "limits.torque.lower: expected values below torque.upper, got 100 >= 90 for joint 1",
+        ),
+        (
+            _base(trajectory={"type": "spline", "times": [0, 1, 1], "waypoints": [[0, 0]] * 3}),
+            "trajectory.times: expected at least 2 strictly increasing values",
+        ),
+        (
+            _base(
+                trajectory={
+                    "type": "spline",
+                    "times": [0, 1],
+                    "waypoints": [[0, 0], [1, 1]],
+                    "degree": 4,
+                }
+            ),
+            "trajectory.degree: expected 5, 7 or 9 (a C⁴ spline), got a number (4)",
+        ),
+        (
+            {**_base(), "models": ["elastic", "flexible"]},
+            "models[1]: expected one of 'elastic', 'rigid', got 'flexible'",
+        ),
+        (
+            _base(limits={"acceleration": "urdf"}),
+            "limits.acceleration: expected numbers in rad/s² (the URDF has no acceleration limits), "  # noqa: E501
+            "got 'urdf'",
+        ),
+        (
+            _base(elasticity={"stiffness": 100.0, "rotor_inertia": "model"}),
+            "elasticity.rotor_inertia: expected numbers for planar_2r (it has no rotor data), "
+            "got 'model'",
+        ),
+    ],
+)
 def test_error_bad_value(data, message):
     assert _error(data).startswith(message)
 
 
-@pytest.mark.parametrize("data,message", [
-    (_panda(elasticity={"stiffness": [1e4] * 6, "rotor_inertia": 0.1}),
-     "elasticity.stiffness: expected 1 or 7 positive values (one per joint), got 6 values"),
-    (_panda(limits={"torque": [87, 87]}),
-     "limits.torque: expected 1 or 7 positive values (one per joint), got 2 values"),
-    (_base(trajectory={"type": "rest_to_rest", "q0": [0, 0, 0], "qf": [1, 1], "duration": 1}),
-     "trajectory.q0: expected 2 values (one per joint), got 3 values"),
-    (_base(trajectory={"type": "spline", "times": [0, 1], "waypoints": [[0, 0, 0], [1, 1, 1]]}),
-     "trajectory.waypoints: expected 2 rows (one per time) of 2 values (one per joint), "
-     "got shape (2, 3)"),
-    (_base(robot={"model": "planar_2r", "gravity": [0, -9.81]}),
-     "robot.gravity: expected 3 values (one per joint), got 2 values"),
-])
+@pytest.mark.parametrize(
+    "data,message",
+    [
+        (
+            _panda(elasticity={"stiffness": [1e4] * 6, "rotor_inertia": 0.1}),
+            "elasticity.stiffness: expected 1 or 7 positive values (one per joint), got 6 values",
+        ),
+        (
+            _panda(limits={"torque": [87, 87]}),
+            "limits.torque: expected 1 or 7 positive values (one per joint), got 2 values",
+        ),
+        (
+            _base(
+                trajectory={"type": "rest_to_rest", "q0": [0, 0, 0], "qf": [1, 1], "duration": 1}
+            ),
+            "trajectory.q0: expected 2 values (one per joint), got 3 values",
+        ),
+        (
+            _base(
+                trajectory={"type": "spline", "times": [0, 1], "waypoints": [[0, 0, 0], [1, 1, 1]]}
+            ),
+            "trajectory.waypoints: expected 2 rows (one per time) of 2 values (one per joint), "
+            "got shape (2, 3)",
+        ),
+        (
+            _base(robot={"model": "planar_2r", "gravity": [0, -9.81]}),
+            "robot.gravity: expected 3 values (one per joint), got 2 values",
+        ),
+    ],
+)
 def test_error_wrong_number_of_joints(data, message):
     assert _error(data) == message
 
@@ -494,32 +609,48 @@ def test_error_wrong_number_of_joint_columns_in_a_file(tmp_path):
 
 def test_error_unknown_model_name():
     msg = _error(_base(robot={"model": "pand"}))
-    assert msg == ("robot.model: expected one of 'planar_2r', 'panda', 'ur3', 'ur5', 'ur10', "
-                   "'xarm7', 'talos_arm', got 'pand' (did you mean 'panda'?)")
+    assert msg == (
+        "robot.model: expected one of 'planar_2r', 'panda', 'ur3', 'ur5', 'ur10', "
+        "'xarm7', 'talos_arm', got 'pand' (did you mean 'panda'?)"
+    )
 
 
 def test_error_unknown_fields():
     assert _error(_base(elasticity={"stifness": 1, "rotor_inertia": 1})) == (
         "elasticity.stifness: unknown field (did you mean 'stiffness'?); expected one of "
-        "stiffness, rotor_inertia, link_friction, motor_friction")
+        "stiffness, rotor_inertia, link_friction, motor_friction"
+    )
     assert _error({**_base(), "sample": 3}).startswith(
-        "sample: unknown field (did you mean 'samples'?)")
-    msg = _error(_base(trajectory={"type": "rest_to_rest", "q0": [0, 0], "qf": [0, 0],
-                                   "duration": 1, "times": [0, 1]}))
-    assert msg == ("trajectory.times: unknown field; expected one of type, units, q0, qf, "
-                   "duration")
+        "sample: unknown field (did you mean 'samples'?)"
+    )
+    msg = _error(
+        _base(
+            trajectory={
+                "type": "rest_to_rest",
+                "q0": [0, 0],
+                "qf": [0, 0],
+                "duration": 1,
+                "times": [0, 1],
+            }
+        )
+    )
+    assert msg == ("trajectory.times: unknown field; expected one of type, units, q0, qf, duration")
 
 
 def test_error_unknown_trajectory_type():
     msg = _error(_base(trajectory={"type": "spine"}))
-    assert msg == ("trajectory.type: expected one of 'rest_to_rest', 'constant_velocity', "
-                   "'spline', 'samples', got 'spine' (did you mean 'spline'?)")
+    assert msg == (
+        "trajectory.type: expected one of 'rest_to_rest', 'constant_velocity', "
+        "'spline', 'samples', got 'spine' (did you mean 'spline'?)"
+    )
 
 
 def test_error_unknown_limit_kind():
     msg = _error(_base(limits={"torque": 90, "speed": 3}))
-    assert msg == ("limits.speed: unknown limit kind; expected one of torque, motor_velocity, "
-                   "transmission_torque, deflection, velocity, acceleration, jerk, torque_speed")
+    assert msg == (
+        "limits.speed: unknown limit kind; expected one of torque, motor_velocity, "
+        "transmission_torque, deflection, velocity, acceleration, jerk, torque_speed"
+    )
     assert "(did you mean 'torque'?)" in _error(_base(limits={"torques": 90}))
     assert _error(_base(limits={})).startswith("limits: expected at least one limit kind")
 
@@ -539,8 +670,10 @@ def test_error_unknown_joint_type_in_urdf(tmp_path):
     """
     _write(tmp_path, urdf, "rover.urdf")
     msg = _error(_base(robot={"urdf": "rover.urdf"}), base=tmp_path)
-    assert msg.startswith("robot.urdf: joint 'wheel_joint': expected a 1-DoF revolute or "
-                          "prismatic joint, got JointModelRUBZ")
+    assert msg.startswith(
+        "robot.urdf: joint 'wheel_joint': expected a 1-DoF revolute or "
+        "prismatic joint, got JointModelRUBZ"
+    )
 
 
 def test_error_missing_or_unparsable_urdf(tmp_path):
@@ -549,7 +682,8 @@ def test_error_missing_or_unparsable_urdf(tmp_path):
     assert msg.endswith("none.urdf', which does not exist")
     _write(tmp_path, "<robot>", "bad.urdf")
     assert _error(_base(robot={"urdf": "bad.urdf"}), base=tmp_path).startswith(
-        "robot.urdf: expected a URDF file Pinocchio can parse")
+        "robot.urdf: expected a URDF file Pinocchio can parse"
+    )
 
 
 def test_error_locked_joint_not_in_model():
@@ -559,9 +693,11 @@ def test_error_locked_joint_not_in_model():
 
 def test_error_rotor_inertia_model_without_rotor_data():
     msg = _error(_panda(elasticity={"stiffness": 1e4, "rotor_inertia": "model"}))
-    assert msg.startswith("elasticity.rotor_inertia: expected rotor data in the model "
-                          "(rotorInertia × rotorGearRatio², or armature; > 0), "
-                          "got [0, 0, 0, 0, 0, 0, 0]")
+    assert msg.startswith(
+        "elasticity.rotor_inertia: expected rotor data in the model "
+        "(rotorInertia × rotorGearRatio², or armature; > 0), "
+        "got [0, 0, 0, 0, 0, 0, 0]"
+    )
 
 
 # -- unreadable or too-coarse trajectory files --------------------------------------------------
@@ -581,23 +717,29 @@ def test_error_trajectory_file_unreadable(tmp_path):
     (tmp_path / "bad.csv").write_text("t,q1,q2\n0,0,0\n0.1,abc,0\n")
     assert _samples_error(tmp_path, "bad.csv") == (
         "trajectory.file: expected numbers in every column, got ['0.1', 'abc', '0'] on line 3 "
-        "of bad.csv")
+        "of bad.csv"
+    )
     (tmp_path / "ragged.csv").write_text("0,0,0\n0.1,0\n")
     assert _samples_error(tmp_path, "ragged.csv") == (
-        "trajectory.file: expected 3 columns on every line, got 2 on line 2 of ragged.csv")
+        "trajectory.file: expected 3 columns on every line, got 2 on line 2 of ragged.csv"
+    )
     (tmp_path / "empty.csv").write_text("t,q1,q2\n")
     assert _samples_error(tmp_path, "empty.csv") == (
-        "trajectory.file: expected samples in the CSV file, got no data lines in empty.csv")
+        "trajectory.file: expected samples in the CSV file, got no data lines in empty.csv"
+    )
     (tmp_path / "s.xlsx").write_text("")
     assert _samples_error(tmp_path, "s.xlsx").startswith(
-        "trajectory.file: expected a .csv, .npy or .npz file, got ")
+        "trajectory.file: expected a .csv, .npy or .npz file, got "
+    )
     np.savez(tmp_path / "s.npz", time=np.zeros(3), positions=np.zeros((3, 2)))
     assert _samples_error(tmp_path, "s.npz") == (
         "trajectory.file: expected arrays 't' (times) and 'q' (positions) in the .npz, got "
-        "arrays ['positions', 'time']")
+        "arrays ['positions', 'time']"
+    )
     (tmp_path / "junk.npy").write_bytes(b"not numpy")
     assert _samples_error(tmp_path, "junk.npy").startswith(
-        "trajectory.file: expected a readable file of samples, got ")
+        "trajectory.file: expected a readable file of samples, got "
+    )
 
 
 def test_error_trajectory_file_times_not_increasing(tmp_path):
@@ -606,41 +748,49 @@ def test_error_trajectory_file_times_not_increasing(tmp_path):
     np.save(tmp_path / "s.npy", np.column_stack([t, t, t]))
     assert _samples_error(tmp_path, "s.npy") == (
         "trajectory.file: expected strictly increasing times, got t = 0.315789 s then "
-        "0.315789 s at samples 7 and 8")
+        "0.315789 s at samples 7 and 8"
+    )
 
 
 def test_error_trajectory_file_too_few_samples(tmp_path):
     t = np.linspace(0, 1, 8)
     np.save(tmp_path / "s.npy", np.column_stack([t, t, t]))
     assert _samples_error(tmp_path, "s.npy") == (
-        "trajectory.file: expected at least 12 samples for a C⁴ (quintic) spline fit, "
-        "got 8 samples")
+        "trajectory.file: expected at least 12 samples for a C⁴ (quintic) spline fit, got 8 samples"
+    )
 
 
 def _rest(t: np.ndarray) -> np.ndarray:
     return dynscale.RestToRest([0.0, 0.0], [1.0, -0.5], float(t[-1])).derivatives(t)[0]
 
 
-@pytest.mark.parametrize("what,make", [
-    ("too coarse", lambda t: _rest(t[::5])),
-    ("rounded to 1e-6 rad", lambda t: np.round(_rest(t), 6)),
-    ("trapezoidal velocity", None),
-])
+@pytest.mark.parametrize(
+    "what,make",
+    [
+        ("too coarse", lambda t: _rest(t[::5])),
+        ("rounded to 1e-6 rad", lambda t: np.round(_rest(t), 6)),
+        ("trapezoidal velocity", None),
+    ],
+)
 def test_error_trajectory_file_does_not_resolve_the_fourth_derivative(tmp_path, what, make):
     t = np.linspace(0, 2, 401)
     if make is None:  # a trapezoidal velocity profile: C¹ positions, jerk impulses
         ta, v = 0.5, 1 / 1.5
-        s = np.where(t < ta, 0.5 * v / ta * t**2,
-                     np.where(t < 2 - ta, 0.5 * v * ta + v * (t - ta),
-                              1 - 0.5 * v / ta * (2 - t) ** 2))
+        s = np.where(
+            t < ta,
+            0.5 * v / ta * t**2,
+            np.where(t < 2 - ta, 0.5 * v * ta + v * (t - ta), 1 - 0.5 * v / ta * (2 - t) ** 2),
+        )
         q = np.column_stack([s, -s])
     else:
         q = make(t)
         t = t[::5] if what == "too coarse" else t
     np.save(tmp_path / "s.npy", np.column_stack([t, q]))
     msg = _samples_error(tmp_path, "s.npy")
-    assert msg.startswith("trajectory.file: expected samples that resolve the 4th derivative, "
-                          "got a fit whose q⁽⁴⁾ changes by ")
+    assert msg.startswith(
+        "trajectory.file: expected samples that resolve the 4th derivative, "
+        "got a fit whose q⁽⁴⁾ changes by "
+    )
     assert "between all" in msg and "(at most 10 % accepted)" in msg
     assert "too coarse, noisy or not smooth (C⁴)" in msg
 
@@ -651,8 +801,8 @@ def test_error_trajectory_file_non_finite(tmp_path):
     q[4, 1] = np.nan
     np.save(tmp_path / "s.npy", np.column_stack([t, q]))
     assert _samples_error(tmp_path, "s.npy") == (
-        "trajectory.file: expected finite times and positions, got a non-finite value in "
-        "sample 5")
+        "trajectory.file: expected finite times and positions, got a non-finite value in sample 5"
+    )
 
 
 def test_bound_along_the_path():
@@ -664,22 +814,33 @@ def test_bound_along_the_path():
     job = job_from_dict(_base(limits={"torque": table}))
     got = job.run(samples=51)["elastic"]
     case = paper_case("I")
-    want = scale(case.robot, case.trajectory,
-                 [MotorTorque(PathProfile(table["s"], table["values"]))], samples=51)
+    want = scale(
+        case.robot,
+        case.trajectory,
+        [MotorTorque(PathProfile(table["s"], table["values"]))],
+        samples=51,
+    )
     assert got.feasible == want.feasible
     assert got.lambda_max < scale(case.robot, case.trajectory, case.limits).lambda_max
     lowered = [[-90, -30], [-50, -30], [-90, -30]]
-    job = job_from_dict(_base(limits={"torque": {"upper": table,
-                                                 "lower": {"s": table["s"], "values": lowered}}}))
+    job = job_from_dict(
+        _base(limits={"torque": {"upper": table, "lower": {"s": table["s"], "values": lowered}}})
+    )
     assert job.run(samples=51)["elastic"].feasible == want.feasible
 
 
-@pytest.mark.parametrize(("table", "message"), [
-    ({"s": [0, 1]}, "limits.torque.values: missing"),
-    ({"s": [0, 0.6, 0.5, 1], "values": [1, 2, 3, 4]}, "limits.torque.s: expected increasing"),
-    ({"s": [0, 1], "values": [[1, 2, 3], [1, 2, 3]]}, "limits.torque.values: expected rows of"),
-    ({"s": [0, 1], "values": [[90, -1], [90, 30]]}, "limits.torque.values: expected positive"),
-    ({"s": [0, 0.5], "values": [1, 2]}, "limits.torque.s: expected increasing values from 0 to 1"),
-])
+@pytest.mark.parametrize(
+    ("table", "message"),
+    [
+        ({"s": [0, 1]}, "limits.torque.values: missing"),
+        ({"s": [0, 0.6, 0.5, 1], "values": [1, 2, 3, 4]}, "limits.torque.s: expected increasing"),
+        ({"s": [0, 1], "values": [[1, 2, 3], [1, 2, 3]]}, "limits.torque.values: expected rows of"),
+        ({"s": [0, 1], "values": [[90, -1], [90, 30]]}, "limits.torque.values: expected positive"),
+        (
+            {"s": [0, 0.5], "values": [1, 2]},
+            "limits.torque.s: expected increasing values from 0 to 1",
+        ),
+    ],
+)
 def test_bad_bound_along_the_path(table, message):
     assert message in _error(_base(limits={"torque": table}))

@@ -112,8 +112,14 @@ KIND_CASES = [
     ("acceleration", lambda: [ds.Acceleration([50.0, 30.0])]),
     ("jerk", lambda: [ds.Jerk([500.0, 300.0])]),
     ("torque_speed", lambda: [ds.TorqueSpeed(stall=[90.0, 30.0], slope=[4.0, 2.0])]),
-    ("combined", lambda: [ds.MotorTorque([90.0, 30.0]), ds.MotorVelocity([8.0, 8.0]),
-                          ds.Deflection([0.2, 0.2])]),
+    (
+        "combined",
+        lambda: [
+            ds.MotorTorque([90.0, 30.0]),
+            ds.MotorVelocity([8.0, 8.0]),
+            ds.Deflection([0.2, 0.2]),
+        ],
+    ),
 ]
 
 
@@ -141,22 +147,22 @@ def test_case_iii_brute_force_sees_the_island():
     derivs = _case_derivs(case)
     jets = _oracle_jets(case.robot)
     u1, u2 = case.limits.upper
-    joint1 = brute_feasible(case.robot, derivs, [ds.MotorTorque([u1, 1e9])], jets,
-                            lams=LAMS_III)
+    joint1 = brute_feasible(case.robot, derivs, [ds.MotorTorque([u1, 1e9])], jets, lams=LAMS_III)
     island = (LAMS_III > 41.80) & (LAMS_III < 43.56)
     assert island.sum() >= 4 and joint1[island].all()
     gap = (LAMS_III > 8.92) & (LAMS_III < 41.78)
     assert not joint1[gap].any() and not joint1[LAMS_III > 43.58].any()
     assert joint1[LAMS_III < 8.90].all()
-    joint2 = brute_feasible(case.robot, derivs, [ds.MotorTorque([1e9, u2])], jets,
-                            lams=LAMS_III)
+    joint2 = brute_feasible(case.robot, derivs, [ds.MotorTorque([1e9, u2])], jets, lams=LAMS_III)
     assert joint2[LAMS_III < 50.8].all() and not joint2[LAMS_III > 50.85].any()
     both = brute_feasible(case.robot, derivs, [case.limits], jets, lams=LAMS_III)
     np.testing.assert_array_equal(both, joint1 & joint2)
     times = np.linspace(0, case.trajectory.duration, derivs.shape[1])
     result = ds.scale(case.robot, case.trajectory, case.limits, samples=times)
     assert [(round(lo, 2), round(hi, 2)) for lo, hi in result.feasible] == [
-        (0.0, 8.91), (41.79, 43.57)]
+        (0.0, 8.91),
+        (41.79, 43.57),
+    ]
     assert_matches(result.feasible, both, lams=LAMS_III)
 
 
@@ -166,8 +172,9 @@ def test_rigid_model_limits_2r(model):
     limits = [ds.MotorTorque([9.0, 3.0]), ds.MotorVelocity([3.0, 3.0]), ds.Deflection(0.01)]
     times = np.linspace(0, 1, 41)
     result = ds.scale(case.robot, case.trajectory, limits, samples=times, model=model)
-    brute = brute_feasible(case.robot, case.trajectory.derivatives(times), limits,
-                           _oracle_jets(case.robot), model)
+    brute = brute_feasible(
+        case.robot, case.trajectory.derivatives(times), limits, _oracle_jets(case.robot), model
+    )
     assert_matches(result.feasible, brute)
 
 
@@ -180,8 +187,9 @@ def test_torque_speed_sets_lambda_max():
     assert both.lambda_max < plain.lambda_max * 0.99
     top = [e for e in both.ends if e.end == "upper"][-1]
     assert top.kind == "torque_speed"
-    brute = brute_feasible(case.robot, _case_derivs(case, 51), [case.limits, envelope],
-                           _oracle_jets(case.robot))
+    brute = brute_feasible(
+        case.robot, _case_derivs(case, 51), [case.limits, envelope], _oracle_jets(case.robot)
+    )
     assert_matches(both.feasible, brute)
 
 
@@ -195,23 +203,29 @@ def panda():
     fingers = [full.getJointId(n) for n in ("panda_finger_joint1", "panda_finger_joint2")]
     model = pin.buildReducedModel(full, fingers, pin.neutral(full))
     robot = ds.ElasticRobot.from_model(
-        model, stiffness=[9000, 9000, 7000, 7000, 4000, 4000, 3000],
+        model,
+        stiffness=[9000, 9000, 7000, 7000, 4000, 4000, 3000],
         rotor_inertia=[0.6, 0.6, 0.4, 0.4, 0.15, 0.15, 0.1],
-        link_friction=0.1, motor_friction=0.2, gravity=True,
+        link_friction=0.1,
+        motor_friction=0.2,
+        gravity=True,
     )
     q0 = np.array([0.0, -0.6, 0.0, -2.2, 0.0, 1.6, 0.8])
     qf = np.array([1.2, 0.3, -0.5, -1.2, 0.6, 2.2, -0.4])
     return robot, ds.RestToRest(q0, qf, 2.0)
 
 
-@pytest.mark.parametrize(("kind", "make"), [
-    ("torque", lambda r: [ds.MotorTorque(r.effort_limit)]),
-    ("torque_asym", lambda r: [ds.MotorTorque(r.effort_limit, lower=-0.6 * r.effort_limit)]),
-    ("motor_velocity", lambda r: [ds.MotorVelocity(2.0)]),
-    ("deflection", lambda r: [ds.Deflection(0.01)]),
-    ("torque_speed", lambda r: [ds.TorqueSpeed(stall=r.effort_limit, slope=5.0)]),
-    ("jerk", lambda r: [ds.Jerk(100.0)]),
-])
+@pytest.mark.parametrize(
+    ("kind", "make"),
+    [
+        ("torque", lambda r: [ds.MotorTorque(r.effort_limit)]),
+        ("torque_asym", lambda r: [ds.MotorTorque(r.effort_limit, lower=-0.6 * r.effort_limit)]),
+        ("motor_velocity", lambda r: [ds.MotorVelocity(2.0)]),
+        ("deflection", lambda r: [ds.Deflection(0.01)]),
+        ("torque_speed", lambda r: [ds.TorqueSpeed(stall=r.effort_limit, slope=5.0)]),
+        ("jerk", lambda r: [ds.Jerk(100.0)]),
+    ],
+)
 def test_limit_kinds_panda_against_brute_force(panda, kind, make):
     robot, traj = panda
     limits = make(robot)
@@ -222,17 +236,24 @@ def test_limit_kinds_panda_against_brute_force(panda, kind, make):
     assert not result.feasible.is_empty
 
 
-@pytest.mark.parametrize(("limit", "match"), [
-    (lambda: ds.MotorTorque([90.0, -1.0]), r"torque.upper: expected 2 positive values"),
-    (lambda: ds.MotorTorque([90.0, 0.0]), r"torque.upper: expected 2 positive values"),
-    (lambda: ds.MotorTorque([90.0, 30.0], lower=[100.0, -30.0]),
-     r"torque.lower: expected values below torque.upper"),
-    (lambda: ds.MotorTorque([90.0, 30.0, 10.0]), r"torque.upper: expected 1 or 2 values"),
-    (lambda: ds.MotorVelocity([1.0, 2.0, 3.0]), r"motor_velocity.maximum: expected 1 or 2"),
-    (lambda: ds.TorqueSpeed(stall=[9.0, 3.0], slope=-1.0),
-     r"torque_speed.slope: expected 2 non-negative values"),
-    (lambda: ds.Deflection(np.nan), r"deflection.maximum: expected 2 positive values"),
-])
+@pytest.mark.parametrize(
+    ("limit", "match"),
+    [
+        (lambda: ds.MotorTorque([90.0, -1.0]), r"torque.upper: expected 2 positive values"),
+        (lambda: ds.MotorTorque([90.0, 0.0]), r"torque.upper: expected 2 positive values"),
+        (
+            lambda: ds.MotorTorque([90.0, 30.0], lower=[100.0, -30.0]),
+            r"torque.lower: expected values below torque.upper",
+        ),
+        (lambda: ds.MotorTorque([90.0, 30.0, 10.0]), r"torque.upper: expected 1 or 2 values"),
+        (lambda: ds.MotorVelocity([1.0, 2.0, 3.0]), r"motor_velocity.maximum: expected 1 or 2"),
+        (
+            lambda: ds.TorqueSpeed(stall=[9.0, 3.0], slope=-1.0),
+            r"torque_speed.slope: expected 2 non-negative values",
+        ),
+        (lambda: ds.Deflection(np.nan), r"deflection.maximum: expected 2 positive values"),
+    ],
+)
 def test_bad_limits_name_the_field(limit, match):
     case = ds.paper_case("I")
     with pytest.raises(ValueError, match=match):
@@ -251,11 +272,21 @@ def test_bounds_varying_along_the_path():
     result = ds.scale(case.robot, case.trajectory, [limit], samples=times)
     bounds = upper(times / case.trajectory.duration)
     derivs = case.trajectory.derivatives(times)
-    brute = np.array([
-        bool(np.all(np.abs(direct_quantities(case.robot, derivs, lam,
-                                             _oracle_jets(case.robot))["torque"]) <= bounds))
-        for lam in LAMS
-    ])
+    brute = np.array(
+        [
+            bool(
+                np.all(
+                    np.abs(
+                        direct_quantities(case.robot, derivs, lam, _oracle_jets(case.robot))[
+                            "torque"
+                        ]
+                    )
+                    <= bounds
+                )
+            )
+            for lam in LAMS
+        ]
+    )
     assert_matches(result.feasible, brute)
     constant = ds.scale(case.robot, case.trajectory, case.limits, samples=times)
     assert result.lambda_max < constant.lambda_max  # the falling bound of joint 1 binds

@@ -27,16 +27,27 @@ def test_arrays_are_frozen():
         robot.stiffness[0] = -5.0
 
 
-@pytest.mark.parametrize(("kwargs", "match"), [
-    ({"stiffness": [-100.0, 100.0]}, r"stiffness: expected 2 positive values, got \[-100, 100\]"),
-    ({"rotor_inertia": 0.0}, "rotor_inertia: expected 2 positive values"),
-    ({"link_friction": -1.0}, "link_friction: expected 2 non-negative values"),
-    ({"gravity": [0.0, 9.81]}, r"gravity: expected shape \(3\), got \(2,\)"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (
+            {"stiffness": [-100.0, 100.0]},
+            r"stiffness: expected 2 positive values, got \[-100, 100\]",
+        ),
+        ({"rotor_inertia": 0.0}, "rotor_inertia: expected 2 positive values"),
+        ({"link_friction": -1.0}, "link_friction: expected 2 non-negative values"),
+        ({"gravity": [0.0, 9.81]}, r"gravity: expected shape \(3\), got \(2,\)"),
+    ],
+)
 def test_direct_constructor_checks(kwargs, match):
     model = ds.planar_2r().model
-    args = {"stiffness": 100.0, "rotor_inertia": 0.05, "link_friction": 0.0,
-            "motor_friction": 0.0, "gravity": np.zeros(3)} | kwargs
+    args = {
+        "stiffness": 100.0,
+        "rotor_inertia": 0.05,
+        "link_friction": 0.0,
+        "motor_friction": 0.0,
+        "gravity": np.zeros(3),
+    } | kwargs
     with pytest.raises(ValueError, match=match):
         ds.ElasticRobot(model, **args)
 

@@ -25,8 +25,15 @@ from dynscale.timing import (
 
 pytest.importorskip("casadi")
 
-QUANTITIES = ("torque", "transmission_torque", "deflection", "motor_velocity",
-              "link_velocity", "link_acceleration", "link_jerk")
+QUANTITIES = (
+    "torque",
+    "transmission_torque",
+    "deflection",
+    "motor_velocity",
+    "link_velocity",
+    "link_acceleration",
+    "link_jerk",
+)
 
 
 # --- the twelve-monomial polynomial -------------------------------------------------------
@@ -57,8 +64,12 @@ def test_polynomial_on_a_general_robot():
     import pinocchio as pin
 
     robot = dynscale.ElasticRobot.from_model(
-        pin.buildSampleModelManipulator(), stiffness=3000.0, rotor_inertia=0.2,
-        link_friction=0.01, motor_friction=0.02)
+        pin.buildSampleModelManipulator(),
+        stiffness=3000.0,
+        rotor_inertia=0.2,
+        link_friction=0.01,
+        motor_friction=0.02,
+    )
     traj = dynscale.RestToRest(np.zeros(6), np.linspace(0.3, 1.1, 6), 0.8)
     rng = np.random.default_rng(3)
     s = rng.uniform(0.0, 1.0, 25)
@@ -148,8 +159,9 @@ def test_dense_check_is_independent_of_the_nlp(case_i_fast):
 
 def test_rest_timing_mode_zeroes_the_timing_derivatives():
     case = paper_case("I")
-    res = optimize_timing(case.robot, case.trajectory, case.limits, levels=1, rest="timing",
-                          simulate=False)
+    res = optimize_timing(
+        case.robot, case.trajectory, case.limits, levels=1, rest="timing", simulate=False
+    )
     assert res.certified
     sd = res.timing.derivatives(np.array([0.0, res.T]))
     assert np.abs(sd[1:]).max() < 1e-9
@@ -195,8 +207,9 @@ def test_infeasible_job_is_reported_with_the_reason():
 
 def test_solver_failure_is_reported_with_ipopt_status():
     case = paper_case("I")
-    res = optimize_timing(case.robot, case.trajectory, case.limits, levels=1, max_iter=1,
-                          simulate=False)
+    res = optimize_timing(
+        case.robot, case.trajectory, case.limits, levels=1, max_iter=1, simulate=False
+    )
     assert res.status == "Maximum_Iterations_Exceeded"
     assert "Maximum_Iterations_Exceeded" in res.message
     assert res.levels[0].status == "Maximum_Iterations_Exceeded"
@@ -246,8 +259,9 @@ def test_warm_started_exchange_rounds_give_the_same_timing_in_fewer_iterations()
 
 def test_target_stops_the_refinement():
     case = paper_case("I")
-    res = optimize_timing(case.robot, case.trajectory, case.limits, levels=3, target=0.30,
-                          simulate=False)
+    res = optimize_timing(
+        case.robot, case.trajectory, case.limits, levels=3, target=0.30, simulate=False
+    )
     assert [lv.intervals for lv in res.levels] == [8]
     assert res.certified and res.T <= 0.30
 
@@ -278,7 +292,8 @@ def test_path_dependent_bounds_are_read_at_the_path_parameter(case_i_fast):
     slow = TimedPath(case.trajectory, res.timing.with_duration(res.T / lam))
     t_slow = t / lam
     assert dense_check(case.robot, slow, (lim,), "elastic", t_slow).max_ratio == (
-        pytest.approx(1.0, abs=1e-6))
+        pytest.approx(1.0, abs=1e-6)
+    )
 
 
 def test_path_dependent_bound_end_to_end():
@@ -332,8 +347,20 @@ def test_cli_report(tmp_path, capsys):
     from dynscale.cli import main
 
     report = tmp_path / "case1.md"
-    code = main(["optimize", "--case", "I", "--levels", "1", "--model", "elastic",
-                 "--report", str(report), "--quiet"])
+    code = main(
+        [
+            "optimize",
+            "--case",
+            "I",
+            "--levels",
+            "1",
+            "--model",
+            "elastic",
+            "--report",
+            str(report),
+            "--quiet",
+        ]
+    )
     assert code == 0
     text = report.read_text()
     assert text.startswith("# dynscale optimize: case_I")

@@ -209,7 +209,8 @@ def test_intervals_overall_ends_when_different(case_i):
     assert r.feasible.hi[-1] == pytest.approx(2.53654, abs=1e-5)
     drawn = plotting.plot_intervals(r, 0, ax=_axes())
     assert [line.get_ydata()[0] for line in drawn.feasible_ends] == pytest.approx(
-        [2.53654], abs=1e-5)
+        [2.53654], abs=1e-5
+    )
     assert plotting.plot_intervals(r, 1, ax=_axes()).feasible_ends == []
 
 

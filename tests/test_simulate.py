@@ -66,8 +66,9 @@ def test_case_i_lambda_max_tracks(case_i, sim_i) -> None:
 
 def test_case_i_motor_state_equals_oracle(case_i, sim_i) -> None:
     case, result = case_i
-    theta, dtheta = _oracle_motor(case.robot, case.trajectory, result.lambda_max, sim_i.times,
-                                  gravity=False)
+    theta, dtheta = _oracle_motor(
+        case.robot, case.trajectory, result.lambda_max, sim_i.times, gravity=False
+    )
     assert np.max(np.abs(sim_i.theta - theta)) <= LINK_TOL
     assert np.max(np.abs(sim_i.dtheta - dtheta)) <= 1e-7
     # The elastic motion is not the rigid one: the motors lead the links by the deflection.
@@ -135,8 +136,15 @@ def test_plant_mismatch_is_detected(case_i) -> None:
 
 def test_radau_agrees(case_i, sim_i) -> None:
     case, result = case_i
-    sim = simulate(case.robot, case.trajectory, result.lambda_max, method="Radau", rtol=1e-10,
-                   atol=1e-10, samples=2001)
+    sim = simulate(
+        case.robot,
+        case.trajectory,
+        result.lambda_max,
+        method="Radau",
+        rtol=1e-10,
+        atol=1e-10,
+        samples=2001,
+    )
     assert sim.tracking_error <= 1e-8
     every = (sim_i.times.size - 1) // (sim.times.size - 1)
     assert np.max(np.abs(sim.theta - sim_i.theta[::every])) <= 1e-8
@@ -158,8 +166,12 @@ def pinocchio_models() -> dict[str, object]:
 
 def _spatial_problem(models, name: str, seed: int):
     robot = dynscale.ElasticRobot.from_model(
-        models[name], stiffness=3000.0, rotor_inertia=0.2, link_friction=0.05,
-        motor_friction=0.1, name=name,
+        models[name],
+        stiffness=3000.0,
+        rotor_inertia=0.2,
+        link_friction=0.05,
+        motor_friction=0.1,
+        name=name,
     )
     rng = np.random.default_rng(seed)
     q0 = rng.uniform(-1.0, 1.0, robot.dof)
@@ -196,8 +208,10 @@ def test_spline_converges_at_sixth_order(case_i) -> None:
     reached near 800 points: the default 20001 is far inside that floor."""
     case, result = case_i
     lam = result.lambda_max
-    err = [simulate(case.robot, case.trajectory, lam, samples=s).interpolation_error
-           for s in (101, 201, 401)]
+    err = [
+        simulate(case.robot, case.trajectory, lam, samples=s).interpolation_error
+        for s in (101, 201, 401)
+    ]
     assert 40.0 < err[0] / err[1] < 120.0 and 40.0 < err[1] / err[2] < 120.0  # 2⁶ = 64
     floor = simulate(case.robot, case.trajectory, lam, samples=2001).interpolation_error
     assert floor <= 1e-12 * 100.0  # |u| ≤ 100 N·m
@@ -294,13 +308,13 @@ def test_verify_of_a_failed_integration_does_not_track(case_i, monkeypatch) -> N
 
     case, result = case_i
     _failing_solve_ivp(monkeypatch, 0.5)
-    check = dynscale.verify(case.robot, case.trajectory, case.limits, result.lambda_max,
-                            samples=101)
+    check = dynscale.verify(
+        case.robot, case.trajectory, case.limits, result.lambda_max, samples=101
+    )
     assert not check.tracks and not check.ok and check.within_limits
     assert "simulation failed: Required step size" in str(check)
     drawn = plot_tracking(check)
-    assert all(line.get_xdata().size == check.simulation.q.shape[0] == 51
-               for line in drawn.errors)
+    assert all(line.get_xdata().size == check.simulation.q.shape[0] == 51 for line in drawn.errors)
 
 
 def test_progress_on_stderr(case_i, capsys) -> None:

@@ -26,16 +26,18 @@ def case_i():
 @pytest.fixture(scope="module")
 def dense_i(case_i):
     case, _ = case_i
-    return dynscale.scale(case.robot, case.trajectory, case.limits,
-                          samples=np.linspace(0.0, 1.0, 20001))
+    return dynscale.scale(
+        case.robot, case.trajectory, case.limits, samples=np.linspace(0.0, 1.0, 20001)
+    )
 
 
 @pytest.fixture(scope="module")
 def broken_i(case_i):
     """Case I 1 % faster than its λ_max."""
     case, result = case_i
-    return dynscale.verify(case.robot, case.trajectory, case.limits, 1.01 * result.lambda_max,
-                           samples=5001)
+    return dynscale.verify(
+        case.robot, case.trajectory, case.limits, 1.01 * result.lambda_max, samples=5001
+    )
 
 
 def test_limit_ratio() -> None:
@@ -62,8 +64,9 @@ def test_dense_lambda_max_holds(case_i, dense_i) -> None:
 def test_51_sample_lambda_max_overshoots_between_samples(case_i) -> None:
     """The paper's 51 samples miss the peak of joint 2's torque by about 0.04 %."""
     case, result = case_i
-    check = dynscale.verify(case.robot, case.trajectory, case.limits, result.lambda_max,
-                            samples=5001)
+    check = dynscale.verify(
+        case.robot, case.trajectory, case.limits, result.lambda_max, samples=5001
+    )
     assert check.tracks and not check.within_limits and not check.ok
     assert 1.0 + 1e-6 < check.max_ratio < 1.001
     (v,) = check.violations
@@ -117,16 +120,24 @@ def test_other_limit_kinds_against_independent_values(case_i) -> None:
     ]
     check = dynscale.verify(case.robot, case.trajectory, limits, lam, samples=4001)
     sim = check.simulation
-    assert set(check.ratios) == {"torque", "velocity", "deflection", "motor_velocity",
-                                 "torque_speed"}
+    assert set(check.ratios) == {
+        "torque",
+        "velocity",
+        "deflection",
+        "motor_velocity",
+        "torque_speed",
+    }
     assert check.tracks
     qdot = lam * case.trajectory.derivatives(sim.original_times)[1]
-    assert check.ratios["velocity"] == pytest.approx(np.abs(qdot).max(axis=0) / [2.0, 3.0],
-                                                     rel=1e-12)
+    assert check.ratios["velocity"] == pytest.approx(
+        np.abs(qdot).max(axis=0) / [2.0, 3.0], rel=1e-12
+    )
     assert check.ratios["deflection"] == pytest.approx(
-        np.abs(sim.theta - sim.q).max(axis=0) / 0.2, rel=1e-6)
-    assert check.ratios["motor_velocity"] == pytest.approx(np.abs(sim.dtheta).max(axis=0) / 4.0,
-                                                           rel=1e-6)
+        np.abs(sim.theta - sim.q).max(axis=0) / 0.2, rel=1e-6
+    )
+    assert check.ratios["motor_velocity"] == pytest.approx(
+        np.abs(sim.dtheta).max(axis=0) / 4.0, rel=1e-6
+    )
     u = sim.torque
     asym = np.where(u >= 0, u / [80.0, 25.0], u / [-60.0, -40.0]).max(axis=0)
     assert check.ratios["torque"] == pytest.approx(asym, rel=1e-12)
@@ -137,10 +148,16 @@ def test_other_limit_kinds_against_independent_values(case_i) -> None:
 
 def test_rigid_model(case_i) -> None:
     case, _ = case_i
-    rigid = dynscale.scale(case.robot, case.trajectory, case.limits, model="rigid",
-                           samples=np.linspace(0.0, 1.0, 20001))
-    check = dynscale.verify(case.robot, case.trajectory, case.limits, rigid.lambda_max,
-                            model="rigid", samples=3001)
+    rigid = dynscale.scale(
+        case.robot,
+        case.trajectory,
+        case.limits,
+        model="rigid",
+        samples=np.linspace(0.0, 1.0, 20001),
+    )
+    check = dynscale.verify(
+        case.robot, case.trajectory, case.limits, rigid.lambda_max, model="rigid", samples=3001
+    )
     assert check.ok and check.model == "rigid"
     assert check.max_ratio == pytest.approx(1.0, abs=1e-6)
 
@@ -149,8 +166,9 @@ def test_case_ii_gravity_lower_end() -> None:
     """Below λ_min gravity plus the slower dynamics break joint 1 (the lower end of Λ)."""
     case = dynscale.paper_case("II")
     result = dynscale.scale(case.robot, case.trajectory, case.limits)
-    check = dynscale.verify(case.robot, case.trajectory, case.limits, 0.97 * result.lambda_min,
-                            samples=2001)
+    check = dynscale.verify(
+        case.robot, case.trajectory, case.limits, 0.97 * result.lambda_min, samples=2001
+    )
     assert check.tracks and not check.within_limits
     assert check.violations[0].joint == 0
 
@@ -166,8 +184,7 @@ def test_cli_verify_ok_json(capsys) -> None:
 
 
 def test_cli_verify_broken_limit_exit_1(capsys, tmp_path) -> None:
-    argv = ["verify", "--case", "I", "--lam", "2.6", "--samples", "2001", "--plots",
-            str(tmp_path)]
+    argv = ["verify", "--case", "I", "--lam", "2.6", "--samples", "2001", "--plots", str(tmp_path)]
     assert main(argv) == 1
     out = capsys.readouterr().out
     assert "FAILED" in out and "torque upper bound of joint 2 broken" in out
@@ -177,8 +194,9 @@ def test_cli_verify_broken_limit_exit_1(capsys, tmp_path) -> None:
 
 
 def test_cli_verify_rigid(capsys) -> None:
-    assert main(["verify", "--case", "III", "--lam", "1", "--model", "rigid",
-                 "--samples", "501"]) == 0
+    assert (
+        main(["verify", "--case", "III", "--lam", "1", "--model", "rigid", "--samples", "501"]) == 0
+    )
     assert "rigid model at λ = 1" in capsys.readouterr().out
 
 
@@ -237,7 +255,8 @@ def test_figures_draw_the_verification(broken_i) -> None:
     for j, line in enumerate(drawn.errors):
         np.testing.assert_array_equal(line.get_xdata(), sim.times)
         np.testing.assert_array_equal(
-            line.get_ydata(), np.maximum(np.abs(sim.q[:, j] - sim.q_desired[:, j]), floor))
+            line.get_ydata(), np.maximum(np.abs(sim.q[:, j] - sim.q_desired[:, j]), floor)
+        )
     assert drawn.tolerance.get_ydata()[0] == 1e-6
 
     drawn = plot_limits(broken_i)  # a new figure

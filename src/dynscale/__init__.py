@@ -15,6 +15,7 @@ Examples
 """
 
 from .certify import scale_certified
+from .errors import InputError, InputTypeError
 from .intervals import IntervalSet
 from .jets import DynamicsJets, dynamics_jets
 from .limits import (
@@ -55,6 +56,8 @@ __all__ = [
     "Deflection",
     "DynamicsJets",
     "ElasticRobot",
+    "InputError",
+    "InputTypeError",
     "IntervalSet",
     "Jerk",
     "LambdaPolynomials",

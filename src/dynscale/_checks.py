@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .errors import InputError, InputTypeError
+
 
 def _show(value: object) -> str:
     arr = np.asarray(value)
@@ -25,7 +27,7 @@ def as_float_array(name: str, value: object) -> np.ndarray:
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as e:
-        raise TypeError(f"{name}: expected numbers, got {value!r}") from e
+        raise InputTypeError(f"{name}: expected numbers, got {value!r}") from e
     return arr
 
 
@@ -64,9 +66,9 @@ def per_joint(
     if arr.ndim == 0:
         arr = np.full(dof, float(arr))
     if arr.shape != (dof,):
-        raise ValueError(f"{name}: expected 1 or {dof} {what} values, got {_show(value)}")
+        raise InputError(f"{name}: expected 1 or {dof} {what} values, got {_show(value)}")
     if out_of_sign(arr, sign).any():
-        raise ValueError(f"{name}: expected {dof} {what} values, got {_show(value)}")
+        raise InputError(f"{name}: expected {dof} {what} values, got {_show(value)}")
     return arr
 
 
@@ -78,9 +80,9 @@ def finite_array(name: str, value: object, shape: tuple[int | None, ...]) -> np.
     )
     if not ok:
         want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
-        raise ValueError(f"{name}: expected shape {want}, got {arr.shape}")
+        raise InputError(f"{name}: expected shape {want}, got {arr.shape}")
     if not np.isfinite(arr).all():
-        raise ValueError(f"{name}: expected finite values, got {_show(arr)}")
+        raise InputError(f"{name}: expected finite values, got {_show(arr)}")
     return arr
 
 
@@ -88,12 +90,12 @@ def positive_scalar(name: str, value: object) -> float:
     """A finite number > 0."""
     arr = as_float_array(name, value)
     if arr.ndim != 0 or not np.isfinite(arr) or arr <= 0:
-        raise ValueError(f"{name}: expected a positive number, got {_show(value)}")
+        raise InputError(f"{name}: expected a positive number, got {_show(value)}")
     return float(arr)
 
 
 def choice(name: str, value: object, options: tuple[str, ...]) -> str:
     """One of a fixed set of strings."""
     if value not in options:
-        raise ValueError(f"{name}: expected one of {', '.join(map(repr, options))}, got {value!r}")
+        raise InputError(f"{name}: expected one of {', '.join(map(repr, options))}, got {value!r}")
     return str(value)

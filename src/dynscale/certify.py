@@ -17,6 +17,7 @@ from dataclasses import replace
 import numpy as np
 
 from ._progress import reporter
+from .errors import InputError
 from .intervals import IntervalSet
 from .limits import limit_ratio
 from .model import ElasticRobot
@@ -45,8 +46,11 @@ def _probes(sampled: IntervalSet, dense: IntervalSet) -> np.ndarray:
         below = IntervalSet.from_pairs([(0.0, lo)]) if lo > 0 else IntervalSet.empty()
         above = IntervalSet.from_pairs([(hi, None)]) if hi < np.inf else IntervalSet.empty()
         gaps = gaps & (below | above)
-    inside = [np.sqrt(lo * hi) if 0 < lo and hi < np.inf else (hi / 2 if lo == 0 else 2 * lo)
-              for lo, hi in sampled & gaps if hi > lo]
+    inside = [
+        np.sqrt(lo * hi) if 0 < lo and hi < np.inf else (hi / 2 if lo == 0 else 2 * lo)
+        for lo, hi in sampled & gaps
+        if hi > lo
+    ]
     return np.unique(np.concatenate([sampled.finite_ends, dense.finite_ends, np.array(inside)]))
 
 
@@ -143,11 +147,11 @@ def scale_certified(
     """
     model, lims = check_problem(robot, trajectory, limits, model)
     if not (isinstance(rtol, float | int | np.floating) and 0 < rtol < 1):
-        raise ValueError(f"rtol: expected a number in (0, 1), got {rtol!r}")
+        raise InputError(f"rtol: expected a number in (0, 1), got {rtol!r}")
     if not (isinstance(initial_samples, int | np.integer) and initial_samples >= 2):
-        raise ValueError(f"initial_samples: expected an int >= 2, got {initial_samples!r}")
+        raise InputError(f"initial_samples: expected an int >= 2, got {initial_samples!r}")
     if not (isinstance(max_samples, int | np.integer) and max_samples >= initial_samples):
-        raise ValueError(
+        raise InputError(
             f"max_samples: expected an int >= initial_samples ({initial_samples}), "
             f"got {max_samples!r}"
         )
@@ -167,20 +171,31 @@ def scale_certified(
         dense = solve_at(robot, trajectory, lims, dense_times, model)
         probes = _probes(result.feasible, dense.feasible)
         excess = _max_excess(dense._rows, probes)
-        say(f"pass {iteration}: {times.size} samples, Λ = {result.feasible}, "
-            f"dense Λ = {dense.feasible}, dense excess {excess:.2e}")
+        say(
+            f"pass {iteration}: {times.size} samples, Λ = {result.feasible}, "
+            f"dense Λ = {dense.feasible}, dense excess {excess:.2e}"
+        )
         if result.feasible.is_empty or (
             settled and _same_sets(result.feasible, dense.feasible, rtol) and excess <= rtol
         ):
             return _certified(result, rtol, excess, dense_times.size, iteration, history)
-        extra = np.concatenate([_worst_times(dense._rows, dense_times, probes),
-                                _active_times(result)])
+        extra = np.concatenate(
+            [_worst_times(dense._rows, dense_times, probes), _active_times(result)]
+        )
         new_times = np.union1d(times, extra)
         if new_times.size == times.size or new_times.size > max_samples:
             break
         previous, times = result.feasible, new_times
-    cert = Certificate(False, rtol, excess, times.size, dense_times.size, iteration,
-                       tuple(history), "refinement stopped before the ends settled")
+    cert = Certificate(
+        False,
+        rtol,
+        excess,
+        times.size,
+        dense_times.size,
+        iteration,
+        tuple(history),
+        "refinement stopped before the ends settled",
+    )
     return replace(result, certificate=cert)
 
 
@@ -191,8 +206,7 @@ def _certified(result, rtol, excess, dense_size, iteration, history) -> ScalingR
     )
     if result.feasible.is_empty:
         message = "certified: Λ is empty already at the samples"
-    cert = Certificate(True, rtol, excess, result.times.size, dense_size, iteration,
-                       tuple(history), message)
+    cert = Certificate(
+        True, rtol, excess, result.times.size, dense_size, iteration, tuple(history), message
+    )
     return replace(result, certificate=cert)
-
-

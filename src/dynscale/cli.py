@@ -17,6 +17,7 @@ from pathlib import Path
 
 from . import report
 from ._progress import reporter
+from .errors import InputError
 from .paper import CASES, paper_case
 from .scaling import scale
 
@@ -40,8 +41,9 @@ def _paper(args: argparse.Namespace) -> int:
     for name in names:
         case = paper_case(name)
         results = {
-            model: scale(case.robot, case.trajectory, case.limits, samples=args.samples,
-                         model=model)
+            model: scale(
+                case.robot, case.trajectory, case.limits, samples=args.samples, model=model
+            )
             for model in ("elastic", "rigid")
         }
         out["cases"][name] = {m: r.to_dict() for m, r in results.items()}
@@ -68,8 +70,9 @@ def _parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     paper = sub.add_parser("paper", help="run Section 5 of De Luca and Farina (2002)")
     paper.add_argument("--case", default="all", choices=[*CASES, "all"])
-    paper.add_argument("--samples", type=_samples, default=51,
-                       help="samples on [0, T] (default 51)")
+    paper.add_argument(
+        "--samples", type=_samples, default=51, help="samples on [0, T] (default 51)"
+    )
     paper.add_argument("--json", action="store_true", help="print JSON only")
     paper.add_argument("--plots", metavar="DIR", help="write PNG figures to DIR")
     paper.set_defaults(run=_paper)
@@ -92,8 +95,9 @@ def _scale(args: argparse.Namespace) -> int:
     if plots is not None:
         from . import plotting
 
-        files = plotting.job_figures(result.results, plots, name=job.name,
-                                     title=job.description or None)
+        files = plotting.job_figures(
+            result.results, plots, name=job.name, title=job.description or None
+        )
     if report_path is not None:
         report_path.parent.mkdir(parents=True, exist_ok=True)
         text = report.markdown_report(job, result, files, base=report_path.parent)
@@ -124,28 +128,36 @@ def _add_scale(sub: argparse._SubParsersAction) -> None:
         "--samples (or samples in the file) the sets are certified on the whole trajectory.",
     )
     scale_cmd.add_argument("job", metavar="JOB", help="job file (.toml)")
-    scale_cmd.add_argument("--samples", type=_samples, default=None,
-                           help="equally spaced samples on [0, T] instead of certified scaling")
-    scale_cmd.add_argument("--json", action="store_true",
-                           help="print JSON only, in the shape of dynscale paper --json")
+    scale_cmd.add_argument(
+        "--samples",
+        type=_samples,
+        default=None,
+        help="equally spaced samples on [0, T] instead of certified scaling",
+    )
+    scale_cmd.add_argument(
+        "--json", action="store_true", help="print JSON only, in the shape of dynscale paper --json"
+    )
     scale_cmd.add_argument("--plots", metavar="DIR", help="write PNG figures to DIR")
-    scale_cmd.add_argument("--report", metavar="FILE.md",
-                           help="write a Markdown report with the figures (to --plots DIR, or "
-                           "FILE_figures/ beside the report)")
+    scale_cmd.add_argument(
+        "--report",
+        metavar="FILE.md",
+        help="write a Markdown report with the figures (to --plots DIR, or "
+        "FILE_figures/ beside the report)",
+    )
     scale_cmd.set_defaults(run=_scale)
 
 
 def _verify_problem(args: argparse.Namespace) -> tuple[str, object, object, object]:
     """(label, robot, trajectory, limits) of a verify run: a job file or a paper case."""
     if args.job is not None and args.case is not None:
-        raise ValueError("verify: expected a JOB file or --case, got both")
+        raise InputError("verify: expected a JOB file or --case, got both")
     if args.job is not None:
         from .jobfile import load_job
 
         job = load_job(args.job)
         return job.name, job.robot, job.trajectory, job.limits
     if args.case is None:
-        raise ValueError("verify: expected a JOB file or --case I|II|III, got neither")
+        raise InputError("verify: expected a JOB file or --case I|II|III, got neither")
     case = paper_case(args.case)
     return f"case_{case.name}", case.robot, case.trajectory, case.limits
 
@@ -154,8 +166,16 @@ def _verify(args: argparse.Namespace) -> int:
     from .verify import verify
 
     label, robot, trajectory, limits = _verify_problem(args)
-    result = verify(robot, trajectory, limits, args.lam, model=args.model, samples=args.samples,
-                    rtol=args.rtol, tracking_tolerance=args.tracking_tolerance)
+    result = verify(
+        robot,
+        trajectory,
+        limits,
+        args.lam,
+        model=args.model,
+        samples=args.samples,
+        rtol=args.rtol,
+        tracking_tolerance=args.tracking_tolerance,
+    )
     out = {"problem": label, **result.to_dict()}
     if not args.json:
         print(f"{label}: {result}")
@@ -183,12 +203,18 @@ def _add_verify(sub: argparse._SubParsersAction) -> None:
     verify.add_argument("--case", choices=CASES, help="a paper case instead of a job file")
     verify.add_argument("--lam", type=float, required=True, help="scaling factor λ > 0")
     verify.add_argument("--model", default="elastic", choices=["elastic", "rigid"])
-    verify.add_argument("--samples", type=int, default=20001,
-                        help="grid points on [0, T] (default 20001)")
-    verify.add_argument("--rtol", type=float, default=1e-6,
-                        help="relative tolerance on the limits (default 1e-6)")
-    verify.add_argument("--tracking-tolerance", type=float, default=1e-6,
-                        help="largest link tracking error accepted, rad (default 1e-6)")
+    verify.add_argument(
+        "--samples", type=int, default=20001, help="grid points on [0, T] (default 20001)"
+    )
+    verify.add_argument(
+        "--rtol", type=float, default=1e-6, help="relative tolerance on the limits (default 1e-6)"
+    )
+    verify.add_argument(
+        "--tracking-tolerance",
+        type=float,
+        default=1e-6,
+        help="largest link tracking error accepted, rad (default 1e-6)",
+    )
     verify.add_argument("--json", action="store_true", help="print JSON only")
     verify.add_argument("--plots", metavar="DIR", help="write PNG figures to DIR")
     verify.set_defaults(run=_verify)
@@ -199,7 +225,7 @@ def _optimize_problem(
 ) -> tuple[str, object, object, tuple, tuple[str, ...]]:
     """(label, robot, path, limits, models) of an optimize run: a job file or a paper case."""
     if args.job is not None and args.case is not None:
-        raise ValueError("optimize: expected a JOB file or --case, got both")
+        raise InputError("optimize: expected a JOB file or --case, got both")
     if args.job is None:
         from .polynomials import MODELS
 
@@ -225,9 +251,16 @@ def _optimize(args: argparse.Namespace) -> int:
     results = {}
     for model in models:
         results[model] = optimize_timing(
-            robot, path, lims, model=model, degree=args.degree,
-            initial_intervals=args.intervals, levels=args.levels, rest=args.rest,
-            time_limit=args.time_limit, progress=say,
+            robot,
+            path,
+            lims,
+            model=model,
+            degree=args.degree,
+            initial_intervals=args.intervals,
+            levels=args.levels,
+            rest=args.rest,
+            time_limit=args.time_limit,
+            progress=say,
         )
     out: dict = {"problem": label}
     for model, res in results.items():
@@ -277,22 +310,32 @@ def _add_optimize(sub: argparse._SubParsersAction) -> None:
         "when none is feasible or the check fails, 2 for bad input.",
     )
     cmd.add_argument("job", metavar="JOB", nargs="?", default=None, help="job file (.toml)")
-    cmd.add_argument("--case", choices=["I", "II", "III"], default=None,
-                     help="a paper case instead of a job file (default I)")
+    cmd.add_argument(
+        "--case",
+        choices=["I", "II", "III"],
+        default=None,
+        help="a paper case instead of a job file (default I)",
+    )
     cmd.add_argument("--model", choices=["elastic", "rigid", "both"], default="both")
     cmd.add_argument("--degree", type=int, choices=[5, 7], default=5)
     cmd.add_argument("--intervals", type=int, default=8, help="knot intervals of level 1")
     cmd.add_argument("--levels", type=int, default=4, help="refinement levels (default 4)")
     cmd.add_argument("--rest", choices=list(RESTS), default="auto")
-    cmd.add_argument("--time-limit", type=float, default=None,
-                     help="seconds per model before refinement stops (default: 50 for a JOB, "
-                     "none for --case)")
+    cmd.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        help="seconds per model before refinement stops (default: 50 for a JOB, none for --case)",
+    )
     cmd.add_argument("--json", action="store_true", help="print JSON only")
     cmd.add_argument("--csv", metavar="DIR", help="write time-stamped samples to DIR")
     cmd.add_argument("--plots", metavar="DIR", help="write PNG figures to DIR")
-    cmd.add_argument("--report", metavar="FILE.md",
-                     help="write a Markdown report with the figures (to --plots DIR, or "
-                     "FILE_figures/ beside the report)")
+    cmd.add_argument(
+        "--report",
+        metavar="FILE.md",
+        help="write a Markdown report with the figures (to --plots DIR, or "
+        "FILE_figures/ beside the report)",
+    )
     cmd.add_argument("--quiet", action="store_true", help="no progress on stderr")
     cmd.set_defaults(run=_optimize)
 

@@ -30,8 +30,9 @@ from .trajectory import Trajectory
 __all__ = ["elastic_ratio", "toppra_timing"]
 
 
-def elastic_ratio(robot: ElasticRobot, motion: Trajectory, limits: object,
-                  samples: int = 20001) -> float:
+def elastic_ratio(
+    robot: ElasticRobot, motion: Trajectory, limits: object, samples: int = 20001
+) -> float:
     """Largest limit ratio of a motion under the elastic model on an even grid.
 
     What a timing computed for another model (rigid, TOPP-RA) would need of the elastic
@@ -83,8 +84,15 @@ def _toppra_rows(robot: ElasticRobot, path: Trajectory, lims, s: np.ndarray):
             bound = np.where(c1 > 0, upper[:, r] / c1, np.where(c1 < 0, lower[:, r] / c1, np.inf))
         x_max = np.minimum(x_max, bound**2)
     idx = np.array(rows2, dtype=int)
-    return (coeffs[:, idx, 3], coeffs[:, idx, 2], coeffs[:, idx, 0], lower[:, idx],
-            upper[:, idx], x_max, sorted(ignored))
+    return (
+        coeffs[:, idx, 3],
+        coeffs[:, idx, 2],
+        coeffs[:, idx, 0],
+        lower[:, idx],
+        upper[:, idx],
+        x_max,
+        sorted(ignored),
+    )
 
 
 def _fit_timing(t: np.ndarray, s: np.ndarray, intervals: int, degree: int = 7) -> SplineTiming:
@@ -97,8 +105,13 @@ def _fit_timing(t: np.ndarray, s: np.ndarray, intervals: int, degree: int = 7) -
     return SplineTiming(knots, coef, degree, T)
 
 
-def toppra_timing(robot: ElasticRobot, path: Trajectory, limits: object,
-                  gridpoints: int = 2001, fit_intervals: int = 256) -> dict | None:
+def toppra_timing(
+    robot: ElasticRobot,
+    path: Trajectory,
+    limits: object,
+    gridpoints: int = 2001,
+    fit_intervals: int = 256,
+) -> dict | None:
     """TOPP-RA's rigid time-optimal timing of the path, and what it asks of the elastic robot.
 
     TOPP-RA (``pip install toppra``) solves the rigid problem exactly on a grid of the path:
@@ -167,7 +180,8 @@ def toppra_timing(robot: ElasticRobot, path: Trajectory, limits: object,
             g = np.concatenate([upper, -lower], axis=1)
             xb = np.c_[np.zeros(grid.size), np.minimum(x_max, self.cap)]
             params = constraint.linear_constraint.canlinear_colloc_to_interpolate(
-                a, b, c, np.array(F), g, None, None, grid)
+                a, b, c, np.array(F), g, None, None, grid
+            )
             return (*params[:5], None, xb)
 
     class _Geo(ta.interpolator.AbstractGeometricPath):
@@ -190,8 +204,7 @@ def toppra_timing(robot: ElasticRobot, path: Trajectory, limits: object,
     for _ in range(4):  # a cap too high for TOPP-RA's LPs: lower it
         rows = _Rows()
         rows.cap = x_cap
-        inst = algo.TOPPRA([rows], _Geo(), gridpoints=grid,
-                           parametrizer="ParametrizeConstAccel")
+        inst = algo.TOPPRA([rows], _Geo(), gridpoints=grid, parametrizer="ParametrizeConstAccel")
         sdd, sd, _ = inst.compute_parameterization(0.0, 0.0)
         if sd is not None and np.all(np.isfinite(sd)):
             break
@@ -222,15 +235,26 @@ def toppra_timing(robot: ElasticRobot, path: Trajectory, limits: object,
     for n in (max(8, fit_intervals // 4), fit_intervals):
         law = _fit_timing(t, grid, n)
         fit_error = float(np.max(np.abs(law.derivatives(t)[0] - grid)))
-        check = dense_check(robot, TimedPath(path, law), lims_e, "elastic",
-                            np.linspace(0.0, T, 20001))
+        check = dense_check(
+            robot, TimedPath(path, law), lims_e, "elastic", np.linspace(0.0, T, 20001)
+        )
         torque = np.array([k == "torque" for k in check.kinds])
         u_ratio = float(check.ratio[:, torque].max()) if torque.any() else float("nan")
         by_fit.append((n, fit_error, check.max_ratio, u_ratio))
     out.update(
-        success=True, message=f"TOPP-RA rigid optimum T = {T:.6g} s", T=T, t=t, s=grid,
-        sdot=sd, sddot=sdd, rigid_ratio=rigid_ratio, elastic_ratio=check.max_ratio,
-        elastic_torque_ratio=u_ratio, fit_error=fit_error, timing=law, check=check,
+        success=True,
+        message=f"TOPP-RA rigid optimum T = {T:.6g} s",
+        T=T,
+        t=t,
+        s=grid,
+        sdot=sd,
+        sddot=sdd,
+        rigid_ratio=rigid_ratio,
+        elastic_ratio=check.max_ratio,
+        elastic_torque_ratio=u_ratio,
+        fit_error=fit_error,
+        timing=law,
+        check=check,
         elastic_by_fit=[list(x) for x in by_fit],
         speed_cap=float(np.sqrt(x_cap)),
         capped_span=float(np.sum(np.diff(grid)[capped[:-1] & capped[1:]])),
@@ -241,9 +265,21 @@ def toppra_timing(robot: ElasticRobot, path: Trajectory, limits: object,
 def _toppra_json(topp: dict | None) -> dict:
     if topp is None:
         return {"available": False}
-    keep = ("available", "success", "message", "T", "rigid_ratio", "elastic_ratio",
-            "elastic_torque_ratio", "fit_error", "elastic_by_fit", "speed_cap", "capped_span",
-            "solve_time", "ignored")
+    keep = (
+        "available",
+        "success",
+        "message",
+        "T",
+        "rigid_ratio",
+        "elastic_ratio",
+        "elastic_torque_ratio",
+        "fit_error",
+        "elastic_by_fit",
+        "speed_cap",
+        "capped_span",
+        "solve_time",
+        "ignored",
+    )
     return {k: topp[k] for k in keep if k in topp}
 
 
@@ -258,10 +294,20 @@ def toppra_torque_ratios(result: TimingResult, topp: dict) -> tuple[np.ndarray, 
     timing = np.zeros((4, grid.size))
     timing[0] = topp["sdot"]
     timing[1] = np.r_[topp["sddot"], topp["sddot"][-1]]
-    poly = timing_polynomials(result.robot, path_derivatives(result.motion.path, grid),
-                              "rigid", s=grid)
-    values = {name: poly.evaluate(name, timing) for name in (
-        "torque", "transmission_torque", "deflection", "motor_velocity",
-        "link_velocity", "link_acceleration", "link_jerk")}
+    poly = timing_polynomials(
+        result.robot, path_derivatives(result.motion.path, grid), "rigid", s=grid
+    )
+    values = {
+        name: poly.evaluate(name, timing)
+        for name in (
+            "torque",
+            "transmission_torque",
+            "deflection",
+            "motor_velocity",
+            "link_velocity",
+            "link_acceleration",
+            "link_jerk",
+        )
+    }
     ut = _torque_rows(result.robot, result.limits, "rigid", None, grid, values)
     return None if ut is None else (topp["t"], ut)

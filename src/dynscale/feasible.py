@@ -36,6 +36,8 @@ import numpy as np
 
 from dynscale.intervals import IntervalSet
 
+from .errors import InputError, InputTypeError
+
 __all__ = ["LOWER", "NO_BOUND", "UPPER", "Bound", "RowSets", "intersect_rows", "solve_rows"]
 
 #: Side codes in :class:`RowSets` and :class:`Bound`.
@@ -228,17 +230,17 @@ def intersect_rows(rows: RowSets, group, n_groups: int) -> list[Bound]:
     ∅
     """
     if not isinstance(rows, RowSets):
-        raise ValueError(f"rows: expected a RowSets, got {type(rows).__name__}")
+        raise InputError(f"rows: expected a RowSets, got {type(rows).__name__}")
     n_rows = rows.n_rows
     if isinstance(n_groups, bool) or not isinstance(n_groups, int | np.integer) or n_groups < 0:
-        raise ValueError(f"n_groups: expected an int >= 0, got {n_groups!r}")
+        raise InputError(f"n_groups: expected an int >= 0, got {n_groups!r}")
     g = np.asarray(group)
     if g.shape != (n_rows,):
-        raise ValueError(f"group: expected shape ({n_rows},), got {g.shape}")
+        raise InputError(f"group: expected shape ({n_rows},), got {g.shape}")
     if n_rows and not np.issubdtype(g.dtype, np.integer):
-        raise ValueError(f"group: expected integers, got dtype {g.dtype}")
+        raise InputError(f"group: expected integers, got dtype {g.dtype}")
     if n_rows and (g.min() < 0 or g.max() >= n_groups):
-        raise ValueError(
+        raise InputError(
             f"group: expected values in [0, {n_groups}), got range [{g.min()}, {g.max()}]"
         )
     return _sweep(rows, g.astype(np.intp), int(n_groups))
@@ -276,33 +278,33 @@ def _as_float(name: str, value: object) -> np.ndarray:
     try:
         return np.asarray(value, dtype=float)
     except (TypeError, ValueError) as e:
-        raise TypeError(f"{name}: expected numbers, got {value!r}") from e
+        raise InputTypeError(f"{name}: expected numbers, got {value!r}") from e
 
 
 def _check_rows(coeffs, lower, upper) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Validated ``coeffs`` (R, D + 1) and ``lower``, ``upper`` (R,) as float arrays."""
     c = _as_float("coeffs", coeffs)
     if c.ndim != 2 or not 1 <= c.shape[1] <= 5:
-        raise ValueError(f"coeffs: expected a 2-D array with 1 to 5 columns, got shape {c.shape}")
+        raise InputError(f"coeffs: expected a 2-D array with 1 to 5 columns, got shape {c.shape}")
     n = c.shape[0]
     if not np.all(np.isfinite(c)):
         r = int(np.flatnonzero(~np.all(np.isfinite(c), axis=1))[0])
-        raise ValueError(f"coeffs: expected finite values, got {c[r].tolist()} in row {r}")
+        raise InputError(f"coeffs: expected finite values, got {c[r].tolist()} in row {r}")
     bounds = []
     for name, b in (("lower", lower), ("upper", upper)):
         b = _as_float(name, b)
         if b.ndim == 0:
             b = np.full(n, float(b))
         if b.shape != (n,):
-            raise ValueError(f"{name}: expected shape ({n},) or a scalar, got shape {b.shape}")
+            raise InputError(f"{name}: expected shape ({n},) or a scalar, got shape {b.shape}")
         if np.any(np.isnan(b)):
             r = int(np.flatnonzero(np.isnan(b))[0])
-            raise ValueError(f"{name}: expected no NaN, got NaN in row {r}")
+            raise InputError(f"{name}: expected no NaN, got NaN in row {r}")
         bounds.append(b)
     lo, hi = bounds
     if np.any(lo >= hi):
         r = int(np.flatnonzero(lo >= hi)[0])
-        raise ValueError(f"lower, upper: expected lower < upper, got ({lo[r]}, {hi[r]}) in row {r}")
+        raise InputError(f"lower, upper: expected lower < upper, got ({lo[r]}, {hi[r]}) in row {r}")
     return c, lo, hi
 
 
@@ -310,7 +312,7 @@ def _check_solve(coeffs, lower, upper, touch_rtol) -> tuple[np.ndarray, np.ndarr
     """Checked inputs of :func:`solve_rows`: ``coeffs`` (R, D + 1), ``lower``, ``upper`` (R,)."""
     c, lo, hi = _check_rows(coeffs, lower, upper)
     if not touch_rtol >= 0.0:
-        raise ValueError(f"touch_rtol: expected a number >= 0, got {touch_rtol}")
+        raise InputError(f"touch_rtol: expected a number >= 0, got {touch_rtol}")
     return c, lo, hi
 
 

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import InputError
+
 __all__ = ["IntervalSet"]
 
 
@@ -79,13 +81,13 @@ class IntervalSet:
         lo = np.array(self.lo, dtype=float) + 0.0  # copies, and makes -0.0 into 0.0
         hi = np.array(self.hi, dtype=float) + 0.0
         if lo.ndim != 1 or hi.shape != lo.shape:
-            raise ValueError(
+            raise InputError(
                 f"intervals: expected lo and hi of equal 1-D shape, got {lo.shape} and {hi.shape}"
             )
         _check_pairs(lo, hi)
         if np.any(hi[:-1] >= lo[1:]):
             i = int(np.flatnonzero(hi[:-1] >= lo[1:])[0])
-            raise ValueError(
+            raise InputError(
                 "intervals: expected sorted disjoint intervals, got "
                 f"({lo[i]}, {hi[i]}) before ({lo[i + 1]}, {hi[i + 1]})"
             )
@@ -146,14 +148,14 @@ class IntervalSet:
         >>> IntervalSet.from_pairs([(2.0, 1.0)])
         Traceback (most recent call last):
         ...
-        ValueError: intervals: expected lo <= hi, got (2.0, 1.0)
+        dynscale.errors.InputError: intervals: expected lo <= hi, got (2.0, 1.0)
         """
         los, his = [], []
         for pair in pairs:
             try:
                 a, b = pair
             except (TypeError, ValueError):
-                raise ValueError(f"intervals: expected (lo, hi) pairs, got {pair!r}") from None
+                raise InputError(f"intervals: expected (lo, hi) pairs, got {pair!r}") from None
             los.append(float(a))
             his.append(np.inf if b is None else float(b))
         lo, hi = np.array(los, dtype=float), np.array(his, dtype=float)
@@ -204,7 +206,7 @@ class IntervalSet:
             If the set is empty.
         """
         if self.is_empty:
-            raise ValueError("empty set has no inf")
+            raise InputError("empty set has no inf")
         return float(self.lo[0])
 
     @property
@@ -222,7 +224,7 @@ class IntervalSet:
         5.0
         """
         if self.is_empty:
-            raise ValueError("empty set has no sup")
+            raise InputError("empty set has no sup")
         return float(self.hi[-1])
 
     # -- algebra ------------------------------------------------------------
@@ -366,6 +368,6 @@ def _check_pairs(lo: np.ndarray, hi: np.ndarray, allow_empty_at_zero: bool = Fal
     for bad, what in bad_checks:
         if np.any(bad):
             i = int(np.flatnonzero(bad)[0])
-            raise ValueError(f"intervals: {what}, got ({lo[i]}, {hi[i]})")
+            raise InputError(f"intervals: {what}, got ({lo[i]}, {hi[i]})")
     if not allow_empty_at_zero and np.any(hi == 0.0):
-        raise ValueError("intervals: expected hi > 0 (lam = 0 is never in a set), got (0.0, 0.0)")
+        raise InputError("intervals: expected hi > 0 (lam = 0 is never in a set), got (0.0, 0.0)")

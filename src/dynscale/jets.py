@@ -398,8 +398,19 @@ def _run(
     out = np.empty((passes, order, samples, n))
     q, dq, ddq = (np.ascontiguousarray(x, dtype=float) for x in (q, dq, ddq))
     _rnea_kernel(
-        plan.parent, plan.prismatic, plan.rot_t, plan.translation, plan.mass, plan.com,
-        plan.inertia, q, dq, ddq, b, g, out
+        plan.parent,
+        plan.prismatic,
+        plan.rot_t,
+        plan.translation,
+        plan.mass,
+        plan.com,
+        plan.inertia,
+        q,
+        dq,
+        ddq,
+        b,
+        g,
+        out,
     )
     return out
 

@@ -60,6 +60,7 @@ from scipy.interpolate import BSpline, make_interp_spline, make_lsq_spline
 
 from ._checks import SIGN_WORDS, out_of_sign
 from .certify import scale_certified
+from .errors import InputError
 from .limits import KINDS, Limit, MotorTorque, PathProfile, TorqueSpeed
 from .limits import UNITS as LIMIT_UNITS
 from .model import ElasticRobot, UnsupportedJointError, _lock, kinematic_tree, planar_2r
@@ -105,8 +106,15 @@ TRAJECTORY_TYPES = ("rest_to_rest", "constant_velocity", "spline", "samples")
 FIT_TOLERANCE = 0.1
 
 _TOP_KEYS = (
-    "name", "description", "samples", "models", "rtol",
-    "robot", "elasticity", "trajectory", "limits",
+    "name",
+    "description",
+    "samples",
+    "models",
+    "rtol",
+    "robot",
+    "elasticity",
+    "trajectory",
+    "limits",
 )
 _ROBOT_KEYS = ("model", "urdf", "locked_joints", "gravity")
 _ELASTIC_KEYS = ("stiffness", "rotor_inertia", "link_friction", "motor_friction")
@@ -121,7 +129,7 @@ _TRAJ_KEYS = {
 # -- errors --------------------------------------------------------------------------------
 
 
-class JobFileError(ValueError):
+class JobFileError(InputError):
     """A job file that cannot be used; the message names the field, ``field: expected X, got Y``.
 
     Attributes
@@ -351,20 +359,27 @@ def fit_samples(
     if q.ndim == 1:
         q = q[:, None]
     if t.ndim != 1 or q.ndim != 2 or q.shape[0] != t.size:
-        raise _fail(name, "a time column and one column per joint",
-                    f"times of shape {t.shape} and positions of shape {q.shape}")
+        raise _fail(
+            name,
+            "a time column and one column per joint",
+            f"times of shape {t.shape} and positions of shape {q.shape}",
+        )
     need = 2 * (_DEGREE + 1)
     if t.size < need:
-        raise _fail(name, f"at least {need} samples for a C⁴ (quintic) spline fit",
-                    f"{t.size} samples")
+        raise _fail(
+            name, f"at least {need} samples for a C⁴ (quintic) spline fit", f"{t.size} samples"
+        )
     if not (np.isfinite(t).all() and np.isfinite(q).all()):
         row = int(np.argmax(~(np.isfinite(t) & np.isfinite(q).all(axis=1))))
         raise _fail(name, "finite times and positions", f"a non-finite value in sample {row + 1}")
     steps = np.diff(t)
     if np.any(steps <= 0):
         i = int(np.argmax(steps <= 0))
-        raise _fail(name, "strictly increasing times",
-                    f"t = {t[i]:g} s then {t[i + 1]:g} s at samples {i + 1} and {i + 2}")
+        raise _fail(
+            name,
+            "strictly increasing times",
+            f"t = {t[i]:g} s then {t[i + 1]:g} s at samples {i + 1} and {i + 2}",
+        )
     t = t - t[0]
     m = t.size
     stride = max(1, int(np.ceil(m / _MAX_KNOTS)))
@@ -409,16 +424,22 @@ def _read_samples(path: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
         if suffix == ".npy":
             arr = np.load(path, allow_pickle=False)
             if arr.ndim != 2 or arr.shape[1] < 2:
-                raise _fail(name, "an array of shape (samples, 1 + joints): time, then joints",
-                            f"shape {arr.shape}")
+                raise _fail(
+                    name,
+                    "an array of shape (samples, 1 + joints): time, then joints",
+                    f"shape {arr.shape}",
+                )
             return arr[:, 0].astype(float), arr[:, 1:].astype(float)
         if suffix == ".npz":
             with np.load(path, allow_pickle=False) as data:
                 keys = set(data.files)
                 tkey = next((k for k in ("t", "time", "times") if k in keys), None)
                 if tkey is None or "q" not in keys:
-                    raise _fail(name, "arrays 't' (times) and 'q' (positions) in the .npz",
-                                f"arrays {sorted(keys)}")
+                    raise _fail(
+                        name,
+                        "arrays 't' (times) and 'q' (positions) in the .npz",
+                        f"arrays {sorted(keys)}",
+                    )
                 return data[tkey].astype(float), data["q"].astype(float)
         if suffix in (".csv", ".txt"):
             return _read_csv(path, name)
@@ -443,13 +464,17 @@ def _read_csv(path: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
                 if not rows and width is None:  # the header line
                     width = len(cells)
                     continue
-                raise _fail(name, "numbers in every column",
-                            f"{row!r} on line {lineno} of {path.name}") from None
+                raise _fail(
+                    name, "numbers in every column", f"{row!r} on line {lineno} of {path.name}"
+                ) from None
             if width is None:
                 width = len(values)
             if len(values) != width:
-                raise _fail(name, f"{width} columns on every line",
-                            f"{len(values)} on line {lineno} of {path.name}")
+                raise _fail(
+                    name,
+                    f"{width} columns on every line",
+                    f"{len(values)} on line {lineno} of {path.name}",
+                )
             rows.append(values)
     if not rows:
         raise _fail(name, "samples in the CSV file", f"no data lines in {path.name}")
@@ -466,8 +491,9 @@ def _as_models(models: object) -> tuple[str, ...]:
     if isinstance(models, str):
         models = ("elastic", "rigid") if models == "both" else (models,)
     if not isinstance(models, (list, tuple)) or not models:
-        raise _fail("models", "'elastic', 'rigid', 'both' or a list of them", _kind(models),
-                    typ=True)
+        raise _fail(
+            "models", "'elastic', 'rigid', 'both' or a list of them", _kind(models), typ=True
+        )
     out = tuple(_choice(f"models[{i}]", m, MODELS) for i, m in enumerate(models))
     if len(set(out)) != len(out):
         raise _fail("models", "each model once", repr(list(out)))
@@ -525,8 +551,9 @@ class Job:
                 field="trajectory",
             )
         if self.trajectory.dof != self.robot.dof:
-            raise _fail("trajectory", f"{self.robot.dof} joints like the robot",
-                        f"{self.trajectory.dof}")
+            raise _fail(
+                "trajectory", f"{self.robot.dof} joints like the robot", f"{self.trajectory.dof}"
+            )
         with _prefix(""):
             limits = _as_limits(self.limits)
         with _prefix("limits."):
@@ -551,12 +578,19 @@ class Job:
     def summary(self) -> list[tuple[str, str]]:
         """(label, text) pairs describing the job, for reports."""
         r = self.robot
-        gravity = "off" if not np.any(r.gravity) else (
-            "on, g = (" + ", ".join(f"{x:g}" for x in r.gravity) + ") m/s²")
+        gravity = (
+            "off"
+            if not np.any(r.gravity)
+            else ("on, g = (" + ", ".join(f"{x:g}" for x in r.gravity) + ") m/s²")
+        )
         traj = self.trajectory_source or type(self.trajectory).__name__
         return [
-            ("robot", f"{r.name}" + (f" ({self.robot_source})" if self.robot_source else "")
-             + f", {r.dof} joints"),
+            (
+                "robot",
+                f"{r.name}"
+                + (f" ({self.robot_source})" if self.robot_source else "")
+                + f", {r.dof} joints",
+            ),
             ("gravity", gravity),
             ("trajectory", f"{traj}, T = {self.trajectory.duration:g} s"),
             ("limits", ", ".join(lim.kind for lim in self.limits)),
@@ -645,11 +679,11 @@ def run_job(job: Job, *, samples: int | None = None) -> JobResult:
     results = {}
     for model in job.models:
         if n is None:
-            results[model] = scale_certified(job.robot, job.trajectory, job.limits, model=model,
-                                             rtol=job.rtol)
+            results[model] = scale_certified(
+                job.robot, job.trajectory, job.limits, model=model, rtol=job.rtol
+            )
         else:
-            results[model] = scale(job.robot, job.trajectory, job.limits, samples=n,
-                                   model=model)
+            results[model] = scale(job.robot, job.trajectory, job.limits, samples=n, model=model)
     certified = n is None and all(r.certified for r in results.values())
     return JobResult(job, results, n, certified, _mode_text(n, job.rtol))
 
@@ -708,8 +742,7 @@ def load_job(path: str | Path) -> Job:
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as e:
-        raise JobFileError(f"expected a readable job file, got {e.strerror or e}",
-                           path=path) from e
+        raise JobFileError(f"expected a readable job file, got {e.strerror or e}", path=path) from e
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -766,8 +799,15 @@ def job_from_dict(
     description = _string("description", data.get("description", ""))
     rtol = _number("rtol", data.get("rtol", 1e-6), positive=True)
     return Job(
-        name=job_name, robot=robot, trajectory=trajectory, limits=limits, samples=samples,
-        models=models, rtol=rtol, description=description, robot_source=source,
+        name=job_name,
+        robot=robot,
+        trajectory=trajectory,
+        limits=limits,
+        samples=samples,
+        models=models,
+        rtol=rtol,
+        description=description,
+        robot_source=source,
         trajectory_source=traj_source,
     )
 
@@ -778,22 +818,24 @@ def _robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, str]:
     if ("model" in table) == ("urdf" in table):
         raise JobFileError(
             "robot: expected exactly one of robot.model (a built-in or example-robot-data "
-            "arm) and robot.urdf (a URDF file), got "
-            + ("both" if "model" in table else "neither"),
+            "arm) and robot.urdf (a URDF file), got " + ("both" if "model" in table else "neither"),
             field="robot",
         )
     gravity = table.get("gravity", True)
     if not isinstance(gravity, bool):
         gravity = _vector("robot.gravity", gravity, 3) if isinstance(gravity, list) else None
         if gravity is None:
-            raise _fail("robot.gravity", "true, false or [gx, gy, gz] in m/s²",
-                        _kind(table["gravity"]), typ=True)
+            raise _fail(
+                "robot.gravity",
+                "true, false or [gx, gy, gz] in m/s²",
+                _kind(table["gravity"]),
+                typ=True,
+            )
     locked: tuple[str, ...] | None = None
     if "locked_joints" in table:
         value = table["locked_joints"]
         if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
-            raise _fail("robot.locked_joints", "an array of joint names", _kind(value),
-                        typ=True)
+            raise _fail("robot.locked_joints", "an array of joint names", _kind(value), typ=True)
         locked = tuple(value)
     if "model" in table:
         name = _choice("robot.model", table["model"], (*BUILTIN_ROBOTS, *EXAMPLE_ROBOTS))
@@ -807,13 +849,15 @@ def _robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, str]:
     else:
         urdf = base / _string("robot.urdf", table["urdf"])
         if not urdf.is_file():
-            raise _fail("robot.urdf", "a readable URDF file", f"{str(urdf)!r}, which does not "
-                        "exist")
+            raise _fail(
+                "robot.urdf", "a readable URDF file", f"{str(urdf)!r}, which does not exist"
+            )
         try:
             model = pin.buildModelFromUrdf(str(urdf))
         except (RuntimeError, ValueError) as e:
-            raise _fail("robot.urdf", "a URDF file Pinocchio can parse",
-                        f"{str(urdf)!r}: {e}") from e
+            raise _fail(
+                "robot.urdf", "a URDF file Pinocchio can parse", f"{str(urdf)!r}: {e}"
+            ) from e
         with _prefix("robot."):
             model = _lock(model, locked or ())
         source = f"URDF {urdf.name}"
@@ -828,21 +872,29 @@ def _robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, str]:
         raise JobFileError(f"{field_name}: {e}", field=field_name) from e
     k = _elastic(elastic, "stiffness", n, "positive", "K, N·m/rad")
     j = _rotor_inertia(elastic, n, model, armature)
-    fq = _per_joint("elasticity.link_friction", elastic.get("link_friction", 0.0), n,
-                    "nonnegative")
-    ft = _per_joint("elasticity.motor_friction", elastic.get("motor_friction", 0.0), n,
-                    "nonnegative")
+    fq = _per_joint("elasticity.link_friction", elastic.get("link_friction", 0.0), n, "nonnegative")
+    ft = _per_joint(
+        "elasticity.motor_friction", elastic.get("motor_friction", 0.0), n, "nonnegative"
+    )
     if model is None:
-        robot = planar_2r(gravity=True, stiffness=k, rotor_inertia=j, link_friction=fq,
-                          motor_friction=ft)
+        robot = planar_2r(
+            gravity=True, stiffness=k, rotor_inertia=j, link_friction=fq, motor_friction=ft
+        )
         if gravity is False:
             robot = robot.with_gravity(False)
         elif not isinstance(gravity, bool):
             robot = ElasticRobot(robot.model, k, j, fq, ft, gravity, robot.name)
         return robot, source
     with _prefix("robot: "):
-        robot = ElasticRobot.from_model(model, stiffness=k, rotor_inertia=j, link_friction=fq,
-                                        motor_friction=ft, gravity=gravity, name=name)
+        robot = ElasticRobot.from_model(
+            model,
+            stiffness=k,
+            rotor_inertia=j,
+            link_friction=fq,
+            motor_friction=ft,
+            gravity=gravity,
+            name=name,
+        )
     return robot, source
 
 
@@ -858,8 +910,7 @@ def _example_robot(name: str, locked: tuple[str, ...] | None) -> tuple[pin.Model
     try:
         model = erd.load(name).model
     except Exception as e:  # any loader failure means a robot the user cannot have
-        raise _fail("robot.model", "an arm example-robot-data can load",
-                    f"{name!r} ({e})") from e
+        raise _fail("robot.model", "an arm example-robot-data can load", f"{name!r} ({e})") from e
     lock = EXAMPLE_ROBOTS[name] if locked is None else locked
     with _prefix("robot."):
         model = _lock(model, lock)
@@ -903,9 +954,11 @@ def _rotor_inertia(
     if not np.any(j) and armature.shape == (n,):
         j = armature
     if j.shape != (n,) or np.any(j <= 0) or not np.isfinite(j).all():
-        raise _fail(name, "rotor data in the model (rotorInertia × rotorGearRatio², or "
-                    "armature; > 0)",
-                    f"{_show(j)}; give J per joint in kg·m² instead of 'model'")
+        raise _fail(
+            name,
+            "rotor data in the model (rotorInertia × rotorGearRatio², or armature; > 0)",
+            f"{_show(j)}; give J per joint in kg·m² instead of 'model'",
+        )
     return j
 
 
@@ -941,11 +994,11 @@ def _trajectory(table: dict, robot: ElasticRobot, base: Path) -> tuple[Trajector
     if kind in ("rest_to_rest", "constant_velocity"):
         q0 = _radians(_vector("trajectory.q0", need("q0", f"{n} start positions"), n), factor)
         qf = _radians(_vector("trajectory.qf", need("qf", f"{n} end positions"), n), factor)
-        duration = _number("trajectory.duration", need("duration", "T in seconds"),
-                           positive=True)
+        duration = _number("trajectory.duration", need("duration", "T in seconds"), positive=True)
         cls = RestToRest if kind == "rest_to_rest" else ConstantVelocity
-        text = ("rest-to-rest (degree-9 timing law)" if kind == "rest_to_rest"
-                else "constant velocity")
+        text = (
+            "rest-to-rest (degree-9 timing law)" if kind == "rest_to_rest" else "constant velocity"
+        )
         return cls(q0, qf, duration), text
     if kind == "spline":
         times = _numbers("trajectory.times", need("times", "waypoint times in seconds"))
@@ -954,8 +1007,11 @@ def _trajectory(table: dict, robot: ElasticRobot, base: Path) -> tuple[Trajector
         pts = _numbers("trajectory.waypoints", need("waypoints", f"one row of {n} per time"))
         if pts.ndim != 2 or pts.shape != (times.size, n):
             got = f"shape {pts.shape}" if pts.ndim == 2 else f"{pts.size} values"
-            raise _fail("trajectory.waypoints", f"{times.size} rows (one per time) of {n} "
-                        "values (one per joint)", got)
+            raise _fail(
+                "trajectory.waypoints",
+                f"{times.size} rows (one per time) of {n} values (one per joint)",
+                got,
+            )
         degree = table.get("degree", 5)
         if degree not in (5, 7, 9) or isinstance(degree, bool):
             raise _fail("trajectory.degree", "5, 7 or 9 (a C⁴ spline)", _kind(degree))
@@ -969,11 +1025,16 @@ def _trajectory(table: dict, robot: ElasticRobot, base: Path) -> tuple[Trajector
     file = base / _string("trajectory.file", need("file", "a .csv, .npy or .npz file"))
     times, q = _read_samples(file, "trajectory.file")
     if q.ndim != 2 or q.shape[1] != n:
-        raise _fail("trajectory.file", f"{n} joint columns after the time column",
-                    f"{q.shape[1] if q.ndim == 2 else 1} in {file.name}")
+        raise _fail(
+            "trajectory.file",
+            f"{n} joint columns after the time column",
+            f"{q.shape[1] if q.ndim == 2 else 1} in {file.name}",
+        )
     traj = fit_samples(times, _radians(q, factor), name="trajectory.file")
-    return traj, (f"quintic spline fitted to {times.size} samples of {file.name} (its q⁽⁴⁾ "
-                  f"changes by {100 * traj.fit_error[4]:.2g} % at half the resolution)")
+    return traj, (
+        f"quintic spline fitted to {times.size} samples of {file.name} (its q⁽⁴⁾ "
+        f"changes by {100 * traj.fit_error[4]:.2g} % at half the resolution)"
+    )
 
 
 def _urdf_limit(name: str, robot: ElasticRobot, which: str) -> np.ndarray:
@@ -981,8 +1042,11 @@ def _urdf_limit(name: str, robot: ElasticRobot, which: str) -> np.ndarray:
     bad = ~np.isfinite(values) | (values <= 0) | (values > 1e12)
     if bad.any():
         joints = ", ".join(robot.joint_names[i] for i in np.flatnonzero(bad))
-        raise _fail(name, f"positive {which} of the URDF for every joint",
-                    f"none for {joints}; give the values instead of 'urdf'")
+        raise _fail(
+            name,
+            f"positive {which} of the URDF for every joint",
+            f"none for {joints}; give the values instead of 'urdf'",
+        )
     return values
 
 
@@ -995,8 +1059,11 @@ def _profile(name: str, value: dict, dof: int, sign: str) -> PathProfile:
     s = _numbers(f"{name}.s", value["s"])
     values = _numbers(f"{name}.values", value["values"])
     if values.ndim == 2 and values.shape[1] not in (1, dof):
-        raise _fail(f"{name}.values", f"rows of 1 or {dof} values (one per joint)",
-                    f"rows of {values.shape[1]}")
+        raise _fail(
+            f"{name}.values",
+            f"rows of 1 or {dof} values (one per joint)",
+            f"rows of {values.shape[1]}",
+        )
     if out_of_sign(values, sign).any():
         raise _fail(f"{name}.values", f"{SIGN_WORDS[sign]} values", _show(values))
     try:
@@ -1025,8 +1092,10 @@ def _limits(table: dict, robot: ElasticRobot) -> tuple[Limit, ...]:
         if kind not in KINDS:
             hint = difflib.get_close_matches(kind, kinds, n=1)
             extra = f" (did you mean {hint[0]!r}?)" if hint else ""
-            raise JobFileError(f"{name}: unknown limit kind{extra}; expected one of "
-                               + ", ".join(kinds), field=name)
+            raise JobFileError(
+                f"{name}: unknown limit kind{extra}; expected one of " + ", ".join(kinds),
+                field=name,
+            )
         if kind == "torque":
             out.append(_torque(name, value, robot))
         elif kind == "torque_speed":
@@ -1042,12 +1111,17 @@ def _limits(table: dict, robot: ElasticRobot) -> tuple[Limit, ...]:
         else:
             which = "velocityLimit" if kind in ("velocity", "motor_velocity") else None
             if isinstance(value, str) and value == "urdf" and which is None:
-                raise _fail(name, f"numbers in {LIMIT_UNITS[kind]} (the URDF has no {kind} "
-                            "limits)", "'urdf'")
+                raise _fail(
+                    name,
+                    f"numbers in {LIMIT_UNITS[kind]} (the URDF has no {kind} limits)",
+                    "'urdf'",
+                )
             out.append(KINDS[kind](_bound(name, value, robot, which or "", "positive")))
     if not out:
-        raise JobFileError("limits: expected at least one limit kind ("
-                           + ", ".join(kinds) + "), got none", field="limits")
+        raise JobFileError(
+            "limits: expected at least one limit kind (" + ", ".join(kinds) + "), got none",
+            field="limits",
+        )
     return tuple(out)
 
 
@@ -1056,8 +1130,9 @@ def _torque(name: str, value: object, robot: ElasticRobot) -> MotorTorque:
         _check_keys(value, name, ("lower", "upper"))
         for key in ("lower", "upper"):
             if key not in value:
-                raise _missing(f"{name}.{key}", "N·m per joint; give a plain value for "
-                               "symmetric limits")
+                raise _missing(
+                    f"{name}.{key}", "N·m per joint; give a plain value for symmetric limits"
+                )
         lower = _bound(f"{name}.lower", value["lower"], robot, "", "any")
         upper = _bound(f"{name}.upper", value["upper"], robot, "", "any")
         return MotorTorque(upper, lower)  # lower < upper: checked by Job (MotorTorque.rows)

@@ -15,6 +15,7 @@ from typing import ClassVar
 import numpy as np
 
 from ._checks import SIGN_WORDS, as_float_array, out_of_sign
+from .errors import InputError
 from .polynomials import LambdaPolynomials
 
 __all__ = [
@@ -65,20 +66,20 @@ def bound_values(
     arr = as_float_array(name, bound(s) if callable(bound) else bound)
     if callable(bound) and arr.ndim not in (0, 2):
         # a 1-D result is ambiguous: one value per sample, or one per joint?
-        raise ValueError(
+        raise InputError(
             f"{name}: expected a function of s returning shape ({s.size}, {dof}) or "
             f"({s.size}, 1), got shape {arr.shape}"
         )
     if arr.ndim > 2 or (arr.ndim >= 1 and arr.shape[-1] not in (1, dof)):
-        raise ValueError(f"{name}: expected 1 or {dof} values, got shape {arr.shape}")
+        raise InputError(f"{name}: expected 1 or {dof} values, got shape {arr.shape}")
     try:
         arr = np.broadcast_to(arr, (s.size, dof))
     except ValueError as e:
-        raise ValueError(f"{name}: expected shape ({s.size}, {dof}), got {arr.shape}") from e
+        raise InputError(f"{name}: expected shape ({s.size}, {dof}), got {arr.shape}") from e
     bad = out_of_sign(arr, sign)
     if bad.any():
         shown = np.unique(arr[bad])[:4].tolist()
-        raise ValueError(f"{name}: expected {dof} {SIGN_WORDS[sign]} values, got {shown}")
+        raise InputError(f"{name}: expected {dof} {SIGN_WORDS[sign]} values, got {shown}")
     return arr
 
 
@@ -149,13 +150,13 @@ class PathProfile:
         s = as_float_array("s", self.s)
         values = as_float_array("values", self.values)
         if s.ndim != 1 or s.size < 2 or s[0] != 0 or s[-1] != 1 or np.any(np.diff(s) <= 0):
-            raise ValueError(f"s: expected increasing values from 0 to 1, got {s.tolist()}")
+            raise InputError(f"s: expected increasing values from 0 to 1, got {s.tolist()}")
         if values.ndim not in (1, 2) or values.shape[0] != s.size:
-            raise ValueError(
+            raise InputError(
                 f"values: expected {s.size} rows (one per s), got shape {values.shape}"
             )
         if not np.isfinite(values).all():
-            raise ValueError("values: expected finite values")
+            raise InputError("values: expected finite values")
         values = values.reshape(s.size, -1)
         for name, arr in (("s", s), ("values", values)):
             arr.setflags(write=False)
@@ -235,7 +236,7 @@ class MotorTorque(Limit):
         lower = bound_values("torque.lower", self.lower, s, dof, sign="any")
         if np.any(lower >= upper):
             bad = np.argwhere(lower >= upper)[0]
-            raise ValueError(
+            raise InputError(
                 f"torque.lower: expected values below torque.upper, got {lower[tuple(bad)]:g} "
                 f">= {upper[tuple(bad)]:g} for joint {bad[1] + 1}"
             )
@@ -336,7 +337,13 @@ UNITS: dict[str, str] = {
 KINDS: dict[str, type[Limit]] = {
     cls.kind: cls
     for cls in (
-        MotorTorque, MotorVelocity, TransmissionTorque, Deflection, Velocity, Acceleration,
-        Jerk, TorqueSpeed,
+        MotorTorque,
+        MotorVelocity,
+        TransmissionTorque,
+        Deflection,
+        Velocity,
+        Acceleration,
+        Jerk,
+        TorqueSpeed,
     )
 }

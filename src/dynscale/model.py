@@ -18,13 +18,14 @@ import numpy as np
 import pinocchio as pin
 
 from ._checks import finite_array, per_joint
+from .errors import InputError
 
 __all__ = ["ElasticRobot", "KinematicTree", "UnsupportedJointError", "kinematic_tree"]
 
 STANDARD_GRAVITY = 9.81
 
 
-class UnsupportedJointError(ValueError):
+class UnsupportedJointError(InputError):
     """A joint type dynscale cannot handle (only 1-DoF revolute and prismatic joints)."""
 
 
@@ -100,7 +101,7 @@ def kinematic_tree(model: pin.Model) -> KinematicTree:
         )
     armature = np.asarray(model.armature, dtype=float)
     if np.any(armature != 0):
-        raise ValueError(
+        raise InputError(
             f"model: expected zero armature (the rigid rotor inertia Pinocchio adds to M), got "
             f"{armature.tolist()}; give motor inertias as rotor_inertia instead"
         )
@@ -160,9 +161,7 @@ class ElasticRobot:
             "stiffness": per_joint("stiffness", self.stiffness, n, positive=True),
             "rotor_inertia": per_joint("rotor_inertia", self.rotor_inertia, n, positive=True),
             "link_friction": per_joint("link_friction", self.link_friction, n, nonnegative=True),
-            "motor_friction": per_joint(
-                "motor_friction", self.motor_friction, n, nonnegative=True
-            ),
+            "motor_friction": per_joint("motor_friction", self.motor_friction, n, nonnegative=True),
             "gravity": finite_array("gravity", self.gravity, (3,)),
         }
         for name, value in checked.items():
@@ -255,11 +254,11 @@ class ElasticRobot:
         """
         path = Path(path)
         if not path.is_file():
-            raise ValueError(f"urdf: expected a readable URDF file, got {str(path)!r}")
+            raise InputError(f"urdf: expected a readable URDF file, got {str(path)!r}")
         try:
             model = pin.buildModelFromUrdf(str(path))
         except (RuntimeError, ValueError) as e:
-            raise ValueError(f"urdf: could not parse {str(path)!r}: {e}") from e
+            raise InputError(f"urdf: could not parse {str(path)!r}: {e}") from e
         model = _lock(model, locked_joints)
         return cls.from_model(model, **elasticity)
 
@@ -267,8 +266,13 @@ class ElasticRobot:
         """The same robot with gravity on (standard vector of the model) or off."""
         gvec = np.array(self.model.gravity.linear, dtype=float) if on else np.zeros(3)
         return ElasticRobot(
-            self.model, self.stiffness, self.rotor_inertia, self.link_friction,
-            self.motor_friction, gvec, self.name,
+            self.model,
+            self.stiffness,
+            self.rotor_inertia,
+            self.link_friction,
+            self.motor_friction,
+            gvec,
+            self.name,
         )
 
 
@@ -278,7 +282,7 @@ def _lock(model: pin.Model, names: tuple[str, ...]) -> pin.Model:
     ids = []
     for name in names:
         if not model.existJointName(name):
-            raise ValueError(f"locked_joints: no joint named {name!r} in the model")
+            raise InputError(f"locked_joints: no joint named {name!r} in the model")
         ids.append(model.getJointId(name))
     return pin.buildReducedModel(model, ids, pin.neutral(model))
 

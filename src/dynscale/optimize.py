@@ -40,6 +40,7 @@ from scipy.interpolate import BSpline, make_lsq_spline
 
 from ._checks import choice
 from ._progress import reporter
+from .errors import InputError
 from .limits import Limit
 from .model import ElasticRobot
 from .polynomials import MODELS, LambdaPolynomials
@@ -226,8 +227,14 @@ class TimingResult:
                 continue
             edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
             for a, b in zip(edges[::2], edges[1::2], strict=True):
-                out.append({"kind": self.check.kinds[r], "joint": int(self.check.joints[r]) + 1,
-                            "start": float(t[a]), "end": float(t[b - 1])})
+                out.append(
+                    {
+                        "kind": self.check.kinds[r],
+                        "joint": int(self.check.joints[r]) + 1,
+                        "start": float(t[a]),
+                        "end": float(t[b - 1]),
+                    }
+                )
         return sorted(out, key=lambda d: d["start"])
 
     def samples(self, count: int = 1001) -> dict[str, np.ndarray]:
@@ -239,14 +246,17 @@ class TimingResult:
             "t" (S,), "s" (5, S), "q" (5, S, n), "u", "theta", "theta_dot" (S, n).
         """
         if self.motion is None:
-            raise ValueError("samples: expected a result with a timing, got none "
-                             f"({self.message})")
+            raise InputError(f"samples: expected a result with a timing, got none ({self.message})")
         t = np.linspace(0.0, self.T, int(count))
         derivs = self.motion.derivatives(t)
         values = direct_quantities(self.robot, derivs, self.model)
         return {
-            "t": t, "s": self.timing.derivatives(t), "q": derivs, "u": values["torque"],
-            "theta": derivs[0] + values["deflection"], "theta_dot": values["motor_velocity"],
+            "t": t,
+            "s": self.timing.derivatives(t),
+            "q": derivs,
+            "u": values["torque"],
+            "theta": derivs[0] + values["deflection"],
+            "theta_dot": values["motor_velocity"],
         }
 
     def to_csv(self, path: str | Path, count: int = 1001) -> Path:
@@ -263,8 +273,14 @@ class TimingResult:
             cols += list(data[key].T)
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        np.savetxt(path, np.column_stack(cols), delimiter=",", header=",".join(names),
-                   comments="", fmt="%.12g")
+        np.savetxt(
+            path,
+            np.column_stack(cols),
+            delimiter=",",
+            header=",".join(names),
+            comments="",
+            fmt="%.12g",
+        )
         return path
 
     def to_dict(self) -> dict:
@@ -291,10 +307,17 @@ class TimingResult:
             "solve_time": self.solve_time,
             "iterations": self.iterations,
             "levels": [
-                {"intervals": lv.intervals, "points": lv.points, "exchanges": lv.exchanges,
-                 "T": num(lv.T), "certified_T": num(lv.certified_T),
-                 "max_ratio": num(lv.max_ratio), "status": lv.status,
-                 "iterations": lv.iterations, "time": lv.solve_time}
+                {
+                    "intervals": lv.intervals,
+                    "points": lv.points,
+                    "exchanges": lv.exchanges,
+                    "T": num(lv.T),
+                    "certified_T": num(lv.certified_T),
+                    "max_ratio": num(lv.max_ratio),
+                    "status": lv.status,
+                    "iterations": lv.iterations,
+                    "time": lv.solve_time,
+                }
                 for lv in self.levels
             ],
             "active_limits": self.active_limits(),
@@ -345,8 +368,13 @@ def _rows_of(lims: tuple[Limit, ...], poly: object, s: np.ndarray):
             upper.append(np.broadcast_to(rows.upper, rows.coeffs.shape[:2]))
             kinds += [rows.kind] * n
             joints.append(np.arange(n))
-    return (np.concatenate(coeffs, axis=1), np.concatenate(lower, axis=1),
-            np.concatenate(upper, axis=1), tuple(kinds), np.concatenate(joints))
+    return (
+        np.concatenate(coeffs, axis=1),
+        np.concatenate(lower, axis=1),
+        np.concatenate(upper, axis=1),
+        tuple(kinds),
+        np.concatenate(joints),
+    )
 
 
 def _table(
@@ -362,8 +390,7 @@ def _table(
     upper = np.where(straddle, upper * (1 - margin), mid + half * (1 - margin))
     scale = np.maximum(np.abs(lower).max(axis=0), np.abs(upper).max(axis=0))
     scale = np.where(scale > 0, scale, 1.0)
-    return _Table(s, coeffs / scale[:, None], lower / scale, upper / scale, scale, kinds,
-                  joints)
+    return _Table(s, coeffs / scale[:, None], lower / scale, upper / scale, scale, kinds, joints)
 
 
 def _value_poly(values: dict) -> LambdaPolynomials:
@@ -373,7 +400,10 @@ def _value_poly(values: dict) -> LambdaPolynomials:
 
 
 def dense_check(
-    robot: ElasticRobot, motion: TimedPath, lims: tuple[Limit, ...], model: str,
+    robot: ElasticRobot,
+    motion: TimedPath,
+    lims: tuple[Limit, ...],
+    model: str,
     times: np.ndarray,
 ) -> DenseCheck:
     """Limit ratios of the motion at the times, by the core's dynamics (no interpolant)."""
@@ -405,8 +435,9 @@ def _basis(knots: np.ndarray, degree: int, tau: np.ndarray, nu: int):
     return sp.csc_matrix(dense)
 
 
-def _refine(knots: np.ndarray, coef: np.ndarray, degree: int, intervals: int,
-            fixed: tuple[int, int]) -> np.ndarray:
+def _refine(
+    knots: np.ndarray, coef: np.ndarray, degree: int, intervals: int, fixed: tuple[int, int]
+) -> np.ndarray:
     """Control points of the same spline on a finer uniform knot vector (exact, by lsq)."""
     new = _knots(intervals, degree)
     old = BSpline(knots, coef, degree)
@@ -428,8 +459,16 @@ def _greville(knots: np.ndarray, degree: int) -> np.ndarray:
 class _Nlp:
     """The NLP of one level at given constraint points (built with CasADi)."""
 
-    def __init__(self, table: _Table, interp, knots: np.ndarray, degree: int,
-                 fixed: tuple[int, int], tau: np.ndarray, options: dict) -> None:
+    def __init__(
+        self,
+        table: _Table,
+        interp,
+        knots: np.ndarray,
+        degree: int,
+        fixed: tuple[int, int],
+        tau: np.ndarray,
+        options: dict,
+    ) -> None:
         import casadi as ca
 
         self.tau = tau
@@ -447,10 +486,12 @@ class _Nlp:
         dp = ca.MX.sym("d", 4)
         lp = ca.MX.sym("l")
         scaled = [dp[k] * lp ** (k + 1) for k in range(4)]
-        mono = ca.vertcat(*[
-            scaled[0] ** a * scaled[1] ** b * scaled[2] ** cc * scaled[3] ** dd
-            for a, b, cc, dd in MONOMIALS
-        ])
+        mono = ca.vertcat(
+            *[
+                scaled[0] ** a * scaled[1] ** b * scaled[2] ** cc * scaled[3] ** dd
+                for a, b, cc, dd in MONOMIALS
+            ]
+        )
         tab = interp(sp)
         coeff = ca.reshape(tab[: rows * 12], 12, rows)
         lo = tab[rows * 12 : rows * 13]
@@ -465,10 +506,12 @@ class _Nlp:
         # solve are those of the first constraints of the next (exchange points appended).
         g = ca.vertcat(g_mono, ca.vec(g_lim))
         inf = np.inf
-        self.lbg = np.concatenate([np.zeros(self.nfree - 1),
-                                   np.tile(np.r_[np.full(rows, -inf), np.zeros(rows)], npts)])
-        self.ubg = np.concatenate([np.full(self.nfree - 1, inf),
-                                   np.tile(np.r_[np.zeros(rows), np.full(rows, inf)], npts)])
+        self.lbg = np.concatenate(
+            [np.zeros(self.nfree - 1), np.tile(np.r_[np.full(rows, -inf), np.zeros(rows)], npts)]
+        )
+        self.ubg = np.concatenate(
+            [np.full(self.nfree - 1, inf), np.tile(np.r_[np.zeros(rows), np.full(rows, inf)], npts)]
+        )
         self.lbx = np.r_[np.zeros(self.nfree), 1e-8]
         self.ubx = np.r_[np.ones(self.nfree), inf]
         z = ca.vertcat(x, lam)
@@ -498,13 +541,20 @@ class _Nlp:
             lam_g = np.zeros(self.ng)
             lam_g[: duals[0].size] = duals[0][: self.ng]
             kwargs = {"lam_g0": lam_g, "lam_x0": duals[1]}
-        sol = self.solver(x0=np.r_[x0, lam0], lbx=self.lbx, ubx=self.ubx, lbg=self.lbg,
-                          ubg=self.ubg, **kwargs)
+        sol = self.solver(
+            x0=np.r_[x0, lam0], lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg, **kwargs
+        )
         stats = self.solver.stats()
         z = np.asarray(sol["x"]).ravel()
         mult = (np.asarray(sol["lam_g"]).ravel(), np.asarray(sol["lam_x"]).ravel())
-        return (z[:-1], float(z[-1]), str(stats.get("return_status", "")),
-                bool(stats.get("success", False)), int(stats.get("iter_count", 0)), mult)
+        return (
+            z[:-1],
+            float(z[-1]),
+            str(stats.get("return_status", "")),
+            bool(stats.get("success", False)),
+            int(stats.get("iter_count", 0)),
+            mult,
+        )
 
 
 def _interpolant(table: _Table):
@@ -518,8 +568,6 @@ def _interpolant(table: _Table):
 
 
 # --- driver -------------------------------------------------------------------------------
-
-
 
 
 def _full(free: np.ndarray, fixed: tuple[int, int]) -> np.ndarray:
@@ -547,8 +595,11 @@ def _on_timing(lims: tuple[Limit, ...], law: SplineTiming) -> tuple[Limit, ...]:
 
     out = []
     for lim in lims:
-        changes = {f.name: compose(getattr(lim, f.name)) for f in dataclasses.fields(lim)
-                   if callable(getattr(lim, f.name))}
+        changes = {
+            f.name: compose(getattr(lim, f.name))
+            for f in dataclasses.fields(lim)
+            if callable(getattr(lim, f.name))
+        }
         out.append(dataclasses.replace(lim, **changes) if changes else lim)
     return tuple(out)
 
@@ -580,8 +631,9 @@ def _continuous(robot, path, law: SplineTiming, lims, model, rtol: float):
     """
     from .certify import scale_certified
 
-    res = scale_certified(robot, TimedPath(path, law), _on_timing(lims, law), model=model,
-                          rtol=rtol)
+    res = scale_certified(
+        robot, TimedPath(path, law), _on_timing(lims, law), model=model, rtol=rtol
+    )
     if not res.certified or not res.success:
         return law, False
     lam = max((min(hi, 1.0) for lo, hi in res.feasible if lo <= 1.0), default=0.0)
@@ -592,8 +644,9 @@ def _continuous(robot, path, law: SplineTiming, lims, model, rtol: float):
     return law.with_duration(law.duration / (lam * (1.0 - 1e-12))), True
 
 
-def _exchange_points(check: DenseCheck, tau_dense: np.ndarray, threshold: float,
-                     limit: int) -> np.ndarray:
+def _exchange_points(
+    check: DenseCheck, tau_dense: np.ndarray, threshold: float, limit: int
+) -> np.ndarray:
     worst = check.ratio.max(axis=1)
     hot = worst > threshold
     if not hot.any():
@@ -725,11 +778,11 @@ def optimize_timing(
     model, lims = check_problem(robot, path, limits, model)
     model = choice("model", model, MODELS)
     if degree not in (5, 7):
-        raise ValueError(f"degree: expected 5 or 7, got {degree!r}")
+        raise InputError(f"degree: expected 5 or 7, got {degree!r}")
     if initial_intervals < 4:
-        raise ValueError(f"initial_intervals: expected an int >= 4, got {initial_intervals!r}")
+        raise InputError(f"initial_intervals: expected an int >= 4, got {initial_intervals!r}")
     if levels < 1:
-        raise ValueError(f"levels: expected an int >= 1, got {levels!r}")
+        raise InputError(f"levels: expected an int >= 1, got {levels!r}")
     rest = choice("rest", rest, RESTS)
     say = reporter(progress)
     rests = _path_rests(path) if rest == "auto" else (False, False)
@@ -743,14 +796,25 @@ def optimize_timing(
     if reason is not None:
         return _failure(reason, "", (), t_start, 0, **common)
 
-    ipopt = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-             "ipopt.tol": 1e-9, "ipopt.acceptable_tol": 1e-7, "ipopt.max_iter": max_iter,
-             "ipopt.mu_strategy": "adaptive"}
-    ipopt_warm = {**ipopt, "ipopt.warm_start_init_point": "yes",
-                  "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_bound_frac": 1e-9,
-                  "ipopt.warm_start_slack_bound_push": 1e-9,
-                  "ipopt.warm_start_slack_bound_frac": 1e-9,
-                  "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_init": 1e-7}
+    ipopt = {
+        "ipopt.print_level": 0,
+        "print_time": False,
+        "ipopt.sb": "yes",
+        "ipopt.tol": 1e-9,
+        "ipopt.acceptable_tol": 1e-7,
+        "ipopt.max_iter": max_iter,
+        "ipopt.mu_strategy": "adaptive",
+    }
+    ipopt_warm = {
+        **ipopt,
+        "ipopt.warm_start_init_point": "yes",
+        "ipopt.warm_start_bound_push": 1e-9,
+        "ipopt.warm_start_bound_frac": 1e-9,
+        "ipopt.warm_start_slack_bound_push": 1e-9,
+        "ipopt.warm_start_slack_bound_frac": 1e-9,
+        "ipopt.warm_start_mult_bound_push": 1e-9,
+        "ipopt.mu_init": 1e-7,
+    }
     say(f"optimize ({model}): uniform optimum T = {uniform_T:.6g} s")
 
     intervals = initial_intervals
@@ -786,10 +850,16 @@ def optimize_timing(
         while True:
             # Exchange rounds append points: the last solve's primal and dual point is a
             # near-optimal start of the next one (IPOPT warm start, small barrier).
-            nlp = _Nlp(table, interp, knots, degree, fixed, tau,
-                       ipopt if duals is None or not warm_start else ipopt_warm)
-            x, lam_new, status, ok, it, mult = nlp.solve(
-                free, lam, duals if warm_start else None)
+            nlp = _Nlp(
+                table,
+                interp,
+                knots,
+                degree,
+                fixed,
+                tau,
+                ipopt if duals is None or not warm_start else ipopt_warm,
+            )
+            x, lam_new, status, ok, it, mult = nlp.solve(free, lam, duals if warm_start else None)
             duals = mult
             iters += it
             solves += 1
@@ -799,11 +869,12 @@ def optimize_timing(
             lam = lam_new
             law = _law(knots, free, degree, 1.0 / lam, fixed)
             scan_tau = np.linspace(0.0, 1.0, density * tau.size + 1)
-            check = dense_check(robot, TimedPath(path, law), lims, model,
-                                scan_tau * law.duration)
+            check = dense_check(robot, TimedPath(path, law), lims, model, scan_tau * law.duration)
             excess = check.max_ratio - 1.0
-            say(f"    solve {solves}: {status}, T = {1 / lam:.8g} s, {tau.size} points, "
-                f"dense excess {excess:.3e}")
+            say(
+                f"    solve {solves}: {status}, T = {1 / lam:.8g} s, {tau.size} points, "
+                f"dense excess {excess:.3e}"
+            )
             if excess <= 0.5 * rtol or solves > max_exchanges:
                 break
             found = _exchange_points(check, scan_tau, 1.0 + 0.1 * rtol, 4 * intervals)
@@ -812,8 +883,19 @@ def optimize_timing(
         total_iter += iters
         if not ok and status not in ("Solved_To_Acceptable_Level",):
             inf = float("inf")  # no solution at this level: no finite time or ratio
-            stats.append(LevelStats(intervals, tau.size, solves, inf, inf, inf, status, iters,
-                                    time.perf_counter() - t_level))
+            stats.append(
+                LevelStats(
+                    intervals,
+                    tau.size,
+                    solves,
+                    inf,
+                    inf,
+                    inf,
+                    status,
+                    iters,
+                    time.perf_counter() - t_level,
+                )
+            )
             say(f"level {level + 1}: {intervals} intervals: IPOPT {status}")
             failure = f"level {level + 1} ({intervals} intervals): IPOPT returned {status}"
             break
@@ -823,18 +905,25 @@ def optimize_timing(
         cert_T = cert_law.duration
         candidates.append((check.max_ratio > 1.0 + rtol, cert_T, cert_law, check))
         elapsed = time.perf_counter() - t_level
-        stats.append(LevelStats(intervals, tau.size, solves, 1.0 / lam, cert_T, raw_ratio,
-                                status, iters, elapsed))
-        say(f"level {level + 1}: {intervals} intervals, {tau.size} points, {solves} solves, "
+        stats.append(
+            LevelStats(
+                intervals, tau.size, solves, 1.0 / lam, cert_T, raw_ratio, status, iters, elapsed
+            )
+        )
+        say(
+            f"level {level + 1}: {intervals} intervals, {tau.size} points, {solves} solves, "
             f"T = {cert_T:.6g} s (NLP {1.0 / lam:.6g} s, dense ratio {raw_ratio:.9g}), "
-            f"{iters} it, {elapsed:.2f} s")
+            f"{iters} it, {elapsed:.2f} s"
+        )
         lam = 1.0 / cert_T
         if target is not None and check.max_ratio <= 1.0 + rtol and cert_T <= target:
             say(f"target T <= {target:g} s reached at level {level + 1}")
             break
         # A level costs about 2-3 times the last one: do not start one that would overrun.
-        if time_limit is not None and level + 1 < levels and (
-            time.perf_counter() - t_start + 2.5 * elapsed > time_limit
+        if (
+            time_limit is not None
+            and level + 1 < levels
+            and (time.perf_counter() - t_start + 2.5 * elapsed > time_limit)
         ):
             say(f"time limit {time_limit:g} s: stopping after level {level + 1}")
             break
@@ -851,10 +940,11 @@ def optimize_timing(
     sim, track, final_v = None, float("inf"), float("inf")
     if simulate:
         sim, track, final_v = _simulate(robot, motion, model)
-    message = (f"optimized timing T = {T:.6g} s"
-               + (f", {100 * (1 - T / uniform_T):.1f} % shorter than the uniform optimum "
-                  f"{uniform_T:.6g} s" if np.isfinite(uniform_T) else
-                  " (no uniform scaling is feasible)"))
+    message = f"optimized timing T = {T:.6g} s" + (
+        f", {100 * (1 - T / uniform_T):.1f} % shorter than the uniform optimum {uniform_T:.6g} s"
+        if np.isfinite(uniform_T)
+        else " (no uniform scaling is feasible)"
+    )
     if not certified:
         message += f"; NOT certified: dense max ratio {check.max_ratio:.9g}"
     elif not continuous:
@@ -862,20 +952,46 @@ def optimize_timing(
     if failure:
         message += f"; refinement stopped: {failure}"
     return TimingResult(
-        success=certified, message=message, status=status, T=T, timing=law, motion=motion,
-        levels=tuple(stats), max_ratio=check.max_ratio, check_samples=check.times.size,
-        certified=certified, tracking_error=track, final_velocity=final_v, simulation=sim,
-        check=check, solve_time=time.perf_counter() - t_start, iterations=total_iter,
-        continuous=continuous, **common,
+        success=certified,
+        message=message,
+        status=status,
+        T=T,
+        timing=law,
+        motion=motion,
+        levels=tuple(stats),
+        max_ratio=check.max_ratio,
+        check_samples=check.times.size,
+        certified=certified,
+        tracking_error=track,
+        final_velocity=final_v,
+        simulation=sim,
+        check=check,
+        solve_time=time.perf_counter() - t_start,
+        iterations=total_iter,
+        continuous=continuous,
+        **common,
     )
 
 
 def _failure(message, status, stats, t_start, iters, **common) -> TimingResult:
     return TimingResult(
-        success=False, message=message, status=status, T=float("inf"), timing=None,
-        motion=None, levels=stats, max_ratio=float("inf"), check_samples=0, certified=False,
-        tracking_error=float("inf"), final_velocity=float("inf"), simulation=None, check=None,
-        solve_time=time.perf_counter() - t_start, iterations=iters, **common,
+        success=False,
+        message=message,
+        status=status,
+        T=float("inf"),
+        timing=None,
+        motion=None,
+        levels=stats,
+        max_ratio=float("inf"),
+        check_samples=0,
+        certified=False,
+        tracking_error=float("inf"),
+        final_velocity=float("inf"),
+        simulation=None,
+        check=None,
+        solve_time=time.perf_counter() - t_start,
+        iterations=iters,
+        **common,
     )
 
 
@@ -909,8 +1025,9 @@ def _torque_rows(robot, lims, model: str, derivs: np.ndarray, s: np.ndarray, val
     return (2.0 * u - (hi + lo)) / (hi - lo)
 
 
-def torque_ratios(result: TimingResult, samples: int = 4001
-                  ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def torque_ratios(
+    result: TimingResult, samples: int = 4001
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Motor torque normalized to its bounds along the optimized and the uniform timing.
 
     Returns ``{"optimized": (t, u), "uniform": (t, u)}``, u (samples, n) equal to
@@ -929,6 +1046,10 @@ def torque_ratios(result: TimingResult, samples: int = 4001
     if np.isfinite(result.uniform_T):
         tu = np.linspace(0.0, result.uniform_T, samples)
         motion = TimedPath(result.motion.path, uniform_law(result.uniform_T))
-        out["uniform"] = (tu, _torque_rows(result.robot, result.limits, model,
-                                           motion.derivatives(tu), tu / result.uniform_T))
+        out["uniform"] = (
+            tu,
+            _torque_rows(
+                result.robot, result.limits, model, motion.derivatives(tu), tu / result.uniform_T
+            ),
+        )
     return out

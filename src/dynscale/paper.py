@@ -54,18 +54,25 @@ def paper_case(name: str) -> PaperCase:
     rest = RestToRest(np.radians([-90.0, 0.0]), np.radians([30.0, 60.0]), 1.0)
     if name == "I":
         return PaperCase(
-            "I", "no gravity, no friction, U = (90, 30) N·m, rest-to-rest",
-            planar_2r(gravity=False), rest, MotorTorque(np.array([90.0, 30.0])),
+            "I",
+            "no gravity, no friction, U = (90, 30) N·m, rest-to-rest",
+            planar_2r(gravity=False),
+            rest,
+            MotorTorque(np.array([90.0, 30.0])),
             {"elastic": [[0.0, 2.530]], "rigid": [[0.0, 2.330]]},
         )
     if name == "II":
         return PaperCase(
-            "II", "gravity, no friction, U = (9, 3) N·m, rest-to-rest",
-            planar_2r(gravity=True), rest, MotorTorque(np.array([9.0, 3.0])),
+            "II",
+            "gravity, no friction, U = (9, 3) N·m, rest-to-rest",
+            planar_2r(gravity=True),
+            rest,
+            MotorTorque(np.array([9.0, 3.0])),
             {"elastic": [[0.343, 0.474]], "rigid": None},
         )
     return PaperCase(
-        "III", "no gravity, friction 0.005 N·m·s, U = (12, 3) N·m, constant velocity",
+        "III",
+        "no gravity, friction 0.005 N·m·s, U = (12, 3) N·m, constant velocity",
         planar_2r(gravity=False, link_friction=0.005, motor_friction=0.005),
         ConstantVelocity(np.zeros(2), np.radians([10.0, 60.0]), 1.0),
         MotorTorque(np.array([12.0, 3.0])),

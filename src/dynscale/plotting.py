@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ._checks import positive_scalar
+from .errors import InputError, InputTypeError
 from .intervals import IntervalSet
 from .limits import LimitRows, limit_ratio
 
@@ -226,9 +227,9 @@ def _joint_style(j: int) -> Any:
 def _check_joint(result: ScalingResult, joint: int) -> int:
     dof = len(result.per_joint)
     if not isinstance(joint, (int, np.integer)) or isinstance(joint, bool):
-        raise TypeError(f"joint: expected an int index, got {type(joint).__name__}")
+        raise InputTypeError(f"joint: expected an int index, got {type(joint).__name__}")
     if not 0 <= joint < dof:
-        raise ValueError(f"joint: expected an index in [0, {dof - 1}] (0-based), got {joint}")
+        raise InputError(f"joint: expected an index in [0, {dof - 1}] (0-based), got {joint}")
     return int(joint)
 
 
@@ -239,8 +240,12 @@ def _fmt_lam(lam: float) -> str:
 def _limit_rows(result: ScalingResult, kind: str) -> list[LimitRows]:
     """The inequality blocks of every limit of a kind in ``result.limits``, at its samples."""
     s = result.times / result.duration
-    return [rows for lim in result.limits if lim.kind == kind
-            for rows in lim.rows(result.polynomials, s)]
+    return [
+        rows
+        for lim in result.limits
+        if lim.kind == kind
+        for rows in lim.rows(result.polynomials, s)
+    ]
 
 
 def torque_bounds(result: ScalingResult) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -267,8 +272,10 @@ def torque_bounds(result: ScalingResult) -> list[tuple[np.ndarray, np.ndarray]]:
     >>> upper[0].tolist(), lower[0].tolist()
     ([90.0, 30.0], [-90.0, -30.0])
     """
-    return [(np.array(r.lower, dtype=float), np.array(r.upper, dtype=float))
-            for r in _limit_rows(result, "torque")]
+    return [
+        (np.array(r.lower, dtype=float), np.array(r.upper, dtype=float))
+        for r in _limit_rows(result, "torque")
+    ]
 
 
 def _finite_ends(sets: Sequence[IntervalSet]) -> np.ndarray:
@@ -301,7 +308,7 @@ def _default_lam_range(
 def _check_range(lam_range: Sequence[float]) -> tuple[float, float]:
     lo, hi = (float(x) for x in lam_range)
     if not (0.0 < lo < hi < np.inf):
-        raise ValueError(f"lam_range: expected 0 < low < high < inf, got ({lo}, {hi})")
+        raise InputError(f"lam_range: expected 0 < low < high < inf, got ({lo}, {hi})")
     return lo, hi
 
 
@@ -574,11 +581,11 @@ def plot_sets(
     SetArtists
     """
     if not results:
-        raise ValueError("results: expected at least one result, got none")
+        raise InputError("results: expected at least one result, got none")
     labels = list(results)
     dofs = {len(r.per_joint) for r in results.values()}
     if len(dofs) != 1:
-        raise ValueError(f"results: expected the same number of joints, got {sorted(dofs)}")
+        raise InputError(f"results: expected the same number of joints, got {sorted(dofs)}")
     dof = dofs.pop()
     ax = _new_axes(ax)
     rows: list[int | None] = [*range(dof), None]
@@ -698,7 +705,7 @@ def paper_figures(
     """
     missing = {"elastic", "rigid"} - set(results)
     if missing:
-        raise ValueError(f"results: expected 'elastic' and 'rigid' results, got {sorted(results)}")
+        raise InputError(f"results: expected 'elastic' and 'rigid' results, got {sorted(results)}")
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     el = results["elastic"]
@@ -774,9 +781,7 @@ _QUANTITY_LABELS = {
 }
 
 
-def _torque_panels(
-    result: ScalingResult, lam: float, heading: str, kind: str = "torque"
-) -> Figure:
+def _torque_panels(result: ScalingResult, lam: float, heading: str, kind: str = "torque") -> Figure:
     """One panel per joint: u_i (or the quantity a limit kind bounds) over t/λ, with bounds."""
     from matplotlib.figure import Figure
 
@@ -785,8 +790,7 @@ def _torque_panels(
 
     dof = len(result.per_joint)
     rows, cols = _grid(dof)
-    fig = Figure(figsize=(max(7.0, 3.3 * cols), 2.0 * rows + 0.9), dpi=_DPI,
-                 layout="constrained")
+    fig = Figure(figsize=(max(7.0, 3.3 * cols), 2.0 * rows + 0.9), dpi=_DPI, layout="constrained")
     axes = fig.subplots(rows, cols, sharex=True, squeeze=False).ravel()
     t = result.scaled_times(lam)
     if kind == "torque":
@@ -807,8 +811,10 @@ def _torque_panels(
                     ax.plot(t, b, color="0.25", linestyle=(0, (1, 1.5)), linewidth=1.1)
         ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
         # How far through its bounds the quantity gets (limit_ratio: ≤ 1 within them).
-        peak = max((float(np.max(limit_ratio(u[:, j], lo[:, j], hi[:, j]))) for lo, hi in bounds),
-                   default=None)
+        peak = max(
+            (float(np.max(limit_ratio(u[:, j], lo[:, j], hi[:, j]))) for lo, hi in bounds),
+            default=None,
+        )
         share = f", peak {100 * peak:.0f} % of limit" if peak is not None else ""
         ax.set_title(f"joint {j + 1}{share}", fontsize="small")
         ax.tick_params(labelsize="small")
@@ -816,7 +822,7 @@ def _torque_panels(
         ax.set_xlim(float(t[0]), float(t[-1]))
     for ax in axes[dof:]:
         ax.set_visible(False)
-    for ax in axes[(rows - 1) * cols:]:
+    for ax in axes[(rows - 1) * cols :]:
         ax.set_xlabel("time t/λ [s]" if lam != 1.0 else "time t [s]", fontsize="small")
     for ax in axes[::cols]:
         ax.set_ylabel(ylabel, fontsize="small")
@@ -834,8 +840,7 @@ def _interval_panels(result: ScalingResult, heading: str) -> Figure:
 
     dof = len(result.per_joint)
     rows, cols = _grid(dof)
-    fig = Figure(figsize=(max(7.0, 3.3 * cols), 2.2 * rows + 1.1), dpi=_DPI,
-                 layout="constrained")
+    fig = Figure(figsize=(max(7.0, 3.3 * cols), 2.2 * rows + 1.1), dpi=_DPI, layout="constrained")
     axes = fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False).ravel()
     sets = [s for j in range(dof) for s in result.sample_sets(j)]
     lam_range = _default_lam_range(sets, [*result.per_joint, result.feasible])
@@ -853,18 +858,29 @@ def _interval_panels(result: ScalingResult, heading: str) -> Figure:
         ax.tick_params(labelsize="small")
     for ax in axes[dof:]:
         ax.set_visible(False)
-    for ax in axes[(rows - 1) * cols:]:
+    for ax in axes[(rows - 1) * cols :]:
         ax.set_xlabel("time t [s]", fontsize="small")
     for ax in axes[::cols]:
         ax.set_ylabel("λ", fontsize="small")
     handles = [
         Line2D([], [], color="C0", linewidth=2.2, label="Λ(i, t): feasible λ at each sample"),
         Patch(color="C3", alpha=0.25, label="Λ(i) = ∩ₜ Λ(i, t)"),
-        Line2D([], [], color="k", linestyle="--", linewidth=1.1,
-               label=f"ends of Λ (all joints) = {result.feasible}"),
+        Line2D(
+            [],
+            [],
+            color="k",
+            linestyle="--",
+            linewidth=1.1,
+            label=f"ends of Λ (all joints) = {result.feasible}",
+        ),
     ]
-    fig.legend(handles=handles, loc="outside lower center", ncol=3 if cols >= 3 else 2,
-               fontsize="small", frameon=False)
+    fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncol=3 if cols >= 3 else 2,
+        fontsize="small",
+        frameon=False,
+    )
     fig.suptitle(heading, fontsize="medium")
     return fig
 
@@ -918,7 +934,7 @@ def job_figures(
     ['case1_sets.png', 'case1_elastic_torques_lambda1.png', 'case1_elastic_torques_lambda_max.png']
     """
     if not results:
-        raise ValueError("results: expected at least one result, got none")
+        raise InputError("results: expected at least one result, got none")
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
@@ -937,8 +953,13 @@ def job_figures(
     drawn = plot_sets(results, ax=ax)
     if drawn.lam_range[0] < 1.0 < drawn.lam_range[1]:
         line = ax.axvline(1.0, color="0.3", linestyle="--", linewidth=1.0)
-        ax.legend([line], ["λ = 1: the motion as given"], loc="lower right",
-                  fontsize="small", framealpha=0.9)
+        ax.legend(
+            [line],
+            ["λ = 1: the motion as given"],
+            loc="lower right",
+            fontsize="small",
+            framealpha=0.9,
+        )
     heading = textwrap.fill(title or f"{name}: feasible scalings per joint", width=80)
     ax.set_title(heading, fontsize="medium")
     save(fig, f"{name}_sets")
@@ -952,8 +973,10 @@ def job_figures(
         for what, lam, words in scalings:
             if not (np.isfinite(lam) and lam > 0.0):
                 continue
-            heading = (f"{name}, {model} model: motor torques {words}, λ = {lam:.4g}, "
-                       f"T = {res.duration / lam:.4g} s")
+            heading = (
+                f"{name}, {model} model: motor torques {words}, λ = {lam:.4g}, "
+                f"T = {res.duration / lam:.4g} s"
+            )
             if dof > 3:
                 fig = _torque_panels(res, lam, heading)
             else:
@@ -966,10 +989,14 @@ def job_figures(
             kinds = dict.fromkeys(lim.kind for lim in res.limits if hasattr(lim, "maximum"))
             for kind in kinds:
                 words = _QUANTITY_LABELS.get(kind, (kind,))[0]
-                heading = (f"{name}, {model} model: {words} at λ_max = {res.lambda_max:.4g}, "
-                           f"T = {res.duration / res.lambda_max:.4g} s")
-                save(_torque_panels(res, res.lambda_max, heading, kind),
-                     f"{name}_{model}_{kind}_lambda_max")
+                heading = (
+                    f"{name}, {model} model: {words} at λ_max = {res.lambda_max:.4g}, "
+                    f"T = {res.duration / res.lambda_max:.4g} s"
+                )
+                save(
+                    _torque_panels(res, res.lambda_max, heading, kind),
+                    f"{name}_{model}_{kind}_lambda_max",
+                )
         heading = f"{name}, {model} model: feasible λ of each joint at each sample"
         save(_interval_panels(res, heading), f"{name}_{model}_intervals")
         top = [e for e in res.ends if e.end == "upper" and e.lam == res.lambda_max]
@@ -978,8 +1005,11 @@ def job_figures(
             fig, ax = _figure()
             plot_intervals(res, j, ax=ax)
             _legend_below(ax, 3)
-            ax.set_title(f"{name}, {model} model: Λ(joint {j + 1}, t), the joint setting "
-                         f"λ_max = {res.lambda_max:.4g}", fontsize="medium")
+            ax.set_title(
+                f"{name}, {model} model: Λ(joint {j + 1}, t), the joint setting "
+                f"λ_max = {res.lambda_max:.4g}",
+                fontsize="medium",
+            )
             save(fig, f"{name}_{model}_intervals_joint{j + 1}")
     return written
 
@@ -1010,11 +1040,13 @@ def plot_tracking(result: Verification, *, ax: Axes | None = None) -> TrackingAr
     floor = np.finfo(float).eps * max(1.0, float(np.max(np.abs(sim.q_desired))))
     errors = []
     for j in range(err.shape[1]):
-        (line,) = ax.semilogy(sim.reached_times, np.maximum(err[:, j], floor),
-                              label=f"joint {j + 1}")
+        (line,) = ax.semilogy(
+            sim.reached_times, np.maximum(err[:, j], floor), label=f"joint {j + 1}"
+        )
         errors.append(line)
-    tolerance = ax.axhline(result.tracking_tolerance, color="k", linestyle="-.", linewidth=0.8,
-                           label="tolerance")
+    tolerance = ax.axhline(
+        result.tracking_tolerance, color="k", linestyle="-.", linewidth=0.8, label="tolerance"
+    )
     ax.set_xlabel("scaled time τ [s]")
     ax.set_ylabel("|q − q_d| [rad]")
     ax.set_ylim(bottom=floor)
@@ -1049,12 +1081,14 @@ def plot_limits(
     traces = [tr for tr in result.traces if tr.kind == kind]
     dof = result.simulation.torque.shape[1]
     colors = [f"C{j}" for j in range(dof)]
-    drawn = LimitArtists(ax, [[] for _ in range(dof)], [[] for _ in range(dof)],
-                         [[] for _ in range(dof)])
+    drawn = LimitArtists(
+        ax, [[] for _ in range(dof)], [[] for _ in range(dof)], [[] for _ in range(dof)]
+    )
     if not traces:
         for j, c in enumerate(colors):
-            (line,) = ax.plot(taus, result.simulation.torque[:, j], color=c,
-                              label=f"u, joint {j + 1}")
+            (line,) = ax.plot(
+                taus, result.simulation.torque[:, j], color=c, label=f"u, joint {j + 1}"
+            )
             drawn.values[j].append(line)
     for b, tr in enumerate(traces):
         for j, c in enumerate(colors):
@@ -1164,7 +1198,9 @@ class TorqueRatioArtists:
 
 
 def plot_timing_speed(
-    results: Mapping[str, Any], toppra: Mapping[str, Any] | None = None, *,
+    results: Mapping[str, Any],
+    toppra: Mapping[str, Any] | None = None,
+    *,
     ax: Axes | None = None,
 ) -> SpeedArtists:
     """Plot the path speed ṡ(t) of optimized timings against the uniform optima.
@@ -1194,16 +1230,28 @@ def plot_timing_speed(
             sdot = res.timing.derivatives(t)[1]
             top = max(top, float(sdot.max()))
             (drawn.optimized[model],) = ax.plot(
-                t, sdot, color=color, lw=1.8, label=f"{model}, optimized: T = {res.T:.4g} s")
+                t, sdot, color=color, lw=1.8, label=f"{model}, optimized: T = {res.T:.4g} s"
+            )
         if np.isfinite(res.uniform_T):
             (drawn.uniform[model],) = ax.plot(
-                [0, res.uniform_T], [1 / res.uniform_T] * 2, "--", color=color, lw=1.2,
-                label=f"{model}, uniform: T = {res.uniform_T:.4g} s")
+                [0, res.uniform_T],
+                [1 / res.uniform_T] * 2,
+                "--",
+                color=color,
+                lw=1.2,
+                label=f"{model}, uniform: T = {res.uniform_T:.4g} s",
+            )
             (drawn.uniform_ends[model],) = ax.plot(
-                [res.uniform_T] * 2, [0, 1 / res.uniform_T], ":", color=color, lw=0.8)
+                [res.uniform_T] * 2, [0, 1 / res.uniform_T], ":", color=color, lw=0.8
+            )
     if topp is not None:
-        (drawn.toppra,) = ax.plot(topp["t"], topp["sdot"], color=TIMING_COLORS["toppra"],
-                                  lw=1.0, label=f"TOPP-RA (rigid): T = {topp['T']:.4g} s")
+        (drawn.toppra,) = ax.plot(
+            topp["t"],
+            topp["sdot"],
+            color=TIMING_COLORS["toppra"],
+            lw=1.0,
+            label=f"TOPP-RA (rigid): T = {topp['T']:.4g} s",
+        )
         top = max(top, float(np.percentile(topp["sdot"], 90)))
     ax.set_ylim(0.0, 1.15 * top if top > 0 else None)
     ax.set_xlim(0.0, None)
@@ -1216,8 +1264,11 @@ def plot_timing_speed(
 
 
 def plot_torque_ratios(
-    series: Mapping[str, tuple[np.ndarray, np.ndarray]], joint: int, *,
-    ax: Axes | None = None, color: Any = None,
+    series: Mapping[str, tuple[np.ndarray, np.ndarray]],
+    joint: int,
+    *,
+    ax: Axes | None = None,
+    color: Any = None,
 ) -> TorqueRatioArtists:
     """Plot one joint's motor torque normalized to its bounds (±1 at the limits) over t.
 
@@ -1243,8 +1294,9 @@ def plot_torque_ratios(
     for name, (t, u) in series.items():
         style, lw, words = _RATIO_STYLES[name]
         c = TIMING_COLORS["toppra"] if name == "toppra" else color
-        (lines[name],) = ax.plot(t, u[:, joint], style, color=c, lw=lw,
-                                 label=f"{words}, T = {t[-1]:.4g} s")
+        (lines[name],) = ax.plot(
+            t, u[:, joint], style, color=c, lw=lw, label=f"{words}, T = {t[-1]:.4g} s"
+        )
     limits = [ax.axhline(1.0, color="k", lw=0.8), ax.axhline(-1.0, color="k", lw=0.8)]
     ax.set_ylim(-1.15, 1.15)
     ax.set_ylabel(f"joint {joint + 1}")
@@ -1252,9 +1304,12 @@ def plot_torque_ratios(
     return TorqueRatioArtists(ax, lines, limits)
 
 
-def optimize_figures(results: Mapping[str, Any], outdir: str | Path,
-                     stem: str = "optimize", toppra: Mapping[str, Any] | None = None
-                     ) -> list[Path]:
+def optimize_figures(
+    results: Mapping[str, Any],
+    outdir: str | Path,
+    stem: str = "optimize",
+    toppra: Mapping[str, Any] | None = None,
+) -> list[Path]:
     """ṡ(t) of every timing, and the motor torques over their limits.
 
     Parameters
@@ -1317,12 +1372,20 @@ def optimize_figures(results: Mapping[str, Any], outdir: str | Path,
                 ax.set_xlabel("t [s]")
         title = f"{model} model: motor torque over its limits (±1 = limit)"
         if topp is not None and model == "elastic" and topp.get("elastic_by_fit"):
-            title += (f"\nTOPP-RA's timing would need ≥ {topp['elastic_by_fit'][0][3]:.2g}× "
-                      "the limit here (off the scale)")
+            title += (
+                f"\nTOPP-RA's timing would need ≥ {topp['elastic_by_fit'][0][3]:.2g}× "
+                "the limit here (off the scale)"
+            )
         fig.suptitle(title, fontsize="medium")
         handles, labels = axes.flat[0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="lower center", ncol=len(series), fontsize="small",
-                   bbox_to_anchor=(0.5, 0.0))
+        fig.legend(
+            handles,
+            labels,
+            loc="lower center",
+            ncol=len(series),
+            fontsize="small",
+            bbox_to_anchor=(0.5, 0.0),
+        )
         fig.tight_layout(rect=(0, 0.5 / (1.9 * rows + 0.9), 1, 1))
         files.append(outdir / f"{stem}_{model}_torque.png")
         fig.savefig(files[-1], dpi=120)

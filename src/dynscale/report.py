@@ -40,8 +40,8 @@ def result_table(results: dict[str, ScalingResult], printed: dict | None = None)
     rows = _table_rows(results, printed)
     width0 = max(len(r[0]) for r in rows)
     widths = [max(len(m), *(len(r[1][k]) for r in rows)) for k, m in enumerate(models)]
-    head = " " * width0 + " | " + " | ".join(
-        m.ljust(w) for m, w in zip(models, widths, strict=True)
+    head = (
+        " " * width0 + " | " + " | ".join(m.ljust(w) for m, w in zip(models, widths, strict=True))
     )
     lines = [head, "-" * len(head)]
     for label, cells in rows:
@@ -69,8 +69,14 @@ def _table_rows(
     rows.append(("λ_min", [_num(results[m].lambda_min) for m in models]))
     rows.append(("fastest T/λ_max [s]", [_num(results[m].fastest_time) for m in models]))
     rows.append(("slowest T/λ_min [s]", [_num(results[m].slowest_time) for m in models]))
-    ends = {m: {e.end: e for e in results[m].ends if e.lam in
-                (results[m].lambda_max, results[m].lambda_min)} for m in models}
+    ends = {
+        m: {
+            e.end: e
+            for e in results[m].ends
+            if e.lam in (results[m].lambda_max, results[m].lambda_min)
+        }
+        for m in models
+    }
     rows.append(("λ_max set by", [_end(ends[m].get("upper")) for m in models]))
     rows.append(("λ_min set by", [_end(ends[m].get("lower")) for m in models]))
     return rows
@@ -94,7 +100,6 @@ def paper_case_text(case, results: dict[str, ScalingResult]) -> str:
 # -- jobs ----------------------------------------------------------------------------------
 
 
-
 def _md(text: str) -> str:
     """A Markdown table cell: sets and numbers in code spans, pipes escaped."""
     text = text.replace("|", "\\|")
@@ -107,10 +112,11 @@ def markdown_table(results: Mapping[str, ScalingResult], printed: dict | None = 
     """The rows of :func:`result_table` as a Markdown table, one column per model."""
     models = list(results)
     rows = _table_rows(dict(results), printed)
-    lines = ["| | " + " | ".join(f"{m} model" for m in models) + " |",
-             "|---|" + "---|" * len(models)]
-    lines += [f"| {label} | " + " | ".join(_md(c) for c in cells) + " |"
-              for label, cells in rows]
+    lines = [
+        "| | " + " | ".join(f"{m} model" for m in models) + " |",
+        "|---|" + "---|" * len(models),
+    ]
+    lines += [f"| {label} | " + " | ".join(_md(c) for c in cells) + " |" for label, cells in rows]
     return "\n".join(lines)
 
 
@@ -145,8 +151,10 @@ def verdict(model: str, result: ScalingResult) -> str:
     if not result.success:
         return f"{model} model: no uniform scaling is feasible: {result.message}."
     ok = 1.0 in result.feasible
-    return (f"{model} model: {given} {'meets' if ok else 'breaks'} the limits; feasible "
-            f"durations: {durations(result)}.")
+    return (
+        f"{model} model: {given} {'meets' if ok else 'breaks'} the limits; feasible "
+        f"durations: {durations(result)}."
+    )
 
 
 def _comparison(results: Mapping[str, ScalingResult]) -> str | None:
@@ -156,9 +164,11 @@ def _comparison(results: Mapping[str, ScalingResult]) -> str | None:
     a, b = el.lambda_max, ri.lambda_max
     if not (np.isfinite(a) and np.isfinite(b)) or b == 0:
         return None
-    return (f"Joint elasticity changes λ_max by {100 * (a / b - 1):+.2f} % (elastic {a:.6g}, "
-            f"rigid {b:.6g}): fastest times {_seconds(el.fastest_time)} and "
-            f"{_seconds(ri.fastest_time)}.")
+    return (
+        f"Joint elasticity changes λ_max by {100 * (a / b - 1):+.2f} % (elastic {a:.6g}, "
+        f"rigid {b:.6g}): fastest times {_seconds(el.fastest_time)} and "
+        f"{_seconds(ri.fastest_time)}."
+    )
 
 
 def _head(job) -> list[str]:
@@ -186,8 +196,10 @@ def job_text(result) -> str:
 def job_markdown(result) -> str:
     """A short Markdown summary of a solved job, as Jupyter shows it."""
     job = result.job
-    lines = [f"**dynscale job `{job.name}`**" + (f": {job.description}" if job.description
-                                                  else ""), ""]
+    lines = [
+        f"**dynscale job `{job.name}`**" + (f": {job.description}" if job.description else ""),
+        "",
+    ]
     lines += [f"- {label}: {text}" for label, text in job.summary()[:-1]]
     lines += [f"- scaling: {result.mode}", "", markdown_table(result.results), ""]
     lines += [f"- {verdict(m, r)}" for m, r in result.results.items()]
@@ -248,32 +260,53 @@ def _joint_table(job) -> str:
 
 
 _CAPTIONS = (
-    (r"sets", "Feasible sets Λ(i) of every joint and Λ of the whole arm, per model, on a log "
-     "λ axis; the dashed line λ = 1 is the motion as given."),
-    (r"(?P<m>\w+?)_torques_lambda1", "Motor torques of the {m} model for the motion as given "
-     "(λ = 1), against the torque limits."),
-    (r"(?P<m>\w+?)_torques_lambda_max", "Motor torques of the {m} model at λ_max, the fastest "
-     "feasible scaling (λ_max is set by the {end})."),
-    (r"(?P<m>\w+?)_(?P<k>[a-z_]+?)_lambda_max", "The {k} of the {m} model at λ_max, against "
-     "its limits (λ_max is set by the {end})."),
-    (r"(?P<m>\w+?)_torques_lambda_min", "Motor torques of the {m} model at λ_min, the slowest "
-     "feasible scaling."),
-    (r"(?P<m>\w+?)_intervals", "Λ(i, t), the feasible λ of each joint at each sample, {m} "
-     "model; shaded: Λ(i), their intersection over t."),
-    (r"(?P<m>\w+?)_intervals_joint(?P<j>\d+)", "Λ({j}, t) of joint {j}, the joint that sets "
-     "λ_max of the {m} model."),
+    (
+        r"sets",
+        "Feasible sets Λ(i) of every joint and Λ of the whole arm, per model, on a log "
+        "λ axis; the dashed line λ = 1 is the motion as given.",
+    ),
+    (
+        r"(?P<m>\w+?)_torques_lambda1",
+        "Motor torques of the {m} model for the motion as given "
+        "(λ = 1), against the torque limits.",
+    ),
+    (
+        r"(?P<m>\w+?)_torques_lambda_max",
+        "Motor torques of the {m} model at λ_max, the fastest "
+        "feasible scaling (λ_max is set by the {end}).",
+    ),
+    (
+        r"(?P<m>\w+?)_(?P<k>[a-z_]+?)_lambda_max",
+        "The {k} of the {m} model at λ_max, against its limits (λ_max is set by the {end}).",
+    ),
+    (
+        r"(?P<m>\w+?)_torques_lambda_min",
+        "Motor torques of the {m} model at λ_min, the slowest feasible scaling.",
+    ),
+    (
+        r"(?P<m>\w+?)_intervals",
+        "Λ(i, t), the feasible λ of each joint at each sample, {m} "
+        "model; shaded: Λ(i), their intersection over t.",
+    ),
+    (
+        r"(?P<m>\w+?)_intervals_joint(?P<j>\d+)",
+        "Λ({j}, t) of joint {j}, the joint that sets λ_max of the {m} model.",
+    ),
 )
 
 
 def _caption(stem: str, name: str, results: Mapping[str, ScalingResult]) -> str:
-    rest = stem[len(name) + 1:] if stem.startswith(name + "_") else stem
+    rest = stem[len(name) + 1 :] if stem.startswith(name + "_") else stem
     for pattern, text in _CAPTIONS:
         match = re.fullmatch(pattern, rest)
         if match:
             fields = match.groupdict()
             res = results.get(fields.get("m", ""))
-            top = [e for e in res.ends if e.end == "upper" and e.lam == res.lambda_max] if (
-                res is not None) else []
+            top = (
+                [e for e in res.ends if e.end == "upper" and e.lam == res.lambda_max]
+                if (res is not None)
+                else []
+            )
             fields["end"] = top[0].describe() if top else "limits"
             fields["k"] = fields.get("k", "").replace("_", " ")
             return text.format(**fields)
@@ -331,11 +364,14 @@ def markdown_report(
     out += ["### What sets each end of Λ", ""]
     for m, r in results.items():
         if not r.ends:
-            out.append(f"- {m} model: no finite, non-zero end" + (
-                "" if r.success else f" ({r.message})"))
+            out.append(
+                f"- {m} model: no finite, non-zero end" + ("" if r.success else f" ({r.message})")
+            )
         for e in r.ends:
-            out.append(f"- {m} model, {e.end} end λ = {e.lam:.6g}: the {e.describe()}, "
-                       f"reached at t/λ = {e.time / e.lam:.4g} s of the scaled motion")
+            out.append(
+                f"- {m} model, {e.end} end λ = {e.lam:.6g}: the {e.describe()}, "
+                f"reached at t/λ = {e.time / e.lam:.4g} s of the scaled motion"
+            )
     out += ["", "## Setup", "", "| | |", "|---|---|"]
     summary = job.summary()
     if mode:
@@ -355,8 +391,7 @@ def markdown_report(
             path = Path(fig)
             link = os.path.relpath(path, folder) if folder is not None else str(path)
             caption = _caption(path.stem, job.name, results)
-            out += [f"![Figure {k}]({Path(link).as_posix()})", "",
-                    f"**Figure {k}.** {caption}", ""]
+            out += [f"![Figure {k}]({Path(link).as_posix()})", "", f"**Figure {k}.** {caption}", ""]
     import dynscale
 
     out += ["---", f"Written by dynscale {dynscale.__version__}.", ""]
@@ -377,16 +412,25 @@ def optimize_text(label: str, results: Mapping[str, object], out: Mapping[str, o
     for model, res in results.items():
         lines.append(str(res))
         if "elastic_max_ratio" in out.get(model, {}):
-            lines.append(f"  the elastic robot on this rigid timing: max limit ratio "
-                         f"{out[model]['elastic_max_ratio']:.4g}")
+            lines.append(
+                f"  the elastic robot on this rigid timing: max limit ratio "
+                f"{out[model]['elastic_max_ratio']:.4g}"
+            )
         if res.motion is not None:
-            lines.append(f"  forward simulation: tracking error {res.tracking_error:.3g} rad, "
-                         f"final speed {res.final_velocity:.3g} rad/s")
+            lines.append(
+                f"  forward simulation: tracking error {res.tracking_error:.3g} rad, "
+                f"final speed {res.final_velocity:.3g} rad/s"
+            )
             spans = res.active_limits()
             if spans:
-                lines.append("  active limits: " + "; ".join(
-                    f"{a['kind']} joint {a['joint']} [{a['start']:.4g}, {a['end']:.4g}] s"
-                    for a in spans[:8]) + (" …" if len(spans) > 8 else ""))
+                lines.append(
+                    "  active limits: "
+                    + "; ".join(
+                        f"{a['kind']} joint {a['joint']} [{a['start']:.4g}, {a['end']:.4g}] s"
+                        for a in spans[:8]
+                    )
+                    + (" …" if len(spans) > 8 else "")
+                )
     lines.append(toppra_text(out.get("toppra", {})))
     return "\n".join(lines)
 
@@ -401,15 +445,21 @@ def toppra_text(topp: dict) -> str:
         return "TOPP-RA: not installed (pip install toppra for the comparison)"
     if not topp.get("success"):
         return f"TOPP-RA: {topp.get('message', 'failed')}"
-    fits = ", ".join(f"{r:.3g}× with a {n}-interval fit (fit error {e:.1e})"
-                     for n, e, _, r in topp.get("elastic_by_fit", []))
-    text = (f"TOPP-RA (rigid optimum on its grid): T = {topp['T']:.6g} s, rigid limit ratio "
-            f"{topp['rigid_ratio']:.6g} on its grid and midpoints; the elastic motor torque "
-            f"its timing would need: {fits} of the limit — unbounded in the limit, since its "
-            "s̈ jumps (q⁽³⁾, q⁽⁴⁾ are impulses)")
+    fits = ", ".join(
+        f"{r:.3g}× with a {n}-interval fit (fit error {e:.1e})"
+        for n, e, _, r in topp.get("elastic_by_fit", [])
+    )
+    text = (
+        f"TOPP-RA (rigid optimum on its grid): T = {topp['T']:.6g} s, rigid limit ratio "
+        f"{topp['rigid_ratio']:.6g} on its grid and midpoints; the elastic motor torque "
+        f"its timing would need: {fits} of the limit — unbounded in the limit, since its "
+        "s̈ jumps (q⁽³⁾, q⁽⁴⁾ are impulses)"
+    )
     if topp.get("capped_span", 0) > 0:
-        text += (f"; ṡ capped at {topp['speed_cap']:.4g} 1/s where the path is at rest "
-                 f"(binding on {topp['capped_span']:.3g} of s)")
+        text += (
+            f"; ṡ capped at {topp['speed_cap']:.4g} 1/s where the path is at rest "
+            f"(binding on {topp['capped_span']:.3g} of s)"
+        )
     if topp.get("ignored"):
         text += "; limits not passed to TOPP-RA: " + ", ".join(topp["ignored"])
     return text
@@ -443,14 +493,19 @@ def optimize_markdown(
     -------
     str
     """
-    lines = [f"# dynscale optimize: {label}", "",
-             "Rest-to-rest timing of least total time along the path, against the uniform "
-             "scaling of the same path, each certified by the core's dynamics on a dense grid.",
-             "", "## Result", "",
-             "| model | uniform T [s] | optimized T [s] | shorter by | max ratio (dense) "
-             "| check points | certified | tracking error [rad] | final speed [rad/s] "
-             "| time [s] |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"# dynscale optimize: {label}",
+        "",
+        "Rest-to-rest timing of least total time along the path, against the uniform "
+        "scaling of the same path, each certified by the core's dynamics on a dense grid.",
+        "",
+        "## Result",
+        "",
+        "| model | uniform T [s] | optimized T [s] | shorter by | max ratio (dense) "
+        "| check points | certified | tracking error [rad] | final speed [rad/s] "
+        "| time [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for model, res in results.items():
         imp = res.improvement
         lines.append(
@@ -458,34 +513,43 @@ def optimize_markdown(
             f"{'—' if not np.isfinite(imp) else f'{100 * imp:.1f} %'} | "
             f"{_opt_num(res.max_ratio, '.9g')} | {res.check_samples} | "
             f"{'yes' if res.certified else 'no'} | {_opt_num(res.tracking_error, '.2e')} | "
-            f"{_opt_num(res.final_velocity, '.2e')} | {res.solve_time:.1f} |")
+            f"{_opt_num(res.final_velocity, '.2e')} | {res.solve_time:.1f} |"
+        )
     lines.append("")
     for model, res in results.items():
         lines.append(f"- {model} model: {res.message}.")
         extra = out.get(model, {})
         if isinstance(extra, Mapping) and "elastic_max_ratio" in extra:
-            lines.append(f"  The elastic robot run on this rigid timing would reach "
-                         f"{extra['elastic_max_ratio']:.4g} × its limits.")
+            lines.append(
+                f"  The elastic robot run on this rigid timing would reach "
+                f"{extra['elastic_max_ratio']:.4g} × its limits."
+            )
     lines += ["", f"- {toppra_text(out.get('toppra', {}))}.", ""]
-    lines += ["## Refinement", "",
-              "| model | intervals | points | solves | IPOPT iterations | status "
-              "| NLP T [s] | certified T [s] | dense ratio | time [s] |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+    lines += [
+        "## Refinement",
+        "",
+        "| model | intervals | points | solves | IPOPT iterations | status "
+        "| NLP T [s] | certified T [s] | dense ratio | time [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for model, res in results.items():
         for lv in res.levels:
             lines.append(
                 f"| {model} | {lv.intervals} | {lv.points} | {lv.exchanges} | "
                 f"{lv.iterations} | {lv.status} | {_opt_num(lv.T)} | "
                 f"{_opt_num(lv.certified_T)} | {_opt_num(lv.max_ratio, '.9g')} | "
-                f"{lv.solve_time:.2f} |")
+                f"{lv.solve_time:.2f} |"
+            )
     lines += ["", "## Active limits", ""]
     for model, res in results.items():
         spans = res.active_limits()
         if not spans:
             lines.append(f"- {model} model: none within 0.1 %")
         for a in spans:
-            lines.append(f"- {model} model: {a['kind']} of joint {a['joint']}, "
-                         f"t ∈ [{a['start']:.4g}, {a['end']:.4g}] s")
+            lines.append(
+                f"- {model} model: {a['kind']} of joint {a['joint']}, "
+                f"t ∈ [{a['start']:.4g}, {a['end']:.4g}] s"
+            )
     if figures:
         lines += ["", "## Figures", ""]
         folder = Path(base) if base is not None else None
@@ -493,18 +557,27 @@ def optimize_markdown(
             path = Path(fig)
             link = os.path.relpath(path, folder) if folder is not None else str(path)
             if path.stem.endswith("_sdot"):
-                caption = ("Path speed ṡ(t) of the optimized timings (solid), the uniform "
-                           "optima (dashed, ṡ = 1/T) and TOPP-RA's rigid optimum where "
-                           "installed (its spikes at the ends, where the path is at rest, "
-                           "are cut off).")
+                caption = (
+                    "Path speed ṡ(t) of the optimized timings (solid), the uniform "
+                    "optima (dashed, ṡ = 1/T) and TOPP-RA's rigid optimum where "
+                    "installed (its spikes at the ends, where the path is at rest, "
+                    "are cut off)."
+                )
             else:
                 model = path.stem.rsplit("_", 2)[-2]
-                caption = (f"{model} model: each joint's motor torque normalized to its "
-                           "bounds (±1 at the limits) along the optimized (solid) and the "
-                           "uniform (dashed) timing" + (
-                               ", and TOPP-RA's (dotted)" if model == "rigid" else "") + ".")
-            lines += [f"![Figure {k}]({Path(link).as_posix()})", "",
-                      f"**Figure {k}.** {caption}", ""]
+                caption = (
+                    f"{model} model: each joint's motor torque normalized to its "
+                    "bounds (±1 at the limits) along the optimized (solid) and the "
+                    "uniform (dashed) timing"
+                    + (", and TOPP-RA's (dotted)" if model == "rigid" else "")
+                    + "."
+                )
+            lines += [
+                f"![Figure {k}]({Path(link).as_posix()})",
+                "",
+                f"**Figure {k}.** {caption}",
+                "",
+            ]
     import dynscale
 
     lines += ["---", f"Written by dynscale {dynscale.__version__}.", ""]

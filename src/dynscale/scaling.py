@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._checks import as_float_array, choice
+from .errors import InputError, InputTypeError
 from .feasible import RowSets, _intersect_bounds, _solve_compact, intersect_rows
 from .intervals import IntervalSet
 from .jets import dynamics_jets
@@ -54,9 +55,7 @@ class LimitingEnd:
     bound: str
 
     def describe(self) -> str:
-        return (
-            f"{self.kind} {self.bound} bound of joint {self.joint + 1} at t = {self.time:.4g} s"
-        )
+        return f"{self.kind} {self.bound} bound of joint {self.joint + 1} at t = {self.time:.4g} s"
 
 
 @dataclass(frozen=True)
@@ -256,7 +255,6 @@ class ScalingResult:
         lines.append(f"  {self.message}")
         return "\n".join(lines)
 
-
     def _repr_markdown_(self) -> str:
         return "```\n" + str(self) + "\n```"
 
@@ -267,25 +265,25 @@ def _as_limits(limits: object) -> tuple[Limit, ...]:
     if isinstance(limits, Sequence) and limits and all(isinstance(x, Limit) for x in limits):
         return tuple(limits)
     if isinstance(limits, Sequence) and not limits:
-        raise ValueError("limits: expected at least one limit, got none")
+        raise InputError("limits: expected at least one limit, got none")
     return (MotorTorque(as_float_array("limits", limits)),)
 
 
 def _sample_times(samples: object, duration: float) -> np.ndarray:
     if isinstance(samples, (int, np.integer)) and not isinstance(samples, bool):
         if samples < 2:
-            raise ValueError(f"samples: expected at least 2 samples, got {samples}")
+            raise InputError(f"samples: expected at least 2 samples, got {samples}")
         return np.linspace(0.0, duration, int(samples))
     times = as_float_array("samples", samples)
     if times.ndim != 1 or times.size < 2:
         shown = times.tolist() if times.size <= 8 else f"an array of shape {times.shape}"
-        raise ValueError(f"samples: expected an int >= 2 or at least 2 times, got {shown}")
+        raise InputError(f"samples: expected an int >= 2 or at least 2 times, got {shown}")
     if not np.isfinite(times).all():
-        raise ValueError(f"samples: expected finite times, got {times[~np.isfinite(times)][:4]}")
+        raise InputError(f"samples: expected finite times, got {times[~np.isfinite(times)][:4]}")
     check_times(times, duration, name="samples")
     if np.any(np.diff(times) <= 0):
         k = int(np.argmax(np.diff(times) <= 0))
-        raise ValueError(
+        raise InputError(
             f"samples: expected strictly increasing times, got {times[k]:g} then {times[k + 1]:g}"
         )
     return times
@@ -293,14 +291,14 @@ def _sample_times(samples: object, duration: float) -> np.ndarray:
 
 def _check_inputs(robot: object, trajectory: object) -> None:
     if not isinstance(robot, ElasticRobot):
-        raise TypeError(f"robot: expected an ElasticRobot, got {type(robot).__name__}")
+        raise InputTypeError(f"robot: expected an ElasticRobot, got {type(robot).__name__}")
     if not isinstance(trajectory, Trajectory):
-        raise TypeError(
+        raise InputTypeError(
             f"trajectory: expected a Trajectory (with duration and derivatives), "
             f"got {type(trajectory).__name__}"
         )
     if trajectory.dof != robot.dof:
-        raise ValueError(
+        raise InputError(
             f"trajectory: expected {robot.dof} joints like the robot, got {trajectory.dof}"
         )
 
@@ -311,7 +309,7 @@ def sample_derivatives(trajectory: Trajectory, times: np.ndarray) -> np.ndarray:
     bad = ~np.isfinite(derivs)
     if bad.any():
         order, sample, joint = np.argwhere(bad)[0]
-        raise ValueError(
+        raise InputError(
             f"trajectory: expected finite values, got {derivs[order, sample, joint]} in "
             f"derivative {order} of joint {joint + 1} at t = {times[sample]:g} s"
         )
@@ -376,7 +374,7 @@ def check_problem(
             if not plain:
                 raise
             # An array given for ``limits`` is read as |u| ≤ U: name the argument the user gave.
-            raise ValueError(
+            raise InputError(
                 f"limits: expected 1 or {robot.dof} positive motor torque limits U (N·m), got "
                 f"{np.asarray(limits).tolist()}"
             ) from e
@@ -415,8 +413,17 @@ def _result(
     success = not overall.set.is_empty
     message = "Λ is non-empty" if success else _why_empty(rows, times, per_joint)
     return ScalingResult(
-        model, duration, times, overall.set, tuple(b.set for b in per_joint), ends, poly,
-        lims, success, message, rows,
+        model,
+        duration,
+        times,
+        overall.set,
+        tuple(b.set for b in per_joint),
+        ends,
+        poly,
+        lims,
+        success,
+        message,
+        rows,
     )
 
 
@@ -431,8 +438,12 @@ def _ends(bound, rows: _Rows, times: np.ndarray) -> tuple[LimitingEnd, ...]:
                 continue
             out.append(
                 LimitingEnd(
-                    float(lam), end, rows.kinds[rows.kind[row]], int(rows.joint[row]),
-                    int(rows.sample[row]), float(times[rows.sample[row]]),
+                    float(lam),
+                    end,
+                    rows.kinds[rows.kind[row]],
+                    int(rows.joint[row]),
+                    int(rows.sample[row]),
+                    float(times[rows.sample[row]]),
                     "upper" if side == 1 else "lower",
                 )
             )

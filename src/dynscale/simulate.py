@@ -38,6 +38,7 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import make_interp_spline
 
 from ._checks import choice, positive_scalar
+from .errors import InputError, InputTypeError
 from .jets import dynamics_jets
 from .model import ElasticRobot
 from .polynomials import MODELS, LambdaPolynomials, lambda_polynomials, polyval
@@ -191,9 +192,9 @@ def feedforward(
 def check_samples(samples: object, minimum: int = _MIN_SAMPLES) -> int:
     """An int ≥ minimum."""
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)):
-        raise TypeError(f"samples: expected an int, got {type(samples).__name__}")
+        raise InputTypeError(f"samples: expected an int, got {type(samples).__name__}")
     if samples < minimum:
-        raise ValueError(f"samples: expected at least {minimum} samples, got {samples}")
+        raise InputError(f"samples: expected at least {minimum} samples, got {samples}")
     return int(samples)
 
 
@@ -305,12 +306,13 @@ def simulate(
     if plant is None:
         plant = robot
     elif not isinstance(plant, ElasticRobot):
-        raise TypeError(f"plant: expected an ElasticRobot, got {type(plant).__name__}")
+        raise InputTypeError(f"plant: expected an ElasticRobot, got {type(plant).__name__}")
     elif plant.dof != robot.dof:
-        raise ValueError(f"plant: expected {robot.dof} joints like the robot, got {plant.dof}")
+        raise InputError(f"plant: expected {robot.dof} joints like the robot, got {plant.dof}")
     ff = feedforward(robot, trajectory, lam, model, samples)
-    return run(robot, trajectory, ff, plant=plant, method=method, rtol=rtol, atol=atol,
-               progress=progress)
+    return run(
+        robot, trajectory, ff, plant=plant, method=method, rtol=rtol, atol=atol, progress=progress
+    )
 
 
 def run(
@@ -350,6 +352,7 @@ def run(
     report = _Progress(end, progress)
 
     if rigid:
+
         def rhs(tau: float, x: np.ndarray) -> np.ndarray:
             report(tau)
             q, v = x[:n], x[n:]
@@ -361,6 +364,7 @@ def run(
 
         x0 = np.concatenate([q_d[0], dq_d[0]])
     else:
+
         def rhs(tau: float, x: np.ndarray) -> np.ndarray:
             report(tau)
             q, th, v, w = x[:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n :]
@@ -392,11 +396,25 @@ def run(
         return float(np.max(np.abs(x)))
 
     return Simulation(
-        model=model, lam=lam, times=taus, original_times=ff.t, q=q, theta=theta, dq=dq,
-        dtheta=dtheta, q_desired=q_d, theta_desired=theta_d, dq_desired=dq_d,
-        dtheta_desired=dtheta_d, torque=u, reached_time=reached,
-        tracking_error=worst(q - q_d[:rows]), motor_error=worst(theta - theta_d[:rows]),
+        model=model,
+        lam=lam,
+        times=taus,
+        original_times=ff.t,
+        q=q,
+        theta=theta,
+        dq=dq,
+        dtheta=dtheta,
+        q_desired=q_d,
+        theta_desired=theta_d,
+        dq_desired=dq_d,
+        dtheta_desired=dtheta_d,
+        torque=u,
+        reached_time=reached,
+        tracking_error=worst(q - q_d[:rows]),
+        motor_error=worst(theta - theta_d[:rows]),
         interpolation_error=interp_err,
-        success=bool(sol.success), message=str(sol.message), nfev=int(sol.nfev),
+        success=bool(sol.success),
+        message=str(sol.message),
+        nfev=int(sol.nfev),
         wall_time=wall,
     )

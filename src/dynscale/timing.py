@@ -32,6 +32,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from ._checks import choice, finite_array, positive_scalar
+from .errors import InputError
 from .jets import dynamics_jets
 from .model import ElasticRobot
 from .polynomials import MODELS, LambdaPolynomials, lambda_polynomials, polyval
@@ -55,9 +56,16 @@ __all__ = [
 MONOMIALS: tuple[tuple[int, int, int, int], ...] = (
     (0, 0, 0, 0),
     (1, 0, 0, 0),
-    (2, 0, 0, 0), (0, 1, 0, 0),
-    (3, 0, 0, 0), (1, 1, 0, 0), (0, 0, 1, 0),
-    (4, 0, 0, 0), (2, 1, 0, 0), (0, 2, 0, 0), (1, 0, 1, 0), (0, 0, 0, 1),
+    (2, 0, 0, 0),
+    (0, 1, 0, 0),
+    (3, 0, 0, 0),
+    (1, 1, 0, 0),
+    (0, 0, 1, 0),
+    (4, 0, 0, 0),
+    (2, 1, 0, 0),
+    (0, 2, 0, 0),
+    (1, 0, 1, 0),
+    (0, 0, 0, 1),
 )
 #: Weighted degree of each monomial (ṡ weighs 1, s̈ 2, s⁽³⁾ 3, s⁽⁴⁾ 4).
 WEIGHTS = np.array([a + 2 * b + 3 * c + 4 * d for a, b, c, d in MONOMIALS])
@@ -67,12 +75,23 @@ MONOMIAL_NAMES = ("1", "ṡ", "ṡ²", "s̈", "ṡ³", "ṡs̈", "s⁽³⁾", "�
 # Twelve timing-derivative vectors (ṡ, s̈, s⁽³⁾, s⁽⁴⁾) on which the monomials are unisolvent:
 # pure ṡ at 0, ±1, ±2 (the five powers of ṡ), s̈ at ±1 with ṡ = 0, ±1 (the s̈ terms), s⁽³⁾ with
 # ṡ = 0, 1, and s⁽⁴⁾ alone. Small integers keep the design matrix well conditioned.
-_DESIGN = np.array([
-    [0, 0, 0, 0], [1, 0, 0, 0], [-1, 0, 0, 0], [2, 0, 0, 0], [-2, 0, 0, 0],
-    [0, 1, 0, 0], [0, -1, 0, 0], [1, 1, 0, 0], [-1, 1, 0, 0],
-    [0, 0, 1, 0], [1, 0, 1, 0],
-    [0, 0, 0, 1],
-], dtype=float)
+_DESIGN = np.array(
+    [
+        [0, 0, 0, 0],
+        [1, 0, 0, 0],
+        [-1, 0, 0, 0],
+        [2, 0, 0, 0],
+        [-2, 0, 0, 0],
+        [0, 1, 0, 0],
+        [0, -1, 0, 0],
+        [1, 1, 0, 0],
+        [-1, 1, 0, 0],
+        [0, 0, 1, 0],
+        [1, 0, 1, 0],
+        [0, 0, 0, 1],
+    ],
+    dtype=float,
+)
 
 
 def monomial_values(timing: np.ndarray) -> np.ndarray:
@@ -94,7 +113,7 @@ def monomial_values(timing: np.ndarray) -> np.ndarray:
     """
     x = np.asarray(timing, dtype=float)
     if x.shape[:1] != (4,):
-        raise ValueError(f"timing: expected shape (4, ...), got {x.shape}")
+        raise InputError(f"timing: expected shape (4, ...), got {x.shape}")
     return np.stack(
         [x[0] ** a * x[1] ** b * x[2] ** c * x[3] ** d for a, b, c, d in MONOMIALS], axis=-1
     )
@@ -131,14 +150,20 @@ def chain_rule(path: np.ndarray, timing: np.ndarray) -> np.ndarray:
     out[1] = p[1] * d1
     out[2] = p[2] * d1**2 + p[1] * d2
     out[3] = p[3] * d1**3 + 3.0 * p[2] * d1 * d2 + p[1] * d3
-    out[4] = (p[4] * d1**4 + 6.0 * p[3] * d1**2 * d2 + p[2] * (3.0 * d2**2 + 4.0 * d1 * d3)
-              + p[1] * d4)
+    out[4] = (
+        p[4] * d1**4 + 6.0 * p[3] * d1**2 * d2 + p[2] * (3.0 * d2**2 + 4.0 * d1 * d3) + p[1] * d4
+    )
     return out
 
 
 _QUANTITIES = (
-    "torque", "transmission_torque", "deflection", "motor_velocity",
-    "link_velocity", "link_acceleration", "link_jerk",
+    "torque",
+    "transmission_torque",
+    "deflection",
+    "motor_velocity",
+    "link_velocity",
+    "link_acceleration",
+    "link_jerk",
 )
 
 
@@ -206,11 +231,19 @@ class TimingPolynomials:
         """
         scale = duration ** -WEIGHTS.astype(float)
         pure = [i for i, (a, b, c, d) in enumerate(MONOMIALS) if b == c == d == 0]
-        widths = {"torque": 5, "transmission_torque": 3, "deflection": 3,
-                  "motor_velocity": 4 if self.model == "elastic" else 2,
-                  "link_velocity": 2, "link_acceleration": 3, "link_jerk": 4}
-        out = {name: (getattr(self, name)[..., pure] * scale[pure])[..., :w]
-               for name, w in widths.items()}
+        widths = {
+            "torque": 5,
+            "transmission_torque": 3,
+            "deflection": 3,
+            "motor_velocity": 4 if self.model == "elastic" else 2,
+            "link_velocity": 2,
+            "link_acceleration": 3,
+            "link_jerk": 4,
+        }
+        out = {
+            name: (getattr(self, name)[..., pure] * scale[pure])[..., :w]
+            for name, w in widths.items()
+        }
         return LambdaPolynomials(self.model, **out)
 
 
@@ -243,7 +276,7 @@ def timing_polynomials(
     model = choice("model", model, MODELS)
     p = np.asarray(path, dtype=float)
     if p.ndim != 3 or p.shape[0] != ORDER + 1 or p.shape[2] != robot.dof:
-        raise ValueError(f"path: expected shape (5, S, {robot.dof}), got {p.shape}")
+        raise InputError(f"path: expected shape (5, S, {robot.dof}), got {p.shape}")
     samples = p.shape[1]
     k = _DESIGN.shape[0]
     # All twelve design evaluations in one vectorized pass: samples × designs stacked.
@@ -258,9 +291,7 @@ def timing_polynomials(
     return TimingPolynomials(model, s_arr, **out)
 
 
-def timing_monomials(
-    robot: ElasticRobot, path: np.ndarray, model: str = "elastic"
-) -> np.ndarray:
+def timing_monomials(robot: ElasticRobot, path: np.ndarray, model: str = "elastic") -> np.ndarray:
     """Motor-torque coefficients in the twelve timing monomials, shape (S, n, 12).
 
     u(s, ṡ, s̈, s⁽³⁾, s⁽⁴⁾) = Σ_m coeffs[s, :, m] · monomial_m, monomials as in
@@ -320,7 +351,7 @@ class SplineTiming:
         knots = finite_array("knots", self.knots, (None,))
         coef = finite_array("coefficients", self.coefficients, (None,))
         if knots.size != coef.size + self.degree + 1:
-            raise ValueError(
+            raise InputError(
                 f"coefficients: expected {knots.size - self.degree - 1} values for "
                 f"{knots.size} knots of degree {self.degree}, got {coef.size}"
             )

@@ -13,6 +13,7 @@ import numpy as np
 from scipy.interpolate import BSpline, make_interp_spline
 
 from ._checks import as_float_array, finite_array, positive_scalar
+from .errors import InputError
 
 __all__ = [
     "ConstantVelocity",
@@ -45,10 +46,10 @@ def check_times(t: object, duration: float, *, name: str = "t") -> np.ndarray:
     arr = as_float_array(name, t)
     arr = np.atleast_1d(arr)
     if arr.ndim != 1 or not np.isfinite(arr).all():
-        raise ValueError(f"{name}: expected a 1-D array of finite times, got shape {arr.shape}")
+        raise InputError(f"{name}: expected a 1-D array of finite times, got shape {arr.shape}")
     span = 1e-12 * max(duration, 1.0)
     if arr.size and (arr.min() < -span or arr.max() > duration + span):
-        raise ValueError(
+        raise InputError(
             f"{name}: expected times in [0, {duration:g}] s, got [{arr.min():g}, {arr.max():g}]"
         )
     return np.clip(arr, 0.0, duration)
@@ -84,7 +85,7 @@ def _endpoints(q0: object, qf: object) -> tuple[np.ndarray, np.ndarray]:
     a = finite_array("q0", q0, (None,))
     b = finite_array("qf", qf, (None,))
     if a.shape != b.shape:
-        raise ValueError(f"qf: expected {a.size} values like q0, got {b.size}")
+        raise InputError(f"qf: expected {a.size} values like q0, got {b.size}")
     return a, b
 
 
@@ -210,9 +211,9 @@ class SplineTrajectory(_Spline):
         times = finite_array("times", self.times, (None,))
         pts = finite_array("waypoints", self.waypoints, (times.size, None))
         if self.degree not in (5, 7, 9):
-            raise ValueError(f"degree: expected 5, 7 or 9, got {self.degree!r}")
+            raise InputError(f"degree: expected 5, 7 or 9, got {self.degree!r}")
         if times.size < 2 or np.any(np.diff(times) <= 0):
-            raise ValueError("times: expected at least 2 strictly increasing values")
+            raise InputError("times: expected at least 2 strictly increasing values")
         k = self.degree
         ends = (k - 1) // 2
         if self.rest:
@@ -221,7 +222,7 @@ class SplineTrajectory(_Spline):
         else:
             bc = None
             if times.size <= k:
-                raise ValueError(
+                raise InputError(
                     f"waypoints: expected more than {k} points for a degree-{k} spline "
                     f"without rest ends, got {times.size}"
                 )
@@ -260,5 +261,3 @@ def scale_derivatives(derivs: np.ndarray, lam: float) -> np.ndarray:
     """Derivatives of the uniformly scaled trajectory q̃(τ) = q(λτ): q̃⁽ʰ⁾ = λʰ q⁽ʰ⁾."""
     powers = lam ** np.arange(derivs.shape[0])
     return derivs * powers.reshape((-1,) + (1,) * (derivs.ndim - 1))
-
-

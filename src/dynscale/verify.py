@@ -118,10 +118,17 @@ class Violation:
 
     def to_dict(self) -> dict:
         return {
-            "kind": self.kind, "joint": self.joint + 1, "time": self.time,
-            "original_time": self.original_time, "value": self.value, "bound": self.bound,
-            "side": self.side, "ratio": self.ratio, "excess": self.excess,
-            "first_time": self.first_time, "last_time": self.last_time,
+            "kind": self.kind,
+            "joint": self.joint + 1,
+            "time": self.time,
+            "original_time": self.original_time,
+            "value": self.value,
+            "bound": self.bound,
+            "side": self.side,
+            "ratio": self.ratio,
+            "excess": self.excess,
+            "first_time": self.first_time,
+            "last_time": self.last_time,
         }
 
 
@@ -206,8 +213,12 @@ class Verification:
             "max_ratio": self.max_ratio,
             "ratios": {k: v.tolist() for k, v in self.ratios.items()},
             "violations": [v.to_dict() for v in self.violations],
-            "simulation": {"success": sim.success, "message": sim.message, "nfev": sim.nfev,
-                           "wall_time": sim.wall_time},
+            "simulation": {
+                "success": sim.success,
+                "message": sim.message,
+                "nfev": sim.nfev,
+                "wall_time": sim.wall_time,
+            },
         }
 
     def __str__(self) -> str:
@@ -245,17 +256,27 @@ def _violations(
             value = float(tr.values[k, j])
             bound = float(tr.upper[k, j] if upper else tr.lower[k, j])
             v = Violation(
-                tr.kind, int(j), float(taus[k]), float(t[k]), value, bound,
-                "upper" if upper else "lower", float(tr.ratio[k, j]),
+                tr.kind,
+                int(j),
+                float(taus[k]),
+                float(t[k]),
+                value,
+                bound,
+                "upper" if upper else "lower",
+                float(tr.ratio[k, j]),
                 value - bound if upper else bound - value,
-                float(taus[hits[0]]), float(taus[hits[-1]]),
+                float(taus[hits[0]]),
+                float(taus[hits[-1]]),
             )
             key = (tr.kind, int(j))
             prev = worst.get(key)
             if prev is not None:  # TorqueSpeed: two rows of one kind, keep the worst, join spans
                 best = v if v.ratio > prev.ratio else prev
-                v = replace(best, first_time=min(v.first_time, prev.first_time),
-                            last_time=max(v.last_time, prev.last_time))
+                v = replace(
+                    best,
+                    first_time=min(v.first_time, prev.first_time),
+                    last_time=max(v.last_time, prev.last_time),
+                )
             worst[key] = v
     return tuple(sorted(worst.values(), key=lambda v: -v.ratio))
 
@@ -332,9 +353,16 @@ def verify(
     for tr in traces:
         r = tr.ratio.max(axis=0)
         ratios[tr.kind] = np.maximum(ratios[tr.kind], r) if tr.kind in ratios else r
-    sim = run(robot, trajectory, ff, plant=robot, method=method, rtol=tol, atol=tol,
-              progress=progress)
+    sim = run(
+        robot, trajectory, ff, plant=robot, method=method, rtol=tol, atol=tol, progress=progress
+    )
     return Verification(
-        model, lam, sim, tuple(traces), ratios,
-        _violations(tuple(traces), sim.times, ff.t, rtol), rtol, tracking_tolerance,
+        model,
+        lam,
+        sim,
+        tuple(traces),
+        ratios,
+        _violations(tuple(traces), sim.times, ff.t, rtol),
+        rtol,
+        tracking_tolerance,
     )
