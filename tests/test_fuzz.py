@@ -1,0 +1,270 @@
+"""Fuzzing the command line with job files, URDFs and sample files, valid and mutated.
+
+Every run must end in one of two ways: exit 0 with a result (JSON with finite numbers), or exit 2
+with one line on stderr that names the file and the field. Never a traceback (exit 4 is an
+internal error), never a file left half-written.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+import tomli_w
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from clirun import run_cli
+
+# Base jobs: small, fast (the 2R arm, few samples), each exercising one trajectory type.
+BASE_ELASTICITY = {"stiffness": [100.0, 100.0], "rotor_inertia": 0.05}
+BASES: dict[str, dict] = {
+    "rest_to_rest": {
+        "name": "fuzz",
+        "robot": {"model": "planar_2r", "gravity": False},
+        "elasticity": BASE_ELASTICITY,
+        "trajectory": {
+            "type": "rest_to_rest",
+            "units": "deg",
+            "q0": [-90, 0],
+            "qf": [30, 60],
+            "duration": 1.0,
+        },
+        "limits": {"torque": [90, 30]},
+    },
+    "spline": {
+        "name": "fuzz",
+        "robot": {"model": "planar_2r", "gravity": True},
+        "elasticity": {**BASE_ELASTICITY, "link_friction": 0.1, "motor_friction": 0.1},
+        "trajectory": {
+            "type": "spline",
+            "units": "rad",
+            "times": [0.0, 0.7, 1.5, 2.0],
+            "waypoints": [[0.0, 0.0], [0.5, -0.3], [1.0, 0.4], [1.2, 0.5]],
+        },
+        "limits": {"torque": [120, 60], "motor_velocity": 20.0},
+    },
+    "constant_velocity": {
+        "name": "fuzz",
+        "robot": {"model": "planar_2r", "gravity": False},
+        "elasticity": BASE_ELASTICITY,
+        "trajectory": {
+            "type": "constant_velocity",
+            "q0": [0.0, 0.0],
+            "qf": [1.0, 2.0],
+            "duration": 1.0,
+        },
+        "limits": {"torque": [90, 30]},
+    },
+    "samples": {
+        "name": "fuzz",
+        "robot": {"urdf": "arm.urdf", "gravity": True},
+        "elasticity": BASE_ELASTICITY,
+        "trajectory": {"type": "samples", "file": "samples.csv"},
+        "limits": {"torque": [150, 80]},
+    },
+}
+
+# Values a user can write in a field by mistake or on purpose.
+WEIRD = [
+    -1,
+    0,
+    0.0,
+    -0.0,
+    1e300,
+    -1e300,
+    10**400,
+    2**63,
+    "nan",
+    "inf",
+    "abc",
+    "../../x",
+    "",
+    "é∂",
+    True,
+    [],
+    [1],
+    [1, 2, 3],
+    [[1, 2], [3, 4]],
+    [1, "a"],
+    [1e300, 60],
+    [-5, 5],
+    {},
+    {"x": 1},
+    {"s": [0, 1], "values": [[1, 1], [2, 2]]},
+    5.0,
+    5,
+    1e-300,
+]
+
+
+def _urdf_text() -> str:
+    return (resources.files("dynscale") / "data" / "planar_2r.urdf").read_text()
+
+
+def _write_support_files(folder: Path) -> None:
+    (folder / "arm.urdf").write_text(_urdf_text())
+    t = np.linspace(0.0, 1.0, 401)
+    s = 126 * t**5 - 420 * t**6 + 540 * t**7 - 315 * t**8 + 70 * t**9
+    q = np.stack([-1.5 + 2.0 * s, 1.0 * s], axis=1)
+    lines = ["t,joint1,joint2"] + [
+        f"{a:.17g},{b:.17g},{c:.17g}" for a, b, c in zip(t, *q.T, strict=True)
+    ]
+    (folder / "samples.csv").write_text("\n".join(lines) + "\n")
+
+
+def _leaves(table: dict, prefix: str = "") -> list[str]:
+    out = []
+    for key, value in table.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.extend(_leaves(value, name + "."))
+        else:
+            out.append(name)
+    return out
+
+
+def _set(table: dict, dotted: str, value: object) -> None:
+    *head, last = dotted.split(".")
+    for key in head:
+        table = table[key]
+    if value is _DELETE:
+        del table[last]
+    else:
+        table[last] = value
+
+
+_DELETE = object()
+
+
+def _finite_numbers(obj: object) -> bool:
+    if isinstance(obj, float):
+        return not math.isnan(obj)
+    if isinstance(obj, dict):
+        return all(_finite_numbers(v) for v in obj.values())
+    if isinstance(obj, list):
+        return all(_finite_numbers(v) for v in obj)
+    return True
+
+
+def check_run(folder: Path, job: dict, field: str | None, *, report: bool = False) -> int:
+    """Write ``job``, run ``dynscale scale`` on it and check the outcome's contract."""
+    path = folder / "job.toml"
+    path.write_text(tomli_w.dumps(job))
+    report_path = folder / "out" / "report.md"
+    argv = ["scale", str(path), "--samples", "11", "--json"]
+    if report:
+        report_path.parent.mkdir(exist_ok=True)
+        report_path.unlink(missing_ok=True)
+        argv += ["--report", str(report_path)]
+    code, out, err = run_cli(argv)
+    assert code in (0, 2), f"exit {code} for {field}:\n{err}"
+    if code == 0:
+        data = json.loads(out)
+        assert _finite_numbers(data), f"NaN in the result for {field}"
+        if report:
+            assert report_path.stat().st_size > 0
+        return 0
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, f"expected one line for {field}, got:\n{err}"
+    assert "Traceback" not in err
+    assert "job.toml" in lines[0], f"the file is not named: {lines[0]}"
+    if field is not None:
+        top = field.split(".")[0]
+        assert top in lines[0] or field in lines[0], f"{field} is not named: {lines[0]}"
+    if report:
+        assert not report_path.exists(), "a report was written for a refused job"
+    return 2
+
+
+@pytest.mark.parametrize("base", sorted(BASES))
+def test_valid_bases_run(tmp_path, base):
+    _write_support_files(tmp_path)
+    assert check_run(tmp_path, BASES[base], None, report=True) == 0
+
+
+def _mutations():
+    return st.sampled_from(sorted(BASES)).flatmap(
+        lambda base: st.tuples(
+            st.just(base),
+            st.sampled_from(_leaves(BASES[base])),
+            st.sampled_from([*WEIRD, _DELETE]),
+        )
+    )
+
+
+@settings(
+    max_examples=150,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(case=_mutations())
+def test_mutated_job_fields(tmp_path, case):
+    base, field, value = case
+    _write_support_files(tmp_path)
+    job = json.loads(json.dumps(BASES[base]))
+    _set(job, field, value)
+    check_run(tmp_path, job, field)
+
+
+@settings(
+    max_examples=40,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(
+    table=st.sampled_from(["robot", "elasticity", "trajectory", "limits", "payload", "spam"]),
+    key=st.sampled_from(["spam", "stifness", "qf0", "torque_limit", "type"]),
+    value=st.sampled_from(WEIRD),
+)
+def test_unknown_or_misplaced_keys(tmp_path, table, key, value):
+    _write_support_files(tmp_path)
+    job = json.loads(json.dumps(BASES["rest_to_rest"]))
+    job.setdefault(table, {})
+    if not isinstance(job[table], dict):
+        return
+    job[table][key] = value
+    check_run(tmp_path, job, table)
+
+
+URDF_MUTATIONS = [
+    ('<mass value="1.0"/>', '<mass value="-1.0"/>', "mass"),
+    ('<mass value="1.0"/>', '<mass value="nan"/>', "mass"),
+    ('ixx="', 'ixx="-', "inertia"),
+    ('<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>', "axis"),
+]
+
+
+@pytest.mark.parametrize(("old", "new", "what"), URDF_MUTATIONS)
+def test_mutated_urdf(tmp_path, old, new, what):
+    _write_support_files(tmp_path)
+    text = _urdf_text()
+    if old not in text:
+        pytest.skip(f"the bundled URDF has no {old!r}")
+    (tmp_path / "arm.urdf").write_text(text.replace(old, new, 1))
+    code = check_run(tmp_path, BASES["samples"], "robot")
+    assert code == 2
+
+
+@settings(
+    max_examples=40,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(
+    row=st.integers(min_value=1, max_value=400),
+    cell=st.sampled_from(["", "x", "nan", "inf", "1e400", "1,2"]),
+    column=st.integers(min_value=0, max_value=2),
+)
+def test_mutated_sample_file(tmp_path, row, cell, column):
+    _write_support_files(tmp_path)
+    lines = (tmp_path / "samples.csv").read_text().splitlines()
+    cells = lines[row].split(",")
+    cells[column] = cell
+    lines[row] = ",".join(cells)
+    (tmp_path / "samples.csv").write_text("\n".join(lines) + "\n")
+    check_run(tmp_path, BASES["samples"], "trajectory")
