@@ -17,7 +17,7 @@ from pathlib import Path
 
 from . import report
 from ._progress import reporter
-from .errors import InputError
+from .errors import InputError, OutputError
 from .paper import CASES, paper_case
 from .scaling import scale
 
@@ -87,6 +87,9 @@ def _scale(args: argparse.Namespace) -> int:
 
     job = load_job(args.job)
     result = job.run(samples=args.samples)
+    from .io.export import export_scaled
+
+    exported = export_scaled(args, job, result.results)
     report_path = Path(args.report) if args.report else None
     plots = Path(args.plots) if args.plots else None
     if plots is None and report_path is not None:
@@ -108,12 +111,16 @@ def _scale(args: argparse.Namespace) -> int:
             out["plots"] = [str(f) for f in files]
         if report_path is not None:
             out["report"] = str(report_path)
+        if exported is not None:
+            out["export"] = exported
         json.dump(out, sys.stdout, indent=2)
         print()
         return 0
     print(report.job_text(result))
     if files:
         print(f"\nwrote {len(files)} figures to {plots}")
+    if exported is not None:
+        print(f"wrote {exported['path']} ({exported['model']} model, λ = {exported['lam']:.6g})")
     if report_path is not None:
         print(f"wrote {report_path}")
     return 0
@@ -144,6 +151,9 @@ def _add_scale(sub: argparse._SubParsersAction) -> None:
         help="write a Markdown report with the figures (to --plots DIR, or "
         "FILE_figures/ beside the report)",
     )
+    from .io.export import add_export_arguments
+
+    add_export_arguments(scale_cmd, scaling=True)
     scale_cmd.set_defaults(run=_scale)
 
 
@@ -271,10 +281,10 @@ def _optimize(args: argparse.Namespace) -> int:
     out["uniform"] = {m: {"T": r.to_dict()["uniform_T"]} for m, r in results.items()}
     topp = toppra_timing(robot, path, lims)
     out["toppra"] = _toppra_json(topp)
-    if args.csv:
-        for model, res in results.items():
-            if res.motion is not None:
-                res.to_csv(Path(args.csv) / f"{label}_{model}.csv")
+    from .io.export import export_timings
+
+    if exported := export_timings(args, label, results):
+        out["export"] = exported
     report_path = Path(args.report) if args.report else None
     plots = args.plots
     if plots is None and report_path is not None:
@@ -328,7 +338,7 @@ def _add_optimize(sub: argparse._SubParsersAction) -> None:
         help="seconds per model before refinement stops (default: 50 for a JOB, none for --case)",
     )
     cmd.add_argument("--json", action="store_true", help="print JSON only")
-    cmd.add_argument("--csv", metavar="DIR", help="write time-stamped samples to DIR")
+    cmd.add_argument("--csv", metavar="DIR", help="deprecated: use --export FILE.csv")
     cmd.add_argument("--plots", metavar="DIR", help="write PNG figures to DIR")
     cmd.add_argument(
         "--report",
@@ -337,6 +347,9 @@ def _add_optimize(sub: argparse._SubParsersAction) -> None:
         "FILE_figures/ beside the report)",
     )
     cmd.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    from .io.export import add_export_arguments
+
+    add_export_arguments(cmd, scaling=False)
     cmd.set_defaults(run=_optimize)
 
 
@@ -346,6 +359,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.run(args)
+    except OutputError as e:
+        print(f"dynscale: error: {e.strerror or e}", file=sys.stderr)
+        return 3
     except (ValueError, TypeError) as e:
         print(f"dynscale: error: {e}", file=sys.stderr)
         return 2

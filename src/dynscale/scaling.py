@@ -7,7 +7,7 @@ The pipeline: trajectory samples → dynamics jets → λ-polynomials → one in
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -18,6 +18,7 @@ from .intervals import IntervalSet
 from .jets import dynamics_jets
 from .limits import Limit, LimitRows, MotorTorque
 from .model import ElasticRobot
+from .motion import DEFAULT_RATE, Motion, scaled_motion
 from .polynomials import MODELS, LambdaPolynomials, lambda_polynomials, polyval
 from .trajectory import Trajectory, check_times
 
@@ -175,6 +176,14 @@ class ScalingResult:
     message: str
     _rows: _Rows = field(repr=False)
     certificate: Certificate = field(default_factory=Certificate)
+    robot: ElasticRobot | None = field(default=None, repr=False)
+    trajectory: Trajectory | None = field(default=None, repr=False)
+
+    def motion(self, lam: float, rate: float = DEFAULT_RATE) -> Motion:
+        """The motion scaled by λ as it will run, sampled at ``rate`` Hz (see dynscale.motion)."""
+        if self.robot is None or self.trajectory is None:
+            raise InputError("motion: expected a result of scale() (with robot and trajectory)")
+        return scaled_motion(self.robot, self.trajectory, lam, model=self.model, rate=rate)
 
     @property
     def certified(self) -> bool:
@@ -394,7 +403,8 @@ def solve_at(
     del derivs  # not needed any more: frees 5 S n floats before the rows are built
     s = times / trajectory.duration
     rows = _stack_rows([r for lim in lims for r in lim.rows(poly, s)])
-    return _result(model, trajectory.duration, times, poly, lims, rows)
+    res = _result(model, trajectory.duration, times, poly, lims, rows)
+    return replace(res, robot=robot, trajectory=trajectory)
 
 
 def _result(

@@ -1,0 +1,461 @@
+"""Writers of a :class:`~dynscale.motion.Motion`: CSV, NPZ, ROS YAML and ROS 2 bags.
+
+The format is chosen by the file's extension (:data:`FORMATS`):
+
+``.csv``
+    A header row ``t,<joint>...,dq:<joint>...,ddq:...,theta:...,dtheta:...,u:...,
+    spring_torque:...`` (a bare joint name is a position column), then one row per sample.
+``.npz``
+    Arrays ``t`` (S,), ``q``, ``dq``, ``ddq``, ``theta``, ``dtheta``, ``u``,
+    ``spring_torque`` (S, n) and ``joint_names`` (n,).
+``.yaml``, ``.yml``
+    One ``trajectory_msgs/msg/JointTrajectory`` as ``ros2 topic echo`` prints it: positions,
+    velocities, accelerations and effort = u (the feed-forward motor torque) per point.
+``.mcap``, ``.db3``
+    A ROS 2 bag folder (MCAP or SQLite storage, written with ``rosbags``) holding that one
+    message on :data:`TOPIC`. ``out/motion.mcap`` writes the folder ``out/motion/`` with
+    ``motion.mcap`` and ``metadata.yaml``, as ``ros2 bag record -s mcap -o out/motion`` would.
+
+Every writer is atomic: it writes a temporary file (or folder) beside the target and renames
+it into place, so a failed write leaves any earlier file untouched. A target that cannot be
+written raises :class:`~dynscale.errors.OutputError`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import csv
+import errno
+import os
+import secrets
+import shutil
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError, OutputError
+from ..motion import DEFAULT_RATE, QUANTITIES, Motion, scaled_motion
+from ..polynomials import MODELS
+from ..scaling import ScalingResult
+
+__all__ = [
+    "FORMATS",
+    "TOPIC",
+    "add_export_arguments",
+    "csv_header",
+    "export_scaled",
+    "export_timings",
+    "joint_trajectory",
+    "write_motion",
+]
+
+#: Topic of the one JointTrajectory message of an exported bag.
+TOPIC = "/dynscale/joint_trajectory"
+MSGTYPE = "trajectory_msgs/msg/JointTrajectory"
+
+
+def csv_header(joint_names: tuple[str, ...] | list[str]) -> list[str]:
+    """Column names of an exported CSV: ``t``, positions, then ``<quantity>:<joint>``.
+
+    Examples
+    --------
+    >>> csv_header(["a", "b"])[:5]
+    ['t', 'a', 'b', 'dq:a', 'dq:b']
+    """
+    names = ["t", *joint_names]
+    for quantity in QUANTITIES[1:]:
+        names += [f"{quantity}:{j}" for j in joint_names]
+    return names
+
+
+def _columns(motion: Motion) -> np.ndarray:
+    """(S, 1 + 7 n): time, then the quantities of :data:`QUANTITIES` joint by joint."""
+    return np.column_stack([motion.time, *(getattr(motion, k) for k in QUANTITIES)])
+
+
+def _duration(seconds: float) -> dict[str, int]:
+    """builtin_interfaces/Duration of a time, rounded to the nanosecond."""
+    sec, nanosec = divmod(round(seconds * 1e9), 10**9)
+    return {"sec": int(sec), "nanosec": int(nanosec)}
+
+
+def joint_trajectory(motion: Motion) -> dict:
+    """The motion as a JointTrajectory message, in the shape ``ros2 topic echo`` prints.
+
+    ``header.stamp`` is 0 (start on receipt); ``effort`` is the feed-forward motor torque u.
+    """
+    points = [
+        {
+            "positions": motion.q[k].tolist(),
+            "velocities": motion.dq[k].tolist(),
+            "accelerations": motion.ddq[k].tolist(),
+            "effort": motion.u[k].tolist(),
+            "time_from_start": _duration(float(motion.time[k])),
+        }
+        for k in range(motion.time.size)
+    ]
+    return {
+        "header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
+        "joint_names": list(motion.joint_names),
+        "points": points,
+    }
+
+
+# -- atomic writes -------------------------------------------------------------------------
+
+
+def _make_folder(path: Path) -> None:
+    """Create the folder of ``path`` (and its parents) if missing."""
+    for folder in (path.parent, *path.parent.parents):
+        if folder.exists():
+            if not folder.is_dir():
+                raise OutputError(
+                    errno.ENOTDIR, f"export: cannot write {str(path)!r}: {str(folder)!r} is a file"
+                )
+            break
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise _fail(path, e) from e
+
+
+def _fail(path: Path, e: OSError) -> OutputError:
+    reason = e.strerror or str(e)
+    return OutputError(e.errno or 0, f"export: cannot write {str(path)!r}: {reason}")
+
+
+def _temporary(path: Path) -> Path:
+    """A fresh name beside ``path`` (same folder: the rename stays on one file system)."""
+    return path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
+
+
+@contextlib.contextmanager
+def _atomic(path: Path) -> Iterator[Path]:
+    """Yield a temporary file name; on success it replaces ``path``, on failure it goes."""
+    _make_folder(path)
+    tmp = _temporary(path)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except OSError as e:
+        raise _fail(path, e) from e
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+
+
+def _write_csv(motion: Motion, path: Path) -> None:
+    with path.open("x", newline="", encoding="utf-8") as f:
+        writer = csv.writer(f, lineterminator="\n")
+        writer.writerow(csv_header(motion.joint_names))
+        writer.writerows(_columns(motion).tolist())  # floats as repr: they read back exactly
+
+
+def _write_npz(motion: Motion, path: Path) -> None:
+    arrays = {k: getattr(motion, k) for k in QUANTITIES}
+    with path.open("xb") as f:
+        np.savez(f, t=motion.time, joint_names=np.array(motion.joint_names, dtype=str), **arrays)
+
+
+def _write_yaml(motion: Motion, path: Path) -> None:
+    import yaml
+
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+    with path.open("x", encoding="utf-8") as f:
+        yaml.dump(
+            joint_trajectory(motion), f, Dumper=dumper, sort_keys=False, default_flow_style=False
+        )
+
+
+_FILE_WRITERS: dict[str, Callable[[Motion, Path], None]] = {
+    ".csv": _write_csv,
+    ".npz": _write_npz,
+    ".yaml": _write_yaml,
+    ".yml": _write_yaml,
+}
+_BAG_STORAGE = {".mcap": "MCAP", ".db3": "SQLITE3"}
+
+#: Extensions :func:`write_motion` knows.
+FORMATS = (*_FILE_WRITERS, *_BAG_STORAGE)
+
+
+def _message(motion: Motion, typestore) -> object:
+    """The JointTrajectory as a rosbags message object."""
+    types = typestore.types
+    header_t, time_t = types["std_msgs/msg/Header"], types["builtin_interfaces/msg/Time"]
+    point_t = types["trajectory_msgs/msg/JointTrajectoryPoint"]
+    duration_t = types["builtin_interfaces/msg/Duration"]
+    points = [
+        point_t(
+            positions=np.ascontiguousarray(motion.q[k]),
+            velocities=np.ascontiguousarray(motion.dq[k]),
+            accelerations=np.ascontiguousarray(motion.ddq[k]),
+            effort=np.ascontiguousarray(motion.u[k]),
+            time_from_start=duration_t(**_duration(float(motion.time[k]))),
+        )
+        for k in range(motion.time.size)
+    ]
+    return types[MSGTYPE](
+        header=header_t(stamp=time_t(sec=0, nanosec=0), frame_id=""),
+        joint_names=list(motion.joint_names),
+        points=points,
+    )
+
+
+def _write_bag(motion: Motion, path: Path) -> Path:
+    """A bag folder ``path`` without its suffix, replacing an earlier bag there."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    folder = path.with_suffix("")
+    if folder.exists() and not (folder / "metadata.yaml").is_file():
+        raise OutputError(
+            errno.EEXIST,
+            f"export: cannot write the bag folder {str(folder)!r}: it exists and is not a "
+            "ROS 2 bag (no metadata.yaml), not overwriting it",
+        )
+    _make_folder(folder)
+    try:
+        staging = _temporary(folder)
+        staging.mkdir()
+    except OSError as e:
+        raise _fail(folder, e) from e
+    typestore = get_typestore(Stores.LATEST)
+    plugin = getattr(StoragePlugin, _BAG_STORAGE[path.suffix.lower()])
+    try:
+        # rosbags names the storage file after the bag folder: build it under its final name.
+        bag = staging / folder.name
+        with Writer(bag, version=Writer.VERSION_LATEST, storage_plugin=plugin) as writer:
+            conn = writer.add_connection(TOPIC, MSGTYPE, typestore=typestore)
+            data = typestore.serialize_cdr(_message(motion, typestore), MSGTYPE)
+            writer.write(conn, time.time_ns(), data)
+        old = _temporary(folder)
+        if folder.exists():
+            os.replace(folder, old)
+        os.replace(bag, folder)
+        shutil.rmtree(old, ignore_errors=True)
+    except OSError as e:
+        raise _fail(folder, e) from e
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return folder
+
+
+def write_motion(motion: Motion, path: str | Path) -> Path:
+    """Write a motion in the format of the file's extension (see the module docstring).
+
+    Parameters
+    ----------
+    motion : Motion
+        From :func:`dynscale.motion.scaled_motion`, :meth:`dynscale.ScalingResult.motion` or
+        :func:`dynscale.motion.motion_from_derivatives`.
+    path : str or Path
+        Target file; its folder is created if missing. For a bag, the folder is the path
+        without its extension.
+
+    Returns
+    -------
+    Path
+        What was written: the file, or the bag folder.
+
+    Raises
+    ------
+    InputError
+        For an extension not in :data:`FORMATS`.
+    OutputError
+        When the target cannot be written.
+
+    Examples
+    --------
+    >>> import numpy as np, tempfile, pathlib
+    >>> from dynscale import RestToRest, planar_2r, scale
+    >>> traj = RestToRest(np.radians([-90, 0]), np.radians([30, 60]), 1.0)
+    >>> motion = scale(planar_2r(), traj, [90.0, 30.0]).motion(2.0, rate=100.0)
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> write_motion(motion, folder / "motion.npz").name
+    'motion.npz'
+    >>> sorted(np.load(folder / "motion.npz").files)[:3]
+    ['ddq', 'dq', 'dtheta']
+    """
+    if not isinstance(motion, Motion):
+        raise InputError(f"motion: expected a Motion, got {type(motion).__name__}")
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix in _BAG_STORAGE:
+        return _write_bag(motion, path)
+    if suffix not in _FILE_WRITERS:
+        raise InputError(
+            f"export: expected a file ending in {', '.join(FORMATS)}, got {str(path)!r}"
+        )
+    with _atomic(path) as tmp:
+        _FILE_WRITERS[suffix](motion, tmp)
+    return path
+
+
+# -- command line --------------------------------------------------------------------------
+# What `dynscale scale --export` and `dynscale optimize --export` do, kept here so that the
+# command line only adds the arguments and calls these.
+
+
+def _export_path(text: str) -> Path:
+    """``--export``: a path with a known extension (argparse type: checked before solving)."""
+    path = Path(text)
+    if path.suffix.lower() not in FORMATS:
+        raise argparse.ArgumentTypeError(
+            f"expected a file ending in {', '.join(FORMATS)}, got {text!r}"
+        )
+    return path
+
+
+def _lam(text: str) -> str | float:
+    """``--lam``: max, min or a number > 0."""
+    if text in ("max", "min"):
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (np.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, max or min, got {text!r}")
+    return value
+
+
+def _rate(text: str) -> float:
+    """``--rate``: a number of samples per second > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (np.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a rate > 0 in Hz, got {text!r}")
+    return value
+
+
+def add_export_arguments(parser: argparse.ArgumentParser, *, scaling: bool) -> None:
+    """``--export FILE`` and ``--rate HZ``; for ``scale`` also ``--lam`` and ``--model``."""
+    kinds = ", ".join(FORMATS)
+    parser.add_argument(
+        "--export",
+        type=_export_path,
+        metavar="FILE",
+        help=f"write the motion as it will run (q, q̇, q̈, θ, θ̇, u, spring torque per joint) "
+        f"to FILE, format by extension: {kinds} (a ROS 2 bag folder named FILE without its "
+        "extension)",
+    )
+    parser.add_argument(
+        "--rate",
+        type=_rate,
+        default=DEFAULT_RATE,
+        metavar="HZ",
+        help=f"samples per second of the exported motion (default {DEFAULT_RATE:g})",
+    )
+    if scaling:
+        parser.add_argument(
+            "--lam",
+            type=_lam,
+            default="max",
+            metavar="X|max|min",
+            help="scaling λ of the exported motion: a number > 0, or λ_max or λ_min of the "
+            "model (default max)",
+        )
+        parser.add_argument(
+            "--model",
+            choices=list(MODELS),
+            default=None,
+            help="model of the exported motion (default: elastic if the job has it)",
+        )
+
+
+def _chosen_lam(spec: str | float, result: ScalingResult) -> float:
+    """λ of ``--lam``: a number, or an end of Λ that is finite and positive."""
+    if not isinstance(spec, str):
+        return float(spec)
+    if not result.success:
+        raise InputError(
+            f"--lam: the {result.model} model has no feasible scaling (Λ is empty), so no "
+            f"λ_{spec}; give --lam X to export a scaling anyway"
+        )
+    lam = result.lambda_max if spec == "max" else result.lambda_min
+    if not (np.isfinite(lam) and lam > 0):
+        why = "Λ is unbounded above" if spec == "max" else "Λ reaches down to 0"
+        raise InputError(
+            f"--lam: λ_{spec} of the {result.model} model is {lam:g} ({why}); give --lam X"
+        )
+    return float(lam)
+
+
+def _info(path: Path, motion: Motion, feasible: bool | None = None) -> dict:
+    out = {
+        "path": str(path),
+        "model": motion.model,
+        "lam": motion.lam,
+        "rate": motion.rate,
+        "samples": int(motion.time.size),
+        "duration": motion.duration,
+    }
+    if feasible is not None:
+        out["feasible"] = feasible
+    return out
+
+
+def export_scaled(args: argparse.Namespace, job, results) -> dict | None:
+    """``dynscale scale JOB --export FILE``: the job's motion at ``--lam``, written to FILE.
+
+    Returns what was written (path, model, λ, rate, samples, duration, whether λ ∈ Λ), or
+    None without ``--export``. A λ outside Λ is exported with a warning on standard error.
+    """
+    if args.export is None:
+        if args.lam != "max" or args.model is not None or args.rate != DEFAULT_RATE:
+            raise InputError("--lam, --model, --rate: expected with --export FILE, got no --export")
+        return None
+    model = args.model or ("elastic" if "elastic" in results else next(iter(results)))
+    if model not in results:
+        raise InputError(
+            f"--model: expected one of the job's models ({', '.join(results)}), got {model!r}"
+        )
+    result = results[model]
+    lam = _chosen_lam(args.lam, result)
+    motion = scaled_motion(job.robot, job.trajectory, lam, model=model, rate=args.rate)
+    feasible = lam in result.feasible
+    if not feasible:
+        print(
+            f"dynscale: warning: λ = {lam:g} is outside Λ = {result.feasible} of the {model} "
+            "model: the exported motion breaks a limit",
+            file=sys.stderr,
+        )
+    return _info(write_motion(motion, args.export), motion, feasible)
+
+
+def _targets(path: Path, models: list[str]) -> dict[str, Path]:
+    """One file per model: FILE itself for one model, FILE_<model>.<ext> for several."""
+    if len(models) == 1:
+        return {models[0]: path}
+    return {m: path.with_name(f"{path.stem}_{m}{path.suffix}") for m in models}
+
+
+def export_timings(args: argparse.Namespace, label: str, results) -> dict:
+    """``dynscale optimize --export FILE`` (and the deprecated ``--csv DIR``).
+
+    Writes the optimized motion of every model that has one; returns what was written by
+    model (empty without either option).
+    """
+    done = {m: r for m, r in results.items() if r.motion is not None}
+    targets: dict[str, Path] = {}
+    if getattr(args, "csv", None):
+        print(
+            "dynscale: warning: --csv DIR is deprecated, use --export FILE.csv",
+            file=sys.stderr,
+        )
+        targets = {m: Path(args.csv) / f"{label}_{m}.csv" for m in done}
+    if args.export is not None:
+        targets.update(_targets(Path(args.export), list(done)))
+    out = {}
+    for model, path in targets.items():
+        res = done[model]
+        motion = scaled_motion(res.robot, res.motion, 1.0, model=model, rate=args.rate)
+        out[model] = _info(write_motion(motion, path), motion)
+    return out

@@ -1,0 +1,204 @@
+"""The motion as it will run: time-stamped link and motor trajectories and feed-forward torque.
+
+Scaling by λ runs q̃(τ) = q(λτ) in the new time τ = t/λ, so the h-th derivative in τ is
+λʰ q⁽ʰ⁾(λτ). From the derivatives of the motion that runs (scaled, or timed by an optimizer),
+Spong's reduced model gives, with the link-side torque τ_L = M(q) q̈ + c(q, q̇) + Fq q̇ + g(q),
+
+    θ = q + K⁻¹ τ_L,   θ̇ = q̇ + K⁻¹ τ̇_L,   u = J θ̈ + Fθ θ̇ + K (θ − q)
+
+(for the rigid model, K → ∞: θ = q and u = J q̈ + Fθ q̇ + τ_L). The quantities are those of
+:func:`dynscale.lambda_polynomials` at λ = 1 of these derivatives: one formula for both.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._checks import choice, positive_scalar
+from .errors import InputError
+from .jets import dynamics_jets
+from .model import ElasticRobot
+from .polynomials import MODELS, lambda_polynomials, polyval
+from .trajectory import ORDER, Trajectory, check_times, scale_derivatives
+
+__all__ = ["DEFAULT_RATE", "Motion", "motion_from_derivatives", "motion_times", "scaled_motion"]
+
+DEFAULT_RATE = 1000.0  # Hz: a common rate of joint-level controllers
+
+#: The per-joint arrays of a :class:`Motion`, in the order of the export formats.
+QUANTITIES = ("q", "dq", "ddq", "theta", "dtheta", "u", "spring_torque")
+
+
+@dataclass(frozen=True, eq=False)
+class Motion:
+    """Time-stamped samples of a motion as it will run on the robot.
+
+    Attributes
+    ----------
+    time : ndarray, shape (S,)
+        Time of the motion that runs (the scaled time τ = t/λ for a uniform scaling), s,
+        from 0; steps of 1 / rate, the last one possibly shorter so that the motion's end is
+        a sample.
+    q, dq, ddq : ndarray, shape (S, n)
+        Link position, velocity and acceleration, rad, rad/s, rad/s².
+    theta, dtheta : ndarray, shape (S, n)
+        Motor position θ = q + K⁻¹ τ_L and velocity θ̇ (reflected through the gear), rad,
+        rad/s; θ = q for the rigid model.
+    u : ndarray, shape (S, n)
+        Feed-forward motor torque, N·m.
+    spring_torque : ndarray, shape (S, n)
+        Torque through the joint, K (θ − q) = τ_L, N·m (for the rigid model τ_L, the limit
+        of K (θ − q) as K → ∞).
+    joint_names : tuple of str
+        The model's joint names, one per column.
+    lam : float
+        The uniform scaling λ of the original trajectory (1 for a motion as timed).
+    rate : float
+        Sample rate, Hz.
+    model : {"elastic", "rigid"}
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    theta: np.ndarray
+    dtheta: np.ndarray
+    u: np.ndarray
+    spring_torque: np.ndarray
+    joint_names: tuple[str, ...]
+    lam: float
+    rate: float
+    model: str
+
+    @property
+    def duration(self) -> float:
+        """Length of the motion, s."""
+        return float(self.time[-1])
+
+    @property
+    def dof(self) -> int:
+        return self.q.shape[1]
+
+
+def motion_times(duration: float, rate: float = DEFAULT_RATE) -> np.ndarray:
+    """Sample times k / rate on [0, duration], with ``duration`` itself as the last one.
+
+    Examples
+    --------
+    >>> motion_times(0.0125, 200.0).tolist()
+    [0.0, 0.005, 0.01, 0.0125]
+    """
+    duration = positive_scalar("duration", duration)
+    rate = positive_scalar("rate", rate)
+    steps = duration * rate
+    # k / rate with k = 0, 1, ...; a last grid point within 1e-9 of a step of the end is the end.
+    count = int(np.floor(steps + 1e-9))
+    times = np.arange(count + 1) / rate
+    if count >= 1 and abs(duration - times[-1]) <= 1e-9 / rate:
+        times[-1] = duration
+    else:
+        times = np.append(times, duration)
+    return times
+
+
+def motion_from_derivatives(
+    robot: ElasticRobot,
+    times: object,
+    derivs: object,
+    *,
+    model: str = "elastic",
+    lam: float = 1.0,
+    rate: float = DEFAULT_RATE,
+) -> Motion:
+    """The arrays of a motion from the time derivatives of the link trajectory that runs.
+
+    Parameters
+    ----------
+    robot : ElasticRobot
+    times : array_like, shape (S,)
+        Times of the samples, s, in the time of the motion that runs.
+    derivs : array_like, shape (5, S, n)
+        q and its first four derivatives in that time (the elastic model needs q⁽⁴⁾ for
+        the motor torque).
+    model : {"elastic", "rigid"}
+    lam, rate : float
+        Recorded in the result (λ of a uniform scaling; sample rate, Hz).
+
+    Returns
+    -------
+    Motion
+    """
+    model = choice("model", model, MODELS)
+    t = np.asarray(times, dtype=float)
+    d = np.asarray(derivs, dtype=float)
+    if d.ndim != 3 or d.shape[0] != ORDER + 1 or d.shape[1:] != (t.size, robot.dof):
+        raise InputError(
+            f"derivs: expected shape ({ORDER + 1}, {t.size}, {robot.dof}) for {t.size} times, "
+            f"got {d.shape}"
+        )
+    if not np.isfinite(d).all():
+        order, sample, joint = np.argwhere(~np.isfinite(d))[0]
+        raise InputError(
+            f"derivs: expected finite values, got {d[order, sample, joint]} in derivative "
+            f"{order} of joint {joint + 1} at t = {t[sample]:g} s"
+        )
+    poly = lambda_polynomials(robot, d, dynamics_jets(robot, d), model)
+    deflection = polyval(poly.deflection, 1.0)
+    return Motion(
+        time=t,
+        q=d[0],
+        dq=d[1],
+        ddq=d[2],
+        theta=d[0] + deflection,
+        dtheta=polyval(poly.motor_velocity, 1.0),
+        u=polyval(poly.torque, 1.0),
+        spring_torque=polyval(poly.transmission_torque, 1.0),
+        joint_names=robot.joint_names,
+        lam=float(lam),
+        rate=float(rate),
+        model=model,
+    )
+
+
+def scaled_motion(
+    robot: ElasticRobot,
+    trajectory: Trajectory,
+    lam: float = 1.0,
+    *,
+    model: str = "elastic",
+    rate: float = DEFAULT_RATE,
+) -> Motion:
+    """The trajectory uniformly scaled by λ (λ > 1 is faster), sampled at ``rate`` Hz.
+
+    Parameters
+    ----------
+    robot : ElasticRobot
+    trajectory : Trajectory
+        q(t) on [0, T].
+    lam : float
+        λ > 0: the scaled motion q(λτ) runs over τ ∈ [0, T/λ].
+    model : {"elastic", "rigid"}
+    rate : float
+        Samples per second of the scaled time, Hz.
+
+    Returns
+    -------
+    Motion
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from dynscale import RestToRest, planar_2r
+    >>> traj = RestToRest(np.radians([-90, 0]), np.radians([30, 60]), duration=1.0)
+    >>> m = scaled_motion(planar_2r(), traj, 2.0, rate=100.0)
+    >>> m.time.size, m.duration, m.q.shape
+    (51, 0.5, (51, 2))
+    """
+    lam = positive_scalar("lam", lam)
+    tau = motion_times(trajectory.duration / lam, rate)
+    t = check_times(tau * lam, trajectory.duration, name="times")
+    derivs = scale_derivatives(np.asarray(trajectory.derivatives(t), dtype=float), lam)
+    return motion_from_derivatives(robot, tau, derivs, model=model, lam=lam, rate=rate)
