@@ -444,18 +444,19 @@ def export_timings(args: argparse.Namespace, label: str, results) -> dict:
     model (empty without either option).
     """
     done = {m: r for m, r in results.items() if r.motion is not None}
-    targets: dict[str, Path] = {}
+    targets: list[tuple[str, Path]] = []
+    if args.export is not None:
+        targets += _targets(Path(args.export), list(done)).items()
     if getattr(args, "csv", None):
         print(
             "dynscale: warning: --csv DIR is deprecated, use --export FILE.csv",
             file=sys.stderr,
         )
-        targets = {m: Path(args.csv) / f"{label}_{m}.csv" for m in done}
-    if args.export is not None:
-        targets.update(_targets(Path(args.export), list(done)))
-    out = {}
-    for model, path in targets.items():
+        targets += [(m, Path(args.csv) / f"{label}_{m}.csv") for m in done]
+    out: dict[str, dict] = {}
+    for model, path in targets:
         res = done[model]
         motion = scaled_motion(res.robot, res.motion, 1.0, model=model, rate=args.rate)
-        out[model] = _info(write_motion(motion, path), motion)
+        # the first target of a model (--export) is the one reported
+        out.setdefault(model, _info(write_motion(motion, path), motion))
     return out

@@ -1,0 +1,514 @@
+"""The motion as it will run (dynscale.motion) and its export (dynscale.io.export, --export).
+
+Oracles: the λ-polynomials of the scaling result, the same trajectory explicitly retimed,
+Pinocchio's inverse dynamics, finite differences with the motor equation J θ̈ + Fθ θ̇ +
+K (θ − q) = u, the files read back by the csv module, numpy, PyYAML and rosbags' reader,
+and the round trip: a motion exported at λ_max and scaled again has λ_max = 1.
+"""
+
+import argparse
+import csv
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+
+from dynscale import InputError, RestToRest, SplineTrajectory, planar_2r, scale
+from dynscale.cli import main
+from dynscale.errors import OutputError
+from dynscale.io import export
+from dynscale.io.export import TOPIC, csv_header, joint_trajectory, write_motion
+from dynscale.jobfile import load_job
+from dynscale.motion import (
+    QUANTITIES,
+    Motion,
+    motion_from_derivatives,
+    motion_times,
+    scaled_motion,
+)
+from dynscale.polynomials import polyval
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+Q0, QF = np.radians([-90, 0]), np.radians([30, 60])
+
+
+def _arm() -> object:
+    """The paper's 2R arm with gravity and friction on both sides: every term is nonzero."""
+    return planar_2r(gravity=True, link_friction=0.02, motor_friction=0.03)
+
+
+def _close(a: np.ndarray, b: np.ndarray, tol: float = 1e-10) -> bool:
+    """Equal within ``tol`` of the largest magnitude of ``b`` (per joint)."""
+    size = np.abs(b).max(axis=0)
+    return bool(np.all(np.abs(a - b) <= tol * size + 1e-300))
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return load_job(EXAMPLES / "panda.toml")
+
+
+# -- the motion ----------------------------------------------------------------------------
+
+
+def test_motion_times_step_by_one_over_rate_and_end_at_the_end():
+    t = motion_times(0.35 / 0.9, 1000.0)
+    assert t[0] == 0.0 and t[-1] == 0.35 / 0.9
+    assert np.allclose(np.diff(t)[:-1], 1e-3, rtol=0, atol=1e-15)
+    assert 0 < t[-1] - t[-2] <= 1e-3
+    assert motion_times(0.5, 100.0).size == 51  # an end on the grid is not repeated
+    assert motion_times(1e-4, 1000.0).tolist() == [0.0, 1e-4]
+
+
+@pytest.mark.parametrize("model", ["elastic", "rigid"])
+@pytest.mark.parametrize("lam", [0.6, 1.0, 2.3])
+def test_motion_equals_the_lambda_polynomials_at_the_samples(model, lam):
+    robot = _arm()
+    res = scale(robot, RestToRest(Q0, QF, 1.0), [90.0, 30.0], samples=21, model=model)
+    # at rate 20 λ the scaled samples τ = k / (20 λ) are the result's samples t = k / 20
+    m = res.motion(lam, rate=20.0 * lam)
+    assert m.time.size == 21 and np.allclose(m.time * lam, res.times, atol=1e-12)
+    poly = res.polynomials
+    assert _close(m.u, polyval(poly.torque, lam))
+    assert _close(m.dtheta, polyval(poly.motor_velocity, lam))
+    assert _close(m.theta - m.q, polyval(poly.deflection, lam))
+    assert _close(m.spring_torque, polyval(poly.transmission_torque, lam))
+    assert _close(m.dq, polyval(poly.link_velocity, lam))
+    assert _close(m.ddq, polyval(poly.link_acceleration, lam))
+    assert (m.lam, m.model, m.joint_names) == (lam, model, robot.joint_names)
+    if model == "rigid":
+        assert np.array_equal(m.theta, m.q) and np.array_equal(m.dtheta, m.dq)
+
+
+@pytest.mark.parametrize("lam", [0.45, 1.7])
+def test_scaled_motion_is_the_trajectory_retimed_by_hand(lam):
+    robot = _arm()
+    times = np.array([0.0, 0.4, 1.0, 1.5])
+    points = np.radians([[-90, 0], [-30, 40], [10, 70], [30, 60]])
+    original = SplineTrajectory(times, points)
+    by_hand = SplineTrajectory(times / lam, points)  # rest ends: the spline of q(λτ)
+    for model in ("elastic", "rigid"):
+        m = scaled_motion(robot, original, lam, model=model, rate=400.0)
+        ref = scaled_motion(robot, by_hand, 1.0, model=model, rate=400.0)
+        assert np.allclose(m.time, ref.time, rtol=0, atol=1e-12)
+        for key in QUANTITIES:
+            a, b = getattr(m, key), getattr(ref, key)
+            assert np.allclose(a, b, rtol=1e-8, atol=1e-8 * np.abs(b).max()), (model, key)
+
+
+def _oracle_model(robot) -> tuple[pin.Model, pin.Data]:
+    model = pin.Model(robot.model)
+    model.gravity.linear = np.array(robot.gravity)
+    return model, model.createData()
+
+
+def _rnea(robot, m: Motion) -> np.ndarray:
+    model, data = _oracle_model(robot)
+    return np.array(
+        [pin.rnea(model, data, q, v, a).copy() for q, v, a in zip(m.q, m.dq, m.ddq, strict=True)]
+    )
+
+
+@pytest.mark.parametrize("which", ["2r", "panda"])
+def test_elastic_motion_meets_pinocchio_and_the_motor_equation(which, request):
+    if which == "2r":
+        robot, traj, lam = _arm(), RestToRest(Q0, QF, 1.0), 1.3
+    else:
+        job = request.getfixturevalue("panda")
+        robot, traj, lam = job.robot, job.trajectory, 0.9
+    m = scaled_motion(robot, traj, lam, rate=20000.0)
+    link_torque = _rnea(robot, m) + robot.link_friction * m.dq
+    assert np.allclose(m.spring_torque, link_torque, rtol=1e-9, atol=1e-9)
+    assert np.allclose(m.theta, m.q + link_torque / robot.stiffness, rtol=0, atol=1e-12)
+    # θ̇ and θ̈ by central differences on the uniform part of the grid, then the motor side
+    h = 1.0 / m.rate
+    th = m.theta[: m.time.size - 1]
+    dtheta_fd = (th[2:] - th[:-2]) / (2 * h)
+    ddtheta_fd = (th[2:] - 2 * th[1:-1] + th[:-2]) / h**2
+    inner = slice(1, th.shape[0] - 1)
+    scale_v = np.abs(m.dtheta).max()
+    assert np.abs(m.dtheta[inner] - dtheta_fd).max() < 1e-6 * scale_v
+    u_fd = (
+        robot.rotor_inertia * ddtheta_fd
+        + robot.motor_friction * m.dtheta[inner]
+        + m.spring_torque[inner]
+    )
+    assert np.abs(m.u[inner] - u_fd).max() < 1e-5 * np.abs(m.u).max()
+
+
+def test_rigid_motion_is_pinocchio_plus_the_rotor():
+    robot = _arm()
+    m = scaled_motion(robot, RestToRest(Q0, QF, 1.0), 0.8, model="rigid", rate=500.0)
+    link_torque = _rnea(robot, m) + robot.link_friction * m.dq
+    u = link_torque + robot.rotor_inertia * m.ddq + robot.motor_friction * m.dq
+    assert np.allclose(m.u, u, rtol=1e-10, atol=1e-10)
+    assert np.allclose(m.spring_torque, link_torque, rtol=1e-10, atol=1e-10)
+    assert np.array_equal(m.theta, m.q)
+
+
+def test_motion_from_derivatives_serves_any_timing():
+    robot = _arm()
+    traj = RestToRest(Q0, QF, 0.8)
+    t = motion_times(0.8, 250.0)
+    m = motion_from_derivatives(robot, t, traj.derivatives(t), model="elastic")
+    ref = scaled_motion(robot, RestToRest(Q0, QF, 1.0), 1.25, rate=250.0)
+    assert np.allclose(m.u, ref.u, rtol=1e-9, atol=1e-9)
+    assert m.lam == 1.0 and m.duration == 0.8
+
+
+def test_bad_motion_arguments():
+    robot, traj = _arm(), RestToRest(Q0, QF, 1.0)
+    with pytest.raises(InputError, match="lam: expected a positive number, got -1"):
+        scaled_motion(robot, traj, -1.0)
+    with pytest.raises(InputError, match="rate: expected a positive number, got 0"):
+        scaled_motion(robot, traj, 1.0, rate=0.0)
+    with pytest.raises(InputError, match="model: expected one of"):
+        scaled_motion(robot, traj, 1.0, model="soft")
+    t = np.linspace(0, 1, 5)
+    with pytest.raises(InputError, match=r"derivs: expected shape \(5, 5, 2\)"):
+        motion_from_derivatives(robot, t, traj.derivatives(t)[:3])
+    bad = traj.derivatives(t)
+    bad[4, 2, 1] = np.nan
+    with pytest.raises(InputError, match=r"derivative 4 of joint 2 at t = 0\.5 s"):
+        motion_from_derivatives(robot, t, bad)
+
+
+# -- the writers ---------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def motion() -> Motion:
+    res = scale(_arm(), RestToRest(Q0, QF, 1.0), [9.0, 3.0], samples=51)
+    return res.motion(res.lambda_max, rate=200.0)
+
+
+def test_csv_reads_back(motion, tmp_path):
+    path = write_motion(motion, tmp_path / "out" / "motion.csv")  # the folder is created
+    with path.open(newline="") as f:
+        rows = list(csv.reader(f))
+    names = ["joint1", "joint2"]
+    assert rows[0] == csv_header(names)
+    assert rows[0][:3] == ["t", *names] and rows[0][-1] == "spring_torque:joint2"
+    data = np.array(rows[1:], dtype=float)
+    assert np.array_equal(data[:, 0], motion.time)  # written as repr: read back exactly
+    for k, key in enumerate(QUANTITIES):
+        assert np.array_equal(data[:, 1 + 2 * k : 3 + 2 * k], getattr(motion, key)), key
+
+
+def test_npz_reads_back(motion, tmp_path):
+    path = write_motion(motion, tmp_path / "motion.npz")
+    with np.load(path, allow_pickle=False) as data:
+        assert sorted(data.files) == sorted(["t", "joint_names", *QUANTITIES])
+        assert data["joint_names"].tolist() == ["joint1", "joint2"]
+        assert np.array_equal(data["t"], motion.time)
+        for key in QUANTITIES:
+            assert np.array_equal(data[key], getattr(motion, key)), key
+
+
+def _check_points(points, motion: Motion) -> None:
+    assert len(points) == motion.time.size
+    ns = np.round(motion.time * 1e9).astype(np.int64)
+    for k, p in enumerate(points):
+        assert np.array_equal(p["positions"], motion.q[k])
+        assert np.array_equal(p["velocities"], motion.dq[k])
+        assert np.array_equal(p["accelerations"], motion.ddq[k])
+        assert np.array_equal(p["effort"], motion.u[k])
+        stamp = p["time_from_start"]
+        assert stamp["sec"] * 10**9 + stamp["nanosec"] == ns[k] and stamp["nanosec"] < 10**9
+
+
+def test_yaml_is_a_joint_trajectory_as_ros2_topic_echo_prints_it(motion, tmp_path):
+    path = write_motion(motion, tmp_path / "motion.yaml")
+    text = path.read_text()
+    assert text.startswith("header:\n  stamp:\n    sec: 0\n    nanosec: 0\n  frame_id: ''\n")
+    assert "joint_names:\n- joint1\n- joint2\npoints:\n- positions:\n  - " in text
+    msg = yaml.safe_load(text)
+    assert list(msg) == ["header", "joint_names", "points"]
+    assert msg["joint_names"] == ["joint1", "joint2"]
+    _check_points(msg["points"], motion)
+    assert msg == joint_trajectory(motion)
+
+
+@pytest.mark.parametrize("suffix", [".mcap", ".db3"])
+def test_ros2_bag_reads_back_with_rosbags(motion, tmp_path, suffix):
+    from rosbags.highlevel import AnyReader
+
+    folder = write_motion(motion, tmp_path / f"motion{suffix}")
+    assert folder == tmp_path / "motion" and (folder / f"motion{suffix}").is_file()
+    with AnyReader([folder]) as reader:
+        conns = [c for c in reader.connections if c.topic == TOPIC]
+        assert len(reader.connections) == len(conns) == 1
+        assert conns[0].msgtype == "trajectory_msgs/msg/JointTrajectory"
+        messages = list(reader.messages(connections=conns))
+        assert len(messages) == 1
+        msg = reader.deserialize(messages[0][2], conns[0].msgtype)
+    assert list(msg.joint_names) == ["joint1", "joint2"]
+    points = [
+        {
+            "positions": p.positions,
+            "velocities": p.velocities,
+            "accelerations": p.accelerations,
+            "effort": p.effort,
+            "time_from_start": {"sec": p.time_from_start.sec, "nanosec": p.time_from_start.nanosec},
+        }
+        for p in msg.points
+    ]
+    _check_points(points, motion)
+
+
+def test_a_bag_is_replaced_but_nothing_else(motion, tmp_path):
+    from rosbags.highlevel import AnyReader
+
+    write_motion(motion, tmp_path / "run.mcap")
+    folder = write_motion(motion, tmp_path / "run.db3")  # the same folder, now SQLite
+    assert sorted(p.name for p in folder.iterdir()) == ["metadata.yaml", "run.db3"]
+    with AnyReader([folder]) as reader:
+        assert reader.message_count == 1
+    other = tmp_path / "notes"
+    other.mkdir()
+    (other / "keep.txt").write_text("mine")
+    with pytest.raises(OutputError, match="not a ROS 2 bag"):
+        write_motion(motion, tmp_path / "notes.mcap")
+    assert [p.name for p in other.iterdir()] == ["keep.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes", "run"]  # no leftovers
+
+
+def test_unwritable_target_raises_output_error(motion, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    for name in ("m.csv", "m.npz", "m.yaml", "m.mcap"):
+        with pytest.raises(OutputError, match="is a file") as info:
+            write_motion(motion, blocker / name)
+        assert isinstance(info.value, OSError)
+    (tmp_path / "d.csv").mkdir()
+    with pytest.raises(OutputError, match="cannot write"):
+        write_motion(motion, tmp_path / "d.csv")  # a folder where the file should go
+    with pytest.raises(InputError, match=r"export: expected a file ending in \.csv"):
+        write_motion(motion, tmp_path / "m.txt")
+    with pytest.raises(InputError, match="motion: expected a Motion"):
+        write_motion({"q": 1}, tmp_path / "m.csv")
+
+
+def test_a_failed_write_leaves_the_earlier_file(motion, tmp_path, monkeypatch):
+    path = write_motion(motion, tmp_path / "m.csv")
+    before = path.read_bytes()
+
+    def broken(m, target):
+        target.write_text("half a fi")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setitem(export._FILE_WRITERS, ".csv", broken)
+    with pytest.raises(OutputError, match="No space left on device"):
+        write_motion(motion, path)
+    assert path.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["m.csv"]
+
+
+# -- round trip (issue 10, item 8) ---------------------------------------------------------
+
+
+def _samples_job(example: Path, tmp_path: Path, data_file: str) -> Path:
+    """The example job with its trajectory replaced by the samples in ``data_file``."""
+    text = example.read_text()
+    table = '[trajectory]\ntype = "samples"\nfile = "' + data_file + '"\n\n'
+    text = re.sub(r"^\[trajectory\]\n(?:(?!^\[).*\n)*", table, text, flags=re.M)
+    job = tmp_path / example.name
+    job.write_text(text)
+    return job
+
+
+def _round_trip(name: str, model: str, tmp_path: Path, suffix: str = ".npz"):
+    job = load_job(EXAMPLES / f"{name}.toml")
+    first = job.run()[model]
+    motion = first.motion(first.lambda_max)
+    if suffix == ".npz":
+        write_motion(motion, tmp_path / "motion.npz")
+    else:  # positions only: what today's sample reader takes
+        with (tmp_path / "motion.csv").open("w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(["t", *motion.joint_names])
+            writer.writerows(np.column_stack([motion.time, motion.q]).tolist())
+    again = load_job(_samples_job(EXAMPLES / f"{name}.toml", tmp_path, f"motion{suffix}"))
+    assert again.trajectory.duration == pytest.approx(motion.duration, rel=1e-12)
+    return first, again.run()[model]
+
+
+ROUND_TRIP = [
+    ("case1", "elastic"),
+    ("case1", "rigid"),
+    ("case2", "elastic"),
+    ("case2", "rigid"),
+    ("panda", "elastic"),
+    ("ur5", "elastic"),
+]
+
+
+@pytest.mark.parametrize("name,model", ROUND_TRIP)
+def test_round_trip_at_lambda_max_gives_lambda_max_1(name, model, tmp_path):
+    first, second = _round_trip(name, model, tmp_path)
+    assert first.certified and second.certified
+    assert second.lambda_max == pytest.approx(1.0, abs=1e-4)
+    # the whole set scales by 1 / λ_max: case 2's lower end as well
+    assert second.lambda_min == pytest.approx(first.lambda_min / first.lambda_max, abs=1e-4)
+
+
+def test_round_trip_through_a_positions_csv(tmp_path):
+    _, second = _round_trip("case2", "elastic", tmp_path, suffix=".csv")
+    assert second.lambda_max == pytest.approx(1.0, abs=1e-4)
+
+
+@pytest.mark.skip(reason="needs the ioin sample reader (ignores <quantity>:<joint> columns)")
+@pytest.mark.parametrize("name", ["case1", "case2", "panda", "ur5"])
+def test_round_trip_through_the_exported_csv(name, tmp_path):
+    job = load_job(EXAMPLES / f"{name}.toml")
+    first = job.run()["elastic"]
+    write_motion(first.motion(first.lambda_max), tmp_path / "motion.csv")
+    again = load_job(_samples_job(EXAMPLES / f"{name}.toml", tmp_path, "motion.csv"))
+    assert again.run()["elastic"].lambda_max == pytest.approx(1.0, abs=1e-4)
+
+
+# -- command line --------------------------------------------------------------------------
+
+
+def test_cli_scale_export_default_is_the_elastic_lambda_max(tmp_path, capsys):
+    target = tmp_path / "case2.npz"
+    code = main(["scale", str(EXAMPLES / "case2.toml"), "--export", str(target), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    res = load_job(EXAMPLES / "case2.toml").run()["elastic"]
+    info = out["export"]
+    assert info["path"] == str(target) and info["model"] == "elastic" and info["feasible"]
+    assert info["lam"] == res.lambda_max and info["rate"] == 1000.0
+    with np.load(target) as data:
+        ref = res.motion(res.lambda_max)
+        assert np.array_equal(data["t"], ref.time) and np.array_equal(data["u"], ref.u)
+    assert info["samples"] == ref.time.size and info["duration"] == ref.duration
+
+
+def test_cli_scale_export_lam_min_rigid_rate(tmp_path, capsys):
+    target = tmp_path / "c2.yaml"
+    argv = ["scale", str(EXAMPLES / "case2.toml"), "--samples", "51", "--export", str(target)]
+    code = main([*argv, "--lam", "min", "--model", "rigid", "--rate", "250"])
+    out, err = capsys.readouterr()
+    assert code == 0 and err == ""
+    res = scale(
+        planar_2r(gravity=True), RestToRest(Q0, QF, 1.0), [9.0, 3.0], samples=51, model="rigid"
+    )
+    assert f"wrote {target} (rigid model, λ = {res.lambda_min:.6g})" in out
+    msg = yaml.safe_load(target.read_text())
+    _check_points(msg["points"], res.motion(res.lambda_min, rate=250.0))
+
+
+def test_cli_scale_export_outside_lambda_warns(tmp_path, capsys):
+    code = main(
+        [
+            *("scale", str(EXAMPLES / "case1.toml"), "--samples", "51"),
+            *("--export", str(tmp_path / "fast.csv"), "--lam", "3"),
+        ]
+    )
+    _, err = capsys.readouterr()
+    assert code == 0
+    assert "warning: λ = 3 is outside Λ = (0, 2.53654] of the elastic model" in err
+
+
+@pytest.mark.parametrize(
+    "extra,message",
+    [
+        (["--export", "x.txt"], "argument --export: expected a file ending in .csv"),
+        (["--export", "x.csv", "--lam", "-1"], "argument --lam: expected a number > 0"),
+        (["--export", "x.csv", "--lam", "fast"], "argument --lam: expected a number > 0"),
+        (["--export", "x.csv", "--rate", "0"], "argument --rate: expected a rate > 0"),
+    ],
+)
+def test_cli_scale_export_bad_arguments_are_usage_errors(extra, message, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["scale", str(EXAMPLES / "case1.toml"), *extra])
+    assert info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_cli_scale_export_errors(tmp_path, capsys):
+    job = str(EXAMPLES / "case3.toml")
+    assert main(["scale", job, "--samples", "51", "--lam", "2"]) == 2
+    assert "--lam, --model, --rate: expected with --export FILE" in capsys.readouterr().err
+    out = str(tmp_path / "x.csv")
+    assert main(["scale", job, "--samples", "51", "--export", out, "--lam", "min"]) == 2
+    assert "λ_min of the elastic model is 0 (Λ reaches down to 0)" in capsys.readouterr().err
+    (tmp_path / "file").write_text("")
+    blocked = str(tmp_path / "file" / "x.csv")
+    assert main(["scale", job, "--samples", "51", "--export", blocked]) == 3
+    assert "dynscale: error: export: cannot write" in capsys.readouterr().err
+    assert not (tmp_path / "x.csv").exists()
+
+
+def _cli(*argv: str) -> subprocess.CompletedProcess:
+    command = [sys.executable, "-m", "dynscale.cli", *argv]
+    return subprocess.run(command, capture_output=True, text=True, check=False)
+
+
+def test_cli_scale_export_as_a_subprocess(tmp_path):
+    target = tmp_path / "bag.mcap"
+    proc = _cli("scale", str(EXAMPLES / "case1.toml"), "--samples", "51", "--export", str(target))
+    assert proc.returncode == 0, proc.stderr
+    assert f"wrote {tmp_path / 'bag'} (elastic model, λ = 2.53654)" in proc.stdout
+    assert (tmp_path / "bag" / "bag.mcap").is_file()
+
+
+@pytest.fixture(scope="module")
+def case_i_timing():
+    from dynscale.optimize import optimize_timing
+    from dynscale.paper import paper_case
+
+    case = paper_case("I")
+    return optimize_timing(case.robot, case.trajectory, case.limits, levels=1)
+
+
+def test_optimize_export_writes_the_optimized_motion(case_i_timing, tmp_path, capsys):
+    from dynscale.timing import direct_quantities
+
+    res = case_i_timing
+    target = tmp_path / "opt.npz"
+    args = argparse.Namespace(export=target, rate=500.0, csv=str(tmp_path / "old"))
+    info = export.export_timings(args, "case_I", {"elastic": res})["elastic"]
+    assert "warning: --csv DIR is deprecated, use --export FILE.csv" in capsys.readouterr().err
+    assert info["path"] == str(target) and info["rate"] == 500.0 and info["lam"] == 1.0
+    assert info["duration"] == pytest.approx(res.T, rel=1e-12)
+    with np.load(target) as data:
+        t = data["t"]
+        assert np.allclose(np.diff(t)[:-1], 2e-3, rtol=0, atol=1e-12)
+        # the optimizer's own evaluation of its timing, at the exported times
+        derivs = res.motion.derivatives(t)
+        values = direct_quantities(res.robot, derivs, "elastic")
+        assert np.array_equal(data["q"], derivs[0])
+        assert _close(data["u"], values["torque"])
+        assert _close(data["dtheta"], values["motor_velocity"])
+        assert _close(data["theta"] - data["q"], values["deflection"])
+    with (tmp_path / "old" / "case_I_elastic.csv").open(newline="") as f:
+        rows = list(csv.reader(f))  # the deprecated alias writes the same motion as CSV
+    assert rows[0] == csv_header(["joint1", "joint2"])
+    assert np.array_equal(np.array(rows[1:], dtype=float)[:, 0], t)
+
+
+def test_optimize_export_of_two_models_names_one_file_each(case_i_timing, tmp_path):
+    args = argparse.Namespace(export=tmp_path / "opt.csv", rate=100.0, csv=None)
+    done = export.export_timings(args, "x", {"elastic": case_i_timing, "rigid": case_i_timing})
+    assert [Path(d["path"]).name for d in done.values()] == ["opt_elastic.csv", "opt_rigid.csv"]
+
+
+@pytest.mark.slow
+def test_cli_optimize_export(tmp_path, capsys):
+    target = tmp_path / "opt.yaml"
+    argv = ["optimize", "--case", "I", "--levels", "1", "--model", "elastic", "--quiet"]
+    assert main([*argv, "--json", "--export", str(target)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    msg = yaml.safe_load(target.read_text())
+    end = msg["points"][-1]["time_from_start"]
+    assert end["sec"] + 1e-9 * end["nanosec"] == pytest.approx(out["elastic"]["T"], abs=1e-9)
+    assert out["export"]["elastic"]["path"] == str(target)
