@@ -162,6 +162,9 @@ class ScalingResult:
         A sentence on the outcome (why Λ is empty when it is).
     certificate : Certificate
         Whether and how Λ was certified between samples.
+    robot : ElasticRobot
+    trajectory : Trajectory
+        What was scaled (for :meth:`motion`).
     """
 
     model: str
