@@ -83,4 +83,5 @@ nav:
       - Scaling and results: api/scaling.md
       - Simulation and verification: api/verify.md
       - Non-uniform timing: api/timing.md
+      - Job files: api/jobfile.md
       - Errors: api/errors.md
