@@ -1,27 +1,88 @@
 """The ``dynscale`` command line.
 
-Subcommands: ``paper`` (Section 5 of De Luca and Farina, 2002), ``verify`` (simulate a
-scaled trajectory, check its limits on a dense grid), ``scale`` (the trajectory of a TOML
-job file, see ``examples/README.md``) and ``optimize`` (non-uniform time-optimal timing along
-the path of a job or paper case). Exit status 0 on success, 1 when a check fails, 2 for bad
-input.
+Subcommands: ``paper`` (Section 5 of De Luca and Farina, 2002), ``scale`` (the trajectory of
+a TOML job file, see ``examples/README.md``), ``verify`` (simulate a scaled trajectory, check
+its limits on a dense grid) and ``optimize`` (non-uniform time-optimal timing along the path
+of a job or paper case).
+
+Exit statuses:
+
+=====  ===============================================================================
+0      success (an empty Λ is a result, not an error)
+1      a limit is broken or the links do not track (``verify``), no timing is certified
+       (``optimize``)
+2      bad input: a job file, field or argument dynscale cannot use (one line naming it)
+3      output error: a file or folder cannot be written, a broken pipe, a full disk
+4      internal error: a bug in dynscale (one line saying how to report it; the traceback
+       with ``--debug`` or ``DYNSCALE_DEBUG=1``)
+=====  ===============================================================================
+
+Each subcommand is one section of this module: ``_add_<command>`` builds its parser and
+``_<command>`` runs it. Heavy libraries (Pinocchio, numba, scipy, matplotlib, casadi) are
+imported by the commands that use them, so ``dynscale --help`` starts at once.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+import traceback
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
-from . import report
-from ._progress import reporter
-from .errors import InputError
-from .paper import CASES, paper_case
-from .scaling import scale
+from .errors import InputError, OutputError
 
-__all__ = ["main"]
+__all__ = [
+    "EXIT_INPUT",
+    "EXIT_INTERNAL",
+    "EXIT_LIMIT",
+    "EXIT_OK",
+    "EXIT_OUTPUT",
+    "main",
+]
+
+EXIT_OK = 0
+EXIT_LIMIT = 1
+EXIT_INPUT = 2
+EXIT_OUTPUT = 3
+EXIT_INTERNAL = 4
+
+#: Setting this environment variable to a non-empty value other than 0 shows tracebacks.
+DEBUG_ENV = "DYNSCALE_DEBUG"
+
+PAPER_CASES = ("I", "II", "III")
+
+
+# -- shared by the commands ----------------------------------------------------------------
+
+
+def emit(text: str = "") -> None:
+    """Print a line to standard output; a write error becomes an :class:`OutputError`."""
+    try:
+        sys.stdout.write(text + "\n")
+    except OSError as e:
+        raise _stdout_error(e) from e
+
+
+def emit_json(data: Any) -> None:
+    """Print ``data`` as indented JSON to standard output."""
+    emit(json.dumps(data, indent=2))
+
+
+def _stdout_error(e: OSError) -> OutputError:
+    if isinstance(e, BrokenPipeError):
+        return OutputError("standard output: closed early (broken pipe)")
+    return OutputError(f"standard output: cannot write: {e.strerror or e}")
+
+
+def write_text(path: Path, text: str) -> Path:
+    """Write a report (or any text file) atomically; see :func:`dynscale._files.write_atomic`."""
+    from ._files import write_atomic
+
+    return write_atomic(path, text)
 
 
 def _samples(text: str) -> int:
@@ -35,9 +96,46 @@ def _samples(text: str) -> int:
     return n
 
 
+def _load_job(path: str):
+    """The job of a job file, refusing a robot without joints (nothing to scale or draw)."""
+    from .jobfile import load_job
+
+    job = load_job(path)
+    if job.robot.dof == 0:
+        raise InputError(f"{path}: robot: expected at least one moving joint, got 0")
+    return job
+
+
+def _report_paths(args: argparse.Namespace) -> tuple[Path | None, Path | None]:
+    """(report file, figure folder) of ``--report`` and ``--plots``.
+
+    Without ``--plots`` the figures of a report go to ``FILE_figures/`` beside it. A report
+    path naming an existing folder is refused before anything is computed.
+    """
+    report = Path(args.report) if args.report else None
+    if report is not None and report.is_dir():
+        raise OutputError(f"{report}: cannot write the report: it is a folder, expected a file")
+    plots = Path(args.plots) if args.plots else None
+    if plots is None and report is not None:
+        plots = report.parent / f"{report.stem}_figures"
+    return report, plots
+
+
+def _scaling_json(results: dict, robot) -> dict:
+    return {m: r.to_dict() for m, r in results.items()}
+
+
+# -- paper -----------------------------------------------------------------------------------
+
+
 def _paper(args: argparse.Namespace) -> int:
-    names = CASES if args.case == "all" else (args.case,)
+    from . import report
+    from .paper import paper_case
+    from .scaling import scale
+
+    names = PAPER_CASES if args.case == "all" else (args.case,)
     out: dict = {"samples": args.samples, "cases": {}}
+    texts = []
     for name in names:
         case = paper_case(name)
         results = {
@@ -46,77 +144,68 @@ def _paper(args: argparse.Namespace) -> int:
             )
             for model in ("elastic", "rigid")
         }
-        out["cases"][name] = {m: r.to_dict() for m, r in results.items()}
-        if not args.json:
-            print(report.paper_case_text(case, results))
-            print()
+        out["cases"][name] = _scaling_json(results, case.robot)
+        texts.append(report.paper_case_text(case, results))
         if args.plots:
-            from . import plotting
+            from .plotting import paper_figures
 
-            files = plotting.paper_figures(case, results, Path(args.plots))
-            if not args.json:
-                print(f"case {name}: wrote " + ", ".join(str(f) for f in files))
-                print()
+            files = paper_figures(case, results, Path(args.plots))
+            texts.append(f"case {name}: wrote " + ", ".join(str(f) for f in files))
     if args.json:
-        json.dump(out, sys.stdout, indent=2)
-        print()
-    return 0
+        emit_json(out)
+    else:
+        for text in texts:
+            emit(text)
+            emit()
+    return EXIT_OK
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="dynscale", description="Dynamic time scaling of robot trajectories."
-    )
-    sub = parser.add_subparsers(dest="command", required=True)
+def _add_paper(sub: argparse._SubParsersAction) -> None:
     paper = sub.add_parser("paper", help="run Section 5 of De Luca and Farina (2002)")
-    paper.add_argument("--case", default="all", choices=[*CASES, "all"])
+    paper.add_argument("--case", default="all", choices=[*PAPER_CASES, "all"])
     paper.add_argument(
         "--samples", type=_samples, default=51, help="samples on [0, T] (default 51)"
     )
     paper.add_argument("--json", action="store_true", help="print JSON only")
     paper.add_argument("--plots", metavar="DIR", help="write PNG figures to DIR")
     paper.set_defaults(run=_paper)
-    _add_verify(sub)
-    _add_scale(sub)
-    _add_optimize(sub)
-    return parser
+
+
+# -- scale -----------------------------------------------------------------------------------
 
 
 def _scale(args: argparse.Namespace) -> int:
-    from .jobfile import load_job
+    from . import report
 
-    job = load_job(args.job)
+    report_path, plots = _report_paths(args)
+    job = _load_job(args.job)
     result = job.run(samples=args.samples)
-    report_path = Path(args.report) if args.report else None
-    plots = Path(args.plots) if args.plots else None
-    if plots is None and report_path is not None:
-        plots = report_path.parent / f"{report_path.stem}_figures"
     files: list[Path] = []
     if plots is not None:
-        from . import plotting
+        from .plotting import job_figures
 
-        files = plotting.job_figures(
-            result.results, plots, name=job.name, title=job.description or None
-        )
+        files = job_figures(result.results, plots, name=job.name, title=job.description or None)
     if report_path is not None:
-        report_path.parent.mkdir(parents=True, exist_ok=True)
         text = report.markdown_report(job, result, files, base=report_path.parent)
-        report_path.write_text(text, encoding="utf-8")
+        write_text(report_path, text)
     if args.json:
-        out = result.to_dict()
+        out = {
+            "samples": result.samples,
+            "certified": result.certified,
+            "cases": {job.name: _scaling_json(result.results, job.robot)},
+        }
         if files:
             out["plots"] = [str(f) for f in files]
         if report_path is not None:
             out["report"] = str(report_path)
-        json.dump(out, sys.stdout, indent=2)
-        print()
-        return 0
-    print(report.job_text(result))
+        emit_json(out)
+        return EXIT_OK
+    emit(report.job_text(result))
     if files:
-        print(f"\nwrote {len(files)} figures to {plots}")
+        emit(f"\nwrote {len(files)} figures to {plots}")
     if report_path is not None:
-        print(f"wrote {report_path}")
-    return 0
+        emit(f"wrote {report_path}")
+    return EXIT_OK
 
 
 def _add_scale(sub: argparse._SubParsersAction) -> None:
@@ -147,17 +236,20 @@ def _add_scale(sub: argparse._SubParsersAction) -> None:
     scale_cmd.set_defaults(run=_scale)
 
 
-def _verify_problem(args: argparse.Namespace) -> tuple[str, object, object, object]:
+# -- verify ----------------------------------------------------------------------------------
+
+
+def _verify_problem(args: argparse.Namespace) -> tuple[str, Any, Any, Any]:
     """(label, robot, trajectory, limits) of a verify run: a job file or a paper case."""
     if args.job is not None and args.case is not None:
         raise InputError("verify: expected a JOB file or --case, got both")
     if args.job is not None:
-        from .jobfile import load_job
-
-        job = load_job(args.job)
+        job = _load_job(args.job)
         return job.name, job.robot, job.trajectory, job.limits
     if args.case is None:
         raise InputError("verify: expected a JOB file or --case I|II|III, got neither")
+    from .paper import paper_case
+
     case = paper_case(args.case)
     return f"case_{case.name}", case.robot, case.trajectory, case.limits
 
@@ -177,19 +269,20 @@ def _verify(args: argparse.Namespace) -> int:
         tracking_tolerance=args.tracking_tolerance,
     )
     out = {"problem": label, **result.to_dict()}
-    if not args.json:
-        print(f"{label}: {result}")
     if args.plots:
         from .plotting import verification_figures
 
+        # Written before the verdict is printed: a folder that cannot be written is an
+        # output error (exit 3), never "OK" followed by a failure status.
         files = verification_figures(result, args.plots, stem=f"verify_{label}_{args.model}")
         out["plots"] = [str(f) for f in files]
-        if not args.json:
-            print("wrote " + ", ".join(out["plots"]))
     if args.json:
-        json.dump(out, sys.stdout, indent=2)
-        print()
-    return 0 if result.ok else 1
+        emit_json(out)
+    else:
+        emit(f"{label}: {result}")
+        if args.plots:
+            emit("wrote " + ", ".join(out["plots"]))
+    return EXIT_OK if result.ok else EXIT_LIMIT
 
 
 def _add_verify(sub: argparse._SubParsersAction) -> None:
@@ -197,10 +290,11 @@ def _add_verify(sub: argparse._SubParsersAction) -> None:
         "verify",
         help="simulate a scaled trajectory and check its limits on a dense grid",
         description="Exit status 0 when the motion tracks and stays within every limit, 1 "
-        "when a limit is broken or the links do not track, 2 for bad input.",
+        "when a limit is broken or the links do not track, 2 for bad input, 3 when an output "
+        "cannot be written.",
     )
     verify.add_argument("job", nargs="?", metavar="JOB", help="job file (.toml)")
-    verify.add_argument("--case", choices=CASES, help="a paper case instead of a job file")
+    verify.add_argument("--case", choices=PAPER_CASES, help="a paper case instead of a job file")
     verify.add_argument("--lam", type=float, required=True, help="scaling factor λ > 0")
     verify.add_argument("--model", default="elastic", choices=["elastic", "rigid"])
     verify.add_argument(
@@ -220,28 +314,33 @@ def _add_verify(sub: argparse._SubParsersAction) -> None:
     verify.set_defaults(run=_verify)
 
 
+# -- optimize --------------------------------------------------------------------------------
+
+
 def _optimize_problem(
     args: argparse.Namespace,
-) -> tuple[str, object, object, tuple, tuple[str, ...]]:
+) -> tuple[str, Any, Any, tuple, tuple[str, ...]]:
     """(label, robot, path, limits, models) of an optimize run: a job file or a paper case."""
     if args.job is not None and args.case is not None:
         raise InputError("optimize: expected a JOB file or --case, got both")
     if args.job is None:
+        from .paper import paper_case
         from .polynomials import MODELS
 
         case = paper_case(args.case or "I")
         return f"case_{case.name}", case.robot, case.trajectory, (case.limits,), MODELS
-    from .jobfile import load_job
-
-    job = load_job(args.job)
+    job = _load_job(args.job)
     return job.name, job.robot, job.trajectory, tuple(job.limits), tuple(job.models)
 
 
 def _optimize(args: argparse.Namespace) -> int:
+    from . import report
+    from ._files import file_in
+    from ._progress import reporter
     from .compare import _toppra_json, elastic_ratio, toppra_timing
     from .optimize import optimize_timing
-    from .plotting import optimize_figures
 
+    report_path, plots = _report_paths(args)
     label, robot, path, lims, models = _optimize_problem(args)
     if args.model != "both":
         models = (args.model,)
@@ -274,45 +373,44 @@ def _optimize(args: argparse.Namespace) -> int:
     if args.csv:
         for model, res in results.items():
             if res.motion is not None:
-                res.to_csv(Path(args.csv) / f"{label}_{model}.csv")
-    report_path = Path(args.report) if args.report else None
-    plots = args.plots
-    if plots is None and report_path is not None:
-        plots = report_path.parent / f"{report_path.stem}_figures"
+                target = file_in(args.csv, f"{label}_{model}.csv")
+                try:
+                    res.to_csv(target)
+                except OSError as e:
+                    raise OutputError(f"{target}: cannot write: {e.strerror or e}") from e
     figures: list[Path] = []
     if plots:
+        from .plotting import optimize_figures
+
         figures = optimize_figures(results, plots, stem=label, toppra=topp)
         out["plots"] = [str(f) for f in figures]
     if report_path is not None:
-        report_path.parent.mkdir(parents=True, exist_ok=True)
         text = report.optimize_markdown(label, results, out, figures, base=report_path.parent)
-        report_path.write_text(text, encoding="utf-8")
+        write_text(report_path, text)
         out["report"] = str(report_path)
     if args.json:
-        json.dump(out, sys.stdout, indent=2)
-        print()
+        emit_json(out)
     else:
-        print(report.optimize_text(label, results, out))
+        emit(report.optimize_text(label, results, out))
         if report_path is not None:
-            print(f"wrote {report_path}")
-    return 0 if all(r.success for r in results.values()) else 1
+            emit(f"wrote {report_path}")
+    return EXIT_OK if all(r.success for r in results.values()) else EXIT_LIMIT
 
 
 def _add_optimize(sub: argparse._SubParsersAction) -> None:
-    from .optimize import RESTS
-
     cmd = sub.add_parser(
         "optimize",
         help="non-uniform time-optimal timing along the path of a job or paper case",
         description="Rest-to-rest timing of least total time along the path (the trajectory "
         "read as a path), for the elastic and the rigid model, certified on a dense grid and "
         "checked by forward simulation. Exit status 0 when every timing is certified, 1 "
-        "when none is feasible or the check fails, 2 for bad input.",
+        "when none is feasible or the check fails, 2 for bad input, 3 when an output cannot "
+        "be written.",
     )
     cmd.add_argument("job", metavar="JOB", nargs="?", default=None, help="job file (.toml)")
     cmd.add_argument(
         "--case",
-        choices=["I", "II", "III"],
+        choices=list(PAPER_CASES),
         default=None,
         help="a paper case instead of a job file (default I)",
     )
@@ -320,7 +418,13 @@ def _add_optimize(sub: argparse._SubParsersAction) -> None:
     cmd.add_argument("--degree", type=int, choices=[5, 7], default=5)
     cmd.add_argument("--intervals", type=int, default=8, help="knot intervals of level 1")
     cmd.add_argument("--levels", type=int, default=4, help="refinement levels (default 4)")
-    cmd.add_argument("--rest", choices=list(RESTS), default="auto")
+    # The choices are dynscale.optimize.RESTS, checked by optimize_timing (not imported here:
+    # casadi and scipy would load for every command).
+    cmd.add_argument(
+        "--rest",
+        default="auto",
+        help="how the rest at the ends is imposed: auto or timing (default auto)",
+    )
     cmd.add_argument(
         "--time-limit",
         type=float,
@@ -340,15 +444,119 @@ def _add_optimize(sub: argparse._SubParsersAction) -> None:
     cmd.set_defaults(run=_optimize)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status."""
-    parser = _parser()
-    args = parser.parse_args(argv)
+# -- the parser and main -----------------------------------------------------------------------
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a failed write of --help or --version is an error, not silence."""
+
+    def _print_message(self, message: str, file: Any = None) -> None:
+        if message:
+            (file or sys.stderr).write(message)
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="dynscale",
+        description="Dynamic time scaling of robot trajectories.",
+        epilog="Exit status: 0 success, 1 a limit is broken (verify), 2 bad input, "
+        "3 output error (a file cannot be written, broken pipe, full disk), 4 internal error.",
+    )
+    parser.add_argument("--version", action="version", version=f"dynscale {_version()}")
+    parser.add_argument(
+        "--debug",
+        action="store_true",
+        help=f"show the traceback of an internal error (or set {DEBUG_ENV}=1)",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    _add_paper(sub)
+    _add_verify(sub)
+    _add_scale(sub)
+    _add_optimize(sub)
+    return parser
+
+
+def _debug(args: argparse.Namespace | None) -> bool:
+    flag = os.environ.get(DEBUG_ENV, "")
+    return bool(getattr(args, "debug", False)) or flag not in ("", "0")
+
+
+def _fail(message: str) -> None:
+    """One line on standard error (ignored when standard error itself is gone)."""
     try:
-        return args.run(args)
-    except (ValueError, TypeError) as e:
-        print(f"dynscale: error: {e}", file=sys.stderr)
-        return 2
+        print(f"dynscale: error: {message}", file=sys.stderr)
+        sys.stderr.flush()
+    except OSError:
+        pass
+
+
+def _silence_stdout() -> None:
+    """Point standard output at /dev/null, so the interpreter's last flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
+
+
+def _internal(e: BaseException, args: argparse.Namespace | None) -> int:
+    if _debug(args):
+        traceback.print_exc()
+    what = f"{type(e).__name__}: {e}".replace("\n", " ")
+    _fail(
+        f"internal error ({what}). This is a bug in dynscale {_version()}: please report it "
+        "on the dynscale issue tracker with the command line, the input files and this "
+        f"message (rerun with --debug or {DEBUG_ENV}=1 for the traceback)."
+    )
+    return EXIT_INTERNAL
+
+
+def _flush_stdout() -> None:
+    try:
+        sys.stdout.flush()
+    except OSError as e:
+        raise _stdout_error(e) from e
+
+
+def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
+    """Parse the command line; --help and --version print here (to a stdout that may fail)."""
+    try:
+        return _parser().parse_args(argv)
+    except SystemExit as e:
+        if e.code in (0, None):
+            _flush_stdout()
+        raise
+    except OSError as e:
+        raise _stdout_error(e) from e
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status (see the module docstring)."""
+    args = None
+    try:
+        args = _parse(argv)
+        code = args.run(args)
+        _flush_stdout()
+        return code
+    except InputError as e:
+        _fail(str(e).replace("\n", " "))
+        return EXIT_INPUT
+    except OutputError as e:
+        _silence_stdout()
+        _fail(str(e).replace("\n", " "))
+        return EXIT_OUTPUT
+    except KeyboardInterrupt:
+        _fail("interrupted")
+        return 130
+    except Exception as e:
+        return _internal(e, args)
 
 
 if __name__ == "__main__":

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import numpy as np
-
-from ._checks import choice
-from .limits import MotorTorque
-from .model import ElasticRobot, planar_2r
-from .trajectory import ConstantVelocity, RestToRest, Trajectory
+if TYPE_CHECKING:  # the models load when a case is built, not when CASES is read
+    from .limits import MotorTorque
+    from .model import ElasticRobot
+    from .trajectory import Trajectory
 
 __all__ = ["CASES", "PaperCase", "paper_case"]
 
@@ -50,6 +49,13 @@ def paper_case(name: str) -> PaperCase:
     >>> case.limits.upper.tolist(), case.robot.gravity.tolist()
     ([9.0, 3.0], [0.0, -9.81, 0.0])
     """
+    import numpy as np
+
+    from ._checks import choice
+    from .limits import MotorTorque
+    from .model import planar_2r
+    from .trajectory import ConstantVelocity, RestToRest
+
     name = choice("case", name, CASES)
     rest = RestToRest(np.radians([-90.0, 0.0]), np.radians([30.0, 60.0]), 1.0)
     if name == "I":

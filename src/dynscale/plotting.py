@@ -68,6 +68,7 @@ __all__ = [
     "plot_torque_ratios",
     "plot_torques",
     "plot_tracking",
+    "save_figure",
     "torque_bounds",
     "verification_figures",
 ]
@@ -209,6 +210,29 @@ class LimitArtists:
 
 
 # -- helpers -------------------------------------------------------------------------------
+
+
+def save_figure(fig: Figure, folder: str | Path, stem: str, *, dpi: float | None = None) -> Path:
+    """Write ``fig`` as ``<folder>/<stem>.png`` atomically (:func:`dynscale._files.write_atomic`).
+
+    ``stem`` must be a file name (no path separator: a job named "../x" cannot write outside
+    ``folder``); the folder is created when missing. Raises
+    :class:`~dynscale.errors.OutputError` when the file cannot be written.
+    """
+    import io
+
+    from ._files import file_in, write_atomic
+
+    path = file_in(folder, f"{stem}.png")
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi if dpi is not None else "figure")
+    return write_atomic(path, buffer.getvalue())
+
+
+def _check_dof(results: Sequence[ScalingResult]) -> None:
+    for r in results:
+        if len(r.per_joint) == 0:
+            raise InputError("results: expected a robot with at least one joint, got 0 joints")
 
 
 def _new_axes(ax: Axes | None) -> Axes:
@@ -706,16 +730,12 @@ def paper_figures(
     missing = {"elastic", "rigid"} - set(results)
     if missing:
         raise InputError(f"results: expected 'elastic' and 'rigid' results, got {sorted(results)}")
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
     el = results["elastic"]
     name = case.name
     written: list[Path] = []
 
     def save(fig: Figure, stem: str) -> None:
-        path = outdir / f"{stem}.png"
-        fig.savefig(path)
-        written.append(path)
+        written.append(save_figure(fig, outdir, stem))
 
     def torques(num: int, what: str, lam: float, heading: str, shift: bool = False) -> None:
         if not (np.isfinite(lam) and lam > 0.0):
@@ -935,14 +955,11 @@ def job_figures(
     """
     if not results:
         raise InputError("results: expected at least one result, got none")
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
+    _check_dof(list(results.values()))
     written: list[Path] = []
 
     def save(fig: Figure, stem: str) -> None:
-        path = outdir / f"{stem}.png"
-        fig.savefig(path)
-        written.append(path)
+        written.append(save_figure(fig, outdir, stem))
 
     from matplotlib.figure import Figure
 
@@ -1130,15 +1147,11 @@ def verification_figures(
         ``<stem>_tracking.png`` (:func:`plot_tracking`) and ``<stem>_torque.png``
         (:func:`plot_limits` of the motor torque).
     """
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
     files = []
     for name, draw in (("tracking", plot_tracking), ("torque", plot_limits)):
         fig, ax = _figure()
         draw(result, ax=ax)
-        path = directory / f"{stem}_{name}.png"
-        fig.savefig(path)
-        files.append(path)
+        files.append(save_figure(fig, directory, f"{stem}_{name}"))
     return files
 
 
@@ -1336,15 +1349,12 @@ def optimize_figures(
     from .compare import toppra_torque_ratios
     from .optimize import torque_ratios
 
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
     topp = toppra if toppra and toppra.get("success") else None
     files = []
     fig = Figure(figsize=(7.5, 4.2))
     plot_timing_speed(results, topp, ax=fig.add_subplot())
-    files.append(outdir / f"{stem}_sdot.png")
     fig.tight_layout()
-    fig.savefig(files[-1], dpi=120)
+    files.append(save_figure(fig, outdir, f"{stem}_sdot", dpi=120))
     for model, res in results.items():
         series = torque_ratios(res)
         if not series:
@@ -1387,6 +1397,5 @@ def optimize_figures(
             bbox_to_anchor=(0.5, 0.0),
         )
         fig.tight_layout(rect=(0, 0.5 / (1.9 * rows + 0.9), 1, 1))
-        files.append(outdir / f"{stem}_{model}_torque.png")
-        fig.savefig(files[-1], dpi=120)
+        files.append(save_figure(fig, outdir, f"{stem}_{model}_torque", dpi=120))
     return files
