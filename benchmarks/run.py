@@ -14,7 +14,9 @@ and its baseline measured in the same run, on the same data. Rows:
   time of each refinement level (``benchmarks/bench_optimize.py``);
 * ``growth``: :func:`dynscale.scale` end to end from 100 to 100,000 samples, model loaded
   once, against the linear extrapolation of the best time per sample at a smaller size; and
-  the peak RSS of a fresh process scaling 100,000 samples.
+  the peak RSS of a fresh process scaling 100,000 samples;
+* ``cli``: ``dynscale --help`` (time and RSS) and a warm ``dynscale scale
+  examples/case1.toml``, in fresh processes (``benchmarks/bench_cli.py``).
 
 Options: ``--quick`` (fewer repeats, growth up to 10,000 samples), ``--markdown PATH`` (also
 write the table and the machine to PATH).
@@ -416,6 +418,9 @@ def main(argv: list[str] | None = None) -> int:
     rows.append(bench_feasible(robot, model, repeats, subset=200 if args.quick else 1000))
     rows += bench_growth(robot, model, sizes)
     rows.append(memory)
+    from bench_cli import bench_cli
+
+    rows += bench_cli(5 if args.quick else 11)
     try:
         import casadi  # noqa: F401  (the optimize extra)
     except ImportError:

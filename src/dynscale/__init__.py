@@ -14,40 +14,62 @@ Examples
 (0, 2.53654]
 """
 
-from .certify import scale_certified
-from .errors import InputError, InputTypeError
-from .intervals import IntervalSet
-from .jets import DynamicsJets, dynamics_jets
-from .limits import (
-    Acceleration,
-    Deflection,
-    Jerk,
-    Limit,
-    MotorTorque,
-    MotorVelocity,
-    PathProfile,
-    TorqueSpeed,
-    TransmissionTorque,
-    Velocity,
-)
-from .model import ElasticRobot, UnsupportedJointError, planar_2r
-from .optimize import TimingResult, optimize_timing
-from .paper import paper_case
-from .polynomials import LambdaPolynomials, lambda_polynomials
-from .scaling import Certificate, LimitingEnd, ScalingResult, scale
-from .simulate import Simulation, simulate
-from .timing import (
-    SplineTiming,
-    TimedPath,
-    TimingPolynomials,
-    path_derivatives,
-    timing_monomials,
-    timing_polynomials,
-)
-from .trajectory import ConstantVelocity, RestToRest, SplineTrajectory, Trajectory
-from .verify import Verification, verify
+from __future__ import annotations
+
+import importlib
+import sys
+import types
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
+
+# Public name -> the module that defines it. The modules load on first use (PEP 562), so
+# ``import dynscale`` (and the command line's --help) does not pay for numpy, Pinocchio,
+# numba or scipy.
+_EXPORTS: dict[str, str] = {
+    "scale_certified": "certify",
+    "InputError": "errors",
+    "InputTypeError": "errors",
+    "IntervalSet": "intervals",
+    "DynamicsJets": "jets",
+    "dynamics_jets": "jets",
+    "Acceleration": "limits",
+    "Deflection": "limits",
+    "Jerk": "limits",
+    "Limit": "limits",
+    "MotorTorque": "limits",
+    "MotorVelocity": "limits",
+    "PathProfile": "limits",
+    "TorqueSpeed": "limits",
+    "TransmissionTorque": "limits",
+    "Velocity": "limits",
+    "ElasticRobot": "model",
+    "UnsupportedJointError": "model",
+    "planar_2r": "model",
+    "TimingResult": "optimize",
+    "optimize_timing": "optimize",
+    "paper_case": "paper",
+    "LambdaPolynomials": "polynomials",
+    "lambda_polynomials": "polynomials",
+    "Certificate": "scaling",
+    "LimitingEnd": "scaling",
+    "ScalingResult": "scaling",
+    "scale": "scaling",
+    "Simulation": "simulate",
+    "simulate": "simulate",
+    "SplineTiming": "timing",
+    "TimedPath": "timing",
+    "TimingPolynomials": "timing",
+    "path_derivatives": "timing",
+    "timing_monomials": "timing",
+    "timing_polynomials": "timing",
+    "ConstantVelocity": "trajectory",
+    "RestToRest": "trajectory",
+    "SplineTrajectory": "trajectory",
+    "Trajectory": "trajectory",
+    "Verification": "verify",
+    "verify": "verify",
+}
 
 __all__ = [
     "Acceleration",
@@ -93,3 +115,64 @@ __all__ = [
     "timing_polynomials",
     "verify",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'dynscale' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # later lookups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
+
+
+class _Package(types.ModuleType):
+    """The package object: a submodule named like its function (verify, simulate) does not
+    hide the function when it is imported, as with ``from .verify import verify``."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if isinstance(value, types.ModuleType) and _EXPORTS.get(name) == name:
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
+
+
+if TYPE_CHECKING:  # the names for type checkers and IDEs
+    from .certify import scale_certified
+    from .errors import InputError, InputTypeError
+    from .intervals import IntervalSet
+    from .jets import DynamicsJets, dynamics_jets
+    from .limits import (
+        Acceleration,
+        Deflection,
+        Jerk,
+        Limit,
+        MotorTorque,
+        MotorVelocity,
+        PathProfile,
+        TorqueSpeed,
+        TransmissionTorque,
+        Velocity,
+    )
+    from .model import ElasticRobot, UnsupportedJointError, planar_2r
+    from .optimize import TimingResult, optimize_timing
+    from .paper import paper_case
+    from .polynomials import LambdaPolynomials, lambda_polynomials
+    from .scaling import Certificate, LimitingEnd, ScalingResult, scale
+    from .simulate import Simulation, simulate
+    from .timing import (
+        SplineTiming,
+        TimedPath,
+        TimingPolynomials,
+        path_derivatives,
+        timing_monomials,
+        timing_polynomials,
+    )
+    from .trajectory import ConstantVelocity, RestToRest, SplineTrajectory, Trajectory
+    from .verify import Verification, verify

@@ -52,11 +52,10 @@ import tomllib
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
-from scipy.interpolate import BSpline, make_interp_spline, make_lsq_spline
 
 from ._checks import SIGN_WORDS, out_of_sign
 from .certify import scale_certified
@@ -73,6 +72,9 @@ from .trajectory import (
     SplineTrajectory,
     Trajectory,
 )
+
+if TYPE_CHECKING:  # scipy.interpolate loads with the first sampled trajectory
+    from scipy.interpolate import BSpline
 
 __all__ = [
     "EXAMPLE_ROBOTS",
@@ -303,6 +305,8 @@ _MAX_KNOTS = 400
 
 def _fit(t: np.ndarray, q: np.ndarray, stride: int) -> BSpline:
     """Interpolating quintic spline (stride 1) or least-squares one with a knot every stride."""
+    from scipy.interpolate import make_interp_spline, make_lsq_spline  # only for sampled paths
+
     if stride == 1:
         return make_interp_spline(t, q, k=_DEGREE)
     inner = t[stride:-1:stride]

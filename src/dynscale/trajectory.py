@@ -7,10 +7,12 @@ Every trajectory is a frozen dataclass with a ``duration`` T, a ``dof`` and a me
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
-from scipy.interpolate import BSpline, make_interp_spline
+
+if TYPE_CHECKING:  # scipy.interpolate loads with the first spline (0.3 s of start-up)
+    from scipy.interpolate import BSpline
 
 from ._checks import as_float_array, finite_array, positive_scalar
 from .errors import InputError
@@ -226,6 +228,8 @@ class SplineTrajectory(_Spline):
                     f"waypoints: expected more than {k} points for a degree-{k} spline "
                     f"without rest ends, got {times.size}"
                 )
+        from scipy.interpolate import make_interp_spline
+
         spline = make_interp_spline(times - times[0], pts, k=k, bc_type=bc)
         object.__setattr__(self, "times", times)
         object.__setattr__(self, "waypoints", pts)

@@ -1,0 +1,148 @@
+"""Benchmark rows of the command line's start-up, each run in fresh processes.
+
+``python benchmarks/bench_cli.py`` prints the rows; :func:`bench_cli` returns them as
+``run.Row`` objects for ``benchmarks/run.py`` (``rows += bench_cli(repeats)``). Rows:
+
+* ``dynscale --help``: wall time and peak RSS of ``python -m dynscale.cli --help``, against
+  a process that imports what ``import dynscale`` loaded before the package became lazy
+  (the previous start-up of every command);
+* ``dynscale scale examples/case1.toml``, warm (numba's cache filled by a first run): wall
+  time, against the time recorded before this work (issue 12: 1.0 s on this machine).
+
+Each figure is the median over the repeats; the peak RSS is the child's own high-water mark
+(``VmHWM``, written by the child at exit: ``ru_maxrss`` of a child carries the parent's peak
+across fork and exec).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CASE1 = str(ROOT / "examples" / "case1.toml")
+HELP_SECONDS, HELP_MB = 0.25, 60.0
+SCALE_SECONDS = 0.6
+SCALE_RECORDED = 1.0  # s, `dynscale scale examples/case1.toml` warm before the lazy imports
+
+#: What ``import dynscale`` imported before it became lazy (the eager ``__init__``).
+EAGER_IMPORT = (
+    "import dynscale.certify, dynscale.jets, dynscale.limits, dynscale.model, "
+    "dynscale.optimize, dynscale.paper, dynscale.polynomials, dynscale.scaling, "
+    "dynscale.simulate, dynscale.timing, dynscale.trajectory, dynscale.verify"
+)
+
+
+# Runs a module or code as __main__ and writes its peak RSS (KiB) to stderr at exit.
+_WRAP = """
+import atexit, runpy, sys
+def _hwm():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmHWM:"):
+            sys.stderr.write("\\nVmHWM " + line.split()[1] + "\\n")
+atexit.register(_hwm)
+what, sys.argv = sys.argv[1], sys.argv[1:]
+if what == "-c":
+    exec(sys.argv[1])
+else:
+    runpy.run_module(what, run_name="__main__", alter_sys=True)
+"""
+
+
+def run_once(argv: list[str]) -> tuple[float, float]:
+    """(wall time s, peak RSS MB) of one fresh process running ``python argv...``."""
+    start = time.perf_counter()
+    proc = subprocess.run(
+        [sys.executable, "-c", _WRAP, *argv],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+        env=_env(),
+    )
+    elapsed = time.perf_counter() - start
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(argv)} exited with status {proc.returncode}")
+    kib = int(proc.stderr.rsplit("VmHWM ", 1)[1].split()[0])
+    return elapsed, kib / 1024.0
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ)
+    src = str(ROOT / "src")
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (src, env.get("PYTHONPATH")) if p)
+    return env
+
+
+def median_run(argv: list[str], repeats: int, warmup: int = 1) -> tuple[float, float]:
+    """Median wall time and median peak RSS of ``repeats`` fresh processes."""
+    for _ in range(warmup):
+        run_once(argv)
+    runs = sorted(run_once(argv) for _ in range(repeats))
+    times = sorted(t for t, _ in runs)
+    rss = sorted(m for _, m in runs)
+    return times[len(times) // 2], rss[len(rss) // 2]
+
+
+def measure(repeats: int = 7) -> dict[str, tuple[float, float]]:
+    return {
+        "help": median_run(["dynscale.cli", "--help"], repeats),
+        "eager": median_run(["-c", EAGER_IMPORT], repeats),
+        "bare": median_run(["-c", "pass"], repeats),
+        "scale": median_run(["dynscale.cli", "scale", CASE1], max(3, repeats // 2)),
+        "scale_eager": median_run(
+            ["-c", f"{EAGER_IMPORT}\nfrom dynscale.cli import main\nmain(['scale', {CASE1!r}])"],
+            max(3, repeats // 2),
+        ),
+    }
+
+
+def bench_cli(repeats: int = 7) -> list:
+    """The rows for ``benchmarks/run.py``."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from run import Row, fmt_time
+
+    m = measure(repeats)
+    (t_help, mb_help), (t_eager, mb_eager) = m["help"], m["eager"]
+    t_bare, mb_bare = m["bare"]
+    t_scale, t_scale_eager = m["scale"][0], m["scale_eager"][0]
+    return [
+        Row(
+            "cli: dynscale --help",
+            f"{fmt_time(t_help)}, {mb_help:.0f} MB",
+            f"{fmt_time(t_eager)}, {mb_eager:.0f} MB",
+            f"{t_eager / t_help:.1f}× faster, {mb_eager / mb_help:.1f}× less memory",
+            f"≤ {fmt_time(HELP_SECONDS)} and ≤ {HELP_MB:.0f} MB",
+            t_help <= HELP_SECONDS and mb_help <= HELP_MB,
+            f"fresh processes, median of {repeats}; baseline: importing what the eager "
+            f"`import dynscale` loaded (every command's start-up before); bare interpreter "
+            f"{fmt_time(t_bare)}, {mb_bare:.0f} MB",
+        ),
+        Row(
+            "cli: dynscale scale examples/case1.toml (warm)",
+            fmt_time(t_scale),
+            f"{fmt_time(t_scale_eager)} (eager imports)",
+            f"{t_scale_eager / t_scale:.2f}× faster",
+            f"≤ {fmt_time(SCALE_SECONDS)}",
+            t_scale <= SCALE_SECONDS,
+            "fresh processes after a first run that fills numba's cache; certified scaling "
+            "of both models and the text table; baseline: the same command after importing "
+            f"what the eager `import dynscale` loaded ({fmt_time(SCALE_RECORDED)} recorded "
+            "in issue 12 before this work)",
+        ),
+    ]
+
+
+def main() -> int:
+    m = measure()
+    for key, (t, mb) in m.items():
+        print(f"{key:6s} {t:.3f} s {mb:.0f} MB")
+    ok = m["help"][0] <= HELP_SECONDS and m["help"][1] <= HELP_MB
+    return 0 if ok and m["scale"][0] <= SCALE_SECONDS else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,66 @@
+"""Start-up of the command line: what ``import dynscale`` and ``dynscale --help`` load.
+
+No timed assertions: the times are measured by ``benchmarks/bench_cli.py``.
+"""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import dynscale
+
+CASE1 = Path(__file__).resolve().parents[1] / "examples" / "case1.toml"
+HEAVY = ("numpy", "pinocchio", "numba", "scipy", "matplotlib", "casadi")
+
+
+def _loaded(code: str) -> set[str]:
+    probe = f"{code}\nimport sys\nprint(' '.join(sorted(sys.modules)))"
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    return set(out.stdout.split())
+
+
+@pytest.mark.parametrize(
+    "code",
+    [
+        "import dynscale",
+        "import dynscale.cli",
+        "from dynscale.cli import main\ntry:\n    main(['--help'])\nexcept SystemExit:\n    pass",
+        "from dynscale.cli import main\ntry:\n    main(['scale', '--help'])\nexcept SystemExit:\n"
+        "    pass",
+    ],
+)
+def test_help_imports_nothing_heavy(code):
+    loaded = _loaded(code)
+    assert not {m for m in loaded if m.split(".")[0] in HEAVY}
+
+
+def test_scale_does_not_import_plotting_optimizer_or_integrator(tmp_path):
+    code = (
+        "import contextlib, io\nfrom dynscale.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        f"    main(['scale', {str(CASE1)!r}])"
+    )
+    loaded = _loaded(code)
+    for name in ("matplotlib", "casadi", "scipy.integrate", "dynscale.optimize"):
+        assert name not in loaded, name
+
+
+def test_lazy_namespace_is_complete():
+    assert sorted(dynscale.__all__) == sorted(dynscale._EXPORTS)
+    assert set(dynscale.__all__) <= set(dir(dynscale))
+    for name in dynscale.__all__:
+        value = getattr(dynscale, name)
+        assert getattr(value, "__name__", name) == name
+    with pytest.raises(AttributeError, match="no_such_name"):
+        _ = dynscale.no_such_name
+
+
+def test_function_named_like_its_module_stays_the_function():
+    code = (
+        "import dynscale.verify, dynscale.simulate, dynscale\n"
+        "print(callable(dynscale.verify), callable(dynscale.simulate))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True", "True"]
