@@ -122,7 +122,9 @@ def _report_paths(args: argparse.Namespace) -> tuple[Path | None, Path | None]:
 
 
 def _scaling_json(results: dict, robot) -> dict:
-    return {m: r.to_dict() for m, r in results.items()}
+    from .report import scaling_json
+
+    return {m: scaling_json(r, robot.joint_names) for m, r in results.items()}
 
 
 # -- paper -----------------------------------------------------------------------------------
@@ -147,7 +149,7 @@ def _paper(args: argparse.Namespace) -> int:
         out["cases"][name] = _scaling_json(results, case.robot)
         texts.append(report.paper_case_text(case, results))
         if args.plots:
-            from .plotting import paper_figures
+            from .plots import paper_figures
 
             files = paper_figures(case, results, Path(args.plots))
             texts.append(f"case {name}: wrote " + ", ".join(str(f) for f in files))
@@ -182,9 +184,15 @@ def _scale(args: argparse.Namespace) -> int:
     result = job.run(samples=args.samples)
     files: list[Path] = []
     if plots is not None:
-        from .plotting import job_figures
+        from .plots import job_figures
 
-        files = job_figures(result.results, plots, name=job.name, title=job.description or None)
+        files = job_figures(
+            result.results,
+            plots,
+            name=job.name,
+            title=job.description or None,
+            joint_names=job.robot.joint_names,
+        )
     if report_path is not None:
         text = report.markdown_report(job, result, files, base=report_path.parent)
         write_text(report_path, text)
@@ -270,11 +278,13 @@ def _verify(args: argparse.Namespace) -> int:
     )
     out = {"problem": label, **result.to_dict()}
     if args.plots:
-        from .plotting import verification_figures
+        from .plots import verification_figures
 
         # Written before the verdict is printed: a folder that cannot be written is an
         # output error (exit 3), never "OK" followed by a failure status.
-        files = verification_figures(result, args.plots, stem=f"verify_{label}_{args.model}")
+        files = verification_figures(
+            result, args.plots, stem=f"verify_{label}_{args.model}", joint_names=robot.joint_names
+        )
         out["plots"] = [str(f) for f in files]
     if args.json:
         emit_json(out)
@@ -333,6 +343,22 @@ def _optimize_problem(
     return job.name, job.robot, job.trajectory, tuple(job.limits), tuple(job.models)
 
 
+def _torque_ratio_series(results: dict, topp: dict) -> dict:
+    """Per model, the normalized torques the timing figures draw (computed here, not there)."""
+    from .compare import toppra_torque_ratios
+    from .optimize import torque_ratios
+
+    out = {}
+    for model, res in results.items():
+        series = torque_ratios(res)
+        if series and topp.get("success") and model == "rigid":
+            extra = toppra_torque_ratios(res, topp)
+            if extra is not None:
+                series["toppra"] = extra
+        out[model] = series
+    return out
+
+
 def _optimize(args: argparse.Namespace) -> int:
     from . import report
     from ._files import file_in
@@ -379,13 +405,18 @@ def _optimize(args: argparse.Namespace) -> int:
                 except OSError as e:
                     raise OutputError(f"{target}: cannot write: {e.strerror or e}") from e
     figures: list[Path] = []
+    ratios = _torque_ratio_series(results, topp) if plots else {}
     if plots:
-        from .plotting import optimize_figures
+        from .plots import optimize_figures
 
-        figures = optimize_figures(results, plots, stem=label, toppra=topp)
+        figures = optimize_figures(
+            results, plots, stem=label, toppra=topp, ratios=ratios, joint_names=robot.joint_names
+        )
         out["plots"] = [str(f) for f in figures]
     if report_path is not None:
-        text = report.optimize_markdown(label, results, out, figures, base=report_path.parent)
+        text = report.optimize_markdown(
+            label, results, out, figures, base=report_path.parent, ratios=ratios
+        )
         write_text(report_path, text)
         out["report"] = str(report_path)
     if args.json:

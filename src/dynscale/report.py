@@ -3,18 +3,21 @@
 from __future__ import annotations
 
 import os
-import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .intervals import IntervalSet
-from .limits import UNITS as LIMIT_UNITS
-from .scaling import ScalingResult
+from .plots.style import joint_label
+
+if TYPE_CHECKING:
+    from .scaling import LimitingEnd, ScalingResult
 
 __all__ = [
     "durations",
+    "end_text",
     "job_markdown",
     "job_text",
     "markdown_report",
@@ -23,6 +26,7 @@ __all__ = [
     "optimize_text",
     "paper_case_text",
     "result_table",
+    "scaling_json",
     "toppra_text",
     "verdict",
 ]
@@ -34,10 +38,17 @@ def _printed(pairs: list[list[float]] | None) -> str:
     return str(IntervalSet.from_pairs([tuple(p) for p in pairs]))
 
 
-def result_table(results: dict[str, ScalingResult], printed: dict | None = None) -> str:
-    """A plain-text table: one column per model, rows for the sets, λ ends and times."""
+def result_table(
+    results: dict[str, ScalingResult],
+    printed: dict | None = None,
+    joint_names: Sequence[str] | None = None,
+) -> str:
+    """A plain-text table: one column per model, rows for the sets, λ ends and times.
+
+    Joints are named by their number and, where it says more, the model's joint name.
+    """
     models = list(results)
-    rows = _table_rows(results, printed)
+    rows = _table_rows(results, printed, joint_names)
     width0 = max(len(r[0]) for r in rows)
     widths = [max(len(m), *(len(r[1][k]) for r in rows)) for k, m in enumerate(models)]
     head = (
@@ -54,7 +65,9 @@ def result_table(results: dict[str, ScalingResult], printed: dict | None = None)
 
 
 def _table_rows(
-    results: dict[str, ScalingResult], printed: dict | None = None
+    results: dict[str, ScalingResult],
+    printed: dict | None = None,
+    names: Sequence[str] | None = None,
 ) -> list[tuple[str, list[str]]]:
     """(label, one cell per model) rows of :func:`result_table` and :func:`markdown_table`."""
     models = list(results)
@@ -64,7 +77,9 @@ def _table_rows(
     if printed is not None:
         rows.append(("Λ printed in the paper", [_printed(printed.get(m)) for m in models]))
     for i in range(len(first.per_joint)):
-        rows.append((f"Λ(joint {i + 1})", [str(results[m].per_joint[i]) for m in models]))
+        name = joint_label(i, names)[len(f"joint {i + 1}") :].strip(" ()")
+        label = f"Λ(joint {i + 1})" + (f" {name}" if name else "")
+        rows.append((label, [str(results[m].per_joint[i]) for m in models]))
     rows.append(("λ_max", [_num(results[m].lambda_max) for m in models]))
     rows.append(("λ_min", [_num(results[m].lambda_min) for m in models]))
     rows.append(("fastest T/λ_max [s]", [_num(results[m].fastest_time) for m in models]))
@@ -77,8 +92,8 @@ def _table_rows(
         }
         for m in models
     }
-    rows.append(("λ_max set by", [_end(ends[m].get("upper")) for m in models]))
-    rows.append(("λ_min set by", [_end(ends[m].get("lower")) for m in models]))
+    rows.append(("λ_max set by", [_end(ends[m].get("upper"), names) for m in models]))
+    rows.append(("λ_min set by", [_end(ends[m].get("lower"), names) for m in models]))
     return rows
 
 
@@ -86,15 +101,67 @@ def _num(x: float) -> str:
     return "∞" if x == float("inf") else f"{x:.6g}"
 
 
-def _end(end) -> str:
-    return "-" if end is None else end.describe()
+def end_text(end: LimitingEnd, joint_names: Sequence[str] | None = None) -> str:
+    """What sets an end of Λ, e.g. "torque upper bound of joint 2 (elbow) at t = 0.45 s"."""
+    return (
+        f"{end.kind} {end.bound} bound of {joint_label(end.joint, joint_names)} "
+        f"at t = {end.time:.4g} s"
+    )
+
+
+def _end(end: LimitingEnd | None, names: Sequence[str] | None = None) -> str:
+    return "-" if end is None else end_text(end, names)
+
+
+def _json_num(x: float) -> float | None:
+    return None if np.isinf(x) else float(x)
+
+
+def scaling_json(result: ScalingResult, joint_names: Sequence[str] | None = None) -> dict:
+    """The JSON of one model's result in ``dynscale scale --json`` and ``paper --json``.
+
+    :meth:`ScalingResult.to_dict <dynscale.scaling.ScalingResult.to_dict>` (the sets, λ_max,
+    λ_min; None is +∞), and: ``fastest_time`` and ``slowest_time`` (s, None for +∞),
+    ``ends`` (per finite, non-zero end of Λ: ``end`` lower/upper, ``lam``, the limit
+    ``kind`` and ``bound``, ``joint`` 0-based, ``joint_name``, ``time`` s of the original
+    motion and ``sample``), ``certificate`` (``certified``, ``rtol``, ``samples``,
+    ``check_samples``, ``max_violation``) and ``joint_names``.
+    """
+    names = list(joint_names) if joint_names is not None else None
+    out: dict[str, Any] = dict(result.to_dict())
+    out["fastest_time"] = _json_num(result.fastest_time)
+    out["slowest_time"] = _json_num(result.slowest_time)
+    out["ends"] = [
+        {
+            "end": e.end,
+            "lam": float(e.lam),
+            "kind": e.kind,
+            "bound": e.bound,
+            "joint": int(e.joint),
+            "joint_name": names[e.joint] if names else None,
+            "time": float(e.time),
+            "sample": int(e.sample),
+        }
+        for e in result.ends
+    ]
+    cert = result.certificate
+    out["certificate"] = {
+        "certified": bool(cert.certified),
+        "rtol": float(cert.rtol),
+        "samples": int(cert.samples) if cert.samples else int(result.times.size),
+        "check_samples": int(cert.check_samples),
+        "max_violation": float(cert.max_violation),
+    }
+    out["joint_names"] = names
+    return out
 
 
 def paper_case_text(case, results: dict[str, ScalingResult]) -> str:
     """The report of one paper case."""
     head = f"Case {case.name}: {case.title}"
     notes = [r.message for r in results.values() if not r.success]
-    return "\n".join([head, result_table(results, case.printed), *notes])
+    table = result_table(results, case.printed, case.robot.joint_names)
+    return "\n".join([head, table, *notes])
 
 
 # -- jobs ----------------------------------------------------------------------------------
@@ -108,10 +175,14 @@ def _md(text: str) -> str:
     return text
 
 
-def markdown_table(results: Mapping[str, ScalingResult], printed: dict | None = None) -> str:
+def markdown_table(
+    results: Mapping[str, ScalingResult],
+    printed: dict | None = None,
+    joint_names: Sequence[str] | None = None,
+) -> str:
     """The rows of :func:`result_table` as a Markdown table, one column per model."""
     models = list(results)
-    rows = _table_rows(dict(results), printed)
+    rows = _table_rows({m: results[m] for m in results}, printed, joint_names)
     lines = [
         "| | " + " | ".join(f"{m} model" for m in models) + " |",
         "|---|" + "---|" * len(models),
@@ -185,7 +256,7 @@ def job_text(result) -> str:
     lines = [*_head(job)]
     if getattr(result, "mode", None):
         lines[-1] = f"  scaling: {result.mode}"
-    lines += ["", result_table(dict(result.results)), ""]
+    lines += ["", result_table(dict(result.results), None, job.robot.joint_names), ""]
     lines += [verdict(m, r) for m, r in result.results.items()]
     comparison = _comparison(result.results)
     if comparison:
@@ -201,7 +272,8 @@ def job_markdown(result) -> str:
         "",
     ]
     lines += [f"- {label}: {text}" for label, text in job.summary()[:-1]]
-    lines += [f"- scaling: {result.mode}", "", markdown_table(result.results), ""]
+    table = markdown_table(result.results, None, job.robot.joint_names)
+    lines += [f"- scaling: {result.mode}", "", table, ""]
     lines += [f"- {verdict(m, r)}" for m, r in result.results.items()]
     comparison = _comparison(result.results)
     if comparison:
@@ -219,6 +291,7 @@ def _bound_text(value: object, dof: int, fmt: str) -> list[str]:
 
 
 def _limit_columns(job) -> list[tuple[str, list[str]]]:
+    from .limits import UNITS as LIMIT_UNITS
     from .limits import MotorTorque, TorqueSpeed
 
     dof = job.robot.dof
@@ -257,60 +330,6 @@ def _joint_table(job) -> str:
     for i in range(r.dof):
         lines.append("| " + " | ".join(c[i] for _, c in cols) + " |")
     return "\n".join(lines)
-
-
-_CAPTIONS = (
-    (
-        r"sets",
-        "Feasible sets Λ(i) of every joint and Λ of the whole arm, per model, on a log "
-        "λ axis; the dashed line λ = 1 is the motion as given.",
-    ),
-    (
-        r"(?P<m>\w+?)_torques_lambda1",
-        "Motor torques of the {m} model for the motion as given "
-        "(λ = 1), against the torque limits.",
-    ),
-    (
-        r"(?P<m>\w+?)_torques_lambda_max",
-        "Motor torques of the {m} model at λ_max, the fastest "
-        "feasible scaling (λ_max is set by the {end}).",
-    ),
-    (
-        r"(?P<m>\w+?)_(?P<k>[a-z_]+?)_lambda_max",
-        "The {k} of the {m} model at λ_max, against its limits (λ_max is set by the {end}).",
-    ),
-    (
-        r"(?P<m>\w+?)_torques_lambda_min",
-        "Motor torques of the {m} model at λ_min, the slowest feasible scaling.",
-    ),
-    (
-        r"(?P<m>\w+?)_intervals",
-        "Λ(i, t), the feasible λ of each joint at each sample, {m} "
-        "model; shaded: Λ(i), their intersection over t.",
-    ),
-    (
-        r"(?P<m>\w+?)_intervals_joint(?P<j>\d+)",
-        "Λ({j}, t) of joint {j}, the joint that sets λ_max of the {m} model.",
-    ),
-)
-
-
-def _caption(stem: str, name: str, results: Mapping[str, ScalingResult]) -> str:
-    rest = stem[len(name) + 1 :] if stem.startswith(name + "_") else stem
-    for pattern, text in _CAPTIONS:
-        match = re.fullmatch(pattern, rest)
-        if match:
-            fields = match.groupdict()
-            res = results.get(fields.get("m", ""))
-            top = (
-                [e for e in res.ends if e.end == "upper" and e.lam == res.lambda_max]
-                if (res is not None)
-                else []
-            )
-            fields["end"] = top[0].describe() if top else "limits"
-            fields["k"] = fields.get("k", "").replace("_", " ")
-            return text.format(**fields)
-    return rest.replace("_", " ")
 
 
 def markdown_report(
@@ -360,7 +379,8 @@ def markdown_report(
     comparison = _comparison(results)
     if comparison:
         out.append(f"- {comparison}")
-    out += ["", markdown_table(results), ""]
+    names = job.robot.joint_names
+    out += ["", markdown_table(results, None, names), ""]
     out += ["### What sets each end of Λ", ""]
     for m, r in results.items():
         if not r.ends:
@@ -369,7 +389,7 @@ def markdown_report(
             )
         for e in r.ends:
             out.append(
-                f"- {m} model, {e.end} end λ = {e.lam:.6g}: the {e.describe()}, "
+                f"- {m} model, {e.end} end λ = {e.lam:.6g}: the {end_text(e, names)}, "
                 f"reached at t/λ = {e.time / e.lam:.4g} s of the scaled motion"
             )
     out += ["", "## Setup", "", "| | |", "|---|---|"]
@@ -385,17 +405,28 @@ def markdown_report(
             out.append(f"| {m} model | not certified: {cert.message} |")
     out += ["", "### Joints", "", _joint_table(job), ""]
     if figures:
-        out += ["## Figures", ""]
-        folder = Path(base) if base is not None else None
-        for k, fig in enumerate(figures, start=1):
-            path = Path(fig)
-            link = os.path.relpath(path, folder) if folder is not None else str(path)
-            caption = _caption(path.stem, job.name, results)
-            out += [f"![Figure {k}]({Path(link).as_posix()})", "", f"**Figure {k}.** {caption}", ""]
+        from .plots.figures import captions, job_figure_plan
+
+        plan = job_figure_plan({m: results[m] for m in results}, job.name, joint_names=names)
+        out += ["## Figures", "", *_figure_lines(figures, captions(plan), base)]
     import dynscale
 
     out += ["---", f"Written by dynscale {dynscale.__version__}.", ""]
     return "\n".join(out)
+
+
+def _figure_lines(
+    figures: Sequence[str | Path], texts: Mapping[str, str], base: str | Path | None
+) -> list[str]:
+    """Each figure as a Markdown image with its caption (from the plots' table of figures)."""
+    lines = []
+    folder = Path(base) if base is not None else None
+    for k, fig in enumerate(figures, start=1):
+        path = Path(fig)
+        link = os.path.relpath(path, folder) if folder is not None else str(path)
+        caption = texts.get(path.stem, path.stem.replace("_", " "))
+        lines += [f"![Figure {k}]({Path(link).as_posix()})", "", f"**Figure {k}.** {caption}", ""]
+    return lines
 
 
 def _opt_num(x: float | None, fmt: str = ".6g") -> str:
@@ -472,6 +503,7 @@ def optimize_markdown(
     figures: Sequence[str | Path] = (),
     *,
     base: str | Path | None = None,
+    ratios: Mapping[str, Any] | None = None,
 ) -> str:
     """A Markdown report of ``dynscale optimize``: uniform against optimized, and TOPP-RA.
 
@@ -488,6 +520,9 @@ def optimize_markdown(
         PNG files of :func:`dynscale.plotting.optimize_figures`.
     base : path, optional
         Folder of the report: figure links are made relative to it.
+    ratios : mapping, optional
+        The normalized torques the figures drew (see
+        :func:`dynscale.plots.optimize_figures`), for their captions.
 
     Returns
     -------
@@ -551,33 +586,10 @@ def optimize_markdown(
                 f"t ∈ [{a['start']:.4g}, {a['end']:.4g}] s"
             )
     if figures:
-        lines += ["", "## Figures", ""]
-        folder = Path(base) if base is not None else None
-        for k, fig in enumerate(figures, start=1):
-            path = Path(fig)
-            link = os.path.relpath(path, folder) if folder is not None else str(path)
-            if path.stem.endswith("_sdot"):
-                caption = (
-                    "Path speed ṡ(t) of the optimized timings (solid), the uniform "
-                    "optima (dashed, ṡ = 1/T) and TOPP-RA's rigid optimum where "
-                    "installed (its spikes at the ends, where the path is at rest, "
-                    "are cut off)."
-                )
-            else:
-                model = path.stem.rsplit("_", 2)[-2]
-                caption = (
-                    f"{model} model: each joint's motor torque normalized to its "
-                    "bounds (±1 at the limits) along the optimized (solid) and the "
-                    "uniform (dashed) timing"
-                    + (", and TOPP-RA's (dotted)" if model == "rigid" else "")
-                    + "."
-                )
-            lines += [
-                f"![Figure {k}]({Path(link).as_posix()})",
-                "",
-                f"**Figure {k}.** {caption}",
-                "",
-            ]
+        from .plots.figures import captions, optimize_figure_plan
+
+        plan = optimize_figure_plan(results, label, ratios)
+        lines += ["", "## Figures", "", *_figure_lines(figures, captions(plan), base)]
     import dynscale
 
     lines += ["---", f"Written by dynscale {dynscale.__version__}.", ""]

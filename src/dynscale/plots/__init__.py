@@ -1,0 +1,104 @@
+"""Figures of dynscale results: uniform scalings, verifications and non-uniform timings.
+
+Computing and plotting are separate: every function here draws results that exist
+(:class:`~dynscale.scaling.ScalingResult`, :class:`~dynscale.verify.Verification`,
+``TimingResult``, and arrays computed by the caller) and computes nothing but what it draws.
+matplotlib is imported only inside the functions. Each axes-level plot function takes
+``ax=None`` (a new figure is created then) and returns the artists it drew; none calls
+``plt.show()``. The files the commands write, and their captions, are listed in one table,
+:data:`~dynscale.plots.figures.FIGURES`.
+
+Modules: :mod:`~dynscale.plots.style` (what all figures share),
+:mod:`~dynscale.plots.scaling` (torques, Λ(i, t), sets), :mod:`~dynscale.plots.verify`,
+:mod:`~dynscale.plots.timing`, :mod:`~dynscale.plots.figures` (the files and their table).
+
+Examples
+--------
+>>> import matplotlib
+>>> matplotlib.use("Agg")
+>>> import dynscale
+>>> from dynscale.plots import plot_intervals, plot_torques
+>>> case = dynscale.paper_case("I")
+>>> result = dynscale.scale(case.robot, case.trajectory, case.limits)
+>>> drawn = plot_torques(result, lam=2.0)
+>>> len(drawn.torques)
+2
+>>> drawn = plot_intervals(result, joint=1)
+>>> drawn.ax.get_yscale()
+'log'
+"""
+
+from .figures import (
+    FIGURES,
+    FigureKind,
+    PlannedFigure,
+    captions,
+    job_figure_plan,
+    job_figures,
+    optimize_figure_plan,
+    optimize_figures,
+    paper_figure_plan,
+    paper_figures,
+    verification_figure_plan,
+    verification_figures,
+)
+from .scaling import (
+    IntervalArtists,
+    SetArtists,
+    TorqueArtists,
+    compare_torque_panels,
+    interval_panels,
+    plot_intervals,
+    plot_sets,
+    plot_torques,
+    torque_bounds,
+    torque_panels,
+)
+from .style import JOINT_STYLES, LAM_AXIS_CLIP, LAM_LABEL, joint_label, save_figure
+from .timing import (
+    TIMING_COLORS,
+    SpeedArtists,
+    TorqueRatioArtists,
+    plot_timing_speed,
+    plot_torque_ratios,
+)
+from .verify import LimitArtists, TrackingArtists, plot_limits, plot_tracking
+
+__all__ = [
+    "FIGURES",
+    "JOINT_STYLES",
+    "LAM_AXIS_CLIP",
+    "LAM_LABEL",
+    "TIMING_COLORS",
+    "FigureKind",
+    "IntervalArtists",
+    "LimitArtists",
+    "PlannedFigure",
+    "SetArtists",
+    "SpeedArtists",
+    "TorqueArtists",
+    "TorqueRatioArtists",
+    "TrackingArtists",
+    "captions",
+    "compare_torque_panels",
+    "interval_panels",
+    "job_figure_plan",
+    "job_figures",
+    "joint_label",
+    "optimize_figure_plan",
+    "optimize_figures",
+    "paper_figure_plan",
+    "paper_figures",
+    "plot_intervals",
+    "plot_limits",
+    "plot_sets",
+    "plot_timing_speed",
+    "plot_torque_ratios",
+    "plot_torques",
+    "plot_tracking",
+    "save_figure",
+    "torque_bounds",
+    "torque_panels",
+    "verification_figure_plan",
+    "verification_figures",
+]

@@ -1,0 +1,703 @@
+"""The figure files of the commands, and the one table of their names and captions.
+
+:data:`FIGURES` names every kind of figure file dynscale writes: its file name pattern and
+its caption. A *plan* (:func:`job_figure_plan`, :func:`paper_figure_plan`,
+:func:`verification_figure_plan`, :func:`optimize_figure_plan`) lists the figures a set of
+results gives, with their file stems and filled-in captions; the writers draw what their plan
+lists, and reports (:mod:`dynscale.report`) read the captions from the same plan, so a figure
+and its caption cannot drift apart.
+"""
+
+from __future__ import annotations
+
+import textwrap
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..errors import InputError
+from .scaling import (
+    QUANTITY_LABELS,
+    compare_torque_panels,
+    end_words,
+    ends_at,
+    interval_panels,
+    plot_intervals,
+    plot_sets,
+    plot_torques,
+    torque_panels,
+)
+from .style import FIGSIZE, joint_label, legend_below, new_figure, save_figure
+from .timing import TIMING_COLORS, plot_timing_speed, plot_torque_ratios
+from .verify import plot_limits, plot_tracking
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ..paper import PaperCase
+    from ..scaling import ScalingResult
+    from ..verify import Verification
+
+__all__ = [
+    "FIGURES",
+    "FigureKind",
+    "PlannedFigure",
+    "captions",
+    "job_figure_plan",
+    "job_figures",
+    "optimize_figure_plan",
+    "optimize_figures",
+    "paper_figure_plan",
+    "paper_figures",
+    "verification_figure_plan",
+    "verification_figures",
+]
+
+
+@dataclass(frozen=True)
+class FigureKind:
+    """One kind of figure file.
+
+    Attributes
+    ----------
+    key : str
+    stem : str
+        File name without ``.png``, a :meth:`str.format` pattern.
+    caption : str
+        Its caption, a :meth:`str.format` pattern over the same fields.
+    """
+
+    key: str
+    stem: str
+    caption: str
+
+
+FIGURES: dict[str, FigureKind] = {
+    k.key: k
+    for k in (
+        FigureKind(
+            "sets",
+            "{name}_sets",
+            "Feasible sets Λ(i) of every joint and Λ of the whole arm, per model, on a log "
+            "λ axis (λ > 1 is faster than the motion as given); the dashed line λ = 1 is the "
+            "motion as given.",
+        ),
+        FigureKind(
+            "torques_given",
+            "{name}_{model}_torques_lambda1",
+            "Motor torques of the {model} model for the motion as given (λ = 1), against the "
+            "torque limits.",
+        ),
+        FigureKind(
+            "torques_max",
+            "{name}_{model}_torques_lambda_max",
+            "Motor torques of the {model} model at λ_max = {lam:.4g}, the fastest feasible "
+            "scaling; the circle marks where λ_max is set: the {end}.",
+        ),
+        FigureKind(
+            "torques_min",
+            "{name}_{model}_torques_lambda_min",
+            "Motor torques of the {model} model at λ_min = {lam:.4g}, the slowest feasible "
+            "scaling; the circle marks where λ_min is set: the {end}.",
+        ),
+        FigureKind(
+            "quantity_max",
+            "{name}_{model}_{kind}_lambda_max",
+            "The {words} of the {model} model at λ_max = {lam:.4g}, {against} (λ_max is set "
+            "by the {end}).",
+        ),
+        FigureKind(
+            "torques_compared",
+            "{name}_torques_compared",
+            "Motor torques of the elastic (solid) and the rigid (dashed) model for the motion "
+            "as given (λ = 1), against the torque limits: the torque the joint springs add.",
+        ),
+        FigureKind(
+            "intervals",
+            "{name}_{model}_intervals",
+            "Λ(i, t), the feasible λ of each joint at each sample, {model} model (λ > 1 is "
+            "faster); shaded: Λ(i), their intersection over t.",
+        ),
+        FigureKind(
+            "intervals_joint",
+            "{name}_{model}_intervals_joint{number}",
+            "Λ({number}, t) of {joint_text}, the joint that sets λ_max of the {model} model.",
+        ),
+        FigureKind(
+            "paper_torques",
+            "fig{num:02d}_case{case}_torques_{what}",
+            "Fig. {num} of the paper, case {case}: {words}, elastic model, λ = {lam:.4g}.",
+        ),
+        FigureKind(
+            "paper_intervals",
+            "fig{num:02d}_case{case}_intervals_joint{number}",
+            "Fig. {num} of the paper, case {case}: Λ({number}, t) of the elastic model.",
+        ),
+        FigureKind(
+            "paper_sets",
+            "case{case}_sets",
+            "Case {case}: the elastic and rigid sets per joint and overall (λ > 1 is faster).",
+        ),
+        FigureKind(
+            "verify_tracking",
+            "{stem}_tracking",
+            "Link tracking error |q − q_d| of the forward simulation, {model} model, "
+            "λ = {lam:.6g}, against the tracking tolerance.",
+        ),
+        FigureKind(
+            "verify_torque",
+            "{stem}_torque",
+            "Motor torque of the forward simulation, {model} model, λ = {lam:.6g}, against "
+            "its limits (crosses: the worst breach of each violation).",
+        ),
+        FigureKind(
+            "timing_speed",
+            "{stem}_sdot",
+            "Path speed ṡ(t) of the optimized timings (solid), the uniform optima (dashed, "
+            "ṡ = 1/T) and TOPP-RA's rigid optimum where installed (its spikes at the ends, "
+            "where the path is at rest, are cut off).",
+        ),
+        FigureKind(
+            "timing_torque",
+            "{stem}_{model}_torque",
+            "{model} model: each joint's motor torque normalized to its bounds (±1 at the "
+            "limits) along the optimized (solid) and the uniform (dashed) timing{toppra}.",
+        ),
+    )
+}
+
+
+@dataclass(frozen=True)
+class PlannedFigure:
+    """One figure of a plan: what it shows, its file stem and its caption.
+
+    Attributes
+    ----------
+    key : str
+        Its kind, a key of :data:`FIGURES`.
+    stem : str
+        File name without ``.png``.
+    caption : str
+    model : str or None
+    lam : float or None
+        The scaling it is drawn at.
+    kind : str or None
+        The limit kind or quantity it draws.
+    joint : int or None
+        The joint it is about, 0-based.
+    """
+
+    key: str
+    stem: str
+    caption: str
+    model: str | None = None
+    lam: float | None = None
+    kind: str | None = None
+    joint: int | None = None
+    heading: str = ""
+
+
+def _planned(key: str, *, heading: str = "", **fields: Any) -> PlannedFigure:
+    spec = FIGURES[key]
+    keep = {k: fields.get(k) for k in ("model", "lam", "kind", "joint")}
+    return PlannedFigure(
+        key, spec.stem.format(**fields), spec.caption.format(**fields), heading=heading, **keep
+    )
+
+
+def captions(plan: Sequence[PlannedFigure]) -> dict[str, str]:
+    """File stem → caption of every figure of a plan."""
+    return {p.stem: p.caption for p in plan}
+
+
+def _ok(lam: float) -> bool:
+    return bool(np.isfinite(lam) and lam > 0.0)
+
+
+def _end_text(result: ScalingResult, lam: float, names: Sequence[str] | None, kind=None) -> str:
+    ends = ends_at(result, lam, kind)
+    if not ends:
+        return "limits"
+    return end_words(ends[0], result, names).split(": ", 1)[1]
+
+
+def _check_dof(results: Mapping[str, ScalingResult]) -> None:
+    if not results:
+        raise InputError("results: expected at least one result, got none")
+    for r in results.values():
+        if len(r.per_joint) == 0:
+            raise InputError("results: expected a robot with at least one joint, got 0 joints")
+
+
+# -- jobs ---------------------------------------------------------------------------------------
+
+
+def job_figure_plan(
+    results: Mapping[str, ScalingResult],
+    name: str = "job",
+    *,
+    joint_names: Sequence[str] | None = None,
+) -> list[PlannedFigure]:
+    """The figures :func:`job_figures` writes for these results, in order."""
+    _check_dof(results)
+    names = joint_names
+    plan = [_planned("sets", name=name)]
+    for model, res in results.items():
+        f = {"name": name, "model": model}
+        plan.append(
+            _planned(
+                "torques_given",
+                lam=1.0,
+                heading=f"{name}, {model} model: motor torques as given, λ = 1, "
+                f"T = {res.duration:.4g} s",
+                **f,
+            )
+        )
+        if res.success:
+            for key, lam, words in (
+                ("torques_max", res.lambda_max, "at λ_max (fastest)"),
+                ("torques_min", res.lambda_min, "at λ_min (slowest)"),
+            ):
+                if _ok(lam):
+                    plan.append(
+                        _planned(
+                            key,
+                            lam=lam,
+                            end=_end_text(res, lam, names, "torque"),
+                            heading=f"{name}, {model} model: motor torques {words}, "
+                            f"λ = {lam:.4g}, T = {res.duration / lam:.4g} s",
+                            **f,
+                        )
+                    )
+        kinds = dict.fromkeys(lim.kind for lim in res.limits if hasattr(lim, "maximum"))
+        if model == "elastic":
+            kinds.setdefault("deflection")  # the spring deflection θ − q, limited or not
+        if not (res.success and _ok(res.lambda_max)):
+            kinds = {}
+        for kind in kinds:
+            lam = res.lambda_max
+            limited = any(lim.kind == kind for lim in res.limits)
+            words = QUANTITY_LABELS.get(kind, (kind,))[0]
+            at = f"λ_max = {lam:.4g}"
+            plan.append(
+                _planned(
+                    "quantity_max",
+                    kind=kind,
+                    lam=lam,
+                    words=words,
+                    against="against its limits" if limited else "which no limit bounds",
+                    end=_end_text(res, lam, names),
+                    heading=f"{name}, {model} model: {words} at {at}, "
+                    f"T = {res.duration / lam:.4g} s",
+                    **f,
+                )
+            )
+        plan.append(
+            _planned(
+                "intervals",
+                heading=f"{name}, {model} model: feasible λ of each joint at each sample",
+                **f,
+            )
+        )
+        top = ends_at(res, res.lambda_max) if res.success else []
+        if top:
+            j = top[0].joint
+            plan.append(
+                _planned(
+                    "intervals_joint",
+                    joint=j,
+                    number=j + 1,
+                    heading=f"{name}, {model} model: Λ({j + 1}, t) of "
+                    f"{joint_label(j, names)}, the joint setting λ_max = {res.lambda_max:.4g}",
+                    joint_text=joint_label(j, names),
+                    **f,
+                )
+            )
+    if {"elastic", "rigid"} <= set(results):
+        plan.append(
+            _planned(
+                "torques_compared",
+                name=name,
+                lam=1.0,
+                heading=f"{name}: motor torques as given (λ = 1), elastic and rigid model",
+            )
+        )
+    return plan
+
+
+def job_figures(
+    results: Mapping[str, ScalingResult],
+    outdir: str | Path,
+    *,
+    name: str = "job",
+    title: str | None = None,
+    joint_names: Sequence[str] | None = None,
+) -> list[Path]:
+    """Write the PNG figures of a job: sets, motor torques and Λ(i, t) for every model.
+
+    Parameters
+    ----------
+    results : mapping of str to ScalingResult
+        Model name → result, e.g. ``{"elastic": ..., "rigid": ...}``, all of one robot.
+    outdir : str or Path
+        Directory for the files; created when missing.
+    name : str
+        Prefix of the file names (a file name: no path separators).
+    title : str, optional
+        Heading of the sets figure (default: ``name``).
+    joint_names : sequence of str, optional
+        The model's joint names (``robot.joint_names``), shown in the figures.
+
+    Returns
+    -------
+    list of Path
+        The files of :func:`job_figure_plan`, in order:
+
+        * ``<name>_sets.png``: Λ(i) and Λ of every result side by side;
+        * per model ``<m>``: ``<name>_<m>_torques_lambda1.png`` (the motion as given),
+          ``<name>_<m>_torques_lambda_max.png`` and ``<name>_<m>_torques_lambda_min.png``
+          (skipped where λ_max or λ_min is 0, ∞ or Λ is empty; a circle marks where and by
+          which joint the end is set), ``<name>_<m>_<kind>_lambda_max.png`` for every
+          other limit kind with symmetric bounds (e.g. ``motor_velocity``) and, for the
+          elastic model, the spring deflection θ − q (``deflection``), one panel per joint,
+          ``<name>_<m>_intervals.png`` (Λ(i, t) of every joint) and
+          ``<name>_<m>_intervals_joint<i>.png`` for the joint setting λ_max;
+        * with both models, ``<name>_torques_compared.png``: their torques in one figure.
+
+        Torques of robots with more than three joints are drawn one panel per joint.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import dynscale
+    >>> case = dynscale.paper_case("I")
+    >>> res = {m: dynscale.scale(case.robot, case.trajectory, case.limits, samples=11, model=m)
+    ...        for m in ("elastic", "rigid")}
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     files = job_figures(res, folder, name="case1")
+    >>> [f.name for f in files][:3]
+    ['case1_sets.png', 'case1_elastic_torques_lambda1.png', 'case1_elastic_torques_lambda_max.png']
+    """
+    plan = job_figure_plan(results, name, joint_names=joint_names)
+    names = joint_names
+    written: list[Path] = []
+    for p in plan:
+        res = results[p.model] if p.model is not None else None
+        if p.key == "sets":
+            fig = _sets_figure(results, title or f"{name}: feasible scalings per joint", names)
+        elif p.key in ("torques_given", "torques_max", "torques_min"):
+            assert res is not None and p.lam is not None
+            fig = _torques_figure(res, p.lam, p.heading, names)
+        elif p.key == "quantity_max":
+            assert res is not None and p.lam is not None and p.kind is not None
+            fig = torque_panels(res, p.lam, p.heading, p.kind, joint_names=names)
+        elif p.key == "intervals":
+            assert res is not None
+            fig = interval_panels(res, p.heading, joint_names=names)
+        elif p.key == "intervals_joint":
+            assert res is not None and p.joint is not None
+            fig = new_figure()
+            ax = fig.add_subplot()
+            plot_intervals(res, p.joint, ax=ax, joint_names=names)
+            legend_below(ax, 3)
+            ax.set_title(p.heading, fontsize="medium")
+        else:  # torques_compared
+            fig = compare_torque_panels(
+                {m: results[m] for m in ("elastic", "rigid")}, 1.0, p.heading, joint_names=names
+            )
+        written.append(save_figure(fig, outdir, p.stem))
+    return written
+
+
+def _sets_figure(
+    results: Mapping[str, ScalingResult], title: str, names: Sequence[str] | None
+) -> Figure:
+    rows = len(next(iter(results.values())).per_joint) + 1
+    height = max(FIGSIZE[1], 1.2 + 0.3 * len(results) * rows)
+    fig = new_figure((FIGSIZE[0], height))
+    ax = fig.add_subplot()
+    drawn = plot_sets(results, ax=ax, joint_names=names)
+    if drawn.lam_range[0] < 1.0 < drawn.lam_range[1]:
+        line = ax.axvline(1.0, color="0.3", linestyle="--", linewidth=1.0)
+        ax.legend(
+            [line],
+            ["λ = 1: the motion as given"],
+            loc="lower right",
+            fontsize="small",
+            framealpha=0.9,
+        )
+    ax.set_title(textwrap.fill(title, width=80), fontsize="medium")
+    return fig
+
+
+def _torques_figure(
+    res: ScalingResult, lam: float, heading: str, names: Sequence[str] | None
+) -> Figure:
+    if len(res.per_joint) > 3:
+        return torque_panels(res, lam, heading, joint_names=names)
+    fig = new_figure()
+    ax = fig.add_subplot()
+    plot_torques(res, lam, ax=ax, joint_names=names)
+    legend_below(ax, 4)
+    ax.set_title(heading, fontsize="medium")
+    return fig
+
+
+# -- the paper ----------------------------------------------------------------------------------
+
+
+def paper_figure_plan(case: PaperCase, results: Mapping[str, ScalingResult]) -> list[PlannedFigure]:
+    """The figures :func:`paper_figures` writes for one case, in order."""
+    missing = {"elastic", "rigid"} - set(results)
+    if missing:
+        raise InputError(f"results: expected 'elastic' and 'rigid' results, got {sorted(results)}")
+    el = results["elastic"]
+    c = case.name
+    plan: list[PlannedFigure] = []
+
+    def torques(num: int, what: str, lam: float, words: str, shift: bool = False) -> None:
+        if _ok(lam):
+            plan.append(
+                _planned(
+                    "paper_torques",
+                    num=num,
+                    case=c,
+                    what=what,
+                    words=words,
+                    lam=lam,
+                    kind="shift" if shift else "torque",
+                    model="elastic",
+                    heading=f"Fig. {num}, case {c}: {words}, λ = {lam:.4g}",
+                )
+            )
+
+    def intervals(num: int, joint: int) -> None:
+        plan.append(
+            _planned(
+                "paper_intervals",
+                num=num,
+                case=c,
+                number=joint + 1,
+                joint=joint,
+                model="elastic",
+                heading=f"Fig. {num}, case {c}: Λ(joint {joint + 1}, t), elastic model",
+            )
+        )
+
+    ok = el.success
+    if c == "I":
+        torques(1, "before", 1.0, "motor torques before scaling")
+        intervals(2, 1)
+        if ok:
+            torques(3, "lambda_max", el.lambda_max, "motor torques at λ_max")
+    elif c == "II":
+        torques(4, "before", 1.0, "motor torques up to gravity before scaling", shift=True)
+        intervals(5, 0)
+        if ok:
+            torques(6, "lambda_max", el.lambda_max, "motor torques at λ_max")
+            torques(7, "lambda_min", el.lambda_min, "motor torques at λ_min")
+    else:
+        intervals(8, 0)
+        if ok:
+            torques(9, "lambda_max", el.lambda_max, "motor torques at λ_max = c")
+            if len(el.feasible) >= 2:
+                top = float(el.feasible.hi[0])
+                torques(10, "first_top", top, "motor torques at the first top a")
+    plan.append(_planned("paper_sets", case=c, heading=f"Case {c}: {case.title}"))
+    return plan
+
+
+def paper_figures(
+    case: PaperCase, results: Mapping[str, ScalingResult], outdir: str | Path
+) -> list[Path]:
+    """Write PNG figures equivalent to the paper's figures for one case of Section 5.
+
+    Parameters
+    ----------
+    case : PaperCase
+        From :func:`dynscale.paper.paper_case`.
+    results : mapping
+        ``{"elastic": ScalingResult, "rigid": ScalingResult}`` of the case.
+    outdir : str or Path
+        Directory for the files; created when missing.
+
+    Returns
+    -------
+    list of Path
+        The files written, in figure order. Per case:
+
+        * I: ``fig01_caseI_torques_before.png`` (λ = 1), ``fig02_caseI_intervals_joint2.png``,
+          ``fig03_caseI_torques_lambda_max.png``;
+        * II: ``fig04_caseII_torques_before.png`` (u − g against the gravity-shifted bounds),
+          ``fig05_caseII_intervals_joint1.png``, ``fig06_caseII_torques_lambda_max.png``,
+          ``fig07_caseII_torques_lambda_min.png``;
+        * III: ``fig08_caseIII_intervals_joint1.png``, ``fig09_caseIII_torques_lambda_max.png``
+          (λ = c, the top of the last interval), ``fig10_caseIII_torques_first_top.png``
+          (λ = a, the top of the first interval);
+        * every case: ``case<name>_sets.png``, the elastic and rigid sets per joint.
+
+        Intervals are those of the elastic model. A figure of torques at a scaling that does
+        not exist (Λ empty, λ_max = ∞, λ_min = 0, or a single interval for Fig. 10) is
+        skipped.
+    """
+    el = results.get("elastic")
+    names = case.robot.joint_names
+    written: list[Path] = []
+    for p in paper_figure_plan(case, results):
+        assert el is not None
+        fig = new_figure()
+        ax = fig.add_subplot()
+        if p.key == "paper_torques":
+            assert p.lam is not None
+            plot_torques(el, p.lam, ax=ax, shift_gravity=p.kind == "shift", joint_names=names)
+            legend_below(ax, 4)
+        elif p.key == "paper_intervals":
+            assert p.joint is not None
+            plot_intervals(el, p.joint, ax=ax, joint_names=names)
+            legend_below(ax, 3)
+        else:
+            plot_sets({m: results[m] for m in ("elastic", "rigid")}, ax=ax, joint_names=names)
+        ax.set_title(p.heading, fontsize="medium")
+        written.append(save_figure(fig, outdir, p.stem))
+    return written
+
+
+# -- verification -------------------------------------------------------------------------------
+
+
+def verification_figure_plan(result: Verification, stem: str = "verify") -> list[PlannedFigure]:
+    """The figures :func:`verification_figures` writes."""
+    f = {"stem": stem, "model": result.model, "lam": result.lam}
+    return [_planned("verify_tracking", **f), _planned("verify_torque", **f)]
+
+
+def verification_figures(
+    result: Verification,
+    directory: str | Path,
+    stem: str = "verify",
+    *,
+    joint_names: Sequence[str] | None = None,
+) -> list[Path]:
+    """Write the tracking error and torque figures of a verification as PNG files.
+
+    Parameters
+    ----------
+    result : Verification
+    directory : str or Path
+        Created when missing.
+    stem : str
+        Prefix of the file names (a file name: no path separators).
+    joint_names : sequence of str, optional
+        The model's joint names, shown in the legends.
+
+    Returns
+    -------
+    list of Path
+        ``<stem>_tracking.png`` (:func:`plot_tracking`) and ``<stem>_torque.png``
+        (:func:`plot_limits` of the motor torque).
+    """
+    draw: dict[str, Callable[..., Any]] = {
+        "verify_tracking": plot_tracking,
+        "verify_torque": plot_limits,
+    }
+    files = []
+    for p in verification_figure_plan(result, stem):
+        fig = new_figure()
+        draw[p.key](result, ax=fig.add_subplot(), joint_names=joint_names)
+        files.append(save_figure(fig, directory, p.stem))
+    return files
+
+
+# -- non-uniform timings ------------------------------------------------------------------------
+
+Series = Mapping[str, tuple[np.ndarray, np.ndarray]]
+
+
+def optimize_figure_plan(
+    results: Mapping[str, Any],
+    stem: str = "optimize",
+    ratios: Mapping[str, Series] | None = None,
+) -> list[PlannedFigure]:
+    """The figures :func:`optimize_figures` writes."""
+    plan = [_planned("timing_speed", stem=stem)]
+    for model in results:
+        series = (ratios or {}).get(model)
+        if series and "optimized" in series:
+            toppra = ", and TOPP-RA's (dotted)" if "toppra" in series else ""
+            plan.append(_planned("timing_torque", stem=stem, model=model, toppra=toppra))
+    return plan
+
+
+def optimize_figures(
+    results: Mapping[str, Any],
+    outdir: str | Path,
+    stem: str = "optimize",
+    toppra: Mapping[str, Any] | None = None,
+    *,
+    ratios: Mapping[str, Series] | None = None,
+    joint_names: Sequence[str] | None = None,
+) -> list[Path]:
+    """ṡ(t) of every timing, and the motor torques over their limits.
+
+    Parameters
+    ----------
+    results : dict of str to TimingResult
+        Model → optimized timing.
+    outdir : path
+        Folder of the PNG files.
+    stem : str
+        Start of the file names: ``{stem}_sdot.png`` (ṡ(t) of the optimized and uniform
+        timings of each model, and TOPP-RA's, :func:`plot_timing_speed`),
+        ``{stem}_{model}_torque.png`` (each joint's torque normalized to its bounds, ±1 at
+        the limits, :func:`plot_torque_ratios`) for every model in ``ratios``.
+    toppra : dict, optional
+        The output of :func:`dynscale.compare.toppra_timing`.
+    ratios : mapping of str to mapping, optional
+        Per model, the normalized torques to draw: ``{"optimized": (t, u), "uniform":
+        (t, u), "toppra": (t, u)}`` as computed by :func:`dynscale.optimize.torque_ratios`
+        and :func:`dynscale.compare.toppra_torque_ratios` (figures draw, they do not
+        compute). Without it only the ṡ figure is written.
+    joint_names : sequence of str, optional
+
+    Returns
+    -------
+    list of Path
+    """
+    from matplotlib.figure import Figure
+
+    topp = toppra if toppra and toppra.get("success") else None
+    files = []
+    plan = optimize_figure_plan(results, stem, ratios)
+    fig = Figure(figsize=(7.5, 4.2))
+    plot_timing_speed(results, topp, ax=fig.add_subplot())
+    fig.tight_layout()
+    files.append(save_figure(fig, outdir, plan[0].stem, dpi=120))
+    for p in plan[1:]:
+        model = p.model
+        assert model is not None and ratios is not None
+        series = ratios[model]
+        n = series["optimized"][1].shape[1]
+        fig = new_figure((7.5 if n > 3 else 7.0, 1.9 * -(-n // (2 if n > 3 else 1)) + 1.2))
+        from .style import panel_grid
+
+        axes = panel_grid(fig, n)
+        for j in range(n):
+            plot_torque_ratios(
+                series, j, ax=axes[j], color=TIMING_COLORS.get(model), joint_names=joint_names
+            )
+        for ax in axes:
+            ax.set_xlabel("t [s]", fontsize="small")
+        title = f"{model} model: motor torque over its limits (±1 = limit)"
+        if topp is not None and model == "elastic" and topp.get("elastic_by_fit"):
+            title += (
+                f"\nTOPP-RA's timing would need ≥ {topp['elastic_by_fit'][0][3]:.2g}× "
+                "the limit here (off the scale)"
+            )
+        fig.suptitle(title, fontsize="medium")
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncol=len(series), fontsize="small")
+        files.append(save_figure(fig, outdir, p.stem, dpi=120))
+    return files

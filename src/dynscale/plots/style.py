@@ -1,0 +1,208 @@
+"""What every figure of :mod:`dynscale.plots` shares: styles, axes, panel grids, λ ranges,
+joint labels and the one way figures are written to disk.
+
+matplotlib is imported inside the functions that need it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..errors import InputError, InputTypeError
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ..intervals import IntervalSet
+
+__all__ = [
+    "DPI",
+    "FIGSIZE",
+    "JOINT_STYLES",
+    "LAM_AXIS_CLIP",
+    "LAM_LABEL",
+    "check_joint",
+    "check_range",
+    "clip",
+    "default_lam_range",
+    "finite_ends",
+    "fmt_lam",
+    "joint_label",
+    "joint_style",
+    "legend_below",
+    "new_axes",
+    "new_figure",
+    "panel_grid",
+    "save_figure",
+]
+
+#: Line styles of joints 1, 2, 3, ...: solid, dashed, then dotted and mixed dashes.
+#: Dash-dot ("-.") is kept for the gravity-shifted bounds.
+JOINT_STYLES: tuple[Any, ...] = (
+    "-",
+    "--",
+    (0, (1, 1)),
+    (0, (6, 2, 1, 2, 1, 2)),
+    (0, (8, 3)),
+    (0, (3, 1, 1, 1, 1, 1)),
+)
+
+#: The default range of a λ axis is clipped to this range.
+LAM_AXIS_CLIP = (1e-3, 1e4)
+
+#: The label of every λ axis: which way is faster.
+LAM_LABEL = "scaling factor λ (λ > 1: faster than given)"
+
+FIGSIZE = (7.0, 4.3)
+DPI = 130
+
+
+def joint_label(joint: int, names: Sequence[str] | None = None) -> str:
+    """ "joint 3 (elbow_joint)": the 1-based number, and the model's name when it says more.
+
+    A name that only repeats the number (``joint3``) is left out.
+
+    Examples
+    --------
+    >>> joint_label(2, ["a", "b", "elbow_joint"]), joint_label(0, ["joint1"]), joint_label(1)
+    ('joint 3 (elbow_joint)', 'joint 1', 'joint 2')
+    """
+    text = f"joint {joint + 1}"
+    if names is None or joint >= len(names):
+        return text
+    name = str(names[joint])
+    generic = name.replace("_", "").replace(" ", "").lower() in (f"joint{joint + 1}", "")
+    return text if generic else f"{text} ({name})"
+
+
+def new_axes(ax: Axes | None) -> Axes:
+    """``ax``, or the axes of a new figure (pyplot's, so that it shows in notebooks)."""
+    if ax is not None:
+        return ax
+    import matplotlib.pyplot as plt
+
+    _, ax = plt.subplots(figsize=FIGSIZE, layout="constrained")
+    return ax
+
+
+def new_figure(figsize: tuple[float, float] = FIGSIZE) -> Figure:
+    """A figure outside pyplot (no global state), laid out by constrained layout."""
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=figsize, dpi=DPI, layout="constrained")
+
+
+def panel_grid(fig: Figure, n: int, *, sharey: bool = False) -> list[Axes]:
+    """``n`` axes in rows of equal width, with no empty panel: a short last row is centred.
+
+    The x axes are shared; the y axes too when ``sharey``.
+    """
+    if n < 1:
+        raise InputError(f"panels: expected at least 1, got {n}")
+    cols = 1 if n == 1 else 2 if n <= 4 else 3 if n <= 9 else 4
+    rows = -(-n // cols)
+    grid = fig.add_gridspec(rows, 2 * cols)
+    axes: list[Axes] = []
+    for k in range(n):
+        r, c = divmod(k, cols)
+        in_row = min(cols, n - r * cols)
+        start = (cols - in_row) + 2 * c  # half-column offset centres a short row
+        share: dict[str, Any] = {"sharex": axes[0]} if axes else {}
+        if sharey and axes:
+            share["sharey"] = axes[0]
+        axes.append(fig.add_subplot(grid[r, start : start + 2], **share))
+    return axes
+
+
+def joint_style(j: int) -> Any:
+    return JOINT_STYLES[j % len(JOINT_STYLES)]
+
+
+def check_joint(dof: int, joint: object) -> int:
+    if not isinstance(joint, (int, np.integer)) or isinstance(joint, bool):
+        raise InputTypeError(f"joint: expected an int index, got {type(joint).__name__}")
+    if not 0 <= joint < dof:
+        raise InputError(f"joint: expected an index in [0, {dof - 1}] (0-based), got {joint}")
+    return int(joint)
+
+
+def fmt_lam(lam: float) -> str:
+    return "∞" if lam == np.inf else f"{lam:.4g}"
+
+
+def finite_ends(sets: Sequence[IntervalSet]) -> np.ndarray:
+    return np.concatenate([np.empty(0), *(s.finite_ends for s in sets)])
+
+
+def default_lam_range(
+    sets: Sequence[IntervalSet], focus: Sequence[IntervalSet] = ()
+) -> tuple[float, float]:
+    """From the least finite end / 10 to the greatest * 10, within :data:`LAM_AXIS_CLIP`.
+
+    Ends of ``focus`` sets (the final sets) are always inside the range.
+    """
+    lo_clip, hi_clip = LAM_AXIS_CLIP
+    ends = finite_ends(sets)
+    key = finite_ends(focus)
+    if ends.size == 0 and key.size == 0:
+        return 0.1, 10.0
+    both = np.concatenate([ends, key])
+    lo = max(float(both.min()) / 10.0, lo_clip)
+    hi = min(float(both.max()) * 10.0, hi_clip)
+    if key.size:
+        lo = min(lo, float(key.min()) / 2.0)
+        hi = max(hi, float(key.max()) * 2.0)
+    if hi <= lo:
+        hi = lo * 100.0
+    return float(lo), float(hi)
+
+
+def check_range(lam_range: Sequence[float]) -> tuple[float, float]:
+    lo, hi = (float(x) for x in lam_range)
+    if not (0.0 < lo < hi < np.inf):
+        raise InputError(f"lam_range: expected 0 < low < high < inf, got ({lo}, {hi})")
+    return lo, hi
+
+
+def clip(x: float, lo: float, hi: float) -> float:
+    return float(min(max(x, lo), hi))
+
+
+def legend_below(ax: Axes, ncol: int) -> None:
+    """Move the legend of the axes below them, out of the way of the curves."""
+    handles, labels = ax.get_legend_handles_labels()
+    legend = ax.get_legend()
+    if legend is not None:
+        legend.remove()
+    if not labels:
+        return
+    ax.figure.legend(
+        handles,
+        labels,
+        loc="outside lower center",
+        ncol=min(ncol, len(labels)),
+        fontsize="small",
+        frameon=False,
+    )
+
+
+def save_figure(fig: Figure, folder: str | Path, stem: str, *, dpi: float | None = None) -> Path:
+    """Write ``fig`` as ``<folder>/<stem>.png`` atomically (:func:`dynscale._files.write_atomic`).
+
+    ``stem`` must be a file name (no path separator: a job named "../x" cannot write outside
+    ``folder``); the folder is created when missing. Raises
+    :class:`~dynscale.errors.OutputError` when the file cannot be written.
+    """
+    import io
+
+    from .._files import file_in, write_atomic
+
+    path = file_in(folder, f"{stem}.png")
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi if dpi is not None else "figure")
+    return write_atomic(path, buffer.getvalue())
