@@ -343,7 +343,7 @@ def _optimize_problem(
     return job.name, job.robot, job.trajectory, tuple(job.limits), tuple(job.models)
 
 
-def _torque_ratio_series(results: dict, topp: dict) -> dict:
+def _torque_ratio_series(results: dict, topp: dict | None) -> dict:
     """Per model, the normalized torques the timing figures draw (computed here, not there)."""
     from .compare import toppra_torque_ratios
     from .optimize import torque_ratios
@@ -351,7 +351,7 @@ def _torque_ratio_series(results: dict, topp: dict) -> dict:
     out = {}
     for model, res in results.items():
         series = torque_ratios(res)
-        if series and topp.get("success") and model == "rigid":
+        if series and topp and topp.get("success") and model == "rigid":
             extra = toppra_torque_ratios(res, topp)
             if extra is not None:
                 series["toppra"] = extra

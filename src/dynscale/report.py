@@ -35,7 +35,7 @@ __all__ = [
 def _printed(pairs: list[list[float]] | None) -> str:
     if pairs is None:
         return "held out"
-    return str(IntervalSet.from_pairs([tuple(p) for p in pairs]))
+    return str(IntervalSet.from_pairs([(p[0], p[1]) for p in pairs]))
 
 
 def result_table(
@@ -401,7 +401,7 @@ def markdown_report(
         cert = getattr(r, "certificate", None)
         if cert is not None and getattr(cert, "certified", False):
             out.append(f"| {m} model | {cert.message} ({cert.samples} samples) |")
-        elif cert is not None and getattr(cert, "rtol", 0):
+        elif cert is not None and float(getattr(cert, "rtol", 0.0)) > 0.0:
             out.append(f"| {m} model | not certified: {cert.message} |")
     out += ["", "### Joints", "", _joint_table(job), ""]
     if figures:
@@ -433,7 +433,7 @@ def _opt_num(x: float | None, fmt: str = ".6g") -> str:
     return "—" if x is None or not np.isfinite(x) else format(x, fmt)
 
 
-def optimize_text(label: str, results: Mapping[str, object], out: Mapping[str, object]) -> str:
+def optimize_text(label: str, results: Mapping[str, Any], out: Mapping[str, Any]) -> str:
     """The terminal summary of ``dynscale optimize``: each timing, and TOPP-RA's.
 
     ``results`` maps model → :class:`~dynscale.optimize.TimingResult`; ``out`` is the
@@ -498,8 +498,8 @@ def toppra_text(topp: dict) -> str:
 
 def optimize_markdown(
     label: str,
-    results: Mapping[str, object],
-    out: Mapping[str, object],
+    results: Mapping[str, Any],
+    out: Mapping[str, Any],
     figures: Sequence[str | Path] = (),
     *,
     base: str | Path | None = None,

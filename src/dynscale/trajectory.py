@@ -33,7 +33,8 @@ ORDER = 4  # highest derivative the elastic inverse dynamics needs
 class Trajectory(Protocol):
     """What dynscale needs of a trajectory."""
 
-    duration: float
+    @property
+    def duration(self) -> float: ...
 
     @property
     def dof(self) -> int: ...

@@ -570,7 +570,7 @@ def paper_figures(
 
 def verification_figure_plan(result: Verification, stem: str = "verify") -> list[PlannedFigure]:
     """The figures :func:`verification_figures` writes."""
-    f = {"stem": stem, "model": result.model, "lam": result.lam}
+    f: dict[str, Any] = {"stem": stem, "model": result.model, "lam": result.lam}
     return [_planned("verify_tracking", **f), _planned("verify_torque", **f)]
 
 

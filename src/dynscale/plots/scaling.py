@@ -216,7 +216,7 @@ def mark_ends(
     ``axes_of(j)`` gives the axes of joint j; ``values`` (S, n) is what is drawn there. The
     words go into the panel's title (``panels``) or a box in the lower left corner.
     """
-    drawn = []
+    drawn: list[Line2D] = []
     t = result.scaled_times(lam)
     notes: dict[int, list[str]] = {}
     for end in ends_at(result, lam, kind):
@@ -239,28 +239,24 @@ def mark_ends(
         if panels:
             which, what = words.split(": ", 1)
             notes.setdefault(end.joint, []).append(
-                f"sets {which} at t/λ = {x:.3g} s ({what.split(' of ')[0]})"
+                f"○ sets {which}: {what.split(' of ')[0]}, t/λ = {x:.3g} s"
             )
         else:
             notes.setdefault(-1, []).append(f"○ {words}, t/λ = {x:.3g} s")
     for j, lines in notes.items():
-        if panels:
-            ax = axes_of(j)
-            ax.set_title(ax.get_title() + "\n" + "; ".join(lines), fontsize="small")
-        else:
-            ax = axes_of(0)
-            box = ax.text(
-                0.01,
-                0.02,
-                "\n".join(lines),
-                transform=ax.transAxes,
-                fontsize="x-small",
-                va="bottom",
-                ha="left",
-                bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.6", "alpha": 0.9},
-                zorder=6,
-            )
-            box.set_in_layout(False)
+        ax = axes_of(max(j, 0))
+        box = ax.text(
+            0.01,
+            0.02,
+            "\n".join(lines),
+            transform=ax.transAxes,
+            fontsize="x-small",
+            va="bottom",
+            ha="left",
+            bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.6", "alpha": 0.9},
+            zorder=6,
+        )
+        box.set_in_layout(False)  # a note inside the axes: the layout stays as it is
     return drawn
 
 
@@ -320,7 +316,7 @@ def plot_torques(
             first = k == 0
             lo_j, hi_j = lower[:, j], upper[:, j]
             if shift_gravity:
-                kw = dict(color=color, linestyle="-.", linewidth=1.1, alpha=0.9)
+                kw: dict[str, Any] = dict(color=color, linestyle="-.", linewidth=1.1, alpha=0.9)
                 lab = f"±U{sub} − g{sub}(q)" if first else None
                 (lo_line,) = ax.plot(t, lo_j - g[:, j], label=lab, **kw)
                 (hi_line,) = ax.plot(t, hi_j - g[:, j], **kw)
@@ -631,25 +627,26 @@ def _quantity(result: ScalingResult, lam: float, kind: str) -> np.ndarray:
     from ..limits import KINDS
     from ..polynomials import polyval
 
-    name = _QUANTITY_OF.get(kind) or KINDS[kind].quantity
+    name = _QUANTITY_OF.get(kind) or getattr(KINDS[kind], "quantity")  # noqa: B009
     return polyval(getattr(result.polynomials, name), lam)
 
 
 def _label_panels(axes: list[Axes], lam: float, ylabel: str) -> None:
     """x labels on the panels with nothing below them, y labels on the first of each row."""
     bottoms: dict[float, Axes] = {}
-    for ax in axes:
-        box = ax.get_subplotspec()
+    boxes = [(ax, ax.get_subplotspec()) for ax in axes]
+    for ax, box in boxes:
         if box is None:
             continue
-        rows = box.get_gridspec().nrows
-        if box.rowspan.stop == rows or not any(
-            b.get_subplotspec() is not None
-            and b.get_subplotspec().rowspan.start == box.rowspan.stop
-            and b.get_subplotspec().colspan.start < box.colspan.stop
-            and b.get_subplotspec().colspan.stop > box.colspan.start
-            for b in axes
-        ):
+        below = [
+            b
+            for _, b in boxes
+            if b is not None
+            and b.rowspan.start == box.rowspan.stop
+            and b.colspan.start < box.colspan.stop
+            and b.colspan.stop > box.colspan.start
+        ]
+        if not below:
             ax.set_xlabel("time t/λ [s]" if lam != 1.0 else "time t [s]", fontsize="small")
             ax.xaxis.set_tick_params(labelbottom=True)
         else:
@@ -710,7 +707,7 @@ def torque_panels(
 
 
 #: Line styles of the models where they are drawn together.
-MODEL_STYLES = {"elastic": "-", "rigid": "--"}
+MODEL_STYLES: dict[str, Any] = {"elastic": "-", "rigid": "--"}
 
 
 def compare_torque_panels(
