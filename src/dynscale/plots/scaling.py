@@ -232,6 +232,7 @@ def mark_ends(
             color="k",
             linestyle="none",
             zorder=5,
+            clip_on=False,  # an end at the last sample sits on the axes' edge
             label="where the end of Λ is set" if not drawn else None,
         )
         drawn.append(mark)
