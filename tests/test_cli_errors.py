@@ -6,6 +6,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import uuid
 from pathlib import Path
 
@@ -157,7 +158,7 @@ def _tmpfs(size: str) -> Path | None:
     """A small tmpfs mount (root only), or None where mounting is not allowed."""
     if not shutil.which("mount") or os.geteuid() != 0:
         return None
-    where = Path("/tmp") / f"dynscale-full-{uuid.uuid4().hex[:8]}"
+    where = Path(tempfile.gettempdir()) / f"dynscale-full-{uuid.uuid4().hex[:8]}"
     where.mkdir()
     done = subprocess.run(
         ["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(where)], capture_output=True
