@@ -421,7 +421,6 @@ def test_cli_scale_export_outside_lambda_warns(tmp_path, capsys):
 @pytest.mark.parametrize(
     "extra,message",
     [
-        (["--export", "x.txt"], "argument --export: expected a file ending in .csv"),
         (["--export", "x.csv", "--lam", "-1"], "argument --lam: expected a number > 0"),
         (["--export", "x.csv", "--lam", "fast"], "argument --lam: expected a number > 0"),
         (["--export", "x.csv", "--rate", "0"], "argument --rate: expected a rate > 0"),
@@ -434,6 +433,12 @@ def test_cli_scale_export_bad_arguments_are_usage_errors(extra, message, capsys)
     assert message in capsys.readouterr().err
 
 
+def test_cli_scale_export_unknown_format_is_refused_before_solving(capsys):
+    assert main(["scale", str(EXAMPLES / "case1.toml"), "--export", "x.txt"]) == 2
+    err = capsys.readouterr().err
+    assert "--export: expected a file ending in .csv" in err and len(err.splitlines()) == 1
+
+
 def test_cli_scale_export_errors(tmp_path, capsys):
     job = str(EXAMPLES / "case3.toml")
     assert main(["scale", job, "--samples", "51", "--lam", "2"]) == 2
@@ -444,7 +449,7 @@ def test_cli_scale_export_errors(tmp_path, capsys):
     (tmp_path / "file").write_text("")
     blocked = str(tmp_path / "file" / "x.csv")
     assert main(["scale", job, "--samples", "51", "--export", blocked]) == 3
-    assert "dynscale: error: export: cannot write" in capsys.readouterr().err
+    assert "cannot make the folder: Not a directory" in capsys.readouterr().err
     assert not (tmp_path / "x.csv").exists()
 
 

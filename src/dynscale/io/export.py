@@ -24,28 +24,25 @@ written raises :class:`~dynscale.errors.OutputError`.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import csv
-import errno
 import os
-import secrets
 import shutil
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
+from .._files import atomic_path, make_parent, output_error, temporary_beside
 from ..errors import InputError, OutputError
 from ..motion import DEFAULT_RATE, QUANTITIES, Motion, scaled_motion
-from ..polynomials import MODELS
 from ..scaling import ScalingResult
 
 __all__ = [
     "FORMATS",
     "TOPIC",
-    "add_export_arguments",
+    "check_target",
     "csv_header",
     "export_scaled",
     "export_timings",
@@ -103,49 +100,6 @@ def joint_trajectory(motion: Motion) -> dict:
         "joint_names": list(motion.joint_names),
         "points": points,
     }
-
-
-# -- atomic writes -------------------------------------------------------------------------
-
-
-def _make_folder(path: Path) -> None:
-    """Create the folder of ``path`` (and its parents) if missing."""
-    for folder in (path.parent, *path.parent.parents):
-        if folder.exists():
-            if not folder.is_dir():
-                raise OutputError(
-                    errno.ENOTDIR, f"export: cannot write {str(path)!r}: {str(folder)!r} is a file"
-                )
-            break
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise _fail(path, e) from e
-
-
-def _fail(path: Path, e: OSError) -> OutputError:
-    reason = e.strerror or str(e)
-    return OutputError(e.errno or 0, f"export: cannot write {str(path)!r}: {reason}")
-
-
-def _temporary(path: Path) -> Path:
-    """A fresh name beside ``path`` (same folder: the rename stays on one file system)."""
-    return path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
-
-
-@contextlib.contextmanager
-def _atomic(path: Path) -> Iterator[Path]:
-    """Yield a temporary file name; on success it replaces ``path``, on failure it goes."""
-    _make_folder(path)
-    tmp = _temporary(path)
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    except OSError as e:
-        raise _fail(path, e) from e
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
 
 
 def _write_csv(motion: Motion, path: Path) -> None:
@@ -214,16 +168,15 @@ def _write_bag(motion: Motion, path: Path) -> Path:
     folder = path.with_suffix("")
     if folder.exists() and not (folder / "metadata.yaml").is_file():
         raise OutputError(
-            errno.EEXIST,
-            f"export: cannot write the bag folder {str(folder)!r}: it exists and is not a "
-            "ROS 2 bag (no metadata.yaml), not overwriting it",
+            f"{folder}: cannot write the bag folder: it exists and is not a ROS 2 bag "
+            "(no metadata.yaml), not overwriting it"
         )
-    _make_folder(folder)
+    make_parent(folder)
     try:
-        staging = _temporary(folder)
+        staging = temporary_beside(folder)
         staging.mkdir()
     except OSError as e:
-        raise _fail(folder, e) from e
+        raise output_error(folder, e) from e
     typestore = get_typestore(Stores.LATEST)
     plugin = getattr(StoragePlugin, _BAG_STORAGE[path.suffix.lower()])
     try:
@@ -233,13 +186,13 @@ def _write_bag(motion: Motion, path: Path) -> Path:
             conn = writer.add_connection(TOPIC, MSGTYPE, typestore=typestore)
             data = typestore.serialize_cdr(_message(motion, typestore), MSGTYPE)
             writer.write(conn, time.time_ns(), data)
-        old = _temporary(folder)
+        old = temporary_beside(folder)
         if folder.exists():
             os.replace(folder, old)
         os.replace(bag, folder)
         shutil.rmtree(old, ignore_errors=True)
     except OSError as e:
-        raise _fail(folder, e) from e
+        raise output_error(folder, e) from e
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     return folder
@@ -291,7 +244,7 @@ def write_motion(motion: Motion, path: str | Path) -> Path:
         raise InputError(
             f"export: expected a file ending in {', '.join(FORMATS)}, got {str(path)!r}"
         )
-    with _atomic(path) as tmp:
+    with atomic_path(path) as tmp:
         _FILE_WRITERS[suffix](motion, tmp)
     return path
 
@@ -301,73 +254,14 @@ def write_motion(motion: Motion, path: str | Path) -> Path:
 # command line only adds the arguments and calls these.
 
 
-def _export_path(text: str) -> Path:
-    """``--export``: a path with a known extension (argparse type: checked before solving)."""
-    path = Path(text)
+def check_target(path: str | Path) -> Path:
+    """``path`` if its extension names a format of :data:`FORMATS` (InputError if not)."""
+    path = Path(path)
     if path.suffix.lower() not in FORMATS:
-        raise argparse.ArgumentTypeError(
-            f"expected a file ending in {', '.join(FORMATS)}, got {text!r}"
+        raise InputError(
+            f"--export: expected a file ending in {', '.join(FORMATS)}, got {str(path)!r}"
         )
     return path
-
-
-def _lam(text: str) -> str | float:
-    """``--lam``: max, min or a number > 0."""
-    if text in ("max", "min"):
-        return text
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not (np.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a number > 0, max or min, got {text!r}")
-    return value
-
-
-def _rate(text: str) -> float:
-    """``--rate``: a number of samples per second > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not (np.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a rate > 0 in Hz, got {text!r}")
-    return value
-
-
-def add_export_arguments(parser: argparse.ArgumentParser, *, scaling: bool) -> None:
-    """``--export FILE`` and ``--rate HZ``; for ``scale`` also ``--lam`` and ``--model``."""
-    kinds = ", ".join(FORMATS)
-    parser.add_argument(
-        "--export",
-        type=_export_path,
-        metavar="FILE",
-        help=f"write the motion as it will run (q, q̇, q̈, θ, θ̇, u, spring torque per joint) "
-        f"to FILE, format by extension: {kinds} (a ROS 2 bag folder named FILE without its "
-        "extension)",
-    )
-    parser.add_argument(
-        "--rate",
-        type=_rate,
-        default=DEFAULT_RATE,
-        metavar="HZ",
-        help=f"samples per second of the exported motion (default {DEFAULT_RATE:g})",
-    )
-    if scaling:
-        parser.add_argument(
-            "--lam",
-            type=_lam,
-            default="max",
-            metavar="X|max|min",
-            help="scaling λ of the exported motion: a number > 0, or λ_max or λ_min of the "
-            "model (default max)",
-        )
-        parser.add_argument(
-            "--model",
-            choices=list(MODELS),
-            default=None,
-            help="model of the exported motion (default: elastic if the job has it)",
-        )
 
 
 def _chosen_lam(spec: str | float, result: ScalingResult) -> float:
@@ -409,7 +303,7 @@ def export_scaled(args: argparse.Namespace, job, results) -> dict | None:
     None without ``--export``. A λ outside Λ is exported with a warning on standard error.
     """
     if args.export is None:
-        if args.lam != "max" or args.model is not None or args.rate != DEFAULT_RATE:
+        if args.lam != "max" or args.model is not None or args.rate is not None:
             raise InputError("--lam, --model, --rate: expected with --export FILE, got no --export")
         return None
     model = args.model or ("elastic" if "elastic" in results else next(iter(results)))
@@ -419,7 +313,9 @@ def export_scaled(args: argparse.Namespace, job, results) -> dict | None:
         )
     result = results[model]
     lam = _chosen_lam(args.lam, result)
-    motion = scaled_motion(job.robot, job.trajectory, lam, model=model, rate=args.rate)
+    motion = scaled_motion(
+        job.robot, job.trajectory, lam, model=model, rate=args.rate or DEFAULT_RATE
+    )
     feasible = lam in result.feasible
     if not feasible:
         print(
@@ -448,15 +344,15 @@ def export_timings(args: argparse.Namespace, label: str, results) -> dict:
     if args.export is not None:
         targets += _targets(Path(args.export), list(done)).items()
     if getattr(args, "csv", None):
-        print(
-            "dynscale: warning: --csv DIR is deprecated, use --export FILE.csv",
-            file=sys.stderr,
-        )
         targets += [(m, Path(args.csv) / f"{label}_{m}.csv") for m in done]
     out: dict[str, dict] = {}
     for model, path in targets:
         res = done[model]
-        motion = scaled_motion(res.robot, res.motion, 1.0, model=model, rate=args.rate)
+        motion = scaled_motion(
+            res.robot, res.motion, 1.0, model=model, rate=args.rate or DEFAULT_RATE
+        )
         # the first target of a model (--export) is the one reported
         out.setdefault(model, _info(write_motion(motion, path), motion))
+    if getattr(args, "csv", None):
+        print("dynscale: warning: --csv DIR is deprecated, use --export FILE.csv", file=sys.stderr)
     return out
