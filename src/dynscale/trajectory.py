@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-from scipy.interpolate import BSpline, make_interp_spline
+from scipy.interpolate import BSpline, make_interp_spline, make_lsq_spline
 
 from ._checks import as_float_array, finite_array, positive_scalar
 from .errors import InputError
@@ -21,6 +21,7 @@ __all__ = [
     "SampledTrajectory",
     "SplineTrajectory",
     "Trajectory",
+    "fit_samples",
     "rest_to_rest_profile",
 ]
 
@@ -236,7 +237,7 @@ class SplineTrajectory(_Spline):
 class SampledTrajectory(_Spline):
     """A C⁴ quintic spline fitted to sampled positions, with its estimated fit error.
 
-    Build one with :func:`dynscale.jobfile.fit_samples`, which checks the samples and
+    Build one with :func:`fit_samples`, which checks the samples and
     estimates the error of the fit.
 
     Attributes
@@ -261,3 +262,130 @@ def scale_derivatives(derivs: np.ndarray, lam: float) -> np.ndarray:
     """Derivatives of the uniformly scaled trajectory q̃(τ) = q(λτ): q̃⁽ʰ⁾ = λʰ q⁽ʰ⁾."""
     powers = lam ** np.arange(derivs.shape[0])
     return derivs * powers.reshape((-1,) + (1,) * (derivs.ndim - 1))
+
+
+# -- sampled positions ---------------------------------------------------------------------
+
+#: Largest estimated relative error of q⁽⁴⁾ accepted from a fit of sampled positions.
+FIT_TOLERANCE = 0.1
+
+
+def _refuse(name: str, expected: str, got: str) -> InputError:
+    return InputError(f"{name}: expected {expected}, got {got}")
+
+
+_DEGREE = 5
+_MAX_KNOTS = 400
+
+
+def _fit(t: np.ndarray, q: np.ndarray, stride: int) -> BSpline:
+    """Interpolating quintic spline (stride 1) or least-squares one with a knot every stride."""
+    if stride == 1:
+        return make_interp_spline(t, q, k=_DEGREE)
+    inner = t[stride:-1:stride]
+    if inner.size and t[-1] - inner[-1] < 0.5 * (t[stride] - t[0]):
+        inner = inner[:-1]
+    knots = np.r_[[t[0]] * (_DEGREE + 1), inner, [t[-1]] * (_DEGREE + 1)]
+    return make_lsq_spline(t, q, knots, k=_DEGREE)
+
+
+def fit_samples(
+    times: object, positions: object, *, tolerance: float = FIT_TOLERANCE, name: str = "samples"
+) -> SampledTrajectory:
+    """Fit a C⁴ quintic spline to sampled positions, refusing samples that cannot give q⁽⁴⁾.
+
+    Up to 400 samples are interpolated; more are fitted by least squares with a knot every
+    few samples. The fit is compared with one at half the resolution (every other sample, or
+    every other knot): where the fourth derivatives differ by more than ``tolerance`` of their
+    largest magnitude, the samples are too coarse, too noisy or not smooth enough (e.g. a
+    trapezoidal velocity profile, whose q⁽³⁾ jumps) and are refused.
+
+    Parameters
+    ----------
+    times : array_like, shape (m,)
+        Strictly increasing sample times, s.
+    positions : array_like, shape (m, dof)
+        Joint positions at the times, rad (m for prismatic joints).
+    tolerance : float
+        Largest accepted estimated relative error of q⁽⁴⁾.
+    name : str
+        Name used in error messages.
+
+    Returns
+    -------
+    SampledTrajectory
+
+    Raises
+    ------
+    InputError
+        For fewer than 12 samples, times that do not increase, non-finite values, or samples
+        that do not resolve the fourth derivative.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from dynscale import RestToRest
+    >>> t = np.linspace(0.0, 2.0, 201)
+    >>> q = RestToRest([0.0, -0.5], [1.2, 0.7], 2.0).derivatives(t)[0]
+    >>> traj = fit_samples(t, q)
+    >>> traj.dof, traj.duration, bool(traj.fit_error[4] < 0.1)
+    (2, 2.0, True)
+    """
+    t = np.asarray(times, dtype=float)
+    q = np.asarray(positions, dtype=float)
+    if q.ndim == 1:
+        q = q[:, None]
+    if t.ndim != 1 or q.ndim != 2 or q.shape[0] != t.size:
+        raise _refuse(
+            name,
+            "a time column and one column per joint",
+            f"times of shape {t.shape} and positions of shape {q.shape}",
+        )
+    need = 2 * (_DEGREE + 1)
+    if t.size < need:
+        raise _refuse(
+            name, f"at least {need} samples for a C⁴ (quintic) spline fit", f"{t.size} samples"
+        )
+    if not (np.isfinite(t).all() and np.isfinite(q).all()):
+        row = int(np.argmax(~(np.isfinite(t) & np.isfinite(q).all(axis=1))))
+        raise _refuse(name, "finite times and positions", f"a non-finite value in sample {row + 1}")
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        i = int(np.argmax(steps <= 0))
+        raise _refuse(
+            name,
+            "strictly increasing times",
+            f"t = {t[i]:g} s then {t[i + 1]:g} s at samples {i + 1} and {i + 2}",
+        )
+    t = t - t[0]
+    m = t.size
+    stride = max(1, int(np.ceil(m / _MAX_KNOTS)))
+    if stride == 1:
+        fine = _fit(t, q, 1)
+        idx = np.arange(0, m, 2)
+        if idx[-1] != m - 1:
+            idx = np.append(idx, m - 1)
+        coarse = _fit(t[idx], q[idx], 1)
+    else:
+        fine, coarse = _fit(t, q, stride), _fit(t, q, 2 * stride)
+    x = np.linspace(0.0, t[-1], max(2001, 4 * min(m, 5000)))
+    err = np.empty(5)
+    worst = (0, 0.0)
+    for d in range(5):
+        a, b = fine(x, nu=d), coarse(x, nu=d)
+        scale_d = float(np.max(np.abs(a)))
+        diff = np.abs(a - b)
+        err[d] = float(diff.max()) / scale_d if scale_d > 0 else 0.0
+        if d == 4:
+            j = int(np.argmax(diff.max(axis=0)))
+            worst = (j, float(x[int(np.argmax(diff[:, j]))]))
+    if err[4] > tolerance:
+        joint, at = worst
+        raise InputError(
+            f"{name}: expected samples that resolve the 4th derivative, got a fit whose q⁽⁴⁾ "
+            f"changes by {100 * err[4]:.3g} % of its peak (joint {joint + 1} near "
+            f"t = {at:.4g} s) between all {m} samples and half of them (at most "
+            f"{100 * tolerance:g} % accepted): the samples are too coarse, noisy or not "
+            "smooth (C⁴); give finer samples of a smooth motion, or waypoints for a spline"
+        )
+    return SampledTrajectory(t, q, fine, err)

@@ -1,0 +1,202 @@
+"""Validators of job-file fields: each names the field and says what was expected and got.
+
+Every check raises :class:`JobFileError` (an :class:`~dynscale.errors.InputError`) or
+:class:`JobFileTypeError` with a message ``field: expected X, got Y``, e.g.
+``limits.torque: expected 1 or 7 positive values (one per joint), got 2 values``.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._checks import SIGN_WORDS, out_of_sign
+from ..errors import InputError
+
+__all__ = [
+    "JobFileError",
+    "JobFileTypeError",
+    "check_keys",
+    "choice",
+    "fail",
+    "field_prefix",
+    "get_table",
+    "is_number",
+    "kind_of",
+    "missing",
+    "number",
+    "numbers",
+    "per_joint",
+    "show",
+    "string",
+    "vector",
+]
+
+
+class JobFileError(InputError):
+    """A job file that cannot be used; the message names the field, ``field: expected X, got Y``.
+
+    Attributes
+    ----------
+    field : str or None
+        Dotted name of the field, e.g. ``"limits.torque"``.
+    path : Path or None
+        The job file, when read from a file.
+    """
+
+    def __init__(self, message: str, *, field: str | None = None, path: Path | None = None):
+        self.field = field
+        self.path = path
+        self.detail = message
+        super().__init__(f"{path}: {message}" if path is not None else message)
+
+
+class JobFileTypeError(JobFileError, TypeError):
+    """A field of the wrong type, e.g. a string where numbers are expected."""
+
+
+def kind_of(value: object) -> str:
+    """The TOML type of a value, for messages."""
+    if isinstance(value, bool):
+        return f"a boolean ({str(value).lower()})"
+    if isinstance(value, (int, float)):
+        return f"a number ({value!r})"
+    if isinstance(value, str):
+        return f"a string ({value!r})"
+    if isinstance(value, dict):
+        return "a table"
+    if isinstance(value, list):
+        return f"an array of {len(value)}"
+    return type(value).__name__
+
+
+def fail(name: str, expected: str, got: str, *, typ: bool = False) -> JobFileError:
+    cls = JobFileTypeError if typ else JobFileError
+    return cls(f"{name}: expected {expected}, got {got}", field=name)
+
+
+def check_keys(table: Mapping[str, Any], name: str, allowed: Sequence[str]) -> None:
+    for key in table:
+        if key not in allowed:
+            where = f"{name}.{key}" if name else key
+            hint = difflib.get_close_matches(key, allowed, n=1)
+            extra = f" (did you mean {hint[0]!r}?)" if hint else ""
+            raise JobFileError(
+                f"{where}: unknown field{extra}; expected one of {', '.join(allowed)}",
+                field=where,
+            )
+
+
+def get_table(data: Mapping[str, Any], key: str, *, required: bool = True) -> dict | None:
+    if key not in data:
+        if required:
+            raise JobFileError(f"[{key}]: missing required table", field=key)
+        return None
+    value = data[key]
+    if not isinstance(value, dict):
+        raise fail(key, "a table", kind_of(value), typ=True)
+    return value
+
+
+def missing(name: str, what: str) -> JobFileError:
+    return JobFileError(f"{name}: missing required field ({what})", field=name)
+
+
+def is_number(x: object) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def number(name: str, value: object, *, positive: bool = False) -> float:
+    if not is_number(value):
+        raise fail(name, "a number", kind_of(value), typ=True)
+    x = float(value)
+    if not np.isfinite(x) or (positive and x <= 0):
+        raise fail(name, "a positive number" if positive else "a finite number", repr(value))
+    return x
+
+
+def show(arr: np.ndarray) -> str:
+    return "[" + ", ".join(f"{x:g}" for x in np.ravel(arr)) + "]"
+
+
+def numbers(name: str, value: object) -> np.ndarray:
+    """A number or an array of numbers (no booleans or strings) as a float array."""
+    if isinstance(value, (np.ndarray, tuple)):
+        value = np.asarray(value).tolist()
+    if is_number(value):
+        return np.array(float(value))
+    if isinstance(value, list):
+        if all(is_number(x) for x in value):
+            return np.array(value, dtype=float)
+        if all(isinstance(x, list) for x in value):
+            rows = [numbers(f"{name}[{i}]", x) for i, x in enumerate(value)]
+            if len({r.shape for r in rows}) > 1:
+                raise fail(name, "rows of equal length", str([r.size for r in rows]))
+            return np.array(rows)
+        bad = next(x for x in value if not is_number(x))
+        raise fail(name, "an array of numbers", f"an array holding {kind_of(bad)}", typ=True)
+    raise fail(name, "a number or an array of numbers", kind_of(value), typ=True)
+
+
+def per_joint(name: str, value: object, dof: int, sign: str = "positive") -> np.ndarray:
+    """One number for all joints or one per joint; sign "positive", "nonnegative" or "any"."""
+    arr = numbers(name, value)
+    what = SIGN_WORDS[sign]
+    if arr.ndim == 0:
+        arr = np.full(dof, float(arr))
+    if arr.shape != (dof,):
+        got = f"{arr.size} values" if arr.ndim == 1 else f"an array of shape {arr.shape}"
+        raise fail(name, f"1 or {dof} {what} values (one per joint)", got)
+    if out_of_sign(arr, sign).any():
+        raise fail(name, f"{dof} {what} values", show(arr))
+    return arr
+
+
+def vector(name: str, value: object, dof: int) -> np.ndarray:
+    arr = numbers(name, value)
+    if arr.shape != (dof,):
+        got = f"{arr.size} values" if arr.ndim <= 1 else f"an array of shape {arr.shape}"
+        raise fail(name, f"{dof} values (one per joint)", got)
+    if not np.isfinite(arr).all():
+        raise fail(name, "finite values", show(arr))
+    return arr
+
+
+def string(name: str, value: object) -> str:
+    if not isinstance(value, str):
+        raise fail(name, "a string", kind_of(value), typ=True)
+    return value
+
+
+def choice(name: str, value: object, options: Sequence[str]) -> str:
+    value = string(name, value)
+    if value not in options:
+        hint = difflib.get_close_matches(value, options, n=1)
+        extra = f" (did you mean {hint[0]!r}?)" if hint else ""
+        raise fail(name, "one of " + ", ".join(map(repr, options)), f"{value!r}{extra}")
+    return value
+
+
+class field_prefix:
+    """Re-raise ValueError/TypeError of the library as JobFileError with a field prefix."""
+
+    def __init__(self, prefix: str):
+        self.prefix = prefix
+
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, typ, exc, tb) -> bool:
+        if exc is None or isinstance(exc, JobFileError):
+            return False
+        if isinstance(exc, (ValueError, TypeError)):
+            cls = JobFileTypeError if isinstance(exc, TypeError) else JobFileError
+            text = f"{self.prefix}{exc}"
+            head = text.split(":", 1)[0]  # the field the message names, e.g. limits.torque.lower
+            name = head if head and " " not in head else self.prefix.rstrip(": .") or None
+            raise cls(text, field=name) from exc
+        return False
