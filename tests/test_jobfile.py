@@ -641,7 +641,7 @@ def test_error_unknown_trajectory_type():
     msg = _error(_base(trajectory={"type": "spine"}))
     assert msg == (
         "trajectory.type: expected one of 'rest_to_rest', 'constant_velocity', "
-        "'spline', 'samples', got 'spine' (did you mean 'spline'?)"
+        "'spline', 'samples', 'path', got 'spine' (did you mean 'spline'?)"
     )
 
 

@@ -17,10 +17,14 @@ from .errors import InputError
 
 __all__ = [
     "ConstantVelocity",
+    "PathRestToRest",
+    "PathSpline",
     "RestToRest",
     "SampledTrajectory",
     "SplineTrajectory",
     "Trajectory",
+    "chain_rule",
+    "fit_path",
     "fit_samples",
     "rest_to_rest_profile",
 ]
@@ -289,48 +293,8 @@ def _fit(t: np.ndarray, q: np.ndarray, stride: int) -> BSpline:
     return make_lsq_spline(t, q, knots, k=_DEGREE)
 
 
-def fit_samples(
-    times: object, positions: object, *, tolerance: float = FIT_TOLERANCE, name: str = "samples"
-) -> SampledTrajectory:
-    """Fit a C⁴ quintic spline to sampled positions, refusing samples that cannot give q⁽⁴⁾.
-
-    Up to 400 samples are interpolated; more are fitted by least squares with a knot every
-    few samples. The fit is compared with one at half the resolution (every other sample, or
-    every other knot): where the fourth derivatives differ by more than ``tolerance`` of their
-    largest magnitude, the samples are too coarse, too noisy or not smooth enough (e.g. a
-    trapezoidal velocity profile, whose q⁽³⁾ jumps) and are refused.
-
-    Parameters
-    ----------
-    times : array_like, shape (m,)
-        Strictly increasing sample times, s.
-    positions : array_like, shape (m, dof)
-        Joint positions at the times, rad (m for prismatic joints).
-    tolerance : float
-        Largest accepted estimated relative error of q⁽⁴⁾.
-    name : str
-        Name used in error messages.
-
-    Returns
-    -------
-    SampledTrajectory
-
-    Raises
-    ------
-    InputError
-        For fewer than 12 samples, times that do not increase, non-finite values, or samples
-        that do not resolve the fourth derivative.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from dynscale import RestToRest
-    >>> t = np.linspace(0.0, 2.0, 201)
-    >>> q = RestToRest([0.0, -0.5], [1.2, 0.7], 2.0).derivatives(t)[0]
-    >>> traj = fit_samples(t, q)
-    >>> traj.dof, traj.duration, bool(traj.fit_error[4] < 0.1)
-    (2, 2.0, True)
-    """
+def _check_samples(times: object, positions: object, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Times (m,) and positions (m, dof): enough, finite, strictly increasing times."""
     t = np.asarray(times, dtype=float)
     q = np.asarray(positions, dtype=float)
     if q.ndim == 1:
@@ -357,8 +321,69 @@ def fit_samples(
             "strictly increasing times",
             f"t = {t[i]:g} s then {t[i + 1]:g} s at samples {i + 1} and {i + 2}",
         )
-    t = t - t[0]
+    return t, q
+
+
+_ORDINAL = {2: "2nd", 3: "3rd", 4: "4th"}
+_SUPER = {2: "²", 3: "³", 4: "⁴"}
+
+
+def fit_samples(
+    times: object,
+    positions: object,
+    *,
+    tolerance: float = FIT_TOLERANCE,
+    name: str = "samples",
+    order: int = ORDER,
+) -> SampledTrajectory:
+    """Fit a C⁴ quintic spline to sampled positions, refusing samples that cannot give q⁽⁴⁾.
+
+    Up to 400 samples are interpolated; more are fitted by least squares with a knot every
+    few samples. The fit is compared with one at half the resolution (every other sample, or
+    every other knot): where the fourth derivatives differ by more than ``tolerance`` of their
+    largest magnitude, the samples are too coarse, too noisy or not smooth enough (e.g. a
+    trapezoidal velocity profile, whose q⁽³⁾ jumps) and are refused.
+
+    Parameters
+    ----------
+    times : array_like, shape (m,)
+        Strictly increasing sample times, s.
+    positions : array_like, shape (m, dof)
+        Joint positions at the times, rad (m for prismatic joints).
+    tolerance : float
+        Largest accepted estimated relative error of q⁽ᵒʳᵈᵉʳ⁾.
+    name : str
+        Name used in error messages.
+    order : {4, 3, 2}
+        Highest derivative the samples must resolve: 4 for the elastic model, 2 for the
+        rigid one (3 with a jerk limit). Samples refused for jumps in acceleration or jerk
+        (a time-optimal planner's output) can be timed anew with :func:`fit_path`.
+
+    Returns
+    -------
+    SampledTrajectory
+
+    Raises
+    ------
+    InputError
+        For fewer than 12 samples, times that do not increase, non-finite values, or samples
+        that do not resolve the fourth derivative.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from dynscale import RestToRest
+    >>> t = np.linspace(0.0, 2.0, 201)
+    >>> q = RestToRest([0.0, -0.5], [1.2, 0.7], 2.0).derivatives(t)[0]
+    >>> traj = fit_samples(t, q)
+    >>> traj.dof, traj.duration, bool(traj.fit_error[4] < 0.1)
+    (2, 2.0, True)
+    """
+    if order not in _ORDINAL:
+        raise InputError(f"order: expected 2, 3 or 4, got {order!r}")
+    t, q = _check_samples(times, positions, name)
     m = t.size
+    t = t - t[0]
     stride = max(1, int(np.ceil(m / _MAX_KNOTS)))
     if stride == 1:
         fine = _fit(t, q, 1)
@@ -370,22 +395,224 @@ def fit_samples(
         fine, coarse = _fit(t, q, stride), _fit(t, q, 2 * stride)
     x = np.linspace(0.0, t[-1], max(2001, 4 * min(m, 5000)))
     err = np.empty(5)
-    worst = (0, 0.0)
+    worst = []
     for d in range(5):
         a, b = fine(x, nu=d), coarse(x, nu=d)
         scale_d = float(np.max(np.abs(a)))
         diff = np.abs(a - b)
         err[d] = float(diff.max()) / scale_d if scale_d > 0 else 0.0
-        if d == 4:
-            j = int(np.argmax(diff.max(axis=0)))
-            worst = (j, float(x[int(np.argmax(diff[:, j]))]))
-    if err[4] > tolerance:
-        joint, at = worst
+        j = int(np.argmax(diff.max(axis=0)))
+        worst.append((j, float(x[int(np.argmax(diff[:, j]))])))
+    if err[order] > tolerance:
+        joint, at = worst[order]
+        jumps = _jumps(t, q)
+        why = "the samples are too coarse, noisy or not smooth (C⁴)"
+        if jumps:
+            why += (
+                f"; {jumps}: this looks like a time-optimal planner's output, whose timing an "
+                "elastic joint cannot follow"
+            )
         raise InputError(
-            f"{name}: expected samples that resolve the 4th derivative, got a fit whose q⁽⁴⁾ "
-            f"changes by {100 * err[4]:.3g} % of its peak (joint {joint + 1} near "
-            f"t = {at:.4g} s) between all {m} samples and half of them (at most "
-            f"{100 * tolerance:g} % accepted): the samples are too coarse, noisy or not "
-            "smooth (C⁴); give finer samples of a smooth motion, or waypoints for a spline"
+            f"{name}: expected samples that resolve the {_ORDINAL[order]} derivative, got a fit "
+            f"whose q⁽{_SUPER[order]}⁾ changes by {100 * err[order]:.3g} % of its peak (joint "
+            f"{joint + 1} near t = {at:.4g} s) between all {m} samples and half of them (at "
+            f"most {100 * tolerance:g} % accepted): {why}; give the samples as a path "
+            '(type = "path" in a job file, fit_path in Python) to time them anew, or finer '
+            "samples of a smooth motion"
         )
     return SampledTrajectory(t, q, fine, err)
+
+
+def _jumps(t: np.ndarray, q: np.ndarray) -> str:
+    """Where the samples' acceleration (else jerk) jumps, in words; "" when it does not."""
+    if t.size < 8:
+        return ""
+    v = np.diff(q, axis=0) / np.diff(t)[:, None]
+    tv = 0.5 * (t[1:] + t[:-1])
+    a = np.diff(v, axis=0) / np.diff(tv)[:, None]
+    ta = 0.5 * (tv[1:] + tv[:-1])
+    for what, d, td in (("acceleration", a, ta), ("jerk", None, None)):
+        if d is None:
+            d = np.diff(a, axis=0) / np.diff(ta)[:, None]
+            td = 0.5 * (ta[1:] + ta[:-1])
+        peak = np.abs(d).max(axis=0)
+        step = np.abs(np.diff(d, axis=0))
+        big = (step > 0.25 * np.where(peak > 0, peak, np.inf)).any(axis=1)
+        rows = np.flatnonzero(big)
+        rows = rows[np.r_[True, np.diff(rows) > 2]] if rows.size else rows  # one per jump
+        if 0 < rows.size <= max(3, d.shape[0] // 50):
+            at = 0.5 * (td[rows] + td[rows + 1])
+            shown = ", ".join(f"{x:.4g}" for x in at[:4]) + (", ..." if rows.size > 4 else "")
+            return f"jumps in {what} at t = {shown} s"
+    return ""
+
+
+# -- sampled paths -------------------------------------------------------------------------
+
+#: Default largest position deviation of a path fit from its samples, rad (m).
+PATH_TOLERANCE = 1e-4
+
+
+def chain_rule(path: np.ndarray, timing: np.ndarray) -> np.ndarray:
+    """Time derivatives of q(s(t)) from path derivatives (5, S, n) and ṡ..s⁽⁴⁾ (4, S).
+
+    Faà di Bruno: q̇ = q' ṡ, q̈ = q'' ṡ² + q' s̈, q⁽³⁾ = q''' ṡ³ + 3 q'' ṡ s̈ + q' s⁽³⁾,
+    q⁽⁴⁾ = q'''' ṡ⁴ + 6 q''' ṡ² s̈ + q'' (3 s̈² + 4 ṡ s⁽³⁾) + q' s⁽⁴⁾.
+
+    Examples
+    --------
+    >>> path = np.zeros((5, 1, 1)); path[1] = 2.0
+    >>> chain_rule(path, np.array([[3.0], [0.5], [0.0], [0.0]]))[:3, 0, 0].tolist()
+    [0.0, 6.0, 1.0]
+    """
+    p = np.asarray(path, dtype=float)
+    d1, d2, d3, d4 = (np.asarray(x, dtype=float)[:, None] for x in timing)
+    out = np.empty_like(p)
+    out[0] = p[0]
+    out[1] = p[1] * d1
+    out[2] = p[2] * d1**2 + p[1] * d2
+    out[3] = p[3] * d1**3 + 3.0 * p[2] * d1 * d2 + p[1] * d3
+    out[4] = (
+        p[4] * d1**4 + 6.0 * p[3] * d1**2 * d2 + p[2] * (3.0 * d2**2 + 4.0 * d1 * d3) + p[1] * d4
+    )
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class PathSpline(_Spline):
+    """A geometric path q(s), s ∈ [0, 1] the normalized arc length, fitted to sampled positions.
+
+    A :class:`Trajectory` of duration 1 in the path parameter (so it is its own path for the
+    timing optimizer). Build one with :func:`fit_path`.
+
+    Attributes
+    ----------
+    times : ndarray, shape (m,)
+        Normalized arc length of the samples used, from 0 to 1.
+    positions : ndarray, shape (m, dof)
+        The samples, rad (m for prismatic joints).
+    spline : scipy.interpolate.BSpline
+        Degree 5 (C⁴) least-squares fit over [0, 1].
+    deviation : float
+        Largest |q(sᵢ) − qᵢ| over the samples and joints, rad.
+    length : float
+        Arc length of the sampled path in joint space, rad.
+    """
+
+    times: np.ndarray
+    positions: np.ndarray
+    spline: BSpline = field(repr=False)
+    deviation: float
+    length: float
+
+
+@dataclass(frozen=True, eq=False)
+class PathRestToRest:
+    """A path run rest to rest by the paper's degree-9 law: q(t) = path(s(t/T)).
+
+    Parameters
+    ----------
+    path : PathSpline or Trajectory
+        The path, read over s ∈ [0, 1] as q(s) = path(s · path.duration).
+    duration : float
+        T, seconds.
+    """
+
+    path: Trajectory
+    duration: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "duration", positive_scalar("duration", self.duration))
+
+    @property
+    def dof(self) -> int:
+        return self.path.dof
+
+    def derivatives(self, t: object) -> np.ndarray:
+        t = check_times(t, self.duration)
+        law = rest_to_rest_profile(t / self.duration)
+        law *= (self.duration ** -np.arange(ORDER + 1.0))[:, None]
+        d0 = float(self.path.duration)
+        s = np.clip(law[0], 0.0, 1.0)
+        geo = np.asarray(self.path.derivatives(s * d0), dtype=float)
+        geo = geo * (d0 ** np.arange(ORDER + 1.0))[:, None, None]
+        return chain_rule(geo, law[1:])
+
+
+def _path_fit(s: np.ndarray, q: np.ndarray, intervals: int) -> BSpline:
+    inner = np.linspace(0.0, 1.0, intervals + 1)[1:-1]
+    knots = np.r_[[0.0] * (_DEGREE + 1), inner, [1.0] * (_DEGREE + 1)]
+    return make_lsq_spline(s, q, knots, k=_DEGREE)
+
+
+def fit_path(
+    positions: object,
+    *,
+    tolerance: float = PATH_TOLERANCE,
+    name: str = "path",
+) -> PathSpline:
+    """Fit a C⁴ path through sampled positions, parameterized by normalized arc length.
+
+    Timing is not used: samples that do not move (rest, repeated points) are dropped, the
+    rest are placed at their normalized chord length s ∈ [0, 1] in joint space, and a
+    quintic least-squares spline with uniform knots is refined (doubling the knots) until it
+    is within ``tolerance`` of every sample. Time it with :class:`PathRestToRest` or the
+    timing optimizer.
+
+    Parameters
+    ----------
+    positions : array_like, shape (m, dof)
+        Joint positions along the path, rad (m for prismatic joints).
+    tolerance : float
+        Largest accepted position deviation from a sample, rad (m).
+    name : str
+        Name used in error messages.
+
+    Returns
+    -------
+    PathSpline
+
+    Examples
+    --------
+    >>> s = np.linspace(0.0, 1.0, 200)
+    >>> q = np.column_stack([np.sin(2 * s), s**2])
+    >>> path = fit_path(q)
+    >>> bool(path.deviation <= 1e-4), round(float(path.derivatives([1.0])[0, 0, 1]), 4)
+    (True, 1.0)
+    """
+    tol = positive_scalar("tolerance", tolerance)
+    q = np.asarray(positions, dtype=float)
+    if q.ndim == 1:
+        q = q[:, None]
+    _check_samples(np.arange(q.shape[0], dtype=float), q, name)
+    step = np.linalg.norm(np.diff(q, axis=0), axis=1)
+    length = float(step.sum())
+    if not length > 0:
+        raise _refuse(name, "samples of a path that moves", "all samples at the same position")
+    keep = np.r_[True, step > 1e-12 * length]
+    keep[-1] = True
+    q = q[keep]
+    s = np.r_[0.0, np.cumsum(step[keep[1:]])] / length
+    s[-1] = 1.0
+    if s.size < 2 * (_DEGREE + 1):
+        raise _refuse(name, f"at least {2 * (_DEGREE + 1)} distinct path points", f"{s.size}")
+    most = s.size - _DEGREE - 1
+    intervals, spline, dev = 4, None, np.inf
+    while True:
+        n = min(intervals, most)
+        try:
+            spline = _path_fit(s, q, n)
+        except (ValueError, np.linalg.LinAlgError):  # knots without samples (Schoenberg-Whitney)
+            break
+        dev = float(np.abs(spline(s) - q).max())
+        if dev <= tol or n == most:
+            break
+        intervals *= 2
+    if spline is None or dev > tol:
+        raise _refuse(
+            name,
+            f"a path a C⁴ spline fits within {tol:g} (the tolerance)",
+            f"a largest deviation of {dev:.3g} with {n} knot intervals: the samples are "
+            "noisy or the path has corners; raise the tolerance",
+        )
+    return PathSpline(s, q, spline, dev, length)

@@ -65,10 +65,13 @@ from ..polynomials import MODELS
 from ..robots import BUILTIN_ROBOTS, EXAMPLE_ROBOTS, example_model, split_armature, urdf_model
 from ..scaling import ScalingResult, _as_limits, scale
 from ..trajectory import (
+    PATH_TOLERANCE,
     ConstantVelocity,
+    PathRestToRest,
     RestToRest,
     SplineTrajectory,
     Trajectory,
+    fit_path,
     fit_samples,
 )
 from .fields import (
@@ -101,7 +104,7 @@ __all__ = [
 ]
 
 #: Trajectory types of the ``[trajectory]`` table.
-TRAJECTORY_TYPES = ("rest_to_rest", "constant_velocity", "spline", "samples")
+TRAJECTORY_TYPES = ("rest_to_rest", "constant_velocity", "spline", "samples", "path")
 
 _TOP_KEYS = (
     "name",
@@ -120,7 +123,8 @@ _TRAJ_KEYS = {
     "rest_to_rest": ("type", "units", "q0", "qf", "duration"),
     "constant_velocity": ("type", "units", "q0", "qf", "duration"),
     "spline": ("type", "units", "times", "waypoints", "degree", "rest"),
-    "samples": ("type", "units", "file"),
+    "samples": ("type", "units", "file", "topic", "message"),
+    "path": ("type", "units", "file", "topic", "message", "duration", "tolerance"),
 }
 
 
@@ -428,10 +432,12 @@ def job_from_dict(
     traj_t = get_table(data, "trajectory")
     limits_t = get_table(data, "limits")
     robot, source = _robot(robot_t, elastic_t, base)
-    trajectory, traj_source = _trajectory(traj_t, robot, base)
+    models = _as_models(data.get("models", ["elastic", "rigid"]))
+    # sampled data must resolve q⁽⁴⁾ for the elastic model, q̈ for the rigid one (q⁽³⁾ for jerk)
+    order = 4 if "elastic" in models else 3 if "jerk" in limits_t else 2
+    trajectory, traj_source = _trajectory(traj_t, robot, base, order)
     limits = _limits(limits_t, robot)
     samples = data.get("samples")  # checked by Job
-    models = data.get("models", ["elastic", "rigid"])
     job_name = string("name", data["name"]) if "name" in data else name
     description = string("description", data.get("description", ""))
     rtol = number("rtol", data.get("rtol", 1e-6), positive=True)
@@ -569,7 +575,10 @@ def _radians(values: np.ndarray, factor: np.ndarray) -> np.ndarray:
     return np.where(factor == 1.0, values, np.radians(values))
 
 
-def _trajectory(table: dict, robot: ElasticRobot, base: Path) -> tuple[Trajectory, str]:
+def _trajectory(
+    table: dict, robot: ElasticRobot, base: Path, order: int = 4
+) -> tuple[Trajectory, str]:
+    """The [trajectory] table; ``order`` is the highest derivative sampled data must resolve."""
     name = "trajectory"
     if "type" not in table:
         raise missing("trajectory.type", "one of " + ", ".join(map(repr, TRAJECTORY_TYPES)))
@@ -591,12 +600,74 @@ def _trajectory(table: dict, robot: ElasticRobot, base: Path) -> tuple[Trajector
         text = (
             "rest-to-rest (degree-9 timing law)" if kind == "rest_to_rest" else "constant velocity"
         )
-        return cls(q0, qf, duration), text
+        with field_prefix("trajectory."):
+            return cls(q0, qf, duration), text
     if kind == "spline":
+        return _spline(table, robot, base, factor, need)
+    file = base / string("trajectory.file", need("file", "a .csv, .npy, .npz or ROS file"))
+    topic = string("trajectory.topic", table["topic"]) if "topic" in table else None
+    message = _index("trajectory.message", table.get("message", 0))
+    data = read_samples(file, "trajectory.file", topic=topic, message=message)
+    times = data.times
+    q = _radians(data.in_model_order(robot.joint_names, name="trajectory.file"), factor)
+    if kind == "path":
+        return _path(table, times, q, data.source)
+    with field_prefix(""):
+        traj = fit_samples(times, q, name="trajectory.file", order=order)
+    sup = "⁴³²"[4 - order]
+    return traj, (
+        f"quintic spline fitted to {times.size} samples of {data.source} (its q⁽{sup}⁾ "
+        f"changes by {100 * traj.fit_error[order]:.2g} % at half the resolution)"
+    )
+
+
+def _index(name: str, value: object) -> int:
+    if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+        raise fail(name, "an index >= 0 (0 is the first)", kind_of(value), typ=not is_number(value))
+    return value
+
+
+def _path(table: dict, times: np.ndarray, q: np.ndarray, source: str) -> tuple[Trajectory, str]:
+    """type = "path": the samples' geometry, timed anew rest to rest."""
+    tol = number("trajectory.tolerance", table.get("tolerance", PATH_TOLERANCE), positive=True)
+    with field_prefix(""):
+        path = fit_path(q, tolerance=tol, name="trajectory.file")
+    own = float(times[-1] - times[0]) if times.size > 1 else 0.0
+    if "duration" in table:
+        duration = number("trajectory.duration", table["duration"], positive=True)
+    elif own > 0 and np.isfinite(own):
+        duration = own
+    else:
+        raise missing("trajectory.duration", "T in seconds (the file has no duration)")
+    text = (
+        f"path fitted to {q.shape[0]} samples of {source} (largest deviation "
+        f"{path.deviation:.2g} rad, tolerance {tol:g}), timed rest to rest (degree-9 law)"
+    )
+    return PathRestToRest(path, duration), text
+
+
+def _spline(
+    table: dict, robot: ElasticRobot, base: Path, factor: np.ndarray, need: Any
+) -> tuple[Trajectory, str]:
+    n = robot.dof
+    value = need("waypoints", f"one row of {n} per time, or a file of them")
+    if isinstance(value, str):
+        if "times" in table:
+            raise fail(
+                "trajectory.times",
+                "no times with a waypoints file (its time column gives them)",
+                kind_of(table["times"]),
+            )
+        data = read_samples(base / value, "trajectory.waypoints")
+        times = data.times
+        pts = data.in_model_order(robot.joint_names, name="trajectory.waypoints")
+        where = f" of {data.source}"
+    else:
         times = numbers("trajectory.times", need("times", "waypoint times in seconds"))
         if times.ndim != 1 or times.size < 2:
             raise fail("trajectory.times", "an array of at least 2 times", kind_of(table["times"]))
-        pts = numbers("trajectory.waypoints", need("waypoints", f"one row of {n} per time"))
+        pts = numbers("trajectory.waypoints", value)
+        where = ""
         if pts.ndim != 2 or pts.shape != (times.size, n):
             got = f"shape {pts.shape}" if pts.ndim == 2 else f"{pts.size} values"
             raise fail(
@@ -604,30 +675,20 @@ def _trajectory(table: dict, robot: ElasticRobot, base: Path) -> tuple[Trajector
                 f"{times.size} rows (one per time) of {n} values (one per joint)",
                 got,
             )
-        degree = table.get("degree", 5)
-        if degree not in (5, 7, 9) or isinstance(degree, bool):
-            raise fail("trajectory.degree", "5, 7 or 9 (a C⁴ spline)", kind_of(degree))
-        rest = table.get("rest", True)
-        if not isinstance(rest, bool):
-            raise fail("trajectory.rest", "true or false", kind_of(rest), typ=True)
-        with field_prefix("trajectory."):
-            traj = SplineTrajectory(times, pts * factor, degree=degree, rest=rest)
-        ends = "rest ends" if rest else "not-a-knot ends"
-        return traj, f"degree-{degree} spline through {times.size} waypoints, {ends}"
-    file = base / string("trajectory.file", need("file", "a .csv, .npy or .npz file"))
-    times, q = read_samples(file, "trajectory.file")
-    if q.ndim != 2 or q.shape[1] != n:
+    degree = table.get("degree", 5)
+    if isinstance(degree, bool) or not isinstance(degree, int) or degree not in (5, 7, 9):
         raise fail(
-            "trajectory.file",
-            f"{n} joint columns after the time column",
-            f"{q.shape[1] if q.ndim == 2 else 1} in {file.name}",
+            "trajectory.degree",
+            "5, 7 or 9 (a C⁴ spline)",
+            kind_of(degree) + (" (an integer is expected)" if isinstance(degree, float) else ""),
         )
-    with field_prefix(""):
-        traj = fit_samples(times, _radians(q, factor), name="trajectory.file")
-    return traj, (
-        f"quintic spline fitted to {times.size} samples of {file.name} (its q⁽⁴⁾ "
-        f"changes by {100 * traj.fit_error[4]:.2g} % at half the resolution)"
-    )
+    rest = table.get("rest", True)
+    if not isinstance(rest, bool):
+        raise fail("trajectory.rest", "true or false", kind_of(rest), typ=True)
+    with field_prefix("trajectory."):
+        traj = SplineTrajectory(times, _radians(pts, factor), degree=degree, rest=rest)
+    ends = "rest ends" if rest else "not-a-knot ends"
+    return traj, f"degree-{degree} spline through {times.size} waypoints{where}, {ends}"
 
 
 def _urdf_limit(name: str, robot: ElasticRobot, which: str) -> np.ndarray:

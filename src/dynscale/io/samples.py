@@ -1,60 +1,245 @@
-"""Readers of sampled joint positions: CSV, .npy and .npz files.
+"""Readers of sampled joint positions: CSV, .npy, .npz and ROS (YAML, bags) files.
 
-File conventions (shared with the writers of :mod:`dynscale.io`): a CSV has a time column,
-then one column per joint; an .npz holds arrays ``t`` (samples,) and ``q`` (samples, joints);
-an .npy is one array (samples, 1 + joints).
+File conventions (shared with the writers of :mod:`dynscale.io`):
+
+- CSV: an optional header ``t,<joint name>,...``; a bare joint name is a position column,
+  columns ``<quantity>:<joint name>`` (quantity one of :data:`QUANTITIES`) are ignored, any
+  other name is refused as an unknown joint. Without a header the columns after the time
+  are the model's joints in order.
+- NPZ: arrays ``t`` (samples,), ``q`` (samples, joints) and optionally ``joint_names``
+  (joints,) of str.
+- NPY: one array (samples, 1 + joints), time first, joints in model order.
+- ROS: see :mod:`dynscale.io.ros`.
+
+Examples
+--------
+>>> import tempfile
+>>> from pathlib import Path
+>>> with tempfile.TemporaryDirectory() as folder:
+...     path = Path(folder, "s.csv")
+...     _ = path.write_text("t,b,dq:a,a\\n0,1,0,3\\n1,2,0,4\\n")
+...     samples = read_samples(path)
+>>> samples.joint_names
+('b', 'a')
+>>> samples.in_model_order(("a", "b")).tolist()
+[[3.0, 1.0], [4.0, 2.0]]
 """
 
 from __future__ import annotations
 
 import csv
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .fields import JobFileError, fail
 
-__all__ = ["read_samples"]
+__all__ = ["QUANTITIES", "ROS_SUFFIXES", "TIME_NAMES", "Samples", "check_names", "read_samples"]
+
+#: Quantities of ``<quantity>:<joint>`` columns that readers ignore (writers add them).
+QUANTITIES = ("dq", "ddq", "theta", "dtheta", "u", "spring_torque")
+#: Names accepted for the time column of a CSV header and the time array of an .npz.
+TIME_NAMES = ("t", "time", "times")
+#: Suffixes read by :mod:`dynscale.io.ros` (a ROS 2 bag may also be a folder).
+ROS_SUFFIXES = (".yaml", ".yml", ".bag", ".db3", ".mcap")
 
 
-def read_samples(path: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
-    """(times, positions) from a CSV, .npy or .npz file."""
+@dataclass(frozen=True, eq=False)
+class Samples:
+    """Sampled joint positions as read from a file, in the file's joint order.
+
+    Attributes
+    ----------
+    times : ndarray, shape (samples,)
+        s.
+    positions : ndarray, shape (samples, joints)
+        In the file's units and joint order.
+    joint_names : tuple of str, or None
+        The file's joint names, None when the file names none.
+    source : str
+        The file (and topic, message) they came from, for messages.
+    """
+
+    times: np.ndarray
+    positions: np.ndarray
+    joint_names: tuple[str, ...] | None
+    source: str
+
+    def in_model_order(self, names: Sequence[str], *, name: str = "samples") -> np.ndarray:
+        """Positions as columns in the order of the model's joint ``names``.
+
+        Named columns are matched by name in any order; unknown and missing names are
+        refused, naming them. Unnamed columns must be the model's joints in order.
+        """
+        n = len(names)
+        q = self.positions
+        if self.joint_names is None:
+            if q.ndim != 2 or q.shape[1] != n:
+                got = q.shape[1] if q.ndim == 2 else 1
+                raise fail(
+                    name, f"{n} joint columns after the time column", f"{got} in {self.source}"
+                )
+            return q
+        unknown = [j for j in self.joint_names if j not in names]
+        if unknown:
+            raise fail(
+                name,
+                "joint names of the model (" + ", ".join(names) + ")",
+                "unknown joint " + ", ".join(map(repr, unknown)) + f" in {self.source}",
+            )
+        lacking = [j for j in names if j not in self.joint_names]
+        if lacking:
+            raise fail(
+                name,
+                "a column for every joint of the model",
+                "none for " + ", ".join(map(repr, lacking)) + f" in {self.source}",
+            )
+        order = [self.joint_names.index(j) for j in names]
+        return q[:, order]
+
+
+def check_names(name: str, names: Sequence[str], source: str) -> tuple[str, ...]:
+    out = tuple(names)
+    bad = [j for j in out if not j.strip()]
+    if bad:
+        raise fail(name, "a name for every joint", f"an empty joint name in {source}")
+    seen = {j for j in out if out.count(j) > 1}
+    if seen:
+        raise fail(name, "each joint named once", "repeated " + ", ".join(map(repr, sorted(seen))))
+    return out
+
+
+def read_samples(
+    path: str | Path,
+    name: str = "samples",
+    *,
+    topic: str | None = None,
+    message: int = 0,
+) -> Samples:
+    """Read sampled joint positions from a .csv, .txt, .npy, .npz or ROS file.
+
+    Parameters
+    ----------
+    path : str or Path
+    name : str
+        Field name for messages, e.g. ``"trajectory.file"``.
+    topic, message : optional
+        For ROS bags: the topic (default: the only trajectory topic) and the message index.
+
+    Returns
+    -------
+    Samples
+
+    Raises
+    ------
+    JobFileError
+        For a missing or unreadable file, or one that breaks the conventions above.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix in ROS_SUFFIXES or path.is_dir():
+        from .ros import read_ros
+
+        return read_ros(path, name, topic=topic, message=message)
     if not path.is_file():
         raise fail(name, "a readable file of samples", f"{str(path)!r}, which does not exist")
-    suffix = path.suffix.lower()
     try:
         if suffix == ".npy":
-            arr = np.load(path, allow_pickle=False)
-            if arr.ndim != 2 or arr.shape[1] < 2:
-                raise fail(
-                    name,
-                    "an array of shape (samples, 1 + joints): time, then joints",
-                    f"shape {arr.shape}",
-                )
-            return arr[:, 0].astype(float), arr[:, 1:].astype(float)
+            return _read_npy(path, name)
         if suffix == ".npz":
-            with np.load(path, allow_pickle=False) as data:
-                keys = set(data.files)
-                tkey = next((k for k in ("t", "time", "times") if k in keys), None)
-                if tkey is None or "q" not in keys:
-                    raise fail(
-                        name,
-                        "arrays 't' (times) and 'q' (positions) in the .npz",
-                        f"arrays {sorted(keys)}",
-                    )
-                return data[tkey].astype(float), data["q"].astype(float)
+            return _read_npz(path, name)
         if suffix in (".csv", ".txt"):
             return _read_csv(path, name)
     except JobFileError:
         raise
-    except (OSError, ValueError, TypeError) as e:
+    except (OSError, ValueError, TypeError, UnicodeDecodeError) as e:
         raise fail(name, "a readable file of samples", f"{str(path)!r} ({e})") from e
-    raise fail(name, "a .csv, .npy or .npz file", f"{str(path)!r}")
+    raise fail(
+        name,
+        "a .csv, .npy or .npz file",
+        f"{str(path)!r} (or a ROS file: .yaml, .bag, .db3, .mcap, or a ROS 2 bag folder)",
+    )
 
 
-def _read_csv(path: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
+def _read_npy(path: Path, name: str) -> Samples:
+    arr = np.load(path, allow_pickle=False)
+    if arr.ndim != 2 or arr.shape[1] < 2:
+        raise fail(
+            name,
+            "an array of shape (samples, 1 + joints): time, then joints",
+            f"shape {arr.shape}",
+        )
+    return Samples(arr[:, 0].astype(float), arr[:, 1:].astype(float), None, path.name)
+
+
+def _read_npz(path: Path, name: str) -> Samples:
+    with np.load(path, allow_pickle=False) as data:
+        keys = set(data.files)
+        tkey = next((k for k in TIME_NAMES if k in keys), None)
+        if tkey is None or "q" not in keys:
+            raise fail(
+                name,
+                "arrays 't' (times) and 'q' (positions) in the .npz",
+                f"arrays {sorted(keys)}",
+            )
+        t, q = data[tkey].astype(float), data["q"].astype(float)
+        names = None
+        if "joint_names" in keys:
+            raw = data["joint_names"]
+            if raw.dtype.kind not in "US" or raw.ndim != 1:
+                raise fail(
+                    name,
+                    "joint_names as a 1-D array of strings in the .npz",
+                    f"dtype {raw.dtype} and shape {raw.shape}",
+                )
+            names = check_names(name, [str(x) for x in raw], path.name)
+            if q.ndim != 2 or q.shape[1] != len(names):
+                raise fail(
+                    name,
+                    f"q with one column per joint name ({len(names)})",
+                    f"q of shape {q.shape} in {path.name}",
+                )
+    return Samples(t, q, names, path.name)
+
+
+def _header(
+    name: str, cells: list[str], path: Path, lineno: int
+) -> tuple[list[int], tuple[str, ...]]:
+    """The position columns of a CSV header and their joint names."""
+    where = f"on line {lineno} of {path.name}"
+    numeric = [c for c in cells if _is_float(c)]
+    if numeric or cells[0].lower() not in TIME_NAMES:
+        raise fail(
+            name,
+            "a header of names 't,<joint name>,...' (or no header)",
+            f"{','.join(cells)!r} {where}",
+        )
+    columns, names = [], []
+    for i, cell in enumerate(cells[1:], start=1):
+        quantity, sep, _ = cell.partition(":")
+        if sep and quantity in QUANTITIES:
+            continue
+        columns.append(i)
+        names.append(cell)
+    if not names:
+        raise fail(name, "at least one joint position column", f"none in the header {where}")
+    return columns, check_names(name, names, path.name)
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _read_csv(path: Path, name: str) -> Samples:
     rows: list[list[float]] = []
     width = None
+    header: tuple[list[int], tuple[str, ...]] | None = None
     with path.open(newline="", encoding="utf-8") as f:
         for lineno, row in enumerate(csv.reader(f), start=1):
             cells = [c.strip() for c in row]
@@ -65,6 +250,7 @@ def _read_csv(path: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
             except ValueError:
                 if not rows and width is None:  # the header line
                     width = len(cells)
+                    header = _header(name, cells, path, lineno)
                     continue
                 raise fail(
                     name, "numbers in every column", f"{row!r} on line {lineno} of {path.name}"
@@ -83,4 +269,7 @@ def _read_csv(path: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
     arr = np.array(rows)
     if arr.shape[1] < 2:
         raise fail(name, "a time column and one column per joint", "1 column")
-    return arr[:, 0], arr[:, 1:]
+    if header is None:
+        return Samples(arr[:, 0], arr[:, 1:], None, path.name)
+    columns, names = header
+    return Samples(arr[:, 0], arr[:, columns], names, path.name)
