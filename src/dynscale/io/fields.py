@@ -31,6 +31,7 @@ __all__ = [
     "number",
     "numbers",
     "per_joint",
+    "positions",
     "show",
     "string",
     "vector",
@@ -63,6 +64,8 @@ def kind_of(value: object) -> str:
     """The TOML type of a value, for messages."""
     if isinstance(value, bool):
         return f"a boolean ({str(value).lower()})"
+    if isinstance(value, int) and abs(value) >= 10**20:
+        return f"an integer of {_digits(value)} digits"
     if isinstance(value, (int, float)):
         return f"a number ({value!r})"
     if isinstance(value, str):
@@ -110,10 +113,26 @@ def is_number(x: object) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool)
 
 
+#: Largest magnitude of a TOML integer read as a number (beyond it a double overflows).
+_FLOAT_MAX = float(np.finfo(float).max)
+
+
+def _too_big(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and abs(value) > _FLOAT_MAX
+
+
+def _digits(value: int) -> int:
+    if value.bit_length() < 10000:  # within Python's limit for int -> str
+        return len(str(abs(value)))
+    return int(abs(value).bit_length() * 0.30103) + 1
+
+
 def number(name: str, value: object, *, positive: bool = False) -> float:
     if not is_number(value):
         raise fail(name, "a number", kind_of(value), typ=True)
-    x = float(value)
+    if _too_big(value):
+        raise fail(name, "a number below 1.8e308", kind_of(value))
+    x = float(value)  # type: ignore[arg-type]
     if not np.isfinite(x) or (positive and x <= 0):
         raise fail(name, "a positive number" if positive else "a finite number", repr(value))
     return x
@@ -128,9 +147,14 @@ def numbers(name: str, value: object) -> np.ndarray:
     if isinstance(value, (np.ndarray, tuple)):
         value = np.asarray(value).tolist()
     if is_number(value):
-        return np.array(float(value))
+        if _too_big(value):
+            raise fail(name, "a number below 1.8e308", kind_of(value))
+        return np.array(float(value))  # type: ignore[arg-type]
     if isinstance(value, list):
         if all(is_number(x) for x in value):
+            big = next((x for x in value if _too_big(x)), None)
+            if big is not None:
+                raise fail(name, "numbers below 1.8e308", f"an array holding {kind_of(big)}")
             return np.array(value, dtype=float)
         if all(isinstance(x, list) for x in value):
             rows = [numbers(f"{name}[{i}]", x) for i, x in enumerate(value)]
@@ -200,3 +224,19 @@ class field_prefix:
             name = head if head and " " not in head else self.prefix.rstrip(": .") or None
             raise cls(text, field=name) from exc
         return False
+
+
+#: Largest joint position a job file accepts, rad (m): beyond it the λ-polynomials overflow.
+MAX_POSITION = 1e6
+
+
+def positions(name: str, arr: np.ndarray) -> np.ndarray:
+    """Joint positions (any shape) of magnitude at most :data:`MAX_POSITION`."""
+    big = np.abs(arr) > MAX_POSITION
+    if big.any():
+        raise fail(
+            name,
+            f"joint positions of magnitude at most {MAX_POSITION:g} rad (m)",
+            f"{arr[big].flat[0]:g}",
+        )
+    return arr

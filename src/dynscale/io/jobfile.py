@@ -47,6 +47,7 @@ Examples
 from __future__ import annotations
 
 import difflib
+import os
 import tomllib
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, replace
@@ -88,6 +89,7 @@ from .fields import (
     number,
     numbers,
     per_joint,
+    positions,
     show,
     string,
     vector,
@@ -206,8 +208,13 @@ class Job:
             s = self.samples
             if not isinstance(s, (int, np.integer)) or isinstance(s, bool) or s < 2:
                 raise fail("samples", "an integer >= 2", kind_of(s), typ=not is_number(s))
+            _check_memory(int(s), self.robot.dof)
             object.__setattr__(self, "samples", int(s))
-        object.__setattr__(self, "rtol", number("rtol", self.rtol, positive=True))
+        rtol = number("rtol", self.rtol, positive=True)
+        if not rtol < 1:
+            raise fail("rtol", "a relative tolerance in (0, 1), e.g. 1e-6", repr(self.rtol))
+        object.__setattr__(self, "rtol", rtol)
+        _check_name(self.name)
 
     def run(self, *, samples: int | None = None) -> JobResult:
         """Solve the job; see :func:`run_job`."""
@@ -238,6 +245,44 @@ class Job:
             ("models", ", ".join(self.models)),
             ("scaling", _mode_text(self.samples, self.rtol)),
         ]
+
+
+#: Estimated memory of scaling per sample and joint, bytes (measured: Panda, 100k samples).
+BYTES_PER_SAMPLE_JOINT = 1000
+
+
+def _memory() -> int | None:
+    """Physical memory of this machine, bytes, when the system says."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def _check_memory(samples: int, dof: int) -> None:
+    need = samples * max(dof, 1) * BYTES_PER_SAMPLE_JOINT
+    have = _memory()
+    if samples > 10**15:
+        raise fail("samples", "an integer below 1e15", kind_of(samples))
+    if have is not None and need > have:
+        most = max(2, have // (max(dof, 1) * BYTES_PER_SAMPLE_JOINT))
+        raise fail(
+            "samples",
+            f"at most about {most:.3g} samples for {dof} joints (this machine has "
+            f"{have / 2**30:.3g} GiB of memory)",
+            f"{samples:.3g}, which would need about {need / 2**30:.3g} GiB",
+        )
+
+
+def _check_name(name: object) -> None:
+    if not isinstance(name, str):
+        raise fail("name", "a string", kind_of(name), typ=True)
+    if any(sep in name for sep in ("/", "\\", os.sep)) or name in ("", ".", ".."):
+        raise fail(
+            "name",
+            "a name for files without path separators (/ or \\), not empty, '.' or '..'",
+            repr(name),
+        )
 
 
 def _mode_text(samples: int | None, rtol: float) -> str:
@@ -384,6 +429,12 @@ def load_job(path: str | Path) -> Job:
         text = path.read_text(encoding="utf-8")
     except OSError as e:
         raise JobFileError(f"expected a readable job file, got {e.strerror or e}", path=path) from e
+    except UnicodeDecodeError as e:
+        line = e.object[: e.start].count(b"\n") + 1
+        raise JobFileError(
+            f"expected a UTF-8 text file, got byte 0x{e.object[e.start]:02x} on line {line}",
+            path=path,
+        ) from e
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -593,8 +644,10 @@ def _trajectory(
         return table[key]
 
     if kind in ("rest_to_rest", "constant_velocity"):
-        q0 = _radians(vector("trajectory.q0", need("q0", f"{n} start positions"), n), factor)
-        qf = _radians(vector("trajectory.qf", need("qf", f"{n} end positions"), n), factor)
+        q0 = vector("trajectory.q0", need("q0", f"{n} start positions"), n)
+        qf = vector("trajectory.qf", need("qf", f"{n} end positions"), n)
+        q0 = _radians(positions("trajectory.q0", q0), factor)
+        qf = _radians(positions("trajectory.qf", qf), factor)
         duration = number("trajectory.duration", need("duration", "T in seconds"), positive=True)
         cls = RestToRest if kind == "rest_to_rest" else ConstantVelocity
         text = (
@@ -609,7 +662,8 @@ def _trajectory(
     message = _index("trajectory.message", table.get("message", 0))
     data = read_samples(file, "trajectory.file", topic=topic, message=message)
     times = data.times
-    q = _radians(data.in_model_order(robot.joint_names, name="trajectory.file"), factor)
+    q = positions("trajectory.file", data.in_model_order(robot.joint_names, name="trajectory.file"))
+    q = _radians(q, factor)
     if kind == "path":
         return _path(table, times, q, data.source)
     with field_prefix(""):
@@ -686,7 +740,8 @@ def _spline(
     if not isinstance(rest, bool):
         raise fail("trajectory.rest", "true or false", kind_of(rest), typ=True)
     with field_prefix("trajectory."):
-        traj = SplineTrajectory(times, _radians(pts, factor), degree=degree, rest=rest)
+        pts = _radians(positions("trajectory.waypoints", pts), factor)
+        traj = SplineTrajectory(times, pts, degree=degree, rest=rest)
     ends = "rest ends" if rest else "not-a-knot ends"
     return traj, f"degree-{degree} spline through {times.size} waypoints{where}, {ends}"
 
