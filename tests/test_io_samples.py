@@ -1,0 +1,185 @@
+"""Sample files name their joints: CSV headers and .npz joint_names are matched by name."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dynscale
+from dynscale.io import JobFileError, job_from_dict, read_samples
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+NAMES = ("joint1", "joint2")
+REF = dynscale.RestToRest([0.3, -0.2], [1.1, 0.6], 1.0)
+T = np.linspace(0.0, 1.0, 201)
+Q = REF.derivatives(T)[0]
+
+
+def _job(file: str, base: Path, **extra) -> dict:
+    return {
+        "robot": {"model": "planar_2r", "gravity": True},
+        "elasticity": {"stiffness": [100.0, 60.0], "rotor_inertia": 0.05},
+        "trajectory": {"type": "samples", "file": file, **extra},
+        "limits": {"torque": [90, 30]},
+        "samples": 41,
+    }
+
+
+def _csv(path: Path, header: list[str] | None, columns: list[np.ndarray]) -> Path:
+    rows = [",".join(f"{x:.17g}" for x in row) for row in np.column_stack(columns)]
+    lines = ([",".join(header)] if header else []) + rows
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _sets(data: dict, base: Path) -> dict:
+    result = job_from_dict(data, base=base).run()
+    return {m: (r.feasible.lo.tolist(), r.feasible.hi.tolist()) for m, r in result.items()}
+
+
+def _error(data: dict, base: Path) -> str:
+    with pytest.raises(JobFileError) as info:
+        job_from_dict(data, base=base)
+    return str(info.value)
+
+
+def test_permuted_csv_columns_give_the_same_sets(tmp_path):
+    _csv(tmp_path / "ordered.csv", ["t", *NAMES], [T, Q[:, 0], Q[:, 1]])
+    _csv(tmp_path / "permuted.csv", ["t", "joint2", "joint1"], [T, Q[:, 1], Q[:, 0]])
+    _csv(tmp_path / "bare.csv", None, [T, Q[:, 0], Q[:, 1]])  # no header: model order
+    ordered = _sets(_job("ordered.csv", tmp_path), tmp_path)
+    assert _sets(_job("permuted.csv", tmp_path), tmp_path) == ordered
+    assert _sets(_job("bare.csv", tmp_path), tmp_path) == ordered
+    # and the sets are those of the trajectory the samples came from (a fit: to 1e-3)
+    exact = dynscale.scale(
+        job_from_dict(_job("bare.csv", tmp_path), base=tmp_path).robot, REF, [90, 30], samples=41
+    )
+    assert ordered["elastic"][1][-1] == pytest.approx(exact.lambda_max, rel=1e-3)
+
+
+def test_permuted_panda_file_gives_the_same_sets(tmp_path):
+    """The shipped 200 Hz Panda file with its seven columns (and header) reversed."""
+    lines = (EXAMPLES / "panda_samples.csv").read_text().splitlines()
+    rows = [line.split(",") for line in lines if not line.startswith("#")]
+    reversed_rows = [[r[0], *r[1:][::-1]] for r in rows]
+    (tmp_path / "rev.csv").write_text("\n".join(",".join(r) for r in reversed_rows) + "\n")
+    text = (EXAMPLES / "panda_samples.toml").read_text()
+    (tmp_path / "rev.toml").write_text(text.replace("panda_samples.csv", "rev.csv"))
+    from dynscale.io import load_job
+
+    mine = load_job(tmp_path / "rev.toml").run(samples=31)
+    ref = load_job(EXAMPLES / "panda_samples.toml").run(samples=31)
+    for model in ("elastic", "rigid"):
+        assert mine[model].to_dict() == ref[model].to_dict()
+
+
+def test_quantity_columns_are_ignored(tmp_path):
+    junk = np.full_like(T, 1e9)
+    _csv(
+        tmp_path / "more.csv",
+        ["t", "dq:joint2", "joint2", "u:joint1", "joint1", "spring_torque:joint2"],
+        [T, junk, Q[:, 1], junk, Q[:, 0], junk],
+    )
+    _csv(tmp_path / "plain.csv", ["t", *NAMES], [T, Q[:, 0], Q[:, 1]])
+    assert _sets(_job("more.csv", tmp_path), tmp_path) == _sets(
+        _job("plain.csv", tmp_path), tmp_path
+    )
+
+
+def test_npz_joint_names(tmp_path):
+    np.savez(tmp_path / "named.npz", t=T, q=Q[:, ::-1], joint_names=np.array(["joint2", "joint1"]))
+    np.savez(tmp_path / "plain.npz", t=T, q=Q)
+    assert read_samples(tmp_path / "named.npz").joint_names == ("joint2", "joint1")
+    assert _sets(_job("named.npz", tmp_path), tmp_path) == _sets(
+        _job("plain.npz", tmp_path), tmp_path
+    )
+    np.savez(tmp_path / "short.npz", t=T, q=Q, joint_names=np.array(["joint1"]))
+    assert "q with one column per joint name (1)" in _error(_job("short.npz", tmp_path), tmp_path)
+
+
+@pytest.mark.parametrize(
+    "header,message",
+    [
+        (
+            ["t", "joint1", "elbow"],
+            "trajectory.file: expected joint names of the model (joint1, joint2), "
+            "got unknown joint 'elbow' in s.csv",
+        ),
+        (
+            ["t", "joint1", "velocity:joint2"],
+            "trajectory.file: expected joint names of the model (joint1, joint2), "
+            "got unknown joint 'velocity:joint2' in s.csv",
+        ),
+        (
+            ["t", "joint1", "joint1"],
+            "trajectory.file: expected each joint named once, got repeated 'joint1'",
+        ),
+        (
+            ["t", "joint1", "0.5"],
+            "trajectory.file: expected a header of names 't,<joint name>,...' (or no header), "
+            "got 't,joint1,0.5' on line 1 of s.csv",
+        ),
+        (
+            ["joint1", "joint2", "x"],
+            "trajectory.file: expected a header of names 't,<joint name>,...' (or no header), "
+            "got 'joint1,joint2,x' on line 1 of s.csv",
+        ),
+    ],
+)
+def test_bad_headers_are_refused_naming_the_name(tmp_path, header, message):
+    _csv(tmp_path / "s.csv", header, [T, Q[:, 0], Q[:, 1]])
+    assert _error(_job("s.csv", tmp_path), tmp_path) == message
+
+
+def test_missing_joint_is_refused_naming_it(tmp_path):
+    _csv(tmp_path / "s.csv", ["t", "joint2"], [T, Q[:, 1]])
+    assert _error(_job("s.csv", tmp_path), tmp_path) == (
+        "trajectory.file: expected a column for every joint of the model, "
+        "got none for 'joint1' in s.csv"
+    )
+
+
+def test_waypoints_from_a_file_match_inline_waypoints(tmp_path):
+    times = np.array([0.0, 0.4, 1.0, 1.5])
+    pts = np.array([[0.0, 0.0], [0.5, -0.3], [1.0, 0.2], [0.8, 0.9]])
+    _csv(tmp_path / "w.csv", ["t", "joint2", "joint1"], [times, pts[:, 1], pts[:, 0]])
+    spline = {"type": "spline", "degree": 7}
+    inline = {
+        **_job("", tmp_path),
+        "trajectory": {**spline, "times": times.tolist(), "waypoints": pts.tolist()},
+    }
+    from_file = {**_job("", tmp_path), "trajectory": {**spline, "waypoints": "w.csv"}}
+    a = job_from_dict(inline, base=tmp_path)
+    b = job_from_dict(from_file, base=tmp_path)
+    grid = np.linspace(0.0, 1.5, 31)
+    np.testing.assert_array_equal(a.trajectory.derivatives(grid), b.trajectory.derivatives(grid))
+    assert "waypoints of w.csv" in b.trajectory_source
+    both = {**from_file, "trajectory": {**from_file["trajectory"], "times": [0, 1]}}
+    assert _error(both, tmp_path).startswith("trajectory.times: expected no times with a")
+
+
+def test_rigid_only_job_needs_only_the_second_derivative(tmp_path):
+    """q = (t - 0.5)³ for t > 0.5: C², its q⁽³⁾ jumps. The elastic model needs q⁽⁴⁾ (refused);
+    the rigid model needs q̈ only, and gets the sets of the exact motion."""
+
+    class Cubic:
+        duration = 1.0
+        dof = 2
+
+        def derivatives(self, t):
+            x = np.clip(np.asarray(t, dtype=float) - 0.5, 0.0, None)
+            d = np.stack([x**3, 3 * x**2, 6 * x, 6.0 * (x > 0), 0 * x])
+            return np.stack([d, -0.5 * d], axis=-1)
+
+    t = np.linspace(0.0, 1.0, 401)
+    q = Cubic().derivatives(t)[0]
+    _csv(tmp_path / "c.csv", ["t", *NAMES], [t, q[:, 0], q[:, 1]])
+    data = _job("c.csv", tmp_path)
+    msg = _error(data, tmp_path)
+    assert "resolve the 4th derivative" in msg and 'type = "path"' in msg
+    job = job_from_dict({**data, "models": "rigid"}, base=tmp_path)
+    assert "q⁽²⁾" in job.trajectory_source
+    mine = job.run()["rigid"]
+    exact = dynscale.scale(job.robot, Cubic(), [90, 30], samples=41, model="rigid")
+    assert mine.lambda_max == pytest.approx(exact.lambda_max, rel=1e-3)
