@@ -1,0 +1,138 @@
+"""type = "path": a planner's samples as a geometric path, timed anew rest to rest."""
+
+import re
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dynscale
+from dynscale.io import JobFileError, job_from_dict, load_job
+from dynscale.trajectory import PathRestToRest, fit_path
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+Q0, QF = np.array([0.3, -0.2]), np.array([1.1, 0.6])
+
+
+def _job(file: str, **extra) -> dict:
+    return {
+        "robot": {"model": "planar_2r", "gravity": True},
+        "elasticity": {"stiffness": [100.0, 60.0], "rotor_inertia": 0.05},
+        "trajectory": {"type": "path", "file": file, **extra},
+        "limits": {"torque": [90, 30]},
+        "samples": 41,
+    }
+
+
+def _bang_bang(t: np.ndarray, duration: float) -> np.ndarray:
+    """Bang-bang timing (acceleration jumps) of s from 0 to 1 over the duration."""
+    half = 0.5 * duration
+    a = 1.0 / half**2
+    return np.where(t < half, 0.5 * a * t**2, 1.0 - 0.5 * a * (duration - t) ** 2)
+
+
+def test_straight_line_path_is_timed_exactly_rest_to_rest(tmp_path):
+    """Samples of a straight line, bang-bang timed (a planner's output): as a path it is
+    q0 + (qf − q0) s, so timed rest to rest it is RestToRest(q0, qf, T): the same sets."""
+    t = np.linspace(0.0, 1.5, 751)  # 500 Hz
+    q = Q0 + np.outer(_bang_bang(t, 1.5), QF - Q0)
+    np.savez(tmp_path / "line.npz", t=t, q=q)
+    job = job_from_dict(_job("line.npz"), base=tmp_path)
+    assert job.trajectory.duration == pytest.approx(1.5)  # the file's own duration
+    ref = dynscale.RestToRest(Q0, QF, 1.5)
+    grid = np.linspace(0.0, 1.5, 61)
+    mine, want = job.trajectory.derivatives(grid), ref.derivatives(grid)
+    for k in range(5):
+        scale = np.abs(want[k]).max() + 1e-12
+        assert np.abs(mine[k] - want[k]).max() <= 1e-6 * scale, k
+    result = job.run()
+    for model in ("elastic", "rigid"):
+        exact = dynscale.scale(job.robot, ref, [90, 30], samples=41, model=model)
+        assert result[model].lambda_max == pytest.approx(exact.lambda_max, rel=1e-6)
+    # the same samples as timed samples are refused, saying why and what to do
+    data = {**_job("line.npz"), "trajectory": {"type": "samples", "file": "line.npz"}}
+    with pytest.raises(JobFileError) as info:
+        job_from_dict(data, base=tmp_path)
+    msg = str(info.value)
+    at = re.search(r"jumps in acceleration at t = ([0-9.]+) s:", msg)
+    assert at and float(at.group(1)) == pytest.approx(0.75, abs=0.003)  # where it switches
+    assert "this looks like a time-optimal planner's output" in msg and 'type = "path"' in msg
+
+
+def test_duration_field_sets_the_timing(tmp_path):
+    t = np.linspace(0.0, 1.5, 751)
+    q = Q0 + np.outer(_bang_bang(t, 1.5), QF - Q0)
+    np.savez(tmp_path / "line.npz", t=t, q=q)
+    slow = job_from_dict(_job("line.npz", duration=3.0), base=tmp_path).run()
+    fast = job_from_dict(_job("line.npz"), base=tmp_path).run()
+    # a path timed twice as slowly scales twice as far (gravity off: exactly; on: both sets
+    # are those of RestToRest, checked against it)
+    ref = dynscale.RestToRest(Q0, QF, 3.0)
+    exact = dynscale.scale(slow.job.robot, ref, [90, 30], samples=41)
+    assert slow["elastic"].lambda_max == pytest.approx(exact.lambda_max, rel=1e-6)
+    assert slow["elastic"].lambda_max > fast["elastic"].lambda_max
+
+
+def test_fit_path_meets_its_tolerance_and_reports_the_deviation():
+    rng = np.random.default_rng(1)
+    u = np.sort(np.r_[0.0, rng.uniform(0, 1, 400), 1.0])  # uneven samples, repeated ends
+    q = np.column_stack([np.sin(3 * u), np.cos(2 * u), u**3])
+    q = np.vstack([q[:1], q[:1], q, q[-1:]])  # a planner rests at the ends
+    for tol in (1e-3, 1e-4, 1e-6):
+        path = fit_path(q, tolerance=tol)
+        assert path.deviation <= tol
+        # the reported deviation is the largest one at the samples it kept
+        assert path.deviation == pytest.approx(
+            np.abs(path.derivatives(path.times)[0] - path.positions).max(), rel=1e-12
+        )
+    # normalized arc length: the path's speed |q'(s)| is its length, everywhere
+    speed = np.linalg.norm(path.derivatives(np.linspace(0, 1, 101))[1], axis=1)
+    np.testing.assert_allclose(speed, path.length, rtol=1e-3)
+    assert path.times[0] == 0.0 and path.times[-1] == 1.0
+
+
+def test_fit_path_errors():
+    with pytest.raises(dynscale.InputError, match="path: expected samples of a path that moves"):
+        fit_path(np.ones((50, 2)))
+    corner = np.r_[np.linspace(0, 1, 100), np.ones(100)]
+    q = np.column_stack([corner, np.r_[np.zeros(100), np.linspace(0, 1, 100)]])
+    with pytest.raises(dynscale.InputError, match="largest deviation of"):
+        fit_path(q, tolerance=1e-9)
+
+
+def test_path_rest_to_rest_derivatives_by_finite_differences():
+    u = np.linspace(0, 1, 300)
+    path = fit_path(np.column_stack([np.sin(2 * u), u**2]))
+    traj = PathRestToRest(path, 2.0)
+    t = np.linspace(0.2, 1.8, 9)
+    h = 1e-4
+    d = traj.derivatives(t)
+    for k in range(4):
+        fd = (traj.derivatives(t + h)[k] - traj.derivatives(t - h)[k]) / (2 * h)
+        # q⁽⁴⁾ of a quintic spline has kinks at knots: its difference quotient is O(h) there
+        rtol = 1e-4 if k < 3 else 3e-3
+        np.testing.assert_allclose(fd, d[k + 1], rtol=rtol, atol=1e-5 * np.abs(d[k + 1]).max())
+    rest = traj.derivatives([0.0, 2.0])
+    assert np.abs(rest[1:]).max() < 1e-9  # at rest, derivatives 1-4 zero at both ends
+
+
+def test_panda_toppra_path_acceptance():
+    """The shipped TOPP-RA Panda trajectory (500 Hz): certified Λ for both models as a path;
+    refused as timed samples with the planner hint."""
+    job = load_job(EXAMPLES / "panda_path.toml")
+    assert "largest deviation" in job.trajectory_source
+    assert job.trajectory.path.deviation <= 1e-4
+    result = job.run()
+    assert result.certified
+    for model in ("elastic", "rigid"):
+        r = result[model]
+        assert r.success and r.certificate.certified and 0.5 < r.lambda_max < 5.0
+    data = tomllib.loads((EXAMPLES / "panda_path.toml").read_text())
+    data["trajectory"] = {"type": "samples", "file": "panda_toppra.csv"}
+    with pytest.raises(JobFileError) as info:
+        job_from_dict(data, base=EXAMPLES)
+    msg = str(info.value)
+    assert "jumps in acceleration at t = " in msg and 'type = "path"' in msg
+    assert "time-optimal planner's output" in msg
