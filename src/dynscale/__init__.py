@@ -34,6 +34,7 @@ from .model import ElasticRobot, UnsupportedJointError, planar_2r
 from .optimize import TimingResult, optimize_timing
 from .paper import paper_case
 from .polynomials import LambdaPolynomials, lambda_polynomials
+from .robots import with_payload
 from .scaling import Certificate, LimitingEnd, ScalingResult, scale
 from .simulate import Simulation, simulate
 from .timing import (
@@ -92,4 +93,5 @@ __all__ = [
     "timing_monomials",
     "timing_polynomials",
     "verify",
+    "with_payload",
 ]

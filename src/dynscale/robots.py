@@ -12,15 +12,19 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .errors import InputError
+from ._checks import as_float_array, finite_array, positive_scalar
+from .errors import InputError, InputTypeError
+from .model import ElasticRobot
 
 __all__ = [
     "BUILTIN_ROBOTS",
     "EXAMPLE_ROBOTS",
     "example_model",
+    "last_link",
     "lock_joints",
     "split_armature",
     "urdf_model",
+    "with_payload",
 ]
 
 #: Arms of ``example-robot-data`` a job file can name, with the joints locked at 0 on load.
@@ -121,3 +125,100 @@ def split_armature(model: pin.Model) -> tuple[pin.Model, np.ndarray]:
     model = model.copy()
     model.armature = np.zeros_like(armature)
     return model, armature
+
+
+def _inertia_matrix(inertia: object) -> np.ndarray:
+    """3 (diagonal), 6 (ixx, ixy, ixz, iyy, iyz, izz as in URDF) or 3 × 3 values."""
+    arr = as_float_array("inertia", inertia)
+    if arr.shape == (3,):
+        arr = np.diag(arr)
+    elif arr.shape == (6,):
+        ixx, ixy, ixz, iyy, iyz, izz = arr
+        arr = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    if arr.shape != (3, 3) or not np.isfinite(arr).all():
+        raise InputError(
+            "inertia: expected 3 (diagonal), 6 (ixx, ixy, ixz, iyy, iyz, izz) or 3 × 3 finite "
+            f"values, kg·m², got shape {arr.shape}"
+        )
+    if not np.allclose(arr, arr.T, rtol=0, atol=1e-12 * max(1.0, np.abs(arr).max())):
+        raise InputError("inertia: expected a symmetric matrix, got an asymmetric one")
+    eig = np.linalg.eigvalsh(arr)
+    tol = 1e-12 * max(1.0, float(np.abs(eig).max()))
+    if eig.min() < -tol or 2 * eig.max() > eig.sum() + tol:
+        raise InputError(
+            "inertia: expected principal moments ≥ 0 that meet the triangle inequality "
+            f"(each at most the sum of the others), got {', '.join(f'{x:g}' for x in eig)}"
+        )
+    return arr
+
+
+def last_link(model: pin.Model) -> str:
+    """The link of the model's last joint: where a payload goes by default."""
+    last = model.njoints - 1
+    for frame in model.frames:
+        if frame.type == pin.FrameType.BODY and frame.parentJoint == last:
+            return str(frame.name)
+    return str(model.names[last])
+
+
+def with_payload(
+    robot: ElasticRobot,
+    mass: float,
+    *,
+    com: object = (0.0, 0.0, 0.0),
+    inertia: object = (0.0, 0.0, 0.0),
+    frame: str | None = None,
+) -> ElasticRobot:
+    """The robot carrying a rigid payload fixed to one of its frames (a new robot).
+
+    Parameters
+    ----------
+    robot : ElasticRobot
+    mass : float
+        kg, > 0.
+    com : array_like, shape (3,)
+        Centre of mass in the frame, m.
+    inertia : array_like, shape (3,), (6,) or (3, 3)
+        Inertia about the centre of mass, axes of the frame, kg·m²: the diagonal, the six
+        URDF values (ixx, ixy, ixz, iyy, iyz, izz), or the matrix. Default a point mass.
+    frame : str, optional
+        A link or joint frame of the model; default :func:`last_link`.
+
+    Returns
+    -------
+    ElasticRobot
+        The same elasticity, friction and gravity; the payload's inertia added to the link
+        of the frame's joint.
+
+    Examples
+    --------
+    >>> import dynscale
+    >>> robot = dynscale.planar_2r()
+    >>> loaded = with_payload(robot, 0.5, com=[0.5, 0.0, 0.0])  # 0.5 kg at the tip
+    >>> round(loaded.model.inertias[2].mass - robot.model.inertias[2].mass, 12)
+    0.5
+    """
+    if not isinstance(robot, ElasticRobot):
+        raise InputTypeError(f"robot: expected an ElasticRobot, got {type(robot).__name__}")
+    m = positive_scalar("mass", mass)
+    c = finite_array("com", com, (3,))
+    inertia_matrix = _inertia_matrix(inertia)
+    model = robot.model.copy()
+    name = last_link(model) if frame is None else frame
+    if not isinstance(name, str) or not model.existFrame(name):
+        known = ", ".join(f.name for f in model.frames if f.type == pin.FrameType.BODY)
+        raise InputError(f"frame: expected a link of the model ({known}), got {name!r}")
+    f = model.frames[model.getFrameId(name)]
+    if f.parentJoint == 0:
+        raise InputError(f"frame: expected a link that moves, got {name!r} (fixed to the base)")
+    payload = f.placement.act(pin.Inertia(m, c, inertia_matrix))
+    model.inertias[f.parentJoint] = model.inertias[f.parentJoint] + payload
+    return ElasticRobot(
+        model,
+        robot.stiffness,
+        robot.rotor_inertia,
+        robot.link_friction,
+        robot.motor_friction,
+        robot.gravity,
+        robot.name,
+    )

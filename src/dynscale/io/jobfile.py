@@ -63,7 +63,15 @@ from ..limits import KINDS, Limit, MotorTorque, PathProfile, TorqueSpeed
 from ..limits import UNITS as LIMIT_UNITS
 from ..model import ElasticRobot, UnsupportedJointError, kinematic_tree, planar_2r
 from ..polynomials import MODELS
-from ..robots import BUILTIN_ROBOTS, EXAMPLE_ROBOTS, example_model, split_armature, urdf_model
+from ..robots import (
+    BUILTIN_ROBOTS,
+    EXAMPLE_ROBOTS,
+    example_model,
+    last_link,
+    split_armature,
+    urdf_model,
+    with_payload,
+)
 from ..scaling import ScalingResult, _as_limits, scale
 from ..trajectory import (
     PATH_TOLERANCE,
@@ -118,7 +126,9 @@ _TOP_KEYS = (
     "elasticity",
     "trajectory",
     "limits",
+    "payload",
 )
+_PAYLOAD_KEYS = ("mass", "com", "inertia", "frame")
 _ROBOT_KEYS = ("model", "urdf", "locked_joints", "gravity")
 _ELASTIC_KEYS = ("stiffness", "rotor_inertia", "link_friction", "motor_friction")
 _TRAJ_KEYS = {
@@ -483,6 +493,10 @@ def job_from_dict(
     traj_t = get_table(data, "trajectory")
     limits_t = get_table(data, "limits")
     robot, source = _robot(robot_t, elastic_t, base)
+    payload_t = get_table(data, "payload", required=False)
+    if payload_t is not None:
+        robot, text = _payload(payload_t, robot)
+        source += f", {text}"
     models = _as_models(data.get("models", ["elastic", "rigid"]))
     # sampled data must resolve q⁽⁴⁾ for the elastic model, q̈ for the rigid one (q⁽³⁾ for jerk)
     order = 4 if "elastic" in models else 3 if "jerk" in limits_t else 2
@@ -581,6 +595,21 @@ def _robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, str]:
             name=name,
         )
     return robot, source
+
+
+def _payload(table: dict, robot: ElasticRobot) -> tuple[ElasticRobot, str]:
+    """[payload]: a rigid body fixed to a link (default the last), added to the model."""
+    check_keys(table, "payload", _PAYLOAD_KEYS)
+    if "mass" not in table:
+        raise missing("payload.mass", "kg")
+    mass = number("payload.mass", table["mass"], positive=True)
+    com = vector("payload.com", table.get("com", [0.0, 0.0, 0.0]), 3)
+    inertia = numbers("payload.inertia", table.get("inertia", [0.0, 0.0, 0.0]))
+    frame = string("payload.frame", table["frame"]) if "frame" in table else None
+    with field_prefix("payload."):
+        loaded = with_payload(robot, mass, com=com, inertia=inertia, frame=frame)
+    where = frame or last_link(robot.model)
+    return loaded, f"payload {mass:g} kg on {where}"
 
 
 def _elastic(table: dict, key: str, n: int, sign: str, what: str) -> np.ndarray:

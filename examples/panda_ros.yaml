@@ -1,0 +1,3391 @@
+# trajectory_msgs/msg/JointTrajectory as `ros2 topic echo --once /joint_trajectory` prints it
+# (the samples of panda_samples.csv)
+header:
+  stamp:
+    sec: 0
+    nanosec: 0
+  frame_id: ''
+joint_names:
+- panda_joint1
+- panda_joint2
+- panda_joint3
+- panda_joint4
+- panda_joint5
+- panda_joint6
+- panda_joint7
+points:
+- positions:
+  - 0.0
+  - -0.7853981634
+  - 0.0
+  - -2.3561944902
+  - 0.0
+  - 1.5707963268
+  - 0.7853981634
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 0
+- positions:
+  - 1.09e-08
+  - -0.7853981563
+  - 1.16e-08
+  - -2.3561944791
+  - 1.16e-08
+  - 1.5707963344
+  - 0.7853981629
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 5000000
+- positions:
+  - 1.732e-07
+  - -0.7853980503
+  - 1.829e-07
+  - -2.3561943145
+  - 1.829e-07
+  - 1.5707964471
+  - 0.7853981561
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 10000000
+- positions:
+  - 8.683e-07
+  - -0.7853975955
+  - 9.122e-07
+  - -2.356193611
+  - 9.122e-07
+  - 1.5707969276
+  - 0.7853981305
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 15000000
+- positions:
+  - 2.7165e-06
+  - -0.7853963831
+  - 2.8393e-06
+  - -2.356191743
+  - 2.8393e-06
+  - 1.5707981992
+  - 0.7853980713
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 20000000
+- positions:
+  - 6.5652e-06
+  - -0.7853938519
+  - 6.8264e-06
+  - -2.3561878597
+  - 6.8264e-06
+  - 1.5708008342
+  - 0.7853979675
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 25000000
+- positions:
+  - 1.34759e-05
+  - -0.7853892952
+  - 1.39387e-05
+  - -2.3561808986
+  - 1.39387e-05
+  - 1.5708055421
+  - 0.7853978163
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 30000000
+- positions:
+  - 2.47123e-05
+  - -0.785381867
+  - 2.54265e-05
+  - -2.3561695993
+  - 2.54265e-05
+  - 1.5708131588
+  - 0.7853976278
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 35000000
+- positions:
+  - 4.17289e-05
+  - -0.7853705885
+  - 4.27067e-05
+  - -2.3561525168
+  - 4.27067e-05
+  - 1.570824635
+  - 0.7853974301
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 40000000
+- positions:
+  - 6.6159e-05
+  - -0.7853543542
+  - 6.73463e-05
+  - -2.3561280344
+  - 6.73463e-05
+  - 1.5708410265
+  - 0.7853972729
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 45000000
+- positions:
+  - 9.98037e-05
+  - -0.7853319381
+  - 0.0001010457
+  - -2.356094376
+  - 0.0001010457
+  - 1.5708634836
+  - 0.7853972319
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 50000000
+- positions:
+  - 0.0001446209
+  - -0.7853019998
+  - 0.0001456224
+  - -2.3560496189
+  - 0.0001456224
+  - 1.5708932415
+  - 0.7853974123
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 55000000
+- positions:
+  - 0.0002027145
+  - -0.7852630907
+  - 0.0002029958
+  - -2.3559917053
+  - 0.0002029958
+  - 1.5709316104
+  - 0.7853979525
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 60000000
+- positions:
+  - 0.0002763241
+  - -0.7852136594
+  - 0.0002751724
+  - -2.355918454
+  - 0.0002751724
+  - 1.570979967
+  - 0.7853990272
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 65000000
+- positions:
+  - 0.0003678144
+  - -0.7851520581
+  - 0.0003642316
+  - -2.3558275715
+  - 0.0003642316
+  - 1.571039745
+  - 0.7854008505
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 70000000
+- positions:
+  - 0.0004796655
+  - -0.7850765479
+  - 0.0004723116
+  - -2.3557166632
+  - 0.0004723116
+  - 1.5711124269
+  - 0.7854036788
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 75000000
+- positions:
+  - 0.0006144632
+  - -0.7849853047
+  - 0.0006015967
+  - -2.3555832436
+  - 0.0006015967
+  - 1.5711995357
+  - 0.7854078132
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 80000000
+- positions:
+  - 0.0007748892
+  - -0.7848764244
+  - 0.0007543044
+  - -2.3554247472
+  - 0.0007543044
+  - 1.5713026272
+  - 0.785413602
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 85000000
+- positions:
+  - 0.0009637123
+  - -0.7847479287
+  - 0.0009326731
+  - -2.3552385377
+  - 0.0009326731
+  - 1.5714232821
+  - 0.7854214428
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 90000000
+- positions:
+  - 0.001183779
+  - -0.7845977704
+  - 0.0011389509
+  - -2.3550219182
+  - 0.0011389509
+  - 1.5715630988
+  - 0.7854317844
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 95000000
+- positions:
+  - 0.0014380047
+  - -0.7844238385
+  - 0.0013753845
+  - -2.3547721405
+  - 0.0013753845
+  - 1.5717236865
+  - 0.7854451286
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 100000000
+- positions:
+  - 0.0017293656
+  - -0.7842239636
+  - 0.0016442082
+  - -2.3544864139
+  - 0.0016442082
+  - 1.5719066585
+  - 0.7854620315
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 105000000
+- positions:
+  - 0.00206089
+  - -0.7839959228
+  - 0.0019476343
+  - -2.3541619141
+  - 0.0019476343
+  - 1.5721136256
+  - 0.7854831052
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 110000000
+- positions:
+  - 0.0024356502
+  - -0.7837374449
+  - 0.0022878432
+  - -2.3537957917
+  - 0.0022878432
+  - 1.5723461901
+  - 0.7855090186
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 115000000
+- positions:
+  - 0.0028567549
+  - -0.7834462151
+  - 0.0026669748
+  - -2.3533851803
+  - 0.0026669748
+  - 1.57260594
+  - 0.7855404985
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 120000000
+- positions:
+  - 0.0033273415
+  - -0.7831198801
+  - 0.0030871191
+  - -2.3529272043
+  - 0.0030871191
+  - 1.5728944433
+  - 0.7855783302
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 125000000
+- positions:
+  - 0.0038505685
+  - -0.7827560528
+  - 0.0035503087
+  - -2.3524189866
+  - 0.0035503087
+  - 1.5732132426
+  - 0.7856233582
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 130000000
+- positions:
+  - 0.0044296086
+  - -0.7823523166
+  - 0.004058511
+  - -2.351857656
+  - 0.004058511
+  - 1.5735638504
+  - 0.7856764866
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 135000000
+- positions:
+  - 0.0050676415
+  - -0.7819062305
+  - 0.0046136206
+  - -2.3512403539
+  - 0.0046136206
+  - 1.573947744
+  - 0.7857386791
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 140000000
+- positions:
+  - 0.0057678473
+  - -0.7814153333
+  - 0.0052174529
+  - -2.3505642415
+  - 0.0052174529
+  - 1.5743663611
+  - 0.7858109592
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 145000000
+- positions:
+  - 0.0065333999
+  - -0.7808771478
+  - 0.0058717376
+  - -2.3498265058
+  - 0.0058717376
+  - 1.5748210956
+  - 0.7858944102
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 150000000
+- positions:
+  - 0.0073674609
+  - -0.7802891858
+  - 0.0065781127
+  - -2.3490243664
+  - 0.0065781127
+  - 1.5753132933
+  - 0.7859901745
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 155000000
+- positions:
+  - 0.0082731729
+  - -0.7796489514
+  - 0.0073381191
+  - -2.3481550808
+  - 0.0073381191
+  - 1.5758442485
+  - 0.7860994537
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 160000000
+- positions:
+  - 0.0092536542
+  - -0.7789539459
+  - 0.0081531956
+  - -2.3472159506
+  - 0.0081531956
+  - 1.5764152003
+  - 0.7862235074
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 165000000
+- positions:
+  - 0.0103119931
+  - -0.7782016714
+  - 0.0090246737
+  - -2.3462043269
+  - 0.0090246737
+  - 1.5770273292
+  - 0.786363653
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 170000000
+- positions:
+  - 0.0114512419
+  - -0.7773896351
+  - 0.009953774
+  - -2.3451176153
+  - 0.009953774
+  - 1.5776817541
+  - 0.7865212644
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 175000000
+- positions:
+  - 0.0126744119
+  - -0.7765153529
+  - 0.0109416017
+  - -2.3439532808
+  - 0.0109416017
+  - 1.5783795296
+  - 0.7866977711
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 180000000
+- positions:
+  - 0.0139844685
+  - -0.7755763531
+  - 0.0119891436
+  - -2.3427088529
+  - 0.0119891436
+  - 1.5791216434
+  - 0.7868946571
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 185000000
+- positions:
+  - 0.015384326
+  - -0.7745701807
+  - 0.0130972645
+  - -2.3413819296
+  - 0.0130972645
+  - 1.5799090134
+  - 0.7871134595
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 190000000
+- positions:
+  - 0.0168768428
+  - -0.7734944003
+  - 0.0142667045
+  - -2.339970182
+  - 0.0142667045
+  - 1.5807424862
+  - 0.7873557671
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 195000000
+- positions:
+  - 0.0184648174
+  - -0.7723466
+  - 0.0154980769
+  - -2.338471358
+  - 0.0154980769
+  - 1.5816228348
+  - 0.7876232188
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 200000000
+- positions:
+  - 0.0201509834
+  - -0.771124395
+  - 0.0167918655
+  - -2.3368832863
+  - 0.0167918655
+  - 1.5825507568
+  - 0.7879175018
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 205000000
+- positions:
+  - 0.021938006
+  - -0.7698254305
+  - 0.0181484237
+  - -2.3352038798
+  - 0.0181484237
+  - 1.583526873
+  - 0.7882403501
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 210000000
+- positions:
+  - 0.0238284775
+  - -0.7684473854
+  - 0.0195679722
+  - -2.333431139
+  - 0.0195679722
+  - 1.5845517258
+  - 0.7885935424
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 215000000
+- positions:
+  - 0.0258249139
+  - -0.7669879753
+  - 0.0210505985
+  - -2.3315631551
+  - 0.0210505985
+  - 1.5856257784
+  - 0.7889788999
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 220000000
+- positions:
+  - 0.0279297511
+  - -0.7654449556
+  - 0.0225962561
+  - -2.3295981129
+  - 0.0225962561
+  - 1.5867494133
+  - 0.7893982847
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 225000000
+- positions:
+  - 0.0301453415
+  - -0.7638161246
+  - 0.0242047636
+  - -2.3275342932
+  - 0.0242047636
+  - 1.5879229322
+  - 0.7898535968
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 230000000
+- positions:
+  - 0.0324739509
+  - -0.7620993264
+  - 0.0258758053
+  - -2.3253700757
+  - 0.0258758053
+  - 1.5891465546
+  - 0.7903467726
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 235000000
+- positions:
+  - 0.0349177551
+  - -0.7602924538
+  - 0.0276089306
+  - -2.3231039412
+  - 0.0276089306
+  - 1.590420418
+  - 0.7908797818
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 240000000
+- positions:
+  - 0.0374788376
+  - -0.758393451
+  - 0.0294035548
+  - -2.3207344733
+  - 0.0294035548
+  - 1.5917445771
+  - 0.7914546255
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 245000000
+- positions:
+  - 0.0401591861
+  - -0.7564003161
+  - 0.0312589598
+  - -2.3182603607
+  - 0.0312589598
+  - 1.5931190044
+  - 0.7920733331
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 250000000
+- positions:
+  - 0.0429606904
+  - -0.7543111043
+  - 0.0331742952
+  - -2.3156803986
+  - 0.0331742952
+  - 1.5945435894
+  - 0.7927379598
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 255000000
+- positions:
+  - 0.0458851401
+  - -0.7521239297
+  - 0.035148579
+  - -2.3129934904
+  - 0.035148579
+  - 1.5960181396
+  - 0.7934505842
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 260000000
+- positions:
+  - 0.0489342219
+  - -0.7498369683
+  - 0.0371806999
+  - -2.3101986488
+  - 0.0371806999
+  - 1.5975423804
+  - 0.7942133049
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 265000000
+- positions:
+  - 0.052109518
+  - -0.7474484598
+  - 0.0392694183
+  - -2.3072949972
+  - 0.0392694183
+  - 1.5991159556
+  - 0.7950282382
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 270000000
+- positions:
+  - 0.0554125037
+  - -0.7449567105
+  - 0.0414133688
+  - -2.3042817702
+  - 0.0414133688
+  - 1.6007384285
+  - 0.7958975146
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 275000000
+- positions:
+  - 0.0588445462
+  - -0.742360095
+  - 0.0436110623
+  - -2.301158315
+  - 0.0436110623
+  - 1.6024092823
+  - 0.7968232763
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 280000000
+- positions:
+  - 0.0624069023
+  - -0.7396570584
+  - 0.0458608883
+  - -2.2979240914
+  - 0.0458608883
+  - 1.6041279213
+  - 0.7978076739
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 285000000
+- positions:
+  - 0.0661007174
+  - -0.7368461184
+  - 0.0481611174
+  - -2.2945786728
+  - 0.0481611174
+  - 1.6058936718
+  - 0.7988528634
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 290000000
+- positions:
+  - 0.0699270243
+  - -0.7339258674
+  - 0.0505099049
+  - -2.2911217458
+  - 0.0505099049
+  - 1.6077057833
+  - 0.7999610029
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 295000000
+- positions:
+  - 0.0738867413
+  - -0.7308949738
+  - 0.052905293
+  - -2.287553111
+  - 0.052905293
+  - 1.6095634302
+  - 0.8011342496
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 300000000
+- positions:
+  - 0.077980672
+  - -0.7277521844
+  - 0.0553452144
+  - -2.2838726826
+  - 0.0553452144
+  - 1.6114657127
+  - 0.8023747566
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 305000000
+- positions:
+  - 0.0822095038
+  - -0.7244963256
+  - 0.0578274961
+  - -2.2800804883
+  - 0.0578274961
+  - 1.6134116588
+  - 0.8036846691
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 310000000
+- positions:
+  - 0.0865738075
+  - -0.7211263055
+  - 0.0603498624
+  - -2.276176669
+  - 0.0603498624
+  - 1.6154002259
+  - 0.8050661222
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 315000000
+- positions:
+  - 0.0910740365
+  - -0.7176411147
+  - 0.0629099392
+  - -2.272161478
+  - 0.0629099392
+  - 1.6174303025
+  - 0.8065212364
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 320000000
+- positions:
+  - 0.0957105264
+  - -0.7140398286
+  - 0.0655052576
+  - -2.268035281
+  - 0.0655052576
+  - 1.61950071
+  - 0.808052115
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 325000000
+- positions:
+  - 0.1004834945
+  - -0.710321608
+  - 0.0681332581
+  - -2.2637985548
+  - 0.0681332581
+  - 1.6216102049
+  - 0.8096608407
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 330000000
+- positions:
+  - 0.1053930397
+  - -0.7064857008
+  - 0.070791295
+  - -2.2594518867
+  - 0.070791295
+  - 1.6237574809
+  - 0.8113494719
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 335000000
+- positions:
+  - 0.1104391423
+  - -0.7025314431
+  - 0.0734766406
+  - -2.2549959733
+  - 0.0734766406
+  - 1.6259411708
+  - 0.8131200397
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 340000000
+- positions:
+  - 0.1156216643
+  - -0.6984582603
+  - 0.07618649
+  - -2.2504316194
+  - 0.07618649
+  - 1.6281598492
+  - 0.8149745441
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 345000000
+- positions:
+  - 0.1209403491
+  - -0.694265668
+  - 0.0789179652
+  - -2.2457597371
+  - 0.0789179652
+  - 1.6304120343
+  - 0.8169149513
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 350000000
+- positions:
+  - 0.126394822
+  - -0.6899532734
+  - 0.0816681205
+  - -2.2409813436
+  - 0.0816681205
+  - 1.6326961907
+  - 0.8189431895
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 355000000
+- positions:
+  - 0.1319845906
+  - -0.6855207754
+  - 0.0844339468
+  - -2.2360975606
+  - 0.0844339468
+  - 1.635010732
+  - 0.8210611462
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 360000000
+- positions:
+  - 0.1377090452
+  - -0.6809679662
+  - 0.0872123769
+  - -2.231109612
+  - 0.0872123769
+  - 1.6373540228
+  - 0.8232706646
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 365000000
+- positions:
+  - 0.1435674596
+  - -0.6762947314
+  - 0.0900002905
+  - -2.2260188228
+  - 0.0900002905
+  - 1.639724382
+  - 0.8255735402
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 370000000
+- positions:
+  - 0.1495589916
+  - -0.6715010509
+  - 0.0927945192
+  - -2.2208266167
+  - 0.0927945192
+  - 1.642120085
+  - 0.8279715177
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 375000000
+- positions:
+  - 0.1556826839
+  - -0.6665869995
+  - 0.0955918518
+  - -2.2155345143
+  - 0.0955918518
+  - 1.6445393667
+  - 0.8304662875
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 380000000
+- positions:
+  - 0.1619374649
+  - -0.6615527471
+  - 0.0983890395
+  - -2.2101441316
+  - 0.0983890395
+  - 1.6469804241
+  - 0.8330594824
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 385000000
+- positions:
+  - 0.1683221501
+  - -0.6563985595
+  - 0.1011828014
+  - -2.2046571772
+  - 0.1011828014
+  - 1.6494414192
+  - 0.8357526749
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 390000000
+- positions:
+  - 0.1748354429
+  - -0.6511247981
+  - 0.1039698297
+  - -2.1990754506
+  - 0.1039698297
+  - 1.6519204821
+  - 0.8385473733
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 395000000
+- positions:
+  - 0.1814759359
+  - -0.6457319209
+  - 0.106746795
+  - -2.1934008395
+  - 0.106746795
+  - 1.6544157136
+  - 0.8414450191
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 400000000
+- positions:
+  - 0.1882421124
+  - -0.6402204818
+  - 0.1095103523
+  - -2.1876353178
+  - 0.1095103523
+  - 1.6569251884
+  - 0.8444469834
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 405000000
+- positions:
+  - 0.1951323475
+  - -0.6345911313
+  - 0.1122571459
+  - -2.1817809431
+  - 0.1122571459
+  - 1.6594469577
+  - 0.8475545646
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 410000000
+- positions:
+  - 0.20214491
+  - -0.6288446164
+  - 0.1149838151
+  - -2.1758398539
+  - 0.1149838151
+  - 1.6619790527
+  - 0.8507689845
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 415000000
+- positions:
+  - 0.2092779637
+  - -0.62298178
+  - 0.1176869999
+  - -2.1698142675
+  - 0.1176869999
+  - 1.6645194874
+  - 0.8540913862
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 420000000
+- positions:
+  - 0.2165295693
+  - -0.6170035615
+  - 0.1203633463
+  - -2.1637064767
+  - 0.1203633463
+  - 1.6670662615
+  - 0.8575228306
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 425000000
+- positions:
+  - 0.223897686
+  - -0.6109109958
+  - 0.1230095119
+  - -2.1575188477
+  - 0.1230095119
+  - 1.6696173637
+  - 0.861064294
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 430000000
+- positions:
+  - 0.2313801737
+  - -0.6047052137
+  - 0.1256221713
+  - -2.1512538171
+  - 0.1256221713
+  - 1.6721707748
+  - 0.8647166652
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 435000000
+- positions:
+  - 0.2389747945
+  - -0.5983874406
+  - 0.1281980219
+  - -2.1449138889
+  - 0.1281980219
+  - 1.6747244702
+  - 0.8684807428
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 440000000
+- positions:
+  - 0.2466792149
+  - -0.591958997
+  - 0.130733789
+  - -2.1385016318
+  - 0.130733789
+  - 1.6772764238
+  - 0.8723572328
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 445000000
+- positions:
+  - 0.254491008
+  - -0.5854212973
+  - 0.1332262314
+  - -2.1320196764
+  - 0.1332262314
+  - 1.6798246105
+  - 0.8763467458
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 450000000
+- positions:
+  - 0.2624076556
+  - -0.5787758491
+  - 0.1356721467
+  - -2.1254707118
+  - 0.1356721467
+  - 1.6823670094
+  - 0.8804497951
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 455000000
+- positions:
+  - 0.2704265506
+  - -0.5720242529
+  - 0.1380683768
+  - -2.118857483
+  - 0.1380683768
+  - 1.684901607
+  - 0.8846667937
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 460000000
+- positions:
+  - 0.2785449989
+  - -0.565168201
+  - 0.1404118129
+  - -2.1121827878
+  - 0.1404118129
+  - 1.6874263997
+  - 0.8889980529
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 465000000
+- positions:
+  - 0.2867602221
+  - -0.5582094767
+  - 0.142699401
+  - -2.1054494734
+  - 0.142699401
+  - 1.6899393976
+  - 0.8934437792
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 470000000
+- positions:
+  - 0.2950693599
+  - -0.5511499535
+  - 0.1449281467
+  - -2.0986604336
+  - 0.1449281467
+  - 1.6924386268
+  - 0.8980040733
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 475000000
+- positions:
+  - 0.3034694728
+  - -0.5439915935
+  - 0.1470951206
+  - -2.0918186055
+  - 0.1470951206
+  - 1.6949221326
+  - 0.9026789275
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 480000000
+- positions:
+  - 0.311957544
+  - -0.5367364472
+  - 0.1491974631
+  - -2.0849269664
+  - 0.1491974631
+  - 1.6973879824
+  - 0.907468224
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 485000000
+- positions:
+  - 0.3205304828
+  - -0.5293866514
+  - 0.1512323891
+  - -2.0779885308
+  - 0.1512323891
+  - 1.6998342685
+  - 0.9123717337
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 490000000
+- positions:
+  - 0.329185127
+  - -0.5219444286
+  - 0.1531971929
+  - -2.0710063467
+  - 0.1531971929
+  - 1.7022591111
+  - 0.9173891139
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 495000000
+- positions:
+  - 0.3379182453
+  - -0.5144120851
+  - 0.1550892531
+  - -2.0639834929
+  - 0.1550892531
+  - 1.7046606609
+  - 0.9225199076
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 500000000
+- positions:
+  - 0.3467265406
+  - -0.5067920103
+  - 0.1569060364
+  - -2.0569230756
+  - 0.1569060364
+  - 1.7070371018
+  - 0.9277635416
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 505000000
+- positions:
+  - 0.3556066525
+  - -0.4990866743
+  - 0.1586451028
+  - -2.0498282251
+  - 0.1586451028
+  - 1.7093866536
+  - 0.9331193257
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 510000000
+- positions:
+  - 0.3645551602
+  - -0.4912986272
+  - 0.1603041094
+  - -2.0427020927
+  - 0.1603041094
+  - 1.7117075749
+  - 0.9385864515
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 515000000
+- positions:
+  - 0.3735685857
+  - -0.4834304968
+  - 0.1618808145
+  - -2.0355478473
+  - 0.1618808145
+  - 1.713998165
+  - 0.9441639918
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 520000000
+- positions:
+  - 0.3826433963
+  - -0.4754849872
+  - 0.1633730818
+  - -2.0283686725
+  - 0.1633730818
+  - 1.7162567671
+  - 0.9498508993
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 525000000
+- positions:
+  - 0.3917760081
+  - -0.4674648769
+  - 0.1647788839
+  - -2.0211677632
+  - 0.1647788839
+  - 1.7184817701
+  - 0.9556460066
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 530000000
+- positions:
+  - 0.4009627885
+  - -0.4593730171
+  - 0.166096306
+  - -2.0139483223
+  - 0.166096306
+  - 1.7206716112
+  - 0.9615480253
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 535000000
+- positions:
+  - 0.4102000599
+  - -0.4512123292
+  - 0.1673235495
+  - -2.0067135579
+  - 0.1673235495
+  - 1.7228247782
+  - 0.9675555462
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 540000000
+- positions:
+  - 0.4194841021
+  - -0.4429858036
+  - 0.1684589352
+  - -1.9994666798
+  - 0.1684589352
+  - 1.7249398114
+  - 0.9736670386
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 545000000
+- positions:
+  - 0.4288111561
+  - -0.4346964969
+  - 0.1695009063
+  - -1.9922108965
+  - 0.1695009063
+  - 1.727015306
+  - 0.9798808507
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 550000000
+- positions:
+  - 0.4381774268
+  - -0.42634753
+  - 0.1704480312
+  - -1.9849494123
+  - 0.1704480312
+  - 1.7290499135
+  - 0.9861952101
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 555000000
+- positions:
+  - 0.4475790864
+  - -0.4179420858
+  - 0.1712990062
+  - -1.9776854239
+  - 0.1712990062
+  - 1.7310423443
+  - 0.9926082235
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 560000000
+- positions:
+  - 0.4570122775
+  - -0.4094834069
+  - 0.1720526582
+  - -1.9704221175
+  - 0.1720526582
+  - 1.7329913688
+  - 0.9991178778
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 565000000
+- positions:
+  - 0.4664731164
+  - -0.4009747933
+  - 0.1727079466
+  - -1.9631626662
+  - 0.1727079466
+  - 1.7348958195
+  - 1.0057220407
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 570000000
+- positions:
+  - 0.4759576965
+  - -0.3924195996
+  - 0.1732639654
+  - -1.9559102265
+  - 0.1732639654
+  - 1.7367545922
+  - 1.0124184617
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 575000000
+- positions:
+  - 0.4854620911
+  - -0.3838212327
+  - 0.1737199449
+  - -1.9486679356
+  - 0.1737199449
+  - 1.7385666478
+  - 1.0192047731
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 580000000
+- positions:
+  - 0.4949823573
+  - -0.3751831492
+  - 0.1740752532
+  - -1.9414389089
+  - 0.1740752532
+  - 1.740331013
+  - 1.0260784915
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 585000000
+- positions:
+  - 0.5045145387
+  - -0.3665088524
+  - 0.1743293977
+  - -1.9342262368
+  - 0.1743293977
+  - 1.7420467821
+  - 1.0330370191
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 590000000
+- positions:
+  - 0.5140546691
+  - -0.3578018898
+  - 0.1744820257
+  - -1.927032982
+  - 0.1744820257
+  - 1.7437131178
+  - 1.0400776459
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 595000000
+- positions:
+  - 0.5235987756
+  - -0.3490658504
+  - 0.1745329252
+  - -1.9198621772
+  - 0.1745329252
+  - 1.745329252
+  - 1.0471975512
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 600000000
+- positions:
+  - 0.5331428821
+  - -0.3403043612
+  - 0.1744820257
+  - -1.9127168222
+  - 0.1744820257
+  - 1.7468944866
+  - 1.0543938058
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 605000000
+- positions:
+  - 0.5426830125
+  - -0.3315210847
+  - 0.1743293977
+  - -1.9055998814
+  - 0.1743293977
+  - 1.7484081944
+  - 1.0616633745
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 610000000
+- positions:
+  - 0.5522151939
+  - -0.3227197156
+  - 0.1740752532
+  - -1.8985142815
+  - 0.1740752532
+  - 1.7498698191
+  - 1.0690031189
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 615000000
+- positions:
+  - 0.5617354601
+  - -0.3139039779
+  - 0.1737199449
+  - -1.8914629089
+  - 0.1737199449
+  - 1.7512788759
+  - 1.0764097998
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 620000000
+- positions:
+  - 0.5712398547
+  - -0.3050776213
+  - 0.1732639654
+  - -1.8844486078
+  - 0.1732639654
+  - 1.752634952
+  - 1.0838800804
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 625000000
+- positions:
+  - 0.5807244348
+  - -0.2962444182
+  - 0.1727079466
+  - -1.8774741775
+  - 0.1727079466
+  - 1.7539377059
+  - 1.0914105295
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 630000000
+- positions:
+  - 0.5901852737
+  - -0.2874081604
+  - 0.1720526582
+  - -1.8705423703
+  - 0.1720526582
+  - 1.7551868682
+  - 1.098997625
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 635000000
+- positions:
+  - 0.5996184648
+  - -0.2785726555
+  - 0.1712990062
+  - -1.86365589
+  - 0.1712990062
+  - 1.7563822407
+  - 1.1066377573
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 640000000
+- positions:
+  - 0.6090201244
+  - -0.2697417238
+  - 0.1704480312
+  - -1.8568173891
+  - 0.1704480312
+  - 1.7575236964
+  - 1.1143272333
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 645000000
+- positions:
+  - 0.6183863951
+  - -0.2609191945
+  - 0.1695009063
+  - -1.8500294673
+  - 0.1695009063
+  - 1.7586111791
+  - 1.12206228
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 650000000
+- positions:
+  - 0.6277134491
+  - -0.2521089022
+  - 0.1684589352
+  - -1.8432946696
+  - 0.1684589352
+  - 1.7596447026
+  - 1.1298390488
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 655000000
+- positions:
+  - 0.6369974913
+  - -0.2433146837
+  - 0.1673235495
+  - -1.8366154843
+  - 0.1673235495
+  - 1.7606243501
+  - 1.1376536197
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 660000000
+- positions:
+  - 0.6462347627
+  - -0.2345403741
+  - 0.166096306
+  - -1.8299943417
+  - 0.166096306
+  - 1.7615502736
+  - 1.1455020059
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 665000000
+- positions:
+  - 0.6554215431
+  - -0.2257898032
+  - 0.1647788839
+  - -1.8234336119
+  - 0.1647788839
+  - 1.7624226926
+  - 1.1533801578
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 670000000
+- positions:
+  - 0.6645541549
+  - -0.2170667919
+  - 0.1633730818
+  - -1.8169356036
+  - 0.1633730818
+  - 1.7632418935
+  - 1.1612839682
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 675000000
+- positions:
+  - 0.6736289655
+  - -0.2083751487
+  - 0.1618808145
+  - -1.8105025624
+  - 0.1618808145
+  - 1.7640082283
+  - 1.1692092766
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 680000000
+- positions:
+  - 0.682642391
+  - -0.1997186657
+  - 0.1603041094
+  - -1.8041366696
+  - 0.1603041094
+  - 1.7647221133
+  - 1.1771518746
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 685000000
+- positions:
+  - 0.6915908987
+  - -0.1911011153
+  - 0.1586451028
+  - -1.7978400405
+  - 0.1586451028
+  - 1.765384028
+  - 1.1851075103
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 690000000
+- positions:
+  - 0.7004710106
+  - -0.1825262461
+  - 0.1569060364
+  - -1.7916147232
+  - 0.1569060364
+  - 1.7659945134
+  - 1.1930718941
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 695000000
+- positions:
+  - 0.7092793059
+  - -0.1739977796
+  - 0.1550892531
+  - -1.7854626975
+  - 0.1550892531
+  - 1.766554171
+  - 1.201040703
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 700000000
+- positions:
+  - 0.7180124242
+  - -0.1655194061
+  - 0.1531971929
+  - -1.7793858738
+  - 0.1531971929
+  - 1.7670636606
+  - 1.2090095868
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 705000000
+- positions:
+  - 0.7266670684
+  - -0.1570947813
+  - 0.1512323891
+  - -1.7733860916
+  - 0.1512323891
+  - 1.7675236994
+  - 1.2169741728
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 710000000
+- positions:
+  - 0.7352400072
+  - -0.1487275226
+  - 0.1491974631
+  - -1.767465119
+  - 0.1491974631
+  - 1.7679350596
+  - 1.2249300715
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 715000000
+- positions:
+  - 0.7437280784
+  - -0.140421205
+  - 0.1470951206
+  - -1.7616246512
+  - 0.1470951206
+  - 1.7682985669
+  - 1.2328728817
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 720000000
+- positions:
+  - 0.7521281913
+  - -0.1321793581
+  - 0.1449281467
+  - -1.7558663101
+  - 0.1449281467
+  - 1.7686150987
+  - 1.2407981968
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 725000000
+- positions:
+  - 0.7604373291
+  - -0.124005462
+  - 0.142699401
+  - -1.7501916431
+  - 0.142699401
+  - 1.7688855821
+  - 1.2487016095
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 730000000
+- positions:
+  - 0.7686525523
+  - -0.1159029437
+  - 0.1404118129
+  - -1.7446021227
+  - 0.1404118129
+  - 1.769110992
+  - 1.256578718
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 735000000
+- positions:
+  - 0.7767710006
+  - -0.1078751737
+  - 0.1380683768
+  - -1.7390991456
+  - 0.1380683768
+  - 1.7692923486
+  - 1.2644251312
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 740000000
+- positions:
+  - 0.7847898955
+  - -0.0999254625
+  - 0.1356721467
+  - -1.7336840318
+  - 0.1356721467
+  - 1.7694307161
+  - 1.272236475
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 745000000
+- positions:
+  - 0.7927065432
+  - -0.0920570566
+  - 0.1332262314
+  - -1.7283580249
+  - 0.1332262314
+  - 1.7695271997
+  - 1.2800083972
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 750000000
+- positions:
+  - 0.8005183363
+  - -0.0842731357
+  - 0.130733789
+  - -1.7231222907
+  - 0.130733789
+  - 1.769582944
+  - 1.2877365739
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 755000000
+- positions:
+  - 0.8082227567
+  - -0.0765768086
+  - 0.1281980219
+  - -1.7179779172
+  - 0.1281980219
+  - 1.7695991306
+  - 1.2954167145
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 760000000
+- positions:
+  - 0.8158173775
+  - -0.0689711102
+  - 0.1256221713
+  - -1.7129259142
+  - 0.1256221713
+  - 1.7695769754
+  - 1.303044568
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 765000000
+- positions:
+  - 0.8232998652
+  - -0.0614589983
+  - 0.1230095119
+  - -1.7079672133
+  - 0.1230095119
+  - 1.7695177269
+  - 1.3106159284
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 770000000
+- positions:
+  - 0.8306679819
+  - -0.0540433499
+  - 0.1203633463
+  - -1.7031026672
+  - 0.1203633463
+  - 1.7694226636
+  - 1.3181266401
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 775000000
+- positions:
+  - 0.8379195875
+  - -0.0467269581
+  - 0.1176869999
+  - -1.6983330496
+  - 0.1176869999
+  - 1.7692930914
+  - 1.3255726041
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 780000000
+- positions:
+  - 0.8450526412
+  - -0.0395125294
+  - 0.1149838151
+  - -1.6936590555
+  - 0.1149838151
+  - 1.7691303412
+  - 1.332949783
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 785000000
+- positions:
+  - 0.8520652037
+  - -0.0324026798
+  - 0.1122571459
+  - -1.6890813009
+  - 0.1122571459
+  - 1.768935767
+  - 1.3402542067
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 790000000
+- positions:
+  - 0.8589554388
+  - -0.0253999326
+  - 0.1095103523
+  - -1.684600323
+  - 0.1095103523
+  - 1.7687107428
+  - 1.3474819783
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 795000000
+- positions:
+  - 0.8657216153
+  - -0.0185067148
+  - 0.106746795
+  - -1.68021658
+  - 0.106746795
+  - 1.7684566602
+  - 1.3546292786
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 800000000
+- positions:
+  - 0.8723621083
+  - -0.0117253549
+  - 0.1039698297
+  - -1.6759304516
+  - 0.1039698297
+  - 1.7681749263
+  - 1.3616923723
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 805000000
+- positions:
+  - 0.8788754011
+  - -0.0050580794
+  - 0.1011828014
+  - -1.671742239
+  - 0.1011828014
+  - 1.767866961
+  - 1.3686676131
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 810000000
+- positions:
+  - 0.8852600863
+  - 0.0014929891
+  - 0.0983890395
+  - -1.6676521656
+  - 0.0983890395
+  - 1.7675341943
+  - 1.3755514484
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 815000000
+- positions:
+  - 0.8915148673
+  - 0.0079258353
+  - 0.0955918518
+  - -1.6636603768
+  - 0.0955918518
+  - 1.7671780639
+  - 1.382340425
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 820000000
+- positions:
+  - 0.8976385596
+  - 0.0142385531
+  - 0.0927945192
+  - -1.6597669407
+  - 0.0927945192
+  - 1.766800013
+  - 1.3890311936
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 825000000
+- positions:
+  - 0.9036300916
+  - 0.0204293479
+  - 0.0900002905
+  - -1.6559718489
+  - 0.0900002905
+  - 1.7664014873
+  - 1.3956205142
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 830000000
+- positions:
+  - 0.909488506
+  - 0.0264965395
+  - 0.0872123769
+  - -1.6522750165
+  - 0.0872123769
+  - 1.7659839329
+  - 1.4021052602
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 835000000
+- positions:
+  - 0.9152129606
+  - 0.0324385638
+  - 0.0844339468
+  - -1.648676283
+  - 0.0844339468
+  - 1.7655487936
+  - 1.4084824238
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 840000000
+- positions:
+  - 0.9208027292
+  - 0.0382539749
+  - 0.0816681205
+  - -1.6451754131
+  - 0.0816681205
+  - 1.7650975086
+  - 1.4147491199
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 845000000
+- positions:
+  - 0.9262572021
+  - 0.0439414472
+  - 0.0789179652
+  - -1.6417720973
+  - 0.0789179652
+  - 1.7646315098
+  - 1.420902591
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 850000000
+- positions:
+  - 0.9315758869
+  - 0.0494997771
+  - 0.07618649
+  - -1.6384659525
+  - 0.07618649
+  - 1.7641522196
+  - 1.426940211
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 855000000
+- positions:
+  - 0.9367584089
+  - 0.0549278846
+  - 0.0734766406
+  - -1.6352565234
+  - 0.0734766406
+  - 1.7636610486
+  - 1.4328594896
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 860000000
+- positions:
+  - 0.9418045115
+  - 0.0602248151
+  - 0.070791295
+  - -1.6321432828
+  - 0.070791295
+  - 1.7631593929
+  - 1.4386580758
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 865000000
+- positions:
+  - 0.9467140567
+  - 0.0653897408
+  - 0.0681332581
+  - -1.6291256331
+  - 0.0681332581
+  - 1.7626486319
+  - 1.4443337624
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 870000000
+- positions:
+  - 0.9514870248
+  - 0.0704219616
+  - 0.0655052576
+  - -1.6262029072
+  - 0.0655052576
+  - 1.7621301264
+  - 1.4498844888
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 875000000
+- positions:
+  - 0.9561235147
+  - 0.0753209069
+  - 0.0629099392
+  - -1.6233743694
+  - 0.0629099392
+  - 1.7616052155
+  - 1.455308345
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 880000000
+- positions:
+  - 0.9606237437
+  - 0.0800861361
+  - 0.0603498624
+  - -1.6206392168
+  - 0.0603498624
+  - 1.7610752153
+  - 1.4606035743
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 885000000
+- positions:
+  - 0.9649880474
+  - 0.0847173394
+  - 0.0578274961
+  - -1.6179965806
+  - 0.0578274961
+  - 1.7605414161
+  - 1.4657685769
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 890000000
+- positions:
+  - 0.9692168792
+  - 0.089214339
+  - 0.0553452144
+  - -1.6154455272
+  - 0.0553452144
+  - 1.7600050805
+  - 1.470801912
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 895000000
+- positions:
+  - 0.9733108099
+  - 0.0935770891
+  - 0.052905293
+  - -1.6129850595
+  - 0.052905293
+  - 1.7594674416
+  - 1.4757023011
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 900000000
+- positions:
+  - 0.9772705269
+  - 0.0978056767
+  - 0.0505099049
+  - -1.6106141188
+  - 0.0505099049
+  - 1.7589297004
+  - 1.4804686299
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 905000000
+- positions:
+  - 0.9810968338
+  - 0.1019003215
+  - 0.0481611174
+  - -1.6083315855
+  - 0.0481611174
+  - 1.7583930245
+  - 1.4850999506
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 910000000
+- positions:
+  - 0.9847906489
+  - 0.1058613761
+  - 0.0458608883
+  - -1.6061362814
+  - 0.0458608883
+  - 1.7578585458
+  - 1.4895954839
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 915000000
+- positions:
+  - 0.988353005
+  - 0.1096893256
+  - 0.0436110623
+  - -1.6040269708
+  - 0.0436110623
+  - 1.7573273588
+  - 1.4939546204
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 920000000
+- positions:
+  - 0.9917850475
+  - 0.1133847879
+  - 0.0414133688
+  - -1.6020023624
+  - 0.0414133688
+  - 1.7568005191
+  - 1.4981769224
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 925000000
+- positions:
+  - 0.9950880332
+  - 0.1169485125
+  - 0.0392694183
+  - -1.6000611107
+  - 0.0392694183
+  - 1.7562790415
+  - 1.5022621246
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 930000000
+- positions:
+  - 0.9982633293
+  - 0.1203813802
+  - 0.0371806999
+  - -1.5982018183
+  - 0.0371806999
+  - 1.7557638983
+  - 1.5062101355
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 935000000
+- positions:
+  - 1.0013124111
+  - 0.1236844021
+  - 0.035148579
+  - -1.5964230371
+  - 0.035148579
+  - 1.7552560181
+  - 1.5100210375
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 940000000
+- positions:
+  - 1.0042368608
+  - 0.1268587185
+  - 0.0331742952
+  - -1.5947232708
+  - 0.0331742952
+  - 1.7547562845
+  - 1.5136950876
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 945000000
+- positions:
+  - 1.0070383651
+  - 0.129905598
+  - 0.0312589598
+  - -1.5931009764
+  - 0.0312589598
+  - 1.7542655342
+  - 1.5172327174
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 950000000
+- positions:
+  - 1.0097187136
+  - 0.1328264354
+  - 0.0294035548
+  - -1.5915545663
+  - 0.0294035548
+  - 1.7537845565
+  - 1.5206345325
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 955000000
+- positions:
+  - 1.012279796
+  - 0.1356227503
+  - 0.0276089306
+  - -1.5900824105
+  - 0.0276089306
+  - 1.7533140914
+  - 1.5239013125
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 960000000
+- positions:
+  - 1.0147236003
+  - 0.1382961856
+  - 0.0258758053
+  - -1.5886828386
+  - 0.0258758053
+  - 1.7528548295
+  - 1.5270340097
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 965000000
+- positions:
+  - 1.0170522097
+  - 0.1408485046
+  - 0.0242047636
+  - -1.587354142
+  - 0.0242047636
+  - 1.7524074102
+  - 1.5300337479
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 970000000
+- positions:
+  - 1.0192678001
+  - 0.1432815894
+  - 0.0225962561
+  - -1.5860945761
+  - 0.0225962561
+  - 1.7519724215
+  - 1.5329018214
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 975000000
+- positions:
+  - 1.0213726373
+  - 0.1455974378
+  - 0.0210505985
+  - -1.5849023626
+  - 0.0210505985
+  - 1.7515503989
+  - 1.5356396925
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 980000000
+- positions:
+  - 1.0233690737
+  - 0.1477981611
+  - 0.0195679722
+  - -1.5837756919
+  - 0.0195679722
+  - 1.7511418252
+  - 1.5382489895
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 985000000
+- positions:
+  - 1.0252595452
+  - 0.1498859805
+  - 0.0181484237
+  - -1.5827127254
+  - 0.0181484237
+  - 1.7507471295
+  - 1.5407315046
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 990000000
+- positions:
+  - 1.0270465678
+  - 0.151863224
+  - 0.0167918655
+  - -1.581711598
+  - 0.0167918655
+  - 1.7503666875
+  - 1.5430891901
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 0
+    nanosec: 995000000
+- positions:
+  - 1.0287327338
+  - 0.1537323234
+  - 0.0154980769
+  - -1.5807704206
+  - 0.0154980769
+  - 1.7500008209
+  - 1.5453241561
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 0
+- positions:
+  - 1.0303207084
+  - 0.1554958098
+  - 0.0142667045
+  - -1.5798872828
+  - 0.0142667045
+  - 1.7496497971
+  - 1.5474386663
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 5000000
+- positions:
+  - 1.0318132252
+  - 0.1571563103
+  - 0.0130972645
+  - -1.5790602552
+  - 0.0130972645
+  - 1.7493138299
+  - 1.5494351339
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 10000000
+- positions:
+  - 1.0332130826
+  - 0.1587165431
+  - 0.0119891436
+  - -1.5782873923
+  - 0.0119891436
+  - 1.748993079
+  - 1.5513161177
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 15000000
+- positions:
+  - 1.0345231392
+  - 0.1601793138
+  - 0.0109416017
+  - -1.5775667353
+  - 0.0109416017
+  - 1.7486876509
+  - 1.5530843165
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 20000000
+- positions:
+  - 1.0357463093
+  - 0.16154751
+  - 0.009953774
+  - -1.5768963147
+  - 0.009953774
+  - 1.7483975987
+  - 1.5547425649
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 25000000
+- positions:
+  - 1.0368855581
+  - 0.1628240964
+  - 0.0090246737
+  - -1.5762741532
+  - 0.0090246737
+  - 1.7481229233
+  - 1.5562938267
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 30000000
+- positions:
+  - 1.037943897
+  - 0.1640121099
+  - 0.0081531956
+  - -1.5756982686
+  - 0.0081531956
+  - 1.7478635741
+  - 1.5577411894
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 35000000
+- positions:
+  - 1.0389243783
+  - 0.1651146536
+  - 0.0073381191
+  - -1.5751666766
+  - 0.0073381191
+  - 1.7476194494
+  - 1.5590878578
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 40000000
+- positions:
+  - 1.0398300903
+  - 0.1661348912
+  - 0.0065781127
+  - -1.5746773943
+  - 0.0065781127
+  - 1.7473903982
+  - 1.5603371466
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 45000000
+- positions:
+  - 1.0406641513
+  - 0.1670760409
+  - 0.0058717376
+  - -1.5742284424
+  - 0.0058717376
+  - 1.7471762208
+  - 1.5614924737
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 50000000
+- positions:
+  - 1.0414297039
+  - 0.1679413686
+  - 0.0052174529
+  - -1.573817849
+  - 0.0052174529
+  - 1.7469766706
+  - 1.5625573517
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 55000000
+- positions:
+  - 1.0421299097
+  - 0.168734182
+  - 0.0046136206
+  - -1.5734436528
+  - 0.0046136206
+  - 1.7467914554
+  - 1.5635353802
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 60000000
+- positions:
+  - 1.0427679426
+  - 0.1694578229
+  - 0.004058511
+  - -1.5731039055
+  - 0.004058511
+  - 1.7466202394
+  - 1.5644302371
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 65000000
+- positions:
+  - 1.0433469827
+  - 0.1701156602
+  - 0.0035503087
+  - -1.572796676
+  - 0.0035503087
+  - 1.7464626449
+  - 1.5652456688
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 70000000
+- positions:
+  - 1.0438702097
+  - 0.1707110824
+  - 0.0030871191
+  - -1.5725200531
+  - 0.0030871191
+  - 1.7463182546
+  - 1.5659854813
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 75000000
+- positions:
+  - 1.0443407963
+  - 0.1712474895
+  - 0.0026669748
+  - -1.5722721493
+  - 0.0026669748
+  - 1.7461866136
+  - 1.5666535295
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 80000000
+- positions:
+  - 1.044761901
+  - 0.1717282851
+  - 0.0022878432
+  - -1.5720511036
+  - 0.0022878432
+  - 1.7460672319
+  - 1.5672537067
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 85000000
+- positions:
+  - 1.0451366612
+  - 0.1721568675
+  - 0.0019476343
+  - -1.5718550857
+  - 0.0019476343
+  - 1.7459595875
+  - 1.5677899336
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 90000000
+- positions:
+  - 1.0454681856
+  - 0.1725366213
+  - 0.0016442082
+  - -1.571682299
+  - 0.0016442082
+  - 1.7458631285
+  - 1.5682661464
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 95000000
+- positions:
+  - 1.0457595465
+  - 0.1728709081
+  - 0.0013753845
+  - -1.5715309842
+  - 0.0013753845
+  - 1.7457772768
+  - 1.5686862849
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 100000000
+- positions:
+  - 1.0460137722
+  - 0.1731630568
+  - 0.0011389509
+  - -1.5713994233
+  - 0.0011389509
+  - 1.745701431
+  - 1.5690542794
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 105000000
+- positions:
+  - 1.0462338389
+  - 0.173416354
+  - 0.0009326731
+  - -1.5712859428
+  - 0.0009326731
+  - 1.7456349698
+  - 1.5693740378
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 110000000
+- positions:
+  - 1.046422662
+  - 0.173634034
+  - 0.0007543044
+  - -1.5711889176
+  - 0.0007543044
+  - 1.745577256
+  - 1.5696494316
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 115000000
+- positions:
+  - 1.046583088
+  - 0.1738192681
+  - 0.0006015967
+  - -1.571106775
+  - 0.0006015967
+  - 1.7455276398
+  - 1.5698842819
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 120000000
+- positions:
+  - 1.0467178857
+  - 0.1739751539
+  - 0.0004723116
+  - -1.571037998
+  - 0.0004723116
+  - 1.7454854636
+  - 1.570082344
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 125000000
+- positions:
+  - 1.0468297368
+  - 0.1741047041
+  - 0.0003642316
+  - -1.5709811297
+  - 0.0003642316
+  - 1.7454500654
+  - 1.5702472923
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 130000000
+- positions:
+  - 1.0469212271
+  - 0.174210835
+  - 0.0002751724
+  - -1.5709347768
+  - 0.0002751724
+  - 1.7454207842
+  - 1.5703827044
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 135000000
+- positions:
+  - 1.0469948367
+  - 0.1742963546
+  - 0.0002029958
+  - -1.5708976138
+  - 0.0002029958
+  - 1.7453969641
+  - 1.5704920441
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 140000000
+- positions:
+  - 1.0470529303
+  - 0.1743639505
+  - 0.0001456224
+  - -1.5708683869
+  - 0.0001456224
+  - 1.7453779597
+  - 1.5705786443
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 145000000
+- positions:
+  - 1.0470977475
+  - 0.174416177
+  - 0.0001010457
+  - -1.5708459181
+  - 0.0001010457
+  - 1.7453631409
+  - 1.5706456897
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 150000000
+- positions:
+  - 1.0471313922
+  - 0.1744554429
+  - 6.73463e-05
+  - -1.5708291095
+  - 6.73463e-05
+  - 1.7453518987
+  - 1.5706961978
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 155000000
+- positions:
+  - 1.0471558223
+  - 0.174483997
+  - 4.27067e-05
+  - -1.5708169468
+  - 4.27067e-05
+  - 1.7453436505
+  - 1.5707330001
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 160000000
+- positions:
+  - 1.0471728388
+  - 0.1745039156
+  - 2.54265e-05
+  - -1.5708085044
+  - 2.54265e-05
+  - 1.7453378465
+  - 1.5707587227
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 165000000
+- positions:
+  - 1.0471840753
+  - 0.1745170876
+  - 1.39387e-05
+  - -1.570802949
+  - 1.39387e-05
+  - 1.7453339754
+  - 1.5707757658
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 170000000
+- positions:
+  - 1.047190986
+  - 0.1745252005
+  - 6.8264e-06
+  - -1.5707995441
+  - 6.8264e-06
+  - 1.745331571
+  - 1.5707862831
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 175000000
+- positions:
+  - 1.0471948347
+  - 0.1745297252
+  - 2.8393e-06
+  - -1.5707976544
+  - 2.8393e-06
+  - 1.7453302189
+  - 1.5707921599
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 180000000
+- positions:
+  - 1.0471966829
+  - 0.1745319013
+  - 9.122e-07
+  - -1.5707967499
+  - 9.122e-07
+  - 1.7453295634
+  - 1.5707949915
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 185000000
+- positions:
+  - 1.047197378
+  - 0.1745327207
+  - 1.829e-07
+  - -1.570796411
+  - 1.829e-07
+  - 1.7453293146
+  - 1.5707960597
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 190000000
+- positions:
+  - 1.0471975403
+  - 0.1745329123
+  - 1.16e-08
+  - -1.5707963321
+  - 1.16e-08
+  - 1.745329256
+  - 1.5707963099
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 195000000
+- positions:
+  - 1.0471975512
+  - 0.1745329252
+  - 0.0
+  - -1.5707963268
+  - 0.0
+  - 1.745329252
+  - 1.5707963268
+  velocities: []
+  accelerations: []
+  effort: []
+  time_from_start:
+    sec: 1
+    nanosec: 200000000
+---
