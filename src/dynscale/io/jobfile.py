@@ -59,6 +59,7 @@ import pinocchio as pin
 
 from .._checks import SIGN_WORDS, out_of_sign
 from ..certify import scale_certified
+from ..intervals import IntervalSet
 from ..limits import KINDS, Limit, MotorTorque, PathProfile, TorqueSpeed
 from ..limits import UNITS as LIMIT_UNITS
 from ..model import ElasticRobot, UnsupportedJointError, kinematic_tree, planar_2r
@@ -178,6 +179,8 @@ class Job:
         How the trajectory was given, for reports.
     path : Path, optional
         The job file it was read from.
+    positions : PositionBounds, optional
+        Joint position limits: a trajectory that leaves them makes every Λ empty.
     """
 
     name: str
@@ -191,6 +194,7 @@ class Job:
     robot_source: str = ""
     trajectory_source: str = ""
     path: Path | None = None
+    positions: PositionBounds | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.robot, ElasticRobot):
@@ -242,6 +246,7 @@ class Job:
             else ("on, g = (" + ", ".join(f"{x:g}" for x in r.gravity) + ") m/s²")
         )
         traj = self.trajectory_source or type(self.trajectory).__name__
+        kinds = [lim.kind for lim in self.limits] + (["position"] if self.positions else [])
         return [
             (
                 "robot",
@@ -251,7 +256,7 @@ class Job:
             ),
             ("gravity", gravity),
             ("trajectory", f"{traj}, T = {self.trajectory.duration:g} s"),
-            ("limits", ", ".join(lim.kind for lim in self.limits)),
+            ("limits", ", ".join(kinds)),
             ("models", ", ".join(self.models)),
             ("scaling", _mode_text(self.samples, self.rtol)),
         ]
@@ -355,6 +360,60 @@ class JobResult(Mapping):
         return job_markdown(self)
 
 
+@dataclass(frozen=True, eq=False)
+class PositionBounds:
+    """Joint position limits lower ≤ q ≤ upper, rad (m); ±inf for an unlimited joint.
+
+    They do not depend on λ (uniform scaling runs the same path): a trajectory that leaves
+    them has no feasible scaling. Checked on a dense grid of :attr:`points` times.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    points: int = 20001
+
+    def __post_init__(self) -> None:
+        bad = np.flatnonzero(~(self.lower < self.upper))
+        if bad.size:
+            j = int(bad[0])
+            raise fail(
+                "limits.position.lower",
+                "values below position.upper",
+                f"{self.lower[j]:g} >= {self.upper[j]:g} for joint {j + 1}",
+            )
+
+    def first_violation(self, robot: ElasticRobot, trajectory: Trajectory) -> str:
+        """ "" when the trajectory stays within the limits, else where it leaves them."""
+        t = np.linspace(0.0, trajectory.duration, self.points)
+        q = np.asarray(trajectory.derivatives(t)[0], dtype=float)
+        over = np.maximum(q - self.upper, self.lower - q)
+        if not (over > 0).any():
+            return ""
+        first = int(np.argmax((over > 0).any(axis=1)))  # the first time outside
+        j = int(np.argmax(over[first]))
+        i = int(np.argmax(over[:, j]))  # where joint j is farthest out
+        above = q[i, j] > self.upper[j]
+        side, bound = ("above", self.upper[j]) if above else ("below", self.lower[j])
+        return (
+            f"joint {j + 1} ({robot.joint_names[j]}) leaves its position limits at "
+            f"t = {t[first]:.6g} s and reaches q = {q[i, j]:.6g} at t = {t[i]:.4g} s, {side} "
+            f"{bound:.6g} (rad or m); positions do not depend on λ, so no scaling is feasible"
+        )
+
+
+def _outside(result: ScalingResult, why: str) -> ScalingResult:
+    """The result with Λ empty because the path leaves the position limits."""
+    empty = IntervalSet.empty()
+    return replace(
+        result,
+        feasible=empty,
+        per_joint=tuple(empty for _ in result.per_joint),
+        ends=(),
+        success=False,
+        message=why[0].upper() + why[1:] + ".",
+    )
+
+
 def run_job(job: Job, *, samples: int | None = None) -> JobResult:
     """Scale the job's trajectory under each of its models.
 
@@ -380,6 +439,10 @@ def run_job(job: Job, *, samples: int | None = None) -> JobResult:
             )
         else:
             results[model] = scale(job.robot, job.trajectory, job.limits, samples=n, model=model)
+    if job.positions is not None:
+        outside = job.positions.first_violation(job.robot, job.trajectory)
+        if outside:
+            results = {m: _outside(r, outside) for m, r in results.items()}
     certified = n is None and all(r.certified for r in results.values())
     return JobResult(job, results, n, certified, _mode_text(n, job.rtol))
 
@@ -501,6 +564,8 @@ def job_from_dict(
     # sampled data must resolve q⁽⁴⁾ for the elastic model, q̈ for the rigid one (q⁽³⁾ for jerk)
     order = 4 if "elastic" in models else 3 if "jerk" in limits_t else 2
     trajectory, traj_source = _trajectory(traj_t, robot, base, order)
+    limits_t = dict(limits_t)
+    position = _positions(limits_t.pop("position"), robot) if "position" in limits_t else None
     limits = _limits(limits_t, robot)
     samples = data.get("samples")  # checked by Job
     job_name = string("name", data["name"]) if "name" in data else name
@@ -517,6 +582,7 @@ def job_from_dict(
         description=description,
         robot_source=source,
         trajectory_source=traj_source,
+        positions=position,
     )
 
 
@@ -820,6 +886,32 @@ def _bound(
             return _urdf_limit(name, robot, which)
         raise fail(name, "numbers" + (" or 'urdf'" if which else ""), kind_of(value), typ=True)
     return per_joint(name, value, robot.dof, sign)
+
+
+def _positions(value: object, robot: ElasticRobot) -> PositionBounds:
+    """limits.position: "urdf", a bound |q| ≤ Q, or {lower = ..., upper = ...}, rad (m)."""
+    name = "limits.position"
+    n = robot.dof
+    if isinstance(value, str):
+        if value != "urdf":
+            raise fail(name, "numbers, {lower, upper} or 'urdf'", kind_of(value), typ=True)
+        lower = np.array(robot.model.lowerPositionLimit, dtype=float)
+        upper = np.array(robot.model.upperPositionLimit, dtype=float)
+        unlimited = ~(np.isfinite(lower) & np.isfinite(upper)) | (upper - lower > 1e10)
+        lower[unlimited], upper[unlimited] = -np.inf, np.inf
+        if unlimited.all():
+            raise fail(name, "position limits in the URDF", "none; give the values")
+        return PositionBounds(lower, upper)
+    if isinstance(value, dict):
+        check_keys(value, name, ("lower", "upper"))
+        for key in ("lower", "upper"):
+            if key not in value:
+                raise missing(f"{name}.{key}", "rad (m) per joint")
+        lower = per_joint(f"{name}.lower", value["lower"], n, "any")
+        upper = per_joint(f"{name}.upper", value["upper"], n, "any")
+        return PositionBounds(lower, upper)
+    bound = per_joint(name, value, n, "positive")
+    return PositionBounds(-bound, bound)
 
 
 def _limits(table: dict, robot: ElasticRobot) -> tuple[Limit, ...]:
