@@ -183,3 +183,14 @@ def test_rigid_only_job_needs_only_the_second_derivative(tmp_path):
     mine = job.run()["rigid"]
     exact = dynscale.scale(job.robot, Cubic(), [90, 30], samples=41, model="rigid")
     assert mine.lambda_max == pytest.approx(exact.lambda_max, rel=1e-3)
+
+
+def test_shipped_ros_yaml_job_gives_the_sets_of_the_csv_job():
+    from dynscale.io import load_job
+
+    ros = load_job(EXAMPLES / "panda_ros.toml").run(samples=31)
+    csv = load_job(EXAMPLES / "panda_samples.toml").run(samples=31)
+    for model in ("elastic", "rigid"):
+        a, b = ros[model].feasible, csv[model].feasible
+        np.testing.assert_allclose(a.hi, b.hi, rtol=1e-9)  # times differ by < 1 ns
+        np.testing.assert_allclose(a.lo, b.lo, rtol=1e-9)
