@@ -431,10 +431,9 @@ def _jumps(t: np.ndarray, q: np.ndarray) -> str:
     tv = 0.5 * (t[1:] + t[:-1])
     a = np.diff(v, axis=0) / np.diff(tv)[:, None]
     ta = 0.5 * (tv[1:] + tv[:-1])
-    for what, d, td in (("acceleration", a, ta), ("jerk", None, None)):
-        if d is None:
-            d = np.diff(a, axis=0) / np.diff(ta)[:, None]
-            td = 0.5 * (ta[1:] + ta[:-1])
+    jerk = np.diff(a, axis=0) / np.diff(ta)[:, None]
+    tj = 0.5 * (ta[1:] + ta[:-1])
+    for what, d, td in (("acceleration", a, ta), ("jerk", jerk, tj)):
         peak = np.abs(d).max(axis=0)
         step = np.abs(np.diff(d, axis=0))
         big = (step > 0.25 * np.where(peak > 0, peak, np.inf)).any(axis=1)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import difflib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -30,6 +30,7 @@ __all__ = [
     "missing",
     "number",
     "numbers",
+    "optional_table",
     "per_joint",
     "positions",
     "show",
@@ -94,10 +95,17 @@ def check_keys(table: Mapping[str, Any], name: str, allowed: Sequence[str]) -> N
             )
 
 
-def get_table(data: Mapping[str, Any], key: str, *, required: bool = True) -> dict | None:
+def get_table(data: Mapping[str, Any], key: str) -> dict:
+    """A required table."""
+    value = optional_table(data, key)
+    if value is None:
+        raise JobFileError(f"[{key}]: missing required table", field=key)
+    return value
+
+
+def optional_table(data: Mapping[str, Any], key: str) -> dict | None:
+    """A table, None when absent."""
     if key not in data:
-        if required:
-            raise JobFileError(f"[{key}]: missing required table", field=key)
         return None
     value = data[key]
     if not isinstance(value, dict):
@@ -214,7 +222,7 @@ class field_prefix:
     def __enter__(self) -> None:
         return None
 
-    def __exit__(self, typ, exc, tb) -> bool:
+    def __exit__(self, typ, exc, tb) -> Literal[False]:
         if exc is None or isinstance(exc, JobFileError):
             return False
         if isinstance(exc, (ValueError, TypeError)):

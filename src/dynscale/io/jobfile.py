@@ -97,6 +97,7 @@ from .fields import (
     missing,
     number,
     numbers,
+    optional_table,
     per_joint,
     positions,
     show,
@@ -556,7 +557,7 @@ def job_from_dict(
     traj_t = get_table(data, "trajectory")
     limits_t = get_table(data, "limits")
     robot, source = _robot(robot_t, elastic_t, base)
-    payload_t = get_table(data, "payload", required=False)
+    payload_t = optional_table(data, "payload")
     if payload_t is not None:
         robot, text = _payload(payload_t, robot)
         source += f", {text}"
