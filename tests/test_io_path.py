@@ -136,3 +136,30 @@ def test_panda_toppra_path_acceptance():
     msg = str(info.value)
     assert "jumps in acceleration at t = " in msg and 'type = "path"' in msg
     assert "time-optimal planner's output" in msg
+
+
+@pytest.mark.slow
+def test_panda_toppra_path_gets_an_optimized_elastic_timing(tmp_path):
+    """dynscale optimize on the path job: a certified elastic timing, faster than uniform."""
+    import subprocess
+    import sys
+
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "dynscale.cli",
+            "optimize",
+            str(EXAMPLES / "panda_path.toml"),
+            "--model",
+            "elastic",
+            "--levels",
+            "2",
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert run.returncode == 0, run.stderr
+    assert "certified True" in run.stdout and "shorter than the uniform optimum" in run.stdout

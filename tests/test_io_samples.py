@@ -194,3 +194,12 @@ def test_shipped_ros_yaml_job_gives_the_sets_of_the_csv_job():
         a, b = ros[model].feasible, csv[model].feasible
         np.testing.assert_allclose(a.hi, b.hi, rtol=1e-9)  # times differ by < 1 ns
         np.testing.assert_allclose(a.lo, b.lo, rtol=1e-9)
+
+
+def test_topic_and_message_only_for_ros_files(tmp_path):
+    _csv(tmp_path / "s.csv", ["t", *NAMES], [T, Q[:, 0], Q[:, 1]])
+    assert _error(_job("s.csv", tmp_path, topic="/x"), tmp_path) == (
+        "trajectory.topic: expected it only for ROS files (.yaml, .bag, .db3, .mcap, a ROS 2 "
+        "bag folder), got s.csv"
+    )
+    assert _error(_job("s.csv", tmp_path, message=1), tmp_path).startswith("trajectory.message:")

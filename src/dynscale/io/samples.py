@@ -143,6 +143,14 @@ def read_samples(
         from .ros import read_ros
 
         return read_ros(path, name, topic=topic, message=message)
+    if topic is not None or message != 0:
+        head = name.rpartition(".")[0]
+        field = f"{head}.topic" if topic is not None else f"{head}.message"
+        raise fail(
+            field.lstrip("."),
+            "it only for ROS files (.yaml, .bag, .db3, .mcap, a ROS 2 bag folder)",
+            f"{path.name}",
+        )
     if not path.is_file():
         raise fail(name, "a readable file of samples", f"{str(path)!r}, which does not exist")
     try:
