@@ -9,7 +9,8 @@ True
 """
 
 from .io.fields import JobFileError, JobFileTypeError
-from .io.jobfile import TRAJECTORY_TYPES, Job, JobResult, job_from_dict, load_job, run_job
+from .io.jobfile import Job, JobResult, job_from_dict, load_job, run_job
+from .io.tables import TRAJECTORY_TYPES
 from .robots import EXAMPLE_ROBOTS
 from .trajectory import FIT_TOLERANCE, SampledTrajectory, fit_samples
 

@@ -46,7 +46,6 @@ Examples
 
 from __future__ import annotations
 
-import difflib
 import os
 import tomllib
 from collections.abc import Iterator, Mapping
@@ -55,35 +54,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
-from .._checks import SIGN_WORDS, out_of_sign
 from ..certify import scale_certified
 from ..intervals import IntervalSet
-from ..limits import KINDS, Limit, MotorTorque, PathProfile, TorqueSpeed
-from ..limits import UNITS as LIMIT_UNITS
-from ..model import ElasticRobot, UnsupportedJointError, kinematic_tree, planar_2r
+from ..limits import Limit
+from ..model import ElasticRobot
 from ..polynomials import MODELS
-from ..robots import (
-    BUILTIN_ROBOTS,
-    EXAMPLE_ROBOTS,
-    example_model,
-    last_link,
-    split_armature,
-    urdf_model,
-    with_payload,
-)
 from ..scaling import ScalingResult, _as_limits, scale
-from ..trajectory import (
-    PATH_TOLERANCE,
-    ConstantVelocity,
-    PathRestToRest,
-    RestToRest,
-    SplineTrajectory,
-    Trajectory,
-    fit_path,
-    fit_samples,
-)
+from ..trajectory import Trajectory
 from .fields import (
     JobFileError,
     JobFileTypeError,
@@ -94,29 +72,29 @@ from .fields import (
     get_table,
     is_number,
     kind_of,
-    missing,
     number,
-    numbers,
     optional_table,
-    per_joint,
-    positions,
-    show,
     string,
-    vector,
 )
-from .samples import read_samples
+from .tables import (
+    TRAJECTORY_TYPES,
+    PositionBounds,
+    read_limits,
+    read_payload,
+    read_positions,
+    read_robot,
+    read_trajectory,
+)
 
 __all__ = [
     "TRAJECTORY_TYPES",
     "Job",
     "JobResult",
+    "PositionBounds",
     "job_from_dict",
     "load_job",
     "run_job",
 ]
-
-#: Trajectory types of the ``[trajectory]`` table.
-TRAJECTORY_TYPES = ("rest_to_rest", "constant_velocity", "spline", "samples", "path")
 
 _TOP_KEYS = (
     "name",
@@ -130,16 +108,6 @@ _TOP_KEYS = (
     "limits",
     "payload",
 )
-_PAYLOAD_KEYS = ("mass", "com", "inertia", "frame")
-_ROBOT_KEYS = ("model", "urdf", "locked_joints", "gravity")
-_ELASTIC_KEYS = ("stiffness", "rotor_inertia", "link_friction", "motor_friction")
-_TRAJ_KEYS = {
-    "rest_to_rest": ("type", "units", "q0", "qf", "duration"),
-    "constant_velocity": ("type", "units", "q0", "qf", "duration"),
-    "spline": ("type", "units", "times", "waypoints", "degree", "rest"),
-    "samples": ("type", "units", "file", "topic", "message"),
-    "path": ("type", "units", "file", "topic", "message", "duration", "tolerance"),
-}
 
 
 def _as_models(models: object) -> tuple[str, ...]:
@@ -361,47 +329,6 @@ class JobResult(Mapping):
         return job_markdown(self)
 
 
-@dataclass(frozen=True, eq=False)
-class PositionBounds:
-    """Joint position limits lower ≤ q ≤ upper, rad (m); ±inf for an unlimited joint.
-
-    They do not depend on λ (uniform scaling runs the same path): a trajectory that leaves
-    them has no feasible scaling. Checked on a dense grid of :attr:`points` times.
-    """
-
-    lower: np.ndarray
-    upper: np.ndarray
-    points: int = 20001
-
-    def __post_init__(self) -> None:
-        bad = np.flatnonzero(~(self.lower < self.upper))
-        if bad.size:
-            j = int(bad[0])
-            raise fail(
-                "limits.position.lower",
-                "values below position.upper",
-                f"{self.lower[j]:g} >= {self.upper[j]:g} for joint {j + 1}",
-            )
-
-    def first_violation(self, robot: ElasticRobot, trajectory: Trajectory) -> str:
-        """ "" when the trajectory stays within the limits, else where it leaves them."""
-        t = np.linspace(0.0, trajectory.duration, self.points)
-        q = np.asarray(trajectory.derivatives(t)[0], dtype=float)
-        over = np.maximum(q - self.upper, self.lower - q)
-        if not (over > 0).any():
-            return ""
-        first = int(np.argmax((over > 0).any(axis=1)))  # the first time outside
-        j = int(np.argmax(over[first]))
-        i = int(np.argmax(over[:, j]))  # where joint j is farthest out
-        above = q[i, j] > self.upper[j]
-        side, bound = ("above", self.upper[j]) if above else ("below", self.lower[j])
-        return (
-            f"joint {j + 1} ({robot.joint_names[j]}) leaves its position limits at "
-            f"t = {t[first]:.6g} s and reaches q = {q[i, j]:.6g} at t = {t[i]:.4g} s, {side} "
-            f"{bound:.6g} (rad or m); positions do not depend on λ, so no scaling is feasible"
-        )
-
-
 def _outside(result: ScalingResult, why: str) -> ScalingResult:
     """The result with Λ empty because the path leaves the position limits."""
     empty = IntervalSet.empty()
@@ -556,18 +483,18 @@ def job_from_dict(
     elastic_t = get_table(data, "elasticity")
     traj_t = get_table(data, "trajectory")
     limits_t = get_table(data, "limits")
-    robot, source = _robot(robot_t, elastic_t, base)
+    robot, source = read_robot(robot_t, elastic_t, base)
     payload_t = optional_table(data, "payload")
     if payload_t is not None:
-        robot, text = _payload(payload_t, robot)
+        robot, text = read_payload(payload_t, robot)
         source += f", {text}"
     models = _as_models(data.get("models", ["elastic", "rigid"]))
     # sampled data must resolve q⁽⁴⁾ for the elastic model, q̈ for the rigid one (q⁽³⁾ for jerk)
     order = 4 if "elastic" in models else 3 if "jerk" in limits_t else 2
-    trajectory, traj_source = _trajectory(traj_t, robot, base, order)
+    trajectory, traj_source = read_trajectory(traj_t, robot, base, order)
     limits_t = dict(limits_t)
-    position = _positions(limits_t.pop("position"), robot) if "position" in limits_t else None
-    limits = _limits(limits_t, robot)
+    position = read_positions(limits_t.pop("position"), robot) if "position" in limits_t else None
+    limits = read_limits(limits_t, robot)
     samples = data.get("samples")  # checked by Job
     job_name = string("name", data["name"]) if "name" in data else name
     description = string("description", data.get("description", ""))
@@ -585,386 +512,3 @@ def job_from_dict(
         trajectory_source=traj_source,
         positions=position,
     )
-
-
-def _robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, str]:
-    check_keys(table, "robot", _ROBOT_KEYS)
-    check_keys(elastic, "elasticity", _ELASTIC_KEYS)
-    if ("model" in table) == ("urdf" in table):
-        raise JobFileError(
-            "robot: expected exactly one of robot.model (a built-in or example-robot-data "
-            "arm) and robot.urdf (a URDF file), got " + ("both" if "model" in table else "neither"),
-            field="robot",
-        )
-    gravity = table.get("gravity", True)
-    if not isinstance(gravity, bool):
-        gravity = vector("robot.gravity", gravity, 3) if isinstance(gravity, list) else None
-        if gravity is None:
-            raise fail(
-                "robot.gravity",
-                "true, false or [gx, gy, gz] in m/s²",
-                kind_of(table["gravity"]),
-                typ=True,
-            )
-    locked: tuple[str, ...] | None = None
-    if "locked_joints" in table:
-        value = table["locked_joints"]
-        if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
-            raise fail("robot.locked_joints", "an array of joint names", kind_of(value), typ=True)
-        locked = tuple(value)
-    if "model" in table:
-        name = choice("robot.model", table["model"], (*BUILTIN_ROBOTS, *EXAMPLE_ROBOTS))
-        if name == "planar_2r":
-            if locked:
-                raise fail("robot.locked_joints", "none for planar_2r", repr(list(locked)))
-            model = None
-            source = "built-in De Luca-Farina arm"
-        else:
-            with field_prefix("robot."):
-                model, source = example_model(name, locked)
-    else:
-        urdf = base / string("robot.urdf", table["urdf"])
-        with field_prefix("robot."):
-            model = urdf_model(urdf, locked or ())
-        source = f"URDF {urdf.name}"
-        name = model.name or urdf.stem
-    armature = np.zeros(0)
-    if model is not None:
-        model, armature = split_armature(model)
-    field_name = "robot.urdf" if "urdf" in table else "robot.model"
-    try:
-        n = 2 if model is None else kinematic_tree(model).dof
-    except UnsupportedJointError as e:
-        raise JobFileError(f"{field_name}: {e}", field=field_name) from e
-    k = _elastic(elastic, "stiffness", n, "positive", "K, N·m/rad")
-    j = _rotor_inertia(elastic, n, model, armature)
-    fq = per_joint("elasticity.link_friction", elastic.get("link_friction", 0.0), n, "nonnegative")
-    ft = per_joint(
-        "elasticity.motor_friction", elastic.get("motor_friction", 0.0), n, "nonnegative"
-    )
-    if model is None:
-        robot = planar_2r(
-            gravity=True, stiffness=k, rotor_inertia=j, link_friction=fq, motor_friction=ft
-        )
-        if gravity is False:
-            robot = robot.with_gravity(False)
-        elif not isinstance(gravity, bool):
-            robot = ElasticRobot(robot.model, k, j, fq, ft, gravity, robot.name)
-        return robot, source
-    with field_prefix("robot: "):
-        robot = ElasticRobot.from_model(
-            model,
-            stiffness=k,
-            rotor_inertia=j,
-            link_friction=fq,
-            motor_friction=ft,
-            gravity=gravity,
-            name=name,
-        )
-    return robot, source
-
-
-def _payload(table: dict, robot: ElasticRobot) -> tuple[ElasticRobot, str]:
-    """[payload]: a rigid body fixed to a link (default the last), added to the model."""
-    check_keys(table, "payload", _PAYLOAD_KEYS)
-    if "mass" not in table:
-        raise missing("payload.mass", "kg")
-    mass = number("payload.mass", table["mass"], positive=True)
-    com = vector("payload.com", table.get("com", [0.0, 0.0, 0.0]), 3)
-    inertia = numbers("payload.inertia", table.get("inertia", [0.0, 0.0, 0.0]))
-    frame = string("payload.frame", table["frame"]) if "frame" in table else None
-    with field_prefix("payload."):
-        loaded = with_payload(robot, mass, com=com, inertia=inertia, frame=frame)
-    where = frame or last_link(robot.model)
-    return loaded, f"payload {mass:g} kg on {where}"
-
-
-def _elastic(table: dict, key: str, n: int, sign: str, what: str) -> np.ndarray:
-    name = f"elasticity.{key}"
-    if key not in table:
-        raise missing(name, f"{what}: one number for all joints or one per joint")
-    return per_joint(name, table[key], n, sign)
-
-
-def _rotor_inertia(
-    table: dict, n: int, model: pin.Model | None, armature: np.ndarray
-) -> np.ndarray:
-    name = "elasticity.rotor_inertia"
-    value = table.get("rotor_inertia")
-    if not (isinstance(value, str) and value == "model"):
-        return _elastic(table, "rotor_inertia", n, "positive", "J, kg·m², reflected")
-    if model is None:
-        raise fail(name, "numbers for planar_2r (it has no rotor data)", "'model'")
-    j = np.asarray(model.rotorInertia) * np.asarray(model.rotorGearRatio) ** 2
-    if not np.any(j) and armature.shape == (n,):
-        j = armature
-    if j.shape != (n,) or np.any(j <= 0) or not np.isfinite(j).all():
-        raise fail(
-            name,
-            "rotor data in the model (rotorInertia × rotorGearRatio², or armature; > 0)",
-            f"{show(j)}; give J per joint in kg·m² instead of 'model'",
-        )
-    return j
-
-
-def _units(table: dict, robot: ElasticRobot, name: str) -> np.ndarray:
-    """Per-joint factor to radians: deg → rad for revolute joints (prismatic stay in m)."""
-    units = choice(f"{name}.units", table.get("units", "rad"), ("rad", "deg"))
-    factor = np.ones(robot.dof)
-    if units == "deg":
-        factor[~robot.tree.prismatic] = np.pi / 180.0
-    return factor
-
-
-def _radians(values: np.ndarray, factor: np.ndarray) -> np.ndarray:
-    if np.all(factor == 1.0):
-        return values
-    return np.where(factor == 1.0, values, np.radians(values))
-
-
-def _trajectory(
-    table: dict, robot: ElasticRobot, base: Path, order: int = 4
-) -> tuple[Trajectory, str]:
-    """The [trajectory] table; ``order`` is the highest derivative sampled data must resolve."""
-    name = "trajectory"
-    if "type" not in table:
-        raise missing("trajectory.type", "one of " + ", ".join(map(repr, TRAJECTORY_TYPES)))
-    kind = choice("trajectory.type", table["type"], TRAJECTORY_TYPES)
-    check_keys(table, name, _TRAJ_KEYS[kind])
-    factor = _units(table, robot, name)
-    n = robot.dof
-
-    def need(key: str, what: str) -> Any:
-        if key not in table:
-            raise missing(f"trajectory.{key}", what)
-        return table[key]
-
-    if kind in ("rest_to_rest", "constant_velocity"):
-        q0 = vector("trajectory.q0", need("q0", f"{n} start positions"), n)
-        qf = vector("trajectory.qf", need("qf", f"{n} end positions"), n)
-        q0 = _radians(positions("trajectory.q0", q0), factor)
-        qf = _radians(positions("trajectory.qf", qf), factor)
-        duration = number("trajectory.duration", need("duration", "T in seconds"), positive=True)
-        cls = RestToRest if kind == "rest_to_rest" else ConstantVelocity
-        text = (
-            "rest-to-rest (degree-9 timing law)" if kind == "rest_to_rest" else "constant velocity"
-        )
-        with field_prefix("trajectory."):
-            return cls(q0, qf, duration), text
-    if kind == "spline":
-        return _spline(table, robot, base, factor, need)
-    file = base / string("trajectory.file", need("file", "a .csv, .npy, .npz or ROS file"))
-    topic = string("trajectory.topic", table["topic"]) if "topic" in table else None
-    message = _index("trajectory.message", table.get("message", 0))
-    data = read_samples(file, "trajectory.file", topic=topic, message=message)
-    times = data.times
-    q = positions("trajectory.file", data.in_model_order(robot.joint_names, name="trajectory.file"))
-    q = _radians(q, factor)
-    if kind == "path":
-        return _path(table, times, q, data.source)
-    with field_prefix(""):
-        traj = fit_samples(times, q, name="trajectory.file", order=order)
-    sup = "⁴³²"[4 - order]
-    return traj, (
-        f"quintic spline fitted to {times.size} samples of {data.source} (its q⁽{sup}⁾ "
-        f"changes by {100 * traj.fit_error[order]:.2g} % at half the resolution)"
-    )
-
-
-def _index(name: str, value: object) -> int:
-    if not isinstance(value, int) or isinstance(value, bool) or value < 0:
-        raise fail(name, "an index >= 0 (0 is the first)", kind_of(value), typ=not is_number(value))
-    return value
-
-
-def _path(table: dict, times: np.ndarray, q: np.ndarray, source: str) -> tuple[Trajectory, str]:
-    """type = "path": the samples' geometry, timed anew rest to rest."""
-    tol = number("trajectory.tolerance", table.get("tolerance", PATH_TOLERANCE), positive=True)
-    with field_prefix(""):
-        path = fit_path(q, tolerance=tol, name="trajectory.file")
-    own = float(times[-1] - times[0]) if times.size > 1 else 0.0
-    if "duration" in table:
-        duration = number("trajectory.duration", table["duration"], positive=True)
-    elif own > 0 and np.isfinite(own):
-        duration = own
-    else:
-        raise missing("trajectory.duration", "T in seconds (the file has no duration)")
-    text = (
-        f"path fitted to {q.shape[0]} samples of {source} (largest deviation "
-        f"{path.deviation:.2g} rad, tolerance {tol:g}), timed rest to rest (degree-9 law)"
-    )
-    return PathRestToRest(path, duration), text
-
-
-def _spline(
-    table: dict, robot: ElasticRobot, base: Path, factor: np.ndarray, need: Any
-) -> tuple[Trajectory, str]:
-    n = robot.dof
-    value = need("waypoints", f"one row of {n} per time, or a file of them")
-    if isinstance(value, str):
-        if "times" in table:
-            raise fail(
-                "trajectory.times",
-                "no times with a waypoints file (its time column gives them)",
-                kind_of(table["times"]),
-            )
-        data = read_samples(base / value, "trajectory.waypoints")
-        times = data.times
-        pts = data.in_model_order(robot.joint_names, name="trajectory.waypoints")
-        where = f" of {data.source}"
-    else:
-        times = numbers("trajectory.times", need("times", "waypoint times in seconds"))
-        if times.ndim != 1 or times.size < 2:
-            raise fail("trajectory.times", "an array of at least 2 times", kind_of(table["times"]))
-        pts = numbers("trajectory.waypoints", value)
-        where = ""
-        if pts.ndim != 2 or pts.shape != (times.size, n):
-            got = f"shape {pts.shape}" if pts.ndim == 2 else f"{pts.size} values"
-            raise fail(
-                "trajectory.waypoints",
-                f"{times.size} rows (one per time) of {n} values (one per joint)",
-                got,
-            )
-    degree = table.get("degree", 5)
-    if isinstance(degree, bool) or not isinstance(degree, int) or degree not in (5, 7, 9):
-        raise fail(
-            "trajectory.degree",
-            "5, 7 or 9 (a C⁴ spline)",
-            kind_of(degree) + (" (an integer is expected)" if isinstance(degree, float) else ""),
-        )
-    rest = table.get("rest", True)
-    if not isinstance(rest, bool):
-        raise fail("trajectory.rest", "true or false", kind_of(rest), typ=True)
-    with field_prefix("trajectory."):
-        pts = _radians(positions("trajectory.waypoints", pts), factor)
-        traj = SplineTrajectory(times, pts, degree=degree, rest=rest)
-    ends = "rest ends" if rest else "not-a-knot ends"
-    return traj, f"degree-{degree} spline through {times.size} waypoints{where}, {ends}"
-
-
-def _urdf_limit(name: str, robot: ElasticRobot, which: str) -> np.ndarray:
-    values = np.array(getattr(robot.model, which), dtype=float)
-    bad = ~np.isfinite(values) | (values <= 0) | (values > 1e12)
-    if bad.any():
-        joints = ", ".join(robot.joint_names[i] for i in np.flatnonzero(bad))
-        raise fail(
-            name,
-            f"positive {which} of the URDF for every joint",
-            f"none for {joints}; give the values instead of 'urdf'",
-        )
-    return values
-
-
-def _profile(name: str, value: dict, dof: int, sign: str) -> PathProfile:
-    """A bound along the path: {s = [...], values = [[...], ...]}, linear in s."""
-    check_keys(value, name, ("s", "values"))
-    for key in ("s", "values"):
-        if key not in value:
-            raise missing(f"{name}.{key}", "path parameters from 0 to 1 and the bound at each")
-    s = numbers(f"{name}.s", value["s"])
-    values = numbers(f"{name}.values", value["values"])
-    if values.ndim == 2 and values.shape[1] not in (1, dof):
-        raise fail(
-            f"{name}.values",
-            f"rows of 1 or {dof} values (one per joint)",
-            f"rows of {values.shape[1]}",
-        )
-    if out_of_sign(values, sign).any():
-        raise fail(f"{name}.values", f"{SIGN_WORDS[sign]} values", show(values))
-    try:
-        return PathProfile(s, values)
-    except ValueError as e:
-        raise JobFileError(f"{name}.{e}", field=name) from e
-
-
-def _bound(
-    name: str, value: object, robot: ElasticRobot, which: str, sign: str
-) -> np.ndarray | PathProfile:
-    if isinstance(value, dict):
-        return _profile(name, value, robot.dof, sign)
-    if isinstance(value, str):
-        if value == "urdf" and which:
-            return _urdf_limit(name, robot, which)
-        raise fail(name, "numbers" + (" or 'urdf'" if which else ""), kind_of(value), typ=True)
-    return per_joint(name, value, robot.dof, sign)
-
-
-def _positions(value: object, robot: ElasticRobot) -> PositionBounds:
-    """limits.position: "urdf", a bound |q| ≤ Q, or {lower = ..., upper = ...}, rad (m)."""
-    name = "limits.position"
-    n = robot.dof
-    if isinstance(value, str):
-        if value != "urdf":
-            raise fail(name, "numbers, {lower, upper} or 'urdf'", kind_of(value), typ=True)
-        lower = np.array(robot.model.lowerPositionLimit, dtype=float)
-        upper = np.array(robot.model.upperPositionLimit, dtype=float)
-        unlimited = ~(np.isfinite(lower) & np.isfinite(upper)) | (upper - lower > 1e10)
-        lower[unlimited], upper[unlimited] = -np.inf, np.inf
-        if unlimited.all():
-            raise fail(name, "position limits in the URDF", "none; give the values")
-        return PositionBounds(lower, upper)
-    if isinstance(value, dict):
-        check_keys(value, name, ("lower", "upper"))
-        for key in ("lower", "upper"):
-            if key not in value:
-                raise missing(f"{name}.{key}", "rad (m) per joint")
-        lower = per_joint(f"{name}.lower", value["lower"], n, "any")
-        upper = per_joint(f"{name}.upper", value["upper"], n, "any")
-        return PositionBounds(lower, upper)
-    bound = per_joint(name, value, n, "positive")
-    return PositionBounds(-bound, bound)
-
-
-def _limits(table: dict, robot: ElasticRobot) -> tuple[Limit, ...]:
-    out: list[Limit] = []
-    kinds = tuple(KINDS)
-    for kind, value in table.items():
-        name = f"limits.{kind}"
-        if kind not in KINDS:
-            hint = difflib.get_close_matches(kind, kinds, n=1)
-            extra = f" (did you mean {hint[0]!r}?)" if hint else ""
-            raise JobFileError(
-                f"{name}: unknown limit kind{extra}; expected one of " + ", ".join(kinds),
-                field=name,
-            )
-        if kind == "torque":
-            out.append(_torque(name, value, robot))
-        elif kind == "torque_speed":
-            if not isinstance(value, dict):
-                raise fail(name, "a table {stall = ..., slope = ...}", kind_of(value), typ=True)
-            check_keys(value, name, ("stall", "slope"))
-            for key in ("stall", "slope"):
-                if key not in value:
-                    raise missing(f"{name}.{key}", "N·m" if key == "stall" else "N·m·s/rad")
-            stall = _bound(f"{name}.stall", value["stall"], robot, "effortLimit", "positive")
-            slope = per_joint(f"{name}.slope", value["slope"], robot.dof, "nonnegative")
-            out.append(TorqueSpeed(stall, slope))
-        else:
-            which = "velocityLimit" if kind in ("velocity", "motor_velocity") else None
-            if isinstance(value, str) and value == "urdf" and which is None:
-                raise fail(
-                    name,
-                    f"numbers in {LIMIT_UNITS[kind]} (the URDF has no {kind} limits)",
-                    "'urdf'",
-                )
-            out.append(KINDS[kind](_bound(name, value, robot, which or "", "positive")))
-    if not out:
-        raise JobFileError(
-            "limits: expected at least one limit kind (" + ", ".join(kinds) + "), got none",
-            field="limits",
-        )
-    return tuple(out)
-
-
-def _torque(name: str, value: object, robot: ElasticRobot) -> MotorTorque:
-    if isinstance(value, dict) and not {"s", "values"} & value.keys():  # {lower, upper}
-        check_keys(value, name, ("lower", "upper"))
-        for key in ("lower", "upper"):
-            if key not in value:
-                raise missing(
-                    f"{name}.{key}", "N·m per joint; give a plain value for symmetric limits"
-                )
-        lower = _bound(f"{name}.lower", value["lower"], robot, "", "any")
-        upper = _bound(f"{name}.upper", value["upper"], robot, "", "any")
-        return MotorTorque(upper, lower)  # lower < upper: checked by Job (MotorTorque.rows)
-    return MotorTorque(_bound(name, value, robot, "effortLimit", "positive"))
