@@ -364,7 +364,6 @@ def test_round_trip_through_a_positions_csv(tmp_path):
     assert second.lambda_max == pytest.approx(1.0, abs=1e-4)
 
 
-@pytest.mark.skip(reason="needs the ioin sample reader (ignores <quantity>:<joint> columns)")
 @pytest.mark.parametrize("name", ["case1", "case2", "panda", "ur5"])
 def test_round_trip_through_the_exported_csv(name, tmp_path):
     job = load_job(EXAMPLES / f"{name}.toml")

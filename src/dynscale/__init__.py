@@ -69,6 +69,9 @@ _EXPORTS: dict[str, str] = {
     "Trajectory": "trajectory",
     "Verification": "verify",
     "verify": "verify",
+    "with_payload": "robots",
+    "Motion": "motion",
+    "OutputError": "errors",
 }
 
 __all__ = [
@@ -85,8 +88,10 @@ __all__ = [
     "LambdaPolynomials",
     "Limit",
     "LimitingEnd",
+    "Motion",
     "MotorTorque",
     "MotorVelocity",
+    "OutputError",
     "PathProfile",
     "RestToRest",
     "ScalingResult",
@@ -114,6 +119,7 @@ __all__ = [
     "timing_monomials",
     "timing_polynomials",
     "verify",
+    "with_payload",
 ]
 
 
@@ -145,7 +151,7 @@ sys.modules[__name__].__class__ = _Package
 
 if TYPE_CHECKING:  # the names for type checkers and IDEs
     from .certify import scale_certified
-    from .errors import InputError, InputTypeError
+    from .errors import InputError, InputTypeError, OutputError
     from .intervals import IntervalSet
     from .jets import DynamicsJets, dynamics_jets
     from .limits import (
@@ -161,9 +167,11 @@ if TYPE_CHECKING:  # the names for type checkers and IDEs
         Velocity,
     )
     from .model import ElasticRobot, UnsupportedJointError, planar_2r
+    from .motion import Motion
     from .optimize import TimingResult, optimize_timing
     from .paper import paper_case
     from .polynomials import LambdaPolynomials, lambda_polynomials
+    from .robots import with_payload
     from .scaling import Certificate, LimitingEnd, ScalingResult, scale
     from .simulate import Simulation, simulate
     from .timing import (

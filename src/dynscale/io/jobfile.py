@@ -1,0 +1,514 @@
+"""Job files: one TOML file that says which robot, trajectory and limits to scale.
+
+A job file names the robot (a URDF, an arm of ``example-robot-data`` or the built-in
+``planar_2r``), its joint elasticity, the trajectory (rest-to-rest, constant velocity, a spline
+through waypoints, or a file of sampled positions), the limits and the models to compare. The
+format is documented field by field in ``examples/README.md``; a minimal file::
+
+    [robot]
+    model = "planar_2r"
+    gravity = false
+
+    [elasticity]
+    stiffness = 100.0        # K, N·m/rad
+    rotor_inertia = 0.05     # J, kg·m²
+
+    [trajectory]
+    type = "rest_to_rest"
+    units = "deg"
+    q0 = [-90, 0]
+    qf = [30, 60]
+    duration = 1.0
+
+    [limits]
+    torque = [90, 30]        # |u| ≤ U, N·m
+
+:func:`load_job` reads a file into a :class:`Job`; :func:`job_from_dict` does the same from the
+parsed table, and a :class:`Job` can also be built directly from dynscale objects. Every error
+names the field, e.g. ``limits.torque: expected 1 or 7 positive values, got [87.0, 87.0]``.
+
+Examples
+--------
+>>> import numpy as np
+>>> import dynscale
+>>> from dynscale.io import Job
+>>> job = Job(
+...     name="case I",
+...     robot=dynscale.planar_2r(),
+...     trajectory=dynscale.RestToRest(np.radians([-90, 0]), np.radians([30, 60]), 1.0),
+...     limits=dynscale.MotorTorque([90.0, 30.0]),
+...     samples=51,
+... )
+>>> result = job.run()
+>>> round(result["elastic"].lambda_max, 3), round(result["rigid"].lambda_max, 3)
+(2.537, 2.33)
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..certify import scale_certified
+from ..intervals import IntervalSet
+from ..limits import Limit
+from ..model import ElasticRobot
+from ..polynomials import MODELS
+from ..scaling import ScalingResult, _as_limits, scale
+from ..trajectory import Trajectory
+from .fields import (
+    JobFileError,
+    JobFileTypeError,
+    check_keys,
+    choice,
+    fail,
+    field_prefix,
+    get_table,
+    is_number,
+    kind_of,
+    number,
+    optional_table,
+    string,
+)
+from .tables import (
+    TRAJECTORY_TYPES,
+    PositionBounds,
+    read_limits,
+    read_payload,
+    read_positions,
+    read_robot,
+    read_trajectory,
+)
+
+__all__ = [
+    "TRAJECTORY_TYPES",
+    "Job",
+    "JobResult",
+    "PositionBounds",
+    "job_from_dict",
+    "load_job",
+    "run_job",
+]
+
+_TOP_KEYS = (
+    "name",
+    "description",
+    "samples",
+    "models",
+    "rtol",
+    "robot",
+    "elasticity",
+    "trajectory",
+    "limits",
+    "payload",
+)
+
+
+def _as_models(models: object) -> tuple[str, ...]:
+    if isinstance(models, str):
+        models = ("elastic", "rigid") if models == "both" else (models,)
+    if not isinstance(models, (list, tuple)) or not models:
+        raise fail(
+            "models", "'elastic', 'rigid', 'both' or a list of them", kind_of(models), typ=True
+        )
+    out = tuple(choice(f"models[{i}]", m, MODELS) for i, m in enumerate(models))
+    if len(set(out)) != len(out):
+        raise fail("models", "each model once", repr(list(out)))
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Job:
+    """One scaling problem: a robot, a trajectory, limits, and how to solve it.
+
+    Parameters
+    ----------
+    name : str
+        Short name, used for figure files and report titles.
+    robot : ElasticRobot
+    trajectory : Trajectory
+    limits : Limit, sequence of Limit, or array_like (n,)
+        As for :func:`dynscale.scale` (an array is |u| ≤ U, N·m).
+    samples : int, optional
+        Equally spaced samples on [0, T]; None (the default) uses certified scaling.
+    models : sequence of {"elastic", "rigid"}, or "both"
+        Models to compare, default both.
+    rtol : float
+        Relative tolerance of certified scaling.
+    description : str
+    robot_source : str
+        Where the robot came from, for reports (e.g. "example-robot-data 'panda'").
+    trajectory_source : str
+        How the trajectory was given, for reports.
+    path : Path, optional
+        The job file it was read from.
+    positions : PositionBounds, optional
+        Joint position limits: a trajectory that leaves them makes every Λ empty.
+    """
+
+    name: str
+    robot: ElasticRobot
+    trajectory: Trajectory
+    limits: tuple[Limit, ...]
+    samples: int | None = None
+    models: tuple[str, ...] = ("elastic", "rigid")
+    rtol: float = 1e-6
+    description: str = ""
+    robot_source: str = ""
+    trajectory_source: str = ""
+    path: Path | None = None
+    positions: PositionBounds | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.robot, ElasticRobot):
+            raise JobFileTypeError(
+                f"robot: expected an ElasticRobot, got {type(self.robot).__name__}",
+                field="robot",
+            )
+        if not isinstance(self.trajectory, Trajectory):
+            raise JobFileTypeError(
+                f"trajectory: expected a Trajectory, got {type(self.trajectory).__name__}",
+                field="trajectory",
+            )
+        if self.trajectory.dof != self.robot.dof:
+            raise fail(
+                "trajectory", f"{self.robot.dof} joints like the robot", f"{self.trajectory.dof}"
+            )
+        with field_prefix(""):
+            limits = _as_limits(self.limits)
+        with field_prefix("limits."):
+            for lim in limits:
+                lim.check(self.robot.dof)
+        object.__setattr__(self, "limits", limits)
+        object.__setattr__(self, "models", _as_models(self.models))
+        if self.samples is not None:
+            s = self.samples
+            if not isinstance(s, (int, np.integer)) or isinstance(s, bool) or s < 2:
+                raise fail("samples", "an integer >= 2", kind_of(s), typ=not is_number(s))
+            _check_memory(int(s), self.robot.dof)
+            object.__setattr__(self, "samples", int(s))
+        rtol = number("rtol", self.rtol, positive=True)
+        if not rtol < 1:
+            raise fail("rtol", "a relative tolerance in (0, 1), e.g. 1e-6", repr(self.rtol))
+        object.__setattr__(self, "rtol", rtol)
+        _check_name(self.name)
+
+    def run(self, *, samples: int | None = None) -> JobResult:
+        """Solve the job; see :func:`run_job`."""
+        return run_job(self, samples=samples)
+
+    def __str__(self) -> str:
+        return "\n".join(f"{k}: {v}" for k, v in self.summary())
+
+    def summary(self) -> list[tuple[str, str]]:
+        """(label, text) pairs describing the job, for reports."""
+        r = self.robot
+        gravity = (
+            "off"
+            if not np.any(r.gravity)
+            else ("on, g = (" + ", ".join(f"{x:g}" for x in r.gravity) + ") m/s²")
+        )
+        traj = self.trajectory_source or type(self.trajectory).__name__
+        kinds = [lim.kind for lim in self.limits] + (["position"] if self.positions else [])
+        return [
+            (
+                "robot",
+                f"{r.name}"
+                + (f" ({self.robot_source})" if self.robot_source else "")
+                + f", {r.dof} joints",
+            ),
+            ("gravity", gravity),
+            ("trajectory", f"{traj}, T = {self.trajectory.duration:g} s"),
+            ("limits", ", ".join(kinds)),
+            ("models", ", ".join(self.models)),
+            ("scaling", _mode_text(self.samples, self.rtol)),
+        ]
+
+
+#: Estimated memory of scaling per sample and joint, bytes (measured: Panda, 100k samples).
+BYTES_PER_SAMPLE_JOINT = 1000
+
+
+def _memory() -> int | None:
+    """Physical memory of this machine, bytes, when the system says."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def _check_memory(samples: int, dof: int) -> None:
+    need = samples * max(dof, 1) * BYTES_PER_SAMPLE_JOINT
+    have = _memory()
+    if samples > 10**15:
+        raise fail("samples", "an integer below 1e15", kind_of(samples))
+    if have is not None and need > have:
+        most = max(2, have // (max(dof, 1) * BYTES_PER_SAMPLE_JOINT))
+        raise fail(
+            "samples",
+            f"at most about {most:.3g} samples for {dof} joints (this machine has "
+            f"{have / 2**30:.3g} GiB of memory)",
+            f"{samples:.3g}, which would need about {need / 2**30:.3g} GiB",
+        )
+
+
+def _check_name(name: object) -> None:
+    if not isinstance(name, str):
+        raise fail("name", "a string", kind_of(name), typ=True)
+    if any(sep in name for sep in ("/", "\\", os.sep)) or name in ("", ".", ".."):
+        raise fail(
+            "name",
+            "a name for files without path separators (/ or \\), not empty, '.' or '..'",
+            repr(name),
+        )
+
+
+def _mode_text(samples: int | None, rtol: float) -> str:
+    if samples is not None:
+        return f"{samples} equally spaced samples"
+    return f"certified, rtol = {rtol:g}"
+
+
+@dataclass(frozen=True, eq=False)
+class JobResult(Mapping):
+    """The results of a job by model: ``result["elastic"]`` is a ScalingResult.
+
+    Attributes
+    ----------
+    job : Job
+    results : dict of str to ScalingResult
+    samples : int or None
+        Samples used, None for certified scaling.
+    certified : bool
+        Whether the sets are certified between samples.
+    mode : str
+        How the sets were computed, in words.
+    """
+
+    job: Job
+    results: dict[str, ScalingResult]
+    samples: int | None
+    certified: bool
+    mode: str
+
+    def __getitem__(self, model: str) -> ScalingResult:
+        return self.results[model]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.results)
+
+    def __len__(self) -> int:
+        return len(self.results)
+
+    def to_dict(self) -> dict:
+        """JSON-ready, in the shape of ``dynscale paper --json`` with one case (the job)."""
+        return {
+            "samples": self.samples,
+            "certified": self.certified,
+            "cases": {self.job.name: {m: r.to_dict() for m, r in self.results.items()}},
+        }
+
+    def __str__(self) -> str:
+        from ..report import job_text
+
+        return job_text(self)
+
+    def __repr__(self) -> str:
+        sets = ", ".join(f"{m}: {r.feasible}" for m, r in self.results.items())
+        return f"<JobResult {self.job.name!r}: {sets}>"
+
+    def _repr_markdown_(self) -> str:
+        from ..report import job_markdown
+
+        return job_markdown(self)
+
+
+def _outside(result: ScalingResult, why: str) -> ScalingResult:
+    """The result with Λ empty because the path leaves the position limits."""
+    empty = IntervalSet.empty()
+    return replace(
+        result,
+        feasible=empty,
+        per_joint=tuple(empty for _ in result.per_joint),
+        ends=(),
+        success=False,
+        message=why[0].upper() + why[1:] + ".",
+    )
+
+
+def run_job(job: Job, *, samples: int | None = None) -> JobResult:
+    """Scale the job's trajectory under each of its models.
+
+    Parameters
+    ----------
+    job : Job
+    samples : int, optional
+        Overrides ``job.samples`` (checked as that is). With neither, the sets are certified
+        on the whole trajectory (:func:`dynscale.scale_certified`).
+
+    Returns
+    -------
+    JobResult
+    """
+    if samples is not None:
+        job = replace(job, samples=samples)
+    n = job.samples
+    results = {}
+    for model in job.models:
+        if n is None:
+            results[model] = scale_certified(
+                job.robot, job.trajectory, job.limits, model=model, rtol=job.rtol
+            )
+        else:
+            results[model] = scale(job.robot, job.trajectory, job.limits, samples=n, model=model)
+    if job.positions is not None:
+        outside = job.positions.first_violation(job.robot, job.trajectory)
+        if outside:
+            results = {m: _outside(r, outside) for m, r in results.items()}
+    certified = n is None and all(r.certified for r in results.values())
+    return JobResult(job, results, n, certified, _mode_text(n, job.rtol))
+
+
+# -- reading -------------------------------------------------------------------------------
+
+
+def load_job(path: str | Path) -> Job:
+    """Read a TOML job file.
+
+    Paths in the file (``robot.urdf``, ``trajectory.file``) are relative to the file's folder.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    Job
+
+    Raises
+    ------
+    JobFileError
+        (a ValueError) for an unreadable file or any invalid field; the message starts with
+        the file name and names the field. JobFileTypeError (also a TypeError) for a field of
+        the wrong type.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> text = '''
+    ... [robot]
+    ... model = "planar_2r"
+    ... gravity = false
+    ... [elasticity]
+    ... stiffness = 100.0
+    ... rotor_inertia = 0.05
+    ... [trajectory]
+    ... type = "rest_to_rest"
+    ... units = "deg"
+    ... q0 = [-90, 0]
+    ... qf = [30, 60]
+    ... duration = 1.0
+    ... [limits]
+    ... torque = [90, 30]
+    ... '''
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = Path(folder, "case1.toml")
+    ...     _ = path.write_text(text)
+    ...     job = load_job(path)
+    >>> job.name, job.robot.name, job.limits[0].kind, job.models, job.samples
+    ('case1', 'planar_2r', 'torque', ('elastic', 'rigid'), None)
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise JobFileError(f"expected a readable job file, got {e.strerror or e}", path=path) from e
+    except UnicodeDecodeError as e:
+        line = e.object[: e.start].count(b"\n") + 1
+        raise JobFileError(
+            f"expected a UTF-8 text file, got byte 0x{e.object[e.start]:02x} on line {line}",
+            path=path,
+        ) from e
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise JobFileError(f"expected valid TOML, got {e}", path=path) from e
+    try:
+        job = job_from_dict(data, base=path.parent, name=path.stem)
+    except JobFileError as e:
+        raise type(e)(e.detail, field=e.field, path=path) from e
+    object.__setattr__(job, "path", path)
+    return job
+
+
+def job_from_dict(
+    data: Mapping[str, Any], *, base: str | Path | None = None, name: str = "job"
+) -> Job:
+    """Build a :class:`Job` from a parsed job file (the dict ``tomllib`` returns).
+
+    Parameters
+    ----------
+    data : mapping
+        Tables ``robot``, ``elasticity``, ``trajectory``, ``limits`` and the top-level fields.
+    base : str or Path, optional
+        Folder that relative paths are read from (default: the working directory).
+    name : str
+        Name used when ``data`` has none.
+
+    Examples
+    --------
+    >>> job = job_from_dict({
+    ...     "robot": {"model": "planar_2r", "gravity": False},
+    ...     "elasticity": {"stiffness": 100.0, "rotor_inertia": 0.05},
+    ...     "trajectory": {"type": "rest_to_rest", "units": "deg",
+    ...                    "q0": [-90, 0], "qf": [30, 60], "duration": 1.0},
+    ...     "limits": {"torque": [90, 30]},
+    ...     "samples": 51,
+    ... })
+    >>> round(job.run()["elastic"].lambda_max, 3)
+    2.537
+    """
+    if not isinstance(data, Mapping):
+        raise fail("job", "a table", kind_of(data), typ=True)
+    base = Path(base) if base is not None else Path.cwd()
+    check_keys(data, "", _TOP_KEYS)
+    robot_t = get_table(data, "robot")
+    elastic_t = get_table(data, "elasticity")
+    traj_t = get_table(data, "trajectory")
+    limits_t = get_table(data, "limits")
+    robot, source = read_robot(robot_t, elastic_t, base)
+    payload_t = optional_table(data, "payload")
+    if payload_t is not None:
+        robot, text = read_payload(payload_t, robot)
+        source += f", {text}"
+    models = _as_models(data.get("models", ["elastic", "rigid"]))
+    # sampled data must resolve q⁽⁴⁾ for the elastic model, q̈ for the rigid one (q⁽³⁾ for jerk)
+    order = 4 if "elastic" in models else 3 if "jerk" in limits_t else 2
+    trajectory, traj_source = read_trajectory(traj_t, robot, base, order)
+    limits_t = dict(limits_t)
+    position = read_positions(limits_t.pop("position"), robot) if "position" in limits_t else None
+    limits = read_limits(limits_t, robot)
+    samples = data.get("samples")  # checked by Job
+    job_name = string("name", data["name"]) if "name" in data else name
+    description = string("description", data.get("description", ""))
+    rtol = number("rtol", data.get("rtol", 1e-6), positive=True)
+    return Job(
+        name=job_name,
+        robot=robot,
+        trajectory=trajectory,
+        limits=limits,
+        samples=samples,
+        models=models,
+        rtol=rtol,
+        description=description,
+        robot_source=source,
+        trajectory_source=traj_source,
+        positions=position,
+    )
