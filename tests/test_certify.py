@@ -159,3 +159,38 @@ def test_rigid_certified_ends_match_a_dense_grid():
             samples=np.linspace(0, 1, 100 * result.certificate.samples),
         )
         assert result.feasible.isclose(dense.feasible, rtol=1e-6)
+
+
+@pytest.mark.parametrize(("name", "pieces"), [("II", 1), ("III", 2)])
+def test_certified_sets_scale_with_the_time_unit(name, pieces):
+    """The same path 1e4 times slower: every set, island and per-joint ones included, is
+    1e4 times as large (issue 8: a rule on raw coefficient sizes lost A3, A4 at T = 1e4)."""
+    case = ds.paper_case(name)
+    traj = case.trajectory
+    slow = type(traj)(traj.q0, traj.qf, 1e4 * traj.duration)
+    for model in ("elastic", "rigid"):
+        a = ds.scale_certified(case.robot, traj, case.limits, model=model)
+        b = ds.scale_certified(case.robot, slow, case.limits, model=model)
+        assert a.certified and b.certified
+        assert len(a.feasible) == len(b.feasible) == (pieces if model == "elastic" else 1)
+        scaled = ds.IntervalSet(1e4 * a.feasible.lo, 1e4 * a.feasible.hi)
+        assert b.feasible.isclose(scaled, rtol=1e-12), (a.feasible, b.feasible)
+        for pa, pb in zip(a.per_joint, b.per_joint, strict=True):
+            assert pb.isclose(ds.IntervalSet(1e4 * pa.lo, 1e4 * pa.hi), rtol=1e-12)
+
+
+def test_lam_unit_makes_row_sets_proportional():
+    """solve_rows judges round-off with λ in units of lam_unit: c_h k^-h gives k times the set."""
+    from dynscale.feasible import solve_rows
+
+    c = np.array([[10.0, 0.3, -2.0, 0.0, 1e-12], [-9.0, 0.0, 4.0, 1e-7, -2e-12]])
+    for k in (1e-3, 1e4, 1e5):
+        powers = k ** -np.arange(5.0)
+        a = solve_rows(c, -12.0, 12.0)
+        b = solve_rows(c * powers, -12.0, 12.0, lam_unit=k)
+        for r in range(2):
+            want = ds.IntervalSet(k * a.row(r).lo, k * a.row(r).hi)
+            assert b.row(r).isclose(want, rtol=1e-12), (k, a.row(r), b.row(r))
+        # Without the unit the rule on raw sizes drops the quartic terms at large k.
+        if k >= 1e4:
+            assert not solve_rows(c * powers, -12.0, 12.0).row(0).isclose(b.row(0))

@@ -135,7 +135,9 @@ _FIELDS = ("lo", "hi", "valid", "lo_side", "hi_side")  # the arrays of a RowSets
 # -- public functions --------------------------------------------------------
 
 
-def solve_rows(coeffs, lower, upper, *, touch_rtol: float = 1e-12) -> RowSets:
+def solve_rows(
+    coeffs, lower, upper, *, touch_rtol: float = 1e-12, lam_unit: float = 1.0
+) -> RowSets:
     """Exact set of ``lam > 0`` with ``lower <= p(lam) <= upper``, row by row.
 
     Parameters
@@ -143,13 +145,22 @@ def solve_rows(coeffs, lower, upper, *, touch_rtol: float = 1e-12) -> RowSets:
     coeffs : array_like, shape (R, D + 1)
         Polynomial coefficients in ascending powers (``coeffs[:, h]`` multiplies
         ``lam**h``), ``0 <= D <= 4``. Leading coefficients that are zero or below
-        ``1e-14`` times the row's largest coefficient magnitude are dropped.
+        ``1e-14`` times the row's largest coefficient magnitude are dropped, with
+        ``lam`` measured in units of ``lam_unit`` (see there).
     lower, upper : array_like, shape (R,) or scalar
         Bounds with ``lower < upper``; ``lower`` may be ``-inf``, ``upper`` ``+inf``.
     touch_rtol : float, optional
         A candidate end point where ``p`` misses a bound by at most
         ``touch_rtol * sum_h |c_h| lam**h`` counts as touching it; this keeps
         tangential touches (isolated feasible points) despite round-off.
+    lam_unit : float, optional
+        The unit of ``lam`` in which coefficients are judged negligible: the rule
+        above applies to ``c_h * lam_unit**h``, the coefficients in ``mu = lam /
+        lam_unit``. The sets do not depend on it otherwise. Coefficients of a
+        motion of duration ``T`` scale like ``T**-h``: with ``lam_unit``
+        proportional to ``T``, the sets of the same path in another time unit (or
+        run ``k`` times slower) are exactly ``k`` times as large, which no rule on
+        the raw magnitudes gives.
 
     Returns
     -------
@@ -182,12 +193,12 @@ def solve_rows(coeffs, lower, upper, *, touch_rtol: float = 1e-12) -> RowSets:
     >>> print(solve_rows([[0.0, 1.0]], [0.0], [np.inf]).row(0))  # lam >= 0
     (0, ∞)
     """
-    c, lo_b, hi_b = _check_solve(coeffs, lower, upper, touch_rtol)
+    c, lo_b, hi_b = _check_solve(coeffs, lower, upper, touch_rtol, lam_unit)
     n_max = max(1, 3 * (c.shape[1] - 1) - 1)
     if c.shape[0] <= _CHUNK:
-        return _solve_chunk(c, lo_b, hi_b, touch_rtol, n_max)
+        return _solve_chunk(c, lo_b, hi_b, touch_rtol, n_max, lam_unit)
     out = _padded(c.shape[0], n_max)
-    for part, sets in _solve_chunks(c, lo_b, hi_b, touch_rtol, n_max):
+    for part, sets in _solve_chunks(c, lo_b, hi_b, touch_rtol, n_max, lam_unit):
         _fill(out, part, sets)
     return out
 
@@ -249,7 +260,9 @@ def intersect_rows(rows: RowSets, group, n_groups: int) -> list[Bound]:
 # -- package-internal solving ------------------------------------------------
 
 
-def _solve_compact(coeffs, lower, upper, *, touch_rtol: float = 1e-12) -> RowSets:
+def _solve_compact(
+    coeffs, lower, upper, *, touch_rtol: float = 1e-12, lam_unit: float = 1.0
+) -> RowSets:
     """:func:`solve_rows` with only as many columns as the most intervals of any row.
 
     The same row sets, for package-internal callers that keep them to intersect
@@ -257,9 +270,9 @@ def _solve_compact(coeffs, lower, upper, *, touch_rtol: float = 1e-12) -> RowSet
     ``3 * D - 1`` columns, so this takes a fraction of the memory, and it never
     holds the padded width for more than one chunk of rows.
     """
-    c, lo_b, hi_b = _check_solve(coeffs, lower, upper, touch_rtol)
+    c, lo_b, hi_b = _check_solve(coeffs, lower, upper, touch_rtol, lam_unit)
     parts = []
-    for _, sets in _solve_chunks(c, lo_b, hi_b, touch_rtol, None):
+    for _, sets in _solve_chunks(c, lo_b, hi_b, touch_rtol, None, lam_unit):
         width = max(1, int(np.max(np.sum(sets.valid, axis=1), initial=0)))
         parts.append(RowSets(*(getattr(sets, name)[:, :width].copy() for name in _FIELDS)))
     out = _padded(c.shape[0], max((p.lo.shape[1] for p in parts), default=1))
@@ -308,32 +321,49 @@ def _check_rows(coeffs, lower, upper) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return c, lo, hi
 
 
-def _check_solve(coeffs, lower, upper, touch_rtol) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _check_solve(
+    coeffs, lower, upper, touch_rtol, lam_unit=1.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Checked inputs of :func:`solve_rows`: ``coeffs`` (R, D + 1), ``lower``, ``upper`` (R,)."""
     c, lo, hi = _check_rows(coeffs, lower, upper)
+    for name, value, low in (("touch_rtol", touch_rtol, ">= 0"), ("lam_unit", lam_unit, "> 0")):
+        if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+            raise InputTypeError(f"{name}: expected a number {low}, got {value!r}")
     if not touch_rtol >= 0.0:
         raise InputError(f"touch_rtol: expected a number >= 0, got {touch_rtol}")
+    if not 0.0 < lam_unit < np.inf:
+        raise InputError(f"lam_unit: expected a finite number > 0, got {lam_unit}")
     return c, lo, hi
 
 
 def _solve_chunks(
-    c: np.ndarray, lower: np.ndarray, upper: np.ndarray, rtol: float, n_max: int | None
+    c: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    rtol: float,
+    n_max: int | None,
+    lam_unit: float = 1.0,
 ):
     """Row sets of consecutive chunks of ``_CHUNK`` rows: yields ``(slice, RowSets)``."""
     for start in range(0, c.shape[0], _CHUNK):
         part = slice(start, start + _CHUNK)
-        yield part, _solve_chunk(c[part], lower[part], upper[part], rtol, n_max)
+        yield part, _solve_chunk(c[part], lower[part], upper[part], rtol, n_max, lam_unit)
 
 
 def _solve_chunk(
-    c: np.ndarray, lower: np.ndarray, upper: np.ndarray, rtol: float, n_max: int | None
+    c: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    rtol: float,
+    n_max: int | None,
+    lam_unit: float = 1.0,
 ) -> RowSets:
     """:func:`solve_rows` on checked inputs, all rows at once.
 
     ``n_max`` columns in the result, or None for as many as the candidates allow.
     """
     with np.errstate(all="ignore"):
-        ct, deg = _trim(np.ascontiguousarray(c.T))
+        ct, deg = _trim(np.ascontiguousarray(c.T), lam_unit)
         crit = _critical_points(ct, deg)
         touch = _touches(ct, crit, lower, upper, rtol)
         roots = _bracket_roots(ct, deg, crit, [lower, upper])
@@ -360,8 +390,12 @@ def _fill(out: RowSets, rows: slice, sets: RowSets) -> None:
         getattr(out, name)[rows, cols] = getattr(sets, name)
 
 
-def _trim(ct: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Zero negligible leading coefficients.
+def _trim(ct: np.ndarray, lam_unit: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Zero negligible leading coefficients, judged in the unit ``lam_unit`` of λ.
+
+    Only the decision is made in that unit; the roots are found from the
+    coefficients as given (binary floating point is itself scale-free: scaling
+    by a power of two changes no rounding).
 
     Parameters
     ----------
@@ -377,6 +411,8 @@ def _trim(ct: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         Effective degree (0 for constant or identically zero rows).
     """
     mag = np.abs(ct)
+    if lam_unit != 1.0:
+        mag = mag * (float(lam_unit) ** np.arange(ct.shape[0]))[:, None]
     big = mag > _TRIM_RTOL * np.maximum.reduce(mag)
     h = np.arange(ct.shape[0])[:, None]
     deg = np.maximum.reduce(big * h)

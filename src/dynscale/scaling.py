@@ -107,7 +107,7 @@ class _Rows:
     sets: RowSets
 
 
-def _stack_rows(blocks: list[LimitRows]) -> _Rows:
+def _stack_rows(blocks: list[LimitRows], lam_unit: float = 1.0) -> _Rows:
     kinds = tuple(dict.fromkeys(b.kind for b in blocks))
     # Filled in place rather than concatenated from per-block copies: at 100,000 samples
     # each (R,) array is 5.6 MB and the coefficients 28 MB, so copies would add up.
@@ -129,8 +129,10 @@ def _stack_rows(blocks: list[LimitRows]) -> _Rows:
         sample[part].reshape(s, n)[...] = np.arange(s)[:, None]
         joint[part].reshape(s, n)[...] = np.arange(n)
         start += size
-    # Compact row sets: the same sets in as many columns as the most intervals of a row.
-    return _Rows(c, lo, hi, kind, sample, joint, kinds, _solve_compact(c, lo, hi))
+    # Compact row sets: the same sets in as many columns as the most intervals of a row,
+    # with round-off judged with λ in units of the duration (sets proportional to it).
+    sets = _solve_compact(c, lo, hi, lam_unit=lam_unit)
+    return _Rows(c, lo, hi, kind, sample, joint, kinds, sets)
 
 
 @dataclass(frozen=True, eq=False)
@@ -393,7 +395,7 @@ def solve_at(
     poly = lambda_polynomials(robot, derivs, dynamics_jets(robot, derivs), model)
     del derivs  # not needed any more: frees 5 S n floats before the rows are built
     s = times / trajectory.duration
-    rows = _stack_rows([r for lim in lims for r in lim.rows(poly, s)])
+    rows = _stack_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
     return _result(model, trajectory.duration, times, poly, lims, rows)
 
 
