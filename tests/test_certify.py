@@ -194,3 +194,22 @@ def test_lam_unit_makes_row_sets_proportional():
         # Without the unit the rule on raw sizes drops the quartic terms at large k.
         if k >= 1e4:
             assert not solve_rows(c * powers, -12.0, 12.0).row(0).isclose(b.row(0))
+
+
+@pytest.mark.parametrize("name", ["I", "II", "III"])
+def test_certified_per_joint_sets_hold_between_samples(name):
+    """Each Λ(joint) of a certified run holds on a grid 100× denser (oracle torques of that
+    joint), and is not slack: just beyond each finite end that joint's limit breaks."""
+    case = ds.paper_case(name)
+    result = ds.scale_certified(case.robot, case.trajectory, case.limits)
+    assert result.certified
+    times = np.linspace(0, case.trajectory.duration, 100 * result.times.size)
+    upper = case.limits.upper
+    for i, s in enumerate(result.per_joint):
+        for lam in s.finite_ends:
+            ratio = np.abs(oracle_torque(case, lam, times)[:, i]) / upper[i]
+            assert ratio.max() <= 1 + 1e-6, (i, lam, ratio.max())
+            outside = [x for x in (lam * (1 - 1e-4), lam * (1 + 1e-4)) if x not in s]
+            for x in outside:
+                ratio = np.abs(oracle_torque(case, x, times)[:, i]) / upper[i]
+                assert ratio.max() > 1, (i, lam, x)

@@ -1,12 +1,14 @@
 """Feasible sets certified on the whole continuous trajectory, not only at samples.
 
-Imposing the limits at finitely many samples can only enlarge Λ. Each pass solves on the
-current grid and on a grid 16× denser; it adds the dense points where a limit is exceeded
-most at a λ of interest (an exchange step) — the ends of Λ, and one λ inside every hole that
-the denser grid opens in Λ — plus the midpoints next to the samples that set the ends. The
-set is certified when its ends moved by less than ``rtol`` in the last pass, the two grids
-give the same intervals with every end within ``rtol``, and no limit exceeds its bound by
-more than ``rtol`` at those λ on the dense grid.
+Imposing the limits at finitely many samples can only enlarge a feasible set. Each pass
+solves on the current grid and on a grid 16× denser; it adds the dense points where a limit
+is exceeded most at a λ of interest (an exchange step) — the ends of each set, and one λ
+inside every hole that the denser grid opens in it — plus the midpoints next to the samples
+that set the ends. The sets are Λ and every per-joint Λ(joint) (checked against that joint's
+limits): a certified result vouches for every set it shows. They are certified when their
+ends moved by less than ``rtol`` (relative, so independent of the unit of λ) in the last
+pass, the two grids give the same intervals with every end within ``rtol``, and no limit
+exceeds its bound by more than ``rtol`` at those λ on the dense grid.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import numpy as np
 
 from ._progress import reporter
 from .errors import InputError
+from .feasible import intersect_rows
 from .intervals import IntervalSet
 from .limits import limit_ratio
 from .model import ElasticRobot
@@ -54,18 +57,25 @@ def _probes(sampled: IntervalSet, dense: IntervalSet) -> np.ndarray:
     return np.unique(np.concatenate([sampled.finite_ends, dense.finite_ends, np.array(inside)]))
 
 
-def _excess(rows: _Rows, lam: float) -> np.ndarray:
-    """Relative excess of every row over its bound at λ, shape (R,); ≤ 0 where met."""
-    return limit_ratio(polyval(rows.coeffs, lam), rows.lower, rows.upper) - 1.0
+def _excess(rows: _Rows, lam: float, mask: np.ndarray | None = None) -> np.ndarray:
+    """Relative excess of every row (of ``mask``) over its bound at λ, shape (R,); ≤ 0 where
+    met."""
+    if mask is None:
+        return limit_ratio(polyval(rows.coeffs, lam), rows.lower, rows.upper) - 1.0
+    c, lo, hi = rows.coeffs[mask], rows.lower[mask], rows.upper[mask]
+    return limit_ratio(polyval(c, lam), lo, hi) - 1.0
 
 
-def _worst_times(rows: _Rows, times: np.ndarray, lams: np.ndarray) -> np.ndarray:
-    """Times of the dense grid where some row exceeds its bound at one of the λ most (local
-    maxima over time), with their neighbours: the exchange step."""
+def _worst_times(
+    rows: _Rows, times: np.ndarray, lams: np.ndarray, mask: np.ndarray | None = None
+) -> np.ndarray:
+    """Times of the dense grid where some row (of ``mask``) exceeds its bound at one of the λ
+    most (local maxima over time), with their neighbours: the exchange step."""
     picked = []
+    sample = rows.sample if mask is None else rows.sample[mask]
     for lam in lams:
         per_sample = np.full(times.size, -np.inf)
-        np.maximum.at(per_sample, rows.sample, _excess(rows, lam))
+        np.maximum.at(per_sample, sample, _excess(rows, lam, mask))
         padded = np.concatenate([[-np.inf], per_sample, [-np.inf]])
         peak = (per_sample > 0) & (per_sample >= padded[:-2]) & (per_sample >= padded[2:])
         idx = np.flatnonzero(peak)
@@ -75,8 +85,8 @@ def _worst_times(rows: _Rows, times: np.ndarray, lams: np.ndarray) -> np.ndarray
     return times[np.unique(np.clip(np.concatenate(picked), 0, times.size - 1))]
 
 
-def _max_excess(rows: _Rows, lams: np.ndarray) -> float:
-    return max([0.0, *(float(_excess(rows, lam).max()) for lam in lams)])
+def _max_excess(rows: _Rows, lams: np.ndarray, mask: np.ndarray | None = None) -> float:
+    return max([0.0, *(float(_excess(rows, lam, mask).max(initial=-np.inf)) for lam in lams)])
 
 
 def _same_sets(a: IntervalSet, b: IntervalSet, rtol: float) -> bool:
@@ -91,12 +101,48 @@ def _same_sets(a: IntervalSet, b: IntervalSet, rtol: float) -> bool:
     return bool(np.all(np.abs(x[~exact] - y[~exact]) <= rtol * np.abs(y[~exact])))
 
 
+def _all_sets(result: ScalingResult) -> list[IntervalSet]:
+    """Λ and every Λ(joint): the sets a certified result vouches for."""
+    return [result.feasible, *result.per_joint]
+
+
+def _same_all(a: ScalingResult, b: ScalingResult, rtol: float) -> bool:
+    return all(_same_sets(x, y, rtol) for x, y in zip(_all_sets(a), _all_sets(b), strict=True))
+
+
+def _end_samples(result: ScalingResult) -> np.ndarray:
+    """Samples whose rows set a finite end of Λ or of some Λ(joint)."""
+    rows = result._rows
+    bounds = intersect_rows(rows.sets, rows.joint, len(result.per_joint))
+    picked = [np.array([end.sample for end in result.ends], dtype=np.intp)]
+    for b in bounds:
+        for row, lam in ((b.lo_row, b.set.lo), (b.hi_row, b.set.hi)):
+            keep = (row >= 0) & (lam > 0) & np.isfinite(lam)
+            picked.append(rows.sample[row[keep]].astype(np.intp))
+    return np.unique(np.concatenate(picked))
+
+
+def _check_dense(result: ScalingResult, dense: ScalingResult) -> tuple[float, np.ndarray]:
+    """Largest excess on the dense grid at the λ of interest of every set, and the dense
+    times to add (the exchange step), over Λ (all rows) and each Λ(joint) (its rows)."""
+    rows, times = dense._rows, dense.times
+    probes = _probes(result.feasible, dense.feasible)
+    excess = _max_excess(rows, probes)
+    extra = [_worst_times(rows, times, probes)]
+    for i, (sampled, dense_i) in enumerate(zip(result.per_joint, dense.per_joint, strict=True)):
+        mask = rows.joint == i
+        probes_i = _probes(sampled, dense_i)
+        excess = max(excess, _max_excess(rows, probes_i, mask))
+        extra.append(_worst_times(rows, times, probes_i, mask))
+    return excess, np.concatenate(extra)
+
+
 def _active_times(result: ScalingResult) -> np.ndarray:
-    """Midpoints towards both neighbours of the samples that set the ends."""
+    """Midpoints towards both neighbours of the samples that set the ends (of Λ and of every
+    Λ(joint))."""
     t = result.times
     out = []
-    for end in result.ends:
-        k = end.sample
+    for k in _end_samples(result):
         if k > 0:
             out.append(0.5 * (t[k - 1] + t[k]))
         if k < t.size - 1:
@@ -164,28 +210,27 @@ def scale_certified(
         history.append((times.size, tuple(result.feasible.finite_ends.tolist())))
         # refining around the samples that set the ends halves the local spacing each pass:
         # an end that moves by less than rtol in one pass has settled
-        settled = len(result.ends) == 0 or (
-            previous is not None and _same_sets(result.feasible, previous, rtol)
-        )
+        # every set shown is certified: Λ and each Λ(joint)
+        no_ends = all(s.finite_ends.size == 0 for s in _all_sets(result))
+        settled = no_ends or (previous is not None and _same_all(result, previous, rtol))
         dense_times = _densify(times, DENSITY)
         dense = solve_at(robot, trajectory, lims, dense_times, model)
-        probes = _probes(result.feasible, dense.feasible)
-        excess = _max_excess(dense._rows, probes)
+        excess, worst = _check_dense(result, dense)
         say(
             f"pass {iteration}: {times.size} samples, Λ = {result.feasible}, "
             f"dense Λ = {dense.feasible}, dense excess {excess:.2e}"
         )
-        if result.feasible.is_empty or (
-            settled and _same_sets(result.feasible, dense.feasible, rtol) and excess <= rtol
+        # Sampling only enlarges sets: empty ones are certified as they are; the others must
+        # settle, agree with the dense grid and hold on it.
+        if all(s.is_empty for s in _all_sets(result)) or (
+            settled and _same_all(result, dense, rtol) and excess <= rtol
         ):
             return _certified(result, rtol, excess, dense_times.size, iteration, history)
-        extra = np.concatenate(
-            [_worst_times(dense._rows, dense_times, probes), _active_times(result)]
-        )
+        extra = np.concatenate([worst, _active_times(result)])
         new_times = np.union1d(times, extra)
         if new_times.size == times.size or new_times.size > max_samples:
             break
-        previous, times = result.feasible, new_times
+        previous, times = result, new_times
     cert = Certificate(
         False,
         rtol,
@@ -205,7 +250,9 @@ def _certified(result, rtol, excess, dense_size, iteration, history) -> ScalingR
         f"excess of {excess:.2e}"
     )
     if result.feasible.is_empty:
-        message = "certified: Λ is empty already at the samples"
+        message = "certified: Λ is empty already at the samples" + (
+            "" if all(s.is_empty for s in result.per_joint) else f"; {message[11:]}"
+        )
     cert = Certificate(
         True, rtol, excess, result.times.size, dense_size, iteration, tuple(history), message
     )

@@ -65,8 +65,9 @@ class Certificate:
     Attributes
     ----------
     certified : bool
-        True when Λ was refined until its ends moved by less than ``rtol`` (relative) and
-        a check on a grid ``density`` times denser found no violation above ``rtol``.
+        True when Λ and every per-joint set were refined until their ends moved by less than
+        ``rtol`` (relative) and a check on a grid ``density`` times denser found no violation
+        above ``rtol``.
     rtol : float
         The relative tolerance of the certificate (0 for plain sampling).
     max_violation : float
