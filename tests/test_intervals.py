@@ -173,7 +173,7 @@ def test_str_repr():
     assert str(IntervalSet.positive()) == "(0, ∞)"
     assert str(IntervalSet.from_pairs([(5, None)])) == "[5, ∞)"
     assert str(IntervalSet.from_pairs([(1, 1)])) == "[1, 1]"
-    assert str(IntervalSet.from_pairs([(1 / 3, 2)])) == "[0.333333, 2]"
+    assert str(IntervalSet.from_pairs([(1 / 3, 2)])) == "[0.333334, 2]"  # lower ends round up
     assert repr(IntervalSet.from_pairs([(1 / 3, 2)])) == "IntervalSet([0.3333333333333333, 2.0])"
 
 
@@ -225,3 +225,19 @@ def test_and_examples():
     assert (a & IntervalSet.from_pairs([(2.5, 2.9)])).is_empty
     assert list(a | IntervalSet.from_pairs([(2, 3)])) == [(0.0, 4.0)]
     assert a.__and__(3) is NotImplemented and a.__or__(3) is NotImplemented
+
+
+def test_printed_ends_round_inward():
+    """Issue 8: 1.9749668 printed as 1.97497 was outside the set; every printed end is inside."""
+    from dynscale.intervals import format_inward
+
+    s = IntervalSet.from_pairs([(1 / 3, 1.9749668), (2.12345678, 2.12345679), (3.0, 3.0)])
+    assert str(s) == "[0.333334, 1.97496] ∪ [2.12345678, 2.12345679] ∪ [3, 3]"
+    printed = str(s).replace("[", "").replace("]", "").replace("∪", ",").split(",")
+    assert all(float(x) in s for x in printed)
+    assert format_inward(1.9749668, "upper") == "1.97496"
+    assert format_inward(1.9749668, "lower") == "1.97497"
+    assert format_inward(3.1, "lower") == "3.1"  # the float 3.1 reads back as itself
+    with pytest.raises(ValueError, match="end: expected 'lower' or 'upper'"):
+        format_inward(1.0, "top")
+    assert repr(s).count("1.9749668") == 1  # exact ends stay available

@@ -9,12 +9,13 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
+from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, InputTypeError
 
-__all__ = ["IntervalSet"]
+__all__ = ["IntervalSet", "format_inward"]
 
 
 def _fmt(x: float, exact: bool) -> str:
@@ -23,6 +24,53 @@ def _fmt(x: float, exact: bool) -> str:
     if x == 0.0:
         return "0"
     return repr(float(x)) if exact else f"{x:.6g}"
+
+
+def _rounded(x: float, end: str, digits: int) -> float:
+    """``x`` rounded to ``digits`` significant digits toward the inside of its interval."""
+    nearest = float(f"{x:.{digits}g}")
+    if (nearest >= x) if end == "lower" else (nearest <= x):
+        return nearest  # reads back as a member already (3.1 is the float 3.1)
+    d = Decimal(float(x))  # exact
+    step = Decimal(1).scaleb(d.adjusted() - digits + 1)
+    r = d.quantize(step, rounding=ROUND_CEILING if end == "lower" else ROUND_FLOOR)
+    # The float nearest to r is on the same side of x as r (x is a float itself).
+    return float(r)
+
+
+def format_inward(x: float, end: str, digits: int = 6) -> str:
+    """A λ end in ``digits`` significant digits, rounded toward the inside of its interval.
+
+    A lower end is rounded up and an upper end down, so that the printed number, read
+    back, is still a member of the set (``verify`` at a printed λ_max meets the limits).
+    0 and ∞ print as they are.
+
+    Parameters
+    ----------
+    x : float
+        The end, ``0 <= x <= inf``.
+    end : {"lower", "upper"}
+        Which end of its interval ``x`` is.
+    digits : int
+        Significant digits, 1 to 17.
+
+    Examples
+    --------
+    >>> format_inward(1.9749668, "upper"), format_inward(1.9749668, "lower")
+    ('1.97496', '1.97497')
+    >>> format_inward(float("inf"), "upper"), format_inward(2.5, "upper")
+    ('∞', '2.5')
+    """
+    if end not in ("lower", "upper"):
+        raise InputError(f"end: expected 'lower' or 'upper', got {end!r}")
+    if isinstance(digits, bool) or not isinstance(digits, int | np.integer):
+        raise InputTypeError(f"digits: expected an int, got {digits!r}")
+    if not 1 <= digits <= 17:
+        raise InputError(f"digits: expected 1 to 17, got {digits}")
+    x = float(x)
+    if x == np.inf or x == 0.0 or digits == 17:
+        return _fmt(x, exact=True) if x not in (0.0, np.inf) else _fmt(x, exact=False)
+    return f"{_rounded(x, end, digits):.{digits}g}"
 
 
 def _merge(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -350,8 +398,39 @@ class IntervalSet:
             parts.append(f"{left}{_fmt(a, exact)}, {_fmt(b, exact)}{right}")
         return " ∪ ".join(parts)
 
+    def format(self, digits: int = 6) -> str:
+        """The set as text, each end rounded inward to ``digits`` significant digits.
+
+        Lower ends are rounded up and upper ends down, so every number shown is a
+        member of the set. An interval too narrow for that at ``digits`` (an
+        isolated point, say) gets as many more digits as it needs, up to the exact
+        ends. The exact ends stay in :attr:`lo` and :attr:`hi`; ``repr`` shows them.
+
+        Examples
+        --------
+        >>> s = IntervalSet.from_pairs([(0.3463837, 1.9749668), (3.0, None)])
+        >>> print(s.format()), print(s.format(3))
+        [0.346384, 1.97496] ∪ [3, ∞)
+        [0.347, 1.97] ∪ [3, ∞)
+        (None, None)
+        >>> print(IntervalSet.from_pairs([(1.2345678, 1.2345678)]))
+        [1.2345678, 1.2345678]
+        """
+        if self.is_empty:
+            return "∅"
+        parts = []
+        for a, b in self:
+            for d in range(digits, 18):
+                lo, hi = format_inward(a, "lower", d), format_inward(b, "upper", d)
+                if lo == "0" or hi == "∞" or float(lo) <= float(hi):
+                    break
+            left = "(" if a == 0.0 else "["
+            right = ")" if b == np.inf else "]"
+            parts.append(f"{left}{lo}, {hi}{right}")
+        return " ∪ ".join(parts)
+
     def __str__(self) -> str:
-        return self._format(exact=False)
+        return self.format()
 
     def __repr__(self) -> str:
         return f"IntervalSet({self._format(exact=True)})"

@@ -14,7 +14,7 @@ import numpy as np
 from ._checks import as_float_array, choice
 from .errors import InputError, InputTypeError
 from .feasible import RowSets, _intersect_bounds, _solve_compact, intersect_rows
-from .intervals import IntervalSet
+from .intervals import IntervalSet, format_inward
 from .jets import dynamics_jets
 from .limits import Limit, LimitRows, MotorTorque
 from .model import ElasticRobot
@@ -249,12 +249,13 @@ class ScalingResult:
             f"  Λ = {self.feasible}",
         ]
         lines += [f"  Λ(joint {i + 1}) = {s}" for i, s in enumerate(self.per_joint)]
-        if self.success:
+        if self.success:  # ends rounded inward: a printed λ is feasible
             lines.append(
-                f"  λ_max = {self.lambda_max:.6g} (T = {self.fastest_time:.6g} s), "
-                f"λ_min = {self.lambda_min:.6g}"
+                f"  λ_max = {format_inward(self.lambda_max, 'upper')} "
+                f"(T = {self.fastest_time:.6g} s), "
+                f"λ_min = {format_inward(self.lambda_min, 'lower')}"
             )
-        lines += [f"  {e.end} end {e.lam:.6g}: {e.describe()}" for e in self.ends]
+        lines += [f"  {e.end} end {format_inward(e.lam, e.end)}: {e.describe()}" for e in self.ends]
         lines.append(f"  {self.message}")
         return "\n".join(lines)
 
