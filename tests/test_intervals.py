@@ -241,3 +241,14 @@ def test_printed_ends_round_inward():
     with pytest.raises(ValueError, match="end: expected 'lower' or 'upper'"):
         format_inward(1.0, "top")
     assert repr(s).count("1.9749668") == 1  # exact ends stay available
+
+
+def test_membership_of_numbers_and_text():
+    s = IntervalSet.from_pairs([(0, 1), (2, 3)])
+    assert s.contains(1.0).shape == () and bool(s.contains(1.0))
+    assert not s.contains(np.nan) and not s.contains(1.5)
+    assert s.contains([[0.5, 1.5], [2.5, 4.0]]).tolist() == [[True, False], [True, False]]
+    with pytest.raises(TypeError, match=r"lam: expected numbers, got '1\.0'"):
+        s.contains("1.0")
+    with pytest.raises(TypeError, match="lam: expected numbers"):
+        _ = "1.0" in s

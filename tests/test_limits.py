@@ -291,3 +291,28 @@ def test_bounds_varying_along_the_path():
     constant = ds.scale(case.robot, case.trajectory, case.limits, samples=times)
     assert result.lambda_max < constant.lambda_max  # the falling bound of joint 1 binds
     assert result.ends[-1].joint == 0
+
+
+def test_result_api_checks_its_arguments():
+    """Issue 8: sample_sets(5) on a 2-joint robot, text as a number, λ <= 0 are refused."""
+    traj = ds.RestToRest(np.radians([-90, 0]), np.radians([30, 60]), 1.0)
+    result = ds.scale(ds.planar_2r(), traj, [90.0, 30.0])
+    with pytest.raises(ds.InputError, match=r"joint: expected an index in \[0, 2\), got 5"):
+        result.sample_sets(5)
+    with pytest.raises(ds.InputError, match="joint: expected an index"):
+        result.sample_sets(-1)
+    with pytest.raises(ds.InputTypeError, match="joint: expected an int"):
+        result.sample_sets(1.0)  # type: ignore[arg-type]
+    assert len(result.sample_sets(1)) == result.times.size
+    with pytest.raises(ds.InputTypeError, match="limits: expected numbers, got '90'"):
+        ds.scale(ds.planar_2r(), traj, "90")
+    with pytest.raises(ds.InputTypeError, match="limits: expected numbers"):
+        ds.scale(ds.planar_2r(), traj, ["90", 30])
+    with pytest.raises(ds.InputTypeError, match="samples: expected numbers"):
+        ds.scale(ds.planar_2r(), traj, [90.0, 30.0], samples="51")  # type: ignore[arg-type]
+    for bad in (-1, 0.0, np.inf, np.nan):
+        with pytest.raises(ds.InputError, match="lam: expected a finite number > 0"):
+            result.scaled_torque(bad)
+    with pytest.raises(ds.InputTypeError, match="lam: expected a number"):
+        result.scaled_torque("2")  # type: ignore[arg-type]
+    assert result.scaled_torque(1).shape == (result.times.size, 2)

@@ -23,12 +23,27 @@ def _show(value: object) -> str:
 
 
 def as_float_array(name: str, value: object) -> np.ndarray:
-    """Convert to a float array, raising TypeError with the argument name."""
+    """Convert to a float array, raising TypeError with the argument name (text is no number)."""
     try:
+        if np.asarray(value).dtype.kind in "USO" and _has_text(value):
+            raise TypeError("text")
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as e:
         raise InputTypeError(f"{name}: expected numbers, got {value!r}") from e
     return arr
+
+
+def _has_text(value: object) -> bool:
+    """Whether ``value`` is or holds a str or bytes (which numpy would parse as numbers)."""
+    if isinstance(value, str | bytes | np.str_ | np.bytes_):
+        return True
+    if isinstance(value, np.ndarray):
+        return value.dtype.kind in "US" or (
+            value.dtype.kind == "O" and any(_has_text(x) for x in value.ravel())
+        )
+    if isinstance(value, list | tuple):
+        return any(_has_text(x) for x in value)
+    return False
 
 
 SIGN_WORDS = {"positive": "positive", "nonnegative": "non-negative", "any": "finite"}

@@ -36,6 +36,7 @@ import numpy as np
 
 from dynscale.intervals import IntervalSet
 
+from ._checks import as_float_array
 from .errors import InputError, InputTypeError
 
 __all__ = ["LOWER", "NO_BOUND", "UPPER", "Bound", "RowSets", "intersect_rows", "solve_rows"]
@@ -286,17 +287,9 @@ def _solve_compact(
 # -- input checks and preprocessing ------------------------------------------
 
 
-def _as_float(name: str, value: object) -> np.ndarray:
-    """``value`` as a float array, or TypeError naming the argument."""
-    try:
-        return np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as e:
-        raise InputTypeError(f"{name}: expected numbers, got {value!r}") from e
-
-
 def _check_rows(coeffs, lower, upper) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Validated ``coeffs`` (R, D + 1) and ``lower``, ``upper`` (R,) as float arrays."""
-    c = _as_float("coeffs", coeffs)
+    c = as_float_array("coeffs", coeffs)
     if c.ndim != 2 or not 1 <= c.shape[1] <= 5:
         raise InputError(f"coeffs: expected a 2-D array with 1 to 5 columns, got shape {c.shape}")
     n = c.shape[0]
@@ -305,7 +298,7 @@ def _check_rows(coeffs, lower, upper) -> tuple[np.ndarray, np.ndarray, np.ndarra
         raise InputError(f"coeffs: expected finite values, got {c[r].tolist()} in row {r}")
     bounds = []
     for name, b in (("lower", lower), ("upper", upper)):
-        b = _as_float(name, b)
+        b = as_float_array(name, b)
         if b.ndim == 0:
             b = np.full(n, float(b))
         if b.shape != (n,):

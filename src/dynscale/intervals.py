@@ -13,6 +13,7 @@ from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
 
 import numpy as np
 
+from ._checks import as_float_array
 from .errors import InputError, InputTypeError
 
 __all__ = ["IntervalSet", "format_inward"]
@@ -314,7 +315,10 @@ class IntervalSet:
         return IntervalSet(*_merge(lo, hi))
 
     def __contains__(self, lam: object) -> bool:
-        x = float(lam)  # type: ignore[arg-type]
+        arr = as_float_array("lam", lam)
+        if arr.ndim != 0:
+            raise InputError(f"lam: expected one number (contains() tests arrays), got {arr.shape}")
+        x = float(arr)
         if not 0.0 < x < np.inf:
             return False
         i = int(np.searchsorted(self.lo, x, side="right")) - 1
@@ -325,23 +329,26 @@ class IntervalSet:
 
         Parameters
         ----------
-        lam : array_like, shape (n,)
-            Values to test (0 and inf are never members).
+        lam : float or array_like, any shape
+            Values to test (0, inf and NaN are never members).
 
         Returns
         -------
-        ndarray of bool, shape (n,)
+        ndarray of bool, the shape of ``lam`` (0-d for a number)
 
         Examples
         --------
         >>> IntervalSet.from_pairs([(0, 1), (2, 2)]).contains([0.0, 0.5, 1.5, 2.0])
         array([False,  True, False,  True])
+        >>> bool(IntervalSet.from_pairs([(0, 1)]).contains(1.0))
+        True
         """
-        x = np.asarray(lam, dtype=float)
-        i = np.searchsorted(self.lo, x, side="right") - 1
-        inside = (i >= 0) & (x > 0.0) & (x < np.inf)
-        inside[inside] = x[inside] <= self.hi[i[inside]]
-        return inside
+        x = as_float_array("lam", lam)
+        flat = x.reshape(-1)
+        i = np.searchsorted(self.lo, flat, side="right") - 1
+        inside = (i >= 0) & (flat > 0.0) & (flat < np.inf)
+        inside[inside] = flat[inside] <= self.hi[i[inside]]
+        return inside.reshape(x.shape)
 
     # -- container protocol and output --------------------------------------
 

@@ -216,14 +216,31 @@ class ScalingResult:
 
     def scaled_times(self, lam: float) -> np.ndarray:
         """Times at which the scaled motion passes the samples, t/λ, shape (S,)."""
-        return self.times / lam
+        return self.times / _check_lam(lam)
 
     def scaled_torque(self, lam: float) -> np.ndarray:
-        """Motor torque of the motion scaled by λ at the samples, shape (S, n), N·m."""
-        return polyval(self.polynomials.torque, lam)
+        """Motor torque of the motion scaled by λ at the samples, shape (S, n), N·m.
+
+        Raises
+        ------
+        InputError
+            If ``lam`` is not a finite number > 0 (InputTypeError if not a number).
+        """
+        return polyval(self.polynomials.torque, _check_lam(lam))
 
     def sample_sets(self, joint: int) -> list[IntervalSet]:
-        """Λ(joint, t) at every sample: the λ meeting all limits of that joint there."""
+        """Λ(joint, t) at every sample: the λ meeting all limits of that joint there.
+
+        Parameters
+        ----------
+        joint : int
+            Joint index, 0-based, ``0 <= joint < n``.
+        """
+        dof = len(self.per_joint)
+        if isinstance(joint, bool) or not isinstance(joint, int | np.integer):
+            raise InputTypeError(f"joint: expected an int index, got {joint!r}")
+        if not 0 <= joint < dof:
+            raise InputError(f"joint: expected an index in [0, {dof}), got {joint}")
         rows = self._rows
         mask = rows.joint == joint
         sub = RowSets(*(getattr(rows.sets, f)[mask] for f in RowSets.__dataclass_fields__))
@@ -261,6 +278,15 @@ class ScalingResult:
 
     def _repr_markdown_(self) -> str:
         return "```\n" + str(self) + "\n```"
+
+
+def _check_lam(lam: object) -> float:
+    """λ as a float, refusing what is not a finite number > 0."""
+    if isinstance(lam, bool) or not isinstance(lam, int | float | np.integer | np.floating):
+        raise InputTypeError(f"lam: expected a number > 0, got {lam!r}")
+    if not 0.0 < float(lam) < np.inf:
+        raise InputError(f"lam: expected a finite number > 0, got {lam!r}")
+    return float(lam)
 
 
 def _as_limits(limits: object) -> tuple[Limit, ...]:
