@@ -42,7 +42,8 @@ Q0 = np.array([0.0, -0.5, 0.2, -2.0, 0.1, 1.5, 0.7])
 QF = np.array([1.2, 0.4, -0.6, -1.0, -0.8, 2.2, -0.3])
 DURATION = 1.5  # s
 MEMORY_SAMPLES = 100_000
-MEMORY_LIMIT_MB = 500.0
+MEMORY_LIMIT_MB = 350.0  # issue 12
+PER_SAMPLE_TARGET_US = 4.0  # issue 12: scale() at 100,000 Panda samples
 
 
 # -- set-up ----------------------------------------------------------------------------------
@@ -299,8 +300,8 @@ def bench_feasible(robot, model, repeats: int, subset: int) -> Row:
         fmt_time(t_ours),
         fmt_time(t_base),
         f"{speedup:.0f}× faster",
-        "≥ 100× and ≤ 5 ms",
-        speedup >= 100.0 and t_ours <= 5e-3,
+        "≥ 200× and ≤ 2.5 ms",
+        speedup >= 200.0 and t_ours <= 2.5e-3,
         f"solve_rows on the Panda's motor-torque quartics (1000 samples × 7 joints, ±effort "
         f"limits) against a per-row numpy.roots loop; baseline timed on {subset} of the "
         f"{n_rows} rows and scaled per row; all {n_rows} row sets agree within 1e-9",
@@ -326,6 +327,17 @@ def bench_growth(robot, model, sizes: list[int]) -> list[Row]:
         )
         per = t / samples
         ours = f"{fmt_time(t)} ({per * 1e6:.1f} µs/sample)"
+        if samples >= 100_000:  # issue 12: the time per sample itself
+            rows.append(
+                Row(
+                    f"speed: scale(), {samples:,} samples",
+                    ours,
+                    "—",
+                    "—",
+                    f"≤ {PER_SAMPLE_TARGET_US:g} µs/sample",
+                    per * 1e6 <= PER_SAMPLE_TARGET_US,
+                )
+            )
         if best is None:
             rows.append(
                 Row(f"growth: scale(), {samples:,} samples", ours, "—", "—", "(first size)", True)

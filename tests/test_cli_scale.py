@@ -55,7 +55,8 @@ def test_scale_table(capsys):
         assert re.search(rf"^{re.escape(label)} +\| ", out, re.M), label
     head = next(line for line in out.splitlines() if "| elastic" in line)
     assert "| rigid" in head
-    assert "[0.343097, 0.474384]" in out  # the paper's [0.343, 0.474]
+    # the paper's [0.343, 0.474]; ends round inward (exact upper end 0.47438397)
+    assert "[0.343097, 0.474383]" in out
     # as the paper says: the lower end is set by joint 1, the upper end by joint 2
     top = next(line for line in out.splitlines() if line.startswith("λ_max set by"))
     low = next(line for line in out.splitlines() if line.startswith("λ_min set by"))

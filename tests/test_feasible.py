@@ -428,3 +428,12 @@ def test_intersect_errors(group, n_groups, message):
 def test_intersect_rejects_non_rowsets():
     with pytest.raises(ValueError, match="rows: expected a RowSets, got dict"):
         intersect_rows({}, np.zeros(0, dtype=int), 1)  # type: ignore[arg-type]
+
+
+def test_far_start_does_not_stall_laguerre():
+    """A start point far below the root made Laguerre's denominator overflow to a zero step:
+    the iteration stalled and returned the bracket's midpoint as a root (found by the laws:
+    a motor friction of 2e-308 gives a critical point at 6e-310)."""
+    c = [[0.0, 1.6235548673577e-310, -0.13506432229474163, 7.6017395e-317, -6.3672906e-09]]
+    rows = _check_all(c, [-1.75109485], [1.75109485])
+    assert rows.row(0).isclose(IntervalSet.from_pairs([(0.0, 3.600678790)]), rtol=1e-9)

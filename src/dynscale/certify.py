@@ -18,27 +18,19 @@ from dataclasses import replace
 
 import numpy as np
 
+from ._pipeline import Rows, check_problem, densify, excess, max_excess, solve_at
 from ._progress import reporter
 from .errors import InputError
 from .feasible import intersect_rows
 from .intervals import IntervalSet
-from .limits import limit_ratio
 from .model import ElasticRobot
-from .polynomials import polyval
-from .scaling import Certificate, ScalingResult, _Rows, check_problem, solve_at
+from .scaling import Certificate, ScalingResult
 from .trajectory import Trajectory
 
 __all__ = ["scale_certified"]
 
 DENSITY = 16  # the dense check grid subdivides every step of the final grid this many times
 _MAX_PASSES = 60
-
-
-def _densify(times: np.ndarray, factor: int) -> np.ndarray:
-    """Every step of a sorted grid split into ``factor`` equal steps."""
-    frac = np.arange(factor) / factor
-    inner = (times[:-1, None] + np.diff(times)[:, None] * frac).ravel()
-    return np.append(inner, times[-1])
 
 
 def _probes(sampled: IntervalSet, dense: IntervalSet) -> np.ndarray:
@@ -57,17 +49,8 @@ def _probes(sampled: IntervalSet, dense: IntervalSet) -> np.ndarray:
     return np.unique(np.concatenate([sampled.finite_ends, dense.finite_ends, np.array(inside)]))
 
 
-def _excess(rows: _Rows, lam: float, mask: np.ndarray | None = None) -> np.ndarray:
-    """Relative excess of every row (of ``mask``) over its bound at λ, shape (R,); ≤ 0 where
-    met."""
-    if mask is None:
-        return limit_ratio(polyval(rows.coeffs, lam), rows.lower, rows.upper) - 1.0
-    c, lo, hi = rows.coeffs[mask], rows.lower[mask], rows.upper[mask]
-    return limit_ratio(polyval(c, lam), lo, hi) - 1.0
-
-
 def _worst_times(
-    rows: _Rows, times: np.ndarray, lams: np.ndarray, mask: np.ndarray | None = None
+    rows: Rows, times: np.ndarray, lams: np.ndarray, mask: np.ndarray | None = None
 ) -> np.ndarray:
     """Times of the dense grid where some row (of ``mask``) exceeds its bound at one of the λ
     most (local maxima over time), with their neighbours: the exchange step."""
@@ -75,7 +58,7 @@ def _worst_times(
     sample = rows.sample if mask is None else rows.sample[mask]
     for lam in lams:
         per_sample = np.full(times.size, -np.inf)
-        np.maximum.at(per_sample, sample, _excess(rows, lam, mask))
+        np.maximum.at(per_sample, sample, excess(rows, lam, mask))
         padded = np.concatenate([[-np.inf], per_sample, [-np.inf]])
         peak = (per_sample > 0) & (per_sample >= padded[:-2]) & (per_sample >= padded[2:])
         idx = np.flatnonzero(peak)
@@ -83,10 +66,6 @@ def _worst_times(
     if not picked:
         return np.empty(0)
     return times[np.unique(np.clip(np.concatenate(picked), 0, times.size - 1))]
-
-
-def _max_excess(rows: _Rows, lams: np.ndarray, mask: np.ndarray | None = None) -> float:
-    return max([0.0, *(float(_excess(rows, lam, mask).max(initial=-np.inf)) for lam in lams)])
 
 
 def _same_sets(a: IntervalSet, b: IntervalSet, rtol: float) -> bool:
@@ -112,7 +91,7 @@ def _same_all(a: ScalingResult, b: ScalingResult, rtol: float) -> bool:
 
 def _end_samples(result: ScalingResult) -> np.ndarray:
     """Samples whose rows set a finite end of Λ or of some Λ(joint)."""
-    rows = result._rows
+    rows = result.rows
     bounds = intersect_rows(rows.sets, rows.joint, len(result.per_joint))
     picked = [np.array([end.sample for end in result.ends], dtype=np.intp)]
     for b in bounds:
@@ -125,16 +104,16 @@ def _end_samples(result: ScalingResult) -> np.ndarray:
 def _check_dense(result: ScalingResult, dense: ScalingResult) -> tuple[float, np.ndarray]:
     """Largest excess on the dense grid at the λ of interest of every set, and the dense
     times to add (the exchange step), over Λ (all rows) and each Λ(joint) (its rows)."""
-    rows, times = dense._rows, dense.times
+    rows, times = dense.rows, dense.times
     probes = _probes(result.feasible, dense.feasible)
-    excess = _max_excess(rows, probes)
+    largest = max_excess(rows, probes)
     extra = [_worst_times(rows, times, probes)]
     for i, (sampled, dense_i) in enumerate(zip(result.per_joint, dense.per_joint, strict=True)):
         mask = rows.joint == i
         probes_i = _probes(sampled, dense_i)
-        excess = max(excess, _max_excess(rows, probes_i, mask))
+        largest = max(largest, max_excess(rows, probes_i, mask))
         extra.append(_worst_times(rows, times, probes_i, mask))
-    return excess, np.concatenate(extra)
+    return largest, np.concatenate(extra)
 
 
 def _active_times(result: ScalingResult) -> np.ndarray:
@@ -213,7 +192,7 @@ def scale_certified(
         # every set shown is certified: Λ and each Λ(joint)
         no_ends = all(s.finite_ends.size == 0 for s in _all_sets(result))
         settled = no_ends or (previous is not None and _same_all(result, previous, rtol))
-        dense_times = _densify(times, DENSITY)
+        dense_times = densify(times, DENSITY)
         dense = solve_at(robot, trajectory, lims, dense_times, model)
         excess, worst = _check_dense(result, dense)
         say(

@@ -13,9 +13,9 @@ import time
 import numpy as np
 from scipy.interpolate import make_lsq_spline
 
+from ._pipeline import check_problem
 from .model import ElasticRobot
 from .optimize import TimingResult, _knots, _rows_of, _torque_rows, _value_poly, dense_check
-from .scaling import check_problem
 from .timing import (
     MONOMIALS,
     SplineTiming,

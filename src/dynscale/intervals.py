@@ -213,11 +213,17 @@ class IntervalSet:
         return cls(*_merge(lo[keep], hi[keep]))
 
     @classmethod
-    def _unchecked(cls, lo: np.ndarray, hi: np.ndarray) -> IntervalSet:
-        """Wrap arrays already known to be valid (package-internal fast path).
+    def from_valid(cls, lo: np.ndarray, hi: np.ndarray) -> IntervalSet:
+        """Wrap float arrays already known to be valid: sorted, disjoint, within (0, inf).
 
-        The arrays are made read-only in place; the caller must not keep writable
+        No checks and no copies (the fast path of the solvers, which build valid sets):
+        the arrays are made read-only in place; the caller must not keep writable
         references to them.
+
+        Examples
+        --------
+        >>> print(IntervalSet.from_valid(np.array([1.0]), np.array([2.0])))
+        [1, 2]
         """
         obj = object.__new__(cls)
         lo.flags.writeable = False
@@ -225,6 +231,8 @@ class IntervalSet:
         object.__setattr__(obj, "lo", lo)
         object.__setattr__(obj, "hi", hi)
         return obj
+
+    _unchecked = from_valid  # the former private name
 
     # -- properties ---------------------------------------------------------
 

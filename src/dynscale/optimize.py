@@ -39,12 +39,12 @@ import numpy as np
 from scipy.interpolate import BSpline, make_lsq_spline
 
 from ._checks import choice
+from ._pipeline import check_problem, solve_at
 from ._progress import reporter
 from .errors import InputError
 from .limits import Limit
 from .model import ElasticRobot
 from .polynomials import MODELS, LambdaPolynomials
-from .scaling import check_problem, solve_at
 from .timing import (
     MONOMIALS,
     SplineTiming,

@@ -18,15 +18,18 @@ All coefficient arrays are (samples, dof, degree + 1) in ascending powers of λ.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
 from .jets import DynamicsJets
 from .model import ElasticRobot
 
-__all__ = ["MODELS", "LambdaPolynomials", "lambda_polynomials", "polyval"]
+__all__ = ["MODELS", "LambdaPolynomials", "Model", "lambda_polynomials", "polyval"]
 
-MODELS = ("elastic", "rigid")
+#: The dynamics model: Spong's elastic-joint model, or the rigid one (K → ∞).
+Model = Literal["elastic", "rigid"]
+MODELS: tuple[Model, ...] = ("elastic", "rigid")
 
 
 @dataclass(frozen=True, eq=False)

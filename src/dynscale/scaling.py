@@ -6,20 +6,28 @@ The pipeline: trajectory samples → dynamics jets → λ-polynomials → one in
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._checks import as_float_array, choice
+from ._pipeline import Rows, as_limits, check_inputs, sample_times
+from ._pipeline import check_problem as check_problem  # re-exported for older imports
+from ._pipeline import sample_derivatives as sample_derivatives
+from ._pipeline import solve_at as solve_at
 from .errors import InputError, InputTypeError
-from .feasible import RowSets, _intersect_bounds, _solve_compact, intersect_rows
+from .feasible import RowSets, intersect_rows
 from .intervals import IntervalSet, format_inward
-from .jets import dynamics_jets
-from .limits import Limit, LimitRows, MotorTorque
+from .limits import Limit
 from .model import ElasticRobot
-from .polynomials import MODELS, LambdaPolynomials, lambda_polynomials, polyval
-from .trajectory import Trajectory, check_times
+from .polynomials import LambdaPolynomials, Model, polyval
+from .trajectory import Trajectory
+
+# Shared with other stages from dynscale._pipeline; the names here stay for older imports
+# (deprecated: import them from dynscale._pipeline).
+_Rows = Rows
+_as_limits = as_limits
+_check_inputs = check_inputs
+_sample_times = sample_times
 
 __all__ = ["Certificate", "LimitingEnd", "ScalingResult", "scale"]
 
@@ -44,6 +52,8 @@ class LimitingEnd:
         Original time of the sample, s (the scaled motion reaches it at time / λ).
     bound : {"lower", "upper"}
         Which bound of the limit is reached.
+    joint_name : str
+        The joint's name in the model (``robot.joint_names[joint]``); "" when unknown.
     """
 
     lam: float
@@ -53,9 +63,21 @@ class LimitingEnd:
     sample: int
     time: float
     bound: str
+    joint_name: str = ""
 
     def describe(self) -> str:
-        return f"{self.kind} {self.bound} bound of joint {self.joint + 1} at t = {self.time:.4g} s"
+        """The limit, bound, joint (1-based number and model name) and time, in words.
+
+        Examples
+        --------
+        >>> LimitingEnd(2.5, "upper", "torque", 1, 20, 0.4, "upper", "joint2").describe()
+        'torque upper bound of joint 2 (joint2) at t = 0.4 s'
+        """
+        name = f" ({self.joint_name})" if self.joint_name else ""
+        return (
+            f"{self.kind} {self.bound} bound of joint {self.joint + 1}{name} "
+            f"at t = {self.time:.4g} s"
+        )
 
 
 @dataclass(frozen=True)
@@ -95,48 +117,6 @@ class Certificate:
 
 
 @dataclass(frozen=True, eq=False)
-class _Rows:
-    """All inequality rows of a problem, flattened, with their labels."""
-
-    coeffs: np.ndarray  # (R, 5)
-    lower: np.ndarray  # (R,)
-    upper: np.ndarray  # (R,)
-    kind: np.ndarray  # (R,) index into kinds
-    sample: np.ndarray  # (R,)
-    joint: np.ndarray  # (R,)
-    kinds: tuple[str, ...]
-    sets: RowSets
-
-
-def _stack_rows(blocks: list[LimitRows], lam_unit: float = 1.0) -> _Rows:
-    kinds = tuple(dict.fromkeys(b.kind for b in blocks))
-    # Filled in place rather than concatenated from per-block copies: at 100,000 samples
-    # each (R,) array is 5.6 MB and the coefficients 28 MB, so copies would add up.
-    sizes = [b.coeffs.shape[0] * b.coeffs.shape[1] for b in blocks]
-    n_rows = sum(sizes)
-    single = len(blocks) == 1 and blocks[0].coeffs.shape[-1] == 5
-    # one quartic block (motor torque alone, the common case) is used as it is, not copied
-    c = blocks[0].coeffs.reshape(n_rows, 5) if single else np.zeros((n_rows, 5))
-    lo, hi = np.empty(n_rows), np.empty(n_rows)
-    kind, sample, joint = (np.empty(n_rows, dtype=np.int32) for _ in range(3))
-    start = 0
-    for b, size in zip(blocks, sizes, strict=True):
-        s, n, d = b.coeffs.shape
-        part = slice(start, start + size)
-        if not single:
-            c[part, :d] = b.coeffs.reshape(size, d)
-        lo[part], hi[part] = b.lower.reshape(-1), b.upper.reshape(-1)
-        kind[part] = kinds.index(b.kind)
-        sample[part].reshape(s, n)[...] = np.arange(s)[:, None]
-        joint[part].reshape(s, n)[...] = np.arange(n)
-        start += size
-    # Compact row sets: the same sets in as many columns as the most intervals of a row,
-    # with round-off judged with λ in units of the duration (sets proportional to it).
-    sets = _solve_compact(c, lo, hi, lam_unit=lam_unit)
-    return _Rows(c, lo, hi, kind, sample, joint, kinds, sets)
-
-
-@dataclass(frozen=True, eq=False)
 class ScalingResult:
     """The feasible uniform scalings of one trajectory under one model.
 
@@ -162,11 +142,14 @@ class ScalingResult:
         Whether Λ is non-empty.
     message : str
         A sentence on the outcome (why Λ is empty when it is).
+    rows : dynscale._pipeline.Rows
+        The inequality rows (limit, sample, joint) and their sets, for the stages that
+        refine or plot them (package-internal layout).
     certificate : Certificate
         Whether and how Λ was certified between samples.
     """
 
-    model: str
+    model: Model
     duration: float
     times: np.ndarray
     feasible: IntervalSet
@@ -176,7 +159,7 @@ class ScalingResult:
     limits: tuple[Limit, ...]
     success: bool
     message: str
-    _rows: _Rows = field(repr=False)
+    rows: Rows = field(repr=False)
     certificate: Certificate = field(default_factory=Certificate)
 
     @property
@@ -188,11 +171,6 @@ class ScalingResult:
     def tolerance(self) -> float:
         """Relative tolerance of the certificate (0 for plain sampling)."""
         return self.certificate.rtol
-
-    @property
-    def coefficients(self) -> np.ndarray:
-        """Motor-torque coefficients [g, A1, A2, A3, A4], shape (S, n, 5)."""
-        return self.polynomials.torque
 
     @property
     def lambda_max(self) -> float:
@@ -241,7 +219,7 @@ class ScalingResult:
             raise InputTypeError(f"joint: expected an int index, got {joint!r}")
         if not 0 <= joint < dof:
             raise InputError(f"joint: expected an index in [0, {dof}), got {joint}")
-        rows = self._rows
+        rows = self.rows
         mask = rows.joint == joint
         sub = RowSets(*(getattr(rows.sets, f)[mask] for f in RowSets.__dataclass_fields__))
         bounds = intersect_rows(sub, rows.sample[mask], self.times.size)
@@ -289,70 +267,13 @@ def _check_lam(lam: object) -> float:
     return float(lam)
 
 
-def _as_limits(limits: object) -> tuple[Limit, ...]:
-    if isinstance(limits, Limit):
-        return (limits,)
-    if isinstance(limits, Sequence) and limits and all(isinstance(x, Limit) for x in limits):
-        return tuple(limits)
-    if isinstance(limits, Sequence) and not limits:
-        raise InputError("limits: expected at least one limit, got none")
-    return (MotorTorque(as_float_array("limits", limits)),)
-
-
-def _sample_times(samples: object, duration: float) -> np.ndarray:
-    if isinstance(samples, (int, np.integer)) and not isinstance(samples, bool):
-        if samples < 2:
-            raise InputError(f"samples: expected at least 2 samples, got {samples}")
-        return np.linspace(0.0, duration, int(samples))
-    times = as_float_array("samples", samples)
-    if times.ndim != 1 or times.size < 2:
-        shown = times.tolist() if times.size <= 8 else f"an array of shape {times.shape}"
-        raise InputError(f"samples: expected an int >= 2 or at least 2 times, got {shown}")
-    if not np.isfinite(times).all():
-        raise InputError(f"samples: expected finite times, got {times[~np.isfinite(times)][:4]}")
-    check_times(times, duration, name="samples")
-    if np.any(np.diff(times) <= 0):
-        k = int(np.argmax(np.diff(times) <= 0))
-        raise InputError(
-            f"samples: expected strictly increasing times, got {times[k]:g} then {times[k + 1]:g}"
-        )
-    return times
-
-
-def _check_inputs(robot: object, trajectory: object) -> None:
-    if not isinstance(robot, ElasticRobot):
-        raise InputTypeError(f"robot: expected an ElasticRobot, got {type(robot).__name__}")
-    if not isinstance(trajectory, Trajectory):
-        raise InputTypeError(
-            f"trajectory: expected a Trajectory (with duration and derivatives), "
-            f"got {type(trajectory).__name__}"
-        )
-    if trajectory.dof != robot.dof:
-        raise InputError(
-            f"trajectory: expected {robot.dof} joints like the robot, got {trajectory.dof}"
-        )
-
-
-def sample_derivatives(trajectory: Trajectory, times: np.ndarray) -> np.ndarray:
-    """q and its derivatives (5, S, n) at the times, refusing NaN or infinite values."""
-    derivs = np.asarray(trajectory.derivatives(times), dtype=float)
-    bad = ~np.isfinite(derivs)
-    if bad.any():
-        order, sample, joint = np.argwhere(bad)[0]
-        raise InputError(
-            f"trajectory: expected finite values, got {derivs[order, sample, joint]} in "
-            f"derivative {order} of joint {joint + 1} at t = {times[sample]:g} s"
-        )
-    return derivs
-
-
 def scale(
     robot: ElasticRobot,
     trajectory: Trajectory,
     limits: object,
     *,
     samples: int | np.ndarray = 51,
-    model: str = "elastic",
+    model: Model = "elastic",
 ) -> ScalingResult:
     """All uniform time scalings λ that keep every limit met at the samples.
 
@@ -383,119 +304,5 @@ def scale(
     2.5365
     """
     model, lims = check_problem(robot, trajectory, limits, model)
-    times = _sample_times(samples, trajectory.duration)
+    times = sample_times(samples, trajectory.duration)
     return solve_at(robot, trajectory, lims, times, model)
-
-
-def check_problem(
-    robot: object, trajectory: object, limits: object, model: str
-) -> tuple[str, tuple[Limit, ...]]:
-    """Check a scaling problem at the public boundary; returns the model and the limits."""
-    _check_inputs(robot, trajectory)
-    model = choice("model", model, MODELS)
-    lims = _as_limits(limits)
-    plain = not isinstance(limits, Limit) and not (
-        isinstance(limits, Sequence) and all(isinstance(x, Limit) for x in limits)
-    )
-    for lim in lims:
-        try:
-            lim.check(robot.dof)
-        except ValueError as e:
-            if not plain:
-                raise
-            # An array given for ``limits`` is read as |u| ≤ U: name the argument the user gave.
-            raise InputError(
-                f"limits: expected 1 or {robot.dof} positive motor torque limits U (N·m), got "
-                f"{np.asarray(limits).tolist()}"
-            ) from e
-    return model, lims
-
-
-def solve_at(
-    robot: ElasticRobot,
-    trajectory: Trajectory,
-    lims: tuple[Limit, ...],
-    times: np.ndarray,
-    model: str,
-) -> ScalingResult:
-    """The feasible sets with every limit imposed at the given times (inputs checked)."""
-    derivs = sample_derivatives(trajectory, times)
-    poly = lambda_polynomials(robot, derivs, dynamics_jets(robot, derivs), model)
-    del derivs  # not needed any more: frees 5 S n floats before the rows are built
-    s = times / trajectory.duration
-    rows = _stack_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
-    return _result(model, trajectory.duration, times, poly, lims, rows)
-
-
-def _result(
-    model: str,
-    duration: float,
-    times: np.ndarray,
-    poly: LambdaPolynomials,
-    lims: tuple[Limit, ...],
-    rows: _Rows,
-) -> ScalingResult:
-    dof = poly.torque.shape[1]
-    per_joint = intersect_rows(rows.sets, rows.joint, dof)
-    # Λ = ∩ Λ(i), with each end's row taken from the joints' bounds: no second sweep.
-    overall = _intersect_bounds(per_joint)
-    ends = _ends(overall, rows, times)
-    success = not overall.set.is_empty
-    message = "Λ is non-empty" if success else _why_empty(rows, times, per_joint)
-    return ScalingResult(
-        model,
-        duration,
-        times,
-        overall.set,
-        tuple(b.set for b in per_joint),
-        ends,
-        poly,
-        lims,
-        success,
-        message,
-        rows,
-    )
-
-
-def _ends(bound, rows: _Rows, times: np.ndarray) -> tuple[LimitingEnd, ...]:
-    out = []
-    for k, (lo, hi) in enumerate(bound.set):
-        for end, lam, row, side in (
-            ("lower", lo, bound.lo_row[k], bound.lo_side[k]),
-            ("upper", hi, bound.hi_row[k], bound.hi_side[k]),
-        ):
-            if row < 0 or not np.isfinite(lam) or lam == 0:
-                continue
-            out.append(
-                LimitingEnd(
-                    float(lam),
-                    end,
-                    rows.kinds[rows.kind[row]],
-                    int(rows.joint[row]),
-                    int(rows.sample[row]),
-                    float(times[rows.sample[row]]),
-                    "upper" if side == 1 else "lower",
-                )
-            )
-    return tuple(out)
-
-
-def _why_empty(rows: _Rows, times: np.ndarray, per_joint) -> str:
-    empty_row = ~rows.sets.valid.any(axis=1)
-    if empty_row.any():
-        r = int(np.argmax(empty_row))
-        kind, joint, t = rows.kinds[rows.kind[r]], rows.joint[r] + 1, times[rows.sample[r]]
-        const, lo, hi = rows.coeffs[r, 0], rows.lower[r], rows.upper[r]
-        detail = ""
-        if not lo <= const <= hi:
-            detail = (
-                f": its λ-independent part (gravity alone for torque) is {const:.6g}, outside "
-                f"[{lo:.6g}, {hi:.6g}], and no λ > 0 brings it within"
-            )
-        return f"no scaling meets the {kind} limit of joint {joint} at t = {t:.4g} s{detail}"
-    empty_joint = [i + 1 for i, b in enumerate(per_joint) if b.set.is_empty]
-    if empty_joint:
-        return f"no single scaling meets the limits of joint {empty_joint[0]} at every sample"
-    return "the joints' feasible sets do not overlap: " + "; ".join(
-        f"joint {i + 1}: {b.set}" for i, b in enumerate(per_joint)
-    )

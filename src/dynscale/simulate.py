@@ -38,11 +38,12 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import make_interp_spline
 
 from ._checks import choice, positive_scalar
+from ._pipeline import check_inputs as _check_inputs
+from ._pipeline import sample_derivatives
 from .errors import InputError, InputTypeError
 from .jets import dynamics_jets
 from .model import ElasticRobot
 from .polynomials import MODELS, LambdaPolynomials, lambda_polynomials, polyval
-from .scaling import _check_inputs, sample_derivatives
 from .trajectory import Trajectory
 
 __all__ = ["METHODS", "Simulation", "simulate"]

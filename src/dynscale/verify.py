@@ -23,10 +23,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ._checks import positive_scalar
+from ._pipeline import check_problem
 from .limits import limit_ratio
 from .model import ElasticRobot
 from .polynomials import polyval
-from .scaling import check_problem
 from .simulate import Simulation, check_samples, feedforward, run
 from .trajectory import Trajectory
 

@@ -1,0 +1,321 @@
+"""Laws the feasible sets obey, as property tests over random robots, motions and limits.
+
+Robots are the 2R arm with random parameters and random kinematic trees of 1-7 revolute
+joints built as Pinocchio models in code. Each law compares two computations that share no
+shortcut: the same path in another time unit, another stiffness, another joint order, the
+printed text against the limits, the certified sets against a grid 100× denser, and the
+solving path inside ``scale`` against the public ``solve_rows`` / ``intersect_rows``.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import dynscale as ds
+from dynscale.feasible import intersect_rows, solve_rows
+from dynscale.limits import limit_ratio
+
+FAST = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SLOW = settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+AXES = {"x": pin.JointModelRX, "y": pin.JointModelRY, "z": pin.JointModelRZ}
+
+unit = st.floats(-1.0, 1.0, allow_nan=False)
+log_uniform = lambda lo, hi: st.floats(np.log10(lo), np.log10(hi)).map(lambda e: 10.0**e)  # noqa: E731
+
+
+# -- random problems ------------------------------------------------------------------
+
+
+@st.composite
+def link(draw):
+    """One revolute joint and its body: axis, placement, mass, centre of mass, inertia."""
+    return {
+        "axis": draw(st.sampled_from(sorted(AXES))),
+        "offset": [draw(unit) * 0.4 for _ in range(3)],
+        "mass": draw(st.floats(0.1, 5.0)),
+        "com": [draw(unit) * 0.2 for _ in range(3)],
+        "inertia": [draw(st.floats(1e-3, 0.1)) for _ in range(3)],
+    }
+
+
+def build_tree(branches: list[list[dict]]) -> pin.Model:
+    """A Pinocchio model of serial branches, each hanging from the base."""
+    model = pin.Model()
+    k = 0
+    for branch in branches:
+        parent = 0
+        for body in branch:
+            placement = pin.SE3(np.eye(3), np.array(body["offset"]))
+            parent = model.addJoint(parent, AXES[body["axis"]](), placement, f"j{k}")
+            inertia = pin.Inertia(body["mass"], np.array(body["com"]), np.diag(body["inertia"]))
+            model.appendBodyToJoint(parent, inertia, pin.SE3.Identity())
+            k += 1
+    return model
+
+
+@st.composite
+def elasticity(draw, n):
+    return {
+        "stiffness": [draw(log_uniform(50.0, 1e4)) for _ in range(n)],
+        "rotor_inertia": [draw(log_uniform(1e-3, 0.5)) for _ in range(n)],
+        "link_friction": [draw(st.floats(0.0, 0.05)) for _ in range(n)],
+        "motor_friction": [draw(st.floats(0.0, 0.05)) for _ in range(n)],
+    }
+
+
+@st.composite
+def arm_2r(draw):
+    e = draw(elasticity(2))
+    return ds.planar_2r(gravity=draw(st.booleans()), **e)
+
+
+@st.composite
+def chain(draw, max_dof=7):
+    """A serial chain of 1 to max_dof revolute joints."""
+    n = draw(st.integers(1, max_dof))
+    model = build_tree([[draw(link()) for _ in range(n)]])
+    return ds.ElasticRobot.from_model(
+        model, gravity=np.array([0.0, 0.0, -9.81]) * draw(st.booleans()), **draw(elasticity(n))
+    )
+
+
+@st.composite
+def motion(draw, dof, duration=None):
+    q0 = np.array([draw(unit) * 1.5 for _ in range(dof)])
+    dq = np.array([draw(unit) * 1.5 for _ in range(dof)])
+    dq[np.abs(dq) < 0.05] = 0.5  # every joint moves
+    t = draw(st.floats(0.5, 3.0)) if duration is None else duration
+    kind = draw(st.sampled_from([ds.RestToRest, ds.ConstantVelocity]))
+    return kind(q0, q0 + dq, t)
+
+
+def torque_limits(robot, traj, factor):
+    """Limits around the torques of the motion as given: λ ≈ 1 is near the boundary."""
+    free = ds.scale(robot, traj, np.full(robot.dof, 1e12), samples=51)
+    c = free.polynomials.torque
+    gravity = np.max(np.abs(c[..., 0]), axis=0)
+    dynamic = np.max(np.abs(free.scaled_torque(1.0) - c[..., 0]), axis=0)
+    return 1.05 * gravity + factor * dynamic + 1e-3
+
+
+@st.composite
+def problem(draw, robots=None):
+    robot = draw(robots if robots is not None else st.one_of(arm_2r(), chain()))
+    traj = draw(motion(robot.dof))
+    return robot, traj, torque_limits(robot, traj, draw(log_uniform(0.05, 20.0)))
+
+
+def scaled_set(s: ds.IntervalSet, c: float) -> ds.IntervalSet:
+    return ds.IntervalSet(c * s.lo, c * s.hi)
+
+
+def same_sets(a: ds.IntervalSet, b: ds.IntervalSet, rtol: float) -> bool:
+    return len(a) == len(b) and a.isclose(b, rtol=rtol)
+
+
+# -- time-unit invariance -----------------------------------------------------------------
+
+
+def check_time_unit(robot, traj, limits, c):
+    slow = type(traj)(traj.q0, traj.qf, c * traj.duration)
+    a = ds.scale(robot, traj, limits, samples=41)
+    b = ds.scale(robot, slow, limits, samples=41)
+    for sa, sb in zip([a.feasible, *a.per_joint], [b.feasible, *b.per_joint], strict=True):
+        assert same_sets(sb, scaled_set(sa, c), 1e-8), (c, sa, sb)
+
+
+@FAST
+@given(problem(), log_uniform(1e-3, 1e5))
+def test_time_unit_invariance(prob, c):
+    """Λ(cT) = c Λ(T): the same path c times slower, c in [1e-3, 1e5]."""
+    check_time_unit(*prob, c)
+
+
+@pytest.mark.slow
+@SLOW
+@given(problem(), log_uniform(1e-3, 1e5))
+def test_time_unit_invariance_many(prob, c):
+    check_time_unit(*prob, c)
+
+
+# -- stiff limit -----------------------------------------------------------------------------
+
+
+@FAST
+@given(problem(), st.sampled_from([1e9, 1e12]))
+def test_stiff_limit_gives_the_rigid_sets(prob, stiffness):
+    """K → ∞: the elastic sets equal the rigid ones to 1e-6 (below λ = 1e3 × the rigid ends,
+    far beyond which the elastic model keeps its own genuine islands, where J λ² / K ~ 1)."""
+    robot, traj, limits = prob
+    traj = ds.RestToRest(traj.q0, traj.qf, traj.duration)
+    stiff = ds.ElasticRobot.from_model(
+        robot.model,
+        stiffness=stiffness,
+        rotor_inertia=robot.rotor_inertia,
+        link_friction=robot.link_friction,
+        motor_friction=robot.motor_friction,
+        gravity=robot.gravity,
+    )
+    e = ds.scale(stiff, traj, limits, samples=41, model="elastic")
+    r = ds.scale(stiff, traj, limits, samples=41, model="rigid")
+    for se, sr in zip([e.feasible, *e.per_joint], [r.feasible, *r.per_joint], strict=True):
+        cap = 1e3 * max(1.0, *sr.finite_ends.tolist())
+        window = ds.IntervalSet.from_pairs([(0.0, cap)])
+        assert same_sets(se & window, sr & window, 1e-6), (se, sr)
+
+
+# -- joint relabelling -------------------------------------------------------------------------
+
+
+@st.composite
+def branched(draw):
+    """A tree of 1-4 serial branches (1-7 joints in all) from the base, and a branch order."""
+    n_branches = draw(st.integers(1, 4))
+    branches = [[draw(link()) for _ in range(draw(st.integers(1, 2)))] for _ in range(n_branches)]
+    order = draw(st.permutations(range(n_branches)))
+    return branches, list(order)
+
+
+@FAST
+@given(branched(), st.data())
+def test_joint_relabelling(tree, data):
+    """Listing a tree's branches in another order permutes the joints: the per-joint sets
+    come out permuted (read back in the original order, they are the same) and Λ is equal."""
+    branches, order = tree
+    starts = np.cumsum([0] + [len(b) for b in branches])
+    perm = np.concatenate([np.arange(starts[k], starts[k + 1]) for k in order])
+    n = int(starts[-1])
+    e = data.draw(elasticity(n))
+    gravity = np.array([0.0, 0.0, -9.81])
+    robot = ds.ElasticRobot.from_model(build_tree(branches), gravity=gravity, **e)
+    moved = ds.ElasticRobot.from_model(
+        build_tree([branches[k] for k in order]),
+        gravity=gravity,
+        **{name: np.asarray(v)[perm] for name, v in e.items()},
+    )
+    traj = data.draw(motion(n))
+    limits = torque_limits(robot, traj, data.draw(log_uniform(0.05, 20.0)))
+    moved_traj = type(traj)(traj.q0[perm], traj.qf[perm], traj.duration)
+    a = ds.scale(robot, traj, limits, samples=41)
+    b = ds.scale(moved, moved_traj, limits[perm], samples=41)
+    assert same_sets(a.feasible, b.feasible, 1e-9)
+    for j_new, j_old in enumerate(perm):
+        assert same_sets(b.per_joint[j_new], a.per_joint[j_old], 1e-9)
+
+
+# -- printed sets ----------------------------------------------------------------------------
+
+
+NUMBER = re.compile(r"[0-9][0-9.e+-]*")
+
+
+def check_printed(result, limits):
+    """Every number printed for a set (and λ_max, λ_min) meets every limit at every sample."""
+    text = str(result)
+    printed = [result.feasible, *result.per_joint]
+    shown = [str(s) for s in printed]
+    assert all(s in text for s in shown)
+    for s, line in zip(printed, shown, strict=True):
+        for token in NUMBER.findall(line):
+            lam = float(token)
+            if lam == 0.0:
+                continue
+            assert lam in s, (token, s.lo, s.hi)
+    if result.success:
+        for token in re.findall(r"λ_max = ([0-9.e+-]+)", text) + re.findall(
+            r"λ_min = ([0-9.e+-]+)", text
+        ):
+            lam = float(token)
+            if lam > 0:
+                u = result.scaled_torque(lam)
+                assert np.all(limit_ratio(u, -limits, limits) <= 1.0), token
+
+
+@FAST
+@given(problem())
+def test_printed_ends_are_feasible(prob):
+    """Ends print rounded inward: each printed λ is in its set, and λ_max / λ_min printed meet
+    every limit at the samples with no tolerance (issue 8: 1.97497 printed for 1.9749668)."""
+    robot, traj, limits = prob
+    result = ds.scale(robot, traj, limits, samples=41)
+    check_printed(result, limits)
+    # every printed Λ(joint) meets that joint's limit at every sample
+    for i, s in enumerate(result.per_joint):
+        for token in NUMBER.findall(str(s)):
+            lam = float(token)
+            if lam > 0:
+                u = result.scaled_torque(lam)[:, i]
+                assert np.all(np.abs(u) <= limits[i]), (i, token, s)
+
+
+# -- certified sets hold between samples ---------------------------------------------------------
+
+
+def check_certified(robot, traj, limits):
+    result = ds.scale_certified(robot, traj, limits, rtol=1e-6)
+    assert result.certified, result.certificate.message
+    dense = np.linspace(0.0, traj.duration, 100 * result.times.size)
+    check = ds.scale(robot, traj, limits, samples=dense)
+    u_limits = np.asarray(limits)
+    for k, s in enumerate([result.feasible, *result.per_joint]):
+        joints = slice(None) if k == 0 else slice(k - 1, k)
+        lams = list(s.finite_ends) + [
+            np.sqrt(a * b) if a > 0 and b < np.inf else (b / 2 if a == 0 else 2 * a)
+            for a, b in s
+            if b > a
+        ]
+        for lam in lams:
+            u = check.scaled_torque(float(lam))[:, joints]
+            ratio = np.max(np.abs(u) / u_limits[joints])
+            assert ratio <= 1 + 1e-6, (k, lam, ratio)
+
+
+@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(problem(robots=arm_2r()))
+def test_certified_sets_hold_on_a_100x_denser_grid(prob):
+    check_certified(*prob)
+
+
+@pytest.mark.slow
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(problem(robots=chain(max_dof=4)))
+def test_certified_chains_hold_on_a_100x_denser_grid(prob):
+    check_certified(*prob)
+
+
+# -- the compact path of scale is the public path ---------------------------------------------
+
+
+def check_paths(robot, traj, limits):
+    result = ds.scale(robot, traj, limits, samples=41)
+    rows = result.rows
+    sets = solve_rows(rows.coeffs, rows.lower, rows.upper, lam_unit=traj.duration)
+    bounds = intersect_rows(sets, rows.joint.astype(np.intp), robot.dof)
+    overall = ds.IntervalSet.positive()
+    for i, b in enumerate(bounds):
+        assert b.set == result.per_joint[i]
+        overall = overall & b.set
+    assert overall == result.feasible
+    (whole,) = intersect_rows(sets, np.zeros(rows.lower.size, dtype=np.intp), 1)
+    assert whole.set == result.feasible
+    # each limiting end is an end of the set of a row of its sample and joint
+    for e in result.ends:
+        mine = np.flatnonzero((rows.sample == e.sample) & (rows.joint == e.joint))
+        row_ends = np.concatenate(
+            [sets.lo[mine][sets.valid[mine]], sets.hi[mine][sets.valid[mine]]]
+        )
+        assert e.lam in row_ends, (e, row_ends)
+
+
+@FAST
+@given(problem())
+def test_compact_path_equals_public_path(prob):
+    """scale's compact solve and bound intersection give the sets of solve_rows followed by
+    intersect_rows, per joint and overall, exactly."""
+    check_paths(*prob)
