@@ -10,15 +10,15 @@ Method
 ------
 Roots come from a derivative cascade (:mod:`dynscale._roots`) instead of
 companion-matrix eigenvalues (which are slow in batches, and lose near-double
-roots to complex pairs): the real roots of ``p''`` (closed form) cut ``(0, B)`` into pieces on which ``p'`` is
-monotone, every sign change of ``p'`` on a piece is found by a bracketed
-Laguerre iteration, and the resulting critical points cut ``(0, B)`` into pieces
-on which ``p`` is monotone, where the roots of ``p - lower`` and ``p - upper`` are
-found the same way. ``B`` bounds the positive roots. So no sign change is
-missed, roots are accurate to a few ulps, and a bound touched tangentially
-shows up as a critical point where ``p`` meets the bound. Each gap between
-consecutive candidates is then feasible or not as a whole, which one
-evaluation decides.
+roots to complex pairs): the real roots of ``p''`` (closed form) cut ``(0, B)``
+into pieces on which ``p'`` is monotone, every sign change of ``p'`` on a piece
+is found by a bracketed Laguerre iteration, and the resulting critical points
+cut ``(0, B)`` into pieces on which ``p`` is monotone, where the roots of
+``p - lower`` and ``p - upper`` are found the same way. ``B`` bounds the
+positive roots. So no sign change is missed, roots are accurate to a few ulps,
+and a bound touched tangentially shows up as a critical point where ``p`` meets
+the bound. Each gap between consecutive candidates is then feasible or not as a
+whole, which one evaluation decides.
 
 Internally, coefficients and per-row arrays are stored with rows along the last
 axis, shape ``(K, R)``, so that every operation runs over contiguous memory, and
