@@ -21,8 +21,8 @@ import dynscale as ds
 from dynscale.feasible import intersect_rows, solve_rows
 from dynscale.limits import limit_ratio
 
-FAST = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-SLOW = settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+FAST = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SLOW = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 AXES = {"x": pin.JointModelRX, "y": pin.JointModelRY, "z": pin.JointModelRZ}
 
 unit = st.floats(-1.0, 1.0, allow_nan=False)
@@ -60,29 +60,30 @@ def build_tree(branches: list[list[dict]]) -> pin.Model:
 
 
 @st.composite
-def elasticity(draw, n):
+def elasticity(draw, n, wide=False):
+    """K and J per joint; ``wide``: K up to 1e12 N·m/rad and J up to 1e6 kg·m² (issue 8)."""
+    k_max, j_max = (1e12, 1e6) if wide else (1e4, 0.5)
     return {
-        "stiffness": [draw(log_uniform(50.0, 1e4)) for _ in range(n)],
-        "rotor_inertia": [draw(log_uniform(1e-3, 0.5)) for _ in range(n)],
+        "stiffness": [draw(log_uniform(50.0, k_max)) for _ in range(n)],
+        "rotor_inertia": [draw(log_uniform(1e-3, j_max)) for _ in range(n)],
         "link_friction": [draw(st.floats(0.0, 0.05)) for _ in range(n)],
         "motor_friction": [draw(st.floats(0.0, 0.05)) for _ in range(n)],
     }
 
 
 @st.composite
-def arm_2r(draw):
-    e = draw(elasticity(2))
+def arm_2r(draw, wide=False):
+    e = draw(elasticity(2, wide))
     return ds.planar_2r(gravity=draw(st.booleans()), **e)
 
 
 @st.composite
-def chain(draw, max_dof=7):
+def chain(draw, max_dof=7, wide=False):
     """A serial chain of 1 to max_dof revolute joints."""
     n = draw(st.integers(1, max_dof))
     model = build_tree([[draw(link()) for _ in range(n)]])
-    return ds.ElasticRobot.from_model(
-        model, gravity=np.array([0.0, 0.0, -9.81]) * draw(st.booleans()), **draw(elasticity(n))
-    )
+    gravity = np.array([0.0, 0.0, -9.81]) * draw(st.booleans())
+    return ds.ElasticRobot.from_model(model, gravity=gravity, **draw(elasticity(n, wide)))
 
 
 @st.composite
@@ -130,6 +131,9 @@ def check_time_unit(robot, traj, limits, c):
         assert same_sets(sb, scaled_set(sa, c), 1e-8), (c, sa, sb)
 
 
+WIDE = st.one_of(arm_2r(wide=True), chain(wide=True))
+
+
 @FAST
 @given(problem(), log_uniform(1e-3, 1e5))
 def test_time_unit_invariance(prob, c):
@@ -137,9 +141,16 @@ def test_time_unit_invariance(prob, c):
     check_time_unit(*prob, c)
 
 
+@FAST
+@given(problem(robots=WIDE), log_uniform(1e-3, 1e5))
+def test_time_unit_invariance_stiff_and_heavy(prob, c):
+    """The same law with K up to 1e12 N·m/rad and rotor inertias up to 1e6 kg·m²."""
+    check_time_unit(*prob, c)
+
+
 @pytest.mark.slow
 @SLOW
-@given(problem(), log_uniform(1e-3, 1e5))
+@given(problem(robots=st.one_of(arm_2r(), chain(), WIDE)), log_uniform(1e-3, 1e5))
 def test_time_unit_invariance_many(prob, c):
     check_time_unit(*prob, c)
 
@@ -283,8 +294,8 @@ def test_certified_sets_hold_on_a_100x_denser_grid(prob):
 
 
 @pytest.mark.slow
-@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(problem(robots=chain(max_dof=4)))
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(problem(robots=chain()))
 def test_certified_chains_hold_on_a_100x_denser_grid(prob):
     check_certified(*prob)
 
@@ -319,3 +330,13 @@ def test_compact_path_equals_public_path(prob):
     """scale's compact solve and bound intersection give the sets of solve_rows followed by
     intersect_rows, per joint and overall, exactly."""
     check_paths(*prob)
+
+
+@pytest.mark.slow
+@SLOW
+@given(problem())
+def test_laws_many(prob):
+    """Printed ends and the compact path on many more problems."""
+    robot, traj, limits = prob
+    check_printed(ds.scale(robot, traj, limits, samples=41), limits)
+    check_paths(robot, traj, limits)
