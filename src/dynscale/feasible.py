@@ -635,3 +635,8 @@ def _intersect_events(
         piece = IntervalSet.from_valid(lo[a:b].copy(), hi[a:b].copy())
         out.append(Bound(piece, lo_row[a:b], hi_row[a:b], lo_side[a:b], hi_side[a:b]))
     return out
+
+
+# The former private names (deprecated: import from dynscale._pipeline).
+_solve_compact = solve_compact
+_intersect_bounds = intersect_bounds

@@ -163,6 +163,11 @@ class ScalingResult:
     certificate: Certificate = field(default_factory=Certificate)
 
     @property
+    def _rows(self) -> Rows:
+        """The former private name of :attr:`rows` (deprecated)."""
+        return self.rows
+
+    @property
     def certified(self) -> bool:
         """Whether Λ holds on the whole continuous trajectory (see :class:`Certificate`)."""
         return self.certificate.certified
