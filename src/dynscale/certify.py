@@ -194,17 +194,17 @@ def scale_certified(
         settled = no_ends or (previous is not None and _same_all(result, previous, rtol))
         dense_times = densify(times, DENSITY)
         dense = solve_at(robot, trajectory, lims, dense_times, model)
-        excess, worst = _check_dense(result, dense)
+        largest, worst = _check_dense(result, dense)
         say(
             f"pass {iteration}: {times.size} samples, Λ = {result.feasible}, "
-            f"dense Λ = {dense.feasible}, dense excess {excess:.2e}"
+            f"dense Λ = {dense.feasible}, dense excess {largest:.2e}"
         )
         # Sampling only enlarges sets: empty ones are certified as they are; the others must
         # settle, agree with the dense grid and hold on it.
         if all(s.is_empty for s in _all_sets(result)) or (
-            settled and _same_all(result, dense, rtol) and excess <= rtol
+            settled and _same_all(result, dense, rtol) and largest <= rtol
         ):
-            return _certified(result, rtol, excess, dense_times.size, iteration, history)
+            return _certified(result, rtol, largest, dense_times.size, iteration, history)
         extra = np.concatenate([worst, _active_times(result)])
         new_times = np.union1d(times, extra)
         if new_times.size == times.size or new_times.size > max_samples:
@@ -213,7 +213,7 @@ def scale_certified(
     cert = Certificate(
         False,
         rtol,
-        excess,
+        largest,
         times.size,
         dense_times.size,
         iteration,
