@@ -55,12 +55,13 @@ from typing import Any
 
 import numpy as np
 
+from .._pipeline import as_limits
 from ..certify import scale_certified
 from ..intervals import IntervalSet
 from ..limits import Limit
 from ..model import ElasticRobot
 from ..polynomials import MODELS
-from ..scaling import ScalingResult, _as_limits, scale
+from ..scaling import ScalingResult, scale
 from ..trajectory import Trajectory
 from .fields import (
     JobFileError,
@@ -181,7 +182,7 @@ class Job:
                 "trajectory", f"{self.robot.dof} joints like the robot", f"{self.trajectory.dof}"
             )
         with field_prefix(""):
-            limits = _as_limits(self.limits)
+            limits = as_limits(self.limits)
         with field_prefix("limits."):
             for lim in limits:
                 lim.check(self.robot.dof)
