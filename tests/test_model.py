@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import dynscale as ds
@@ -57,3 +60,140 @@ def test_callable_bound_must_say_which_axis_is_which():
     limit = ds.MotorTorque(lambda s: 90.0 - 80.0 * s)  # (S,): per sample or per joint?
     with pytest.raises(ValueError, match=r"torque.upper: expected a function of s returning"):
         ds.scale(case.robot, case.trajectory, [limit], samples=[0.3, 0.6])
+
+
+# -- invalid physics in URDF files (issue 8, item 3) --------------------------------------------
+
+_URDF = """<?xml version="1.0"?>
+<robot name="tiny">
+  <link name="base"/>
+  <link name="arm">
+    <inertial><origin xyz="0.1 0 0"/><mass value="{mass}"/>
+      <inertia ixx="{ixx}" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+  </link>
+  <link name="tool">
+    <inertial><origin xyz="0 0 0"/><mass value="0.5"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
+  </link>
+  <joint name="shoulder" type="revolute">
+    <parent link="base"/><child link="arm"/><axis xyz="{axis}"/>
+    <limit lower="-3" upper="3" effort="10" velocity="1"/>
+  </joint>
+  <joint name="elbow" type="revolute">
+    <parent link="arm"/><child link="tool"/><origin xyz="0.2 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="1"/>{extra}
+  </joint>
+</robot>
+"""
+
+
+def _urdf(tmp_path, **fields) -> str:
+    values = {"mass": "1", "ixx": "0.01", "axis": "0 0 1", "extra": ""} | fields
+    path = tmp_path / "tiny.urdf"
+    path.write_text(_URDF.format(**values))
+    return str(path)
+
+
+def _load(path: str, **kwargs) -> ds.ElasticRobot:
+    return ds.ElasticRobot.from_urdf(path, stiffness=100.0, rotor_inertia=0.01, **kwargs)
+
+
+def test_a_valid_urdf_with_a_point_mass_loads(tmp_path):
+    robot = _load(_urdf(tmp_path))
+    assert robot.joint_names == ("shoulder", "elbow")
+    assert robot.tree.mass.tolist() == [1.0, 0.5]
+    assert robot.tree.inertia[1].tolist() == np.zeros((3, 3)).tolist()  # a point mass is valid
+
+
+@pytest.mark.parametrize(
+    ("fields", "what", "message"),
+    [
+        ({"mass": "-1"}, "link 'arm'", "expected a finite mass ≥ 0 kg, got '-1'"),
+        ({"mass": "nan"}, "link 'arm'", "expected a finite mass ≥ 0 kg, got 'nan'"),
+        ({"mass": "1kg"}, "link 'arm'", "expected a finite mass ≥ 0 kg, got '1kg'"),
+        (
+            {"ixx": "-0.001"},
+            "link 'arm'",
+            "expected a positive semi-definite inertia, got principal moments "
+            "[-0.001, 0.01, 0.01] kg m²",
+        ),
+        (
+            {"ixx": "0.03"},
+            "link 'arm'",
+            "expected principal moments that satisfy the triangle inequality, got "
+            "[0.01, 0.01, 0.03] kg m²",
+        ),
+        ({"axis": "0 0 0"}, "joint 'shoulder'", "expected a joint axis of nonzero length"),
+        ({"axis": "0 0 x"}, "joint 'shoulder'", "expected a joint axis of 3 finite numbers"),
+        (
+            {"extra": '<mimic joint="shoulder" multiplier="2"/>'},
+            "joint 'elbow'",
+            "expected independent joints, got a <mimic> joint that follows 'shoulder'",
+        ),
+    ],
+)
+def test_invalid_physics_in_a_urdf_is_refused(tmp_path, fields, what, message):
+    path = _urdf(tmp_path, **fields)
+    with pytest.raises(ds.InputError) as info:
+        _load(path)
+    assert str(info.value).startswith(f"urdf: {what} in {path!r}: {message}")
+
+
+def test_the_triangle_inequality_holds_at_equality(tmp_path):
+    # A thin rod: ixx = iyy + izz exactly is a valid (limiting) inertia.
+    robot = _load(_urdf(tmp_path, ixx="0.02"))
+    assert robot.tree.inertia[0, 0, 0] == pytest.approx(0.02)
+
+
+def test_a_mimic_joint_locked_with_its_leader_is_accepted(tmp_path):
+    path = _urdf(tmp_path, extra='<mimic joint="shoulder"/>')
+    with pytest.raises(ds.InputError, match="lock both with locked_joints"):
+        _load(path, locked_joints=("elbow",))  # the follower alone is not enough
+    model = ds.model.read_urdf(path, locked_joints=("shoulder", "elbow"))
+    assert model.nq == 0
+
+
+def test_invalid_physics_in_code_is_refused():
+    model = ds.planar_2r().model
+    model.inertias[2] = pin.Inertia(-1.0, np.zeros(3), np.eye(3) * 0.01)
+    with pytest.raises(ds.InputError, match=r"joint 'joint2' \(link 'link2'\): expected a finite"):
+        ds.ElasticRobot.from_model(model, stiffness=100.0, rotor_inertia=0.05)
+    model = ds.planar_2r().model
+    model.inertias[1] = pin.Inertia(1.0, np.zeros(3), np.diag([1.0, 0.1, 0.1]))
+    with pytest.raises(ds.InputError, match=r"joint 'joint1' \(link 'link1'\): .*triangle"):
+        ds.ElasticRobot.from_model(model, stiffness=100.0, rotor_inertia=0.05)
+    model = pin.Model()
+    joint = pin.JointModelRevoluteUnaligned(0.0, 0.0, 0.0)
+    jid = model.addJoint(0, joint, pin.SE3.Identity(), "spin")
+    model.appendBodyToJoint(jid, pin.Inertia.FromSphere(1.0, 0.1), pin.SE3.Identity())
+    with pytest.raises(ds.InputError, match=r"joint 'spin': expected a joint axis of nonzero"):
+        ds.ElasticRobot.from_model(model, stiffness=1.0, rotor_inertia=1.0)
+
+
+def test_the_urdf_parser_prints_nothing(tmp_path, capfd):
+    # Well-formed XML that urdfdom refuses (a revolute joint needs <limit>): its multi-line
+    # diagnostics must not reach the terminal; the error says what failed, in one message.
+    path = _urdf(tmp_path).replace("tiny.urdf", "nolimit.urdf")
+    text = _URDF.format(mass="1", ixx="0.01", axis="0 0 1", extra="")
+    Path(path).write_text(
+        text.replace('<limit lower="-3" upper="3" effort="10" velocity="1"/>', "")
+    )
+    with pytest.raises(ds.InputError, match="urdf: could not parse"):
+        _load(path)
+    _load(_urdf(tmp_path))
+    out, err = capfd.readouterr()
+    assert (out, err) == ("", "")
+
+
+def test_a_job_file_refuses_invalid_physics(tmp_path):
+    from dynscale.jobfile import JobFileError, job_from_dict
+
+    _urdf(tmp_path, mass="nan")
+    data = {
+        "robot": {"urdf": "tiny.urdf", "gravity": False},
+        "elasticity": {"stiffness": 100.0, "rotor_inertia": 0.05},
+        "trajectory": {"type": "rest_to_rest", "q0": [0, 0], "qf": [1, 1], "duration": 1.0},
+        "limits": {"torque": [90, 30]},
+    }
+    with pytest.raises(JobFileError, match=r"^robot\.urdf: link 'arm' in '.*': expected a finite"):
+        job_from_dict(data, base=tmp_path)

@@ -63,7 +63,15 @@ from .certify import scale_certified
 from .errors import InputError
 from .limits import KINDS, Limit, MotorTorque, PathProfile, TorqueSpeed
 from .limits import UNITS as LIMIT_UNITS
-from .model import ElasticRobot, UnsupportedJointError, _lock, kinematic_tree, planar_2r
+from .model import (
+    ElasticRobot,
+    UnsupportedJointError,
+    _lock,
+    check_urdf,
+    kinematic_tree,
+    planar_2r,
+    quiet_output,
+)
 from .polynomials import MODELS
 from .scaling import ScalingResult, _as_limits, scale
 from .trajectory import (
@@ -852,8 +860,11 @@ def _robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, str]:
             raise _fail(
                 "robot.urdf", "a readable URDF file", f"{str(urdf)!r}, which does not exist"
             )
+        with _prefix("robot."):
+            check_urdf(urdf, locked_joints=locked or ())
         try:
-            model = pin.buildModelFromUrdf(str(urdf))
+            with quiet_output():
+                model = pin.buildModelFromUrdf(str(urdf))
         except (RuntimeError, ValueError) as e:
             raise _fail(
                 "robot.urdf", "a URDF file Pinocchio can parse", f"{str(urdf)!r}: {e}"

@@ -10,19 +10,41 @@ and viscous friction Fq (link side) and Fθ (motor side), as in Spong's reduced 
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import os
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from ._checks import finite_array, per_joint
-from .errors import InputError
+from .errors import InputError, InputTypeError
 
-__all__ = ["ElasticRobot", "KinematicTree", "UnsupportedJointError", "kinematic_tree"]
+__all__ = [
+    "ElasticRobot",
+    "KinematicTree",
+    "UnsupportedJointError",
+    "check_urdf",
+    "kinematic_tree",
+    "quiet_output",
+    "read_urdf",
+]
 
 STANDARD_GRAVITY = 9.81
+
+#: Tolerance of the inertia checks (positive semi-definite, triangle inequality): relative,
+#: of the largest entry (URDF files print inertias with a few digits), plus an absolute
+#: kg m² floor for round-off on zero inertias (CAD exports write 2e-35 for 0).
+INERTIA_RTOL = 1e-6
+INERTIA_ATOL = 1e-15
 
 
 class UnsupportedJointError(InputError):
@@ -77,11 +99,79 @@ def _joint_kind(joint: pin.JointModel, name: str) -> tuple[bool, np.ndarray]:
         return kind[0] == "P", np.array(_AXES[kind[1]])
     if kind in ("RevoluteUnaligned", "PrismaticUnaligned"):
         axis = np.asarray(joint.extract().axis, dtype=float)
-        return kind.startswith("Prismatic"), axis / np.linalg.norm(axis)
+        norm = float(np.linalg.norm(axis))
+        if not np.isfinite(norm) or norm == 0.0:
+            raise InputError(
+                f"joint {name!r}: expected a joint axis of nonzero length, got {axis.tolist()}"
+            )
+        return kind.startswith("Prismatic"), axis / norm
     raise UnsupportedJointError(
         f"joint {name!r}: expected a 1-DoF revolute or prismatic joint, got {short} "
         "(continuous, floating, planar, spherical and other joints are not supported)"
     )
+
+
+def inertia_problem(mass: float, inertia: np.ndarray) -> str | None:
+    """What is physically wrong with a body's mass (kg) and rotational inertia (kg m², about
+    its centre of mass), or None.
+
+    The mass must be finite and ≥ 0; the inertia finite, symmetric, positive semi-definite,
+    and its principal moments must satisfy the triangle inequality (each at most the sum of
+    the other two), both within :data:`INERTIA_RTOL` of the largest entry plus
+    :data:`INERTIA_ATOL`. A point mass (zero inertia) is valid.
+
+    Examples
+    --------
+    >>> inertia_problem(1.0, np.diag([0.5, 0.01, 0.01]))
+    'expected principal moments that satisfy the triangle inequality, got [0.01, 0.01, 0.5] kg m²'
+    >>> inertia_problem(1.0, np.zeros((3, 3))) is None
+    True
+    """
+    if not np.isfinite(mass) or mass < 0:
+        return f"expected a finite mass ≥ 0 kg, got {mass:g}"
+    inertia = np.asarray(inertia, dtype=float)
+    if not np.isfinite(inertia).all():
+        return "expected a finite inertia, got " + _show_matrix(inertia)
+    scale = float(np.max(np.abs(inertia)))
+    tol = INERTIA_RTOL * scale + INERTIA_ATOL
+    if np.max(np.abs(inertia - inertia.T)) > tol:
+        return "expected a symmetric inertia, got " + _show_matrix(inertia)
+    moments = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+    shown = "[" + ", ".join(f"{x:.6g}" for x in moments) + "] kg m²"
+    if moments[0] < -tol:
+        return f"expected a positive semi-definite inertia, got principal moments {shown}"
+    if moments[2] > moments[0] + moments[1] + tol:
+        return f"expected principal moments that satisfy the triangle inequality, got {shown}"
+    return None
+
+
+def _show_matrix(x: np.ndarray) -> str:
+    return "[" + ", ".join(f"{v:g}" for v in x.ravel()) + "]"
+
+
+def _body_name(model: pin.Model, joint: int) -> str:
+    """The first link (body frame) carried by a joint, for messages."""
+    for frame in model.frames:
+        if frame.parentJoint == joint and frame.type == pin.FrameType.BODY:
+            return str(frame.name)
+    return str(model.names[joint])
+
+
+def check_inertias(model: pin.Model) -> None:
+    """Refuse a model with a body of invalid mass or inertia, naming its joint and link.
+
+    Raises
+    ------
+    InputError
+        See :func:`inertia_problem`.
+    """
+    for i in range(1, model.njoints):
+        y = model.inertias[i]
+        problem = inertia_problem(float(y.mass), np.asarray(y.inertia))
+        if problem is None and not np.isfinite(np.asarray(y.lever)).all():
+            problem = f"expected a finite centre of mass, got {np.asarray(y.lever).tolist()}"
+        if problem is not None:
+            raise InputError(f"joint {model.names[i]!r} (link {_body_name(model, i)!r}): {problem}")
 
 
 def kinematic_tree(model: pin.Model) -> KinematicTree:
@@ -91,6 +181,9 @@ def kinematic_tree(model: pin.Model) -> KinematicTree:
     ------
     UnsupportedJointError
         For any joint other than 1-DoF revolute or prismatic.
+    InputError
+        For a joint axis of zero length, or a body of invalid mass or inertia (see
+        :func:`inertia_problem`).
     """
     n = model.njoints - 1
     kinds = [_joint_kind(model.joints[i], model.names[i]) for i in range(1, n + 1)]
@@ -105,6 +198,7 @@ def kinematic_tree(model: pin.Model) -> KinematicTree:
             f"model: expected zero armature (the rigid rotor inertia Pinocchio adds to M), got "
             f"{armature.tolist()}; give motor inertias as rotor_inertia instead"
         )
+    check_inertias(model)
     placements = [model.jointPlacements[i] for i in range(1, n + 1)]
     inertias = [model.inertias[i] for i in range(1, n + 1)]
     return KinematicTree(
@@ -129,7 +223,9 @@ class ElasticRobot:
     Attributes
     ----------
     model : pinocchio.Model
-        Link-side rigid model (1-DoF revolute and prismatic joints only).
+        Link-side rigid model (1-DoF revolute and prismatic joints only): a copy of the
+        model given, taken at construction (do not modify it in place: ``tree`` is derived
+        from it once).
     stiffness : ndarray, shape (n,)
         Joint stiffness K, N·m/rad (N/m for prismatic joints), > 0.
     rotor_inertia : ndarray, shape (n,)
@@ -155,6 +251,13 @@ class ElasticRobot:
     tree: KinematicTree = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.model, pin.Model):
+            raise InputTypeError(
+                f"model: expected a pinocchio.Model, got {type(self.model).__name__}"
+            )
+        # A private copy: the caller may change its model afterwards; the jets (from the
+        # tree) and the simulation (from the model) must both keep the values of now.
+        object.__setattr__(self, "model", pin.Model(self.model))
         tree = kinematic_tree(self.model)
         n = tree.dof
         checked = {
@@ -223,15 +326,15 @@ class ElasticRobot:
             gvec = np.zeros(3)
         else:
             gvec = gravity
-        return cls(
-            model=model,
-            stiffness=stiffness,
-            rotor_inertia=rotor_inertia,
-            link_friction=link_friction,
-            motor_friction=motor_friction,
-            gravity=gvec,
-            name=name or model.name or "robot",
-        )
+        # Checked and converted to arrays by __post_init__.
+        values: dict[str, Any] = {
+            "stiffness": stiffness,
+            "rotor_inertia": rotor_inertia,
+            "link_friction": link_friction,
+            "motor_friction": motor_friction,
+            "gravity": gvec,
+        }
+        return cls(model=model, name=name or model.name or "robot", **values)
 
     @classmethod
     def from_urdf(
@@ -239,7 +342,7 @@ class ElasticRobot:
         path: str | Path,
         *,
         locked_joints: tuple[str, ...] = (),
-        **elasticity: object,
+        **elasticity: Any,
     ) -> ElasticRobot:
         """Load a URDF with Pinocchio and attach elasticity data.
 
@@ -251,15 +354,14 @@ class ElasticRobot:
             Joints held at 0 (e.g. gripper fingers), removed from the model.
         **elasticity
             Keyword arguments of :meth:`from_model`.
+
+        Raises
+        ------
+        InputError
+            For a file that is missing, cannot be parsed or describes invalid physics (see
+            :func:`read_urdf`).
         """
-        path = Path(path)
-        if not path.is_file():
-            raise InputError(f"urdf: expected a readable URDF file, got {str(path)!r}")
-        try:
-            model = pin.buildModelFromUrdf(str(path))
-        except (RuntimeError, ValueError) as e:
-            raise InputError(f"urdf: could not parse {str(path)!r}: {e}") from e
-        model = _lock(model, locked_joints)
+        model = read_urdf(path, locked_joints=locked_joints)
         return cls.from_model(model, **elasticity)
 
     def with_gravity(self, on: bool) -> ElasticRobot:
@@ -274,6 +376,171 @@ class ElasticRobot:
             gvec,
             self.name,
         )
+
+
+# -- URDF files --------------------------------------------------------------------------------
+
+_MOVABLE = ("revolute", "continuous", "prismatic")
+
+
+def _numbers(text: str | None, count: int, default: str) -> np.ndarray | None:
+    """``count`` finite numbers from a URDF attribute (None when it is not that)."""
+    try:
+        values = np.array([float(x) for x in (default if text is None else text).split()])
+    except ValueError:
+        return None
+    if values.size != count or not np.isfinite(values).all():
+        return None
+    return values
+
+
+def _origin_problem(element: ET.Element) -> str | None:
+    origin = element.find("origin")
+    if origin is None:
+        return None
+    for key in ("xyz", "rpy"):
+        if _numbers(origin.get(key), 3, "0 0 0") is None:
+            return f"expected 3 finite numbers in origin {key}, got {origin.get(key)!r}"
+    return None
+
+
+def _link_problem(link: ET.Element) -> str | None:
+    inertial = link.find("inertial")
+    if inertial is None:
+        return None
+    mass = inertial.find("mass")
+    inertia = inertial.find("inertia")
+    if mass is None or inertia is None:
+        return "expected <mass> and <inertia> in <inertial>, got " + (
+            "neither" if mass is None and inertia is None else "only one"
+        )
+    m = _numbers(mass.get("value"), 1, "")
+    if m is None or m[0] < 0:
+        return f"expected a finite mass ≥ 0 kg, got {mass.get('value')!r}"
+    keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+    parsed = [_numbers(inertia.get(key), 1, "") for key in keys]
+    bad = [key for key, v in zip(keys, parsed, strict=True) if v is None]
+    if bad:
+        got = ", ".join(f"{key}={inertia.get(key)!r}" for key in bad)
+        return f"expected finite inertia values ixx, ixy, ixz, iyy, iyz, izz, got {got}"
+    xx, xy, xz, yy, yz, zz = (float(v[0]) for v in parsed if v is not None)
+    matrix = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    return inertia_problem(float(m[0]), matrix) or _origin_problem(inertial)
+
+
+def _joint_problem(joint: ET.Element, locked: tuple[str, ...]) -> str | None:
+    kind = joint.get("type", "")
+    if kind == "fixed":
+        return _origin_problem(joint)
+    mimic = joint.find("mimic")
+    if mimic is not None:
+        leader = mimic.get("joint", "")
+        if joint.get("name") not in locked or leader not in locked:
+            return (
+                f"expected independent joints, got a <mimic> joint that follows {leader!r}; "
+                "dynscale cannot couple joints: lock both with locked_joints, or remove the "
+                "mimic"
+            )
+    if kind in _MOVABLE:
+        element = joint.find("axis")
+        text = None if element is None else element.get("xyz")
+        axis = _numbers(text, 3, "1 0 0")
+        if axis is None:
+            return f"expected a joint axis of 3 finite numbers, got {text!r}"
+        if not np.any(axis):
+            return f"expected a joint axis of nonzero length, got {text!r}"
+    return _origin_problem(joint)
+
+
+def check_urdf(path: str | Path, *, locked_joints: tuple[str, ...] = ()) -> None:
+    """Refuse a URDF file that describes invalid physics, naming the link or joint.
+
+    Checked before Pinocchio reads the file, which accepts some of these silently (a mass
+    that is not a number drops the link's inertia): every ``<inertial>`` of a link has a
+    finite mass ≥ 0 and a valid inertia (see :func:`inertia_problem`); every movable joint
+    has an axis of nonzero length and no ``<mimic>`` (dynscale's joints are independent; a
+    mimic joint is accepted only when it and the joint it follows are both locked); origins
+    are finite.
+
+    A file that is not well-formed XML passes: Pinocchio's parser reports it.
+
+    Raises
+    ------
+    InputError
+        For a missing file, or invalid physics.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"urdf: expected a readable URDF file, got {str(path)!r}")
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError, UnicodeDecodeError):
+        return  # not well-formed: Pinocchio's parser says why
+    for tag, check in (
+        ("link", _link_problem),
+        ("joint", lambda el: _joint_problem(el, tuple(locked_joints))),
+    ):
+        for element in root.findall(tag):
+            problem = check(element)
+            if problem is not None:
+                name = element.get("name", "?")
+                raise InputError(f"urdf: {tag} {name!r} in {str(path)!r}: {problem}")
+
+
+@contextlib.contextmanager
+def quiet_output() -> Iterator[None]:
+    """Send what C++ code prints to stdout and stderr (file descriptors 1, 2) to a sink.
+
+    Pinocchio's URDF parser (urdfdom) writes multi-line diagnostics there that Python's
+    ``sys.stdout``/``sys.stderr`` redirection cannot catch. Does nothing when the
+    descriptors are not open.
+    """
+    try:
+        saved = (os.dup(1), os.dup(2))
+    except OSError:
+        yield
+        return
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    try:
+        with tempfile.TemporaryFile() as sink:
+            os.dup2(sink.fileno(), 1)
+            os.dup2(sink.fileno(), 2)
+            try:
+                yield
+            finally:
+                with contextlib.suppress(Exception):
+                    ctypes.CDLL(None).fflush(None)  # C stdio buffers go to the sink too
+                os.dup2(saved[0], 1)
+                os.dup2(saved[1], 2)
+    finally:
+        os.close(saved[0])
+        os.close(saved[1])
+
+
+def read_urdf(path: str | Path, *, locked_joints: tuple[str, ...] = ()) -> pin.Model:
+    """A Pinocchio model of a URDF file, checked (see :func:`check_urdf`) and read quietly.
+
+    Parameters
+    ----------
+    path : str or Path
+        URDF file.
+    locked_joints : tuple of str
+        Joints held at 0 (e.g. gripper fingers), removed from the model.
+
+    Raises
+    ------
+    InputError
+        For a missing file, a file Pinocchio cannot parse, or invalid physics.
+    """
+    check_urdf(path, locked_joints=locked_joints)
+    try:
+        with quiet_output():
+            model = pin.buildModelFromUrdf(str(path))
+    except (RuntimeError, ValueError) as e:
+        raise InputError(f"urdf: could not parse {str(path)!r}: {e}") from e
+    return _lock(model, locked_joints)
 
 
 def _lock(model: pin.Model, names: tuple[str, ...]) -> pin.Model:
