@@ -159,8 +159,10 @@ def test_invalid_physics_in_code_is_refused():
     with pytest.raises(ds.InputError, match=r"joint 'joint2' \(link 'link2'\): expected a finite"):
         ds.ElasticRobot.from_model(model, stiffness=100.0, rotor_inertia=0.05)
     model = ds.planar_2r().model
-    model.inertias[1] = pin.Inertia(1.0, np.zeros(3), np.diag([1.0, 0.1, 0.1]))
-    with pytest.raises(ds.InputError, match=r"joint 'joint1' \(link 'link1'\): .*triangle"):
+    # pin.Inertia refuses this; dynamic parameters [m, m c, I_origin] do not
+    params = np.array([1.0, 0.0, 0.0, 0.0, -0.1, 0.0, 0.1, 0.0, 0.0, 0.1])
+    model.inertias[1] = pin.Inertia.FromDynamicParameters(params)
+    with pytest.raises(ds.InputError, match=r"joint 'joint1' \(link 'link1'\): .*semi-definite"):
         ds.ElasticRobot.from_model(model, stiffness=100.0, rotor_inertia=0.05)
     model = pin.Model()
     joint = pin.JointModelRevoluteUnaligned(0.0, 0.0, 0.0)

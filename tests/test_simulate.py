@@ -331,3 +331,27 @@ def test_simulation_summary(sim_i) -> None:
     assert "elastic simulation at λ = 2.5365" in text
     assert sim_i.nfev > 100
     assert sim_i.link_error.shape == sim_i.q.shape == (20001, 2)
+
+
+def test_the_robot_keeps_its_model_when_the_caller_changes_it() -> None:
+    """ElasticRobot copies the pin.Model: jets and simulation keep the values of construction."""
+    model = dynscale.planar_2r().model
+    robot = dynscale.ElasticRobot.from_model(
+        model, stiffness=100.0, rotor_inertia=0.05, gravity=[0.0, -9.81, 0.0]
+    )
+    before = robot.tree.mass.copy()
+    model.inertias[2] = pin.Inertia(5.0, np.array([0.25, 0.0, 0.0]), np.eye(3) * 0.1)
+    model.gravity.linear = np.array([0.0, 0.0, -9.81])
+    assert robot.model.inertias[2].mass == pytest.approx(1.0)
+    assert robot.tree.mass.tolist() == before.tolist()
+    traj = dynscale.RestToRest([-1.0, 0.2], [0.5, 1.0], 1.0)
+    # Oracle: Pinocchio's RNEA on the robot's model equals the jets' torque at a sample.
+    d = traj.derivatives([0.4])
+    jets = dynscale.dynamics_jets(robot, d)
+    oracle = pin.Model(robot.model)
+    oracle.gravity.linear = robot.gravity
+    rigid = pin.rnea(oracle, oracle.createData(), d[0, 0], d[1, 0], d[2, 0])
+    assert jets.inertial[0, 0] + jets.gravity[0, 0] == pytest.approx(rigid, rel=1e-12)
+    # The simulation (Pinocchio's ABA on robot.model) follows the jets' feed-forward.
+    sim = simulate(robot, traj, 1.0, samples=201)
+    assert sim.success and sim.tracking_error < 1e-8

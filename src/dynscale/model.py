@@ -111,14 +111,14 @@ def _joint_kind(joint: pin.JointModel, name: str) -> tuple[bool, np.ndarray]:
     )
 
 
-def inertia_problem(mass: float, inertia: np.ndarray) -> str | None:
+def inertia_problem(mass: float, inertia: np.ndarray, *, triangle: bool = True) -> str | None:
     """What is physically wrong with a body's mass (kg) and rotational inertia (kg m², about
     its centre of mass), or None.
 
     The mass must be finite and ≥ 0; the inertia finite, symmetric, positive semi-definite,
-    and its principal moments must satisfy the triangle inequality (each at most the sum of
-    the other two), both within :data:`INERTIA_RTOL` of the largest entry plus
-    :data:`INERTIA_ATOL`. A point mass (zero inertia) is valid.
+    and (when ``triangle``) its principal moments must satisfy the triangle inequality (each
+    at most the sum of the other two), both within :data:`INERTIA_RTOL` of the largest entry
+    plus :data:`INERTIA_ATOL`. A point mass (zero inertia) is valid.
 
     Examples
     --------
@@ -140,7 +140,7 @@ def inertia_problem(mass: float, inertia: np.ndarray) -> str | None:
     shown = "[" + ", ".join(f"{x:.6g}" for x in moments) + "] kg m²"
     if moments[0] < -tol:
         return f"expected a positive semi-definite inertia, got principal moments {shown}"
-    if moments[2] > moments[0] + moments[1] + tol:
+    if triangle and moments[2] > moments[0] + moments[1] + tol:
         return f"expected principal moments that satisfy the triangle inequality, got {shown}"
     return None
 
@@ -160,6 +160,13 @@ def _body_name(model: pin.Model, joint: int) -> str:
 def check_inertias(model: pin.Model) -> None:
     """Refuse a model with a body of invalid mass or inertia, naming its joint and link.
 
+    What makes the dynamics meaningless is refused: a mass that is negative or not finite, an
+    inertia that is not finite or not positive semi-definite (the mass matrix could then be
+    singular or indefinite). The triangle inequality, which a rigid body's principal moments
+    satisfy but the equations of motion do not need, is checked on URDF files
+    (:func:`check_urdf`), not here: a model built in code may use any positive semi-definite
+    inertia.
+
     Raises
     ------
     InputError
@@ -167,7 +174,7 @@ def check_inertias(model: pin.Model) -> None:
     """
     for i in range(1, model.njoints):
         y = model.inertias[i]
-        problem = inertia_problem(float(y.mass), np.asarray(y.inertia))
+        problem = inertia_problem(float(y.mass), np.asarray(y.inertia), triangle=False)
         if problem is None and not np.isfinite(np.asarray(y.lever)).all():
             problem = f"expected a finite centre of mass, got {np.asarray(y.lever).tolist()}"
         if problem is not None:
