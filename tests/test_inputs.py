@@ -440,3 +440,51 @@ def test_cli_unknown_command_exits_2(capsys) -> None:
         main(["scale-everything"])
     assert exc.value.code == 2
     assert "invalid choice: 'scale-everything'" in capsys.readouterr().err
+
+
+# -- no motion (issue 8, item 4) ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("degree", "rest"), [(5, True), (7, False), (9, True)])
+def test_a_spline_through_identical_waypoints_does_not_move(degree: int, rest: bool) -> None:
+    times = np.arange(9.0)
+    traj = SplineTrajectory(times, [[0.3, -0.2]] * 9, degree=degree, rest=rest)
+    d = traj.derivatives(np.linspace(0.0, 8.0, 101))
+    assert np.all(d[0] == [0.3, -0.2])
+    assert np.all(d[1:] == 0.0)  # exactly: round-off here gave a finite λ_max
+    everything = dynscale.IntervalSet.positive()
+    assert scale(planar_2r(), traj, [90.0, 30.0]).feasible == everything
+    assert dynscale.scale_certified(planar_2r(), traj, [90.0, 30.0]).feasible == everything
+    # Under gravity the static torque is within the limits at every λ: (0, ∞) too.
+    heavy = planar_2r(gravity=True)
+    assert scale(heavy, traj, [90.0, 30.0], model="rigid").feasible == everything
+    # ... and beyond them at every λ: the empty set.
+    assert scale(heavy, traj, [1.0, 30.0]).feasible.is_empty
+
+
+def test_a_joint_that_stays_put_has_zero_derivatives() -> None:
+    from scipy.interpolate import make_interp_spline
+
+    times = np.array([0.0, 0.7, 1.5, 2.0])
+    pts = np.array([[0.3, 0.0], [0.3, 1.0], [0.3, -0.5], [0.3, 0.2]])
+    traj = SplineTrajectory(times, pts)
+    t = np.linspace(0.0, 2.0, 57)
+    d = traj.derivatives(t)
+    assert np.all(d[1:, :, 0] == 0.0) and np.all(d[0, :, 0] == 0.3)
+    # The moving joint is scipy's interpolating spline (an independent fit of joint 2 alone).
+    zeros = [(1, np.zeros(1)), (2, np.zeros(1))]
+    ref = make_interp_spline(times, pts[:, 1:], k=5, bc_type=(zeros, zeros))
+    for k in range(5):
+        assert d[k, :, 1] == pytest.approx(ref(t, nu=k)[:, 0], rel=1e-9, abs=1e-9)
+    assert traj.spline(t)[:, 1] == pytest.approx(d[0, :, 1], abs=1e-15)
+
+
+def test_sampled_positions_of_a_joint_that_stays_put() -> None:
+    from dynscale.jobfile import fit_samples
+
+    t = np.linspace(0.0, 2.0, 41)
+    q = np.column_stack([np.full(t.size, -0.4), np.sin(t)])
+    traj = fit_samples(t, q)
+    d = traj.derivatives(np.linspace(0.0, 2.0, 77))
+    assert np.all(d[0, :, 0] == -0.4) and np.all(d[1:, :, 0] == 0.0)
+    assert d[1, :, 1] == pytest.approx(np.cos(np.linspace(0.0, 2.0, 77)), abs=1e-5)

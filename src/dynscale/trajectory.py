@@ -158,12 +158,32 @@ class ConstantVelocity(_Segment):
 class _Spline:
     """Shared by the spline trajectories: a B-spline ``spline`` of q over [0, duration].
 
-    Subclasses hold ``times`` (the knots' time span starts at ``times[0]``, shifted to 0) and
-    ``spline``, a vector-valued :class:`scipy.interpolate.BSpline` of degree ≥ 5.
+    Subclasses hold ``times`` (the knots' time span starts at ``times[0]``, shifted to 0),
+    ``spline``, a vector-valued :class:`scipy.interpolate.BSpline` of degree ≥ 5, and call
+    :meth:`_split` with the points it goes through.
+
+    The derivatives come from the spline of the motion ``q − q_ref`` (``q_ref`` the first
+    point), in which the coefficients of a joint whose points are all equal are exactly 0:
+    such a joint does not move, and its derivatives are exactly 0. (A B-spline with equal
+    coefficients has derivatives of the order of round-off, ~1e-14 rad/s⁴, not 0: enough
+    to give a motionless trajectory a finite λ_max.)
     """
 
     times: np.ndarray
     spline: BSpline
+    _origin: np.ndarray
+    _motion: BSpline
+
+    def _split(self, points: np.ndarray, motion: BSpline | None = None) -> None:
+        """Set the motion spline from the points (or take ``motion``, fitted to them)."""
+        origin = np.array(points[0], dtype=float)
+        if motion is None:
+            coef = self.spline.c - origin
+            coef[:, np.all(points == origin, axis=0)] = 0.0
+            sp = self.spline
+            motion = BSpline(sp.t, coef, sp.k, extrapolate=sp.extrapolate)
+        object.__setattr__(self, "_origin", origin)
+        object.__setattr__(self, "_motion", motion)
 
     @property
     def duration(self) -> float:
@@ -175,7 +195,9 @@ class _Spline:
 
     def derivatives(self, t: object) -> np.ndarray:
         t = check_times(t, self.duration)
-        return np.stack([self.spline(t, nu=k) for k in range(ORDER + 1)])
+        out = np.stack([self._motion(t, nu=k) for k in range(ORDER + 1)])
+        out[0] += self._origin
+        return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -226,10 +248,14 @@ class SplineTrajectory(_Spline):
                     f"waypoints: expected more than {k} points for a degree-{k} spline "
                     f"without rest ends, got {times.size}"
                 )
-        spline = make_interp_spline(times - times[0], pts, k=k, bc_type=bc)
+        # Fitted to the motion from the first waypoint: a joint that stays put gets
+        # coefficients of exactly 0 (a zero right-hand side), not round-off around q.
+        motion = make_interp_spline(times - times[0], pts - pts[0], k=k, bc_type=bc)
+        spline = BSpline(motion.t, motion.c + pts[0], k, extrapolate=motion.extrapolate)
         object.__setattr__(self, "times", times)
         object.__setattr__(self, "waypoints", pts)
         object.__setattr__(self, "spline", spline)
+        self._split(pts, motion)
 
 
 @dataclass(frozen=True, eq=False)
@@ -255,6 +281,9 @@ class SampledTrajectory(_Spline):
     positions: np.ndarray
     spline: BSpline = field(repr=False)
     fit_error: np.ndarray = field(repr=False)
+
+    def __post_init__(self) -> None:
+        self._split(np.asarray(self.positions, dtype=float))
 
 
 def scale_derivatives(derivs: np.ndarray, lam: float) -> np.ndarray:
