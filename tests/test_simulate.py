@@ -7,12 +7,15 @@ not from dynscale, so the simulated motor state is checked against an independen
 
 from __future__ import annotations
 
+import re
+import warnings
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import dynscale
-from dynscale.simulate import simulate
+from dynscale.simulate import pd_gains, simulate
 from oracles.planar2r import inverse_dynamics_jets
 
 LINK_TOL = 1e-8  # rad
@@ -355,3 +358,99 @@ def test_the_robot_keeps_its_model_when_the_caller_changes_it() -> None:
     # The simulation (Pinocchio's ABA on robot.model) follows the jets' feed-forward.
     sim = simulate(robot, traj, 1.0, samples=201)
     assert sim.success and sim.tracking_error < 1e-8
+
+
+# -- closed loop, divergence, the range of λ (issue 8, item 6) ---------------------------------
+
+
+def test_pd_gains_are_below_the_elastic_frequency() -> None:
+    robot = dynscale.planar_2r(stiffness=[100.0, 400.0], rotor_inertia=[0.05, 0.01])
+    kp, kd = pd_gains(robot)
+    omega_e = np.sqrt(robot.stiffness / robot.rotor_inertia)
+    omega_c = np.sqrt(kp / robot.rotor_inertia)  # the motor loop's natural frequency
+    assert omega_c == pytest.approx(omega_e / 2.0, rel=1e-15)
+    assert kd / (2.0 * robot.rotor_inertia * omega_c) == pytest.approx(1.0, rel=1e-15)  # ζ = 1
+
+
+def test_long_motion_under_gravity_diverges_open_loop_and_tracks_closed_loop(case_ii) -> None:
+    """Case II at λ = 0.05 (20 s): open loop the arm falls; closed loop it follows the path,
+    and the feedback torque stays at round-off, since the feed-forward is right."""
+    case, _ = case_ii
+    open_ = simulate(case.robot, case.trajectory, 0.05, samples=501)
+    assert open_.success and open_.tracking_error > 1e-3
+    assert open_.diverged and "open-loop motion is unstable" in open_.divergence
+    assert open_.feedback == "open" and open_.feedback_ratio == 0.0
+    closed = simulate(case.robot, case.trajectory, 0.05, samples=501, feedback="closed")
+    assert closed.success and not closed.diverged and closed.divergence == ""
+    assert closed.tracking_error <= LINK_TOL
+    theta, _ = _oracle_motor(case.robot, case.trajectory, 0.05, closed.times, gravity=True)
+    assert np.max(np.abs(closed.theta - theta)) <= LINK_TOL
+    assert 0.0 < closed.feedback_ratio < 1e-9
+    # The feedback torque is the PD of the simulated state against the desired one.
+    kp, kd = pd_gains(case.robot)
+    fb = kp * (closed.theta_desired - closed.theta) + kd * (closed.dtheta_desired - closed.dtheta)
+    np.testing.assert_allclose(closed.feedback_torque, fb, rtol=0, atol=1e-15)
+    ratio = np.max(np.abs(fb)) / np.max(np.abs(closed.torque))
+    assert closed.feedback_ratio == pytest.approx(ratio, rel=1e-12)
+    assert "closed loop: feedback" in str(closed)
+
+
+@pytest.mark.parametrize("model", ["elastic", "rigid"])
+def test_closed_loop_feedback_measures_a_wrong_feedforward(case_i, model) -> None:
+    """With a plant 20 % heavier in link 2, the PD supplies the missing torque: the feedback
+    is then a sizeable fraction of the feed-forward, against ~1e-12 for the right plant."""
+    case, result = case_i
+    model_2r = dynscale.planar_2r().model
+    heavy = pin.Model(model_2r)
+    y = heavy.inertias[2]
+    heavy.inertias[2] = pin.Inertia(1.2 * y.mass, y.lever, 1.2 * y.inertia)
+    plant = dynscale.ElasticRobot.from_model(heavy, stiffness=100.0, rotor_inertia=0.05)
+    lam = result.lambda_max
+    right = simulate(case.robot, case.trajectory, lam, model=model, feedback="closed")
+    wrong = simulate(case.robot, case.trajectory, lam, model=model, feedback="closed", plant=plant)
+    assert right.feedback_ratio < 1e-9 and right.tracking_error <= LINK_TOL
+    assert 0.01 < wrong.feedback_ratio < 1.0
+    assert wrong.tracking_error > 1e-4 and not wrong.diverged
+
+
+def test_step_estimate_bounds_the_integrator(case_i) -> None:
+    """The refusal rests on an estimate of DOP853's steps, ρ T / (3 λ): at λ = 0.01 (100 s)
+    the step count is set by the elastic mode; the estimate is within a factor 2 above it."""
+    from dynscale.simulate import linear_modes
+
+    case, _ = case_i
+    sim = simulate(case.robot, case.trajectory, 0.01, samples=101)
+    steps = sim.nfev / 12  # DOP853: 12 evaluations per step
+    q = sim.q_desired[::25]
+    rho, sigma = linear_modes(case.robot, q, "elastic", None)
+    assert abs(sigma) < 1e-6  # no gravity, no friction: neutral modes
+    # ρ against the frequencies of the two one-joint systems it bounds: motor on the spring.
+    assert rho > np.sqrt(100.0 / 0.05)
+    estimate = rho * 100.0 / 3.0
+    assert steps <= estimate <= 2.0 * steps
+
+
+@pytest.mark.parametrize(
+    ("lam", "message"),
+    [
+        (1e-8, "lam: expected λ ≥ 2.8"),
+        (1e300, "lam: expected a λ at which the scaled motion is finite, got 1e+300"),
+    ],
+)
+def test_extreme_lambda_is_refused_with_the_reason(case_i, lam, message) -> None:
+    case, _ = case_i
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no overflow warning on the way
+        with pytest.raises(dynscale.InputError, match=re.escape(message)):
+            simulate(case.robot, case.trajectory, lam, samples=101)
+
+
+def test_tiny_lambda_message_says_why(case_i) -> None:
+    case, _ = case_i
+    with pytest.raises(dynscale.InputError) as info:
+        simulate(case.robot, case.trajectory, 1e-8, samples=101)
+    text = str(info.value)
+    assert "T/λ = 1e+08 s" in text and "steps" in text and "rad/s" in text
+    # Closed loop the PD adds a faster mode: the bound is higher.
+    with pytest.raises(dynscale.InputError, match="closed-loop system"):
+        simulate(case.robot, case.trajectory, 1e-8, samples=101, feedback="closed")

@@ -319,3 +319,149 @@ def test_cli_verify_job_file(capsys) -> None:
     assert "torque upper bound of joint 2 broken" in capsys.readouterr().out
     assert main(["verify", "--lam", "2.0"]) == 2
     assert "expected a JOB file or --case" in capsys.readouterr().err
+
+
+# -- closed loop, divergence, λ at the edges (issue 8, item 6) ---------------------------------
+
+
+@pytest.fixture(scope="module")
+def case_ii():
+    return dynscale.paper_case("II")
+
+
+def test_auto_mode_runs_closed_loop_under_gravity(case_ii) -> None:
+    result = dynscale.scale_certified(case_ii.robot, case_ii.trajectory, case_ii.limits)
+    check = dynscale.verify(
+        case_ii.robot, case_ii.trajectory, case_ii.limits, result.lambda_max, samples=2001
+    )
+    assert check.mode == "closed" and check.open_loop is None
+    assert check.ok and check.success and not check.diverged
+    assert check.tracking_error <= 1e-8 and 0.0 < check.feedback_ratio < 1e-9
+    assert check.message.startswith("Every limit holds within 1 + 1e-06 and the links track")
+    assert "closed loop, feedback" in check.message
+    data = json.loads(json.dumps(check.to_dict()))
+    assert data["success"] is True and data["mode"] == "closed"
+    assert data["message"] == check.message and data["simulation"]["feedback"] == "closed"
+    assert np.allclose(data["simulation"]["gains"], [[25.0, 25.0], [5**0.5, 5**0.5]], rtol=1e-15)
+
+
+def test_open_loop_divergence_is_said_in_words(case_ii) -> None:
+    """20 s of Case II (λ = 0.05) within generous limits: open loop the arm falls, and verify
+    says so; closed loop (auto) it tracks."""
+    limits = [dynscale.MotorTorque([500.0, 500.0])]
+    check = dynscale.verify(
+        case_ii.robot, case_ii.trajectory, limits, 0.05, samples=501, mode="open"
+    )
+    assert check.within_limits and not check.tracks and not check.success
+    assert check.mode == "open" and check.diverged
+    assert check.message.startswith("The open-loop simulation diverged: ")
+    assert "unstable (without feedback, as an arm under gravity is)" in check.message
+    assert "open-loop simulation diverged" in str(check)
+    auto = dynscale.verify(case_ii.robot, case_ii.trajectory, limits, 0.05, samples=501)
+    assert auto.success and auto.mode == "closed" and auto.tracking_error <= 1e-8
+
+
+def test_auto_mode_switches_to_closed_loop_when_open_loop_diverges(case_i, monkeypatch) -> None:
+    """No gravity: auto runs open loop first; when that run diverges it runs closed loop."""
+    from test_simulate import _failing_solve_ivp
+
+    case, result = case_i
+    _failing_solve_ivp(monkeypatch, 0.5)
+    check = dynscale.verify(
+        case.robot, case.trajectory, case.limits, result.lambda_max, samples=101
+    )
+    assert check.open_loop is not None and check.open_loop.feedback == "open"
+    assert check.mode == "closed" and check.simulation.feedback == "closed"
+    assert "the integration stopped at τ" in check.open_loop.divergence
+    assert check.message.startswith("The open-loop simulation diverged (the integration stopped")
+    assert "so it was run closed loop" in check.message
+    assert not check.success
+
+
+def test_broken_limit_message(broken_i) -> None:
+    assert broken_i.mode == "open" and broken_i.open_loop is None  # no gravity: open loop
+    assert not broken_i.success
+    assert broken_i.message.startswith("Torque upper bound of joint 2 broken (ratio 1.01")
+    assert broken_i.message.endswith("the links track (open loop)")
+
+
+@pytest.mark.parametrize(
+    ("lam", "message"),
+    [
+        (1e-8, "lam: expected λ ≥ 2.8"),
+        (1e300, "lam: expected a λ at which the scaled motion is finite, got 1e+300"),
+    ],
+)
+def test_cli_verify_extreme_lambda_one_line_exit_2(capsys, lam, message) -> None:
+    assert main(["verify", "--case", "I", "--lam", str(lam), "--samples", "201"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    lines = captured.err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"dynscale: error: {message}")
+
+
+def test_cli_verify_lam_max_takes_the_exact_certified_end(capsys) -> None:
+    case = dynscale.paper_case("I")
+    end = dynscale.scale_certified(case.robot, case.trajectory, case.limits).lambda_max
+    assert main(["verify", "--case", "I", "--lam", "max", "--samples", "2001", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["lam"] == end and data["ok"]
+    assert main(["verify", "--case", "I", "--lam", "max", "--samples", "2001"]) == 0
+    assert f"elastic model at λ = {end!r} (" in capsys.readouterr().out
+
+
+def test_cli_verify_lam_min(capsys) -> None:
+    case = dynscale.paper_case("II")
+    low = dynscale.scale_certified(case.robot, case.trajectory, case.limits).lambda_min
+    assert main(["verify", "--case", "II", "--lam", "min", "--samples", "2001", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["lam"] == low and data["ok"] and data["mode"] == "closed"
+    # Case I's set is open at 0: no least λ.
+    assert main(["verify", "--case", "I", "--lam", "min"]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        "dynscale: error: --lam min: expected a certified feasible set with a positive lower "
+        "end, got (0, 2.53588]; give λ as a number\n"
+    )
+
+
+def test_cli_verify_mode_open_reports_the_divergence(capsys) -> None:
+    argv = ["verify", "--case", "II", "--lam", "0.05", "--samples", "501", "--mode", "open"]
+    assert main(argv) == 1
+    out = capsys.readouterr().out
+    assert "open-loop simulation diverged" in out and "(open loop)" in out
+    argv[-1] = "closed"
+    main([*argv, "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert data["mode"] == "closed" and data["tracking_error"] <= 1e-8
+
+
+@pytest.mark.slow
+def test_panda_long_spline_under_gravity_verifies_closed_loop() -> None:
+    """A 7-DoF arm under gravity on a 10 s, 9-waypoint spline at its certified λ_max: open
+    loop the error grows exponentially (σ ≈ 4.5/s) past the tolerance, closed loop it tracks
+    with a feedback torque ~1e-7 of the feed-forward."""
+    erd = pytest.importorskip("example_robot_data")
+    import pinocchio as pin
+
+    panda = erd.load("panda").model
+    fingers = [panda.getJointId(n) for n in ("panda_finger_joint1", "panda_finger_joint2")]
+    model = pin.buildReducedModel(panda, fingers, pin.neutral(panda))
+    robot = dynscale.ElasticRobot.from_model(
+        model, stiffness=[12000.0] * 4 + [3000.0] * 3, rotor_inertia=[0.35] * 4 + [0.06] * 3
+    )
+    rng = np.random.default_rng(3)
+    q0 = np.radians([0.0, 0.0, 0.0, -90.0, 0.0, 90.0, 45.0])
+    pts = q0 + np.cumsum(rng.uniform(-0.3, 0.3, (9, 7)), axis=0)
+    pts[0] = q0
+    traj = dynscale.SplineTrajectory(np.linspace(0.0, 10.0, 9), pts)
+    limits = [dynscale.MotorTorque(robot.effort_limit)]
+    lam = dynscale.scale_certified(robot, traj, limits).lambda_max
+    closed = dynscale.verify(robot, traj, limits, lam, samples=4001)
+    assert closed.mode == "closed" and closed.success, closed.message
+    assert closed.tracking_error <= 1e-8 and closed.feedback_ratio < 1e-5
+    assert 1.0 - 1e-4 < closed.max_ratio <= 1.0 + 1e-6
+    opened = dynscale.verify(robot, traj, limits, lam, samples=4001, mode="open")
+    assert opened.within_limits and not opened.tracks and opened.diverged
+    assert opened.simulation.instability == pytest.approx(4.45, rel=0.05)
+    assert "open-loop motion is unstable" in opened.message

@@ -162,10 +162,46 @@ def _verify_problem(args: argparse.Namespace) -> tuple[str, object, object, obje
     return f"case_{case.name}", case.robot, case.trajectory, case.limits
 
 
+def _lam(text: str) -> float | str:
+    """``--lam``: a number, or max/min (an end of the certified set, resolved when run)."""
+    if text in ("max", "min"):
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"invalid float value: {text!r} (expected a number, max or min)"
+        ) from None
+
+
+def _certified_end(args: argparse.Namespace, robot, trajectory, limits) -> float:
+    """The exact upper (max) or lower (min) end of the certified feasible set."""
+    from .certify import scale_certified
+
+    rtol = 1e-6
+    if args.job is not None:
+        from .jobfile import load_job
+
+        rtol = load_job(args.job).rtol
+    result = scale_certified(robot, trajectory, limits, model=args.model, rtol=rtol)
+    feasible = result.feasible
+    end = 0.0 if feasible.is_empty else feasible.sup if args.lam == "max" else feasible.inf
+    if not result.certified or not 0.0 < end < float("inf"):
+        why = "not certified" if not result.certified else f"{feasible}"
+        which = "a finite upper" if args.lam == "max" else "a positive lower"
+        raise InputError(
+            f"--lam {args.lam}: expected a certified feasible set with {which} end, got "
+            f"{why}; give λ as a number"
+        )
+    return float(end)
+
+
 def _verify(args: argparse.Namespace) -> int:
     from .verify import verify
 
     label, robot, trajectory, limits = _verify_problem(args)
+    if isinstance(args.lam, str):
+        args.lam = _certified_end(args, robot, trajectory, limits)
     result = verify(
         robot,
         trajectory,
@@ -175,6 +211,8 @@ def _verify(args: argparse.Namespace) -> int:
         samples=args.samples,
         rtol=args.rtol,
         tracking_tolerance=args.tracking_tolerance,
+        mode=args.mode,
+        method=args.method,
     )
     out = {"problem": label, **result.to_dict()}
     if not args.json:
@@ -201,8 +239,21 @@ def _add_verify(sub: argparse._SubParsersAction) -> None:
     )
     verify.add_argument("job", nargs="?", metavar="JOB", help="job file (.toml)")
     verify.add_argument("--case", choices=CASES, help="a paper case instead of a job file")
-    verify.add_argument("--lam", type=float, required=True, help="scaling factor λ > 0")
+    verify.add_argument(
+        "--lam",
+        type=_lam,
+        required=True,
+        help="scaling factor λ > 0, or max/min: the exact end of the certified feasible set",
+    )
     verify.add_argument("--model", default="elastic", choices=["elastic", "rigid"])
+    verify.add_argument(
+        "--mode",
+        default="auto",
+        choices=["auto", "open", "closed"],
+        help="simulate open loop, closed loop (motor-side PD around the feed-forward), or "
+        "auto: closed under gravity or when open loop diverges (default)",
+    )
+    verify.add_argument("--method", default="DOP853", choices=["DOP853", "Radau"])
     verify.add_argument(
         "--samples", type=int, default=20001, help="grid points on [0, T] (default 20001)"
     )

@@ -20,10 +20,22 @@ cases it falls like h⁶ (1.6e-6 N·m at 101 points, 4e-10 at 401) down to the r
 itself, about 3e-11 N·m (3e-13 of |u|) from 800 points on. A torque error δu moves the links
 by about δu (T/λ)²/J, ~1e-10 rad here: far below a 1e-8 rad tracking target.
 
-The simulation is open loop: where the arm is unstable (e.g. above the horizontal under
-gravity) round-off and integration errors grow exponentially with the duration. On the 2R arm
-of Case II the link error is ~1e-12 rad for motions of 3 s, 2e-7 rad at 10 s, and the motion is
-lost at 20 s. A large error on a long motion is therefore not by itself a wrong feed-forward.
+Open loop (``feedback="open"``, the default of :func:`simulate`), where the arm is unstable
+(e.g. above the horizontal under gravity) round-off and integration errors grow exponentially
+with the duration. On the 2R arm of Case II the link error is ~1e-12 rad for motions of 3 s,
+2e-7 rad at 10 s, and the motion is lost at 20 s. A large error on a long motion is therefore
+not by itself a wrong feed-forward.
+
+Closed loop (``feedback="closed"``), a motor-side PD runs around the feed-forward, as real
+drives do: u = u_ff + Kp (θ_d − θ) + Kd (θ̇_d − θ̇) (θ = q for the rigid model), with the gains
+of :func:`pd_gains`. When the feed-forward is right the feedback torque stays at the level of
+the integration error (its largest value, as a fraction of the largest feed-forward torque, is
+``Simulation.feedback_ratio``); when it is wrong the feedback does the work and the ratio says
+how much.
+
+Either way the run is checked for divergence (see :attr:`Simulation.divergence`), and a λ for
+which the explicit integrator would need more than :data:`MAX_STEPS` steps (its step is bounded
+by the fastest mode of the system, its count grows like T/λ) is refused before integrating.
 """
 
 from __future__ import annotations
@@ -45,10 +57,31 @@ from .polynomials import MODELS, LambdaPolynomials, lambda_polynomials, polyval
 from .scaling import _check_inputs, sample_derivatives
 from .trajectory import Trajectory
 
-__all__ = ["METHODS", "Simulation", "simulate"]
+__all__ = ["FEEDBACKS", "MAX_STEPS", "METHODS", "Simulation", "pd_gains", "simulate"]
 
 #: Integrators of :func:`scipy.integrate.solve_ivp` that :func:`simulate` accepts.
 METHODS = ("DOP853", "Radau")
+
+#: Feedback of a simulation: the feed-forward alone, or a motor-side PD around it.
+FEEDBACKS = ("open", "closed")
+
+#: Largest estimated number of DOP853 steps a simulation may take (about 12 evaluations of
+#: the dynamics each; 1e6 steps are ~10 minutes on the 2R arm).
+MAX_STEPS = 1_000_000
+
+#: |h ρ| at which DOP853 stays stable for the fastest mode ρ of the linearized system (2.9
+#: measured on Case I at λ = 0.001, where the step count is set by stability alone).
+_STABLE_STEP = 3.0
+
+#: A link error below this (rad) is never called a divergence.
+DIVERGENCE_FLOOR = 1e-6
+
+#: Growth of the link error, from the second quarter of the motion to the last, that marks a
+#: divergence (an error from a wrong feed-forward follows the motion instead).
+DIVERGENCE_GROWTH = 100.0
+
+#: A link error above this (rad, or m) means the links have left the path.
+LOST = 1.0
 
 _CHUNK = 4096  # samples per vectorized pipeline call (bounds the memory of the jets)
 _MIN_SAMPLES = 11  # a quintic spline needs a handful of points; fewer is surely a mistake
@@ -103,6 +136,27 @@ class Simulation:
         Number of evaluations of the right-hand side.
     wall_time : float
         Seconds spent integrating (the feed-forward computation excluded).
+    feedback : {"open", "closed"}
+        Open loop (feed-forward only) or a motor-side PD around the feed-forward.
+    gains : ndarray, shape (2, n)
+        The PD gains Kp (N·m/rad) and Kd (N·m·s/rad) of the closed loop (zeros open loop).
+    feedback_torque : ndarray, shape (R, n)
+        Kp (θ_d − θ) + Kd (θ̇_d − θ̇) at the grid points reached, N·m (zeros open loop).
+    feedback_ratio : float
+        max |feedback torque| / max |feed-forward torque|, over joints and grid: ~0 when the
+        feed-forward is right (0 open loop; ∞ when the run did not reach the end).
+    divergence : str
+        Empty, or in words why the run is taken to diverge: the integration stopped early,
+        the state is not finite, the links leave the path (an error above :data:`LOST`), or
+        the link error exceeds :data:`DIVERGENCE_FLOOR` and grows more than
+        :data:`DIVERGENCE_GROWTH` times from the second quarter of the motion to the last
+        (an error from a wrong feed-forward follows the motion instead), or more than
+        √:data:`DIVERGENCE_GROWTH` times where ``instability`` predicts a growth of 10 or more
+        over that time.
+    instability : float
+        σ, the largest real part of the eigenvalues of the plant's dynamics linearized at
+        rest at 5 configurations of the path (with the PD when closed loop), 1/s: small
+        errors grow like exp(σt) where σ > 0.
     """
 
     model: str
@@ -126,6 +180,17 @@ class Simulation:
     message: str
     nfev: int
     wall_time: float
+    feedback: str = "open"
+    gains: np.ndarray | None = None
+    feedback_torque: np.ndarray | None = None
+    feedback_ratio: float = 0.0
+    divergence: str = ""
+    instability: float = 0.0
+
+    @property
+    def diverged(self) -> bool:
+        """The run diverged (see ``divergence``)."""
+        return bool(self.divergence)
 
     @property
     def duration(self) -> float:
@@ -144,11 +209,15 @@ class Simulation:
 
     def __str__(self) -> str:
         stopped = "" if self.success else f", stopped at τ = {self.reached_time:.6g} s"
+        loop = ""
+        if self.feedback == "closed":
+            loop = f", closed loop: feedback {self.feedback_ratio:.3g} of the feed-forward"
+        diverged = f"; diverged: {self.divergence}" if self.divergence else ""
         return (
             f"{self.model} simulation at λ = {self.lam:.6g} (T/λ = {self.duration:.6g} s"
             f"{stopped}): "
             f"link error {self.tracking_error:.3g}, motor error {self.motor_error:.3g}, "
-            f"{self.nfev} evaluations in {self.wall_time:.2f} s ({self.message})"
+            f"{self.nfev} evaluations in {self.wall_time:.2f} s ({self.message}){loop}{diverged}"
         )
 
 
@@ -183,10 +252,122 @@ def _polynomials(
 def feedforward(
     robot: ElasticRobot, trajectory: Trajectory, lam: float, model: str, samples: int
 ) -> _FeedForward:
-    """The inverse dynamics of the trajectory on ``samples`` equally spaced times."""
+    """The inverse dynamics of the trajectory on ``samples`` equally spaced times.
+
+    Raises
+    ------
+    InputError
+        When the motion scaled by λ overflows (λ so large that λ⁴ times the torque
+        coefficients is not a float).
+    """
     t = np.linspace(0.0, trajectory.duration, samples)
     derivs, poly = _polynomials(robot, trajectory, t, model)
-    return _FeedForward(lam, t, derivs, poly)
+    ff = _FeedForward(lam, t, derivs, poly)
+    with np.errstate(over="ignore", invalid="ignore"):
+        finite = all(
+            np.isfinite(polyval(c, lam)).all()
+            for c in (poly.torque, poly.deflection, poly.motor_velocity)
+        )
+    if not finite or not np.isfinite(trajectory.duration / lam):
+        raise InputError(
+            f"lam: expected a λ at which the scaled motion is finite, got {lam:g}: the "
+            f"motor torque (a polynomial of degree {poly.torque.shape[-1] - 1} in λ) overflows"
+        )
+    return ff
+
+
+def pd_gains(robot: ElasticRobot) -> np.ndarray:
+    """Gains (Kp, Kd) of the motor-side PD of a closed-loop simulation, shape (2, n).
+
+    Per joint, a position loop on the motor of bandwidth ω_c = ω_e / 2, half the joint's
+    elastic natural frequency ω_e = √(K/J) (the motor against a locked link), critically
+    damped on the motor inertia::
+
+        Kp = J ω_c² = K / 4        Kd = 2 J ω_c = √(K J)
+
+    Below ω_e the loop does not fight the spring, as drives of elastic joints are tuned; the
+    link sees K and Kp in series, K Kp / (K + Kp) = K / 5, which holds it against gravity
+    where that exceeds the gravity gradient ∂g/∂q (as the spring alone must, for any
+    joint-level control). The same gains serve the rigid model (a PD on q).
+
+    Examples
+    --------
+    >>> from dynscale import planar_2r
+    >>> pd_gains(planar_2r()).tolist()  # K = 100 N·m/rad, J = 0.05 kg·m²
+    [[25.0, 25.0], [2.23606797749979, 2.23606797749979]]
+    """
+    k, j = robot.stiffness, robot.rotor_inertia
+    return np.array([k / 4.0, np.sqrt(k * j)])
+
+
+def linear_modes(
+    plant: ElasticRobot, q: np.ndarray, model: str, gains: np.ndarray | None
+) -> tuple[float, float]:
+    """(ρ, σ): the largest |eigenvalue| and the largest real part of the eigenvalues of the
+    dynamics linearized at rest at the configurations q, 1/s.
+
+    The linear system M ẍ + D ẋ + (S + ∂g/∂q) x = 0 of the elastic (x = (q, θ)) or rigid
+    (x = q) model, with the PD of ``gains`` in S and D when closed loop. Its fastest mode ρ
+    bounds the step of an explicit integrator; σ > 0 is the rate at which small errors grow
+    where the motion is unstable (an arm above the horizontal under gravity, open loop).
+    """
+    pmodel = _plant_model(plant)
+    data = pmodel.createData()
+    n = plant.dof
+    k, jm = plant.stiffness, plant.rotor_inertia
+    kp, kd = (np.zeros(n), np.zeros(n)) if gains is None else gains
+    rho, sigma = 0.0, -np.inf
+    for qi in np.atleast_2d(q):
+        mass = pin.crba(pmodel, data, qi)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        grad = pin.computeGeneralizedGravityDerivatives(pmodel, data, qi)
+        if model == "rigid":
+            m = mass + np.diag(jm)
+            stiff = grad + np.diag(kp)
+            damp = np.diag(plant.link_friction + plant.motor_friction + kd)
+        else:
+            z = np.zeros((n, n))
+            m = np.block([[mass, z], [z, np.diag(jm)]])
+            kk = np.diag(k)
+            stiff = np.block([[kk + grad, -kk], [-kk, kk + np.diag(kp)]])
+            damp = np.diag(np.concatenate([plant.link_friction, plant.motor_friction + kd]))
+        inv = np.linalg.inv(m)
+        dim = m.shape[0]
+        a = np.block([[np.zeros((dim, dim)), np.eye(dim)], [-inv @ stiff, -inv @ damp]])
+        eig = np.linalg.eigvals(a)
+        rho = max(rho, float(np.max(np.abs(eig))))
+        sigma = max(sigma, float(np.max(eig.real)))
+    return rho, sigma
+
+
+def _path_configurations(ff: _FeedForward, count: int = 5) -> np.ndarray:
+    return ff.derivs[0][np.linspace(0, ff.t.size - 1, count).astype(int)]
+
+
+def check_steps(
+    plant: ElasticRobot, ff: _FeedForward, trajectory: Trajectory, feedback: str, method: str
+) -> None:
+    """Refuse a λ for which DOP853 would need more than :data:`MAX_STEPS` steps.
+
+    An explicit integrator's step is bounded by the fastest mode ρ of the system (the
+    elastic vibration, the PD, gravity) whatever the motion: over T/λ it needs about
+    ρ T / (3 λ) steps, a time that grows like 1/λ. Radau (implicit) is not bounded so and is
+    not checked.
+    """
+    if method != "DOP853":
+        return
+    gains = pd_gains(plant) if feedback == "closed" else None
+    rho, _ = linear_modes(plant, _path_configurations(ff), ff.poly.model, gains)
+    duration = trajectory.duration / ff.lam
+    steps = rho * duration / _STABLE_STEP
+    if steps > MAX_STEPS:
+        lowest = rho * trajectory.duration / (_STABLE_STEP * MAX_STEPS)
+        raise InputError(
+            f"lam: expected λ ≥ {lowest:.3g} for this robot and trajectory, got {ff.lam:g}: "
+            f"the motion would last T/λ = {duration:.3g} s and the integrator (DOP853) would "
+            f"need about {steps:.2g} steps to follow the fastest mode of the {feedback}-loop "
+            f"system, {rho:.3g} rad/s (at most {MAX_STEPS:.0e}); verify at a larger λ"
+        )
 
 
 def check_samples(samples: object, minimum: int = _MIN_SAMPLES) -> int:
@@ -255,8 +436,9 @@ def simulate(
     rtol: float = 1e-12,
     atol: float = 1e-12,
     progress: bool | None = None,
+    feedback: str = "open",
 ) -> Simulation:
-    """Simulate the trajectory scaled by λ, driven open loop by its feed-forward torque.
+    """Simulate the trajectory scaled by λ, driven by its feed-forward torque.
 
     Parameters
     ----------
@@ -282,10 +464,19 @@ def simulate(
     progress : bool, optional
         Report progress on stderr: always (True), never (False), or after 2 s of
         integration (None).
+    feedback : {"open", "closed"}
+        The feed-forward alone, or with a motor-side PD around it (gains of
+        :func:`pd_gains` of the plant).
 
     Returns
     -------
     Simulation
+
+    Raises
+    ------
+    InputError
+        For bad arguments, a λ at which the scaled motion overflows, or one that would need
+        more than :data:`MAX_STEPS` integrator steps.
 
     Examples
     --------
@@ -309,9 +500,19 @@ def simulate(
         raise InputTypeError(f"plant: expected an ElasticRobot, got {type(plant).__name__}")
     elif plant.dof != robot.dof:
         raise InputError(f"plant: expected {robot.dof} joints like the robot, got {plant.dof}")
+    feedback = choice("feedback", feedback, FEEDBACKS)
     ff = feedforward(robot, trajectory, lam, model, samples)
+    check_steps(plant, ff, trajectory, feedback, method)
     return run(
-        robot, trajectory, ff, plant=plant, method=method, rtol=rtol, atol=atol, progress=progress
+        robot,
+        trajectory,
+        ff,
+        plant=plant,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        progress=progress,
+        feedback=feedback,
     )
 
 
@@ -326,10 +527,12 @@ def run(
     atol: float,
     progress: bool | None,
     check_interpolation: bool = True,
+    feedback: str = "open",
 ) -> Simulation:
     """Integrate the plant under the feed-forward ``ff`` (inputs already checked)."""
     lam, model, n = ff.lam, ff.poly.model, robot.dof
     rigid = model == "rigid"
+    closed = feedback == "closed"
     taus = ff.t / lam
     u = ff.torque
     spline = make_interp_spline(taus, u, k=5)
@@ -343,6 +546,18 @@ def run(
     dq_d = lam * ff.derivs[1]
     theta_d = q_d + polyval(ff.poly.deflection, lam)
     dtheta_d = polyval(ff.poly.motor_velocity, lam)
+    # The PD acts on the motor (on the links for the rigid model): its reference, interpolated
+    # like the torque.
+    ref_d = np.hstack([q_d, dq_d] if rigid else [theta_d, dtheta_d])
+    gains = pd_gains(plant) if closed else np.zeros((2, n))
+    kp, kd = gains
+    reference = make_interp_spline(taus, ref_d, k=5) if closed else None
+
+    def motor_torque(tau: float, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
+        if reference is None:
+            return spline(tau)
+        r = reference(tau)
+        return spline(tau) + kp * (r[:n] - pos) + kd * (r[n:] - vel)
 
     pmodel = _plant_model(plant)
     data = pmodel.createData()
@@ -359,7 +574,7 @@ def run(
             mass = pin.crba(pmodel, data, q)
             mass = np.triu(mass) + np.triu(mass, 1).T + np.diag(jm)
             nle = pin.nonLinearEffects(pmodel, data, q, v)
-            acc = np.linalg.solve(mass, spline(tau) - nle - (fq + ft) * v)
+            acc = np.linalg.solve(mass, motor_torque(tau, q, v) - nle - (fq + ft) * v)
             return np.concatenate([v, acc])
 
         x0 = np.concatenate([q_d[0], dq_d[0]])
@@ -370,7 +585,7 @@ def run(
             q, th, v, w = x[:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n :]
             spring = k * (th - q)
             acc = pin.aba(pmodel, data, q, v, spring - fq * v)
-            motor = (spline(tau) - ft * w - spring) / jm
+            motor = (motor_torque(tau, th, w) - ft * w - spring) / jm
             return np.concatenate([v, w, acc, motor])
 
         x0 = np.concatenate([q_d[0], theta_d[0], dq_d[0], dtheta_d[0]])
@@ -395,6 +610,19 @@ def run(
             return float("inf")
         return float(np.max(np.abs(x)))
 
+    pos, vel = (q, dq) if rigid else (theta, dtheta)
+    fb = np.zeros((rows, n))
+    if closed:
+        with np.errstate(over="ignore", invalid="ignore"):
+            fb = kp * (ref_d[:rows, :n] - pos) + kd * (ref_d[:rows, n:] - vel)
+    ratio = 0.0
+    if closed:
+        scale = float(np.max(np.abs(u))) if u.size else 0.0
+        top = worst(fb)
+        ratio = top / scale if scale > 0 else (0.0 if top == 0 else float("inf"))
+    _, sigma = linear_modes(plant, _path_configurations(ff), model, gains if closed else None)
+    divergence = _divergence(taus, q - q_d[:rows], sol, reached, feedback, sigma)
+
     return Simulation(
         model=model,
         lam=lam,
@@ -417,4 +645,56 @@ def run(
         message=str(sol.message),
         nfev=int(sol.nfev),
         wall_time=wall,
+        feedback=feedback,
+        gains=gains,
+        feedback_torque=fb,
+        feedback_ratio=ratio,
+        divergence=divergence,
+        instability=sigma,
     )
+
+
+def _divergence(
+    taus: np.ndarray,
+    link_error: np.ndarray,
+    sol: object,
+    reached: float,
+    feedback: str,
+    sigma: float,
+) -> str:
+    """Why a run is taken to diverge, in words, or "" (see ``Simulation.divergence``)."""
+    end = float(taus[-1])
+    rows = link_error.shape[0]
+    if rows < taus.size or not getattr(sol, "success", False):
+        return (
+            f"the integration stopped at τ = {reached:.4g} of {end:.4g} s "
+            f"({getattr(sol, 'message', '')})"
+        )
+    if not np.isfinite(link_error).all():
+        return "the simulated state is not finite"
+    err = np.max(np.abs(link_error), axis=1) if link_error.size else np.zeros(rows)
+    quarter = max(rows // 4, 1)
+    early = float(np.max(err[quarter : 2 * quarter], initial=0.0))
+    late = float(np.max(err[-quarter:], initial=0.0))
+    cause = " (without feedback, as an arm under gravity is)" if feedback == "open" else ""
+    if err.size and err.max() > LOST:
+        k = int(np.argmax(err > LOST))
+        return (
+            f"the links leave the path, by more than {LOST:g} rad from τ = {taus[k]:.4g} s "
+            f"(at most {err.max():.3g} rad): the {feedback}-loop motion is unstable{cause}"
+        )
+    # The growth over the last half, against what a wrong feed-forward gives (an error that
+    # follows the motion) or what the linearization predicts where it is unstable.
+    unstable = sigma * (end - float(taus[min(2 * quarter, rows - 1)])) >= np.log(10.0)
+    growth = late / early if early > 0 else np.inf
+    if late > DIVERGENCE_FLOOR and (
+        growth > DIVERGENCE_GROWTH or (unstable and growth > np.sqrt(DIVERGENCE_GROWTH))
+    ):
+        k = rows - quarter + int(np.argmax(err[-quarter:]))
+        rate = f", small errors grow like exp(σt), σ = {sigma:.3g}/s" if sigma > 0 else ""
+        return (
+            f"the link error grows from {early:.2g} rad in the second quarter of the motion "
+            f"to {late:.2g} rad at τ = {taus[k]:.4g} s: the {feedback}-loop motion is "
+            f"unstable{cause}{rate}"
+        )
+    return ""

@@ -14,6 +14,15 @@ independent parts:
 For a row lower ≤ p ≤ upper the *ratio* is p/upper where p ≥ 0 and p/lower where p < 0 when
 lower < 0 < upper (|u|/U for a symmetric torque limit), else the distance from the middle of
 the bounds over their half-width. Either way ratio ≤ 1 exactly when the bound holds.
+
+The simulation runs open loop (the feed-forward alone) or closed loop (a motor-side PD around
+it, :func:`dynscale.simulate.pd_gains`). Open loop, an arm under gravity is unstable: on a
+long motion round-off grows exponentially until the links leave the path, whatever the
+feed-forward. ``mode="auto"`` (the default) therefore runs closed loop for a robot under
+gravity, and open loop otherwise, switching to closed loop when the open-loop run diverges
+(:attr:`dynscale.simulate.Simulation.divergence`). Closed loop, the largest feedback torque
+as a fraction of the feed-forward (``feedback_ratio``) is ~1e-12 when the feed-forward is
+right. In any mode a divergence is said in words in ``message``.
 """
 
 from __future__ import annotations
@@ -22,21 +31,27 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ._checks import positive_scalar
+from ._checks import choice, positive_scalar
+from .errors import InputError
 from .limits import limit_ratio
 from .model import ElasticRobot
 from .polynomials import polyval
 from .scaling import check_problem
-from .simulate import Simulation, check_samples, feedforward, run
+from .simulate import METHODS, Simulation, check_samples, check_steps, feedforward, run
 from .trajectory import Trajectory
 
 __all__ = [
+    "MODES",
     "LimitTrace",
     "Verification",
     "Violation",
     "limit_ratio",
     "verify",
 ]
+
+
+#: Simulation modes of :func:`verify`.
+MODES = ("auto", "open", "closed")
 
 
 def _side(value: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -153,6 +168,11 @@ class Verification:
         Relative tolerance on the limits.
     tracking_tolerance : float
         Largest link tracking error accepted, rad.
+    mode : {"open", "closed"}
+        The loop of ``simulation``.
+    open_loop : Simulation or None
+        In ``mode="auto"``, the open-loop run that diverged and made verify switch to closed
+        loop; else None.
     """
 
     model: str
@@ -163,6 +183,8 @@ class Verification:
     violations: tuple[Violation, ...]
     rtol: float
     tracking_tolerance: float
+    mode: str = "open"
+    open_loop: Simulation | None = None
 
     @property
     def times(self) -> np.ndarray:
@@ -194,6 +216,58 @@ class Verification:
         """Within every limit and tracking."""
         return self.within_limits and self.tracks
 
+    @property
+    def success(self) -> bool:
+        """The same as ``ok`` (the vocabulary of scipy.optimize)."""
+        return self.ok
+
+    @property
+    def feedback_ratio(self) -> float:
+        """Largest feedback torque over the largest feed-forward torque (0 open loop)."""
+        return self.simulation.feedback_ratio
+
+    @property
+    def diverged(self) -> bool:
+        """The simulation (the final one, in ``mode``) diverged."""
+        return self.simulation.diverged
+
+    @property
+    def message(self) -> str:
+        """The outcome in one sentence: what holds, or what breaks and why."""
+        sim = self.simulation
+        loop = f"{self.mode} loop"
+        if self.mode == "closed":
+            loop += f", feedback {self.feedback_ratio:.2g} of the feed-forward"
+        parts = []
+        if self.open_loop is not None:
+            parts.append(
+                f"the open-loop simulation diverged ({self.open_loop.divergence}), so it was "
+                "run closed loop"
+            )
+        if self.violations:
+            v = self.violations[0]
+            more = len(self.violations) - 1
+            parts.append(
+                f"{v.kind} {v.side} bound of joint {v.joint + 1} broken (ratio {v.ratio:.8g})"
+                + (f" and {more} more" if more else "")
+            )
+        if sim.diverged:
+            parts.append(f"the {self.mode}-loop simulation diverged: {sim.divergence}")
+        elif not self.tracks:
+            parts.append(
+                f"the links do not track: error {self.tracking_error:.3g} rad above the "
+                f"tolerance {self.tracking_tolerance:.3g}"
+            )
+        if self.ok:
+            parts.append(
+                f"every limit holds within 1 + {self.rtol:g} and the links track within "
+                f"{self.tracking_tolerance:.3g} rad ({loop})"
+            )
+        elif self.tracks:
+            parts.append(f"the links track ({loop})")
+        text = "; ".join(parts)
+        return text[0].upper() + text[1:]
+
     def to_dict(self) -> dict:
         """JSON-ready summary."""
         sim = self.simulation
@@ -203,6 +277,12 @@ class Verification:
             "duration": sim.duration,
             "samples": int(sim.times.size),
             "ok": self.ok,
+            "success": self.success,
+            "message": self.message,
+            "mode": self.mode,
+            "feedback_ratio": self.feedback_ratio,
+            "diverged": self.diverged,
+            "open_loop_divergence": None if self.open_loop is None else self.open_loop.divergence,
             "within_limits": self.within_limits,
             "tracks": self.tracks,
             "tracking_error": self.tracking_error,
@@ -218,21 +298,31 @@ class Verification:
                 "message": sim.message,
                 "nfev": sim.nfev,
                 "wall_time": sim.wall_time,
+                "feedback": sim.feedback,
+                "gains": None if sim.gains is None else np.asarray(sim.gains).tolist(),
+                "divergence": sim.divergence,
             },
         }
 
     def __str__(self) -> str:
         sim = self.simulation
         verdict = "OK" if self.ok else "FAILED"
+        loop = f"{self.mode} loop"
+        if self.mode == "closed":
+            loop += f", largest feedback torque {self.feedback_ratio:.3g} of the feed-forward"
         lines = [
-            f"{self.model} model at λ = {self.lam:.8g} (T/λ = {sim.duration:.6g} s, "
+            f"{self.model} model at λ = {self.lam!r} (T/λ = {sim.duration:.6g} s, "
             f"{sim.times.size} grid points): {verdict}",
             f"  link tracking error {self.tracking_error:.3g} rad (tolerance "
             f"{self.tracking_tolerance:.3g}), motor {sim.motor_error:.3g} rad, torque "
-            f"interpolation {sim.interpolation_error:.3g} N·m, {sim.nfev} evaluations",
+            f"interpolation {sim.interpolation_error:.3g} N·m, {sim.nfev} evaluations ({loop})",
         ]
+        if self.open_loop is not None:
+            lines.append(f"  open loop diverged, closed loop used: {self.open_loop.divergence}")
         if not sim.success:
             lines.append(f"  simulation failed: {sim.message}")
+        if sim.diverged:
+            lines.append(f"  {self.mode}-loop simulation diverged: {sim.divergence}")
         for kind, r in self.ratios.items():
             per = ", ".join(f"{x:.8g}" for x in r)
             lines.append(f"  max {kind} ratio per joint: {per}")
@@ -294,6 +384,7 @@ def verify(
     method: str = "DOP853",
     integration_tolerance: float = 1e-12,
     progress: bool | None = None,
+    mode: str = "auto",
 ) -> Verification:
     """Simulate the trajectory scaled by λ and check every limit on a dense grid.
 
@@ -319,10 +410,20 @@ def verify(
         rtol and atol of the integrator.
     progress : bool, optional
         Progress of the simulation on stderr (see :func:`dynscale.simulate.simulate`).
+    mode : {"auto", "open", "closed"}
+        Simulate open loop, closed loop (a motor-side PD around the feed-forward), or
+        ``"auto"``: closed loop for a robot under gravity, else open loop, switching to
+        closed loop when the open-loop run diverges.
 
     Returns
     -------
     Verification
+
+    Raises
+    ------
+    InputError
+        For bad arguments, a λ at which the scaled motion overflows, or a λ so small that
+        the simulation would take more than :data:`dynscale.simulate.MAX_STEPS` steps.
 
     Examples
     --------
@@ -338,12 +439,22 @@ def verify(
     rtol = positive_scalar("rtol", rtol)
     tracking_tolerance = positive_scalar("tracking_tolerance", tracking_tolerance)
     tol = positive_scalar("integration_tolerance", integration_tolerance)
+    method = choice("method", method, METHODS)
+    mode = choice("mode", mode, MODES)
     ff = feedforward(robot, trajectory, lam, model, samples)
+    loop = mode if mode != "auto" else "closed" if np.any(robot.gravity) else "open"
+    check_steps(robot, ff, trajectory, loop, method)
     s = ff.t / trajectory.duration
     traces = []
     for lim in lims:
         for rows in lim.rows(ff.poly, s):
-            values = polyval(rows.coeffs, lam)
+            with np.errstate(over="ignore", invalid="ignore"):
+                values = polyval(rows.coeffs, lam)
+            if not np.isfinite(values).all():
+                raise InputError(
+                    f"lam: expected a λ at which the scaled motion is finite, got {lam:g}: "
+                    f"the {rows.kind} overflows"
+                )
             lower = np.broadcast_to(rows.lower, values.shape)
             upper = np.broadcast_to(rows.upper, values.shape)
             traces.append(
@@ -353,9 +464,25 @@ def verify(
     for tr in traces:
         r = tr.ratio.max(axis=0)
         ratios[tr.kind] = np.maximum(ratios[tr.kind], r) if tr.kind in ratios else r
-    sim = run(
-        robot, trajectory, ff, plant=robot, method=method, rtol=tol, atol=tol, progress=progress
-    )
+
+    def simulate(feedback: str) -> Simulation:
+        return run(
+            robot,
+            trajectory,
+            ff,
+            plant=robot,
+            method=method,
+            rtol=tol,
+            atol=tol,
+            progress=progress,
+            feedback=feedback,
+        )
+
+    sim = simulate(loop)
+    open_loop = None
+    if mode == "auto" and loop == "open" and sim.diverged:
+        check_steps(robot, ff, trajectory, "closed", method)
+        open_loop, sim, loop = sim, simulate("closed"), "closed"
     return Verification(
         model,
         lam,
@@ -365,4 +492,6 @@ def verify(
         _violations(tuple(traces), sim.times, ff.t, rtol),
         rtol,
         tracking_tolerance,
+        mode=loop,
+        open_loop=open_loop,
     )
