@@ -12,7 +12,9 @@ the grouping of terms by differential order is tested, not restated.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -351,3 +353,56 @@ def test_full_torque_matches_pinocchio_rnea_with_gravity(pinocchio_robots) -> No
         + robot.rotor_inertia * derivs[2]
     )
     assert_close(polyval(poly.torque, 1.0), ref, 1e-10, "rigid u")
+
+
+# -- numba's cache where the package folder is read-only (issue 8) -----------------------------
+
+
+def _read_only_runner(tmp_path):
+    """A command prefix and environment that run Python with a read-only copy of the package
+    and no writable home: chmod for a normal user; for root (whom permissions do not stop),
+    a read-only bind mount in a private mount namespace."""
+    import os
+    import shutil
+    import subprocess
+
+    root = tmp_path / "ro"
+    shutil.copytree(
+        Path(dynscale.__file__).parent,
+        root / "dynscale",
+        ignore=shutil.ignore_patterns("__pycache__"),
+    )
+    (root / "home").mkdir()
+    (tmp_path / "tmp").mkdir()
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "XDG_"))}
+    env |= {"PYTHONPATH": str(root), "HOME": str(root / "home"), "TMPDIR": str(tmp_path / "tmp")}
+    if os.geteuid() != 0:
+        for path in [*root.rglob("*"), root]:
+            path.chmod(0o555 if path.is_dir() else 0o444)
+        return [sys.executable], env
+    unshare = shutil.which("unshare")
+    if unshare is None:
+        pytest.skip("root without unshare: no read-only folder to test with")
+    mount = f'mount --bind {root} {root} && mount -o remount,bind,ro {root} && exec "$@"'
+    prefix = [unshare, "-m", "sh", "-c", mount, "sh", sys.executable]
+    probe = subprocess.run([*prefix, "-c", f"open('{root}/x', 'w')"], capture_output=True)
+    if probe.returncode == 0 or b"Read-only file system" not in probe.stderr:
+        pytest.skip("cannot make a read-only bind mount here")
+    return prefix, env
+
+
+@pytest.mark.slow  # a cold compile in a subprocess
+def test_numba_cache_falls_back_when_the_package_folder_is_read_only(tmp_path) -> None:
+    import subprocess
+
+    prefix, env = _read_only_runner(tmp_path)
+    code = (
+        "import dynscale as ds; c = ds.paper_case('I'); "
+        "print(ds.scale(c.robot, c.trajectory, c.limits).feasible)"
+    )
+    for _ in range(2):  # compile and write the cache, then load it
+        out = subprocess.run([*prefix, "-c", code], env=env, capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr
+        assert out.stdout == "(0, 2.53654]\n" and out.stderr == ""
+    cached = list((tmp_path / "tmp").glob("dynscale-numba-*/*/jets._rnea_kernel-*.nbi"))
+    assert len(cached) == 1  # the private fallback folder under the temporary directory
