@@ -12,6 +12,8 @@ and its baseline measured in the same run, on the same data. Rows:
 * ``optimize``: :func:`dynscale.optimize_timing` on Case I (elastic), the wall-clock time
   until the certified T meets the issue's target 0.290 s (uniform optimum 0.3943 s), and the
   time of each refinement level (``benchmarks/bench_optimize.py``);
+* ``compile``: the first jets call with an empty and with a warm numba cache, each in a
+  fresh process (``benchmarks/bench_compile.py``);
 * ``growth``: :func:`dynscale.scale` end to end from 100 to 100,000 samples, model loaded
   once, against the linear extrapolation of the best time per sample at a smaller size; and
   the peak RSS of a fresh process scaling 100,000 samples.
@@ -416,6 +418,9 @@ def main(argv: list[str] | None = None) -> int:
     rows.append(bench_feasible(robot, model, repeats, subset=200 if args.quick else 1000))
     rows += bench_growth(robot, model, sizes)
     rows.append(memory)
+    from bench_compile import bench_compile
+
+    rows += bench_compile()
     try:
         import casadi  # noqa: F401  (the optimize extra)
     except ImportError:

@@ -406,3 +406,24 @@ def test_numba_cache_falls_back_when_the_package_folder_is_read_only(tmp_path) -
         assert out.stdout == "(0, 2.53654]\n" and out.stderr == ""
     cached = list((tmp_path / "tmp").glob("dynscale-numba-*/*/jets._rnea_kernel-*.nbi"))
     assert len(cached) == 1  # the private fallback folder under the temporary directory
+
+
+def test_the_kernel_is_found_in_the_cache_once_compiled() -> None:
+    from dynscale import jets
+
+    robot = dynscale.planar_2r()
+    jets.dynamics_jets(robot, dynscale.RestToRest([0.0, 0.0], [1.0, 1.0], 1.0).derivatives([0.5]))
+    assert jets._rnea_kernel.signatures  # compiled (or loaded) in this process
+    assert jets._kernel_cached() is True  # and written to numba's cache: no notice next time
+
+
+@pytest.mark.slow  # a cold compile in a subprocess
+def test_a_cold_compile_says_so_once_on_a_terminal(tmp_path) -> None:
+    sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
+    from bench_compile import measure
+    from dynscale.jets import COMPILE_NOTICE
+
+    m = measure()
+    assert m["notice"] == COMPILE_NOTICE  # one line, while compiling
+    assert m["warm_notice"] == ""  # loaded from the cache: nothing to say
+    assert m["warm"] < m["cold"]

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import os
 import stat
+import sys
 import tempfile
 import weakref
 from collections.abc import Callable
@@ -160,7 +161,7 @@ def _make_plan(tree: KinematicTree) -> _Plan:
 _LANES = 32  # samples per block (a compile-time constant of the kernel)
 
 
-@_jit(inline="always")
+@_jit()
 def _cis(q, re, im):
     """Jet (re, im) of ``exp(-i q)`` from the jet q.
 
@@ -183,7 +184,7 @@ def _cis(q, re, im):
             im[k + 1, ln] /= -(k + 1)
 
 
-@_jit(inline="always")
+@_jit()
 def _rotate(x, col, re, im, sign, tmp):
     """Multiply ``x[:, col] + i x[:, col+1]`` by the complex jet ``re + i sign im``, in place."""
     order = x.shape[0]
@@ -204,7 +205,7 @@ def _rotate(x, col, re, im, sign, tmp):
             x[k, col + 1, ln] = tmp[k, 1, ln]
 
 
-@_jit(inline="always")
+@_jit()
 def _cross_add(a, ca, b, cb, out, co):
     """``out[:, co:co+3] += a[:, ca:ca+3] × b[:, cb:cb+3]``, a jet product."""
     for k in range(a.shape[0]):
@@ -217,7 +218,7 @@ def _cross_add(a, ca, b, cb, out, co):
                 out[k, co + 2, ln] += a0 * b1 - a1 * b0
 
 
-@_jit(inline="always")
+@_jit()
 def _ez_cross_add(s, x, col, out, co, sign):
     """``out[:, co:co+2] += sign * (x[:, col:col+3] × e_z s)`` for the scalar jet s."""
     for k in range(s.shape[0]):
@@ -428,6 +429,44 @@ def _rnea_kernel(
                         fp[k, 5, ln] += c02 * t0 + c12 * t1 + c22 * t2 + p0 * l1 - p1 * l0
 
 
+#: Said on stderr, once per process, before a compile that no cache spares.
+COMPILE_NOTICE = (
+    "dynscale: compiling the dynamics kernel for this machine (once, a few seconds; "
+    "later runs load it from numba's cache)"
+)
+_NOTICE = {"due": True}
+
+
+def _kernel_cached() -> bool | None:
+    """Whether numba's on-disk cache holds the kernel for this source (None: cannot tell).
+
+    Reads numba's cache index (an internal of ``numba.core.caching``, hence the guard):
+    empty or stale (another source stamp) means a compile.
+    """
+    try:
+        cache = _rnea_kernel._cache
+        index = cache._cache_file._load_index()
+    except Exception:  # no cache (numba's NullCache) or another numba: cannot tell
+        return None
+    return bool(index)
+
+
+def _say_compile() -> None:
+    """Print :data:`COMPILE_NOTICE` on stderr, when it is a terminal, if the first call of
+    this process compiles (a cold cache: a new install, or a new version of this file)."""
+    if not _NOTICE["due"]:
+        return
+    _NOTICE["due"] = False
+    if _rnea_kernel.signatures or _kernel_cached():
+        return
+    try:
+        terminal = sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        terminal = False
+    if terminal:
+        print(COMPILE_NOTICE, file=sys.stderr, flush=True)
+
+
 def _run(
     tree: KinematicTree,
     q: np.ndarray,
@@ -452,6 +491,7 @@ def _run(
     g = np.zeros(3) if gravity is None else np.ascontiguousarray(gravity, dtype=float)
     out = np.empty((passes, order, samples, n))
     q, dq, ddq = (np.ascontiguousarray(x, dtype=float) for x in (q, dq, ddq))
+    _say_compile()
     _rnea_kernel(
         plan.parent,
         plan.prismatic,
