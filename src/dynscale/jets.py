@@ -161,7 +161,7 @@ def _make_plan(tree: KinematicTree) -> _Plan:
 _LANES = 32  # samples per block (a compile-time constant of the kernel)
 
 
-@_jit()
+@_jit(inline="always")
 def _cis(q, re, im):
     """Jet (re, im) of ``exp(-i q)`` from the jet q.
 
@@ -184,7 +184,7 @@ def _cis(q, re, im):
             im[k + 1, ln] /= -(k + 1)
 
 
-@_jit()
+@_jit(inline="always")
 def _rotate(x, col, re, im, sign, tmp):
     """Multiply ``x[:, col] + i x[:, col+1]`` by the complex jet ``re + i sign im``, in place."""
     order = x.shape[0]
@@ -205,7 +205,7 @@ def _rotate(x, col, re, im, sign, tmp):
             x[k, col + 1, ln] = tmp[k, 1, ln]
 
 
-@_jit()
+@_jit(inline="always")
 def _cross_add(a, ca, b, cb, out, co):
     """``out[:, co:co+3] += a[:, ca:ca+3] × b[:, cb:cb+3]``, a jet product."""
     for k in range(a.shape[0]):
@@ -218,7 +218,7 @@ def _cross_add(a, ca, b, cb, out, co):
                 out[k, co + 2, ln] += a0 * b1 - a1 * b0
 
 
-@_jit()
+@_jit(inline="always")
 def _ez_cross_add(s, x, col, out, co, sign):
     """``out[:, co:co+2] += sign * (x[:, col:col+3] × e_z s)`` for the scalar jet s."""
     for k in range(s.shape[0]):
@@ -431,7 +431,7 @@ def _rnea_kernel(
 
 #: Said on stderr, once per process, before a compile that no cache spares.
 COMPILE_NOTICE = (
-    "dynscale: compiling the dynamics kernel for this machine (once, a few seconds; "
+    "dynscale: compiling the dynamics kernel for this machine (once, several seconds; "
     "later runs load it from numba's cache)"
 )
 _NOTICE = {"due": True}
