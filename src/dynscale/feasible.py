@@ -635,4 +635,3 @@ def _intersect_events(
         piece = IntervalSet.from_valid(lo[a:b].copy(), hi[a:b].copy())
         out.append(Bound(piece, lo_row[a:b], hi_row[a:b], lo_side[a:b], hi_side[a:b]))
     return out
-

@@ -14,14 +14,13 @@ import pinocchio as pin
 
 from ._checks import as_float_array, finite_array, positive_scalar
 from .errors import InputError, InputTypeError
-from .model import ElasticRobot
+from .model import ElasticRobot, UrdfParseError, lock_joints, read_urdf
 
 __all__ = [
     "BUILTIN_ROBOTS",
     "EXAMPLE_ROBOTS",
     "example_model",
     "last_link",
-    "lock_joints",
     "split_armature",
     "urdf_model",
     "with_payload",
@@ -40,25 +39,6 @@ EXAMPLE_ROBOTS: dict[str, tuple[str, ...]] = {
 BUILTIN_ROBOTS = ("planar_2r",)
 
 
-def lock_joints(model: pin.Model, names: tuple[str, ...]) -> pin.Model:
-    """The model with the named joints held at 0 (removed from its joints).
-
-    Examples
-    --------
-    >>> model = lock_joints(pin.buildSampleModelManipulator(), ("wrist1_joint",))
-    >>> model.nq
-    5
-    """
-    if not names:
-        return model
-    ids = []
-    for name in names:
-        if not model.existJointName(name):
-            raise InputError(f"locked_joints: no joint named {name!r} in the model")
-        ids.append(model.getJointId(name))
-    return pin.buildReducedModel(model, ids, pin.neutral(model))
-
-
 def urdf_model(path: str | Path, locked: tuple[str, ...] = ()) -> pin.Model:
     """A Pinocchio model from a URDF file, with joints ``locked`` at 0.
 
@@ -74,12 +54,11 @@ def urdf_model(path: str | Path, locked: tuple[str, ...] = ()) -> pin.Model:
             f"urdf: expected a readable URDF file, got {str(path)!r}, which does not exist"
         )
     try:
-        model = pin.buildModelFromUrdf(str(path))
-    except (RuntimeError, ValueError) as e:
+        return read_urdf(path, locked_joints=tuple(locked))
+    except UrdfParseError as e:
         raise InputError(
-            f"urdf: expected a URDF file Pinocchio can parse, got {str(path)!r}: {e}"
+            f"urdf: expected a URDF file Pinocchio can parse, got {str(path)!r}: {e.reason}"
         ) from e
-    return lock_joints(model, locked)
 
 
 def example_model(name: str, locked: tuple[str, ...] | None = None) -> tuple[pin.Model, str]:
