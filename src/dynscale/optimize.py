@@ -30,6 +30,7 @@ The TOPP-RA comparison is in :mod:`dynscale.compare`, the figures in
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -40,10 +41,10 @@ from scipy.interpolate import BSpline, make_lsq_spline
 
 from ._checks import choice
 from ._progress import reporter
-from .errors import InputError
+from .errors import InputError, InputTypeError
 from .limits import Limit
 from .model import ElasticRobot
-from .polynomials import MODELS, LambdaPolynomials
+from .polynomials import LambdaPolynomials
 from .scaling import check_problem, solve_at
 from .timing import (
     MONOMIALS,
@@ -55,7 +56,7 @@ from .timing import (
 )
 from .trajectory import Trajectory
 
-__all__ = ["LevelStats", "TimingResult", "optimize_timing"]
+__all__ = ["LevelStats", "TimingOptions", "TimingResult", "optimize_timing"]
 
 _FIXED = 5  # control points fixed at each end: σ and its first four derivatives
 RESTS = ("timing", "auto")
@@ -71,6 +72,99 @@ def _path_rests(path: Trajectory, tol: float = 1e-9) -> tuple[bool, bool]:
     size = max(float(np.max(np.abs(path_derivatives(path, np.linspace(0, 1, 65))[1:]))), 1.0)
     flat = np.max(np.abs(d[1:]), axis=(0, 2)) <= tol * size
     return bool(flat[0]), bool(flat[1])
+
+
+@dataclass(frozen=True)
+class TimingOptions:
+    """Options of :func:`optimize_timing` (frozen; ``dataclasses.replace`` makes variants).
+
+    Attributes
+    ----------
+    degree : {5, 7}
+        Degree of the B-spline σ(τ).
+    initial_intervals : int
+        Knot intervals of the first level (≥ 4); each further level doubles them.
+    levels : int
+        Refinement levels at most.
+    level_rtol : float
+        Stop refining when a level shortens the best certified T by less than this fraction.
+    points_per_interval : int
+        Constraint points per knot interval.
+    density : int
+        The dense check grid has this many times more points than the collocation.
+    scan_density : int
+        The exchange rounds look for violations on a grid this many times finer than the
+        collocation (peaks refined by a parabola); the final check uses ``density``.
+    table_samples : int
+        Points of the s-grid on which the twelve-monomial coefficients are tabulated.
+    rtol : float
+        Certified when the dense check finds max ratio ≤ 1 + rtol.
+    exchange_tol : float
+        A level's exchange rounds stop when the scan's max ratio is ≤ 1 + exchange_tol (the
+        final dense check then slows the law uniformly by what is left, if anything).
+    max_exchanges : int
+        Exchange rounds per level at most.
+    rest : {"timing", "auto"}
+        How the motion is made rest-to-rest (see :func:`optimize_timing`).
+    simulate : bool
+        Run the forward simulation of the result (:func:`dynscale.simulate.simulate`).
+    max_iter : int
+        IPOPT iterations per solve at most.
+    time_limit : float, optional
+        Do not start a level expected to end after this many seconds (a level takes about
+        2.5 times the last); the best level so far is returned.
+    target : float, optional
+        Stop refining once a level's certified T is at most this, s.
+    warm_start : bool
+        Start every exchange re-solve from the last solve's primal and dual point (IPOPT
+        warm start); False solves each round from the primal point only.
+    """
+
+    degree: int = 5
+    initial_intervals: int = 8
+    levels: int = 4
+    level_rtol: float = 1e-3
+    points_per_interval: int = 4
+    density: int = 100
+    scan_density: int = 100
+    table_samples: int = 4001
+    rtol: float = 1e-6
+    exchange_tol: float = 1e-6
+    max_exchanges: int = 10
+    rest: str = "auto"
+    simulate: bool = True
+    max_iter: int = 3000
+    time_limit: float | None = None
+    target: float | None = None
+    warm_start: bool = True
+
+    def __post_init__(self) -> None:
+        if self.degree not in (5, 7):
+            raise InputError(f"degree: expected 5 or 7, got {self.degree!r}")
+        for name, low in (
+            ("initial_intervals", 4),
+            ("levels", 1),
+            ("points_per_interval", 1),
+            ("density", 1),
+            ("scan_density", 1),
+            ("table_samples", 8),
+            ("max_exchanges", 0),
+            ("max_iter", 1),
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+                raise InputError(f"{name}: expected an int >= {low}, got {value!r}")
+        for name in ("level_rtol", "rtol", "exchange_tol"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
+                raise InputError(f"{name}: expected a finite number >= 0, got {value!r}")
+        for name in ("time_limit", "target"):
+            value = getattr(self, name)
+            if value is not None and not (
+                isinstance(value, (int, float)) and np.isfinite(value) and value > 0
+            ):
+                raise InputError(f"{name}: expected a finite number > 0 or None, got {value!r}")
+        object.__setattr__(self, "rest", choice("rest", self.rest, RESTS))
 
 
 @dataclass(frozen=True)
@@ -456,93 +550,80 @@ def _greville(knots: np.ndarray, degree: int) -> np.ndarray:
 # --- the NLP ------------------------------------------------------------------------------
 
 
-class _Nlp:
-    """The NLP of one level at given constraint points (built with CasADi)."""
+class _SlotNlp:
+    """The NLP of one level, built once, with ``cap`` constraint slots per knot interval.
+
+    A slot is a constraint point τ in one knot interval: its rows touch only the degree + 1
+    control points of that interval, through the values of their basis functions and
+    derivatives at τ, which are parameters (a banded sparse matrix per derivative order).
+    An exchange round enables a spare slot (its bounds) and sets its basis values: the NLP
+    is never rebuilt, and the multipliers of one solve warm-start the next. The rows at
+    s = σ(τ) are the table's cubic B-spline interpolant; CasADi gives IPOPT exact sparse
+    first and second derivatives.
+    """
 
     def __init__(
         self,
-        table: _Table,
         interp,
-        knots: np.ndarray,
+        intervals: int,
         degree: int,
         fixed: tuple[int, int],
-        tau: np.ndarray,
+        rows: int,
+        caps: list[int],
         options: dict,
     ) -> None:
         import casadi as ca
 
-        self.tau = tau
-        nc = knots.size - degree - 1
+        self.caps, self.rows = list(caps), rows
+        nb, nc = degree + 1, intervals + degree
         self.nfree = nc - fixed[0] - fixed[1]
-        rows = table.coeffs.shape[1]
+        self.slots = int(sum(caps))
+        span = np.repeat(np.arange(intervals), caps)
+        rr = np.repeat(np.arange(self.slots), nb)
+        cc = (span[:, None] + np.arange(nb)).ravel()
+        self.sparsity = ca.Sparsity.triplet(self.slots, nc, rr.tolist(), cc.tolist())
+        nz_rows, nz_cols = self.sparsity.get_triplet()
+        self.nz = (np.asarray(nz_rows), np.asarray(nz_cols))
+        nnz = self.sparsity.nnz()
         x = ca.MX.sym("x", self.nfree)
         lam = ca.MX.sym("lam")
+        par = ca.MX.sym("p", 5 * nnz)
         c = ca.vertcat(ca.DM.zeros(fixed[0]), x, ca.DM.ones(fixed[1]))
-        basis = [ca.DM(_basis(knots, degree, tau, nu)) for nu in range(5)]
-        s_pts = ca.mtimes(basis[0], c)
-        d = [ca.mtimes(basis[k], c) for k in range(1, 5)]
-        # One point: monomials of (λσ', λ²σ'', λ³σ''', λ⁴σ''''), rows = coeffs(s) · monomials.
-        sp = ca.MX.sym("s")
-        dp = ca.MX.sym("d", 4)
-        lp = ca.MX.sym("l")
-        scaled = [dp[k] * lp ** (k + 1) for k in range(4)]
-        mono = ca.vertcat(
-            *[
-                scaled[0] ** a * scaled[1] ** b * scaled[2] ** cc * scaled[3] ** dd
-                for a, b, cc, dd in MONOMIALS
-            ]
-        )
-        tab = interp(sp)
-        coeff = ca.reshape(tab[: rows * 12], 12, rows)
-        lo = tab[rows * 12 : rows * 13]
-        hi = tab[rows * 13 :]
-        val = ca.mtimes(coeff.T, mono)
-        point = ca.Function("point", [sp, dp, lp], [ca.vertcat(val - hi, val - lo)])
-        npts = tau.size
-        mapped = point.map(npts, "serial")
-        g_lim = mapped(s_pts.T, ca.horzcat(*d).T, ca.repmat(lam, 1, npts))
-        g_mono = x[1:] - x[:-1]
-        # Monotonicity first, then the points in the order given: the multipliers of one
-        # solve are those of the first constraints of the next (exchange points appended).
-        g = ca.vertcat(g_mono, ca.vec(g_lim))
-        inf = np.inf
-        self.lbg = np.concatenate(
-            [np.zeros(self.nfree - 1), np.tile(np.r_[np.full(rows, -inf), np.zeros(rows)], npts)]
-        )
-        self.ubg = np.concatenate(
-            [np.full(self.nfree - 1, inf), np.tile(np.r_[np.zeros(rows), np.full(rows, inf)], npts)]
-        )
-        self.lbx = np.r_[np.zeros(self.nfree), 1e-8]
-        self.ubx = np.r_[np.ones(self.nfree), inf]
+        basis = [ca.MX(self.sparsity, par[k * nnz : (k + 1) * nnz]) for k in range(5)]
+        sigma = ca.horzcat(*[ca.mtimes(b, c) for b in basis]).T  # (5, slots)
+        point = _point_function(interp, rows)
+        g_lim = point.map(self.slots, "serial")(sigma, ca.repmat(lam, 1, self.slots))
+        g = ca.vertcat(x[1:] - x[:-1], ca.vec(g_lim))
         z = ca.vertcat(x, lam)
-        self.solver = ca.nlpsol("timing", "ipopt", {"x": z, "f": -lam, "g": g}, options)
-        self.ng = int(g.shape[0])
+        self.constraints = ca.Function("g", [z, par], [g])  # for checks: g(z, p)
+        self.solver = ca.nlpsol("timing", "ipopt", {"x": z, "p": par, "f": -lam, "g": g}, options)
+        self.lbx = np.r_[np.zeros(self.nfree), 1e-8]
+        self.ubx = np.r_[np.ones(self.nfree), np.inf]
 
-    def solve(self, x0: np.ndarray, lam0: float, duals: tuple | None = None) -> tuple:
-        """Solve from (x0, λ0), optionally warm-started with multipliers of a smaller NLP.
+    def params(self, knots: np.ndarray, degree: int, tau: np.ndarray) -> np.ndarray:
+        """Nonzeros of the basis matrices at the slots' points τ (slots,), derivatives 0..4."""
+        full = BSpline(knots, np.eye(knots.size - degree - 1), degree)
+        return np.concatenate([full(tau, nu=k)[self.nz] for k in range(5)])
 
-        Parameters
-        ----------
-        x0 : ndarray
-            Free control points.
-        lam0 : float
-            λ = 1/T.
-        duals : (lam_g, lam_x), optional
-            Multipliers of an earlier solve whose constraints are the first ones of this
-            NLP (the exchange points are appended); the new constraints start at zero.
+    def bounds(self, enabled: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """lbg, ubg: monotone control points; rows of enabled slots, free for the others."""
+        bound = np.where(enabled[:, None], 1.0, np.inf) * np.ones(self.rows)
+        lo, hi = -bound, bound
+        mono = self.nfree - 1
+        return (np.r_[np.zeros(mono), lo.ravel()], np.r_[np.full(mono, np.inf), hi.ravel()])
+
+    def solve(self, x0, lam0, params, enabled, duals=None) -> tuple:
+        """Solve from (x0, λ0); ``duals`` = (lam_g, lam_x) of the last solve, or None.
 
         Returns
         -------
         tuple
             Free control points, λ, IPOPT status, success, iterations, (lam_g, lam_x).
         """
-        kwargs = {}
-        if duals is not None:
-            lam_g = np.zeros(self.ng)
-            lam_g[: duals[0].size] = duals[0][: self.ng]
-            kwargs = {"lam_g0": lam_g, "lam_x0": duals[1]}
+        lbg, ubg = self.bounds(enabled)
+        kwargs = {} if duals is None else {"lam_g0": duals[0], "lam_x0": duals[1]}
         sol = self.solver(
-            x0=np.r_[x0, lam0], lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg, **kwargs
+            x0=np.r_[x0, lam0], p=params, lbx=self.lbx, ubx=self.ubx, lbg=lbg, ubg=ubg, **kwargs
         )
         stats = self.solver.stats()
         z = np.asarray(sol["x"]).ravel()
@@ -557,14 +638,39 @@ class _Nlp:
         )
 
 
-def _interpolant(table: _Table):
+def _point_function(interp, rows: int):
+    """SX function (σ, σ', …, σ'''' at one point, λ) → (rows − upper, rows − lower)."""
     import casadi as ca
 
-    rows = table.coeffs.shape[1]
-    values = np.concatenate(
-        [table.coeffs.reshape(table.s.size, rows * 12), table.lower, table.upper], axis=1
-    )
-    return ca.interpolant("rows", "bspline", [table.s], values.ravel(order="C"))
+    sd = ca.SX.sym("sigma", 5)
+    lam = ca.SX.sym("lam")
+    table = ca.reshape(interp(sd[0]), len(MONOMIALS), rows)
+    power = [lam]
+    for _ in range(3):
+        power.append(power[-1] * lam)
+    d = [sd[k + 1] * power[k] for k in range(4)]  # ṡ, s̈, s⁽³⁾, s⁽⁴⁾
+    mono = []
+    for exps in MONOMIALS:
+        term = ca.SX(1.0)
+        for var, e in zip(d, exps, strict=True):
+            for _ in range(e):
+                term = term * var
+        mono.append(term)
+    return ca.Function("point", [sd, lam], [ca.mtimes(table.T, ca.vertcat(*mono))])
+
+
+def _interpolant(table: _Table):
+    """CasADi cubic B-spline in s of every row's coefficients, normalized to its bounds.
+
+    lower ≤ Σ c_m μ_m ≤ upper ⟺ |Σ c̃_m μ_m| ≤ 1 with c̃ = 2 c / (upper − lower) and the
+    constant term less (upper + lower) / (upper − lower): one constraint per row.
+    """
+    import casadi as ca
+
+    width = table.upper - table.lower
+    values = 2.0 * table.coeffs / width[..., None]
+    values[..., 0] -= (table.upper + table.lower) / width
+    return ca.interpolant("rows", "bspline", [table.s], values.reshape(table.s.size, -1).ravel())
 
 
 # --- driver -------------------------------------------------------------------------------
@@ -698,27 +804,186 @@ def _uniform(robot, path, lims, model) -> float:
     return float(path.duration / res.lambda_max)
 
 
+IPOPT_OPTIONS: dict = {
+    "ipopt.print_level": 0,
+    "print_time": False,
+    "ipopt.sb": "yes",
+    "ipopt.tol": 1e-9,
+    "ipopt.acceptable_tol": 1e-7,
+    "ipopt.mu_strategy": "adaptive",
+}
+#: Added for the re-solves of an exchange round: start at the last primal-dual point.
+IPOPT_WARM_OPTIONS: dict = {
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.warm_start_bound_push": 1e-9,
+    "ipopt.warm_start_bound_frac": 1e-9,
+    "ipopt.warm_start_slack_bound_push": 1e-9,
+    "ipopt.warm_start_slack_bound_frac": 1e-9,
+    "ipopt.warm_start_mult_bound_push": 1e-9,
+    "ipopt.mu_init": 1e-7,
+}
+_ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+class _Slots:
+    """Constraint points of a level by knot interval, with spare (disabled) slots.
+
+    The NLP has ``caps[i]`` slots in interval i; an interval that runs out of spares grows
+    (the NLP is then rebuilt, its multipliers carried over slot by slot).
+    """
+
+    def __init__(self, intervals: int, spare: int) -> None:
+        self.intervals, self.spare = intervals, spare
+        self.tau: list[list[float]] = [[] for _ in range(intervals)]
+        self.caps = [spare] * intervals
+
+    def points(self) -> np.ndarray:
+        return np.sort(np.concatenate([np.asarray(t, dtype=float) for t in self.tau]))
+
+    def add(self, tau: np.ndarray) -> bool:
+        """Enable slots at the new points; True when a capacity had to grow."""
+        grown = False
+        for t in np.unique(np.asarray(tau, dtype=float)):
+            i = min(int(t * self.intervals), self.intervals - 1)
+            row = self.tau[i]
+            if row and np.min(np.abs(np.asarray(row) - t)) <= 1e-13:
+                continue
+            row.append(float(t))
+            if len(row) > self.caps[i]:
+                self.caps[i] = len(row) + self.spare
+                grown = True
+        return grown
+
+    def layout(self) -> tuple[np.ndarray, np.ndarray]:
+        """τ of every slot (a disabled slot sits at its interval's start) and enabled flags."""
+        tau, on = [], []
+        for i, (row, cap) in enumerate(zip(self.tau, self.caps, strict=True)):
+            tau += row + [i / self.intervals] * (cap - len(row))
+            on += [True] * len(row) + [False] * (cap - len(row))
+        return np.array(tau), np.array(on, dtype=bool)
+
+    def remap(self, old_caps: list[int], lam_g: np.ndarray, head: int, rows: int) -> np.ndarray:
+        """Multipliers of an NLP with ``old_caps`` slots moved to the slots of this one."""
+        old = np.cumsum([0, *old_caps])
+        new = np.cumsum([0, *self.caps])
+        out = np.zeros(head + new[-1] * rows)
+        out[:head] = lam_g[:head]
+        for i, cap in enumerate(old_caps):
+            a, b = head + old[i] * rows, head + new[i] * rows
+            out[b : b + cap * rows] = lam_g[a : a + cap * rows]
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class _Problem:
+    """What every level of one optimization shares."""
+
+    robot: ElasticRobot
+    path: Trajectory
+    lims: tuple[Limit, ...]
+    model: str
+    table: _Table
+    interp: object  # CasADi interpolant of the table's rows
+    fixed: tuple[int, int]
+    opts: TimingOptions
+    say: Callable[[str], None]
+
+
+def _solve_level(
+    prob: _Problem, law: SplineTiming, intervals: int, extra: np.ndarray, inherited=None
+):
+    """Exchange rounds of one level from ``law`` (in this level's spline space).
+
+    ``inherited`` = (τ, multipliers (points, rows)) of the last level: the constraint points
+    of a coarser level are points of this one, so its multipliers warm-start the first solve.
+    Returns (law, status, ok, iterations, solves, points, found, multipliers): the last law
+    of the NLP, IPOPT's status, whether it succeeded, the iterations and solves, the
+    constraint points, the exchange points found and the points' multipliers.
+    """
+    opts, fixed, degree = prob.opts, prob.fixed, law.degree
+    m = opts.points_per_interval
+    slots = _Slots(intervals, m + 2)
+    slots.add(np.linspace(0.0, 1.0, intervals * m + 1))
+    slots.add(extra)
+    rows = prob.table.coeffs.shape[1]
+    cold = {**IPOPT_OPTIONS, "ipopt.max_iter": opts.max_iter}
+    options = {"cold": cold, "warm": {**cold, **IPOPT_WARM_OPTIONS}}
+    solvers: dict[str, _SlotNlp] = {}
+
+    def solver(kind: str) -> _SlotNlp:
+        if kind not in solvers or solvers[kind].caps != slots.caps:
+            solvers[kind] = _SlotNlp(
+                prob.interp, intervals, degree, fixed, rows, slots.caps, options[kind]
+            )
+        return solvers[kind]
+
+    free, lam = _free(law.coefficients, fixed), 1.0 / law.duration
+    scan = np.linspace(0.0, 1.0, opts.scan_density * intervals * m + 1)
+    found_all: list[np.ndarray] = []
+    duals, caps = None, list(slots.caps)
+    if inherited is not None and opts.warm_start:
+        duals = _inherit(slots, inherited, free.size, rows)
+    iters, solves, status, ok = 0, 0, "", False
+    while True:
+        use_warm = duals is not None and opts.warm_start
+        if use_warm and caps != slots.caps:  # the NLP grew: carry the multipliers over
+            duals = (slots.remap(caps, duals[0], free.size - 1, rows), duals[1])
+        caps = list(slots.caps)
+        nlp = solver("warm" if use_warm else "cold")
+        tau, on = slots.layout()
+        x, lam_new, status, ok, it, mult = nlp.solve(
+            free, lam, nlp.params(law.knots, degree, tau), on, duals if use_warm else None
+        )
+        iters, solves = iters + it, solves + 1
+        if not ok and status not in _ACCEPTED:
+            break
+        duals = mult
+        free = np.maximum.accumulate(np.clip(x, 0.0, 1.0))
+        lam = lam_new
+        law = _law(law.knots, free, degree, 1.0 / lam, fixed)
+        motion = TimedPath(prob.path, law)
+        check = dense_check(prob.robot, motion, prob.lims, prob.model, scan * law.duration)
+        excess = check.max_ratio - 1.0
+        prob.say(
+            f"    solve {solves}: {status} ({it} it), T = {1 / lam:.8g} s, "
+            f"{int(on.sum())} points, scan excess {excess:.3e}"
+        )
+        if excess <= opts.exchange_tol or solves > opts.max_exchanges:
+            break
+        found = _exchange_points(check, scan, 1.0 + 0.5 * opts.exchange_tol, 4 * intervals)
+        found_all.append(found)
+        slots.add(found)
+        # Restart inside the new constraints (slower by the excess): an interior point.
+        lam = lam / (1.0 + excess)
+    found = np.concatenate(found_all) if found_all else np.empty(0)
+    tau, on = slots.layout()
+    per_point = np.zeros((0, rows)) if duals is None else duals[0][free.size - 1 :]
+    per_point = per_point.reshape(-1, rows)[on] if duals is not None else per_point
+    return law, status, ok, iters, solves, slots.points(), found, (tau[on], per_point)
+
+
+def _inherit(slots: _Slots, inherited, nfree: int, rows: int):
+    """Multipliers (lam_g, lam_x) for this level's NLP from the last level's points."""
+    tau, on = slots.layout()
+    old_tau, old_mult = inherited
+    lam_g = np.zeros((tau.size, rows))
+    if old_tau.size:
+        order = np.argsort(old_tau)
+        pos = np.clip(np.searchsorted(old_tau[order], tau), 0, old_tau.size - 1)
+        match = on & (np.abs(old_tau[order][pos] - tau) <= 1e-13)
+        lam_g[match] = old_mult[order][pos[match]]
+    return np.r_[np.zeros(nfree - 1), lam_g.ravel()], np.zeros(nfree + 1)
+
+
 def optimize_timing(
     robot: ElasticRobot,
     path: Trajectory,
     limits: object,
+    options: TimingOptions | None = None,
     *,
     model: str = "elastic",
-    degree: int = 5,
-    initial_intervals: int = 8,
-    levels: int = 4,
-    points_per_interval: int = 4,
-    density: int = 100,
-    table_samples: int = 4001,
-    rtol: float = 1e-6,
-    max_exchanges: int = 10,
-    rest: str = "auto",
-    simulate: bool = True,
-    max_iter: int = 3000,
-    time_limit: float | None = None,
-    target: float | None = None,
-    warm_start: bool = True,
     progress: bool | Callable[[str], None] = False,
+    **overrides: object,
 ) -> TimingResult:
     """A rest-to-rest timing of least total time along a path, within every limit.
 
@@ -729,216 +994,140 @@ def optimize_timing(
         Read as the path q(s) = q(s T0), s ∈ [0, 1] (its own timing is discarded).
     limits : Limit, sequence of Limit, or array_like (n,)
         As for :func:`dynscale.scale` (an array is |u| ≤ U, N·m).
+    options : TimingOptions, optional
+        Discretization, tolerances and stopping rules (defaults: ``TimingOptions()``).
     model : {"elastic", "rigid"}
-    degree : {5, 7}
-        Degree of the B-spline σ(τ).
-    initial_intervals : int
-        Knot intervals of the first level (≥ 4); each further level doubles them.
-    levels : int
-        Refinement levels.
-    points_per_interval : int
-        Constraint points per knot interval.
-    density : int
-        The dense check grid has this many times more points than the collocation.
-    table_samples : int
-        Points of the s-grid on which the twelve-monomial coefficients are tabulated.
-    rtol : float
-        Certified when the dense check finds max ratio ≤ 1 + rtol.
-    max_exchanges : int
-        Exchange rounds per level at most.
-    rest : {"timing", "auto"}
-        How the motion is made rest-to-rest. "timing": σ⁽¹⁾…σ⁽⁴⁾ = 0 at both ends (the first
-        and last five control points fixed). "auto": the same, except at an end where the
-        path itself is at rest (q', …, q'''' = 0 there, as for a trajectory read as a path):
-        the motion is at rest there whatever σ' is, so only σ = 0 (or 1) is fixed and the
-        law may leave the end at speed (q̇ … q⁽⁴⁾ still vanish by the chain rule).
-    simulate : bool
-        Run the forward simulation of the result (:func:`dynscale.simulate.simulate`).
-    max_iter : int
-        IPOPT iterations per solve at most.
-    time_limit : float, optional
-        Do not start a level expected to end after this many seconds (a level takes about
-        2.5 times the last); the best level so far is returned.
-    target : float, optional
-        Stop refining once a level's certified T is at most this, s.
-    warm_start : bool
-        Start every exchange re-solve of a level from the last solve's primal and dual
-        point (IPOPT warm start); False solves each round from the primal point only.
     progress : bool or callable
         True prints one line per level on stderr; a callable receives each line.
+    **overrides
+        Fields of :class:`TimingOptions` replacing those of ``options`` (``levels=1``).
 
     Returns
     -------
     TimingResult
         ``success`` False, with the reason in ``message``, when no feasible timing was found.
+
+    Notes
+    -----
+    ``rest``: "timing" fixes σ⁽¹⁾…σ⁽⁴⁾ = 0 at both ends (the first and last five control
+    points). "auto" does the same except at an end where the path itself is at rest
+    (q', …, q'''' = 0 there, as for a trajectory read as a path): the motion is at rest there
+    whatever σ' is, so only σ = 0 (or 1) is fixed and the law may leave the end at speed.
     """
     import casadi  # noqa: F401  (fail early and clearly when the extra is missing)
 
     t_start = time.perf_counter()
     model, lims = check_problem(robot, path, limits, model)
-    model = choice("model", model, MODELS)
-    if degree not in (5, 7):
-        raise InputError(f"degree: expected 5 or 7, got {degree!r}")
-    if initial_intervals < 4:
-        raise InputError(f"initial_intervals: expected an int >= 4, got {initial_intervals!r}")
-    if levels < 1:
-        raise InputError(f"levels: expected an int >= 1, got {levels!r}")
-    rest = choice("rest", rest, RESTS)
+    opts = options if options is not None else TimingOptions()
+    if not isinstance(opts, TimingOptions):
+        raise InputTypeError(f"options: expected a TimingOptions, got {type(opts).__name__}")
+    if overrides:
+        try:
+            opts = dataclasses.replace(opts, **overrides)
+        except TypeError as e:
+            raise InputTypeError(f"optimize_timing: {e}") from e
     say = reporter(progress)
-    rests = _path_rests(path) if rest == "auto" else (False, False)
+    rests = _path_rests(path) if opts.rest == "auto" else (False, False)
     fixed = (1 if rests[0] else _FIXED, 1 if rests[1] else _FIXED)
     uniform_T = _uniform(robot, path, lims, model)
-    table = _table(robot, path, lims, model, table_samples, 0.5 * rtol)
-    interp = _interpolant(table)
-    common = dict(model=model, uniform_T=uniform_T, robot=robot, limits=lims, tolerance=rtol)
-
+    table = _table(robot, path, lims, model, opts.table_samples, 0.5 * opts.rtol)
+    common = dict(model=model, uniform_T=uniform_T, robot=robot, limits=lims, tolerance=opts.rtol)
     reason = _rest_reason(table)
     if reason is not None:
         return _failure(reason, "", (), t_start, 0, **common)
-
-    ipopt = {
-        "ipopt.print_level": 0,
-        "print_time": False,
-        "ipopt.sb": "yes",
-        "ipopt.tol": 1e-9,
-        "ipopt.acceptable_tol": 1e-7,
-        "ipopt.max_iter": max_iter,
-        "ipopt.mu_strategy": "adaptive",
-    }
-    ipopt_warm = {
-        **ipopt,
-        "ipopt.warm_start_init_point": "yes",
-        "ipopt.warm_start_bound_push": 1e-9,
-        "ipopt.warm_start_bound_frac": 1e-9,
-        "ipopt.warm_start_slack_bound_push": 1e-9,
-        "ipopt.warm_start_slack_bound_frac": 1e-9,
-        "ipopt.warm_start_mult_bound_push": 1e-9,
-        "ipopt.mu_init": 1e-7,
-    }
+    prob = _Problem(robot, path, lims, model, table, _interpolant(table), fixed, opts, say)
     say(f"optimize ({model}): uniform optimum T = {uniform_T:.6g} s")
 
-    intervals = initial_intervals
+    degree, m, rtol = opts.degree, opts.points_per_interval, opts.rtol
+    intervals = opts.initial_intervals
     knots = _knots(intervals, degree)
     free = _free(_greville(knots, degree), fixed)
-    lam = 1.0 / uniform_T if np.isfinite(uniform_T) else 1.0 / path.duration
+    start_T = uniform_T if np.isfinite(uniform_T) else path.duration
     # Start from the uniform timing in the spline space, slowed to be feasible.
-    start = _law(knots, free, degree, 1.0 / lam, fixed)
-    dense_tau = np.linspace(0.0, 1.0, density * points_per_interval * intervals + 1)
+    start = _law(knots, free, degree, start_T, fixed)
+    dense_tau = np.linspace(0.0, 1.0, opts.density * m * intervals + 1)
     law0, check0, _ = _certify(robot, path, start, lims, model, dense_tau, rtol)
-    lam = 1.0 / law0.duration
     # The start is a candidate too: the result is never worse than the uniform timing.
-    candidates = [(check0.max_ratio > 1.0 + rtol, law0.duration, law0, check0)]
-    failure = ""
+    best = (check0.max_ratio > 1.0 + rtol, law0.duration, law0, check0)
+    failure, status, total_iter = "", "", 0
     stats: list[LevelStats] = []
-    status, total_iter = "", 0
     extra = np.empty(0)
-    for level in range(levels):
+    inherited = None
+    for level in range(opts.levels):
         t_level = time.perf_counter()
-        if level > 0:
-            new_intervals = 2 * intervals
-            full = _refine(knots, _full(free, fixed), degree, new_intervals, fixed)
-            intervals, knots = new_intervals, _knots(new_intervals, degree)
-            free = _free(full, fixed)
-        m = points_per_interval
-        base = np.linspace(0.0, 1.0, intervals * m + 1)
-        dense_tau = np.linspace(0.0, 1.0, density * m * intervals + 1)
-        # Exchange rounds look for violations on the check grid (density × the points).
-        iters, solves = 0, 0
-        ok = False
-        tau = _append_points(base, extra)
-        duals = None
-        while True:
-            # Exchange rounds append points: the last solve's primal and dual point is a
-            # near-optimal start of the next one (IPOPT warm start, small barrier).
-            nlp = _Nlp(
-                table,
-                interp,
-                knots,
-                degree,
-                fixed,
-                tau,
-                ipopt if duals is None or not warm_start else ipopt_warm,
-            )
-            x, lam_new, status, ok, it, mult = nlp.solve(free, lam, duals if warm_start else None)
-            duals = mult
-            iters += it
-            solves += 1
-            if not ok and status not in ("Solved_To_Acceptable_Level",):
-                break
-            free = np.maximum.accumulate(np.clip(x, 0.0, 1.0))
-            lam = lam_new
-            law = _law(knots, free, degree, 1.0 / lam, fixed)
-            scan_tau = np.linspace(0.0, 1.0, density * tau.size + 1)
-            check = dense_check(robot, TimedPath(path, law), lims, model, scan_tau * law.duration)
-            excess = check.max_ratio - 1.0
-            say(
-                f"    solve {solves}: {status}, T = {1 / lam:.8g} s, {tau.size} points, "
-                f"dense excess {excess:.3e}"
-            )
-            if excess <= 0.5 * rtol or solves > max_exchanges:
-                break
-            found = _exchange_points(check, scan_tau, 1.0 + 0.1 * rtol, 4 * intervals)
-            extra = np.concatenate([extra, found])
-            tau = _append_points(tau, found)
+        law = best[2]
+        if level > 0:  # the best law so far, exactly, in the finer space: never worse
+            intervals *= 2
+            full = _refine(law.knots, law.coefficients, degree, intervals, fixed)
+            law = SplineTiming(_knots(intervals, degree), full, degree, law.duration)
+        law, status, ok, iters, solves, points, found, inherited = _solve_level(
+            prob, law, intervals, extra, inherited
+        )
+        extra = np.concatenate([extra, found])
         total_iter += iters
-        if not ok and status not in ("Solved_To_Acceptable_Level",):
+        if not ok and status not in _ACCEPTED:
             inf = float("inf")  # no solution at this level: no finite time or ratio
+            elapsed = time.perf_counter() - t_level
             stats.append(
-                LevelStats(
-                    intervals,
-                    tau.size,
-                    solves,
-                    inf,
-                    inf,
-                    inf,
-                    status,
-                    iters,
-                    time.perf_counter() - t_level,
-                )
+                LevelStats(intervals, points.size, solves, inf, inf, inf, status, iters, elapsed)
             )
             say(f"level {level + 1}: {intervals} intervals: IPOPT {status}")
             failure = f"level {level + 1} ({intervals} intervals): IPOPT returned {status}"
             break
-        law = _law(knots, free, degree, 1.0 / lam, fixed)
-        dense_tau = np.linspace(0.0, 1.0, density * tau.size + 1)
+        dense_tau = np.linspace(0.0, 1.0, opts.density * points.size + 1)
         cert_law, check, raw_ratio = _certify(robot, path, law, lims, model, dense_tau, rtol)
-        cert_T = cert_law.duration
-        candidates.append((check.max_ratio > 1.0 + rtol, cert_T, cert_law, check))
+        previous = best[1]
+        candidate = (check.max_ratio > 1.0 + rtol, cert_law.duration, cert_law, check)
+        best = min(best, candidate, key=lambda c: (c[0], c[1]))
         elapsed = time.perf_counter() - t_level
         stats.append(
             LevelStats(
-                intervals, tau.size, solves, 1.0 / lam, cert_T, raw_ratio, status, iters, elapsed
+                intervals,
+                points.size,
+                solves,
+                law.duration,
+                best[1],
+                raw_ratio,
+                status,
+                iters,
+                elapsed,
             )
         )
         say(
-            f"level {level + 1}: {intervals} intervals, {tau.size} points, {solves} solves, "
-            f"T = {cert_T:.6g} s (NLP {1.0 / lam:.6g} s, dense ratio {raw_ratio:.9g}), "
-            f"{iters} it, {elapsed:.2f} s"
+            f"level {level + 1}: {intervals} intervals, {points.size} points, {solves} solves, "
+            f"T = {best[1]:.6g} s (NLP {law.duration:.6g} s, level's own {cert_law.duration:.6g}"
+            f" s, dense ratio {raw_ratio:.9g}), {iters} it, {elapsed:.2f} s"
         )
-        lam = 1.0 / cert_T
-        if target is not None and check.max_ratio <= 1.0 + rtol and cert_T <= target:
-            say(f"target T <= {target:g} s reached at level {level + 1}")
+        if opts.target is not None and not best[0] and best[1] <= opts.target:
+            say(f"target T <= {opts.target:g} s reached at level {level + 1}")
+            break
+        gain = (previous - best[1]) / previous
+        if level > 0 and gain < opts.level_rtol:
+            say(f"level {level + 1} shortened T by {gain:.2e} < level_rtol: converged")
             break
         # A level costs about 2-3 times the last one: do not start one that would overrun.
         if (
-            time_limit is not None
-            and level + 1 < levels
-            and (time.perf_counter() - t_start + 2.5 * elapsed > time_limit)
+            opts.time_limit is not None
+            and level + 1 < opts.levels
+            and (time.perf_counter() - t_start + 2.5 * elapsed > opts.time_limit)
         ):
-            say(f"time limit {time_limit:g} s: stopping after level {level + 1}")
+            say(f"time limit {opts.time_limit:g} s: stopping after level {level + 1}")
             break
+    return _finish(prob, best, failure, status, stats, t_start, total_iter, common)
 
-    if not candidates:
-        msg = f"no feasible timing found: {failure}" if failure else "no feasible timing found"
-        return _failure(msg, status, tuple(stats), t_start, total_iter, **common)
-    _, T, law, check = min(candidates, key=lambda c: (c[0], c[1]))
+
+def _finish(prob, best, failure, status, stats, t_start, total_iter, common) -> TimingResult:
+    """The continuous certificate, the forward simulation and the message of the best law."""
+    robot, path, lims, model, rtol = prob.robot, prob.path, prob.lims, prob.model, prob.opts.rtol
+    uniform_T = common["uniform_T"]
+    _, T, law, check = best
     law, continuous = _continuous(robot, path, law, lims, model, rtol)
     T = law.duration
     check = dense_check(robot, TimedPath(path, law), lims, model, check.times / check.times[-1] * T)
     motion = TimedPath(path, law)
     certified = check.max_ratio <= 1.0 + rtol
     sim, track, final_v = None, float("inf"), float("inf")
-    if simulate:
+    if prob.opts.simulate:
         sim, track, final_v = _simulate(robot, motion, model)
     message = f"optimized timing T = {T:.6g} s" + (
         f", {100 * (1 - T / uniform_T):.1f} % shorter than the uniform optimum {uniform_T:.6g} s"
