@@ -268,7 +268,7 @@ def test_target_stops_the_refinement():
 
 def test_path_dependent_bounds_are_read_at_the_path_parameter(case_i_fast):
     from dynscale.limits import MotorTorque
-    from dynscale.optimize import _on_timing
+    from dynscale.timing import bounds_on_timing
     from dynscale.scaling import solve_at
 
     case, res = case_i_fast
@@ -277,7 +277,7 @@ def test_path_dependent_bounds_are_read_at_the_path_parameter(case_i_fast):
         return np.outer(1.2 - 0.4 * np.asarray(s), [90.0, 30.0])
 
     lim = MotorTorque(upper)
-    composed = _on_timing((lim,), res.timing)[0]
+    composed = bounds_on_timing((lim,), res.timing)[0]
     tau = np.linspace(0.0, 1.0, 9)
     assert np.allclose(composed.upper(tau), upper(res.timing.normalized(tau)[0]))
     # The core's scaling of the motion with the composed limit agrees with the dense check
@@ -308,7 +308,7 @@ def test_path_dependent_bound_end_to_end():
 
 def test_toppra_comparison():
     pytest.importorskip("toppra")
-    from dynscale.compare import _toppra_json, toppra_timing
+    from dynscale.timing import toppra_json, toppra_timing
 
     case = paper_case("I")
     topp = toppra_timing(case.robot, case.trajectory, case.limits)
@@ -321,13 +321,13 @@ def test_toppra_comparison():
     (n1, e1, _, r1), (n2, e2, _, r2) = topp["elastic_by_fit"]
     assert n1 < n2 and e2 < e1 and r2 > r1 > 10.0
     assert topp["capped_span"] < 0.05 and not topp["ignored"]
-    json.dumps(_toppra_json(topp))
+    json.dumps(toppra_json(topp))
 
 
 def test_toppra_missing_is_reported(monkeypatch):
     import builtins
 
-    from dynscale.compare import _toppra_json, toppra_timing
+    from dynscale.timing import toppra_json, toppra_timing
     from dynscale.report import toppra_text
 
     real = builtins.__import__
@@ -340,7 +340,7 @@ def test_toppra_missing_is_reported(monkeypatch):
     monkeypatch.setattr(builtins, "__import__", no_toppra)
     case = paper_case("I")
     assert toppra_timing(case.robot, case.trajectory, case.limits) is None
-    assert "not installed" in toppra_text(_toppra_json(None))
+    assert "not installed" in toppra_text(toppra_json(None))
 
 
 def test_cli_report(tmp_path, capsys):

@@ -26,23 +26,23 @@ The coefficients are identified exactly from the core's dynamics (:func:`dynamic
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import warnings
+from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import BSpline
 
-from ._checks import choice, finite_array, positive_scalar
-from .errors import InputError
-from .jets import dynamics_jets
-from .model import ElasticRobot
-from .polynomials import MODELS, LambdaPolynomials, lambda_polynomials, polyval
-from .trajectory import ORDER, Trajectory, check_times
+from .._checks import choice, finite_array
+from ..errors import InputError
+from ..jets import dynamics_jets
+from ..model import ElasticRobot
+from ..polynomials import MODELS, LambdaPolynomials, lambda_polynomials, polyval
+from ..trajectory import ORDER, Trajectory, check_times
 
 __all__ = [
     "MONOMIALS",
+    "MONOMIAL_NAMES",
+    "QUANTITIES",
     "WEIGHTS",
-    "SplineTiming",
-    "TimedPath",
     "TimingPolynomials",
     "chain_rule",
     "direct_quantities",
@@ -67,10 +67,15 @@ MONOMIALS: tuple[tuple[int, int, int, int], ...] = (
     (1, 0, 1, 0),
     (0, 0, 0, 1),
 )
+
+
 #: Weighted degree of each monomial (ṡ weighs 1, s̈ 2, s⁽³⁾ 3, s⁽⁴⁾ 4).
 WEIGHTS = np.array([a + 2 * b + 3 * c + 4 * d for a, b, c, d in MONOMIALS])
+
+
 #: Readable names of the monomials.
 MONOMIAL_NAMES = ("1", "ṡ", "ṡ²", "s̈", "ṡ³", "ṡs̈", "s⁽³⁾", "ṡ⁴", "ṡ²s̈", "s̈²", "ṡs⁽³⁾", "s⁽⁴⁾")
+
 
 # Twelve timing-derivative vectors (ṡ, s̈, s⁽³⁾, s⁽⁴⁾) on which the monomials are unisolvent:
 # pure ṡ at 0, ±1, ±2 (the five powers of ṡ), s̈ at ±1 with ṡ = 0, ±1 (the s̈ terms), s⁽³⁾ with
@@ -156,7 +161,8 @@ def chain_rule(path: np.ndarray, timing: np.ndarray) -> np.ndarray:
     return out
 
 
-_QUANTITIES = (
+#: The limited quantities of the elastic model, named as in LambdaPolynomials.
+QUANTITIES = (
     "torque",
     "transmission_torque",
     "deflection",
@@ -185,7 +191,7 @@ def direct_quantities(robot: ElasticRobot, derivs: np.ndarray, model: str) -> di
     """
     model = choice("model", model, MODELS)
     poly = lambda_polynomials(robot, derivs, dynamics_jets(robot, derivs), model)
-    return {name: polyval(getattr(poly, name), 1.0) for name in _QUANTITIES}
+    return {name: polyval(getattr(poly, name), 1.0) for name in QUANTITIES}
 
 
 @dataclass(frozen=True, eq=False)
@@ -218,7 +224,7 @@ class TimingPolynomials:
 
     def evaluate(self, name: str, timing: np.ndarray) -> np.ndarray:
         """Quantity ``name`` at timing derivatives (4, S) given at every path point, (S, n)."""
-        coeffs = getattr(self, choice("name", name, _QUANTITIES))
+        coeffs = getattr(self, choice("name", name, QUANTITIES))
         return np.einsum("snm,sm->sn", coeffs, monomial_values(np.asarray(timing)))
 
     def uniform(self, duration: float) -> LambdaPolynomials:
@@ -292,11 +298,16 @@ def timing_polynomials(
 
 
 def timing_monomials(robot: ElasticRobot, path: np.ndarray, model: str = "elastic") -> np.ndarray:
-    """Motor-torque coefficients in the twelve timing monomials, shape (S, n, 12).
+    """Deprecated: ``timing_polynomials(robot, path, model).torque``, shape (S, n, 12).
 
     u(s, ṡ, s̈, s⁽³⁾, s⁽⁴⁾) = Σ_m coeffs[s, :, m] · monomial_m, monomials as in
-    :data:`MONOMIALS`. See :func:`timing_polynomials` for all limited quantities.
+    :data:`MONOMIALS`. Kept because it is in ``dynscale.__all__``; it will be removed.
     """
+    warnings.warn(
+        "timing_monomials is deprecated: use timing_polynomials(robot, path, model).torque",
+        DeprecationWarning,
+        stacklevel=2,
+    )
     return timing_polynomials(robot, path, model).torque
 
 
@@ -318,90 +329,3 @@ def path_derivatives(trajectory: Trajectory, s: object) -> np.ndarray:
     s_arr = check_times(s, 1.0)
     derivs = np.asarray(trajectory.derivatives(s_arr * duration), dtype=float)
     return derivs * (duration ** np.arange(ORDER + 1))[:, None, None]
-
-
-@dataclass(frozen=True, eq=False)
-class SplineTiming:
-    """A timing law s(t) = σ(t / T) with σ a B-spline on normalized time τ ∈ [0, 1].
-
-    Parameters
-    ----------
-    knots : array_like
-        Clamped knot vector of σ on [0, 1].
-    coefficients : array_like
-        Control points of σ (σ(0) = 0, σ(1) = 1 for a law that runs the whole path).
-    degree : int
-    duration : float
-        T, seconds.
-
-    Examples
-    --------
-    >>> law = SplineTiming([0, 0, 1, 1], [0.0, 1.0], 1, 2.0)
-    >>> law.derivatives([1.0])[:2, 0].tolist()
-    [0.5, 0.5]
-    """
-
-    knots: np.ndarray
-    coefficients: np.ndarray
-    degree: int
-    duration: float
-    spline: BSpline = field(init=False, repr=False)
-
-    def __post_init__(self) -> None:
-        knots = finite_array("knots", self.knots, (None,))
-        coef = finite_array("coefficients", self.coefficients, (None,))
-        if knots.size != coef.size + self.degree + 1:
-            raise InputError(
-                f"coefficients: expected {knots.size - self.degree - 1} values for "
-                f"{knots.size} knots of degree {self.degree}, got {coef.size}"
-            )
-        object.__setattr__(self, "knots", knots)
-        object.__setattr__(self, "coefficients", coef)
-        object.__setattr__(self, "duration", positive_scalar("duration", self.duration))
-        object.__setattr__(self, "spline", BSpline(knots, coef, self.degree, extrapolate=False))
-
-    def normalized(self, tau: object) -> np.ndarray:
-        """σ and its derivatives d^k σ/dτ^k, k = 0..4, at normalized times, shape (5, S)."""
-        tau = np.clip(np.atleast_1d(np.asarray(tau, dtype=float)), 0.0, 1.0)
-        out = np.zeros((ORDER + 1, tau.size))
-        for k in range(min(ORDER, self.degree) + 1):
-            out[k] = self.spline(tau, nu=k)
-        return out
-
-    def derivatives(self, t: object) -> np.ndarray:
-        """s, ṡ, s̈, s⁽³⁾, s⁽⁴⁾ at times t ∈ [0, T], shape (5, S)."""
-        t = check_times(t, self.duration)
-        scale = self.duration ** -np.arange(ORDER + 1.0)
-        return self.normalized(t / self.duration) * scale[:, None]
-
-    def with_duration(self, duration: float) -> SplineTiming:
-        """The same law run in another total time (a uniform scaling of the timing)."""
-        return SplineTiming(self.knots, self.coefficients, self.degree, duration)
-
-
-@dataclass(frozen=True, eq=False)
-class TimedPath:
-    """A path run by a timing law: q(t) = path(s(t)), itself a :class:`Trajectory`.
-
-    Parameters
-    ----------
-    path : Trajectory
-        The geometric path, read over s ∈ [0, 1] (see :func:`path_derivatives`).
-    timing : SplineTiming or any object with ``duration`` and ``derivatives(t) -> (5, S)``
-    """
-
-    path: Trajectory
-    timing: SplineTiming
-
-    @property
-    def duration(self) -> float:
-        return float(self.timing.duration)
-
-    @property
-    def dof(self) -> int:
-        return self.path.dof
-
-    def derivatives(self, t: object) -> np.ndarray:
-        sd = self.timing.derivatives(t)
-        s = np.clip(sd[0], 0.0, 1.0)
-        return chain_rule(path_derivatives(self.path, s), sd[1:])

@@ -1,0 +1,480 @@
+"""Non-uniform time-optimal timing of a path for the elastic (or rigid) model.
+
+Given a path q(s), s ∈ [0, 1] (a trajectory read as a path,
+:func:`dynscale.timing.path_derivatives`), find a rest-to-rest timing law s(t) of least total
+time T that meets every limit on the whole continuous motion.
+
+Formulation (CasADi + IPOPT):
+
+* s(t) = σ(t/T), σ a clamped B-spline of degree 5 or 7 on uniform knots of τ = t/T; its
+  first and last five control points are fixed at 0 and 1 (σ⁽¹⁾…σ⁽⁴⁾ = 0 at both ends),
+  the others non-decreasing (σ monotone); the variable λ = 1/T is maximized.
+* With ṡ = λ σ', s̈ = λ² σ'', …, each limited quantity is the twelve-monomial polynomial of
+  :mod:`dynscale.timing.polynomials` whose coefficients (functions of s alone) are tabulated
+  once on a fine s-grid with the core's dynamics and given to CasADi as cubic B-spline interpolants:
+  the NLP stays small, smooth and cheap (evaluating the recursive Newton-Euler jets inside
+  CasADi would cost an expression graph per collocation point, for the same values).
+* Limits are imposed at a few points per knot interval; an exchange step adds the points of
+  a grid 100× denser where the core's dynamics finds a violation, and re-solves warm-started;
+  mesh refinement doubles the knots, each level warm-started by exact knot insertion from the
+  last; the first level starts from the uniform timing, scaled to be feasible.
+* Every level ends with a check independent of the NLP: the motion s ↦ q(s(t)) is evaluated
+  on the dense grid by the core's dynamics (not the interpolants) and, if a limit is exceeded
+  there, the law is slowed uniformly by the largest λ ≤ 1 the core's scaling allows, so the
+  reported T always passes the dense check.
+
+The TOPP-RA comparison is in :mod:`dynscale.timing.compare`, the figures in
+:func:`dynscale.plotting.optimize_figures`, the text in :mod:`dynscale.report` and the
+``dynscale optimize`` command in :mod:`dynscale.cli`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._progress import reporter
+from ..errors import InputTypeError
+from ..limits import Limit
+from ..model import ElasticRobot
+from ..scaling import check_problem, solve_at
+from ..trajectory import Trajectory
+from .nlp import SlotNlp, Slots, row_interpolant
+from .options import ACCEPTED, IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, TimingOptions
+from .polynomials import path_derivatives
+from .result import LevelStats, TimingResult
+from .rows import DenseCheck, RowTable, dense_check, rest_reason, row_table
+from .spline import (
+    FIXED_POINTS,
+    SplineTiming,
+    TimedPath,
+    free_points,
+    greville,
+    refine,
+    spline_law,
+    uniform_knots,
+)
+
+__all__ = ["bounds_on_timing", "optimize_timing"]
+
+
+def path_rests(path: Trajectory, tol: float = 1e-9) -> tuple[bool, bool]:
+    """Whether the path's derivatives 1..4 vanish at s = 0 and at s = 1."""
+    d = path_derivatives(path, np.array([0.0, 1.0]))
+    size = max(float(np.max(np.abs(path_derivatives(path, np.linspace(0, 1, 65))[1:]))), 1.0)
+    flat = np.max(np.abs(d[1:]), axis=(0, 2)) <= tol * size
+    return bool(flat[0]), bool(flat[1])
+
+
+@dataclass(frozen=True, eq=False)
+class _Problem:
+    """What every level of one optimization shares."""
+
+    robot: ElasticRobot
+    path: Trajectory
+    lims: tuple[Limit, ...]
+    model: str
+    table: RowTable
+    interp: object  # CasADi interpolant of the table's rows
+    fixed: tuple[int, int]
+    opts: TimingOptions
+    say: Callable[[str], None]
+
+
+def _solve_level(
+    prob: _Problem, law: SplineTiming, intervals: int, extra: np.ndarray, inherited=None
+):
+    """Exchange rounds of one level from ``law`` (in this level's spline space).
+
+    ``inherited`` = (τ, multipliers (points, rows)) of the last level: the constraint points
+    of a coarser level are points of this one, so its multipliers warm-start the first solve.
+    Returns (law, status, ok, iterations, solves, points, found, multipliers): the last law
+    of the NLP, IPOPT's status, whether it succeeded, the iterations and solves, the
+    constraint points, the exchange points found and the points' multipliers.
+    """
+    opts, fixed, degree = prob.opts, prob.fixed, law.degree
+    m = opts.points_per_interval
+    slots = Slots(intervals, m + 2)
+    slots.add(np.linspace(0.0, 1.0, intervals * m + 1))
+    slots.add(extra)
+    rows = prob.table.coeffs.shape[1]
+    cold = {**IPOPT_OPTIONS, "ipopt.max_iter": opts.max_iter}
+    options = {"cold": cold, "warm": {**cold, **IPOPT_WARM_OPTIONS}}
+    solvers: dict[str, SlotNlp] = {}
+
+    def solver(kind: str) -> SlotNlp:
+        if kind not in solvers or solvers[kind].caps != slots.caps:
+            solvers[kind] = SlotNlp(
+                prob.interp, intervals, degree, fixed, rows, slots.caps, options[kind]
+            )
+        return solvers[kind]
+
+    free, lam = free_points(law.coefficients, fixed), 1.0 / law.duration
+    scan = np.linspace(0.0, 1.0, opts.scan_density * intervals * m + 1)
+    found_all: list[np.ndarray] = []
+    duals, caps = None, list(slots.caps)
+    if inherited is not None and opts.warm_start:
+        duals = _inherit(slots, inherited, free.size, rows)
+    iters, solves, status, ok = 0, 0, "", False
+    while True:
+        use_warm = duals is not None and opts.warm_start
+        if use_warm and caps != slots.caps:  # the NLP grew: carry the multipliers over
+            duals = (slots.remap(caps, duals[0], free.size - 1, rows), duals[1])
+        caps = list(slots.caps)
+        nlp = solver("warm" if use_warm else "cold")
+        tau, on = slots.layout()
+        x, lam_new, status, ok, it, mult = nlp.solve(
+            free, lam, nlp.params(law.knots, degree, tau), on, duals if use_warm else None
+        )
+        iters, solves = iters + it, solves + 1
+        if not ok and status not in ACCEPTED:
+            break
+        duals = mult
+        free = np.maximum.accumulate(np.clip(x, 0.0, 1.0))
+        lam = lam_new
+        law = spline_law(law.knots, free, degree, 1.0 / lam, fixed)
+        motion = TimedPath(prob.path, law)
+        check = dense_check(prob.robot, motion, prob.lims, prob.model, scan * law.duration)
+        excess = check.max_ratio - 1.0
+        prob.say(
+            f"    solve {solves}: {status} ({it} it), T = {1 / lam:.8g} s, "
+            f"{int(on.sum())} points, scan excess {excess:.3e}"
+        )
+        if excess <= opts.exchange_tol or solves > opts.max_exchanges:
+            break
+        found = exchange_points(check, scan, 1.0 + 0.5 * opts.exchange_tol, 4 * intervals)
+        found_all.append(found)
+        slots.add(found)
+        # Restart inside the new constraints (slower by the excess): an interior point.
+        lam = lam / (1.0 + excess)
+    found = np.concatenate(found_all) if found_all else np.empty(0)
+    tau, on = slots.layout()
+    per_point = np.zeros((0, rows)) if duals is None else duals[0][free.size - 1 :]
+    per_point = per_point.reshape(-1, rows)[on] if duals is not None else per_point
+    return law, status, ok, iters, solves, slots.points(), found, (tau[on], per_point)
+
+
+def _inherit(slots: Slots, inherited, nfree: int, rows: int):
+    """Multipliers (lam_g, lam_x) for this level's NLP from the last level's points."""
+    tau, on = slots.layout()
+    old_tau, old_mult = inherited
+    lam_g = np.zeros((tau.size, rows))
+    if old_tau.size:
+        order = np.argsort(old_tau)
+        pos = np.clip(np.searchsorted(old_tau[order], tau), 0, old_tau.size - 1)
+        match = on & (np.abs(old_tau[order][pos] - tau) <= 1e-13)
+        lam_g[match] = old_mult[order][pos[match]]
+    return np.r_[np.zeros(nfree - 1), lam_g.ravel()], np.zeros(nfree + 1)
+
+
+def optimize_timing(
+    robot: ElasticRobot,
+    path: Trajectory,
+    limits: object,
+    options: TimingOptions | None = None,
+    *,
+    model: str = "elastic",
+    progress: bool | Callable[[str], None] = False,
+    **overrides: object,
+) -> TimingResult:
+    """A rest-to-rest timing of least total time along a path, within every limit.
+
+    Parameters
+    ----------
+    robot : ElasticRobot
+    path : Trajectory
+        Read as the path q(s) = q(s T0), s ∈ [0, 1] (its own timing is discarded).
+    limits : Limit, sequence of Limit, or array_like (n,)
+        As for :func:`dynscale.scale` (an array is |u| ≤ U, N·m).
+    options : TimingOptions, optional
+        Discretization, tolerances and stopping rules (defaults: ``TimingOptions()``).
+    model : {"elastic", "rigid"}
+    progress : bool or callable
+        True prints one line per level on stderr; a callable receives each line.
+    **overrides
+        Fields of :class:`TimingOptions` replacing those of ``options`` (``levels=1``).
+
+    Returns
+    -------
+    TimingResult
+        ``success`` False, with the reason in ``message``, when no feasible timing was found.
+
+    Notes
+    -----
+    ``rest``: "timing" fixes σ⁽¹⁾…σ⁽⁴⁾ = 0 at both ends (the first and last five control
+    points). "auto" does the same except at an end where the path itself is at rest
+    (q', …, q'''' = 0 there, as for a trajectory read as a path): the motion is at rest there
+    whatever σ' is, so only σ = 0 (or 1) is fixed and the law may leave the end at speed.
+    """
+    import casadi  # noqa: F401  (fail early and clearly when the extra is missing)
+
+    t_start = time.perf_counter()
+    model, lims = check_problem(robot, path, limits, model)
+    opts = options if options is not None else TimingOptions()
+    if not isinstance(opts, TimingOptions):
+        raise InputTypeError(f"options: expected a TimingOptions, got {type(opts).__name__}")
+    if overrides:
+        try:
+            opts = dataclasses.replace(opts, **overrides)
+        except TypeError as e:
+            raise InputTypeError(f"optimize_timing: {e}") from e
+    say = reporter(progress)
+    rests = path_rests(path) if opts.rest == "auto" else (False, False)
+    fixed = (1 if rests[0] else FIXED_POINTS, 1 if rests[1] else FIXED_POINTS)
+    uniform_T = uniform_optimum(robot, path, lims, model)
+    table = row_table(robot, path, lims, model, opts.table_samples, 0.5 * opts.rtol)
+    common = dict(model=model, uniform_T=uniform_T, robot=robot, limits=lims, tolerance=opts.rtol)
+    reason = rest_reason(table)
+    if reason is not None:
+        return _failure(reason, "", (), t_start, 0, **common)
+    prob = _Problem(robot, path, lims, model, table, row_interpolant(table), fixed, opts, say)
+    say(f"optimize ({model}): uniform optimum T = {uniform_T:.6g} s")
+
+    degree, m, rtol = opts.degree, opts.points_per_interval, opts.rtol
+    intervals = opts.initial_intervals
+    knots = uniform_knots(intervals, degree)
+    free = free_points(greville(knots, degree), fixed)
+    start_T = uniform_T if np.isfinite(uniform_T) else path.duration
+    # Start from the uniform timing in the spline space, slowed to be feasible.
+    start = spline_law(knots, free, degree, start_T, fixed)
+    dense_tau = np.linspace(0.0, 1.0, opts.density * m * intervals + 1)
+    law0, check0, _ = certify_law(robot, path, start, lims, model, dense_tau, rtol)
+    # The start is a candidate too: the result is never worse than the uniform timing.
+    best = (check0.max_ratio > 1.0 + rtol, law0.duration, law0, check0)
+    failure, status, total_iter = "", "", 0
+    stats: list[LevelStats] = []
+    extra = np.empty(0)
+    inherited = None
+    for level in range(opts.levels):
+        t_level = time.perf_counter()
+        law = best[2]
+        if level > 0:  # the best law so far, exactly, in the finer space: never worse
+            intervals *= 2
+            full = refine(law.knots, law.coefficients, degree, intervals, fixed)
+            law = SplineTiming(uniform_knots(intervals, degree), full, degree, law.duration)
+        law, status, ok, iters, solves, points, found, inherited = _solve_level(
+            prob, law, intervals, extra, inherited
+        )
+        extra = np.concatenate([extra, found])
+        total_iter += iters
+        if not ok and status not in ACCEPTED:
+            inf = float("inf")  # no solution at this level: no finite time or ratio
+            elapsed = time.perf_counter() - t_level
+            stats.append(
+                LevelStats(intervals, points.size, solves, inf, inf, inf, status, iters, elapsed)
+            )
+            say(f"level {level + 1}: {intervals} intervals: IPOPT {status}")
+            failure = f"level {level + 1} ({intervals} intervals): IPOPT returned {status}"
+            break
+        dense_tau = np.linspace(0.0, 1.0, opts.density * points.size + 1)
+        cert_law, check, raw_ratio = certify_law(robot, path, law, lims, model, dense_tau, rtol)
+        previous = best[1]
+        candidate = (check.max_ratio > 1.0 + rtol, cert_law.duration, cert_law, check)
+        best = min(best, candidate, key=lambda c: (c[0], c[1]))
+        elapsed = time.perf_counter() - t_level
+        stats.append(
+            LevelStats(
+                intervals,
+                points.size,
+                solves,
+                law.duration,
+                best[1],
+                raw_ratio,
+                status,
+                iters,
+                elapsed,
+            )
+        )
+        say(
+            f"level {level + 1}: {intervals} intervals, {points.size} points, {solves} solves, "
+            f"T = {best[1]:.6g} s (NLP {law.duration:.6g} s, level's own {cert_law.duration:.6g}"
+            f" s, dense ratio {raw_ratio:.9g}), {iters} it, {elapsed:.2f} s"
+        )
+        if opts.target is not None and not best[0] and best[1] <= opts.target:
+            say(f"target T <= {opts.target:g} s reached at level {level + 1}")
+            break
+        gain = (previous - best[1]) / previous
+        if level > 0 and gain < opts.level_rtol:
+            say(f"level {level + 1} shortened T by {gain:.2e} < level_rtol: converged")
+            break
+        # A level costs about 2-3 times the last one: do not start one that would overrun.
+        if (
+            opts.time_limit is not None
+            and level + 1 < opts.levels
+            and (time.perf_counter() - t_start + 2.5 * elapsed > opts.time_limit)
+        ):
+            say(f"time limit {opts.time_limit:g} s: stopping after level {level + 1}")
+            break
+    return _finish(prob, best, failure, status, stats, t_start, total_iter, common)
+
+
+def _finish(prob, best, failure, status, stats, t_start, total_iter, common) -> TimingResult:
+    """The continuous certificate, the forward simulation and the message of the best law."""
+    robot, path, lims, model, rtol = prob.robot, prob.path, prob.lims, prob.model, prob.opts.rtol
+    uniform_T = common["uniform_T"]
+    _, T, law, check = best
+    law, continuous = certify_continuous(robot, path, law, lims, model, rtol)
+    T = law.duration
+    check = dense_check(robot, TimedPath(path, law), lims, model, check.times / check.times[-1] * T)
+    motion = TimedPath(path, law)
+    certified = check.max_ratio <= 1.0 + rtol
+    sim, track, final_v = None, float("inf"), float("inf")
+    if prob.opts.simulate:
+        sim, track, final_v = _simulate(robot, motion, model)
+    message = f"optimized timing T = {T:.6g} s" + (
+        f", {100 * (1 - T / uniform_T):.1f} % shorter than the uniform optimum {uniform_T:.6g} s"
+        if np.isfinite(uniform_T)
+        else " (no uniform scaling is feasible)"
+    )
+    if not certified:
+        message += f"; NOT certified: dense max ratio {check.max_ratio:.9g}"
+    elif not continuous:
+        message += "; the continuous certificate of scale_certified did not settle"
+    if failure:
+        message += f"; refinement stopped: {failure}"
+    return TimingResult(
+        success=certified,
+        message=message,
+        status=status,
+        T=T,
+        timing=law,
+        motion=motion,
+        levels=tuple(stats),
+        max_ratio=check.max_ratio,
+        check_samples=check.times.size,
+        certified=certified,
+        tracking_error=track,
+        final_velocity=final_v,
+        simulation=sim,
+        check=check,
+        solve_time=time.perf_counter() - t_start,
+        iterations=total_iter,
+        continuous=continuous,
+        **common,
+    )
+
+
+def _failure(message, status, stats, t_start, iters, **common) -> TimingResult:
+    return TimingResult(
+        success=False,
+        message=message,
+        status=status,
+        T=float("inf"),
+        timing=None,
+        motion=None,
+        levels=stats,
+        max_ratio=float("inf"),
+        check_samples=0,
+        certified=False,
+        tracking_error=float("inf"),
+        final_velocity=float("inf"),
+        simulation=None,
+        check=None,
+        solve_time=time.perf_counter() - t_start,
+        iterations=iters,
+        **common,
+    )
+
+
+def _simulate(robot, motion: TimedPath, model: str):
+    from ..simulate import simulate
+
+    sim = simulate(robot, motion, 1.0, model=model, samples=100001)
+    if not sim.success:  # it stopped early: no final state to speak of
+        return sim, sim.tracking_error, float("inf")
+    final = max(float(np.max(np.abs(sim.dq[-1]))), float(np.max(np.abs(sim.dtheta[-1]))))
+    return sim, sim.tracking_error, final
+
+
+def bounds_on_timing(lims: tuple[Limit, ...], law: SplineTiming) -> tuple[Limit, ...]:
+    """The limits with every bound that depends on the path parameter read at s = σ(t/T).
+
+    The core's scaling (:func:`dynscale.scaling.solve_at`, :func:`dynscale.scale_certified`)
+    reads a callable bound at s = t/T of the trajectory it is given, which for the motion
+    q(t) = path(σ(t/T)) is the normalized time τ, not the path parameter. Composing each
+    callable bound with σ makes it right; τ is unchanged by the uniform slowing λ those
+    functions apply, so the composition holds for every λ. Constant bounds are kept.
+    """
+    import dataclasses
+
+    def compose(bound):
+        return lambda tau: bound(np.clip(law.normalized(tau)[0], 0.0, 1.0))
+
+    out = []
+    for lim in lims:
+        changes = {
+            f.name: compose(getattr(lim, f.name))
+            for f in dataclasses.fields(lim)
+            if callable(getattr(lim, f.name))
+        }
+        out.append(dataclasses.replace(lim, **changes) if changes else lim)
+    return tuple(out)
+
+
+def certify_law(robot, path, law: SplineTiming, lims, model, times_tau: np.ndarray, rtol: float):
+    """Dense check of a law; slow it uniformly if a limit is exceeded. Returns (law, check)."""
+    motion = TimedPath(path, law)
+    check = dense_check(robot, motion, lims, model, times_tau * law.duration)
+    if check.max_ratio <= 1.0 + rtol:
+        return law, check, check.max_ratio
+    # The law run uniformly slower: λ ≤ 1 from the core's uniform scaling on the dense grid.
+    res = solve_at(robot, motion, bounds_on_timing(lims, law), times_tau * law.duration, model)
+    lam = max((min(hi, 1.0) for lo, hi in res.feasible if lo <= 1.0), default=0.0)
+    if lam <= 0:  # no uniform slowing helps (e.g. gravity): keep the law, uncertified
+        return law, check, check.max_ratio
+    lam *= 1.0 - 1e-12
+    slow = law.with_duration(law.duration / lam)
+    check2 = dense_check(robot, TimedPath(path, slow), lims, model, times_tau * slow.duration)
+    return slow, check2, check.max_ratio
+
+
+def certify_continuous(robot, path, law: SplineTiming, lims, model, rtol: float):
+    """Certify the law on the whole continuous motion with the core's certified scaling.
+
+    :func:`dynscale.scale_certified` refines its samples of the motion until Λ settles; if
+    λ = 1 is not in Λ the law is slowed to the largest feasible λ below 1. Returns the law
+    and whether the certificate holds. Bounds that depend on the path parameter are
+    composed with σ first (:func:`bounds_on_timing`): the core reads them at t/T.
+    """
+    from ..certify import scale_certified
+
+    res = scale_certified(
+        robot, TimedPath(path, law), bounds_on_timing(lims, law), model=model, rtol=rtol
+    )
+    if not res.certified or not res.success:
+        return law, False
+    lam = max((min(hi, 1.0) for lo, hi in res.feasible if lo <= 1.0), default=0.0)
+    if lam <= 0:
+        return law, False
+    if lam >= 1.0:
+        return law, True
+    return law.with_duration(law.duration / (lam * (1.0 - 1e-12))), True
+
+
+def exchange_points(
+    check: DenseCheck, tau_dense: np.ndarray, threshold: float, limit: int
+) -> np.ndarray:
+    worst = check.ratio.max(axis=1)
+    hot = worst > threshold
+    if not hot.any():
+        return np.empty(0)
+    padded = np.concatenate([[-np.inf], worst, [-np.inf]])
+    peak = hot & (worst >= padded[:-2]) & (worst >= padded[2:])
+    idx = np.flatnonzero(peak)
+    idx = idx[np.argsort(-worst[idx])][:limit]
+    # The peak and its dense-grid neighbours pin the bulge down in fewer rounds.
+    idx = np.clip(np.concatenate([idx - 1, idx, idx + 1]), 0, tau_dense.size - 1)
+    return tau_dense[idx]
+
+
+def uniform_optimum(robot, path, lims, model) -> float:
+    from ..certify import scale_certified
+
+    res = scale_certified(robot, path, lims, model=model)
+    if not res.success or res.lambda_max <= 0:
+        return float("inf")
+    return float(path.duration / res.lambda_max)

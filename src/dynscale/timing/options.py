@@ -1,0 +1,135 @@
+"""Options of :func:`~dynscale.timing.optimize_timing`, and the IPOPT options it uses."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._checks import choice
+from ..errors import InputError
+
+__all__ = ["ACCEPTED", "IPOPT_OPTIONS", "IPOPT_WARM_OPTIONS", "RESTS", "TimingOptions"]
+
+#: How the motion is made rest-to-rest (see :class:`TimingOptions`).
+RESTS = ("timing", "auto")
+
+
+#: IPOPT options of every solve (CasADi ``nlpsol`` names); ``ipopt.max_iter`` is an option.
+IPOPT_OPTIONS: dict = {
+    "ipopt.print_level": 0,
+    "print_time": False,
+    "ipopt.sb": "yes",
+    "ipopt.tol": 1e-9,
+    "ipopt.acceptable_tol": 1e-7,
+    "ipopt.mu_strategy": "adaptive",
+}
+
+
+#: Added for the re-solves of an exchange round: start at the last primal-dual point.
+IPOPT_WARM_OPTIONS: dict = {
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.warm_start_bound_push": 1e-9,
+    "ipopt.warm_start_bound_frac": 1e-9,
+    "ipopt.warm_start_slack_bound_push": 1e-9,
+    "ipopt.warm_start_slack_bound_frac": 1e-9,
+    "ipopt.warm_start_mult_bound_push": 1e-9,
+    "ipopt.mu_init": 1e-7,
+}
+
+
+#: IPOPT statuses whose point is used.
+ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+@dataclass(frozen=True)
+class TimingOptions:
+    """Options of :func:`optimize_timing` (frozen; ``dataclasses.replace`` makes variants).
+
+    Attributes
+    ----------
+    degree : {5, 7}
+        Degree of the B-spline σ(τ).
+    initial_intervals : int
+        Knot intervals of the first level (≥ 4); each further level doubles them.
+    levels : int
+        Refinement levels at most.
+    level_rtol : float
+        Stop refining when a level shortens the best certified T by less than this fraction.
+    points_per_interval : int
+        Constraint points per knot interval.
+    density : int
+        The dense check grid has this many times more points than the collocation.
+    scan_density : int
+        The exchange rounds look for violations on a grid this many times finer than the
+        collocation (peaks refined by a parabola); the final check uses ``density``.
+    table_samples : int
+        Points of the s-grid on which the twelve-monomial coefficients are tabulated.
+    rtol : float
+        Certified when the dense check finds max ratio ≤ 1 + rtol.
+    exchange_tol : float
+        A level's exchange rounds stop when the scan's max ratio is ≤ 1 + exchange_tol (the
+        final dense check then slows the law uniformly by what is left, if anything).
+    max_exchanges : int
+        Exchange rounds per level at most.
+    rest : {"timing", "auto"}
+        How the motion is made rest-to-rest (see :func:`optimize_timing`).
+    simulate : bool
+        Run the forward simulation of the result (:func:`dynscale.simulate.simulate`).
+    max_iter : int
+        IPOPT iterations per solve at most.
+    time_limit : float, optional
+        Do not start a level expected to end after this many seconds (a level takes about
+        2.5 times the last); the best level so far is returned.
+    target : float, optional
+        Stop refining once a level's certified T is at most this, s.
+    warm_start : bool
+        Start every exchange re-solve from the last solve's primal and dual point (IPOPT
+        warm start); False solves each round from the primal point only.
+    """
+
+    degree: int = 5
+    initial_intervals: int = 8
+    levels: int = 4
+    level_rtol: float = 1e-3
+    points_per_interval: int = 4
+    density: int = 100
+    scan_density: int = 100
+    table_samples: int = 4001
+    rtol: float = 1e-6
+    exchange_tol: float = 1e-6
+    max_exchanges: int = 10
+    rest: str = "auto"
+    simulate: bool = True
+    max_iter: int = 3000
+    time_limit: float | None = None
+    target: float | None = None
+    warm_start: bool = True
+
+    def __post_init__(self) -> None:
+        if self.degree not in (5, 7):
+            raise InputError(f"degree: expected 5 or 7, got {self.degree!r}")
+        for name, low in (
+            ("initial_intervals", 4),
+            ("levels", 1),
+            ("points_per_interval", 1),
+            ("density", 1),
+            ("scan_density", 1),
+            ("table_samples", 8),
+            ("max_exchanges", 0),
+            ("max_iter", 1),
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+                raise InputError(f"{name}: expected an int >= {low}, got {value!r}")
+        for name in ("level_rtol", "rtol", "exchange_tol"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
+                raise InputError(f"{name}: expected a finite number >= 0, got {value!r}")
+        for name in ("time_limit", "target"):
+            value = getattr(self, name)
+            if value is not None and not (
+                isinstance(value, (int, float)) and np.isfinite(value) and value > 0
+            ):
+                raise InputError(f"{name}: expected a finite number > 0 or None, got {value!r}")
+        object.__setattr__(self, "rest", choice("rest", self.rest, RESTS))

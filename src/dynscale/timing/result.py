@@ -1,0 +1,291 @@
+"""The result of :func:`~dynscale.timing.optimize_timing`, its CSV and JSON output."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..limits import Limit
+from ..model import ElasticRobot
+from .polynomials import direct_quantities
+from .rows import DenseCheck, torque_rows
+from .spline import SplineTiming, TimedPath, uniform_law
+
+__all__ = ["LevelStats", "TimingResult", "torque_ratios"]
+
+
+@dataclass(frozen=True)
+class LevelStats:
+    """One mesh-refinement level.
+
+    Attributes
+    ----------
+    intervals : int
+        Knot intervals of σ.
+    points : int
+        Constraint points of the last solve (collocation plus exchange points).
+    exchanges : int
+        Solves at this level (1 + exchange rounds).
+    T : float
+        Total time of the NLP solution, s (limits at the points only; inf when IPOPT failed).
+    certified_T : float
+        Total time after the dense check (slowed uniformly if a limit was exceeded), s.
+    max_ratio : float
+        Largest limit ratio of the NLP solution on the dense grid (before slowing).
+    status : str
+        IPOPT's return status of the last solve.
+    iterations : int
+        IPOPT iterations summed over the solves.
+    solve_time : float
+        Wall-clock seconds of the level (solves and checks).
+    """
+
+    intervals: int
+    points: int
+    exchanges: int
+    T: float
+    certified_T: float
+    max_ratio: float
+    status: str
+    iterations: int
+    solve_time: float
+
+
+@dataclass(frozen=True, eq=False)
+class TimingResult:
+    """The outcome of :func:`optimize_timing`.
+
+    Attributes
+    ----------
+    model : {"elastic", "rigid"}
+    success : bool
+        A timing was found and passed the dense check.
+    message : str
+        What happened (the reason when no feasible timing was found).
+    status : str
+        IPOPT's return status of the last solve ("" when IPOPT did not run).
+    T : float
+        Total time of the optimized timing, s (inf without a timing).
+    timing : SplineTiming or None
+        The law s(t), evaluable with derivatives up to order 4.
+    motion : TimedPath or None
+        q(t) = path(s(t)), a :class:`~dynscale.trajectory.Trajectory`.
+    uniform_T : float
+        The certified uniform optimum of the same path, s (inf when none is feasible).
+    levels : tuple of LevelStats
+        The refinement sequence.
+    max_ratio : float
+        Largest limit ratio on the dense check of the result.
+    check_samples : int
+        Points of the dense check grid.
+    certified : bool
+        The dense check with the core's dynamics found max ratio ≤ 1 + tolerance.
+    tolerance : float
+    tracking_error : float
+        max |q_sim − q| of the forward simulation, rad (inf when not simulated).
+    final_velocity : float
+        max |q̇|, |θ̇| of the simulation at the end, rad/s (inf when not simulated).
+    simulation : object
+        The :class:`dynscale.simulate.Simulation` (None when not simulated).
+    check : DenseCheck or None
+    solve_time : float
+        Wall-clock seconds of the whole optimization.
+    iterations : int
+        IPOPT iterations over all solves.
+    continuous : bool
+        :func:`dynscale.scale_certified` also certified the motion between all points
+        (refining until its feasible set settles), slowing it slightly if needed.
+    """
+
+    model: str
+    success: bool
+    message: str
+    status: str
+    T: float
+    timing: SplineTiming | None
+    motion: TimedPath | None
+    uniform_T: float
+    levels: tuple[LevelStats, ...]
+    max_ratio: float
+    check_samples: int
+    certified: bool
+    tolerance: float
+    tracking_error: float
+    final_velocity: float
+    simulation: object = field(repr=False)
+    check: DenseCheck | None = field(repr=False)
+    solve_time: float
+    iterations: int
+    robot: ElasticRobot = field(repr=False)
+    limits: tuple[Limit, ...] = field(repr=False)
+    continuous: bool = False
+
+    @property
+    def improvement(self) -> float:
+        """1 − T / uniform_T: the fraction of the uniform time saved."""
+        if not (np.isfinite(self.T) and np.isfinite(self.uniform_T)):
+            return float("nan")
+        return 1.0 - self.T / self.uniform_T
+
+    def active_limits(self, threshold: float = 1e-3) -> list[dict]:
+        """Spans of time where a limit is active (ratio ≥ 1 − threshold) on the dense grid.
+
+        Returns
+        -------
+        list of dict
+            kind, joint (1-based), start, end (s) of each span.
+        """
+        if self.check is None:
+            return []
+        out = []
+        t = self.check.times
+        for r in range(self.check.ratio.shape[1]):
+            on = self.check.ratio[:, r] >= 1.0 - threshold
+            if not on.any():
+                continue
+            edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
+            for a, b in zip(edges[::2], edges[1::2], strict=True):
+                out.append(
+                    {
+                        "kind": self.check.kinds[r],
+                        "joint": int(self.check.joints[r]) + 1,
+                        "start": float(t[a]),
+                        "end": float(t[b - 1]),
+                    }
+                )
+        return sorted(out, key=lambda d: d["start"])
+
+    def samples(self, count: int = 1001) -> dict[str, np.ndarray]:
+        """Time-stamped samples: t, s and its derivatives, q..q⁽⁴⁾, u, θ, θ̇.
+
+        Returns
+        -------
+        dict of str to ndarray
+            "t" (S,), "s" (5, S), "q" (5, S, n), "u", "theta", "theta_dot" (S, n).
+        """
+        if self.motion is None:
+            raise InputError(f"samples: expected a result with a timing, got none ({self.message})")
+        t = np.linspace(0.0, self.T, int(count))
+        derivs = self.motion.derivatives(t)
+        values = direct_quantities(self.robot, derivs, self.model)
+        return {
+            "t": t,
+            "s": self.timing.derivatives(t),
+            "q": derivs,
+            "u": values["torque"],
+            "theta": derivs[0] + values["deflection"],
+            "theta_dot": values["motor_velocity"],
+        }
+
+    def to_csv(self, path: str | Path, count: int = 1001) -> Path:
+        """Write the samples of :meth:`samples` as CSV (one row per time stamp)."""
+        data = self.samples(count)
+        n = self.robot.dof
+        names = ["t", "s", "s_d1", "s_d2", "s_d3", "s_d4"]
+        cols = [data["t"], *data["s"]]
+        for k, label in enumerate(("q", "q_d1", "q_d2", "q_d3", "q_d4")):
+            names += [f"{label}_{i + 1}" for i in range(n)]
+            cols += list(data["q"][k].T)
+        for key in ("u", "theta", "theta_dot"):
+            names += [f"{key}_{i + 1}" for i in range(n)]
+            cols += list(data[key].T)
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savetxt(
+            path,
+            np.column_stack(cols),
+            delimiter=",",
+            header=",".join(names),
+            comments="",
+            fmt="%.12g",
+        )
+        return path
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary."""
+
+        def num(x: float) -> float | None:
+            return float(x) if np.isfinite(x) else None
+
+        return {
+            "model": self.model,
+            "success": self.success,
+            "message": self.message,
+            "status": self.status,
+            "T": num(self.T),
+            "uniform_T": num(self.uniform_T),
+            "improvement": num(self.improvement),
+            "certified": self.certified,
+            "continuous_certificate": self.continuous,
+            "max_ratio": num(self.max_ratio),
+            "tolerance": self.tolerance,
+            "check_samples": self.check_samples,
+            "tracking_error": num(self.tracking_error),
+            "final_velocity": num(self.final_velocity),
+            "solve_time": self.solve_time,
+            "iterations": self.iterations,
+            "levels": [
+                {
+                    "intervals": lv.intervals,
+                    "points": lv.points,
+                    "exchanges": lv.exchanges,
+                    "T": num(lv.T),
+                    "certified_T": num(lv.certified_T),
+                    "max_ratio": num(lv.max_ratio),
+                    "status": lv.status,
+                    "iterations": lv.iterations,
+                    "time": lv.solve_time,
+                }
+                for lv in self.levels
+            ],
+            "active_limits": self.active_limits(),
+        }
+
+    def __str__(self) -> str:
+        lines = [f"{self.model} model: {self.message}"]
+        if self.timing is not None:
+            lines.append(
+                f"  T = {self.T:.6g} s (uniform {self.uniform_T:.6g} s, "
+                f"{100 * self.improvement:.1f} % shorter), max ratio {self.max_ratio:.9g} on "
+                f"{self.check_samples} points, certified {self.certified}, tracking error "
+                f"{self.tracking_error:.3g} rad"
+            )
+        for lv in self.levels:
+            lines.append(
+                f"  {lv.intervals:4d} intervals: T = {lv.certified_T:.6g} s, {lv.points} points,"
+                f" {lv.exchanges} solves, {lv.iterations} it, {lv.status}, {lv.solve_time:.2f} s"
+            )
+        return "\n".join(lines)
+
+
+def torque_ratios(
+    result: TimingResult, samples: int = 4001
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Motor torque normalized to its bounds along the optimized and the uniform timing.
+
+    Returns ``{"optimized": (t, u), "uniform": (t, u)}``, u (samples, n) equal to
+    (2u − (hi + lo)) / (hi − lo), ±1 at the limits; "uniform" only where the uniform
+    optimum is finite; empty without a timing or a torque limit.
+    """
+    if result.motion is None:
+        return {}
+    model = result.model
+    t = np.linspace(0.0, result.T, samples)
+    s = np.clip(result.timing.derivatives(t)[0], 0.0, 1.0)
+    u = torque_rows(result.robot, result.limits, model, result.motion.derivatives(t), s)
+    if u is None:
+        return {}
+    out = {"optimized": (t, u)}
+    if np.isfinite(result.uniform_T):
+        tu = np.linspace(0.0, result.uniform_T, samples)
+        motion = TimedPath(result.motion.path, uniform_law(result.uniform_T))
+        out["uniform"] = (
+            tu,
+            torque_rows(
+                result.robot, result.limits, model, motion.derivatives(tu), tu / result.uniform_T
+            ),
+        )
+    return out

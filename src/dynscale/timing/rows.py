@@ -1,0 +1,156 @@
+"""Limit rows of a path in the twelve timing monomials, and the dense check of a motion.
+
+What the NLP, the driver, the result and the TOPP-RA comparison share: the rows of every limit
+tabulated on an s-grid (:func:`row_table`), the rows of already evaluated quantities
+(:func:`value_poly`, :func:`rows_of`) and the check of a timed motion by the core's dynamics
+(:func:`dense_check`), independent of the NLP.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..limits import Limit, limit_ratio
+from ..model import ElasticRobot
+from ..polynomials import LambdaPolynomials
+from ..trajectory import Trajectory
+from .polynomials import MONOMIALS, direct_quantities, path_derivatives, timing_polynomials
+from .spline import TimedPath
+
+__all__ = [
+    "DenseCheck",
+    "RowTable",
+    "dense_check",
+    "rest_reason",
+    "row_table",
+    "rows_of",
+    "torque_rows",
+    "value_poly",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class DenseCheck:
+    """Every limit evaluated by the core's dynamics on a dense grid of the motion.
+
+    Attributes
+    ----------
+    times : ndarray, shape (S,)
+    ratio : ndarray, shape (S, R)
+        Limit ratio of every row (≤ 1 inside the bounds; |u|/U for a symmetric torque limit).
+    kinds : tuple of str, joints : ndarray (R,) int, sides : ...
+        Labels of the rows.
+    """
+
+    times: np.ndarray
+    ratio: np.ndarray
+    kinds: tuple[str, ...]
+    joints: np.ndarray
+
+    @property
+    def max_ratio(self) -> float:
+        return float(self.ratio.max())
+
+
+@dataclass(frozen=True, eq=False)
+class RowTable:
+    """All limit rows tabulated in the twelve monomials on a fine s-grid."""
+
+    s: np.ndarray  # (S,)
+    coeffs: np.ndarray  # (S, R, 12), divided by scale
+    lower: np.ndarray  # (S, R) / scale
+    upper: np.ndarray  # (S, R) / scale
+    scale: np.ndarray  # (R,)
+    kinds: tuple[str, ...]
+    joints: np.ndarray  # (R,)
+
+
+def rows_of(lims: tuple[Limit, ...], poly: object, s: np.ndarray):
+    coeffs, lower, upper, kinds, joints = [], [], [], [], []
+    for lim in lims:
+        for rows in lim.rows(poly, s):
+            n = rows.coeffs.shape[1]
+            c = np.zeros((*rows.coeffs.shape[:2], len(MONOMIALS)))
+            c[..., : rows.coeffs.shape[2]] = rows.coeffs
+            coeffs.append(c)
+            lower.append(np.broadcast_to(rows.lower, rows.coeffs.shape[:2]))
+            upper.append(np.broadcast_to(rows.upper, rows.coeffs.shape[:2]))
+            kinds += [rows.kind] * n
+            joints.append(np.arange(n))
+    return (
+        np.concatenate(coeffs, axis=1),
+        np.concatenate(lower, axis=1),
+        np.concatenate(upper, axis=1),
+        tuple(kinds),
+        np.concatenate(joints),
+    )
+
+
+def row_table(
+    robot: ElasticRobot, path: Trajectory, lims, model: str, samples: int, margin: float
+) -> RowTable:
+    """The rows on a fine s-grid; the NLP's bounds are narrowed by the relative margin."""
+    s = np.linspace(0.0, 1.0, samples)
+    poly = timing_polynomials(robot, path_derivatives(path, s), model, s=s)
+    coeffs, lower, upper, kinds, joints = rows_of(lims, poly, s)
+    mid, half = 0.5 * (upper + lower), 0.5 * (upper - lower)
+    straddle = (lower < 0) & (upper > 0)
+    lower = np.where(straddle, lower * (1 - margin), mid - half * (1 - margin))
+    upper = np.where(straddle, upper * (1 - margin), mid + half * (1 - margin))
+    scale = np.maximum(np.abs(lower).max(axis=0), np.abs(upper).max(axis=0))
+    scale = np.where(scale > 0, scale, 1.0)
+    return RowTable(s, coeffs / scale[:, None], lower / scale, upper / scale, scale, kinds, joints)
+
+
+def value_poly(values: dict) -> LambdaPolynomials:
+    """Quantities already evaluated, as degree-0 'polynomials' the limits can read."""
+    model = "elastic"
+    return LambdaPolynomials(model, **{k: v[..., None] for k, v in values.items()})
+
+
+def dense_check(
+    robot: ElasticRobot,
+    motion: TimedPath,
+    lims: tuple[Limit, ...],
+    model: str,
+    times: np.ndarray,
+) -> DenseCheck:
+    """Limit ratios of the motion at the times, by the core's dynamics (no interpolant)."""
+
+    derivs = motion.derivatives(times)
+    s = np.clip(motion.timing.derivatives(times)[0], 0.0, 1.0)
+    values = direct_quantities(robot, derivs, model)
+    coeffs, lower, upper, kinds, joints = rows_of(lims, value_poly(values), s)
+    ratio = limit_ratio(coeffs[..., 0], lower, upper)
+    return DenseCheck(times, ratio, kinds, joints)
+
+
+def torque_rows(robot, lims, model: str, derivs: np.ndarray, s: np.ndarray, values=None):
+    """Motor torque normalized to its bounds, (2u − (hi + lo)) / (hi − lo), shape (S, n)."""
+    if values is None:
+        values = direct_quantities(robot, derivs, model)
+    coeffs, lower, upper, kinds, _ = rows_of(lims, value_poly(values), s)
+    torque = np.array([k == "torque" for k in kinds])
+    if not torque.any():
+        return None
+    u, lo, hi = coeffs[:, torque, 0], lower[:, torque], upper[:, torque]
+    return (2.0 * u - (hi + lo)) / (hi - lo)
+
+
+def rest_reason(table: RowTable, lims_desc: str = "") -> str | None:
+    """At the ends of a rest-to-rest motion u equals its constant term: check it."""
+    for end, k in (("start (s = 0)", 0), ("end (s = 1)", -1)):
+        c0 = table.coeffs[k, :, 0]
+        bad = (c0 > table.upper[k] + 1e-12) | (c0 < table.lower[k] - 1e-12)
+        if bad.any():
+            r = int(np.argmax(bad))
+            sc = table.scale[r]
+            return (
+                f"no feasible timing: at rest at the {end} the {table.kinds[r]} of joint "
+                f"{table.joints[r] + 1} is {c0[r] * sc:.6g} whatever the timing (gravity "
+                f"alone), outside its bounds [{table.lower[k, r] * sc:.6g}, "
+                f"{table.upper[k, r] * sc:.6g}]"
+            )
+    return None

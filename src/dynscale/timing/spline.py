@@ -1,0 +1,167 @@
+"""The spline space of timing laws: s(t) = σ(t/T), σ a clamped B-spline on uniform knots.
+
+A level of :func:`~dynscale.timing.optimize_timing` has ``intervals`` knot intervals; doubling
+them nests the spaces, so :func:`refine` (knot insertion) carries a law exactly to the next
+level. The free control points are those between the fixed ones at each end.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import BSpline, make_lsq_spline
+
+from .._checks import finite_array, positive_scalar
+from ..errors import InputError
+from ..trajectory import ORDER, Trajectory, check_times
+from .polynomials import chain_rule, path_derivatives
+
+__all__ = [
+    "FIXED_POINTS",
+    "SplineTiming",
+    "TimedPath",
+    "free_points",
+    "full_points",
+    "greville",
+    "refine",
+    "spline_law",
+    "uniform_knots",
+    "uniform_law",
+]
+
+FIXED_POINTS = 5  # control points fixed at each end: σ and its first four derivatives
+
+
+@dataclass(frozen=True, eq=False)
+class SplineTiming:
+    """A timing law s(t) = σ(t / T) with σ a B-spline on normalized time τ ∈ [0, 1].
+
+    Parameters
+    ----------
+    knots : array_like
+        Clamped knot vector of σ on [0, 1].
+    coefficients : array_like
+        Control points of σ (σ(0) = 0, σ(1) = 1 for a law that runs the whole path).
+    degree : int
+    duration : float
+        T, seconds.
+
+    Examples
+    --------
+    >>> law = SplineTiming([0, 0, 1, 1], [0.0, 1.0], 1, 2.0)
+    >>> law.derivatives([1.0])[:2, 0].tolist()
+    [0.5, 0.5]
+    """
+
+    knots: np.ndarray
+    coefficients: np.ndarray
+    degree: int
+    duration: float
+    spline: BSpline = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        knots = finite_array("knots", self.knots, (None,))
+        coef = finite_array("coefficients", self.coefficients, (None,))
+        if knots.size != coef.size + self.degree + 1:
+            raise InputError(
+                f"coefficients: expected {knots.size - self.degree - 1} values for "
+                f"{knots.size} knots of degree {self.degree}, got {coef.size}"
+            )
+        object.__setattr__(self, "knots", knots)
+        object.__setattr__(self, "coefficients", coef)
+        object.__setattr__(self, "duration", positive_scalar("duration", self.duration))
+        object.__setattr__(self, "spline", BSpline(knots, coef, self.degree, extrapolate=False))
+
+    def normalized(self, tau: object) -> np.ndarray:
+        """σ and its derivatives d^k σ/dτ^k, k = 0..4, at normalized times, shape (5, S)."""
+        tau = np.clip(np.atleast_1d(np.asarray(tau, dtype=float)), 0.0, 1.0)
+        out = np.zeros((ORDER + 1, tau.size))
+        for k in range(min(ORDER, self.degree) + 1):
+            out[k] = self.spline(tau, nu=k)
+        return out
+
+    def derivatives(self, t: object) -> np.ndarray:
+        """s, ṡ, s̈, s⁽³⁾, s⁽⁴⁾ at times t ∈ [0, T], shape (5, S)."""
+        t = check_times(t, self.duration)
+        scale = self.duration ** -np.arange(ORDER + 1.0)
+        return self.normalized(t / self.duration) * scale[:, None]
+
+    def with_duration(self, duration: float) -> SplineTiming:
+        """The same law run in another total time (a uniform scaling of the timing)."""
+        return SplineTiming(self.knots, self.coefficients, self.degree, duration)
+
+
+@dataclass(frozen=True, eq=False)
+class TimedPath:
+    """A path run by a timing law: q(t) = path(s(t)), itself a :class:`Trajectory`.
+
+    Parameters
+    ----------
+    path : Trajectory
+        The geometric path, read over s ∈ [0, 1] (see :func:`path_derivatives`).
+    timing : SplineTiming or any object with ``duration`` and ``derivatives(t) -> (5, S)``
+    """
+
+    path: Trajectory
+    timing: SplineTiming
+
+    @property
+    def duration(self) -> float:
+        return float(self.timing.duration)
+
+    @property
+    def dof(self) -> int:
+        return self.path.dof
+
+    def derivatives(self, t: object) -> np.ndarray:
+        sd = self.timing.derivatives(t)
+        s = np.clip(sd[0], 0.0, 1.0)
+        return chain_rule(path_derivatives(self.path, s), sd[1:])
+
+
+def uniform_law(duration: float) -> SplineTiming:
+    """The uniform timing s = t / T as a :class:`SplineTiming` (degree 1)."""
+    return SplineTiming([0.0, 0.0, 1.0, 1.0], [0.0, 1.0], 1, duration)
+
+
+def uniform_knots(intervals: int, degree: int) -> np.ndarray:
+    """Clamped uniform knot vector of [0, 1] with ``intervals`` intervals."""
+    inner = np.linspace(0.0, 1.0, intervals + 1)
+    return np.concatenate([np.zeros(degree), inner, np.ones(degree)])
+
+
+def greville(knots: np.ndarray, degree: int) -> np.ndarray:
+    """Greville abscissae: control points that reproduce σ(τ) = τ."""
+    nc = knots.size - degree - 1
+    return np.array([knots[i + 1 : i + degree + 1].mean() for i in range(nc)])
+
+
+def refine(
+    knots: np.ndarray, coef: np.ndarray, degree: int, intervals: int, fixed: tuple[int, int]
+) -> np.ndarray:
+    """Control points of the same spline on a finer uniform knot vector (exact, by lsq)."""
+    new = uniform_knots(intervals, degree)
+    old = BSpline(knots, coef, degree)
+    x = np.linspace(0.0, 1.0, 8 * (intervals + degree) + 1)
+    fine = make_lsq_spline(x, old(x), new, degree)
+    c = fine.c.copy()
+    c[: fixed[0]], c[c.size - fixed[1] :] = 0.0, 1.0
+    return np.maximum.accumulate(np.clip(c, 0.0, 1.0))
+
+
+def free_points(coef: np.ndarray, fixed: tuple[int, int]) -> np.ndarray:
+    """The control points between the ``fixed`` ones at each end."""
+    return coef[fixed[0] : coef.size - fixed[1]]
+
+
+def full_points(free: np.ndarray, fixed: tuple[int, int]) -> np.ndarray:
+    """All control points: ``fixed[0]`` zeros, the free ones, ``fixed[1]`` ones."""
+    return np.r_[np.zeros(fixed[0]), free, np.ones(fixed[1])]
+
+
+def spline_law(
+    knots: np.ndarray, free: np.ndarray, degree: int, T: float, fixed: tuple[int, int]
+) -> SplineTiming:
+    """The law of total time T with the given free control points."""
+    return SplineTiming(knots, full_points(free, fixed), degree, T)
