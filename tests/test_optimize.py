@@ -268,8 +268,8 @@ def test_target_stops_the_refinement():
 
 def test_path_dependent_bounds_are_read_at_the_path_parameter(case_i_fast):
     from dynscale.limits import MotorTorque
-    from dynscale.timing import bounds_on_timing
     from dynscale.scaling import solve_at
+    from dynscale.timing import bounds_on_timing
 
     case, res = case_i_fast
 
@@ -327,8 +327,8 @@ def test_toppra_comparison():
 def test_toppra_missing_is_reported(monkeypatch):
     import builtins
 
-    from dynscale.timing import toppra_json, toppra_timing
     from dynscale.report import toppra_text
+    from dynscale.timing import toppra_json, toppra_timing
 
     real = builtins.__import__
 
@@ -405,3 +405,96 @@ def test_panda_cli_under_two_minutes(capsys):
     out = json.loads(capsys.readouterr().out)
     assert code == 0 and elapsed < 120
     assert out["elastic"]["certified"] and out["elastic"]["T"] < out["uniform"]["elastic"]["T"]
+
+
+# --- options, edge cases, the NLP against the core's dynamics -------------------------------
+
+
+def test_options_object_and_keyword_overrides():
+    from dynscale.timing import TimingOptions
+
+    case = paper_case("I")
+    opts = TimingOptions(levels=1, simulate=False)
+    res = optimize_timing(case.robot, case.trajectory, case.limits, opts)
+    same = optimize_timing(case.robot, case.trajectory, case.limits, levels=1, simulate=False)
+    assert res.T == same.T and [lv.intervals for lv in res.levels] == [8]
+    with pytest.raises(ValueError, match="time_limit: expected a finite number > 0"):
+        TimingOptions(time_limit=0.0)
+    with pytest.raises(ValueError, match="time_limit"):
+        TimingOptions(time_limit=float("nan"))
+    with pytest.raises(ValueError, match="levels: expected an int >= 1"):
+        TimingOptions(levels=0)
+    with pytest.raises(TypeError, match="options"):
+        optimize_timing(case.robot, case.trajectory, case.limits, {"levels": 1})
+    with pytest.raises(TypeError, match="unexpected keyword"):
+        optimize_timing(case.robot, case.trajectory, case.limits, level=1)
+
+
+def test_finer_levels_never_end_worse():
+    case = paper_case("I")
+    res = optimize_timing(case.robot, case.trajectory, case.limits, levels=2, simulate=False)
+    best = [lv.certified_T for lv in res.levels]
+    assert len(best) == 2 and best[1] <= best[0] and res.T <= best[-1] * (1 + 1e-9)
+
+
+def test_nlp_rows_equal_the_core_dynamics_at_its_points(case_i_fast):
+    # The NLP's constraint values at the result's control points against the dense check
+    # (core dynamics) at the same points: equal up to the table's interpolation.
+    from dynscale.timing.nlp import SlotNlp, Slots, row_interpolant
+    from dynscale.timing.rows import row_table
+
+    case, res = case_i_fast
+    law = res.timing
+    table = row_table(case.robot, case.trajectory, (case.limits,), "elastic", 4001, 0.0)
+    slots = Slots(8, 6)
+    slots.add(np.linspace(0.0, 1.0, 33))
+    nlp = SlotNlp(row_interpolant(table), 8, law.degree, (1, 1), 2, slots.caps, {})
+    tau, on = slots.layout()
+    z = np.r_[law.coefficients[1:-1], 1.0 / law.duration]
+    g = np.asarray(nlp.constraints(z, nlp.params(law.knots, law.degree, tau))).ravel()
+    rows = g[nlp.nfree - 1 :].reshape(-1, 2)[on]
+    check = dense_check(case.robot, res.motion, (case.limits,), "elastic", tau[on] * law.duration)
+    # normalized rows: |row| is the limit ratio of a symmetric bound
+    assert np.abs(np.abs(rows) - check.ratio).max() < 1e-6
+
+
+def test_unbounded_feasible_set_is_refused_in_words():
+    robot = dynscale.planar_2r()
+    still = dynscale.RestToRest([0.3, 0.2], [0.3, 0.2], 1.0)
+    with pytest.raises(ValueError, match="the path does not move"):
+        optimize_timing(robot, still, [2.0, 2.0], levels=1)
+    traj = dynscale.RestToRest([0.0, 0.0], [0.5, 0.5], 1.0)
+    with pytest.raises(ValueError, match="no limit bounds its speed"):
+        optimize_timing(robot, traj, dynscale.Deflection(0.1), model="rigid", levels=1)
+
+
+def test_constant_velocity_path_gets_a_rest_to_rest_timing():
+    case = paper_case("III")
+    res = optimize_timing(case.robot, case.trajectory, case.limits, levels=1, simulate=False)
+    assert res.certified and np.isfinite(res.T)
+    ends = res.motion.derivatives(np.array([0.0, res.T]))
+    assert np.abs(ends[1]).max() < 1e-9  # starts and ends at rest, unlike the path itself
+    assert "not comparable" in res.message
+
+
+def test_cli_refuses_bad_time_limits(capsys):
+    from dynscale.cli import main
+
+    for value in ("0", "-1", "nan"):
+        assert main(["optimize", "--case", "I", "--quiet", "--time-limit", value]) == 2
+        assert "time_limit" in capsys.readouterr().err
+
+
+def test_toppra_result_is_a_frozen_dataclass():
+    pytest.importorskip("toppra")
+    import dataclasses
+
+    from dynscale.timing import ToppraResult, toppra_timing
+
+    case = paper_case("I")
+    topp = toppra_timing(case.robot, case.trajectory, case.limits)
+    assert isinstance(topp, ToppraResult) and topp.success
+    assert topp["T"] == topp.T and "timing" in topp
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        topp.T = 1.0  # type: ignore[misc]
+    assert set(topp.to_dict()) >= {"T", "rigid_ratio", "elastic_by_fit", "ignored"}

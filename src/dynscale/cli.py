@@ -238,15 +238,12 @@ def _optimize_problem(
 
 
 def _optimize(args: argparse.Namespace) -> int:
-    from .compare import _toppra_json, elastic_ratio, toppra_timing
-    from .optimize import optimize_timing
     from .plotting import optimize_figures
+    from .timing import elastic_ratio, optimize_timing, toppra_json, toppra_timing
 
     label, robot, path, lims, models = _optimize_problem(args)
     if args.model != "both":
         models = (args.model,)
-    if args.time_limit is None and args.job is not None:
-        args.time_limit = 50.0
     say = reporter(not args.quiet)
     results = {}
     for model in models:
@@ -270,7 +267,7 @@ def _optimize(args: argparse.Namespace) -> int:
         out[model] = d
     out["uniform"] = {m: {"T": r.to_dict()["uniform_T"]} for m, r in results.items()}
     topp = toppra_timing(robot, path, lims)
-    out["toppra"] = _toppra_json(topp)
+    out["toppra"] = toppra_json(topp)
     if args.csv:
         for model, res in results.items():
             if res.motion is not None:
@@ -295,11 +292,11 @@ def _optimize(args: argparse.Namespace) -> int:
         print(report.optimize_text(label, results, out))
         if report_path is not None:
             print(f"wrote {report_path}")
-    return 0 if all(r.success for r in results.values()) else 1
+    return 0 if all(r.certified for r in results.values()) else 1
 
 
 def _add_optimize(sub: argparse._SubParsersAction) -> None:
-    from .optimize import RESTS
+    from .timing.options import RESTS
 
     cmd = sub.add_parser(
         "optimize",
@@ -325,7 +322,8 @@ def _add_optimize(sub: argparse._SubParsersAction) -> None:
         "--time-limit",
         type=float,
         default=None,
-        help="seconds per model before refinement stops (default: 50 for a JOB, none for --case)",
+        help="seconds per model after which no new level is started (default: none; levels "
+        "stop when one shortens T by less than 0.1 %%)",
     )
     cmd.add_argument("--json", action="store_true", help="print JSON only")
     cmd.add_argument("--csv", metavar="DIR", help="write time-stamped samples to DIR")

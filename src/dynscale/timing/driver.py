@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._progress import reporter
-from ..errors import InputTypeError
+from ..errors import InputError, InputTypeError
 from ..limits import Limit
 from ..model import ElasticRobot
 from ..scaling import check_problem, solve_at
@@ -325,11 +325,19 @@ def _finish(prob, best, failure, status, stats, t_start, total_iter, common) -> 
     sim, track, final_v = None, float("inf"), float("inf")
     if prob.opts.simulate:
         sim, track, final_v = _simulate(robot, motion, model)
-    message = f"optimized timing T = {T:.6g} s" + (
-        f", {100 * (1 - T / uniform_T):.1f} % shorter than the uniform optimum {uniform_T:.6g} s"
-        if np.isfinite(uniform_T)
-        else " (no uniform scaling is feasible)"
-    )
+    if not np.isfinite(uniform_T):
+        versus = " (no uniform scaling is feasible)"
+    elif not all(path_rests(path)):
+        versus = (
+            f"; the path moves at its ends, so its uniform optimum {uniform_T:.6g} s does not "
+            "start and end at rest and is not comparable"
+        )
+    else:
+        versus = (
+            f", {100 * (1 - T / uniform_T):.1f} % shorter than the uniform optimum "
+            f"{uniform_T:.6g} s"
+        )
+    message = f"optimized timing T = {T:.6g} s{versus}"
     if not certified:
         message += f"; NOT certified: dense max ratio {check.max_ratio:.9g}"
     elif not continuous:
@@ -337,7 +345,7 @@ def _finish(prob, best, failure, status, stats, t_start, total_iter, common) -> 
     if failure:
         message += f"; refinement stopped: {failure}"
     return TimingResult(
-        success=certified,
+        success=certified and not failure,
         message=message,
         status=status,
         T=T,
@@ -472,9 +480,25 @@ def exchange_points(
 
 
 def uniform_optimum(robot, path, lims, model) -> float:
+    """Total time of the certified uniform optimum (inf when no uniform scaling is feasible).
+
+    Raises
+    ------
+    InputError
+        When the feasible set is unbounded (no limit bounds the speed along the path, e.g. a
+        path that does not move, or only a deflection limit with the rigid model): there is
+        no least time to find.
+    """
     from ..certify import scale_certified
 
     res = scale_certified(robot, path, lims, model=model)
     if not res.success or res.lambda_max <= 0:
         return float("inf")
+    if not np.isfinite(res.lambda_max):
+        moves = float(np.ptp(path_derivatives(path, np.linspace(0.0, 1.0, 201))[0], axis=0).max())
+        why = "the path does not move" if moves == 0.0 else "no limit bounds its speed"
+        raise InputError(
+            f"limits: expected limits that bound the speed along the path, got an unbounded "
+            f"feasible set for the {model} model ({why}): there is no least time to find"
+        )
     return float(path.duration / res.lambda_max)

@@ -62,9 +62,12 @@ class TimingResult:
     ----------
     model : {"elastic", "rigid"}
     success : bool
-        A timing was found and passed the dense check.
+        The optimization ran to its end (IPOPT succeeded at every level it started) and the
+        timing returned is ``certified``. Not the same as ``certified``: when IPOPT fails at
+        a finer level, the best earlier timing is returned, certified and a valid answer,
+        with ``success`` False and the failure in ``message``.
     message : str
-        What happened (the reason when no feasible timing was found).
+        What happened (the reason when no feasible timing was found, or why it stopped).
     status : str
         IPOPT's return status of the last solve ("" when IPOPT did not run).
     T : float
