@@ -1,89 +1,153 @@
-"""Benchmark row of :func:`dynscale.optimize_timing`: time to reach the Case I target.
+"""Benchmark rows of :func:`dynscale.timing.optimize_timing` (issue 12's targets).
 
-``python benchmarks/bench_optimize.py`` prints the row; :func:`bench_optimize` returns it as
-a ``run.Row`` for ``benchmarks/run.py`` (``rows.append(bench_optimize())``). The run refines
-Case I (elastic) level by level until the certified T is ≤ 0.290 s (``target``: no level
-after that one) and reports the wall-clock time to get there, from the call (uniform optimum
-and tabulation included), and the time of every level.
+``python benchmarks/bench_optimize.py`` prints the rows; :func:`bench_optimize_rows` returns
+them as ``run.Row`` for ``benchmarks/run.py``. Each run is a fresh subprocess (its peak RSS
+is measured), with the default options, as ``dynscale optimize`` runs them:
+
+* Panda (``examples/panda.toml``), elastic and rigid: wall time of ``optimize_timing`` (the
+  uniform optimum, the table, the levels, the continuous certificate and the simulation) and
+  its T against the converged optimum (a long run at 128 intervals, recorded below);
+* Case II elastic: wall time and T;
+* Case I elastic: the time until a level's certified T is ≤ 0.2886 s (``target``).
+
+The baselines are the previous implementation's times recorded in issue 12 on this machine
+(it was replaced, not kept behind an option): Panda ~60-77 s for both models, stopped by its
+50 s limit, 1.0 GB; Case II ~30 s, T = 0.97873 s; Case I 5.6 s to T ≤ 0.2886 s.
 """
 
 from __future__ import annotations
 
+import json
+import subprocess
 import sys
 import time
 from pathlib import Path
 
-TARGET_T = 0.290  # s, Case I elastic (certified uniform optimum 0.3943 s)
-TARGET_SECONDS = 60.0
+HERE = Path(__file__).resolve().parent
+PANDA = HERE.parent / "examples" / "panda.toml"
+
+#: Converged optima of the Panda job: the best certified T of a long run (128 intervals,
+#: level_rtol = 0), s. The default run is compared with these.
+PANDA_CONVERGED = {"elastic": 0.232796, "rigid": None}
+
+TARGETS = {
+    # name: (seconds, T at most, baseline text)
+    "panda elastic": (10.0, None, "~60-77 s both models, time limit hit, 1.0 GB (recorded)"),
+    "panda rigid": (10.0, None, "(in the ~60-77 s above, recorded)"),
+    "case II elastic": (5.0, 0.976, "~30 s, T = 0.97873 s (recorded)"),
+    "case I elastic": (1.5, 0.2886, "5.6 s to T ≤ 0.2886 s (recorded)"),
+}
+MEMORY_MB = 500.0
 
 
-def measure(levels: int = 3) -> dict:
-    """Optimize Case I level by level; the time when the certified T first meets the target."""
+def _one(name: str) -> dict:
+    """Run one case in this process; the measurements as a dict."""
+    import resource
+
     import dynscale
+    from dynscale.timing import optimize_timing
 
-    case = dynscale.paper_case("I")
-    lines: list[str] = []
-    start = time.perf_counter()
+    if name.startswith("panda"):
+        from dynscale.jobfile import load_job
+
+        job = load_job(PANDA)
+        robot, path, lims = job.robot, job.trajectory, tuple(job.limits)
+    else:
+        case = dynscale.paper_case(name.split()[1])
+        robot, path, lims = case.robot, case.trajectory, case.limits
+    model = name.split()[-1]
+    kwargs: dict = {}
     stamps: list[float] = []
+    start = time.perf_counter()
 
     def progress(line: str) -> None:
         if line.startswith("level"):
             stamps.append(time.perf_counter() - start)
-        lines.append(line)
 
-    res = dynscale.optimize_timing(
-        case.robot,
-        case.trajectory,
-        case.limits,
-        levels=levels,
-        target=TARGET_T,
-        simulate=False,
-        progress=progress,
-    )
-    reached = next(
-        (
-            stamps[k]
-            for k, lv in enumerate(res.levels)
-            if lv.certified_T <= TARGET_T and k < len(stamps)
-        ),
-        float("inf"),
-    )
+    if name == "case I elastic":
+        kwargs = dict(target=TARGETS[name][1], simulate=False, levels=4)
+    res = optimize_timing(robot, path, lims, model=model, progress=progress, **kwargs)
+    total = time.perf_counter() - start
+    if name == "case I elastic":
+        total = next(
+            (
+                t
+                for t, lv in zip(stamps, res.levels, strict=False)
+                if lv.certified_T <= TARGETS[name][1]
+            ),
+            float("inf"),
+        )
     return {
         "T": res.T,
-        "certified": res.certified,
-        "reached": reached,
+        "certified": bool(res.certified),
+        "seconds": total,
         "levels": [(lv.intervals, lv.certified_T, lv.solve_time) for lv in res.levels],
-        "total": time.perf_counter() - start,
+        "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }
 
 
-def bench_optimize():
-    """The row for ``benchmarks/run.py``."""
-    sys.path.insert(0, str(Path(__file__).parent))
+def measure(name: str) -> dict:
+    """Run one case in a fresh interpreter (for its own peak memory)."""
+    out = subprocess.run(
+        [sys.executable, str(Path(__file__).resolve()), "--one", name],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _row_values(name: str, m: dict) -> tuple[str, bool]:
+    seconds, t_max, _ = TARGETS[name]
+    met = m["certified"] and m["seconds"] <= seconds and m["rss_mb"] <= MEMORY_MB
+    note = f"T = {m['T']:.6f} s, peak {m['rss_mb']:.0f} MB"
+    if t_max is not None:
+        met = met and m["T"] <= t_max
+    model = name.split()[-1]
+    if name.startswith("panda"):
+        best = PANDA_CONVERGED[model]
+        if best is not None:
+            gap = m["T"] / best - 1.0
+            note += f", {100 * gap:.2f} % above the converged {best:.6f} s"
+            met = met and gap <= 0.005
+        else:
+            met = False
+    levels = ", ".join(f"{n}: {T:.5f} s in {t:.1f} s" for n, T, t in m["levels"])
+    return f"{note}; levels {levels}", met
+
+
+def bench_optimize_rows() -> list:
+    """The rows for ``benchmarks/run.py``."""
+    sys.path.insert(0, str(HERE))
     from run import Row, fmt_time
 
-    m = measure()
-    per_level = ", ".join(f"{n}: {fmt_time(t)} (T = {T:.4f} s)" for n, T, t in m["levels"])
-    return Row(
-        "optimize (Case I elastic)",
-        fmt_time(m["reached"]),
-        "uniform T = 0.3943 s",
-        f"T = {m['T']:.4f} s",
-        f"T ≤ {TARGET_T} s within {TARGET_SECONDS:.0f} s",
-        m["certified"] and m["reached"] <= TARGET_SECONDS,
-        f"time to reach the target; per level {per_level}",
-    )
+    rows = []
+    for name, (seconds, t_max, baseline) in TARGETS.items():
+        m = measure(name)
+        note, met = _row_values(name, m)
+        target = f"≤ {seconds:g} s" + (f", T ≤ {t_max} s" if t_max else ", within 0.5 %")
+        rows.append(
+            Row(f"optimize ({name})", fmt_time(m["seconds"]), baseline, "", target, met, note)
+        )
+    return rows
+
+
+def bench_optimize():
+    """The Case I row alone (what ``run.py`` appended before the four rows)."""
+    return bench_optimize_rows()[-1]
 
 
 def main() -> int:
-    m = measure()
-    print(
-        f"Case I elastic: T = {m['T']:.6f} s (certified {m['certified']}), target "
-        f"T ≤ {TARGET_T} s reached after {m['reached']:.2f} s, total {m['total']:.2f} s"
-    )
-    for n, T, t in m["levels"]:
-        print(f"  {n:4d} intervals: T = {T:.6f} s, {t:.2f} s")
-    return 0 if m["certified"] and m["reached"] <= TARGET_SECONDS else 1
+    if len(sys.argv) == 3 and sys.argv[1] == "--one":
+        print(json.dumps(_one(sys.argv[2])))
+        return 0
+    ok = True
+    for name in TARGETS:
+        m = measure(name)
+        note, met = _row_values(name, m)
+        ok &= met
+        print(f"{name}: {m['seconds']:.2f} s, {'met' if met else 'MISSED'}; {note}")
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

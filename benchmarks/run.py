@@ -421,9 +421,9 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:
         print("optimize row skipped: casadi is not installed", file=sys.stderr)
     else:
-        from bench_optimize import bench_optimize
+        from bench_optimize import bench_optimize_rows
 
-        rows.append(bench_optimize())
+        rows += bench_optimize_rows()
 
     text = "\n".join(["Machine:", *(f"- {x}" for x in info), "", table(rows)])
     print(text)
