@@ -28,7 +28,7 @@ PANDA = HERE.parent / "examples" / "panda.toml"
 
 #: Converged optima of the Panda job: the best certified T of a long run (128 intervals,
 #: level_rtol = 0), s. The default run is compared with these.
-PANDA_CONVERGED = {"elastic": 0.232796, "rigid": None}
+PANDA_CONVERGED = {"elastic": 0.232796, "rigid": 0.231006}
 
 TARGETS = {
     # name: (seconds, T at most, baseline text)

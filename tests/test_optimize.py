@@ -434,7 +434,8 @@ def test_finer_levels_never_end_worse():
     case = paper_case("I")
     res = optimize_timing(case.robot, case.trajectory, case.limits, levels=2, simulate=False)
     best = [lv.certified_T for lv in res.levels]
-    assert len(best) == 2 and best[1] <= best[0] and res.T <= best[-1] * (1 + 1e-9)
+    assert len(best) == 2 and best[1] <= best[0]
+    assert res.T <= best[-1] * (1 + 1e-6)  # the continuous certificate may slow it by ~rtol
 
 
 def test_nlp_rows_equal_the_core_dynamics_at_its_points(case_i_fast):

@@ -372,6 +372,8 @@ def toppra_torque_ratios(
     s̈ is used at its path grid. Returns (t, u), u (S, n) with ±1 at the limits, or None
     without a torque limit (see :func:`dynscale.optimize.torque_ratios`).
     """
+    if result.motion is None:
+        return None
     grid = np.asarray(topp["s"])
     timing = np.zeros((4, grid.size))
     timing[0] = topp["sdot"]

@@ -34,6 +34,7 @@ import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
 
@@ -114,15 +115,15 @@ def _solve_level(
         return solvers[kind]
 
     free, lam = free_points(law.coefficients, fixed), 1.0 / law.duration
-    scan = np.linspace(0.0, 1.0, opts.scan_density * intervals * m + 1)
     found_all: list[np.ndarray] = []
-    duals, caps = None, list(slots.caps)
+    duals: tuple[np.ndarray, np.ndarray] | None = None
+    caps = list(slots.caps)
     if inherited is not None and opts.warm_start:
         duals = _inherit(slots, inherited, free.size, rows)
     iters, solves, status, ok = 0, 0, "", False
     while True:
         use_warm = duals is not None and opts.warm_start
-        if use_warm and caps != slots.caps:  # the NLP grew: carry the multipliers over
+        if duals is not None and use_warm and caps != slots.caps:  # the NLP grew: carry over
             duals = (slots.remap(caps, duals[0], free.size - 1, rows), duals[1])
         caps = list(slots.caps)
         nlp = solver("warm" if use_warm else "cold")
@@ -138,6 +139,8 @@ def _solve_level(
         lam = lam_new
         law = spline_law(law.knots, free, degree, 1.0 / lam, fixed)
         motion = TimedPath(prob.path, law)
+        # The scan is the grid the level's certificate will use: scan_density × the points.
+        scan = np.linspace(0.0, 1.0, opts.scan_density * int(on.sum()) + 1)
         check = dense_check(prob.robot, motion, prob.lims, prob.model, scan * law.duration)
         excess = check.max_ratio - 1.0
         prob.say(
@@ -179,7 +182,7 @@ def optimize_timing(
     *,
     model: str = "elastic",
     progress: bool | Callable[[str], None] = False,
-    **overrides: object,
+    **overrides: Any,
 ) -> TimingResult:
     """A rest-to-rest timing of least total time along a path, within every limit.
 
@@ -391,7 +394,7 @@ def _failure(message, status, stats, t_start, iters, **common) -> TimingResult:
 def _simulate(robot, motion: TimedPath, model: str):
     from ..simulate import simulate
 
-    sim = simulate(robot, motion, 1.0, model=model, samples=100001)
+    sim = simulate(robot, cast(Trajectory, motion), 1.0, model=model, samples=100001)
     if not sim.success:  # it stopped early: no final state to speak of
         return sim, sim.tracking_error, float("inf")
     final = max(float(np.max(np.abs(sim.dq[-1]))), float(np.max(np.abs(sim.dtheta[-1]))))
@@ -414,12 +417,13 @@ def bounds_on_timing(lims: tuple[Limit, ...], law: SplineTiming) -> tuple[Limit,
 
     out = []
     for lim in lims:
+        data: Any = lim  # every Limit is a frozen dataclass
         changes = {
             f.name: compose(getattr(lim, f.name))
-            for f in dataclasses.fields(lim)
+            for f in dataclasses.fields(data)
             if callable(getattr(lim, f.name))
         }
-        out.append(dataclasses.replace(lim, **changes) if changes else lim)
+        out.append(dataclasses.replace(data, **changes) if changes else lim)
     return tuple(out)
 
 
@@ -430,14 +434,25 @@ def certify_law(robot, path, law: SplineTiming, lims, model, times_tau: np.ndarr
     if check.max_ratio <= 1.0 + rtol:
         return law, check, check.max_ratio
     # The law run uniformly slower: λ ≤ 1 from the core's uniform scaling on the dense grid.
-    res = solve_at(robot, motion, bounds_on_timing(lims, law), times_tau * law.duration, model)
+    timed = cast(Trajectory, motion)
+    res = solve_at(robot, timed, bounds_on_timing(lims, law), times_tau * law.duration, model)
     lam = max((min(hi, 1.0) for lo, hi in res.feasible if lo <= 1.0), default=0.0)
-    if lam <= 0:  # no uniform slowing helps (e.g. gravity): keep the law, uncertified
-        return law, check, check.max_ratio
-    lam *= 1.0 - 1e-12
-    slow = law.with_duration(law.duration / lam)
-    check2 = dense_check(robot, TimedPath(path, slow), lims, model, times_tau * slow.duration)
-    return slow, check2, check.max_ratio
+    if lam > 0:
+        lam *= 1.0 - 1e-12
+        slow = law.with_duration(law.duration / lam)
+        check2 = dense_check(robot, TimedPath(path, slow), lims, model, times_tau * slow.duration)
+        if check2.max_ratio <= 1.0 + rtol:
+            return slow, check2, check.max_ratio
+    # The core's scaling found no common λ (its sets are those of its own samples): slow
+    # step by step, each step checked on the dense grid; unless slowing cannot help
+    # (gravity alone), a few steps suffice.
+    step = 1.0 + max(check.max_ratio - 1.0, rtol)
+    for k in range(1, 41):
+        slow = law.with_duration(law.duration * step ** (0.5 * k))
+        check2 = dense_check(robot, TimedPath(path, slow), lims, model, times_tau * slow.duration)
+        if check2.max_ratio <= 1.0 + rtol:
+            return slow, check2, check.max_ratio
+    return law, check, check.max_ratio  # keep the law, uncertified
 
 
 def certify_continuous(robot, path, law: SplineTiming, lims, model, rtol: float):
@@ -451,7 +466,11 @@ def certify_continuous(robot, path, law: SplineTiming, lims, model, rtol: float)
     from ..certify import scale_certified
 
     res = scale_certified(
-        robot, TimedPath(path, law), bounds_on_timing(lims, law), model=model, rtol=rtol
+        robot,
+        cast(Trajectory, TimedPath(path, law)),
+        bounds_on_timing(lims, law),
+        model=model,
+        rtol=rtol,
     )
     if not res.certified or not res.success:
         return law, False

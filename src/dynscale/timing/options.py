@@ -62,7 +62,7 @@ class TimingOptions:
         The dense check grid has this many times more points than the collocation.
     scan_density : int
         The exchange rounds look for violations on a grid this many times finer than the
-        collocation (peaks refined by a parabola); the final check uses ``density``.
+        constraint points (with ``density``, the grid of the level's certificate).
     table_samples : int
         Points of the s-grid on which the twelve-monomial coefficients are tabulated.
     rtol : float

@@ -169,7 +169,7 @@ class TimingResult:
         dict of str to ndarray
             "t" (S,), "s" (5, S), "q" (5, S, n), "u", "theta", "theta_dot" (S, n).
         """
-        if self.motion is None:
+        if self.motion is None or self.timing is None:
             raise InputError(f"samples: expected a result with a timing, got none ({self.message})")
         t = np.linspace(0.0, self.T, int(count))
         derivs = self.motion.derivatives(t)
@@ -273,7 +273,7 @@ def torque_ratios(
     (2u − (hi + lo)) / (hi − lo), ±1 at the limits; "uniform" only where the uniform
     optimum is finite; empty without a timing or a torque limit.
     """
-    if result.motion is None:
+    if result.motion is None or result.timing is None:
         return {}
     model = result.model
     t = np.linspace(0.0, result.T, samples)

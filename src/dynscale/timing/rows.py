@@ -9,9 +9,11 @@ tabulated on an s-grid (:func:`row_table`), the rows of already evaluated quanti
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from ..errors import InputError
 from ..limits import Limit, limit_ratio
 from ..model import ElasticRobot
 from ..polynomials import LambdaPolynomials
@@ -67,7 +69,7 @@ class RowTable:
     joints: np.ndarray  # (R,)
 
 
-def rows_of(lims: tuple[Limit, ...], poly: object, s: np.ndarray):
+def rows_of(lims: tuple[Limit, ...], poly: Any, s: np.ndarray):
     coeffs, lower, upper, kinds, joints = [], [], [], [], []
     for lim in lims:
         for rows in lim.rows(poly, s):
@@ -127,9 +129,14 @@ def dense_check(
     return DenseCheck(times, ratio, kinds, joints)
 
 
-def torque_rows(robot, lims, model: str, derivs: np.ndarray, s: np.ndarray, values=None):
-    """Motor torque normalized to its bounds, (2u − (hi + lo)) / (hi − lo), shape (S, n)."""
+def torque_rows(robot, lims, model: str, derivs: np.ndarray | None, s: np.ndarray, values=None):
+    """Motor torque normalized to its bounds, (2u − (hi + lo)) / (hi − lo), shape (S, n).
+
+    ``values`` are the quantities already evaluated; without them, ``derivs`` (5, S, n).
+    """
     if values is None:
+        if derivs is None:
+            raise InputError("derivs: expected the motion's derivatives without values, got None")
         values = direct_quantities(robot, derivs, model)
     coeffs, lower, upper, kinds, _ = rows_of(lims, value_poly(values), s)
     torque = np.array([k == "torque" for k in kinds])

@@ -75,10 +75,10 @@ class SplineTiming:
 
     def normalized(self, tau: object) -> np.ndarray:
         """σ and its derivatives d^k σ/dτ^k, k = 0..4, at normalized times, shape (5, S)."""
-        tau = np.clip(np.atleast_1d(np.asarray(tau, dtype=float)), 0.0, 1.0)
-        out = np.zeros((ORDER + 1, tau.size))
+        x = np.clip(np.atleast_1d(np.asarray(tau, dtype=float)), 0.0, 1.0)
+        out = np.zeros((ORDER + 1, x.size))
         for k in range(min(ORDER, self.degree) + 1):
-            out[k] = self.spline(tau, nu=k)
+            out[k] = self.spline(x, nu=k)
         return out
 
     def derivatives(self, t: object) -> np.ndarray:
@@ -122,7 +122,7 @@ class TimedPath:
 
 def uniform_law(duration: float) -> SplineTiming:
     """The uniform timing s = t / T as a :class:`SplineTiming` (degree 1)."""
-    return SplineTiming([0.0, 0.0, 1.0, 1.0], [0.0, 1.0], 1, duration)
+    return SplineTiming(np.array([0.0, 0.0, 1.0, 1.0]), np.array([0.0, 1.0]), 1, duration)
 
 
 def uniform_knots(intervals: int, degree: int) -> np.ndarray:
