@@ -86,16 +86,15 @@ class _Problem:
     say: Callable[[str], None]
 
 
-def _solve_level(
-    prob: _Problem, law: SplineTiming, intervals: int, extra: np.ndarray, inherited=None
-):
+def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.ndarray):
     """Exchange rounds of one level from ``law`` (in this level's spline space).
 
-    ``inherited`` = (τ, multipliers (points, rows)) of the last level: the constraint points
-    of a coarser level are points of this one, so its multipliers warm-start the first solve.
-    Returns (law, status, ok, iterations, solves, points, found, multipliers): the last law
-    of the NLP, IPOPT's status, whether it succeeded, the iterations and solves, the
-    constraint points, the exchange points found and the points' multipliers.
+    The first solve starts from ``law`` (the best law so far, knot-inserted) with IPOPT's
+    own barrier (a level moves T by percents: measured, a warm barrier from the coarser
+    level's multipliers took 3x the iterations); the exchange re-solves are warm-started.
+    Returns (law, status, ok, iterations, solves, points, found): the last law of the NLP,
+    IPOPT's status, whether it succeeded, the iterations and solves, the constraint points
+    and the exchange points found.
     """
     opts, fixed, degree = prob.opts, prob.fixed, law.degree
     m = opts.points_per_interval
@@ -118,8 +117,6 @@ def _solve_level(
     found_all: list[np.ndarray] = []
     duals: tuple[np.ndarray, np.ndarray] | None = None
     caps = list(slots.caps)
-    if inherited is not None and opts.warm_start:
-        duals = _inherit(slots, inherited, free.size, rows)
     iters, solves, status, ok = 0, 0, "", False
     while True:
         use_warm = duals is not None and opts.warm_start
@@ -155,23 +152,7 @@ def _solve_level(
         # Restart inside the new constraints (slower by the excess): an interior point.
         lam = lam / (1.0 + excess)
     found = np.concatenate(found_all) if found_all else np.empty(0)
-    tau, on = slots.layout()
-    per_point = np.zeros((0, rows)) if duals is None else duals[0][free.size - 1 :]
-    per_point = per_point.reshape(-1, rows)[on] if duals is not None else per_point
-    return law, status, ok, iters, solves, slots.points(), found, (tau[on], per_point)
-
-
-def _inherit(slots: Slots, inherited, nfree: int, rows: int):
-    """Multipliers (lam_g, lam_x) for this level's NLP from the last level's points."""
-    tau, on = slots.layout()
-    old_tau, old_mult = inherited
-    lam_g = np.zeros((tau.size, rows))
-    if old_tau.size:
-        order = np.argsort(old_tau)
-        pos = np.clip(np.searchsorted(old_tau[order], tau), 0, old_tau.size - 1)
-        match = on & (np.abs(old_tau[order][pos] - tau) <= 1e-13)
-        lam_g[match] = old_mult[order][pos[match]]
-    return np.r_[np.zeros(nfree - 1), lam_g.ravel()], np.zeros(nfree + 1)
+    return law, status, ok, iters, solves, slots.points(), found
 
 
 def optimize_timing(
@@ -251,7 +232,6 @@ def optimize_timing(
     failure, status, total_iter = "", "", 0
     stats: list[LevelStats] = []
     extra = np.empty(0)
-    inherited = None
     for level in range(opts.levels):
         t_level = time.perf_counter()
         law = best[2]
@@ -259,9 +239,7 @@ def optimize_timing(
             intervals *= 2
             full = refine(law.knots, law.coefficients, degree, intervals, fixed)
             law = SplineTiming(uniform_knots(intervals, degree), full, degree, law.duration)
-        law, status, ok, iters, solves, points, found, inherited = _solve_level(
-            prob, law, intervals, extra, inherited
-        )
+        law, status, ok, iters, solves, points, found = _solve_level(prob, law, intervals, extra)
         extra = np.concatenate([extra, found])
         total_iter += iters
         if not ok and status not in ACCEPTED:
