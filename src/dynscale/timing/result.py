@@ -249,10 +249,12 @@ class TimingResult:
 
     def __str__(self) -> str:
         lines = [f"{self.model} model: {self.message}"]
+        gain = self.improvement
+        shorter = f", {100 * gain:.1f} % shorter" if gain >= 0 else ""
         if self.timing is not None:
             lines.append(
-                f"  T = {self.T:.6g} s (uniform {self.uniform_T:.6g} s, "
-                f"{100 * self.improvement:.1f} % shorter), max ratio {self.max_ratio:.9g} on "
+                f"  T = {self.T:.6g} s (uniform {self.uniform_T:.6g} s{shorter}), max ratio "
+                f"{self.max_ratio:.9g} on "
                 f"{self.check_samples} points, certified {self.certified}, tracking error "
                 f"{self.tracking_error:.3g} rad"
             )
