@@ -62,6 +62,10 @@ from .spline import (
 
 __all__ = ["bounds_on_timing", "optimize_timing"]
 
+#: Output samples of the forward simulation of a result (also its step: fewer loosen the
+#: tracking of the end state; on the Panda these samples cost ~400 MB of peak memory).
+SIM_SAMPLES = 100001
+
 
 def path_rests(path: Trajectory, tol: float = 1e-9) -> tuple[bool, bool]:
     """Whether the path's derivatives 1..4 vanish at s = 0 and at s = 1."""
@@ -372,7 +376,7 @@ def _failure(message, status, stats, t_start, iters, **common) -> TimingResult:
 def _simulate(robot, motion: TimedPath, model: str):
     from ..simulate import simulate
 
-    sim = simulate(robot, cast(Trajectory, motion), 1.0, model=model, samples=100001)
+    sim = simulate(robot, cast(Trajectory, motion), 1.0, model=model, samples=SIM_SAMPLES)
     if not sim.success:  # it stopped early: no final state to speak of
         return sim, sim.tracking_error, float("inf")
     final = max(float(np.max(np.abs(sim.dq[-1]))), float(np.max(np.abs(sim.dtheta[-1]))))

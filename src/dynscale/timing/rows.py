@@ -119,14 +119,25 @@ def dense_check(
     model: str,
     times: np.ndarray,
 ) -> DenseCheck:
-    """Limit ratios of the motion at the times, by the core's dynamics (no interpolant)."""
+    """Limit ratios of the motion at the times, by the core's dynamics (no interpolant).
 
-    derivs = motion.derivatives(times)
-    s = np.clip(motion.timing.derivatives(times)[0], 0.0, 1.0)
-    values = direct_quantities(robot, derivs, model)
-    coeffs, lower, upper, kinds, joints = rows_of(lims, value_poly(values), s)
-    ratio = limit_ratio(coeffs[..., 0], lower, upper)
-    return DenseCheck(times, ratio, kinds, joints)
+    Evaluated in blocks of ``CHECK_BLOCK`` samples: the dynamics' temporaries of a block,
+    not of the whole grid, are in memory at once.
+    """
+    times = np.asarray(times, dtype=float)
+    parts = []
+    for start in range(0, max(times.size, 1), CHECK_BLOCK):
+        t = times[start : start + CHECK_BLOCK]
+        derivs = motion.derivatives(t)
+        s = np.clip(motion.timing.derivatives(t)[0], 0.0, 1.0)
+        values = direct_quantities(robot, derivs, model)
+        coeffs, lower, upper, kinds, joints = rows_of(lims, value_poly(values), s)
+        parts.append(limit_ratio(coeffs[..., 0], lower, upper))
+    return DenseCheck(times, np.concatenate(parts), kinds, joints)
+
+
+#: Samples per block of :func:`dense_check`.
+CHECK_BLOCK = 8192
 
 
 def torque_rows(robot, lims, model: str, derivs: np.ndarray | None, s: np.ndarray, values=None):
