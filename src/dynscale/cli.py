@@ -461,8 +461,7 @@ def _optimize_problem(
 
 def _torque_ratio_series(results: dict, topp: dict | None) -> dict:
     """Per model, the normalized torques the timing figures draw (computed here, not there)."""
-    from .compare import toppra_torque_ratios
-    from .optimize import torque_ratios
+    from .timing import toppra_torque_ratios, torque_ratios
 
     out = {}
     for model, res in results.items():
@@ -478,15 +477,12 @@ def _torque_ratio_series(results: dict, topp: dict | None) -> dict:
 def _optimize(args: argparse.Namespace) -> int:
     from . import report
     from ._progress import reporter
-    from .compare import _toppra_json, elastic_ratio, toppra_timing
-    from .optimize import optimize_timing
+    from .timing import elastic_ratio, optimize_timing, toppra_json, toppra_timing
 
     report_path, plots = _report_paths(args)
     label, robot, path, lims, models = _optimize_problem(args)
     if args.model != "both":
         models = (args.model,)
-    if args.time_limit is None and args.job is not None:
-        args.time_limit = 50.0
     say = reporter(not args.quiet)
     results = {}
     for model in models:
@@ -510,7 +506,7 @@ def _optimize(args: argparse.Namespace) -> int:
         out[model] = d
     out["uniform"] = {m: {"T": r.to_dict()["uniform_T"]} for m, r in results.items()}
     topp = toppra_timing(robot, path, lims)
-    out["toppra"] = _toppra_json(topp)
+    out["toppra"] = toppra_json(topp)
     if args.export is not None or args.csv:
         from .io.export import export_timings
 
@@ -536,7 +532,7 @@ def _optimize(args: argparse.Namespace) -> int:
         emit(report.optimize_text(label, results, out))
         if report_path is not None:
             emit(f"wrote {report_path}")
-    return EXIT_OK if all(r.success for r in results.values()) else EXIT_LIMIT
+    return EXIT_OK if all(r.certified for r in results.values()) else EXIT_LIMIT
 
 
 def _add_optimize(sub: argparse._SubParsersAction) -> None:
@@ -571,7 +567,8 @@ def _add_optimize(sub: argparse._SubParsersAction) -> None:
         "--time-limit",
         type=float,
         default=None,
-        help="seconds per model before refinement stops (default: 50 for a JOB, none for --case)",
+        help="seconds per model after which no new level is started (default: none; levels "
+        "stop when one shortens T by less than 0.1 %%)",
     )
     cmd.add_argument("--json", action="store_true", help="print JSON only")
     cmd.add_argument("--csv", metavar="DIR", help="deprecated: use --export FILE.csv")
