@@ -18,6 +18,8 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks docs
+	$(BIN)/ruff format --check src tests benchmarks docs
+	$(BIN)/mypy
 	$(BIN)/python -m pytest -q -m "not slow" --doctest-modules src tests
 	$(BIN)/python -m pytest -q -p no:cacheprovider --nbval-lax --doctest-glob="*.md" docs
 
@@ -35,6 +37,8 @@ docs: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks docs
+	$(BIN)/ruff format --check src tests benchmarks docs
+	$(BIN)/mypy
 
 clean:
 	rm -rf $(VENV) out site .pytest_cache .ruff_cache

@@ -32,9 +32,12 @@ import sys
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from .errors import InputError, OutputError
+
+if TYPE_CHECKING:
+    from .timing import ToppraResult
 
 __all__ = [
     "EXIT_INPUT",
@@ -459,7 +462,7 @@ def _optimize_problem(
     return job.name, job.robot, job.trajectory, tuple(job.limits), tuple(job.models)
 
 
-def _torque_ratio_series(results: dict, topp: dict | None) -> dict:
+def _torque_ratio_series(results: dict, topp: ToppraResult | None) -> dict:
     """Per model, the normalized torques the timing figures draw (computed here, not there)."""
     from .timing import toppra_torque_ratios, torque_ratios
 

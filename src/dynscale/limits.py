@@ -334,7 +334,7 @@ UNITS: dict[str, str] = {
     "torque_speed": "N·m",
 }
 
-KINDS: dict[str, type[Limit]] = {
+KINDS: dict[str, Callable[..., Limit]] = {
     cls.kind: cls
     for cls in (
         MotorTorque,

@@ -51,7 +51,7 @@ import tomllib
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -60,7 +60,7 @@ from ..certify import scale_certified
 from ..intervals import IntervalSet
 from ..limits import Limit
 from ..model import ElasticRobot
-from ..polynomials import MODELS
+from ..polynomials import MODELS, Model
 from ..scaling import ScalingResult, scale
 from ..trajectory import Trajectory
 from .fields import (
@@ -367,7 +367,9 @@ def run_job(job: Job, *, samples: int | None = None) -> JobResult:
                 job.robot, job.trajectory, job.limits, model=model, rtol=job.rtol
             )
         else:
-            results[model] = scale(job.robot, job.trajectory, job.limits, samples=n, model=model)
+            results[model] = scale(
+                job.robot, job.trajectory, job.limits, samples=n, model=cast(Model, model)
+            )
     if job.positions is not None:
         outside = job.positions.first_violation(job.robot, job.trajectory)
         if outside:
