@@ -69,6 +69,8 @@ BASES: dict[str, dict] = {
     },
 }
 
+HEALTH = HealthCheck.function_scoped_fixture
+
 # Values a user can write in a field by mistake or on purpose.
 WEIRD = [
     -1,
@@ -197,23 +199,42 @@ def _mutations():
     )
 
 
+def _mutated(folder: Path, case: tuple) -> None:
+    base, field, value = case
+    _write_support_files(folder)
+    job = json.loads(json.dumps(BASES[base]))
+    _set(job, field, value)
+    check_run(folder, job, field)
+
+
+# The fast suite replays a fixed set of cases (derandomized: CI cannot flake); the slow suite
+# explores new ones.
 @settings(
     max_examples=150,
     deadline=None,
+    derandomize=True,
     suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(case=_mutations())
 def test_mutated_job_fields(tmp_path, case):
-    base, field, value = case
-    _write_support_files(tmp_path)
-    job = json.loads(json.dumps(BASES[base]))
-    _set(job, field, value)
-    check_run(tmp_path, job, field)
+    _mutated(tmp_path, case)
+
+
+@pytest.mark.slow
+@settings(
+    max_examples=2000,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(case=_mutations())
+def test_mutated_job_fields_many(tmp_path, case):
+    _mutated(tmp_path, case)
 
 
 @settings(
     max_examples=40,
     deadline=None,
+    derandomize=True,
     suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(
@@ -222,6 +243,23 @@ def test_mutated_job_fields(tmp_path, case):
     value=st.sampled_from(WEIRD),
 )
 def test_unknown_or_misplaced_keys(tmp_path, table, key, value):
+    _misplaced(tmp_path, table, key, value)
+
+
+@pytest.mark.slow
+@settings(
+    max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    table=st.sampled_from(["robot", "elasticity", "trajectory", "limits", "payload", "spam"]),
+    key=st.sampled_from(["spam", "stifness", "qf0", "torque_limit", "type"]),
+    value=st.sampled_from(WEIRD),
+)
+def test_unknown_or_misplaced_keys_many(tmp_path, table, key, value):
+    _misplaced(tmp_path, table, key, value)
+
+
+def _misplaced(tmp_path: Path, table: str, key: str, value: object) -> None:
     _write_support_files(tmp_path)
     job = json.loads(json.dumps(BASES["rest_to_rest"]))
     job.setdefault(table, {})
@@ -253,6 +291,7 @@ def test_mutated_urdf(tmp_path, old, new, what):
 @settings(
     max_examples=40,
     deadline=None,
+    derandomize=True,
     suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(
@@ -261,6 +300,23 @@ def test_mutated_urdf(tmp_path, old, new, what):
     column=st.integers(min_value=0, max_value=2),
 )
 def test_mutated_sample_file(tmp_path, row, cell, column):
+    _mutated_samples(tmp_path, row, cell, column)
+
+
+@pytest.mark.slow
+@settings(
+    max_examples=600, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    row=st.integers(min_value=1, max_value=400),
+    cell=st.sampled_from(["", "x", "nan", "inf", "1e400", "1,2"]),
+    column=st.integers(min_value=0, max_value=2),
+)
+def test_mutated_sample_file_many(tmp_path, row, cell, column):
+    _mutated_samples(tmp_path, row, cell, column)
+
+
+def _mutated_samples(tmp_path: Path, row: int, cell: str, column: int) -> None:
     _write_support_files(tmp_path)
     lines = (tmp_path / "samples.csv").read_text().splitlines()
     cells = lines[row].split(",")

@@ -12,7 +12,7 @@ underscore so that modules can share them, not because users should.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from typing import TYPE_CHECKING, cast
 
 import numpy as np
@@ -166,6 +166,21 @@ def sample_derivatives(trajectory: Trajectory, times: np.ndarray) -> np.ndarray:
     return derivs
 
 
+def check_finite(poly: LambdaPolynomials, duration: float) -> None:
+    """Refuse a motion whose λ-coefficients overflow (a motion far too short or too fast)."""
+    for f in fields(poly):
+        value = getattr(poly, f.name)
+        if (
+            isinstance(value, np.ndarray)
+            and value.dtype.kind == "f"
+            and not np.isfinite(value).all()
+        ):
+            raise InputError(
+                f"trajectory: expected a motion whose dynamics are finite numbers, got "
+                f"{f.name} overflowing (duration {duration:g} s: too short or too fast)"
+            )
+
+
 def check_problem(
     robot: object, trajectory: object, limits: object, model: object
 ) -> tuple[Model, tuple[Limit, ...]]:
@@ -202,6 +217,7 @@ def solve_at(
     derivs = sample_derivatives(trajectory, times)
     poly = lambda_polynomials(robot, derivs, dynamics_jets(robot, derivs), model)
     del derivs  # not needed any more: frees 5 S n floats before the rows are built
+    check_finite(poly, trajectory.duration)
     s = times / trajectory.duration
     rows = stack_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
     res = _result(model, trajectory.duration, times, poly, lims, rows, robot.joint_names)

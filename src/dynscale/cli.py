@@ -685,6 +685,15 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
         raise _stdout_error(e) from e
 
 
+def _with_file(message: str, args: argparse.Namespace | None) -> str:
+    """Name the job file in a bad-input message that does not name it yet (errors found
+    while solving come from the library, which does not know the file)."""
+    job = getattr(args, "job", None)
+    if job is None or message.startswith(f"{job}:"):
+        return message
+    return f"{job}: {message}"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (see the module docstring)."""
     args = None
@@ -694,7 +703,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _flush_stdout()
         return code
     except InputError as e:
-        _fail(str(e).replace("\n", " "))
+        _fail(_with_file(str(e).replace("\n", " "), args))
         return EXIT_INPUT
     except OutputError as e:
         _silence_stdout()
