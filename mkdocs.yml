@@ -70,6 +70,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - Job files: job-files.md
+  - Command line: cli.md
   - Theory: theory.md
   - Tutorials:
       - notebooks/paper.ipynb
