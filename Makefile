@@ -33,7 +33,7 @@ bench: $(STAMP)
 # DOCS_EXECUTE=false skips running the tutorial notebooks.
 docs: $(STAMP)
 	rm -rf site
-	$(BIN)/mkdocs build --strict
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks docs
