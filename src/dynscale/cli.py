@@ -79,6 +79,9 @@ def _parser() -> argparse.ArgumentParser:
     _add_verify(sub)
     _add_scale(sub)
     _add_optimize(sub)
+    from .sweep.command import add_parser as add_sweep  # the sweep package owns its command
+
+    add_sweep(sub)
     return parser
 
 

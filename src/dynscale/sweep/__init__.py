@@ -1,0 +1,97 @@
+"""Sweeps: many scaling jobs at once (design parameters or a motion library), on Dask.
+
+A sweep file (TOML) holds a base job and what varies; every task is one job, and the
+results are a table with one row per task and model, written as a Parquet dataset.
+Without a scheduler address the tasks run on a local cluster of worker processes (one per
+core); ``workers=0`` runs them in this process.
+
+Dask, distributed, pyarrow and pandas are the ``sweep`` extra (``pip install
+'dynscale[sweep]'``); they are imported only here.
+
+Examples
+--------
+>>> from dynscale.sweep import run_sweep, sweep_from_dict
+>>> sweep = sweep_from_dict({
+...     "base": {
+...         "robot": {"model": "planar_2r", "gravity": False},
+...         "elasticity": {"stiffness": 100.0, "rotor_inertia": 0.05},
+...         "trajectory": {"type": "rest_to_rest", "units": "deg",
+...                        "q0": [-90, 0], "qf": [30, 60], "duration": 1.0},
+...         "limits": {"torque": [90, 30]},
+...     },
+...     "samples": 51,
+...     "vary": {"elasticity.stiffness": [100.0, 1000.0]},
+... })
+>>> table = run_sweep(sweep, workers=0)
+>>> print(table[["elasticity.stiffness", "model", "lambda_max"]].round(3).to_string(index=False))
+ elasticity.stiffness   model  lambda_max
+                100.0 elastic       2.537
+                100.0   rigid       2.330
+               1000.0 elastic       2.346
+               1000.0   rigid       2.330
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from ._run import RunSummary, execute
+from ._spec import Axis, Sweep, SweepError, load_sweep, sweep_from_dict
+from ._table import read_table
+from ._tasks import Task, iter_tasks
+
+__all__ = [
+    "Axis",
+    "RunSummary",
+    "Sweep",
+    "SweepError",
+    "Task",
+    "execute",
+    "iter_tasks",
+    "load_sweep",
+    "read_results",
+    "run_sweep",
+    "sweep_from_dict",
+]
+
+
+def read_results(out: str | Path) -> Any:
+    """The table of a sweep's output folder as a pandas DataFrame (task order, then model)."""
+    return read_table(out)
+
+
+def run_sweep(
+    sweep: Sweep | str | Path,
+    *,
+    out: str | Path | None = None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    resume: bool = False,
+    progress: bool = False,
+) -> Any:
+    """Run a sweep and return its table as a pandas DataFrame.
+
+    Parameters
+    ----------
+    sweep : Sweep, or str or Path of a sweep file
+    out : str or Path, optional
+        Folder of the Parquet dataset; without it the table is written to a temporary
+        folder and only returned.
+    scheduler, workers, resume, progress
+        As for :func:`execute`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per task and model; see ``docs/sweeps.md`` for the columns.
+    """
+    if not isinstance(sweep, Sweep):
+        sweep = load_sweep(sweep)
+    if out is not None:
+        execute(sweep, out, scheduler=scheduler, workers=workers, resume=resume, progress=progress)
+        return read_table(out)
+    with tempfile.TemporaryDirectory(prefix="dynscale-sweep-") as folder:
+        execute(sweep, folder, scheduler=scheduler, workers=workers, progress=progress)
+        return read_table(folder)

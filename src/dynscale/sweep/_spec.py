@@ -1,0 +1,586 @@
+"""Sweep files: a base job and what varies.
+
+A sweep file is TOML::
+
+    name = "stiffness"
+    base = "panda.toml"              # or an inline [base] table holding a job
+    combine = "grid"                 # "grid" (default), "zip", or random = {n = 100, seed = 1}
+    samples = 201                    # optional: plain sampling; default: the base job's setting
+    optimize = false                 # also the non-uniform time-optimal T (slow)
+    models = ["elastic", "rigid"]    # optional: the base job's models
+    target_time = 0.3                # optional: a cycle time to draw in figures, s
+    trajectories = "motions/*.csv"   # optional: a motion library, one task per file
+
+    [vary]
+    "elasticity.stiffness" = {start = 1e3, stop = 1e5, num = 9, scale = "log"}
+    "elasticity.rotor_inertia" = [0.05, 0.1, 0.2]
+    "limits.torque" = {factor = [0.6, 0.8, 1.0]}
+
+Every axis names a field of the job file by its dotted name and gives its values as a list
+(numbers, per-joint arrays, strings or booleans), a range ``{start, stop, num, scale}``
+(``scale`` "lin" or "log"; arrays for per-joint ranges), or ``{factor = ...}`` (a list or a
+range of factors times the base job's value; "urdf" bounds are resolved first).
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import glob
+import hashlib
+import json
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ._jobs import JobFileError, build_job
+
+__all__ = ["Axis", "Sweep", "SweepError", "load_sweep", "set_field", "sweep_from_dict"]
+
+_TOP_KEYS = (
+    "name",
+    "description",
+    "base",
+    "vary",
+    "combine",
+    "random",
+    "trajectories",
+    "samples",
+    "optimize",
+    "models",
+    "target_time",
+)
+COMBINES = ("grid", "zip")
+SCALES = ("lin", "log")
+#: Column kinds of an axis.
+KINDS = ("float", "floats", "str", "bool")
+#: The largest number of values per axis checked by building their job before a sweep runs.
+CHECK_VALUES = 64
+
+# The URDF bound each limit field's "urdf" stands for.
+_URDF = {
+    "limits.torque": "effortLimit",
+    "limits.torque_speed.stall": "effortLimit",
+    "limits.velocity": "velocityLimit",
+    "limits.motor_velocity": "velocityLimit",
+}
+
+
+class SweepError(InputError):
+    """A sweep file that cannot be run; the message names the field.
+
+    Attributes
+    ----------
+    field : str or None
+        Dotted name in the sweep file, e.g. ``"vary.elasticity.stiffness"``.
+    """
+
+    def __init__(self, message: str, *, field: str | None = None, path: Path | None = None):
+        self.field = field
+        self.detail = message
+        super().__init__(f"{path}: {message}" if path is not None else message)
+
+
+def _fail(name: str, expected: str, got: object) -> SweepError:
+    return SweepError(f"{name}: expected {expected}, got {got!r}", field=name)
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One varied field.
+
+    Attributes
+    ----------
+    field : str
+        Dotted field of the job file, e.g. ``"elasticity.stiffness"``.
+    kind : {"float", "floats", "str", "bool"}
+        Type of each value: a number, a per-joint array of numbers, a string, a boolean.
+    values : tuple
+        The values of a list, a range or factors (already times the base value).
+    factors : tuple of float, optional
+        The factors, for a ``{factor = ...}`` axis.
+    low, high : float or tuple of float, optional
+        The range of a random sweep (``values`` is then empty).
+    scale : {"lin", "log"}
+    """
+
+    field: str
+    kind: str
+    values: tuple = ()
+    factors: tuple[float, ...] | None = None
+    low: Any = None
+    high: Any = None
+    scale: str = "lin"
+    base: Any = None  # the base value a factor multiplies
+
+    @property
+    def is_range(self) -> bool:
+        return self.low is not None
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A parsed sweep file; see :func:`load_sweep`.
+
+    Attributes
+    ----------
+    name : str
+    base : dict
+        The base job as a job-file table (``base = "job.toml"`` read in).
+    base_dir : Path
+        Folder the base job's relative paths (URDF, trajectory files) are read from.
+    axes : tuple of Axis
+    combine : {"grid", "zip", "random"}
+    random_n, seed : int
+        Tasks and seed of a random sweep.
+    samples : int or None
+        Plain sampling with this many samples; None keeps the base job's setting.
+    optimize : bool
+    models : tuple of str
+    target_time : float or None
+    description : str
+    path : Path or None
+    """
+
+    name: str
+    base: dict
+    base_dir: Path
+    axes: tuple[Axis, ...]
+    combine: str = "grid"
+    random_n: int = 0
+    seed: int = 0
+    samples: int | None = None
+    optimize: bool = False
+    models: tuple[str, ...] = ("elastic", "rigid")
+    target_time: float | None = None
+    description: str = ""
+    path: Path | None = None
+    library_root: Path | None = None
+    digest: str = field(default="", compare=False)
+
+    @property
+    def fields(self) -> tuple[str, ...]:
+        """The varied fields, in file order."""
+        return tuple(a.field for a in self.axes)
+
+    @property
+    def size(self) -> int:
+        """Number of tasks."""
+        if self.combine == "random":
+            return self.random_n
+        if not self.axes:
+            return 1
+        if self.combine == "zip":
+            return len(self.axes[0].values)
+        return int(np.prod([len(a.values) for a in self.axes]))
+
+    def task_table(self, params: Mapping[str, Any]) -> dict:
+        """The job table of one task: the base with the task's values set."""
+        table = copy.deepcopy(self.base)
+        for name, value in params.items():
+            if name == "trajectory.file" and self.library_root is not None:
+                value = str(self.library_root / value)
+            set_field(table, name, value)
+        return table
+
+
+# -- tables and fields ---------------------------------------------------------------------
+
+
+def set_field(table: dict, name: str, value: Any) -> None:
+    """Set a dotted field of a job table in place, creating tables on the way."""
+    parts = name.split(".")
+    node = table
+    for i, part in enumerate(parts[:-1]):
+        nxt = node.setdefault(part, {})
+        if not isinstance(nxt, dict):
+            where = ".".join(parts[: i + 1])
+            raise SweepError(
+                f"vary.{name}: expected {where} to be a table in the base job, got a value",
+                field=f"vary.{name}",
+            )
+        node = nxt
+    node[parts[-1]] = value
+
+
+def get_field(table: Mapping[str, Any], name: str) -> Any:
+    """A dotted field of a job table, or None."""
+    node: Any = table
+    for part in name.split("."):
+        if not isinstance(node, Mapping) or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+# -- axes ----------------------------------------------------------------------------------
+
+
+def _is_number(x: object) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _value_kind(name: str, value: object) -> str:
+    if isinstance(value, bool):
+        return "bool"
+    if _is_number(value):
+        return "float"
+    if isinstance(value, str):
+        return "str"
+    if isinstance(value, list) and value and all(_is_number(x) for x in value):
+        return "floats"
+    raise _fail(name, "numbers, arrays of numbers (one per joint), strings or booleans", value)
+
+
+def plain_value(value: Any, kind: str) -> Any:
+    """A value as stored in tasks and tables: float, list of float, str or bool."""
+    if kind == "float":
+        return float(value)
+    if kind == "floats":
+        return [float(x) for x in np.ravel(value)]
+    return value
+
+
+def _list_axis(name: str, values: list) -> tuple[str, tuple]:
+    where = f"vary.{name}"
+    if not values:
+        raise _fail(where, "at least one value", values)
+    kinds = {_value_kind(f"{where}[{i}]", v) for i, v in enumerate(values)}
+    if len(kinds) > 1:
+        raise _fail(where, "values of one type (all numbers, all arrays, ...)", values)
+    kind = kinds.pop()
+    return kind, tuple(plain_value(v, kind) for v in values)
+
+
+def _ends(where: str, table: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray, str]:
+    for key in ("start", "stop"):
+        if key not in table:
+            raise SweepError(f"{where}.{key}: missing (a range needs start and stop)", field=where)
+    lo, hi = (np.asarray(table[k]) for k in ("start", "stop"))
+    for key, arr in (("start", lo), ("stop", hi)):
+        if arr.dtype.kind not in "if" or arr.ndim > 1 or not np.isfinite(arr).all():
+            raise _fail(f"{where}.{key}", "a finite number or an array of numbers", table[key])
+    if lo.shape != hi.shape:
+        raise _fail(f"{where}.stop", f"as many values as start ({lo.size})", table["stop"])
+    scale = table.get("scale", "lin")
+    if scale not in SCALES:
+        raise _fail(f"{where}.scale", "'lin' or 'log'", scale)
+    if scale == "log" and (np.any(lo <= 0) or np.any(hi <= 0)):
+        raise _fail(where, "positive start and stop for scale = 'log'", dict(table))
+    return lo.astype(float), hi.astype(float), scale
+
+
+def _range_values(where: str, table: Mapping[str, Any]) -> tuple[str, tuple]:
+    _check_keys(table, where, ("start", "stop", "num", "scale"))
+    lo, hi, scale = _ends(where, table)
+    num = table.get("num")
+    if not isinstance(num, int) or isinstance(num, bool) or num < 1:
+        raise _fail(f"{where}.num", "an integer >= 1", num)
+    grid = np.geomspace(lo, hi, num) if scale == "log" else np.linspace(lo, hi, num)
+    kind = "floats" if lo.ndim else "float"
+    return kind, tuple(plain_value(v, kind) for v in grid)
+
+
+def _base_value(name: str, sweep_base: dict, base_dir: Path) -> Any:
+    """The base job's value of a field, with "urdf" resolved to the model's bounds."""
+    value = get_field(sweep_base, name)
+    where = f"vary.{name}"
+    if value is None:
+        raise _fail(where, f"a base value of {name} in the base job for a factor", "none")
+    if value == "urdf" and name in _URDF:
+        robot = _build(sweep_base, base_dir, "base").robot
+        return np.asarray(getattr(robot.model, _URDF[name]), dtype=float)
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "if" or arr.ndim > 1:
+        raise _fail(where, f"a number or per-joint numbers as the base value of {name}", value)
+    return arr.astype(float)
+
+
+def _axis(name: str, spec: object, base: dict, base_dir: Path, random: bool) -> Axis:
+    where = f"vary.{name}"
+    if not name or any(not part for part in name.split(".")):
+        raise _fail("vary", "dotted field names like 'elasticity.stiffness'", name)
+    if isinstance(spec, list):
+        if random:
+            kind, values = _list_axis(name, spec)
+            return Axis(name, kind, values)
+        kind, values = _list_axis(name, spec)
+        return Axis(name, kind, values)
+    if not isinstance(spec, dict):
+        kind, values = _list_axis(name, [spec])
+        return Axis(name, kind, values)
+    if "factor" in spec:
+        _check_keys(spec, where, ("factor",))
+        base_value = _base_value(name, base, base_dir)
+        fspec = spec["factor"]
+        if isinstance(fspec, dict):
+            if random:
+                _check_keys(fspec, f"{where}.factor", ("start", "stop", "scale"))
+                lo, hi, scale = _ends(f"{where}.factor", fspec)
+                if lo.ndim:
+                    raise _fail(f"{where}.factor", "one factor range", fspec)
+                return Axis(
+                    name,
+                    "floats" if base_value.ndim else "float",
+                    (),
+                    None,
+                    float(lo),
+                    float(hi),
+                    scale,
+                    plain_value(base_value, "floats" if base_value.ndim else "float"),
+                )
+            kind, factors = _range_values(f"{where}.factor", fspec)
+        else:
+            kind, factors = _list_axis(
+                f"{name}.factor", fspec if isinstance(fspec, list) else [fspec]
+            )
+        if kind != "float":
+            raise _fail(f"{where}.factor", "numbers (one factor per task)", fspec)
+        vkind = "floats" if base_value.ndim else "float"
+        values = tuple(plain_value(f * base_value, vkind) for f in factors)
+        return Axis(name, vkind, values, tuple(factors))
+    if random:
+        _check_keys(spec, where, ("start", "stop", "scale"))
+        lo, hi, scale = _ends(where, spec)
+        kind = "floats" if lo.ndim else "float"
+        return Axis(name, kind, (), None, plain_value(lo, kind), plain_value(hi, kind), scale)
+    kind, values = _range_values(where, spec)
+    return Axis(name, kind, values)
+
+
+def _check_keys(table: Mapping[str, Any], name: str, allowed: Sequence[str]) -> None:
+    for key in table:
+        if key not in allowed:
+            where = f"{name}.{key}" if name else key
+            hint = difflib.get_close_matches(key, allowed, n=1)
+            extra = f" (did you mean {hint[0]!r}?)" if hint else ""
+            raise SweepError(
+                f"{where}: unknown field{extra}; expected one of {', '.join(allowed)}",
+                field=where,
+            )
+
+
+# -- the file ------------------------------------------------------------------------------
+
+
+def _build(table: dict, base_dir: Path, where: str, name: str = "task"):
+    try:
+        return build_job(table, base_dir, name)
+    except JobFileError as e:
+        raise SweepError(f"{where}: {e.detail}", field=f"{where}.{e.field}") from e
+    except InputError as e:
+        raise SweepError(f"{where}: {e}", field=where) from e
+
+
+def _library(pattern: object, folder: Path, base: dict) -> Axis:
+    if not isinstance(pattern, str):
+        raise _fail(
+            "trajectories", "a glob pattern of trajectory files, e.g. 'motions/*.csv'", pattern
+        )
+    files = sorted(glob.glob(str(folder / pattern)))
+    if not files:
+        raise _fail("trajectories", f"files matching {pattern!r} in {folder}", "none")
+    traj = base.get("trajectory")
+    units = traj.get("units", "rad") if isinstance(traj, dict) else "rad"
+    base["trajectory"] = {"type": "samples", "units": units, "file": files[0]}
+    return Axis("trajectory.file", "str", tuple(str(Path(f).relative_to(folder)) for f in files))
+
+
+def _read_base(data: Mapping[str, Any], folder: Path) -> tuple[dict, Path]:
+    if "base" not in data:
+        raise SweepError("base: missing (a job file name or an inline [base] table)", field="base")
+    spec = data["base"]
+    if isinstance(spec, dict):
+        return copy.deepcopy(spec), folder
+    if not isinstance(spec, str):
+        raise _fail("base", "a job file name or a table", spec)
+    path = folder / spec
+    try:
+        with path.open("rb") as f:
+            table = tomllib.load(f)
+    except OSError as e:
+        raise _fail("base", "a readable job file", f"{spec} ({e.strerror or e})") from e
+    except tomllib.TOMLDecodeError as e:
+        raise _fail("base", "a job file in valid TOML", f"{spec} ({e})") from e
+    table.setdefault("name", path.stem)
+    return table, path.parent
+
+
+def sweep_from_dict(
+    data: Mapping[str, Any], *, base: str | Path | None = None, name: str = "sweep"
+) -> Sweep:
+    """Build and check a :class:`Sweep` from a parsed sweep file.
+
+    Every field is checked, and the base job and each value of every axis are built as
+    jobs (up to :data:`CHECK_VALUES` per axis, then the ends and a spread of values), so a
+    bad sweep is refused before anything runs.
+
+    Raises
+    ------
+    SweepError
+        (an InputError) naming the field, e.g. ``vary.elasticity.stiffness[2]: ...``.
+    """
+    if not isinstance(data, Mapping):
+        raise _fail("sweep", "a table", type(data).__name__)
+    folder = Path(base) if base is not None else Path.cwd()
+    _check_keys(data, "", _TOP_KEYS)
+    job_table, base_dir = _read_base(data, folder)
+    vary = data.get("vary", {})
+    if not isinstance(vary, dict):
+        raise _fail("vary", "a table of dotted field names", vary)
+    combine, n, seed = _combine(data)
+    settings = _settings(data, job_table)
+    axes = [_axis(k, v, job_table, base_dir, combine == "random") for k, v in vary.items()]
+    if "trajectories" in data:
+        if combine == "random":
+            raise _fail("trajectories", "a grid or zip sweep (not random)", data["trajectories"])
+        if "trajectory.file" in vary:
+            raise _fail("vary.trajectory.file", "no axis when trajectories is given", "one")
+        axes.append(_library(data["trajectories"], folder, job_table))
+    if combine == "zip" and len({len(a.values) for a in axes}) > 1:
+        sizes = {a.field: len(a.values) for a in axes}
+        raise _fail("combine", "axes of equal length for 'zip'", sizes)
+    if not axes:
+        raise SweepError(
+            "vary: expected at least one varied field or trajectories, got none", field="vary"
+        )
+    _build(job_table, base_dir, "base")
+    sweep = Sweep(
+        name=_text("name", data.get("name", name)),
+        base=job_table,
+        base_dir=base_dir,
+        axes=tuple(axes),
+        combine=combine,
+        random_n=n,
+        seed=seed,
+        description=_text("description", data.get("description", "")),
+        **settings,
+    )
+    if "trajectories" in data:
+        object.__setattr__(sweep, "library_root", folder)
+    _check_axes(sweep)
+    hashed = copy.deepcopy(job_table)
+    if sweep.library_root is not None:
+        hashed["trajectory"].pop("file")  # each task's file is its parameter
+    digest = hashlib.sha256(
+        canonical(
+            {
+                "base": hashed,
+                "samples": sweep.samples,
+                "optimize": sweep.optimize,
+                "models": sweep.models,
+            }
+        ).encode()
+    ).hexdigest()
+    object.__setattr__(sweep, "digest", digest)
+    return sweep
+
+
+def _text(name: str, value: object) -> str:
+    if not isinstance(value, str):
+        raise _fail(name, "a string", value)
+    return value
+
+
+def _combine(data: Mapping[str, Any]) -> tuple[str, int, int]:
+    if "random" in data:
+        if "combine" in data:
+            raise _fail(
+                "combine", "no combine with random (random is its own combination)", data["combine"]
+            )
+        spec = data["random"]
+        if not isinstance(spec, dict):
+            raise _fail("random", "a table {n = ..., seed = ...}", spec)
+        _check_keys(spec, "random", ("n", "seed"))
+        n, seed = spec.get("n"), spec.get("seed", 0)
+        if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+            raise _fail("random.n", "an integer >= 1", n)
+        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+            raise _fail("random.seed", "an integer >= 0", seed)
+        return "random", n, seed
+    combine = data.get("combine", "grid")
+    if combine not in COMBINES:
+        raise _fail("combine", "'grid' or 'zip' (or a random table)", combine)
+    return combine, 0, 0
+
+
+def _settings(data: Mapping[str, Any], job_table: dict) -> dict:
+    out: dict[str, Any] = {}
+    samples = data.get("samples")
+    if samples is not None:
+        if not isinstance(samples, int) or isinstance(samples, bool) or samples < 2:
+            raise _fail("samples", "an integer >= 2", samples)
+        job_table["samples"] = samples
+    out["samples"] = job_table.get("samples")
+    optimize = data.get("optimize", False)
+    if not isinstance(optimize, bool):
+        raise _fail("optimize", "true or false", optimize)
+    out["optimize"] = optimize
+    if "models" in data:
+        job_table["models"] = data["models"]
+    models = job_table.get("models", ["elastic", "rigid"])
+    if isinstance(models, str):
+        models = ["elastic", "rigid"] if models == "both" else [models]
+    out["models"] = tuple(models)
+    target = data.get("target_time")
+    if target is not None and (not _is_number(target) or not target > 0):
+        raise _fail("target_time", "a positive time in seconds", target)
+    out["target_time"] = None if target is None else float(target)
+    return out
+
+
+def _check_axes(sweep: Sweep) -> None:
+    """Build the job of each axis value (the others at their first value)."""
+    first = {a.field: (a.values[0] if a.values else a.low) for a in sweep.axes}
+    for axis in sweep.axes:
+        if axis.is_range:
+            base = axis.base
+            candidates = [axis.low, axis.high]
+            if base is not None:
+                candidates = [plain_value(np.multiply(f, base), axis.kind) for f in candidates]
+        else:
+            candidates = list(axis.values)
+        index = list(range(len(candidates)))
+        if len(index) > CHECK_VALUES:
+            index = sorted(set(np.linspace(0, len(index) - 1, CHECK_VALUES).astype(int)))
+        if axis.field == "trajectory.file":
+            index = index[:1]  # each file is its own task; a bad one is an error row
+        for i in index:
+            params = {**first, axis.field: candidates[i]}
+            where = f"vary.{axis.field}" + (f"[{i}]" if len(candidates) > 1 else "")
+            if axis.field == "trajectory.file":
+                where = "trajectories"
+            _build(sweep.task_table(params), sweep.base_dir, where)
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and check a sweep file (TOML); paths in it are relative to its folder.
+
+    Raises
+    ------
+    SweepError
+        For an unreadable file or any invalid field; the message starts with the file name
+        and names the field.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise SweepError(f"expected a readable sweep file, got {e.strerror or e}", path=path) from e
+    except tomllib.TOMLDecodeError as e:
+        raise SweepError(f"expected valid TOML, got {e}", path=path) from e
+    try:
+        sweep = sweep_from_dict(data, base=path.parent, name=path.stem)
+    except SweepError as e:
+        raise SweepError(e.detail, field=e.field, path=path) from e
+    object.__setattr__(sweep, "path", path)
+    return sweep
+
+
+def canonical(value: Any) -> str:
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=True)

@@ -1,0 +1,152 @@
+"""The results table: one row per task and model, as a Parquet dataset written in parts."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import uuid
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+import pyarrow.dataset as ds
+import pyarrow.parquet as pq
+
+from ._spec import Sweep, SweepError
+
+__all__ = ["COLUMNS", "ResultWriter", "done_tasks", "read_table", "schema"]
+
+#: Result columns after the task's parameters: name, Arrow type.
+COLUMNS: tuple[tuple[str, pa.DataType], ...] = (
+    ("status", pa.string()),  # "ok", "empty" (no feasible scaling) or "error"
+    ("message", pa.string()),
+    ("lambda_max", pa.float64()),
+    ("lambda_min", pa.float64()),
+    ("fastest_time", pa.float64()),
+    ("slowest_time", pa.float64()),
+    ("max_kind", pa.string()),  # what sets λ_max: limit kind, joint name, original time
+    ("max_joint", pa.string()),
+    ("max_time", pa.float64()),
+    ("min_kind", pa.string()),
+    ("min_joint", pa.string()),
+    ("min_time", pa.float64()),
+    ("certified", pa.bool_()),
+    ("optimized_time", pa.float64()),
+    ("optimized_certified", pa.bool_()),
+    ("run_time", pa.float64()),
+)
+_PARAM_TYPES = {
+    "float": pa.float64(),
+    "floats": pa.list_(pa.float64()),
+    "str": pa.string(),
+    "bool": pa.bool_(),
+}
+META = "_sweep.json"
+
+
+def schema(sweep: Sweep) -> pa.Schema:
+    """Columns of a sweep's table: index, task, model, each varied field (and its factor)."""
+    cols: list[tuple[str, pa.DataType]] = [
+        ("index", pa.int64()),
+        ("task", pa.string()),
+        ("model", pa.string()),
+    ]
+    for axis in sweep.axes:
+        cols.append((axis.field, _PARAM_TYPES[axis.kind]))
+        if axis.factors is not None or axis.base is not None:
+            cols.append((f"{axis.field}:factor", pa.float64()))
+    return pa.schema(cols + list(COLUMNS))
+
+
+def _meta(sweep: Sweep) -> dict:
+    return {
+        "name": sweep.name,
+        "digest": sweep.digest,
+        "tasks": sweep.size,
+        "fields": list(sweep.fields),
+    }
+
+
+class ResultWriter:
+    """Write rows to ``out/part-*.parquet`` as they arrive, flushing every few seconds.
+
+    Each part is written to a hidden temporary file and renamed, so a reader (or a resumed
+    run) never sees half a part. ``out/_sweep.json`` records which sweep the folder holds.
+    """
+
+    def __init__(
+        self,
+        out: Path,
+        sweep: Sweep,
+        *,
+        resume: bool,
+        flush_rows: int = 20_000,
+        flush_seconds: float = 2.0,
+    ):
+        self.out = Path(out)
+        self.schema = schema(sweep)
+        self.flush_rows = flush_rows
+        self.flush_seconds = flush_seconds
+        self._rows: list[dict[str, Any]] = []
+        self._last = time.monotonic()
+        self.parts = 0
+        meta = self.out / META
+        has_parts = self.out.is_dir() and any(self.out.glob("part-*.parquet"))
+        if has_parts and not resume:
+            raise SweepError(
+                f"--out: expected an empty or new folder, got {self.out} holding results; "
+                "pass --resume to complete them or choose another folder",
+                field="out",
+            )
+        if has_parts and meta.is_file():
+            old = json.loads(meta.read_text(encoding="utf-8"))
+            if old.get("digest") != sweep.digest:
+                raise SweepError(
+                    f"--resume: expected {self.out} to hold results of this sweep, got those "
+                    f"of {old.get('name')!r} (another base job or other settings)",
+                    field="out",
+                )
+        self.out.mkdir(parents=True, exist_ok=True)
+        meta.write_text(json.dumps(_meta(sweep), indent=2) + "\n", encoding="utf-8")
+
+    def add(self, rows: Iterable[dict[str, Any]]) -> None:
+        self._rows.extend(rows)
+        if (
+            len(self._rows) >= self.flush_rows
+            or time.monotonic() - self._last >= self.flush_seconds
+        ):
+            self.flush()
+
+    def flush(self) -> None:
+        self._last = time.monotonic()
+        if not self._rows:
+            return
+        table = pa.Table.from_pylist(self._rows, schema=self.schema)
+        name = f"part-{uuid.uuid4().hex}.parquet"
+        tmp = self.out / f".{name}.tmp"
+        pq.write_table(table, tmp)
+        os.replace(tmp, self.out / name)
+        self.parts += 1
+        self._rows = []
+
+
+def done_tasks(out: Path) -> set[str]:
+    """Ids of the tasks that have rows in ``out`` (empty when there is none)."""
+    out = Path(out)
+    if not out.is_dir() or not any(out.glob("part-*.parquet")):
+        return set()
+    table = ds.dataset(out, format="parquet").to_table(columns=["task"])
+    return set(table.column("task").to_pylist())
+
+
+def read_table(out: str | Path) -> Any:
+    """The results in ``out`` as a pandas DataFrame, in task order (then model)."""
+    import pandas as pd
+
+    out = Path(out)
+    if not out.is_dir() or not any(out.glob("part-*.parquet")):
+        raise SweepError(f"results: expected a folder of sweep results, got {out}", field="out")
+    df = pd.read_parquet(out)
+    return df.sort_values(["index", "model"], kind="stable").reset_index(drop=True)

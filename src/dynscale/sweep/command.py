@@ -1,0 +1,125 @@
+"""``dynscale sweep``: the command line of sweeps (registered by :mod:`dynscale.cli`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["add_parser", "run"]
+
+
+def _workers(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {n}")
+    return n
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Add the ``sweep`` subcommand to the parser of ``dynscale``."""
+    cmd = sub.add_parser(
+        "sweep",
+        help="run a sweep of jobs (design parameters or a motion library) on Dask",
+        description="Run every task of a sweep file (see docs/sweeps.md) on a local Dask "
+        "cluster, or on a running one with --scheduler, and write one row per task and "
+        "model to a Parquet dataset. Exit status 0 when every task ran (an empty feasible "
+        "set is a result), 1 when a task failed (its row holds the error), 2 for bad input.",
+    )
+    cmd.add_argument("sweep", metavar="SWEEP", help="sweep file (.toml)")
+    cmd.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="address of a running Dask "
+        "scheduler, e.g. tcp://10.0.0.1:8786 (default: a local cluster)",
+    )
+    cmd.add_argument(
+        "--workers",
+        type=_workers,
+        metavar="N",
+        help="local worker processes (default: one per core; 0 runs in this process)",
+    )
+    cmd.add_argument(
+        "--out",
+        metavar="DIR",
+        help="folder of the Parquet dataset (default: SWEEP_results beside the sweep file)",
+    )
+    cmd.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the results in --out and run only the missing tasks",
+    )
+    cmd.add_argument("--plots", metavar="DIR", help="write PNG figures to DIR")
+    cmd.add_argument("--json", action="store_true", help="print the table as JSON records")
+    cmd.add_argument("--csv", metavar="FILE", help="also write the table as CSV")
+    cmd.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    cmd.set_defaults(run=run)
+
+
+def _json_value(x: object) -> object:
+    if isinstance(x, float) and math.isnan(x):
+        return None
+    if isinstance(x, float) and math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    if hasattr(x, "tolist"):
+        return x.tolist()
+    return x
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``dynscale sweep``; the exit status."""
+    from . import execute, load_sweep, read_results
+
+    sweep = load_sweep(args.sweep)
+    path = Path(args.sweep)
+    out = Path(args.out) if args.out else path.with_name(f"{path.stem}_results")
+    try:
+        summary = execute(
+            sweep,
+            out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            resume=args.resume,
+            progress=not args.quiet,
+        )
+    except KeyboardInterrupt:
+        print(
+            f"dynscale: interrupted; finished tasks are kept in {out}, run again with "
+            "--resume for the rest",
+            file=sys.stderr,
+        )
+        return 130
+    table = read_results(out)
+    files: list[Path] = []
+    try:
+        if args.csv:
+            Path(args.csv).parent.mkdir(parents=True, exist_ok=True)
+            text = table.map(lambda x: json.dumps(x.tolist()) if isinstance(x, np.ndarray) else x)
+            text.to_csv(args.csv, index=False)
+        if args.plots:
+            from ..plots.sweep import sweep_figures
+
+            files = sweep_figures(table, sweep, Path(args.plots))
+    except OSError as e:
+        print(f"dynscale: error: cannot write output: {e}", file=sys.stderr)
+        return 3
+    if args.json:
+        records = [{k: _json_value(v) for k, v in r.items()} for r in table.to_dict("records")]
+        json.dump({"sweep": sweep.name, "out": str(out), "rows": records}, sys.stdout, indent=1)
+        print()
+    else:
+        print(
+            f"{sweep.name}: {summary.total} tasks, {summary.done} run now "
+            f"({summary.failed} failed), {summary.skipped} kept from before; "
+            f"{len(table)} rows in {out}"
+        )
+        for f in files:
+            print(f"wrote {f}")
+    return 1 if (table["status"] == "error").any() else 0
