@@ -126,6 +126,7 @@ def execute(
     resume: bool = False,
     progress: bool = True,
     batch: int | None = None,
+    flush_seconds: float = 2.0,
 ) -> RunSummary:
     """Run the sweep's missing tasks and write their rows to ``out``.
 
@@ -146,6 +147,8 @@ def execute(
         A progress line on stderr.
     batch : int, optional
         Tasks per batch (default: :func:`batch_size`).
+    flush_seconds : float
+        Rows are written to a new part at least this often while results arrive, s.
     """
     out = Path(out)
     if workers is not None and workers < 0:
@@ -155,7 +158,7 @@ def execute(
             "--workers: expected no --workers with --scheduler (the cluster has its own workers)",
             field="workers",
         )
-    writer = ResultWriter(out, sweep, resume=resume)
+    writer = ResultWriter(out, sweep, resume=resume, flush_seconds=flush_seconds)
     done = done_tasks(out) if resume else set()
     tasks = (t for t in iter_tasks(sweep) if t.id not in done)
     skipped = len(done)
