@@ -88,7 +88,8 @@ def test_grid_expansion_values_and_ids(tmp_path):
     assert len({t.id for t in tasks}) == len(tasks)  # ids tell the tasks apart
     assert [t.id for t in iter_tasks(load_sweep(sweep.path))] == [t.id for t in tasks]
     # the id covers the full parameters: other run settings, other ids
-    other = load_sweep(write_sweep(tmp_path, GRID.replace("samples = 51", "samples = 52"), "b.toml"))
+    text = GRID.replace("samples = 51", "samples = 52")
+    other = load_sweep(write_sweep(tmp_path, text, "b.toml"))
     assert not {t.id for t in iter_tasks(other)} & {t.id for t in tasks}
 
 
@@ -100,8 +101,10 @@ def test_zip_and_random(tmp_path):
             '"trajectory.duration" = {start = 0.5, stop = 1.5, num = 3}\n',
         )
     )
-    pairs = [(t.params["elasticity.stiffness"], t.params["trajectory.duration"]) for t in
-             iter_tasks(zipped)]
+    pairs = [
+        (t.params["elasticity.stiffness"], t.params["trajectory.duration"])
+        for t in iter_tasks(zipped)
+    ]
     assert pairs == [(50.0, 0.5), (60.0, 1.0), (70.0, 1.5)]
     text = (
         'base = "job.toml"\nrandom = {n = 200, seed = 3}\n[vary]\n'
@@ -125,18 +128,37 @@ def test_zip_and_random(tmp_path):
     "text, field, words",
     [
         ('[vary]\n"elasticity.stiffness" = [1, 2]\n', "base", "base: missing"),
-        ('base = "job.toml"\nsampels = 5\n[vary]\n"trajectory.duration" = [1]\n', "sampels",
-         "did you mean 'samples'"),
-        ('base = "job.toml"\n[vary]\n"elasticity.stiffness" = [100, -5]\n',
-         "vary.elasticity.stiffness[1]", "expected 2 positive values"),
-        ('base = "job.toml"\n[vary]\n"elasticity.stifness" = [100]\n', "vary.elasticity.stifness",
-         "unknown field"),
-        ('base = "job.toml"\ncombine = "zip"\n[vary]\n"elasticity.stiffness" = [1, 2]\n'
-         '"trajectory.duration" = [1]\n', "combine", "equal length"),
-        ('base = "job.toml"\n[vary]\n"limits.velocity" = {factor = [1, 2]}\n',
-         "vary.limits.velocity", "base value"),
-        ('base = "job.toml"\n[vary]\n"trajectory.duration" = {start = 1, stop = 2, num = 0}\n',
-         "vary.trajectory.duration.num", "integer >= 1"),
+        (
+            'base = "job.toml"\nsampels = 5\n[vary]\n"trajectory.duration" = [1]\n',
+            "sampels",
+            "did you mean 'samples'",
+        ),
+        (
+            'base = "job.toml"\n[vary]\n"elasticity.stiffness" = [100, -5]\n',
+            "vary.elasticity.stiffness[1]",
+            "expected 2 positive values",
+        ),
+        (
+            'base = "job.toml"\n[vary]\n"elasticity.stifness" = [100]\n',
+            "vary.elasticity.stifness",
+            "unknown field",
+        ),
+        (
+            'base = "job.toml"\ncombine = "zip"\n[vary]\n"elasticity.stiffness" = [1, 2]\n'
+            '"trajectory.duration" = [1]\n',
+            "combine",
+            "equal length",
+        ),
+        (
+            'base = "job.toml"\n[vary]\n"limits.velocity" = {factor = [1, 2]}\n',
+            "vary.limits.velocity",
+            "base value",
+        ),
+        (
+            'base = "job.toml"\n[vary]\n"trajectory.duration" = {start = 1, stop = 2, num = 0}\n',
+            "vary.trajectory.duration.num",
+            "integer >= 1",
+        ),
         ('base = "job.toml"\ntrajectories = "none/*.csv"\n', "trajectories", "files matching"),
     ],
 )
@@ -195,12 +217,23 @@ def test_factor_of_urdf_bounds_and_the_limiting_end(tmp_path):
     job = {
         "robot": {"urdf": str(URDF), "gravity": False},
         "elasticity": {"stiffness": 100.0, "rotor_inertia": 0.05},
-        "trajectory": {"type": "rest_to_rest", "units": "deg", "q0": [-90, 0], "qf": [30, 60],
-                       "duration": 1.0},
+        "trajectory": {
+            "type": "rest_to_rest",
+            "units": "deg",
+            "q0": [-90, 0],
+            "qf": [30, 60],
+            "duration": 1.0,
+        },
         "limits": {"torque": "urdf"},
     }
-    sweep = sweep_from_dict({"base": job, "samples": 51, "models": ["elastic"],
-                             "vary": {"limits.torque": {"factor": [0.5, 1.0]}}})
+    sweep = sweep_from_dict(
+        {
+            "base": job,
+            "samples": 51,
+            "models": ["elastic"],
+            "vary": {"limits.torque": {"factor": [0.5, 1.0]}},
+        }
+    )
     table = run_sweep(sweep, workers=0)
     assert table["limits.torque:factor"].tolist() == [0.5, 1.0]
     assert [list(v) for v in table["limits.torque"]] == [[45.0, 15.0], [90.0, 30.0]]
@@ -211,7 +244,10 @@ def test_factor_of_urdf_bounds_and_the_limiting_end(tmp_path):
         assert row.lambda_max == ref.lambda_max
         (end,) = [e for e in ref.ends if e.end == "upper"]
         assert (row.max_kind, row.max_joint, row.max_time) == (
-            end.kind, robot.joint_names[end.joint], end.time)
+            end.kind,
+            robot.joint_names[end.joint],
+            end.time,
+        )
     # a torque limit halved: λ_max of a motor-torque bound scales like sqrt for inertial terms
     assert table.lambda_max[0] < table.lambda_max[1]
 
@@ -223,22 +259,31 @@ def test_motion_library_and_failed_task_row(tmp_path, capsys):
     ends = [([-90, 0], [30, 60]), ([0, 0], [45, -30]), ([10, 20], [-60, 80])]
     for i, (q0, qf) in enumerate(ends):
         q = dynscale.RestToRest(np.radians(q0), np.radians(qf), 1.0).derivatives(t)[0]
-        np.savetxt(motions / f"m{i}.csv", np.column_stack([t, np.degrees(q)]), delimiter=",",
-                   header="t,joint1,joint2", comments="")
+        np.savetxt(
+            motions / f"m{i}.csv",
+            np.column_stack([t, np.degrees(q)]),
+            delimiter=",",
+            header="t,joint1,joint2",
+            comments="",
+        )
     (motions / "m9_bad.csv").write_text("t,joint1,joint2\n0,0,0\n1,1,1\n")  # too few samples
-    path = write_sweep(tmp_path, 'base = "job.toml"\nsamples = 51\nmodels = ["rigid"]\n'
-                                 'trajectories = "motions/*.csv"\n')
+    path = write_sweep(
+        tmp_path,
+        'base = "job.toml"\nsamples = 51\nmodels = ["rigid"]\ntrajectories = "motions/*.csv"\n',
+    )
     out = tmp_path / "out"
     assert main(["sweep", str(path), "--workers", "0", "--out", str(out), "--quiet"]) == 1
     table = read_results(out)
     assert table["trajectory.file"].tolist() == [f"motions/m{i}.csv" for i in (0, 1, 2)] + [
-        "motions/m9_bad.csv"]
+        "motions/m9_bad.csv"
+    ]
     assert table["status"].tolist() == ["ok", "ok", "ok", "error"]
     assert "at least 12 samples" in table["message"][3] and np.isnan(table["lambda_max"][3])
     robot = dynscale.planar_2r().with_gravity(False)
     for i, (q0, qf) in enumerate(ends):
         fitted = dynscale.jobfile.fit_samples(
-            t, dynscale.RestToRest(np.radians(q0), np.radians(qf), 1.0).derivatives(t)[0])
+            t, dynscale.RestToRest(np.radians(q0), np.radians(qf), 1.0).derivatives(t)[0]
+        )
         ref = dynscale.scale(robot, fitted, [90.0, 30.0], samples=51, model="rigid")
         assert table["lambda_max"][i] == pytest.approx(ref.lambda_max, rel=1e-9)
     assert "1 failed" in capsys.readouterr().out
@@ -267,8 +312,21 @@ def test_cli_subprocess_csv(tmp_path):
     path = write_sweep(tmp_path, GRID.replace("num = 3", "num = 1"))
     csv = tmp_path / "t.csv"
     res = subprocess.run(
-        [sys.executable, "-m", "dynscale.cli", "sweep", str(path), "--workers", "0",
-         "--csv", str(csv)], capture_output=True, text=True, check=False)
+        [
+            sys.executable,
+            "-m",
+            "dynscale.cli",
+            "sweep",
+            str(path),
+            "--workers",
+            "0",
+            "--csv",
+            str(csv),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert res.returncode == 0, res.stderr
     assert "sweep: 4/4 done, 0 failed, 0 remaining" in res.stderr
     table = pd.read_csv(csv)

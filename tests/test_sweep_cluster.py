@@ -51,8 +51,16 @@ class Cluster:
         file = folder / "scheduler.json"
         self.scheduler = self._start(
             "scheduler",
-            ["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-             "--scheduler-file", str(file)],
+            [
+                "scheduler",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                "0",
+                "--no-dashboard",
+                "--scheduler-file",
+                str(file),
+            ],
         )
         wait_for(lambda: file.is_file() and file.stat().st_size > 0, 60, "the scheduler")
         self.address = json.loads(file.read_text())["address"]
@@ -60,17 +68,32 @@ class Cluster:
 
     def _start(self, name: str, args: list[str]) -> subprocess.Popen:
         log = (self.folder / f"{name}.log").open("w")
-        proc = subprocess.Popen([str(DASK), *args], env=ENV, stdout=log, stderr=log,
-                                cwd=self.folder)
+        proc = subprocess.Popen(
+            [str(DASK), *args], env=ENV, stdout=log, stderr=log, cwd=self.folder
+        )
         self.procs.append(proc)
         return proc
 
     def add_worker(self, name: str) -> subprocess.Popen:
         """A worker process (no nanny: killing it kills the worker)."""
         before = set(self.workers())
-        proc = self._start(name, ["worker", self.address, "--nthreads", "1", "--no-nanny",
-                                  "--host", "127.0.0.1", "--no-dashboard", "--name", name,
-                                  "--local-directory", str(self.folder / name)])
+        proc = self._start(
+            name,
+            [
+                "worker",
+                self.address,
+                "--nthreads",
+                "1",
+                "--no-nanny",
+                "--host",
+                "127.0.0.1",
+                "--no-dashboard",
+                "--name",
+                name,
+                "--local-directory",
+                str(self.folder / name),
+            ],
+        )
         wait_for(lambda: set(self.workers()) - before, 120, f"worker {name}", poll=0.2)
         return proc
 
@@ -122,8 +145,19 @@ def test_cluster_table_equals_in_process(cluster, tmp_path):
 
 
 def client_cmd(path: Path, out: Path, address: str, *extra: str) -> list[str]:
-    return [sys.executable, "-m", "dynscale.cli", "sweep", str(path), "--scheduler", address,
-            "--out", str(out), "--quiet", *extra]
+    return [
+        sys.executable,
+        "-m",
+        "dynscale.cli",
+        "sweep",
+        str(path),
+        "--scheduler",
+        address,
+        "--out",
+        str(out),
+        "--quiet",
+        *extra,
+    ]
 
 
 def test_killed_worker_costs_no_task(cluster, tmp_path):
@@ -131,12 +165,21 @@ def test_killed_worker_costs_no_task(cluster, tmp_path):
     victim = cluster.add_worker("victim")
     addr = cluster.address_of("victim")
     out = tmp_path / "out"
-    client = subprocess.Popen(client_cmd(sweep.path, out, cluster.address), env=ENV,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    busy = wait_for(lambda: cluster.client.processing(workers=[addr]).get(addr), 120,
-                    "tasks on the victim", poll=0.005)
+    client = subprocess.Popen(
+        client_cmd(sweep.path, out, cluster.address),
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    busy = wait_for(
+        lambda: cluster.client.processing(workers=[addr]).get(addr),
+        120,
+        "tasks on the victim",
+        poll=0.005,
+    )
     victim.kill()  # SIGKILL, mid-run: it holds tasks
-    stdout, stderr = client.communicate(timeout=300)
+    _, stderr = client.communicate(timeout=300)
     assert client.returncode == 0, stderr
     assert busy and victim.wait(timeout=10) == -signal.SIGKILL
     table = read_results(out)
@@ -153,8 +196,9 @@ def test_interrupted_client_resumes_without_redoing(cluster, tmp_path):
         f"scheduler={cluster.address!r}, batch=1, flush_seconds=0.0, progress=False)\n"
         "except KeyboardInterrupt:\n    sys.exit(130)\n"
     )
-    client = subprocess.Popen([sys.executable, "-c", code], env=ENV, stderr=subprocess.PIPE,
-                              text=True)
+    client = subprocess.Popen(
+        [sys.executable, "-c", code], env=ENV, stderr=subprocess.PIPE, text=True
+    )
     wait_for(lambda: len(list(out.glob("part-*.parquet"))) >= 3, 120, "three parts")
     client.send_signal(signal.SIGINT)
     _, stderr = client.communicate(timeout=60)
@@ -162,8 +206,14 @@ def test_interrupted_client_resumes_without_redoing(cluster, tmp_path):
     kept = read_results(out)
     assert 0 < kept["task"].nunique() < sweep.size  # interrupted mid-run, parts kept
     assert set(Counter(zip(kept["task"], kept["model"], strict=True)).values()) == {1}
-    res = subprocess.run(client_cmd(sweep.path, out, cluster.address, "--resume"), env=ENV,
-                         capture_output=True, text=True, timeout=300, check=False)
+    res = subprocess.run(
+        client_cmd(sweep.path, out, cluster.address, "--resume"),
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
     assert res.returncode == 0, res.stderr
     left = sweep.size - kept["task"].nunique()
     assert f"{left} run now (0 failed), {kept['task'].nunique()} kept from before" in res.stdout
