@@ -427,7 +427,7 @@ def sweep_from_dict(
     """
     if not isinstance(data, Mapping):
         raise _fail("sweep", "a table", type(data).__name__)
-    folder = Path(base) if base is not None else Path.cwd()
+    folder = (Path(base) if base is not None else Path.cwd()).resolve()
     _check_keys(data, "", _TOP_KEYS)
     job_table, base_dir = _read_base(data, folder)
     vary = data.get("vary", {})
