@@ -12,6 +12,9 @@ and its baseline measured in the same run, on the same data. Rows:
 * ``optimize``: :func:`dynscale.optimize_timing` on Case I (elastic), the wall-clock time
   until the certified T meets the issue's target 0.290 s (uniform optimum 0.3943 s), and the
   time of each refinement level (``benchmarks/bench_optimize.py``);
+* ``sweep``: ``dynscale sweep`` throughput on a local cluster of 2 workers against a serial
+  loop, its per-task overhead, and client memory at 10,000 and 100,000 tiny tasks
+  (``benchmarks/bench_sweep.py``);
 * ``growth``: :func:`dynscale.scale` end to end from 100 to 100,000 samples, model loaded
   once, against the linear extrapolation of the best time per sample at a smaller size; and
   the peak RSS of a fresh process scaling 100,000 samples.
@@ -424,6 +427,14 @@ def main(argv: list[str] | None = None) -> int:
         from bench_optimize import bench_optimize
 
         rows.append(bench_optimize())
+    try:
+        import distributed  # noqa: F401  (the sweep extra)
+    except ImportError:
+        print("sweep rows skipped: distributed is not installed", file=sys.stderr)
+    else:
+        from bench_sweep import bench_sweep
+
+        rows += bench_sweep(args.quick)
 
     text = "\n".join(["Machine:", *(f"- {x}" for x in info), "", table(rows)])
     print(text)

@@ -37,10 +37,12 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from ._jobs import build_job
 from ._run import RunSummary, execute
 from ._spec import Axis, Sweep, SweepError, load_sweep, sweep_from_dict
 from ._table import read_table
 from ._tasks import Task, iter_tasks
+from ._work import run_batch
 
 __all__ = [
     "Axis",
@@ -48,10 +50,12 @@ __all__ = [
     "Sweep",
     "SweepError",
     "Task",
+    "build_job",
     "execute",
     "iter_tasks",
     "load_sweep",
     "read_results",
+    "run_batch",
     "run_sweep",
     "sweep_from_dict",
 ]
