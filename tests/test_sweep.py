@@ -333,3 +333,26 @@ def test_cli_subprocess_csv(tmp_path):
     parquet = read_results(tmp_path / "sweep_results")
     assert table["lambda_max"].tolist() == parquet["lambda_max"].tolist()
     assert json.loads(table["elasticity.rotor_inertia"][0]) == [0.05, 0.05]
+
+
+@pytest.mark.slow
+def test_optimize_column_equals_optimize_timing(tmp_path):
+    sweep = load_sweep(
+        write_sweep(
+            tmp_path,
+            'base = "job.toml"\noptimize = true\nmodels = ["rigid"]\n'
+            '[vary]\n"trajectory.duration" = [1.0]\n',
+        )
+    )
+    row = run_sweep(sweep, workers=0).iloc[0]
+    case = dynscale.paper_case("I")
+    ref = dynscale.optimize_timing(
+        case.robot.with_gravity(False),
+        case.trajectory,
+        case.limits,
+        model="rigid",
+        time_limit=50.0,
+    )
+    assert row["status"] == "ok" and row["optimized_certified"] == ref.certified
+    assert row["optimized_time"] == pytest.approx(ref.T, rel=1e-9)
+    assert row["optimized_time"] < row["fastest_time"]  # non-uniform beats uniform

@@ -30,8 +30,8 @@ ENV = {
         [str(ROOT / "src"), *filter(None, [os.environ.get("PYTHONPATH")])]
     ),
 }
-#: 2 × 30 × 2 = 120 tasks of the 2R arm at 51 samples.
-LONG = GRID.replace("num = 3", "num = 30")
+#: 15 × 2 × 2 = 60 tasks of the 2R arm at 51 samples.
+LONG = GRID.replace("num = 3", "num = 15")
 
 
 def wait_for(predicate, timeout: float, what: str, poll: float = 0.02):

@@ -19,6 +19,8 @@ from ..scaling import ScalingResult
 __all__ = ["Job", "JobFileError", "build_job", "install_model_cache", "optimized_time"]
 
 _INSTALLED = False
+#: Seconds per model the optimizer may refine (as ``dynscale optimize JOB``).
+OPTIMIZE_SECONDS = 50.0
 
 
 def install_model_cache() -> None:
@@ -65,12 +67,14 @@ def build_job(table: Mapping[str, Any], base: Path, name: str) -> Job:
 def optimized_time(job: Job, model: str) -> tuple[float, bool, str]:
     """Non-uniform time-optimal T of the job's path for one model: (T, certified, message).
 
-    The one call of the optimizer in the sweep (its options may change; adapt here).
-    T is ``inf`` when no timing was found.
+    The one call of the optimizer in the sweep (its options may change; adapt here), with
+    the time limit ``dynscale optimize`` gives a job. T is ``inf`` when no timing was found.
     """
     from .. import optimize_timing
 
-    res = optimize_timing(job.robot, job.trajectory, job.limits, model=model)
+    res = optimize_timing(
+        job.robot, job.trajectory, job.limits, model=model, time_limit=OPTIMIZE_SECONDS
+    )
     t = float(res.T) if res.success else float("inf")
     return t, bool(res.certified), str(res.message)
 

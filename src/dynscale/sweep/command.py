@@ -89,6 +89,9 @@ def run(args: argparse.Namespace) -> int:
             resume=args.resume,
             progress=not args.quiet,
         )
+    except OSError as e:  # the output folder cannot be written
+        print(f"dynscale: error: cannot write results to {out}: {e}", file=sys.stderr)
+        return 3
     except KeyboardInterrupt:
         print(
             f"dynscale: interrupted; finished tasks are kept in {out}, run again with "
