@@ -14,14 +14,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..sweep.analysis import axis_values, grid, slowdown, worst_motions
+from dynscale.sweep.analysis import axis_values, grid, slowdown, worst_motions
 
 if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from ..sweep import Sweep
+    from dynscale.sweep import Sweep
 
 __all__ = [
     "FIGURES",
