@@ -14,9 +14,9 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from ._spec import Sweep, SweepError
-from ._table import ResultWriter, done_tasks
+from ._table import ResultWriter, done_tasks, failed_tasks, rows_table
 from ._tasks import Task, iter_tasks
-from ._work import error_rows, run_batch
+from ._work import batch_table, error_rows
 
 __all__ = ["Progress", "RunSummary", "execute"]
 
@@ -100,10 +100,6 @@ def _batches(tasks: Iterator[Task], size: int) -> Iterator[list[Task]]:
         yield batch
 
 
-def _failed(rows: list[dict]) -> int:
-    return len({r["task"] for r in rows if r["status"] == "error"})
-
-
 def batch_size(tasks: int, workers: int) -> int:
     """Tasks per batch: about 16 batches per worker, at most :data:`MAX_BATCH`."""
     return max(1, min(MAX_BATCH, math.ceil(tasks / (16 * max(1, workers)))))
@@ -169,9 +165,9 @@ def execute(
         start = time.monotonic()
         try:
             for chunk in _batches(tasks, batch or 1):
-                rows = run_batch(sweep, chunk)
+                rows = batch_table(sweep, chunk)
                 writer.add(rows)
-                bar.update(len(chunk), _failed(rows))
+                bar.update(len(chunk), failed_tasks(rows))
         finally:
             writer.flush()
             bar.update(0, 0, final=True)
@@ -229,7 +225,7 @@ def _distributed(
             chunk = next(batches, None)
             if chunk is None:
                 return False
-            fut = client.submit(run_batch, sweep, chunk, pure=False)
+            fut = client.submit(batch_table, sweep, chunk, pure=False)
             pending[fut] = chunk
             queue.add(fut)
             return True
@@ -244,10 +240,12 @@ def _distributed(
                     rows = fut.result()
                 except Exception as e:  # e.g. KilledWorker: the batch kept killing workers
                     message = f"{type(e).__name__}: {e}"
-                    rows = [r for t in chunk for r in error_rows(t, sweep.models, message, 0.0)]
+                    rows = rows_table(
+                        sweep, [r for t in chunk for r in error_rows(t, sweep.models, message, 0.0)]
+                    )
                 fut.release()
                 writer.add(rows)
-                bar.update(len(chunk), _failed(rows))
+                bar.update(len(chunk), failed_tasks(rows))
                 submit()
         finally:
             writer.flush()

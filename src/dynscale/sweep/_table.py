@@ -6,7 +6,6 @@ import json
 import os
 import time
 import uuid
-from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +15,15 @@ import pyarrow.parquet as pq
 
 from ._spec import Sweep, SweepError
 
-__all__ = ["COLUMNS", "ResultWriter", "done_tasks", "read_table", "schema"]
+__all__ = [
+    "COLUMNS",
+    "ResultWriter",
+    "done_tasks",
+    "failed_tasks",
+    "read_table",
+    "rows_table",
+    "schema",
+]
 
 #: Result columns after the task's parameters: name, Arrow type.
 COLUMNS: tuple[tuple[str, pa.DataType], ...] = (
@@ -60,6 +67,19 @@ def schema(sweep: Sweep) -> pa.Schema:
     return pa.schema(cols + list(COLUMNS))
 
 
+def rows_table(sweep: Sweep, rows: list[dict[str, Any]]) -> pa.Table:
+    """Rows (dicts) as a Table of the sweep's schema."""
+    return pa.Table.from_pylist(rows, schema=schema(sweep))
+
+
+def failed_tasks(table: pa.Table) -> int:
+    """Number of tasks with a row of status "error"."""
+    status = table.column("status").to_pylist()
+    return len(
+        {t for t, s in zip(table.column("task").to_pylist(), status, strict=True) if s == "error"}
+    )
+
+
 def _meta(sweep: Sweep) -> dict:
     return {
         "name": sweep.name,
@@ -89,7 +109,8 @@ class ResultWriter:
         self.schema = schema(sweep)
         self.flush_rows = flush_rows
         self.flush_seconds = flush_seconds
-        self._rows: list[dict[str, Any]] = []
+        self._tables: list[pa.Table] = []
+        self._rows = 0
         self._last = time.monotonic()
         self.parts = 0
         meta = self.out / META
@@ -111,25 +132,25 @@ class ResultWriter:
         self.out.mkdir(parents=True, exist_ok=True)
         meta.write_text(json.dumps(_meta(sweep), indent=2) + "\n", encoding="utf-8")
 
-    def add(self, rows: Iterable[dict[str, Any]]) -> None:
-        self._rows.extend(rows)
-        if (
-            len(self._rows) >= self.flush_rows
-            or time.monotonic() - self._last >= self.flush_seconds
-        ):
+    def add(self, table: pa.Table) -> None:
+        """Add the rows of a batch (a Table of the sweep's schema)."""
+        self._tables.append(table)
+        self._rows += table.num_rows
+        late = time.monotonic() - self._last >= self.flush_seconds
+        if late or self._rows >= self.flush_rows:
             self.flush()
 
     def flush(self) -> None:
         self._last = time.monotonic()
         if not self._rows:
             return
-        table = pa.Table.from_pylist(self._rows, schema=self.schema)
+        table = pa.concat_tables(self._tables)
         name = f"part-{uuid.uuid4().hex}.parquet"
         tmp = self.out / f".{name}.tmp"
         pq.write_table(table, tmp)
         os.replace(tmp, self.out / name)
         self.parts += 1
-        self._rows = []
+        self._tables, self._rows = [], 0
 
 
 def done_tasks(out: Path) -> set[str]:

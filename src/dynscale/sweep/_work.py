@@ -9,9 +9,10 @@ from typing import Any
 from ..scaling import LimitingEnd, ScalingResult
 from ._jobs import build_job, optimized_time, scaling_results
 from ._spec import Sweep
+from ._table import rows_table
 from ._tasks import Task
 
-__all__ = ["error_rows", "run_batch", "run_task"]
+__all__ = ["batch_table", "error_rows", "run_batch", "run_task"]
 
 
 def _end(res: ScalingResult, lam: float, which: str) -> LimitingEnd | None:
@@ -90,3 +91,8 @@ def run_batch(sweep: Sweep, tasks: list[Task]) -> list[dict[str, Any]]:
     for task in tasks:
         rows.extend(run_task(sweep, task))
     return rows
+
+
+def batch_table(sweep: Sweep, tasks: list[Task]) -> Any:
+    """The rows of a batch as a pyarrow Table of the sweep's schema (compact to send back)."""
+    return rows_table(sweep, run_batch(sweep, tasks))
