@@ -587,6 +587,64 @@ def _add_optimize(sub: argparse._SubParsersAction) -> None:
     cmd.set_defaults(run=_optimize)
 
 
+# -- sweep -----------------------------------------------------------------------------------
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from .sweep.command import run  # Dask, pandas and pyarrow load only for this command
+
+    return run(args)
+
+
+def _workers(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {n}")
+    return n
+
+
+def _add_sweep(sub: argparse._SubParsersAction) -> None:
+    cmd = sub.add_parser(
+        "sweep",
+        help="run a sweep of jobs (design parameters or a motion library) on Dask",
+        description="Run every task of a sweep file (see docs/sweeps.md) on a local Dask "
+        "cluster, or on a running one with --scheduler, and write one row per task and "
+        "model to a Parquet dataset. Exit status 0 when every task ran (an empty feasible "
+        "set is a result), 1 when a task failed (its row holds the error), 2 for bad input.",
+    )
+    cmd.add_argument("sweep", metavar="SWEEP", help="sweep file (.toml)")
+    cmd.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="address of a running Dask "
+        "scheduler, e.g. tcp://10.0.0.1:8786 (default: a local cluster)",
+    )
+    cmd.add_argument(
+        "--workers",
+        type=_workers,
+        metavar="N",
+        help="local worker processes (default: one per core; 0 runs in this process)",
+    )
+    cmd.add_argument(
+        "--out",
+        metavar="DIR",
+        help="folder of the Parquet dataset (default: SWEEP_results beside the sweep file)",
+    )
+    cmd.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the results in --out and run only the missing tasks",
+    )
+    cmd.add_argument("--plots", metavar="DIR", help="write PNG figures to DIR")
+    cmd.add_argument("--json", action="store_true", help="print the table as JSON records")
+    cmd.add_argument("--csv", metavar="FILE", help="also write the table as CSV")
+    cmd.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    cmd.set_defaults(run=_sweep)
+
+
 # -- the parser and main -----------------------------------------------------------------------
 
 
@@ -627,6 +685,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_verify(sub)
     _add_scale(sub)
     _add_optimize(sub)
+    _add_sweep(sub)
     return parser
 
 

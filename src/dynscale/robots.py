@@ -7,7 +7,9 @@ the argument, e.g. ``locked_joints: no joint named 'finger' in the model``.
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -53,12 +55,26 @@ def urdf_model(path: str | Path, locked: tuple[str, ...] = ()) -> pin.Model:
         raise InputError(
             f"urdf: expected a readable URDF file, got {str(path)!r}, which does not exist"
         )
+    stat = path.stat()
     try:
-        return read_urdf(path, locked_joints=tuple(locked))
+        model = _loaded_urdf(str(path), (stat.st_size, stat.st_mtime_ns), tuple(locked))
     except UrdfParseError as e:
         raise InputError(
             f"urdf: expected a URDF file Pinocchio can parse, got {str(path)!r}: {e.reason}"
         ) from e
+    return model.copy()
+
+
+# Loading a model takes up to a second (the Panda's meshes and URDF): a process that builds
+# many jobs of the same robot (a sweep's worker) loads each once. Callers get copies.
+@functools.lru_cache(maxsize=32)
+def _loaded_example(erd: Any, name: str) -> pin.Model:
+    return erd.load(name).model
+
+
+@functools.lru_cache(maxsize=32)
+def _loaded_urdf(path: str, stamp: tuple[int, int], locked: tuple[str, ...]) -> pin.Model:
+    return read_urdf(path, locked_joints=locked)
 
 
 def example_model(name: str, locked: tuple[str, ...] | None = None) -> tuple[pin.Model, str]:
@@ -79,7 +95,7 @@ def example_model(name: str, locked: tuple[str, ...] | None = None) -> tuple[pin
             "(pip install 'dynscale[robots]'), which is not installed"
         ) from e
     try:
-        model = erd.load(name).model
+        model = _loaded_example(erd, name).copy()
     except Exception as e:  # any loader failure means a robot the user cannot have
         raise InputError(
             f"model: expected an arm example-robot-data can load, got {name!r} ({e})"

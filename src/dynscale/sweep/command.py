@@ -1,0 +1,78 @@
+"""``dynscale sweep``: the command line of sweeps (registered by :mod:`dynscale.cli`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["run"]
+
+
+def _json_value(x: object) -> object:
+    if isinstance(x, float) and math.isnan(x):
+        return None
+    if isinstance(x, float) and math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    if hasattr(x, "tolist"):
+        return x.tolist()
+    return x
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``dynscale sweep``; the exit status."""
+    from . import execute, load_sweep, read_results
+
+    sweep = load_sweep(args.sweep)
+    path = Path(args.sweep)
+    out = Path(args.out) if args.out else path.with_name(f"{path.stem}_results")
+    try:
+        summary = execute(
+            sweep,
+            out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            resume=args.resume,
+            progress=not args.quiet,
+        )
+    except OSError as e:  # the output folder cannot be written
+        print(f"dynscale: error: cannot write results to {out}: {e}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print(
+            f"dynscale: interrupted; finished tasks are kept in {out}, run again with "
+            "--resume for the rest",
+            file=sys.stderr,
+        )
+        return 130
+    table = read_results(out)
+    files: list[Path] = []
+    try:
+        if args.csv:
+            Path(args.csv).parent.mkdir(parents=True, exist_ok=True)
+            text = table.map(lambda x: json.dumps(x.tolist()) if isinstance(x, np.ndarray) else x)
+            text.to_csv(args.csv, index=False)
+        if args.plots:
+            from ..plots.sweep import sweep_figures
+
+            files = sweep_figures(table, sweep, Path(args.plots))
+    except OSError as e:
+        print(f"dynscale: error: cannot write output: {e}", file=sys.stderr)
+        return 3
+    if args.json:
+        records = [{k: _json_value(v) for k, v in r.items()} for r in table.to_dict("records")]
+        json.dump({"sweep": sweep.name, "out": str(out), "rows": records}, sys.stdout, indent=1)
+        print()
+    else:
+        print(
+            f"{sweep.name}: {summary.total} tasks, {summary.done} run now "
+            f"({summary.failed} failed), {summary.skipped} kept from before; "
+            f"{len(table)} rows in {out}"
+        )
+        for f in files:
+            print(f"wrote {f}")
+    return 1 if (table["status"] == "error").any() else 0
