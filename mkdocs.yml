@@ -71,6 +71,7 @@ nav:
   - Getting started: getting-started.md
   - Job files: job-files.md
   - Command line: cli.md
+  - Sweeps: sweeps.md
   - Theory: theory.md
   - Tutorials:
       - notebooks/paper.ipynb

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .intervals import IntervalSet
+from .intervals import IntervalSet, format_inward
 from .plots.style import joint_label
 
 if TYPE_CHECKING:
@@ -80,10 +80,16 @@ def _table_rows(
         name = joint_label(i, names)[len(f"joint {i + 1}") :].strip(" ()")
         label = f"Λ(joint {i + 1})" + (f" {name}" if name else "")
         rows.append((label, [str(results[m].per_joint[i]) for m in models]))
-    rows.append(("λ_max", [_num(results[m].lambda_max) for m in models]))
-    rows.append(("λ_min", [_num(results[m].lambda_min) for m in models]))
-    rows.append(("fastest T/λ_max [s]", [_num(results[m].fastest_time) for m in models]))
-    rows.append(("slowest T/λ_min [s]", [_num(results[m].slowest_time) for m in models]))
+    # Rounded so that the printed value is feasible: λ_max and the slowest time down, λ_min
+    # and the fastest time up.
+    rows.append(("λ_max", [format_inward(results[m].lambda_max, "upper") for m in models]))
+    rows.append(("λ_min", [format_inward(results[m].lambda_min, "lower") for m in models]))
+    rows.append(
+        ("fastest T/λ_max [s]", [format_inward(results[m].fastest_time, "lower") for m in models])
+    )
+    rows.append(
+        ("slowest T/λ_min [s]", [format_inward(results[m].slowest_time, "upper") for m in models])
+    )
     ends = {
         m: {
             e.end: e
@@ -95,10 +101,6 @@ def _table_rows(
     rows.append(("λ_max set by", [_end(ends[m].get("upper"), names) for m in models]))
     rows.append(("λ_min set by", [_end(ends[m].get("lower"), names) for m in models]))
     return rows
-
-
-def _num(x: float) -> str:
-    return "∞" if x == float("inf") else f"{x:.6g}"
 
 
 def end_text(end: LimitingEnd, joint_names: Sequence[str] | None = None) -> str:
@@ -203,16 +205,18 @@ def durations(result: ScalingResult) -> str:
     for lo, hi in reversed(list(result.feasible)):
         fast = result.duration / hi if hi < np.inf else 0.0
         slow = result.duration / lo if lo > 0 else np.inf
+        # Rounded inward, so that every time in the text is feasible.
+        low, high = format_inward(fast, "lower", 4), format_inward(slow, "upper", 4)
         if fast == 0.0 and slow == np.inf:
             parts.append("any T")
         elif slow == np.inf:
-            parts.append(f"T ≥ {_seconds(fast)}")
+            parts.append(f"T ≥ {low} s")
         elif fast == 0.0:
-            parts.append(f"T ≤ {_seconds(slow)}")
+            parts.append(f"T ≤ {high} s")
         elif fast == slow:
             parts.append(f"T = {_seconds(fast)}")
         else:
-            parts.append(f"{_seconds(fast)} ≤ T ≤ {_seconds(slow)}")
+            parts.append(f"{low} s ≤ T ≤ {high} s")
     return " or ".join(parts)
 
 
@@ -236,8 +240,9 @@ def _comparison(results: Mapping[str, ScalingResult]) -> str | None:
     if not (np.isfinite(a) and np.isfinite(b)) or b == 0:
         return None
     return (
-        f"Joint elasticity changes λ_max by {100 * (a / b - 1):+.2f} % (elastic {a:.6g}, "
-        f"rigid {b:.6g}): fastest times {_seconds(el.fastest_time)} and "
+        f"Joint elasticity changes λ_max by {100 * (a / b - 1):+.2f} % (elastic "
+        f"{format_inward(a, 'upper')}, rigid {format_inward(b, 'upper')}): fastest times "
+        f"{_seconds(el.fastest_time)} and "
         f"{_seconds(ri.fastest_time)}."
     )
 
@@ -389,7 +394,8 @@ def markdown_report(
             )
         for e in r.ends:
             out.append(
-                f"- {m} model, {e.end} end λ = {e.lam:.6g}: the {end_text(e, names)}, "
+                f"- {m} model, {e.end} end λ = {format_inward(e.lam, e.end)}: the "
+                f"{end_text(e, names)}, "
                 f"reached at t/λ = {e.time / e.lam:.4g} s of the scaled motion"
             )
     out += ["", "## Setup", "", "| | |", "|---|---|"]
