@@ -5,4 +5,4 @@ Import from :mod:`dynscale.plots` instead.
 
 from .plots import *  # noqa: F403
 from .plots import __all__ as __all__
-from .plots.scaling import torque_panels as _torque_panels  # noqa: F401  (its former name)
+from .plots.panels import torque_panels as _torque_panels  # noqa: F401  (its former name)

@@ -9,7 +9,8 @@ matplotlib is imported only inside the functions. Each axes-level plot function 
 :data:`~dynscale.plots.figures.FIGURES`.
 
 Modules: :mod:`~dynscale.plots.style` (what all figures share),
-:mod:`~dynscale.plots.scaling` (torques, Λ(i, t), sets), :mod:`~dynscale.plots.verify`,
+:mod:`~dynscale.plots.scaling` (torques, Λ(i, t), sets on one axes),
+:mod:`~dynscale.plots.panels` (one panel per joint), :mod:`~dynscale.plots.verify`,
 :mod:`~dynscale.plots.timing`, :mod:`~dynscale.plots.figures` (the files and their table).
 
 Examples
@@ -42,17 +43,15 @@ from .figures import (
     verification_figure_plan,
     verification_figures,
 )
+from .panels import compare_torque_panels, interval_panels, torque_panels
 from .scaling import (
     IntervalArtists,
     SetArtists,
     TorqueArtists,
-    compare_torque_panels,
-    interval_panels,
     plot_intervals,
     plot_sets,
     plot_torques,
     torque_bounds,
-    torque_panels,
 )
 from .style import JOINT_STYLES, LAM_AXIS_CLIP, LAM_LABEL, joint_label, save_figure
 from .timing import (

@@ -19,17 +19,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import InputError
-from .scaling import (
-    QUANTITY_LABELS,
-    compare_torque_panels,
-    end_words,
-    ends_at,
-    interval_panels,
-    plot_intervals,
-    plot_sets,
-    plot_torques,
-    torque_panels,
-)
+from .panels import QUANTITY_LABELS, compare_torque_panels, interval_panels, torque_panels
+from .scaling import end_words, ends_at, plot_intervals, plot_sets, plot_torques
 from .style import FIGSIZE, joint_label, legend_below, new_figure, save_figure
 from .timing import TIMING_COLORS, plot_timing_speed, plot_torque_ratios
 from .verify import plot_limits, plot_tracking

@@ -1,0 +1,189 @@
+"""The ``dynscale`` command line.
+
+Subcommands: ``paper`` (Section 5 of De Luca and Farina, 2002), ``scale`` (the trajectory of
+a TOML job file, see ``examples/README.md``), ``verify`` (simulate a scaled trajectory, check
+its limits on a dense grid), ``optimize`` (non-uniform time-optimal timing along the path
+of a job or paper case) and ``sweep`` (many jobs on Dask).
+
+Exit statuses:
+
+=====  ===============================================================================
+0      success (an empty Λ is a result, not an error)
+1      a limit is broken or the links do not track (``verify``), no timing is certified
+       (``optimize``)
+2      bad input: a job file, field or argument dynscale cannot use (one line naming it)
+3      output error: a file or folder cannot be written, a broken pipe, a full disk
+4      internal error: a bug in dynscale (one line saying how to report it; the traceback
+       with ``--debug`` or ``DYNSCALE_DEBUG=1``)
+=====  ===============================================================================
+
+Each subcommand is one module of this package (``paper``, ``scale``, ``verify``,
+``optimize``, ``sweep``): ``add_parser`` builds its parser and ``run`` runs it; what they
+share (exit statuses, output, argument types) is in ``common``. Heavy libraries (Pinocchio,
+numba, scipy, matplotlib, casadi) are imported by the commands that use them, so
+``dynscale --help`` starts at once.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import traceback
+from collections.abc import Sequence
+from typing import Any, NoReturn
+
+from ..errors import InputError, OutputError
+from . import optimize, paper, scale, sweep, verify
+from .common import (
+    DEBUG_ENV,
+    EXIT_INPUT,
+    EXIT_INTERNAL,
+    EXIT_LIMIT,
+    EXIT_OK,
+    EXIT_OUTPUT,
+    stdout_error,
+)
+
+# Importable from ``dynscale.cli`` as before the package split.
+from .common import PAPER_CASES as PAPER_CASES
+from .common import emit as emit
+from .common import emit_json as emit_json
+from .common import lam_or_end as lam_or_end
+from .common import write_text as write_text
+
+__all__ = [
+    "EXIT_INPUT",
+    "EXIT_INTERNAL",
+    "EXIT_LIMIT",
+    "EXIT_OK",
+    "EXIT_OUTPUT",
+    "main",
+]
+
+#: The subcommands in the order of ``dynscale --help``.
+COMMANDS = (paper, verify, scale, optimize, sweep)
+
+
+def _version() -> str:
+    from .. import __version__
+
+    return __version__
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a failed write of --help or --version is an error, not silence."""
+
+    def _print_message(self, message: str, file: Any = None) -> None:
+        if message:
+            (file or sys.stderr).write(message)
+
+    def error(self, message: str) -> NoReturn:
+        """A usage error in one line (exit 2), like every other error of the command line."""
+        _fail(f"{message} (see {self.prog} --help)".replace(f"{self.prog}: ", ""))
+        raise SystemExit(EXIT_INPUT)
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="dynscale",
+        description="Dynamic time scaling of robot trajectories.",
+        epilog="Exit status: 0 success, 1 a limit is broken (verify), 2 bad input, "
+        "3 output error (a file cannot be written, broken pipe, full disk), 4 internal error.",
+    )
+    parser.add_argument("--version", action="version", version=f"dynscale {_version()}")
+    parser.add_argument(
+        "--debug",
+        action="store_true",
+        help=f"show the traceback of an internal error (or set {DEBUG_ENV}=1)",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    for command in COMMANDS:
+        command.add_parser(sub)
+    return parser
+
+
+def _debug(args: argparse.Namespace | None) -> bool:
+    flag = os.environ.get(DEBUG_ENV, "")
+    return bool(getattr(args, "debug", False)) or flag not in ("", "0")
+
+
+def _fail(message: str) -> None:
+    """One line on standard error (ignored when standard error itself is gone)."""
+    try:
+        print(f"dynscale: error: {message}", file=sys.stderr)
+        sys.stderr.flush()
+    except OSError:
+        pass
+
+
+def _silence_stdout() -> None:
+    """Point standard output at /dev/null, so the interpreter's last flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
+
+
+def _internal(e: BaseException, args: argparse.Namespace | None) -> int:
+    if _debug(args):
+        traceback.print_exc()
+    what = f"{type(e).__name__}: {e}".replace("\n", " ")
+    _fail(
+        f"internal error ({what}). This is a bug in dynscale {_version()}: please report it "
+        "on the dynscale issue tracker with the command line, the input files and this "
+        f"message (rerun with --debug or {DEBUG_ENV}=1 for the traceback)."
+    )
+    return EXIT_INTERNAL
+
+
+def _flush_stdout() -> None:
+    try:
+        sys.stdout.flush()
+    except OSError as e:
+        raise stdout_error(e) from e
+
+
+def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
+    """Parse the command line; --help and --version print here (to a stdout that may fail)."""
+    try:
+        return _parser().parse_args(argv)
+    except SystemExit as e:
+        if e.code in (0, None):
+            _flush_stdout()
+        raise
+    except OSError as e:
+        raise stdout_error(e) from e
+
+
+def _with_file(message: str, args: argparse.Namespace | None) -> str:
+    """Name the job file in a bad-input message that does not name it yet (errors found
+    while solving come from the library, which does not know the file)."""
+    job = getattr(args, "job", None)
+    if job is None or message.startswith(f"{job}:"):
+        return message
+    return f"{job}: {message}"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status (see the module docstring)."""
+    args = None
+    try:
+        args = _parse(argv)
+        code = args.run(args)
+        _flush_stdout()
+        return code
+    except InputError as e:
+        _fail(_with_file(str(e).replace("\n", " "), args))
+        return EXIT_INPUT
+    except OutputError as e:
+        _silence_stdout()
+        _fail(str(e).replace("\n", " "))
+        return EXIT_OUTPUT
+    except KeyboardInterrupt:
+        _fail("interrupted")
+        return 130
+    except Exception as e:
+        return _internal(e, args)

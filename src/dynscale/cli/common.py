@@ -1,0 +1,182 @@
+"""What the subcommands share: exit statuses, output to standard output, argument types, job
+loading and the report/figure paths.
+
+Light on purpose: it imports nothing numerical, so ``dynscale --help`` starts at once.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..errors import InputError, OutputError
+
+__all__ = [
+    "DEBUG_ENV",
+    "EXIT_INPUT",
+    "EXIT_INTERNAL",
+    "EXIT_LIMIT",
+    "EXIT_OK",
+    "EXIT_OUTPUT",
+    "PAPER_CASES",
+    "add_export",
+    "emit",
+    "emit_json",
+    "lam_or_end",
+    "load_job",
+    "positive",
+    "rate",
+    "report_paths",
+    "samples_count",
+    "scaling_json",
+    "stdout_error",
+    "write_text",
+]
+
+EXIT_OK = 0
+EXIT_LIMIT = 1
+EXIT_INPUT = 2
+EXIT_OUTPUT = 3
+EXIT_INTERNAL = 4
+
+#: Setting this environment variable to a non-empty value other than 0 shows tracebacks.
+DEBUG_ENV = "DYNSCALE_DEBUG"
+
+PAPER_CASES = ("I", "II", "III")
+
+
+def emit(text: str = "") -> None:
+    """Print a line to standard output; a write error becomes an :class:`OutputError`."""
+    try:
+        sys.stdout.write(text + "\n")
+    except OSError as e:
+        raise stdout_error(e) from e
+
+
+def emit_json(data: Any) -> None:
+    """Print ``data`` as indented JSON to standard output."""
+    emit(json.dumps(data, indent=2))
+
+
+def stdout_error(e: OSError) -> OutputError:
+    """The :class:`OutputError` of a failed write to standard output."""
+    if isinstance(e, BrokenPipeError):
+        return OutputError("standard output: closed early (broken pipe)")
+    return OutputError(f"standard output: cannot write: {e.strerror or e}")
+
+
+def write_text(path: Path, text: str) -> Path:
+    """Write a report (or any text file) atomically; see :func:`dynscale._files.write_atomic`."""
+    from .._files import write_atomic
+
+    return write_atomic(path, text)
+
+
+def samples_count(text: str) -> int:
+    """``--samples``: an int ≥ 2 (argparse type, so a bad value is a usage error)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if n < 2:
+        raise argparse.ArgumentTypeError(f"expected at least 2, got {n}")
+    return n
+
+
+def positive(text: str, what: str) -> float:
+    """A finite float > 0 (argparse type helper); ``what`` is the expected value in words."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+    return value
+
+
+def lam_or_end(text: str) -> str | float:
+    """``--lam``: ``max``, ``min`` (an end of Λ) or a number > 0 (argparse type)."""
+    if text in ("max", "min"):
+        return text
+    try:
+        float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a number > 0, max or min, got {text!r} (invalid float value: {text!r})"
+        ) from None
+    return positive(text, "a number > 0, max or min")
+
+
+def rate(text: str) -> float:
+    """``--rate``: samples per second > 0 (argparse type)."""
+    return positive(text, "a rate > 0 in Hz")
+
+
+def add_export(cmd: argparse.ArgumentParser, *, scaling: bool) -> None:
+    """``--export FILE`` and ``--rate HZ``; for ``scale`` also ``--lam`` and ``--model``."""
+    cmd.add_argument(
+        "--export",
+        type=Path,
+        metavar="FILE",
+        help="write the motion as it will run (q, q̇, q̈, θ, θ̇, u, spring torque per joint) "
+        "to FILE, format by extension: .csv, .npz, .yaml, .mcap or .db3 (a ROS 2 bag folder "
+        "named FILE without its extension)",
+    )
+    cmd.add_argument(
+        "--rate",
+        type=rate,
+        default=None,
+        metavar="HZ",
+        help="samples per second of the exported motion (default 1000)",
+    )
+    if scaling:
+        cmd.add_argument(
+            "--lam",
+            type=lam_or_end,
+            default="max",
+            metavar="X|max|min",
+            help="scaling λ of the exported motion: a number > 0, or λ_max or λ_min of the "
+            "model (default max)",
+        )
+        cmd.add_argument(
+            "--model",
+            choices=["elastic", "rigid"],
+            default=None,
+            help="model of the exported motion (default: elastic if the job has it)",
+        )
+
+
+def load_job(path: str):
+    """The job of a job file, refusing a robot without joints (nothing to scale or draw)."""
+    from ..jobfile import load_job as read_job
+
+    job = read_job(path)
+    if job.robot.dof == 0:
+        raise InputError(f"{path}: robot: expected at least one moving joint, got 0")
+    return job
+
+
+def report_paths(args: argparse.Namespace) -> tuple[Path | None, Path | None]:
+    """(report file, figure folder) of ``--report`` and ``--plots``.
+
+    Without ``--plots`` the figures of a report go to ``FILE_figures/`` beside it. A report
+    path naming an existing folder is refused before anything is computed.
+    """
+    report = Path(args.report) if args.report else None
+    if report is not None and report.is_dir():
+        raise OutputError(f"{report}: cannot write the report: it is a folder, expected a file")
+    plots = Path(args.plots) if args.plots else None
+    if plots is None and report is not None:
+        plots = report.parent / f"{report.stem}_figures"
+    return report, plots
+
+
+def scaling_json(results: dict, robot) -> dict:
+    """Per model, the JSON of a scaling result with the robot's joint names."""
+    from ..report import scaling_json as one
+
+    return {m: one(r, robot.joint_names) for m, r in results.items()}

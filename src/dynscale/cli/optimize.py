@@ -1,0 +1,168 @@
+"""``dynscale optimize``: non-uniform time-optimal timing along the path of a job or case."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..errors import InputError
+from .common import (
+    EXIT_LIMIT,
+    EXIT_OK,
+    PAPER_CASES,
+    add_export,
+    emit,
+    emit_json,
+    load_job,
+    report_paths,
+    write_text,
+)
+
+if TYPE_CHECKING:
+    from ..timing import ToppraResult
+
+__all__ = ["add_parser", "run"]
+
+
+def problem(
+    args: argparse.Namespace,
+) -> tuple[str, Any, Any, tuple, tuple[str, ...]]:
+    """(label, robot, path, limits, models) of an optimize run: a job file or a paper case."""
+    if args.job is not None and args.case is not None:
+        raise InputError("optimize: expected a JOB file or --case, got both")
+    if args.job is None:
+        from ..paper import paper_case
+        from ..polynomials import MODELS
+
+        case = paper_case(args.case or "I")
+        return f"case_{case.name}", case.robot, case.trajectory, (case.limits,), MODELS
+    job = load_job(args.job)
+    return job.name, job.robot, job.trajectory, tuple(job.limits), tuple(job.models)
+
+
+def torque_ratio_series(results: dict, topp: ToppraResult | None) -> dict:
+    """Per model, the normalized torques the timing figures draw (computed here, not there)."""
+    from ..timing import toppra_torque_ratios, torque_ratios
+
+    out = {}
+    for model, res in results.items():
+        series = torque_ratios(res)
+        if series and topp and topp.get("success") and model == "rigid":
+            extra = toppra_torque_ratios(res, topp)
+            if extra is not None:
+                series["toppra"] = extra
+        out[model] = series
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    """Optimize each model, compare with TOPP-RA; exit 1 unless every timing is certified."""
+    from .. import report
+    from .._progress import reporter
+    from ..timing import elastic_ratio, optimize_timing, toppra_json, toppra_timing
+
+    report_path, plots = report_paths(args)
+    label, robot, path, lims, models = problem(args)
+    if args.model != "both":
+        models = (args.model,)
+    say = reporter(not args.quiet)
+    results = {}
+    for model in models:
+        results[model] = optimize_timing(
+            robot,
+            path,
+            lims,
+            model=model,
+            degree=args.degree,
+            initial_intervals=args.intervals,
+            levels=args.levels,
+            rest=args.rest,
+            time_limit=args.time_limit,
+            progress=say,
+        )
+    out: dict = {"problem": label}
+    for model, res in results.items():
+        d = res.to_dict()
+        if res.motion is not None and model == "rigid":
+            d["elastic_max_ratio"] = elastic_ratio(robot, res.motion, lims)
+        out[model] = d
+    out["uniform"] = {m: {"T": r.to_dict()["uniform_T"]} for m, r in results.items()}
+    topp = toppra_timing(robot, path, lims)
+    out["toppra"] = toppra_json(topp)
+    if args.export is not None or args.csv:
+        from ..io.export import export_timings
+
+        out["export"] = export_timings(args, label, results)
+    figures: list[Path] = []
+    ratios = torque_ratio_series(results, topp) if plots else {}
+    if plots:
+        from ..plots import optimize_figures
+
+        figures = optimize_figures(
+            results, plots, stem=label, toppra=topp, ratios=ratios, joint_names=robot.joint_names
+        )
+        out["plots"] = [str(f) for f in figures]
+    if report_path is not None:
+        text = report.optimize_markdown(
+            label, results, out, figures, base=report_path.parent, ratios=ratios
+        )
+        write_text(report_path, text)
+        out["report"] = str(report_path)
+    if args.json:
+        emit_json(out)
+    else:
+        emit(report.optimize_text(label, results, out))
+        if report_path is not None:
+            emit(f"wrote {report_path}")
+    return EXIT_OK if all(r.certified for r in results.values()) else EXIT_LIMIT
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Add ``optimize`` to the subcommands."""
+    cmd = sub.add_parser(
+        "optimize",
+        help="non-uniform time-optimal timing along the path of a job or paper case",
+        description="Rest-to-rest timing of least total time along the path (the trajectory "
+        "read as a path), for the elastic and the rigid model, certified on a dense grid and "
+        "checked by forward simulation. Exit status 0 when every timing is certified, 1 "
+        "when none is feasible or the check fails, 2 for bad input, 3 when an output cannot "
+        "be written.",
+    )
+    cmd.add_argument("job", metavar="JOB", nargs="?", default=None, help="job file (.toml)")
+    cmd.add_argument(
+        "--case",
+        choices=list(PAPER_CASES),
+        default=None,
+        help="a paper case instead of a job file (default I)",
+    )
+    cmd.add_argument("--model", choices=["elastic", "rigid", "both"], default="both")
+    cmd.add_argument("--degree", type=int, choices=[5, 7], default=5)
+    cmd.add_argument("--intervals", type=int, default=8, help="knot intervals of level 1")
+    cmd.add_argument("--levels", type=int, default=4, help="refinement levels (default 4)")
+    # The choices are dynscale.optimize.RESTS, checked by optimize_timing (not imported here:
+    # casadi and scipy would load for every command).
+    cmd.add_argument(
+        "--rest",
+        default="auto",
+        help="how the rest at the ends is imposed: auto or timing (default auto)",
+    )
+    cmd.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        help="seconds per model after which no new level is started (default: none; levels "
+        "stop when one shortens T by less than 0.1 %%)",
+    )
+    cmd.add_argument("--json", action="store_true", help="print JSON only")
+    cmd.add_argument("--csv", metavar="DIR", help="deprecated: use --export FILE.csv")
+    cmd.add_argument("--plots", metavar="DIR", help="write PNG figures to DIR")
+    cmd.add_argument(
+        "--report",
+        metavar="FILE.md",
+        help="write a Markdown report with the figures (to --plots DIR, or "
+        "FILE_figures/ beside the report)",
+    )
+    cmd.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    add_export(cmd, scaling=False)
+    cmd.set_defaults(run=run)

@@ -1,0 +1,102 @@
+"""``dynscale scale``: the feasible uniform time scalings of a TOML job file."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from .common import (
+    EXIT_OK,
+    add_export,
+    emit,
+    emit_json,
+    load_job,
+    report_paths,
+    samples_count,
+    scaling_json,
+    write_text,
+)
+
+__all__ = ["add_parser", "run"]
+
+
+def run(args: argparse.Namespace) -> int:
+    """Solve the job; write figures, report and export; print text or JSON."""
+    from .. import report
+
+    report_path, plots = report_paths(args)
+    job = load_job(args.job)
+    if args.export is not None:
+        from ..io.export import check_target
+
+        check_target(args.export)
+    result = job.run(samples=args.samples)
+    files: list[Path] = []
+    if plots is not None:
+        from ..plots import job_figures
+
+        files = job_figures(
+            result.results,
+            plots,
+            name=job.name,
+            title=job.description or None,
+            joint_names=job.robot.joint_names,
+        )
+    if report_path is not None:
+        text = report.markdown_report(job, result, files, base=report_path.parent)
+        write_text(report_path, text)
+    from ..io.export import export_scaled
+
+    exported = export_scaled(args, job, result.results)
+    if args.json:
+        out = {
+            "samples": result.samples,
+            "certified": result.certified,
+            "cases": {job.name: scaling_json(result.results, job.robot)},
+        }
+        if files:
+            out["plots"] = [str(f) for f in files]
+        if report_path is not None:
+            out["report"] = str(report_path)
+        if exported is not None:
+            out["export"] = exported
+        emit_json(out)
+        return EXIT_OK
+    emit(report.job_text(result))
+    if files:
+        emit(f"\nwrote {len(files)} figures to {plots}")
+    if exported is not None:
+        emit(f"wrote {exported['path']} ({exported['model']} model, λ = {exported['lam']:.6g})")
+    if report_path is not None:
+        emit(f"wrote {report_path}")
+    return EXIT_OK
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Add ``scale`` to the subcommands."""
+    scale_cmd = sub.add_parser(
+        "scale",
+        help="scale the trajectory of a TOML job file",
+        description="Feasible uniform time scalings of the trajectory in a TOML job file, for "
+        "the elastic and the rigid model (see examples/README.md for the format). Without "
+        "--samples (or samples in the file) the sets are certified on the whole trajectory.",
+    )
+    scale_cmd.add_argument("job", metavar="JOB", help="job file (.toml)")
+    scale_cmd.add_argument(
+        "--samples",
+        type=samples_count,
+        default=None,
+        help="equally spaced samples on [0, T] instead of certified scaling",
+    )
+    scale_cmd.add_argument(
+        "--json", action="store_true", help="print JSON only, in the shape of dynscale paper --json"
+    )
+    scale_cmd.add_argument("--plots", metavar="DIR", help="write PNG figures to DIR")
+    scale_cmd.add_argument(
+        "--report",
+        metavar="FILE.md",
+        help="write a Markdown report with the figures (to --plots DIR, or "
+        "FILE_figures/ beside the report)",
+    )
+    add_export(scale_cmd, scaling=True)
+    scale_cmd.set_defaults(run=run)

@@ -1,0 +1,65 @@
+"""``dynscale sweep``: run a sweep of jobs on Dask (arguments here, so ``--help`` stays light)."""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["add_parser", "run"]
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the sweep (Dask, pandas and pyarrow load only for this command)."""
+    from ..sweep.command import run as run_sweep
+
+    return run_sweep(args)
+
+
+def workers(text: str) -> int:
+    """``--workers``: an int ≥ 0 (argparse type)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {n}")
+    return n
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Add ``sweep`` to the subcommands."""
+    cmd = sub.add_parser(
+        "sweep",
+        help="run a sweep of jobs (design parameters or a motion library) on Dask",
+        description="Run every task of a sweep file (see docs/sweeps.md) on a local Dask "
+        "cluster, or on a running one with --scheduler, and write one row per task and "
+        "model to a Parquet dataset. Exit status 0 when every task ran (an empty feasible "
+        "set is a result), 1 when a task failed (its row holds the error), 2 for bad input.",
+    )
+    cmd.add_argument("sweep", metavar="SWEEP", help="sweep file (.toml)")
+    cmd.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="address of a running Dask "
+        "scheduler, e.g. tcp://10.0.0.1:8786 (default: a local cluster)",
+    )
+    cmd.add_argument(
+        "--workers",
+        type=workers,
+        metavar="N",
+        help="local worker processes (default: one per core; 0 runs in this process)",
+    )
+    cmd.add_argument(
+        "--out",
+        metavar="DIR",
+        help="folder of the Parquet dataset (default: SWEEP_results beside the sweep file)",
+    )
+    cmd.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the results in --out and run only the missing tasks",
+    )
+    cmd.add_argument("--plots", metavar="DIR", help="write PNG figures to DIR")
+    cmd.add_argument("--json", action="store_true", help="print the table as JSON records")
+    cmd.add_argument("--csv", metavar="FILE", help="also write the table as CSV")
+    cmd.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    cmd.set_defaults(run=run)

@@ -1,0 +1,129 @@
+"""``dynscale verify``: simulate a scaled trajectory and check its limits on a dense grid."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ..errors import InputError
+from .common import EXIT_LIMIT, EXIT_OK, PAPER_CASES, emit, emit_json, lam_or_end, load_job
+
+__all__ = ["add_parser", "run"]
+
+
+def problem(args: argparse.Namespace) -> tuple[str, Any, Any, Any]:
+    """(label, robot, trajectory, limits) of a verify run: a job file or a paper case."""
+    if args.job is not None and args.case is not None:
+        raise InputError("verify: expected a JOB file or --case, got both")
+    if args.job is not None:
+        job = load_job(args.job)
+        return job.name, job.robot, job.trajectory, job.limits
+    if args.case is None:
+        raise InputError("verify: expected a JOB file or --case I|II|III, got neither")
+    from ..paper import paper_case
+
+    case = paper_case(args.case)
+    return f"case_{case.name}", case.robot, case.trajectory, case.limits
+
+
+def certified_end(args: argparse.Namespace, robot, trajectory, limits) -> float:
+    """The exact upper (max) or lower (min) end of the certified feasible set."""
+    from ..certify import scale_certified
+
+    rtol = 1e-6
+    if args.job is not None:
+        from ..jobfile import load_job as read_job
+
+        rtol = read_job(args.job).rtol
+    result = scale_certified(robot, trajectory, limits, model=args.model, rtol=rtol)
+    feasible = result.feasible
+    end = 0.0 if feasible.is_empty else feasible.sup if args.lam == "max" else feasible.inf
+    if not result.certified or not 0.0 < end < float("inf"):
+        why = "not certified" if not result.certified else f"{feasible}"
+        which = "a finite upper" if args.lam == "max" else "a positive lower"
+        raise InputError(
+            f"--lam {args.lam}: expected a certified feasible set with {which} end, got "
+            f"{why}; give λ as a number"
+        )
+    return float(end)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Simulate, check, print the verdict; exit 1 when a limit is broken or tracking fails."""
+    from ..verify import verify
+
+    label, robot, trajectory, limits = problem(args)
+    if isinstance(args.lam, str):
+        args.lam = certified_end(args, robot, trajectory, limits)
+    result = verify(
+        robot,
+        trajectory,
+        limits,
+        args.lam,
+        model=args.model,
+        samples=args.samples,
+        rtol=args.rtol,
+        tracking_tolerance=args.tracking_tolerance,
+        mode=args.mode,
+        method=args.method,
+    )
+    out = {"problem": label, **result.to_dict()}
+    if args.plots:
+        from ..plots import verification_figures
+
+        # Written before the verdict is printed: a folder that cannot be written is an
+        # output error (exit 3), never "OK" followed by a failure status.
+        files = verification_figures(
+            result, args.plots, stem=f"verify_{label}_{args.model}", joint_names=robot.joint_names
+        )
+        out["plots"] = [str(f) for f in files]
+    if args.json:
+        emit_json(out)
+    else:
+        emit(f"{label}: {result}")
+        if args.plots:
+            emit("wrote " + ", ".join(out["plots"]))
+    return EXIT_OK if result.ok else EXIT_LIMIT
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Add ``verify`` to the subcommands."""
+    verify = sub.add_parser(
+        "verify",
+        help="simulate a scaled trajectory and check its limits on a dense grid",
+        description="Exit status 0 when the motion tracks and stays within every limit, 1 "
+        "when a limit is broken or the links do not track, 2 for bad input, 3 when an output "
+        "cannot be written.",
+    )
+    verify.add_argument("job", nargs="?", metavar="JOB", help="job file (.toml)")
+    verify.add_argument("--case", choices=PAPER_CASES, help="a paper case instead of a job file")
+    verify.add_argument(
+        "--lam",
+        type=lam_or_end,
+        required=True,
+        help="scaling factor λ > 0, or max/min: the exact end of the certified feasible set",
+    )
+    verify.add_argument("--model", default="elastic", choices=["elastic", "rigid"])
+    verify.add_argument(
+        "--mode",
+        default="auto",
+        choices=["auto", "open", "closed"],
+        help="simulate open loop, closed loop (motor-side PD around the feed-forward), or "
+        "auto: closed under gravity or when open loop diverges (default)",
+    )
+    verify.add_argument("--method", default="DOP853", choices=["DOP853", "Radau"])
+    verify.add_argument(
+        "--samples", type=int, default=20001, help="grid points on [0, T] (default 20001)"
+    )
+    verify.add_argument(
+        "--rtol", type=float, default=1e-6, help="relative tolerance on the limits (default 1e-6)"
+    )
+    verify.add_argument(
+        "--tracking-tolerance",
+        type=float,
+        default=1e-6,
+        help="largest link tracking error accepted, rad (default 1e-6)",
+    )
+    verify.add_argument("--json", action="store_true", help="print JSON only")
+    verify.add_argument("--plots", metavar="DIR", help="write PNG figures to DIR")
+    verify.set_defaults(run=run)

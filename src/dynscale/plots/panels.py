@@ -1,0 +1,253 @@
+"""Figures of one panel per joint: the limited quantities of a scaled motion over time (one
+result, or several models side by side) and the feasible sets Λ(i, t) of every joint.
+
+Each function returns a new figure, drawn with the axes-level plots of
+:mod:`dynscale.plots.scaling`; it computes nothing but what it draws.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..limits import limit_ratio
+from .scaling import limit_rows, mark_ends, plot_intervals, torque_bounds
+from .style import default_lam_range, joint_label, new_figure, panel_grid
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ..scaling import ScalingResult
+
+__all__ = [
+    "MODEL_STYLES",
+    "QUANTITY_LABELS",
+    "compare_torque_panels",
+    "interval_panels",
+    "torque_panels",
+]
+
+
+#: Per limit kind (and the spring deflection): what it is in words, and its axis label.
+QUANTITY_LABELS = {
+    "torque": ("motor torque u", "u [N·m]"),
+    "motor_velocity": ("motor velocity θ̇", "θ̇ [rad/s]"),
+    "transmission_torque": ("transmission torque K(θ − q)", "K(θ − q) [N·m]"),
+    "deflection": ("spring deflection θ − q", "θ − q [rad]"),
+    "velocity": ("link velocity q̇", "q̇ [rad/s]"),
+    "acceleration": ("link acceleration q̈", "q̈ [rad/s²]"),
+    "jerk": ("link jerk q⁽³⁾", "q⁽³⁾ [rad/s³]"),
+}
+
+_QUANTITY_OF = {"torque": "torque", "deflection": "deflection"}
+
+
+def _grid(n: int) -> tuple[int, int]:
+    """(rows, columns) of the panels of ``n`` joints."""
+    cols = 1 if n == 1 else 2 if n <= 4 else 3 if n <= 9 else 4
+    return -(-n // cols), cols
+
+
+def _panels_figure(n: int, extra_height: float = 0.9) -> tuple[Figure, list[Axes]]:
+    rows, cols = _grid(n)
+    fig = new_figure((max(7.0, 3.3 * cols), 2.0 * rows + extra_height))
+    return fig, panel_grid(fig, n)
+
+
+def _quantity(result: ScalingResult, lam: float, kind: str) -> np.ndarray:
+    """The values (S, n) that limits of ``kind`` bound, of the motion scaled by λ."""
+    from ..limits import KINDS
+    from ..polynomials import polyval
+
+    name = _QUANTITY_OF.get(kind) or getattr(KINDS[kind], "quantity")  # noqa: B009
+    return polyval(getattr(result.polynomials, name), lam)
+
+
+def _label_panels(axes: list[Axes], lam: float, ylabel: str) -> None:
+    """x labels on the panels with nothing below them, y labels on the first of each row."""
+    bottoms: dict[float, Axes] = {}
+    boxes = [(ax, ax.get_subplotspec()) for ax in axes]
+    for ax, box in boxes:
+        if box is None:
+            continue
+        below = [
+            b
+            for _, b in boxes
+            if b is not None
+            and b.rowspan.start == box.rowspan.stop
+            and b.colspan.start < box.colspan.stop
+            and b.colspan.stop > box.colspan.start
+        ]
+        if not below:
+            ax.set_xlabel("time t/λ [s]" if lam != 1.0 else "time t [s]", fontsize="small")
+            ax.xaxis.set_tick_params(labelbottom=True)
+        else:
+            ax.xaxis.set_tick_params(labelbottom=False)
+        first = bottoms.setdefault(box.rowspan.start, ax)
+        if first is ax:
+            ax.set_ylabel(ylabel, fontsize="small")
+
+
+def torque_panels(
+    result: ScalingResult,
+    lam: float,
+    heading: str,
+    kind: str = "torque",
+    *,
+    joint_names: Sequence[str] | None = None,
+) -> Figure:
+    """One panel per joint: u_i (or what a limit kind bounds) over t/λ, with its bounds.
+
+    The ends of Λ set at this λ by limits of ``kind`` are marked where they are reached.
+    ``kind="deflection"`` draws the spring deflection θ − q, with deflection bounds if any.
+    """
+    dof = len(result.per_joint)
+    fig, axes = _panels_figure(dof)
+    t = result.scaled_times(lam)
+    if kind == "torque":
+        u, bounds = result.scaled_torque(lam), torque_bounds(result)
+    else:
+        u = _quantity(result, lam, kind)
+        bounds = [(r.lower, r.upper) for r in limit_rows(result, kind)]
+    ylabel = QUANTITY_LABELS.get(kind, (kind, kind))[1]
+    for j in range(dof):
+        ax = axes[j]
+        ax.plot(t, u[:, j], color=f"C{j}", linewidth=1.6)
+        for lower, upper in bounds:
+            for b in (lower[:, j], upper[:, j]):
+                if np.all(b == b[0]):
+                    ax.axhline(b[0], color="0.25", linestyle=(0, (1, 1.5)), linewidth=1.1)
+                else:
+                    ax.plot(t, b, color="0.25", linestyle=(0, (1, 1.5)), linewidth=1.1)
+        ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
+        # How far through its bounds the quantity gets (limit_ratio: ≤ 1 within them).
+        peak = max(
+            (float(np.max(limit_ratio(u[:, j], lo[:, j], hi[:, j]))) for lo, hi in bounds),
+            default=None,
+        )
+        share = f", peak {100 * peak:.0f} % of limit" if peak is not None else ""
+        ax.set_title(f"{joint_label(j, joint_names)}{share}", fontsize="small")
+        ax.tick_params(labelsize="small")
+        ax.grid(True, alpha=0.3)
+        ax.set_xlim(float(t[0]), float(t[-1]))
+    mark_ends(result, lam, kind, lambda j: axes[j], u, joint_names, panels=True)
+    _label_panels(axes, lam, ylabel)
+    what = "torque" if kind == "torque" else kind.replace("_", " ")
+    note = f" (dotted: {what} limits)" if bounds else ""
+    fig.suptitle(heading + note, fontsize="medium")
+    return fig
+
+
+#: Line styles of the models where they are drawn together.
+MODEL_STYLES: dict[str, Any] = {"elastic": "-", "rigid": "--"}
+
+
+def compare_torque_panels(
+    results: Mapping[str, ScalingResult],
+    lam: float,
+    heading: str,
+    *,
+    joint_names: Sequence[str] | None = None,
+) -> Figure:
+    """One panel per joint: the motor torque of every model at the same λ, with the limits.
+
+    Elastic solid, rigid dashed: where joint elasticity changes the torque the motion needs.
+    """
+    first = next(iter(results.values()))
+    dof = len(first.per_joint)
+    fig, axes = _panels_figure(dof, extra_height=1.3)
+    bounds = torque_bounds(first)
+    for j in range(dof):
+        ax = axes[j]
+        for model, res in results.items():
+            ax.plot(
+                res.scaled_times(lam),
+                res.scaled_torque(lam)[:, j],
+                color=f"C{j}",
+                linestyle=MODEL_STYLES.get(model, ":"),
+                linewidth=1.6,
+                label=f"{model} model",
+            )
+        t = first.scaled_times(lam)
+        for lower, upper in bounds:
+            for b in (lower[:, j], upper[:, j]):
+                ax.plot(t, b, color="0.25", linestyle=(0, (1, 1.5)), linewidth=1.1)
+        ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
+        ax.set_title(joint_label(j, joint_names), fontsize="small")
+        ax.tick_params(labelsize="small")
+        ax.grid(True, alpha=0.3)
+        ax.set_xlim(float(t[0]), float(t[-1]))
+    _label_panels(axes, lam, "u [N·m]")
+    from matplotlib.lines import Line2D
+
+    handles = [
+        Line2D([], [], color="0.2", linestyle=MODEL_STYLES.get(m, ":"), label=f"{m} model")
+        for m in results
+    ]
+    if bounds:
+        handles.append(Line2D([], [], color="0.25", linestyle=(0, (1, 1.5)), label="torque limits"))
+    fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncol=len(handles),
+        fontsize="small",
+        frameon=False,
+    )
+    fig.suptitle(heading, fontsize="medium")
+    return fig
+
+
+def interval_panels(
+    result: ScalingResult, heading: str, *, joint_names: Sequence[str] | None = None
+) -> Figure:
+    """One panel per joint: Λ(i, t) at each sample, on a λ axis common to all panels."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    from matplotlib.ticker import NullLocator
+
+    dof = len(result.per_joint)
+    rows, cols = _grid(dof)
+    fig = new_figure((max(7.0, 3.3 * cols), 2.2 * rows + 1.1))
+    axes = panel_grid(fig, dof, sharey=True)
+    sets = [s for j in range(dof) for s in result.sample_sets(j)]
+    lam_range = default_lam_range(sets, [*result.per_joint, result.feasible])
+    for j in range(dof):
+        ax = axes[j]
+        drawn = plot_intervals(result, j, ax=ax, lam_range=lam_range)
+        drawn.segments.set_linewidth(1.2)
+        ax.yaxis.set_minor_locator(NullLocator())  # minor log ticks: unreadable, and slow
+        legend = ax.get_legend()
+        if legend is not None:
+            legend.remove()
+        ax.set_title(
+            f"{joint_label(j, joint_names)}: Λ({j + 1}) = {result.per_joint[j]}",
+            fontsize="small",
+        )
+        ax.set_xlabel("")
+        ax.set_ylabel("")
+        ax.tick_params(labelsize="small")
+    _label_panels(axes, 1.0, "λ (> 1: faster)")
+    handles = [
+        Line2D([], [], color="C0", linewidth=2.2, label="Λ(i, t): feasible λ at each sample"),
+        Patch(color="C3", alpha=0.25, label="Λ(i) = ∩ₜ Λ(i, t)"),
+        Line2D(
+            [],
+            [],
+            color="k",
+            linestyle="--",
+            linewidth=1.1,
+            label=f"ends of Λ (all joints) = {result.feasible}",
+        ),
+    ]
+    fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncol=3 if cols >= 3 else 2,
+        fontsize="small",
+        frameon=False,
+    )
+    fig.suptitle(heading, fontsize="medium")
+    return fig
