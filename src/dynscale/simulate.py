@@ -52,6 +52,7 @@ from scipy.interpolate import make_interp_spline
 from ._checks import choice, positive_scalar
 from ._pipeline import check_inputs as _check_inputs
 from ._pipeline import sample_derivatives
+from ._progress import Throttle
 from .errors import InputError, InputTypeError
 from .jets import dynamics_jets
 from .model import ElasticRobot
@@ -396,30 +397,24 @@ class _Progress:
     """Reports the integration time reached on stderr, at most once a second."""
 
     def __init__(self, end: float, mode: bool | None) -> None:
-        self.end, self.mode = end, mode
-        self.start = self.last = time.perf_counter()
-        self.calls = 0
-        self.reported = False
+        self.end, self.mode, self.calls = end, mode, 0
+        self.gate = Throttle(every=1.0, after=_PROGRESS_AFTER if mode is None else 0.0)
 
-    def __call__(self, tau: float) -> None:
+    def __call__(self, time_reached: float) -> None:
         self.calls += 1
-        if self.mode is False or self.calls % 256:
+        if self.mode is False or self.calls % 256 or not self.gate.due():
             return
-        now = time.perf_counter()
-        if self.mode is None and now - self.start < _PROGRESS_AFTER:
-            return
-        if self.reported and now - self.last < 1.0:
-            return
-        self.reported, self.last = True, now
-        self._say(f"τ = {tau:.4g} of {self.end:.4g} s ({100 * tau / self.end:.0f} %)", now)
+        share = 100 * time_reached / self.end
+        self._say(f"τ = {time_reached:.4g} of {self.end:.4g} s ({share:.0f} %)")
 
     def finish(self) -> None:
-        if self.reported:
-            self._say("done", time.perf_counter())
+        if self.gate.reported:
+            self._say("done")
 
-    def _say(self, what: str, now: float) -> None:
+    def _say(self, what: str) -> None:
+        seconds = time.perf_counter() - self.gate.start
         print(
-            f"simulate: {what}, {self.calls} evaluations, {now - self.start:.1f} s",
+            f"simulate: {what}, {self.calls} evaluations, {seconds:.1f} s",
             file=sys.stderr,
             flush=True,
         )

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
+from .._progress import Throttle
 from ._spec import Sweep, SweepError
 from ._table import ResultWriter, done_tasks, failed_tasks, rows_table
 from ._tasks import Task, iter_tasks
@@ -70,9 +71,8 @@ class Progress:
         self.stream = stream or sys.stderr
         self.enabled = enabled
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.every = 0.2 if self.tty else every
-        self.start = time.monotonic()
-        self._last = 0.0
+        self.gate = Throttle(every=0.2 if self.tty else every, clock=time.monotonic)
+        self.start = self.gate.start
         self.done = 0
         self.failed = 0
 
@@ -80,9 +80,8 @@ class Progress:
         self.done += done
         self.failed += failed
         now = time.monotonic()
-        if not self.enabled or (not final and now - self._last < self.every):
+        if not self.enabled or not self.gate.due(now, force=final):
             return
-        self._last = now
         rate = self.done / max(now - self.start, 1e-9)
         left = self.total - self.done
         eta = f", {left / rate:.0f} s left" if rate > 0 and left else ""
