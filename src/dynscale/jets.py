@@ -41,7 +41,7 @@ from numba import njit
 
 from .model import ElasticRobot, KinematicTree
 
-__all__ = ["DynamicsJets", "dynamics_jets", "rnea_jets"]
+__all__ = ["DynamicsJets", "dynamics_jets"]
 
 
 def _private_folder() -> Path | None:
@@ -508,37 +508,6 @@ def _run(
         out,
     )
     return out
-
-
-def rnea_jets(
-    tree: KinematicTree,
-    q: np.ndarray,
-    dq: np.ndarray,
-    ddq: np.ndarray,
-    base_acceleration: np.ndarray,
-) -> np.ndarray:
-    """Jet of the recursive Newton-Euler inverse dynamics.
-
-    Parameters
-    ----------
-    tree : KinematicTree
-    q, dq, ddq : ndarray, shape (K+1, S, n)
-        Jets of joint position, velocity and acceleration: ``q[k]`` is the k-th time
-        derivative of q at each of S samples (so ``dq[k] == q[k+1]`` for a consistent input).
-    base_acceleration : ndarray, shape (K+1, S, 3) or (3,)
-        Linear acceleration imposed on the base, m/s²: minus the gravity vector.
-
-    Returns
-    -------
-    ndarray, shape (K+1, S, n)
-        Jet of the joint torques τ = M(q) q̈ + c(q, q̇) − (gravity term with sign of the base
-        acceleration), N·m or N.
-    """
-    q, dq, ddq = (np.asarray(x, dtype=float) for x in (q, dq, ddq))
-    acc = np.asarray(base_acceleration, dtype=float)
-    if acc.ndim != 1:
-        acc = np.broadcast_to(acc, (*q.shape[:2], 3))
-    return _run(tree, q, dq, ddq, acc, None)[0]
 
 
 @dataclass(frozen=True, eq=False)

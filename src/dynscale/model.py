@@ -234,8 +234,8 @@ def kinematic_tree(model: pin.Model) -> KinematicTree:
 class ElasticRobot:
     """A fixed-base robot with elastic joints.
 
-    Build one with :meth:`from_urdf`, :meth:`from_model`, :func:`dynscale.planar_2r` or
-    :func:`dynscale.load_robot`.
+    Build one with :meth:`from_urdf`, :meth:`from_model`, :func:`dynscale.planar_2r`,
+    :func:`dynscale.with_payload` or from a job file (:func:`dynscale.io.load_job`).
 
     Attributes
     ----------

@@ -42,8 +42,10 @@ class DenseCheck:
     times : ndarray, shape (S,)
     ratio : ndarray, shape (S, R)
         Limit ratio of every row (≤ 1 inside the bounds; |u|/U for a symmetric torque limit).
-    kinds : tuple of str, joints : ndarray (R,) int, sides : ...
-        Labels of the rows.
+    kinds : tuple of str
+        Limit kind of each row (R,).
+    joints : ndarray, shape (R,), int
+        0-based joint of each row.
     """
 
     times: np.ndarray
