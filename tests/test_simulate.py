@@ -454,3 +454,13 @@ def test_tiny_lambda_message_says_why(case_i) -> None:
     # Closed loop the PD adds a faster mode: the bound is higher.
     with pytest.raises(dynscale.InputError, match="closed-loop system"):
         simulate(case.robot, case.trajectory, 1e-8, samples=101, feedback="closed")
+
+
+def test_old_integrator_tolerance_keywords_still_work(case_i) -> None:
+    case, result = case_i
+    lam = result.lambda_max
+    new = simulate(case.robot, case.trajectory, lam, samples=201, ode_rtol=1e-8, ode_atol=1e-8)
+    with pytest.warns(DeprecationWarning, match="'rtol' is deprecated, use 'ode_rtol'"):
+        old = simulate(case.robot, case.trajectory, lam, samples=201, rtol=1e-8, atol=1e-8)
+    np.testing.assert_array_equal(old.q, new.q)
+    assert new.nfev < simulate(case.robot, case.trajectory, lam, samples=201).nfev

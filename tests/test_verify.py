@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import matplotlib
@@ -465,3 +466,34 @@ def test_panda_long_spline_under_gravity_verifies_closed_loop() -> None:
     assert opened.within_limits and not opened.tracks and opened.diverged
     assert opened.simulation.instability == pytest.approx(4.45, rel=0.05)
     assert "open-loop motion is unstable" in opened.message
+
+
+def test_violation_names_the_joint(broken_i) -> None:
+    v = broken_i.violations[0]
+    assert (v.joint, v.joint_name) == (1, "joint2")  # the model's name of joint index 1
+    assert v.to_dict()["joint_name"] == "joint2"
+    named = replace(v, joint_name="elbow")
+    assert "torque upper bound of joint 2 (elbow) broken at τ" in named.describe()
+
+
+def test_old_ode_tolerance_keyword_still_works(case_i) -> None:
+    case, _ = case_i
+    new = dynscale.verify(case.robot, case.trajectory, case.limits, 2.0, samples=201)
+    with pytest.warns(DeprecationWarning, match="integration_tolerance"):
+        old = dynscale.verify(
+            case.robot, case.trajectory, case.limits, 2.0, samples=201, integration_tolerance=1e-12
+        )
+    np.testing.assert_array_equal(old.simulation.q, new.simulation.q)
+    looser = dynscale.verify(
+        case.robot, case.trajectory, case.limits, 2.0, samples=201, ode_tolerance=1e-6
+    )
+    assert looser.simulation.nfev < new.simulation.nfev  # the tolerance reaches the integrator
+
+
+def test_cli_verify_ode_tolerance_reaches_the_integrator(capsys) -> None:
+    nfev = []
+    for extra in ([], ["--ode-tolerance", "1e-6"]):
+        argv = ["verify", "--case", "I", "--lam", "2", "--samples", "201", "--json", *extra]
+        assert main(argv) == 0
+        nfev.append(json.loads(capsys.readouterr().out)["simulation"]["nfev"])
+    assert nfev[1] < nfev[0]

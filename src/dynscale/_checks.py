@@ -6,6 +6,8 @@ Every message names the argument and says what was expected and what was got, e.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from .errors import InputError, InputTypeError
@@ -114,3 +116,42 @@ def choice(name: str, value: object, options: tuple[str, ...]) -> str:
     if value not in options:
         raise InputError(f"{name}: expected one of {', '.join(map(repr, options))}, got {value!r}")
     return str(value)
+
+
+def renamed_keyword(
+    where: str, old: str, old_value: float | None, new: str, new_value: float
+) -> tuple[str, float]:
+    """(name, value) of a keyword renamed from ``old`` to ``new``.
+
+    The old keyword, when given (not None), still works and wins, with a DeprecationWarning;
+    the name returned is the one the caller used, so messages name what they passed.
+    """
+    if old_value is None:
+        return new, new_value
+    import warnings
+
+    warnings.warn(
+        f"{where}: the keyword {old!r} is deprecated, use {new!r}", DeprecationWarning, stacklevel=3
+    )
+    return old, old_value
+
+
+def joint_label(joint: int, names: Sequence[str] | None = None) -> str:
+    """ "joint 3 (elbow_joint)": the 1-based number, and the model's name when it says more.
+
+    A name that only repeats the number (``joint3``) is left out.
+
+    Examples
+    --------
+    >>> joint_label(2, ["a", "b", "elbow_joint"]), joint_label(0, ["joint1"]), joint_label(1)
+    ('joint 3 (elbow_joint)', 'joint 1', 'joint 2')
+    """
+    return joint_text(joint, "" if names is None or joint >= len(names) else str(names[joint]))
+
+
+def joint_text(joint: int, name: str = "") -> str:
+    """:func:`joint_label` of a joint whose name is known: ``joint_text(1, "elbow")`` is
+    ``'joint 2 (elbow)'``."""
+    text = f"joint {joint + 1}"
+    generic = name.replace("_", "").replace(" ", "").lower() in (f"joint{joint + 1}", "")
+    return text if generic else f"{text} ({name})"

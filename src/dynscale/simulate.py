@@ -49,7 +49,7 @@ import pinocchio as pin
 from scipy.integrate import solve_ivp
 from scipy.interpolate import make_interp_spline
 
-from ._checks import choice, positive_scalar
+from ._checks import choice, positive_scalar, renamed_keyword
 from ._pipeline import check_inputs as _check_inputs
 from ._pipeline import sample_derivatives
 from ._progress import Throttle
@@ -429,10 +429,12 @@ def simulate(
     samples: int = 20001,
     plant: ElasticRobot | None = None,
     method: str = "DOP853",
-    rtol: float = 1e-12,
-    atol: float = 1e-12,
+    ode_rtol: float = 1e-12,
+    ode_atol: float = 1e-12,
     progress: bool | None = None,
     feedback: str = "open",
+    rtol: float | None = None,
+    atol: float | None = None,
 ) -> Simulation:
     """Simulate the trajectory scaled by λ, driven by its feed-forward torque.
 
@@ -455,14 +457,16 @@ def simulate(
         number of joints. The initial state is still matched to ``robot``.
     method : {"DOP853", "Radau"}
         Integrator of :func:`scipy.integrate.solve_ivp`.
-    rtol, atol : float
-        Integration tolerances (the state is in rad and rad/s).
+    ode_rtol, ode_atol : float
+        Tolerances of the integrator (the state is in rad and rad/s); not limit tolerances.
     progress : bool, optional
         Report progress on stderr: always (True), never (False), or after 2 s of
         integration (None).
     feedback : {"open", "closed"}
         The feed-forward alone, or with a motor-side PD around it (gains of
         :func:`pd_gains` of the plant).
+    rtol, atol : float, optional
+        Deprecated names of ``ode_rtol`` and ``ode_atol``.
 
     Returns
     -------
@@ -488,8 +492,8 @@ def simulate(
     model = choice("model", model, MODELS)
     method = choice("method", method, METHODS)
     samples = check_samples(samples)
-    rtol = positive_scalar("rtol", rtol)
-    atol = positive_scalar("atol", atol)
+    ode_rtol = positive_scalar(*renamed_keyword("simulate", "rtol", rtol, "ode_rtol", ode_rtol))
+    ode_atol = positive_scalar(*renamed_keyword("simulate", "atol", atol, "ode_atol", ode_atol))
     if plant is None:
         plant = robot
     elif not isinstance(plant, ElasticRobot):
@@ -505,8 +509,8 @@ def simulate(
         ff,
         plant=plant,
         method=method,
-        rtol=rtol,
-        atol=atol,
+        ode_rtol=ode_rtol,
+        ode_atol=ode_atol,
         progress=progress,
         feedback=feedback,
     )
@@ -519,8 +523,8 @@ def run(
     *,
     plant: ElasticRobot,
     method: str,
-    rtol: float,
-    atol: float,
+    ode_rtol: float,
+    ode_atol: float,
     progress: bool | None,
     check_interpolation: bool = True,
     feedback: str = "open",
@@ -529,9 +533,9 @@ def run(
     lam, model, n = ff.lam, ff.poly.model, robot.dof
     rigid = model == "rigid"
     closed = feedback == "closed"
-    taus = ff.t / lam
+    times = ff.t / lam
     u = ff.torque
-    spline = make_interp_spline(taus, u, k=5)
+    spline = make_interp_spline(times, u, k=5)
     interp_err = 0.0
     if check_interpolation:
         mid = 0.5 * (ff.t[:-1] + ff.t[1:])
@@ -547,47 +551,47 @@ def run(
     ref_d = np.hstack([q_d, dq_d] if rigid else [theta_d, dtheta_d])
     gains = pd_gains(plant) if closed else np.zeros((2, n))
     kp, kd = gains
-    reference = make_interp_spline(taus, ref_d, k=5) if closed else None
+    reference = make_interp_spline(times, ref_d, k=5) if closed else None
 
-    def motor_torque(tau: float, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
+    def motor_torque(scaled_time: float, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
         if reference is None:
-            return spline(tau)
-        r = reference(tau)
-        return spline(tau) + kp * (r[:n] - pos) + kd * (r[n:] - vel)
+            return spline(scaled_time)
+        r = reference(scaled_time)
+        return spline(scaled_time) + kp * (r[:n] - pos) + kd * (r[n:] - vel)
 
     pmodel = _plant_model(plant)
     data = pmodel.createData()
     k, jm = plant.stiffness, plant.rotor_inertia
     fq, ft = plant.link_friction, plant.motor_friction
-    end = float(taus[-1])
+    end = float(times[-1])
     report = _Progress(end, progress)
 
     if rigid:
 
-        def rhs(tau: float, x: np.ndarray) -> np.ndarray:
-            report(tau)
+        def rhs(scaled_time: float, x: np.ndarray) -> np.ndarray:
+            report(scaled_time)
             q, v = x[:n], x[n:]
             mass = pin.crba(pmodel, data, q)
             mass = np.triu(mass) + np.triu(mass, 1).T + np.diag(jm)
             nle = pin.nonLinearEffects(pmodel, data, q, v)
-            acc = np.linalg.solve(mass, motor_torque(tau, q, v) - nle - (fq + ft) * v)
+            acc = np.linalg.solve(mass, motor_torque(scaled_time, q, v) - nle - (fq + ft) * v)
             return np.concatenate([v, acc])
 
         x0 = np.concatenate([q_d[0], dq_d[0]])
     else:
 
-        def rhs(tau: float, x: np.ndarray) -> np.ndarray:
-            report(tau)
+        def rhs(scaled_time: float, x: np.ndarray) -> np.ndarray:
+            report(scaled_time)
             q, th, v, w = x[:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n :]
             spring = k * (th - q)
             acc = pin.aba(pmodel, data, q, v, spring - fq * v)
-            motor = (motor_torque(tau, th, w) - ft * w - spring) / jm
+            motor = (motor_torque(scaled_time, th, w) - ft * w - spring) / jm
             return np.concatenate([v, w, acc, motor])
 
         x0 = np.concatenate([q_d[0], theta_d[0], dq_d[0], dtheta_d[0]])
 
     start = time.perf_counter()
-    sol = solve_ivp(rhs, (0.0, end), x0, method=method, t_eval=taus, rtol=rtol, atol=atol)
+    sol = solve_ivp(rhs, (0.0, end), x0, method=method, t_eval=times, rtol=ode_rtol, atol=ode_atol)
     wall = time.perf_counter() - start
     report.finish()
     states = sol.y.T  # (R, 4n) or (R, 2n): the grid points reached
@@ -602,27 +606,25 @@ def run(
     rows = states.shape[0]
 
     def worst(x: np.ndarray) -> float:
-        if rows < taus.size or not np.isfinite(x).all():
+        if rows < times.size or not np.isfinite(x).all():
             return float("inf")
         return float(np.max(np.abs(x)))
 
     pos, vel = (q, dq) if rigid else (theta, dtheta)
-    fb = np.zeros((rows, n))
+    fb, ratio = np.zeros((rows, n)), 0.0
     if closed:
         with np.errstate(over="ignore", invalid="ignore"):
             fb = kp * (ref_d[:rows, :n] - pos) + kd * (ref_d[:rows, n:] - vel)
-    ratio = 0.0
-    if closed:
         scale = float(np.max(np.abs(u))) if u.size else 0.0
         top = worst(fb)
         ratio = top / scale if scale > 0 else (0.0 if top == 0 else float("inf"))
     _, sigma = linear_modes(plant, _path_configurations(ff), model, gains if closed else None)
-    divergence = _divergence(taus, q - q_d[:rows], sol, reached, feedback, sigma)
+    divergence = _divergence(times, q - q_d[:rows], sol, reached, feedback, sigma)
 
     return Simulation(
         model=model,
         lam=lam,
-        times=taus,
+        times=times,
         original_times=ff.t,
         q=q,
         theta=theta,
@@ -651,7 +653,7 @@ def run(
 
 
 def _divergence(
-    taus: np.ndarray,
+    times: np.ndarray,
     link_error: np.ndarray,
     sol: object,
     reached: float,
@@ -659,9 +661,9 @@ def _divergence(
     sigma: float,
 ) -> str:
     """Why a run is taken to diverge, in words, or "" (see ``Simulation.divergence``)."""
-    end = float(taus[-1])
+    end = float(times[-1])
     rows = link_error.shape[0]
-    if rows < taus.size or not getattr(sol, "success", False):
+    if rows < times.size or not getattr(sol, "success", False):
         return (
             f"the integration stopped at τ = {reached:.4g} of {end:.4g} s "
             f"({getattr(sol, 'message', '')})"
@@ -676,12 +678,12 @@ def _divergence(
     if err.size and err.max() > LOST:
         k = int(np.argmax(err > LOST))
         return (
-            f"the links leave the path, by more than {LOST:g} rad from τ = {taus[k]:.4g} s "
+            f"the links leave the path, by more than {LOST:g} rad from τ = {times[k]:.4g} s "
             f"(at most {err.max():.3g} rad): the {feedback}-loop motion is unstable{cause}"
         )
     # The growth over the last half, against what a wrong feed-forward gives (an error that
     # follows the motion) or what the linearization predicts where it is unstable.
-    unstable = sigma * (end - float(taus[min(2 * quarter, rows - 1)])) >= np.log(10.0)
+    unstable = sigma * (end - float(times[min(2 * quarter, rows - 1)])) >= np.log(10.0)
     growth = late / early if early > 0 else np.inf
     if late > DIVERGENCE_FLOOR and (
         growth > DIVERGENCE_GROWTH or (unstable and growth > np.sqrt(DIVERGENCE_GROWTH))
@@ -690,7 +692,7 @@ def _divergence(
         rate = f", small errors grow like exp(σt), σ = {sigma:.3g}/s" if sigma > 0 else ""
         return (
             f"the link error grows from {early:.2g} rad in the second quarter of the motion "
-            f"to {late:.2g} rad at τ = {taus[k]:.4g} s: the {feedback}-loop motion is "
+            f"to {late:.2g} rad at τ = {times[k]:.4g} s: the {feedback}-loop motion is "
             f"unstable{cause}{rate}"
         )
     return ""

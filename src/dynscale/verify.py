@@ -31,7 +31,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ._checks import choice, positive_scalar
+from ._checks import choice, joint_text, positive_scalar, renamed_keyword
 from ._pipeline import check_problem
 from .errors import InputError
 from .limits import limit_ratio
@@ -109,6 +109,8 @@ class Violation:
     first_time, last_time : float
         Scaled times of the first and last grid points where this limit of this joint is
         broken, s.
+    joint_name : str
+        The joint's name in the model (``robot.joint_names[joint]``); "" when unknown.
     """
 
     kind: str
@@ -122,10 +124,17 @@ class Violation:
     excess: float
     first_time: float
     last_time: float
+    joint_name: str = ""
+
+    @property
+    def label(self) -> str:
+        """``joint N (name)``: the 1-based number and the model's name (see LimitingEnd)."""
+        return joint_text(self.joint, self.joint_name)
 
     def describe(self) -> str:
+        """The breach in words, naming the limit, bound, joint and times."""
         return (
-            f"{self.kind} {self.side} bound of joint {self.joint + 1} broken at τ = "
+            f"{self.kind} {self.side} bound of {self.label} broken at τ = "
             f"{self.time:.6g} s (t = {self.original_time:.6g} s of the unscaled trajectory): "
             f"{self.value:.8g} against {self.bound:.8g}, ratio {self.ratio:.8g}, by "
             f"{self.excess:.3g}; broken for τ in [{self.first_time:.6g}, {self.last_time:.6g}] s"
@@ -135,6 +144,7 @@ class Violation:
         return {
             "kind": self.kind,
             "joint": self.joint + 1,
+            "joint_name": self.joint_name,
             "time": self.time,
             "original_time": self.original_time,
             "value": self.value,
@@ -248,7 +258,7 @@ class Verification:
             v = self.violations[0]
             more = len(self.violations) - 1
             parts.append(
-                f"{v.kind} {v.side} bound of joint {v.joint + 1} broken (ratio {v.ratio:.8g})"
+                f"{v.kind} {v.side} bound of {v.label} broken (ratio {v.ratio:.8g})"
                 + (f" and {more} more" if more else "")
             )
         if sim.diverged:
@@ -334,7 +344,11 @@ class Verification:
 
 
 def _violations(
-    traces: tuple[LimitTrace, ...], taus: np.ndarray, t: np.ndarray, rtol: float
+    traces: tuple[LimitTrace, ...],
+    scaled_times: np.ndarray,
+    t: np.ndarray,
+    rtol: float,
+    joint_names: tuple[str, ...] = (),
 ) -> tuple[Violation, ...]:
     worst: dict[tuple[str, int], Violation] = {}
     for tr in traces:
@@ -348,15 +362,16 @@ def _violations(
             v = Violation(
                 tr.kind,
                 int(j),
-                float(taus[k]),
+                float(scaled_times[k]),
                 float(t[k]),
                 value,
                 bound,
                 "upper" if upper else "lower",
                 float(tr.ratio[k, j]),
                 value - bound if upper else bound - value,
-                float(taus[hits[0]]),
-                float(taus[hits[-1]]),
+                float(scaled_times[hits[0]]),
+                float(scaled_times[hits[-1]]),
+                joint_names[j] if j < len(joint_names) else "",
             )
             key = (tr.kind, int(j))
             prev = worst.get(key)
@@ -382,9 +397,10 @@ def verify(
     rtol: float = 1e-6,
     tracking_tolerance: float = 1e-6,
     method: str = "DOP853",
-    integration_tolerance: float = 1e-12,
+    ode_tolerance: float = 1e-12,
     progress: bool | None = None,
     mode: str = "auto",
+    integration_tolerance: float | None = None,
 ) -> Verification:
     """Simulate the trajectory scaled by λ and check every limit on a dense grid.
 
@@ -401,19 +417,21 @@ def verify(
     samples : int
         Points of the grid on [0, T] (and so on [0, T/λ]), ends included, ≥ 11.
     rtol : float
-        A limit holds when its ratio is ≤ 1 + rtol.
+        Tolerance on the limits: a limit holds when its ratio is ≤ 1 + rtol.
     tracking_tolerance : float
         Largest link tracking error accepted, rad (m for prismatic joints).
     method : {"DOP853", "Radau"}
         Integrator.
-    integration_tolerance : float
-        rtol and atol of the integrator.
+    ode_tolerance : float
+        rtol and atol of the integrator (not a limit tolerance).
     progress : bool, optional
         Progress of the simulation on stderr (see :func:`dynscale.simulate.simulate`).
     mode : {"auto", "open", "closed"}
         Simulate open loop, closed loop (a motor-side PD around the feed-forward), or
         ``"auto"``: closed loop for a robot under gravity, else open loop, switching to
         closed loop when the open-loop run diverges.
+    integration_tolerance : float, optional
+        Deprecated name of ``ode_tolerance``.
 
     Returns
     -------
@@ -438,7 +456,11 @@ def verify(
     samples = check_samples(samples)
     rtol = positive_scalar("rtol", rtol)
     tracking_tolerance = positive_scalar("tracking_tolerance", tracking_tolerance)
-    tol = positive_scalar("integration_tolerance", integration_tolerance)
+    tol = positive_scalar(
+        *renamed_keyword(
+            "verify", "integration_tolerance", integration_tolerance, "ode_tolerance", ode_tolerance
+        )
+    )
     method = choice("method", method, METHODS)
     mode = choice("mode", mode, MODES)
     ff = feedforward(robot, trajectory, lam, model, samples)
@@ -472,8 +494,8 @@ def verify(
             ff,
             plant=robot,
             method=method,
-            rtol=tol,
-            atol=tol,
+            ode_rtol=tol,
+            ode_atol=tol,
             progress=progress,
             feedback=feedback,
         )
@@ -489,7 +511,7 @@ def verify(
         sim,
         tuple(traces),
         ratios,
-        _violations(tuple(traces), sim.times, ff.t, rtol),
+        _violations(tuple(traces), sim.times, ff.t, rtol, tuple(robot.joint_names)),
         rtol,
         tracking_tolerance,
         mode=loop,

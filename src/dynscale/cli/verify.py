@@ -63,6 +63,7 @@ def run(args: argparse.Namespace) -> int:
         model=args.model,
         samples=args.samples,
         rtol=args.rtol,
+        ode_tolerance=args.ode_tolerance,
         tracking_tolerance=args.tracking_tolerance,
         mode=args.mode,
         method=args.method,
@@ -117,6 +118,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     verify.add_argument(
         "--rtol", type=float, default=1e-6, help="relative tolerance on the limits (default 1e-6)"
+    )
+    verify.add_argument(
+        "--ode-tolerance",
+        type=float,
+        default=1e-12,
+        help="rtol and atol of the integrator (default 1e-12; --rtol is the limits')",
     )
     verify.add_argument(
         "--tracking-tolerance",

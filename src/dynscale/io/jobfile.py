@@ -290,6 +290,10 @@ class JobResult(Mapping):
         Whether the sets are certified between samples.
     mode : str
         How the sets were computed, in words.
+    success : bool
+        Every model's feasible set is non-empty (property).
+    message : str
+        Each model's message, ``"elastic: ...; rigid: ..."`` (property).
     """
 
     job: Job
@@ -297,6 +301,16 @@ class JobResult(Mapping):
     samples: int | None
     certified: bool
     mode: str
+
+    @property
+    def success(self) -> bool:
+        """Every model's result succeeded (its feasible set is non-empty)."""
+        return all(r.success for r in self.results.values())
+
+    @property
+    def message(self) -> str:
+        """Each model's message, prefixed by the model."""
+        return "; ".join(f"{m}: {r.message}" for m, r in self.results.items())
 
     def __getitem__(self, model: str) -> ScalingResult:
         return self.results[model]

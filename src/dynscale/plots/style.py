@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._checks import joint_label
 from ..errors import InputError, InputTypeError
 
 if TYPE_CHECKING:
@@ -60,24 +61,6 @@ LAM_LABEL = "scaling factor λ (λ > 1: faster than given)"
 
 FIGSIZE = (7.0, 4.3)
 DPI = 130
-
-
-def joint_label(joint: int, names: Sequence[str] | None = None) -> str:
-    """ "joint 3 (elbow_joint)": the 1-based number, and the model's name when it says more.
-
-    A name that only repeats the number (``joint3``) is left out.
-
-    Examples
-    --------
-    >>> joint_label(2, ["a", "b", "elbow_joint"]), joint_label(0, ["joint1"]), joint_label(1)
-    ('joint 3 (elbow_joint)', 'joint 1', 'joint 2')
-    """
-    text = f"joint {joint + 1}"
-    if names is None or joint >= len(names):
-        return text
-    name = str(names[joint])
-    generic = name.replace("_", "").replace(" ", "").lower() in (f"joint{joint + 1}", "")
-    return text if generic else f"{text} ({name})"
 
 
 def new_axes(ax: Axes | None) -> Axes:

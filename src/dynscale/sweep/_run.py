@@ -46,6 +46,10 @@ class RunSummary:
     workers : int
         Dask workers (0: in-process).
     out : Path
+    success : bool
+        No task run now failed (property).
+    message : str
+        What the run did, in one sentence (property).
     """
 
     total: int
@@ -55,6 +59,19 @@ class RunSummary:
     seconds: float
     workers: int
     out: Path
+
+    @property
+    def success(self) -> bool:
+        """Every task run now ran (an empty feasible set is a result, not a failure)."""
+        return self.failed == 0
+
+    @property
+    def message(self) -> str:
+        """``N tasks, D run now (F failed), S kept from before``."""
+        return (
+            f"{self.total} tasks, {self.done} run now ({self.failed} failed), "
+            f"{self.skipped} kept from before"
+        )
 
 
 class Progress:

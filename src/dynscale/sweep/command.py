@@ -68,11 +68,7 @@ def run(args: argparse.Namespace) -> int:
         json.dump({"sweep": sweep.name, "out": str(out), "rows": records}, sys.stdout, indent=1)
         print()
     else:
-        print(
-            f"{sweep.name}: {summary.total} tasks, {summary.done} run now "
-            f"({summary.failed} failed), {summary.skipped} kept from before; "
-            f"{len(table)} rows in {out}"
-        )
+        print(f"{sweep.name}: {summary.message}; {len(table)} rows in {out}")
         for f in files:
             print(f"wrote {f}")
     return 1 if (table["status"] == "error").any() else 0
