@@ -544,8 +544,8 @@ def dynamics_jets(robot: ElasticRobot, derivs: np.ndarray) -> DynamicsJets:
     order = derivs.shape[0] - 3
     q, dq, ddq = derivs[: order + 1], derivs[1 : order + 2], derivs[2 : order + 3]
     if not np.any(robot.gravity):
-        tau = _run(robot.tree, q, dq, ddq, np.zeros(3), None)[0]
-        return DynamicsJets(inertial=tau, gravity=np.zeros_like(tau))
+        torque = _run(robot.tree, q, dq, ddq, np.zeros(3), None)[0]
+        return DynamicsJets(inertial=torque, gravity=np.zeros_like(torque))
     # The gravity pass (at rest) rides along with the inertial one (no base acceleration).
     both = _run(robot.tree, q, dq, ddq, np.zeros(3), -np.asarray(robot.gravity, dtype=float))
     return DynamicsJets(inertial=both[0], gravity=both[1])

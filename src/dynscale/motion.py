@@ -198,7 +198,7 @@ def scaled_motion(
     (51, 0.5, (51, 2))
     """
     lam = positive_scalar("lam", lam)
-    tau = motion_times(trajectory.duration / lam, rate)
-    t = check_times(tau * lam, trajectory.duration, name="times")
+    scaled_times = motion_times(trajectory.duration / lam, rate)
+    t = check_times(scaled_times * lam, trajectory.duration, name="times")
     derivs = scale_derivatives(np.asarray(trajectory.derivatives(t), dtype=float), lam)
-    return motion_from_derivatives(robot, tau, derivs, model=model, lam=lam, rate=rate)
+    return motion_from_derivatives(robot, scaled_times, derivs, model=model, lam=lam, rate=rate)
