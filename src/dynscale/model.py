@@ -601,7 +601,7 @@ def planar_2r(
     """
     source = resources.files("dynscale") / "data" / "planar_2r.urdf"
     with resources.as_file(source) as path:
-        model = pin.buildModelFromUrdf(str(path))
+        model = read_urdf(path)
     model.gravity.linear = np.array([0.0, -STANDARD_GRAVITY, 0.0])
     return ElasticRobot.from_model(
         model,

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..limits import limit_ratio
+from ..limits import UNITS, limit_ratio
 from .scaling import limit_rows, mark_ends, plot_intervals, torque_bounds
 from .style import default_lam_range, joint_label, new_figure, panel_grid
 
@@ -31,15 +31,19 @@ __all__ = [
 ]
 
 
-#: Per limit kind (and the spring deflection): what it is in words, and its axis label.
+#: Per limit kind (and the spring deflection): what it is in words, and its axis label (the
+#: unit is that of :data:`dynscale.limits.UNITS`).
 QUANTITY_LABELS = {
-    "torque": ("motor torque u", "u [N·m]"),
-    "motor_velocity": ("motor velocity θ̇", "θ̇ [rad/s]"),
-    "transmission_torque": ("transmission torque K(θ − q)", "K(θ − q) [N·m]"),
-    "deflection": ("spring deflection θ − q", "θ − q [rad]"),
-    "velocity": ("link velocity q̇", "q̇ [rad/s]"),
-    "acceleration": ("link acceleration q̈", "q̈ [rad/s²]"),
-    "jerk": ("link jerk q⁽³⁾", "q⁽³⁾ [rad/s³]"),
+    kind: (words, f"{symbol} [{UNITS[kind]}]")
+    for kind, words, symbol in (
+        ("torque", "motor torque u", "u"),
+        ("motor_velocity", "motor velocity θ̇", "θ̇"),
+        ("transmission_torque", "transmission torque K(θ − q)", "K(θ − q)"),
+        ("deflection", "spring deflection θ − q", "θ − q"),
+        ("velocity", "link velocity q̇", "q̇"),
+        ("acceleration", "link acceleration q̈", "q̈"),
+        ("jerk", "link jerk q⁽³⁾", "q⁽³⁾"),
+    )
 }
 
 _QUANTITY_OF = {"torque": "torque", "deflection": "deflection"}

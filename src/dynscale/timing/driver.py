@@ -409,6 +409,12 @@ def bounds_on_timing(lims: tuple[Limit, ...], law: SplineTiming) -> tuple[Limit,
     return tuple(out)
 
 
+def largest_lam_to_one(feasible) -> float:
+    """The largest λ ≤ 1 of a feasible set (1 when λ = 1 is feasible), 0 when there is none:
+    how much a law must be slowed uniformly to keep its limits."""
+    return max((min(hi, 1.0) for lo, hi in feasible if lo <= 1.0), default=0.0)
+
+
 def certify_law(robot, path, law: SplineTiming, lims, model, times_tau: np.ndarray, rtol: float):
     """Dense check of a law; slow it uniformly if a limit is exceeded. Returns (law, check)."""
     motion = TimedPath(path, law)
@@ -418,7 +424,7 @@ def certify_law(robot, path, law: SplineTiming, lims, model, times_tau: np.ndarr
     # The law run uniformly slower: λ ≤ 1 from the core's uniform scaling on the dense grid.
     timed = cast(Trajectory, motion)
     res = solve_at(robot, timed, bounds_on_timing(lims, law), times_tau * law.duration, model)
-    lam = max((min(hi, 1.0) for lo, hi in res.feasible if lo <= 1.0), default=0.0)
+    lam = largest_lam_to_one(res.feasible)
     if lam > 0:
         lam *= 1.0 - 1e-12
         slow = law.with_duration(law.duration / lam)
@@ -456,7 +462,7 @@ def certify_continuous(robot, path, law: SplineTiming, lims, model, rtol: float)
     )
     if not res.certified or not res.success:
         return law, False
-    lam = max((min(hi, 1.0) for lo, hi in res.feasible if lo <= 1.0), default=0.0)
+    lam = largest_lam_to_one(res.feasible)
     if lam <= 0:
         return law, False
     if lam >= 1.0:
