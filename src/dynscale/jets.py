@@ -41,7 +41,7 @@ from numba import njit
 
 from .model import ElasticRobot, KinematicTree
 
-__all__ = ["DynamicsJets", "dynamics_jets", "rnea_jets"]
+__all__ = ["DynamicsJets", "dynamics_jets"]
 
 
 def _private_folder() -> Path | None:
@@ -510,37 +510,6 @@ def _run(
     return out
 
 
-def rnea_jets(
-    tree: KinematicTree,
-    q: np.ndarray,
-    dq: np.ndarray,
-    ddq: np.ndarray,
-    base_acceleration: np.ndarray,
-) -> np.ndarray:
-    """Jet of the recursive Newton-Euler inverse dynamics.
-
-    Parameters
-    ----------
-    tree : KinematicTree
-    q, dq, ddq : ndarray, shape (K+1, S, n)
-        Jets of joint position, velocity and acceleration: ``q[k]`` is the k-th time
-        derivative of q at each of S samples (so ``dq[k] == q[k+1]`` for a consistent input).
-    base_acceleration : ndarray, shape (K+1, S, 3) or (3,)
-        Linear acceleration imposed on the base, m/s²: minus the gravity vector.
-
-    Returns
-    -------
-    ndarray, shape (K+1, S, n)
-        Jet of the joint torques τ = M(q) q̈ + c(q, q̇) − (gravity term with sign of the base
-        acceleration), N·m or N.
-    """
-    q, dq, ddq = (np.asarray(x, dtype=float) for x in (q, dq, ddq))
-    acc = np.asarray(base_acceleration, dtype=float)
-    if acc.ndim != 1:
-        acc = np.broadcast_to(acc, (*q.shape[:2], 3))
-    return _run(tree, q, dq, ddq, acc, None)[0]
-
-
 @dataclass(frozen=True, eq=False)
 class DynamicsJets:
     """Rigid link-side torques and their time derivatives along a trajectory.
@@ -575,8 +544,8 @@ def dynamics_jets(robot: ElasticRobot, derivs: np.ndarray) -> DynamicsJets:
     order = derivs.shape[0] - 3
     q, dq, ddq = derivs[: order + 1], derivs[1 : order + 2], derivs[2 : order + 3]
     if not np.any(robot.gravity):
-        tau = _run(robot.tree, q, dq, ddq, np.zeros(3), None)[0]
-        return DynamicsJets(inertial=tau, gravity=np.zeros_like(tau))
+        torque = _run(robot.tree, q, dq, ddq, np.zeros(3), None)[0]
+        return DynamicsJets(inertial=torque, gravity=np.zeros_like(torque))
     # The gravity pass (at rest) rides along with the inertial one (no base acceleration).
     both = _run(robot.tree, q, dq, ddq, np.zeros(3), -np.asarray(robot.gravity, dtype=float))
     return DynamicsJets(inertial=both[0], gravity=both[1])

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
+from .._progress import Throttle
 from ._spec import Sweep, SweepError
 from ._table import ResultWriter, done_tasks, failed_tasks, rows_table
 from ._tasks import Task, iter_tasks
@@ -45,6 +46,10 @@ class RunSummary:
     workers : int
         Dask workers (0: in-process).
     out : Path
+    success : bool
+        No task run now failed (property).
+    message : str
+        What the run did, in one sentence (property).
     """
 
     total: int
@@ -54,6 +59,19 @@ class RunSummary:
     seconds: float
     workers: int
     out: Path
+
+    @property
+    def success(self) -> bool:
+        """Every task run now ran (an empty feasible set is a result, not a failure)."""
+        return self.failed == 0
+
+    @property
+    def message(self) -> str:
+        """``N tasks, D run now (F failed), S kept from before``."""
+        return (
+            f"{self.total} tasks, {self.done} run now ({self.failed} failed), "
+            f"{self.skipped} kept from before"
+        )
 
 
 class Progress:
@@ -70,9 +88,8 @@ class Progress:
         self.stream = stream or sys.stderr
         self.enabled = enabled
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.every = 0.2 if self.tty else every
-        self.start = time.monotonic()
-        self._last = 0.0
+        self.gate = Throttle(every=0.2 if self.tty else every, clock=time.monotonic)
+        self.start = self.gate.start
         self.done = 0
         self.failed = 0
 
@@ -80,9 +97,8 @@ class Progress:
         self.done += done
         self.failed += failed
         now = time.monotonic()
-        if not self.enabled or (not final and now - self._last < self.every):
+        if not self.enabled or not self.gate.due(now, force=final):
             return
-        self._last = now
         rate = self.done / max(now - self.start, 1e-9)
         left = self.total - self.done
         eta = f", {left / rate:.0f} s left" if rate > 0 and left else ""
