@@ -158,15 +158,6 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
         raise stdout_error(e) from e
 
 
-def _with_file(message: str, args: argparse.Namespace | None) -> str:
-    """Name the job file in a bad-input message that does not name it yet (errors found
-    while solving come from the library, which does not know the file)."""
-    job = getattr(args, "job", None)
-    if job is None or message.startswith(f"{job}:"):
-        return message
-    return f"{job}: {message}"
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (see the module docstring)."""
     args = None
@@ -176,7 +167,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _flush_stdout()
         return code
     except InputError as e:
-        _fail(_with_file(str(e).replace("\n", " "), args))
+        _fail(str(e).replace("\n", " "))
         return EXIT_INPUT
     except OutputError as e:
         _silence_stdout()

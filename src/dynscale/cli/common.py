@@ -7,9 +7,11 @@ Light on purpose: it imports nothing numerical, so ``dynscale --help`` starts at
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -23,12 +25,14 @@ __all__ = [
     "EXIT_OK",
     "EXIT_OUTPUT",
     "PAPER_CASES",
+    "about_job",
     "add_export",
     "emit",
     "emit_json",
     "lam_or_end",
     "load_job",
     "positive",
+    "positive_lam_or_end",
     "rate",
     "report_paths",
     "samples_count",
@@ -99,16 +103,34 @@ def positive(text: str, what: str) -> float:
 
 
 def lam_or_end(text: str) -> str | float:
-    """``--lam``: ``max``, ``min`` (an end of Λ) or a number > 0 (argparse type)."""
+    """``--lam``: ``max``, ``min`` (an end of Λ) or a number (argparse type; the command
+    checks its range)."""
     if text in ("max", "min"):
         return text
     try:
-        float(text)
+        return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"expected a number > 0, max or min, got {text!r} (invalid float value: {text!r})"
         ) from None
-    return positive(text, "a number > 0, max or min")
+
+
+def positive_lam_or_end(text: str) -> str | float:
+    """``--lam`` of an export: ``max``, ``min`` or a number > 0 (argparse type)."""
+    lam = lam_or_end(text)
+    return lam if isinstance(lam, str) else positive(text, "a number > 0, max or min")
+
+
+@contextlib.contextmanager
+def about_job(path: str) -> Iterator[None]:
+    """Name the job file in a bad-input error found while solving its job (the library,
+    which raises it, does not know the file)."""
+    try:
+        yield
+    except InputError as e:
+        if str(e).startswith(f"{path}:"):
+            raise
+        raise InputError(f"{path}: {e}") from e
 
 
 def rate(text: str) -> float:
@@ -136,7 +158,7 @@ def add_export(cmd: argparse.ArgumentParser, *, scaling: bool) -> None:
     if scaling:
         cmd.add_argument(
             "--lam",
-            type=lam_or_end,
+            type=positive_lam_or_end,
             default="max",
             metavar="X|max|min",
             help="scaling λ of the exported motion: a number > 0, or λ_max or λ_min of the "

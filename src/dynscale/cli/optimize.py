@@ -24,6 +24,10 @@ if TYPE_CHECKING:
 
 __all__ = ["add_parser", "run"]
 
+#: Default --time-limit of a job file, s per model: a level that would end past it is not
+#: started, so a large job answers in about a minute (as before the optimizer's rewrite).
+JOB_TIME_LIMIT = 50.0
+
 
 def problem(
     args: argparse.Namespace,
@@ -66,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
     label, robot, path, lims, models = problem(args)
     if args.model != "both":
         models = (args.model,)
+    if args.time_limit is None and args.job is not None:
+        args.time_limit = JOB_TIME_LIMIT
     say = reporter(not args.quiet)
     results = {}
     for model in models:
@@ -151,8 +157,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--time-limit",
         type=float,
         default=None,
-        help="seconds per model after which no new level is started (default: none; levels "
-        "stop when one shortens T by less than 0.1 %%)",
+        help="seconds per model after which no new level is started (default: "
+        f"{JOB_TIME_LIMIT:g} for a JOB, none for --case; levels also stop when one shortens T "
+        "by less than 0.1 %%)",
     )
     cmd.add_argument("--json", action="store_true", help="print JSON only")
     cmd.add_argument("--csv", metavar="DIR", help="deprecated: use --export FILE.csv")

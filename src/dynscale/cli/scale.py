@@ -7,6 +7,7 @@ from pathlib import Path
 
 from .common import (
     EXIT_OK,
+    about_job,
     add_export,
     emit,
     emit_json,
@@ -30,7 +31,8 @@ def run(args: argparse.Namespace) -> int:
         from ..io.export import check_target
 
         check_target(args.export)
-    result = job.run(samples=args.samples)
+    with about_job(args.job):
+        result = job.run(samples=args.samples)
     files: list[Path] = []
     if plots is not None:
         from ..plots import job_figures
