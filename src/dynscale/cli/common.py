@@ -27,6 +27,7 @@ __all__ = [
     "PAPER_CASES",
     "about_job",
     "add_export",
+    "count_at_least",
     "emit",
     "emit_json",
     "lam_or_end",
@@ -80,15 +81,23 @@ def write_text(path: Path, text: str) -> Path:
     return write_atomic(path, text)
 
 
-def samples_count(text: str) -> int:
-    """``--samples``: an int ≥ 2 (argparse type, so a bad value is a usage error)."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if n < 2:
-        raise argparse.ArgumentTypeError(f"expected at least 2, got {n}")
-    return n
+def count_at_least(minimum: int):
+    """An argparse type: an int ≥ ``minimum`` (a bad value is a usage error)."""
+
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if n < minimum:
+            raise argparse.ArgumentTypeError(f"expected at least {minimum}, got {n}")
+        return n
+
+    return parse
+
+
+#: ``--samples``: an int ≥ 2.
+samples_count = count_at_least(2)
 
 
 def positive(text: str, what: str) -> float:

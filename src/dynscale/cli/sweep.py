@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from .common import count_at_least
+
 __all__ = ["add_parser", "run"]
 
 
@@ -12,17 +14,6 @@ def run(args: argparse.Namespace) -> int:
     from ..sweep.command import run as run_sweep
 
     return run_sweep(args)
-
-
-def workers(text: str) -> int:
-    """``--workers``: an int ≥ 0 (argparse type)."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {n}")
-    return n
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -44,7 +35,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     cmd.add_argument(
         "--workers",
-        type=workers,
+        type=count_at_least(0),
         metavar="N",
         help="local worker processes (default: one per core; 0 runs in this process)",
     )

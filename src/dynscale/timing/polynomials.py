@@ -36,7 +36,7 @@ from ..errors import InputError
 from ..jets import dynamics_jets
 from ..model import ElasticRobot
 from ..polynomials import MODELS, LambdaPolynomials, lambda_polynomials, polyval
-from ..trajectory import ORDER, Trajectory, check_times
+from ..trajectory import ORDER, Trajectory, chain_rule, check_times
 
 __all__ = [
     "MONOMIALS",
@@ -125,40 +125,6 @@ def monomial_values(timing: np.ndarray) -> np.ndarray:
 
 
 _DESIGN_INV = np.linalg.inv(monomial_values(_DESIGN.T))
-
-
-def chain_rule(path: np.ndarray, timing: np.ndarray) -> np.ndarray:
-    """Time derivatives of q(s(t)) from path derivatives and timing derivatives.
-
-    Parameters
-    ----------
-    path : ndarray, shape (5, S, n)
-        q(s), q', q'', q''', q'''' at S path points.
-    timing : ndarray, shape (4, S)
-        ṡ, s̈, s⁽³⁾, s⁽⁴⁾ at the same points.
-
-    Returns
-    -------
-    ndarray, shape (5, S, n)
-        q, q̇, q̈, q⁽³⁾, q⁽⁴⁾.
-
-    Examples
-    --------
-    >>> path = np.zeros((5, 1, 1)); path[1] = 2.0
-    >>> chain_rule(path, np.array([[3.0], [0.5], [0.0], [0.0]]))[:3, 0, 0].tolist()
-    [0.0, 6.0, 1.0]
-    """
-    p = np.asarray(path, dtype=float)
-    d1, d2, d3, d4 = (np.asarray(x, dtype=float)[:, None] for x in timing)
-    out = np.empty_like(p)
-    out[0] = p[0]
-    out[1] = p[1] * d1
-    out[2] = p[2] * d1**2 + p[1] * d2
-    out[3] = p[3] * d1**3 + 3.0 * p[2] * d1 * d2 + p[1] * d3
-    out[4] = (
-        p[4] * d1**4 + 6.0 * p[3] * d1**2 * d2 + p[2] * (3.0 * d2**2 + 4.0 * d1 * d3) + p[1] * d4
-    )
-    return out
 
 
 #: The limited quantities of the elastic model, named as in LambdaPolynomials.
