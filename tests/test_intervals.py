@@ -243,6 +243,28 @@ def test_printed_ends_round_inward():
     assert repr(s).count("1.9749668") == 1  # exact ends stay available
 
 
+def test_an_end_rounded_inward_stays_in_its_interval():
+    """An interval narrower than the rounding step: 6 digits would put the upper end of
+    [2939.0272, 2939.0274] at 2939.02, outside it (issue 8: λ_max printed outside an island
+    broke the limits). With its other end given, as many more digits as needed are used."""
+    from dynscale.intervals import format_inward
+
+    lo, hi = 2939.027204, 2939.027395
+    assert format_inward(hi, "upper") == "2939.02"  # alone: inward, but past the other end
+    assert format_inward(hi, "upper", other=lo) == "2939.0273"
+    assert format_inward(lo, "lower", other=hi) == "2939.0273"
+    assert lo <= float(format_inward(hi, "upper", other=lo)) <= hi
+    assert format_inward(1.9749668, "upper", other=0.5) == "1.97496"  # wide: as before
+    assert format_inward(0.0, "lower", other=1.0) == "0"
+    assert format_inward(2.0, "lower", other=np.inf) == "2"
+    point = 1235.5289502542932
+    assert float(format_inward(point, "upper", other=point)) == point  # exact when it must
+    for a, b in [(lo, hi), (1.000011, 1.000019), (5e-7, 5.0000001e-7)]:
+        s = IntervalSet.from_pairs([(a, b)])
+        printed = str(s)[1:-1].split(", ")
+        assert all(float(x) in s for x in printed), str(s)
+
+
 def test_membership_of_numbers_and_text():
     s = IntervalSet.from_pairs([(0, 1), (2, 3)])
     assert s.contains(1.0).shape == () and bool(s.contains(1.0))

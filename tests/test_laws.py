@@ -21,7 +21,10 @@ import dynscale as ds
 from dynscale.feasible import intersect_rows, solve_rows
 from dynscale.limits import limit_ratio
 
-FAST = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# The fast variants run a fixed sequence of examples (CI cannot flake); the slow ones explore.
+FAST = settings(
+    max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 SLOW = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 AXES = {"x": pin.JointModelRX, "y": pin.JointModelRY, "z": pin.JointModelRZ}
 
@@ -287,7 +290,9 @@ def check_certified(robot, traj, limits):
             assert ratio <= 1 + 1e-6, (k, lam, ratio)
 
 
-@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=4, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(problem(robots=arm_2r()))
 def test_certified_sets_hold_on_a_100x_denser_grid(prob):
     check_certified(*prob)
@@ -340,3 +345,63 @@ def test_laws_many(prob):
     robot, traj, limits = prob
     check_printed(ds.scale(robot, traj, limits, samples=41), limits)
     check_paths(robot, traj, limits)
+
+
+# -- regressions found by the laws ------------------------------------------------------------
+
+
+def one_link_chain(axis: str) -> ds.ElasticRobot:
+    body = {
+        "axis": axis,
+        "offset": [0.1, -0.2, 0.3],
+        "mass": 1.3,
+        "com": [0.05, 0.1, -0.07],
+        "inertia": [0.01, 0.02, 0.03],
+    }
+    return ds.ElasticRobot.from_model(
+        build_tree([[body]]),
+        gravity=np.zeros(3),
+        stiffness=[100.0],
+        rotor_inertia=[0.01],
+        link_friction=[0.0],
+        motor_friction=[0.0],
+    )
+
+
+@pytest.mark.parametrize("axis", ["x", "y", "z"])
+@pytest.mark.parametrize("duration", [2.25, 22.5])
+def test_one_joint_at_constant_velocity_has_no_torque(axis, duration):
+    """A single joint turning at constant velocity needs no torque at all, so every λ > 0
+    meets any torque limit: Λ = (0, ∞) at every duration. The Newton-Euler sums gave ~5e-20
+    N·m of round-off at T = 2.25 s (but exactly 0 at 22.5 s), which a tiny limit turned into
+    Λ = (0, 1.4e8]: the time-unit law broke (found by test_time_unit_invariance_many)."""
+    robot = one_link_chain(axis)
+    result = ds.scale(robot, ds.ConstantVelocity([0.0], [0.5], duration), [0.001], samples=41)
+    assert result.feasible == ds.IntervalSet.positive()
+    assert np.all(result.polynomials.torque == 0.0)
+
+
+def test_printed_lambda_max_stays_in_a_narrow_island():
+    """The planar 2R at constant velocity (K = 1e4, J = 0.01, no gravity or friction) has a
+    narrow island of Λ near λ = 2000 T, where the elastic term cancels the Coriolis one.
+    λ_max rounded down to 6 digits (1235.52) fell out of the island [1235.52880, 1235.52895]
+    and broke the limits by a ratio of 122 (found by test_laws_many, ratio 2984 there):
+    every printed λ_max, λ_min and end must stay in its interval."""
+    robot = ds.planar_2r(
+        gravity=False,
+        stiffness=[1e4, 1e4],
+        rotor_inertia=[0.01, 0.01],
+        link_friction=[0.0, 0.0],
+        motor_friction=[0.0, 0.0],
+    )
+    limits = np.array([0.0212, 0.0077])
+    traj = ds.ConstantVelocity([0.0, 0.0], [0.5, 0.5], 0.6177644387040997)
+    result = ds.scale(robot, traj, limits, samples=41)
+    assert len(result.feasible) == 2 and result.feasible.sup < 1.01 * result.feasible.lo[1]
+    check_printed(result, limits)
+    lam = float(re.findall(r"λ_max = ([0-9.e+-]+)", str(result))[0])
+    assert lam in result.feasible
+    assert np.max(np.abs(result.scaled_torque(lam)) / limits) <= 1.0
+    for e in result.ends:
+        shown = re.findall(rf"{e.end} end ([0-9.e+-]+):", str(result))
+        assert all(float(x) in result.feasible for x in shown)

@@ -39,7 +39,7 @@ def _rounded(x: float, end: str, digits: int) -> float:
     return float(r)
 
 
-def format_inward(x: float, end: str, digits: int = 6) -> str:
+def format_inward(x: float, end: str, digits: int = 6, *, other: float | None = None) -> str:
     """A λ end in ``digits`` significant digits, rounded toward the inside of its interval.
 
     A lower end is rounded up and an upper end down, so that the printed number, read
@@ -54,6 +54,11 @@ def format_inward(x: float, end: str, digits: int = 6) -> str:
         Which end of its interval ``x`` is.
     digits : int
         Significant digits, 1 to 17.
+    other : float, optional
+        The other end of ``x``'s interval. Rounding inward by ``digits`` digits can
+        step over it (an interval narrower than the rounding step, such as an island
+        ``[2939.0272, 2939.0274]`` whose upper end would print as 2939.02): then as many
+        more digits are used as it takes for the printed number to stay in the interval.
 
     Examples
     --------
@@ -61,6 +66,8 @@ def format_inward(x: float, end: str, digits: int = 6) -> str:
     ('1.97496', '1.97497')
     >>> format_inward(float("inf"), "upper"), format_inward(2.5, "upper")
     ('∞', '2.5')
+    >>> format_inward(2939.0274, "upper", other=2939.0272)
+    '2939.0274'
     """
     if end not in ("lower", "upper"):
         raise InputError(f"end: expected 'lower' or 'upper', got {end!r}")
@@ -69,9 +76,13 @@ def format_inward(x: float, end: str, digits: int = 6) -> str:
     if not 1 <= digits <= 17:
         raise InputError(f"digits: expected 1 to 17, got {digits}")
     x = float(x)
-    if x == np.inf or x == 0.0 or digits == 17:
-        return _fmt(x, exact=True) if x not in (0.0, np.inf) else _fmt(x, exact=False)
-    return f"{_rounded(x, end, digits):.{digits}g}"
+    if x == np.inf or x == 0.0:
+        return _fmt(x, exact=False)
+    for d in range(digits, 17):
+        r = _rounded(x, end, d)
+        if other is None or (r <= other if end == "lower" else r >= other):
+            return f"{r:.{d}g}"
+    return _fmt(x, exact=True)
 
 
 def _merge(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -435,10 +446,8 @@ class IntervalSet:
             return "∅"
         parts = []
         for a, b in self:
-            for d in range(digits, 18):
-                lo, hi = format_inward(a, "lower", d), format_inward(b, "upper", d)
-                if lo == "0" or hi == "∞" or float(lo) <= float(hi):
-                    break
+            lo = format_inward(a, "lower", digits, other=b)
+            hi = format_inward(b, "upper", digits, other=a)
             left = "(" if a == 0.0 else "["
             right = ")" if b == np.inf else "]"
             parts.append(f"{left}{lo}, {hi}{right}")

@@ -90,12 +90,75 @@ def lambda_polynomials(
         name: np.zeros((*shape, k)) if name == "torque" else _planes(k, shape)
         for name, k in widths.items()
     }
+    reach = _reach(robot)
     for start in range(0, shape[0], _BLOCK):
         rows = slice(start, start + _BLOCK)
         block = {name: v[rows] for name, v in out.items()}
+        d = derivs[:, rows]
         tau, grav = jets.inertial[:, rows], jets.gravity[:, rows]
-        _fill_block(block, robot, derivs[:, rows], tau, grav, model)
+        tau, grav = _without_roundoff(robot, reach, d, tau, grav)
+        _fill_block(block, robot, d, tau, grav, model)
     return LambdaPolynomials(model=model, **out)
+
+
+# Jets below this fraction of the magnitude of the terms they are sums of are round-off
+# (a sum of such terms computed in floating point is exact to a few hundred ulps of them).
+_ROUNDOFF_RTOL = 1e-13
+
+
+def _reach(robot: ElasticRobot) -> np.ndarray:
+    """Distance bound of each link's centre of mass from the base at q = 0, shape (n,), m.
+
+    The sum of the joint offsets from the base to the link and of its centre of mass
+    (prismatic joints' travel is not included: it makes the bound smaller, so fewer
+    values are taken for round-off, never more).
+    """
+    tree = robot.tree
+    offset = np.linalg.norm(tree.translation, axis=1)
+    to_joint = np.zeros(tree.dof)
+    for i in range(tree.dof):  # parents come before children
+        parent = int(tree.parent[i])
+        to_joint[i] = offset[i] + (to_joint[parent] if parent >= 0 else 0.0)
+    return to_joint + np.linalg.norm(tree.com, axis=1)
+
+
+def _without_roundoff(
+    robot: ElasticRobot, reach: np.ndarray, derivs: np.ndarray, tau: np.ndarray, grav: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The jets with the entries that are round-off of their own terms set to exactly 0.
+
+    The Newton-Euler sums cancel to round-off where the dynamics vanish (a single joint
+    at constant velocity has no inertial torque, yet the jets give ~1e-20 N·m). Judged
+    against the bound ``sum_k (m_k r_k^2 + tr I_k) e_{h+2}`` of the terms of the h-th
+    derivative of τ (``m_k r_k |g| e_h`` for g), where ``e_h`` is the h-th Taylor bound
+    of the motion (``e_1 = |q̇|_1``, ``e_2 = |q̈|_1 + e_1^2``, ...), the rule is free of
+    units: running the motion c times slower scales both sides by ``c**-(h+2)``, so the
+    sets stay exactly proportional to the duration. A value of at most 1e-13 of that
+    bound is below what the sums can resolve anyway.
+    """
+    tree = robot.tree
+    v1, v2, v3, v4 = (np.sum(np.abs(derivs[k]), axis=-1) for k in range(1, 5))
+    e = [
+        np.ones_like(v1),
+        v1,
+        v2 + v1 * v1,
+        v3 + 3.0 * v2 * v1 + v1**3,
+        v4 + 4.0 * v3 * v1 + 3.0 * v2 * v2 + 6.0 * v2 * v1 * v1 + v1**4,
+    ]
+    inertia = float(np.sum(tree.mass * reach**2 + np.trace(tree.inertia, axis1=1, axis2=2)))
+    weight = float(np.linalg.norm(robot.gravity)) * float(np.sum(tree.mass * reach))
+    tau = np.stack(
+        [_zero_below(tau[h], _ROUNDOFF_RTOL * inertia * e[h + 2]) for h in range(tau.shape[0])]
+    )
+    grav = np.stack(
+        [_zero_below(grav[h], _ROUNDOFF_RTOL * weight * e[h]) for h in range(grav.shape[0])]
+    )
+    return tau, grav
+
+
+def _zero_below(x: np.ndarray, tol: np.ndarray) -> np.ndarray:
+    """``x`` (S, n) with the entries of magnitude at most ``tol`` (S,) set to 0."""
+    return np.where(np.abs(x) <= tol[:, None], 0.0, x)
 
 
 def _planes(k: int, shape: tuple[int, ...]) -> np.ndarray:

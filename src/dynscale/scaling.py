@@ -249,15 +249,26 @@ class ScalingResult:
             f"  Λ = {self.feasible}",
         ]
         lines += [f"  Λ(joint {i + 1}) = {s}" for i, s in enumerate(self.per_joint)]
-        if self.success:  # ends rounded inward: a printed λ is feasible
+        if self.success:  # ends rounded inward, within their interval: a printed λ is feasible
             lines.append(
-                f"  λ_max = {format_inward(self.lambda_max, 'upper')} "
+                f"  λ_max = {self._format_end(self.lambda_max, 'upper')} "
                 f"(T = {self.fastest_time:.6g} s), "
-                f"λ_min = {format_inward(self.lambda_min, 'lower')}"
+                f"λ_min = {self._format_end(self.lambda_min, 'lower')}"
             )
-        lines += [f"  {e.end} end {format_inward(e.lam, e.end)}: {e.describe()}" for e in self.ends]
+        lines += [
+            f"  {e.end} end {self._format_end(e.lam, e.end)}: {e.describe()}" for e in self.ends
+        ]
         lines.append(f"  {self.message}")
         return "\n".join(lines)
+
+    def _format_end(self, lam: float, end: str) -> str:
+        """An end of Λ rounded inward without leaving its interval (which may be narrow)."""
+        s = self.feasible
+        k = int(np.searchsorted(s.lo, lam, side="right")) - 1  # the interval holding lam
+        other = None
+        if 0 <= k < len(s) and s.lo[k] <= lam <= s.hi[k]:
+            other = float(s.hi[k] if end == "lower" else s.lo[k])
+        return format_inward(lam, end, other=other)
 
     def _repr_markdown_(self) -> str:
         return "```\n" + str(self) + "\n```"
