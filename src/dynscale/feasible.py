@@ -20,12 +20,9 @@ and a bound touched tangentially shows up as a critical point where ``p`` meets
 the bound. Each gap between consecutive candidates is then feasible or not as a
 whole, which one evaluation decides.
 
-Internally, coefficients and per-row arrays are stored with rows along the last
-axis, shape ``(K, R)``, so that every operation runs over contiguous memory, and
-rows are solved in chunks of ``_CHUNK``: long enough to amortize the per-call
-cost of numpy, short enough that the temporaries stay in cache, so the time per
-row does not grow with the number of rows and the memory beyond the result is
-bounded.
+Each row is solved start to end by one compiled kernel (:func:`dynscale._roots.row_sets`),
+and rows are solved in chunks of ``_CHUNK``, so that the memory beyond the result
+(the full-width padded sets of one chunk) is bounded.
 """
 
 from __future__ import annotations
@@ -37,7 +34,7 @@ import numpy as np
 from dynscale.intervals import IntervalSet
 
 from ._checks import as_float_array
-from ._roots import bracket_roots, column_of, critical_points, polyval_columns, sort_nan_last
+from ._roots import row_sets
 from .errors import InputError, InputTypeError
 
 __all__ = ["LOWER", "NO_BOUND", "UPPER", "Bound", "RowSets", "intersect_rows", "solve_rows"]
@@ -47,9 +44,6 @@ LOWER: int = 0
 UPPER: int = 1
 NO_BOUND: int = -1
 
-_EPS = float(np.finfo(float).eps)
-_TRIM_RTOL = 1e-14  # leading coefficients below this times the row's largest are round-off
-_GAP_RTOL = 8 * _EPS  # gaps narrower than this (relative) are round-off and are closed
 _CHUNK = 16384  # rows solved at once (see the module docstring)
 _SWEEP_ROWS = 1 << 17  # rows intersected at once (when groups allow), to bound memory
 
@@ -344,18 +338,32 @@ def _solve_chunk(
     n_max: int | None,
     lam_unit: float = 1.0,
 ) -> RowSets:
-    """:func:`solve_rows` on checked inputs, all rows at once.
+    """:func:`solve_rows` on checked inputs, all rows at once (the compiled row kernel).
 
-    ``n_max`` columns in the result, or None for as many as the candidates allow.
+    ``n_max`` columns in the result, or None for as many as the most intervals of a row.
     """
-    with np.errstate(all="ignore"):
-        ct, deg = _trim(np.ascontiguousarray(c.T), lam_unit)
-        crit = critical_points(ct, deg)
-        touch = _touches(ct, crit, lower, upper, rtol)
-        roots = bracket_roots(ct, deg, crit, [lower, upper])
-        cand = np.concatenate([touch, *roots])
-        cand = cand[~np.all(np.isnan(cand), axis=1)]  # drop slots unused in every row
-        return _pieces(ct, sort_nan_last(cand), lower, upper, rtol, n_max)
+    n, k = c.shape
+    width = max(1, 3 * (k - 1) - 1)  # enough for any row (see RowSets)
+    out = RowSets(
+        np.empty((n, width)),
+        np.empty((n, width)),
+        np.empty((n, width), dtype=bool),
+        np.empty((n, width), dtype=np.int8),
+        np.empty((n, width), dtype=np.int8),
+    )
+    count = np.empty(n, dtype=np.intp)
+    unit_pow = float(lam_unit) ** np.arange(k)
+    c = np.ascontiguousarray(c, dtype=float)
+    lower, upper = np.ascontiguousarray(lower), np.ascontiguousarray(upper)
+    rtol = float(rtol)
+    row_sets(
+        c, lower, upper, rtol, unit_pow, out.lo, out.hi, out.valid, out.lo_side, out.hi_side, count
+    )
+    if n_max is None:
+        n_max = max(1, int(count.max(initial=0)))
+    if n_max == width:
+        return out
+    return RowSets(*(getattr(out, f)[:, :n_max].copy() for f in _FIELDS))
 
 
 def _padded(n: int, width: int) -> RowSets:
@@ -374,142 +382,6 @@ def _fill(out: RowSets, rows: slice, sets: RowSets) -> None:
     cols = slice(0, sets.lo.shape[1])
     for name in _FIELDS:
         getattr(out, name)[rows, cols] = getattr(sets, name)
-
-
-def _trim(ct: np.ndarray, lam_unit: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """Zero negligible leading coefficients, judged in the unit ``lam_unit`` of λ.
-
-    Only the decision is made in that unit; the roots are found from the
-    coefficients as given (binary floating point is itself scale-free: scaling
-    by a power of two changes no rounding).
-
-    Parameters
-    ----------
-    ct : ndarray, shape (K, R)
-        Coefficients, one column per row (the internal layout: row-wise
-        operations then run over contiguous memory).
-
-    Returns
-    -------
-    ct : ndarray, shape (K, R)
-        Coefficients with the entries above each row's degree set to 0.
-    deg : ndarray of int, shape (R,)
-        Effective degree (0 for constant or identically zero rows).
-    """
-    mag = np.abs(ct)
-    if lam_unit != 1.0:
-        mag = mag * (float(lam_unit) ** np.arange(ct.shape[0]))[:, None]
-    big = mag > _TRIM_RTOL * np.maximum.reduce(mag)
-    h = np.arange(ct.shape[0])[:, None]
-    deg = np.maximum.reduce(big * h)
-    return ct * (h <= deg), deg
-
-
-# -- feasible pieces -----------------------------------------------------------
-
-
-def _touches(
-    ct: np.ndarray, crit: np.ndarray, lower: np.ndarray, upper: np.ndarray, rtol: float
-) -> np.ndarray:
-    """Critical points where ``p`` meets a bound within tolerance, else NaN, shape (J, R)."""
-    p = polyval_columns(ct, crit)
-    tol = rtol * polyval_columns(np.abs(ct), crit)
-    near = (np.abs(p - lower) <= tol) | (np.abs(p - upper) <= tol)
-    return np.where(near, crit, np.nan)
-
-
-def _pieces(
-    ct: np.ndarray,
-    cand: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    rtol: float,
-    n_max: int | None,
-) -> RowSets:
-    """Feasible intervals from sorted candidate end points.
-
-    Every candidate is feasible: it is a root of ``p - lower`` or ``p - upper``,
-    or touches a bound. Between consecutive candidates ``p - lower`` and
-    ``p - upper`` keep their signs, so one evaluation per gap decides it (with
-    the touch tolerance). An
-    interval starts at each candidate after an infeasible gap (or at 0 before a
-    feasible first gap) and ends at each candidate before an infeasible gap
-    (or at inf after a feasible last gap). The side of an end is the nearer
-    bound there.
-
-    Parameters
-    ----------
-    ct : ndarray, shape (K, R)
-        Trimmed coefficients.
-    cand : ndarray, shape (N, R)
-        Sorted positive candidates per column, NaN-padded.
-    lower, upper : ndarray, shape (R,)
-        Bounds.
-    rtol : float
-        Touch tolerance, relative to ``sum_h |c_h| lam**h``.
-    n_max : int or None
-        Number of columns ``M`` of the output; None for one more than the most
-        candidates of a column (enough: every interval starts at 0 or at one).
-
-    Returns
-    -------
-    RowSets
-    """
-    n = cand.shape[1]
-    valid = ~np.isnan(cand)
-    count = np.sum(valid, axis=0)
-    # Rows past the most candidates of any column are NaN everywhere (NaN sorts last).
-    depth = int(count.max(initial=0))
-    cand, valid = cand[:depth], valid[:depth]
-    left = np.concatenate([np.zeros((1, n)), cand])  # gap j is (left[j], right[j])
-    right = np.concatenate([cand, np.full((1, n), np.nan)])
-    last = count * n + np.arange(n)  # flat index of the gap beyond each column's last candidate
-    probe = 0.5 * (left + right)
-    probe.reshape(-1)[last] = 2.0 * left.reshape(-1)[last] + 1.0
-    pv = polyval_columns(ct, probe)
-    # A gap where p is within round-off of a bound (between the close roots
-    # around a near-tangential touch) cannot be resolved: it counts as feasible.
-    # A row without candidates never meets a bound: its one gap is decided exactly.
-    tol = np.where(count > 0, rtol, 0.0) * polyval_columns(np.abs(ct), probe)
-    gap_ok = (pv >= lower - tol) & (pv <= upper + tol)
-    gap_ok |= right - left <= _GAP_RTOL * right  # gaps of a few ulps (duplicate roots)
-    starts = np.concatenate([gap_ok[:1], valid & ~gap_ok[:-1]])
-    ends = np.concatenate([valid & ~gap_ok[1:], gap_ok.reshape(-1)[last][None]])
-
-    # The side of every candidate at once, in the (J, R) layout (no gathers); the
-    # start at 0 and the end at inf have none.
-    pc = polyval_columns(ct, cand)
-    side = (np.abs(pc - upper) < np.abs(pc - lower)).astype(np.int8)
-    none = np.full((1, n), NO_BOUND, dtype=np.int8)
-    width = depth + 1 if n_max is None else n_max
-    out = _padded(n, width)
-    flat, pos = _events(starts, width)
-    _scatter(out.lo, pos, left, flat)
-    _scatter(out.lo_side, pos, np.concatenate([none, side]), flat)
-    out.valid.reshape(-1)[pos] = True
-    flat, pos = _events(ends, width)
-    _scatter(out.hi, pos, np.concatenate([cand, np.full((1, n), np.inf)]), flat)
-    _scatter(out.hi_side, pos, np.concatenate([side, none]), flat)
-    return out
-
-
-def _events(mask: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
-    """True entries of a (J, R) mask: flat indices, and flat indices into (R, width).
-
-    The k-th true entry of column ``r`` goes to entry ``[r, k]`` of the output.
-    """
-    rank = np.empty(mask.shape, dtype=np.int8)  # a loop over the few rows beats np.cumsum
-    running = np.zeros(mask.shape[1], dtype=np.int8)
-    for j in range(mask.shape[0]):
-        running += mask[j]
-        rank[j] = running
-    flat = np.flatnonzero(mask)
-    return flat, column_of(flat, mask.shape[1]) * width + (rank.reshape(-1)[flat] - 1)
-
-
-def _scatter(out: np.ndarray, pos: np.ndarray, values: np.ndarray, flat: np.ndarray) -> None:
-    """``out.flat[pos] = values.flat[flat]`` for C-contiguous arrays."""
-    out.reshape(-1)[pos] = values.reshape(-1)[flat]
 
 
 # -- intersection ----------------------------------------------------------------
@@ -635,4 +507,3 @@ def _intersect_events(
         piece = IntervalSet.from_valid(lo[a:b].copy(), hi[a:b].copy())
         out.append(Bound(piece, lo_row[a:b], hi_row[a:b], lo_side[a:b], hi_side[a:b]))
     return out
-
