@@ -30,6 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from dynscale.intervals import IntervalSet
 
@@ -45,7 +46,6 @@ UPPER: int = 1
 NO_BOUND: int = -1
 
 _CHUNK = 16384  # rows solved at once (see the module docstring)
-_SWEEP_ROWS = 1 << 17  # rows intersected at once (when groups allow), to bound memory
 
 
 @dataclass(frozen=True, eq=False)
@@ -388,39 +388,143 @@ def _fill(out: RowSets, rows: slice, sets: RowSets) -> None:
 
 
 def _sweep(rows: RowSets, group: np.ndarray, n_groups: int) -> list[Bound]:
-    """Per-group intersection, sweeping batches of whole groups of at most ~_SWEEP_ROWS rows.
+    """Per-group intersection: each group's row sets intersected in row order (compiled).
 
-    Groups do not interact, so sweeping them in batches gives the same bounds
-    while the temporaries (some 100 bytes per interval) stay bounded.
+    The lowest row on ties comes for free: a row only takes over an end that it moves.
+    Groups do not interact, so the memory beyond the result is one group's running set.
     """
-    if rows.n_rows <= _SWEEP_ROWS or n_groups <= 1:
-        return _sweep_all(rows, group, n_groups)
-    order = np.argsort(group, kind="stable")  # rows by group, in row order within each
-    cuts = np.searchsorted(group[order], np.arange(n_groups + 1))
-    out: list[Bound] = []
-    start = 0
-    while start < n_groups:
-        stop = int(np.searchsorted(cuts, cuts[start] + _SWEEP_ROWS, side="right")) - 1
-        stop = min(max(stop, start + 1), n_groups)
-        sel = order[cuts[start] : cuts[stop]]  # increasing within each group: ties keep
-        sub = RowSets(*(getattr(rows, name).take(sel, axis=0) for name in _FIELDS))  # lowest row
-        for b in _sweep_all(sub, group[sel] - start, stop - start):
-            lo_row = np.where(b.lo_row >= 0, sel[b.lo_row], -1)
-            hi_row = np.where(b.hi_row >= 0, sel[b.hi_row], -1)
-            out.append(Bound(b.set, lo_row, hi_row, b.lo_side, b.hi_side))
-        start = stop
+    g = np.ascontiguousarray(group, dtype=np.intp)
+    lo, hi, lo_row, hi_row, lo_side, hi_side, cuts = _intersect_groups(
+        rows.lo, rows.hi, rows.valid, rows.lo_side, rows.hi_side, g, n_groups
+    )
+    lo_row = np.where(lo == 0.0, -1, lo_row)
+    hi_row = np.where(hi == np.inf, -1, hi_row)
+    lo_side = np.where(lo == 0.0, NO_BOUND, lo_side).astype(np.int8)
+    hi_side = np.where(hi == np.inf, NO_BOUND, hi_side).astype(np.int8)
+    need = np.bincount(g, minlength=n_groups)
+    cuts = cuts.tolist()
+    out = []
+    for k in range(n_groups):
+        if need[k] == 0:
+            none = np.full(1, -1)
+            no_side = np.full(1, NO_BOUND, dtype=np.int8)
+            full = IntervalSet.from_valid(np.zeros(1), np.full(1, np.inf))
+            out.append(Bound(full, none, none.copy(), no_side, no_side.copy()))
+            continue
+        a, b = cuts[k], cuts[k + 1]
+        piece = IntervalSet.from_valid(lo[a:b].copy(), hi[a:b].copy())
+        out.append(Bound(piece, lo_row[a:b], hi_row[a:b], lo_side[a:b], hi_side[a:b]))
     return out
 
 
-def _sweep_all(rows: RowSets, group: np.ndarray, n_groups: int) -> list[Bound]:
-    """Per-group intersection by a sweep over interval start and end events."""
-    r, m = np.nonzero(rows.valid)
-    row = np.concatenate([r, r])
-    pos = np.concatenate([rows.lo[r, m], rows.hi[r, m]])
-    side = np.concatenate([rows.lo_side[r, m], rows.hi_side[r, m]]).astype(np.intp)
-    is_end = np.repeat([False, True], r.size)
-    need = np.bincount(group, minlength=n_groups)
-    return _intersect_events(pos, is_end, 4 * row + side + 1, group[row], need)
+@njit(cache=True)
+def _grow(x, size):
+    """``x`` copied into an array twice as long (at least ``size``)."""
+    out = np.empty(max(2 * x.size, size), dtype=x.dtype)
+    out[: x.size] = x
+    return out
+
+
+@njit(cache=True)
+def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups):
+    """Intersection of the row sets of each group, with the row and side of every end.
+
+    Rows of a group are taken in increasing order (a stable counting sort by group); the
+    running intersection meets each row's intervals in one merge, and an end moves to
+    the row only where that row's end is strictly inside: on ties the lower row keeps
+    it. Returns flat arrays of the groups' intervals and ``cuts`` (n_groups + 1,).
+    """
+    n_rows, width = lo.shape
+    start = np.zeros(n_groups + 1, dtype=np.intp)
+    for r in range(n_rows):
+        start[group[r] + 1] += 1
+    for k in range(n_groups):
+        start[k + 1] += start[k]
+    order = np.empty(n_rows, dtype=np.intp)
+    fill = start[:-1].copy()
+    for r in range(n_rows):
+        order[fill[group[r]]] = r
+        fill[group[r]] += 1
+    cap = 16
+    cur = np.empty((2, 4, cap))  # [running, next] x [lo, hi, lo_row, hi_row]
+    cur_side = np.empty((2, 2, cap), dtype=np.int8)
+    res = np.empty(max(16, n_groups))
+    res_hi, res_lo_row, res_hi_row = np.empty_like(res), np.empty_like(res), np.empty_like(res)
+    res_lo_side = np.empty(res.size, dtype=np.int8)
+    res_hi_side = np.empty(res.size, dtype=np.int8)
+    cuts = np.zeros(n_groups + 1, dtype=np.intp)
+    n_out = 0
+    for k in range(n_groups):
+        n_cur = -1  # no row yet
+        a = 0
+        for t in range(start[k], start[k + 1]):
+            r = order[t]
+            n_row = 0
+            while n_row < width and valid[r, n_row]:
+                n_row += 1
+            if n_cur == -1:
+                if n_row > cap:
+                    cap = 2 * n_row
+                    cur = np.empty((2, 4, cap))
+                    cur_side = np.empty((2, 2, cap), dtype=np.int8)
+                for j in range(n_row):
+                    cur[a, 0, j], cur[a, 1, j] = lo[r, j], hi[r, j]
+                    cur[a, 2, j], cur[a, 3, j] = r, r
+                    cur_side[a, 0, j], cur_side[a, 1, j] = lo_side[r, j], hi_side[r, j]
+                n_cur = n_row
+                continue
+            if n_cur + n_row > cap:
+                cap = 2 * (n_cur + n_row)
+                grown = np.empty((2, 4, cap))
+                grown_side = np.empty((2, 2, cap), dtype=np.int8)
+                grown[a, :, :n_cur] = cur[a, :, :n_cur]
+                grown_side[a, :, :n_cur] = cur_side[a, :, :n_cur]
+                cur, cur_side = grown, grown_side
+            b = 1 - a
+            i = j = n = 0
+            while i < n_cur and j < n_row:
+                a_lo, a_hi, b_lo, b_hi = cur[a, 0, i], cur[a, 1, i], lo[r, j], hi[r, j]
+                if b_lo > a_lo:
+                    cur[b, 0, n], cur[b, 2, n], cur_side[b, 0, n] = b_lo, r, lo_side[r, j]
+                else:
+                    cur[b, 0, n], cur[b, 2, n] = a_lo, cur[a, 2, i]
+                    cur_side[b, 0, n] = cur_side[a, 0, i]
+                if b_hi < a_hi:
+                    cur[b, 1, n], cur[b, 3, n], cur_side[b, 1, n] = b_hi, r, hi_side[r, j]
+                else:
+                    cur[b, 1, n], cur[b, 3, n] = a_hi, cur[a, 3, i]
+                    cur_side[b, 1, n] = cur_side[a, 1, i]
+                if cur[b, 0, n] <= cur[b, 1, n]:
+                    n += 1
+                if a_hi < b_hi:
+                    i += 1
+                elif b_hi < a_hi:
+                    j += 1
+                else:
+                    i += 1
+                    j += 1
+            a, n_cur = b, n
+        n_cur = max(n_cur, 0)
+        if n_out + n_cur > res.size:
+            size = n_out + n_cur
+            res, res_hi = _grow(res, size), _grow(res_hi, size)
+            res_lo_row, res_hi_row = _grow(res_lo_row, size), _grow(res_hi_row, size)
+            res_lo_side, res_hi_side = _grow(res_lo_side, size), _grow(res_hi_side, size)
+        for j in range(n_cur):
+            res[n_out], res_hi[n_out] = cur[a, 0, j], cur[a, 1, j]
+            res_lo_row[n_out], res_hi_row[n_out] = cur[a, 2, j], cur[a, 3, j]
+            res_lo_side[n_out], res_hi_side[n_out] = cur_side[a, 0, j], cur_side[a, 1, j]
+            n_out += 1
+        cuts[k + 1] = n_out
+    return (
+        res[:n_out],
+        res_hi[:n_out],
+        res_lo_row[:n_out].astype(np.intp),
+        res_hi_row[:n_out].astype(np.intp),
+        res_lo_side[:n_out],
+        res_hi_side[:n_out],
+        cuts,
+    )
 
 
 def intersect_bounds(bounds: list[Bound]) -> Bound:
