@@ -23,7 +23,14 @@ from .feasible import RowSets, intersect_bounds, intersect_rows, solve_compact
 from .jets import dynamics_jets
 from .limits import Limit, LimitRows, MotorTorque, limit_ratio
 from .model import ElasticRobot
-from .polynomials import MODELS, LambdaPolynomials, Model, lambda_polynomials, polyval
+from .polynomials import (
+    MODELS,
+    LambdaPolynomials,
+    Model,
+    empty_polynomials,
+    fill_polynomials,
+    polyval,
+)
 from .trajectory import Trajectory, check_times
 
 if TYPE_CHECKING:
@@ -40,6 +47,7 @@ __all__ = [
     "max_excess",
     "sample_derivatives",
     "sample_times",
+    "sampled_polynomials",
     "solve_at",
     "solve_compact",
     "stack_rows",
@@ -166,6 +174,25 @@ def sample_derivatives(trajectory: Trajectory, times: np.ndarray) -> np.ndarray:
     return derivs
 
 
+_PIECE = 8192  # samples whose derivatives and jets are computed at once
+
+
+def sampled_polynomials(
+    robot: ElasticRobot, trajectory: Trajectory, times: np.ndarray, model: Model
+) -> LambdaPolynomials:
+    """The λ-polynomials at the times, computed piece by piece.
+
+    Derivatives and jets are per-sample quantities: computed for ``_PIECE`` samples at a
+    time they are the same, and only the coefficients are ever held whole (at 100,000
+    Panda samples this saves the 28 MB of derivatives and 34 MB of jets).
+    """
+    poly = empty_polynomials(times.size, robot.dof, model)
+    for start in range(0, times.size, _PIECE):
+        derivs = sample_derivatives(trajectory, times[start : start + _PIECE])
+        fill_polynomials(poly, start, robot, derivs, dynamics_jets(robot, derivs))
+    return poly
+
+
 def check_problem(
     robot: object, trajectory: object, limits: object, model: object
 ) -> tuple[Model, tuple[Limit, ...]]:
@@ -199,9 +226,7 @@ def solve_at(
     model: Model,
 ) -> ScalingResult:
     """The feasible sets with every limit imposed at the given times (inputs checked)."""
-    derivs = sample_derivatives(trajectory, times)
-    poly = lambda_polynomials(robot, derivs, dynamics_jets(robot, derivs), model)
-    del derivs  # not needed any more: frees 5 S n floats before the rows are built
+    poly = sampled_polynomials(robot, trajectory, times, model)
     s = times / trajectory.duration
     rows = stack_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
     res = _result(model, trajectory.duration, times, poly, lims, rows, robot.joint_names)

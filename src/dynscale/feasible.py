@@ -259,15 +259,19 @@ def solve_compact(
     holds the padded width for more than one chunk of rows.
     """
     c, lo_b, hi_b = _check_solve(coeffs, lower, upper, touch_rtol, lam_unit)
-    parts = []
-    for _, sets in _solve_chunks(c, lo_b, hi_b, touch_rtol, None, lam_unit):
-        width = max(1, int(np.max(np.sum(sets.valid, axis=1), initial=0)))
-        parts.append(RowSets(*(getattr(sets, name)[:, :width].copy() for name in _FIELDS)))
-    out = _padded(c.shape[0], max((p.lo.shape[1] for p in parts), default=1))
-    start = 0
-    for p in parts:
-        _fill(out, slice(start, start + p.n_rows), p)
-        start += p.n_rows
+    # Chunks go straight into the result, which widens (rarely: a row with more intervals
+    # than any before) instead of being collected and copied, so the sets exist once.
+    out = _padded(c.shape[0], 1)
+    for part, sets in _solve_chunks(c, lo_b, hi_b, touch_rtol, None, lam_unit):
+        if sets.lo.shape[1] > out.lo.shape[1]:
+            wider = _padded(c.shape[0], sets.lo.shape[1])
+            _fill(
+                wider,
+                slice(0, part.start),
+                RowSets(*(getattr(out, f)[: part.start] for f in _FIELDS)),
+            )
+            out = wider
+        _fill(out, part, sets)
     return out
 
 

@@ -26,6 +26,7 @@ from .jets import DynamicsJets
 from .model import ElasticRobot
 
 __all__ = ["MODELS", "LambdaPolynomials", "Model", "lambda_polynomials", "polyval"]
+# Shared with dynscale._pipeline (not public): empty_polynomials, fill_polynomials.
 
 #: The dynamics model: Spong's elastic-joint model, or the rigid one (K → ∞).
 Model = Literal["elastic", "rigid"]
@@ -79,26 +80,48 @@ def lambda_polynomials(
         From :func:`dynscale.jets.dynamics_jets` on the same samples.
     model : {"elastic", "rigid"}
     """
-    # Written block by block into the (zeroed) results: every temporary is one block of
-    # samples, so the time per sample does not grow with S, and no extra copy is made.
     shape = derivs.shape[1:]
+    out = empty_polynomials(shape[0], shape[1], model)
+    fill_polynomials(out, 0, robot, derivs, jets)
+    return out
+
+
+def empty_polynomials(samples: int, dof: int, model: str) -> LambdaPolynomials:
+    """Zeroed coefficients of (samples, dof), for :func:`fill_polynomials` to fill.
+
+    Coefficient planes first, seen as (S, n, k): the planes that stay zero (most of the
+    link-side monomials) are never touched, so the operating system never backs them with
+    memory. The torque, which every problem solves, stays C-contiguous.
+    """
+    shape = (samples, dof)
     widths = dict(_WIDTHS, motor_velocity=4 if model == "elastic" else 2)
-    # Coefficient planes first, seen as (S, n, k): the planes that stay zero (most of the
-    # link-side monomials) are never touched, so the operating system never backs them with
-    # memory. The torque, which every problem solves, stays C-contiguous.
     out = {
         name: np.zeros((*shape, k)) if name == "torque" else _planes(k, shape)
         for name, k in widths.items()
     }
+    return LambdaPolynomials(model=model, **out)
+
+
+def fill_polynomials(
+    out: LambdaPolynomials, start: int, robot: ElasticRobot, derivs: np.ndarray, jets: DynamicsJets
+) -> None:
+    """Write the coefficients of samples ``start:start + S`` into ``out`` (zeroed there).
+
+    ``derivs`` (5, S, n) and ``jets`` are those of these samples only, so that a caller
+    can compute a long motion piece by piece and never hold its derivatives and jets
+    whole. Written block by block: every temporary is one block of samples, so the time
+    per sample does not grow with S, and no extra copy is made.
+    """
     reach = _reach(robot)
-    for start in range(0, shape[0], _BLOCK):
-        rows = slice(start, start + _BLOCK)
-        block = {name: v[rows] for name, v in out.items()}
+    fields = {name: getattr(out, name) for name in _WIDTHS}
+    for first in range(0, derivs.shape[1], _BLOCK):
+        rows = slice(first, first + _BLOCK)
+        dest = slice(start + first, start + min(first + _BLOCK, derivs.shape[1]))
+        block = {name: v[dest] for name, v in fields.items()}
         d = derivs[:, rows]
         tau, grav = jets.inertial[:, rows], jets.gravity[:, rows]
         tau, grav = _without_roundoff(robot, reach, d, tau, grav)
-        _fill_block(block, robot, d, tau, grav, model)
-    return LambdaPolynomials(model=model, **out)
+        _fill_block(block, robot, d, tau, grav, out.model)
 
 
 # Jets below this fraction of the magnitude of the terms they are sums of are round-off
