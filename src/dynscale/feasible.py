@@ -398,8 +398,14 @@ def _sweep(rows: RowSets, group: np.ndarray, n_groups: int) -> list[Bound]:
     Groups do not interact, so the memory beyond the result is one group's running set.
     """
     g = np.ascontiguousarray(group, dtype=np.intp)
+    # C-contiguous inputs of fixed types: the kernel is compiled once, for these.
+    arrays = [
+        np.ascontiguousarray(getattr(rows, f), dtype=t)
+        for f, t in zip(_FIELDS, (float, float, bool, np.int8, np.int8), strict=True)
+    ]
+    lo_in, hi_in, valid, lo_side_in, hi_side_in = arrays
     lo, hi, lo_row, hi_row, lo_side, hi_side, cuts = _intersect_groups(
-        rows.lo, rows.hi, rows.valid, rows.lo_side, rows.hi_side, g, n_groups
+        lo_in, hi_in, valid, lo_side_in, hi_side_in, g, int(n_groups)
     )
     lo_row = np.where(lo == 0.0, -1, lo_row)
     hi_row = np.where(hi == np.inf, -1, hi_row)
