@@ -37,7 +37,7 @@ def test_leaving_the_limits_empties_every_set_naming_joint_time_value():
         assert not r.success and r.feasible.is_empty and r.lambda_max == 0.0
         assert all(p.is_empty for p in r.per_joint)
         at = re.match(
-            r"Joint 2 \(joint2\) leaves its position limits at t = ([0-9.]+) s", r.message
+            r"Joint 2 leaves its position limits at t = ([0-9.]+) s", r.message
         )
         assert at and float(at.group(1)) == pytest.approx(x, abs=1e-4)  # grid of 20001 times
         peak = re.search(r"reaches q = 1 at t = ([0-9.]+) s, above 0\.9 ", r.message)
@@ -45,7 +45,7 @@ def test_leaving_the_limits_empties_every_set_naming_joint_time_value():
         assert "do not depend on λ" in r.message
     # the lower bound: joint 1 starts at -1.5
     msg = job_from_dict(_job({"lower": [-1.4, -1], "upper": [1, 2]})).run()["rigid"].message
-    assert msg.startswith("Joint 1 (joint1) leaves its position limits at t = 0 s")
+    assert msg.startswith("Joint 1 leaves its position limits at t = 0 s")
     assert "reaches q = -1.5 at t = 0 s, below -1.4" in msg
 
 
@@ -53,7 +53,7 @@ def test_position_urdf_and_symmetric_bounds():
     job = job_from_dict(_job("urdf", qf=(0.5, 7.0)))
     np.testing.assert_allclose(job.positions.upper, job.robot.model.upperPositionLimit)
     r = job.run()["elastic"]
-    assert not r.success and "joint 2 (joint2)" in r.message.lower() and "6.2832" in r.message
+    assert not r.success and "joint 2 leaves" in r.message.lower() and "6.2832" in r.message
     assert job_from_dict(_job(2.0)).positions.lower.tolist() == [-2.0, -2.0]
     assert "position" in dict(job.summary())["limits"]
 

@@ -20,12 +20,9 @@ and a bound touched tangentially shows up as a critical point where ``p`` meets
 the bound. Each gap between consecutive candidates is then feasible or not as a
 whole, which one evaluation decides.
 
-Internally, coefficients and per-row arrays are stored with rows along the last
-axis, shape ``(K, R)``, so that every operation runs over contiguous memory, and
-rows are solved in chunks of ``_CHUNK``: long enough to amortize the per-call
-cost of numpy, short enough that the temporaries stay in cache, so the time per
-row does not grow with the number of rows and the memory beyond the result is
-bounded.
+Each row is solved start to end by one compiled kernel (:func:`dynscale._roots.row_sets`),
+and rows are solved in chunks of ``_CHUNK``, so that the memory beyond the result
+(the full-width padded sets of one chunk) is bounded.
 """
 
 from __future__ import annotations
@@ -33,11 +30,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from dynscale.intervals import IntervalSet
 
 from ._checks import as_float_array
-from ._roots import bracket_roots, column_of, critical_points, polyval_columns, sort_nan_last
+from ._roots import row_sets
 from .errors import InputError, InputTypeError
 
 __all__ = ["LOWER", "NO_BOUND", "UPPER", "Bound", "RowSets", "intersect_rows", "solve_rows"]
@@ -47,11 +45,7 @@ LOWER: int = 0
 UPPER: int = 1
 NO_BOUND: int = -1
 
-_EPS = float(np.finfo(float).eps)
-_TRIM_RTOL = 1e-14  # leading coefficients below this times the row's largest are round-off
-_GAP_RTOL = 8 * _EPS  # gaps narrower than this (relative) are round-off and are closed
 _CHUNK = 16384  # rows solved at once (see the module docstring)
-_SWEEP_ROWS = 1 << 17  # rows intersected at once (when groups allow), to bound memory
 
 
 @dataclass(frozen=True, eq=False)
@@ -265,15 +259,19 @@ def solve_compact(
     holds the padded width for more than one chunk of rows.
     """
     c, lo_b, hi_b = _check_solve(coeffs, lower, upper, touch_rtol, lam_unit)
-    parts = []
-    for _, sets in _solve_chunks(c, lo_b, hi_b, touch_rtol, None, lam_unit):
-        width = max(1, int(np.max(np.sum(sets.valid, axis=1), initial=0)))
-        parts.append(RowSets(*(getattr(sets, name)[:, :width].copy() for name in _FIELDS)))
-    out = _padded(c.shape[0], max((p.lo.shape[1] for p in parts), default=1))
-    start = 0
-    for p in parts:
-        _fill(out, slice(start, start + p.n_rows), p)
-        start += p.n_rows
+    # Chunks go straight into the result, which widens (rarely: a row with more intervals
+    # than any before) instead of being collected and copied, so the sets exist once.
+    out = _padded(c.shape[0], 1)
+    for part, sets in _solve_chunks(c, lo_b, hi_b, touch_rtol, None, lam_unit):
+        if sets.lo.shape[1] > out.lo.shape[1]:
+            wider = _padded(c.shape[0], sets.lo.shape[1])
+            _fill(
+                wider,
+                slice(0, part.start),
+                RowSets(*(getattr(out, f)[: part.start] for f in _FIELDS)),
+            )
+            out = wider
+        _fill(out, part, sets)
     return out
 
 
@@ -344,18 +342,32 @@ def _solve_chunk(
     n_max: int | None,
     lam_unit: float = 1.0,
 ) -> RowSets:
-    """:func:`solve_rows` on checked inputs, all rows at once.
+    """:func:`solve_rows` on checked inputs, all rows at once (the compiled row kernel).
 
-    ``n_max`` columns in the result, or None for as many as the candidates allow.
+    ``n_max`` columns in the result, or None for as many as the most intervals of a row.
     """
-    with np.errstate(all="ignore"):
-        ct, deg = _trim(np.ascontiguousarray(c.T), lam_unit)
-        crit = critical_points(ct, deg)
-        touch = _touches(ct, crit, lower, upper, rtol)
-        roots = bracket_roots(ct, deg, crit, [lower, upper])
-        cand = np.concatenate([touch, *roots])
-        cand = cand[~np.all(np.isnan(cand), axis=1)]  # drop slots unused in every row
-        return _pieces(ct, sort_nan_last(cand), lower, upper, rtol, n_max)
+    n, k = c.shape
+    width = max(1, 3 * (k - 1) - 1)  # enough for any row (see RowSets)
+    out = RowSets(
+        np.empty((n, width)),
+        np.empty((n, width)),
+        np.empty((n, width), dtype=bool),
+        np.empty((n, width), dtype=np.int8),
+        np.empty((n, width), dtype=np.int8),
+    )
+    count = np.empty(n, dtype=np.intp)
+    unit_pow = float(lam_unit) ** np.arange(k)
+    c = np.ascontiguousarray(c, dtype=float)
+    lower, upper = np.ascontiguousarray(lower), np.ascontiguousarray(upper)
+    rtol = float(rtol)
+    row_sets(
+        c, lower, upper, rtol, unit_pow, out.lo, out.hi, out.valid, out.lo_side, out.hi_side, count
+    )
+    if n_max is None:
+        n_max = max(1, int(count.max(initial=0)))
+    if n_max == width:
+        return out
+    return RowSets(*(getattr(out, f)[:, :n_max].copy() for f in _FIELDS))
 
 
 def _padded(n: int, width: int) -> RowSets:
@@ -376,179 +388,153 @@ def _fill(out: RowSets, rows: slice, sets: RowSets) -> None:
         getattr(out, name)[rows, cols] = getattr(sets, name)
 
 
-def _trim(ct: np.ndarray, lam_unit: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """Zero negligible leading coefficients, judged in the unit ``lam_unit`` of λ.
-
-    Only the decision is made in that unit; the roots are found from the
-    coefficients as given (binary floating point is itself scale-free: scaling
-    by a power of two changes no rounding).
-
-    Parameters
-    ----------
-    ct : ndarray, shape (K, R)
-        Coefficients, one column per row (the internal layout: row-wise
-        operations then run over contiguous memory).
-
-    Returns
-    -------
-    ct : ndarray, shape (K, R)
-        Coefficients with the entries above each row's degree set to 0.
-    deg : ndarray of int, shape (R,)
-        Effective degree (0 for constant or identically zero rows).
-    """
-    mag = np.abs(ct)
-    if lam_unit != 1.0:
-        mag = mag * (float(lam_unit) ** np.arange(ct.shape[0]))[:, None]
-    big = mag > _TRIM_RTOL * np.maximum.reduce(mag)
-    h = np.arange(ct.shape[0])[:, None]
-    deg = np.maximum.reduce(big * h)
-    return ct * (h <= deg), deg
-
-
-# -- feasible pieces -----------------------------------------------------------
-
-
-def _touches(
-    ct: np.ndarray, crit: np.ndarray, lower: np.ndarray, upper: np.ndarray, rtol: float
-) -> np.ndarray:
-    """Critical points where ``p`` meets a bound within tolerance, else NaN, shape (J, R)."""
-    p = polyval_columns(ct, crit)
-    tol = rtol * polyval_columns(np.abs(ct), crit)
-    near = (np.abs(p - lower) <= tol) | (np.abs(p - upper) <= tol)
-    return np.where(near, crit, np.nan)
-
-
-def _pieces(
-    ct: np.ndarray,
-    cand: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    rtol: float,
-    n_max: int | None,
-) -> RowSets:
-    """Feasible intervals from sorted candidate end points.
-
-    Every candidate is feasible: it is a root of ``p - lower`` or ``p - upper``,
-    or touches a bound. Between consecutive candidates ``p - lower`` and
-    ``p - upper`` keep their signs, so one evaluation per gap decides it (with
-    the touch tolerance). An
-    interval starts at each candidate after an infeasible gap (or at 0 before a
-    feasible first gap) and ends at each candidate before an infeasible gap
-    (or at inf after a feasible last gap). The side of an end is the nearer
-    bound there.
-
-    Parameters
-    ----------
-    ct : ndarray, shape (K, R)
-        Trimmed coefficients.
-    cand : ndarray, shape (N, R)
-        Sorted positive candidates per column, NaN-padded.
-    lower, upper : ndarray, shape (R,)
-        Bounds.
-    rtol : float
-        Touch tolerance, relative to ``sum_h |c_h| lam**h``.
-    n_max : int or None
-        Number of columns ``M`` of the output; None for one more than the most
-        candidates of a column (enough: every interval starts at 0 or at one).
-
-    Returns
-    -------
-    RowSets
-    """
-    n = cand.shape[1]
-    valid = ~np.isnan(cand)
-    count = np.sum(valid, axis=0)
-    # Rows past the most candidates of any column are NaN everywhere (NaN sorts last).
-    depth = int(count.max(initial=0))
-    cand, valid = cand[:depth], valid[:depth]
-    left = np.concatenate([np.zeros((1, n)), cand])  # gap j is (left[j], right[j])
-    right = np.concatenate([cand, np.full((1, n), np.nan)])
-    last = count * n + np.arange(n)  # flat index of the gap beyond each column's last candidate
-    probe = 0.5 * (left + right)
-    probe.reshape(-1)[last] = 2.0 * left.reshape(-1)[last] + 1.0
-    pv = polyval_columns(ct, probe)
-    # A gap where p is within round-off of a bound (between the close roots
-    # around a near-tangential touch) cannot be resolved: it counts as feasible.
-    # A row without candidates never meets a bound: its one gap is decided exactly.
-    tol = np.where(count > 0, rtol, 0.0) * polyval_columns(np.abs(ct), probe)
-    gap_ok = (pv >= lower - tol) & (pv <= upper + tol)
-    gap_ok |= right - left <= _GAP_RTOL * right  # gaps of a few ulps (duplicate roots)
-    starts = np.concatenate([gap_ok[:1], valid & ~gap_ok[:-1]])
-    ends = np.concatenate([valid & ~gap_ok[1:], gap_ok.reshape(-1)[last][None]])
-
-    # The side of every candidate at once, in the (J, R) layout (no gathers); the
-    # start at 0 and the end at inf have none.
-    pc = polyval_columns(ct, cand)
-    side = (np.abs(pc - upper) < np.abs(pc - lower)).astype(np.int8)
-    none = np.full((1, n), NO_BOUND, dtype=np.int8)
-    width = depth + 1 if n_max is None else n_max
-    out = _padded(n, width)
-    flat, pos = _events(starts, width)
-    _scatter(out.lo, pos, left, flat)
-    _scatter(out.lo_side, pos, np.concatenate([none, side]), flat)
-    out.valid.reshape(-1)[pos] = True
-    flat, pos = _events(ends, width)
-    _scatter(out.hi, pos, np.concatenate([cand, np.full((1, n), np.inf)]), flat)
-    _scatter(out.hi_side, pos, np.concatenate([side, none]), flat)
-    return out
-
-
-def _events(mask: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
-    """True entries of a (J, R) mask: flat indices, and flat indices into (R, width).
-
-    The k-th true entry of column ``r`` goes to entry ``[r, k]`` of the output.
-    """
-    rank = np.empty(mask.shape, dtype=np.int8)  # a loop over the few rows beats np.cumsum
-    running = np.zeros(mask.shape[1], dtype=np.int8)
-    for j in range(mask.shape[0]):
-        running += mask[j]
-        rank[j] = running
-    flat = np.flatnonzero(mask)
-    return flat, column_of(flat, mask.shape[1]) * width + (rank.reshape(-1)[flat] - 1)
-
-
-def _scatter(out: np.ndarray, pos: np.ndarray, values: np.ndarray, flat: np.ndarray) -> None:
-    """``out.flat[pos] = values.flat[flat]`` for C-contiguous arrays."""
-    out.reshape(-1)[pos] = values.reshape(-1)[flat]
-
-
 # -- intersection ----------------------------------------------------------------
 
 
 def _sweep(rows: RowSets, group: np.ndarray, n_groups: int) -> list[Bound]:
-    """Per-group intersection, sweeping batches of whole groups of at most ~_SWEEP_ROWS rows.
+    """Per-group intersection: each group's row sets intersected in row order (compiled).
 
-    Groups do not interact, so sweeping them in batches gives the same bounds
-    while the temporaries (some 100 bytes per interval) stay bounded.
+    The lowest row on ties comes for free: a row only takes over an end that it moves.
+    Groups do not interact, so the memory beyond the result is one group's running set.
     """
-    if rows.n_rows <= _SWEEP_ROWS or n_groups <= 1:
-        return _sweep_all(rows, group, n_groups)
-    order = np.argsort(group, kind="stable")  # rows by group, in row order within each
-    cuts = np.searchsorted(group[order], np.arange(n_groups + 1))
-    out: list[Bound] = []
-    start = 0
-    while start < n_groups:
-        stop = int(np.searchsorted(cuts, cuts[start] + _SWEEP_ROWS, side="right")) - 1
-        stop = min(max(stop, start + 1), n_groups)
-        sel = order[cuts[start] : cuts[stop]]  # increasing within each group: ties keep
-        sub = RowSets(*(getattr(rows, name).take(sel, axis=0) for name in _FIELDS))  # lowest row
-        for b in _sweep_all(sub, group[sel] - start, stop - start):
-            lo_row = np.where(b.lo_row >= 0, sel[b.lo_row], -1)
-            hi_row = np.where(b.hi_row >= 0, sel[b.hi_row], -1)
-            out.append(Bound(b.set, lo_row, hi_row, b.lo_side, b.hi_side))
-        start = stop
+    g = np.ascontiguousarray(group, dtype=np.intp)
+    # C-contiguous inputs of fixed types: the kernel is compiled once, for these.
+    arrays = [
+        np.ascontiguousarray(getattr(rows, f), dtype=t)
+        for f, t in zip(_FIELDS, (float, float, bool, np.int8, np.int8), strict=True)
+    ]
+    lo_in, hi_in, valid, lo_side_in, hi_side_in = arrays
+    lo, hi, lo_row, hi_row, lo_side, hi_side, cuts = _intersect_groups(
+        lo_in, hi_in, valid, lo_side_in, hi_side_in, g, int(n_groups)
+    )
+    lo_row = np.where(lo == 0.0, -1, lo_row)
+    hi_row = np.where(hi == np.inf, -1, hi_row)
+    lo_side = np.where(lo == 0.0, NO_BOUND, lo_side).astype(np.int8)
+    hi_side = np.where(hi == np.inf, NO_BOUND, hi_side).astype(np.int8)
+    need = np.bincount(g, minlength=n_groups)
+    cuts = cuts.tolist()
+    out = []
+    for k in range(n_groups):
+        if need[k] == 0:
+            none = np.full(1, -1)
+            no_side = np.full(1, NO_BOUND, dtype=np.int8)
+            full = IntervalSet.from_valid(np.zeros(1), np.full(1, np.inf))
+            out.append(Bound(full, none, none.copy(), no_side, no_side.copy()))
+            continue
+        a, b = cuts[k], cuts[k + 1]
+        piece = IntervalSet.from_valid(lo[a:b].copy(), hi[a:b].copy())
+        out.append(Bound(piece, lo_row[a:b], hi_row[a:b], lo_side[a:b], hi_side[a:b]))
     return out
 
 
-def _sweep_all(rows: RowSets, group: np.ndarray, n_groups: int) -> list[Bound]:
-    """Per-group intersection by a sweep over interval start and end events."""
-    r, m = np.nonzero(rows.valid)
-    row = np.concatenate([r, r])
-    pos = np.concatenate([rows.lo[r, m], rows.hi[r, m]])
-    side = np.concatenate([rows.lo_side[r, m], rows.hi_side[r, m]]).astype(np.intp)
-    is_end = np.repeat([False, True], r.size)
-    need = np.bincount(group, minlength=n_groups)
-    return _intersect_events(pos, is_end, 4 * row + side + 1, group[row], need)
+@njit(cache=True)
+def _grow(x, size):
+    """``x`` copied into an array twice as long (at least ``size``)."""
+    out = np.empty(max(2 * x.size, size), dtype=x.dtype)
+    out[: x.size] = x
+    return out
+
+
+@njit(cache=True)
+def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups):
+    """Intersection of the row sets of each group, with the row and side of every end.
+
+    Rows of a group are taken in increasing order (a stable counting sort by group); the
+    running intersection meets each row's intervals in one merge, and an end moves to
+    the row only where that row's end is strictly inside: on ties the lower row keeps
+    it. Returns flat arrays of the groups' intervals and ``cuts`` (n_groups + 1,).
+    """
+    n_rows, width = lo.shape
+    start = np.zeros(n_groups + 1, dtype=np.intp)
+    for r in range(n_rows):
+        start[group[r] + 1] += 1
+    for k in range(n_groups):
+        start[k + 1] += start[k]
+    order = np.empty(n_rows, dtype=np.intp)
+    fill = start[:-1].copy()
+    for r in range(n_rows):
+        order[fill[group[r]]] = r
+        fill[group[r]] += 1
+    cap = 16
+    cur = np.empty((2, 4, cap))  # [running, next] x [lo, hi, lo_row, hi_row]
+    cur_side = np.empty((2, 2, cap), dtype=np.int8)
+    res = np.empty(max(16, n_groups))
+    res_hi, res_lo_row, res_hi_row = np.empty_like(res), np.empty_like(res), np.empty_like(res)
+    res_lo_side = np.empty(res.size, dtype=np.int8)
+    res_hi_side = np.empty(res.size, dtype=np.int8)
+    cuts = np.zeros(n_groups + 1, dtype=np.intp)
+    n_out = 0
+    for k in range(n_groups):
+        n_cur = -1  # no row yet
+        a = 0
+        for t in range(start[k], start[k + 1]):
+            r = order[t]
+            n_row = 0
+            while n_row < width and valid[r, n_row]:
+                n_row += 1
+            if n_cur == -1:
+                if n_row > cap:
+                    cap = 2 * n_row
+                    cur = np.empty((2, 4, cap))
+                    cur_side = np.empty((2, 2, cap), dtype=np.int8)
+                for j in range(n_row):
+                    cur[a, 0, j], cur[a, 1, j] = lo[r, j], hi[r, j]
+                    cur[a, 2, j], cur[a, 3, j] = r, r
+                    cur_side[a, 0, j], cur_side[a, 1, j] = lo_side[r, j], hi_side[r, j]
+                n_cur = n_row
+                continue
+            if n_cur + n_row > cap:
+                cap = 2 * (n_cur + n_row)
+                grown = np.empty((2, 4, cap))
+                grown_side = np.empty((2, 2, cap), dtype=np.int8)
+                grown[a, :, :n_cur] = cur[a, :, :n_cur]
+                grown_side[a, :, :n_cur] = cur_side[a, :, :n_cur]
+                cur, cur_side = grown, grown_side
+            b = 1 - a
+            i = j = n = 0
+            while i < n_cur and j < n_row:
+                a_lo, a_hi, b_lo, b_hi = cur[a, 0, i], cur[a, 1, i], lo[r, j], hi[r, j]
+                if b_lo > a_lo:
+                    cur[b, 0, n], cur[b, 2, n], cur_side[b, 0, n] = b_lo, r, lo_side[r, j]
+                else:
+                    cur[b, 0, n], cur[b, 2, n] = a_lo, cur[a, 2, i]
+                    cur_side[b, 0, n] = cur_side[a, 0, i]
+                if b_hi < a_hi:
+                    cur[b, 1, n], cur[b, 3, n], cur_side[b, 1, n] = b_hi, r, hi_side[r, j]
+                else:
+                    cur[b, 1, n], cur[b, 3, n] = a_hi, cur[a, 3, i]
+                    cur_side[b, 1, n] = cur_side[a, 1, i]
+                if cur[b, 0, n] <= cur[b, 1, n]:
+                    n += 1
+                if a_hi < b_hi:
+                    i += 1
+                elif b_hi < a_hi:
+                    j += 1
+                else:
+                    i += 1
+                    j += 1
+            a, n_cur = b, n
+        n_cur = max(n_cur, 0)
+        if n_out + n_cur > res.size:
+            size = n_out + n_cur
+            res, res_hi = _grow(res, size), _grow(res_hi, size)
+            res_lo_row, res_hi_row = _grow(res_lo_row, size), _grow(res_hi_row, size)
+            res_lo_side, res_hi_side = _grow(res_lo_side, size), _grow(res_hi_side, size)
+        for j in range(n_cur):
+            res[n_out], res_hi[n_out] = cur[a, 0, j], cur[a, 1, j]
+            res_lo_row[n_out], res_hi_row[n_out] = cur[a, 2, j], cur[a, 3, j]
+            res_lo_side[n_out], res_hi_side[n_out] = cur_side[a, 0, j], cur_side[a, 1, j]
+            n_out += 1
+        cuts[k + 1] = n_out
+    return (
+        res[:n_out],
+        res_hi[:n_out],
+        res_lo_row[:n_out].astype(np.intp),
+        res_hi_row[:n_out].astype(np.intp),
+        res_lo_side[:n_out],
+        res_hi_side[:n_out],
+        cuts,
+    )
 
 
 def intersect_bounds(bounds: list[Bound]) -> Bound:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .._checks import SIGN_WORDS, out_of_sign
+from .._checks import SIGN_WORDS, joint_text, out_of_sign
 from ..limits import KINDS, Limit, MotorTorque, PathProfile, TorqueSpeed
 from ..limits import UNITS as LIMIT_UNITS
 from ..model import ElasticRobot, UnsupportedJointError, kinematic_tree, planar_2r
@@ -116,7 +116,7 @@ class PositionBounds:
         above = q[i, j] > self.upper[j]
         side, bound = ("above", self.upper[j]) if above else ("below", self.lower[j])
         return (
-            f"joint {j + 1} ({robot.joint_names[j]}) leaves its position limits at "
+            f"{joint_text(j, robot.joint_names[j])} leaves its position limits at "
             f"t = {t[first]:.6g} s and reaches q = {q[i, j]:.6g} at t = {t[i]:.4g} s, {side} "
             f"{bound:.6g} (rad or m); positions do not depend on λ, so no scaling is feasible"
         )
