@@ -82,8 +82,8 @@ def _table_rows(
         rows.append((label, [str(results[m].per_joint[i]) for m in models]))
     # Rounded so that the printed value is feasible: λ_max and the slowest time down, λ_min
     # and the fastest time up.
-    rows.append(("λ_max", [format_inward(results[m].lambda_max, "upper") for m in models]))
-    rows.append(("λ_min", [format_inward(results[m].lambda_min, "lower") for m in models]))
+    rows.append(("λ_max", [results[m].format_end(results[m].lambda_max, "upper") for m in models]))
+    rows.append(("λ_min", [results[m].format_end(results[m].lambda_min, "lower") for m in models]))
     rows.append(
         ("fastest T/λ_max [s]", [format_inward(results[m].fastest_time, "lower") for m in models])
     )
@@ -394,7 +394,7 @@ def markdown_report(
             )
         for e in r.ends:
             out.append(
-                f"- {m} model, {e.end} end λ = {format_inward(e.lam, e.end)}: the "
+                f"- {m} model, {e.end} end λ = {r.format_end(e.lam, e.end)}: the "
                 f"{end_text(e, names)}, "
                 f"reached at t/λ = {e.time / e.lam:.4g} s of the scaled motion"
             )

@@ -254,18 +254,19 @@ class ScalingResult:
         lines += [f"  Λ(joint {i + 1}) = {s}" for i, s in enumerate(self.per_joint)]
         if self.success:  # ends rounded inward, within their interval: a printed λ is feasible
             lines.append(
-                f"  λ_max = {self._format_end(self.lambda_max, 'upper')} "
+                f"  λ_max = {self.format_end(self.lambda_max, 'upper')} "
                 f"(T = {self.fastest_time:.6g} s), "
-                f"λ_min = {self._format_end(self.lambda_min, 'lower')}"
+                f"λ_min = {self.format_end(self.lambda_min, 'lower')}"
             )
         lines += [
-            f"  {e.end} end {self._format_end(e.lam, e.end)}: {e.describe()}" for e in self.ends
+            f"  {e.end} end {self.format_end(e.lam, e.end)}: {e.describe()}" for e in self.ends
         ]
         lines.append(f"  {self.message}")
         return "\n".join(lines)
 
-    def _format_end(self, lam: float, end: str) -> str:
-        """An end of Λ rounded inward without leaving its interval (which may be narrow)."""
+    def format_end(self, lam: float, end: str) -> str:
+        """An end of Λ (``end`` "lower" or "upper") in 6 digits, rounded inward without
+        leaving its interval, however narrow: the printed λ is feasible."""
         s = self.feasible
         k = int(np.searchsorted(s.lo, lam, side="right")) - 1  # the interval holding lam
         other = None
