@@ -36,9 +36,7 @@ def test_leaving_the_limits_empties_every_set_naming_joint_time_value():
         r = result[model]
         assert not r.success and r.feasible.is_empty and r.lambda_max == 0.0
         assert all(p.is_empty for p in r.per_joint)
-        at = re.match(
-            r"Joint 2 leaves its position limits at t = ([0-9.]+) s", r.message
-        )
+        at = re.match(r"Joint 2 leaves its position limits at t = ([0-9.]+) s", r.message)
         assert at and float(at.group(1)) == pytest.approx(x, abs=1e-4)  # grid of 20001 times
         peak = re.search(r"reaches q = 1 at t = ([0-9.]+) s, above 0\.9 ", r.message)
         assert peak and float(peak.group(1)) > 0.999  # at rest at the end
