@@ -137,12 +137,12 @@ def _reach(robot: ElasticRobot) -> np.ndarray:
     values are taken for round-off, never more).
     """
     tree = robot.tree
-    offset = np.linalg.norm(tree.translation, axis=1)
+    offset = np.linalg.norm(np.reshape(tree.translation, (tree.dof, 3)), axis=1)
     to_joint = np.zeros(tree.dof)
     for i in range(tree.dof):  # parents come before children
         parent = int(tree.parent[i])
         to_joint[i] = offset[i] + (to_joint[parent] if parent >= 0 else 0.0)
-    return to_joint + np.linalg.norm(tree.com, axis=1)
+    return to_joint + np.linalg.norm(np.reshape(tree.com, (tree.dof, 3)), axis=1)
 
 
 def _without_roundoff(
@@ -159,6 +159,8 @@ def _without_roundoff(
     sets stay exactly proportional to the duration. A value of at most 1e-13 of that
     bound is below what the sums can resolve anyway.
     """
+    if robot.dof == 0:  # nothing moves: no sums, no round-off
+        return tau, grav
     tree = robot.tree
     v1, v2, v3, v4 = (np.sum(np.abs(derivs[k]), axis=-1) for k in range(1, 5))
     e = [
