@@ -413,18 +413,7 @@ def _sweep(rows: RowSets, group: np.ndarray, n_groups: int) -> list[Bound]:
     hi_side = np.where(hi == np.inf, NO_BOUND, hi_side).astype(np.int8)
     need = np.bincount(g, minlength=n_groups)
     cuts = cuts.tolist()
-    out = []
-    for k in range(n_groups):
-        if need[k] == 0:
-            none = np.full(1, -1)
-            no_side = np.full(1, NO_BOUND, dtype=np.int8)
-            full = IntervalSet.from_valid(np.zeros(1), np.full(1, np.inf))
-            out.append(Bound(full, none, none.copy(), no_side, no_side.copy()))
-            continue
-        a, b = cuts[k], cuts[k + 1]
-        piece = IntervalSet.from_valid(lo[a:b].copy(), hi[a:b].copy())
-        out.append(Bound(piece, lo_row[a:b], hi_row[a:b], lo_side[a:b], hi_side[a:b]))
-    return out
+    return _group_bounds(need == 0, cuts, lo, hi, lo_row, hi_row, lo_side, hi_side)
 
 
 @njit(cache=True)
@@ -608,9 +597,24 @@ def _intersect_events(
     # The pieces of a group are sorted and disjoint (starts sort before ends), so
     # the sets are built without re-validation: this loop runs once per group.
     cuts = np.searchsorted(g[i], np.arange(n_groups + 1)).tolist()
-    empty = need == 0
+    return _group_bounds(need == 0, cuts, lo, hi, lo_row, hi_row, lo_side, hi_side)
+
+
+def _group_bounds(
+    empty: np.ndarray,
+    cuts: list[int],
+    lo: np.ndarray,
+    hi: np.ndarray,
+    lo_row: np.ndarray,
+    hi_row: np.ndarray,
+    lo_side: np.ndarray,
+    hi_side: np.ndarray,
+) -> list[Bound]:
+    """One Bound per group from the flat pieces ``cuts[k]:cuts[k + 1]``; a group without
+    rows is unbounded, (0, ∞) with no row setting it. The pieces of a group are sorted and
+    disjoint, so the sets are built without re-validation."""
     out = []
-    for k in range(n_groups):
+    for k in range(len(empty)):
         if empty[k]:
             none = np.full(1, -1)
             no_side = np.full(1, NO_BOUND, dtype=np.int8)

@@ -8,7 +8,7 @@ Every check raises :class:`JobFileError` (an :class:`~dynscale.errors.InputError
 from __future__ import annotations
 
 import difflib
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
 
@@ -83,13 +83,21 @@ def fail(name: str, expected: str, got: str, *, typ: bool = False) -> JobFileErr
     return cls(f"{name}: expected {expected}, got {got}", field=name)
 
 
-def check_keys(table: Mapping[str, Any], name: str, allowed: Sequence[str]) -> None:
+def check_keys(
+    table: Mapping[str, Any],
+    name: str,
+    allowed: Sequence[str],
+    *,
+    error: Callable[..., InputError] = JobFileError,
+) -> None:
+    """Refuse a key of ``table`` not in ``allowed``, suggesting the closest one; ``error``
+    is the exception type raised (called with the message and ``field=``)."""
     for key in table:
         if key not in allowed:
             where = f"{name}.{key}" if name else key
             hint = difflib.get_close_matches(key, allowed, n=1)
             extra = f" (did you mean {hint[0]!r}?)" if hint else ""
-            raise JobFileError(
+            raise error(
                 f"{where}: unknown field{extra}; expected one of {', '.join(allowed)}",
                 field=where,
             )

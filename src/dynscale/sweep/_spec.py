@@ -25,7 +25,6 @@ range of factors times the base job's value; "urdf" bounds are resolved first).
 from __future__ import annotations
 
 import copy
-import difflib
 import glob
 import hashlib
 import json
@@ -38,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..io.fields import check_keys
 from ._jobs import JobFileError, build_job
 
 __all__ = ["Axis", "Sweep", "SweepError", "load_sweep", "set_field", "sweep_from_dict"]
@@ -354,15 +354,7 @@ def _axis(name: str, spec: object, base: dict, base_dir: Path, random: bool) -> 
 
 
 def _check_keys(table: Mapping[str, Any], name: str, allowed: Sequence[str]) -> None:
-    for key in table:
-        if key not in allowed:
-            where = f"{name}.{key}" if name else key
-            hint = difflib.get_close_matches(key, allowed, n=1)
-            extra = f" (did you mean {hint[0]!r}?)" if hint else ""
-            raise SweepError(
-                f"{where}: unknown field{extra}; expected one of {', '.join(allowed)}",
-                field=where,
-            )
+    check_keys(table, name, allowed, error=SweepError)
 
 
 # -- the file ------------------------------------------------------------------------------
