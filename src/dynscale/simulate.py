@@ -56,7 +56,13 @@ from ._progress import Throttle
 from .errors import InputError, InputTypeError
 from .jets import dynamics_jets
 from .model import ElasticRobot
-from .polynomials import MODELS, LambdaPolynomials, lambda_polynomials, polyval
+from .polynomials import (
+    MODELS,
+    LambdaPolynomials,
+    empty_polynomials,
+    fill_polynomials,
+    polyval,
+)
 from .trajectory import Trajectory
 
 __all__ = ["FEEDBACKS", "MAX_STEPS", "METHODS", "Simulation", "pd_gains", "simulate"]
@@ -242,13 +248,11 @@ def _polynomials(
 ) -> tuple[np.ndarray, LambdaPolynomials]:
     """Derivatives and λ-polynomials at the times t, in vectorized chunks."""
     derivs = sample_derivatives(trajectory, t)
-    parts = []
+    poly = empty_polynomials(t.size, robot.dof, model)
     for start in range(0, t.size, _CHUNK):
         d = derivs[:, start : start + _CHUNK]
-        parts.append(lambda_polynomials(robot, d, dynamics_jets(robot, d), model))
-    fields = [f for f in LambdaPolynomials.__dataclass_fields__ if f != "model"]
-    joined = {f: np.concatenate([getattr(p, f) for p in parts]) for f in fields}
-    return derivs, LambdaPolynomials(model=model, **joined)
+        fill_polynomials(poly, start, robot, d, dynamics_jets(robot, d))
+    return derivs, poly
 
 
 def feedforward(
