@@ -543,8 +543,11 @@ def run(
     interp_err = 0.0
     if check_interpolation:
         mid = 0.5 * (ff.t[:-1] + ff.t[1:])
-        _, mid_poly = _polynomials(robot, trajectory, mid, model)
-        interp_err = float(np.max(np.abs(spline(mid / lam) - polyval(mid_poly.torque, lam))))
+        for start in range(0, mid.size, _CHUNK):  # a chunk at a time: only the error is kept
+            t_mid = mid[start : start + _CHUNK]
+            _, mid_poly = _polynomials(robot, trajectory, t_mid, model)
+            err = np.max(np.abs(spline(t_mid / lam) - polyval(mid_poly.torque, lam)))
+            interp_err = max(interp_err, float(err))
 
     q_d = ff.derivs[0]
     dq_d = lam * ff.derivs[1]
