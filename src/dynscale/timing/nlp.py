@@ -68,8 +68,8 @@ class SlotNlp:
     derivatives at τ, which are parameters (a banded sparse matrix per derivative order).
     An exchange round enables a spare slot (its bounds) and sets its basis values: the NLP
     is never rebuilt, and the multipliers of one solve warm-start the next. The rows at
-    s = σ(τ) are the table's cubic B-spline interpolant; CasADi gives IPOPT exact sparse
-    first and second derivatives.
+    s = σ(τ) are the table's cubic B-spline interpolant; CasADi gives IPOPT the exact sparse
+    constraint Jacobian (the Hessian is IPOPT's quasi-Newton one: see ``IPOPT_OPTIONS``).
     """
 
     def __init__(
