@@ -8,6 +8,7 @@ the argument, e.g. ``locked_joints: no joint named 'finger' in the model``.
 from __future__ import annotations
 
 import functools
+import os
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +17,7 @@ import pinocchio as pin
 
 from ._checks import as_float_array, finite_array, positive_scalar
 from .errors import InputError, InputTypeError
-from .model import ElasticRobot, UrdfParseError, lock_joints, read_urdf
+from .model import ElasticRobot, UrdfParseError, lock_joints, quiet_output, read_urdf
 
 __all__ = [
     "BUILTIN_ROBOTS",
@@ -69,7 +70,25 @@ def urdf_model(path: str | Path, locked: tuple[str, ...] = ()) -> pin.Model:
 # many jobs of the same robot (a sweep's worker) loads each once. Callers get copies.
 @functools.lru_cache(maxsize=32)
 def _loaded_example(erd: Any, name: str) -> pin.Model:
-    return erd.load(name).model
+    """The arm's kinematic and inertial model, as ``erd.load(name).model`` has it.
+
+    ``erd.load`` also builds the visual and collision geometry, which no stage uses (for
+    the Panda 0.7 s and 85 MB of meshes): the URDF is read alone, with the rotor
+    parameters of the SRDF where the loader reads them, as its own loader does.
+    """
+    from example_robot_data.robots_loader import ROBOTS, getModelPath
+
+    loader = ROBOTS[name]
+    if not loader.urdf_filename or loader.free_flyer:  # not an arm: the loader's own way
+        return erd.load(name).model
+    relative = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
+    root = loader.model_path or getModelPath(relative)
+    with quiet_output():
+        model = pin.buildModelFromUrdf(os.path.join(root, relative))
+        if loader.srdf_filename and loader.has_rotor_parameters:
+            srdf = os.path.join(root, loader.path, loader.srdf_subpath, loader.srdf_filename)
+            pin.loadRotorParameters(model, srdf, False)
+    return model
 
 
 @functools.lru_cache(maxsize=32)

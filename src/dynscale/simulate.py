@@ -543,8 +543,8 @@ def run(
     interp_err = 0.0
     if check_interpolation:
         mid = 0.5 * (ff.t[:-1] + ff.t[1:])
-        for start in range(0, mid.size, _CHUNK):  # a chunk at a time: only the error is kept
-            t_mid = mid[start : start + _CHUNK]
+        for first in range(0, mid.size, _CHUNK):  # a chunk at a time: only the error is kept
+            t_mid = mid[first : first + _CHUNK]
             _, mid_poly = _polynomials(robot, trajectory, t_mid, model)
             err = np.max(np.abs(spline(t_mid / lam) - polyval(mid_poly.torque, lam)))
             interp_err = max(interp_err, float(err))
