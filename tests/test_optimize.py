@@ -499,3 +499,32 @@ def test_toppra_result_is_a_frozen_dataclass():
     with pytest.raises(dataclasses.FrozenInstanceError):
         topp.T = 1.0  # type: ignore[misc]
     assert set(topp.to_dict()) >= {"T", "rigid_ratio", "elastic_by_fit", "ignored"}
+
+
+def test_coarse_levels_end_at_the_same_optimum_as_tight_ones():
+    # The levels before the last are exchanged to coarse_tol only: they give the last level
+    # its start and points. The last level is exchanged to exchange_tol either way, and the
+    # runs must agree on T (the same local optimum of the same NLP) and both be certified.
+    case = paper_case("I")
+    kw = dict(levels=2, simulate=False)
+    tight = optimize_timing(case.robot, case.trajectory, case.limits, coarse_tol=1e-6, **kw)
+    coarse = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
+    assert tight.certified and coarse.certified
+    assert abs(coarse.T - tight.T) <= 1e-5 * tight.T
+    assert [lv.intervals for lv in coarse.levels] == [8, 16]
+    # The coarse first level stops early: fewer exchange rounds.
+    assert coarse.levels[0].exchanges < tight.levels[0].exchanges
+    from dynscale.timing import TimingOptions
+
+    with pytest.raises(ValueError, match="coarse_tol: expected a finite number >= 0"):
+        TimingOptions(coarse_tol=-1.0)
+
+
+def test_a_target_reached_by_a_coarse_level_is_certified_after_exchanging_it_on():
+    case = paper_case("I")
+    res = optimize_timing(
+        case.robot, case.trajectory, case.limits, levels=3, target=0.2886, simulate=False
+    )
+    assert res.certified and res.T <= 0.2886
+    assert [lv.intervals for lv in res.levels] == [8, 16]
+    assert res.levels[-1].max_ratio <= 1.0 + 1e-6  # exchanged to exchange_tol, not slowed

@@ -90,8 +90,10 @@ class _Problem:
     say: Callable[[str], None]
 
 
-def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.ndarray):
+def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.ndarray, tol: float):
     """Exchange rounds of one level from ``law`` (in this level's spline space).
+
+    The rounds stop when the scan's max ratio is ≤ 1 + ``tol``.
 
     The first solve starts from ``law`` (the best law so far, knot-inserted) with IPOPT's
     own barrier (a level moves T by percents: measured, a warm barrier from the coarser
@@ -148,7 +150,7 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
             f"    solve {solves}: {status} ({it} it), T = {1 / lam:.8g} s, "
             f"{int(on.sum())} points, scan excess {excess:.3e}"
         )
-        if excess <= opts.exchange_tol or solves > opts.max_exchanges:
+        if excess <= tol or solves > opts.max_exchanges:
             break
         found = exchange_points(check, scan, 1.0 + 0.5 * opts.exchange_tol, 4 * intervals)
         found_all.append(found)
@@ -236,14 +238,30 @@ def optimize_timing(
     failure, status, total_iter = "", "", 0
     stats: list[LevelStats] = []
     extra = np.empty(0)
+    nlp_T, law = np.inf, best[2]
     for level in range(opts.levels):
         t_level = time.perf_counter()
-        law = best[2]
-        if level > 0:  # the best law so far, exactly, in the finer space: never worse
+        if level > 0:  # the last level's law, exactly, in the finer space
             intervals *= 2
             full = refine(law.knots, law.coefficients, degree, intervals, fixed)
             law = SplineTiming(uniform_knots(intervals, degree), full, degree, law.duration)
-        law, status, ok, iters, solves, points, found = _solve_level(prob, law, intervals, extra)
+        tight = level == opts.levels - 1 or opts.coarse_tol <= opts.exchange_tol
+        tol = opts.exchange_tol if tight else opts.coarse_tol
+        law, status, ok, iters, solves, points, found = _solve_level(
+            prob, law, intervals, extra, tol
+        )
+        stop = ""
+        if ok or status in ACCEPTED:
+            gain = (nlp_T - law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf
+            nlp_T = law.duration
+            spent = time.perf_counter() - t_start
+            stop = _stop_reason(opts, level, gain, nlp_T, spent, t_level, tight)
+            if stop and not tight:  # the level the run ends at: exchanged on, to exchange_tol
+                more = _solve_level(
+                    prob, law, intervals, np.concatenate([extra, points]), opts.exchange_tol
+                )
+                law, status, ok, points = more[0], more[1], more[2], more[5]
+                iters, solves, found = iters + more[3], solves + more[4], more[6]
         extra = np.concatenate([extra, found])
         total_iter += iters
         if not ok and status not in ACCEPTED:
@@ -257,7 +275,6 @@ def optimize_timing(
             break
         dense_tau = np.linspace(0.0, 1.0, opts.density * points.size + 1)
         cert_law, check, raw_ratio = certify_law(robot, path, law, lims, model, dense_tau, rtol)
-        previous = best[1]
         candidate = (check.max_ratio > 1.0 + rtol, cert_law.duration, cert_law, check)
         best = min(best, candidate, key=lambda c: (c[0], c[1]))
         elapsed = time.perf_counter() - t_level
@@ -282,19 +299,46 @@ def optimize_timing(
         if opts.target is not None and not best[0] and best[1] <= opts.target:
             say(f"target T <= {opts.target:g} s reached at level {level + 1}")
             break
-        gain = (previous - best[1]) / previous
-        if level > 0 and gain < opts.level_rtol:
-            say(f"level {level + 1} shortened T by {gain:.2e} < level_rtol: converged")
-            break
-        # A level costs about 2-3 times the last one: do not start one that would overrun.
-        if (
-            opts.time_limit is not None
-            and level + 1 < opts.levels
-            and (time.perf_counter() - t_start + 2.5 * elapsed > opts.time_limit)
-        ):
-            say(f"time limit {opts.time_limit:g} s: stopping after level {level + 1}")
+        if stop and stop != TARGET:
+            say(stop.format(level=level + 1))
             break
     return _finish(prob, best, failure, status, stats, t_start, total_iter, common)
+
+
+#: :func:`_stop_reason` when the NLP's T reaches the target: the run ends if the
+#: certified T does too.
+TARGET = "target"
+
+
+def _stop_reason(
+    opts: TimingOptions,
+    level: int,
+    gain: float,
+    nlp_T: float,
+    spent: float,
+    t_level: float,
+    tight: bool,
+) -> str:
+    """Why the run may end after this level ("" to go on); ``{level}`` is left to fill in.
+
+    Judged on the level's NLP, not its certified T: a level exchanged to ``coarse_tol`` is
+    certified a little slower than its NLP, by what its scan left. Converged when the NLP
+    shortened T by less than ``level_rtol``; :data:`TARGET` when its T reaches the
+    target. A level costs about 2-3 times the last one, 5 times after a ``coarse_tol``
+    one: a level that would overrun the time limit is not started.
+    """
+    if opts.target is not None and nlp_T <= opts.target:
+        return TARGET
+    if level > 0 and gain < opts.level_rtol:
+        return f"level {{level}} shortened T by {gain:.2e} < level_rtol: converged"
+    elapsed = time.perf_counter() - t_level
+    if (
+        opts.time_limit is not None
+        and level + 1 < opts.levels
+        and spent + (2.5 if tight else 5.0) * elapsed > opts.time_limit
+    ):
+        return f"time limit {opts.time_limit:g} s: stopping after level {{level}}"
+    return ""
 
 
 def _finish(prob, best, failure, status, stats, t_start, total_iter, common) -> TimingResult:

@@ -75,6 +75,12 @@ class TimingOptions:
     exchange_tol : float
         A level's exchange rounds stop when the scan's max ratio is ≤ 1 + exchange_tol (the
         final dense check then slows the law uniformly by what is left, if anything).
+    coarse_tol : float
+        The same for the levels before the one the run ends at: they only give the next
+        level its start and its constraint points, and the next level moves T by percents
+        (measured on the Panda: 1e-2 here and 1e-6 at the last level give the same T as
+        1e-6 everywhere, in a third of the time). The level a run ends at is exchanged on
+        to ``exchange_tol``.
     max_exchanges : int
         Exchange rounds per level at most.
     rest : {"timing", "auto"}
@@ -103,6 +109,7 @@ class TimingOptions:
     table_samples: int = 4001
     rtol: float = 1e-6
     exchange_tol: float = 1e-6
+    coarse_tol: float = 1e-2
     max_exchanges: int = 10
     rest: str = "auto"
     simulate: bool = True
@@ -127,7 +134,7 @@ class TimingOptions:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
                 raise InputError(f"{name}: expected an int >= {low}, got {value!r}")
-        for name in ("level_rtol", "rtol", "exchange_tol"):
+        for name in ("level_rtol", "rtol", "exchange_tol", "coarse_tol"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
                 raise InputError(f"{name}: expected a finite number >= 0, got {value!r}")
