@@ -528,3 +528,32 @@ def test_a_target_reached_by_a_coarse_level_is_certified_after_exchanging_it_on(
     assert res.certified and res.T <= 0.2886
     assert [lv.intervals for lv in res.levels] == [8, 16]
     assert res.levels[-1].max_ratio <= 1.0 + 1e-6  # exchanged to exchange_tol, not slowed
+
+
+def test_a_coarse_level_is_certified_when_it_could_beat_the_best():
+    # Coarse levels are certified only when their NLP T is below the best certified T
+    # (a law is certified at its NLP's T or slower): here the best is the uniform start,
+    # so the coarse law must be certified and win; against a faster best it is skipped.
+    from types import SimpleNamespace
+
+    from dynscale.timing import TimingOptions
+    from dynscale.timing.driver import _best_with_coarse
+
+    case = paper_case("I")
+    run = optimize_timing(
+        case.robot, case.trajectory, case.limits, levels=1, simulate=False, exchange_tol=1e-2
+    )
+    law, points = run.timing, run.levels[0].points
+    prob = SimpleNamespace(
+        robot=case.robot,
+        path=case.trajectory,
+        lims=tuple(run.limits),
+        model="elastic",
+        opts=TimingOptions(),
+    )
+    slow = (False, run.uniform_T, None, None)
+    won = _best_with_coarse(prob, slow, [(law, points)])
+    assert won is not slow and not won[0] and law.duration <= won[1] < run.uniform_T
+    assert won[3].max_ratio <= 1.0 + 1e-6  # certified on the dense grid
+    fast = (False, 0.5 * law.duration, None, None)
+    assert _best_with_coarse(prob, fast, [(law, points)]) is fast

@@ -159,7 +159,7 @@ def elastic_ratio(
     if isinstance(motion, TimedPath):
         s = np.clip(motion.timing.derivatives(t)[0], 0.0, 1.0)
     values = direct_quantities(robot, derivs, "elastic")
-    coeffs, lower, upper, _, _ = rows_of(lims, value_poly(values), s)
+    coeffs, lower, upper, _, _ = rows_of(lims, value_poly(values), s, 1)
     return float(limit_ratio(coeffs[..., 0], lower, upper).max())
 
 

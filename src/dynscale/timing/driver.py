@@ -98,9 +98,9 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
     The first solve starts from ``law`` (the best law so far, knot-inserted) with IPOPT's
     own barrier (a level moves T by percents: measured, a warm barrier from the coarser
     level's multipliers took 3x the iterations); the exchange re-solves are warm-started.
-    Returns (law, status, ok, iterations, solves, points, found): the last law of the NLP,
-    IPOPT's status, whether it succeeded, the iterations and solves, the constraint points
-    and the exchange points found.
+    Returns
+    -------
+    _Run
     """
     opts, fixed, degree = prob.opts, prob.fixed, law.degree
     m = opts.points_per_interval
@@ -123,7 +123,7 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
     found_all: list[np.ndarray] = []
     duals: tuple[np.ndarray, np.ndarray] | None = None
     caps = list(slots.caps)
-    iters, solves, status, ok = 0, 0, "", False
+    iters, solves, status, ok, ratio = 0, 0, "", False, np.inf
     while True:
         use_warm = duals is not None and opts.warm_start
         if duals is not None and use_warm and caps != slots.caps:  # the NLP grew: carry over
@@ -145,6 +145,7 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
         # The scan is the grid the level's certificate will use: scan_density × the points.
         scan = np.linspace(0.0, 1.0, opts.scan_density * int(on.sum()) + 1)
         check = dense_check(prob.robot, motion, prob.lims, prob.model, scan * law.duration)
+        ratio = check.max_ratio
         excess = check.max_ratio - 1.0
         prob.say(
             f"    solve {solves}: {status} ({it} it), T = {1 / lam:.8g} s, "
@@ -158,7 +159,31 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
         # Restart inside the new constraints (slower by the excess): an interior point.
         lam = lam / (1.0 + excess)
     found = np.concatenate(found_all) if found_all else np.empty(0)
-    return law, status, ok, iters, solves, slots.points(), found
+    return _Run(law, status, ok, iters, solves, slots.points(), found, ratio)
+
+
+@dataclass(frozen=True, eq=False)
+class _Run:
+    """The exchange rounds of one level: the NLP's last law and what they cost."""
+
+    law: SplineTiming
+    status: str  # IPOPT's, of the last solve
+    ok: bool
+    iterations: int
+    solves: int
+    points: np.ndarray  # the constraint points
+    found: np.ndarray  # the exchange points added
+    ratio: float  # max ratio of the last scan (the grid of the level's certificate)
+
+    @property
+    def solved(self) -> bool:
+        return self.ok or self.status in ACCEPTED
+
+    def then(self, more: _Run) -> _Run:
+        """These rounds followed by ``more`` at the same level."""
+        return dataclasses.replace(
+            more, iterations=self.iterations + more.iterations, solves=self.solves + more.solves
+        )
 
 
 def optimize_timing(
@@ -239,6 +264,7 @@ def optimize_timing(
     stats: list[LevelStats] = []
     extra = np.empty(0)
     nlp_T, law = np.inf, best[2]
+    coarse: list[tuple[SplineTiming, int]] = []  # coarse levels' laws and points: see below
     for level in range(opts.levels):
         t_level = time.perf_counter()
         if level > 0:  # the last level's law, exactly, in the finer space
@@ -246,55 +272,62 @@ def optimize_timing(
             full = refine(law.knots, law.coefficients, degree, intervals, fixed)
             law = SplineTiming(uniform_knots(intervals, degree), full, degree, law.duration)
         tight = level == opts.levels - 1 or opts.coarse_tol <= opts.exchange_tol
-        tol = opts.exchange_tol if tight else opts.coarse_tol
-        law, status, ok, iters, solves, points, found = _solve_level(
-            prob, law, intervals, extra, tol
+        run = _solve_level(
+            prob, law, intervals, extra, opts.exchange_tol if tight else opts.coarse_tol
         )
         stop = ""
-        if ok or status in ACCEPTED:
-            gain = (nlp_T - law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf
-            nlp_T = law.duration
+        if run.solved:
+            gain = (nlp_T - run.law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf
+            nlp_T = run.law.duration
             spent = time.perf_counter() - t_start
             stop = _stop_reason(opts, level, gain, nlp_T, spent, t_level, tight)
             if stop and not tight:  # the level the run ends at: exchanged on, to exchange_tol
-                more = _solve_level(
-                    prob, law, intervals, np.concatenate([extra, points]), opts.exchange_tol
-                )
-                law, status, ok, points = more[0], more[1], more[2], more[5]
-                iters, solves, found = iters + more[3], solves + more[4], more[6]
-        extra = np.concatenate([extra, found])
-        total_iter += iters
-        if not ok and status not in ACCEPTED:
+                points = np.concatenate([extra, run.points])
+                run = run.then(_solve_level(prob, run.law, intervals, points, opts.exchange_tol))
+                tight = True
+        law, status = run.law, run.status
+        extra = np.concatenate([extra, run.found])
+        total_iter += run.iterations
+        size = run.points.size
+        if not run.solved:
             inf = float("inf")  # no solution at this level: no finite time or ratio
             elapsed = time.perf_counter() - t_level
             stats.append(
-                LevelStats(intervals, points.size, solves, inf, inf, inf, status, iters, elapsed)
+                LevelStats(
+                    intervals, size, run.solves, inf, inf, inf, status, run.iterations, elapsed
+                )
             )
             say(f"level {level + 1}: {intervals} intervals: IPOPT {status}")
             failure = f"level {level + 1} ({intervals} intervals): IPOPT returned {status}"
             break
-        dense_tau = np.linspace(0.0, 1.0, opts.density * points.size + 1)
-        cert_law, check, raw_ratio = certify_law(robot, path, law, lims, model, dense_tau, rtol)
-        candidate = (check.max_ratio > 1.0 + rtol, cert_law.duration, cert_law, check)
-        best = min(best, candidate, key=lambda c: (c[0], c[1]))
+        if tight:
+            dense_tau = np.linspace(0.0, 1.0, opts.density * size + 1)
+            cert_law, check, raw_ratio = certify_law(robot, path, law, lims, model, dense_tau, rtol)
+            candidate = (check.max_ratio > 1.0 + rtol, cert_law.duration, cert_law, check)
+            best = min(best, candidate, key=lambda c: (c[0], c[1]))
+            own = f"level's own {cert_law.duration:.6g} s"
+        else:
+            coarse.append((law, size))
+            raw_ratio = run.ratio if opts.scan_density == opts.density else float("nan")
+            own = "not certified: a coarse level"
         elapsed = time.perf_counter() - t_level
         stats.append(
             LevelStats(
                 intervals,
-                points.size,
-                solves,
+                size,
+                run.solves,
                 law.duration,
                 best[1],
                 raw_ratio,
                 status,
-                iters,
+                run.iterations,
                 elapsed,
             )
         )
         say(
-            f"level {level + 1}: {intervals} intervals, {points.size} points, {solves} solves, "
-            f"T = {best[1]:.6g} s (NLP {law.duration:.6g} s, level's own {cert_law.duration:.6g}"
-            f" s, dense ratio {raw_ratio:.9g}), {iters} it, {elapsed:.2f} s"
+            f"level {level + 1}: {intervals} intervals, {size} points, {run.solves} solves, "
+            f"T = {best[1]:.6g} s (NLP {law.duration:.6g} s, {own}, dense ratio "
+            f"{raw_ratio:.9g}), {run.iterations} it, {elapsed:.2f} s"
         )
         if opts.target is not None and not best[0] and best[1] <= opts.target:
             say(f"target T <= {opts.target:g} s reached at level {level + 1}")
@@ -302,6 +335,7 @@ def optimize_timing(
         if stop and stop != TARGET:
             say(stop.format(level=level + 1))
             break
+    best = _best_with_coarse(prob, best, coarse)
     return _finish(prob, best, failure, status, stats, t_start, total_iter, common)
 
 
@@ -339,6 +373,26 @@ def _stop_reason(
     ):
         return f"time limit {opts.time_limit:g} s: stopping after level {{level}}"
     return ""
+
+
+def _best_with_coarse(prob: _Problem, best, coarse: list[tuple[SplineTiming, int]]):
+    """The best candidate once the coarse levels that could beat it are certified.
+
+    A law is certified at its NLP's T or slower, so a coarse level whose NLP T is not
+    below the best certified T cannot win and is never checked (the usual case: the
+    finer levels are faster).
+    """
+    opts = prob.opts
+    for law, points in sorted(coarse, key=lambda c: c[0].duration):
+        if not (best[0] or law.duration < best[1]):
+            break
+        dense_tau = np.linspace(0.0, 1.0, opts.density * points + 1)
+        cert_law, check, _ = certify_law(
+            prob.robot, prob.path, law, prob.lims, prob.model, dense_tau, opts.rtol
+        )
+        candidate = (check.max_ratio > 1.0 + opts.rtol, cert_law.duration, cert_law, check)
+        best = min(best, candidate, key=lambda c: (c[0], c[1]))
+    return best
 
 
 def _finish(prob, best, failure, status, stats, t_start, total_iter, common) -> TimingResult:

@@ -71,13 +71,14 @@ class RowTable:
     joints: np.ndarray  # (R,)
 
 
-def rows_of(lims: tuple[Limit, ...], poly: Any, s: np.ndarray):
+def rows_of(lims: tuple[Limit, ...], poly: Any, s: np.ndarray, width: int = len(MONOMIALS)):
+    """Every limit's rows, their coefficients padded to ``width`` (values: ``width=1``)."""
     coeffs, lower, upper, kinds, joints = [], [], [], [], []
     for lim in lims:
         for rows in lim.rows(poly, s):
             n = rows.coeffs.shape[1]
-            c = np.zeros((*rows.coeffs.shape[:2], len(MONOMIALS)))
-            c[..., : rows.coeffs.shape[2]] = rows.coeffs
+            c = np.zeros((*rows.coeffs.shape[:2], width))
+            c[..., : rows.coeffs.shape[2]] = rows.coeffs[..., :width]
             coeffs.append(c)
             lower.append(np.broadcast_to(rows.lower, rows.coeffs.shape[:2]))
             upper.append(np.broadcast_to(rows.upper, rows.coeffs.shape[:2]))
@@ -133,7 +134,7 @@ def dense_check(
         derivs = motion.derivatives(t)
         s = np.clip(motion.timing.derivatives(t)[0], 0.0, 1.0)
         values = direct_quantities(robot, derivs, model)
-        coeffs, lower, upper, kinds, joints = rows_of(lims, value_poly(values), s)
+        coeffs, lower, upper, kinds, joints = rows_of(lims, value_poly(values), s, 1)
         parts.append(limit_ratio(coeffs[..., 0], lower, upper))
     return DenseCheck(times, np.concatenate(parts), kinds, joints)
 
@@ -151,7 +152,7 @@ def torque_rows(robot, lims, model: str, derivs: np.ndarray | None, s: np.ndarra
         if derivs is None:
             raise InputError("derivs: expected the motion's derivatives without values, got None")
         values = direct_quantities(robot, derivs, model)
-    coeffs, lower, upper, kinds, _ = rows_of(lims, value_poly(values), s)
+    coeffs, lower, upper, kinds, _ = rows_of(lims, value_poly(values), s, 1)
     torque = np.array([k == "torque" for k in kinds])
     if not torque.any():
         return None
