@@ -557,3 +557,20 @@ def test_a_coarse_level_is_certified_when_it_could_beat_the_best():
     assert won[3].max_ratio <= 1.0 + 1e-6  # certified on the dense grid
     fast = (False, 0.5 * law.duration, None, None)
     assert _best_with_coarse(prob, fast, [(law, points)]) is fast
+
+
+def test_row_spline_scan_equals_the_core_dynamics(case_i_fast):
+    # The exchange scans read the tabulated rows (numpy splines of the NLP's table); the
+    # core's dense check is the oracle: equal up to the table's interpolation and its
+    # bounds' margin of rtol / 2.
+    from dynscale.timing.rows import RowSpline, row_table
+
+    case, res = case_i_fast
+    lims = tuple(res.limits)
+    table = row_table(case.robot, case.trajectory, lims, "elastic", 4001, 0.5e-6)
+    tau = np.linspace(0.0, 1.0, 501)
+    scan = RowSpline.of(table).ratio(res.timing, tau)
+    core = dense_check(case.robot, res.motion, lims, "elastic", tau * res.T).ratio
+    assert scan.shape == core.shape == (501, 2)
+    assert np.max(np.abs(scan - core)) <= 2e-6
+    assert np.max(core) > 0.99  # the optimized law runs at its limits: a real comparison

@@ -15,13 +15,16 @@ Formulation (CasADi + IPOPT):
   the NLP stays small, smooth and cheap (evaluating the recursive Newton-Euler jets inside
   CasADi would cost an expression graph per collocation point, for the same values).
 * Limits are imposed at a few points per knot interval; an exchange step adds the points of
-  a grid 100× denser where the core's dynamics finds a violation, and re-solves warm-started;
-  mesh refinement doubles the knots, each level warm-started by exact knot insertion from the
-  last; the first level starts from the uniform timing, scaled to be feasible.
-* Every level ends with a check independent of the NLP: the motion s ↦ q(s(t)) is evaluated
-  on the dense grid by the core's dynamics (not the interpolants) and, if a limit is exceeded
-  there, the law is slowed uniformly by the largest λ ≤ 1 the core's scaling allows, so the
-  reported T always passes the dense check.
+  a grid 100× denser where the tabulated rows (:class:`~dynscale.timing.rows.RowSpline`, the
+  NLP's model in numpy) find a violation, and re-solves warm-started; mesh refinement
+  doubles the knots, each level warm-started by exact knot insertion from the last; the
+  first level starts from the uniform timing, scaled to be feasible. The levels before the
+  last are exchanged to a coarse tolerance only (they give the next level its start).
+* The level a run ends at is checked independently of the NLP: the motion s ↦ q(s(t)) is
+  evaluated on the dense grid by the core's dynamics (not the table) and, if a limit is
+  exceeded there, the law is slowed uniformly by the largest λ ≤ 1 the core's scaling
+  allows, so the reported T always passes the dense check (a coarse level is checked so
+  only if it could beat the best).
 
 The TOPP-RA comparison is in :mod:`dynscale.timing.compare`, the figures in
 :func:`dynscale.plotting.optimize_figures`, the text in :mod:`dynscale.report` and the
@@ -48,7 +51,7 @@ from .nlp import SlotNlp, Slots, row_interpolant
 from .options import ACCEPTED, IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, TimingOptions
 from .polynomials import path_derivatives
 from .result import LevelStats, TimingResult
-from .rows import DenseCheck, RowTable, dense_check, rest_reason, row_table
+from .rows import RowSpline, RowTable, dense_check, rest_reason, row_table
 from .spline import (
     FIXED_POINTS,
     SplineTiming,
@@ -85,6 +88,7 @@ class _Problem:
     model: str
     table: RowTable
     interp: object  # CasADi interpolant of the table's rows
+    rows: RowSpline  # the same rows in numpy, for the exchange scans
     fixed: tuple[int, int]
     opts: TimingOptions
     say: Callable[[str], None]
@@ -141,19 +145,18 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
         free = np.maximum.accumulate(np.clip(x, 0.0, 1.0))
         lam = lam_new
         law = spline_law(law.knots, free, degree, 1.0 / lam, fixed)
-        motion = TimedPath(prob.path, law)
         # The scan is the grid the level's certificate will use: scan_density × the points.
         scan = np.linspace(0.0, 1.0, opts.scan_density * int(on.sum()) + 1)
-        check = dense_check(prob.robot, motion, prob.lims, prob.model, scan * law.duration)
-        ratio = check.max_ratio
-        excess = check.max_ratio - 1.0
+        scan_ratio = prob.rows.ratio(law, scan)
+        ratio = float(scan_ratio.max())
+        excess = ratio - 1.0
         prob.say(
             f"    solve {solves}: {status} ({it} it), T = {1 / lam:.8g} s, "
             f"{int(on.sum())} points, scan excess {excess:.3e}"
         )
         if excess <= tol or solves > opts.max_exchanges:
             break
-        found = exchange_points(check, scan, 1.0 + 0.5 * opts.exchange_tol, 4 * intervals)
+        found = exchange_points(scan_ratio, scan, 1.0 + 0.5 * opts.exchange_tol, 4 * intervals)
         found_all.append(found)
         slots.add(found)
         # Restart inside the new constraints (slower by the excess): an interior point.
@@ -246,7 +249,8 @@ def optimize_timing(
     reason = rest_reason(table)
     if reason is not None:
         return _failure(reason, "", (), t_start, 0, **common)
-    prob = _Problem(robot, path, lims, model, table, row_interpolant(table), fixed, opts, say)
+    interp, rows = row_interpolant(table), RowSpline.of(table)
+    prob = _Problem(robot, path, lims, model, table, interp, rows, fixed, opts, say)
     say(f"optimize ({model}): uniform optimum T = {uniform_T:.6g} s")
 
     degree, m, rtol = opts.degree, opts.points_per_interval, opts.rtol
@@ -569,9 +573,13 @@ def certify_continuous(robot, path, law: SplineTiming, lims, model, rtol: float)
 
 
 def exchange_points(
-    check: DenseCheck, tau_dense: np.ndarray, threshold: float, limit: int
+    ratio: np.ndarray, tau_dense: np.ndarray, threshold: float, limit: int
 ) -> np.ndarray:
-    worst = check.ratio.max(axis=1)
+    """The scan points of the ``limit`` worst peaks above ``threshold`` and their neighbours.
+
+    ``ratio`` (S, R) is every row's limit ratio at ``tau_dense`` (S,).
+    """
+    worst = ratio.max(axis=1)
     hot = worst > threshold
     if not hot.any():
         return np.empty(0)

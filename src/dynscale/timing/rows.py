@@ -18,11 +18,18 @@ from ..limits import Limit, limit_ratio
 from ..model import ElasticRobot
 from ..polynomials import LambdaPolynomials
 from ..trajectory import Trajectory
-from .polynomials import MONOMIALS, direct_quantities, path_derivatives, timing_polynomials
+from .polynomials import (
+    MONOMIALS,
+    direct_quantities,
+    monomial_values,
+    path_derivatives,
+    timing_polynomials,
+)
 from .spline import TimedPath
 
 __all__ = [
     "DenseCheck",
+    "RowSpline",
     "RowTable",
     "dense_check",
     "rest_reason",
@@ -69,6 +76,40 @@ class RowTable:
     scale: np.ndarray  # (R,)
     kinds: tuple[str, ...]
     joints: np.ndarray  # (R,)
+
+
+@dataclass(frozen=True, eq=False)
+class RowSpline:
+    """A row table as cubic splines in s: every row of any timing law, without dynamics.
+
+    What the NLP sees (its interpolants are cubic B-splines of the same table), evaluated
+    in numpy: the exchange rounds scan a law with it, many times faster than the core's
+    dynamics, which certify the law at the end of its level (:func:`dense_check`).
+    """
+
+    spline: Any  # scipy BSpline, s ↦ coefficients (R·12), lower (R), upper (R)
+    rows: int
+
+    @classmethod
+    def of(cls, table: RowTable) -> RowSpline:
+        from scipy.interpolate import make_interp_spline
+
+        size, rows = table.lower.shape
+        values = np.hstack([table.coeffs.reshape(size, -1), table.lower, table.upper])
+        return cls(make_interp_spline(table.s, values, k=3), rows)
+
+    def ratio(self, law: Any, tau: np.ndarray) -> np.ndarray:
+        """Limit ratio of every row at normalized times ``tau`` (S,) of ``law``, (S, R)."""
+        m, r = len(MONOMIALS), self.rows
+        out = np.empty((tau.size, r))
+        for start in range(0, tau.size, CHECK_BLOCK):
+            part = slice(start, start + CHECK_BLOCK)
+            timing = law.derivatives(tau[part] * law.duration)
+            v = self.spline(np.clip(timing[0], 0.0, 1.0))
+            coeffs = v[:, : r * m].reshape(-1, r, m)
+            value = np.einsum("srm,sm->sr", coeffs, monomial_values(timing[1:]))
+            out[part] = limit_ratio(value, v[:, r * m : r * m + r], v[:, r * m + r :])
+        return out
 
 
 def rows_of(lims: tuple[Limit, ...], poly: Any, s: np.ndarray, width: int = len(MONOMIALS)):
