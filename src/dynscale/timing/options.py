@@ -20,7 +20,7 @@ IPOPT_OPTIONS: dict = {
     "ipopt.print_level": 0,
     "print_time": False,
     "ipopt.sb": "yes",
-    "ipopt.tol": 1e-9,
+    "ipopt.tol": 1e-7,  # T to ~1e-8: the certificate asks 1e-6 (1e-9 cost 20 % more iterations)
     "ipopt.acceptable_tol": 1e-7,
     "ipopt.mu_strategy": "adaptive",
     # A level has 30-70 variables and thousands of constraint rows: the exact Hessian of
