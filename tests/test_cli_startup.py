@@ -3,6 +3,7 @@
 No timed assertions: the times are measured by ``benchmarks/bench_cli.py``.
 """
 
+import io
 import subprocess
 import sys
 from pathlib import Path
@@ -64,3 +65,32 @@ def test_function_named_like_its_module_stays_the_function():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["True", "True"]
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def _compiled(module: str, body: str = "x + 1.0"):
+    """A new function of ``module``, compiled by numba here (no cache): a real compile."""
+    from numba import njit
+
+    space: dict = {"__name__": module}
+    exec(f"def f(x):\n    return {body}\n", space)
+    njit(cache=False)(space["f"])(1.0)
+
+
+@pytest.mark.parametrize("terminal", [True, False])
+def test_a_compile_of_a_dynscale_kernel_says_one_line_once_on_a_terminal(monkeypatch, terminal):
+    from dynscale import _numba
+
+    stderr = _Terminal() if terminal else io.StringIO()
+    monkeypatch.setattr(sys, "stderr", stderr)
+    monkeypatch.setattr(_numba._NOTICE, "due", True)  # as in a new process
+    _compiled("someone_else")  # a kernel of the user's: not ours to announce
+    assert stderr.getvalue() == ""
+    _compiled("dynscale.probe")
+    _compiled("dynscale.probe", "x * 2.0")  # once per process
+    assert stderr.getvalue() == (_numba.COMPILE_NOTICE + "\n" if terminal else "")
+    assert not _numba._NOTICE.due

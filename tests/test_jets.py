@@ -414,14 +414,16 @@ def test_the_kernel_is_found_in_the_cache_once_compiled() -> None:
     robot = dynscale.planar_2r()
     jets.dynamics_jets(robot, dynscale.RestToRest([0.0, 0.0], [1.0, 1.0], 1.0).derivatives([0.5]))
     assert jets._rnea_kernel.signatures  # compiled (or loaded) in this process
-    assert jets._kernel_cached() is True  # and written to numba's cache: no notice next time
+    line = jets._rnea_kernel.py_func.__code__.co_firstlineno  # numba's index is named by it
+    index = Path(jets._rnea_kernel.stats.cache_path).glob(f"jets._rnea_kernel-{line}.*.nbi")
+    assert len(list(index)) == 1  # and written to numba's cache: no notice next time
 
 
 @pytest.mark.slow  # a cold compile in a subprocess
 def test_a_cold_compile_says_so_once_on_a_terminal(tmp_path) -> None:
     sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
     from bench_compile import measure
-    from dynscale.jets import COMPILE_NOTICE
+    from dynscale._numba import COMPILE_NOTICE
 
     m = measure()
     assert m["notice"] == COMPILE_NOTICE  # one line, while compiling

@@ -17,7 +17,8 @@ size of the rows are made. Compiled on first use and cached on disk
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from ._numba import njit
 
 __all__ = ["row_sets"]
 

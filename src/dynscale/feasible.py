@@ -30,11 +30,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from dynscale.intervals import IntervalSet
 
 from ._checks import as_float_array
+from ._numba import njit
 from ._roots import row_sets
 from .errors import InputError, InputTypeError
 

@@ -17,76 +17,22 @@ Implementation notes:
   pass;
 * link forces use the Newton-Euler equations at the centre of mass (two jet cross products);
 * the gravity pass (at rest) carries the gravity acceleration only, three rows per joint;
-* the kernel is compiled on first use and cached on disk (``numba.njit(cache=True)``): next
-  to this file, else in numba's user-wide cache; where neither can be written (a system-wide
-  install run by a user without a writable home) in a folder of the user's own under the
-  temporary directory, else not at all (see :func:`_jit`).
+* the kernel is compiled on first use and cached on disk, with a one-line notice on a
+  terminal while it compiles (see :mod:`dynscale._numba`).
 """
 
 from __future__ import annotations
 
-import os
-import stat
-import sys
-import tempfile
 import weakref
-from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any
 
-import numba
 import numpy as np
-from numba import njit
 
+from ._numba import COMPILE_NOTICE as COMPILE_NOTICE  # where it was before ``_numba``
+from ._numba import njit
 from .model import ElasticRobot, KinematicTree
 
 __all__ = ["DynamicsJets", "dynamics_jets"]
-
-
-def _private_folder() -> Path | None:
-    """A folder under the temporary directory that only this user can write, or None.
-
-    numba's cache files are pickles: a folder another user could write into is no cache.
-    """
-    getuid = getattr(os, "getuid", None)
-    if getuid is None:
-        return None
-    folder = Path(tempfile.gettempdir()) / f"dynscale-numba-{getuid()}"
-    try:
-        folder.mkdir(mode=0o700, exist_ok=True)
-        info = folder.lstat()
-    except OSError:
-        return None
-    private = stat.S_ISDIR(info.st_mode) and not info.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
-    return folder if private and info.st_uid == getuid() and os.access(folder, os.W_OK) else None
-
-
-def _jit(**options: Any) -> Callable[[Callable], Any]:
-    """``numba.njit(cache=True, **options)`` that works where no cache can be written.
-
-    numba looks for a cache folder next to the source, then in the user's cache folder (or
-    ``NUMBA_CACHE_DIR``), and raises at decoration, on import, when none is writable. Then:
-    a private folder under the temporary directory (set as numba's cache folder), else no
-    on-disk cache; either silently.
-    """
-
-    def wrap(func: Callable) -> Any:
-        try:
-            return njit(cache=True, **options)(func)
-        except RuntimeError:  # "cannot cache function ...: no locator available"
-            pass
-        config: Any = numba.config
-        folder = None if config.CACHE_DIR else _private_folder()
-        if folder is not None:
-            config.CACHE_DIR = str(folder)
-            try:
-                return njit(cache=True, **options)(func)
-            except RuntimeError:
-                pass
-        return njit(**options)(func)
-
-    return wrap
 
 
 def _skew(axis: np.ndarray) -> np.ndarray:
@@ -161,7 +107,7 @@ def _make_plan(tree: KinematicTree) -> _Plan:
 _LANES = 32  # samples per block (a compile-time constant of the kernel)
 
 
-@_jit(inline="always")
+@njit(inline="always")
 def _cis(q, re, im):
     """Jet (re, im) of ``exp(-i q)`` from the jet q.
 
@@ -184,7 +130,7 @@ def _cis(q, re, im):
             im[k + 1, ln] /= -(k + 1)
 
 
-@_jit(inline="always")
+@njit(inline="always")
 def _rotate(x, col, re, im, sign, tmp):
     """Multiply ``x[:, col] + i x[:, col+1]`` by the complex jet ``re + i sign im``, in place."""
     order = x.shape[0]
@@ -205,7 +151,7 @@ def _rotate(x, col, re, im, sign, tmp):
             x[k, col + 1, ln] = tmp[k, 1, ln]
 
 
-@_jit(inline="always")
+@njit(inline="always")
 def _cross_add(a, ca, b, cb, out, co):
     """``out[:, co:co+3] += a[:, ca:ca+3] × b[:, cb:cb+3]``, a jet product."""
     for k in range(a.shape[0]):
@@ -218,7 +164,7 @@ def _cross_add(a, ca, b, cb, out, co):
                 out[k, co + 2, ln] += a0 * b1 - a1 * b0
 
 
-@_jit(inline="always")
+@njit(inline="always")
 def _ez_cross_add(s, x, col, out, co, sign):
     """``out[:, co:co+2] += sign * (x[:, col:col+3] × e_z s)`` for the scalar jet s."""
     for k in range(s.shape[0]):
@@ -232,7 +178,7 @@ def _ez_cross_add(s, x, col, out, co, sign):
 # -- the kernel ------------------------------------------------------------------------------
 
 
-@_jit()
+@njit()
 def _rnea_kernel(
     parent, prismatic, rot_t, trans, mass, com, inertia, q, dq, ddq, base, gravity, out
 ):
@@ -429,44 +375,6 @@ def _rnea_kernel(
                         fp[k, 5, ln] += c02 * t0 + c12 * t1 + c22 * t2 + p0 * l1 - p1 * l0
 
 
-#: Said on stderr, once per process, before a compile that no cache spares.
-COMPILE_NOTICE = (
-    "dynscale: compiling the dynamics kernel for this machine (once, several seconds; "
-    "later runs load it from numba's cache)"
-)
-_NOTICE = {"due": True}
-
-
-def _kernel_cached() -> bool | None:
-    """Whether numba's on-disk cache holds the kernel for this source (None: cannot tell).
-
-    Reads numba's cache index (an internal of ``numba.core.caching``, hence the guard):
-    empty or stale (another source stamp) means a compile.
-    """
-    try:
-        cache = _rnea_kernel._cache
-        index = cache._cache_file._load_index()
-    except Exception:  # no cache (numba's NullCache) or another numba: cannot tell
-        return None
-    return bool(index)
-
-
-def _say_compile() -> None:
-    """Print :data:`COMPILE_NOTICE` on stderr, when it is a terminal, if the first call of
-    this process compiles (a cold cache: a new install, or a new version of this file)."""
-    if not _NOTICE["due"]:
-        return
-    _NOTICE["due"] = False
-    if _rnea_kernel.signatures or _kernel_cached():
-        return
-    try:
-        terminal = sys.stderr.isatty()
-    except (AttributeError, ValueError):
-        terminal = False
-    if terminal:
-        print(COMPILE_NOTICE, file=sys.stderr, flush=True)
-
-
 def _run(
     tree: KinematicTree,
     q: np.ndarray,
@@ -491,7 +399,6 @@ def _run(
     g = np.zeros(3) if gravity is None else np.ascontiguousarray(gravity, dtype=float)
     out = np.empty((passes, order, samples, n))
     q, dq, ddq = (np.ascontiguousarray(x, dtype=float) for x in (q, dq, ddq))
-    _say_compile()
     _rnea_kernel(
         plan.parent,
         plan.prismatic,

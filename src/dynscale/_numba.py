@@ -1,0 +1,117 @@
+"""What dynscale's numba kernels share: the on-disk cache and the notice of a cold compile.
+
+Every kernel module (:mod:`dynscale.jets`, :mod:`dynscale._roots`, :mod:`dynscale.feasible`)
+decorates with :func:`njit` instead of ``numba.njit``:
+
+* the kernels are cached on disk (``cache=True``): next to the source, else in numba's
+  user-wide cache; where neither can be written (a system-wide install run by a user without
+  a writable home) in a folder of the user's own under the temporary directory, else not at
+  all;
+* the first time a kernel of dynscale really compiles in a process (a cold cache: a new
+  install, a new version of a kernel's source), one line, :data:`COMPILE_NOTICE`, goes to
+  stderr when it is a terminal; loads from the cache say nothing. The compile is seen through
+  numba's event API (``numba:compile`` is broadcast on a cache miss only), so no cache file is
+  read twice and a warm call costs nothing extra.
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+import sys
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numba
+from numba.core import event
+
+__all__ = ["COMPILE_NOTICE", "njit"]
+
+#: Said on stderr (a terminal), once per process, when a kernel compiles that no cache spares.
+COMPILE_NOTICE = (
+    "dynscale: compiling the numba kernels for this machine (once, about half a minute; "
+    "later runs load them from numba's cache)"
+)
+
+
+def njit(**options: Any) -> Callable[[Callable], Any]:
+    """``numba.njit(**options)`` (``cache=True`` by default) that works where no cache can be
+    written, and whose compiles announce themselves (see the module docstring).
+
+    numba looks for a cache folder next to the source, then in the user's cache folder (or
+    ``NUMBA_CACHE_DIR``), and raises at decoration, on import, when none is writable. Then:
+    a private folder under the temporary directory (set as numba's cache folder), else no
+    on-disk cache; either silently.
+    """
+    options.setdefault("cache", True)
+
+    def wrap(func: Callable) -> Any:
+        if not options["cache"]:
+            return numba.njit(**options)(func)
+        try:
+            return numba.njit(**options)(func)
+        except RuntimeError:  # "cannot cache function ...: no locator available"
+            pass
+        config: Any = numba.config
+        folder = None if config.CACHE_DIR else _private_folder()
+        if folder is not None:
+            config.CACHE_DIR = str(folder)
+            try:
+                return numba.njit(**options)(func)
+            except RuntimeError:
+                pass
+        return numba.njit(**{**options, "cache": False})(func)
+
+    return wrap
+
+
+def _private_folder() -> Path | None:
+    """A folder under the temporary directory that only this user can write, or None.
+
+    numba's cache files are pickles: a folder another user could write into is no cache.
+    """
+    getuid = getattr(os, "getuid", None)
+    if getuid is None:
+        return None
+    folder = Path(tempfile.gettempdir()) / f"dynscale-numba-{getuid()}"
+    try:
+        folder.mkdir(mode=0o700, exist_ok=True)
+        info = folder.lstat()
+    except OSError:
+        return None
+    private = stat.S_ISDIR(info.st_mode) and not info.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
+    return folder if private and info.st_uid == getuid() and os.access(folder, os.W_OK) else None
+
+
+class _Notice(event.Listener):
+    """Prints :data:`COMPILE_NOTICE` at the start of the first compile of a dynscale kernel
+    in this process (it stays registered, silent: numba broadcasts while iterating over the
+    listeners, so it cannot remove itself then)."""
+
+    due = True
+
+    def on_start(self, ev: event.Event) -> None:
+        if not self.due:
+            return
+        func = getattr(ev.data.get("dispatcher"), "py_func", None)
+        if not getattr(func, "__module__", "").startswith("dynscale."):
+            return  # numba's own helpers, or a kernel of the user's
+        self.due = False
+        if _terminal():
+            print(COMPILE_NOTICE, file=sys.stderr, flush=True)
+
+    def on_end(self, ev: event.Event) -> None:
+        pass
+
+
+def _terminal() -> bool:
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+_NOTICE = _Notice()
+event.register("numba:compile", _NOTICE)
