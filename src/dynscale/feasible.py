@@ -420,7 +420,8 @@ def _sweep(rows: RowSets, group: np.ndarray, n_groups: int) -> list[Bound]:
 def _grow(x, size):
     """``x`` copied into an array twice as long (at least ``size``)."""
     out = np.empty(max(2 * x.size, size), dtype=x.dtype)
-    out[: x.size] = x
+    for i in range(x.size):
+        out[i] = x[i]
     return out
 
 
@@ -476,8 +477,11 @@ def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups):
                 cap = 2 * (n_cur + n_row)
                 grown = np.empty((2, 4, cap))
                 grown_side = np.empty((2, 2, cap), dtype=np.int8)
-                grown[a, :, :n_cur] = cur[a, :, :n_cur]
-                grown_side[a, :, :n_cur] = cur_side[a, :, :n_cur]
+                for j in range(n_cur):
+                    for f in range(4):
+                        grown[a, f, j] = cur[a, f, j]
+                    for f in range(2):
+                        grown_side[a, f, j] = cur_side[a, f, j]
                 cur, cur_side = grown, grown_side
             b = 1 - a
             i = j = n = 0
