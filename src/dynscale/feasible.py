@@ -420,6 +420,8 @@ def _sweep(rows: RowSets, group: np.ndarray, n_groups: int) -> list[Bound]:
 def _grow(x, size):
     """``x`` copied into an array twice as long (at least ``size``)."""
     out = np.empty(max(2 * x.size, size), dtype=x.dtype)
+    # Loops, here and below, not slice assignments: numba compiles the shape-mismatch error
+    # path of a slice assignment, with its string formatting (seconds of a cold compile).
     for i in range(x.size):
         out[i] = x[i]
     return out
