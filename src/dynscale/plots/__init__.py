@@ -29,39 +29,51 @@ Examples
 'log'
 """
 
-from .figures import (
-    FIGURES,
-    FigureKind,
-    PlannedFigure,
-    captions,
-    job_figure_plan,
-    job_figures,
-    optimize_figure_plan,
-    optimize_figures,
-    paper_figure_plan,
-    paper_figures,
-    verification_figure_plan,
-    verification_figures,
-)
-from .panels import compare_torque_panels, interval_panels, torque_panels
-from .scaling import (
-    IntervalArtists,
-    SetArtists,
-    TorqueArtists,
-    plot_intervals,
-    plot_sets,
-    plot_torques,
-    torque_bounds,
-)
-from .style import JOINT_STYLES, LAM_AXIS_CLIP, LAM_LABEL, joint_label, save_figure
-from .timing import (
-    TIMING_COLORS,
-    SpeedArtists,
-    TorqueRatioArtists,
-    plot_timing_speed,
-    plot_torque_ratios,
-)
-from .verify import LimitArtists, TrackingArtists, plot_limits, plot_tracking
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+# Public name -> the module that defines it, loaded on first use (PEP 562): what imports one
+# module of this package (the text report: ``style``) does not pay for the others.
+_EXPORTS: dict[str, str] = {
+    "FIGURES": "figures",
+    "JOINT_STYLES": "style",
+    "LAM_AXIS_CLIP": "style",
+    "LAM_LABEL": "style",
+    "TIMING_COLORS": "timing",
+    "FigureKind": "figures",
+    "IntervalArtists": "scaling",
+    "LimitArtists": "verify",
+    "PlannedFigure": "figures",
+    "SetArtists": "scaling",
+    "SpeedArtists": "timing",
+    "TorqueArtists": "scaling",
+    "TorqueRatioArtists": "timing",
+    "TrackingArtists": "verify",
+    "captions": "figures",
+    "compare_torque_panels": "panels",
+    "interval_panels": "panels",
+    "job_figure_plan": "figures",
+    "job_figures": "figures",
+    "joint_label": "style",
+    "optimize_figure_plan": "figures",
+    "optimize_figures": "figures",
+    "paper_figure_plan": "figures",
+    "paper_figures": "figures",
+    "plot_intervals": "scaling",
+    "plot_limits": "verify",
+    "plot_sets": "scaling",
+    "plot_timing_speed": "timing",
+    "plot_torque_ratios": "timing",
+    "plot_torques": "scaling",
+    "plot_tracking": "verify",
+    "save_figure": "style",
+    "torque_bounds": "scaling",
+    "torque_panels": "panels",
+    "verification_figure_plan": "figures",
+    "verification_figures": "figures",
+}
 
 __all__ = [
     "FIGURES",
@@ -101,3 +113,52 @@ __all__ = [
     "verification_figure_plan",
     "verification_figures",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # later lookups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
+
+
+if TYPE_CHECKING:  # the names for type checkers and IDEs
+    from .figures import (
+        FIGURES,
+        FigureKind,
+        PlannedFigure,
+        captions,
+        job_figure_plan,
+        job_figures,
+        optimize_figure_plan,
+        optimize_figures,
+        paper_figure_plan,
+        paper_figures,
+        verification_figure_plan,
+        verification_figures,
+    )
+    from .panels import compare_torque_panels, interval_panels, torque_panels
+    from .scaling import (
+        IntervalArtists,
+        SetArtists,
+        TorqueArtists,
+        plot_intervals,
+        plot_sets,
+        plot_torques,
+        torque_bounds,
+    )
+    from .style import JOINT_STYLES, LAM_AXIS_CLIP, LAM_LABEL, joint_label, save_figure
+    from .timing import (
+        TIMING_COLORS,
+        SpeedArtists,
+        TorqueRatioArtists,
+        plot_timing_speed,
+        plot_torque_ratios,
+    )
+    from .verify import LimitArtists, TrackingArtists, plot_limits, plot_tracking
