@@ -7,7 +7,11 @@
   a process that imports what ``import dynscale`` loaded before the package became lazy
   (the previous start-up of every command);
 * ``dynscale scale examples/case1.toml``, warm (numba's cache filled by a first run): wall
-  time, against the time recorded before this work (issue 12: 1.0 s on this machine).
+  time, against the same command after the eager imports (issue 12 recorded 1.0 s before
+  this work), and what that time is made of: the same command in a process that first
+  imports numpy, numba (with coverage and yaml, which numba imports when they are
+  installed), Pinocchio and scipy.linalg (which numba's target initialisation imports),
+  initialises numba's CPU target and imports dynscale's modules, each step timed.
 
 Each figure is the median over the repeats; the peak RSS is the child's own high-water mark
 (``VmHWM``, written by the child at exit: ``ru_maxrss`` of a child carries the parent's peak
@@ -21,6 +25,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE1 = str(ROOT / "examples" / "case1.toml")
@@ -77,6 +82,65 @@ def _env() -> dict[str, str]:
     return env
 
 
+# The warm scale command, its start-up split into steps; prints "step=seconds ...".
+_STEPS = """
+import contextlib, io, sys, time
+marks = [time.perf_counter()]
+import numpy
+marks.append(time.perf_counter())
+for name in ("coverage", "yaml"):  # numba imports them when they are installed
+    try:
+        __import__(name)
+    except ImportError:
+        pass
+marks.append(time.perf_counter())
+import numba
+marks.append(time.perf_counter())
+import pinocchio
+marks.append(time.perf_counter())
+import scipy.linalg
+marks.append(time.perf_counter())
+from numba.core.registry import cpu_target
+cpu_target.target_context.refresh()
+cpu_target.typing_context.refresh()
+marks.append(time.perf_counter())
+import dynscale.certify, dynscale.cli.scale, dynscale.io.jobfile, dynscale.report
+marks.append(time.perf_counter())
+from dynscale.cli import main
+with contextlib.redirect_stdout(io.StringIO()):
+    main(["scale", sys.argv[1]])
+marks.append(time.perf_counter())
+print(" ".join(f"{b - a:.6f}" for a, b in zip(marks, marks[1:])))
+"""
+STEPS = (
+    "numpy",
+    "coverage + yaml",
+    "numba",
+    "Pinocchio",
+    "scipy.linalg",
+    "numba target",
+    "dynscale imports",
+    "run (3 kernels loaded, compute, output)",
+)
+
+
+def steps(repeats: int) -> dict[str, float]:
+    """Median seconds of each step of :data:`STEPS` over ``repeats`` fresh processes."""
+    runs = []
+    for _ in range(repeats):
+        out = subprocess.run(
+            [sys.executable, "-c", _STEPS, CASE1],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+            env=_env(),
+            check=True,
+        )
+        runs.append([float(x) for x in out.stdout.split()])
+    columns = zip(*runs, strict=True)
+    return {name: sorted(col)[len(col) // 2] for name, col in zip(STEPS, columns, strict=True)}
+
+
 def median_run(argv: list[str], repeats: int, warmup: int = 1) -> tuple[float, float]:
     """Median wall time and median peak RSS of ``repeats`` fresh processes."""
     for _ in range(warmup):
@@ -87,16 +151,18 @@ def median_run(argv: list[str], repeats: int, warmup: int = 1) -> tuple[float, f
     return times[len(times) // 2], rss[len(rss) // 2]
 
 
-def measure(repeats: int = 7) -> dict[str, tuple[float, float]]:
+def measure(repeats: int = 7) -> dict[str, Any]:
+    warm = max(5, repeats // 2)  # processes of the warm scale command
     return {
         "help": median_run(["dynscale.cli", "--help"], repeats),
         "eager": median_run(["-c", EAGER_IMPORT], repeats),
         "bare": median_run(["-c", "pass"], repeats),
-        "scale": median_run(["dynscale.cli", "scale", CASE1], max(3, repeats // 2)),
+        "scale": median_run(["dynscale.cli", "scale", CASE1], warm),
         "scale_eager": median_run(
             ["-c", f"{EAGER_IMPORT}\nfrom dynscale.cli import main\nmain(['scale', {CASE1!r}])"],
-            max(3, repeats // 2),
+            warm,
         ),
+        "steps": steps(warm),
     }
 
 
@@ -109,6 +175,7 @@ def bench_cli(repeats: int = 7) -> list:
     (t_help, mb_help), (t_eager, mb_eager) = m["help"], m["eager"]
     t_bare, mb_bare = m["bare"]
     t_scale, t_scale_eager = m["scale"][0], m["scale_eager"][0]
+    made_of = ", ".join(f"{name} {fmt_time(t)}" for name, t in m["steps"].items())
     return [
         Row(
             "cli: dynscale --help",
@@ -131,15 +198,20 @@ def bench_cli(repeats: int = 7) -> list:
             "fresh processes after a first run that fills numba's cache; certified scaling "
             "of both models and the text table; baseline: the same command after importing "
             f"what the eager `import dynscale` loaded ({fmt_time(SCALE_RECORDED)} recorded "
-            "in issue 12 before this work)",
+            f"in issue 12 before this work); made of (medians, interpreter "
+            f"{fmt_time(m['bare'][0])}): {made_of}",
         ),
     ]
 
 
 def main() -> int:
     m = measure()
-    for key, (t, mb) in m.items():
-        print(f"{key:6s} {t:.3f} s {mb:.0f} MB")
+    for key, value in m.items():
+        if key != "steps":
+            print(f"{key:11s} {value[0]:.3f} s {value[1]:.0f} MB")
+    print("warm scale, made of:")
+    for name, t in m["steps"].items():
+        print(f"  {name:40s} {t:.3f} s")
     ok = m["help"][0] <= HELP_SECONDS and m["help"][1] <= HELP_MB
     return 0 if ok and m["scale"][0] <= SCALE_SECONDS else 1
 
