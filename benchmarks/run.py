@@ -12,8 +12,8 @@ and its baseline measured in the same run, on the same data. Rows:
 * ``optimize``: :func:`dynscale.optimize_timing` on Case I (elastic), the wall-clock time
   until the certified T meets the issue's target 0.290 s (uniform optimum 0.3943 s), and the
   time of each refinement level (``benchmarks/bench_optimize.py``);
-* ``compile``: the first jets call with an empty and with a warm numba cache, each in a
-  fresh process (``benchmarks/bench_compile.py``);
+* ``compile``: the first ``dynscale scale examples/case1.toml`` with an empty and with a
+  warm numba cache, each in a fresh process (``benchmarks/bench_compile.py``);
 * ``sweep``: ``dynscale sweep`` throughput on a local cluster of 2 workers against a serial
   loop, its per-task overhead, and client memory at 10,000 and 100,000 tiny tasks
   (``benchmarks/bench_sweep.py``);
