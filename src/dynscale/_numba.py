@@ -31,7 +31,7 @@ __all__ = ["COMPILE_NOTICE", "njit"]
 
 #: Said on stderr (a terminal), once per process, when a kernel compiles that no cache spares.
 COMPILE_NOTICE = (
-    "dynscale: compiling the numba kernels for this machine (once, about half a minute; "
+    "dynscale: compiling its numba kernels for this machine (once, up to half a minute; "
     "later runs load them from numba's cache)"
 )
 
