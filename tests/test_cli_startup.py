@@ -3,6 +3,7 @@
 No timed assertions: the times are measured by ``benchmarks/bench_cli.py``.
 """
 
+import gc
 import io
 import subprocess
 import sys
@@ -94,3 +95,31 @@ def test_a_compile_of_a_dynscale_kernel_says_one_line_once_on_a_terminal(monkeyp
     _compiled("dynscale.probe", "x * 2.0")  # once per process
     assert stderr.getvalue() == (_numba.COMPILE_NOTICE + "\n" if terminal else "")
     assert not _numba._NOTICE.due
+
+
+def test_start_up_pauses_the_collector_then_freezes_what_it_made():
+    from dynscale.cli.common import start_up
+
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+    try:
+        with start_up():
+            assert not gc.isenabled()
+            made = [[] for _ in range(1000)]
+        assert gc.isenabled() and gc.get_freeze_count() >= len(made)
+    finally:
+        gc.unfreeze()
+    gc.disable()  # a caller that manages the collector: left alone
+    try:
+        with start_up():
+            pass
+        assert not gc.isenabled() and gc.get_freeze_count() == 0
+    finally:
+        gc.enable()
+
+
+def test_main_gives_the_collector_back_as_it_was(capsys):
+    from dynscale.cli import main
+
+    assert main(["scale", str(CASE1), "--samples", "11"]) == 0
+    assert "case1" in capsys.readouterr().out
+    assert gc.isenabled() and gc.get_freeze_count() == 0

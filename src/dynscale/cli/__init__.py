@@ -27,6 +27,8 @@ numba, scipy, matplotlib, casadi) are imported by the commands that use them, so
 from __future__ import annotations
 
 import argparse
+import atexit
+import gc
 import os
 import sys
 import traceback
@@ -160,6 +162,30 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (see the module docstring)."""
+    owned = gc.get_freeze_count() == 0  # else the caller manages the collector
+    try:
+        return _main(argv)
+    finally:
+        if owned:  # the objects a command's start-up froze (common.start_up), given back
+            gc.unfreeze()
+            _skip_the_last_collection()
+
+
+def _skip_the_last_collection() -> None:
+    """Freeze every object at exit, so that the interpreter's last full collection skips them.
+
+    At exit the interpreter collects once more over every object still alive (numba's,
+    numpy's, Pinocchio's: about 0.1 s of a warm ``dynscale scale``) only to free memory the
+    process gives back anyway. Frozen, they are skipped; what is left undone is the
+    finalizers of objects in reference cycles, on which no command relies (each writes and
+    closes its files, closes its Dask cluster, and ``main`` flushes stdout). Registered once,
+    at exit only: a caller's process keeps its collector as it was until then.
+    """
+    atexit.unregister(gc.freeze)
+    atexit.register(gc.freeze)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     args = None
     try:
         args = _parse(argv)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import json
 import math
 import sys
@@ -128,6 +129,28 @@ def positive_lam_or_end(text: str) -> str | float:
     """``--lam`` of an export: ``max``, ``min`` or a number > 0 (argparse type)."""
     lam = lam_or_end(text)
     return lam if isinstance(lam, str) else positive(text, "a number > 0, max or min")
+
+
+@contextlib.contextmanager
+def start_up() -> Iterator[None]:
+    """A command's imports and set-up, with Python's cyclic garbage collector paused.
+
+    Importing numpy, numba, Pinocchio and dynscale makes some 60,000 long-lived objects,
+    and none of them is garbage: the collector would traverse them again and again (about
+    50 ms of a warm ``dynscale scale``). So it is paused while they are made, and resumes
+    with them frozen (out of its way; :func:`dynscale.cli.main` gives them back when the
+    command ends). The command's own work runs with the collector on. Left alone when the
+    caller manages the collector (disabled, or objects already frozen).
+    """
+    if not gc.isenabled() or gc.get_freeze_count():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.freeze()
+        gc.enable()
 
 
 @contextlib.contextmanager

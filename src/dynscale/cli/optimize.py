@@ -16,6 +16,7 @@ from .common import (
     emit_json,
     load_job,
     report_paths,
+    start_up,
     write_text,
 )
 
@@ -62,12 +63,13 @@ def torque_ratio_series(results: dict, topp: ToppraResult | None) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     """Optimize each model, compare with TOPP-RA; exit 1 unless every timing is certified."""
-    from .. import report
-    from .._progress import reporter
-    from ..timing import elastic_ratio, optimize_timing, toppra_json, toppra_timing
+    with start_up():
+        from .. import report
+        from .._progress import reporter
+        from ..timing import elastic_ratio, optimize_timing, toppra_json, toppra_timing
 
-    report_path, plots = report_paths(args)
-    label, robot, path, lims, models = problem(args)
+        report_path, plots = report_paths(args)
+        label, robot, path, lims, models = problem(args)
     if args.model != "both":
         models = (args.model,)
     if args.time_limit is None and args.job is not None:

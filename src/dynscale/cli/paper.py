@@ -5,16 +5,25 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .common import EXIT_OK, PAPER_CASES, emit, emit_json, samples_count, scaling_json
+from .common import (
+    EXIT_OK,
+    PAPER_CASES,
+    emit,
+    emit_json,
+    samples_count,
+    scaling_json,
+    start_up,
+)
 
 __all__ = ["add_parser", "run"]
 
 
 def run(args: argparse.Namespace) -> int:
     """Scale the paper cases for both models; print text or JSON, optionally write figures."""
-    from .. import report
-    from ..paper import paper_case
-    from ..scaling import scale
+    with start_up():
+        from .. import report
+        from ..paper import paper_case
+        from ..scaling import scale
 
     names = PAPER_CASES if args.case == "all" else (args.case,)
     out: dict = {"samples": args.samples, "cases": {}}

@@ -15,6 +15,7 @@ from .common import (
     report_paths,
     samples_count,
     scaling_json,
+    start_up,
     write_text,
 )
 
@@ -23,14 +24,15 @@ __all__ = ["add_parser", "run"]
 
 def run(args: argparse.Namespace) -> int:
     """Solve the job; write figures, report and export; print text or JSON."""
-    from .. import report
+    with start_up():
+        from .. import report
 
-    report_path, plots = report_paths(args)
-    job = load_job(args.job)
-    if args.export is not None:
-        from ..io.export import check_target
+        report_path, plots = report_paths(args)
+        job = load_job(args.job)
+        if args.export is not None:
+            from ..io.export import check_target
 
-        check_target(args.export)
+            check_target(args.export)
     with about_job(args.job):
         result = job.run(samples=args.samples)
     files: list[Path] = []

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import argparse
 
-from .common import count_at_least
+from .common import count_at_least, start_up
 
 __all__ = ["add_parser", "run"]
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the sweep (Dask, pandas and pyarrow load only for this command)."""
-    from ..sweep.command import run as run_sweep
-
+    with start_up():
+        from ..sweep.command import run as run_sweep
     return run_sweep(args)
 
 

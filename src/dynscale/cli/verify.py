@@ -6,7 +6,16 @@ import argparse
 from typing import Any
 
 from ..errors import InputError
-from .common import EXIT_LIMIT, EXIT_OK, PAPER_CASES, emit, emit_json, lam_or_end, load_job
+from .common import (
+    EXIT_LIMIT,
+    EXIT_OK,
+    PAPER_CASES,
+    emit,
+    emit_json,
+    lam_or_end,
+    load_job,
+    start_up,
+)
 
 __all__ = ["add_parser", "run"]
 
@@ -50,9 +59,10 @@ def certified_end(args: argparse.Namespace, robot, trajectory, limits) -> float:
 
 def run(args: argparse.Namespace) -> int:
     """Simulate, check, print the verdict; exit 1 when a limit is broken or tracking fails."""
-    from ..verify import verify
+    with start_up():
+        from ..verify import verify
 
-    label, robot, trajectory, limits = problem(args)
+        label, robot, trajectory, limits = problem(args)
     if isinstance(args.lam, str):
         args.lam = certified_end(args, robot, trajectory, limits)
     result = verify(
