@@ -11,7 +11,8 @@
   this work), and what that time is made of: the same command in a process that first
   imports numpy, numba (with coverage and yaml, which numba imports when they are
   installed), Pinocchio and scipy.linalg (which numba's target initialisation imports),
-  initialises numba's CPU target and imports dynscale's modules, each step timed.
+  initialises numba's CPU target and imports dynscale's modules, each step timed (with the
+  collector paused, as in the command's start-up).
 
 Each figure is the median over the repeats; the peak RSS is the child's own high-water mark
 (``VmHWM``, written by the child at exit: ``ru_maxrss`` of a child carries the parent's peak
@@ -82,10 +83,12 @@ def _env() -> dict[str, str]:
     return env
 
 
-# The warm scale command, its start-up split into steps; prints "step=seconds ...".
+# The warm scale command, its start-up split into steps; prints the seconds of each. The
+# collector is paused over the imports, as the command line's start-up does.
 _STEPS = """
-import contextlib, io, sys, time
+import contextlib, gc, io, sys, time
 marks = [time.perf_counter()]
+gc.disable()
 import numpy
 marks.append(time.perf_counter())
 for name in ("coverage", "yaml"):  # numba imports them when they are installed
@@ -105,6 +108,7 @@ cpu_target.target_context.refresh()
 cpu_target.typing_context.refresh()
 marks.append(time.perf_counter())
 import dynscale.certify, dynscale.cli.scale, dynscale.io.jobfile, dynscale.report
+gc.enable()
 marks.append(time.perf_counter())
 from dynscale.cli import main
 with contextlib.redirect_stdout(io.StringIO()):
