@@ -123,3 +123,16 @@ def test_main_gives_the_collector_back_as_it_was(capsys):
     assert main(["scale", str(CASE1), "--samples", "11"]) == 0
     assert "case1" in capsys.readouterr().out
     assert gc.isenabled() and gc.get_freeze_count() == 0
+
+
+def _twice(x):
+    return 2.0 * x
+
+
+def test_the_kernel_decorator_is_used_as_numba_njit_is():
+    from dynscale._numba import njit
+
+    bare = njit(_twice)  # cached next to this file
+    typed = njit("float64(float64)", cache=False)(_twice)  # compiled at decoration
+    assert bare(1.5) == typed(1.5) == 3.0
+    assert len(typed.signatures) == 1 and bare.stats.cache_path  # an on-disk cache

@@ -16,6 +16,7 @@ decorates with :func:`njit` instead of ``numba.njit``:
 
 from __future__ import annotations
 
+import inspect
 import os
 import stat
 import sys
@@ -36,35 +37,37 @@ COMPILE_NOTICE = (
 )
 
 
-def njit(**options: Any) -> Callable[[Callable], Any]:
-    """``numba.njit(**options)`` (``cache=True`` by default) that works where no cache can be
-    written, and whose compiles announce themselves (see the module docstring).
+def njit(*signatures: Any, **options: Any) -> Any:
+    """``numba.njit`` (``cache=True`` by default) that works where no cache can be written.
 
-    numba looks for a cache folder next to the source, then in the user's cache folder (or
-    ``NUMBA_CACHE_DIR``), and raises at decoration, on import, when none is writable. Then:
-    a private folder under the temporary directory (set as numba's cache folder), else no
-    on-disk cache; either silently.
+    Used as ``numba.njit`` is: ``@njit``, ``@njit(**options)`` or ``@njit(signature,
+    **options)``. numba looks for a cache folder next to the source, then in the user's cache
+    folder (or ``NUMBA_CACHE_DIR``), and raises at decoration, on import, when none is
+    writable. Then: a private folder under the temporary directory (set as numba's cache
+    folder), else no on-disk cache; either silently.
     """
     options.setdefault("cache", True)
+    if len(signatures) == 1 and inspect.isfunction(signatures[0]):  # bare @njit
+        return _decorate((), options, signatures[0])
+    return lambda func: _decorate(signatures, options, func)
 
-    def wrap(func: Callable) -> Any:
-        if not options["cache"]:
-            return numba.njit(**options)(func)
+
+def _decorate(signatures: tuple, options: dict[str, Any], func: Callable) -> Any:
+    if not options["cache"]:
+        return numba.njit(*signatures, **options)(func)
+    try:
+        return numba.njit(*signatures, **options)(func)
+    except RuntimeError:  # "cannot cache function ...: no locator available"
+        pass
+    config: Any = numba.config
+    folder = None if config.CACHE_DIR else _private_folder()
+    if folder is not None:
+        config.CACHE_DIR = str(folder)
         try:
-            return numba.njit(**options)(func)
-        except RuntimeError:  # "cannot cache function ...: no locator available"
+            return numba.njit(*signatures, **options)(func)
+        except RuntimeError:
             pass
-        config: Any = numba.config
-        folder = None if config.CACHE_DIR else _private_folder()
-        if folder is not None:
-            config.CACHE_DIR = str(folder)
-            try:
-                return numba.njit(**options)(func)
-            except RuntimeError:
-                pass
-        return numba.njit(**{**options, "cache": False})(func)
-
-    return wrap
+    return numba.njit(*signatures, **{**options, "cache": False})(func)
 
 
 def _private_folder() -> Path | None:
