@@ -98,8 +98,9 @@ class _Notice(event.Listener):
     def on_start(self, ev: event.Event) -> None:
         if not self.due:
             return
-        func = getattr(ev.data.get("dispatcher"), "py_func", None)
-        if not getattr(func, "__module__", "").startswith("dynscale."):
+        data = ev.data if isinstance(ev.data, dict) else {}
+        func = getattr(data.get("dispatcher"), "py_func", None)
+        if not str(getattr(func, "__module__", None) or "").startswith("dynscale."):
             return  # numba's own helpers, or a kernel of the user's
         self.due = False
         if _terminal():
