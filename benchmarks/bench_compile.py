@@ -13,7 +13,8 @@ pseudo-terminal, so that the one-line notice dynscale prints while compiling is 
 The child records numba's ``numba:compile`` events of dynscale's kernels, so the cold row
 also says what each kernel's compile took (those of the kernels a kernel calls included).
 The recorded baseline is the issue's 7.6 s for the first command on an empty cache (issue
-12), whose target is ≤ 3 s or a one-line notice while compiling.
+12, silent; then most of it was the jets kernel, the row kernels since add their own
+compiles), whose target is ≤ 3 s or a one-line notice while compiling.
 """
 
 from __future__ import annotations
@@ -134,7 +135,7 @@ def bench_compile():
         Row(
             "compile: first dynscale scale examples/case1.toml, empty numba cache",
             fmt_time(m["cold"]),
-            f"{RECORDED_COLD} s (issue 12, recorded)",
+            f"{RECORDED_COLD} s (issue 12, recorded, silent)",
             f"{RECORDED_COLD / m['cold']:.1f}×",
             f"≤ {TARGET_COLD:.0f} s, or a one-line notice",
             m["cold"] <= TARGET_COLD or noticed,
