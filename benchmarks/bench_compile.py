@@ -13,8 +13,7 @@ pseudo-terminal, so that the one-line notice dynscale prints while compiling is 
 The child records numba's ``numba:compile`` events of dynscale's kernels, so the cold row
 also says what each kernel's compile took (those of the kernels a kernel calls included).
 The recorded baseline is the issue's 7.6 s for the first command on an empty cache (issue
-12, silent; then most of it was the jets kernel, the row kernels since add their own
-compiles), whose target is ≤ 3 s or a one-line notice while compiling.
+12, silent), whose target is ≤ 3 s or a one-line notice while compiling.
 """
 
 from __future__ import annotations
