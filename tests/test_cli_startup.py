@@ -3,6 +3,8 @@
 No timed assertions: the times are measured by ``benchmarks/bench_cli.py``.
 """
 
+import gc
+import io
 import subprocess
 import sys
 from pathlib import Path
@@ -64,3 +66,73 @@ def test_function_named_like_its_module_stays_the_function():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["True", "True"]
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def _compiled(module: str, body: str = "x + 1.0"):
+    """A new function of ``module``, compiled by numba here (no cache): a real compile."""
+    from numba import njit
+
+    space: dict = {"__name__": module}
+    exec(f"def f(x):\n    return {body}\n", space)
+    njit(cache=False)(space["f"])(1.0)
+
+
+@pytest.mark.parametrize("terminal", [True, False])
+def test_a_compile_of_a_dynscale_kernel_says_one_line_once_on_a_terminal(monkeypatch, terminal):
+    from dynscale import _numba
+
+    stderr = _Terminal() if terminal else io.StringIO()
+    monkeypatch.setattr(sys, "stderr", stderr)
+    monkeypatch.setattr(_numba._NOTICE, "due", True)  # as in a new process
+    _compiled("someone_else")  # a kernel of the user's: not ours to announce
+    assert stderr.getvalue() == ""
+    _compiled("dynscale.probe")
+    _compiled("dynscale.probe", "x * 2.0")  # once per process
+    assert stderr.getvalue() == (_numba.COMPILE_NOTICE + "\n" if terminal else "")
+    assert not _numba._NOTICE.due
+
+
+def test_start_up_pauses_the_collector_then_freezes_what_it_made():
+    from dynscale.cli.common import start_up
+
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+    try:
+        with start_up():
+            assert not gc.isenabled()
+            made = [[] for _ in range(1000)]
+        assert gc.isenabled() and gc.get_freeze_count() >= len(made)
+    finally:
+        gc.unfreeze()
+    gc.disable()  # a caller that manages the collector: left alone
+    try:
+        with start_up():
+            pass
+        assert not gc.isenabled() and gc.get_freeze_count() == 0
+    finally:
+        gc.enable()
+
+
+def test_main_gives_the_collector_back_as_it_was(capsys):
+    from dynscale.cli import main
+
+    assert main(["scale", str(CASE1), "--samples", "11"]) == 0
+    assert "case1" in capsys.readouterr().out
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+
+
+def _twice(x):
+    return 2.0 * x
+
+
+def test_the_kernel_decorator_is_used_as_numba_njit_is():
+    from dynscale._numba import njit
+
+    bare = njit(_twice)  # cached next to this file
+    typed = njit("float64(float64)", cache=False)(_twice)  # compiled at decoration
+    assert bare(1.5) == typed(1.5) == 3.0
+    assert len(typed.signatures) == 1 and bare.stats.cache_path  # an on-disk cache
