@@ -43,6 +43,7 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -51,18 +52,11 @@ from scipy.interpolate import make_interp_spline
 
 from ._checks import choice, positive_scalar, renamed_keyword
 from ._pipeline import check_inputs as _check_inputs
-from ._pipeline import sample_derivatives
+from ._pipeline import sample_derivatives, sampled_polynomials
 from ._progress import Throttle
 from .errors import InputError, InputTypeError
-from .jets import dynamics_jets
 from .model import ElasticRobot
-from .polynomials import (
-    MODELS,
-    LambdaPolynomials,
-    empty_polynomials,
-    fill_polynomials,
-    polyval,
-)
+from .polynomials import MODELS, LambdaPolynomials, Model, polyval
 from .trajectory import Trajectory
 
 __all__ = ["FEEDBACKS", "MAX_STEPS", "METHODS", "Simulation", "pd_gains", "simulate"]
@@ -243,18 +237,6 @@ class _FeedForward:
         return polyval(self.poly.torque, self.lam)
 
 
-def _polynomials(
-    robot: ElasticRobot, trajectory: Trajectory, t: np.ndarray, model: str
-) -> tuple[np.ndarray, LambdaPolynomials]:
-    """Derivatives and λ-polynomials at the times t, in vectorized chunks."""
-    derivs = sample_derivatives(trajectory, t)
-    poly = empty_polynomials(t.size, robot.dof, model)
-    for start in range(0, t.size, _CHUNK):
-        d = derivs[:, start : start + _CHUNK]
-        fill_polynomials(poly, start, robot, d, dynamics_jets(robot, d))
-    return derivs, poly
-
-
 def feedforward(
     robot: ElasticRobot, trajectory: Trajectory, lam: float, model: str, samples: int
 ) -> _FeedForward:
@@ -267,7 +249,8 @@ def feedforward(
         coefficients is not a float).
     """
     t = np.linspace(0.0, trajectory.duration, samples)
-    derivs, poly = _polynomials(robot, trajectory, t, model)
+    derivs = sample_derivatives(trajectory, t)
+    poly = sampled_polynomials(robot, trajectory, t, cast(Model, model))
     ff = _FeedForward(lam, t, derivs, poly)
     with np.errstate(over="ignore", invalid="ignore"):
         finite = all(
@@ -545,7 +528,7 @@ def run(
         mid = 0.5 * (ff.t[:-1] + ff.t[1:])
         for first in range(0, mid.size, _CHUNK):  # a chunk at a time: only the error is kept
             t_mid = mid[first : first + _CHUNK]
-            _, mid_poly = _polynomials(robot, trajectory, t_mid, model)
+            mid_poly = sampled_polynomials(robot, trajectory, t_mid, cast(Model, model))
             err = np.max(np.abs(spline(t_mid / lam) - polyval(mid_poly.torque, lam)))
             interp_err = max(interp_err, float(err))
 
