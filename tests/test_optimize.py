@@ -1,7 +1,6 @@
 """Tests of dynscale.timing (the twelve-monomial polynomial) and dynscale.optimize."""
 
 import json
-import time
 
 import numpy as np
 import pytest
@@ -393,18 +392,21 @@ def test_case_ii_acceptance():
 
 
 @pytest.mark.slow
-def test_panda_cli_under_two_minutes(capsys):
+def test_panda_cli_default_run_is_within_half_a_percent_of_the_converged_optimum(capsys):
+    # The converged optima of examples/panda.toml: the best certified T of long runs at 128
+    # intervals (level_rtol = 0), elastic and rigid. The default run (4 levels, 64 intervals,
+    # the job's time limit) must get within 0.5 % of them, certified.
     from pathlib import Path
 
     from dynscale.cli import main
 
     job = Path(__file__).resolve().parents[1] / "examples" / "panda.toml"
-    start = time.perf_counter()
     code = main(["optimize", str(job), "--json", "--quiet"])
-    elapsed = time.perf_counter() - start
     out = json.loads(capsys.readouterr().out)
-    assert code == 0 and elapsed < 120
-    assert out["elastic"]["certified"] and out["elastic"]["T"] < out["uniform"]["elastic"]["T"]
+    assert code == 0
+    for model, converged in (("elastic", 0.232796), ("rigid", 0.231006)):
+        assert out[model]["certified"]
+        assert converged * (1 - 1e-6) <= out[model]["T"] <= converged * 1.005
 
 
 # --- options, edge cases, the NLP against the core's dynamics -------------------------------
