@@ -6,7 +6,7 @@ is measured), with the default options, as ``dynscale optimize`` runs them:
 
 * Panda (``examples/panda.toml``), elastic and rigid: wall time of ``optimize_timing`` (the
   uniform optimum, the table, the levels, the continuous certificate and the simulation) and
-  its T against the converged optimum (a long run at 128 intervals, recorded below);
+  its T against the converged optimum (a long run at 256 intervals, recorded below);
 * Case II elastic: wall time and T;
 * Case I elastic: the time until a level's certified T is ≤ 0.2886 s (``target``).
 
@@ -26,9 +26,11 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 PANDA = HERE.parent / "examples" / "panda.toml"
 
-#: Converged optima of the Panda job: the best certified T of a long run (128 intervals,
-#: level_rtol = 0), s. The default run is compared with these.
-PANDA_CONVERGED = {"elastic": 0.232796, "rigid": 0.231006}
+#: Converged optima of the Panda job: the best certified T of a long run (256 intervals,
+#: levels = 6, level_rtol = 0), s. The default run is compared with these. (At 128
+#: intervals: 0.232789 and 0.230999 s; each doubling gains a third of the last, so the
+#: limits are about 0.23234 and 0.23032 s.)
+PANDA_CONVERGED = {"elastic": 0.232481, "rigid": 0.230658}
 
 TARGETS = {
     # name: (seconds, T at most, baseline text)
