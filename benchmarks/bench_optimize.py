@@ -27,8 +27,8 @@ HERE = Path(__file__).resolve().parent
 PANDA = HERE.parent / "examples" / "panda.toml"
 
 #: Converged optima of the Panda job: the best certified T of a long run (256 intervals,
-#: levels = 6, level_rtol = 0), s. The default run is compared with these. (At 128
-#: intervals: 0.232789 and 0.230999 s; each doubling gains a third of the last, so the
+#: levels = 6, level_rtol = 0), s. The default run is compared with these. (Certified at 128
+#: intervals: 0.232796 and 0.231006 s; each doubling gains a third of the last, so the
 #: limits are about 0.23234 and 0.23032 s.)
 PANDA_CONVERGED = {"elastic": 0.232481, "rigid": 0.230658}
 
