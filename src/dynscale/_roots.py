@@ -32,25 +32,25 @@ _LOWER, _UPPER, _NO_BOUND = 0, 1, -1
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _k_polyval(c, k, x):
-    """Polynomial ``c[:k]`` (ascending) at ``x``, Horner."""
-    p = c[k - 1]
-    for h in range(k - 2, -1, -1):
+def _k_polyval(c, x):
+    """Polynomial ``c`` (a tuple, ascending) at ``x``, Horner."""
+    p = c[len(c) - 1]
+    for h in range(len(c) - 2, -1, -1):
         p = p * x + c[h]
     return p
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _k_polyval_abs(c, k, x):
+def _k_polyval_abs(c, x):
     """``sum_h |c_h| x**h``: the scale of ``p(x)``'s terms (for the touch tolerance)."""
-    p = abs(c[k - 1])
-    for h in range(k - 2, -1, -1):
+    p = abs(c[len(c) - 1])
+    for h in range(len(c) - 2, -1, -1):
         p = p * x + abs(c[h])
     return p
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _k_step(c, k, n, rhs, x):
+def _k_step(c, n, rhs, x):
     """Laguerre's step at ``x`` for ``p - rhs`` (degree ``n``), the Newton step, ``p(x) - rhs``.
 
     Laguerre's step ``n / (G + sqrt((n-1)(n H - G^2)))``, ``G = p'/p``, ``H = G^2 - p''/p``,
@@ -58,10 +58,10 @@ def _k_step(c, k, n, rhs, x):
     tiny; where its denominator overflows anyway (far from every root), the Newton step is
     taken, which the safeguard bisects, instead of a zero step that would stall.
     """
-    p = c[k - 1]
+    p = c[len(c) - 1]
     dp = 0.0
     half_d2 = 0.0
-    for h in range(k - 2, -1, -1):
+    for h in range(len(c) - 2, -1, -1):
         half_d2 = half_d2 * x + dp
         dp = dp * x + p
         p = p * x + c[h]
@@ -104,7 +104,7 @@ def _k_start(lo, hi):
 
 
 @njit(cache=True, error_model="numpy")
-def _k_root(c, k, n, rhs, a, b, inc):
+def _k_root(c, n, rhs, a, b, inc):
     """Root of ``p - rhs`` in ``(a, b)``, where it changes sign once.
 
     Plain Laguerre from the middle of the bracket first (a few steps: it converges
@@ -119,7 +119,7 @@ def _k_root(c, k, n, rhs, a, b, inc):
     dxold = 0.0
     root = np.nan
     for it in range(_LAGUERRE_STEPS):
-        step, u, f = _k_step(c, k, n, rhs, x)
+        step, u, f = _k_step(c, n, rhs, x)
         xnew = x - step
         dx = abs(step)
         if f == 0.0:
@@ -139,7 +139,7 @@ def _k_root(c, k, n, rhs, a, b, inc):
     was_big = False
     was_ok = False
     for _ in range(_MAX_ITER):
-        step, u, f = _k_step(c, k, n, rhs, x)
+        step, u, f = _k_step(c, n, rhs, x)
         if (f < 0.0) == inc:
             lo = x
         else:
@@ -173,7 +173,7 @@ def _k_root(c, k, n, rhs, a, b, inc):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _k_bound(c, k, deg, rhs0, live0, rhs1, live1):
+def _k_bound(c, deg, rhs0, live0, rhs1, live1):
     """Bound above the positive roots of ``p - rhs`` for the live right-hand sides.
 
     Kioustelidis' bound ``2 max |q_h / q_d|^(1 / (d - h))`` over the coefficients ``q_h``
@@ -184,7 +184,7 @@ def _k_bound(c, k, deg, rhs0, live0, rhs1, live1):
         return 0.0
     lead = c[deg]
     bound = 0.0
-    for h in range(k - 1):
+    for h in range(len(c) - 1):
         if h == 0:
             v = 0.0
             if live0:
@@ -205,18 +205,18 @@ def _k_bound(c, k, deg, rhs0, live0, rhs1, live1):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _k_ends(c, k, breaks, nb, bound, ends, p_ends):
+def _k_ends(c, breaks, nb, bound, ends, p_ends):
     """The ends of the pieces between ``breaks[:nb]`` on ``(0, bound)``, and ``p`` there."""
     ends[0] = 0.0
     for j in range(nb):
         ends[j + 1] = min(breaks[j], bound)
     ends[nb + 1] = bound
     for j in range(nb + 2):
-        p_ends[j] = _k_polyval(c, k, ends[j])
+        p_ends[j] = _k_polyval(c, ends[j])
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _k_bracket(c, k, deg, nb, rhs, live, bound, ends, p_ends, out):
+def _k_bracket(c, deg, nb, rhs, live, bound, ends, p_ends, out):
     """Roots of ``p - rhs`` on the pieces of :func:`_k_ends`, where ``p`` is monotone.
 
     Fills ``out[:nb + 1]``: the root in each piece, or the piece's left break where
@@ -230,7 +230,7 @@ def _k_bracket(c, k, deg, nb, rhs, live, bound, ends, p_ends, out):
     for j in range(nb + 1):
         f0, f1 = p_ends[j] - rhs, p_ends[j + 1] - rhs
         if (f0 < 0.0 and f1 > 0.0) or (f0 > 0.0 and f1 < 0.0):
-            out[j] = _k_root(c, k, n, rhs, ends[j], ends[j + 1], f1 > 0.0)
+            out[j] = _k_root(c, n, rhs, ends[j], ends[j + 1], f1 > 0.0)
         elif j > 0 and f0 == 0.0 and ends[j] < bound:
             out[j] = ends[j]
 
@@ -293,8 +293,6 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
     """
     n_rows, k = c.shape
     width = lo.shape[1]
-    ct = np.zeros(5)
-    d1 = np.zeros(5)
     brk = np.empty(2)
     crit_out = np.empty(3)
     crit = np.empty(3)
@@ -306,7 +304,8 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
     side = np.empty(12, dtype=np.int8)
     gap_ok = np.empty(13, dtype=np.bool_)
     for r in range(n_rows):
-        # Trim the leading coefficients that are round-off (in the unit of lam).
+        # Trim the leading coefficients that are round-off (in the unit of lam). The row is
+        # held as a tuple of 5 (zero-padded): in registers, and every loop over it unrolled.
         top = 0.0
         for h in range(k):
             top = max(top, abs(c[r, h]) * unit_pow[h])
@@ -314,22 +313,25 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
         for h in range(k):
             if abs(c[r, h]) * unit_pow[h] > _TRIM_RTOL * top:
                 deg = h
-        for h in range(k):
-            ct[h] = c[r, h] if h <= deg else 0.0
+        ct = (
+            c[r, 0],
+            c[r, 1] if deg >= 1 else 0.0,
+            c[r, 2] if deg >= 2 else 0.0,
+            c[r, 3] if deg >= 3 else 0.0,
+            c[r, 4] if deg >= 4 else 0.0,
+        )
         low, up = lower[r], upper[r]
 
-        # Critical points: the sign changes of p' between the roots of p''.
+        # Critical points: the sign changes of p' between the roots of p'' (none below
+        # degree 2).
         nc = 0
-        if k > 2:
-            for h in range(k - 1):
-                d1[h] = ct[h + 1] * (h + 1)
-            q1 = d1[2] * 2.0 if k > 3 else 0.0
-            q2 = d1[3] * 3.0 if k > 4 else 0.0
-            nb = min(_k_small_roots(d1[1], q1, q2, max(deg - 2, 0), brk), k - 3)
-            deg1 = max(deg - 1, 0)
-            bound = _k_bound(d1, k - 1, deg1, 0.0, deg1 >= 1, 0.0, False)
-            _k_ends(d1, k - 1, brk, nb, bound, ends, p_ends)
-            _k_bracket(d1, k - 1, deg1, nb, 0.0, deg1 >= 1, bound, ends, p_ends, crit_out)
+        if deg >= 2:
+            d1 = (ct[1], ct[2] * 2.0, ct[3] * 3.0, ct[4] * 4.0)
+            nb = _k_small_roots(d1[1], d1[2] * 2.0, d1[3] * 3.0, deg - 2, brk)
+            deg1 = deg - 1
+            bound = _k_bound(d1, deg1, 0.0, True, 0.0, False)
+            _k_ends(d1, brk, nb, bound, ends, p_ends)
+            _k_bracket(d1, deg1, nb, 0.0, True, bound, ends, p_ends, crit_out)
             for j in range(nb + 1):
                 if not np.isnan(crit_out[j]):
                     crit[nc] = crit_out[j]
@@ -340,17 +342,17 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
         m = 0
         for j in range(nc):
             x = crit[j]
-            p = _k_polyval(ct, k, x)
-            tol = rtol * _k_polyval_abs(ct, k, x)
+            p = _k_polyval(ct, x)
+            tol = rtol * _k_polyval_abs(ct, x)
             if abs(p - low) <= tol or abs(p - up) <= tol:
                 cand[m] = x
                 m += 1
         live0 = np.isfinite(low) and deg >= 1
         live1 = np.isfinite(up) and deg >= 1
-        bound = _k_bound(ct, k, deg, low, live0, up, live1)
-        _k_ends(ct, k, crit, nc, bound, ends, p_ends)
-        _k_bracket(ct, k, deg, nc, low, live0, bound, ends, p_ends, r0)
-        _k_bracket(ct, k, deg, nc, up, live1, bound, ends, p_ends, r1)
+        bound = _k_bound(ct, deg, low, live0, up, live1)
+        _k_ends(ct, crit, nc, bound, ends, p_ends)
+        _k_bracket(ct, deg, nc, low, live0, bound, ends, p_ends, r0)
+        _k_bracket(ct, deg, nc, up, live1, bound, ends, p_ends, r1)
         for j in range(nc + 1):
             if not np.isnan(r0[j]):
                 cand[m] = r0[j]
@@ -365,14 +367,14 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
         for j in range(m + 1):
             left = 0.0 if j == 0 else cand[j - 1]
             probe = 0.5 * (left + cand[j]) if j < m else 2.0 * left + 1.0
-            pv = _k_polyval(ct, k, probe)
-            tol = tol_rel * _k_polyval_abs(ct, k, probe)
+            pv = _k_polyval(ct, probe)
+            tol = tol_rel * _k_polyval_abs(ct, probe)
             ok = pv >= low - tol and pv <= up + tol
             if j < m and cand[j] - left <= _GAP_RTOL * cand[j]:
                 ok = True  # gaps of a few ulps (duplicate roots)
             gap_ok[j] = ok
         for j in range(m):
-            pc = _k_polyval(ct, k, cand[j])
+            pc = _k_polyval(ct, cand[j])
             side[j] = _UPPER if abs(pc - up) < abs(pc - low) else _LOWER
         for j in range(width):
             lo[r, j] = np.nan
