@@ -2,13 +2,15 @@
 
 The derivative cascade of :mod:`dynscale.feasible`: the real roots of ``p''`` (closed
 form) cut ``(0, B)`` into pieces on which ``p'`` is monotone; every sign change of ``p'``
-on a piece is found by a bracketed Laguerre iteration; the resulting critical points cut
+on a piece is found by a bracketed iteration (Halley's steps, safeguarded by Laguerre's
+steps and bisection); the resulting critical points cut
 ``(0, B)`` into pieces on which ``p`` is monotone, where the roots of ``p - lower`` and
 ``p - upper`` are found the same way. ``B`` (Kioustelidis' bound) bounds the positive
 roots. So no sign change is missed and roots are accurate to a few ulps.
 
 One compiled kernel, :func:`row_sets`, runs the whole cascade, both bounds and the
-feasible pieces of each row while its coefficients are in registers: the two bounds share
+feasible pieces of each row while its coefficients are in registers (a tuple of 5, so
+that every loop over them is unrolled): the two bounds share
 the critical points and the values of ``p`` at the piece ends, and no temporaries of the
 size of the rows are made. Compiled on first use and cached on disk
 (``numba.njit(cache=True)``), like :mod:`dynscale.jets`.
@@ -25,13 +27,16 @@ _EPS = float(np.finfo(float).eps)
 _TINY = float(np.finfo(float).tiny)
 _MAX_BOUND = 1e300  # cap on the root bound, so that p stays finite or +-inf without NaN
 _MAX_ITER = 100  # safeguarded iteration: worst case (bisection over 1e-300..1e300) is ~70
-_LAGUERRE_STEPS = 6  # plain Laguerre steps tried first
+_PLAIN_STEPS = 6  # plain (Halley) steps tried first
 _TRIM_RTOL = 1e-14  # leading coefficients below this times the row's largest are round-off
 _GAP_RTOL = 8 * _EPS  # gaps narrower than this (relative) are round-off and are closed
 _LOWER, _UPPER, _NO_BOUND = 0, 1, -1
+# Compiled once and cached on disk; "contract" lets a multiply and an add fuse into one FMA
+# (one rounding instead of two: Horner's rule gets as accurate or better, and twice as fast).
+_JIT = {"cache": True, "fastmath": {"contract"}, "error_model": "numpy"}
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**_JIT, inline="always")
 def _k_polyval(c, x):
     """Polynomial ``c`` (a tuple, ascending) at ``x``, Horner."""
     p = c[len(c) - 1]
@@ -40,7 +45,7 @@ def _k_polyval(c, x):
     return p
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**_JIT, inline="always")
 def _k_polyval_abs(c, x):
     """``sum_h |c_h| x**h``: the scale of ``p(x)``'s terms (for the touch tolerance)."""
     p = abs(c[len(c) - 1])
@@ -49,7 +54,7 @@ def _k_polyval_abs(c, x):
     return p
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**_JIT, inline="always")
 def _k_step(c, n, rhs, x):
     """Laguerre's step at ``x`` for ``p - rhs`` (degree ``n``), the Newton step, ``p(x) - rhs``.
 
@@ -75,13 +80,36 @@ def _k_step(c, n, rhs, x):
     return u, u, f
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**_JIT, inline="always")
+def _k_halley(c, rhs, x):
+    """Halley's step at ``x`` for ``p - rhs``, the Newton step, ``p(x) - rhs``.
+
+    Halley's step ``u / (1 - u p'' / (2 p'))`` with the Newton step ``u = p / p'``: cubic
+    convergence like Laguerre's, without its square root; where the curvature term is
+    large (far from a root, or an inflection), the Newton step is taken.
+    """
+    p = c[len(c) - 1]
+    dp = 0.0
+    half_d2 = 0.0
+    for h in range(len(c) - 2, -1, -1):
+        half_d2 = half_d2 * x + dp
+        dp = dp * x + p
+        p = p * x + c[h]
+    f = p - rhs
+    u = f / dp
+    den = 1.0 - u * (half_d2 / dp)
+    if den > 0.5:
+        return u / den, u, f
+    return u, u, f
+
+
+@njit(**_JIT, inline="always")
 def _k_converged(u, dx, dxold, xnew, chained):
-    """Whether a Laguerre step of size ``dx`` to ``xnew`` has converged.
+    """Whether a Halley or Laguerre step of size ``dx`` to ``xnew`` has converged.
 
     Either the Newton step ``u`` or ``dx`` is at rounding level, or, when the step before
-    (of size ``dxold``) was a Laguerre step too (``chained``), two steps shrank fast enough
-    that the error left, at most ``dx^2 / dxold`` (the quadratic model; Laguerre is cubic),
+    (of size ``dxold``) was such a step too (``chained``), two steps shrank fast enough
+    that the error left, at most ``dx^2 / dxold`` (the quadratic model; both are cubic),
     is. A step much shorter than the Newton step is not trusted (it comes from large
     curvature, not from a nearby root).
     """
@@ -93,7 +121,7 @@ def _k_converged(u, dx, dxold, xnew, chained):
     return (au <= tol) or (small and au <= 4.0 * dx)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**_JIT, inline="always")
 def _k_start(lo, hi):
     """The first iterate in ``[lo, hi]``: geometric mean over a large ratio, else the middle."""
     if lo == 0.0:
@@ -103,12 +131,12 @@ def _k_start(lo, hi):
     return 0.5 * (lo + hi)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _k_root(c, n, rhs, a, b, inc):
     """Root of ``p - rhs`` in ``(a, b)``, where it changes sign once.
 
-    Plain Laguerre from the middle of the bracket first (a few steps: it converges
-    inside the bracket almost always); when it leaves the bracket or does not converge, a
+    Plain Halley steps from the middle of the bracket first (a few steps: they converge
+    inside the bracket almost always); when they leave the bracket or do not converge, a
     safeguarded Laguerre iteration: the step is taken when it stays in the bracket, at
     least halves the step before last (as in Numerical Recipes' ``rtsafe``) and is not the
     second step in a row to move ``x`` by more than half its value; otherwise the bracket
@@ -118,8 +146,8 @@ def _k_root(c, n, rhs, a, b, inc):
     x = _k_start(a, b)
     dxold = 0.0
     root = np.nan
-    for it in range(_LAGUERRE_STEPS):
-        step, u, f = _k_step(c, n, rhs, x)
+    for it in range(_PLAIN_STEPS):
+        step, u, f = _k_halley(c, rhs, x)
         xnew = x - step
         dx = abs(step)
         if f == 0.0:
@@ -172,7 +200,7 @@ def _k_root(c, n, rhs, a, b, inc):
     return 0.5 * (lo + hi)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**_JIT, inline="always")
 def _k_bound(c, deg, rhs0, live0, rhs1, live1):
     """Bound above the positive roots of ``p - rhs`` for the live right-hand sides.
 
@@ -204,7 +232,7 @@ def _k_bound(c, deg, rhs0, live0, rhs1, live1):
     return min(2.0 * bound, _MAX_BOUND)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**_JIT, inline="always")
 def _k_ends(c, breaks, nb, bound, ends, p_ends):
     """The ends of the pieces between ``breaks[:nb]`` on ``(0, bound)``, and ``p`` there."""
     ends[0] = 0.0
@@ -215,7 +243,7 @@ def _k_ends(c, breaks, nb, bound, ends, p_ends):
         p_ends[j] = _k_polyval(c, ends[j])
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**_JIT, inline="always")
 def _k_bracket(c, deg, nb, rhs, live, bound, ends, p_ends, out):
     """Roots of ``p - rhs`` on the pieces of :func:`_k_ends`, where ``p`` is monotone.
 
@@ -235,7 +263,7 @@ def _k_bracket(c, deg, nb, rhs, live, bound, ends, p_ends, out):
             out[j] = ends[j]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**_JIT, inline="always")
 def _k_sort(x, m):
     """Sort ``x[:m]`` in place (insertion sort: at most 11 entries)."""
     for i in range(1, m):
@@ -247,7 +275,7 @@ def _k_sort(x, m):
         x[j + 1] = v
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**_JIT, inline="always")
 def _k_small_roots(c0, c1, c2, deg, out):
     """Positive roots of a polynomial of degree <= 2, sorted, into ``out``; their number."""
     r1, r2 = np.nan, np.nan
@@ -271,7 +299,7 @@ def _k_small_roots(c0, c1, c2, deg, out):
     return m
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, count):
     """Feasible intervals of every row, written into the padded arrays (the kernel of
     :func:`dynscale.feasible.solve_rows`; inputs checked there).

@@ -12,7 +12,7 @@ Roots come from a derivative cascade (:mod:`dynscale._roots`) instead of
 companion-matrix eigenvalues (which are slow in batches, and lose near-double
 roots to complex pairs): the real roots of ``p''`` (closed form) cut ``(0, B)``
 into pieces on which ``p'`` is monotone, every sign change of ``p'`` on a piece
-is found by a bracketed Laguerre iteration, and the resulting critical points
+is found by a bracketed Halley iteration (safeguarded), and the resulting critical points
 cut ``(0, B)`` into pieces on which ``p`` is monotone, where the roots of
 ``p - lower`` and ``p - upper`` are found the same way. ``B`` bounds the
 positive roots. So no sign change is missed, roots are accurate to a few ulps,
