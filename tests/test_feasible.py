@@ -18,6 +18,7 @@ from dynscale.feasible import (
     intersect_rows,
     solve_rows,
 )
+from dynscale._pipeline import solve_compact
 from dynscale.intervals import IntervalSet
 
 INF = math.inf
@@ -250,6 +251,28 @@ def test_quartic_with_four_pieces_and_a_touch():
     s = rows.row(0)
     assert len(s) == 3 and s.lo[1] == s.hi[1] == pytest.approx(2.5, rel=1e-12)
     assert rows.lo_side[0, 1] == rows.hi_side[0, 1] == LOWER
+
+
+def test_compact_sets_are_the_padded_sets():
+    """solve_compact solves into two columns and solves the rows with more intervals again,
+    wider; strided coefficients are taken a chunk at a time: the same sets as solve_rows in
+    as many columns as the most intervals of a row."""
+    rng = np.random.default_rng(7)
+    n = 40_000  # more than two chunks
+    planes = rng.normal(size=(5, n))  # (n, 5) coefficients seen through strides
+    planes[:, ::997] = np.polynomial.polynomial.polyfromroots([1, 2, 3, 4])[:, None]
+    coeffs = planes.T
+    full = solve_rows(coeffs, -0.5, 0.5)
+    compact = solve_compact(coeffs, -0.5, 0.5)
+    assert compact.lo.shape == (n, 4)  # four intervals in the rows of roots 1, 2, 3, 4
+    for name in ("lo", "hi", "valid", "lo_side", "hi_side"):
+        np.testing.assert_array_equal(getattr(compact, name), getattr(full, name)[:, :4])
+    _check_structure(compact, n)
+    _check_row(coeffs[997], -0.5, 0.5, compact, 997)
+    # Rows of one interval at most: one column.
+    one = solve_compact([[0.0, 1.0], [2.0, 1.0], [5.0, 0.0]], 1.0, 3.0)
+    assert one.lo.shape == (3, 1)
+    assert [str(one.row(r)) for r in range(3)] == ["[1, 3]", "(0, 1]", "∅"]
 
 
 def test_zero_leading_coefficients_are_trimmed():

@@ -31,12 +31,12 @@ _PLAIN_STEPS = 6  # plain (Halley) steps tried first
 _TRIM_RTOL = 1e-14  # leading coefficients below this times the row's largest are round-off
 _GAP_RTOL = 8 * _EPS  # gaps narrower than this (relative) are round-off and are closed
 _LOWER, _UPPER, _NO_BOUND = 0, 1, -1
-# Compiled once and cached on disk; "contract" lets a multiply and an add fuse into one FMA
-# (one rounding instead of two: Horner's rule gets as accurate or better, and twice as fast).
-_JIT = {"cache": True, "fastmath": {"contract"}, "error_model": "numpy"}
+# Every kernel is cached on disk; fastmath "contract" (only) lets a multiply and an add fuse
+# into one FMA: one rounding instead of two, so Horner's rule is as accurate or better, and
+# twice as fast.
 
 
-@njit(**_JIT, inline="always")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
 def _k_polyval(c, x):
     """Polynomial ``c`` (a tuple, ascending) at ``x``, Horner."""
     p = c[len(c) - 1]
@@ -45,7 +45,7 @@ def _k_polyval(c, x):
     return p
 
 
-@njit(**_JIT, inline="always")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
 def _k_polyval_abs(c, x):
     """``sum_h |c_h| x**h``: the scale of ``p(x)``'s terms (for the touch tolerance)."""
     p = abs(c[len(c) - 1])
@@ -54,7 +54,7 @@ def _k_polyval_abs(c, x):
     return p
 
 
-@njit(**_JIT, inline="always")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
 def _k_step(c, n, rhs, x):
     """Laguerre's step at ``x`` for ``p - rhs`` (degree ``n``), the Newton step, ``p(x) - rhs``.
 
@@ -80,7 +80,7 @@ def _k_step(c, n, rhs, x):
     return u, u, f
 
 
-@njit(**_JIT, inline="always")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
 def _k_halley(c, rhs, x):
     """Halley's step at ``x`` for ``p - rhs``, the Newton step, ``p(x) - rhs``.
 
@@ -103,7 +103,7 @@ def _k_halley(c, rhs, x):
     return u, u, f
 
 
-@njit(**_JIT, inline="always")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
 def _k_converged(u, dx, dxold, xnew, chained):
     """Whether a Halley or Laguerre step of size ``dx`` to ``xnew`` has converged.
 
@@ -121,7 +121,7 @@ def _k_converged(u, dx, dxold, xnew, chained):
     return (au <= tol) or (small and au <= 4.0 * dx)
 
 
-@njit(**_JIT, inline="always")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
 def _k_start(lo, hi):
     """The first iterate in ``[lo, hi]``: geometric mean over a large ratio, else the middle."""
     if lo == 0.0:
@@ -131,7 +131,7 @@ def _k_start(lo, hi):
     return 0.5 * (lo + hi)
 
 
-@njit(**_JIT)
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def _k_root(c, n, rhs, a, b, inc):
     """Root of ``p - rhs`` in ``(a, b)``, where it changes sign once.
 
@@ -200,7 +200,7 @@ def _k_root(c, n, rhs, a, b, inc):
     return 0.5 * (lo + hi)
 
 
-@njit(**_JIT, inline="always")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
 def _k_bound(c, deg, rhs0, live0, rhs1, live1):
     """Bound above the positive roots of ``p - rhs`` for the live right-hand sides.
 
@@ -232,7 +232,7 @@ def _k_bound(c, deg, rhs0, live0, rhs1, live1):
     return min(2.0 * bound, _MAX_BOUND)
 
 
-@njit(**_JIT, inline="always")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
 def _k_ends(c, breaks, nb, bound, ends, p_ends):
     """The ends of the pieces between ``breaks[:nb]`` on ``(0, bound)``, and ``p`` there."""
     ends[0] = 0.0
@@ -243,7 +243,7 @@ def _k_ends(c, breaks, nb, bound, ends, p_ends):
         p_ends[j] = _k_polyval(c, ends[j])
 
 
-@njit(**_JIT, inline="always")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
 def _k_bracket(c, deg, nb, rhs, live, bound, ends, p_ends, out):
     """Roots of ``p - rhs`` on the pieces of :func:`_k_ends`, where ``p`` is monotone.
 
@@ -263,7 +263,7 @@ def _k_bracket(c, deg, nb, rhs, live, bound, ends, p_ends, out):
             out[j] = ends[j]
 
 
-@njit(**_JIT, inline="always")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
 def _k_sort(x, m):
     """Sort ``x[:m]`` in place (insertion sort: at most 11 entries)."""
     for i in range(1, m):
@@ -275,7 +275,7 @@ def _k_sort(x, m):
         x[j + 1] = v
 
 
-@njit(**_JIT, inline="always")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
 def _k_small_roots(c0, c1, c2, deg, out):
     """Positive roots of a polynomial of degree <= 2, sorted, into ``out``; their number."""
     r1, r2 = np.nan, np.nan
@@ -299,7 +299,7 @@ def _k_small_roots(c0, c1, c2, deg, out):
     return m
 
 
-@njit(**_JIT)
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, count):
     """Feasible intervals of every row, written into the padded arrays (the kernel of
     :func:`dynscale.feasible.solve_rows`; inputs checked there).
@@ -315,9 +315,11 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
         ``lam_unit**h``: leading coefficients with ``|c_h| lam_unit**h`` at most 1e-14
         of the row's largest such magnitude are round-off and are dropped.
     lo, hi, valid, lo_side, hi_side : ndarray, shape (R, M)
-        Outputs, as in :class:`dynscale.feasible.RowSets` (every entry is written).
+        Outputs, as in :class:`dynscale.feasible.RowSets` (every entry is written); ``M``
+        may be below the most intervals a row can have, and a row's first ``M`` intervals
+        are then written.
     count : ndarray of int, shape (R,)
-        Output: the number of intervals of each row.
+        Output: the number of intervals of each row (also those past ``M``).
     """
     n_rows, k = c.shape
     width = lo.shape[1]
@@ -410,24 +412,27 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
             valid[r, j] = False
             lo_side[r, j] = _NO_BOUND
             hi_side[r, j] = _NO_BOUND
+        # Intervals past the width are counted, not written (the caller widens and solves
+        # those rows again).
         ns = 0
         if gap_ok[0]:
             lo[r, 0] = 0.0
             ns = 1
         for j in range(m):
-            if not gap_ok[j] and ns < width:
-                lo[r, ns] = cand[j]
-                lo_side[r, ns] = side[j]
+            if not gap_ok[j]:
+                if ns < width:
+                    lo[r, ns] = cand[j]
+                    lo_side[r, ns] = side[j]
                 ns += 1
         ne = 0
         for j in range(m):
-            if not gap_ok[j + 1] and ne < width:
-                hi[r, ne] = cand[j]
-                hi_side[r, ne] = side[j]
+            if not gap_ok[j + 1]:
+                if ne < width:
+                    hi[r, ne] = cand[j]
+                    hi_side[r, ne] = side[j]
                 ne += 1
         if gap_ok[m] and ne < width:
             hi[r, ne] = np.inf
-            ne += 1
-        for j in range(ns):
+        for j in range(min(ns, width)):
             valid[r, j] = True
         count[r] = ns

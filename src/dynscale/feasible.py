@@ -21,8 +21,9 @@ the bound. Each gap between consecutive candidates is then feasible or not as a
 whole, which one evaluation decides.
 
 Each row is solved start to end by one compiled kernel (:func:`dynscale._roots.row_sets`),
-and rows are solved in chunks of ``_CHUNK``, so that the memory beyond the result
-(the full-width padded sets of one chunk) is bounded.
+which writes the sets straight into the result, in chunks of ``_CHUNK`` rows (so that
+strided inputs are made contiguous a chunk at a time); the compact solve writes two
+columns and solves the rare rows with more intervals again, wider.
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ UPPER: int = 1
 NO_BOUND: int = -1
 
 _CHUNK = 16384  # rows solved at once (see the module docstring)
+_COMPACT = 2  # columns that solve_compact solves every row into
 
 
 @dataclass(frozen=True, eq=False)
@@ -181,13 +183,8 @@ def solve_rows(
     (0, ∞)
     """
     c, lo_b, hi_b = _check_solve(coeffs, lower, upper, touch_rtol, lam_unit)
-    n_max = max(1, 3 * (c.shape[1] - 1) - 1)
-    if c.shape[0] <= _CHUNK:
-        return _solve_chunk(c, lo_b, hi_b, touch_rtol, n_max, lam_unit)
-    out = _padded(c.shape[0], n_max)
-    for part, sets in _solve_chunks(c, lo_b, hi_b, touch_rtol, n_max, lam_unit):
-        _fill(out, part, sets)
-    return out
+    sets, _ = _solve(c, lo_b, hi_b, touch_rtol, max(1, 3 * (c.shape[1] - 1) - 1), lam_unit)
+    return sets
 
 
 def intersect_rows(rows: RowSets, group, n_groups: int) -> list[Bound]:
@@ -256,23 +253,26 @@ def solve_compact(
     The same row sets, for callers that keep them to intersect
     (not to index by column): most rows have one or two intervals out of the
     ``3 * D - 1`` columns, so this takes a fraction of the memory, and it never
-    holds the padded width for more than one chunk of rows.
+    holds the padded width.
     """
     c, lo_b, hi_b = _check_solve(coeffs, lower, upper, touch_rtol, lam_unit)
-    # Chunks go straight into the result, which widens (rarely: a row with more intervals
-    # than any before) instead of being collected and copied, so the sets exist once.
-    out = _padded(c.shape[0], 1)
-    for part, sets in _solve_chunks(c, lo_b, hi_b, touch_rtol, None, lam_unit):
-        if sets.lo.shape[1] > out.lo.shape[1]:
-            wider = _padded(c.shape[0], sets.lo.shape[1])
-            _fill(
-                wider,
-                slice(0, part.start),
-                RowSets(*(getattr(out, f)[: part.start] for f in _FIELDS)),
-            )
-            out = wider
-        _fill(out, part, sets)
-    return out
+    # Solved into two columns (most rows need one or two); the rows with more intervals are
+    # solved again into as many columns as the most of them: the sets exist once, and
+    # never at the padded width.
+    sets, count = _solve(c, lo_b, hi_b, touch_rtol, _COMPACT, lam_unit)
+    need = max(1, int(count.max(initial=0)))
+    if need < _COMPACT:
+        return RowSets(*(getattr(sets, f)[:, :need].copy() for f in _FIELDS))
+    if need == _COMPACT:
+        return sets
+    more = np.flatnonzero(count > _COMPACT)
+    extra, _ = _solve(c[more], lo_b[more], hi_b[more], touch_rtol, need, lam_unit)
+    wide = _padded(c.shape[0], need)
+    for name in _FIELDS:
+        column = getattr(wide, name)
+        column[:, :_COMPACT] = getattr(sets, name)
+        column[more] = getattr(extra, name)
+    return wide
 
 
 # -- input checks and preprocessing ------------------------------------------
@@ -320,34 +320,21 @@ def _check_solve(
     return c, lo, hi
 
 
-def _solve_chunks(
+def _solve(
     c: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
     rtol: float,
-    n_max: int | None,
+    width: int,
     lam_unit: float = 1.0,
-):
-    """Row sets of consecutive chunks of ``_CHUNK`` rows: yields ``(slice, RowSets)``."""
-    for start in range(0, c.shape[0], _CHUNK):
-        part = slice(start, start + _CHUNK)
-        yield part, _solve_chunk(c[part], lower[part], upper[part], rtol, n_max, lam_unit)
+) -> tuple[RowSets, np.ndarray]:
+    """Row sets in ``width`` columns (a row's first ``width`` intervals) and the number of
+    intervals of each row, on checked inputs (the compiled row kernel).
 
-
-def _solve_chunk(
-    c: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    rtol: float,
-    n_max: int | None,
-    lam_unit: float = 1.0,
-) -> RowSets:
-    """:func:`solve_rows` on checked inputs, all rows at once (the compiled row kernel).
-
-    ``n_max`` columns in the result, or None for as many as the most intervals of a row.
+    Inputs are made contiguous ``_CHUNK`` rows at a time, so that strided coefficients
+    (planes of a larger array) are never copied whole.
     """
     n, k = c.shape
-    width = max(1, 3 * (k - 1) - 1)  # enough for any row (see RowSets)
     out = RowSets(
         np.empty((n, width)),
         np.empty((n, width)),
@@ -357,17 +344,16 @@ def _solve_chunk(
     )
     count = np.empty(n, dtype=np.intp)
     unit_pow = float(lam_unit) ** np.arange(k)
-    c = np.ascontiguousarray(c, dtype=float)
-    lower, upper = np.ascontiguousarray(lower), np.ascontiguousarray(upper)
     rtol = float(rtol)
-    row_sets(
-        c, lower, upper, rtol, unit_pow, out.lo, out.hi, out.valid, out.lo_side, out.hi_side, count
-    )
-    if n_max is None:
-        n_max = max(1, int(count.max(initial=0)))
-    if n_max == width:
-        return out
-    return RowSets(*(getattr(out, f)[:, :n_max].copy() for f in _FIELDS))
+    for start in range(0, n, _CHUNK):
+        part = slice(start, start + _CHUNK)
+        c_part = np.ascontiguousarray(c[part], dtype=float)
+        lo_part, hi_part = np.ascontiguousarray(lower[part]), np.ascontiguousarray(upper[part])
+        lo, hi, valid, lo_side, hi_side = (getattr(out, f)[part] for f in _FIELDS)
+        row_sets(
+            c_part, lo_part, hi_part, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, count[part]
+        )
+    return out, count
 
 
 def _padded(n: int, width: int) -> RowSets:
@@ -379,13 +365,6 @@ def _padded(n: int, width: int) -> RowSets:
         np.full((n, width), NO_BOUND, dtype=np.int8),
         np.full((n, width), NO_BOUND, dtype=np.int8),
     )
-
-
-def _fill(out: RowSets, rows: slice, sets: RowSets) -> None:
-    """Copy ``sets`` into rows ``rows`` (and its first columns) of ``out``."""
-    cols = slice(0, sets.lo.shape[1])
-    for name in _FIELDS:
-        getattr(out, name)[rows, cols] = getattr(sets, name)
 
 
 # -- intersection ----------------------------------------------------------------
