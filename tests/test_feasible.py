@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from dynscale._pipeline import solve_compact
 from dynscale.feasible import (
     LOWER,
     NO_BOUND,
@@ -18,7 +19,6 @@ from dynscale.feasible import (
     intersect_rows,
     solve_rows,
 )
-from dynscale._pipeline import solve_compact
 from dynscale.intervals import IntervalSet
 
 INF = math.inf
