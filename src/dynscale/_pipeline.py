@@ -65,7 +65,7 @@ class Rows:
     lower, upper : ndarray, shape (R,)
         Bounds of each row.
     kind : ndarray of int32, shape (R,)
-        Index into ``kinds``.
+        Index into ``kinds`` (a read-only view of 0 when there is one kind).
     sample, joint : ndarray of int32, shape (R,)
         Sample and joint (0-based) of each row.
     kinds : tuple of str
@@ -87,6 +87,15 @@ class Rows:
 def stack_rows(blocks: list[LimitRows], lam_unit: float = 1.0) -> Rows:
     """The rows of all limit blocks, solved; round-off judged with λ in units of ``lam_unit``
     (the duration, so that sets scale with the time unit)."""
+    return _solved(_stacked(blocks), lam_unit)
+
+
+_Stacked = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple]
+
+
+def _stacked(blocks: list[LimitRows]) -> _Stacked:
+    """The rows of all limit blocks, flattened: coeffs, lower, upper, kind, sample, joint and
+    the kinds (the fields of :class:`Rows` but the sets)."""
     kinds = tuple(dict.fromkeys(b.kind for b in blocks))
     # Filled in place rather than concatenated from per-block copies: at 100,000 samples
     # each (R,) array is 5.6 MB and the coefficients 28 MB, so copies would add up.
@@ -96,7 +105,10 @@ def stack_rows(blocks: list[LimitRows], lam_unit: float = 1.0) -> Rows:
     # one quartic block (motor torque alone, the common case) is used as it is, not copied
     c = blocks[0].coeffs.reshape(n_rows, 5) if single else np.zeros((n_rows, 5))
     lo, hi = np.empty(n_rows), np.empty(n_rows)
-    kind, sample, joint = (np.empty(n_rows, dtype=np.int32) for _ in range(3))
+    sample, joint = np.empty(n_rows, dtype=np.int32), np.empty(n_rows, dtype=np.int32)
+    # one kind (the common case): every row's index is 0, a read-only view of one value
+    one = len(kinds) == 1
+    kind = np.broadcast_to(np.int32(0), (n_rows,)) if one else np.empty(n_rows, dtype=np.int32)
     start = 0
     for b, size in zip(blocks, sizes, strict=True):
         s, n, d = b.coeffs.shape
@@ -104,14 +116,19 @@ def stack_rows(blocks: list[LimitRows], lam_unit: float = 1.0) -> Rows:
         if not single:
             c[part, :d] = b.coeffs.reshape(size, d)
         lo[part], hi[part] = b.lower.reshape(-1), b.upper.reshape(-1)
-        kind[part] = kinds.index(b.kind)
+        if not one:
+            kind[part] = kinds.index(b.kind)
         sample[part].reshape(s, n)[...] = np.arange(s)[:, None]
         joint[part].reshape(s, n)[...] = np.arange(n)
         start += size
-    # Compact row sets: the same sets in as many columns as the most intervals of a row,
-    # with round-off judged with λ in units of the duration (sets proportional to it).
-    sets = solve_compact(c, lo, hi, lam_unit=lam_unit)
-    return Rows(c, lo, hi, kind, sample, joint, kinds, sets)
+    return c, lo, hi, kind, sample, joint, kinds
+
+
+def _solved(stacked: _Stacked, lam_unit: float) -> Rows:
+    """The stacked rows with their sets: compact (as many columns as the most intervals of a
+    row), round-off judged with λ in units of the duration (sets proportional to it)."""
+    c, lo, hi = stacked[:3]
+    return Rows(*stacked, solve_compact(c, lo, hi, lam_unit=lam_unit))
 
 
 def as_limits(limits: object) -> tuple[Limit, ...]:
@@ -244,7 +261,8 @@ def solve_at(
     poly = sampled_polynomials(robot, trajectory, times, model)
     check_finite(poly, trajectory.duration)
     s = times / trajectory.duration
-    rows = stack_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
+    # The limits' blocks (their bound arrays) are gone before the rows are solved.
+    rows = _solved(_stacked([r for lim in lims for r in lim.rows(poly, s)]), trajectory.duration)
     res = _result(model, trajectory.duration, times, poly, lims, rows, robot.joint_names)
     return replace(res, robot=robot, trajectory=trajectory)
 

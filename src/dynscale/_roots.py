@@ -306,8 +306,9 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
 
     Parameters
     ----------
-    c : ndarray, shape (R, K)
-        Ascending coefficients, ``K <= 5``.
+    c : ndarray, shape (K, R)
+        Ascending coefficients, ``K <= 5``, plane by plane (``c[h]`` multiplies
+        ``lam**h`` in every row).
     lower, upper : ndarray, shape (R,)
     rtol : float
         Touch tolerance, relative to ``sum_h |c_h| lam**h``.
@@ -321,7 +322,7 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
     count : ndarray of int, shape (R,)
         Output: the number of intervals of each row (also those past ``M``).
     """
-    n_rows, k = c.shape
+    k, n_rows = c.shape
     width = lo.shape[1]
     brk = np.empty(2)
     crit_out = np.empty(3)
@@ -338,17 +339,17 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
         # held as a tuple of 5 (zero-padded): in registers, and every loop over it unrolled.
         top = 0.0
         for h in range(k):
-            top = max(top, abs(c[r, h]) * unit_pow[h])
+            top = max(top, abs(c[h, r]) * unit_pow[h])
         deg = 0
         for h in range(k):
-            if abs(c[r, h]) * unit_pow[h] > _TRIM_RTOL * top:
+            if abs(c[h, r]) * unit_pow[h] > _TRIM_RTOL * top:
                 deg = h
         ct = (
-            c[r, 0],
-            c[r, 1] if deg >= 1 else 0.0,
-            c[r, 2] if deg >= 2 else 0.0,
-            c[r, 3] if deg >= 3 else 0.0,
-            c[r, 4] if deg >= 4 else 0.0,
+            c[0, r],
+            c[1, r] if deg >= 1 else 0.0,
+            c[2, r] if deg >= 2 else 0.0,
+            c[3, r] if deg >= 3 else 0.0,
+            c[4, r] if deg >= 4 else 0.0,
         )
         low, up = lower[r], upper[r]
 

@@ -21,9 +21,9 @@ the bound. Each gap between consecutive candidates is then feasible or not as a
 whole, which one evaluation decides.
 
 Each row is solved start to end by one compiled kernel (:func:`dynscale._roots.row_sets`),
-which writes the sets straight into the result, in chunks of ``_CHUNK`` rows (so that
-strided inputs are made contiguous a chunk at a time); the compact solve writes two
-columns and solves the rare rows with more intervals again, wider.
+which reads the coefficients plane by plane and writes the sets straight into the result;
+the compact solve writes two columns and solves the rare rows with more intervals again,
+wider.
 """
 
 from __future__ import annotations
@@ -46,7 +46,6 @@ LOWER: int = 0
 UPPER: int = 1
 NO_BOUND: int = -1
 
-_CHUNK = 16384  # rows solved at once (see the module docstring)
 _COMPACT = 2  # columns that solve_compact solves every row into
 
 
@@ -238,7 +237,7 @@ def intersect_rows(rows: RowSets, group, n_groups: int) -> list[Bound]:
         raise InputError(
             f"group: expected values in [0, {n_groups}), got range [{g.min()}, {g.max()}]"
         )
-    return _sweep(rows, g.astype(np.intp), int(n_groups))
+    return _sweep(rows, g, int(n_groups))
 
 
 # -- package-internal solving (shared through dynscale._pipeline) ---------------
@@ -331,8 +330,8 @@ def _solve(
     """Row sets in ``width`` columns (a row's first ``width`` intervals) and the number of
     intervals of each row, on checked inputs (the compiled row kernel).
 
-    Inputs are made contiguous ``_CHUNK`` rows at a time, so that strided coefficients
-    (planes of a larger array) are never copied whole.
+    The kernel reads the coefficients plane by plane, ``(D + 1, R)``: coefficients stored
+    that way (the λ-polynomials) are not copied.
     """
     n, k = c.shape
     out = RowSets(
@@ -342,18 +341,19 @@ def _solve(
         np.empty((n, width), dtype=np.int8),
         np.empty((n, width), dtype=np.int8),
     )
-    count = np.empty(n, dtype=np.intp)
+    count = np.empty(n, dtype=np.int8)  # at most 3 * 4 - 1 intervals
+    planes = np.ascontiguousarray(c.T, dtype=float)
+    lower, upper = np.ascontiguousarray(lower), np.ascontiguousarray(upper)
     unit_pow = float(lam_unit) ** np.arange(k)
-    rtol = float(rtol)
-    for start in range(0, n, _CHUNK):
-        part = slice(start, start + _CHUNK)
-        c_part = np.ascontiguousarray(c[part], dtype=float)
-        lo_part, hi_part = np.ascontiguousarray(lower[part]), np.ascontiguousarray(upper[part])
-        lo, hi, valid, lo_side, hi_side = (getattr(out, f)[part] for f in _FIELDS)
-        row_sets(
-            c_part, lo_part, hi_part, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, count[part]
-        )
+    row_sets(planes, lower, upper, float(rtol), unit_pow, *_arrays(out), count)
     return out, count
+
+
+def _arrays(
+    sets: RowSets,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The arrays of a RowSets, in the order of ``_FIELDS``."""
+    return sets.lo, sets.hi, sets.valid, sets.lo_side, sets.hi_side
 
 
 def _padded(n: int, width: int) -> RowSets:
@@ -376,23 +376,23 @@ def _sweep(rows: RowSets, group: np.ndarray, n_groups: int) -> list[Bound]:
     The lowest row on ties comes for free: a row only takes over an end that it moves.
     Groups do not interact, so the memory beyond the result is one group's running set.
     """
-    g = np.ascontiguousarray(group, dtype=np.intp)
-    # C-contiguous inputs of fixed types: the kernel is compiled once, for these.
+    # C-contiguous inputs of fixed types: the kernel is compiled once, for these (groups as
+    # int32: the rows' sample and joint indices are, and are then not copied).
+    g = np.ascontiguousarray(group, dtype=np.int32 if n_groups < 2**31 else np.intp)
     arrays = [
         np.ascontiguousarray(getattr(rows, f), dtype=t)
         for f, t in zip(_FIELDS, (float, float, bool, np.int8, np.int8), strict=True)
     ]
     lo_in, hi_in, valid, lo_side_in, hi_side_in = arrays
-    lo, hi, lo_row, hi_row, lo_side, hi_side, cuts = _intersect_groups(
+    lo, hi, lo_row, hi_row, lo_side, hi_side, cuts, start = _intersect_groups(
         lo_in, hi_in, valid, lo_side_in, hi_side_in, g, int(n_groups)
     )
     lo_row = np.where(lo == 0.0, -1, lo_row)
     hi_row = np.where(hi == np.inf, -1, hi_row)
     lo_side = np.where(lo == 0.0, NO_BOUND, lo_side).astype(np.int8)
     hi_side = np.where(hi == np.inf, NO_BOUND, hi_side).astype(np.int8)
-    need = np.bincount(g, minlength=n_groups)
-    cuts = cuts.tolist()
-    return _group_bounds(need == 0, cuts, lo, hi, lo_row, hi_row, lo_side, hi_side)
+    empty = start[1:] == start[:-1]  # groups without rows
+    return _group_bounds(empty, cuts.tolist(), lo, hi, lo_row, hi_row, lo_side, hi_side)
 
 
 @njit(cache=True)
@@ -410,7 +410,9 @@ def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups):
     Rows of a group are taken in increasing order (a stable counting sort by group); the
     running intersection meets each row's intervals in one merge, and an end moves to
     the row only where that row's end is strictly inside: on ties the lower row keeps
-    it. Returns flat arrays of the groups' intervals and ``cuts`` (n_groups + 1,).
+    it. Returns flat arrays of the groups' intervals, ``cuts`` (n_groups + 1,) where each
+    group's intervals start, and ``start`` (n_groups + 1,) where each group's rows do (in
+    the order by group).
     """
     n_rows, width = lo.shape
     start = np.zeros(n_groups + 1, dtype=np.intp)
@@ -502,6 +504,7 @@ def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups):
         res_lo_side[:n_out],
         res_hi_side[:n_out],
         cuts,
+        start,
     )
 
 

@@ -17,6 +17,8 @@ All coefficient arrays are (samples, dof, degree + 1) in ascending powers of λ.
 
 from __future__ import annotations
 
+import math
+import mmap
 from dataclasses import dataclass
 from typing import Literal
 
@@ -90,15 +92,13 @@ def empty_polynomials(samples: int, dof: int, model: str) -> LambdaPolynomials:
     """Zeroed coefficients of (samples, dof), for :func:`fill_polynomials` to fill.
 
     Coefficient planes first, seen as (S, n, k): the planes that stay zero (most of the
-    link-side monomials) are never touched, so the operating system never backs them with
-    memory. The torque, which every problem solves, stays C-contiguous.
+    link-side monomials, and the friction terms of a robot without friction) are never
+    touched, so the operating system never backs them with memory. Seen as rows, a
+    quantity's (S * n, k) coefficients are a view (no copy).
     """
     shape = (samples, dof)
     widths = dict(_WIDTHS, motor_velocity=4 if model == "elastic" else 2)
-    out = {
-        name: np.zeros((*shape, k)) if name == "torque" else _planes(k, shape)
-        for name, k in widths.items()
-    }
+    out = {name: _planes(k, shape) for name, k in widths.items()}
     return LambdaPolynomials(model=model, **out)
 
 
@@ -187,8 +187,20 @@ def _zero_below(x: np.ndarray, tol: np.ndarray) -> np.ndarray:
 
 
 def _planes(k: int, shape: tuple[int, ...]) -> np.ndarray:
-    """Zeros of shape (*shape, k) stored plane by plane (coefficient axis first)."""
-    return np.moveaxis(np.zeros((k, *shape)), 0, -1)
+    """Zeros of shape (*shape, k) stored plane by plane (coefficient axis first).
+
+    Large ones are an anonymous memory map, whose pages the operating system backs only
+    when written: ``np.zeros`` may instead hand out (and clear) memory the process used
+    before, so the planes that stay zero would take memory after all.
+    """
+    size = k * math.prod(shape)
+    if size * 8 < _MAPPED_BYTES or not hasattr(mmap, "MAP_PRIVATE"):  # (not on Windows)
+        return np.moveaxis(np.zeros((k, *shape)), 0, -1)
+    buffer = np.frombuffer(mmap.mmap(-1, size * 8, flags=mmap.MAP_PRIVATE), dtype=float)
+    return np.moveaxis(buffer.reshape(k, *shape), 0, -1)
+
+
+_MAPPED_BYTES = 1 << 20  # planes of at least this many bytes are memory-mapped
 
 
 # Number of coefficients of each quantity (motor velocity: 4 elastic, 2 rigid).
@@ -215,27 +227,36 @@ def _fill_block(
     k_inv = 1.0 / robot.stiffness
     jm, fq, ft = robot.rotor_inertia, robot.link_friction, robot.motor_friction
     q1, q2, q3 = derivs[1], derivs[2], derivs[3]
+    # Terms of a friction that is zero are not written: their planes stay untouched zeros.
+    has_fq, has_ft = bool(np.any(fq)), bool(np.any(ft))
     torque, velocity = out["torque"], out["motor_velocity"]
     torque[..., 0] = grav[0]
     if model == "elastic":
-        torque[..., 1] = (fq + ft) * q1 + ft * k_inv * grav[1]
+        if has_fq or has_ft:
+            torque[..., 1] = (fq + ft) * q1 + ft * k_inv * grav[1]
         torque[..., 2] = tau[0] + jm * q2 + jm * k_inv * grav[2] + ft * k_inv * fq * q2
-        torque[..., 3] = ft * k_inv * tau[1] + jm * k_inv * fq * q3
+        if has_fq or has_ft:
+            torque[..., 3] = ft * k_inv * tau[1] + jm * k_inv * fq * q3
         torque[..., 4] = jm * k_inv * tau[2]
         # θ̇ = q̇ + K⁻¹ (ġ + Fq q̈ + τ̇), each term with its own power of λ.
         velocity[..., 1] = q1 + k_inv * grav[1]
-        velocity[..., 2] = k_inv * fq * q2
+        if has_fq:
+            velocity[..., 2] = k_inv * fq * q2
         velocity[..., 3] = k_inv * tau[1]
     else:
-        torque[..., 1] = (fq + ft) * q1
+        if has_fq or has_ft:
+            torque[..., 1] = (fq + ft) * q1
         torque[..., 2] = tau[0] + jm * q2
         velocity[..., 1] = q1
     transmission = out["transmission_torque"]
     transmission[..., 0] = grav[0]
-    transmission[..., 1] = fq * q1
+    if has_fq:
+        transmission[..., 1] = fq * q1
     transmission[..., 2] = tau[0]
     if model != "rigid":  # zero for the rigid model, the limit K → ∞
-        np.multiply(transmission, k_inv[:, None], out=out["deflection"])
+        deflection = out["deflection"]
+        for h in (0, 1, 2) if has_fq else (0, 2):
+            np.multiply(transmission[..., h], k_inv, out=deflection[..., h])
     out["link_velocity"][..., 1] = q1
     out["link_acceleration"][..., 2] = q2
     out["link_jerk"][..., 3] = q3
