@@ -233,51 +233,54 @@ def _k_bound(c, deg, rhs0, live0, rhs1, live1):
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
-def _k_ends(c, breaks, nb, bound, ends, p_ends):
-    """The ends of the pieces between ``breaks[:nb]`` on ``(0, bound)``, and ``p`` there."""
-    ends[0] = 0.0
-    for j in range(nb):
-        ends[j + 1] = min(breaks[j], bound)
-    ends[nb + 1] = bound
-    for j in range(nb + 2):
-        p_ends[j] = _k_polyval(c, ends[j])
+def _k_ends(c, breaks, nb, bound):
+    """The ends of the pieces between the first ``nb`` of the sorted ``breaks`` (3) on
+    ``(0, bound)``, and ``p`` there: two 5-tuples, padded with ``bound``.
 
-
-@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
-def _k_bracket(c, deg, nb, rhs, live, bound, ends, p_ends, out):
-    """Roots of ``p - rhs`` on the pieces of :func:`_k_ends`, where ``p`` is monotone.
-
-    Fills ``out[:nb + 1]``: the root in each piece, or the piece's left break where
-    ``p - rhs`` is 0 there, else NaN.
+    Tuples, not arrays: they stay in registers, and no reference counting runs per row.
     """
-    for j in range(nb + 1):
-        out[j] = np.nan
+    e1 = min(breaks[0], bound) if nb > 0 else bound
+    e2 = min(breaks[1], bound) if nb > 1 else bound
+    e3 = min(breaks[2], bound) if nb > 2 else bound
+    p_bound = _k_polyval(c, bound)
+    p1 = _k_polyval(c, e1) if nb > 0 else p_bound
+    p2 = _k_polyval(c, e2) if nb > 1 else p_bound
+    p3 = _k_polyval(c, e3) if nb > 2 else p_bound
+    return (0.0, e1, e2, e3, bound), (c[0], p1, p2, p3, p_bound)
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_piece(c, n, rhs, bound, ends, p_ends, j):
+    """Root of ``p - rhs`` on piece ``j`` of :func:`_k_ends`, where ``p`` is monotone: the
+    root, or the piece's left break where ``p - rhs`` is 0 there, else NaN."""
+    f0, f1 = p_ends[j] - rhs, p_ends[j + 1] - rhs
+    if (f0 < 0.0 and f1 > 0.0) or (f0 > 0.0 and f1 < 0.0):
+        return _k_root(c, n, rhs, ends[j], ends[j + 1], f1 > 0.0)
+    if j > 0 and f0 == 0.0 and ends[j] < bound:
+        return ends[j]
+    return np.nan
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_bracket(c, deg, nb, rhs, live, bound, ends, p_ends):
+    """Roots of ``p - rhs`` on the ``nb + 1`` pieces of :func:`_k_ends` (see
+    :func:`_k_piece`): a 4-tuple, NaN past them and where there is none."""
+    nan = np.nan
     if not live:
-        return
+        return (nan, nan, nan, nan)
     n = float(deg)
-    for j in range(nb + 1):
-        f0, f1 = p_ends[j] - rhs, p_ends[j + 1] - rhs
-        if (f0 < 0.0 and f1 > 0.0) or (f0 > 0.0 and f1 < 0.0):
-            out[j] = _k_root(c, n, rhs, ends[j], ends[j + 1], f1 > 0.0)
-        elif j > 0 and f0 == 0.0 and ends[j] < bound:
-            out[j] = ends[j]
+    return (
+        _k_piece(c, n, rhs, bound, ends, p_ends, 0),
+        _k_piece(c, n, rhs, bound, ends, p_ends, 1) if nb >= 1 else nan,
+        _k_piece(c, n, rhs, bound, ends, p_ends, 2) if nb >= 2 else nan,
+        _k_piece(c, n, rhs, bound, ends, p_ends, 3) if nb >= 3 else nan,
+    )
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
-def _k_sort(x, m):
-    """Sort ``x[:m]`` in place (insertion sort: at most 11 entries)."""
-    for i in range(1, m):
-        v = x[i]
-        j = i - 1
-        while j >= 0 and x[j] > v:
-            x[j + 1] = x[j]
-            j -= 1
-        x[j + 1] = v
-
-
-@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
-def _k_small_roots(c0, c1, c2, deg, out):
-    """Positive roots of a polynomial of degree <= 2, sorted, into ``out``; their number."""
+def _k_small_roots(c0, c1, c2, deg):
+    """Positive roots of a polynomial of degree <= 2: their number and a sorted 3-tuple of
+    them, padded with inf."""
     r1, r2 = np.nan, np.nan
     if deg == 2:
         disc = c1 * c1 - 4.0 * c2 * c0
@@ -287,16 +290,32 @@ def _k_small_roots(c0, c1, c2, deg, out):
             r2 = c0 / t if t != 0.0 else 0.0
     elif deg == 1:
         r1 = -c0 / c1
-    m = 0
+    inf = np.inf
+    if r1 > 0.0 and r2 > 0.0:
+        return 2, (min(r1, r2), max(r1, r2), inf)
     if r1 > 0.0:
-        out[m] = r1
-        m += 1
+        return 1, (r1, inf, inf)
     if r2 > 0.0:
-        out[m] = r2
-        m += 1
-    if m == 2 and out[0] > out[1]:
-        out[0], out[1] = out[1], out[0]
-    return m
+        return 1, (r2, inf, inf)
+    return 0, (inf, inf, inf)
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_compact(x):
+    """The entries of ``x`` (4) that are not NaN, in order: their number and a 3-tuple of
+    the first three of them, padded with inf."""
+    inf = np.inf
+    n, y0, y1, y2 = 0, inf, inf, inf
+    for v in x:
+        if not np.isnan(v):
+            if n == 0:
+                y0 = v
+            elif n == 1:
+                y1 = v
+            elif n == 2:
+                y2 = v
+            n += 1
+    return n, (y0, y1, y2)
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy")
@@ -324,13 +343,6 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
     """
     k, n_rows = c.shape
     width = lo.shape[1]
-    brk = np.empty(2)
-    crit_out = np.empty(3)
-    crit = np.empty(3)
-    r0 = np.empty(4)
-    r1 = np.empty(4)
-    ends = np.empty(6)
-    p_ends = np.empty(6)
     cand = np.empty(12)
     side = np.empty(12, dtype=np.int8)
     gap_ok = np.empty(13, dtype=np.bool_)
@@ -354,22 +366,20 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
         low, up = lower[r], upper[r]
 
         # Critical points: the sign changes of p' between the roots of p'' (none below
-        # degree 2).
-        nc = 0
+        # degree 2), in increasing order (piece by piece).
+        nc, crit = 0, (np.inf, np.inf, np.inf)
         if deg >= 2:
             d1 = (ct[1], ct[2] * 2.0, ct[3] * 3.0, ct[4] * 4.0)
-            nb = _k_small_roots(d1[1], d1[2] * 2.0, d1[3] * 3.0, deg - 2, brk)
-            deg1 = deg - 1
-            bound = _k_bound(d1, deg1, 0.0, True, 0.0, False)
-            _k_ends(d1, brk, nb, bound, ends, p_ends)
-            _k_bracket(d1, deg1, nb, 0.0, True, bound, ends, p_ends, crit_out)
-            for j in range(nb + 1):
-                if not np.isnan(crit_out[j]):
-                    crit[nc] = crit_out[j]
-                    nc += 1
-            _k_sort(crit, nc)
+            nb, brk = _k_small_roots(d1[1], d1[2] * 2.0, d1[3] * 3.0, deg - 2)
+            bound = _k_bound(d1, deg - 1, 0.0, True, 0.0, False)
+            ends, p_ends = _k_ends(d1, brk, nb, bound)
+            nc, crit = _k_compact(_k_bracket(d1, deg - 1, nb, 0.0, True, bound, ends, p_ends))
 
         # Candidates: touches of a bound at critical points, roots of p - lower, p - upper.
+        live0 = np.isfinite(low) and deg >= 1
+        live1 = np.isfinite(up) and deg >= 1
+        bound = _k_bound(ct, deg, low, live0, up, live1)
+        ends, p_ends = _k_ends(ct, crit, nc, bound)
         m = 0
         for j in range(nc):
             x = crit[j]
@@ -378,20 +388,22 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
             if abs(p - low) <= tol or abs(p - up) <= tol:
                 cand[m] = x
                 m += 1
-        live0 = np.isfinite(low) and deg >= 1
-        live1 = np.isfinite(up) and deg >= 1
-        bound = _k_bound(ct, deg, low, live0, up, live1)
-        _k_ends(ct, crit, nc, bound, ends, p_ends)
-        _k_bracket(ct, deg, nc, low, live0, bound, ends, p_ends, r0)
-        _k_bracket(ct, deg, nc, up, live1, bound, ends, p_ends, r1)
-        for j in range(nc + 1):
+        r0 = _k_bracket(ct, deg, nc, low, live0, bound, ends, p_ends)
+        r1 = _k_bracket(ct, deg, nc, up, live1, bound, ends, p_ends)
+        for j in range(4):
             if not np.isnan(r0[j]):
                 cand[m] = r0[j]
                 m += 1
             if not np.isnan(r1[j]):
                 cand[m] = r1[j]
                 m += 1
-        _k_sort(cand, m)
+        for i in range(1, m):  # insertion sort (at most 11 entries)
+            v = cand[i]
+            j = i - 1
+            while j >= 0 and cand[j] > v:
+                cand[j + 1] = cand[j]
+                j -= 1
+            cand[j + 1] = v
 
         # Pieces: each gap between consecutive candidates is feasible or not as a whole.
         tol_rel = rtol if m > 0 else 0.0
