@@ -414,7 +414,7 @@ def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups):
     group's intervals start, and ``start`` (n_groups + 1,) where each group's rows do (in
     the order by group).
     """
-    n_rows, width = lo.shape
+    n_rows = lo.shape[0]
     start = np.zeros(n_groups + 1, dtype=np.intp)
     for r in range(n_rows):
         start[group[r] + 1] += 1
@@ -425,9 +425,8 @@ def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups):
     for r in range(n_rows):
         order[fill[group[r]]] = r
         fill[group[r]] += 1
-    cap = 16
-    cur = np.empty((2, 4, cap))  # [running, next] x [lo, hi, lo_row, hi_row]
-    cur_side = np.empty((2, 2, cap), dtype=np.int8)
+    cur = np.empty((2, 4, 16))  # [running, next] x [lo, hi, lo_row, hi_row]
+    cur_side = np.empty((2, 2, 16), dtype=np.int8)
     res = np.empty(max(16, n_groups))
     res_hi, res_lo_row, res_hi_row = np.empty_like(res), np.empty_like(res), np.empty_like(res)
     res_lo_side = np.empty(res.size, dtype=np.int8)
@@ -435,56 +434,15 @@ def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups):
     cuts = np.zeros(n_groups + 1, dtype=np.intp)
     n_out = 0
     for k in range(n_groups):
-        n_cur = -1  # no row yet
-        a = 0
-        for t in range(start[k], start[k + 1]):
-            r = order[t]
-            n_row = 0
-            while n_row < width and valid[r, n_row]:
-                n_row += 1
-            if n_cur == -1:
-                if n_row > cap:
-                    cap = 2 * n_row
-                    cur = np.empty((2, 4, cap))
-                    cur_side = np.empty((2, 2, cap), dtype=np.int8)
-                for j in range(n_row):
-                    cur[a, 0, j], cur[a, 1, j] = lo[r, j], hi[r, j]
-                    cur[a, 2, j], cur[a, 3, j] = r, r
-                    cur_side[a, 0, j], cur_side[a, 1, j] = lo_side[r, j], hi_side[r, j]
-                n_cur = n_row
-                continue
-            if n_cur + n_row > cap:
-                cap = 2 * (n_cur + n_row)
-                grown = np.empty((2, 4, cap))
-                grown_side = np.empty((2, 2, cap), dtype=np.int8)
-                grown[a, :, :n_cur] = cur[a, :, :n_cur]
-                grown_side[a, :, :n_cur] = cur_side[a, :, :n_cur]
-                cur, cur_side = grown, grown_side
-            b = 1 - a
-            i = j = n = 0
-            while i < n_cur and j < n_row:
-                a_lo, a_hi, b_lo, b_hi = cur[a, 0, i], cur[a, 1, i], lo[r, j], hi[r, j]
-                if b_lo > a_lo:
-                    cur[b, 0, n], cur[b, 2, n], cur_side[b, 0, n] = b_lo, r, lo_side[r, j]
-                else:
-                    cur[b, 0, n], cur[b, 2, n] = a_lo, cur[a, 2, i]
-                    cur_side[b, 0, n] = cur_side[a, 0, i]
-                if b_hi < a_hi:
-                    cur[b, 1, n], cur[b, 3, n], cur_side[b, 1, n] = b_hi, r, hi_side[r, j]
-                else:
-                    cur[b, 1, n], cur[b, 3, n] = a_hi, cur[a, 3, i]
-                    cur_side[b, 1, n] = cur_side[a, 1, i]
-                if cur[b, 0, n] <= cur[b, 1, n]:
-                    n += 1
-                if a_hi < b_hi:
-                    i += 1
-                elif b_hi < a_hi:
-                    j += 1
-                else:
-                    i += 1
-                    j += 1
-            a, n_cur = b, n
-        n_cur = max(n_cur, 0)
+        a, n_cur = _merge_group(
+            lo, hi, valid, lo_side, hi_side, order[start[k] : start[k + 1]], cur, cur_side
+        )
+        while a < 0:  # the running set outgrew the buffers (rare): again, in larger ones
+            cur = np.empty((2, 4, n_cur))
+            cur_side = np.empty((2, 2, n_cur), dtype=np.int8)
+            a, n_cur = _merge_group(
+                lo, hi, valid, lo_side, hi_side, order[start[k] : start[k + 1]], cur, cur_side
+            )
         if n_out + n_cur > res.size:
             size = n_out + n_cur
             res, res_hi = _grow(res, size), _grow(res_hi, size)
@@ -506,6 +464,61 @@ def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups):
         cuts,
         start,
     )
+
+
+@njit(cache=True)
+def _merge_group(lo, hi, valid, lo_side, hi_side, rows, cur, cur_side):
+    """The intersection of the sets of ``rows``, taken in order, in ``cur`` and ``cur_side``
+    (see :func:`_intersect_groups`): ``(a, n)``, the buffer ``a`` that holds it and its
+    number of intervals; ``(-1, size)`` when the buffers need ``size`` columns.
+
+    A function of its own so that the buffers are never reassigned in the loop over rows
+    (which would make numba count references on every row).
+    """
+    width = lo.shape[1]
+    cap = cur.shape[2]
+    n_cur = -1  # no row yet
+    a = 0
+    for r in rows:
+        n_row = 0
+        while n_row < width and valid[r, n_row]:
+            n_row += 1
+        if n_cur == -1:
+            if n_row > cap:
+                return -1, 2 * n_row
+            for j in range(n_row):
+                cur[a, 0, j], cur[a, 1, j] = lo[r, j], hi[r, j]
+                cur[a, 2, j], cur[a, 3, j] = r, r
+                cur_side[a, 0, j], cur_side[a, 1, j] = lo_side[r, j], hi_side[r, j]
+            n_cur = n_row
+            continue
+        if n_cur + n_row > cap:
+            return -1, 2 * (n_cur + n_row)
+        b = 1 - a
+        i = j = n = 0
+        while i < n_cur and j < n_row:
+            a_lo, a_hi, b_lo, b_hi = cur[a, 0, i], cur[a, 1, i], lo[r, j], hi[r, j]
+            if b_lo > a_lo:
+                cur[b, 0, n], cur[b, 2, n], cur_side[b, 0, n] = b_lo, r, lo_side[r, j]
+            else:
+                cur[b, 0, n], cur[b, 2, n] = a_lo, cur[a, 2, i]
+                cur_side[b, 0, n] = cur_side[a, 0, i]
+            if b_hi < a_hi:
+                cur[b, 1, n], cur[b, 3, n], cur_side[b, 1, n] = b_hi, r, hi_side[r, j]
+            else:
+                cur[b, 1, n], cur[b, 3, n] = a_hi, cur[a, 3, i]
+                cur_side[b, 1, n] = cur_side[a, 1, i]
+            if cur[b, 0, n] <= cur[b, 1, n]:
+                n += 1
+            if a_hi < b_hi:
+                i += 1
+            elif b_hi < a_hi:
+                j += 1
+            else:
+                i += 1
+                j += 1
+        a, n_cur = b, n
+    return a, max(n_cur, 0)
 
 
 def intersect_bounds(bounds: list[Bound]) -> Bound:
