@@ -389,6 +389,23 @@ def test_intersect_overall_matches_interval_algebra(items):
     assert b.set == want
 
 
+def test_intersect_grows_past_its_buffers():
+    """Two combs of 11 teeth at periods 1 and 1.05 meet in 17 pieces: more than the running
+    intersection's first buffers hold, so the group is intersected again in larger ones."""
+    starts = np.array([np.arange(11.0), 1.05 * np.arange(11.0), [0.5] + [np.nan] * 10])
+    lo = starts
+    hi = starts + 0.8
+    hi[2, 0] = 100.0
+    valid = ~np.isnan(lo)
+    side = np.where(valid, LOWER, NO_BOUND).astype(np.int8)
+    rows = RowSets(lo, hi, valid, side, np.where(valid, UPPER, NO_BOUND).astype(np.int8))
+    group = np.array([0, 0, 1])
+    comb, one = intersect_rows(rows, group, 2)
+    assert len(comb.set) == 17
+    _check_bound(rows, group, 0, comb)
+    assert one.set == IntervalSet.from_pairs([(0.5, 100.0)])
+
+
 def test_intersect_ties_pick_first_row():
     lo = np.array([[1.0, 5.0], [1.0, 5.0], [0.0, np.nan]])
     hi = np.array([[2.0, INF], [2.0, INF], [3.0, np.nan]])
