@@ -470,6 +470,16 @@ def test_intersect_rejects_non_rowsets():
         intersect_rows({}, np.zeros(0, dtype=int), 1)  # type: ignore[arg-type]
 
 
+def test_tiny_steps_do_not_fake_convergence():
+    """Found by fuzzing: near a root of 9e-168 the convergence test squared a step of
+    ~1e-166, which underflows to 0, and stopped 7e-12 (relative) short of the root."""
+    c = [-4.673849751115522e-228, 8.743791125145822e-255, -8.778048215162934e104]
+    c += [9.62813914995179e271, -5.543953129737407e108]
+    rows = solve_rows([c], [c[0]], [INF], touch_rtol=0.0, lam_unit=0.0375558472885148)
+    root = 8.778048215162934e104 / 9.62813914995179e271  # p - lower = lam^2 (c2 + c3 lam) + ...
+    assert rows.hi[0, 1] == INF and rows.lo[0, 1] == pytest.approx(root, rel=1e-13)
+
+
 def test_far_start_does_not_stall_laguerre():
     """A start point far below the root made Laguerre's denominator overflow to a zero step:
     the iteration stalled and returned the bracket's midpoint as a root (found by the laws:

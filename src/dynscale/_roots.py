@@ -116,7 +116,8 @@ def _k_converged(u, dx, dxold, xnew, chained):
     tol = 4.0 * _EPS * xnew
     small = dx <= tol
     if chained:
-        small = small or ((dx <= 0.01 * dxold) and (dx * dx <= _EPS * xnew * dxold))
+        # dx * (dx / dxold), not dx * dx: a step below 1e-162 squares to 0 (underflow)
+        small = small or ((dx <= 0.01 * dxold) and (dx * (dx / dxold) <= _EPS * xnew))
     au = abs(u)
     return (au <= tol) or (small and au <= 4.0 * dx)
 
