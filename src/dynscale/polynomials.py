@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import mmap
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -119,8 +120,9 @@ def fill_polynomials(
         dest = slice(start + first, start + min(first + _BLOCK, derivs.shape[1]))
         block = {name: v[dest] for name, v in fields.items()}
         d = derivs[:, rows]
-        tau, grav = jets.inertial[:, rows], jets.gravity[:, rows]
-        tau, grav = _without_roundoff(robot, reach, d, tau, grav)
+        tau, grav = _without_roundoff(
+            robot, reach, d, jets.inertial[:, rows], jets.gravity[:, rows]
+        )
         _fill_block(block, robot, d, tau, grav, out.model)
 
 
@@ -147,7 +149,7 @@ def _reach(robot: ElasticRobot) -> np.ndarray:
 
 def _without_roundoff(
     robot: ElasticRobot, reach: np.ndarray, derivs: np.ndarray, tau: np.ndarray, grav: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[Sequence[np.ndarray], Sequence[np.ndarray]]:
     """The jets with the entries that are round-off of their own terms set to exactly 0.
 
     The Newton-Euler sums cancel to round-off where the dynamics vanish (a single joint
@@ -160,11 +162,11 @@ def _without_roundoff(
     bound is below what the sums can resolve anyway.
     """
     if robot.dof == 0:  # nothing moves: no sums, no round-off
-        return tau, grav
+        return list(tau), list(grav)
     tree = robot.tree
-    v1, v2, v3, v4 = (np.sum(np.abs(derivs[k]), axis=-1) for k in range(1, 5))
+    v1, v2, v3, v4 = np.abs(derivs[1:5]).sum(axis=-1)
     e = [
-        np.ones_like(v1),
+        1.0,
         v1,
         v2 + v1 * v1,
         v3 + 3.0 * v2 * v1 + v1**3,
@@ -172,18 +174,15 @@ def _without_roundoff(
     ]
     inertia = float(np.sum(tree.mass * reach**2 + np.trace(tree.inertia, axis1=1, axis2=2)))
     weight = float(np.linalg.norm(robot.gravity)) * float(np.sum(tree.mass * reach))
-    tau = np.stack(
-        [_zero_below(tau[h], _ROUNDOFF_RTOL * inertia * e[h + 2]) for h in range(tau.shape[0])]
-    )
-    grav = np.stack(
-        [_zero_below(grav[h], _ROUNDOFF_RTOL * weight * e[h]) for h in range(grav.shape[0])]
-    )
-    return tau, grav
+    # Lists of the derivatives (not stacked: no copies).
+    tau_out = [_zero_below(tau[h], _ROUNDOFF_RTOL * inertia * e[h + 2]) for h in range(len(tau))]
+    grav_out = [_zero_below(grav[h], _ROUNDOFF_RTOL * weight * e[h]) for h in range(len(grav))]
+    return tau_out, grav_out
 
 
-def _zero_below(x: np.ndarray, tol: np.ndarray) -> np.ndarray:
-    """``x`` (S, n) with the entries of magnitude at most ``tol`` (S,) set to 0."""
-    return np.where(np.abs(x) <= tol[:, None], 0.0, x)
+def _zero_below(x: np.ndarray, tol: np.ndarray | float) -> np.ndarray:
+    """``x`` (S, n) with the entries of magnitude at most ``tol`` (S,) or scalar set to 0."""
+    return np.where(np.abs(x) <= np.asarray(tol)[..., None], 0.0, x)
 
 
 def _planes(k: int, shape: tuple[int, ...]) -> np.ndarray:
@@ -219,11 +218,15 @@ def _fill_block(
     out: dict[str, np.ndarray],
     robot: ElasticRobot,
     derivs: np.ndarray,
-    tau: np.ndarray,
-    grav: np.ndarray,
+    tau: Sequence[np.ndarray],
+    grav: Sequence[np.ndarray],
     model: str,
 ) -> None:
-    """The nonzero coefficients of one block of samples, written into ``out`` (zeroed)."""
+    """The nonzero coefficients of one block of samples, written into ``out`` (zeroed).
+
+    Each coefficient is computed into its own plane (``out=``), without temporaries of
+    the block's size but where a term needs one.
+    """
     k_inv = 1.0 / robot.stiffness
     jm, fq, ft = robot.rotor_inertia, robot.link_friction, robot.motor_friction
     q1, q2, q3 = derivs[1], derivs[2], derivs[3]
@@ -234,19 +237,27 @@ def _fill_block(
     if model == "elastic":
         if has_fq or has_ft:
             torque[..., 1] = (fq + ft) * q1 + ft * k_inv * grav[1]
-        torque[..., 2] = tau[0] + jm * q2 + jm * k_inv * grav[2] + ft * k_inv * fq * q2
+        # u2 = τ + J q̈ + J K⁻¹ g̈ + Fθ K⁻¹ Fq q̈, summed in this order
+        u2 = torque[..., 2]
+        np.multiply(jm, q2, out=u2)
+        np.add(tau[0], u2, out=u2)
+        u2 += (jm * k_inv) * grav[2]
+        if has_fq and has_ft:
+            u2 += (ft * k_inv * fq) * q2
         if has_fq or has_ft:
             torque[..., 3] = ft * k_inv * tau[1] + jm * k_inv * fq * q3
-        torque[..., 4] = jm * k_inv * tau[2]
+        np.multiply(jm * k_inv, tau[2], out=torque[..., 4])
         # θ̇ = q̇ + K⁻¹ (ġ + Fq q̈ + τ̇), each term with its own power of λ.
-        velocity[..., 1] = q1 + k_inv * grav[1]
+        np.multiply(k_inv, grav[1], out=velocity[..., 1])
+        np.add(q1, velocity[..., 1], out=velocity[..., 1])
         if has_fq:
             velocity[..., 2] = k_inv * fq * q2
-        velocity[..., 3] = k_inv * tau[1]
+        np.multiply(k_inv, tau[1], out=velocity[..., 3])
     else:
         if has_fq or has_ft:
             torque[..., 1] = (fq + ft) * q1
-        torque[..., 2] = tau[0] + jm * q2
+        np.multiply(jm, q2, out=torque[..., 2])
+        np.add(tau[0], torque[..., 2], out=torque[..., 2])
         velocity[..., 1] = q1
     transmission = out["transmission_torque"]
     transmission[..., 0] = grav[0]
