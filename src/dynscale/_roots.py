@@ -367,10 +367,13 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
         low, up = lower[r], upper[r]
 
         # Critical points: the sign changes of p' between the roots of p'' (none below
-        # degree 2), in increasing order (piece by piece).
+        # degree 2, nor where the coefficients of p' have one sign: Descartes), in
+        # increasing order (piece by piece).
         nc, crit = 0, (np.inf, np.inf, np.inf)
-        if deg >= 2:
-            d1 = (ct[1], ct[2] * 2.0, ct[3] * 3.0, ct[4] * 4.0)
+        d1 = (ct[1], ct[2] * 2.0, ct[3] * 3.0, ct[4] * 4.0)
+        rising = d1[0] > 0.0 or d1[1] > 0.0 or d1[2] > 0.0 or d1[3] > 0.0
+        falling = d1[0] < 0.0 or d1[1] < 0.0 or d1[2] < 0.0 or d1[3] < 0.0
+        if deg >= 2 and rising and falling:
             nb, brk = _k_small_roots(d1[1], d1[2] * 2.0, d1[3] * 3.0, deg - 2)
             bound = _k_bound(d1, deg - 1, 0.0, True, 0.0, False)
             ends, p_ends = _k_ends(d1, brk, nb, bound)
