@@ -191,14 +191,15 @@ def sample_derivatives(trajectory: Trajectory, times: np.ndarray) -> np.ndarray:
     return derivs
 
 
-def check_finite(poly: LambdaPolynomials, duration: float) -> None:
-    """Refuse a motion whose λ-coefficients overflow (a motion far too short or too fast)."""
+def check_finite(poly: LambdaPolynomials, duration: float, rows: slice = slice(None)) -> None:
+    """Refuse a motion whose λ-coefficients (of the samples ``rows``) overflow (a motion far
+    too short or too fast)."""
     for f in fields(poly):
         value = getattr(poly, f.name)
         if (
             isinstance(value, np.ndarray)
             and value.dtype.kind == "f"
-            and not np.isfinite(value).all()
+            and not np.isfinite(value[rows]).all()
         ):
             raise InputError(
                 f"trajectory: expected a motion whose dynamics are finite numbers, got "
@@ -216,12 +217,14 @@ def sampled_polynomials(
 
     Derivatives and jets are per-sample quantities: computed for ``_PIECE`` samples at a
     time they are the same, and only the coefficients are ever held whole (at 100,000
-    Panda samples this saves the 28 MB of derivatives and 34 MB of jets).
+    Panda samples this saves the 28 MB of derivatives and 34 MB of jets). Each piece's
+    coefficients are checked to be finite (:func:`check_finite`) while still in cache.
     """
     poly = empty_polynomials(times.size, robot.dof, model)
     for start in range(0, times.size, _PIECE):
         derivs = sample_derivatives(trajectory, times[start : start + _PIECE])
         fill_polynomials(poly, start, robot, derivs, dynamics_jets(robot, derivs))
+        check_finite(poly, trajectory.duration, slice(start, start + _PIECE))
     return poly
 
 
@@ -258,8 +261,7 @@ def solve_at(
     model: Model,
 ) -> ScalingResult:
     """The feasible sets with every limit imposed at the given times (inputs checked)."""
-    poly = sampled_polynomials(robot, trajectory, times, model)
-    check_finite(poly, trajectory.duration)
+    poly = sampled_polynomials(robot, trajectory, times, model)  # checked finite
     s = times / trajectory.duration
     # The limits' blocks (their bound arrays) are gone before the rows are solved.
     rows = _solved(_stacked([r for lim in lims for r in lim.rows(poly, s)]), trajectory.duration)

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 import mmap
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -149,7 +148,7 @@ def _reach(robot: ElasticRobot) -> np.ndarray:
 
 def _without_roundoff(
     robot: ElasticRobot, reach: np.ndarray, derivs: np.ndarray, tau: np.ndarray, grav: np.ndarray
-) -> tuple[Sequence[np.ndarray], Sequence[np.ndarray]]:
+) -> tuple[np.ndarray, np.ndarray]:
     """The jets with the entries that are round-off of their own terms set to exactly 0.
 
     The Newton-Euler sums cancel to round-off where the dynamics vanish (a single joint
@@ -162,27 +161,29 @@ def _without_roundoff(
     bound is below what the sums can resolve anyway.
     """
     if robot.dof == 0:  # nothing moves: no sums, no round-off
-        return list(tau), list(grav)
+        return tau, grav
     tree = robot.tree
     v1, v2, v3, v4 = np.abs(derivs[1:5]).sum(axis=-1)
-    e = [
-        1.0,
-        v1,
-        v2 + v1 * v1,
-        v3 + 3.0 * v2 * v1 + v1**3,
-        v4 + 4.0 * v3 * v1 + 3.0 * v2 * v2 + 6.0 * v2 * v1 * v1 + v1**4,
-    ]
+    e = np.stack(
+        [
+            np.ones_like(v1),
+            v1,
+            v2 + v1 * v1,
+            v3 + 3.0 * v2 * v1 + v1**3,
+            v4 + 4.0 * v3 * v1 + 3.0 * v2 * v2 + 6.0 * v2 * v1 * v1 + v1**4,
+        ]
+    )
     inertia = float(np.sum(tree.mass * reach**2 + np.trace(tree.inertia, axis1=1, axis2=2)))
     weight = float(np.linalg.norm(robot.gravity)) * float(np.sum(tree.mass * reach))
-    # Lists of the derivatives (not stacked: no copies).
-    tau_out = [_zero_below(tau[h], _ROUNDOFF_RTOL * inertia * e[h + 2]) for h in range(len(tau))]
-    grav_out = [_zero_below(grav[h], _ROUNDOFF_RTOL * weight * e[h]) for h in range(len(grav))]
-    return tau_out, grav_out
+    # Every order at once, against its own tolerance (H, S).
+    tau = _zero_below(tau, _ROUNDOFF_RTOL * inertia * e[2 : 2 + len(tau)])
+    grav = _zero_below(grav, _ROUNDOFF_RTOL * weight * e[: len(grav)])
+    return tau, grav
 
 
-def _zero_below(x: np.ndarray, tol: np.ndarray | float) -> np.ndarray:
-    """``x`` (S, n) with the entries of magnitude at most ``tol`` (S,) or scalar set to 0."""
-    return np.where(np.abs(x) <= np.asarray(tol)[..., None], 0.0, x)
+def _zero_below(x: np.ndarray, tol: np.ndarray) -> np.ndarray:
+    """``x`` (H, S, n) with the entries of magnitude at most ``tol`` (H, S) set to 0."""
+    return np.where(np.abs(x) <= tol[..., None], 0.0, x)
 
 
 def _planes(k: int, shape: tuple[int, ...]) -> np.ndarray:
@@ -218,8 +219,8 @@ def _fill_block(
     out: dict[str, np.ndarray],
     robot: ElasticRobot,
     derivs: np.ndarray,
-    tau: Sequence[np.ndarray],
-    grav: Sequence[np.ndarray],
+    tau: np.ndarray,
+    grav: np.ndarray,
     model: str,
 ) -> None:
     """The nonzero coefficients of one block of samples, written into ``out`` (zeroed).
