@@ -20,7 +20,7 @@ import numpy as np
 from ._checks import as_float_array, choice
 from .errors import InputError, InputTypeError
 from .feasible import RowSets, intersect_bounds, intersect_rows, solve_compact
-from .jets import dynamics_jets
+from .jets import DynamicsJets, dynamics_jets
 from .limits import Limit, LimitRows, MotorTorque, limit_ratio
 from .model import ElasticRobot
 from .polynomials import (
@@ -218,14 +218,36 @@ def sampled_polynomials(
     Derivatives and jets are per-sample quantities: computed for ``_PIECE`` samples at a
     time they are the same, and only the coefficients are ever held whole (at 100,000
     Panda samples this saves the 28 MB of derivatives and 34 MB of jets). Each piece's
-    coefficients are checked to be finite (:func:`check_finite`) while still in cache.
+    coefficients are checked to be finite (:func:`check_finite`) unless their inputs bound
+    them far from overflow (:func:`_surely_finite`).
     """
     poly = empty_polynomials(times.size, robot.dof, model)
+    factor = _factor_bound(robot)
     for start in range(0, times.size, _PIECE):
         derivs = sample_derivatives(trajectory, times[start : start + _PIECE])
-        fill_polynomials(poly, start, robot, derivs, dynamics_jets(robot, derivs))
-        check_finite(poly, trajectory.duration, slice(start, start + _PIECE))
+        jets = dynamics_jets(robot, derivs)
+        fill_polynomials(poly, start, robot, derivs, jets)
+        if not _surely_finite(factor, derivs, jets):
+            check_finite(poly, trajectory.duration, slice(start, start + _PIECE))
     return poly
+
+
+def _factor_bound(robot: ElasticRobot) -> float:
+    """F >= 1 bounding every parameter that multiplies a jet or derivative in the
+    λ-coefficients (J, K⁻¹, Fq, Fθ; see :mod:`dynscale.polynomials`)."""
+    params = (robot.rotor_inertia, 1.0 / robot.stiffness, robot.link_friction)
+    values = [np.abs(np.asarray(x, dtype=float)) for x in (*params, robot.motor_friction)]
+    return max([1.0, *(float(v.max(initial=0.0)) for v in values)])
+
+
+def _surely_finite(factor: float, derivs: np.ndarray, jets: DynamicsJets) -> bool:
+    """Whether the coefficients of these samples cannot have overflowed: each is a sum of
+    at most 4 terms, each a product of at most 3 parameters (each at most ``factor``) and
+    one derivative or jet (at most M), so at most 4 F³ M; False when that bound is not far
+    below the largest float (or some input is not finite), and the coefficients are then
+    checked one by one."""
+    m = max(float(np.abs(x).max(initial=0.0)) for x in (derivs, jets.inertial, jets.gravity))
+    return 4.0 * factor * factor * factor * m < 1e300  # False for inf or NaN (no ** error)
 
 
 def check_problem(
