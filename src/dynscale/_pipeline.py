@@ -115,7 +115,8 @@ def _stacked(blocks: list[LimitRows]) -> _Stacked:
         part = slice(start, start + size)
         if not single:
             c[part, :d] = b.coeffs.reshape(size, d)
-        lo[part], hi[part] = b.lower.reshape(-1), b.upper.reshape(-1)
+        np.copyto(lo[part].reshape(s, n), b.lower)  # no flat copy of a broadcast bound
+        np.copyto(hi[part].reshape(s, n), b.upper)
         if not one:
             kind[part] = kinds.index(b.kind)
         sample[part].reshape(s, n)[...] = np.arange(s)[:, None]
