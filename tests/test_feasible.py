@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from dynscale._pipeline import solve_compact
 from dynscale.feasible import (
     LOWER,
     NO_BOUND,
@@ -252,6 +253,28 @@ def test_quartic_with_four_pieces_and_a_touch():
     assert rows.lo_side[0, 1] == rows.hi_side[0, 1] == LOWER
 
 
+def test_compact_sets_are_the_padded_sets():
+    """solve_compact solves into two columns and solves the rows with more intervals again,
+    wider; strided coefficients are taken a chunk at a time: the same sets as solve_rows in
+    as many columns as the most intervals of a row."""
+    rng = np.random.default_rng(7)
+    n = 40_000  # more than two chunks
+    planes = rng.normal(size=(5, n))  # (n, 5) coefficients seen through strides
+    planes[:, ::997] = np.polynomial.polynomial.polyfromroots([1, 2, 3, 4])[:, None]
+    coeffs = planes.T
+    full = solve_rows(coeffs, -0.5, 0.5)
+    compact = solve_compact(coeffs, -0.5, 0.5)
+    assert compact.lo.shape == (n, 4)  # four intervals in the rows of roots 1, 2, 3, 4
+    for name in ("lo", "hi", "valid", "lo_side", "hi_side"):
+        np.testing.assert_array_equal(getattr(compact, name), getattr(full, name)[:, :4])
+    _check_structure(compact, n)
+    _check_row(coeffs[997], -0.5, 0.5, compact, 997)
+    # Rows of one interval at most: one column.
+    one = solve_compact([[0.0, 1.0], [2.0, 1.0], [5.0, 0.0]], 1.0, 3.0)
+    assert one.lo.shape == (3, 1)
+    assert [str(one.row(r)) for r in range(3)] == ["[1, 3]", "(0, 1]", "∅"]
+
+
 def test_zero_leading_coefficients_are_trimmed():
     c = np.array([[-2.0, 1.0, 0.5, 0.0, 0.0], [-2.0, 1.0, 0.5, 1e-18, -1e-19]])
     rows = solve_rows(c, [-1.0, -1.0], [1.0, 1.0])
@@ -366,6 +389,23 @@ def test_intersect_overall_matches_interval_algebra(items):
     assert b.set == want
 
 
+def test_intersect_grows_past_its_buffers():
+    """Two combs of 11 teeth at periods 1 and 1.05 meet in 17 pieces: more than the running
+    intersection's first buffers hold, so the group is intersected again in larger ones."""
+    starts = np.array([np.arange(11.0), 1.05 * np.arange(11.0), [0.5] + [np.nan] * 10])
+    lo = starts
+    hi = starts + 0.8
+    hi[2, 0] = 100.0
+    valid = ~np.isnan(lo)
+    side = np.where(valid, LOWER, NO_BOUND).astype(np.int8)
+    rows = RowSets(lo, hi, valid, side, np.where(valid, UPPER, NO_BOUND).astype(np.int8))
+    group = np.array([0, 0, 1])
+    comb, one = intersect_rows(rows, group, 2)
+    assert len(comb.set) == 17
+    _check_bound(rows, group, 0, comb)
+    assert one.set == IntervalSet.from_pairs([(0.5, 100.0)])
+
+
 def test_intersect_ties_pick_first_row():
     lo = np.array([[1.0, 5.0], [1.0, 5.0], [0.0, np.nan]])
     hi = np.array([[2.0, INF], [2.0, INF], [3.0, np.nan]])
@@ -428,6 +468,16 @@ def test_intersect_errors(group, n_groups, message):
 def test_intersect_rejects_non_rowsets():
     with pytest.raises(ValueError, match="rows: expected a RowSets, got dict"):
         intersect_rows({}, np.zeros(0, dtype=int), 1)  # type: ignore[arg-type]
+
+
+def test_tiny_steps_do_not_fake_convergence():
+    """Found by fuzzing: near a root of 9e-168 the convergence test squared a step of
+    ~1e-166, which underflows to 0, and stopped 7e-12 (relative) short of the root."""
+    c = [-4.673849751115522e-228, 8.743791125145822e-255, -8.778048215162934e104]
+    c += [9.62813914995179e271, -5.543953129737407e108]
+    rows = solve_rows([c], [c[0]], [INF], touch_rtol=0.0, lam_unit=0.0375558472885148)
+    root = 8.778048215162934e104 / 9.62813914995179e271  # p - lower = lam^2 (c2 + c3 lam) + ...
+    assert rows.hi[0, 1] == INF and rows.lo[0, 1] == pytest.approx(root, rel=1e-13)
 
 
 def test_far_start_does_not_stall_laguerre():

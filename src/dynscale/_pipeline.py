@@ -20,7 +20,7 @@ import numpy as np
 from ._checks import as_float_array, choice
 from .errors import InputError, InputTypeError
 from .feasible import RowSets, intersect_bounds, intersect_rows, solve_compact
-from .jets import dynamics_jets
+from .jets import DynamicsJets, dynamics_jets
 from .limits import Limit, LimitRows, MotorTorque, limit_ratio
 from .model import ElasticRobot
 from .polynomials import (
@@ -65,7 +65,7 @@ class Rows:
     lower, upper : ndarray, shape (R,)
         Bounds of each row.
     kind : ndarray of int32, shape (R,)
-        Index into ``kinds``.
+        Index into ``kinds`` (a read-only view of 0 when there is one kind).
     sample, joint : ndarray of int32, shape (R,)
         Sample and joint (0-based) of each row.
     kinds : tuple of str
@@ -87,6 +87,15 @@ class Rows:
 def stack_rows(blocks: list[LimitRows], lam_unit: float = 1.0) -> Rows:
     """The rows of all limit blocks, solved; round-off judged with λ in units of ``lam_unit``
     (the duration, so that sets scale with the time unit)."""
+    return _solved(_stacked(blocks), lam_unit)
+
+
+_Stacked = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple]
+
+
+def _stacked(blocks: list[LimitRows]) -> _Stacked:
+    """The rows of all limit blocks, flattened: coeffs, lower, upper, kind, sample, joint and
+    the kinds (the fields of :class:`Rows` but the sets)."""
     kinds = tuple(dict.fromkeys(b.kind for b in blocks))
     # Filled in place rather than concatenated from per-block copies: at 100,000 samples
     # each (R,) array is 5.6 MB and the coefficients 28 MB, so copies would add up.
@@ -96,22 +105,31 @@ def stack_rows(blocks: list[LimitRows], lam_unit: float = 1.0) -> Rows:
     # one quartic block (motor torque alone, the common case) is used as it is, not copied
     c = blocks[0].coeffs.reshape(n_rows, 5) if single else np.zeros((n_rows, 5))
     lo, hi = np.empty(n_rows), np.empty(n_rows)
-    kind, sample, joint = (np.empty(n_rows, dtype=np.int32) for _ in range(3))
+    sample, joint = np.empty(n_rows, dtype=np.int32), np.empty(n_rows, dtype=np.int32)
+    # one kind (the common case): every row's index is 0, a read-only view of one value
+    one = len(kinds) == 1
+    kind = np.broadcast_to(np.int32(0), (n_rows,)) if one else np.empty(n_rows, dtype=np.int32)
     start = 0
     for b, size in zip(blocks, sizes, strict=True):
         s, n, d = b.coeffs.shape
         part = slice(start, start + size)
         if not single:
             c[part, :d] = b.coeffs.reshape(size, d)
-        lo[part], hi[part] = b.lower.reshape(-1), b.upper.reshape(-1)
-        kind[part] = kinds.index(b.kind)
+        np.copyto(lo[part].reshape(s, n), b.lower)  # no flat copy of a broadcast bound
+        np.copyto(hi[part].reshape(s, n), b.upper)
+        if not one:
+            kind[part] = kinds.index(b.kind)
         sample[part].reshape(s, n)[...] = np.arange(s)[:, None]
         joint[part].reshape(s, n)[...] = np.arange(n)
         start += size
-    # Compact row sets: the same sets in as many columns as the most intervals of a row,
-    # with round-off judged with λ in units of the duration (sets proportional to it).
-    sets = solve_compact(c, lo, hi, lam_unit=lam_unit)
-    return Rows(c, lo, hi, kind, sample, joint, kinds, sets)
+    return c, lo, hi, kind, sample, joint, kinds
+
+
+def _solved(stacked: _Stacked, lam_unit: float) -> Rows:
+    """The stacked rows with their sets: compact (as many columns as the most intervals of a
+    row), round-off judged with λ in units of the duration (sets proportional to it)."""
+    c, lo, hi = stacked[:3]
+    return Rows(*stacked, solve_compact(c, lo, hi, lam_unit=lam_unit))
 
 
 def as_limits(limits: object) -> tuple[Limit, ...]:
@@ -174,14 +192,15 @@ def sample_derivatives(trajectory: Trajectory, times: np.ndarray) -> np.ndarray:
     return derivs
 
 
-def check_finite(poly: LambdaPolynomials, duration: float) -> None:
-    """Refuse a motion whose λ-coefficients overflow (a motion far too short or too fast)."""
+def check_finite(poly: LambdaPolynomials, duration: float, rows: slice = slice(None)) -> None:
+    """Refuse a motion whose λ-coefficients (of the samples ``rows``) overflow (a motion far
+    too short or too fast)."""
     for f in fields(poly):
         value = getattr(poly, f.name)
         if (
             isinstance(value, np.ndarray)
             and value.dtype.kind == "f"
-            and not np.isfinite(value).all()
+            and not np.isfinite(value[rows]).all()
         ):
             raise InputError(
                 f"trajectory: expected a motion whose dynamics are finite numbers, got "
@@ -199,13 +218,37 @@ def sampled_polynomials(
 
     Derivatives and jets are per-sample quantities: computed for ``_PIECE`` samples at a
     time they are the same, and only the coefficients are ever held whole (at 100,000
-    Panda samples this saves the 28 MB of derivatives and 34 MB of jets).
+    Panda samples this saves the 28 MB of derivatives and 34 MB of jets). Each piece's
+    coefficients are checked to be finite (:func:`check_finite`) unless their inputs bound
+    them far from overflow (:func:`_surely_finite`).
     """
     poly = empty_polynomials(times.size, robot.dof, model)
+    factor = _factor_bound(robot)
     for start in range(0, times.size, _PIECE):
         derivs = sample_derivatives(trajectory, times[start : start + _PIECE])
-        fill_polynomials(poly, start, robot, derivs, dynamics_jets(robot, derivs))
+        jets = dynamics_jets(robot, derivs)
+        fill_polynomials(poly, start, robot, derivs, jets)
+        if not _surely_finite(factor, derivs, jets):
+            check_finite(poly, trajectory.duration, slice(start, start + _PIECE))
     return poly
+
+
+def _factor_bound(robot: ElasticRobot) -> float:
+    """F >= 1 bounding every parameter that multiplies a jet or derivative in the
+    λ-coefficients (J, K⁻¹, Fq, Fθ; see :mod:`dynscale.polynomials`)."""
+    params = (robot.rotor_inertia, 1.0 / robot.stiffness, robot.link_friction)
+    values = [np.abs(np.asarray(x, dtype=float)) for x in (*params, robot.motor_friction)]
+    return max([1.0, *(float(v.max(initial=0.0)) for v in values)])
+
+
+def _surely_finite(factor: float, derivs: np.ndarray, jets: DynamicsJets) -> bool:
+    """Whether the coefficients of these samples cannot have overflowed: each is a sum of
+    at most 4 terms, each a product of at most 3 parameters (each at most ``factor``) and
+    one derivative or jet (at most M), so at most 4 F³ M; False when that bound is not far
+    below the largest float (or some input is not finite), and the coefficients are then
+    checked one by one."""
+    m = max(float(np.abs(x).max(initial=0.0)) for x in (derivs, jets.inertial, jets.gravity))
+    return 4.0 * factor * factor * factor * m < 1e300  # False for inf or NaN (no ** error)
 
 
 def check_problem(
@@ -241,10 +284,10 @@ def solve_at(
     model: Model,
 ) -> ScalingResult:
     """The feasible sets with every limit imposed at the given times (inputs checked)."""
-    poly = sampled_polynomials(robot, trajectory, times, model)
-    check_finite(poly, trajectory.duration)
+    poly = sampled_polynomials(robot, trajectory, times, model)  # checked finite
     s = times / trajectory.duration
-    rows = stack_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
+    # The limits' blocks (their bound arrays) are gone before the rows are solved.
+    rows = _solved(_stacked([r for lim in lims for r in lim.rows(poly, s)]), trajectory.duration)
     res = _result(model, trajectory.duration, times, poly, lims, rows, robot.joint_names)
     return replace(res, robot=robot, trajectory=trajectory)
 

@@ -2,13 +2,15 @@
 
 The derivative cascade of :mod:`dynscale.feasible`: the real roots of ``p''`` (closed
 form) cut ``(0, B)`` into pieces on which ``p'`` is monotone; every sign change of ``p'``
-on a piece is found by a bracketed Laguerre iteration; the resulting critical points cut
+on a piece is found by a bracketed iteration (Halley's steps, safeguarded by Laguerre's
+steps and bisection); the resulting critical points cut
 ``(0, B)`` into pieces on which ``p`` is monotone, where the roots of ``p - lower`` and
 ``p - upper`` are found the same way. ``B`` (Kioustelidis' bound) bounds the positive
 roots. So no sign change is missed and roots are accurate to a few ulps.
 
 One compiled kernel, :func:`row_sets`, runs the whole cascade, both bounds and the
-feasible pieces of each row while its coefficients are in registers: the two bounds share
+feasible pieces of each row while its coefficients are in registers (a tuple of 5, so
+that every loop over them is unrolled): the two bounds share
 the critical points and the values of ``p`` at the piece ends, and no temporaries of the
 size of the rows are made. Compiled on first use and cached on disk
 (``numba.njit(cache=True)``), like :mod:`dynscale.jets`.
@@ -26,32 +28,35 @@ _EPS = float(np.finfo(float).eps)
 _TINY = float(np.finfo(float).tiny)
 _MAX_BOUND = 1e300  # cap on the root bound, so that p stays finite or +-inf without NaN
 _MAX_ITER = 100  # safeguarded iteration: worst case (bisection over 1e-300..1e300) is ~70
-_LAGUERRE_STEPS = 6  # plain Laguerre steps tried first
+_PLAIN_STEPS = 6  # plain (Halley) steps tried first
 _TRIM_RTOL = 1e-14  # leading coefficients below this times the row's largest are round-off
 _GAP_RTOL = 8 * _EPS  # gaps narrower than this (relative) are round-off and are closed
 _LOWER, _UPPER, _NO_BOUND = 0, 1, -1
+# Every kernel is cached on disk; fastmath "contract" (only) lets a multiply and an add fuse
+# into one FMA: one rounding instead of two, so Horner's rule is as accurate or better, and
+# twice as fast.
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _k_polyval(c, k, x):
-    """Polynomial ``c[:k]`` (ascending) at ``x``, Horner."""
-    p = c[k - 1]
-    for h in range(k - 2, -1, -1):
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_polyval(c, x):
+    """Polynomial ``c`` (a tuple, ascending) at ``x``, Horner."""
+    p = c[len(c) - 1]
+    for h in range(len(c) - 2, -1, -1):
         p = p * x + c[h]
     return p
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _k_polyval_abs(c, k, x):
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_polyval_abs(c, x):
     """``sum_h |c_h| x**h``: the scale of ``p(x)``'s terms (for the touch tolerance)."""
-    p = abs(c[k - 1])
-    for h in range(k - 2, -1, -1):
+    p = abs(c[len(c) - 1])
+    for h in range(len(c) - 2, -1, -1):
         p = p * x + abs(c[h])
     return p
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _k_step(c, k, n, rhs, x):
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_step(c, n, rhs, x):
     """Laguerre's step at ``x`` for ``p - rhs`` (degree ``n``), the Newton step, ``p(x) - rhs``.
 
     Laguerre's step ``n / (G + sqrt((n-1)(n H - G^2)))``, ``G = p'/p``, ``H = G^2 - p''/p``,
@@ -59,10 +64,10 @@ def _k_step(c, k, n, rhs, x):
     tiny; where its denominator overflows anyway (far from every root), the Newton step is
     taken, which the safeguard bisects, instead of a zero step that would stall.
     """
-    p = c[k - 1]
+    p = c[len(c) - 1]
     dp = 0.0
     half_d2 = 0.0
-    for h in range(k - 2, -1, -1):
+    for h in range(len(c) - 2, -1, -1):
         half_d2 = half_d2 * x + dp
         dp = dp * x + p
         p = p * x + c[h]
@@ -76,25 +81,49 @@ def _k_step(c, k, n, rhs, x):
     return u, u, f
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_halley(c, rhs, x):
+    """Halley's step at ``x`` for ``p - rhs``, the Newton step, ``p(x) - rhs``.
+
+    Halley's step ``u / (1 - u p'' / (2 p'))`` with the Newton step ``u = p / p'``: cubic
+    convergence like Laguerre's, without its square root; where the curvature term is
+    large (far from a root, or an inflection), the Newton step is taken.
+    """
+    p = c[len(c) - 1]
+    dp = 0.0
+    half_d2 = 0.0
+    for h in range(len(c) - 2, -1, -1):
+        half_d2 = half_d2 * x + dp
+        dp = dp * x + p
+        p = p * x + c[h]
+    f = p - rhs
+    u = f / dp
+    den = 1.0 - u * (half_d2 / dp)
+    if den > 0.5:
+        return u / den, u, f
+    return u, u, f
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
 def _k_converged(u, dx, dxold, xnew, chained):
-    """Whether a Laguerre step of size ``dx`` to ``xnew`` has converged.
+    """Whether a Halley or Laguerre step of size ``dx`` to ``xnew`` has converged.
 
     Either the Newton step ``u`` or ``dx`` is at rounding level, or, when the step before
-    (of size ``dxold``) was a Laguerre step too (``chained``), two steps shrank fast enough
-    that the error left, at most ``dx^2 / dxold`` (the quadratic model; Laguerre is cubic),
+    (of size ``dxold``) was such a step too (``chained``), two steps shrank fast enough
+    that the error left, at most ``dx^2 / dxold`` (the quadratic model; both are cubic),
     is. A step much shorter than the Newton step is not trusted (it comes from large
     curvature, not from a nearby root).
     """
     tol = 4.0 * _EPS * xnew
     small = dx <= tol
     if chained:
-        small = small or ((dx <= 0.01 * dxold) and (dx * dx <= _EPS * xnew * dxold))
+        # dx * (dx / dxold), not dx * dx: a step below 1e-162 squares to 0 (underflow)
+        small = small or ((dx <= 0.01 * dxold) and (dx * (dx / dxold) <= _EPS * xnew))
     au = abs(u)
     return (au <= tol) or (small and au <= 4.0 * dx)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
 def _k_start(lo, hi):
     """The first iterate in ``[lo, hi]``: geometric mean over a large ratio, else the middle."""
     if lo == 0.0:
@@ -104,12 +133,12 @@ def _k_start(lo, hi):
     return 0.5 * (lo + hi)
 
 
-@njit(cache=True, error_model="numpy")
-def _k_root(c, k, n, rhs, a, b, inc):
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def _k_root(c, n, rhs, a, b, inc):
     """Root of ``p - rhs`` in ``(a, b)``, where it changes sign once.
 
-    Plain Laguerre from the middle of the bracket first (a few steps: it converges
-    inside the bracket almost always); when it leaves the bracket or does not converge, a
+    Plain Halley steps from the middle of the bracket first (a few steps: they converge
+    inside the bracket almost always); when they leave the bracket or do not converge, a
     safeguarded Laguerre iteration: the step is taken when it stays in the bracket, at
     least halves the step before last (as in Numerical Recipes' ``rtsafe``) and is not the
     second step in a row to move ``x`` by more than half its value; otherwise the bracket
@@ -119,8 +148,8 @@ def _k_root(c, k, n, rhs, a, b, inc):
     x = _k_start(a, b)
     dxold = 0.0
     root = np.nan
-    for it in range(_LAGUERRE_STEPS):
-        step, u, f = _k_step(c, k, n, rhs, x)
+    for it in range(_PLAIN_STEPS):
+        step, u, f = _k_halley(c, rhs, x)
         xnew = x - step
         dx = abs(step)
         if f == 0.0:
@@ -140,7 +169,7 @@ def _k_root(c, k, n, rhs, a, b, inc):
     was_big = False
     was_ok = False
     for _ in range(_MAX_ITER):
-        step, u, f = _k_step(c, k, n, rhs, x)
+        step, u, f = _k_step(c, n, rhs, x)
         if (f < 0.0) == inc:
             lo = x
         else:
@@ -173,8 +202,8 @@ def _k_root(c, k, n, rhs, a, b, inc):
     return 0.5 * (lo + hi)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _k_bound(c, k, deg, rhs0, live0, rhs1, live1):
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_bound(c, deg, rhs0, live0, rhs1, live1):
     """Bound above the positive roots of ``p - rhs`` for the live right-hand sides.
 
     Kioustelidis' bound ``2 max |q_h / q_d|^(1 / (d - h))`` over the coefficients ``q_h``
@@ -185,7 +214,7 @@ def _k_bound(c, k, deg, rhs0, live0, rhs1, live1):
         return 0.0
     lead = c[deg]
     bound = 0.0
-    for h in range(k - 1):
+    for h in range(len(c) - 1):
         if h == 0:
             v = 0.0
             if live0:
@@ -205,52 +234,55 @@ def _k_bound(c, k, deg, rhs0, live0, rhs1, live1):
     return min(2.0 * bound, _MAX_BOUND)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _k_ends(c, k, breaks, nb, bound, ends, p_ends):
-    """The ends of the pieces between ``breaks[:nb]`` on ``(0, bound)``, and ``p`` there."""
-    ends[0] = 0.0
-    for j in range(nb):
-        ends[j + 1] = min(breaks[j], bound)
-    ends[nb + 1] = bound
-    for j in range(nb + 2):
-        p_ends[j] = _k_polyval(c, k, ends[j])
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_ends(c, breaks, nb, bound):
+    """The ends of the pieces between the first ``nb`` of the sorted ``breaks`` (3) on
+    ``(0, bound)``, and ``p`` there: two 5-tuples, padded with ``bound``.
 
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _k_bracket(c, k, deg, nb, rhs, live, bound, ends, p_ends, out):
-    """Roots of ``p - rhs`` on the pieces of :func:`_k_ends`, where ``p`` is monotone.
-
-    Fills ``out[:nb + 1]``: the root in each piece, or the piece's left break where
-    ``p - rhs`` is 0 there, else NaN.
+    Tuples, not arrays: they stay in registers, and no reference counting runs per row.
     """
-    for j in range(nb + 1):
-        out[j] = np.nan
+    e1 = min(breaks[0], bound) if nb > 0 else bound
+    e2 = min(breaks[1], bound) if nb > 1 else bound
+    e3 = min(breaks[2], bound) if nb > 2 else bound
+    p_bound = _k_polyval(c, bound)
+    p1 = _k_polyval(c, e1) if nb > 0 else p_bound
+    p2 = _k_polyval(c, e2) if nb > 1 else p_bound
+    p3 = _k_polyval(c, e3) if nb > 2 else p_bound
+    return (0.0, e1, e2, e3, bound), (c[0], p1, p2, p3, p_bound)
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_piece(c, n, rhs, bound, ends, p_ends, j):
+    """Root of ``p - rhs`` on piece ``j`` of :func:`_k_ends`, where ``p`` is monotone: the
+    root, or the piece's left break where ``p - rhs`` is 0 there, else NaN."""
+    f0, f1 = p_ends[j] - rhs, p_ends[j + 1] - rhs
+    if (f0 < 0.0 and f1 > 0.0) or (f0 > 0.0 and f1 < 0.0):
+        return _k_root(c, n, rhs, ends[j], ends[j + 1], f1 > 0.0)
+    if j > 0 and f0 == 0.0 and ends[j] < bound:
+        return ends[j]
+    return np.nan
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_bracket(c, deg, nb, rhs, live, bound, ends, p_ends):
+    """Roots of ``p - rhs`` on the ``nb + 1`` pieces of :func:`_k_ends` (see
+    :func:`_k_piece`): a 4-tuple, NaN past them and where there is none."""
+    nan = np.nan
     if not live:
-        return
+        return (nan, nan, nan, nan)
     n = float(deg)
-    for j in range(nb + 1):
-        f0, f1 = p_ends[j] - rhs, p_ends[j + 1] - rhs
-        if (f0 < 0.0 and f1 > 0.0) or (f0 > 0.0 and f1 < 0.0):
-            out[j] = _k_root(c, k, n, rhs, ends[j], ends[j + 1], f1 > 0.0)
-        elif j > 0 and f0 == 0.0 and ends[j] < bound:
-            out[j] = ends[j]
+    return (
+        _k_piece(c, n, rhs, bound, ends, p_ends, 0),
+        _k_piece(c, n, rhs, bound, ends, p_ends, 1) if nb >= 1 else nan,
+        _k_piece(c, n, rhs, bound, ends, p_ends, 2) if nb >= 2 else nan,
+        _k_piece(c, n, rhs, bound, ends, p_ends, 3) if nb >= 3 else nan,
+    )
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _k_sort(x, m):
-    """Sort ``x[:m]`` in place (insertion sort: at most 11 entries)."""
-    for i in range(1, m):
-        v = x[i]
-        j = i - 1
-        while j >= 0 and x[j] > v:
-            x[j + 1] = x[j]
-            j -= 1
-        x[j + 1] = v
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _k_small_roots(c0, c1, c2, deg, out):
-    """Positive roots of a polynomial of degree <= 2, sorted, into ``out``; their number."""
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_small_roots(c0, c1, c2, deg):
+    """Positive roots of a polynomial of degree <= 2: their number and a sorted 3-tuple of
+    them, padded with inf."""
     r1, r2 = np.nan, np.nan
     if deg == 2:
         disc = c1 * c1 - 4.0 * c2 * c0
@@ -260,27 +292,44 @@ def _k_small_roots(c0, c1, c2, deg, out):
             r2 = c0 / t if t != 0.0 else 0.0
     elif deg == 1:
         r1 = -c0 / c1
-    m = 0
+    inf = np.inf
+    if r1 > 0.0 and r2 > 0.0:
+        return 2, (min(r1, r2), max(r1, r2), inf)
     if r1 > 0.0:
-        out[m] = r1
-        m += 1
+        return 1, (r1, inf, inf)
     if r2 > 0.0:
-        out[m] = r2
-        m += 1
-    if m == 2 and out[0] > out[1]:
-        out[0], out[1] = out[1], out[0]
-    return m
+        return 1, (r2, inf, inf)
+    return 0, (inf, inf, inf)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_compact(x):
+    """The entries of ``x`` (4) that are not NaN, in order: their number and a 3-tuple of
+    the first three of them, padded with inf."""
+    inf = np.inf
+    n, y0, y1, y2 = 0, inf, inf, inf
+    for v in x:
+        if not np.isnan(v):
+            if n == 0:
+                y0 = v
+            elif n == 1:
+                y1 = v
+            elif n == 2:
+                y2 = v
+            n += 1
+    return n, (y0, y1, y2)
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, count):
     """Feasible intervals of every row, written into the padded arrays (the kernel of
     :func:`dynscale.feasible.solve_rows`; inputs checked there).
 
     Parameters
     ----------
-    c : ndarray, shape (R, K)
-        Ascending coefficients, ``K <= 5``.
+    c : ndarray, shape (K, R)
+        Ascending coefficients, ``K <= 5``, plane by plane (``c[h]`` multiplies
+        ``lam**h`` in every row).
     lower, upper : ndarray, shape (R,)
     rtol : float
         Touch tolerance, relative to ``sum_h |c_h| lam**h``.
@@ -288,92 +337,92 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
         ``lam_unit**h``: leading coefficients with ``|c_h| lam_unit**h`` at most 1e-14
         of the row's largest such magnitude are round-off and are dropped.
     lo, hi, valid, lo_side, hi_side : ndarray, shape (R, M)
-        Outputs, as in :class:`dynscale.feasible.RowSets` (every entry is written).
+        Outputs, as in :class:`dynscale.feasible.RowSets` (every entry is written); ``M``
+        may be below the most intervals a row can have, and a row's first ``M`` intervals
+        are then written.
     count : ndarray of int, shape (R,)
-        Output: the number of intervals of each row.
+        Output: the number of intervals of each row (also those past ``M``).
     """
-    n_rows, k = c.shape
+    k, n_rows = c.shape
     width = lo.shape[1]
-    ct = np.zeros(5)
-    d1 = np.zeros(5)
-    brk = np.empty(2)
-    crit_out = np.empty(3)
-    crit = np.empty(3)
-    r0 = np.empty(4)
-    r1 = np.empty(4)
-    ends = np.empty(6)
-    p_ends = np.empty(6)
     cand = np.empty(12)
     side = np.empty(12, dtype=np.int8)
     gap_ok = np.empty(13, dtype=np.bool_)
     for r in range(n_rows):
-        # Trim the leading coefficients that are round-off (in the unit of lam).
+        # Trim the leading coefficients that are round-off (in the unit of lam). The row is
+        # held as a tuple of 5 (zero-padded): in registers, and every loop over it unrolled.
         top = 0.0
         for h in range(k):
-            top = max(top, abs(c[r, h]) * unit_pow[h])
+            top = max(top, abs(c[h, r]) * unit_pow[h])
         deg = 0
         for h in range(k):
-            if abs(c[r, h]) * unit_pow[h] > _TRIM_RTOL * top:
+            if abs(c[h, r]) * unit_pow[h] > _TRIM_RTOL * top:
                 deg = h
-        for h in range(k):
-            ct[h] = c[r, h] if h <= deg else 0.0
+        ct = (
+            c[0, r],
+            c[1, r] if deg >= 1 else 0.0,
+            c[2, r] if deg >= 2 else 0.0,
+            c[3, r] if deg >= 3 else 0.0,
+            c[4, r] if deg >= 4 else 0.0,
+        )
         low, up = lower[r], upper[r]
 
-        # Critical points: the sign changes of p' between the roots of p''.
-        nc = 0
-        if k > 2:
-            for h in range(k - 1):
-                d1[h] = ct[h + 1] * (h + 1)
-            q1 = d1[2] * 2.0 if k > 3 else 0.0
-            q2 = d1[3] * 3.0 if k > 4 else 0.0
-            nb = min(_k_small_roots(d1[1], q1, q2, max(deg - 2, 0), brk), k - 3)
-            deg1 = max(deg - 1, 0)
-            bound = _k_bound(d1, k - 1, deg1, 0.0, deg1 >= 1, 0.0, False)
-            _k_ends(d1, k - 1, brk, nb, bound, ends, p_ends)
-            _k_bracket(d1, k - 1, deg1, nb, 0.0, deg1 >= 1, bound, ends, p_ends, crit_out)
-            for j in range(nb + 1):
-                if not np.isnan(crit_out[j]):
-                    crit[nc] = crit_out[j]
-                    nc += 1
-            _k_sort(crit, nc)
+        # Critical points: the sign changes of p' between the roots of p'' (none below
+        # degree 2, nor where the coefficients of p' have one sign: Descartes), in
+        # increasing order (piece by piece).
+        nc, crit = 0, (np.inf, np.inf, np.inf)
+        d1 = (ct[1], ct[2] * 2.0, ct[3] * 3.0, ct[4] * 4.0)
+        rising = d1[0] > 0.0 or d1[1] > 0.0 or d1[2] > 0.0 or d1[3] > 0.0
+        falling = d1[0] < 0.0 or d1[1] < 0.0 or d1[2] < 0.0 or d1[3] < 0.0
+        if deg >= 2 and rising and falling:
+            nb, brk = _k_small_roots(d1[1], d1[2] * 2.0, d1[3] * 3.0, deg - 2)
+            bound = _k_bound(d1, deg - 1, 0.0, True, 0.0, False)
+            ends, p_ends = _k_ends(d1, brk, nb, bound)
+            nc, crit = _k_compact(_k_bracket(d1, deg - 1, nb, 0.0, True, bound, ends, p_ends))
 
         # Candidates: touches of a bound at critical points, roots of p - lower, p - upper.
+        live0 = np.isfinite(low) and deg >= 1
+        live1 = np.isfinite(up) and deg >= 1
+        bound = _k_bound(ct, deg, low, live0, up, live1)
+        ends, p_ends = _k_ends(ct, crit, nc, bound)
         m = 0
         for j in range(nc):
             x = crit[j]
-            p = _k_polyval(ct, k, x)
-            tol = rtol * _k_polyval_abs(ct, k, x)
+            p = _k_polyval(ct, x)
+            tol = rtol * _k_polyval_abs(ct, x)
             if abs(p - low) <= tol or abs(p - up) <= tol:
                 cand[m] = x
                 m += 1
-        live0 = np.isfinite(low) and deg >= 1
-        live1 = np.isfinite(up) and deg >= 1
-        bound = _k_bound(ct, k, deg, low, live0, up, live1)
-        _k_ends(ct, k, crit, nc, bound, ends, p_ends)
-        _k_bracket(ct, k, deg, nc, low, live0, bound, ends, p_ends, r0)
-        _k_bracket(ct, k, deg, nc, up, live1, bound, ends, p_ends, r1)
-        for j in range(nc + 1):
+        r0 = _k_bracket(ct, deg, nc, low, live0, bound, ends, p_ends)
+        r1 = _k_bracket(ct, deg, nc, up, live1, bound, ends, p_ends)
+        for j in range(4):
             if not np.isnan(r0[j]):
                 cand[m] = r0[j]
                 m += 1
             if not np.isnan(r1[j]):
                 cand[m] = r1[j]
                 m += 1
-        _k_sort(cand, m)
+        for i in range(1, m):  # insertion sort (at most 11 entries)
+            v = cand[i]
+            j = i - 1
+            while j >= 0 and cand[j] > v:
+                cand[j + 1] = cand[j]
+                j -= 1
+            cand[j + 1] = v
 
         # Pieces: each gap between consecutive candidates is feasible or not as a whole.
         tol_rel = rtol if m > 0 else 0.0
         for j in range(m + 1):
             left = 0.0 if j == 0 else cand[j - 1]
             probe = 0.5 * (left + cand[j]) if j < m else 2.0 * left + 1.0
-            pv = _k_polyval(ct, k, probe)
-            tol = tol_rel * _k_polyval_abs(ct, k, probe)
+            pv = _k_polyval(ct, probe)
+            tol = tol_rel * _k_polyval_abs(ct, probe)
             ok = pv >= low - tol and pv <= up + tol
             if j < m and cand[j] - left <= _GAP_RTOL * cand[j]:
                 ok = True  # gaps of a few ulps (duplicate roots)
             gap_ok[j] = ok
         for j in range(m):
-            pc = _k_polyval(ct, k, cand[j])
+            pc = _k_polyval(ct, cand[j])
             side[j] = _UPPER if abs(pc - up) < abs(pc - low) else _LOWER
         for j in range(width):
             lo[r, j] = np.nan
@@ -381,24 +430,27 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
             valid[r, j] = False
             lo_side[r, j] = _NO_BOUND
             hi_side[r, j] = _NO_BOUND
+        # Intervals past the width are counted, not written (the caller widens and solves
+        # those rows again).
         ns = 0
         if gap_ok[0]:
             lo[r, 0] = 0.0
             ns = 1
         for j in range(m):
-            if not gap_ok[j] and ns < width:
-                lo[r, ns] = cand[j]
-                lo_side[r, ns] = side[j]
+            if not gap_ok[j]:
+                if ns < width:
+                    lo[r, ns] = cand[j]
+                    lo_side[r, ns] = side[j]
                 ns += 1
         ne = 0
         for j in range(m):
-            if not gap_ok[j + 1] and ne < width:
-                hi[r, ne] = cand[j]
-                hi_side[r, ne] = side[j]
+            if not gap_ok[j + 1]:
+                if ne < width:
+                    hi[r, ne] = cand[j]
+                    hi_side[r, ne] = side[j]
                 ne += 1
         if gap_ok[m] and ne < width:
             hi[r, ne] = np.inf
-            ne += 1
-        for j in range(ns):
+        for j in range(min(ns, width)):
             valid[r, j] = True
         count[r] = ns

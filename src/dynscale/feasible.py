@@ -12,7 +12,7 @@ Roots come from a derivative cascade (:mod:`dynscale._roots`) instead of
 companion-matrix eigenvalues (which are slow in batches, and lose near-double
 roots to complex pairs): the real roots of ``p''`` (closed form) cut ``(0, B)``
 into pieces on which ``p'`` is monotone, every sign change of ``p'`` on a piece
-is found by a bracketed Laguerre iteration, and the resulting critical points
+is found by a bracketed Halley iteration (safeguarded), and the resulting critical points
 cut ``(0, B)`` into pieces on which ``p`` is monotone, where the roots of
 ``p - lower`` and ``p - upper`` are found the same way. ``B`` bounds the
 positive roots. So no sign change is missed, roots are accurate to a few ulps,
@@ -21,8 +21,9 @@ the bound. Each gap between consecutive candidates is then feasible or not as a
 whole, which one evaluation decides.
 
 Each row is solved start to end by one compiled kernel (:func:`dynscale._roots.row_sets`),
-and rows are solved in chunks of ``_CHUNK``, so that the memory beyond the result
-(the full-width padded sets of one chunk) is bounded.
+which reads the coefficients plane by plane and writes the sets straight into the result;
+the compact solve writes two columns and solves the rare rows with more intervals again,
+wider.
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ LOWER: int = 0
 UPPER: int = 1
 NO_BOUND: int = -1
 
-_CHUNK = 16384  # rows solved at once (see the module docstring)
+_COMPACT = 2  # columns that solve_compact solves every row into
 
 
 @dataclass(frozen=True, eq=False)
@@ -181,13 +182,8 @@ def solve_rows(
     (0, ∞)
     """
     c, lo_b, hi_b = _check_solve(coeffs, lower, upper, touch_rtol, lam_unit)
-    n_max = max(1, 3 * (c.shape[1] - 1) - 1)
-    if c.shape[0] <= _CHUNK:
-        return _solve_chunk(c, lo_b, hi_b, touch_rtol, n_max, lam_unit)
-    out = _padded(c.shape[0], n_max)
-    for part, sets in _solve_chunks(c, lo_b, hi_b, touch_rtol, n_max, lam_unit):
-        _fill(out, part, sets)
-    return out
+    sets, _ = _solve(c, lo_b, hi_b, touch_rtol, max(1, 3 * (c.shape[1] - 1) - 1), lam_unit)
+    return sets
 
 
 def intersect_rows(rows: RowSets, group, n_groups: int) -> list[Bound]:
@@ -241,7 +237,7 @@ def intersect_rows(rows: RowSets, group, n_groups: int) -> list[Bound]:
         raise InputError(
             f"group: expected values in [0, {n_groups}), got range [{g.min()}, {g.max()}]"
         )
-    return _sweep(rows, g.astype(np.intp), int(n_groups))
+    return _sweep(rows, g, int(n_groups))
 
 
 # -- package-internal solving (shared through dynscale._pipeline) ---------------
@@ -256,23 +252,26 @@ def solve_compact(
     The same row sets, for callers that keep them to intersect
     (not to index by column): most rows have one or two intervals out of the
     ``3 * D - 1`` columns, so this takes a fraction of the memory, and it never
-    holds the padded width for more than one chunk of rows.
+    holds the padded width.
     """
     c, lo_b, hi_b = _check_solve(coeffs, lower, upper, touch_rtol, lam_unit)
-    # Chunks go straight into the result, which widens (rarely: a row with more intervals
-    # than any before) instead of being collected and copied, so the sets exist once.
-    out = _padded(c.shape[0], 1)
-    for part, sets in _solve_chunks(c, lo_b, hi_b, touch_rtol, None, lam_unit):
-        if sets.lo.shape[1] > out.lo.shape[1]:
-            wider = _padded(c.shape[0], sets.lo.shape[1])
-            _fill(
-                wider,
-                slice(0, part.start),
-                RowSets(*(getattr(out, f)[: part.start] for f in _FIELDS)),
-            )
-            out = wider
-        _fill(out, part, sets)
-    return out
+    # Solved into two columns (most rows need one or two); the rows with more intervals are
+    # solved again into as many columns as the most of them: the sets exist once, and
+    # never at the padded width.
+    sets, count = _solve(c, lo_b, hi_b, touch_rtol, _COMPACT, lam_unit)
+    need = max(1, int(count.max(initial=0)))
+    if need < _COMPACT:
+        return RowSets(*(getattr(sets, f)[:, :need].copy() for f in _FIELDS))
+    if need == _COMPACT:
+        return sets
+    more = np.flatnonzero(count > _COMPACT)
+    extra, _ = _solve(c[more], lo_b[more], hi_b[more], touch_rtol, need, lam_unit)
+    wide = _padded(c.shape[0], need)
+    for name in _FIELDS:
+        column = getattr(wide, name)
+        column[:, :_COMPACT] = getattr(sets, name)
+        column[more] = getattr(extra, name)
+    return wide
 
 
 # -- input checks and preprocessing ------------------------------------------
@@ -320,34 +319,21 @@ def _check_solve(
     return c, lo, hi
 
 
-def _solve_chunks(
+def _solve(
     c: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
     rtol: float,
-    n_max: int | None,
+    width: int,
     lam_unit: float = 1.0,
-):
-    """Row sets of consecutive chunks of ``_CHUNK`` rows: yields ``(slice, RowSets)``."""
-    for start in range(0, c.shape[0], _CHUNK):
-        part = slice(start, start + _CHUNK)
-        yield part, _solve_chunk(c[part], lower[part], upper[part], rtol, n_max, lam_unit)
+) -> tuple[RowSets, np.ndarray]:
+    """Row sets in ``width`` columns (a row's first ``width`` intervals) and the number of
+    intervals of each row, on checked inputs (the compiled row kernel).
 
-
-def _solve_chunk(
-    c: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    rtol: float,
-    n_max: int | None,
-    lam_unit: float = 1.0,
-) -> RowSets:
-    """:func:`solve_rows` on checked inputs, all rows at once (the compiled row kernel).
-
-    ``n_max`` columns in the result, or None for as many as the most intervals of a row.
+    The kernel reads the coefficients plane by plane, ``(D + 1, R)``: coefficients stored
+    that way (the λ-polynomials) are not copied.
     """
     n, k = c.shape
-    width = max(1, 3 * (k - 1) - 1)  # enough for any row (see RowSets)
     out = RowSets(
         np.empty((n, width)),
         np.empty((n, width)),
@@ -355,19 +341,19 @@ def _solve_chunk(
         np.empty((n, width), dtype=np.int8),
         np.empty((n, width), dtype=np.int8),
     )
-    count = np.empty(n, dtype=np.intp)
-    unit_pow = float(lam_unit) ** np.arange(k)
-    c = np.ascontiguousarray(c, dtype=float)
+    count = np.empty(n, dtype=np.int8)  # at most 3 * 4 - 1 intervals
+    planes = np.ascontiguousarray(c.T, dtype=float)
     lower, upper = np.ascontiguousarray(lower), np.ascontiguousarray(upper)
-    rtol = float(rtol)
-    row_sets(
-        c, lower, upper, rtol, unit_pow, out.lo, out.hi, out.valid, out.lo_side, out.hi_side, count
-    )
-    if n_max is None:
-        n_max = max(1, int(count.max(initial=0)))
-    if n_max == width:
-        return out
-    return RowSets(*(getattr(out, f)[:, :n_max].copy() for f in _FIELDS))
+    unit_pow = float(lam_unit) ** np.arange(k)
+    row_sets(planes, lower, upper, float(rtol), unit_pow, *_arrays(out), count)
+    return out, count
+
+
+def _arrays(
+    sets: RowSets,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The arrays of a RowSets, in the order of ``_FIELDS``."""
+    return sets.lo, sets.hi, sets.valid, sets.lo_side, sets.hi_side
 
 
 def _padded(n: int, width: int) -> RowSets:
@@ -381,13 +367,6 @@ def _padded(n: int, width: int) -> RowSets:
     )
 
 
-def _fill(out: RowSets, rows: slice, sets: RowSets) -> None:
-    """Copy ``sets`` into rows ``rows`` (and its first columns) of ``out``."""
-    cols = slice(0, sets.lo.shape[1])
-    for name in _FIELDS:
-        getattr(out, name)[rows, cols] = getattr(sets, name)
-
-
 # -- intersection ----------------------------------------------------------------
 
 
@@ -397,23 +376,23 @@ def _sweep(rows: RowSets, group: np.ndarray, n_groups: int) -> list[Bound]:
     The lowest row on ties comes for free: a row only takes over an end that it moves.
     Groups do not interact, so the memory beyond the result is one group's running set.
     """
-    g = np.ascontiguousarray(group, dtype=np.intp)
-    # C-contiguous inputs of fixed types: the kernel is compiled once, for these.
+    # C-contiguous inputs of fixed types: the kernel is compiled once, for these (groups as
+    # int32: the rows' sample and joint indices are, and are then not copied).
+    g = np.ascontiguousarray(group, dtype=np.int32 if n_groups < 2**31 else np.intp)
     arrays = [
         np.ascontiguousarray(getattr(rows, f), dtype=t)
         for f, t in zip(_FIELDS, (float, float, bool, np.int8, np.int8), strict=True)
     ]
     lo_in, hi_in, valid, lo_side_in, hi_side_in = arrays
-    lo, hi, lo_row, hi_row, lo_side, hi_side, cuts = _intersect_groups(
+    lo, hi, lo_row, hi_row, lo_side, hi_side, cuts, start = _intersect_groups(
         lo_in, hi_in, valid, lo_side_in, hi_side_in, g, int(n_groups)
     )
     lo_row = np.where(lo == 0.0, -1, lo_row)
     hi_row = np.where(hi == np.inf, -1, hi_row)
     lo_side = np.where(lo == 0.0, NO_BOUND, lo_side).astype(np.int8)
     hi_side = np.where(hi == np.inf, NO_BOUND, hi_side).astype(np.int8)
-    need = np.bincount(g, minlength=n_groups)
-    cuts = cuts.tolist()
-    return _group_bounds(need == 0, cuts, lo, hi, lo_row, hi_row, lo_side, hi_side)
+    empty = start[1:] == start[:-1]  # groups without rows
+    return _group_bounds(empty, cuts.tolist(), lo, hi, lo_row, hi_row, lo_side, hi_side)
 
 
 @njit(cache=True)
@@ -434,9 +413,11 @@ def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups):
     Rows of a group are taken in increasing order (a stable counting sort by group); the
     running intersection meets each row's intervals in one merge, and an end moves to
     the row only where that row's end is strictly inside: on ties the lower row keeps
-    it. Returns flat arrays of the groups' intervals and ``cuts`` (n_groups + 1,).
+    it. Returns flat arrays of the groups' intervals, ``cuts`` (n_groups + 1,) where each
+    group's intervals start, and ``start`` (n_groups + 1,) where each group's rows do (in
+    the order by group).
     """
-    n_rows, width = lo.shape
+    n_rows = lo.shape[0]
     start = np.zeros(n_groups + 1, dtype=np.intp)
     for r in range(n_rows):
         start[group[r] + 1] += 1
@@ -447,9 +428,8 @@ def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups):
     for r in range(n_rows):
         order[fill[group[r]]] = r
         fill[group[r]] += 1
-    cap = 16
-    cur = np.empty((2, 4, cap))  # [running, next] x [lo, hi, lo_row, hi_row]
-    cur_side = np.empty((2, 2, cap), dtype=np.int8)
+    cur = np.empty((2, 4, 16))  # [running, next] x [lo, hi, lo_row, hi_row]
+    cur_side = np.empty((2, 2, 16), dtype=np.int8)
     res = np.empty(max(16, n_groups))
     res_hi, res_lo_row, res_hi_row = np.empty_like(res), np.empty_like(res), np.empty_like(res)
     res_lo_side = np.empty(res.size, dtype=np.int8)
@@ -457,59 +437,15 @@ def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups):
     cuts = np.zeros(n_groups + 1, dtype=np.intp)
     n_out = 0
     for k in range(n_groups):
-        n_cur = -1  # no row yet
-        a = 0
-        for t in range(start[k], start[k + 1]):
-            r = order[t]
-            n_row = 0
-            while n_row < width and valid[r, n_row]:
-                n_row += 1
-            if n_cur == -1:
-                if n_row > cap:
-                    cap = 2 * n_row
-                    cur = np.empty((2, 4, cap))
-                    cur_side = np.empty((2, 2, cap), dtype=np.int8)
-                for j in range(n_row):
-                    cur[a, 0, j], cur[a, 1, j] = lo[r, j], hi[r, j]
-                    cur[a, 2, j], cur[a, 3, j] = r, r
-                    cur_side[a, 0, j], cur_side[a, 1, j] = lo_side[r, j], hi_side[r, j]
-                n_cur = n_row
-                continue
-            if n_cur + n_row > cap:
-                cap = 2 * (n_cur + n_row)
-                grown = np.empty((2, 4, cap))
-                grown_side = np.empty((2, 2, cap), dtype=np.int8)
-                for j in range(n_cur):
-                    for f in range(4):
-                        grown[a, f, j] = cur[a, f, j]
-                    for f in range(2):
-                        grown_side[a, f, j] = cur_side[a, f, j]
-                cur, cur_side = grown, grown_side
-            b = 1 - a
-            i = j = n = 0
-            while i < n_cur and j < n_row:
-                a_lo, a_hi, b_lo, b_hi = cur[a, 0, i], cur[a, 1, i], lo[r, j], hi[r, j]
-                if b_lo > a_lo:
-                    cur[b, 0, n], cur[b, 2, n], cur_side[b, 0, n] = b_lo, r, lo_side[r, j]
-                else:
-                    cur[b, 0, n], cur[b, 2, n] = a_lo, cur[a, 2, i]
-                    cur_side[b, 0, n] = cur_side[a, 0, i]
-                if b_hi < a_hi:
-                    cur[b, 1, n], cur[b, 3, n], cur_side[b, 1, n] = b_hi, r, hi_side[r, j]
-                else:
-                    cur[b, 1, n], cur[b, 3, n] = a_hi, cur[a, 3, i]
-                    cur_side[b, 1, n] = cur_side[a, 1, i]
-                if cur[b, 0, n] <= cur[b, 1, n]:
-                    n += 1
-                if a_hi < b_hi:
-                    i += 1
-                elif b_hi < a_hi:
-                    j += 1
-                else:
-                    i += 1
-                    j += 1
-            a, n_cur = b, n
-        n_cur = max(n_cur, 0)
+        a, n_cur = _merge_group(
+            lo, hi, valid, lo_side, hi_side, order[start[k] : start[k + 1]], cur, cur_side
+        )
+        while a < 0:  # the running set outgrew the buffers (rare): again, in larger ones
+            cur = np.empty((2, 4, n_cur))
+            cur_side = np.empty((2, 2, n_cur), dtype=np.int8)
+            a, n_cur = _merge_group(
+                lo, hi, valid, lo_side, hi_side, order[start[k] : start[k + 1]], cur, cur_side
+            )
         if n_out + n_cur > res.size:
             size = n_out + n_cur
             res, res_hi = _grow(res, size), _grow(res_hi, size)
@@ -529,7 +465,63 @@ def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups):
         res_lo_side[:n_out],
         res_hi_side[:n_out],
         cuts,
+        start,
     )
+
+
+@njit(cache=True)
+def _merge_group(lo, hi, valid, lo_side, hi_side, rows, cur, cur_side):
+    """The intersection of the sets of ``rows``, taken in order, in ``cur`` and ``cur_side``
+    (see :func:`_intersect_groups`): ``(a, n)``, the buffer ``a`` that holds it and its
+    number of intervals; ``(-1, size)`` when the buffers need ``size`` columns.
+
+    A function of its own so that the buffers are never reassigned in the loop over rows
+    (which would make numba count references on every row).
+    """
+    width = lo.shape[1]
+    cap = cur.shape[2]
+    n_cur = -1  # no row yet
+    a = 0
+    for r in rows:
+        n_row = 0
+        while n_row < width and valid[r, n_row]:
+            n_row += 1
+        if n_cur == -1:
+            if n_row > cap:
+                return -1, 2 * n_row
+            for j in range(n_row):
+                cur[a, 0, j], cur[a, 1, j] = lo[r, j], hi[r, j]
+                cur[a, 2, j], cur[a, 3, j] = r, r
+                cur_side[a, 0, j], cur_side[a, 1, j] = lo_side[r, j], hi_side[r, j]
+            n_cur = n_row
+            continue
+        if n_cur + n_row > cap:
+            return -1, 2 * (n_cur + n_row)
+        b = 1 - a
+        i = j = n = 0
+        while i < n_cur and j < n_row:
+            a_lo, a_hi, b_lo, b_hi = cur[a, 0, i], cur[a, 1, i], lo[r, j], hi[r, j]
+            if b_lo > a_lo:
+                cur[b, 0, n], cur[b, 2, n], cur_side[b, 0, n] = b_lo, r, lo_side[r, j]
+            else:
+                cur[b, 0, n], cur[b, 2, n] = a_lo, cur[a, 2, i]
+                cur_side[b, 0, n] = cur_side[a, 0, i]
+            if b_hi < a_hi:
+                cur[b, 1, n], cur[b, 3, n], cur_side[b, 1, n] = b_hi, r, hi_side[r, j]
+            else:
+                cur[b, 1, n], cur[b, 3, n] = a_hi, cur[a, 3, i]
+                cur_side[b, 1, n] = cur_side[a, 1, i]
+            if cur[b, 0, n] <= cur[b, 1, n]:
+                n += 1
+            if a_hi < b_hi:
+                i += 1
+            elif b_hi < a_hi:
+                j += 1
+            else:
+                i += 1
+                j += 1
+        a, n_cur = b, n
+    return a, max(n_cur, 0)
 
 
 def intersect_bounds(bounds: list[Bound]) -> Bound:

@@ -17,6 +17,8 @@ All coefficient arrays are (samples, dof, degree + 1) in ascending powers of λ.
 
 from __future__ import annotations
 
+import math
+import mmap
 from dataclasses import dataclass
 from typing import Literal
 
@@ -90,15 +92,13 @@ def empty_polynomials(samples: int, dof: int, model: str) -> LambdaPolynomials:
     """Zeroed coefficients of (samples, dof), for :func:`fill_polynomials` to fill.
 
     Coefficient planes first, seen as (S, n, k): the planes that stay zero (most of the
-    link-side monomials) are never touched, so the operating system never backs them with
-    memory. The torque, which every problem solves, stays C-contiguous.
+    link-side monomials, and the friction terms of a robot without friction) are never
+    touched, so the operating system never backs them with memory. Seen as rows, a
+    quantity's (S * n, k) coefficients are a view (no copy).
     """
     shape = (samples, dof)
     widths = dict(_WIDTHS, motor_velocity=4 if model == "elastic" else 2)
-    out = {
-        name: np.zeros((*shape, k)) if name == "torque" else _planes(k, shape)
-        for name, k in widths.items()
-    }
+    out = {name: _planes(k, shape) for name, k in widths.items()}
     return LambdaPolynomials(model=model, **out)
 
 
@@ -119,8 +119,9 @@ def fill_polynomials(
         dest = slice(start + first, start + min(first + _BLOCK, derivs.shape[1]))
         block = {name: v[dest] for name, v in fields.items()}
         d = derivs[:, rows]
-        tau, grav = jets.inertial[:, rows], jets.gravity[:, rows]
-        tau, grav = _without_roundoff(robot, reach, d, tau, grav)
+        tau, grav = _without_roundoff(
+            robot, reach, d, jets.inertial[:, rows], jets.gravity[:, rows]
+        )
         _fill_block(block, robot, d, tau, grav, out.model)
 
 
@@ -162,33 +163,44 @@ def _without_roundoff(
     if robot.dof == 0:  # nothing moves: no sums, no round-off
         return tau, grav
     tree = robot.tree
-    v1, v2, v3, v4 = (np.sum(np.abs(derivs[k]), axis=-1) for k in range(1, 5))
-    e = [
-        np.ones_like(v1),
-        v1,
-        v2 + v1 * v1,
-        v3 + 3.0 * v2 * v1 + v1**3,
-        v4 + 4.0 * v3 * v1 + 3.0 * v2 * v2 + 6.0 * v2 * v1 * v1 + v1**4,
-    ]
+    v1, v2, v3, v4 = np.abs(derivs[1:5]).sum(axis=-1)
+    e = np.stack(
+        [
+            np.ones_like(v1),
+            v1,
+            v2 + v1 * v1,
+            v3 + 3.0 * v2 * v1 + v1**3,
+            v4 + 4.0 * v3 * v1 + 3.0 * v2 * v2 + 6.0 * v2 * v1 * v1 + v1**4,
+        ]
+    )
     inertia = float(np.sum(tree.mass * reach**2 + np.trace(tree.inertia, axis1=1, axis2=2)))
     weight = float(np.linalg.norm(robot.gravity)) * float(np.sum(tree.mass * reach))
-    tau = np.stack(
-        [_zero_below(tau[h], _ROUNDOFF_RTOL * inertia * e[h + 2]) for h in range(tau.shape[0])]
-    )
-    grav = np.stack(
-        [_zero_below(grav[h], _ROUNDOFF_RTOL * weight * e[h]) for h in range(grav.shape[0])]
-    )
+    # Every order at once, against its own tolerance (H, S).
+    tau = _zero_below(tau, _ROUNDOFF_RTOL * inertia * e[2 : 2 + len(tau)])
+    grav = _zero_below(grav, _ROUNDOFF_RTOL * weight * e[: len(grav)])
     return tau, grav
 
 
 def _zero_below(x: np.ndarray, tol: np.ndarray) -> np.ndarray:
-    """``x`` (S, n) with the entries of magnitude at most ``tol`` (S,) set to 0."""
-    return np.where(np.abs(x) <= tol[:, None], 0.0, x)
+    """``x`` (H, S, n) with the entries of magnitude at most ``tol`` (H, S) set to 0."""
+    return np.where(np.abs(x) <= tol[..., None], 0.0, x)
 
 
 def _planes(k: int, shape: tuple[int, ...]) -> np.ndarray:
-    """Zeros of shape (*shape, k) stored plane by plane (coefficient axis first)."""
-    return np.moveaxis(np.zeros((k, *shape)), 0, -1)
+    """Zeros of shape (*shape, k) stored plane by plane (coefficient axis first).
+
+    Large ones are an anonymous memory map, whose pages the operating system backs only
+    when written: ``np.zeros`` may instead hand out (and clear) memory the process used
+    before, so the planes that stay zero would take memory after all.
+    """
+    size = k * math.prod(shape)
+    if size * 8 < _MAPPED_BYTES or not hasattr(mmap, "MAP_PRIVATE"):  # (not on Windows)
+        return np.moveaxis(np.zeros((k, *shape)), 0, -1)
+    buffer = np.frombuffer(mmap.mmap(-1, size * 8, flags=mmap.MAP_PRIVATE), dtype=float)
+    return np.moveaxis(buffer.reshape(k, *shape), 0, -1)
+
+
+_MAPPED_BYTES = 1 << 20  # planes of at least this many bytes are memory-mapped
 
 
 # Number of coefficients of each quantity (motor velocity: 4 elastic, 2 rigid).
@@ -211,31 +223,52 @@ def _fill_block(
     grav: np.ndarray,
     model: str,
 ) -> None:
-    """The nonzero coefficients of one block of samples, written into ``out`` (zeroed)."""
+    """The nonzero coefficients of one block of samples, written into ``out`` (zeroed).
+
+    Each coefficient is computed into its own plane (``out=``), without temporaries of
+    the block's size but where a term needs one.
+    """
     k_inv = 1.0 / robot.stiffness
     jm, fq, ft = robot.rotor_inertia, robot.link_friction, robot.motor_friction
     q1, q2, q3 = derivs[1], derivs[2], derivs[3]
+    # Terms of a friction that is zero are not written: their planes stay untouched zeros.
+    has_fq, has_ft = bool(np.any(fq)), bool(np.any(ft))
     torque, velocity = out["torque"], out["motor_velocity"]
     torque[..., 0] = grav[0]
     if model == "elastic":
-        torque[..., 1] = (fq + ft) * q1 + ft * k_inv * grav[1]
-        torque[..., 2] = tau[0] + jm * q2 + jm * k_inv * grav[2] + ft * k_inv * fq * q2
-        torque[..., 3] = ft * k_inv * tau[1] + jm * k_inv * fq * q3
-        torque[..., 4] = jm * k_inv * tau[2]
+        if has_fq or has_ft:
+            torque[..., 1] = (fq + ft) * q1 + ft * k_inv * grav[1]
+        # u2 = τ + J q̈ + J K⁻¹ g̈ + Fθ K⁻¹ Fq q̈, summed in this order
+        u2 = torque[..., 2]
+        np.multiply(jm, q2, out=u2)
+        np.add(tau[0], u2, out=u2)
+        u2 += (jm * k_inv) * grav[2]
+        if has_fq and has_ft:
+            u2 += (ft * k_inv * fq) * q2
+        if has_fq or has_ft:
+            torque[..., 3] = ft * k_inv * tau[1] + jm * k_inv * fq * q3
+        np.multiply(jm * k_inv, tau[2], out=torque[..., 4])
         # θ̇ = q̇ + K⁻¹ (ġ + Fq q̈ + τ̇), each term with its own power of λ.
-        velocity[..., 1] = q1 + k_inv * grav[1]
-        velocity[..., 2] = k_inv * fq * q2
-        velocity[..., 3] = k_inv * tau[1]
+        np.multiply(k_inv, grav[1], out=velocity[..., 1])
+        np.add(q1, velocity[..., 1], out=velocity[..., 1])
+        if has_fq:
+            velocity[..., 2] = k_inv * fq * q2
+        np.multiply(k_inv, tau[1], out=velocity[..., 3])
     else:
-        torque[..., 1] = (fq + ft) * q1
-        torque[..., 2] = tau[0] + jm * q2
+        if has_fq or has_ft:
+            torque[..., 1] = (fq + ft) * q1
+        np.multiply(jm, q2, out=torque[..., 2])
+        np.add(tau[0], torque[..., 2], out=torque[..., 2])
         velocity[..., 1] = q1
     transmission = out["transmission_torque"]
     transmission[..., 0] = grav[0]
-    transmission[..., 1] = fq * q1
+    if has_fq:
+        transmission[..., 1] = fq * q1
     transmission[..., 2] = tau[0]
     if model != "rigid":  # zero for the rigid model, the limit K → ∞
-        np.multiply(transmission, k_inv[:, None], out=out["deflection"])
+        deflection = out["deflection"]
+        for h in (0, 1, 2) if has_fq else (0, 2):
+            np.multiply(transmission[..., h], k_inv, out=deflection[..., h])
     out["link_velocity"][..., 1] = q1
     out["link_acceleration"][..., 2] = q2
     out["link_jerk"][..., 3] = q3
