@@ -271,6 +271,15 @@ def test_printed_ends_are_feasible(prob):
 # -- certified sets hold between samples ---------------------------------------------------------
 
 
+def _inside(a: float, b: float) -> float:
+    """A finite λ inside (a, b), 0 ≤ a < b ≤ ∞ (1 inside (0, ∞): an unbounded set)."""
+    if a > 0 and b < np.inf:
+        return float(np.sqrt(a * b))
+    if a > 0:
+        return 2.0 * a
+    return b / 2.0 if b < np.inf else 1.0
+
+
 def check_certified(robot, traj, limits):
     result = ds.scale_certified(robot, traj, limits, rtol=1e-6)
     assert result.certified, result.certificate.message
@@ -279,11 +288,7 @@ def check_certified(robot, traj, limits):
     u_limits = np.asarray(limits)
     for k, s in enumerate([result.feasible, *result.per_joint]):
         joints = slice(None) if k == 0 else slice(k - 1, k)
-        lams = list(s.finite_ends) + [
-            np.sqrt(a * b) if a > 0 and b < np.inf else (b / 2 if a == 0 else 2 * a)
-            for a, b in s
-            if b > a
-        ]
+        lams = list(s.finite_ends) + [_inside(a, b) for a, b in s if b > a]
         for lam in lams:
             u = check.scaled_torque(float(lam))[:, joints]
             ratio = np.max(np.abs(u) / u_limits[joints])
