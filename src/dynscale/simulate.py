@@ -537,11 +537,11 @@ def run(
     theta_d = q_d + polyval(ff.poly.deflection, lam)
     dtheta_d = polyval(ff.poly.motor_velocity, lam)
     # The PD acts on the motor (on the links for the rigid model): its reference, interpolated
-    # like the torque.
-    ref_d = np.hstack([q_d, dq_d] if rigid else [theta_d, dtheta_d])
+    # like the torque (closed loop only: 11 MB at 100,001 Panda samples).
+    ref_d = np.hstack([q_d, dq_d] if rigid else [theta_d, dtheta_d]) if closed else None
     gains = pd_gains(plant) if closed else np.zeros((2, n))
     kp, kd = gains
-    reference = make_interp_spline(times, ref_d, k=5) if closed else None
+    reference = None if ref_d is None else make_interp_spline(times, ref_d, k=5)
 
     def motor_torque(scaled_time: float, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
         if reference is None:
@@ -602,7 +602,7 @@ def run(
 
     pos, vel = (q, dq) if rigid else (theta, dtheta)
     fb, ratio = np.zeros((rows, n)), 0.0
-    if closed:
+    if ref_d is not None:
         with np.errstate(over="ignore", invalid="ignore"):
             fb = kp * (ref_d[:rows, :n] - pos) + kd * (ref_d[:rows, n:] - vel)
         scale = float(np.max(np.abs(u))) if u.size else 0.0
