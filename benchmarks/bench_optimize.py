@@ -83,7 +83,7 @@ def _one(name: str) -> dict:
         "T": res.T,
         "certified": bool(res.certified),
         "seconds": total,
-        "levels": [(lv.intervals, lv.certified_T, lv.solve_time) for lv in res.levels],
+        "levels": [(lv.intervals, lv.T, lv.solve_time) for lv in res.levels],
         "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }
 
@@ -115,7 +115,7 @@ def _row_values(name: str, m: dict) -> tuple[str, bool]:
         else:
             met = False
     levels = ", ".join(f"{n}: {T:.5f} s in {t:.1f} s" for n, T, t in m["levels"])
-    return f"{note}; levels {levels}", met
+    return f"{note}; each level's NLP T and time: {levels}", met
 
 
 def bench_optimize_rows() -> list:
