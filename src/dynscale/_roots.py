@@ -56,6 +56,19 @@ def _k_polyval_abs(c, x):
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_horner(c, x):
+    """p(x), p'(x) and p''(x) / 2 of the coefficients ``c`` (ascending), by Horner's rule."""
+    p = c[len(c) - 1]
+    dp = 0.0
+    half_d2 = 0.0
+    for h in range(len(c) - 2, -1, -1):
+        half_d2 = half_d2 * x + dp
+        dp = dp * x + p
+        p = p * x + c[h]
+    return p, dp, half_d2
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
 def _k_step(c, n, rhs, x):
     """Laguerre's step at ``x`` for ``p - rhs`` (degree ``n``), the Newton step, ``p(x) - rhs``.
 
@@ -64,13 +77,7 @@ def _k_step(c, n, rhs, x):
     tiny; where its denominator overflows anyway (far from every root), the Newton step is
     taken, which the safeguard bisects, instead of a zero step that would stall.
     """
-    p = c[len(c) - 1]
-    dp = 0.0
-    half_d2 = 0.0
-    for h in range(len(c) - 2, -1, -1):
-        half_d2 = half_d2 * x + dp
-        dp = dp * x + p
-        p = p * x + c[h]
+    p, dp, half_d2 = _k_horner(c, x)
     d2 = half_d2 + half_d2
     f = p - rhs
     u = f / dp
@@ -89,13 +96,7 @@ def _k_halley(c, rhs, x):
     convergence like Laguerre's, without its square root; where the curvature term is
     large (far from a root, or an inflection), the Newton step is taken.
     """
-    p = c[len(c) - 1]
-    dp = 0.0
-    half_d2 = 0.0
-    for h in range(len(c) - 2, -1, -1):
-        half_d2 = half_d2 * x + dp
-        dp = dp * x + p
-        p = p * x + c[h]
+    p, dp, half_d2 = _k_horner(c, x)
     f = p - rhs
     u = f / dp
     den = 1.0 - u * (half_d2 / dp)
