@@ -464,3 +464,47 @@ def test_old_integrator_tolerance_keywords_still_work(case_i) -> None:
         old = simulate(case.robot, case.trajectory, lam, samples=201, rtol=1e-8, atol=1e-8)
     np.testing.assert_array_equal(old.q, new.q)
     assert new.nfev < simulate(case.robot, case.trajectory, lam, samples=201).nfev
+
+
+# --- a feed-forward with kinks, interpolated piece by piece ---------------------------------
+
+
+@pytest.fixture(scope="module")
+def kinked():
+    # An optimized timing law: a quintic B-spline on 8 knot intervals, whose fourth
+    # derivative (in the motor torque) is piecewise linear, so the torque has kinks there.
+    from dynscale.timing import optimize_timing
+
+    case = dynscale.paper_case("I")
+    res = optimize_timing(case.robot, case.trajectory, case.limits, levels=1, simulate=False)
+    return case.robot, res.motion
+
+
+def test_pieces_interpolate_a_kinked_feedforward_far_better(kinked) -> None:
+    robot, motion = kinked
+    whole = simulate(robot, motion, 1.0, samples=641)
+    pieces = simulate(robot, motion, 1.0, samples=641, pieces=8)
+    # The oracle is the feed-forward itself at the midpoints (interpolation_error): across
+    # the kinks one quintic spline is first-order, on each piece it is of order six.
+    assert pieces.interpolation_error < 0.01 * whole.interpolation_error
+    assert pieces.interpolation_error < 1e-3
+    assert pieces.tracking_error < 1e-7 and pieces.tracking_error < whole.tracking_error
+    np.testing.assert_array_equal(pieces.times, whole.times)  # the same grid
+
+
+def test_one_piece_is_the_default(kinked) -> None:
+    robot, motion = kinked
+    a = simulate(robot, motion, 1.0, samples=201)
+    b = simulate(robot, motion, 1.0, samples=201, pieces=1)
+    np.testing.assert_array_equal(a.q, b.q)
+    assert a.interpolation_error == b.interpolation_error
+
+
+@pytest.mark.parametrize(
+    ("pieces", "match"),
+    [(0, "expected an int >= 1, got 0"), (3, "a divisor of samples - 1 = 200"), (50, "at least 5")],
+)
+def test_bad_pieces_are_refused(kinked, pieces, match) -> None:
+    robot, motion = kinked
+    with pytest.raises(ValueError, match=re.escape(match) if "=" in match else match):
+        simulate(robot, motion, 1.0, samples=201, pieces=pieces)

@@ -138,6 +138,11 @@ class Simulation:
         Number of evaluations of the right-hand side.
     wall_time : float
         Seconds spent integrating (the feed-forward computation excluded).
+    pieces : int
+        The feed-forward is smooth on each of this many equal parts of the motion and is
+        interpolated on each separately (a spline timing law's knot intervals, where the
+        torque, which has s⁽⁴⁾ in it, has kinks); ``samples - 1`` must be a multiple of
+        ``pieces``, with at least 5 sample intervals in each.
     feedback : {"open", "closed"}
         Open loop (feed-forward only) or a motor-side PD around the feed-forward.
     gains : ndarray, shape (2, n)
@@ -420,6 +425,7 @@ def simulate(
     ode_atol: float = 1e-12,
     progress: bool | None = None,
     feedback: str = "open",
+    pieces: int = 1,
     rtol: float | None = None,
     atol: float | None = None,
 ) -> Simulation:
@@ -488,6 +494,7 @@ def simulate(
     elif plant.dof != robot.dof:
         raise InputError(f"plant: expected {robot.dof} joints like the robot, got {plant.dof}")
     feedback = choice("feedback", feedback, FEEDBACKS)
+    pieces = check_pieces(pieces, samples)
     ff = feedforward(robot, trajectory, lam, model, samples)
     check_steps(plant, ff, trajectory, feedback, method)
     return run(
@@ -500,7 +507,48 @@ def simulate(
         ode_atol=ode_atol,
         progress=progress,
         feedback=feedback,
+        pieces=pieces,
     )
+
+
+def check_pieces(pieces: object, samples: int) -> int:
+    """``pieces`` checked against the sample grid (see :func:`simulate`)."""
+    if isinstance(pieces, bool) or not isinstance(pieces, (int, np.integer)) or pieces < 1:
+        raise InputError(f"pieces: expected an int >= 1, got {pieces!r}")
+    if (samples - 1) % pieces or (samples - 1) // pieces < 5:
+        raise InputError(
+            f"pieces: expected a divisor of samples - 1 = {samples - 1} leaving at least 5 "
+            f"sample intervals in each piece, got {pieces}"
+        )
+    return int(pieces)
+
+
+class _Piecewise:
+    """Quintic interpolation of samples on equal pieces of a uniform grid, each separately."""
+
+    def __init__(self, times: np.ndarray, values: np.ndarray, pieces: int) -> None:
+        step = (times.size - 1) // pieces
+        self.start, self.width = float(times[0]), float(times[-1] - times[0]) / pieces
+        self.splines = [
+            make_interp_spline(
+                times[i * step : (i + 1) * step + 1], values[i * step : (i + 1) * step + 1], k=5
+            )
+            for i in range(pieces)
+        ]
+
+    def _piece(self, t):
+        last = len(self.splines) - 1
+        return np.clip(np.floor((np.asarray(t) - self.start) / self.width), 0, last).astype(int)
+
+    def __call__(self, t):
+        if np.ndim(t) == 0:
+            return self.splines[int(self._piece(t))](t)
+        t = np.asarray(t, dtype=float)
+        idx = self._piece(t)
+        out = np.empty((t.size, *self.splines[0].c.shape[1:]))
+        for i in np.unique(idx):
+            out[idx == i] = self.splines[i](t[idx == i])
+        return out
 
 
 def run(
@@ -515,6 +563,7 @@ def run(
     progress: bool | None,
     check_interpolation: bool = True,
     feedback: str = "open",
+    pieces: int = 1,
 ) -> Simulation:
     """Integrate the plant under the feed-forward ``ff`` (inputs already checked)."""
     lam, model, n = ff.lam, ff.poly.model, robot.dof
@@ -522,7 +571,7 @@ def run(
     closed = feedback == "closed"
     times = ff.t / lam
     u = ff.torque
-    spline = make_interp_spline(times, u, k=5)
+    spline = _Piecewise(times, u, pieces)
     interp_err = 0.0
     if check_interpolation:
         mid = 0.5 * (ff.t[:-1] + ff.t[1:])
@@ -541,7 +590,7 @@ def run(
     ref_d = np.hstack([q_d, dq_d] if rigid else [theta_d, dtheta_d]) if closed else None
     gains = pd_gains(plant) if closed else np.zeros((2, n))
     kp, kd = gains
-    reference = None if ref_d is None else make_interp_spline(times, ref_d, k=5)
+    reference = None if ref_d is None else _Piecewise(times, ref_d, pieces)
 
     def motor_torque(scaled_time: float, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
         if reference is None:

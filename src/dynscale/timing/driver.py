@@ -65,9 +65,13 @@ from .spline import (
 
 __all__ = ["bounds_on_timing", "optimize_timing"]
 
-#: Output samples of the forward simulation of a result (also its step: fewer loosen the
-#: tracking of the end state; on the Panda these samples cost ~400 MB of peak memory).
-SIM_SAMPLES = 100001
+#: Sample intervals per knot interval of the forward simulation of a result. Its torque has
+#: kinks at the knots (it has s⁽⁴⁾ in it, and the fourth derivative of a quintic B-spline is
+#: piecewise linear), so the simulation interpolates it on each knot interval separately
+#: (``simulate(pieces=...)``): measured on the Panda at 64 intervals, 80 per interval track
+#: to 3e-11 rad with 5,121 samples, where one quintic spline over 100,001 samples tracked to
+#: 4e-9 rad (interpolation error 2e-2 N·m, against 1e-5) in 4 times the time.
+SIM_PER_INTERVAL = 80
 
 
 def path_rests(path: Trajectory, tol: float = 1e-9) -> tuple[bool, bool]:
@@ -478,7 +482,16 @@ def _failure(message, status, stats, t_start, iters, **common) -> TimingResult:
 def _simulate(robot, motion: TimedPath, model: str):
     from ..simulate import simulate
 
-    sim = simulate(robot, cast(Trajectory, motion), 1.0, model=model, samples=SIM_SAMPLES)
+    law = motion.timing
+    pieces = law.knots.size - 2 * law.degree - 1
+    sim = simulate(
+        robot,
+        cast(Trajectory, motion),
+        1.0,
+        model=model,
+        samples=pieces * SIM_PER_INTERVAL + 1,
+        pieces=pieces,
+    )
     if not sim.success:  # it stopped early: no final state to speak of
         return sim, sim.tracking_error, float("inf")
     final = max(float(np.max(np.abs(sim.dq[-1]))), float(np.max(np.abs(sim.dtheta[-1]))))
