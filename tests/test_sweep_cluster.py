@@ -32,6 +32,9 @@ ENV = {
 }
 #: 15 × 2 × 2 = 60 tasks of the 2R arm at 51 samples.
 LONG = GRID.replace("num = 3", "num = 15")
+#: 100 × 2 × 2 = 400 tasks: long enough that the client is still running when interrupted
+#: (60 tasks could all finish before the signal arrives, at ~5 ms a task).
+LONGER = GRID.replace("num = 3", "num = 100")
 
 
 def wait_for(predicate, timeout: float, what: str, poll: float = 0.02):
@@ -188,7 +191,7 @@ def test_killed_worker_costs_no_task(cluster, tmp_path):
 
 
 def test_interrupted_client_resumes_without_redoing(cluster, tmp_path):
-    sweep = load_sweep(write_sweep(tmp_path, LONG))
+    sweep = load_sweep(write_sweep(tmp_path, LONGER))
     out = tmp_path / "out"
     code = (
         "import sys\nfrom dynscale.sweep import execute, load_sweep\n"
