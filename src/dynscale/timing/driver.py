@@ -103,9 +103,10 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
 
     The rounds stop when the scan's max ratio is ≤ 1 + ``tol``.
 
-    The first solve starts from ``law`` (the best law so far, knot-inserted) with IPOPT's
+    The first solve starts from ``law`` (the last level's law, knot-inserted) with IPOPT's
     own barrier (a level moves T by percents: measured, a warm barrier from the coarser
     level's multipliers took 3x the iterations); the exchange re-solves are warm-started.
+
     Returns
     -------
     _Run
@@ -257,17 +258,15 @@ def optimize_timing(
     prob = _Problem(robot, path, lims, model, table, interp, rows, fixed, opts, say)
     say(f"optimize ({model}): uniform optimum T = {uniform_T:.6g} s")
 
-    degree, m, rtol = opts.degree, opts.points_per_interval, opts.rtol
+    degree, m = opts.degree, opts.points_per_interval
     intervals = opts.initial_intervals
     knots = uniform_knots(intervals, degree)
     free = free_points(greville(knots, degree), fixed)
     start_T = uniform_T if np.isfinite(uniform_T) else path.duration
     # Start from the uniform timing in the spline space, slowed to be feasible.
     start = spline_law(knots, free, degree, start_T, fixed)
-    dense_tau = np.linspace(0.0, 1.0, opts.density * m * intervals + 1)
-    law0, check0, _ = certify_law(robot, path, start, lims, model, dense_tau, rtol)
     # The start is a candidate too: the result is never worse than the uniform timing.
-    best = (check0.max_ratio > 1.0 + rtol, law0.duration, law0, check0)
+    best, _ = _candidate(prob, start, m * intervals)
     failure, status, total_iter = "", "", 0
     stats: list[LevelStats] = []
     extra = np.empty(0)
@@ -309,14 +308,12 @@ def optimize_timing(
             failure = f"level {level + 1} ({intervals} intervals): IPOPT returned {status}"
             break
         if tight:
-            dense_tau = np.linspace(0.0, 1.0, opts.density * size + 1)
-            cert_law, check, raw_ratio = certify_law(robot, path, law, lims, model, dense_tau, rtol)
-            candidate = (check.max_ratio > 1.0 + rtol, cert_law.duration, cert_law, check)
-            best = min(best, candidate, key=lambda c: (c[0], c[1]))
-            own = f"level's own {cert_law.duration:.6g} s"
+            candidate, raw_ratio = _candidate(prob, law, size)
+            best = _better(best, candidate)
+            own = f"level's own {candidate[1]:.6g} s"
         else:
             coarse.append((law, size))
-            raw_ratio = run.ratio if opts.scan_density == opts.density else float("nan")
+            raw_ratio = run.ratio  # of its last scan: a coarse level is not checked itself
             own = "not certified: a coarse level"
         elapsed = time.perf_counter() - t_level
         stats.append(
@@ -390,17 +387,27 @@ def _best_with_coarse(prob: _Problem, best, coarse: list[tuple[SplineTiming, int
     below the best certified T cannot win and is never checked (the usual case: the
     finer levels are faster).
     """
-    opts = prob.opts
     for law, points in sorted(coarse, key=lambda c: c[0].duration):
         if not (best[0] or law.duration < best[1]):
             break
-        dense_tau = np.linspace(0.0, 1.0, opts.density * points + 1)
-        cert_law, check, _ = certify_law(
-            prob.robot, prob.path, law, prob.lims, prob.model, dense_tau, opts.rtol
-        )
-        candidate = (check.max_ratio > 1.0 + opts.rtol, cert_law.duration, cert_law, check)
-        best = min(best, candidate, key=lambda c: (c[0], c[1]))
+        best = _better(best, _candidate(prob, law, points)[0])
     return best
+
+
+def _candidate(prob: _Problem, law: SplineTiming, points: int):
+    """A level's law certified on the grid ``density`` times denser than its ``points``:
+    the candidate (not certified, T, law, check) and the law's own max ratio there."""
+    opts = prob.opts
+    dense_tau = np.linspace(0.0, 1.0, opts.density * points + 1)
+    cert_law, check, raw_ratio = certify_law(
+        prob.robot, prob.path, law, prob.lims, prob.model, dense_tau, opts.rtol
+    )
+    return (check.max_ratio > 1.0 + opts.rtol, cert_law.duration, cert_law, check), raw_ratio
+
+
+def _better(best, candidate):
+    """The better of two candidates: certified first, then the shorter T."""
+    return min(best, candidate, key=lambda c: (c[0], c[1]))
 
 
 def _finish(prob, best, failure, status, stats, t_start, total_iter, common) -> TimingResult:

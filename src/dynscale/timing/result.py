@@ -32,9 +32,12 @@ class LevelStats:
     T : float
         Total time of the NLP solution, s (limits at the points only; inf when IPOPT failed).
     certified_T : float
-        Total time after the dense check (slowed uniformly if a limit was exceeded), s.
+        The best certified total time so far, s: this level's after the dense check (slowed
+        uniformly if a limit was exceeded), or an earlier one's. A coarse level (exchanged
+        to ``coarse_tol``) is not certified itself.
     max_ratio : float
-        Largest limit ratio of the NLP solution on the dense grid (before slowing).
+        Largest limit ratio of the NLP solution on the dense grid (before slowing); for a
+        coarse level, on its last exchange scan (the tabulated rows).
     status : str
         IPOPT's return status of the last solve.
     iterations : int
