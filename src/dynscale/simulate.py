@@ -138,11 +138,6 @@ class Simulation:
         Number of evaluations of the right-hand side.
     wall_time : float
         Seconds spent integrating (the feed-forward computation excluded).
-    pieces : int
-        The feed-forward is smooth on each of this many equal parts of the motion and is
-        interpolated on each separately (a spline timing law's knot intervals, where the
-        torque, which has s⁽⁴⁾ in it, has kinks); ``samples - 1`` must be a multiple of
-        ``pieces``, with at least 5 sample intervals in each.
     feedback : {"open", "closed"}
         Open loop (feed-forward only) or a motor-side PD around the feed-forward.
     gains : ndarray, shape (2, n)
@@ -458,6 +453,11 @@ def simulate(
     feedback : {"open", "closed"}
         The feed-forward alone, or with a motor-side PD around it (gains of
         :func:`pd_gains` of the plant).
+    pieces : int
+        The feed-forward is smooth on each of this many equal parts of the motion and is
+        interpolated on each separately (a spline timing law's knot intervals, where the
+        torque, which has s⁽⁴⁾ in it, has kinks); ``samples - 1`` must be a multiple of
+        ``pieces``, with at least 5 sample intervals in each.
     rtol, atol : float, optional
         Deprecated names of ``ode_rtol`` and ``ode_atol``.
 
