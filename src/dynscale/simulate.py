@@ -456,8 +456,9 @@ def simulate(
     pieces : int
         The feed-forward is smooth on each of this many equal parts of the motion and is
         interpolated on each separately (a spline timing law's knot intervals, where the
-        torque, which has s⁽⁴⁾ in it, has kinks); ``samples - 1`` must be a multiple of
-        ``pieces``, with at least 5 sample intervals in each.
+        torque, which has s⁽⁴⁾ in it, has kinks), and integrated one part after the other;
+        ``samples - 1`` must be a multiple of ``pieces``, with at least 5 sample intervals
+        in each.
     rtol, atol : float, optional
         Deprecated names of ``ode_rtol`` and ``ode_atol``.
 
@@ -551,6 +552,39 @@ class _Piecewise:
         return out
 
 
+@dataclass(frozen=True)
+class _Solution:
+    """What :func:`run` reads of ``solve_ivp``'s result, for a run in pieces."""
+
+    t: np.ndarray
+    y: np.ndarray
+    success: bool
+    message: str
+    nfev: int
+
+
+def _integrate(rhs, times: np.ndarray, x0: np.ndarray, pieces: int, **options) -> _Solution:
+    """``solve_ivp`` over each piece of the grid in turn, from where the last one ended.
+
+    The feed-forward is interpolated on each piece separately, so it has kinks at their
+    boundaries; one integration across them would shrink and reject its steps there
+    (measured: 43 % of the DOP853 steps of an optimized Panda timing at 96 pieces).
+    """
+    step = (times.size - 1) // pieces
+    ts, ys, nfev, x = [], [], 0, x0
+    for i in range(pieces):
+        grid = times[i * step : (i + 1) * step + 1]
+        sol = solve_ivp(rhs, (grid[0], grid[-1]), x, t_eval=grid, **options)
+        first = 1 if i else 0  # a piece starts where the last one's samples ended
+        ts.append(sol.t[first:])
+        ys.append(sol.y[:, first:])
+        nfev += int(sol.nfev)
+        if not sol.success or sol.t.size < grid.size:
+            break
+        x = sol.y[:, -1]
+    return _Solution(np.concatenate(ts), np.hstack(ys), bool(sol.success), str(sol.message), nfev)
+
+
 def run(
     robot: ElasticRobot,
     trajectory: Trajectory,
@@ -630,7 +664,7 @@ def run(
         x0 = np.concatenate([q_d[0], theta_d[0], dq_d[0], dtheta_d[0]])
 
     start = time.perf_counter()
-    sol = solve_ivp(rhs, (0.0, end), x0, method=method, t_eval=times, rtol=ode_rtol, atol=ode_atol)
+    sol = _integrate(rhs, times, x0, pieces, method=method, rtol=ode_rtol, atol=ode_atol)
     wall = time.perf_counter() - start
     report.finish()
     states = sol.y.T  # (R, 4n) or (R, 2n): the grid points reached
