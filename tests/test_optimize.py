@@ -444,7 +444,7 @@ def test_finer_levels_never_end_worse():
 def test_nlp_rows_equal_the_core_dynamics_at_its_points(case_i_fast):
     # The NLP's constraint values at the result's control points against the dense check
     # (core dynamics) at the same points: equal up to the table's interpolation.
-    from dynscale.timing.nlp import SlotNlp, Slots, row_interpolant
+    from dynscale.timing.nlp import NormalizedRows, SlotNlp, Slots
     from dynscale.timing.rows import row_table
 
     case, res = case_i_fast
@@ -452,7 +452,7 @@ def test_nlp_rows_equal_the_core_dynamics_at_its_points(case_i_fast):
     table = row_table(case.robot, case.trajectory, (case.limits,), "elastic", 4001, 0.0)
     slots = Slots(8, 6)
     slots.add(np.linspace(0.0, 1.0, 33))
-    nlp = SlotNlp(row_interpolant(table), 8, law.degree, (1, 1), 2, slots.caps, {})
+    nlp = SlotNlp(NormalizedRows(table), 8, law.degree, (1, 1), 2, slots.caps, {})
     tau, on = slots.layout()
     z = np.r_[law.coefficients[1:-1], 1.0 / law.duration]
     g = np.asarray(nlp.constraints(z, nlp.params(law.knots, law.degree, tau))).ravel()
@@ -460,6 +460,37 @@ def test_nlp_rows_equal_the_core_dynamics_at_its_points(case_i_fast):
     check = dense_check(case.robot, res.motion, (case.limits,), "elastic", tau[on] * law.duration)
     # normalized rows: |row| is the limit ratio of a symmetric bound
     assert np.abs(np.abs(rows) - check.ratio).max() < 1e-6
+
+
+def test_nlp_jacobian_equals_finite_differences(case_i_fast):
+    # The constraint callback's own Jacobian, chained by CasADi with the basis matrices,
+    # against central differences of the constraint values (the whole NLP, sparsity too).
+    from dynscale.timing.nlp import NormalizedRows, SlotNlp, Slots
+    from dynscale.timing.rows import row_table
+
+    case, res = case_i_fast
+    law = res.timing
+    table = row_table(case.robot, case.trajectory, (case.limits,), "elastic", 4001, 0.0)
+    slots = Slots(8, 6)
+    slots.add(np.random.default_rng(3).uniform(0.0, 1.0, 40))
+    nlp = SlotNlp(NormalizedRows(table), 8, law.degree, (1, 1), 2, slots.caps, {})
+    tau, _ = slots.layout()
+    par = nlp.params(law.knots, law.degree, tau)
+    z = np.r_[law.coefficients[1:-1], 1.0 / law.duration]
+    jac = nlp.constraints.factory("dg", ["i0", "i1"], ["jac:o0:i0"])
+    exact = np.asarray(jac(z, par)).reshape(-1, z.size)
+    step = 1e-6
+    fd = np.column_stack(
+        [
+            (
+                np.asarray(nlp.constraints(z + e, par)) - np.asarray(nlp.constraints(z - e, par))
+            ).ravel()
+            / (2 * step)
+            for e in step * np.eye(z.size)
+        ]
+    )
+    assert np.abs(exact - fd).max() < 1e-6 * max(1.0, np.abs(fd).max())
+    assert np.abs(exact[:, -1]).max() > 0.1  # λ enters the rows
 
 
 def test_unbounded_feasible_set_is_refused_in_words():

@@ -47,7 +47,7 @@ from ..errors import InputError, InputTypeError
 from ..limits import Limit
 from ..model import ElasticRobot
 from ..trajectory import Trajectory
-from .nlp import SlotNlp, Slots, row_interpolant
+from .nlp import NormalizedRows, SlotNlp, Slots
 from .options import ACCEPTED, IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, TimingOptions
 from .polynomials import path_derivatives
 from .result import LevelStats, TimingResult
@@ -91,7 +91,7 @@ class _Problem:
     lims: tuple[Limit, ...]
     model: str
     table: RowTable
-    interp: object  # CasADi interpolant of the table's rows
+    nlp_rows: NormalizedRows  # the table's rows as the NLP's constraints
     rows: RowSpline  # the same rows in numpy, for the exchange scans
     fixed: tuple[int, int]
     opts: TimingOptions
@@ -124,7 +124,7 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
     def solver(kind: str) -> SlotNlp:
         if kind not in solvers or solvers[kind].caps != slots.caps:
             solvers[kind] = SlotNlp(
-                prob.interp, intervals, degree, fixed, rows, slots.caps, options[kind]
+                prob.nlp_rows, intervals, degree, fixed, rows, slots.caps, options[kind]
             )
         return solvers[kind]
 
@@ -254,8 +254,8 @@ def optimize_timing(
     reason = rest_reason(table)
     if reason is not None:
         return _failure(reason, "", (), t_start, 0, **common)
-    interp, rows = row_interpolant(table), RowSpline.of(table)
-    prob = _Problem(robot, path, lims, model, table, interp, rows, fixed, opts, say)
+    nlp_rows, rows = NormalizedRows(table), RowSpline.of(table)
+    prob = _Problem(robot, path, lims, model, table, nlp_rows, rows, fixed, opts, say)
     say(f"optimize ({model}): uniform optimum T = {uniform_T:.6g} s")
 
     degree, m = opts.degree, opts.points_per_interval

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import BSpline
 
-from .polynomials import MONOMIALS
+from .polynomials import monomial_gradient, monomial_values
 from .rows import RowTable
 
-__all__ = ["SlotNlp", "Slots", "row_interpolant"]
+__all__ = ["NormalizedRows", "SlotNlp", "Slots"]
 
 
 class Slots:
@@ -68,13 +68,14 @@ class SlotNlp:
     derivatives at τ, which are parameters (a banded sparse matrix per derivative order).
     An exchange round enables a spare slot (its bounds) and sets its basis values: the NLP
     is never rebuilt, and the multipliers of one solve warm-start the next. The rows at
-    s = σ(τ) are the table's cubic B-spline interpolant; CasADi gives IPOPT the exact sparse
-    constraint Jacobian (the Hessian is IPOPT's quasi-Newton one: see ``IPOPT_OPTIONS``).
+    s = σ(τ) are the table's cubic splines (:class:`NormalizedRows`), evaluated with their
+    exact sparse Jacobian in numpy; CasADi chains it with the basis matrices (the Hessian
+    is IPOPT's quasi-Newton one: see ``IPOPT_OPTIONS``).
     """
 
     def __init__(
         self,
-        interp,
+        model: NormalizedRows,
         intervals: int,
         degree: int,
         fixed: tuple[int, int],
@@ -101,11 +102,12 @@ class SlotNlp:
         c = ca.vertcat(ca.DM.zeros(fixed[0]), x, ca.DM.ones(fixed[1]))
         basis = [ca.MX(self.sparsity, par[k * nnz : (k + 1) * nnz]) for k in range(5)]
         sigma = ca.horzcat(*[ca.mtimes(b, c) for b in basis]).T  # (5, slots)
-        point = _point_function(interp, rows)
-        g_lim = point.map(self.slots, "serial")(sigma, ca.repmat(lam, 1, self.slots))
-        g = ca.vertcat(x[1:] - x[:-1], ca.vec(g_lim))
+        self.callback = _row_callback(model, self.slots)  # CasADi holds no reference
+        g = ca.vertcat(x[1:] - x[:-1], self.callback(sigma, lam))
         z = ca.vertcat(x, lam)
         self.constraints = ca.Function("g", [z, par], [g])  # for checks: g(z, p)
+        # The rows have first derivatives only: IPOPT's Hessian is its quasi-Newton one.
+        options = {**options, "ipopt.hessian_approximation": "limited-memory"}
         self.solver = ca.nlpsol("timing", "ipopt", {"x": z, "p": par, "f": -lam, "g": g}, options)
         self.lbx = np.r_[np.zeros(self.nfree), 1e-8]
         self.ubx = np.r_[np.ones(self.nfree), np.inf]
@@ -148,36 +150,145 @@ class SlotNlp:
         )
 
 
-def _point_function(interp, rows: int):
-    """SX function (σ, σ', …, σ'''' at one point, λ) → (rows − upper, rows − lower)."""
-    import casadi as ca
-
-    sd = ca.SX.sym("sigma", 5)
-    lam = ca.SX.sym("lam")
-    table = ca.reshape(interp(sd[0]), len(MONOMIALS), rows)
-    power = [lam]
-    for _ in range(3):
-        power.append(power[-1] * lam)
-    d = [sd[k + 1] * power[k] for k in range(4)]  # ṡ, s̈, s⁽³⁾, s⁽⁴⁾
-    mono = []
-    for exps in MONOMIALS:
-        term = ca.SX(1.0)
-        for var, e in zip(d, exps, strict=True):
-            for _ in range(e):
-                term = term * var
-        mono.append(term)
-    return ca.Function("point", [sd, lam], [ca.mtimes(table.T, ca.vertcat(*mono))])
-
-
-def row_interpolant(table: RowTable):
-    """CasADi cubic B-spline in s of every row's coefficients, normalized to its bounds.
+class NormalizedRows:
+    """Every row of a table as a cubic spline in s, normalized to its bounds, with its
+    exact derivatives in σ, its four τ-derivatives and λ: what the NLP's constraints are.
 
     lower ≤ Σ c_m μ_m ≤ upper ⟺ |Σ c̃_m μ_m| ≤ 1 with c̃ = 2 c / (upper − lower) and the
-    constant term less (upper + lower) / (upper − lower): one constraint per row.
+    constant term less (upper + lower) / (upper − lower): one constraint per row. The
+    spline is the one :class:`~dynscale.timing.rows.RowSpline` (the exchange scans' model)
+    makes, of the normalized values.
+    """
+
+    def __init__(self, table: RowTable) -> None:
+        from scipy.interpolate import make_interp_spline
+
+        width = table.upper - table.lower
+        values = 2.0 * table.coeffs / width[..., None]
+        values[..., 0] -= (table.upper + table.lower) / width
+        self.rows = values.shape[1]
+        self.spline = make_interp_spline(table.s, values.reshape(table.s.size, -1), k=3)
+        self.slope = self.spline.derivative()
+        self._last: tuple[np.ndarray, np.ndarray] = (np.empty(0), np.empty(0))
+
+    def _parts(self, sigma: np.ndarray, lam: float):
+        """s (P,), coefficients (P, R, 12), timing derivatives (4, P) and λ¹…λ⁴."""
+        power = lam ** np.arange(1, 5)
+        timing = sigma[1:] * power[:, None]  # ṡ, s̈, s⁽³⁾, s⁽⁴⁾
+        s = np.clip(sigma[0], 0.0, 1.0)
+        if not np.array_equal(s, self._last[0]):  # IPOPT asks values, then the Jacobian
+            self._last = (s, self.spline(s).reshape(s.size, self.rows, -1))
+        return s, self._last[1], timing, power
+
+    def values(self, sigma: np.ndarray, lam: float) -> np.ndarray:
+        """Normalized rows (P, R) at points of σ and its τ-derivatives ``sigma`` (5, P)."""
+        _, coeffs, timing, _ = self._parts(sigma, lam)
+        return np.matmul(coeffs, monomial_values(timing)[..., None])[..., 0]
+
+    def jacobian(self, sigma: np.ndarray, lam: float) -> tuple[np.ndarray, np.ndarray]:
+        """∂rows/∂σ⁽ᵏ⁾ (P, 5, R) and ∂rows/∂λ (P, R) at the points ``sigma`` (5, P)."""
+        s, coeffs, timing, power = self._parts(sigma, lam)
+        slope = self.slope(s).reshape(coeffs.shape)
+        by_s = np.matmul(slope, monomial_values(timing)[..., None])[..., 0]
+        by_d = np.matmul(coeffs, monomial_gradient(timing))  # (P, R, 4)
+        # d_k = σ⁽ᵏ⁾ λᵏ: ∂/∂σ⁽ᵏ⁾ = λᵏ ∂/∂d_k and ∂/∂λ = Σ_k k σ⁽ᵏ⁾ λᵏ⁻¹ ∂/∂d_k.
+        by_sigma = np.concatenate([by_s[:, None], (by_d * power).transpose(0, 2, 1)], axis=1)
+        rate = np.arange(1, 5) * np.r_[1.0, power[:3]]
+        by_lam = np.einsum("prk,kp->pr", by_d, sigma[1:] * rate[:, None])
+        return by_sigma, by_lam
+
+
+def _row_callback(rows: NormalizedRows, points: int):
+    """CasADi callback (σ (5, P), λ) ↦ rows (R·P,), with its exact sparse Jacobian.
+
+    A row at a point depends on that point's σ, four τ-derivatives and λ only: the Jacobian
+    in σ is block diagonal, (R × 5) per point. Both are evaluated in numpy for all points at
+    once (an SX point function mapped over the points cost 10x more per Jacobian).
     """
     import casadi as ca
 
-    width = table.upper - table.lower
-    values = 2.0 * table.coeffs / width[..., None]
-    values[..., 0] -= (table.upper + table.lower) / width
-    return ca.interpolant("rows", "bspline", [table.s], values.reshape(table.s.size, -1).ravel())
+    r = rows.rows
+    shape = (points, 5, r)  # the nonzeros by point, σ derivative, row
+    col = np.broadcast_to((np.arange(points)[:, None] * 5 + np.arange(5))[..., None], shape)
+    row = np.broadcast_to((np.arange(points) * r)[:, None, None] + np.arange(r), shape)
+    block = ca.Sparsity.triplet(r * points, 5 * points, row.ravel().tolist(), col.ravel().tolist())
+    dense_in = [ca.Sparsity.dense(5, points), ca.Sparsity.dense(1, 1)]
+    column = ca.Sparsity.dense(r * points, 1)
+
+    class Jacobian(ca.Callback):
+        def __init__(self) -> None:
+            ca.Callback.__init__(self)
+            self.construct("rows_jac", {})
+
+        def get_n_in(self):
+            return 3
+
+        def get_n_out(self):
+            return 2
+
+        def get_sparsity_in(self, i):
+            return [*dense_in, column][i]
+
+        def get_sparsity_out(self, i):
+            return [block, column][i]
+
+        def has_eval_buffer(self):
+            return True
+
+        def eval_buffer(self, arg, res):
+            # CasADi orders a sparse matrix's nonzeros by column, then row: (point, k, row).
+            by_sigma, by_lam = rows.jacobian(_points(arg[0]), _scalar(arg[1]))
+            for out, value in zip(res, (by_sigma, by_lam), strict=True):
+                if out is not None:  # None: an output the caller does not ask for
+                    np.frombuffer(out, dtype=np.float64)[:] = value.ravel()
+            return 0
+
+    class Rows(ca.Callback):
+        def __init__(self) -> None:
+            ca.Callback.__init__(self)
+            self.jac = Jacobian()  # kept alive with the callback that hands it out
+            self.construct("rows", {"enable_fd": False})
+
+        def get_n_in(self):
+            return 2
+
+        def get_n_out(self):
+            return 1
+
+        def get_sparsity_in(self, i):
+            return dense_in[i]
+
+        def get_sparsity_out(self, i):
+            return column
+
+        def has_eval_buffer(self):
+            return True
+
+        def eval_buffer(self, arg, res):  # the raw nonzeros, no DM copies
+            if res[0] is not None:
+                values = rows.values(_points(arg[0]), _scalar(arg[1]))
+                np.frombuffer(res[0], dtype=np.float64)[:] = values.ravel()
+            return 0
+
+        def has_jacobian(self):
+            return True
+
+        def has_jac_sparsity(self, oind, iind):
+            return True
+
+        def get_jac_sparsity(self, oind, iind, symmetric):  # else CasADi assumes it dense
+            return [block, column][iind]
+
+        def get_jacobian(self, name, inames, onames, opts):
+            return self.jac
+
+    return Rows()
+
+
+def _points(buffer) -> np.ndarray:
+    """σ and its four τ-derivatives (5, P) from a (5, P) input's column-major nonzeros."""
+    return np.frombuffer(buffer, dtype=np.float64).reshape(-1, 5).T
+
+
+def _scalar(buffer) -> float:
+    return float(np.frombuffer(buffer, dtype=np.float64)[0])

@@ -46,6 +46,7 @@ __all__ = [
     "TimingPolynomials",
     "chain_rule",
     "direct_quantities",
+    "monomial_gradient",
     "monomial_values",
     "path_derivatives",
     "timing_monomials",
@@ -122,6 +123,36 @@ def monomial_values(timing: np.ndarray) -> np.ndarray:
     return np.stack(
         [x[0] ** a * x[1] ** b * x[2] ** c * x[3] ** d for a, b, c, d in MONOMIALS], axis=-1
     )
+
+
+def monomial_gradient(timing: np.ndarray) -> np.ndarray:
+    """Derivatives of the twelve monomials in (ṡ, s̈, s⁽³⁾, s⁽⁴⁾).
+
+    Parameters
+    ----------
+    timing : ndarray, shape (4, ...)
+        ṡ, s̈, s⁽³⁾, s⁽⁴⁾.
+
+    Returns
+    -------
+    ndarray, shape (..., 12, 4)
+        Entry [..., m, k] is ∂(monomial m)/∂(derivative k + 1).
+
+    Examples
+    --------
+    >>> monomial_gradient(np.array([2.0, 3.0, 0.0, 0.0]))[8].tolist()  # ṡ² s̈
+    [12.0, 4.0, 0.0, 0.0]
+    """
+    x = np.asarray(timing, dtype=float)
+    if x.shape[:1] != (4,):
+        raise InputError(f"timing: expected shape (4, ...), got {x.shape}")
+    out = np.zeros((*x.shape[1:], len(MONOMIALS), 4))
+    for m, exps in enumerate(MONOMIALS):
+        for k, e in enumerate(exps):
+            if e:  # e x_k^(e-1) times the other factors (no division: x_k may be 0)
+                lower = [f - (j == k) for j, f in enumerate(exps)]
+                out[..., m, k] = e * np.prod([x[j] ** f for j, f in enumerate(lower)], axis=0)
+    return out
 
 
 _DESIGN_INV = np.linalg.inv(monomial_values(_DESIGN.T))
