@@ -15,6 +15,7 @@ from dynscale.timing import (
     WEIGHTS,
     SplineTiming,
     TimedPath,
+    TimingOptions,
     chain_rule,
     direct_quantities,
     monomial_values,
@@ -23,6 +24,9 @@ from dynscale.timing import (
 )
 
 pytest.importorskip("casadi")
+
+#: Knot intervals of the first refinement level by default.
+FIRST = TimingOptions().initial_intervals
 
 QUANTITIES = (
     "torque",
@@ -115,7 +119,9 @@ def test_timed_path_is_the_chain_rule_of_its_parts():
 @pytest.fixture(scope="module")
 def case_i_fast():
     case = paper_case("I")
-    return case, optimize_timing(case.robot, case.trajectory, case.limits, levels=1)
+    return case, optimize_timing(
+        case.robot, case.trajectory, case.limits, levels=1, initial_intervals=8
+    )
 
 
 def test_fast_case_i_is_certified_and_faster_than_uniform(case_i_fast):
@@ -159,7 +165,13 @@ def test_dense_check_is_independent_of_the_nlp(case_i_fast):
 def test_rest_timing_mode_zeroes_the_timing_derivatives():
     case = paper_case("I")
     res = optimize_timing(
-        case.robot, case.trajectory, case.limits, levels=1, rest="timing", simulate=False
+        case.robot,
+        case.trajectory,
+        case.limits,
+        levels=1,
+        initial_intervals=8,
+        rest="timing",
+        simulate=False,
     )
     assert res.certified
     sd = res.timing.derivatives(np.array([0.0, res.T]))
@@ -261,7 +273,7 @@ def test_target_stops_the_refinement():
     res = optimize_timing(
         case.robot, case.trajectory, case.limits, levels=3, target=0.30, simulate=False
     )
-    assert [lv.intervals for lv in res.levels] == [8]
+    assert [lv.intervals for lv in res.levels] == [FIRST]
     assert res.certified and res.T <= 0.30
 
 
@@ -420,7 +432,7 @@ def test_options_object_and_keyword_overrides():
     opts = TimingOptions(levels=1, simulate=False)
     res = optimize_timing(case.robot, case.trajectory, case.limits, opts)
     same = optimize_timing(case.robot, case.trajectory, case.limits, levels=1, simulate=False)
-    assert res.T == same.T and [lv.intervals for lv in res.levels] == [8]
+    assert res.T == same.T and [lv.intervals for lv in res.levels] == [FIRST]
     with pytest.raises(ValueError, match="time_limit: expected a finite number > 0"):
         TimingOptions(time_limit=0.0)
     with pytest.raises(ValueError, match="time_limit"):
@@ -450,14 +462,14 @@ def test_nlp_rows_equal_the_core_dynamics_at_its_points(case_i_fast):
     case, res = case_i_fast
     law = res.timing
     table = row_table(case.robot, case.trajectory, (case.limits,), "elastic", 4001, 0.0)
-    slots = Slots(8, 6)
+    slots = Slots(8)
     slots.add(np.linspace(0.0, 1.0, 33))
     nlp = SlotNlp(NormalizedRows(table), 8, law.degree, (1, 1), 2, slots.caps, {})
-    tau, on = slots.layout()
+    tau = slots.layout()
     z = np.r_[law.coefficients[1:-1], 1.0 / law.duration]
     g = np.asarray(nlp.constraints(z, nlp.params(law.knots, law.degree, tau))).ravel()
-    rows = g[nlp.nfree - 1 :].reshape(-1, 2)[on]
-    check = dense_check(case.robot, res.motion, (case.limits,), "elastic", tau[on] * law.duration)
+    rows = g[nlp.nfree - 1 :].reshape(-1, 2)
+    check = dense_check(case.robot, res.motion, (case.limits,), "elastic", tau * law.duration)
     # normalized rows: |row| is the limit ratio of a symmetric bound
     assert np.abs(np.abs(rows) - check.ratio).max() < 1e-6
 
@@ -471,10 +483,10 @@ def test_nlp_jacobian_equals_finite_differences(case_i_fast):
     case, res = case_i_fast
     law = res.timing
     table = row_table(case.robot, case.trajectory, (case.limits,), "elastic", 4001, 0.0)
-    slots = Slots(8, 6)
+    slots = Slots(8)
     slots.add(np.random.default_rng(3).uniform(0.0, 1.0, 40))
     nlp = SlotNlp(NormalizedRows(table), 8, law.degree, (1, 1), 2, slots.caps, {})
-    tau, _ = slots.layout()
+    tau = slots.layout()
     par = nlp.params(law.knots, law.degree, tau)
     z = np.r_[law.coefficients[1:-1], 1.0 / law.duration]
     jac = nlp.constraints.factory("dg", ["i0", "i1"], ["jac:o0:i0"])
@@ -545,7 +557,7 @@ def test_coarse_levels_end_at_the_same_optimum_as_tight_ones():
     coarse = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
     assert tight.certified and coarse.certified
     assert abs(coarse.T - tight.T) <= 1e-5 * tight.T
-    assert [lv.intervals for lv in coarse.levels] == [8, 16]
+    assert [lv.intervals for lv in coarse.levels] == [FIRST, 2 * FIRST]
     # The coarse first level stops early: fewer exchange rounds.
     assert coarse.levels[0].exchanges < tight.levels[0].exchanges
     from dynscale.timing import TimingOptions
@@ -560,7 +572,7 @@ def test_a_target_reached_by_a_coarse_level_is_certified_after_exchanging_it_on(
         case.robot, case.trajectory, case.limits, levels=3, target=0.2886, simulate=False
     )
     assert res.certified and res.T <= 0.2886
-    assert [lv.intervals for lv in res.levels] == [8, 16]
+    assert [lv.intervals for lv in res.levels] == [FIRST, 2 * FIRST]
     assert res.levels[-1].max_ratio <= 1.0 + 1e-6  # exchanged to exchange_tol, not slowed
 
 

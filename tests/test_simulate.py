@@ -476,7 +476,9 @@ def kinked():
     from dynscale.timing import optimize_timing
 
     case = dynscale.paper_case("I")
-    res = optimize_timing(case.robot, case.trajectory, case.limits, levels=1, simulate=False)
+    res = optimize_timing(
+        case.robot, case.trajectory, case.limits, levels=1, initial_intervals=8, simulate=False
+    )
     return case.robot, res.motion
 
 

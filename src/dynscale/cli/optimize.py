@@ -146,7 +146,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     cmd.add_argument("--model", choices=["elastic", "rigid", "both"], default="both")
     cmd.add_argument("--degree", type=int, choices=[5, 7], default=5)
-    cmd.add_argument("--intervals", type=int, default=8, help="knot intervals of level 1")
+    cmd.add_argument(
+        "--intervals", type=int, default=12, help="knot intervals of level 1 (default 12)"
+    )
     cmd.add_argument("--levels", type=int, default=4, help="refinement levels (default 4)")
     # The choices are dynscale.optimize.RESTS, checked by optimize_timing (not imported here:
     # casadi and scipy would load for every command).

@@ -113,7 +113,7 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
     """
     opts, fixed, degree = prob.opts, prob.fixed, law.degree
     m = opts.points_per_interval
-    slots = Slots(intervals, m + 2)
+    slots = Slots(intervals)
     slots.add(np.linspace(0.0, 1.0, intervals * m + 1))
     slots.add(extra)
     rows = prob.table.coeffs.shape[1]
@@ -135,13 +135,13 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
     iters, solves, status, ok, ratio = 0, 0, "", False, np.inf
     while True:
         use_warm = duals is not None and opts.warm_start
-        if duals is not None and use_warm and caps != slots.caps:  # the NLP grew: carry over
+        if duals is not None and use_warm and caps != slots.caps:  # new points: carry over
             duals = (slots.remap(caps, duals[0], free.size - 1, rows), duals[1])
         caps = list(slots.caps)
         nlp = solver("warm" if use_warm else "cold")
-        tau, on = slots.layout()
+        tau = slots.layout()
         x, lam_new, status, ok, it, mult = nlp.solve(
-            free, lam, nlp.params(law.knots, degree, tau), on, duals if use_warm else None
+            free, lam, nlp.params(law.knots, degree, tau), duals if use_warm else None
         )
         iters, solves = iters + it, solves + 1
         if not ok and status not in ACCEPTED:
@@ -151,13 +151,13 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
         lam = lam_new
         law = spline_law(law.knots, free, degree, 1.0 / lam, fixed)
         # The scan is the grid the level's certificate will use: scan_density × the points.
-        scan = np.linspace(0.0, 1.0, opts.scan_density * int(on.sum()) + 1)
+        scan = np.linspace(0.0, 1.0, opts.scan_density * tau.size + 1)
         scan_ratio = prob.rows.ratio(law, scan)
         ratio = float(scan_ratio.max())
         excess = ratio - 1.0
         prob.say(
             f"    solve {solves}: {status} ({it} it), T = {1 / lam:.8g} s, "
-            f"{int(on.sum())} points, scan excess {excess:.3e}"
+            f"{tau.size} points, scan excess {excess:.3e}"
         )
         if excess <= tol or solves > opts.max_exchanges:
             break

@@ -1,4 +1,4 @@
-"""The NLP of one refinement level (CasADi + IPOPT), built once per level."""
+"""The NLP of one refinement level (CasADi + IPOPT), built for each set of its points."""
 
 from __future__ import annotations
 
@@ -12,44 +12,43 @@ __all__ = ["NormalizedRows", "SlotNlp", "Slots"]
 
 
 class Slots:
-    """Constraint points of a level by knot interval, with spare (disabled) slots.
+    """Constraint points of a level by knot interval, in the order of the NLP's slots.
 
-    The NLP has ``caps[i]`` slots in interval i; an interval that runs out of spares grows
-    (the NLP is then rebuilt, its multipliers carried over slot by slot).
+    The NLP has one slot per point, interval by interval; each exchange round adds points
+    and the NLP is rebuilt for them, its multipliers carried over slot by slot
+    (:meth:`remap`). A disabled spare slot (unbounded rows) would still be a row of
+    IPOPT's KKT system: measured on the Panda at 96 intervals, spares of 6 per interval
+    made a run 28 % slower than rebuilding (about 30 ms a build).
     """
 
-    def __init__(self, intervals: int, spare: int) -> None:
-        self.intervals, self.spare = intervals, spare
+    def __init__(self, intervals: int) -> None:
+        self.intervals = intervals
         self.tau: list[list[float]] = [[] for _ in range(intervals)]
-        self.caps = [spare] * intervals
+
+    @property
+    def caps(self) -> list[int]:
+        """Points (slots) in each knot interval."""
+        return [len(row) for row in self.tau]
 
     def points(self) -> np.ndarray:
-        return np.sort(np.concatenate([np.asarray(t, dtype=float) for t in self.tau]))
+        return np.sort(self.layout())
 
-    def add(self, tau: np.ndarray) -> bool:
-        """Enable slots at the new points; True when a capacity had to grow."""
-        grown = False
+    def add(self, tau: np.ndarray) -> None:
+        """Add the points that are new (farther than 1e-13 from every point of theirs)."""
         for t in np.unique(np.asarray(tau, dtype=float)):
             i = min(int(t * self.intervals), self.intervals - 1)
             row = self.tau[i]
             if row and np.min(np.abs(np.asarray(row) - t)) <= 1e-13:
                 continue
             row.append(float(t))
-            if len(row) > self.caps[i]:
-                self.caps[i] = len(row) + self.spare
-                grown = True
-        return grown
 
-    def layout(self) -> tuple[np.ndarray, np.ndarray]:
-        """τ of every slot (a disabled slot sits at its interval's start) and enabled flags."""
-        tau, on = [], []
-        for i, (row, cap) in enumerate(zip(self.tau, self.caps, strict=True)):
-            tau += row + [i / self.intervals] * (cap - len(row))
-            on += [True] * len(row) + [False] * (cap - len(row))
-        return np.array(tau), np.array(on, dtype=bool)
+    def layout(self) -> np.ndarray:
+        """τ of every slot, interval by interval (in each, in the order added)."""
+        return np.array([t for row in self.tau for t in row], dtype=float)
 
     def remap(self, old_caps: list[int], lam_g: np.ndarray, head: int, rows: int) -> np.ndarray:
-        """Multipliers of an NLP with ``old_caps`` slots moved to the slots of this one."""
+        """Multipliers of an NLP with ``old_caps`` slots moved to the slots of this one
+        (a new point's rows start at 0)."""
         old = np.cumsum([0, *old_caps])
         new = np.cumsum([0, *self.caps])
         out = np.zeros(head + new[-1] * rows)
@@ -61,13 +60,13 @@ class Slots:
 
 
 class SlotNlp:
-    """The NLP of one level, built once, with ``cap`` constraint slots per knot interval.
+    """The NLP of a level's constraint points, ``caps[i]`` of them in knot interval i.
 
     A slot is a constraint point τ in one knot interval: its rows touch only the degree + 1
     control points of that interval, through the values of their basis functions and
     derivatives at τ, which are parameters (a banded sparse matrix per derivative order).
-    An exchange round enables a spare slot (its bounds) and sets its basis values: the NLP
-    is never rebuilt, and the multipliers of one solve warm-start the next. The rows at
+    The multipliers of one solve warm-start the next, with more points (:class:`Slots`).
+    The rows at
     s = σ(τ) are the table's cubic splines (:class:`NormalizedRows`), evaluated with their
     exact sparse Jacobian in numpy; CasADi chains it with the basis matrices (the Hessian
     is IPOPT's quasi-Newton one: see ``IPOPT_OPTIONS``).
@@ -117,14 +116,12 @@ class SlotNlp:
         full = BSpline(knots, np.eye(knots.size - degree - 1), degree)
         return np.concatenate([full(tau, nu=k)[self.nz] for k in range(5)])
 
-    def bounds(self, enabled: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """lbg, ubg: monotone control points; rows of enabled slots, free for the others."""
-        bound = np.where(enabled[:, None], 1.0, np.inf) * np.ones(self.rows)
-        lo, hi = -bound, bound
-        mono = self.nfree - 1
-        return (np.r_[np.zeros(mono), lo.ravel()], np.r_[np.full(mono, np.inf), hi.ravel()])
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """lbg, ubg: monotone control points, then every row within ±1."""
+        mono, size = self.nfree - 1, self.slots * self.rows
+        return (np.r_[np.zeros(mono), -np.ones(size)], np.r_[np.full(mono, np.inf), np.ones(size)])
 
-    def solve(self, x0, lam0, params, enabled, duals=None) -> tuple:
+    def solve(self, x0, lam0, params, duals=None) -> tuple:
         """Solve from (x0, λ0); ``duals`` = (lam_g, lam_x) of the last solve, or None.
 
         Returns
@@ -132,7 +129,7 @@ class SlotNlp:
         tuple
             Free control points, λ, IPOPT status, success, iterations, (lam_g, lam_x).
         """
-        lbg, ubg = self.bounds(enabled)
+        lbg, ubg = self.bounds()
         kwargs = {} if duals is None else {"lam_g0": duals[0], "lam_x0": duals[1]}
         sol = self.solver(
             x0=np.r_[x0, lam0], p=params, lbx=self.lbx, ubx=self.ubx, lbg=lbg, ubg=ubg, **kwargs

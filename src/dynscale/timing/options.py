@@ -105,7 +105,7 @@ class TimingOptions:
     """
 
     degree: int = 5
-    initial_intervals: int = 8
+    initial_intervals: int = 12
     levels: int = 4
     level_rtol: float = 1e-3
     points_per_interval: int = 4
