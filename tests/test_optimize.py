@@ -505,6 +505,20 @@ def test_nlp_jacobian_equals_finite_differences(case_i_fast):
     assert np.abs(exact[:, -1]).max() > 0.1  # λ enters the rows
 
 
+def test_coarse_first_scans_do_not_change_the_optimum(monkeypatch):
+    # Exchange rounds far from the end are decided on a 10x coarser scan; with the coarse
+    # scan disabled every round scans the certificate grid. Same T, both certified.
+    from dynscale.timing import driver
+
+    case = paper_case("I")
+    kw = dict(levels=2, initial_intervals=8, simulate=False)
+    two = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
+    monkeypatch.setattr(driver, "COARSE_SCAN", 10**9)
+    fine = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
+    assert two.certified and fine.certified
+    assert abs(two.T - fine.T) <= 1e-5 * fine.T
+
+
 def test_unbounded_feasible_set_is_refused_in_words():
     robot = dynscale.planar_2r()
     still = dynscale.RestToRest([0.3, 0.2], [0.3, 0.2], 1.0)

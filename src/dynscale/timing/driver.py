@@ -150,9 +150,7 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
         free = np.maximum.accumulate(np.clip(x, 0.0, 1.0))
         lam = lam_new
         law = spline_law(law.knots, free, degree, 1.0 / lam, fixed)
-        # The scan is the grid the level's certificate will use: scan_density × the points.
-        scan = np.linspace(0.0, 1.0, opts.scan_density * tau.size + 1)
-        scan_ratio = prob.rows.ratio(law, scan)
+        scan, scan_ratio = _scan(prob, law, tau.size, tol)
         ratio = float(scan_ratio.max())
         excess = ratio - 1.0
         prob.say(
@@ -168,6 +166,30 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
         lam = lam / (1.0 + excess)
     found = np.concatenate(found_all) if found_all else np.empty(0)
     return _Run(law, status, ok, iters, solves, slots.points(), found, ratio)
+
+
+#: A first scan is this many times coarser than the level's certificate grid; it decides
+#: a round while the law is clearly infeasible (see :func:`_scan`).
+COARSE_SCAN = 10
+
+
+def _scan(prob: _Problem, law: SplineTiming, points: int, tol: float):
+    """The grid of an exchange scan and every row's ratio on it, (S,) and (S, R).
+
+    The fine grid is the one the level's certificate will use (``scan_density`` × the
+    points). A grid :data:`COARSE_SCAN` times coarser is tried first: while it finds an
+    excess above max(10 ``tol``, 1e-3) the round is far from the end and its peaks serve
+    as well (measured on the Panda: the elastic run 10.8 -> 7.7 s, the same T; below 1e-3
+    its peaks were too far from the fine ones, and the rounds took longer to converge).
+    """
+    fine = prob.opts.scan_density
+    if fine > COARSE_SCAN:
+        scan = np.linspace(0.0, 1.0, fine // COARSE_SCAN * points + 1)
+        ratio = prob.rows.ratio(law, scan)
+        if ratio.max() - 1.0 > max(10.0 * tol, 1e-3):
+            return scan, ratio
+    scan = np.linspace(0.0, 1.0, fine * points + 1)
+    return scan, prob.rows.ratio(law, scan)
 
 
 @dataclass(frozen=True, eq=False)
