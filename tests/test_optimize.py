@@ -464,7 +464,7 @@ def test_nlp_rows_equal_the_core_dynamics_at_its_points(case_i_fast):
     table = row_table(case.robot, case.trajectory, (case.limits,), "elastic", 4001, 0.0)
     slots = Slots(8)
     slots.add(np.linspace(0.0, 1.0, 33))
-    nlp = SlotNlp(NormalizedRows(table), 8, law.degree, (1, 1), 2, slots.caps, {})
+    nlp = SlotNlp(NormalizedRows(table), 8, law.degree, (1, 1), slots.caps, {})
     tau = slots.layout()
     z = np.r_[law.coefficients[1:-1], 1.0 / law.duration]
     g = np.asarray(nlp.constraints(z, nlp.params(law.knots, law.degree, tau))).ravel()
@@ -485,7 +485,7 @@ def test_nlp_jacobian_equals_finite_differences(case_i_fast):
     table = row_table(case.robot, case.trajectory, (case.limits,), "elastic", 4001, 0.0)
     slots = Slots(8)
     slots.add(np.random.default_rng(3).uniform(0.0, 1.0, 40))
-    nlp = SlotNlp(NormalizedRows(table), 8, law.degree, (1, 1), 2, slots.caps, {})
+    nlp = SlotNlp(NormalizedRows(table), 8, law.degree, (1, 1), slots.caps, {})
     tau = slots.layout()
     par = nlp.params(law.knots, law.degree, tau)
     z = np.r_[law.coefficients[1:-1], 1.0 / law.duration]

@@ -11,12 +11,15 @@ Formulation (CasADi + IPOPT):
   the others non-decreasing (σ monotone); the variable λ = 1/T is maximized.
 * With ṡ = λ σ', s̈ = λ² σ'', …, each limited quantity is the twelve-monomial polynomial of
   :mod:`dynscale.timing.polynomials` whose coefficients (functions of s alone) are tabulated
-  once on a fine s-grid with the core's dynamics and given to CasADi as cubic B-spline interpolants:
-  the NLP stays small, smooth and cheap (evaluating the recursive Newton-Euler jets inside
-  CasADi would cost an expression graph per collocation point, for the same values).
+  once on a fine s-grid with the core's dynamics; the NLP's constraints are their cubic
+  splines, evaluated with their exact Jacobian in numpy
+  (:class:`~dynscale.timing.nlp.NormalizedRows`): the NLP stays small, smooth and cheap (the
+  recursive Newton-Euler jets inside CasADi would cost an expression graph per collocation
+  point, for the same values).
 * Limits are imposed at a few points per knot interval; an exchange step adds the points of
   a grid 100× denser where the tabulated rows (:class:`~dynscale.timing.rows.RowSpline`, the
-  NLP's model in numpy) find a violation, and re-solves warm-started; mesh refinement
+  NLP's model) find a violation (a 10× coarser grid first, while the violation is large),
+  and re-solves warm-started; mesh refinement
   doubles the knots, each level warm-started by exact knot insertion from the last; the
   first level starts from the uniform timing, scaled to be feasible. The levels before the
   last are exchanged to a coarse tolerance only (they give the next level its start).
@@ -124,7 +127,7 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
     def solver(kind: str) -> SlotNlp:
         if kind not in solvers or solvers[kind].caps != slots.caps:
             solvers[kind] = SlotNlp(
-                prob.nlp_rows, intervals, degree, fixed, rows, slots.caps, options[kind]
+                prob.nlp_rows, intervals, degree, fixed, slots.caps, options[kind]
             )
         return solvers[kind]
 

@@ -66,25 +66,23 @@ class SlotNlp:
     control points of that interval, through the values of their basis functions and
     derivatives at τ, which are parameters (a banded sparse matrix per derivative order).
     The multipliers of one solve warm-start the next, with more points (:class:`Slots`).
-    The rows at
-    s = σ(τ) are the table's cubic splines (:class:`NormalizedRows`), evaluated with their
-    exact sparse Jacobian in numpy; CasADi chains it with the basis matrices (the Hessian
-    is IPOPT's quasi-Newton one: see ``IPOPT_OPTIONS``).
+    The rows at s = σ(τ) are the table's cubic splines (:class:`NormalizedRows`), evaluated
+    with their exact sparse Jacobian in numpy; CasADi chains it with the basis matrices.
+    They have first derivatives only, so IPOPT's Hessian is its quasi-Newton one.
     """
 
     def __init__(
         self,
-        model: NormalizedRows,
+        table: NormalizedRows,
         intervals: int,
         degree: int,
         fixed: tuple[int, int],
-        rows: int,
         caps: list[int],
         options: dict,
     ) -> None:
         import casadi as ca
 
-        self.caps, self.rows = list(caps), rows
+        self.caps, self.rows = list(caps), table.rows
         nb, nc = degree + 1, intervals + degree
         self.nfree = nc - fixed[0] - fixed[1]
         self.slots = int(sum(caps))
@@ -101,11 +99,10 @@ class SlotNlp:
         c = ca.vertcat(ca.DM.zeros(fixed[0]), x, ca.DM.ones(fixed[1]))
         basis = [ca.MX(self.sparsity, par[k * nnz : (k + 1) * nnz]) for k in range(5)]
         sigma = ca.horzcat(*[ca.mtimes(b, c) for b in basis]).T  # (5, slots)
-        self.callback = _row_callback(model, self.slots)  # CasADi holds no reference
+        self.callback = _row_callback(table, self.slots)  # CasADi holds no reference
         g = ca.vertcat(x[1:] - x[:-1], self.callback(sigma, lam))
         z = ca.vertcat(x, lam)
         self.constraints = ca.Function("g", [z, par], [g])  # for checks: g(z, p)
-        # The rows have first derivatives only: IPOPT's Hessian is its quasi-Newton one.
         options = {**options, "ipopt.hessian_approximation": "limited-memory"}
         self.solver = ca.nlpsol("timing", "ipopt", {"x": z, "p": par, "f": -lam, "g": g}, options)
         self.lbx = np.r_[np.zeros(self.nfree), 1e-8]

@@ -23,11 +23,9 @@ IPOPT_OPTIONS: dict = {
     "ipopt.tol": 1e-7,  # T to ~1e-8: the certificate asks 1e-6 (1e-9 cost 20 % more iterations)
     "ipopt.acceptable_tol": 1e-7,
     "ipopt.mu_strategy": "adaptive",
-    # A level has 30-70 variables and thousands of constraint rows: the exact Hessian of
-    # the Lagrangian (through the rows' B-spline interpolants) costs more per iteration
-    # than the quasi-Newton steps lose (measured: Case II 15.4 s -> 9.0 s, the Panda's
-    # 64-interval level 1.5x faster, the same T to 1e-6).
-    "ipopt.hessian_approximation": "limited-memory",
+    # The Hessian is IPOPT's quasi-Newton (L-BFGS) one, set by the NLP itself: its rows
+    # have first derivatives only (the exact Hessian, when CasADi derived it through the
+    # rows' interpolants, cost more per iteration than the quasi-Newton steps lose).
     # MUMPS orders the KKT matrix by approximate minimum degree, not by its automatic
     # choice: the matrix is a few dozen spline variables bordered by thousands of
     # constraint rows, which AMD orders as well at half the cost per iteration (measured:
