@@ -82,9 +82,10 @@ class RowTable:
 class RowSpline:
     """A row table as cubic splines in s: every row of any timing law, without dynamics.
 
-    What the NLP sees (its interpolants are cubic B-splines of the same table), evaluated
-    in numpy: the exchange rounds scan a law with it, many times faster than the core's
-    dynamics, which certify the law at the end of its level (:func:`dense_check`).
+    What the NLP sees (:class:`~dynscale.timing.nlp.NormalizedRows` are the same splines
+    of the values normalized to their bounds): the exchange rounds scan a law with it, many
+    times faster than the core's dynamics, which certify the law at the end of its level
+    (:func:`dense_check`).
     """
 
     spline: Any  # scipy BSpline, s ↦ coefficients (R·12), lower (R), upper (R)
