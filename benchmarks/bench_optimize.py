@@ -6,7 +6,7 @@ is measured), with the default options, as ``dynscale optimize`` runs them:
 
 * Panda (``examples/panda.toml``), elastic and rigid: wall time of ``optimize_timing`` (the
   uniform optimum, the table, the levels, the continuous certificate and the simulation) and
-  its T against the converged optimum (a long run at 256 intervals, recorded below);
+  its T against the converged optimum (a long run at 384 intervals, recorded below);
 * Case II elastic: wall time and T;
 * Case I elastic: the time until a level's certified T is ≤ 0.2886 s (``target``).
 
@@ -26,11 +26,20 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 PANDA = HERE.parent / "examples" / "panda.toml"
 
-#: Converged optima of the Panda job: the best certified T of a long run (256 intervals,
-#: levels = 6, level_rtol = 0), s. The default run is compared with these. (Certified at 128
-#: intervals: 0.232796 and 0.231006 s; each doubling gains a third of the last, so the
-#: limits are about 0.23234 and 0.23032 s.)
-PANDA_CONVERGED = {"elastic": 0.232481, "rigid": 0.230658}
+#: Converged optima of the Panda job: the best certified T of a long run (384 intervals,
+#: levels = 6, level_rtol = 0), s. The default run is compared with these. (The NLP's T at
+#: 192 intervals: 0.232562 and 0.230768 s; each doubling gains a third to a half of the
+#: last, so the limits are about 0.23233 and 0.23033 s.)
+PANDA_CONVERGED = {"elastic": 0.232398, "rigid": 0.230543}
+
+#: The previous implementation's time per model, s, recorded in issue 12 (the Panda's ~60-77 s
+#: were for both models: at least 30 s each).
+RECORDED = {
+    "panda elastic": 30.0,
+    "panda rigid": 30.0,
+    "case II elastic": 30.0,
+    "case I elastic": 5.6,
+}
 
 TARGETS = {
     # name: (seconds, T at most, baseline text)
@@ -128,8 +137,9 @@ def bench_optimize_rows() -> list:
         m = measure(name)
         note, met = _row_values(name, m)
         target = f"≤ {seconds:g} s" + (f", T ≤ {t_max} s" if t_max else ", within 0.5 %")
+        ratio = f"{RECORDED[name] / m['seconds']:.1f}× faster"
         rows.append(
-            Row(f"optimize ({name})", fmt_time(m["seconds"]), baseline, "", target, met, note)
+            Row(f"optimize ({name})", fmt_time(m["seconds"]), baseline, ratio, target, met, note)
         )
     return rows
 

@@ -405,10 +405,10 @@ def test_case_ii_acceptance():
 
 @pytest.mark.slow
 def test_panda_cli_default_run_is_near_the_converged_optimum(capsys):
-    # The best certified T of examples/panda.toml known: long runs at 256 intervals
-    # (levels = 6, level_rtol = 0), elastic and rigid. The default run (4 levels, 64
-    # intervals, the job's time limit) ends 0.56 % and 0.45 % above them, certified; this
-    # guards that, with room for another machine's IPOPT (not below, nor 1 % above).
+    # The best certified T of examples/panda.toml known: long runs at 384 intervals
+    # (levels = 6, level_rtol = 0), elastic and rigid. The default run (4 levels, 96
+    # intervals, the job's time limit) ends 0.30 % above both, certified; this guards
+    # that, with room for another machine's IPOPT (not below, nor 0.5 % above).
     from pathlib import Path
 
     from dynscale.cli import main
@@ -417,9 +417,9 @@ def test_panda_cli_default_run_is_near_the_converged_optimum(capsys):
     code = main(["optimize", str(job), "--json", "--quiet"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0
-    for model, finest in (("elastic", 0.232481), ("rigid", 0.230658)):
+    for model, finest in (("elastic", 0.232398), ("rigid", 0.230543)):
         assert out[model]["certified"]
-        assert finest * (1 - 1e-6) <= out[model]["T"] <= finest * 1.01
+        assert finest * (1 - 1e-6) <= out[model]["T"] <= finest * 1.005
 
 
 # --- options, edge cases, the NLP against the core's dynamics -------------------------------
