@@ -100,6 +100,14 @@ _DESIGN = np.array(
 )
 
 
+def _timing_array(timing: np.ndarray) -> np.ndarray:
+    """``timing`` as floats, checked to be (ṡ, s̈, s⁽³⁾, s⁽⁴⁾) along its first axis."""
+    x = np.asarray(timing, dtype=float)
+    if x.shape[:1] != (4,):
+        raise InputError(f"timing: expected shape (4, ...), got {x.shape}")
+    return x
+
+
 def monomial_values(timing: np.ndarray) -> np.ndarray:
     """The twelve monomials at timing derivatives (ṡ, s̈, s⁽³⁾, s⁽⁴⁾).
 
@@ -117,35 +125,26 @@ def monomial_values(timing: np.ndarray) -> np.ndarray:
     >>> monomial_values(np.array([2.0, 3.0, 0.0, 0.0])).tolist()
     [1.0, 2.0, 4.0, 3.0, 8.0, 6.0, 0.0, 16.0, 12.0, 9.0, 0.0, 0.0]
     """
-    x = np.asarray(timing, dtype=float)
-    if x.shape[:1] != (4,):
-        raise InputError(f"timing: expected shape (4, ...), got {x.shape}")
+    x = _timing_array(timing)
     return np.stack(
         [x[0] ** a * x[1] ** b * x[2] ** c * x[3] ** d for a, b, c, d in MONOMIALS], axis=-1
     )
 
 
 def monomial_gradient(timing: np.ndarray) -> np.ndarray:
-    """Derivatives of the twelve monomials in (ṡ, s̈, s⁽³⁾, s⁽⁴⁾).
-
-    Parameters
-    ----------
-    timing : ndarray, shape (4, ...)
-        ṡ, s̈, s⁽³⁾, s⁽⁴⁾.
+    """Derivatives of the twelve monomials in ṡ, s̈, s⁽³⁾ and s⁽⁴⁾, ``timing`` (4, ...).
 
     Returns
     -------
     ndarray, shape (..., 12, 4)
-        Entry [..., m, k] is ∂(monomial m)/∂(derivative k + 1).
+        Entry [..., m, k] is ∂(monomial m)/∂(derivative k + 1) (see :func:`monomial_values`).
 
     Examples
     --------
     >>> monomial_gradient(np.array([2.0, 3.0, 0.0, 0.0]))[8].tolist()  # ṡ² s̈
     [12.0, 4.0, 0.0, 0.0]
     """
-    x = np.asarray(timing, dtype=float)
-    if x.shape[:1] != (4,):
-        raise InputError(f"timing: expected shape (4, ...), got {x.shape}")
+    x = _timing_array(timing)
     out = np.zeros((*x.shape[1:], len(MONOMIALS), 4))
     for m, exps in enumerate(MONOMIALS):
         for k, e in enumerate(exps):
