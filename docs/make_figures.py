@@ -103,9 +103,10 @@ def polynomial_case3() -> Path:
 
 
 def timing_case1() -> Path:
-    """Case I: the optimized non-uniform timing against the best uniform scaling."""
+    """Case I: the optimized non-uniform timing (default options) against the best uniform
+    scaling."""
     case = ds.paper_case("I")
-    result = ds.optimize_timing(case.robot, case.trajectory, case.limits, levels=2)
+    result = ds.optimize_timing(case.robot, case.trajectory, case.limits)
     uniform = ds.scale_certified(case.robot, case.trajectory, case.limits)
     t = np.linspace(0.0, result.T, 2001)
     tu = np.linspace(0.0, uniform.fastest_time, 2001)
