@@ -23,6 +23,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 HERE = Path(__file__).resolve().parent
 PANDA = HERE.parent / "examples" / "panda.toml"
 
@@ -32,8 +34,8 @@ PANDA = HERE.parent / "examples" / "panda.toml"
 #: last, so the limits are about 0.23233 and 0.23033 s.)
 PANDA_CONVERGED = {"elastic": 0.232398, "rigid": 0.230543}
 
-#: The previous implementation's time per model, s, recorded in issue 12 (the Panda's ~60-77 s
-#: were for both models: at least 30 s each).
+#: The previous implementation's time per model, s, recorded in issue 12. The Panda's ~60-77 s
+#: were for both models together: half of 60 s each is an estimate, and its ratio says so.
 RECORDED = {
     "panda elastic": 30.0,
     "panda rigid": 30.0,
@@ -137,7 +139,10 @@ def bench_optimize_rows() -> list:
         m = measure(name)
         note, met = _row_values(name, m)
         target = f"≤ {seconds:g} s" + (f", T ≤ {t_max} s" if t_max else ", within 0.5 %")
-        ratio = f"{RECORDED[name] / m['seconds']:.1f}× faster"
+        ratio = "—"
+        if np.isfinite(m["seconds"]):
+            est = " (est.)" if name.startswith("panda") else ""
+            ratio = f"{RECORDED[name] / m['seconds']:.1f}× faster{est}"
         rows.append(
             Row(f"optimize ({name})", fmt_time(m["seconds"]), baseline, ratio, target, met, note)
         )

@@ -519,6 +519,58 @@ def test_coarse_first_scans_do_not_change_the_optimum(monkeypatch):
     assert abs(two.T - fine.T) <= 1e-5 * fine.T
 
 
+def test_early_exchange_rounds_scan_the_coarse_grid(monkeypatch):
+    # A spy on the scans of a default run: the first rounds of a level (far from the end)
+    # take the 10x coarser grid, the last round of the level the certificate's grid.
+    from dynscale.timing import driver
+
+    grids: list[tuple[int, int]] = []  # (scan points, constraint points)
+    scan = driver._scan
+
+    def spy(prob, law, points, tol, **kw):
+        out = scan(prob, law, points, tol, **kw)
+        grids.append((out[0].size, points))
+        return out
+
+    monkeypatch.setattr(driver, "_scan", spy)
+    case = paper_case("I")
+    optimize_timing(case.robot, case.trajectory, case.limits, levels=2, simulate=False)
+    coarse = [size == 10 * points + 1 for size, points in grids]
+    assert any(coarse) and not coarse[-1]
+    assert all(size in (10 * points + 1, 100 * points + 1) for size, points in grids)
+
+
+def test_cli_first_level_has_the_library_default(capsys):
+    # The CLI cannot import TimingOptions for its --intervals default (start-up time):
+    # the two must agree.
+    from dynscale.cli import main
+
+    args = ["optimize", "--case", "I", "--model", "elastic", "--levels", "1", "--json"]
+    assert main([*args, "--quiet"]) == 0
+    out = json.loads(capsys.readouterr().out)["elastic"]
+    assert [lv["intervals"] for lv in out["levels"]] == [FIRST]
+
+
+def test_slots_remap_moves_each_points_multipliers_to_its_new_slot():
+    from dynscale.timing.nlp import Slots
+
+    slots = Slots(4)
+    slots.add(np.array([0.1, 0.3, 0.6, 0.9]))
+    old = list(slots.caps)  # one point per interval
+    head, rows = 3, 2
+    lam_g = np.arange(head + 4 * rows, dtype=float) + 1.0  # every multiplier distinct
+    slots.add(np.array([0.35, 0.05, 0.3 + 1e-14]))  # two new points; one is a duplicate
+    assert slots.caps == [2, 2, 1, 1]
+    new = slots.remap(old, lam_g, head, rows)
+    tau = slots.layout()
+    np.testing.assert_array_equal(tau, [0.1, 0.05, 0.3, 0.35, 0.6, 0.9])
+    np.testing.assert_array_equal(new[:head], lam_g[:head])
+    by_slot = new[head:].reshape(-1, rows)
+    old_by_point = dict(zip([0.1, 0.3, 0.6, 0.9], lam_g[head:].reshape(-1, rows), strict=True))
+    for t, mult in zip(tau, by_slot, strict=True):
+        np.testing.assert_array_equal(mult, old_by_point.get(t, np.zeros(rows)))
+
+
 def test_unbounded_feasible_set_is_refused_in_words():
     robot = dynscale.planar_2r()
     still = dynscale.RestToRest([0.3, 0.2], [0.3, 0.2], 1.0)

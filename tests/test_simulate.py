@@ -513,3 +513,21 @@ def test_bad_pieces_are_refused(kinked, pieces, match) -> None:
     robot, motion = kinked
     with pytest.raises(ValueError, match=re.escape(match) if "=" in match else match):
         simulate(robot, motion, 1.0, samples=201, pieces=pieces)
+
+
+def test_integration_in_pieces_chains_them_and_stops_where_one_fails() -> None:
+    # The oracle is the closed form: x' = cos t, x(0) = 0 gives sin t on the whole grid,
+    # the pieces chained; x' = 1/(0.55 - t)² blows up in the second of three pieces, and
+    # the run stops there with the samples reached, not success.
+    from dynscale.simulate import _integrate
+
+    times = np.linspace(0.0, 1.0, 31)
+    opts = dict(method="DOP853", rtol=1e-12, atol=1e-12)
+    ok = _integrate(lambda t, x: np.array([np.cos(t)]), times, np.zeros(1), 3, **opts)
+    assert ok.success and ok.t.size == 31
+    assert np.abs(ok.y[0] - np.sin(times)).max() < 1e-12
+    np.testing.assert_array_equal(ok.t, times)
+    loose = dict(method="DOP853", rtol=1e-6, atol=1e-6)  # fails in thousands of steps
+    bad = _integrate(lambda t, x: np.array([(0.55 - t) ** -2.0]), times, np.zeros(1), 3, **loose)
+    assert not bad.success and 11 <= bad.t.size < 31 and bad.t[-1] < 0.55
+    assert bad.y.shape == (1, bad.t.size) and bad.nfev > 0

@@ -19,10 +19,10 @@ Formulation (CasADi + IPOPT):
 * Limits are imposed at a few points per knot interval; an exchange step adds the points of
   a grid 100× denser where the tabulated rows (:class:`~dynscale.timing.rows.RowSpline`, the
   NLP's model) find a violation (a 10× coarser grid first, while the violation is large),
-  and re-solves warm-started; mesh refinement
-  doubles the knots, each level warm-started by exact knot insertion from the last; the
-  first level starts from the uniform timing, scaled to be feasible. The levels before the
-  last are exchanged to a coarse tolerance only (they give the next level its start).
+  and re-solves warm-started; mesh refinement doubles the knots, each level warm-started by
+  exact knot insertion from the last; the first level starts from the uniform timing,
+  scaled to be feasible. The levels before the last are exchanged to a coarse tolerance
+  only (they give the next level its start).
 * The level a run ends at is checked independently of the NLP: the motion s ↦ q(s(t)) is
   evaluated on the dense grid by the core's dynamics (not the table) and, if a limit is
   exceeded there, the law is slowed uniformly by the largest λ ≤ 1 the core's scaling
@@ -121,15 +121,7 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
     slots.add(extra)
     rows = prob.table.coeffs.shape[1]
     cold = {**IPOPT_OPTIONS, "ipopt.max_iter": opts.max_iter}
-    options = {"cold": cold, "warm": {**cold, **IPOPT_WARM_OPTIONS}}
-    solvers: dict[str, SlotNlp] = {}
-
-    def solver(kind: str) -> SlotNlp:
-        if kind not in solvers or solvers[kind].caps != slots.caps:
-            solvers[kind] = SlotNlp(
-                prob.nlp_rows, intervals, degree, fixed, slots.caps, options[kind]
-            )
-        return solvers[kind]
+    warm = {**cold, **IPOPT_WARM_OPTIONS}
 
     free, lam = free_points(law.coefficients, fixed), 1.0 / law.duration
     found_all: list[np.ndarray] = []
@@ -141,7 +133,8 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
         if duals is not None and use_warm and caps != slots.caps:  # new points: carry over
             duals = (slots.remap(caps, duals[0], free.size - 1, rows), duals[1])
         caps = list(slots.caps)
-        nlp = solver("warm" if use_warm else "cold")
+        # Built for this round's points (about 30 ms): see Slots.
+        nlp = SlotNlp(prob.nlp_rows, intervals, degree, fixed, caps, warm if use_warm else cold)
         tau = slots.layout()
         x, lam_new, status, ok, it, mult = nlp.solve(
             free, lam, nlp.params(law.knots, degree, tau), duals if use_warm else None
@@ -153,14 +146,15 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
         free = np.maximum.accumulate(np.clip(x, 0.0, 1.0))
         lam = lam_new
         law = spline_law(law.knots, free, degree, 1.0 / lam, fixed)
-        scan, scan_ratio = _scan(prob, law, tau.size, tol)
+        last = solves > opts.max_exchanges  # its ratio is the run's: on the fine grid
+        scan, scan_ratio = _scan(prob, law, tau.size, tol, fine_only=last)
         ratio = float(scan_ratio.max())
         excess = ratio - 1.0
         prob.say(
             f"    solve {solves}: {status} ({it} it), T = {1 / lam:.8g} s, "
             f"{tau.size} points, scan excess {excess:.3e}"
         )
-        if excess <= tol or solves > opts.max_exchanges:
+        if excess <= tol or last:
             break
         found = exchange_points(scan_ratio, scan, 1.0 + 0.5 * opts.exchange_tol, 4 * intervals)
         found_all.append(found)
@@ -176,17 +170,20 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
 COARSE_SCAN = 10
 
 
-def _scan(prob: _Problem, law: SplineTiming, points: int, tol: float):
+def _scan(
+    prob: _Problem, law: SplineTiming, points: int, tol: float, *, fine_only: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
     """The grid of an exchange scan and every row's ratio on it, (S,) and (S, R).
 
     The fine grid is the one the level's certificate will use (``scan_density`` × the
-    points). A grid :data:`COARSE_SCAN` times coarser is tried first: while it finds an
-    excess above max(10 ``tol``, 1e-3) the round is far from the end and its peaks serve
-    as well (measured on the Panda: the elastic run 10.8 -> 7.7 s, the same T; below 1e-3
-    its peaks were too far from the fine ones, and the rounds took longer to converge).
+    points). Unless ``fine_only``, a grid :data:`COARSE_SCAN` times coarser (a subset of
+    it) is tried first: while it finds an excess above max(10 ``tol``, 1e-3) the round is
+    far from the end and its peaks serve as well (measured on the Panda: the elastic run
+    10.8 -> 7.7 s, the same T; below 1e-3 its peaks were too far from the fine ones, and
+    the rounds took longer to converge).
     """
     fine = prob.opts.scan_density
-    if fine > COARSE_SCAN:
+    if not fine_only and fine % COARSE_SCAN == 0 and fine >= 2 * COARSE_SCAN:
         scan = np.linspace(0.0, 1.0, fine // COARSE_SCAN * points + 1)
         ratio = prob.rows.ratio(law, scan)
         if ratio.max() - 1.0 > max(10.0 * tol, 1e-3):

@@ -31,6 +31,7 @@ class Slots:
         return [len(row) for row in self.tau]
 
     def points(self) -> np.ndarray:
+        """All points, sorted."""
         return np.sort(self.layout())
 
     def add(self, tau: np.ndarray) -> None:
@@ -47,8 +48,11 @@ class Slots:
         return np.array([t for row in self.tau for t in row], dtype=float)
 
     def remap(self, old_caps: list[int], lam_g: np.ndarray, head: int, rows: int) -> np.ndarray:
-        """Multipliers of an NLP with ``old_caps`` slots moved to the slots of this one
-        (a new point's rows start at 0)."""
+        """Constraint multipliers of the NLP of ``old_caps`` moved to this layout's slots.
+
+        ``head`` multipliers come first (the monotonicity rows), then ``rows`` per slot; a
+        point added since keeps its place in its interval and its rows start at 0.
+        """
         old = np.cumsum([0, *old_caps])
         new = np.cumsum([0, *self.caps])
         out = np.zeros(head + new[-1] * rows)
@@ -68,7 +72,8 @@ class SlotNlp:
     The multipliers of one solve warm-start the next, with more points (:class:`Slots`).
     The rows at s = σ(τ) are the table's cubic splines (:class:`NormalizedRows`), evaluated
     with their exact sparse Jacobian in numpy; CasADi chains it with the basis matrices.
-    They have first derivatives only, so IPOPT's Hessian is its quasi-Newton one.
+    They have first derivatives only, so IPOPT's Hessian is its quasi-Newton one. The
+    solver and ``constraints`` call back into this object: they work while it lives.
     """
 
     def __init__(
@@ -145,8 +150,10 @@ class SlotNlp:
 
 
 class NormalizedRows:
-    """Every row of a table as a cubic spline in s, normalized to its bounds, with its
-    exact derivatives in σ, its four τ-derivatives and λ: what the NLP's constraints are.
+    """Every row of a table as a cubic spline in s, normalized to its bounds, with its Jacobian.
+
+    The derivatives are exact, in σ, its four τ-derivatives and λ: these rows are the NLP's
+    constraints.
 
     lower ≤ Σ c_m μ_m ≤ upper ⟺ |Σ c̃_m μ_m| ≤ 1 with c̃ = 2 c / (upper − lower) and the
     constant term less (upper + lower) / (upper − lower): one constraint per row. The
@@ -169,7 +176,7 @@ class NormalizedRows:
         """s (P,), coefficients (P, R, 12), timing derivatives (4, P) and λ¹…λ⁴."""
         power = lam ** np.arange(1, 5)
         timing = sigma[1:] * power[:, None]  # ṡ, s̈, s⁽³⁾, s⁽⁴⁾
-        s = np.clip(sigma[0], 0.0, 1.0)
+        s = np.clip(sigma[0], 0.0, 1.0)  # IPOPT may relax the bounds of σ by ~1e-8
         if not np.array_equal(s, self._last[0]):  # IPOPT asks values, then the Jacobian
             self._last = (s, self.spline(s).reshape(s.size, self.rows, -1))
         return s, self._last[1], timing, power
@@ -182,7 +189,9 @@ class NormalizedRows:
     def jacobian(self, sigma: np.ndarray, lam: float) -> tuple[np.ndarray, np.ndarray]:
         """∂rows/∂σ⁽ᵏ⁾ (P, 5, R) and ∂rows/∂λ (P, R) at the points ``sigma`` (5, P)."""
         s, coeffs, timing, power = self._parts(sigma, lam)
-        slope = self.slope(s).reshape(coeffs.shape)
+        # Where σ was clipped the rows do not change with it.
+        inside = (sigma[0] >= 0.0) & (sigma[0] <= 1.0)
+        slope = self.slope(s).reshape(coeffs.shape) * inside[:, None, None]
         by_s = np.matmul(slope, monomial_values(timing)[..., None])[..., 0]
         by_d = np.matmul(coeffs, monomial_gradient(timing))  # (P, R, 4)
         # d_k = σ⁽ᵏ⁾ λᵏ: ∂/∂σ⁽ᵏ⁾ = λᵏ ∂/∂d_k and ∂/∂λ = Σ_k k σ⁽ᵏ⁾ λᵏ⁻¹ ∂/∂d_k.
@@ -197,7 +206,9 @@ def _row_callback(rows: NormalizedRows, points: int):
 
     A row at a point depends on that point's σ, four τ-derivatives and λ only: the Jacobian
     in σ is block diagonal, (R × 5) per point. Both are evaluated in numpy for all points at
-    once (an SX point function mapped over the points cost 10x more per Jacobian).
+    once (an SX point function mapped over the points through CasADi's interpolant cost
+    about 5x more per Jacobian). The classes are defined here, not at module level, because
+    CasADi is imported only when an NLP is built.
     """
     import casadi as ca
 
@@ -285,4 +296,5 @@ def _points(buffer) -> np.ndarray:
 
 
 def _scalar(buffer) -> float:
+    """The value of a 1 × 1 input's buffer."""
     return float(np.frombuffer(buffer, dtype=np.float64)[0])

@@ -132,7 +132,12 @@ def monomial_values(timing: np.ndarray) -> np.ndarray:
 
 
 def monomial_gradient(timing: np.ndarray) -> np.ndarray:
-    """Derivatives of the twelve monomials in ṡ, s̈, s⁽³⁾ and s⁽⁴⁾, ``timing`` (4, ...).
+    """Derivatives of the twelve monomials in (ṡ, s̈, s⁽³⁾, s⁽⁴⁾).
+
+    Parameters
+    ----------
+    timing : ndarray, shape (4, ...)
+        ṡ, s̈, s⁽³⁾, s⁽⁴⁾ at which to differentiate.
 
     Returns
     -------
