@@ -524,17 +524,20 @@ def check_pieces(pieces: object, samples: int) -> int:
     return int(pieces)
 
 
+def _piece_slices(samples: int, pieces: int) -> list[slice]:
+    """The samples of each of ``pieces`` equal pieces of a grid, each with both its ends."""
+    step = (samples - 1) // pieces
+    return [slice(i * step, (i + 1) * step + 1) for i in range(pieces)]
+
+
 class _Piecewise:
     """Quintic interpolation of samples on equal pieces of a uniform grid, each separately."""
 
     def __init__(self, times: np.ndarray, values: np.ndarray, pieces: int) -> None:
-        step = (times.size - 1) // pieces
         self.start, self.width = float(times[0]), float(times[-1] - times[0]) / pieces
         self.splines = [
-            make_interp_spline(
-                times[i * step : (i + 1) * step + 1], values[i * step : (i + 1) * step + 1], k=5
-            )
-            for i in range(pieces)
+            make_interp_spline(times[part], values[part], k=5)
+            for part in _piece_slices(times.size, pieces)
         ]
 
     def _piece(self, t):
@@ -570,10 +573,9 @@ def _integrate(rhs, times: np.ndarray, x0: np.ndarray, pieces: int, **options) -
     boundaries; one integration across them would shrink and reject its steps there
     (measured: 43 % of the DOP853 steps of an optimized Panda timing at 96 pieces).
     """
-    step = (times.size - 1) // pieces
     ts, ys, nfev, x = [], [], 0, x0
-    for i in range(pieces):
-        grid = times[i * step : (i + 1) * step + 1]
+    for i, part in enumerate(_piece_slices(times.size, pieces)):
+        grid = times[part]
         sol = solve_ivp(rhs, (grid[0], grid[-1]), x, t_eval=grid, **options)
         first = 1 if i else 0  # a piece starts where the last one's samples ended
         ts.append(sol.t[first:])
