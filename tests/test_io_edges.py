@@ -90,9 +90,10 @@ def test_load_job_gives_one_line_naming_file_and_field(tmp_path, name, text, mes
 
 
 def test_sample_memory_message_says_how_much(monkeypatch):
-    from dynscale.io import job_from_dict, jobfile
+    from dynscale import _checks
+    from dynscale.io import job_from_dict
 
-    monkeypatch.setattr(jobfile, "_memory", lambda: 16 * 2**30)  # a 16 GiB machine
+    monkeypatch.setattr(_checks, "machine_memory", lambda: 16 * 2**30)  # a 16 GiB machine
     data = {
         "robot": {"model": "planar_2r"},
         "elasticity": {"stiffness": 100.0, "rotor_inertia": 0.05},

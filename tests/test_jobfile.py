@@ -592,7 +592,7 @@ def test_error_bad_value(data, message):
         ),
         (
             _base(robot={"model": "planar_2r", "gravity": [0, -9.81]}),
-            "robot.gravity: expected 3 values (one per joint), got 2 values",
+            "robot.gravity: expected 3 values (gx, gy, gz in m/s²), got 2 values",
         ),
     ],
 )

@@ -6,6 +6,7 @@ Every message names the argument and says what was expected and what was got, e.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 
 import numpy as np
@@ -104,11 +105,62 @@ def finite_array(name: str, value: object, shape: tuple[int | None, ...]) -> np.
 
 
 def positive_scalar(name: str, value: object) -> float:
-    """A finite number > 0."""
+    """A finite number > 0 (not a bool: ``True`` is no count or time)."""
+    if isinstance(value, bool | np.bool_):
+        raise InputTypeError(f"{name}: expected a positive number, got {value!r}")
     arr = as_float_array(name, value)
     if arr.ndim != 0 or not np.isfinite(arr) or arr <= 0:
         raise InputError(f"{name}: expected a positive number, got {_show(value)}")
     return float(arr)
+
+
+def machine_memory() -> int | None:
+    """Physical memory of this machine, bytes, when the system says."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+#: Memory assumed where the system does not say, bytes (1 PiB: only absurd sizes are refused).
+ASSUMED_MEMORY = 2**50
+
+
+def fits_in_memory(name: str, count: float, each: float, what: str, detail: str = "") -> None:
+    """Refuse ``count`` items of ``each`` bytes that would not fit in this machine's memory.
+
+    Checked before anything is allocated, so that an absurd size is bad input (exit 2) and
+    not a MemoryError deep inside numpy. ``what`` names the items, e.g. "samples for 2 joints";
+    ``detail`` follows the count in the message (where it comes from).
+
+    Examples
+    --------
+    >>> fits_in_memory("samples", 10**4, 2000.0, "samples for 2 joints")
+    >>> fits_in_memory("samples", 10**30, 2000.0, "samples for 2 joints")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    dynscale.errors.InputError: samples: expected at most about ...
+    """
+    have = machine_memory() or ASSUMED_MEMORY
+    try:
+        need = float(count) * each
+    except OverflowError:  # an int beyond a double
+        need = float("inf")
+    if need <= have:
+        return
+    most = max(0, int(have // each))
+    raise InputError(
+        f"{name}: expected at most about {most:.3g} {what} (this machine has "
+        f"{have / 2**30:.3g} GiB of memory), got {_count_text(count)}{detail}, which would need "
+        f"about "
+        f"{need / 2**30:.3g} GiB"
+    )
+
+
+def _count_text(count: float) -> str:
+    if isinstance(count, int) and count.bit_length() > 1000:
+        return f"an integer of about {int(count.bit_length() * 0.30103) + 1} digits"
+    return f"{float(count):.3g}"
 
 
 def choice(name: str, value: object, options: tuple[str, ...]) -> str:

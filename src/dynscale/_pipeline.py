@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from ._checks import as_float_array, choice
+from ._checks import as_float_array, choice, fits_in_memory
 from .errors import InputError, InputTypeError
 from .feasible import RowSets, intersect_bounds, intersect_rows, solve_compact
 from .jets import DynamicsJets, dynamics_jets
@@ -143,11 +143,25 @@ def as_limits(limits: object) -> tuple[Limit, ...]:
     return (MotorTorque(as_float_array("limits", limits)),)
 
 
-def sample_times(samples: object, duration: float) -> np.ndarray:
-    """Sample times from a count (equally spaced on [0, T]) or given times (checked)."""
+#: Estimated memory of scaling per sample and joint, bytes (measured: Panda, 100k samples).
+BYTES_PER_SAMPLE_JOINT = 1000
+
+
+def check_sample_count(samples: int, dof: int) -> None:
+    """Refuse a count of samples whose scaling would not fit in this machine's memory."""
+    each = BYTES_PER_SAMPLE_JOINT * max(dof, 1)
+    fits_in_memory("samples", samples, each, f"samples for {dof} joints")
+
+
+def sample_times(samples: object, duration: float, dof: int) -> np.ndarray:
+    """Sample times from a count (equally spaced on [0, T]) or given times (checked).
+
+    A count is checked against the memory its scaling of ``dof`` joints would take.
+    """
     if isinstance(samples, (int, np.integer)) and not isinstance(samples, bool):
         if samples < 2:
             raise InputError(f"samples: expected at least 2 samples, got {samples}")
+        check_sample_count(int(samples), dof)
         return np.linspace(0.0, duration, int(samples))
     times = as_float_array("samples", samples)
     if times.ndim != 1 or times.size < 2:
@@ -269,9 +283,13 @@ def check_problem(
             if not plain:
                 raise
             # An array given for ``limits`` is read as |u| ≤ U: name the argument the user gave.
+            given = np.asarray(limits)
+            hint = ""
+            if given.shape == (1,):
+                hint = f" (one value in an array; give the number {given[0]} itself for all joints)"
             raise InputError(
                 f"limits: expected 1 or {robot.dof} positive motor torque limits U (N·m), got "
-                f"{np.asarray(limits).tolist()}"
+                f"{given.tolist()}{hint}"
             ) from e
     return checked, lims
 

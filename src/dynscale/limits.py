@@ -70,6 +70,12 @@ def bound_values(
             f"{name}: expected a function of s returning shape ({s.size}, {dof}) or "
             f"({s.size}, 1), got shape {arr.shape}"
         )
+    if not callable(bound) and arr.ndim == 1 and arr.size == 1 and dof != 1:
+        # one rule with the job file: one number for all joints is a number, not [U]
+        raise InputError(
+            f"{name}: expected 1 or {dof} values, got shape {arr.shape} (one value in an "
+            f"array; give the number {arr[0]:g} itself for all joints)"
+        )
     if arr.ndim > 2 or (arr.ndim >= 1 and arr.shape[-1] not in (1, dof)):
         raise InputError(f"{name}: expected 1 or {dof} values, got shape {arr.shape}")
     try:

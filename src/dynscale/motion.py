@@ -16,16 +16,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import choice, positive_scalar
+from ._checks import choice, fits_in_memory, positive_scalar
 from .errors import InputError
 from .jets import dynamics_jets
 from .model import ElasticRobot
 from .polynomials import MODELS, lambda_polynomials, polyval
 from .trajectory import ORDER, Trajectory, check_times, scale_derivatives
 
-__all__ = ["DEFAULT_RATE", "Motion", "motion_from_derivatives", "motion_times", "scaled_motion"]
+__all__ = [
+    "DEFAULT_RATE",
+    "MOTION_BYTES",
+    "Motion",
+    "check_motion_size",
+    "motion_from_derivatives",
+    "motion_times",
+    "scaled_motion",
+]
 
 DEFAULT_RATE = 1000.0  # Hz: a common rate of joint-level controllers
+
+#: Memory of computing a motion, bytes per sample and joint (measured: 216 for the 2R arm,
+#: the derivatives, dynamics and λ-polynomials it is computed from included).
+MOTION_BYTES = 300
 
 #: The per-joint arrays of a :class:`Motion`, in the order of the export formats.
 QUANTITIES = ("q", "dq", "ddq", "theta", "dtheta", "u", "spring_torque")
@@ -102,6 +114,37 @@ def motion_times(duration: float, rate: float = DEFAULT_RATE) -> np.ndarray:
     else:
         times = np.append(times, duration)
     return times
+
+
+def check_motion_size(
+    duration: float,
+    lam: float,
+    rate: float,
+    dof: int,
+    *,
+    each: float = MOTION_BYTES,
+    name: str = "lam, rate",
+) -> None:
+    """Refuse a motion of ``duration`` s scaled by λ and sampled at ``rate`` Hz that would not
+    fit in this machine's memory, at ``each`` bytes per sample and joint.
+
+    Examples
+    --------
+    >>> check_motion_size(1.0, 2.0, 1000.0, 7)
+    >>> check_motion_size(1.0, 1e-300, 1.0, 7)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    dynscale.errors.InputError: lam, rate: expected at most about ... got 1e+300 samples ...
+    """
+    run = float(duration) / float(lam)  # inf for a λ that small: refused below
+    count = run * float(rate) + 2  # the samples of motion_times
+    fits_in_memory(
+        name,
+        count,
+        each * max(dof, 1),
+        f"samples of a {dof}-joint motion",
+        f" samples (T/λ = {run:.3g} s at {float(rate):.3g} Hz)",
+    )
 
 
 def motion_from_derivatives(
@@ -198,6 +241,8 @@ def scaled_motion(
     (51, 0.5, (51, 2))
     """
     lam = positive_scalar("lam", lam)
+    rate = positive_scalar("rate", rate)
+    check_motion_size(trajectory.duration, lam, rate, robot.dof)
     scaled_times = motion_times(trajectory.duration / lam, rate)
     t = check_times(scaled_times * lam, trajectory.duration, name="times")
     derivs = scale_derivatives(np.asarray(trajectory.derivatives(t), dtype=float), lam)

@@ -324,5 +324,5 @@ def scale(
     2.5365
     """
     model, lims = check_problem(robot, trajectory, limits, model)
-    times = sample_times(samples, trajectory.duration)
+    times = sample_times(samples, trajectory.duration, robot.dof)
     return solve_at(robot, trajectory, lims, times, model)

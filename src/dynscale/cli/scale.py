@@ -29,10 +29,9 @@ def run(args: argparse.Namespace) -> int:
 
         report_path, plots = report_paths(args)
         job = load_job(args.job)
-        if args.export is not None:
-            from ..io.export import check_target
+        from ..io.export import check_export
 
-            check_target(args.export)
+        check_export(args, job)
     with about_job(args.job):
         result = job.run(samples=args.samples)
     files: list[Path] = []

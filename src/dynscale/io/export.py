@@ -36,12 +36,14 @@ import numpy as np
 
 from .._files import atomic_path, make_parent, output_error, temporary_beside
 from ..errors import InputError, OutputError
-from ..motion import DEFAULT_RATE, QUANTITIES, Motion, scaled_motion
+from ..motion import DEFAULT_RATE, QUANTITIES, Motion, check_motion_size, scaled_motion
 from ..scaling import ScalingResult
 
 __all__ = [
     "FORMATS",
     "TOPIC",
+    "WRITE_BYTES",
+    "check_export",
     "check_target",
     "csv_header",
     "export_scaled",
@@ -135,6 +137,10 @@ _BAG_STORAGE = {".mcap": "MCAP", ".db3": "SQLITE3"}
 
 #: Extensions :func:`write_motion` knows.
 FORMATS = (*_FILE_WRITERS, *_BAG_STORAGE)
+
+#: Memory of computing and writing a motion, bytes per sample and joint, by format (measured
+#: for the 2R arm: CSV 412, NPZ 216, YAML 4175, bag 625; a YAML point is a dict of lists).
+WRITE_BYTES = {".csv": 600, ".npz": 300, ".yaml": 6000, ".yml": 6000, ".mcap": 900, ".db3": 900}
 
 
 def _message(motion: Motion, typestore) -> object:
@@ -264,6 +270,30 @@ def check_target(path: str | Path) -> Path:
     return path
 
 
+def check_export(args: argparse.Namespace, job) -> None:
+    """Refuse, before any scaling is computed, an ``--export`` of an unknown format or one
+    whose motion at a given ``--lam X`` would not fit in memory (``max``/``min`` are checked
+    once known)."""
+    if args.export is None:
+        return
+    path = check_target(args.export)
+    if not isinstance(args.lam, str):
+        _check_size(path, job.trajectory.duration, args.lam, args.rate, job.robot.dof)
+
+
+def _check_size(
+    path: Path,
+    duration: float,
+    lam: float,
+    rate: float | None,
+    dof: int,
+    name: str = "--lam, --rate",
+) -> None:
+    """The size check of :func:`dynscale.motion.check_motion_size` at the cost of the format."""
+    each = WRITE_BYTES[path.suffix.lower()]
+    check_motion_size(duration, lam, rate or DEFAULT_RATE, dof, each=each, name=name)
+
+
 def _chosen_lam(spec: str | float, result: ScalingResult) -> float:
     """λ of ``--lam``: a number, or an end of Λ that is finite and positive."""
     if not isinstance(spec, str):
@@ -313,6 +343,7 @@ def export_scaled(args: argparse.Namespace, job, results) -> dict | None:
         )
     result = results[model]
     lam = _chosen_lam(args.lam, result)
+    _check_size(Path(args.export), job.trajectory.duration, lam, args.rate, job.robot.dof)
     motion = scaled_motion(
         job.robot, job.trajectory, lam, model=model, rate=args.rate or DEFAULT_RATE
     )
@@ -346,6 +377,9 @@ def export_timings(args: argparse.Namespace, label: str, results) -> dict:
     if getattr(args, "csv", None):
         targets += [(m, Path(args.csv) / f"{label}_{m}.csv") for m in done]
     out: dict[str, dict] = {}
+    for model, path in targets:
+        res = done[model]
+        _check_size(path, res.motion.duration, 1.0, args.rate, res.robot.dof, name="--rate")
     for model, path in targets:
         res = done[model]
         motion = scaled_motion(

@@ -8,6 +8,7 @@ Every check raises :class:`JobFileError` (an :class:`~dynscale.errors.InputError
 from __future__ import annotations
 
 import difflib
+import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -24,6 +25,7 @@ __all__ = [
     "choice",
     "fail",
     "field_prefix",
+    "file_path",
     "get_table",
     "is_number",
     "kind_of",
@@ -62,7 +64,9 @@ class JobFileTypeError(JobFileError, TypeError):
 
 
 def kind_of(value: object) -> str:
-    """The TOML type of a value, for messages."""
+    """The TOML (or YAML) type of a value, for messages."""
+    if value is None:
+        return "null"
     if isinstance(value, bool):
         return f"a boolean ({str(value).lower()})"
     if isinstance(value, int) and abs(value) >= 10**20:
@@ -189,21 +193,37 @@ def per_joint(name: str, value: object, dof: int, sign: str = "positive") -> np.
     if arr.ndim == 0:
         arr = np.full(dof, float(arr))
     if arr.shape != (dof,):
-        got = f"{arr.size} values" if arr.ndim == 1 else f"an array of shape {arr.shape}"
-        raise fail(name, f"1 or {dof} {what} values (one per joint)", got)
+        raise fail(name, f"1 or {dof} {what} values (one per joint)", _count(arr))
     if out_of_sign(arr, sign).any():
         raise fail(name, f"{dof} {what} values", show(arr))
     return arr
 
 
-def vector(name: str, value: object, dof: int) -> np.ndarray:
+def _count(arr: np.ndarray) -> str:
+    """What a per-joint field got instead, e.g. "3 values"; [U] for all joints is U."""
+    if arr.ndim != 1:
+        return f"an array of shape {arr.shape}"
+    if arr.size == 1:
+        return f"1 value in an array; give the number {arr[0]:g} itself for all joints"
+    return f"{arr.size} values"
+
+
+def vector(name: str, value: object, size: int, what: str = "one per joint") -> np.ndarray:
+    """``size`` finite numbers; ``what`` says what they are, e.g. "x, y, z in m"."""
     arr = numbers(name, value)
-    if arr.shape != (dof,):
+    if arr.shape != (size,):
         got = f"{arr.size} values" if arr.ndim <= 1 else f"an array of shape {arr.shape}"
-        raise fail(name, f"{dof} values (one per joint)", got)
+        raise fail(name, f"{size} values ({what})", got)
     if not np.isfinite(arr).all():
         raise fail(name, "finite values", show(arr))
     return arr
+
+
+def file_path(name: str, value: object, what: str) -> Path:
+    """A file name given in Python (str or Path) as a Path; ``what`` is the file in words."""
+    if not isinstance(value, str | os.PathLike):
+        raise fail(name, f"the name of {what} (str or Path)", kind_of(value), typ=True)
+    return Path(value)
 
 
 def string(name: str, value: object) -> str:

@@ -55,7 +55,7 @@ from typing import Any, cast
 
 import numpy as np
 
-from .._pipeline import as_limits
+from .._pipeline import as_limits, check_sample_count
 from ..certify import scale_certified
 from ..intervals import IntervalSet
 from ..limits import Limit
@@ -70,6 +70,7 @@ from .fields import (
     choice,
     fail,
     field_prefix,
+    file_path,
     get_table,
     is_number,
     kind_of,
@@ -232,31 +233,11 @@ class Job:
         ]
 
 
-#: Estimated memory of scaling per sample and joint, bytes (measured: Panda, 100k samples).
-BYTES_PER_SAMPLE_JOINT = 1000
-
-
-def _memory() -> int | None:
-    """Physical memory of this machine, bytes, when the system says."""
-    try:
-        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
-    except (AttributeError, ValueError, OSError):
-        return None
-
-
 def _check_memory(samples: int, dof: int) -> None:
-    need = samples * max(dof, 1) * BYTES_PER_SAMPLE_JOINT
-    have = _memory()
     if samples > 10**15:
         raise fail("samples", "an integer below 1e15", kind_of(samples))
-    if have is not None and need > have:
-        most = max(2, have // (max(dof, 1) * BYTES_PER_SAMPLE_JOINT))
-        raise fail(
-            "samples",
-            f"at most about {most:.3g} samples for {dof} joints (this machine has "
-            f"{have / 2**30:.3g} GiB of memory)",
-            f"{samples:.3g}, which would need about {need / 2**30:.3g} GiB",
-        )
+    with field_prefix(""):
+        check_sample_count(samples, dof)
 
 
 def _check_name(name: object) -> None:
@@ -442,7 +423,7 @@ def load_job(path: str | Path) -> Job:
     >>> job.name, job.robot.name, job.limits[0].kind, job.models, job.samples
     ('case1', 'planar_2r', 'torque', ('elastic', 'rigid'), None)
     """
-    path = Path(path)
+    path = file_path("path", path, "a job file")
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as e:

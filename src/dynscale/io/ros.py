@@ -38,8 +38,8 @@ from typing import Any
 
 import numpy as np
 
-from .fields import JobFileError, fail, kind_of
-from .samples import Samples, check_names
+from .fields import JobFileError, fail, file_path, is_number, kind_of
+from .samples import Samples, check_names, from_first
 
 __all__ = ["TRAJECTORY_MSG_TYPES", "read_ros"]
 
@@ -67,7 +67,7 @@ def read_ros(
     -------
     Samples
     """
-    path = Path(path)
+    path = file_path(name, path, "a ROS file")
     if not path.exists():
         raise fail(name, "a readable ROS file", f"{str(path)!r}, which does not exist")
     if isinstance(message, bool) or not isinstance(message, int) or message < 0:
@@ -85,21 +85,76 @@ def _sibling(name: str, key: str) -> str:
     return f"{head}.{key}" if dot else key
 
 
-def _duration(name: str, value: Any, where: str) -> float:
-    """Seconds of a builtin_interfaces/Duration, as a dict (YAML) or a message object."""
-    get = value.get if isinstance(value, Mapping) else lambda k: getattr(value, k, None)
-    sec = get("sec") if get("sec") is not None else get("secs")
-    nsec = get("nanosec") if get("nanosec") is not None else get("nsecs")
-    if sec is None and nsec is None:
-        raise fail(name, "time_from_start with sec and nanosec", f"{kind_of(value)} {where}")
-    try:
-        return float(sec or 0) + 1e-9 * float(nsec or 0)
-    except (TypeError, ValueError) as e:
-        raise fail(name, "time_from_start in numbers", f"{kind_of(value)} {where}") from e
-
-
 def _field(msg: Any, key: str) -> Any:
     return msg.get(key) if isinstance(msg, Mapping) else getattr(msg, key, None)
+
+
+def _is_message(value: Any) -> bool:
+    """A YAML mapping or a deserialized message object (not a number, string or list)."""
+    return isinstance(value, Mapping) or hasattr(value, "__dataclass_fields__")
+
+
+#: Largest |time_from_start| read, ns (an int64 of nanoseconds, as ROS stores it).
+_MAX_NS = 2**63
+
+
+def _nanoseconds(name: str, value: Any, where: str) -> int | float:
+    """Nanoseconds of a builtin_interfaces/Duration (sec and nanosec; ROS 1: secs, nsecs),
+    an exact int when both are integers."""
+    if not _is_message(value):
+        raise fail(name, "time_from_start with sec and nanosec", f"{kind_of(value)} {where}")
+    sec = _field(value, "sec") if _field(value, "sec") is not None else _field(value, "secs")
+    nsec = (
+        _field(value, "nanosec") if _field(value, "nanosec") is not None else _field(value, "nsecs")
+    )
+    if sec is None and nsec is None:
+        raise fail(name, "time_from_start with sec and nanosec", f"neither {where}")
+    parts = [0 if x is None else int(x) if isinstance(x, np.integer) else x for x in (sec, nsec)]
+    for part in parts:
+        if not is_number(part):
+            raise fail(name, "time_from_start in numbers", f"{kind_of(part)} {where}")
+    if all(isinstance(x, int) for x in parts):
+        ns: int | float = int(parts[0]) * 10**9 + int(parts[1])
+    else:
+        ns = float(parts[0]) * 1e9 + float(parts[1])
+    if not abs(ns) < _MAX_NS:  # also NaN
+        raise fail(name, "time_from_start below 2^63 ns (292 years)", f"{sec!r} s {where}")
+    return ns
+
+
+def _seconds(ns: int | float) -> float:
+    """Seconds of nanoseconds, as sec + 1e-9 nanosec (the rounding of ROS's own tools)."""
+    if isinstance(ns, float):
+        return ns * 1e-9
+    sec, nsec = divmod(ns, 10**9)
+    return float(sec) + 1e-9 * float(nsec)
+
+
+def _joint_names(name: str, names: Any, source: str) -> tuple[str, ...]:
+    """joint_names: a list of strings (a bare string is no list of names)."""
+    if isinstance(names, str | bytes) or not isinstance(names, Sequence | np.ndarray):
+        raise fail(name, "joint_names as a list of strings", f"{kind_of(names)} in {source}")
+    for k, joint in enumerate(names):
+        if not isinstance(joint, str):
+            raise fail(
+                name, "joint names as strings", f"{kind_of(joint)} at joint_names[{k}] of {source}"
+            )
+    return check_names(name, list(names), source)
+
+
+def _positions(name: str, pos: Any, count: int, where: str) -> np.ndarray:
+    """The positions of a point: ``count`` numbers (no null, strings or booleans)."""
+    if isinstance(pos, np.ndarray) and pos.dtype.kind in "fiu":
+        row = pos.astype(float)
+    elif isinstance(pos, list | tuple) and all(is_number(x) for x in pos):
+        row = np.array(pos, dtype=float)
+    else:
+        bad = next((x for x in pos if not is_number(x)), None) if isinstance(pos, list) else None
+        got = kind_of(pos) if bad is None else f"an array holding {kind_of(bad)}"
+        raise fail(name, f"positions as {count} numbers (one per joint name)", f"{got} {where}")
+    if row.shape != (count,):
+        raise fail(name, f"{count} positions per point (one per joint name)", f"{row.size} {where}")
+    return row
 
 
 def _from_message(msg: Any, name: str, source: str) -> Samples:
@@ -115,27 +170,52 @@ def _from_message(msg: Any, name: str, source: str) -> Samples:
             "a JointTrajectory (joint_names, points) or RobotTrajectory message",
             f"fields {sorted(msg) if isinstance(msg, Mapping) else type(msg).__name__} in {source}",
         )
-    names = tuple(str(j) for j in names)
+    joints = _joint_names(name, names, source)
+    if isinstance(points, str | bytes) or not isinstance(points, Sequence):
+        raise fail(name, "points as a list of points", f"{kind_of(points)} in {source}")
     if len(points) == 0:
         raise fail(name, "trajectory points", f"none in {source}")
-    times = np.empty(len(points))
-    q = np.empty((len(points), len(names)))
+    stamps: list[int | float] = []
+    q = np.empty((len(points), len(joints)))
     for i, point in enumerate(points):
-        where = f"at point {i} of {source}"
-        times[i] = _duration(name, _field(point, "time_from_start"), where)
-        pos = _field(point, "positions")
-        try:
-            row = np.asarray(pos, dtype=float)
-        except (TypeError, ValueError) as e:
-            raise fail(name, "numbers as positions", f"{kind_of(pos)} {where}") from e
-        if row.shape != (len(names),):
+        where = f"at points[{i}] of {source}"
+        if not _is_message(point):
             raise fail(
-                name,
-                f"{len(names)} positions per point (one per joint name)",
-                f"{row.size} {where}",
+                name, "a point with positions and time_from_start", f"{kind_of(point)} {where}"
             )
-        q[i] = row
-    return Samples(times, q, check_names(name, names, source), source)
+        at = f"at points[{i}].%s of {source}"
+        stamps.append(_nanoseconds(name, _field(point, "time_from_start"), at % "time_from_start"))
+        q[i] = _positions(name, _field(point, "positions"), len(joints), at % "positions")
+    exact = None
+    if all(isinstance(ns, int) for ns in stamps):  # nanoseconds since the first, exactly
+        exact = np.array([_seconds(ns - stamps[0]) for ns in stamps])
+    times = np.array([_seconds(ns) for ns in stamps])
+    return from_first(name, times, q, joints, source, exact=exact)
+
+
+def _no_aliases_loader(yaml: Any) -> type:
+    """A safe YAML loader that refuses aliases (``*name``) before it expands them.
+
+    A message needs none, and a 1 kB file of nested aliases ("billion laughs") expands to
+    gigabytes once its lists are read.
+    """
+
+    class NoAliases(yaml.SafeLoader):
+        def compose_node(self, parent: Any, index: Any) -> Any:
+            if self.check_event(yaml.AliasEvent):
+                event = self.peek_event()
+                raise _AliasFound(event.anchor, event.start_mark.line + 1)
+            return super().compose_node(parent, index)
+
+    return NoAliases
+
+
+class _AliasFound(Exception):
+    """An alias in a YAML file, at a line (1-based)."""
+
+    def __init__(self, anchor: str, line: int):
+        super().__init__(anchor, line)
+        self.anchor, self.line = anchor, line
 
 
 def _read_yaml(path: Path, name: str, message: int) -> Samples:
@@ -146,11 +226,21 @@ def _read_yaml(path: Path, name: str, message: int) -> Samples:
             f"{name}: reading {path.name} needs PyYAML (pip install 'dynscale[ros]')", field=name
         ) from e
     try:
-        with path.open(encoding="utf-8") as f:
-            docs = [d for d in yaml.safe_load_all(f) if d is not None]
+        with path.open(encoding="utf-8-sig") as f:
+            docs = [d for d in yaml.load_all(f, Loader=_no_aliases_loader(yaml)) if d is not None]
+    except _AliasFound as e:
+        raise fail(
+            name,
+            "YAML without aliases (a message needs none; nested ones expand without bound)",
+            f"the alias *{e.anchor} on line {e.line} of {path.name}",
+        ) from None
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
         first = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise fail(name, "a readable YAML file", f"{path.name} ({first})") from e
+    if not docs:
+        raise fail(
+            name, "a JointTrajectory or RobotTrajectory message", f"an empty file {path.name}"
+        )
     if message >= len(docs):
         raise fail(
             _sibling(name, "message"),
@@ -188,15 +278,18 @@ def _read_bag(path: Path, name: str, topic: str | None, message: int) -> Samples
             every = sorted({c.topic for c in reader.connections})
             chosen = _topic(_sibling(name, "topic"), topic, topics, every)
             conns = [c for c in conns if c.topic == chosen]
-            for i, (conn, _, raw) in enumerate(reader.messages(connections=conns)):
-                if i == message:
+            count = 0
+            for conn, _, raw in reader.messages(connections=conns):
+                if count == message:
                     msg = reader.deserialize(raw, conn.msgtype)
                     return _from_message(msg, name, f"{path.name}, {chosen}, message {message}")
-            count = i + 1 if conns else 0
+                count += 1
     except JobFileError:
         raise
     except Exception as e:  # rosbags raises its own error classes for unreadable bags
         raise fail(name, "a readable ROS bag", f"{path.name} ({e})") from e
+    if count == 0:
+        raise fail(name, f"a trajectory message on {chosen}", f"none in {path.name}")
     raise fail(
         _sibling(name, "message"),
         f"an index below {count} (the messages on {chosen})",

@@ -11,6 +11,11 @@ File conventions (shared with the writers of :mod:`dynscale.io`):
 - NPY: one array (samples, 1 + joints), time first, joints in model order.
 - ROS: see :mod:`dynscale.io.ros`.
 
+Times are counted from the first sample: absolute timestamps (UNIX times such as 1.7e9 s)
+are read as the time since the first one, subtracted exactly where the file holds exact
+values (decimal text in a CSV, integer seconds and nanoseconds in ROS). A CSV may start with
+the UTF-8 byte order mark that spreadsheets write.
+
 Examples
 --------
 >>> import tempfile
@@ -30,13 +35,22 @@ from __future__ import annotations
 import csv
 from collections.abc import Sequence
 from dataclasses import dataclass
+from decimal import Decimal, InvalidOperation
 from pathlib import Path
 
 import numpy as np
 
-from .fields import JobFileError, fail
+from .fields import JobFileError, fail, file_path
 
-__all__ = ["QUANTITIES", "ROS_SUFFIXES", "TIME_NAMES", "Samples", "check_names", "read_samples"]
+__all__ = [
+    "QUANTITIES",
+    "ROS_SUFFIXES",
+    "TIME_NAMES",
+    "Samples",
+    "check_names",
+    "from_first",
+    "read_samples",
+]
 
 #: Quantities of ``<quantity>:<joint>`` columns that readers ignore (writers add them).
 QUANTITIES = ("dq", "ddq", "theta", "dtheta", "u", "spring_torque")
@@ -53,19 +67,41 @@ class Samples:
     Attributes
     ----------
     times : ndarray, shape (samples,)
-        s.
+        s, from 0: the time since the first sample, finite and never decreasing.
     positions : ndarray, shape (samples, joints)
         In the file's units and joint order.
     joint_names : tuple of str, or None
         The file's joint names, None when the file names none.
     source : str
         The file (and topic, message) they came from, for messages.
+    offset : float
+        The first time in the file, s, which ``times`` are counted from.
     """
 
     times: np.ndarray
     positions: np.ndarray
     joint_names: tuple[str, ...] | None
     source: str
+    offset: float = 0.0
+
+    def timing_hint(self) -> str:
+        """Why a fit may see noise in times of a large offset (absolute timestamps), or "".
+
+        As 64-bit floats, times near 1.7e9 s (UNIX times) resolve 2.4e-7 s: jitter of 5e-5
+        of a 5 ms step, enough to drown the fourth derivative. Exact text or integer
+        nanoseconds keep it; floats do not, so the hint is given from 1e-8 of the step on.
+        """
+        steps = np.diff(self.times)
+        step = float(steps[steps > 0].min()) if (steps > 0).any() else 0.0
+        rounding = float(np.spacing(abs(self.offset)))
+        if step == 0.0 or rounding <= 1e-8 * step:
+            return ""
+        return (
+            f" (the times of {self.source} start at {self.offset:.10g} s, absolute "
+            f"timestamps: stored as 64-bit floats they resolve only {rounding:.2g} s, "
+            f"{rounding / step:.2g} of the {step:.3g} s step; write the time since the first "
+            "sample, or exact decimals or nanoseconds)"
+        )
 
     def in_model_order(self, names: Sequence[str], *, name: str = "samples") -> np.ndarray:
         """Positions as columns in the order of the model's joint ``names``.
@@ -98,6 +134,46 @@ class Samples:
             )
         order = [self.joint_names.index(j) for j in names]
         return q[:, order]
+
+
+def from_first(
+    name: str,
+    times: np.ndarray,
+    positions: np.ndarray,
+    names: tuple[str, ...] | None,
+    source: str,
+    *,
+    exact: np.ndarray | None = None,
+) -> Samples:
+    """:class:`Samples` with the times checked (one per sample, finite, never decreasing)
+    and counted from the first; ``exact`` are those times since the first, computed
+    exactly (from text or integers) by the reader, when it could."""
+    t = np.asarray(times, dtype=float)
+    q = np.asarray(positions, dtype=float)
+    if q.ndim == 1:  # one joint
+        q = q[:, None]
+    if t.ndim != 1 or q.ndim != 2 or q.shape[0] != t.size:
+        raise fail(
+            name,
+            "one time per sample and one row of positions per time",
+            f"times of shape {t.shape} and positions of shape {q.shape} in {source}",
+        )
+    if t.size == 0:
+        raise fail(name, "samples", f"none in {source}")
+    bad = ~np.isfinite(t)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise fail(name, "finite times", f"t = {t[i]} at sample {i + 1} of {source}")
+    back = np.diff(t) < 0
+    if back.any():
+        i = int(np.argmax(back))
+        raise fail(
+            name,
+            "times that never decrease",
+            f"t = {t[i]:.10g} s then {t[i + 1]:.10g} s at samples {i + 1} and {i + 2} of {source}",
+        )
+    since = exact if exact is not None else t - t[0]
+    return Samples(since, q, names, source, float(t[0]))
 
 
 def check_names(name: str, names: Sequence[str], source: str) -> tuple[str, ...]:
@@ -137,7 +213,7 @@ def read_samples(
     JobFileError
         For a missing or unreadable file, or one that breaks the conventions above.
     """
-    path = Path(path)
+    path = file_path(name, path, "a file of samples")
     suffix = path.suffix.lower()
     if suffix in ROS_SUFFIXES or path.is_dir():
         from .ros import read_ros
@@ -179,7 +255,7 @@ def _read_npy(path: Path, name: str) -> Samples:
             "an array of shape (samples, 1 + joints): time, then joints",
             f"shape {arr.shape}",
         )
-    return Samples(arr[:, 0].astype(float), arr[:, 1:].astype(float), None, path.name)
+    return from_first(name, arr[:, 0], arr[:, 1:], None, path.name)
 
 
 def _read_npz(path: Path, name: str) -> Samples:
@@ -209,7 +285,7 @@ def _read_npz(path: Path, name: str) -> Samples:
                     f"q with one column per joint name ({len(names)})",
                     f"q of shape {q.shape} in {path.name}",
                 )
-    return Samples(t, q, names, path.name)
+    return from_first(name, t, q, names, path.name)
 
 
 def _header(
@@ -244,11 +320,26 @@ def _is_float(text: str) -> bool:
     return True
 
 
+def _since_first(cells: list[str]) -> np.ndarray | None:
+    """Times since the first from their decimal text, exactly (a float of 1.7e9 keeps only
+    2.4e-7 s); None where the text is no plain decimal (e.g. "nan")."""
+    try:
+        values = [Decimal(c) for c in cells]
+    except InvalidOperation:
+        return None
+    if not all(v.is_finite() for v in values):
+        return None
+    first = values[0]
+    return np.array([float(v - first) for v in values])
+
+
 def _read_csv(path: Path, name: str) -> Samples:
     rows: list[list[float]] = []
+    stamps: list[str] = []  # the time column as written
     width = None
     header: tuple[list[int], tuple[str, ...]] | None = None
-    with path.open(newline="", encoding="utf-8") as f:
+    # utf-8-sig: the byte order mark a spreadsheet writes first is no part of the header
+    with path.open(newline="", encoding="utf-8-sig") as f:
         for lineno, row in enumerate(csv.reader(f), start=1):
             cells = [c.strip() for c in row]
             if not cells or not any(cells) or cells[0].startswith("#"):
@@ -272,12 +363,14 @@ def _read_csv(path: Path, name: str) -> Samples:
                     f"{len(values)} on line {lineno} of {path.name}",
                 )
             rows.append(values)
+            stamps.append(cells[0])
     if not rows:
         raise fail(name, "samples in the CSV file", f"no data lines in {path.name}")
     arr = np.array(rows)
     if arr.shape[1] < 2:
         raise fail(name, "a time column and one column per joint", "1 column")
+    exact = _since_first(stamps) if arr[0, 0] != 0 else None
     if header is None:
-        return Samples(arr[:, 0], arr[:, 1:], None, path.name)
+        return from_first(name, arr[:, 0], arr[:, 1:], None, path.name, exact=exact)
     columns, names = header
-    return Samples(arr[:, 0], arr[:, columns], names, path.name)
+    return from_first(name, arr[:, 0], arr[:, columns], names, path.name, exact=exact)

@@ -133,7 +133,11 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
         )
     gravity = table.get("gravity", True)
     if not isinstance(gravity, bool):
-        gravity = vector("robot.gravity", gravity, 3) if isinstance(gravity, list) else None
+        gravity = (
+            vector("robot.gravity", gravity, 3, "gx, gy, gz in m/s²")
+            if isinstance(gravity, list)
+            else None
+        )
         if gravity is None:
             raise fail(
                 "robot.gravity",
@@ -205,7 +209,7 @@ def read_payload(table: dict, robot: ElasticRobot) -> tuple[ElasticRobot, str]:
     if "mass" not in table:
         raise missing("payload.mass", "kg")
     mass = number("payload.mass", table["mass"], positive=True)
-    com = vector("payload.com", table.get("com", [0.0, 0.0, 0.0]), 3)
+    com = vector("payload.com", table.get("com", [0.0, 0.0, 0.0]), 3, "x, y, z in m")
     inertia = numbers("payload.inertia", table.get("inertia", [0.0, 0.0, 0.0]))
     frame = string("payload.frame", table["frame"]) if "frame" in table else None
     with field_prefix("payload."):
@@ -297,8 +301,14 @@ def read_trajectory(
     q = _radians(q, factor)
     if kind == "path":
         return _path(table, times, q, data.source)
-    with field_prefix(""):
-        traj = fit_samples(times, q, name="trajectory.file", order=order)
+    try:
+        with field_prefix(""):
+            traj = fit_samples(times, q, name="trajectory.file", order=order)
+    except JobFileError as e:
+        hint = data.timing_hint()
+        if not hint:
+            raise
+        raise type(e)(e.detail + hint, field=e.field) from e
     sup = "⁴³²"[4 - order]
     return traj, (
         f"quintic spline fitted to {times.size} samples of {data.source} (its q⁽{sup}⁾ "
