@@ -4,9 +4,11 @@ internal errors (4), never a traceback."""
 import contextlib
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
+import time
 import uuid
 from pathlib import Path
 
@@ -262,3 +264,30 @@ def test_bad_input_is_exit_2_one_line(tmp_path):
     bad.write_text((EXAMPLES / "case1.toml").read_text().replace("duration = 1.0", "duration = -1"))
     line = _one_line_error(_run("scale", str(bad)), 2)
     assert "bad.toml" in line and "duration" in line
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGTERM") or os.name != "posix", reason="POSIX signals")
+def test_sigterm_during_an_export_leaves_no_temporary_file(tmp_path):
+    """SIGTERM (a job scheduler's, or `kill`) mid-write: the hidden temporary file of the
+    atomic write is removed, as on Ctrl-C, and the exit status is 143 (128 + 15)."""
+    target = tmp_path / "motion.csv"
+    export = ["--export", str(target), "--rate", "2e6"]  # 8e5 rows, 200 MB: seconds to write
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "dynscale.cli", "scale", CASE1, "--samples", "11", *export],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=_env(),
+    )
+    try:
+        while not list(tmp_path.glob(".motion.csv.*.tmp")):  # the write has begun
+            assert proc.poll() is None, "the export ended before it could be interrupted"
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 143, err
+    assert err.strip() == "dynscale: error: terminated"
+    assert list(tmp_path.iterdir()) == []  # no temporary file, no half-written target

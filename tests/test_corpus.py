@@ -240,3 +240,73 @@ def test_zero_dof_robot_is_refused(tmp_path):
 def test_version():
     code, out, _ = run_cli(["--version"])
     assert code == 0 and out.strip().startswith("dynscale ")
+
+
+# -- issue 17: absurd sizes, one rule for [U], what a message says ---------------------------
+
+
+def _case1_run(samples: int) -> float:
+    """T/λ_max of case I (the elastic model) at equally spaced samples, s."""
+    import dynscale
+
+    case = dynscale.paper_case("I")
+    result = dynscale.scale(case.robot, case.trajectory, case.limits, samples=samples)
+    return case.trajectory.duration / result.lambda_max
+
+
+@pytest.mark.parametrize(
+    ("extra", "run", "rate"),
+    [
+        (["--rate", "1e9"], None, 1e9),  # at λ_max
+        (["--lam", "1e-6"], 1e6, 1e3),  # a time axis of 7.45 GiB alone
+        (["--lam", "1e-300", "--rate", "1"], 1e300, 1.0),
+    ],
+)
+def test_an_export_that_cannot_fit_says_how_much_memory(tmp_path, extra, run, rate):
+    """Refused before anything is allocated (today: MemoryError, exit 4), nothing written."""
+    target = tmp_path / "motion.csv"
+    argv = ["scale", str(EXAMPLES / "case1.toml"), "--samples", "11", "--export", str(target)]
+    line = _one_line_error(*run_cli([*argv, *extra])[::2], "--lam, --rate", "GiB of memory")
+    run = run or _case1_run(11)
+    count = f"{run * rate + 2:.3g} samples (T/λ = {run:.3g} s at {rate:.3g} Hz)"
+    assert f"got {count}, which would need about" in line
+    assert not target.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_torque_as_one_value_in_an_array_is_refused_in_a_job_file(tmp_path):
+    """One rule with the Python API: one number for all joints is the number itself."""
+    text = (EXAMPLES / "case1.toml").read_text(encoding="utf-8")
+    assert "torque = [90, 30]" in text
+    paths = {}
+    for name, value in (("one", "[90]"), ("number", "90"), ("both", "[90, 90]")):
+        paths[name] = tmp_path / f"{name}.toml"
+        paths[name].write_text(text.replace("torque = [90, 30]", f"torque = {value}"))
+    line = _one_line_error(*run_cli(["scale", str(paths["one"]), "--samples", "11"])[::2])
+    assert line.endswith(
+        "one.toml: limits.torque: expected 1 or 2 positive values (one per joint), got 1 value "
+        "in an array; give the number 90 itself for all joints"
+    )
+    assert _sets(paths["number"], "--samples", "11") == _sets(paths["both"], "--samples", "11")
+
+
+def test_payload_centre_of_mass_is_x_y_z_not_per_joint(tmp_path):
+    path = _job(tmp_path, "case1.toml", lambda t: t + "\n[payload]\nmass = 1.0\ncom = [0.1, 0.0]\n")
+    line = _one_line_error(*run_cli(["scale", str(path), "--samples", "11"])[::2], path.name)
+    assert line.endswith("payload.com: expected 3 values (x, y, z in m), got 2 values")
+
+
+def test_yaml_bomb_and_malformed_ros_yaml_are_exit_2(tmp_path):
+    """Through the command line: one line naming the job file, the field and the YAML file."""
+    bomb = "a: &a [0, 0, 0, 0, 0, 0, 0, 0, 0]\nb: &b [*a, *a, *a, *a, *a, *a, *a, *a, *a]\n"
+    (tmp_path / "bomb.yaml").write_text(bomb)
+    (tmp_path / "names.yaml").write_text("joint_names: [1, 2]\npoints: []\n")
+    for yaml_file in ("bomb.yaml", "names.yaml"):
+        path = tmp_path / f"{yaml_file}.toml"
+        path.write_text(
+            (EXAMPLES / "case1.toml").read_text(encoding="utf-8").split("[trajectory]")[0]
+            + f"[trajectory]\ntype = 'samples'\nfile = '{yaml_file}'\n\n[limits]\ntorque = 90\n",
+            encoding="utf-8",
+        )
+        _one_line_error(
+            *run_cli(["scale", str(path)])[::2], path.name, "trajectory.file", yaml_file
+        )

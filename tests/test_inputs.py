@@ -488,3 +488,67 @@ def test_sampled_positions_of_a_joint_that_stays_put() -> None:
     d = traj.derivatives(np.linspace(0.0, 2.0, 77))
     assert np.all(d[0, :, 0] == -0.4) and np.all(d[1:, :, 0] == 0.0)
     assert d[1, :, 1] == pytest.approx(np.cos(np.linspace(0.0, 2.0, 77)), abs=1e-5)
+
+
+# -- issue 17: sizes, [U], booleans and file names at the Python boundary ---------------------
+
+
+def test_samples_beyond_memory_are_refused_saying_how_much(case, monkeypatch) -> None:
+    """Not a MemoryError from numpy: the input-check kit refuses the count, naming it."""
+    from dynscale import _checks
+
+    monkeypatch.setattr(_checks, "machine_memory", lambda: 16 * 2**30)
+    need = 10**12 * 2 * 1000 / 2**30  # samples x joints x bytes per sample and joint, GiB
+    most = 16 * 2**30 // 2000
+    with raises(ValueError, "samples: expected at most about") as info:
+        scale(case.robot, case.trajectory, case.limits, samples=10**12)
+    assert str(info.value) == (
+        f"samples: expected at most about {most:.3g} samples for 2 joints (this machine has 16 "
+        f"GiB of memory), got 1e+12, which would need about {need:.3g} GiB"
+    )
+    with raises(ValueError, "got an integer of about 401 digits"):
+        scale(case.robot, case.trajectory, case.limits, samples=10**400)
+
+
+def test_a_motion_beyond_memory_is_refused(case) -> None:
+    result = scale(case.robot, case.trajectory, case.limits, samples=11)
+    with raises(ValueError, "lam, rate: expected at most about"):
+        result.motion(1e-6)  # 1e9 samples
+    with raises(ValueError, "got inf samples"):
+        result.motion(1e-320)  # T/λ overflows
+    with raises(ValueError, "got 1e+12 samples (T/λ = 1 s at 1e+12 Hz)"):
+        result.motion(1.0, rate=1e12)
+
+
+@pytest.mark.parametrize("value", [True, False, np.True_])
+def test_booleans_are_no_lambda_or_rate(case, value) -> None:
+    result = scale(case.robot, case.trajectory, case.limits, samples=11)
+    with raises(TypeError, f"lam: expected a positive number, got {value!r}"):
+        result.motion(value)
+    with raises(TypeError, f"rate: expected a positive number, got {value!r}"):
+        result.motion(1.0, rate=value)
+
+
+@pytest.mark.parametrize(
+    "limits",
+    [[90.0], MotorTorque([90.0]), MotorTorque([90.0], [-90.0]), Velocity([3.0])],
+)
+def test_one_value_in_an_array_is_no_bound_for_all_joints(case, limits) -> None:
+    """One rule with job files: a number for all joints, or one value per joint."""
+    with raises(ValueError, "(one value in an array; give the number") as info:
+        scale(case.robot, case.trajectory, limits, samples=11)
+    assert "itself for all joints)" in str(info.value)
+
+
+def test_one_number_is_the_bound_of_every_joint(case) -> None:
+    one = scale(case.robot, case.trajectory, MotorTorque(90.0), samples=21)
+    each = scale(case.robot, case.trajectory, MotorTorque([90.0, 90.0]), samples=21)
+    assert one.feasible == each.feasible and one.lambda_max > 0
+
+
+@pytest.mark.parametrize("path", [123, None, b"case1.toml", ["case1.toml"]])
+def test_load_job_names_a_path_that_is_no_file_name(path) -> None:
+    from dynscale.io import load_job
+
+    with raises(TypeError, "path: expected the name of a job file (str or Path), got"):
+        load_job(path)

@@ -47,24 +47,25 @@ def _csv(path: Path) -> None:
     path.write_text("t," + ",".join(NAMES) + "\n" + "\n".join(rows) + "\n")
 
 
-def _points() -> list[dict]:
+def _points(start: int = 0) -> list[dict]:
+    """The points, their time_from_start ``start`` s later."""
     return [
         {
             "positions": q.tolist(),
             "velocities": [],
             "accelerations": [],
             "effort": [],
-            "time_from_start": {"sec": int(ns // 10**9), "nanosec": int(ns % 10**9)},
+            "time_from_start": {"sec": start + int(ns // 10**9), "nanosec": int(ns % 10**9)},
         }
         for ns, q in zip(NS, Q, strict=True)
     ]
 
 
-def _yaml(path: Path, robot_trajectory: bool = False, docs: int = 1) -> None:
+def _yaml(path: Path, robot_trajectory: bool = False, docs: int = 1, start: int = 0) -> None:
     msg = {
         "header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
         "joint_names": NAMES,
-        "points": _points(),
+        "points": _points(start),
     }
     if robot_trajectory:
         msg = {"joint_trajectory": msg, "multi_dof_joint_trajectory": {"points": []}}
@@ -177,3 +178,114 @@ def test_ros_errors_name_the_field(tmp_path):
         job_from_dict(_job("u.yaml"), base=tmp_path)
     with pytest.raises(JobFileError, match=r"^trajectory\.message: expected an index >= 0"):
         job_from_dict(_job("t.yaml", message=-1), base=tmp_path)
+
+
+# -- malformed messages: one line naming the file and the field (issue 17) -------------------
+
+POINT = "- positions: [0.0, 1.0]\n  time_from_start: {sec: 0, nanosec: 0}\n"
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (
+            "joint_names: [1, 2]\npoints:\n" + POINT,
+            "expected joint names as strings, got a number (1) at joint_names[0] of m.yaml",
+        ),
+        (
+            "joint_names: joint1\npoints:\n" + POINT,  # not split into characters
+            "expected joint_names as a list of strings, got a string ('joint1') in m.yaml",
+        ),
+        (
+            "joint_names: [joint1, joint2]\npoints: 5\n",
+            "expected points as a list of points, got a number (5) in m.yaml",
+        ),
+        (
+            "joint_names: [joint1, joint2]\npoints: [1, 2]\n",
+            "expected a point with positions and time_from_start, got a number (1) at points[0] "
+            "of m.yaml",
+        ),
+        ("", "expected a JointTrajectory or RobotTrajectory message, got an empty file m.yaml"),
+        ("---\n---\n", "expected a JointTrajectory or RobotTrajectory message, got an empty file"),
+        (
+            "joint_names: [joint1, joint2]\npoints:\n- positions: null\n"
+            "  time_from_start: {sec: 0, nanosec: 0}\n",
+            "expected positions as 2 numbers (one per joint name), got null at "
+            "points[0].positions of m.yaml",
+        ),
+        (
+            "joint_names: [joint1, joint2]\npoints:\n- positions: [0, true]\n"
+            "  time_from_start: {sec: 0, nanosec: 0}\n",
+            "expected positions as 2 numbers (one per joint name), got an array holding a "
+            "boolean (true) at points[0].positions of m.yaml",
+        ),
+        (
+            "joint_names: [joint1, joint2]\npoints:\n- positions: [0, 1]\n  time_from_start: 5\n",
+            "expected time_from_start with sec and nanosec, got a number (5) at "
+            "points[0].time_from_start of m.yaml",
+        ),
+        (
+            "joint_names: [joint1, joint2]\npoints:\n- positions: [0, 1]\n"
+            "  time_from_start: {sec: '1', nanosec: 0}\n",
+            "expected time_from_start in numbers, got a string ('1') at "
+            "points[0].time_from_start of m.yaml",
+        ),
+        (
+            "joint_names: [joint1, joint2]\npoints:\n- positions: [0, 1]\n"
+            "  time_from_start: {sec: 99999999999999999999, nanosec: 0}\n",
+            "expected time_from_start below 2^63 ns (292 years), got 99999999999999999999 s",
+        ),
+        (
+            "joint_names: [joint1, joint2]\npoints:\n"
+            + POINT.replace("sec: 0,", "sec: 2,")
+            + POINT,
+            "expected times that never decrease, got t = 2 s then 0 s at samples 1 and 2 of m.yaml",
+        ),
+    ],
+)
+def test_malformed_yaml_messages_name_the_file_and_field(tmp_path, text, message):
+    (tmp_path / "m.yaml").write_text(text)
+    got = _file_error(_job("m.yaml"), tmp_path)
+    assert got == f"trajectory.file: {message}" or got.startswith(f"trajectory.file: {message}")
+
+
+def _file_error(data: dict, base: Path) -> str:
+    with pytest.raises(JobFileError) as info:
+        job_from_dict(data, base=base)
+    assert info.value.field == "trajectory.file"
+    return str(info.value)
+
+
+def test_yaml_aliases_are_refused_before_they_expand(tmp_path):
+    """A "billion laughs" file: each level repeats the one below 9 times. Refused at the first
+    alias; this one has 6 levels (531441 leaves), so that even a regression stays small."""
+    levels = ["l0: &l0 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]"]
+    for k in range(1, 7):
+        levels.append(f"l{k}: &l{k} [" + ", ".join([f"*l{k - 1}"] * 9) + "]")
+    text = "\n".join(levels) + "\njoint_names: [joint1, joint2]\npoints: *l6\n"
+    (tmp_path / "laughs.yaml").write_text(text)
+    assert _file_error(_job("laughs.yaml"), tmp_path) == (
+        "trajectory.file: expected YAML without aliases (a message needs none; nested ones "
+        "expand without bound), got the alias *l0 on line 2 of laughs.yaml"
+    )
+
+
+def test_unix_time_stamps_in_ros_are_read_from_the_first_exactly(tmp_path, csv_sets):
+    """time_from_start of 1.7e9 s (an absolute stamp written as one): integer nanoseconds
+    since the first point are exact, so the sets are those of the same points from 0."""
+    _yaml(tmp_path / "unix.yaml", start=1_700_000_000)
+    samples = read_samples(tmp_path / "unix.yaml")
+    assert samples.offset == 1.7e9
+    np.testing.assert_array_equal(samples.times, T)
+    assert _sets(_job("unix.yaml"), tmp_path) == csv_sets
+
+
+def test_topic_without_messages_says_so(tmp_path):
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    with Writer(tmp_path / "bag", version=9, storage_plugin=StoragePlugin.SQLITE3) as writer:
+        writer.add_connection(TOPIC, MSGTYPE, typestore=store)  # and no message on it
+    with pytest.raises(JobFileError) as info:
+        read_samples(tmp_path / "bag", "trajectory.file")
+    assert str(info.value) == (
+        f"trajectory.file: expected a trajectory message on {TOPIC}, got none in bag"
+    )

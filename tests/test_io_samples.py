@@ -203,3 +203,84 @@ def test_topic_and_message_only_for_ros_files(tmp_path):
         "bag folder), got s.csv"
     )
     assert _error(_job("s.csv", tmp_path, message=1), tmp_path).startswith("trajectory.message:")
+
+
+# -- spreadsheets, broken times and absolute timestamps (issue 17) ---------------------------
+
+
+def test_csv_with_a_byte_order_mark_is_read(tmp_path):
+    """Spreadsheets write a UTF-8 BOM first: it is no part of the header's "t"."""
+    plain = _csv(tmp_path / "plain.csv", ["t", *NAMES], [T, Q[:, 0], Q[:, 1]])
+    (tmp_path / "bom.csv").write_bytes(b"\xef\xbb\xbf" + plain.read_bytes())
+    assert read_samples(tmp_path / "bom.csv").joint_names == NAMES
+    assert _sets(_job("bom.csv", tmp_path), tmp_path) == _sets(
+        _job("plain.csv", tmp_path), tmp_path
+    )
+
+
+@pytest.mark.parametrize("kind", ["samples", "path"])
+@pytest.mark.parametrize(
+    ("time", "message"),
+    [
+        ("nan", "expected finite times, got t = nan at sample 51 of s.csv"),
+        (
+            "0.1",
+            "expected times that never decrease, got t = 0.245 s then 0.1 s at samples 50 "
+            "and 51 of s.csv",
+        ),
+    ],
+)
+def test_broken_times_say_what_is_wrong(tmp_path, kind, time, message):
+    """Not "missing duration" (a path's duration is the span of its times)."""
+    cells = [f"{x:.17g}" for x in T]
+    cells[50] = time
+    lines = ["t,joint1,joint2"] + [
+        f"{c},{a:.17g},{b:.17g}" for c, (a, b) in zip(cells, Q, strict=True)
+    ]
+    (tmp_path / "s.csv").write_text("\n".join(lines) + "\n")
+    data = _job("s.csv", tmp_path)
+    data["trajectory"]["type"] = kind
+    assert _error(data, tmp_path) == f"trajectory.file: {message}"
+
+
+def _stamped_csv(path: Path, stamps: list[str]) -> None:
+    rows = [f"{c},{a!r},{b!r}" for c, (a, b) in zip(stamps, Q.tolist(), strict=True)]
+    path.write_text("t,joint1,joint2\n" + "\n".join(rows) + "\n")
+
+
+def test_unix_time_stamps_in_a_csv_are_read_from_the_first(tmp_path):
+    """Times of 1.7e9 s + k·5 ms: as 64-bit floats they resolve 2.4e-7 s, which drowns q⁽⁴⁾;
+    read from their text exactly (decimals, or the shortest repr of the floats), they give
+    the sets of the same samples from 0."""
+    ms = np.arange(201) * 5
+    t = ms / 1000.0
+    _stamped_csv(tmp_path / "zero.csv", [repr(x) for x in t.tolist()])
+    _stamped_csv(tmp_path / "text.csv", [f"{1_700_000_000 + m // 1000}.{m % 1000:03d}" for m in ms])
+    _stamped_csv(tmp_path / "floats.csv", [repr(x) for x in (1.7e9 + t).tolist()])
+    ref = _sets(_job("zero.csv", tmp_path), tmp_path)
+    for name in ("text.csv", "floats.csv"):
+        samples = read_samples(tmp_path / name)
+        assert samples.offset == 1.7e9
+        np.testing.assert_allclose(samples.times, t, rtol=0, atol=1e-15)
+        assert _sets(_job(name, tmp_path), tmp_path) == ref
+
+
+def test_unix_time_stamps_as_floats_are_refused_with_a_hint_at_the_offset(tmp_path):
+    """An .npz holds the floats themselves: the rounding is in the file, so the fit is
+    refused, and the message says why (the offset) instead of only "too coarse, noisy"."""
+    t = np.arange(201) * 0.005
+    np.savez(tmp_path / "unix.npz", t=1.7e9 + t, q=Q)
+    np.savez(tmp_path / "zero.npz", t=t, q=Q)
+    job_from_dict(_job("zero.npz", tmp_path), base=tmp_path)  # the same samples from 0: fine
+    msg = _error(_job("unix.npz", tmp_path), tmp_path)
+    assert msg.startswith("trajectory.file: expected samples that resolve the 4th derivative")
+    assert msg.endswith(
+        "(the times of unix.npz start at 1700000000 s, absolute timestamps: stored as 64-bit "
+        "floats they resolve only 2.4e-07 s, 4.8e-05 of the 0.005 s step; write the time since "
+        "the first sample, or exact decimals or nanoseconds)"
+    )
+
+
+def test_read_samples_refuses_a_path_that_is_no_file_name():
+    with pytest.raises(TypeError, match=r"^samples: expected the name of a file of samples"):
+        read_samples(123)  # type: ignore[arg-type]

@@ -15,6 +15,8 @@ Exit statuses:
 3      output error: a file or folder cannot be written, a broken pipe, a full disk
 4      internal error: a bug in dynscale (one line saying how to report it; the traceback
        with ``--debug`` or ``DYNSCALE_DEBUG=1``)
+130    interrupted (Ctrl-C); 143: terminated (SIGTERM). Either way the files being written
+       are left as they were, with no temporary file behind.
 =====  ===============================================================================
 
 Each subcommand is one module of this package (``paper``, ``scale``, ``verify``,
@@ -28,11 +30,15 @@ from __future__ import annotations
 
 import argparse
 import atexit
+import contextlib
 import gc
 import os
+import signal
 import sys
+import threading
 import traceback
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from types import FrameType
 from typing import Any, NoReturn
 
 from ..errors import InputError, OutputError
@@ -160,11 +166,39 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
         raise stdout_error(e) from e
 
 
+#: Exit status of a command ended by SIGTERM, as a shell reports it (128 + 15).
+EXIT_TERMINATED = 128 + signal.SIGTERM
+
+
+class _Terminated(SystemExit):
+    """SIGTERM, raised where the command is, so that its cleanup runs (``finally``: the
+    temporary file of an atomic write is removed) and ``except Exception`` cannot swallow it."""
+
+
+def _terminate(signum: int, frame: FrameType | None) -> None:
+    raise _Terminated(EXIT_TERMINATED)
+
+
+@contextlib.contextmanager
+def _cleanup_on_sigterm() -> Iterator[None]:
+    """SIGTERM ends the command as Ctrl-C does (by default it kills the process at once,
+    leaving the hidden temporary file of an export behind); the caller's handler is restored."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # only the main thread may set handlers
+        return
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (see the module docstring)."""
     owned = gc.get_freeze_count() == 0  # else the caller manages the collector
     try:
-        return _main(argv)
+        with _cleanup_on_sigterm():
+            return _main(argv)
     finally:
         if owned:  # the objects a command's start-up froze (common.start_up), given back
             gc.unfreeze()
@@ -202,5 +236,8 @@ def _main(argv: Sequence[str] | None) -> int:
     except KeyboardInterrupt:
         _fail("interrupted")
         return 130
+    except _Terminated:
+        _fail("terminated")
+        return EXIT_TERMINATED
     except Exception as e:
         return _internal(e, args)

@@ -104,11 +104,19 @@ def joint_trajectory(motion: Motion) -> dict:
     }
 
 
+#: Rows of a CSV written at a time: less memory than one list of all rows, and a signal
+#: (Ctrl-C, SIGTERM) is handled between chunks rather than after the whole file.
+_CSV_CHUNK = 10_000
+
+
 def _write_csv(motion: Motion, path: Path) -> None:
+    columns = _columns(motion)
     with path.open("x", newline="", encoding="utf-8") as f:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(csv_header(motion.joint_names))
-        writer.writerows(_columns(motion).tolist())  # floats as repr: they read back exactly
+        for start in range(0, len(columns), _CSV_CHUNK):
+            # floats as repr: they read back exactly
+            writer.writerows(columns[start : start + _CSV_CHUNK].tolist())
 
 
 def _write_npz(motion: Motion, path: Path) -> None:
