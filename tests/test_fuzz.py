@@ -324,3 +324,199 @@ def _mutated_samples(tmp_path: Path, row: int, cell: str, column: int) -> None:
     lines[row] = ",".join(cells)
     (tmp_path / "samples.csv").write_text("\n".join(lines) + "\n")
     check_run(tmp_path, BASES["samples"], "trajectory")
+
+
+# -- ROS YAML: a JointTrajectory message, valid and mutated (issue 17) -----------------------
+
+ROS_JOB = {
+    "name": "fuzz",
+    "robot": {"model": "planar_2r", "gravity": True},
+    "elasticity": BASE_ELASTICITY,
+    "trajectory": {"type": "samples", "file": "traj.yaml"},
+    "limits": {"torque": [150, 80]},
+}
+
+
+def _ros_message() -> dict:
+    """The samples of :func:`_write_support_files` at 200 Hz as ``ros2 topic echo`` prints."""
+    ns = np.arange(201) * 5_000_000
+    t = ns * 1e-9
+    s = 126 * t**5 - 420 * t**6 + 540 * t**7 - 315 * t**8 + 70 * t**9
+    q = np.stack([-1.5 + 2.0 * s, 1.0 * s], axis=1)
+    points = [
+        {
+            "positions": row.tolist(),
+            "velocities": [],
+            "time_from_start": {"sec": int(n // 10**9), "nanosec": int(n % 10**9)},
+        }
+        for n, row in zip(ns, q, strict=True)
+    ]
+    return {"header": {"frame_id": ""}, "joint_names": ["joint1", "joint2"], "points": points}
+
+
+# Where a mutation lands: (path of keys and indices), the leaf or branch replaced or deleted.
+ROS_PLACES = [
+    ("joint_names",),
+    ("joint_names", 0),
+    ("joint_names", 1),
+    ("points",),
+    ("points", 0),
+    ("points", 100),
+    ("points", 200),
+    ("points", 7, "positions"),
+    ("points", 7, "positions", 1),
+    ("points", 0, "time_from_start"),
+    ("points", 50, "time_from_start", "sec"),
+    ("points", 50, "time_from_start", "nanosec"),
+    ("header",),
+]
+
+ROS_WEIRD = [*WEIRD, None, -(2**70), "joint1", ["joint1", "joint1"], {"sec": 1, "nanosec": -1}]
+
+
+def _yaml_text(message: dict) -> str:
+    yaml = pytest.importorskip("yaml")
+    return yaml.safe_dump(message, sort_keys=False)
+
+
+def _mutated_ros(folder: Path, place: tuple, value: object, cut: int | None) -> None:
+    message = _ros_message()
+    *head, last = place
+    parent: object = message
+    for key in head:
+        parent = parent[key]  # type: ignore[index]
+    if value is _DELETE:
+        del parent[last]  # type: ignore[attr-defined]
+    else:
+        parent[last] = value  # type: ignore[index]
+    text = _yaml_text(message)
+    if cut is not None:  # a file cut short, as by a full disk or a killed writer
+        text = text[: cut % (len(text) + 1)]
+    (folder / "traj.yaml").write_text(text)
+    check_run(folder, ROS_JOB, "trajectory")
+
+
+def test_valid_ros_yaml_runs(tmp_path):
+    (tmp_path / "traj.yaml").write_text(_yaml_text(_ros_message()))
+    assert check_run(tmp_path, ROS_JOB, None) == 0
+
+
+_ROS_CASES = st.tuples(
+    st.sampled_from(ROS_PLACES),
+    st.sampled_from([*ROS_WEIRD, _DELETE]),
+    st.one_of(st.none(), st.integers(min_value=0, max_value=10**6)),
+)
+
+
+@settings(
+    max_examples=60,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(case=_ROS_CASES)
+def test_mutated_ros_yaml(tmp_path, case):
+    _mutated_ros(tmp_path, *case)
+
+
+@pytest.mark.slow
+@settings(
+    max_examples=600, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(case=_ROS_CASES)
+def test_mutated_ros_yaml_many(tmp_path, case):
+    _mutated_ros(tmp_path, *case)
+
+
+@settings(
+    max_examples=30,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(
+    junk=st.sampled_from(["*a", "&a [*a]", "!!python/object:os.system x", "\t", "{", "\x00", "- "]),
+    line=st.integers(min_value=0, max_value=3000),
+)
+def test_ros_yaml_with_junk_lines(tmp_path, junk, line):
+    """Aliases, tags, tabs and stray brackets: exit 0 or one line naming the file, never a
+    traceback (and never a Python object built from a tag)."""
+    lines = _yaml_text(_ros_message()).splitlines()
+    lines.insert(line % (len(lines) + 1), junk)
+    (tmp_path / "traj.yaml").write_text("\n".join(lines) + "\n")
+    check_run(tmp_path, ROS_JOB, "trajectory")
+
+
+# -- the Python API: every bad argument is an InputError (ValueError or TypeError) ----------
+
+
+@pytest.fixture(scope="module")
+def api_case():
+    import dynscale
+
+    case = dynscale.paper_case("I")
+    return case, dynscale.scale(case.robot, case.trajectory, case.limits, samples=11)
+
+
+API_WEIRD = [*WEIRD, None, np.nan, np.inf, -np.inf, 10**12, np.int64(7), np.True_, "elastic"]
+
+
+def _call_api(case, result, surface: str, a: object, b: object) -> None:
+    """Call one public function with weird arguments: it answers, or raises InputError."""
+    import dynscale
+    from dynscale.errors import InputError
+    from dynscale.io import load_job, read_samples
+
+    calls = {
+        "scale.samples": lambda: dynscale.scale(
+            case.robot, case.trajectory, case.limits, samples=a
+        ),
+        "scale.limits": lambda: dynscale.scale(case.robot, case.trajectory, a, samples=11),
+        "scale.model": lambda: dynscale.scale(
+            case.robot, case.trajectory, case.limits, samples=11, model=a
+        ),
+        "MotorTorque": lambda: dynscale.scale(
+            case.robot, case.trajectory, dynscale.MotorTorque(a, b), samples=11
+        ),
+        "RestToRest": lambda: dynscale.RestToRest(a, [0.0, 0.0], b),
+        "motion": lambda: result.motion(a, rate=b),
+        "load_job": lambda: load_job(a),  # type: ignore[arg-type]
+        "read_samples": lambda: read_samples(a),  # type: ignore[arg-type]
+    }
+    try:
+        calls[surface]()
+    except InputError:
+        pass  # a ValueError or TypeError naming the argument
+
+
+API_SURFACES = [
+    "scale.samples",
+    "scale.limits",
+    "scale.model",
+    "MotorTorque",
+    "RestToRest",
+    "motion",
+    "load_job",
+    "read_samples",
+]
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(
+    surface=st.sampled_from(API_SURFACES),
+    a=st.sampled_from(API_WEIRD),
+    b=st.sampled_from(API_WEIRD),
+)
+def test_python_api_refuses_bad_arguments_as_input_errors(api_case, surface, a, b):
+    _call_api(*api_case, surface, a, b)
+
+
+@pytest.mark.slow
+@settings(max_examples=2000, deadline=None)
+@given(
+    surface=st.sampled_from(API_SURFACES),
+    a=st.sampled_from(API_WEIRD),
+    b=st.sampled_from(API_WEIRD),
+)
+def test_python_api_refuses_bad_arguments_many(api_case, surface, a, b):
+    _call_api(*api_case, surface, a, b)

@@ -31,6 +31,8 @@ def as_float_array(name: str, value: object) -> np.ndarray:
         if np.asarray(value).dtype.kind in "USO" and _has_text(value):
             raise TypeError("text")
         arr = np.asarray(value, dtype=float)
+    except OverflowError as e:  # an int beyond a double (1.8e308)
+        raise InputError(f"{name}: expected numbers below 1.8e308, got a larger integer") from e
     except (TypeError, ValueError) as e:
         raise InputTypeError(f"{name}: expected numbers, got {value!r}") from e
     return arr

@@ -106,6 +106,9 @@ def motion_times(duration: float, rate: float = DEFAULT_RATE) -> np.ndarray:
     duration = positive_scalar("duration", duration)
     rate = positive_scalar("rate", rate)
     steps = duration * rate
+    fits_in_memory(
+        "duration, rate", steps + 2, 8.0, "times", f" times ({duration:g} s at {rate:g} Hz)"
+    )
     # k / rate with k = 0, 1, ...; a last grid point within 1e-9 of a step of the end is the end.
     count = int(np.floor(steps + 1e-9))
     times = np.arange(count + 1) / rate

@@ -116,7 +116,10 @@ def _nanoseconds(name: str, value: Any, where: str) -> int | float:
     if all(isinstance(x, int) for x in parts):
         ns: int | float = int(parts[0]) * 10**9 + int(parts[1])
     else:
-        ns = float(parts[0]) * 1e9 + float(parts[1])
+        try:
+            ns = float(parts[0]) * 1e9 + float(parts[1])
+        except OverflowError:  # an integer beyond a double, beside a float
+            ns = float("inf")
     if not abs(ns) < _MAX_NS:  # also NaN
         raise fail(name, "time_from_start below 2^63 ns (292 years)", f"{sec!r} s {where}")
     return ns
@@ -147,7 +150,10 @@ def _positions(name: str, pos: Any, count: int, where: str) -> np.ndarray:
     if isinstance(pos, np.ndarray) and pos.dtype.kind in "fiu":
         row = pos.astype(float)
     elif isinstance(pos, list | tuple) and all(is_number(x) for x in pos):
-        row = np.array(pos, dtype=float)
+        try:
+            row = np.array(pos, dtype=float)
+        except OverflowError:  # an integer beyond a double
+            raise fail(name, "positions below 1.8e308", f"a larger integer {where}") from None
     else:
         bad = next((x for x in pos if not is_number(x)), None) if isinstance(pos, list) else None
         got = kind_of(pos) if bad is None else f"an array holding {kind_of(bad)}"

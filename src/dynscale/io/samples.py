@@ -145,21 +145,13 @@ def from_first(
     *,
     exact: np.ndarray | None = None,
 ) -> Samples:
-    """:class:`Samples` with the times checked (one per sample, finite, never decreasing)
-    and counted from the first; ``exact`` are those times since the first, computed
+    """:class:`Samples` with the times checked (a 1-D array, finite, never decreasing) and
+    counted from the first; ``exact`` are those times since the first, computed
     exactly (from text or integers) by the reader, when it could."""
     t = np.asarray(times, dtype=float)
-    q = np.asarray(positions, dtype=float)
-    if q.ndim == 1:  # one joint
-        q = q[:, None]
-    if t.ndim != 1 or q.ndim != 2 or q.shape[0] != t.size:
-        raise fail(
-            name,
-            "one time per sample and one row of positions per time",
-            f"times of shape {t.shape} and positions of shape {q.shape} in {source}",
-        )
-    if t.size == 0:
-        raise fail(name, "samples", f"none in {source}")
+    q = np.asarray(positions, dtype=float)  # its shape is checked by the fit
+    if t.ndim != 1 or t.size == 0:
+        raise fail(name, "one time per sample", f"times of shape {t.shape} in {source}")
     bad = ~np.isfinite(t)
     if bad.any():
         i = int(np.argmax(bad))
