@@ -516,3 +516,19 @@ def test_cli_optimize_export(tmp_path, capsys):
     end = msg["points"][-1]["time_from_start"]
     assert end["sec"] + 1e-9 * end["nanosec"] == pytest.approx(out["elastic"]["T"], abs=1e-9)
     assert out["export"]["elastic"]["path"] == str(target)
+
+
+def test_optimize_export_that_cannot_fit_is_refused_before_writing(case_i_timing, tmp_path):
+    """The optimized motion at 1e12 Hz: refused saying how much memory, nothing written."""
+    from dynscale.errors import InputError
+
+    args = argparse.Namespace(export=tmp_path / "opt.csv", rate=1e12, csv=None)
+    with pytest.raises(InputError, match=r"^--rate: expected at most about .* GiB of memory"):
+        export.export_timings(args, "x", {"elastic": case_i_timing})
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_cli_optimize_export_unknown_format_is_refused_before_optimizing(capsys):
+    assert main(["optimize", "--case", "I", "--export", "x.txt", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "--export: expected a file ending in .csv" in err and len(err.splitlines()) == 1

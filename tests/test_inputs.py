@@ -518,6 +518,8 @@ def test_a_motion_beyond_memory_is_refused(case) -> None:
         result.motion(1e-320)  # T/λ overflows
     with raises(ValueError, "got 1e+12 samples (T/λ = 1 s at 1e+12 Hz)"):
         result.motion(1.0, rate=1e12)
+    with raises(ValueError, "lam: expected a scaling whose derivatives λʰ q⁽ʰ⁾ (h ≤ 4) stay"):
+        result.motion(1e300, rate=1e-300)  # 2 samples, but λ⁴ overflows
 
 
 @pytest.mark.parametrize("value", [True, False, np.True_])

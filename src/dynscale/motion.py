@@ -248,5 +248,12 @@ def scaled_motion(
     check_motion_size(trajectory.duration, lam, rate, robot.dof)
     scaled_times = motion_times(trajectory.duration / lam, rate)
     t = check_times(scaled_times * lam, trajectory.duration, name="times")
-    derivs = scale_derivatives(np.asarray(trajectory.derivatives(t), dtype=float), lam)
+    raw = np.asarray(trajectory.derivatives(t), dtype=float)
+    with np.errstate(over="ignore", invalid="ignore"):  # refused below, naming λ
+        derivs = scale_derivatives(raw, lam)
+    if np.isfinite(raw).all() and not np.isfinite(derivs).all():
+        raise InputError(
+            f"lam: expected a scaling whose derivatives λʰ q⁽ʰ⁾ (h ≤ {ORDER}) stay finite, "
+            f"got {lam:g}"
+        )
     return motion_from_derivatives(robot, scaled_times, derivs, model=model, lam=lam, rate=rate)

@@ -70,6 +70,10 @@ def run(args: argparse.Namespace) -> int:
 
         report_path, plots = report_paths(args)
         label, robot, path, lims, models = problem(args)
+        if args.export is not None:  # an unknown format is refused before optimizing
+            from ..io.export import check_target
+
+            check_target(args.export)
     if args.model != "both":
         models = (args.model,)
     if args.time_limit is None and args.job is not None:

@@ -298,7 +298,7 @@ def _check_size(
     name: str = "--lam, --rate",
 ) -> None:
     """The size check of :func:`dynscale.motion.check_motion_size` at the cost of the format."""
-    each = WRITE_BYTES[path.suffix.lower()]
+    each = WRITE_BYTES[check_target(path).suffix.lower()]
     check_motion_size(duration, lam, rate or DEFAULT_RATE, dof, each=each, name=name)
 
 
