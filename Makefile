@@ -23,8 +23,12 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not slow" --doctest-modules src tests
 	$(BIN)/python -m pytest -q -p no:cacheprovider --nbval-lax --doctest-glob="*.md" docs
 
+# The slow tests, then the fast suite with another machine's arithmetic: numpy's dispatch
+# without AVX-512 and OpenBLAS's Haswell kernels (a test must hold on any x86 machine).
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow tests
+	NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL AVX512_SPR" OPENBLAS_CORETYPE=Haswell \
+		$(BIN)/python -m pytest -q -m "not slow" --doctest-modules src tests
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py

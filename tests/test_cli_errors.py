@@ -2,6 +2,7 @@
 internal errors (4), never a traceback."""
 
 import contextlib
+import importlib
 import os
 import shutil
 import subprocess
@@ -152,6 +153,27 @@ def test_optimize_csv_folder_unwritable_is_exit_3(blocker):
         str(blocker / "csv"),
     )
     _one_line_error(proc, 3)
+
+
+@pytest.mark.parametrize("quiet", [False, True])
+def test_quiet_silences_the_simulation_progress(blocker, monkeypatch, quiet):
+    """With the progress delay at 0 the optimizer's simulation prints progress at once,
+    unless --quiet: then stderr holds only the one error line (it failed under load)."""
+    pytest.importorskip("casadi")
+    from clirun import run_cli
+
+    # the module, from sys.modules: the attribute dynscale.simulate is the function
+    monkeypatch.setattr(importlib.import_module("dynscale.simulate"), "_PROGRESS_AFTER", 0.0)
+    argv = ["optimize", "--case", "I", "--intervals", "4", "--levels", "1", "--model", "rigid"]
+    code, out, err = run_cli([*argv, *(["--quiet"] if quiet else []), "--csv", str(blocker / "c")])
+    assert code == 3 and out == ""
+    lines = err.splitlines()
+    assert lines[-1].startswith("dynscale: error: ") and str(blocker) in lines[-1]
+    progress = [line for line in lines if line.startswith("simulate: ")]
+    if quiet:
+        assert lines == lines[-1:], err
+    else:  # the test can fail: without --quiet the progress is there
+        assert progress and progress[-1].startswith("simulate: done"), err
 
 
 def _tmpfs(size: str) -> Path | None:

@@ -423,7 +423,13 @@ def test_step_estimate_bounds_the_integrator(case_i) -> None:
     steps = sim.nfev / 12  # DOP853: 12 evaluations per step
     q = sim.q_desired[::25]
     rho, sigma = linear_modes(case.robot, q, "elastic", None)
-    assert abs(sigma) < 1e-6  # no gravity, no friction: neutral modes
+    # No gravity, no friction: neutral modes, σ = 0 up to round-off. The arm and motors
+    # turning freely together are a double (defective) zero eigenvalue, which a backward
+    # error E of eig splits into ±√‖E‖: LAPACK's ‖E‖ ≤ p(N) ε ‖A‖, here with p(N) = N² for
+    # the N = 8 states and ‖A‖ ≈ ρ² (M⁻¹S, whose largest eigenvalue is ρ²). So |σ| is about
+    # √ε ρ (1.1 √ε ρ measured) and at most N √ε ρ, on any LAPACK kernel.
+    dim = 4 * case.robot.dof
+    assert abs(sigma) <= dim * np.sqrt(np.finfo(float).eps) * rho
     # ρ against the frequencies of the two one-joint systems it bounds: motor on the spring.
     assert rho > np.sqrt(100.0 / 0.05)
     estimate = rho * 100.0 / 3.0

@@ -10,7 +10,6 @@ from __future__ import annotations
 import functools
 import os
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -21,6 +20,7 @@ from .model import ElasticRobot, UrdfParseError, lock_joints, quiet_output, read
 
 __all__ = [
     "BUILTIN_ROBOTS",
+    "EXAMPLE_LOADERS",
     "EXAMPLE_ROBOTS",
     "example_model",
     "last_link",
@@ -37,6 +37,17 @@ EXAMPLE_ROBOTS: dict[str, tuple[str, ...]] = {
     "ur10": (),
     "xarm7": (),
     "talos_arm": ("gripper_left_joint",),
+}
+#: The loader class of ``example_robot_data.robots_loader`` of each arm. Named here, not
+#: taken from its ``ROBOTS`` table, which maps "ur3" to the UR5's loader (20.99 kg instead
+#: of the UR3's 10.63 kg): a name loads that robot or nothing.
+EXAMPLE_LOADERS: dict[str, str] = {
+    "panda": "PandaLoader",
+    "ur3": "UR3Loader",
+    "ur5": "UR5Loader",
+    "ur10": "UR10Loader",
+    "xarm7": "xArm7Loader",
+    "talos_arm": "TalosArmLoader",
 }
 #: Robots built into dynscale.
 BUILTIN_ROBOTS = ("planar_2r",)
@@ -69,20 +80,20 @@ def urdf_model(path: str | Path, locked: tuple[str, ...] = ()) -> pin.Model:
 # Loading a model takes up to a second (the Panda's meshes and URDF): a process that builds
 # many jobs of the same robot (a sweep's worker) loads each once. Callers get copies.
 @functools.lru_cache(maxsize=32)
-def _loaded_example(erd: Any, name: str) -> pin.Model:
-    """The arm's kinematic and inertial model, as ``erd.load(name).model`` has it.
+def _loaded_example(name: str) -> pin.Model:
+    """The arm's kinematic and inertial model, as its loader's ``robot.model`` has it.
 
-    ``erd.load`` also builds the visual and collision geometry, which no stage uses (for
+    The loader also builds the visual and collision geometry, which no stage uses (for
     the Panda 0.7 s and 85 MB of meshes): the URDF is read alone, with the rotor
     parameters of the SRDF where the loader reads them, as its own loader does.
     """
-    from example_robot_data.robots_loader import ROBOTS, getModelPath
+    from example_robot_data import robots_loader
 
-    loader = ROBOTS[name]
+    loader = getattr(robots_loader, EXAMPLE_LOADERS[name])
     if not loader.urdf_filename or loader.free_flyer:  # not an arm: the loader's own way
-        return erd.load(name).model
+        return loader().robot.model
     relative = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
-    root = loader.model_path or getModelPath(relative)
+    root = loader.model_path or robots_loader.getModelPath(relative)
     with quiet_output():
         model = pin.buildModelFromUrdf(os.path.join(root, relative))
         if loader.srdf_filename and loader.has_rotor_parameters:
@@ -107,14 +118,14 @@ def example_model(name: str, locked: tuple[str, ...] | None = None) -> tuple[pin
         Joints held at 0; default :data:`EXAMPLE_ROBOTS` ``[name]`` (the gripper fingers).
     """
     try:
-        import example_robot_data as erd
+        import example_robot_data  # noqa: F401  (a clear message when it is missing)
     except ImportError as e:
         raise InputError(
             f"model: {name!r} needs the example-robot-data-loaders package "
             "(pip install 'dynscale[robots]'), which is not installed"
         ) from e
     try:
-        model = _loaded_example(erd, name).copy()
+        model = _loaded_example(name).copy()
     except Exception as e:  # any loader failure means a robot the user cannot have
         raise InputError(
             f"model: expected an arm example-robot-data can load, got {name!r} ({e})"

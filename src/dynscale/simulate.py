@@ -40,7 +40,6 @@ by the fastest mode of the system, its count grows like T/λ) is refused before 
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass
 from typing import cast
@@ -53,7 +52,7 @@ from scipy.interpolate import make_interp_spline
 from ._checks import choice, positive_scalar, renamed_keyword
 from ._pipeline import check_inputs as _check_inputs
 from ._pipeline import sample_derivatives, sampled_polynomials
-from ._progress import Throttle
+from ._progress import Reporter, Throttle, reporter
 from .errors import InputError, InputTypeError
 from .model import ElasticRobot
 from .polynomials import MODELS, LambdaPolynomials, Model, polyval
@@ -381,11 +380,17 @@ def _plant_model(plant: ElasticRobot) -> pin.Model:
 
 
 class _Progress:
-    """Reports the integration time reached on stderr, at most once a second."""
+    """Reports the integration time reached, at most once a second.
 
-    def __init__(self, end: float, mode: bool | None) -> None:
+    ``mode`` as :func:`simulate`'s ``progress``: a callable receives the lines with the
+    automatic delay (so the progress of a caller, e.g. ``optimize_timing``'s, decides where
+    they go and a dropped line stays dropped), None prints them on stderr after the delay.
+    """
+
+    def __init__(self, end: float, mode: bool | Reporter | None) -> None:
         self.end, self.mode, self.calls = end, mode, 0
-        self.gate = Throttle(every=1.0, after=_PROGRESS_AFTER if mode is None else 0.0)
+        self.say = reporter(True if mode is None else mode)
+        self.gate = Throttle(every=1.0, after=0.0 if mode is True else _PROGRESS_AFTER)
 
     def __call__(self, time_reached: float) -> None:
         self.calls += 1
@@ -400,11 +405,7 @@ class _Progress:
 
     def _say(self, what: str) -> None:
         seconds = time.perf_counter() - self.gate.start
-        print(
-            f"simulate: {what}, {self.calls} evaluations, {seconds:.1f} s",
-            file=sys.stderr,
-            flush=True,
-        )
+        self.say(f"simulate: {what}, {self.calls} evaluations, {seconds:.1f} s")
 
 
 def simulate(
@@ -418,7 +419,7 @@ def simulate(
     method: str = "DOP853",
     ode_rtol: float = 1e-12,
     ode_atol: float = 1e-12,
-    progress: bool | None = None,
+    progress: bool | Reporter | None = None,
     feedback: str = "open",
     pieces: int = 1,
     rtol: float | None = None,
@@ -447,9 +448,9 @@ def simulate(
         Integrator of :func:`scipy.integrate.solve_ivp`.
     ode_rtol, ode_atol : float
         Tolerances of the integrator (the state is in rad and rad/s); not limit tolerances.
-    progress : bool, optional
+    progress : bool or callable, optional
         Report progress on stderr: always (True), never (False), or after 2 s of
-        integration (None).
+        integration (None); a callable receives the lines instead, after the same 2 s.
     feedback : {"open", "closed"}
         The feed-forward alone, or with a motor-side PD around it (gains of
         :func:`pd_gains` of the plant).
@@ -596,7 +597,7 @@ def run(
     method: str,
     ode_rtol: float,
     ode_atol: float,
-    progress: bool | None,
+    progress: bool | Reporter | None,
     check_interpolation: bool = True,
     feedback: str = "open",
     pieces: int = 1,

@@ -77,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
         tracking_tolerance=args.tracking_tolerance,
         mode=args.mode,
         method=args.method,
+        progress=False if args.quiet else None,
     )
     out = {"problem": label, **result.to_dict()}
     if args.plots:
@@ -123,6 +124,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "auto: closed under gravity or when open loop diverges (default)",
     )
     verify.add_argument("--method", default="DOP853", choices=["DOP853", "Radau"])
+    verify.add_argument(
+        "--quiet", action="store_true", help="no progress on stderr (else after 2 s)"
+    )
     verify.add_argument(
         "--samples", type=int, default=20001, help="grid points on [0, T] (default 20001)"
     )

@@ -444,7 +444,7 @@ def _finish(prob, best, failure, status, stats, t_start, total_iter, common) -> 
     certified = check.max_ratio <= 1.0 + rtol
     sim, track, final_v = None, float("inf"), float("inf")
     if prob.opts.simulate:
-        sim, track, final_v = _simulate(robot, motion, model)
+        sim, track, final_v = _simulate(robot, motion, model, prob.say)
     if not np.isfinite(uniform_T):
         versus = " (no uniform scaling is feasible)"
     elif not all(path_rests(path)):
@@ -508,9 +508,10 @@ def _failure(message, status, stats, t_start, iters, **common) -> TimingResult:
     )
 
 
-def _simulate(robot, motion: TimedPath, model: str):
+def _simulate(robot, motion: TimedPath, model: str, say: Callable[[str], None]):
     from ..simulate import simulate
 
+    # The simulation's progress goes where the optimizer's goes: dropped when it is quiet.
     law = motion.timing
     pieces = law.knots.size - 2 * law.degree - 1
     sim = simulate(
@@ -520,6 +521,7 @@ def _simulate(robot, motion: TimedPath, model: str):
         model=model,
         samples=pieces * SIM_PER_INTERVAL + 1,
         pieces=pieces,
+        progress=say,
     )
     if not sim.success:  # it stopped early: no final state to speak of
         return sim, sim.tracking_error, float("inf")
