@@ -85,6 +85,7 @@ from .tables import (
     read_positions,
     read_robot,
     read_trajectory,
+    robot_locked,
 )
 
 __all__ = [
@@ -508,7 +509,7 @@ def job_from_dict(
     models = _as_models(data.get("models", ["elastic", "rigid"]))
     # sampled data must resolve q⁽⁴⁾ for the elastic model, q̈ for the rigid one (q⁽³⁾ for jerk)
     order = 4 if "elastic" in models else 3 if "jerk" in limits_t else 2
-    trajectory, traj_source = read_trajectory(traj_t, robot, base, order)
+    trajectory, traj_source = read_trajectory(traj_t, robot, base, order, robot_locked(robot_t))
     limits_t = dict(limits_t)
     position = read_positions(limits_t.pop("position"), robot) if "position" in limits_t else None
     limits = read_limits(limits_t, robot)

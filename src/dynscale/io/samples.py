@@ -28,7 +28,7 @@ Examples
 from __future__ import annotations
 
 import csv
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -98,6 +98,18 @@ class Samples:
             )
         order = [self.joint_names.index(j) for j in names]
         return q[:, order]
+
+    def without(self, joints: Collection[str]) -> tuple[Samples, tuple[str, ...]]:
+        """These samples without the columns of ``joints``, and the names dropped (in the
+        file's order); unnamed columns are kept."""
+        if self.joint_names is None:
+            return self, ()
+        keep = [i for i, j in enumerate(self.joint_names) if j not in joints]
+        if len(keep) == len(self.joint_names):
+            return self, ()
+        dropped = tuple(j for j in self.joint_names if j in joints)
+        names = tuple(self.joint_names[i] for i in keep)
+        return Samples(self.times, self.positions[:, keep], names, self.source), dropped
 
 
 def check_names(name: str, names: Sequence[str], source: str) -> tuple[str, ...]:

@@ -54,7 +54,7 @@ from .fields import (
     string,
     vector,
 )
-from .samples import read_samples
+from .samples import Samples, read_samples
 
 __all__ = [
     "TRAJECTORY_TYPES",
@@ -64,6 +64,7 @@ __all__ = [
     "read_positions",
     "read_robot",
     "read_trajectory",
+    "robot_locked",
 ]
 
 #: Trajectory types of the ``[trajectory]`` table.
@@ -75,9 +76,18 @@ _ELASTIC_KEYS = ("stiffness", "rotor_inertia", "link_friction", "motor_friction"
 _TRAJ_KEYS = {
     "rest_to_rest": ("type", "units", "q0", "qf", "duration"),
     "constant_velocity": ("type", "units", "q0", "qf", "duration"),
-    "spline": ("type", "units", "times", "waypoints", "degree", "rest"),
-    "samples": ("type", "units", "file", "topic", "message"),
-    "path": ("type", "units", "file", "topic", "message", "duration", "tolerance"),
+    "spline": ("type", "units", "times", "waypoints", "degree", "rest", "ignore_joints"),
+    "samples": ("type", "units", "file", "topic", "message", "ignore_joints"),
+    "path": (
+        "type",
+        "units",
+        "file",
+        "topic",
+        "message",
+        "duration",
+        "tolerance",
+        "ignore_joints",
+    ),
 }
 
 
@@ -122,6 +132,17 @@ class PositionBounds:
         )
 
 
+def robot_locked(table: dict) -> tuple[str, ...]:
+    """The joints the [robot] table holds at 0: ``locked_joints``, else the arm's default."""
+    if "locked_joints" in table:
+        value = table["locked_joints"]
+        if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
+            raise fail("robot.locked_joints", "an array of joint names", kind_of(value), typ=True)
+        return tuple(value)
+    model = table.get("model")
+    return EXAMPLE_ROBOTS.get(model, ()) if isinstance(model, str) else ()
+
+
 def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, str]:
     check_keys(table, "robot", _ROBOT_KEYS)
     check_keys(elastic, "elasticity", _ELASTIC_KEYS)
@@ -141,12 +162,7 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
                 kind_of(table["gravity"]),
                 typ=True,
             )
-    locked: tuple[str, ...] | None = None
-    if "locked_joints" in table:
-        value = table["locked_joints"]
-        if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
-            raise fail("robot.locked_joints", "an array of joint names", kind_of(value), typ=True)
-        locked = tuple(value)
+    locked = robot_locked(table)
     if "model" in table:
         name = choice("robot.model", table["model"], (*BUILTIN_ROBOTS, *EXAMPLE_ROBOTS))
         if name == "planar_2r":
@@ -160,7 +176,7 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
     else:
         urdf = base / string("robot.urdf", table["urdf"])
         with field_prefix("robot."):
-            model = urdf_model(urdf, locked or ())
+            model = urdf_model(urdf, locked)
         source = f"URDF {urdf.name}"
         name = model.name or urdf.stem
     armature = np.zeros(0)
@@ -258,9 +274,13 @@ def _radians(values: np.ndarray, factor: np.ndarray) -> np.ndarray:
 
 
 def read_trajectory(
-    table: dict, robot: ElasticRobot, base: Path, order: int = 4
+    table: dict, robot: ElasticRobot, base: Path, order: int = 4, locked: tuple[str, ...] = ()
 ) -> tuple[Trajectory, str]:
-    """The [trajectory] table; ``order`` is the highest derivative sampled data must resolve."""
+    """The [trajectory] table; ``order`` is the highest derivative sampled data must resolve.
+
+    Columns of a file for the ``locked`` joints of the robot, or for the names of
+    ``trajectory.ignore_joints``, are dropped (the description says which).
+    """
     name = "trajectory"
     if "type" not in table:
         raise missing("trajectory.type", "one of " + ", ".join(map(repr, TRAJECTORY_TYPES)))
@@ -286,24 +306,53 @@ def read_trajectory(
         )
         with field_prefix("trajectory."):
             return cls(q0, qf, duration), text
+    skip = _skipped_joints(table, robot, locked)
     if kind == "spline":
-        return _spline(table, robot, base, factor, need)
+        return _spline(table, robot, base, factor, need, skip)
     file = base / string("trajectory.file", need("file", "a .csv, .npy, .npz or ROS file"))
     topic = string("trajectory.topic", table["topic"]) if "topic" in table else None
     message = _index("trajectory.message", table.get("message", 0))
     data = read_samples(file, "trajectory.file", topic=topic, message=message)
+    data, note = _without(data, skip)
     times = data.times
     q = positions("trajectory.file", data.in_model_order(robot.joint_names, name="trajectory.file"))
     q = _radians(q, factor)
     if kind == "path":
-        return _path(table, times, q, data.source)
+        traj, text = _path(table, times, q, data.source)
+        return traj, text + note
     with field_prefix(""):
         traj = fit_samples(times, q, name="trajectory.file", order=order)
     sup = "⁴³²"[4 - order]
     return traj, (
         f"quintic spline fitted to {times.size} samples of {data.source} (its q⁽{sup}⁾ "
-        f"changes by {100 * traj.fit_error[order]:.2g} % at half the resolution)"
+        f"changes by {100 * traj.fit_error[order]:.2g} % at half the resolution)" + note
     )
+
+
+def _skipped_joints(table: dict, robot: ElasticRobot, locked: tuple[str, ...]) -> dict[str, str]:
+    """The joint names a file may carry that the model does not move, with the reason: the
+    locked joints and ``trajectory.ignore_joints`` (never a joint of the model)."""
+    value = table.get("ignore_joints", [])
+    name = "trajectory.ignore_joints"
+    if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
+        raise fail(name, "an array of joint names", kind_of(value), typ=True)
+    moving = [j for j in value if j in robot.joint_names]
+    if moving:
+        raise fail(
+            name,
+            "joints the model does not move",
+            ", ".join(map(repr, moving)) + ", a joint of the model",
+        )
+    return {**dict.fromkeys(value, "ignore_joints"), **dict.fromkeys(locked, "locked")}
+
+
+def _without(data: Samples, skip: dict[str, str]) -> tuple[Samples, str]:
+    """The samples without the skipped joints' columns, and the note that says so."""
+    data, dropped = data.without(skip)
+    if not dropped:
+        return data, ""
+    why = ", ".join(f"{j} ({skip[j]})" for j in dropped)
+    return data, f"; dropped joints the model does not move: {why}"
 
 
 def _index(name: str, value: object) -> int:
@@ -332,7 +381,12 @@ def _path(table: dict, times: np.ndarray, q: np.ndarray, source: str) -> tuple[T
 
 
 def _spline(
-    table: dict, robot: ElasticRobot, base: Path, factor: np.ndarray, need: Any
+    table: dict,
+    robot: ElasticRobot,
+    base: Path,
+    factor: np.ndarray,
+    need: Any,
+    skip: dict[str, str],
 ) -> tuple[Trajectory, str]:
     n = robot.dof
     value = need("waypoints", f"one row of {n} per time, or a file of them")
@@ -343,10 +397,10 @@ def _spline(
                 "no times with a waypoints file (its time column gives them)",
                 kind_of(table["times"]),
             )
-        data = read_samples(base / value, "trajectory.waypoints")
+        data, note = _without(read_samples(base / value, "trajectory.waypoints"), skip)
         times = data.times
         pts = data.in_model_order(robot.joint_names, name="trajectory.waypoints")
-        where = f" of {data.source}"
+        where = f" of {data.source}{note}"
     else:
         times = numbers("trajectory.times", need("times", "waypoint times in seconds"))
         if times.ndim != 1 or times.size < 2:
