@@ -64,3 +64,81 @@ def test_text_table_names_joints(capsys):
         assert f"Λ(joint {i + 1}) {name} " in out
     top = next(line for line in out.splitlines() if line.startswith("λ_max set by"))
     assert "of joint 2 (shoulder_lift_joint) at t =" in top
+
+
+# -- the whole story: success, message, duration, the path fit, optimize's levels ----------
+
+
+def _write_job(folder: Path, trajectory: str, limits: str = "torque = [90, 30]") -> Path:
+    path = folder / "job.toml"
+    path.write_text(
+        '[robot]\nmodel = "planar_2r"\ngravity = true\n'
+        "[elasticity]\nstiffness = 100.0\nrotor_inertia = 0.05\n"
+        f"[trajectory]\n{trajectory}\n[limits]\n{limits}\n"
+    )
+    return path
+
+
+def test_scale_json_empty_set_carries_its_reason(capsys, tmp_path):
+    # 1 N·m cannot hold the arm against gravity, at any speed: Λ is empty
+    path = _write_job(
+        tmp_path,
+        'type = "rest_to_rest"\nq0 = [0, 0]\nqf = [0.5, 0.5]\nduration = 2.0',
+        "torque = [1, 1]",
+    )
+    data = _json(capsys, "scale", str(path), "--json")
+    result = load_job(path).run()
+    for model, got in data["cases"]["job"].items():
+        res = result.results[model]
+        assert not res.success and res.feasible.is_empty  # the oracle: the library's result
+        assert got["success"] is False and got["feasible"] == []
+        assert got["lambda_max"] is None  # no largest λ: not 0
+        assert got["message"] == res.message and "gravity" in got["message"]
+        assert got["duration"] == 2.0
+    assert data["trajectory"]["duration"] == 2.0 and data["trajectory"]["path_deviation"] is None
+
+
+def test_scale_json_success_duration_and_path_deviation(capsys, tmp_path):
+    t = np.linspace(0.0, 1.5, 301)
+    q = np.column_stack([np.sin(t), 0.5 * np.cos(2 * t)])
+    rows = "\n".join(f"{a!r},{b!r},{c!r}" for a, (b, c) in zip(t.tolist(), q.tolist(), strict=True))
+    (tmp_path / "p.csv").write_text("t,joint1,joint2\n" + rows + "\n")
+    path = _write_job(tmp_path, 'type = "path"\nfile = "p.csv"\nduration = 3.0')
+    data = _json(capsys, "scale", str(path), "--json")
+    job = load_job(path)
+    for got in data["cases"]["job"].values():
+        assert got["success"] is True and got["lambda_max"] > 0 and got["duration"] == 3.0
+        assert got["fastest_time"] == pytest.approx(3.0 / got["lambda_max"])
+    traj = data["trajectory"]
+    assert traj["duration"] == 3.0 and traj["description"] == job.trajectory_source
+    # the fitted path's deviation, within the default tolerance; measured here as each
+    # sample's distance to the closest point of the path on a fine grid: at most the
+    # deviation at the sample's own parameter, plus half a step of the grid
+    fit = job.trajectory.path
+    assert traj["path_deviation"] == fit.deviation and 0 < fit.deviation <= 1e-4
+    dense = fit.derivatives(np.linspace(0.0, fit.duration, 100001))[0]
+    step = float(np.max(np.abs(np.diff(dense, axis=0))))
+    gap = [np.min(np.max(np.abs(dense - row), axis=1)) for row in q]
+    assert max(gap) <= fit.deviation + step / 2
+
+
+def test_optimize_json_levels_final_t_and_time_limit(capsys):
+    pytest.importorskip("casadi")
+    argv = ["optimize", "--case", "I", "--model", "rigid", "--intervals", "4", "--levels", "3"]
+    # a time limit no level can meet: the run stops after the first, and says so
+    data = _json(capsys, *argv, "--quiet", "--json", "--time-limit", "0.001")
+    res = data["rigid"]
+    assert res["stopped_by_time_limit"] is True
+    assert res["stop"] == "time limit 0.001 s: stopping after level 1"
+    (level,) = res["levels"]
+    # the NLP's T holds the limits at its points only: the certified T is never shorter
+    assert 0 < level["T"] <= level["certified_T"]
+    assert res["T"] >= level["certified_T"] * (1 - 1e-12) and res["certified"] is True
+    assert main([*argv, "--quiet", "--time-limit", "0.001"]) == 0
+    text = capsys.readouterr().out
+    assert f"NLP T = {level['T']:.6g} s, certified T = {level['certified_T']:.6g} s" in text
+    assert f"final: T = {res['T']:.6g} s" in text
+    assert "stopped: time limit 0.001 s: stopping after level 1" in text
+    # without a limit all levels run: no stop by the clock
+    full = _json(capsys, *argv[:-1], "2", "--quiet", "--json")["rigid"]
+    assert full["stopped_by_time_limit"] is False and len(full["levels"]) == 2

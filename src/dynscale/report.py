@@ -123,14 +123,21 @@ def scaling_json(result: ScalingResult, joint_names: Sequence[str] | None = None
     """The JSON of one model's result in ``dynscale scale --json`` and ``paper --json``.
 
     :meth:`ScalingResult.to_dict <dynscale.scaling.ScalingResult.to_dict>` (the sets, λ_max,
-    λ_min; None is +∞), and: ``fastest_time`` and ``slowest_time`` (s, None for +∞),
-    ``ends`` (per finite, non-zero end of Λ: ``end`` lower/upper, ``lam``, the limit
-    ``kind`` and ``bound``, ``joint`` 0-based, ``joint_name``, ``time`` s of the original
-    motion and ``sample``), ``certificate`` (``certified``, ``rtol``, ``samples``,
-    ``check_samples``, ``max_violation``) and ``joint_names``.
+    λ_min; None is +∞, and λ_max is None for an empty Λ), and: ``success`` and ``message``
+    (an empty Λ's reason), ``duration`` (s, T of the trajectory scaled), ``fastest_time``
+    and ``slowest_time`` (s, None for +∞), ``ends`` (per finite, non-zero end of Λ:
+    ``end`` lower/upper, ``lam``, the limit ``kind`` and ``bound``, ``joint`` 0-based,
+    ``joint_name``, ``time`` s of the original motion and ``sample``), ``certificate``
+    (``certified``, ``rtol``, ``samples``, ``check_samples``, ``max_violation``) and
+    ``joint_names``.
     """
     names = list(joint_names) if joint_names is not None else None
     out: dict[str, Any] = dict(result.to_dict())
+    out["success"] = bool(result.success)
+    out["message"] = result.message
+    if not result.success:  # an empty Λ has no largest λ (the API's 0.0 is not one)
+        out["lambda_max"] = None
+    out["duration"] = float(result.duration)
     out["fastest_time"] = _json_num(result.fastest_time)
     out["slowest_time"] = _json_num(result.slowest_time)
     out["ends"] = [
@@ -581,6 +588,14 @@ def optimize_markdown(
                 f"{_opt_num(lv.certified_T)} | {_opt_num(lv.max_ratio, '.9g')} | "
                 f"{lv.solve_time:.2f} |"
             )
+        if res.timing is not None:  # after the continuous certificate, which may slow it
+            lines.append(
+                f"| {model} | final | | | | | | {_opt_num(res.T)} | "
+                f"{_opt_num(res.max_ratio, '.9g')} | {res.solve_time:.2f} |"
+            )
+    stops = [f"{model}: {res.stop}" for model, res in results.items() if res.stop]
+    if stops:
+        lines += ["", "Stopped early: " + "; ".join(stops) + "."]
     lines += ["", "## Active limits", ""]
     for model, res in results.items():
         spans = res.active_limits()

@@ -19,7 +19,18 @@ from .common import (
     write_text,
 )
 
-__all__ = ["add_parser", "run"]
+__all__ = ["add_parser", "run", "trajectory_json"]
+
+
+def trajectory_json(job) -> dict:
+    """The trajectory of a job: what was read, its duration, and a path fit's deviation."""
+    path = getattr(job.trajectory, "path", None)  # a path timed rest to rest (type = "path")
+    deviation = getattr(path, "deviation", None)
+    return {
+        "description": job.trajectory_source,
+        "duration": float(job.trajectory.duration),
+        "path_deviation": None if deviation is None else float(deviation),
+    }
 
 
 def run(args: argparse.Namespace) -> int:
@@ -57,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
             "samples": result.samples,
             "certified": result.certified,
             "cases": {job.name: scaling_json(result.results, job.robot)},
+            "trajectory": trajectory_json(job),
         }
         if files:
             out["plots"] = [str(f) for f in files]

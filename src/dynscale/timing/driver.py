@@ -294,6 +294,7 @@ def optimize_timing(
     extra = np.empty(0)
     nlp_T, law = np.inf, best[2]
     coarse: list[tuple[SplineTiming, int]] = []  # coarse levels' laws and points: see below
+    ended = ""  # why the refinement ended before its last level
     for level in range(opts.levels):
         t_level = time.perf_counter()
         if level > 0:  # the last level's law, exactly, in the finer space
@@ -357,18 +358,26 @@ def optimize_timing(
             f"{raw_ratio:.9g}), {run.iterations} it, {elapsed:.2f} s"
         )
         if opts.target is not None and not best[0] and best[1] <= opts.target:
-            say(f"target T <= {opts.target:g} s reached at level {level + 1}")
+            ended = f"target T <= {opts.target:g} s reached at level {level + 1}"
+            say(ended)
             break
         if stop and stop != TARGET:
-            say(stop.format(level=level + 1))
+            ended = stop.format(level=level + 1)
+            say(ended)
             break
     best = _best_with_coarse(prob, best, coarse)
-    return _finish(prob, best, failure, status, stats, t_start, total_iter, common)
+    res = _finish(prob, best, failure, status, stats, t_start, total_iter, common)
+    if not ended or res.timing is None:
+        return res
+    by_clock = ended.startswith(TIME_LIMIT)
+    return dataclasses.replace(res, stop=ended, stopped_by_time_limit=by_clock)
 
 
 #: :func:`_stop_reason` when the NLP's T reaches the target: the run ends if the
 #: certified T does too.
 TARGET = "target"
+#: The start of :func:`_stop_reason`'s reason when the time limit ends the run.
+TIME_LIMIT = "time limit"
 
 
 def _stop_reason(
@@ -398,7 +407,7 @@ def _stop_reason(
         and level + 1 < opts.levels
         and spent + (2.5 if tight else 5.0) * elapsed > opts.time_limit
     ):
-        return f"time limit {opts.time_limit:g} s: stopping after level {{level}}"
+        return f"{TIME_LIMIT} {opts.time_limit:g} s: stopping after level {{level}}"
     return ""
 
 

@@ -104,6 +104,11 @@ class TimingResult:
     continuous : bool
         :func:`dynscale.scale_certified` also certified the motion between all points
         (refining until its feasible set settles), slowing it slightly if needed.
+    stop : str
+        Why the refinement ended before its last level ("" when it ran them all or
+        failed): converged, the target reached, or the time limit.
+    stopped_by_time_limit : bool
+        The time limit ended the refinement: a finer level was not started.
     """
 
     model: str
@@ -128,6 +133,8 @@ class TimingResult:
     robot: ElasticRobot = field(repr=False)
     limits: tuple[Limit, ...] = field(repr=False)
     continuous: bool = False
+    stop: str = ""
+    stopped_by_time_limit: bool = False
 
     @property
     def improvement(self) -> float:
@@ -248,6 +255,8 @@ class TimingResult:
                 for lv in self.levels
             ],
             "active_limits": self.active_limits(),
+            "stop": self.stop,
+            "stopped_by_time_limit": self.stopped_by_time_limit,
         }
 
     def __str__(self) -> str:
@@ -263,9 +272,17 @@ class TimingResult:
             )
         for lv in self.levels:
             lines.append(
-                f"  {lv.intervals:4d} intervals: T = {lv.certified_T:.6g} s, {lv.points} points,"
-                f" {lv.exchanges} solves, {lv.iterations} it, {lv.status}, {lv.solve_time:.2f} s"
+                f"  {lv.intervals:4d} intervals: NLP T = {lv.T:.6g} s, certified T = "
+                f"{lv.certified_T:.6g} s, {lv.points} points, {lv.exchanges} solves, "
+                f"{lv.iterations} it, {lv.status}, {lv.solve_time:.2f} s"
             )
+        if self.timing is not None:
+            how = "continuously certified" if self.continuous else "certified on the dense grid"
+            lines.append(
+                f"         final: T = {self.T:.6g} s ({how if self.certified else 'NOT certified'})"
+            )
+        if self.stop:
+            lines.append(f"  stopped: {self.stop}")
         return "\n".join(lines)
 
 
