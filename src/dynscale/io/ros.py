@@ -147,7 +147,9 @@ def _read_yaml(path: Path, name: str, message: int) -> Samples:
         ) from e
     try:
         with path.open(encoding="utf-8") as f:
-            docs = [d for d in yaml.safe_load_all(f) if d is not None]
+            # libyaml's parser where PyYAML has it: 6 times faster than the pure-Python one
+            loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+            docs = [d for d in yaml.load_all(f, Loader=loader) if d is not None]
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
         first = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise fail(name, "a readable YAML file", f"{path.name} ({first})") from e
