@@ -3,6 +3,8 @@
 ``python benchmarks/bench_cli.py`` prints the rows; :func:`bench_cli` returns them as
 ``run.Row`` objects for ``benchmarks/run.py`` (``rows += bench_cli(repeats)``). Rows:
 
+* a job-file error (``dynscale scale`` of a file with a mistyped ``robot.model``): wall
+  time, against the same command after the numerical imports;
 * ``dynscale --help``: wall time and peak RSS of ``python -m dynscale.cli --help``, against
   a process that imports what ``import dynscale`` loaded before the package became lazy
   (the previous start-up of every command);
@@ -24,6 +26,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -32,6 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CASE1 = str(ROOT / "examples" / "case1.toml")
 HELP_SECONDS, HELP_MB = 0.25, 60.0
 SCALE_SECONDS = 0.6
+JOB_ERROR_SECONDS = 0.5
 SCALE_RECORDED = 1.0  # s, `dynscale scale examples/case1.toml` warm before the lazy imports
 
 #: What ``import dynscale`` imported before it became lazy (the eager ``__init__``).
@@ -58,8 +62,9 @@ else:
 """
 
 
-def run_once(argv: list[str]) -> tuple[float, float]:
-    """(wall time s, peak RSS MB) of one fresh process running ``python argv...``."""
+def run_once(argv: list[str], status: int = 0) -> tuple[float, float]:
+    """(wall time s, peak RSS MB) of one fresh process running ``python argv...``, which
+    must exit with ``status``."""
     start = time.perf_counter()
     proc = subprocess.run(
         [sys.executable, "-c", _WRAP, *argv],
@@ -70,7 +75,7 @@ def run_once(argv: list[str]) -> tuple[float, float]:
         env=_env(),
     )
     elapsed = time.perf_counter() - start
-    if proc.returncode != 0:
+    if proc.returncode != status:
         raise RuntimeError(f"{' '.join(argv)} exited with status {proc.returncode}")
     kib = int(proc.stderr.rsplit("VmHWM ", 1)[1].split()[0])
     return elapsed, kib / 1024.0
@@ -145,19 +150,40 @@ def steps(repeats: int) -> dict[str, float]:
     return {name: sorted(col)[len(col) // 2] for name, col in zip(STEPS, columns, strict=True)}
 
 
-def median_run(argv: list[str], repeats: int, warmup: int = 1) -> tuple[float, float]:
+def median_run(
+    argv: list[str], repeats: int, warmup: int = 1, status: int = 0
+) -> tuple[float, float]:
     """Median wall time and median peak RSS of ``repeats`` fresh processes."""
     for _ in range(warmup):
-        run_once(argv)
-    runs = sorted(run_once(argv) for _ in range(repeats))
+        run_once(argv, status)
+    runs = sorted(run_once(argv, status) for _ in range(repeats))
     times = sorted(t for t, _ in runs)
     rss = sorted(m for _, m in runs)
     return times[len(times) // 2], rss[len(rss) // 2]
 
 
+def bad_job(folder: Path) -> str:
+    """case1.toml with a mistyped robot name: a job-file error (exit 2)."""
+    path = folder / "bad.toml"
+    text = Path(CASE1).read_text(encoding="utf-8")
+    path.write_text(text.replace('model = "planar_2r"', 'model = "planar2r"'), encoding="utf-8")
+    return str(path)
+
+
 def measure(repeats: int = 7) -> dict[str, Any]:
     warm = max(5, repeats // 2)  # processes of the warm scale command
+    with tempfile.TemporaryDirectory() as folder:
+        bad = bad_job(Path(folder))
+        errors = {
+            "job_error": median_run(["dynscale.cli", "scale", bad], repeats, status=2),
+            # before: the job read after numpy, numba and Pinocchio had loaded
+            "job_error_eager": median_run(
+                ["-c", f"{EAGER_IMPORT}\nfrom dynscale.cli import main\nmain(['scale', {bad!r}])"],
+                repeats,
+            ),
+        }
     return {
+        **errors,
         "help": median_run(["dynscale.cli", "--help"], repeats),
         "eager": median_run(["-c", EAGER_IMPORT], repeats),
         "bare": median_run(["-c", "pass"], repeats),
@@ -180,7 +206,19 @@ def bench_cli(repeats: int = 7) -> list:
     t_bare, mb_bare = m["bare"]
     t_scale, t_scale_eager = m["scale"][0], m["scale_eager"][0]
     made_of = ", ".join(f"{name} {fmt_time(t)}" for name, t in m["steps"].items())
+    t_error, t_error_eager = m["job_error"][0], m["job_error_eager"][0]
     return [
+        Row(
+            "cli: a job-file error (dynscale scale bad.toml)",
+            fmt_time(t_error),
+            f"{fmt_time(t_error_eager)} (after the numerical imports)",
+            f"{t_error_eager / t_error:.1f}× faster",
+            f"≤ {fmt_time(JOB_ERROR_SECONDS)}",
+            t_error <= JOB_ERROR_SECONDS,
+            "fresh processes, median; a mistyped robot.model in case1.toml, reported (exit 2) "
+            "from the job file's structure before numpy, numba or Pinocchio load; baseline: "
+            "the same command after importing them (3-5 s recorded in issue 18, cold)",
+        ),
         Row(
             "cli: dynscale --help",
             f"{fmt_time(t_help)}, {mb_help:.0f} MB",

@@ -20,8 +20,10 @@ and its baseline measured in the same run, on the same data. Rows:
 * ``growth``: :func:`dynscale.scale` end to end from 100 to 100,000 samples, model loaded
   once, against the linear extrapolation of the best time per sample at a smaller size; and
   the peak RSS of a fresh process scaling 100,000 samples;
-* ``cli``: ``dynscale --help`` (time and RSS) and a warm ``dynscale scale
-  examples/case1.toml``, in fresh processes (``benchmarks/bench_cli.py``).
+* ``cli``: a job-file error, ``dynscale --help`` (time and RSS) and a warm ``dynscale scale
+  examples/case1.toml``, in fresh processes (``benchmarks/bench_cli.py``);
+* ``io``: points per second read from a CSV, a ROS YAML message and a ROS 2 bag
+  (``benchmarks/bench_io.py``).
 
 Options: ``--quick`` (fewer repeats, growth up to 10,000 samples), ``--markdown PATH`` (also
 write the table and the machine to PATH).
@@ -438,6 +440,15 @@ def main(argv: list[str] | None = None) -> int:
     from bench_cli import bench_cli
 
     rows += bench_cli(5 if args.quick else 11)
+    try:
+        import rosbags  # noqa: F401  (the ros extra)
+        import yaml  # noqa: F401
+    except ImportError:
+        print("io rows skipped: the ros extra (rosbags, PyYAML) is not installed", file=sys.stderr)
+    else:
+        from bench_io import bench_io
+
+        rows += bench_io(3 if args.quick else 7)
 
     from bench_compile import bench_compile
 

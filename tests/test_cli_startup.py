@@ -136,3 +136,33 @@ def test_the_kernel_decorator_is_used_as_numba_njit_is():
     typed = njit("float64(float64)", cache=False)(_twice)  # compiled at decoration
     assert bare(1.5) == typed(1.5) == 3.0
     assert len(typed.signatures) == 1 and bare.stats.cache_path  # an on-disk cache
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (('model = "planar_2r"', 'model = "planar2r"'), "robot.model: expected one of"),
+        (("[limits]", "[limit]"), "limit: unknown field (did you mean 'limits'?)"),
+        (('type = "rest_to_rest"', 'type = "rest2rest"'), "trajectory.type: expected one of"),
+        (("duration = 1.0", "durations = 1.0"), "trajectory.durations: unknown field"),
+        (("gravity = false", "gravity = "), "expected valid TOML"),
+    ],
+)
+def test_job_file_error_before_any_numerical_import(tmp_path, edit, message):
+    """A mistyped job file is reported (exit 2, one line) from its structure alone: numpy,
+    Pinocchio and numba never load (``make bench`` times it)."""
+    job = tmp_path / "bad.toml"
+    job.write_text(CASE1.read_text(encoding="utf-8").replace(*edit), encoding="utf-8")
+    code = (
+        "import contextlib, io, sys\nfrom dynscale.cli import main\nerr = io.StringIO()\n"
+        f"with contextlib.redirect_stderr(err):\n    status = main(['scale', {str(job)!r}])\n"
+        "print(status)\nprint(err.getvalue().strip())"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", f"{code}\nprint(' '.join(sorted(sys.modules)))"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.splitlines()
+    assert out[0] == "2" and out[1].startswith(f"dynscale: error: {job}: ") and message in out[1]
+    assert not {m for m in out[2].split() if m.split(".")[0] in HEAVY}

@@ -185,10 +185,21 @@ def _skip_the_last_collection() -> None:
     atexit.register(gc.freeze)
 
 
+def _check_job_file(args: argparse.Namespace) -> None:
+    """The structure of a command's job file, checked before the command imports numpy,
+    Pinocchio and numba: a mistyped field is reported in 0.1 s, not 2 s."""
+    job = getattr(args, "job", None)
+    if isinstance(job, str):
+        from ..io.structure import check_job_file
+
+        check_job_file(job)
+
+
 def _main(argv: Sequence[str] | None) -> int:
     args = None
     try:
         args = _parse(argv)
+        _check_job_file(args)
         code = args.run(args)
         _flush_stdout()
         return code

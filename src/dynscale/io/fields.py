@@ -8,14 +8,19 @@ Every check raises :class:`JobFileError` (an :class:`~dynscale.errors.InputError
 from __future__ import annotations
 
 import difflib
+import math
+import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
-import numpy as np
-
-from .._checks import SIGN_WORDS, out_of_sign
 from ..errors import InputError
+
+if TYPE_CHECKING:
+    import numpy as np
+
+# numpy is imported by the validators of numbers only: the structure of a job file
+# (tables, keys, names) is checked with this module before any numerical library loads.
 
 __all__ = [
     "JobFileError",
@@ -130,7 +135,7 @@ def is_number(x: object) -> bool:
 
 
 #: Largest magnitude of a TOML integer read as a number (beyond it a double overflows).
-_FLOAT_MAX = float(np.finfo(float).max)
+_FLOAT_MAX = sys.float_info.max
 
 
 def _too_big(value: object) -> bool:
@@ -149,17 +154,21 @@ def number(name: str, value: object, *, positive: bool = False) -> float:
     if _too_big(value):
         raise fail(name, "a number below 1.8e308", kind_of(value))
     x = float(value)  # type: ignore[arg-type]
-    if not np.isfinite(x) or (positive and x <= 0):
+    if not math.isfinite(x) or (positive and x <= 0):
         raise fail(name, "a positive number" if positive else "a finite number", repr(value))
     return x
 
 
 def show(arr: np.ndarray) -> str:
+    import numpy as np
+
     return "[" + ", ".join(f"{x:g}" for x in np.ravel(arr)) + "]"
 
 
 def numbers(name: str, value: object) -> np.ndarray:
     """A number or an array of numbers (no booleans or strings) as a float array."""
+    import numpy as np
+
     if isinstance(value, (np.ndarray, tuple)):
         value = np.asarray(value).tolist()
     if is_number(value):
@@ -184,6 +193,10 @@ def numbers(name: str, value: object) -> np.ndarray:
 
 def per_joint(name: str, value: object, dof: int, sign: str = "positive") -> np.ndarray:
     """One number for all joints or one per joint; sign "positive", "nonnegative" or "any"."""
+    import numpy as np
+
+    from .._checks import SIGN_WORDS, out_of_sign
+
     arr = numbers(name, value)
     what = SIGN_WORDS[sign]
     if arr.ndim == 0:
@@ -197,6 +210,8 @@ def per_joint(name: str, value: object, dof: int, sign: str = "positive") -> np.
 
 
 def vector(name: str, value: object, dof: int) -> np.ndarray:
+    import numpy as np
+
     arr = numbers(name, value)
     if arr.shape != (dof,):
         got = f"{arr.size} values" if arr.ndim <= 1 else f"an array of shape {arr.shape}"
@@ -248,6 +263,8 @@ MAX_POSITION = 1e6
 
 def positions(name: str, arr: np.ndarray) -> np.ndarray:
     """Joint positions (any shape) of magnitude at most :data:`MAX_POSITION`."""
+    import numpy as np
+
     big = np.abs(arr) > MAX_POSITION
     if big.any():
         raise fail(

@@ -47,7 +47,6 @@ Examples
 from __future__ import annotations
 
 import os
-import tomllib
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -66,7 +65,6 @@ from ..trajectory import Trajectory
 from .fields import (
     JobFileError,
     JobFileTypeError,
-    check_keys,
     choice,
     fail,
     field_prefix,
@@ -77,6 +75,7 @@ from .fields import (
     optional_table,
     string,
 )
+from .structure import check_structure, read_job_file
 from .tables import (
     TRAJECTORY_TYPES,
     PositionBounds,
@@ -97,19 +96,6 @@ __all__ = [
     "load_job",
     "run_job",
 ]
-
-_TOP_KEYS = (
-    "name",
-    "description",
-    "samples",
-    "models",
-    "rtol",
-    "robot",
-    "elasticity",
-    "trajectory",
-    "limits",
-    "payload",
-)
 
 
 def _as_models(models: object) -> tuple[str, ...]:
@@ -444,20 +430,7 @@ def load_job(path: str | Path) -> Job:
     ('case1', 'planar_2r', 'torque', ('elastic', 'rigid'), None)
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise JobFileError(f"expected a readable job file, got {e.strerror or e}", path=path) from e
-    except UnicodeDecodeError as e:
-        line = e.object[: e.start].count(b"\n") + 1
-        raise JobFileError(
-            f"expected a UTF-8 text file, got byte 0x{e.object[e.start]:02x} on line {line}",
-            path=path,
-        ) from e
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise JobFileError(f"expected valid TOML, got {e}", path=path) from e
+    data = read_job_file(path)
     try:
         job = job_from_dict(data, base=path.parent, name=path.stem)
     except JobFileError as e:
@@ -493,10 +466,8 @@ def job_from_dict(
     >>> round(job.run()["elastic"].lambda_max, 3)
     2.537
     """
-    if not isinstance(data, Mapping):
-        raise fail("job", "a table", kind_of(data), typ=True)
+    check_structure(data)
     base = Path(base) if base is not None else Path.cwd()
-    check_keys(data, "", _TOP_KEYS)
     robot_t = get_table(data, "robot")
     elastic_t = get_table(data, "elasticity")
     traj_t = get_table(data, "trajectory")

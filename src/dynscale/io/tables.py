@@ -55,6 +55,7 @@ from .fields import (
     vector,
 )
 from .samples import Samples, read_samples
+from .structure import ELASTIC_KEYS, PAYLOAD_KEYS, ROBOT_KEYS, TRAJECTORY_KEYS, TRAJECTORY_TYPES
 
 __all__ = [
     "TRAJECTORY_TYPES",
@@ -66,29 +67,6 @@ __all__ = [
     "read_trajectory",
     "robot_locked",
 ]
-
-#: Trajectory types of the ``[trajectory]`` table.
-TRAJECTORY_TYPES = ("rest_to_rest", "constant_velocity", "spline", "samples", "path")
-
-_PAYLOAD_KEYS = ("mass", "com", "inertia", "frame")
-_ROBOT_KEYS = ("model", "urdf", "locked_joints", "gravity")
-_ELASTIC_KEYS = ("stiffness", "rotor_inertia", "link_friction", "motor_friction")
-_TRAJ_KEYS = {
-    "rest_to_rest": ("type", "units", "q0", "qf", "duration"),
-    "constant_velocity": ("type", "units", "q0", "qf", "duration"),
-    "spline": ("type", "units", "times", "waypoints", "degree", "rest", "ignore_joints"),
-    "samples": ("type", "units", "file", "topic", "message", "ignore_joints"),
-    "path": (
-        "type",
-        "units",
-        "file",
-        "topic",
-        "message",
-        "duration",
-        "tolerance",
-        "ignore_joints",
-    ),
-}
 
 
 @dataclass(frozen=True, eq=False)
@@ -144,14 +122,8 @@ def robot_locked(table: dict) -> tuple[str, ...]:
 
 
 def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, str]:
-    check_keys(table, "robot", _ROBOT_KEYS)
-    check_keys(elastic, "elasticity", _ELASTIC_KEYS)
-    if ("model" in table) == ("urdf" in table):
-        raise JobFileError(
-            "robot: expected exactly one of robot.model (a built-in or example-robot-data "
-            "arm) and robot.urdf (a URDF file), got " + ("both" if "model" in table else "neither"),
-            field="robot",
-        )
+    check_keys(table, "robot", ROBOT_KEYS)  # and exactly one of model and urdf:
+    check_keys(elastic, "elasticity", ELASTIC_KEYS)  # job_from_dict's check_structure
     gravity = table.get("gravity", True)
     if not isinstance(gravity, bool):
         gravity = vector("robot.gravity", gravity, 3) if isinstance(gravity, list) else None
@@ -217,7 +189,7 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
 
 def read_payload(table: dict, robot: ElasticRobot) -> tuple[ElasticRobot, str]:
     """[payload]: a rigid body fixed to a link (default the last), added to the model."""
-    check_keys(table, "payload", _PAYLOAD_KEYS)
+    check_keys(table, "payload", PAYLOAD_KEYS)
     if "mass" not in table:
         raise missing("payload.mass", "kg")
     mass = number("payload.mass", table["mass"], positive=True)
@@ -285,7 +257,7 @@ def read_trajectory(
     if "type" not in table:
         raise missing("trajectory.type", "one of " + ", ".join(map(repr, TRAJECTORY_TYPES)))
     kind = choice("trajectory.type", table["type"], TRAJECTORY_TYPES)
-    check_keys(table, name, _TRAJ_KEYS[kind])
+    check_keys(table, name, TRAJECTORY_KEYS[kind])
     factor = _units(table, robot, name)
     n = robot.dof
 
