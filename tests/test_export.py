@@ -22,8 +22,8 @@ import yaml
 from dynscale import InputError, RestToRest, SplineTrajectory, planar_2r, scale
 from dynscale.cli import main
 from dynscale.errors import OutputError
-from dynscale.io import export
-from dynscale.io.export import TOPIC, csv_header, joint_trajectory, write_motion
+from dynscale.io import export, read_samples
+from dynscale.io.export import MOTOR_TOPIC, TOPIC, csv_header, joint_trajectory, write_motion
 from dynscale.jobfile import load_job
 from dynscale.motion import (
     QUANTITIES,
@@ -241,14 +241,34 @@ def test_ros2_bag_reads_back_with_rosbags(motion, tmp_path, suffix):
     from rosbags.highlevel import AnyReader
 
     folder = write_motion(motion, tmp_path / f"motion{suffix}")
-    assert folder == tmp_path / "motion" and (folder / f"motion{suffix}").is_file()
+    name = "motion" if suffix == ".mcap" else "motion_db3"
+    assert folder == tmp_path / name and (folder / f"{name}{suffix}").is_file()
     with AnyReader([folder]) as reader:
         conns = [c for c in reader.connections if c.topic == TOPIC]
-        assert len(reader.connections) == len(conns) == 1
+        (motor,) = [c for c in reader.connections if c.topic == MOTOR_TOPIC]
+        assert len(reader.connections) == 2 and len(conns) == 1
         assert conns[0].msgtype == "trajectory_msgs/msg/JointTrajectory"
         messages = list(reader.messages(connections=conns))
         assert len(messages) == 1
         msg = reader.deserialize(messages[0][2], conns[0].msgtype)
+        # the motor side: one JointState per sample, θ, θ̇ and u, recorded at its time
+        assert motor.msgtype == "sensor_msgs/msg/JointState"
+        states = [
+            (t, reader.deserialize(raw, motor.msgtype)) for _, t, raw in reader.messages([motor])
+        ]
+    assert len(states) == motion.time.size
+    start = messages[0][1]
+    for k, (t, state) in enumerate(states):
+        assert list(state.name) == ["joint1", "joint2"]
+        np.testing.assert_array_equal(state.position, motion.theta[k])
+        np.testing.assert_array_equal(state.velocity, motion.dtheta[k])
+        np.testing.assert_array_equal(state.effort, motion.u[k])
+        stamp = state.header.stamp.sec + 1e-9 * state.header.stamp.nanosec
+        assert stamp == pytest.approx(motion.time[k], abs=1e-9)
+        assert (t - start) * 1e-9 == pytest.approx(motion.time[k], abs=1e-9)
+    # read back as samples: the motor topic is no trajectory, the one trajectory is found
+    back = read_samples(folder)
+    np.testing.assert_array_equal(back.positions, motion.q)
     assert list(msg.joint_names) == ["joint1", "joint2"]
     points = [
         {
@@ -266,18 +286,22 @@ def test_ros2_bag_reads_back_with_rosbags(motion, tmp_path, suffix):
 def test_a_bag_is_replaced_but_nothing_else(motion, tmp_path):
     from rosbags.highlevel import AnyReader
 
-    write_motion(motion, tmp_path / "run.mcap")
-    folder = write_motion(motion, tmp_path / "run.db3")  # the same folder, now SQLite
-    assert sorted(p.name for p in folder.iterdir()) == ["metadata.yaml", "run.db3"]
-    with AnyReader([folder]) as reader:
-        assert reader.message_count == 1
+    first = write_motion(motion, tmp_path / "run.mcap")
+    again = write_motion(motion, tmp_path / "run.mcap")  # replaced, in place
+    folder = write_motion(motion, tmp_path / "run.db3")  # another folder: both stay
+    assert first == again == tmp_path / "run" and folder == tmp_path / "run_db3"
+    assert sorted(p.name for p in first.iterdir()) == ["metadata.yaml", "run.mcap"]
+    assert sorted(p.name for p in folder.iterdir()) == ["metadata.yaml", "run_db3.db3"]
+    for bag in (first, folder):
+        with AnyReader([bag]) as reader:
+            assert reader.message_count == 1 + motion.time.size  # the trajectory, the states
     other = tmp_path / "notes"
     other.mkdir()
     (other / "keep.txt").write_text("mine")
     with pytest.raises(OutputError, match="not a ROS 2 bag"):
         write_motion(motion, tmp_path / "notes.mcap")
     assert [p.name for p in other.iterdir()] == ["keep.txt"]
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes", "run"]  # no leftovers
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes", "run", "run_db3"]  # only
 
 
 def test_unwritable_target_raises_output_error(motion, tmp_path):

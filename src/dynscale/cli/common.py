@@ -177,8 +177,8 @@ def add_export(cmd: argparse.ArgumentParser, *, scaling: bool) -> None:
         type=Path,
         metavar="FILE",
         help="write the motion as it will run (q, q̇, q̈, θ, θ̇, u, spring torque per joint) "
-        "to FILE, format by extension: .csv, .npz, .yaml, .mcap or .db3 (a ROS 2 bag folder "
-        "named FILE without its extension)",
+        "to FILE, format by extension: .csv, .npz, .yaml, .mcap or .db3 (a ROS 2 bag folder: "
+        "out/run.mcap writes out/run/, out/run.db3 writes out/run_db3/)",
     )
     cmd.add_argument(
         "--rate",

@@ -13,8 +13,12 @@ The format is chosen by the file's extension (:data:`FORMATS`):
     velocities, accelerations and effort = u (the feed-forward motor torque) per point.
 ``.mcap``, ``.db3``
     A ROS 2 bag folder (MCAP or SQLite storage, written with ``rosbags``) holding that one
-    message on :data:`TOPIC`. ``out/motion.mcap`` writes the folder ``out/motion/`` with
-    ``motion.mcap`` and ``metadata.yaml``, as ``ros2 bag record -s mcap -o out/motion`` would.
+    message on :data:`TOPIC`, and the motor side on :data:`MOTOR_TOPIC`: one
+    ``sensor_msgs/msg/JointState`` per sample (position θ, velocity θ̇, effort u, stamped
+    with its time from the start, and recorded at that offset). ``out/motion.mcap`` writes
+    the folder ``out/motion/`` with ``motion.mcap`` and ``metadata.yaml``, as ``ros2 bag
+    record -s mcap -o out/motion`` would; ``out/motion.db3`` writes ``out/motion_db3/``, so
+    that the two storages of one name never share (and replace) a folder.
 
 Every writer is atomic: it writes a temporary file (or folder) beside the target and renames
 it into place, so a failed write leaves any earlier file untouched. A target that cannot be
@@ -41,7 +45,9 @@ from ..scaling import ScalingResult
 
 __all__ = [
     "FORMATS",
+    "MOTOR_TOPIC",
     "TOPIC",
+    "bag_folder",
     "check_target",
     "csv_header",
     "export_scaled",
@@ -53,6 +59,9 @@ __all__ = [
 #: Topic of the one JointTrajectory message of an exported bag.
 TOPIC = "/dynscale/joint_trajectory"
 MSGTYPE = "trajectory_msgs/msg/JointTrajectory"
+#: Topic of the motor side of an exported bag: θ, θ̇ and u, one JointState per sample.
+MOTOR_TOPIC = f"{TOPIC}/motor"
+MOTOR_MSGTYPE = "sensor_msgs/msg/JointState"
 
 
 def csv_header(joint_names: tuple[str, ...] | list[str]) -> list[str]:
@@ -160,12 +169,44 @@ def _message(motion: Motion, typestore) -> object:
     )
 
 
+def bag_folder(path: str | Path) -> Path:
+    """The folder a bag export to ``path`` writes: ``out/run.mcap`` → ``out/run/`` (as
+    ``ros2 bag record -s mcap -o out/run``), ``out/run.db3`` → ``out/run_db3/``.
+
+    Examples
+    --------
+    >>> bag_folder("out/run.mcap").as_posix(), bag_folder("out/run.db3").as_posix()
+    ('out/run', 'out/run_db3')
+    """
+    path = Path(path)
+    stem = path.with_suffix("")
+    return stem if path.suffix.lower() == ".mcap" else stem.with_name(f"{stem.name}_db3")
+
+
+def _motor_states(motion: Motion, typestore):
+    """(offset ns, serialized JointState) of each sample: the motor side θ, θ̇, u."""
+    types = typestore.types
+    header_t, time_t = types["std_msgs/msg/Header"], types["builtin_interfaces/msg/Time"]
+    state_t, names = types[MOTOR_MSGTYPE], list(motion.joint_names)
+    for k in range(motion.time.size):
+        stamp = _duration(float(motion.time[k]))
+        msg = state_t(
+            header=header_t(stamp=time_t(**stamp), frame_id=""),
+            name=names,
+            position=np.ascontiguousarray(motion.theta[k]),
+            velocity=np.ascontiguousarray(motion.dtheta[k]),
+            effort=np.ascontiguousarray(motion.u[k]),
+        )
+        offset = stamp["sec"] * 10**9 + stamp["nanosec"]
+        yield offset, typestore.serialize_cdr(msg, MOTOR_MSGTYPE)
+
+
 def _write_bag(motion: Motion, path: Path) -> Path:
-    """A bag folder ``path`` without its suffix, replacing an earlier bag there."""
+    """The bag folder of ``path`` (:func:`bag_folder`), replacing an earlier bag there."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
-    folder = path.with_suffix("")
+    folder = bag_folder(path)
     if folder.exists() and not (folder / "metadata.yaml").is_file():
         raise OutputError(
             f"{folder}: cannot write the bag folder: it exists and is not a ROS 2 bag "
@@ -184,8 +225,12 @@ def _write_bag(motion: Motion, path: Path) -> Path:
         bag = staging / folder.name
         with Writer(bag, version=Writer.VERSION_LATEST, storage_plugin=plugin) as writer:
             conn = writer.add_connection(TOPIC, MSGTYPE, typestore=typestore)
+            motor = writer.add_connection(MOTOR_TOPIC, MOTOR_MSGTYPE, typestore=typestore)
             data = typestore.serialize_cdr(_message(motion, typestore), MSGTYPE)
-            writer.write(conn, time.time_ns(), data)
+            start = time.time_ns()
+            writer.write(conn, start, data)
+            for offset, state in _motor_states(motion, typestore):  # played back in time
+                writer.write(motor, start + offset, state)
         old = temporary_beside(folder)
         if folder.exists():
             os.replace(folder, old)
@@ -207,8 +252,8 @@ def write_motion(motion: Motion, path: str | Path) -> Path:
         From :func:`dynscale.motion.scaled_motion`, :meth:`dynscale.ScalingResult.motion` or
         :func:`dynscale.motion.motion_from_derivatives`.
     path : str or Path
-        Target file; its folder is created if missing. For a bag, the folder is the path
-        without its extension.
+        Target file; its folder is created if missing. For a bag, the folder of
+        :func:`bag_folder`.
 
     Returns
     -------
