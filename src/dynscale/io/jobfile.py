@@ -47,7 +47,6 @@ Examples
 from __future__ import annotations
 
 import os
-import tomllib
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -66,7 +65,6 @@ from ..trajectory import Trajectory
 from .fields import (
     JobFileError,
     JobFileTypeError,
-    check_keys,
     choice,
     fail,
     field_prefix,
@@ -78,6 +76,7 @@ from .fields import (
     optional_table,
     string,
 )
+from .structure import check_structure, read_job_file
 from .tables import (
     TRAJECTORY_TYPES,
     PositionBounds,
@@ -86,6 +85,7 @@ from .tables import (
     read_positions,
     read_robot,
     read_trajectory,
+    robot_locked,
 )
 
 __all__ = [
@@ -97,19 +97,6 @@ __all__ = [
     "load_job",
     "run_job",
 ]
-
-_TOP_KEYS = (
-    "name",
-    "description",
-    "samples",
-    "models",
-    "rtol",
-    "robot",
-    "elasticity",
-    "trajectory",
-    "limits",
-    "payload",
-)
 
 
 def _as_models(models: object) -> tuple[str, ...]:
@@ -424,20 +411,7 @@ def load_job(path: str | Path) -> Job:
     ('case1', 'planar_2r', 'torque', ('elastic', 'rigid'), None)
     """
     path = file_path("path", path, "a job file")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise JobFileError(f"expected a readable job file, got {e.strerror or e}", path=path) from e
-    except UnicodeDecodeError as e:
-        line = e.object[: e.start].count(b"\n") + 1
-        raise JobFileError(
-            f"expected a UTF-8 text file, got byte 0x{e.object[e.start]:02x} on line {line}",
-            path=path,
-        ) from e
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise JobFileError(f"expected valid TOML, got {e}", path=path) from e
+    data = read_job_file(path)
     try:
         job = job_from_dict(data, base=path.parent, name=path.stem)
     except JobFileError as e:
@@ -473,10 +447,8 @@ def job_from_dict(
     >>> round(job.run()["elastic"].lambda_max, 3)
     2.537
     """
-    if not isinstance(data, Mapping):
-        raise fail("job", "a table", kind_of(data), typ=True)
+    check_structure(data)
     base = Path(base) if base is not None else Path.cwd()
-    check_keys(data, "", _TOP_KEYS)
     robot_t = get_table(data, "robot")
     elastic_t = get_table(data, "elasticity")
     traj_t = get_table(data, "trajectory")
@@ -489,7 +461,7 @@ def job_from_dict(
     models = _as_models(data.get("models", ["elastic", "rigid"]))
     # sampled data must resolve q⁽⁴⁾ for the elastic model, q̈ for the rigid one (q⁽³⁾ for jerk)
     order = 4 if "elastic" in models else 3 if "jerk" in limits_t else 2
-    trajectory, traj_source = read_trajectory(traj_t, robot, base, order)
+    trajectory, traj_source = read_trajectory(traj_t, robot, base, order, robot_locked(robot_t))
     limits_t = dict(limits_t)
     position = read_positions(limits_t.pop("position"), robot) if "position" in limits_t else None
     limits = read_limits(limits_t, robot)

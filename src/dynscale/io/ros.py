@@ -199,29 +199,16 @@ def _from_message(msg: Any, name: str, source: str) -> Samples:
     return from_first(name, times, q, joints, source, exact=exact)
 
 
-def _no_aliases_loader(yaml: Any) -> type:
-    """A safe YAML loader that refuses aliases (``*name``) before it expands them.
+def _first_alias(yaml: Any, text: str, loader: type) -> Any:
+    """The first alias event (``*name``) of a YAML text, found by parsing alone, or None.
 
-    A message needs none, and a 1 kB file of nested aliases ("billion laughs") expands to
-    gigabytes once its lists are read.
+    A message needs no alias, and a 1 kB file of nested aliases ("billion laughs") expands to
+    gigabytes once its lists are built: the events are scanned before anything is built.
     """
-
-    class NoAliases(yaml.SafeLoader):
-        def compose_node(self, parent: Any, index: Any) -> Any:
-            if self.check_event(yaml.AliasEvent):
-                event = self.peek_event()
-                raise _AliasFound(event.anchor, event.start_mark.line + 1)
-            return super().compose_node(parent, index)
-
-    return NoAliases
-
-
-class _AliasFound(Exception):
-    """An alias in a YAML file, at a line (1-based)."""
-
-    def __init__(self, anchor: str, line: int):
-        super().__init__(anchor, line)
-        self.anchor, self.line = anchor, line
+    for event in yaml.parse(text, Loader=loader):
+        if isinstance(event, yaml.AliasEvent):
+            return event
+    return None
 
 
 def _read_yaml(path: Path, name: str, message: int) -> Samples:
@@ -232,17 +219,20 @@ def _read_yaml(path: Path, name: str, message: int) -> Samples:
             f"{name}: reading {path.name} needs PyYAML (pip install 'dynscale[ros]')", field=name
         ) from e
     try:
-        with path.open(encoding="utf-8-sig") as f:
-            docs = [d for d in yaml.load_all(f, Loader=_no_aliases_loader(yaml)) if d is not None]
-    except _AliasFound as e:
-        raise fail(
-            name,
-            "YAML without aliases (a message needs none; nested ones expand without bound)",
-            f"the alias *{e.anchor} on line {e.line} of {path.name}",
-        ) from None
+        text = path.read_text(encoding="utf-8-sig")
+        # libyaml's parser where PyYAML has it: 6 times faster than the pure-Python one
+        loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+        alias = _first_alias(yaml, text, loader)
+        docs = [] if alias else [d for d in yaml.load_all(text, Loader=loader) if d is not None]
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
         first = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise fail(name, "a readable YAML file", f"{path.name} ({first})") from e
+    if alias is not None:
+        raise fail(
+            name,
+            "YAML without aliases (a message needs none; nested ones expand without bound)",
+            f"the alias *{alias.anchor} on line {alias.start_mark.line + 1} of {path.name}",
+        )
     if not docs:
         raise fail(
             name, "a JointTrajectory or RobotTrajectory message", f"an empty file {path.name}"

@@ -54,7 +54,8 @@ from .fields import (
     string,
     vector,
 )
-from .samples import read_samples
+from .samples import Samples, read_samples
+from .structure import ELASTIC_KEYS, PAYLOAD_KEYS, ROBOT_KEYS, TRAJECTORY_KEYS, TRAJECTORY_TYPES
 
 __all__ = [
     "TRAJECTORY_TYPES",
@@ -64,21 +65,8 @@ __all__ = [
     "read_positions",
     "read_robot",
     "read_trajectory",
+    "robot_locked",
 ]
-
-#: Trajectory types of the ``[trajectory]`` table.
-TRAJECTORY_TYPES = ("rest_to_rest", "constant_velocity", "spline", "samples", "path")
-
-_PAYLOAD_KEYS = ("mass", "com", "inertia", "frame")
-_ROBOT_KEYS = ("model", "urdf", "locked_joints", "gravity")
-_ELASTIC_KEYS = ("stiffness", "rotor_inertia", "link_friction", "motor_friction")
-_TRAJ_KEYS = {
-    "rest_to_rest": ("type", "units", "q0", "qf", "duration"),
-    "constant_velocity": ("type", "units", "q0", "qf", "duration"),
-    "spline": ("type", "units", "times", "waypoints", "degree", "rest"),
-    "samples": ("type", "units", "file", "topic", "message"),
-    "path": ("type", "units", "file", "topic", "message", "duration", "tolerance"),
-}
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,15 +110,20 @@ class PositionBounds:
         )
 
 
+def robot_locked(table: dict) -> tuple[str, ...]:
+    """The joints the [robot] table holds at 0: ``locked_joints``, else the arm's default."""
+    if "locked_joints" in table:
+        value = table["locked_joints"]
+        if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
+            raise fail("robot.locked_joints", "an array of joint names", kind_of(value), typ=True)
+        return tuple(value)
+    model = table.get("model")
+    return EXAMPLE_ROBOTS.get(model, ()) if isinstance(model, str) else ()
+
+
 def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, str]:
-    check_keys(table, "robot", _ROBOT_KEYS)
-    check_keys(elastic, "elasticity", _ELASTIC_KEYS)
-    if ("model" in table) == ("urdf" in table):
-        raise JobFileError(
-            "robot: expected exactly one of robot.model (a built-in or example-robot-data "
-            "arm) and robot.urdf (a URDF file), got " + ("both" if "model" in table else "neither"),
-            field="robot",
-        )
+    check_keys(table, "robot", ROBOT_KEYS)  # and exactly one of model and urdf:
+    check_keys(elastic, "elasticity", ELASTIC_KEYS)  # job_from_dict's check_structure
     gravity = table.get("gravity", True)
     if not isinstance(gravity, bool):
         gravity = (
@@ -145,12 +138,7 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
                 kind_of(table["gravity"]),
                 typ=True,
             )
-    locked: tuple[str, ...] | None = None
-    if "locked_joints" in table:
-        value = table["locked_joints"]
-        if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
-            raise fail("robot.locked_joints", "an array of joint names", kind_of(value), typ=True)
-        locked = tuple(value)
+    locked = robot_locked(table)
     if "model" in table:
         name = choice("robot.model", table["model"], (*BUILTIN_ROBOTS, *EXAMPLE_ROBOTS))
         if name == "planar_2r":
@@ -164,7 +152,7 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
     else:
         urdf = base / string("robot.urdf", table["urdf"])
         with field_prefix("robot."):
-            model = urdf_model(urdf, locked or ())
+            model = urdf_model(urdf, locked)
         source = f"URDF {urdf.name}"
         name = model.name or urdf.stem
     armature = np.zeros(0)
@@ -205,7 +193,7 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
 
 def read_payload(table: dict, robot: ElasticRobot) -> tuple[ElasticRobot, str]:
     """[payload]: a rigid body fixed to a link (default the last), added to the model."""
-    check_keys(table, "payload", _PAYLOAD_KEYS)
+    check_keys(table, "payload", PAYLOAD_KEYS)
     if "mass" not in table:
         raise missing("payload.mass", "kg")
     mass = number("payload.mass", table["mass"], positive=True)
@@ -262,14 +250,18 @@ def _radians(values: np.ndarray, factor: np.ndarray) -> np.ndarray:
 
 
 def read_trajectory(
-    table: dict, robot: ElasticRobot, base: Path, order: int = 4
+    table: dict, robot: ElasticRobot, base: Path, order: int = 4, locked: tuple[str, ...] = ()
 ) -> tuple[Trajectory, str]:
-    """The [trajectory] table; ``order`` is the highest derivative sampled data must resolve."""
+    """The [trajectory] table; ``order`` is the highest derivative sampled data must resolve.
+
+    Columns of a file for the ``locked`` joints of the robot, or for the names of
+    ``trajectory.ignore_joints``, are dropped (the description says which).
+    """
     name = "trajectory"
     if "type" not in table:
         raise missing("trajectory.type", "one of " + ", ".join(map(repr, TRAJECTORY_TYPES)))
     kind = choice("trajectory.type", table["type"], TRAJECTORY_TYPES)
-    check_keys(table, name, _TRAJ_KEYS[kind])
+    check_keys(table, name, TRAJECTORY_KEYS[kind])
     factor = _units(table, robot, name)
     n = robot.dof
 
@@ -290,17 +282,20 @@ def read_trajectory(
         )
         with field_prefix("trajectory."):
             return cls(q0, qf, duration), text
+    skip = _skipped_joints(table, robot, locked)
     if kind == "spline":
-        return _spline(table, robot, base, factor, need)
+        return _spline(table, robot, base, factor, need, skip)
     file = base / string("trajectory.file", need("file", "a .csv, .npy, .npz or ROS file"))
     topic = string("trajectory.topic", table["topic"]) if "topic" in table else None
     message = _index("trajectory.message", table.get("message", 0))
     data = read_samples(file, "trajectory.file", topic=topic, message=message)
+    data, note = _without(data, skip)
     times = data.times
     q = positions("trajectory.file", data.in_model_order(robot.joint_names, name="trajectory.file"))
     q = _radians(q, factor)
     if kind == "path":
-        return _path(table, times, q, data.source)
+        traj, text = _path(table, times, q, data.source)
+        return traj, text + note
     try:
         with field_prefix(""):
             traj = fit_samples(times, q, name="trajectory.file", order=order)
@@ -312,8 +307,34 @@ def read_trajectory(
     sup = "⁴³²"[4 - order]
     return traj, (
         f"quintic spline fitted to {times.size} samples of {data.source} (its q⁽{sup}⁾ "
-        f"changes by {100 * traj.fit_error[order]:.2g} % at half the resolution)"
+        f"changes by {100 * traj.fit_error[order]:.2g} % at half the resolution)" + note
     )
+
+
+def _skipped_joints(table: dict, robot: ElasticRobot, locked: tuple[str, ...]) -> dict[str, str]:
+    """The joint names a file may carry that the model does not move, with the reason: the
+    locked joints and ``trajectory.ignore_joints`` (never a joint of the model)."""
+    value = table.get("ignore_joints", [])
+    name = "trajectory.ignore_joints"
+    if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
+        raise fail(name, "an array of joint names", kind_of(value), typ=True)
+    moving = [j for j in value if j in robot.joint_names]
+    if moving:
+        raise fail(
+            name,
+            "joints the model does not move",
+            ", ".join(map(repr, moving)) + ", a joint of the model",
+        )
+    return {**dict.fromkeys(value, "ignore_joints"), **dict.fromkeys(locked, "locked")}
+
+
+def _without(data: Samples, skip: dict[str, str]) -> tuple[Samples, str]:
+    """The samples without the skipped joints' columns, and the note that says so."""
+    data, dropped = data.without(skip)
+    if not dropped:
+        return data, ""
+    why = ", ".join(f"{j} ({skip[j]})" for j in dropped)
+    return data, f"; dropped joints the model does not move: {why}"
 
 
 def _index(name: str, value: object) -> int:
@@ -342,7 +363,12 @@ def _path(table: dict, times: np.ndarray, q: np.ndarray, source: str) -> tuple[T
 
 
 def _spline(
-    table: dict, robot: ElasticRobot, base: Path, factor: np.ndarray, need: Any
+    table: dict,
+    robot: ElasticRobot,
+    base: Path,
+    factor: np.ndarray,
+    need: Any,
+    skip: dict[str, str],
 ) -> tuple[Trajectory, str]:
     n = robot.dof
     value = need("waypoints", f"one row of {n} per time, or a file of them")
@@ -353,10 +379,10 @@ def _spline(
                 "no times with a waypoints file (its time column gives them)",
                 kind_of(table["times"]),
             )
-        data = read_samples(base / value, "trajectory.waypoints")
+        data, note = _without(read_samples(base / value, "trajectory.waypoints"), skip)
         times = data.times
         pts = data.in_model_order(robot.joint_names, name="trajectory.waypoints")
-        where = f" of {data.source}"
+        where = f" of {data.source}{note}"
     else:
         times = numbers("trajectory.times", need("times", "waypoint times in seconds"))
         if times.ndim != 1 or times.size < 2:

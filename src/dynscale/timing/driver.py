@@ -294,6 +294,7 @@ def optimize_timing(
     extra = np.empty(0)
     nlp_T, law = np.inf, best[2]
     coarse: list[tuple[SplineTiming, int]] = []  # coarse levels' laws and points: see below
+    ended = ""  # why the refinement ended before its last level
     for level in range(opts.levels):
         t_level = time.perf_counter()
         if level > 0:  # the last level's law, exactly, in the finer space
@@ -357,18 +358,26 @@ def optimize_timing(
             f"{raw_ratio:.9g}), {run.iterations} it, {elapsed:.2f} s"
         )
         if opts.target is not None and not best[0] and best[1] <= opts.target:
-            say(f"target T <= {opts.target:g} s reached at level {level + 1}")
+            ended = f"target T <= {opts.target:g} s reached at level {level + 1}"
+            say(ended)
             break
         if stop and stop != TARGET:
-            say(stop.format(level=level + 1))
+            ended = stop.format(level=level + 1)
+            say(ended)
             break
     best = _best_with_coarse(prob, best, coarse)
-    return _finish(prob, best, failure, status, stats, t_start, total_iter, common)
+    res = _finish(prob, best, failure, status, stats, t_start, total_iter, common)
+    if not ended or res.timing is None:
+        return res
+    by_clock = ended.startswith(TIME_LIMIT)
+    return dataclasses.replace(res, stop=ended, stopped_by_time_limit=by_clock)
 
 
 #: :func:`_stop_reason` when the NLP's T reaches the target: the run ends if the
 #: certified T does too.
 TARGET = "target"
+#: The start of :func:`_stop_reason`'s reason when the time limit ends the run.
+TIME_LIMIT = "time limit"
 
 
 def _stop_reason(
@@ -398,7 +407,7 @@ def _stop_reason(
         and level + 1 < opts.levels
         and spent + (2.5 if tight else 5.0) * elapsed > opts.time_limit
     ):
-        return f"time limit {opts.time_limit:g} s: stopping after level {{level}}"
+        return f"{TIME_LIMIT} {opts.time_limit:g} s: stopping after level {{level}}"
     return ""
 
 
@@ -444,7 +453,7 @@ def _finish(prob, best, failure, status, stats, t_start, total_iter, common) -> 
     certified = check.max_ratio <= 1.0 + rtol
     sim, track, final_v = None, float("inf"), float("inf")
     if prob.opts.simulate:
-        sim, track, final_v = _simulate(robot, motion, model)
+        sim, track, final_v = _simulate(robot, motion, model, prob.say)
     if not np.isfinite(uniform_T):
         versus = " (no uniform scaling is feasible)"
     elif not all(path_rests(path)):
@@ -508,9 +517,10 @@ def _failure(message, status, stats, t_start, iters, **common) -> TimingResult:
     )
 
 
-def _simulate(robot, motion: TimedPath, model: str):
+def _simulate(robot, motion: TimedPath, model: str, say: Callable[[str], None]):
     from ..simulate import simulate
 
+    # The simulation's progress goes where the optimizer's goes: dropped when it is quiet.
     law = motion.timing
     pieces = law.knots.size - 2 * law.degree - 1
     sim = simulate(
@@ -520,6 +530,7 @@ def _simulate(robot, motion: TimedPath, model: str):
         model=model,
         samples=pieces * SIM_PER_INTERVAL + 1,
         pieces=pieces,
+        progress=say,
     )
     if not sim.success:  # it stopped early: no final state to speak of
         return sim, sim.tracking_error, float("inf")
