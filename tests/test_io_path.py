@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import dynscale
 from dynscale.io import JobFileError, job_from_dict, load_job
@@ -83,14 +85,64 @@ def test_fit_path_meets_its_tolerance_and_reports_the_deviation():
     for tol in (1e-3, 1e-4, 1e-6):
         path = fit_path(q, tolerance=tol)
         assert path.deviation <= tol
-        # the reported deviation is the largest one at the samples it kept
-        assert path.deviation == pytest.approx(
-            np.abs(path.derivatives(path.times)[0] - path.positions).max(), rel=1e-12
-        )
+        # the reported deviation is at least the largest one at the samples it kept
+        at = np.abs(path.derivatives(path.times)[0] - path.positions).max()
+        assert at <= path.deviation <= tol
     # normalized arc length: the path's speed |q'(s)| is its length, everywhere
     speed = np.linalg.norm(path.derivatives(np.linspace(0, 1, 101))[1], axis=1)
     np.testing.assert_allclose(speed, path.length, rtol=1e-3)
     assert path.times[0] == 0.0 and path.times[-1] == 1.0
+
+
+def test_repeated_end_sample_where_cumsum_and_sum_round_differently():
+    """The chord lengths' cumsum and sum round differently (numpy's sum is pairwise, its
+    SIMD width machine-dependent): a repeated last sample once got s = 1.0000000000000002
+    and the fit was refused. Paths are searched until their steps show that rounding."""
+    rng = np.random.default_rng(7)
+    found = 0
+    for _ in range(200):
+        u = np.sort(np.r_[0.0, rng.uniform(0, 1, 300), 1.0])
+        q = np.column_stack([np.sin(3 * u), np.cos(2 * u), u**3])
+        q = np.vstack([q, q[-1:]])
+        steps = np.linalg.norm(np.diff(q, axis=0), axis=1)
+        if np.cumsum(steps)[-1] == steps.sum():
+            continue
+        found += 1
+        path = fit_path(q, tolerance=1e-3)
+        assert path.times[-1] == 1.0 and np.all(np.diff(path.times) >= 0)
+        assert path.deviation <= 1e-3
+        if found == 3:
+            break
+    assert found == 3  # the rounding this test is about did occur
+
+
+@st.composite
+def _smooth_paths(draw):
+    """A smooth random path in 2-3 joints, 100-300 uneven samples, with repeated samples."""
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    dof = draw(st.integers(2, 3))
+    u = np.sort(np.r_[0.0, rng.uniform(0, 1, draw(st.integers(100, 300))), 1.0])
+    a, w, p = rng.uniform(0.2, 1.0, (3, dof))
+    q = a * np.sin(w * 3 * u[:, None] + p) + u[:, None] * rng.uniform(0.5, 1.5, dof)
+    reps = [0, q.shape[0] - 1, *rng.integers(1, q.shape[0] - 1, draw(st.integers(0, 3)))]
+    where = draw(st.sets(st.sampled_from(reps), min_size=1))
+    for i in sorted(where, reverse=True):
+        q = np.insert(q, i, q[i], axis=0)
+    return q
+
+
+@settings(
+    max_examples=30, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
+@given(_smooth_paths())
+def test_smooth_paths_with_repeated_samples_always_fit(q):
+    # order 2: the fit itself, not the elastic check of breaks (sparse uneven samples of a
+    # smooth path can look like one; see test_breaks_*)
+    path = fit_path(q, tolerance=1e-3, order=2)
+    assert path.deviation <= 1e-3
+    assert path.times[0] == 0.0 and path.times[-1] == 1.0
+    assert np.isfinite(path.derivatives(np.linspace(0, 1, 51))).all()
 
 
 def test_fit_path_errors():
@@ -98,8 +150,17 @@ def test_fit_path_errors():
         fit_path(np.ones((50, 2)))
     corner = np.r_[np.linspace(0, 1, 100), np.ones(100)]
     q = np.column_stack([corner, np.r_[np.zeros(100), np.linspace(0, 1, 100)]])
-    with pytest.raises(dynscale.InputError, match="largest deviation of"):
-        fit_path(q, tolerance=1e-9)
+    with pytest.raises(dynscale.InputError, match="got a corner, reversal or jump") as info:
+        fit_path(q)
+    at = re.search(r"at sample (\d+) \(s = ([0-9.]+)\)", str(info.value))
+    assert at and abs(int(at.group(1)) - 100) <= 5
+    assert float(at.group(2)) == pytest.approx(0.5, abs=0.03)
+    # noise above the tolerance: no spline fits, and the message says how far it got
+    u = np.linspace(0, 1, 400)
+    noise = 1e-3 * np.random.default_rng(0).standard_normal((400, 2))
+    noisy = np.column_stack([np.sin(2 * u), u]) + noise
+    with pytest.raises(dynscale.InputError, match=r"largest deviation of [0-9.e-]+ rad near s ="):
+        fit_path(noisy, tolerance=1e-5, order=2)
 
 
 def test_path_rest_to_rest_derivatives_by_finite_differences():

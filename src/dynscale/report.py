@@ -266,6 +266,8 @@ def job_text(result) -> str:
     comparison = _comparison(result.results)
     if comparison:
         lines.append(comparison)
+    if getattr(result, "blend", None) is not None:
+        lines += result.blend.lines()
     return "\n".join(lines)
 
 

@@ -19,6 +19,7 @@ from .errors import InputError
 
 __all__ = [
     "ConstantVelocity",
+    "PathBreak",
     "PathRestToRest",
     "PathSpline",
     "RestToRest",
@@ -531,9 +532,21 @@ class PathSpline(_Spline):
     spline : scipy.interpolate.BSpline
         Degree 5 (C⁴) least-squares fit over [0, 1].
     deviation : float
-        Largest |q(sᵢ) − qᵢ| over the samples and joints, rad.
+        Largest deviation over the joints from the samples, |q(sᵢ) − qᵢ|, and from their
+        polyline between them beyond the bow a smooth curve has, rad.
     length : float
         Arc length of the sampled path in joint space, rad.
+    tolerance : float
+        The fit's tolerance, rad.
+    blend : float or None
+        The deviation allowed around each break, rad; None when breaks are refused.
+    order : int
+        Highest derivative the path was fitted for (4: elastic, 2: rigid).
+    breaks : tuple of PathBreak
+        The breaks that were blended.
+    roughness : float
+        Length of the polyline through all samples over the arc length used (1 for
+        smooth samples; noise makes it larger, and is then kept out of the arc length).
     """
 
     times: np.ndarray
@@ -541,6 +554,11 @@ class PathSpline(_Spline):
     spline: BSpline = field(repr=False)
     deviation: float
     length: float
+    tolerance: float = PATH_TOLERANCE
+    blend: float | None = None
+    order: int = ORDER
+    breaks: tuple[PathBreak, ...] = ()
+    roughness: float = 1.0
 
     def __post_init__(self) -> None:
         self._split(np.asarray(self.positions, dtype=float))
@@ -579,40 +597,371 @@ class PathRestToRest:
         return chain_rule(geo, law[1:])
 
 
-def _path_fit(s: np.ndarray, q: np.ndarray, intervals: int) -> BSpline:
+# -- fitting a path ------------------------------------------------------------------------
+
+#: Change of a path's derivatives 1 to order − 1 between resolutions that marks a break
+#: (relative to their largest magnitude): above the 10 % of sampled positions, as a path's
+#: samples are often uneven in arc length, and a milder break moves λ by less than 1 %.
+BREAK_TOLERANCE = 0.25
+
+_PER_INTERVAL = 4  # fewest samples in a knot interval: the least-squares fit stays determined
+_BETWEEN = 8  # points checked between two neighbouring samples
+_SPREAD = 10.0  # vertices of the arc-length polyline are at least this many tolerances apart
+
+
+@dataclass(frozen=True)
+class PathBreak:
+    """A place where a sampled path's geometry is not smooth enough (a corner, a reversal,
+    a jump in curvature or in its rate of change).
+
+    Attributes
+    ----------
+    s : float
+        Normalized arc length of the break, in [0, 1].
+    sample : int
+        The sample nearest to it, counted from 1 in the positions given.
+    joint : int
+        The joint whose derivative changes most there, counted from 0.
+    change : float
+        Change of the path's derivative q⁽ᵒʳᵈᵉʳ⁻¹⁾(s) between fits at two resolutions,
+        relative to that derivative's largest magnitude.
+    time : float or None
+        Time of that sample, s, when the samples' times were given.
+    """
+
+    s: float
+    sample: int
+    joint: int
+    change: float
+    time: float | None = None
+
+    def where(self) -> str:
+        """The place in words: ``sample 245 (t = 0.49 s, s = 0.41)``."""
+        at = f"t = {self.time:.4g} s, " if self.time is not None else ""
+        return f"sample {self.sample} ({at}s = {self.s:.3g})"
+
+
+@dataclass(frozen=True, eq=False)
+class _Fit:
+    """A least-squares fit and how far it is from the samples (``ok``: within the allowance)."""
+
+    spline: BSpline | None
+    knots: np.ndarray  # inner knots
+    deviation: float  # largest over the samples and between them
+    at: float  # s of the largest deviation beyond the allowance
+    ok: bool
+
+
+def _moving(q: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of the samples that move (a repeated sample, anywhere, is dropped) and their points."""
+    step = np.linalg.norm(np.diff(q, axis=0), axis=1)
+    total = float(step.sum())
+    if not total > 0:
+        raise _refuse(name, "samples of a path that moves", "all samples at the same position")
+    rows = np.r_[0, 1 + np.flatnonzero(step > 1e-12 * total)]
+    return rows, q[rows]
+
+
+def _polyline(q: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, float]:
+    """Cumulative chord length at the vertices ``rows`` of the samples, and the total."""
+    cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(q[rows], axis=0), axis=1))]
+    return cum, float(cum[-1])
+
+
+def _arc_length(q: np.ndarray, spread: float) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """Normalized arc length of each sample, robust to noise below ``spread``.
+
+    The chord length of all samples grows with their noise (a 1e-5 rad noise on 1e-5 rad
+    steps doubles it, and the path's speed then follows the noise). The arc length is taken
+    instead along a polyline through samples at least ``spread`` apart, which noise below
+    it hardly lengthens, and each sample is placed at its projection on that polyline.
+
+    Returns
+    -------
+    s : ndarray
+        Normalized arc length, sorted, from 0.0 to 1.0 exactly.
+    order : ndarray
+        The samples' indices in the order of s.
+    length : float
+        Length of the decimated polyline, rad.
+    roughness : float
+        Length of the polyline through all samples over that of the decimated one (1 for
+        smooth samples, larger when noise lengthens the chords).
+    """
+    m = q.shape[0]
+    raw_cum, raw = _polyline(q, np.arange(m))
+    gap = min(spread, raw / 200.0)
+    for _ in range(3):  # the raw chord overstates distances by the roughness: widen the gap
+        marks = np.searchsorted(raw_cum, np.arange(0.0, raw, gap))
+        vertices = np.unique(np.r_[marks, m - 1])
+        cum, length = _polyline(q, vertices)
+        if raw / length < 1.01 or gap * raw / length > length / 200.0:
+            break
+        gap *= raw / length
+    seg = np.clip(np.searchsorted(vertices, np.arange(m), side="right") - 1, 0, vertices.size - 2)
+    a, b = q[vertices[seg]], q[vertices[seg + 1]]
+    d = b - a
+    dd = np.einsum("ij,ij->i", d, d)
+    frac = np.clip(np.einsum("ij,ij->i", q - a, d) / dd, 0.0, 1.0)
+    s = (cum[seg] + frac * np.sqrt(dd)) / length
+    s[vertices] = cum / length  # the vertices exactly, the last at 1.0 (x / x)
+    order = np.argsort(s, kind="stable")
+    return s[order], order, length, raw / length
+
+
+def _counts(s: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Samples in each interval [edges[i], edges[i + 1]) (the last one closed)."""
+    idx = np.searchsorted(s, edges, side="left")
+    idx[-1] = s.size
+    return np.diff(idx)
+
+
+def _thin(s: np.ndarray, inner: np.ndarray) -> np.ndarray:
+    """The inner knots kept so that every knot interval holds enough samples."""
+    kept: list[float] = []
+    last = 0.0
+    for knot in inner:
+        left, right = _counts(s, np.array([last, knot, 1.0]))
+        if left >= _PER_INTERVAL and right >= _PER_INTERVAL:
+            kept.append(float(knot))
+            last = knot
+    return np.array(kept)
+
+
+def _lsq(s: np.ndarray, q: np.ndarray, inner: np.ndarray) -> BSpline | None:
+    """Quintic least-squares fit over [0, 1] with the inner knots; None if it breaks down."""
     from scipy.interpolate import make_lsq_spline
 
-    inner = np.linspace(0.0, 1.0, intervals + 1)[1:-1]
     knots = np.r_[[0.0] * (_DEGREE + 1), inner, [1.0] * (_DEGREE + 1)]
-    return make_lsq_spline(s, q, knots, k=_DEGREE)
+    try:
+        spline = make_lsq_spline(s, q, knots, k=_DEGREE)
+    except (ValueError, np.linalg.LinAlgError):  # knots without samples (Schoenberg-Whitney)
+        return None
+    return spline if np.isfinite(spline.c).all() else None
+
+
+def _between(s: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Points between neighbouring samples, the polyline there and the bow a smooth curve may
+    have from it: (s, polyline, bow, interval), bow per joint.
+
+    A smooth curve q(s) leaves the chord of an interval h by its sagitta h² |q''| / 8; four times
+    that, with q'' the samples' second divided difference on either side, is allowed on
+    top of the tolerance, so a fit may bow as the path does but not swing off it.
+    """
+    h = np.diff(s)
+    inner = np.flatnonzero(h > 0)
+    frac = np.arange(1, _BETWEEN + 1) / (_BETWEEN + 1)
+    lo = inner.repeat(_BETWEEN)
+    f = np.tile(frac, inner.size)
+    x = s[lo] + f * h[lo]
+    line = q[lo] + f[:, None] * (q[lo + 1] - q[lo])
+    slope = np.zeros_like(q[1:])
+    slope[inner] = (q[inner + 1] - q[inner]) / h[inner, None]
+    curve = np.zeros_like(q)
+    span = (s[2:] - s[:-2])[:, None]
+    curve[1:-1] = np.abs(
+        np.divide(2 * (slope[1:] - slope[:-1]), span, out=curve[1:-1], where=span > 0)
+    )
+    bow = 0.5 * h[:, None] ** 2 * np.maximum(curve[:-1], curve[1:])
+    return x, line, bow[lo], lo
+
+
+def _deviation(
+    spline: BSpline, s: np.ndarray, q: np.ndarray, allow: np.ndarray, grid: tuple
+) -> tuple[float, np.ndarray, np.ndarray]:
+    """Largest deviation at and between the samples, and the s where it exceeds the allowance."""
+    x, line, bow, lo = grid
+    at = np.abs(spline(s) - q).max(axis=1)
+    off = np.clip(np.abs(spline(x) - line) - bow, 0.0, None).max(axis=1)
+    room = np.minimum(allow[lo], allow[lo + 1])
+    bad = np.r_[s[at > allow], x[off > room]]
+    worst = np.r_[at / allow, off / room]
+    peak = float(max(at.max(), off.max() if off.size else 0.0))
+    return peak, bad, np.r_[s, x][np.argmax(worst)]
+
+
+def _refine(
+    s: np.ndarray, q: np.ndarray, allow: np.ndarray, inner: np.ndarray, grid: tuple
+) -> _Fit:
+    """Split the knot intervals where the fit leaves its allowance until it does nowhere."""
+    best = _Fit(None, inner, np.inf, 0.0, False)
+    for _ in range(64):
+        spline = _lsq(s, q, inner)
+        if spline is None:
+            return best
+        dev, bad, at = _deviation(spline, s, q, allow, grid)
+        best = _Fit(spline, inner, dev, float(at), not bad.size)
+        if not bad.size:
+            return best
+        edges = np.r_[0.0, inner, 1.0]
+        hit = np.unique(np.clip(np.searchsorted(edges, bad, side="right") - 1, 0, inner.size))
+        mids = _splits(s, edges, hit)
+        if not mids.size:
+            return best  # no interval can be split: as fine as the samples allow
+        inner = np.sort(np.r_[inner, mids])
+    return best
+
+
+def _splits(s: np.ndarray, edges: np.ndarray, hit: np.ndarray) -> np.ndarray:
+    """Midpoints of the knot intervals ``hit`` whose halves both keep enough samples."""
+    lo = np.searchsorted(s, edges[hit], side="left")
+    hi = np.searchsorted(s, edges[hit + 1], side="left")
+    mids = 0.5 * (edges[hit] + edges[hit + 1])
+    # where the middle has too few samples on one side, split between the middle samples
+    k = np.clip((lo + hi) // 2, 1, s.size - 1)
+    even = 0.5 * (s[k - 1] + s[k])
+    at = np.searchsorted(s, mids, side="left")
+    lean = np.minimum(at - lo, hi - at) < _PER_INTERVAL
+    mids = np.where(lean & (even > edges[hit]) & (even < edges[hit + 1]), even, mids)
+    at = np.searchsorted(s, mids, side="left")
+    left = at - np.searchsorted(s, edges[hit], side="left")
+    right = np.searchsorted(s, edges[hit + 1], side="left") - at
+    right[hit == edges.size - 2] += np.count_nonzero(s == 1.0)  # the last interval is closed
+    return mids[(left >= _PER_INTERVAL) & (right >= _PER_INTERVAL)]
+
+
+def _breaks(
+    fit: _Fit,
+    s: np.ndarray,
+    q: np.ndarray,
+    rows: np.ndarray,
+    order: int,
+    times: np.ndarray | None,
+    rough: bool,
+) -> tuple[PathBreak, ...]:
+    """Where the path's derivatives 1 to order − 1 change with the resolution of its fit.
+
+    As for sampled positions (:func:`fit_samples`), two fits are compared, here with up
+    to 64 knot intervals (32 for noisy samples, whose noise would look like breaks at a
+    finer resolution) and half as many: a smooth path gives the same derivatives, a break
+    (a corner, a jump in curvature or in its rate) ones that steepen with the resolution.
+    The two coarse knot intervals at each end, where a least-squares fit's derivatives
+    are least determined, are not judged, nor are samples too few for 32 knot intervals.
+    """
+    if fit.spline is None:
+        return ()
+    n = max(16 if rough else 32, fit.knots.size + 1)
+    fine = _thin(s, np.linspace(0.0, 1.0, 2 * n + 1)[1:-1])
+    coarse, coarser = fine[1::2], fine[3::4]
+    fits = [_lsq(s, q, k) for k in (coarser, coarse, fine)]
+    if coarser.size + 1 < 8 or any(f is None for f in fits):
+        return ()  # too few samples to tell a break from the path's own bending
+    margin = 2.0 / (coarse.size + 1)
+    x = np.linspace(margin, 1.0 - margin, max(4001, 16 * fine.size))
+    width = int(np.ceil(x.size / (coarser.size + 1)))  # a coarsest knot interval
+    from scipy.ndimage import maximum_filter1d
+
+    near = [_changes(fits[i], fits[i + 1], x, order) for i in range(2)]
+    # a break steepens at every resolution (its place moves by up to a knot interval);
+    # noise or an uneven knot, at one
+    both = np.minimum(*(maximum_filter1d(c, size=2 * width + 1, axis=0) for c in near))
+    rel = near[1]
+    worst = np.where(both.max(axis=1) > BREAK_TOLERANCE, rel.max(axis=1), 0.0)
+    hot = np.flatnonzero(worst > 0)
+    if not hot.size:
+        return ()
+    gap = width  # closer than a knot interval: one break
+    out = []
+    for run in np.split(hot, np.flatnonzero(np.diff(hot) > gap) + 1):
+        j = int(run[np.argmax(worst[run])])
+        i = int(np.argmin(np.abs(s - x[j])))
+        row = int(rows[i])
+        at = None if times is None else float(times[row] - times[0])
+        out.append(PathBreak(float(x[j]), row + 1, int(np.argmax(rel[j])), float(worst[j]), at))
+    return tuple(out)
+
+
+def _changes(one: BSpline, other: BSpline, x: np.ndarray, order: int) -> np.ndarray:
+    """Relative change of derivatives 1 to order − 1 between two fits, (x, joint)."""
+    rel = np.zeros((x.size, one.c.shape[1]))
+    floor = 0.0  # |q'(s)| is about the length: a derivative below 1 % of it is no geometry
+    for nu in range(1, order):
+        a, b = one(x, nu=nu), other(x, nu=nu)
+        peak = max(float(np.abs(a).max()), float(np.abs(b).max()), floor)
+        floor = floor or 1e-2 * peak
+        if peak > 0:
+            rel = np.maximum(rel, np.abs(a - b) / peak)
+    return rel
+
+
+def _blend(
+    s: np.ndarray,
+    q: np.ndarray,
+    breaks: tuple[PathBreak, ...],
+    tol: float,
+    blend: float,
+    grid: tuple,
+    start: np.ndarray,
+) -> _Fit:
+    """A fit within ``blend`` around each break and ``tol`` elsewhere.
+
+    The knots a fit within ``blend`` everywhere has set the width of each break's window
+    (two knot intervals each side): there the allowed deviation falls from ``blend`` at
+    the break to ``tol`` at the window's edges, and the fit is refined until it is within
+    that, so each break is rounded by a local C⁴ transition within the stated deviation.
+    """
+    coarse = _refine(s, q, np.full(s.size, blend), start, grid)
+    if coarse.spline is None:
+        return coarse
+    edges = np.r_[0.0, coarse.knots, 1.0]
+    allow = np.full(s.size, tol)
+    for b in breaks:
+        i = int(np.clip(np.searchsorted(edges, b.s, side="right") - 1, 0, edges.size - 2))
+        reach = 2.0 * (edges[i + 1] - edges[i])
+        taper = np.clip(1.0 - np.abs(s - b.s) / reach, 0.0, 1.0)
+        allow = np.maximum(allow, tol + (blend - tol) * taper)
+    return _refine(s, q, allow, coarse.knots, grid)
 
 
 def fit_path(
     positions: object,
     *,
     tolerance: float = PATH_TOLERANCE,
+    blend: float | None = None,
+    order: int = ORDER,
+    times: object = None,
     name: str = "path",
 ) -> PathSpline:
     """Fit a C⁴ path through sampled positions, parameterized by normalized arc length.
 
     Timing is not used: samples that do not move (rest, repeated points) are dropped, the
-    rest are placed at their normalized chord length s ∈ [0, 1] in joint space, and a
-    quintic least-squares spline with uniform knots is refined (doubling the knots) until it
-    is within ``tolerance`` of every sample. Time it with :class:`PathRestToRest` or the
-    timing optimizer.
+    rest are placed at their normalized arc length s ∈ [0, 1] in joint space (measured
+    along a polyline through samples at least 10 tolerances apart, so that noise below the
+    tolerance does not lengthen it), and a quintic least-squares spline is refined,
+    splitting its knot intervals where it is off, until it is within ``tolerance`` of
+    every sample and of the samples' polyline between them (beyond the bow a smooth curve
+    through them has). Time it with :class:`PathRestToRest` or the timing optimizer.
+
+    A path whose geometry is not smooth enough for the model (a corner, a reversal, a jump
+    in curvature or, for ``order`` 4, in its rate of change) would get an answer set by
+    the tolerance: it is refused, saying where, unless ``blend`` is given, the deviation
+    allowed around each such break, which is then rounded by a local C⁴ transition.
 
     Parameters
     ----------
     positions : array_like, shape (m, dof)
         Joint positions along the path, rad (m for prismatic joints).
     tolerance : float
-        Largest accepted position deviation from a sample, rad (m).
+        Largest accepted position deviation from the samples, rad (m).
+    blend : float, optional
+        Largest deviation from the samples around a break, rad; None refuses breaks.
+    order : {4, 3, 2}
+        Highest derivative the model needs: the geometry must be C³ for 4 (elastic), C² for
+        3 (rigid with a jerk limit), C¹ for 2 (rigid).
+    times : array_like, shape (m,), optional
+        The samples' times, used only to say where a break is.
     name : str
         Name used in error messages.
 
     Returns
     -------
     PathSpline
+
+    Raises
+    ------
+    InputError
+        For too few moving samples, a path no spline fits within the tolerance, or a break
+        without ``blend``.
 
     Examples
     --------
@@ -623,38 +972,56 @@ def fit_path(
     (True, 1.0)
     """
     tol = positive_scalar("tolerance", tolerance)
+    wide = None if blend is None else positive_scalar("blend", blend)
+    if order not in _ORDINAL:
+        raise InputError(f"order: expected 2, 3 or 4, got {order!r}")
     q = np.asarray(positions, dtype=float)
     if q.ndim == 1:
         q = q[:, None]
     _check_samples(np.arange(q.shape[0], dtype=float), q, name)
-    step = np.linalg.norm(np.diff(q, axis=0), axis=1)
-    length = float(step.sum())
-    if not length > 0:
-        raise _refuse(name, "samples of a path that moves", "all samples at the same position")
-    keep = np.r_[True, step > 1e-12 * length]
-    keep[-1] = True
-    q = q[keep]
-    s = np.r_[0.0, np.cumsum(step[keep[1:]])] / length
-    s[-1] = 1.0
-    if s.size < 2 * (_DEGREE + 1):
-        raise _refuse(name, f"at least {2 * (_DEGREE + 1)} distinct path points", f"{s.size}")
-    most = s.size - _DEGREE - 1
-    intervals, spline, dev = 4, None, np.inf
-    while True:
-        n = min(intervals, most)
-        try:
-            spline = _path_fit(s, q, n)
-        except (ValueError, np.linalg.LinAlgError):  # knots without samples (Schoenberg-Whitney)
-            break
-        dev = float(np.abs(spline(s) - q).max())
-        if dev <= tol or n == most:
-            break
-        intervals *= 2
-    if spline is None or dev > tol:
-        raise _refuse(
-            name,
-            f"a path a C⁴ spline fits within {tol:g} (the tolerance)",
-            f"a largest deviation of {dev:.3g} with {n} knot intervals: the samples are "
-            "noisy or the path has corners; raise the tolerance",
+    t = None if times is None else _check_samples(times, q, name)[0]
+    rows, q = _moving(q, name)
+    s, idx, length, roughness = _arc_length(q, _SPREAD * tol)
+    q, rows = q[idx], rows[idx]
+    need = 2 * (_DEGREE + 1)
+    if s.size < need:
+        raise _refuse(name, f"at least {need} distinct path points", f"{s.size}")
+    grid = _between(s, q)
+    start = _thin(s, np.linspace(0.0, 1.0, 5)[1:-1])
+    fit = _refine(s, q, np.full(s.size, tol), start, grid)
+    breaks = _breaks(fit, s, q, rows, order, t, roughness > 1.01)
+    if breaks and wide is None:
+        raise _break_error(name, breaks, order)
+    if breaks and wide is not None:
+        fit = _blend(s, q, breaks, tol, wide, grid, start)
+    if not fit.ok:
+        raise _fit_error(name, fit, tol if not breaks else f"{tol:g} ({wide:g} at breaks)")
+    return PathSpline(s, q, fit.spline, fit.deviation, length, tol, wide, order, breaks, roughness)
+
+
+def _break_error(name: str, breaks: tuple[PathBreak, ...], order: int) -> InputError:
+    smooth = {4: "C³", 3: "C²", 2: "C¹"}[order]
+    first = breaks[0]
+    more = f" and {len(breaks) - 1} more" if len(breaks) > 1 else ""
+    nu = "⁽" + {4: "³", 3: "²", 2: "¹"}[order] + "⁾"
+    return _refuse(
+        name,
+        f"a path whose geometry is {smooth} (the model needs it smooth to that order)",
+        f"a corner, reversal or jump in curvature{' or its rate' if order == 4 else ''} at "
+        f"{first.where()}{more}: the fit's q{nu}(s) changes by {100 * first.change:.3g} % "
+        f"(joint {first.joint + 1}) with the fit's resolution, so the answer would be set by "
+        "the fit's tolerance; give a blend (the deviation allowed around each break, rad) "
+        "to round each break within it, or samples of a smooth path",
+    )
+
+
+def _fit_error(name: str, fit: _Fit, within: object) -> InputError:
+    if fit.spline is None:
+        got = "no determined fit (too few samples between the knots)"
+    else:
+        got = (
+            f"a largest deviation of {fit.deviation:.3g} rad near s = {fit.at:.3g} with "
+            f"{fit.knots.size + 1} knot intervals, as fine as the samples allow: the samples "
+            "are too sparse or noisy for the tolerance; raise it, or give finer samples"
         )
-    return PathSpline(s, q, spline, dev, length)
+    return _refuse(name, f"a path a C⁴ spline fits within {within} at and between samples", got)

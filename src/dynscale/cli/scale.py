@@ -58,6 +58,8 @@ def run(args: argparse.Namespace) -> int:
             "certified": result.certified,
             "cases": {job.name: scaling_json(result.results, job.robot)},
         }
+        if result.blend is not None:
+            out["path_blend"] = result.blend.to_dict()
         if files:
             out["plots"] = [str(f) for f in files]
         if report_path is not None:

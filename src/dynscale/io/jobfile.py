@@ -57,12 +57,13 @@ import numpy as np
 
 from .._pipeline import as_limits
 from ..certify import scale_certified
+from ..errors import InputError
 from ..intervals import IntervalSet
 from ..limits import Limit
 from ..model import ElasticRobot
 from ..polynomials import MODELS, Model
 from ..scaling import ScalingResult, scale
-from ..trajectory import Trajectory
+from ..trajectory import PathRestToRest, PathSpline, Trajectory, fit_path
 from .fields import (
     JobFileError,
     JobFileTypeError,
@@ -89,6 +90,7 @@ from .tables import (
 
 __all__ = [
     "TRAJECTORY_TYPES",
+    "BlendSensitivity",
     "Job",
     "JobResult",
     "PositionBounds",
@@ -276,6 +278,75 @@ def _mode_text(samples: int | None, rtol: float) -> str:
     return f"certified, rtol = {rtol:g}"
 
 
+#: Relative change of λ_max between a path's blend and a tenth of it above which to warn.
+BLEND_WARNING = 0.01
+
+
+@dataclass(frozen=True)
+class BlendSensitivity:
+    """How Λ of a path job moves with the blend that rounds its breaks.
+
+    Attributes
+    ----------
+    blend : float
+        The stated blend, rad.
+    at_blend, at_tenth : dict of str to float
+        λ_max per model at the blend and at a tenth of it (NaN where not computed).
+    note : str
+        Why the tenth was not computed ("" when it was).
+    """
+
+    blend: float
+    at_blend: dict[str, float]
+    at_tenth: dict[str, float]
+    note: str = ""
+
+    def change(self, model: str) -> float:
+        """|λ_max(blend / 10) − λ_max(blend)| / λ_max(blend) for the model."""
+        a, b = self.at_blend[model], self.at_tenth[model]
+        return abs(b - a) / a if a > 0 else float("inf") if b != a else 0.0
+
+    @property
+    def warn(self) -> bool:
+        """Whether some model's λ_max changes by more than 1 % (or could not be checked)."""
+        return bool(self.note) or any(self.change(m) > BLEND_WARNING for m in self.at_blend)
+
+    def lines(self) -> list[str]:
+        """The sensitivity in words, one line per model, with a warning line if needed."""
+        out = []
+        for m in self.at_blend:
+            a, b = self.at_blend[m], self.at_tenth[m]
+            tenth = f"{b:.6g}" if np.isfinite(b) else "-"
+            out.append(
+                f"{m}: λ_max {a:.6g} with the path's breaks blended within {self.blend:g} rad, "
+                f"{tenth} within {self.blend / 10:g} rad"
+            )
+        if self.note:
+            out.append(f"warning: the blend's effect was not checked: {self.note}")
+        elif self.warn:
+            worst = max(self.change(m) for m in self.at_blend)
+            out.append(
+                f"warning: λ_max changes by {100 * worst:.3g} % with a tenth of the blend: the "
+                "answer depends on the blend (trajectory.blend)"
+            )
+        return out
+
+    def to_dict(self) -> dict:
+        """JSON-ready."""
+
+        def num(x: float) -> float | None:
+            return float(x) if np.isfinite(x) else None
+
+        return {
+            "blend": self.blend,
+            "lambda_max": {m: num(v) for m, v in self.at_blend.items()},
+            "lambda_max_at_tenth": {m: num(v) for m, v in self.at_tenth.items()},
+            "change": {m: num(self.change(m)) for m in self.at_blend} if not self.note else {},
+            "warning": self.warn,
+            "note": self.note,
+        }
+
+
 @dataclass(frozen=True, eq=False)
 class JobResult(Mapping):
     """The results of a job by model: ``result["elastic"]`` is a ScalingResult.
@@ -290,6 +361,8 @@ class JobResult(Mapping):
         Whether the sets are certified between samples.
     mode : str
         How the sets were computed, in words.
+    blend : BlendSensitivity or None
+        For a path whose breaks were blended, how λ_max moves with the blend.
     success : bool
         Every model's feasible set is non-empty (property).
     message : str
@@ -301,6 +374,7 @@ class JobResult(Mapping):
     samples: int | None
     certified: bool
     mode: str
+    blend: BlendSensitivity | None = None
 
     @property
     def success(self) -> bool:
@@ -323,11 +397,14 @@ class JobResult(Mapping):
 
     def to_dict(self) -> dict:
         """JSON-ready, in the shape of ``dynscale paper --json`` with one case (the job)."""
-        return {
+        out = {
             "samples": self.samples,
             "certified": self.certified,
             "cases": {self.job.name: {m: r.to_dict() for m, r in self.results.items()}},
         }
+        if self.blend is not None:
+            out["path_blend"] = self.blend.to_dict()
+        return out
 
     def __str__(self) -> str:
         from ..report import job_text
@@ -374,22 +451,49 @@ def run_job(job: Job, *, samples: int | None = None) -> JobResult:
     if samples is not None:
         job = replace(job, samples=samples)
     n = job.samples
-    results = {}
-    for model in job.models:
-        if n is None:
-            results[model] = scale_certified(
-                job.robot, job.trajectory, job.limits, model=model, rtol=job.rtol
-            )
-        else:
-            results[model] = scale(
-                job.robot, job.trajectory, job.limits, samples=n, model=cast(Model, model)
-            )
+    results = _scale_all(job, job.trajectory)
     if job.positions is not None:
         outside = job.positions.first_violation(job.robot, job.trajectory)
         if outside:
             results = {m: _outside(r, outside) for m, r in results.items()}
     certified = n is None and all(r.certified for r in results.values())
-    return JobResult(job, results, n, certified, _mode_text(n, job.rtol))
+    blend = _blend_sensitivity(job, results)
+    return JobResult(job, results, n, certified, _mode_text(n, job.rtol), blend)
+
+
+def _scale_all(job: Job, trajectory: Trajectory) -> dict[str, ScalingResult]:
+    """The job's scaling of ``trajectory`` under each of its models."""
+    results = {}
+    for model in job.models:
+        if job.samples is None:
+            results[model] = scale_certified(
+                job.robot, trajectory, job.limits, model=model, rtol=job.rtol
+            )
+        else:
+            results[model] = scale(
+                job.robot, trajectory, job.limits, samples=job.samples, model=cast(Model, model)
+            )
+    return results
+
+
+def _blend_sensitivity(job: Job, results: dict[str, ScalingResult]) -> BlendSensitivity | None:
+    """λ_max of a path with blended breaks, at its blend and at a tenth of it."""
+    traj = job.trajectory
+    if not isinstance(traj, PathRestToRest):
+        return None
+    path = traj.path
+    if not isinstance(path, PathSpline) or path.blend is None or not path.breaks:
+        return None
+    blend = path.blend
+    at = {m: r.lambda_max for m, r in results.items()}
+    try:
+        tenth = fit_path(
+            path.positions, tolerance=path.tolerance, blend=blend / 10, order=path.order
+        )
+    except InputError as e:
+        return BlendSensitivity(blend, at, dict.fromkeys(at, np.nan), str(e))
+    again = _scale_all(job, replace(traj, path=tenth))
+    return BlendSensitivity(blend, at, {m: r.lambda_max for m, r in again.items()})
 
 
 # -- reading -------------------------------------------------------------------------------

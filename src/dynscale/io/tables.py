@@ -77,7 +77,7 @@ _TRAJ_KEYS = {
     "constant_velocity": ("type", "units", "q0", "qf", "duration"),
     "spline": ("type", "units", "times", "waypoints", "degree", "rest"),
     "samples": ("type", "units", "file", "topic", "message"),
-    "path": ("type", "units", "file", "topic", "message", "duration", "tolerance"),
+    "path": ("type", "units", "file", "topic", "message", "duration", "tolerance", "blend"),
 }
 
 
@@ -296,7 +296,7 @@ def read_trajectory(
     q = positions("trajectory.file", data.in_model_order(robot.joint_names, name="trajectory.file"))
     q = _radians(q, factor)
     if kind == "path":
-        return _path(table, times, q, data.source)
+        return _path(table, times, q, data.source, order)
     with field_prefix(""):
         traj = fit_samples(times, q, name="trajectory.file", order=order)
     sup = "⁴³²"[4 - order]
@@ -312,11 +312,16 @@ def _index(name: str, value: object) -> int:
     return value
 
 
-def _path(table: dict, times: np.ndarray, q: np.ndarray, source: str) -> tuple[Trajectory, str]:
+def _path(
+    table: dict, times: np.ndarray, q: np.ndarray, source: str, order: int
+) -> tuple[Trajectory, str]:
     """type = "path": the samples' geometry, timed anew rest to rest."""
     tol = number("trajectory.tolerance", table.get("tolerance", PATH_TOLERANCE), positive=True)
+    blend = number("trajectory.blend", table["blend"], positive=True) if "blend" in table else None
     with field_prefix(""):
-        path = fit_path(q, tolerance=tol, name="trajectory.file")
+        path = fit_path(
+            q, tolerance=tol, blend=blend, order=order, times=times, name="trajectory.file"
+        )
     own = float(times[-1] - times[0]) if times.size > 1 else 0.0
     if "duration" in table:
         duration = number("trajectory.duration", table["duration"], positive=True)
@@ -326,9 +331,18 @@ def _path(table: dict, times: np.ndarray, q: np.ndarray, source: str) -> tuple[T
         raise missing("trajectory.duration", "T in seconds (the file has no duration)")
     text = (
         f"path fitted to {q.shape[0]} samples of {source} (largest deviation "
-        f"{path.deviation:.2g} rad, tolerance {tol:g}), timed rest to rest (degree-9 law)"
+        f"{path.deviation:.2g} rad, tolerance {tol:g}"
     )
-    return PathRestToRest(path, duration), text
+    if path.breaks:
+        text += f"; {len(path.breaks)} break(s) blended within {blend:g}, first at " + (
+            path.breaks[0].where()
+        )
+    if path.roughness > 1.01:
+        text += (
+            f"; noisy samples: their polyline is {100 * (path.roughness - 1):.3g} % longer "
+            "than the arc length used"
+        )
+    return PathRestToRest(path, duration), text + "), timed rest to rest (degree-9 law)"
 
 
 def _spline(
