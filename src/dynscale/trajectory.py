@@ -547,6 +547,9 @@ class PathSpline(_Spline):
     roughness : float
         Length of the polyline through all samples over the arc length used (1 for
         smooth samples; noise makes it larger, and is then kept out of the arc length).
+    checked : int
+        Highest derivative of the geometry checked for jumps (``order`` − 1 when the
+        samples are many and smooth enough to tell; less, down to 0, when they are not).
     """
 
     times: np.ndarray
@@ -559,6 +562,7 @@ class PathSpline(_Spline):
     order: int = ORDER
     breaks: tuple[PathBreak, ...] = ()
     roughness: float = 1.0
+    checked: int = ORDER - 1
 
     def __post_init__(self) -> None:
         self._split(np.asarray(self.positions, dtype=float))
@@ -606,7 +610,6 @@ BREAK_TOLERANCE = 0.25
 
 _PER_INTERVAL = 4  # fewest samples in a knot interval: the least-squares fit stays determined
 _BETWEEN = 8  # points checked between two neighbouring samples
-_SPREAD = 10.0  # vertices of the arc-length polyline are at least this many tolerances apart
 
 
 @dataclass(frozen=True)
@@ -668,13 +671,15 @@ def _polyline(q: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, float]:
     return cum, float(cum[-1])
 
 
-def _arc_length(q: np.ndarray, spread: float) -> tuple[np.ndarray, np.ndarray, float, float]:
-    """Normalized arc length of each sample, robust to noise below ``spread``.
+def _arc_length(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """Normalized arc length of each sample, robust to noise.
 
     The chord length of all samples grows with their noise (a 1e-5 rad noise on 1e-5 rad
     steps doubles it, and the path's speed then follows the noise). The arc length is taken
-    instead along a polyline through samples at least ``spread`` apart, which noise below
-    it hardly lengthens, and each sample is placed at its projection on that polyline.
+    instead along a polyline through samples about 1/200 of the path apart (more when noise
+    lengthens the chords), which noise hardly lengthens, and each sample is placed at its
+    projection on that polyline. Samples sparser than that are all its vertices: their
+    chord length.
 
     Returns
     -------
@@ -690,7 +695,7 @@ def _arc_length(q: np.ndarray, spread: float) -> tuple[np.ndarray, np.ndarray, f
     """
     m = q.shape[0]
     raw_cum, raw = _polyline(q, np.arange(m))
-    gap = min(spread, raw / 200.0)
+    gap = raw / 200.0
     for _ in range(3):  # the raw chord overstates distances by the roughness: widen the gap
         marks = np.searchsorted(raw_cum, np.arange(0.0, raw, gap))
         vertices = np.unique(np.r_[marks, m - 1])
@@ -698,6 +703,8 @@ def _arc_length(q: np.ndarray, spread: float) -> tuple[np.ndarray, np.ndarray, f
         if raw / length < 1.01 or gap * raw / length > length / 200.0:
             break
         gap *= raw / length
+    vertices = _turns(q, raw_cum, vertices)
+    cum, length = _polyline(q, vertices)
     seg = np.clip(np.searchsorted(vertices, np.arange(m), side="right") - 1, 0, vertices.size - 2)
     a, b = q[vertices[seg]], q[vertices[seg + 1]]
     d = b - a
@@ -707,6 +714,21 @@ def _arc_length(q: np.ndarray, spread: float) -> tuple[np.ndarray, np.ndarray, f
     s[vertices] = cum / length  # the vertices exactly, the last at 1.0 (x / x)
     order = np.argsort(s, kind="stable")
     return s[order], order, length, raw / length
+
+
+def _turns(q: np.ndarray, raw_cum: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """The vertices, and where the samples turn back between two of them (a reversal), the
+    sample farthest from the first: else the way out and the way back share one chord."""
+    chord = np.linalg.norm(np.diff(q[vertices], axis=0), axis=1)
+    walked = np.diff(raw_cum[vertices])
+    ratio = walked / np.maximum(chord, 1e-300)
+    back = np.flatnonzero(ratio > max(1.5, 2.0 * float(np.median(ratio))))
+    extra = [
+        vertices[k]
+        + int(np.argmax(np.linalg.norm(q[vertices[k] : vertices[k + 1]] - q[vertices[k]], axis=1)))
+        for k in back
+    ]
+    return np.unique(np.r_[vertices, np.array(extra, dtype=int)])
 
 
 def _counts(s: np.ndarray, edges: np.ndarray) -> np.ndarray:
@@ -820,6 +842,14 @@ def _splits(s: np.ndarray, edges: np.ndarray, hit: np.ndarray) -> np.ndarray:
     return mids[(left >= _PER_INTERVAL) & (right >= _PER_INTERVAL)]
 
 
+#: Growth of the path's q⁽ᵒʳᵈᵉʳ⁾(s) peak when the fit's resolution doubles, at two
+#: doublings, that marks a jump in q⁽ᵒʳᵈᵉʳ⁻¹⁾ (about 2 at a jump, 1.1 on smooth paths).
+STEEPENING = 1.3
+#: The same for q'' of few or noisy samples at 4, 8 and 16 knot intervals (about 1.6 at
+#: a corner, up to 1.3 on smooth paths sampled unevenly).
+SPARSE_STEEPENING = 1.45
+
+
 def _breaks(
     fit: _Fit,
     s: np.ndarray,
@@ -828,54 +858,86 @@ def _breaks(
     order: int,
     times: np.ndarray | None,
     rough: bool,
-) -> tuple[PathBreak, ...]:
-    """Where the path's derivatives 1 to order − 1 change with the resolution of its fit.
+) -> tuple[tuple[PathBreak, ...], int]:
+    """The breaks of the path's derivatives 1 to order − 1, and the highest one judged.
 
-    As for sampled positions (:func:`fit_samples`), two fits are compared, here with up
-    to 64 knot intervals (32 for noisy samples, whose noise would look like breaks at a
-    finer resolution) and half as many: a smooth path gives the same derivatives, a break
-    (a corner, a jump in curvature or in its rate) ones that steepen with the resolution.
-    The two coarse knot intervals at each end, where a least-squares fit's derivatives
-    are least determined, are not judged, nor are samples too few for 32 knot intervals.
+    As for sampled positions (:func:`fit_samples`), fits at several resolutions are
+    compared, here with 16, 32 and 64 knot intervals: a smooth path gives the same
+    derivatives at each, a break (a corner, a jump in curvature or in its rate) ones
+    that change by more than a quarter of their peak (:data:`BREAK_TOLERANCE`) at both
+    doublings, or a q⁽ᵒʳᵈᵉʳ⁾ peak that grows by :data:`STEEPENING` at both. Samples too
+    few for that (fewer than about 256) or noisy are judged at a quarter of the resolution
+    and for corners only (a q'' peak that grows): their noise or their own bending would
+    look like a mild break. The two coarse knot intervals at each end, where a
+    least-squares fit's derivatives are least determined, are not judged.
     """
     if fit.spline is None:
-        return ()
-    n = max(16 if rough else 32, fit.knots.size + 1)
-    fine = _thin(s, np.linspace(0.0, 1.0, 2 * n + 1)[1:-1])
+        return (), 0
+    fine = _thin(s, np.linspace(0.0, 1.0, 65)[1:-1])
+    full = fine.size >= 63 and not rough
+    if not full:
+        fine = _thin(s, np.linspace(0.0, 1.0, 17)[1:-1])
     coarse, coarser = fine[1::2], fine[3::4]
     fits = [_lsq(s, q, k) for k in (coarser, coarse, fine)]
-    if coarser.size + 1 < 8 or any(f is None for f in fits):
-        return ()  # too few samples to tell a break from the path's own bending
+    if coarser.size + 1 < 4 or any(f is None for f in fits):
+        return (), 0  # too few samples to tell a break from the path's own bending
+    # full: jumps up to q⁽ᵒʳᵈᵉʳ⁻¹⁾; otherwise corners only (jumps in q'), seen in q''
+    top, nu = (order - 1, order) if full else (1, 2)
     margin = 2.0 / (coarse.size + 1)
     x = np.linspace(margin, 1.0 - margin, max(4001, 16 * fine.size))
     width = int(np.ceil(x.size / (coarser.size + 1)))  # a coarsest knot interval
     from scipy.ndimage import maximum_filter1d
 
-    near = [_changes(fits[i], fits[i + 1], x, order) for i in range(2)]
-    # a break steepens at every resolution (its place moves by up to a knot interval);
-    # noise or an uneven knot, at one
-    both = np.minimum(*(maximum_filter1d(c, size=2 * width + 1, axis=0) for c in near))
-    rel = near[1]
-    worst = np.where(both.max(axis=1) > BREAK_TOLERANCE, rel.max(axis=1), 0.0)
-    hot = np.flatnonzero(worst > 0)
-    if not hot.size:
-        return ()
-    gap = width  # closer than a knot interval: one break
+    def spread(v: np.ndarray) -> np.ndarray:  # a break moves by up to a knot interval
+        return maximum_filter1d(v, size=2 * width + 1, axis=0)
+
+    near = [_changes(fits[i], fits[i + 1], x, top) for i in range(2)]
+    found = np.minimum(*(spread(c) for c in near)).max(axis=1) > BREAK_TOLERANCE
+    length = float(np.linalg.norm(fits[2](x, nu=1), axis=1).max())  # |q'(s)|
+    peaks = [spread(np.abs(f(x, nu=nu)).max(axis=1)) for f in fits]
+    floor = max(1e-2 * max(float(p.max()) for p in peaks), 1e-2 * length)
+    grow = [peaks[i + 1] / np.maximum(peaks[i], floor) for i in range(2)]
+    found |= np.minimum(*grow) > (STEEPENING if full else SPARSE_STEEPENING)
+    hot = np.flatnonzero(found)
     out = []
-    for run in np.split(hot, np.flatnonzero(np.diff(hot) > gap) + 1):
-        j = int(run[np.argmax(worst[run])])
-        i = int(np.argmin(np.abs(s - x[j])))
+    for run in np.split(hot, np.flatnonzero(np.diff(hot) > width) + 1) if hot.size else []:
+        wide = x[max(run[0] - width, 0) : run[-1] + width + 1]  # a knot interval each side
+        x0 = _locate(wide, s, q, fits[2], top + 1)
+        i = int(np.argmin(np.abs(s - x0)))
+        j = int(np.argmin(np.abs(x - x0)))
         row = int(rows[i])
         at = None if times is None else float(times[row] - times[0])
-        out.append(PathBreak(float(x[j]), row + 1, int(np.argmax(rel[j])), float(worst[j]), at))
-    return tuple(out)
+        worst = near[1][j]
+        out.append(PathBreak(float(x0), row + 1, int(np.argmax(worst)), float(worst.max()), at))
+    return tuple(out), top
 
 
-def _changes(one: BSpline, other: BSpline, x: np.ndarray, order: int) -> np.ndarray:
-    """Relative change of derivatives 1 to order − 1 between two fits, (x, joint)."""
+def _locate(x: np.ndarray, s: np.ndarray, q: np.ndarray, fine: BSpline, order: int) -> float:
+    """The s of a break found over ``x``: where the samples' own divided differences of
+    order 1 to order − 1 step most against their usual steps there (a corner steps in the
+    first, a jump in q⁽³⁾ in the third), else where the finest fit's q⁽ᵒʳᵈᵉʳ⁾ peaks."""
+    lo = max(int(np.searchsorted(s, x[0])) - order, 0)
+    hi = min(int(np.searchsorted(s, x[-1])) + order, s.size)
+    keep = np.r_[True, np.diff(s[lo:hi]) > 0]
+    xs, d = s[lo:hi][keep], q[lo:hi][keep]
+    best, at = 10.0, float(x[np.argmax(np.abs(fine(x, nu=order)).max(axis=1))])
+    for k in range(1, order):
+        if xs.size < k + 3:
+            break
+        d = np.diff(d, axis=0) / (xs[k:] - xs[:-k])[:, None]
+        steps = np.linalg.norm(np.diff(d, axis=0), axis=1)
+        ratio = float(steps.max() / max(float(np.median(steps)), 1e-300))
+        if ratio > best:  # a step 10 times the usual one, the clearest order wins
+            i = int(np.argmax(steps))
+            best, at = ratio, float(xs[i : i + k + 2].mean())
+    return at
+
+
+def _changes(one: BSpline, other: BSpline, x: np.ndarray, top: int) -> np.ndarray:
+    """Relative change of derivatives 1 to ``top`` between two fits, (x, joint)."""
     rel = np.zeros((x.size, one.c.shape[1]))
     floor = 0.0  # |q'(s)| is about the length: a derivative below 1 % of it is no geometry
-    for nu in range(1, order):
+    for nu in range(1, top + 1):
         a, b = one(x, nu=nu), other(x, nu=nu)
         peak = max(float(np.abs(a).max()), float(np.abs(b).max()), floor)
         floor = floor or 1e-2 * peak
@@ -926,8 +988,8 @@ def fit_path(
 
     Timing is not used: samples that do not move (rest, repeated points) are dropped, the
     rest are placed at their normalized arc length s ∈ [0, 1] in joint space (measured
-    along a polyline through samples at least 10 tolerances apart, so that noise below the
-    tolerance does not lengthen it), and a quintic least-squares spline is refined,
+    along a polyline through samples about 1/200 of the path apart, so that noise does not
+    lengthen it), and a quintic least-squares spline is refined,
     splitting its knot intervals where it is off, until it is within ``tolerance`` of
     every sample and of the samples' polyline between them (beyond the bow a smooth curve
     through them has). Time it with :class:`PathRestToRest` or the timing optimizer.
@@ -981,7 +1043,7 @@ def fit_path(
     _check_samples(np.arange(q.shape[0], dtype=float), q, name)
     t = None if times is None else _check_samples(times, q, name)[0]
     rows, q = _moving(q, name)
-    s, idx, length, roughness = _arc_length(q, _SPREAD * tol)
+    s, idx, length, roughness = _arc_length(q)
     q, rows = q[idx], rows[idx]
     need = 2 * (_DEGREE + 1)
     if s.size < need:
@@ -989,14 +1051,18 @@ def fit_path(
     grid = _between(s, q)
     start = _thin(s, np.linspace(0.0, 1.0, 5)[1:-1])
     fit = _refine(s, q, np.full(s.size, tol), start, grid)
-    breaks = _breaks(fit, s, q, rows, order, t, roughness > 1.01)
-    if breaks and wide is None:
+    breaks, checked = _breaks(fit, s, q, rows, order, t, roughness > 1.01)
+    noisy = roughness > 1.01
+    if breaks and wide is None and (fit.ok or not noisy):  # noise above tol: no breaks
         raise _break_error(name, breaks, order)
     if breaks and wide is not None:
         fit = _blend(s, q, breaks, tol, wide, grid, start)
     if not fit.ok:
-        raise _fit_error(name, fit, tol if not breaks else f"{tol:g} ({wide:g} at breaks)")
-    return PathSpline(s, q, fit.spline, fit.deviation, length, tol, wide, order, breaks, roughness)
+        within = f"{tol:g} ({wide:g} at breaks)" if breaks and wide is not None else tol
+        raise _fit_error(name, fit, within, roughness)
+    return PathSpline(
+        s, q, fit.spline, fit.deviation, length, tol, wide, order, breaks, roughness, checked
+    )
 
 
 def _break_error(name: str, breaks: tuple[PathBreak, ...], order: int) -> InputError:
@@ -1008,20 +1074,25 @@ def _break_error(name: str, breaks: tuple[PathBreak, ...], order: int) -> InputE
         name,
         f"a path whose geometry is {smooth} (the model needs it smooth to that order)",
         f"a corner, reversal or jump in curvature{' or its rate' if order == 4 else ''} at "
-        f"{first.where()}{more}: the fit's q{nu}(s) changes by {100 * first.change:.3g} % "
-        f"(joint {first.joint + 1}) with the fit's resolution, so the answer would be set by "
-        "the fit's tolerance; give a blend (the deviation allowed around each break, rad) "
-        "to round each break within it, or samples of a smooth path",
+        f"{first.where()}{more} (joint {first.joint + 1}): there the fit's derivatives up "
+        f"to q{nu}(s) steepen with its resolution, so the answer would be set by the fit's "
+        "tolerance; give a blend (the deviation allowed around each break, rad) to round "
+        "each break within it, or samples of a smooth path",
     )
 
 
-def _fit_error(name: str, fit: _Fit, within: object) -> InputError:
+def _fit_error(name: str, fit: _Fit, within: object, roughness: float) -> InputError:
     if fit.spline is None:
         got = "no determined fit (too few samples between the knots)"
     else:
+        why = (
+            f"noisy (their polyline is {100 * (roughness - 1):.3g} % longer than their arc length)"
+            if roughness > 1.01
+            else "too sparse or noisy for the tolerance"
+        )
         got = (
             f"a largest deviation of {fit.deviation:.3g} rad near s = {fit.at:.3g} with "
             f"{fit.knots.size + 1} knot intervals, as fine as the samples allow: the samples "
-            "are too sparse or noisy for the tolerance; raise it, or give finer samples"
+            f"are {why}; raise the tolerance, or give finer samples"
         )
     return _refuse(name, f"a path a C⁴ spline fits within {within} at and between samples", got)

@@ -1,0 +1,257 @@
+"""type = "path" on planner output generated here: TOPP-RA, jerk-limited S-curves, a
+stop-and-go chain, a reversing path, a 10 Hz MoveIt-style message and noisy samples."""
+
+import itertools
+import json
+import re
+
+import numpy as np
+import pytest
+
+import dynscale
+from clirun import run_cli
+from dynscale.io import JobFileError, job_from_dict
+from dynscale.trajectory import fit_path
+
+ELASTIC = {"stiffness": [100.0, 60.0], "rotor_inertia": 0.05}
+
+
+def _job(file: str, models=("elastic", "rigid"), **extra) -> dict:
+    return {
+        "robot": {"model": "planar_2r", "gravity": True},
+        "elasticity": ELASTIC,
+        "trajectory": {"type": "path", "file": file, **extra},
+        "limits": {"torque": [90, 30]},
+        "samples": 41,
+        "models": list(models),
+    }
+
+
+def _s_curve(duration: float, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """A jerk-limited S-curve of s from 0 to 1 (seven phases, jerk ±j), sampled at ``rate``.
+
+    Jerk +j, 0, −j, 0 (cruise), −j, 0, +j over phases of T/8, T/8, T/8, T/4, T/8, T/8, T/8:
+    the acceleration is trapezoidal, the jerk jumps (a time-optimal planner's output)."""
+    t = np.arange(0.0, duration + 0.5 / rate, 1.0 / rate)
+    t[-1] = min(t[-1], duration)
+    edges = duration * np.array([0, 1, 2, 3, 5, 6, 7, 8]) / 8
+    jerk = np.array([1, 0, -1, 0, -1, 0, 1], dtype=float)
+    fine = np.linspace(0.0, duration, 80001)
+    j = jerk[np.clip(np.searchsorted(edges, fine, side="right") - 1, 0, 6)]
+    dt = fine[1] - fine[0]
+    a = np.cumsum(j) * dt
+    v = np.cumsum(a) * dt
+    s = np.cumsum(v) * dt
+    return t, np.interp(t, fine, s / s[-1])
+
+
+def _write(tmp_path, name: str, t: np.ndarray, q: np.ndarray) -> str:
+    np.savez(tmp_path / name, t=t, q=q)
+    return name
+
+
+def _toppra(waypoints: np.ndarray, rate: float = 500.0) -> tuple[np.ndarray, np.ndarray]:
+    import toppra as ta
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    path = ta.SplineInterpolator(np.linspace(0.0, 1.0, len(waypoints)), waypoints)
+    n = waypoints.shape[1]
+    limits = [
+        constraint.JointVelocityConstraint(np.tile([-2.0, 2.0], (n, 1))),
+        constraint.JointAccelerationConstraint(np.tile([-4.0, 4.0], (n, 1))),
+    ]
+    traj = algo.TOPPRA(limits, path, parametrizer="ParametrizeConstAccel").compute_trajectory()
+    t = np.arange(0.0, traj.duration, 1.0 / rate)
+    t = np.append(t, traj.duration)
+    return t, traj(t)
+
+
+WAYPOINTS = np.array([[0.3, -0.2], [0.6, 0.1], [0.7, 0.5], [1.0, 0.7], [1.2, 0.6]])
+
+
+def test_toppra_path_through_5_waypoints_is_refused_for_elastic_with_the_place(tmp_path):
+    """TOPP-RA's path is a not-a-knot cubic spline: q''' jumps at the middle waypoint."""
+    t, q = _toppra(WAYPOINTS)
+    file = _write(tmp_path, "toppra.npz", t, q)
+    with pytest.raises(JobFileError) as info:
+        job_from_dict(_job(file), base=tmp_path)
+    msg = str(info.value)
+    assert "trajectory.file: expected a path whose geometry is C³" in msg
+    at = re.search(r"at sample (\d+) \(t = ([0-9.]+) s, s = ([0-9.]+)\)", msg)
+    assert at, msg
+    # the oracle: where the samples pass the middle waypoint
+    middle = int(np.argmin(np.linalg.norm(q - WAYPOINTS[2], axis=1)))
+    assert abs(int(at.group(1)) - 1 - middle) <= 0.03 * t.size
+    assert float(at.group(2)) == pytest.approx(t[middle], abs=0.03 * t[-1])
+    assert "blend" in msg and "nan" not in msg and "inf" not in msg
+    # the rigid model needs only C¹: the same path is accepted for a rigid-only job
+    rigid = job_from_dict(_job(file, models=("rigid",)), base=tmp_path)
+    assert rigid.run()["rigid"].lambda_max > 0
+
+
+def test_blend_is_explicit_and_its_sensitivity_reported(tmp_path, capsys):
+    t, q = _toppra(WAYPOINTS)
+    file = _write(tmp_path, "toppra.npz", t, q)
+    job = job_from_dict(_job(file, blend=1e-3), base=tmp_path)
+    path = job.trajectory.path
+    assert path.blend == 1e-3 and path.breaks
+    assert "blended within 0.001" in job.trajectory_source
+    # within the blend of every sample and of the polyline between them
+    assert path.deviation <= 1e-3
+    result = job.run()
+    sens = result.blend
+    assert sens is not None and sens.blend == 1e-3
+    # the oracle: the same job with blend 1e-4 gives λ_max at the tenth
+    tenth = job_from_dict(_job(file, blend=1e-4), base=tmp_path).run()
+    for m in ("elastic", "rigid"):
+        assert sens.at_blend[m] == result[m].lambda_max
+        assert sens.at_tenth[m] == pytest.approx(tenth[m].lambda_max, rel=1e-9)
+    text = str(result)
+    assert "with the path's breaks blended within 0.001 rad" in text
+    moved = any(sens.change(m) > 0.01 for m in sens.at_blend)
+    assert ("warning: λ_max changes by" in text) == moved
+    data = result.to_dict()["path_blend"]
+    assert data["blend"] == 1e-3 and set(data["lambda_max_at_tenth"]) == {"elastic", "rigid"}
+    # and in the CLI's JSON
+    toml = tmp_path / "job.toml"
+    toml.write_text(
+        '[robot]\nmodel = "planar_2r"\ngravity = true\n[elasticity]\nstiffness = [100.0, 60.0]\n'
+        'rotor_inertia = 0.05\n[trajectory]\ntype = "path"\nfile = "toppra.npz"\nblend = 1e-3\n'
+        "[limits]\ntorque = [90, 30]\n",
+        encoding="utf-8",
+    )
+    code, out, err = run_cli(["scale", str(toml), "--json", "--samples", "41"])
+    assert code == 0, err
+    got = json.loads(out)["path_blend"]
+    assert got["lambda_max"]["elastic"] == pytest.approx(sens.at_blend["elastic"], rel=1e-9)
+
+
+def _chain(legs: list[np.ndarray], duration: float, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """Straight legs between the points, each an S-curve from rest to rest (stop and go)."""
+    ts, qs = [], []
+    for i, (a, b) in enumerate(itertools.pairwise(legs)):
+        t, s = _s_curve(duration, rate)
+        q = a + np.outer(s, b - a)
+        if i:
+            t, q = t[1:], q[1:]
+        ts.append(t + i * duration)
+        qs.append(q)
+    return np.concatenate(ts), np.vstack(qs)
+
+
+def test_stop_and_go_chain_is_refused_at_its_stop(tmp_path):
+    legs = [np.array([0.3, -0.2]), np.array([0.9, 0.1]), np.array([1.1, 0.7])]
+    t, q = _chain(legs, 1.0, 500.0)
+    file = _write(tmp_path, "chain.npz", t, q)
+    with pytest.raises(JobFileError) as info:
+        job_from_dict(_job(file), base=tmp_path)
+    msg = str(info.value)
+    at = re.search(r"corner, reversal or jump .* at sample \d+ \(t = ([0-9.]+) s", msg)
+    assert at and float(at.group(1)) == pytest.approx(1.0, abs=0.05), msg  # the stop
+    assert "nan" not in msg and "inf" not in msg
+    # a single leg of it is a straight line: accepted, the S-curve timing dropped
+    one = _write(tmp_path, "leg.npz", *_chain(legs[:2], 1.0, 500.0))
+    job = job_from_dict(_job(one), base=tmp_path)
+    ref = dynscale.RestToRest(legs[0], legs[1], 1.0)
+    exact = dynscale.scale(job.robot, ref, [90, 30], samples=41)
+    assert job.run()["elastic"].lambda_max == pytest.approx(exact.lambda_max, rel=1e-6)
+
+
+def test_reversing_path_is_refused_at_the_reversal(tmp_path):
+    a, b = np.array([0.3, -0.2]), np.array([0.9, 0.4])
+    t, q = _chain([a, b, a + 0.3 * (b - a)], 1.0, 500.0)
+    file = _write(tmp_path, "back.npz", t, q)
+    with pytest.raises(JobFileError) as info:
+        job_from_dict(_job(file), base=tmp_path)
+    msg = str(info.value)
+    at = re.search(r"corner, reversal or jump .* at sample \d+ \(t = ([0-9.]+) s", msg)
+    assert at and float(at.group(1)) == pytest.approx(1.0, abs=0.05), msg
+    assert "nan" not in msg and "inf" not in msg
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-8])
+def test_tight_tolerances_never_give_nan_or_inf_in_a_message(tol):
+    """Tight tolerances on stop-and-go, reversing and noisy paths: a clear refusal."""
+    a, b, c = np.array([0.3, -0.2]), np.array([0.9, 0.1]), np.array([1.1, 0.7])
+    u = np.linspace(0, 1, 300)
+    noisy = np.column_stack([np.sin(2 * u), u]) + 1e-5 * np.random.default_rng(3).standard_normal(
+        (300, 2)
+    )
+    for q in (_chain([a, b, c], 1.0, 200.0)[1], _chain([a, b, a], 1.0, 200.0)[1], noisy):
+        for order in (4, 2):
+            try:
+                path = fit_path(q, tolerance=tol, order=order)
+            except dynscale.InputError as e:
+                msg = str(e)
+                assert "nan" not in msg and " inf " not in msg and "deviation of inf" not in msg
+                assert msg.startswith("path: expected ")
+            else:
+                assert np.isfinite(path.deviation) and path.deviation <= tol
+
+
+def test_noise_below_the_tolerance_does_not_set_the_answer(tmp_path):
+    """10⁵ samples with 1e-5 rad noise: the chord lengths are mostly noise (λ_max was 0.094
+    instead of about 4.5 in issue 17), but the arc length is taken along a decimated
+    polyline: λ_max within 1 % of the clean path's for the rigid model, 8 % for the
+    elastic one (noise 1e-5 is a tenth of the tolerance: the fit needs 9 knot intervals
+    instead of 3, and its q⁽⁴⁾ moves with them; 6.5 % measured)."""
+    n = 100_000
+    t = np.linspace(0.0, 2.0, n)
+    u = 0.5 - 0.5 * np.cos(np.pi * t / 2.0)  # the planner's own timing, dropped
+    clean = np.column_stack([0.3 + 0.8 * u + 0.1 * np.sin(3 * u), -0.2 + 0.8 * u**2])
+    noisy = clean + 1e-5 * np.random.default_rng(5).standard_normal(clean.shape)
+    results = {}
+    for label, q in (("clean", clean), ("noisy", noisy)):
+        file = _write(tmp_path, f"{label}.npz", t, q)
+        job = job_from_dict(_job(file), base=tmp_path)
+        results[label] = (job, job.run())
+    job, noisy_result = results["noisy"]
+    assert job.trajectory.path.roughness > 1.05  # the noise is detected ...
+    assert "noisy samples: their polyline is" in job.trajectory_source  # ... and said
+    assert results["clean"][0].trajectory.path.roughness < 1.001
+    for m, rel in (("elastic", 0.08), ("rigid", 0.01)):
+        want = results["clean"][1][m].lambda_max
+        assert noisy_result[m].lambda_max == pytest.approx(want, rel=rel)
+
+
+def _moveit_message() -> tuple[np.ndarray, np.ndarray, object]:
+    """44 points of a 7-DoF arm at 10 Hz: a smooth path through waypoints (a quintic in
+    the path parameter), timed by a trapezoidal velocity profile; and the path itself."""
+    rng = np.random.default_rng(11)
+    coef = rng.uniform(-1.0, 1.0, (6, 7))  # q(u) = sum c_k u^k, a smooth 7-DoF path
+
+    def path(u):
+        return np.polynomial.polynomial.polyval(np.asarray(u), coef).T
+
+    t = np.arange(44) / 10.0
+    total = t[-1]
+    ramp = total / 4
+    vmax = 1.0 / (total - ramp)
+    u = np.where(
+        t < ramp,
+        0.5 * vmax / ramp * t**2,
+        np.where(
+            t > total - ramp,
+            1.0 - 0.5 * vmax / ramp * (total - t) ** 2,
+            vmax * (t - 0.5 * ramp),
+        ),
+    )
+    return t, path(u), path
+
+
+def test_moveit_10hz_fit_stays_on_the_path_between_samples():
+    from scipy.spatial import cKDTree
+
+    t, q, path = _moveit_message()
+    dense = path(np.linspace(0.0, 1.0, 200_001))
+    tree = cKDTree(dense)
+    try:
+        fit = fit_path(q, tolerance=2e-3, times=t)
+    except dynscale.InputError as e:  # a clear refusal is allowed, never a swing
+        assert "nan" not in str(e)
+        return
+    # the oracle: the distance of the fitted curve from the analytic path, brute force
+    off, _ = tree.query(fit.derivatives(np.linspace(0.0, 1.0, 20_001))[0])
+    assert off.max() <= 4e-3
+    assert fit.deviation <= 2e-3
