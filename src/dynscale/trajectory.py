@@ -878,8 +878,9 @@ def _breaks(
     if not full:
         fine = _thin(s, np.linspace(0.0, 1.0, 17)[1:-1])
     coarse, coarser = fine[1::2], fine[3::4]
-    fits = [_lsq(s, q, k) for k in (coarser, coarse, fine)]
-    if coarser.size + 1 < 4 or any(f is None for f in fits):
+    tried = [_lsq(s, q, k) for k in (coarser, coarse, fine)]
+    fits = [f for f in tried if f is not None]
+    if coarser.size + 1 < 4 or len(fits) < 3:
         return (), 0  # too few samples to tell a break from the path's own bending
     # full: jumps up to q⁽ᵒʳᵈᵉʳ⁻¹⁾; otherwise corners only (jumps in q'), seen in q''
     top, nu = (order - 1, order) if full else (1, 2)
