@@ -11,7 +11,7 @@ import pytest
 import dynscale
 from clirun import run_cli
 from dynscale.io import JobFileError, job_from_dict
-from dynscale.trajectory import fit_path
+from dynscale.trajectory import PathChain, fit_path, path_stops
 
 ELASTIC = {"stiffness": [100.0, 60.0], "rotor_inertia": 0.05}
 
@@ -140,34 +140,52 @@ def _chain(legs: list[np.ndarray], duration: float, rate: float) -> tuple[np.nda
     return np.concatenate(ts), np.vstack(qs)
 
 
-def test_stop_and_go_chain_is_refused_at_its_stop(tmp_path):
-    legs = [np.array([0.3, -0.2]), np.array([0.9, 0.1]), np.array([1.1, 0.7])]
+def _legs_oracle(job, legs, durations) -> dict:
+    """λ_max per model of the legs as RestToRest (a straight leg timed rest to rest) on
+    81 samples each, and the whole motion's: the intersection of the legs' Λ (all of the
+    form (0, λ_max]) on 41 samples each, the whole chain's 81."""
+
+    def lam(ref, n, m):
+        return dynscale.scale(job.robot, ref, [90, 30], samples=n, model=m).lambda_max
+
+    refs = [
+        dynscale.RestToRest(a, b, d)
+        for (a, b), d in zip(itertools.pairwise(legs), durations, strict=True)
+    ]
+    models = ("elastic", "rigid")
+    per = [{m: lam(r, 81, m) for m in models} for r in refs]
+    return {"legs": per, "whole": {m: min(lam(r, 41, m) for r in refs) for m in models}}
+
+
+@pytest.mark.parametrize(
+    "legs",
+    [
+        [np.array([0.3, -0.2]), np.array([0.9, 0.1]), np.array([1.1, 0.7])],  # stop and go
+        [np.array([0.3, -0.2]), np.array([0.9, 0.4]), np.array([0.48, -0.02])],  # reversing
+    ],
+    ids=["stop-and-go", "reversing"],
+)
+def test_stops_and_reversals_split_the_path_into_segments(tmp_path, legs, capsys):
+    """A chain of S-curve legs that stop (or turn back) at t = 1 s: split there, each leg
+    timed rest to rest, Λ per segment and as a whole (the intersection)."""
     t, q = _chain(legs, 1.0, 500.0)
-    file = _write(tmp_path, "chain.npz", t, q)
-    with pytest.raises(JobFileError) as info:
-        job_from_dict(_job(file), base=tmp_path)
-    msg = str(info.value)
-    at = re.search(r"corner, reversal or jump .* at sample \d+ \(t = ([0-9.]+) s", msg)
-    assert at and float(at.group(1)) == pytest.approx(1.0, abs=0.05), msg  # the stop
-    assert "nan" not in msg and "inf" not in msg
-    # a single leg of it is a straight line: accepted, the S-curve timing dropped
-    one = _write(tmp_path, "leg.npz", *_chain(legs[:2], 1.0, 500.0))
-    job = job_from_dict(_job(one), base=tmp_path)
-    ref = dynscale.RestToRest(legs[0], legs[1], 1.0)
-    exact = dynscale.scale(job.robot, ref, [90, 30], samples=41)
-    assert job.run()["elastic"].lambda_max == pytest.approx(exact.lambda_max, rel=1e-6)
-
-
-def test_reversing_path_is_refused_at_the_reversal(tmp_path):
-    a, b = np.array([0.3, -0.2]), np.array([0.9, 0.4])
-    t, q = _chain([a, b, a + 0.3 * (b - a)], 1.0, 500.0)
-    file = _write(tmp_path, "back.npz", t, q)
-    with pytest.raises(JobFileError) as info:
-        job_from_dict(_job(file), base=tmp_path)
-    msg = str(info.value)
-    at = re.search(r"corner, reversal or jump .* at sample \d+ \(t = ([0-9.]+) s", msg)
-    assert at and float(at.group(1)) == pytest.approx(1.0, abs=0.05), msg
-    assert "nan" not in msg and "inf" not in msg
+    data = {**_job(_write(tmp_path, "chain.npz", t, q)), "samples": 81}  # 41 per leg
+    job = job_from_dict(data, base=tmp_path)
+    assert isinstance(job.trajectory, PathChain) and len(job.trajectory.segments) == 2
+    assert "split where it stops or reverses (t = 1 s) into 2 segments" in job.trajectory_source
+    result = job.run()
+    want = _legs_oracle(job, legs, [1.0, 1.0])
+    for m in ("elastic", "rigid"):
+        assert result[m].lambda_max == pytest.approx(want["whole"][m], rel=1e-6)
+        for seg, leg in zip(result.segments, want["legs"], strict=True):
+            assert seg["lambda_max"][m] == pytest.approx(leg[m], rel=1e-6)
+    assert [(s["start"], s["end"]) for s in result.segments] == [(0.0, 1.0), (1.0, 2.0)]
+    text = str(result)
+    assert "segment 2 (t = 1-2 s): elastic λ_max" in text and "nan" not in text
+    assert result.to_dict()["segments"][1]["end"] == 2.0
+    # without the times (fit_path alone) a reversal is still found from the geometry
+    if "reversing" in str(legs):
+        assert path_stops(q).tolist() == [500]
 
 
 @pytest.mark.parametrize("tol", [1e-6, 1e-8])

@@ -268,6 +268,9 @@ def job_text(result) -> str:
         lines.append(comparison)
     if getattr(result, "blend", None) is not None:
         lines += result.blend.lines()
+    for i, seg in enumerate(getattr(result, "segments", ())):
+        ends = ", ".join(f"{m} λ_max {v:.6g}" for m, v in seg["lambda_max"].items())
+        lines.append(f"segment {i + 1} (t = {seg['start']:.4g}-{seg['end']:.4g} s): {ends}")
     return "\n".join(lines)
 
 

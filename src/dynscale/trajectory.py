@@ -20,6 +20,7 @@ from .errors import InputError
 __all__ = [
     "ConstantVelocity",
     "PathBreak",
+    "PathChain",
     "PathRestToRest",
     "PathSpline",
     "RestToRest",
@@ -29,6 +30,7 @@ __all__ = [
     "chain_rule",
     "fit_path",
     "fit_samples",
+    "path_stops",
     "rest_to_rest_profile",
 ]
 
@@ -703,7 +705,7 @@ def _arc_length(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]:
         if raw / length < 1.01 or gap * raw / length > length / 200.0:
             break
         gap *= raw / length
-    vertices = _turns(q, raw_cum, vertices)
+    vertices, _ = _turns(q, raw_cum, vertices)
     cum, length = _polyline(q, vertices)
     seg = np.clip(np.searchsorted(vertices, np.arange(m), side="right") - 1, 0, vertices.size - 2)
     a, b = q[vertices[seg]], q[vertices[seg + 1]]
@@ -716,19 +718,26 @@ def _arc_length(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]:
     return s[order], order, length, raw / length
 
 
-def _turns(q: np.ndarray, raw_cum: np.ndarray, vertices: np.ndarray) -> np.ndarray:
-    """The vertices, and where the samples turn back between two of them (a reversal), the
-    sample farthest from the first: else the way out and the way back share one chord."""
+def _turns(
+    q: np.ndarray, raw_cum: np.ndarray, vertices: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The vertices with, where the samples turn back between two of them (a reversal),
+    the sample farthest from the first (else the way out and the way back share one
+    chord); and those turning samples. A turn within noise (its excursion below a quarter
+    of the typical chord) is none."""
     chord = np.linalg.norm(np.diff(q[vertices], axis=0), axis=1)
     walked = np.diff(raw_cum[vertices])
     ratio = walked / np.maximum(chord, 1e-300)
-    back = np.flatnonzero(ratio > max(1.5, 2.0 * float(np.median(ratio))))
-    extra = [
-        vertices[k]
-        + int(np.argmax(np.linalg.norm(q[vertices[k] : vertices[k + 1]] - q[vertices[k]], axis=1)))
-        for k in back
-    ]
-    return np.unique(np.r_[vertices, np.array(extra, dtype=int)])
+    typical = float(np.median(chord))
+    extra = []
+    for k in np.flatnonzero(ratio > max(1.5, 2.0 * float(np.median(ratio)))):
+        span = q[vertices[k] : vertices[k + 1] + 1]
+        out = np.linalg.norm(span - span[0], axis=1)
+        i = int(np.argmax(out))
+        if min(out[i], float(np.linalg.norm(span[-1] - span[i]))) > 0.25 * typical:
+            extra.append(int(vertices[k]) + i)
+    turns = np.array(extra, dtype=int)
+    return np.unique(np.r_[vertices, turns]), turns
 
 
 def _counts(s: np.ndarray, edges: np.ndarray) -> np.ndarray:
@@ -907,7 +916,7 @@ def _breaks(
         i = int(np.argmin(np.abs(s - x0)))
         j = int(np.argmin(np.abs(x - x0)))
         row = int(rows[i])
-        at = None if times is None else float(times[row] - times[0])
+        at = None if times is None else float(times[row])
         worst = near[1][j]
         out.append(PathBreak(float(x0), row + 1, int(np.argmax(worst)), float(worst.max()), at))
     return tuple(out), top
@@ -1012,7 +1021,7 @@ def fit_path(
         Highest derivative the model needs: the geometry must be C³ for 4 (elastic), C² for
         3 (rigid with a jerk limit), C¹ for 2 (rigid).
     times : array_like, shape (m,), optional
-        The samples' times, used only to say where a break is.
+        The samples' times, s, used only to say where a break is.
     name : str
         Name used in error messages.
 
@@ -1097,3 +1106,151 @@ def _fit_error(name: str, fit: _Fit, within: object, roughness: float) -> InputE
             f"are {why}; raise the tolerance, or give finer samples"
         )
     return _refuse(name, f"a path a C⁴ spline fits within {within} at and between samples", got)
+
+
+# -- stops and reversals -------------------------------------------------------------------
+
+#: Speed, relative to the samples' peak, below which a planner's path is at rest.
+REST_SPEED = 1e-3
+
+
+def path_stops(positions: object, times: object = None) -> np.ndarray:
+    """Where sampled positions stop inside the path (a rest, from the times) or reverse.
+
+    A path that stops or turns back is not one smooth geometry: it is split there into
+    segments, each timed rest to rest (:class:`PathChain`), which is what its motion does.
+
+    Parameters
+    ----------
+    positions : array_like, shape (m, dof)
+    times : array_like, shape (m,), optional
+        Sample times, s: where the speed (a central difference over m / 1000 steps, so
+        that noise does not look like a rest) is below :data:`REST_SPEED` of its peak,
+        the path rests; a rest inside it splits it at its slowest sample. Without times
+        only reversals are found.
+
+    Returns
+    -------
+    ndarray of int
+        Indices of the samples to split at, increasing, neither the first nor the last.
+
+    Examples
+    --------
+    >>> u = np.linspace(0.0, 1.0, 101)
+    >>> q = np.r_[u, 1.0 - u[1:]][:, None] * [1.0, 2.0]
+    >>> path_stops(q).tolist()
+    [100]
+    """
+    q = np.asarray(positions, dtype=float)
+    if q.ndim == 1:
+        q = q[:, None]
+    m = q.shape[0]
+    step = np.linalg.norm(np.diff(q, axis=0), axis=1)
+    stops: list[int] = []
+    if times is not None:
+        t = np.asarray(times, dtype=float)
+        dt = np.diff(t)
+        if t.size == m and np.all(dt > 0) and np.isfinite(t).all():
+            h = max(1, m // 2000)  # speed over 2h steps: noise does not look like a rest
+            speed = np.linalg.norm(q[2 * h :] - q[: -2 * h], axis=1) / (t[2 * h :] - t[: -2 * h])
+            slow = np.flatnonzero(speed < REST_SPEED * speed.max())  # speed[i]: sample i + h
+            for run in np.split(slow, np.flatnonzero(np.diff(slow) > 1) + 1):
+                if run.size and run[0] > 0 and run[-1] < speed.size - 1:
+                    stops.append(int(run[np.argmin(speed[run])]) + h)
+    total = float(step.sum())
+    if total > 0:
+        rows = np.r_[0, 1 + np.flatnonzero(step > 1e-12 * total)]
+        if rows.size > 2:
+            raw_cum, raw = _polyline(q[rows], np.arange(rows.size))
+            marks = np.searchsorted(raw_cum, np.arange(0.0, raw, raw / 200.0))
+            vertices, turns = _turns(q[rows], raw_cum, np.unique(np.r_[marks, rows.size - 1]))
+            d = np.diff(q[rows][vertices], axis=0)
+            n = np.linalg.norm(d, axis=1)
+            cos = np.einsum("ij,ij->i", d[:-1], d[1:]) / np.maximum(n[:-1] * n[1:], 1e-300)
+            real = np.minimum(n[:-1], n[1:]) > 0.25 * float(np.median(n))  # not noise
+            sharp = vertices[1:-1][(cos < -0.5) & real]
+            close = 2 * (_DEGREE + 1)  # a turn at a rest found from the times is that rest
+            turned = sorted(int(rows[k]) for k in np.r_[turns, sharp])
+            stops += [i for i in turned if all(abs(i - r) > close for r in stops)]
+    near = sorted(i for i in set(stops) if 0 < i < m - 1)
+    near = [i for j, i in enumerate(near) if j == 0 or i - near[j - 1] > 2 * (_DEGREE + 1)]
+    return _apart(q, near)
+
+
+def _apart(q: np.ndarray, stops: list[int]) -> np.ndarray:
+    """The stops with enough motion between them: at least 12 samples (a fit needs them)
+    and 1 % of the path's extent each side (a noisy near-rest at an end is none)."""
+    extent = float(np.linalg.norm(q - q[0], axis=1).max())
+    kept: list[int] = []
+    for k, i in enumerate(stops):
+        lo = kept[-1] if kept else 0
+        hi = stops[k + 1] if k + 1 < len(stops) else q.shape[0] - 1
+        moves = [
+            float(np.linalg.norm(q[a : b + 1] - q[i], axis=1).max()) for a, b in ((lo, i), (i, hi))
+        ]
+        if (
+            i - lo >= 2 * (_DEGREE + 1)
+            and hi - i >= 2 * (_DEGREE + 1)
+            and min(moves) > 1e-2 * extent
+        ):
+            kept.append(i)
+    return np.array(kept, dtype=int)
+
+
+@dataclass(frozen=True, eq=False)
+class PathChain:
+    """Trajectories run one after the other: the segments of a path that stops or reverses.
+
+    Each segment starts and ends at rest (e.g. a :class:`PathRestToRest`), so the chain is
+    as smooth as its segments; its uniform scalings are the intersection of theirs.
+
+    Parameters
+    ----------
+    segments : sequence of Trajectory
+        At least one, all with the same number of joints.
+
+    Examples
+    --------
+    >>> a = RestToRest([0.0], [1.0], 1.0)
+    >>> b = RestToRest([1.0], [0.0], 2.0)
+    >>> chain = PathChain((a, b))
+    >>> chain.duration, chain.derivatives([0.5, 1.0, 2.0])[0, :, 0].tolist()
+    (3.0, [0.5, 1.0, 0.5])
+    """
+
+    segments: tuple[Trajectory, ...]
+
+    def __post_init__(self) -> None:
+        segs = tuple(self.segments)
+        if not segs or any(not isinstance(x, Trajectory) for x in segs):
+            raise InputError("segments: expected at least one trajectory")
+        if len({x.dof for x in segs}) != 1:
+            raise InputError(
+                f"segments: expected trajectories of one dof, got {[x.dof for x in segs]}"
+            )
+        object.__setattr__(self, "segments", segs)
+
+    @property
+    def starts(self) -> np.ndarray:
+        """Start time of each segment, s."""
+        return np.r_[0.0, np.cumsum([x.duration for x in self.segments])[:-1]]
+
+    @property
+    def duration(self) -> float:
+        return float(sum(x.duration for x in self.segments))
+
+    @property
+    def dof(self) -> int:
+        return self.segments[0].dof
+
+    def derivatives(self, t: object) -> np.ndarray:
+        t = check_times(t, self.duration)
+        starts = self.starts
+        which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
+        out = np.empty((ORDER + 1, t.size, self.dof))
+        for k, seg in enumerate(self.segments):
+            here = which == k
+            if here.any():
+                local = np.clip(t[here] - starts[k], 0.0, seg.duration)
+                out[:, here] = seg.derivatives(local)
+        return out

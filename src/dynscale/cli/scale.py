@@ -60,6 +60,8 @@ def run(args: argparse.Namespace) -> int:
         }
         if result.blend is not None:
             out["path_blend"] = result.blend.to_dict()
+        if result.segments:
+            out["segments"] = list(result.segments)
         if files:
             out["plots"] = [str(f) for f in files]
         if report_path is not None:

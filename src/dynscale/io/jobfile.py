@@ -63,7 +63,7 @@ from ..limits import Limit
 from ..model import ElasticRobot
 from ..polynomials import MODELS, Model
 from ..scaling import ScalingResult, scale
-from ..trajectory import PathRestToRest, PathSpline, Trajectory, fit_path
+from ..trajectory import PathChain, PathRestToRest, PathSpline, Trajectory, fit_path
 from .fields import (
     JobFileError,
     JobFileTypeError,
@@ -363,6 +363,9 @@ class JobResult(Mapping):
         How the sets were computed, in words.
     blend : BlendSensitivity or None
         For a path whose breaks were blended, how λ_max moves with the blend.
+    segments : tuple of dict
+        For a path split where it stops or reverses, each segment's ``start`` and ``end``
+        (s) and ``lambda_max`` per model; the whole motion's Λ is their intersection.
     success : bool
         Every model's feasible set is non-empty (property).
     message : str
@@ -375,6 +378,7 @@ class JobResult(Mapping):
     certified: bool
     mode: str
     blend: BlendSensitivity | None = None
+    segments: tuple[dict, ...] = ()
 
     @property
     def success(self) -> bool:
@@ -397,13 +401,15 @@ class JobResult(Mapping):
 
     def to_dict(self) -> dict:
         """JSON-ready, in the shape of ``dynscale paper --json`` with one case (the job)."""
-        out = {
+        out: dict[str, Any] = {
             "samples": self.samples,
             "certified": self.certified,
             "cases": {self.job.name: {m: r.to_dict() for m, r in self.results.items()}},
         }
         if self.blend is not None:
             out["path_blend"] = self.blend.to_dict()
+        if self.segments:
+            out["segments"] = list(self.segments)
         return out
 
     def __str__(self) -> str:
@@ -458,7 +464,8 @@ def run_job(job: Job, *, samples: int | None = None) -> JobResult:
             results = {m: _outside(r, outside) for m, r in results.items()}
     certified = n is None and all(r.certified for r in results.values())
     blend = _blend_sensitivity(job, results)
-    return JobResult(job, results, n, certified, _mode_text(n, job.rtol), blend)
+    segments = _segments(job)
+    return JobResult(job, results, n, certified, _mode_text(n, job.rtol), blend, segments)
 
 
 def _scale_all(job: Job, trajectory: Trajectory) -> dict[str, ScalingResult]:
@@ -476,24 +483,52 @@ def _scale_all(job: Job, trajectory: Trajectory) -> dict[str, ScalingResult]:
     return results
 
 
+def _timed_paths(traj: Trajectory) -> list[PathRestToRest]:
+    """The paths timed rest to rest that make the trajectory (one, or a chain's)."""
+    parts = traj.segments if isinstance(traj, PathChain) else (traj,)
+    return [p for p in parts if isinstance(p, PathRestToRest) and isinstance(p.path, PathSpline)]
+
+
 def _blend_sensitivity(job: Job, results: dict[str, ScalingResult]) -> BlendSensitivity | None:
     """λ_max of a path with blended breaks, at its blend and at a tenth of it."""
-    traj = job.trajectory
-    if not isinstance(traj, PathRestToRest):
+    timed = _timed_paths(job.trajectory)
+    paths = [cast(PathSpline, p.path) for p in timed]
+    blended = [p for p in paths if p.blend is not None and p.breaks]
+    if not blended:
         return None
-    path = traj.path
-    if not isinstance(path, PathSpline) or path.blend is None or not path.breaks:
-        return None
-    blend = path.blend
+    blend = cast(float, blended[0].blend)
     at = {m: r.lambda_max for m, r in results.items()}
     try:
-        tenth = fit_path(
-            path.positions, tolerance=path.tolerance, blend=blend / 10, order=path.order
-        )
+        again = [
+            replace(
+                p,
+                path=fit_path(x.positions, tolerance=x.tolerance, blend=blend / 10, order=x.order),
+            )
+            for p, x in zip(timed, paths, strict=True)
+        ]
     except InputError as e:
         return BlendSensitivity(blend, at, dict.fromkeys(at, np.nan), str(e))
-    again = _scale_all(job, replace(traj, path=tenth))
-    return BlendSensitivity(blend, at, {m: r.lambda_max for m, r in again.items()})
+    traj = PathChain(tuple(again)) if isinstance(job.trajectory, PathChain) else again[0]
+    tenth = _scale_all(job, traj)
+    return BlendSensitivity(blend, at, {m: r.lambda_max for m, r in tenth.items()})
+
+
+def _segments(job: Job) -> tuple[dict, ...]:
+    """For a path split where it stops or reverses: each segment's times and λ_max."""
+    traj = job.trajectory
+    if not isinstance(traj, PathChain):
+        return ()
+    out = []
+    for start, seg in zip(traj.starts, traj.segments, strict=True):
+        results = _scale_all(job, seg)
+        out.append(
+            {
+                "start": float(start),
+                "end": float(start + seg.duration),
+                "lambda_max": {m: float(r.lambda_max) for m, r in results.items()},
+            }
+        )
+    return tuple(out)
 
 
 # -- reading -------------------------------------------------------------------------------

@@ -7,6 +7,7 @@ the field (``trajectory.q0: expected 2 values (one per joint), got 3 values``).
 from __future__ import annotations
 
 import difflib
+import itertools
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,12 +31,14 @@ from ..robots import (
 from ..trajectory import (
     PATH_TOLERANCE,
     ConstantVelocity,
+    PathChain,
     PathRestToRest,
     RestToRest,
     SplineTrajectory,
     Trajectory,
     fit_path,
     fit_samples,
+    path_stops,
 )
 from .fields import (
     JobFileError,
@@ -315,13 +318,10 @@ def _index(name: str, value: object) -> int:
 def _path(
     table: dict, times: np.ndarray, q: np.ndarray, source: str, order: int
 ) -> tuple[Trajectory, str]:
-    """type = "path": the samples' geometry, timed anew rest to rest."""
+    """type = "path": the samples' geometry, timed anew rest to rest (split where it stops
+    or reverses: each segment rest to rest, one after the other)."""
     tol = number("trajectory.tolerance", table.get("tolerance", PATH_TOLERANCE), positive=True)
     blend = number("trajectory.blend", table["blend"], positive=True) if "blend" in table else None
-    with field_prefix(""):
-        path = fit_path(
-            q, tolerance=tol, blend=blend, order=order, times=times, name="trajectory.file"
-        )
     own = float(times[-1] - times[0]) if times.size > 1 else 0.0
     if "duration" in table:
         duration = number("trajectory.duration", table["duration"], positive=True)
@@ -329,20 +329,50 @@ def _path(
         duration = own
     else:
         raise missing("trajectory.duration", "T in seconds (the file has no duration)")
+    t = times - times[0]
+    bounds = np.r_[0, path_stops(q, t if own > 0 else None), q.shape[0] - 1]
+    pieces = []
+    for i, (lo, hi) in enumerate(itertools.pairwise(bounds)):
+        label = "trajectory.file" + (
+            f" (segment {i + 1}, samples {lo + 1}-{hi + 1})" if bounds.size > 2 else ""
+        )
+        with field_prefix(""):
+            pieces.append(
+                fit_path(
+                    q[lo : hi + 1],
+                    tolerance=tol,
+                    blend=blend,
+                    order=order,
+                    times=t[lo : hi + 1],
+                    name=label,
+                )
+            )
+    # each segment takes its share of the file's time (of the path's length without times)
+    share = np.diff(t[bounds]) if own > 0 else np.array([p.length for p in pieces])
+    durations = duration * share / share.sum()
+    timed = [PathRestToRest(p, d) for p, d in zip(pieces, durations, strict=True)]
     text = (
         f"path fitted to {q.shape[0]} samples of {source} (largest deviation "
-        f"{path.deviation:.2g} rad, tolerance {tol:g}"
+        f"{max(p.deviation for p in pieces):.2g} rad, tolerance {tol:g}"
     )
-    if path.breaks:
-        text += f"; {len(path.breaks)} break(s) blended within {blend:g}, first at " + (
-            path.breaks[0].where()
-        )
-    if path.roughness > 1.01:
+    breaks = [b for p in pieces for b in p.breaks]
+    if breaks:
+        text += f"; {len(breaks)} break(s) blended within {blend:g}, first at {breaks[0].where()}"
+    rough = max(p.roughness for p in pieces)
+    if rough > 1.01:
         text += (
-            f"; noisy samples: their polyline is {100 * (path.roughness - 1):.3g} % longer "
-            "than the arc length used"
+            f"; noisy samples: their polyline is {100 * (rough - 1):.3g} % longer than the "
+            "arc length used"
         )
-    return PathRestToRest(path, duration), text + "), timed rest to rest (degree-9 law)"
+    if min(p.checked for p in pieces) < order - 1:
+        text += "; too few or noisy samples to look for breaks beyond corners"
+    if len(timed) == 1:
+        return timed[0], text + "), timed rest to rest (degree-9 law)"
+    where = ", ".join(f"{x:.4g}" for x in t[bounds[1:-1]])
+    return PathChain(tuple(timed)), text + (
+        f"), split where it stops or reverses (t = {where} s) into {len(timed)} segments, "
+        "each timed rest to rest (degree-9 law)"
+    )
 
 
 def _spline(
