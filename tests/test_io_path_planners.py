@@ -233,43 +233,47 @@ def test_noise_below_the_tolerance_does_not_set_the_answer(tmp_path):
         assert noisy_result[m].lambda_max == pytest.approx(want, rel=rel)
 
 
-def _moveit_message() -> tuple[np.ndarray, np.ndarray, object]:
-    """44 points of a 7-DoF arm at 10 Hz: a smooth path through waypoints (a quintic in
-    the path parameter), timed by a trapezoidal velocity profile; and the path itself."""
-    rng = np.random.default_rng(11)
-    coef = rng.uniform(-1.0, 1.0, (6, 7))  # q(u) = sum c_k u^k, a smooth 7-DoF path
-
-    def path(u):
-        return np.polynomial.polynomial.polyval(np.asarray(u), coef).T
-
-    t = np.arange(44) / 10.0
+def _trapezoid(t: np.ndarray, ramp: float) -> np.ndarray:
+    """Path parameter u from 0 to 1 over t with a trapezoidal velocity (ramps of ``ramp``)."""
     total = t[-1]
-    ramp = total / 4
     vmax = 1.0 / (total - ramp)
-    u = np.where(
-        t < ramp,
-        0.5 * vmax / ramp * t**2,
-        np.where(
-            t > total - ramp,
-            1.0 - 0.5 * vmax / ramp * (total - t) ** 2,
-            vmax * (t - 0.5 * ramp),
-        ),
-    )
-    return t, path(u), path
+    up, down = 0.5 * vmax / ramp * t**2, 1.0 - 0.5 * vmax / ramp * (total - t) ** 2
+    return np.where(t < ramp, up, np.where(t > total - ramp, down, vmax * (t - 0.5 * ramp)))
 
 
-def test_moveit_10hz_fit_stays_on_the_path_between_samples():
+def _moveit_message(kind: str) -> tuple[np.ndarray, np.ndarray, object]:
+    """44 points of a 7-DoF arm at 10 Hz, timed by a trapezoidal velocity profile, and the
+    smooth path itself: a quintic in the path parameter, or sines (a path the fit with the
+    knots of issue 18 followed at the samples but left by 8.3 rad between them)."""
+    t = np.arange(44) / 10.0
+    if kind == "quintic":
+        coef = np.random.default_rng(11).uniform(-1.0, 1.0, (6, 7))
+
+        def path(u):
+            return np.polynomial.polynomial.polyval(np.asarray(u), coef).T
+    else:
+        a, w, p = np.random.default_rng(5).uniform(0.3, 1.0, (3, 7))
+
+        def path(u):
+            return a * np.sin(3 * w * np.asarray(u)[..., None] + p)
+
+    return t, path(_trapezoid(t, 0.25 * t[-1])), path
+
+
+@pytest.mark.parametrize("kind", ["quintic", "sines"])
+def test_moveit_10hz_fit_stays_on_the_path_between_samples(kind):
     from scipy.spatial import cKDTree
 
-    t, q, path = _moveit_message()
-    dense = path(np.linspace(0.0, 1.0, 200_001))
-    tree = cKDTree(dense)
+    t, q, path = _moveit_message(kind)
+    tree = cKDTree(path(np.linspace(0.0, 1.0, 200_001)))
     try:
         fit = fit_path(q, tolerance=2e-3, times=t)
     except dynscale.InputError as e:  # a clear refusal is allowed, never a swing
-        assert "nan" not in str(e)
+        assert kind == "sines"  # the quintic is fitted (within 3.4e-4 of the path)
+        assert re.search(r"got a largest deviation of [0-9.e-]+ rad near s = ", str(e))
         return
+    assert kind == "quintic"
     # the oracle: the distance of the fitted curve from the analytic path, brute force
     off, _ = tree.query(fit.derivatives(np.linspace(0.0, 1.0, 20_001))[0])
-    assert off.max() <= 4e-3
+    assert off.max() <= 2e-3
     assert fit.deviation <= 2e-3

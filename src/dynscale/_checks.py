@@ -155,3 +155,14 @@ def joint_text(joint: int, name: str = "") -> str:
     text = f"joint {joint + 1}"
     generic = name.replace("_", "").replace(" ", "").lower() in (f"joint{joint + 1}", "")
     return text if generic else f"{text} ({name})"
+
+
+def finite_or_none(x: float) -> float | None:
+    """A number for JSON: the float, or None where it is not finite (JSON has no NaN).
+
+    Examples
+    --------
+    >>> finite_or_none(2), finite_or_none(float("nan"))
+    (2.0, None)
+    """
+    return float(x) if np.isfinite(x) else None

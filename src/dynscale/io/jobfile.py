@@ -55,6 +55,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from .._checks import finite_or_none
 from .._pipeline import as_limits
 from ..certify import scale_certified
 from ..errors import InputError
@@ -333,10 +334,7 @@ class BlendSensitivity:
 
     def to_dict(self) -> dict:
         """JSON-ready."""
-
-        def num(x: float) -> float | None:
-            return float(x) if np.isfinite(x) else None
-
+        num = finite_or_none
         return {
             "blend": self.blend,
             "lambda_max": {m: num(v) for m, v in self.at_blend.items()},

@@ -364,8 +364,11 @@ def _path(
             f"; noisy samples: their polyline is {100 * (rough - 1):.3g} % longer than the "
             "arc length used"
         )
-    if min(p.checked for p in pieces) < order - 1:
-        text += "; too few or noisy samples to look for breaks beyond corners"
+    checked = min(p.checked for p in pieces)
+    if checked < order - 1:
+        text += "; too few or noisy samples to look for " + (
+            "breaks beyond corners" if checked else "breaks"
+        )
     if len(timed) == 1:
         return timed[0], text + "), timed rest to rest (degree-9 law)"
     where = ", ".join(f"{x:.4g}" for x in t[bounds[1:-1]])

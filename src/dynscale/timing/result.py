@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._checks import finite_or_none
 from ..errors import InputError
 from ..limits import Limit
 from ..model import ElasticRobot
@@ -212,9 +213,7 @@ class TimingResult:
 
     def to_dict(self) -> dict:
         """JSON-ready summary."""
-
-        def num(x: float) -> float | None:
-            return float(x) if np.isfinite(x) else None
+        num = finite_or_none
 
         return {
             "model": self.model,
