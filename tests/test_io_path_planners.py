@@ -209,11 +209,9 @@ def test_tight_tolerances_never_give_nan_or_inf_in_a_message(tol):
 
 
 def test_noise_below_the_tolerance_does_not_set_the_answer(tmp_path):
-    """10⁵ samples with 1e-5 rad noise: the chord lengths are mostly noise (λ_max was 0.094
-    instead of about 4.5 in issue 17), but the arc length is taken along a decimated
-    polyline: λ_max within 1 % of the clean path's for the rigid model, 8 % for the
-    elastic one (noise 1e-5 is a tenth of the tolerance: the fit needs 9 knot intervals
-    instead of 3, and its q⁽⁴⁾ moves with them; 6.5 % measured)."""
+    """10⁵ samples with 1e-5 rad noise: the chord lengths are mostly noise (the fit with
+    them gave λ_max 0.0899 / 0.720 instead of 6.748 / 5.951), but the arc length is taken
+    along a decimated polyline: λ_max within 0.1 % of the clean path's (0.01 % measured)."""
     n = 100_000
     t = np.linspace(0.0, 2.0, n)
     u = 0.5 - 0.5 * np.cos(np.pi * t / 2.0)  # the planner's own timing, dropped
@@ -228,9 +226,9 @@ def test_noise_below_the_tolerance_does_not_set_the_answer(tmp_path):
     assert job.trajectory.path.roughness > 1.05  # the noise is detected ...
     assert "noisy samples: their polyline is" in job.trajectory_source  # ... and said
     assert results["clean"][0].trajectory.path.roughness < 1.001
-    for m, rel in (("elastic", 0.08), ("rigid", 0.01)):
+    for m in ("elastic", "rigid"):
         want = results["clean"][1][m].lambda_max
-        assert noisy_result[m].lambda_max == pytest.approx(want, rel=rel)
+        assert noisy_result[m].lambda_max == pytest.approx(want, rel=1e-3)
 
 
 def _trapezoid(t: np.ndarray, ramp: float) -> np.ndarray:
