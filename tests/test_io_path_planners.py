@@ -275,3 +275,14 @@ def test_moveit_10hz_fit_stays_on_the_path_between_samples(kind):
     off, _ = tree.query(fit.derivatives(np.linspace(0.0, 1.0, 20_001))[0])
     assert off.max() <= 2e-3
     assert fit.deviation <= 2e-3
+
+
+def test_blend_field_is_checked(tmp_path):
+    t, q = _chain([np.array([0.3, -0.2]), np.array([0.9, 0.1])], 1.0, 200.0)
+    file = _write(tmp_path, "leg.npz", t, q)
+    for bad in (-1e-3, 0, "1e-3"):
+        with pytest.raises(JobFileError, match=r"^trajectory\.blend: expected"):
+            job_from_dict(_job(file, blend=bad), base=tmp_path)
+    samples = {**_job(file), "trajectory": {"type": "samples", "file": file, "blend": 1e-3}}
+    with pytest.raises(JobFileError, match="blend"):
+        job_from_dict(samples, base=tmp_path)
