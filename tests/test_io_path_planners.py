@@ -182,6 +182,7 @@ def test_stops_and_reversals_split_the_path_into_segments(tmp_path, legs, capsys
     assert [(s["start"], s["end"]) for s in result.segments] == [(0.0, 1.0), (1.0, 2.0)]
     text = str(result)
     assert "segment 2 (t = 1-2 s): elastic λ_max" in text and "nan" not in text
+    assert "- segment 2 (t = 1-2 s): elastic λ_max" in result._repr_markdown_()
     assert result.to_dict()["segments"][1]["end"] == 2.0
     # without the times (fit_path alone) a reversal is still found from the geometry
     if "reversing" in str(legs):

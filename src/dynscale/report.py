@@ -266,12 +266,17 @@ def job_text(result) -> str:
     comparison = _comparison(result.results)
     if comparison:
         lines.append(comparison)
-    if getattr(result, "blend", None) is not None:
-        lines += result.blend.lines()
+    lines += _path_lines(result)
+    return "\n".join(lines)
+
+
+def _path_lines(result) -> list[str]:
+    """A path job's blend sensitivity and segments, one line each ([] for other jobs)."""
+    lines = result.blend.lines() if getattr(result, "blend", None) is not None else []
     for i, seg in enumerate(getattr(result, "segments", ())):
         ends = ", ".join(f"{m} λ_max {v:.6g}" for m, v in seg["lambda_max"].items())
         lines.append(f"segment {i + 1} (t = {seg['start']:.4g}-{seg['end']:.4g} s): {ends}")
-    return "\n".join(lines)
+    return lines
 
 
 def job_markdown(result) -> str:
@@ -288,6 +293,7 @@ def job_markdown(result) -> str:
     comparison = _comparison(result.results)
     if comparison:
         lines.append(f"- {comparison}")
+    lines += [f"- {line}" for line in _path_lines(result)]
     return "\n".join(lines)
 
 
