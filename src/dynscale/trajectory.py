@@ -19,6 +19,8 @@ from .errors import InputError
 
 __all__ = [
     "ConstantVelocity",
+    "PathBreak",
+    "PathChain",
     "PathRestToRest",
     "PathSpline",
     "RestToRest",
@@ -28,6 +30,7 @@ __all__ = [
     "chain_rule",
     "fit_path",
     "fit_samples",
+    "path_stops",
     "rest_to_rest_profile",
 ]
 
@@ -531,9 +534,24 @@ class PathSpline(_Spline):
     spline : scipy.interpolate.BSpline
         Degree 5 (C⁴) least-squares fit over [0, 1].
     deviation : float
-        Largest |q(sᵢ) − qᵢ| over the samples and joints, rad.
+        Largest deviation over the joints from the samples, |q(sᵢ) − qᵢ|, and from their
+        polyline between them beyond the bow a smooth curve has, rad.
     length : float
         Arc length of the sampled path in joint space, rad.
+    tolerance : float
+        The fit's tolerance, rad.
+    blend : float or None
+        The deviation allowed around each break, rad; None when breaks are refused.
+    order : int
+        Highest derivative the path was fitted for (4: elastic, 2: rigid).
+    breaks : tuple of PathBreak
+        The breaks that were blended.
+    roughness : float
+        Length of the polyline through all samples over the arc length used (1 for
+        smooth samples; noise makes it larger, and is then kept out of the arc length).
+    checked : int
+        Highest derivative of the geometry checked for jumps (``order`` − 1 when the
+        samples are many and smooth enough to tell; less, down to 0, when they are not).
     """
 
     times: np.ndarray
@@ -541,6 +559,12 @@ class PathSpline(_Spline):
     spline: BSpline = field(repr=False)
     deviation: float
     length: float
+    tolerance: float = PATH_TOLERANCE
+    blend: float | None = None
+    order: int = ORDER
+    breaks: tuple[PathBreak, ...] = ()
+    roughness: float = 1.0
+    checked: int = ORDER - 1
 
     def __post_init__(self) -> None:
         self._split(np.asarray(self.positions, dtype=float))
@@ -579,40 +603,437 @@ class PathRestToRest:
         return chain_rule(geo, law[1:])
 
 
-def _path_fit(s: np.ndarray, q: np.ndarray, intervals: int) -> BSpline:
+# -- fitting a path ------------------------------------------------------------------------
+
+#: Change of a path's derivatives 1 to order − 1 between resolutions that marks a break
+#: (relative to their largest magnitude): above the 10 % of sampled positions, as a path's
+#: samples are often uneven in arc length, and a milder break moves λ by less than 1 %.
+BREAK_TOLERANCE = 0.25
+
+_PER_INTERVAL = 4  # fewest samples in a knot interval: the least-squares fit stays determined
+_BETWEEN = 8  # points checked between two neighbouring samples
+
+
+@dataclass(frozen=True)
+class PathBreak:
+    """A place where a sampled path's geometry is not smooth enough (a corner, a reversal,
+    a jump in curvature or in its rate of change).
+
+    Attributes
+    ----------
+    s : float
+        Normalized arc length of the break, in [0, 1].
+    sample : int
+        The sample nearest to it, counted from 1 in the positions given.
+    joint : int
+        The joint whose derivative changes most there, counted from 0.
+    change : float
+        Change of the path's derivative q⁽ᵒʳᵈᵉʳ⁻¹⁾(s) between fits at two resolutions,
+        relative to that derivative's largest magnitude.
+    time : float or None
+        Time of that sample, s, when the samples' times were given.
+    """
+
+    s: float
+    sample: int
+    joint: int
+    change: float
+    time: float | None = None
+
+    def where(self) -> str:
+        """The place in words: ``sample 245 (t = 0.49 s, s = 0.41)``."""
+        at = f"t = {self.time:.4g} s, " if self.time is not None else ""
+        return f"sample {self.sample} ({at}s = {self.s:.3g})"
+
+
+@dataclass(frozen=True, eq=False)
+class _Fit:
+    """A least-squares fit and how far it is from the samples (``ok``: within the allowance)."""
+
+    spline: BSpline | None
+    knots: np.ndarray  # inner knots
+    deviation: float  # largest over the samples and between them
+    at: float  # s of the largest deviation beyond the allowance
+    ok: bool
+
+
+def _moving(q: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of the samples that move (a repeated sample, anywhere, is dropped) and their points."""
+    step = np.linalg.norm(np.diff(q, axis=0), axis=1)
+    total = float(step.sum())
+    if not total > 0:
+        raise _refuse(name, "samples of a path that moves", "all samples at the same position")
+    rows = np.r_[0, 1 + np.flatnonzero(step > 1e-12 * total)]
+    return rows, q[rows]
+
+
+def _polyline(q: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, float]:
+    """Cumulative chord length at the vertices ``rows`` of the samples, and the total."""
+    cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(q[rows], axis=0), axis=1))]
+    return cum, float(cum[-1])
+
+
+def _arc_length(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """Normalized arc length of each sample, robust to noise.
+
+    The chord length of all samples grows with their noise (a 1e-5 rad noise on 1e-5 rad
+    steps doubles it, and the path's speed then follows the noise). The arc length is taken
+    instead along a polyline through samples about 1/200 of the path apart (more when noise
+    lengthens the chords), which noise hardly lengthens, and each sample is placed at its
+    projection on that polyline. Samples sparser than that are all its vertices: their
+    chord length.
+
+    Returns
+    -------
+    s : ndarray
+        Normalized arc length, sorted, from 0.0 to 1.0 exactly.
+    order : ndarray
+        The samples' indices in the order of s.
+    length : float
+        Length of the decimated polyline, rad.
+    roughness : float
+        Length of the polyline through all samples over that of the decimated one (1 for
+        smooth samples, larger when noise lengthens the chords).
+    """
+    m = q.shape[0]
+    raw_cum, raw = _polyline(q, np.arange(m))
+    gap = raw / 200.0
+    for _ in range(3):  # the raw chord overstates distances by the roughness: widen the gap
+        marks = np.searchsorted(raw_cum, np.arange(0.0, raw, gap))
+        vertices = np.unique(np.r_[marks, m - 1])
+        cum, length = _polyline(q, vertices)
+        if raw / length < 1.01 or gap * raw / length > length / 200.0:
+            break
+        gap *= raw / length
+    vertices, _ = _turns(q, raw_cum, vertices)
+    cum, length = _polyline(q, vertices)
+    seg = np.clip(np.searchsorted(vertices, np.arange(m), side="right") - 1, 0, vertices.size - 2)
+    a, b = q[vertices[seg]], q[vertices[seg + 1]]
+    d = b - a
+    dd = np.einsum("ij,ij->i", d, d)
+    frac = np.clip(np.einsum("ij,ij->i", q - a, d) / dd, 0.0, 1.0)
+    s = (cum[seg] + frac * np.sqrt(dd)) / length
+    s[vertices] = cum / length  # the vertices exactly, the last at 1.0 (x / x)
+    order = np.argsort(s, kind="stable")
+    return s[order], order, length, raw / length
+
+
+def _turns(
+    q: np.ndarray, raw_cum: np.ndarray, vertices: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The vertices with, where the samples turn back between two of them (a reversal),
+    the sample farthest from the first (else the way out and the way back share one
+    chord); and those turning samples. A turn within noise (its excursion below a quarter
+    of the typical chord) is none."""
+    chord = np.linalg.norm(np.diff(q[vertices], axis=0), axis=1)
+    walked = np.diff(raw_cum[vertices])
+    ratio = walked / np.maximum(chord, 1e-300)
+    typical = float(np.median(chord))
+    extra = []
+    for k in np.flatnonzero(ratio > max(1.5, 2.0 * float(np.median(ratio)))):
+        span = q[vertices[k] : vertices[k + 1] + 1]
+        out = np.linalg.norm(span - span[0], axis=1)
+        i = int(np.argmax(out))
+        if min(out[i], float(np.linalg.norm(span[-1] - span[i]))) > 0.25 * typical:
+            extra.append(int(vertices[k]) + i)
+    turns = np.array(extra, dtype=int)
+    return np.unique(np.r_[vertices, turns]), turns
+
+
+def _counts(s: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Samples in each interval [edges[i], edges[i + 1]) (the last one closed)."""
+    idx = np.searchsorted(s, edges, side="left")
+    idx[-1] = s.size
+    return np.diff(idx)
+
+
+def _thin(s: np.ndarray, inner: np.ndarray) -> np.ndarray:
+    """The inner knots kept so that every knot interval holds enough samples."""
+    kept: list[float] = []
+    last = 0.0
+    for knot in inner:
+        left, right = _counts(s, np.array([last, knot, 1.0]))
+        if left >= _PER_INTERVAL and right >= _PER_INTERVAL:
+            kept.append(float(knot))
+            last = knot
+    return np.array(kept)
+
+
+def _lsq(s: np.ndarray, q: np.ndarray, inner: np.ndarray) -> BSpline | None:
+    """Quintic least-squares fit over [0, 1] with the inner knots; None if it breaks down."""
     from scipy.interpolate import make_lsq_spline
 
-    inner = np.linspace(0.0, 1.0, intervals + 1)[1:-1]
     knots = np.r_[[0.0] * (_DEGREE + 1), inner, [1.0] * (_DEGREE + 1)]
-    return make_lsq_spline(s, q, knots, k=_DEGREE)
+    try:
+        spline = make_lsq_spline(s, q, knots, k=_DEGREE)
+    except (ValueError, np.linalg.LinAlgError):  # knots without samples (Schoenberg-Whitney)
+        return None
+    return spline if np.isfinite(spline.c).all() else None
+
+
+def _between(s: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Points between neighbouring samples, the polyline there and the bow a smooth curve may
+    have from it: (s, polyline, bow, interval), bow per joint.
+
+    A smooth curve q(s) leaves the chord of an interval h by its sagitta h² |q''| / 8; four times
+    that, with q'' the samples' second divided difference on either side, is allowed on
+    top of the tolerance, so a fit may bow as the path does but not swing off it.
+    """
+    h = np.diff(s)
+    inner = np.flatnonzero(h > 0)
+    frac = np.arange(1, _BETWEEN + 1) / (_BETWEEN + 1)
+    lo = inner.repeat(_BETWEEN)
+    f = np.tile(frac, inner.size)
+    x = s[lo] + f * h[lo]
+    line = q[lo] + f[:, None] * (q[lo + 1] - q[lo])
+    slope = np.zeros_like(q[1:])
+    slope[inner] = (q[inner + 1] - q[inner]) / h[inner, None]
+    curve = np.zeros_like(q)
+    span = (s[2:] - s[:-2])[:, None]
+    curve[1:-1] = np.abs(
+        np.divide(2 * (slope[1:] - slope[:-1]), span, out=curve[1:-1], where=span > 0)
+    )
+    bow = 0.5 * h[:, None] ** 2 * np.maximum(curve[:-1], curve[1:])
+    return x, line, bow[lo], lo
+
+
+def _deviation(
+    spline: BSpline, s: np.ndarray, q: np.ndarray, allow: np.ndarray, grid: tuple
+) -> tuple[float, np.ndarray, np.ndarray]:
+    """Largest deviation at and between the samples, and the s where it exceeds the allowance."""
+    x, line, bow, lo = grid
+    at = np.abs(spline(s) - q).max(axis=1)
+    off = np.clip(np.abs(spline(x) - line) - bow, 0.0, None).max(axis=1)
+    room = np.minimum(allow[lo], allow[lo + 1])
+    bad = np.r_[s[at > allow], x[off > room]]
+    worst = np.r_[at / allow, off / room]
+    peak = float(max(at.max(), off.max() if off.size else 0.0))
+    return peak, bad, np.r_[s, x][np.argmax(worst)]
+
+
+def _refine(
+    s: np.ndarray, q: np.ndarray, allow: np.ndarray, inner: np.ndarray, grid: tuple
+) -> _Fit:
+    """Split the knot intervals where the fit leaves its allowance until it does nowhere."""
+    best = _Fit(None, inner, np.inf, 0.0, False)
+    for _ in range(64):
+        spline = _lsq(s, q, inner)
+        if spline is None:
+            return best
+        dev, bad, at = _deviation(spline, s, q, allow, grid)
+        best = _Fit(spline, inner, dev, float(at), not bad.size)
+        if not bad.size:
+            return best
+        edges = np.r_[0.0, inner, 1.0]
+        hit = np.unique(np.clip(np.searchsorted(edges, bad, side="right") - 1, 0, inner.size))
+        mids = _splits(s, edges, hit)
+        if not mids.size:
+            return best  # no interval can be split: as fine as the samples allow
+        inner = np.sort(np.r_[inner, mids])
+    return best
+
+
+def _splits(s: np.ndarray, edges: np.ndarray, hit: np.ndarray) -> np.ndarray:
+    """Midpoints of the knot intervals ``hit`` whose halves both keep enough samples."""
+    lo = np.searchsorted(s, edges[hit], side="left")
+    hi = np.searchsorted(s, edges[hit + 1], side="left")
+    mids = 0.5 * (edges[hit] + edges[hit + 1])
+    # where the middle has too few samples on one side, split between the middle samples
+    k = np.clip((lo + hi) // 2, 1, s.size - 1)
+    even = 0.5 * (s[k - 1] + s[k])
+    at = np.searchsorted(s, mids, side="left")
+    lean = np.minimum(at - lo, hi - at) < _PER_INTERVAL
+    mids = np.where(lean & (even > edges[hit]) & (even < edges[hit + 1]), even, mids)
+    at = np.searchsorted(s, mids, side="left")
+    left = at - np.searchsorted(s, edges[hit], side="left")
+    right = np.searchsorted(s, edges[hit + 1], side="left") - at
+    right[hit == edges.size - 2] += np.count_nonzero(s == 1.0)  # the last interval is closed
+    return mids[(left >= _PER_INTERVAL) & (right >= _PER_INTERVAL)]
+
+
+#: Growth of the path's q⁽ᵒʳᵈᵉʳ⁾(s) peak when the fit's resolution doubles, at two
+#: doublings, that marks a jump in q⁽ᵒʳᵈᵉʳ⁻¹⁾ (about 2 at a jump, 1.1 on smooth paths).
+STEEPENING = 1.3
+#: The same for q'' of few or noisy samples at 4, 8 and 16 knot intervals (about 1.6 at
+#: a corner, up to 1.3 on smooth paths sampled unevenly).
+SPARSE_STEEPENING = 1.45
+
+
+def _breaks(
+    fit: _Fit,
+    s: np.ndarray,
+    q: np.ndarray,
+    rows: np.ndarray,
+    order: int,
+    times: np.ndarray | None,
+    rough: bool,
+) -> tuple[tuple[PathBreak, ...], int]:
+    """The breaks of the path's derivatives 1 to order − 1, and the highest one judged.
+
+    As for sampled positions (:func:`fit_samples`), fits at several resolutions are
+    compared, here with 16, 32 and 64 knot intervals: a smooth path gives the same
+    derivatives at each, a break (a corner, a jump in curvature or in its rate) ones
+    that change by more than a quarter of their peak (:data:`BREAK_TOLERANCE`) at both
+    doublings, or a q⁽ᵒʳᵈᵉʳ⁾ peak that grows by :data:`STEEPENING` at both. Samples too
+    few for that (fewer than about 256) or noisy are judged at a quarter of the resolution
+    and for corners only (a q'' peak that grows): their noise or their own bending would
+    look like a mild break. The two coarse knot intervals at each end, where a
+    least-squares fit's derivatives are least determined, are not judged.
+    """
+    if fit.spline is None:
+        return (), 0
+    fine = _thin(s, np.linspace(0.0, 1.0, 65)[1:-1])
+    full = fine.size >= 63 and not rough
+    if not full:
+        fine = _thin(s, np.linspace(0.0, 1.0, 17)[1:-1])
+    coarse, coarser = fine[1::2], fine[3::4]
+    tried = [_lsq(s, q, k) for k in (coarser, coarse, fine)]
+    fits = [f for f in tried if f is not None]
+    if coarser.size + 1 < 4 or len(fits) < 3:
+        return (), 0  # too few samples to tell a break from the path's own bending
+    # full: jumps up to q⁽ᵒʳᵈᵉʳ⁻¹⁾; otherwise corners only (jumps in q'), seen in q''
+    top, nu = (order - 1, order) if full else (1, 2)
+    margin = 2.0 / (coarse.size + 1)
+    x = np.linspace(margin, 1.0 - margin, max(4001, 16 * fine.size))
+    width = int(np.ceil(x.size / (coarser.size + 1)))  # a coarsest knot interval
+    from scipy.ndimage import maximum_filter1d
+
+    def spread(v: np.ndarray) -> np.ndarray:  # a break moves by up to a knot interval
+        return maximum_filter1d(v, size=2 * width + 1, axis=0)
+
+    near = [_changes(fits[i], fits[i + 1], x, top) for i in range(2)]
+    found = np.minimum(*(spread(c) for c in near)).max(axis=1) > BREAK_TOLERANCE
+    length = float(np.linalg.norm(fits[2](x, nu=1), axis=1).max())  # |q'(s)|
+    peaks = [spread(np.abs(f(x, nu=nu)).max(axis=1)) for f in fits]
+    floor = max(1e-2 * max(float(p.max()) for p in peaks), 1e-2 * length)
+    grow = [peaks[i + 1] / np.maximum(peaks[i], floor) for i in range(2)]
+    found |= np.minimum(*grow) > (STEEPENING if full else SPARSE_STEEPENING)
+    hot = np.flatnonzero(found)
+    out = []
+    for run in np.split(hot, np.flatnonzero(np.diff(hot) > width) + 1) if hot.size else []:
+        wide = x[max(run[0] - width, 0) : run[-1] + width + 1]  # a knot interval each side
+        x0 = _locate(wide, s, q, fits[2], top + 1)
+        i = int(np.argmin(np.abs(s - x0)))
+        j = int(np.argmin(np.abs(x - x0)))
+        row = int(rows[i])
+        at = None if times is None else float(times[row])
+        worst = near[1][j]
+        out.append(PathBreak(float(x0), row + 1, int(np.argmax(worst)), float(worst.max()), at))
+    return tuple(out), top
+
+
+def _locate(x: np.ndarray, s: np.ndarray, q: np.ndarray, fine: BSpline, order: int) -> float:
+    """The s of a break found over ``x``: where the samples' own divided differences of
+    order 1 to order − 1 step most against their usual steps there (a corner steps in the
+    first, a jump in q⁽³⁾ in the third), else where the finest fit's q⁽ᵒʳᵈᵉʳ⁾ peaks."""
+    lo = max(int(np.searchsorted(s, x[0])) - order, 0)
+    hi = min(int(np.searchsorted(s, x[-1])) + order, s.size)
+    keep = np.r_[True, np.diff(s[lo:hi]) > 0]
+    xs, d = s[lo:hi][keep], q[lo:hi][keep]
+    best, at = 10.0, float(x[np.argmax(np.abs(fine(x, nu=order)).max(axis=1))])
+    for k in range(1, order):
+        if xs.size < k + 3:
+            break
+        d = np.diff(d, axis=0) / (xs[k:] - xs[:-k])[:, None]
+        steps = np.linalg.norm(np.diff(d, axis=0), axis=1)
+        ratio = float(steps.max() / max(float(np.median(steps)), 1e-300))
+        if ratio > best:  # a step 10 times the usual one, the clearest order wins
+            i = int(np.argmax(steps))
+            best, at = ratio, float(xs[i : i + k + 2].mean())
+    return at
+
+
+def _changes(one: BSpline, other: BSpline, x: np.ndarray, top: int) -> np.ndarray:
+    """Relative change of derivatives 1 to ``top`` between two fits, (x, joint)."""
+    rel = np.zeros((x.size, one.c.shape[1]))
+    floor = 0.0  # |q'(s)| is about the length: a derivative below 1 % of it is no geometry
+    for nu in range(1, top + 1):
+        a, b = one(x, nu=nu), other(x, nu=nu)
+        peak = max(float(np.abs(a).max()), float(np.abs(b).max()), floor)
+        floor = floor or 1e-2 * peak
+        if peak > 0:
+            rel = np.maximum(rel, np.abs(a - b) / peak)
+    return rel
+
+
+def _blend(
+    s: np.ndarray,
+    q: np.ndarray,
+    breaks: tuple[PathBreak, ...],
+    tol: float,
+    blend: float,
+    grid: tuple,
+    start: np.ndarray,
+) -> _Fit:
+    """A fit within ``blend`` around each break and ``tol`` elsewhere.
+
+    The knots a fit within ``blend`` everywhere has set the width of each break's window
+    (two knot intervals each side): there the allowed deviation falls from ``blend`` at
+    the break to ``tol`` at the window's edges, and the fit is refined until it is within
+    that, so each break is rounded by a local C⁴ transition within the stated deviation.
+    """
+    coarse = _refine(s, q, np.full(s.size, blend), start, grid)
+    if coarse.spline is None:
+        return coarse
+    edges = np.r_[0.0, coarse.knots, 1.0]
+    allow = np.full(s.size, tol)
+    for b in breaks:
+        i = int(np.clip(np.searchsorted(edges, b.s, side="right") - 1, 0, edges.size - 2))
+        reach = 2.0 * (edges[i + 1] - edges[i])
+        taper = np.clip(1.0 - np.abs(s - b.s) / reach, 0.0, 1.0)
+        allow = np.maximum(allow, tol + (blend - tol) * taper)
+    return _refine(s, q, allow, coarse.knots, grid)
 
 
 def fit_path(
     positions: object,
     *,
     tolerance: float = PATH_TOLERANCE,
+    blend: float | None = None,
+    order: int = ORDER,
+    times: object = None,
     name: str = "path",
 ) -> PathSpline:
     """Fit a C⁴ path through sampled positions, parameterized by normalized arc length.
 
     Timing is not used: samples that do not move (rest, repeated points) are dropped, the
-    rest are placed at their normalized chord length s ∈ [0, 1] in joint space, and a
-    quintic least-squares spline with uniform knots is refined (doubling the knots) until it
-    is within ``tolerance`` of every sample. Time it with :class:`PathRestToRest` or the
-    timing optimizer.
+    rest are placed at their normalized arc length s ∈ [0, 1] in joint space (measured
+    along a polyline through samples about 1/200 of the path apart, so that noise does not
+    lengthen it), and a quintic least-squares spline is refined,
+    splitting its knot intervals where it is off, until it is within ``tolerance`` of
+    every sample and of the samples' polyline between them (beyond the bow a smooth curve
+    through them has). Time it with :class:`PathRestToRest` or the timing optimizer.
+
+    A path whose geometry is not smooth enough for the model (a corner, a reversal, a jump
+    in curvature or, for ``order`` 4, in its rate of change) would get an answer set by
+    the tolerance: it is refused, saying where, unless ``blend`` is given, the deviation
+    allowed around each such break, which is then rounded by a local C⁴ transition.
 
     Parameters
     ----------
     positions : array_like, shape (m, dof)
         Joint positions along the path, rad (m for prismatic joints).
     tolerance : float
-        Largest accepted position deviation from a sample, rad (m).
+        Largest accepted position deviation from the samples, rad (m).
+    blend : float, optional
+        Largest deviation from the samples around a break, rad; None refuses breaks.
+    order : {4, 3, 2}
+        Highest derivative the model needs: the geometry must be C³ for 4 (elastic), C² for
+        3 (rigid with a jerk limit), C¹ for 2 (rigid).
+    times : array_like, shape (m,), optional
+        The samples' times, s, used only to say where a break is.
     name : str
         Name used in error messages.
 
     Returns
     -------
     PathSpline
+
+    Raises
+    ------
+    InputError
+        For too few moving samples, a path no spline fits within the tolerance, or a break
+        without ``blend``.
 
     Examples
     --------
@@ -623,38 +1044,213 @@ def fit_path(
     (True, 1.0)
     """
     tol = positive_scalar("tolerance", tolerance)
+    wide = None if blend is None else positive_scalar("blend", blend)
+    if order not in _ORDINAL:
+        raise InputError(f"order: expected 2, 3 or 4, got {order!r}")
     q = np.asarray(positions, dtype=float)
     if q.ndim == 1:
         q = q[:, None]
     _check_samples(np.arange(q.shape[0], dtype=float), q, name)
-    step = np.linalg.norm(np.diff(q, axis=0), axis=1)
-    length = float(step.sum())
-    if not length > 0:
-        raise _refuse(name, "samples of a path that moves", "all samples at the same position")
-    keep = np.r_[True, step > 1e-12 * length]
-    keep[-1] = True
-    q = q[keep]
-    s = np.r_[0.0, np.cumsum(step[keep[1:]])] / length
-    s[-1] = 1.0
-    if s.size < 2 * (_DEGREE + 1):
-        raise _refuse(name, f"at least {2 * (_DEGREE + 1)} distinct path points", f"{s.size}")
-    most = s.size - _DEGREE - 1
-    intervals, spline, dev = 4, None, np.inf
-    while True:
-        n = min(intervals, most)
-        try:
-            spline = _path_fit(s, q, n)
-        except (ValueError, np.linalg.LinAlgError):  # knots without samples (Schoenberg-Whitney)
-            break
-        dev = float(np.abs(spline(s) - q).max())
-        if dev <= tol or n == most:
-            break
-        intervals *= 2
-    if spline is None or dev > tol:
-        raise _refuse(
-            name,
-            f"a path a C⁴ spline fits within {tol:g} (the tolerance)",
-            f"a largest deviation of {dev:.3g} with {n} knot intervals: the samples are "
-            "noisy or the path has corners; raise the tolerance",
+    t = None if times is None else _check_samples(times, q, name)[0]
+    rows, q = _moving(q, name)
+    s, idx, length, roughness = _arc_length(q)
+    q, rows = q[idx], rows[idx]
+    need = 2 * (_DEGREE + 1)
+    if s.size < need:
+        raise _refuse(name, f"at least {need} distinct path points", f"{s.size}")
+    grid = _between(s, q)
+    start = _thin(s, np.linspace(0.0, 1.0, 5)[1:-1])
+    fit = _refine(s, q, np.full(s.size, tol), start, grid)
+    breaks, checked = _breaks(fit, s, q, rows, order, t, roughness > 1.01)
+    noisy = roughness > 1.01
+    if breaks and wide is None and (fit.ok or not noisy):  # noise above tol: no breaks
+        raise _break_error(name, breaks, order)
+    if breaks and wide is not None:
+        fit = _blend(s, q, breaks, tol, wide, grid, start)
+    if not fit.ok:
+        within = f"{tol:g} ({wide:g} at breaks)" if breaks and wide is not None else tol
+        raise _fit_error(name, fit, within, roughness)
+    return PathSpline(
+        s, q, fit.spline, fit.deviation, length, tol, wide, order, breaks, roughness, checked
+    )
+
+
+def _break_error(name: str, breaks: tuple[PathBreak, ...], order: int) -> InputError:
+    smooth = {4: "C³", 3: "C²", 2: "C¹"}[order]
+    first = breaks[0]
+    more = f" and {len(breaks) - 1} more" if len(breaks) > 1 else ""
+    nu = "⁽" + {4: "³", 3: "²", 2: "¹"}[order] + "⁾"
+    return _refuse(
+        name,
+        f"a path whose geometry is {smooth} (the model needs it smooth to that order)",
+        f"a corner, reversal or jump in curvature{' or its rate' if order == 4 else ''} at "
+        f"{first.where()}{more} (joint {first.joint + 1}): there the fit's derivatives up "
+        f"to q{nu}(s) steepen with its resolution, so the answer would be set by the fit's "
+        "tolerance; give a blend (the deviation allowed around each break, rad) to round "
+        "each break within it, or samples of a smooth path",
+    )
+
+
+def _fit_error(name: str, fit: _Fit, within: object, roughness: float) -> InputError:
+    if fit.spline is None:
+        got = "no determined fit (too few samples between the knots)"
+    else:
+        why = (
+            f"noisy (their polyline is {100 * (roughness - 1):.3g} % longer than their arc length)"
+            if roughness > 1.01
+            else "too sparse or noisy for the tolerance"
         )
-    return PathSpline(s, q, spline, dev, length)
+        got = (
+            f"a largest deviation of {fit.deviation:.3g} rad near s = {fit.at:.3g} with "
+            f"{fit.knots.size + 1} knot intervals, as fine as the samples allow: the samples "
+            f"are {why}; raise the tolerance, or give finer samples"
+        )
+    return _refuse(name, f"a path a C⁴ spline fits within {within} at and between samples", got)
+
+
+# -- stops and reversals -------------------------------------------------------------------
+
+#: Speed, relative to the samples' peak, below which a planner's path is at rest.
+REST_SPEED = 1e-3
+
+
+def path_stops(positions: object, times: object = None) -> np.ndarray:
+    """Where sampled positions stop inside the path (a rest, from the times) or reverse.
+
+    A path that stops or turns back is not one smooth geometry: it is split there into
+    segments, each timed rest to rest (:class:`PathChain`), which is what its motion does.
+
+    Parameters
+    ----------
+    positions : array_like, shape (m, dof)
+    times : array_like, shape (m,), optional
+        Sample times, s: where the speed (a central difference over m / 1000 steps, so
+        that noise does not look like a rest) is below :data:`REST_SPEED` of its peak,
+        the path rests; a rest inside it splits it at its slowest sample. Without times
+        only reversals are found.
+
+    Returns
+    -------
+    ndarray of int
+        Indices of the samples to split at, increasing, neither the first nor the last.
+
+    Examples
+    --------
+    >>> u = np.linspace(0.0, 1.0, 101)
+    >>> q = np.r_[u, 1.0 - u[1:]][:, None] * [1.0, 2.0]
+    >>> path_stops(q).tolist()
+    [100]
+    """
+    q = np.asarray(positions, dtype=float)
+    if q.ndim == 1:
+        q = q[:, None]
+    m = q.shape[0]
+    step = np.linalg.norm(np.diff(q, axis=0), axis=1)
+    stops: list[int] = []
+    if times is not None:
+        t = np.asarray(times, dtype=float)
+        dt = np.diff(t)
+        if t.size == m and np.all(dt > 0) and np.isfinite(t).all():
+            h = max(1, m // 2000)  # speed over 2h steps: noise does not look like a rest
+            speed = np.linalg.norm(q[2 * h :] - q[: -2 * h], axis=1) / (t[2 * h :] - t[: -2 * h])
+            slow = np.flatnonzero(speed < REST_SPEED * speed.max())  # speed[i]: sample i + h
+            for run in np.split(slow, np.flatnonzero(np.diff(slow) > 1) + 1):
+                if run.size and run[0] > 0 and run[-1] < speed.size - 1:
+                    stops.append(int(run[np.argmin(speed[run])]) + h)
+    total = float(step.sum())
+    if total > 0:
+        rows = np.r_[0, 1 + np.flatnonzero(step > 1e-12 * total)]
+        if rows.size > 2:
+            raw_cum, raw = _polyline(q[rows], np.arange(rows.size))
+            marks = np.searchsorted(raw_cum, np.arange(0.0, raw, raw / 200.0))
+            vertices, turns = _turns(q[rows], raw_cum, np.unique(np.r_[marks, rows.size - 1]))
+            d = np.diff(q[rows][vertices], axis=0)
+            n = np.linalg.norm(d, axis=1)
+            cos = np.einsum("ij,ij->i", d[:-1], d[1:]) / np.maximum(n[:-1] * n[1:], 1e-300)
+            real = np.minimum(n[:-1], n[1:]) > 0.25 * float(np.median(n))  # not noise
+            sharp = vertices[1:-1][(cos < -0.5) & real]
+            close = 2 * (_DEGREE + 1)  # a turn at a rest found from the times is that rest
+            turned = sorted(int(rows[k]) for k in np.r_[turns, sharp])
+            stops += [i for i in turned if all(abs(i - r) > close for r in stops)]
+    near = sorted(i for i in set(stops) if 0 < i < m - 1)
+    near = [i for j, i in enumerate(near) if j == 0 or i - near[j - 1] > 2 * (_DEGREE + 1)]
+    return _apart(q, near)
+
+
+def _apart(q: np.ndarray, stops: list[int]) -> np.ndarray:
+    """The stops with enough motion between them: at least 12 samples (a fit needs them)
+    and 1 % of the path's extent each side (a noisy near-rest at an end is none)."""
+    extent = float(np.linalg.norm(q - q[0], axis=1).max())
+    kept: list[int] = []
+    for k, i in enumerate(stops):
+        lo = kept[-1] if kept else 0
+        hi = stops[k + 1] if k + 1 < len(stops) else q.shape[0] - 1
+        moves = [
+            float(np.linalg.norm(q[a : b + 1] - q[i], axis=1).max()) for a, b in ((lo, i), (i, hi))
+        ]
+        if (
+            i - lo >= 2 * (_DEGREE + 1)
+            and hi - i >= 2 * (_DEGREE + 1)
+            and min(moves) > 1e-2 * extent
+        ):
+            kept.append(i)
+    return np.array(kept, dtype=int)
+
+
+@dataclass(frozen=True, eq=False)
+class PathChain:
+    """Trajectories run one after the other: the segments of a path that stops or reverses.
+
+    Each segment starts and ends at rest (e.g. a :class:`PathRestToRest`), so the chain is
+    as smooth as its segments; its uniform scalings are the intersection of theirs.
+
+    Parameters
+    ----------
+    segments : sequence of Trajectory
+        At least one, all with the same number of joints.
+
+    Examples
+    --------
+    >>> a = RestToRest([0.0], [1.0], 1.0)
+    >>> b = RestToRest([1.0], [0.0], 2.0)
+    >>> chain = PathChain((a, b))
+    >>> chain.duration, chain.derivatives([0.5, 1.0, 2.0])[0, :, 0].tolist()
+    (3.0, [0.5, 1.0, 0.5])
+    """
+
+    segments: tuple[Trajectory, ...]
+
+    def __post_init__(self) -> None:
+        segs = tuple(self.segments)
+        if not segs or any(not isinstance(x, Trajectory) for x in segs):
+            raise InputError("segments: expected at least one trajectory")
+        if len({x.dof for x in segs}) != 1:
+            raise InputError(
+                f"segments: expected trajectories of one dof, got {[x.dof for x in segs]}"
+            )
+        object.__setattr__(self, "segments", segs)
+
+    @property
+    def starts(self) -> np.ndarray:
+        """Start time of each segment, s."""
+        return np.r_[0.0, np.cumsum([x.duration for x in self.segments])[:-1]]
+
+    @property
+    def duration(self) -> float:
+        return float(sum(x.duration for x in self.segments))
+
+    @property
+    def dof(self) -> int:
+        return self.segments[0].dof
+
+    def derivatives(self, t: object) -> np.ndarray:
+        t = check_times(t, self.duration)
+        starts = self.starts
+        which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
+        out = np.empty((ORDER + 1, t.size, self.dof))
+        for k, seg in enumerate(self.segments):
+            here = which == k
+            if here.any():
+                local = np.clip(t[here] - starts[k], 0.0, seg.duration)
+                out[:, here] = seg.derivatives(local)
+        return out

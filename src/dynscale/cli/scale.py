@@ -69,6 +69,10 @@ def run(args: argparse.Namespace) -> int:
             "cases": {job.name: scaling_json(result.results, job.robot)},
             "trajectory": trajectory_json(job),
         }
+        if result.blend is not None:
+            out["path_blend"] = result.blend.to_dict()
+        if result.segments:
+            out["segments"] = list(result.segments)
         if files:
             out["plots"] = [str(f) for f in files]
         if report_path is not None:

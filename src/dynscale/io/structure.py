@@ -70,6 +70,7 @@ TRAJECTORY_KEYS: dict[str, tuple[str, ...]] = {
         "message",
         "duration",
         "tolerance",
+        "blend",
         "ignore_joints",
     ),
 }
