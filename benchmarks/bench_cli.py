@@ -37,8 +37,8 @@ SCALE_RECORDED = 1.0  # s, `dynscale scale examples/case1.toml` warm before the 
 #: What ``import dynscale`` imported before it became lazy (the eager ``__init__``).
 EAGER_IMPORT = (
     "import dynscale.certify, dynscale.jets, dynscale.limits, dynscale.model, "
-    "dynscale.optimize, dynscale.paper, dynscale.polynomials, dynscale.scaling, "
-    "dynscale.simulate, dynscale.timing, dynscale.trajectory, dynscale.verify"
+    "dynscale.paper, dynscale.polynomials, dynscale.scaling, dynscale.simulation, "
+    "dynscale.timing, dynscale.trajectory, dynscale.verification"
 )
 
 

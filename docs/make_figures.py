@@ -11,7 +11,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 import dynscale as ds
-from dynscale import plotting
+from dynscale import plots
 
 FOLDER = Path(__file__).parent
 
@@ -57,7 +57,7 @@ def intervals_case1() -> Path:
     result = ds.scale(case.robot, case.trajectory, case.limits, samples=51)
     fig = Figure(figsize=(7, 3.6), layout="constrained")
     ax = fig.add_subplot()
-    plotting.plot_intervals(result, 1, ax=ax)
+    plots.plot_intervals(result, 1, ax=ax)
     ax.set_title("Case I, elastic model: Λ(2, t) at 51 samples")
     return _save(fig, "intervals_case1.png")
 
@@ -71,7 +71,7 @@ def island_case3() -> Path:
     }
     fig = Figure(figsize=(7, 3.2), layout="constrained")
     ax = fig.add_subplot()
-    plotting.plot_sets(results, ax=ax)
+    plots.plot_sets(results, ax=ax)
     ax.set_title("Case III at 51 samples: Λ per joint and overall")
     return _save(fig, "island_case3.png")
 

@@ -45,7 +45,7 @@ def test_scale_does_not_import_plotting_optimizer_or_integrator(tmp_path):
         f"    main(['scale', {str(CASE1)!r}])"
     )
     loaded = _loaded(code)
-    for name in ("matplotlib", "casadi", "scipy.integrate", "dynscale.optimize"):
+    for name in ("matplotlib", "casadi", "scipy.integrate", "dynscale.timing.driver"):
         assert name not in loaded, name
 
 
@@ -59,9 +59,9 @@ def test_lazy_namespace_is_complete():
         _ = dynscale.no_such_name
 
 
-def test_function_named_like_its_module_stays_the_function():
+def test_importing_a_module_keeps_the_function_of_the_namespace():
     code = (
-        "import dynscale.verify, dynscale.simulate, dynscale\n"
+        "import dynscale.verification, dynscale.simulation, dynscale\n"
         "print(callable(dynscale.verify), callable(dynscale.simulate))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

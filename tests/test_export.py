@@ -22,11 +22,10 @@ import yaml
 from dynscale import InputError, RestToRest, SplineTrajectory, planar_2r, scale
 from dynscale.cli import main
 from dynscale.errors import OutputError
-from dynscale.io import export
+from dynscale.io import export, load_job
 from dynscale.io.export import TOPIC, csv_header, joint_trajectory, write_motion
-from dynscale.jobfile import load_job
 from dynscale.motion import (
-    QUANTITIES,
+    MOTION_ARRAYS,
     Motion,
     motion_from_derivatives,
     motion_times,
@@ -98,7 +97,7 @@ def test_scaled_motion_is_the_trajectory_retimed_by_hand(lam):
         m = scaled_motion(robot, original, lam, model=model, rate=400.0)
         ref = scaled_motion(robot, by_hand, 1.0, model=model, rate=400.0)
         assert np.allclose(m.time, ref.time, rtol=0, atol=1e-12)
-        for key in QUANTITIES:
+        for key in MOTION_ARRAYS:
             a, b = getattr(m, key), getattr(ref, key)
             assert np.allclose(a, b, rtol=1e-8, atol=1e-8 * np.abs(b).max()), (model, key)
 
@@ -198,17 +197,17 @@ def test_csv_reads_back(motion, tmp_path):
     assert rows[0][:3] == ["t", *names] and rows[0][-1] == "spring_torque:joint2"
     data = np.array(rows[1:], dtype=float)
     assert np.array_equal(data[:, 0], motion.time)  # written as repr: read back exactly
-    for k, key in enumerate(QUANTITIES):
+    for k, key in enumerate(MOTION_ARRAYS):
         assert np.array_equal(data[:, 1 + 2 * k : 3 + 2 * k], getattr(motion, key)), key
 
 
 def test_npz_reads_back(motion, tmp_path):
     path = write_motion(motion, tmp_path / "motion.npz")
     with np.load(path, allow_pickle=False) as data:
-        assert sorted(data.files) == sorted(["t", "joint_names", *QUANTITIES])
+        assert sorted(data.files) == sorted(["t", "joint_names", *MOTION_ARRAYS])
         assert data["joint_names"].tolist() == ["joint1", "joint2"]
         assert np.array_equal(data["t"], motion.time)
-        for key in QUANTITIES:
+        for key in MOTION_ARRAYS:
             assert np.array_equal(data[key], getattr(motion, key)), key
 
 
@@ -467,8 +466,8 @@ def test_cli_scale_export_as_a_subprocess(tmp_path):
 
 @pytest.fixture(scope="module")
 def case_i_timing():
-    from dynscale.optimize import optimize_timing
     from dynscale.paper import paper_case
+    from dynscale.timing import optimize_timing
 
     case = paper_case("I")
     return optimize_timing(case.robot, case.trajectory, case.limits, levels=1)

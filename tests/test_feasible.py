@@ -9,7 +9,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dynscale._pipeline import solve_compact
 from dynscale.feasible import (
     LOWER,
     NO_BOUND,
@@ -17,6 +16,7 @@ from dynscale.feasible import (
     Bound,
     RowSets,
     intersect_rows,
+    solve_compact,
     solve_rows,
 )
 from dynscale.intervals import IntervalSet

@@ -480,7 +480,7 @@ def test_a_joint_that_stays_put_has_zero_derivatives() -> None:
 
 
 def test_sampled_positions_of_a_joint_that_stays_put() -> None:
-    from dynscale.jobfile import fit_samples
+    from dynscale.trajectory import fit_samples
 
     t = np.linspace(0.0, 2.0, 41)
     q = np.column_stack([np.full(t.size, -0.4), np.sin(t)])

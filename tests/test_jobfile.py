@@ -1,4 +1,4 @@
-"""Tests of dynscale.jobfile: the shipped job files, and every documented job-file error."""
+"""Tests of dynscale.io: the shipped job files, and every documented job-file error."""
 
 import doctest
 import shutil
@@ -10,17 +10,16 @@ import numpy as np
 import pytest
 
 import dynscale
-from dynscale.jobfile import (
+from dynscale.io import (
     Job,
     JobFileError,
     JobFileTypeError,
     JobResult,
-    SampledTrajectory,
-    fit_samples,
     job_from_dict,
     load_job,
 )
 from dynscale.paper import paper_case
+from dynscale.trajectory import SampledTrajectory, fit_samples
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -149,7 +148,6 @@ def test_ur5_job_file():
 def test_sampled_panda_job_file():
     job = load_job(EXAMPLES / "panda_samples.toml")
     assert isinstance(job.trajectory, SampledTrajectory)
-    assert SampledTrajectory is dynscale.trajectory.SampledTrajectory  # re-exported
     assert job.trajectory.duration == pytest.approx(1.2)
     assert job.trajectory.fit_error[4] < 0.1
     assert job.run(samples=31)["elastic"].success

@@ -1,4 +1,4 @@
-"""Tests of dynscale.timing (the twelve-monomial polynomial) and dynscale.optimize."""
+"""Tests of dynscale.timing: the twelve-monomial polynomial and the optimizer."""
 
 import json
 
@@ -7,9 +7,9 @@ import pytest
 
 import dynscale
 from dynscale.jets import dynamics_jets
-from dynscale.optimize import dense_check, optimize_timing
 from dynscale.paper import paper_case
 from dynscale.polynomials import lambda_polynomials
+from dynscale.quantities import NAMES
 from dynscale.timing import (
     MONOMIALS,
     WEIGHTS,
@@ -17,8 +17,10 @@ from dynscale.timing import (
     TimedPath,
     TimingOptions,
     chain_rule,
+    dense_check,
     direct_quantities,
     monomial_values,
+    optimize_timing,
     path_derivatives,
     timing_polynomials,
 )
@@ -28,15 +30,7 @@ pytest.importorskip("casadi")
 #: Knot intervals of the first refinement level by default.
 FIRST = TimingOptions().initial_intervals
 
-QUANTITIES = (
-    "torque",
-    "transmission_torque",
-    "deflection",
-    "motor_velocity",
-    "link_velocity",
-    "link_acceleration",
-    "link_jerk",
-)
+QUANTITIES = NAMES  # every limited quantity (tests/test_quantities.py: every layer's list)
 
 
 # --- the twelve-monomial polynomial -------------------------------------------------------
@@ -447,10 +441,22 @@ def test_options_object_and_keyword_overrides():
 
 def test_finer_levels_never_end_worse():
     case = paper_case("I")
-    res = optimize_timing(case.robot, case.trajectory, case.limits, levels=2, simulate=False)
-    best = [lv.certified_T for lv in res.levels]
-    assert len(best) == 2 and best[1] <= best[0]
-    assert res.T <= best[-1] * (1 + 1e-6)  # the continuous certificate may slow it by ~rtol
+    runs = [
+        optimize_timing(case.robot, case.trajectory, case.limits, levels=k, simulate=False)
+        for k in (1, 2)
+    ]
+    # The oracles: the certified uniform scaling, and the core's dense check of each law.
+    uniform = dynscale.scale_certified(case.robot, case.trajectory, case.limits).fastest_time
+    tau = np.linspace(0.0, 1.0, 4001)
+    for res in runs:
+        assert res.success and res.certified
+        check = dense_check(case.robot, res.motion, (case.limits,), "elastic", tau * res.T)
+        assert check.max_ratio <= 1.0 + 1e-6
+        assert res.T < 0.9 * uniform  # the optimizer's gain is kept, not the start
+    one, two = runs  # measured: 0.2909 s and 0.2865 s against 0.3943 s uniform
+    assert two.T <= one.T * (1 + 1e-6)  # the continuous certificate may slow it by ~rtol
+    # what a level reports is its own certified time or an earlier, better one
+    assert two.levels[-1].certified_T == pytest.approx(two.T, rel=1e-6)
 
 
 def test_nlp_rows_equal_the_core_dynamics_at_its_points(case_i_fast):

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import dynscale._pipeline as pipeline
+import dynscale._problem as pipeline
 from dynscale import RestToRest, planar_2r, scale
 from dynscale.errors import InputError
 

@@ -1,5 +1,8 @@
 """Tests of dynscale.plots: the table of figures, end markers, joint names, panel grids,
-the deflection and comparison figures, and the old dynscale.plotting alias."""
+the deflection and comparison figures."""
+
+import dataclasses
+from pathlib import Path
 
 import matplotlib
 
@@ -10,25 +13,8 @@ import pytest
 from matplotlib.figure import Figure
 
 import dynscale
-from dynscale import plots, plotting
-from dynscale.paper import paper_case
+from dynscale import plots
 from dynscale.polynomials import polyval
-
-
-@pytest.fixture(scope="module")
-def case_ii():
-    case = paper_case("II")
-    res = {
-        m: dynscale.scale(case.robot, case.trajectory, case.limits, samples=51, model=m)
-        for m in ("elastic", "rigid")
-    }
-    return case, res
-
-
-def test_alias_module_keeps_the_names():
-    for name in plots.__all__:
-        assert getattr(plotting, name) is getattr(plots, name)
-    assert plotting._torque_panels is plots.torque_panels
 
 
 @pytest.mark.parametrize("n", range(1, 11))
@@ -42,8 +28,8 @@ def test_panel_grid_has_no_empty_panels(n):
     assert spans == {2}
 
 
-def test_torques_mark_the_end_at_lambda_max(case_ii):
-    case, res = case_ii
+def test_torques_mark_the_end_at_lambda_max(models_ii):
+    case, res = models_ii
     r = res["elastic"]
     (end,) = [e for e in r.ends if e.end == "upper"]
     drawn = plots.plot_torques(r, r.lambda_max, ax=Figure().add_subplot())
@@ -59,8 +45,8 @@ def test_torques_mark_the_end_at_lambda_max(case_ii):
     assert plots.plot_torques(r, 1.0, ax=Figure().add_subplot()).ends == []
 
 
-def test_joint_names_in_figures(case_ii):
-    _, res = case_ii
+def test_joint_names_in_figures(models_ii):
+    _, res = models_ii
     names = ["shoulder", "elbow"]
     drawn = plots.plot_torques(res["rigid"], 1.0, ax=Figure().add_subplot(), joint_names=names)
     assert [line.get_label() for line in drawn.torques] == [
@@ -75,8 +61,8 @@ def test_joint_names_in_figures(case_ii):
     assert "λ > 1" in drawn.ax.get_ylabel()
 
 
-def test_deflection_panels_draw_theta_minus_q(case_ii):
-    _, res = case_ii
+def test_deflection_panels_draw_theta_minus_q(models_ii):
+    _, res = models_ii
     r = res["elastic"]
     fig = plots.torque_panels(r, r.lambda_max, "h", "deflection")
     want = polyval(r.polynomials.deflection, r.lambda_max)
@@ -88,8 +74,8 @@ def test_deflection_panels_draw_theta_minus_q(case_ii):
         assert "θ − q" in ax.get_ylabel() or j > 0
 
 
-def test_compare_panels_hold_both_models(case_ii):
-    _, res = case_ii
+def test_compare_panels_hold_both_models(models_ii):
+    _, res = models_ii
     fig = plots.compare_torque_panels(res, 1.0, "h")
     assert len(fig.axes) == 2
     for j, ax in enumerate(fig.axes):
@@ -101,8 +87,8 @@ def test_compare_panels_hold_both_models(case_ii):
         assert not np.allclose(el.get_ydata(), ri.get_ydata())
 
 
-def test_job_figures_follow_their_plan_and_captions(case_ii, tmp_path):
-    _, res = case_ii
+def test_job_figures_follow_their_plan_and_captions(models_ii, tmp_path):
+    _, res = models_ii
     names = ["shoulder", "elbow"]
     plan = plots.job_figure_plan(res, "c2", joint_names=names)
     files = plots.job_figures(res, tmp_path, name="c2", joint_names=names)
@@ -125,8 +111,22 @@ def test_job_figures_follow_their_plan_and_captions(case_ii, tmp_path):
     assert all(f.read_bytes()[:4] == b"\x89PNG" for f in files)
 
 
-def test_report_reads_captions_from_the_table(tmp_path):
-    from dynscale.jobfile import job_from_dict
+def _captions(text: str) -> dict[str, str]:
+    """File stem → caption of every figure of a Markdown report, in order (numbered 1, 2, …)."""
+    out = {}
+    for k, block in enumerate(text.split("![Figure ")[1:], start=1):
+        head, _, rest = block.partition("\n\n")
+        number, _, link = head.partition("](")
+        assert number == str(k)
+        caption = rest.split("\n\n")[0]
+        assert caption.startswith(f"**Figure {k}.** ")
+        out[Path(link.removesuffix(")")).stem] = caption.removeprefix(f"**Figure {k}.** ")
+    return out
+
+
+def test_report_reads_captions_from_the_table(tmp_path, monkeypatch):
+    from dynscale.io import job_from_dict
+    from dynscale.plots.figures import FIGURES
     from dynscale.report import markdown_report
 
     job = job_from_dict(
@@ -147,10 +147,31 @@ def test_report_reads_captions_from_the_table(tmp_path):
     )
     result = job.run()
     files = plots.job_figures(result.results, tmp_path, name="c2")
-    text = markdown_report(job, result, files, base=tmp_path)
-    plan = plots.job_figure_plan(dict(result.results), "c2")
-    for k, p in enumerate(plan, start=1):
-        assert f"**Figure {k}.** {p.caption}" in text
+    found = _captions(markdown_report(job, result, files, base=tmp_path))
+    assert list(found) == [f.stem for f in files]  # every file, in order, once
+    # The expected words are written here; the numbers are the scaling's (not the plots').
+    res = result.results["elastic"]
+    top = next(e for e in res.ends if e.end == "upper" and e.lam == res.lambda_max)
+    low = next(e for e in res.ends if e.end == "lower" and e.lam == res.lambda_min)
+    assert (top.joint, low.joint) == (1, 0)  # λ_max set by joint 2, λ_min by joint 1
+    expected = {
+        "c2_elastic_torques_lambda1": "Motor torques of the elastic model for the motion as "
+        "given (λ = 1), against the torque limits.",
+        "c2_elastic_torques_lambda_max": f"Motor torques of the elastic model at λ_max = "
+        f"{res.lambda_max:.4g}, the fastest feasible scaling; the circle marks where λ_max "
+        "is set: the torque upper bound of joint 2.",
+        "c2_elastic_torques_lambda_min": f"Motor torques of the elastic model at λ_min = "
+        f"{res.lambda_min:.4g}, the slowest feasible scaling; the circle marks where λ_min "
+        "is set: the torque upper bound of joint 1.",
+        "c2_elastic_intervals_joint2": "Λ(2, t) of joint 2, the joint that sets λ_max of the "
+        "elastic model.",
+    }
+    assert {stem: found[stem] for stem in expected} == expected
+    # The table is where the report reads them: a caption changed there is changed in it.
+    changed = dataclasses.replace(FIGURES["sets"], caption="Changed caption of {name}.")
+    monkeypatch.setitem(FIGURES, "sets", changed)
+    again = _captions(markdown_report(job, result, files, base=tmp_path))
+    assert again["c2_sets"] == "Changed caption of c2."
 
 
 def test_zero_joints_refused(tmp_path):
@@ -172,8 +193,8 @@ def test_optimize_figures_draw_only_what_is_given(tmp_path):
     assert [f.name for f in files] == ["x_sdot.png"]
 
 
-def test_figure_names_cannot_leave_the_folder(case_ii, tmp_path):
-    _, res = case_ii
+def test_figure_names_cannot_leave_the_folder(models_ii, tmp_path):
+    _, res = models_ii
     with pytest.raises(dynscale.InputError, match="path separators"):
         plots.job_figures(res, tmp_path / "in", name="../out")
     assert not list(tmp_path.rglob("*.png"))

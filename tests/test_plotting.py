@@ -1,4 +1,4 @@
-"""Tests of dynscale.plotting: the artists carry the computed data, and the paper's files."""
+"""Tests of dynscale.plots: the artists carry the computed data, and the paper's files."""
 
 import subprocess
 import sys
@@ -13,7 +13,7 @@ import pytest
 from matplotlib.figure import Figure
 
 import dynscale
-from dynscale import plotting
+from dynscale import plots
 from dynscale.paper import paper_case
 
 
@@ -24,16 +24,6 @@ def _results(name: str, samples: int = 51) -> tuple:
         for m in ("elastic", "rigid")
     }
     return case, res
-
-
-@pytest.fixture(scope="module")
-def case_i():
-    return _results("I")
-
-
-@pytest.fixture(scope="module")
-def case_ii():
-    return _results("II")
 
 
 @pytest.fixture(autouse=True)
@@ -51,7 +41,7 @@ def _finite(x: float) -> bool:
 
 
 def test_import_does_not_import_matplotlib():
-    code = "import sys, dynscale.plotting; print('matplotlib' in sys.modules)"
+    code = "import sys, dynscale.plots; print('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 
@@ -60,10 +50,10 @@ def test_import_does_not_import_matplotlib():
 
 
 @pytest.mark.parametrize("lam", [1.0, 2.0])
-def test_torques_lines_carry_scaled_torque(case_i, lam):
-    _, res = case_i
+def test_torques_lines_carry_scaled_torque(models_i, lam):
+    _, res = models_i
     r = res["elastic"]
-    drawn = plotting.plot_torques(r, lam)
+    drawn = plots.plot_torques(r, lam)
     assert drawn.ax.figure is not None
     u, t = r.scaled_torque(lam), r.scaled_times(lam)
     assert len(drawn.torques) == 2
@@ -74,10 +64,10 @@ def test_torques_lines_carry_scaled_torque(case_i, lam):
     assert drawn.torques[1].get_linestyle() == "--"
 
 
-def test_torques_limits_at_plus_minus_u(case_i):
-    case, res = case_i
+def test_torques_limits_at_plus_minus_u(models_i):
+    case, res = models_i
     ax = _axes()
-    drawn = plotting.plot_torques(res["rigid"], 1.5, ax=ax)
+    drawn = plots.plot_torques(res["rigid"], 1.5, ax=ax)
     assert drawn.ax is ax
     upper = case.limits.upper
     for j in range(2):
@@ -90,11 +80,11 @@ def test_torques_limits_at_plus_minus_u(case_i):
     assert "N·m" in ax.get_ylabel() and "[s]" in ax.get_xlabel()
 
 
-def test_torques_shift_gravity(case_ii):
-    case, res = case_ii
+def test_torques_shift_gravity(models_ii):
+    case, res = models_ii
     r = res["elastic"]
     ax = _axes()
-    drawn = plotting.plot_torques(r, 1.0, ax=ax, shift_gravity=True)
+    drawn = plots.plot_torques(r, 1.0, ax=ax, shift_gravity=True)
     g = r.polynomials.torque[..., 0]
     assert np.any(g != 0.0)
     u = r.scaled_torque(1.0)
@@ -108,30 +98,30 @@ def test_torques_shift_gravity(case_ii):
         assert hi.get_linestyle() == "-."
 
 
-def test_torques_rejects_bad_lambda(case_i):
-    _, res = case_i
+def test_torques_rejects_bad_lambda(models_i):
+    _, res = models_i
     for lam in (0.0, -1.0, np.inf, np.nan):
         with pytest.raises(ValueError, match="lam"):
-            plotting.plot_torques(res["elastic"], lam, ax=_axes())
+            plots.plot_torques(res["elastic"], lam, ax=_axes())
 
 
-def test_torque_bounds(case_ii):
-    case, res = case_ii
-    ((lower, upper),) = plotting.torque_bounds(res["elastic"])
+def test_torque_bounds(models_ii):
+    case, res = models_ii
+    ((lower, upper),) = plots.torque_bounds(res["elastic"])
     assert upper.shape == (51, 2)
     np.testing.assert_array_equal(upper, np.broadcast_to(case.limits.upper, (51, 2)))
     np.testing.assert_array_equal(lower, -upper)
 
 
-def test_torque_bounds_asymmetric_and_along_the_path(case_i):
-    case, _ = case_i
+def test_torque_bounds_asymmetric_and_along_the_path(models_i):
+    case, _ = models_i
     limits = [
         dynscale.MotorTorque([90.0, 30.0], lower=[-90.0, -1.0]),
         dynscale.MotorTorque(lambda s: np.column_stack([100.0 - 10 * s, 40.0 + 0 * s])),
         dynscale.MotorVelocity(5.0),
     ]
     r = dynscale.scale(case.robot, case.trajectory, limits, samples=11)
-    (lo1, hi1), (lo2, hi2) = plotting.torque_bounds(r)
+    (lo1, hi1), (lo2, hi2) = plots.torque_bounds(r)
     np.testing.assert_array_equal(lo1, [[-90.0, -1.0]] * 11)
     np.testing.assert_array_equal(hi1, [[90.0, 30.0]] * 11)
     s = np.linspace(0.0, 1.0, 11)
@@ -139,10 +129,10 @@ def test_torque_bounds_asymmetric_and_along_the_path(case_i):
     np.testing.assert_array_equal(lo2, -hi2)
 
 
-def test_torque_panels_peak_share_asymmetric(case_i):
+def test_torque_panels_peak_share_asymmetric(models_i):
     """'peak % of limit' is limit_ratio: 100 % at λ_max for joint 2, whose bounds are
     [-1, 30] N·m (not max |u|/min(|lower|, |upper|) = 148 %)."""
-    case, _ = case_i
+    case, _ = models_i
     lim = dynscale.MotorTorque([90.0, 30.0], lower=[-90.0, -1.0])
     r = dynscale.scale(case.robot, case.trajectory, lim)
     u = r.scaled_torque(r.lambda_max)
@@ -150,7 +140,7 @@ def test_torque_panels_peak_share_asymmetric(case_i):
     # while its largest |u| is 1.48 N·m.
     assert u[:, 1].min() == pytest.approx(-1.0, rel=1e-9)
     assert u[:, 1].max() == pytest.approx(1.485, abs=1e-3)
-    fig = plotting._torque_panels(r, r.lambda_max, "heading")
+    fig = plots.torque_panels(r, r.lambda_max, "heading")
     titles = [ax.get_title() for ax in fig.axes if ax.get_visible()]
     share1 = 100 * max(u[:, 0].max() / 90.0, u[:, 0].min() / -90.0)
     assert titles == [f"joint 1, peak {share1:.0f} % of limit", "joint 2, peak 100 % of limit"]
@@ -168,15 +158,15 @@ def _expected_segments(r, joint, lo_ax, hi_ax):
 
 
 @pytest.mark.parametrize(("which", "joint"), [("I", 1), ("II", 0)])
-def test_intervals_segments_are_the_sample_sets(case_i, case_ii, which, joint):
-    _, res = case_i if which == "I" else case_ii
+def test_intervals_segments_are_the_sample_sets(models_i, models_ii, which, joint):
+    _, res = models_i if which == "I" else models_ii
     r = res["elastic"]
-    drawn = plotting.plot_intervals(r, joint)
+    drawn = plots.plot_intervals(r, joint)
     ax = drawn.ax
     assert ax.get_yscale() == "log"
     lo_ax, hi_ax = drawn.lam_range
     assert ax.get_ylim() == pytest.approx((lo_ax, hi_ax))
-    assert plotting.LAM_AXIS_CLIP[0] <= lo_ax < hi_ax <= plotting.LAM_AXIS_CLIP[1]
+    assert plots.LAM_AXIS_CLIP[0] <= lo_ax < hi_ax <= plots.LAM_AXIS_CLIP[1]
     got = np.array(drawn.segments.get_segments())
     np.testing.assert_allclose(got, _expected_segments(r, joint, lo_ax, hi_ax))
     # The joint's final set: lines at its finite ends, one band per interval.
@@ -188,11 +178,11 @@ def test_intervals_segments_are_the_sample_sets(case_i, case_ii, which, joint):
         assert lo_ax < e < hi_ax
 
 
-def test_intervals_given_axes_and_range(case_i):
-    _, res = case_i
+def test_intervals_given_axes_and_range(models_i):
+    _, res = models_i
     r = res["elastic"]
     ax = _axes()
-    drawn = plotting.plot_intervals(r, 1, ax=ax, lam_range=(0.5, 5.0))
+    drawn = plots.plot_intervals(r, 1, ax=ax, lam_range=(0.5, 5.0))
     assert drawn.ax is ax
     assert ax.get_ylim() == pytest.approx((0.5, 5.0))
     got = np.array(drawn.segments.get_segments())
@@ -200,34 +190,34 @@ def test_intervals_given_axes_and_range(case_i):
     assert got[..., 1].min() >= 0.5 and got[..., 1].max() <= 5.0
 
 
-def test_intervals_overall_ends_when_different(case_i):
-    _, res = case_i
+def test_intervals_overall_ends_when_different(models_i):
+    _, res = models_i
     r = res["elastic"]
     # Joint 1's own set (0, 2.67425] is wider than Λ = (0, 2.53654] in case I (joint 2 sets
     # λ_max): the overall end is drawn too, and only for joint 1.
     assert r.per_joint[0].hi[-1] == pytest.approx(2.67425, abs=1e-5)
     assert r.feasible.hi[-1] == pytest.approx(2.53654, abs=1e-5)
-    drawn = plotting.plot_intervals(r, 0, ax=_axes())
+    drawn = plots.plot_intervals(r, 0, ax=_axes())
     assert [line.get_ydata()[0] for line in drawn.feasible_ends] == pytest.approx(
         [2.53654], abs=1e-5
     )
-    assert plotting.plot_intervals(r, 1, ax=_axes()).feasible_ends == []
+    assert plots.plot_intervals(r, 1, ax=_axes()).feasible_ends == []
 
 
-def test_intervals_rejects_bad_input(case_i):
-    _, res = case_i
+def test_intervals_rejects_bad_input(models_i):
+    _, res = models_i
     with pytest.raises(ValueError, match="joint"):
-        plotting.plot_intervals(res["elastic"], 2, ax=_axes())
+        plots.plot_intervals(res["elastic"], 2, ax=_axes())
     with pytest.raises(ValueError, match="lam_range"):
-        plotting.plot_intervals(res["elastic"], 0, ax=_axes(), lam_range=(1.0, 0.5))
+        plots.plot_intervals(res["elastic"], 0, ax=_axes(), lam_range=(1.0, 0.5))
 
 
 # -- plot_sets ------------------------------------------------------------------------------------
 
 
-def test_sets_bars(case_i):
-    _, res = case_i
-    drawn = plotting.plot_sets(res)
+def test_sets_bars(models_i):
+    _, res = models_i
+    drawn = plots.plot_sets(res)
     lo_ax, hi_ax = drawn.lam_range
     assert drawn.ax.get_xscale() == "log"
     for label, r in res.items():
@@ -243,10 +233,10 @@ def test_sets_bars(case_i):
 # -- paper_figures ----------------------------------------------------------------------------
 
 
-def test_paper_figures_case_i(case_i, tmp_path):
-    case, res = case_i
+def test_paper_figures_case_i(models_i, tmp_path):
+    case, res = models_i
     out = tmp_path / "figs"
-    files = plotting.paper_figures(case, res, out)
+    files = plots.paper_figures(case, res, out)
     names = [f.name for f in files]
     # λ_min = 0 in case I: no figure at λ_min.
     assert names == [
@@ -260,9 +250,9 @@ def test_paper_figures_case_i(case_i, tmp_path):
         assert f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_paper_figures_case_ii(case_ii, tmp_path):
-    case, res = case_ii
-    files = plotting.paper_figures(case, res, str(tmp_path))
+def test_paper_figures_case_ii(models_ii, tmp_path):
+    case, res = models_ii
+    files = plots.paper_figures(case, res, str(tmp_path))
     names = [f.name for f in files]
     assert names == [
         "fig04_caseII_torques_before.png",
@@ -275,15 +265,15 @@ def test_paper_figures_case_ii(case_ii, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(names)
 
 
-def test_paper_figures_needs_both_models(case_i, tmp_path):
-    case, res = case_i
+def test_paper_figures_needs_both_models(models_i, tmp_path):
+    case, res = models_i
     with pytest.raises(ValueError, match="rigid"):
-        plotting.paper_figures(case, {"elastic": res["elastic"]}, tmp_path)
+        plots.paper_figures(case, {"elastic": res["elastic"]}, tmp_path)
 
 
 def test_paper_figures_case_iii(tmp_path):
     case, res = _results("III", samples=21)
-    files = plotting.paper_figures(case, res, tmp_path)
+    files = plots.paper_figures(case, res, tmp_path)
     names = [f.name for f in files]
     # Λ = (0, 8.9074] ∪ [41.7903, 43.5723] at 21 samples: Figs. 9 (λ = c) and 10 (λ = a).
     assert names == [
@@ -303,7 +293,7 @@ def test_paper_figures_skips_scaled_figures_when_empty(tmp_path):
         for m in ("elastic", "rigid")
     }
     assert not res["elastic"].success
-    names = [f.name for f in plotting.paper_figures(case, res, tmp_path)]
+    names = [f.name for f in plots.paper_figures(case, res, tmp_path)]
     assert names == [
         "fig04_caseII_torques_before.png",
         "fig05_caseII_intervals_joint1.png",

@@ -15,22 +15,10 @@ import pinocchio as pin
 import pytest
 
 import dynscale
-from dynscale.simulate import pd_gains, simulate
+from dynscale.simulation import pd_gains, simulate
 from oracles.planar2r import inverse_dynamics_jets
 
 LINK_TOL = 1e-8  # rad
-
-
-@pytest.fixture(scope="module")
-def case_i():
-    case = dynscale.paper_case("I")
-    return case, dynscale.scale(case.robot, case.trajectory, case.limits)
-
-
-@pytest.fixture(scope="module")
-def case_ii():
-    case = dynscale.paper_case("II")
-    return case, dynscale.scale(case.robot, case.trajectory, case.limits)
 
 
 @pytest.fixture(scope="module")
@@ -251,9 +239,8 @@ def test_open_loop_long_motion_tracks_until_the_instability(case_ii) -> None:
 def _failing_solve_ivp(monkeypatch, stop: float):
     """solve_ivp that integrates to ``stop`` × the end, then reports a failure, as a real
     integrator that cannot keep its tolerance does (status -1, the grid points reached)."""
-    import importlib
+    from dynscale import simulation as module
 
-    module = importlib.import_module("dynscale.simulate")  # dynscale.simulate is the function
     real = module.solve_ivp
 
     def give_up(fun, t_span, y0, *, t_eval, **kwargs):
@@ -307,7 +294,7 @@ def test_verify_of_a_failed_integration_does_not_track(case_i, monkeypatch) -> N
     import matplotlib
 
     matplotlib.use("Agg")
-    from dynscale.plotting import plot_tracking
+    from dynscale.plots import plot_tracking
 
     case, result = case_i
     _failing_solve_ivp(monkeypatch, 0.5)
@@ -416,7 +403,7 @@ def test_closed_loop_feedback_measures_a_wrong_feedforward(case_i, model) -> Non
 def test_step_estimate_bounds_the_integrator(case_i) -> None:
     """The refusal rests on an estimate of DOP853's steps, ρ T / (3 λ): at λ = 0.01 (100 s)
     the step count is set by the elastic mode; the estimate is within a factor 2 above it."""
-    from dynscale.simulate import linear_modes
+    from dynscale.simulation import linear_modes
 
     case, _ = case_i
     sim = simulate(case.robot, case.trajectory, 0.01, samples=101)
@@ -519,7 +506,7 @@ def test_integration_in_pieces_chains_them_and_stops_where_one_fails() -> None:
     # The oracle is the closed form: x' = cos t, x(0) = 0 gives sin t on the whole grid,
     # the pieces chained; x' = 1/(0.55 - t)² blows up in the second of three pieces, and
     # the run stops there with the samples reached, not success.
-    from dynscale.simulate import _integrate
+    from dynscale.simulation import _integrate
 
     times = np.linspace(0.0, 1.0, 31)
     opts = dict(method="DOP853", rtol=1e-12, atol=1e-12)

@@ -281,7 +281,7 @@ def test_motion_library_and_failed_task_row(tmp_path, capsys):
     assert "at least 12 samples" in table["message"][3] and np.isnan(table["lambda_max"][3])
     robot = dynscale.planar_2r().with_gravity(False)
     for i, (q0, qf) in enumerate(ends):
-        fitted = dynscale.jobfile.fit_samples(
+        fitted = dynscale.trajectory.fit_samples(
             t, dynscale.RestToRest(np.radians(q0), np.radians(qf), 1.0).derivatives(t)[0]
         )
         ref = dynscale.scale(robot, fitted, [90.0, 30.0], samples=51, model="rigid")

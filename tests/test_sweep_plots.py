@@ -66,11 +66,36 @@ def test_heatmap_and_target_contour(folder):
     assert sorted(f.name for f in files) == ["sweep_heatmap_elastic.png", "sweep_heatmap_rigid.png"]
 
 
-def test_three_axes_heat_map_at_the_first_value(folder):
+def test_three_axes_heat_map_at_the_first_value(folder, monkeypatch):
+    import dynscale.plots.sweep as module
+
+    drawn = []  # every heat map sweep_figures draws, with the rows it was given
+
+    def recording(rows, x, y, **kwargs):
+        drawn.append((rows, module_plot(rows, x, y, **kwargs)))
+        return drawn[-1][1]
+
+    module_plot = module.plot_heatmap
+    monkeypatch.setattr(module, "plot_heatmap", recording)
     sweep = load_sweep(write_sweep(folder, GRID, "three.toml"))
     table = run_sweep(sweep, workers=0)
     files = sweep_figures(table, sweep, folder / "three")
-    assert len(files) == 2
+    assert sorted(f.name for f in files) == ["sweep_heatmap_elastic.png", "sweep_heatmap_rigid.png"]
+    assert len(drawn) == 2
+    stiffness = np.geomspace(50, 5000, 3)  # x, as in GRID
+    inertia = [0.05, 0.2]  # y: the first joint's rotor inertia, as in GRID
+    for rows, art in drawn:
+        (model,) = set(rows["model"])
+        # the third axis at its first value (0.6 s in GRID): 3 × 2 cells, one row each
+        mine = table[(table["model"] == model) & (table["trajectory.duration"] == 0.6)]
+        assert len(mine) == 6 and set(rows["trajectory.duration"]) == {0.6}
+        assert sorted(rows.index) == sorted(mine.index)
+        z = art.mesh.get_array().reshape(2, 3)
+        for _, r in mine.iterrows():
+            i = inertia.index(r["elasticity.rotor_inertia"][0])
+            j = int(np.argmin(np.abs(stiffness - r["elasticity.stiffness"])))
+            assert z[i, j] == r["fastest_time"], (model, i, j)
+        assert "trajectory.duration at its first value" in art.ax.get_title()
 
 
 def test_library_slowdown_and_worst_motions(folder):

@@ -15,13 +15,7 @@ import pytest
 
 import dynscale
 from dynscale.cli import main
-from dynscale.verify import limit_ratio
-
-
-@pytest.fixture(scope="module")
-def case_i():
-    case = dynscale.paper_case("I")
-    return case, dynscale.scale(case.robot, case.trajectory, case.limits)
+from dynscale.verification import limit_ratio
 
 
 @pytest.fixture(scope="module")
@@ -246,7 +240,7 @@ def test_cli_verify_bad_arguments_exit_2(capsys, argv, message) -> None:
 def test_figures_draw_the_verification(broken_i) -> None:
     from matplotlib.figure import Figure
 
-    from dynscale.plotting import plot_limits, plot_tracking
+    from dynscale.plots import plot_limits, plot_tracking
 
     sim = broken_i.simulation
     ax = Figure().add_subplot()
@@ -276,7 +270,7 @@ def test_figures_draw_the_verification(broken_i) -> None:
 
 
 def test_plot_limits_without_the_kind_draws_the_torque(broken_i) -> None:
-    from dynscale.plotting import plot_limits
+    from dynscale.plots import plot_limits
 
     drawn = plot_limits(broken_i, "jerk")
     assert drawn.lower == [[], []] and drawn.upper == [[], []] and drawn.breaches == []
@@ -286,7 +280,7 @@ def test_plot_limits_without_the_kind_draws_the_torque(broken_i) -> None:
 
 
 def test_verification_figures(broken_i, tmp_path) -> None:
-    from dynscale.plotting import verification_figures
+    from dynscale.plots import verification_figures
 
     files = verification_figures(broken_i, tmp_path / "new", stem="x")
     assert [f.name for f in files] == ["x_tracking.png", "x_torque.png"]
@@ -297,7 +291,7 @@ def test_verify_does_not_import_matplotlib() -> None:
     import subprocess
     import sys
 
-    code = "import sys, dynscale.verify; print('matplotlib' in sys.modules)"
+    code = "import sys, dynscale.verification; print('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 
@@ -325,15 +319,10 @@ def test_cli_verify_job_file(capsys) -> None:
 # -- closed loop, divergence, λ at the edges (issue 8, item 6) ---------------------------------
 
 
-@pytest.fixture(scope="module")
-def case_ii():
-    return dynscale.paper_case("II")
-
-
-def test_auto_mode_runs_closed_loop_under_gravity(case_ii) -> None:
-    result = dynscale.scale_certified(case_ii.robot, case_ii.trajectory, case_ii.limits)
+def test_auto_mode_runs_closed_loop_under_gravity(paper_ii) -> None:
+    result = dynscale.scale_certified(paper_ii.robot, paper_ii.trajectory, paper_ii.limits)
     check = dynscale.verify(
-        case_ii.robot, case_ii.trajectory, case_ii.limits, result.lambda_max, samples=2001
+        paper_ii.robot, paper_ii.trajectory, paper_ii.limits, result.lambda_max, samples=2001
     )
     assert check.mode == "closed" and check.open_loop is None
     assert check.ok and check.success and not check.diverged
@@ -346,19 +335,19 @@ def test_auto_mode_runs_closed_loop_under_gravity(case_ii) -> None:
     assert np.allclose(data["simulation"]["gains"], [[25.0, 25.0], [5**0.5, 5**0.5]], rtol=1e-15)
 
 
-def test_open_loop_divergence_is_said_in_words(case_ii) -> None:
+def test_open_loop_divergence_is_said_in_words(paper_ii) -> None:
     """20 s of Case II (λ = 0.05) within generous limits: open loop the arm falls, and verify
     says so; closed loop (auto) it tracks."""
     limits = [dynscale.MotorTorque([500.0, 500.0])]
     check = dynscale.verify(
-        case_ii.robot, case_ii.trajectory, limits, 0.05, samples=501, mode="open"
+        paper_ii.robot, paper_ii.trajectory, limits, 0.05, samples=501, mode="open"
     )
     assert check.within_limits and not check.tracks and not check.success
     assert check.mode == "open" and check.diverged
     assert check.message.startswith("The open-loop simulation diverged: ")
     assert "unstable (without feedback, as an arm under gravity is)" in check.message
     assert "open-loop simulation diverged" in str(check)
-    auto = dynscale.verify(case_ii.robot, case_ii.trajectory, limits, 0.05, samples=501)
+    auto = dynscale.verify(paper_ii.robot, paper_ii.trajectory, limits, 0.05, samples=501)
     assert auto.success and auto.mode == "closed" and auto.tracking_error <= 1e-8
 
 

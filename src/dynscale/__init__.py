@@ -16,9 +16,7 @@ Examples
 
 from __future__ import annotations
 
-import sys
-import types
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from ._lazy import lazy_namespace
 
@@ -48,9 +46,9 @@ _EXPORTS: dict[str, str] = {
     "UnsupportedJointError": "model",
     "planar_2r": "model",
     "TimingOptions": "timing",
-    "TimingResult": "optimize",
+    "TimingResult": "timing",
     "ToppraResult": "timing",
-    "optimize_timing": "optimize",
+    "optimize_timing": "timing",
     "paper_case": "paper",
     "LambdaPolynomials": "polynomials",
     "lambda_polynomials": "polynomials",
@@ -58,20 +56,19 @@ _EXPORTS: dict[str, str] = {
     "LimitingEnd": "scaling",
     "ScalingResult": "scaling",
     "scale": "scaling",
-    "Simulation": "simulate",
-    "simulate": "simulate",
+    "Simulation": "simulation",
+    "simulate": "simulation",
     "SplineTiming": "timing",
     "TimedPath": "timing",
     "TimingPolynomials": "timing",
     "path_derivatives": "timing",
-    "timing_monomials": "timing",
     "timing_polynomials": "timing",
     "ConstantVelocity": "trajectory",
     "RestToRest": "trajectory",
     "SplineTrajectory": "trajectory",
     "Trajectory": "trajectory",
-    "Verification": "verify",
-    "verify": "verify",
+    "Verification": "verification",
+    "verify": "verification",
     "with_payload": "robots",
     "Motion": "motion",
     "OutputError": "errors",
@@ -121,7 +118,6 @@ __all__ = [
     "scale",
     "scale_certified",
     "simulate",
-    "timing_monomials",
     "timing_polynomials",
     "verify",
     "with_payload",
@@ -129,19 +125,6 @@ __all__ = [
 
 
 __getattr__, __dir__ = lazy_namespace(__name__, _EXPORTS, __all__)
-
-
-class _Package(types.ModuleType):
-    """The package object: a submodule named like its function (verify, simulate) does not
-    hide the function when it is imported, as with ``from .verify import verify``."""
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        if isinstance(value, types.ModuleType) and _EXPORTS.get(name) == name:
-            value = getattr(value, name)
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package
 
 
 if TYPE_CHECKING:  # the names for type checkers and IDEs
@@ -163,21 +146,21 @@ if TYPE_CHECKING:  # the names for type checkers and IDEs
     )
     from .model import ElasticRobot, UnsupportedJointError, planar_2r
     from .motion import Motion
-    from .optimize import TimingResult, optimize_timing
     from .paper import paper_case
     from .polynomials import LambdaPolynomials, lambda_polynomials
     from .robots import with_payload
     from .scaling import Certificate, LimitingEnd, ScalingResult, scale
-    from .simulate import Simulation, simulate
+    from .simulation import Simulation, simulate
     from .timing import (
         SplineTiming,
         TimedPath,
         TimingOptions,
         TimingPolynomials,
+        TimingResult,
         ToppraResult,
+        optimize_timing,
         path_derivatives,
-        timing_monomials,
         timing_polynomials,
     )
     from .trajectory import ConstantVelocity, RestToRest, SplineTrajectory, Trajectory
-    from .verify import Verification, verify
+    from .verification import Verification, verify

@@ -18,13 +18,14 @@ from dataclasses import replace
 
 import numpy as np
 
-from ._pipeline import Rows, check_problem, densify, excess, max_excess, solve_at
+from ._problem import check_problem
 from ._progress import reporter
+from ._rows import Rows, densify, excess, max_excess
 from .errors import InputError
 from .feasible import intersect_rows
 from .intervals import IntervalSet
 from .model import ElasticRobot
-from .scaling import Certificate, ScalingResult
+from .scaling import Certificate, ScalingResult, solve_at
 from .trajectory import Trajectory
 
 __all__ = ["scale_certified"]

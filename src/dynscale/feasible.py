@@ -240,7 +240,7 @@ def intersect_rows(rows: RowSets, group, n_groups: int) -> list[Bound]:
     return _sweep(rows, g, int(n_groups))
 
 
-# -- package-internal solving (shared through dynscale._pipeline) ---------------
+# -- package-internal solving (shared with scaling and _rows) ---------------
 
 
 def solve_compact(
@@ -248,7 +248,7 @@ def solve_compact(
 ) -> RowSets:
     """:func:`solve_rows` with only as many columns as the most intervals of any row.
 
-    Package-internal (imported through :mod:`dynscale._pipeline`; not in ``__all__``).
+    Package-internal (not in ``__all__``).
     The same row sets, for callers that keep them to intersect
     (not to index by column): most rows have one or two intervals out of the
     ``3 * D - 1`` columns, so this takes a fraction of the memory, and it never
@@ -527,7 +527,7 @@ def _merge_group(lo, hi, valid, lo_side, hi_side, rows, cur, cur_side):
 def intersect_bounds(bounds: list[Bound]) -> Bound:
     """Intersection of the sets of several bounds, with the provenance of its ends.
 
-    Package-internal (imported through :mod:`dynscale._pipeline`; not in ``__all__``).
+    Package-internal (not in ``__all__``).
 
     The same as intersecting all their rows as one group: an end of the result
     is an end of every set it meets there, and each set reports the lowest of

@@ -17,6 +17,7 @@ import numpy as np
 from ._checks import SIGN_WORDS, as_float_array, out_of_sign
 from .errors import InputError
 from .polynomials import LambdaPolynomials
+from .quantities import NAMES, by_name
 
 __all__ = [
     "KINDS",
@@ -175,9 +176,19 @@ class PathProfile:
 
 
 class Limit:
-    """Base of all limits: ``rows`` turns λ-polynomials into inequalities."""
+    """Base of all limits: ``rows`` turns λ-polynomials into inequalities.
+
+    A subclass names the quantity it bounds (a field of the polynomials); its kind is that
+    quantity's in :mod:`dynscale.quantities` unless the subclass sets its own.
+    """
 
     kind: ClassVar[str]
+    quantity: ClassVar[str]
+
+    def __init_subclass__(cls, **kwargs: object) -> None:
+        super().__init_subclass__(**kwargs)
+        if "quantity" in cls.__dict__ and "kind" not in cls.__dict__:
+            cls.kind = by_name(cls.quantity).kind
 
     def __post_init__(self) -> None:
         for f in fields(self):  # type: ignore[arg-type]
@@ -195,7 +206,7 @@ class Limit:
         """
         s = np.linspace(0.0, 1.0, 11)
         zeros = np.zeros((s.size, dof, 5))
-        quantities = {f.name: zeros for f in fields(LambdaPolynomials) if f.name != "model"}
+        quantities = dict.fromkeys(NAMES, zeros)
         self.rows(LambdaPolynomials(model="elastic", **quantities), s)
 
 
@@ -204,7 +215,6 @@ class _Symmetric(Limit):
     """|quantity| ≤ maximum."""
 
     maximum: Bound
-    quantity: ClassVar[str]
 
     def rows(self, poly: LambdaPolynomials, s: np.ndarray) -> list[LimitRows]:
         coeffs = getattr(poly, self.quantity)
@@ -231,7 +241,7 @@ class MotorTorque(Limit):
 
     upper: Bound
     lower: Bound | None = None
-    kind: ClassVar[str] = "torque"
+    quantity: ClassVar[str] = "torque"
 
     def rows(self, poly: LambdaPolynomials, s: np.ndarray) -> list[LimitRows]:
         dof = poly.torque.shape[1]
@@ -253,7 +263,6 @@ class MotorTorque(Limit):
 class MotorVelocity(_Symmetric):
     """|θ̇| ≤ maximum, rad/s: the motor side, which differs from q̇ on elastic joints."""
 
-    kind: ClassVar[str] = "motor_velocity"
     quantity: ClassVar[str] = "motor_velocity"
 
 
@@ -261,7 +270,6 @@ class MotorVelocity(_Symmetric):
 class TransmissionTorque(_Symmetric):
     """|K (θ − q)| ≤ maximum, N·m: the torque carried by the joint spring."""
 
-    kind: ClassVar[str] = "transmission_torque"
     quantity: ClassVar[str] = "transmission_torque"
 
 
@@ -269,7 +277,6 @@ class TransmissionTorque(_Symmetric):
 class Deflection(_Symmetric):
     """|θ − q| ≤ maximum, rad: joint deflection (always met by the rigid model)."""
 
-    kind: ClassVar[str] = "deflection"
     quantity: ClassVar[str] = "deflection"
 
 
@@ -277,7 +284,6 @@ class Deflection(_Symmetric):
 class Velocity(_Symmetric):
     """|q̇| ≤ maximum, rad/s (link side)."""
 
-    kind: ClassVar[str] = "velocity"
     quantity: ClassVar[str] = "link_velocity"
 
 
@@ -285,7 +291,6 @@ class Velocity(_Symmetric):
 class Acceleration(_Symmetric):
     """|q̈| ≤ maximum, rad/s²."""
 
-    kind: ClassVar[str] = "acceleration"
     quantity: ClassVar[str] = "link_acceleration"
 
 
@@ -293,7 +298,6 @@ class Acceleration(_Symmetric):
 class Jerk(_Symmetric):
     """|q⁽³⁾| ≤ maximum, rad/s³."""
 
-    kind: ClassVar[str] = "jerk"
     quantity: ClassVar[str] = "link_jerk"
 
 
@@ -315,6 +319,7 @@ class TorqueSpeed(Limit):
     stall: Bound
     slope: Bound
     kind: ClassVar[str] = "torque_speed"
+    quantity: ClassVar[str] = "torque"  # with the motor velocity
 
     def rows(self, poly: LambdaPolynomials, s: np.ndarray) -> list[LimitRows]:
         dof = poly.torque.shape[1]
@@ -328,28 +333,19 @@ class TorqueSpeed(Limit):
         ]
 
 
-#: Units of the bounds of each limit kind (revolute joints), for messages and tables.
-UNITS: dict[str, str] = {
-    "torque": "N·m",
-    "motor_velocity": "rad/s",
-    "transmission_torque": "N·m",
-    "deflection": "rad",
-    "velocity": "rad/s",
-    "acceleration": "rad/s²",
-    "jerk": "rad/s³",
-    "torque_speed": "N·m",
-}
+_CLASSES: tuple[type[Limit], ...] = (
+    MotorTorque,
+    MotorVelocity,
+    TransmissionTorque,
+    Deflection,
+    Velocity,
+    Acceleration,
+    Jerk,
+    TorqueSpeed,
+)
 
-KINDS: dict[str, Callable[..., Limit]] = {
-    cls.kind: cls
-    for cls in (
-        MotorTorque,
-        MotorVelocity,
-        TransmissionTorque,
-        Deflection,
-        Velocity,
-        Acceleration,
-        Jerk,
-        TorqueSpeed,
-    )
-}
+KINDS: dict[str, Callable[..., Limit]] = {cls.kind: cls for cls in _CLASSES}
+
+#: Units of the bounds of each limit kind (revolute joints), for messages and tables: those
+#: of the quantity it bounds.
+UNITS: dict[str, str] = {cls.kind: by_name(cls.quantity).unit for cls in _CLASSES}

@@ -40,7 +40,7 @@ DEFAULT_RATE = 1000.0  # Hz: a common rate of joint-level controllers
 MOTION_BYTES = 300
 
 #: The per-joint arrays of a :class:`Motion`, in the order of the export formats.
-QUANTITIES = ("q", "dq", "ddq", "theta", "dtheta", "u", "spring_torque")
+MOTION_ARRAYS = ("q", "dq", "ddq", "theta", "dtheta", "u", "spring_torque")
 
 
 @dataclass(frozen=True, eq=False)

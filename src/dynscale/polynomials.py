@@ -26,9 +26,10 @@ import numpy as np
 
 from .jets import DynamicsJets
 from .model import ElasticRobot
+from .quantities import NAMES, QUANTITIES
 
 __all__ = ["MODELS", "LambdaPolynomials", "Model", "lambda_polynomials", "polyval"]
-# Shared with dynscale._pipeline (not public): empty_polynomials, fill_polynomials.
+# Shared with dynscale._problem (not public): empty_polynomials, fill_polynomials.
 
 #: The dynamics model: Spong's elastic-joint model, or the rigid one (K → ∞).
 Model = Literal["elastic", "rigid"]
@@ -38,6 +39,8 @@ MODELS: tuple[Model, ...] = ("elastic", "rigid")
 @dataclass(frozen=True, eq=False)
 class LambdaPolynomials:
     """Coefficients in λ of the quantities a limit can bound, at every sample and joint.
+
+    One field per row of :data:`dynscale.quantities.QUANTITIES` (its widths per model).
 
     Attributes
     ----------
@@ -97,8 +100,7 @@ def empty_polynomials(samples: int, dof: int, model: str) -> LambdaPolynomials:
     quantity's (S * n, k) coefficients are a view (no copy).
     """
     shape = (samples, dof)
-    widths = dict(_WIDTHS, motor_velocity=4 if model == "elastic" else 2)
-    out = {name: _planes(k, shape) for name, k in widths.items()}
+    out = {q.name: _planes(q.width(model), shape) for q in QUANTITIES}
     return LambdaPolynomials(model=model, **out)
 
 
@@ -113,7 +115,7 @@ def fill_polynomials(
     per sample does not grow with S, and no extra copy is made.
     """
     reach = _reach(robot)
-    fields = {name: getattr(out, name) for name in _WIDTHS}
+    fields = {name: getattr(out, name) for name in NAMES}
     for first in range(0, derivs.shape[1], _BLOCK):
         rows = slice(first, first + _BLOCK)
         dest = slice(start + first, start + min(first + _BLOCK, derivs.shape[1]))
@@ -201,18 +203,6 @@ def _planes(k: int, shape: tuple[int, ...]) -> np.ndarray:
 
 
 _MAPPED_BYTES = 1 << 20  # planes of at least this many bytes are memory-mapped
-
-
-# Number of coefficients of each quantity (motor velocity: 4 elastic, 2 rigid).
-_WIDTHS = {
-    "torque": 5,
-    "transmission_torque": 3,
-    "deflection": 3,
-    "motor_velocity": 4,
-    "link_velocity": 2,
-    "link_acceleration": 3,
-    "link_jerk": 4,
-}
 
 
 def _fill_block(

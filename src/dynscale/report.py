@@ -256,7 +256,7 @@ def _head(job) -> list[str]:
 
 
 def job_text(result) -> str:
-    """The terminal report of a solved job (a :class:`~dynscale.jobfile.JobResult`)."""
+    """The terminal report of a solved job (a :class:`~dynscale.io.JobResult`)."""
     job = result.job
     lines = [*_head(job)]
     if getattr(result, "mode", None):
@@ -348,11 +348,11 @@ def markdown_report(
 
     Parameters
     ----------
-    job : dynscale.jobfile.Job
+    job : dynscale.io.Job
     results : mapping of str to ScalingResult
-        Model → result; a :class:`~dynscale.jobfile.JobResult` also says how it was solved.
+        Model → result; a :class:`~dynscale.io.JobResult` also says how it was solved.
     figures : sequence of path
-        PNG files to embed, e.g. from :func:`dynscale.plotting.job_figures`.
+        PNG files to embed, e.g. from :func:`dynscale.plots.job_figures`.
     base : path, optional
         Folder of the report: figure links are made relative to it.
 
@@ -362,7 +362,7 @@ def markdown_report(
 
     Examples
     --------
-    >>> from dynscale.jobfile import job_from_dict
+    >>> from dynscale.io import job_from_dict
     >>> job = job_from_dict({
     ...     "robot": {"model": "planar_2r", "gravity": False},
     ...     "elasticity": {"stiffness": 100.0, "rotor_inertia": 0.05},
@@ -442,7 +442,7 @@ def _opt_num(x: float | None, fmt: str = ".6g") -> str:
 def optimize_text(label: str, results: Mapping[str, Any], out: Mapping[str, Any]) -> str:
     """The terminal summary of ``dynscale optimize``: each timing, and TOPP-RA's.
 
-    ``results`` maps model → :class:`~dynscale.optimize.TimingResult`; ``out`` is the
+    ``results`` maps model → :class:`~dynscale.timing.TimingResult`; ``out`` is the
     command's JSON summary (``"toppra"`` and, for the rigid model, ``"elastic_max_ratio"``).
     """
     lines = [f"{label}: non-uniform time-optimal timing"]
@@ -475,8 +475,8 @@ def optimize_text(label: str, results: Mapping[str, Any], out: Mapping[str, Any]
 def toppra_text(topp: dict) -> str:
     """One paragraph on the TOPP-RA comparison.
 
-    ``topp`` is the JSON summary of :func:`dynscale.compare.toppra_timing`
-    (``dynscale.compare._toppra_json``).
+    ``topp`` is the JSON summary of :func:`dynscale.timing.toppra_timing`
+    (:func:`dynscale.timing.toppra_json`).
     """
     if not topp.get("available"):
         return "TOPP-RA: not installed (pip install toppra for the comparison)"
@@ -518,12 +518,12 @@ def optimize_markdown(
     label : str
         Name of the problem.
     results : mapping of str to TimingResult
-        Model → result of :func:`dynscale.optimize.optimize_timing`.
+        Model → result of :func:`dynscale.timing.optimize_timing`.
     out : mapping
         The command's JSON summary (``"toppra"`` and, for the rigid model,
         ``"elastic_max_ratio"``).
     figures : sequence of path
-        PNG files of :func:`dynscale.plotting.optimize_figures`.
+        PNG files of :func:`dynscale.plots.optimize_figures`.
     base : path, optional
         Folder of the report: figure links are made relative to it.
     ratios : mapping, optional

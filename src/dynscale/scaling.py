@@ -6,17 +6,15 @@ The pipeline: trajectory samples → dynamics jets → λ-polynomials → one in
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ._checks import joint_text
-from ._pipeline import Rows, sample_times
-from ._pipeline import check_problem as check_problem  # re-exported for older imports
-from ._pipeline import sample_derivatives as sample_derivatives
-from ._pipeline import solve_at as solve_at
+from ._problem import check_problem, sample_times, sampled_polynomials
+from ._rows import Rows, solved_rows
 from .errors import InputError, InputTypeError
-from .feasible import RowSets, intersect_rows
+from .feasible import RowSets, intersect_bounds, intersect_rows
 from .intervals import IntervalSet, format_inward
 from .limits import Limit
 from .model import ElasticRobot
@@ -139,7 +137,7 @@ class ScalingResult:
         Whether Λ is non-empty.
     message : str
         A sentence on the outcome (why Λ is empty when it is).
-    rows : dynscale._pipeline.Rows
+    rows : dynscale._rows.Rows
         The inequality rows (limit, sample, joint) and their sets, for the stages that
         refine or plot them (package-internal layout).
     certificate : Certificate
@@ -326,3 +324,98 @@ def scale(
     model, lims = check_problem(robot, trajectory, limits, model)
     times = sample_times(samples, trajectory.duration, robot.dof)
     return solve_at(robot, trajectory, lims, times, model)
+
+
+# -- the solve step: the feasible sets at given times -----------------------------------
+
+
+def solve_at(
+    robot: ElasticRobot,
+    trajectory: Trajectory,
+    lims: tuple[Limit, ...],
+    times: np.ndarray,
+    model: Model,
+) -> ScalingResult:
+    """The feasible sets with every limit imposed at the given times (inputs checked)."""
+    poly = sampled_polynomials(robot, trajectory, times, model)  # checked finite
+    s = times / trajectory.duration
+    # The limits' blocks (their bound arrays) are gone before the rows are solved.
+    rows = solved_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
+    res = _result(model, trajectory.duration, times, poly, lims, rows, robot.joint_names)
+    return replace(res, robot=robot, trajectory=trajectory)
+
+
+def _result(
+    model: Model,
+    duration: float,
+    times: np.ndarray,
+    poly: LambdaPolynomials,
+    lims: tuple[Limit, ...],
+    rows: Rows,
+    names: tuple[str, ...],
+) -> ScalingResult:
+    dof = poly.torque.shape[1]
+    per_joint = intersect_rows(rows.sets, rows.joint, dof)
+    # Λ = ∩ Λ(i), with each end's row taken from the joints' bounds: no second sweep.
+    overall = intersect_bounds(per_joint)
+    ends = _ends(overall, rows, times, names)
+    success = not overall.set.is_empty
+    message = "Λ is non-empty" if success else _why_empty(rows, times, per_joint)
+    return ScalingResult(
+        model,
+        duration,
+        times,
+        overall.set,
+        tuple(b.set for b in per_joint),
+        ends,
+        poly,
+        lims,
+        success,
+        message,
+        rows,
+    )
+
+
+def _ends(bound, rows: Rows, times: np.ndarray, names: tuple[str, ...]) -> tuple[LimitingEnd, ...]:
+    out = []
+    for k, (lo, hi) in enumerate(bound.set):
+        for end, lam, row, side in (
+            ("lower", lo, bound.lo_row[k], bound.lo_side[k]),
+            ("upper", hi, bound.hi_row[k], bound.hi_side[k]),
+        ):
+            if row < 0 or not np.isfinite(lam) or lam == 0:
+                continue
+            out.append(
+                LimitingEnd(
+                    float(lam),
+                    end,
+                    rows.kinds[rows.kind[row]],
+                    int(rows.joint[row]),
+                    int(rows.sample[row]),
+                    float(times[rows.sample[row]]),
+                    "upper" if side == 1 else "lower",
+                    names[int(rows.joint[row])],
+                )
+            )
+    return tuple(out)
+
+
+def _why_empty(rows: Rows, times: np.ndarray, per_joint) -> str:
+    empty_row = ~rows.sets.valid.any(axis=1)
+    if empty_row.any():
+        r = int(np.argmax(empty_row))
+        kind, joint, t = rows.kinds[rows.kind[r]], rows.joint[r] + 1, times[rows.sample[r]]
+        const, lo, hi = rows.coeffs[r, 0], rows.lower[r], rows.upper[r]
+        detail = ""
+        if not lo <= const <= hi:
+            detail = (
+                f": its λ-independent part (gravity alone for torque) is {const:.6g}, outside "
+                f"[{lo:.6g}, {hi:.6g}], and no λ > 0 brings it within"
+            )
+        return f"no scaling meets the {kind} limit of joint {joint} at t = {t:.4g} s{detail}"
+    empty_joint = [i + 1 for i, b in enumerate(per_joint) if b.set.is_empty]
+    if empty_joint:
+        return f"no single scaling meets the limits of joint {empty_joint[0]} at every sample"
+    return "the joints' feasible sets do not overlap: " + "; ".join(
+        f"joint {i + 1}: {b.set}" for i, b in enumerate(per_joint)
+    )

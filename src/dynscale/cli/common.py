@@ -206,7 +206,7 @@ def add_export(cmd: argparse.ArgumentParser, *, scaling: bool) -> None:
 
 def load_job(path: str):
     """The job of a job file, refusing a robot without joints (nothing to scale or draw)."""
-    from ..jobfile import load_job as read_job
+    from ..io import load_job as read_job
 
     job = read_job(path)
     if job.robot.dof == 0:

@@ -154,7 +154,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--intervals", type=int, default=12, help="knot intervals of level 1 (default 12)"
     )
     cmd.add_argument("--levels", type=int, default=4, help="refinement levels (default 4)")
-    # The choices are dynscale.optimize.RESTS, checked by optimize_timing (not imported here:
+    # The choices are dynscale.timing.RESTS, checked by optimize_timing (not imported here:
     # casadi and scipy would load for every command).
     cmd.add_argument(
         "--rest",

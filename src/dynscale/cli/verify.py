@@ -41,7 +41,7 @@ def certified_end(args: argparse.Namespace, robot, trajectory, limits) -> float:
 
     rtol = 1e-6
     if args.job is not None:
-        from ..jobfile import load_job as read_job
+        from ..io import load_job as read_job
 
         rtol = read_job(args.job).rtol
     result = scale_certified(robot, trajectory, limits, model=args.model, rtol=rtol)
@@ -60,7 +60,7 @@ def certified_end(args: argparse.Namespace, robot, trajectory, limits) -> float:
 def run(args: argparse.Namespace) -> int:
     """Simulate, check, print the verdict; exit 1 when a limit is broken or tracking fails."""
     with start_up():
-        from ..verify import verify
+        from ..verification import verify
 
         label, robot, trajectory, limits = problem(args)
     if isinstance(args.lam, str):

@@ -36,7 +36,7 @@ import numpy as np
 
 from .._files import atomic_path, make_parent, output_error, temporary_beside
 from ..errors import InputError, OutputError
-from ..motion import DEFAULT_RATE, QUANTITIES, Motion, check_motion_size, scaled_motion
+from ..motion import DEFAULT_RATE, MOTION_ARRAYS, Motion, check_motion_size, scaled_motion
 from ..scaling import ScalingResult
 
 __all__ = [
@@ -66,14 +66,14 @@ def csv_header(joint_names: tuple[str, ...] | list[str]) -> list[str]:
     ['t', 'a', 'b', 'dq:a', 'dq:b']
     """
     names = ["t", *joint_names]
-    for quantity in QUANTITIES[1:]:
+    for quantity in MOTION_ARRAYS[1:]:
         names += [f"{quantity}:{j}" for j in joint_names]
     return names
 
 
 def _columns(motion: Motion) -> np.ndarray:
-    """(S, 1 + 7 n): time, then the quantities of :data:`QUANTITIES` joint by joint."""
-    return np.column_stack([motion.time, *(getattr(motion, k) for k in QUANTITIES)])
+    """(S, 1 + 7 n): time, then the quantities of :data:`MOTION_ARRAYS` joint by joint."""
+    return np.column_stack([motion.time, *(getattr(motion, k) for k in MOTION_ARRAYS)])
 
 
 def _duration(seconds: float) -> dict[str, int]:
@@ -120,7 +120,7 @@ def _write_csv(motion: Motion, path: Path) -> None:
 
 
 def _write_npz(motion: Motion, path: Path) -> None:
-    arrays = {k: getattr(motion, k) for k in QUANTITIES}
+    arrays = {k: getattr(motion, k) for k in MOTION_ARRAYS}
     with path.open("xb") as f:
         np.savez(f, t=motion.time, joint_names=np.array(motion.joint_names, dtype=str), **arrays)
 

@@ -55,7 +55,7 @@ from typing import Any, cast
 
 import numpy as np
 
-from .._pipeline import as_limits, check_sample_count
+from .._problem import as_limits, check_sample_count
 from ..certify import scale_certified
 from ..intervals import IntervalSet
 from ..limits import Limit

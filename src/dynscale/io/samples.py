@@ -3,7 +3,7 @@
 File conventions (shared with the writers of :mod:`dynscale.io`):
 
 - CSV: an optional header ``t,<joint name>,...``; a bare joint name is a position column,
-  columns ``<quantity>:<joint name>`` (quantity one of :data:`QUANTITIES`) are ignored, any
+  columns ``<quantity>:<joint name>`` (quantity one of :data:`DERIVED_COLUMNS`) are ignored, any
   other name is refused as an unknown joint. Without a header the columns after the time
   are the model's joints in order.
 - NPZ: arrays ``t`` (samples,), ``q`` (samples, joints) and optionally ``joint_names``
@@ -43,7 +43,7 @@ import numpy as np
 from .fields import JobFileError, fail, file_path
 
 __all__ = [
-    "QUANTITIES",
+    "DERIVED_COLUMNS",
     "ROS_SUFFIXES",
     "TIME_NAMES",
     "Samples",
@@ -52,8 +52,10 @@ __all__ = [
     "read_samples",
 ]
 
-#: Quantities of ``<quantity>:<joint>`` columns that readers ignore (writers add them).
-QUANTITIES = ("dq", "ddq", "theta", "dtheta", "u", "spring_torque")
+#: Quantities of ``<quantity>:<joint>`` columns that readers ignore (writers add them): the
+#: arrays of :data:`dynscale.motion.MOTION_ARRAYS` but q (a test checks it; not imported, so
+#: that reading samples does not load the dynamics).
+DERIVED_COLUMNS = ("dq", "ddq", "theta", "dtheta", "u", "spring_torque")
 #: Names accepted for the time column of a CSV header and the time array of an .npz.
 TIME_NAMES = ("t", "time", "times")
 #: Suffixes read by :mod:`dynscale.io.ros` (a ROS 2 bag may also be a folder).
@@ -295,7 +297,7 @@ def _header(
     columns, names = [], []
     for i, cell in enumerate(cells[1:], start=1):
         quantity, sep, _ = cell.partition(":")
-        if sep and quantity in QUANTITIES:
+        if sep and quantity in DERIVED_COLUMNS:
             continue
         columns.append(i)
         names.append(cell)

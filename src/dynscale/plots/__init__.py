@@ -1,7 +1,7 @@
 """Figures of dynscale results: uniform scalings, verifications and non-uniform timings.
 
 Computing and plotting are separate: every function here draws results that exist
-(:class:`~dynscale.scaling.ScalingResult`, :class:`~dynscale.verify.Verification`,
+(:class:`~dynscale.scaling.ScalingResult`, :class:`~dynscale.verification.Verification`,
 ``TimingResult``, and arrays computed by the caller) and computes nothing but what it draws.
 matplotlib is imported only inside the functions. Each axes-level plot function takes
 ``ax=None`` (a new figure is created then) and returns the artists it drew; none calls

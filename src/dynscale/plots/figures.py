@@ -30,7 +30,7 @@ if TYPE_CHECKING:
 
     from ..paper import PaperCase
     from ..scaling import ScalingResult
-    from ..verify import Verification
+    from ..verification import Verification
 
 __all__ = [
     "FIGURES",
@@ -645,11 +645,11 @@ def optimize_figures(
         ``{stem}_{model}_torque.png`` (each joint's torque normalized to its bounds, ±1 at
         the limits, :func:`plot_torque_ratios`) for every model in ``ratios``.
     toppra : dict, optional
-        The output of :func:`dynscale.compare.toppra_timing`.
+        The output of :func:`dynscale.timing.toppra_timing`.
     ratios : mapping of str to mapping, optional
         Per model, the normalized torques to draw: ``{"optimized": (t, u), "uniform":
-        (t, u), "toppra": (t, u)}`` as computed by :func:`dynscale.optimize.torque_ratios`
-        and :func:`dynscale.compare.toppra_torque_ratios` (figures draw, they do not
+        (t, u), "toppra": (t, u)}`` as computed by :func:`dynscale.timing.torque_ratios`
+        and :func:`dynscale.timing.toppra_torque_ratios` (figures draw, they do not
         compute). Without it only the ṡ figure is written.
     joint_names : sequence of str, optional
 

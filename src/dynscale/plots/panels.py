@@ -12,7 +12,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..limits import UNITS, limit_ratio
+from ..limits import limit_ratio
+from ..quantities import QUANTITIES, by_kind
 from .scaling import limit_rows, mark_ends, plot_intervals, torque_bounds
 from .style import default_lam_range, joint_label, new_figure, panel_grid
 
@@ -31,22 +32,9 @@ __all__ = [
 ]
 
 
-#: Per limit kind (and the spring deflection): what it is in words, and its axis label (the
-#: unit is that of :data:`dynscale.limits.UNITS`).
-QUANTITY_LABELS = {
-    kind: (words, f"{symbol} [{UNITS[kind]}]")
-    for kind, words, symbol in (
-        ("torque", "motor torque u", "u"),
-        ("motor_velocity", "motor velocity θ̇", "θ̇"),
-        ("transmission_torque", "transmission torque K(θ − q)", "K(θ − q)"),
-        ("deflection", "spring deflection θ − q", "θ − q"),
-        ("velocity", "link velocity q̇", "q̇"),
-        ("acceleration", "link acceleration q̈", "q̈"),
-        ("jerk", "link jerk q⁽³⁾", "q⁽³⁾"),
-    )
-}
-
-_QUANTITY_OF = {"torque": "torque", "deflection": "deflection"}
+#: Per limit kind of a quantity: what it is in words, and its axis label (from
+#: :mod:`dynscale.quantities`).
+QUANTITY_LABELS = {q.kind: (q.words, q.label) for q in QUANTITIES}
 
 
 def _grid(n: int) -> tuple[int, int]:
@@ -63,11 +51,9 @@ def _panels_figure(n: int, extra_height: float = 0.9) -> tuple[Figure, list[Axes
 
 def _quantity(result: ScalingResult, lam: float, kind: str) -> np.ndarray:
     """The values (S, n) that limits of ``kind`` bound, of the motion scaled by λ."""
-    from ..limits import KINDS
     from ..polynomials import polyval
 
-    name = _QUANTITY_OF.get(kind) or getattr(KINDS[kind], "quantity")  # noqa: B009
-    return polyval(getattr(result.polynomials, name), lam)
+    return polyval(getattr(result.polynomials, by_kind(kind).name), lam)
 
 
 def _label_panels(axes: list[Axes], lam: float, ylabel: str) -> None:

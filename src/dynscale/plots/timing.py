@@ -1,8 +1,8 @@
 """Figures of non-uniform timings (:func:`dynscale.optimize_timing`): the path speed ṡ(t)
 against the uniform optima, and each joint's torque normalized to its bounds.
 
-The normalized torques are computed by the caller (``dynscale.optimize.torque_ratios`` and
-``dynscale.compare.toppra_torque_ratios``) and passed in: these functions only draw.
+The normalized torques are computed by the caller (``dynscale.timing.torque_ratios`` and
+``dynscale.timing.toppra_torque_ratios``) and passed in: these functions only draw.
 """
 
 from __future__ import annotations
@@ -93,9 +93,9 @@ def plot_timing_speed(
     Parameters
     ----------
     results : mapping of str to TimingResult
-        Model → result of :func:`dynscale.optimize.optimize_timing`.
+        Model → result of :func:`dynscale.timing.optimize_timing`.
     toppra : mapping, optional
-        The output of :func:`dynscale.compare.toppra_timing`; drawn when successful. Its
+        The output of :func:`dynscale.timing.toppra_timing`; drawn when successful. Its
         ṡ spikes where the path is at rest (the ends): the y range keeps the others readable.
     ax : Axes, optional
         Axes to draw into; a new figure is created when None.
@@ -162,8 +162,8 @@ def plot_torque_ratios(
     Parameters
     ----------
     series : mapping of str to (t, u)
-        From :func:`dynscale.optimize.torque_ratios` ("optimized" solid, "uniform" dashed)
-        and :func:`dynscale.compare.toppra_torque_ratios` ("toppra", dotted, in TOPP-RA's
+        From :func:`dynscale.timing.torque_ratios` ("optimized" solid, "uniform" dashed)
+        and :func:`dynscale.timing.toppra_torque_ratios` ("toppra", dotted, in TOPP-RA's
         colour); u is (S, n). Each line is labelled with its name and T = t[-1].
     joint : int
         Joint index (from 0).

@@ -15,7 +15,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.lines import Line2D
 
-    from ..verify import Verification
+    from ..verification import Verification
 
 __all__ = ["LimitArtists", "TrackingArtists", "plot_limits", "plot_tracking"]
 
@@ -53,7 +53,7 @@ class LimitArtists:
     lower, upper : list of list of Line2D
         Per joint, the lines of the bounds of each block (empty without such a limit).
     breaches : list of Line2D
-        A marker at the worst breach of each :class:`~dynscale.verify.Violation` of the kind.
+        A marker at the worst breach of each :class:`~dynscale.verification.Violation` of the kind.
     """
 
     ax: Axes

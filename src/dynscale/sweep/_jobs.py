@@ -1,6 +1,6 @@
 """What the sweep needs from the rest of dynscale, in one place.
 
-Job files (:mod:`dynscale.jobfile`), the optimizer (:func:`dynscale.optimize_timing`) and
+Job files (:mod:`dynscale.io`), the optimizer (:func:`dynscale.optimize_timing`) and
 the robot loaders are reached only through this module, so that a move of any of them is one
 edit here.
 """

@@ -24,14 +24,12 @@ from .options import IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, RESTS, TimingOptions
 from .polynomials import (
     MONOMIAL_NAMES,
     MONOMIALS,
-    QUANTITIES,
     WEIGHTS,
     TimingPolynomials,
     chain_rule,
     direct_quantities,
     monomial_values,
     path_derivatives,
-    timing_monomials,
     timing_polynomials,
 )
 from .result import LevelStats, TimingResult, torque_ratios
@@ -43,7 +41,6 @@ __all__ = [
     "IPOPT_WARM_OPTIONS",
     "MONOMIALS",
     "MONOMIAL_NAMES",
-    "QUANTITIES",
     "RESTS",
     "WEIGHTS",
     "DenseCheck",
@@ -62,7 +59,6 @@ __all__ = [
     "monomial_values",
     "optimize_timing",
     "path_derivatives",
-    "timing_monomials",
     "timing_polynomials",
     "toppra_json",
     "toppra_timing",

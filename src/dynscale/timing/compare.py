@@ -1,4 +1,4 @@
-"""TOPP-RA's rigid time-optimal timing of a path, set against :mod:`dynscale.optimize`.
+"""TOPP-RA's rigid time-optimal timing of a path, set against :mod:`dynscale.timing`.
 
 :func:`toppra_timing` solves the rigid problem with TOPP-RA (``pip install toppra``) and
 evaluates what its timing asks of the elastic robot; :func:`elastic_ratio` is the largest
@@ -15,13 +15,13 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 from scipy.interpolate import make_lsq_spline
 
-from .._pipeline import check_problem
+from .._problem import check_problem
 from ..limits import limit_ratio
 from ..model import ElasticRobot
+from ..quantities import NAMES
 from ..trajectory import Trajectory
 from .polynomials import (
     MONOMIALS,
-    QUANTITIES,
     direct_quantities,
     monomial_values,
     path_derivatives,
@@ -370,7 +370,7 @@ def toppra_torque_ratios(
 
     ``topp`` is a successful output of :func:`toppra_timing`; its exact piecewise-constant
     s̈ is used at its path grid. Returns (t, u), u (S, n) with ±1 at the limits, or None
-    without a torque limit (see :func:`dynscale.optimize.torque_ratios`).
+    without a torque limit (see :func:`dynscale.timing.torque_ratios`).
     """
     if result.motion is None:
         return None
@@ -381,6 +381,6 @@ def toppra_torque_ratios(
     poly = timing_polynomials(
         result.robot, path_derivatives(result.motion.path, grid), "rigid", s=grid
     )
-    values = {name: poly.evaluate(name, timing) for name in QUANTITIES}
+    values = {name: poly.evaluate(name, timing) for name in NAMES}
     ut = torque_rows(result.robot, result.limits, "rigid", None, grid, values)
     return None if ut is None else (topp["t"], ut)

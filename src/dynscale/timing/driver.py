@@ -30,7 +30,7 @@ Formulation (CasADi + IPOPT):
   only if it could beat the best).
 
 The TOPP-RA comparison is in :mod:`dynscale.timing.compare`, the figures in
-:func:`dynscale.plotting.optimize_figures`, the text in :mod:`dynscale.report` and the
+:func:`dynscale.plots.optimize_figures`, the text in :mod:`dynscale.report` and the
 ``dynscale optimize`` command in :mod:`dynscale.cli`.
 """
 
@@ -44,11 +44,12 @@ from typing import Any, cast
 
 import numpy as np
 
-from .._pipeline import check_problem, solve_at
+from .._problem import check_problem
 from .._progress import reporter
 from ..errors import InputError, InputTypeError
 from ..limits import Limit
 from ..model import ElasticRobot
+from ..scaling import solve_at
 from ..trajectory import Trajectory
 from .nlp import NormalizedRows, SlotNlp, Slots
 from .options import ACCEPTED, IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, TimingOptions
@@ -509,7 +510,7 @@ def _failure(message, status, stats, t_start, iters, **common) -> TimingResult:
 
 
 def _simulate(robot, motion: TimedPath, model: str):
-    from ..simulate import simulate
+    from ..simulation import simulate
 
     law = motion.timing
     pieces = law.knots.size - 2 * law.degree - 1
@@ -530,7 +531,7 @@ def _simulate(robot, motion: TimedPath, model: str):
 def bounds_on_timing(lims: tuple[Limit, ...], law: SplineTiming) -> tuple[Limit, ...]:
     """The limits with every bound that depends on the path parameter read at s = σ(t/T).
 
-    The core's scaling (:func:`dynscale._pipeline.solve_at`, :func:`dynscale.scale_certified`)
+    The core's scaling (:func:`dynscale.scaling.solve_at`, :func:`dynscale.scale_certified`)
     reads a callable bound at s = t/T of the trajectory it is given, which for the motion
     q(t) = path(σ(t/T)) is the normalized time τ, not the path parameter. Composing each
     callable bound with σ makes it right; τ is unchanged by the uniform slowing λ those

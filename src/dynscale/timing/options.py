@@ -89,7 +89,7 @@ class TimingOptions:
     rest : {"timing", "auto"}
         How the motion is made rest-to-rest (see :func:`optimize_timing`).
     simulate : bool
-        Run the forward simulation of the result (:func:`dynscale.simulate.simulate`).
+        Run the forward simulation of the result (:func:`dynscale.simulation.simulate`).
     max_iter : int
         IPOPT iterations per solve at most.
     time_limit : float, optional

@@ -26,7 +26,6 @@ The coefficients are identified exactly from the core's dynamics (:func:`dynamic
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,12 +35,12 @@ from ..errors import InputError
 from ..jets import dynamics_jets
 from ..model import ElasticRobot
 from ..polynomials import MODELS, LambdaPolynomials, lambda_polynomials, polyval
+from ..quantities import NAMES, QUANTITIES
 from ..trajectory import ORDER, Trajectory, chain_rule, check_times
 
 __all__ = [
     "MONOMIALS",
     "MONOMIAL_NAMES",
-    "QUANTITIES",
     "WEIGHTS",
     "TimingPolynomials",
     "chain_rule",
@@ -49,7 +48,6 @@ __all__ = [
     "monomial_gradient",
     "monomial_values",
     "path_derivatives",
-    "timing_monomials",
     "timing_polynomials",
 ]
 
@@ -162,18 +160,6 @@ def monomial_gradient(timing: np.ndarray) -> np.ndarray:
 _DESIGN_INV = np.linalg.inv(monomial_values(_DESIGN.T))
 
 
-#: The limited quantities of the elastic model, named as in LambdaPolynomials.
-QUANTITIES = (
-    "torque",
-    "transmission_torque",
-    "deflection",
-    "motor_velocity",
-    "link_velocity",
-    "link_acceleration",
-    "link_jerk",
-)
-
-
 def direct_quantities(robot: ElasticRobot, derivs: np.ndarray, model: str) -> dict:
     """Every limited quantity of a motion from its time derivatives, by the core's dynamics.
 
@@ -192,12 +178,14 @@ def direct_quantities(robot: ElasticRobot, derivs: np.ndarray, model: str) -> di
     """
     model = choice("model", model, MODELS)
     poly = lambda_polynomials(robot, derivs, dynamics_jets(robot, derivs), model)
-    return {name: polyval(getattr(poly, name), 1.0) for name in QUANTITIES}
+    return {name: polyval(getattr(poly, name), 1.0) for name in NAMES}
 
 
 @dataclass(frozen=True, eq=False)
 class TimingPolynomials:
     """Coefficients in the twelve timing monomials of the quantities a limit can bound.
+
+    One field per row of :data:`dynscale.quantities.QUANTITIES`.
 
     The attribute names are those of :class:`~dynscale.polynomials.LambdaPolynomials`, so
     every :class:`~dynscale.limits.Limit` turns these into inequality rows with twelve
@@ -225,7 +213,7 @@ class TimingPolynomials:
 
     def evaluate(self, name: str, timing: np.ndarray) -> np.ndarray:
         """Quantity ``name`` at timing derivatives (4, S) given at every path point, (S, n)."""
-        coeffs = getattr(self, choice("name", name, QUANTITIES))
+        coeffs = getattr(self, choice("name", name, NAMES))
         return np.einsum("snm,sm->sn", coeffs, monomial_values(np.asarray(timing)))
 
     def uniform(self, duration: float) -> LambdaPolynomials:
@@ -238,18 +226,9 @@ class TimingPolynomials:
         """
         scale = duration ** -WEIGHTS.astype(float)
         pure = [i for i, (a, b, c, d) in enumerate(MONOMIALS) if b == c == d == 0]
-        widths = {
-            "torque": 5,
-            "transmission_torque": 3,
-            "deflection": 3,
-            "motor_velocity": 4 if self.model == "elastic" else 2,
-            "link_velocity": 2,
-            "link_acceleration": 3,
-            "link_jerk": 4,
-        }
         out = {
-            name: (getattr(self, name)[..., pure] * scale[pure])[..., :w]
-            for name, w in widths.items()
+            q.name: (getattr(self, q.name)[..., pure] * scale[pure])[..., : q.width(self.model)]
+            for q in QUANTITIES
         }
         return LambdaPolynomials(self.model, **out)
 
@@ -296,20 +275,6 @@ def timing_polynomials(
         out[name] = np.einsum("mk,skn->snm", _DESIGN_INV, v)
     s_arr = np.linspace(0.0, 1.0, samples) if s is None else finite_array("s", s, (samples,))
     return TimingPolynomials(model, s_arr, **out)
-
-
-def timing_monomials(robot: ElasticRobot, path: np.ndarray, model: str = "elastic") -> np.ndarray:
-    """Deprecated: ``timing_polynomials(robot, path, model).torque``, shape (S, n, 12).
-
-    u(s, ṡ, s̈, s⁽³⁾, s⁽⁴⁾) = Σ_m coeffs[s, :, m] · monomial_m, monomials as in
-    :data:`MONOMIALS`. Kept because it is in ``dynscale.__all__``; it will be removed.
-    """
-    warnings.warn(
-        "timing_monomials is deprecated: use timing_polynomials(robot, path, model).torque",
-        DeprecationWarning,
-        stacklevel=2,
-    )
-    return timing_polynomials(robot, path, model).torque
 
 
 def path_derivatives(trajectory: Trajectory, s: object) -> np.ndarray:

@@ -95,7 +95,7 @@ class TimingResult:
     final_velocity : float
         max |q̇|, |θ̇| of the simulation at the end, rad/s (inf when not simulated).
     simulation : object
-        The :class:`dynscale.simulate.Simulation` (None when not simulated).
+        The :class:`dynscale.simulation.Simulation` (None when not simulated).
     check : DenseCheck or None
     solve_time : float
         Wall-clock seconds of the whole optimization.

@@ -4,7 +4,7 @@
 independent parts:
 
 * tracking: the feed-forward torque drives a forward simulation of the model
-  (:func:`dynscale.simulate.simulate`, Pinocchio's dynamics) and the links must follow the
+  (:func:`dynscale.simulation.simulate`, Pinocchio's dynamics) and the links must follow the
   scaled path;
 * limits: every limited quantity is evaluated at λ by dynscale's pipeline on a dense grid
   (20001 points by default, against the 51 samples of the paper) and compared with its
@@ -16,11 +16,11 @@ lower < 0 < upper (|u|/U for a symmetric torque limit), else the distance from t
 the bounds over their half-width. Either way ratio ≤ 1 exactly when the bound holds.
 
 The simulation runs open loop (the feed-forward alone) or closed loop (a motor-side PD around
-it, :func:`dynscale.simulate.pd_gains`). Open loop, an arm under gravity is unstable: on a
+it, :func:`dynscale.simulation.pd_gains`). Open loop, an arm under gravity is unstable: on a
 long motion round-off grows exponentially until the links leave the path, whatever the
 feed-forward. ``mode="auto"`` (the default) therefore runs closed loop for a robot under
 gravity, and open loop otherwise, switching to closed loop when the open-loop run diverges
-(:attr:`dynscale.simulate.Simulation.divergence`). Closed loop, the largest feedback torque
+(:attr:`dynscale.simulation.Simulation.divergence`). Closed loop, the largest feedback torque
 as a fraction of the feed-forward (``feedback_ratio``) is ~1e-12 when the feed-forward is
 right. In any mode a divergence is said in words in ``message``.
 """
@@ -32,12 +32,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ._checks import choice, joint_text, positive_scalar, renamed_keyword
-from ._pipeline import check_problem
+from ._problem import check_problem
 from .errors import InputError
 from .limits import limit_ratio
 from .model import ElasticRobot
 from .polynomials import polyval
-from .simulate import METHODS, Simulation, check_samples, check_steps, feedforward, run
+from .simulation import METHODS, Simulation, check_samples, check_steps, feedforward, run
 from .trajectory import Trajectory
 
 __all__ = [
@@ -425,7 +425,7 @@ def verify(
     ode_tolerance : float
         rtol and atol of the integrator (not a limit tolerance).
     progress : bool, optional
-        Progress of the simulation on stderr (see :func:`dynscale.simulate.simulate`).
+        Progress of the simulation on stderr (see :func:`dynscale.simulation.simulate`).
     mode : {"auto", "open", "closed"}
         Simulate open loop, closed loop (a motor-side PD around the feed-forward), or
         ``"auto"``: closed loop for a robot under gravity, else open loop, switching to
@@ -441,7 +441,7 @@ def verify(
     ------
     InputError
         For bad arguments, a λ at which the scaled motion overflows, or a λ so small that
-        the simulation would take more than :data:`dynscale.simulate.MAX_STEPS` steps.
+        the simulation would take more than :data:`dynscale.simulation.MAX_STEPS` steps.
 
     Examples
     --------

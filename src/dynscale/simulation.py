@@ -51,8 +51,8 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import make_interp_spline
 
 from ._checks import choice, positive_scalar, renamed_keyword
-from ._pipeline import check_inputs as _check_inputs
-from ._pipeline import sample_derivatives, sampled_polynomials
+from ._problem import check_inputs as _check_inputs
+from ._problem import sample_derivatives, sampled_polynomials
 from ._progress import Throttle
 from .errors import InputError, InputTypeError
 from .model import ElasticRobot
