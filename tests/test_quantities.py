@@ -79,3 +79,22 @@ def test_a_new_quantity_in_the_registry_reaches_its_lookups(monkeypatch):
     assert by_kind("snap") is extra and by_name("snap").label == "q⁽⁴⁾ [rad/s⁴]"
     with pytest.raises(dynscale.InputError, match=r"kind: expected one of torque, .*snap"):
         by_kind("no_such_kind")
+
+
+@pytest.mark.parametrize("q", QUANTITIES, ids=NAMES)
+def test_job_files_take_every_quantity_as_a_limit_kind(q):
+    from dynscale.io import job_from_dict
+
+    job = job_from_dict(
+        {
+            "robot": {"model": "planar_2r"},
+            "elasticity": {"stiffness": 100.0, "rotor_inertia": 0.05},
+            "trajectory": {"type": "rest_to_rest", "q0": [0, 0], "qf": [1, 1], "duration": 1.0},
+            "limits": {q.kind: [1e6, 1e6]},
+            "samples": 21,
+        }
+    )
+    ((lim,),) = [job.limits]
+    assert (lim.kind, lim.quantity) == (q.kind, q.name)
+    result = job.run().results["elastic"]  # the quantity's rows, of its width, are solved
+    assert 1.0 in result.feasible and result.rows.kinds == (q.kind,)
