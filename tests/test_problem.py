@@ -1,4 +1,4 @@
-"""The pipeline's check that the λ-coefficients are finite, and its shortcut.
+"""The problem's check that the λ-coefficients are finite (dynscale._problem), and its shortcut.
 
 Each piece of samples is checked coefficient by coefficient unless its derivatives, jets and
 the robot's parameters bound every coefficient far below overflow.
@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import dynscale._problem as pipeline
+import dynscale._problem as problem
 from dynscale import RestToRest, planar_2r, scale
 from dynscale.errors import InputError
 
@@ -20,13 +20,13 @@ TRAJ = RestToRest(np.radians([-90, 0]), np.radians([30, 60]), 1.0)
 def checks(monkeypatch):
     """The pieces checked coefficient by coefficient, as (start, stop) samples."""
     seen = []
-    check = pipeline.check_finite
+    check = problem.check_finite
 
     def counted(poly, duration, rows=slice(None)):
         seen.append((rows.start, rows.stop))
         check(poly, duration, rows)
 
-    monkeypatch.setattr(pipeline, "check_finite", counted)
+    monkeypatch.setattr(problem, "check_finite", counted)
     return seen
 
 
