@@ -164,8 +164,8 @@ def test_quiet_silences_the_simulation_progress(blocker, monkeypatch, quiet):
     pytest.importorskip("casadi")
     from clirun import run_cli
 
-    # the module, from sys.modules: the attribute dynscale.simulate is the function
-    monkeypatch.setattr(importlib.import_module("dynscale.simulate"), "_PROGRESS_AFTER", 0.0)
+    # the module dynscale.simulation (dynscale.simulate is the function)
+    monkeypatch.setattr(importlib.import_module("dynscale.simulation"), "_PROGRESS_AFTER", 0.0)
     argv = ["optimize", "--case", "I", "--intervals", "4", "--levels", "1", "--model", "rigid"]
     code, out, err = run_cli([*argv, *(["--quiet"] if quiet else []), "--csv", str(blocker / "c")])
     assert code == 3 and out == ""
