@@ -2,6 +2,7 @@
 the same numbers, the same refusals with the line that is wrong."""
 
 import csv
+from decimal import Decimal
 from pathlib import Path
 
 import numpy as np
@@ -14,16 +15,18 @@ from dynscale.io import JobFileError, read_samples
 NAMES = ["t", "joint1", "dq:joint1", "joint2"]
 
 
-def _by_csv_module(path: Path) -> np.ndarray:
-    """The independent oracle: every line that is not blank, a comment or the header."""
-    rows = []
+def _by_csv_module(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """The independent oracle: every line that is not blank, a comment or the header, and
+    the times since the first, from their decimal text."""
+    rows, stamps = [], []
     with path.open(newline="", encoding="utf-8") as f:
         for row in csv.reader(f):
             cells = [c.strip() for c in row]
             if not any(cells) or cells[0].startswith("#") or cells[0] == "t":
                 continue
             rows.append([float(c) for c in cells])
-    return np.array(rows)
+            stamps.append(Decimal(cells[0]))
+    return np.array(rows), np.array([float(x - stamps[0]) for x in stamps])
 
 
 def _no_slow_path(*args, **kwargs):
@@ -45,6 +48,7 @@ def test_plain_csv_gives_the_rows_of_the_csv_module(
     tmp_path_factory, values, noise, header, spaces
 ):
     sep = ", " if spaces else ","
+    values.sort(key=lambda row: row[0])  # times never decrease (else refused: tested below)
     lines = [sep.join(repr(x) for x in row) for row in values]
     for at, text in sorted(noise, reverse=True):
         lines.insert(min(at, len(lines)), text)
@@ -55,8 +59,8 @@ def test_plain_csv_gives_the_rows_of_the_csv_module(
     with pytest.MonkeyPatch.context() as patch:  # a plain file never takes the slow path
         patch.setattr(csv, "reader", _no_slow_path)
         got = read_samples(path)
-    want = _by_csv_module(path)
-    np.testing.assert_array_equal(got.times, want[:, 0])
+    want, since_first = _by_csv_module(path)
+    np.testing.assert_array_equal(got.times, since_first)
     if header:
         assert got.joint_names == ("joint1", "joint2")
         np.testing.assert_array_equal(got.positions, want[:, [1, 3]])

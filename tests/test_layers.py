@@ -23,7 +23,19 @@ PACKAGE = Path(dynscale.__file__).resolve().parent
 LAYERS: tuple[tuple[str, frozenset[str]], ...] = tuple(
     (name, frozenset(members))
     for name, members in (
-        ("base", {"errors", "_checks", "_files", "_lazy", "_numba", "_progress", "quantities"}),
+        (
+            "base",
+            {
+                "errors",
+                "_checks",
+                "_files",
+                "_lazy",
+                "_numba",
+                "_progress",
+                "quantities",
+                "robot_names",
+            },
+        ),
         ("models", {"model", "robots", "trajectory", "_roots", "intervals"}),
         ("dynamics", {"jets", "polynomials", "limits", "feasible", "motion", "paper"}),
         ("scaling", {"_problem", "_rows", "scaling", "certify", "simulation", "verification"}),
