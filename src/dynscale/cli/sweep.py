@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from .common import count_at_least, start_up
+from .common import count_at_least, positive, start_up
 
 __all__ = ["add_parser", "run"]
 
@@ -24,7 +24,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description="Run every task of a sweep file (see docs/sweeps.md) on a local Dask "
         "cluster, or on a running one with --scheduler, and write one row per task and "
         "model to a Parquet dataset. Exit status 0 when every task ran (an empty feasible "
-        "set is a result), 1 when a task failed (its row holds the error), 2 for bad input.",
+        "set is a result), 1 when a task failed (its row holds the error), 2 for bad input "
+        "(or an --out folder in use, a scheduler without workers), 3 when the results cannot "
+        "be written, the scheduler cannot be reached or the cluster lost tasks (--resume "
+        "runs them).",
     )
     cmd.add_argument("sweep", metavar="SWEEP", help="sweep file (.toml)")
     cmd.add_argument(
@@ -32,6 +35,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="ADDRESS",
         help="address of a running Dask "
         "scheduler, e.g. tcp://10.0.0.1:8786 (default: a local cluster)",
+    )
+    cmd.add_argument(
+        "--timeout",
+        type=lambda text: positive(text, "seconds > 0"),
+        default=20.0,
+        metavar="SECONDS",
+        help="seconds to wait for the --scheduler to answer (exit 3), then for its first "
+        "worker (exit 2, no workers) (default 20)",
     )
     cmd.add_argument(
         "--workers",

@@ -2,29 +2,45 @@
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
+import contextlib
 import itertools
 import logging
 import math
 import os
 import sys
 import time
+import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
 from .._progress import Throttle
+from ..errors import OutputError
+from ._folder import kept_tasks, locked
 from ._spec import Sweep, SweepError
-from ._table import ResultWriter, done_tasks, failed_tasks, rows_table
+from ._table import ResultWriter, failed_tasks
 from ._tasks import Task, iter_tasks
-from ._work import batch_table, error_rows
+from ._work import batch_table
 
-__all__ = ["Progress", "RunSummary", "execute"]
+__all__ = ["ATTEMPTS", "TIMEOUT", "Progress", "RunSummary", "check_scheduler", "execute"]
 
 #: Largest batch of tasks sent to a worker at once.
 MAX_BATCH = 256
 #: Batches per worker the client keeps in flight.
 WINDOW_PER_WORKER = 4
+#: Times a batch is sent before its tasks are given up as lost to the cluster (a worker
+#: that died under it, a lost connection: Dask itself reruns a task on another worker up
+#: to ``distributed.scheduler.allowed-failures`` times before it reports KilledWorker). A
+#: failed batch is split in two for the next attempt, so a task that kills its workers
+#: costs only itself.
+ATTEMPTS = 4
+#: Seconds to wait for a scheduler to answer, and then for its first worker.
+TIMEOUT = 20.0
+
+log = logging.getLogger("dynscale.sweep")
 
 
 @dataclass(frozen=True)
@@ -41,6 +57,9 @@ class RunSummary:
         Tasks run now (including failed ones).
     failed : int
         Tasks run now whose rows have status "error".
+    lost : int
+        Tasks the cluster failed to run :data:`ATTEMPTS` times (workers that died under
+        them, lost connections): they have no rows, so ``resume`` runs them.
     seconds : float
         Wall time of the run, s (after the cluster started).
     workers : int
@@ -59,19 +78,26 @@ class RunSummary:
     seconds: float
     workers: int
     out: Path
+    lost: int = 0
 
     @property
     def success(self) -> bool:
-        """Every task run now ran (an empty feasible set is a result, not a failure)."""
-        return self.failed == 0
+        """Every task ran, none failed (an empty feasible set is a result, not a failure)."""
+        return self.failed == 0 and self.lost == 0
 
     @property
     def message(self) -> str:
-        """``N tasks, D run now (F failed), S kept from before``."""
-        return (
+        """``N tasks, D run now (F failed), S kept from before`` (and the lost ones)."""
+        text = (
             f"{self.total} tasks, {self.done} run now ({self.failed} failed), "
             f"{self.skipped} kept from before"
         )
+        if self.lost:
+            text += (
+                f", {self.lost} lost to the cluster (workers died or connections were "
+                "lost; run again with --resume to run them)"
+            )
+        return text
 
 
 class Progress:
@@ -130,6 +156,51 @@ def _local_workers(workers: int | None) -> int:
         return os.cpu_count() or 1
 
 
+def check_scheduler(address: object) -> str:
+    """A Dask scheduler's address, checked for its form (not reached).
+
+    Raises
+    ------
+    SweepError
+        For an empty address, an unknown protocol (``foo://x``) or one without a host.
+    """
+    from distributed.comm import parse_address
+    from distributed.comm.registry import get_backend
+
+    expected = "the address of a Dask scheduler, e.g. tcp://10.0.0.1:8786"
+    if not isinstance(address, str) or not address.strip():
+        raise SweepError(f"--scheduler: expected {expected}, got {address!r}", field="scheduler")
+    try:
+        scheme, location = parse_address(address)
+        get_backend(scheme)
+    except (ValueError, TypeError) as e:
+        raise SweepError(
+            f"--scheduler: expected {expected}, got {address!r} ({e})", field="scheduler"
+        ) from e
+    if not location or location.startswith(":"):
+        raise SweepError(
+            f"--scheduler: expected {expected}, got {address!r} (no host)", field="scheduler"
+        )
+    return address
+
+
+def _check_run(scheduler: object, workers: object, timeout: object) -> None:
+    if workers is not None and (
+        not isinstance(workers, int) or isinstance(workers, bool) or workers < 0
+    ):
+        raise SweepError(f"workers: expected an integer >= 0, got {workers!r}", field="workers")
+    if scheduler is not None and workers is not None:
+        raise SweepError(
+            "--workers: expected no --workers with --scheduler (the cluster has its own workers)",
+            field="workers",
+        )
+    if scheduler is not None:
+        check_scheduler(scheduler)
+    number = isinstance(timeout, (int, float)) and not isinstance(timeout, bool)
+    if not (number and math.isfinite(timeout) and timeout > 0):  # type: ignore[arg-type, operator]
+        raise SweepError(f"timeout: expected seconds > 0, got {timeout!r}", field="timeout")
+
+
 def execute(
     sweep: Sweep,
     out: str | Path,
@@ -140,6 +211,7 @@ def execute(
     progress: bool = True,
     batch: int | None = None,
     flush_seconds: float = 2.0,
+    timeout: float = TIMEOUT,
 ) -> RunSummary:
     """Run the sweep's missing tasks and write their rows to ``out``.
 
@@ -147,7 +219,8 @@ def execute(
     ----------
     sweep : Sweep
     out : str or Path
-        Folder of the Parquet dataset (created).
+        Folder of the Parquet dataset (created). It is locked while the sweep runs: a
+        second run on the same folder is refused, with the pid of the first.
     scheduler : str, optional
         Address of a running Dask scheduler, e.g. ``tcp://10.0.0.1:8786``. Without it, a
         local cluster of ``workers`` processes is started (one per core by default).
@@ -155,65 +228,138 @@ def execute(
         Local worker processes; 0 runs in this process (no Dask).
     resume : bool
         Keep the rows already in ``out`` and run only the tasks without rows. Without it,
-        ``out`` must hold no results.
+        ``out`` must hold no results; with it, they must be this sweep's.
     progress : bool
         A progress line on stderr.
     batch : int, optional
         Tasks per batch (default: :func:`batch_size`).
     flush_seconds : float
         Rows are written to a new part at least this often while results arrive, s.
+    timeout : float
+        Seconds to wait for the scheduler to answer, and then for its first worker.
+
+    Raises
+    ------
+    SweepError
+        Bad arguments, a folder that holds what it should not or is in use, a scheduler
+        without workers (nothing is written then).
+    OutputError
+        An unreachable scheduler (nothing is written then), a result that cannot be
+        written.
     """
     out = Path(out)
-    if workers is not None and workers < 0:
-        raise SweepError(f"--workers: expected an integer >= 0, got {workers}", field="workers")
-    if scheduler is not None and workers is not None:
-        raise SweepError(
-            "--workers: expected no --workers with --scheduler (the cluster has its own workers)",
-            field="workers",
-        )
-    writer = ResultWriter(out, sweep, resume=resume, flush_seconds=flush_seconds)
-    done = done_tasks(out) if resume else set()
-    tasks = (t for t in iter_tasks(sweep) if t.id not in done)
-    skipped = len(done)
-    todo = max(0, sweep.size - skipped)
-    bar = Progress(todo, enabled=progress)
-    if scheduler is None and _local_workers(workers) == 0:
-        start = time.monotonic()
-        try:
-            for chunk in _batches(tasks, batch or 1):
-                rows = batch_table(sweep, chunk)
-                writer.add(rows)
-                bar.update(len(chunk), failed_tasks(rows))
-        finally:
-            writer.flush()
-            bar.update(0, 0, final=True)
-        return RunSummary(
-            sweep.size, skipped, bar.done, bar.failed, time.monotonic() - start, 0, out
-        )
-    return _distributed(sweep, tasks, writer, bar, scheduler, workers, batch, skipped)
+    _check_run(scheduler, workers, timeout)
+    with locked(out):
+        done = kept_tasks(out, sweep, resume=resume)
+        tasks = (t for t in iter_tasks(sweep) if t.id not in done)
+        bar = Progress(sweep.size - len(done), enabled=progress)
+        if scheduler is None and _local_workers(workers) == 0:
+            return _in_process(sweep, out, tasks, bar, batch, len(done), flush_seconds)
+        with _dask_quiet():
+            client, cluster = _client(scheduler, workers, timeout)
+            try:
+                writer = ResultWriter(out, sweep, flush_seconds=flush_seconds)
+                return _distributed(sweep, tasks, writer, bar, client, batch, len(done))
+            finally:
+                client.close()
+                if cluster is not None:
+                    cluster.close()
 
 
-def _client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
+def _in_process(
+    sweep: Sweep,
+    out: Path,
+    tasks: Iterator[Task],
+    bar: Progress,
+    batch: int | None,
+    skipped: int,
+    flush_seconds: float,
+) -> RunSummary:
+    writer = ResultWriter(out, sweep, flush_seconds=flush_seconds)
+    start = time.monotonic()
+    try:
+        for chunk in _batches(tasks, batch or 1):
+            rows = batch_table(sweep, chunk)
+            writer.add(rows)
+            bar.update(len(chunk), failed_tasks(rows))
+    finally:
+        writer.flush()
+        bar.update(0, 0, final=True)
+    return RunSummary(sweep.size, skipped, bar.done, bar.failed, time.monotonic() - start, 0, out)
+
+
+@contextlib.contextmanager
+def _dask_quiet() -> Iterator[None]:
+    """Dask's warnings (often many lines: version tables, graph sizes) as one line each in
+    the ``dynscale.sweep`` log, not dumped on stderr."""
+
+    def show(message: Any, category: Any, *args: Any, **kwargs: Any) -> None:
+        first = str(message).strip().splitlines()[:1]
+        log.warning("%s: %s", category.__name__, first[0] if first else "")
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show
+        yield
+
+
+def _client(scheduler: str | None, workers: int | None, timeout: float) -> tuple[Any, Any]:
     from distributed import Client, LocalCluster
 
-    if scheduler is not None:
-        try:
-            client = Client(scheduler, timeout="20s")
-        except (OSError, TimeoutError) as e:
-            raise SweepError(
-                f"--scheduler: expected a reachable Dask scheduler, got {scheduler!r} ({e})",
-                field="scheduler",
-            ) from e
-        client.wait_for_workers(1, timeout=120)
-        return client, None
-    cluster = LocalCluster(
-        n_workers=_local_workers(workers),
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
-    )
-    return Client(cluster), cluster
+    if scheduler is None:
+        cluster = LocalCluster(
+            n_workers=_local_workers(workers),
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
+        return Client(cluster, set_as_default=False), cluster
+    try:
+        _probe(scheduler, timeout)
+        client = Client(scheduler, timeout=f"{timeout}s", set_as_default=False)
+    except (OSError, TimeoutError) as e:
+        reason = str(e).splitlines()[0] if str(e) else "no Dask handshake in time"
+        raise OutputError(
+            f"--scheduler: cannot reach a Dask scheduler at {scheduler} within "
+            f"{timeout:g} s ({reason})"
+        ) from e
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except TimeoutError:
+        client.close()
+        raise SweepError(
+            f"--scheduler: expected a scheduler with workers, got no workers at {scheduler} "
+            f"within {timeout:g} s (start some: dask worker {scheduler})",
+            field="scheduler",
+        ) from None
+    return client, None
+
+
+def _probe(address: str, timeout: float) -> None:
+    """Connect to ``address`` and read Dask's handshake within ``timeout`` s.
+
+    ``distributed.Client`` waits for the handshake without a time limit, so a port that
+    accepts connections but never speaks Dask would hang it. Raises OSError or
+    TimeoutError. Other protocols than tcp (tls needs the cluster's security) are left to
+    the client.
+    """
+    from distributed.comm import connect, parse_address
+
+    if parse_address(address)[0] != "tcp":
+        return
+
+    async def handshake() -> None:
+        comm = await asyncio.wait_for(connect(address, timeout=timeout), timeout)
+        await comm.close()
+
+    # in a thread of its own: the caller may be running an event loop (a notebook)
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        pool.submit(asyncio.run, handshake()).result()
+
+
+def _halves(chunk: list[Task]) -> list[list[Task]]:
+    mid = (len(chunk) + 1) // 2
+    return [c for c in (chunk[:mid], chunk[mid:]) if c]
 
 
 def _distributed(
@@ -221,63 +367,66 @@ def _distributed(
     tasks: Iterator[Task],
     writer: ResultWriter,
     bar: Progress,
-    scheduler: str | None,
-    workers: int | None,
+    client: Any,
     batch: int | None,
     skipped: int,
 ) -> RunSummary:
     from distributed import as_completed
 
-    client, cluster = _client(scheduler, workers)
+    nworkers = max(1, len(client.scheduler_info(n_workers=-1)["workers"]))
+    size = batch or batch_size(bar.total, nworkers)
+    batches = _batches(tasks, size)
+    light = sweep.for_workers()  # a few kB with each batch, however long the axes are
+    pending: dict[Any, tuple[list[Task], int]] = {}
+    queue = as_completed(loop=client.loop)  # (the client is not the default one)
+    start = time.monotonic()
+    lost = 0
+
+    def send(chunk: list[Task], attempt: int) -> None:
+        fut = client.submit(batch_table, light, chunk, pure=False)
+        pending[fut] = (chunk, attempt)
+        queue.add(fut)
+
+    def send_next() -> bool:
+        chunk = next(batches, None)
+        if chunk is not None:
+            send(chunk, 1)
+        return chunk is not None
+
+    for _ in range(WINDOW_PER_WORKER * nworkers):
+        if not send_next():
+            break
     try:
-        nworkers = max(1, len(client.scheduler_info(n_workers=-1)["workers"]))
-        size = batch or batch_size(bar.total, nworkers)
-        batches = _batches(tasks, size)
-        pending: dict[Any, list[Task]] = {}
-        queue = as_completed()
-        start = time.monotonic()
-
-        def submit() -> bool:
-            chunk = next(batches, None)
-            if chunk is None:
-                return False
-            fut = client.submit(batch_table, sweep, chunk, pure=False)
-            pending[fut] = chunk
-            queue.add(fut)
-            return True
-
-        for _ in range(WINDOW_PER_WORKER * nworkers):
-            if not submit():
-                break
-        try:
-            for fut in queue:
-                chunk = pending.pop(fut)
-                try:
-                    rows = fut.result()
-                except Exception as e:  # e.g. KilledWorker: the batch kept killing workers
-                    message = f"{type(e).__name__}: {e}"
-                    rows = rows_table(
-                        sweep, [r for t in chunk for r in error_rows(t, sweep.models, message, 0.0)]
-                    )
+        for fut in queue:
+            chunk, attempt = pending.pop(fut)
+            try:
+                rows = fut.result()
+            except (Exception, asyncio.CancelledError) as e:
+                # The cluster's failure, not the tasks' (a task's own error is its row).
+                fut.release()
+                log.info("batch of %d tasks, attempt %d: %s", len(chunk), attempt, e)
+                if attempt < ATTEMPTS:
+                    for half in _halves(chunk):
+                        send(half, attempt + 1)
+                    continue
+                lost += len(chunk)
+            else:
                 fut.release()
                 writer.add(rows)
                 bar.update(len(chunk), failed_tasks(rows))
-                submit()
-        finally:
-            writer.flush()
-            bar.update(0, 0, final=True)
-            for fut in pending:
-                fut.cancel()
-        return RunSummary(
-            bar.total + skipped,
-            skipped,
-            bar.done,
-            bar.failed,
-            time.monotonic() - start,
-            nworkers,
-            writer.out,
-        )
+            send_next()
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        writer.flush()
+        bar.update(0, 0, final=True)
+        for fut in pending:
+            fut.cancel()
+    return RunSummary(
+        bar.total + skipped,
+        skipped,
+        bar.done,
+        bar.failed,
+        time.monotonic() - start,
+        nworkers,
+        writer.out,
+        lost,
+    )

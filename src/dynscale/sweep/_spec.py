@@ -28,9 +28,10 @@ import copy
 import glob
 import hashlib
 import json
+import math
 import tomllib
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -58,9 +59,15 @@ _TOP_KEYS = (
 COMBINES = ("grid", "zip")
 SCALES = ("lin", "log")
 #: Column kinds of an axis.
-KINDS = ("float", "floats", "str", "bool")
+KINDS = ("float", "floats", "int", "str", "bool")
 #: The largest number of values per axis checked by building their job before a sweep runs.
 CHECK_VALUES = 64
+#: The most tasks a sweep may have (a larger one is refused with its count): a billion
+#: tasks of a few milliseconds each are already weeks of a large cluster.
+MAX_TASKS = 10**9
+
+#: Trajectory types read from a file, which a motion library keeps.
+FILE_TYPES = ("samples", "path")
 
 # The URDF bound each limit field's "urdf" stands for.
 _URDF = {
@@ -90,6 +97,86 @@ def _fail(name: str, expected: str, got: object) -> SweepError:
     return SweepError(f"{name}: expected {expected}, got {got!r}", field=name)
 
 
+class Grid(Sequence[Any]):
+    """The values of a range ``{start, stop, num, scale}``, each computed when asked.
+
+    A range of 10⁸ values costs a few numbers, not gigabytes. Value ``i`` is numpy's:
+    ``np.linspace(start, stop, num)[i]`` (or ``np.geomspace``), the ends exactly.
+    """
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, num: int, scale: str):
+        self.lo, self.hi, self.num, self.scale = lo, hi, num, scale
+        self.kind = "floats" if lo.ndim else "float"
+
+    def __len__(self) -> int:
+        return self.num
+
+    def __getitem__(self, i: Any) -> Any:
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(self.num))]
+        if not -self.num <= i < self.num:
+            raise IndexError(i)
+        i %= self.num
+        return plain_value(self._value(i), self.kind)
+
+    def _value(self, i: int) -> np.ndarray:
+        if i == 0 or i == self.num - 1:
+            return self.lo if i == 0 else self.hi
+        if self.scale == "log":  # np.geomspace: 10 to the powers of np.linspace of log10s
+            lo, hi = np.log10(self.lo), np.log10(self.hi)
+            return np.power(10.0, i * ((hi - lo) / (self.num - 1)) + lo)
+        return i * ((self.hi - self.lo) / (self.num - 1)) + self.lo
+
+    def __iter__(self) -> Iterator[Any]:
+        return (self[i] for i in range(self.num))
+
+    def spec(self) -> dict:
+        """What fixes every value (for the sweep's digest)."""
+        return {
+            "start": self.lo.tolist(),
+            "stop": self.hi.tolist(),
+            "num": self.num,
+            "scale": self.scale,
+        }
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Grid) and self.spec() == other.spec()
+
+    def __hash__(self) -> int:
+        return hash(canonical(self.spec()))
+
+    def __repr__(self) -> str:
+        return f"Grid({self.spec()})"
+
+
+class Scaled(Sequence[Any]):
+    """Factors times a base value (a ``{factor = ...}`` axis), each computed when asked."""
+
+    def __init__(self, factors: Sequence[float], base: np.ndarray, kind: str):
+        self.factors, self.base, self.kind = factors, base, kind
+
+    def __len__(self) -> int:
+        return len(self.factors)
+
+    def __getitem__(self, i: Any) -> Any:
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        return plain_value(self.factors[i] * self.base, self.kind)
+
+    def __iter__(self) -> Iterator[Any]:
+        return (plain_value(f * self.base, self.kind) for f in self.factors)
+
+    def __eq__(self, other: object) -> bool:
+        return (
+            isinstance(other, Scaled)
+            and self.factors == other.factors
+            and np.array_equal(self.base, other.base)
+        )
+
+    def __hash__(self) -> int:
+        return hash((len(self), self.kind))
+
+
 @dataclass(frozen=True)
 class Axis:
     """One varied field.
@@ -98,11 +185,14 @@ class Axis:
     ----------
     field : str
         Dotted field of the job file, e.g. ``"elasticity.stiffness"``.
-    kind : {"float", "floats", "str", "bool"}
-        Type of each value: a number, a per-joint array of numbers, a string, a boolean.
-    values : tuple
-        The values of a list, a range or factors (already times the base value).
-    factors : tuple of float, optional
+    kind : {"float", "floats", "int", "str", "bool"}
+        Type of each value: a number, a per-joint array of numbers, an integer (a list of
+        integers only, so that integer fields such as ``samples`` can be swept), a string,
+        a boolean.
+    values : sequence
+        The values of a list, a range or factors (already times the base value); a range's
+        are computed when asked (:class:`Grid`), so its size costs no memory.
+    factors : sequence of float, optional
         The factors, for a ``{factor = ...}`` axis.
     low, high : float or tuple of float, optional
         The range of a random sweep (``values`` is then empty).
@@ -111,8 +201,8 @@ class Axis:
 
     field: str
     kind: str
-    values: tuple = ()
-    factors: tuple[float, ...] | None = None
+    values: Sequence[Any] = ()
+    factors: Sequence[float] | None = None
     low: Any = None
     high: Any = None
     scale: str = "lin"
@@ -121,6 +211,25 @@ class Axis:
     @property
     def is_range(self) -> bool:
         return self.low is not None
+
+    def identity(self) -> Iterator[str]:
+        """Text that fixes the axis and every value, piece by piece (for the digest)."""
+        head = {
+            "field": self.field,
+            "kind": self.kind,
+            "low": self.low,
+            "high": self.high,
+            "scale": self.scale,
+            "base": self.base,
+        }
+        yield canonical(head)
+        for seq in (self.factors, self.values) if self.factors is not None else (self.values,):
+            if isinstance(seq, Grid):
+                yield canonical(seq.spec())
+            elif isinstance(seq, Scaled):
+                yield canonical(seq.base.tolist())  # its factors are hashed already
+            else:
+                yield from (canonical(v) for v in seq)
 
 
 @dataclass(frozen=True)
@@ -170,14 +279,22 @@ class Sweep:
 
     @property
     def size(self) -> int:
-        """Number of tasks."""
+        """Number of tasks (a Python int: no overflow, see :data:`MAX_TASKS`)."""
         if self.combine == "random":
             return self.random_n
         if not self.axes:
             return 1
         if self.combine == "zip":
             return len(self.axes[0].values)
-        return int(np.prod([len(a.values) for a in self.axes]))
+        return math.prod(len(a.values) for a in self.axes)
+
+    def for_workers(self) -> Sweep:
+        """This sweep without its axes' values: what a worker needs to run tasks (each task
+        carries its values), small to send however long the axes are."""
+        axes = tuple(
+            replace(a, values=(), factors=None if a.factors is None else ()) for a in self.axes
+        )
+        return replace(self, axes=axes, digest=self.digest)
 
     def task_table(self, params: Mapping[str, Any]) -> dict:
         """The job table of one task: the base with the task's values set."""
@@ -228,6 +345,8 @@ def _is_number(x: object) -> bool:
 def _value_kind(name: str, value: object) -> str:
     if isinstance(value, bool):
         return "bool"
+    if isinstance(value, int):
+        return "int"
     if _is_number(value):
         return "float"
     if isinstance(value, str):
@@ -238,11 +357,13 @@ def _value_kind(name: str, value: object) -> str:
 
 
 def plain_value(value: Any, kind: str) -> Any:
-    """A value as stored in tasks and tables: float, list of float, str or bool."""
+    """A value as stored in tasks and tables: float, list of float, int, str or bool."""
     if kind == "float":
         return float(value)
     if kind == "floats":
         return [float(x) for x in np.ravel(value)]
+    if kind == "int":
+        return int(value)
     return value
 
 
@@ -251,6 +372,8 @@ def _list_axis(name: str, values: list) -> tuple[str, tuple]:
     if not values:
         raise _fail(where, "at least one value", values)
     kinds = {_value_kind(f"{where}[{i}]", v) for i, v in enumerate(values)}
+    if kinds == {"int", "float"}:
+        kinds = {"float"}  # integers among floats are numbers; integers alone stay integers
     if len(kinds) > 1:
         raise _fail(where, "values of one type (all numbers, all arrays, ...)", values)
     kind = kinds.pop()
@@ -275,15 +398,16 @@ def _ends(where: str, table: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray,
     return lo.astype(float), hi.astype(float), scale
 
 
-def _range_values(where: str, table: Mapping[str, Any]) -> tuple[str, tuple]:
+def _range_values(where: str, table: Mapping[str, Any]) -> tuple[str, Grid]:
     _check_keys(table, where, ("start", "stop", "num", "scale"))
     lo, hi, scale = _ends(where, table)
     num = table.get("num")
     if not isinstance(num, int) or isinstance(num, bool) or num < 1:
         raise _fail(f"{where}.num", "an integer >= 1", num)
-    grid = np.geomspace(lo, hi, num) if scale == "log" else np.linspace(lo, hi, num)
-    kind = "floats" if lo.ndim else "float"
-    return kind, tuple(plain_value(v, kind) for v in grid)
+    if num > MAX_TASKS:
+        raise _fail(f"{where}.num", f"at most {MAX_TASKS:,} values", num)
+    grid = Grid(lo, hi, num, scale)
+    return grid.kind, grid
 
 
 def _base_value(name: str, sweep_base: dict, base_dir: Path) -> Any:
@@ -306,9 +430,6 @@ def _axis(name: str, spec: object, base: dict, base_dir: Path, random: bool) -> 
     if not name or any(not part for part in name.split(".")):
         raise _fail("vary", "dotted field names like 'elasticity.stiffness'", name)
     if isinstance(spec, list):
-        if random:
-            kind, values = _list_axis(name, spec)
-            return Axis(name, kind, values)
         kind, values = _list_axis(name, spec)
         return Axis(name, kind, values)
     if not isinstance(spec, dict):
@@ -334,23 +455,25 @@ def _axis(name: str, spec: object, base: dict, base_dir: Path, random: bool) -> 
                     scale,
                     plain_value(base_value, "floats" if base_value.ndim else "float"),
                 )
+            factors: Sequence[float]
             kind, factors = _range_values(f"{where}.factor", fspec)
         else:
             kind, factors = _list_axis(
                 f"{name}.factor", fspec if isinstance(fspec, list) else [fspec]
             )
+            if kind == "int":
+                kind, factors = "float", tuple(float(f) for f in factors)
         if kind != "float":
             raise _fail(f"{where}.factor", "numbers (one factor per task)", fspec)
         vkind = "floats" if base_value.ndim else "float"
-        values = tuple(plain_value(f * base_value, vkind) for f in factors)
-        return Axis(name, vkind, values, tuple(factors))
+        return Axis(name, vkind, Scaled(factors, base_value, vkind), factors)
     if random:
         _check_keys(spec, where, ("start", "stop", "scale"))
         lo, hi, scale = _ends(where, spec)
         kind = "floats" if lo.ndim else "float"
         return Axis(name, kind, (), None, plain_value(lo, kind), plain_value(hi, kind), scale)
-    kind, values = _range_values(where, spec)
-    return Axis(name, kind, values)
+    kind, grid = _range_values(where, spec)
+    return Axis(name, kind, grid)
 
 
 def _check_keys(table: Mapping[str, Any], name: str, allowed: Sequence[str]) -> None:
@@ -370,17 +493,30 @@ def _build(table: dict, base_dir: Path, where: str, name: str = "task"):
 
 
 def _library(pattern: object, folder: Path, base: dict) -> Axis:
-    if not isinstance(pattern, str):
+    """The axis of a motion library: one task per file, in the base job's trajectory table
+    (a ``samples`` or ``path`` base keeps its type, units, duration and tolerance; any other
+    type becomes ``samples`` in its units)."""
+    if not isinstance(pattern, str) or not pattern:
         raise _fail(
             "trajectories", "a glob pattern of trajectory files, e.g. 'motions/*.csv'", pattern
         )
-    files = sorted(glob.glob(str(folder / pattern)))
+    files = sorted(f for f in glob.glob(str(folder / pattern)) if Path(f).is_file())
     if not files:
         raise _fail("trajectories", f"files matching {pattern!r} in {folder}", "none")
     traj = base.get("trajectory")
-    units = traj.get("units", "rad") if isinstance(traj, dict) else "rad"
-    base["trajectory"] = {"type": "samples", "units": units, "file": files[0]}
-    return Axis("trajectory.file", "str", tuple(str(Path(f).relative_to(folder)) for f in files))
+    if isinstance(traj, dict) and traj.get("type") in FILE_TYPES:
+        table = dict(traj)
+    else:
+        units = traj.get("units", "rad") if isinstance(traj, dict) else "rad"
+        table = {"type": "samples", "units": units}
+    table["file"] = files[0]
+    base["trajectory"] = table
+    # relative to the sweep file's folder where they are in it; an absolute pattern
+    # elsewhere gives absolute names (Sweep.task_table joins them to the folder alike)
+    names = (
+        str(Path(f).relative_to(folder)) if Path(f).is_relative_to(folder) else f for f in files
+    )
+    return Axis("trajectory.file", "str", tuple(names))
 
 
 def _read_base(data: Mapping[str, Any], folder: Path) -> tuple[dict, Path]:
@@ -441,7 +577,11 @@ def sweep_from_dict(
         raise SweepError(
             "vary: expected at least one varied field or trajectories, got none", field="vary"
         )
-    _build(job_table, base_dir, "base")
+    _check_size(combine, axes)
+    first = {a.field: (a.values[0] if a.values else a.low) for a in axes}
+    if "trajectories" in data:
+        first["trajectory.file"] = _library_base(job_table, base_dir, axes[-1], folder)
+    job = _build(job_table, base_dir, "base")
     sweep = Sweep(
         name=_text("name", data.get("name", name)),
         base=job_table,
@@ -451,26 +591,74 @@ def sweep_from_dict(
         random_n=n,
         seed=seed,
         description=_text("description", data.get("description", "")),
+        models=job.models,
+        library_root=folder if "trajectories" in data else None,
         **settings,
     )
-    if "trajectories" in data:
-        object.__setattr__(sweep, "library_root", folder)
-    _check_axes(sweep)
-    hashed = copy.deepcopy(job_table)
+    _check_axes(sweep, first)
+    object.__setattr__(sweep, "digest", _digest(sweep))
+    return sweep
+
+
+def _check_size(combine: str, axes: list[Axis]) -> None:
+    """Refuse a grid of more than :data:`MAX_TASKS` tasks, with its count."""
+    if combine != "grid":
+        return
+    size = math.prod(len(a.values) for a in axes)
+    if size > MAX_TASKS:
+        sides = " × ".join(f"{len(a.values):,}" for a in axes)
+        raise SweepError(
+            f"vary: expected at most {MAX_TASKS:,} tasks, got {size:,} ({sides})", field="vary"
+        )
+
+
+def _trajectory_fault(e: SweepError) -> bool:
+    """Whether a failed build of the base is its trajectory file's fault (not the job's)."""
+    return (e.field or "").startswith("base.trajectory") or e.detail.startswith("base: trajectory")
+
+
+def _library_base(table: dict, base_dir: Path, axis: Axis, folder: Path) -> str:
+    """Put in the base job the first library file that builds, and return its name.
+
+    A bad file is a task whose row says why (the sweep goes on); a failure that is not the
+    file's (or of every file tried) is the base job's, and refused.
+    """
+    errors: list[SweepError] = []
+    for name in axis.values[:CHECK_VALUES]:
+        table["trajectory"]["file"] = str(folder / name)
+        try:
+            _build(table, base_dir, "base")
+        except SweepError as e:
+            if not _trajectory_fault(e):
+                raise
+            errors.append(e)
+            continue
+        return name
+    raise SweepError(
+        f"trajectories: expected a usable trajectory file, got none of the first "
+        f"{len(errors)} ({errors[0].detail})",
+        field="trajectories",
+    )
+
+
+def _digest(sweep: Sweep) -> str:
+    """SHA-256 over the base job, the settings, the axes and every value of every axis."""
+    hashed = copy.deepcopy(sweep.base)
     if sweep.library_root is not None:
         hashed["trajectory"].pop("file")  # each task's file is its parameter
-    digest = hashlib.sha256(
-        canonical(
-            {
-                "base": hashed,
-                "samples": sweep.samples,
-                "optimize": sweep.optimize,
-                "models": sweep.models,
-            }
-        ).encode()
-    ).hexdigest()
-    object.__setattr__(sweep, "digest", digest)
-    return sweep
+    settings = {
+        "base": hashed,
+        "samples": sweep.samples,
+        "optimize": sweep.optimize,
+        "models": sweep.models,
+        "combine": sweep.combine,
+        "random": [sweep.random_n, sweep.seed],
+    }
+    h = hashlib.sha256(canonical(settings).encode())
+    for axis in sweep.axes:
+        for piece in axis.identity():
+            h.update(piece.encode() + b"\n")
+    return h.hexdigest()
 
 
 def _text(name: str, value: object) -> str:
@@ -490,8 +678,8 @@ def _combine(data: Mapping[str, Any]) -> tuple[str, int, int]:
             raise _fail("random", "a table {n = ..., seed = ...}", spec)
         _check_keys(spec, "random", ("n", "seed"))
         n, seed = spec.get("n"), spec.get("seed", 0)
-        if not isinstance(n, int) or isinstance(n, bool) or n < 1:
-            raise _fail("random.n", "an integer >= 1", n)
+        if not isinstance(n, int) or isinstance(n, bool) or not 1 <= n <= MAX_TASKS:
+            raise _fail("random.n", f"an integer from 1 to {MAX_TASKS:,}", n)
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
             raise _fail("random.seed", "an integer >= 0", seed)
         return "random", n, seed
@@ -514,11 +702,7 @@ def _settings(data: Mapping[str, Any], job_table: dict) -> dict:
         raise _fail("optimize", "true or false", optimize)
     out["optimize"] = optimize
     if "models" in data:
-        job_table["models"] = data["models"]
-    models = job_table.get("models", ["elastic", "rigid"])
-    if isinstance(models, str):
-        models = ["elastic", "rigid"] if models == "both" else [models]
-    out["models"] = tuple(models)
+        job_table["models"] = data["models"]  # checked with the base job
     target = data.get("target_time")
     if target is not None and (not _is_number(target) or not target > 0):
         raise _fail("target_time", "a positive time in seconds", target)
@@ -526,27 +710,24 @@ def _settings(data: Mapping[str, Any], job_table: dict) -> dict:
     return out
 
 
-def _check_axes(sweep: Sweep) -> None:
-    """Build the job of each axis value (the others at their first value)."""
-    first = {a.field: (a.values[0] if a.values else a.low) for a in sweep.axes}
+def _check_axes(sweep: Sweep, first: dict[str, Any]) -> None:
+    """Build the job of each axis value (the others at their ``first`` value)."""
     for axis in sweep.axes:
+        if axis.field == "trajectory.file" and sweep.library_root is not None:
+            continue  # each file is its own task; a bad one is an error row
         if axis.is_range:
             base = axis.base
-            candidates = [axis.low, axis.high]
+            candidates: Sequence[Any] = [axis.low, axis.high]
             if base is not None:
                 candidates = [plain_value(np.multiply(f, base), axis.kind) for f in candidates]
         else:
-            candidates = list(axis.values)
+            candidates = axis.values
         index = list(range(len(candidates)))
         if len(index) > CHECK_VALUES:
             index = sorted(set(np.linspace(0, len(index) - 1, CHECK_VALUES).astype(int)))
-        if axis.field == "trajectory.file":
-            index = index[:1]  # each file is its own task; a bad one is an error row
         for i in index:
             params = {**first, axis.field: candidates[i]}
             where = f"vary.{axis.field}" + (f"[{i}]" if len(candidates) > 1 else "")
-            if axis.field == "trajectory.file":
-                where = "trajectories"
             _build(sweep.task_table(params), sweep.base_dir, where)
 
 

@@ -3,22 +3,20 @@
 from __future__ import annotations
 
 import json
-import os
 import time
 import uuid
 from pathlib import Path
 from typing import Any
 
 import pyarrow as pa
-import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
+from .._files import atomic_path, write_atomic
 from ._spec import Sweep, SweepError
 
 __all__ = [
     "COLUMNS",
     "ResultWriter",
-    "done_tasks",
     "failed_tasks",
     "read_table",
     "rows_table",
@@ -47,9 +45,11 @@ COLUMNS: tuple[tuple[str, pa.DataType], ...] = (
 _PARAM_TYPES = {
     "float": pa.float64(),
     "floats": pa.list_(pa.float64()),
+    "int": pa.int64(),
     "str": pa.string(),
     "bool": pa.bool_(),
 }
+#: The record of which sweep a folder holds (see :mod:`._folder`).
 META = "_sweep.json"
 
 
@@ -93,7 +93,13 @@ class ResultWriter:
     """Write rows to ``out/part-*.parquet`` as they arrive, flushing every few seconds.
 
     Each part is written to a hidden temporary file and renamed, so a reader (or a resumed
-    run) never sees half a part. ``out/_sweep.json`` records which sweep the folder holds.
+    run) never sees half a part. ``out/_sweep.json`` records which sweep the folder holds;
+    the folder is checked first (:func:`._folder.kept_tasks`).
+
+    Raises
+    ------
+    OutputError
+        When the record or a part cannot be written (the message names the file).
     """
 
     def __init__(
@@ -101,7 +107,6 @@ class ResultWriter:
         out: Path,
         sweep: Sweep,
         *,
-        resume: bool,
         flush_rows: int = 20_000,
         flush_seconds: float = 2.0,
     ):
@@ -113,24 +118,7 @@ class ResultWriter:
         self._rows = 0
         self._last = time.monotonic()
         self.parts = 0
-        meta = self.out / META
-        has_parts = self.out.is_dir() and any(self.out.glob("part-*.parquet"))
-        if has_parts and not resume:
-            raise SweepError(
-                f"--out: expected an empty or new folder, got {self.out} holding results; "
-                "pass --resume to complete them or choose another folder",
-                field="out",
-            )
-        if has_parts and meta.is_file():
-            old = json.loads(meta.read_text(encoding="utf-8"))
-            if old.get("digest") != sweep.digest:
-                raise SweepError(
-                    f"--resume: expected {self.out} to hold results of this sweep, got those "
-                    f"of {old.get('name')!r} (another base job or other settings)",
-                    field="out",
-                )
-        self.out.mkdir(parents=True, exist_ok=True)
-        meta.write_text(json.dumps(_meta(sweep), indent=2) + "\n", encoding="utf-8")
+        write_atomic(self.out / META, json.dumps(_meta(sweep), indent=2) + "\n")
 
     def add(self, table: pa.Table) -> None:
         """Add the rows of a batch (a Table of the sweep's schema)."""
@@ -145,21 +133,10 @@ class ResultWriter:
         if not self._rows:
             return
         table = pa.concat_tables(self._tables)
-        name = f"part-{uuid.uuid4().hex}.parquet"
-        tmp = self.out / f".{name}.tmp"
-        pq.write_table(table, tmp)
-        os.replace(tmp, self.out / name)
+        with atomic_path(self.out / f"part-{uuid.uuid4().hex}.parquet") as tmp:
+            pq.write_table(table, tmp)
         self.parts += 1
         self._tables, self._rows = [], 0
-
-
-def done_tasks(out: Path) -> set[str]:
-    """Ids of the tasks that have rows in ``out`` (empty when there is none)."""
-    out = Path(out)
-    if not out.is_dir() or not any(out.glob("part-*.parquet")):
-        return set()
-    table = ds.dataset(out, format="parquet").to_table(columns=["task"])
-    return set(table.column("task").to_pylist())
 
 
 def read_table(out: str | Path) -> Any:
@@ -169,5 +146,6 @@ def read_table(out: str | Path) -> Any:
     out = Path(out)
     if not out.is_dir() or not any(out.glob("part-*.parquet")):
         raise SweepError(f"results: expected a folder of sweep results, got {out}", field="out")
+
     df = pd.read_parquet(out)
     return df.sort_values(["index", "model"], kind="stable").reset_index(drop=True)

@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import hashlib
-import itertools
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,7 +23,9 @@ class Task:
     index : int
         Position in the sweep, from 0.
     id : str
-        Hash of the task's full parameters (the base job, the run settings and the values).
+        Hash of the sweep's digest (base job, settings, axes and all their values), the
+        task's index and its values: tasks with equal values (a random draw of a list axis,
+        a grid with a repeated value) are still two tasks.
     params : dict
         Dotted field to value, one per axis.
     factors : dict
@@ -37,9 +38,10 @@ class Task:
     factors: dict[str, float]
 
 
-def task_id(sweep: Sweep, params: dict[str, Any]) -> str:
-    """The id of a task: 16 hex digits of SHA-256 over the sweep's digest and the values."""
-    text = sweep.digest + canonical(params)
+def task_id(sweep: Sweep, index: int, params: dict[str, Any]) -> str:
+    """The id of a task: 16 hex digits of SHA-256 over the sweep's digest, the task's index
+    and its values."""
+    text = sweep.digest + canonical([index, params])
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -61,6 +63,42 @@ def _draw(axis: Axis, rng: np.random.Generator) -> tuple[Any, float | None]:
     return plain_value(x, axis.kind), None
 
 
+#: Axes up to this long are listed once when tasks are generated; longer ones (ranges of
+#: millions of values) are computed value by value.
+LISTED = 4096
+
+
+class _Pairs(Sequence[tuple[Any, float | None]]):
+    """(value, factor) of each value of an axis, computed when asked."""
+
+    def __init__(self, axis: Axis):
+        self.axis = axis
+
+    def __len__(self) -> int:
+        return len(self.axis.values)
+
+    def __getitem__(self, i: Any) -> Any:
+        factors = self.axis.factors
+        return self.axis.values[i], (None if factors is None else factors[i])
+
+
+def _column(axis: Axis) -> Sequence[tuple[Any, float | None]]:
+    pairs = _Pairs(axis)
+    return list(pairs) if len(pairs) <= LISTED else pairs
+
+
+def _product(columns: list[Sequence[Any]]) -> Iterator[list[Any]]:
+    """``itertools.product`` without listing its inputs (the last column varies fastest)."""
+    if not columns:
+        yield []
+        return
+    head, rest = columns[0], columns[1:]
+    for i in range(len(head)):
+        value = head[i]
+        for tail in _product(rest):
+            yield [value, *tail]
+
+
 def _combinations(sweep: Sweep) -> Iterator[list[tuple[Any, float | None]]]:
     axes = sweep.axes
     if sweep.combine == "random":
@@ -68,11 +106,11 @@ def _combinations(sweep: Sweep) -> Iterator[list[tuple[Any, float | None]]]:
         for _ in range(sweep.random_n):
             yield [_draw(a, rng) for a in axes]
         return
-    columns = [list(zip(a.values, a.factors or [None] * len(a.values), strict=True)) for a in axes]
+    columns = [_column(a) for a in axes]
     if sweep.combine == "zip":
-        yield from (list(row) for row in zip(*columns, strict=True))
+        yield from ([c[i] for c in columns] for i in range(sweep.size))
     else:
-        yield from (list(row) for row in itertools.product(*columns))
+        yield from _product(columns)
 
 
 def iter_tasks(sweep: Sweep) -> Iterator[Task]:
@@ -80,4 +118,4 @@ def iter_tasks(sweep: Sweep) -> Iterator[Task]:
     for index, row in enumerate(_combinations(sweep)):
         params = {a.field: v for a, (v, _) in zip(sweep.axes, row, strict=True)}
         factors = {a.field: f for a, (_, f) in zip(sweep.axes, row, strict=True) if f is not None}
-        yield Task(index, task_id(sweep, params), params, factors)
+        yield Task(index, task_id(sweep, index, params), params, factors)

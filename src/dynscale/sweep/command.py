@@ -24,7 +24,10 @@ def _json_value(x: object) -> object:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``dynscale sweep``; the exit status."""
+    """Run ``dynscale sweep``; the exit status (errors raise, see :mod:`dynscale.cli`)."""
+    from .._files import atomic_path, output_error
+    from ..cli.common import emit
+    from ..errors import OutputError
     from . import execute, load_sweep, read_results
 
     sweep = load_sweep(args.sweep)
@@ -38,10 +41,12 @@ def run(args: argparse.Namespace) -> int:
             workers=args.workers,
             resume=args.resume,
             progress=not args.quiet,
+            timeout=args.timeout,
         )
+    except OutputError:
+        raise
     except OSError as e:  # the output folder cannot be written
-        print(f"dynscale: error: cannot write results to {out}: {e}", file=sys.stderr)
-        return 3
+        raise output_error(out, e) from e
     except KeyboardInterrupt:
         print(
             f"dynscale: interrupted; finished tasks are kept in {out}, run again with "
@@ -51,24 +56,26 @@ def run(args: argparse.Namespace) -> int:
         return 130
     table = read_results(out)
     files: list[Path] = []
-    try:
-        if args.csv:
-            Path(args.csv).parent.mkdir(parents=True, exist_ok=True)
-            text = table.map(lambda x: json.dumps(x.tolist()) if isinstance(x, np.ndarray) else x)
-            text.to_csv(args.csv, index=False)
-        if args.plots:
-            from ..plots.sweep import sweep_figures
+    if args.csv:
+        text = table.map(lambda x: json.dumps(x.tolist()) if isinstance(x, np.ndarray) else x)
+        with atomic_path(args.csv) as tmp:
+            text.to_csv(tmp, index=False)
+    if args.plots:
+        from ..plots.sweep import sweep_figures
 
+        try:
             files = sweep_figures(table, sweep, Path(args.plots))
-    except OSError as e:
-        print(f"dynscale: error: cannot write output: {e}", file=sys.stderr)
-        return 3
+        except OutputError:
+            raise
+        except OSError as e:
+            raise output_error(args.plots, e) from e
     if args.json:
         records = [{k: _json_value(v) for k, v in r.items()} for r in table.to_dict("records")]
-        json.dump({"sweep": sweep.name, "out": str(out), "rows": records}, sys.stdout, indent=1)
-        print()
+        emit(json.dumps({"sweep": sweep.name, "out": str(out), "rows": records}, indent=1))
     else:
-        print(f"{sweep.name}: {summary.message}; {len(table)} rows in {out}")
+        emit(f"{sweep.name}: {summary.message}; {len(table)} rows in {out}")
         for f in files:
-            print(f"wrote {f}")
+            emit(f"wrote {f}")
+    if summary.lost:
+        return 3  # the cluster's failure: --resume runs the lost tasks
     return 1 if (table["status"] == "error").any() else 0
