@@ -11,7 +11,9 @@ them as ``run.Row`` for ``benchmarks/run.py``.
   not spent on the tasks: (2 × sweep time − serial time) / tasks.
 * memory: the peak RSS of a fresh client process (its local cluster's scheduler included,
   the workers are other processes) running 10,000 and 100,000 tiny tasks (the 2R arm,
-  51 samples); constant means the larger sweep costs no more than a few MB more.
+  51 samples), both in the same run; flat means their ratio is close to 1 (the client
+  keeps a bounded window of batches in flight, sends each batch with the sweep stripped of
+  its axes' values, and writes rows as they come).
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ WORKERS = 2
 TARGET_SPEEDUP = 1.7
 TARGET_OVERHEAD = 5e-3  # s per task
 MEMORY_LIMIT_MB = 400.0
-MEMORY_GROWTH_MB = 20.0  # "constant": 10× the tasks, at most this much more
+MEMORY_RATIO = 1.05  # "flat": 10× the tasks, peak memory at most this many times more
 TINY = {
     "robot": {"model": "planar_2r", "gravity": False},
     "elasticity": {"stiffness": 100.0, "rotor_inertia": 0.05},
@@ -209,17 +211,18 @@ def bench_sweep(quick: bool = False) -> list:
     small, large = (1_000, 10_000) if quick else (10_000, 100_000)
     b1, p1, s1 = memory(small)
     b2, p2, s2 = memory(large)
+    ratio = p2 / p1
     rows.append(
         Row(
-            f"sweep: client memory, {large:,} tiny tasks",
+            f"sweep: client memory, {large:,} vs {small:,} tiny tasks",
             f"{p2:.0f} MB peak RSS",
             f"{p1:.0f} MB at {small:,} tasks",
-            f"+{p2 - p1:.0f} MB",
-            f"≤ {MEMORY_LIMIT_MB:.0f} MB, ≤ +{MEMORY_GROWTH_MB:.0f} MB",
-            p2 <= MEMORY_LIMIT_MB and p2 - p1 <= MEMORY_GROWTH_MB,
-            f"fresh client process with its local cluster ({WORKERS} workers; scheduler in "
-            f"the client); after imports {b1:.0f} / {b2:.0f} MB; runs took {s1:.0f} s and "
-            f"{s2:.0f} s (2R arm, 51 samples)",
+            f"{ratio:.3f}× (+{p2 - p1:.0f} MB)",
+            f"≤ {MEMORY_RATIO}×, ≤ {MEMORY_LIMIT_MB:.0f} MB",
+            p2 <= MEMORY_LIMIT_MB and ratio <= MEMORY_RATIO,
+            f"both measured in this run, each in a fresh client process with its local "
+            f"cluster ({WORKERS} workers; scheduler in the client); after imports "
+            f"{b1:.0f} / {b2:.0f} MB; runs took {s1:.0f} s and {s2:.0f} s (2R arm, 51 samples)",
         )
     )
     return rows

@@ -1,4 +1,5 @@
-"""Fuzzing the command line with job files, URDFs and sample files, valid and mutated.
+"""Fuzzing the command line with job files, URDFs, sample files and sweep files, valid and
+mutated.
 
 Every run must end in one of two ways: exit 0 with a result (JSON with finite numbers), or exit 2
 with one line on stderr that names the file and the field. Never a traceback (exit 4 is an
@@ -9,10 +10,12 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import tomli_w
 from hypothesis import HealthCheck, given, settings
@@ -324,3 +327,118 @@ def _mutated_samples(tmp_path: Path, row: int, cell: str, column: int) -> None:
     lines[row] = ",".join(cells)
     (tmp_path / "samples.csv").write_text("\n".join(lines) + "\n")
     check_run(tmp_path, BASES["samples"], "trajectory")
+
+
+# -- sweep files -------------------------------------------------------------------------------
+
+#: A small valid sweep of the rest-to-rest base: 2 tasks of the rigid model at 11 samples.
+SWEEP: dict = {
+    "name": "fuzz_sweep",
+    "base": "job.toml",
+    "samples": 11,
+    "models": ["rigid"],
+    "vary": {"trajectory.duration": [0.8, 1.0], "limits.torque": {"factor": [1.0]}},
+}
+#: Where a sweep file is mutated: its settings, its axes, a new axis (never ``optimize``,
+#: whose true is minutes of work, not an input error).
+SWEEP_FIELDS = [
+    "base",
+    "samples",
+    "models",
+    "combine",
+    "random",
+    "trajectories",
+    "target_time",
+    "name",
+    "vary",
+    "vary.trajectory.duration",
+    "vary.limits.torque",
+    "vary.limits.torque.factor",
+    "vary.elasticity.stiffness",
+    "vary.samples",
+]
+# Values only a sweep file has: ranges, factors, random tables, huge counts.
+SWEEP_WEIRD = [
+    {"start": 1, "stop": 2, "num": 10**12},
+    {"start": 1, "stop": 2, "num": 3, "scale": "log"},
+    {"start": 0, "stop": 2, "num": 3, "scale": "log"},
+    {"start": "a", "stop": 2, "num": 3},
+    {"start": [1, 2], "stop": [3], "num": 2},
+    {"factor": "x"},
+    {"factor": [0.5, -1]},
+    {"factor": {"start": 0.5, "stop": 2, "num": 2}},
+    {"n": 0},
+    {"n": 3, "seed": -1},
+    {"n": 10**10},
+    [[]],
+    [True, 1],
+    "motions/*.csv",
+    "/",
+]
+
+
+def check_sweep(folder: Path, sweep: dict, field: str) -> int:
+    """Write ``sweep``, run ``dynscale sweep`` in-process; exit 0 or 1 with a table, or 2 with
+    one line naming the sweep file."""
+    _write_support_files(folder)
+    (folder / "job.toml").write_text(tomli_w.dumps(BASES["rest_to_rest"]))
+    path = folder / "sweep.toml"
+    try:
+        path.write_text(tomli_w.dumps(sweep))
+    except (TypeError, ValueError):  # not TOML (e.g. a list of mixed types): nothing to run
+        return -1
+    out = folder / "out"
+    shutil.rmtree(out, ignore_errors=True)
+    code, _, err = run_cli(["sweep", str(path), "--workers", "0", "--out", str(out), "--quiet"])
+    assert code in (0, 1, 2), f"exit {code} for {field}:\n{err}"
+    if code in (0, 1):
+        table = pd.read_parquet(out)
+        assert len(table) >= 1 and set(table["status"]) <= {"ok", "empty", "error"}
+        return code
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and "Traceback" not in err, f"expected one line for {field}:\n{err}"
+    assert "sweep.toml" in lines[0], f"the file is not named: {lines[0]}"
+    assert not any(out.glob("part-*.parquet")), "results written for a refused sweep"
+    return 2
+
+
+def _sweep_mutations():
+    return st.tuples(
+        st.sampled_from(SWEEP_FIELDS), st.sampled_from([*WEIRD, *SWEEP_WEIRD, _DELETE])
+    )
+
+
+def _mutated_sweep(folder: Path, case: tuple) -> None:
+    field, value = case
+    sweep = json.loads(json.dumps(SWEEP))
+    head, _, axis = field.partition(".")
+    if head == "vary" and axis:  # a dotted axis name is one key of [vary]
+        axes = sweep["vary"]
+        if axis.endswith(".factor"):
+            axes[axis.removesuffix(".factor")] = {} if value is _DELETE else {"factor": value}
+        elif value is _DELETE:
+            axes.pop(axis, None)
+        else:
+            axes[axis] = value
+    elif value is _DELETE:
+        sweep.pop(field, None)
+    else:
+        sweep[field] = value
+    check_sweep(folder, sweep, field)
+
+
+def test_valid_sweep_runs(tmp_path):
+    assert check_sweep(tmp_path, SWEEP, "") == 0
+
+
+@settings(max_examples=80, deadline=None, derandomize=True, suppress_health_check=[HEALTH])
+@given(case=_sweep_mutations())
+def test_mutated_sweep_fields(tmp_path, case):
+    _mutated_sweep(tmp_path, case)
+
+
+@pytest.mark.slow
+@settings(max_examples=600, deadline=None, suppress_health_check=[HEALTH])
+@given(case=_sweep_mutations())
+def test_mutated_sweep_fields_many(tmp_path, case):
+    _mutated_sweep(tmp_path, case)

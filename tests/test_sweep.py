@@ -1,18 +1,39 @@
 """Sweeps in one process: sweep files, task expansion, rows against dynscale scale, errors."""
 
+import errno
+import itertools
 import json
 import math
+import os
+import pickle
+import re
+import shutil
 import subprocess
 import sys
+import tomllib
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import dynscale
+from clirun import run_cli
 from dynscale.cli import main
-from dynscale.sweep import iter_tasks, load_sweep, read_results, run_sweep, sweep_from_dict
+from dynscale.sweep import (
+    execute,
+    iter_tasks,
+    load_sweep,
+    read_results,
+    run_sweep,
+    sweep_from_dict,
+)
+from dynscale.sweep._folder import LOCK, META, locked
 
 ROOT = Path(__file__).resolve().parents[1]
 URDF = ROOT / "src" / "dynscale" / "data" / "planar_2r.urdf"
@@ -34,6 +55,10 @@ duration = {duration}
 torque = {torque}
 """
 BASE = {"stiffness": 100.0, "rotor_inertia": 0.05, "duration": 1.0, "torque": "[90, 30]"}
+#: The job as a table (an inline base).
+BASE_TABLE = tomllib.loads(JOB.format(**BASE))
+CLI = [sys.executable, "-m", "dynscale.cli"]
+TEXT = {"capture_output": True, "text": True, "timeout": 300, "check": False}
 #: Columns that differ between runs of the same task (wall time).
 TIMED = ["run_time"]
 
@@ -356,3 +381,374 @@ def test_optimize_column_equals_optimize_timing(tmp_path):
     assert row["status"] == "ok" and row["optimized_certified"] == ref.certified
     assert row["optimized_time"] == pytest.approx(ref.T, rel=1e-9)
     assert row["optimized_time"] < row["fastest_time"]  # non-uniform beats uniform
+
+
+# -- identity, resume, the folder ------------------------------------------------------------
+
+
+def sweep_cli(path: Path, out: Path, *extra: str) -> tuple[int, str, str]:
+    return run_cli(["sweep", str(path), "--workers", "0", "--out", str(out), "--quiet", *extra])
+
+
+def one_line(err: str, *words: str) -> str:
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err and all(w in lines[0] for w in words), lines[0]
+    return lines[0]
+
+
+def folder_state(out: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.name != LOCK}
+
+
+REPEATS = [
+    # a random sample of a list axis repeats its values
+    'base = "job.toml"\nsamples = 31\nrandom = {n = 8, seed = 2}\n'
+    '[vary]\n"trajectory.duration" = [0.8, 1.2]\n',
+    # a grid with a repeated value
+    'base = "job.toml"\nsamples = 31\n[vary]\n"trajectory.duration" = [0.8, 0.8, 1.2, 0.8]\n',
+]
+
+
+@pytest.mark.parametrize("text", REPEATS)
+def test_equal_values_are_tasks_of_their_own(tmp_path, text):
+    sweep = load_sweep(write_sweep(tmp_path, text))
+    tasks = list(iter_tasks(sweep))
+    values = [t.params["trajectory.duration"] for t in tasks]
+    assert len(set(values)) < len(values) == sweep.size  # equal values, several tasks
+    assert len({t.id for t in tasks}) == sweep.size
+    out = tmp_path / "out"
+    execute(sweep, out, workers=0, batch=1, flush_seconds=0.0, progress=False)
+    parts = sorted(out.glob("part-*.parquet"))
+    assert len(parts) == sweep.size  # one part per task
+    twins = [i for i, v in enumerate(values) if v == values[0]]
+    dropped = [p for p in parts if pq.read_table(p)["index"][0].as_py() in twins[1:]]
+    for part in dropped:
+        part.unlink()  # as if the run had been interrupted before those tasks
+    summary = execute(sweep, out, workers=0, resume=True, progress=False)
+    assert (summary.done, summary.skipped) == (len(dropped), sweep.size - len(dropped))
+    table = read_results(out)
+    assert table["index"].tolist() == sorted(2 * list(range(sweep.size)))
+    assert table["trajectory.duration"].tolist()[::2] == values
+
+
+def _other_sweeps_part(tmp_path: Path, text: str) -> Path:
+    folder = tmp_path / "other"
+    folder.mkdir()
+    path = write_sweep(folder, text)
+    execute(load_sweep(path), folder / "out", workers=0, progress=False)
+    return next((folder / "out").glob("part-*.parquet"))
+
+
+def _first_part(out: Path) -> Path:
+    return sorted(out.glob("part-*.parquet"))[0]
+
+
+# (what to do to a finished run's folder or sweep file, the file the refusal names, words)
+RESUME_REFUSALS = {
+    "changed value": (
+        lambda p, out, tmp: p.write_text(p.read_text().replace("[0.6, 1.0]", "[0.6, 1.1]")),
+        META,
+        "results of this sweep",
+    ),
+    "another axis": (
+        lambda p, out, tmp: p.write_text(p.read_text() + '"limits.torque" = [[90, 30]]\n'),
+        META,
+        "this sweep file changed",
+    ),
+    "no metadata": (lambda p, out, tmp: (out / META).unlink(), META, "no such file"),
+    "corrupt metadata": (lambda p, out, tmp: (out / META).write_text("{"), META, "JSON"),
+    "metadata without digest": (
+        lambda p, out, tmp: (out / META).write_text("[1, 2]"),
+        META,
+        "digest",
+    ),
+    "foreign part": (
+        lambda p, out, tmp: shutil.copy(
+            _other_sweeps_part(tmp, REPEATS[1]), out / "part-x.parquet"
+        ),
+        "part-x.parquet",
+        "other columns",
+    ),
+    "part of a sweep with the same columns": (
+        lambda p, out, tmp: shutil.copy(
+            _other_sweeps_part(tmp, GRID.replace("num = 3", "num = 1")), out / "part-x.parquet"
+        ),
+        "part-x.parquet",
+        "rows of this sweep",
+    ),
+    "rows of another version": (
+        lambda p, out, tmp: pq.write_table(
+            pq.read_table(_first_part(out)).set_column(
+                1, "task", pa.array(["0123456789abcdef"] * 16)
+            ),
+            out / "part-y.parquet",
+        ),
+        "part-y.parquet",
+        "rows of this sweep",
+    ),
+    "index out of range": (
+        lambda p, out, tmp: pq.write_table(
+            pq.read_table(_first_part(out)).set_column(0, "index", pa.array([99] * 16)),
+            out / "part-y.parquet",
+        ),
+        "part-y.parquet",
+        "index 99",
+    ),
+    "truncated part": (
+        lambda p, out, tmp: (out / "part-t.parquet").write_bytes(
+            _first_part(out).read_bytes()[:300]
+        ),
+        "part-t.parquet",
+        "Parquet",
+    ),
+    "empty part": (
+        lambda p, out, tmp: (out / "part-e.parquet").write_bytes(b""),
+        "part-e",
+        "Parquet",
+    ),
+    "garbage part": (
+        lambda p, out, tmp: (out / "part-g.parquet").write_bytes(b"PAR1 not parquet at all"),
+        "part-g.parquet",
+        "Parquet",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(RESUME_REFUSALS))
+def test_resume_refuses_what_does_not_belong(tmp_path, case):
+    edit, named, words = RESUME_REFUSALS[case]
+    path = write_sweep(tmp_path, GRID.replace("num = 3", "num = 2"))
+    out = tmp_path / "out"
+    assert sweep_cli(path, out)[0] == 0
+    edit(path, out, tmp_path)
+    before = folder_state(out)
+    code, _, err = sweep_cli(path, out, "--resume")
+    assert code == 2, err
+    one_line(err, named, words)
+    assert folder_state(out) == before  # bad input changes nothing
+
+
+def test_folder_in_use_is_refused_with_the_holders_pid(tmp_path):
+    path = write_sweep(tmp_path, GRID.replace("num = 3", "num = 1"))
+    out = tmp_path / "out"
+    out.mkdir()
+    with locked(out):  # another open of the lock file: as another client would
+        code, _, err = sweep_cli(path, out)
+        assert code == 2
+        one_line(err, str(out), f"in use by pid {os.getpid()}")
+        assert (out / LOCK).read_text() == f"{os.getpid()}\n"
+    # a lock file left by a client that died is taken over
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], **TEXT)
+    (out / LOCK).write_text(dead.stdout)
+    assert sweep_cli(path, out)[0] == 0
+    assert read_results(out)["task"].nunique() == 4
+
+
+def test_integer_values_stay_integers(tmp_path, capsys):
+    path = write_sweep(tmp_path, 'base = "job.toml"\n[vary]\n"samples" = [21, 41]\n')
+    table = run_sweep(path, workers=0)
+    assert table["samples"].tolist() == [21, 21, 41, 41]
+    assert table["samples"].dtype == np.int64
+    for n, row in zip([21, 21, 41, 41], table.itertuples(), strict=True):
+        cli = scale_json(capsys, tmp_path / "job.toml", n)["cases"]["job"]
+        assert row.lambda_max == _num(cli[row.model]["lambda_max"])
+    mixed = load_sweep(write_sweep(tmp_path, GRID.replace("[0.6, 1.0]", "[1, 1.5]"), "m.toml"))
+    assert [a.kind for a in mixed.axes][-1] == "float"  # integers among floats are floats
+
+
+def _motions(folder: Path, n: int = 2) -> list[Path]:
+    folder.mkdir()
+    t = np.linspace(0.0, 1.0, 401)
+    ends = [([-90, 0], [30, 60]), ([0, 0], [45, -30]), ([10, 20], [-60, 80])][:n]
+    files = []
+    for i, (q0, qf) in enumerate(ends):
+        q = dynscale.RestToRest(np.radians(q0), np.radians(qf), 1.0).derivatives(t)[0]
+        files.append(folder / f"m{i}.csv")
+        np.savetxt(
+            files[-1],
+            np.column_stack([t, np.degrees(q)]),
+            delimiter=",",
+            header="t,joint1,joint2",
+            comments="",
+        )
+    return files
+
+
+def test_library_keeps_a_path_base_and_equals_scale(tmp_path, capsys):
+    files = _motions(tmp_path / "motions")
+    job = write_job(tmp_path)
+    text = job.read_text().split("[trajectory]")[0] + (
+        '[trajectory]\ntype = "path"\nunits = "deg"\nfile = "motions/m0.csv"\n'
+        "duration = 0.8\ntolerance = 1e-3\n[limits]\ntorque = [90, 30]\n"
+    )
+    job.write_text(text)
+    path = tmp_path / "lib.toml"
+    path.write_text('base = "job.toml"\nsamples = 51\ntrajectories = "motions/*.csv"\n')
+    table = run_sweep(path, workers=0)
+    assert set(table["status"]) == {"ok"}
+    for i, f in enumerate(files):
+        one = tmp_path / f"path{i}.toml"
+        one.write_text(text.replace("motions/m0.csv", f"motions/{f.name}"))
+        cli = scale_json(capsys, one, 51)["cases"][f"path{i}"]
+        for model in ("elastic", "rigid"):
+            row = table[(table["index"] == i) & (table["model"] == model)].iloc[0]
+            assert row["lambda_max"] == cli[model]["lambda_max"]
+            assert row["fastest_time"] == pytest.approx(0.8 / row["lambda_max"], rel=1e-15)
+
+
+def test_library_bad_first_file_is_its_error_row_and_absolute_patterns(tmp_path):
+    _motions(tmp_path / "motions")
+    (tmp_path / "motions" / "a_bad.csv").write_text("t,joint1,joint2\n0,0,0\n1,1,1\n")
+    pattern = str(tmp_path / "motions" / "*.csv")  # an absolute pattern
+    path = write_sweep(tmp_path, f'base = "job.toml"\nsamples = 31\ntrajectories = "{pattern}"\n')
+    code, _, err = sweep_cli(path, tmp_path / "out")
+    assert code == 1, err
+    table = read_results(tmp_path / "out")
+    files = table["trajectory.file"].tolist()[::2]
+    assert [Path(f).name for f in files] == ["a_bad.csv", "m0.csv", "m1.csv"]
+    assert all(Path(f).is_absolute() or f.startswith("motions") for f in files)
+    assert table["status"].tolist() == ["error"] * 2 + ["ok"] * 4
+    assert "samples" in table["message"][0]
+    # every file bad: refused, naming trajectories
+    for f in (tmp_path / "motions").glob("m*.csv"):
+        f.write_text("t,joint1,joint2\n0,0,0\n1,1,1\n")
+    code, _, err = sweep_cli(path, tmp_path / "out2")
+    assert code == 2
+    one_line(err, "trajectories", "usable trajectory file")
+
+
+LAZY = 'base = "job.toml"\n[vary]\n"trajectory.duration" = {start = 0.5, stop = 1.5, num = %d}\n'
+
+
+def test_sizes_stay_lazy_and_absurd_counts_are_refused(tmp_path):
+    tracemalloc.start()
+    sweep = load_sweep(write_sweep(tmp_path, LAZY % 10**8))
+    first = [t.params["trajectory.duration"] for t in itertools.islice(iter_tasks(sweep), 3)]
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert sweep.size == 10**8 and peak < 20e6  # 1e8 floats would be 800 MB and more
+    assert first == [0.5, 1 / (10**8 - 1) + 0.5, 2 * (1 / (10**8 - 1)) + 0.5]
+    assert len(pickle.dumps(sweep.for_workers())) < 5000
+    huge = 'base = "job.toml"\n[vary]\n' + "".join(
+        f'"{f}" = {{start = 1, stop = 2, num = 10000}}\n'
+        for f in ("trajectory.duration", "elasticity.stiffness", "elasticity.rotor_inertia")
+    )
+    code, _, err = sweep_cli(write_sweep(tmp_path, huge, "huge.toml"), tmp_path / "out")
+    assert code == 2
+    one_line(err, "huge.toml", "vary", "1,000,000,000,000", "10,000 × 10,000 × 10,000")
+    rand = 'base = "job.toml"\nrandom = {n = 10000000000}\n[vary]\n"samples" = [21]\n'
+    code, _, err = sweep_cli(write_sweep(tmp_path, rand, "r.toml"), tmp_path / "out")
+    assert code == 2
+    one_line(err, "r.toml", "random.n", "10000000000")
+    code, _, err = sweep_cli(write_sweep(tmp_path, LAZY % 10**10, "n.toml"), tmp_path / "out")
+    assert code == 2
+    one_line(err, "n.toml", "num", "10000000000")
+    assert not (tmp_path / "out").exists()
+
+
+@given(
+    lo=st.floats(1e-3, 1e3),
+    hi=st.floats(1e-3, 1e3),
+    num=st.integers(1, 300),
+    log=st.booleans(),
+)
+@settings(max_examples=60, deadline=None)
+def test_lazy_ranges_equal_numpy(lo, hi, num, log):
+    table = {"start": lo, "stop": hi, "num": num, "scale": "log" if log else "lin"}
+    axis = sweep_from_dict({"base": BASE_TABLE, "vary": {"trajectory.duration": table}}).axes[0]
+    ref = np.geomspace(lo, hi, num) if log else np.linspace(lo, hi, num)
+    assert list(axis.values) == ref.tolist()
+    assert axis.values[-1] == ref[-1] and axis.values[num // 2] == ref[num // 2]
+
+
+def test_digest_covers_every_value(tmp_path):
+    def digest(vary):
+        return sweep_from_dict({"base": BASE_TABLE, "vary": vary}).digest
+
+    a = digest({"trajectory.duration": [1.0, 2.0]})
+    assert a == digest({"trajectory.duration": [1.0, 2.0]})
+    others = [
+        {"trajectory.duration": [1.0, 2.5]},
+        {"trajectory.duration": [2.0, 1.0]},
+        {"trajectory.duration": [1.0, 2.0, 3.0]},
+        {"trajectory.duration": {"start": 1.0, "stop": 2.5, "num": 2}},
+        {"trajectory.duration": [1.0, 2.0], "elasticity.rotor_inertia": [0.05]},
+        {"trajectory.duration": {"factor": [1.0, 2.0]}},
+    ]
+    digests = [digest(v) for v in others]
+    assert a not in digests and len(set(digests)) == len(digests)
+
+
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        ({"workers": "0"}, "workers: expected an integer >= 0, got '0'"),
+        ({"workers": True}, "workers: expected an integer >= 0, got True"),
+        ({"workers": -1}, "workers: expected an integer >= 0, got -1"),
+        ({"scheduler": ""}, "--scheduler: expected the address"),
+        ({"scheduler": "foo://x"}, "unknown address scheme 'foo'"),
+        ({"scheduler": "tcp://:8786"}, "no host"),
+        ({"scheduler": 8786}, "--scheduler: expected the address"),
+    ],
+)
+def test_run_arguments_are_checked(tmp_path, kwargs, words):
+    path = write_sweep(tmp_path, GRID)
+    with pytest.raises(dynscale.InputError, match=re.escape(words)):
+        run_sweep(path, out=tmp_path / "out", **kwargs)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("address", ["", "foo://x", "tcp://"])
+def test_bad_scheduler_address_is_exit_2(tmp_path, address):
+    path = write_sweep(tmp_path, GRID)
+    code, _, err = run_cli(
+        ["sweep", str(path), "--scheduler", address, "--out", str(tmp_path / "o")]
+    )
+    assert code == 2
+    one_line(err, "--scheduler")
+    assert not (tmp_path / "o").exists()
+
+
+def test_csv_on_a_full_disk_leaves_nothing(tmp_path, monkeypatch):
+    path = write_sweep(tmp_path, GRID.replace("num = 3", "num = 1"))
+    csv = tmp_path / "t.csv"
+
+    def full(self, target, **kw):
+        Path(target).write_text("index,task\n0,")  # half-written, then the disk is full
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(pd.DataFrame, "to_csv", full)
+    code, _, err = sweep_cli(path, tmp_path / "out", "--csv", str(csv))
+    assert code == 3
+    one_line(err, str(csv), "No space left on device")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["job.toml", "out", "sweep.toml"]
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full")
+def test_stdout_full_or_closed_is_exit_3(tmp_path):
+    path = write_sweep(tmp_path, GRID.replace("num = 3", "num = 1"))
+    with open("/dev/full", "w") as full:
+        res = subprocess.run(
+            [*CLI, "sweep", str(path), "--workers", "0", "--quiet"],
+            stdout=full,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=300,
+            check=False,
+        )
+    assert res.returncode == 3
+    one_line(res.stderr, "standard output", "No space left")
+    # --json | head -1, the reader gone before the table is printed (deterministic: a
+    # table that fits in the pipe's buffer could be written before head exits)
+    proc = subprocess.Popen(
+        [*CLI, "sweep", str(path), "--workers", "0", "--quiet", "--json", "--resume"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert proc.stdout is not None and proc.stderr is not None
+    proc.stdout.close()
+    err = proc.stderr.read()
+    assert proc.wait(timeout=300) == 3
+    one_line(err, "standard output", "broken pipe")

@@ -1,16 +1,23 @@
 """Sweeps on a real Dask cluster: a scheduler and worker processes started with ``dask``.
 
 The cluster listens on free ports of 127.0.0.1 only; its workers import this checkout's
-dynscale (PYTHONPATH). Tests: the table equals the in-process run row for row; a worker
-killed mid-run costs no task and runs none twice; a client interrupted by SIGINT keeps its
-finished tasks and ``--resume`` completes the table without running them again.
+dynscale (PYTHONPATH). Tests: the table equals the in-process run row for row; tasks with
+equal values each run once; a worker killed mid-run (once, or five times on a scheduler
+that gives up on a task at the first death) costs no task, runs none twice and makes no
+error row; tasks the cluster keeps failing are left for ``--resume``; a client interrupted
+by SIGINT keeps its finished tasks and ``--resume`` completes the table without running
+them again; a second client on the folder, a changed sweep file and a foreign part are
+refused; a port that is not Dask, and a scheduler without workers, are refused in time.
 """
 
 import json
 import os
+import shutil
 import signal
+import socket
 import subprocess
 import sys
+import threading
 import time
 from collections import Counter
 from pathlib import Path
@@ -18,7 +25,8 @@ from pathlib import Path
 import pytest
 
 from dynscale.sweep import iter_tasks, load_sweep, read_results, run_sweep
-from test_sweep import GRID, same_table, write_sweep
+from dynscale.sweep._folder import LOCK, META
+from test_sweep import GRID, REPEATS, one_line, same_table, write_sweep
 
 distributed = pytest.importorskip("distributed")
 
@@ -48,8 +56,9 @@ def wait_for(predicate, timeout: float, what: str, poll: float = 0.02):
 
 
 class Cluster:
-    def __init__(self, folder: Path):
+    def __init__(self, folder: Path, env: dict | None = None):
         self.folder = folder
+        self.env = env or ENV
         self.procs: list[subprocess.Popen] = []
         file = folder / "scheduler.json"
         self.scheduler = self._start(
@@ -72,7 +81,7 @@ class Cluster:
     def _start(self, name: str, args: list[str]) -> subprocess.Popen:
         log = (self.folder / f"{name}.log").open("w")
         proc = subprocess.Popen(
-            [str(DASK), *args], env=ENV, stdout=log, stderr=log, cwd=self.folder
+            [str(DASK), *args], env=self.env, stdout=log, stderr=log, cwd=self.folder
         )
         self.procs.append(proc)
         return proc
@@ -226,3 +235,231 @@ def test_interrupted_client_resumes_without_redoing(cluster, tmp_path):
     after = table.set_index(["task", "model"])["run_time"].loc[before.index]
     assert after.tolist() == before.tolist()  # the finished tasks were not run again
     same_table(table, run_sweep(sweep, workers=0))
+
+
+# -- identity, the folder, the scheduler ----------------------------------------------------
+
+
+@pytest.mark.parametrize("text", REPEATS)
+def test_equal_values_run_once_each_on_the_cluster(cluster, tmp_path, text):
+    sweep = load_sweep(write_sweep(tmp_path, text))
+    table = run_sweep(sweep, out=tmp_path / "out", scheduler=cluster.address)
+    once_each(table, sweep)
+    assert table["index"].tolist() == sorted(2 * list(range(sweep.size)))
+    same_table(table, run_sweep(sweep, workers=0))
+
+
+def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "dynscale.cli", *args],
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+    )
+
+
+def test_resume_on_the_cluster_refuses_a_changed_sweep_and_a_foreign_part(cluster, tmp_path):
+    path = write_sweep(tmp_path, GRID)
+    out = tmp_path / "out"
+    assert cli(*client_cmd(path, out, cluster.address)[3:]).returncode == 0
+    path.write_text(GRID.replace("[0.6, 1.0]", "[0.6, 0.9]"))
+    res = cli(*client_cmd(path, out, cluster.address, "--resume")[3:])
+    assert res.returncode == 2
+    one_line(res.stderr, META, "results of this sweep")
+    path.write_text(GRID)
+    other = tmp_path / "other"
+    other.mkdir()
+    theirs = write_sweep(other, GRID.replace("samples = 51", "samples = 41"))
+    assert cli(*client_cmd(theirs, other / "out", cluster.address)[3:]).returncode == 0
+    shutil.copy(next((other / "out").glob("part-*.parquet")), out / "part-foreign.parquet")
+    res = cli(*client_cmd(path, out, cluster.address, "--resume")[3:])
+    assert res.returncode == 2
+    one_line(res.stderr, "part-foreign.parquet", "rows of this sweep")
+
+
+def test_second_client_on_a_folder_is_refused(cluster, tmp_path):
+    sweep = load_sweep(write_sweep(tmp_path, LONGER))
+    out = tmp_path / "out"
+    code = (
+        "from dynscale.sweep import execute, load_sweep\n"
+        f"execute(load_sweep({str(sweep.path)!r}), {str(out)!r}, "
+        f"scheduler={cluster.address!r}, batch=1, flush_seconds=0.0, progress=False)\n"
+    )
+    first = subprocess.Popen([sys.executable, "-c", code], env=ENV, stderr=subprocess.PIPE)
+    wait_for(lambda: any(out.glob("part-*.parquet")), 120, "a first part")
+    assert (out / LOCK).read_text() == f"{first.pid}\n"
+    second = cli(*client_cmd(sweep.path, out, cluster.address, "--resume")[3:])
+    _, stderr = first.communicate(timeout=300)
+    assert first.returncode == 0, stderr
+    assert second.returncode == 2
+    one_line(second.stderr, str(out), f"in use by pid {first.pid}")
+    once_each(read_results(out), sweep)
+
+
+class NotDask:
+    """A TCP listener on 127.0.0.1 that accepts connections and never says a word."""
+
+    def __init__(self):
+        self.sock = socket.create_server(("127.0.0.1", 0))
+        self.address = f"tcp://127.0.0.1:{self.sock.getsockname()[1]}"
+        self.conns: list[socket.socket] = []
+        threading.Thread(target=self._accept, daemon=True).start()
+
+    def _accept(self):
+        while True:
+            try:
+                self.conns.append(self.sock.accept()[0])
+            except OSError:
+                return
+
+    def close(self):
+        self.sock.close()
+        for c in self.conns:
+            c.close()
+
+
+@pytest.mark.parametrize("timeout", [["--timeout", "2"], pytest.param([], marks=pytest.mark.slow)])
+def test_a_port_that_is_not_dask_is_exit_3(tmp_path, timeout):
+    path = write_sweep(tmp_path, GRID)
+    server = NotDask()
+    try:
+        res = cli(
+            "sweep",
+            str(path),
+            "--scheduler",
+            server.address,
+            "--out",
+            str(tmp_path / "o"),
+            *timeout,
+            timeout=120,
+        )
+    finally:
+        server.close()
+    assert res.returncode == 3, res.stderr
+    seconds = timeout[1] if timeout else "20"
+    one_line(res.stderr, "--scheduler", server.address, f"within {seconds} s")
+    assert not (tmp_path / "o").exists()  # no _sweep.json, no folder
+
+
+@pytest.fixture(scope="module")
+def lonely(tmp_path_factory):
+    """A scheduler without workers."""
+    c = Cluster(tmp_path_factory.mktemp("lonely"))
+    try:
+        yield c
+    finally:
+        c.close()
+
+
+def test_a_scheduler_without_workers_is_exit_2(lonely, tmp_path):
+    path = write_sweep(tmp_path, GRID)
+    out = tmp_path / "o"
+    res = cli(*client_cmd(path, out, lonely.address, "--timeout", "2")[3:])
+    assert res.returncode == 2, res.stderr
+    one_line(res.stderr, "--scheduler", "no workers", "within 2 s")
+    assert not out.exists()
+
+
+# -- infrastructure failures ------------------------------------------------------------------
+
+#: 400 tasks of the 2R arm at 2001 samples: long enough to kill several workers under it.
+SLOW = LONGER.replace("samples = 51", "samples = 2001")
+
+
+@pytest.fixture(scope="module")
+def fragile(tmp_path_factory):
+    """A cluster whose scheduler gives up on a task at the first death of its worker
+    (``allowed-failures`` 0): every kill is a KilledWorker for the client."""
+    env = {**ENV, "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "0"}
+    c = Cluster(tmp_path_factory.mktemp("fragile"), env=env)
+    try:
+        c.add_worker("steady")
+        yield c
+    finally:
+        c.close()
+
+
+def kill_under(cluster: Cluster, client: subprocess.Popen, kills: int) -> int:
+    """Start a worker and SIGKILL it while it runs tasks, ``kills`` times; the kills done."""
+    done = 0
+    for k in range(kills):
+        name = f"victim{k}-{time.monotonic_ns()}"
+        victim = cluster.add_worker(name)
+        addr = cluster.address_of(name)
+        try:
+            wait_for(
+                lambda a=addr: (
+                    client.poll() is not None or cluster.client.processing(workers=[a]).get(a)
+                ),
+                120,
+                "tasks on the victim",
+                poll=0.005,
+            )
+        finally:
+            victim.kill()
+            victim.wait(timeout=30)
+        if client.poll() is not None:
+            break
+        done += 1
+    return done
+
+
+def run_killing(cluster: Cluster, tmp_path: Path, kills: int) -> None:
+    sweep = load_sweep(write_sweep(tmp_path, SLOW))
+    out = tmp_path / "out"
+    client = subprocess.Popen(
+        client_cmd(sweep.path, out, cluster.address),
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    done = kill_under(cluster, client, kills)
+    stdout, stderr = client.communicate(timeout=600)
+    assert done == kills, "the sweep ended before the last kill"
+    assert client.returncode == 0, stderr
+    assert "Traceback" not in stderr and "0 failed" in stdout
+    table = read_results(out)
+    once_each(table, sweep)
+    assert set(table["status"]) == {"ok"}  # no KilledWorker rows
+
+
+def test_killed_worker_is_retried_not_an_error_row(fragile, tmp_path):
+    run_killing(fragile, tmp_path, 1)
+
+
+@pytest.mark.slow
+def test_worker_killed_five_times(fragile, tmp_path):
+    run_killing(fragile, tmp_path, 5)
+
+
+def test_tasks_the_cluster_keeps_failing_are_left_for_resume(fragile, tmp_path):
+    sweep = load_sweep(write_sweep(tmp_path, SLOW))
+    out = tmp_path / "out"
+    code = (  # one attempt per batch: a batch on a killed worker is lost at once
+        "import sys\nimport dynscale.sweep._run as run\nrun.ATTEMPTS = 1\n"
+        "from dynscale.sweep import execute, load_sweep\n"
+        f"s = execute(load_sweep({str(sweep.path)!r}), {str(out)!r}, "
+        f"scheduler={fragile.address!r}, progress=False)\n"
+        "print(s.lost, s.done, s.message)\n"
+    )
+    client = subprocess.Popen(
+        [sys.executable, "-c", code],
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert kill_under(fragile, client, 1) == 1
+    stdout, stderr = client.communicate(timeout=600)
+    assert client.returncode == 0, stderr
+    lost, done = (int(x) for x in stdout.split()[:2])
+    assert lost > 0 and lost + done == sweep.size and "--resume" in stdout
+    kept = read_results(out)
+    assert kept["task"].nunique() == done and set(kept["status"]) == {"ok"}
+    res = cli(*client_cmd(sweep.path, out, fragile.address, "--resume")[3:])
+    assert res.returncode == 0, res.stderr
+    assert f"{lost} run now (0 failed), {done} kept from before" in res.stdout
+    once_each(read_results(out), sweep)

@@ -102,15 +102,15 @@ def _part_tasks(part: Path, sweep: Sweep) -> set[str]:
     """Ids of the tasks in one part, each checked to be a task of ``sweep``."""
     try:
         got = pq.read_schema(part)
+        if not got.remove_metadata().equals(schema(sweep)):
+            raise _refuse(
+                part,
+                "expected the columns of this sweep's results, got other columns (a part "
+                "of another sweep: move it away or choose another --out)",
+            )
         table = pq.read_table(part, columns=["index", "task", *sweep.fields])
     except (pa.ArrowException, OSError) as e:
         raise _refuse(part, f"expected a Parquet part of sweep results, got {e}") from e
-    if not got.remove_metadata().equals(schema(sweep)):
-        raise _refuse(
-            part,
-            "expected the columns of this sweep's results, got other columns (a part "
-            "of another sweep: move it away or choose another --out)",
-        )
     columns = {name: table.column(name).to_pylist() for name in table.column_names}
     ids: set[str] = set()
     for k, (index, task) in enumerate(zip(columns["index"], columns["task"], strict=True)):

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ..io.fields import check_keys
+from ..io.fields import check_keys, number
 from ._jobs import JobFileError, build_job
 
 __all__ = ["Axis", "Sweep", "SweepError", "load_sweep", "set_field", "sweep_from_dict"]
@@ -372,12 +372,17 @@ def _list_axis(name: str, values: list) -> tuple[str, tuple]:
     if not values:
         raise _fail(where, "at least one value", values)
     kinds = {_value_kind(f"{where}[{i}]", v) for i, v in enumerate(values)}
+    if kinds == {"int"} and any(not -(2**63) <= v < 2**63 for v in values):
+        kinds = {"float"}  # beyond a table's 64-bit integers
     if kinds == {"int", "float"}:
         kinds = {"float"}  # integers among floats are numbers; integers alone stay integers
     if len(kinds) > 1:
         raise _fail(where, "values of one type (all numbers, all arrays, ...)", values)
     kind = kinds.pop()
-    return kind, tuple(plain_value(v, kind) for v in values)
+    try:
+        return kind, tuple(plain_value(v, kind) for v in values)
+    except OverflowError:  # an integer of hundreds of digits among floats
+        raise _fail(where, "numbers below 1.8e308", "a larger one") from None
 
 
 def _ends(where: str, table: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray, str]:
@@ -462,7 +467,8 @@ def _axis(name: str, spec: object, base: dict, base_dir: Path, random: bool) -> 
                 f"{name}.factor", fspec if isinstance(fspec, list) else [fspec]
             )
             if kind == "int":
-                kind, factors = "float", tuple(float(f) for f in factors)
+                where_f = f"{where}.factor"
+                kind, factors = "float", tuple(_number(where_f, f) for f in factors)
         if kind != "float":
             raise _fail(f"{where}.factor", "numbers (one factor per task)", fspec)
         vkind = "floats" if base_value.ndim else "float"
@@ -474,6 +480,14 @@ def _axis(name: str, spec: object, base: dict, base_dir: Path, random: bool) -> 
         return Axis(name, kind, (), None, plain_value(lo, kind), plain_value(hi, kind), scale)
     kind, grid = _range_values(where, spec)
     return Axis(name, kind, grid)
+
+
+def _number(name: str, value: object, positive: bool = False) -> float:
+    """A finite number (> 0 if ``positive``), as a job file's numbers are checked."""
+    try:
+        return number(name, value, positive=positive)
+    except JobFileError as e:
+        raise SweepError(e.detail, field=name) from e
 
 
 def _check_keys(table: Mapping[str, Any], name: str, allowed: Sequence[str]) -> None:
@@ -704,9 +718,7 @@ def _settings(data: Mapping[str, Any], job_table: dict) -> dict:
     if "models" in data:
         job_table["models"] = data["models"]  # checked with the base job
     target = data.get("target_time")
-    if target is not None and (not _is_number(target) or not target > 0):
-        raise _fail("target_time", "a positive time in seconds", target)
-    out["target_time"] = None if target is None else float(target)
+    out["target_time"] = None if target is None else _number("target_time", target, True)
     return out
 
 
@@ -722,10 +734,9 @@ def _check_axes(sweep: Sweep, first: dict[str, Any]) -> None:
                 candidates = [plain_value(np.multiply(f, base), axis.kind) for f in candidates]
         else:
             candidates = axis.values
-        index = list(range(len(candidates)))
-        if len(index) > CHECK_VALUES:
-            index = sorted(set(np.linspace(0, len(index) - 1, CHECK_VALUES).astype(int)))
-        for i in index:
+        n = len(candidates)
+        index = range(n) if n <= CHECK_VALUES else np.linspace(0, n - 1, CHECK_VALUES)
+        for i in sorted({int(i) for i in index}):
             params = {**first, axis.field: candidates[i]}
             where = f"vary.{axis.field}" + (f"[{i}]" if len(candidates) > 1 else "")
             _build(sweep.task_table(params), sweep.base_dir, where)
