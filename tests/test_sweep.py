@@ -1,6 +1,7 @@
 """Sweeps in one process: sweep files, task expansion, rows against dynscale scale, errors."""
 
 import errno
+import fcntl
 import itertools
 import json
 import math
@@ -33,7 +34,6 @@ from dynscale.sweep import (
     run_sweep,
     sweep_from_dict,
 )
-from dynscale.sweep._folder import LOCK, META, locked
 
 ROOT = Path(__file__).resolve().parents[1]
 URDF = ROOT / "src" / "dynscale" / "data" / "planar_2r.urdf"
@@ -58,6 +58,8 @@ BASE = {"stiffness": 100.0, "rotor_inertia": 0.05, "duration": 1.0, "torque": "[
 #: The job as a table (an inline base).
 BASE_TABLE = tomllib.loads(JOB.format(**BASE))
 CLI = [sys.executable, "-m", "dynscale.cli"]
+#: The files of a results folder besides its parts, as docs/sweeps.md names them.
+META, LOCK = "_sweep.json", "_sweep.lock"
 TEXT = {"capture_output": True, "text": True, "timeout": 300, "check": False}
 #: Columns that differ between runs of the same task (wall time).
 TIMED = ["run_time"]
@@ -185,6 +187,22 @@ def test_zip_and_random(tmp_path):
             "integer >= 1",
         ),
         ('base = "job.toml"\ntrajectories = "none/*.csv"\n', "trajectories", "files matching"),
+        ('base = "job.toml"\ntrajectories = ""\n', "trajectories", "a glob pattern"),
+        (
+            'base = "job.toml"\nmodels = 5\n[vary]\n"trajectory.duration" = [1]\n',
+            "base",
+            "models: expected 'elastic', 'rigid', 'both' or a list of them",
+        ),
+        (
+            'base = "job.toml"\ntarget_time = 1' + "0" * 400 + '\n[vary]\n"samples" = [21]\n',
+            "target_time",
+            "below 1.8e308",
+        ),
+        (
+            'base = "job.toml"\n[vary]\n"trajectory.duration" = [1.5, 1' + "0" * 400 + "]\n",
+            "vary.trajectory.duration",
+            "numbers below 1.8e308",
+        ),
     ],
 )
 def test_bad_sweep_refused_naming_the_field(tmp_path, capsys, text, field, words):
@@ -533,11 +551,14 @@ def test_folder_in_use_is_refused_with_the_holders_pid(tmp_path):
     path = write_sweep(tmp_path, GRID.replace("num = 3", "num = 1"))
     out = tmp_path / "out"
     out.mkdir()
-    with locked(out):  # another open of the lock file: as another client would
+    with (out / LOCK).open("w") as held:  # as another client holds it
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        held.write(f"{os.getpid()}\n")
+        held.flush()
         code, _, err = sweep_cli(path, out)
         assert code == 2
         one_line(err, str(out), f"in use by pid {os.getpid()}")
-        assert (out / LOCK).read_text() == f"{os.getpid()}\n"
+        assert sorted(p.name for p in out.iterdir()) == [LOCK]  # nothing written
     # a lock file left by a client that died is taken over
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], **TEXT)
     (out / LOCK).write_text(dead.stdout)

@@ -25,8 +25,7 @@ from pathlib import Path
 import pytest
 
 from dynscale.sweep import iter_tasks, load_sweep, read_results, run_sweep
-from dynscale.sweep._folder import LOCK, META
-from test_sweep import GRID, REPEATS, one_line, same_table, write_sweep
+from test_sweep import GRID, LOCK, META, REPEATS, one_line, same_table, write_sweep
 
 distributed = pytest.importorskip("distributed")
 
@@ -172,18 +171,33 @@ def client_cmd(path: Path, out: Path, address: str, *extra: str) -> list[str]:
     ]
 
 
+def python_client(sweep, out: Path, address: str, *, setup: str = "", **kw) -> subprocess.Popen:
+    """A client process calling ``execute`` (after ``setup``); it prints the lost and done
+    counts and the summary, and exits 130 on SIGINT."""
+    args = ", ".join(f"{k}={v!r}" for k, v in {"scheduler": address, **kw}.items())
+    code = (
+        f"import sys\n{setup}from dynscale.sweep import execute, load_sweep\n"
+        f"try:\n    s = execute(load_sweep({str(sweep.path)!r}), {str(out)!r}, "
+        f"progress=False, {args})\n"
+        "except KeyboardInterrupt:\n    sys.exit(130)\n"
+        "print(s.lost, s.done, s.message)\n"
+    )
+    return popen([sys.executable, "-c", code])
+
+
+def popen(argv: list[str]) -> subprocess.Popen:
+    """A process of this checkout, its output captured as text."""
+    return subprocess.Popen(
+        argv, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+
+
 def test_killed_worker_costs_no_task(cluster, tmp_path):
     sweep = load_sweep(write_sweep(tmp_path, LONG))
     victim = cluster.add_worker("victim")
     addr = cluster.address_of("victim")
     out = tmp_path / "out"
-    client = subprocess.Popen(
-        client_cmd(sweep.path, out, cluster.address),
-        env=ENV,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    client = popen(client_cmd(sweep.path, out, cluster.address))
     busy = wait_for(
         lambda: cluster.client.processing(workers=[addr]).get(addr),
         120,
@@ -202,15 +216,7 @@ def test_killed_worker_costs_no_task(cluster, tmp_path):
 def test_interrupted_client_resumes_without_redoing(cluster, tmp_path):
     sweep = load_sweep(write_sweep(tmp_path, LONGER))
     out = tmp_path / "out"
-    code = (
-        "import sys\nfrom dynscale.sweep import execute, load_sweep\n"
-        f"try:\n    execute(load_sweep({str(sweep.path)!r}), {str(out)!r}, "
-        f"scheduler={cluster.address!r}, batch=1, flush_seconds=0.0, progress=False)\n"
-        "except KeyboardInterrupt:\n    sys.exit(130)\n"
-    )
-    client = subprocess.Popen(
-        [sys.executable, "-c", code], env=ENV, stderr=subprocess.PIPE, text=True
-    )
+    client = python_client(sweep, out, cluster.address, batch=1, flush_seconds=0.0)
     wait_for(lambda: len(list(out.glob("part-*.parquet"))) >= 3, 120, "three parts")
     client.send_signal(signal.SIGINT)
     _, stderr = client.communicate(timeout=60)
@@ -249,7 +255,13 @@ def test_equal_values_run_once_each_on_the_cluster(cluster, tmp_path, text):
     same_table(table, run_sweep(sweep, workers=0))
 
 
+def run_client(path: Path, out: Path, address: str, *extra: str) -> subprocess.CompletedProcess:
+    """``dynscale sweep`` on a cluster, run to its end."""
+    return cli(*client_cmd(path, out, address, *extra)[3:])
+
+
 def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    """``dynscale ARGS`` run to its end."""
     return subprocess.run(
         [sys.executable, "-m", "dynscale.cli", *args],
         env=ENV,
@@ -263,18 +275,18 @@ def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
 def test_resume_on_the_cluster_refuses_a_changed_sweep_and_a_foreign_part(cluster, tmp_path):
     path = write_sweep(tmp_path, GRID)
     out = tmp_path / "out"
-    assert cli(*client_cmd(path, out, cluster.address)[3:]).returncode == 0
+    assert run_client(path, out, cluster.address).returncode == 0
     path.write_text(GRID.replace("[0.6, 1.0]", "[0.6, 0.9]"))
-    res = cli(*client_cmd(path, out, cluster.address, "--resume")[3:])
+    res = run_client(path, out, cluster.address, "--resume")
     assert res.returncode == 2
     one_line(res.stderr, META, "results of this sweep")
     path.write_text(GRID)
     other = tmp_path / "other"
     other.mkdir()
     theirs = write_sweep(other, GRID.replace("samples = 51", "samples = 41"))
-    assert cli(*client_cmd(theirs, other / "out", cluster.address)[3:]).returncode == 0
+    assert run_client(theirs, other / "out", cluster.address).returncode == 0
     shutil.copy(next((other / "out").glob("part-*.parquet")), out / "part-foreign.parquet")
-    res = cli(*client_cmd(path, out, cluster.address, "--resume")[3:])
+    res = run_client(path, out, cluster.address, "--resume")
     assert res.returncode == 2
     one_line(res.stderr, "part-foreign.parquet", "rows of this sweep")
 
@@ -282,15 +294,10 @@ def test_resume_on_the_cluster_refuses_a_changed_sweep_and_a_foreign_part(cluste
 def test_second_client_on_a_folder_is_refused(cluster, tmp_path):
     sweep = load_sweep(write_sweep(tmp_path, LONGER))
     out = tmp_path / "out"
-    code = (
-        "from dynscale.sweep import execute, load_sweep\n"
-        f"execute(load_sweep({str(sweep.path)!r}), {str(out)!r}, "
-        f"scheduler={cluster.address!r}, batch=1, flush_seconds=0.0, progress=False)\n"
-    )
-    first = subprocess.Popen([sys.executable, "-c", code], env=ENV, stderr=subprocess.PIPE)
+    first = python_client(sweep, out, cluster.address, batch=1, flush_seconds=0.0)
     wait_for(lambda: any(out.glob("part-*.parquet")), 120, "a first part")
     assert (out / LOCK).read_text() == f"{first.pid}\n"
-    second = cli(*client_cmd(sweep.path, out, cluster.address, "--resume")[3:])
+    second = run_client(sweep.path, out, cluster.address, "--resume")
     _, stderr = first.communicate(timeout=300)
     assert first.returncode == 0, stderr
     assert second.returncode == 2
@@ -356,7 +363,7 @@ def lonely(tmp_path_factory):
 def test_a_scheduler_without_workers_is_exit_2(lonely, tmp_path):
     path = write_sweep(tmp_path, GRID)
     out = tmp_path / "o"
-    res = cli(*client_cmd(path, out, lonely.address, "--timeout", "2")[3:])
+    res = run_client(path, out, lonely.address, "--timeout", "2")
     assert res.returncode == 2, res.stderr
     one_line(res.stderr, "--scheduler", "no workers", "within 2 s")
     assert not out.exists()
@@ -409,13 +416,7 @@ def kill_under(cluster: Cluster, client: subprocess.Popen, kills: int) -> int:
 def run_killing(cluster: Cluster, tmp_path: Path, kills: int) -> None:
     sweep = load_sweep(write_sweep(tmp_path, SLOW))
     out = tmp_path / "out"
-    client = subprocess.Popen(
-        client_cmd(sweep.path, out, cluster.address),
-        env=ENV,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    client = popen(client_cmd(sweep.path, out, cluster.address))
     done = kill_under(cluster, client, kills)
     stdout, stderr = client.communicate(timeout=600)
     assert done == kills, "the sweep ended before the last kill"
@@ -438,20 +439,9 @@ def test_worker_killed_five_times(fragile, tmp_path):
 def test_tasks_the_cluster_keeps_failing_are_left_for_resume(fragile, tmp_path):
     sweep = load_sweep(write_sweep(tmp_path, SLOW))
     out = tmp_path / "out"
-    code = (  # one attempt per batch: a batch on a killed worker is lost at once
-        "import sys\nimport dynscale.sweep._run as run\nrun.ATTEMPTS = 1\n"
-        "from dynscale.sweep import execute, load_sweep\n"
-        f"s = execute(load_sweep({str(sweep.path)!r}), {str(out)!r}, "
-        f"scheduler={fragile.address!r}, progress=False)\n"
-        "print(s.lost, s.done, s.message)\n"
-    )
-    client = subprocess.Popen(
-        [sys.executable, "-c", code],
-        env=ENV,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    # one attempt per batch: a batch on a killed worker is lost at once
+    setup = "import dynscale.sweep._run as run\nrun.ATTEMPTS = 1\n"
+    client = python_client(sweep, out, fragile.address, setup=setup)
     assert kill_under(fragile, client, 1) == 1
     stdout, stderr = client.communicate(timeout=600)
     assert client.returncode == 0, stderr
@@ -459,7 +449,7 @@ def test_tasks_the_cluster_keeps_failing_are_left_for_resume(fragile, tmp_path):
     assert lost > 0 and lost + done == sweep.size and "--resume" in stdout
     kept = read_results(out)
     assert kept["task"].nunique() == done and set(kept["status"]) == {"ok"}
-    res = cli(*client_cmd(sweep.path, out, fragile.address, "--resume")[3:])
+    res = run_client(sweep.path, out, fragile.address, "--resume")
     assert res.returncode == 0, res.stderr
     assert f"{lost} run now (0 failed), {done} kept from before" in res.stdout
     once_each(read_results(out), sweep)

@@ -33,12 +33,13 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
 import tempfile
 from pathlib import Path
 from typing import Any
 
 from ._jobs import build_job
-from ._run import RunSummary, execute
+from ._run import TIMEOUT, RunSummary, execute
 from ._spec import Axis, Sweep, SweepError, load_sweep, sweep_from_dict
 from ._table import read_table
 from ._tasks import Task, iter_tasks
@@ -74,6 +75,7 @@ def run_sweep(
     workers: int | None = None,
     resume: bool = False,
     progress: bool = False,
+    timeout: float = TIMEOUT,
 ) -> Any:
     """Run a sweep and return its table as a pandas DataFrame.
 
@@ -83,7 +85,7 @@ def run_sweep(
     out : str or Path, optional
         Folder of the Parquet dataset; without it the table is written to a temporary
         folder and only returned.
-    scheduler, workers, resume, progress
+    scheduler, workers, resume, progress, timeout
         As for :func:`execute`.
 
     Returns
@@ -93,9 +95,17 @@ def run_sweep(
     """
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep)
-    if out is not None:
-        execute(sweep, out, scheduler=scheduler, workers=workers, resume=resume, progress=progress)
+    with contextlib.ExitStack() as stack:
+        if out is None:
+            out = stack.enter_context(tempfile.TemporaryDirectory(prefix="dynscale-sweep-"))
+            resume = False
+        execute(
+            sweep,
+            out,
+            scheduler=scheduler,
+            workers=workers,
+            resume=resume,
+            progress=progress,
+            timeout=timeout,
+        )
         return read_table(out)
-    with tempfile.TemporaryDirectory(prefix="dynscale-sweep-") as folder:
-        execute(sweep, folder, scheduler=scheduler, workers=workers, progress=progress)
-        return read_table(folder)
