@@ -380,10 +380,13 @@ def _distributed(
     pending: dict[Any, tuple[list[Task], int]] = {}
     queue = as_completed(loop=client.loop)  # (the client is not the default one)
     start = time.monotonic()
-    lost = 0
 
     def send(chunk: list[Task], attempt: int) -> None:
-        fut = client.submit(batch_table, light, chunk, pure=False)
+        try:
+            fut = client.submit(batch_table, light, chunk, pure=False)
+        except Exception as e:  # the client lost its scheduler for good: the tasks are lost
+            log.info("batch of %d tasks not sent: %s", len(chunk), e)
+            return
         pending[fut] = (chunk, attempt)
         queue.add(fut)
 
@@ -409,7 +412,6 @@ def _distributed(
                     for half in _halves(chunk):
                         send(half, attempt + 1)
                     continue
-                lost += len(chunk)
             else:
                 fut.release()
                 writer.add(rows)
@@ -428,5 +430,5 @@ def _distributed(
         time.monotonic() - start,
         nworkers,
         writer.out,
-        lost,
+        lost=bar.total - bar.done,  # the tasks given up, or never sent
     )
