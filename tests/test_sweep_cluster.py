@@ -422,6 +422,7 @@ def run_killing(cluster: Cluster, tmp_path: Path, kills: int) -> None:
     assert done == kills, "the sweep ended before the last kill"
     assert client.returncode == 0, stderr
     assert "Traceback" not in stderr and "0 failed" in stdout
+    assert not [line for line in stderr.splitlines() if line[:1].isspace()]  # no dumps
     table = read_results(out)
     once_each(table, sweep)
     assert set(table["status"]) == {"ok"}  # no KilledWorker rows
@@ -453,3 +454,21 @@ def test_tasks_the_cluster_keeps_failing_are_left_for_resume(fragile, tmp_path):
     assert res.returncode == 0, res.stderr
     assert f"{lost} run now (0 failed), {done} kept from before" in res.stdout
     once_each(read_results(out), sweep)
+
+
+def test_dask_warnings_are_one_line(tmp_path):
+    """The local cluster's scheduler warns, in three lines, when the dashboard's port is
+    taken; the sweep shows one."""
+    path = write_sweep(tmp_path, GRID.replace("num = 3", "num = 1"))
+    blocker = socket.socket()
+    try:
+        blocker.bind(("127.0.0.1", 8787))
+        blocker.listen()
+    except OSError:
+        pass  # taken already: the warning comes all the same
+    try:
+        res = cli("sweep", str(path), "--workers", "1", "--quiet", "--out", str(tmp_path / "o"))
+    finally:
+        blocker.close()
+    assert res.returncode == 0, res.stderr
+    assert res.stderr.splitlines() == ["UserWarning: Port 8787 is already in use."]
