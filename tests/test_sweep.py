@@ -671,10 +671,10 @@ def test_sizes_stay_lazy_and_absurd_counts_are_refused(tmp_path):
 @given(
     lo=st.floats(1e-3, 1e3),
     hi=st.floats(1e-3, 1e3),
-    num=st.integers(1, 300),
+    num=st.integers(1, 2000),
     log=st.booleans(),
 )
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=15, deadline=None)  # each example builds up to 65 jobs
 def test_lazy_ranges_equal_numpy(lo, hi, num, log):
     table = {"start": lo, "stop": hi, "num": num, "scale": "log" if log else "lin"}
     axis = sweep_from_dict({"base": BASE_TABLE, "vary": {"trajectory.duration": table}}).axes[0]

@@ -371,7 +371,8 @@ def test_a_scheduler_without_workers_is_exit_2(lonely, tmp_path):
 
 # -- infrastructure failures ------------------------------------------------------------------
 
-#: 400 tasks of the 2R arm at 2001 samples: long enough to kill several workers under it.
+#: 400 tasks of the 2R arm at 2001 samples: long enough to start and kill five workers
+#: under it.
 SLOW = LONGER.replace("samples = 51", "samples = 2001")
 
 
@@ -388,12 +389,20 @@ def fragile(tmp_path_factory):
         c.close()
 
 
-def kill_under(cluster: Cluster, client: subprocess.Popen, kills: int) -> int:
-    """Start a worker and SIGKILL it while it runs tasks, ``kills`` times; the kills done."""
+def _victim(cluster: Cluster) -> tuple[subprocess.Popen, str]:
+    name = f"victim-{time.monotonic_ns()}"
+    return cluster.add_worker(name), name
+
+
+def kill_under(cluster: Cluster, start, kills: int) -> tuple[subprocess.Popen, int]:
+    """Start a worker, then the client (``start()``), and SIGKILL a worker while it runs
+    tasks, ``kills`` times (a new worker after each kill); the client and the kills done."""
+    victim, name = _victim(cluster)
+    client = start()
     done = 0
     for k in range(kills):
-        name = f"victim{k}-{time.monotonic_ns()}"
-        victim = cluster.add_worker(name)
+        if k:
+            victim, name = _victim(cluster)
         addr = cluster.address_of(name)
         try:
             wait_for(
@@ -410,14 +419,14 @@ def kill_under(cluster: Cluster, client: subprocess.Popen, kills: int) -> int:
         if client.poll() is not None:
             break
         done += 1
-    return done
+    return client, done
 
 
-def run_killing(cluster: Cluster, tmp_path: Path, kills: int) -> None:
-    sweep = load_sweep(write_sweep(tmp_path, SLOW))
+def run_killing(cluster: Cluster, tmp_path: Path, kills: int, text: str) -> None:
+    sweep = load_sweep(write_sweep(tmp_path, text))
     out = tmp_path / "out"
-    client = popen(client_cmd(sweep.path, out, cluster.address))
-    done = kill_under(cluster, client, kills)
+    start = lambda: popen(client_cmd(sweep.path, out, cluster.address))  # noqa: E731
+    client, done = kill_under(cluster, start, kills)
     stdout, stderr = client.communicate(timeout=600)
     assert done == kills, "the sweep ended before the last kill"
     assert client.returncode == 0, stderr
@@ -429,21 +438,23 @@ def run_killing(cluster: Cluster, tmp_path: Path, kills: int) -> None:
 
 
 def test_killed_worker_is_retried_not_an_error_row(fragile, tmp_path):
-    run_killing(fragile, tmp_path, 1)
+    run_killing(fragile, tmp_path, 1, LONGER)
 
 
 @pytest.mark.slow
 def test_worker_killed_five_times(fragile, tmp_path):
-    run_killing(fragile, tmp_path, 5)
+    run_killing(fragile, tmp_path, 5, SLOW)
 
 
 def test_tasks_the_cluster_keeps_failing_are_left_for_resume(fragile, tmp_path):
-    sweep = load_sweep(write_sweep(tmp_path, SLOW))
+    sweep = load_sweep(write_sweep(tmp_path, LONGER))
     out = tmp_path / "out"
     # one attempt per batch: a batch on a killed worker is lost at once
     setup = "import dynscale.sweep._run as run\nrun.ATTEMPTS = 1\n"
-    client = python_client(sweep, out, fragile.address, setup=setup)
-    assert kill_under(fragile, client, 1) == 1
+    client, kills = kill_under(
+        fragile, lambda: python_client(sweep, out, fragile.address, setup=setup), 1
+    )
+    assert kills == 1
     stdout, stderr = client.communicate(timeout=600)
     assert client.returncode == 0, stderr
     lost, done = (int(x) for x in stdout.split()[:2])
