@@ -483,3 +483,26 @@ def test_dask_warnings_are_one_line(tmp_path):
         blocker.close()
     assert res.returncode == 0, res.stderr
     assert res.stderr.splitlines() == ["UserWarning: Port 8787 is already in use."]
+
+
+def test_connections_keep_few_batches_alive(cluster, tmp_path, monkeypatch):
+    """Each Dask connection a sweep opens keeps at most MESSAGE_LOG recent messages: with
+    Dask's 1000, every batch sent stayed alive in the client (and in the local cluster's
+    scheduler, which runs in the client), so its memory grew with the task count."""
+    from distributed import batched
+
+    from dynscale.sweep._run import MESSAGE_LOG
+
+    kept: list[int | None] = []
+    init = batched.BatchedSend.__init__
+
+    def spy(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        kept.append(self.recent_message_log.maxlen)
+
+    monkeypatch.setattr(batched.BatchedSend, "__init__", spy)
+    sweep = load_sweep(write_sweep(tmp_path, GRID))
+    there = run_sweep(sweep, scheduler=cluster.address)  # the client's stream
+    local = run_sweep(sweep, workers=1)  # and the local scheduler's streams to its worker
+    same_table(there, local)
+    assert len(kept) >= 2 and max(kept) <= MESSAGE_LOG < 1000, kept

@@ -255,7 +255,7 @@ def execute(
         bar = Progress(sweep.size - len(done), enabled=progress)
         if scheduler is None and _local_workers(workers) == 0:
             return _in_process(sweep, out, tasks, bar, batch, len(done), flush_seconds)
-        with _dask_quiet():
+        with _dask_quiet(), _short_message_logs():
             client, cluster = _client(scheduler, workers, timeout)
             try:
                 writer = ResultWriter(out, sweep, flush_seconds=flush_seconds)
@@ -299,6 +299,22 @@ def _dask_quiet() -> Iterator[None]:
 
     with warnings.catch_warnings():
         warnings.showwarning = show
+        yield
+
+
+#: Messages each Dask connection keeps for debugging (Dask's default is 1000). A message
+#: holds a whole batch of tasks, so the client's stream to the scheduler, and the local
+#: scheduler's streams to its workers, kept up to 1000 batches alive: client memory grew
+#: with the task count (+66 MB from 10^4 to 10^5 tasks).
+MESSAGE_LOG = 8
+
+
+@contextlib.contextmanager
+def _short_message_logs() -> Iterator[None]:
+    """Dask's connections, opened inside, keep only :data:`MESSAGE_LOG` recent messages."""
+    import dask
+
+    with dask.config.set({"distributed.admin.low-level-log-length": MESSAGE_LOG}):
         yield
 
 
