@@ -182,6 +182,8 @@ def scale_certified(
         )
     say = reporter(progress)
     times = np.linspace(0.0, trajectory.duration, int(initial_samples))
+    # a trajectory of samples names them (GivenSamples): the limits then hold at each one
+    times = np.union1d(times, getattr(trajectory, "sample_times", times))
     history: list[tuple[int, tuple[float, ...]]] = []
     previous = None
     for iteration in range(1, _MAX_PASSES + 1):

@@ -19,6 +19,7 @@ from .errors import InputError
 
 __all__ = [
     "ConstantVelocity",
+    "GivenSamples",
     "PathBreak",
     "PathChain",
     "PathRestToRest",
@@ -28,8 +29,10 @@ __all__ = [
     "SplineTrajectory",
     "Trajectory",
     "chain_rule",
+    "derivative_deviation",
     "fit_path",
     "fit_samples",
+    "given_samples",
     "path_stops",
     "rest_to_rest_profile",
 ]
@@ -299,6 +302,111 @@ class SampledTrajectory(_Spline):
 
     def __post_init__(self) -> None:
         self._split(np.asarray(self.positions, dtype=float))
+
+
+@dataclass(frozen=True, eq=False)
+class GivenSamples:
+    """Samples that give q, q̇ and q̈: a quintic between each two, matching all three at both.
+
+    The trajectory is the data at every sample (no fit replaces it) and C² in between, so it
+    serves the rigid model, which needs q̇ and q̈ only; build one with :func:`given_samples`.
+
+    Attributes
+    ----------
+    times : ndarray, shape (m,)
+        Sample times from 0, s, strictly increasing.
+    positions, velocities, accelerations : ndarray, shape (m, dof)
+        q, q̇, q̈ at the times.
+    sample_times : ndarray
+        The same times: :func:`dynscale.scale_certified` includes them in its grids, so the
+        limits hold at every sample at the printed λ.
+    """
+
+    times: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    accelerations: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+    @property
+    def dof(self) -> int:
+        return int(self.positions.shape[1])
+
+    @property
+    def sample_times(self) -> np.ndarray:
+        return self.times
+
+    def derivatives(self, t: object) -> np.ndarray:
+        t = check_times(t, self.duration)
+        x, q, v, a = self.times, self.positions, self.velocities, self.accelerations
+        i = np.clip(np.searchsorted(x, t, side="right") - 1, 0, x.size - 2)
+        h = np.diff(x)[:, None]
+        dq = q[1:] - q[:-1] - h * (v[:-1] + 0.5 * h * a[:-1])  # what q̇, q̈ of the start leave
+        dv = v[1:] - v[:-1] - h * a[:-1]
+        da = a[1:] - a[:-1]
+        c3 = (10 * dq - 4 * h * dv + 0.5 * h**2 * da) / h**3
+        c4 = (-15 * dq + 7 * h * dv - h**2 * da) / h**4
+        c5 = (6 * dq - 3 * h * dv + 0.5 * h**2 * da) / h**5
+        coef = np.stack([q[:-1], v[:-1], 0.5 * a[:-1], c3, c4, c5])[:, i]  # (6, S, dof)
+        s = (t - x[i])[:, None]
+        out = np.zeros((ORDER + 1, t.size, self.dof))
+        for k in range(ORDER + 1):  # the k-th derivative of sum c_p s^p, by Horner's rule
+            factor = [_falling(p, k) for p in range(6)]
+            acc = np.zeros_like(s * coef[0])
+            for p in range(5, k - 1, -1):
+                acc = acc * s + factor[p] * coef[p]
+            out[k] = acc
+        return out
+
+
+def _falling(p: int, k: int) -> float:
+    """p (p − 1) ... (p − k + 1): the factor of s^(p−k) in the k-th derivative of s^p."""
+    return float(np.prod(np.arange(p - k + 1, p + 1))) if k <= p else 0.0
+
+
+#: Largest deviation of a fit's q̇ and q̈ from the ones a file gives, relative to their peak.
+DERIVATIVE_TOLERANCE = 1e-3
+
+
+def given_samples(
+    times: object,
+    positions: object,
+    velocities: object,
+    accelerations: object,
+    *,
+    name: str = "samples",
+) -> GivenSamples:
+    """The trajectory of samples that give q, q̇ and q̈ (see :class:`GivenSamples`).
+
+    Raises
+    ------
+    InputError
+        As :func:`fit_samples` for the times and positions, and for q̇ or q̈ not shaped like
+        the positions or not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 1.0, 12)
+    >>> traj = given_samples(t, t[:, None] ** 3, 3 * t[:, None] ** 2, 6 * t[:, None])
+    >>> [round(float(x), 12) for x in traj.derivatives([0.5])[:4, 0, 0]]
+    [0.125, 0.75, 3.0, 6.0]
+    """
+    t, q = _check_samples(times, positions, name)
+    given = [finite_array(name, d, q.shape) for d in (velocities, accelerations)]
+    return GivenSamples(t - t[0], q, given[0], given[1])
+
+
+def derivative_deviation(traj: Trajectory, times: np.ndarray, given: np.ndarray) -> np.ndarray:
+    """How far the trajectory's q̇ and q̈ at the sample ``times`` are from the ``given`` ones
+    (2, m, dof): the largest difference over the largest given magnitude, one per order."""
+    fitted = traj.derivatives(times)[1:3]
+    peak = np.abs(given).max(axis=(1, 2))
+    diff = np.abs(fitted - given).max(axis=(1, 2))
+    return np.where(peak > 0, diff / np.where(peak > 0, peak, 1.0), diff)
 
 
 def scale_derivatives(derivs: np.ndarray, lam: float) -> np.ndarray:

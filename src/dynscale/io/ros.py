@@ -145,21 +145,21 @@ def _joint_names(name: str, names: Any, source: str) -> tuple[str, ...]:
     return check_names(name, list(names), source)
 
 
-def _positions(name: str, pos: Any, count: int, where: str) -> np.ndarray:
-    """The positions of a point: ``count`` numbers (no null, strings or booleans)."""
+def _positions(name: str, pos: Any, count: int, where: str, what: str = "positions") -> np.ndarray:
+    """The ``what`` of a point: ``count`` numbers (no null, strings or booleans)."""
     if isinstance(pos, np.ndarray) and pos.dtype.kind in "fiu":
         row = pos.astype(float)
     elif isinstance(pos, list | tuple) and all(is_number(x) for x in pos):
         try:
             row = np.array(pos, dtype=float)
         except OverflowError:  # an integer beyond a double
-            raise fail(name, "positions below 1.8e308", f"a larger integer {where}") from None
+            raise fail(name, f"{what} below 1.8e308", f"a larger integer {where}") from None
     else:
         bad = next((x for x in pos if not is_number(x)), None) if isinstance(pos, list) else None
         got = kind_of(pos) if bad is None else f"an array holding {kind_of(bad)}"
-        raise fail(name, f"positions as {count} numbers (one per joint name)", f"{got} {where}")
+        raise fail(name, f"{what} as {count} numbers (one per joint name)", f"{got} {where}")
     if row.shape != (count,):
-        raise fail(name, f"{count} positions per point (one per joint name)", f"{row.size} {where}")
+        raise fail(name, f"{count} {what} per point (one per joint name)", f"{row.size} {where}")
     return row
 
 
@@ -192,11 +192,29 @@ def _from_message(msg: Any, name: str, source: str) -> Samples:
         at = f"at points[{i}].%s of {source}"
         stamps.append(_nanoseconds(name, _field(point, "time_from_start"), at % "time_from_start"))
         q[i] = _positions(name, _field(point, "positions"), len(joints), at % "positions")
+    given = _derivatives(name, points, len(joints), source)
     exact = None
     if all(isinstance(ns, int) for ns in stamps):  # nanoseconds since the first, exactly
         exact = np.array([_seconds(ns - stamps[0]) for ns in stamps])
     times = np.array([_seconds(ns) for ns in stamps])
-    return from_first(name, times, q, joints, source, exact=exact)
+    return from_first(name, times, q, joints, source, exact=exact, **given)
+
+
+def _derivatives(name: str, points: Sequence[Any], count: int, source: str) -> dict:
+    """``velocities`` and ``accelerations`` of the points, where every point gives both in
+    full (an empty list, as MoveIt writes for "not given", means none)."""
+    out = {}
+    for key, what in (("velocities", "velocities"), ("accelerations", "accelerations")):
+        values = [_field(point, key) for point in points]
+        if any(v is None or (hasattr(v, "__len__") and len(v) == 0) for v in values):
+            return {}
+        out[what] = np.array(
+            [
+                _positions(name, v, count, f"at points[{i}].{key} of {source}", what)
+                for i, v in enumerate(values)
+            ]
+        )
+    return out
 
 
 def _first_alias(yaml: Any, text: str, loader: type) -> Any:

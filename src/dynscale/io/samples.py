@@ -3,11 +3,12 @@
 File conventions (shared with the writers of :mod:`dynscale.io`):
 
 - CSV: an optional header ``t,<joint name>,...``; a bare joint name is a position column,
-  columns ``<quantity>:<joint name>`` (quantity one of :data:`QUANTITIES`) are ignored, any
-  other name is refused as an unknown joint. Without a header the columns after the time
-  are the model's joints in order.
-- NPZ: arrays ``t`` (samples,), ``q`` (samples, joints) and optionally ``joint_names``
-  (joints,) of str.
+  columns ``dq:<joint name>`` and ``ddq:<joint name>`` are the joint's velocity and
+  acceleration (read when every joint has one), other ``<quantity>:<joint name>`` columns
+  (quantity one of :data:`QUANTITIES`) are ignored, any other name is refused as an unknown
+  joint. Without a header the columns after the time are the model's joints in order.
+- NPZ: arrays ``t`` (samples,), ``q`` (samples, joints), optionally ``dq`` and ``ddq``
+  (like ``q``) and ``joint_names`` (joints,) of str.
 - NPY: one array (samples, 1 + joints), time first, joints in model order.
 - ROS: see :mod:`dynscale.io.ros`.
 
@@ -34,7 +35,7 @@ from __future__ import annotations
 
 import csv
 from collections.abc import Collection, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from decimal import Decimal, InvalidOperation
 from pathlib import Path
 
@@ -76,6 +77,9 @@ class Samples:
         The file (and topic, message) they came from, for messages.
     offset : float
         The first time in the file, s, which ``times`` are counted from.
+    velocities, accelerations : ndarray or None
+        q̇ and q̈ like ``positions``, where the file gives them for every joint (dynscale's
+        own exports, ROS ``velocities`` and ``accelerations``); None otherwise.
     """
 
     times: np.ndarray
@@ -83,6 +87,20 @@ class Samples:
     joint_names: tuple[str, ...] | None
     source: str
     offset: float = 0.0
+    velocities: np.ndarray | None = None
+    accelerations: np.ndarray | None = None
+
+    def derivatives_in_model_order(
+        self, names: Sequence[str], *, name: str = "samples"
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """q̇ and q̈ as columns in the order of the model's joint ``names`` (as
+        :meth:`in_model_order`), or None where the file does not give both."""
+        if self.velocities is None or self.accelerations is None:
+            return None
+        return (
+            replace(self, positions=self.velocities).in_model_order(names, name=name),
+            replace(self, positions=self.accelerations).in_model_order(names, name=name),
+        )
 
     def timing_hint(self) -> str:
         """Why a fit may see noise in times of a large offset (absolute timestamps), or "".
@@ -145,7 +163,14 @@ class Samples:
             return self, ()
         dropped = tuple(j for j in self.joint_names if j in joints)
         names = tuple(self.joint_names[i] for i in keep)
-        return Samples(self.times, self.positions[:, keep], names, self.source), dropped
+        dq, ddq = self.velocities, self.accelerations
+        return replace(
+            self,
+            positions=self.positions[:, keep],
+            joint_names=names,
+            velocities=None if dq is None else dq[:, keep],
+            accelerations=None if ddq is None else ddq[:, keep],
+        ), dropped
 
 
 def from_first(
@@ -156,10 +181,13 @@ def from_first(
     source: str,
     *,
     exact: np.ndarray | None = None,
+    velocities: np.ndarray | None = None,
+    accelerations: np.ndarray | None = None,
 ) -> Samples:
     """:class:`Samples` with the times checked (a 1-D array, finite, never decreasing) and
     counted from the first; ``exact`` are those times since the first, computed
-    exactly (from text or integers) by the reader, when it could."""
+    exactly (from text or integers) by the reader, when it could. ``velocities`` and
+    ``accelerations`` are kept only when both are given, shaped like the positions."""
     t = np.asarray(times, dtype=float)
     q = np.asarray(positions, dtype=float)  # its shape is checked by the fit
     if t.ndim != 1 or t.size == 0:
@@ -177,7 +205,25 @@ def from_first(
             f"t = {t[i]:.10g} s then {t[i + 1]:.10g} s at samples {i + 1} and {i + 2} of {source}",
         )
     since = exact if exact is not None else t - t[0]
-    return Samples(since, q, names, source, float(t[0]))
+    dq = ddq = None
+    if velocities is not None and accelerations is not None:
+        dq, ddq = (
+            _like(name, v, q, what, source)
+            for v, what in ((velocities, "velocities"), (accelerations, "accelerations"))
+        )
+    return Samples(since, q, names, source, float(t[0]), dq, ddq)
+
+
+def _like(name: str, values: np.ndarray, q: np.ndarray, what: str, source: str) -> np.ndarray:
+    """Derivatives of the positions ``q``: finite, one per position."""
+    arr = np.asarray(values, dtype=float)
+    if arr.shape != q.shape:
+        raise fail(name, f"{what} shaped like the positions {q.shape}", f"{arr.shape} in {source}")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        i = int(np.argwhere(bad)[0][0])
+        raise fail(name, f"finite {what}", f"{arr[bad][0]} at sample {i + 1} of {source}")
+    return arr
 
 
 def check_names(name: str, names: Sequence[str], source: str) -> tuple[str, ...]:
@@ -273,6 +319,8 @@ def _read_npz(path: Path, name: str) -> Samples:
                 f"arrays {sorted(keys)}",
             )
         t, q = data[tkey].astype(float), data["q"].astype(float)
+        given = [data[k].astype(float) for k in ("dq", "ddq") if k in keys]
+        dq, ddq = given if len(given) == 2 else (None, None)
         names = None
         if "joint_names" in keys:
             raw = data["joint_names"]
@@ -289,13 +337,16 @@ def _read_npz(path: Path, name: str) -> Samples:
                     f"q with one column per joint name ({len(names)})",
                     f"q of shape {q.shape} in {path.name}",
                 )
-    return from_first(name, t, q, names, path.name)
+    return from_first(name, t, q, names, path.name, velocities=dq, accelerations=ddq)
 
 
-def _header(
-    name: str, cells: list[str], path: Path, lineno: int
-) -> tuple[list[int], tuple[str, ...]]:
-    """The position columns of a CSV header and their joint names."""
+#: A CSV header: the position columns, their joint names, and the dq and ddq columns in
+#: the same joint order (None unless every joint has one).
+Header = tuple[list[int], tuple[str, ...], list[int] | None, list[int] | None]
+
+
+def _header(name: str, cells: list[str], path: Path, lineno: int) -> Header:
+    """The position columns of a CSV header, their joint names and derivative columns."""
     where = f"on line {lineno} of {path.name}"
     numeric = [c for c in cells if _is_float(c)]
     if numeric or cells[0].lower() not in TIME_NAMES:
@@ -305,15 +356,20 @@ def _header(
             f"{','.join(cells)!r} {where}",
         )
     columns, names = [], []
+    derivs: dict[str, dict[str, int]] = {"dq": {}, "ddq": {}}
     for i, cell in enumerate(cells[1:], start=1):
-        quantity, sep, _ = cell.partition(":")
+        quantity, sep, joint = cell.partition(":")
         if sep and quantity in QUANTITIES:
+            if quantity in derivs:
+                derivs[quantity][joint] = i
             continue
         columns.append(i)
         names.append(cell)
     if not names:
         raise fail(name, "at least one joint position column", f"none in the header {where}")
-    return columns, check_names(name, names, path.name)
+    joints = check_names(name, names, path.name)
+    dq, ddq = ([d[j] for j in joints] if set(joints) <= d.keys() else None for d in derivs.values())
+    return columns, joints, dq, ddq
 
 
 def _is_float(text: str) -> bool:
@@ -344,7 +400,7 @@ def _read_csv(path: Path, name: str) -> Samples:
     rows: list[list[float]] = []
     stamps: list[str] = []  # the time column as written
     width = None
-    header: tuple[list[int], tuple[str, ...]] | None = None
+    header: Header | None = None
     # utf-8-sig: the byte order mark a spreadsheet writes first is no part of the header
     with path.open(newline="", encoding="utf-8-sig") as f:
         for lineno, row in enumerate(csv.reader(f), start=1):
@@ -412,16 +468,20 @@ def _plain_csv(path: Path, name: str) -> Samples | None:
 def _csv_samples(
     arr: np.ndarray,
     stamps: list[str],
-    header: tuple[list[int], tuple[str, ...]] | None,
+    header: Header | None,
     path: Path,
     name: str,
 ) -> Samples:
     """The samples of a CSV file's rows (samples, columns), its time column as written
-    (needed only when it does not start at 0) and its header."""
+    (needed only when it does not start at 0) and its header (with q̇ and q̈ where it names
+    them for every joint)."""
     if arr.shape[1] < 2:
         raise fail(name, "a time column and one column per joint", "1 column")
     exact = _since_first(stamps) if arr[0, 0] != 0 else None
     if header is None:
         return from_first(name, arr[:, 0], arr[:, 1:], None, path.name, exact=exact)
-    columns, names = header
-    return from_first(name, arr[:, 0], arr[:, columns], names, path.name, exact=exact)
+    columns, names, dq, ddq = header
+    given = {}
+    if dq is not None and ddq is not None:
+        given = {"velocities": arr[:, dq], "accelerations": arr[:, ddq]}
+    return from_first(name, arr[:, 0], arr[:, columns], names, path.name, exact=exact, **given)

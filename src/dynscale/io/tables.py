@@ -29,15 +29,19 @@ from ..robots import (
     with_payload,
 )
 from ..trajectory import (
+    DERIVATIVE_TOLERANCE,
     PATH_TOLERANCE,
     ConstantVelocity,
     PathChain,
     PathRestToRest,
     RestToRest,
+    SampledTrajectory,
     SplineTrajectory,
     Trajectory,
+    derivative_deviation,
     fit_path,
     fit_samples,
+    given_samples,
     path_stops,
 )
 from .fields import (
@@ -299,6 +303,16 @@ def read_trajectory(
     if kind == "path":
         traj, text = _path(table, times, q, data.source, order)
         return traj, text + note
+    given = data.derivatives_in_model_order(robot.joint_names, name="trajectory.file")
+    if given is not None:
+        given = (_radians(given[0], factor), _radians(given[1], factor))
+        if order == 2:  # the rigid model needs no more than the file gives: no fit at all
+            with field_prefix(""):
+                exact = given_samples(times, q, *given, name="trajectory.file")
+            return exact, (
+                f"the {times.size} samples of {data.source} with their own q̇ and q̈ "
+                "(a quintic between each two)" + note
+            )
     try:
         with field_prefix(""):
             traj = fit_samples(times, q, name="trajectory.file", order=order)
@@ -308,10 +322,29 @@ def read_trajectory(
             raise
         raise type(e)(e.detail + hint, field=e.field) from e
     sup = "⁴³²"[4 - order]
-    return traj, (
+    text = (
         f"quintic spline fitted to {times.size} samples of {data.source} (its q⁽{sup}⁾ "
-        f"changes by {100 * traj.fit_error[order]:.2g} % at half the resolution)" + note
+        f"changes by {100 * traj.fit_error[order]:.2g} % at half the resolution"
     )
+    if given is not None:
+        text += _given_deviation(traj, data, np.stack(given))
+    return traj, text + ")" + note
+
+
+def _given_deviation(traj: SampledTrajectory, data: Samples, given: np.ndarray) -> str:
+    """The fit's deviation from the file's q̇ and q̈, in words; refused above the tolerance."""
+    dev = derivative_deviation(traj, traj.times, given)
+    if dev.max() > DERIVATIVE_TOLERANCE:
+        k = int(np.argmax(dev))
+        raise fail(
+            "trajectory.file",
+            f"a fit whose q̇ and q̈ are within {DERIVATIVE_TOLERANCE:g} of the file's (of "
+            "their peak)",
+            f"{('q̇', 'q̈')[k]} off by {dev[k]:.3g} of its peak in {data.source}: "
+            "the positions do not follow from the velocities and accelerations, or they are "
+            "too coarse",
+        )
+    return f"; its q̇ and q̈ within {dev[0]:.2g} and {dev[1]:.2g} of the file's"
 
 
 def _skipped_joints(table: dict, robot: ElasticRobot, locked: tuple[str, ...]) -> dict[str, str]:

@@ -1,0 +1,150 @@
+"""Samples mean what they say (issue 18, item 4): a file's own q̇ and q̈ are used, and a fit
+that replaces them says by how much and is refused beyond DERIVATIVE_TOLERANCE."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import tomli_w
+
+import dynscale
+from dynscale.io import JobFileError, job_from_dict, read_samples
+from dynscale.trajectory import DERIVATIVE_TOLERANCE
+
+LIMITS = [90.0, 30.0]
+START, MOVE = np.array([-1.2, 0.3]), np.array([1.9, -1.4])
+
+
+def _s_curve(duration: float, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """A Ruckig-like jerk-limited S-curve of s from 0 to 1: jerk +j, 0, −j, 0, −j, 0, +j over
+    phases of 1, 1, 1, 2, 1, 1, 1 eighths of T, integrated exactly phase by phase.
+
+    Returns the times and (3, samples) s, ṡ, s̈: s̈ is continuous with corners (a
+    trapezoid), its corners fall between the samples."""
+    edges = duration * np.array([0, 1, 2, 3, 5, 6, 7, 8]) / 8
+    jerk = np.array([1, 0, -1, 0, -1, 0, 1], dtype=float)
+    t = np.arange(0.0, duration, 1.0 / rate)
+    t = np.append(t, duration)
+    phase = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, 6)
+    state = [np.zeros(3)]  # s, ṡ, s̈ at each phase's start
+
+    def after(p, v, a, j, x):  # s, ṡ, s̈ a time x into a phase of jerk j
+        s = p + v * x + a * x**2 / 2 + j * x**3 / 6
+        return np.stack([s, v + a * x + j * x**2 / 2, a + j * x])
+
+    for k in range(7):
+        state.append(after(*state[-1], jerk[k], edges[k + 1] - edges[k]))
+    p, v, a = np.array(state)[phase].T
+    s = after(p, v, a, jerk[phase], t - edges[phase])
+    return t, s / state[-1][0]
+
+
+def _write_csv(path, t: np.ndarray, s: np.ndarray) -> None:
+    """q = START + MOVE s, with its q̇ and q̈, in dynscale's export columns."""
+    q, dq, ddq = (START * (k == 0) + MOVE * s[k][:, None] for k in range(3))
+    header = "t,joint1,joint2,dq:joint1,dq:joint2,ddq:joint1,ddq:joint2"
+    np.savetxt(path, np.column_stack([t, q, dq, ddq]), delimiter=",", header=header, comments="")
+
+
+def _job(file: str, models: list[str]) -> dict:
+    return {
+        "robot": {"model": "planar_2r", "gravity": True},
+        "elasticity": {"stiffness": [100.0, 60.0], "rotor_inertia": 0.05},
+        "trajectory": {"type": "samples", "file": file},
+        "limits": {"torque": LIMITS},
+        "models": models,
+    }
+
+
+def _scale_json(tmp_path, job: dict) -> dict:
+    path = tmp_path / "job.toml"
+    path.write_text(tomli_w.dumps(job))
+    proc = subprocess.run(
+        [sys.executable, "-m", "dynscale.cli", "scale", str(path), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
+
+
+def _rigid_ratio(robot, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+    """Oracle: max |u|/U per sample, u = RNEA(q, q̇, q̈) + J q̈ (the rigid motor torque,
+    rotor inertia J), from Pinocchio on the robot's model."""
+    model = pin.Model(robot.model)
+    model.gravity.linear = robot.gravity
+    data = model.createData()
+    u = np.array([pin.rnea(model, data, *row) for row in zip(q, dq, ddq, strict=True)])
+    u += robot.rotor_inertia * ddq
+    return np.abs(u / LIMITS).max(axis=1)
+
+
+def test_the_s_curve_helper_is_a_jerk_limited_motion():
+    t, s = _s_curve(2.0, 1000.0)
+    assert s[0, 0] == 0 and s[0, -1] == pytest.approx(1.0, abs=1e-15)
+    assert abs(s[1, -1]) < 1e-12 and abs(s[2, -1]) < 1e-12
+    # ṡ is the derivative of s, s̈ of ṡ (central differences, a 1 ms step: off by h² j / 6
+    # = 1.07e-6 on the cubic pieces, by h j / 4 = 1.6e-3 where a corner is a sample)
+    np.testing.assert_allclose(np.gradient(s[0], t)[1:-1], s[1, 1:-1], atol=1.1e-6)
+    np.testing.assert_allclose(np.gradient(s[1], t)[1:-1], s[2, 1:-1], atol=1.7e-3)
+    jerk = np.diff(s[2]) / np.diff(t)
+    assert np.unique(np.round(jerk / jerk.max(), 6)).size <= 5  # ±j, 0 and the corner steps
+
+
+def test_rigid_job_certifies_the_samples_own_acceleration(tmp_path):
+    """At the printed λ_max no sample exceeds its limit, by Pinocchio at the samples' own q,
+    λ q̇, λ² q̈; and λ_max is no loose bound: the samples come within 2e-3 of a limit (the
+    binding point may lie between two samples, where the quintic rounds a corner of q̈)."""
+    t, s = _s_curve(1.9, 150.0)
+    _write_csv(tmp_path / "scurve.csv", t, s)
+    data = _scale_json(tmp_path, _job("scurve.csv", ["rigid"]))
+    assert data["certified"] is True
+    lam = data["cases"]["job"]["rigid"]["lambda_max"]
+    read = read_samples(tmp_path / "scurve.csv")
+    robot = job_from_dict(_job("scurve.csv", ["rigid"]), base=tmp_path).robot
+    ratio = _rigid_ratio(robot, read.positions, lam * read.velocities, lam**2 * read.accelerations)
+    assert 1 - 2e-3 <= ratio.max() <= 1 + 1e-9  # measured 0.99967 at λ_max = 6.47661
+
+
+def test_the_trajectory_line_says_the_samples_are_used(tmp_path):
+    t, s = _s_curve(1.9, 200.0)
+    _write_csv(tmp_path / "scurve.csv", t, s)
+    job = job_from_dict(_job("scurve.csv", ["rigid"]), base=tmp_path)
+    assert isinstance(job.trajectory, dynscale.trajectory.GivenSamples)
+    assert "with their own q̇ and q̈" in job.trajectory_source
+
+
+def _smooth(tmp_path, name: str, ddq_factor: float = 1.0) -> str:
+    """A rest-to-rest motion's q, q̇, q̈ at 500 Hz, q̈ scaled by ``ddq_factor``."""
+    traj = dynscale.RestToRest(START, START + MOVE, 2.0)
+    t = np.linspace(0.0, 2.0, 1001)
+    d = traj.derivatives(t)
+    header = "t,joint1,joint2,dq:joint1,dq:joint2,ddq:joint1,ddq:joint2"
+    rows = np.column_stack([t, d[0], d[1], ddq_factor * d[2]])
+    np.savetxt(tmp_path / name, rows, delimiter=",", header=header, comments="")
+    return name
+
+
+def test_elastic_fit_reports_its_deviation_from_the_given_derivatives(tmp_path):
+    job = job_from_dict(_job(_smooth(tmp_path, "r2r.csv"), ["elastic"]), base=tmp_path)
+    text = job.trajectory_source
+    assert "its q̇ and q̈ within" in text
+    # the numbers printed are the fit's own deviation, recomputed here
+    traj = job.trajectory
+    d = dynscale.RestToRest(START, START + MOVE, 2.0).derivatives(traj.times)
+    dev = np.abs(traj.derivatives(traj.times)[2] - d[2]).max() / np.abs(d[2]).max()
+    assert f"and {dev:.2g} of the file's" in text
+    assert dev < DERIVATIVE_TOLERANCE
+
+
+def test_elastic_fit_refuses_derivatives_the_positions_do_not_have(tmp_path):
+    file = _smooth(tmp_path, "wrong.csv", ddq_factor=1.01)
+    with pytest.raises(JobFileError) as info:
+        job_from_dict(_job(file, ["elastic"]), base=tmp_path)
+    msg = str(info.value)
+    assert msg.startswith("trajectory.file: expected a fit whose q̇ and q̈ are within 0.001")
+    assert "got q̈ off by 0.0099" in msg
