@@ -40,7 +40,7 @@ DEFAULT_RATE = 1000.0  # Hz: a common rate of joint-level controllers
 MOTION_BYTES = 300
 
 #: The per-joint arrays of a :class:`Motion`, in the order of the export formats.
-QUANTITIES = ("q", "dq", "ddq", "theta", "dtheta", "u", "spring_torque")
+QUANTITIES = ("q", "dq", "ddq", "d3q", "d4q", "theta", "dtheta", "u", "spring_torque")
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,6 +55,9 @@ class Motion:
         a sample.
     q, dq, ddq : ndarray, shape (S, n)
         Link position, velocity and acceleration, rad, rad/s, rad/s².
+    d3q, d4q : ndarray, shape (S, n)
+        Link jerk q⁽³⁾ and snap q⁽⁴⁾, rad/s³, rad/s⁴: what the elastic model's motor torque
+        is computed from, so that a file of the motion, read back, gives it exactly.
     theta, dtheta : ndarray, shape (S, n)
         Motor position θ = q + K⁻¹ τ_L and velocity θ̇ (reflected through the gear), rad,
         rad/s; θ = q for the rigid model.
@@ -76,6 +79,8 @@ class Motion:
     q: np.ndarray
     dq: np.ndarray
     ddq: np.ndarray
+    d3q: np.ndarray
+    d4q: np.ndarray
     theta: np.ndarray
     dtheta: np.ndarray
     u: np.ndarray
@@ -198,6 +203,8 @@ def motion_from_derivatives(
         q=d[0],
         dq=d[1],
         ddq=d[2],
+        d3q=d[3],
+        d4q=d[4],
         theta=d[0] + deflection,
         dtheta=polyval(poly.motor_velocity, 1.0),
         u=polyval(poly.torque, 1.0),

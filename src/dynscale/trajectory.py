@@ -306,17 +306,24 @@ class SampledTrajectory(_Spline):
 
 @dataclass(frozen=True, eq=False)
 class GivenSamples:
-    """Samples that give q, q̇ and q̈: a quintic between each two, matching all three at both.
+    """Samples that give q and its first r time derivatives (r = 2: q̇, q̈; r = 4: up to
+    q⁽⁴⁾), interpolated between each two samples from the data alone.
 
-    The trajectory is the data at every sample (no fit replaces it) and C² in between, so it
-    serves the rigid model, which needs q̇ and q̈ only; build one with :func:`given_samples`.
+    Between two samples, q, q̇ and q̈ are those of the polynomial of degree 2r + 1 that
+    matches q ... q⁽ʳ⁾ at both; q⁽ᵏ⁾ for k > 2 is the second derivative of the one of degree
+    2 (r − k) + 5 that matches q⁽ᵏ⁻²⁾ ... q⁽ʳ⁾. Each derivative is thus the data at every
+    sample (no fit replaces it), and differentiates no data more than twice: the rounding of
+    q (1e-16 rad) differentiated four times over a 1 ms step would be 1e-4 rad/s⁴ and more
+    in q⁽⁴⁾. r = 2 serves the rigid model, r = 4 the elastic one (its q⁽⁴⁾ may step at a
+    sample, as the motor torque may). Build one with :func:`given_samples`.
 
     Attributes
     ----------
     times : ndarray, shape (m,)
         Sample times from 0, s, strictly increasing.
-    positions, velocities, accelerations : ndarray, shape (m, dof)
-        q, q̇, q̈ at the times.
+    positions : ndarray, shape (m, dof)
+    rates : tuple of r ndarrays, shape (m, dof)
+        q̇, q̈, ... at the times.
     sample_times : ndarray
         The same times: :func:`dynscale.scale_certified` includes them in its grids, so the
         limits hold at every sample at the printed λ.
@@ -324,8 +331,13 @@ class GivenSamples:
 
     times: np.ndarray
     positions: np.ndarray
-    velocities: np.ndarray
-    accelerations: np.ndarray
+    rates: tuple[np.ndarray, ...]
+    _coef: tuple[np.ndarray, ...] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        values = (self.positions, *self.rates)
+        coef = tuple(_hermite(self.times, values[k:]) for k in range(len(values)))
+        object.__setattr__(self, "_coef", coef)
 
     @property
     def duration(self) -> float:
@@ -341,30 +353,49 @@ class GivenSamples:
 
     def derivatives(self, t: object) -> np.ndarray:
         t = check_times(t, self.duration)
-        x, q, v, a = self.times, self.positions, self.velocities, self.accelerations
+        x = self.times
         i = np.clip(np.searchsorted(x, t, side="right") - 1, 0, x.size - 2)
-        h = np.diff(x)[:, None]
-        dq = q[1:] - q[:-1] - h * (v[:-1] + 0.5 * h * a[:-1])  # what q̇, q̈ of the start leave
-        dv = v[1:] - v[:-1] - h * a[:-1]
-        da = a[1:] - a[:-1]
-        c3 = (10 * dq - 4 * h * dv + 0.5 * h**2 * da) / h**3
-        c4 = (-15 * dq + 7 * h * dv - h**2 * da) / h**4
-        c5 = (6 * dq - 3 * h * dv + 0.5 * h**2 * da) / h**5
-        coef = np.stack([q[:-1], v[:-1], 0.5 * a[:-1], c3, c4, c5])[:, i]  # (6, S, dof)
-        s = (t - x[i])[:, None]
+        h = (x[i + 1] - x[i])[:, None]
+        s = (t - x[i])[:, None] / h  # from 0 to 1 across the step
         out = np.zeros((ORDER + 1, t.size, self.dof))
-        for k in range(ORDER + 1):  # the k-th derivative of sum c_p s^p, by Horner's rule
-            factor = [_falling(p, k) for p in range(6)]
-            acc = np.zeros_like(s * coef[0])
-            for p in range(5, k - 1, -1):
-                acc = acc * s + factor[p] * coef[p]
-            out[k] = acc
+        for k in range(ORDER + 1):
+            base = min(max(0, k - 2), len(self._coef) - 1)  # differentiated at most twice
+            out[k] = _horner(self._coef[base][:, i], s, k - base) / h ** (k - base)
         return out
+
+
+def _horner(coef: np.ndarray, s: np.ndarray, k: int) -> np.ndarray:
+    """The k-th derivative in s of sum_p coef[p] s^p (coef (degree + 1, S, dof))."""
+    acc = np.zeros_like(coef[0])
+    for p in range(coef.shape[0] - 1, k - 1, -1):
+        acc = acc * s + _falling(p, k) * coef[p]
+    return acc
 
 
 def _falling(p: int, k: int) -> float:
     """p (p − 1) ... (p − k + 1): the factor of s^(p−k) in the k-th derivative of s^p."""
     return float(np.prod(np.arange(p - k + 1, p + 1))) if k <= p else 0.0
+
+
+def _hermite(x: np.ndarray, values: tuple[np.ndarray, ...]) -> np.ndarray:
+    """Coefficients (2r + 2, m − 1, dof) in s = (t − x_i) / h_i of the polynomials of degree
+    2r + 1 that match q and its r derivatives ``values`` at both ends of each step."""
+    r = len(values) - 1
+    h = np.diff(x)[:, None]
+    # in s, the k-th derivative is h^k times the one in t
+    start = np.stack([v[:-1] * h**k for k, v in enumerate(values)])
+    end = np.stack([v[1:] * h**k for k, v in enumerate(values)])
+    low = start / np.array([_falling(k, k) for k in range(r + 1)])[:, None, None]
+    ps = range(r + 1, 2 * r + 2)
+    # at s = 1: sum_p falling(p, k) c_p = end_k, the low coefficients known
+    rest = end - np.einsum("kp,p...->k...", _table(range(r + 1), r), low)
+    high = np.linalg.solve(_table(ps, r), rest.reshape(r + 1, -1)).reshape(rest.shape)
+    return np.concatenate([low, high])
+
+
+def _table(ps: range, r: int) -> np.ndarray:
+    """(r + 1, len(ps)): falling(p, k) for k = 0..r (rows) and the powers p (columns)."""
+    return np.array([[_falling(p, k) for p in ps] for k in range(r + 1)])
 
 
 #: Largest deviation of a fit's q̇ and q̈ from the ones a file gives, relative to their peak.
@@ -374,30 +405,33 @@ DERIVATIVE_TOLERANCE = 1e-3
 def given_samples(
     times: object,
     positions: object,
-    velocities: object,
-    accelerations: object,
-    *,
+    *rates: object,
     name: str = "samples",
 ) -> GivenSamples:
-    """The trajectory of samples that give q, q̇ and q̈ (see :class:`GivenSamples`).
+    """The trajectory of samples that give q, q̇, q̈ (and q⁽³⁾, q⁽⁴⁾): see
+    :class:`GivenSamples`.
 
     Raises
     ------
     InputError
-        As :func:`fit_samples` for the times and positions, and for q̇ or q̈ not shaped like
-        the positions or not finite.
+        As :func:`fit_samples` for the times and positions, for other than 2 or 4 ``rates``,
+        and for rates not shaped like the positions or not finite.
 
     Examples
     --------
     >>> import numpy as np
-    >>> t = np.linspace(0.0, 1.0, 12)
-    >>> traj = given_samples(t, t[:, None] ** 3, 3 * t[:, None] ** 2, 6 * t[:, None])
+    >>> t = np.linspace(0.0, 1.0, 12)[:, None]
+    >>> traj = given_samples(t[:, 0], t**3, 3 * t**2, 6 * t)
     >>> [round(float(x), 12) for x in traj.derivatives([0.5])[:4, 0, 0]]
     [0.125, 0.75, 3.0, 6.0]
     """
     t, q = _check_samples(times, positions, name)
-    given = [finite_array(name, d, q.shape) for d in (velocities, accelerations)]
-    return GivenSamples(t - t[0], q, given[0], given[1])
+    if len(rates) not in (2, 4):
+        raise InputError(
+            f"rates: expected 2 or 4 derivatives (q̇, q̈[, q⁽³⁾, q⁽⁴⁾]), got {len(rates)}"
+        )
+    given = tuple(finite_array(name, d, q.shape) for d in rates)
+    return GivenSamples(t - t[0], q, given)
 
 
 def derivative_deviation(traj: Trajectory, times: np.ndarray, given: np.ndarray) -> np.ndarray:

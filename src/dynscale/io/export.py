@@ -3,11 +3,13 @@
 The format is chosen by the file's extension (:data:`FORMATS`):
 
 ``.csv``
-    A header row ``t,<joint>...,dq:<joint>...,ddq:...,theta:...,dtheta:...,u:...,
-    spring_torque:...`` (a bare joint name is a position column), then one row per sample.
+    A header row ``t,<joint>...,dq:<joint>...,ddq:...,d3q:...,d4q:...,theta:...,dtheta:...,
+    u:...,spring_torque:...`` (a bare joint name is a position column), then one row per
+    sample. The jerk ``d3q`` and snap ``d4q`` let the file, read back as samples, give the
+    elastic model the motion exactly (no fit).
 ``.npz``
-    Arrays ``t`` (S,), ``q``, ``dq``, ``ddq``, ``theta``, ``dtheta``, ``u``,
-    ``spring_torque`` (S, n) and ``joint_names`` (n,).
+    Arrays ``t`` (S,), ``q``, ``dq``, ``ddq``, ``d3q``, ``d4q``, ``theta``, ``dtheta``,
+    ``u``, ``spring_torque`` (S, n) and ``joint_names`` (n,).
 ``.yaml``, ``.yml``
     One ``trajectory_msgs/msg/JointTrajectory`` as ``ros2 topic echo`` prints it: positions,
     velocities, accelerations and effort = u (the feed-forward motor torque) per point.
@@ -81,7 +83,7 @@ def csv_header(joint_names: tuple[str, ...] | list[str]) -> list[str]:
 
 
 def _columns(motion: Motion) -> np.ndarray:
-    """(S, 1 + 7 n): time, then the quantities of :data:`QUANTITIES` joint by joint."""
+    """(S, 1 + 9 n): time, then the quantities of :data:`QUANTITIES` joint by joint."""
     return np.column_stack([motion.time, *(getattr(motion, k) for k in QUANTITIES)])
 
 
@@ -156,8 +158,9 @@ _BAG_STORAGE = {".mcap": "MCAP", ".db3": "SQLITE3"}
 FORMATS = (*_FILE_WRITERS, *_BAG_STORAGE)
 
 #: Memory of computing and writing a motion, bytes per sample and joint, by format (measured
-#: for the 2R arm: CSV 412, NPZ 216, YAML 4175, bag 625; a YAML point is a dict of lists).
-WRITE_BYTES = {".csv": 600, ".npz": 300, ".yaml": 6000, ".yml": 6000, ".mcap": 900, ".db3": 900}
+#: for the 2R arm with 7 quantities: CSV 412, NPZ 216, YAML 4175, bag 625; a YAML point is a
+#: dict of lists; CSV and NPZ now write 9, 9/7 as much).
+WRITE_BYTES = {".csv": 800, ".npz": 400, ".yaml": 6000, ".yml": 6000, ".mcap": 900, ".db3": 900}
 
 
 def _message(motion: Motion, typestore) -> object:

@@ -197,23 +197,22 @@ def _from_message(msg: Any, name: str, source: str) -> Samples:
     if all(isinstance(ns, int) for ns in stamps):  # nanoseconds since the first, exactly
         exact = np.array([_seconds(ns - stamps[0]) for ns in stamps])
     times = np.array([_seconds(ns) for ns in stamps])
-    return from_first(name, times, q, joints, source, exact=exact, **given)
+    return from_first(name, times, q, joints, source, exact=exact, rates=given)
 
 
-def _derivatives(name: str, points: Sequence[Any], count: int, source: str) -> dict:
+def _derivatives(name: str, points: Sequence[Any], count: int, source: str) -> list[np.ndarray]:
     """``velocities`` and ``accelerations`` of the points, where every point gives both in
     full (an empty list, as MoveIt writes for "not given", means none)."""
-    out = {}
-    for key, what in (("velocities", "velocities"), ("accelerations", "accelerations")):
+    out = []
+    for key in ("velocities", "accelerations"):
         values = [_field(point, key) for point in points]
         if any(v is None or (hasattr(v, "__len__") and len(v) == 0) for v in values):
-            return {}
-        out[what] = np.array(
-            [
-                _positions(name, v, count, f"at points[{i}].{key} of {source}", what)
-                for i, v in enumerate(values)
-            ]
-        )
+            return []
+        rows = [
+            _positions(name, v, count, f"at points[{i}].{key} of {source}", key)
+            for i, v in enumerate(values)
+        ]
+        out.append(np.array(rows))
     return out
 
 

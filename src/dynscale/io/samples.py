@@ -54,7 +54,7 @@ __all__ = [
 ]
 
 #: Quantities of ``<quantity>:<joint>`` columns that readers ignore (writers add them).
-QUANTITIES = ("dq", "ddq", "theta", "dtheta", "u", "spring_torque")
+QUANTITIES = ("dq", "ddq", "d3q", "d4q", "theta", "dtheta", "u", "spring_torque")
 #: Names accepted for the time column of a CSV header and the time array of an .npz.
 TIME_NAMES = ("t", "time", "times")
 #: Suffixes read by :mod:`dynscale.io.ros` (a ROS 2 bag may also be a folder).
@@ -77,9 +77,10 @@ class Samples:
         The file (and topic, message) they came from, for messages.
     offset : float
         The first time in the file, s, which ``times`` are counted from.
-    velocities, accelerations : ndarray or None
-        q̇ and q̈ like ``positions``, where the file gives them for every joint (dynscale's
-        own exports, ROS ``velocities`` and ``accelerations``); None otherwise.
+    rates : tuple of ndarray
+        The time derivatives q̇, q̈ (and q⁽³⁾, q⁽⁴⁾) like ``positions``, as far as the file
+        gives them for every joint (dynscale's own CSV and NPZ exports: all four; ROS
+        ``velocities`` and ``accelerations``: two); () when it gives fewer than two.
     """
 
     times: np.ndarray
@@ -87,19 +88,25 @@ class Samples:
     joint_names: tuple[str, ...] | None
     source: str
     offset: float = 0.0
-    velocities: np.ndarray | None = None
-    accelerations: np.ndarray | None = None
+    rates: tuple[np.ndarray, ...] = ()
 
-    def derivatives_in_model_order(
+    @property
+    def velocities(self) -> np.ndarray | None:
+        """q̇ as given by the file, or None."""
+        return self.rates[0] if self.rates else None
+
+    @property
+    def accelerations(self) -> np.ndarray | None:
+        """q̈ as given by the file, or None."""
+        return self.rates[1] if self.rates else None
+
+    def rates_in_model_order(
         self, names: Sequence[str], *, name: str = "samples"
-    ) -> tuple[np.ndarray, np.ndarray] | None:
-        """q̇ and q̈ as columns in the order of the model's joint ``names`` (as
-        :meth:`in_model_order`), or None where the file does not give both."""
-        if self.velocities is None or self.accelerations is None:
-            return None
-        return (
-            replace(self, positions=self.velocities).in_model_order(names, name=name),
-            replace(self, positions=self.accelerations).in_model_order(names, name=name),
+    ) -> tuple[np.ndarray, ...]:
+        """:attr:`rates` as columns in the order of the model's joint ``names`` (as
+        :meth:`in_model_order`)."""
+        return tuple(
+            replace(self, positions=d).in_model_order(names, name=name) for d in self.rates
         )
 
     def timing_hint(self) -> str:
@@ -163,13 +170,9 @@ class Samples:
             return self, ()
         dropped = tuple(j for j in self.joint_names if j in joints)
         names = tuple(self.joint_names[i] for i in keep)
-        dq, ddq = self.velocities, self.accelerations
+        rates = tuple(d[:, keep] for d in self.rates)
         return replace(
-            self,
-            positions=self.positions[:, keep],
-            joint_names=names,
-            velocities=None if dq is None else dq[:, keep],
-            accelerations=None if ddq is None else ddq[:, keep],
+            self, positions=self.positions[:, keep], joint_names=names, rates=rates
         ), dropped
 
 
@@ -181,13 +184,13 @@ def from_first(
     source: str,
     *,
     exact: np.ndarray | None = None,
-    velocities: np.ndarray | None = None,
-    accelerations: np.ndarray | None = None,
+    rates: Sequence[np.ndarray] = (),
 ) -> Samples:
     """:class:`Samples` with the times checked (a 1-D array, finite, never decreasing) and
     counted from the first; ``exact`` are those times since the first, computed
-    exactly (from text or integers) by the reader, when it could. ``velocities`` and
-    ``accelerations`` are kept only when both are given, shaped like the positions."""
+    exactly (from text or integers) by the reader, when it could. ``rates`` are the first
+    time derivatives the file gives, checked like the positions; an even number of them is
+    kept (2 or 4: a Hermite interpolation of odd degree matches them at both ends)."""
     t = np.asarray(times, dtype=float)
     q = np.asarray(positions, dtype=float)  # its shape is checked by the fit
     if t.ndim != 1 or t.size == 0:
@@ -205,13 +208,14 @@ def from_first(
             f"t = {t[i]:.10g} s then {t[i + 1]:.10g} s at samples {i + 1} and {i + 2} of {source}",
         )
     since = exact if exact is not None else t - t[0]
-    dq = ddq = None
-    if velocities is not None and accelerations is not None:
-        dq, ddq = (
-            _like(name, v, q, what, source)
-            for v, what in ((velocities, "velocities"), (accelerations, "accelerations"))
-        )
-    return Samples(since, q, names, source, float(t[0]), dq, ddq)
+    kept = list(rates)[: 2 * (min(len(rates), 4) // 2)]
+    given = tuple(_like(name, d, q, RATE_NAMES[k], source) for k, d in enumerate(kept))
+    return Samples(since, q, names, source, float(t[0]), given)
+
+
+#: The time derivatives a file may give, in order, as its CSV columns and NPZ arrays name them.
+RATES = ("dq", "ddq", "d3q", "d4q")
+RATE_NAMES = ("velocities", "accelerations", "jerks", "snaps")
 
 
 def _like(name: str, values: np.ndarray, q: np.ndarray, what: str, source: str) -> np.ndarray:
@@ -319,8 +323,8 @@ def _read_npz(path: Path, name: str) -> Samples:
                 f"arrays {sorted(keys)}",
             )
         t, q = data[tkey].astype(float), data["q"].astype(float)
-        given = [data[k].astype(float) for k in ("dq", "ddq") if k in keys]
-        dq, ddq = given if len(given) == 2 else (None, None)
+        count = next((k for k, r in enumerate(RATES) if r not in keys), len(RATES))
+        rates = [data[r].astype(float) for r in RATES[:count]]
         names = None
         if "joint_names" in keys:
             raw = data["joint_names"]
@@ -337,12 +341,12 @@ def _read_npz(path: Path, name: str) -> Samples:
                     f"q with one column per joint name ({len(names)})",
                     f"q of shape {q.shape} in {path.name}",
                 )
-    return from_first(name, t, q, names, path.name, velocities=dq, accelerations=ddq)
+    return from_first(name, t, q, names, path.name, rates=rates)
 
 
-#: A CSV header: the position columns, their joint names, and the dq and ddq columns in
-#: the same joint order (None unless every joint has one).
-Header = tuple[list[int], tuple[str, ...], list[int] | None, list[int] | None]
+#: A CSV header: the position columns, their joint names, and the columns of the rates it
+#: gives for every joint (dq, ddq, ...: as far as every joint has one), in that joint order.
+Header = tuple[list[int], tuple[str, ...], list[list[int]]]
 
 
 def _header(name: str, cells: list[str], path: Path, lineno: int) -> Header:
@@ -356,7 +360,7 @@ def _header(name: str, cells: list[str], path: Path, lineno: int) -> Header:
             f"{','.join(cells)!r} {where}",
         )
     columns, names = [], []
-    derivs: dict[str, dict[str, int]] = {"dq": {}, "ddq": {}}
+    derivs: dict[str, dict[str, int]] = {r: {} for r in RATES}
     for i, cell in enumerate(cells[1:], start=1):
         quantity, sep, joint = cell.partition(":")
         if sep and quantity in QUANTITIES:
@@ -368,8 +372,12 @@ def _header(name: str, cells: list[str], path: Path, lineno: int) -> Header:
     if not names:
         raise fail(name, "at least one joint position column", f"none in the header {where}")
     joints = check_names(name, names, path.name)
-    dq, ddq = ([d[j] for j in joints] if set(joints) <= d.keys() else None for d in derivs.values())
-    return columns, joints, dq, ddq
+    rates = []
+    for found in derivs.values():
+        if not set(joints) <= found.keys():
+            break
+        rates.append([found[j] for j in joints])
+    return columns, joints, rates
 
 
 def _is_float(text: str) -> bool:
@@ -480,8 +488,6 @@ def _csv_samples(
     exact = _since_first(stamps) if arr[0, 0] != 0 else None
     if header is None:
         return from_first(name, arr[:, 0], arr[:, 1:], None, path.name, exact=exact)
-    columns, names, dq, ddq = header
-    given = {}
-    if dq is not None and ddq is not None:
-        given = {"velocities": arr[:, dq], "accelerations": arr[:, ddq]}
-    return from_first(name, arr[:, 0], arr[:, columns], names, path.name, exact=exact, **given)
+    columns, names, rates = header
+    given = [arr[:, c] for c in rates]
+    return from_first(name, arr[:, 0], arr[:, columns], names, path.name, exact=exact, rates=given)

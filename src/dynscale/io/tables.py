@@ -303,16 +303,15 @@ def read_trajectory(
     if kind == "path":
         traj, text = _path(table, times, q, data.source, order)
         return traj, text + note
-    given = data.derivatives_in_model_order(robot.joint_names, name="trajectory.file")
-    if given is not None:
-        given = (_radians(given[0], factor), _radians(given[1], factor))
-        if order == 2:  # the rigid model needs no more than the file gives: no fit at all
-            with field_prefix(""):
-                exact = given_samples(times, q, *given, name="trajectory.file")
-            return exact, (
-                f"the {times.size} samples of {data.source} with their own q̇ and q̈ "
-                "(a quintic between each two)" + note
-            )
+    given = tuple(_radians(d, factor) for d in data.rates_in_model_order(robot.joint_names))
+    if len(given) >= order:  # the file gives what the model needs: the data, no fit
+        with field_prefix(""):
+            exact = given_samples(times, q, *given, name="trajectory.file")
+        what = "q̇ and q̈" if len(given) == 2 else "q̇, q̈, q⁽³⁾ and q⁽⁴⁾"
+        return exact, (
+            f"the {times.size} samples of {data.source} with their own {what} (a polynomial "
+            f"of degree {2 * len(given) + 1} between each two)" + note
+        )
     try:
         with field_prefix(""):
             traj = fit_samples(times, q, name="trajectory.file", order=order)
@@ -326,7 +325,7 @@ def read_trajectory(
         f"quintic spline fitted to {times.size} samples of {data.source} (its q⁽{sup}⁾ "
         f"changes by {100 * traj.fit_error[order]:.2g} % at half the resolution"
     )
-    if given is not None:
+    if given:
         text += _given_deviation(traj, data, np.stack(given))
     return traj, text + ")" + note
 
