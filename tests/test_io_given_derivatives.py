@@ -9,10 +9,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import tomli_w
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import dynscale
 from dynscale.io import JobFileError, job_from_dict, read_samples
-from dynscale.trajectory import DERIVATIVE_TOLERANCE
+from dynscale.trajectory import DERIVATIVE_TOLERANCE, ORDER, given_samples
 
 LIMITS = [90.0, 30.0]
 START, MOVE = np.array([-1.2, 0.3]), np.array([1.9, -1.4])
@@ -148,3 +150,26 @@ def test_elastic_fit_refuses_derivatives_the_positions_do_not_have(tmp_path):
     msg = str(info.value)
     assert msg.startswith("trajectory.file: expected a fit whose q̇ and q̈ are within 0.001")
     assert "got q̈ off by 0.0099" in msg
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    coef=st.lists(st.floats(-2.0, 2.0), min_size=8, max_size=8),
+    steps=st.lists(st.floats(0.01, 0.2), min_size=11, max_size=30),
+    at=st.lists(st.floats(0.0, 1.0), min_size=1, max_size=20),
+)
+def test_given_samples_reproduce_polynomials_of_their_degree(coef, steps, at):
+    """Oracle: numpy's polynomial derivatives. With q̇ ... q⁽⁴⁾ given, every derivative of a
+    degree-7 polynomial is exact between the samples; with q̇, q̈, those up to q̈ of a quintic."""
+    t = np.concatenate([[0.0], np.cumsum(steps)])
+    x = np.array(at) * t[-1]
+    for r, degree in ((4, 7), (2, 5)):
+        poly = np.polynomial.Polynomial(coef[: degree + 1])
+        values = [poly.deriv(k)(t)[:, None] if k else poly(t)[:, None] for k in range(r + 1)]
+        traj = given_samples(t, *values)
+        got = traj.derivatives(x)
+        top = ORDER if r == 4 else 2
+        for k in range(top + 1):
+            want = poly.deriv(k)(x) if k else poly(x)
+            scale = max(1.0, float(np.abs(poly.deriv(k)(t) if k else poly(t)).max()))
+            np.testing.assert_allclose(got[k, :, 0], want, rtol=0, atol=1e-8 * scale)
