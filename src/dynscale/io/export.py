@@ -294,7 +294,7 @@ def write_motion(motion: Motion, path: str | Path) -> Path:
     >>> write_motion(motion, folder / "motion.npz").name
     'motion.npz'
     >>> sorted(np.load(folder / "motion.npz").files)[:3]
-    ['ddq', 'dq', 'dtheta']
+    ['d3q', 'd4q', 'ddq']
     """
     if not isinstance(motion, Motion):
         raise InputError(f"motion: expected a Motion, got {type(motion).__name__}")
