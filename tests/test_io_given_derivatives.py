@@ -173,3 +173,36 @@ def test_given_samples_reproduce_polynomials_of_their_degree(coef, steps, at):
             want = poly.deriv(k)(x) if k else poly(x)
             scale = max(1.0, float(np.abs(poly.deriv(k)(t) if k else poly(t)).max()))
             np.testing.assert_allclose(got[k, :, 0], want, rtol=0, atol=1e-8 * scale)
+
+
+def test_readers_give_the_exported_derivatives(tmp_path):
+    """Every format gives back the motion's own q̇, q̈ (CSV and NPZ also q⁽³⁾, q⁽⁴⁾)."""
+    pytest.importorskip("rosbags")
+    from dynscale.io.export import write_motion
+
+    traj = dynscale.RestToRest(START, START + MOVE, 1.0)
+    motion = dynscale.scale(dynscale.planar_2r(), traj, LIMITS).motion(1.5, rate=200.0)
+    want = (motion.dq, motion.ddq, motion.d3q, motion.d4q)
+    for name, count in (("m.csv", 4), ("m.npz", 4), ("m.yaml", 2), ("m.mcap", 2)):
+        written = write_motion(motion, tmp_path / name)
+        read = read_samples(written)
+        assert len(read.rates) == count, name
+        for got, exact in zip(read.rates, want, strict=False):
+            np.testing.assert_array_equal(got, exact)
+
+
+@pytest.mark.parametrize(
+    ("body", "message"),
+    [
+        ("0,0,0,nan,0,0,0\n", "expected finite velocities, got nan at sample 2"),
+        ("0,0,0,0,0,inf,0\n", "expected finite accelerations, got inf at sample 2"),
+    ],
+)
+def test_non_finite_derivatives_are_refused(tmp_path, body, message):
+    header = "t,joint1,joint2,dq:joint1,dq:joint2,ddq:joint1,ddq:joint2\n"
+    rows = "".join(f"{k / 10},0,0,0,0,0,0\n" for k in range(2, 14))
+    first = "0,0,0,0,0,0,0\n"
+    (tmp_path / "bad.csv").write_text(header + first + "0.1," + body[2:] + rows)
+    with pytest.raises(JobFileError) as info:
+        read_samples(tmp_path / "bad.csv", "trajectory.file")
+    assert str(info.value).startswith("trajectory.file: " + message)
