@@ -30,6 +30,8 @@ from .trajectory import Trajectory
 __all__ = ["scale_certified"]
 
 DENSITY = 16  # the dense check grid subdivides every step of the final grid this many times
+#: Most sample times of a trajectory of samples put into the first grid.
+SAMPLE_TIMES = 5000
 _MAX_PASSES = 60
 
 
@@ -182,8 +184,12 @@ def scale_certified(
         )
     say = reporter(progress)
     times = np.linspace(0.0, trajectory.duration, int(initial_samples))
-    # a trajectory of samples names them (GivenSamples): the limits then hold at each one
-    times = np.union1d(times, getattr(trajectory, "sample_times", times))
+    # a trajectory of samples names them (GivenSamples): in the grid, the limits hold at each
+    # one exactly; beyond SAMPLE_TIMES (a 16x denser check grid of each pass would cost 10x
+    # the time at 20,000) they hold within rtol, as everywhere
+    given = getattr(trajectory, "sample_times", times)
+    if given.size <= SAMPLE_TIMES:
+        times = np.union1d(times, given)
     history: list[tuple[int, tuple[float, ...]]] = []
     previous = None
     for iteration in range(1, _MAX_PASSES + 1):

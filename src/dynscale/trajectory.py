@@ -325,8 +325,8 @@ class GivenSamples:
     rates : tuple of r ndarrays, shape (m, dof)
         q̇, q̈, ... at the times.
     sample_times : ndarray
-        The same times: :func:`dynscale.scale_certified` includes them in its grids, so the
-        limits hold at every sample at the printed λ.
+        The same times: :func:`dynscale.scale_certified` includes up to 5,000 of them in its
+        grids, so the limits hold at every sample at the printed λ (beyond, within its rtol).
     """
 
     times: np.ndarray
