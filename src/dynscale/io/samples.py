@@ -3,11 +3,12 @@
 File conventions (shared with the writers of :mod:`dynscale.io`):
 
 - CSV: an optional header ``t,<joint name>,...``; a bare joint name is a position column,
-  columns ``<quantity>:<joint name>`` (quantity one of :data:`DERIVED_COLUMNS`) are ignored, any
-  other name is refused as an unknown joint. Without a header the columns after the time
-  are the model's joints in order.
-- NPZ: arrays ``t`` (samples,), ``q`` (samples, joints) and optionally ``joint_names``
-  (joints,) of str.
+  columns ``dq:<joint name>`` and ``ddq:<joint name>`` are the joint's velocity and
+  acceleration (read when every joint has one), other ``<quantity>:<joint name>`` columns
+  (quantity one of :data:`DERIVED_COLUMNS`) are ignored, any other name is refused as an
+  unknown joint. Without a header the columns after the time are the model's joints in order.
+- NPZ: arrays ``t`` (samples,), ``q`` (samples, joints), optionally ``dq`` and ``ddq``
+  (like ``q``) and ``joint_names`` (joints,) of str.
 - NPY: one array (samples, 1 + joints), time first, joints in model order.
 - ROS: see :mod:`dynscale.io.ros`.
 
@@ -34,7 +35,7 @@ from __future__ import annotations
 
 import csv
 from collections.abc import Collection, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from decimal import Decimal, InvalidOperation
 from pathlib import Path
 
@@ -52,10 +53,10 @@ __all__ = [
     "read_samples",
 ]
 
-#: Quantities of ``<quantity>:<joint>`` columns that readers ignore (writers add them): the
-#: arrays of :data:`dynscale.motion.MOTION_ARRAYS` but q (a test checks it; not imported, so
-#: that reading samples does not load the dynamics).
-DERIVED_COLUMNS = ("dq", "ddq", "theta", "dtheta", "u", "spring_torque")
+#: Quantities of ``<quantity>:<joint>`` columns that are no positions (writers add them):
+#: the arrays of :data:`dynscale.motion.MOTION_ARRAYS` but q (a test checks it; not imported,
+#: so that reading samples does not load the dynamics). Velocities and accelerations are read.
+DERIVED_COLUMNS = ("dq", "ddq", "d3q", "d4q", "theta", "dtheta", "u", "spring_torque")
 #: Names accepted for the time column of a CSV header and the time array of an .npz.
 TIME_NAMES = ("t", "time", "times")
 #: Suffixes read by :mod:`dynscale.io.ros` (a ROS 2 bag may also be a folder).
@@ -78,6 +79,10 @@ class Samples:
         The file (and topic, message) they came from, for messages.
     offset : float
         The first time in the file, s, which ``times`` are counted from.
+    rates : tuple of ndarray
+        The time derivatives q̇, q̈ (and q⁽³⁾, q⁽⁴⁾) like ``positions``, as far as the file
+        gives them for every joint (dynscale's own CSV and NPZ exports: all four; ROS
+        ``velocities`` and ``accelerations``: two); () when it gives fewer than two.
     """
 
     times: np.ndarray
@@ -85,6 +90,26 @@ class Samples:
     joint_names: tuple[str, ...] | None
     source: str
     offset: float = 0.0
+    rates: tuple[np.ndarray, ...] = ()
+
+    @property
+    def velocities(self) -> np.ndarray | None:
+        """q̇ as given by the file, or None."""
+        return self.rates[0] if self.rates else None
+
+    @property
+    def accelerations(self) -> np.ndarray | None:
+        """q̈ as given by the file, or None."""
+        return self.rates[1] if self.rates else None
+
+    def rates_in_model_order(
+        self, names: Sequence[str], *, name: str = "samples"
+    ) -> tuple[np.ndarray, ...]:
+        """:attr:`rates` as columns in the order of the model's joint ``names`` (as
+        :meth:`in_model_order`)."""
+        return tuple(
+            replace(self, positions=d).in_model_order(names, name=name) for d in self.rates
+        )
 
     def timing_hint(self) -> str:
         """Why a fit may see noise in times of a large offset (absolute timestamps), or "".
@@ -147,7 +172,10 @@ class Samples:
             return self, ()
         dropped = tuple(j for j in self.joint_names if j in joints)
         names = tuple(self.joint_names[i] for i in keep)
-        return Samples(self.times, self.positions[:, keep], names, self.source), dropped
+        rates = tuple(d[:, keep] for d in self.rates)
+        return replace(
+            self, positions=self.positions[:, keep], joint_names=names, rates=rates
+        ), dropped
 
 
 def from_first(
@@ -158,10 +186,13 @@ def from_first(
     source: str,
     *,
     exact: np.ndarray | None = None,
+    rates: Sequence[np.ndarray] = (),
 ) -> Samples:
     """:class:`Samples` with the times checked (a 1-D array, finite, never decreasing) and
     counted from the first; ``exact`` are those times since the first, computed
-    exactly (from text or integers) by the reader, when it could."""
+    exactly (from text or integers) by the reader, when it could. ``rates`` are the first
+    time derivatives the file gives, checked like the positions; an even number of them is
+    kept (2 or 4: a Hermite interpolation of odd degree matches them at both ends)."""
     t = np.asarray(times, dtype=float)
     q = np.asarray(positions, dtype=float)  # its shape is checked by the fit
     if t.ndim != 1 or t.size == 0:
@@ -179,7 +210,26 @@ def from_first(
             f"t = {t[i]:.10g} s then {t[i + 1]:.10g} s at samples {i + 1} and {i + 2} of {source}",
         )
     since = exact if exact is not None else t - t[0]
-    return Samples(since, q, names, source, float(t[0]))
+    kept = list(rates)[: 2 * (min(len(rates), 4) // 2)]
+    given = tuple(_like(name, d, q, RATE_NAMES[k], source) for k, d in enumerate(kept))
+    return Samples(since, q, names, source, float(t[0]), given)
+
+
+#: The time derivatives a file may give, in order, as its CSV columns and NPZ arrays name them.
+RATES = ("dq", "ddq", "d3q", "d4q")
+RATE_NAMES = ("velocities", "accelerations", "jerks", "snaps")
+
+
+def _like(name: str, values: np.ndarray, q: np.ndarray, what: str, source: str) -> np.ndarray:
+    """Derivatives of the positions ``q``: finite, one per position."""
+    arr = np.asarray(values, dtype=float)
+    if arr.shape != q.shape:
+        raise fail(name, f"{what} shaped like the positions {q.shape}", f"{arr.shape} in {source}")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        i = int(np.argwhere(bad)[0][0])
+        raise fail(name, f"finite {what}", f"{arr[bad][0]} at sample {i + 1} of {source}")
+    return arr
 
 
 def check_names(name: str, names: Sequence[str], source: str) -> tuple[str, ...]:
@@ -275,6 +325,8 @@ def _read_npz(path: Path, name: str) -> Samples:
                 f"arrays {sorted(keys)}",
             )
         t, q = data[tkey].astype(float), data["q"].astype(float)
+        count = next((k for k, r in enumerate(RATES) if r not in keys), len(RATES))
+        rates = [data[r].astype(float) for r in RATES[:count]]
         names = None
         if "joint_names" in keys:
             raw = data["joint_names"]
@@ -291,13 +343,16 @@ def _read_npz(path: Path, name: str) -> Samples:
                     f"q with one column per joint name ({len(names)})",
                     f"q of shape {q.shape} in {path.name}",
                 )
-    return from_first(name, t, q, names, path.name)
+    return from_first(name, t, q, names, path.name, rates=rates)
 
 
-def _header(
-    name: str, cells: list[str], path: Path, lineno: int
-) -> tuple[list[int], tuple[str, ...]]:
-    """The position columns of a CSV header and their joint names."""
+#: A CSV header: the position columns, their joint names, and the columns of the rates it
+#: gives for every joint (dq, ddq, ...: as far as every joint has one), in that joint order.
+Header = tuple[list[int], tuple[str, ...], list[list[int]]]
+
+
+def _header(name: str, cells: list[str], path: Path, lineno: int) -> Header:
+    """The position columns of a CSV header, their joint names and derivative columns."""
     where = f"on line {lineno} of {path.name}"
     numeric = [c for c in cells if _is_float(c)]
     if numeric or cells[0].lower() not in TIME_NAMES:
@@ -307,15 +362,24 @@ def _header(
             f"{','.join(cells)!r} {where}",
         )
     columns, names = [], []
+    derivs: dict[str, dict[str, int]] = {r: {} for r in RATES}
     for i, cell in enumerate(cells[1:], start=1):
-        quantity, sep, _ = cell.partition(":")
+        quantity, sep, joint = cell.partition(":")
         if sep and quantity in DERIVED_COLUMNS:
+            if quantity in derivs:
+                derivs[quantity][joint] = i
             continue
         columns.append(i)
         names.append(cell)
     if not names:
         raise fail(name, "at least one joint position column", f"none in the header {where}")
-    return columns, check_names(name, names, path.name)
+    joints = check_names(name, names, path.name)
+    rates = []
+    for found in derivs.values():
+        if not set(joints) <= found.keys():
+            break
+        rates.append([found[j] for j in joints])
+    return columns, joints, rates
 
 
 def _is_float(text: str) -> bool:
@@ -346,7 +410,7 @@ def _read_csv(path: Path, name: str) -> Samples:
     rows: list[list[float]] = []
     stamps: list[str] = []  # the time column as written
     width = None
-    header: tuple[list[int], tuple[str, ...]] | None = None
+    header: Header | None = None
     # utf-8-sig: the byte order mark a spreadsheet writes first is no part of the header
     with path.open(newline="", encoding="utf-8-sig") as f:
         for lineno, row in enumerate(csv.reader(f), start=1):
@@ -414,16 +478,18 @@ def _plain_csv(path: Path, name: str) -> Samples | None:
 def _csv_samples(
     arr: np.ndarray,
     stamps: list[str],
-    header: tuple[list[int], tuple[str, ...]] | None,
+    header: Header | None,
     path: Path,
     name: str,
 ) -> Samples:
     """The samples of a CSV file's rows (samples, columns), its time column as written
-    (needed only when it does not start at 0) and its header."""
+    (needed only when it does not start at 0) and its header (with q̇ and q̈ where it names
+    them for every joint)."""
     if arr.shape[1] < 2:
         raise fail(name, "a time column and one column per joint", "1 column")
     exact = _since_first(stamps) if arr[0, 0] != 0 else None
     if header is None:
         return from_first(name, arr[:, 0], arr[:, 1:], None, path.name, exact=exact)
-    columns, names = header
-    return from_first(name, arr[:, 0], arr[:, columns], names, path.name, exact=exact)
+    columns, names, rates = header
+    given = [arr[:, c] for c in rates]
+    return from_first(name, arr[:, 0], arr[:, columns], names, path.name, exact=exact, rates=given)
