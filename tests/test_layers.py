@@ -50,11 +50,10 @@ LAYERS: tuple[tuple[str, frozenset[str]], ...] = tuple(
 )
 CORE = {"base", "models", "dynamics", "scaling"}
 
-#: Arrows up that issue 19 still has to remove (jobs and the sweep command leave io/ and
-#: sweep/ for a layer of their own). Each must still exist: once removed, delete it here.
+#: Arrows up that issue 19 still has to remove (jobs leave io/ for a layer of their own).
+#: Each must still exist: once removed, delete it here.
 KNOWN_UP = {
     ("io.jobfile", "report"): "JobResult.__str__ formats with report",
-    ("sweep.command", "plots.sweep"): "the sweep command draws its figures",
 }
 #: Circles issue 19 still has to break.
 KNOWN_CIRCLES = {
