@@ -62,7 +62,7 @@ from .fields import (
     vector,
 )
 from .samples import Samples, read_samples
-from .structure import ELASTIC_KEYS, PAYLOAD_KEYS, ROBOT_KEYS, TRAJECTORY_KEYS, TRAJECTORY_TYPES
+from .structure import TRAJECTORY_TYPES
 
 __all__ = [
     "TRAJECTORY_TYPES",
@@ -129,8 +129,7 @@ def robot_locked(table: dict) -> tuple[str, ...]:
 
 
 def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, str]:
-    check_keys(table, "robot", ROBOT_KEYS)  # and exactly one of model and urdf:
-    check_keys(elastic, "elasticity", ELASTIC_KEYS)  # job_from_dict's check_structure
+    """The [robot] and [elasticity] tables, their keys checked by ``check_structure``."""
     gravity = table.get("gravity", True)
     if not isinstance(gravity, bool):
         gravity = (
@@ -199,8 +198,8 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
 
 
 def read_payload(table: dict, robot: ElasticRobot) -> tuple[ElasticRobot, str]:
-    """[payload]: a rigid body fixed to a link (default the last), added to the model."""
-    check_keys(table, "payload", PAYLOAD_KEYS)
+    """[payload]: a rigid body fixed to a link (default the last), added to the model (its
+    keys checked by ``check_structure``)."""
     if "mass" not in table:
         raise missing("payload.mass", "kg")
     mass = number("payload.mass", table["mass"], positive=True)
@@ -267,8 +266,7 @@ def read_trajectory(
     name = "trajectory"
     if "type" not in table:
         raise missing("trajectory.type", "one of " + ", ".join(map(repr, TRAJECTORY_TYPES)))
-    kind = choice("trajectory.type", table["type"], TRAJECTORY_TYPES)
-    check_keys(table, name, TRAJECTORY_KEYS[kind])
+    kind = table["type"]  # one of TRAJECTORY_TYPES, its keys checked by check_structure
     factor = _units(table, robot, name)
     n = robot.dof
 
