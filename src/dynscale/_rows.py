@@ -11,7 +11,7 @@ from .feasible import RowSets, solve_compact
 from .limits import LimitRows, limit_ratio
 from .polynomials import polyval
 
-__all__ = ["Rows", "densify", "excess", "max_excess", "solved_rows"]
+__all__ = ["Rows", "by_slot", "densify", "excess", "max_excess", "solved_rows"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,3 +114,10 @@ def excess(rows: Rows, lam: float, mask: np.ndarray | None = None) -> np.ndarray
 def max_excess(rows: Rows, lams: np.ndarray, mask: np.ndarray | None = None) -> float:
     """Largest :func:`excess` over the rows (of ``mask``) and the λ; 0 when all are met."""
     return max([0.0, *(float(excess(rows, lam, mask).max(initial=-np.inf)) for lam in lams)])
+
+
+def by_slot(values: np.ndarray, n_samples: int, dof: int) -> np.ndarray:
+    """Per-row values (R,) as one time series per slot, shape (B·n, S): slot b·n + j is
+    joint j of limit block b. The rows are stacked block by block, each sample by sample
+    and joint by joint (every block holds S × n rows)."""
+    return values.reshape(-1, n_samples, dof).transpose(0, 2, 1).reshape(-1, n_samples)

@@ -8,24 +8,35 @@ that set the ends. The sets are Λ and every per-joint Λ(joint) (checked agains
 limits): a certified result vouches for every set it shows. They are certified when their
 ends moved by less than ``rtol`` (relative, so independent of the unit of λ) in the last
 pass, the two grids give the same intervals with every end within ``rtol``, and no limit
-exceeds its bound by more than ``rtol`` at those λ on the dense grid.
+exceeds its bound by more than ``rtol`` at those λ on the dense grid nor between its points.
+
+Between the points: a limit can peak between two dense points by up to an eighth of its
+second difference there (2.5e-6 of the limit on 1-joint chains of the tests). So every
+local maximum in time of a row's excess that the dense grid shows, and that could exceed
+the bound, is located on the continuous trajectory (a grid 8× finer in its bracket, then
+parabolic steps, to round-off for a smooth row) and must meet the bound within ``rtol``;
+a peak that does not is added to the samples (an exchange step at the true peak, so the
+ends it sets are those of the continuous trajectory). Not covered: a peak narrower than two
+dense steps, which no dense point shows rising.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ._problem import check_problem
+from ._problem import check_problem, sampled_polynomials
 from ._progress import reporter
-from ._rows import Rows, densify, excess, max_excess
+from ._rows import Rows, by_slot, densify, excess, max_excess
 from .errors import InputError
 from .feasible import intersect_rows
 from .intervals import IntervalSet
+from .limits import Limit, limit_ratio
 from .model import ElasticRobot
-from .scaling import Certificate, ScalingResult, solve_at
+from .polynomials import Model, polyval
+from .scaling import Certificate, ScalingResult, limit_blocks, solve_at
 from .trajectory import Trajectory
 
 __all__ = ["scale_certified"]
@@ -34,6 +45,11 @@ DENSITY = 16  # the dense check grid subdivides every step of the final grid thi
 #: Most sample times of a trajectory of samples put into the first grid.
 SAMPLE_TIMES = 5000
 _MAX_PASSES = 60
+
+#: What the dynamics are evaluated from: robot, trajectory, limits and model.
+_Problem = tuple[ElasticRobot, Trajectory, tuple[Limit, ...], Model]
+#: The λ to check of one set, and the joint whose rows it is checked against (None: all).
+_ProbeSet = tuple[np.ndarray, int | None]
 
 
 def _probes(sampled: IntervalSet, dense: IntervalSet) -> np.ndarray:
@@ -104,19 +120,157 @@ def _end_samples(result: ScalingResult) -> np.ndarray:
     return np.unique(np.concatenate(picked))
 
 
-def _check_dense(result: ScalingResult, dense: ScalingResult) -> tuple[float, np.ndarray]:
-    """Largest excess on the dense grid at the λ of interest of every set, and the dense
-    times to add (the exchange step), over Λ (all rows) and each Λ(joint) (its rows)."""
-    rows, times = dense.rows, dense.times
-    probes = _probes(result.feasible, dense.feasible)
-    largest = max_excess(rows, probes)
-    extra = [_worst_times(rows, times, probes)]
+# -- the peaks between the dense points -------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Peaks:
+    """Local maxima in time of the excess of single rows' series at given λ, each in a
+    bracket [lo, hi] of the time axis: slot (limit block · n + joint, :func:`by_slot`), λ,
+    and the time and excess of the best point found so far."""
+
+    slot: np.ndarray
+    lam: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    t: np.ndarray
+    value: np.ndarray
+
+
+def _dense_peaks(rows: Rows, times: np.ndarray, dof: int, probe_sets: list[_ProbeSet]) -> _Peaks:
+    """The local maxima of each slot's excess over the dense grid, at each set's λ (over
+    that set's slots), that could exceed 0 between grid points: a parabola through a maximum
+    b and its neighbours a, c rises at most (2b − a − c)/8 above b, so b + (2b − a − c) > 0
+    keeps every peak of a smooth series that the grid resolves, and few others."""
+    parts = []
+    for lams, joint in probe_sets:
+        for lam in lams:
+            series = by_slot(excess(rows, lam), times.size, dof)
+            if joint is not None:
+                series = series[joint::dof]
+            padded = np.pad(series, ((0, 0), (1, 1)), mode="edge")  # an end: its own neighbour
+            a, b, c = padded[:, :-2], series, padded[:, 2:]
+            peak = (b >= a) & (b >= c) & (b + (2 * b - a - c) > 0)
+            slot, k = np.nonzero(peak)
+            if joint is not None:
+                slot = slot * dof + joint
+            lo = times[np.maximum(k - 1, 0)]
+            hi = times[np.minimum(k + 1, times.size - 1)]
+            parts.append((slot, np.full(k.size, lam), lo, hi, times[k], b[peak]))
+    if not parts:
+        return _Peaks(*(np.empty(0) for _ in range(6)))
+    return _Peaks(*(np.concatenate(x) for x in zip(*parts, strict=True)))
+
+
+def _slot_excess(problem: _Problem, slot: np.ndarray, lam: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Excess of each slot's row at its λ and time, on the continuous trajectory."""
+    robot, trajectory, lims, model = problem
+    order = np.argsort(t)  # in time order for the trajectory's evaluation
+    poly = sampled_polynomials(robot, trajectory, t[order], model)
+    blocks = limit_blocks(lims, poly, t[order], trajectory.duration)
+    out = np.empty(t.size)
+    block, joint = np.divmod(slot[order], robot.dof)
+    for b, rows in enumerate(blocks):
+        sel = np.flatnonzero(block == b)
+        c = rows.coeffs[sel, joint[sel]]
+        value = polyval(c, lam[order][sel])
+        ratio = limit_ratio(value, rows.lower[sel, joint[sel]], rows.upper[sel, joint[sel]])
+        out[order[sel]] = ratio - 1.0
+    return out
+
+
+#: Points per peak's bracket (two dense steps) in the first look between the dense points:
+#: the excess missed there is 1/64 of what the dense grid can miss.
+_SUBGRID = 17
+#: Parabolic steps after it, each to the vertex through the best point and its neighbours
+#: (each step cubes the offset from the peak relative to the spacing: two reach round-off).
+_PARABOLA_STEPS = 2
+
+
+_Three = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def _vertex(x: _Three, f: _Three) -> np.ndarray:
+    """Where the parabola through (x0, f0), (x1, f1), (x2, f2) peaks, within [x0, x2] (x1
+    where the three are on a line)."""
+    d0, d2 = x[1] - x[0], x[2] - x[1]
+    num = d0 * d0 * (f[1] - f[2]) - d2 * d2 * (f[1] - f[0])
+    den = d0 * (f[1] - f[2]) + d2 * (f[1] - f[0])
+    shift = np.divide(num, den, out=np.zeros_like(num), where=den > 0)
+    return np.clip(x[1] - 0.5 * shift, x[0], x[2])
+
+
+def _refine(problem: _Problem, peaks: _Peaks) -> _Peaks:
+    """Each peak's maximum on the continuous trajectory: a finer grid in its bracket, then
+    parabolic steps from the best point (all peaks at once, one evaluation of the dynamics
+    per step)."""
+    m = peaks.slot.size
+    if m == 0:
+        return peaks
+    grid = peaks.lo[:, None] + (peaks.hi - peaks.lo)[:, None] * np.linspace(0, 1, _SUBGRID)
+    each = np.repeat(peaks.slot, _SUBGRID), np.repeat(peaks.lam, _SUBGRID)
+    values = _slot_excess(problem, *each, grid.ravel()).reshape(m, _SUBGRID)
+    rows = np.arange(m)
+    k = np.argmax(values, axis=1)
+    best_t, best = grid[rows, k], values[rows, k]
+    k = np.clip(k, 1, _SUBGRID - 2)
+    x = (grid[rows, k - 1], grid[rows, k], grid[rows, k + 1])
+    f = (values[rows, k - 1], values[rows, k], values[rows, k + 1])
+    for _ in range(_PARABOLA_STEPS):
+        xv = _vertex(x, f)
+        fv = _slot_excess(problem, peaks.slot, peaks.lam, xv)
+        better = fv > best
+        best_t, best = np.where(better, xv, best_t), np.where(better, fv, best)
+        # the three points around the better of the vertex and the middle point
+        up, right = fv > f[1], xv >= x[1]
+        x = _keep(up, right, x, xv)
+        f = _keep(up, right, f, fv)
+    keep = best > peaks.value  # never below the dense point itself
+    t, value = np.where(keep, best_t, peaks.t), np.where(keep, best, peaks.value)
+    return replace(peaks, t=t, value=value)
+
+
+def _keep(up: np.ndarray, right: np.ndarray, old: _Three, new: np.ndarray) -> _Three:
+    """The three points of a parabolic step: the vertex replaces the middle point when it
+    is higher (the middle becomes its neighbour on that side), else an outer point."""
+    a, b, c = old
+    return (
+        np.where(up, np.where(right, b, a), np.where(right, a, new)),
+        np.where(up, new, b),
+        np.where(up, np.where(right, c, b), np.where(right, new, c)),
+    )
+
+
+def _probe_sets(result: ScalingResult, dense: ScalingResult) -> list[_ProbeSet]:
+    """The λ of interest of Λ (checked against all rows) and of each Λ(joint) (its rows)."""
+    out: list[_ProbeSet] = [(_probes(result.feasible, dense.feasible), None)]
     for i, (sampled, dense_i) in enumerate(zip(result.per_joint, dense.per_joint, strict=True)):
-        mask = rows.joint == i
-        probes_i = _probes(sampled, dense_i)
-        largest = max(largest, max_excess(rows, probes_i, mask))
-        extra.append(_worst_times(rows, times, probes_i, mask))
+        out.append((_probes(sampled, dense_i), i))
+    return out
+
+
+def _check_dense(dense: ScalingResult, probe_sets: list[_ProbeSet]) -> tuple[float, np.ndarray]:
+    """Largest excess on the dense grid at the λ of interest of every set, and the dense
+    times to add (the exchange step)."""
+    rows, times = dense.rows, dense.times
+    largest, extra = 0.0, [np.empty(0)]
+    for lams, joint in probe_sets:
+        mask = None if joint is None else rows.joint == joint
+        largest = max(largest, max_excess(rows, lams, mask))
+        extra.append(_worst_times(rows, times, lams, mask))
     return largest, np.concatenate(extra)
+
+
+def _check_peaks(
+    problem: _Problem, dense: ScalingResult, probe_sets: list[_ProbeSet]
+) -> tuple[float, np.ndarray]:
+    """Largest excess at the λ of interest of every set between the dense points (each
+    peak the dense grid shows, refined on the continuous trajectory), and the times of the
+    peaks that exceed their bound (the exchange step)."""
+    found = _dense_peaks(dense.rows, dense.times, problem[0].dof, probe_sets)
+    peaks = _refine(problem, found)
+    largest = max(0.0, float(peaks.value.max(initial=-np.inf)))
+    return largest, peaks.t[peaks.value > 0]
 
 
 def _active_times(result: ScalingResult) -> np.ndarray:
@@ -150,7 +304,11 @@ def scale_certified(
     robot, trajectory, limits, model
         As in :func:`dynscale.scale`.
     rtol : float
-        Relative tolerance on the ends of Λ and on the limits at the dense check.
+        Relative tolerance on the ends of Λ and on the limits at the dense check. At the
+        ends of every set shown (and a λ inside each of its holes opened between samples)
+        each limit holds within ``rtol`` (its ratio, :func:`~dynscale.limits.limit_ratio`,
+        is at most 1 + rtol) on the dense grid and at every peak between its points that
+        the dense grid shows, located on the continuous trajectory.
     initial_samples : int
         Equally spaced samples to start from (at least 2).
     max_samples : int
@@ -184,6 +342,7 @@ def scale_certified(
             f"got {max_samples!r}"
         )
     say = reporter(progress)
+    problem: _Problem = (robot, trajectory, lims, model)
     times = np.linspace(0.0, trajectory.duration, int(initial_samples))
     # a trajectory of samples names them (GivenSamples): in the grid, the limits hold at each
     # one exactly; beyond SAMPLE_TIMES (a 16x denser check grid of each pass would cost 10x
@@ -203,17 +362,24 @@ def scale_certified(
         settled = no_ends or (previous is not None and _same_all(result, previous, rtol))
         dense_times = densify(times, DENSITY)
         dense = solve_at(robot, trajectory, lims, dense_times, model)
-        largest, worst = _check_dense(result, dense)
+        probe_sets = _probe_sets(result, dense)
+        largest, worst = _check_dense(dense, probe_sets)
         say(
             f"pass {iteration}: {times.size} samples, Λ = {result.feasible}, "
             f"dense Λ = {dense.feasible}, dense excess {largest:.2e}"
         )
         # Sampling only enlarges sets: empty ones are certified as they are; the others must
-        # settle, agree with the dense grid and hold on it.
-        if all(s.is_empty for s in _all_sets(result)) or (
-            settled and _same_all(result, dense, rtol) and largest <= rtol
-        ):
+        # settle, agree with the dense grid and hold on it and between its points.
+        if all(s.is_empty for s in _all_sets(result)):
             return _certified(result, rtol, largest, dense_times.size, iteration, history)
+        if settled and _same_all(result, dense, rtol) and largest <= rtol:
+            # only now: the peaks are refined once or twice per run, not every pass
+            between, peak_times = _check_peaks(problem, dense, probe_sets)
+            say(f"pass {iteration}: excess between the dense points {between:.2e}")
+            largest = max(largest, between)
+            if largest <= rtol:
+                return _certified(result, rtol, largest, dense_times.size, iteration, history)
+            worst = np.concatenate([worst, peak_times])
         extra = np.concatenate([worst, _active_times(result)])
         new_times = np.union1d(times, extra)
         if new_times.size == times.size or new_times.size > max_samples:
@@ -234,8 +400,8 @@ def scale_certified(
 
 def _certified(result, rtol, excess, dense_size, iteration, history) -> ScalingResult:
     message = (
-        f"certified: ends settled to {rtol:g} and a {DENSITY}x denser check found a largest "
-        f"excess of {excess:.2e}"
+        f"certified: ends settled to {rtol:g} and a {DENSITY}x denser check, its peaks "
+        f"refined between its points, found a largest excess of {excess:.2e}"
     )
     if result.feasible.is_empty:
         message = "certified: Λ is empty already at the samples" + (

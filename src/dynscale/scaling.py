@@ -16,7 +16,7 @@ from ._rows import Rows, solved_rows
 from .errors import InputError, InputTypeError
 from .feasible import RowSets, intersect_bounds, intersect_rows
 from .intervals import IntervalSet, format_inward
-from .limits import Limit
+from .limits import Limit, LimitRows
 from .model import ElasticRobot
 from .motion import DEFAULT_RATE, Motion, scaled_motion
 from .polynomials import LambdaPolynomials, Model, polyval
@@ -338,11 +338,19 @@ def solve_at(
 ) -> ScalingResult:
     """The feasible sets with every limit imposed at the given times (inputs checked)."""
     poly = sampled_polynomials(robot, trajectory, times, model)  # checked finite
-    s = times / trajectory.duration
     # The limits' blocks (their bound arrays) are gone before the rows are solved.
-    rows = solved_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
+    rows = solved_rows(limit_blocks(lims, poly, times, trajectory.duration), trajectory.duration)
     res = _result(model, trajectory.duration, times, poly, lims, rows, robot.joint_names)
     return replace(res, robot=robot, trajectory=trajectory)
+
+
+def limit_blocks(
+    lims: tuple[Limit, ...], poly: LambdaPolynomials, times: np.ndarray, duration: float
+) -> list[LimitRows]:
+    """The inequality blocks of every limit at the times of ``poly`` (in the order of the
+    rows of :func:`solve_at`)."""
+    s = times / duration
+    return [r for lim in lims for r in lim.rows(poly, s)]
 
 
 def _result(
