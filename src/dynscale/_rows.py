@@ -11,7 +11,16 @@ from .feasible import RowSets, solve_compact
 from .limits import LimitRows, limit_ratio
 from .polynomials import polyval
 
-__all__ = ["Rows", "by_slot", "densify", "excess", "max_excess", "solved_rows"]
+__all__ = [
+    "Rows",
+    "by_slot",
+    "densify",
+    "excess",
+    "local_maxima",
+    "max_excess",
+    "neighbours",
+    "solved_rows",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,3 +130,23 @@ def by_slot(values: np.ndarray, n_samples: int, dof: int) -> np.ndarray:
     joint j of limit block b. The rows are stacked block by block, each sample by sample
     and joint by joint (every block holds S × n rows)."""
     return values.reshape(-1, n_samples, dof).transpose(0, 2, 1).reshape(-1, n_samples)
+
+
+def neighbours(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The left and right neighbours of each value along the last axis (an end is its own
+    neighbour on its open side)."""
+    padded = np.concatenate([values[..., :1], values, values[..., -1:]], axis=-1)
+    return padded[..., :-2], padded[..., 2:]
+
+
+def local_maxima(values: np.ndarray) -> np.ndarray:
+    """Where a value along the last axis is at least both its neighbours (the peaks of a
+    sampled series, ends included): the candidates of an exchange step.
+
+    Examples
+    --------
+    >>> local_maxima(np.array([3.0, 1.0, 2.0, 2.0, 0.0])).tolist()
+    [True, False, True, True, False]
+    """
+    left, right = neighbours(values)
+    return (values >= left) & (values >= right)

@@ -29,7 +29,7 @@ import numpy as np
 
 from ._problem import check_problem, sampled_polynomials
 from ._progress import reporter
-from ._rows import Rows, by_slot, densify, excess, max_excess
+from ._rows import Rows, by_slot, densify, excess, local_maxima, max_excess, neighbours
 from .errors import InputError
 from .feasible import intersect_rows
 from .intervals import IntervalSet
@@ -78,9 +78,7 @@ def _worst_times(
     for lam in lams:
         per_sample = np.full(times.size, -np.inf)
         np.maximum.at(per_sample, sample, excess(rows, lam, mask))
-        padded = np.concatenate([[-np.inf], per_sample, [-np.inf]])
-        peak = (per_sample > 0) & (per_sample >= padded[:-2]) & (per_sample >= padded[2:])
-        idx = np.flatnonzero(peak)
+        idx = np.flatnonzero((per_sample > 0) & local_maxima(per_sample))
         picked.append(np.concatenate([idx - 1, idx, idx + 1]))
     if not picked:
         return np.empty(0)
@@ -148,9 +146,8 @@ def _dense_peaks(rows: Rows, times: np.ndarray, dof: int, probe_sets: list[_Prob
             series = by_slot(excess(rows, lam), times.size, dof)
             if joint is not None:
                 series = series[joint::dof]
-            padded = np.pad(series, ((0, 0), (1, 1)), mode="edge")  # an end: its own neighbour
-            a, b, c = padded[:, :-2], series, padded[:, 2:]
-            peak = (b >= a) & (b >= c) & (b + (2 * b - a - c) > 0)
+            (a, c), b = neighbours(series), series
+            peak = local_maxima(b) & (b + (2 * b - a - c) > 0)
             slot, k = np.nonzero(peak)
             if joint is not None:
                 slot = slot * dof + joint
