@@ -13,12 +13,11 @@ from .polynomials import polyval
 
 __all__ = [
     "Rows",
-    "by_slot",
     "densify",
     "excess",
     "local_maxima",
-    "max_excess",
     "neighbours",
+    "slot_series",
     "solved_rows",
 ]
 
@@ -120,16 +119,19 @@ def excess(rows: Rows, lam: float, mask: np.ndarray | None = None) -> np.ndarray
     return limit_ratio(polyval(c, lam), lo, hi) - 1.0
 
 
-def max_excess(rows: Rows, lams: np.ndarray, mask: np.ndarray | None = None) -> float:
-    """Largest :func:`excess` over the rows (of ``mask``) and the λ; 0 when all are met."""
-    return max([0.0, *(float(excess(rows, lam, mask).max(initial=-np.inf)) for lam in lams)])
-
-
-def by_slot(values: np.ndarray, n_samples: int, dof: int) -> np.ndarray:
-    """Per-row values (R,) as one time series per slot, shape (B·n, S): slot b·n + j is
-    joint j of limit block b. The rows are stacked block by block, each sample by sample
-    and joint by joint (every block holds S × n rows)."""
-    return values.reshape(-1, n_samples, dof).transpose(0, 2, 1).reshape(-1, n_samples)
+def slot_series(
+    rows: Rows, n_samples: int, dof: int, lam: float, joint: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The :func:`excess` of the rows at λ as one time series per slot: the slots (b·n + j
+    for joint j of limit block b) and their series, shape (slots, S); every slot, or those
+    of one joint. The rows are stacked block by block, each sample by sample and joint by
+    joint (every block holds S × n rows)."""
+    if joint is None:
+        values = excess(rows, lam).reshape(-1, n_samples, dof).transpose(0, 2, 1)
+        series = values.reshape(-1, n_samples)
+        return np.arange(series.shape[0]), series
+    series = excess(rows, lam, rows.joint == joint).reshape(-1, n_samples)
+    return np.arange(series.shape[0]) * dof + joint, series
 
 
 def neighbours(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -23,13 +23,13 @@ dense steps, which no dense point shows rising.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
 from ._problem import check_problem, sampled_polynomials
 from ._progress import reporter
-from ._rows import Rows, by_slot, densify, excess, local_maxima, max_excess, neighbours
+from ._rows import densify, local_maxima, neighbours, slot_series
 from .errors import InputError
 from .feasible import intersect_rows
 from .intervals import IntervalSet
@@ -66,23 +66,6 @@ def _probes(sampled: IntervalSet, dense: IntervalSet) -> np.ndarray:
         if hi > lo
     ]
     return np.unique(np.concatenate([sampled.finite_ends, dense.finite_ends, np.array(inside)]))
-
-
-def _worst_times(
-    rows: Rows, times: np.ndarray, lams: np.ndarray, mask: np.ndarray | None = None
-) -> np.ndarray:
-    """Times of the dense grid where some row (of ``mask``) exceeds its bound at one of the λ
-    most (local maxima over time), with their neighbours: the exchange step."""
-    picked = []
-    sample = rows.sample if mask is None else rows.sample[mask]
-    for lam in lams:
-        per_sample = np.full(times.size, -np.inf)
-        np.maximum.at(per_sample, sample, excess(rows, lam, mask))
-        idx = np.flatnonzero((per_sample > 0) & local_maxima(per_sample))
-        picked.append(np.concatenate([idx - 1, idx, idx + 1]))
-    if not picked:
-        return np.empty(0)
-    return times[np.unique(np.clip(np.concatenate(picked), 0, times.size - 1))]
 
 
 def _same_sets(a: IntervalSet, b: IntervalSet, rtol: float) -> bool:
@@ -124,8 +107,9 @@ def _end_samples(result: ScalingResult) -> np.ndarray:
 @dataclass(frozen=True)
 class _Peaks:
     """Local maxima in time of the excess of single rows' series at given λ, each in a
-    bracket [lo, hi] of the time axis: slot (limit block · n + joint, :func:`by_slot`), λ,
-    and the time and excess of the best point found so far."""
+    bracket [lo, hi] of the time axis: slot (limit block · n + joint, as in
+    :func:`~dynscale._rows.slot_series`), λ, and the time and excess of the best point found
+    so far."""
 
     slot: np.ndarray
     lam: np.ndarray
@@ -135,28 +119,22 @@ class _Peaks:
     value: np.ndarray
 
 
-def _dense_peaks(rows: Rows, times: np.ndarray, dof: int, probe_sets: list[_ProbeSet]) -> _Peaks:
-    """The local maxima of each slot's excess over the dense grid, at each set's λ (over
-    that set's slots), that could exceed 0 between grid points: a parabola through a maximum
-    b and its neighbours a, c rises at most (2b − a − c)/8 above b, so b + (2b − a − c) > 0
-    keeps every peak of a smooth series that the grid resolves, and few others."""
-    parts = []
-    for lams, joint in probe_sets:
-        for lam in lams:
-            series = by_slot(excess(rows, lam), times.size, dof)
-            if joint is not None:
-                series = series[joint::dof]
-            (a, c), b = neighbours(series), series
-            peak = local_maxima(b) & (b + (2 * b - a - c) > 0)
-            slot, k = np.nonzero(peak)
-            if joint is not None:
-                slot = slot * dof + joint
-            lo = times[np.maximum(k - 1, 0)]
-            hi = times[np.minimum(k + 1, times.size - 1)]
-            parts.append((slot, np.full(k.size, lam), lo, hi, times[k], b[peak]))
+def _joined(parts: list[_Peaks]) -> _Peaks:
+    """The peaks of all parts as one."""
     if not parts:
-        return _Peaks(*(np.empty(0) for _ in range(6)))
-    return _Peaks(*(np.concatenate(x) for x in zip(*parts, strict=True)))
+        return _Peaks(np.empty(0, dtype=np.intp), *(np.empty(0) for _ in range(5)))
+    return _Peaks(*(np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(_Peaks)))
+
+
+def _peaks_of(slots: np.ndarray, series: np.ndarray, lam: float, times: np.ndarray) -> _Peaks:
+    """The local maxima of each slot's series over the dense grid that could exceed 0
+    between grid points: a parabola through a maximum b and its neighbours a, c rises at
+    most (2b − a − c)/8 above b, so b + (2b − a − c) > 0 keeps every peak of a smooth
+    series that the grid resolves, and few others."""
+    (a, c), b = neighbours(series), series
+    row, k = np.nonzero(local_maxima(b) & (b + (2 * b - a - c) > 0))
+    lo, hi = times[np.maximum(k - 1, 0)], times[np.minimum(k + 1, times.size - 1)]
+    return _Peaks(slots[row], np.full(k.size, lam), lo, hi, times[k], b[row, k])
 
 
 def _slot_excess(problem: _Problem, slot: np.ndarray, lam: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -246,28 +224,32 @@ def _probe_sets(result: ScalingResult, dense: ScalingResult) -> list[_ProbeSet]:
     return out
 
 
-def _check_dense(dense: ScalingResult, probe_sets: list[_ProbeSet]) -> tuple[float, np.ndarray]:
-    """Largest excess on the dense grid at the λ of interest of every set, and the dense
-    times to add (the exchange step)."""
+def _check_dense(
+    dense: ScalingResult, dof: int, probe_sets: list[_ProbeSet]
+) -> tuple[float, np.ndarray, _Peaks]:
+    """At the λ of interest of every set, over its rows: the largest excess on the dense
+    grid, the dense times to add (where some row exceeds its bound most, local maxima over
+    time, with their neighbours: the exchange step) and the peaks to refine between the
+    dense points."""
     rows, times = dense.rows, dense.times
-    largest, extra = 0.0, [np.empty(0)]
+    largest, picked, peaks = 0.0, [np.empty(0, dtype=np.intp)], []
     for lams, joint in probe_sets:
-        mask = None if joint is None else rows.joint == joint
-        largest = max(largest, max_excess(rows, lams, mask))
-        extra.append(_worst_times(rows, times, lams, mask))
-    return largest, np.concatenate(extra)
+        for lam in lams:
+            slots, series = slot_series(rows, times.size, dof, lam, joint)
+            worst = series.max(axis=0)
+            largest = max(largest, float(worst.max()))
+            idx = np.flatnonzero((worst > 0) & local_maxima(worst))
+            picked.append(np.concatenate([idx - 1, idx, idx + 1]))
+            peaks.append(_peaks_of(slots, series, lam, times))
+    add = times[np.unique(np.clip(np.concatenate(picked), 0, times.size - 1))]
+    return largest, add, _joined(peaks)
 
 
-def _check_peaks(
-    problem: _Problem, dense: ScalingResult, probe_sets: list[_ProbeSet]
-) -> tuple[float, np.ndarray]:
-    """Largest excess at the λ of interest of every set between the dense points (each
-    peak the dense grid shows, refined on the continuous trajectory), and the times of the
-    peaks that exceed their bound (the exchange step)."""
-    found = _dense_peaks(dense.rows, dense.times, problem[0].dof, probe_sets)
-    peaks = _refine(problem, found)
-    largest = max(0.0, float(peaks.value.max(initial=-np.inf)))
-    return largest, peaks.t[peaks.value > 0]
+def _check_peaks(problem: _Problem, peaks: _Peaks) -> tuple[float, np.ndarray]:
+    """Largest excess at the peaks between the dense points, each refined on the continuous
+    trajectory, and the times of those that exceed their bound (the exchange step)."""
+    peaks = _refine(problem, peaks)
+    return max(0.0, float(peaks.value.max(initial=-np.inf))), peaks.t[peaks.value > 0]
 
 
 def _active_times(result: ScalingResult) -> np.ndarray:
@@ -360,7 +342,7 @@ def scale_certified(
         dense_times = densify(times, DENSITY)
         dense = solve_at(robot, trajectory, lims, dense_times, model)
         probe_sets = _probe_sets(result, dense)
-        largest, worst = _check_dense(dense, probe_sets)
+        largest, worst, peaks = _check_dense(dense, robot.dof, probe_sets)
         say(
             f"pass {iteration}: {times.size} samples, Λ = {result.feasible}, "
             f"dense Λ = {dense.feasible}, dense excess {largest:.2e}"
@@ -371,7 +353,7 @@ def scale_certified(
             return _certified(result, rtol, largest, dense_times.size, iteration, history)
         if settled and _same_all(result, dense, rtol) and largest <= rtol:
             # only now: the peaks are refined once or twice per run, not every pass
-            between, peak_times = _check_peaks(problem, dense, probe_sets)
+            between, peak_times = _check_peaks(problem, peaks)
             say(f"pass {iteration}: excess between the dense points {between:.2e}")
             largest = max(largest, between)
             if largest <= rtol:
