@@ -419,9 +419,10 @@ def test_printed_lambda_max_stays_in_a_narrow_island():
 
 
 def _one_link_torque_ratio(traj, lam, t, link, elastic, limit):
-    """|u|/U of one z-axis joint without gravity in closed form (Spong's model): the link's
-    inertia about the axis is M = Izz + m (cx² + cy²), τ = M q̈ + Fq q̇, θ = q + τ/K and
-    u = J θ̈ + Fθ θ̇ + τ, with every derivative of order k scaled by λᵏ."""
+    """|u|/U of one z-axis joint (gravity along z or none: no gravity torque) in closed form
+    (Spong's model): the link's inertia about the axis is M = Izz + m (cx² + cy²),
+    τ = M q̈ + Fq q̇, θ = q + τ/K and u = J θ̈ + Fθ θ̇ + τ, with every derivative of order k
+    scaled by λᵏ."""
     m, (cx, cy, _), inertia = link["mass"], link["com"], link["inertia"]
     big_m = inertia[2] + m * (cx * cx + cy * cy)
     k, j = elastic["stiffness"][0], elastic["rotor_inertia"][0]
@@ -430,6 +431,27 @@ def _one_link_torque_ratio(traj, lam, t, link, elastic, limit):
     q1, q2, q3, q4 = (d[h] * lam**h for h in range(1, 5))
     u = j * (q2 + (big_m * q4 + fq * q3) / k) + ft * (q1 + (big_m * q3 + fq * q2) / k)
     return np.abs(u + big_m * q2 + fq * q1) / limit
+
+
+def _one_link_peak(traj, lam, link, elastic, limit):
+    """The largest |u|/U of the closed form over the continuous motion: a grid of 20001
+    points, then scipy's bounded search between the neighbours of its largest point."""
+    grid = np.linspace(0.0, traj.duration, 20001)
+    ratio = _one_link_torque_ratio(traj, lam, grid, link, elastic, limit)
+    k = int(np.argmax(ratio))
+    found = minimize_scalar(
+        lambda t: -_one_link_torque_ratio(traj, lam, t, link, elastic, limit)[0],
+        bounds=(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]),
+        method="bounded",
+        options={"xatol": 1e-13},
+    )
+    return max(-found.fun, ratio[k])
+
+
+def one_link_z(link, elastic):
+    link = {**link, "axis": "z"}
+    robot = ds.ElasticRobot.from_model(build_tree([[link]]), gravity=np.zeros(3), **elastic)
+    return robot, link
 
 
 def test_certified_end_holds_between_the_dense_points():
@@ -452,7 +474,7 @@ def test_certified_end_holds_between_the_dense_points():
         "link_friction": [0.014818078825480677],
         "motor_friction": [0.018922288250321013],
     }
-    robot = ds.ElasticRobot.from_model(build_tree([[link]]), gravity=np.zeros(3), **elastic)
+    robot, link = one_link_z(link, elastic)
     traj = ds.RestToRest([0.3546802023848067], [0.7049602118319007], 1.0349465143901706)
     limit = 0.08503
     # the closed form is the library's torque
@@ -460,22 +482,30 @@ def test_certified_end_holds_between_the_dense_points():
     oracle = _one_link_torque_ratio(traj, 0.4, free.times, link, elastic, limit)
     np.testing.assert_allclose(np.abs(free.scaled_torque(0.4)[:, 0]) / limit, oracle, rtol=1e-12)
 
-    grid = np.linspace(0.0, traj.duration, 20001)
-
-    def peak(lam):
-        ratio = _one_link_torque_ratio(traj, lam, grid, link, elastic, limit)
-        k = int(np.argmax(ratio))
-        found = minimize_scalar(
-            lambda t: -_one_link_torque_ratio(traj, lam, t, link, elastic, limit)[0],
-            bounds=(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]),
-            method="bounded",
-            options={"xatol": 1e-13},
-        )
-        return max(-found.fun, ratio[k])
-
     result = ds.scale_certified(robot, traj, [limit], rtol=1e-6)
     assert result.certified, result.certificate.message
     check_certified(robot, traj, np.array([limit]))
-    assert peak(result.lambda_max) <= 1.0 + 1e-6
-    true_end = brentq(lambda lam: peak(lam) - 1.0, 0.3, 0.5, xtol=1e-15)
+    assert _one_link_peak(traj, result.lambda_max, link, elastic, limit) <= 1.0 + 1e-6
+    true_end = brentq(
+        lambda lam: _one_link_peak(traj, lam, link, elastic, limit) - 1.0, 0.3, 0.5, xtol=1e-15
+    )
     assert abs(result.lambda_max - true_end) <= 1e-6 * true_end, (result.lambda_max, true_end)
+
+
+@pytest.mark.slow
+@settings(
+    max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
+@given(link(), elasticity(1), motion(1), log_uniform(0.05, 20.0))
+def test_certified_ends_of_one_link_hold_on_the_continuous_motion(body, elastic, traj, factor):
+    """At every finite end of a certified Λ of one z-axis link, the torque's peak over the
+    continuous motion (the closed form and scipy's bounded search, no grid of dynscale's)
+    is within 1 + 1e-6 of the limit."""
+    robot, body = one_link_z(body, elastic)
+    limit = float(torque_limits(robot, traj, factor)[0])
+    result = ds.scale_certified(robot, traj, [limit], rtol=1e-6)
+    assert result.certified, result.certificate.message
+    for lam in result.feasible.finite_ends:
+        if lam > 0:
+            peak = _one_link_peak(traj, float(lam), body, elastic, limit)
+            assert peak <= 1.0 + 1e-6, (lam, peak)

@@ -157,8 +157,9 @@ def _slot_excess(problem: _Problem, slot: np.ndarray, lam: np.ndarray, t: np.nda
 #: Points per peak's bracket (two dense steps) in the first look between the dense points:
 #: the excess missed there is 1/64 of what the dense grid can miss.
 _SUBGRID = 17
-#: Parabolic steps after it, each to the vertex through the best point and its neighbours
-#: (each step cubes the offset from the peak relative to the spacing: two reach round-off).
+#: Parabolic steps after it, each to the vertex through the best point and its neighbours:
+#: at spacing δ the vertex misses the peak by O(δ²) and its excess by O(δ⁴), so two steps
+#: reach round-off for a smooth row.
 _PARABOLA_STEPS = 2
 
 
