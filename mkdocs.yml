@@ -85,5 +85,5 @@ nav:
       - Scaling and results: api/scaling.md
       - Simulation and verification: api/verify.md
       - Non-uniform timing: api/timing.md
-      - Job files: api/jobfile.md
+      - Jobs and sweep files: api/jobs.md
       - Errors: api/errors.md

@@ -112,7 +112,7 @@ from numba.core.registry import cpu_target
 cpu_target.target_context.refresh()
 cpu_target.typing_context.refresh()
 marks.append(time.perf_counter())
-import dynscale.certify, dynscale.cli.scale, dynscale.io.jobfile, dynscale.report
+import dynscale.certify, dynscale.cli.scale, dynscale.jobs.job, dynscale.report
 gc.enable()
 marks.append(time.perf_counter())
 from dynscale.cli import main

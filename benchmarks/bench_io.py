@@ -28,7 +28,7 @@ SIZES = {"csv": (20_000, None), "yaml": (2_272, 2_272 / 36.0), "bag": (20_000, 4
 def _motion(points: int):
     """The Panda's rest-to-rest motion of examples/panda.toml at ``points`` samples."""
     import dynscale
-    from dynscale.io import load_job
+    from dynscale.jobs import load_job
     from dynscale.motion import motion_from_derivatives
 
     job = load_job(ROOT / "examples" / "panda.toml")

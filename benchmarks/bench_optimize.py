@@ -61,7 +61,7 @@ def _one(name: str) -> dict:
     from dynscale.timing import optimize_timing
 
     if name.startswith("panda"):
-        from dynscale.io import load_job
+        from dynscale.jobs import load_job
 
         job = load_job(PANDA)
         robot, path, lims = job.robot, job.trajectory, tuple(job.limits)

@@ -48,7 +48,7 @@ TINY = {
 
 
 def panda_sweep(tasks: int):
-    from dynscale.sweep import sweep_from_dict
+    from dynscale.jobs import sweep_from_dict
 
     side = round(tasks**0.5)
     base = tomllib.loads((ROOT / "examples" / "panda.toml").read_text())
@@ -71,7 +71,7 @@ def panda_sweep(tasks: int):
 
 
 def tiny_sweep(tasks: int):
-    from dynscale.sweep import sweep_from_dict
+    from dynscale.jobs import sweep_from_dict
 
     return sweep_from_dict(
         {
@@ -89,7 +89,8 @@ def tiny_sweep(tasks: int):
 
 def serial_loop(sweep) -> float:
     """Wall time of a plain loop over the sweep's tasks: build each job and run it."""
-    from dynscale.sweep import build_job, iter_tasks
+    from dynscale.jobs import iter_tasks
+    from dynscale.sweep import build_job
 
     tasks = list(iter_tasks(sweep))
     build_job(sweep.task_table(tasks[0].params), sweep.base_dir, "warm-up").run()
@@ -104,7 +105,8 @@ def throughput(tasks: int) -> dict:
 
     from distributed import Client, LocalCluster
 
-    from dynscale.sweep import execute, iter_tasks, read_results, run_batch
+    from dynscale.jobs import iter_tasks
+    from dynscale.sweep import execute, read_results, run_batch
 
     sweep = panda_sweep(tasks)
     serial = serial_loop(sweep)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from dynscale.cli import main
-from dynscale.io import load_job
+from dynscale.jobs import load_job
 from dynscale.polynomials import polyval
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

@@ -6,7 +6,6 @@ K (θ − q) = u, the files read back by the csv module, numpy, PyYAML and rosba
 and the round trip: a motion exported at λ_max and scaled again has λ_max = 1.
 """
 
-import argparse
 import csv
 import json
 import re
@@ -22,8 +21,9 @@ import yaml
 from dynscale import InputError, RestToRest, SplineTrajectory, planar_2r, scale
 from dynscale.cli import main
 from dynscale.errors import OutputError
-from dynscale.io import export, load_job, read_samples
+from dynscale.io import export, read_samples
 from dynscale.io.export import MOTOR_TOPIC, TOPIC, csv_header, joint_trajectory, write_motion
+from dynscale.jobs import load_job
 from dynscale.motion import (
     MOTION_ARRAYS,
     Motion,
@@ -497,14 +497,16 @@ def case_i_timing():
     return optimize_timing(case.robot, case.trajectory, case.limits, levels=1)
 
 
-def test_optimize_export_writes_the_optimized_motion(case_i_timing, tmp_path, capsys):
+def test_optimize_export_writes_the_optimized_motion(case_i_timing, tmp_path):
     from dynscale.timing import direct_quantities
 
     res = case_i_timing
     target = tmp_path / "opt.npz"
-    args = argparse.Namespace(export=target, rate=500.0, csv=str(tmp_path / "old"))
-    info = export.export_timings(args, "case_I", {"elastic": res})["elastic"]
-    assert "warning: --csv DIR is deprecated, use --export FILE.csv" in capsys.readouterr().err
+    targets = [
+        export.ExportOptions(target, rate=500.0),
+        export.ExportOptions(tmp_path / "old" / "case_I_elastic.csv", model="elastic", rate=500.0),
+    ]
+    info = export.export_timings(targets, {"elastic": res})["elastic"]
     assert info["path"] == str(target) and info["rate"] == 500.0 and info["lam"] == 1.0
     assert info["duration"] == pytest.approx(res.T, rel=1e-12)
     with np.load(target) as data:
@@ -524,8 +526,8 @@ def test_optimize_export_writes_the_optimized_motion(case_i_timing, tmp_path, ca
 
 
 def test_optimize_export_of_two_models_names_one_file_each(case_i_timing, tmp_path):
-    args = argparse.Namespace(export=tmp_path / "opt.csv", rate=100.0, csv=None)
-    done = export.export_timings(args, "x", {"elastic": case_i_timing, "rigid": case_i_timing})
+    targets = [export.ExportOptions(tmp_path / "opt.csv", rate=100.0)]
+    done = export.export_timings(targets, {"elastic": case_i_timing, "rigid": case_i_timing})
     assert [Path(d["path"]).name for d in done.values()] == ["opt_elastic.csv", "opt_rigid.csv"]
 
 
@@ -545,9 +547,9 @@ def test_optimize_export_that_cannot_fit_is_refused_before_writing(case_i_timing
     """The optimized motion at 1e12 Hz: refused saying how much memory, nothing written."""
     from dynscale.errors import InputError
 
-    args = argparse.Namespace(export=tmp_path / "opt.csv", rate=1e12, csv=None)
-    with pytest.raises(InputError, match=r"^--rate: expected at most about .* GiB of memory"):
-        export.export_timings(args, "x", {"elastic": case_i_timing})
+    targets = [export.ExportOptions(tmp_path / "opt.csv", rate=1e12)]
+    with pytest.raises(InputError, match=r"^rate: expected at most about .* GiB of memory"):
+        export.export_timings(targets, {"elastic": case_i_timing})
     assert list(tmp_path.iterdir()) == []
 
 

@@ -468,7 +468,8 @@ def _call_api(case, result, surface: str, a: object, b: object) -> None:
     """Call one public function with weird arguments: it answers, or raises InputError."""
     import dynscale
     from dynscale.errors import InputError
-    from dynscale.io import load_job, read_samples
+    from dynscale.io import read_samples
+    from dynscale.jobs import load_job
 
     calls = {
         "scale.samples": lambda: dynscale.scale(

@@ -550,7 +550,7 @@ def test_one_number_is_the_bound_of_every_joint(case) -> None:
 
 @pytest.mark.parametrize("path", [123, None, b"case1.toml", ["case1.toml"]])
 def test_load_job_names_a_path_that_is_no_file_name(path) -> None:
-    from dynscale.io import load_job
+    from dynscale.jobs import load_job
 
     with raises(TypeError, "path: expected the name of a job file (str or Path), got"):
         load_job(path)

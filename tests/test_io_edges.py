@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from dynscale.io import JobFileError, load_job
+from dynscale.io import JobFileError
+from dynscale.jobs import load_job
 
 CASE1 = """\
 [robot]
@@ -91,7 +92,7 @@ def test_load_job_gives_one_line_naming_file_and_field(tmp_path, name, text, mes
 
 def test_sample_memory_message_says_how_much(monkeypatch):
     from dynscale import _checks
-    from dynscale.io import job_from_dict
+    from dynscale.jobs import job_from_dict
 
     monkeypatch.setattr(_checks, "machine_memory", lambda: 16 * 2**30)  # a 16 GiB machine
     data = {

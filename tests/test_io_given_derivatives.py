@@ -13,7 +13,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import dynscale
-from dynscale.io import JobFileError, job_from_dict, read_samples
+from dynscale.io import JobFileError, read_samples
+from dynscale.jobs import job_from_dict
 from dynscale.trajectory import DERIVATIVE_TOLERANCE, ORDER, given_samples
 
 LIMITS = [90.0, 30.0]

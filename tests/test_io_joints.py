@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import dynscale
-from dynscale.io import JobFileError, job_from_dict
+from dynscale.io import JobFileError
+from dynscale.jobs import job_from_dict
 
 yaml = pytest.importorskip("yaml")
 

@@ -10,7 +10,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import dynscale
-from dynscale.io import JobFileError, job_from_dict, load_job
+from dynscale.io import JobFileError
+from dynscale.jobs import job_from_dict, load_job
 from dynscale.trajectory import PathRestToRest, fit_path
 
 ROOT = Path(__file__).resolve().parents[1]

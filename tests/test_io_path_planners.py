@@ -10,7 +10,8 @@ import pytest
 
 import dynscale
 from clirun import run_cli
-from dynscale.io import JobFileError, job_from_dict
+from dynscale.io import JobFileError
+from dynscale.jobs import job_from_dict
 from dynscale.trajectory import PathChain, fit_path, path_stops
 
 ELASTIC = {"stiffness": [100.0, 60.0], "rotor_inertia": 0.05}

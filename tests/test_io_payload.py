@@ -5,7 +5,8 @@ import pinocchio as pin
 import pytest
 
 import dynscale
-from dynscale.io import JobFileError, job_from_dict
+from dynscale.io import JobFileError
+from dynscale.jobs import job_from_dict
 from dynscale.robots import last_link, with_payload
 
 G = 9.81

@@ -7,7 +7,8 @@ import pytest
 from scipy.optimize import brentq
 
 import dynscale
-from dynscale.io import JobFileError, job_from_dict
+from dynscale.io import JobFileError
+from dynscale.jobs import job_from_dict
 
 
 def _job(position, qf=(0.5, 1.0), **extra) -> dict:

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import dynscale
-from dynscale.io import JobFileError, job_from_dict, read_samples
+from dynscale.io import JobFileError, read_samples
+from dynscale.jobs import job_from_dict
 
 rosbags = pytest.importorskip("rosbags")
 yaml = pytest.importorskip("yaml")

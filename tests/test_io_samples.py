@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import dynscale
-from dynscale.io import JobFileError, job_from_dict, read_samples
+from dynscale.io import JobFileError, read_samples
+from dynscale.jobs import job_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -66,7 +67,7 @@ def test_permuted_panda_file_gives_the_same_sets(tmp_path):
     (tmp_path / "rev.csv").write_text("\n".join(",".join(r) for r in reversed_rows) + "\n")
     text = (EXAMPLES / "panda_samples.toml").read_text()
     (tmp_path / "rev.toml").write_text(text.replace("panda_samples.csv", "rev.csv"))
-    from dynscale.io import load_job
+    from dynscale.jobs import load_job
 
     mine = load_job(tmp_path / "rev.toml").run(samples=31)
     ref = load_job(EXAMPLES / "panda_samples.toml").run(samples=31)
@@ -186,7 +187,7 @@ def test_rigid_only_job_needs_only_the_second_derivative(tmp_path):
 
 
 def test_shipped_ros_yaml_job_gives_the_sets_of_the_csv_job():
-    from dynscale.io import load_job
+    from dynscale.jobs import load_job
 
     ros = load_job(EXAMPLES / "panda_ros.toml").run(samples=31)
     csv = load_job(EXAMPLES / "panda_samples.toml").run(samples=31)

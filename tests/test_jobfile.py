@@ -1,4 +1,4 @@
-"""Tests of dynscale.io: the shipped job files, and every documented job-file error."""
+"""Tests of dynscale.jobs: the shipped job files, and every documented job-file error."""
 
 import doctest
 import shutil
@@ -10,14 +10,8 @@ import numpy as np
 import pytest
 
 import dynscale
-from dynscale.io import (
-    Job,
-    JobFileError,
-    JobFileTypeError,
-    JobResult,
-    job_from_dict,
-    load_job,
-)
+from dynscale.io import JobFileError, JobFileTypeError
+from dynscale.jobs import Job, JobResult, job_from_dict, load_job
 from dynscale.paper import paper_case
 from dynscale.trajectory import SampledTrajectory, fit_samples
 

@@ -38,10 +38,22 @@ LAYERS: tuple[tuple[str, frozenset[str]], ...] = tuple(
         ),
         ("models", {"model", "robots", "trajectory", "_roots", "intervals"}),
         ("dynamics", {"jets", "polynomials", "limits", "feasible", "motion", "paper"}),
-        ("scaling", {"_problem", "_rows", "scaling", "certify", "simulation", "verification"}),
+        (
+            "scaling",
+            {
+                "_problem",
+                "_rows",
+                "scaling",
+                "certify",
+                "simulation",
+                "verification",
+                "result_text",
+            },
+        ),
         ("timing", {"timing"}),
         ("namespace", {""}),
         ("io", {"io"}),
+        ("jobs", {"jobs"}),
         ("sweep", {"sweep"}),
         ("plots", {"plots"}),
         ("report", {"report"}),
@@ -50,15 +62,11 @@ LAYERS: tuple[tuple[str, frozenset[str]], ...] = tuple(
 )
 CORE = {"base", "models", "dynamics", "scaling"}
 
-#: Arrows up that issue 19 still has to remove (jobs leave io/ for a layer of their own).
-#: Each must still exist: once removed, delete it here.
-KNOWN_UP = {
-    ("io.jobfile", "report"): "JobResult.__str__ formats with report",
-}
-#: Circles issue 19 still has to break.
-KNOWN_CIRCLES = {
-    frozenset({"io.ros", "io.samples"}): "samples dispatches to ros, ros reads samples"
-}
+#: Arrows up that are still to be removed, each with why it is there: it must still exist,
+#: so that a removed one is deleted here. None are left.
+KNOWN_UP: dict[tuple[str, str], str] = {}
+#: Circles still to be broken, likewise. None are left.
+KNOWN_CIRCLES: dict[frozenset[str], str] = {}
 
 
 def _modules() -> dict[str, Path]:

@@ -188,7 +188,8 @@ def test_the_urdf_parser_prints_nothing(tmp_path, capfd):
 
 
 def test_a_job_file_refuses_invalid_physics(tmp_path):
-    from dynscale.io import JobFileError, job_from_dict
+    from dynscale.io import JobFileError
+    from dynscale.jobs import job_from_dict
 
     _urdf(tmp_path, mass="nan")
     data = {

@@ -125,7 +125,7 @@ def _captions(text: str) -> dict[str, str]:
 
 
 def test_report_reads_captions_from_the_table(tmp_path, monkeypatch):
-    from dynscale.io import job_from_dict
+    from dynscale.jobs import job_from_dict
     from dynscale.plots.figures import FIGURES
     from dynscale.report import markdown_report
 

@@ -83,7 +83,7 @@ def test_a_new_quantity_in_the_registry_reaches_its_lookups(monkeypatch):
 
 @pytest.mark.parametrize("q", QUANTITIES, ids=NAMES)
 def test_job_files_take_every_quantity_as_a_limit_kind(q):
-    from dynscale.io import job_from_dict
+    from dynscale.jobs import job_from_dict
 
     job = job_from_dict(
         {

@@ -26,14 +26,8 @@ from hypothesis import strategies as st
 import dynscale
 from clirun import run_cli
 from dynscale.cli import main
-from dynscale.sweep import (
-    execute,
-    iter_tasks,
-    load_sweep,
-    read_results,
-    run_sweep,
-    sweep_from_dict,
-)
+from dynscale.jobs import iter_tasks, load_sweep, sweep_from_dict
+from dynscale.sweep import execute, read_results, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 URDF = ROOT / "src" / "dynscale" / "data" / "planar_2r.urdf"
@@ -339,7 +333,7 @@ def test_resume_in_process_and_refusals(tmp_path, capsys):
     assert main(argv) == 0
     first = read_results(out)
     assert main(argv) == 2  # results there, no --resume: refused, nothing changed
-    assert "--resume" in capsys.readouterr().err
+    assert "--out: expected an empty or new folder" in capsys.readouterr().err
     assert main([*argv, "--resume", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)["rows"]
     again = read_results(out)
@@ -707,10 +701,10 @@ def test_digest_covers_every_value(tmp_path):
         ({"workers": "0"}, "workers: expected an integer >= 0, got '0'"),
         ({"workers": True}, "workers: expected an integer >= 0, got True"),
         ({"workers": -1}, "workers: expected an integer >= 0, got -1"),
-        ({"scheduler": ""}, "--scheduler: expected the address"),
+        ({"scheduler": ""}, "scheduler: expected the address"),
         ({"scheduler": "foo://x"}, "unknown address scheme 'foo'"),
         ({"scheduler": "tcp://:8786"}, "no host"),
-        ({"scheduler": 8786}, "--scheduler: expected the address"),
+        ({"scheduler": 8786}, "scheduler: expected the address"),
     ],
 )
 def test_run_arguments_are_checked(tmp_path, kwargs, words):

@@ -24,7 +24,8 @@ from pathlib import Path
 
 import pytest
 
-from dynscale.sweep import iter_tasks, load_sweep, read_results, run_sweep
+from dynscale.jobs import iter_tasks, load_sweep
+from dynscale.sweep import read_results, run_sweep
 from test_sweep import GRID, LOCK, META, REPEATS, one_line, same_table, write_sweep
 
 distributed = pytest.importorskip("distributed")
@@ -176,7 +177,8 @@ def python_client(sweep, out: Path, address: str, *, setup: str = "", **kw) -> s
     counts and the summary, and exits 130 on SIGINT."""
     args = ", ".join(f"{k}={v!r}" for k, v in {"scheduler": address, **kw}.items())
     code = (
-        f"import sys\n{setup}from dynscale.sweep import execute, load_sweep\n"
+        f"import sys\n{setup}from dynscale.jobs import load_sweep\n"
+        "from dynscale.sweep import execute\n"
         f"try:\n    s = execute(load_sweep({str(sweep.path)!r}), {str(out)!r}, "
         f"progress=False, {args})\n"
         "except KeyboardInterrupt:\n    sys.exit(130)\n"
@@ -458,7 +460,7 @@ def test_tasks_the_cluster_keeps_failing_are_left_for_resume(fragile, tmp_path):
     stdout, stderr = client.communicate(timeout=600)
     assert client.returncode == 0, stderr
     lost, done = (int(x) for x in stdout.split()[:2])
-    assert lost > 0 and lost + done == sweep.size and "--resume" in stdout
+    assert lost > 0 and lost + done == sweep.size and "resume the run" in stdout
     kept = read_results(out)
     assert kept["task"].nunique() == done and set(kept["status"]) == {"ok"}
     res = run_client(sweep.path, out, fragile.address, "--resume")

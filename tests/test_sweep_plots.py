@@ -7,8 +7,9 @@ matplotlib.use("Agg")
 import numpy as np
 import pytest
 
+from dynscale.jobs import load_sweep
 from dynscale.plots.sweep import plot_heatmap, plot_one_parameter, plot_slowdown, sweep_figures
-from dynscale.sweep import load_sweep, run_sweep
+from dynscale.sweep import run_sweep
 from dynscale.sweep.analysis import worst_motions
 from test_sweep import GRID, write_sweep
 

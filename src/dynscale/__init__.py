@@ -27,6 +27,7 @@ __version__ = "0.1.0"
 # numba or scipy.
 _EXPORTS: dict[str, str] = {
     "scale_certified": "certify",
+    "DynscaleError": "errors",
     "InputError": "errors",
     "InputTypeError": "errors",
     "IntervalSet": "intervals",
@@ -80,6 +81,7 @@ __all__ = [
     "ConstantVelocity",
     "Deflection",
     "DynamicsJets",
+    "DynscaleError",
     "ElasticRobot",
     "InputError",
     "InputTypeError",
@@ -129,7 +131,7 @@ __getattr__, __dir__ = lazy_namespace(__name__, _EXPORTS, __all__)
 
 if TYPE_CHECKING:  # the names for type checkers and IDEs
     from .certify import scale_certified
-    from .errors import InputError, InputTypeError, OutputError
+    from .errors import DynscaleError, InputError, InputTypeError, OutputError
     from .intervals import IntervalSet
     from .jets import DynamicsJets, dynamics_jets
     from .limits import (

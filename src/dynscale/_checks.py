@@ -32,9 +32,11 @@ def as_float_array(name: str, value: object) -> np.ndarray:
             raise TypeError("text")
         arr = np.asarray(value, dtype=float)
     except OverflowError as e:  # an int beyond a double (1.8e308)
-        raise InputError(f"{name}: expected numbers below 1.8e308, got a larger integer") from e
+        raise InputError(
+            f"{name}: expected numbers below 1.8e308, got a larger integer", field=name
+        ) from e
     except (TypeError, ValueError) as e:
-        raise InputTypeError(f"{name}: expected numbers, got {value!r}") from e
+        raise InputTypeError(f"{name}: expected numbers, got {value!r}", field=name) from e
     return arr
 
 
@@ -86,9 +88,11 @@ def per_joint(
     if arr.ndim == 0:
         arr = np.full(dof, float(arr))
     if arr.shape != (dof,):
-        raise InputError(f"{name}: expected 1 or {dof} {what} values, got {_show(value)}")
+        raise InputError(
+            f"{name}: expected 1 or {dof} {what} values, got {_show(value)}", field=name
+        )
     if out_of_sign(arr, sign).any():
-        raise InputError(f"{name}: expected {dof} {what} values, got {_show(value)}")
+        raise InputError(f"{name}: expected {dof} {what} values, got {_show(value)}", field=name)
     return arr
 
 
@@ -100,19 +104,19 @@ def finite_array(name: str, value: object, shape: tuple[int | None, ...]) -> np.
     )
     if not ok:
         want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
-        raise InputError(f"{name}: expected shape {want}, got {arr.shape}")
+        raise InputError(f"{name}: expected shape {want}, got {arr.shape}", field=name)
     if not np.isfinite(arr).all():
-        raise InputError(f"{name}: expected finite values, got {_show(arr)}")
+        raise InputError(f"{name}: expected finite values, got {_show(arr)}", field=name)
     return arr
 
 
 def positive_scalar(name: str, value: object) -> float:
     """A finite number > 0 (not a bool: ``True`` is no count or time)."""
     if isinstance(value, bool | np.bool_):
-        raise InputTypeError(f"{name}: expected a positive number, got {value!r}")
+        raise InputTypeError(f"{name}: expected a positive number, got {value!r}", field=name)
     arr = as_float_array(name, value)
     if arr.ndim != 0 or not np.isfinite(arr) or arr <= 0:
-        raise InputError(f"{name}: expected a positive number, got {_show(value)}")
+        raise InputError(f"{name}: expected a positive number, got {_show(value)}", field=name)
     return float(arr)
 
 
@@ -155,7 +159,8 @@ def fits_in_memory(name: str, count: float, each: float, what: str, detail: str 
         f"{name}: expected at most about {most:.3g} {what} (this machine has "
         f"{have / 2**30:.3g} GiB of memory), got {_count_text(count)}{detail}, which would need "
         f"about "
-        f"{need / 2**30:.3g} GiB"
+        f"{need / 2**30:.3g} GiB",
+        field=name,
     )
 
 
@@ -168,7 +173,9 @@ def _count_text(count: float) -> str:
 def choice(name: str, value: object, options: tuple[str, ...]) -> str:
     """One of a fixed set of strings."""
     if value not in options:
-        raise InputError(f"{name}: expected one of {', '.join(map(repr, options))}, got {value!r}")
+        raise InputError(
+            f"{name}: expected one of {', '.join(map(repr, options))}, got {value!r}", field=name
+        )
     return str(value)
 
 

@@ -1,16 +1,37 @@
-"""Exceptions of dynscale.
+"""Exceptions of dynscale: every one is a :class:`DynscaleError`.
 
 Bad input at the public boundary raises :class:`InputError` (a ``ValueError``) or
 :class:`InputTypeError` (a ``TypeError`` and an ``InputError``); the message names the
 argument and says what was expected and what was got. The command line maps these, and only
 these, to exit status 2: any other exception is an internal error. A file or stream that cannot
-be written raises :class:`OutputError` (an ``OSError``; exit status 3).
+be written, or a service that cannot be reached, raises :class:`OutputError` (an ``OSError``;
+exit status 3).
+
+``field`` names the argument or field the message is about (``None`` when it names none):
+the command line uses it to name its own option instead, e.g. ``--scheduler`` for the
+``scheduler`` of :func:`dynscale.sweep.execute`.
 """
 
 from __future__ import annotations
 
+__all__ = ["DynscaleError", "InputError", "InputTypeError", "OutputError"]
 
-class InputError(ValueError):
+
+class DynscaleError(Exception):
+    """The base of dynscale's exceptions.
+
+    Attributes
+    ----------
+    field : str or None
+        The argument or (dotted) field the message is about, e.g. ``"limits.torque"``.
+    """
+
+    def __init__(self, message: str = "", *, field: str | None = None):
+        self.field = field
+        super().__init__(message)
+
+
+class InputError(DynscaleError, ValueError):
     """An argument, file or field has a value dynscale cannot use."""
 
 
@@ -18,5 +39,6 @@ class InputTypeError(InputError, TypeError):
     """An argument has a type dynscale cannot use."""
 
 
-class OutputError(OSError):
-    """A file or stream dynscale was asked to write cannot be written (the message names it)."""
+class OutputError(DynscaleError, OSError):
+    """A file or stream dynscale was asked to write cannot be written, or a service it was
+    asked to use cannot be reached (the message names it)."""

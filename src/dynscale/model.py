@@ -235,7 +235,7 @@ class ElasticRobot:
     """A fixed-base robot with elastic joints.
 
     Build one with :meth:`from_urdf`, :meth:`from_model`, :func:`dynscale.planar_2r`,
-    :func:`dynscale.with_payload` or from a job file (:func:`dynscale.io.load_job`).
+    :func:`dynscale.with_payload` or from a job file (:func:`dynscale.jobs.load_job`).
 
     Attributes
     ----------

@@ -9,110 +9,19 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .intervals import IntervalSet, format_inward
-from .plots.style import joint_label
+from .result_text import comparison, end_text, markdown_table, result_table, verdict
 
 if TYPE_CHECKING:
-    from .scaling import LimitingEnd, ScalingResult
+    from .scaling import ScalingResult
 
 __all__ = [
-    "durations",
-    "end_text",
-    "job_markdown",
-    "job_text",
     "markdown_report",
-    "markdown_table",
     "optimize_markdown",
     "optimize_text",
     "paper_case_text",
-    "result_table",
     "scaling_json",
     "toppra_text",
-    "verdict",
 ]
-
-
-def _printed(pairs: list[list[float]] | None) -> str:
-    if pairs is None:
-        return "held out"
-    return str(IntervalSet.from_pairs([(p[0], p[1]) for p in pairs]))
-
-
-def result_table(
-    results: dict[str, ScalingResult],
-    printed: dict | None = None,
-    joint_names: Sequence[str] | None = None,
-) -> str:
-    """A plain-text table: one column per model, rows for the sets, λ ends and times.
-
-    Joints are named by their number and, where it says more, the model's joint name.
-    """
-    models = list(results)
-    rows = _table_rows(results, printed, joint_names)
-    width0 = max(len(r[0]) for r in rows)
-    widths = [max(len(m), *(len(r[1][k]) for r in rows)) for k, m in enumerate(models)]
-    head = (
-        " " * width0 + " | " + " | ".join(m.ljust(w) for m, w in zip(models, widths, strict=True))
-    )
-    lines = [head, "-" * len(head)]
-    for label, cells in rows:
-        lines.append(
-            label.ljust(width0)
-            + " | "
-            + " | ".join(c.ljust(w) for c, w in zip(cells, widths, strict=True))
-        )
-    return "\n".join(lines)
-
-
-def _table_rows(
-    results: dict[str, ScalingResult],
-    printed: dict | None = None,
-    names: Sequence[str] | None = None,
-) -> list[tuple[str, list[str]]]:
-    """(label, one cell per model) rows of :func:`result_table` and :func:`markdown_table`."""
-    models = list(results)
-    rows: list[tuple[str, list[str]]] = []
-    first = results[models[0]]
-    rows.append(("Λ", [str(results[m].feasible) for m in models]))
-    if printed is not None:
-        rows.append(("Λ printed in the paper", [_printed(printed.get(m)) for m in models]))
-    for i in range(len(first.per_joint)):
-        name = joint_label(i, names)[len(f"joint {i + 1}") :].strip(" ()")
-        label = f"Λ(joint {i + 1})" + (f" {name}" if name else "")
-        rows.append((label, [str(results[m].per_joint[i]) for m in models]))
-    # Rounded so that the printed value is feasible: λ_max and the slowest time down, λ_min
-    # and the fastest time up.
-    rows.append(("λ_max", [results[m].format_end(results[m].lambda_max, "upper") for m in models]))
-    rows.append(("λ_min", [results[m].format_end(results[m].lambda_min, "lower") for m in models]))
-    rows.append(
-        ("fastest T/λ_max [s]", [format_inward(results[m].fastest_time, "lower") for m in models])
-    )
-    rows.append(
-        ("slowest T/λ_min [s]", [format_inward(results[m].slowest_time, "upper") for m in models])
-    )
-    ends = {
-        m: {
-            e.end: e
-            for e in results[m].ends
-            if e.lam in (results[m].lambda_max, results[m].lambda_min)
-        }
-        for m in models
-    }
-    rows.append(("λ_max set by", [_end(ends[m].get("upper"), names) for m in models]))
-    rows.append(("λ_min set by", [_end(ends[m].get("lower"), names) for m in models]))
-    return rows
-
-
-def end_text(end: LimitingEnd, joint_names: Sequence[str] | None = None) -> str:
-    """What sets an end of Λ, e.g. "torque upper bound of joint 2 (elbow) at t = 0.45 s"."""
-    return (
-        f"{end.kind} {end.bound} bound of {joint_label(end.joint, joint_names)} "
-        f"at t = {end.time:.4g} s"
-    )
-
-
-def _end(end: LimitingEnd | None, names: Sequence[str] | None = None) -> str:
-    return "-" if end is None else end_text(end, names)
 
 
 def _json_num(x: float) -> float | None:
@@ -174,134 +83,6 @@ def paper_case_text(case, results: dict[str, ScalingResult]) -> str:
 
 
 # -- jobs ----------------------------------------------------------------------------------
-
-
-def _md(text: str) -> str:
-    """A Markdown table cell: sets and numbers in code spans, pipes escaped."""
-    text = text.replace("|", "\\|")
-    if text[:1] in "([∅" or text[:1].isdigit() or text == "∞":
-        return f"`{text}`"
-    return text
-
-
-def markdown_table(
-    results: Mapping[str, ScalingResult],
-    printed: dict | None = None,
-    joint_names: Sequence[str] | None = None,
-) -> str:
-    """The rows of :func:`result_table` as a Markdown table, one column per model."""
-    models = list(results)
-    rows = _table_rows({m: results[m] for m in results}, printed, joint_names)
-    lines = [
-        "| | " + " | ".join(f"{m} model" for m in models) + " |",
-        "|---|" + "---|" * len(models),
-    ]
-    lines += [f"| {label} | " + " | ".join(_md(c) for c in cells) + " |" for label, cells in rows]
-    return "\n".join(lines)
-
-
-def _seconds(x: float) -> str:
-    return f"{x:.4g} s"
-
-
-def durations(result: ScalingResult) -> str:
-    """The feasible motion times T/λ for λ ∈ Λ, in words, e.g. "T ≥ 0.3867 s"."""
-    if not result.success:
-        return "none"
-    parts = []
-    for lo, hi in reversed(list(result.feasible)):
-        fast = result.duration / hi if hi < np.inf else 0.0
-        slow = result.duration / lo if lo > 0 else np.inf
-        # Rounded inward, so that every time in the text is feasible.
-        low, high = format_inward(fast, "lower", 4), format_inward(slow, "upper", 4)
-        if fast == 0.0 and slow == np.inf:
-            parts.append("any T")
-        elif slow == np.inf:
-            parts.append(f"T ≥ {low} s")
-        elif fast == 0.0:
-            parts.append(f"T ≤ {high} s")
-        elif fast == slow:
-            parts.append(f"T = {_seconds(fast)}")
-        else:
-            parts.append(f"{low} s ≤ T ≤ {high} s")
-    return " or ".join(parts)
-
-
-def verdict(model: str, result: ScalingResult) -> str:
-    """One sentence: is the motion as given feasible, and which durations are."""
-    given = f"the motion as given (T = {_seconds(result.duration)}, λ = 1)"
-    if not result.success:
-        return f"{model} model: no uniform scaling is feasible: {result.message}."
-    ok = 1.0 in result.feasible
-    return (
-        f"{model} model: {given} {'meets' if ok else 'breaks'} the limits; feasible "
-        f"durations: {durations(result)}."
-    )
-
-
-def _comparison(results: Mapping[str, ScalingResult]) -> str | None:
-    el, ri = results.get("elastic"), results.get("rigid")
-    if el is None or ri is None or not (el.success and ri.success):
-        return None
-    a, b = el.lambda_max, ri.lambda_max
-    if not (np.isfinite(a) and np.isfinite(b)) or b == 0:
-        return None
-    return (
-        f"Joint elasticity changes λ_max by {100 * (a / b - 1):+.2f} % (elastic "
-        f"{format_inward(a, 'upper')}, rigid {format_inward(b, 'upper')}): fastest times "
-        f"{_seconds(el.fastest_time)} and "
-        f"{_seconds(ri.fastest_time)}."
-    )
-
-
-def _head(job) -> list[str]:
-    lines = [f"{job.name}: {job.description}" if job.description else job.name]
-    if job.path is not None:
-        lines.append(f"  file: {job.path}")
-    lines += [f"  {label}: {text}" for label, text in job.summary()]
-    return lines
-
-
-def job_text(result) -> str:
-    """The terminal report of a solved job (a :class:`~dynscale.io.JobResult`)."""
-    job = result.job
-    lines = [*_head(job)]
-    if getattr(result, "mode", None):
-        lines[-1] = f"  scaling: {result.mode}"
-    lines += ["", result_table(dict(result.results), None, job.robot.joint_names), ""]
-    lines += [verdict(m, r) for m, r in result.results.items()]
-    comparison = _comparison(result.results)
-    if comparison:
-        lines.append(comparison)
-    lines += _path_lines(result)
-    return "\n".join(lines)
-
-
-def _path_lines(result) -> list[str]:
-    """A path job's blend sensitivity and segments, one line each ([] for other jobs)."""
-    lines = result.blend.lines() if getattr(result, "blend", None) is not None else []
-    for i, seg in enumerate(getattr(result, "segments", ())):
-        ends = ", ".join(f"{m} λ_max {v:.6g}" for m, v in seg["lambda_max"].items())
-        lines.append(f"segment {i + 1} (t = {seg['start']:.4g}-{seg['end']:.4g} s): {ends}")
-    return lines
-
-
-def job_markdown(result) -> str:
-    """A short Markdown summary of a solved job, as Jupyter shows it."""
-    job = result.job
-    lines = [
-        f"**dynscale job `{job.name}`**" + (f": {job.description}" if job.description else ""),
-        "",
-    ]
-    lines += [f"- {label}: {text}" for label, text in job.summary()[:-1]]
-    table = markdown_table(result.results, None, job.robot.joint_names)
-    lines += [f"- scaling: {result.mode}", "", table, ""]
-    lines += [f"- {verdict(m, r)}" for m, r in result.results.items()]
-    comparison = _comparison(result.results)
-    if comparison:
-        lines.append(f"- {comparison}")
-    lines += [f"- {line}" for line in _path_lines(result)]
-    return "\n".join(lines)
 
 
 def _bound_text(value: object, dof: int, fmt: str) -> list[str]:
@@ -366,9 +147,9 @@ def markdown_report(
 
     Parameters
     ----------
-    job : dynscale.io.Job
+    job : dynscale.jobs.Job
     results : mapping of str to ScalingResult
-        Model → result; a :class:`~dynscale.io.JobResult` also says how it was solved.
+        Model → result; a :class:`~dynscale.jobs.JobResult` also says how it was solved.
     figures : sequence of path
         PNG files to embed, e.g. from :func:`dynscale.plots.job_figures`.
     base : path, optional
@@ -380,7 +161,7 @@ def markdown_report(
 
     Examples
     --------
-    >>> from dynscale.io import job_from_dict
+    >>> from dynscale.jobs import job_from_dict
     >>> job = job_from_dict({
     ...     "robot": {"model": "planar_2r", "gravity": False},
     ...     "elasticity": {"stiffness": 100.0, "rotor_inertia": 0.05},
@@ -399,9 +180,9 @@ def markdown_report(
         out += [f"Job file: `{job.path}`", ""]
     out += ["## Result", ""]
     out += [f"- {verdict(m, r)}" for m, r in results.items()]
-    comparison = _comparison(results)
-    if comparison:
-        out.append(f"- {comparison}")
+    compared = comparison(results)
+    if compared:
+        out.append(f"- {compared}")
     names = job.robot.joint_names
     out += ["", markdown_table(results, None, names), ""]
     out += ["### What sets each end of Λ", ""]

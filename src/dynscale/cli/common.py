@@ -12,7 +12,7 @@ import gc
 import json
 import math
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -25,12 +25,15 @@ __all__ = [
     "EXIT_LIMIT",
     "EXIT_OK",
     "EXIT_OUTPUT",
+    "EXPORT_FLAGS",
     "PAPER_CASES",
     "about_job",
     "add_export",
     "count_at_least",
     "emit",
     "emit_json",
+    "export_options",
+    "flag_names",
     "lam_or_end",
     "load_job",
     "positive",
@@ -53,6 +56,50 @@ EXIT_INTERNAL = 4
 DEBUG_ENV = "DYNSCALE_DEBUG"
 
 PAPER_CASES = ("I", "II", "III")
+
+
+#: The flags of ``--export`` and its options, by the field of
+#: :class:`~dynscale.io.export.ExportOptions` that an error names.
+EXPORT_FLAGS = {
+    "path": "--export",
+    "lam": "--lam",
+    "model": "--model",
+    "rate": "--rate",
+    "lam, rate": "--lam, --rate",
+}
+
+
+@contextlib.contextmanager
+def flag_names(flags: Mapping[str, str]) -> Iterator[None]:
+    """Errors about an argument of the API, raised again naming the command-line flag that
+    gave it: ``scheduler: expected ...`` (``field`` "scheduler") becomes
+    ``--scheduler: expected ...``. Errors about other fields pass unchanged."""
+    try:
+        yield
+    except (InputError, OutputError) as e:
+        flag = flags.get(e.field or "")
+        text = str(e)
+        if flag is None or not text.startswith(f"{e.field}:"):
+            raise
+        kind = OutputError if isinstance(e, OutputError) else InputError
+        raise kind(flag + text[len(e.field or "") :], field=e.field) from e
+
+
+def export_options(args: argparse.Namespace, **fields: Any) -> Any:
+    """The :class:`~dynscale.io.export.ExportOptions` of ``--export FILE`` and its options
+    (``fields`` override them), or None without ``--export``."""
+    if args.export is None:
+        return None
+    from ..io.export import ExportOptions
+
+    given = {
+        "lam": getattr(args, "lam", "max"),
+        "model": getattr(args, "model", None),
+        "rate": args.rate,
+        **fields,
+    }
+    with flag_names(EXPORT_FLAGS):
+        return ExportOptions(Path(args.export), **given)
 
 
 def emit(text: str = "") -> None:
@@ -206,7 +253,7 @@ def add_export(cmd: argparse.ArgumentParser, *, scaling: bool) -> None:
 
 def load_job(path: str):
     """The job of a job file, refusing a robot without joints (nothing to scale or draw)."""
-    from ..io import load_job as read_job
+    from ..jobs import load_job as read_job
 
     job = read_job(path)
     if job.robot.dof == 0:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -10,10 +11,13 @@ from ..errors import InputError
 from .common import (
     EXIT_LIMIT,
     EXIT_OK,
+    EXPORT_FLAGS,
     PAPER_CASES,
     add_export,
     emit,
     emit_json,
+    export_options,
+    flag_names,
     load_job,
     report_paths,
     start_up,
@@ -61,6 +65,23 @@ def torque_ratio_series(results: dict, topp: ToppraResult | None) -> dict:
     return out
 
 
+def _export(args: argparse.Namespace, target: Any, label: str, results: dict) -> dict:
+    """``--export FILE`` (and the deprecated ``--csv DIR``: one ``LABEL_MODEL.csv`` each)."""
+    from ..io.export import ExportOptions, export_timings
+
+    targets = [target] if target is not None else []
+    if args.csv:
+        folder = Path(args.csv)
+        targets += [
+            ExportOptions(folder / f"{label}_{m}.csv", model=m, rate=args.rate) for m in results
+        ]
+    with flag_names(EXPORT_FLAGS):
+        written = export_timings(targets, results)
+    if args.csv:
+        print("dynscale: warning: --csv DIR is deprecated, use --export FILE.csv", file=sys.stderr)
+    return written
+
+
 def run(args: argparse.Namespace) -> int:
     """Optimize each model, compare with TOPP-RA; exit 1 unless every timing is certified."""
     with start_up():
@@ -70,10 +91,7 @@ def run(args: argparse.Namespace) -> int:
 
         report_path, plots = report_paths(args)
         label, robot, path, lims, models = problem(args)
-        if args.export is not None:  # an unknown format is refused before optimizing
-            from ..io.export import check_target
-
-            check_target(args.export)
+        target = export_options(args, model=None)  # a bad target is refused before optimizing
     if args.model != "both":
         models = (args.model,)
     if args.time_limit is None and args.job is not None:
@@ -102,10 +120,8 @@ def run(args: argparse.Namespace) -> int:
     out["uniform"] = {m: {"T": r.to_dict()["uniform_T"]} for m, r in results.items()}
     topp = toppra_timing(robot, path, lims)
     out["toppra"] = toppra_json(topp)
-    if args.export is not None or args.csv:
-        from ..io.export import export_timings
-
-        out["export"] = export_timings(args, label, results)
+    if target is not None or args.csv:
+        out["export"] = _export(args, target, label, results)
     figures: list[Path] = []
     ratios = torque_ratio_series(results, topp) if plots else {}
     if plots:

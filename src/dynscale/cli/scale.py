@@ -5,12 +5,16 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ..errors import InputError
 from .common import (
     EXIT_OK,
+    EXPORT_FLAGS,
     about_job,
     add_export,
     emit,
     emit_json,
+    export_options,
+    flag_names,
     load_job,
     report_paths,
     samples_count,
@@ -40,9 +44,14 @@ def run(args: argparse.Namespace) -> int:
 
         report_path, plots = report_paths(args)
         job = load_job(args.job)
-        from ..io.export import check_export
+        options = export_options(args)
+        if options is None and (args.lam != "max" or args.model or args.rate is not None):
+            raise InputError("--lam, --model, --rate: expected with --export FILE, got no --export")
+        if options is not None:
+            from ..io.export import check_export
 
-        check_export(args, job)
+            with flag_names(EXPORT_FLAGS):
+                check_export(options, job)
     with about_job(args.job):
         result = job.run(samples=args.samples)
     files: list[Path] = []
@@ -59,9 +68,12 @@ def run(args: argparse.Namespace) -> int:
     if report_path is not None:
         text = report.markdown_report(job, result, files, base=report_path.parent)
         write_text(report_path, text)
-    from ..io.export import export_scaled
+    exported = None
+    if options is not None:
+        from ..io.export import export_scaled
 
-    exported = export_scaled(args, job, result.results)
+        with flag_names(EXPORT_FLAGS):
+            exported = export_scaled(options, job, result.results)
     if args.json:
         out = {
             "samples": result.samples,
@@ -81,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
             out["export"] = exported
         emit_json(out)
         return EXIT_OK
-    emit(report.job_text(result))
+    emit(str(result))
     if files:
         emit(f"\nwrote {len(files)} figures to {plots}")
     if exported is not None:

@@ -8,9 +8,12 @@ import math
 import sys
 from pathlib import Path
 
-from .common import count_at_least, emit, positive, start_up
+from .common import count_at_least, emit, flag_names, positive, start_up
 
 __all__ = ["add_parser", "run"]
+
+#: The flags of the arguments of :func:`dynscale.sweep.execute` that an error can name.
+FLAGS = {name: f"--{name}" for name in ("scheduler", "workers", "out", "timeout")}
 
 
 def _json_value(x: object) -> object:
@@ -38,21 +41,23 @@ def _run(args: argparse.Namespace) -> int:
 
     from .._files import atomic_path, output_error
     from ..errors import OutputError
-    from ..sweep import execute, load_sweep, read_results
+    from ..jobs import load_sweep
+    from ..sweep import execute, read_results
 
     sweep = load_sweep(args.sweep)
     path = Path(args.sweep)
     out = Path(args.out) if args.out else path.with_name(f"{path.stem}_results")
     try:
-        summary = execute(
-            sweep,
-            out,
-            scheduler=args.scheduler,
-            workers=args.workers,
-            resume=args.resume,
-            progress=not args.quiet,
-            timeout=args.timeout,
-        )
+        with flag_names(FLAGS):
+            summary = execute(
+                sweep,
+                out,
+                scheduler=args.scheduler,
+                workers=args.workers,
+                resume=args.resume,
+                progress=not args.quiet,
+                timeout=args.timeout,
+            )
     except OutputError:
         raise
     except OSError as e:  # the output folder cannot be written
@@ -86,8 +91,9 @@ def _run(args: argparse.Namespace) -> int:
         emit(f"{sweep.name}: {summary.message}; {len(table)} rows in {out}")
         for f in files:
             emit(f"wrote {f}")
-    if summary.lost:
-        return 3  # the cluster's failure: --resume runs the lost tasks
+    if summary.lost:  # the cluster's failure
+        print("dynscale: run again with --resume for the lost tasks", file=sys.stderr)
+        return 3
     return 1 if (table["status"] == "error").any() else 0
 
 

@@ -41,7 +41,7 @@ def certified_end(args: argparse.Namespace, robot, trajectory, limits) -> float:
 
     rtol = 1e-6
     if args.job is not None:
-        from ..io import load_job as read_job
+        from ..jobs import load_job as read_job
 
         rtol = read_job(args.job).rtol
     result = scale_certified(robot, trajectory, limits, model=args.model, rtol=rtol)

@@ -29,13 +29,13 @@ written raises :class:`~dynscale.errors.OutputError`.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import os
 import shutil
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -50,6 +50,7 @@ __all__ = [
     "MOTOR_TOPIC",
     "TOPIC",
     "WRITE_BYTES",
+    "ExportOptions",
     "bag_folder",
     "check_export",
     "check_target",
@@ -313,7 +314,33 @@ def write_motion(motion: Motion, path: str | Path) -> Path:
 
 # -- command line --------------------------------------------------------------------------
 # What `dynscale scale --export` and `dynscale optimize --export` do, kept here so that the
-# command line only adds the arguments and calls these.
+# command line only reads its options into an ExportOptions and calls these. Messages name
+# the options' fields ("lam: ...", with ``field``); the command line names its flags.
+
+
+@dataclass(frozen=True)
+class ExportOptions:
+    """A motion to write: where, at which λ, of which model, at which sample rate.
+
+    Attributes
+    ----------
+    path : Path
+        The file; its extension names the format (:data:`FORMATS`).
+    lam : {"max", "min"} or float
+        λ of a scaled motion: an end of Λ or a number (optimized motions run at 1).
+    model : str, optional
+        The model whose motion is written (default: elastic if there is one).
+    rate : float, optional
+        Samples per second, default :data:`dynscale.motion.DEFAULT_RATE`.
+    """
+
+    path: Path
+    lam: str | float = "max"
+    model: str | None = None
+    rate: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "path", check_target(self.path))
 
 
 def check_target(path: str | Path) -> Path:
@@ -321,49 +348,44 @@ def check_target(path: str | Path) -> Path:
     path = Path(path)
     if path.suffix.lower() not in FORMATS:
         raise InputError(
-            f"--export: expected a file ending in {', '.join(FORMATS)}, got {str(path)!r}"
+            f"path: expected a file ending in {', '.join(FORMATS)}, got {str(path)!r}",
+            field="path",
         )
     return path
 
 
-def check_export(args: argparse.Namespace, job) -> None:
-    """Refuse, before any scaling is computed, an ``--export`` of an unknown format or one
-    whose motion at a given ``--lam X`` would not fit in memory (``max``/``min`` are checked
-    once known)."""
-    if args.export is None:
-        return
-    path = check_target(args.export)
-    if not isinstance(args.lam, str):
-        _check_size(path, job.trajectory.duration, args.lam, args.rate, job.robot.dof)
+def check_export(options: ExportOptions, job) -> None:
+    """Refuse, before any scaling is computed, a motion at a given λ that would not fit in
+    memory (``max``/``min`` are checked once known)."""
+    if not isinstance(options.lam, str):
+        _check_size(options, job.trajectory.duration, options.lam, job.robot.dof)
 
 
 def _check_size(
-    path: Path,
-    duration: float,
-    lam: float,
-    rate: float | None,
-    dof: int,
-    name: str = "--lam, --rate",
+    options: ExportOptions, duration: float, lam: float, dof: int, name: str = "lam, rate"
 ) -> None:
     """The size check of :func:`dynscale.motion.check_motion_size` at the cost of the format."""
-    each = WRITE_BYTES[check_target(path).suffix.lower()]
-    check_motion_size(duration, lam, rate or DEFAULT_RATE, dof, each=each, name=name)
+    each = WRITE_BYTES[options.path.suffix.lower()]
+    rate = options.rate or DEFAULT_RATE
+    check_motion_size(duration, lam, rate, dof, each=each, name=name)
 
 
 def _chosen_lam(spec: str | float, result: ScalingResult) -> float:
-    """λ of ``--lam``: a number, or an end of Λ that is finite and positive."""
+    """λ of ``lam``: a number, or an end of Λ that is finite and positive."""
     if not isinstance(spec, str):
         return float(spec)
     if not result.success:
         raise InputError(
-            f"--lam: the {result.model} model has no feasible scaling (Λ is empty), so no "
-            f"λ_{spec}; give --lam X to export a scaling anyway"
+            f"lam: the {result.model} model has no feasible scaling (Λ is empty), so no "
+            f"λ_{spec}; give a number to export a scaling anyway",
+            field="lam",
         )
     lam = result.lambda_max if spec == "max" else result.lambda_min
     if not (np.isfinite(lam) and lam > 0):
         why = "Λ is unbounded above" if spec == "max" else "Λ reaches down to 0"
         raise InputError(
-            f"--lam: λ_{spec} of the {result.model} model is {lam:g} ({why}); give --lam X"
+            f"lam: λ_{spec} of the {result.model} model is {lam:g} ({why}); give a number",
+            field="lam",
         )
     return float(lam)
 
@@ -382,27 +404,23 @@ def _info(path: Path, motion: Motion, feasible: bool | None = None) -> dict:
     return out
 
 
-def export_scaled(args: argparse.Namespace, job, results) -> dict | None:
-    """``dynscale scale JOB --export FILE``: the job's motion at ``--lam``, written to FILE.
+def export_scaled(options: ExportOptions, job, results) -> dict:
+    """The job's motion at ``options.lam``, written to ``options.path``.
 
-    Returns what was written (path, model, λ, rate, samples, duration, whether λ ∈ Λ), or
-    None without ``--export``. A λ outside Λ is exported with a warning on standard error.
+    Returns what was written (path, model, λ, rate, samples, duration, whether λ ∈ Λ). A λ
+    outside Λ is exported with a warning on standard error.
     """
-    if args.export is None:
-        if args.lam != "max" or args.model is not None or args.rate is not None:
-            raise InputError("--lam, --model, --rate: expected with --export FILE, got no --export")
-        return None
-    model = args.model or ("elastic" if "elastic" in results else next(iter(results)))
+    model = options.model or ("elastic" if "elastic" in results else next(iter(results)))
     if model not in results:
         raise InputError(
-            f"--model: expected one of the job's models ({', '.join(results)}), got {model!r}"
+            f"model: expected one of the job's models ({', '.join(results)}), got {model!r}",
+            field="model",
         )
     result = results[model]
-    lam = _chosen_lam(args.lam, result)
-    _check_size(Path(args.export), job.trajectory.duration, lam, args.rate, job.robot.dof)
-    motion = scaled_motion(
-        job.robot, job.trajectory, lam, model=model, rate=args.rate or DEFAULT_RATE
-    )
+    lam = _chosen_lam(options.lam, result)
+    _check_size(options, job.trajectory.duration, lam, job.robot.dof)
+    rate = options.rate or DEFAULT_RATE
+    motion = scaled_motion(job.robot, job.trajectory, lam, model=model, rate=rate)
     feasible = lam in result.feasible
     if not feasible:
         print(
@@ -410,7 +428,7 @@ def export_scaled(args: argparse.Namespace, job, results) -> dict | None:
             "model: the exported motion breaks a limit",
             file=sys.stderr,
         )
-    return _info(write_motion(motion, args.export), motion, feasible)
+    return _info(write_motion(motion, options.path), motion, feasible)
 
 
 def _targets(path: Path, models: list[str]) -> dict[str, Path]:
@@ -420,29 +438,27 @@ def _targets(path: Path, models: list[str]) -> dict[str, Path]:
     return {m: path.with_name(f"{path.stem}_{m}{path.suffix}") for m in models}
 
 
-def export_timings(args: argparse.Namespace, label: str, results) -> dict:
-    """``dynscale optimize --export FILE`` (and the deprecated ``--csv DIR``).
+def export_timings(targets: Sequence[ExportOptions], results) -> dict:
+    """The optimized motion of every model that has one, written to each target.
 
-    Writes the optimized motion of every model that has one; returns what was written by
-    model (empty without either option).
+    A target without a ``model`` gets every model's motion: as its ``path`` when one model
+    has a motion, else as ``<stem>_<model><suffix>`` beside it; a target that names a model
+    gets that model's only. Returns what was written by model (its first target).
     """
     done = {m: r for m, r in results.items() if r.motion is not None}
-    targets: list[tuple[str, Path]] = []
-    if args.export is not None:
-        targets += _targets(Path(args.export), list(done)).items()
-    if getattr(args, "csv", None):
-        targets += [(m, Path(args.csv) / f"{label}_{m}.csv") for m in done]
+    files: list[tuple[str, Path, ExportOptions]] = []
+    for options in targets:
+        if options.model is None:
+            files += [(m, path, options) for m, path in _targets(options.path, list(done)).items()]
+        elif options.model in done:
+            files.append((options.model, options.path, options))
+    for model, _, options in files:
+        motion = done[model].motion
+        _check_size(options, motion.duration, 1.0, done[model].robot.dof, name="rate")
     out: dict[str, dict] = {}
-    for model, path in targets:
+    for model, path, options in files:
         res = done[model]
-        _check_size(path, res.motion.duration, 1.0, args.rate, res.robot.dof, name="--rate")
-    for model, path in targets:
-        res = done[model]
-        motion = scaled_motion(
-            res.robot, res.motion, 1.0, model=model, rate=args.rate or DEFAULT_RATE
-        )
-        # the first target of a model (--export) is the one reported
+        rate = options.rate or DEFAULT_RATE
+        motion = scaled_motion(res.robot, res.motion, 1.0, model=model, rate=rate)
         out.setdefault(model, _info(write_motion(motion, path), motion))
-    if getattr(args, "csv", None):
-        print("dynscale: warning: --csv DIR is deprecated, use --export FILE.csv", file=sys.stderr)
     return out

@@ -58,10 +58,9 @@ class JobFileError(InputError):
     """
 
     def __init__(self, message: str, *, field: str | None = None, path: Path | None = None):
-        self.field = field
         self.path = path
         self.detail = message
-        super().__init__(f"{path}: {message}" if path is not None else message)
+        super().__init__(f"{path}: {message}" if path is not None else message, field=field)
 
 
 class JobFileTypeError(JobFileError, TypeError):

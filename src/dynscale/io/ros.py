@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from .fields import JobFileError, fail, file_path, is_number, kind_of
-from .samples import Samples, check_names, from_first
+from .sampled import Samples, check_names, from_first
 
 __all__ = ["TRAJECTORY_MSG_TYPES", "read_ros"]
 

@@ -4,7 +4,7 @@
 and keys, ``robot.model`` and ``trajectory.type`` (what a mistyped file gets wrong). Both
 import the standard library and :mod:`dynscale.io.fields` only, so that ``dynscale scale``
 reports such an error before numpy, Pinocchio or numba load (about 0.1 s instead of 2 s);
-:func:`dynscale.io.job_from_dict` runs the same check, then reads the values.
+:func:`dynscale.jobs.job_from_dict` runs the same check, then reads the values.
 
 Examples
 --------

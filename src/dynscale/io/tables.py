@@ -61,7 +61,8 @@ from .fields import (
     string,
     vector,
 )
-from .samples import Samples, read_samples
+from .sampled import Samples
+from .samples import read_samples
 from .structure import TRAJECTORY_TYPES
 
 __all__ = [

@@ -21,7 +21,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from ..sweep import Sweep
+    from ..jobs.sweepfile import Sweep
 
 __all__ = [
     "FIGURES",

@@ -1,7 +1,8 @@
 """Sweeps: many scaling jobs at once (design parameters or a motion library), on Dask.
 
-A sweep file (TOML) holds a base job and what varies; every task is one job, and the
-results are a table with one row per task and model, written as a Parquet dataset.
+A sweep file (TOML, read by :func:`dynscale.jobs.load_sweep`) holds a base job and what
+varies; every task is one job (:func:`dynscale.jobs.iter_tasks`). This package runs them:
+the results are a table with one row per task and model, written as a Parquet dataset.
 Without a scheduler address the tasks run on a local cluster of worker processes (one per
 core); ``workers=0`` runs them in this process.
 
@@ -10,7 +11,8 @@ Dask, distributed, pyarrow and pandas are the ``sweep`` extra (``pip install
 
 Examples
 --------
->>> from dynscale.sweep import run_sweep, sweep_from_dict
+>>> from dynscale.jobs import sweep_from_dict
+>>> from dynscale.sweep import run_sweep
 >>> sweep = sweep_from_dict({
 ...     "base": {
 ...         "robot": {"model": "planar_2r", "gravity": False},
@@ -38,27 +40,19 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from ..jobs.sweepfile import Sweep, load_sweep
 from ._jobs import build_job
 from ._run import TIMEOUT, RunSummary, execute
-from ._spec import Axis, Sweep, SweepError, load_sweep, sweep_from_dict
 from ._table import read_table
-from ._tasks import Task, iter_tasks
 from ._work import run_batch
 
 __all__ = [
-    "Axis",
     "RunSummary",
-    "Sweep",
-    "SweepError",
-    "Task",
     "build_job",
     "execute",
-    "iter_tasks",
-    "load_sweep",
     "read_results",
     "run_batch",
     "run_sweep",
-    "sweep_from_dict",
 ]
 
 

@@ -20,9 +20,9 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .._files import make_parent
-from ._spec import Sweep, SweepError
+from ..jobs.sweepfile import Sweep, SweepError
+from ..jobs.tasks import task_id
 from ._table import schema
-from ._tasks import task_id
 
 __all__ = ["LOCK", "META", "PARTS", "kept_tasks", "locked"]
 
@@ -67,7 +67,7 @@ def locked(out: Path) -> Iterator[None]:
             raise _refuse(
                 out,
                 f"expected a folder no other sweep is writing, got one in use by pid "
-                f"{_holder(fd)} (wait for it to end, or choose another --out)",
+                f"{_holder(fd)} (wait for it to end, or choose another folder)",
             ) from None
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
@@ -106,7 +106,7 @@ def _part_tasks(part: Path, sweep: Sweep) -> set[str]:
             raise _refuse(
                 part,
                 "expected the columns of this sweep's results, got other columns (a part "
-                "of another sweep: move it away or choose another --out)",
+                "of another sweep: move it away or choose another folder)",
             )
         table = pq.read_table(part, columns=["index", "task", *sweep.fields])
     except (pa.ArrowException, OSError) as e:
@@ -124,7 +124,7 @@ def _part_tasks(part: Path, sweep: Sweep) -> set[str]:
                 part,
                 f"expected rows of this sweep, got a row (index {index}, task {task}) of "
                 "another sweep or another version of it (move the part away or choose "
-                "another --out)",
+                "another folder)",
             )
         ids.add(task)
     return ids
@@ -141,8 +141,8 @@ def kept_tasks(out: Path, sweep: Sweep, *, resume: bool) -> set[str]:
     parts = sorted(out.glob(PARTS)) if out.is_dir() else []
     if parts and not resume:
         raise SweepError(
-            f"--out: expected an empty or new folder, got {out} holding results; "
-            "pass --resume to complete them or choose another folder",
+            f"out: expected an empty or new folder, got {out} holding results; "
+            "resume the run to complete them, or choose another folder",
             field="out",
         )
     if not parts:  # nothing kept (a record without parts is written anew)
@@ -153,7 +153,7 @@ def kept_tasks(out: Path, sweep: Sweep, *, resume: bool) -> set[str]:
             out / META,
             f"expected the results of this sweep, got those of {old.get('name')!r} "
             "(another sweep, or this sweep file changed: other axes, values, base job or "
-            "settings); choose another --out",
+            "settings); choose another folder",
         )
     done: set[str] = set()
     for part in parts:

@@ -1,6 +1,6 @@
 """What the sweep needs from the rest of dynscale, in one place.
 
-Job files (:mod:`dynscale.io`), the optimizer (:func:`dynscale.optimize_timing`) and
+Jobs (:mod:`dynscale.jobs`), the optimizer (:func:`dynscale.optimize_timing`) and
 the robot loaders are reached only through this module, so that a move of any of them is one
 edit here.
 """
@@ -11,17 +11,17 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ..io import Job, JobFileError, job_from_dict
+from ..jobs.job import Job, job_from_dict
 from ..scaling import ScalingResult
 
-__all__ = ["Job", "JobFileError", "build_job", "optimized_time"]
+__all__ = ["build_job", "optimized_time", "scaling_results"]
 
 #: Seconds per model the optimizer may refine (as ``dynscale optimize JOB``).
 OPTIMIZE_SECONDS = 50.0
 
 
 def build_job(table: Mapping[str, Any], base: Path, name: str) -> Job:
-    """The job of one task (:func:`dynscale.io.job_from_dict`; robot models are loaded once
+    """The job of one task (:func:`dynscale.jobs.job_from_dict`; robot models are loaded once
     per process, see :mod:`dynscale.robots`)."""
     return job_from_dict(table, base=base, name=name)
 

@@ -19,10 +19,10 @@ from typing import Any, TextIO
 
 from .._progress import Throttle
 from ..errors import OutputError
+from ..jobs.sweepfile import Sweep, SweepError
+from ..jobs.tasks import Task, iter_tasks
 from ._folder import kept_tasks, locked
-from ._spec import Sweep, SweepError
 from ._table import ResultWriter, failed_tasks
-from ._tasks import Task, iter_tasks
 from ._work import batch_table
 
 __all__ = ["ATTEMPTS", "TIMEOUT", "Progress", "RunSummary", "check_scheduler", "execute"]
@@ -95,7 +95,7 @@ class RunSummary:
         if self.lost:
             text += (
                 f", {self.lost} lost to the cluster (workers died or connections were "
-                "lost; run again with --resume to run them)"
+                "lost; resume the run to run them)"
             )
         return text
 
@@ -169,17 +169,17 @@ def check_scheduler(address: object) -> str:
 
     expected = "the address of a Dask scheduler, e.g. tcp://10.0.0.1:8786"
     if not isinstance(address, str) or not address.strip():
-        raise SweepError(f"--scheduler: expected {expected}, got {address!r}", field="scheduler")
+        raise SweepError(f"scheduler: expected {expected}, got {address!r}", field="scheduler")
     try:
         scheme, location = parse_address(address)
         get_backend(scheme)
     except (ValueError, TypeError) as e:
         raise SweepError(
-            f"--scheduler: expected {expected}, got {address!r} ({e})", field="scheduler"
+            f"scheduler: expected {expected}, got {address!r} ({e})", field="scheduler"
         ) from e
     if not location or location.startswith(":"):
         raise SweepError(
-            f"--scheduler: expected {expected}, got {address!r} (no host)", field="scheduler"
+            f"scheduler: expected {expected}, got {address!r} (no host)", field="scheduler"
         )
     return address
 
@@ -191,7 +191,7 @@ def _check_run(scheduler: object, workers: object, timeout: object) -> None:
         raise SweepError(f"workers: expected an integer >= 0, got {workers!r}", field="workers")
     if scheduler is not None and workers is not None:
         raise SweepError(
-            "--workers: expected no --workers with --scheduler (the cluster has its own workers)",
+            "workers: expected none with a scheduler (the cluster has its own workers)",
             field="workers",
         )
     if scheduler is not None:
@@ -336,15 +336,16 @@ def _client(scheduler: str | None, workers: int | None, timeout: float) -> tuple
     except (OSError, TimeoutError) as e:
         reason = str(e).splitlines()[0] if str(e) else "no Dask handshake in time"
         raise OutputError(
-            f"--scheduler: cannot reach a Dask scheduler at {scheduler} within "
-            f"{timeout:g} s ({reason})"
+            f"scheduler: cannot reach a Dask scheduler at {scheduler} within "
+            f"{timeout:g} s ({reason})",
+            field="scheduler",
         ) from e
     try:
         client.wait_for_workers(1, timeout=timeout)
     except TimeoutError:
         client.close()
         raise SweepError(
-            f"--scheduler: expected a scheduler with workers, got no workers at {scheduler} "
+            f"scheduler: expected a scheduler with workers, got no workers at {scheduler} "
             f"within {timeout:g} s (start some: dask worker {scheduler})",
             field="scheduler",
         ) from None

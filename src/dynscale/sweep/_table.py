@@ -12,7 +12,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .._files import atomic_path, write_atomic
-from ._spec import Sweep, SweepError
+from ..jobs.sweepfile import Sweep, SweepError
 
 __all__ = [
     "COLUMNS",

@@ -6,11 +6,11 @@ import math
 import time
 from typing import Any
 
+from ..jobs.sweepfile import Sweep
+from ..jobs.tasks import Task
 from ..scaling import LimitingEnd, ScalingResult
 from ._jobs import build_job, optimized_time, scaling_results
-from ._spec import Sweep
 from ._table import rows_table
-from ._tasks import Task
 
 __all__ = ["batch_table", "error_rows", "run_batch", "run_task"]
 

@@ -31,7 +31,7 @@ Examples
 --------
 >>> import numpy as np
 >>> import dynscale
->>> from dynscale.io import Job
+>>> from dynscale.jobs import Job
 >>> job = Job(
 ...     name="case I",
 ...     robot=dynscale.planar_2r(),
@@ -59,12 +59,7 @@ from .._problem import as_limits, check_sample_count
 from ..certify import scale_certified
 from ..errors import InputError
 from ..intervals import IntervalSet
-from ..limits import Limit
-from ..model import ElasticRobot
-from ..polynomials import MODELS, Model
-from ..scaling import ScalingResult, scale
-from ..trajectory import PathChain, PathRestToRest, PathSpline, Trajectory, fit_path
-from .fields import (
+from ..io.fields import (
     JobFileError,
     JobFileTypeError,
     choice,
@@ -78,9 +73,8 @@ from .fields import (
     optional_table,
     string,
 )
-from .structure import check_structure, read_job_file
-from .tables import (
-    TRAJECTORY_TYPES,
+from ..io.structure import check_structure, read_job_file
+from ..io.tables import (
     PositionBounds,
     read_limits,
     read_payload,
@@ -89,13 +83,17 @@ from .tables import (
     read_trajectory,
     robot_locked,
 )
+from ..limits import Limit
+from ..model import ElasticRobot
+from ..polynomials import MODELS, Model
+from ..result_text import comparison, markdown_table, result_table, verdict
+from ..scaling import ScalingResult, scale
+from ..trajectory import PathChain, PathRestToRest, PathSpline, Trajectory, fit_path
 
 __all__ = [
-    "TRAJECTORY_TYPES",
     "BlendSensitivity",
     "Job",
     "JobResult",
-    "PositionBounds",
     "job_from_dict",
     "load_job",
     "run_job",
@@ -379,18 +377,48 @@ class JobResult(Mapping):
         return out
 
     def __str__(self) -> str:
-        from ..report import job_text
-
-        return job_text(self)
+        """The terminal report: the job, the table of sets per model, the verdicts."""
+        job = self.job
+        lines = [job.name + (f": {job.description}" if job.description else "")]
+        if job.path is not None:
+            lines.append(f"  file: {job.path}")
+        lines += [f"  {label}: {text}" for label, text in job.summary()[:-1]]
+        lines += [f"  scaling: {self.mode}", ""]
+        lines += [result_table(dict(self.results), None, job.robot.joint_names), ""]
+        lines += [verdict(m, r) for m, r in self.results.items()]
+        compared = comparison(self.results)
+        if compared:
+            lines.append(compared)
+        return "\n".join(lines + self._path_lines())
 
     def __repr__(self) -> str:
         sets = ", ".join(f"{m}: {r.feasible}" for m, r in self.results.items())
         return f"<JobResult {self.job.name!r}: {sets}>"
 
     def _repr_markdown_(self) -> str:
-        from ..report import job_markdown
+        """A short Markdown summary, as Jupyter shows it."""
+        job = self.job
+        lines = [
+            f"**dynscale job `{job.name}`**" + (f": {job.description}" if job.description else ""),
+            "",
+        ]
+        lines += [f"- {label}: {text}" for label, text in job.summary()[:-1]]
+        table = markdown_table(self.results, None, job.robot.joint_names)
+        lines += [f"- scaling: {self.mode}", "", table, ""]
+        lines += [f"- {verdict(m, r)}" for m, r in self.results.items()]
+        compared = comparison(self.results)
+        if compared:
+            lines.append(f"- {compared}")
+        lines += [f"- {line}" for line in self._path_lines()]
+        return "\n".join(lines)
 
-        return job_markdown(self)
+    def _path_lines(self) -> list[str]:
+        """A path job's blend sensitivity and segments, one line each ([] for other jobs)."""
+        lines = self.blend.lines() if self.blend is not None else []
+        for i, seg in enumerate(self.segments):
+            ends = ", ".join(f"{m} λ_max {v:.6g}" for m, v in seg["lambda_max"].items())
+            lines.append(f"segment {i + 1} (t = {seg['start']:.4g}-{seg['end']:.4g} s): {ends}")
+        return lines
 
 
 def _outside(result: ScalingResult, why: str) -> ScalingResult:

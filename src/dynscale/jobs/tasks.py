@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ._spec import Axis, Sweep, canonical, plain_value
+from .sweepfile import Axis, Sweep, canonical, plain_value
 
 __all__ = ["Task", "iter_tasks", "task_id"]
 

@@ -38,8 +38,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ..io.fields import check_keys, number
-from ._jobs import JobFileError, build_job
+from ..io.fields import JobFileError, check_keys, number
+from .job import job_from_dict
 
 __all__ = ["Axis", "Sweep", "SweepError", "load_sweep", "set_field", "sweep_from_dict"]
 
@@ -88,9 +88,8 @@ class SweepError(InputError):
     """
 
     def __init__(self, message: str, *, field: str | None = None, path: Path | None = None):
-        self.field = field
         self.detail = message
-        super().__init__(f"{path}: {message}" if path is not None else message)
+        super().__init__(f"{path}: {message}" if path is not None else message, field=field)
 
 
 def _fail(name: str, expected: str, got: object) -> SweepError:
@@ -499,7 +498,7 @@ def _check_keys(table: Mapping[str, Any], name: str, allowed: Sequence[str]) -> 
 
 def _build(table: dict, base_dir: Path, where: str, name: str = "task"):
     try:
-        return build_job(table, base_dir, name)
+        return job_from_dict(table, base=base_dir, name=name)
     except JobFileError as e:
         raise SweepError(f"{where}: {e.detail}", field=f"{where}.{e.field}") from e
     except InputError as e:
