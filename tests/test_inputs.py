@@ -137,18 +137,26 @@ def test_nan_in_trajectory_derivatives(case) -> None:
         (
             {"stiffness": [100.0, 100.0, 100.0]},
             ValueError,
-            "stiffness: expected 1 or 2 positive values, got [100, 100, 100]",
+            "stiffness: expected 1 or 2 positive values (one per joint), got 3 values",
         ),
-        ({"stiffness": 0.0}, ValueError, "stiffness: expected 2 positive values, got 0.0"),
+        ({"stiffness": 0.0}, ValueError, "stiffness: expected 2 positive values, got [0, 0]"),
         ({"stiffness": [100.0, -1.0]}, ValueError, "stiffness: expected 2 positive values"),
-        ({"stiffness": np.nan}, ValueError, "stiffness: expected 2 positive values, got nan"),
+        (
+            {"stiffness": np.nan},
+            ValueError,
+            "stiffness: expected 2 positive values, got [nan, nan]",
+        ),
         ({"stiffness": "stiff"}, TypeError, "stiffness: expected numbers, got 'stiff'"),
-        ({"rotor_inertia": 0.0}, ValueError, "rotor_inertia: expected 2 positive values, got 0.0"),
+        (
+            {"rotor_inertia": 0.0},
+            ValueError,
+            "rotor_inertia: expected 2 positive values, got [0, 0]",
+        ),
         ({"rotor_inertia": [0.05, -0.05]}, ValueError, "rotor_inertia: expected 2 positive"),
         (
             {"link_friction": -0.1},
             ValueError,
-            "link_friction: expected 2 non-negative values, got -0.1",
+            "link_friction: expected 2 non-negative values, got [-0.1, -0.1]",
         ),
         (
             {"motor_friction": [0.0, -0.1]},
@@ -321,8 +329,8 @@ def test_gravity_alone_exceeds_the_limits() -> None:
 @pytest.mark.parametrize(
     ("samples", "message"),
     [
-        (1, "samples: expected at least 2 samples, got 1"),
-        (0, "samples: expected at least 2 samples, got 0"),
+        (1, "samples: expected an integer >= 2, got 1"),
+        (0, "samples: expected an integer >= 2, got 0"),
         ([0.5], "samples: expected an int >= 2 or at least 2 times, got [0.5]"),
         (5.0, "samples: expected an int >= 2 or at least 2 times, got 5.0"),
         ([0.0, 2.0], "samples: expected times in [0, 1] s, got [0, 2]"),

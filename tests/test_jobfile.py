@@ -186,7 +186,7 @@ def test_default_run_is_certified():
 
 def test_run_samples_override_is_checked_like_the_field():
     job = job_from_dict(_base())
-    for bad, got in ((1, "a number (1)"), (5.5, "a number (5.5)"), ("9", "a string ('9')")):
+    for bad, got in ((1, "1"), (5.5, "5.5"), ("9", "'9'")):
         with pytest.raises(JobFileError) as info:
             job.run(samples=bad)
         assert str(info.value) == f"samples: expected an integer >= 2, got {got}"
@@ -467,11 +467,8 @@ def test_error_missing_robot_source():
             "elasticity.stiffness: expected an array of numbers, got an array holding a string ('a')",  # noqa: E501
         ),
         (_base(robot=[1, 2]), "robot: expected a table, got an array of 2"),
-        ({**_base(), "samples": 5.5}, "samples: expected an integer >= 2, got a number (5.5)"),
-        (
-            {**_base(), "samples": "many"},
-            "samples: expected an integer >= 2, got a string ('many')",
-        ),
+        ({**_base(), "samples": 5.5}, "samples: expected an integer >= 2, got 5.5"),
+        ({**_base(), "samples": "many"}, "samples: expected an integer >= 2, got 'many'"),
         ({**_base(), "name": 3}, "name: expected a string, got a number (3)"),
         (
             _base(trajectory={"type": "rest_to_rest", "q0": "zero", "qf": [0, 0], "duration": 1}),

@@ -28,6 +28,7 @@ LAYERS: tuple[tuple[str, frozenset[str]], ...] = tuple(
             {
                 "errors",
                 "_checks",
+                "_choices",
                 "_files",
                 "_lazy",
                 "_numba",
@@ -216,10 +217,32 @@ def test_the_checks_catch_what_they_are_for():
     assert _layer("not_placed_anywhere") is None and _layer("io.ros") == _layer("io")
 
 
-def test_no_module_is_named_like_a_public_name_of_the_namespace():
-    # dynscale.verify is the function: a module of that name would hide it when imported.
-    clash = sorted(set(dynscale.__all__) & {n for n in MODULES if "." not in n})
+def _public_names(package: str) -> set[str]:
+    """The names in a package's ``__all__``, read from its ``__init__.py`` (nothing imported)."""
+    tree = ast.parse(MODULES[package].read_text(encoding="utf-8"))
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(
+            isinstance(t, ast.Name) and t.id == "__all__" for t in node.targets
+        ):
+            return {ast.literal_eval(e) for e in node.value.elts}  # type: ignore[attr-defined]
+    return set()
+
+
+def _clashes(package: str, names: set[str]) -> list[str]:
+    """Modules of ``package`` named like one of its public ``names``."""
+    prefix = f"{package}." if package else ""
+    inside = {n[len(prefix) :] for n in MODULES if n.startswith(prefix) and n != package}
+    return sorted(f"{prefix}{n}" for n in names & {n for n in inside if "." not in n})
+
+
+def test_no_module_is_named_like_a_public_name_of_its_package():
+    # dynscale.verify is the function: a module of that name would hide it when imported
+    # (and a namespace would need a __setattr__ workaround); so in every package.
+    packages = [n for n, path in MODULES.items() if path.name == "__init__.py"]
+    clash = [c for p in packages for c in _clashes(p, _public_names(p))]
     assert not clash, f"modules named like public functions or classes: {clash}"
+    assert set(dynscale.__all__) == _public_names("")
+    assert _clashes("timing", {"optimize_timing", "compare"}) == ["timing.compare"]
 
 
 @pytest.mark.parametrize("name", list(MODULES))

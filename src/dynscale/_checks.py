@@ -11,6 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ._choices import choice as choice  # the kit's choice, numpy-free for io.structure
 from .errors import InputError, InputTypeError
 
 
@@ -67,33 +68,48 @@ def out_of_sign(arr: np.ndarray, sign: str) -> np.ndarray:
     return bad
 
 
-def per_joint(
-    name: str, value: object, dof: int, *, positive: bool = False, nonnegative: bool = False
-) -> np.ndarray:
-    """One number for all joints or one per joint, as a (dof,) float array.
+def per_joint(name: str, value: object, dof: int, *, sign: str = "any") -> np.ndarray:
+    """One number for all joints or one per joint, as a (dof,) float array: the one check
+    of per-joint values (the robot's parameters, a job file's fields).
 
     Parameters
     ----------
     name : str
-        Argument name used in messages.
+        Argument or field name used in messages.
     value : float or array_like, shape (dof,)
     dof : int
         Number of joints.
-    positive, nonnegative : bool
-        Sign requirement.
+    sign : {"any", "positive", "nonnegative"}
+        Sign requirement; every value must also be finite.
+
+    Examples
+    --------
+    >>> per_joint("stiffness", [100, -1], 2, sign="positive")
+    Traceback (most recent call last):
+    ...
+    dynscale.errors.InputError: stiffness: expected 2 positive values, got [100, -1]
     """
     arr = as_float_array(name, value)
-    sign = "positive" if positive else "nonnegative" if nonnegative else "any"
     what = SIGN_WORDS[sign]
     if arr.ndim == 0:
         arr = np.full(dof, float(arr))
     if arr.shape != (dof,):
         raise InputError(
-            f"{name}: expected 1 or {dof} {what} values, got {_show(value)}", field=name
+            f"{name}: expected 1 or {dof} {what} values (one per joint), got {_count(arr)}",
+            field=name,
         )
     if out_of_sign(arr, sign).any():
-        raise InputError(f"{name}: expected {dof} {what} values, got {_show(value)}", field=name)
+        raise InputError(f"{name}: expected {dof} {what} values, got {_show(arr)}", field=name)
     return arr
+
+
+def _count(arr: np.ndarray) -> str:
+    """What a per-joint value got instead, e.g. "3 values"; [U] for all joints is U."""
+    if arr.ndim != 1:
+        return f"an array of shape {arr.shape}"
+    if arr.size == 1:
+        return f"1 value in an array; give the number {arr[0]:g} itself for all joints"
+    return f"{arr.size} values"
 
 
 def finite_array(name: str, value: object, shape: tuple[int | None, ...]) -> np.ndarray:
@@ -168,15 +184,6 @@ def _count_text(count: float) -> str:
     if isinstance(count, int) and count.bit_length() > 1000:
         return f"an integer of about {int(count.bit_length() * 0.30103) + 1} digits"
     return f"{float(count):.3g}"
-
-
-def choice(name: str, value: object, options: tuple[str, ...]) -> str:
-    """One of a fixed set of strings."""
-    if value not in options:
-        raise InputError(
-            f"{name}: expected one of {', '.join(map(repr, options))}, got {value!r}", field=name
-        )
-    return str(value)
 
 
 def renamed_keyword(

@@ -25,6 +25,7 @@ __all__ = [
     "check_inputs",
     "check_problem",
     "check_sample_count",
+    "sample_count",
     "sample_derivatives",
     "sample_times",
     "sampled_polynomials",
@@ -46,6 +47,16 @@ def as_limits(limits: object) -> tuple[Limit, ...]:
 BYTES_PER_SAMPLE_JOINT = 1000
 
 
+def sample_count(samples: object, name: str = "samples") -> int:
+    """A count of equally spaced samples: an integer >= 2 (not a bool). The one check of a
+    count, wherever it is given (``scale``, a job, a sweep file)."""
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)):
+        raise InputTypeError(f"{name}: expected an integer >= 2, got {samples!r}", field=name)
+    if samples < 2:
+        raise InputError(f"{name}: expected an integer >= 2, got {samples}", field=name)
+    return int(samples)
+
+
 def check_sample_count(samples: int, dof: int) -> None:
     """Refuse a count of samples whose scaling would not fit in this machine's memory."""
     each = BYTES_PER_SAMPLE_JOINT * max(dof, 1)
@@ -58,10 +69,9 @@ def sample_times(samples: object, duration: float, dof: int) -> np.ndarray:
     A count is checked against the memory its scaling of ``dof`` joints would take.
     """
     if isinstance(samples, (int, np.integer)) and not isinstance(samples, bool):
-        if samples < 2:
-            raise InputError(f"samples: expected at least 2 samples, got {samples}")
-        check_sample_count(int(samples), dof)
-        return np.linspace(0.0, duration, int(samples))
+        count = sample_count(samples)
+        check_sample_count(count, dof)
+        return np.linspace(0.0, duration, count)
     times = as_float_array("samples", samples)
     if times.ndim != 1 or times.size < 2:
         shown = times.tolist() if times.size <= 8 else f"an array of shape {times.shape}"
@@ -149,7 +159,7 @@ def sampled_polynomials(
 def _factor_bound(robot: ElasticRobot) -> float:
     """F >= 1 bounding every parameter that multiplies a jet or derivative in the
     λ-coefficients (J, K⁻¹, Fq, Fθ; see :mod:`dynscale.polynomials`)."""
-    params = (robot.rotor_inertia, 1.0 / robot.stiffness, robot.link_friction)
+    params = (robot.rotor_inertia, robot.compliance, robot.link_friction)
     values = [np.abs(np.asarray(x, dtype=float)) for x in (*params, robot.motor_friction)]
     return max([1.0, *(float(v.max(initial=0.0)) for v in values)])
 

@@ -278,10 +278,12 @@ class ElasticRobot:
         tree = kinematic_tree(self.model)
         n = tree.dof
         checked = {
-            "stiffness": per_joint("stiffness", self.stiffness, n, positive=True),
-            "rotor_inertia": per_joint("rotor_inertia", self.rotor_inertia, n, positive=True),
-            "link_friction": per_joint("link_friction", self.link_friction, n, nonnegative=True),
-            "motor_friction": per_joint("motor_friction", self.motor_friction, n, nonnegative=True),
+            "stiffness": per_joint("stiffness", self.stiffness, n, sign="positive"),
+            "rotor_inertia": per_joint("rotor_inertia", self.rotor_inertia, n, sign="positive"),
+            "link_friction": per_joint("link_friction", self.link_friction, n, sign="nonnegative"),
+            "motor_friction": per_joint(
+                "motor_friction", self.motor_friction, n, sign="nonnegative"
+            ),
             "gravity": finite_array("gravity", self.gravity, (3,)),
         }
         for name, value in checked.items():
@@ -294,6 +296,11 @@ class ElasticRobot:
     def dof(self) -> int:
         """Number of joints n."""
         return self.tree.dof
+
+    @property
+    def compliance(self) -> np.ndarray:
+        """1/K per joint, rad/(N·m): the one inversion of the stiffness (K > 0, checked)."""
+        return 1.0 / self.stiffness
 
     @property
     def joint_names(self) -> tuple[str, ...]:

@@ -7,7 +7,6 @@ Every check raises :class:`JobFileError` (an :class:`~dynscale.errors.InputError
 
 from __future__ import annotations
 
-import difflib
 import math
 import os
 import sys
@@ -15,6 +14,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
+from .. import _choices
 from ..errors import InputError
 
 if TYPE_CHECKING:
@@ -103,10 +103,9 @@ def check_keys(
     for key in table:
         if key not in allowed:
             where = f"{name}.{key}" if name else key
-            hint = difflib.get_close_matches(key, allowed, n=1)
-            extra = f" (did you mean {hint[0]!r}?)" if hint else ""
             raise error(
-                f"{where}: unknown field{extra}; expected one of {', '.join(allowed)}",
+                f"{where}: unknown field{_choices.did_you_mean(key, allowed)}; expected one of "
+                f"{', '.join(allowed)}",
                 field=where,
             )
 
@@ -195,29 +194,15 @@ def numbers(name: str, value: object) -> np.ndarray:
 
 
 def per_joint(name: str, value: object, dof: int, sign: str = "positive") -> np.ndarray:
-    """One number for all joints or one per joint; sign "positive", "nonnegative" or "any"."""
-    import numpy as np
-
-    from .._checks import SIGN_WORDS, out_of_sign
+    """A per-joint field: its TOML types checked (:func:`numbers`), then
+    :func:`dynscale._checks.per_joint` (one number for all joints or one per joint)."""
+    from .. import _checks
 
     arr = numbers(name, value)
-    what = SIGN_WORDS[sign]
-    if arr.ndim == 0:
-        arr = np.full(dof, float(arr))
-    if arr.shape != (dof,):
-        raise fail(name, f"1 or {dof} {what} values (one per joint)", _count(arr))
-    if out_of_sign(arr, sign).any():
-        raise fail(name, f"{dof} {what} values", show(arr))
-    return arr
-
-
-def _count(arr: np.ndarray) -> str:
-    """What a per-joint field got instead, e.g. "3 values"; [U] for all joints is U."""
-    if arr.ndim != 1:
-        return f"an array of shape {arr.shape}"
-    if arr.size == 1:
-        return f"1 value in an array; give the number {arr[0]:g} itself for all joints"
-    return f"{arr.size} values"
+    try:
+        return _checks.per_joint(name, arr, dof, sign=sign)
+    except InputError as e:
+        raise JobFileError(str(e), field=name) from e
 
 
 def vector(name: str, value: object, size: int, what: str = "one per joint") -> np.ndarray:
@@ -247,12 +232,8 @@ def string(name: str, value: object) -> str:
 
 
 def choice(name: str, value: object, options: Sequence[str]) -> str:
-    value = string(name, value)
-    if value not in options:
-        hint = difflib.get_close_matches(value, options, n=1)
-        extra = f" (did you mean {hint[0]!r}?)" if hint else ""
-        raise fail(name, "one of " + ", ".join(map(repr, options)), f"{value!r}{extra}")
-    return value
+    """A string of a field that is one of ``options`` (:func:`dynscale._choices.choice`)."""
+    return _choices.choice(name, string(name, value), options, error=JobFileError)
 
 
 class field_prefix:

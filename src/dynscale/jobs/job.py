@@ -55,7 +55,7 @@ from typing import Any, cast
 import numpy as np
 
 from .._checks import finite_or_none
-from .._problem import as_limits, check_sample_count
+from .._problem import as_limits, check_sample_count, sample_count
 from ..certify import scale_certified
 from ..errors import InputError
 from ..intervals import IntervalSet
@@ -67,7 +67,6 @@ from ..io.fields import (
     field_prefix,
     file_path,
     get_table,
-    is_number,
     kind_of,
     number,
     optional_table,
@@ -94,15 +93,18 @@ __all__ = [
     "BlendSensitivity",
     "Job",
     "JobResult",
+    "as_models",
     "job_from_dict",
     "load_job",
     "run_job",
 ]
 
 
-def _as_models(models: object) -> tuple[str, ...]:
+def as_models(models: object) -> tuple[str, ...]:
+    """The models of a job: a model's name, a list of them, or "both" (every one of
+    :data:`~dynscale.polynomials.MODELS`, also the default), each at most once."""
     if isinstance(models, str):
-        models = ("elastic", "rigid") if models == "both" else (models,)
+        models = MODELS if models == "both" else (models,)
     if not isinstance(models, (list, tuple)) or not models:
         raise fail(
             "models", "'elastic', 'rigid', 'both' or a list of them", kind_of(models), typ=True
@@ -147,7 +149,7 @@ class Job:
     trajectory: Trajectory
     limits: tuple[Limit, ...]
     samples: int | None = None
-    models: tuple[str, ...] = ("elastic", "rigid")
+    models: tuple[str, ...] = MODELS
     rtol: float = 1e-6
     description: str = ""
     robot_source: str = ""
@@ -176,13 +178,12 @@ class Job:
             for lim in limits:
                 lim.check(self.robot.dof)
         object.__setattr__(self, "limits", limits)
-        object.__setattr__(self, "models", _as_models(self.models))
+        object.__setattr__(self, "models", as_models(self.models))
         if self.samples is not None:
-            s = self.samples
-            if not isinstance(s, (int, np.integer)) or isinstance(s, bool) or s < 2:
-                raise fail("samples", "an integer >= 2", kind_of(s), typ=not is_number(s))
-            _check_memory(int(s), self.robot.dof)
-            object.__setattr__(self, "samples", int(s))
+            with field_prefix(""):
+                count = sample_count(self.samples)
+                check_sample_count(count, self.robot.dof)
+            object.__setattr__(self, "samples", count)
         rtol = number("rtol", self.rtol, positive=True)
         if not rtol < 1:
             raise fail("rtol", "a relative tolerance in (0, 1), e.g. 1e-6", repr(self.rtol))
@@ -219,13 +220,6 @@ class Job:
             ("models", ", ".join(self.models)),
             ("scaling", _mode_text(self.samples, self.rtol)),
         ]
-
-
-def _check_memory(samples: int, dof: int) -> None:
-    if samples > 10**15:
-        raise fail("samples", "an integer below 1e15", kind_of(samples))
-    with field_prefix(""):
-        check_sample_count(samples, dof)
 
 
 def _check_name(name: object) -> None:
@@ -578,15 +572,17 @@ def load_job(path: str | Path) -> Job:
     path = file_path("path", path, "a job file")
     data = read_job_file(path)
     try:
-        job = job_from_dict(data, base=path.parent, name=path.stem)
+        return job_from_dict(data, base=path.parent, name=path.stem, path=path)
     except JobFileError as e:
         raise type(e)(e.detail, field=e.field, path=path) from e
-    object.__setattr__(job, "path", path)
-    return job
 
 
 def job_from_dict(
-    data: Mapping[str, Any], *, base: str | Path | None = None, name: str = "job"
+    data: Mapping[str, Any],
+    *,
+    base: str | Path | None = None,
+    name: str = "job",
+    path: Path | None = None,
 ) -> Job:
     """Build a :class:`Job` from a parsed job file (the dict ``tomllib`` returns).
 
@@ -598,6 +594,8 @@ def job_from_dict(
         Folder that relative paths are read from (default: the working directory).
     name : str
         Name used when ``data`` has none.
+    path : Path, optional
+        The job file ``data`` was read from (:attr:`Job.path`, for reports).
 
     Examples
     --------
@@ -623,7 +621,7 @@ def job_from_dict(
     if payload_t is not None:
         robot, text = read_payload(payload_t, robot)
         source += f", {text}"
-    models = _as_models(data.get("models", ["elastic", "rigid"]))
+    models = as_models(data.get("models", MODELS))
     # sampled data must resolve q⁽⁴⁾ for the elastic model, q̈ for the rigid one (q⁽³⁾ for jerk)
     order = 4 if "elastic" in models else 3 if "jerk" in limits_t else 2
     trajectory, traj_source = read_trajectory(traj_t, robot, base, order, robot_locked(robot_t))
@@ -645,5 +643,6 @@ def job_from_dict(
         description=description,
         robot_source=source,
         trajectory_source=traj_source,
+        path=path,
         positions=position,
     )

@@ -37,8 +37,10 @@ from typing import Any
 
 import numpy as np
 
+from .._problem import sample_count
 from ..errors import InputError
 from ..io.fields import JobFileError, check_keys, number
+from ..polynomials import MODELS
 from .job import job_from_dict
 
 __all__ = ["Axis", "Sweep", "SweepError", "load_sweep", "set_field", "sweep_from_dict"]
@@ -264,7 +266,7 @@ class Sweep:
     seed: int = 0
     samples: int | None = None
     optimize: bool = False
-    models: tuple[str, ...] = ("elastic", "rigid")
+    models: tuple[str, ...] = MODELS
     target_time: float | None = None
     description: str = ""
     path: Path | None = None
@@ -553,7 +555,11 @@ def _read_base(data: Mapping[str, Any], folder: Path) -> tuple[dict, Path]:
 
 
 def sweep_from_dict(
-    data: Mapping[str, Any], *, base: str | Path | None = None, name: str = "sweep"
+    data: Mapping[str, Any],
+    *,
+    base: str | Path | None = None,
+    name: str = "sweep",
+    path: Path | None = None,
 ) -> Sweep:
     """Build and check a :class:`Sweep` from a parsed sweep file.
 
@@ -605,12 +611,12 @@ def sweep_from_dict(
         seed=seed,
         description=_text("description", data.get("description", "")),
         models=job.models,
+        path=path,
         library_root=folder if "trajectories" in data else None,
         **settings,
     )
     _check_axes(sweep, first)
-    object.__setattr__(sweep, "digest", _digest(sweep))
-    return sweep
+    return replace(sweep, digest=_digest(sweep))  # a new Sweep: a frozen one stays as made
 
 
 def _check_size(combine: str, axes: list[Axis]) -> None:
@@ -706,9 +712,10 @@ def _settings(data: Mapping[str, Any], job_table: dict) -> dict:
     out: dict[str, Any] = {}
     samples = data.get("samples")
     if samples is not None:
-        if not isinstance(samples, int) or isinstance(samples, bool) or samples < 2:
-            raise _fail("samples", "an integer >= 2", samples)
-        job_table["samples"] = samples
+        try:
+            job_table["samples"] = sample_count(samples)
+        except InputError as e:
+            raise SweepError(str(e), field="samples") from e
     out["samples"] = job_table.get("samples")
     optimize = data.get("optimize", False)
     if not isinstance(optimize, bool):
@@ -758,11 +765,9 @@ def load_sweep(path: str | Path) -> Sweep:
     except tomllib.TOMLDecodeError as e:
         raise SweepError(f"expected valid TOML, got {e}", path=path) from e
     try:
-        sweep = sweep_from_dict(data, base=path.parent, name=path.stem)
+        return sweep_from_dict(data, base=path.parent, name=path.stem, path=path)
     except SweepError as e:
         raise SweepError(e.detail, field=e.field, path=path) from e
-    object.__setattr__(sweep, "path", path)
-    return sweep
 
 
 def canonical(value: Any) -> str:
