@@ -69,24 +69,30 @@ def bound_values(
         # a 1-D result is ambiguous: one value per sample, or one per joint?
         raise InputError(
             f"{name}: expected a function of s returning shape ({s.size}, {dof}) or "
-            f"({s.size}, 1), got shape {arr.shape}"
+            f"({s.size}, 1), got shape {arr.shape}",
+            field=name,
         )
     if not callable(bound) and arr.ndim == 1 and arr.size == 1 and dof != 1:
         # one rule with the job file: one number for all joints is a number, not [U]
         raise InputError(
             f"{name}: expected 1 or {dof} values, got shape {arr.shape} (one value in an "
-            f"array; give the number {arr[0]:g} itself for all joints)"
+            f"array; give the number {arr[0]:g} itself for all joints)",
+            field=name,
         )
     if arr.ndim > 2 or (arr.ndim >= 1 and arr.shape[-1] not in (1, dof)):
-        raise InputError(f"{name}: expected 1 or {dof} values, got shape {arr.shape}")
+        raise InputError(f"{name}: expected 1 or {dof} values, got shape {arr.shape}", field=name)
     try:
         arr = np.broadcast_to(arr, (s.size, dof))
     except ValueError as e:
-        raise InputError(f"{name}: expected shape ({s.size}, {dof}), got {arr.shape}") from e
+        raise InputError(
+            f"{name}: expected shape ({s.size}, {dof}), got {arr.shape}", field=name
+        ) from e
     bad = out_of_sign(arr, sign)
     if bad.any():
         shown = np.unique(arr[bad])[:4].tolist()
-        raise InputError(f"{name}: expected {dof} {SIGN_WORDS[sign]} values, got {shown}")
+        raise InputError(
+            f"{name}: expected {dof} {SIGN_WORDS[sign]} values, got {shown}", field=name
+        )
     return arr
 
 
@@ -254,7 +260,8 @@ class MotorTorque(Limit):
             bad = np.argwhere(lower >= upper)[0]
             raise InputError(
                 f"torque.lower: expected values below torque.upper, got {lower[tuple(bad)]:g} "
-                f">= {upper[tuple(bad)]:g} for joint {bad[1] + 1}"
+                f">= {upper[tuple(bad)]:g} for joint {bad[1] + 1}",
+                field="torque.lower",
             )
         return [LimitRows(self.kind, poly.torque, lower, upper)]
 

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 from .. import _choices
-from ..errors import InputError
+from ..errors import DynscaleError, InputError
 
 if TYPE_CHECKING:
     import numpy as np
@@ -237,7 +237,12 @@ def choice(name: str, value: object, options: Sequence[str]) -> str:
 
 
 class field_prefix:
-    """Re-raise ValueError/TypeError of the library as JobFileError with a field prefix."""
+    """Re-raise ValueError/TypeError of the library as JobFileError with a message prefix.
+
+    The field is the error's own (:attr:`dynscale.errors.DynscaleError.field`) below a
+    dotted prefix (``"limits."`` and ``torque.lower`` give ``limits.torque.lower``), else
+    the prefix's name (``"robot: "`` gives ``robot``).
+    """
 
     def __init__(self, prefix: str):
         self.prefix = prefix
@@ -250,10 +255,10 @@ class field_prefix:
             return False
         if isinstance(exc, (ValueError, TypeError)):
             cls = JobFileTypeError if isinstance(exc, TypeError) else JobFileError
-            text = f"{self.prefix}{exc}"
-            head = text.split(":", 1)[0]  # the field the message names, e.g. limits.torque.lower
-            name = head if head and " " not in head else self.prefix.rstrip(": .") or None
-            raise cls(text, field=name) from exc
+            own = exc.field if isinstance(exc, DynscaleError) else None
+            dotted = self.prefix.endswith(".") or not self.prefix
+            name = f"{self.prefix}{own}" if own and dotted else self.prefix.rstrip(": .") or own
+            raise cls(f"{self.prefix}{exc}", field=name) from exc
         return False
 
 

@@ -39,7 +39,7 @@ import numpy as np
 
 from .._problem import sample_count
 from ..errors import InputError
-from ..io.fields import JobFileError, check_keys, number
+from ..io.fields import JobFileError, check_keys, choice, is_number, number, string
 from ..polynomials import MODELS
 from .job import job_from_dict
 
@@ -339,20 +339,16 @@ def get_field(table: Mapping[str, Any], name: str) -> Any:
 # -- axes ----------------------------------------------------------------------------------
 
 
-def _is_number(x: object) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool)
-
-
 def _value_kind(name: str, value: object) -> str:
     if isinstance(value, bool):
         return "bool"
     if isinstance(value, int):
         return "int"
-    if _is_number(value):
+    if is_number(value):
         return "float"
     if isinstance(value, str):
         return "str"
-    if isinstance(value, list) and value and all(_is_number(x) for x in value):
+    if isinstance(value, list) and value and all(is_number(x) for x in value):
         return "floats"
     raise _fail(name, "numbers, arrays of numbers (one per joint), strings or booleans", value)
 
@@ -396,16 +392,14 @@ def _ends(where: str, table: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray,
             raise _fail(f"{where}.{key}", "a finite number or an array of numbers", table[key])
     if lo.shape != hi.shape:
         raise _fail(f"{where}.stop", f"as many values as start ({lo.size})", table["stop"])
-    scale = table.get("scale", "lin")
-    if scale not in SCALES:
-        raise _fail(f"{where}.scale", "'lin' or 'log'", scale)
+    scale = choice(f"{where}.scale", table.get("scale", "lin"), SCALES)
     if scale == "log" and (np.any(lo <= 0) or np.any(hi <= 0)):
         raise _fail(where, "positive start and stop for scale = 'log'", dict(table))
     return lo.astype(float), hi.astype(float), scale
 
 
 def _range_values(where: str, table: Mapping[str, Any]) -> tuple[str, Grid]:
-    _check_keys(table, where, ("start", "stop", "num", "scale"))
+    check_keys(table, where, ("start", "stop", "num", "scale"))
     lo, hi, scale = _ends(where, table)
     num = table.get("num")
     if not isinstance(num, int) or isinstance(num, bool) or num < 1:
@@ -442,12 +436,12 @@ def _axis(name: str, spec: object, base: dict, base_dir: Path, random: bool) -> 
         kind, values = _list_axis(name, [spec])
         return Axis(name, kind, values)
     if "factor" in spec:
-        _check_keys(spec, where, ("factor",))
+        check_keys(spec, where, ("factor",))
         base_value = _base_value(name, base, base_dir)
         fspec = spec["factor"]
         if isinstance(fspec, dict):
             if random:
-                _check_keys(fspec, f"{where}.factor", ("start", "stop", "scale"))
+                check_keys(fspec, f"{where}.factor", ("start", "stop", "scale"))
                 lo, hi, scale = _ends(f"{where}.factor", fspec)
                 if lo.ndim:
                     raise _fail(f"{where}.factor", "one factor range", fspec)
@@ -469,30 +463,18 @@ def _axis(name: str, spec: object, base: dict, base_dir: Path, random: bool) -> 
             )
             if kind == "int":
                 where_f = f"{where}.factor"
-                kind, factors = "float", tuple(_number(where_f, f) for f in factors)
+                kind, factors = "float", tuple(number(where_f, f) for f in factors)
         if kind != "float":
             raise _fail(f"{where}.factor", "numbers (one factor per task)", fspec)
         vkind = "floats" if base_value.ndim else "float"
         return Axis(name, vkind, Scaled(factors, base_value, vkind), factors)
     if random:
-        _check_keys(spec, where, ("start", "stop", "scale"))
+        check_keys(spec, where, ("start", "stop", "scale"))
         lo, hi, scale = _ends(where, spec)
         kind = "floats" if lo.ndim else "float"
         return Axis(name, kind, (), None, plain_value(lo, kind), plain_value(hi, kind), scale)
     kind, grid = _range_values(where, spec)
     return Axis(name, kind, grid)
-
-
-def _number(name: str, value: object, positive: bool = False) -> float:
-    """A finite number (> 0 if ``positive``), as a job file's numbers are checked."""
-    try:
-        return number(name, value, positive=positive)
-    except JobFileError as e:
-        raise SweepError(e.detail, field=name) from e
-
-
-def _check_keys(table: Mapping[str, Any], name: str, allowed: Sequence[str]) -> None:
-    check_keys(table, name, allowed, error=SweepError)
 
 
 # -- the file ------------------------------------------------------------------------------
@@ -572,10 +554,19 @@ def sweep_from_dict(
     SweepError
         (an InputError) naming the field, e.g. ``vary.elasticity.stiffness[2]: ...``.
     """
+    try:
+        return _sweep(data, base, name, path)
+    except SweepError:
+        raise
+    except JobFileError as e:  # a field checked by the job-file kit (io.fields)
+        raise SweepError(e.detail, field=e.field) from e
+
+
+def _sweep(data: Mapping[str, Any], base: str | Path | None, name: str, path: Path | None) -> Sweep:
     if not isinstance(data, Mapping):
         raise _fail("sweep", "a table", type(data).__name__)
     folder = (Path(base) if base is not None else Path.cwd()).resolve()
-    _check_keys(data, "", _TOP_KEYS)
+    check_keys(data, "", _TOP_KEYS)
     job_table, base_dir = _read_base(data, folder)
     vary = data.get("vary", {})
     if not isinstance(vary, dict):
@@ -602,14 +593,14 @@ def sweep_from_dict(
         first["trajectory.file"] = _library_base(job_table, base_dir, axes[-1], folder)
     job = _build(job_table, base_dir, "base")
     sweep = Sweep(
-        name=_text("name", data.get("name", name)),
+        name=string("name", data.get("name", name)),
         base=job_table,
         base_dir=base_dir,
         axes=tuple(axes),
         combine=combine,
         random_n=n,
         seed=seed,
-        description=_text("description", data.get("description", "")),
+        description=string("description", data.get("description", "")),
         models=job.models,
         path=path,
         library_root=folder if "trajectories" in data else None,
@@ -680,12 +671,6 @@ def _digest(sweep: Sweep) -> str:
     return h.hexdigest()
 
 
-def _text(name: str, value: object) -> str:
-    if not isinstance(value, str):
-        raise _fail(name, "a string", value)
-    return value
-
-
 def _combine(data: Mapping[str, Any]) -> tuple[str, int, int]:
     if "random" in data:
         if "combine" in data:
@@ -695,7 +680,7 @@ def _combine(data: Mapping[str, Any]) -> tuple[str, int, int]:
         spec = data["random"]
         if not isinstance(spec, dict):
             raise _fail("random", "a table {n = ..., seed = ...}", spec)
-        _check_keys(spec, "random", ("n", "seed"))
+        check_keys(spec, "random", ("n", "seed"))
         n, seed = spec.get("n"), spec.get("seed", 0)
         if not isinstance(n, int) or isinstance(n, bool) or not 1 <= n <= MAX_TASKS:
             raise _fail("random.n", f"an integer from 1 to {MAX_TASKS:,}", n)
@@ -724,7 +709,7 @@ def _settings(data: Mapping[str, Any], job_table: dict) -> dict:
     if "models" in data:
         job_table["models"] = data["models"]  # checked with the base job
     target = data.get("target_time")
-    out["target_time"] = None if target is None else _number("target_time", target, True)
+    out["target_time"] = None if target is None else number("target_time", target, positive=True)
     return out
 
 
