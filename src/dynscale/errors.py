@@ -14,7 +14,10 @@ the command line uses it to name its own option instead, e.g. ``--scheduler`` fo
 
 from __future__ import annotations
 
-__all__ = ["DynscaleError", "InputError", "InputTypeError", "OutputError"]
+import contextlib
+from collections.abc import Callable, Iterator, Mapping
+
+__all__ = ["DynscaleError", "InputError", "InputTypeError", "OutputError", "renamed_fields"]
 
 
 class DynscaleError(Exception):
@@ -42,3 +45,26 @@ class InputTypeError(InputError, TypeError):
 class OutputError(DynscaleError, OSError):
     """A file or stream dynscale was asked to write cannot be written, or a service it was
     asked to use cannot be reached (the message names it)."""
+
+
+@contextlib.contextmanager
+def renamed_fields(
+    names: Mapping[str, str], *, error: Callable[..., DynscaleError] | None = None
+) -> Iterator[None]:
+    """Errors about one of the fields ``names`` lists, raised again under its new name.
+
+    ``stiffness: expected ...`` (``field`` "stiffness") becomes ``elasticity.stiffness:
+    expected ...`` for ``{"stiffness": "elasticity.stiffness"}``: how a job file names a
+    robot's parameter, or the command line an argument (``--scheduler``). ``error`` is the
+    new exception's type (default: OutputError for an OutputError, else InputError); errors
+    about other fields pass unchanged.
+    """
+    try:
+        yield
+    except DynscaleError as e:
+        new = names.get(e.field or "")
+        text = str(e)
+        if new is None or not text.startswith(f"{e.field}:"):
+            raise
+        kind = error or (OutputError if isinstance(e, OutputError) else InputError)
+        raise kind(new + text[len(e.field or "") :], field=new) from e

@@ -16,7 +16,7 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
-from ..errors import InputError, OutputError
+from ..errors import InputError, OutputError, renamed_fields
 
 __all__ = [
     "DEBUG_ENV",
@@ -69,20 +69,10 @@ EXPORT_FLAGS = {
 }
 
 
-@contextlib.contextmanager
-def flag_names(flags: Mapping[str, str]) -> Iterator[None]:
+def flag_names(flags: Mapping[str, str]) -> contextlib.AbstractContextManager[None]:
     """Errors about an argument of the API, raised again naming the command-line flag that
-    gave it: ``scheduler: expected ...`` (``field`` "scheduler") becomes
-    ``--scheduler: expected ...``. Errors about other fields pass unchanged."""
-    try:
-        yield
-    except (InputError, OutputError) as e:
-        flag = flags.get(e.field or "")
-        text = str(e)
-        if flag is None or not text.startswith(f"{e.field}:"):
-            raise
-        kind = OutputError if isinstance(e, OutputError) else InputError
-        raise kind(flag + text[len(e.field or "") :], field=e.field) from e
+    gave it: ``scheduler: expected ...`` becomes ``--scheduler: expected ...``."""
+    return renamed_fields(flags)
 
 
 def export_options(args: argparse.Namespace, **fields: Any) -> Any:

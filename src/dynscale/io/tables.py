@@ -6,7 +6,6 @@ the field (``trajectory.q0: expected 2 values (one per joint), got 3 values``).
 
 from __future__ import annotations
 
-import difflib
 import itertools
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,7 +14,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .. import _choices
 from .._checks import SIGN_WORDS, joint_text, out_of_sign
+from ..errors import renamed_fields
 from ..limits import KINDS, Limit, MotorTorque, PathProfile, TorqueSpeed
 from ..limits import UNITS as LIMIT_UNITS
 from ..model import ElasticRobot, UnsupportedJointError, kinematic_tree, planar_2r
@@ -170,22 +171,24 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
         n = 2 if model is None else kinematic_tree(model).dof
     except UnsupportedJointError as e:
         raise JobFileError(f"{field_name}: {e}", field=field_name) from e
-    k = _elastic(elastic, "stiffness", n, "positive", "K, N·m/rad")
+    # Only the TOML types here: the robot checks its parameters (shape, sign) once, and
+    # names them as the job file does.
+    k = _elastic(elastic, "stiffness", "K, N·m/rad")
     j = _rotor_inertia(elastic, n, model, armature)
-    fq = per_joint("elasticity.link_friction", elastic.get("link_friction", 0.0), n, "nonnegative")
-    ft = per_joint(
-        "elasticity.motor_friction", elastic.get("motor_friction", 0.0), n, "nonnegative"
-    )
+    fq = numbers("elasticity.link_friction", elastic.get("link_friction", 0.0))
+    ft = numbers("elasticity.motor_friction", elastic.get("motor_friction", 0.0))
     if model is None:
-        robot = planar_2r(
-            gravity=True, stiffness=k, rotor_inertia=j, link_friction=fq, motor_friction=ft
-        )
-        if gravity is False:
-            robot = robot.with_gravity(False)
-        elif not isinstance(gravity, bool):
-            robot = ElasticRobot(robot.model, k, j, fq, ft, gravity, robot.name)
+        with renamed_fields(ROBOT_FIELDS, error=JobFileError):
+            robot = planar_2r(
+                gravity=True, stiffness=k, rotor_inertia=j, link_friction=fq, motor_friction=ft
+            )
+            if gravity is False:
+                robot = robot.with_gravity(False)
+            elif not isinstance(gravity, bool):
+                robot = ElasticRobot(robot.model, k, j, fq, ft, gravity, robot.name)
         return robot, source
-    with field_prefix("robot: "):
+    # the parameters named as in the job file; other errors of the model as the robot's
+    with field_prefix("robot: "), renamed_fields(ROBOT_FIELDS, error=JobFileError):
         robot = ElasticRobot.from_model(
             model,
             stiffness=k,
@@ -196,6 +199,16 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
             name=name,
         )
     return robot, source
+
+
+#: The job file's names of the robot's parameters (ElasticRobot's errors name its own).
+ROBOT_FIELDS = {
+    **{
+        key: f"elasticity.{key}"
+        for key in ("stiffness", "rotor_inertia", "link_friction", "motor_friction")
+    },
+    "gravity": "robot.gravity",
+}
 
 
 def read_payload(table: dict, robot: ElasticRobot) -> tuple[ElasticRobot, str]:
@@ -213,11 +226,11 @@ def read_payload(table: dict, robot: ElasticRobot) -> tuple[ElasticRobot, str]:
     return loaded, f"payload {mass:g} kg on {where}"
 
 
-def _elastic(table: dict, key: str, n: int, sign: str, what: str) -> np.ndarray:
+def _elastic(table: dict, key: str, what: str) -> np.ndarray:
     name = f"elasticity.{key}"
     if key not in table:
         raise missing(name, f"{what}: one number for all joints or one per joint")
-    return per_joint(name, table[key], n, sign)
+    return numbers(name, table[key])
 
 
 def _rotor_inertia(
@@ -226,7 +239,7 @@ def _rotor_inertia(
     name = "elasticity.rotor_inertia"
     value = table.get("rotor_inertia")
     if not (isinstance(value, str) and value == "model"):
-        return _elastic(table, "rotor_inertia", n, "positive", "J, kg·m², reflected")
+        return _elastic(table, "rotor_inertia", "J, kg·m², reflected")
     if model is None:
         raise fail(name, "numbers for planar_2r (it has no rotor data)", "'model'")
     j = np.asarray(model.rotorInertia) * np.asarray(model.rotorGearRatio) ** 2
@@ -570,10 +583,9 @@ def read_limits(table: dict, robot: ElasticRobot) -> tuple[Limit, ...]:
     for kind, value in table.items():
         name = f"limits.{kind}"
         if kind not in KINDS:
-            hint = difflib.get_close_matches(kind, kinds, n=1)
-            extra = f" (did you mean {hint[0]!r}?)" if hint else ""
             raise JobFileError(
-                f"{name}: unknown limit kind{extra}; expected one of " + ", ".join(kinds),
+                f"{name}: unknown limit kind{_choices.did_you_mean(kind, kinds)}; expected one of "
+                + ", ".join(kinds),
                 field=name,
             )
         if kind == "torque":
