@@ -20,30 +20,26 @@ from .common import (
 __all__ = ["add_parser", "run"]
 
 
-def problem(args: argparse.Namespace) -> tuple[str, Any, Any, Any]:
-    """(label, robot, trajectory, limits) of a verify run: a job file or a paper case."""
+def problem(args: argparse.Namespace) -> tuple[str, Any, Any, Any, float]:
+    """(label, robot, trajectory, limits, rtol of certified scaling) of a verify run: a job
+    file (read once) or a paper case."""
     if args.job is not None and args.case is not None:
         raise InputError("verify: expected a JOB file or --case, got both")
     if args.job is not None:
         job = load_job(args.job)
-        return job.name, job.robot, job.trajectory, job.limits
+        return job.name, job.robot, job.trajectory, job.limits, job.rtol
     if args.case is None:
         raise InputError("verify: expected a JOB file or --case I|II|III, got neither")
     from ..paper import paper_case
 
     case = paper_case(args.case)
-    return f"case_{case.name}", case.robot, case.trajectory, case.limits
+    return f"case_{case.name}", case.robot, case.trajectory, case.limits, 1e-6
 
 
-def certified_end(args: argparse.Namespace, robot, trajectory, limits) -> float:
+def certified_end(args: argparse.Namespace, robot, trajectory, limits, rtol: float) -> float:
     """The exact upper (max) or lower (min) end of the certified feasible set."""
     from ..certify import scale_certified
 
-    rtol = 1e-6
-    if args.job is not None:
-        from ..jobs import load_job as read_job
-
-        rtol = read_job(args.job).rtol
     result = scale_certified(robot, trajectory, limits, model=args.model, rtol=rtol)
     feasible = result.feasible
     end = 0.0 if feasible.is_empty else feasible.sup if args.lam == "max" else feasible.inf
@@ -62,9 +58,9 @@ def run(args: argparse.Namespace) -> int:
     with start_up():
         from ..verification import verify
 
-        label, robot, trajectory, limits = problem(args)
+        label, robot, trajectory, limits, rtol = problem(args)
     if isinstance(args.lam, str):
-        args.lam = certified_end(args, robot, trajectory, limits)
+        args.lam = certified_end(args, robot, trajectory, limits, rtol)
     result = verify(
         robot,
         trajectory,
