@@ -159,7 +159,7 @@ def sampled_polynomials(
 def _factor_bound(robot: ElasticRobot) -> float:
     """F >= 1 bounding every parameter that multiplies a jet or derivative in the
     λ-coefficients (J, K⁻¹, Fq, Fθ; see :mod:`dynscale.polynomials`)."""
-    params = (robot.rotor_inertia, robot.compliance, robot.link_friction)
+    params = (robot.rotor_inertia, robot.inverse_stiffness, robot.link_friction)
     values = [np.abs(np.asarray(x, dtype=float)) for x in (*params, robot.motor_friction)]
     return max([1.0, *(float(v.max(initial=0.0)) for v in values)])
 

@@ -298,7 +298,7 @@ class ElasticRobot:
         return self.tree.dof
 
     @property
-    def compliance(self) -> np.ndarray:
+    def inverse_stiffness(self) -> np.ndarray:
         """1/K per joint, rad/(N·m): the one inversion of the stiffness (K > 0, checked)."""
         return 1.0 / self.stiffness
 

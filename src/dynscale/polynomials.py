@@ -218,7 +218,7 @@ def _fill_block(
     Each coefficient is computed into its own plane (``out=``), without temporaries of
     the block's size but where a term needs one.
     """
-    k_inv = robot.compliance
+    k_inv = robot.inverse_stiffness
     jm, fq, ft = robot.rotor_inertia, robot.link_friction, robot.motor_friction
     q1, q2, q3 = derivs[1], derivs[2], derivs[3]
     # Terms of a friction that is zero are not written: their planes stay untouched zeros.
