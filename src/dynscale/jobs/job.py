@@ -31,7 +31,7 @@ Examples
 --------
 >>> import numpy as np
 >>> import dynscale
->>> from dynscale.io import Job
+>>> from dynscale.jobs import Job
 >>> job = Job(
 ...     name="case I",
 ...     robot=dynscale.planar_2r(),
@@ -55,16 +55,11 @@ from typing import Any, cast
 import numpy as np
 
 from .._checks import finite_or_none
-from .._problem import as_limits, check_sample_count
+from .._problem import as_limits, check_sample_count, sample_count
 from ..certify import scale_certified
 from ..errors import InputError
 from ..intervals import IntervalSet
-from ..limits import Limit
-from ..model import ElasticRobot
-from ..polynomials import MODELS, Model
-from ..scaling import ScalingResult, scale
-from ..trajectory import PathChain, PathRestToRest, PathSpline, Trajectory, fit_path
-from .fields import (
+from ..io.fields import (
     JobFileError,
     JobFileTypeError,
     choice,
@@ -72,15 +67,13 @@ from .fields import (
     field_prefix,
     file_path,
     get_table,
-    is_number,
     kind_of,
     number,
     optional_table,
     string,
 )
-from .structure import check_structure, read_job_file
-from .tables import (
-    TRAJECTORY_TYPES,
+from ..io.structure import check_structure, read_job_file
+from ..io.tables import (
     PositionBounds,
     read_limits,
     read_payload,
@@ -89,22 +82,29 @@ from .tables import (
     read_trajectory,
     robot_locked,
 )
+from ..limits import Limit
+from ..model import ElasticRobot
+from ..polynomials import MODELS, Model
+from ..result_text import comparison, markdown_table, result_table, verdict
+from ..scaling import ScalingResult, scale
+from ..trajectory import PathChain, PathRestToRest, PathSpline, Trajectory, fit_path
 
 __all__ = [
-    "TRAJECTORY_TYPES",
     "BlendSensitivity",
     "Job",
     "JobResult",
-    "PositionBounds",
+    "as_models",
     "job_from_dict",
     "load_job",
     "run_job",
 ]
 
 
-def _as_models(models: object) -> tuple[str, ...]:
+def as_models(models: object) -> tuple[str, ...]:
+    """The models of a job: a model's name, a list of them, or "both" (every one of
+    :data:`~dynscale.polynomials.MODELS`, also the default), each at most once."""
     if isinstance(models, str):
-        models = ("elastic", "rigid") if models == "both" else (models,)
+        models = MODELS if models == "both" else (models,)
     if not isinstance(models, (list, tuple)) or not models:
         raise fail(
             "models", "'elastic', 'rigid', 'both' or a list of them", kind_of(models), typ=True
@@ -149,7 +149,7 @@ class Job:
     trajectory: Trajectory
     limits: tuple[Limit, ...]
     samples: int | None = None
-    models: tuple[str, ...] = ("elastic", "rigid")
+    models: tuple[str, ...] = MODELS
     rtol: float = 1e-6
     description: str = ""
     robot_source: str = ""
@@ -178,13 +178,12 @@ class Job:
             for lim in limits:
                 lim.check(self.robot.dof)
         object.__setattr__(self, "limits", limits)
-        object.__setattr__(self, "models", _as_models(self.models))
+        object.__setattr__(self, "models", as_models(self.models))
         if self.samples is not None:
-            s = self.samples
-            if not isinstance(s, (int, np.integer)) or isinstance(s, bool) or s < 2:
-                raise fail("samples", "an integer >= 2", kind_of(s), typ=not is_number(s))
-            _check_memory(int(s), self.robot.dof)
-            object.__setattr__(self, "samples", int(s))
+            with field_prefix(""):
+                count = sample_count(self.samples)
+                check_sample_count(count, self.robot.dof)
+            object.__setattr__(self, "samples", count)
         rtol = number("rtol", self.rtol, positive=True)
         if not rtol < 1:
             raise fail("rtol", "a relative tolerance in (0, 1), e.g. 1e-6", repr(self.rtol))
@@ -221,13 +220,6 @@ class Job:
             ("models", ", ".join(self.models)),
             ("scaling", _mode_text(self.samples, self.rtol)),
         ]
-
-
-def _check_memory(samples: int, dof: int) -> None:
-    if samples > 10**15:
-        raise fail("samples", "an integer below 1e15", kind_of(samples))
-    with field_prefix(""):
-        check_sample_count(samples, dof)
 
 
 def _check_name(name: object) -> None:
@@ -379,18 +371,48 @@ class JobResult(Mapping):
         return out
 
     def __str__(self) -> str:
-        from ..report import job_text
-
-        return job_text(self)
+        """The terminal report: the job, the table of sets per model, the verdicts."""
+        job = self.job
+        lines = [job.name + (f": {job.description}" if job.description else "")]
+        if job.path is not None:
+            lines.append(f"  file: {job.path}")
+        lines += [f"  {label}: {text}" for label, text in job.summary()[:-1]]
+        lines += [f"  scaling: {self.mode}", ""]
+        lines += [result_table(dict(self.results), None, job.robot.joint_names), ""]
+        lines += [verdict(m, r) for m, r in self.results.items()]
+        compared = comparison(self.results)
+        if compared:
+            lines.append(compared)
+        return "\n".join(lines + self._path_lines())
 
     def __repr__(self) -> str:
         sets = ", ".join(f"{m}: {r.feasible}" for m, r in self.results.items())
         return f"<JobResult {self.job.name!r}: {sets}>"
 
     def _repr_markdown_(self) -> str:
-        from ..report import job_markdown
+        """A short Markdown summary, as Jupyter shows it."""
+        job = self.job
+        lines = [
+            f"**dynscale job `{job.name}`**" + (f": {job.description}" if job.description else ""),
+            "",
+        ]
+        lines += [f"- {label}: {text}" for label, text in job.summary()[:-1]]
+        table = markdown_table(self.results, None, job.robot.joint_names)
+        lines += [f"- scaling: {self.mode}", "", table, ""]
+        lines += [f"- {verdict(m, r)}" for m, r in self.results.items()]
+        compared = comparison(self.results)
+        if compared:
+            lines.append(f"- {compared}")
+        lines += [f"- {line}" for line in self._path_lines()]
+        return "\n".join(lines)
 
-        return job_markdown(self)
+    def _path_lines(self) -> list[str]:
+        """A path job's blend sensitivity and segments, one line each ([] for other jobs)."""
+        lines = self.blend.lines() if self.blend is not None else []
+        for i, seg in enumerate(self.segments):
+            ends = ", ".join(f"{m} λ_max {v:.6g}" for m, v in seg["lambda_max"].items())
+            lines.append(f"segment {i + 1} (t = {seg['start']:.4g}-{seg['end']:.4g} s): {ends}")
+        return lines
 
 
 def _outside(result: ScalingResult, why: str) -> ScalingResult:
@@ -550,15 +572,17 @@ def load_job(path: str | Path) -> Job:
     path = file_path("path", path, "a job file")
     data = read_job_file(path)
     try:
-        job = job_from_dict(data, base=path.parent, name=path.stem)
+        return job_from_dict(data, base=path.parent, name=path.stem, path=path)
     except JobFileError as e:
         raise type(e)(e.detail, field=e.field, path=path) from e
-    object.__setattr__(job, "path", path)
-    return job
 
 
 def job_from_dict(
-    data: Mapping[str, Any], *, base: str | Path | None = None, name: str = "job"
+    data: Mapping[str, Any],
+    *,
+    base: str | Path | None = None,
+    name: str = "job",
+    path: Path | None = None,
 ) -> Job:
     """Build a :class:`Job` from a parsed job file (the dict ``tomllib`` returns).
 
@@ -570,6 +594,8 @@ def job_from_dict(
         Folder that relative paths are read from (default: the working directory).
     name : str
         Name used when ``data`` has none.
+    path : Path, optional
+        The job file ``data`` was read from (:attr:`Job.path`, for reports).
 
     Examples
     --------
@@ -595,7 +621,7 @@ def job_from_dict(
     if payload_t is not None:
         robot, text = read_payload(payload_t, robot)
         source += f", {text}"
-    models = _as_models(data.get("models", ["elastic", "rigid"]))
+    models = as_models(data.get("models", MODELS))
     # sampled data must resolve q⁽⁴⁾ for the elastic model, q̈ for the rigid one (q⁽³⁾ for jerk)
     order = 4 if "elastic" in models else 3 if "jerk" in limits_t else 2
     trajectory, traj_source = read_trajectory(traj_t, robot, base, order, robot_locked(robot_t))
@@ -617,5 +643,6 @@ def job_from_dict(
         description=description,
         robot_source=source,
         trajectory_source=traj_source,
+        path=path,
         positions=position,
     )
