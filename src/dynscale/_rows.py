@@ -11,7 +11,15 @@ from .feasible import RowSets, solve_compact
 from .limits import LimitRows, limit_ratio
 from .polynomials import polyval
 
-__all__ = ["Rows", "densify", "excess", "max_excess", "solved_rows"]
+__all__ = [
+    "Rows",
+    "densify",
+    "excess",
+    "local_maxima",
+    "neighbours",
+    "slot_series",
+    "solved_rows",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,6 +119,36 @@ def excess(rows: Rows, lam: float, mask: np.ndarray | None = None) -> np.ndarray
     return limit_ratio(polyval(c, lam), lo, hi) - 1.0
 
 
-def max_excess(rows: Rows, lams: np.ndarray, mask: np.ndarray | None = None) -> float:
-    """Largest :func:`excess` over the rows (of ``mask``) and the λ; 0 when all are met."""
-    return max([0.0, *(float(excess(rows, lam, mask).max(initial=-np.inf)) for lam in lams)])
+def slot_series(
+    rows: Rows, n_samples: int, dof: int, lam: float, joint: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The :func:`excess` of the rows at λ as one time series per slot: the slots (b·n + j
+    for joint j of limit block b) and their series, shape (slots, S); every slot, or those
+    of one joint. The rows are stacked block by block, each sample by sample and joint by
+    joint (every block holds S × n rows)."""
+    if joint is None:
+        values = excess(rows, lam).reshape(-1, n_samples, dof).transpose(0, 2, 1)
+        series = values.reshape(-1, n_samples)
+        return np.arange(series.shape[0]), series
+    series = excess(rows, lam, rows.joint == joint).reshape(-1, n_samples)
+    return np.arange(series.shape[0]) * dof + joint, series
+
+
+def neighbours(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The left and right neighbours of each value along the last axis (an end is its own
+    neighbour on its open side)."""
+    padded = np.concatenate([values[..., :1], values, values[..., -1:]], axis=-1)
+    return padded[..., :-2], padded[..., 2:]
+
+
+def local_maxima(values: np.ndarray) -> np.ndarray:
+    """Where a value along the last axis is at least both its neighbours (the peaks of a
+    sampled series, ends included): the candidates of an exchange step.
+
+    Examples
+    --------
+    >>> local_maxima(np.array([3.0, 1.0, 2.0, 2.0, 0.0])).tolist()
+    [True, False, True, True, False]
+    """
+    left, right = neighbours(values)
+    return (values >= left) & (values >= right)
