@@ -1,18 +1,25 @@
-"""Benchmark rows of :func:`dynscale.timing.optimize_timing` (issue 12's targets).
+"""Benchmark rows of :func:`dynscale.timing.optimize_timing` against TOPP-RA (issue 20).
 
 ``python benchmarks/bench_optimize.py`` prints the rows; :func:`bench_optimize_rows` returns
-them as ``run.Row`` for ``benchmarks/run.py``. Each run is a fresh subprocess (its peak RSS
-is measured), with the default options, as ``dynscale optimize`` runs them:
+them as ``run.Row`` for ``benchmarks/run.py``. Each path runs in a fresh subprocess (its peak
+RSS is measured), with the library's default options:
 
-* Panda (``examples/panda.toml``), elastic and rigid: wall time of ``optimize_timing`` (the
-  uniform optimum, the table, the levels, the continuous certificate and the simulation) and
-  its T against the converged optimum (a long run at 384 intervals, recorded below);
-* Case II elastic: wall time and T;
-* Case I elastic: the time until a level's certified T is ≤ 0.2886 s (``target``).
+* four paths, each against TOPP-RA's rigid optimum measured in the same process
+  (:func:`dynscale.timing.toppra_rigid`: TOPP-RA 0.6, ConstAccel parametrizer, interpolation
+  discretization, N = 2000 intervals, the rotor inertia in the rigid rows as armature; the
+  best of 3 warm runs): the Panda line (``examples/panda.toml``), the Panda through 4
+  waypoints (``examples/panda_path.toml``), the UR5 through 5 (``examples/ur5_tour.toml``)
+  and the Panda through 12 (``examples/panda_tour.toml``, 6.4 rad). Target: dynscale's
+  rigid and elastic runs each take at most 10 times TOPP-RA's time, both certified, and the
+  rigid T is at most 0.5 % above TOPP-RA's;
+* growth: the rigid optimum of Panda paths through 3, 6, 12 and 24 waypoints (the tour's
+  waypoints, repeated), time per path segment against the linear extrapolation of the best
+  time per segment at a smaller size (≤ 1.3×);
+* Case II and Case I elastic, as before: Case II's time and T, and the time until a level's
+  certified T of Case I is ≤ 0.2886 s, against the times recorded in issue 12.
 
-The baselines are the previous implementation's times recorded in issue 12 on this machine
-(it was replaced, not kept behind an option): Panda ~60-77 s for both models, stopped by its
-50 s limit, 1.0 GB; Case II ~30 s, T = 0.97873 s; Case I 5.6 s to T ≤ 0.2886 s.
+``--only NAME`` runs the rows whose name contains NAME (``python bench_optimize.py --only
+ur5``).
 """
 
 from __future__ import annotations
@@ -26,81 +33,117 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-PANDA = HERE.parent / "examples" / "panda.toml"
+EXAMPLES = HERE.parent / "examples"
 
-#: Converged optima of the Panda job: the best certified T of a long run (384 intervals,
-#: levels = 6, level_rtol = 0), s. The default run is compared with these. (The NLP's T at
-#: 192 intervals: 0.232562 and 0.230768 s; each doubling gains a third to a half of the
-#: last, so the limits are about 0.23233 and 0.23033 s.)
-PANDA_CONVERGED = {"elastic": 0.232398, "rigid": 0.230543}
-
-#: The previous implementation's time per model, s, recorded in issue 12. The Panda's ~60-77 s
-#: were for both models together: half of 60 s each is an estimate, and its ratio says so.
-RECORDED = {
-    "panda elastic": 30.0,
-    "panda rigid": 30.0,
-    "case II elastic": 30.0,
-    "case I elastic": 5.6,
+#: The paths set against TOPP-RA: row name -> job file.
+PATHS = {
+    "panda line": "panda.toml",
+    "panda 4 waypoints": "panda_path.toml",
+    "ur5 5 waypoints": "ur5_tour.toml",
+    "panda 12 waypoints": "panda_tour.toml",
 }
+#: Waypoint counts of the growth rows (rigid model).
+GROWTH = (3, 6, 12, 24)
+RATIO_MAX = 10.0  # dynscale's time / TOPP-RA's, at most
+RIGID_GAP = 0.005  # dynscale's rigid T above TOPP-RA's, at most
+GROWTH_MAX = 1.3  # time per segment against the linear extrapolation, at most
 
-TARGETS = {
-    # name: (seconds, T at most, baseline text)
-    "panda elastic": (10.0, None, "~60-77 s both models, time limit hit, 1.0 GB (recorded)"),
-    "panda rigid": (10.0, None, "(in the ~60-77 s above, recorded)"),
-    "case II elastic": (5.0, 0.976, "~30 s, T = 0.97873 s (recorded)"),
-    "case I elastic": (1.5, 0.2886, "5.6 s to T ≤ 0.2886 s (recorded)"),
+#: The previous implementation's times recorded in issue 12 on this machine.
+CASES = {
+    # name: (seconds, T at most, recorded seconds, baseline text)
+    "case II elastic": (5.0, 0.976, 30.0, "~30 s, T = 0.97873 s (recorded)"),
+    "case I elastic": (1.5, 0.2886, 5.6, "5.6 s to T ≤ 0.2886 s (recorded)"),
 }
 MEMORY_MB = 500.0
 
 
-def _one(name: str) -> dict:
-    """Run one case in this process; the measurements as a dict."""
+def _peak_mb() -> float:
     import resource
 
-    import dynscale
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _timed(robot, path, lims, model: str, **kwargs) -> dict:
     from dynscale.timing import optimize_timing
 
-    if name.startswith("panda"):
-        from dynscale.io import load_job
-
-        job = load_job(PANDA)
-        robot, path, lims = job.robot, job.trajectory, tuple(job.limits)
-    else:
-        case = dynscale.paper_case(name.split()[1])
-        robot, path, lims = case.robot, case.trajectory, case.limits
-    model = name.split()[-1]
-    kwargs: dict = {}
-    stamps: list[float] = []
-    start = time.perf_counter()
-
-    def progress(line: str) -> None:
-        if line.startswith("level"):
-            stamps.append(time.perf_counter() - start)
-
-    if name == "case I elastic":
-        kwargs = dict(target=TARGETS[name][1], simulate=False, levels=4)
-    res = optimize_timing(robot, path, lims, model=model, progress=progress, **kwargs)
-    total = time.perf_counter() - start
-    if name == "case I elastic":
-        total = next(
-            (
-                t
-                for t, lv in zip(stamps, res.levels, strict=False)
-                if lv.certified_T <= TARGETS[name][1]
-            ),
-            float("inf"),
-        )
+    start, cpu = time.perf_counter(), time.process_time()
+    res = optimize_timing(robot, path, lims, model=model, **kwargs)
     return {
         "T": res.T,
         "certified": bool(res.certified),
-        "seconds": total,
-        "levels": [(lv.intervals, lv.T, lv.solve_time) for lv in res.levels],
-        "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        "simulated": res.simulation is not None,
+        "seconds": time.perf_counter() - start,
+        "cpu": time.process_time() - cpu,
+        "levels": [(lv.intervals, lv.T, lv.solve_time, lv.certified_T) for lv in res.levels],
     }
 
 
+def _toppra(robot, path, lims) -> dict:
+    from dynscale.timing import toppra_rigid
+
+    topp, times, cpu = None, [], []
+    for _ in range(4):  # the first run warms the caches
+        start, cpu0 = time.perf_counter(), time.process_time()
+        topp = toppra_rigid(robot, path, lims, gridpoints=2001)
+        times.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - cpu0)
+    assert topp is not None and topp.success, "TOPP-RA found no timing"
+    return {"T": topp.T, "seconds": min(times[1:]), "cpu": min(cpu[1:])}
+
+
+def tour_path(waypoints: int):
+    """A Panda path through ``waypoints`` of the 12-waypoint tour's points, repeated."""
+    import tomllib
+
+    from dynscale import SplineTrajectory
+
+    table = tomllib.loads((EXAMPLES / "panda_tour.toml").read_text())["trajectory"]
+    loop = np.array(table["waypoints"], dtype=float)[:-1]  # the tour ends where it starts
+    points = loop[np.arange(waypoints) % loop.shape[0]]
+    return SplineTrajectory(0.5 * np.arange(waypoints), points, degree=5, rest=True)
+
+
+def _one(name: str) -> dict:
+    """Run one row's measurements in this process."""
+    import dynscale
+    from dynscale.io import load_job
+
+    if name in PATHS:
+        job = load_job(EXAMPLES / PATHS[name])
+        robot, path, lims = job.robot, job.trajectory, tuple(job.limits)
+        out = {"toppra": _toppra(robot, path, lims)}
+        for model in ("rigid", "elastic"):
+            out[model] = _timed(robot, path, lims, model)
+    elif name.startswith("growth"):
+        job = load_job(EXAMPLES / "panda_tour.toml")
+        path = tour_path(int(name.split()[1]))
+        out = {"rigid": _timed(job.robot, path, tuple(job.limits), "rigid", simulate=False)}
+    else:
+        case = dynscale.paper_case(name.split()[1])
+        target = CASES[name][1]
+        stamps: list[float] = []
+        start = time.perf_counter()
+
+        def progress(line: str) -> None:
+            if line.startswith("level"):
+                stamps.append(time.perf_counter() - start)
+
+        kwargs: dict = {"progress": progress}
+        if name == "case I elastic":
+            kwargs.update(target=target, simulate=False, levels=4)
+        m = _timed(case.robot, case.trajectory, case.limits, "elastic", **kwargs)
+        if name == "case I elastic":  # until the first level certified at the target
+            m["seconds"] = next(
+                (t for t, lv in zip(stamps, m["levels"], strict=False) if lv[3] <= target),
+                float("inf"),
+            )
+        out = {"elastic": m}
+    out["rss_mb"] = _peak_mb()
+    return out
+
+
 def measure(name: str) -> dict:
-    """Run one case in a fresh interpreter (for its own peak memory)."""
+    """Run one row in a fresh interpreter (for its own peak memory)."""
     out = subprocess.run(
         [sys.executable, str(Path(__file__).resolve()), "--one", name],
         capture_output=True,
@@ -110,60 +153,115 @@ def measure(name: str) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def _row_values(name: str, m: dict) -> tuple[str, bool]:
-    seconds, t_max, _ = TARGETS[name]
-    met = m["certified"] and m["seconds"] <= seconds and m["rss_mb"] <= MEMORY_MB
-    note = f"T = {m['T']:.6f} s, peak {m['rss_mb']:.0f} MB"
-    if t_max is not None:
-        met = met and m["T"] <= t_max
-    model = name.split()[-1]
-    if name.startswith("panda"):
-        best = PANDA_CONVERGED[model]
-        if best is not None:
-            gap = m["T"] / best - 1.0
-            note += f", {100 * gap:.2f} % above the converged {best:.6f} s"
-            met = met and gap <= 0.005
+def _levels(m: dict) -> str:
+    return ", ".join(f"{n}: {T:.5f} s in {t:.1f} s" for n, T, t, _ in m["levels"])
+
+
+def path_row(name: str, m: dict, fmt_time) -> tuple:
+    """(name, ours, baseline, ratio, target, met, note) of a path against TOPP-RA."""
+    topp, rigid, elastic = m["toppra"], m["rigid"], m["elastic"]
+    ratios = [rigid["seconds"] / topp["seconds"], elastic["seconds"] / topp["seconds"]]
+    gap = rigid["T"] / topp["T"] - 1.0
+    met = (
+        max(ratios) <= RATIO_MAX
+        and gap <= RIGID_GAP
+        and all(x["certified"] and x["simulated"] for x in (rigid, elastic))
+        and m["rss_mb"] <= MEMORY_MB
+    )
+    ours = (
+        f"rigid {rigid['T']:.4f} s in {fmt_time(rigid['seconds'])}, "
+        f"elastic {elastic['T']:.4f} s in {fmt_time(elastic['seconds'])}"
+    )
+    elastic_gap = elastic["T"] / topp["T"] - 1.0
+    note = (
+        f"rigid T {100 * gap:+.2f} % from TOPP-RA's, elastic T {100 * elastic_gap:+.2f} %; "
+        f"CPU rigid {rigid['cpu']:.1f} s, elastic {elastic['cpu']:.1f} s, "
+        f"TOPP-RA {topp['cpu']:.2f} s; peak {m['rss_mb']:.0f} MB; "
+        f"levels (NLP T, time) rigid: {_levels(rigid)}; elastic: {_levels(elastic)}"
+    )
+    return (
+        f"optimize vs TOPP-RA ({name})",
+        ours,
+        f"TOPP-RA rigid {topp['T']:.4f} s in {fmt_time(topp['seconds'])}",
+        f"{ratios[0]:.1f}× / {ratios[1]:.1f}×",
+        f"≤ {RATIO_MAX:g}× its time, rigid T ≤ +{100 * RIGID_GAP:g} %",
+        met,
+        note,
+    )
+
+
+def growth_rows(ms: dict[int, dict], fmt_time) -> list[tuple]:
+    """Rows of the rigid optimum's time per path segment at growing waypoint counts."""
+    rows, best = [], None
+    for n in sorted(ms):
+        m = ms[n]["rigid"]
+        per = m["seconds"] / (n - 1)
+        ours = f"{fmt_time(m['seconds'])} ({fmt_time(per)}/segment), T = {m['T']:.4f} s"
+        note = f"levels: {_levels(m)}"
+        if best is None:
+            rows.append((f"growth: optimize, {n} waypoints", ours, "—", "—", "(first)", True, note))
         else:
-            met = False
-    levels = ", ".join(f"{n}: {T:.5f} s in {t:.1f} s" for n, T, t in m["levels"])
-    return f"{note}; each level's NLP T and time: {levels}", met
-
-
-def bench_optimize_rows() -> list:
-    """The rows for ``benchmarks/run.py``."""
-    sys.path.insert(0, str(HERE))
-    from run import Row, fmt_time
-
-    rows = []
-    for name, (seconds, t_max, baseline) in TARGETS.items():
-        m = measure(name)
-        note, met = _row_values(name, m)
-        target = f"≤ {seconds:g} s" + (f", T ≤ {t_max} s" if t_max else ", within 0.5 %")
-        ratio = "—"
-        if np.isfinite(m["seconds"]):
-            est = " (est.)" if name.startswith("panda") else ""
-            ratio = f"{RECORDED[name] / m['seconds']:.1f}× faster{est}"
-        rows.append(
-            Row(f"optimize ({name})", fmt_time(m["seconds"]), baseline, ratio, target, met, note)
-        )
+            ratio = per / best[1]
+            rows.append(
+                (
+                    f"growth: optimize, {n} waypoints",
+                    ours,
+                    f"{fmt_time(best[1] * (n - 1))} (linear from {best[0]})",
+                    f"{ratio:.2f}× per segment",
+                    f"≤ {GROWTH_MAX:g}× (linear)",
+                    ratio <= GROWTH_MAX and m["certified"],
+                    note,
+                )
+            )
+        if best is None or per < best[1]:
+            best = (n, per)
     return rows
 
 
-def bench_optimize():
-    """The Case I row alone (what ``run.py`` appended before the four rows)."""
-    return bench_optimize_rows()[-1]
+def case_row(name: str, m: dict, fmt_time) -> tuple:
+    seconds, t_max, recorded, baseline = CASES[name]
+    e = m["elastic"]
+    met = e["certified"] and e["seconds"] <= seconds and e["T"] <= t_max
+    ratio = f"{recorded / e['seconds']:.1f}× faster" if np.isfinite(e["seconds"]) else "—"
+    note = f"T = {e['T']:.6f} s, peak {m['rss_mb']:.0f} MB; levels: {_levels(e)}"
+    target = f"≤ {seconds:g} s, T ≤ {t_max} s"
+    return (f"optimize ({name})", fmt_time(e["seconds"]), baseline, ratio, target, met, note)
+
+
+def row_names() -> list[str]:
+    return [*PATHS, *(f"growth {n}" for n in GROWTH), *CASES]
+
+
+def bench_rows(only: str = "") -> list[tuple]:
+    """Every row (or those whose name contains ``only``) as tuples of ``run.Row``'s fields."""
+    sys.path.insert(0, str(HERE))
+    from run import fmt_time
+
+    names = [n for n in row_names() if only in n]
+    ms = {name: measure(name) for name in names}
+    rows = [path_row(n, ms[n], fmt_time) for n in PATHS if n in ms]
+    growth = {int(n.split()[1]): m for n, m in ms.items() if n.startswith("growth")}
+    rows += growth_rows(growth, fmt_time) if growth else []
+    rows += [case_row(n, ms[n], fmt_time) for n in CASES if n in ms]
+    return rows
+
+
+def bench_optimize_rows(only: str = "") -> list:
+    """The rows for ``benchmarks/run.py``."""
+    from run import Row
+
+    return [Row(*row) for row in bench_rows(only)]
 
 
 def main() -> int:
     if len(sys.argv) == 3 and sys.argv[1] == "--one":
         print(json.dumps(_one(sys.argv[2])))
         return 0
+    only = sys.argv[2] if len(sys.argv) == 3 and sys.argv[1] == "--only" else ""
     ok = True
-    for name in TARGETS:
-        m = measure(name)
-        note, met = _row_values(name, m)
+    for name, ours, base, ratio, target, met, note in bench_rows(only):
         ok &= met
-        print(f"{name}: {m['seconds']:.2f} s, {'met' if met else 'MISSED'}; {note}")
+        print(f"{name}: {ours}; {base}; {ratio}; {target}: {'met' if met else 'MISSED'}; {note}")
     return 0 if ok else 1
 
 

@@ -9,9 +9,9 @@ and its baseline measured in the same run, on the same data. Rows:
 * ``feasible``: :func:`dynscale.feasible.solve_rows` on the Panda's 1000 × 7 motor-torque
   quartics with both bounds, against a per-row ``numpy.roots`` loop with the same interval
   logic (timed on a subset of the rows and scaled per row; both results are compared);
-* ``optimize``: :func:`dynscale.optimize_timing` on Case I (elastic), the wall-clock time
-  until the certified T meets the issue's target 0.290 s (uniform optimum 0.3943 s), and the
-  time of each refinement level (``benchmarks/bench_optimize.py``);
+* ``optimize``: :func:`dynscale.optimize_timing`, rigid and elastic, on four paths against
+  TOPP-RA's rigid optimum in the same process, its time against path length, and Case II
+  and Case I (``benchmarks/bench_optimize.py``);
 * ``compile``: the first ``dynscale scale examples/case1.toml`` with an empty and with a
   warm numba cache, each in a fresh process (``benchmarks/bench_compile.py``);
 * ``sweep``: ``dynscale sweep`` throughput on a local cluster of 2 workers against a serial
@@ -26,7 +26,8 @@ and its baseline measured in the same run, on the same data. Rows:
   (``benchmarks/bench_io.py``).
 
 Options: ``--quick`` (fewer repeats, growth up to 10,000 samples), ``--markdown PATH`` (also
-write the table and the machine to PATH).
+write the table and the machine to PATH), ``--only GROUP`` (run only that group of rows:
+jets, feasible, growth, memory, cli, io, compile, optimize or sweep; repeatable).
 """
 
 from __future__ import annotations
@@ -418,10 +419,51 @@ def bench_memory(samples: int) -> Row:
     )
 
 
+#: The groups of rows, in the order they run (``--only`` picks some).
+GROUPS = ("memory", "jets", "feasible", "growth", "cli", "io", "compile", "optimize", "sweep")
+
+
+def io_rows(quick: bool) -> list[Row]:
+    try:
+        import rosbags  # noqa: F401  (the ros extra)
+        import yaml  # noqa: F401
+    except ImportError:
+        print("io rows skipped: the ros extra (rosbags, PyYAML) is not installed", file=sys.stderr)
+        return []
+    from bench_io import bench_io
+
+    return bench_io(3 if quick else 7)
+
+
+def optimize_rows() -> list[Row]:
+    try:
+        import casadi  # noqa: F401  (the optimize extra)
+    except ImportError:
+        print("optimize rows skipped: casadi is not installed", file=sys.stderr)
+        return []
+    from bench_optimize import bench_optimize_rows
+
+    return bench_optimize_rows()
+
+
+def sweep_rows(quick: bool) -> list[Row]:
+    try:
+        import distributed  # noqa: F401  (the sweep extra)
+    except ImportError:
+        print("sweep rows skipped: distributed is not installed", file=sys.stderr)
+        return []
+    from bench_sweep import bench_sweep
+
+    return bench_sweep(quick)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats, smaller growth")
     parser.add_argument("--markdown", type=Path, help="also write the results to this file")
+    parser.add_argument(
+        "--only", action="append", choices=GROUPS, help="run only this group of rows (repeatable)"
+    )
     parser.add_argument("--child-memory", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child_memory:
@@ -432,43 +474,33 @@ def main(argv: list[str] | None = None) -> int:
     robot, model = panda()
     repeats = 7 if args.quick else 31
     sizes = [100, 1000, 10_000] if args.quick else [100, 1000, 10_000, 100_000]
-    memory = bench_memory(10_000 if args.quick else MEMORY_SAMPLES)  # while this one is small
-    rows = [bench_jets(robot, model, repeats)]
-    rows.append(bench_feasible(robot, model, repeats, subset=200 if args.quick else 1000))
-    rows += bench_growth(robot, model, sizes)
-    rows.append(memory)
-    from bench_cli import bench_cli
+    wanted = set(args.only or GROUPS)
+    rows: list[Row] = []
+    memory = None
+    if "memory" in wanted:
+        memory = bench_memory(10_000 if args.quick else MEMORY_SAMPLES)  # while this one is small
+    if "jets" in wanted:
+        rows.append(bench_jets(robot, model, repeats))
+    if "feasible" in wanted:
+        rows.append(bench_feasible(robot, model, repeats, subset=200 if args.quick else 1000))
+    if "growth" in wanted:
+        rows += bench_growth(robot, model, sizes)
+    if memory is not None:
+        rows.append(memory)
+    if "cli" in wanted:
+        from bench_cli import bench_cli
 
-    rows += bench_cli(5 if args.quick else 11)
-    try:
-        import rosbags  # noqa: F401  (the ros extra)
-        import yaml  # noqa: F401
-    except ImportError:
-        print("io rows skipped: the ros extra (rosbags, PyYAML) is not installed", file=sys.stderr)
-    else:
-        from bench_io import bench_io
+        rows += bench_cli(5 if args.quick else 11)
+    if "io" in wanted:
+        rows += io_rows(args.quick)
+    if "compile" in wanted:
+        from bench_compile import bench_compile
 
-        rows += bench_io(3 if args.quick else 7)
-
-    from bench_compile import bench_compile
-
-    rows += bench_compile()
-    try:
-        import casadi  # noqa: F401  (the optimize extra)
-    except ImportError:
-        print("optimize row skipped: casadi is not installed", file=sys.stderr)
-    else:
-        from bench_optimize import bench_optimize_rows
-
-        rows += bench_optimize_rows()
-    try:
-        import distributed  # noqa: F401  (the sweep extra)
-    except ImportError:
-        print("sweep rows skipped: distributed is not installed", file=sys.stderr)
-    else:
-        from bench_sweep import bench_sweep
-
-        rows += bench_sweep(args.quick)
+        rows += bench_compile()
+    if "optimize" in wanted:
+        rows += optimize_rows()
+    if "sweep" in wanted:
+        rows += sweep_rows(args.quick)
 
     text = "\n".join(["Machine:", *(f"- {x}" for x in info), "", table(rows)])
     print(text)

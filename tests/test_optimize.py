@@ -655,7 +655,7 @@ def test_a_coarse_level_is_certified_when_it_could_beat_the_best():
     from types import SimpleNamespace
 
     from dynscale.timing import TimingOptions
-    from dynscale.timing.driver import _best_with_coarse
+    from dynscale.timing.driver import _best_with_coarse, _Candidate
 
     case = paper_case("I")
     run = optimize_timing(
@@ -669,11 +669,11 @@ def test_a_coarse_level_is_certified_when_it_could_beat_the_best():
         model="elastic",
         opts=TimingOptions(),
     )
-    slow = (False, run.uniform_T, None, None)
+    slow = _Candidate(True, law.with_duration(run.uniform_T), run.check)
     won = _best_with_coarse(prob, slow, [(law, points)])
-    assert won is not slow and not won[0] and law.duration <= won[1] < run.uniform_T
-    assert won[3].max_ratio <= 1.0 + 1e-6  # certified on the dense grid
-    fast = (False, 0.5 * law.duration, None, None)
+    assert won is not slow and won.certified and law.duration <= won.T < run.uniform_T
+    assert won.check.max_ratio <= 1.0 + 1e-6  # certified on the dense grid
+    fast = _Candidate(True, law.with_duration(0.5 * law.duration), run.check)
     assert _best_with_coarse(prob, fast, [(law, points)]) is fast
 
 

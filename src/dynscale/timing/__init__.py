@@ -18,7 +18,14 @@ The stages, one module each:
 CasADi and toppra are imported only when a function needs them.
 """
 
-from .compare import ToppraResult, elastic_ratio, toppra_json, toppra_timing, toppra_torque_ratios
+from .compare import (
+    ToppraResult,
+    elastic_ratio,
+    toppra_json,
+    toppra_rigid,
+    toppra_timing,
+    toppra_torque_ratios,
+)
 from .driver import bounds_on_timing, optimize_timing
 from .options import IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, RESTS, TimingOptions
 from .polynomials import (
@@ -61,6 +68,7 @@ __all__ = [
     "path_derivatives",
     "timing_polynomials",
     "toppra_json",
+    "toppra_rigid",
     "toppra_timing",
     "toppra_torque_ratios",
     "torque_ratios",

@@ -8,6 +8,7 @@ elastic limit ratio of any timed motion (a rigid or a TOPP-RA timing). The text 
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
@@ -31,7 +32,14 @@ from .result import TimingResult
 from .rows import DenseCheck, dense_check, rows_of, torque_rows, value_poly
 from .spline import SplineTiming, TimedPath, uniform_knots
 
-__all__ = ["ToppraResult", "elastic_ratio", "toppra_json", "toppra_timing", "toppra_torque_ratios"]
+__all__ = [
+    "ToppraResult",
+    "elastic_ratio",
+    "toppra_json",
+    "toppra_rigid",
+    "toppra_timing",
+    "toppra_torque_ratios",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -217,22 +225,15 @@ def _fit_timing(t: np.ndarray, s: np.ndarray, intervals: int, degree: int = 7) -
     return SplineTiming(knots, coef, degree, T)
 
 
-def toppra_timing(
-    robot: ElasticRobot,
-    path: Trajectory,
-    limits: object,
-    gridpoints: int = 2001,
-    fit_intervals: int = 256,
+def toppra_rigid(
+    robot: ElasticRobot, path: Trajectory, limits: object, gridpoints: int = 2001
 ) -> ToppraResult | None:
-    """TOPP-RA's rigid time-optimal timing of the path, and what it asks of the elastic robot.
+    """TOPP-RA's rigid time-optimal timing of the path alone, without the elastic evaluation.
 
-    TOPP-RA (``pip install toppra``) solves the rigid problem exactly on a grid of the path:
-    every rigid limit row of the form a(s) s̈ + b(s) ṡ² + c(s) (motor torque without
-    viscous friction, link acceleration) and every speed row (link or motor velocity) is
-    passed on; rows it cannot take are listed under "ignored". Its timing has piecewise-
-    constant s̈, so q⁽³⁾ and q⁽⁴⁾, which the elastic motor torque contains, are not defined;
-    the elastic demand is evaluated on a C⁶ spline fit of its s(t) (``fit_intervals`` knot
-    intervals of degree 7, the fit error reported), with the core's dynamics.
+    The fields of :func:`toppra_timing` up to ``rigid_ratio`` (and ``speed_cap``,
+    ``capped_span``); the elastic ones are None. :func:`~dynscale.timing.optimize_timing`
+    starts from it: it costs TOPP-RA's solve and one rigid check (measured on the Panda
+    job: 0.45 s of the 1.0 s of :func:`toppra_timing`).
 
     Parameters
     ----------
@@ -242,13 +243,11 @@ def toppra_timing(
     limits : Limit, sequence of Limit, or array_like (n,)
     gridpoints : int
         Points of TOPP-RA's path grid (interpolation discretization).
-    fit_intervals : int
-        Knot intervals of the spline fit used for the elastic evaluation.
 
     Returns
     -------
     ToppraResult or None
-        None when ``toppra`` is not installed (the only case without a result).
+        None when ``toppra`` is not installed.
     """
     try:
         import toppra as ta
@@ -330,17 +329,6 @@ def toppra_timing(
     coeffs, lo, hi, _, _ = rows_of(lims, poly, s_chk)
     values = np.einsum("srm,sm->sr", coeffs, monomial_values(timing))
     rigid_ratio = float(limit_ratio(values, lo, hi).max())
-    _, lims_e = check_problem(robot, path, limits, "elastic")
-    by_fit = []
-    for n in (max(8, fit_intervals // 4), fit_intervals):
-        law = _fit_timing(t, grid, n)
-        fit_error = float(np.max(np.abs(law.derivatives(t)[0] - grid)))
-        check = dense_check(
-            robot, TimedPath(path, law), lims_e, "elastic", np.linspace(0.0, T, 20001)
-        )
-        torque = np.array([k == "torque" for k in check.kinds])
-        u_ratio = float(check.ratio[:, torque].max()) if torque.any() else float("nan")
-        by_fit.append((n, fit_error, check.max_ratio, u_ratio))
     return ToppraResult(
         success=True,
         ignored=tuple(ignored),
@@ -352,14 +340,68 @@ def toppra_timing(
         sdot=sd,
         sddot=sdd,
         rigid_ratio=rigid_ratio,
+        speed_cap=float(np.sqrt(x_cap)),
+        capped_span=float(np.sum(np.diff(grid)[capped[:-1] & capped[1:]])),
+    )
+
+
+def toppra_timing(
+    robot: ElasticRobot,
+    path: Trajectory,
+    limits: object,
+    gridpoints: int = 2001,
+    fit_intervals: int = 256,
+) -> ToppraResult | None:
+    """TOPP-RA's rigid time-optimal timing of the path, and what it asks of the elastic robot.
+
+    TOPP-RA (``pip install toppra``) solves the rigid problem exactly on a grid of the path:
+    every rigid limit row of the form a(s) s̈ + b(s) ṡ² + c(s) (motor torque without
+    viscous friction, link acceleration) and every speed row (link or motor velocity) is
+    passed on; rows it cannot take are listed under "ignored". Its timing has piecewise-
+    constant s̈, so q⁽³⁾ and q⁽⁴⁾, which the elastic motor torque contains, are not defined;
+    the elastic demand is evaluated on a C⁶ spline fit of its s(t) (``fit_intervals`` knot
+    intervals of degree 7, the fit error reported), with the core's dynamics.
+
+    Parameters
+    ----------
+    robot : ElasticRobot
+    path : Trajectory
+        Read as a path, as in :func:`optimize_timing`.
+    limits : Limit, sequence of Limit, or array_like (n,)
+    gridpoints : int
+        Points of TOPP-RA's path grid (interpolation discretization).
+    fit_intervals : int
+        Knot intervals of the spline fit used for the elastic evaluation.
+
+    Returns
+    -------
+    ToppraResult or None
+        None when ``toppra`` is not installed (the only case without a result).
+    """
+    rigid = toppra_rigid(robot, path, limits, gridpoints)
+    if rigid is None or not rigid.success:
+        return rigid
+    t, grid = np.asarray(rigid.t), np.asarray(rigid.s)
+    T = float(t[-1])
+    _, lims_e = check_problem(robot, path, limits, "elastic")
+    by_fit = []
+    for n in (max(8, fit_intervals // 4), fit_intervals):
+        law = _fit_timing(t, grid, n)
+        fit_error = float(np.max(np.abs(law.derivatives(t)[0] - grid)))
+        check = dense_check(
+            robot, TimedPath(path, law), lims_e, "elastic", np.linspace(0.0, T, 20001)
+        )
+        torque = np.array([k == "torque" for k in check.kinds])
+        u_ratio = float(check.ratio[:, torque].max()) if torque.any() else float("nan")
+        by_fit.append((n, fit_error, check.max_ratio, u_ratio))
+    return dataclasses.replace(
+        rigid,
         elastic_ratio=check.max_ratio,
         elastic_torque_ratio=u_ratio,
         fit_error=fit_error,
         timing=law,
         check=check,
         elastic_by_fit=tuple(by_fit),
-        speed_cap=float(np.sqrt(x_cap)),
-        capped_span=float(np.sum(np.diff(grid)[capped[:-1] & capped[1:]])),
     )
 
 

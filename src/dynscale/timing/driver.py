@@ -20,9 +20,11 @@ Formulation (CasADi + IPOPT):
   a grid 100× denser where the tabulated rows (:class:`~dynscale.timing.rows.RowSpline`, the
   NLP's model) find a violation (a 10× coarser grid first, while the violation is large),
   and re-solves warm-started; mesh refinement doubles the knots, each level warm-started by
-  exact knot insertion from the last; the first level starts from the uniform timing,
-  scaled to be feasible. The levels before the last are exchanged to a coarse tolerance
-  only (they give the next level its start).
+  exact knot insertion from the last, until a level shortens T by less than
+  ``level_rtol``; the first level starts from TOPP-RA's rigid optimum fitted in its spline
+  space (:func:`~dynscale.timing.compare.toppra_rigid`; the uniform timing without
+  toppra). The levels before the last are exchanged to a coarse tolerance only (they give
+  the next level its start).
 * The level a run ends at is checked independently of the NLP: the motion s ↦ q(s(t)) is
   evaluated on the dense grid by the core's dynamics (not the table) and, if a limit is
   exceeded there, the law is slowed uniformly by the largest λ ≤ 1 the core's scaling
@@ -38,24 +40,27 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, cast
 
 import numpy as np
+from scipy.interpolate import BSpline
 
 from .._problem import check_problem
 from .._progress import reporter
 from ..errors import InputError, InputTypeError
 from ..limits import Limit
 from ..model import ElasticRobot
+from ..polynomials import Model
 from ..scaling import solve_at
 from ..trajectory import Trajectory
 from .nlp import NormalizedRows, SlotNlp, Slots
 from .options import ACCEPTED, IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, TimingOptions
 from .polynomials import path_derivatives
 from .result import LevelStats, TimingResult
-from .rows import RowSpline, RowTable, dense_check, rest_reason, row_table
+from .rows import DenseCheck, RowSpline, RowTable, dense_check, rest_reason, row_table
 from .spline import (
     FIXED_POINTS,
     SplineTiming,
@@ -78,7 +83,7 @@ __all__ = ["bounds_on_timing", "optimize_timing"]
 SIM_PER_INTERVAL = 80
 
 
-def path_rests(path: Trajectory, tol: float = 1e-9) -> tuple[bool, bool]:
+def _path_rests(path: Trajectory, tol: float = 1e-9) -> tuple[bool, bool]:
     """Whether the path's derivatives 1..4 vanish at s = 0 and at s = 1."""
     d = path_derivatives(path, np.array([0.0, 1.0]))
     size = max(float(np.max(np.abs(path_derivatives(path, np.linspace(0, 1, 65))[1:]))), 1.0)
@@ -95,14 +100,25 @@ class _Problem:
     lims: tuple[Limit, ...]
     model: str
     table: RowTable
-    nlp_rows: NormalizedRows  # the table's rows as the NLP's constraints
-    rows: RowSpline  # the same rows in numpy, for the exchange scans
     fixed: tuple[int, int]
     opts: TimingOptions
     say: Callable[[str], None]
+    uniform_T: float  # the certified uniform optimum (inf when none is feasible)
+
+    @cached_property
+    def nlp_rows(self) -> NormalizedRows:
+        """The table's rows as the NLP's constraints."""
+        return NormalizedRows(self.table)
+
+    @cached_property
+    def rows(self) -> RowSpline:
+        """The same rows in numpy, for the exchange scans."""
+        return RowSpline.of(self.table)
 
 
-def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.ndarray, tol: float):
+def _solve_level(
+    prob: _Problem, law: SplineTiming, intervals: int, extra: np.ndarray, tol: float
+) -> _Run:
     """Exchange rounds of one level from ``law`` (in this level's spline space).
 
     The rounds stop when the scan's max ratio is ≤ 1 + ``tol``.
@@ -157,7 +173,7 @@ def _solve_level(prob: _Problem, law: SplineTiming, intervals: int, extra: np.nd
         )
         if excess <= tol or last:
             break
-        found = exchange_points(scan_ratio, scan, 1.0 + 0.5 * opts.exchange_tol, 4 * intervals)
+        found = _exchange_points(scan_ratio, scan, 1.0 + 0.5 * opts.exchange_tol, 4 * intervals)
         found_all.append(found)
         slots.add(found)
         # Restart inside the new constraints (slower by the excess): an interior point.
@@ -217,6 +233,34 @@ class _Run:
         )
 
 
+@dataclass(frozen=True, eq=False)
+class _Candidate:
+    """A law with its dense check; of two, the certified one of least T is the better."""
+
+    certified: bool
+    law: SplineTiming
+    check: DenseCheck
+
+    @property
+    def T(self) -> float:
+        return self.law.duration
+
+    def better(self, other: _Candidate) -> _Candidate:
+        return min(self, other, key=lambda c: (not c.certified, c.T))
+
+
+@dataclass(eq=False)
+class _Refinement:
+    """What the refinement levels found so far (updated level by level, then read once)."""
+
+    best: _Candidate
+    stats: list[LevelStats]
+    iterations: int = 0
+    status: str = ""  # IPOPT's, of the last solve
+    failure: str = ""  # why a level failed
+    ended: str = ""  # why the refinement ended before its last level
+
+
 def optimize_timing(
     robot: ElasticRobot,
     path: Trajectory,
@@ -255,123 +299,185 @@ def optimize_timing(
     points). "auto" does the same except at an end where the path itself is at rest
     (q', …, q'''' = 0 there, as for a trajectory read as a path): the motion is at rest there
     whatever σ' is, so only σ = 0 (or 1) is fixed and the law may leave the end at speed.
+
+    The levels double the knot intervals until a level shortens T by less than
+    ``level_rtol`` (or ``levels`` is reached, or the ``time_limit``); the first starts from
+    TOPP-RA's rigid optimum (``start = "toppra"``, when toppra is installed) fitted in its
+    spline space, so IPOPT refines a timing that is about 1 % from the answer.
     """
     import casadi  # noqa: F401  (fail early and clearly when the extra is missing)
 
     t_start = time.perf_counter()
     model, lims = check_problem(robot, path, limits, model)
+    opts = _options(options, overrides)
+    prob = _problem(robot, path, lims, model, opts, reporter(progress))
+    reason = rest_reason(prob.table)
+    if reason is not None:
+        return _failure(prob, reason, t_start)
+    prob.say(f"optimize ({model}): uniform optimum T = {prob.uniform_T:.6g} s")
+    law, best = _start(prob)
+    return _finish(prob, _refine(prob, law, best, t_start), t_start)
+
+
+def _options(options: object, overrides: dict[str, Any]) -> TimingOptions:
+    """``options`` (default ``TimingOptions()``) with the keyword ``overrides`` applied."""
     opts = options if options is not None else TimingOptions()
     if not isinstance(opts, TimingOptions):
         raise InputTypeError(f"options: expected a TimingOptions, got {type(opts).__name__}")
-    if overrides:
-        try:
-            opts = dataclasses.replace(opts, **overrides)
-        except TypeError as e:
-            raise InputTypeError(f"optimize_timing: {e}") from e
-    say = reporter(progress)
-    rests = path_rests(path) if opts.rest == "auto" else (False, False)
-    fixed = (1 if rests[0] else FIXED_POINTS, 1 if rests[1] else FIXED_POINTS)
-    uniform_T = uniform_optimum(robot, path, lims, model)
-    table = row_table(robot, path, lims, model, opts.table_samples, 0.5 * opts.rtol)
-    common = dict(model=model, uniform_T=uniform_T, robot=robot, limits=lims, tolerance=opts.rtol)
-    reason = rest_reason(table)
-    if reason is not None:
-        return _failure(reason, "", (), t_start, 0, **common)
-    nlp_rows, rows = NormalizedRows(table), RowSpline.of(table)
-    prob = _Problem(robot, path, lims, model, table, nlp_rows, rows, fixed, opts, say)
-    say(f"optimize ({model}): uniform optimum T = {uniform_T:.6g} s")
+    if not overrides:
+        return opts
+    try:
+        return dataclasses.replace(opts, **overrides)
+    except TypeError as e:
+        raise InputTypeError(f"optimize_timing: {e}") from e
 
-    degree, m = opts.degree, opts.points_per_interval
-    intervals = opts.initial_intervals
-    knots = uniform_knots(intervals, degree)
+
+def _problem(
+    robot: ElasticRobot,
+    path: Trajectory,
+    lims: tuple[Limit, ...],
+    model: str,
+    opts: TimingOptions,
+    say: Callable[[str], None],
+) -> _Problem:
+    rests = _path_rests(path) if opts.rest == "auto" else (False, False)
+    fixed = (1 if rests[0] else FIXED_POINTS, 1 if rests[1] else FIXED_POINTS)
+    uniform_T = _uniform_optimum(robot, path, lims, model)
+    table = row_table(robot, path, lims, model, opts.table_samples, 0.5 * opts.rtol)
+    return _Problem(robot, path, lims, model, table, fixed, opts, say, uniform_T)
+
+
+def _start(prob: _Problem) -> tuple[SplineTiming, _Candidate]:
+    """The first level's start, and the first candidate: the uniform timing in the spline
+    space, slowed to be feasible (the result is never worse than the uniform timing)."""
+    opts, fixed, degree = prob.opts, prob.fixed, prob.opts.degree
+    knots = uniform_knots(opts.initial_intervals, degree)
     free = free_points(greville(knots, degree), fixed)
-    start_T = uniform_T if np.isfinite(uniform_T) else path.duration
-    # Start from the uniform timing in the spline space, slowed to be feasible.
-    start = spline_law(knots, free, degree, start_T, fixed)
-    # The start is a candidate too: the result is never worse than the uniform timing.
-    best, _ = _candidate(prob, start, m * intervals)
-    failure, status, total_iter = "", "", 0
-    stats: list[LevelStats] = []
-    extra = np.empty(0)
-    nlp_T, law = np.inf, best[2]
+    start_T = prob.uniform_T if np.isfinite(prob.uniform_T) else prob.path.duration
+    uniform = spline_law(knots, free, degree, start_T, fixed)
+    best, _ = _candidate(prob, uniform, opts.points_per_interval * opts.initial_intervals)
+    law = _toppra_law(prob, knots) if opts.start == "toppra" else None
+    return (best.law if law is None else law), best
+
+
+def _toppra_law(prob: _Problem, knots: np.ndarray) -> SplineTiming | None:
+    """TOPP-RA's rigid optimum as a law of the spline space of ``knots``, or None.
+
+    Its s(t) is fitted by least squares with the fixed control points held, in its own T
+    (the elastic optimum is about 1 % slower: IPOPT starts just outside the limits, which
+    it handles as well as a start inside). None when toppra is missing or fails.
+    """
+    from .compare import toppra_rigid
+
+    topp = toppra_rigid(prob.robot, prob.path, prob.lims)
+    if topp is None or not topp.success or topp.t is None or topp.T is None:
+        prob.say("start: the uniform timing (no TOPP-RA optimum)")
+        return None
+    degree, (lo, hi) = prob.opts.degree, prob.fixed
+    tau = np.linspace(0.0, 1.0, 16 * knots.size + 1)
+    s = np.interp(tau * topp.T, topp.t, np.asarray(topp.s))
+    basis = BSpline.design_matrix(tau, knots, degree).toarray()
+    held = np.r_[np.zeros(lo), np.zeros(basis.shape[1] - lo - hi), np.ones(hi)]
+    free = np.linalg.lstsq(basis[:, lo : basis.shape[1] - hi], s - basis @ held, rcond=None)[0]
+    free = np.maximum.accumulate(np.clip(free, 0.0, 1.0))
+    prob.say(f"start: TOPP-RA's rigid optimum T = {topp.T:.6g} s")
+    return spline_law(knots, free, degree, topp.T, prob.fixed)
+
+
+def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float) -> _Refinement:
+    """The refinement levels from ``law``: each doubles the knots, warm-started from the last."""
+    opts, say = prob.opts, prob.say
+    out = _Refinement(best, [])
+    intervals, extra, nlp_T = opts.initial_intervals, np.empty(0), np.inf
     coarse: list[tuple[SplineTiming, int]] = []  # coarse levels' laws and points: see below
-    ended = ""  # why the refinement ended before its last level
     for level in range(opts.levels):
         t_level = time.perf_counter()
         if level > 0:  # the last level's law, exactly, in the finer space
             intervals *= 2
-            full = refine(law.knots, law.coefficients, degree, intervals, fixed)
-            law = SplineTiming(uniform_knots(intervals, degree), full, degree, law.duration)
-        tight = level == opts.levels - 1 or opts.coarse_tol <= opts.exchange_tol
-        run = _solve_level(
-            prob, law, intervals, extra, opts.exchange_tol if tight else opts.coarse_tol
-        )
-        stop = ""
-        if run.solved:
-            gain = (nlp_T - run.law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf
-            nlp_T = run.law.duration
-            spent = time.perf_counter() - t_start
-            stop = _stop_reason(opts, level, gain, nlp_T, spent, t_level, tight)
-            if stop and not tight:  # the level the run ends at: exchanged on, to exchange_tol
-                points = np.concatenate([extra, run.points])
-                run = run.then(_solve_level(prob, run.law, intervals, points, opts.exchange_tol))
-                tight = True
-        law, status = run.law, run.status
+            full = refine(law.knots, law.coefficients, opts.degree, intervals, prob.fixed)
+            law = SplineTiming(
+                uniform_knots(intervals, opts.degree), full, opts.degree, law.duration
+            )
+        run, stop, tight = _run_level(prob, level, law, intervals, extra, nlp_T, t_start, t_level)
+        law, out.status = run.law, run.status
         extra = np.concatenate([extra, run.found])
-        total_iter += run.iterations
+        out.iterations += run.iterations
         size = run.points.size
         if not run.solved:
             inf = float("inf")  # no solution at this level: no finite time or ratio
             elapsed = time.perf_counter() - t_level
-            stats.append(
+            out.stats.append(
                 LevelStats(
-                    intervals, size, run.solves, inf, inf, inf, status, run.iterations, elapsed
+                    intervals, size, run.solves, inf, inf, inf, run.status, run.iterations, elapsed
                 )
             )
-            say(f"level {level + 1}: {intervals} intervals: IPOPT {status}")
-            failure = f"level {level + 1} ({intervals} intervals): IPOPT returned {status}"
+            say(f"level {level + 1}: {intervals} intervals: IPOPT {run.status}")
+            out.failure = f"level {level + 1} ({intervals} intervals): IPOPT returned {run.status}"
             break
+        nlp_T = law.duration
         if tight:
             candidate, raw_ratio = _candidate(prob, law, size)
-            best = _better(best, candidate)
-            own = f"level's own {candidate[1]:.6g} s"
+            out.best = out.best.better(candidate)
+            own = f"level's own {candidate.T:.6g} s"
         else:
             coarse.append((law, size))
             raw_ratio = run.ratio  # of its last scan: a coarse level is not checked itself
             own = "not certified: a coarse level"
         elapsed = time.perf_counter() - t_level
-        stats.append(
+        out.stats.append(
             LevelStats(
                 intervals,
                 size,
                 run.solves,
                 law.duration,
-                best[1],
+                out.best.T,
                 raw_ratio,
-                status,
+                run.status,
                 run.iterations,
                 elapsed,
             )
         )
         say(
             f"level {level + 1}: {intervals} intervals, {size} points, {run.solves} solves, "
-            f"T = {best[1]:.6g} s (NLP {law.duration:.6g} s, {own}, dense ratio "
+            f"T = {out.best.T:.6g} s (NLP {law.duration:.6g} s, {own}, dense ratio "
             f"{raw_ratio:.9g}), {run.iterations} it, {elapsed:.2f} s"
         )
-        if opts.target is not None and not best[0] and best[1] <= opts.target:
-            ended = f"target T <= {opts.target:g} s reached at level {level + 1}"
-            say(ended)
+        if opts.target is not None and out.best.certified and out.best.T <= opts.target:
+            out.ended = f"target T <= {opts.target:g} s reached at level {level + 1}"
+        elif stop and stop != TARGET:
+            out.ended = stop.format(level=level + 1)
+        if out.ended:
+            say(out.ended)
             break
-        if stop and stop != TARGET:
-            ended = stop.format(level=level + 1)
-            say(ended)
-            break
-    best = _best_with_coarse(prob, best, coarse)
-    res = _finish(prob, best, failure, status, stats, t_start, total_iter, common)
-    if not ended or res.timing is None:
-        return res
-    by_clock = ended.startswith(TIME_LIMIT)
-    return dataclasses.replace(res, stop=ended, stopped_by_time_limit=by_clock)
+    out.best = _best_with_coarse(prob, out.best, coarse)
+    return out
+
+
+def _run_level(
+    prob: _Problem,
+    level: int,
+    law: SplineTiming,
+    intervals: int,
+    extra: np.ndarray,
+    nlp_T: float,
+    t_start: float,
+    t_level: float,
+) -> tuple[_Run, str, bool]:
+    """One level's exchange rounds; the reason the run may end after it; whether it was
+    exchanged to ``exchange_tol`` (a level the run ends at always is)."""
+    opts = prob.opts
+    tight = level == opts.levels - 1 or opts.coarse_tol <= opts.exchange_tol
+    run = _solve_level(prob, law, intervals, extra, opts.exchange_tol if tight else opts.coarse_tol)
+    if not run.solved:
+        return run, "", tight
+    gain = (nlp_T - run.law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf
+    spent = time.perf_counter() - t_start
+    stop = _stop_reason(opts, level, gain, run.law.duration, spent, t_level, tight)
+    if stop and not tight:  # the level the run ends at: exchanged on, to exchange_tol
+        points = np.concatenate([extra, run.points])
+        run = run.then(_solve_level(prob, run.law, intervals, points, opts.exchange_tol))
+        tight = True
+    return run, stop, tight
 
 
 #: :func:`_stop_reason` when the NLP's T reaches the target: the run ends if the
@@ -412,7 +518,9 @@ def _stop_reason(
     return ""
 
 
-def _best_with_coarse(prob: _Problem, best, coarse: list[tuple[SplineTiming, int]]):
+def _best_with_coarse(
+    prob: _Problem, best: _Candidate, coarse: list[tuple[SplineTiming, int]]
+) -> _Candidate:
     """The best candidate once the coarse levels that could beat it are certified.
 
     A law is certified at its NLP's T or slower, so a coarse level whose NLP T is not
@@ -420,68 +528,53 @@ def _best_with_coarse(prob: _Problem, best, coarse: list[tuple[SplineTiming, int
     finer levels are faster).
     """
     for law, points in sorted(coarse, key=lambda c: c[0].duration):
-        if not (best[0] or law.duration < best[1]):
+        if best.certified and law.duration >= best.T:
             break
-        best = _better(best, _candidate(prob, law, points)[0])
+        best = best.better(_candidate(prob, law, points)[0])
     return best
 
 
-def _candidate(prob: _Problem, law: SplineTiming, points: int):
-    """A level's law certified on the grid ``density`` times denser than its ``points``:
-    the candidate (not certified, T, law, check) and the law's own max ratio there."""
+def _candidate(prob: _Problem, law: SplineTiming, points: int) -> tuple[_Candidate, float]:
+    """A level's law certified on the grid ``density`` times denser than its ``points``,
+    and the law's own max ratio there."""
     opts = prob.opts
     dense_tau = np.linspace(0.0, 1.0, opts.density * points + 1)
-    cert_law, check, raw_ratio = certify_law(
+    cert_law, check, raw_ratio = _certify_law(
         prob.robot, prob.path, law, prob.lims, prob.model, dense_tau, opts.rtol
     )
-    return (check.max_ratio > 1.0 + opts.rtol, cert_law.duration, cert_law, check), raw_ratio
+    return _Candidate(check.max_ratio <= 1.0 + opts.rtol, cert_law, check), raw_ratio
 
 
-def _better(best, candidate):
-    """The better of two candidates: certified first, then the shorter T."""
-    return min(best, candidate, key=lambda c: (c[0], c[1]))
-
-
-def _finish(prob, best, failure, status, stats, t_start, total_iter, common) -> TimingResult:
+def _finish(prob: _Problem, out: _Refinement, t_start: float) -> TimingResult:
     """The continuous certificate, the forward simulation and the message of the best law."""
     robot, path, lims, model, rtol = prob.robot, prob.path, prob.lims, prob.model, prob.opts.rtol
-    uniform_T = common["uniform_T"]
-    _, T, law, check = best
-    law, continuous = certify_continuous(robot, path, law, lims, model, rtol)
+    law, continuous = _certify_continuous(robot, path, out.best.law, lims, model, rtol)
+    check = out.best.check
+    if law is not out.best.law:  # slowed by the continuous certificate: check what is reported
+        check = dense_check(
+            robot, TimedPath(path, law), lims, model, check.times * law.duration / check.times[-1]
+        )
     T = law.duration
-    check = dense_check(robot, TimedPath(path, law), lims, model, check.times / check.times[-1] * T)
     motion = TimedPath(path, law)
     certified = check.max_ratio <= 1.0 + rtol
     sim, track, final_v = None, float("inf"), float("inf")
     if prob.opts.simulate:
         sim, track, final_v = _simulate(robot, motion, model, prob.say)
-    if not np.isfinite(uniform_T):
-        versus = " (no uniform scaling is feasible)"
-    elif not all(path_rests(path)):
-        versus = (
-            f"; the path moves at its ends, so its uniform optimum {uniform_T:.6g} s does not "
-            "start and end at rest and is not comparable"
-        )
-    else:
-        versus = (
-            f", {100 * (1 - T / uniform_T):.1f} % shorter than the uniform optimum "
-            f"{uniform_T:.6g} s"
-        )
-    message = f"optimized timing T = {T:.6g} s{versus}"
+    message = f"optimized timing T = {T:.6g} s{_versus_uniform(prob, T)}"
     if not certified:
         message += f"; NOT certified: dense max ratio {check.max_ratio:.9g}"
     elif not continuous:
         message += "; the continuous certificate of scale_certified did not settle"
-    if failure:
-        message += f"; refinement stopped: {failure}"
+    if out.failure:
+        message += f"; refinement stopped: {out.failure}"
     return TimingResult(
-        success=certified and not failure,
+        success=certified and not out.failure,
         message=message,
-        status=status,
+        status=out.status,
         T=T,
         timing=law,
         motion=motion,
-        levels=tuple(stats),
+        levels=tuple(out.stats),
         max_ratio=check.max_ratio,
         check_samples=check.times.size,
         certified=certified,
@@ -490,21 +583,47 @@ def _finish(prob, best, failure, status, stats, t_start, total_iter, common) -> 
         simulation=sim,
         check=check,
         solve_time=time.perf_counter() - t_start,
-        iterations=total_iter,
+        iterations=out.iterations,
         continuous=continuous,
-        **common,
+        stop=out.ended,
+        stopped_by_time_limit=out.ended.startswith(TIME_LIMIT),
+        **_problem_fields(prob),
     )
 
 
-def _failure(message, status, stats, t_start, iters, **common) -> TimingResult:
+def _versus_uniform(prob: _Problem, T: float) -> str:
+    """How T compares with the uniform optimum, for the result's message."""
+    uniform_T = prob.uniform_T
+    if not np.isfinite(uniform_T):
+        return " (no uniform scaling is feasible)"
+    if not all(_path_rests(prob.path)):
+        return (
+            f"; the path moves at its ends, so its uniform optimum {uniform_T:.6g} s does not "
+            "start and end at rest and is not comparable"
+        )
+    return f", {100 * (1 - T / uniform_T):.1f} % shorter than the uniform optimum {uniform_T:.6g} s"
+
+
+def _problem_fields(prob: _Problem) -> dict[str, Any]:
+    """The fields of a TimingResult that come from the problem itself."""
+    return dict(
+        model=prob.model,
+        uniform_T=prob.uniform_T,
+        robot=prob.robot,
+        limits=prob.lims,
+        tolerance=prob.opts.rtol,
+    )
+
+
+def _failure(prob: _Problem, message: str, t_start: float) -> TimingResult:
     return TimingResult(
         success=False,
         message=message,
-        status=status,
+        status="",
         T=float("inf"),
         timing=None,
         motion=None,
-        levels=stats,
+        levels=(),
         max_ratio=float("inf"),
         check_samples=0,
         certified=False,
@@ -513,8 +632,8 @@ def _failure(message, status, stats, t_start, iters, **common) -> TimingResult:
         simulation=None,
         check=None,
         solve_time=time.perf_counter() - t_start,
-        iterations=iters,
-        **common,
+        iterations=0,
+        **_problem_fields(prob),
     )
 
 
@@ -565,22 +684,32 @@ def bounds_on_timing(lims: tuple[Limit, ...], law: SplineTiming) -> tuple[Limit,
     return tuple(out)
 
 
-def largest_lam_to_one(feasible) -> float:
+def _largest_lam_to_one(feasible: Iterable[tuple[float, float]]) -> float:
     """The largest λ ≤ 1 of a feasible set (1 when λ = 1 is feasible), 0 when there is none:
     how much a law must be slowed uniformly to keep its limits."""
     return max((min(hi, 1.0) for lo, hi in feasible if lo <= 1.0), default=0.0)
 
 
-def certify_law(robot, path, law: SplineTiming, lims, model, times_tau: np.ndarray, rtol: float):
-    """Dense check of a law; slow it uniformly if a limit is exceeded. Returns (law, check)."""
+def _certify_law(
+    robot: ElasticRobot,
+    path: Trajectory,
+    law: SplineTiming,
+    lims: tuple[Limit, ...],
+    model: str,
+    times_tau: np.ndarray,
+    rtol: float,
+) -> tuple[SplineTiming, DenseCheck, float]:
+    """Dense check of a law, slowed uniformly if a limit is exceeded: the law, its check, and
+    the max ratio of the law as given."""
     motion = TimedPath(path, law)
     check = dense_check(robot, motion, lims, model, times_tau * law.duration)
     if check.max_ratio <= 1.0 + rtol:
         return law, check, check.max_ratio
     # The law run uniformly slower: λ ≤ 1 from the core's uniform scaling on the dense grid.
     timed = cast(Trajectory, motion)
-    res = solve_at(robot, timed, bounds_on_timing(lims, law), times_tau * law.duration, model)
-    lam = largest_lam_to_one(res.feasible)
+    tau = times_tau * law.duration
+    res = solve_at(robot, timed, bounds_on_timing(lims, law), tau, cast(Model, model))
+    lam = _largest_lam_to_one(res.feasible)
     if lam > 0:
         lam *= 1.0 - 1e-12
         slow = law.with_duration(law.duration / lam)
@@ -599,13 +728,21 @@ def certify_law(robot, path, law: SplineTiming, lims, model, times_tau: np.ndarr
     return law, check, check.max_ratio  # keep the law, uncertified
 
 
-def certify_continuous(robot, path, law: SplineTiming, lims, model, rtol: float):
+def _certify_continuous(
+    robot: ElasticRobot,
+    path: Trajectory,
+    law: SplineTiming,
+    lims: tuple[Limit, ...],
+    model: str,
+    rtol: float,
+) -> tuple[SplineTiming, bool]:
     """Certify the law on the whole continuous motion with the core's certified scaling.
 
     :func:`dynscale.scale_certified` refines its samples of the motion until Λ settles; if
     λ = 1 is not in Λ the law is slowed to the largest feasible λ below 1. Returns the law
-    and whether the certificate holds. Bounds that depend on the path parameter are
-    composed with σ first (:func:`bounds_on_timing`): the core reads them at t/T.
+    (the same object when it is not slowed) and whether the certificate holds. Bounds that
+    depend on the path parameter are composed with σ first (:func:`bounds_on_timing`): the
+    core reads them at t/T.
     """
     from ..certify import scale_certified
 
@@ -618,7 +755,7 @@ def certify_continuous(robot, path, law: SplineTiming, lims, model, rtol: float)
     )
     if not res.certified or not res.success:
         return law, False
-    lam = largest_lam_to_one(res.feasible)
+    lam = _largest_lam_to_one(res.feasible)
     if lam <= 0:
         return law, False
     if lam >= 1.0:
@@ -626,7 +763,7 @@ def certify_continuous(robot, path, law: SplineTiming, lims, model, rtol: float)
     return law.with_duration(law.duration / (lam * (1.0 - 1e-12))), True
 
 
-def exchange_points(
+def _exchange_points(
     ratio: np.ndarray, tau_dense: np.ndarray, threshold: float, limit: int
 ) -> np.ndarray:
     """The scan points of the ``limit`` worst peaks above ``threshold`` and their neighbours.
@@ -646,7 +783,9 @@ def exchange_points(
     return tau_dense[idx]
 
 
-def uniform_optimum(robot, path, lims, model) -> float:
+def _uniform_optimum(
+    robot: ElasticRobot, path: Trajectory, lims: tuple[Limit, ...], model: str
+) -> float:
     """Total time of the certified uniform optimum (inf when no uniform scaling is feasible).
 
     Raises

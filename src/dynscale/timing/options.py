@@ -9,10 +9,12 @@ import numpy as np
 from .._checks import choice
 from ..errors import InputError
 
-__all__ = ["ACCEPTED", "IPOPT_OPTIONS", "IPOPT_WARM_OPTIONS", "RESTS", "TimingOptions"]
+__all__ = ["ACCEPTED", "IPOPT_OPTIONS", "IPOPT_WARM_OPTIONS", "RESTS", "STARTS", "TimingOptions"]
 
 #: How the motion is made rest-to-rest (see :class:`TimingOptions`).
 RESTS = ("timing", "auto")
+#: Where the first level starts (see :class:`TimingOptions`).
+STARTS = ("toppra", "uniform")
 
 
 #: IPOPT options of every solve (CasADi ``nlpsol`` names); ``ipopt.max_iter`` is an option.
@@ -100,6 +102,10 @@ class TimingOptions:
     warm_start : bool
         Start every exchange re-solve from the last solve's primal and dual point (IPOPT
         warm start); False solves each round from the primal point only.
+    start : {"toppra", "uniform"}
+        The first level's start: TOPP-RA's rigid optimum fitted in its spline space (the
+        uniform timing when toppra is not installed or finds none), or the uniform timing,
+        slowed to be feasible.
     """
 
     degree: int = 5
@@ -120,6 +126,7 @@ class TimingOptions:
     time_limit: float | None = None
     target: float | None = None
     warm_start: bool = True
+    start: str = "toppra"
 
     def __post_init__(self) -> None:
         if self.degree not in (5, 7):
@@ -148,3 +155,4 @@ class TimingOptions:
             ):
                 raise InputError(f"{name}: expected a finite number > 0 or None, got {value!r}")
         object.__setattr__(self, "rest", choice("rest", self.rest, RESTS))
+        object.__setattr__(self, "start", choice("start", self.start, STARTS))
