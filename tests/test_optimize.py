@@ -629,7 +629,8 @@ def test_coarse_levels_end_at_the_same_optimum_as_tight_ones():
     coarse = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
     assert tight.certified and coarse.certified
     assert abs(coarse.T - tight.T) <= 1e-5 * tight.T
-    assert [lv.intervals for lv in coarse.levels] == [FIRST, 2 * FIRST]
+    first, second = (lv.intervals for lv in coarse.levels)
+    assert first == FIRST and FIRST < second <= 2 * FIRST  # halved where the limits switch
     # The coarse first level stops early: fewer exchange rounds.
     assert coarse.levels[0].exchanges < tight.levels[0].exchanges
     from dynscale.timing import TimingOptions
@@ -644,8 +645,9 @@ def test_a_target_reached_by_a_coarse_level_is_certified_after_exchanging_it_on(
         case.robot, case.trajectory, case.limits, levels=3, target=0.2886, simulate=False
     )
     assert res.certified and res.T <= 0.2886
-    assert [lv.intervals for lv in res.levels] == [FIRST, 2 * FIRST]
-    assert res.levels[-1].max_ratio <= 1.0 + 1e-6  # exchanged to exchange_tol, not slowed
+    first, second = (lv.intervals for lv in res.levels)
+    assert first == FIRST and FIRST < second <= 2 * FIRST
+    assert res.levels[-1].max_ratio <= 1.0 + TimingOptions().exchange_tol  # not slowed
 
 
 def test_a_coarse_level_is_certified_when_it_could_beat_the_best():

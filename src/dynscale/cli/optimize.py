@@ -79,6 +79,9 @@ def run(args: argparse.Namespace) -> int:
     if args.time_limit is None and args.job is not None:
         args.time_limit = JOB_TIME_LIMIT
     say = reporter(not args.quiet)
+    # Options left out keep the library's defaults (TimingOptions).
+    given = {"levels": args.levels, "level_rtol": args.level_rtol}
+    options = {k: v for k, v in given.items() if v is not None}
     results = {}
     for model in models:
         results[model] = optimize_timing(
@@ -88,10 +91,10 @@ def run(args: argparse.Namespace) -> int:
             model=model,
             degree=args.degree,
             initial_intervals=args.intervals,
-            levels=args.levels,
             rest=args.rest,
             time_limit=args.time_limit,
             progress=say,
+            **options,
         )
     out: dict = {"problem": label}
     for model, res in results.items():
@@ -153,7 +156,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     cmd.add_argument(
         "--intervals", type=int, default=12, help="knot intervals of level 1 (default 12)"
     )
-    cmd.add_argument("--levels", type=int, default=4, help="refinement levels (default 4)")
+    cmd.add_argument(
+        "--levels",
+        type=int,
+        default=None,
+        help="refinement levels at most (default 8; they stop earlier at --level-rtol)",
+    )
+    cmd.add_argument(
+        "--level-rtol",
+        type=float,
+        default=None,
+        help="stop refining when a level shortens T by less than this fraction (default 1e-3)",
+    )
     # The choices are dynscale.timing.RESTS, checked by optimize_timing (not imported here:
     # casadi and scipy would load for every command).
     cmd.add_argument(
@@ -166,8 +180,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         type=float,
         default=None,
         help="seconds per model after which no new level is started (default: "
-        f"{JOB_TIME_LIMIT:g} for a JOB, none for --case; levels also stop when one shortens T "
-        "by less than 0.1 %%)",
+        f"{JOB_TIME_LIMIT:g} for a JOB, none for --case)",
     )
     cmd.add_argument("--json", action="store_true", help="print JSON only")
     cmd.add_argument("--csv", metavar="DIR", help="deprecated: use --export FILE.csv")

@@ -69,6 +69,7 @@ from .spline import (
     greville,
     refine,
     spline_law,
+    split_knots,
     uniform_knots,
 )
 
@@ -133,8 +134,9 @@ def _solve_level(
     """
     opts, fixed, degree = prob.opts, prob.fixed, law.degree
     m = opts.points_per_interval
-    slots = Slots(intervals)
-    slots.add(np.linspace(0.0, 1.0, intervals * m + 1))
+    ends = np.unique(law.knots)
+    slots = Slots(intervals, ends)
+    slots.add(np.linspace(ends[:-1], ends[1:], m + 1).ravel())
     slots.add(extra)
     rows = prob.table.coeffs.shape[1]
     cold = {**IPOPT_OPTIONS, "ipopt.max_iter": opts.max_iter}
@@ -300,8 +302,10 @@ def optimize_timing(
     (q', …, q'''' = 0 there, as for a trajectory read as a path): the motion is at rest there
     whatever σ' is, so only σ = 0 (or 1) is fixed and the law may leave the end at speed.
 
-    The levels double the knot intervals until a level shortens T by less than
-    ``level_rtol`` (or ``levels`` is reached, or the ``time_limit``); the first starts from
+    The levels halve the knot intervals where the active limits switch
+    (``refinement = "adaptive"``; every interval with "uniform") until a level shortens T
+    by less than ``level_rtol`` (or ``levels`` is reached, or the ``time_limit``); the
+    first starts from
     TOPP-RA's rigid optimum (``start = "toppra"``, when toppra is installed) fitted in its
     spline space, so IPOPT refines a timing that is about 1 % from the answer.
     """
@@ -393,11 +397,10 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
     for level in range(opts.levels):
         t_level = time.perf_counter()
         if level > 0:  # the last level's law, exactly, in the finer space
-            intervals *= 2
-            full = refine(law.knots, law.coefficients, opts.degree, intervals, prob.fixed)
-            law = SplineTiming(
-                uniform_knots(intervals, opts.degree), full, opts.degree, law.duration
-            )
+            knots = _finer_knots(prob, law)
+            full = refine(law.knots, law.coefficients, opts.degree, knots, prob.fixed)
+            law = SplineTiming(knots, full, opts.degree, law.duration)
+            intervals = np.unique(knots).size - 1
         run, stop, tight = _run_level(prob, level, law, intervals, extra, nlp_T, t_start, t_level)
         law, out.status = run.law, run.status
         extra = np.concatenate([extra, run.found])
@@ -451,6 +454,34 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
             break
     out.best = _best_with_coarse(prob, out.best, coarse)
     return out
+
+
+#: A row is active where its ratio is at least 1 − this (on the scan of :func:`_finer_knots`).
+ACTIVE = 1e-3
+#: Scan points per knot interval of :func:`_finer_knots`.
+SWITCH_SCAN = 16
+
+
+def _finer_knots(prob: _Problem, law: SplineTiming) -> np.ndarray:
+    """The next level's knots: every interval halved, or (``refinement = "adaptive"``)
+    those where the set of active rows changes, and their neighbours.
+
+    An arc where one set of rows stays active is followed as well by a coarse spline; the
+    gap to the optimum comes from the switches, where the optimum's s⁽ⁿ⁾ has a kink that
+    a spline rounds off over about one knot interval. Where nothing switches (a path held
+    by one limit throughout), every interval is halved.
+    """
+    ends = np.unique(law.knots)
+    every = np.arange(ends.size - 1)
+    if prob.opts.refinement == "uniform":
+        return split_knots(law.knots, law.degree, every)
+    tau = np.linspace(ends[:-1], ends[1:], SWITCH_SCAN + 1).T  # (intervals, SWITCH_SCAN + 1)
+    ratio = prob.rows.ratio(law, tau.ravel()).reshape(*tau.shape, -1)
+    active = ratio >= 1.0 - ACTIVE
+    switching = np.any(active != active[:, :1], axis=(1, 2))
+    near = switching | np.r_[switching[1:], False] | np.r_[False, switching[:-1]]
+    split = every[near] if near.any() else every
+    return split_knots(law.knots, law.degree, split)
 
 
 def _run_level(
@@ -641,14 +672,18 @@ def _simulate(robot, motion: TimedPath, model: str, say: Callable[[str], None]):
     from ..simulation import simulate
 
     # The simulation's progress goes where the optimizer's goes: dropped when it is quiet.
+    # The torque's kinks are at the knots, all on a uniform grid of the finest interval:
+    # one piece per cell of that grid, about SIM_PER_INTERVAL samples per knot interval.
     law = motion.timing
-    pieces = law.knots.size - 2 * law.degree - 1
+    ends = np.unique(law.knots)
+    pieces = round(float(1.0 / np.diff(ends).min()))
+    per = max(10, round(SIM_PER_INTERVAL * (ends.size - 1) / pieces))
     sim = simulate(
         robot,
         cast(Trajectory, motion),
         1.0,
         model=model,
-        samples=pieces * SIM_PER_INTERVAL + 1,
+        samples=pieces * per + 1,
         pieces=pieces,
         progress=say,
     )

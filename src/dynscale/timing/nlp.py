@@ -21,8 +21,10 @@ class Slots:
     made a run 28 % slower than rebuilding (about 30 ms a build).
     """
 
-    def __init__(self, intervals: int) -> None:
+    def __init__(self, intervals: int, breaks: np.ndarray | None = None) -> None:
         self.intervals = intervals
+        #: The ends of the knot intervals (uniform unless given).
+        self.breaks = np.linspace(0.0, 1.0, intervals + 1) if breaks is None else breaks
         self.tau: list[list[float]] = [[] for _ in range(intervals)]
 
     @property
@@ -37,7 +39,7 @@ class Slots:
     def add(self, tau: np.ndarray) -> None:
         """Add the points that are new (farther than 1e-13 from every point of theirs)."""
         for t in np.unique(np.asarray(tau, dtype=float)):
-            i = min(int(t * self.intervals), self.intervals - 1)
+            i = int(np.clip(np.searchsorted(self.breaks, t, "right") - 1, 0, self.intervals - 1))
             row = self.tau[i]
             if row and np.min(np.abs(np.asarray(row) - t)) <= 1e-13:
                 continue

@@ -9,12 +9,22 @@ import numpy as np
 from .._checks import choice
 from ..errors import InputError
 
-__all__ = ["ACCEPTED", "IPOPT_OPTIONS", "IPOPT_WARM_OPTIONS", "RESTS", "STARTS", "TimingOptions"]
+__all__ = [
+    "ACCEPTED",
+    "IPOPT_OPTIONS",
+    "IPOPT_WARM_OPTIONS",
+    "REFINEMENTS",
+    "RESTS",
+    "STARTS",
+    "TimingOptions",
+]
 
 #: How the motion is made rest-to-rest (see :class:`TimingOptions`).
 RESTS = ("timing", "auto")
 #: Where the first level starts (see :class:`TimingOptions`).
 STARTS = ("toppra", "uniform")
+#: Which knot intervals a level halves (see :class:`TimingOptions`).
+REFINEMENTS = ("adaptive", "uniform")
 
 
 #: IPOPT options of every solve (CasADi ``nlpsol`` names); ``ipopt.max_iter`` is an option.
@@ -63,9 +73,11 @@ class TimingOptions:
     initial_intervals : int
         Knot intervals of the first level (≥ 4); each further level doubles them.
     levels : int
-        Refinement levels at most.
+        Refinement levels at most (a guard: the levels stop at ``level_rtol``).
     level_rtol : float
-        Stop refining when a level shortens the best certified T by less than this fraction.
+        Stop refining when a level shortens T by less than this fraction. Each level about
+        halves the gap to the converged optimum (measured on the Panda: 1.7, 0.86, 0.42 %),
+        so the run ends about this far above it.
     points_per_interval : int
         Constraint points per knot interval.
     density : int
@@ -79,7 +91,9 @@ class TimingOptions:
         Certified when the dense check finds max ratio ≤ 1 + rtol.
     exchange_tol : float
         A level's exchange rounds stop when the scan's max ratio is ≤ 1 + exchange_tol (the
-        final dense check then slows the law uniformly by what is left, if anything).
+        final dense check then slows the law uniformly by what is left, if anything;
+        measured on the Panda, rigid: 1e-4 instead of 1e-6 made T 0.003 % longer in 27 %
+        less CPU time, three exchange rounds fewer).
     coarse_tol : float
         The same for the levels before the one the run ends at: they only give the next
         level its start and its constraint points, and the next level moves T by percents
@@ -106,18 +120,21 @@ class TimingOptions:
         The first level's start: TOPP-RA's rigid optimum fitted in its spline space (the
         uniform timing when toppra is not installed or finds none), or the uniform timing,
         slowed to be feasible.
+    refinement : {"adaptive", "uniform"}
+        Which knot intervals each level halves: those where the set of active limit rows
+        changes, and their neighbours, or every one.
     """
 
     degree: int = 5
     initial_intervals: int = 12
-    levels: int = 4
-    level_rtol: float = 1e-3
+    levels: int = 8
+    level_rtol: float = 3e-3
     points_per_interval: int = 4
     density: int = 100
     scan_density: int = 100
     table_samples: int = 4001
     rtol: float = 1e-6
-    exchange_tol: float = 1e-6
+    exchange_tol: float = 1e-4
     coarse_tol: float = 1e-2
     max_exchanges: int = 10
     rest: str = "auto"
@@ -127,6 +144,7 @@ class TimingOptions:
     target: float | None = None
     warm_start: bool = True
     start: str = "toppra"
+    refinement: str = "adaptive"
 
     def __post_init__(self) -> None:
         if self.degree not in (5, 7):
@@ -156,3 +174,4 @@ class TimingOptions:
                 raise InputError(f"{name}: expected a finite number > 0 or None, got {value!r}")
         object.__setattr__(self, "rest", choice("rest", self.rest, RESTS))
         object.__setattr__(self, "start", choice("start", self.start, STARTS))
+        object.__setattr__(self, "refinement", choice("refinement", self.refinement, REFINEMENTS))

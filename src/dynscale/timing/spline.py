@@ -26,6 +26,7 @@ __all__ = [
     "greville",
     "refine",
     "spline_law",
+    "split_knots",
     "uniform_knots",
     "uniform_law",
 ]
@@ -138,16 +139,31 @@ def greville(knots: np.ndarray, degree: int) -> np.ndarray:
 
 
 def refine(
-    knots: np.ndarray, coef: np.ndarray, degree: int, intervals: int, fixed: tuple[int, int]
+    knots: np.ndarray, coef: np.ndarray, degree: int, new: np.ndarray, fixed: tuple[int, int]
 ) -> np.ndarray:
-    """Control points of the same spline on a finer uniform knot vector (exact, by lsq)."""
-    new = uniform_knots(intervals, degree)
+    """Control points of the same spline on the finer knot vector ``new`` (which holds every
+    knot of ``knots``): exact, by least squares on a few points per interval."""
     old = BSpline(knots, coef, degree)
-    x = np.linspace(0.0, 1.0, 8 * (intervals + degree) + 1)
+    ends = np.unique(new)
+    x = np.unique(np.linspace(ends[:-1], ends[1:], degree + 3).ravel())
     fine = make_lsq_spline(x, old(x), new, degree)
     c = fine.c.copy()
     c[: fixed[0]], c[c.size - fixed[1] :] = 0.0, 1.0
     return np.maximum.accumulate(np.clip(c, 0.0, 1.0))
+
+
+def split_knots(knots: np.ndarray, degree: int, split: np.ndarray) -> np.ndarray:
+    """The clamped knot vector of [0, 1] with the knot intervals ``split`` (indices) halved.
+
+    Examples
+    --------
+    >>> split_knots(uniform_knots(2, 1), 1, np.array([1])).tolist()
+    [0.0, 0.0, 0.5, 0.75, 1.0, 1.0]
+    """
+    ends = np.unique(knots)
+    mids = 0.5 * (ends[split] + ends[np.asarray(split) + 1])
+    inner = np.unique(np.r_[ends, mids])
+    return np.concatenate([np.zeros(degree), inner, np.ones(degree)])
 
 
 def free_points(coef: np.ndarray, fixed: tuple[int, int]) -> np.ndarray:

@@ -1,0 +1,109 @@
+"""Tests of the optimizer's start and refinement: TOPP-RA's start, adaptive knots, the stop rule."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.interpolate import BSpline
+
+from dynscale.paper import paper_case
+from dynscale.timing import TimingOptions, dense_check, optimize_timing
+from dynscale.timing.nlp import Slots
+from dynscale.timing.spline import refine, split_knots, uniform_knots
+
+pytest.importorskip("casadi")
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(4, 16),
+    st.sampled_from([5, 7]),
+    st.data(),
+)
+def test_refine_onto_split_knots_is_exact(intervals, degree, data):
+    # Knot insertion keeps the spline: the oracle is scipy's evaluation of both splines.
+    knots = uniform_knots(intervals, degree)
+    coef = np.sort(
+        data.draw(
+            st.lists(st.floats(0, 1), min_size=intervals + degree, max_size=intervals + degree)
+        )
+    )
+    coef[0], coef[-1] = 0.0, 1.0
+    split = np.array(sorted(data.draw(st.sets(st.integers(0, intervals - 1), min_size=1))))
+    new = split_knots(knots, degree, split)
+    assert np.unique(new).size == intervals + 1 + split.size
+    assert set(np.unique(knots)) <= set(np.unique(new))
+    fine = refine(knots, coef, degree, new, (1, 1))
+    x = np.linspace(0.0, 1.0, 1001)
+    assert np.max(np.abs(BSpline(new, fine, degree)(x) - BSpline(knots, coef, degree)(x))) < 1e-9
+
+
+def test_slots_follow_non_uniform_knot_intervals():
+    breaks = np.array([0.0, 0.25, 0.375, 0.5, 1.0])
+    slots = Slots(4, breaks)
+    slots.add(np.array([0.1, 0.3, 0.374, 0.45, 0.5, 0.99, 1.0]))
+    # The interval of a point is the one its value falls in (its start inclusive).
+    assert slots.caps == [1, 2, 1, 3]
+
+
+def test_toppra_start_is_the_fitted_toppra_optimum():
+    pytest.importorskip("toppra")
+    from dynscale.timing import toppra_rigid
+    from dynscale.timing.driver import _problem, _toppra_law
+
+    case = paper_case("I")
+    opts = TimingOptions()
+    prob = _problem(case.robot, case.trajectory, (case.limits,), "elastic", opts, lambda s: None)
+    knots = uniform_knots(48, opts.degree)
+    law = _toppra_law(prob, knots)
+    topp = toppra_rigid(case.robot, case.trajectory, case.limits)
+    assert law is not None and topp is not None
+    assert law.duration == pytest.approx(topp.T, rel=1e-12)
+    # The fit follows TOPP-RA's s(t) (the oracle: its own samples) and holds the fixed ends.
+    s_fit = law.derivatives(np.asarray(topp.t))[0]
+    assert np.max(np.abs(s_fit - np.asarray(topp.s))) < 1e-2
+    lo, hi = prob.fixed
+    assert np.all(law.coefficients[:lo] == 0.0) and np.all(law.coefficients[-hi:] == 1.0)
+    assert np.all(np.diff(law.coefficients) >= 0.0)  # monotone
+
+
+def test_adaptive_levels_halve_only_where_the_active_limits_switch():
+    from dynscale.timing.driver import ACTIVE, _finer_knots, _problem
+
+    case = paper_case("I")
+    res = optimize_timing(case.robot, case.trajectory, case.limits, levels=1, simulate=False)
+    law = res.timing
+    prob = _problem(
+        case.robot, case.trajectory, (case.limits,), "elastic", TimingOptions(), lambda s: None
+    )
+    new = np.unique(_finer_knots(prob, law))
+    old = np.unique(law.knots)
+    split = [i for i in range(old.size - 1) if np.any((new > old[i]) & (new < old[i + 1]))]
+    assert split  # Case I at 12 intervals: every interval is at or beside a switch
+    # The oracle: the active rows by the core's dynamics on a dense grid of each interval.
+    switches = []
+    for a, b in zip(old[:-1], old[1:], strict=True):
+        tau = np.linspace(a, b, 33)
+        check = dense_check(case.robot, res.motion, (case.limits,), "elastic", tau * law.duration)
+        active = check.ratio >= 1.0 - ACTIVE
+        switches.append(bool(np.any(active != active[:1])))
+    for i in split:  # each split interval switches, or a neighbour does
+        assert any(switches[j] for j in range(max(0, i - 1), min(len(switches), i + 2)))
+    assert all(i in split for i, sw in enumerate(switches) if sw)
+
+
+def test_levels_stop_at_level_rtol_not_at_a_level_count():
+    case = paper_case("I")
+    kw = dict(levels=6, simulate=False)
+    loose = optimize_timing(case.robot, case.trajectory, case.limits, level_rtol=0.05, **kw)
+    # Case I: the second level gains about 1.5 % (0.2909 -> 0.2865 s) < 5 %: it stops there.
+    assert len(loose.levels) == 2 and "converged" in loose.stop
+    gain = 1.0 - loose.levels[1].T / loose.levels[0].T
+    assert 0.0 < gain < 0.05
+    assert loose.certified
+    with pytest.raises(ValueError, match="level_rtol: expected a finite number >= 0"):
+        TimingOptions(level_rtol=-1e-3)
+    with pytest.raises(ValueError, match="start: expected"):
+        TimingOptions(start="zero")
+    with pytest.raises(ValueError, match="refinement: expected"):
+        TimingOptions(refinement="random")
