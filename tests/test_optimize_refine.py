@@ -1,5 +1,7 @@
 """Tests of the optimizer's start and refinement: TOPP-RA's start, adaptive knots, the stop rule."""
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -82,7 +84,7 @@ def test_adaptive_levels_halve_only_where_the_active_limits_switch():
     assert split  # Case I at 12 intervals: every interval is at or beside a switch
     # The oracle: the active rows by the core's dynamics on a dense grid of each interval.
     switches = []
-    for a, b in zip(old[:-1], old[1:], strict=True):
+    for a, b in itertools.pairwise(old):
         tau = np.linspace(a, b, 33)
         check = dense_check(case.robot, res.motion, (case.limits,), "elastic", tau * law.duration)
         active = check.ratio >= 1.0 - ACTIVE
