@@ -513,11 +513,12 @@ def test_nlp_jacobian_equals_finite_differences(case_i_fast):
 
 def test_coarse_first_scans_do_not_change_the_optimum(monkeypatch):
     # Exchange rounds far from the end are decided on a 10x coarser scan; with the coarse
-    # scan disabled every round scans the certificate grid. Same T, both certified.
+    # scan disabled every round scans the certificate grid. Same T, both certified (each
+    # exchanged to 1e-6: the default 1e-4 leaves T to about 1e-4).
     from dynscale.timing import driver
 
     case = paper_case("I")
-    kw = dict(levels=2, initial_intervals=8, simulate=False)
+    kw = dict(levels=2, initial_intervals=8, simulate=False, exchange_tol=1e-6)
     two = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
     monkeypatch.setattr(driver, "COARSE_SCAN", 10**9)
     fine = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
