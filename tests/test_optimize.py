@@ -400,9 +400,9 @@ def test_case_ii_acceptance():
 @pytest.mark.slow
 def test_panda_cli_default_run_is_near_the_converged_optimum(capsys):
     # The best certified T of examples/panda.toml known: long runs at 384 intervals
-    # (levels = 6, level_rtol = 0), elastic and rigid. The default run (4 levels, 96
-    # intervals, the job's time limit) ends 0.30 % above both, certified; this guards
-    # that, with room for another machine's IPOPT (not below, nor 0.5 % above).
+    # (levels = 6, level_rtol = 0), elastic and rigid. The default run (levels until one
+    # gains less than 0.3 %, the job's time limit) ends 0.07-0.30 % above both, certified;
+    # this guards that, with room for another machine's IPOPT (not below, nor 0.5 % above).
     from pathlib import Path
 
     from dynscale.cli import main
