@@ -233,21 +233,8 @@ def toppra_rigid(
     The fields of :func:`toppra_timing` up to ``rigid_ratio`` (and ``speed_cap``,
     ``capped_span``); the elastic ones are None. :func:`~dynscale.timing.optimize_timing`
     starts from it: it costs TOPP-RA's solve and one rigid check (measured on the Panda
-    job: 0.45 s of the 1.0 s of :func:`toppra_timing`).
-
-    Parameters
-    ----------
-    robot : ElasticRobot
-    path : Trajectory
-        Read as a path, as in :func:`optimize_timing`.
-    limits : Limit, sequence of Limit, or array_like (n,)
-    gridpoints : int
-        Points of TOPP-RA's path grid (interpolation discretization).
-
-    Returns
-    -------
-    ToppraResult or None
-        None when ``toppra`` is not installed.
+    job: 0.45 s of the 1.0 s of :func:`toppra_timing`). The arguments are those of
+    :func:`toppra_timing`; None when ``toppra`` is not installed.
     """
     try:
         import toppra as ta
