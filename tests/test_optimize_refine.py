@@ -109,3 +109,17 @@ def test_levels_stop_at_level_rtol_not_at_a_level_count():
         TimingOptions(start="zero")
     with pytest.raises(ValueError, match="refinement: expected"):
         TimingOptions(refinement="random")
+
+
+def test_toppra_start_ends_at_the_same_certified_optimum():
+    pytest.importorskip("toppra")
+    case = paper_case("I")
+    kw = dict(levels=1, simulate=False)
+    runs = [
+        optimize_timing(case.robot, case.trajectory, case.limits, start=start, **kw)
+        for start in ("uniform", "toppra")
+    ]
+    assert all(r.certified and r.continuous for r in runs)
+    # The same local optimum of the same NLP (measured 0.290889 s from both starts).
+    assert runs[1].T == pytest.approx(runs[0].T, rel=2e-4)
+    assert runs[1].T < 0.9 * runs[1].uniform_T

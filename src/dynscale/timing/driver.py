@@ -21,10 +21,10 @@ Formulation (CasADi + IPOPT):
   NLP's model) find a violation (a 10× coarser grid first, while the violation is large),
   and re-solves warm-started; mesh refinement doubles the knots, each level warm-started by
   exact knot insertion from the last, until a level shortens T by less than
-  ``level_rtol``; the first level starts from TOPP-RA's rigid optimum fitted in its spline
-  space (:func:`~dynscale.timing.compare.toppra_rigid`; the uniform timing without
-  toppra). The levels before the last are exchanged to a coarse tolerance only (they give
-  the next level its start).
+  ``level_rtol``; the first level starts from the uniform timing, scaled to be feasible,
+  or from TOPP-RA's rigid optimum fitted in its spline space (``start = "toppra"``,
+  :func:`~dynscale.timing.compare.toppra_rigid`). The levels before the last are exchanged
+  to a coarse tolerance only (they give the next level its start).
 * The level a run ends at is checked independently of the NLP: the motion s ↦ q(s(t)) is
   evaluated on the dense grid by the core's dynamics (not the table) and, if a limit is
   exceeded there, the law is slowed uniformly by the largest λ ≤ 1 the core's scaling
@@ -304,10 +304,10 @@ def optimize_timing(
 
     The levels halve the knot intervals where the active limits switch
     (``refinement = "adaptive"``; every interval with "uniform") until a level shortens T
-    by less than ``level_rtol`` (or ``levels`` is reached, or the ``time_limit``); the
-    first starts from
-    TOPP-RA's rigid optimum (``start = "toppra"``, when toppra is installed) fitted in its
-    spline space, so IPOPT refines a timing that is about 1 % from the answer.
+    by less than ``level_rtol`` (or ``levels`` is reached, or the ``time_limit``). The
+    first starts from the uniform timing, or from TOPP-RA's rigid optimum fitted in its
+    spline space (``start = "toppra"``; see :class:`TimingOptions` for why it is not the
+    default).
     """
     import casadi  # noqa: F401  (fail early and clearly when the extra is missing)
 

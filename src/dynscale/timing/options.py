@@ -22,7 +22,7 @@ __all__ = [
 #: How the motion is made rest-to-rest (see :class:`TimingOptions`).
 RESTS = ("timing", "auto")
 #: Where the first level starts (see :class:`TimingOptions`).
-STARTS = ("toppra", "uniform")
+STARTS = ("uniform", "toppra")
 #: Which knot intervals a level halves (see :class:`TimingOptions`).
 REFINEMENTS = ("adaptive", "uniform")
 
@@ -116,10 +116,14 @@ class TimingOptions:
     warm_start : bool
         Start every exchange re-solve from the last solve's primal and dual point (IPOPT
         warm start); False solves each round from the primal point only.
-    start : {"toppra", "uniform"}
-        The first level's start: TOPP-RA's rigid optimum fitted in its spline space (the
-        uniform timing when toppra is not installed or finds none), or the uniform timing,
-        slowed to be feasible.
+    start : {"uniform", "toppra"}
+        The first level's start: the uniform timing, slowed to be feasible, or TOPP-RA's
+        rigid optimum fitted in its spline space (the uniform timing when toppra is not
+        installed or finds none). Measured, TOPP-RA's start does not shorten the solves:
+        IPOPT's barrier moves the start into the interior, and the exchange rounds, not the
+        start, set the cost (Case I, 12 intervals: 85 iterations against 78; the Panda,
+        rigid: 38 against 34, the same T at every level; started directly at 24 intervals,
+        160 against 151), while TOPP-RA costs about 0.5 s of CPU; so it is not the default.
     refinement : {"adaptive", "uniform"}
         Which knot intervals each level halves: those where the set of active limit rows
         changes, and their neighbours, or every one.
@@ -143,7 +147,7 @@ class TimingOptions:
     time_limit: float | None = None
     target: float | None = None
     warm_start: bool = True
-    start: str = "toppra"
+    start: str = "uniform"
     refinement: str = "adaptive"
 
     def __post_init__(self) -> None:
