@@ -69,10 +69,10 @@ def test_toppra_start_is_the_fitted_toppra_optimum():
     assert np.all(np.diff(law.coefficients) >= 0.0)  # monotone
 
 
-def test_adaptive_levels_halve_only_where_the_active_limits_switch():
-    from dynscale.timing.driver import ACTIVE, _finer_knots, _problem
+def test_adaptive_levels_halve_the_intervals_with_slack():
+    from dynscale.timing.driver import SPLIT_SHARE, _finer_knots, _problem
 
-    case = paper_case("I")
+    case = paper_case("II")
     res = optimize_timing(case.robot, case.trajectory, case.limits, levels=1, simulate=False)
     law = res.timing
     prob = _problem(
@@ -80,18 +80,20 @@ def test_adaptive_levels_halve_only_where_the_active_limits_switch():
     )
     new = np.unique(_finer_knots(prob, law))
     old = np.unique(law.knots)
-    split = [i for i in range(old.size - 1) if np.any((new > old[i]) & (new < old[i + 1]))]
-    assert split  # Case I at 12 intervals: every interval is at or beside a switch
-    # The oracle: the active rows by the core's dynamics on a dense grid of each interval.
-    switches = []
+    split = {i for i in range(old.size - 1) if np.any((new > old[i]) & (new < old[i + 1]))}
+    assert 0 < len(split) < old.size - 1
+    assert new.size == old.size + len(split)  # each split interval halved once
+    # The oracle: each interval's slack by the core's dynamics on a dense grid of it.
+    slack = []
     for a, b in itertools.pairwise(old):
         tau = np.linspace(a, b, 33)
         check = dense_check(case.robot, res.motion, (case.limits,), "elastic", tau * law.duration)
-        active = check.ratio >= 1.0 - ACTIVE
-        switches.append(bool(np.any(active != active[:1])))
-    for i in split:  # each split interval switches, or a neighbour does
-        assert any(switches[j] for j in range(max(0, i - 1), min(len(switches), i + 2)))
-    assert all(i in split for i, sw in enumerate(switches) if sw)
+        slack.append(1.0 - check.ratio.max(axis=1).min())
+    slack = np.array(slack)
+    share = slack / slack.max()
+    # Clear cases only (the scans differ a little): well above the share split, well below not.
+    assert all(i in split for i in np.flatnonzero(share >= 1.2 * SPLIT_SHARE))
+    assert not any(i in split for i in np.flatnonzero(share <= 0.8 * SPLIT_SHARE))
 
 
 def test_levels_stop_at_level_rtol_not_at_a_level_count():

@@ -302,8 +302,8 @@ def optimize_timing(
     (q', …, q'''' = 0 there, as for a trajectory read as a path): the motion is at rest there
     whatever σ' is, so only σ = 0 (or 1) is fixed and the law may leave the end at speed.
 
-    The levels halve the knot intervals where the active limits switch
-    (``refinement = "adaptive"``; every interval with "uniform") until a level shortens T
+    The levels halve the knot intervals with the most slack, where no limit is at its
+    bound (``refinement = "adaptive"``; every interval with "uniform") until a level shortens T
     by less than ``level_rtol`` (or ``levels`` is reached, or the ``time_limit``). The
     first starts from the uniform timing, or from TOPP-RA's rigid optimum fitted in its
     spline space (``start = "toppra"``; see :class:`TimingOptions` for why it is not the
@@ -456,31 +456,29 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
     return out
 
 
-#: A row is active where its ratio is at least 1 − this (on the scan of :func:`_finer_knots`).
-ACTIVE = 1e-3
+#: A level halves the knot intervals whose slack is at least this share of the largest.
+SPLIT_SHARE = 0.1
 #: Scan points per knot interval of :func:`_finer_knots`.
-SWITCH_SCAN = 16
+SLACK_SCAN = 16
 
 
 def _finer_knots(prob: _Problem, law: SplineTiming) -> np.ndarray:
     """The next level's knots: every interval halved, or (``refinement = "adaptive"``)
-    those where the set of active rows changes, and their neighbours.
+    those with the most slack.
 
-    An arc where one set of rows stays active is followed as well by a coarse spline; the
-    gap to the optimum comes from the switches, where the optimum's s⁽ⁿ⁾ has a kink that
-    a spline rounds off over about one knot interval. Where nothing switches (a path held
-    by one limit throughout), every interval is halved.
+    An interval's slack is 1 − the least, over its scan points, of the binding row's
+    ratio: a time-optimal law keeps some limit at its bound almost everywhere, and where
+    none is, the spline is too coarse to follow the bound (it must slow down ahead of a
+    switch, or cannot accelerate as fast as the limits allow).
     """
     ends = np.unique(law.knots)
     every = np.arange(ends.size - 1)
     if prob.opts.refinement == "uniform":
         return split_knots(law.knots, law.degree, every)
-    tau = np.linspace(ends[:-1], ends[1:], SWITCH_SCAN + 1).T  # (intervals, SWITCH_SCAN + 1)
+    tau = np.linspace(ends[:-1], ends[1:], SLACK_SCAN + 1).T  # (intervals, SLACK_SCAN + 1)
     ratio = prob.rows.ratio(law, tau.ravel()).reshape(*tau.shape, -1)
-    active = ratio >= 1.0 - ACTIVE
-    switching = np.any(active != active[:, :1], axis=(1, 2))
-    near = switching | np.r_[switching[1:], False] | np.r_[False, switching[:-1]]
-    split = every[near] if near.any() else every
+    slack = 1.0 - ratio.max(axis=2).min(axis=1)
+    split = every[slack >= SPLIT_SHARE * slack.max()] if slack.max() > 0 else every
     return split_knots(law.knots, law.degree, split)
 
 

@@ -125,8 +125,10 @@ class TimingOptions:
         rigid: 38 against 34, the same T at every level; started directly at 24 intervals,
         160 against 151), while TOPP-RA costs about 0.5 s of CPU; so it is not the default.
     refinement : {"adaptive", "uniform"}
-        Which knot intervals each level halves: those where the set of active limit rows
-        changes, and their neighbours, or every one.
+        Which knot intervals each level halves: those with the most slack (where no limit
+        is at its bound, see :func:`~dynscale.timing.driver.optimize_timing`), or every
+        one. Measured on the UR5 tour, rigid, 4 levels: 56 intervals, T = 1.19772 s in
+        5.8 s of CPU, against 96 intervals, 1.19517 s in 6.0 s.
     """
 
     degree: int = 5
