@@ -631,7 +631,7 @@ def test_coarse_levels_end_at_the_same_optimum_as_tight_ones():
     assert tight.certified and coarse.certified
     assert abs(coarse.T - tight.T) <= 1e-5 * tight.T
     first, second = (lv.intervals for lv in coarse.levels)
-    assert first == FIRST and FIRST < second <= 2 * FIRST  # halved where the limits switch
+    assert (first, second) == (FIRST, 2 * FIRST)
     # The coarse first level stops early: fewer exchange rounds.
     assert coarse.levels[0].exchanges < tight.levels[0].exchanges
     from dynscale.timing import TimingOptions
@@ -647,7 +647,7 @@ def test_a_target_reached_by_a_coarse_level_is_certified_after_exchanging_it_on(
     )
     assert res.certified and res.T <= 0.2886
     first, second = (lv.intervals for lv in res.levels)
-    assert first == FIRST and FIRST < second <= 2 * FIRST
+    assert (first, second) == (FIRST, 2 * FIRST)
     assert res.levels[-1].max_ratio <= 1.0 + TimingOptions().exchange_tol  # not slowed
 
 

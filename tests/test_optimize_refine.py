@@ -75,9 +75,8 @@ def test_adaptive_levels_halve_the_intervals_with_slack():
     case = paper_case("II")
     res = optimize_timing(case.robot, case.trajectory, case.limits, levels=1, simulate=False)
     law = res.timing
-    prob = _problem(
-        case.robot, case.trajectory, (case.limits,), "elastic", TimingOptions(), lambda s: None
-    )
+    opts = TimingOptions(refinement="adaptive")
+    prob = _problem(case.robot, case.trajectory, (case.limits,), "elastic", opts, lambda s: None)
     new = np.unique(_finer_knots(prob, law))
     old = np.unique(law.knots)
     split = {i for i in range(old.size - 1) if np.any((new > old[i]) & (new < old[i + 1]))}
@@ -94,6 +93,11 @@ def test_adaptive_levels_halve_the_intervals_with_slack():
     # Clear cases only (the scans differ a little): well above the share split, well below not.
     assert all(i in split for i in np.flatnonzero(share >= 1.2 * SPLIT_SHARE))
     assert not any(i in split for i in np.flatnonzero(share <= 0.8 * SPLIT_SHARE))
+    # The default halves every interval.
+    prob = _problem(
+        case.robot, case.trajectory, (case.limits,), "elastic", TimingOptions(), lambda s: None
+    )
+    assert np.unique(_finer_knots(prob, law)).size == 2 * (old.size - 1) + 1
 
 
 def test_levels_stop_at_level_rtol_not_at_a_level_count():

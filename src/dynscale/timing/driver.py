@@ -302,8 +302,8 @@ def optimize_timing(
     (q', …, q'''' = 0 there, as for a trajectory read as a path): the motion is at rest there
     whatever σ' is, so only σ = 0 (or 1) is fixed and the law may leave the end at speed.
 
-    The levels halve the knot intervals with the most slack, where no limit is at its
-    bound (``refinement = "adaptive"``; every interval with "uniform") until a level shortens T
+    The levels halve the knot intervals (``refinement = "uniform"``; with "adaptive" only
+    those with the most slack, where no limit is at its bound) until a level shortens T
     by less than ``level_rtol`` (or ``levels`` is reached, or the ``time_limit``). The
     first starts from the uniform timing, or from TOPP-RA's rigid optimum fitted in its
     spline space (``start = "toppra"``; see :class:`TimingOptions` for why it is not the

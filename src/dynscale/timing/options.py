@@ -24,7 +24,7 @@ RESTS = ("timing", "auto")
 #: Where the first level starts (see :class:`TimingOptions`).
 STARTS = ("uniform", "toppra")
 #: Which knot intervals a level halves (see :class:`TimingOptions`).
-REFINEMENTS = ("adaptive", "uniform")
+REFINEMENTS = ("uniform", "adaptive")
 
 
 #: IPOPT options of every solve (CasADi ``nlpsol`` names); ``ipopt.max_iter`` is an option.
@@ -124,11 +124,14 @@ class TimingOptions:
         start, set the cost (Case I, 12 intervals: 85 iterations against 78; the Panda,
         rigid: 38 against 34, the same T at every level; started directly at 24 intervals,
         160 against 151), while TOPP-RA costs about 0.5 s of CPU; so it is not the default.
-    refinement : {"adaptive", "uniform"}
-        Which knot intervals each level halves: those with the most slack (where no limit
-        is at its bound, see :func:`~dynscale.timing.driver.optimize_timing`), or every
-        one. Measured on the UR5 tour, rigid, 4 levels: 56 intervals, T = 1.19772 s in
-        5.8 s of CPU, against 96 intervals, 1.19517 s in 6.0 s.
+    refinement : {"uniform", "adaptive"}
+        Which knot intervals each level halves: every one, or those with the most slack
+        (where no limit is at its bound). Measured on the UR5 tour, rigid, 4 levels:
+        adaptive 56 intervals, T = 1.19772 s in 5.8 s of CPU, uniform 96 intervals,
+        1.19517 s in 6.0 s. But a level that halves a few intervals gains little, so
+        ``level_rtol`` ends the run early: on the Panda line, elastic, adaptive stopped
+        at 58 intervals 2.3 % above the converged optimum. Uniform levels about halve the
+        gap each, which is what ``level_rtol`` assumes; hence the default.
     """
 
     degree: int = 5
@@ -150,7 +153,7 @@ class TimingOptions:
     target: float | None = None
     warm_start: bool = True
     start: str = "uniform"
-    refinement: str = "adaptive"
+    refinement: str = "uniform"
 
     def __post_init__(self) -> None:
         if self.degree not in (5, 7):
