@@ -105,10 +105,17 @@ def test_levels_stop_at_level_rtol_not_at_a_level_count():
     kw = dict(levels=6, simulate=False)
     loose = optimize_timing(case.robot, case.trajectory, case.limits, level_rtol=0.05, **kw)
     # Case I: the second level gains about 1.5 % (0.2909 -> 0.2865 s) < 5 %: it stops there.
-    assert len(loose.levels) == 2 and "converged" in loose.stop
+    assert len(loose.levels) == 2 and loose.stop.startswith("level 2 shortened T by")
     gain = 1.0 - loose.levels[1].T / loose.levels[0].T
     assert 0.0 < gain < 0.05
     assert loose.certified
+    # Two levels at most while T still falls by more than level_rtol: said, not hidden.
+    strict = optimize_timing(
+        case.robot, case.trajectory, case.limits, levels=2, level_rtol=1e-3, simulate=False
+    )
+    assert strict.T == pytest.approx(loose.T, rel=1e-3)  # the same level, exchanged apart
+    assert strict.stop.startswith("not converged")
+    assert "not converged" in strict.message and strict.certified
     with pytest.raises(ValueError, match="level_rtol: expected a finite number >= 0"):
         TimingOptions(level_rtol=-1e-3)
     with pytest.raises(ValueError, match="start: expected"):

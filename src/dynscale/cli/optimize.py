@@ -160,7 +160,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--levels",
         type=int,
         default=None,
-        help="refinement levels at most (default 8; they stop earlier at --level-rtol)",
+        help="refinement levels at most (default 6; they stop earlier at --level-rtol)",
     )
     cmd.add_argument(
         "--level-rtol",

@@ -452,6 +452,14 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
         if out.ended:
             say(out.ended)
             break
+    if not (out.ended or out.failure) and len(out.stats) >= 2:
+        gain = 1.0 - out.stats[-1].T / out.stats[-2].T
+        if gain >= opts.level_rtol:  # said in the result, not left to be guessed
+            out.ended = (
+                f"{NOT_CONVERGED}: the last of {opts.levels} levels shortened T by {gain:.2e} "
+                ">= level_rtol"
+            )
+            say(out.ended)
     out.best = _best_with_coarse(prob, out.best, coarse)
     return out
 
@@ -514,6 +522,8 @@ def _run_level(
 TARGET = "target"
 #: The start of :func:`_stop_reason`'s reason when the time limit ends the run.
 TIME_LIMIT = "time limit"
+#: The start of the stop reason when every level ran while T still fell by level_rtol.
+NOT_CONVERGED = "not converged"
 
 
 def _stop_reason(
@@ -596,6 +606,8 @@ def _finish(prob: _Problem, out: _Refinement, t_start: float) -> TimingResult:
         message += "; the continuous certificate of scale_certified did not settle"
     if out.failure:
         message += f"; refinement stopped: {out.failure}"
+    elif out.ended.startswith(NOT_CONVERGED):
+        message += f"; {out.ended} (more levels would shorten it)"
     return TimingResult(
         success=certified and not out.failure,
         message=message,

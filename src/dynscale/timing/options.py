@@ -73,7 +73,10 @@ class TimingOptions:
     initial_intervals : int
         Knot intervals of the first level (≥ 4); each further level doubles them.
     levels : int
-        Refinement levels at most (a guard: the levels stop at ``level_rtol``).
+        Refinement levels at most, a guard on time and memory (the levels stop at
+        ``level_rtol``; when the last one still shortened T by more, the result says so in
+        ``stop`` and ``message``). Measured: a 3-waypoint Panda path ran all 8 levels to
+        1536 intervals in 124 s of CPU and 2.1 GB, 0.3 % from its limit at 768.
     level_rtol : float
         Stop refining when a level shortens T by less than this fraction. Each level about
         halves the gap to the converged optimum (measured on the Panda: 1.7, 0.86, 0.42 %),
@@ -136,7 +139,7 @@ class TimingOptions:
 
     degree: int = 5
     initial_intervals: int = 12
-    levels: int = 8
+    levels: int = 6
     level_rtol: float = 3e-3
     points_per_interval: int = 4
     density: int = 100

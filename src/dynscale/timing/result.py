@@ -106,8 +106,9 @@ class TimingResult:
         :func:`dynscale.scale_certified` also certified the motion between all points
         (refining until its feasible set settles), slowing it slightly if needed.
     stop : str
-        Why the refinement ended before its last level ("" when it ran them all or
-        failed): converged, the target reached, or the time limit.
+        Why the refinement ended: before its last level, converged, the target reached, or
+        the time limit; after it, "not converged" when the last level still shortened T
+        by ``level_rtol`` or more ("" when it failed, or converged at the last level).
     stopped_by_time_limit : bool
         The time limit ended the refinement: a finer level was not started.
     """
