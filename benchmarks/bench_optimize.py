@@ -106,7 +106,7 @@ def tour_path(waypoints: int):
 def _one(name: str) -> dict:
     """Run one row's measurements in this process."""
     import dynscale
-    from dynscale.io import load_job
+    from dynscale.jobs import load_job
 
     if name in PATHS:
         job = load_job(EXAMPLES / PATHS[name])
