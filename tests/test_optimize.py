@@ -400,9 +400,9 @@ def test_case_ii_acceptance():
 @pytest.mark.slow
 def test_panda_cli_default_run_is_near_the_converged_optimum(capsys):
     # The best certified T of examples/panda.toml known: long runs at 384 intervals
-    # (levels = 6, level_rtol = 0), elastic and rigid. The default run (4 levels, 96
-    # intervals, the job's time limit) ends 0.30 % above both, certified; this guards
-    # that, with room for another machine's IPOPT (not below, nor 0.5 % above).
+    # (levels = 6, level_rtol = 0), elastic and rigid. The default run (levels until one
+    # gains less than 0.3 %, the job's time limit) ends 0.07-0.30 % above both, certified;
+    # this guards that, with room for another machine's IPOPT (not below, nor 0.5 % above).
     from pathlib import Path
 
     from dynscale.cli import main
@@ -513,11 +513,12 @@ def test_nlp_jacobian_equals_finite_differences(case_i_fast):
 
 def test_coarse_first_scans_do_not_change_the_optimum(monkeypatch):
     # Exchange rounds far from the end are decided on a 10x coarser scan; with the coarse
-    # scan disabled every round scans the certificate grid. Same T, both certified.
+    # scan disabled every round scans the certificate grid. Same T, both certified (each
+    # exchanged to 1e-6: the default 1e-4 leaves T to about 1e-4).
     from dynscale.timing import driver
 
     case = paper_case("I")
-    kw = dict(levels=2, initial_intervals=8, simulate=False)
+    kw = dict(levels=2, initial_intervals=8, simulate=False, exchange_tol=1e-6)
     two = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
     monkeypatch.setattr(driver, "COARSE_SCAN", 10**9)
     fine = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
@@ -629,7 +630,8 @@ def test_coarse_levels_end_at_the_same_optimum_as_tight_ones():
     coarse = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
     assert tight.certified and coarse.certified
     assert abs(coarse.T - tight.T) <= 1e-5 * tight.T
-    assert [lv.intervals for lv in coarse.levels] == [FIRST, 2 * FIRST]
+    first, second = (lv.intervals for lv in coarse.levels)
+    assert (first, second) == (FIRST, 2 * FIRST)
     # The coarse first level stops early: fewer exchange rounds.
     assert coarse.levels[0].exchanges < tight.levels[0].exchanges
     from dynscale.timing import TimingOptions
@@ -644,8 +646,9 @@ def test_a_target_reached_by_a_coarse_level_is_certified_after_exchanging_it_on(
         case.robot, case.trajectory, case.limits, levels=3, target=0.2886, simulate=False
     )
     assert res.certified and res.T <= 0.2886
-    assert [lv.intervals for lv in res.levels] == [FIRST, 2 * FIRST]
-    assert res.levels[-1].max_ratio <= 1.0 + 1e-6  # exchanged to exchange_tol, not slowed
+    first, second = (lv.intervals for lv in res.levels)
+    assert (first, second) == (FIRST, 2 * FIRST)
+    assert res.levels[-1].max_ratio <= 1.0 + TimingOptions().exchange_tol  # not slowed
 
 
 def test_a_coarse_level_is_certified_when_it_could_beat_the_best():
@@ -655,7 +658,7 @@ def test_a_coarse_level_is_certified_when_it_could_beat_the_best():
     from types import SimpleNamespace
 
     from dynscale.timing import TimingOptions
-    from dynscale.timing.driver import _best_with_coarse
+    from dynscale.timing.driver import _best_with_coarse, _Candidate
 
     case = paper_case("I")
     run = optimize_timing(
@@ -669,11 +672,11 @@ def test_a_coarse_level_is_certified_when_it_could_beat_the_best():
         model="elastic",
         opts=TimingOptions(),
     )
-    slow = (False, run.uniform_T, None, None)
+    slow = _Candidate(True, law.with_duration(run.uniform_T), run.check)
     won = _best_with_coarse(prob, slow, [(law, points)])
-    assert won is not slow and not won[0] and law.duration <= won[1] < run.uniform_T
-    assert won[3].max_ratio <= 1.0 + 1e-6  # certified on the dense grid
-    fast = (False, 0.5 * law.duration, None, None)
+    assert won is not slow and won.certified and law.duration <= won.T < run.uniform_T
+    assert won.check.max_ratio <= 1.0 + 1e-6  # certified on the dense grid
+    fast = _Candidate(True, law.with_duration(0.5 * law.duration), run.check)
     assert _best_with_coarse(prob, fast, [(law, points)]) is fast
 
 

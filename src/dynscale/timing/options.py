@@ -9,10 +9,22 @@ import numpy as np
 from .._checks import choice
 from ..errors import InputError
 
-__all__ = ["ACCEPTED", "IPOPT_OPTIONS", "IPOPT_WARM_OPTIONS", "RESTS", "TimingOptions"]
+__all__ = [
+    "ACCEPTED",
+    "IPOPT_OPTIONS",
+    "IPOPT_WARM_OPTIONS",
+    "REFINEMENTS",
+    "RESTS",
+    "STARTS",
+    "TimingOptions",
+]
 
 #: How the motion is made rest-to-rest (see :class:`TimingOptions`).
 RESTS = ("timing", "auto")
+#: Where the first level starts (see :class:`TimingOptions`).
+STARTS = ("uniform", "toppra")
+#: Which knot intervals a level halves (see :class:`TimingOptions`).
+REFINEMENTS = ("uniform", "adaptive")
 
 
 #: IPOPT options of every solve (CasADi ``nlpsol`` names); ``ipopt.max_iter`` is an option.
@@ -61,9 +73,14 @@ class TimingOptions:
     initial_intervals : int
         Knot intervals of the first level (≥ 4); each further level doubles them.
     levels : int
-        Refinement levels at most.
+        Refinement levels at most, a guard on time and memory (the levels stop at
+        ``level_rtol``; when the last one still shortened T by more, the result says so in
+        ``stop`` and ``message``). Measured: a 3-waypoint Panda path ran all 8 levels to
+        1536 intervals in 124 s of CPU and 2.1 GB, 0.3 % from its limit at 768.
     level_rtol : float
-        Stop refining when a level shortens the best certified T by less than this fraction.
+        Stop refining when a level shortens T by less than this fraction. Each level about
+        halves the gap to the converged optimum (measured on the Panda: 1.7, 0.86, 0.42 %),
+        so the run ends about this far above it.
     points_per_interval : int
         Constraint points per knot interval.
     density : int
@@ -77,7 +94,9 @@ class TimingOptions:
         Certified when the dense check finds max ratio ≤ 1 + rtol.
     exchange_tol : float
         A level's exchange rounds stop when the scan's max ratio is ≤ 1 + exchange_tol (the
-        final dense check then slows the law uniformly by what is left, if anything).
+        final dense check then slows the law uniformly by what is left, if anything;
+        measured on the Panda, rigid: 1e-4 instead of 1e-6 made T 0.003 % longer in 27 %
+        less CPU time, three exchange rounds fewer).
     coarse_tol : float
         The same for the levels before the one the run ends at: they only give the next
         level its start and its constraint points, and the next level moves T by percents
@@ -100,18 +119,34 @@ class TimingOptions:
     warm_start : bool
         Start every exchange re-solve from the last solve's primal and dual point (IPOPT
         warm start); False solves each round from the primal point only.
+    start : {"uniform", "toppra"}
+        The first level's start: the uniform timing, slowed to be feasible, or TOPP-RA's
+        rigid optimum fitted in its spline space (the uniform timing when toppra is not
+        installed or finds none). Measured, TOPP-RA's start does not shorten the solves:
+        IPOPT's barrier moves the start into the interior, and the exchange rounds, not the
+        start, set the cost (Case I, 12 intervals: 85 iterations against 78; the Panda,
+        rigid: 38 against 34, the same T at every level; started directly at 24 intervals,
+        160 against 151), while TOPP-RA costs about 0.5 s of CPU; so it is not the default.
+    refinement : {"uniform", "adaptive"}
+        Which knot intervals each level halves: every one, or those with the most slack
+        (where no limit is at its bound). Measured on the UR5 tour, rigid, 4 levels:
+        adaptive 56 intervals, T = 1.19772 s in 5.8 s of CPU, uniform 96 intervals,
+        1.19517 s in 6.0 s. But a level that halves a few intervals gains little, so
+        ``level_rtol`` ends the run early: on the Panda line, elastic, adaptive stopped
+        at 58 intervals 2.3 % above the converged optimum. Uniform levels about halve the
+        gap each, which is what ``level_rtol`` assumes; hence the default.
     """
 
     degree: int = 5
     initial_intervals: int = 12
-    levels: int = 4
-    level_rtol: float = 1e-3
+    levels: int = 6
+    level_rtol: float = 3e-3
     points_per_interval: int = 4
     density: int = 100
     scan_density: int = 100
     table_samples: int = 4001
     rtol: float = 1e-6
-    exchange_tol: float = 1e-6
+    exchange_tol: float = 1e-4
     coarse_tol: float = 1e-2
     max_exchanges: int = 10
     rest: str = "auto"
@@ -120,6 +155,8 @@ class TimingOptions:
     time_limit: float | None = None
     target: float | None = None
     warm_start: bool = True
+    start: str = "uniform"
+    refinement: str = "uniform"
 
     def __post_init__(self) -> None:
         if self.degree not in (5, 7):
@@ -148,3 +185,5 @@ class TimingOptions:
             ):
                 raise InputError(f"{name}: expected a finite number > 0 or None, got {value!r}")
         object.__setattr__(self, "rest", choice("rest", self.rest, RESTS))
+        object.__setattr__(self, "start", choice("start", self.start, STARTS))
+        object.__setattr__(self, "refinement", choice("refinement", self.refinement, REFINEMENTS))
