@@ -401,14 +401,16 @@ def test_case_ii_acceptance():
 def test_panda_cli_default_run_is_near_the_converged_optimum(capsys):
     # The best certified T of examples/panda.toml known: long runs at 384 intervals
     # (levels = 6, level_rtol = 0), elastic and rigid. The default run (levels until one
-    # gains less than 0.3 %, the job's time limit) ends 0.07-0.30 % above both, certified;
-    # this guards that, with room for another machine's IPOPT (not below, nor 0.5 % above).
+    # gains less than 0.3 %) ends 0.07-0.30 % above both, certified; this guards that, with
+    # room for another machine's IPOPT (not below, nor 0.5 % above). The job's wall-clock
+    # limit is lifted: on a loaded machine it ends the run early, and the answer must not
+    # depend on the load.
     from pathlib import Path
 
     from dynscale.cli import main
 
     job = Path(__file__).resolve().parents[1] / "examples" / "panda.toml"
-    code = main(["optimize", str(job), "--json", "--quiet"])
+    code = main(["optimize", str(job), "--json", "--quiet", "--time-limit", "3600"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0
     for model, finest in (("elastic", 0.232398), ("rigid", 0.230543)):

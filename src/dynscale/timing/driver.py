@@ -50,6 +50,7 @@ from scipy.interpolate import BSpline
 
 from .._problem import check_problem
 from .._progress import reporter
+from .._rows import local_maxima
 from ..errors import InputError, InputTypeError
 from ..limits import Limit
 from ..model import ElasticRobot
@@ -819,9 +820,7 @@ def _exchange_points(
     hot = worst > threshold
     if not hot.any():
         return np.empty(0)
-    padded = np.concatenate([[-np.inf], worst, [-np.inf]])
-    peak = hot & (worst >= padded[:-2]) & (worst >= padded[2:])
-    idx = np.flatnonzero(peak)
+    idx = np.flatnonzero(hot & local_maxima(worst))
     idx = idx[np.argsort(-worst[idx])][:limit]
     # The peak and its dense-grid neighbours pin the bulge down in fewer rounds.
     idx = np.clip(np.concatenate([idx - 1, idx, idx + 1]), 0, tau_dense.size - 1)
