@@ -9,6 +9,8 @@ and its baseline measured in the same run, on the same data. Rows:
 * ``feasible``: :func:`dynscale.feasible.solve_rows` on the Panda's 1000 × 7 motor-torque
   quartics with both bounds, against a per-row ``numpy.roots`` loop with the same interval
   logic (timed on a subset of the rows and scaled per row; both results are compared);
+* ``feasible: degree-8/12 rows``: the same rows with a cubic spring and with a datasheet
+  quintic (nonlinear compliance), against the degree-4 rows (``benchmarks/bench_roots.py``);
 * ``optimize``: :func:`dynscale.optimize_timing` on Case I (elastic), the wall-clock time
   until the certified T meets the issue's target 0.290 s (uniform optimum 0.3943 s), and the
   time of each refinement level (``benchmarks/bench_optimize.py``);
@@ -435,6 +437,7 @@ def main(argv: list[str] | None = None) -> int:
     memory = bench_memory(10_000 if args.quick else MEMORY_SAMPLES)  # while this one is small
     rows = [bench_jets(robot, model, repeats)]
     rows.append(bench_feasible(robot, model, repeats, subset=200 if args.quick else 1000))
+    rows += __import__("bench_roots").bench_roots(5 if args.quick else 11)  # degree 8, 12
     rows += bench_growth(robot, model, sizes)
     rows.append(memory)
     from bench_cli import bench_cli

@@ -305,8 +305,8 @@ def test_shapes_and_degrees():
 @pytest.mark.parametrize(
     ("args", "error", "message"),
     [
-        (([1.0, 2.0], 0, 1), ValueError, r"coeffs: expected a 2-D array with 1 to 5 columns"),
-        ((np.zeros((3, 7)), 0, 1), ValueError, r"got shape \(3, 7\)"),
+        (([1.0, 2.0], 0, 1), ValueError, r"coeffs: expected a 2-D array with 1 to 13 columns"),
+        ((np.zeros((3, 14)), 0, 1), ValueError, r"got shape \(3, 14\)"),
         (([[1.0, np.nan]], 0, 1), ValueError, r"coeffs: expected finite values"),
         (([[1.0, np.inf]], 0, 1), ValueError, r"coeffs: expected finite values"),
         (([[1.0]], [0, 0], 1), ValueError, r"lower: expected shape \(1,\) or a scalar"),

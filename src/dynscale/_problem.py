@@ -135,7 +135,7 @@ def sampled_polynomials(
     coefficients are checked to be finite (:func:`check_finite`) unless their inputs bound
     them far from overflow (:func:`_surely_finite`).
     """
-    poly = empty_polynomials(times.size, robot.dof, model)
+    poly = empty_polynomials(times.size, robot.dof, model, robot.compliance_degree)
     factor = _factor_bound(robot)
     for start in range(0, times.size, _PIECE):
         derivs = sample_derivatives(trajectory, times[start : start + _PIECE])
@@ -148,7 +148,10 @@ def sampled_polynomials(
 
 def _factor_bound(robot: ElasticRobot) -> float:
     """F >= 1 bounding every parameter that multiplies a jet or derivative in the
-    λ-coefficients (J, K⁻¹, Fq, Fθ; see :mod:`dynscale.polynomials`)."""
+    λ-coefficients (J, K⁻¹, Fq, Fθ; see :mod:`dynscale.polynomials`); inf for nonlinear
+    springs, whose coefficients are products of up to five jets (checked one by one)."""
+    if robot.compliance_degree > 1:
+        return np.inf
     params = (robot.rotor_inertia, 1.0 / robot.stiffness, robot.link_friction)
     values = [np.abs(np.asarray(x, dtype=float)) for x in (*params, robot.motor_friction)]
     return max([1.0, *(float(v.max(initial=0.0)) for v in values)])

@@ -22,7 +22,7 @@ import numpy as np
 
 from ._numba import njit
 
-__all__ = ["row_sets"]
+__all__ = ["MAX_DEGREE", "row_sets", "row_sets_high"]
 
 _EPS = float(np.finfo(float).eps)
 _TINY = float(np.finfo(float).tiny)
@@ -32,6 +32,9 @@ _PLAIN_STEPS = 6  # plain (Halley) steps tried first
 _TRIM_RTOL = 1e-14  # leading coefficients below this times the row's largest are round-off
 _GAP_RTOL = 8 * _EPS  # gaps narrower than this (relative) are round-off and are closed
 _LOWER, _UPPER, _NO_BOUND = 0, 1, -1
+
+#: The highest degree of a row: the motor torque of a quintic compliance (λ¹²).
+MAX_DEGREE = 12
 # Every kernel is cached on disk; fastmath "contract" (only) lets a multiply and an add fuse
 # into one FMA: one rounding instead of two, so Horner's rule is as accurate or better, and
 # twice as fast.
@@ -231,6 +234,8 @@ def _k_bound(c, deg, rhs0, live0, rhs1, live1):
             v = np.cbrt(v)
         elif order == 2:
             v = np.sqrt(v)
+        elif order > 4:
+            v = v ** (1.0 / order)
         bound = max(bound, v)
     return min(2.0 * bound, _MAX_BOUND)
 
@@ -321,6 +326,85 @@ def _k_compact(x):
     return n, (y0, y1, y2)
 
 
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_degree(c, r, unit_pow):
+    """Degree of row ``r`` of the planes ``c`` once the leading coefficients that are
+    round-off in the unit of lam (``|c_h| unit_pow[h]`` at most 1e-14 of the largest) are
+    dropped."""
+    top = 0.0
+    for h in range(c.shape[0]):
+        top = max(top, abs(c[h, r]) * unit_pow[h])
+    deg = 0
+    for h in range(c.shape[0]):
+        if abs(c[h, r]) * unit_pow[h] > _TRIM_RTOL * top:
+            deg = h
+    return deg
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_sort(x, m):
+    """The first ``m`` entries of ``x`` sorted in place (insertion sort: a few entries)."""
+    for i in range(1, m):
+        v = x[i]
+        j = i - 1
+        while j >= 0 and x[j] > v:
+            x[j + 1] = x[j]
+            j -= 1
+        x[j + 1] = v
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_emit(c, cand, m, low, up, rtol, side, gap_ok, r, lo, hi, valid, lo_side, hi_side, count):
+    """Row ``r``'s feasible intervals from its ``m`` sorted candidate ends ``cand``, written
+    into the padded outputs (see :func:`row_sets`); ``side`` and ``gap_ok`` are scratch of
+    at least ``m`` and ``m + 1`` entries."""
+    width = lo.shape[1]
+    # Pieces: each gap between consecutive candidates is feasible or not as a whole.
+    tol_rel = rtol if m > 0 else 0.0
+    for j in range(m + 1):
+        left = 0.0 if j == 0 else cand[j - 1]
+        probe = 0.5 * (left + cand[j]) if j < m else 2.0 * left + 1.0
+        pv = _k_polyval(c, probe)
+        tol = tol_rel * _k_polyval_abs(c, probe)
+        ok = pv >= low - tol and pv <= up + tol
+        if j < m and cand[j] - left <= _GAP_RTOL * cand[j]:
+            ok = True  # gaps of a few ulps (duplicate roots)
+        gap_ok[j] = ok
+    for j in range(m):
+        pc = _k_polyval(c, cand[j])
+        side[j] = _UPPER if abs(pc - up) < abs(pc - low) else _LOWER
+    for j in range(width):
+        lo[r, j] = np.nan
+        hi[r, j] = np.nan
+        valid[r, j] = False
+        lo_side[r, j] = _NO_BOUND
+        hi_side[r, j] = _NO_BOUND
+    # Intervals past the width are counted, not written (the caller widens and solves
+    # those rows again).
+    ns = 0
+    if gap_ok[0]:
+        lo[r, 0] = 0.0
+        ns = 1
+    for j in range(m):
+        if not gap_ok[j]:
+            if ns < width:
+                lo[r, ns] = cand[j]
+                lo_side[r, ns] = side[j]
+            ns += 1
+    ne = 0
+    for j in range(m):
+        if not gap_ok[j + 1]:
+            if ne < width:
+                hi[r, ne] = cand[j]
+                hi_side[r, ne] = side[j]
+            ne += 1
+    if gap_ok[m] and ne < width:
+        hi[r, ne] = np.inf
+    for j in range(min(ns, width)):
+        valid[r, j] = True
+    count[r] = ns
+
+
 @njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, count):
     """Feasible intervals of every row, written into the padded arrays (the kernel of
@@ -344,21 +428,14 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
     count : ndarray of int, shape (R,)
         Output: the number of intervals of each row (also those past ``M``).
     """
-    k, n_rows = c.shape
-    width = lo.shape[1]
+    n_rows = c.shape[1]
     cand = np.empty(12)
     side = np.empty(12, dtype=np.int8)
     gap_ok = np.empty(13, dtype=np.bool_)
     for r in range(n_rows):
         # Trim the leading coefficients that are round-off (in the unit of lam). The row is
         # held as a tuple of 5 (zero-padded): in registers, and every loop over it unrolled.
-        top = 0.0
-        for h in range(k):
-            top = max(top, abs(c[h, r]) * unit_pow[h])
-        deg = 0
-        for h in range(k):
-            if abs(c[h, r]) * unit_pow[h] > _TRIM_RTOL * top:
-                deg = h
+        deg = _k_degree(c, r, unit_pow)
         ct = (
             c[0, r],
             c[1, r] if deg >= 1 else 0.0,
@@ -403,55 +480,152 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
             if not np.isnan(r1[j]):
                 cand[m] = r1[j]
                 m += 1
-        for i in range(1, m):  # insertion sort (at most 11 entries)
-            v = cand[i]
-            j = i - 1
-            while j >= 0 and cand[j] > v:
-                cand[j + 1] = cand[j]
-                j -= 1
-            cand[j + 1] = v
+        _k_sort(cand, m)
 
-        # Pieces: each gap between consecutive candidates is feasible or not as a whole.
-        tol_rel = rtol if m > 0 else 0.0
-        for j in range(m + 1):
-            left = 0.0 if j == 0 else cand[j - 1]
-            probe = 0.5 * (left + cand[j]) if j < m else 2.0 * left + 1.0
-            pv = _k_polyval(ct, probe)
-            tol = tol_rel * _k_polyval_abs(ct, probe)
-            ok = pv >= low - tol and pv <= up + tol
-            if j < m and cand[j] - left <= _GAP_RTOL * cand[j]:
-                ok = True  # gaps of a few ulps (duplicate roots)
-            gap_ok[j] = ok
-        for j in range(m):
-            pc = _k_polyval(ct, cand[j])
-            side[j] = _UPPER if abs(pc - up) < abs(pc - low) else _LOWER
-        for j in range(width):
-            lo[r, j] = np.nan
-            hi[r, j] = np.nan
-            valid[r, j] = False
-            lo_side[r, j] = _NO_BOUND
-            hi_side[r, j] = _NO_BOUND
-        # Intervals past the width are counted, not written (the caller widens and solves
-        # those rows again).
-        ns = 0
-        if gap_ok[0]:
-            lo[r, 0] = 0.0
-            ns = 1
-        for j in range(m):
-            if not gap_ok[j]:
-                if ns < width:
-                    lo[r, ns] = cand[j]
-                    lo_side[r, ns] = side[j]
-                ns += 1
-        ne = 0
-        for j in range(m):
-            if not gap_ok[j + 1]:
-                if ne < width:
-                    hi[r, ne] = cand[j]
-                    hi_side[r, ne] = side[j]
-                ne += 1
-        if gap_ok[m] and ne < width:
-            hi[r, ne] = np.inf
-        for j in range(min(ns, width)):
-            valid[r, j] = True
-        count[r] = ns
+        _k_emit(ct, cand, m, low, up, rtol, side, gap_ok, r, lo, hi, valid, lo_side, hi_side, count)
+
+
+# -- rows of degree above 4 -----------------------------------------------------------------
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_variations(c, deg, rhs):
+    """Sign variations of the coefficients of ``p - rhs`` (degree ``deg``), zeros skipped:
+    Descartes' bound on its positive roots counted with multiplicity (same parity)."""
+    n = 0
+    last = 0.0
+    for h in range(deg + 1):
+        v = c[h] - rhs if h == 0 else c[h]
+        if v != 0.0:
+            if last != 0.0 and (v > 0.0) != (last > 0.0):
+                n += 1
+            last = v
+    return n
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_near_zero(c, deg, rhs):
+    """A value of the sign of ``p - rhs`` just right of 0: its lowest nonzero coefficient."""
+    for h in range(deg + 1):
+        v = c[h] - rhs if h == 0 else c[h]
+        if v != 0.0:
+            return v
+    return 0.0
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def _k_roots_between(c, deg, rhs, bound, breaks, nb, out, m):
+    """Roots of ``p - rhs`` on ``(0, bound)`` where ``p`` (``c``, degree ``deg``) is monotone
+    between the sorted ``breaks[:nb]`` (or has one sign change at most when ``nb`` is 0):
+    written into ``out`` from ``m`` on; returns the new count.
+
+    A piece's root is found by :func:`_k_root`; a break where ``p - rhs`` is exactly 0 is a
+    root itself (the next piece starts at 0 there and has none). Just right of 0 ``p - rhs``
+    has the sign of its lowest nonzero coefficient, which decides the first piece where
+    ``p(0) = rhs``.
+    """
+    n = float(deg)
+    a = 0.0
+    fa = _k_near_zero(c, deg, rhs)
+    for j in range(nb + 1):
+        b = min(breaks[j], bound) if j < nb else bound
+        fb = _k_polyval(c, b) - rhs
+        if (fa < 0.0 and fb > 0.0) or (fa > 0.0 and fb < 0.0):
+            out[m] = _k_root(c, n, rhs, a, b, fb > 0.0)
+            m += 1
+        elif fb == 0.0 and j < nb and b < bound:
+            out[m] = b
+            m += 1
+        a, fa = b, fb
+    return m
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_derive(chain, j, deg):
+    """``chain[j + 1]`` = the derivative of ``chain[j]`` (degree ``deg``)."""
+    for h in range(deg):
+        chain[j + 1, h] = (h + 1) * chain[j, h + 1]
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def _k_critical(chain, deg, roots, nroots):
+    """The sign changes of ``p'`` (``chain[0]`` holds ``p``, of degree ``deg`` >= 2): the
+    derivative cascade, only as deep as Descartes' rule needs.
+
+    Derivatives are taken while the next one's coefficients have two sign variations or
+    more (it may have two positive roots or more) and its degree is above 2. The deepest
+    has closed-form roots (degree <= 2) or at most one sign change; each level above is
+    monotone between the roots of the one below, so its roots are found piece by piece.
+    Returns the number of critical points, held in ``roots[1]``.
+    """
+    _k_derive(chain, 0, deg)
+    top = 1
+    while deg - top > 2 and _k_variations(chain[top], deg - top, 0.0) >= 2:
+        _k_derive(chain, top, deg - top)
+        top += 1
+    d = deg - top
+    if d <= 2:
+        nb, small = _k_small_roots(chain[top, 0], chain[top, 1], chain[top, 2], d)
+        for i in range(nb):
+            roots[top, i] = small[i]
+        nroots[top] = nb
+    elif _k_variations(chain[top], d, 0.0) == 0:
+        nroots[top] = 0
+    else:
+        c = chain[top, : d + 1]
+        bound = _k_bound(c, d, 0.0, True, 0.0, False)
+        nroots[top] = _k_roots_between(c, d, 0.0, bound, roots[top], 0, roots[top], 0)
+    for j in range(top - 1, 0, -1):
+        d = deg - j
+        c = chain[j, : d + 1]
+        bound = _k_bound(c, d, 0.0, True, 0.0, False)
+        nroots[j] = _k_roots_between(c, d, 0.0, bound, roots[j + 1], nroots[j + 1], roots[j], 0)
+    return nroots[1]
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def row_sets_high(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, count):
+    """:func:`row_sets` for rows of degree up to :data:`MAX_DEGREE` (``K <= 13`` planes).
+
+    The same candidates (touches at critical points, roots of ``p - lower`` and ``p -
+    upper`` on the pieces where ``p`` is monotone) and the same intervals, round-off and
+    touch rules; the critical points come from a derivative cascade of any depth
+    (:func:`_k_critical`), run only where Descartes' rule allows ``p - lower`` or ``p -
+    upper`` two positive roots or more: with at most one sign change each, ``(0, B)`` is
+    one piece and no touch is possible.
+    """
+    n_rows = c.shape[1]
+    size = 3 * MAX_DEGREE
+    cand = np.empty(size)
+    side = np.empty(size, dtype=np.int8)
+    gap_ok = np.empty(size + 1, dtype=np.bool_)
+    chain = np.zeros((MAX_DEGREE + 1, MAX_DEGREE + 1))
+    roots = np.empty((MAX_DEGREE + 1, MAX_DEGREE + 1))
+    nroots = np.zeros(MAX_DEGREE + 1, dtype=np.intp)
+    for r in range(n_rows):
+        deg = _k_degree(c, r, unit_pow)
+        for h in range(deg + 1):
+            chain[0, h] = c[h, r]
+        p = chain[0, : deg + 1]
+        low, up = lower[r], upper[r]
+        live0 = np.isfinite(low) and deg >= 1
+        live1 = np.isfinite(up) and deg >= 1
+        many0 = live0 and _k_variations(p, deg, low) >= 2
+        many1 = live1 and _k_variations(p, deg, up) >= 2
+        nc = _k_critical(chain, deg, roots, nroots) if deg >= 2 and (many0 or many1) else 0
+        crit = roots[1]
+        bound = _k_bound(p, deg, low, live0, up, live1)
+        m = 0
+        for j in range(nc):
+            x = crit[j]
+            tol = rtol * _k_polyval_abs(p, x)
+            v = _k_polyval(p, x)
+            if abs(v - low) <= tol or abs(v - up) <= tol:
+                cand[m] = x
+                m += 1
+        if live0:
+            m = _k_roots_between(p, deg, low, bound, crit, nc, cand, m)
+        if live1:
+            m = _k_roots_between(p, deg, up, bound, crit, nc, cand, m)
+        _k_sort(cand, m)
+        _k_emit(p, cand, m, low, up, rtol, side, gap_ok, r, lo, hi, valid, lo_side, hi_side, count)

@@ -20,8 +20,9 @@ class Rows:
 
     Attributes
     ----------
-    coeffs : ndarray, shape (R, 5)
-        λ-coefficients of each row, ascending powers.
+    coeffs : ndarray, shape (R, D + 1)
+        λ-coefficients of each row, ascending powers (D = 4 for linear springs, up to 12
+        for nonlinear ones).
     lower, upper : ndarray, shape (R,)
         Bounds of each row.
     kind : ndarray of int32, shape (R,)
@@ -55,9 +56,10 @@ def _stacked(blocks: list[LimitRows]) -> _Stacked:
     # each (R,) array is 5.6 MB and the coefficients 28 MB, so copies would add up.
     sizes = [b.coeffs.shape[0] * b.coeffs.shape[1] for b in blocks]
     n_rows = sum(sizes)
-    single = len(blocks) == 1 and blocks[0].coeffs.shape[-1] == 5
-    # one quartic block (motor torque alone, the common case) is used as it is, not copied
-    c = blocks[0].coeffs.reshape(n_rows, 5) if single else np.zeros((n_rows, 5))
+    width = max([5, *(b.coeffs.shape[-1] for b in blocks)])
+    single = len(blocks) == 1 and blocks[0].coeffs.shape[-1] == width
+    # one block of the widest (motor torque alone, the common case) is used as it is
+    c = blocks[0].coeffs.reshape(n_rows, width) if single else np.zeros((n_rows, width))
     lo, hi = np.empty(n_rows), np.empty(n_rows)
     sample, joint = np.empty(n_rows, dtype=np.int32), np.empty(n_rows, dtype=np.int32)
     # one kind (the common case): every row's index is 0, a read-only view of one value

@@ -1,7 +1,7 @@
 """Exact feasible sets of banded polynomial inequalities in the time-scaling factor.
 
 Row ``r`` asks for every ``lam > 0`` with ``lower[r] <= p_r(lam) <= upper[r]``,
-where ``p_r`` has degree at most 4. :func:`solve_rows` returns each row's set as
+where ``p_r`` has degree at most 12. :func:`solve_rows` returns each row's set as
 a fixed number of padded intervals, for many rows at once, and
 :func:`intersect_rows` intersects the row sets of each group and tells which
 row defines each end of the result.
@@ -20,6 +20,12 @@ and a bound touched tangentially shows up as a critical point where ``p`` meets
 the bound. Each gap between consecutive candidates is then feasible or not as a
 whole, which one evaluation decides.
 
+Rows of degree above 4 (the motor torque of a nonlinear spring has degree 8 or 12) run
+the cascade recursively: ``p^(k)`` is monotone between the roots of ``p^(k+1)``, and it
+goes only as deep as Descartes' rule needs (a level whose coefficients change sign at
+most once has at most one positive root, bracketed on ``(0, B)`` directly). The rules
+on round-off, touches and the unit of λ are the same.
+
 Each row is solved start to end by one compiled kernel (:func:`dynscale._roots.row_sets`),
 which reads the coefficients plane by plane and writes the sets straight into the result;
 the compact solve writes two columns and solves the rare rows with more intervals again,
@@ -36,7 +42,7 @@ from dynscale.intervals import IntervalSet
 
 from ._checks import as_float_array
 from ._numba import njit
-from ._roots import row_sets
+from ._roots import MAX_DEGREE, row_sets, row_sets_high
 from .errors import InputError, InputTypeError
 
 __all__ = ["LOWER", "NO_BOUND", "UPPER", "Bound", "RowSets", "intersect_rows", "solve_rows"]
@@ -132,7 +138,7 @@ def solve_rows(
     ----------
     coeffs : array_like, shape (R, D + 1)
         Polynomial coefficients in ascending powers (``coeffs[:, h]`` multiplies
-        ``lam**h``), ``0 <= D <= 4``. Leading coefficients that are zero or below
+        ``lam**h``), ``0 <= D <= 12``. Leading coefficients that are zero or below
         ``1e-14`` times the row's largest coefficient magnitude are dropped, with
         ``lam`` measured in units of ``lam_unit`` (see there).
     lower, upper : array_like, shape (R,) or scalar
@@ -280,8 +286,10 @@ def solve_compact(
 def _check_rows(coeffs, lower, upper) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Validated ``coeffs`` (R, D + 1) and ``lower``, ``upper`` (R,) as float arrays."""
     c = as_float_array("coeffs", coeffs)
-    if c.ndim != 2 or not 1 <= c.shape[1] <= 5:
-        raise InputError(f"coeffs: expected a 2-D array with 1 to 5 columns, got shape {c.shape}")
+    if c.ndim != 2 or not 1 <= c.shape[1] <= MAX_DEGREE + 1:
+        raise InputError(
+            f"coeffs: expected a 2-D array with 1 to {MAX_DEGREE + 1} columns, got shape {c.shape}"
+        )
     n = c.shape[0]
     if not np.all(np.isfinite(c)):
         r = int(np.flatnonzero(~np.all(np.isfinite(c), axis=1))[0])
@@ -341,11 +349,14 @@ def _solve(
         np.empty((n, width), dtype=np.int8),
         np.empty((n, width), dtype=np.int8),
     )
-    count = np.empty(n, dtype=np.int8)  # at most 3 * 4 - 1 intervals
+    count = np.empty(n, dtype=np.int8)  # at most 3 * 12 - 1 intervals
     planes = np.ascontiguousarray(c.T, dtype=float)
     lower, upper = np.ascontiguousarray(lower), np.ascontiguousarray(upper)
     unit_pow = float(lam_unit) ** np.arange(k)
-    row_sets(planes, lower, upper, float(rtol), unit_pow, *_arrays(out), count)
+    # Quartics (every linear-spring problem) by the kernel that holds a row in registers;
+    # higher degrees (nonlinear compliance) by the cascade of any depth.
+    kernel = row_sets if k <= 5 else row_sets_high
+    kernel(planes, lower, upper, float(rtol), unit_pow, *_arrays(out), count)
     return out, count
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import dataclasses
 import os
 import sys
 import tempfile
@@ -26,6 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from ._checks import finite_array, per_joint
+from .compliance import check_compliance, compliance_degree
 from .errors import InputError, InputTypeError
 
 __all__ = [
@@ -254,6 +256,11 @@ class ElasticRobot:
     gravity : ndarray, shape (3,)
         Gravity acceleration in the base frame, m/s² (zeros when gravity is off).
     name : str
+    compliance : ndarray, shape (n, 3)
+        Spring deflection δ = c1 τ + c3 τ³ + c5 τ⁵ of the spring torque τ, per joint
+        [c1, c3, c5] (see :mod:`dynscale.compliance`); c1 = 1/K. Given as None (linear
+        springs) it is [1/K, 0, 0]; given, its c1 must be 1/K (:meth:`from_model` derives
+        K from it).
     tree : KinematicTree
         Plain arrays derived from ``model``.
     """
@@ -265,6 +272,7 @@ class ElasticRobot:
     motor_friction: np.ndarray
     gravity: np.ndarray
     name: str = "robot"
+    compliance: Any = None
     tree: KinematicTree = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -288,7 +296,31 @@ class ElasticRobot:
             value = np.array(value, dtype=float)
             value.setflags(write=False)  # frozen means frozen: no edits in place
             object.__setattr__(self, name, value)
+        object.__setattr__(self, "compliance", self._checked_compliance(n))
         object.__setattr__(self, "tree", tree)
+
+    def _checked_compliance(self, n: int) -> np.ndarray:
+        """The (n, 3) compliance, [1/K, 0, 0] when None; its c1 must be 1/K."""
+        k = self.stiffness
+        if self.compliance is None:
+            c = np.zeros((n, 3))
+            c[:, 0] = 1.0 / k
+        else:
+            c = np.array(check_compliance("compliance", self.compliance, n))
+            off = np.abs(c[:, 0] * k - 1.0) > 1e-12
+            if off.any():
+                j = int(np.flatnonzero(off)[0])
+                raise InputError(
+                    f"compliance: expected c1 = 1/stiffness = {1.0 / k[j]:g} rad/(N·m) for "
+                    f"joint {j + 1}, got {c[j, 0]:g}"
+                )
+        c.setflags(write=False)
+        return c
+
+    @property
+    def compliance_degree(self) -> int:
+        """Degree of the springs' deflection in their torque: 1 (linear), 3 or 5."""
+        return compliance_degree(self.compliance)
 
     @property
     def dof(self) -> int:
@@ -309,12 +341,13 @@ class ElasticRobot:
         cls,
         model: pin.Model,
         *,
-        stiffness: object,
+        stiffness: object = None,
         rotor_inertia: object,
         link_friction: object = 0.0,
         motor_friction: object = 0.0,
         gravity: bool | object = True,
         name: str | None = None,
+        compliance: object = None,
     ) -> ElasticRobot:
         """Attach elasticity data to a Pinocchio model.
 
@@ -322,7 +355,11 @@ class ElasticRobot:
         ----------
         model : pinocchio.Model
         stiffness, rotor_inertia : float or array_like, shape (n,)
-            K > 0 and J > 0, one value for all joints or one per joint.
+            K > 0 and J > 0, one value for all joints or one per joint. K may be left out
+            when ``compliance`` is given (K = 1/c1).
+        compliance : array_like, shape (3,) or (n, 3), optional
+            [c1, c3, c5] of nonlinear springs (see :mod:`dynscale.compliance`), for all
+            joints or per joint; linear springs of stiffness K when None.
         link_friction, motor_friction : float or array_like, shape (n,)
             Fq ≥ 0 and Fθ ≥ 0.
         gravity : bool or array_like, shape (3,)
@@ -337,6 +374,11 @@ class ElasticRobot:
         >>> robot.dof
         6
         """
+        if stiffness is None and compliance is None:
+            raise InputError("stiffness: expected K > 0 (or compliance), got neither")
+        if stiffness is None:
+            c = check_compliance("compliance", compliance, model.nv)
+            stiffness = 1.0 / c[:, 0]
         if gravity is True:
             gvec: object = np.array(model.gravity.linear, dtype=float)
         elif gravity is False or gravity is None:
@@ -350,6 +392,7 @@ class ElasticRobot:
             "link_friction": link_friction,
             "motor_friction": motor_friction,
             "gravity": gvec,
+            "compliance": compliance,
         }
         return cls(model=model, name=name or model.name or "robot", **values)
 
@@ -384,15 +427,7 @@ class ElasticRobot:
     def with_gravity(self, on: bool) -> ElasticRobot:
         """The same robot with gravity on (standard vector of the model) or off."""
         gvec = np.array(self.model.gravity.linear, dtype=float) if on else np.zeros(3)
-        return ElasticRobot(
-            self.model,
-            self.stiffness,
-            self.rotor_inertia,
-            self.link_friction,
-            self.motor_friction,
-            gvec,
-            self.name,
-        )
+        return dataclasses.replace(self, gravity=gvec)
 
 
 # -- URDF files --------------------------------------------------------------------------------

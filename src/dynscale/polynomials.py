@@ -12,6 +12,18 @@ the motor torque of the elastic model (Spong's reduced model) is
     A4 = J K⁻¹ τ̈
 
 and of the rigid model (K → ∞) u(λ) = g + λ (Fq + Fθ) q̇ + λ² (τ + J q̈).
+
+A nonlinear spring, deflection δ = φ(τ_L) = c1 τ_L + c3 τ_L³ + c5 τ_L⁵ of the spring torque
+τ_L = g + λ Fq q̇ + λ² τ (degree 2 in λ), keeps every quantity a polynomial in λ:
+
+    θ − q = φ(τ_L)                                  degree 2d
+    θ̇ = λ q̇ + φ'(τ_L) τ̇_L                          degree 2d + 1
+    u = τ_L + J (λ² q̈ + φ'(τ_L) τ̈_L + φ''(τ_L) τ̇_L²) + Fθ θ̇      degree 2d + 2
+
+with τ̇_L = λ ġ + λ² Fq q̈ + λ³ τ̇ and τ̈_L = λ² g̈ + λ³ Fq q⁽³⁾ + λ⁴ τ̈, d the degree of φ
+(1, 3 or 5); these products are formed coefficient by coefficient. With d = 1 (c1 = 1/K)
+they are the formulas above, which are computed as they are (the linear robots' numbers do
+not change).
 All coefficient arrays are (samples, dof, degree + 1) in ascending powers of λ.
 """
 
@@ -86,13 +98,16 @@ def lambda_polynomials(
     model : {"elastic", "rigid"}
     """
     shape = derivs.shape[1:]
-    out = empty_polynomials(shape[0], shape[1], model)
+    out = empty_polynomials(shape[0], shape[1], model, robot.compliance_degree)
     fill_polynomials(out, 0, robot, derivs, jets)
     return out
 
 
-def empty_polynomials(samples: int, dof: int, model: str) -> LambdaPolynomials:
-    """Zeroed coefficients of (samples, dof), for :func:`fill_polynomials` to fill.
+def empty_polynomials(
+    samples: int, dof: int, model: str, compliance_degree: int = 1
+) -> LambdaPolynomials:
+    """Zeroed coefficients of (samples, dof), for :func:`fill_polynomials` to fill, with
+    the widths of ``model`` for springs of that compliance degree.
 
     Coefficient planes first, seen as (S, n, k): the planes that stay zero (most of the
     link-side monomials, and the friction terms of a robot without friction) are never
@@ -100,7 +115,7 @@ def empty_polynomials(samples: int, dof: int, model: str) -> LambdaPolynomials:
     quantity's (S * n, k) coefficients are a view (no copy).
     """
     shape = (samples, dof)
-    out = {q.name: _planes(q.width(model), shape) for q in QUANTITIES}
+    out = {q.name: _planes(q.width(model, compliance_degree), shape) for q in QUANTITIES}
     return LambdaPolynomials(model=model, **out)
 
 
@@ -124,7 +139,10 @@ def fill_polynomials(
         tau, grav = _without_roundoff(
             robot, reach, d, jets.inertial[:, rows], jets.gravity[:, rows]
         )
-        _fill_block(block, robot, d, tau, grav, out.model)
+        if out.model == "elastic" and robot.compliance_degree > 1:
+            _fill_nonlinear(block, robot, d, tau, grav)
+        else:
+            _fill_block(block, robot, d, tau, grav, out.model)
 
 
 # Jets below this fraction of the magnitude of the terms they are sums of are round-off
@@ -262,6 +280,70 @@ def _fill_block(
     out["link_velocity"][..., 1] = q1
     out["link_acceleration"][..., 2] = q2
     out["link_jerk"][..., 3] = q3
+
+
+def _fill_nonlinear(
+    out: dict[str, np.ndarray],
+    robot: ElasticRobot,
+    derivs: np.ndarray,
+    tau: np.ndarray,
+    grav: np.ndarray,
+) -> None:
+    """The coefficients of one block of samples for a nonlinear spring (elastic model),
+    written into ``out`` (see the module's formulas)."""
+    c1, c3, c5 = (robot.compliance[:, i] for i in range(3))
+    jm, fq, ft = robot.rotor_inertia, robot.link_friction, robot.motor_friction
+    q1, q2, q3 = derivs[1], derivs[2], derivs[3]
+    zero = np.zeros_like(q1)
+    spring = np.stack([grav[0], fq * q1, tau[0]], axis=-1)  # τ_L
+    rate = np.stack([zero, grav[1], fq * q2, tau[1]], axis=-1)  # τ̇_L
+    accel = np.stack([zero, zero, grav[2], fq * q3, tau[2]], axis=-1)  # τ̈_L
+    powers = [np.ones_like(spring[..., :1]), spring]  # τ_L^k, k = 0..5
+    for _ in range(4):
+        powers.append(_polymul(powers[-1], spring))
+    # φ(τ_L), φ'(τ_L) and φ''(τ_L): per joint, the parameters broadcast over the samples
+    phi = _combine([(c1, powers[1]), (c3, powers[3]), (c5, powers[5])])
+    slope = _combine([(c1, powers[0]), (3.0 * c3, powers[2]), (5.0 * c5, powers[4])])
+    bend = _combine([(6.0 * c3, powers[1]), (20.0 * c5, powers[3])])
+    velocity = _combine([(1.0, _polymul(slope, rate))])
+    velocity[..., 1] += q1
+    motor_accel = _combine(
+        [(1.0, _polymul(slope, accel)), (1.0, _polymul(bend, _polymul(rate, rate)))]
+    )
+    motor_accel[..., 2] += q2
+    torque = _combine([(1.0, spring), (jm, motor_accel), (ft, velocity)])
+    for name, value in (
+        ("torque", torque),
+        ("transmission_torque", spring),
+        ("deflection", phi),
+        ("motor_velocity", velocity),
+    ):
+        dest = out[name]  # zeroed; the top coefficients of a cubic φ's products are 0
+        dest[...] = value[..., : dest.shape[-1]]
+    out["link_velocity"][..., 1] = q1
+    out["link_acceleration"][..., 2] = q2
+    out["link_jerk"][..., 3] = q3
+
+
+def _polymul(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Product of polynomials in λ given by their ascending coefficients (..., a), (..., b)."""
+    out = np.zeros(
+        (*np.broadcast_shapes(x.shape[:-1], y.shape[:-1]), x.shape[-1] + y.shape[-1] - 1)
+    )
+    for i in range(x.shape[-1]):
+        out[..., i : i + y.shape[-1]] += x[..., i : i + 1] * y
+    return out
+
+
+def _combine(terms: list[tuple[object, np.ndarray]]) -> np.ndarray:
+    """``sum factor * poly`` over polynomials of any widths (the factors broadcast over the
+    coefficient axis: per joint, (n,))."""
+    width = max(p.shape[-1] for _, p in terms)
+    shape = np.broadcast_shapes(*(p.shape[:-1] for _, p in terms))
+    out = np.zeros((*shape, width))
+    for factor, p in terms:
+        out[..., : p.shape[-1]] += np.asarray(factor)[..., None] * p
+    return out
 
 
 def polyval(coeffs: np.ndarray, lam: float | np.ndarray) -> np.ndarray:

@@ -10,13 +10,15 @@ in :mod:`dynscale.polynomials` (a test checks that every layer's list is this on
 
 Examples
 --------
->>> from dynscale.quantities import QUANTITIES, by_kind
+>>> from dynscale.quantities import QUANTITIES, by_kind, by_name
 >>> [q.name for q in QUANTITIES][:3]
 ['torque', 'transmission_torque', 'deflection']
 >>> by_kind("velocity").name, by_kind("velocity").label
 ('link_velocity', 'q̇ [rad/s]')
 >>> by_kind("velocity").width("elastic")
 2
+>>> by_name("torque").width("elastic"), by_name("torque").width("elastic", compliance_degree=3)
+(5, 9)
 """
 
 from __future__ import annotations
@@ -41,10 +43,16 @@ class Quantity:
     unit : str
         Unit of its values and bounds (revolute joints).
     elastic, rigid : int
-        Number of λ-coefficients (λ-degree + 1) stored in the elastic and the rigid model;
-        the rigid motor torque keeps the elastic's five, the top two zero.
+        Number of λ-coefficients (λ-degree + 1) stored in the elastic and the rigid model
+        with linear springs; the rigid motor torque keeps the elastic's five, the top two
+        zero.
     words, symbol : str
         What it is in words, and its symbol on an axis.
+    spring : int
+        λ-degrees the elastic model's quantity gains per odd power of a nonlinear compliance
+        δ = φ(τ) above the first: φ(τ_L) (deflection), φ'(τ_L) τ̇_L (motor velocity) and
+        φ'(τ_L) τ̈_L + φ''(τ_L) τ̇_L² (in the motor torque) gain 2 with each power of τ_L,
+        itself of degree 2 in λ.
     """
 
     name: str
@@ -54,10 +62,15 @@ class Quantity:
     rigid: int
     words: str
     symbol: str
+    spring: int = 0
 
-    def width(self, model: str) -> int:
-        """Number of λ-coefficients in ``model`` ("elastic" or "rigid")."""
-        return self.elastic if model == "elastic" else self.rigid
+    def width(self, model: str, compliance_degree: int = 1) -> int:
+        """Number of λ-coefficients in ``model`` ("elastic" or "rigid") for springs whose
+        compliance is a polynomial of degree ``compliance_degree`` (1, 3 or 5) in the torque.
+        """
+        if model != "elastic":
+            return self.rigid
+        return self.elastic + self.spring * (compliance_degree - 1)
 
     @property
     def label(self) -> str:
@@ -66,7 +79,7 @@ class Quantity:
 
 
 QUANTITIES: tuple[Quantity, ...] = (
-    Quantity("torque", "torque", "N·m", 5, 5, "motor torque u", "u"),
+    Quantity("torque", "torque", "N·m", 5, 5, "motor torque u", "u", spring=2),
     Quantity(
         "transmission_torque",
         "transmission_torque",
@@ -76,8 +89,8 @@ QUANTITIES: tuple[Quantity, ...] = (
         "transmission torque K(θ − q)",
         "K(θ − q)",
     ),
-    Quantity("deflection", "deflection", "rad", 3, 3, "spring deflection θ − q", "θ − q"),
-    Quantity("motor_velocity", "motor_velocity", "rad/s", 4, 2, "motor velocity θ̇", "θ̇"),
+    Quantity("deflection", "deflection", "rad", 3, 3, "spring deflection θ − q", "θ − q", spring=2),
+    Quantity("motor_velocity", "motor_velocity", "rad/s", 4, 2, "motor velocity θ̇", "θ̇", spring=2),
     Quantity("link_velocity", "velocity", "rad/s", 2, 2, "link velocity q̇", "q̇"),
     Quantity("link_acceleration", "acceleration", "rad/s²", 3, 3, "link acceleration q̈", "q̈"),
     Quantity("link_jerk", "jerk", "rad/s³", 4, 4, "link jerk q⁽³⁾", "q⁽³⁾"),

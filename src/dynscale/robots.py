@@ -7,6 +7,7 @@ the argument, e.g. ``locked_joints: no joint named 'finger' in the model``.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
 from pathlib import Path
@@ -216,12 +217,4 @@ def with_payload(
         raise InputError(f"frame: expected a link that moves, got {name!r} (fixed to the base)")
     payload = f.placement.act(pin.Inertia(m, c, inertia_matrix))
     model.inertias[f.parentJoint] = model.inertias[f.parentJoint] + payload
-    return ElasticRobot(
-        model,
-        robot.stiffness,
-        robot.rotor_inertia,
-        robot.link_friction,
-        robot.motor_friction,
-        robot.gravity,
-        robot.name,
-    )
+    return dataclasses.replace(robot, model=model)  # every other parameter as it was

@@ -7,6 +7,7 @@ full elastic model (4n states x = (q, θ, q̇, θ̇))::
     M(q) q̈ + c(q, q̇) + Fq q̇ + g(q) = K (θ − q)
     J θ̈ + Fθ θ̇ + K (θ − q) = u
 
+(a nonlinear spring, θ − q = φ(τ), carries τ = φ⁻¹(θ − q) instead of K (θ − q))
 or of the rigid model (2n states), (M + J) q̈ + c + (Fq + Fθ) q̇ + g = u, from the initial
 state matched to the trajectory (θ(0) = q(0) + K⁻¹ τ_L(0), θ̇(0) = q̇(0) + K⁻¹ τ̇_L(0)). If
 the inverse dynamics is right the links follow the scaled path up to the integration error.
@@ -53,6 +54,7 @@ from ._checks import choice, positive_scalar, renamed_keyword
 from ._problem import check_inputs as _check_inputs
 from ._problem import sample_derivatives, sampled_polynomials
 from ._progress import Reporter, Throttle, reporter
+from .compliance import spring_torque
 from .errors import InputError, InputTypeError
 from .model import ElasticRobot
 from .polynomials import MODELS, LambdaPolynomials, Model, polyval
@@ -639,6 +641,7 @@ def run(
     data = pmodel.createData()
     k, jm = plant.stiffness, plant.rotor_inertia
     fq, ft = plant.link_friction, plant.motor_friction
+    linear = plant.compliance_degree == 1
     end = float(times[-1])
     report = _Progress(end, progress)
 
@@ -659,7 +662,8 @@ def run(
         def rhs(scaled_time: float, x: np.ndarray) -> np.ndarray:
             report(scaled_time)
             q, th, v, w = x[:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n :]
-            spring = k * (th - q)
+            # the spring torque of the deflection: K δ, or φ⁻¹(δ) for a nonlinear spring
+            spring = k * (th - q) if linear else spring_torque(plant.compliance, th - q)
             acc = pin.aba(pmodel, data, q, v, spring - fq * v)
             motor = (motor_torque(scaled_time, th, w) - ft * w - spring) / jm
             return np.concatenate([v, w, acc, motor])

@@ -27,6 +27,7 @@ from ..robot_names import BUILTIN_ROBOTS, EXAMPLE_ROBOTS
 from .fields import JobFileError, check_keys, choice, fail, get_table, kind_of, optional_table
 
 __all__ = [
+    "DATASHEET_KEYS",
     "ELASTIC_KEYS",
     "PAYLOAD_KEYS",
     "ROBOT_KEYS",
@@ -53,7 +54,16 @@ TOP_KEYS = (
 )
 #: Fields of [robot], [elasticity] and [payload].
 ROBOT_KEYS = ("model", "urdf", "locked_joints", "gravity")
-ELASTIC_KEYS = ("stiffness", "rotor_inertia", "link_friction", "motor_friction")
+ELASTIC_KEYS = (
+    "stiffness",
+    "rotor_inertia",
+    "link_friction",
+    "motor_friction",
+    "compliance",
+    "datasheet",
+)
+#: Fields of [elasticity.datasheet]: a harmonic drive's stiffness segments.
+DATASHEET_KEYS = ("K1", "K2", "K3", "T1", "T2")
 PAYLOAD_KEYS = ("mass", "com", "inertia", "frame")
 #: Trajectory types of the ``[trajectory]`` table, and the fields of each.
 TRAJECTORY_TYPES = ("rest_to_rest", "constant_velocity", "spline", "samples", "path")
@@ -105,6 +115,9 @@ def check_structure(data: Mapping[str, Any]) -> None:
     payload = optional_table(data, "payload")
     check_keys(robot, "robot", ROBOT_KEYS)
     check_keys(elastic, "elasticity", ELASTIC_KEYS)
+    datasheet = optional_table(elastic, "datasheet")
+    if datasheet is not None:
+        check_keys(datasheet, "elasticity.datasheet", DATASHEET_KEYS)
     if ("model" in robot) == ("urdf" in robot):
         raise JobFileError(
             "robot: expected exactly one of robot.model (a built-in or example-robot-data "

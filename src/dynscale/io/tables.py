@@ -6,6 +6,7 @@ the field (``trajectory.q0: expected 2 values (one per joint), got 3 values``).
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import itertools
 from dataclasses import dataclass
@@ -16,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import SIGN_WORDS, joint_text, out_of_sign
+from ..compliance import check_compliance, fit_datasheet
 from ..limits import KINDS, Limit, MotorTorque, PathProfile, TorqueSpeed
 from ..limits import UNITS as LIMIT_UNITS
 from ..model import ElasticRobot, UnsupportedJointError, kinematic_tree, planar_2r
@@ -62,7 +64,7 @@ from .fields import (
     vector,
 )
 from .samples import Samples, read_samples
-from .structure import TRAJECTORY_TYPES
+from .structure import DATASHEET_KEYS, TRAJECTORY_TYPES
 
 __all__ = [
     "TRAJECTORY_TYPES",
@@ -169,7 +171,12 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
         n = 2 if model is None else kinematic_tree(model).dof
     except UnsupportedJointError as e:
         raise JobFileError(f"{field_name}: {e}", field=field_name) from e
-    k = _elastic(elastic, "stiffness", n, "positive", "K, N·m/rad")
+    compliance, fitted = _springs(elastic, n)
+    if compliance is None:
+        k = _elastic(elastic, "stiffness", n, "positive", "K, N·m/rad")
+    else:
+        k = 1.0 / compliance[:, 0]
+        source += fitted
     j = _rotor_inertia(elastic, n, model, armature)
     fq = per_joint("elasticity.link_friction", elastic.get("link_friction", 0.0), n, "nonnegative")
     ft = per_joint(
@@ -183,6 +190,8 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
             robot = robot.with_gravity(False)
         elif not isinstance(gravity, bool):
             robot = ElasticRobot(robot.model, k, j, fq, ft, gravity, robot.name)
+        if compliance is not None:
+            robot = dataclasses.replace(robot, compliance=compliance)
         return robot, source
     with field_prefix("robot: "):
         robot = ElasticRobot.from_model(
@@ -193,8 +202,49 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
             motor_friction=ft,
             gravity=gravity,
             name=name,
+            compliance=compliance,
         )
     return robot, source
+
+
+def _springs(elastic: dict, n: int) -> tuple[np.ndarray | None, str]:
+    """The (n, 3) compliance of ``elasticity.compliance`` or fitted to
+    ``[elasticity.datasheet]`` (None for linear springs of ``stiffness``), and words on the
+    fit for the robot's description."""
+    given = [key for key in ("stiffness", "compliance", "datasheet") if key in elastic]
+    if len(given) > 1:
+        raise fail(
+            "elasticity",
+            "one of stiffness, compliance and [elasticity.datasheet]",
+            " and ".join(given),
+        )
+    if "compliance" in elastic:
+        value = numbers("elasticity.compliance", elastic["compliance"])
+        try:
+            return check_compliance("elasticity.compliance", value, n), ""
+        except ValueError as e:
+            raise JobFileError(str(e), field="elasticity.compliance") from e
+    if "datasheet" not in elastic:
+        return None, ""
+    sheet = elastic["datasheet"]
+    name = "elasticity.datasheet"
+    for key in DATASHEET_KEYS:
+        if key not in sheet:
+            raise missing(f"{name}.{key}", "one number for all joints or one per joint")
+    values = {key: per_joint(f"{name}.{key}", sheet[key], n) for key in DATASHEET_KEYS}
+    fits = []
+    for i in range(n):
+        args = {key.lower(): float(values[key][i]) for key in DATASHEET_KEYS}
+        try:
+            fits.append(fit_datasheet(**args, name=name))
+        except ValueError as e:
+            raise JobFileError(f"{e} (joint {i + 1})", field=name) from e
+    worst = max(fits, key=lambda f: f.relative_error)
+    note = (
+        f", springs fitted to the datasheet (deflection within {worst.max_error:.3g} rad, "
+        f"{100 * worst.relative_error:.2g} % of the deflection at 2 T2)"
+    )
+    return np.array([f.coefficients for f in fits]), note
 
 
 def read_payload(table: dict, robot: ElasticRobot) -> tuple[ElasticRobot, str]:

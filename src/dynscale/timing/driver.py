@@ -260,6 +260,14 @@ def optimize_timing(
 
     t_start = time.perf_counter()
     model, lims = check_problem(robot, path, limits, model)
+    if model == "elastic" and cast(ElasticRobot, robot).compliance_degree > 1:
+        # The timing rows hold twelve monomials of the linear spring; a cubic (quintic)
+        # compliance's would hold products of up to three (five) of them: not built yet.
+        raise InputError(
+            "robot.compliance: expected linear springs (c3 = c5 = 0) for optimize_timing, got "
+            f"a compliance of degree {cast(ElasticRobot, robot).compliance_degree}; scale, "
+            "certify and simulate support it"
+        )
     opts = options if options is not None else TimingOptions()
     if not isinstance(opts, TimingOptions):
         raise InputTypeError(f"options: expected a TimingOptions, got {type(opts).__name__}")
