@@ -199,6 +199,7 @@ def fit_datasheet(
     scale = float(target[-1])
     basis = np.stack([x, x**3, x**5], axis=1)
     coef, *_ = np.linalg.lstsq(basis, target / scale, rcond=None)
+    coef[np.abs(coef) <= 1e-12] = 0.0  # round-off of the solve (one segment: linear)
     c = coef * scale / span ** np.array([1.0, 3.0, 5.0])
     if not _increasing(c[None, :])[0]:
         raise InputError(
