@@ -4,6 +4,8 @@ dynamics (Pinocchio, no λ-polynomials), and forward simulation at λ_max."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -17,7 +19,7 @@ from dynscale.compliance import (
     fit_datasheet,
     spring_torque,
 )
-from dynscale.io import job_from_dict
+from dynscale.io import job_from_dict, load_job
 from oracles.compliant import feasible_set, pendulum_rows, planar_2r_rows
 
 ARM = ds.planar_2r(gravity=True)
@@ -236,9 +238,9 @@ def test_planar_2r_matches_sympy(case):
 # -- brute force: direct inverse dynamics at many λ ------------------------------------------
 
 
-def _direct_torque(robot, traj, times, lam, h=1e-4):
-    """u at the samples of the motion scaled by λ, by Pinocchio's RNEA on q_λ(s) = q(t + λ s)
-    and central differences (7 points, O(h⁶)) of θ(s) = q_λ(s) + φ(τ_L(s)) in s."""
+def _direct(robot, traj, times, lam, h=1e-4):
+    """u and θ̇ at the samples of the motion scaled by λ, by Pinocchio's RNEA on q_λ(s) =
+    q(t + λ s) and central differences (7 points, O(h⁶)) of θ(s) = q_λ(s) + φ(τ_L(s))."""
     model, data = robot.model, robot.model.createData()
     offsets = np.arange(-3, 4) * h
     theta = np.empty((offsets.size, times.size, robot.dof))
@@ -255,7 +257,7 @@ def _direct_torque(robot, traj, times, lam, h=1e-4):
     w2 = np.array([2, -27, 270, -490, 270, -27, 2]) / (180 * h * h)
     dtheta = np.tensordot(w1, theta, axes=1)
     ddtheta = np.tensordot(w2, theta, axes=1)
-    return spring0 + robot.rotor_inertia * ddtheta + robot.motor_friction * dtheta
+    return spring0 + robot.rotor_inertia * ddtheta + robot.motor_friction * dtheta, dtheta
 
 
 def test_brute_force_scan_agrees_with_the_sets():
@@ -272,7 +274,7 @@ def test_brute_force_scan_agrees_with_the_sets():
     for lam in np.linspace(0.02, 2.0 * got.sup, 60):
         if ends.size and np.min(np.abs(ends - lam)) <= 1e-4 * lam:
             continue
-        u = _direct_torque(robot, traj, times, lam)
+        u, _ = _direct(robot, traj, times, lam)
         assert bool(np.all(np.abs(u) <= U)) == bool(lam in got), lam
         checked += 1
     assert checked >= 55
@@ -301,3 +303,22 @@ def test_simulation_tracks_at_lambda_max_within_every_limit():
     # the spring is nonlinear: its torque differs from K (θ − q) by more than tracking noise
     spring = spring_torque(robot.compliance, sim.theta - sim.q)
     assert np.max(np.abs(spring - 100.0 * (sim.theta - sim.q))) > 1e-2
+
+
+def test_panda_harmonic_example():
+    """examples/panda_harmonic.toml: the datasheet quintic (degree-12 torque rows); at 201
+    samples λ_max is where the directly computed torques and motor velocities (RNEA and
+    finite differences) first break a limit: met 1e-4 below it, broken 1e-4 above."""
+    job = load_job(Path(__file__).resolve().parents[1] / "examples" / "panda_harmonic.toml")
+    robot, traj = job.robot, job.trajectory
+    assert robot.compliance_degree == 5 and np.all(robot.compliance[:, 1] < 0)
+    times = np.linspace(0.0, traj.duration, 201)
+    res = ds.scale(robot, traj, job.limits, samples=times)
+    torque, velocity = (lim for lim in job.limits)
+    assert res.lambda_max == pytest.approx(0.9009, rel=1e-3)  # certified: 0.900985
+
+    def met(lam):
+        u, w = _direct(robot, traj, times, lam)
+        return bool(np.all(np.abs(u) <= torque.upper) and np.all(np.abs(w) <= velocity.maximum))
+
+    assert met(res.lambda_max * (1 - 1e-4)) and not met(res.lambda_max * (1 + 1e-4))
