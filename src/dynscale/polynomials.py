@@ -52,7 +52,10 @@ MODELS: tuple[Model, ...] = ("elastic", "rigid")
 class LambdaPolynomials:
     """Coefficients in λ of the quantities a limit can bound, at every sample and joint.
 
-    One field per row of :data:`dynscale.quantities.QUANTITIES` (its widths per model).
+    One field per row of :data:`dynscale.quantities.QUANTITIES` (its widths per model). The
+    shapes below are those of linear springs; a nonlinear spring of degree d (3 or 5) widens
+    the elastic model's torque to 2d + 3 coefficients, the deflection to 2d + 1 and the
+    motor velocity to 2d + 2 (θ − q = φ(τ_L), θ̇ = q̇ + φ'(τ_L) τ̇_L).
 
     Attributes
     ----------

@@ -338,12 +338,24 @@ def _limit_columns(job) -> list[tuple[str, list[str]]]:
     return cols
 
 
+def _spring_columns(robot) -> list[tuple[str, list[str]]]:
+    """The nonlinear terms of the springs' compliance, where there are any."""
+    if robot.compliance_degree == 1:
+        return []
+    c = robot.compliance
+    return [
+        ("c3 [rad/(N·m)³]", [f"{x:g}" for x in c[:, 1]]),
+        ("c5 [rad/(N·m)⁵]", [f"{x:g}" for x in c[:, 2]]),
+    ]
+
+
 def _joint_table(job) -> str:
     r = job.robot
     cols = [
         ("joint", [str(i + 1) for i in range(r.dof)]),
         ("name", [f"`{n}`" for n in r.joint_names]),
         ("K [N·m/rad]", [f"{x:g}" for x in r.stiffness]),
+        *_spring_columns(r),
         ("J [kg·m²]", [f"{x:g}" for x in r.rotor_inertia]),
         ("Fq [N·m·s/rad]", [f"{x:g}" for x in r.link_friction]),
         ("Fθ [N·m·s/rad]", [f"{x:g}" for x in r.motor_friction]),
