@@ -322,3 +322,14 @@ def test_panda_harmonic_example():
         return bool(np.all(np.abs(u) <= torque.upper) and np.all(np.abs(w) <= velocity.maximum))
 
     assert met(res.lambda_max * (1 - 1e-4)) and not met(res.lambda_max * (1 + 1e-4))
+
+
+@pytest.mark.parametrize("factor", [1e-2, 3.7, 250.0])
+def test_time_unit_law_with_a_nonlinear_spring(factor):
+    """Λ(cT) = c Λ(T): the same path c times slower (degree-8 rows judged in the unit of T)."""
+    robot = _compliant([0.01, 5e-5, 0.0], fq=0.02, ft=0.03)
+    lims = [L.MotorTorque([20.0, 10.0]), L.Deflection([0.3, 0.3])]
+    a = ds.scale(robot, ds.RestToRest([0.0, 0.0], [1.0, 1.5], 1.0), lims, samples=31)
+    b = ds.scale(robot, ds.RestToRest([0.0, 0.0], [1.0, 1.5], factor), lims, samples=31)
+    np.testing.assert_allclose(b.feasible.lo, factor * a.feasible.lo, rtol=1e-9)
+    np.testing.assert_allclose(b.feasible.hi, factor * a.feasible.hi, rtol=1e-9)
