@@ -36,7 +36,7 @@ LAYERS: tuple[tuple[str, frozenset[str]], ...] = tuple(
                 "robot_names",
             },
         ),
-        ("models", {"model", "robots", "trajectory", "_roots", "intervals"}),
+        ("models", {"model", "compliance", "robots", "trajectory", "_roots", "intervals"}),
         ("dynamics", {"jets", "polynomials", "limits", "feasible", "motion", "paper"}),
         ("scaling", {"_problem", "_rows", "scaling", "certify", "simulation", "verification"}),
         ("timing", {"timing"}),
