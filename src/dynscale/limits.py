@@ -268,14 +268,16 @@ class MotorVelocity(_Symmetric):
 
 @dataclass(frozen=True, eq=False)
 class TransmissionTorque(_Symmetric):
-    """|K (θ − q)| ≤ maximum, N·m: the torque carried by the joint spring."""
+    """|K (θ − q)| ≤ maximum, N·m: the torque τ_L carried by the joint spring (φ⁻¹(θ − q)
+    for a nonlinear spring, :mod:`dynscale.compliance`)."""
 
     quantity: ClassVar[str] = "transmission_torque"
 
 
 @dataclass(frozen=True, eq=False)
 class Deflection(_Symmetric):
-    """|θ − q| ≤ maximum, rad: joint deflection (always met by the rigid model)."""
+    """|θ − q| ≤ maximum, rad: joint deflection, K⁻¹ τ_L or φ(τ_L) for a nonlinear spring
+    (always met by the rigid model)."""
 
     quantity: ClassVar[str] = "deflection"
 
