@@ -19,7 +19,7 @@ from dynscale.compliance import (
     fit_datasheet,
     spring_torque,
 )
-from dynscale.io import job_from_dict, load_job
+from dynscale.jobs import job_from_dict, load_job
 from oracles.compliant import feasible_set, pendulum_rows, planar_2r_rows
 
 ARM = ds.planar_2r(gravity=True)

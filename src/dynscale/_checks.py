@@ -11,6 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ._choices import choice as choice  # the kit's choice, numpy-free for io.structure
 from .errors import InputError, InputTypeError
 
 
@@ -32,9 +33,11 @@ def as_float_array(name: str, value: object) -> np.ndarray:
             raise TypeError("text")
         arr = np.asarray(value, dtype=float)
     except OverflowError as e:  # an int beyond a double (1.8e308)
-        raise InputError(f"{name}: expected numbers below 1.8e308, got a larger integer") from e
+        raise InputError(
+            f"{name}: expected numbers below 1.8e308, got a larger integer", field=name
+        ) from e
     except (TypeError, ValueError) as e:
-        raise InputTypeError(f"{name}: expected numbers, got {value!r}") from e
+        raise InputTypeError(f"{name}: expected numbers, got {value!r}", field=name) from e
     return arr
 
 
@@ -65,31 +68,48 @@ def out_of_sign(arr: np.ndarray, sign: str) -> np.ndarray:
     return bad
 
 
-def per_joint(
-    name: str, value: object, dof: int, *, positive: bool = False, nonnegative: bool = False
-) -> np.ndarray:
-    """One number for all joints or one per joint, as a (dof,) float array.
+def per_joint(name: str, value: object, dof: int, *, sign: str = "any") -> np.ndarray:
+    """One number for all joints or one per joint, as a (dof,) float array: the one check
+    of per-joint values (the robot's parameters, a job file's fields).
 
     Parameters
     ----------
     name : str
-        Argument name used in messages.
+        Argument or field name used in messages.
     value : float or array_like, shape (dof,)
     dof : int
         Number of joints.
-    positive, nonnegative : bool
-        Sign requirement.
+    sign : {"any", "positive", "nonnegative"}
+        Sign requirement; every value must also be finite.
+
+    Examples
+    --------
+    >>> per_joint("stiffness", [100, -1], 2, sign="positive")
+    Traceback (most recent call last):
+    ...
+    dynscale.errors.InputError: stiffness: expected 2 positive values, got [100, -1]
     """
     arr = as_float_array(name, value)
-    sign = "positive" if positive else "nonnegative" if nonnegative else "any"
     what = SIGN_WORDS[sign]
     if arr.ndim == 0:
         arr = np.full(dof, float(arr))
     if arr.shape != (dof,):
-        raise InputError(f"{name}: expected 1 or {dof} {what} values, got {_show(value)}")
+        raise InputError(
+            f"{name}: expected 1 or {dof} {what} values (one per joint), got {_count(arr)}",
+            field=name,
+        )
     if out_of_sign(arr, sign).any():
-        raise InputError(f"{name}: expected {dof} {what} values, got {_show(value)}")
+        raise InputError(f"{name}: expected {dof} {what} values, got {_show(arr)}", field=name)
     return arr
+
+
+def _count(arr: np.ndarray) -> str:
+    """What a per-joint value got instead, e.g. "3 values"; [U] for all joints is U."""
+    if arr.ndim != 1:
+        return f"an array of shape {arr.shape}"
+    if arr.size == 1:
+        return f"1 value in an array; give the number {arr[0]:g} itself for all joints"
+    return f"{arr.size} values"
 
 
 def finite_array(name: str, value: object, shape: tuple[int | None, ...]) -> np.ndarray:
@@ -100,19 +120,19 @@ def finite_array(name: str, value: object, shape: tuple[int | None, ...]) -> np.
     )
     if not ok:
         want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
-        raise InputError(f"{name}: expected shape {want}, got {arr.shape}")
+        raise InputError(f"{name}: expected shape {want}, got {arr.shape}", field=name)
     if not np.isfinite(arr).all():
-        raise InputError(f"{name}: expected finite values, got {_show(arr)}")
+        raise InputError(f"{name}: expected finite values, got {_show(arr)}", field=name)
     return arr
 
 
 def positive_scalar(name: str, value: object) -> float:
     """A finite number > 0 (not a bool: ``True`` is no count or time)."""
     if isinstance(value, bool | np.bool_):
-        raise InputTypeError(f"{name}: expected a positive number, got {value!r}")
+        raise InputTypeError(f"{name}: expected a positive number, got {value!r}", field=name)
     arr = as_float_array(name, value)
     if arr.ndim != 0 or not np.isfinite(arr) or arr <= 0:
-        raise InputError(f"{name}: expected a positive number, got {_show(value)}")
+        raise InputError(f"{name}: expected a positive number, got {_show(value)}", field=name)
     return float(arr)
 
 
@@ -155,7 +175,8 @@ def fits_in_memory(name: str, count: float, each: float, what: str, detail: str 
         f"{name}: expected at most about {most:.3g} {what} (this machine has "
         f"{have / 2**30:.3g} GiB of memory), got {_count_text(count)}{detail}, which would need "
         f"about "
-        f"{need / 2**30:.3g} GiB"
+        f"{need / 2**30:.3g} GiB",
+        field=name,
     )
 
 
@@ -163,13 +184,6 @@ def _count_text(count: float) -> str:
     if isinstance(count, int) and count.bit_length() > 1000:
         return f"an integer of about {int(count.bit_length() * 0.30103) + 1} digits"
     return f"{float(count):.3g}"
-
-
-def choice(name: str, value: object, options: tuple[str, ...]) -> str:
-    """One of a fixed set of strings."""
-    if value not in options:
-        raise InputError(f"{name}: expected one of {', '.join(map(repr, options))}, got {value!r}")
-    return str(value)
 
 
 def renamed_keyword(

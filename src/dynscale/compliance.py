@@ -72,17 +72,19 @@ def check_compliance(name: str, value: object, dof: int) -> np.ndarray:
     if arr.shape != (dof, 3):
         raise InputError(
             f"{name}: expected [c1, c3, c5] or {dof} such rows (one per joint), got shape "
-            f"{arr.shape}"
+            f"{arr.shape}",
+            field=name,
         )
     if not np.isfinite(arr).all():
-        raise InputError(f"{name}: expected finite values, got {arr.tolist()}")
+        raise InputError(f"{name}: expected finite values, got {arr.tolist()}", field=name)
     ok = _increasing(arr)
     if not ok.all():
         j = int(np.flatnonzero(~ok)[0])
         shown = "[" + ", ".join(f"{x:g}" for x in arr[j]) + "]"
         raise InputError(
             f"{name}: expected [c1, c3, c5] with c1 > 0, c5 ≥ 0 and c3 ≥ 0 or 9 c3² < 20 c1 c5 "
-            f"(deflection increasing with the torque), got {shown} for joint {j + 1}"
+            f"(deflection increasing with the torque), got {shown} for joint {j + 1}",
+            field=name,
         )
     return arr
 
@@ -190,7 +192,9 @@ def fit_datasheet(
     k1, k2, k3 = (positive_scalar(f"{name}.K{i}", v) for i, v in enumerate((k1, k2, k3), 1))
     t1, t2 = positive_scalar(f"{name}.T1", t1), positive_scalar(f"{name}.T2", t2)
     if t1 >= t2:
-        raise InputError(f"{name}.T1: expected a torque below T2 = {t2:g} N·m, got {t1:g}")
+        raise InputError(
+            f"{name}.T1: expected a torque below T2 = {t2:g} N·m, got {t1:g}", field=f"{name}.T1"
+        )
     span = FIT_SPAN * t2
     tau = np.linspace(0.0, span, _FIT_POINTS)
     target = datasheet_deflection(tau, k1, k2, k3, t1, t2)
@@ -205,7 +209,8 @@ def fit_datasheet(
         raise InputError(
             f"{name}: expected stiffness segments that an increasing odd quintic follows, got "
             f"K1, K2, K3 = {k1:g}, {k2:g}, {k3:g} N·m/rad, T1, T2 = {t1:g}, {t2:g} N·m "
-            f"(fit {c.tolist()})"
+            f"(fit {c.tolist()})",
+            field=name,
         )
     error = float(np.max(np.abs(deflection(c[None, :], tau[:, None])[:, 0] - target)))
     c.setflags(write=False)

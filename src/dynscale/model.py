@@ -237,7 +237,7 @@ class ElasticRobot:
     """A fixed-base robot with elastic joints.
 
     Build one with :meth:`from_urdf`, :meth:`from_model`, :func:`dynscale.planar_2r`,
-    :func:`dynscale.with_payload` or from a job file (:func:`dynscale.io.load_job`).
+    :func:`dynscale.with_payload` or from a job file (:func:`dynscale.jobs.load_job`).
 
     Attributes
     ----------
@@ -285,34 +285,47 @@ class ElasticRobot:
         object.__setattr__(self, "model", pin.Model(self.model))
         tree = kinematic_tree(self.model)
         n = tree.dof
+        springs = None
+        if self.compliance is not None:
+            springs = check_compliance("compliance", self.compliance, n)
+        stiffness = self.stiffness
+        if stiffness is None:  # K = 1/c1 of the compliance
+            if springs is None:
+                raise InputError(
+                    "stiffness: expected K > 0 (or compliance), got neither", field="stiffness"
+                )
+            stiffness = 1.0 / springs[:, 0]
         checked = {
-            "stiffness": per_joint("stiffness", self.stiffness, n, positive=True),
-            "rotor_inertia": per_joint("rotor_inertia", self.rotor_inertia, n, positive=True),
-            "link_friction": per_joint("link_friction", self.link_friction, n, nonnegative=True),
-            "motor_friction": per_joint("motor_friction", self.motor_friction, n, nonnegative=True),
+            "stiffness": per_joint("stiffness", stiffness, n, sign="positive"),
+            "rotor_inertia": per_joint("rotor_inertia", self.rotor_inertia, n, sign="positive"),
+            "link_friction": per_joint("link_friction", self.link_friction, n, sign="nonnegative"),
+            "motor_friction": per_joint(
+                "motor_friction", self.motor_friction, n, sign="nonnegative"
+            ),
             "gravity": finite_array("gravity", self.gravity, (3,)),
         }
         for name, value in checked.items():
             value = np.array(value, dtype=float)
             value.setflags(write=False)  # frozen means frozen: no edits in place
             object.__setattr__(self, name, value)
-        object.__setattr__(self, "compliance", self._checked_compliance(n))
+        object.__setattr__(self, "compliance", self._springs(springs, n))
         object.__setattr__(self, "tree", tree)
 
-    def _checked_compliance(self, n: int) -> np.ndarray:
-        """The (n, 3) compliance, [1/K, 0, 0] when None; its c1 must be 1/K."""
+    def _springs(self, springs: np.ndarray | None, n: int) -> np.ndarray:
+        """The (n, 3) compliance (checked), [1/K, 0, 0] when None; its c1 must be 1/K."""
         k = self.stiffness
-        if self.compliance is None:
+        if springs is None:
             c = np.zeros((n, 3))
-            c[:, 0] = 1.0 / k
+            c[:, 0] = self.inverse_stiffness
         else:
-            c = np.array(check_compliance("compliance", self.compliance, n))
+            c = np.array(springs)
             off = np.abs(c[:, 0] * k - 1.0) > 1e-12
             if off.any():
                 j = int(np.flatnonzero(off)[0])
                 raise InputError(
                     f"compliance: expected c1 = 1/stiffness = {1.0 / k[j]:g} rad/(N·m) for "
-                    f"joint {j + 1}, got {c[j, 0]:g}"
+                    f"joint {j + 1}, got {c[j, 0]:g}",
+                    field="compliance",
                 )
         c.setflags(write=False)
         return c
@@ -326,6 +339,11 @@ class ElasticRobot:
     def dof(self) -> int:
         """Number of joints n."""
         return self.tree.dof
+
+    @property
+    def inverse_stiffness(self) -> np.ndarray:
+        """1/K per joint, rad/(N·m): the one inversion of the stiffness (K > 0, checked)."""
+        return 1.0 / self.stiffness
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -374,18 +392,13 @@ class ElasticRobot:
         >>> robot.dof
         6
         """
-        if stiffness is None and compliance is None:
-            raise InputError("stiffness: expected K > 0 (or compliance), got neither")
-        if stiffness is None:
-            c = check_compliance("compliance", compliance, model.nv)
-            stiffness = 1.0 / c[:, 0]
         if gravity is True:
             gvec: object = np.array(model.gravity.linear, dtype=float)
         elif gravity is False or gravity is None:
             gvec = np.zeros(3)
         else:
             gvec = gravity
-        # Checked and converted to arrays by __post_init__.
+        # Checked and converted to arrays by __post_init__ (K from the compliance when None).
         values: dict[str, Any] = {
             "stiffness": stiffness,
             "rotor_inertia": rotor_inertia,

@@ -6,8 +6,6 @@ the field (``trajectory.q0: expected 2 values (one per joint), got 3 values``).
 
 from __future__ import annotations
 
-import dataclasses
-import difflib
 import itertools
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,8 +14,10 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .. import _choices
 from .._checks import SIGN_WORDS, joint_text, out_of_sign
-from ..compliance import check_compliance, fit_datasheet
+from ..compliance import fit_datasheet
+from ..errors import renamed_fields
 from ..limits import KINDS, Limit, MotorTorque, PathProfile, TorqueSpeed
 from ..limits import UNITS as LIMIT_UNITS
 from ..model import ElasticRobot, UnsupportedJointError, kinematic_tree, planar_2r
@@ -63,7 +63,8 @@ from .fields import (
     string,
     vector,
 )
-from .samples import Samples, read_samples
+from .sampled import Samples
+from .samples import read_samples
 from .structure import DATASHEET_KEYS, TRAJECTORY_TYPES
 
 __all__ = [
@@ -171,29 +172,28 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
         n = 2 if model is None else kinematic_tree(model).dof
     except UnsupportedJointError as e:
         raise JobFileError(f"{field_name}: {e}", field=field_name) from e
+    # Only the TOML types here: the robot checks its parameters (shape, sign) once, and
+    # names them as the job file does.
     compliance, fitted = _springs(elastic, n)
-    if compliance is None:
-        k = _elastic(elastic, "stiffness", n, "positive", "K, N·m/rad")
-    else:
-        k = 1.0 / compliance[:, 0]
-        source += fitted
+    k = None if compliance is not None else _elastic(elastic, "stiffness", "K, N·m/rad")
+    source += fitted
     j = _rotor_inertia(elastic, n, model, armature)
-    fq = per_joint("elasticity.link_friction", elastic.get("link_friction", 0.0), n, "nonnegative")
-    ft = per_joint(
-        "elasticity.motor_friction", elastic.get("motor_friction", 0.0), n, "nonnegative"
-    )
+    fq = numbers("elasticity.link_friction", elastic.get("link_friction", 0.0))
+    ft = numbers("elasticity.motor_friction", elastic.get("motor_friction", 0.0))
+    if model is None and compliance is not None:  # the built-in arm's model, K from c1
+        model, name = planar_2r().model, "planar_2r"
     if model is None:
-        robot = planar_2r(
-            gravity=True, stiffness=k, rotor_inertia=j, link_friction=fq, motor_friction=ft
-        )
-        if gravity is False:
-            robot = robot.with_gravity(False)
-        elif not isinstance(gravity, bool):
-            robot = ElasticRobot(robot.model, k, j, fq, ft, gravity, robot.name)
-        if compliance is not None:
-            robot = dataclasses.replace(robot, compliance=compliance)
+        with renamed_fields(ROBOT_FIELDS, error=JobFileError):
+            robot = planar_2r(
+                gravity=True, stiffness=k, rotor_inertia=j, link_friction=fq, motor_friction=ft
+            )
+            if gravity is False:
+                robot = robot.with_gravity(False)
+            elif not isinstance(gravity, bool):
+                robot = ElasticRobot(robot.model, robot.stiffness, j, fq, ft, gravity, robot.name)
         return robot, source
-    with field_prefix("robot: "):
+    # the parameters named as in the job file; other errors of the model as the robot's
+    with field_prefix("robot: "), renamed_fields(ROBOT_FIELDS, error=JobFileError):
         robot = ElasticRobot.from_model(
             model,
             stiffness=k,
@@ -208,9 +208,9 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
 
 
 def _springs(elastic: dict, n: int) -> tuple[np.ndarray | None, str]:
-    """The (n, 3) compliance of ``elasticity.compliance`` or fitted to
-    ``[elasticity.datasheet]`` (None for linear springs of ``stiffness``), and words on the
-    fit for the robot's description."""
+    """``elasticity.compliance`` (its TOML types; the robot checks it), or the compliance
+    fitted to ``[elasticity.datasheet]``, None for linear springs of ``stiffness``; and words
+    on the fit for the robot's description."""
     given = [key for key in ("stiffness", "compliance", "datasheet") if key in elastic]
     if len(given) > 1:
         raise fail(
@@ -219,15 +219,10 @@ def _springs(elastic: dict, n: int) -> tuple[np.ndarray | None, str]:
             " and ".join(given),
         )
     if "compliance" in elastic:
-        value = numbers("elasticity.compliance", elastic["compliance"])
-        try:
-            return check_compliance("elasticity.compliance", value, n), ""
-        except ValueError as e:
-            raise JobFileError(str(e), field="elasticity.compliance") from e
+        return numbers("elasticity.compliance", elastic["compliance"]), ""
     if "datasheet" not in elastic:
         return None, ""
-    sheet = elastic["datasheet"]
-    name = "elasticity.datasheet"
+    sheet, name = elastic["datasheet"], "elasticity.datasheet"
     for key in DATASHEET_KEYS:
         if key not in sheet:
             raise missing(f"{name}.{key}", "one number for all joints or one per joint")
@@ -247,6 +242,16 @@ def _springs(elastic: dict, n: int) -> tuple[np.ndarray | None, str]:
     return np.array([f.coefficients for f in fits]), note
 
 
+#: The job file's names of the robot's parameters (ElasticRobot's errors name its own).
+ROBOT_FIELDS = {
+    **{
+        key: f"elasticity.{key}"
+        for key in ("stiffness", "rotor_inertia", "link_friction", "motor_friction", "compliance")
+    },
+    "gravity": "robot.gravity",
+}
+
+
 def read_payload(table: dict, robot: ElasticRobot) -> tuple[ElasticRobot, str]:
     """[payload]: a rigid body fixed to a link (default the last), added to the model (its
     keys checked by ``check_structure``)."""
@@ -262,11 +267,11 @@ def read_payload(table: dict, robot: ElasticRobot) -> tuple[ElasticRobot, str]:
     return loaded, f"payload {mass:g} kg on {where}"
 
 
-def _elastic(table: dict, key: str, n: int, sign: str, what: str) -> np.ndarray:
+def _elastic(table: dict, key: str, what: str) -> np.ndarray:
     name = f"elasticity.{key}"
     if key not in table:
         raise missing(name, f"{what}: one number for all joints or one per joint")
-    return per_joint(name, table[key], n, sign)
+    return numbers(name, table[key])
 
 
 def _rotor_inertia(
@@ -275,7 +280,7 @@ def _rotor_inertia(
     name = "elasticity.rotor_inertia"
     value = table.get("rotor_inertia")
     if not (isinstance(value, str) and value == "model"):
-        return _elastic(table, "rotor_inertia", n, "positive", "J, kg·m², reflected")
+        return _elastic(table, "rotor_inertia", "J, kg·m², reflected")
     if model is None:
         raise fail(name, "numbers for planar_2r (it has no rotor data)", "'model'")
     j = np.asarray(model.rotorInertia) * np.asarray(model.rotorGearRatio) ** 2
@@ -619,10 +624,9 @@ def read_limits(table: dict, robot: ElasticRobot) -> tuple[Limit, ...]:
     for kind, value in table.items():
         name = f"limits.{kind}"
         if kind not in KINDS:
-            hint = difflib.get_close_matches(kind, kinds, n=1)
-            extra = f" (did you mean {hint[0]!r}?)" if hint else ""
             raise JobFileError(
-                f"{name}: unknown limit kind{extra}; expected one of " + ", ".join(kinds),
+                f"{name}: unknown limit kind{_choices.did_you_mean(kind, kinds)}; expected one of "
+                + ", ".join(kinds),
                 field=name,
             )
         if kind == "torque":
