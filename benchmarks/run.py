@@ -9,6 +9,8 @@ and its baseline measured in the same run, on the same data. Rows:
 * ``feasible``: :func:`dynscale.feasible.solve_rows` on the Panda's 1000 × 7 motor-torque
   quartics with both bounds, against a per-row ``numpy.roots`` loop with the same interval
   logic (timed on a subset of the rows and scaled per row; both results are compared);
+* ``feasible: degree-8/12 rows``: the same rows with a cubic spring and with a datasheet
+  quintic (nonlinear compliance), against the degree-4 rows (``benchmarks/bench_roots.py``);
 * ``optimize``: :func:`dynscale.optimize_timing`, rigid and elastic, on four paths against
   TOPP-RA's rigid optimum in the same process, its time against path length, and Case II
   and Case I (``benchmarks/bench_optimize.py``);
@@ -483,6 +485,9 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(bench_jets(robot, model, repeats))
     if "feasible" in wanted:
         rows.append(bench_feasible(robot, model, repeats, subset=200 if args.quick else 1000))
+        from bench_roots import bench_roots
+
+        rows += bench_roots(5 if args.quick else 11)  # degree-8 and degree-12 rows
     if "growth" in wanted:
         rows += bench_growth(robot, model, sizes)
     if memory is not None:

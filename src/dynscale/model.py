@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import dataclasses
 import os
 import sys
 import tempfile
@@ -26,6 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from ._checks import finite_array, per_joint
+from .compliance import check_compliance, compliance_degree
 from .errors import InputError, InputTypeError
 
 __all__ = [
@@ -254,6 +256,11 @@ class ElasticRobot:
     gravity : ndarray, shape (3,)
         Gravity acceleration in the base frame, m/s² (zeros when gravity is off).
     name : str
+    compliance : ndarray, shape (n, 3)
+        Spring deflection δ = c1 τ + c3 τ³ + c5 τ⁵ of the spring torque τ, per joint
+        [c1, c3, c5] (see :mod:`dynscale.compliance`); c1 = 1/K. Given as None (linear
+        springs) it is [1/K, 0, 0]; given, its c1 must be 1/K (:meth:`from_model` derives
+        K from it).
     tree : KinematicTree
         Plain arrays derived from ``model``.
     """
@@ -265,6 +272,7 @@ class ElasticRobot:
     motor_friction: np.ndarray
     gravity: np.ndarray
     name: str = "robot"
+    compliance: Any = None
     tree: KinematicTree = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -277,8 +285,18 @@ class ElasticRobot:
         object.__setattr__(self, "model", pin.Model(self.model))
         tree = kinematic_tree(self.model)
         n = tree.dof
+        springs = None
+        if self.compliance is not None:
+            springs = check_compliance("compliance", self.compliance, n)
+        stiffness = self.stiffness
+        if stiffness is None:  # K = 1/c1 of the compliance
+            if springs is None:
+                raise InputError(
+                    "stiffness: expected K > 0 (or compliance), got neither", field="stiffness"
+                )
+            stiffness = 1.0 / springs[:, 0]
         checked = {
-            "stiffness": per_joint("stiffness", self.stiffness, n, sign="positive"),
+            "stiffness": per_joint("stiffness", stiffness, n, sign="positive"),
             "rotor_inertia": per_joint("rotor_inertia", self.rotor_inertia, n, sign="positive"),
             "link_friction": per_joint("link_friction", self.link_friction, n, sign="nonnegative"),
             "motor_friction": per_joint(
@@ -290,7 +308,32 @@ class ElasticRobot:
             value = np.array(value, dtype=float)
             value.setflags(write=False)  # frozen means frozen: no edits in place
             object.__setattr__(self, name, value)
+        object.__setattr__(self, "compliance", self._springs(springs, n))
         object.__setattr__(self, "tree", tree)
+
+    def _springs(self, springs: np.ndarray | None, n: int) -> np.ndarray:
+        """The (n, 3) compliance (checked), [1/K, 0, 0] when None; its c1 must be 1/K."""
+        k = self.stiffness
+        if springs is None:
+            c = np.zeros((n, 3))
+            c[:, 0] = self.inverse_stiffness
+        else:
+            c = np.array(springs)
+            off = np.abs(c[:, 0] * k - 1.0) > 1e-12
+            if off.any():
+                j = int(np.flatnonzero(off)[0])
+                raise InputError(
+                    f"compliance: expected c1 = 1/stiffness = {1.0 / k[j]:g} rad/(N·m) for "
+                    f"joint {j + 1}, got {c[j, 0]:g}",
+                    field="compliance",
+                )
+        c.setflags(write=False)
+        return c
+
+    @property
+    def compliance_degree(self) -> int:
+        """Degree of the springs' deflection in their torque: 1 (linear), 3 or 5."""
+        return compliance_degree(self.compliance)
 
     @property
     def dof(self) -> int:
@@ -316,12 +359,13 @@ class ElasticRobot:
         cls,
         model: pin.Model,
         *,
-        stiffness: object,
+        stiffness: object = None,
         rotor_inertia: object,
         link_friction: object = 0.0,
         motor_friction: object = 0.0,
         gravity: bool | object = True,
         name: str | None = None,
+        compliance: object = None,
     ) -> ElasticRobot:
         """Attach elasticity data to a Pinocchio model.
 
@@ -329,7 +373,11 @@ class ElasticRobot:
         ----------
         model : pinocchio.Model
         stiffness, rotor_inertia : float or array_like, shape (n,)
-            K > 0 and J > 0, one value for all joints or one per joint.
+            K > 0 and J > 0, one value for all joints or one per joint. K may be left out
+            when ``compliance`` is given (K = 1/c1).
+        compliance : array_like, shape (3,) or (n, 3), optional
+            [c1, c3, c5] of nonlinear springs (see :mod:`dynscale.compliance`), for all
+            joints or per joint; linear springs of stiffness K when None.
         link_friction, motor_friction : float or array_like, shape (n,)
             Fq ≥ 0 and Fθ ≥ 0.
         gravity : bool or array_like, shape (3,)
@@ -350,13 +398,14 @@ class ElasticRobot:
             gvec = np.zeros(3)
         else:
             gvec = gravity
-        # Checked and converted to arrays by __post_init__.
+        # Checked and converted to arrays by __post_init__ (K from the compliance when None).
         values: dict[str, Any] = {
             "stiffness": stiffness,
             "rotor_inertia": rotor_inertia,
             "link_friction": link_friction,
             "motor_friction": motor_friction,
             "gravity": gvec,
+            "compliance": compliance,
         }
         return cls(model=model, name=name or model.name or "robot", **values)
 
@@ -391,15 +440,7 @@ class ElasticRobot:
     def with_gravity(self, on: bool) -> ElasticRobot:
         """The same robot with gravity on (standard vector of the model) or off."""
         gvec = np.array(self.model.gravity.linear, dtype=float) if on else np.zeros(3)
-        return ElasticRobot(
-            self.model,
-            self.stiffness,
-            self.rotor_inertia,
-            self.link_friction,
-            self.motor_friction,
-            gvec,
-            self.name,
-        )
+        return dataclasses.replace(self, gravity=gvec)
 
 
 # -- URDF files --------------------------------------------------------------------------------

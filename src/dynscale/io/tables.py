@@ -16,6 +16,7 @@ import pinocchio as pin
 
 from .. import _choices
 from .._checks import SIGN_WORDS, joint_text, out_of_sign
+from ..compliance import fit_datasheet
 from ..errors import renamed_fields
 from ..limits import KINDS, Limit, MotorTorque, PathProfile, TorqueSpeed
 from ..limits import UNITS as LIMIT_UNITS
@@ -64,7 +65,7 @@ from .fields import (
 )
 from .sampled import Samples
 from .samples import read_samples
-from .structure import TRAJECTORY_TYPES
+from .structure import DATASHEET_KEYS, TRAJECTORY_TYPES
 
 __all__ = [
     "TRAJECTORY_TYPES",
@@ -173,10 +174,14 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
         raise JobFileError(f"{field_name}: {e}", field=field_name) from e
     # Only the TOML types here: the robot checks its parameters (shape, sign) once, and
     # names them as the job file does.
-    k = _elastic(elastic, "stiffness", "K, N·m/rad")
+    compliance, fitted = _springs(elastic, n)
+    k = None if compliance is not None else _elastic(elastic, "stiffness", "K, N·m/rad")
+    source += fitted
     j = _rotor_inertia(elastic, n, model, armature)
     fq = numbers("elasticity.link_friction", elastic.get("link_friction", 0.0))
     ft = numbers("elasticity.motor_friction", elastic.get("motor_friction", 0.0))
+    if model is None and compliance is not None:  # the built-in arm's model, K from c1
+        model, name = planar_2r().model, "planar_2r"
     if model is None:
         with renamed_fields(ROBOT_FIELDS, error=JobFileError):
             robot = planar_2r(
@@ -185,7 +190,7 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
             if gravity is False:
                 robot = robot.with_gravity(False)
             elif not isinstance(gravity, bool):
-                robot = ElasticRobot(robot.model, k, j, fq, ft, gravity, robot.name)
+                robot = ElasticRobot(robot.model, robot.stiffness, j, fq, ft, gravity, robot.name)
         return robot, source
     # the parameters named as in the job file; other errors of the model as the robot's
     with field_prefix("robot: "), renamed_fields(ROBOT_FIELDS, error=JobFileError):
@@ -197,15 +202,51 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
             motor_friction=ft,
             gravity=gravity,
             name=name,
+            compliance=compliance,
         )
     return robot, source
+
+
+def _springs(elastic: dict, n: int) -> tuple[np.ndarray | None, str]:
+    """``elasticity.compliance`` (its TOML types; the robot checks it), or the compliance
+    fitted to ``[elasticity.datasheet]``, None for linear springs of ``stiffness``; and words
+    on the fit for the robot's description."""
+    given = [key for key in ("stiffness", "compliance", "datasheet") if key in elastic]
+    if len(given) > 1:
+        raise fail(
+            "elasticity",
+            "one of stiffness, compliance and [elasticity.datasheet]",
+            " and ".join(given),
+        )
+    if "compliance" in elastic:
+        return numbers("elasticity.compliance", elastic["compliance"]), ""
+    if "datasheet" not in elastic:
+        return None, ""
+    sheet, name = elastic["datasheet"], "elasticity.datasheet"
+    for key in DATASHEET_KEYS:
+        if key not in sheet:
+            raise missing(f"{name}.{key}", "one number for all joints or one per joint")
+    values = {key: per_joint(f"{name}.{key}", sheet[key], n) for key in DATASHEET_KEYS}
+    fits = []
+    for i in range(n):
+        args = {key.lower(): float(values[key][i]) for key in DATASHEET_KEYS}
+        try:
+            fits.append(fit_datasheet(**args, name=name))
+        except ValueError as e:
+            raise JobFileError(f"{e} (joint {i + 1})", field=name) from e
+    worst = max(fits, key=lambda f: f.relative_error)
+    note = (
+        f", springs fitted to the datasheet (deflection within {worst.max_error:.3g} rad, "
+        f"{100 * worst.relative_error:.2g} % of the deflection at 2 T2)"
+    )
+    return np.array([f.coefficients for f in fits]), note
 
 
 #: The job file's names of the robot's parameters (ElasticRobot's errors name its own).
 ROBOT_FIELDS = {
     **{
         key: f"elasticity.{key}"
-        for key in ("stiffness", "rotor_inertia", "link_friction", "motor_friction")
+        for key in ("stiffness", "rotor_inertia", "link_friction", "motor_friction", "compliance")
     },
     "gravity": "robot.gravity",
 }
