@@ -38,7 +38,10 @@ LAYERS: tuple[tuple[str, frozenset[str]], ...] = tuple(
         ),
         ("models", {"model", "robots", "trajectory", "_roots", "intervals"}),
         ("dynamics", {"jets", "polynomials", "limits", "feasible", "motion", "paper"}),
-        ("scaling", {"_problem", "_rows", "scaling", "certify", "simulation", "verification"}),
+        (
+            "scaling",
+            {"_problem", "_rows", "coulomb", "scaling", "certify", "simulation", "verification"},
+        ),
         ("timing", {"timing"}),
         ("namespace", {""}),
         ("io", {"io"}),

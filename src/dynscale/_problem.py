@@ -15,7 +15,14 @@ from .errors import InputError, InputTypeError
 from .jets import DynamicsJets, dynamics_jets
 from .limits import Limit, MotorTorque
 from .model import ElasticRobot
-from .polynomials import MODELS, LambdaPolynomials, Model, empty_polynomials, fill_polynomials
+from .polynomials import (
+    MODELS,
+    LambdaPolynomials,
+    Model,
+    add_link_coulomb,
+    empty_polynomials,
+    fill_polynomials,
+)
 from .trajectory import Trajectory, check_times
 
 __all__ = [
@@ -143,6 +150,7 @@ def sampled_polynomials(
         fill_polynomials(poly, start, robot, derivs, jets)
         if not _surely_finite(factor, derivs, jets):
             check_finite(poly, trajectory.duration, slice(start, start + _PIECE))
+    add_link_coulomb(poly, robot)  # needs every sample: rest is judged against them all
     return poly
 
 

@@ -32,6 +32,10 @@ class Rows:
         Limit kinds, e.g. ("torque",).
     sets : RowSets
         The row sets (compact: as many columns as the most intervals of a row).
+    coulomb, switch : ndarray, shapes (R,) and (R, 4), or None
+        Rows with motor-side Coulomb friction whose θ̇ changes sign with λ
+        (:mod:`dynscale.coulomb`): the row's value is p(λ) + coulomb · sign(θ̇(λ)), θ̇ having
+        the coefficients ``switch`` (0 in the other rows); None without such rows.
     """
 
     coeffs: np.ndarray
@@ -42,6 +46,8 @@ class Rows:
     joint: np.ndarray
     kinds: tuple[str, ...]
     sets: RowSets
+    coulomb: np.ndarray | None = None
+    switch: np.ndarray | None = None
 
 
 _Stacked = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple]
@@ -106,9 +112,16 @@ def excess(rows: Rows, lam: float, mask: np.ndarray | None = None) -> np.ndarray
     """Relative excess of every row (of ``mask``) over its bound at λ, shape (R,); ≤ 0 where
     met (the measure of :func:`dynscale.limits.limit_ratio`)."""
     if mask is None:
-        return limit_ratio(polyval(rows.coeffs, lam), rows.lower, rows.upper) - 1.0
+        mask = np.ones(rows.coeffs.shape[0], dtype=bool)
     c, lo, hi = rows.coeffs[mask], rows.lower[mask], rows.upper[mask]
-    return limit_ratio(polyval(c, lam), lo, hi) - 1.0
+    value = polyval(c, lam)
+    if rows.coulomb is None or rows.switch is None:
+        return limit_ratio(value, lo, hi) - 1.0
+    # Coulomb friction of sign θ̇(λ); where θ̇ vanishes, the worse of its two extremes
+    amp, sign = rows.coulomb[mask], np.sign(polyval(rows.switch[mask], lam))
+    up = limit_ratio(value + amp * np.where(sign == 0, 1.0, sign), lo, hi)
+    down = limit_ratio(value + amp * np.where(sign == 0, -1.0, sign), lo, hi)
+    return np.maximum(up, down) - 1.0
 
 
 def max_excess(rows: Rows, lams: np.ndarray, mask: np.ndarray | None = None) -> float:

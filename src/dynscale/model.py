@@ -6,6 +6,9 @@ and viscous friction Fq (link side) and Fθ (motor side), as in Spong's reduced 
 
     M(q) q̈ + c(q, q̇) + Fq q̇ + g(q) = K (θ − q)
     J θ̈ + Fθ θ̇ + K (θ − q) = u
+
+plus, optionally, Coulomb friction Fc,q sign(q̇) on the link side and Fc,θ sign(θ̇) on the
+motor side (see :mod:`dynscale.coulomb`).
 """
 
 from __future__ import annotations
@@ -254,6 +257,12 @@ class ElasticRobot:
     gravity : ndarray, shape (3,)
         Gravity acceleration in the base frame, m/s² (zeros when gravity is off).
     name : str
+    link_coulomb : ndarray, shape (n,)
+        Link-side Coulomb friction Fc,q (the term Fc,q sign(q̇) of the link equation), N·m
+        (N for prismatic joints), ≥ 0; default 0.
+    motor_coulomb : ndarray, shape (n,)
+        Motor-side Coulomb friction Fc,θ (Fc,θ sign(θ̇) in the motor equation), N·m, ≥ 0;
+        default 0.
     tree : KinematicTree
         Plain arrays derived from ``model``.
     """
@@ -265,6 +274,8 @@ class ElasticRobot:
     motor_friction: np.ndarray
     gravity: np.ndarray
     name: str = "robot"
+    link_coulomb: np.ndarray = field(default_factory=lambda: np.zeros(()))
+    motor_coulomb: np.ndarray = field(default_factory=lambda: np.zeros(()))
     tree: KinematicTree = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -282,6 +293,8 @@ class ElasticRobot:
             "rotor_inertia": per_joint("rotor_inertia", self.rotor_inertia, n, positive=True),
             "link_friction": per_joint("link_friction", self.link_friction, n, nonnegative=True),
             "motor_friction": per_joint("motor_friction", self.motor_friction, n, nonnegative=True),
+            "link_coulomb": per_joint("link_coulomb", self.link_coulomb, n, nonnegative=True),
+            "motor_coulomb": per_joint("motor_coulomb", self.motor_coulomb, n, nonnegative=True),
             "gravity": finite_array("gravity", self.gravity, (3,)),
         }
         for name, value in checked.items():
@@ -315,6 +328,8 @@ class ElasticRobot:
         motor_friction: object = 0.0,
         gravity: bool | object = True,
         name: str | None = None,
+        link_coulomb: object = 0.0,
+        motor_coulomb: object = 0.0,
     ) -> ElasticRobot:
         """Attach elasticity data to a Pinocchio model.
 
@@ -325,6 +340,8 @@ class ElasticRobot:
             K > 0 and J > 0, one value for all joints or one per joint.
         link_friction, motor_friction : float or array_like, shape (n,)
             Fq ≥ 0 and Fθ ≥ 0.
+        link_coulomb, motor_coulomb : float or array_like, shape (n,)
+            Coulomb friction Fc,q ≥ 0 and Fc,θ ≥ 0 (0: none).
         gravity : bool or array_like, shape (3,)
             True uses the model's gravity vector, False turns gravity off, or give the vector.
         name : str, optional
@@ -350,6 +367,8 @@ class ElasticRobot:
             "link_friction": link_friction,
             "motor_friction": motor_friction,
             "gravity": gvec,
+            "link_coulomb": link_coulomb,
+            "motor_coulomb": motor_coulomb,
         }
         return cls(model=model, name=name or model.name or "robot", **values)
 
@@ -392,6 +411,8 @@ class ElasticRobot:
             self.motor_friction,
             gvec,
             self.name,
+            self.link_coulomb,
+            self.motor_coulomb,
         )
 
 
@@ -586,6 +607,8 @@ def planar_2r(
     rotor_inertia: object = 0.05,
     link_friction: object = 0.0,
     motor_friction: object = 0.0,
+    link_coulomb: object = 0.0,
+    motor_coulomb: object = 0.0,
 ) -> ElasticRobot:
     """The planar 2R arm of De Luca and Farina (2002), Section 5.
 
@@ -611,4 +634,6 @@ def planar_2r(
         motor_friction=motor_friction,
         gravity=gravity,
         name="planar_2r",
+        link_coulomb=link_coulomb,
+        motor_coulomb=motor_coulomb,
     )

@@ -12,6 +12,9 @@ the motor torque of the elastic model (Spong's reduced model) is
     A4 = J K⁻¹ τ̈
 
 and of the rigid model (K → ∞) u(λ) = g + λ (Fq + Fθ) q̇ + λ² (τ + J q̈).
+Link-side Coulomb friction Fc,q sign(q̇) does not depend on λ: it is added to the λ⁰
+coefficients of u, K (θ − q) and θ − q by :func:`add_link_coulomb` (0 where the link is at
+rest; motor-side Coulomb friction is not a polynomial in λ: see :mod:`dynscale.coulomb`).
 All coefficient arrays are (samples, dof, degree + 1) in ascending powers of λ.
 """
 
@@ -29,7 +32,8 @@ from .model import ElasticRobot
 from .quantities import NAMES, QUANTITIES
 
 __all__ = ["MODELS", "LambdaPolynomials", "Model", "lambda_polynomials", "polyval"]
-# Shared with dynscale._problem (not public): empty_polynomials, fill_polynomials.
+# Shared with dynscale._problem (not public): empty_polynomials, fill_polynomials,
+# add_link_coulomb; with dynscale.coulomb: REST_RTOL, at_rest.
 
 #: The dynamics model: Spong's elastic-joint model, or the rigid one (K → ∞).
 Model = Literal["elastic", "rigid"]
@@ -88,7 +92,35 @@ def lambda_polynomials(
     shape = derivs.shape[1:]
     out = empty_polynomials(shape[0], shape[1], model)
     fill_polynomials(out, 0, robot, derivs, jets)
+    add_link_coulomb(out, robot)
     return out
+
+
+#: A value at most this fraction of its largest magnitude over the samples (per joint) is
+#: taken for zero when telling whether a joint is at rest (round-off of a velocity of 0).
+REST_RTOL = 1e-12
+
+
+def at_rest(x: np.ndarray) -> np.ndarray:
+    """Where samples (S, n) of a velocity are zero: |x| ≤ REST_RTOL · max over S of |x|."""
+    return np.abs(x) <= REST_RTOL * np.max(np.abs(x), axis=0, initial=0.0)
+
+
+def add_link_coulomb(out: LambdaPolynomials, robot: ElasticRobot) -> None:
+    """Add Fc,q sign(q̇) to the λ⁰ coefficients of u, K (θ − q) and θ − q (of all samples at
+    once: whether a joint is at rest is judged against its largest velocity, :func:`at_rest`).
+
+    sign(λ q̇) = sign(q̇) for every λ > 0. At rest the friction is static, anywhere in
+    [−Fc,q, Fc,q]: 0 here, and both extremes in the limits (:mod:`dynscale.coulomb`).
+    """
+    if not np.any(robot.link_coulomb):
+        return
+    qd = out.link_velocity[..., 1]
+    term = robot.link_coulomb * np.where(at_rest(qd), 0.0, np.sign(qd))
+    out.torque[..., 0] += term
+    out.transmission_torque[..., 0] += term
+    if out.model != "rigid":
+        out.deflection[..., 0] += term / robot.stiffness
 
 
 def empty_polynomials(samples: int, dof: int, model: str) -> LambdaPolynomials:

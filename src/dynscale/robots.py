@@ -224,4 +224,6 @@ def with_payload(
         robot.motor_friction,
         robot.gravity,
         robot.name,
+        robot.link_coulomb,
+        robot.motor_coulomb,
     )

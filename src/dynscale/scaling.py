@@ -13,6 +13,7 @@ import numpy as np
 from ._checks import joint_text
 from ._problem import check_problem, sample_times, sampled_polynomials
 from ._rows import Rows, solved_rows
+from .coulomb import coulomb_rows, has_coulomb, motor_coulomb_torque
 from .errors import InputError, InputTypeError
 from .feasible import RowSets, intersect_bounds, intersect_rows
 from .intervals import IntervalSet, format_inward
@@ -205,12 +206,19 @@ class ScalingResult:
     def scaled_torque(self, lam: float) -> np.ndarray:
         """Motor torque of the motion scaled by λ at the samples, shape (S, n), N·m.
 
+        With Coulomb friction, its kinetic value (0 where the joint is at rest, the middle of
+        the static friction's range [−Fc, Fc]).
+
         Raises
         ------
         InputError
             If ``lam`` is not a finite number > 0 (InputTypeError if not a number).
         """
-        return polyval(self.polynomials.torque, _check_lam(lam))
+        lam = _check_lam(lam)
+        torque = polyval(self.polynomials.torque, lam)
+        if self.robot is not None and np.any(self.robot.motor_coulomb):
+            torque = torque + motor_coulomb_torque(self.polynomials, self.robot, lam)
+        return torque
 
     def sample_sets(self, joint: int) -> list[IntervalSet]:
         """Λ(joint, t) at every sample: the λ meeting all limits of that joint there.
@@ -340,7 +348,11 @@ def solve_at(
     poly = sampled_polynomials(robot, trajectory, times, model)  # checked finite
     s = times / trajectory.duration
     # The limits' blocks (their bound arrays) are gone before the rows are solved.
-    rows = solved_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
+    if has_coulomb(robot):
+        blocks = [r for lim in lims for r in lim.rows(poly, s)]
+        rows = coulomb_rows(blocks, poly, robot, times, trajectory.duration)
+    else:
+        rows = solved_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
     res = _result(model, trajectory.duration, times, poly, lims, rows, robot.joint_names)
     return replace(res, robot=robot, trajectory=trajectory)
 
