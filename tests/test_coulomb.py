@@ -4,6 +4,8 @@ and the laws (Fc → 0, refusals)."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -191,3 +193,168 @@ def test_certified_and_dense_excess_see_the_friction(paper_i):
 
     assert excess(result.rows, lam).max() <= 1e-6
     assert excess(result.rows, lam * (1 + 1e-4)).max() > 0
+
+
+# -- job files and the command line ------------------------------------------------------
+
+JOB = """
+[robot]
+model = "planar_2r"
+gravity = false
+
+[elasticity]
+stiffness = 100.0
+rotor_inertia = 0.05
+{coulomb}
+
+[trajectory]
+type = "{kind}"
+units = "deg"
+{motion}
+
+[limits]
+torque = [90, 30]
+"""
+REST = "q0 = [-90, 0]\nqf = [30, 60]\nduration = 1.0"
+BACK = "times = [0, 0.5, 1]\nwaypoints = [[0, 0], [30, 20], [0, 40]]"
+
+
+def _job(tmp_path, coulomb, kind="rest_to_rest", motion=REST):
+    path = tmp_path / "job.toml"
+    path.write_text(JOB.format(coulomb=coulomb, kind=kind, motion=motion))
+    return path
+
+
+def test_job_file_fields_reach_the_robot_and_the_sets(tmp_path):
+    from dynscale.io import load_job
+
+    job = load_job(_job(tmp_path, "motor_coulomb = [2.0, 1.0]\nlink_coulomb = 0.5"))
+    np.testing.assert_array_equal(job.robot.motor_coulomb, [2.0, 1.0])
+    np.testing.assert_array_equal(job.robot.link_coulomb, [0.5, 0.5])
+    robot = ds.planar_2r(motor_coulomb=[2.0, 1.0], link_coulomb=0.5)
+    direct = ds.scale(robot, CASE_I, [90.0, 30.0])
+    got = job.run(samples=51).results["elastic"].feasible
+    assert got.isclose(direct.feasible, rtol=1e-12), (got, direct.feasible)
+
+
+def test_cli_refuses_bad_coulomb_and_a_reversal_with_exit_2(tmp_path):
+    from clirun import run_cli
+
+    code, _, err = run_cli(["scale", str(_job(tmp_path, "motor_coulomb = [1, -1]"))])
+    assert code == 2
+    assert "elasticity.motor_coulomb: expected 2 non-negative values, got [1, -1]" in err
+    back = _job(tmp_path, "link_coulomb = [0.5, 0]", kind="spline", motion=BACK)
+    code, _, err = run_cli(["scale", str(back)])
+    assert code == 2
+    assert "link_coulomb: expected joint 1 not to reverse" in err
+    assert "between t = " in err
+
+
+# -- sympy: a 1-DoF elastic joint under gravity, exact sets --------------------------------
+
+
+def _one_dof(**coulomb):
+    import pinocchio as pin
+
+    model = pin.Model()
+    joint = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "j")
+    model.appendBodyToJoint(
+        joint, pin.Inertia(2.0, np.array([0.3, 0.0, 0.0]), np.diag([0.01] * 3)), pin.SE3.Identity()
+    )
+    return ds.ElasticRobot.from_model(
+        model,
+        stiffness=60.0,
+        rotor_inertia=0.04,
+        motor_friction=0.01,
+        gravity=[0.0, -9.81, 0.0],
+        **coulomb,
+    )
+
+
+def _sympy_set(robot, q0, qf, duration, times, upper):
+    """Λ of |u| ≤ upper at the times, from the drive model derived by sympy: candidate ends
+    are the positive roots of u(λ) ∓ upper on each sign of the frictions and of θ̇(λ), each
+    gap decided at its midpoint (static friction at rest: both signs)."""
+    import sympy as sp
+
+    t, lam, sl, sm = sp.symbols("t lam s_l s_m", real=True)
+    x = t / duration
+    s = 126 * x**5 - 420 * x**6 + 540 * x**7 - 315 * x**8 + 70 * x**9
+    q = q0 + (qf - q0) * s
+    m, c, izz = 2.0, 0.3, 0.01
+    inertia, k, jm, ft = izz + m * c**2, 60.0, 0.04, 0.01
+    cq, cm = float(robot.link_coulomb[0]), float(robot.motor_coulomb[0])
+    dt = lambda f: lam * sp.diff(f, t)  # noqa: E731  (d/dτ of the motion λ times faster)
+    tau_l = inertia * lam**2 * sp.diff(q, t, 2) + m * 9.81 * c * sp.cos(q) + cq * sl
+    dtheta = lam * sp.diff(q, t) + dt(tau_l) / k
+    u = tau_l + jm * (lam**2 * sp.diff(q, t, 2) + dt(dt(tau_l)) / k) + ft * dtheta + cm * sm
+    ends, checks = {0.0}, []
+    for tk in times:
+        tk = sp.Rational(str(tk))
+        at_rest = sp.diff(q, t).subs(t, tk) == 0
+        th = sp.Poly(sp.expand(dtheta.subs(t, tk)), lam)
+        roots = (
+            [float(r) for r in th.nroots(n=30) if abs(sp.im(r)) < 1e-25 and sp.re(r) > 0]
+            if th.degree() > 0 and any(th.coeffs())
+            else []
+        )
+        ends.update(roots)
+        for a in (1, -1):
+            for b in (1, -1):
+                for bound in (upper, -upper):
+                    p = sp.Poly(sp.expand((u - bound).subs({t: tk, sl: a, sm: b})), lam)
+                    ends.update(
+                        float(sp.re(r))
+                        for r in p.nroots(n=30, maxsteps=200)
+                        if abs(sp.im(r)) < 1e-20 and sp.re(r) > 0
+                    )
+        checks.append(
+            (
+                tk,
+                at_rest,
+                sp.lambdify(lam, dtheta.subs(t, tk)),
+                {
+                    (a, b): sp.lambdify(lam, u.subs({t: tk, sl: a, sm: b}))
+                    for a in (1, -1)
+                    for b in (1, -1)
+                },
+            )
+        )
+    pts = [*sorted(ends), max(ends) * 2 + 10]
+
+    def feasible(lm):
+        for _, at_rest, th, us in checks:
+            v = th(lm)
+            sm_opts = (1, -1) if v == 0 else (int(np.sign(v)),)
+            sl_opts = (1, -1) if at_rest else (1,)  # q̇ ≥ 0 here: sign +1 while moving
+            if any(abs(us[(a, b)](lm)) > upper for a in sl_opts for b in sm_opts):
+                return False
+        return True
+
+    pairs = []
+    for lo, hi in itertools.pairwise(pts):
+        if hi - lo > 1e-12 and feasible(0.5 * (lo + hi)):
+            if pairs and abs(pairs[-1][1] - lo) <= 1e-12:
+                pairs[-1] = (pairs[-1][0], hi)
+            else:
+                pairs.append((lo, hi))
+    return ds.IntervalSet.from_pairs([(a, None if b == pts[-1] else b) for a, b in pairs])
+
+
+@pytest.mark.parametrize(
+    ("coulomb", "upper"),
+    [
+        ({"motor_coulomb": 0.8}, 9.0),
+        ({"link_coulomb": 0.8}, 9.0),
+        ({"motor_coulomb": 0.5, "link_coulomb": 0.3}, 8.0),
+        ({"link_coulomb": 0.8}, 5.5),  # at rest g ± Fc: only the static extreme decides
+    ],
+)
+def test_one_dof_sets_equal_the_sympy_oracle(coulomb, upper):
+    robot = _one_dof(**coulomb)
+    q0, qf = -1.2, 0.4  # g(q0) = m g c cos(q0) ≈ 2.1 N·m; a fast motion reverses θ̇
+    traj = ds.RestToRest([q0], [qf], 1.0)
+    times = np.linspace(0.0, 1.0, 11)
+    result = ds.scale(robot, traj, [upper], samples=times)
+    expected = _sympy_set(robot, q0, qf, 1.0, times, upper)
+    assert result.feasible.isclose(expected, rtol=1e-9), (result.feasible, expected)

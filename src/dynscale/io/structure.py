@@ -53,7 +53,14 @@ TOP_KEYS = (
 )
 #: Fields of [robot], [elasticity] and [payload].
 ROBOT_KEYS = ("model", "urdf", "locked_joints", "gravity")
-ELASTIC_KEYS = ("stiffness", "rotor_inertia", "link_friction", "motor_friction")
+ELASTIC_KEYS = (
+    "stiffness",
+    "rotor_inertia",
+    "link_friction",
+    "motor_friction",
+    "link_coulomb",
+    "motor_coulomb",
+)
 PAYLOAD_KEYS = ("mass", "com", "inertia", "frame")
 #: Trajectory types of the ``[trajectory]`` table, and the fields of each.
 TRAJECTORY_TYPES = ("rest_to_rest", "constant_velocity", "spline", "samples", "path")

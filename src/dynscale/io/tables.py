@@ -175,14 +175,23 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
     ft = per_joint(
         "elasticity.motor_friction", elastic.get("motor_friction", 0.0), n, "nonnegative"
     )
+    coulomb = {
+        key: per_joint(f"elasticity.{key}", elastic.get(key, 0.0), n, "nonnegative")
+        for key in ("link_coulomb", "motor_coulomb")
+    }
     if model is None:
         robot = planar_2r(
-            gravity=True, stiffness=k, rotor_inertia=j, link_friction=fq, motor_friction=ft
+            gravity=True,
+            stiffness=k,
+            rotor_inertia=j,
+            link_friction=fq,
+            motor_friction=ft,
+            **coulomb,
         )
         if gravity is False:
             robot = robot.with_gravity(False)
         elif not isinstance(gravity, bool):
-            robot = ElasticRobot(robot.model, k, j, fq, ft, gravity, robot.name)
+            robot = ElasticRobot(robot.model, k, j, fq, ft, gravity, robot.name, **coulomb)
         return robot, source
     with field_prefix("robot: "):
         robot = ElasticRobot.from_model(
@@ -193,6 +202,7 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
             motor_friction=ft,
             gravity=gravity,
             name=name,
+            **coulomb,
         )
     return robot, source
 
