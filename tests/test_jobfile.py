@@ -616,7 +616,7 @@ def test_error_unknown_model_name():
 def test_error_unknown_fields():
     assert _error(_base(elasticity={"stifness": 1, "rotor_inertia": 1})) == (
         "elasticity.stifness: unknown field (did you mean 'stiffness'?); expected one of "
-        "stiffness, rotor_inertia, link_friction, motor_friction"
+        "stiffness, rotor_inertia, link_friction, motor_friction, link_coulomb, motor_coulomb"
     )
     assert _error({**_base(), "sample": 3}).startswith(
         "sample: unknown field (did you mean 'samples'?)"
