@@ -358,3 +358,49 @@ def test_one_dof_sets_equal_the_sympy_oracle(coulomb, upper):
     result = ds.scale(robot, traj, [upper], samples=times)
     expected = _sympy_set(robot, q0, qf, 1.0, times, upper)
     assert result.feasible.isclose(expected, rtol=1e-9), (result.feasible, expected)
+
+
+# -- simulation: the same drive model, friction smoothed only in the plant ------------------
+
+
+@pytest.mark.parametrize(
+    ("coulomb", "model"),
+    [
+        pytest.param(
+            {"motor_coulomb": [2.0, 1.0], "link_coulomb": [1.0, 0.5]},
+            "elastic",
+            marks=pytest.mark.slow,
+        ),
+        ({"motor_coulomb": [2.0, 1.0], "link_coulomb": [1.0, 0.5]}, "rigid"),
+    ],
+)
+def test_verify_tracks_and_holds_the_limits_at_the_certified_lambda_max(coulomb, model):
+    robot = ds.planar_2r(**coulomb)
+    limits = [90.0, 30.0]
+    result = ds.scale_certified(robot, CASE_I, limits, model=model, rtol=1e-7)
+    lam = result.lambda_max
+    check = ds.verify(robot, CASE_I, limits, lam, model=model, samples=1001)
+    assert check.tracking_error < 1e-7  # the smoothing's share, see dynscale.simulation
+    assert check.max_ratio <= 1.0 + 1e-6
+    assert ds.verify(robot, CASE_I, limits, 1.01 * lam, model=model, samples=1001).max_ratio > 1.0
+    # the plant has the friction: without it, the same feed-forward leaves the path
+    plant = ds.planar_2r()
+    lost = ds.simulate(robot, CASE_I, lam, model=model, samples=1001, plant=plant)
+    assert lost.tracking_error > 1e-3
+
+
+def test_elastic_simulation_tracks_with_the_friction_in_plant_and_feed_forward():
+    robot = ds.planar_2r(motor_coulomb=[2.0, 1.0], link_coulomb=[1.0, 0.5])
+    sim = ds.simulate(robot, CASE_I, 2.0, samples=401)
+    assert sim.tracking_error < 1e-7
+    # θ(0) holds the spring preloaded to the break-away friction: θ − q = (g + Fc,q) / K
+    np.testing.assert_allclose(sim.theta_desired[0] - sim.q_desired[0], [0.01, 0.005])
+    assert ds.simulate(robot, CASE_I, 2.0, samples=401, plant=ds.planar_2r()).tracking_error > 1e-3
+
+
+@pytest.mark.slow
+def test_a_resting_joint_with_friction_is_simulated_with_radau():
+    traj = ds.RestToRest(np.radians([-90, 0]), np.radians([30, 0]), 1.0)
+    robot = ds.planar_2r(motor_coulomb=[2.0, 1.0], link_coulomb=[1.0, 0.5])
+    sim = ds.simulate(robot, traj, 2.0, samples=401)
+    assert sim.success and sim.tracking_error < 1e-7

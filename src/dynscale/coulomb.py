@@ -55,6 +55,7 @@ __all__ = [
     "FREE_KINDS",
     "LINK_KINDS",
     "MOTOR_KINDS",
+    "breakaway_signs",
     "check_reversals",
     "coulomb_rows",
     "coulomb_values",
@@ -252,6 +253,21 @@ def _side(rows: Rows, coeffs: np.ndarray, row: int, lam: float, amp: float) -> i
     gap_hi = min(hi - (p + amp), hi - (p - amp))
     gap_lo = min((p + amp) - lo, (p - amp) - lo)
     return UPPER if gap_hi <= gap_lo else LOWER
+
+
+def breakaway_signs(v: np.ndarray) -> np.ndarray:
+    """The sign of the friction at samples (S, n) of a velocity: sign(v) while moving; at rest
+    the sign of the motion that follows (of the one before, at the end of a motion): the
+    static friction of a joint about to start or just stopped (0 for a joint that never
+    moves)."""
+    sign = np.where(at_rest(v), 0.0, np.sign(v))
+    out = sign.copy()
+    for j in range(sign.shape[1]):
+        moving = np.flatnonzero(sign[:, j])
+        if moving.size:
+            nxt = np.minimum(np.searchsorted(moving, np.arange(sign.shape[0])), moving.size - 1)
+            out[:, j] = np.where(sign[:, j] != 0, sign[:, j], sign[moving[nxt], j])
+    return out
 
 
 def motor_coulomb_torque(poly: LambdaPolynomials, robot: ElasticRobot, lam: float) -> np.ndarray:

@@ -33,7 +33,8 @@ from .quantities import NAMES, QUANTITIES
 
 __all__ = ["MODELS", "LambdaPolynomials", "Model", "lambda_polynomials", "polyval"]
 # Shared with dynscale._problem (not public): empty_polynomials, fill_polynomials,
-# add_link_coulomb; with dynscale.coulomb: REST_RTOL, at_rest.
+# add_link_coulomb; with dynscale.coulomb and simulation: REST_RTOL, at_rest,
+# link_coulomb_term.
 
 #: The dynamics model: Spong's elastic-joint model, or the rigid one (K → ∞).
 Model = Literal["elastic", "rigid"]
@@ -106,6 +107,12 @@ def at_rest(x: np.ndarray) -> np.ndarray:
     return np.abs(x) <= REST_RTOL * np.max(np.abs(x), axis=0, initial=0.0)
 
 
+def link_coulomb_term(poly: LambdaPolynomials, robot: ElasticRobot) -> np.ndarray:
+    """Fc,q sign(q̇) at the samples, (S, n), 0 where the link is at rest (:func:`at_rest`)."""
+    qd = poly.link_velocity[..., 1]
+    return robot.link_coulomb * np.where(at_rest(qd), 0.0, np.sign(qd))
+
+
 def add_link_coulomb(out: LambdaPolynomials, robot: ElasticRobot) -> None:
     """Add Fc,q sign(q̇) to the λ⁰ coefficients of u, K (θ − q) and θ − q (of all samples at
     once: whether a joint is at rest is judged against its largest velocity, :func:`at_rest`).
@@ -115,8 +122,7 @@ def add_link_coulomb(out: LambdaPolynomials, robot: ElasticRobot) -> None:
     """
     if not np.any(robot.link_coulomb):
         return
-    qd = out.link_velocity[..., 1]
-    term = robot.link_coulomb * np.where(at_rest(qd), 0.0, np.sign(qd))
+    term = link_coulomb_term(out, robot)
     out.torque[..., 0] += term
     out.transmission_torque[..., 0] += term
     if out.model != "rigid":

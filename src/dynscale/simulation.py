@@ -33,6 +33,17 @@ the integration error (its largest value, as a fraction of the largest feed-forw
 ``Simulation.feedback_ratio``); when it is wrong the feedback does the work and the ratio says
 how much.
 
+Coulomb friction (:mod:`dynscale.coulomb`) is in both. The feed-forward is dynscale's torque
+with the exact Fc sign(v) (v = θ̇ on the motor, q̇ on the link; at rest the sign of the
+motion that starts or ends there, the static friction's break-away value, which also preloads
+the spring of the initial state). Only inside the simulated plant is the sign smoothed, to
+Fc tanh(v / :data:`COULOMB_WIDTH`), for the integrator: where |v| is below a few widths the
+plant's friction lags the feed-forward's and the plant runs ahead by about that velocity, so
+the tracking error grows with the width, linearly (measured on Case I at λ = 2, open loop:
+8e-9 rad with Fc,θ = (2, 1) N·m, 5e-8 rad with Fc,q = (1, 0.5) N·m at the width of 1e-8
+rad/s; 100 times more at 1e-6). Where a joint with Coulomb friction rests on more than 1 % of
+the grid the smoothed friction is too stiff for DOP853, and Radau integrates instead.
+
 Either way the run is checked for divergence (see :attr:`Simulation.divergence`), and a λ for
 which the explicit integrator would need more than :data:`MAX_STEPS` steps (its step is bounded
 by the fastest mode of the system, its count grows like T/λ) is refused before integrating.
@@ -53,12 +64,24 @@ from ._checks import choice, positive_scalar, renamed_keyword
 from ._problem import check_inputs as _check_inputs
 from ._problem import sample_derivatives, sampled_polynomials
 from ._progress import Reporter, Throttle, reporter
+from .coulomb import breakaway_signs, check_reversals, has_coulomb
 from .errors import InputError, InputTypeError
 from .model import ElasticRobot
-from .polynomials import MODELS, LambdaPolynomials, Model, polyval
+from .polynomials import MODELS, LambdaPolynomials, Model, at_rest, link_coulomb_term, polyval
 from .trajectory import Trajectory
 
-__all__ = ["FEEDBACKS", "MAX_STEPS", "METHODS", "Simulation", "pd_gains", "simulate"]
+__all__ = [
+    "COULOMB_WIDTH",
+    "FEEDBACKS",
+    "MAX_STEPS",
+    "METHODS",
+    "Simulation",
+    "pd_gains",
+    "simulate",
+]
+
+#: Width w of the smoothed Coulomb friction of the simulated plant, Fc tanh(v / w), rad/s.
+COULOMB_WIDTH = 1e-8
 
 #: Integrators of :func:`scipy.integrate.solve_ivp` that :func:`simulate` accepts.
 METHODS = ("DOP853", "Radau")
@@ -250,6 +273,7 @@ def feedforward(
     t = np.linspace(0.0, trajectory.duration, samples)
     derivs = sample_derivatives(trajectory, t)
     poly = sampled_polynomials(robot, trajectory, t, cast(Model, model))
+    check_reversals(robot, poly, t)
     ff = _FeedForward(lam, t, derivs, poly)
     with np.errstate(over="ignore", invalid="ignore"):
         finite = all(
@@ -607,21 +631,25 @@ def run(
     rigid = model == "rigid"
     closed = feedback == "closed"
     times = ff.t / lam
-    u = ff.torque
-    spline = _Piecewise(times, u, pieces)
+    q_d = ff.derivs[0]
+    dq_d = lam * ff.derivs[1]
+    theta_d = q_d + polyval(ff.poly.deflection, lam)
+    dtheta_d = polyval(ff.poly.motor_velocity, lam)
+    coulomb = _Coulomb(robot, ff, times, dq_d, dtheta_d, pieces) if has_coulomb(robot) else None
+    # the spline holds the torque without Coulomb friction, whose steps it could not follow
+    spline = _Piecewise(times, _free_torque(robot, ff.poly, lam), pieces)
+    u = ff.torque if coulomb is None else coulomb.torque(spline(times), times)
+    if coulomb is not None and not rigid:  # the spring preloaded at rest, to the break-away
+        theta_d = theta_d + coulomb.preload
     interp_err = 0.0
     if check_interpolation:
         mid = 0.5 * (ff.t[:-1] + ff.t[1:])
         for first in range(0, mid.size, _CHUNK):  # a chunk at a time: only the error is kept
             t_mid = mid[first : first + _CHUNK]
             mid_poly = sampled_polynomials(robot, trajectory, t_mid, cast(Model, model))
-            err = np.max(np.abs(spline(t_mid / lam) - polyval(mid_poly.torque, lam)))
+            err = np.max(np.abs(spline(t_mid / lam) - _free_torque(robot, mid_poly, lam)))
             interp_err = max(interp_err, float(err))
 
-    q_d = ff.derivs[0]
-    dq_d = lam * ff.derivs[1]
-    theta_d = q_d + polyval(ff.poly.deflection, lam)
-    dtheta_d = polyval(ff.poly.motor_velocity, lam)
     # The PD acts on the motor (on the links for the rigid model): its reference, interpolated
     # like the torque (closed loop only: 11 MB at 100,001 Panda samples).
     ref_d = np.hstack([q_d, dq_d] if rigid else [theta_d, dtheta_d]) if closed else None
@@ -629,16 +657,21 @@ def run(
     kp, kd = gains
     reference = None if ref_d is None else _Piecewise(times, ref_d, pieces)
 
+    def feed(scaled_time: float) -> np.ndarray:
+        base = spline(scaled_time)
+        return base if coulomb is None else coulomb.torque(base, scaled_time)
+
     def motor_torque(scaled_time: float, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
         if reference is None:
-            return spline(scaled_time)
+            return feed(scaled_time)
         r = reference(scaled_time)
-        return spline(scaled_time) + kp * (r[:n] - pos) + kd * (r[n:] - vel)
+        return feed(scaled_time) + kp * (r[:n] - pos) + kd * (r[n:] - vel)
 
     pmodel = _plant_model(plant)
     data = pmodel.createData()
     k, jm = plant.stiffness, plant.rotor_inertia
     fq, ft = plant.link_friction, plant.motor_friction
+    cq, ct = plant.link_coulomb, plant.motor_coulomb
     end = float(times[-1])
     report = _Progress(end, progress)
 
@@ -650,7 +683,8 @@ def run(
             mass = pin.crba(pmodel, data, q)
             mass = np.triu(mass) + np.triu(mass, 1).T + np.diag(jm)
             nle = pin.nonLinearEffects(pmodel, data, q, v)
-            acc = np.linalg.solve(mass, motor_torque(scaled_time, q, v) - nle - (fq + ft) * v)
+            friction = (fq + ft) * v + (cq + ct) * np.tanh(v / COULOMB_WIDTH)
+            acc = np.linalg.solve(mass, motor_torque(scaled_time, q, v) - nle - friction)
             return np.concatenate([v, acc])
 
         x0 = np.concatenate([q_d[0], dq_d[0]])
@@ -660,12 +694,16 @@ def run(
             report(scaled_time)
             q, th, v, w = x[:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n :]
             spring = k * (th - q)
-            acc = pin.aba(pmodel, data, q, v, spring - fq * v)
-            motor = (motor_torque(scaled_time, th, w) - ft * w - spring) / jm
+            link = fq * v + cq * np.tanh(v / COULOMB_WIDTH)
+            acc = pin.aba(pmodel, data, q, v, spring - link)
+            drive = motor_torque(scaled_time, th, w) - ft * w - ct * np.tanh(w / COULOMB_WIDTH)
+            motor = (drive - spring) / jm
             return np.concatenate([v, w, acc, motor])
 
         x0 = np.concatenate([q_d[0], theta_d[0], dq_d[0], dtheta_d[0]])
 
+    if method == "DOP853" and _resting_friction(plant, dq_d, dtheta_d):
+        method = "Radau"  # the smoothed friction of a joint at rest is too stiff for DOP853
     start = time.perf_counter()
     sol = _integrate(rhs, times, x0, pieces, method=method, rtol=ode_rtol, atol=ode_atol)
     wall = time.perf_counter() - start
@@ -726,6 +764,56 @@ def run(
         divergence=divergence,
         instability=sigma,
     )
+
+
+#: Fraction of the grid at rest beyond which a joint's smoothed Coulomb friction makes the
+#: explicit integrator crawl (its step is bounded by J w / Fc there): Radau is used instead.
+_RESTING = 0.01
+
+
+def _resting_friction(plant: ElasticRobot, dq: np.ndarray, dtheta: np.ndarray) -> bool:
+    """Whether a joint with Coulomb friction rests on more than :data:`_RESTING` of the grid."""
+    rest = np.concatenate([at_rest(dq), at_rest(dtheta)], axis=1).mean(axis=0) > _RESTING
+    friction = np.concatenate([plant.link_coulomb, plant.motor_coulomb]) > 0
+    return bool(np.any(rest & friction))
+
+
+def _free_torque(robot: ElasticRobot, poly: LambdaPolynomials, lam: float) -> np.ndarray:
+    """The feed-forward torque at λ without its Coulomb friction, (S, n)."""
+    u = polyval(poly.torque, lam)
+    return u - link_coulomb_term(poly, robot) if np.any(robot.link_coulomb) else u
+
+
+class _Coulomb:
+    """The Coulomb friction of the feed-forward: Fc sign(v) of the desired velocities (at rest,
+    of the grid point nearest, the break-away sign of :func:`dynscale.coulomb.breakaway_signs`)."""
+
+    def __init__(
+        self,
+        robot: ElasticRobot,
+        ff: _FeedForward,
+        times: np.ndarray,
+        dq: np.ndarray,
+        dtheta: np.ndarray,
+        pieces: int,
+    ) -> None:
+        self.times, self.n = times, robot.dof
+        self.link, self.motor = robot.link_coulomb, robot.motor_coulomb
+        rigid = ff.poly.model == "rigid"
+        speeds = np.hstack([dq, dq if rigid else dtheta])
+        self.speed = _Piecewise(times, speeds, pieces)
+        self.signs = breakaway_signs(speeds)
+        self.floor = 1e-9 * np.max(np.abs(speeds), axis=0, initial=0.0)  # below: at rest
+        # θ − q = τ_L / K holds the break-away friction where the link is at rest
+        rest = at_rest(dq)
+        self.preload = np.where(rest, self.link * self.signs[:, : self.n], 0.0) / robot.stiffness
+
+    def torque(self, free: np.ndarray, scaled_time: float | np.ndarray) -> np.ndarray:
+        """The feed-forward ``free`` of Coulomb friction plus the friction, at the times."""
+        v = self.speed(scaled_time)
+        nearest = np.clip(np.searchsorted(self.times, scaled_time), 0, self.times.size - 1)
+        sign = np.where(np.abs(v) > self.floor, np.sign(v), self.signs[nearest])
+        return free + self.link * sign[..., : self.n] + self.motor * sign[..., self.n :]
 
 
 def _divergence(

@@ -7,6 +7,8 @@ independent parts:
   (:func:`dynscale.simulation.simulate`, Pinocchio's dynamics) and the links must follow the
   scaled path;
 * limits: every limited quantity is evaluated at λ by dynscale's pipeline on a dense grid
+  (with Coulomb friction, where it is static the value of [−Fc, Fc] farthest through the
+  bounds)
   (20001 points by default, against the 51 samples of the paper) and compared with its
   bounds. Between the samples that :func:`dynscale.scale` uses, a quantity can exceed its
   bound slightly; the dense grid shows by how much.
@@ -33,6 +35,7 @@ import numpy as np
 
 from ._checks import choice, joint_text, positive_scalar, renamed_keyword
 from ._problem import check_problem
+from .coulomb import coulomb_values, has_coulomb
 from .errors import InputError
 from .limits import limit_ratio
 from .model import ElasticRobot
@@ -471,7 +474,11 @@ def verify(
     for lim in lims:
         for rows in lim.rows(ff.poly, s):
             with np.errstate(over="ignore", invalid="ignore"):
-                values = polyval(rows.coeffs, lam)
+                values = (
+                    coulomb_values(rows, ff.poly, robot, lam)
+                    if has_coulomb(robot)
+                    else polyval(rows.coeffs, lam)
+                )
             if not np.isfinite(values).all():
                 raise InputError(
                     f"lam: expected a λ at which the scaled motion is finite, got {lam:g}: "
