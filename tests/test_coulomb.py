@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 import dynscale as ds
 from dynscale.coulomb import FREE_KINDS, LINK_KINDS
 from dynscale.limits import KINDS
+from dynscale.polynomials import polyval
 from oracles import drives
 from test_laws import chain, motion
 
@@ -404,3 +405,28 @@ def test_a_resting_joint_with_friction_is_simulated_with_radau():
     robot = ds.planar_2r(motor_coulomb=[2.0, 1.0], link_coulomb=[1.0, 0.5])
     sim = ds.simulate(robot, traj, 2.0, samples=401)
     assert sim.success and sim.tracking_error < 1e-7
+
+
+def test_optimize_refuses_coulomb_friction_naming_it():
+    pytest.importorskip("casadi")
+    robot = ds.planar_2r(motor_coulomb=0.5)
+    with pytest.raises(ds.InputError, match="robot: expected no Coulomb friction"):
+        ds.optimize_timing(robot, CASE_I, [90.0, 30.0])
+
+
+def test_scaled_motion_and_torque_hold_the_motor_friction(paper_i):
+    robot = ds.planar_2r(motor_coulomb=[2.0, 1.0])
+    result = ds.scale(robot, paper_i.trajectory, paper_i.limits)
+    plain = ds.scale(ds.planar_2r(), paper_i.trajectory, paper_i.limits)
+    lam = 1.5
+    theta_dot = polyval(result.polynomials.motor_velocity, lam)
+    expected = plain.scaled_torque(lam) + np.where(
+        theta_dot == 0, 0.0, [2.0, 1.0] * np.sign(theta_dot)
+    )
+    np.testing.assert_allclose(result.scaled_torque(lam), expected, rtol=0, atol=1e-12)
+    motion = result.motion(lam, rate=200.0)
+    moving = np.abs(motion.dtheta) > 1e-6
+    base = plain.motion(lam, rate=200.0)
+    np.testing.assert_allclose(
+        (motion.u - base.u)[moving], ([2.0, 1.0] * np.sign(motion.dtheta))[moving], atol=1e-9
+    )

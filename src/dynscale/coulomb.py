@@ -49,7 +49,13 @@ from .feasible import LOWER, NO_BOUND, UPPER, RowSets, solve_compact
 from .intervals import IntervalSet
 from .limits import KINDS, LimitRows, limit_ratio
 from .model import ElasticRobot
-from .polynomials import LambdaPolynomials, at_rest, polyval
+from .polynomials import (
+    MIXED,
+    LambdaPolynomials,
+    at_rest,
+    polyval,
+    switch_codes,
+)
 
 __all__ = [
     "FREE_KINDS",
@@ -60,7 +66,6 @@ __all__ = [
     "coulomb_rows",
     "coulomb_values",
     "has_coulomb",
-    "motor_coulomb_torque",
 ]
 
 #: Limit kinds whose rows hold the motor torque u (motor- and link-side friction).
@@ -69,8 +74,6 @@ MOTOR_KINDS = ("torque", "torque_speed")
 LINK_KINDS = ("torque", "torque_speed", "transmission_torque", "deflection")
 #: Limit kinds that no Coulomb friction term enters (velocities and link derivatives).
 FREE_KINDS = ("motor_velocity", "velocity", "acceleration", "jerk")
-
-_MIXED = 2  # switch code of a θ̇ whose sign changes with λ
 
 
 def has_coulomb(robot: ElasticRobot) -> bool:
@@ -89,15 +92,6 @@ def _weights(kind: str, robot: ElasticRobot, model: str) -> tuple[np.ndarray, np
         link = link / robot.stiffness if model == "elastic" else zero
     motor = robot.motor_coulomb if kind in MOTOR_KINDS else zero
     return link, motor
-
-
-def _switch(vel: np.ndarray) -> np.ndarray:
-    """Sign code of θ̇(λ) over λ > 0 at every sample and joint, (S, n): 1 or -1 when constant,
-    0 when θ̇ ≡ 0 (at rest), 2 when it changes with λ (coefficients of both signs)."""
-    zero = np.stack([at_rest(vel[..., h]) for h in range(vel.shape[-1])], axis=-1)
-    v = np.where(zero, 0.0, vel)
-    pos, neg = (v > 0).any(axis=-1), (v < 0).any(axis=-1)
-    return np.select([pos & neg, pos, neg], [_MIXED, 1, -1], 0).astype(np.int8)
 
 
 def check_reversals(robot: ElasticRobot, poly: LambdaPolynomials, times: np.ndarray) -> None:
@@ -150,7 +144,7 @@ def coulomb_rows(
     """
     check_reversals(robot, poly, times)
     link_rest = at_rest(poly.link_velocity[..., 1])
-    switch = _switch(poly.motor_velocity)
+    switch = switch_codes(poly.motor_velocity)
     out: list[LimitRows] = []
     gates: list[tuple[int, int, np.ndarray, np.ndarray]] = []
     for b in blocks:
@@ -165,7 +159,7 @@ def coulomb_rows(
                 continue
             plus = np.where(switch == -1, -1.0, 1.0) * motor
             minus = np.where(switch == 1, 1.0, -1.0) * motor
-            gates.append((len(out), len(out) + 1, (switch == _MIXED) & (motor > 0), motor))
+            gates.append((len(out), len(out) + 1, (switch == MIXED) & (motor > 0), motor))
             out.append(LimitRows(b.kind, _shifted(c, plus), b.lower, b.upper))
             out.append(LimitRows(b.kind, _shifted(c, minus), b.lower, b.upper))
     rows = solved_rows(out, lam_unit)
@@ -270,13 +264,6 @@ def breakaway_signs(v: np.ndarray) -> np.ndarray:
     return out
 
 
-def motor_coulomb_torque(poly: LambdaPolynomials, robot: ElasticRobot, lam: float) -> np.ndarray:
-    """Fc,θ sign(θ̇) of the motion scaled by λ at the samples, (S, n), N·m (0 where θ̇ = 0)."""
-    theta_dot = polyval(poly.motor_velocity, lam)
-    rest = _switch(poly.motor_velocity) == 0
-    return np.where(rest, 0.0, robot.motor_coulomb * np.sign(theta_dot))
-
-
 def coulomb_values(
     block: LimitRows, poly: LambdaPolynomials, robot: ElasticRobot, lam: float
 ) -> np.ndarray:
@@ -288,7 +275,7 @@ def coulomb_values(
         return base
     rest = at_rest(poly.link_velocity[..., 1])
     theta_dot = np.sign(polyval(poly.motor_velocity, lam))
-    theta_dot = np.where(_switch(poly.motor_velocity) == 0, 0.0, theta_dot)
+    theta_dot = np.where(switch_codes(poly.motor_velocity) == 0, 0.0, theta_dot)
     best, worst = base, np.full(base.shape, -np.inf)
     for s_link in (1.0, -1.0):
         for s_motor in (1.0, -1.0):

@@ -20,7 +20,7 @@ from ._checks import choice, fits_in_memory, positive_scalar
 from .errors import InputError
 from .jets import dynamics_jets
 from .model import ElasticRobot
-from .polynomials import MODELS, lambda_polynomials, polyval
+from .polynomials import MODELS, lambda_polynomials, motor_coulomb_torque, polyval
 from .trajectory import ORDER, Trajectory, check_times, scale_derivatives
 
 __all__ = [
@@ -207,7 +207,7 @@ def motion_from_derivatives(
         d4q=d[4],
         theta=d[0] + deflection,
         dtheta=polyval(poly.motor_velocity, 1.0),
-        u=polyval(poly.torque, 1.0),
+        u=polyval(poly.torque, 1.0) + motor_coulomb_torque(poly, robot, 1.0),
         spring_torque=polyval(poly.transmission_torque, 1.0),
         joint_names=robot.joint_names,
         lam=float(lam),

@@ -33,8 +33,8 @@ from .quantities import NAMES, QUANTITIES
 
 __all__ = ["MODELS", "LambdaPolynomials", "Model", "lambda_polynomials", "polyval"]
 # Shared with dynscale._problem (not public): empty_polynomials, fill_polynomials,
-# add_link_coulomb; with dynscale.coulomb and simulation: REST_RTOL, at_rest,
-# link_coulomb_term.
+# add_link_coulomb; with dynscale.coulomb, motion and simulation: REST_RTOL, MIXED, at_rest,
+# link_coulomb_term, switch_codes, motor_coulomb_torque.
 
 #: The dynamics model: Spong's elastic-joint model, or the rigid one (K → ∞).
 Model = Literal["elastic", "rigid"]
@@ -111,6 +111,25 @@ def link_coulomb_term(poly: LambdaPolynomials, robot: ElasticRobot) -> np.ndarra
     """Fc,q sign(q̇) at the samples, (S, n), 0 where the link is at rest (:func:`at_rest`)."""
     qd = poly.link_velocity[..., 1]
     return robot.link_coulomb * np.where(at_rest(qd), 0.0, np.sign(qd))
+
+
+MIXED = 2  # switch code of a θ̇ whose sign changes with λ
+
+
+def switch_codes(vel: np.ndarray) -> np.ndarray:
+    """Sign code of θ̇(λ) over λ > 0 at every sample and joint, (S, n): 1 or -1 when constant,
+    0 when θ̇ ≡ 0 (at rest), 2 when it changes with λ (coefficients of both signs)."""
+    zero = np.stack([at_rest(vel[..., h]) for h in range(vel.shape[-1])], axis=-1)
+    v = np.where(zero, 0.0, vel)
+    pos, neg = (v > 0).any(axis=-1), (v < 0).any(axis=-1)
+    return np.select([pos & neg, pos, neg], [MIXED, 1, -1], 0).astype(np.int8)
+
+
+def motor_coulomb_torque(poly: LambdaPolynomials, robot: ElasticRobot, lam: float) -> np.ndarray:
+    """Fc,θ sign(θ̇) of the motion scaled by λ at the samples, (S, n), N·m (0 where θ̇ = 0)."""
+    theta_dot = polyval(poly.motor_velocity, lam)
+    rest = switch_codes(poly.motor_velocity) == 0
+    return np.where(rest, 0.0, robot.motor_coulomb * np.sign(theta_dot))
 
 
 def add_link_coulomb(out: LambdaPolynomials, robot: ElasticRobot) -> None:

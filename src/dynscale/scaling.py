@@ -13,14 +13,14 @@ import numpy as np
 from ._checks import joint_text
 from ._problem import check_problem, sample_times, sampled_polynomials
 from ._rows import Rows, solved_rows
-from .coulomb import coulomb_rows, has_coulomb, motor_coulomb_torque
+from .coulomb import coulomb_rows, has_coulomb
 from .errors import InputError, InputTypeError
 from .feasible import RowSets, intersect_bounds, intersect_rows
 from .intervals import IntervalSet, format_inward
 from .limits import Limit
 from .model import ElasticRobot
 from .motion import DEFAULT_RATE, Motion, scaled_motion
-from .polynomials import LambdaPolynomials, Model, polyval
+from .polynomials import LambdaPolynomials, Model, motor_coulomb_torque, polyval
 from .trajectory import Trajectory
 
 __all__ = ["Certificate", "LimitingEnd", "ScalingResult", "scale"]

@@ -46,6 +46,7 @@ import numpy as np
 
 from .._problem import check_problem
 from .._progress import reporter
+from ..coulomb import has_coulomb
 from ..errors import InputError, InputTypeError
 from ..limits import Limit
 from ..model import ElasticRobot
@@ -260,6 +261,11 @@ def optimize_timing(
 
     t_start = time.perf_counter()
     model, lims = check_problem(robot, path, limits, model)
+    if has_coulomb(cast(ElasticRobot, robot)):
+        raise InputError(
+            "robot: expected no Coulomb friction (link_coulomb, motor_coulomb all 0) for "
+            "optimize, which does not model it yet; scale, certify and verify do"
+        )
     opts = options if options is not None else TimingOptions()
     if not isinstance(opts, TimingOptions):
         raise InputTypeError(f"options: expected a TimingOptions, got {type(opts).__name__}")
