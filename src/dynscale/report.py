@@ -338,6 +338,18 @@ def _limit_columns(job) -> list[tuple[str, list[str]]]:
     return cols
 
 
+def _coulomb_columns(robot) -> list[tuple[str, list[str]]]:
+    """The Coulomb friction columns of the joint table, where a robot has any."""
+    return [
+        (head, [f"{x:g}" for x in values])
+        for head, values in (
+            ("Fc,q [N·m]", robot.link_coulomb),
+            ("Fc,θ [N·m]", robot.motor_coulomb),
+        )
+        if np.any(values)
+    ]
+
+
 def _joint_table(job) -> str:
     r = job.robot
     cols = [
@@ -347,6 +359,7 @@ def _joint_table(job) -> str:
         ("J [kg·m²]", [f"{x:g}" for x in r.rotor_inertia]),
         ("Fq [N·m·s/rad]", [f"{x:g}" for x in r.link_friction]),
         ("Fθ [N·m·s/rad]", [f"{x:g}" for x in r.motor_friction]),
+        *_coulomb_columns(r),
         *_limit_columns(job),
     ]
     lines = ["| " + " | ".join(h for h, _ in cols) + " |", "|" + "---|" * len(cols)]
