@@ -4,6 +4,7 @@ and the laws (Fc → 0, refusals)."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 import numpy as np
@@ -16,6 +17,7 @@ from dynscale.coulomb import FREE_KINDS, LINK_KINDS
 from dynscale.limits import KINDS
 from dynscale.polynomials import polyval
 from oracles import drives
+from test_io_edges import CASE1
 from test_laws import chain, motion
 
 CASE_I = ds.RestToRest(np.radians([-90, 0]), np.radians([30, 60]), 1.0)
@@ -127,15 +129,7 @@ def test_random_chains_equal_the_brute_force_scan(data):
         "motor_coulomb": [data.draw(st.floats(0.0, 2.0)) for _ in range(robot.dof)],
         "link_coulomb": [data.draw(st.floats(0.0, 2.0)) for _ in range(robot.dof)],
     }
-    robot = ds.ElasticRobot.from_model(
-        robot.model,
-        stiffness=robot.stiffness,
-        rotor_inertia=robot.rotor_inertia,
-        link_friction=robot.link_friction,
-        motor_friction=robot.motor_friction,
-        gravity=robot.gravity,
-        **fc,
-    )
+    robot = dataclasses.replace(robot, **fc)
     traj = data.draw(motion(robot.dof))
     if isinstance(traj, ds.ConstantVelocity):
         traj = ds.RestToRest(traj.q0, traj.qf, traj.duration)
@@ -198,31 +192,17 @@ def test_certified_and_dense_excess_see_the_friction(paper_i):
 
 # -- job files and the command line ------------------------------------------------------
 
-JOB = """
-[robot]
-model = "planar_2r"
-gravity = false
-
-[elasticity]
-stiffness = 100.0
-rotor_inertia = 0.05
-{coulomb}
-
-[trajectory]
-type = "{kind}"
-units = "deg"
-{motion}
-
-[limits]
-torque = [90, 30]
-"""
-REST = "q0 = [-90, 0]\nqf = [30, 60]\nduration = 1.0"
-BACK = "times = [0, 0.5, 1]\nwaypoints = [[0, 0], [30, 20], [0, 40]]"
+REST = 'type = "rest_to_rest"\nunits = "deg"\nq0 = [-90, 0]\nqf = [30, 60]\nduration = 1.0'
+BACK = (
+    'type = "spline"\nunits = "deg"\ntimes = [0, 0.5, 1]\nwaypoints = [[0, 0], [30, 20], [0, 40]]'
+)
 
 
-def _job(tmp_path, coulomb, kind="rest_to_rest", motion=REST):
+def _job(tmp_path, coulomb, motion=REST):
+    """Case I's job file of tests/test_io_edges.py with Coulomb friction (and a motion)."""
     path = tmp_path / "job.toml"
-    path.write_text(JOB.format(coulomb=coulomb, kind=kind, motion=motion))
+    text = CASE1.replace("rotor_inertia = 0.05\n", f"rotor_inertia = 0.05\n{coulomb}\n")
+    path.write_text(text.replace(REST, motion))
     return path
 
 
@@ -244,7 +224,7 @@ def test_cli_refuses_bad_coulomb_and_a_reversal_with_exit_2(tmp_path):
     code, _, err = run_cli(["scale", str(_job(tmp_path, "motor_coulomb = [1, -1]"))])
     assert code == 2
     assert "elasticity.motor_coulomb: expected 2 non-negative values, got [1, -1]" in err
-    back = _job(tmp_path, "link_coulomb = [0.5, 0]", kind="spline", motion=BACK)
+    back = _job(tmp_path, "link_coulomb = [0.5, 0]", motion=BACK)
     code, _, err = run_cli(["scale", str(back)])
     assert code == 2
     assert "link_coulomb: expected joint 1 not to reverse" in err
