@@ -43,10 +43,10 @@ from dataclasses import replace
 import numpy as np
 
 from ._checks import joint_text
+from ._numba import njit
 from ._rows import Rows, solved_rows
 from .errors import InputError
 from .feasible import LOWER, NO_BOUND, UPPER, RowSets, solve_compact
-from .intervals import IntervalSet
 from .limits import KINDS, LimitRows, limit_ratio
 from .model import ElasticRobot
 from .polynomials import (
@@ -190,11 +190,7 @@ def _gated(
     coeffs = np.array(rows.coeffs)
     coeffs[rp, 0] -= amp  # both rows hold p, the friction-free part
     coeffs[rm, 0] += amp
-    unions = [
-        (pos.row(k) & rows.sets.row(int(a))) | (neg.row(k) & rows.sets.row(int(b)))
-        for k, (a, b) in enumerate(zip(rp, rm, strict=True))
-    ]
-    sets = _with_sets(rows, rp, rm, unions, coeffs, amp)
+    sets = _with_unions(rows.sets, rp, rm, pos, neg, coeffs, rows.lower, rows.upper, amp)
     coulomb = np.zeros(coeffs.shape[0])
     coulomb[rp] = coulomb[rm] = amp
     switch = np.zeros((coeffs.shape[0], 4))
@@ -202,17 +198,21 @@ def _gated(
     return replace(rows, coeffs=coeffs, sets=sets, coulomb=coulomb, switch=switch)
 
 
-def _with_sets(
-    rows: Rows,
+def _with_unions(
+    old: RowSets,
     rp: np.ndarray,
     rm: np.ndarray,
-    unions: list[IntervalSet],
+    pos: RowSets,
+    neg: RowSets,
     coeffs: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
     amp: np.ndarray,
 ) -> RowSets:
-    """The row sets with ``unions`` in the rows ``rp`` and (0, ∞) in the rows ``rm``."""
-    old = rows.sets
-    width = max(old.lo.shape[1], *(len(u) for u in unions), 1)
+    """The row sets with (P ∩ A+) ∪ (N ∩ A−) in the rows ``rp`` (A+ their own set, A− that of
+    ``rm``, P and N the rows of ``pos`` and ``neg``) and (0, ∞) in the rows ``rm``."""
+    m = old.lo.shape[1]
+    width = max(m, 2 * (m + max(pos.lo.shape[1], neg.lo.shape[1])))
     r = old.n_rows
     new = RowSets(
         np.full((r, width), np.nan),
@@ -221,32 +221,100 @@ def _with_sets(
         np.full((r, width), NO_BOUND, dtype=np.int8),
         np.full((r, width), NO_BOUND, dtype=np.int8),
     )
-    m = old.lo.shape[1]
     for name in ("lo", "hi", "valid", "lo_side", "hi_side"):
         getattr(new, name)[:, :m] = getattr(old, name)
+    lo, hi, count = _k_unions(
+        old.lo,
+        old.hi,
+        old.valid,
+        pos.lo,
+        pos.hi,
+        pos.valid,
+        neg.lo,
+        neg.hi,
+        neg.valid,
+        rp,
+        rm,
+        width,
+    )
+    cols = np.arange(width)
+    valid = cols < count[:, None]
     for name, value in (("lo", np.nan), ("hi", np.nan), ("valid", False)):
         getattr(new, name)[rp] = getattr(new, name)[rm] = value
     new.lo_side[rp] = new.hi_side[rp] = new.lo_side[rm] = new.hi_side[rm] = NO_BOUND
     new.lo[rm, 0], new.hi[rm, 0], new.valid[rm, 0] = 0.0, np.inf, True
-    for k, (row, u) in enumerate(zip(rp, unions, strict=True)):
-        d = len(u)
-        new.lo[row, :d], new.hi[row, :d], new.valid[row, :d] = u.lo, u.hi, True
-        for col in range(d):
-            new.lo_side[row, col] = _side(rows, coeffs, row, u.lo[col], amp[k])
-            new.hi_side[row, col] = _side(rows, coeffs, row, u.hi[col], amp[k])
+    new.lo[rp], new.hi[rp], new.valid[rp] = (
+        np.where(valid, lo, np.nan),
+        np.where(valid, hi, np.nan),
+        valid,
+    )
+    for ends, sides in ((lo, new.lo_side), (hi, new.hi_side)):
+        sides[rp] = np.where(valid, _sides(ends, coeffs[rp], lower[rp], upper[rp], amp), NO_BOUND)
     return new
 
 
-def _side(rows: Rows, coeffs: np.ndarray, row: int, lam: float, amp: float) -> int:
-    """The bound met at an end λ of a union set: the one nearest to either friction value
+def _sides(
+    lam: np.ndarray, coeffs: np.ndarray, lower: np.ndarray, upper: np.ndarray, amp: np.ndarray
+) -> np.ndarray:
+    """The bound met at ends λ (R, W) of union sets: the one nearest to either friction value
     (NO_BOUND at 0 and ∞)."""
-    if lam == 0.0 or not np.isfinite(lam):
-        return NO_BOUND
-    p = float(polyval(coeffs[row], lam))
-    lo, hi = float(rows.lower[row]), float(rows.upper[row])
-    gap_hi = min(hi - (p + amp), hi - (p - amp))
-    gap_lo = min((p + amp) - lo, (p - amp) - lo)
-    return UPPER if gap_hi <= gap_lo else LOWER
+    inner = np.isfinite(lam) & (lam > 0)
+    x = np.where(inner, lam, 1.0)
+    p = np.zeros(x.shape)
+    for h in range(coeffs.shape[1] - 1, -1, -1):
+        p = p * x + coeffs[:, h, None]
+    a, lo, hi = amp[:, None], lower[:, None], upper[:, None]
+    gap_hi = np.minimum(hi - (p + a), hi - (p - a))
+    gap_lo = np.minimum((p + a) - lo, (p - a) - lo)
+    side = np.where(gap_hi <= gap_lo, UPPER, LOWER)
+    return np.where(inner, side, NO_BOUND).astype(np.int8)
+
+
+@njit(cache=True)
+def _k_meet(lo1, hi1, v1, lo2, hi2, v2, out_lo, out_hi):  # pragma: no cover (compiled)
+    """Intersection of two sorted disjoint interval rows into ``out``; returns its count."""
+    i = j = k = 0
+    while i < lo1.size and v1[i] and j < lo2.size and v2[j]:
+        a, b = max(lo1[i], lo2[j]), min(hi1[i], hi2[j])
+        if a <= b:
+            out_lo[k], out_hi[k] = a, b
+            k += 1
+        if hi1[i] < hi2[j]:
+            i += 1
+        else:
+            j += 1
+    return k
+
+
+@njit(cache=True)
+def _k_unions(alo, ahi, aval, plo, phi, pval, nlo, nhi, nval, rp, rm, width):  # pragma: no cover
+    """(P ∩ A+) ∪ (N ∩ A−) for every pair (rp[k], rm[k]) of rows; (lo, hi, count) per pair."""
+    n = rp.size
+    lo, hi = np.empty((n, width)), np.empty((n, width))
+    count = np.zeros(n, dtype=np.int64)
+    half = width // 2
+    ulo, uhi = np.empty(width), np.empty(width)
+    for k in range(n):
+        c1 = _k_meet(plo[k], phi[k], pval[k], alo[rp[k]], ahi[rp[k]], aval[rp[k]], ulo, uhi)
+        c2 = _k_meet(
+            nlo[k], nhi[k], nval[k], alo[rm[k]], ahi[rm[k]], aval[rm[k]], ulo[half:], uhi[half:]
+        )
+        # merge the two sorted lists, joining intervals that touch or overlap
+        i, j, c = 0, half, 0
+        while i < c1 or j < half + c2:
+            if j >= half + c2 or (i < c1 and ulo[i] <= ulo[j]):
+                a, b = ulo[i], uhi[i]
+                i += 1
+            else:
+                a, b = ulo[j], uhi[j]
+                j += 1
+            if c > 0 and a <= hi[k, c - 1]:
+                hi[k, c - 1] = max(hi[k, c - 1], b)
+            else:
+                lo[k, c], hi[k, c] = a, b
+                c += 1
+        count[k] = c
+    return lo, hi, count
 
 
 def breakaway_signs(v: np.ndarray) -> np.ndarray:
