@@ -410,3 +410,32 @@ def test_scaled_motion_and_torque_hold_the_motor_friction(paper_i):
     np.testing.assert_allclose(
         (motion.u - base.u)[moving], ([2.0, 1.0] * np.sign(motion.dtheta))[moving], atol=1e-9
     )
+
+
+def test_a_sweep_varies_the_coulomb_friction():
+    pytest.importorskip("dask")
+    from dynscale.sweep import run_sweep, sweep_from_dict
+
+    base = {
+        "robot": {"model": "planar_2r", "gravity": False},
+        "elasticity": {"stiffness": 100.0, "rotor_inertia": 0.05},
+        "trajectory": {
+            "type": "rest_to_rest",
+            "units": "deg",
+            "q0": [-90, 0],
+            "qf": [30, 60],
+            "duration": 1.0,
+        },
+        "limits": {"torque": [90, 30]},
+        "models": ["elastic"],
+    }
+    sweep = sweep_from_dict(
+        {"base": base, "samples": 41, "vary": {"elasticity.motor_coulomb": [0.0, 2.0]}}
+    )
+    table = run_sweep(sweep, workers=0).sort_values("elasticity.motor_coulomb")
+    expected = [
+        ds.scale(ds.planar_2r(motor_coulomb=f), CASE_I, [90.0, 30.0], samples=41).lambda_max
+        for f in (0.0, 2.0)
+    ]
+    np.testing.assert_allclose(table["lambda_max"].to_numpy(), expected, rtol=1e-12)
+    assert expected[1] < expected[0]
