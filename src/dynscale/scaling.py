@@ -421,8 +421,8 @@ def _why_empty(rows: Rows, times: np.ndarray, per_joint) -> str:
         detail = ""
         if not lo <= const <= hi:
             detail = (
-                f": its λ-independent part (gravity alone for torque) is {const:.6g}, outside "
-                f"[{lo:.6g}, {hi:.6g}], and no λ > 0 brings it within"
+                f": its λ-independent part (gravity for torque, with any Coulomb friction) is "
+                f"{const:.6g}, outside [{lo:.6g}, {hi:.6g}], and no λ > 0 brings it within"
             )
         return f"no scaling meets the {kind} limit of joint {joint} at t = {t:.4g} s{detail}"
     empty_joint = [i + 1 for i, b in enumerate(per_joint) if b.set.is_empty]
