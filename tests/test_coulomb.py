@@ -439,3 +439,12 @@ def test_a_sweep_varies_the_coulomb_friction():
     ]
     np.testing.assert_allclose(table["lambda_max"].to_numpy(), expected, rtol=1e-12)
     assert expected[1] < expected[0]
+
+
+def test_static_friction_at_rest_empties_the_set_and_says_where():
+    """At the end (at rest, g(qf) ≈ 5.4 N·m) the static friction may add 0.8 N·m: 6.2 > 5.5."""
+    result = ds.scale(_one_dof(link_coulomb=0.8), ds.RestToRest([-1.2], [0.4], 1.0), [5.5])
+    assert result.feasible.is_empty
+    assert "torque limit of joint 1 at t = 1 s" in result.message
+    assert "is 6.22137, outside [-5.5, 5.5]" in result.message
+    assert not ds.scale(_one_dof(), ds.RestToRest([-1.2], [0.4], 1.0), [5.5]).feasible.is_empty
