@@ -448,3 +448,15 @@ def test_static_friction_at_rest_empties_the_set_and_says_where():
     assert "torque limit of joint 1 at t = 1 s" in result.message
     assert "is 6.22137, outside [-5.5, 5.5]" in result.message
     assert not ds.scale(_one_dof(), ds.RestToRest([-1.2], [0.4], 1.0), [5.5]).feasible.is_empty
+
+
+def test_torque_speed_envelope_holds_the_motor_friction():
+    robot = ds.planar_2r(stiffness=[30.0, 20.0], motor_coulomb=[3.0, 2.0])
+    stall, slope = np.array([200.0, 80.0]), np.array([4.0, 2.0])
+    limits = [ds.MotorTorque([500.0, 500.0]), ds.TorqueSpeed(stall, slope)]
+    result = ds.scale(robot, CASE_I, limits, samples=41)
+    lams = np.linspace(0.05, 6.0, 240)
+    feasible = assert_matches(
+        result, robot, CASE_I, np.array([500.0, 500.0]), lams, torque_speed=(stall, slope)
+    )
+    assert feasible.any() and not feasible.all()

@@ -62,7 +62,7 @@ def sympy_jets(robot, trajectory, times: np.ndarray, lam: float) -> np.ndarray:
 
 
 def drive_values(robot, trajectory, times, lam, *, model="elastic", jets=pinocchio_jets):
-    """Every candidate (u, τ_L) of the drive at the samples: a list of (u, τ_L) pairs, each
+    """Every candidate (u, τ_L, θ̇) of the drive at the samples: a list of triples, each
     (S, n), one per choice of the static friction values where a velocity is zero."""
     d = _scaled(np.asarray(trajectory.derivatives(times)), lam)
     jt = jets(robot, trajectory, times, lam)
@@ -90,7 +90,7 @@ def drive_values(robot, trajectory, times, lam, *, model="elastic", jets=pinocch
             if model == "rigid":
                 sig_m = sig_l
             u = tl + jm * ddth + ft * dth + ct * sig_m
-            out.append((u, tl))
+            out.append((u, tl, dth))
     return out
 
 
@@ -104,12 +104,17 @@ def margin(
     model="elastic",
     jets=pinocchio_jets,
     transmission=None,
+    torque_speed=None,
 ) -> float:
-    """Smallest relative margin of |u| ≤ torque (and |τ_L| ≤ transmission) over the samples and
-    the static friction values: ≥ 0 exactly when λ is feasible."""
+    """Smallest relative margin of |u| ≤ torque (and |τ_L| ≤ transmission, |u| ≤ stall − slope
+    |θ̇| for ``torque_speed`` = (stall, slope)) over the samples and the static friction
+    values: ≥ 0 exactly when λ is feasible."""
     worst = np.inf
-    for u, tl in drive_values(robot, trajectory, times, lam, model=model, jets=jets):
+    for u, tl, dth in drive_values(robot, trajectory, times, lam, model=model, jets=jets):
         worst = min(worst, float(np.min(1.0 - np.abs(u) / torque)))
+        if torque_speed is not None:  # |u| ≤ stall − slope |θ̇|
+            stall, slope = torque_speed
+            worst = min(worst, float(np.min(1.0 - (np.abs(u) + slope * np.abs(dth)) / stall)))
         if transmission is not None:
             worst = min(worst, float(np.min(1.0 - np.abs(tl) / transmission)))
     return worst
