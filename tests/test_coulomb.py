@@ -460,3 +460,15 @@ def test_torque_speed_envelope_holds_the_motor_friction():
         result, robot, CASE_I, np.array([500.0, 500.0]), lams, torque_speed=(stall, slope)
     )
     assert feasible.any() and not feasible.all()
+
+
+def test_time_unit_law_holds_with_coulomb_friction():
+    """Λ(cT) = c Λ(T): the friction does not depend on the speed, so the sets scale exactly."""
+    robot = ds.planar_2r(stiffness=[30.0, 20.0], motor_coulomb=[3.0, 2.0], link_coulomb=0.5)
+    q0, qf = np.radians([-90, 0]), np.radians([30, 60])
+    fast = ds.scale(robot, ds.RestToRest(q0, qf, 1.0), [200.0, 80.0], samples=41)
+    slow = ds.scale(robot, ds.RestToRest(q0, qf, 1000.0), [200.0, 80.0], samples=41)
+    assert fast.rows.coulomb is not None  # rows whose θ̇ changes sign with λ are in it
+    assert len(fast.feasible) >= 1
+    np.testing.assert_allclose(slow.feasible.lo, 1000.0 * fast.feasible.lo, rtol=1e-12)
+    np.testing.assert_allclose(slow.feasible.hi, 1000.0 * fast.feasible.hi, rtol=1e-12)
