@@ -290,7 +290,7 @@ def _k_meet(lo1, hi1, v1, lo2, hi2, v2, out_lo, out_hi):  # pragma: no cover (co
 def _k_unions(alo, ahi, aval, plo, phi, pval, nlo, nhi, nval, rp, rm, width):  # pragma: no cover
     """(P ∩ A+) ∪ (N ∩ A−) for every pair (rp[k], rm[k]) of rows; (lo, hi, count) per pair."""
     n = rp.size
-    lo, hi = np.empty((n, width)), np.empty((n, width))
+    lo, hi = np.full((n, width), np.nan), np.full((n, width), np.nan)
     count = np.zeros(n, dtype=np.int64)
     half = width // 2
     ulo, uhi = np.empty(width), np.empty(width)
