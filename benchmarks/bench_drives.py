@@ -34,7 +34,7 @@ def _median(call, repeats: int) -> float:
 def measure(repeats: int = 5, sizes: tuple[int, ...] = (1000, 10_000)) -> dict:
     """{samples: (seconds with friction, seconds without)}."""
     import dynscale
-    from dynscale.io import load_job
+    from dynscale.jobs import load_job
 
     job = load_job(ROOT / "examples" / "panda.toml")
     plain = job.robot

@@ -207,7 +207,7 @@ def _job(tmp_path, coulomb, motion=REST):
 
 
 def test_job_file_fields_reach_the_robot_and_the_sets(tmp_path):
-    from dynscale.io import load_job
+    from dynscale.jobs import load_job
 
     job = load_job(_job(tmp_path, "motor_coulomb = [2.0, 1.0]\nlink_coulomb = 0.5"))
     np.testing.assert_array_equal(job.robot.motor_coulomb, [2.0, 1.0])
@@ -414,7 +414,8 @@ def test_scaled_motion_and_torque_hold_the_motor_friction(paper_i):
 
 def test_a_sweep_varies_the_coulomb_friction():
     pytest.importorskip("dask")
-    from dynscale.sweep import run_sweep, sweep_from_dict
+    from dynscale.jobs import sweep_from_dict
+    from dynscale.sweep import run_sweep
 
     base = {
         "robot": {"model": "planar_2r", "gravity": False},
