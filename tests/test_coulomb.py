@@ -412,28 +412,17 @@ def test_scaled_motion_and_torque_hold_the_motor_friction(paper_i):
     )
 
 
-def test_a_sweep_varies_the_coulomb_friction():
+def test_a_sweep_varies_the_coulomb_friction(tmp_path):
     pytest.importorskip("dask")
     from dynscale.jobs import sweep_from_dict
     from dynscale.sweep import run_sweep
 
-    base = {
-        "robot": {"model": "planar_2r", "gravity": False},
-        "elasticity": {"stiffness": 100.0, "rotor_inertia": 0.05},
-        "trajectory": {
-            "type": "rest_to_rest",
-            "units": "deg",
-            "q0": [-90, 0],
-            "qf": [30, 60],
-            "duration": 1.0,
-        },
-        "limits": {"torque": [90, 30]},
-        "models": ["elastic"],
-    }
+    base = str(_job(tmp_path, ""))  # Case I's job file
     sweep = sweep_from_dict(
         {"base": base, "samples": 41, "vary": {"elasticity.motor_coulomb": [0.0, 2.0]}}
     )
-    table = run_sweep(sweep, workers=0).sort_values("elasticity.motor_coulomb")
+    table = run_sweep(sweep, workers=0)
+    table = table[table["model"] == "elastic"].sort_values("elasticity.motor_coulomb")
     expected = [
         ds.scale(ds.planar_2r(motor_coulomb=f), CASE_I, [90.0, 30.0], samples=41).lambda_max
         for f in (0.0, 2.0)

@@ -64,7 +64,7 @@ from .fields import (
 )
 from .sampled import Samples
 from .samples import read_samples
-from .structure import TRAJECTORY_TYPES
+from .structure import ELASTIC_KEYS, TRAJECTORY_TYPES
 
 __all__ = [
     "TRAJECTORY_TYPES",
@@ -213,17 +213,7 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
 
 #: The job file's names of the robot's parameters (ElasticRobot's errors name its own).
 ROBOT_FIELDS = {
-    **{
-        key: f"elasticity.{key}"
-        for key in (
-            "stiffness",
-            "rotor_inertia",
-            "link_friction",
-            "motor_friction",
-            "link_coulomb",
-            "motor_coulomb",
-        )
-    },
+    **{key: f"elasticity.{key}" for key in ELASTIC_KEYS},
     "gravity": "robot.gravity",
 }
 
