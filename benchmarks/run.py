@@ -25,11 +25,13 @@ and its baseline measured in the same run, on the same data. Rows:
 * ``cli``: a job-file error, ``dynscale --help`` (time and RSS) and a warm ``dynscale scale
   examples/case1.toml``, in fresh processes (``benchmarks/bench_cli.py``);
 * ``io``: points per second read from a CSV, a ROS YAML message and a ROS 2 bag
-  (``benchmarks/bench_io.py``).
+  (``benchmarks/bench_io.py``);
+* ``coulomb``: :func:`dynscale.scale` of the Panda with Coulomb friction against the same
+  robot without it (``benchmarks/bench_drives.py``).
 
 Options: ``--quick`` (fewer repeats, growth up to 10,000 samples), ``--markdown PATH`` (also
 write the table and the machine to PATH), ``--only GROUP`` (run only that group of rows:
-jets, feasible, growth, memory, cli, io, compile, optimize or sweep; repeatable).
+jets, feasible, growth, memory, cli, io, compile, drives, optimize or sweep; repeatable).
 """
 
 from __future__ import annotations
@@ -422,7 +424,18 @@ def bench_memory(samples: int) -> Row:
 
 
 #: The groups of rows, in the order they run (``--only`` picks some).
-GROUPS = ("memory", "jets", "feasible", "growth", "cli", "io", "compile", "optimize", "sweep")
+GROUPS = (
+    "memory",
+    "jets",
+    "feasible",
+    "growth",
+    "cli",
+    "io",
+    "compile",
+    "drives",
+    "optimize",
+    "sweep",
+)
 
 
 def io_rows(quick: bool) -> list[Row]:
@@ -502,6 +515,10 @@ def main(argv: list[str] | None = None) -> int:
         from bench_compile import bench_compile
 
         rows += bench_compile()
+    if "drives" in wanted:
+        from bench_drives import bench_drives
+
+        rows += bench_drives(3 if args.quick else 5)
     if "optimize" in wanted:
         rows += optimize_rows()
     if "sweep" in wanted:

@@ -44,6 +44,7 @@ LAYERS: tuple[tuple[str, frozenset[str]], ...] = tuple(
             {
                 "_problem",
                 "_rows",
+                "coulomb",
                 "scaling",
                 "certify",
                 "simulation",

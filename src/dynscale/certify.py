@@ -17,7 +17,9 @@ the bound, is located on the continuous trajectory (a grid 8× finer in its brac
 parabolic steps, to round-off for a smooth row) and must meet the bound within ``rtol``;
 a peak that does not is added to the samples (an exchange step at the true peak, so the
 ends it sets are those of the continuous trajectory). Not covered: a peak narrower than two
-dense steps, which no dense point shows rising.
+dense steps, which no dense point shows rising; and, with Coulomb friction
+(:mod:`dynscale.coulomb`), the peaks between the dense points: there only the dense grid
+checks the limits.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import numpy as np
 from ._problem import check_problem, sampled_polynomials
 from ._progress import reporter
 from ._rows import densify, local_maxima, neighbours, slot_series
+from .coulomb import has_coulomb
 from .errors import InputError
 from .feasible import intersect_rows
 from .intervals import IntervalSet
@@ -248,7 +251,13 @@ def _check_dense(
 
 def _check_peaks(problem: _Problem, peaks: _Peaks) -> tuple[float, np.ndarray]:
     """Largest excess at the peaks between the dense points, each refined on the continuous
-    trajectory, and the times of those that exceed their bound (the exchange step)."""
+    trajectory, and the times of those that exceed their bound (the exchange step).
+
+    Not with Coulomb friction: its rows (variants per sign of the friction, and unions where
+    θ̇ changes sign with λ) are not those of :func:`_slot_excess`, so only the dense grid
+    checks them (said in the module text)."""
+    if has_coulomb(problem[0]):
+        return 0.0, np.empty(0)
     peaks = _refine(problem, peaks)
     return max(0.0, float(peaks.value.max(initial=-np.inf))), peaks.t[peaks.value > 0]
 

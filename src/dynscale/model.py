@@ -6,6 +6,9 @@ and viscous friction Fq (link side) and Fθ (motor side), as in Spong's reduced 
 
     M(q) q̈ + c(q, q̇) + Fq q̇ + g(q) = K (θ − q)
     J θ̈ + Fθ θ̇ + K (θ − q) = u
+
+plus, optionally, Coulomb friction Fc,q sign(q̇) on the link side and Fc,θ sign(θ̇) on the
+motor side (see :mod:`dynscale.coulomb`).
 """
 
 from __future__ import annotations
@@ -261,6 +264,12 @@ class ElasticRobot:
         [c1, c3, c5] (see :mod:`dynscale.compliance`); c1 = 1/K. Given as None (linear
         springs) it is [1/K, 0, 0]; given, its c1 must be 1/K (:meth:`from_model` derives
         K from it).
+    link_coulomb : ndarray, shape (n,)
+        Link-side Coulomb friction Fc,q (the term Fc,q sign(q̇) of the link equation), N·m
+        (N for prismatic joints), ≥ 0; default 0.
+    motor_coulomb : ndarray, shape (n,)
+        Motor-side Coulomb friction Fc,θ (Fc,θ sign(θ̇) in the motor equation), N·m, ≥ 0;
+        default 0.
     tree : KinematicTree
         Plain arrays derived from ``model``.
     """
@@ -273,6 +282,8 @@ class ElasticRobot:
     gravity: np.ndarray
     name: str = "robot"
     compliance: Any = None
+    link_coulomb: np.ndarray = field(default_factory=lambda: np.zeros(()))
+    motor_coulomb: np.ndarray = field(default_factory=lambda: np.zeros(()))
     tree: KinematicTree = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -302,6 +313,8 @@ class ElasticRobot:
             "motor_friction": per_joint(
                 "motor_friction", self.motor_friction, n, sign="nonnegative"
             ),
+            "link_coulomb": per_joint("link_coulomb", self.link_coulomb, n, sign="nonnegative"),
+            "motor_coulomb": per_joint("motor_coulomb", self.motor_coulomb, n, sign="nonnegative"),
             "gravity": finite_array("gravity", self.gravity, (3,)),
         }
         for name, value in checked.items():
@@ -310,6 +323,14 @@ class ElasticRobot:
             object.__setattr__(self, name, value)
         object.__setattr__(self, "compliance", self._springs(springs, n))
         object.__setattr__(self, "tree", tree)
+        if self.compliance_degree > 1 and (self.link_coulomb.any() or self.motor_coulomb.any()):
+            # The friction terms (dynscale.coulomb) shift the spring torque of a linear
+            # spring; through a nonlinear φ they would not be a shift: not built yet.
+            raise InputError(
+                "link_coulomb: expected 0 (no Coulomb friction) with a nonlinear compliance "
+                "(c3 or c5 not 0), got both",
+                field="link_coulomb" if self.link_coulomb.any() else "motor_coulomb",
+            )
 
     def _springs(self, springs: np.ndarray | None, n: int) -> np.ndarray:
         """The (n, 3) compliance (checked), [1/K, 0, 0] when None; its c1 must be 1/K."""
@@ -366,6 +387,8 @@ class ElasticRobot:
         gravity: bool | object = True,
         name: str | None = None,
         compliance: object = None,
+        link_coulomb: object = 0.0,
+        motor_coulomb: object = 0.0,
     ) -> ElasticRobot:
         """Attach elasticity data to a Pinocchio model.
 
@@ -380,6 +403,8 @@ class ElasticRobot:
             joints or per joint; linear springs of stiffness K when None.
         link_friction, motor_friction : float or array_like, shape (n,)
             Fq ≥ 0 and Fθ ≥ 0.
+        link_coulomb, motor_coulomb : float or array_like, shape (n,)
+            Coulomb friction Fc,q ≥ 0 and Fc,θ ≥ 0 (0: none).
         gravity : bool or array_like, shape (3,)
             True uses the model's gravity vector, False turns gravity off, or give the vector.
         name : str, optional
@@ -406,6 +431,8 @@ class ElasticRobot:
             "motor_friction": motor_friction,
             "gravity": gvec,
             "compliance": compliance,
+            "link_coulomb": link_coulomb,
+            "motor_coulomb": motor_coulomb,
         }
         return cls(model=model, name=name or model.name or "robot", **values)
 
@@ -634,6 +661,8 @@ def planar_2r(
     rotor_inertia: object = 0.05,
     link_friction: object = 0.0,
     motor_friction: object = 0.0,
+    link_coulomb: object = 0.0,
+    motor_coulomb: object = 0.0,
 ) -> ElasticRobot:
     """The planar 2R arm of De Luca and Farina (2002), Section 5.
 
@@ -659,4 +688,6 @@ def planar_2r(
         motor_friction=motor_friction,
         gravity=gravity,
         name="planar_2r",
+        link_coulomb=link_coulomb,
+        motor_coulomb=motor_coulomb,
     )

@@ -24,6 +24,9 @@ with τ̇_L = λ ġ + λ² Fq q̈ + λ³ τ̇ and τ̈_L = λ² g̈ + λ³ Fq q�
 (1, 3 or 5); these products are formed coefficient by coefficient. With d = 1 (c1 = 1/K)
 they are the formulas above, which are computed as they are (the linear robots' numbers do
 not change).
+Link-side Coulomb friction Fc,q sign(q̇) does not depend on λ: it is added to the λ⁰
+coefficients of u, K (θ − q) and θ − q by :func:`add_link_coulomb` (0 where the link is at
+rest; motor-side Coulomb friction is not a polynomial in λ: see :mod:`dynscale.coulomb`).
 All coefficient arrays are (samples, dof, degree + 1) in ascending powers of λ.
 """
 
@@ -41,7 +44,9 @@ from .model import ElasticRobot
 from .quantities import NAMES, QUANTITIES
 
 __all__ = ["MODELS", "LambdaPolynomials", "Model", "lambda_polynomials", "polyval"]
-# Shared with dynscale._problem (not public): empty_polynomials, fill_polynomials.
+# Shared with dynscale._problem (not public): empty_polynomials, fill_polynomials,
+# add_link_coulomb; with dynscale.coulomb, motion and simulation: REST_RTOL, MIXED, at_rest,
+# link_coulomb_term, switch_codes, motor_coulomb_torque.
 
 #: The dynamics model: Spong's elastic-joint model, or the rigid one (K → ∞).
 Model = Literal["elastic", "rigid"]
@@ -103,7 +108,59 @@ def lambda_polynomials(
     shape = derivs.shape[1:]
     out = empty_polynomials(shape[0], shape[1], model, robot.compliance_degree)
     fill_polynomials(out, 0, robot, derivs, jets)
+    add_link_coulomb(out, robot)
     return out
+
+
+#: A value at most this fraction of its largest magnitude over the samples (per joint) is
+#: taken for zero when telling whether a joint is at rest (round-off of a velocity of 0).
+REST_RTOL = 1e-12
+
+
+def at_rest(x: np.ndarray) -> np.ndarray:
+    """Where samples (S, n) of a velocity are zero: |x| ≤ REST_RTOL · max over S of |x|."""
+    return np.abs(x) <= REST_RTOL * np.max(np.abs(x), axis=0, initial=0.0)
+
+
+def link_coulomb_term(poly: LambdaPolynomials, robot: ElasticRobot) -> np.ndarray:
+    """Fc,q sign(q̇) at the samples, (S, n), 0 where the link is at rest (:func:`at_rest`)."""
+    qd = poly.link_velocity[..., 1]
+    return robot.link_coulomb * np.where(at_rest(qd), 0.0, np.sign(qd))
+
+
+MIXED = 2  # switch code of a θ̇ whose sign changes with λ
+
+
+def switch_codes(vel: np.ndarray) -> np.ndarray:
+    """Sign code of θ̇(λ) over λ > 0 at every sample and joint, (S, n): 1 or -1 when constant,
+    0 when θ̇ ≡ 0 (at rest), 2 when it changes with λ (coefficients of both signs)."""
+    zero = np.stack([at_rest(vel[..., h]) for h in range(vel.shape[-1])], axis=-1)
+    v = np.where(zero, 0.0, vel)
+    pos, neg = (v > 0).any(axis=-1), (v < 0).any(axis=-1)
+    return np.select([pos & neg, pos, neg], [MIXED, 1, -1], 0).astype(np.int8)
+
+
+def motor_coulomb_torque(poly: LambdaPolynomials, robot: ElasticRobot, lam: float) -> np.ndarray:
+    """Fc,θ sign(θ̇) of the motion scaled by λ at the samples, (S, n), N·m (0 where θ̇ = 0)."""
+    theta_dot = polyval(poly.motor_velocity, lam)
+    rest = switch_codes(poly.motor_velocity) == 0
+    return np.where(rest, 0.0, robot.motor_coulomb * np.sign(theta_dot))
+
+
+def add_link_coulomb(out: LambdaPolynomials, robot: ElasticRobot) -> None:
+    """Add Fc,q sign(q̇) to the λ⁰ coefficients of u, K (θ − q) and θ − q (of all samples at
+    once: whether a joint is at rest is judged against its largest velocity, :func:`at_rest`).
+
+    sign(λ q̇) = sign(q̇) for every λ > 0. At rest the friction is static, anywhere in
+    [−Fc,q, Fc,q]: 0 here, and both extremes in the limits (:mod:`dynscale.coulomb`).
+    """
+    if not np.any(robot.link_coulomb):
+        return
+    term = link_coulomb_term(out, robot)
+    out.torque[..., 0] += term
+    out.transmission_torque[..., 0] += term
+    if out.model != "rigid":
+        out.deflection[..., 0] += term / robot.stiffness
 
 
 def empty_polynomials(

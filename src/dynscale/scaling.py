@@ -13,13 +13,14 @@ import numpy as np
 from ._checks import joint_text
 from ._problem import check_problem, sample_times, sampled_polynomials
 from ._rows import Rows, solved_rows
+from .coulomb import coulomb_rows, has_coulomb
 from .errors import InputError, InputTypeError
 from .feasible import RowSets, intersect_bounds, intersect_rows
 from .intervals import IntervalSet, format_inward
 from .limits import Limit, LimitRows
 from .model import ElasticRobot
 from .motion import DEFAULT_RATE, Motion, scaled_motion
-from .polynomials import LambdaPolynomials, Model, polyval
+from .polynomials import LambdaPolynomials, Model, motor_coulomb_torque, polyval
 from .trajectory import Trajectory
 
 __all__ = ["Certificate", "LimitingEnd", "ScalingResult", "scale"]
@@ -205,12 +206,19 @@ class ScalingResult:
     def scaled_torque(self, lam: float) -> np.ndarray:
         """Motor torque of the motion scaled by λ at the samples, shape (S, n), N·m.
 
+        With Coulomb friction, its kinetic value (0 where the joint is at rest, the middle of
+        the static friction's range [−Fc, Fc]).
+
         Raises
         ------
         InputError
             If ``lam`` is not a finite number > 0 (InputTypeError if not a number).
         """
-        return polyval(self.polynomials.torque, _check_lam(lam))
+        lam = _check_lam(lam)
+        torque = polyval(self.polynomials.torque, lam)
+        if self.robot is not None and np.any(self.robot.motor_coulomb):
+            torque = torque + motor_coulomb_torque(self.polynomials, self.robot, lam)
+        return torque
 
     def sample_sets(self, joint: int) -> list[IntervalSet]:
         """Λ(joint, t) at every sample: the λ meeting all limits of that joint there.
@@ -339,7 +347,11 @@ def solve_at(
     """The feasible sets with every limit imposed at the given times (inputs checked)."""
     poly = sampled_polynomials(robot, trajectory, times, model)  # checked finite
     # The limits' blocks (their bound arrays) are gone before the rows are solved.
-    rows = solved_rows(limit_blocks(lims, poly, times, trajectory.duration), trajectory.duration)
+    blocks = limit_blocks(lims, poly, times, trajectory.duration)
+    if has_coulomb(robot):
+        rows = coulomb_rows(blocks, poly, robot, times, trajectory.duration)
+    else:
+        rows = solved_rows(blocks, trajectory.duration)
     res = _result(model, trajectory.duration, times, poly, lims, rows, robot.joint_names)
     return replace(res, robot=robot, trajectory=trajectory)
 
@@ -417,8 +429,8 @@ def _why_empty(rows: Rows, times: np.ndarray, per_joint) -> str:
         detail = ""
         if not lo <= const <= hi:
             detail = (
-                f": its λ-independent part (gravity alone for torque) is {const:.6g}, outside "
-                f"[{lo:.6g}, {hi:.6g}], and no λ > 0 brings it within"
+                f": its λ-independent part (gravity for torque, with any Coulomb friction) is "
+                f"{const:.6g}, outside [{lo:.6g}, {hi:.6g}], and no λ > 0 brings it within"
             )
         return f"no scaling meets the {kind} limit of joint {joint} at t = {t:.4g} s{detail}"
     empty_joint = [i + 1 for i, b in enumerate(per_joint) if b.set.is_empty]

@@ -61,6 +61,8 @@ ELASTIC_KEYS = (
     "motor_friction",
     "compliance",
     "datasheet",
+    "link_coulomb",
+    "motor_coulomb",
 )
 #: Fields of [elasticity.datasheet]: a harmonic drive's stiffness segments.
 DATASHEET_KEYS = ("K1", "K2", "K3", "T1", "T2")

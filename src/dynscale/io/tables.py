@@ -65,7 +65,7 @@ from .fields import (
 )
 from .sampled import Samples
 from .samples import read_samples
-from .structure import DATASHEET_KEYS, TRAJECTORY_TYPES
+from .structure import DATASHEET_KEYS, ELASTIC_KEYS, TRAJECTORY_TYPES
 
 __all__ = [
     "TRAJECTORY_TYPES",
@@ -182,15 +182,26 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
     ft = numbers("elasticity.motor_friction", elastic.get("motor_friction", 0.0))
     if model is None and compliance is not None:  # the built-in arm's model, K from c1
         model, name = planar_2r().model, "planar_2r"
+    coulomb = {
+        key: numbers(f"elasticity.{key}", elastic.get(key, 0.0))
+        for key in ("link_coulomb", "motor_coulomb")
+    }
     if model is None:
         with renamed_fields(ROBOT_FIELDS, error=JobFileError):
             robot = planar_2r(
-                gravity=True, stiffness=k, rotor_inertia=j, link_friction=fq, motor_friction=ft
+                gravity=True,
+                stiffness=k,
+                rotor_inertia=j,
+                link_friction=fq,
+                motor_friction=ft,
+                **coulomb,
             )
             if gravity is False:
                 robot = robot.with_gravity(False)
             elif not isinstance(gravity, bool):
-                robot = ElasticRobot(robot.model, robot.stiffness, j, fq, ft, gravity, robot.name)
+                robot = ElasticRobot(
+                    robot.model, robot.stiffness, j, fq, ft, gravity, robot.name, **coulomb
+                )
         return robot, source
     # the parameters named as in the job file; other errors of the model as the robot's
     with field_prefix("robot: "), renamed_fields(ROBOT_FIELDS, error=JobFileError):
@@ -203,6 +214,7 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
             gravity=gravity,
             name=name,
             compliance=compliance,
+            **coulomb,
         )
     return robot, source
 
@@ -244,10 +256,7 @@ def _springs(elastic: dict, n: int) -> tuple[np.ndarray | None, str]:
 
 #: The job file's names of the robot's parameters (ElasticRobot's errors name its own).
 ROBOT_FIELDS = {
-    **{
-        key: f"elasticity.{key}"
-        for key in ("stiffness", "rotor_inertia", "link_friction", "motor_friction", "compliance")
-    },
+    **{key: f"elasticity.{key}" for key in ELASTIC_KEYS},
     "gravity": "robot.gravity",
 }
 

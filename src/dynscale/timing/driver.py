@@ -51,6 +51,7 @@ from scipy.interpolate import BSpline
 from .._problem import check_problem
 from .._progress import reporter
 from .._rows import local_maxima
+from ..coulomb import has_coulomb
 from ..errors import InputError, InputTypeError
 from ..limits import Limit
 from ..model import ElasticRobot
@@ -314,6 +315,11 @@ def optimize_timing(
 
     t_start = time.perf_counter()
     model, lims = check_problem(robot, path, limits, model)
+    if has_coulomb(cast(ElasticRobot, robot)):
+        raise InputError(
+            "robot: expected no Coulomb friction (link_coulomb, motor_coulomb all 0) for "
+            "optimize, which does not model it yet; scale, certify and verify do"
+        )
     if model == "elastic" and cast(ElasticRobot, robot).compliance_degree > 1:
         # The timing rows hold twelve monomials of the linear spring; a cubic (quintic)
         # compliance's would hold products of up to three (five) of them: not built yet.
