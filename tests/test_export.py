@@ -23,9 +23,18 @@ from dynscale import InputError, RestToRest, SplineTrajectory, planar_2r, scale
 from dynscale.cli import main
 from dynscale.errors import OutputError
 from dynscale.io import export, load_job, read_samples
-from dynscale.io.export import MOTOR_TOPIC, TOPIC, csv_header, joint_trajectory, write_motion
+from dynscale.io.export import (
+    JERK_TOPIC,
+    MOTOR_TOPIC,
+    TOPIC,
+    csv_header,
+    joint_trajectory,
+    write_motion,
+)
+from dynscale.io.ros import JERK_FRAME
 from dynscale.motion import (
     MOTION_ARRAYS,
+    READ_BACK_TOLERANCE,
     Motion,
     motion_from_derivatives,
     motion_times,
@@ -228,11 +237,24 @@ def test_yaml_is_a_joint_trajectory_as_ros2_topic_echo_prints_it(motion, tmp_pat
     text = path.read_text()
     assert text.startswith("header:\n  stamp:\n    sec: 0\n    nanosec: 0\n  frame_id: ''\n")
     assert "joint_names:\n- joint1\n- joint2\npoints:\n- positions:\n  - " in text
-    msg = yaml.safe_load(text)
+    msg, jerk = yaml.safe_load_all(text)
     assert list(msg) == ["header", "joint_names", "points"]
     assert msg["joint_names"] == ["joint1", "joint2"]
     _check_points(msg["points"], motion)
     assert msg == joint_trajectory(motion)
+    # the second message: q⁽³⁾ as positions, q⁽⁴⁾ as velocities, at the same times
+    assert jerk == joint_trajectory(motion, jerk=True)
+    assert jerk["header"]["frame_id"] == JERK_FRAME and jerk["joint_names"] == msg["joint_names"]
+    for k, point in enumerate(jerk["points"]):
+        assert point["positions"] == motion.d3q[k].tolist()
+        assert point["velocities"] == motion.d4q[k].tolist()
+        assert point["accelerations"] == point["effort"] == []
+        assert point["time_from_start"] == msg["points"][k]["time_from_start"]
+    back = read_samples(path)  # one message, with its jerk message
+    for given, want in zip(
+        back.rates, (motion.dq, motion.ddq, motion.d3q, motion.d4q), strict=True
+    ):
+        np.testing.assert_array_equal(given, want)
 
 
 @pytest.mark.parametrize("suffix", [".mcap", ".db3"])
@@ -245,7 +267,9 @@ def test_ros2_bag_reads_back_with_rosbags(motion, tmp_path, suffix):
     with AnyReader([folder]) as reader:
         conns = [c for c in reader.connections if c.topic == TOPIC]
         (motor,) = [c for c in reader.connections if c.topic == MOTOR_TOPIC]
-        assert len(reader.connections) == 2 and len(conns) == 1
+        (jerk_conn,) = [c for c in reader.connections if c.topic == JERK_TOPIC]
+        assert len(reader.connections) == 3 and len(conns) == 1
+        (jerk,) = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages([jerk_conn])]
         assert conns[0].msgtype == "trajectory_msgs/msg/JointTrajectory"
         messages = list(reader.messages(connections=conns))
         assert len(messages) == 1
@@ -265,9 +289,15 @@ def test_ros2_bag_reads_back_with_rosbags(motion, tmp_path, suffix):
         stamp = state.header.stamp.sec + 1e-9 * state.header.stamp.nanosec
         assert stamp == pytest.approx(motion.time[k], abs=1e-9)
         assert (t - start) * 1e-9 == pytest.approx(motion.time[k], abs=1e-9)
-    # read back as samples: the motor topic is no trajectory, the one trajectory is found
+    # the jerk message: q⁽³⁾ as positions, q⁽⁴⁾ as velocities
+    assert jerk.header.frame_id == JERK_FRAME and len(jerk.points) == motion.time.size
+    for k, point in enumerate(jerk.points):
+        np.testing.assert_array_equal(point.positions, motion.d3q[k])
+        np.testing.assert_array_equal(point.velocities, motion.d4q[k])
+    # read back as samples: the motor and jerk topics are no trajectories of their own
     back = read_samples(folder)
     np.testing.assert_array_equal(back.positions, motion.q)
+    np.testing.assert_array_equal(back.rates[3], motion.d4q)
     assert list(msg.joint_names) == ["joint1", "joint2"]
     points = [
         {
@@ -293,7 +323,8 @@ def test_a_bag_is_replaced_but_nothing_else(motion, tmp_path):
     assert sorted(p.name for p in folder.iterdir()) == ["metadata.yaml", "run_db3.db3"]
     for bag in (first, folder):
         with AnyReader([bag]) as reader:
-            assert reader.message_count == 1 + motion.time.size  # the trajectory, the states
+            # the trajectory, its jerk message, the states
+            assert reader.message_count == 2 + motion.time.size
     other = tmp_path / "notes"
     other.mkdir()
     (other / "keep.txt").write_text("mine")
@@ -409,7 +440,9 @@ def test_cli_scale_export_default_is_the_elastic_lambda_max(tmp_path, capsys):
     assert info["path"] == str(target) and info["model"] == "elastic" and info["feasible"]
     assert info["lam"] == res.lambda_max and info["rate"] == 1000.0
     with np.load(target) as data:
-        ref = res.motion(res.lambda_max)
+        # the steps of 1 ms, and halved ones where the reading of the file needs them
+        ref = res.motion(res.lambda_max, tolerance=READ_BACK_TOLERANCE)
+        assert ref.time.size > res.motion(res.lambda_max).time.size
         assert np.array_equal(data["t"], ref.time) and np.array_equal(data["u"], ref.u)
     assert info["samples"] == ref.time.size and info["duration"] == ref.duration
 
@@ -424,7 +457,7 @@ def test_cli_scale_export_lam_min_rigid_rate(tmp_path, capsys):
         planar_2r(gravity=True), RestToRest(Q0, QF, 1.0), [9.0, 3.0], samples=51, model="rigid"
     )
     assert f"wrote {target} (rigid model, λ = {res.lambda_min:.6g})" in out
-    msg = yaml.safe_load(target.read_text())
+    msg = next(yaml.safe_load_all(target.read_text()))  # the trajectory, its jerk message
     _check_points(msg["points"], res.motion(res.lambda_min, rate=250.0))
 
 
@@ -509,7 +542,14 @@ def test_optimize_export_writes_the_optimized_motion(case_i_timing, tmp_path, ca
     assert info["duration"] == pytest.approx(res.T, rel=1e-12)
     with np.load(target) as data:
         t = data["t"]
-        assert np.allclose(np.diff(t)[:-1], 2e-3, rtol=0, atol=1e-12)
+        # steps of 2 ms, a sample at each knot of the timing (where q⁽⁵⁾ steps; a grid time
+        # within 0.5 ms of one moves onto it), halved steps where the reading needs them
+        knots = np.round(res.motion.knot_times * 1e9) * 1e-9
+        assert knots.size == 11 and np.isin(knots, t).all()
+        grid = np.arange(0.0, res.T, 2e-3)
+        off = grid[~np.isclose(grid[:, None], t[None, :], rtol=0, atol=1e-12).any(axis=1)]
+        assert (np.abs(off[:, None] - knots[None, :]).min(axis=1) < 0.5e-3).all()
+        assert np.diff(t).max() <= 1.25 * 2e-3 + 1e-12
         # the optimizer's own evaluation of its timing, at the exported times
         derivs = res.motion.derivatives(t)
         values = direct_quantities(res.robot, derivs, "elastic")
@@ -535,7 +575,7 @@ def test_cli_optimize_export(tmp_path, capsys):
     argv = ["optimize", "--case", "I", "--levels", "1", "--model", "elastic", "--quiet"]
     assert main([*argv, "--json", "--export", str(target)]) == 0
     out = json.loads(capsys.readouterr().out)
-    msg = yaml.safe_load(target.read_text())
+    msg = next(yaml.safe_load_all(target.read_text()))
     end = msg["points"][-1]["time_from_start"]
     assert end["sec"] + 1e-9 * end["nanosec"] == pytest.approx(out["elastic"]["T"], abs=1e-9)
     assert out["export"]["elastic"]["path"] == str(target)

@@ -1,7 +1,8 @@
 """Round trip (issue 18, acceptance): an export of dynscale, built by the CLI and re-read as
 ``type = "samples"``, scales to λ_max = 1 within 1e-6 (optimize: its own timing).
 
-The fast suite runs one or two formats per job; the whole matrix is marked slow."""
+One matrix over formats × sources × models; the fast suite runs a cover of it, the rest is
+marked slow."""
 
 import json
 import subprocess
@@ -77,51 +78,50 @@ def _scale_round_trip(tmp_path: Path, kind: str, model: str, suffix: str) -> flo
     return _reread(tmp_path, _exported("motion", suffix), model)
 
 
+#: (source, model, format): every export of the command line, in every format. The fast
+#: suite runs each format and each source at least once, for both models; the rest is slow.
+SOURCES = (*TRAJECTORIES, "optimize")
+FORMATS = (".csv", ".npz", ".yaml", ".mcap", ".db3")
+MATRIX = [(k, m, f) for k in SOURCES for m in ("elastic", "rigid") for f in FORMATS]
 FAST = [
     ("rest_to_rest", "elastic", ".csv"),
     ("rest_to_rest", "rigid", ".yaml"),
     ("spline", "elastic", ".npz"),
-    ("path", "elastic", ".csv"),
+    ("spline", "elastic", ".db3"),
+    ("path", "elastic", ".yaml"),
     ("path", "rigid", ".mcap"),
+    ("optimize", "elastic", ".csv"),
+    ("optimize", "elastic", ".mcap"),
+    ("optimize", "rigid", ".npz"),
 ]
+SLOW = [case for case in MATRIX if case not in FAST]
+
+
+def _round_trip(tmp_path: Path, kind: str, model: str, suffix: str) -> float:
+    if kind == "optimize":
+        return _optimize_round_trip(tmp_path, model, suffix)
+    return _scale_round_trip(tmp_path, kind, model, suffix)
 
 
 @pytest.mark.parametrize(("kind", "model", "suffix"), FAST)
-def test_scale_export_reads_back_at_lambda_max_1(tmp_path, kind, model, suffix):
-    assert _scale_round_trip(tmp_path, kind, model, suffix) == pytest.approx(1.0, abs=1e-6)
-
-
-# ROS messages carry q, q̇ and q̈ only: the rigid model reads them as given; the elastic one
-# fits q⁽³⁾ and q⁽⁴⁾ (within 1e-6 for a rest-to-rest motion, not for a path: see the docs)
-SLOW = [
-    (kind, model, suffix)
-    for kind in TRAJECTORIES
-    for model, suffixes in (
-        ("elastic", (".csv", ".npz")),
-        ("rigid", (".csv", ".npz", ".yaml", ".mcap", ".db3")),
-    )
-    for suffix in suffixes
-    if (kind, model, suffix) not in FAST
-]
+def test_export_reads_back_at_lambda_max_1(tmp_path, kind, model, suffix):
+    """The motion exported at λ_max (optimize: its own timing), read back, has λ_max = 1:
+    the file is the motion, also between its samples (q⁽³⁾ and q⁽⁴⁾ of a ROS export in its
+    jerk message; steps halved where the motion changes faster than they resolve)."""
+    assert _round_trip(tmp_path, kind, model, suffix) == pytest.approx(1.0, abs=1e-6)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("kind", "model", "suffix"), SLOW)
-def test_scale_export_reads_back_at_lambda_max_1_every_format(tmp_path, kind, model, suffix):
-    assert _scale_round_trip(tmp_path, kind, model, suffix) == pytest.approx(1.0, abs=1e-6)
+def test_export_reads_back_at_lambda_max_1_every_format(tmp_path, kind, model, suffix):
+    assert _round_trip(tmp_path, kind, model, suffix) == pytest.approx(1.0, abs=1e-6)
 
 
-def _optimize_round_trip(tmp_path: Path, model: str, suffix: str, rate: str) -> float:
+def _optimize_round_trip(tmp_path: Path, model: str, suffix: str) -> float:
+    """At the default 1 kHz: the optimized timing's q⁽⁴⁾ rises within the first millisecond
+    and q⁽⁵⁾ steps at its knots, which the export samples (0.99983 before)."""
     job = _job(tmp_path, "job", TRAJECTORIES["rest_to_rest"], [model])
-    argv = ["optimize", str(job), "--model", model, "--levels", "1", "--rate", rate]
+    argv = ["optimize", str(job), "--model", model, "--levels", "1"]
     out = _cli(*argv, "--export", str(tmp_path / f"fast{suffix}"))
     assert out[model]["certified"] is True
     return _reread(tmp_path, _exported("fast", suffix), model)
-
-
-@pytest.mark.parametrize(("model", "suffix"), [("elastic", ".csv"), ("rigid", ".npz")])
-def test_optimize_export_reads_back_at_its_own_timing(tmp_path, model, suffix):
-    """λ_max = 1 within 1e-6 at 10 kHz: at 1 kHz the elastic one is 0.99983 (q⁽⁴⁾ between the
-    samples is interpolated across the timing's knots, where q⁽⁵⁾ jumps)."""
-    lam = _optimize_round_trip(tmp_path, model, suffix, "10000" if model == "elastic" else "1000")
-    assert lam == pytest.approx(1.0, abs=1e-6)

@@ -21,16 +21,18 @@ from .errors import InputError
 from .jets import dynamics_jets
 from .model import ElasticRobot
 from .polynomials import MODELS, lambda_polynomials, polyval
-from .trajectory import ORDER, Trajectory, check_times, scale_derivatives
+from .trajectory import ORDER, GivenSamples, Trajectory, check_times, scale_derivatives
 
 __all__ = [
     "DEFAULT_RATE",
     "MOTION_BYTES",
+    "READ_BACK_TOLERANCE",
     "Motion",
     "check_motion_size",
     "motion_from_derivatives",
     "motion_times",
     "scaled_motion",
+    "with_knots",
 ]
 
 DEFAULT_RATE = 1000.0  # Hz: a common rate of joint-level controllers
@@ -52,7 +54,12 @@ class Motion:
     time : ndarray, shape (S,)
         Time of the motion that runs (the scaled time τ = t/λ for a uniform scaling), s,
         from 0; steps of 1 / rate, the last one possibly shorter so that the motion's end is
-        a sample.
+        a sample. With a ``tolerance`` (:func:`scaled_motion`; every export of the command
+        line), also a sample at each knot of a trajectory that names them (an optimized
+        timing's, where q⁽⁵⁾ steps) and halved steps where the motion changes faster than
+        its step resolves, at whole nanoseconds: so that the file, read back (one
+        polynomial between each two samples, :class:`dynscale.trajectory.GivenSamples`),
+        is the motion.
     q, dq, ddq : ndarray, shape (S, n)
         Link position, velocity and acceleration, rad, rad/s, rad/s².
     d3q, d4q : ndarray, shape (S, n)
@@ -122,6 +129,73 @@ def motion_times(duration: float, rate: float = DEFAULT_RATE) -> np.ndarray:
     else:
         times = np.append(times, duration)
     return times
+
+
+def with_knots(times: np.ndarray, knots: object) -> np.ndarray:
+    """``times`` with a sample at each of the ``knots`` inside them, rounded to the
+    nanosecond (a ROS ``time_from_start`` holds it exactly); a time within a quarter of the
+    first step of a knot moves onto it (a short step would amplify the rounding of the
+    samples in their reading).
+
+    Examples
+    --------
+    >>> with_knots(np.array([0.0, 0.1, 0.2, 0.3]), [0.15, 0.21, 0.4]).tolist()
+    [0.0, 0.1, 0.15, 0.21, 0.3]
+    """
+    at = np.round(np.asarray(knots, dtype=float) * 1e9) * 1e-9
+    at = np.unique(at[(at > times[0]) & (at < times[-1])])
+    if at.size == 0 or times.size < 2:
+        return times
+    i = np.clip(np.searchsorted(at, times), 1, at.size) - 1
+    near = np.minimum(np.abs(times - at[i]), np.abs(times - at[np.minimum(i + 1, at.size - 1)]))
+    keep = near >= 0.25 * (times[1] - times[0])
+    keep[[0, -1]] = True
+    return np.union1d(times[keep], at)
+
+
+#: Largest error of the reading of an export between its samples, relative to the peak of
+#: each derivative q ... q⁽⁴⁾ per joint: λ_max of the file read back is the motion's within
+#: about this (the command line's exports).
+READ_BACK_TOLERANCE = 1e-7
+_HALVINGS = 20  # most halvings of a step: 1 ms down to 1 ns, a timestamp's resolution
+_CHECKS = np.array([0.25, 0.5, 0.75])  # where in a step the reading is compared
+
+
+def _resolved(derive, times: np.ndarray, tolerance: float) -> tuple[np.ndarray, np.ndarray]:
+    """Times, and the derivatives ``derive(times)`` (5, S, n) there, with steps halved until
+    the reading of samples (:class:`GivenSamples`, from q ... q⁽⁴⁾ at both ends) is within
+    ``tolerance`` of the derivatives inside every step (relative to their peaks).
+
+    A step whose halves miss by more than half as much as it did is not halved again: there
+    the reading has reached the rounding of the derivatives, which it amplifies as the
+    steps shrink."""
+    derivs = derive(times)
+    peak = np.abs(derivs).max(axis=1, keepdims=True)
+    peak = np.where(peak > 0, peak, 1.0)
+    steps = np.arange(times.size - 1)
+    before = np.full(steps.size, np.inf)  # the error of each checked step's parent
+    for _ in range(_HALVINGS):
+        reading = GivenSamples(times, derivs[0], tuple(derivs[1:]))
+        lo, hi = times[steps], times[steps + 1]
+        x = (lo[:, None] + (hi - lo)[:, None] * _CHECKS).ravel()
+        miss = np.abs(reading.derivatives(x) - derive(x)) / peak
+        err = miss.max(axis=(0, 2)).reshape(-1, _CHECKS.size).max(axis=1)
+        split = (err > tolerance) & (err < 0.5 * before)
+        bad, err = steps[split], err[split]
+        mids = np.round(0.5e9 * (times[bad] + times[bad + 1])) * 1e-9
+        inside = (mids > times[bad]) & (mids < times[bad + 1])
+        mids, err = mids[inside], err[inside]
+        if mids.size == 0:
+            break
+        at = np.searchsorted(times, mids)
+        times = np.insert(times, at, mids)
+        derivs = np.insert(derivs, at, derive(mids), axis=1)
+        new = at + np.arange(mids.size)  # the inserted samples' indices
+        steps = np.concatenate([new - 1, new])
+        before = np.concatenate([err, err])
+        order = np.argsort(steps)
+        steps, before = steps[order], before[order]
+    return times, derivs
 
 
 def check_motion_size(
@@ -223,6 +297,7 @@ def scaled_motion(
     *,
     model: str = "elastic",
     rate: float = DEFAULT_RATE,
+    tolerance: float | None = None,
 ) -> Motion:
     """The trajectory uniformly scaled by λ (λ > 1 is faster), sampled at ``rate`` Hz.
 
@@ -236,6 +311,11 @@ def scaled_motion(
     model : {"elastic", "rigid"}
     rate : float
         Samples per second of the scaled time, Hz.
+    tolerance : float, optional
+        Largest error of the file's reading between samples, relative to the peak of each
+        derivative (e.g. :data:`READ_BACK_TOLERANCE`): samples are added at the
+        trajectory's ``knot_times`` (if it has them) and steps halved where the reading
+        misses it (see :attr:`Motion.time`). None: the steps of 1 / rate alone.
 
     Returns
     -------
@@ -263,4 +343,15 @@ def scaled_motion(
             f"lam: expected a scaling whose derivatives λʰ q⁽ʰ⁾ (h ≤ {ORDER}) stay finite, "
             f"got {lam:g}"
         )
+    if tolerance is not None and np.isfinite(derivs).all():
+        tolerance = positive_scalar("tolerance", tolerance)
+
+        def derive(times: np.ndarray) -> np.ndarray:
+            at = check_times(times * lam, trajectory.duration, name="times")
+            return scale_derivatives(np.asarray(trajectory.derivatives(at), dtype=float), lam)
+
+        knots = getattr(trajectory, "knot_times", None)  # where q⁽⁵⁾ may step: a sample each
+        if knots is not None:
+            scaled_times = with_knots(scaled_times, np.asarray(knots, dtype=float) / lam)
+        scaled_times, derivs = _resolved(derive, scaled_times, tolerance)
     return motion_from_derivatives(robot, scaled_times, derivs, model=model, lam=lam, rate=rate)

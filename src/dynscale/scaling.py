@@ -162,11 +162,16 @@ class ScalingResult:
     robot: ElasticRobot | None = field(default=None, repr=False)
     trajectory: Trajectory | None = field(default=None, repr=False)
 
-    def motion(self, lam: float, rate: float = DEFAULT_RATE) -> Motion:
-        """The motion scaled by λ as it will run, sampled at ``rate`` Hz (see dynscale.motion)."""
+    def motion(
+        self, lam: float, rate: float = DEFAULT_RATE, tolerance: float | None = None
+    ) -> Motion:
+        """The motion scaled by λ as it will run, sampled at ``rate`` Hz (and, with a
+        ``tolerance``, wherever its reading needs it: :func:`dynscale.motion.scaled_motion`)."""
         if self.robot is None or self.trajectory is None:
             raise InputError("motion: expected a result of scale() (with robot and trajectory)")
-        return scaled_motion(self.robot, self.trajectory, lam, model=self.model, rate=rate)
+        return scaled_motion(
+            self.robot, self.trajectory, lam, model=self.model, rate=rate, tolerance=tolerance
+        )
 
     @property
     def certified(self) -> bool:

@@ -12,10 +12,16 @@ The format is chosen by the file's extension (:data:`FORMATS`):
     ``u``, ``spring_torque`` (S, n) and ``joint_names`` (n,).
 ``.yaml``, ``.yml``
     One ``trajectory_msgs/msg/JointTrajectory`` as ``ros2 topic echo`` prints it: positions,
-    velocities, accelerations and effort = u (the feed-forward motor torque) per point.
+    velocities, accelerations and effort = u (the feed-forward motor torque) per point;
+    then, as a second message (after ``---``), the jerk message: a JointTrajectory of the
+    same joints and times whose ``header.frame_id`` is :data:`JERK_FRAME` and whose
+    positions are the jerk q⁽³⁾ and velocities the snap q⁽⁴⁾ (a JointTrajectoryPoint has
+    no field for them; the elastic model's motor torque needs them, so that the file read
+    back gives the motion exactly, as the CSV's ``d3q`` and ``d4q`` columns do).
 ``.mcap``, ``.db3``
     A ROS 2 bag folder (MCAP or SQLite storage, written with ``rosbags``) holding that one
-    message on :data:`TOPIC`, and the motor side on :data:`MOTOR_TOPIC`: one
+    message on :data:`TOPIC`, its jerk message on :data:`JERK_TOPIC`, and the motor side on
+    :data:`MOTOR_TOPIC`: one
     ``sensor_msgs/msg/JointState`` per sample (position θ, velocity θ̇, effort u, stamped
     with its time from the start, and recorded at that offset). ``out/motion.mcap`` writes
     the folder ``out/motion/`` with ``motion.mcap`` and ``metadata.yaml``, as ``ros2 bag
@@ -37,16 +43,26 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from .._files import atomic_path, make_parent, output_error, temporary_beside
 from ..errors import InputError, OutputError
-from ..motion import DEFAULT_RATE, MOTION_ARRAYS, Motion, check_motion_size, scaled_motion
+from ..motion import (
+    DEFAULT_RATE,
+    MOTION_ARRAYS,
+    READ_BACK_TOLERANCE,
+    Motion,
+    check_motion_size,
+    scaled_motion,
+)
 from ..scaling import ScalingResult
+from .ros import JERK_FRAME, JERK_SUFFIX
 
 __all__ = [
     "FORMATS",
+    "JERK_TOPIC",
     "MOTOR_TOPIC",
     "TOPIC",
     "WRITE_BYTES",
@@ -66,6 +82,8 @@ MSGTYPE = "trajectory_msgs/msg/JointTrajectory"
 #: Topic of the motor side of an exported bag: θ, θ̇ and u, one JointState per sample.
 MOTOR_TOPIC = f"{TOPIC}/motor"
 MOTOR_MSGTYPE = "sensor_msgs/msg/JointState"
+#: Topic of the jerk message of an exported bag (see the module docstring).
+JERK_TOPIC = f"{TOPIC}{JERK_SUFFIX}"
 
 
 def csv_header(joint_names: tuple[str, ...] | list[str]) -> list[str]:
@@ -93,23 +111,23 @@ def _duration(seconds: float) -> dict[str, int]:
     return {"sec": int(sec), "nanosec": int(nanosec)}
 
 
-def joint_trajectory(motion: Motion) -> dict:
+def joint_trajectory(motion: Motion, *, jerk: bool = False) -> dict:
     """The motion as a JointTrajectory message, in the shape ``ros2 topic echo`` prints.
 
     ``header.stamp`` is 0 (start on receipt); ``effort`` is the feed-forward motor torque u.
+    ``jerk``: the jerk message instead (positions q⁽³⁾, velocities q⁽⁴⁾, ``header.frame_id``
+    :data:`JERK_FRAME`).
     """
-    points = [
-        {
-            "positions": motion.q[k].tolist(),
-            "velocities": motion.dq[k].tolist(),
-            "accelerations": motion.ddq[k].tolist(),
-            "effort": motion.u[k].tolist(),
-            "time_from_start": _duration(float(motion.time[k])),
-        }
+    values = (motion.d3q, motion.d4q) if jerk else (motion.q, motion.dq, motion.ddq, motion.u)
+    keys = ("positions", "velocities", "accelerations", "effort")
+    points: list[dict[str, Any]] = [
+        {key: [] for key in keys}
+        | {key: v[k].tolist() for key, v in zip(keys, values, strict=False)}
+        | {"time_from_start": _duration(float(motion.time[k]))}
         for k in range(motion.time.size)
     ]
     return {
-        "header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
+        "header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": JERK_FRAME if jerk else ""},
         "joint_names": list(motion.joint_names),
         "points": points,
     }
@@ -141,8 +159,12 @@ def _write_yaml(motion: Motion, path: Path) -> None:
 
     dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
     with path.open("x", encoding="utf-8") as f:
-        yaml.dump(
-            joint_trajectory(motion), f, Dumper=dumper, sort_keys=False, default_flow_style=False
+        yaml.dump_all(
+            [joint_trajectory(motion), joint_trajectory(motion, jerk=True)],
+            f,
+            Dumper=dumper,
+            sort_keys=False,
+            default_flow_style=False,
         )
 
 
@@ -163,24 +185,25 @@ FORMATS = (*_FILE_WRITERS, *_BAG_STORAGE)
 WRITE_BYTES = {".csv": 800, ".npz": 400, ".yaml": 6000, ".yml": 6000, ".mcap": 900, ".db3": 900}
 
 
-def _message(motion: Motion, typestore) -> object:
-    """The JointTrajectory as a rosbags message object."""
+def _message(motion: Motion, typestore, *, jerk: bool = False) -> object:
+    """The JointTrajectory (``jerk``: its jerk message) as a rosbags message object."""
     types = typestore.types
     header_t, time_t = types["std_msgs/msg/Header"], types["builtin_interfaces/msg/Time"]
     point_t = types["trajectory_msgs/msg/JointTrajectoryPoint"]
     duration_t = types["builtin_interfaces/msg/Duration"]
+    values = (motion.d3q, motion.d4q) if jerk else (motion.q, motion.dq, motion.ddq, motion.u)
+    keys = ("positions", "velocities", "accelerations", "effort")
+    none = np.empty(0)
     points = [
         point_t(
-            positions=np.ascontiguousarray(motion.q[k]),
-            velocities=np.ascontiguousarray(motion.dq[k]),
-            accelerations=np.ascontiguousarray(motion.ddq[k]),
-            effort=np.ascontiguousarray(motion.u[k]),
+            **{key: none for key in keys}
+            | {key: np.ascontiguousarray(v[k]) for key, v in zip(keys, values, strict=False)},
             time_from_start=duration_t(**_duration(float(motion.time[k]))),
         )
         for k in range(motion.time.size)
     ]
     return types[MSGTYPE](
-        header=header_t(stamp=time_t(sec=0, nanosec=0), frame_id=""),
+        header=header_t(stamp=time_t(sec=0, nanosec=0), frame_id=JERK_FRAME if jerk else ""),
         joint_names=list(motion.joint_names),
         points=points,
     )
@@ -242,10 +265,12 @@ def _write_bag(motion: Motion, path: Path) -> Path:
         bag = staging / folder.name
         with Writer(bag, version=Writer.VERSION_LATEST, storage_plugin=plugin) as writer:
             conn = writer.add_connection(TOPIC, MSGTYPE, typestore=typestore)
+            jerk = writer.add_connection(JERK_TOPIC, MSGTYPE, typestore=typestore)
             motor = writer.add_connection(MOTOR_TOPIC, MOTOR_MSGTYPE, typestore=typestore)
-            data = typestore.serialize_cdr(_message(motion, typestore), MSGTYPE)
             start = time.time_ns()
-            writer.write(conn, start, data)
+            for c, of_jerk in ((conn, False), (jerk, True)):
+                msg = _message(motion, typestore, jerk=of_jerk)
+                writer.write(c, start, typestore.serialize_cdr(msg, MSGTYPE))
             for offset, state in _motor_states(motion, typestore):  # played back in time
                 writer.write(motor, start + offset, state)
         old = temporary_beside(folder)
@@ -401,7 +426,12 @@ def export_scaled(args: argparse.Namespace, job, results) -> dict | None:
     lam = _chosen_lam(args.lam, result)
     _check_size(Path(args.export), job.trajectory.duration, lam, args.rate, job.robot.dof)
     motion = scaled_motion(
-        job.robot, job.trajectory, lam, model=model, rate=args.rate or DEFAULT_RATE
+        job.robot,
+        job.trajectory,
+        lam,
+        model=model,
+        rate=args.rate or DEFAULT_RATE,
+        tolerance=READ_BACK_TOLERANCE,  # the file, read back, is the motion
     )
     feasible = lam in result.feasible
     if not feasible:
@@ -439,7 +469,12 @@ def export_timings(args: argparse.Namespace, label: str, results) -> dict:
     for model, path in targets:
         res = done[model]
         motion = scaled_motion(
-            res.robot, res.motion, 1.0, model=model, rate=args.rate or DEFAULT_RATE
+            res.robot,
+            res.motion,
+            1.0,
+            model=model,
+            rate=args.rate or DEFAULT_RATE,
+            tolerance=READ_BACK_TOLERANCE,
         )
         # the first target of a model (--export) is the one reported
         out.setdefault(model, _info(write_motion(motion, path), motion))

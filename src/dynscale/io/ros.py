@@ -2,7 +2,12 @@
 
 Reads ``trajectory_msgs/msg/JointTrajectory`` (or the ``joint_trajectory`` of MoveIt's
 ``moveit_msgs/msg/RobotTrajectory``): the joint names, and ``time_from_start`` and
-``positions`` of every point.
+``positions`` of every point, and their ``velocities`` and ``accelerations`` where every
+point gives them. A JointTrajectoryPoint has no jerk or snap: dynscale's exports give them
+in a jerk message, a JointTrajectory of the same joints and times whose ``header.frame_id``
+is :data:`JERK_FRAME`, positions the jerk q⁽³⁾ and velocities the snap q⁽⁴⁾: in a YAML file
+the document right after the message, in a bag the message of the same index on the topic
+``<topic>/jerk`` (:data:`JERK_SUFFIX`; not counted as a trajectory topic of its own).
 
 - YAML, as ``ros2 topic echo`` (or ``rostopic echo``) prints it: one or more documents
   separated by ``---``; ``message`` selects one (default 0). Needs PyYAML.
@@ -41,10 +46,14 @@ import numpy as np
 from .fields import JobFileError, fail, file_path, is_number, kind_of
 from .samples import Samples, check_names, from_first
 
-__all__ = ["TRAJECTORY_MSG_TYPES", "read_ros"]
+__all__ = ["JERK_FRAME", "JERK_SUFFIX", "TRAJECTORY_MSG_TYPES", "read_ros"]
 
 #: Message types whose trajectories are read.
 TRAJECTORY_MSG_TYPES = ("trajectory_msgs/msg/JointTrajectory", "moveit_msgs/msg/RobotTrajectory")
+#: ``header.frame_id`` of a jerk message (see the module docstring).
+JERK_FRAME = "dynscale/jerk"
+#: A bag's topic of the jerk message of a trajectory topic: the trajectory's topic + this.
+JERK_SUFFIX = "/jerk"
 
 
 def read_ros(
@@ -163,8 +172,9 @@ def _positions(name: str, pos: Any, count: int, where: str, what: str = "positio
     return row
 
 
-def _from_message(msg: Any, name: str, source: str) -> Samples:
-    """Samples of a JointTrajectory or RobotTrajectory (dict or deserialized message)."""
+def _from_message(msg: Any, name: str, source: str, jerk: Any = None) -> Samples:
+    """Samples of a JointTrajectory or RobotTrajectory (dict or deserialized message), with
+    q⁽³⁾ and q⁽⁴⁾ of its ``jerk`` message where it has one and gives q̇ and q̈."""
     inner = _field(msg, "joint_trajectory")
     if inner is not None:
         msg = inner
@@ -193,11 +203,48 @@ def _from_message(msg: Any, name: str, source: str) -> Samples:
         stamps.append(_nanoseconds(name, _field(point, "time_from_start"), at % "time_from_start"))
         q[i] = _positions(name, _field(point, "positions"), len(joints), at % "positions")
     given = _derivatives(name, points, len(joints), source)
+    if jerk is not None and given:
+        given += _jerks(name, jerk, joints, stamps, source)
     exact = None
     if all(isinstance(ns, int) for ns in stamps):  # nanoseconds since the first, exactly
         exact = np.array([_seconds(ns - stamps[0]) for ns in stamps])
     times = np.array([_seconds(ns) for ns in stamps])
     return from_first(name, times, q, joints, source, exact=exact, rates=given)
+
+
+def is_jerk(msg: Any) -> bool:
+    """Whether a message is a jerk message (its ``header.frame_id`` is :data:`JERK_FRAME`)."""
+    header = _field(msg, "header") if _is_message(msg) else None
+    return header is not None and _field(header, "frame_id") == JERK_FRAME
+
+
+def _jerks(
+    name: str, msg: Any, joints: tuple[str, ...], stamps: list[int | float], source: str
+) -> list[np.ndarray]:
+    """q⁽³⁾ and q⁽⁴⁾ of a jerk message: its positions and velocities, at the same joints and
+    times as the trajectory's points (refused if not)."""
+    where = f"the jerk message of {source}"
+    names = _field(msg, "joint_names")
+    points = _field(msg, "points")
+    if names is None or points is None or _joint_names(name, names, where) != joints:
+        raise fail(name, "a jerk message of the trajectory's joints", f"other joints in {where}")
+    if isinstance(points, str | bytes) or not isinstance(points, Sequence):
+        raise fail(name, "points as a list of points", f"{kind_of(points)} in {where}")
+    if len(points) != len(stamps):
+        raise fail(name, f"{len(stamps)} points (the trajectory's)", f"{len(points)} in {where}")
+    for i, point in enumerate(points):
+        at = f"at points[{i}].time_from_start of {where}"
+        ns = _nanoseconds(name, _field(point, "time_from_start"), at)
+        if ns != stamps[i]:
+            raise fail(name, "the times of the trajectory's points", f"{ns} ns {at}")
+    out = []
+    for key in ("positions", "velocities"):
+        rows = [
+            _positions(name, _field(p, key), len(joints), f"at points[{i}].{key} of {where}", key)
+            for i, p in enumerate(points)
+        ]
+        out.append(np.array(rows))
+    return out
 
 
 def _derivatives(name: str, points: Sequence[Any], count: int, source: str) -> list[np.ndarray]:
@@ -250,21 +297,29 @@ def _read_yaml(path: Path, name: str, message: int) -> Samples:
             "YAML without aliases (a message needs none; nested ones expand without bound)",
             f"the alias *{alias.anchor} on line {alias.start_mark.line + 1} of {path.name}",
         )
-    if not docs:
+    # a jerk message belongs to the message before it: no message of its own
+    messages: list[Any] = []
+    jerks: dict[int, Any] = {}
+    for doc in docs:
+        if is_jerk(doc) and messages and len(messages) - 1 not in jerks:
+            jerks[len(messages) - 1] = doc
+        else:
+            messages.append(doc)
+    if not messages:
         raise fail(
             name, "a JointTrajectory or RobotTrajectory message", f"an empty file {path.name}"
         )
-    if message >= len(docs):
+    if message >= len(messages):
         raise fail(
             _sibling(name, "message"),
-            f"an index below {len(docs)} (the messages in {path.name})",
+            f"an index below {len(messages)} (the messages in {path.name})",
             str(message),
         )
-    doc = docs[message]
+    doc = messages[message]
     if not isinstance(doc, Mapping):
         raise fail(name, "a message (a YAML mapping)", f"{kind_of(doc)} in {path.name}")
-    source = path.name if len(docs) == 1 else f"{path.name}, message {message}"
-    return _from_message(doc, name, source)
+    source = path.name if len(messages) == 1 else f"{path.name}, message {message}"
+    return _from_message(doc, name, source, jerks.get(message))
 
 
 def _bag_path(path: Path) -> Path:
@@ -287,16 +342,17 @@ def _read_bag(path: Path, name: str, topic: str | None, message: int) -> Samples
     try:
         with AnyReader([bag], default_typestore=store) as reader:
             conns = [c for c in reader.connections if c.msgtype in TRAJECTORY_MSG_TYPES]
-            topics = sorted({c.topic for c in conns})
+            found = {c.topic for c in conns}
+            # a jerk topic beside its trajectory's is part of it, no trajectory of its own
+            topics = sorted(t for t in found if t.removesuffix(JERK_SUFFIX) not in found - {t})
             every = sorted({c.topic for c in reader.connections})
             chosen = _topic(_sibling(name, "topic"), topic, topics, every)
-            conns = [c for c in conns if c.topic == chosen]
-            count = 0
-            for conn, _, raw in reader.messages(connections=conns):
-                if count == message:
-                    msg = reader.deserialize(raw, conn.msgtype)
-                    return _from_message(msg, name, f"{path.name}, {chosen}, message {message}")
-                count += 1
+            msg = _nth(reader, [c for c in conns if c.topic == chosen], message)
+            if not isinstance(msg, int):
+                jerk = _nth(reader, [c for c in conns if c.topic == chosen + JERK_SUFFIX], message)
+                source = f"{path.name}, {chosen}, message {message}"
+                return _from_message(msg, name, source, None if isinstance(jerk, int) else jerk)
+            count = msg
     except JobFileError:
         raise
     except Exception as e:  # rosbags raises its own error classes for unreadable bags
@@ -308,6 +364,19 @@ def _read_bag(path: Path, name: str, topic: str | None, message: int) -> Samples
         f"an index below {count} (the messages on {chosen})",
         str(message),
     )
+
+
+def _nth(reader: Any, conns: list, message: int) -> Any:
+    """The deserialized message of index ``message`` on the connections, or (when there are
+    fewer) the number of messages there."""
+    if not conns:  # rosbags reads every connection for none
+        return 0
+    count = 0
+    for conn, _, raw in reader.messages(connections=conns):
+        if count == message:
+            return reader.deserialize(raw, conn.msgtype)
+        count += 1
+    return count
 
 
 def _topic(name: str, topic: str | None, found: Sequence[str], every: Sequence[str]) -> str:

@@ -114,6 +114,14 @@ class TimedPath:
     def dof(self) -> int:
         return self.path.dof
 
+    @property
+    def knot_times(self) -> np.ndarray:
+        """Times of the timing law's inner knots, s: where s⁽ᵈ⁺¹⁾ (d its degree) and so
+        q⁽⁵⁾ may step; an export samples them (:func:`dynscale.motion.scaled_motion`)."""
+        law = self.timing
+        knots = np.unique(np.asarray(getattr(law, "knots", ()), dtype=float))
+        return knots[(knots > 0.0) & (knots < 1.0)] * self.duration
+
     def derivatives(self, t: object) -> np.ndarray:
         sd = self.timing.derivatives(t)
         s = np.clip(sd[0], 0.0, 1.0)
