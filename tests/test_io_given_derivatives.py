@@ -176,14 +176,15 @@ def test_given_samples_reproduce_polynomials_of_their_degree(coef, steps, at):
 
 
 def test_readers_give_the_exported_derivatives(tmp_path):
-    """Every format gives back the motion's own q̇, q̈ (CSV and NPZ also q⁽³⁾, q⁽⁴⁾)."""
+    """Every format gives back the motion's own q̇, q̈, q⁽³⁾ and q⁽⁴⁾ (ROS: from the jerk
+    message), exactly."""
     pytest.importorskip("rosbags")
     from dynscale.io.export import write_motion
 
     traj = dynscale.RestToRest(START, START + MOVE, 1.0)
     motion = dynscale.scale(dynscale.planar_2r(), traj, LIMITS).motion(1.5, rate=200.0)
     want = (motion.dq, motion.ddq, motion.d3q, motion.d4q)
-    for name, count in (("m.csv", 4), ("m.npz", 4), ("m.yaml", 2), ("m.mcap", 2)):
+    for name, count in (("m.csv", 4), ("m.npz", 4), ("m.yaml", 4), ("m.mcap", 4), ("m.db3", 4)):
         written = write_motion(motion, tmp_path / name)
         read = read_samples(written)
         assert len(read.rates) == count, name

@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from .fields import JobFileError, fail, file_path, is_number, kind_of
+from .ros_yaml import LIST_FIELDS, PointTable, fast_messages
 from .samples import Samples, check_names, from_first
 
 __all__ = ["JERK_FRAME", "JERK_SUFFIX", "TRAJECTORY_MSG_TYPES", "read_ros"]
@@ -187,6 +188,9 @@ def _from_message(msg: Any, name: str, source: str, jerk: Any = None) -> Samples
             f"fields {sorted(msg) if isinstance(msg, Mapping) else type(msg).__name__} in {source}",
         )
     joints = _joint_names(name, names, source)
+    points = _table_of(points)
+    if isinstance(points, PointTable):
+        return _from_table(points, joints, name, source, jerk)
     if isinstance(points, str | bytes) or not isinstance(points, Sequence):
         raise fail(name, "points as a list of points", f"{kind_of(points)} in {source}")
     if len(points) == 0:
@@ -212,6 +216,81 @@ def _from_message(msg: Any, name: str, source: str, jerk: Any = None) -> Samples
     return from_first(name, times, q, joints, source, exact=exact, rates=given)
 
 
+def _table_of(points: Any) -> Any:
+    """Deserialized points (a bag's) as a :class:`PointTable` when they are regular: integer
+    times, and each list field a float array of one size for every point; else as they are
+    (read point by point, with the messages for what is wrong)."""
+    if isinstance(points, PointTable) or not isinstance(points, list) or not points:
+        return points
+    if isinstance(points[0], Mapping) or not hasattr(points[0], "time_from_start"):
+        return points
+    try:
+        times = [p.time_from_start for p in points]
+        sec = np.array([d.sec for d in times])
+        nanosec = np.array([d.nanosec for d in times])
+        fields = {key: [getattr(p, key) for p in points] for key in LIST_FIELDS}
+    except AttributeError:
+        return points
+    if sec.dtype.kind not in "iu" or nanosec.dtype.kind not in "iu":
+        return points
+    for rows in fields.values():
+        if not all(isinstance(r, np.ndarray) and r.dtype.kind == "f" for r in rows):
+            return points
+        if len({r.size for r in rows}) != 1:
+            return points
+    stamps = sec.astype(np.int64) * 10**9 + nanosec.astype(np.int64)
+    return PointTable(stamps, {key: np.array(rows, dtype=float) for key, rows in fields.items()})
+
+
+def _seconds_of(ns: np.ndarray) -> np.ndarray:
+    """:func:`_seconds` of an array of int64 nanoseconds."""
+    sec, nsec = np.divmod(ns, 10**9)
+    return sec.astype(float) + 1e-9 * nsec.astype(float)
+
+
+def _table_field(
+    table: PointTable, key: str, count: int, name: str, where: str
+) -> np.ndarray | None:
+    """A list field of a :class:`PointTable`: (P, count), or None where the points give
+    none (an empty list); refused for another number a point."""
+    values = table.fields.get(key)
+    if values is None or (values.shape[1] == 0 and key != "positions"):
+        return None
+    if values.shape[1] != count:
+        raise fail(
+            name,
+            f"{count} {key} per point (one per joint name)",
+            f"{values.shape[1]} at points[0].{key} of {where}",
+        )
+    return values
+
+
+def _from_table(
+    table: PointTable, joints: tuple[str, ...], name: str, source: str, jerk: Any
+) -> Samples:
+    """:func:`_from_message` of points read as a :class:`PointTable` (the same checks)."""
+    n = len(joints)
+    q = _table_field(table, "positions", n, name, source)
+    if q is None:
+        raise fail(
+            name, f"positions as {n} numbers (one per joint name)", f"None at points[0] of {source}"
+        )
+    rates = [_table_field(table, key, n, name, source) for key in LIST_FIELDS[1:3]]
+    given = [r for r in rates if r is not None] if all(r is not None for r in rates) else []
+    if jerk is not None and given:
+        given += _jerks(name, jerk, joints, table.stamps.tolist(), source)
+    stamps = table.stamps
+    return from_first(
+        name,
+        _seconds_of(stamps),
+        q,
+        joints,
+        source,
+        exact=_seconds_of(stamps - stamps[0]),
+        rates=given,
+    )
+
+
 def is_jerk(msg: Any) -> bool:
     """Whether a message is a jerk message (its ``header.frame_id`` is :data:`JERK_FRAME`)."""
     header = _field(msg, "header") if _is_message(msg) else None
@@ -228,6 +307,14 @@ def _jerks(
     points = _field(msg, "points")
     if names is None or points is None or _joint_names(name, names, where) != joints:
         raise fail(name, "a jerk message of the trajectory's joints", f"other joints in {where}")
+    points = _table_of(points)
+    if isinstance(points, PointTable):
+        if points.stamps.tolist() != list(stamps):
+            raise fail(name, "the times of the trajectory's points", f"others in {where}")
+        jerks, snaps = (_table_field(points, k, len(joints), name, where) for k in LIST_FIELDS[:2])
+        if jerks is None or snaps is None:
+            raise fail(name, "jerks and snaps for every point", f"none in {where}")
+        return [jerks, snaps]
     if isinstance(points, str | bytes) or not isinstance(points, Sequence):
         raise fail(name, "points as a list of points", f"{kind_of(points)} in {where}")
     if len(points) != len(stamps):
@@ -284,10 +371,16 @@ def _read_yaml(path: Path, name: str, message: int) -> Samples:
         ) from e
     try:
         text = path.read_text(encoding="utf-8-sig")
-        # libyaml's parser where PyYAML has it: 6 times faster than the pure-Python one
+        # the one layout of ros2 topic echo and dynscale's export, read at once, else PyYAML
+        # (libyaml's parser where it has it: 6 times faster than the pure-Python one)
+        fast = fast_messages(text)
         loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-        alias = _first_alias(yaml, text, loader)
-        docs = [] if alias else [d for d in yaml.load_all(text, Loader=loader) if d is not None]
+        alias = None if fast is not None or "*" not in text else _first_alias(yaml, text, loader)
+        docs: list[Any] = []
+        if fast is not None:
+            docs = fast
+        elif alias is None:
+            docs = [d for d in yaml.load_all(text, Loader=loader) if d is not None]
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
         first = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise fail(name, "a readable YAML file", f"{path.name} ({first})") from e
