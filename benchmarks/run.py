@@ -22,8 +22,10 @@ and its baseline measured in the same run, on the same data. Rows:
   the peak RSS of a fresh process scaling 100,000 samples;
 * ``cli``: a job-file error, ``dynscale --help`` (time and RSS) and a warm ``dynscale scale
   examples/case1.toml``, in fresh processes (``benchmarks/bench_cli.py``);
-* ``io``: points per second read from a CSV, a ROS YAML message and a ROS 2 bag
-  (``benchmarks/bench_io.py``).
+* ``io``: points per second read from a CSV, a ROS YAML message and a ROS 2 bag, at 2,272
+  and 100,000 points, against a baseline reading of the same file (``benchmarks/bench_io.py``);
+* the ten planner cases of issue 18 (printed on stderr, not timed): Λ per model and the blend
+  sensitivity (``benchmarks/planner_cases.py``).
 
 Options: ``--quick`` (fewer repeats, growth up to 10,000 samples), ``--markdown PATH`` (also
 write the table and the machine to PATH).
@@ -469,6 +471,9 @@ def main(argv: list[str] | None = None) -> int:
         from bench_sweep import bench_sweep
 
         rows += bench_sweep(args.quick)
+    from planner_cases import planner_cases  # issue 18's ten cases: Λ per model, blend
+
+    planner_cases(show=lambda line: print(line, file=sys.stderr))
 
     text = "\n".join(["Machine:", *(f"- {x}" for x in info), "", table(rows)])
     print(text)
