@@ -25,6 +25,7 @@ __all__ = [
     "PathRestToRest",
     "PathSpline",
     "RestToRest",
+    "SampledPieces",
     "SampledTrajectory",
     "SplineTrajectory",
     "Trajectory",
@@ -518,14 +519,16 @@ def fit_samples(
     tolerance: float = FIT_TOLERANCE,
     name: str = "samples",
     order: int = ORDER,
-) -> SampledTrajectory:
+) -> SampledTrajectory | SampledPieces:
     """Fit a C⁴ quintic spline to sampled positions, refusing samples that cannot give q⁽⁴⁾.
 
     Up to 400 samples are interpolated; more are fitted by least squares with a knot every
     few samples. The fit is compared with one at half the resolution (every other sample, or
     every other knot): where the fourth derivatives differ by more than ``tolerance`` of their
     largest magnitude, the samples are too coarse, too noisy or not smooth enough (e.g. a
-    trapezoidal velocity profile, whose q⁽³⁾ jumps) and are refused.
+    trapezoidal velocity profile, whose q⁽³⁾ jumps) and are refused, unless they are C³ (q⁽³⁾
+    within the tolerance) with steps in q⁽⁴⁾ between some samples: then each piece between
+    the steps is fitted on its own (:class:`SampledPieces`), where each resolves q⁽⁴⁾.
 
     Parameters
     ----------
@@ -544,13 +547,13 @@ def fit_samples(
 
     Returns
     -------
-    SampledTrajectory
+    SampledTrajectory or SampledPieces
 
     Raises
     ------
     InputError
         For fewer than 12 samples, times that do not increase, non-finite values, or samples
-        that do not resolve the fourth derivative.
+        that do not resolve the fourth derivative (in pieces of at least 12 samples).
 
     Examples
     --------
@@ -567,6 +570,36 @@ def fit_samples(
     t, q = _check_samples(times, positions, name)
     m = t.size
     t = t - t[0]
+    traj, worst = _checked_fit(t, q)
+    err = traj.fit_error
+    if err[order] <= tolerance:
+        return traj
+    if order == ORDER and err[ORDER - 1] <= tolerance:  # C³: q⁽⁴⁾ may step between pieces
+        pieces = _pieces(t, q, tolerance, _MAX_DEPTH)
+        if pieces is not None and len(pieces) > 1:
+            return SampledPieces(t, q, tuple(pieces))
+    joint, at = worst[order]
+    jumps = _jumps(t, q)
+    why = "the samples are too coarse, noisy or not smooth (C⁴)"
+    if jumps:
+        why += (
+            f"; {jumps}: this looks like a time-optimal planner's output, whose timing an "
+            "elastic joint cannot follow"
+        )
+    raise InputError(
+        f"{name}: expected samples that resolve the {_ORDINAL[order]} derivative, got a fit "
+        f"whose q⁽{_SUPER[order]}⁾ changes by {100 * err[order]:.3g} % of its peak (joint "
+        f"{joint + 1} near t = {at:.4g} s) between all {m} samples and half of them (at "
+        f"most {100 * tolerance:g} % accepted): {why}; give the samples as a path "
+        '(type = "path" in a job file, fit_path in Python) to time them anew, or finer '
+        "samples of a smooth motion"
+    )
+
+
+def _checked_fit(t: np.ndarray, q: np.ndarray) -> tuple[SampledTrajectory, list]:
+    """The fit of samples (times from 0) with its estimated error per derivative, and where
+    (joint, time) each is largest: the fit against one at half the resolution."""
+    m = t.size
     stride = max(1, int(np.ceil(m / _MAX_KNOTS)))
     if stride == 1:
         fine = _fit(t, q, 1)
@@ -586,24 +619,105 @@ def fit_samples(
         err[d] = float(diff.max()) / scale_d if scale_d > 0 else 0.0
         j = int(np.argmax(diff.max(axis=0)))
         worst.append((j, float(x[int(np.argmax(diff[:, j]))])))
-    if err[order] > tolerance:
-        joint, at = worst[order]
-        jumps = _jumps(t, q)
-        why = "the samples are too coarse, noisy or not smooth (C⁴)"
-        if jumps:
-            why += (
-                f"; {jumps}: this looks like a time-optimal planner's output, whose timing an "
-                "elastic joint cannot follow"
-            )
-        raise InputError(
-            f"{name}: expected samples that resolve the {_ORDINAL[order]} derivative, got a fit "
-            f"whose q⁽{_SUPER[order]}⁾ changes by {100 * err[order]:.3g} % of its peak (joint "
-            f"{joint + 1} near t = {at:.4g} s) between all {m} samples and half of them (at "
-            f"most {100 * tolerance:g} % accepted): {why}; give the samples as a path "
-            '(type = "path" in a job file, fit_path in Python) to time them anew, or finer '
-            "samples of a smooth motion"
-        )
-    return SampledTrajectory(t, q, fine, err)
+    return SampledTrajectory(t, q, fine, err), worst
+
+
+_MAX_DEPTH = 4  # halvings of the samples into pieces: at most 16 pieces
+_PIECE = 2 * (_DEGREE + 1)  # fewest samples of a piece, as of a fit
+
+
+def _pieces(
+    t: np.ndarray, q: np.ndarray, tolerance: float, depth: int
+) -> list[SampledTrajectory] | None:
+    """Fits of the samples in pieces, each resolving q⁽⁴⁾ within ``tolerance``, cut where
+    the fit of the whole misses q⁽⁴⁾ most (a step of q⁽⁴⁾ between two samples: the sample
+    before or after it ends the left piece); None if no such pieces are found."""
+    traj, worst = _checked_fit(t - t[0], q)
+    if traj.fit_error[ORDER] <= tolerance:
+        return [traj]
+    if depth == 0 or t.size < 2 * _PIECE:
+        return None
+    k = _step_near(q, int(np.argmin(np.abs(t - t[0] - worst[ORDER][1]))))
+    for cut in (k, k - 1, k + 1):  # the left piece ends at sample cut
+        if cut + 1 < _PIECE or t.size - cut - 1 < _PIECE:
+            continue
+        left = _pieces(t[: cut + 1], q[: cut + 1], tolerance, depth - 1)
+        right = _pieces(t[cut + 1 :], q[cut + 1 :], tolerance, depth - 1) if left else None
+        if left and right:
+            return left + right
+    return None
+
+
+def _step_near(q: np.ndarray, k: int, reach: int = 12) -> int:
+    """The sample that ends the left piece at a step of q⁽⁴⁾ near sample ``k``: where the
+    fifth differences of the positions peak (the fit's worst place lies a few samples off;
+    a difference over samples i ... i + 5 peaks with the step between i + 2 and i + 3)."""
+    lo = max(0, k - reach)
+    d5 = np.abs(np.diff(q[lo : k + reach + 6], 5, axis=0))
+    if d5.shape[0] == 0:
+        return k
+    peak = d5.max(axis=0)
+    score = (d5 / np.where(peak > 0, peak, 1.0)).sum(axis=1)
+    return lo + int(np.argmax(score)) + 2
+
+
+@dataclass(frozen=True, eq=False)
+class SampledPieces:
+    """Sampled positions that are C³ with steps in q⁽⁴⁾ between some samples: a quintic
+    spline fitted to each piece between the steps (:func:`fit_samples` finds them), each
+    piece exact on its own samples; between the last sample of a piece and the first of the
+    next, the step is put at the midpoint (the motor torque steps there, as it may).
+
+    Attributes
+    ----------
+    times : ndarray, shape (m,)
+        Sample times from 0, s.
+    positions : ndarray, shape (m, dof)
+    pieces : tuple of SampledTrajectory
+        The fits, each over its own samples (its times from 0).
+    fit_error : ndarray, shape (5,)
+        The largest estimated relative error of each derivative over the pieces.
+    """
+
+    times: np.ndarray
+    positions: np.ndarray
+    pieces: tuple[SampledTrajectory, ...]
+    fit_error: np.ndarray = field(init=False, repr=False)
+    _starts: np.ndarray = field(init=False, repr=False)
+    _cuts: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        counts = np.cumsum([p.times.size for p in self.pieces])
+        starts = self.times[np.r_[0, counts[:-1]]]
+        cuts = 0.5 * (self.times[counts[:-1] - 1] + self.times[counts[:-1]])
+        object.__setattr__(self, "_starts", starts)
+        object.__setattr__(self, "_cuts", cuts)
+        errors = np.max([p.fit_error for p in self.pieces], axis=0)
+        object.__setattr__(self, "fit_error", errors)
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+    @property
+    def dof(self) -> int:
+        return int(self.positions.shape[1])
+
+    @property
+    def steps(self) -> np.ndarray:
+        """Times where q⁽⁴⁾ steps (between the pieces), s."""
+        return self._cuts
+
+    def derivatives(self, t: object) -> np.ndarray:
+        t = check_times(t, self.duration)
+        which = np.searchsorted(self._cuts, t, side="right")
+        out = np.empty((ORDER + 1, t.size, self.dof))
+        for i, piece in enumerate(self.pieces):
+            here = which == i
+            if here.any():  # half a step beyond its last sample: the spline extrapolates
+                x = t[here] - self._starts[i]
+                out[:, here] = [piece.spline(x, nu=k) for k in range(ORDER + 1)]
+        return out
 
 
 def _jumps(t: np.ndarray, q: np.ndarray) -> str:

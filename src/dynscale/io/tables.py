@@ -35,6 +35,7 @@ from ..trajectory import (
     PathChain,
     PathRestToRest,
     RestToRest,
+    SampledPieces,
     SampledTrajectory,
     SplineTrajectory,
     Trajectory,
@@ -323,12 +324,19 @@ def read_trajectory(
         f"quintic spline fitted to {times.size} samples of {data.source} (its q⁽{sup}⁾ "
         f"changes by {100 * traj.fit_error[order]:.2g} % at half the resolution"
     )
+    if isinstance(traj, SampledPieces):  # C³, q⁽⁴⁾ steps between pieces
+        at = ", ".join(f"{x:.4g}" for x in traj.steps)
+        text = text.replace("quintic spline", f"{len(traj.pieces)} quintic splines") + (
+            f"; in pieces between the steps of q⁽⁴⁾ at t = {at} s, where the motor torque steps"
+        )
     if given:
         text += _given_deviation(traj, data, np.stack(given))
     return traj, text + ")" + note
 
 
-def _given_deviation(traj: SampledTrajectory, data: Samples, given: np.ndarray) -> str:
+def _given_deviation(
+    traj: SampledTrajectory | SampledPieces, data: Samples, given: np.ndarray
+) -> str:
     """The fit's deviation from the file's q̇ and q̈, in words; refused above the tolerance."""
     dev = derivative_deviation(traj, traj.times, given)
     if dev.max() > DERIVATIVE_TOLERANCE:
