@@ -11,7 +11,6 @@ blend and at a tenth of it). :func:`planner_cases` returns them as (case, result
 
 from __future__ import annotations
 
-import itertools
 import subprocess
 import sys
 import tempfile
@@ -20,10 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from planners import WAYPOINTS, chain, s_curve, toppra
+
 ELASTIC = {"stiffness": [100.0, 60.0], "rotor_inertia": 0.05}
 LIMITS = {"torque": [90.0, 30.0]}
 MODELS = ("elastic", "rigid")
-WAYPOINTS = np.array([[0.3, -0.2], [0.6, 0.1], [0.7, 0.5], [1.0, 0.7], [1.2, 0.6]])
 
 
 def _job(trajectory: dict, models=MODELS) -> dict:
@@ -34,49 +35,6 @@ def _job(trajectory: dict, models=MODELS) -> dict:
         "limits": LIMITS,
         "models": list(models),
     }
-
-
-def s_curve(duration: float, rate: float, phases=(1, 1, 1, 2, 1, 1, 1)) -> tuple:
-    """A jerk-limited S-curve of s from 0 to 1 (jerk ±j, 0 between; ``phases`` their
-    relative lengths), sampled at ``rate``: trapezoidal acceleration, jumps in jerk."""
-    t = np.arange(0.0, duration + 0.5 / rate, 1.0 / rate)
-    t[-1] = min(t[-1], duration)
-    edges = duration * np.r_[0, np.cumsum(phases)] / sum(phases)
-    jerk = np.array([1, 0, -1, 0, -1, 0, 1], dtype=float)
-    fine = np.linspace(0.0, duration, 80001)
-    j = jerk[np.clip(np.searchsorted(edges, fine, side="right") - 1, 0, 6)]
-    dt = fine[1] - fine[0]
-    s = np.cumsum(np.cumsum(np.cumsum(j) * dt) * dt) * dt
-    return t, np.interp(t, fine, s / s[-1])
-
-
-def toppra(waypoints: np.ndarray, rate: float = 500.0) -> tuple:
-    import toppra as ta
-    import toppra.algorithm as algo
-    import toppra.constraint as constraint
-
-    path = ta.SplineInterpolator(np.linspace(0.0, 1.0, len(waypoints)), waypoints)
-    n = waypoints.shape[1]
-    limits = [
-        constraint.JointVelocityConstraint(np.tile([-2.0, 2.0], (n, 1))),
-        constraint.JointAccelerationConstraint(np.tile([-4.0, 4.0], (n, 1))),
-    ]
-    traj = algo.TOPPRA(limits, path, parametrizer="ParametrizeConstAccel").compute_trajectory()
-    t = np.append(np.arange(0.0, traj.duration, 1.0 / rate), traj.duration)
-    return t, traj(t)
-
-
-def chain(legs: list, duration: float = 1.0, rate: float = 500.0) -> tuple:
-    """Straight legs between the points, each an S-curve from rest to rest."""
-    ts, qs = [], []
-    for i, (a, b) in enumerate(itertools.pairwise(legs)):
-        t, s = s_curve(duration, rate)
-        q = a + np.outer(s, b - a)
-        if i:
-            t, q = t[1:], q[1:]
-        ts.append(t + i * duration)
-        qs.append(q)
-    return np.concatenate(ts), np.vstack(qs)
 
 
 def moveit_10hz() -> tuple:
@@ -130,13 +88,17 @@ def cases(folder: Path) -> list[tuple[str, dict]]:
     a, b, c = np.array([0.3, -0.2]), np.array([0.9, 0.1]), np.array([1.1, 0.7])
     tp, sc = npz("tp.npz", toppra(WAYPOINTS)), npz("sc.npz", line)
     mv, rk = npz("mv.npz", moveit_10hz()), npz("rk.npz", ruckig_pass_through())
+    sg, rv = (
+        npz("sg.npz", chain([a, b, c], 1.0, 500.0)),
+        npz("rv.npz", chain([a, b, a], 1.0, 500.0)),
+    )
     return [
         ("TOPP-RA, 5 waypoints", {"type": "path", "file": tp}),
         ("TOPP-RA, 5 waypoints, blend 1e-3", {"type": "path", "file": tp, "blend": 1e-3}),
         ("jerk-limited S-curve, path", {"type": "path", "file": sc}),
         ("jerk-limited S-curve, samples", {"type": "samples", "file": sc}),
-        ("stop-and-go chain", {"type": "path", "file": npz("sg.npz", chain([a, b, c]))}),
-        ("reversing path", {"type": "path", "file": npz("rv.npz", chain([a, b, a]))}),
+        ("stop-and-go chain", {"type": "path", "file": sg}),
+        ("reversing path", {"type": "path", "file": rv}),
         ("10 Hz MoveIt-style", {"type": "path", "file": mv, "tolerance": 2e-3}),
         ("Ruckig-like pass-through, blend 1e-3", {"type": "path", "file": rk, "blend": 1e-3}),
         ("noisy samples (1e-5 rad, 20,000)", {"type": "path", "file": npz("nz.npz", noisy())}),

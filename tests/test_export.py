@@ -440,9 +440,10 @@ def test_cli_scale_export_default_is_the_elastic_lambda_max(tmp_path, capsys):
     assert info["path"] == str(target) and info["model"] == "elastic" and info["feasible"]
     assert info["lam"] == res.lambda_max and info["rate"] == 1000.0
     with np.load(target) as data:
-        # the steps of 1 ms, and halved ones where the reading of the file needs them
+        # the steps of 1 ms, halved where the reading of the file needs it: nowhere for a
+        # rest-to-rest motion, whose time scale is far above 1 ms
         ref = res.motion(res.lambda_max, tolerance=READ_BACK_TOLERANCE)
-        assert ref.time.size > res.motion(res.lambda_max).time.size
+        assert np.array_equal(ref.time, res.motion(res.lambda_max).time)
         assert np.array_equal(data["t"], ref.time) and np.array_equal(data["u"], ref.u)
     assert info["samples"] == ref.time.size and info["duration"] == ref.duration
 

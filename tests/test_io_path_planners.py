@@ -12,6 +12,9 @@ import dynscale
 from clirun import run_cli
 from dynscale.io import JobFileError, job_from_dict
 from dynscale.trajectory import PathChain, fit_path, path_stops
+from planners import WAYPOINTS
+from planners import chain as _chain
+from planners import toppra as _toppra
 
 ELASTIC = {"stiffness": [100.0, 60.0], "rotor_inertia": 0.05}
 
@@ -27,47 +30,9 @@ def _job(file: str, models=("elastic", "rigid"), **extra) -> dict:
     }
 
 
-def _s_curve(duration: float, rate: float) -> tuple[np.ndarray, np.ndarray]:
-    """A jerk-limited S-curve of s from 0 to 1 (seven phases, jerk ±j), sampled at ``rate``.
-
-    Jerk +j, 0, −j, 0 (cruise), −j, 0, +j over phases of T/8, T/8, T/8, T/4, T/8, T/8, T/8:
-    the acceleration is trapezoidal, the jerk jumps (a time-optimal planner's output)."""
-    t = np.arange(0.0, duration + 0.5 / rate, 1.0 / rate)
-    t[-1] = min(t[-1], duration)
-    edges = duration * np.array([0, 1, 2, 3, 5, 6, 7, 8]) / 8
-    jerk = np.array([1, 0, -1, 0, -1, 0, 1], dtype=float)
-    fine = np.linspace(0.0, duration, 80001)
-    j = jerk[np.clip(np.searchsorted(edges, fine, side="right") - 1, 0, 6)]
-    dt = fine[1] - fine[0]
-    a = np.cumsum(j) * dt
-    v = np.cumsum(a) * dt
-    s = np.cumsum(v) * dt
-    return t, np.interp(t, fine, s / s[-1])
-
-
 def _write(tmp_path, name: str, t: np.ndarray, q: np.ndarray) -> str:
     np.savez(tmp_path / name, t=t, q=q)
     return name
-
-
-def _toppra(waypoints: np.ndarray, rate: float = 500.0) -> tuple[np.ndarray, np.ndarray]:
-    import toppra as ta
-    import toppra.algorithm as algo
-    import toppra.constraint as constraint
-
-    path = ta.SplineInterpolator(np.linspace(0.0, 1.0, len(waypoints)), waypoints)
-    n = waypoints.shape[1]
-    limits = [
-        constraint.JointVelocityConstraint(np.tile([-2.0, 2.0], (n, 1))),
-        constraint.JointAccelerationConstraint(np.tile([-4.0, 4.0], (n, 1))),
-    ]
-    traj = algo.TOPPRA(limits, path, parametrizer="ParametrizeConstAccel").compute_trajectory()
-    t = np.arange(0.0, traj.duration, 1.0 / rate)
-    t = np.append(t, traj.duration)
-    return t, traj(t)
-
-
-WAYPOINTS = np.array([[0.3, -0.2], [0.6, 0.1], [0.7, 0.5], [1.0, 0.7], [1.2, 0.6]])
 
 
 def test_toppra_path_through_5_waypoints_is_refused_for_elastic_with_the_place(tmp_path):
@@ -125,19 +90,6 @@ def test_blend_is_explicit_and_its_sensitivity_reported(tmp_path, capsys):
     assert code == 0, err
     got = json.loads(out)["path_blend"]
     assert got["lambda_max"]["elastic"] == pytest.approx(sens.at_blend["elastic"], rel=1e-9)
-
-
-def _chain(legs: list[np.ndarray], duration: float, rate: float) -> tuple[np.ndarray, np.ndarray]:
-    """Straight legs between the points, each an S-curve from rest to rest (stop and go)."""
-    ts, qs = [], []
-    for i, (a, b) in enumerate(itertools.pairwise(legs)):
-        t, s = _s_curve(duration, rate)
-        q = a + np.outer(s, b - a)
-        if i:
-            t, q = t[1:], q[1:]
-        ts.append(t + i * duration)
-        qs.append(q)
-    return np.concatenate(ts), np.vstack(qs)
 
 
 def _legs_oracle(job, legs, durations) -> dict:

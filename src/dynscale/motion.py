@@ -158,7 +158,7 @@ def with_knots(times: np.ndarray, knots: object) -> np.ndarray:
 #: about this (the command line's exports).
 READ_BACK_TOLERANCE = 1e-7
 _HALVINGS = 20  # most halvings of a step: 1 ms down to 1 ns, a timestamp's resolution
-_CHECKS = np.array([0.25, 0.5, 0.75])  # where in a step the reading is compared
+_CHECKS = np.array([0.5])  # where in a step the reading is compared: its error peaks there
 
 
 def _resolved(derive, times: np.ndarray, tolerance: float) -> tuple[np.ndarray, np.ndarray]:
@@ -175,11 +175,7 @@ def _resolved(derive, times: np.ndarray, tolerance: float) -> tuple[np.ndarray, 
     steps = np.arange(times.size - 1)
     before = np.full(steps.size, np.inf)  # the error of each checked step's parent
     for _ in range(_HALVINGS):
-        reading = GivenSamples(times, derivs[0], tuple(derivs[1:]))
-        lo, hi = times[steps], times[steps + 1]
-        x = (lo[:, None] + (hi - lo)[:, None] * _CHECKS).ravel()
-        miss = np.abs(reading.derivatives(x) - derive(x)) / peak
-        err = miss.max(axis=(0, 2)).reshape(-1, _CHECKS.size).max(axis=1)
+        err = _misses(derive, times, derivs, steps, peak)
         split = (err > tolerance) & (err < 0.5 * before)
         bad, err = steps[split], err[split]
         mids = np.round(0.5e9 * (times[bad] + times[bad + 1])) * 1e-9
@@ -196,6 +192,25 @@ def _resolved(derive, times: np.ndarray, tolerance: float) -> tuple[np.ndarray, 
         order = np.argsort(steps)
         steps, before = steps[order], before[order]
     return times, derivs
+
+
+_CHUNK = 20_000  # steps checked at a time: the memory of a check stays that of a short motion
+
+
+def _misses(derive, times: np.ndarray, derivs: np.ndarray, steps: np.ndarray, peak) -> np.ndarray:
+    """How far the reading of the samples misses ``derive`` inside each of the ``steps``
+    (relative to ``peak``), the reading built from the samples at both ends of each."""
+    out = np.empty(steps.size)
+    for lo in range(0, steps.size, _CHUNK):
+        part = steps[lo : lo + _CHUNK]
+        ends = np.unique(np.concatenate([part, part + 1]))
+        d = derivs[:, ends]
+        reading = GivenSamples(times[ends], d[0], tuple(d[1:]))
+        a, b = times[part], times[part + 1]
+        x = (a[:, None] + (b - a)[:, None] * _CHECKS).ravel()
+        miss = np.abs(reading.derivatives(x) - derive(x)) / peak
+        out[lo : lo + part.size] = miss.max(axis=(0, 2)).reshape(-1, _CHECKS.size).max(axis=1)
+    return out
 
 
 def check_motion_size(
