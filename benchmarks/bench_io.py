@@ -34,7 +34,7 @@ BASELINE_POINTS = 2_272  # the baselines read the smaller file (PyYAML: 0.2 ms a
 def _motion(points: int):
     """The Panda's rest-to-rest motion of examples/panda.toml at ``points`` samples."""
     import dynscale
-    from dynscale.io import load_job
+    from dynscale.jobs import load_job
     from dynscale.motion import motion_from_derivatives
 
     job = load_job(ROOT / "examples" / "panda.toml")

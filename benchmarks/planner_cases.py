@@ -113,7 +113,7 @@ def run_case(table: dict, folder: Path) -> dict:
     """Λ per model (or the refusal) and the blend sensitivity line of one case; a job that
     the elastic model refuses is run for the rigid one alone."""
     from dynscale.errors import InputError
-    from dynscale.io import job_from_dict
+    from dynscale.jobs import job_from_dict
 
     out: dict = {}
     for models in (MODELS, ("rigid",)):

@@ -10,7 +10,8 @@ import pytest
 
 import dynscale
 from clirun import run_cli
-from dynscale.io import JobFileError, job_from_dict
+from dynscale.io import JobFileError
+from dynscale.jobs import job_from_dict
 from dynscale.trajectory import PathChain, fit_path, path_stops
 from planners import WAYPOINTS
 from planners import chain as _chain

@@ -8,7 +8,7 @@ import pytest
 from numpy.polynomial import Polynomial
 
 import dynscale
-from dynscale.io import job_from_dict
+from dynscale.jobs import job_from_dict
 from dynscale.trajectory import SampledPieces, check_times, fit_samples
 
 DURATION = 1.0

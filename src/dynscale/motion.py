@@ -142,7 +142,7 @@ def with_knots(times: np.ndarray, knots: object) -> np.ndarray:
     >>> with_knots(np.array([0.0, 0.1, 0.2, 0.3]), [0.15, 0.21, 0.4]).tolist()
     [0.0, 0.1, 0.15, 0.21, 0.3]
     """
-    at = np.round(np.asarray(knots, dtype=float) * 1e9) * 1e-9
+    at = np.round(np.asarray(knots, dtype=float) * 1e9) / 1e9
     at = np.unique(at[(at > times[0]) & (at < times[-1])])
     if at.size == 0 or times.size < 2:
         return times
@@ -178,7 +178,7 @@ def _resolved(derive, times: np.ndarray, tolerance: float) -> tuple[np.ndarray, 
         err = _misses(derive, times, derivs, steps, peak)
         split = (err > tolerance) & (err < 0.5 * before)
         bad, err = steps[split], err[split]
-        mids = np.round(0.5e9 * (times[bad] + times[bad + 1])) * 1e-9
+        mids = np.round(0.5e9 * (times[bad] + times[bad + 1])) / 1e9
         inside = (mids > times[bad]) & (mids < times[bad + 1])
         mids, err = mids[inside], err[inside]
         if mids.size == 0:

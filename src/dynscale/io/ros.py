@@ -45,7 +45,7 @@ import numpy as np
 
 from .fields import JobFileError, fail, file_path, is_number, kind_of
 from .ros_yaml import LIST_FIELDS, PointTable, fast_messages
-from .samples import Samples, check_names, from_first
+from .sampled import Samples, check_names, from_first
 
 __all__ = ["JERK_FRAME", "JERK_SUFFIX", "TRAJECTORY_MSG_TYPES", "read_ros"]
 
