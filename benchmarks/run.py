@@ -24,14 +24,17 @@ and its baseline measured in the same run, on the same data. Rows:
   the peak RSS of a fresh process scaling 100,000 samples;
 * ``cli``: a job-file error, ``dynscale --help`` (time and RSS) and a warm ``dynscale scale
   examples/case1.toml``, in fresh processes (``benchmarks/bench_cli.py``);
-* ``io``: points per second read from a CSV, a ROS YAML message and a ROS 2 bag
-  (``benchmarks/bench_io.py``);
-* ``coulomb``: :func:`dynscale.scale` of the Panda with Coulomb friction against the same
-  robot without it (``benchmarks/bench_drives.py``).
+* ``io``: points per second read from a CSV, a ROS YAML message and a ROS 2 bag, at 2,272
+  and 100,000 points, against a baseline reading of the same file (``benchmarks/bench_io.py``);
+* ``drives``: :func:`dynscale.scale` of the Panda with Coulomb friction against the same
+  robot without it (``benchmarks/bench_drives.py``);
+* ``planner``: the ten planner cases of issue 18 (printed on stderr, not timed): Λ per model
+  and the blend sensitivity (``benchmarks/planner_cases.py``).
 
 Options: ``--quick`` (fewer repeats, growth up to 10,000 samples), ``--markdown PATH`` (also
 write the table and the machine to PATH), ``--only GROUP`` (run only that group of rows:
-jets, feasible, growth, memory, cli, io, compile, drives, optimize or sweep; repeatable).
+jets, feasible, growth, memory, cli, io, compile, drives, optimize, sweep or planner;
+repeatable).
 """
 
 from __future__ import annotations
@@ -435,6 +438,7 @@ GROUPS = (
     "drives",
     "optimize",
     "sweep",
+    "planner",
 )
 
 
@@ -523,6 +527,10 @@ def main(argv: list[str] | None = None) -> int:
         rows += optimize_rows()
     if "sweep" in wanted:
         rows += sweep_rows(args.quick)
+    if "planner" in wanted:
+        from planner_cases import planner_cases  # issue 18's ten cases: Λ per model, blend
+
+        planner_cases(show=lambda line: print(line, file=sys.stderr))
 
     text = "\n".join(["Machine:", *(f"- {x}" for x in info), "", table(rows)])
     print(text)

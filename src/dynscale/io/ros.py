@@ -2,7 +2,12 @@
 
 Reads ``trajectory_msgs/msg/JointTrajectory`` (or the ``joint_trajectory`` of MoveIt's
 ``moveit_msgs/msg/RobotTrajectory``): the joint names, and ``time_from_start`` and
-``positions`` of every point.
+``positions`` of every point, and their ``velocities`` and ``accelerations`` where every
+point gives them. A JointTrajectoryPoint has no jerk or snap: dynscale's exports give them
+in a jerk message, a JointTrajectory of the same joints and times whose ``header.frame_id``
+is :data:`JERK_FRAME`, positions the jerk q⁽³⁾ and velocities the snap q⁽⁴⁾: in a YAML file
+the document right after the message, in a bag the message of the same index on the topic
+``<topic>/jerk`` (:data:`JERK_SUFFIX`; not counted as a trajectory topic of its own).
 
 - YAML, as ``ros2 topic echo`` (or ``rostopic echo``) prints it: one or more documents
   separated by ``---``; ``message`` selects one (default 0). Needs PyYAML.
@@ -39,12 +44,17 @@ from typing import Any
 import numpy as np
 
 from .fields import JobFileError, fail, file_path, is_number, kind_of
+from .ros_yaml import LIST_FIELDS, PointTable, fast_messages
 from .sampled import Samples, check_names, from_first
 
-__all__ = ["TRAJECTORY_MSG_TYPES", "read_ros"]
+__all__ = ["JERK_FRAME", "JERK_SUFFIX", "TRAJECTORY_MSG_TYPES", "read_ros"]
 
 #: Message types whose trajectories are read.
 TRAJECTORY_MSG_TYPES = ("trajectory_msgs/msg/JointTrajectory", "moveit_msgs/msg/RobotTrajectory")
+#: ``header.frame_id`` of a jerk message (see the module docstring).
+JERK_FRAME = "dynscale/jerk"
+#: A bag's topic of the jerk message of a trajectory topic: the trajectory's topic + this.
+JERK_SUFFIX = "/jerk"
 
 
 def read_ros(
@@ -163,8 +173,9 @@ def _positions(name: str, pos: Any, count: int, where: str, what: str = "positio
     return row
 
 
-def _from_message(msg: Any, name: str, source: str) -> Samples:
-    """Samples of a JointTrajectory or RobotTrajectory (dict or deserialized message)."""
+def _from_message(msg: Any, name: str, source: str, jerk: Any = None) -> Samples:
+    """Samples of a JointTrajectory or RobotTrajectory (dict or deserialized message), with
+    q⁽³⁾ and q⁽⁴⁾ of its ``jerk`` message where it has one and gives q̇ and q̈."""
     inner = _field(msg, "joint_trajectory")
     if inner is not None:
         msg = inner
@@ -177,6 +188,9 @@ def _from_message(msg: Any, name: str, source: str) -> Samples:
             f"fields {sorted(msg) if isinstance(msg, Mapping) else type(msg).__name__} in {source}",
         )
     joints = _joint_names(name, names, source)
+    points = _table_of(points)
+    if isinstance(points, PointTable):
+        return _from_table(points, joints, name, source, jerk)
     if isinstance(points, str | bytes) or not isinstance(points, Sequence):
         raise fail(name, "points as a list of points", f"{kind_of(points)} in {source}")
     if len(points) == 0:
@@ -193,11 +207,131 @@ def _from_message(msg: Any, name: str, source: str) -> Samples:
         stamps.append(_nanoseconds(name, _field(point, "time_from_start"), at % "time_from_start"))
         q[i] = _positions(name, _field(point, "positions"), len(joints), at % "positions")
     given = _derivatives(name, points, len(joints), source)
+    if jerk is not None and given:
+        given += _jerks(name, jerk, joints, stamps, source)
     exact = None
     if all(isinstance(ns, int) for ns in stamps):  # nanoseconds since the first, exactly
         exact = np.array([_seconds(ns - stamps[0]) for ns in stamps])
     times = np.array([_seconds(ns) for ns in stamps])
     return from_first(name, times, q, joints, source, exact=exact, rates=given)
+
+
+def _table_of(points: Any) -> Any:
+    """Deserialized points (a bag's) as a :class:`PointTable` when they are regular: integer
+    times, and each list field a float array of one size for every point; else as they are
+    (read point by point, with the messages for what is wrong)."""
+    if isinstance(points, PointTable) or not isinstance(points, list) or not points:
+        return points
+    if isinstance(points[0], Mapping) or not hasattr(points[0], "time_from_start"):
+        return points
+    try:
+        times = [p.time_from_start for p in points]
+        sec = np.array([d.sec for d in times])
+        nanosec = np.array([d.nanosec for d in times])
+        fields = {key: [getattr(p, key) for p in points] for key in LIST_FIELDS}
+    except AttributeError:
+        return points
+    if sec.dtype.kind not in "iu" or nanosec.dtype.kind not in "iu":
+        return points
+    for rows in fields.values():
+        if not all(isinstance(r, np.ndarray) and r.dtype.kind == "f" for r in rows):
+            return points
+        if len({r.size for r in rows}) != 1:
+            return points
+    stamps = sec.astype(np.int64) * 10**9 + nanosec.astype(np.int64)
+    return PointTable(stamps, {key: np.array(rows, dtype=float) for key, rows in fields.items()})
+
+
+def _seconds_of(ns: np.ndarray) -> np.ndarray:
+    """:func:`_seconds` of an array of int64 nanoseconds."""
+    sec, nsec = np.divmod(ns, 10**9)
+    return sec.astype(float) + 1e-9 * nsec.astype(float)
+
+
+def _table_field(
+    table: PointTable, key: str, count: int, name: str, where: str
+) -> np.ndarray | None:
+    """A list field of a :class:`PointTable`: (P, count), or None where the points give
+    none (an empty list); refused for another number a point."""
+    values = table.fields.get(key)
+    if values is None or (values.shape[1] == 0 and key != "positions"):
+        return None
+    if values.shape[1] != count:
+        raise fail(
+            name,
+            f"{count} {key} per point (one per joint name)",
+            f"{values.shape[1]} at points[0].{key} of {where}",
+        )
+    return values
+
+
+def _from_table(
+    table: PointTable, joints: tuple[str, ...], name: str, source: str, jerk: Any
+) -> Samples:
+    """:func:`_from_message` of points read as a :class:`PointTable` (the same checks)."""
+    n = len(joints)
+    q = _table_field(table, "positions", n, name, source)
+    if q is None:
+        raise fail(
+            name, f"positions as {n} numbers (one per joint name)", f"None at points[0] of {source}"
+        )
+    rates = [_table_field(table, key, n, name, source) for key in LIST_FIELDS[1:3]]
+    given = [r for r in rates if r is not None] if all(r is not None for r in rates) else []
+    if jerk is not None and given:
+        given += _jerks(name, jerk, joints, table.stamps.tolist(), source)
+    stamps = table.stamps
+    return from_first(
+        name,
+        _seconds_of(stamps),
+        q,
+        joints,
+        source,
+        exact=_seconds_of(stamps - stamps[0]),
+        rates=given,
+    )
+
+
+def is_jerk(msg: Any) -> bool:
+    """Whether a message is a jerk message (its ``header.frame_id`` is :data:`JERK_FRAME`)."""
+    header = _field(msg, "header") if _is_message(msg) else None
+    return header is not None and _field(header, "frame_id") == JERK_FRAME
+
+
+def _jerks(
+    name: str, msg: Any, joints: tuple[str, ...], stamps: list[int | float], source: str
+) -> list[np.ndarray]:
+    """q⁽³⁾ and q⁽⁴⁾ of a jerk message: its positions and velocities, at the same joints and
+    times as the trajectory's points (refused if not)."""
+    where = f"the jerk message of {source}"
+    names = _field(msg, "joint_names")
+    points = _field(msg, "points")
+    if names is None or points is None or _joint_names(name, names, where) != joints:
+        raise fail(name, "a jerk message of the trajectory's joints", f"other joints in {where}")
+    points = _table_of(points)
+    if isinstance(points, PointTable):
+        if points.stamps.tolist() != list(stamps):
+            raise fail(name, "the times of the trajectory's points", f"others in {where}")
+        jerks, snaps = (_table_field(points, k, len(joints), name, where) for k in LIST_FIELDS[:2])
+        if jerks is None or snaps is None:
+            raise fail(name, "jerks and snaps for every point", f"none in {where}")
+        return [jerks, snaps]
+    if isinstance(points, str | bytes) or not isinstance(points, Sequence):
+        raise fail(name, "points as a list of points", f"{kind_of(points)} in {where}")
+    if len(points) != len(stamps):
+        raise fail(name, f"{len(stamps)} points (the trajectory's)", f"{len(points)} in {where}")
+    for i, point in enumerate(points):
+        at = f"at points[{i}].time_from_start of {where}"
+        ns = _nanoseconds(name, _field(point, "time_from_start"), at)
+        if ns != stamps[i]:
+            raise fail(name, "the times of the trajectory's points", f"{ns} ns {at}")
+    out = []
+    for key in ("positions", "velocities"):
+        rows = [
+            _positions(name, _field(p, key), len(joints), f"at points[{i}].{key} of {where}", key)
+            for i, p in enumerate(points)
+        ]
+        out.append(np.array(rows))
+    return out
 
 
 def _derivatives(name: str, points: Sequence[Any], count: int, source: str) -> list[np.ndarray]:
@@ -237,10 +371,16 @@ def _read_yaml(path: Path, name: str, message: int) -> Samples:
         ) from e
     try:
         text = path.read_text(encoding="utf-8-sig")
-        # libyaml's parser where PyYAML has it: 6 times faster than the pure-Python one
+        # the one layout of ros2 topic echo and dynscale's export, read at once, else PyYAML
+        # (libyaml's parser where it has it: 6 times faster than the pure-Python one)
+        fast = fast_messages(text)
         loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-        alias = _first_alias(yaml, text, loader)
-        docs = [] if alias else [d for d in yaml.load_all(text, Loader=loader) if d is not None]
+        alias = None if fast is not None or "*" not in text else _first_alias(yaml, text, loader)
+        docs: list[Any] = []
+        if fast is not None:
+            docs = fast
+        elif alias is None:
+            docs = [d for d in yaml.load_all(text, Loader=loader) if d is not None]
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
         first = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise fail(name, "a readable YAML file", f"{path.name} ({first})") from e
@@ -250,21 +390,29 @@ def _read_yaml(path: Path, name: str, message: int) -> Samples:
             "YAML without aliases (a message needs none; nested ones expand without bound)",
             f"the alias *{alias.anchor} on line {alias.start_mark.line + 1} of {path.name}",
         )
-    if not docs:
+    # a jerk message belongs to the message before it: no message of its own
+    messages: list[Any] = []
+    jerks: dict[int, Any] = {}
+    for doc in docs:
+        if is_jerk(doc) and messages and len(messages) - 1 not in jerks:
+            jerks[len(messages) - 1] = doc
+        else:
+            messages.append(doc)
+    if not messages:
         raise fail(
             name, "a JointTrajectory or RobotTrajectory message", f"an empty file {path.name}"
         )
-    if message >= len(docs):
+    if message >= len(messages):
         raise fail(
             _sibling(name, "message"),
-            f"an index below {len(docs)} (the messages in {path.name})",
+            f"an index below {len(messages)} (the messages in {path.name})",
             str(message),
         )
-    doc = docs[message]
+    doc = messages[message]
     if not isinstance(doc, Mapping):
         raise fail(name, "a message (a YAML mapping)", f"{kind_of(doc)} in {path.name}")
-    source = path.name if len(docs) == 1 else f"{path.name}, message {message}"
-    return _from_message(doc, name, source)
+    source = path.name if len(messages) == 1 else f"{path.name}, message {message}"
+    return _from_message(doc, name, source, jerks.get(message))
 
 
 def _bag_path(path: Path) -> Path:
@@ -287,16 +435,17 @@ def _read_bag(path: Path, name: str, topic: str | None, message: int) -> Samples
     try:
         with AnyReader([bag], default_typestore=store) as reader:
             conns = [c for c in reader.connections if c.msgtype in TRAJECTORY_MSG_TYPES]
-            topics = sorted({c.topic for c in conns})
+            found = {c.topic for c in conns}
+            # a jerk topic beside its trajectory's is part of it, no trajectory of its own
+            topics = sorted(t for t in found if t.removesuffix(JERK_SUFFIX) not in found - {t})
             every = sorted({c.topic for c in reader.connections})
             chosen = _topic(_sibling(name, "topic"), topic, topics, every)
-            conns = [c for c in conns if c.topic == chosen]
-            count = 0
-            for conn, _, raw in reader.messages(connections=conns):
-                if count == message:
-                    msg = reader.deserialize(raw, conn.msgtype)
-                    return _from_message(msg, name, f"{path.name}, {chosen}, message {message}")
-                count += 1
+            msg = _nth(reader, [c for c in conns if c.topic == chosen], message)
+            if not isinstance(msg, int):
+                jerk = _nth(reader, [c for c in conns if c.topic == chosen + JERK_SUFFIX], message)
+                source = f"{path.name}, {chosen}, message {message}"
+                return _from_message(msg, name, source, None if isinstance(jerk, int) else jerk)
+            count = msg
     except JobFileError:
         raise
     except Exception as e:  # rosbags raises its own error classes for unreadable bags
@@ -308,6 +457,19 @@ def _read_bag(path: Path, name: str, topic: str | None, message: int) -> Samples
         f"an index below {count} (the messages on {chosen})",
         str(message),
     )
+
+
+def _nth(reader: Any, conns: list, message: int) -> Any:
+    """The deserialized message of index ``message`` on the connections, or (when there are
+    fewer) the number of messages there."""
+    if not conns:  # rosbags reads every connection for none
+        return 0
+    count = 0
+    for conn, _, raw in reader.messages(connections=conns):
+        if count == message:
+            return reader.deserialize(raw, conn.msgtype)
+        count += 1
+    return count
 
 
 def _topic(name: str, topic: str | None, found: Sequence[str], every: Sequence[str]) -> str:
