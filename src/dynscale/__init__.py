@@ -72,6 +72,7 @@ _EXPORTS: dict[str, str] = {
     "with_payload": "robots",
     "Motion": "motion",
     "OutputError": "errors",
+    "Uncertainty": "uncertainty",
 }
 
 __all__ = [
@@ -106,6 +107,7 @@ __all__ = [
     "TorqueSpeed",
     "Trajectory",
     "TransmissionTorque",
+    "Uncertainty",
     "UnsupportedJointError",
     "Velocity",
     "Verification",
@@ -163,4 +165,5 @@ if TYPE_CHECKING:  # the names for type checkers and IDEs
         timing_polynomials,
     )
     from .trajectory import ConstantVelocity, RestToRest, SplineTrajectory, Trajectory
+    from .uncertainty import Uncertainty
     from .verification import Verification, verify

@@ -11,7 +11,15 @@ from .feasible import RowSets, solve_compact
 from .limits import LimitRows, limit_ratio
 from .polynomials import polyval
 
-__all__ = ["Rows", "densify", "excess", "max_excess", "solved_rows"]
+__all__ = [
+    "Rows",
+    "densify",
+    "excess",
+    "max_excess",
+    "solved_rows",
+    "stacked_coeffs",
+    "stacked_rows",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,6 +40,9 @@ class Rows:
         Limit kinds, e.g. ("torque",).
     sets : RowSets
         The row sets (compact: as many columns as the most intervals of a row).
+    vertex : ndarray of int32, shape (R,), or None
+        For robust rows (:mod:`dynscale.uncertainty`), the vertex model of each row; None
+        for the rows of one model.
     """
 
     coeffs: np.ndarray
@@ -42,6 +53,7 @@ class Rows:
     joint: np.ndarray
     kinds: tuple[str, ...]
     sets: RowSets
+    vertex: np.ndarray | None = None
 
 
 _Stacked = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple]
@@ -63,12 +75,12 @@ def _stacked(blocks: list[LimitRows]) -> _Stacked:
     # one kind (the common case): every row's index is 0, a read-only view of one value
     one = len(kinds) == 1
     kind = np.broadcast_to(np.int32(0), (n_rows,)) if one else np.empty(n_rows, dtype=np.int32)
+    if not single:
+        stacked_coeffs(blocks, c)
     start = 0
     for b, size in zip(blocks, sizes, strict=True):
-        s, n, d = b.coeffs.shape
+        s, n, _ = b.coeffs.shape
         part = slice(start, start + size)
-        if not single:
-            c[part, :d] = b.coeffs.reshape(size, d)
         np.copyto(lo[part].reshape(s, n), b.lower)  # no flat copy of a broadcast bound
         np.copyto(hi[part].reshape(s, n), b.upper)
         if not one:
@@ -77,6 +89,22 @@ def _stacked(blocks: list[LimitRows]) -> _Stacked:
         joint[part].reshape(s, n)[...] = np.arange(n)
         start += size
     return c, lo, hi, kind, sample, joint, kinds
+
+
+def stacked_coeffs(blocks: list[LimitRows], out: np.ndarray) -> None:
+    """Write the λ-coefficients of the blocks' rows into ``out`` (R, 5), zeroed, in the row
+    order of :func:`stacked_rows` (a block of lower degree leaves its top columns zero)."""
+    start = 0
+    for b in blocks:
+        s, n, d = b.coeffs.shape
+        out[start : start + s * n, :d] = b.coeffs.reshape(s * n, d)
+        start += s * n
+
+
+def stacked_rows(blocks: list[LimitRows]) -> _Stacked:
+    """The rows of all limit blocks flattened, not solved: the fields of :class:`Rows` but
+    the sets (for callers that choose rows before solving them)."""
+    return _stacked(blocks)
 
 
 def _solved(stacked: _Stacked, lam_unit: float) -> Rows:

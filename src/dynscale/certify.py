@@ -19,14 +19,17 @@ from dataclasses import replace
 import numpy as np
 
 from ._problem import check_problem
-from ._progress import reporter
+from ._progress import Reporter, reporter
 from ._rows import Rows, densify, excess, max_excess
 from .errors import InputError
 from .feasible import intersect_rows
 from .intervals import IntervalSet
+from .limits import Limit
 from .model import ElasticRobot
-from .scaling import Certificate, ScalingResult, solve_at
+from .polynomials import Model
+from .scaling import Certificate, ScalingResult, solve_at, with_nominal
 from .trajectory import Trajectory
+from .uncertainty import Uncertainty, Vertex, check_uncertainty, vertex_models
 
 __all__ = ["scale_certified"]
 
@@ -142,6 +145,7 @@ def scale_certified(
     initial_samples: int = 51,
     max_samples: int = 200_000,
     progress: bool | Callable[[str], None] = False,
+    uncertainty: Uncertainty | None = None,
 ) -> ScalingResult:
     """Feasible uniform scalings that hold on the whole continuous trajectory.
 
@@ -157,6 +161,10 @@ def scale_certified(
         Give up (``certified`` False) beyond this many samples.
     progress : bool or callable
         True prints one line per pass on stderr; a callable receives each line.
+    uncertainty : Uncertainty, optional
+        A box of parameters: the robust sets, certified like one model's (every vertex
+        model's rows are on the grids), with the nominal result, certified alike, in
+        ``nominal`` (see :func:`dynscale.scale`).
 
     Returns
     -------
@@ -174,6 +182,7 @@ def scale_certified(
     (True, 2.53588)
     """
     model, lims = check_problem(robot, trajectory, limits, model)
+    box = None if uncertainty is None else check_uncertainty(uncertainty, robot)
     if not (isinstance(rtol, float | int | np.floating) and 0 < rtol < 1):
         raise InputError(f"rtol: expected a number in (0, 1), got {rtol!r}")
     if not (isinstance(initial_samples, int | np.integer) and initial_samples >= 2):
@@ -184,6 +193,35 @@ def scale_certified(
             f"got {max_samples!r}"
         )
     say = reporter(progress)
+    if box is not None:
+        robust = _certify(
+            robot,
+            trajectory,
+            lims,
+            model,
+            rtol,
+            initial_samples,
+            max_samples,
+            say,
+            vertex_models(box, robot, model),
+        )
+        nominal = _certify(robot, trajectory, lims, model, rtol, initial_samples, max_samples, say)
+        return with_nominal(robust, nominal, box)
+    return _certify(robot, trajectory, lims, model, rtol, initial_samples, max_samples, say)
+
+
+def _certify(
+    robot: ElasticRobot,
+    trajectory: Trajectory,
+    lims: tuple[Limit, ...],
+    model: Model,
+    rtol: float,
+    initial_samples: int,
+    max_samples: int,
+    say: Reporter,
+    vertices: tuple[Vertex, ...] = (),
+) -> ScalingResult:
+    """The refinement of :func:`scale_certified` on checked inputs (of the vertex models)."""
     times = np.linspace(0.0, trajectory.duration, int(initial_samples))
     # a trajectory of samples names them (GivenSamples): in the grid, the limits hold at each
     # one exactly; beyond SAMPLE_TIMES (a 16x denser check grid of each pass would cost 10x
@@ -194,7 +232,7 @@ def scale_certified(
     history: list[tuple[int, tuple[float, ...]]] = []
     previous = None
     for iteration in range(1, _MAX_PASSES + 1):
-        result = solve_at(robot, trajectory, lims, times, model)
+        result = solve_at(robot, trajectory, lims, times, model, vertices)
         history.append((times.size, tuple(result.feasible.finite_ends.tolist())))
         # refining around the samples that set the ends halves the local spacing each pass:
         # an end that moves by less than rtol in one pass has settled
@@ -202,7 +240,7 @@ def scale_certified(
         no_ends = all(s.finite_ends.size == 0 for s in _all_sets(result))
         settled = no_ends or (previous is not None and _same_all(result, previous, rtol))
         dense_times = densify(times, DENSITY)
-        dense = solve_at(robot, trajectory, lims, dense_times, model)
+        dense = solve_at(robot, trajectory, lims, dense_times, model, vertices)
         largest, worst = _check_dense(result, dense)
         say(
             f"pass {iteration}: {times.size} samples, Λ = {result.feasible}, "

@@ -276,19 +276,64 @@ class ElasticRobot:
         # tree) and the simulation (from the model) must both keep the values of now.
         object.__setattr__(self, "model", pin.Model(self.model))
         tree = kinematic_tree(self.model)
-        n = tree.dof
+        object.__setattr__(self, "tree", tree)
+        self._set_parameters(
+            self.stiffness,
+            self.rotor_inertia,
+            self.link_friction,
+            self.motor_friction,
+            self.gravity,
+        )
+
+    def _set_parameters(
+        self,
+        stiffness: object,
+        rotor_inertia: object,
+        link_friction: object,
+        motor_friction: object,
+        gravity: object,
+    ) -> None:
+        """Check the joint parameters against ``tree`` and store them, read-only."""
+        n = self.tree.dof
         checked = {
-            "stiffness": per_joint("stiffness", self.stiffness, n, positive=True),
-            "rotor_inertia": per_joint("rotor_inertia", self.rotor_inertia, n, positive=True),
-            "link_friction": per_joint("link_friction", self.link_friction, n, nonnegative=True),
-            "motor_friction": per_joint("motor_friction", self.motor_friction, n, nonnegative=True),
-            "gravity": finite_array("gravity", self.gravity, (3,)),
+            "stiffness": per_joint("stiffness", stiffness, n, positive=True),
+            "rotor_inertia": per_joint("rotor_inertia", rotor_inertia, n, positive=True),
+            "link_friction": per_joint("link_friction", link_friction, n, nonnegative=True),
+            "motor_friction": per_joint("motor_friction", motor_friction, n, nonnegative=True),
+            "gravity": finite_array("gravity", gravity, (3,)),
         }
         for name, value in checked.items():
             value = np.array(value, dtype=float)
             value.setflags(write=False)  # frozen means frozen: no edits in place
             object.__setattr__(self, name, value)
-        object.__setattr__(self, "tree", tree)
+
+    def with_parameters(
+        self,
+        *,
+        stiffness: object = None,
+        rotor_inertia: object = None,
+        link_friction: object = None,
+        motor_friction: object = None,
+    ) -> ElasticRobot:
+        """The same links with other joint parameters (None keeps the robot's own).
+
+        The link model and its tree are shared, not copied or derived again (both are
+        read-only): cheap enough for the many models of a parameter box.
+
+        Examples
+        --------
+        >>> robot = planar_2r()
+        >>> robot.with_parameters(stiffness=[80.0, 120.0]).stiffness.tolist()
+        [80.0, 120.0]
+        """
+        new = object.__new__(ElasticRobot)
+        for name in ("model", "tree", "name"):
+            object.__setattr__(new, name, getattr(self, name))
+        given = (stiffness, rotor_inertia, link_friction, motor_friction)
+        own = (self.stiffness, self.rotor_inertia, self.link_friction, self.motor_friction)
+        k, j, fq, ft = (o if g is None else g for g, o in zip(given, own, strict=True))
+        new._set_parameters(k, j, fq, ft, self.gravity)
+        return new
 
     @property
     def dof(self) -> int:

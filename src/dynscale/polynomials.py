@@ -29,7 +29,8 @@ from .model import ElasticRobot
 from .quantities import NAMES, QUANTITIES
 
 __all__ = ["MODELS", "LambdaPolynomials", "Model", "lambda_polynomials", "polyval"]
-# Shared with dynscale._problem (not public): empty_polynomials, fill_polynomials.
+# Shared with dynscale._problem and dynscale.uncertainty (not public): empty_polynomials,
+# fill_polynomials, without_roundoff.
 
 #: The dynamics model: Spong's elastic-joint model, or the rigid one (K → ∞).
 Model = Literal["elastic", "rigid"]
@@ -105,14 +106,21 @@ def empty_polynomials(samples: int, dof: int, model: str) -> LambdaPolynomials:
 
 
 def fill_polynomials(
-    out: LambdaPolynomials, start: int, robot: ElasticRobot, derivs: np.ndarray, jets: DynamicsJets
+    out: LambdaPolynomials,
+    start: int,
+    robot: ElasticRobot,
+    derivs: np.ndarray,
+    jets: DynamicsJets,
+    *,
+    clean: bool = True,
 ) -> None:
     """Write the coefficients of samples ``start:start + S`` into ``out`` (zeroed there).
 
     ``derivs`` (5, S, n) and ``jets`` are those of these samples only, so that a caller
     can compute a long motion piece by piece and never hold its derivatives and jets
     whole. Written block by block: every temporary is one block of samples, so the time
-    per sample does not grow with S, and no extra copy is made.
+    per sample does not grow with S, and no extra copy is made. ``clean=False`` takes jets
+    that :func:`without_roundoff` cleaned already (once for robots of the same links).
     """
     reach = _reach(robot)
     fields = {name: getattr(out, name) for name in NAMES}
@@ -121,9 +129,9 @@ def fill_polynomials(
         dest = slice(start + first, start + min(first + _BLOCK, derivs.shape[1]))
         block = {name: v[dest] for name, v in fields.items()}
         d = derivs[:, rows]
-        tau, grav = _without_roundoff(
-            robot, reach, d, jets.inertial[:, rows], jets.gravity[:, rows]
-        )
+        tau, grav = jets.inertial[:, rows], jets.gravity[:, rows]
+        if clean:
+            tau, grav = _without_roundoff(robot, reach, d, tau, grav)
         _fill_block(block, robot, d, tau, grav, out.model)
 
 
@@ -181,6 +189,14 @@ def _without_roundoff(
     tau = _zero_below(tau, _ROUNDOFF_RTOL * inertia * e[2 : 2 + len(tau)])
     grav = _zero_below(grav, _ROUNDOFF_RTOL * weight * e[: len(grav)])
     return tau, grav
+
+
+def without_roundoff(robot: ElasticRobot, derivs: np.ndarray, jets: DynamicsJets) -> DynamicsJets:
+    """The jets with the entries that are round-off of their own terms set to 0, as
+    :func:`fill_polynomials` sets them (see ``_without_roundoff``): for robots that share
+    these links and jets, cleaned once and filled with ``clean=False``."""
+    tau, grav = _without_roundoff(robot, _reach(robot), derivs, jets.inertial, jets.gravity)
+    return DynamicsJets(inertial=tau, gravity=grav)
 
 
 def _zero_below(x: np.ndarray, tol: np.ndarray) -> np.ndarray:

@@ -100,15 +100,22 @@ def _table_rows(
     }
     rows.append(("λ_max set by", [_end(ends[m].get("upper"), names) for m in models]))
     rows.append(("λ_min set by", [_end(ends[m].get("lower"), names) for m in models]))
+    nominal = {m: results[m].nominal for m in models}
+    if all(r is not None for r in nominal.values()):  # robust results: the nominal beside
+        rows.append(("nominal Λ", [str(r.feasible) for r in nominal.values() if r]))
+        rows.append(
+            ("nominal λ_max", [r.format_end(r.lambda_max, "upper") for r in nominal.values() if r])
+        )
     return rows
 
 
 def end_text(end: LimitingEnd, joint_names: Sequence[str] | None = None) -> str:
     """What sets an end of Λ, e.g. "torque upper bound of joint 2 (elbow) at t = 0.45 s"."""
-    return (
+    text = (
         f"{end.kind} {end.bound} bound of {joint_label(end.joint, joint_names)} "
         f"at t = {end.time:.4g} s"
     )
+    return f"{text}, {end.vertex}" if end.vertex else text
 
 
 def _end(end: LimitingEnd | None, names: Sequence[str] | None = None) -> str:
@@ -127,7 +134,8 @@ def scaling_json(result: ScalingResult, joint_names: Sequence[str] | None = None
     (an empty Λ's reason), ``duration`` (s, T of the trajectory scaled), ``fastest_time``
     and ``slowest_time`` (s, None for +∞), ``ends`` (per finite, non-zero end of Λ:
     ``end`` lower/upper, ``lam``, the limit ``kind`` and ``bound``, ``joint`` 0-based,
-    ``joint_name``, ``time`` s of the original motion and ``sample``), ``certificate``
+    ``joint_name``, ``time`` s of the original motion, ``sample`` and, for a robust Λ, the
+    ``vertex`` model in words, else None), ``certificate``
     (``certified``, ``rtol``, ``samples``, ``check_samples``, ``max_violation``) and
     ``joint_names``.
     """
@@ -150,6 +158,7 @@ def scaling_json(result: ScalingResult, joint_names: Sequence[str] | None = None
             "joint_name": names[e.joint] if names else None,
             "time": float(e.time),
             "sample": int(e.sample),
+            "vertex": e.vertex or None,
         }
         for e in result.ends
     ]

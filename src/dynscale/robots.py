@@ -24,6 +24,7 @@ __all__ = [
     "EXAMPLE_LOADERS",
     "EXAMPLE_ROBOTS",
     "example_model",
+    "inertia_matrix",
     "last_link",
     "split_armature",
     "urdf_model",
@@ -130,9 +131,10 @@ def split_armature(model: pin.Model) -> tuple[pin.Model, np.ndarray]:
     return model, armature
 
 
-def _inertia_matrix(inertia: object) -> np.ndarray:
-    """3 (diagonal), 6 (ixx, ixy, ixz, iyy, iyz, izz as in URDF) or 3 × 3 values."""
-    arr = as_float_array("inertia", inertia)
+def inertia_matrix(inertia: object, name: str = "inertia") -> np.ndarray:
+    """3 (diagonal), 6 (ixx, ixy, ixz, iyy, iyz, izz as in URDF) or 3 × 3 values, as the
+    checked 3 × 3 matrix (messages name the argument ``name``)."""
+    arr = as_float_array(name, inertia)
     if arr.shape == (3,):
         arr = np.diag(arr)
     elif arr.shape == (6,):
@@ -140,16 +142,16 @@ def _inertia_matrix(inertia: object) -> np.ndarray:
         arr = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
     if arr.shape != (3, 3) or not np.isfinite(arr).all():
         raise InputError(
-            "inertia: expected 3 (diagonal), 6 (ixx, ixy, ixz, iyy, iyz, izz) or 3 × 3 finite "
+            f"{name}: expected 3 (diagonal), 6 (ixx, ixy, ixz, iyy, iyz, izz) or 3 × 3 finite "
             f"values, kg·m², got shape {arr.shape}"
         )
     if not np.allclose(arr, arr.T, rtol=0, atol=1e-12 * max(1.0, np.abs(arr).max())):
-        raise InputError("inertia: expected a symmetric matrix, got an asymmetric one")
+        raise InputError(f"{name}: expected a symmetric matrix, got an asymmetric one")
     eig = np.linalg.eigvalsh(arr)
     tol = 1e-12 * max(1.0, float(np.abs(eig).max()))
     if eig.min() < -tol or 2 * eig.max() > eig.sum() + tol:
         raise InputError(
-            "inertia: expected principal moments ≥ 0 that meet the triangle inequality "
+            f"{name}: expected principal moments ≥ 0 that meet the triangle inequality "
             f"(each at most the sum of the others), got {', '.join(f'{x:g}' for x in eig)}"
         )
     return arr
@@ -205,7 +207,7 @@ def with_payload(
         raise InputTypeError(f"robot: expected an ElasticRobot, got {type(robot).__name__}")
     m = positive_scalar("mass", mass)
     c = finite_array("com", com, (3,))
-    inertia_matrix = _inertia_matrix(inertia)
+    matrix = inertia_matrix(inertia)
     model = robot.model.copy()
     name = last_link(model) if frame is None else frame
     if not isinstance(name, str) or not model.existFrame(name):
@@ -214,7 +216,7 @@ def with_payload(
     f = model.frames[model.getFrameId(name)]
     if f.parentJoint == 0:
         raise InputError(f"frame: expected a link that moves, got {name!r} (fixed to the base)")
-    payload = f.placement.act(pin.Inertia(m, c, inertia_matrix))
+    payload = f.placement.act(pin.Inertia(m, c, matrix))
     model.inertias[f.parentJoint] = model.inertias[f.parentJoint] + payload
     return ElasticRobot(
         model,

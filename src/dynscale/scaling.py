@@ -21,6 +21,7 @@ from .model import ElasticRobot
 from .motion import DEFAULT_RATE, Motion, scaled_motion
 from .polynomials import LambdaPolynomials, Model, polyval
 from .trajectory import Trajectory
+from .uncertainty import Uncertainty, Vertex, check_uncertainty, robust_rows, vertex_models
 
 __all__ = ["Certificate", "LimitingEnd", "ScalingResult", "scale"]
 
@@ -47,6 +48,9 @@ class LimitingEnd:
         Which bound of the limit is reached.
     joint_name : str
         The joint's name in the model (``robot.joint_names[joint]``); "" when unknown.
+    vertex : str
+        For a robust Λ (``uncertainty=``), the vertex model whose limit it is, in words
+        (e.g. "K = 0.8 K₀, J = 1.2 J₀, payload 3 kg"); "" otherwise.
     """
 
     lam: float
@@ -57,6 +61,7 @@ class LimitingEnd:
     time: float
     bound: str
     joint_name: str = ""
+    vertex: str = ""
 
     def describe(self) -> str:
         """The limit, bound, joint (1-based number and model name) and time, in words.
@@ -72,7 +77,8 @@ class LimitingEnd:
         'torque upper bound of joint 2 at t = 0.4 s'
         """
         joint = joint_text(self.joint, self.joint_name)
-        return f"{self.kind} {self.bound} bound of {joint} at t = {self.time:.4g} s"
+        text = f"{self.kind} {self.bound} bound of {joint} at t = {self.time:.4g} s"
+        return f"{text}, {self.vertex}" if self.vertex else text
 
 
 @dataclass(frozen=True)
@@ -145,6 +151,13 @@ class ScalingResult:
     robot : ElasticRobot
     trajectory : Trajectory
         What was scaled (for :meth:`motion`).
+    uncertainty : Uncertainty or None
+        For a robust result, the parameter box Λ holds over (``feasible`` is then the
+        intersection over its vertex models, ``polynomials`` those of the nominal robot).
+    nominal : ScalingResult or None
+        For a robust result, the same scaling of the nominal robot, computed alike.
+    vertices : int
+        Vertex models intersected (1 for one model).
     """
 
     model: Model
@@ -161,6 +174,9 @@ class ScalingResult:
     certificate: Certificate = field(default_factory=Certificate)
     robot: ElasticRobot | None = field(default=None, repr=False)
     trajectory: Trajectory | None = field(default=None, repr=False)
+    uncertainty: Uncertainty | None = field(default=None, repr=False)
+    nominal: ScalingResult | None = field(default=None, repr=False)
+    vertices: int = 1
 
     def motion(self, lam: float, rate: float = DEFAULT_RATE) -> Motion:
         """The motion scaled by λ as it will run, sampled at ``rate`` Hz (see dynscale.motion)."""
@@ -237,12 +253,16 @@ class ScalingResult:
         def num(x: float) -> float | None:
             return None if np.isinf(x) else float(x)
 
-        return {
+        out = {
             "feasible": self.feasible.to_list(),
             "per_joint": [s.to_list() for s in self.per_joint],
             "lambda_max": num(self.lambda_max),
             "lambda_min": num(self.lambda_min),
         }
+        if self.uncertainty is not None and self.nominal is not None:
+            out["uncertainty"] = {**self.uncertainty.to_dict(), "vertex_models": self.vertices}
+            out["nominal"] = self.nominal.to_dict()
+        return out
 
     def __str__(self) -> str:
         lines = [
@@ -250,6 +270,13 @@ class ScalingResult:
             f"  Λ = {self.feasible}",
         ]
         lines += [f"  Λ(joint {i + 1}) = {s}" for i, s in enumerate(self.per_joint)]
+        if self.uncertainty is not None and self.nominal is not None:
+            lines.insert(1, f"  robust over {self.uncertainty} ({self.vertices} vertex models)")
+            nominal = self.nominal
+            lines.append(
+                f"  nominal Λ = {nominal.feasible}, λ_max = "
+                f"{nominal.format_end(nominal.lambda_max, 'upper')}"
+            )
         if self.success:  # ends rounded inward, within their interval: a printed λ is feasible
             lines.append(
                 f"  λ_max = {self.format_end(self.lambda_max, 'upper')} "
@@ -292,6 +319,7 @@ def scale(
     *,
     samples: int | np.ndarray = 51,
     model: Model = "elastic",
+    uncertainty: Uncertainty | None = None,
 ) -> ScalingResult:
     """All uniform time scalings λ that keep every limit met at the samples.
 
@@ -306,6 +334,11 @@ def scale(
         Number of equally spaced samples on [0, T] (endpoints included), or the times.
     model : {"elastic", "rigid"}
         Spong's elastic-joint model, or the rigid model (K → ∞).
+    uncertainty : Uncertainty, optional
+        A box of parameters: Λ is then the robust set, every λ meeting every limit for every
+        model in the box (the intersection over its vertex models, see
+        :mod:`dynscale.uncertainty`), each end naming its vertex, with the nominal result in
+        ``nominal``.
 
     Returns
     -------
@@ -322,8 +355,18 @@ def scale(
     2.5365
     """
     model, lims = check_problem(robot, trajectory, limits, model)
+    box = None if uncertainty is None else check_uncertainty(uncertainty, robot)
     times = sample_times(samples, trajectory.duration, robot.dof)
-    return solve_at(robot, trajectory, lims, times, model)
+    nominal = solve_at(robot, trajectory, lims, times, model)
+    if box is None:
+        return nominal
+    vertices = vertex_models(box, robot, model)
+    return with_nominal(solve_at(robot, trajectory, lims, times, model, vertices), nominal, box)
+
+
+def with_nominal(robust: ScalingResult, nominal: ScalingResult, box: Uncertainty) -> ScalingResult:
+    """The robust result with the box, and the nominal result and its polynomials beside it."""
+    return replace(robust, polynomials=nominal.polynomials, uncertainty=box, nominal=nominal)
 
 
 # -- the solve step: the feasible sets at given times -----------------------------------
@@ -335,14 +378,19 @@ def solve_at(
     lims: tuple[Limit, ...],
     times: np.ndarray,
     model: Model,
+    vertices: tuple[Vertex, ...] = (),
 ) -> ScalingResult:
-    """The feasible sets with every limit imposed at the given times (inputs checked)."""
-    poly = sampled_polynomials(robot, trajectory, times, model)  # checked finite
-    s = times / trajectory.duration
-    # The limits' blocks (their bound arrays) are gone before the rows are solved.
-    rows = solved_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
-    res = _result(model, trajectory.duration, times, poly, lims, rows, robot.joint_names)
-    return replace(res, robot=robot, trajectory=trajectory)
+    """The feasible sets with every limit imposed at the given times (inputs checked); with
+    ``vertices``, those of all these vertex models (the robust sets)."""
+    if vertices:
+        rows, poly = robust_rows(vertices, trajectory, lims, times, model)
+    else:
+        poly = sampled_polynomials(robot, trajectory, times, model)  # checked finite
+        s = times / trajectory.duration
+        # The limits' blocks (their bound arrays) are gone before the rows are solved.
+        rows = solved_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
+    res = _result(model, trajectory.duration, times, poly, lims, rows, robot.joint_names, vertices)
+    return replace(res, robot=robot, trajectory=trajectory, vertices=max(1, len(vertices)))
 
 
 def _result(
@@ -353,12 +401,13 @@ def _result(
     lims: tuple[Limit, ...],
     rows: Rows,
     names: tuple[str, ...],
+    vertices: tuple[Vertex, ...] = (),
 ) -> ScalingResult:
     dof = poly.torque.shape[1]
     per_joint = intersect_rows(rows.sets, rows.joint, dof)
     # Λ = ∩ Λ(i), with each end's row taken from the joints' bounds: no second sweep.
     overall = intersect_bounds(per_joint)
-    ends = _ends(overall, rows, times, names)
+    ends = _ends(overall, rows, times, names, vertices)
     success = not overall.set.is_empty
     message = "Λ is non-empty" if success else _why_empty(rows, times, per_joint)
     return ScalingResult(
@@ -376,7 +425,9 @@ def _result(
     )
 
 
-def _ends(bound, rows: Rows, times: np.ndarray, names: tuple[str, ...]) -> tuple[LimitingEnd, ...]:
+def _ends(
+    bound, rows: Rows, times: np.ndarray, names: tuple[str, ...], vertices: tuple[Vertex, ...] = ()
+) -> tuple[LimitingEnd, ...]:
     out = []
     for k, (lo, hi) in enumerate(bound.set):
         for end, lam, row, side in (
@@ -385,6 +436,10 @@ def _ends(bound, rows: Rows, times: np.ndarray, names: tuple[str, ...]) -> tuple
         ):
             if row < 0 or not np.isfinite(lam) or lam == 0:
                 continue
+            kind, joint = rows.kinds[rows.kind[row]], int(rows.joint[row])
+            vertex = ""
+            if vertices and rows.vertex is not None:
+                vertex = vertices[int(rows.vertex[row])].describe(joint, kind)
             out.append(
                 LimitingEnd(
                     float(lam),
@@ -395,6 +450,7 @@ def _ends(bound, rows: Rows, times: np.ndarray, names: tuple[str, ...]) -> tuple
                     float(times[rows.sample[row]]),
                     "upper" if side == 1 else "lower",
                     names[int(rows.joint[row])],
+                    vertex,
                 )
             )
     return tuple(out)

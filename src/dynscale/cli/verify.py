@@ -44,7 +44,10 @@ def certified_end(args: argparse.Namespace, robot, trajectory, limits) -> float:
         from ..io import load_job as read_job
 
         rtol = read_job(args.job).rtol
-    result = scale_certified(robot, trajectory, limits, model=args.model, rtol=rtol)
+    box = _uncertainty(args) if args.job is not None else None
+    result = scale_certified(
+        robot, trajectory, limits, model=args.model, rtol=rtol, uncertainty=box
+    )
     feasible = result.feasible
     end = 0.0 if feasible.is_empty else feasible.sup if args.lam == "max" else feasible.inf
     if not result.certified or not 0.0 < end < float("inf"):
@@ -57,6 +60,43 @@ def certified_end(args: argparse.Namespace, robot, trajectory, limits) -> float:
     return float(end)
 
 
+def _uncertainty(args: argparse.Namespace) -> Any:
+    """The job's parameter box (None without an [uncertainty] table)."""
+    from ..io import load_job as read_job
+
+    return read_job(args.job).uncertainty
+
+
+def corners(args: argparse.Namespace, label: str, robot, trajectory, limits) -> int:
+    """``--corners``: verify every vertex model of the job's box and random interior points."""
+    from ..corners import verify_corners
+
+    box = _uncertainty(args) if args.job is not None else None
+    if box is None:
+        raise InputError("--corners: expected a job file with an [uncertainty] table, got none")
+    result = verify_corners(
+        robot,
+        trajectory,
+        limits,
+        args.lam,
+        box,
+        interior=args.interior,
+        model=args.model,
+        samples=args.samples,
+        rtol=args.rtol,
+        ode_tolerance=args.ode_tolerance,
+        tracking_tolerance=args.tracking_tolerance,
+        mode=args.mode,
+        method=args.method,
+        progress=False,
+    )
+    if args.json:
+        emit_json({"problem": label, **result.to_dict()})
+    else:
+        emit(f"{label}: {result}")
+    return EXIT_OK if result.ok else EXIT_LIMIT
+
+
 def run(args: argparse.Namespace) -> int:
     """Simulate, check, print the verdict; exit 1 when a limit is broken or tracking fails."""
     with start_up():
@@ -65,6 +105,10 @@ def run(args: argparse.Namespace) -> int:
         label, robot, trajectory, limits = problem(args)
     if isinstance(args.lam, str):
         args.lam = certified_end(args, robot, trajectory, limits)
+    if args.corners:
+        if args.plots:
+            raise InputError("--corners: expected no --plots (figures are of one model), got both")
+        return corners(args, label, robot, trajectory, limits)
     result = verify(
         robot,
         trajectory,
@@ -113,7 +157,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--lam",
         type=lam_or_end,
         required=True,
-        help="scaling factor λ > 0, or max/min: the exact end of the certified feasible set",
+        help="scaling factor λ > 0, or max/min: the exact end of the certified feasible set "
+        "(the robust one for a job with an [uncertainty] table)",
     )
     verify.add_argument("--model", default="elastic", choices=["elastic", "rigid"])
     verify.add_argument(
@@ -144,6 +189,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         type=float,
         default=1e-6,
         help="largest link tracking error accepted, rad (default 1e-6)",
+    )
+    verify.add_argument(
+        "--corners",
+        action="store_true",
+        help="verify every vertex model of the job's [uncertainty] box and random interior "
+        "points, and report the worst ratio per limit",
+    )
+    verify.add_argument(
+        "--interior",
+        type=int,
+        default=4,
+        help="random interior points of the box with --corners (default 4)",
     )
     verify.add_argument("--json", action="store_true", help="print JSON only")
     verify.add_argument("--plots", metavar="DIR", help="write PNG figures to DIR")

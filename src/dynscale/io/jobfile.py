@@ -64,6 +64,7 @@ from ..model import ElasticRobot
 from ..polynomials import MODELS, Model
 from ..scaling import ScalingResult, scale
 from ..trajectory import PathChain, PathRestToRest, PathSpline, Trajectory, fit_path
+from ..uncertainty import Uncertainty
 from .fields import (
     JobFileError,
     JobFileTypeError,
@@ -87,6 +88,7 @@ from .tables import (
     read_positions,
     read_robot,
     read_trajectory,
+    read_uncertainty,
     robot_locked,
 )
 
@@ -142,6 +144,8 @@ class Job:
         The job file it was read from.
     positions : PositionBounds, optional
         Joint position limits: a trajectory that leaves them makes every Λ empty.
+    uncertainty : Uncertainty, optional
+        A parameter box: every Λ is then the robust one (see :func:`dynscale.scale`).
     """
 
     name: str
@@ -156,6 +160,7 @@ class Job:
     trajectory_source: str = ""
     path: Path | None = None
     positions: PositionBounds | None = None
+    uncertainty: Uncertainty | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.robot, ElasticRobot):
@@ -190,6 +195,12 @@ class Job:
             raise fail("rtol", "a relative tolerance in (0, 1), e.g. 1e-6", repr(self.rtol))
         object.__setattr__(self, "rtol", rtol)
         _check_name(self.name)
+        if self.uncertainty is not None:
+            if not isinstance(self.uncertainty, Uncertainty):
+                got = kind_of(self.uncertainty)
+                raise fail("uncertainty", "a dynscale.Uncertainty", got, typ=True)
+            with field_prefix("uncertainty."):
+                self.uncertainty.check(self.robot)
 
     def run(self, *, samples: int | None = None) -> JobResult:
         """Solve the job; see :func:`run_job`."""
@@ -219,6 +230,7 @@ class Job:
             ("trajectory", f"{traj}, T = {self.trajectory.duration:g} s"),
             ("limits", ", ".join(kinds)),
             ("models", ", ".join(self.models)),
+            *([("uncertainty", str(self.uncertainty))] if self.uncertainty is not None else []),
             ("scaling", _mode_text(self.samples, self.rtol)),
         ]
 
@@ -440,11 +452,21 @@ def _scale_all(job: Job, trajectory: Trajectory) -> dict[str, ScalingResult]:
     for model in job.models:
         if job.samples is None:
             results[model] = scale_certified(
-                job.robot, trajectory, job.limits, model=model, rtol=job.rtol
+                job.robot,
+                trajectory,
+                job.limits,
+                model=model,
+                rtol=job.rtol,
+                uncertainty=job.uncertainty,
             )
         else:
             results[model] = scale(
-                job.robot, trajectory, job.limits, samples=job.samples, model=cast(Model, model)
+                job.robot,
+                trajectory,
+                job.limits,
+                samples=job.samples,
+                model=cast(Model, model),
+                uncertainty=job.uncertainty,
             )
     return results
 
@@ -606,6 +628,8 @@ def job_from_dict(
     job_name = string("name", data["name"]) if "name" in data else name
     description = string("description", data.get("description", ""))
     rtol = number("rtol", data.get("rtol", 1e-6), positive=True)
+    uncertainty_t = optional_table(data, "uncertainty")
+    uncertainty = None if uncertainty_t is None else read_uncertainty(uncertainty_t, robot)
     return Job(
         name=job_name,
         robot=robot,
@@ -618,4 +642,5 @@ def job_from_dict(
         robot_source=source,
         trajectory_source=traj_source,
         positions=position,
+        uncertainty=uncertainty,
     )

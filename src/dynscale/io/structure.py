@@ -33,6 +33,7 @@ __all__ = [
     "TOP_KEYS",
     "TRAJECTORY_KEYS",
     "TRAJECTORY_TYPES",
+    "UNCERTAINTY_KEYS",
     "check_job_file",
     "check_structure",
     "read_job_file",
@@ -50,11 +51,23 @@ TOP_KEYS = (
     "trajectory",
     "limits",
     "payload",
+    "uncertainty",
 )
 #: Fields of [robot], [elasticity] and [payload].
 ROBOT_KEYS = ("model", "urdf", "locked_joints", "gravity")
 ELASTIC_KEYS = ("stiffness", "rotor_inertia", "link_friction", "motor_friction")
 PAYLOAD_KEYS = ("mass", "com", "inertia", "frame")
+#: Fields of [uncertainty]: the factor ranges and the payload of unknown mass.
+UNCERTAINTY_KEYS = (
+    "stiffness",
+    "rotor_inertia",
+    "motor_friction",
+    "link_friction",
+    "payload_mass",
+    "payload_com",
+    "payload_inertia",
+    "payload_frame",
+)
 #: Trajectory types of the ``[trajectory]`` table, and the fields of each.
 TRAJECTORY_TYPES = ("rest_to_rest", "constant_velocity", "spline", "samples", "path")
 TRAJECTORY_KEYS: dict[str, tuple[str, ...]] = {
@@ -115,6 +128,9 @@ def check_structure(data: Mapping[str, Any]) -> None:
         choice("robot.model", robot["model"], (*BUILTIN_ROBOTS, *EXAMPLE_ROBOTS))
     if payload is not None:
         check_keys(payload, "payload", PAYLOAD_KEYS)
+    uncertainty = optional_table(data, "uncertainty")
+    if uncertainty is not None:
+        check_keys(uncertainty, "uncertainty", UNCERTAINTY_KEYS)
     if "type" in trajectory:
         kind = choice("trajectory.type", trajectory["type"], TRAJECTORY_TYPES)
         check_keys(trajectory, "trajectory", TRAJECTORY_KEYS[kind])

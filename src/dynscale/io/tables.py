@@ -44,6 +44,7 @@ from ..trajectory import (
     given_samples,
     path_stops,
 )
+from ..uncertainty import Uncertainty
 from .fields import (
     JobFileError,
     check_keys,
@@ -72,6 +73,7 @@ __all__ = [
     "read_positions",
     "read_robot",
     "read_trajectory",
+    "read_uncertainty",
     "robot_locked",
 ]
 
@@ -210,6 +212,15 @@ def read_payload(table: dict, robot: ElasticRobot) -> tuple[ElasticRobot, str]:
         loaded = with_payload(robot, mass, com=com, inertia=inertia, frame=frame)
     where = frame or last_link(robot.model)
     return loaded, f"payload {mass:g} kg on {where}"
+
+
+def read_uncertainty(table: dict, robot: ElasticRobot) -> Uncertainty:
+    """[uncertainty]: factor ranges of K, J, Fθ, Fq and a payload of unknown mass, checked
+    against the robot (its keys checked by ``check_structure``)."""
+    with field_prefix("uncertainty."):
+        box = Uncertainty(**table)
+        box.check(robot)
+    return box
 
 
 def _elastic(table: dict, key: str, n: int, sign: str, what: str) -> np.ndarray:
