@@ -23,7 +23,9 @@ and its baseline measured in the same run, on the same data. Rows:
 * ``cli``: a job-file error, ``dynscale --help`` (time and RSS) and a warm ``dynscale scale
   examples/case1.toml``, in fresh processes (``benchmarks/bench_cli.py``);
 * ``io``: points per second read from a CSV, a ROS YAML message and a ROS 2 bag
-  (``benchmarks/bench_io.py``).
+  (``benchmarks/bench_io.py``);
+* ``robust``: robust ``scale`` and ``scale_certified`` of the Panda over a box of 32 vertex
+  models against the nominal ones, in the same run (``benchmarks/bench_robust.py``).
 
 Options: ``--quick`` (fewer repeats, growth up to 10,000 samples), ``--markdown PATH`` (also
 write the table and the machine to PATH).
@@ -450,6 +452,9 @@ def main(argv: list[str] | None = None) -> int:
 
         rows += bench_io(3 if args.quick else 7)
 
+    from bench_robust import bench_robust
+
+    rows += bench_robust(3 if args.quick else 7)
     from bench_compile import bench_compile
 
     rows += bench_compile()

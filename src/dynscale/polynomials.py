@@ -122,7 +122,7 @@ def fill_polynomials(
     per sample does not grow with S, and no extra copy is made. ``clean=False`` takes jets
     that :func:`without_roundoff` cleaned already (once for robots of the same links).
     """
-    reach = _reach(robot)
+    reach = _reach(robot) if clean else np.zeros(0)
     fields = {name: getattr(out, name) for name in NAMES}
     for first in range(0, derivs.shape[1], _BLOCK):
         rows = slice(first, first + _BLOCK)

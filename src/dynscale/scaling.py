@@ -21,7 +21,14 @@ from .model import ElasticRobot
 from .motion import DEFAULT_RATE, Motion, scaled_motion
 from .polynomials import LambdaPolynomials, Model, polyval
 from .trajectory import Trajectory
-from .uncertainty import Uncertainty, Vertex, check_uncertainty, robust_rows, vertex_models
+from .uncertainty import (
+    Uncertainty,
+    Vertex,
+    check_uncertainty,
+    nominal_vertex,
+    robust_rows,
+    vertex_models,
+)
 
 __all__ = ["Certificate", "LimitingEnd", "ScalingResult", "scale"]
 
@@ -361,7 +368,13 @@ def scale(
     if box is None:
         return nominal
     vertices = vertex_models(box, robot, model)
-    return with_nominal(solve_at(robot, trajectory, lims, times, model, vertices), nominal, box)
+    inside = nominal_vertex(box, robot, vertices)
+    if inside is None:
+        robust = solve_at(robot, trajectory, lims, times, model, vertices)
+    else:  # the nominal model's rows, solved already, bound the robust sets: reused
+        known = (nominal.rows, nominal.polynomials)
+        robust = solve_at(robot, trajectory, lims, times, model, (inside, *vertices), known)
+    return with_nominal(robust, nominal, box)
 
 
 def with_nominal(robust: ScalingResult, nominal: ScalingResult, box: Uncertainty) -> ScalingResult:
@@ -379,18 +392,23 @@ def solve_at(
     times: np.ndarray,
     model: Model,
     vertices: tuple[Vertex, ...] = (),
+    known: tuple[Rows, LambdaPolynomials] | None = None,
 ) -> ScalingResult:
     """The feasible sets with every limit imposed at the given times (inputs checked); with
-    ``vertices``, those of all these vertex models (the robust sets)."""
+    ``vertices``, those of all these vertex models (the robust sets), ``known`` the rows and
+    polynomials of the first when they are solved already (see
+    :func:`dynscale.uncertainty.robust_rows`; the first is then not counted in
+    ``vertices``)."""
     if vertices:
-        rows, poly = robust_rows(vertices, trajectory, lims, times, model)
+        rows, poly = robust_rows(vertices, trajectory, lims, times, model, known)
     else:
         poly = sampled_polynomials(robot, trajectory, times, model)  # checked finite
         s = times / trajectory.duration
         # The limits' blocks (their bound arrays) are gone before the rows are solved.
         rows = solved_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
     res = _result(model, trajectory.duration, times, poly, lims, rows, robot.joint_names, vertices)
-    return replace(res, robot=robot, trajectory=trajectory, vertices=max(1, len(vertices)))
+    count = max(1, len(vertices) - (known is not None))
+    return replace(res, robot=robot, trajectory=trajectory, vertices=count)
 
 
 def _result(

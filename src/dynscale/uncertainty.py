@@ -64,6 +64,7 @@ __all__ = [
     "Vertex",
     "check_uncertainty",
     "interior_model",
+    "nominal_vertex",
     "robust_rows",
     "vertex_models",
 ]
@@ -365,8 +366,8 @@ def vertex_models(box: Uncertainty, robot: ElasticRobot, model: Model) -> tuple[
 
     A kind whose range is a single value, scales a parameter that is zero, or (K) does not
     enter the model contributes one corner: the box ``[1, 1]`` everywhere is the robot itself.
+    The box must fit the robot (:func:`check_uncertainty`).
     """
-    box.check(robot)
     dof = robot.dof
     kinds = [k for k in (*FACTOR_KINDS, "payload_mass") if _active(box, robot, k, model)]
     masses = (0.0, 0.0) if box.payload_mass is None else tuple(map(float, box.payload_mass))
@@ -395,8 +396,23 @@ def vertex_models(box: Uncertainty, robot: ElasticRobot, model: Model) -> tuple[
 # -- the robust rows -------------------------------------------------------------------------
 
 #: Rows of all vertex models held at once while choosing which to solve (bounds the memory:
-#: 8 MB of coefficients).
-_PIECE_ROWS = 200_000
+#: 24 MB of coefficients).
+_PIECE_ROWS = 600_000
+
+
+def nominal_vertex(
+    box: Uncertainty, robot: ElasticRobot, vertices: tuple[Vertex, ...]
+) -> Vertex | None:
+    """The nominal robot as a model of the box (every factor 1, no payload), or None when
+    the box does not hold it: its Λ then bounds the robust one like a vertex's does."""
+    ranges = [box.factors(k, robot.dof) for k in FACTOR_KINDS]
+    if not all(np.all((f[:, 0] <= 1.0) & (1.0 <= f[:, 1])) for f in ranges):
+        return None
+    if box.payload_mass is not None and box.payload_mass[0] > 0:
+        return None
+    kinds = vertices[0].high if vertices else {}
+    ones = {k: np.ones(robot.dof) for k in FACTOR_KINDS}
+    return Vertex(robot, dict.fromkeys(kinds, False), ones, 0.0, robot)
 
 
 def robust_rows(
@@ -405,21 +421,25 @@ def robust_rows(
     lims: tuple[Limit, ...],
     times: np.ndarray,
     model: Model,
+    first: tuple[Rows, LambdaPolynomials] | None = None,
 ) -> tuple[Rows, LambdaPolynomials]:
     """The rows of every vertex model at the times, solved, but those implied by others;
-    and the polynomials of the first (heaviest) vertex.
+    and the polynomials of the first vertex.
 
-    The first vertex's rows are all solved (as :func:`dynscale.scale` solves one model's):
-    its per-joint sets bound the robust ones, Λ(i) ⊂ (0, B_i]. The other vertices' rows are
+    The first vertex's rows are all solved (as :func:`dynscale.scale` solves one model's;
+    ``first`` gives them when they are solved already, e.g. the nominal model's): its
+    per-joint sets bound the robust ones, Λ(i) ⊂ (0, B_i]. The other vertices' rows are
     computed piece by piece (the jets once per payload mass) and a row is solved only where
     :func:`_needed` cannot show it implied on [0, B_i]. ``rows.vertex`` tells each row's
     vertex.
     """
-    first = vertices[0]
-    dof = first.robot.dof
+    dof = vertices[0].robot.dof
     s = times / trajectory.duration
-    poly = sampled_polynomials(first.robot, trajectory, times, model)
-    rows = solved_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
+    if first is None:
+        poly = sampled_polynomials(vertices[0].robot, trajectory, times, model)
+        rows = solved_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
+    else:
+        rows, poly = first
     first_rows = _with_vertex(rows, np.zeros(rows.coeffs.shape[0], dtype=np.int32))
     if len(vertices) == 1:
         return first_rows, poly
@@ -557,18 +577,28 @@ def _needed_kernel(c, w, lower, upper, reach, keep):
                 bottom[r] = v
     for v in range(n_v):
         for r in range(n_r):
-            below_upper = True
-            above_lower = True
-            under_top = v != top[r]
-            over_bottom = v != bottom[r]
-            for i in range(k):
-                x = b[v, r, i]
-                below_upper &= x <= upper[r]
-                above_lower &= x >= lower[r]
-                under_top &= x <= b[top[r], r, i]
-                over_bottom &= x >= b[bottom[r], r, i]
-            implied = (below_upper or under_top) and (above_lower or over_bottom)
-            keep[v, r] = reach[r] > 0.0 and not implied
+            keep[v, r] = reach[r] > 0.0 and not (
+                _side(b, v, r, top[r], upper[r], 1.0) and _side(b, v, r, bottom[r], lower[r], -1.0)
+            )
+
+
+@njit(inline="always")
+def _side(b, v, r, extreme, bound, sign):
+    """Whether row (v, r)'s bound on one side (upper: sign 1, lower: -1) is implied: every
+    Bernstein coefficient within the bound, or within the extreme vertex's (v not it)."""
+    within = True
+    for i in range(b.shape[2]):
+        if sign * b[v, r, i] > sign * bound:
+            within = False
+            break
+    if within:
+        return True
+    if v == extreme:
+        return False
+    for i in range(b.shape[2]):
+        if sign * b[v, r, i] > sign * b[extreme, r, i]:
+            return False
+    return True
 
 
 def _joined(first: Rows, parts: list[tuple[np.ndarray, ...]], lam_unit: float) -> Rows:

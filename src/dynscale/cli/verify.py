@@ -60,6 +60,19 @@ def certified_end(args: argparse.Namespace, robot, trajectory, limits) -> float:
     return float(end)
 
 
+def _options(args: argparse.Namespace) -> dict[str, Any]:
+    """The keyword arguments of :func:`dynscale.verify` the options give."""
+    return {
+        "model": args.model,
+        "samples": args.samples,
+        "rtol": args.rtol,
+        "ode_tolerance": args.ode_tolerance,
+        "tracking_tolerance": args.tracking_tolerance,
+        "mode": args.mode,
+        "method": args.method,
+    }
+
+
 def _uncertainty(args: argparse.Namespace) -> Any:
     """The job's parameter box (None without an [uncertainty] table)."""
     from ..io import load_job as read_job
@@ -74,21 +87,9 @@ def corners(args: argparse.Namespace, label: str, robot, trajectory, limits) -> 
     box = _uncertainty(args) if args.job is not None else None
     if box is None:
         raise InputError("--corners: expected a job file with an [uncertainty] table, got none")
+    options = {**_options(args), "progress": False}
     result = verify_corners(
-        robot,
-        trajectory,
-        limits,
-        args.lam,
-        box,
-        interior=args.interior,
-        model=args.model,
-        samples=args.samples,
-        rtol=args.rtol,
-        ode_tolerance=args.ode_tolerance,
-        tracking_tolerance=args.tracking_tolerance,
-        mode=args.mode,
-        method=args.method,
-        progress=False,
+        robot, trajectory, limits, args.lam, box, interior=args.interior, **options
     )
     if args.json:
         emit_json({"problem": label, **result.to_dict()})
@@ -109,20 +110,8 @@ def run(args: argparse.Namespace) -> int:
         if args.plots:
             raise InputError("--corners: expected no --plots (figures are of one model), got both")
         return corners(args, label, robot, trajectory, limits)
-    result = verify(
-        robot,
-        trajectory,
-        limits,
-        args.lam,
-        model=args.model,
-        samples=args.samples,
-        rtol=args.rtol,
-        ode_tolerance=args.ode_tolerance,
-        tracking_tolerance=args.tracking_tolerance,
-        mode=args.mode,
-        method=args.method,
-        progress=False if args.quiet else None,
-    )
+    progress = False if args.quiet else None
+    result = verify(robot, trajectory, limits, args.lam, **_options(args), progress=progress)
     out = {"problem": label, **result.to_dict()}
     if args.plots:
         from ..plots import verification_figures

@@ -1,0 +1,133 @@
+"""Benchmark rows of robust scaling: a parameter box of 32 vertex models against one model.
+
+``python benchmarks/bench_robust.py`` prints the rows; :func:`bench_robust` returns them as
+``run.Row`` objects for ``benchmarks/run.py``. The robot is the Panda of
+``examples/panda.toml`` with viscous friction added on both sides (Fq = Fθ = 0.5 N·m·s/rad,
+so that every kind of the box changes the limits: 2^5 = 32 vertex models); the box is
+K ±20 %, J ±10 %, Fθ and Fq ±20 % and a 0-3 kg payload. In the same run, interleaved:
+``scale`` at 1000 samples and ``scale_certified`` (a job file's default), each robust (the
+nominal result beside it included) against the nominal one alone. Before timing, the robust
+Λ is checked against the intersection of the 32 vertex models' Λ, each scaled on its own.
+Target (issue 21): robust ``scale`` at most 8× the nominal one.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+TARGET = 8.0
+SAMPLES = 1000
+
+
+def problem():
+    """(robot, trajectory, limits, box) of the bench."""
+    import dynscale
+    from dynscale.io import load_job
+
+    job = load_job(ROOT / "examples" / "panda.toml")
+    robot = job.robot.with_parameters(link_friction=0.5, motor_friction=0.5)
+    box = dynscale.Uncertainty(
+        stiffness=[0.8, 1.2],
+        rotor_inertia=[0.9, 1.1],
+        motor_friction=[0.8, 1.2],
+        link_friction=[0.8, 1.2],
+        payload_mass=[0.0, 3.0],
+        payload_com=[0.0, 0.0, 0.207],
+        payload_frame="panda_link7",
+    )
+    return robot, job.trajectory, job.limits, box
+
+
+def check(robot, traj, limits, box) -> tuple[float, float, int, int]:
+    """Robust λ_max, nominal λ_max, rows solved and all vertex rows; refuses a robust Λ that
+    is not the intersection of the vertex models' Λ."""
+    import dynscale
+    from dynscale.uncertainty import vertex_models
+
+    robust = dynscale.scale(robot, traj, limits, samples=SAMPLES, uncertainty=box)
+    vertices = vertex_models(box, robot, "elastic")
+    assert len(vertices) == 32 == robust.vertices
+    want = dynscale.IntervalSet.positive()
+    for v in vertices:
+        want = want & dynscale.scale(v.robot, traj, limits, samples=SAMPLES).feasible
+    got = np.r_[robust.feasible.lo, robust.feasible.hi]
+    assert np.allclose(got, np.r_[want.lo, want.hi], rtol=1e-12, atol=0), (robust.feasible, want)
+    assert robust.nominal is not None
+    return (
+        robust.lambda_max,
+        robust.nominal.lambda_max,
+        robust.rows.coeffs.shape[0],
+        (32 * robust.nominal.rows.coeffs.shape[0]),
+    )
+
+
+def measure(repeats: int) -> dict[str, tuple[float, float]]:
+    """Median seconds (robust, nominal) of each row, interleaved run by run."""
+    import dynscale
+
+    robot, traj, limits, box = problem()
+    calls = {
+        "scale": (
+            lambda: dynscale.scale(robot, traj, limits, samples=SAMPLES, uncertainty=box),
+            lambda: dynscale.scale(robot, traj, limits, samples=SAMPLES),
+        ),
+        "scale_certified": (
+            lambda: dynscale.scale_certified(robot, traj, limits, uncertainty=box),
+            lambda: dynscale.scale_certified(robot, traj, limits),
+        ),
+    }
+    out = {}
+    for name, (robust, nominal) in calls.items():
+        robust(), nominal()  # warm
+        times: tuple[list[float], list[float]] = ([], [])
+        for _ in range(repeats):
+            for k, fn in enumerate((robust, nominal)):
+                start = time.perf_counter()
+                fn()
+                times[k].append(time.perf_counter() - start)
+        out[name] = (float(np.median(times[0])), float(np.median(times[1])))
+    return out
+
+
+def bench_robust(repeats: int = 5) -> list:
+    """The rows for ``benchmarks/run.py``."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from run import Row, fmt_time
+
+    robot, traj, limits, box = problem()
+    robust_max, nominal_max, solved, rows = check(robot, traj, limits, box)
+    out = []
+    for name, (robust, nominal) in measure(repeats).items():
+        ratio = robust / nominal
+        where = f"{SAMPLES} samples" if name == "scale" else "certified"
+        out.append(
+            Row(
+                f"robust {name}: Panda, 32 vertex models, {where}",
+                fmt_time(robust),
+                f"{fmt_time(nominal)} (nominal)",
+                f"{ratio:.1f}×",
+                f"≤ {TARGET:g}× nominal" if name == "scale" else "—",
+                ratio <= TARGET if name == "scale" else True,
+                f"λ_max {robust_max:.6g} robust, {nominal_max:.6g} nominal; {solved:,} of "
+                f"{rows:,} vertex rows solved at {SAMPLES} samples (the rest implied); median "
+                f"of {repeats}, interleaved",
+            )
+        )
+    return out
+
+
+def main() -> int:
+    sys.path.insert(0, str(Path(__file__).parent))
+    from run import table
+
+    print(table(bench_robust()))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,161 @@
+"""Robust scaling from job files and the command line: the [uncertainty] table, scale's text
+and JSON with the nominal beside, ``verify --corners``, and bad input (exit status 2), the
+command line run as a subprocess."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dynscale as ds
+from dynscale.io import load_job
+
+JOB = """
+name = "arm_box"
+models = ["elastic"]
+[robot]
+model = "planar_2r"
+gravity = true
+[elasticity]
+stiffness = [100, 80]
+rotor_inertia = [0.05, 0.04]
+link_friction = [0.3, 0.2]
+motor_friction = [0.2, 0.4]
+[trajectory]
+type = "rest_to_rest"
+units = "deg"
+q0 = [-90, 0]
+qf = [30, 60]
+duration = 1.0
+[limits]
+torque = [90, 40]
+motor_velocity = [6, 8]
+"""
+BOX = """
+[uncertainty]
+stiffness = [[0.8, 1.2], [0.7, 1.1]]
+rotor_inertia = [0.9, 1.1]
+payload_mass = [0.0, 1.5]
+payload_com = [0.25, 0.0, 0.0]
+"""
+
+
+def _run(*argv: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "dynscale.cli", *argv],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+
+
+@pytest.fixture(scope="module")
+def job_file(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("box") / "arm_box.toml"
+    path.write_text(JOB + BOX)
+    return path
+
+
+def test_job_file_box_is_the_python_box(job_file):
+    job = load_job(job_file)
+    box = ds.Uncertainty(
+        stiffness=[[0.8, 1.2], [0.7, 1.1]],
+        rotor_inertia=[0.9, 1.1],
+        payload_mass=[0, 1.5],
+        payload_com=[0.25, 0, 0],
+    )
+    got = job.run()["elastic"]
+    want = ds.scale_certified(job.robot, job.trajectory, job.limits, uncertainty=box)
+    assert got.certified and got.vertices == 8
+    np.testing.assert_array_equal(got.feasible.hi, want.feasible.hi)
+    assert ("uncertainty", str(box)) in job.summary()
+
+
+def test_scale_prints_robust_and_nominal(job_file):
+    proc = _run("scale", str(job_file), "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)["cases"]["arm_box"]["elastic"]
+    assert out["uncertainty"]["vertex_models"] == 8
+    assert out["uncertainty"]["payload_mass"] == [0.0, 1.5]
+    assert out["lambda_max"] < out["nominal"]["lambda_max"]
+    upper = [e for e in out["ends"] if e["end"] == "upper"][-1]
+    assert "payload 1.5 kg" in upper["vertex"] or "K = " in upper["vertex"], upper
+    text = _run("scale", str(job_file))
+    assert text.returncode == 0, text.stderr
+    assert "nominal λ_max" in text.stdout and "uncertainty: K ∈ (" in text.stdout
+
+
+def test_verify_corners_holds_at_the_robust_max_and_not_beyond(job_file):
+    proc = _run("verify", str(job_file), "--lam", "max", "--corners", "--samples", "401")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "OK (8 vertex models, 4 interior points" in proc.stdout
+    job = load_job(job_file)
+    robust = job.run()["elastic"]
+    lam = 1.02 * robust.lambda_max  # faster than robust, still within the nominal Λ
+    assert lam < robust.nominal.lambda_max
+    nominal = ds.verify(job.robot, job.trajectory, job.limits, lam, samples=401)
+    assert nominal.ok  # the nominal model alone does not see it
+    proc = _run("verify", str(job_file), "--lam", repr(lam), "--corners", "--samples", "401")
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    data = json.loads(
+        _run("verify", str(job_file), "--lam", repr(lam), "--corners", "--json").stdout
+    )
+    assert not data["ok"] and data["max_ratio"] > 1.0
+    worst = max(data["worst"].values(), key=lambda w: w["ratio"])
+    assert worst["model"].startswith("vertex")
+
+
+@pytest.mark.parametrize(
+    ("table", "message"),
+    [
+        ("stiffness = [1.2, 0.8]", "uncertainty.stiffness: expected ranges with lo <= hi"),
+        ("stiffness = [[1, 1], [1, 1], [1, 1]]", "uncertainty.stiffness: expected 1 or 2 ranges"),
+        ("rotor_inertia = 'high'", "uncertainty.rotor_inertia: expected numbers"),
+        (
+            "payload_mass = [0, 1]\npayload_com = [[0, 0, 0], [0.2, 0, 0]]",
+            "uncertainty.payload_com: expected one centre of mass",
+        ),
+        ("payload_mass = [0, 1]\npayload_frame = 'hand'", "uncertainty.payload_frame: expected"),
+        ("mass = [0, 1]", "uncertainty.mass: unknown field"),
+    ],
+)
+def test_bad_tables_exit_2_naming_the_field(tmp_path, table, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(JOB + "[uncertainty]\n" + table + "\n")
+    proc = _run("scale", str(path))
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr, proc.stderr
+    assert proc.stderr.count("\n") == 1
+
+
+def test_corners_needs_a_box(tmp_path):
+    path = tmp_path / "plain.toml"
+    path.write_text(JOB)
+    proc = _run("verify", str(path), "--lam", "0.5", "--corners")
+    assert proc.returncode == 2
+    assert "--corners: expected a job file with an [uncertainty] table" in proc.stderr
+
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("example", "nominal", "robust"),
+    [("panda_uncertain.toml", 0.905135, 0.609552), ("ur5_uncertain.toml", 1.10376, 0.963986)],
+)
+def test_uncertain_examples_hold_at_every_corner(example, nominal, robust):
+    """The numbers of examples/README.md, and verify --corners at the robust λ_max."""
+    proc = _run("scale", str(EXAMPLES / example), "--json")
+    assert proc.returncode == 0, proc.stderr
+    (case,) = json.loads(proc.stdout)["cases"].values()
+    assert case["elastic"]["lambda_max"] == pytest.approx(robust, rel=2e-6)
+    assert case["elastic"]["nominal"]["lambda_max"] == pytest.approx(nominal, rel=2e-6)
+    proc = _run("verify", str(EXAMPLES / example), "--lam", "max", "--corners", "--samples", "2001")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "OK (8 vertex models, 4 interior points" in proc.stdout
