@@ -93,11 +93,16 @@ def _stacked(blocks: list[LimitRows]) -> _Stacked:
 
 def stacked_coeffs(blocks: list[LimitRows], out: np.ndarray) -> None:
     """Write the λ-coefficients of the blocks' rows into ``out`` (R, 5), zeroed, in the row
-    order of :func:`stacked_rows` (a block of lower degree leaves its top columns zero)."""
+    order of :func:`stacked_rows` (a block of lower degree leaves its top columns zero).
+
+    ``out`` may be any (R, 5) view, e.g. the transpose of coefficient planes (5, R): each
+    block is copied in one pass, plane by plane where both are stored so."""
     start = 0
     for b in blocks:
         s, n, d = b.coeffs.shape
-        out[start : start + s * n, :d] = b.coeffs.reshape(s * n, d)
+        part = out[start : start + s * n].view()
+        part.shape = (s, n, out.shape[1])  # a view of out (raises rather than copy)
+        np.copyto(part[..., :d], b.coeffs)
         start += s * n
 
 

@@ -495,8 +495,9 @@ def _kept_rows(
         blocks = [r for lim in lims for r in lim.rows(poly, s[piece])]
         if k == 0:  # the rows' bounds, samples and joints: the same for every vertex
             stacked = stacked_rows(blocks)
-            c = np.zeros((len(vertices), *stacked[0].shape))
-        stacked_coeffs(blocks, c[k])
+            # coefficient planes (V, 5, R): the blocks' planes are copied whole
+            c = np.zeros((len(vertices), stacked[0].shape[1], stacked[0].shape[0]))
+        stacked_coeffs(blocks, c[k].T)
     if not np.isfinite(c).all():
         for v in vertices:  # which vertex overflows, said as for one model
             poly = empty_polynomials(derivs.shape[1], v.robot.dof, model)
@@ -507,7 +508,7 @@ def _kept_rows(
     keep[0] = False  # the first vertex's rows are solved already
     v_idx, r_idx = np.nonzero(keep)
     return (
-        c[v_idx, r_idx],
+        c[v_idx, :, r_idx],
         lower[r_idx],
         upper[r_idx],
         kind[r_idx],
@@ -518,8 +519,9 @@ def _kept_rows(
 
 
 def _needed(c: np.ndarray, lower: np.ndarray, upper: np.ndarray, reach: np.ndarray) -> np.ndarray:
-    """Which rows (V, R) of the vertices must be solved: not those whose both bounds are
-    implied on [0, B] (B = ``reach`` of each row's joint).
+    """Which rows (V, R) of the vertices must be solved, of the coefficient planes ``c``
+    (V, D + 1, R): not those whose both bounds are implied on [0, B] (B = ``reach`` of each
+    row's joint).
 
     A polynomial whose Bernstein coefficients on [0, B] are all ≥ 0 is ≥ 0 there. So a row's
     upper bound is implied where its coefficients are all ≤ the bound (never reached), or
@@ -528,8 +530,8 @@ def _needed(c: np.ndarray, lower: np.ndarray, upper: np.ndarray, reach: np.ndarr
     bound likewise. For B = ∞ the same holds of the coefficients in powers of λ. Joints
     whose first vertex has an empty set (B = 0) need no other row.
     """
-    keep = np.empty(c.shape[:2], dtype=np.bool_)
-    w = _bernstein_matrix(c.shape[-1] - 1)
+    keep = np.empty((c.shape[0], c.shape[2]), dtype=np.bool_)
+    w = _bernstein_matrix(c.shape[1] - 1)
     lower = np.ascontiguousarray(lower, dtype=float)
     upper = np.ascontiguousarray(upper, dtype=float)
     reach = np.ascontiguousarray(reach, dtype=float)
@@ -548,55 +550,57 @@ def _bernstein_matrix(degree: int) -> np.ndarray:
 
 @njit()
 def _needed_kernel(c, w, lower, upper, reach, keep):
-    """:func:`_needed` on the coefficients ``c`` (V, R, D + 1): their Bernstein coefficients
-    b = w (c_j B^j) on [0, B] (c itself for B = ∞), then the tests against the bounds and
-    against the vertices largest and smallest at B (the last Bernstein coefficient)."""
-    n_v, n_r, k = c.shape
-    b = np.empty_like(c)
-    for v in range(n_v):
-        for r in range(n_r):
-            big = reach[r]
-            if not np.isfinite(big):
-                for i in range(k):
-                    b[v, r, i] = c[v, r, i]
-                continue
+    """:func:`_needed` on the coefficient planes ``c`` (V, D + 1, R), row by row: the
+    Bernstein coefficients of every vertex on [0, B] (c itself for B = ∞), then the tests
+    against the bounds and against the vertices largest and smallest at B (the last
+    Bernstein coefficient)."""
+    n_v, k, n_r = c.shape
+    b = np.empty((n_v, k))
+    for r in range(n_r):
+        big = reach[r]
+        if big <= 0.0:
+            for v in range(n_v):
+                keep[v, r] = False
+            continue
+        finite = np.isfinite(big)
+        top = 0
+        bottom = 0
+        for v in range(n_v):
             for i in range(k):
+                if not finite:
+                    b[v, i] = c[v, i, r]
+                    continue
                 acc = 0.0
                 p = 1.0
                 for j in range(i + 1):
-                    acc += w[i, j] * c[v, r, j] * p
+                    acc += w[i, j] * c[v, j, r] * p
                     p *= big
-                b[v, r, i] = acc
-    top = np.zeros(n_r, dtype=np.int64)
-    bottom = np.zeros(n_r, dtype=np.int64)
-    for v in range(1, n_v):
-        for r in range(n_r):
-            if b[v, r, k - 1] > b[top[r], r, k - 1]:
-                top[r] = v
-            if b[v, r, k - 1] < b[bottom[r], r, k - 1]:
-                bottom[r] = v
-    for v in range(n_v):
-        for r in range(n_r):
-            keep[v, r] = reach[r] > 0.0 and not (
-                _side(b, v, r, top[r], upper[r], 1.0) and _side(b, v, r, bottom[r], lower[r], -1.0)
+                b[v, i] = acc
+            if b[v, k - 1] > b[top, k - 1]:
+                top = v
+            if b[v, k - 1] < b[bottom, k - 1]:
+                bottom = v
+        for v in range(n_v):
+            keep[v, r] = not (
+                _side(b, v, top, upper[r], 1.0) and _side(b, v, bottom, lower[r], -1.0)
             )
 
 
 @njit(inline="always")
-def _side(b, v, r, extreme, bound, sign):
-    """Whether row (v, r)'s bound on one side (upper: sign 1, lower: -1) is implied: every
+def _side(b, v, extreme, bound, sign):
+    """Whether vertex v's bound on one side (upper: sign 1, lower: -1) is implied: every
     Bernstein coefficient within the bound, or within the extreme vertex's (v not it)."""
     within = True
-    for i in range(b.shape[2]):
-        if sign * b[v, r, i] > sign * bound:
+    for i in range(b.shape[1]):
+        if sign * b[v, i] > sign * bound:
             within = False
             break
     if within:
         return True
     if v == extreme:
         return False
-    for i in range(b.shape[2]):
-        if sign * b[v, r, i] > sign * b[extreme, r, i]:
+    for i in range(b.shape[1]):
+        if sign * b[v, i] > sign * b[extreme, i]:
             return False
     return True
 
