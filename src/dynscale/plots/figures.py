@@ -403,9 +403,21 @@ def job_figures(
     return written
 
 
+def _with_nominal(results: Mapping[str, ScalingResult]) -> dict[str, ScalingResult]:
+    """The results, each robust one (over a parameter box) with its nominal beside it."""
+    out = {}
+    for m, r in results.items():
+        if r.nominal is None:
+            out[m] = r
+        else:
+            out[f"{m}, robust"], out[f"{m}, nominal"] = r, r.nominal
+    return out
+
+
 def _sets_figure(
     results: Mapping[str, ScalingResult], title: str, names: Sequence[str] | None
 ) -> Figure:
+    results = _with_nominal(results)
     rows = len(next(iter(results.values())).per_joint) + 1
     height = max(FIGSIZE[1], 1.2 + 0.3 * len(results) * rows)
     fig = new_figure((FIGSIZE[0], height))
