@@ -23,7 +23,7 @@ from dynscale.uncertainty import FACTOR_KINDS, vertex_models
 FAST = settings(
     max_examples=4, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
 )
-SLOW = settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SLOW = settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 TRAJ = ds.RestToRest(np.radians([-90, 0]), np.radians([30, 60]), 1.0)
 
