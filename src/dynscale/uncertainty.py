@@ -22,12 +22,13 @@ kinds) hold every joint's corners: robust Λ = ∩ over the vertex models of the
 A range of the payload's centre of mass is not multi-affine (it enters the inertia
 quadratically, m c cᵀ) and is refused.
 
-The solve (:func:`robust_rows`) first solves one vertex model, the *heaviest* (K low, J, Fθ,
-Fq and m high), whose per-joint sets bound the robust ones: Λ(i) ⊂ (0, B_i]. A row of another
-vertex model is left out before the root solves when, on [0, B_i], each of its bounds is
-either never reached or implied by another vertex's row of the same (limit, sample, joint):
-its Bernstein coefficients on [0, B_i] lie below (above) the other's, which is then the larger
-(smaller) polynomial on the whole of [0, B_i].
+The solve (:func:`robust_rows`) first solves one model of the box, whose per-joint sets bound
+the robust ones, Λ(i) ⊂ (0, B_i]: the nominal robot when the box holds it (:func:`dynscale.scale`
+has solved it already, for the result beside the robust one), else the *heaviest* vertex
+(K low, J, Fθ, Fq and m high). A row of a vertex model is left out before the root solves
+when, on [0, B_i], each of its bounds is either never reached or implied by another model's
+row of the same (limit, sample, joint): its Bernstein coefficients on [0, B_i] lie below
+(above) the other's, which is then the larger (smaller) polynomial on the whole of [0, B_i].
 """
 
 from __future__ import annotations
