@@ -34,7 +34,7 @@ row of the same (limit, sample, joint): its Bernstein coefficients on [0, B_i] l
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from math import comb
 from typing import Any
 
@@ -441,7 +441,7 @@ def robust_rows(
         rows = solved_rows([r for lim in lims for r in lim.rows(poly, s)], trajectory.duration)
     else:
         rows, poly = first
-    first_rows = _with_vertex(rows, np.zeros(rows.coeffs.shape[0], dtype=np.int32))
+    first_rows = replace(rows, vertex=np.zeros(rows.coeffs.shape[0], dtype=np.int32))
     if len(vertices) == 1:
         return first_rows, poly
     bounds = intersect_rows(rows.sets, rows.joint, dof)
@@ -453,20 +453,6 @@ def robust_rows(
         for start in range(0, times.size, step)
     ]
     return _joined(first_rows, parts, trajectory.duration), poly
-
-
-def _with_vertex(rows: Rows, vertex: np.ndarray) -> Rows:
-    return Rows(
-        rows.coeffs,
-        rows.lower,
-        rows.upper,
-        rows.kind,
-        rows.sample,
-        rows.joint,
-        rows.kinds,
-        rows.sets,
-        vertex,
-    )
 
 
 def _kept_rows(
