@@ -27,7 +27,7 @@ SAMPLES = 1000
 def problem():
     """(robot, trajectory, limits, box) of the bench."""
     import dynscale
-    from dynscale.io import load_job
+    from dynscale.jobs import load_job
 
     job = load_job(ROOT / "examples" / "panda.toml")
     robot = job.robot.with_parameters(link_friction=0.5, motor_friction=0.5)

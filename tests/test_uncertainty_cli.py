@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import dynscale as ds
-from dynscale.io import load_job
+from dynscale.jobs import load_job
 
 JOB = """
 name = "arm_box"

@@ -168,9 +168,9 @@ def verify_corners(
     box = check_uncertainty(uncertainty, robot)
     positive_scalar("lam", lam)
     if isinstance(interior, bool) or not isinstance(interior, int | np.integer) or interior < 0:
-        raise InputError(f"interior: expected an int >= 0, got {interior!r}")
+        raise InputError(f"interior: expected an int >= 0, got {interior!r}", field="interior")
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
-        raise InputError(f"seed: expected an int, got {seed!r}")
+        raise InputError(f"seed: expected an int, got {seed!r}", field="seed")
     models = [
         (f"vertex {k + 1} ({v.label})", v.robot)
         for k, v in enumerate(vertex_models(box, robot, checked_model))

@@ -17,7 +17,7 @@ import sys
 import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -235,7 +235,7 @@ class ElasticRobot:
     """A fixed-base robot with elastic joints.
 
     Build one with :meth:`from_urdf`, :meth:`from_model`, :func:`dynscale.planar_2r`,
-    :func:`dynscale.with_payload` or from a job file (:func:`dynscale.io.load_job`).
+    :func:`dynscale.with_payload` or from a job file (:func:`dynscale.jobs.load_job`).
 
     Attributes
     ----------
@@ -296,10 +296,10 @@ class ElasticRobot:
         """Check the joint parameters against ``tree`` and store them, read-only."""
         n = self.tree.dof
         checked = {
-            "stiffness": per_joint("stiffness", stiffness, n, positive=True),
-            "rotor_inertia": per_joint("rotor_inertia", rotor_inertia, n, positive=True),
-            "link_friction": per_joint("link_friction", link_friction, n, nonnegative=True),
-            "motor_friction": per_joint("motor_friction", motor_friction, n, nonnegative=True),
+            "stiffness": per_joint("stiffness", stiffness, n, sign="positive"),
+            "rotor_inertia": per_joint("rotor_inertia", rotor_inertia, n, sign="positive"),
+            "link_friction": per_joint("link_friction", link_friction, n, sign="nonnegative"),
+            "motor_friction": per_joint("motor_friction", motor_friction, n, sign="nonnegative"),
             "gravity": finite_array("gravity", gravity, (3,)),
         }
         for name, value in checked.items():
@@ -327,8 +327,8 @@ class ElasticRobot:
         [80.0, 120.0]
         """
         new = object.__new__(ElasticRobot)
-        for name in ("model", "tree", "name"):
-            object.__setattr__(new, name, getattr(self, name))
+        for f in fields(self):  # every field shared (read-only), then the new parameters
+            object.__setattr__(new, f.name, getattr(self, f.name))
         given = (stiffness, rotor_inertia, link_friction, motor_friction)
         own = (self.stiffness, self.rotor_inertia, self.link_friction, self.motor_friction)
         k, j, fq, ft = (o if g is None else g for g, o in zip(given, own, strict=True))
@@ -339,6 +339,11 @@ class ElasticRobot:
     def dof(self) -> int:
         """Number of joints n."""
         return self.tree.dof
+
+    @property
+    def inverse_stiffness(self) -> np.ndarray:
+        """1/K per joint, rad/(N·m): the one inversion of the stiffness (K > 0, checked)."""
+        return 1.0 / self.stiffness
 
     @property
     def joint_names(self) -> tuple[str, ...]:

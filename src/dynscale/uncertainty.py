@@ -96,14 +96,15 @@ def _range(name: str, value: object, *, positive: bool) -> np.ndarray | None:
     if arr.ndim not in (1, 2) or arr.shape[-1] != 2 or arr.size == 0:
         raise InputError(
             f"{name}: expected a range [lo, hi] or one range per joint [[lo, hi], ...], got "
-            f"{np.asarray(value).tolist()}"
+            f"{np.asarray(value).tolist()}",
+            field=name,
         )
     lo, hi = arr[..., 0], arr[..., 1]
     sign = "positive" if positive else "non-negative"
     if not np.isfinite(arr).all() or np.any(lo <= 0 if positive else lo < 0):
-        raise InputError(f"{name}: expected {sign} finite factors, got {arr.tolist()}")
+        raise InputError(f"{name}: expected {sign} finite factors, got {arr.tolist()}", field=name)
     if np.any(lo > hi):
-        raise InputError(f"{name}: expected ranges with lo <= hi, got {arr.tolist()}")
+        raise InputError(f"{name}: expected ranges with lo <= hi, got {arr.tolist()}", field=name)
     out = np.array(arr, dtype=float)
     out.setflags(write=False)
     return out
@@ -159,7 +160,8 @@ class Uncertainty:
             mass = finite_array("payload_mass", mass, (2,))
             if not 0.0 <= mass[0] <= mass[1]:
                 raise InputError(
-                    f"payload_mass: expected [lo, hi] kg with 0 <= lo <= hi, got {mass.tolist()}"
+                    f"payload_mass: expected [lo, hi] kg with 0 <= lo <= hi, got {mass.tolist()}",
+                    field="payload_mass",
                 )
             mass.setflags(write=False)
         object.__setattr__(self, "payload_mass", mass)
@@ -169,7 +171,8 @@ class Uncertainty:
                 f"payload_com: expected one centre of mass (3 values, m), got a range of shape "
                 f"{com.shape}: the centre of mass enters the dynamics quadratically (m c cᵀ in "
                 "the inertia), so the vertices of its range do not bound the limits; give one "
-                "point, or run one box per centre of mass"
+                "point, or run one box per centre of mass",
+                field="payload_com",
             )
         object.__setattr__(self, "payload_com", finite_array("payload_com", com, (3,)))
         object.__setattr__(
@@ -177,7 +180,8 @@ class Uncertainty:
         )
         if self.payload_frame is not None and not isinstance(self.payload_frame, str):
             raise InputTypeError(
-                f"payload_frame: expected the name of a frame, got {self.payload_frame!r}"
+                f"payload_frame: expected the name of a frame, got {self.payload_frame!r}",
+                field="payload_frame",
             )
 
     def factors(self, kind: str, dof: int) -> np.ndarray:
@@ -200,7 +204,8 @@ class Uncertainty:
             if value is not None and value.ndim == 2 and value.shape[0] != robot.dof:
                 raise InputError(
                     f"{kind}: expected 1 or {robot.dof} ranges [lo, hi] (one per joint), got "
-                    f"{value.shape[0]}"
+                    f"{value.shape[0]}",
+                    field=kind,
                 )
         if self.payload_mass is not None:
             _payload_robot(self, robot, float(self.payload_mass[1]) or 1.0)
@@ -245,7 +250,8 @@ def check_uncertainty(uncertainty: object, robot: ElasticRobot) -> Uncertainty:
     """The ``uncertainty=`` argument of scale and scale_certified, checked against the robot."""
     if not isinstance(uncertainty, Uncertainty):
         raise InputTypeError(
-            f"uncertainty: expected a dynscale.Uncertainty, got {type(uncertainty).__name__}"
+            f"uncertainty: expected a dynscale.Uncertainty, got {type(uncertainty).__name__}",
+            field="uncertainty",
         )
     uncertainty.check(robot)
     return uncertainty
@@ -262,7 +268,7 @@ def _payload_robot(box: Uncertainty, robot: ElasticRobot, mass: float) -> Elasti
             robot, mass, com=box.payload_com, inertia=inertia, frame=box.payload_frame
         )
     except InputError as e:
-        raise type(e)(f"payload_{e}") from e
+        raise type(e)(f"payload_{e}", field=f"payload_{e.field}" if e.field else None) from e
 
 
 @dataclass(frozen=True, eq=False)

@@ -20,31 +20,29 @@ from .common import (
 __all__ = ["add_parser", "run"]
 
 
-def problem(args: argparse.Namespace) -> tuple[str, Any, Any, Any]:
-    """(label, robot, trajectory, limits) of a verify run: a job file or a paper case."""
+def problem(args: argparse.Namespace) -> tuple[str, Any, Any, Any, float, Any]:
+    """(label, robot, trajectory, limits, rtol of certified scaling, parameter box or None)
+    of a verify run: a job file (read once) or a paper case."""
     if args.job is not None and args.case is not None:
         raise InputError("verify: expected a JOB file or --case, got both")
     if args.job is not None:
         job = load_job(args.job)
-        return job.name, job.robot, job.trajectory, job.limits
+        return job.name, job.robot, job.trajectory, job.limits, job.rtol, job.uncertainty
     if args.case is None:
         raise InputError("verify: expected a JOB file or --case I|II|III, got neither")
     from ..paper import paper_case
 
     case = paper_case(args.case)
-    return f"case_{case.name}", case.robot, case.trajectory, case.limits
+    return f"case_{case.name}", case.robot, case.trajectory, case.limits, 1e-6, None
 
 
-def certified_end(args: argparse.Namespace, robot, trajectory, limits) -> float:
-    """The exact upper (max) or lower (min) end of the certified feasible set."""
+def certified_end(
+    args: argparse.Namespace, robot, trajectory, limits, rtol: float, box=None
+) -> float:
+    """The exact upper (max) or lower (min) end of the certified feasible set (the robust
+    one over the job's parameter box ``box``)."""
     from ..certify import scale_certified
 
-    rtol = 1e-6
-    if args.job is not None:
-        from ..io import load_job as read_job
-
-        rtol = read_job(args.job).rtol
-    box = _uncertainty(args) if args.job is not None else None
     result = scale_certified(
         robot, trajectory, limits, model=args.model, rtol=rtol, uncertainty=box
     )
@@ -73,18 +71,10 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def _uncertainty(args: argparse.Namespace) -> Any:
-    """The job's parameter box (None without an [uncertainty] table)."""
-    from ..io import load_job as read_job
-
-    return read_job(args.job).uncertainty
-
-
-def corners(args: argparse.Namespace, label: str, robot, trajectory, limits) -> int:
+def corners(args: argparse.Namespace, label: str, robot, trajectory, limits, box) -> int:
     """``--corners``: verify every vertex model of the job's box and random interior points."""
     from ..corners import verify_corners
 
-    box = _uncertainty(args) if args.job is not None else None
     if box is None:
         raise InputError("--corners: expected a job file with an [uncertainty] table, got none")
     options = {**_options(args), "progress": False}
@@ -103,13 +93,13 @@ def run(args: argparse.Namespace) -> int:
     with start_up():
         from ..verification import verify
 
-        label, robot, trajectory, limits = problem(args)
+        label, robot, trajectory, limits, rtol, box = problem(args)
     if isinstance(args.lam, str):
-        args.lam = certified_end(args, robot, trajectory, limits)
+        args.lam = certified_end(args, robot, trajectory, limits, rtol, box)
     if args.corners:
         if args.plots:
             raise InputError("--corners: expected no --plots (figures are of one model), got both")
-        return corners(args, label, robot, trajectory, limits)
+        return corners(args, label, robot, trajectory, limits, box)
     progress = False if args.quiet else None
     result = verify(robot, trajectory, limits, args.lam, **_options(args), progress=progress)
     out = {"problem": label, **result.to_dict()}
