@@ -28,12 +28,15 @@ and its baseline measured in the same run, on the same data. Rows:
   and 100,000 points, against a baseline reading of the same file (``benchmarks/bench_io.py``);
 * ``drives``: :func:`dynscale.scale` of the Panda with Coulomb friction against the same
   robot without it (``benchmarks/bench_drives.py``);
+* ``robust``: robust ``scale`` and ``scale_certified`` of the Panda over a box of 32 vertex
+  models against the nominal ones, in the same run (``benchmarks/bench_robust.py``);
 * ``planner``: the ten planner cases of issue 18 (printed on stderr, not timed): Λ per model
   and the blend sensitivity (``benchmarks/planner_cases.py``).
 
 Options: ``--quick`` (fewer repeats, growth up to 10,000 samples), ``--markdown PATH`` (also
 write the table and the machine to PATH), ``--only GROUP`` (run only that group of rows:
-jets, feasible, growth, memory, cli, io, compile, drives, optimize, sweep or planner;
+jets, feasible, growth, memory, cli, io, compile, robust, drives, optimize, sweep or
+planner;
 repeatable).
 """
 
@@ -435,6 +438,7 @@ GROUPS = (
     "cli",
     "io",
     "compile",
+    "robust",
     "drives",
     "optimize",
     "sweep",
@@ -519,6 +523,10 @@ def main(argv: list[str] | None = None) -> int:
         from bench_compile import bench_compile
 
         rows += bench_compile()
+    if "robust" in wanted:
+        from bench_robust import bench_robust
+
+        rows += bench_robust(3 if args.quick else 7)
     if "drives" in wanted:
         from bench_drives import bench_drives
 

@@ -19,6 +19,8 @@ __all__ = [
     "neighbours",
     "slot_series",
     "solved_rows",
+    "stacked_coeffs",
+    "stacked_rows",
 ]
 
 
@@ -45,6 +47,9 @@ class Rows:
         Rows with motor-side Coulomb friction whose θ̇ changes sign with λ
         (:mod:`dynscale.coulomb`): the row's value is p(λ) + coulomb · sign(θ̇(λ)), θ̇ having
         the coefficients ``switch`` (0 in the other rows); None without such rows.
+    vertex : ndarray of int32, shape (R,), or None
+        For robust rows (:mod:`dynscale.uncertainty`), the vertex model of each row; None
+        for the rows of one model.
     """
 
     coeffs: np.ndarray
@@ -57,6 +62,7 @@ class Rows:
     sets: RowSets
     coulomb: np.ndarray | None = None
     switch: np.ndarray | None = None
+    vertex: np.ndarray | None = None
 
 
 _Stacked = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple]
@@ -79,12 +85,12 @@ def _stacked(blocks: list[LimitRows]) -> _Stacked:
     # one kind (the common case): every row's index is 0, a read-only view of one value
     one = len(kinds) == 1
     kind = np.broadcast_to(np.int32(0), (n_rows,)) if one else np.empty(n_rows, dtype=np.int32)
+    if not single:
+        stacked_coeffs(blocks, c)
     start = 0
     for b, size in zip(blocks, sizes, strict=True):
-        s, n, d = b.coeffs.shape
+        s, n, _ = b.coeffs.shape
         part = slice(start, start + size)
-        if not single:
-            c[part, :d] = b.coeffs.reshape(size, d)
         np.copyto(lo[part].reshape(s, n), b.lower)  # no flat copy of a broadcast bound
         np.copyto(hi[part].reshape(s, n), b.upper)
         if not one:
@@ -93,6 +99,27 @@ def _stacked(blocks: list[LimitRows]) -> _Stacked:
         joint[part].reshape(s, n)[...] = np.arange(n)
         start += size
     return c, lo, hi, kind, sample, joint, kinds
+
+
+def stacked_coeffs(blocks: list[LimitRows], out: np.ndarray) -> None:
+    """Write the λ-coefficients of the blocks' rows into ``out`` (R, 5), zeroed, in the row
+    order of :func:`stacked_rows` (a block of lower degree leaves its top columns zero).
+
+    ``out`` may be any (R, 5) view, e.g. the transpose of coefficient planes (5, R): each
+    block is copied in one pass, plane by plane where both are stored so."""
+    start = 0
+    for b in blocks:
+        s, n, d = b.coeffs.shape
+        part = out[start : start + s * n].view()
+        part.shape = (s, n, out.shape[1])  # a view of out (raises rather than copy)
+        np.copyto(part[..., :d], b.coeffs)
+        start += s * n
+
+
+def stacked_rows(blocks: list[LimitRows]) -> _Stacked:
+    """The rows of all limit blocks flattened, not solved: the fields of :class:`Rows` but
+    the sets (for callers that choose rows before solving them)."""
+    return _stacked(blocks)
 
 
 def _solved(stacked: _Stacked, lam_unit: float) -> Rows:

@@ -18,8 +18,8 @@ parabolic steps, to round-off for a smooth row) and must meet the bound within `
 a peak that does not is added to the samples (an exchange step at the true peak, so the
 ends it sets are those of the continuous trajectory). Not covered: a peak narrower than two
 dense steps, which no dense point shows rising; and, with Coulomb friction
-(:mod:`dynscale.coulomb`), the peaks between the dense points: there only the dense grid
-checks the limits.
+(:mod:`dynscale.coulomb`) and for robust sets (:mod:`dynscale.uncertainty`), the peaks
+between the dense points: there only the dense grid checks the limits.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from ._problem import check_problem, sampled_polynomials
-from ._progress import reporter
+from ._progress import Reporter, reporter
 from ._rows import densify, local_maxima, neighbours, slot_series
 from .coulomb import has_coulomb
 from .errors import InputError
@@ -39,8 +39,9 @@ from .intervals import IntervalSet
 from .limits import Limit, limit_ratio
 from .model import ElasticRobot
 from .polynomials import Model, polyval
-from .scaling import Certificate, ScalingResult, limit_blocks, solve_at
+from .scaling import Certificate, ScalingResult, limit_blocks, solve_at, with_nominal
 from .trajectory import Trajectory
+from .uncertainty import Uncertainty, Vertex, check_uncertainty, vertex_models
 
 __all__ = ["scale_certified"]
 
@@ -249,14 +250,15 @@ def _check_dense(
     return largest, add, _joined(peaks)
 
 
-def _check_peaks(problem: _Problem, peaks: _Peaks) -> tuple[float, np.ndarray]:
+def _check_peaks(problem: _Problem, peaks: _Peaks, *, robust: bool) -> tuple[float, np.ndarray]:
     """Largest excess at the peaks between the dense points, each refined on the continuous
     trajectory, and the times of those that exceed their bound (the exchange step).
 
-    Not with Coulomb friction: its rows (variants per sign of the friction, and unions where
-    θ̇ changes sign with λ) are not those of :func:`_slot_excess`, so only the dense grid
+    Not with Coulomb friction nor for the robust rows of many vertex models: their rows
+    (variants per sign of the friction, unions where θ̇ changes sign with λ; one block per
+    vertex) are not those of :func:`_slot_excess` (the one model's), so only the dense grid
     checks them (said in the module text)."""
-    if has_coulomb(problem[0]):
+    if robust or has_coulomb(problem[0]):
         return 0.0, np.empty(0)
     peaks = _refine(problem, peaks)
     return max(0.0, float(peaks.value.max(initial=-np.inf))), peaks.t[peaks.value > 0]
@@ -285,6 +287,7 @@ def scale_certified(
     initial_samples: int = 51,
     max_samples: int = 200_000,
     progress: bool | Callable[[str], None] = False,
+    uncertainty: Uncertainty | None = None,
 ) -> ScalingResult:
     """Feasible uniform scalings that hold on the whole continuous trajectory.
 
@@ -304,6 +307,10 @@ def scale_certified(
         Give up (``certified`` False) beyond this many samples.
     progress : bool or callable
         True prints one line per pass on stderr; a callable receives each line.
+    uncertainty : Uncertainty, optional
+        A box of parameters: the robust sets, certified like one model's (every vertex
+        model's rows are on the grids), with the nominal result, certified alike, in
+        ``nominal`` (see :func:`dynscale.scale`).
 
     Returns
     -------
@@ -321,6 +328,7 @@ def scale_certified(
     (True, 2.53588)
     """
     model, lims = check_problem(robot, trajectory, limits, model)
+    box = None if uncertainty is None else check_uncertainty(uncertainty, robot)
     if not (isinstance(rtol, float | int | np.floating) and 0 < rtol < 1):
         raise InputError(f"rtol: expected a number in (0, 1), got {rtol!r}")
     if not (isinstance(initial_samples, int | np.integer) and initial_samples >= 2):
@@ -331,6 +339,35 @@ def scale_certified(
             f"got {max_samples!r}"
         )
     say = reporter(progress)
+    if box is not None:
+        robust = _certify(
+            robot,
+            trajectory,
+            lims,
+            model,
+            rtol,
+            initial_samples,
+            max_samples,
+            say,
+            vertex_models(box, robot, model),
+        )
+        nominal = _certify(robot, trajectory, lims, model, rtol, initial_samples, max_samples, say)
+        return with_nominal(robust, nominal, box)
+    return _certify(robot, trajectory, lims, model, rtol, initial_samples, max_samples, say)
+
+
+def _certify(
+    robot: ElasticRobot,
+    trajectory: Trajectory,
+    lims: tuple[Limit, ...],
+    model: Model,
+    rtol: float,
+    initial_samples: int,
+    max_samples: int,
+    say: Reporter,
+    vertices: tuple[Vertex, ...] = (),
+) -> ScalingResult:
+    """The refinement of :func:`scale_certified` on checked inputs (of the vertex models)."""
     problem: _Problem = (robot, trajectory, lims, model)
     times = np.linspace(0.0, trajectory.duration, int(initial_samples))
     # a trajectory of samples names them (GivenSamples): in the grid, the limits hold at each
@@ -342,7 +379,7 @@ def scale_certified(
     history: list[tuple[int, tuple[float, ...]]] = []
     previous = None
     for iteration in range(1, _MAX_PASSES + 1):
-        result = solve_at(robot, trajectory, lims, times, model)
+        result = solve_at(robot, trajectory, lims, times, model, vertices)
         history.append((times.size, tuple(result.feasible.finite_ends.tolist())))
         # refining around the samples that set the ends halves the local spacing each pass:
         # an end that moves by less than rtol in one pass has settled
@@ -350,7 +387,7 @@ def scale_certified(
         no_ends = all(s.finite_ends.size == 0 for s in _all_sets(result))
         settled = no_ends or (previous is not None and _same_all(result, previous, rtol))
         dense_times = densify(times, DENSITY)
-        dense = solve_at(robot, trajectory, lims, dense_times, model)
+        dense = solve_at(robot, trajectory, lims, dense_times, model, vertices)
         probe_sets = _probe_sets(result, dense)
         largest, worst, peaks = _check_dense(dense, robot.dof, probe_sets)
         say(
@@ -363,7 +400,7 @@ def scale_certified(
             return _certified(result, rtol, largest, dense_times.size, iteration, history)
         if settled and _same_all(result, dense, rtol) and largest <= rtol:
             # only now: the peaks are refined once or twice per run, not every pass
-            between, peak_times = _check_peaks(problem, peaks)
+            between, peak_times = _check_peaks(problem, peaks, robust=bool(vertices))
             say(f"pass {iteration}: excess between the dense points {between:.2e}")
             largest = max(largest, between)
             if largest <= rtol:

@@ -21,7 +21,7 @@ import sys
 import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -355,6 +355,50 @@ class ElasticRobot:
     def compliance_degree(self) -> int:
         """Degree of the springs' deflection in their torque: 1 (linear), 3 or 5."""
         return compliance_degree(self.compliance)
+
+    def with_parameters(
+        self,
+        *,
+        stiffness: object = None,
+        rotor_inertia: object = None,
+        link_friction: object = None,
+        motor_friction: object = None,
+    ) -> ElasticRobot:
+        """The same links with other joint parameters (None keeps the robot's own).
+
+        The link model and its tree are shared, not copied or derived again (both are
+        read-only): cheap enough for the many models of a parameter box.
+
+        Examples
+        --------
+        >>> robot = planar_2r()
+        >>> robot.with_parameters(stiffness=[80.0, 120.0]).stiffness.tolist()
+        [80.0, 120.0]
+        """
+        if stiffness is not None and self.compliance_degree > 1:
+            raise InputError(
+                "stiffness: expected linear springs (c3 = c5 = 0) to take another stiffness, "
+                f"got a compliance of degree {self.compliance_degree}",
+                field="stiffness",
+            )
+        new = object.__new__(ElasticRobot)
+        for f in fields(self):  # every field shared (read-only), then the new parameters
+            object.__setattr__(new, f.name, getattr(self, f.name))
+        n = self.dof
+        given = (
+            ("stiffness", stiffness, "positive"),
+            ("rotor_inertia", rotor_inertia, "positive"),
+            ("link_friction", link_friction, "nonnegative"),
+            ("motor_friction", motor_friction, "nonnegative"),
+        )
+        for name, value, sign in given:
+            if value is not None:
+                checked = np.array(per_joint(name, value, n, sign=sign), dtype=float)
+                checked.setflags(write=False)
+                object.__setattr__(new, name, checked)
+        if stiffness is not None:  # the linear springs' compliance [1/K, 0, 0] follows K
+            object.__setattr__(new, "compliance", new._springs(None, n))
+        return new
 
     @property
     def dof(self) -> int:

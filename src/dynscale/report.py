@@ -36,7 +36,8 @@ def scaling_json(result: ScalingResult, joint_names: Sequence[str] | None = None
     (an empty Λ's reason), ``duration`` (s, T of the trajectory scaled), ``fastest_time``
     and ``slowest_time`` (s, None for +∞), ``ends`` (per finite, non-zero end of Λ:
     ``end`` lower/upper, ``lam``, the limit ``kind`` and ``bound``, ``joint`` 0-based,
-    ``joint_name``, ``time`` s of the original motion and ``sample``), ``certificate``
+    ``joint_name``, ``time`` s of the original motion, ``sample`` and, for a robust Λ, the
+    ``vertex`` model in words, else None), ``certificate``
     (``certified``, ``rtol``, ``samples``, ``check_samples``, ``max_violation``) and
     ``joint_names``.
     """
@@ -59,6 +60,7 @@ def scaling_json(result: ScalingResult, joint_names: Sequence[str] | None = None
             "joint_name": names[e.joint] if names else None,
             "time": float(e.time),
             "sample": int(e.sample),
+            "vertex": e.vertex or None,
         }
         for e in result.ends
     ]

@@ -20,27 +20,32 @@ from .common import (
 __all__ = ["add_parser", "run"]
 
 
-def problem(args: argparse.Namespace) -> tuple[str, Any, Any, Any, float]:
-    """(label, robot, trajectory, limits, rtol of certified scaling) of a verify run: a job
-    file (read once) or a paper case."""
+def problem(args: argparse.Namespace) -> tuple[str, Any, Any, Any, float, Any]:
+    """(label, robot, trajectory, limits, rtol of certified scaling, parameter box or None)
+    of a verify run: a job file (read once) or a paper case."""
     if args.job is not None and args.case is not None:
         raise InputError("verify: expected a JOB file or --case, got both")
     if args.job is not None:
         job = load_job(args.job)
-        return job.name, job.robot, job.trajectory, job.limits, job.rtol
+        return job.name, job.robot, job.trajectory, job.limits, job.rtol, job.uncertainty
     if args.case is None:
         raise InputError("verify: expected a JOB file or --case I|II|III, got neither")
     from ..paper import paper_case
 
     case = paper_case(args.case)
-    return f"case_{case.name}", case.robot, case.trajectory, case.limits, 1e-6
+    return f"case_{case.name}", case.robot, case.trajectory, case.limits, 1e-6, None
 
 
-def certified_end(args: argparse.Namespace, robot, trajectory, limits, rtol: float) -> float:
-    """The exact upper (max) or lower (min) end of the certified feasible set."""
+def certified_end(
+    args: argparse.Namespace, robot, trajectory, limits, rtol: float, box=None
+) -> float:
+    """The exact upper (max) or lower (min) end of the certified feasible set (the robust
+    one over the job's parameter box ``box``)."""
     from ..certify import scale_certified
 
-    result = scale_certified(robot, trajectory, limits, model=args.model, rtol=rtol)
+    result = scale_certified(
+        robot, trajectory, limits, model=args.model, rtol=rtol, uncertainty=box
+    )
     feasible = result.feasible
     end = 0.0 if feasible.is_empty else feasible.sup if args.lam == "max" else feasible.inf
     if not result.certified or not 0.0 < end < float("inf"):
@@ -53,28 +58,50 @@ def certified_end(args: argparse.Namespace, robot, trajectory, limits, rtol: flo
     return float(end)
 
 
+def _options(args: argparse.Namespace) -> dict[str, Any]:
+    """The keyword arguments of :func:`dynscale.verify` the options give."""
+    return {
+        "model": args.model,
+        "samples": args.samples,
+        "rtol": args.rtol,
+        "ode_tolerance": args.ode_tolerance,
+        "tracking_tolerance": args.tracking_tolerance,
+        "mode": args.mode,
+        "method": args.method,
+    }
+
+
+def corners(args: argparse.Namespace, label: str, robot, trajectory, limits, box) -> int:
+    """``--corners``: verify every vertex model of the job's box and random interior points."""
+    from ..corners import verify_corners
+
+    if box is None:
+        raise InputError("--corners: expected a job file with an [uncertainty] table, got none")
+    options = {**_options(args), "progress": False}
+    result = verify_corners(
+        robot, trajectory, limits, args.lam, box, interior=args.interior, **options
+    )
+    if args.json:
+        emit_json({"problem": label, **result.to_dict()})
+    else:
+        emit(f"{label}: {result}")
+    return EXIT_OK if result.ok else EXIT_LIMIT
+
+
 def run(args: argparse.Namespace) -> int:
     """Simulate, check, print the verdict; exit 1 when a limit is broken or tracking fails."""
     with start_up():
         from ..verification import verify
 
-        label, robot, trajectory, limits, rtol = problem(args)
+        label, robot, trajectory, limits, rtol, box = problem(args)
     if isinstance(args.lam, str):
-        args.lam = certified_end(args, robot, trajectory, limits, rtol)
-    result = verify(
-        robot,
-        trajectory,
-        limits,
-        args.lam,
-        model=args.model,
-        samples=args.samples,
-        rtol=args.rtol,
-        ode_tolerance=args.ode_tolerance,
-        tracking_tolerance=args.tracking_tolerance,
-        mode=args.mode,
-        method=args.method,
-        progress=False if args.quiet else None,
-    )
+        args.lam = certified_end(args, robot, trajectory, limits, rtol, box)
+    if args.corners:
+        if args.plots:
+            raise InputError("--corners: expected no --plots (figures are of one model), got both")
+        return corners(args, label, robot, trajectory, limits, box)
+    progress = False if args.quiet else None
+    result = verify(robot, trajectory, limits, args.lam, **_options(args), progress=progress)
     out = {"problem": label, **result.to_dict()}
     if args.plots:
         from ..plots import verification_figures
@@ -109,7 +136,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--lam",
         type=lam_or_end,
         required=True,
-        help="scaling factor λ > 0, or max/min: the exact end of the certified feasible set",
+        help="scaling factor λ > 0, or max/min: the exact end of the certified feasible set "
+        "(the robust one for a job with an [uncertainty] table)",
     )
     verify.add_argument("--model", default="elastic", choices=["elastic", "rigid"])
     verify.add_argument(
@@ -140,6 +168,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         type=float,
         default=1e-6,
         help="largest link tracking error accepted, rad (default 1e-6)",
+    )
+    verify.add_argument(
+        "--corners",
+        action="store_true",
+        help="verify every vertex model of the job's [uncertainty] box and random interior "
+        "points, and report the worst ratio per limit",
+    )
+    verify.add_argument(
+        "--interior",
+        type=int,
+        default=4,
+        help="random interior points of the box with --corners (default 4)",
     )
     verify.add_argument("--json", action="store_true", help="print JSON only")
     verify.add_argument("--plots", metavar="DIR", help="write PNG figures to DIR")
