@@ -17,6 +17,7 @@ __all__ = [
     "excess",
     "local_maxima",
     "neighbours",
+    "sample_series",
     "slot_series",
     "solved_rows",
     "stacked_coeffs",
@@ -174,6 +175,16 @@ def slot_series(
         return np.arange(series.shape[0]), series
     series = excess(rows, lam, rows.joint == joint).reshape(-1, n_samples)
     return np.arange(series.shape[0]) * dof + joint, series
+
+
+def sample_series(rows: Rows, n_samples: int, lam: float, joint: int | None = None) -> np.ndarray:
+    """The largest :func:`excess` of the rows at λ per sample, shape (S,) (-inf where no row
+    is left): for rows not stacked S × n per block (the pruned rows of many vertex models)."""
+    mask = None if joint is None else rows.joint == joint
+    sample = rows.sample if mask is None else rows.sample[mask]
+    series = np.full(n_samples, -np.inf)
+    np.maximum.at(series, sample, excess(rows, lam, mask))
+    return series
 
 
 def neighbours(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -31,7 +31,7 @@ import numpy as np
 
 from ._problem import check_problem, sampled_polynomials
 from ._progress import Reporter, reporter
-from ._rows import densify, local_maxima, neighbours, slot_series
+from ._rows import densify, local_maxima, neighbours, sample_series, slot_series
 from .coulomb import has_coulomb
 from .errors import InputError
 from .feasible import intersect_rows
@@ -240,12 +240,15 @@ def _check_dense(
     largest, picked, peaks = 0.0, [np.empty(0, dtype=np.intp)], []
     for lams, joint in probe_sets:
         for lam in lams:
-            slots, series = slot_series(rows, times.size, dof, lam, joint)
-            worst = series.max(axis=0)
+            if rows.vertex is not None:  # robust rows, pruned: per sample, no peaks refined
+                worst = sample_series(rows, times.size, lam, joint)
+            else:
+                slots, series = slot_series(rows, times.size, dof, lam, joint)
+                worst = series.max(axis=0)
+                peaks.append(_peaks_of(slots, series, lam, times))
             largest = max(largest, float(worst.max()))
             idx = np.flatnonzero((worst > 0) & local_maxima(worst))
             picked.append(np.concatenate([idx - 1, idx, idx + 1]))
-            peaks.append(_peaks_of(slots, series, lam, times))
     add = times[np.unique(np.clip(np.concatenate(picked), 0, times.size - 1))]
     return largest, add, _joined(peaks)
 

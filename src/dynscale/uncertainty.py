@@ -635,7 +635,7 @@ def _joined(first: Rows, parts: list[tuple[np.ndarray, ...]], lam_unit: float) -
         np.concatenate([first.joint, joint]).astype(np.int32),
         first.kinds,
         joined,
-        np.concatenate([np.asarray(first.vertex, dtype=np.int32), vertex]),
+        vertex=np.concatenate([np.asarray(first.vertex, dtype=np.int32), vertex]),
     )
 
 
