@@ -147,10 +147,11 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("example", "nominal", "robust"),
-    [("panda_uncertain.toml", 0.905135, 0.609552), ("ur5_uncertain.toml", 1.10376, 0.963986)],
+    [("panda_uncertain.toml", 0.905135, 0.609552), ("ur5_uncertain.toml", 1.103765, 0.963986)],
 )
 def test_uncertain_examples_hold_at_every_corner(example, nominal, robust):
-    """The numbers of examples/README.md, and verify --corners at the robust λ_max."""
+    """The numbers of examples/README.md (printed there rounded inward), and verify --corners
+    at the robust λ_max."""
     proc = _run("scale", str(EXAMPLES / example), "--json")
     assert proc.returncode == 0, proc.stderr
     (case,) = json.loads(proc.stdout)["cases"].values()

@@ -94,9 +94,10 @@ class TimingOptions:
         Certified when the dense check finds max ratio ≤ 1 + rtol.
     exchange_tol : float
         A level's exchange rounds stop when the scan's max ratio is ≤ 1 + exchange_tol (the
-        final dense check then slows the law uniformly by what is left, if anything;
-        measured on the Panda, rigid: 1e-4 instead of 1e-6 made T 0.003 % longer in 27 %
-        less CPU time, three exchange rounds fewer).
+        final dense check then slows the law uniformly by what is left, if anything).
+        1e-4 saved 27 % of the CPU time on the Panda (rigid, T 0.003 % longer), but on
+        Case II the law left at 1 + 6e-5 was not certified at any level (T stayed the
+        uniform optimum 2.1167 s, against 0.9715 s at 1e-6): hence 1e-6.
     coarse_tol : float
         The same for the levels before the one the run ends at: they only give the next
         level its start and its constraint points, and the next level moves T by percents
@@ -146,7 +147,7 @@ class TimingOptions:
     scan_density: int = 100
     table_samples: int = 4001
     rtol: float = 1e-6
-    exchange_tol: float = 1e-4
+    exchange_tol: float = 1e-6
     coarse_tol: float = 1e-2
     max_exchanges: int = 10
     rest: str = "auto"
