@@ -161,13 +161,6 @@ def test_job_file_spring_errors_name_the_field(elasticity, message):
         job_from_dict(_job(elasticity))
 
 
-def test_optimize_refuses_a_nonlinear_spring():
-    pytest.importorskip("casadi")
-    traj = ds.RestToRest([0.0, 0.0], [1.0, 1.5], 1.0)
-    with pytest.raises(ValueError, match=r"robot.compliance: expected linear springs"):
-        ds.optimize_timing(_compliant([0.01, 5e-5, 0.0]), traj, [20.0, 10.0])
-
-
 # -- sympy oracles ---------------------------------------------------------------------------
 
 

@@ -390,7 +390,7 @@ def test_a_resting_joint_with_friction_is_simulated_with_radau():
 def test_optimize_refuses_coulomb_friction_naming_it():
     pytest.importorskip("casadi")
     robot = ds.planar_2r(motor_coulomb=0.5)
-    with pytest.raises(ds.InputError, match="robot: expected no Coulomb friction"):
+    with pytest.raises(ds.InputError, match=r"robot: expected no Coulomb friction.*nonsmooth"):
         ds.optimize_timing(robot, CASE_I, [90.0, 30.0])
 
 

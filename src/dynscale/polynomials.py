@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 import mmap
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -45,7 +46,8 @@ from .quantities import NAMES, QUANTITIES
 
 __all__ = ["MODELS", "LambdaPolynomials", "Model", "lambda_polynomials", "polyval"]
 # Shared with dynscale._problem and dynscale.uncertainty (not public): empty_polynomials,
-# fill_polynomials, add_link_coulomb, without_roundoff; with dynscale.coulomb, motion and
+# fill_polynomials, add_link_coulomb, without_roundoff; with dynscale.timing.polynomials:
+# spring_polynomials; with dynscale.coulomb, motion and
 # simulation: REST_RTOL, MIXED, at_rest, link_coulomb_term, switch_codes,
 # motor_coulomb_torque.
 
@@ -367,27 +369,14 @@ def _fill_nonlinear(
 ) -> None:
     """The coefficients of one block of samples for a nonlinear spring (elastic model),
     written into ``out`` (see the module's formulas)."""
-    c1, c3, c5 = (robot.compliance[:, i] for i in range(3))
-    jm, fq, ft = robot.rotor_inertia, robot.link_friction, robot.motor_friction
+    fq = robot.link_friction
     q1, q2, q3 = derivs[1], derivs[2], derivs[3]
     zero = np.zeros_like(q1)
     spring = np.stack([grav[0], fq * q1, tau[0]], axis=-1)  # τ_L
     rate = np.stack([zero, grav[1], fq * q2, tau[1]], axis=-1)  # τ̇_L
     accel = np.stack([zero, zero, grav[2], fq * q3, tau[2]], axis=-1)  # τ̈_L
-    powers = [np.ones_like(spring[..., :1]), spring]  # τ_L^k, k = 0..5
-    for _ in range(4):
-        powers.append(_polymul(powers[-1], spring))
-    # φ(τ_L), φ'(τ_L) and φ''(τ_L): per joint, the parameters broadcast over the samples
-    phi = _combine([(c1, powers[1]), (c3, powers[3]), (c5, powers[5])])
-    slope = _combine([(c1, powers[0]), (3.0 * c3, powers[2]), (5.0 * c5, powers[4])])
-    bend = _combine([(6.0 * c3, powers[1]), (20.0 * c5, powers[3])])
-    velocity = _combine([(1.0, _polymul(slope, rate))])
-    velocity[..., 1] += q1
-    motor_accel = _combine(
-        [(1.0, _polymul(slope, accel)), (1.0, _polymul(bend, _polymul(rate, rate)))]
-    )
-    motor_accel[..., 2] += q2
-    torque = _combine([(1.0, spring), (jm, motor_accel), (ft, velocity)])
+    link = (np.stack([zero, q1], axis=-1), np.stack([zero, zero, q2], axis=-1))
+    phi, velocity, torque = spring_polynomials(robot, spring, rate, accel, link, _polymul)
     for name, value in (
         ("torque", torque),
         ("transmission_torque", spring),
@@ -399,6 +388,43 @@ def _fill_nonlinear(
     out["link_velocity"][..., 1] = q1
     out["link_acceleration"][..., 2] = q2
     out["link_jerk"][..., 3] = q3
+
+
+def spring_polynomials(
+    robot: ElasticRobot,
+    spring: np.ndarray,
+    rate: np.ndarray,
+    accel: np.ndarray,
+    link: tuple[np.ndarray, np.ndarray],
+    times: Callable[[np.ndarray, np.ndarray], np.ndarray],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """φ(τ_L), θ̇ and u of a nonlinear spring as polynomials in one basis (the module's
+    formulas), from τ_L, τ̇_L, τ̈_L and ``link`` = (q̇, q̈) in that basis (..., k).
+
+    The basis is that of ``times``, the product of two such coefficient arrays: ascending
+    powers of λ here, the timing monomials in :mod:`dynscale.timing.polynomials`. Its first
+    coefficient is the constant; shorter arrays are the first terms of longer ones.
+    """
+    c1, c3, c5 = (robot.compliance[:, i] for i in range(3))
+    jm, ft = robot.rotor_inertia, robot.motor_friction
+    degree = robot.compliance_degree
+    powers = [np.ones_like(spring[..., :1]), spring]  # τ_L^k, k = 0..degree
+    for _ in range(degree - 1):
+        powers.append(times(powers[-1], spring))
+
+    def poly(terms: list[tuple[int, object]]) -> np.ndarray:  # Σ factor τ_L^k, k ≤ degree
+        return _combine([(f, powers[k]) for k, f in terms if k <= degree])
+
+    # φ(τ_L), φ'(τ_L) and φ''(τ_L): per joint, the parameters broadcast over the samples
+    phi = poly([(1, c1), (3, c3), (5, c5)])
+    slope = poly([(0, c1), (2, 3.0 * c3), (4, 5.0 * c5)])
+    bend = poly([(1, 6.0 * c3), (3, 20.0 * c5)])
+    velocity = _combine([(1.0, times(slope, rate)), (1.0, link[0])])
+    motor_accel = _combine(
+        [(1.0, times(slope, accel)), (1.0, times(bend, times(rate, rate))), (1.0, link[1])]
+    )
+    torque = _combine([(1.0, spring), (jm, motor_accel), (ft, velocity)])
+    return phi, velocity, torque
 
 
 def _polymul(x: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -9,13 +9,14 @@ Formulation (CasADi + IPOPT):
 * s(t) = σ(t/T), σ a clamped B-spline of degree 5 or 7 on uniform knots of τ = t/T; its
   first and last five control points are fixed at 0 and 1 (σ⁽¹⁾…σ⁽⁴⁾ = 0 at both ends),
   the others non-decreasing (σ monotone); the variable λ = 1/T is maximized.
-* With ṡ = λ σ', s̈ = λ² σ'', …, each limited quantity is the twelve-monomial polynomial of
-  :mod:`dynscale.timing.polynomials` whose coefficients (functions of s alone) are tabulated
-  once on a fine s-grid with the core's dynamics; the NLP's constraints are their cubic
-  splines, evaluated with their exact Jacobian in numpy
-  (:class:`~dynscale.timing.nlp.NormalizedRows`): the NLP stays small, smooth and cheap (the
-  recursive Newton-Euler jets inside CasADi would cost an expression graph per collocation
-  point, for the same values).
+* With ṡ = λ σ', s̈ = λ² σ'', …, each limited quantity is the polynomial in the timing
+  monomials of :mod:`dynscale.timing.polynomials` (twelve; 50 and 120 for the elastic model
+  with a cubic and a quintic spring, :func:`~dynscale.timing.monomial_table`) whose
+  coefficients (functions of s alone) are tabulated once on a fine s-grid with the core's
+  dynamics; the NLP's constraints are their cubic splines, evaluated with their exact
+  Jacobian in numpy (:class:`~dynscale.timing.nlp.NormalizedRows`): the NLP stays small,
+  smooth and cheap (the recursive Newton-Euler jets inside CasADi would cost an expression
+  graph per collocation point, for the same values).
 * Limits are imposed at a few points per knot interval; an exchange step adds the points of
   a grid 100× denser where the tabulated rows (:class:`~dynscale.timing.rows.RowSpline`, the
   NLP's model) find a violation (a 10× coarser grid first, while the violation is large),
@@ -84,6 +85,11 @@ __all__ = ["bounds_on_timing", "optimize_timing"]
 #: to 3e-11 rad with 5,121 samples, where one quintic spline over 100,001 samples tracked to
 #: 4e-9 rad (interpolation error 2e-2 N·m, against 1e-5) in 4 times the time.
 SIM_PER_INTERVAL = 80
+
+#: The same for a nonlinear spring, whose torque (φ'(τ_L) τ̈_L + φ''(τ_L) τ̇_L²) bends more
+#: between the knots: measured on the 2R arm with c3 = 5e-5 (tests/test_optimize_spring.py),
+#: 80 per interval tracked to 2e-6 rad, 160 to 5e-8 and 320 to 7e-10, each in about 2 s.
+SIM_PER_INTERVAL_SPRING = 320
 
 
 def _path_rests(path: Trajectory, tol: float = 1e-9) -> tuple[bool, bool]:
@@ -318,15 +324,9 @@ def optimize_timing(
     if has_coulomb(cast(ElasticRobot, robot)):
         raise InputError(
             "robot: expected no Coulomb friction (link_coulomb, motor_coulomb all 0) for "
-            "optimize, which does not model it yet; scale, certify and verify do"
-        )
-    if model == "elastic" and cast(ElasticRobot, robot).compliance_degree > 1:
-        # The timing rows hold twelve monomials of the linear spring; a cubic (quintic)
-        # compliance's would hold products of up to three (five) of them: not built yet.
-        raise InputError(
-            "robot.compliance: expected linear springs (c3 = c5 = 0) for optimize_timing, got "
-            f"a compliance of degree {cast(ElasticRobot, robot).compliance_degree}; scale, "
-            "certify and simulate support it"
+            "optimize: under a timing law Fc sign(θ̇) is a nonsmooth function of the timing, "
+            "which the NLP cannot take exactly (a smoothed one would certify another drive); "
+            "scale, certify and verify model it exactly"
         )
     opts = _options(options, overrides)
     prob = _problem(robot, path, lims, model, opts, reporter(progress))
@@ -702,7 +702,9 @@ def _simulate(robot, motion: TimedPath, model: str, say: Callable[[str], None]):
     law = motion.timing
     ends = np.unique(law.knots)
     pieces = round(float(1.0 / np.diff(ends).min()))
-    per = max(10, round(SIM_PER_INTERVAL * (ends.size - 1) / pieces))
+    spring = model == "elastic" and robot.compliance_degree > 1
+    dense = SIM_PER_INTERVAL_SPRING if spring else SIM_PER_INTERVAL
+    per = max(10, round(dense * (ends.size - 1) / pieces))
     sim = simulate(
         robot,
         cast(Trajectory, motion),

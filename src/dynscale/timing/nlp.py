@@ -170,12 +170,13 @@ class NormalizedRows:
         values = 2.0 * table.coeffs / width[..., None]
         values[..., 0] -= (table.upper + table.lower) / width
         self.rows = values.shape[1]
+        self.monomials = table.monomials
         self.spline = make_interp_spline(table.s, values.reshape(table.s.size, -1), k=3)
         self.slope = self.spline.derivative()
         self._last: tuple[np.ndarray, np.ndarray] = (np.empty(0), np.empty(0))
 
     def _parts(self, sigma: np.ndarray, lam: float):
-        """s (P,), coefficients (P, R, 12), timing derivatives (4, P) and λ¹…λ⁴."""
+        """s (P,), coefficients (P, R, M), timing derivatives (4, P) and λ¹…λ⁴."""
         power = lam ** np.arange(1, 5)
         timing = sigma[1:] * power[:, None]  # ṡ, s̈, s⁽³⁾, s⁽⁴⁾
         s = np.clip(sigma[0], 0.0, 1.0)  # IPOPT may relax the bounds of σ by ~1e-8
@@ -186,7 +187,7 @@ class NormalizedRows:
     def values(self, sigma: np.ndarray, lam: float) -> np.ndarray:
         """Normalized rows (P, R) at points of σ and its τ-derivatives ``sigma`` (5, P)."""
         _, coeffs, timing, _ = self._parts(sigma, lam)
-        return np.matmul(coeffs, monomial_values(timing)[..., None])[..., 0]
+        return np.matmul(coeffs, monomial_values(timing, self.monomials)[..., None])[..., 0]
 
     def jacobian(self, sigma: np.ndarray, lam: float) -> tuple[np.ndarray, np.ndarray]:
         """∂rows/∂σ⁽ᵏ⁾ (P, 5, R) and ∂rows/∂λ (P, R) at the points ``sigma`` (5, P)."""
@@ -194,8 +195,8 @@ class NormalizedRows:
         # Where σ was clipped the rows do not change with it.
         inside = (sigma[0] >= 0.0) & (sigma[0] <= 1.0)
         slope = self.slope(s).reshape(coeffs.shape) * inside[:, None, None]
-        by_s = np.matmul(slope, monomial_values(timing)[..., None])[..., 0]
-        by_d = np.matmul(coeffs, monomial_gradient(timing))  # (P, R, 4)
+        by_s = np.matmul(slope, monomial_values(timing, self.monomials)[..., None])[..., 0]
+        by_d = np.matmul(coeffs, monomial_gradient(timing, self.monomials))  # (P, R, 4)
         # d_k = σ⁽ᵏ⁾ λᵏ: ∂/∂σ⁽ᵏ⁾ = λᵏ ∂/∂d_k and ∂/∂λ = Σ_k k σ⁽ᵏ⁾ λᵏ⁻¹ ∂/∂d_k.
         by_sigma = np.concatenate([by_s[:, None], (by_d * power).transpose(0, 2, 1)], axis=1)
         rate = np.arange(1, 5) * np.r_[1.0, power[:3]]

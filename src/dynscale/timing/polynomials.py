@@ -22,11 +22,28 @@ and the rigid a(s) s̈ + b(s) ṡ² + c(s) of time-optimal path tracking.
 The coefficients are identified exactly from the core's dynamics (:func:`dynamics_jets` and
 :func:`lambda_polynomials` at λ = 1) evaluated at twelve fixed timing-derivative vectors; the
 12 × 12 design matrix is the same at every sample, so one small inverse serves all of them.
+
+A nonlinear spring δ = φ(τ_L) of degree d (3 or 5) has more monomials
+(:func:`monomial_table`). The spring torque τ_L = g + Fq q̇ + τ has those of weight ≤ 2
+(1, ṡ, ṡ², s̈), τ̇_L those of weight 1 to 3 and τ̈_L those of weight 2 to 4; then
+
+    θ − q = φ(τ_L)                         products of d factors τ_L         weight ≤ 2d
+    θ̇ = q̇ + φ'(τ_L) τ̇_L                   d − 1 factors τ_L, one τ̇_L        weight ≤ 2d + 1
+    u = τ_L + J (q̈ + φ'(τ_L) τ̈_L + φ''(τ_L) τ̇_L²) + Fθ θ̇                   weight ≤ 2d + 2
+
+so s⁽³⁾ enters at most squared, s⁽⁴⁾ at most once and never with s⁽³⁾: 50 monomials for
+a cubic φ (of the 53 of weight ≤ 8) and 120 for a quintic (of the 155 of weight ≤ 12), the
+twelve first. Their coefficients are products formed exactly in that basis (the core's
+:func:`~dynscale.polynomials.spring_polynomials`, the same formulas as the λ-polynomials)
+from the twelve-monomial coefficients of τ_L, τ̇_L, τ̈_L, q̇ and q̈.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cache
+from typing import Any
 
 import numpy as np
 
@@ -34,7 +51,14 @@ from .._checks import choice, finite_array
 from ..errors import InputError
 from ..jets import dynamics_jets
 from ..model import ElasticRobot
-from ..polynomials import MODELS, LambdaPolynomials, lambda_polynomials, polyval
+from ..polynomials import (
+    MODELS,
+    LambdaPolynomials,
+    lambda_polynomials,
+    polyval,
+    spring_polynomials,
+    without_roundoff,
+)
 from ..quantities import NAMES, QUANTITIES
 from ..trajectory import ORDER, Trajectory, chain_rule, check_times
 
@@ -46,6 +70,7 @@ __all__ = [
     "chain_rule",
     "direct_quantities",
     "monomial_gradient",
+    "monomial_table",
     "monomial_values",
     "path_derivatives",
     "timing_polynomials",
@@ -74,6 +99,61 @@ WEIGHTS = np.array([a + 2 * b + 3 * c + 4 * d for a, b, c, d in MONOMIALS])
 
 #: Readable names of the monomials.
 MONOMIAL_NAMES = ("1", "ṡ", "ṡ²", "s̈", "ṡ³", "ṡs̈", "s⁽³⁾", "ṡ⁴", "ṡ²s̈", "s̈²", "ṡs⁽³⁾", "s⁽⁴⁾")
+
+Exponents = tuple[tuple[int, int, int, int], ...]
+
+
+def _weight(e: tuple[int, ...]) -> int:
+    return e[0] + 2 * e[1] + 3 * e[2] + 4 * e[3]
+
+
+def _products(a: set, b: set) -> set:
+    return {tuple(x + y for x, y in zip(p, q, strict=True)) for p in a for q in b}
+
+
+def _power(a: set, k: int) -> set:
+    out = {(0, 0, 0, 0)}
+    for _ in range(k):
+        out = _products(out, a)
+    return out
+
+
+@cache
+def monomial_table(compliance_degree: int = 1) -> Exponents:
+    """Exponents of (ṡ, s̈, s⁽³⁾, s⁽⁴⁾) of the monomials of every limited quantity for
+    springs whose compliance φ has degree ``compliance_degree`` (1, 3 or 5).
+
+    The twelve :data:`MONOMIALS` first (a linear spring's, and the rigid model's), then
+    the products of a nonlinear spring (see the module) by weighted degree. The one source
+    of the monomials of a row table: its coefficient axis is in this order.
+
+    Examples
+    --------
+    >>> [len(monomial_table(d)) for d in (1, 3, 5)]
+    [12, 50, 120]
+    >>> monomial_table(3)[12:15]
+    ((5, 0, 0, 0), (3, 1, 0, 0), (1, 2, 0, 0))
+    """
+    if compliance_degree not in (1, 3, 5):
+        raise InputError(f"compliance_degree: expected 1, 3 or 5, got {compliance_degree!r}")
+    if compliance_degree == 1:
+        return MONOMIALS
+    d = compliance_degree
+    spring = {m for m in MONOMIALS if _weight(m) <= 2}  # τ_L
+    rate = {m for m in MONOMIALS if 1 <= _weight(m) <= 3}  # τ̇_L
+    accel = {m for m in MONOMIALS if 2 <= _weight(m) <= 4}  # τ̈_L
+    terms = (
+        _power(spring, d)  # φ(τ_L)
+        | _products(_power(spring, d - 1), rate | accel)  # φ'(τ_L) τ̇_L, φ'(τ_L) τ̈_L
+        | _products(_power(spring, d - 2), _products(rate, rate))  # φ''(τ_L) τ̇_L²
+    )
+    extra = sorted(terms - set(MONOMIALS), key=lambda e: (_weight(e), e[::-1]))
+    return MONOMIALS + tuple(extra)
+
+
+def _table_degree(monomials: Exponents) -> int:
+    """The compliance degree of a table of :func:`monomial_table` (weight 2d + 2 at most)."""
+    return (max(_weight(e) for e in monomials) - 2) // 2
 
 
 # Twelve timing-derivative vectors (ṡ, s̈, s⁽³⁾, s⁽⁴⁾) on which the monomials are unisolvent:
@@ -106,17 +186,19 @@ def _timing_array(timing: np.ndarray) -> np.ndarray:
     return x
 
 
-def monomial_values(timing: np.ndarray) -> np.ndarray:
-    """The twelve monomials at timing derivatives (ṡ, s̈, s⁽³⁾, s⁽⁴⁾).
+def monomial_values(timing: np.ndarray, monomials: Exponents = MONOMIALS) -> np.ndarray:
+    """The monomials at timing derivatives (ṡ, s̈, s⁽³⁾, s⁽⁴⁾).
 
     Parameters
     ----------
     timing : ndarray, shape (4, ...)
         ṡ, s̈, s⁽³⁾, s⁽⁴⁾.
+    monomials : tuple of exponents
+        A table of :func:`monomial_table` (M of them); the twelve :data:`MONOMIALS` by default.
 
     Returns
     -------
-    ndarray, shape (..., 12)
+    ndarray, shape (..., M)
 
     Examples
     --------
@@ -125,21 +207,23 @@ def monomial_values(timing: np.ndarray) -> np.ndarray:
     """
     x = _timing_array(timing)
     return np.stack(
-        [x[0] ** a * x[1] ** b * x[2] ** c * x[3] ** d for a, b, c, d in MONOMIALS], axis=-1
+        [x[0] ** a * x[1] ** b * x[2] ** c * x[3] ** d for a, b, c, d in monomials], axis=-1
     )
 
 
-def monomial_gradient(timing: np.ndarray) -> np.ndarray:
-    """Derivatives of the twelve monomials in (ṡ, s̈, s⁽³⁾, s⁽⁴⁾).
+def monomial_gradient(timing: np.ndarray, monomials: Exponents = MONOMIALS) -> np.ndarray:
+    """Derivatives of the monomials in (ṡ, s̈, s⁽³⁾, s⁽⁴⁾).
 
     Parameters
     ----------
     timing : ndarray, shape (4, ...)
         ṡ, s̈, s⁽³⁾, s⁽⁴⁾ at which to differentiate.
+    monomials : tuple of exponents
+        As for :func:`monomial_values` (M of them).
 
     Returns
     -------
-    ndarray, shape (..., 12, 4)
+    ndarray, shape (..., M, 4)
         Entry [..., m, k] is ∂(monomial m)/∂(derivative k + 1) (see :func:`monomial_values`).
 
     Examples
@@ -148,8 +232,8 @@ def monomial_gradient(timing: np.ndarray) -> np.ndarray:
     [12.0, 4.0, 0.0, 0.0]
     """
     x = _timing_array(timing)
-    out = np.zeros((*x.shape[1:], len(MONOMIALS), 4))
-    for m, exps in enumerate(MONOMIALS):
+    out = np.zeros((*x.shape[1:], len(monomials), 4))
+    for m, exps in enumerate(monomials):
         for k, e in enumerate(exps):
             if e:  # e x_k^(e-1) times the other factors (no division: x_k may be 0)
                 lower = [f - (j == k) for j, f in enumerate(exps)]
@@ -183,14 +267,14 @@ def direct_quantities(robot: ElasticRobot, derivs: np.ndarray, model: str) -> di
 
 @dataclass(frozen=True, eq=False)
 class TimingPolynomials:
-    """Coefficients in the twelve timing monomials of the quantities a limit can bound.
+    """Coefficients in the timing monomials of the quantities a limit can bound.
 
     One field per row of :data:`dynscale.quantities.QUANTITIES`.
 
     The attribute names are those of :class:`~dynscale.polynomials.LambdaPolynomials`, so
-    every :class:`~dynscale.limits.Limit` turns these into inequality rows with twelve
-    coefficients (``limit.rows(poly, s)``). Every array has shape (S, n, 12), in the order
-    of :data:`MONOMIALS`.
+    every :class:`~dynscale.limits.Limit` turns these into inequality rows with one
+    coefficient per monomial (``limit.rows(poly, s)``). Every array has shape (S, n, M), in
+    the order of ``monomials``.
 
     Attributes
     ----------
@@ -199,6 +283,9 @@ class TimingPolynomials:
         Path points.
     torque, transmission_torque, deflection, motor_velocity : ndarray
     link_velocity, link_acceleration, link_jerk : ndarray
+    monomials : tuple of exponents
+        The table of :func:`monomial_table` (M monomials): the twelve :data:`MONOMIALS`
+        unless the elastic model has nonlinear springs.
     """
 
     model: str
@@ -210,11 +297,13 @@ class TimingPolynomials:
     link_velocity: np.ndarray
     link_acceleration: np.ndarray
     link_jerk: np.ndarray
+    monomials: Exponents = MONOMIALS
 
     def evaluate(self, name: str, timing: np.ndarray) -> np.ndarray:
         """Quantity ``name`` at timing derivatives (4, S) given at every path point, (S, n)."""
         coeffs = getattr(self, choice("name", name, NAMES))
-        return np.einsum("snm,sm->sn", coeffs, monomial_values(np.asarray(timing)))
+        values = monomial_values(np.asarray(timing), self.monomials)
+        return np.einsum("snm,sm->sn", coeffs, values)
 
     def uniform(self, duration: float) -> LambdaPolynomials:
         """The λ-polynomials of the uniform timing s = λ t / duration (weights collapsed).
@@ -224,10 +313,13 @@ class TimingPolynomials:
         duration : float
             T0, the time the path was read over.
         """
-        scale = duration ** -WEIGHTS.astype(float)
-        pure = [i for i, (a, b, c, d) in enumerate(MONOMIALS) if b == c == d == 0]
+        # The pure powers of ṡ, in ascending order: ṡʰ = (λ/T0)ʰ.
+        pure = sorted((e[0], i) for i, e in enumerate(self.monomials) if not any(e[1:]))
+        index = [i for _, i in pure]
+        scale = duration ** -np.array([a for a, _ in pure], dtype=float)
+        degree = _table_degree(self.monomials)
         out = {
-            q.name: (getattr(self, q.name)[..., pure] * scale[pure])[..., : q.width(self.model)]
+            q.name: (getattr(self, q.name)[..., index] * scale)[..., : q.width(self.model, degree)]
             for q in QUANTITIES
         }
         return LambdaPolynomials(self.model, **out)
@@ -236,7 +328,7 @@ class TimingPolynomials:
 def timing_polynomials(
     robot: ElasticRobot, path: np.ndarray, model: str = "elastic", *, s: np.ndarray | None = None
 ) -> TimingPolynomials:
-    """Twelve-monomial coefficients of every limited quantity at the path points.
+    """Coefficients in the timing monomials of every limited quantity at the path points.
 
     Parameters
     ----------
@@ -250,6 +342,8 @@ def timing_polynomials(
     Returns
     -------
     TimingPolynomials
+        In the twelve :data:`MONOMIALS`, or for the elastic model of a robot with nonlinear
+        springs in the ``monomial_table(robot.compliance_degree)``.
 
     Examples
     --------
@@ -264,17 +358,93 @@ def timing_polynomials(
     if p.ndim != 3 or p.shape[0] != ORDER + 1 or p.shape[2] != robot.dof:
         raise InputError(f"path: expected shape (5, S, {robot.dof}), got {p.shape}")
     samples = p.shape[1]
-    k = _DESIGN.shape[0]
-    # All twelve design evaluations in one vectorized pass: samples × designs stacked.
-    tiled = np.repeat(p, k, axis=1)
-    timing = np.tile(_DESIGN.T, (1, samples))
-    values = direct_quantities(robot, chain_rule(tiled, timing), model)
-    out = {}
-    for name, v in values.items():
-        v = v.reshape(samples, k, robot.dof)
-        out[name] = np.einsum("mk,skn->snm", _DESIGN_INV, v)
     s_arr = np.linspace(0.0, 1.0, samples) if s is None else finite_array("s", s, (samples,))
+    # All twelve design evaluations in one vectorized pass: samples × designs stacked.
+    tiled, timing = np.repeat(p, _DESIGN.shape[0], axis=1), np.tile(_DESIGN.T, (1, samples))
+    if model == "elastic" and robot.compliance_degree > 1:
+        return _spring_timing(robot, p, chain_rule(tiled, timing), s_arr)
+    values = direct_quantities(robot, chain_rule(tiled, timing), model)
+    out: dict[str, Any] = {name: _identify(v, samples) for name, v in values.items()}
     return TimingPolynomials(model, s_arr, **out)
+
+
+def _identify(values: np.ndarray, samples: int) -> np.ndarray:
+    """Twelve-monomial coefficients (S, n, 12) of values at the design vectors (S·12, n)."""
+    v = values.reshape(samples, _DESIGN.shape[0], -1)
+    return np.einsum("mk,skn->snm", _DESIGN_INV, v)
+
+
+def _spring_timing(
+    robot: ElasticRobot, path: np.ndarray, derivs: np.ndarray, s: np.ndarray
+) -> TimingPolynomials:
+    """The elastic model's coefficients for nonlinear springs (see the module).
+
+    τ_L, τ̇_L and τ̈_L are identified at the design vectors, and their coefficients outside
+    their monomials (round-off of the identification) set to 0, so that their products stay
+    in the table; q̇ and q̈ are the chain rule's, exactly.
+    """
+    table = monomial_table(robot.compliance_degree)
+    samples, weight = path.shape[1], np.array([_weight(e) for e in MONOMIALS])
+    jets = without_roundoff(robot, derivs, dynamics_jets(robot, derivs))
+    tau, grav, fq = jets.inertial, jets.gravity, robot.link_friction
+
+    def fit(values: np.ndarray, low: int, high: int) -> np.ndarray:
+        return np.where((weight >= low) & (weight <= high), _identify(values, samples), 0.0)
+
+    spring = fit(grav[0] + fq * derivs[1] + tau[0], 0, 2)  # τ_L
+    rate = fit(grav[1] + fq * derivs[2] + tau[1], 1, 3)  # τ̇_L
+    accel = fit(grav[2] + fq * derivs[3] + tau[2], 2, 4)  # τ̈_L
+    p1, p2, p3 = path[1], path[2], path[3]
+    link = [np.zeros((*p1.shape, len(MONOMIALS))) for _ in range(3)]
+    link[0][..., 1] = p1  # q̇ = q' ṡ
+    link[1][..., 2], link[1][..., 3] = p2, p1  # q̈ = q'' ṡ² + q' s̈
+    link[2][..., 4], link[2][..., 5], link[2][..., 6] = p3, 3.0 * p2, p1  # q⁽³⁾
+    phi, velocity, torque = spring_polynomials(
+        robot, spring, rate, accel, (link[0], link[1]), _product(table)
+    )
+    out = {
+        "torque": torque,
+        "transmission_torque": spring,
+        "deflection": phi,
+        "motor_velocity": velocity,
+        "link_velocity": link[0],
+        "link_acceleration": link[1],
+        "link_jerk": link[2],
+    }
+    full: dict[str, Any] = {name: _widened(v, len(table)) for name, v in out.items()}
+    return TimingPolynomials("elastic", s, **full, monomials=table)
+
+
+def _widened(x: np.ndarray, width: int) -> np.ndarray:
+    """Coefficients (..., k) padded with zeros to (..., width)."""
+    out = np.zeros((*x.shape[:-1], width))
+    out[..., : x.shape[-1]] = x
+    return out
+
+
+def _product(table: Exponents) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """The product of two coefficient arrays (..., a), (..., b) over the first a, b monomials
+    of ``table``, as (..., len(table)).
+
+    Terms with a factor that is zero at every sample are skipped; a nonzero product outside
+    the table would be a table that misses a monomial of the formulas: an error (a bug),
+    never dropped.
+    """
+    where = {e: i for i, e in enumerate(table)}
+
+    def times(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        out = np.zeros((*np.broadcast_shapes(x.shape[:-1], y.shape[:-1]), len(table)))
+        xs = [i for i in range(x.shape[-1]) if np.any(x[..., i])]
+        ys = [j for j in range(y.shape[-1]) if np.any(y[..., j])]
+        for i in xs:
+            for j in ys:
+                e = tuple(a + b for a, b in zip(table[i], table[j], strict=True))
+                if e not in where:
+                    raise RuntimeError(f"monomial_table: the product {e} is missing (a bug)")
+                out[..., where[e]] += x[..., i] * y[..., j]
+        return out
+
+    return times
 
 
 def path_derivatives(trajectory: Trajectory, s: object) -> np.ndarray:

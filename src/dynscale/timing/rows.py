@@ -1,4 +1,4 @@
-"""Limit rows of a path in the twelve timing monomials, and the dense check of a motion.
+"""Limit rows of a path in the timing monomials, and the dense check of a motion.
 
 What the NLP, the driver, the result and the TOPP-RA comparison share: the rows of every limit
 tabulated on an s-grid (:func:`row_table`), the rows of already evaluated quantities
@@ -20,6 +20,7 @@ from ..polynomials import LambdaPolynomials
 from ..trajectory import Trajectory
 from .polynomials import (
     MONOMIALS,
+    Exponents,
     direct_quantities,
     monomial_values,
     path_derivatives,
@@ -67,15 +68,16 @@ class DenseCheck:
 
 @dataclass(frozen=True, eq=False)
 class RowTable:
-    """All limit rows tabulated in the twelve monomials on a fine s-grid."""
+    """All limit rows tabulated in the timing monomials on a fine s-grid."""
 
     s: np.ndarray  # (S,)
-    coeffs: np.ndarray  # (S, R, 12), divided by scale
+    coeffs: np.ndarray  # (S, R, M), divided by scale
     lower: np.ndarray  # (S, R) / scale
     upper: np.ndarray  # (S, R) / scale
     scale: np.ndarray  # (R,)
     kinds: tuple[str, ...]
     joints: np.ndarray  # (R,)
+    monomials: Exponents = MONOMIALS  # the M monomials of the coefficients (monomial_table)
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,8 +90,9 @@ class RowSpline:
     (:func:`dense_check`).
     """
 
-    spline: Any  # scipy BSpline, s ↦ coefficients (R·12), lower (R), upper (R)
+    spline: Any  # scipy BSpline, s ↦ coefficients (R·M), lower (R), upper (R)
     rows: int
+    monomials: Exponents = MONOMIALS
 
     @classmethod
     def of(cls, table: RowTable) -> RowSpline:
@@ -97,18 +100,18 @@ class RowSpline:
 
         size, rows = table.lower.shape
         values = np.hstack([table.coeffs.reshape(size, -1), table.lower, table.upper])
-        return cls(make_interp_spline(table.s, values, k=3), rows)
+        return cls(make_interp_spline(table.s, values, k=3), rows, table.monomials)
 
     def ratio(self, law: Any, tau: np.ndarray) -> np.ndarray:
         """Limit ratio of every row at normalized times ``tau`` (S,) of ``law``, (S, R)."""
-        m, r = len(MONOMIALS), self.rows
+        m, r = len(self.monomials), self.rows
         out = np.empty((tau.size, r))
         for start in range(0, tau.size, CHECK_BLOCK):
             part = slice(start, start + CHECK_BLOCK)
             timing = law.derivatives(tau[part] * law.duration)
             v = self.spline(np.clip(timing[0], 0.0, 1.0))
             coeffs = v[:, : r * m].reshape(-1, r, m)
-            value = np.einsum("srm,sm->sr", coeffs, monomial_values(timing[1:]))
+            value = np.einsum("srm,sm->sr", coeffs, monomial_values(timing[1:], self.monomials))
             out[part] = limit_ratio(value, v[:, r * m : r * m + r], v[:, r * m + r :])
         return out
 
@@ -141,14 +144,15 @@ def row_table(
     """The rows on a fine s-grid; the NLP's bounds are narrowed by the relative margin."""
     s = np.linspace(0.0, 1.0, samples)
     poly = timing_polynomials(robot, path_derivatives(path, s), model, s=s)
-    coeffs, lower, upper, kinds, joints = rows_of(lims, poly, s)
+    coeffs, lower, upper, kinds, joints = rows_of(lims, poly, s, len(poly.monomials))
     mid, half = 0.5 * (upper + lower), 0.5 * (upper - lower)
     straddle = (lower < 0) & (upper > 0)
     lower = np.where(straddle, lower * (1 - margin), mid - half * (1 - margin))
     upper = np.where(straddle, upper * (1 - margin), mid + half * (1 - margin))
     scale = np.maximum(np.abs(lower).max(axis=0), np.abs(upper).max(axis=0))
     scale = np.where(scale > 0, scale, 1.0)
-    return RowTable(s, coeffs / scale[:, None], lower / scale, upper / scale, scale, kinds, joints)
+    coeffs, lower, upper = coeffs / scale[:, None], lower / scale, upper / scale
+    return RowTable(s, coeffs, lower, upper, scale, kinds, joints, poly.monomials)
 
 
 def value_poly(values: dict) -> LambdaPolynomials:
