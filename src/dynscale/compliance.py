@@ -156,12 +156,15 @@ class DatasheetFit:
         Largest |φ(τ) − δ_datasheet(τ)| on [0, span], rad.
     deflection_at_span : float
         The datasheet's deflection at ``span``, rad (the scale of ``max_error``).
+    segments : tuple of float
+        The datasheet fitted: (K1, K2, K3, T1, T2), N·m/rad and N·m.
     """
 
     coefficients: np.ndarray
     span: float
     max_error: float
     deflection_at_span: float
+    segments: tuple[float, ...] = ()
 
     @property
     def relative_error(self) -> float:
@@ -212,6 +215,10 @@ def fit_datasheet(
             f"(fit {c.tolist()})",
             field=name,
         )
+    # Judged on the fit's grid and at the kinks T1, T2 (off the grid, where the largest
+    # error usually is: measured 0.7 % above the grid's largest for K = 90, 130, 150).
+    tau = np.union1d(tau, [t1, t2])
+    target = datasheet_deflection(tau, k1, k2, k3, t1, t2)
     error = float(np.max(np.abs(deflection(c[None, :], tau[:, None])[:, 0] - target)))
     c.setflags(write=False)
-    return DatasheetFit(c, span, error, scale)
+    return DatasheetFit(c, span, error, scale, (k1, k2, k3, t1, t2))

@@ -36,8 +36,9 @@ JOB_TIME_LIMIT = 50.0
 
 def problem(
     args: argparse.Namespace,
-) -> tuple[str, Any, Any, tuple, tuple[str, ...]]:
-    """(label, robot, path, limits, models) of an optimize run: a job file or a paper case."""
+) -> tuple[str, Any, Any, tuple, tuple[str, ...], tuple]:
+    """(label, robot, path, limits, models, the springs' datasheet fits) of an optimize run:
+    a job file or a paper case."""
     if args.job is not None and args.case is not None:
         raise InputError("optimize: expected a JOB file or --case, got both")
     if args.job is None:
@@ -45,9 +46,10 @@ def problem(
         from ..polynomials import MODELS
 
         case = paper_case(args.case or "I")
-        return f"case_{case.name}", case.robot, case.trajectory, (case.limits,), MODELS
+        return f"case_{case.name}", case.robot, case.trajectory, (case.limits,), MODELS, ()
     job = load_job(args.job)
-    return job.name, job.robot, job.trajectory, tuple(job.limits), tuple(job.models)
+    limits, models = tuple(job.limits), tuple(job.models)
+    return job.name, job.robot, job.trajectory, limits, models, job.datasheet
 
 
 def torque_ratio_series(results: dict, topp: ToppraResult | None) -> dict:
@@ -90,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
         from ..timing import elastic_ratio, optimize_timing, toppra_json, toppra_timing
 
         report_path, plots = report_paths(args)
-        label, robot, path, lims, models = problem(args)
+        label, robot, path, lims, models, datasheet = problem(args)
         target = export_options(args, model=None)  # a bad target is refused before optimizing
     if args.model != "both":
         models = (args.model,)
@@ -114,7 +116,9 @@ def run(args: argparse.Namespace) -> int:
             progress=say,
             **options,
         )
-    out: dict = {"problem": label}
+    from ..io.drives import drive_json
+
+    out: dict = {"problem": label, "drive": drive_json(robot, datasheet)}
     for model, res in results.items():
         d = res.to_dict()
         if res.motion is not None and model == "rigid":

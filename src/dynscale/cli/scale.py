@@ -74,12 +74,15 @@ def run(args: argparse.Namespace) -> int:
 
         with flag_names(EXPORT_FLAGS):
             exported = export_scaled(options, job, result.results)
+    from ..io.drives import drive_json
+
     if args.json:
         out = {
             "samples": result.samples,
             "certified": result.certified,
             "cases": {job.name: scaling_json(result.results, job.robot)},
             "trajectory": trajectory_json(job),
+            "drive": drive_json(job.robot, job.datasheet),
         }
         if result.blend is not None:
             out["path_blend"] = result.blend.to_dict()

@@ -20,20 +20,28 @@ from .common import (
 __all__ = ["add_parser", "run"]
 
 
-def problem(args: argparse.Namespace) -> tuple[str, Any, Any, Any, float, Any]:
-    """(label, robot, trajectory, limits, rtol of certified scaling, parameter box or None)
-    of a verify run: a job file (read once) or a paper case."""
+def problem(args: argparse.Namespace) -> tuple[str, Any, Any, Any, float, Any, tuple]:
+    """(label, robot, trajectory, limits, rtol of certified scaling, parameter box or None,
+    the springs' datasheet fits) of a verify run: a job file (read once) or a paper case."""
     if args.job is not None and args.case is not None:
         raise InputError("verify: expected a JOB file or --case, got both")
     if args.job is not None:
         job = load_job(args.job)
-        return job.name, job.robot, job.trajectory, job.limits, job.rtol, job.uncertainty
+        return (
+            job.name,
+            job.robot,
+            job.trajectory,
+            job.limits,
+            job.rtol,
+            job.uncertainty,
+            job.datasheet,
+        )
     if args.case is None:
         raise InputError("verify: expected a JOB file or --case I|II|III, got neither")
     from ..paper import paper_case
 
     case = paper_case(args.case)
-    return f"case_{case.name}", case.robot, case.trajectory, case.limits, 1e-6, None
+    return f"case_{case.name}", case.robot, case.trajectory, case.limits, 1e-6, None, ()
 
 
 def certified_end(
@@ -93,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     with start_up():
         from ..verification import verify
 
-        label, robot, trajectory, limits, rtol, box = problem(args)
+        label, robot, trajectory, limits, rtol, box, datasheet = problem(args)
     if isinstance(args.lam, str):
         args.lam = certified_end(args, robot, trajectory, limits, rtol, box)
     if args.corners:
@@ -102,7 +110,9 @@ def run(args: argparse.Namespace) -> int:
         return corners(args, label, robot, trajectory, limits, box)
     progress = False if args.quiet else None
     result = verify(robot, trajectory, limits, args.lam, **_options(args), progress=progress)
-    out = {"problem": label, **result.to_dict()}
+    from ..io.drives import drive_json
+
+    out = {"problem": label, **result.to_dict(), "drive": drive_json(robot, datasheet)}
     if args.plots:
         from ..plots import verification_figures
 

@@ -9,7 +9,9 @@ The format is chosen by the file's extension (:data:`FORMATS`):
     elastic model the motion exactly (no fit).
 ``.npz``
     Arrays ``t`` (S,), ``q``, ``dq``, ``ddq``, ``d3q``, ``d4q``, ``theta``, ``dtheta``,
-    ``u``, ``spring_torque`` (S, n) and ``joint_names`` (n,).
+    ``u``, ``spring_torque`` (S, n) and ``joint_names`` (n,); given the robot (``drive``),
+    its drive model too: ``compliance`` (n, 3), ``link_coulomb`` and ``motor_coulomb`` (n,)
+    (:mod:`dynscale.io.drives`), as the commands' exports do.
 ``.yaml``, ``.yml``
     One ``trajectory_msgs/msg/JointTrajectory`` as ``ros2 topic echo`` prints it: positions,
     velocities, accelerations and effort = u (the feed-forward motor torque) per point;
@@ -149,8 +151,8 @@ def _write_csv(motion: Motion, path: Path) -> None:
             writer.writerows(columns[start : start + _CSV_CHUNK].tolist())
 
 
-def _write_npz(motion: Motion, path: Path) -> None:
-    arrays = {k: getattr(motion, k) for k in MOTION_ARRAYS}
+def _write_npz(motion: Motion, path: Path, drive: dict | None = None) -> None:
+    arrays = {k: getattr(motion, k) for k in MOTION_ARRAYS} | (drive or {})
     with path.open("xb") as f:
         np.savez(f, t=motion.time, joint_names=np.array(motion.joint_names, dtype=str), **arrays)
 
@@ -286,7 +288,7 @@ def _write_bag(motion: Motion, path: Path) -> Path:
     return folder
 
 
-def write_motion(motion: Motion, path: str | Path) -> Path:
+def write_motion(motion: Motion, path: str | Path, *, drive: Any = None) -> Path:
     """Write a motion in the format of the file's extension (see the module docstring).
 
     Parameters
@@ -297,6 +299,8 @@ def write_motion(motion: Motion, path: str | Path) -> Path:
     path : str or Path
         Target file; its folder is created if missing. For a bag, the folder of
         :func:`bag_folder`.
+    drive : ElasticRobot, optional
+        The robot of the motion: an ``.npz`` records its drive model.
 
     Returns
     -------
@@ -333,7 +337,12 @@ def write_motion(motion: Motion, path: str | Path) -> Path:
             f"export: expected a file ending in {', '.join(FORMATS)}, got {str(path)!r}"
         )
     with atomic_path(path) as tmp:
-        _FILE_WRITERS[suffix](motion, tmp)
+        if suffix == ".npz" and drive is not None:
+            from .drives import drive_arrays
+
+            _write_npz(motion, tmp, drive_arrays(drive))
+        else:
+            _FILE_WRITERS[suffix](motion, tmp)
     return path
 
 
@@ -460,7 +469,7 @@ def export_scaled(options: ExportOptions, job, results) -> dict:
             "model: the exported motion breaks a limit",
             file=sys.stderr,
         )
-    return _info(write_motion(motion, options.path), motion, feasible)
+    return _info(write_motion(motion, options.path, drive=job.robot), motion, feasible)
 
 
 def _targets(path: Path, models: list[str]) -> dict[str, Path]:
@@ -494,5 +503,5 @@ def export_timings(targets: Sequence[ExportOptions], results) -> dict:
         motion = scaled_motion(
             res.robot, res.motion, 1.0, model=model, rate=rate, tolerance=READ_BACK_TOLERANCE
         )
-        out.setdefault(model, _info(write_motion(motion, path), motion))
+        out.setdefault(model, _info(write_motion(motion, path, drive=res.robot), motion))
     return out

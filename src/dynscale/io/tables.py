@@ -16,7 +16,7 @@ import pinocchio as pin
 
 from .. import _choices
 from .._checks import SIGN_WORDS, joint_text, out_of_sign
-from ..compliance import fit_datasheet
+from ..compliance import DatasheetFit, fit_datasheet
 from ..errors import renamed_fields
 from ..limits import KINDS, Limit, MotorTorque, PathProfile, TorqueSpeed
 from ..limits import UNITS as LIMIT_UNITS
@@ -72,6 +72,7 @@ from .structure import DATASHEET_KEYS, ELASTIC_KEYS, TRAJECTORY_TYPES
 __all__ = [
     "TRAJECTORY_TYPES",
     "PositionBounds",
+    "datasheet_fits",
     "read_limits",
     "read_payload",
     "read_positions",
@@ -235,8 +236,21 @@ def _springs(elastic: dict, n: int) -> tuple[np.ndarray | None, str]:
         )
     if "compliance" in elastic:
         return numbers("elasticity.compliance", elastic["compliance"]), ""
-    if "datasheet" not in elastic:
+    fits = datasheet_fits(elastic, n)
+    if not fits:
         return None, ""
+    worst = max(fits, key=lambda f: f.relative_error)
+    note = (
+        f", springs fitted to the datasheet (deflection within {worst.max_error:.3g} rad, "
+        f"{100 * worst.relative_error:.2g} % of the deflection at 2 T2)"
+    )
+    return np.array([f.coefficients for f in fits]), note
+
+
+def datasheet_fits(elastic: dict, n: int) -> tuple[DatasheetFit, ...]:
+    """The fits of ``[elasticity.datasheet]``, one per joint of ``n``; () without one."""
+    if "datasheet" not in elastic:
+        return ()
     sheet, name = elastic["datasheet"], "elasticity.datasheet"
     for key in DATASHEET_KEYS:
         if key not in sheet:
@@ -249,12 +263,7 @@ def _springs(elastic: dict, n: int) -> tuple[np.ndarray | None, str]:
             fits.append(fit_datasheet(**args, name=name))
         except ValueError as e:
             raise JobFileError(f"{e} (joint {i + 1})", field=name) from e
-    worst = max(fits, key=lambda f: f.relative_error)
-    note = (
-        f", springs fitted to the datasheet (deflection within {worst.max_error:.3g} rad, "
-        f"{100 * worst.relative_error:.2g} % of the deflection at 2 T2)"
-    )
-    return np.array([f.coefficients for f in fits]), note
+    return tuple(fits)
 
 
 #: The job file's names of the robot's parameters (ElasticRobot's errors name its own).

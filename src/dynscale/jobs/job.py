@@ -59,6 +59,7 @@ from .._problem import as_limits, check_sample_count, sample_count
 from ..certify import scale_certified
 from ..errors import InputError
 from ..intervals import IntervalSet
+from ..io.drives import drive_json, drive_summary
 from ..io.fields import (
     JobFileError,
     JobFileTypeError,
@@ -75,6 +76,7 @@ from ..io.fields import (
 from ..io.structure import check_structure, read_job_file
 from ..io.tables import (
     PositionBounds,
+    datasheet_fits,
     read_limits,
     read_payload,
     read_positions,
@@ -146,6 +148,9 @@ class Job:
         Joint position limits: a trajectory that leaves them makes every Λ empty.
     uncertainty : Uncertainty, optional
         A parameter box: every Λ is then the robust one (see :func:`dynscale.scale`).
+    datasheet : tuple of DatasheetFit
+        Per joint, the fit of ``[elasticity.datasheet]`` the springs' compliance is (empty
+        when the compliance or the stiffness was given): results record it.
     """
 
     name: str
@@ -161,6 +166,7 @@ class Job:
     path: Path | None = None
     positions: PositionBounds | None = None
     uncertainty: Uncertainty | None = None
+    datasheet: tuple = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.robot, ElasticRobot):
@@ -230,6 +236,7 @@ class Job:
             ("limits", ", ".join(kinds)),
             ("models", ", ".join(self.models)),
             *([("uncertainty", str(self.uncertainty))] if self.uncertainty is not None else []),
+            *drive_summary(r, self.datasheet),
             ("scaling", _mode_text(self.samples, self.rtol)),
         ]
 
@@ -375,6 +382,7 @@ class JobResult(Mapping):
             "samples": self.samples,
             "certified": self.certified,
             "cases": {self.job.name: {m: r.to_dict() for m, r in self.results.items()}},
+            "drive": drive_json(self.job.robot, self.job.datasheet),
         }
         if self.blend is not None:
             out["path_blend"] = self.blend.to_dict()
@@ -670,4 +678,5 @@ def job_from_dict(
         path=path,
         positions=position,
         uncertainty=uncertainty,
+        datasheet=datasheet_fits(elastic_t, robot.dof),
     )
