@@ -11,7 +11,8 @@ matplotlib is imported only inside the functions. Each axes-level plot function 
 Modules: :mod:`~dynscale.plots.style` (what all figures share),
 :mod:`~dynscale.plots.scaling` (torques, Λ(i, t), sets on one axes),
 :mod:`~dynscale.plots.panels` (one panel per joint), :mod:`~dynscale.plots.verify`,
-:mod:`~dynscale.plots.timing`, :mod:`~dynscale.plots.figures` (the files and their table).
+:mod:`~dynscale.plots.timing`, :mod:`~dynscale.plots.spring` (a spring's characteristic),
+:mod:`~dynscale.plots.figures` (the files and their table).
 
 Examples
 --------
@@ -49,6 +50,7 @@ _EXPORTS: dict[str, str] = {
     "PlannedFigure": "figures",
     "SetArtists": "scaling",
     "SpeedArtists": "timing",
+    "SpringArtists": "spring",
     "TorqueArtists": "scaling",
     "TorqueRatioArtists": "timing",
     "TrackingArtists": "verify",
@@ -65,11 +67,13 @@ _EXPORTS: dict[str, str] = {
     "plot_intervals": "scaling",
     "plot_limits": "verify",
     "plot_sets": "scaling",
+    "plot_spring": "spring",
     "plot_timing_speed": "timing",
     "plot_torque_ratios": "timing",
     "plot_torques": "scaling",
     "plot_tracking": "verify",
     "save_figure": "style",
+    "spring_panels": "panels",
     "torque_bounds": "scaling",
     "torque_panels": "panels",
     "verification_figure_plan": "figures",
@@ -88,6 +92,7 @@ __all__ = [
     "PlannedFigure",
     "SetArtists",
     "SpeedArtists",
+    "SpringArtists",
     "TorqueArtists",
     "TorqueRatioArtists",
     "TrackingArtists",
@@ -104,11 +109,13 @@ __all__ = [
     "plot_intervals",
     "plot_limits",
     "plot_sets",
+    "plot_spring",
     "plot_timing_speed",
     "plot_torque_ratios",
     "plot_torques",
     "plot_tracking",
     "save_figure",
+    "spring_panels",
     "torque_bounds",
     "torque_panels",
     "verification_figure_plan",
@@ -134,7 +141,7 @@ if TYPE_CHECKING:  # the names for type checkers and IDEs
         verification_figure_plan,
         verification_figures,
     )
-    from .panels import compare_torque_panels, interval_panels, torque_panels
+    from .panels import compare_torque_panels, interval_panels, spring_panels, torque_panels
     from .scaling import (
         IntervalArtists,
         SetArtists,
@@ -144,6 +151,7 @@ if TYPE_CHECKING:  # the names for type checkers and IDEs
         plot_torques,
         torque_bounds,
     )
+    from .spring import SpringArtists, plot_spring
     from .style import JOINT_STYLES, LAM_AXIS_CLIP, LAM_LABEL, joint_label, save_figure
     from .timing import (
         TIMING_COLORS,

@@ -19,7 +19,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import InputError
-from .panels import QUANTITY_LABELS, compare_torque_panels, interval_panels, torque_panels
+from .panels import (
+    QUANTITY_LABELS,
+    compare_torque_panels,
+    interval_panels,
+    spring_panels,
+    torque_panels,
+)
 from .scaling import end_words, ends_at, plot_intervals, plot_sets, plot_torques
 from .style import FIGSIZE, joint_label, legend_below, new_figure, save_figure
 from .timing import TIMING_COLORS, plot_timing_speed, plot_torque_ratios
@@ -99,6 +105,13 @@ FIGURES: dict[str, FigureKind] = {
             "{name}_{model}_{kind}_lambda_max",
             "The {words} of the {model} model at λ_max = {lam:.4g}, {against} (λ_max is set "
             "by the {end}).",
+        ),
+        FigureKind(
+            "spring",
+            "{name}_{model}_spring_lambda_max",
+            "The joint springs' characteristic (spring torque against deflection θ − q; "
+            "dashed: the linear spring of the same c1 = 1/K) with the operating points of the "
+            "{model} model's motion at λ_max = {lam:.4g} (dots).",
         ),
         FigureKind(
             "torques_compared",
@@ -286,6 +299,17 @@ def job_figure_plan(
                     **f,
                 )
             )
+        if kinds and model == "elastic" and res.robot is not None:
+            if res.robot.compliance_degree > 1:  # a nonlinear spring's characteristic
+                plan.append(
+                    _planned(
+                        "spring",
+                        lam=res.lambda_max,
+                        heading=f"{name}, {model} model: the springs at λ_max = "
+                        f"{res.lambda_max:.4g}",
+                        **f,
+                    )
+                )
         plan.append(
             _planned(
                 "intervals",
@@ -354,6 +378,8 @@ def job_figures(
           which joint the end is set), ``<name>_<m>_<kind>_lambda_max.png`` for every
           other limit kind with symmetric bounds (e.g. ``motor_velocity``) and, for the
           elastic model, the spring deflection θ − q (``deflection``), one panel per joint,
+          ``<name>_<m>_spring_lambda_max.png`` for nonlinear springs (their characteristic
+          with the motion's operating points at λ_max, the linear spring beside it),
           ``<name>_<m>_intervals.png`` (Λ(i, t) of every joint) and
           ``<name>_<m>_intervals_joint<i>.png`` for the joint setting λ_max;
         * with both models, ``<name>_torques_compared.png``: their torques in one figure.
@@ -385,6 +411,9 @@ def job_figures(
         elif p.key == "quantity_max":
             assert res is not None and p.lam is not None and p.kind is not None
             fig = torque_panels(res, p.lam, p.heading, p.kind, joint_names=names)
+        elif p.key == "spring":
+            assert res is not None and p.lam is not None
+            fig = spring_panels(res, p.lam, p.heading, joint_names=names)
         elif p.key == "intervals":
             assert res is not None
             fig = interval_panels(res, p.heading, joint_names=names)

@@ -28,6 +28,7 @@ __all__ = [
     "QUANTITY_LABELS",
     "compare_torque_panels",
     "interval_panels",
+    "spring_panels",
     "torque_panels",
 ]
 
@@ -239,5 +240,29 @@ def interval_panels(
         fontsize="small",
         frameon=False,
     )
+    fig.suptitle(heading, fontsize="medium")
+    return fig
+
+
+def spring_panels(
+    result: ScalingResult, lam: float, heading: str, *, joint_names: Sequence[str] | None = None
+) -> Figure:
+    """One panel per joint: its spring's characteristic, the linear spring of the same c1 and
+    the operating points of the motion at λ (:func:`~dynscale.plots.spring.plot_spring`).
+
+    Each panel has its own axes: the joints' deflections differ by orders of magnitude.
+    """
+    from .spring import plot_spring
+
+    dof = len(result.per_joint)
+    rows, cols = _grid(dof)
+    fig = new_figure((max(7.0, 3.3 * cols), 2.6 * rows + 0.9))
+    grid = fig.subplots(rows, cols, squeeze=False).ravel()
+    for ax in grid[dof:]:
+        ax.remove()
+    for j in range(dof):
+        plot_spring(result, j, lam, ax=grid[j], joint_names=joint_names)
+    handles, labels = grid[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize="small")
     fig.suptitle(heading, fontsize="medium")
     return fig
