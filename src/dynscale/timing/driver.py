@@ -322,12 +322,7 @@ def optimize_timing(
     t_start = time.perf_counter()
     model, lims = check_problem(robot, path, limits, model)
     if has_coulomb(cast(ElasticRobot, robot)):
-        raise InputError(
-            "robot: expected no Coulomb friction (link_coulomb, motor_coulomb all 0) for "
-            "optimize: under a timing law Fc sign(θ̇) is a nonsmooth function of the timing, "
-            "which the NLP cannot take exactly (a smoothed one would certify another drive); "
-            "scale, certify and verify model it exactly"
-        )
+        raise InputError(_coulomb_reason(cast(ElasticRobot, robot)))
     opts = _options(options, overrides)
     prob = _problem(robot, path, lims, model, opts, reporter(progress))
     reason = rest_reason(prob.table)
@@ -336,6 +331,25 @@ def optimize_timing(
     prob.say(f"optimize ({model}): uniform optimum T = {prob.uniform_T:.6g} s")
     law, best = _start(prob)
     return _finish(prob, _refine(prob, law, best, t_start), t_start)
+
+
+def _coulomb_reason(robot: ElasticRobot) -> str:
+    """Why optimize refuses the robot's Coulomb friction (see docs/theory.md)."""
+    if np.any(robot.motor_coulomb):
+        why = (
+            "under a timing law Fc,θ sign(θ̇) is a nonsmooth function of the timing, which "
+            "the NLP cannot take exactly (a smoothed one would certify another drive)"
+        )
+    else:
+        why = (
+            "Fc,q sign(q̇) = Fc,q sign(q'(s)) wherever ṡ > 0, but where the timing rests "
+            "(ṡ = 0) the static friction must meet the limits at both signs, which the "
+            "timing rows and their dense check do not model yet"
+        )
+    return (
+        "robot: expected no Coulomb friction (link_coulomb, motor_coulomb all 0) for "
+        f"optimize: {why}; scale, certify and verify model it exactly"
+    )
 
 
 def _options(options: object, overrides: dict[str, Any]) -> TimingOptions:
