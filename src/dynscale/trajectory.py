@@ -306,7 +306,23 @@ class SampledTrajectory(_Spline):
 
 
 @dataclass(frozen=True, eq=False)
-class GivenSamples:
+class _Samples:
+    """Shared by the sampled trajectories: ``times`` from 0 and ``positions`` (m, dof)."""
+
+    times: np.ndarray
+    positions: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+    @property
+    def dof(self) -> int:
+        return int(self.positions.shape[1])
+
+
+@dataclass(frozen=True, eq=False)
+class GivenSamples(_Samples):
     """Samples that give q and its first r time derivatives (r = 2: q̇, q̈; r = 4: up to
     q⁽⁴⁾), interpolated between each two samples from the data alone.
 
@@ -330,8 +346,6 @@ class GivenSamples:
         grids, so the limits hold at every sample at the printed λ (beyond, within its rtol).
     """
 
-    times: np.ndarray
-    positions: np.ndarray
     rates: tuple[np.ndarray, ...]
     _coef: tuple[np.ndarray, ...] = field(init=False, repr=False)
 
@@ -339,14 +353,6 @@ class GivenSamples:
         values = (self.positions, *self.rates)
         coef = tuple(_hermite(self.times, values[k:]) for k in range(len(values)))
         object.__setattr__(self, "_coef", coef)
-
-    @property
-    def duration(self) -> float:
-        return float(self.times[-1])
-
-    @property
-    def dof(self) -> int:
-        return int(self.positions.shape[1])
 
     @property
     def sample_times(self) -> np.ndarray:
@@ -662,7 +668,7 @@ def _step_near(q: np.ndarray, k: int, reach: int = 12) -> int:
 
 
 @dataclass(frozen=True, eq=False)
-class SampledPieces:
+class SampledPieces(_Samples):
     """Sampled positions that are C³ with steps in q⁽⁴⁾ between some samples: a quintic
     spline fitted to each piece between the steps (:func:`fit_samples` finds them), each
     piece exact on its own samples; between the last sample of a piece and the first of the
@@ -679,8 +685,6 @@ class SampledPieces:
         The largest estimated relative error of each derivative over the pieces.
     """
 
-    times: np.ndarray
-    positions: np.ndarray
     pieces: tuple[SampledTrajectory, ...]
     fit_error: np.ndarray = field(init=False, repr=False)
     _starts: np.ndarray = field(init=False, repr=False)
@@ -694,14 +698,6 @@ class SampledPieces:
         object.__setattr__(self, "_cuts", cuts)
         errors = np.max([p.fit_error for p in self.pieces], axis=0)
         object.__setattr__(self, "fit_error", errors)
-
-    @property
-    def duration(self) -> float:
-        return float(self.times[-1])
-
-    @property
-    def dof(self) -> int:
-        return int(self.positions.shape[1])
 
     @property
     def steps(self) -> np.ndarray:
