@@ -101,8 +101,10 @@ def test_npz_export_carries_the_drive_and_reads_back_as_samples(job_file, tmp_pa
     assert np.array_equal(samples.positions, data["q"])
 
 
+@pytest.mark.slow  # the simulation of the nonlinear spring: 10 s measured
 def test_verify_json_records_the_drive(job_file):
-    code, out, err = run_cli(["verify", str(job_file), "--lam", "0.5", "--json"])
+    argv = ["verify", str(job_file), "--lam", "0.5", "--samples", "401", "--ode-tolerance", "1e-8"]
+    code, out, err = run_cli([*argv, "--json"])
     assert code in (0, 1), err
     assert json.loads(out)["drive"]["compliance"] == load_job(job_file).robot.compliance.tolist()
 
