@@ -148,13 +148,14 @@ def test_the_spring_matters_to_the_optimum(optimized):
 
 @pytest.mark.slow
 def test_panda_harmonic_optimized():
-    """examples/panda_harmonic.toml (datasheet quintic, 120 monomials): a certified T below
-    the uniform optimum, checked by direct inverse dynamics on a dense grid and simulated."""
+    """examples/panda_harmonic.toml (datasheet quintic, 120 monomials), three levels: a
+    certified T below the uniform optimum 0.388463 s, checked by direct inverse dynamics on a
+    dense grid and simulated."""
     pytest.importorskip("casadi")
     from dynscale.jobs import load_job
 
     job = load_job(Path(__file__).resolve().parents[1] / "examples" / "panda_harmonic.toml")
-    res = ds.optimize_timing(job.robot, job.trajectory, job.limits)
+    res = ds.optimize_timing(job.robot, job.trajectory, job.limits, levels=3)
     assert res.success and res.certified, res.message
     assert res.T < res.uniform_T
     times = np.linspace(0.0, res.T, 2001)
