@@ -66,6 +66,7 @@ __all__ = [
     "MONOMIALS",
     "MONOMIAL_NAMES",
     "WEIGHTS",
+    "Exponents",
     "TimingPolynomials",
     "chain_rule",
     "direct_quantities",
@@ -100,6 +101,7 @@ WEIGHTS = np.array([a + 2 * b + 3 * c + 4 * d for a, b, c, d in MONOMIALS])
 #: Readable names of the monomials.
 MONOMIAL_NAMES = ("1", "ṡ", "ṡ²", "s̈", "ṡ³", "ṡs̈", "s⁽³⁾", "ṡ⁴", "ṡ²s̈", "s̈²", "ṡs⁽³⁾", "s⁽⁴⁾")
 
+#: A table of monomials: the exponents of (ṡ, s̈, s⁽³⁾, s⁽⁴⁾) of each.
 Exponents = tuple[tuple[int, int, int, int], ...]
 
 
