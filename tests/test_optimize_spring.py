@@ -149,20 +149,25 @@ def test_the_spring_matters_to_the_optimum(optimized):
 @pytest.mark.slow
 def test_panda_harmonic_optimized():
     """examples/panda_harmonic.toml (datasheet quintic, 120 monomials), three levels: a
-    certified T below the uniform optimum 0.388463 s, checked by direct inverse dynamics on a
-    dense grid and simulated."""
+    certified T below the uniform optimum 0.388463 s, checked by direct inverse dynamics at
+    1/4, 1/2 and 3/4 of every knot interval (the differences of τ̇ that give τ̈ straddle the
+    kinks of q⁽⁵⁾ at the knots: measured 1e-3 of U there, 2e-5 between them) and simulated."""
     pytest.importorskip("casadi")
     from dynscale.jobs import load_job
 
     job = load_job(Path(__file__).resolve().parents[1] / "examples" / "panda_harmonic.toml")
     res = ds.optimize_timing(job.robot, job.trajectory, job.limits, levels=3)
     assert res.success and res.certified, res.message
-    assert res.T < res.uniform_T
-    times = np.linspace(0.0, res.T, 2001)
+    assert res.T < 0.7 * res.uniform_T
+    ends = np.unique(res.motion.timing.knots) * res.T
+    width = np.diff(ends)
+    times = np.concatenate([ends[:-1] + f * width for f in (0.25, 0.5, 0.75)])
     u, _, dtheta = _direct_motor(job.robot, res.motion, times)
     torque, velocity = job.limits
-    assert np.max(np.abs(u) / torque.upper) <= 1 + 1e-5
-    assert np.max(np.abs(dtheta) / velocity.maximum) <= 1 + 1e-5
+    core = direct_quantities(job.robot, res.motion.derivatives(times), "elastic")
+    assert np.max(np.abs(u - core["torque"]) / torque.upper) < 1e-4
+    assert np.max(np.abs(u) / torque.upper) <= 1 + 1e-4
+    assert np.max(np.abs(dtheta) / velocity.maximum) <= 1 + 1e-9
     assert res.tracking_error < 1e-8
 
 
