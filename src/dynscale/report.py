@@ -274,6 +274,9 @@ def optimize_text(label: str, results: Mapping[str, Any], out: Mapping[str, Any]
     lines = [f"{label}: non-uniform time-optimal timing"]
     for model, res in results.items():
         lines.append(str(res))
+        nominal = out.get(model, {}).get("nominal")
+        if nominal is not None:
+            lines.append(f"  nominal (the robot alone): {nominal['message']}")
         if "elastic_max_ratio" in out.get(model, {}):
             lines.append(
                 f"  the elastic robot on this rigid timing: max limit ratio "

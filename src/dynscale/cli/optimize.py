@@ -36,8 +36,9 @@ JOB_TIME_LIMIT = 50.0
 
 def problem(
     args: argparse.Namespace,
-) -> tuple[str, Any, Any, tuple, tuple[str, ...]]:
-    """(label, robot, path, limits, models) of an optimize run: a job file or a paper case."""
+) -> tuple[str, Any, Any, tuple, tuple[str, ...], Any]:
+    """(label, robot, path, limits, models, box) of an optimize run: a job file or a paper
+    case; ``box`` the job's [uncertainty] (None without one)."""
     if args.job is not None and args.case is not None:
         raise InputError("optimize: expected a JOB file or --case, got both")
     if args.job is None:
@@ -45,9 +46,10 @@ def problem(
         from ..polynomials import MODELS
 
         case = paper_case(args.case or "I")
-        return f"case_{case.name}", case.robot, case.trajectory, (case.limits,), MODELS
+        return f"case_{case.name}", case.robot, case.trajectory, (case.limits,), MODELS, None
     job = load_job(args.job)
-    return job.name, job.robot, job.trajectory, tuple(job.limits), tuple(job.models)
+    models = tuple(job.models)
+    return job.name, job.robot, job.trajectory, tuple(job.limits), models, job.uncertainty
 
 
 def torque_ratio_series(results: dict, topp: ToppraResult | None) -> dict:
@@ -90,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
         from ..timing import elastic_ratio, optimize_timing, toppra_json, toppra_timing
 
         report_path, plots = report_paths(args)
-        label, robot, path, lims, models = problem(args)
+        label, robot, path, lims, models, box = problem(args)
         target = export_options(args, model=None)  # a bad target is refused before optimizing
     if args.model != "both":
         models = (args.model,)
@@ -100,23 +102,24 @@ def run(args: argparse.Namespace) -> int:
     # Options left out keep the library's defaults (TimingOptions).
     given = {"levels": args.levels, "level_rtol": args.level_rtol}
     options = {k: v for k, v in given.items() if v is not None}
-    results = {}
+    options |= dict(
+        degree=args.degree,
+        initial_intervals=args.intervals,
+        rest=args.rest,
+        time_limit=args.time_limit,
+        progress=say,
+    )
+    results, nominal = {}, {}
     for model in models:
-        results[model] = optimize_timing(
-            robot,
-            path,
-            lims,
-            model=model,
-            degree=args.degree,
-            initial_intervals=args.intervals,
-            rest=args.rest,
-            time_limit=args.time_limit,
-            progress=say,
-            **options,
-        )
+        results[model] = optimize_timing(robot, path, lims, model=model, uncertainty=box, **options)
+        if box is not None:  # the robot alone, beside the robust timing
+            say(f"nominal ({model}): the robot without the box")
+            nominal[model] = optimize_timing(robot, path, lims, model=model, **options)
     out: dict = {"problem": label}
     for model, res in results.items():
         d = res.to_dict()
+        if model in nominal:
+            d["nominal"] = nominal[model].to_dict()
         if res.motion is not None and model == "rigid":
             d["elastic_max_ratio"] = elastic_ratio(robot, res.motion, lims)
         out[model] = d

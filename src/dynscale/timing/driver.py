@@ -58,10 +58,12 @@ from ..model import ElasticRobot
 from ..polynomials import Model
 from ..scaling import solve_at
 from ..trajectory import Trajectory
+from ..uncertainty import Uncertainty, Vertex, check_uncertainty, vertex_models
 from .nlp import NormalizedRows, SlotNlp, Slots
 from .options import ACCEPTED, IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, TimingOptions
 from .polynomials import path_derivatives
 from .result import LevelStats, TimingResult
+from .robust import robust_dense_check, robust_table
 from .rows import DenseCheck, RowSpline, RowTable, dense_check, rest_reason, row_table
 from .spline import (
     FIXED_POINTS,
@@ -107,6 +109,14 @@ class _Problem:
     opts: TimingOptions
     say: Callable[[str], None]
     uniform_T: float  # the certified uniform optimum (inf when none is feasible)
+    box: Uncertainty | None = None
+    vertices: tuple[Vertex, ...] = ()  # the box's vertex models (none without a box)
+
+    def dense_check(self, motion: TimedPath, times: np.ndarray) -> DenseCheck:
+        """The dense check of a motion: of the robot, or of every vertex model of the box."""
+        if self.vertices:
+            return robust_dense_check(self.vertices, motion, self.lims, self.model, times)
+        return dense_check(self.robot, motion, self.lims, self.model, times)
 
     @cached_property
     def nlp_rows(self) -> NormalizedRows:
@@ -272,6 +282,7 @@ def optimize_timing(
     options: TimingOptions | None = None,
     *,
     model: str = "elastic",
+    uncertainty: Uncertainty | None = None,
     progress: bool | Callable[[str], None] = False,
     **overrides: Any,
 ) -> TimingResult:
@@ -287,6 +298,11 @@ def optimize_timing(
     options : TimingOptions, optional
         Discretization, tolerances and stopping rules (defaults: ``TimingOptions()``).
     model : {"elastic", "rigid"}
+    uncertainty : Uncertainty, optional
+        A box of robot parameters: the timing is optimized under the rows of every vertex
+        model together (:mod:`dynscale.timing.robust`), so it meets every limit for every
+        model in the box; certified and simulated at every vertex model, and
+        ``uniform_T`` is the robust uniform optimum.
     progress : bool or callable
         True prints one line per level on stderr; a callable receives each line.
     **overrides
@@ -328,8 +344,9 @@ def optimize_timing(
             f"a compliance of degree {cast(ElasticRobot, robot).compliance_degree}; scale, "
             "certify and simulate support it"
         )
+    box = None if uncertainty is None else check_uncertainty(uncertainty, robot)
     opts = _options(options, overrides)
-    prob = _problem(robot, path, lims, model, opts, reporter(progress))
+    prob = _problem(robot, path, lims, model, opts, reporter(progress), box)
     reason = rest_reason(prob.table)
     if reason is not None:
         return _failure(prob, reason, t_start)
@@ -358,12 +375,19 @@ def _problem(
     model: str,
     opts: TimingOptions,
     say: Callable[[str], None],
+    box: Uncertainty | None = None,
 ) -> _Problem:
     rests = _path_rests(path) if opts.rest == "auto" else (False, False)
     fixed = (1 if rests[0] else FIXED_POINTS, 1 if rests[1] else FIXED_POINTS)
-    uniform_T = _uniform_optimum(robot, path, lims, model)
-    table = row_table(robot, path, lims, model, opts.table_samples, 0.5 * opts.rtol)
-    return _Problem(robot, path, lims, model, table, fixed, opts, say, uniform_T)
+    uniform_T = _uniform_optimum(robot, path, lims, model, box)
+    if box is None:
+        vertices: tuple[Vertex, ...] = ()
+        table = row_table(robot, path, lims, model, opts.table_samples, 0.5 * opts.rtol)
+    else:
+        vertices = vertex_models(box, robot, cast(Model, model))
+        table, _ = robust_table(vertices, path, lims, model, opts.table_samples, 0.5 * opts.rtol)
+        say(f"robust over {box}: {len(vertices)} vertex models, {table.lower.shape[1]} rows")
+    return _Problem(robot, path, lims, model, table, fixed, opts, say, uniform_T, box, vertices)
 
 
 def _start(prob: _Problem) -> tuple[SplineTiming, _Candidate]:
@@ -593,27 +617,23 @@ def _candidate(prob: _Problem, law: SplineTiming, points: int) -> tuple[_Candida
     and the law's own max ratio there."""
     opts = prob.opts
     dense_tau = np.linspace(0.0, 1.0, opts.density * points + 1)
-    cert_law, check, raw_ratio = _certify_law(
-        prob.robot, prob.path, law, prob.lims, prob.model, dense_tau, opts.rtol
-    )
+    cert_law, check, raw_ratio = _certify_law(prob, law, dense_tau)
     return _Candidate(check.max_ratio <= 1.0 + opts.rtol, cert_law, check), raw_ratio
 
 
 def _finish(prob: _Problem, out: _Refinement, t_start: float) -> TimingResult:
     """The continuous certificate, the forward simulation and the message of the best law."""
     robot, path, lims, model, rtol = prob.robot, prob.path, prob.lims, prob.model, prob.opts.rtol
-    law, continuous = _certify_continuous(robot, path, out.best.law, lims, model, rtol)
+    law, continuous = _certify_continuous(robot, path, out.best.law, lims, model, rtol, prob.box)
     check = out.best.check
     if law is not out.best.law:  # slowed by the continuous certificate: check what is reported
-        check = dense_check(
-            robot, TimedPath(path, law), lims, model, check.times * law.duration / check.times[-1]
-        )
+        check = prob.dense_check(TimedPath(path, law), check.times * law.duration / check.times[-1])
     T = law.duration
     motion = TimedPath(path, law)
     certified = check.max_ratio <= 1.0 + rtol
     sim, track, final_v = None, float("inf"), float("inf")
     if prob.opts.simulate:
-        sim, track, final_v = _simulate(robot, motion, model, prob.say)
+        sim, track, final_v = _simulate_all(prob, motion)
     message = f"optimized timing T = {T:.6g} s{_versus_uniform(prob, T)}"
     if not certified:
         message += f"; NOT certified: dense max ratio {check.max_ratio:.9g}"
@@ -668,6 +688,8 @@ def _problem_fields(prob: _Problem) -> dict[str, Any]:
         robot=prob.robot,
         limits=prob.lims,
         tolerance=prob.opts.rtol,
+        uncertainty=prob.box,
+        vertices=max(1, len(prob.vertices)),
     )
 
 
@@ -691,6 +713,15 @@ def _failure(prob: _Problem, message: str, t_start: float) -> TimingResult:
         iterations=0,
         **_problem_fields(prob),
     )
+
+
+def _simulate_all(prob: _Problem, motion: TimedPath) -> tuple[Any, float, float]:
+    """The forward simulation of the robot, or of every vertex model of the box: the first
+    vertex's (the heaviest) simulation, and the worst tracking error and final velocity."""
+    if not prob.vertices:
+        return _simulate(prob.robot, motion, prob.model, prob.say)
+    runs = [_simulate(v.robot, motion, prob.model, prob.say) for v in prob.vertices]
+    return runs[0][0], max(r[1] for r in runs), max(r[2] for r in runs)
 
 
 def _simulate(robot, motion: TimedPath, model: str, say: Callable[[str], None]):
@@ -751,29 +782,26 @@ def _largest_lam_to_one(feasible: Iterable[tuple[float, float]]) -> float:
 
 
 def _certify_law(
-    robot: ElasticRobot,
-    path: Trajectory,
-    law: SplineTiming,
-    lims: tuple[Limit, ...],
-    model: str,
-    times_tau: np.ndarray,
-    rtol: float,
+    prob: _Problem, law: SplineTiming, times_tau: np.ndarray
 ) -> tuple[SplineTiming, DenseCheck, float]:
-    """Dense check of a law, slowed uniformly if a limit is exceeded: the law, its check, and
-    the max ratio of the law as given."""
+    """Dense check of a law (at every vertex model of a box), slowed uniformly if a limit is
+    exceeded: the law, its check, and the max ratio of the law as given."""
+    robot, path, lims, model, rtol = prob.robot, prob.path, prob.lims, prob.model, prob.opts.rtol
     motion = TimedPath(path, law)
-    check = dense_check(robot, motion, lims, model, times_tau * law.duration)
+    check = prob.dense_check(motion, times_tau * law.duration)
     if check.max_ratio <= 1.0 + rtol:
         return law, check, check.max_ratio
     # The law run uniformly slower: λ ≤ 1 from the core's uniform scaling on the dense grid.
     timed = cast(Trajectory, motion)
     tau = times_tau * law.duration
-    res = solve_at(robot, timed, bounds_on_timing(lims, law), tau, cast(Model, model))
+    res = solve_at(
+        robot, timed, bounds_on_timing(lims, law), tau, cast(Model, model), prob.vertices
+    )
     lam = _largest_lam_to_one(res.feasible)
     if lam > 0:
         lam *= 1.0 - 1e-12
         slow = law.with_duration(law.duration / lam)
-        check2 = dense_check(robot, TimedPath(path, slow), lims, model, times_tau * slow.duration)
+        check2 = prob.dense_check(TimedPath(path, slow), times_tau * slow.duration)
         if check2.max_ratio <= 1.0 + rtol:
             return slow, check2, check.max_ratio
     # The core's scaling found no common λ (its sets are those of its own samples): slow
@@ -782,7 +810,7 @@ def _certify_law(
     step = 1.0 + max(check.max_ratio - 1.0, rtol)
     for k in range(1, 41):
         slow = law.with_duration(law.duration * step ** (0.5 * k))
-        check2 = dense_check(robot, TimedPath(path, slow), lims, model, times_tau * slow.duration)
+        check2 = prob.dense_check(TimedPath(path, slow), times_tau * slow.duration)
         if check2.max_ratio <= 1.0 + rtol:
             return slow, check2, check.max_ratio
     return law, check, check.max_ratio  # keep the law, uncertified
@@ -795,6 +823,7 @@ def _certify_continuous(
     lims: tuple[Limit, ...],
     model: str,
     rtol: float,
+    box: Uncertainty | None = None,
 ) -> tuple[SplineTiming, bool]:
     """Certify the law on the whole continuous motion with the core's certified scaling.
 
@@ -802,7 +831,7 @@ def _certify_continuous(
     λ = 1 is not in Λ the law is slowed to the largest feasible λ below 1. Returns the law
     (the same object when it is not slowed) and whether the certificate holds. Bounds that
     depend on the path parameter are composed with σ first (:func:`bounds_on_timing`): the
-    core reads them at t/T.
+    core reads them at t/T. With a ``box``, the robust certificate (every vertex model).
     """
     from ..certify import scale_certified
 
@@ -812,6 +841,7 @@ def _certify_continuous(
         bounds_on_timing(lims, law),
         model=model,
         rtol=rtol,
+        uncertainty=box,
     )
     if not res.certified or not res.success:
         return law, False
@@ -842,9 +872,14 @@ def _exchange_points(
 
 
 def _uniform_optimum(
-    robot: ElasticRobot, path: Trajectory, lims: tuple[Limit, ...], model: str
+    robot: ElasticRobot,
+    path: Trajectory,
+    lims: tuple[Limit, ...],
+    model: str,
+    box: Uncertainty | None = None,
 ) -> float:
-    """Total time of the certified uniform optimum (inf when no uniform scaling is feasible).
+    """Total time of the certified uniform optimum (inf when no uniform scaling is feasible),
+    robust over the ``box`` when one is given.
 
     Raises
     ------
@@ -855,7 +890,7 @@ def _uniform_optimum(
     """
     from ..certify import scale_certified
 
-    res = scale_certified(robot, path, lims, model=model)
+    res = scale_certified(robot, path, lims, model=model, uncertainty=box)
     if not res.success or res.lambda_max <= 0:
         return float("inf")
     if not np.isfinite(res.lambda_max):

@@ -11,6 +11,7 @@ from .._checks import finite_or_none
 from ..errors import InputError
 from ..limits import Limit
 from ..model import ElasticRobot
+from ..uncertainty import Uncertainty
 from .polynomials import direct_quantities
 from .rows import DenseCheck, torque_rows
 from .spline import SplineTiming, TimedPath, uniform_law
@@ -111,6 +112,13 @@ class TimingResult:
         by ``level_rtol`` or more ("" when it failed, or converged at the last level).
     stopped_by_time_limit : bool
         The time limit ended the refinement: a finer level was not started.
+    uncertainty : Uncertainty or None
+        The parameter box the timing is robust over (None: the robot alone). Then
+        ``max_ratio``, ``check`` (its rows vertex by vertex), ``uniform_T``, the
+        certificates and ``tracking_error`` are over every vertex model; ``robot``, the
+        samples and the figures are the nominal robot's.
+    vertices : int
+        Vertex models the timing was optimized and checked at (1 without a box).
     """
 
     model: str
@@ -137,6 +145,8 @@ class TimingResult:
     continuous: bool = False
     stop: str = ""
     stopped_by_time_limit: bool = False
+    uncertainty: Uncertainty | None = field(default=None, repr=False)
+    vertices: int = 1
 
     @property
     def improvement(self) -> float:
@@ -257,10 +267,17 @@ class TimingResult:
             "active_limits": self.active_limits(),
             "stop": self.stop,
             "stopped_by_time_limit": self.stopped_by_time_limit,
+            **(
+                {"uncertainty": {**self.uncertainty.to_dict(), "vertex_models": self.vertices}}
+                if self.uncertainty is not None
+                else {}
+            ),
         }
 
     def __str__(self) -> str:
         lines = [f"{self.model} model: {self.message}"]
+        if self.uncertainty is not None:
+            lines.append(f"  robust over {self.uncertainty} ({self.vertices} vertex models)")
         gain = self.improvement
         shorter = f", {100 * gain:.1f} % shorter" if gain >= 0 else ""
         if self.timing is not None:

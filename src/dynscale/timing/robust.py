@@ -1,0 +1,94 @@
+"""Robust time-optimal timing: the rows of every vertex model of a parameter box in one NLP.
+
+For a fixed timing and path parameter s, each limited quantity is multi-affine in the box's
+parameters (see :mod:`dynscale.uncertainty`), so a timing law meets every limit for every
+model of the box exactly when it meets them at the vertex models. :func:`robust_table`
+stacks the vertex models' rows into one :class:`~dynscale.timing.rows.RowTable`;
+:func:`robust_dense_check` checks a motion at every vertex with the core's dynamics.
+
+Which rows are left out. A row of the timing NLP is a polynomial in the twelve monomials of
+(ṡ, s̈, s⁽³⁾, s⁽⁴⁾) (:mod:`dynscale.timing.polynomials`); half of them (s̈, s⁽³⁾, ṡ s̈, ...)
+take either sign on a timing law, so a row is implied by another only where their
+coefficients of those monomials are equal. The Bernstein test of
+:func:`dynscale.uncertainty.robust_rows` is of polynomials in λ ≥ 0 (uniform timing) and does
+not carry over. What is exact is the dependence itself: a quantity that does not depend on
+a kind of the box (the velocity on none, the transmission torque on Fq and the payload only,
+the deflection and θ̇ not on J or Fθ) has the same row at the vertices that differ only in
+that kind, and a row equal to an earlier vertex's at every table point is left out (found
+by comparing the rows themselves, bit for bit, not assumed).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..limits import Limit
+from ..trajectory import Trajectory
+from ..uncertainty import Vertex
+from .rows import DenseCheck, RowTable, dense_check, row_table
+from .spline import TimedPath
+
+__all__ = ["robust_dense_check", "robust_table"]
+
+
+def robust_table(
+    vertices: tuple[Vertex, ...],
+    path: Trajectory,
+    lims: tuple[Limit, ...],
+    model: str,
+    samples: int,
+    margin: float,
+) -> tuple[RowTable, np.ndarray]:
+    """The rows of every vertex model on one s-grid, those equal to an earlier vertex's
+    left out; and the vertex (index into ``vertices``) of each row kept, shape (R,).
+
+    Each vertex's table is :func:`~dynscale.timing.rows.row_table` of its robot (the bounds
+    narrowed by ``margin`` and scaled as there: the bounds and hence the scales are the
+    same at every vertex).
+    """
+    tables = [row_table(v.robot, path, lims, model, samples, margin) for v in vertices]
+    first = tables[0]
+    keep: list[tuple[int, int]] = []  # (vertex, row)
+    for r in range(first.coeffs.shape[1]):
+        seen: set[bytes] = set()
+        for k, t in enumerate(tables):
+            key = t.coeffs[:, r].tobytes() + t.lower[:, r].tobytes() + t.upper[:, r].tobytes()
+            if key not in seen:
+                seen.add(key)
+                keep.append((k, r))
+    keep.sort()  # vertex by vertex, each in its own row order
+    v_idx = np.array([k for k, _ in keep], dtype=np.int32)
+    r_idx = np.array([r for _, r in keep], dtype=np.intp)
+
+    def pick(name: str) -> np.ndarray:
+        stacked = np.stack([getattr(t, name) for t in tables])  # (V, S, R, ...)
+        return stacked[v_idx, :, r_idx].swapaxes(0, 1)  # (S, kept, ...)
+
+    table = RowTable(
+        first.s,
+        np.ascontiguousarray(pick("coeffs")),
+        np.ascontiguousarray(pick("lower")),
+        np.ascontiguousarray(pick("upper")),
+        first.scale[r_idx],
+        tuple(first.kinds[r] for r in r_idx),
+        first.joints[r_idx],
+    )
+    return table, v_idx
+
+
+def robust_dense_check(
+    vertices: tuple[Vertex, ...],
+    motion: TimedPath,
+    lims: tuple[Limit, ...],
+    model: str,
+    times: np.ndarray,
+) -> DenseCheck:
+    """:func:`~dynscale.timing.rows.dense_check` of the motion at every vertex model, its
+    rows side by side (vertex by vertex): the max ratio is the worst over the box."""
+    checks = [dense_check(v.robot, motion, lims, model, times) for v in vertices]
+    return DenseCheck(
+        checks[0].times,
+        np.concatenate([c.ratio for c in checks], axis=1),
+        tuple(k for c in checks for k in c.kinds),
+        np.concatenate([c.joints for c in checks]),
+    )

@@ -1,0 +1,125 @@
+"""Robust time-optimal timing over a parameter box (issue 21), against independent oracles.
+
+* brute force: the robust timing meets every limit at every model that puts each joint's K
+  and J independently at either end of its range and the payload at either end of its range
+  (2^(2n+1) = 32 models of the 2R arm), by the core's dynamics on a dense grid;
+* each vertex model's own optimized timing is not slower than the robust one (the robust
+  NLP holds the rows of all of them);
+* a box shrunk to the nominal point gives the nominal optimized timing.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+import dynscale as ds
+from dynscale.timing import direct_quantities, optimize_timing
+from dynscale.timing.robust import robust_table
+from dynscale.timing.rows import row_table
+from dynscale.uncertainty import vertex_models
+
+pytest.importorskip("casadi")
+
+PATH = ds.RestToRest(np.radians([-90, 0]), np.radians([30, 60]), 1.0)
+ROBOT = ds.planar_2r(gravity=True, stiffness=[100.0, 80.0], rotor_inertia=[0.05, 0.04])
+TORQUE = np.array([90.0, 40.0])
+THETA_DOT = np.array([6.0, 8.0])
+LIMITS = (ds.MotorTorque(TORQUE), ds.MotorVelocity(THETA_DOT))
+BOX = ds.Uncertainty(
+    stiffness=[[0.8, 1.2], [0.7, 1.1]],
+    rotor_inertia=[0.9, 1.1],
+    payload_mass=[0.0, 1.5],
+    payload_com=[0.25, 0.0, 0.0],
+)
+#: One level of few intervals: the properties hold at any level, the test stays fast.
+OPTS = dict(levels=1, initial_intervals=8)
+
+
+@pytest.fixture(scope="module")
+def robust():
+    return optimize_timing(ROBOT, PATH, LIMITS, uncertainty=BOX, **OPTS)
+
+
+def corner_robots():
+    """Every corner of the box with each joint's K and J on its own (not the vertex models)."""
+    k, j = BOX.factors("stiffness", 2), BOX.factors("rotor_inertia", 2)
+    for ends in itertools.product((0, 1), repeat=4):
+        kf = np.array([k[0, ends[0]], k[1, ends[1]]])
+        jf = np.array([j[0, ends[2]], j[1, ends[3]]])
+        base = ROBOT.with_parameters(
+            stiffness=np.asarray(ROBOT.stiffness) * kf,
+            rotor_inertia=np.asarray(ROBOT.rotor_inertia) * jf,
+        )
+        for mass in BOX.payload_mass:
+            robot = base
+            if mass > 0:
+                robot = ds.with_payload(base, float(mass), com=BOX.payload_com)
+            yield robot
+
+
+def test_robust_timing_meets_every_limit_at_every_corner(robust):
+    assert robust.success and robust.certified and robust.vertices == 8
+    t = np.linspace(0.0, robust.T, 20001)
+    derivs = robust.motion.derivatives(t)
+    worst = 0.0
+    for robot in corner_robots():
+        values = direct_quantities(robot, derivs, "elastic")
+        ratio = max(
+            float(np.max(np.abs(values["torque"]) / TORQUE)),
+            float(np.max(np.abs(values["motor_velocity"]) / THETA_DOT)),
+        )
+        worst = max(worst, ratio)
+    assert worst <= 1.0 + 1e-6
+    assert worst >= 1.0 - 1e-3  # a limit is active somewhere: the timing is not merely slow
+    assert robust.max_ratio == pytest.approx(worst, abs=1e-6)
+    # simulated at every vertex model, and the robust uniform optimum beside it
+    assert robust.tracking_error <= 1e-6
+    uniform = ds.scale_certified(ROBOT, PATH, LIMITS, uncertainty=BOX)
+    assert robust.uniform_T == pytest.approx(PATH.duration / uniform.lambda_max, rel=1e-12)
+    assert robust.T < robust.uniform_T
+
+
+def test_no_vertex_model_is_slower_on_its_own(robust):
+    for v in vertex_models(BOX, ROBOT, "elastic"):
+        own = optimize_timing(v.robot, PATH, LIMITS, simulate=False, **OPTS)
+        assert own.certified
+        assert own.T <= robust.T * (1.0 + 1e-6), v.label
+    nominal = optimize_timing(ROBOT, PATH, LIMITS, simulate=False, **OPTS)
+    assert nominal.T < robust.T
+
+
+def test_a_box_of_the_nominal_point_gives_the_nominal_timing():
+    point = ds.Uncertainty(stiffness=[1.0, 1.0], rotor_inertia=[1.0, 1.0])
+    one = optimize_timing(ROBOT, PATH, LIMITS, uncertainty=point, simulate=False, **OPTS)
+    nominal = optimize_timing(ROBOT, PATH, LIMITS, simulate=False, **OPTS)
+    assert one.vertices == 1 and one.uncertainty is point
+    assert one.T == pytest.approx(nominal.T, rel=1e-12)
+    assert one.uniform_T == pytest.approx(nominal.uniform_T, rel=1e-12)
+
+
+def test_rows_equal_at_two_vertices_are_stacked_once():
+    vertices = vertex_models(BOX, ROBOT, "elastic")
+    table, vertex = robust_table(vertices, PATH, LIMITS, "elastic", 201, 0.0)
+    # torque rows: 8 distinct models; θ̇ = q̇ + τ̇/K does not depend on J: 4 of them
+    torque = [k == "torque" for k in table.kinds]
+    assert sum(torque) == 8 * 2 and len(table.kinds) - sum(torque) == 4 * 2
+    for k, v in enumerate(vertices):  # each kept row is its vertex's own, untouched
+        own = row_table(v.robot, PATH, LIMITS, "elastic", 201, 0.0)
+        mine = np.flatnonzero(vertex == k)
+        for r in mine:
+            same = [
+                c
+                for c in range(own.coeffs.shape[1])
+                if own.kinds[c] == table.kinds[r] and own.joints[c] == table.joints[r]
+            ]
+            assert np.array_equal(own.coeffs[:, same[0]], table.coeffs[:, r])
+
+
+def test_a_bad_box_is_refused_naming_the_argument():
+    with pytest.raises(ds.InputError, match="uncertainty: expected a dynscale.Uncertainty"):
+        optimize_timing(ROBOT, PATH, LIMITS, uncertainty={"stiffness": [0.8, 1.2]}, **OPTS)
+    with pytest.raises(ds.InputError, match="stiffness: expected 1 or 2 ranges"):
+        optimize_timing(ROBOT, PATH, LIMITS, uncertainty=ds.Uncertainty(stiffness=[[1, 1]] * 3))
