@@ -9,6 +9,12 @@ K ±20 %, J ±10 %, Fθ and Fq ±20 % and a 0-3 kg payload. In the same run, int
 nominal result beside it included) against the nominal one alone. Before timing, the robust
 Λ is checked against the intersection of the 32 vertex models' Λ, each scaled on its own.
 Target (issue 21): robust ``scale`` at most 8× the nominal one.
+
+The ``optimize`` row: :func:`dynscale.optimize_timing` of ``examples/panda_uncertain.toml``
+(K ±20 %, J ±10 %, a 0-3 kg payload: 8 vertex models) with its box against the same job
+without it, both at :data:`OPTIMIZE_LEVELS` levels (the same work per level; a time limit
+would cut the slower one short) and the elastic model, one run each in the same process
+after a warm-up of the nominal one. Target: robust ``optimize`` at most 4× the nominal one.
 """
 
 from __future__ import annotations
@@ -22,6 +28,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 TARGET = 8.0
 SAMPLES = 1000
+OPTIMIZE_TARGET = 4.0
+OPTIMIZE_LEVELS = 2
 
 
 def problem():
@@ -94,6 +102,43 @@ def measure(repeats: int) -> dict[str, tuple[float, float]]:
     return out
 
 
+def optimize_row():
+    """The robust optimize row (None without casadi)."""
+    try:
+        import casadi  # noqa: F401  (the optimize extra)
+    except ImportError:
+        print("robust optimize row skipped: casadi is not installed", file=sys.stderr)
+        return None
+    from dynscale.jobs import load_job
+    from dynscale.timing import optimize_timing
+    from run import Row, fmt_time
+
+    job = load_job(ROOT / "examples" / "panda_uncertain.toml")
+    kw = dict(levels=OPTIMIZE_LEVELS, initial_intervals=8, simulate=False)
+    optimize_timing(job.robot, job.trajectory, job.limits, **kw)  # warm
+    seconds, results = [], []
+    for box in (job.uncertainty, None):
+        start = time.perf_counter()
+        results.append(
+            optimize_timing(
+                job.robot, job.trajectory, job.limits, uncertainty=box, levels=OPTIMIZE_LEVELS
+            )
+        )
+        seconds.append(time.perf_counter() - start)
+    (robust, nominal), ratio = results, seconds[0] / seconds[1]
+    assert robust.certified and nominal.certified and robust.T >= nominal.T
+    return Row(
+        f"robust optimize: uncertain Panda, {robust.vertices} vertex models",
+        fmt_time(seconds[0]),
+        f"{fmt_time(seconds[1])} (nominal)",
+        f"{ratio:.1f}×",
+        f"≤ {OPTIMIZE_TARGET:g}× nominal",
+        ratio <= OPTIMIZE_TARGET,
+        f"T {robust.T:.6g} s robust, {nominal.T:.6g} s nominal (elastic, {OPTIMIZE_LEVELS} "
+        "levels, simulated at every vertex); one run each",
+    )
+
+
 def bench_robust(repeats: int = 5) -> list:
     """The rows for ``benchmarks/run.py``."""
     sys.path.insert(0, str(Path(__file__).parent))
@@ -118,7 +163,8 @@ def bench_robust(repeats: int = 5) -> list:
                 f"of {repeats}, interleaved",
             )
         )
-    return out
+    row = optimize_row()
+    return out if row is None else [*out, row]
 
 
 def main() -> int:

@@ -29,7 +29,8 @@ and its baseline measured in the same run, on the same data. Rows:
 * ``drives``: :func:`dynscale.scale` of the Panda with Coulomb friction against the same
   robot without it (``benchmarks/bench_drives.py``);
 * ``robust``: robust ``scale`` and ``scale_certified`` of the Panda over a box of 32 vertex
-  models against the nominal ones, in the same run (``benchmarks/bench_robust.py``);
+  models against the nominal ones, and robust ``optimize`` of the uncertain Panda against
+  the nominal one, in the same run (``benchmarks/bench_robust.py``);
 * ``planner``: the ten planner cases of issue 18 (printed on stderr, not timed): Λ per model
   and the blend sensitivity (``benchmarks/planner_cases.py``).
 

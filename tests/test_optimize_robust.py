@@ -119,7 +119,7 @@ def test_rows_equal_at_two_vertices_are_stacked_once():
 
 
 def test_a_bad_box_is_refused_naming_the_argument():
-    with pytest.raises(ds.InputError, match="uncertainty: expected a dynscale.Uncertainty"):
+    with pytest.raises(ds.InputError, match=r"uncertainty: expected a dynscale\.Uncertainty"):
         optimize_timing(ROBOT, PATH, LIMITS, uncertainty={"stiffness": [0.8, 1.2]}, **OPTS)
     with pytest.raises(ds.InputError, match="stiffness: expected 1 or 2 ranges"):
         optimize_timing(ROBOT, PATH, LIMITS, uncertainty=ds.Uncertainty(stiffness=[[1, 1]] * 3))

@@ -54,6 +54,7 @@ from .polynomials import (
     Model,
     empty_polynomials,
     fill_polynomials,
+    polyval,
     without_roundoff,
 )
 from .robots import inertia_matrix, with_payload
@@ -68,6 +69,7 @@ __all__ = [
     "nominal_vertex",
     "robust_rows",
     "vertex_models",
+    "vertex_values",
 ]
 
 #: The parameters a factor range can scale, as :class:`~dynscale.model.ElasticRobot` names them.
@@ -412,6 +414,29 @@ def vertex_models(box: Uncertainty, robot: ElasticRobot, model: Model) -> tuple[
         vrobot = base.with_parameters(**values)
         out.append(Vertex(vrobot, high, factors, mass, base))
     return tuple(out)
+
+
+def vertex_values(
+    box: Uncertainty,
+    robot: ElasticRobot,
+    trajectory: Trajectory,
+    times: np.ndarray,
+    model: Model,
+    name: str,
+    lam: float,
+) -> np.ndarray:
+    """The quantity ``name`` (a field of :class:`~dynscale.polynomials.LambdaPolynomials`,
+    e.g. "torque") of the motion scaled by λ at every vertex model, shape (V, S, n).
+
+    Its least and greatest over the vertices at each sample are those over the whole box
+    (the quantity is multi-affine in the parameters): the robust envelope the figures draw.
+    """
+    return np.stack(
+        [
+            polyval(getattr(sampled_polynomials(v.robot, trajectory, times, model), name), lam)
+            for v in vertex_models(box, robot, model)
+        ]
+    )
 
 
 # -- the robust rows -------------------------------------------------------------------------

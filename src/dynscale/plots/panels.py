@@ -14,7 +14,14 @@ import numpy as np
 
 from ..limits import limit_ratio
 from ..quantities import QUANTITIES, by_kind
-from .scaling import limit_rows, mark_ends, plot_intervals, torque_bounds
+from .scaling import (
+    limit_rows,
+    mark_ends,
+    nominal_of,
+    plot_intervals,
+    robust_envelope,
+    torque_bounds,
+)
 from .style import default_lam_range, joint_label, new_figure, panel_grid
 
 if TYPE_CHECKING:
@@ -93,18 +100,26 @@ def torque_panels(
 
     The ends of Λ set at this λ by limits of ``kind`` are marked where they are reached.
     ``kind="deflection"`` draws the spring deflection θ − q, with deflection bounds if any.
+    A robust result (over a parameter box) draws the quantity of the nominal robot (line)
+    and its least and greatest over the box at each sample (a band:
+    :func:`~dynscale.plots.scaling.robust_envelope`); the peak share is the band's.
     """
     dof = len(result.per_joint)
     fig, axes = _panels_figure(dof)
-    t = result.scaled_times(lam)
+    shown = nominal_of(result)
+    t, t_box = shown.scaled_times(lam), result.scaled_times(lam)
     if kind == "torque":
-        u, bounds = result.scaled_torque(lam), torque_bounds(result)
+        u, bounds = shown.scaled_torque(lam), torque_bounds(shown)
     else:
-        u = _quantity(result, lam, kind)
-        bounds = [(r.lower, r.upper) for r in limit_rows(result, kind)]
+        u = _quantity(shown, lam, kind)
+        bounds = [(r.lower, r.upper) for r in limit_rows(shown, kind)]
     ylabel = QUANTITY_LABELS.get(kind, (kind, kind))[1]
+    envelope = robust_envelope(result, lam, kind)
     for j in range(dof):
         ax = axes[j]
+        if envelope is not None:
+            lo_env, hi_env = envelope[0][:, j], envelope[1][:, j]
+            ax.fill_between(t_box, lo_env, hi_env, color=f"C{j}", alpha=0.25, linewidth=0)
         ax.plot(t, u[:, j], color=f"C{j}", linewidth=1.6)
         for lower, upper in bounds:
             for b in (lower[:, j], upper[:, j]):
@@ -114,8 +129,16 @@ def torque_panels(
                     ax.plot(t, b, color="0.25", linestyle=(0, (1, 1.5)), linewidth=1.1)
         ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
         # How far through its bounds the quantity gets (limit_ratio: ≤ 1 within them).
+        # A band is at the robust result's samples: the bounds read there (interpolated).
+        worst = [(t, u[:, j])] if envelope is None else [(t_box, e[:, j]) for e in envelope]
         peak = max(
-            (float(np.max(limit_ratio(u[:, j], lo[:, j], hi[:, j]))) for lo, hi in bounds),
+            (
+                float(
+                    np.max(limit_ratio(w, np.interp(tw, t, lo[:, j]), np.interp(tw, t, hi[:, j])))
+                )
+                for lo, hi in bounds
+                for tw, w in worst
+            ),
             default=None,
         )
         share = f", peak {100 * peak:.0f} % of limit" if peak is not None else ""
@@ -123,10 +146,12 @@ def torque_panels(
         ax.tick_params(labelsize="small")
         ax.grid(True, alpha=0.3)
         ax.set_xlim(float(t[0]), float(t[-1]))
-    mark_ends(result, lam, kind, lambda j: axes[j], u, joint_names, panels=True)
+    mark_ends(result, lam, kind, lambda j: axes[j], u, joint_names, panels=True, envelope=envelope)
     _label_panels(axes, lam, ylabel)
     what = "torque" if kind == "torque" else kind.replace("_", " ")
     note = f" (dotted: {what} limits)" if bounds else ""
+    if envelope is not None:
+        note += "; band: the box, line: nominal"
     fig.suptitle(heading + note, fontsize="medium")
     return fig
 
@@ -146,16 +171,17 @@ def compare_torque_panels(
 
     Elastic solid, rigid dashed: where joint elasticity changes the torque the motion needs.
     """
-    first = next(iter(results.values()))
+    first = nominal_of(next(iter(results.values())))
     dof = len(first.per_joint)
     fig, axes = _panels_figure(dof, extra_height=1.3)
     bounds = torque_bounds(first)
     for j in range(dof):
         ax = axes[j]
         for model, res in results.items():
+            shown = nominal_of(res)  # a robust result: its nominal's torque
             ax.plot(
-                res.scaled_times(lam),
-                res.scaled_torque(lam)[:, j],
+                shown.scaled_times(lam),
+                shown.scaled_torque(lam)[:, j],
                 color=f"C{j}",
                 linestyle=MODEL_STYLES.get(model, ":"),
                 linewidth=1.6,
@@ -203,7 +229,9 @@ def interval_panels(
     fig = new_figure((max(7.0, 3.3 * cols), 2.2 * rows + 1.1))
     axes = panel_grid(fig, dof, sharey=True)
     sets = [s for j in range(dof) for s in result.sample_sets(j)]
-    lam_range = default_lam_range(sets, [*result.per_joint, result.feasible])
+    nominal = result.nominal
+    beside = [] if nominal is None else [*nominal.per_joint, nominal.feasible]
+    lam_range = default_lam_range(sets, [*result.per_joint, result.feasible, *beside])
     for j in range(dof):
         ax = axes[j]
         drawn = plot_intervals(result, j, ax=ax, lam_range=lam_range)
@@ -232,6 +260,12 @@ def interval_panels(
             label=f"ends of Λ (all joints) = {result.feasible}",
         ),
     ]
+    if nominal is not None:  # a robust result: the nominal sets behind
+        handles.append(
+            Line2D(
+                [], [], color="0.7", linewidth=3.0, label=f"nominal Λ(i, t), Λ = {nominal.feasible}"
+            )
+        )
     fig.legend(
         handles=handles,
         loc="outside lower center",

@@ -24,6 +24,7 @@ from .style import (
     check_range,
     clip,
     default_lam_range,
+    finite_ends,
     fmt_lam,
     joint_label,
     joint_style,
@@ -46,9 +47,11 @@ __all__ = [
     "ends_at",
     "limit_rows",
     "mark_ends",
+    "nominal_of",
     "plot_intervals",
     "plot_sets",
     "plot_torques",
+    "robust_envelope",
     "torque_bounds",
 ]
 
@@ -72,6 +75,10 @@ class TorqueArtists:
         One marker per end of Λ set by a torque limit at this λ (λ = λ_max or an interval's
         end): at the time t/λ and the torque where the limit is reached, labelled with the
         end and the joint.
+    envelopes : list of PolyCollection
+        For a robust result (over a parameter box), per joint the band between the least
+        and the greatest torque over the box's vertex models at each sample (the torque
+        lines are then the nominal robot's); empty otherwise.
     """
 
     ax: Axes
@@ -79,6 +86,7 @@ class TorqueArtists:
     lower: list[list[Line2D]] = field(default_factory=list)
     upper: list[list[Line2D]] = field(default_factory=list)
     ends: list[Line2D] = field(default_factory=list)
+    envelopes: list[Any] = field(default_factory=list)
 
 
 @dataclass
@@ -177,6 +185,37 @@ def torque_bounds(result: ScalingResult) -> list[tuple[np.ndarray, np.ndarray]]:
 # -- torques -------------------------------------------------------------------------------
 
 
+def nominal_of(result: ScalingResult) -> ScalingResult:
+    """What the lines of a figure draw: a robust result's nominal result (its polynomials
+    and samples: a certified robust result refines its own samples), else the result."""
+    return result.nominal if result.nominal is not None else result
+
+
+def robust_envelope(
+    result: ScalingResult, lam: float, kind: str = "torque"
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The least and greatest value over the parameter box of what limits of ``kind``
+    bound, of the motion scaled by λ, at each sample, shapes (S, n); None for a result
+    without a box.
+
+    The worst vertex model per sample: the quantity is multi-affine in the box's
+    parameters, so its extremes over the box are at vertices
+    (:func:`dynscale.uncertainty.vertex_values`). A robust result's own polynomials are
+    the nominal robot's.
+    """
+    from ..quantities import by_kind
+    from ..uncertainty import vertex_values
+
+    box = result.uncertainty
+    if box is None or result.robot is None or result.trajectory is None:
+        return None
+    name = by_kind(kind).name
+    values = vertex_values(
+        box, result.robot, result.trajectory, result.times, result.model, name, lam
+    )
+    return values.min(axis=0), values.max(axis=0)
+
+
 def ends_at(result: ScalingResult, lam: float, kind: str | None = None) -> list[LimitingEnd]:
     """The ends of Λ at λ = ``lam`` (of limits of ``kind``, or any), e.g. the one at λ_max."""
     return [
@@ -207,18 +246,22 @@ def mark_ends(
     names: Sequence[str] | None,
     *,
     panels: bool = False,
+    envelope: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> list[Line2D]:
     """Mark where each end of Λ at ``lam`` is set: a circle at the joint's value there.
 
     ``axes_of(j)`` gives the axes of joint j; ``values`` (S, n) is what is drawn there. The
-    words go into the panel's title (``panels``) or a box in the lower left corner.
+    words go into the panel's title (``panels``) or a box in the lower left corner. With a
+    robust ``envelope`` (:func:`robust_envelope`) the circle is on its edge: the vertex
+    model that sets the end reaches the bound there, not the nominal robot.
     """
     drawn: list[Line2D] = []
     t = result.scaled_times(lam)
     notes: dict[int, list[str]] = {}
     for end in ends_at(result, lam, kind):
         ax = axes_of(end.joint)
-        x, y = float(t[end.sample]), float(values[end.sample, end.joint])
+        drawn_at = values if envelope is None else envelope[1 if end.bound == "upper" else 0]
+        x, y = float(t[end.sample]), float(drawn_at[end.sample, end.joint])
         (mark,) = ax.plot(
             [x],
             [y],
@@ -288,7 +331,11 @@ def plot_torques(
     TorqueArtists
         The axes, one torque line per joint (solid for joint 1, dashed for joint 2, other
         styles for further joints) and the bound lines, in the joint's colour; a circle
-        where an end of Λ at this λ is set by a torque limit, with its words in a box.
+        where an end of Λ at this λ is set by a torque limit, with its words in a box. For
+        a robust result (``result.uncertainty``) the lines are the nominal robot's and a
+        band in the joint's colour is the torque over the box (its worst vertex model at
+        each sample: :func:`robust_envelope`; not drawn with ``shift_gravity``, gravity
+        changes with the payload).
 
     Notes
     -----
@@ -297,15 +344,25 @@ def plot_torques(
     """
     lam = positive_scalar("lam", lam)
     ax = new_axes(ax)
-    t = result.scaled_times(lam)
-    u = result.scaled_torque(lam)
-    g = result.polynomials.torque[..., 0]
+    shown = nominal_of(result)
+    t = shown.scaled_times(lam)
+    u = shown.scaled_torque(lam)
+    g = shown.polynomials.torque[..., 0]
     y = u - g if shift_gravity else u
-    bounds = torque_bounds(result)
+    bounds = torque_bounds(shown)
     drawn = TorqueArtists(ax, [])
+    envelope = None if shift_gravity else robust_envelope(result, lam)
+    t_box = result.scaled_times(lam)  # the samples of the envelope and of the ends
     for j in range(u.shape[1]):
         color, style = f"C{j}", joint_style(j)
         name = joint_label(j, joint_names)
+        if envelope is not None:
+            band = ax.fill_between(
+                t_box, envelope[0][:, j], envelope[1][:, j], color=color, alpha=0.25, linewidth=0
+            )
+            band.set_label(f"{name} over the box")
+            drawn.envelopes.append(band)
+            name = f"{name}, nominal"
         (line,) = ax.plot(t, y[:, j], color=color, linestyle=style, linewidth=1.8, label=name)
         drawn.torques.append(line)
         lowers, uppers = [], []
@@ -343,12 +400,16 @@ def plot_torques(
         drawn.lower.append(lowers)
         drawn.upper.append(uppers)
     if not shift_gravity:
-        drawn.ends = mark_ends(result, lam, "torque", lambda j: ax, y, joint_names)
+        drawn.ends = mark_ends(
+            result, lam, "torque", lambda j: ax, y, joint_names, envelope=envelope
+        )
     ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
     ax.set_xlim(float(t[0]), float(t[-1]))
     ax.set_xlabel("time t/λ [s]" if lam != 1.0 else "time t [s]")
     ax.set_ylabel("u − g(q) [N·m]" if shift_gravity else "motor torque u [N·m]")
     what = "motor torque up to gravity" if shift_gravity else "motor torque"
+    if envelope is not None:
+        what = "motor torque over the box (band) and nominal (line)"
     ax.set_title(
         f"{result.model} model, {what}, λ = {fmt_lam(lam)} (T = {result.duration / lam:.4g} s)"
     )
@@ -374,7 +435,9 @@ def plot_intervals(
     limits of the joint there are vertical segments (y axis, log scale); an end at 0 or at
     ∞ runs to the edge of the axis. The joint's set Λ(joint) = ∩_t Λ(joint, t) is shaded
     and its finite ends drawn as horizontal lines; the ends of the overall Λ (all joints)
-    are drawn dashed when it differs.
+    are drawn dashed when it differs. A robust result (over a parameter box) draws its
+    nominal result's Λ(joint, t) behind, wider and in grey, and the nominal Λ(joint)'s
+    finite ends dotted: both sets, the robust one inside the nominal one.
 
     Parameters
     ----------
@@ -402,18 +465,24 @@ def plot_intervals(
     final = result.per_joint[joint]
     overall = result.feasible
     if lam_range is None:
-        lo_ax, hi_ax = default_lam_range(sets, [final, overall])
+        beside = [] if result.nominal is None else [result.nominal.per_joint[joint]]
+        lo_ax, hi_ax = default_lam_range(sets, [final, overall, *beside])
     else:
         lo_ax, hi_ax = check_range(lam_range)
     color = f"C{joint}"
 
-    segs, empty_t = [], []
-    for t, s in zip(result.times, sets, strict=True):
-        if s.is_empty:
-            empty_t.append(t)
-        for lo, hi in s:
-            segs.append(((t, clip(lo, lo_ax, hi_ax)), (t, clip(hi, lo_ax, hi_ax))))
+    segs, empty_t = _segments(result, sets, lo_ax, hi_ax)
     width = 2.2 if result.times.size <= 80 else 1.2
+    nominal = result.nominal
+    if nominal is not None:
+        behind, _ = _segments(nominal, nominal.sample_sets(joint), lo_ax, hi_ax)
+        label = f"nominal Λ({joint + 1}, t), Λ({joint + 1}) = {nominal.per_joint[joint]}"
+        ax.add_collection(
+            LineCollection(behind, colors="0.7", linewidths=2.5 * width, label=label, zorder=2)
+        )
+        for end in finite_ends([nominal.per_joint[joint]]):
+            if end > 0.0:
+                ax.axhline(end, color="0.45", linestyle=":", linewidth=1.3, zorder=2)
     segments = LineCollection(
         segs, colors=color, linewidths=width, label=f"Λ({joint + 1}, t)", zorder=3
     )
@@ -498,6 +567,20 @@ def plot_intervals(
     return IntervalArtists(
         ax, segments, empty, joint_ends, bands, feasible_ends, (float(lo_ax), float(hi_ax))
     )
+
+
+def _segments(
+    result: ScalingResult, sets: Sequence[Any], lo_ax: float, hi_ax: float
+) -> tuple[list, list[float]]:
+    """The vertical segments of Λ(joint, t) at each sample, clipped to the axis, and the
+    times where it is empty."""
+    segs, empty_t = [], []
+    for t, s in zip(result.times, sets, strict=True):
+        if s.is_empty:
+            empty_t.append(t)
+        for lo, hi in s:
+            segs.append(((t, clip(lo, lo_ax, hi_ax)), (t, clip(hi, lo_ax, hi_ax))))
+    return segs, empty_t
 
 
 # -- sets side by side -------------------------------------------------------------------------
