@@ -82,6 +82,7 @@ def test_robust_timing_meets_every_limit_at_every_corner(robust):
     assert robust.T < robust.uniform_T
 
 
+@pytest.mark.slow
 def test_no_vertex_model_is_slower_on_its_own(robust):
     for v in vertex_models(BOX, ROBOT, "elastic"):
         own = optimize_timing(v.robot, PATH, LIMITS, simulate=False, **OPTS)

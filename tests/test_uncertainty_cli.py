@@ -110,6 +110,39 @@ def test_verify_corners_holds_at_the_robust_max_and_not_beyond(job_file):
     assert worst["model"].startswith("vertex")
 
 
+@pytest.mark.slow
+def test_scale_plots_of_a_robust_job(job_file, tmp_path):
+    """A certified robust result refines its own samples: the figures drew the nominal
+    polynomials at them (exit 4, a bug); now the envelope over the box and the nominal."""
+    proc = _run("scale", str(job_file), "--plots", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    names = {p.name for p in tmp_path.glob("*.png")}
+    assert {"arm_box_elastic_torques_lambda_max.png", "arm_box_elastic_intervals.png"} <= names
+
+
+@pytest.mark.slow
+def test_optimize_job_with_a_box_is_robust_with_the_nominal_beside(job_file):
+    from dynscale.timing import optimize_timing
+
+    args = ("--model", "elastic", "--levels", "1", "--intervals", "8", "--json", "--quiet")
+    proc = _run("optimize", str(job_file), *args)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)["elastic"]
+    assert out["uncertainty"]["vertex_models"] == 8 and out["certified"]
+    assert out["nominal"]["certified"] and out["nominal"]["T"] < out["T"]
+    job = load_job(job_file)
+    want = optimize_timing(
+        job.robot,
+        job.trajectory,
+        job.limits,
+        uncertainty=job.uncertainty,
+        levels=1,
+        initial_intervals=8,
+        time_limit=50.0,
+    )
+    assert out["T"] == pytest.approx(want.T, rel=1e-12)
+
+
 @pytest.mark.parametrize(
     ("table", "message"),
     [

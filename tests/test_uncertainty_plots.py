@@ -106,3 +106,18 @@ def test_panels_and_intervals_draw_both_sets(robust):
     fig = interval_panels(robust, "robust")
     assert any("nominal" in t.get_text() for t in fig.legends[0].get_texts())
     matplotlib.pyplot.close("all")
+
+
+def test_a_certified_robust_result_draws_its_nominal_at_the_nominal_samples():
+    """scale_certified refines the robust and the nominal samples apart: each is drawn at
+    its own (the lines drew the nominal polynomials at the robust samples: a crash)."""
+    robust = ds.scale_certified(ROBOT, TRAJ, LIMITS, uncertainty=BOX)
+    assert robust.times.size != robust.nominal.times.size
+    lam = robust.lambda_max
+    drawn = plot_torques(robust, lam)
+    assert np.array_equal(drawn.torques[0].get_xdata(), robust.nominal.scaled_times(lam))
+    band = drawn.envelopes[0].get_paths()[0].vertices[:, 0]
+    assert band.max() == pytest.approx(robust.scaled_times(lam)[-1])
+    fig = torque_panels(robust, lam, "certified", "torque")
+    assert len(fig.axes[0].lines) >= 1
+    matplotlib.pyplot.close("all")
