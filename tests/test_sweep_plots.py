@@ -118,3 +118,53 @@ def test_library_slowdown_and_worst_motions(folder):
     worst = worst_motions(table[table["model"] == "elastic"], n=2)
     assert worst["trajectory.file"].tolist() == ["c.csv", "b.csv"]
     assert worst["slowdown"].tolist() == [np.inf, 2.0]
+
+
+BOX_JOB = """
+[robot]
+model = "planar_2r"
+gravity = true
+[elasticity]
+stiffness = [100, 80]
+rotor_inertia = [0.05, 0.04]
+[trajectory]
+type = "rest_to_rest"
+units = "deg"
+q0 = [-90, 0]
+qf = [30, 60]
+duration = 1.0
+[limits]
+torque = [90, 40]
+[uncertainty]
+rotor_inertia = [0.9, 1.1]
+"""
+HALF_WIDTH = """
+base = "box.toml"
+models = ["elastic"]
+samples = 51
+[vary]
+"uncertainty.stiffness" = [[1.0, 1.0], [0.9, 1.1], [0.7, 1.3]]
+"""
+
+
+def test_uncertainty_half_width_axis(folder):
+    """How much uncertainty the motion takes: robust λ_max against the box's half-width,
+    each point the robust λ_max of its own box (scaled on its own here)."""
+    import dynscale as ds
+    from dynscale.jobs import load_job
+
+    (folder / "box.toml").write_text(BOX_JOB, encoding="utf-8")
+    (folder / "half.toml").write_text(HALF_WIDTH, encoding="utf-8")
+    sweep = load_sweep(folder / "half.toml")
+    table = run_sweep(sweep, workers=0)
+    art = plot_one_parameter(table, "uncertainty.stiffness")
+    assert art.lam["elastic"].get_xdata().tolist() == pytest.approx([0.0, 0.1, 0.3])
+    assert "half-width" in art.axes[1].get_xlabel()
+    job = load_job(folder / "box.toml")
+    for half, lam in zip([0.0, 0.1, 0.3], art.lam["elastic"].get_ydata(), strict=True):
+        box = ds.Uncertainty(stiffness=[1 - half, 1 + half], rotor_inertia=[0.9, 1.1])
+        want = ds.scale(job.robot, job.trajectory, job.limits, samples=51, uncertainty=box)
+        assert lam == pytest.approx(want.lambda_max, rel=1e-12)
+    assert np.all(np.diff(art.lam["elastic"].get_ydata()) < 0)  # more uncertainty: slower
+    files = sweep_figures(table, sweep, folder / "half")
+    assert [f.name for f in files] == ["sweep_lambda.png"]

@@ -13,16 +13,32 @@ __all__ = ["axis_values", "grid", "slowdown", "worst_motions"]
 def axis_values(table: pd.DataFrame, field: str) -> tuple[np.ndarray, str]:
     """Numbers to plot a varied field against, and their label.
 
-    A ``{factor = ...}`` axis is shown by its factor, a per-joint axis by its value at the
-    first joint, a number as it is.
+    A ``{factor = ...}`` axis is shown by its factor, a range of an ``[uncertainty]`` field
+    (``[lo, hi]``, or one per joint) by its half-width (hi − lo)/2 at the first joint: how
+    much uncertainty the box holds (±0.2 for ``[0.8, 1.2]``), a per-joint axis by its value
+    at the first joint, a number as it is.
     """
     factor = f"{field}:factor"
     if factor in table.columns:
         return table[factor].to_numpy(float), f"{field} (factor)"
     column = table[field]
+    if field.startswith("uncertainty.") and column.map(_is_range).all():
+        first = [np.asarray(v, dtype=float).reshape(-1, 2)[0] for v in column]
+        per_joint = column.map(lambda v: np.ndim(v) == 2).any()
+        label = f"{field}: half-width of the range" + (" (joint 1)" if per_joint else "")
+        return np.array([0.5 * (hi - lo) for lo, hi in first]), label
     if column.map(lambda v: isinstance(v, (list, np.ndarray))).any():
         return np.array([float(v[0]) for v in column]), f"{field} (joint 1)"
     return column.to_numpy(float), field
+
+
+def _is_range(value: object) -> bool:
+    """A range [lo, hi] or one per joint [[lo, hi], ...] of numbers."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return arr.ndim in (1, 2) and arr.shape[-1] == 2
 
 
 def grid(
