@@ -12,6 +12,7 @@ from dynscale.plots.sweep import plot_heatmap, plot_one_parameter, plot_slowdown
 from dynscale.sweep import run_sweep
 from dynscale.sweep.analysis import worst_motions
 from test_sweep import GRID, write_sweep
+from test_uncertainty_cli import JOB
 
 ONE = """
 base = "job.toml"
@@ -120,24 +121,7 @@ def test_library_slowdown_and_worst_motions(folder):
     assert worst["slowdown"].tolist() == [np.inf, 2.0]
 
 
-BOX_JOB = """
-[robot]
-model = "planar_2r"
-gravity = true
-[elasticity]
-stiffness = [100, 80]
-rotor_inertia = [0.05, 0.04]
-[trajectory]
-type = "rest_to_rest"
-units = "deg"
-q0 = [-90, 0]
-qf = [30, 60]
-duration = 1.0
-[limits]
-torque = [90, 40]
-[uncertainty]
-rotor_inertia = [0.9, 1.1]
-"""
+BOX_JOB = JOB + "[uncertainty]\nrotor_inertia = [0.9, 1.1]\n"  # a 2R arm with friction
 HALF_WIDTH = """
 base = "box.toml"
 models = ["elastic"]
