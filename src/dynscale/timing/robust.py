@@ -6,10 +6,11 @@ model of the box exactly when it meets them at the vertex models. :func:`robust_
 stacks the vertex models' rows into one :class:`~dynscale.timing.rows.RowTable`;
 :func:`robust_dense_check` checks a motion at every vertex with the core's dynamics.
 
-Which rows are left out. A row of the timing NLP is a polynomial in the twelve monomials of
-(ṡ, s̈, s⁽³⁾, s⁽⁴⁾) (:mod:`dynscale.timing.polynomials`); half of them (s̈, s⁽³⁾, ṡ s̈, ...)
-take either sign on a timing law, so a row is implied by another only where their
-coefficients of those monomials are equal. The Bernstein test of
+Which rows are left out. A row of the timing NLP is a polynomial in the monomials of
+(ṡ, s̈, s⁽³⁾, s⁽⁴⁾) (:mod:`dynscale.timing.polynomials`, twelve for the linear springs a box
+needs); half of them (s̈, s⁽³⁾, ṡ s̈, ...) take either sign on a timing law, so a row is
+implied by another only where their coefficients of those monomials are equal. The Bernstein
+test of
 :func:`dynscale.uncertainty.robust_rows` is of polynomials in λ ≥ 0 (uniform timing) and does
 not carry over. What is exact is the dependence itself: a quantity that does not depend on
 a kind of the box (the velocity on none, the transmission torque on Fq and the payload only,
@@ -72,6 +73,7 @@ def robust_table(
         first.scale[r_idx],
         tuple(first.kinds[r] for r in r_idx),
         first.joints[r_idx],
+        first.monomials,
     )
     return table, v_idx
 
