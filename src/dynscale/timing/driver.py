@@ -32,6 +32,11 @@ Formulation (CasADi + IPOPT):
   allows, so the reported T always passes the dense check (a coarse level is checked so
   only if it could beat the best).
 
+With a parameter box (``uncertainty=``, :class:`dynscale.Uncertainty`) the table holds the rows
+of every vertex model (:func:`~dynscale.timing.robust.robust_table`), and every check above
+(the dense grid, the uniform slowing, the continuous certificate, the simulation) runs at
+every vertex model: the law meets every limit for every model in the box.
+
 The TOPP-RA comparison is in :mod:`dynscale.timing.compare`, the figures in
 :func:`dynscale.plots.optimize_figures`, the text in :mod:`dynscale.report` and the
 ``dynscale optimize`` command in :mod:`dynscale.cli`.
