@@ -673,6 +673,7 @@ def test_a_coarse_level_is_certified_when_it_could_beat_the_best():
         lims=tuple(run.limits),
         model="elastic",
         opts=TimingOptions(),
+        vertices=(),  # no parameter box
     )
     slow = _Candidate(True, law.with_duration(run.uniform_T), run.check)
     won = _best_with_coarse(prob, slow, [(law, points)])

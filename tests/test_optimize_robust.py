@@ -18,7 +18,7 @@ import pytest
 import dynscale as ds
 from dynscale.timing import direct_quantities, optimize_timing
 from dynscale.timing.robust import robust_table
-from dynscale.timing.rows import row_table
+from dynscale.timing.rows import dense_check, row_table
 from dynscale.uncertainty import vertex_models
 
 pytest.importorskip("casadi")
@@ -90,6 +90,17 @@ def test_no_vertex_model_is_slower_on_its_own(robust):
         assert own.T <= robust.T * (1.0 + 1e-6), v.label
     nominal = optimize_timing(ROBOT, PATH, LIMITS, simulate=False, **OPTS)
     assert nominal.T < robust.T
+
+
+def test_the_check_of_every_vertex_is_each_vertex_checked_alone(robust):
+    """dense_check(vertices=) shares the motion and the link jets between the vertices: the
+    same numbers, bit for bit, as checking each vertex model on its own."""
+    vertices = vertex_models(BOX, ROBOT, "elastic")
+    t = np.linspace(0.0, robust.T, 3001)
+    both = dense_check(ROBOT, robust.motion, LIMITS, "elastic", t, vertices)
+    alone = [dense_check(v.robot, robust.motion, LIMITS, "elastic", t) for v in vertices]
+    assert np.array_equal(both.ratio, np.concatenate([a.ratio for a in alone], axis=1))
+    assert both.kinds == sum((a.kinds for a in alone), ())
 
 
 def test_a_box_of_the_nominal_point_gives_the_nominal_timing():

@@ -69,7 +69,7 @@ from .nlp import NormalizedRows, SlotNlp, Slots
 from .options import ACCEPTED, IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, TimingOptions
 from .polynomials import path_derivatives
 from .result import LevelStats, TimingResult
-from .robust import robust_dense_check, robust_table
+from .robust import robust_table
 from .rows import DenseCheck, RowSpline, RowTable, dense_check, rest_reason, row_table
 from .spline import (
     FIXED_POINTS,
@@ -122,12 +122,6 @@ class _Problem:
     uniform_T: float  # the certified uniform optimum (inf when none is feasible)
     box: Uncertainty | None = None
     vertices: tuple[Vertex, ...] = ()  # the box's vertex models (none without a box)
-
-    def dense_check(self, motion: TimedPath, times: np.ndarray) -> DenseCheck:
-        """The dense check of a motion: of the robot, or of every vertex model of the box."""
-        if self.vertices:
-            return robust_dense_check(self.vertices, motion, self.lims, self.model, times)
-        return dense_check(self.robot, motion, self.lims, self.model, times)
 
     @cached_property
     def nlp_rows(self) -> NormalizedRows:
@@ -632,7 +626,9 @@ def _finish(prob: _Problem, out: _Refinement, t_start: float) -> TimingResult:
     law, continuous = _certify_continuous(robot, path, out.best.law, lims, model, rtol, prob.box)
     check = out.best.check
     if law is not out.best.law:  # slowed by the continuous certificate: check what is reported
-        check = prob.dense_check(TimedPath(path, law), check.times * law.duration / check.times[-1])
+        check = _dense_check(
+            prob, TimedPath(path, law), check.times * law.duration / check.times[-1]
+        )
     T = law.duration
     motion = TimedPath(path, law)
     certified = check.max_ratio <= 1.0 + rtol
@@ -720,6 +716,11 @@ def _failure(prob: _Problem, message: str, t_start: float) -> TimingResult:
     )
 
 
+def _dense_check(prob: _Problem, motion: TimedPath, times: np.ndarray) -> DenseCheck:
+    """The dense check of a motion: of the robot, or of every vertex model of the box."""
+    return dense_check(prob.robot, motion, prob.lims, prob.model, times, prob.vertices)
+
+
 def _simulate_all(prob: _Problem, motion: TimedPath) -> tuple[Any, float, float]:
     """The forward simulation of the robot, or of every vertex model of the box: the first
     vertex's (the heaviest) simulation, and the worst tracking error and final velocity."""
@@ -795,7 +796,7 @@ def _certify_law(
     exceeded: the law, its check, and the max ratio of the law as given."""
     robot, path, lims, model, rtol = prob.robot, prob.path, prob.lims, prob.model, prob.opts.rtol
     motion = TimedPath(path, law)
-    check = prob.dense_check(motion, times_tau * law.duration)
+    check = _dense_check(prob, motion, times_tau * law.duration)
     if check.max_ratio <= 1.0 + rtol:
         return law, check, check.max_ratio
     # The law run uniformly slower: λ ≤ 1 from the core's uniform scaling on the dense grid.
@@ -808,7 +809,7 @@ def _certify_law(
     if lam > 0:
         lam *= 1.0 - 1e-12
         slow = law.with_duration(law.duration / lam)
-        check2 = prob.dense_check(TimedPath(path, slow), times_tau * slow.duration)
+        check2 = _dense_check(prob, TimedPath(path, slow), times_tau * slow.duration)
         if check2.max_ratio <= 1.0 + rtol:
             return slow, check2, check.max_ratio
     # The core's scaling found no common λ (its sets are those of its own samples): slow
@@ -817,7 +818,7 @@ def _certify_law(
     step = 1.0 + max(check.max_ratio - 1.0, rtol)
     for k in range(1, 41):
         slow = law.with_duration(law.duration * step ** (0.5 * k))
-        check2 = prob.dense_check(TimedPath(path, slow), times_tau * slow.duration)
+        check2 = _dense_check(prob, TimedPath(path, slow), times_tau * slow.duration)
         if check2.max_ratio <= 1.0 + rtol:
             return slow, check2, check.max_ratio
     return law, check, check.max_ratio  # keep the law, uncertified

@@ -49,7 +49,7 @@ import numpy as np
 
 from .._checks import choice, finite_array
 from ..errors import InputError
-from ..jets import dynamics_jets
+from ..jets import DynamicsJets, dynamics_jets
 from ..model import ElasticRobot
 from ..polynomials import (
     MODELS,
@@ -244,7 +244,9 @@ def monomial_gradient(timing: np.ndarray, monomials: Exponents = MONOMIALS) -> n
 _DESIGN_INV = np.linalg.inv(monomial_values(_DESIGN.T))
 
 
-def direct_quantities(robot: ElasticRobot, derivs: np.ndarray, model: str) -> dict:
+def direct_quantities(
+    robot: ElasticRobot, derivs: np.ndarray, model: str, *, jets: DynamicsJets | None = None
+) -> dict:
     """Every limited quantity of a motion from its time derivatives, by the core's dynamics.
 
     Parameters
@@ -253,6 +255,9 @@ def direct_quantities(robot: ElasticRobot, derivs: np.ndarray, model: str) -> di
     derivs : ndarray, shape (5, S, n)
         q and its first four time derivatives.
     model : {"elastic", "rigid"}
+    jets : DynamicsJets, optional
+        :func:`~dynscale.jets.dynamics_jets` of these derivatives, computed already (for
+        robots of the same links, e.g. the vertex models of a box at one payload mass).
 
     Returns
     -------
@@ -261,7 +266,9 @@ def direct_quantities(robot: ElasticRobot, derivs: np.ndarray, model: str) -> di
         u, transmission torque, deflection, motor velocity θ̇, q̇, q̈, q⁽³⁾).
     """
     model = choice("model", model, MODELS)
-    poly = lambda_polynomials(robot, derivs, dynamics_jets(robot, derivs), model)
+    if jets is None:
+        jets = dynamics_jets(robot, derivs)
+    poly = lambda_polynomials(robot, derivs, jets, model)
     return {name: polyval(getattr(poly, name), 1.0) for name in NAMES}
 
 

@@ -4,7 +4,8 @@ For a fixed timing and path parameter s, each limited quantity is multi-affine i
 parameters (see :mod:`dynscale.uncertainty`), so a timing law meets every limit for every
 model of the box exactly when it meets them at the vertex models. :func:`robust_table`
 stacks the vertex models' rows into one :class:`~dynscale.timing.rows.RowTable`;
-:func:`robust_dense_check` checks a motion at every vertex with the core's dynamics.
+:func:`~dynscale.timing.rows.dense_check` with ``vertices`` checks a motion at every vertex
+with the core's dynamics.
 
 Which rows are left out. A row of the timing NLP is a polynomial in the monomials of
 (ṡ, s̈, s⁽³⁾, s⁽⁴⁾) (:mod:`dynscale.timing.polynomials`, twelve for the linear springs a box
@@ -26,10 +27,9 @@ import numpy as np
 from ..limits import Limit
 from ..trajectory import Trajectory
 from ..uncertainty import Vertex
-from .rows import DenseCheck, RowTable, dense_check, row_table
-from .spline import TimedPath
+from .rows import RowTable, row_table
 
-__all__ = ["robust_dense_check", "robust_table"]
+__all__ = ["robust_table"]
 
 
 def robust_table(
@@ -76,21 +76,3 @@ def robust_table(
         first.monomials,
     )
     return table, v_idx
-
-
-def robust_dense_check(
-    vertices: tuple[Vertex, ...],
-    motion: TimedPath,
-    lims: tuple[Limit, ...],
-    model: str,
-    times: np.ndarray,
-) -> DenseCheck:
-    """:func:`~dynscale.timing.rows.dense_check` of the motion at every vertex model, its
-    rows side by side (vertex by vertex): the max ratio is the worst over the box."""
-    checks = [dense_check(v.robot, motion, lims, model, times) for v in vertices]
-    return DenseCheck(
-        checks[0].times,
-        np.concatenate([c.ratio for c in checks], axis=1),
-        tuple(k for c in checks for k in c.kinds),
-        np.concatenate([c.joints for c in checks]),
-    )

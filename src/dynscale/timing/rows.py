@@ -14,10 +14,12 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..jets import dynamics_jets
 from ..limits import Limit, limit_ratio
 from ..model import ElasticRobot
 from ..polynomials import LambdaPolynomials
 from ..trajectory import Trajectory
+from ..uncertainty import Vertex
 from .polynomials import (
     MONOMIALS,
     Exponents,
@@ -167,22 +169,32 @@ def dense_check(
     lims: tuple[Limit, ...],
     model: str,
     times: np.ndarray,
+    vertices: tuple[Vertex, ...] = (),
 ) -> DenseCheck:
     """Limit ratios of the motion at the times, by the core's dynamics (no interpolant).
 
     Evaluated in blocks of ``CHECK_BLOCK`` samples: the dynamics' temporaries of a block,
-    not of the whole grid, are in memory at once.
+    not of the whole grid, are in memory at once. With ``vertices`` (the vertex models of a
+    parameter box, :func:`dynscale.uncertainty.vertex_models`) every vertex model is checked
+    instead of ``robot``, its rows side by side vertex by vertex; the motion is evaluated
+    once per block and the link dynamics once per payload mass.
     """
     times = np.asarray(times, dtype=float)
-    parts = []
+    models = [(v.robot, v.mass, v.jets_robot) for v in vertices] or [(robot, 0.0, robot)]
+    parts: list[list[np.ndarray]] = [[] for _ in models]
     for start in range(0, max(times.size, 1), CHECK_BLOCK):
         t = times[start : start + CHECK_BLOCK]
         derivs = motion.derivatives(t)
         s = np.clip(motion.timing.derivatives(t)[0], 0.0, 1.0)
-        values = direct_quantities(robot, derivs, model)
-        coeffs, lower, upper, kinds, joints = rows_of(lims, value_poly(values), s, 1)
-        parts.append(limit_ratio(coeffs[..., 0], lower, upper))
-    return DenseCheck(times, np.concatenate(parts), kinds, joints)
+        jets: dict[float, Any] = {}
+        for k, (each, mass, links) in enumerate(models):
+            if mass not in jets:
+                jets[mass] = dynamics_jets(links, derivs)
+            values = direct_quantities(each, derivs, model, jets=jets[mass])
+            coeffs, lower, upper, kinds, joints = rows_of(lims, value_poly(values), s, 1)
+            parts[k].append(limit_ratio(coeffs[..., 0], lower, upper))
+    ratio = np.concatenate([np.concatenate(p) for p in parts], axis=1)
+    return DenseCheck(times, ratio, kinds * len(models), np.tile(joints, len(models)))
 
 
 #: Samples per block of :func:`dense_check`.
