@@ -32,7 +32,7 @@ def test_the_polynomial_dataclasses_have_one_field_per_quantity():
     from dynscale.timing import TimingPolynomials
 
     assert _fields(LambdaPolynomials, {"model"}) == NAMES
-    assert _fields(TimingPolynomials, {"model", "s"}) == NAMES
+    assert _fields(TimingPolynomials, {"model", "s", "monomials"}) == NAMES
 
 
 @pytest.mark.parametrize("model", MODELS)
