@@ -155,7 +155,9 @@ def _solve_level(
             duals = (slots.remap(caps, duals[0], free.size - 1, rows), duals[1])
         caps = list(slots.caps)
         # Built for this round's points (about 30 ms): see Slots.
-        nlp = SlotNlp(prob.nlp_rows, intervals, degree, fixed, caps, warm if use_warm else cold)
+        nlp = SlotNlp(
+            prob.nlp_rows, intervals, degree, fixed, caps, warm if use_warm else cold, opts.hessian
+        )
         tau = slots.layout()
         x, lam_new, status, ok, it, mult = nlp.solve(
             free, lam, nlp.params(law.knots, degree, tau), duals if use_warm else None

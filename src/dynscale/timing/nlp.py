@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import BSpline
 
-from .polynomials import monomial_gradient, monomial_values
+from .polynomials import MONOMIALS, monomial_gradient, monomial_values
 from .rows import RowTable
 
-__all__ = ["NormalizedRows", "SlotNlp", "Slots"]
+__all__ = ["NormalizedRows", "SlotNlp", "Slots", "monomial_hessian"]
 
 
 class Slots:
@@ -74,8 +74,10 @@ class SlotNlp:
     The multipliers of one solve warm-start the next, with more points (:class:`Slots`).
     The rows at s = σ(τ) are the table's cubic splines (:class:`NormalizedRows`), evaluated
     with their exact sparse Jacobian in numpy; CasADi chains it with the basis matrices.
-    They have first derivatives only, so IPOPT's Hessian is its quasi-Newton one. The
-    solver and ``constraints`` call back into this object: they work while it lives.
+    ``hessian="exact"`` gives IPOPT the Lagrangian's exact Hessian, also in numpy
+    (:class:`_LagrangianHessian`, ``hess_lag``); "limited-memory" leaves it to IPOPT's
+    quasi-Newton (L-BFGS) one. The solver and ``constraints`` call back into this object:
+    they work while it lives.
     """
 
     def __init__(
@@ -86,6 +88,7 @@ class SlotNlp:
         fixed: tuple[int, int],
         caps: list[int],
         options: dict,
+        hessian: str = "exact",
     ) -> None:
         import casadi as ca
 
@@ -110,7 +113,11 @@ class SlotNlp:
         g = ca.vertcat(x[1:] - x[:-1], self.callback(sigma, lam))
         z = ca.vertcat(x, lam)
         self.constraints = ca.Function("g", [z, par], [g])  # for checks: g(z, p)
-        options = {**options, "ipopt.hessian_approximation": "limited-memory"}
+        options = {**options, "ipopt.hessian_approximation": hessian}
+        if hessian == "exact":  # ours, not CasADi's (which would differentiate the Jacobian)
+            layout = (span, nb, fixed, self.nfree)
+            self.hess = _hessian_callback(table, self.nz, layout, nnz, int(g.numel()))
+            options["hess_lag"] = self.hess
         self.solver = ca.nlpsol("timing", "ipopt", {"x": z, "p": par, "f": -lam, "g": g}, options)
         self.lbx = np.r_[np.zeros(self.nfree), 1e-8]
         self.ubx = np.r_[np.ones(self.nfree), np.inf]
@@ -170,8 +177,11 @@ class NormalizedRows:
         values = 2.0 * table.coeffs / width[..., None]
         values[..., 0] -= (table.upper + table.lower) / width
         self.rows = values.shape[1]
+        #: Exponents of (ṡ, s̈, s⁽³⁾, s⁽⁴⁾) of each coefficient's monomial, (M, 4).
+        self.exponents = np.asarray(MONOMIALS, dtype=int)
         self.spline = make_interp_spline(table.s, values.reshape(table.s.size, -1), k=3)
         self.slope = self.spline.derivative()
+        self.curve = self.slope.derivative()
         self._last: tuple[np.ndarray, np.ndarray] = (np.empty(0), np.empty(0))
 
     def _parts(self, sigma: np.ndarray, lam: float):
@@ -201,6 +211,77 @@ class NormalizedRows:
         rate = np.arange(1, 5) * np.r_[1.0, power[:3]]
         by_lam = np.einsum("prk,kp->pr", by_d, sigma[1:] * rate[:, None])
         return by_sigma, by_lam
+
+    def hessian(self, sigma: np.ndarray, lam: float, weights: np.ndarray) -> np.ndarray:
+        """Second derivatives of Σ_r w_pr row_r at each point, (P, 6, 6).
+
+        The variables are σ and its four τ-derivatives at the point, then λ; ``weights``
+        (P, R) are the rows' multipliers. The rows are contracted with them first: the cost
+        is that of one row per point, whatever the number of rows.
+        """
+        s, coeffs, timing, power = self._parts(sigma, lam)
+        inside = ((sigma[0] >= 0.0) & (sigma[0] <= 1.0))[:, None]  # clipped: no σ terms
+        c0 = np.einsum("pr,prm->pm", weights, coeffs)
+        c1 = np.einsum("pr,prm->pm", weights * inside, self._at(self.slope, s))
+        c2 = np.einsum("pr,prm->pm", weights * inside, self._at(self.curve, s))
+        grad = monomial_gradient(timing)  # (P, M, 4)
+        r_d = np.einsum("pm,pmk->pk", c0, grad)  # ∂/∂d_k of the weighted row
+        r_dd = np.einsum("pm,pmkl->pkl", c0, monomial_hessian(timing, self.exponents))
+        # d_k = σ⁽ᵏ⁾ λᵏ, k = 1..4: its Jacobian in (σ⁽¹⁾…σ⁽⁴⁾, λ) is [diag λᵏ | k σ⁽ᵏ⁾ λᵏ⁻¹].
+        k = np.arange(1, 5)
+        rate = k * np.r_[1.0, power[:3]]  # k λᵏ⁻¹
+        jac = np.zeros((s.size, 4, 5))
+        jac[:, k - 1, k - 1] = power
+        jac[:, :, 4] = (sigma[1:] * rate[:, None]).T
+        out = np.zeros((s.size, 6, 6))
+        out[:, 0, 0] = np.einsum("pm,pm->p", c2, monomial_values(timing))
+        out[:, 0, 1:] = np.einsum("pk,pkj->pj", np.einsum("pm,pmk->pk", c1, grad), jac)
+        out[:, 1:, 0] = out[:, 0, 1:]
+        out[:, 1:, 1:] = np.einsum("pki,pkl,plj->pij", jac, r_dd, jac)
+        # The second derivatives of d_k: ∂²/∂σ⁽ᵏ⁾∂λ = k λᵏ⁻¹, ∂²/∂λ² = k (k - 1) σ⁽ᵏ⁾ λᵏ⁻².
+        out[:, k, 5] += r_d * rate
+        out[:, 5, k] += r_d * rate
+        second = k * (k - 1) * np.r_[0.0, 1.0, lam, lam**2]
+        out[:, 5, 5] += np.einsum("pk,kp->p", r_d, sigma[1:] * second[:, None])
+        return out
+
+    def _at(self, spline, s: np.ndarray) -> np.ndarray:
+        """A spline of the coefficients (or of a derivative of theirs) at s, (P, R, M)."""
+        return spline(s).reshape(s.size, self.rows, -1)
+
+
+def monomial_hessian(timing: np.ndarray, exponents: np.ndarray) -> np.ndarray:
+    """Second derivatives of the monomials of ``exponents`` in (ṡ, s̈, s⁽³⁾, s⁽⁴⁾).
+
+    Parameters
+    ----------
+    timing : ndarray, shape (4, ...)
+        ṡ, s̈, s⁽³⁾, s⁽⁴⁾ at which to differentiate.
+    exponents : ndarray, shape (M, 4)
+        The exponents of each monomial (e.g. :data:`~dynscale.timing.MONOMIALS`).
+
+    Returns
+    -------
+    ndarray, shape (..., M, 4, 4)
+
+    Examples
+    --------
+    >>> h = monomial_hessian(np.array([2.0, 3.0, 0.0, 0.0]), np.array([[2, 1, 0, 0]]))
+    >>> h[0, :2, :2].tolist()  # ṡ² s̈: [[2 s̈, 2 ṡ], [2 ṡ, 0]]
+    [[6.0, 4.0], [4.0, 0.0]]
+    """
+    x = np.asarray(timing, dtype=float)
+    out = np.zeros((*x.shape[1:], len(exponents), 4, 4))
+    unit = np.eye(4, dtype=int)
+    for m, exps in enumerate(np.asarray(exponents, dtype=int)):
+        for k in range(4):
+            for j in range(k, 4):
+                lower = exps - unit[k] - unit[j]
+                factor = exps[k] * (exps[j] - (j == k))
+                if factor and lower.min() >= 0:  # no division: x_k may be 0
+                    value = factor * np.prod([x[i] ** f for i, f in enumerate(lower)], axis=0)
+                    out[..., m, k, j] = out[..., m, j, k] = value
+    return out
 
 
 def _row_callback(rows: NormalizedRows, points: int):
@@ -290,6 +371,106 @@ def _row_callback(rows: NormalizedRows, points: int):
             return self.jac
 
     return Rows()
+
+
+class _LagrangianHessian:
+    """The Hessian of the NLP's Lagrangian in numpy: a sum over slots of small dense blocks.
+
+    A slot's rows depend on (σ⁽⁰⁾…σ⁽⁴⁾ at its point, λ) only
+    (:meth:`NormalizedRows.hessian`), and those on the degree + 1 control points of its
+    interval through the basis values B (the parameters), so the slot adds Mᵀ H M,
+    M = [B 0; 0 1], to the (degree + 2)² entries of its control points and λ: a banded
+    matrix bordered by λ. The objective (-λ) and the monotone rows are linear.
+    """
+
+    def __init__(self, rows: NormalizedRows, nz, layout, nnz: int) -> None:
+        span, nb, fixed, nfree = layout
+        self.rows, self.span, self.nb, self.fixed = rows, span, nb, fixed
+        self.head = nfree - 1  # the monotone rows come first
+        self.nnz, self.slots = nnz, span.size
+        slot, col = nz
+        self.where = (slot, col - span[slot])  # basis nonzero i: (slot, local control point)
+        # The variable of each local column: free control point, λ, or -1 (a fixed one).
+        cp = span[:, None] + np.arange(nb)
+        nc = nfree + fixed[0] + fixed[1]
+        var = np.where((cp >= fixed[0]) & (cp < nc - fixed[1]), cp - fixed[0], -1)
+        var = np.hstack([var, np.full((span.size, 1), nfree)])
+        a, b = var[:, :, None], var[:, None, :]
+        keep = ((a >= 0) & (b >= 0) & (a <= b)).reshape(span.size, -1)  # upper triangle
+        self.keep = np.flatnonzero(keep.ravel())
+        n = nfree + 1
+        keys = (b * n + a).ravel()[self.keep]  # column-major: CasADi's order of nonzeros
+        uniq, self.inverse = np.unique(keys, return_inverse=True)
+        self.triplet = ((uniq % n).tolist(), (uniq // n).tolist(), n)
+
+    def basis(self, params: np.ndarray) -> np.ndarray:
+        """The basis values of each slot's control points, (5, slots, degree + 1)."""
+        out = np.zeros((5, self.slots, self.nb))
+        out[:, self.where[0], self.where[1]] = params.reshape(5, self.nnz)
+        return out
+
+    def values(self, z: np.ndarray, params: np.ndarray, lam_g: np.ndarray) -> np.ndarray:
+        """The nonzeros of the Hessian's upper triangle at z = (free points, λ)."""
+        basis = self.basis(params)
+        c = np.r_[np.zeros(self.fixed[0]), z[:-1], np.ones(self.fixed[1])]
+        sigma = np.einsum("kpa,pa->kp", basis, c[self.span[:, None] + np.arange(self.nb)])
+        weights = lam_g[self.head :].reshape(self.slots, -1)
+        local = self.rows.hessian(sigma, float(z[-1]), weights)  # (slots, 6, 6)
+        m = np.zeros((self.slots, 6, self.nb + 1))
+        m[:, :5, : self.nb] = basis.transpose(1, 0, 2)
+        m[:, 5, self.nb] = 1.0
+        block = np.einsum("pka,pkl,plb->pab", m, local, m).reshape(self.slots, -1)
+        return np.bincount(self.inverse, block.ravel()[self.keep], minlength=len(self.triplet[0]))
+
+
+def _hessian_callback(rows: NormalizedRows, nz, layout, nnz: int, constraints: int):
+    """CasADi function (z, p, λ_f, λ_g) ↦ upper triangle of the Lagrangian's Hessian, for
+    IPOPT's ``hess_lag`` (see :class:`_LagrangianHessian`)."""
+    import casadi as ca
+
+    hess = _LagrangianHessian(rows, nz, layout, nnz)
+    r, c, n = hess.triplet
+    out = ca.Sparsity.triplet(n, n, r, c)
+    ins = [
+        ca.Sparsity.dense(n, 1),
+        ca.Sparsity.dense(5 * nnz, 1),
+        ca.Sparsity.dense(1, 1),
+        ca.Sparsity.dense(constraints, 1),
+    ]
+
+    class Hessian(ca.Callback):
+        def __init__(self) -> None:
+            ca.Callback.__init__(self)
+            self.construct("rows_hess", {})
+
+        def get_n_in(self):
+            return 4
+
+        def get_n_out(self):
+            return 1
+
+        def get_sparsity_in(self, i):
+            return ins[i]
+
+        def get_sparsity_out(self, i):
+            return out
+
+        def get_name_in(self, i):
+            return ["x", "p", "lam_f", "lam_g"][i]
+
+        def get_name_out(self, i):
+            return "hess_gamma_x_x"
+
+        def has_eval_buffer(self):
+            return True
+
+        def eval_buffer(self, arg, res):
+            if res[0] is not None:
+                z, par, lam_g = (np.frombuffer(arg[i], dtype=np.float64) for i in (0, 1, 3))
+                np.frombuffer(res[0], dtype=np.float64)[:] = hess.values(z, par, lam_g)
+            return 0
+
+    return Hessian()
 
 
 def _points(buffer) -> np.ndarray:

@@ -11,6 +11,7 @@ from ..errors import InputError
 
 __all__ = [
     "ACCEPTED",
+    "HESSIANS",
     "IPOPT_OPTIONS",
     "IPOPT_WARM_OPTIONS",
     "REFINEMENTS",
@@ -25,6 +26,8 @@ RESTS = ("timing", "auto")
 STARTS = ("uniform", "toppra")
 #: Which knot intervals a level halves (see :class:`TimingOptions`).
 REFINEMENTS = ("uniform", "adaptive")
+#: IPOPT's Hessian of the Lagrangian (see :class:`TimingOptions`).
+HESSIANS = ("exact", "limited-memory")
 
 
 #: IPOPT options of every solve (CasADi ``nlpsol`` names); ``ipopt.max_iter`` is an option.
@@ -35,9 +38,7 @@ IPOPT_OPTIONS: dict = {
     "ipopt.tol": 1e-7,  # T to ~1e-8: the certificate asks 1e-6 (1e-9 cost 20 % more iterations)
     "ipopt.acceptable_tol": 1e-7,
     "ipopt.mu_strategy": "adaptive",
-    # The Hessian is IPOPT's quasi-Newton (L-BFGS) one, set by the NLP itself: its rows
-    # have first derivatives only (the exact Hessian, when CasADi derived it through the
-    # rows' interpolants, cost more per iteration than the quasi-Newton steps lose).
+    # The Hessian (exact or L-BFGS) is set by the NLP itself (TimingOptions.hessian).
     # MUMPS orders the KKT matrix by approximate minimum degree, not by its automatic
     # choice: the matrix is a few dozen spline variables bordered by thousands of
     # constraint rows, which AMD orders as well at half the cost per iteration (measured:
@@ -158,6 +159,7 @@ class TimingOptions:
     warm_start: bool = True
     start: str = "uniform"
     refinement: str = "uniform"
+    hessian: str = "exact"
 
     def __post_init__(self) -> None:
         if self.degree not in (5, 7):
@@ -188,3 +190,4 @@ class TimingOptions:
         object.__setattr__(self, "rest", choice("rest", self.rest, RESTS))
         object.__setattr__(self, "start", choice("start", self.start, STARTS))
         object.__setattr__(self, "refinement", choice("refinement", self.refinement, REFINEMENTS))
+        object.__setattr__(self, "hessian", choice("hessian", self.hessian, HESSIANS))
