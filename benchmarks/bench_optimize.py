@@ -19,7 +19,11 @@ RSS is measured), with the library's default options:
   certified T of Case I is ≤ 0.2886 s, against the times recorded in issue 12.
 
 ``--only NAME`` runs the rows whose name contains NAME (``python bench_optimize.py --only
-ur5``).
+ur5``). ``--converged`` (a long run, not part of ``make bench``) prints, for each of the four
+paths and both models, the default result beside the converged optimum: the same path with
+:data:`CONVERGED` options (levels down to ``level_rtol`` 1e-4, at most 8 levels), its T,
+the gap of the default T above it in %, both times, and the optimum extrapolated from its
+last two levels (each level about halves the gap, so T∞ ≈ T_L − (T_(L−1) − T_L)).
 """
 
 from __future__ import annotations
@@ -55,6 +59,8 @@ CASES = {
     "case I elastic": (1.5, 0.2886, 5.6, "5.6 s to T ≤ 0.2886 s (recorded)"),
 }
 MEMORY_MB = 500.0
+#: Options of the converged optimum of ``--converged``.
+CONVERGED = {"levels": 8, "level_rtol": 1e-4, "simulate": False}
 
 
 def _peak_mb() -> float:
@@ -142,10 +148,43 @@ def _one(name: str) -> dict:
     return out
 
 
-def measure(name: str) -> dict:
+def _converged(name: str) -> dict:
+    """The default and the converged run of one path, both models, in this process."""
+    from dynscale.jobs import load_job
+
+    job = load_job(EXAMPLES / PATHS[name])
+    robot, path, lims = job.robot, job.trajectory, tuple(job.limits)
+    out: dict = {"toppra": _toppra(robot, path, lims)}
+    for model in ("rigid", "elastic"):
+        out[model] = {
+            "default": _timed(robot, path, lims, model),
+            "converged": _timed(robot, path, lims, model, **CONVERGED),
+        }
+    return out
+
+
+def converged_lines(name: str, m: dict) -> list[str]:
+    """The default result beside the converged optimum of one path, a line per model."""
+    lines = []
+    for model in ("rigid", "elastic"):
+        d, c = m[model]["default"], m[model]["converged"]
+        nlp = [T for _, T, _, _ in c["levels"]]
+        extra = 2 * nlp[-1] - nlp[-2] if len(nlp) > 1 else nlp[-1]
+        lines.append(
+            f"{name}, {model}: default T = {d['T']:.5f} s in {d['seconds']:.1f} s "
+            f"(CPU {d['cpu']:.1f} s); converged T = {c['T']:.5f} s in {c['seconds']:.1f} s "
+            f"(CPU {c['cpu']:.1f} s, {c['levels'][-1][0]} intervals, certified "
+            f"{c['certified']}); default {100 * (d['T'] / c['T'] - 1):+.3f} % above it; "
+            f"extrapolated T∞ = {extra:.5f} s; TOPP-RA rigid {m['toppra']['T']:.5f} s "
+            f"(converged {100 * (c['T'] / m['toppra']['T'] - 1):+.3f} %)"
+        )
+    return lines
+
+
+def measure(name: str, how: str = "--one") -> dict:
     """Run one row in a fresh interpreter (for its own peak memory)."""
     out = subprocess.run(
-        [sys.executable, str(Path(__file__).resolve()), "--one", name],
+        [sys.executable, str(Path(__file__).resolve()), how, name],
         capture_output=True,
         text=True,
         check=True,
@@ -256,6 +295,14 @@ def bench_optimize_rows(only: str = "") -> list:
 def main() -> int:
     if len(sys.argv) == 3 and sys.argv[1] == "--one":
         print(json.dumps(_one(sys.argv[2])))
+        return 0
+    if len(sys.argv) == 3 and sys.argv[1] == "--one-converged":
+        print(json.dumps(_converged(sys.argv[2])))
+        return 0
+    if "--converged" in sys.argv[1:]:
+        only = sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv else ""
+        for name in (n for n in PATHS if only in n):
+            print("\n".join(converged_lines(name, measure(name, "--one-converged"))), flush=True)
         return 0
     only = sys.argv[2] if len(sys.argv) == 3 and sys.argv[1] == "--only" else ""
     ok = True

@@ -82,18 +82,25 @@ def test_adaptive_levels_halve_the_intervals_with_slack():
     split = {i for i in range(old.size - 1) if np.any((new > old[i]) & (new < old[i + 1]))}
     assert 0 < len(split) < old.size - 1
     assert new.size == old.size + len(split)  # each split interval halved once
-    # The oracle: each interval's slack by the core's dynamics on a dense grid of it.
+    # The oracle: each interval's lost time (mean slack times width) by the core's dynamics
+    # on a dense grid of it; the split intervals are those holding SPLIT_SHARE of it.
     slack = []
     for a, b in itertools.pairwise(old):
         tau = np.linspace(a, b, 33)
         check = dense_check(case.robot, res.motion, (case.limits,), "elastic", tau * law.duration)
-        slack.append(1.0 - check.ratio.max(axis=1).min())
+        slack.append(np.clip(1.0 - check.ratio.max(axis=1), 0.0, None).mean() * (b - a))
     slack = np.array(slack)
-    share = slack / slack.max()
-    # Clear cases only (the scans differ a little): well above the share split, well below not.
-    assert all(i in split for i in np.flatnonzero(share >= 1.2 * SPLIT_SHARE))
-    assert not any(i in split for i in np.flatnonzero(share <= 0.8 * SPLIT_SHARE))
-    # The default halves every interval.
+    order = np.argsort(-slack)
+    before = np.r_[0.0, np.cumsum(slack[order])[:-1]] / slack.sum()  # share ahead of each
+    # Clear cases only (the scans differ a little): well inside the share split, well out not.
+    assert all(i in split for i in order[before <= SPLIT_SHARE - 0.1])
+    assert not any(i in split for i in order[before >= SPLIT_SHARE + 0.05])
+    # The default for the elastic model halves every interval, for the rigid one it adapts.
+    for model, every in (("elastic", True), ("rigid", False)):
+        lims = (case.limits,)
+        prob = _problem(case.robot, case.trajectory, lims, model, TimingOptions(), lambda s: None)
+        assert prob.opts.refinement == ("uniform" if every else "adaptive")
+        assert prob.opts.levels == (6 if every else 10)
     prob = _problem(
         case.robot, case.trajectory, (case.limits,), "elastic", TimingOptions(), lambda s: None
     )

@@ -176,7 +176,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--levels",
         type=int,
         default=None,
-        help="refinement levels at most (default 6; they stop earlier at --level-rtol)",
+        help=(
+            "refinement levels at most (default 6 uniform, 10 adaptive ones; they stop "
+            "earlier at --level-rtol)"
+        ),
     )
     cmd.add_argument(
         "--level-rtol",

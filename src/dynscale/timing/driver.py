@@ -361,6 +361,7 @@ def _problem(
     opts: TimingOptions,
     say: Callable[[str], None],
 ) -> _Problem:
+    opts = opts.for_model(model)  # "auto" refinement and the default levels made concrete
     rests = _path_rests(path) if opts.rest == "auto" else (False, False)
     fixed = (1 if rests[0] else FIXED_POINTS, 1 if rests[1] else FIXED_POINTS)
     uniform_T = _uniform_optimum(robot, path, lims, model)
@@ -411,7 +412,7 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
     out = _Refinement(best, [])
     intervals, extra, nlp_T = opts.initial_intervals, np.empty(0), np.inf
     coarse: list[tuple[SplineTiming, int]] = []  # coarse levels' laws and points: see below
-    for level in range(opts.levels):
+    for level in range(opts.max_levels):
         t_level = time.perf_counter()
         if level > 0:  # the last level's law, exactly, in the finer space
             knots = _finer_knots(prob, law)
@@ -473,7 +474,7 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
         gain = 1.0 - out.stats[-1].T / out.stats[-2].T
         if gain >= opts.level_rtol:  # said in the result, not left to be guessed
             out.ended = (
-                f"{NOT_CONVERGED}: the last of {opts.levels} levels shortened T by {gain:.2e} "
+                f"{NOT_CONVERGED}: the last of {opts.max_levels} levels shortened T by {gain:.2e} "
                 ">= level_rtol"
             )
             say(out.ended)
@@ -481,20 +482,23 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
     return out
 
 
-#: A level halves the knot intervals whose slack is at least this share of the largest.
-SPLIT_SHARE = 0.1
+#: A level halves the knot intervals that hold this share of the law's slack, most first.
+SPLIT_SHARE = 0.9
 #: Scan points per knot interval of :func:`_finer_knots`.
 SLACK_SCAN = 16
 
 
 def _finer_knots(prob: _Problem, law: SplineTiming) -> np.ndarray:
     """The next level's knots: every interval halved, or (``refinement = "adaptive"``)
-    those with the most slack.
+    those that hold the most slack.
 
-    An interval's slack is 1 − the least, over its scan points, of the binding row's
-    ratio: a time-optimal law keeps some limit at its bound almost everywhere, and where
-    none is, the spline is too coarse to follow the bound (it must slow down ahead of a
-    switch, or cannot accelerate as fast as the limits allow).
+    A time-optimal law keeps some limit at its bound almost everywhere; where none is, the
+    spline is too coarse to follow the bound (it must round the corner where the binding
+    limit switches, which costs time in proportion to the interval's width). An interval's
+    slack is the mean over its scan points of 1 − the binding row's ratio, times its
+    width: the time it loses, roughly. The intervals holding ``SPLIT_SHARE`` of the total
+    are halved, so each level about halves what is lost, as a uniform level does, at a
+    fraction of its points (measured on the UR5 tour, rigid: ...).
     """
     ends = np.unique(law.knots)
     every = np.arange(ends.size - 1)
@@ -502,8 +506,11 @@ def _finer_knots(prob: _Problem, law: SplineTiming) -> np.ndarray:
         return split_knots(law.knots, law.degree, every)
     tau = np.linspace(ends[:-1], ends[1:], SLACK_SCAN + 1).T  # (intervals, SLACK_SCAN + 1)
     ratio = prob.rows.ratio(law, tau.ravel()).reshape(*tau.shape, -1)
-    slack = 1.0 - ratio.max(axis=2).min(axis=1)
-    split = every[slack >= SPLIT_SHARE * slack.max()] if slack.max() > 0 else every
+    slack = np.clip(1.0 - ratio.max(axis=2), 0.0, None).mean(axis=1) * np.diff(ends)
+    order = np.argsort(-slack)
+    total = np.cumsum(slack[order])
+    count = int(np.searchsorted(total, SPLIT_SHARE * total[-1])) + 1 if total[-1] > 0 else 0
+    split = order[:count] if count else every
     return split_knots(law.knots, law.degree, split)
 
 
@@ -520,7 +527,7 @@ def _run_level(
     """One level's exchange rounds; the reason the run may end after it; whether it was
     exchanged to ``exchange_tol`` (a level the run ends at always is)."""
     opts = prob.opts
-    tight = level == opts.levels - 1 or opts.coarse_tol <= opts.exchange_tol
+    tight = level == opts.max_levels - 1 or opts.coarse_tol <= opts.exchange_tol
     run = _solve_level(prob, law, intervals, extra, opts.exchange_tol if tight else opts.coarse_tol)
     if not run.solved:
         return run, "", tight
@@ -567,7 +574,7 @@ def _stop_reason(
     elapsed = time.perf_counter() - t_level
     if (
         opts.time_limit is not None
-        and level + 1 < opts.levels
+        and level + 1 < opts.max_levels
         and spent + (2.5 if tight else 5.0) * elapsed > opts.time_limit
     ):
         return f"{TIME_LIMIT} {opts.time_limit:g} s: stopping after level {{level}}"

@@ -179,19 +179,25 @@ class NormalizedRows:
         self.rows = values.shape[1]
         #: Exponents of (ṡ, s̈, s⁽³⁾, s⁽⁴⁾) of each coefficient's monomial, (M, 4).
         self.exponents = np.asarray(MONOMIALS, dtype=int)
-        self.spline = make_interp_spline(table.s, values.reshape(table.s.size, -1), k=3)
-        self.slope = self.spline.derivative()
-        self.curve = self.slope.derivative()
-        self._last: tuple[np.ndarray, np.ndarray] = (np.empty(0), np.empty(0))
+        spline = make_interp_spline(table.s, values.reshape(table.s.size, -1), k=3)
+        #: The coefficients' splines in s and their first two derivatives.
+        self.splines = (spline, spline.derivative(), spline.derivative(2))
+        # The last points each was evaluated at, and its values there: IPOPT asks the
+        # values, the Jacobian and the Hessian at the same point.
+        self._last = [(np.empty(0), np.empty(0)) for _ in self.splines]
 
     def _parts(self, sigma: np.ndarray, lam: float):
         """s (P,), coefficients (P, R, 12), timing derivatives (4, P) and λ¹…λ⁴."""
         power = lam ** np.arange(1, 5)
         timing = sigma[1:] * power[:, None]  # ṡ, s̈, s⁽³⁾, s⁽⁴⁾
         s = np.clip(sigma[0], 0.0, 1.0)  # IPOPT may relax the bounds of σ by ~1e-8
-        if not np.array_equal(s, self._last[0]):  # IPOPT asks values, then the Jacobian
-            self._last = (s, self.spline(s).reshape(s.size, self.rows, -1))
-        return s, self._last[1], timing, power
+        return s, self._at(0, s), timing, power
+
+    def _at(self, nu: int, s: np.ndarray) -> np.ndarray:
+        """The coefficients' ``nu``-th derivative in s at the points s, (P, R, M)."""
+        if not np.array_equal(s, self._last[nu][0]):
+            self._last[nu] = (s, self.splines[nu](s).reshape(s.size, self.rows, -1))
+        return self._last[nu][1]
 
     def values(self, sigma: np.ndarray, lam: float) -> np.ndarray:
         """Normalized rows (P, R) at points of σ and its τ-derivatives ``sigma`` (5, P)."""
@@ -203,7 +209,7 @@ class NormalizedRows:
         s, coeffs, timing, power = self._parts(sigma, lam)
         # Where σ was clipped the rows do not change with it.
         inside = (sigma[0] >= 0.0) & (sigma[0] <= 1.0)
-        slope = self.slope(s).reshape(coeffs.shape) * inside[:, None, None]
+        slope = self._at(1, s) * inside[:, None, None]
         by_s = np.matmul(slope, monomial_values(timing)[..., None])[..., 0]
         by_d = np.matmul(coeffs, monomial_gradient(timing))  # (P, R, 4)
         # d_k = σ⁽ᵏ⁾ λᵏ: ∂/∂σ⁽ᵏ⁾ = λᵏ ∂/∂d_k and ∂/∂λ = Σ_k k σ⁽ᵏ⁾ λᵏ⁻¹ ∂/∂d_k.
@@ -222,8 +228,8 @@ class NormalizedRows:
         s, coeffs, timing, power = self._parts(sigma, lam)
         inside = ((sigma[0] >= 0.0) & (sigma[0] <= 1.0))[:, None]  # clipped: no σ terms
         c0 = np.einsum("pr,prm->pm", weights, coeffs)
-        c1 = np.einsum("pr,prm->pm", weights * inside, self._at(self.slope, s))
-        c2 = np.einsum("pr,prm->pm", weights * inside, self._at(self.curve, s))
+        c1 = np.einsum("pr,prm->pm", weights * inside, self._at(1, s))
+        c2 = np.einsum("pr,prm->pm", weights * inside, self._at(2, s))
         grad = monomial_gradient(timing)  # (P, M, 4)
         r_d = np.einsum("pm,pmk->pk", c0, grad)  # ∂/∂d_k of the weighted row
         r_dd = np.einsum("pm,pmkl->pkl", c0, monomial_hessian(timing, self.exponents))
@@ -237,17 +243,13 @@ class NormalizedRows:
         out[:, 0, 0] = np.einsum("pm,pm->p", c2, monomial_values(timing))
         out[:, 0, 1:] = np.einsum("pk,pkj->pj", np.einsum("pm,pmk->pk", c1, grad), jac)
         out[:, 1:, 0] = out[:, 0, 1:]
-        out[:, 1:, 1:] = np.einsum("pki,pkl,plj->pij", jac, r_dd, jac)
+        out[:, 1:, 1:] = jac.transpose(0, 2, 1) @ r_dd @ jac
         # The second derivatives of d_k: ∂²/∂σ⁽ᵏ⁾∂λ = k λᵏ⁻¹, ∂²/∂λ² = k (k - 1) σ⁽ᵏ⁾ λᵏ⁻².
         out[:, k, 5] += r_d * rate
         out[:, 5, k] += r_d * rate
         second = k * (k - 1) * np.r_[0.0, 1.0, lam, lam**2]
         out[:, 5, 5] += np.einsum("pk,kp->p", r_d, sigma[1:] * second[:, None])
         return out
-
-    def _at(self, spline, s: np.ndarray) -> np.ndarray:
-        """A spline of the coefficients (or of a derivative of theirs) at s, (P, R, M)."""
-        return spline(s).reshape(s.size, self.rows, -1)
 
 
 def monomial_hessian(timing: np.ndarray, exponents: np.ndarray) -> np.ndarray:
@@ -271,16 +273,25 @@ def monomial_hessian(timing: np.ndarray, exponents: np.ndarray) -> np.ndarray:
     [[6.0, 4.0], [4.0, 0.0]]
     """
     x = np.asarray(timing, dtype=float)
-    out = np.zeros((*x.shape[1:], len(exponents), 4, 4))
+    exps = np.asarray(exponents, dtype=int)
+    out = np.zeros((*x.shape[1:], exps.shape[0], 4, 4))
+    # Every nonzero entry (m, k, j), k ≤ j: its factor and the exponents left.
+    m, k, j = (
+        a.ravel() for a in np.meshgrid(*map(np.arange, (exps.shape[0], 4, 4)), indexing="ij")
+    )
     unit = np.eye(4, dtype=int)
-    for m, exps in enumerate(np.asarray(exponents, dtype=int)):
-        for k in range(4):
-            for j in range(k, 4):
-                lower = exps - unit[k] - unit[j]
-                factor = exps[k] * (exps[j] - (j == k))
-                if factor and lower.min() >= 0:  # no division: x_k may be 0
-                    value = factor * np.prod([x[i] ** f for i, f in enumerate(lower)], axis=0)
-                    out[..., m, k, j] = out[..., m, j, k] = value
+    lower = exps[m] - unit[k] - unit[j]
+    factor = exps[m, k] * (exps[m, j] - (j == k))
+    use = (k <= j) & (factor != 0) & (lower.min(axis=1) >= 0)
+    m, k, j, lower, factor = m[use], k[use], j[use], lower[use], factor[use]
+    top = max(int(exps.max()), 1)
+    power = x[:, None] ** np.arange(top + 1).reshape(1, -1, *([1] * (x.ndim - 1)))  # (4, e, ...)
+    value = factor.reshape(-1, *([1] * (x.ndim - 1))) * np.prod(
+        [power[i, lower[:, i]] for i in range(4)], axis=0
+    )  # (entries, ...): no division, x_k may be 0
+    value = np.moveaxis(value, 0, -1)
+    out[..., m, k, j] = value
+    out[..., m, j, k] = value
     return out
 
 

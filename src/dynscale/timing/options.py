@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -11,6 +12,7 @@ from ..errors import InputError
 
 __all__ = [
     "ACCEPTED",
+    "DEFAULT_LEVELS",
     "HESSIANS",
     "IPOPT_OPTIONS",
     "IPOPT_WARM_OPTIONS",
@@ -25,7 +27,9 @@ RESTS = ("timing", "auto")
 #: Where the first level starts (see :class:`TimingOptions`).
 STARTS = ("uniform", "toppra")
 #: Which knot intervals a level halves (see :class:`TimingOptions`).
-REFINEMENTS = ("uniform", "adaptive")
+REFINEMENTS = ("auto", "uniform", "adaptive")
+#: Levels at most by default, of uniform and of adaptive refinement (see :class:`TimingOptions`).
+DEFAULT_LEVELS = {"uniform": 6, "adaptive": 10}
 #: IPOPT's Hessian of the Lagrangian (see :class:`TimingOptions`).
 HESSIANS = ("exact", "limited-memory")
 
@@ -73,11 +77,13 @@ class TimingOptions:
         Degree of the B-spline σ(τ).
     initial_intervals : int
         Knot intervals of the first level (≥ 4); each further level doubles them.
-    levels : int
+    levels : int, optional
         Refinement levels at most, a guard on time and memory (the levels stop at
         ``level_rtol``; when the last one still shortened T by more, the result says so in
-        ``stop`` and ``message``). Measured: a 3-waypoint Panda path ran all 8 levels to
-        1536 intervals in 124 s of CPU and 2.1 GB, 0.3 % from its limit at 768.
+        ``stop`` and ``message``). By default 6 uniform levels (384 intervals) or 10
+        adaptive ones (:data:`DEFAULT_LEVELS`: an adaptive level adds about half as many
+        intervals). Measured: a 3-waypoint Panda path ran 8 uniform levels to 1536
+        intervals in 124 s of CPU and 2.1 GB, 0.3 % from its limit at 768.
     level_rtol : float
         Stop refining when a level shortens T by less than this fraction. Each level about
         halves the gap to the converged optimum (measured on the Panda: 1.7, 0.86, 0.42 %),
@@ -129,19 +135,25 @@ class TimingOptions:
         start, set the cost (Case I, 12 intervals: 85 iterations against 78; the Panda,
         rigid: 38 against 34, the same T at every level; started directly at 24 intervals,
         160 against 151), while TOPP-RA costs about 0.5 s of CPU; so it is not the default.
-    refinement : {"uniform", "adaptive"}
-        Which knot intervals each level halves: every one, or those with the most slack
-        (where no limit is at its bound). Measured on the UR5 tour, rigid, 4 levels:
-        adaptive 56 intervals, T = 1.19772 s in 5.8 s of CPU, uniform 96 intervals,
-        1.19517 s in 6.0 s. But a level that halves a few intervals gains little, so
-        ``level_rtol`` ends the run early: on the Panda line, elastic, adaptive stopped
-        at 58 intervals 2.3 % above the converged optimum. Uniform levels about halve the
-        gap each, which is what ``level_rtol`` assumes; hence the default.
+    refinement : {"auto", "uniform", "adaptive"}
+        Which knot intervals each level halves: every one, or those that hold most of the
+        law's slack (where no limit is at its bound: the time lost rounding the corners
+        where the binding limit switches). "auto" is adaptive for the rigid model and
+        uniform for the elastic one. A rigid optimum has s̈ jumping at each switch, which a
+        smooth spline follows to within its knot spacing there: the gap to the converged
+        optimum is first order in the intervals at the switches, so uniform levels only
+        halve it at twice the cost each. Measured on the UR5 tour, rigid: uniform, 6
+        levels, 384 intervals, T = 1.14793 s (+1.23 % from TOPP-RA's 1.13401 s, still
+        falling by 1.3 % a level), 29.8 s of CPU; adaptive, 9 levels to 142 intervals,
+        1.13524 s (+0.11 %), converged to level_rtol, 36.5 s. The elastic optimum is smooth
+        in s̈ and its gap is spread over the path: adaptive levels split about 40 % of the
+        intervals and gained 0.5-0.9 % each (the Panda line: 70 intervals after 6 levels,
+        1.1 % above the converged optimum), so elastic levels are uniform.
     """
 
     degree: int = 5
     initial_intervals: int = 12
-    levels: int = 6
+    levels: int | None = None
     level_rtol: float = 3e-3
     points_per_interval: int = 4
     density: int = 100
@@ -158,7 +170,7 @@ class TimingOptions:
     target: float | None = None
     warm_start: bool = True
     start: str = "uniform"
-    refinement: str = "uniform"
+    refinement: str = "auto"
     hessian: str = "exact"
 
     def __post_init__(self) -> None:
@@ -175,6 +187,8 @@ class TimingOptions:
             ("max_iter", 1),
         ):
             value = getattr(self, name)
+            if value is None and name == "levels":  # the default of its refinement
+                continue
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
                 raise InputError(f"{name}: expected an int >= {low}, got {value!r}")
         for name in ("level_rtol", "rtol", "exchange_tol", "coarse_tol"):
@@ -191,3 +205,19 @@ class TimingOptions:
         object.__setattr__(self, "start", choice("start", self.start, STARTS))
         object.__setattr__(self, "refinement", choice("refinement", self.refinement, REFINEMENTS))
         object.__setattr__(self, "hessian", choice("hessian", self.hessian, HESSIANS))
+
+    @property
+    def max_levels(self) -> int:
+        """``levels``, or the default of the refinement (of "adaptive" for "auto")."""
+        if self.levels is not None:
+            return self.levels
+        return DEFAULT_LEVELS.get(self.refinement, DEFAULT_LEVELS["adaptive"])
+
+    def for_model(self, model: str) -> TimingOptions:
+        """These options with "auto" refinement and the default ``levels`` made concrete
+        for ``model`` (see ``refinement``)."""
+        refinement = self.refinement
+        if refinement == "auto":
+            refinement = "adaptive" if model == "rigid" else "uniform"
+        levels = DEFAULT_LEVELS[refinement] if self.levels is None else self.levels
+        return dataclasses.replace(self, refinement=refinement, levels=levels)
