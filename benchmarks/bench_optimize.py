@@ -21,7 +21,7 @@ RSS is measured), with the library's default options:
 ``--only NAME`` runs the rows whose name contains NAME (``python bench_optimize.py --only
 ur5``). ``--converged`` (a long run, not part of ``make bench``) prints, for each of the four
 paths and both models, the default result beside the converged optimum: the same path with
-:data:`CONVERGED` options (levels down to ``level_rtol`` 1e-4, at most 8 levels), its T,
+:data:`CONVERGED` options (levels down to ``level_rtol`` 1e-4), its T,
 the gap of the default T above it in %, both times, and the optimum extrapolated from its
 last two levels (each level about halves the gap, so T∞ ≈ T_L − (T_(L−1) − T_L)).
 """
@@ -59,8 +59,12 @@ CASES = {
     "case I elastic": (1.5, 0.2886, 5.6, "5.6 s to T ≤ 0.2886 s (recorded)"),
 }
 MEMORY_MB = 500.0
-#: Options of the converged optimum of ``--converged``.
-CONVERGED = {"levels": 8, "level_rtol": 1e-4, "simulate": False}
+#: Options of the converged optimum of ``--converged``, by model: levels down to a gain of
+#: 1e-4 (the elastic levels are uniform: 7 of them reach 768 intervals; rigid, adaptive).
+CONVERGED = {
+    "rigid": {"levels": 14, "level_rtol": 1e-4, "simulate": False},
+    "elastic": {"levels": 7, "level_rtol": 1e-4, "simulate": False},
+}
 
 
 def _peak_mb() -> float:
@@ -158,7 +162,7 @@ def _converged(name: str) -> dict:
     for model in ("rigid", "elastic"):
         out[model] = {
             "default": _timed(robot, path, lims, model),
-            "converged": _timed(robot, path, lims, model, **CONVERGED),
+            "converged": _timed(robot, path, lims, model, **CONVERGED[model]),
         }
     return out
 

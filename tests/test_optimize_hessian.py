@@ -102,15 +102,14 @@ def test_nlp_hessian_equals_finite_differences_of_the_jacobian(nlp_case, degree,
 
 def test_exact_and_quasi_newton_hessians_reach_the_same_optimum():
     # The same level solved with either Hessian: the same certified T (the NLP's optimum,
-    # to IPOPT's tolerance), the exact one in fewer iterations.
+    # to IPOPT's tolerance), each with its certificate.
     case = paper_case("I")
+    kw = dict(levels=1, initial_intervals=8, simulate=False)
     runs = {
-        h: optimize_timing(
-            case.robot, case.trajectory, case.limits, levels=1, initial_intervals=8, hessian=h
-        )
+        h: optimize_timing(case.robot, case.trajectory, case.limits, hessian=h, **kw)
         for h in ("exact", "limited-memory")
     }
     exact, lbfgs = runs["exact"], runs["limited-memory"]
-    assert exact.certified and lbfgs.certified and exact.simulation is not None
+    assert exact.certified and lbfgs.certified and exact.continuous
     assert exact.T == pytest.approx(lbfgs.T, rel=1e-6)
-    assert exact.iterations < lbfgs.iterations
+    assert exact.T < 0.30  # 27 % below the uniform 0.3943 s (test_optimize.py)

@@ -410,7 +410,7 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
     """The refinement levels from ``law``: each doubles the knots, warm-started from the last."""
     opts, say = prob.opts, prob.say
     out = _Refinement(best, [])
-    intervals, extra, nlp_T = opts.initial_intervals, np.empty(0), np.inf
+    intervals, extra, nlp_T, last_gain = opts.initial_intervals, np.empty(0), np.inf, np.inf
     coarse: list[tuple[SplineTiming, int]] = []  # coarse levels' laws and points: see below
     for level in range(opts.max_levels):
         t_level = time.perf_counter()
@@ -419,7 +419,9 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
             full = refine(law.knots, law.coefficients, opts.degree, knots, prob.fixed)
             law = SplineTiming(knots, full, opts.degree, law.duration)
             intervals = np.unique(knots).size - 1
-        run, stop, tight = _run_level(prob, level, law, intervals, extra, nlp_T, t_start, t_level)
+        run, stop, tight = _run_level(
+            prob, level, law, intervals, extra, (nlp_T, last_gain), t_start, t_level
+        )
         law, out.status = run.law, run.status
         extra = np.concatenate([extra, run.found])
         out.iterations += run.iterations
@@ -435,6 +437,7 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
             say(f"level {level + 1}: {intervals} intervals: IPOPT {run.status}")
             out.failure = f"level {level + 1} ({intervals} intervals): IPOPT returned {run.status}"
             break
+        last_gain = (nlp_T - law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf
         nlp_T = law.duration
         if tight:
             candidate, raw_ratio = _candidate(prob, law, size)
@@ -520,14 +523,26 @@ def _run_level(
     law: SplineTiming,
     intervals: int,
     extra: np.ndarray,
-    nlp_T: float,
+    last: tuple[float, float],
     t_start: float,
     t_level: float,
 ) -> tuple[_Run, str, bool]:
     """One level's exchange rounds; the reason the run may end after it; whether it was
-    exchanged to ``exchange_tol`` (a level the run ends at always is)."""
+    exchanged to ``exchange_tol`` (a level the run ends at always is).
+
+    ``last`` is the last level's NLP T and the gain it made. A level expected to be the
+    last (the gains about halve: the last one was below :data:`LAST_GAIN` × level_rtol)
+    is exchanged to ``exchange_tol`` from its start; otherwise it is exchanged to
+    ``coarse_tol`` and, if it ends the run, exchanged on from a fresh solve (measured on
+    the Panda line, rigid: that last level took 9 solves, 2 of them coarse).
+    """
     opts = prob.opts
-    tight = level == opts.max_levels - 1 or opts.coarse_tol <= opts.exchange_tol
+    nlp_T, last_gain = last
+    tight = (
+        level == opts.max_levels - 1
+        or opts.coarse_tol <= opts.exchange_tol
+        or last_gain < LAST_GAIN * opts.level_rtol
+    )
     run = _solve_level(prob, law, intervals, extra, opts.exchange_tol if tight else opts.coarse_tol)
     if not run.solved:
         return run, "", tight
@@ -541,6 +556,9 @@ def _run_level(
     return run, stop, tight
 
 
+#: A level whose predecessor gained less than this times ``level_rtol`` is expected to be
+#: the last (see :func:`_run_level`).
+LAST_GAIN = 2.0
 #: :func:`_stop_reason` when the NLP's T reaches the target: the run ends if the
 #: certified T does too.
 TARGET = "target"

@@ -88,7 +88,7 @@ class SlotNlp:
         fixed: tuple[int, int],
         caps: list[int],
         options: dict,
-        hessian: str = "exact",
+        hessian: str = "limited-memory",
     ) -> None:
         import casadi as ca
 

@@ -31,7 +31,7 @@ REFINEMENTS = ("auto", "uniform", "adaptive")
 #: Levels at most by default, of uniform and of adaptive refinement (see :class:`TimingOptions`).
 DEFAULT_LEVELS = {"uniform": 6, "adaptive": 10}
 #: IPOPT's Hessian of the Lagrangian (see :class:`TimingOptions`).
-HESSIANS = ("exact", "limited-memory")
+HESSIANS = ("limited-memory", "exact")
 
 
 #: IPOPT options of every solve (CasADi ``nlpsol`` names); ``ipopt.max_iter`` is an option.
@@ -149,6 +149,17 @@ class TimingOptions:
         in s̈ and its gap is spread over the path: adaptive levels split about 40 % of the
         intervals and gained 0.5-0.9 % each (the Panda line: 70 intervals after 6 levels,
         1.1 % above the converged optimum), so elastic levels are uniform.
+    hessian : {"limited-memory", "exact"}
+        IPOPT's Hessian of the Lagrangian: its quasi-Newton (L-BFGS) approximation, or the
+        exact one (each point's rows are polynomials in its few local values,
+        :meth:`~dynscale.timing.nlp.NormalizedRows.hessian`). Measured, the exact Hessian
+        saves no iterations: a solve takes 15-25 either way, set by the barrier and the
+        warm starts rather than by the curvature (λ is maximized against rows mostly at
+        their bounds: nearly a linear program), and its callback costs about 10 ms a
+        call. Rigid, the same T: the Panda line 279 iterations and 10.7 s of CPU against
+        L-BFGS's 217 and 8.8 s; the Panda through 4 waypoints 519 and 29.3 s against
+        433 and 25.8 s; the UR5 tour (6 uniform levels) 328 and 29.8 s against 329 and
+        27.5 s. Hence the default.
     """
 
     degree: int = 5
@@ -171,7 +182,7 @@ class TimingOptions:
     warm_start: bool = True
     start: str = "uniform"
     refinement: str = "auto"
-    hessian: str = "exact"
+    hessian: str = "limited-memory"
 
     def __post_init__(self) -> None:
         if self.degree not in (5, 7):
