@@ -143,3 +143,27 @@ def test_toppra_start_ends_at_the_same_certified_optimum():
     # The same local optimum of the same NLP (measured 0.290889 s from both starts).
     assert runs[1].T == pytest.approx(runs[0].T, rel=2e-4)
     assert runs[1].T < 0.9 * runs[1].uniform_T
+
+
+@pytest.mark.slow
+def test_rigid_default_run_is_within_half_a_percent_of_toppra_on_a_tour():
+    # Issue 20: on the UR5 tour the uniform levels ended +1.23 % above TOPP-RA's rigid T
+    # (384 intervals, still falling by 1.3 % a level). The default (adaptive) rigid levels
+    # refine where the binding limit switches and converge to level_rtol: measured
+    # 1.13524 s against TOPP-RA's 1.13401 s (+0.11 %), 142 intervals. The oracle is
+    # TOPP-RA's own optimum (feasible at its gridpoints only, so it may also be above ours).
+    pytest.importorskip("toppra")
+    from pathlib import Path
+
+    from dynscale.jobs import load_job
+    from dynscale.timing import toppra_rigid
+
+    job = load_job(Path(__file__).resolve().parents[1] / "examples" / "ur5_tour.toml")
+    lims = tuple(job.limits)
+    topp = toppra_rigid(job.robot, job.trajectory, lims, gridpoints=2001)
+    res = optimize_timing(job.robot, job.trajectory, lims, model="rigid")
+    assert topp is not None and topp.T is not None
+    assert res.certified and res.continuous and res.simulation is not None
+    assert res.stop.endswith("converged")
+    assert res.T <= topp.T * 1.005
+    assert res.levels[-1].intervals < 384  # fewer intervals than the uniform levels had
