@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dynscale.limits import Jerk, MotorVelocity, Velocity
+from dynscale.limits import Jerk, MotorTorque, MotorVelocity, Velocity
 from dynscale.paper import paper_case
 from dynscale.timing import MONOMIALS, SplineTiming, monomial_values, optimize_timing
 from dynscale.timing.nlp import NormalizedRows, SlotNlp, Slots, monomial_hessian
@@ -71,12 +71,31 @@ def _point(intervals: int, degree: int, seed: int):
     return SplineTiming(knots, coef, degree, 0.4), slots
 
 
-@pytest.mark.parametrize(("degree", "fixed"), [(5, (1, 1)), (5, (5, 5)), (7, (1, 5))])
-def test_nlp_hessian_equals_finite_differences_of_the_jacobian(nlp_case, degree, fixed):
+@pytest.fixture(scope="module")
+def spring_rows():
+    # A 2R arm with a cubic spring: its rows hold the 50 monomials of monomial_table(3).
+    import dynscale as ds
+
+    arm = ds.planar_2r(gravity=True)
+    robot = ds.ElasticRobot.from_model(arm.model, rotor_inertia=0.05, compliance=[0.01, 5e-5, 0])
+    path = ds.RestToRest([0.0, 0.0], [1.0, 1.5], 1.0)
+    table = row_table(robot, path, (MotorTorque(40.0), Jerk(300.0)), "elastic", 801, 0.0)
+    assert len(table.monomials) == 50
+    return NormalizedRows(table)
+
+
+@pytest.mark.parametrize(
+    ("degree", "fixed", "spring"),
+    [(5, (1, 1), False), (5, (5, 5), False), (7, (1, 5), False), (5, (1, 1), True)],
+)
+def test_nlp_hessian_equals_finite_differences_of_the_jacobian(
+    nlp_case, spring_rows, degree, fixed, spring
+):
     # The NLP's Lagrangian Hessian (upper triangle, symmetrized) against central
     # differences of Jᵀ λ_g, J the constraint Jacobian (itself checked against differences
-    # of the values in test_optimize.py), at random multipliers.
-    _, rows = nlp_case
+    # of the values in test_optimize.py), at random multipliers; the twelve monomials and
+    # the 50 of a cubic spring.
+    rows = spring_rows if spring else nlp_case[1]
     intervals = 12
     law, slots = _point(intervals, degree, 11)
     nlp = SlotNlp(rows, intervals, degree, fixed, slots.caps, {}, "exact")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import BSpline
 
-from .polynomials import MONOMIALS, monomial_gradient, monomial_values
+from .polynomials import Exponents, monomial_gradient, monomial_values
 from .rows import RowTable
 
 __all__ = ["NormalizedRows", "SlotNlp", "Slots", "monomial_hessian"]
@@ -177,8 +177,7 @@ class NormalizedRows:
         values = 2.0 * table.coeffs / width[..., None]
         values[..., 0] -= (table.upper + table.lower) / width
         self.rows = values.shape[1]
-        #: Exponents of (ṡ, s̈, s⁽³⁾, s⁽⁴⁾) of each coefficient's monomial, (M, 4).
-        self.exponents = np.asarray(MONOMIALS, dtype=int)
+        self.monomials = table.monomials
         spline = make_interp_spline(table.s, values.reshape(table.s.size, -1), k=3)
         #: The coefficients' splines in s and their first two derivatives.
         self.splines = (spline, spline.derivative(), spline.derivative(2))
@@ -187,7 +186,7 @@ class NormalizedRows:
         self._last = [(np.empty(0), np.empty(0)) for _ in self.splines]
 
     def _parts(self, sigma: np.ndarray, lam: float):
-        """s (P,), coefficients (P, R, 12), timing derivatives (4, P) and λ¹…λ⁴."""
+        """s (P,), coefficients (P, R, M), timing derivatives (4, P) and λ¹…λ⁴."""
         power = lam ** np.arange(1, 5)
         timing = sigma[1:] * power[:, None]  # ṡ, s̈, s⁽³⁾, s⁽⁴⁾
         s = np.clip(sigma[0], 0.0, 1.0)  # IPOPT may relax the bounds of σ by ~1e-8
@@ -202,7 +201,7 @@ class NormalizedRows:
     def values(self, sigma: np.ndarray, lam: float) -> np.ndarray:
         """Normalized rows (P, R) at points of σ and its τ-derivatives ``sigma`` (5, P)."""
         _, coeffs, timing, _ = self._parts(sigma, lam)
-        return np.matmul(coeffs, monomial_values(timing)[..., None])[..., 0]
+        return np.matmul(coeffs, monomial_values(timing, self.monomials)[..., None])[..., 0]
 
     def jacobian(self, sigma: np.ndarray, lam: float) -> tuple[np.ndarray, np.ndarray]:
         """∂rows/∂σ⁽ᵏ⁾ (P, 5, R) and ∂rows/∂λ (P, R) at the points ``sigma`` (5, P)."""
@@ -210,8 +209,8 @@ class NormalizedRows:
         # Where σ was clipped the rows do not change with it.
         inside = (sigma[0] >= 0.0) & (sigma[0] <= 1.0)
         slope = self._at(1, s) * inside[:, None, None]
-        by_s = np.matmul(slope, monomial_values(timing)[..., None])[..., 0]
-        by_d = np.matmul(coeffs, monomial_gradient(timing))  # (P, R, 4)
+        by_s = np.matmul(slope, monomial_values(timing, self.monomials)[..., None])[..., 0]
+        by_d = np.matmul(coeffs, monomial_gradient(timing, self.monomials))  # (P, R, 4)
         # d_k = σ⁽ᵏ⁾ λᵏ: ∂/∂σ⁽ᵏ⁾ = λᵏ ∂/∂d_k and ∂/∂λ = Σ_k k σ⁽ᵏ⁾ λᵏ⁻¹ ∂/∂d_k.
         by_sigma = np.concatenate([by_s[:, None], (by_d * power).transpose(0, 2, 1)], axis=1)
         rate = np.arange(1, 5) * np.r_[1.0, power[:3]]
@@ -230,9 +229,9 @@ class NormalizedRows:
         c0 = np.einsum("pr,prm->pm", weights, coeffs)
         c1 = np.einsum("pr,prm->pm", weights * inside, self._at(1, s))
         c2 = np.einsum("pr,prm->pm", weights * inside, self._at(2, s))
-        grad = monomial_gradient(timing)  # (P, M, 4)
+        grad = monomial_gradient(timing, self.monomials)  # (P, M, 4)
         r_d = np.einsum("pm,pmk->pk", c0, grad)  # ∂/∂d_k of the weighted row
-        r_dd = np.einsum("pm,pmkl->pkl", c0, monomial_hessian(timing, self.exponents))
+        r_dd = np.einsum("pm,pmkl->pkl", c0, monomial_hessian(timing, self.monomials))
         # d_k = σ⁽ᵏ⁾ λᵏ, k = 1..4: its Jacobian in (σ⁽¹⁾…σ⁽⁴⁾, λ) is [diag λᵏ | k σ⁽ᵏ⁾ λᵏ⁻¹].
         k = np.arange(1, 5)
         rate = k * np.r_[1.0, power[:3]]  # k λᵏ⁻¹
@@ -240,7 +239,7 @@ class NormalizedRows:
         jac[:, k - 1, k - 1] = power
         jac[:, :, 4] = (sigma[1:] * rate[:, None]).T
         out = np.zeros((s.size, 6, 6))
-        out[:, 0, 0] = np.einsum("pm,pm->p", c2, monomial_values(timing))
+        out[:, 0, 0] = np.einsum("pm,pm->p", c2, monomial_values(timing, self.monomials))
         out[:, 0, 1:] = np.einsum("pk,pkj->pj", np.einsum("pm,pmk->pk", c1, grad), jac)
         out[:, 1:, 0] = out[:, 0, 1:]
         out[:, 1:, 1:] = jac.transpose(0, 2, 1) @ r_dd @ jac
@@ -252,15 +251,16 @@ class NormalizedRows:
         return out
 
 
-def monomial_hessian(timing: np.ndarray, exponents: np.ndarray) -> np.ndarray:
+def monomial_hessian(timing: np.ndarray, exponents: Exponents | np.ndarray) -> np.ndarray:
     """Second derivatives of the monomials of ``exponents`` in (ṡ, s̈, s⁽³⁾, s⁽⁴⁾).
 
     Parameters
     ----------
     timing : ndarray, shape (4, ...)
         ṡ, s̈, s⁽³⁾, s⁽⁴⁾ at which to differentiate.
-    exponents : ndarray, shape (M, 4)
-        The exponents of each monomial (e.g. :data:`~dynscale.timing.MONOMIALS`).
+    exponents : tuple of exponents or ndarray, shape (M, 4)
+        The exponents of each monomial (a table of
+        :func:`~dynscale.timing.polynomials.monomial_table`).
 
     Returns
     -------
