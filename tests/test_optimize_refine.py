@@ -82,18 +82,25 @@ def test_adaptive_levels_halve_the_intervals_with_slack():
     split = {i for i in range(old.size - 1) if np.any((new > old[i]) & (new < old[i + 1]))}
     assert 0 < len(split) < old.size - 1
     assert new.size == old.size + len(split)  # each split interval halved once
-    # The oracle: each interval's slack by the core's dynamics on a dense grid of it.
+    # The oracle: each interval's lost time (mean slack times width) by the core's dynamics
+    # on a dense grid of it; the split intervals are those holding SPLIT_SHARE of it.
     slack = []
     for a, b in itertools.pairwise(old):
         tau = np.linspace(a, b, 33)
         check = dense_check(case.robot, res.motion, (case.limits,), "elastic", tau * law.duration)
-        slack.append(1.0 - check.ratio.max(axis=1).min())
+        slack.append(np.clip(1.0 - check.ratio.max(axis=1), 0.0, None).mean() * (b - a))
     slack = np.array(slack)
-    share = slack / slack.max()
-    # Clear cases only (the scans differ a little): well above the share split, well below not.
-    assert all(i in split for i in np.flatnonzero(share >= 1.2 * SPLIT_SHARE))
-    assert not any(i in split for i in np.flatnonzero(share <= 0.8 * SPLIT_SHARE))
-    # The default halves every interval.
+    order = np.argsort(-slack)
+    before = np.r_[0.0, np.cumsum(slack[order])[:-1]] / slack.sum()  # share ahead of each
+    # Clear cases only (the scans differ a little): well inside the share split, well out not.
+    assert all(i in split for i in order[before <= SPLIT_SHARE - 0.1])
+    assert not any(i in split for i in order[before >= SPLIT_SHARE + 0.05])
+    # The default for the elastic model halves every interval, for the rigid one it adapts.
+    for model, every in (("elastic", True), ("rigid", False)):
+        lims = (case.limits,)
+        prob = _problem(case.robot, case.trajectory, lims, model, TimingOptions(), lambda s: None)
+        assert prob.opts.refinement == ("uniform" if every else "adaptive")
+        assert prob.opts.levels == (6 if every else 10)
     prob = _problem(
         case.robot, case.trajectory, (case.limits,), "elastic", TimingOptions(), lambda s: None
     )
@@ -136,3 +143,27 @@ def test_toppra_start_ends_at_the_same_certified_optimum():
     # The same local optimum of the same NLP (measured 0.290889 s from both starts).
     assert runs[1].T == pytest.approx(runs[0].T, rel=2e-4)
     assert runs[1].T < 0.9 * runs[1].uniform_T
+
+
+@pytest.mark.slow
+def test_rigid_default_run_is_within_half_a_percent_of_toppra_on_a_tour():
+    # Issue 20: on the UR5 tour the uniform levels ended +1.23 % above TOPP-RA's rigid T
+    # (384 intervals, still falling by 1.3 % a level). The default (adaptive) rigid levels
+    # refine where the binding limit switches and converge to level_rtol: measured
+    # 1.13524 s against TOPP-RA's 1.13401 s (+0.11 %), 142 intervals. The oracle is
+    # TOPP-RA's own optimum (feasible at its gridpoints only, so it may also be above ours).
+    pytest.importorskip("toppra")
+    from pathlib import Path
+
+    from dynscale.jobs import load_job
+    from dynscale.timing import toppra_rigid
+
+    job = load_job(Path(__file__).resolve().parents[1] / "examples" / "ur5_tour.toml")
+    lims = tuple(job.limits)
+    topp = toppra_rigid(job.robot, job.trajectory, lims, gridpoints=2001)
+    res = optimize_timing(job.robot, job.trajectory, lims, model="rigid")
+    assert topp is not None and topp.T is not None
+    assert res.certified and res.continuous and res.simulation is not None
+    assert res.stop.endswith("converged")
+    assert res.T <= topp.T * 1.005
+    assert res.levels[-1].intervals < 384  # fewer intervals than the uniform levels had

@@ -170,7 +170,9 @@ def _solve_level(
             duals = (slots.remap(caps, duals[0], free.size - 1, rows), duals[1])
         caps = list(slots.caps)
         # Built for this round's points (about 30 ms): see Slots.
-        nlp = SlotNlp(prob.nlp_rows, intervals, degree, fixed, caps, warm if use_warm else cold)
+        nlp = SlotNlp(
+            prob.nlp_rows, intervals, degree, fixed, caps, warm if use_warm else cold, opts.hessian
+        )
         tau = slots.layout()
         x, lam_new, status, ok, it, mult = nlp.solve(
             free, lam, nlp.params(law.knots, degree, tau), duals if use_warm else None
@@ -390,6 +392,7 @@ def _problem(
     say: Callable[[str], None],
     box: Uncertainty | None = None,
 ) -> _Problem:
+    opts = opts.for_model(model)  # "auto" refinement and the default levels made concrete
     rests = _path_rests(path) if opts.rest == "auto" else (False, False)
     fixed = (1 if rests[0] else FIXED_POINTS, 1 if rests[1] else FIXED_POINTS)
     uniform_T = _uniform_optimum(robot, path, lims, model, box)
@@ -444,16 +447,18 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
     """The refinement levels from ``law``: each doubles the knots, warm-started from the last."""
     opts, say = prob.opts, prob.say
     out = _Refinement(best, [])
-    intervals, extra, nlp_T = opts.initial_intervals, np.empty(0), np.inf
+    intervals, extra, nlp_T, last_gain = opts.initial_intervals, np.empty(0), np.inf, np.inf
     coarse: list[tuple[SplineTiming, int]] = []  # coarse levels' laws and points: see below
-    for level in range(opts.levels):
+    for level in range(opts.max_levels):
         t_level = time.perf_counter()
         if level > 0:  # the last level's law, exactly, in the finer space
             knots = _finer_knots(prob, law)
             full = refine(law.knots, law.coefficients, opts.degree, knots, prob.fixed)
             law = SplineTiming(knots, full, opts.degree, law.duration)
             intervals = np.unique(knots).size - 1
-        run, stop, tight = _run_level(prob, level, law, intervals, extra, nlp_T, t_start, t_level)
+        run, stop, tight = _run_level(
+            prob, level, law, intervals, extra, (nlp_T, last_gain), t_start, t_level
+        )
         law, out.status = run.law, run.status
         extra = np.concatenate([extra, run.found])
         out.iterations += run.iterations
@@ -469,6 +474,7 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
             say(f"level {level + 1}: {intervals} intervals: IPOPT {run.status}")
             out.failure = f"level {level + 1} ({intervals} intervals): IPOPT returned {run.status}"
             break
+        last_gain = (nlp_T - law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf
         nlp_T = law.duration
         if tight:
             candidate, raw_ratio = _candidate(prob, law, size)
@@ -508,7 +514,7 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
         gain = 1.0 - out.stats[-1].T / out.stats[-2].T
         if gain >= opts.level_rtol:  # said in the result, not left to be guessed
             out.ended = (
-                f"{NOT_CONVERGED}: the last of {opts.levels} levels shortened T by {gain:.2e} "
+                f"{NOT_CONVERGED}: the last of {opts.max_levels} levels shortened T by {gain:.2e} "
                 ">= level_rtol"
             )
             say(out.ended)
@@ -516,20 +522,23 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
     return out
 
 
-#: A level halves the knot intervals whose slack is at least this share of the largest.
-SPLIT_SHARE = 0.1
+#: A level halves the knot intervals that hold this share of the law's slack, most first.
+SPLIT_SHARE = 0.9
 #: Scan points per knot interval of :func:`_finer_knots`.
 SLACK_SCAN = 16
 
 
 def _finer_knots(prob: _Problem, law: SplineTiming) -> np.ndarray:
     """The next level's knots: every interval halved, or (``refinement = "adaptive"``)
-    those with the most slack.
+    those that hold the most slack.
 
-    An interval's slack is 1 − the least, over its scan points, of the binding row's
-    ratio: a time-optimal law keeps some limit at its bound almost everywhere, and where
-    none is, the spline is too coarse to follow the bound (it must slow down ahead of a
-    switch, or cannot accelerate as fast as the limits allow).
+    A time-optimal law keeps some limit at its bound almost everywhere; where none is, the
+    spline is too coarse to follow the bound (it must round the corner where the binding
+    limit switches, which costs time in proportion to the interval's width). An interval's
+    slack is the mean over its scan points of 1 − the binding row's ratio, times its
+    width: the time it loses, roughly. The intervals holding ``SPLIT_SHARE`` of the total
+    are halved, so each level about halves what is lost, as a uniform level does, at a
+    fraction of its points (measured on the UR5 tour, rigid: ...).
     """
     ends = np.unique(law.knots)
     every = np.arange(ends.size - 1)
@@ -537,8 +546,11 @@ def _finer_knots(prob: _Problem, law: SplineTiming) -> np.ndarray:
         return split_knots(law.knots, law.degree, every)
     tau = np.linspace(ends[:-1], ends[1:], SLACK_SCAN + 1).T  # (intervals, SLACK_SCAN + 1)
     ratio = prob.rows.ratio(law, tau.ravel()).reshape(*tau.shape, -1)
-    slack = 1.0 - ratio.max(axis=2).min(axis=1)
-    split = every[slack >= SPLIT_SHARE * slack.max()] if slack.max() > 0 else every
+    slack = np.clip(1.0 - ratio.max(axis=2), 0.0, None).mean(axis=1) * np.diff(ends)
+    order = np.argsort(-slack)
+    total = np.cumsum(slack[order])
+    count = int(np.searchsorted(total, SPLIT_SHARE * total[-1])) + 1 if total[-1] > 0 else 0
+    split = order[:count] if count else every
     return split_knots(law.knots, law.degree, split)
 
 
@@ -548,14 +560,26 @@ def _run_level(
     law: SplineTiming,
     intervals: int,
     extra: np.ndarray,
-    nlp_T: float,
+    last: tuple[float, float],
     t_start: float,
     t_level: float,
 ) -> tuple[_Run, str, bool]:
     """One level's exchange rounds; the reason the run may end after it; whether it was
-    exchanged to ``exchange_tol`` (a level the run ends at always is)."""
+    exchanged to ``exchange_tol`` (a level the run ends at always is).
+
+    ``last`` is the last level's NLP T and the gain it made. A level expected to be the
+    last (the gains about halve: the last one was below :data:`LAST_GAIN` × level_rtol)
+    is exchanged to ``exchange_tol`` from its start; otherwise it is exchanged to
+    ``coarse_tol`` and, if it ends the run, exchanged on from a fresh solve (measured on
+    the Panda line, rigid: that last level took 9 solves, 2 of them coarse).
+    """
     opts = prob.opts
-    tight = level == opts.levels - 1 or opts.coarse_tol <= opts.exchange_tol
+    nlp_T, last_gain = last
+    tight = (
+        level == opts.max_levels - 1
+        or opts.coarse_tol <= opts.exchange_tol
+        or last_gain < LAST_GAIN * opts.level_rtol
+    )
     run = _solve_level(prob, law, intervals, extra, opts.exchange_tol if tight else opts.coarse_tol)
     if not run.solved:
         return run, "", tight
@@ -569,6 +593,9 @@ def _run_level(
     return run, stop, tight
 
 
+#: A level whose predecessor gained less than this times ``level_rtol`` is expected to be
+#: the last (see :func:`_run_level`).
+LAST_GAIN = 2.0
 #: :func:`_stop_reason` when the NLP's T reaches the target: the run ends if the
 #: certified T does too.
 TARGET = "target"
@@ -602,7 +629,7 @@ def _stop_reason(
     elapsed = time.perf_counter() - t_level
     if (
         opts.time_limit is not None
-        and level + 1 < opts.levels
+        and level + 1 < opts.max_levels
         and spent + (2.5 if tight else 5.0) * elapsed > opts.time_limit
     ):
         return f"{TIME_LIMIT} {opts.time_limit:g} s: stopping after level {{level}}"
