@@ -24,6 +24,7 @@ across fork and exec).
 from __future__ import annotations
 
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -65,6 +66,15 @@ else:
 def run_once(argv: list[str], status: int = 0) -> tuple[float, float]:
     """(wall time s, peak RSS MB) of one fresh process running ``python argv...``, which
     must exit with ``status``."""
+    elapsed, _, mb = run_measured(argv, status)
+    return elapsed, mb
+
+
+def run_measured(argv: list[str], status: int = 0) -> tuple[float, float, float]:
+    """(wall time s, CPU time s, peak RSS MB) of one fresh process running ``python
+    argv...``, which must exit with ``status`` (the CPU time is the child's user + system
+    time, from the rusage of waited-for children before and after)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     proc = subprocess.run(
         [sys.executable, "-c", _WRAP, *argv],
@@ -75,10 +85,12 @@ def run_once(argv: list[str], status: int = 0) -> tuple[float, float]:
         env=_env(),
     )
     elapsed = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != status:
         raise RuntimeError(f"{' '.join(argv)} exited with status {proc.returncode}")
     kib = int(proc.stderr.rsplit("VmHWM ", 1)[1].split()[0])
-    return elapsed, kib / 1024.0
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return elapsed, cpu, kib / 1024.0
 
 
 def _env() -> dict[str, str]:
@@ -194,6 +206,129 @@ def measure(repeats: int = 7) -> dict[str, Any]:
         ),
         "steps": steps(warm),
     }
+
+
+PANDA = str(ROOT / "examples" / "panda.toml")
+PLOTS_RATIO = 2.0  # --plots --report at most this many times the run without (issue 20)
+MEMORY_SAMPLES = 100_000
+MEMORY_RATIO = 1.2  # the command's peak RSS against scale()'s (issue 20)
+CPU_RATIO = 2.0  # the certified command's CPU against the bare Pinocchio script's (issue 20)
+
+# The bare script of issue 20: numpy and Pinocchio, the Panda loaded as dynscale loads it
+# (fingers locked), one pin.rnea per sample at the sample count given as argument.
+_BARE = """
+import sys
+import example_robot_data as erd
+import numpy as np
+import pinocchio as pin
+full = erd.load("panda").model
+ids = [full.getJointId(n) for n in ("panda_finger_joint1", "panda_finger_joint2")]
+model = pin.buildReducedModel(full, ids, pin.neutral(full))
+data = model.createData()
+q, v, a = np.random.default_rng(0).uniform(-1.0, 1.0, (3, int(sys.argv[1]), model.nv))
+for k in range(q.shape[0]):
+    pin.rnea(model, data, q[k], v[k], a[k])
+"""
+
+# scale() of the job's first model alone, in a fresh process: what the command must hold.
+_SCALE_ALONE = """
+import sys
+import dynscale
+from dynscale.jobs import load_job
+job = load_job(sys.argv[1])
+dynscale.scale(job.robot, job.trajectory, job.limits, samples=int(sys.argv[2]),
+               model=job.models[0])
+"""
+
+
+def median_measured(argv: list[str], repeats: int, warmup: int = 1) -> tuple[float, ...]:
+    """Median wall time, CPU time and peak RSS of ``repeats`` fresh processes."""
+    for _ in range(warmup):
+        run_measured(argv)
+    runs = [run_measured(argv) for _ in range(repeats)]
+    return tuple(sorted(col)[len(col) // 2] for col in zip(*runs, strict=True))
+
+
+def rnea_samples(path: str) -> int:
+    """The samples at which a certified run of the job evaluates its dynamics: every pass's
+    grid and its dense check grid, for each model (the peaks refined between the dense
+    points, a few dozen, left out)."""
+    from dynscale.certify import DENSITY
+    from dynscale.jobs import load_job
+
+    result = load_job(path).run()
+    return sum(
+        n + DENSITY * (n - 1) + 1 for model in result for n, _ in result[model].certificate.history
+    )
+
+
+def measure_panda(repeats: int = 3) -> dict[str, Any]:
+    """The Panda job through the command line: with and without figures and report, its
+    peak memory at 100,000 samples against scale() alone, and its CPU against the bare
+    Pinocchio script."""
+    with tempfile.TemporaryDirectory() as folder:
+        figures = [
+            "dynscale.cli", "scale", PANDA,
+            "--plots", str(Path(folder, "plots")), "--report", str(Path(folder, "report.md")),
+        ]  # fmt: skip
+        out = {
+            "plain": median_measured(["dynscale.cli", "scale", PANDA], repeats),
+            "figures": median_measured(figures, repeats),
+        }
+    many = str(MEMORY_SAMPLES)
+    out["memory_cli"] = median_measured(
+        ["dynscale.cli", "scale", PANDA, "--samples", many], repeats
+    )
+    out["memory_scale"] = median_measured(["-c", _SCALE_ALONE, PANDA, many], repeats)
+    out["rnea_samples"] = rnea_samples(PANDA)
+    out["bare"] = median_measured(["-c", _BARE, str(out["rnea_samples"])], repeats)
+    return out
+
+
+def panda_rows(repeats: int = 3) -> list:
+    """The rows of the Panda job through the command line, for ``benchmarks/run.py``."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from run import Row, fmt_time
+
+    m = measure_panda(repeats)
+    (t_plain, c_plain, _), (t_fig, c_fig, _) = m["plain"], m["figures"]
+    mb_cli, mb_alone = m["memory_cli"][2], m["memory_scale"][2]
+    c_cli, (_, c_bare, _) = c_plain, m["bare"]
+    return [
+        Row(
+            "cli: scale examples/panda.toml --plots --report",
+            fmt_time(t_fig),
+            f"{fmt_time(t_plain)} (without)",
+            f"{t_fig / t_plain:.1f}×",
+            f"≤ {PLOTS_RATIO:g}× without",
+            t_fig <= PLOTS_RATIO * t_plain,
+            f"fresh processes, warm, median of {repeats}; CPU {c_fig:.2f} s against "
+            f"{c_plain:.2f} s ({c_fig / c_plain:.1f}×): 13 figures (146 axes) and the report",
+        ),
+        Row(
+            f"cli: scale examples/panda.toml --samples {MEMORY_SAMPLES:,}, memory",
+            f"{mb_cli:.0f} MB peak RSS",
+            f"{mb_alone:.0f} MB (scale() alone)",
+            f"{mb_cli / mb_alone:.2f}×",
+            f"≤ {MEMORY_RATIO:g}× scale()",
+            mb_cli <= MEMORY_RATIO * mb_alone,
+            "fresh processes, peak RSS (VmHWM) of each, median of "
+            f"{repeats}; the command scales both models (elastic, then rigid) and prints the "
+            "table; the baseline loads the same job and runs one scale() of its elastic model",
+        ),
+        Row(
+            "cli: certified scale examples/panda.toml, CPU",
+            f"{c_cli:.2f} s CPU",
+            f"{c_bare:.2f} s CPU (bare Pinocchio script)",
+            f"{c_cli / c_bare:.1f}×",
+            f"≤ {CPU_RATIO:g}× the script",
+            c_cli <= CPU_RATIO * c_bare,
+            f"fresh processes, user + system time, median of {repeats}; the script imports "
+            f"numpy, Pinocchio and example-robot-data, loads the Panda and runs pin.rnea at "
+            f"the {m['rnea_samples']:,} samples where the certified run evaluates the "
+            "dynamics (each pass's grid and its 16× denser check, both models)",
+        ),
+    ]
 
 
 def bench_cli(repeats: int = 7) -> list:

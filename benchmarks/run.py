@@ -19,11 +19,16 @@ and its baseline measured in the same run, on the same data. Rows:
 * ``sweep``: ``dynscale sweep`` throughput on a local cluster of 2 workers against a serial
   loop, its per-task overhead, and client memory at 10,000 and 100,000 tiny tasks
   (``benchmarks/bench_sweep.py``);
-* ``growth``: :func:`dynscale.scale` end to end from 100 to 100,000 samples, model loaded
+* ``growth``: :func:`dynscale.scale` end to end from 100 to 1,000,000 samples, model loaded
   once, against the linear extrapolation of the best time per sample at a smaller size; and
   the peak RSS of a fresh process scaling 100,000 samples;
 * ``cli``: a job-file error, ``dynscale --help`` (time and RSS) and a warm ``dynscale scale
   examples/case1.toml``, in fresh processes (``benchmarks/bench_cli.py``);
+* ``cli_panda``: ``dynscale scale examples/panda.toml`` with ``--plots --report`` against
+  the run without, its peak RSS at 100,000 samples against ``scale()`` alone, and its CPU
+  time against a bare script of numpy, Pinocchio and ``pin.rnea`` (``benchmarks/bench_cli.py``);
+* ``verify``: :func:`dynscale.verify` of a 10 s Panda motion against the certified scale
+  that produced it (``benchmarks/bench_verify.py``);
 * ``io``: points per second read from a CSV, a ROS YAML message and a ROS 2 bag, at 2,272
   and 100,000 points, against a baseline reading of the same file (``benchmarks/bench_io.py``);
 * ``drives``: :func:`dynscale.scale` of the Panda with Coulomb friction against the same
@@ -35,9 +40,8 @@ and its baseline measured in the same run, on the same data. Rows:
 
 Options: ``--quick`` (fewer repeats, growth up to 10,000 samples), ``--markdown PATH`` (also
 write the table and the machine to PATH), ``--only GROUP`` (run only that group of rows:
-jets, feasible, growth, memory, cli, io, compile, robust, drives, optimize, sweep or
-planner;
-repeatable).
+jets, feasible, growth, memory, cli, cli_panda, verify, io, compile, robust, drives,
+optimize, sweep or planner; repeatable).
 """
 
 from __future__ import annotations
@@ -64,6 +68,8 @@ DURATION = 1.5  # s
 MEMORY_SAMPLES = 100_000
 MEMORY_LIMIT_MB = 350.0  # issue 12
 PER_SAMPLE_TARGET_US = 4.0  # issue 12: scale() at 100,000 Panda samples
+MILLION = 1_000_000
+MILLION_SECONDS = 5.0  # issue 20: scale() of a 10⁶-point path
 
 
 # -- set-up ----------------------------------------------------------------------------------
@@ -347,7 +353,18 @@ def bench_growth(robot, model, sizes: list[int]) -> list[Row]:
         )
         per = t / samples
         ours = f"{fmt_time(t)} ({per * 1e6:.1f} µs/sample)"
-        if samples >= 100_000:  # issue 12: the time per sample itself
+        if samples == MILLION:  # issue 20: a 10⁶-point path in seconds
+            rows.append(
+                Row(
+                    f"speed: scale(), {samples:,} samples",
+                    ours,
+                    "—",
+                    "—",
+                    f"≤ {fmt_time(MILLION_SECONDS)}",
+                    t <= MILLION_SECONDS,
+                )
+            )
+        elif samples >= 100_000:  # issue 12: the time per sample itself
             rows.append(
                 Row(
                     f"speed: scale(), {samples:,} samples",
@@ -436,6 +453,8 @@ GROUPS = (
     "feasible",
     "growth",
     "cli",
+    "cli_panda",
+    "verify",
     "io",
     "compile",
     "robust",
@@ -496,7 +515,7 @@ def main(argv: list[str] | None = None) -> int:
     info = machine()
     robot, model = panda()
     repeats = 7 if args.quick else 31
-    sizes = [100, 1000, 10_000] if args.quick else [100, 1000, 10_000, 100_000]
+    sizes = [100, 1000, 10_000] if args.quick else [100, 1000, 10_000, 100_000, MILLION]
     wanted = set(args.only or GROUPS)
     rows: list[Row] = []
     memory = None
@@ -517,6 +536,14 @@ def main(argv: list[str] | None = None) -> int:
         from bench_cli import bench_cli
 
         rows += bench_cli(5 if args.quick else 11)
+    if "cli_panda" in wanted:
+        from bench_cli import panda_rows  # --plots --report, memory, CPU against Pinocchio
+
+        rows += panda_rows(1 if args.quick else 3)
+    if "verify" in wanted:
+        from bench_verify import bench_verify
+
+        rows += bench_verify(1 if args.quick else 3)
     if "io" in wanted:
         rows += io_rows(args.quick)
     if "compile" in wanted:

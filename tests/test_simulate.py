@@ -13,6 +13,8 @@ import warnings
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import dynscale
 from dynscale.simulation import pd_gains, simulate
@@ -524,3 +526,29 @@ def test_integration_in_pieces_chains_them_and_stops_where_one_fails() -> None:
     bad = _integrate(lambda t, x: np.array([(0.55 - t) ** -2.0]), times, np.zeros(1), 3, **loose)
     assert not bad.success and 11 <= bad.t.size < 31 and bad.t[-1] < 0.55
     assert bad.y.shape == (1, bad.t.size) and bad.nfev > 0
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    t=st.one_of(st.floats(-0.1, 1.1), st.sampled_from([0.0, 0.2, 0.4, 0.5, 0.6, 0.8, 1.0])),
+    pieces=st.sampled_from([1, 2, 5]),
+)
+def test_piecewise_call_at_one_time_is_the_array_call_and_the_piece_spline(t, pieces) -> None:
+    # The integrator's scalar call takes a shortcut past numpy; the oracle is the spline of
+    # the piece the time falls in, by the grid's arithmetic (outside: the end pieces), and
+    # the array call, to the bit. Columns stacked into one spline are each the spline of
+    # that column alone (the simulation interpolates torque and reference together).
+    from scipy.interpolate import make_interp_spline
+
+    from dynscale.simulation import _Piecewise
+
+    times = np.linspace(0.0, 1.0, 51)
+    values = np.column_stack([np.sin(3.0 * times), times**3, np.exp(times)])
+    spline = _Piecewise(times, values, pieces)
+    piece = min(max(int(np.floor(t / (1.0 / pieces))), 0), pieces - 1)  # width 1 / pieces
+    part = slice(piece * 50 // pieces, (piece + 1) * 50 // pieces + 1)
+    expected = make_interp_spline(times[part], values[part], k=5)(t)
+    np.testing.assert_array_equal(spline(t), expected)
+    np.testing.assert_array_equal(spline(np.array([t]))[0], expected)
+    alone = _Piecewise(times, values[:, :1], pieces)
+    np.testing.assert_array_equal(alone(t), expected[:1])

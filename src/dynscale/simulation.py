@@ -52,6 +52,7 @@ by the fastest mode of the system, its count grows like T/λ) is refused before 
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import cast
@@ -572,6 +573,11 @@ class _Piecewise:
         return np.clip(np.floor((np.asarray(t) - self.start) / self.width), 0, last).astype(int)
 
     def __call__(self, t):
+        if isinstance(t, float):  # the integrator's call: numpy's scalar clip costs 10 µs
+            if len(self.splines) == 1:
+                return self.splines[0](t)
+            piece = min(max(math.floor((t - self.start) / self.width), 0), len(self.splines) - 1)
+            return self.splines[piece](t)
         if np.ndim(t) == 0:
             return self.splines[int(self._piece(t))](t)
         t = np.asarray(t, dtype=float)
@@ -639,7 +645,8 @@ def run(
     dtheta_d = polyval(ff.poly.motor_velocity, lam)
     coulomb = _Coulomb(robot, ff, times, dq_d, dtheta_d, pieces) if has_coulomb(robot) else None
     # the spline holds the torque without Coulomb friction, whose steps it could not follow
-    spline = _Piecewise(times, _free_torque(robot, ff.poly, lam), pieces)
+    free = _free_torque(robot, ff.poly, lam)
+    spline = _Piecewise(times, free, pieces)
     u = ff.torque if coulomb is None else coulomb.torque(spline(times), times)
     if coulomb is not None and not rigid:  # the spring preloaded at rest, to the break-away
         theta_d = theta_d + coulomb.preload
@@ -657,17 +664,18 @@ def run(
     ref_d = np.hstack([q_d, dq_d] if rigid else [theta_d, dtheta_d]) if closed else None
     gains = pd_gains(plant) if closed else np.zeros((2, n))
     kp, kd = gains
-    reference = None if ref_d is None else _Piecewise(times, ref_d, pieces)
+    # the torque and the reference in one spline: one evaluation per call of the dynamics
+    # (a spline's columns are independent, so each is the torque spline's to the bit)
+    both = None if ref_d is None else _Piecewise(times, np.hstack([free, ref_d]), pieces)
 
-    def feed(scaled_time: float) -> np.ndarray:
-        base = spline(scaled_time)
+    def feed(base: np.ndarray, scaled_time: float) -> np.ndarray:
         return base if coulomb is None else coulomb.torque(base, scaled_time)
 
     def motor_torque(scaled_time: float, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
-        if reference is None:
-            return feed(scaled_time)
-        r = reference(scaled_time)
-        return feed(scaled_time) + kp * (r[:n] - pos) + kd * (r[n:] - vel)
+        if both is None:
+            return feed(spline(scaled_time), scaled_time)
+        r = both(scaled_time)
+        return feed(r[:n], scaled_time) + kp * (r[n : 2 * n] - pos) + kd * (r[2 * n :] - vel)
 
     pmodel = _plant_model(plant)
     data = pmodel.createData()
