@@ -214,7 +214,8 @@ MEMORY_SAMPLES = 100_000
 MEMORY_RATIO = 1.2  # the command's peak RSS against scale()'s (issue 20)
 CPU_RATIO = 2.0  # the certified command's CPU against the bare Pinocchio script's (issue 20)
 
-# The bare script of issue 20: numpy and Pinocchio, the Panda loaded as dynscale loads it
+# The bare script of issue 20 (its arguments are the last ones: the wrapper passes the code
+# first): numpy and Pinocchio, the Panda loaded as dynscale loads it
 # (fingers locked), one pin.rnea per sample at the sample count given as argument.
 _BARE = """
 import sys
@@ -225,7 +226,7 @@ full = erd.load("panda").model
 ids = [full.getJointId(n) for n in ("panda_finger_joint1", "panda_finger_joint2")]
 model = pin.buildReducedModel(full, ids, pin.neutral(full))
 data = model.createData()
-q, v, a = np.random.default_rng(0).uniform(-1.0, 1.0, (3, int(sys.argv[1]), model.nv))
+q, v, a = np.random.default_rng(0).uniform(-1.0, 1.0, (3, int(sys.argv[-1]), model.nv))
 for k in range(q.shape[0]):
     pin.rnea(model, data, q[k], v[k], a[k])
 """
@@ -235,8 +236,8 @@ _SCALE_ALONE = """
 import sys
 import dynscale
 from dynscale.jobs import load_job
-job = load_job(sys.argv[1])
-dynscale.scale(job.robot, job.trajectory, job.limits, samples=int(sys.argv[2]),
+job = load_job(sys.argv[-2])
+dynscale.scale(job.robot, job.trajectory, job.limits, samples=int(sys.argv[-1]),
                model=job.models[0])
 """
 
