@@ -353,28 +353,15 @@ def bench_growth(robot, model, sizes: list[int]) -> list[Row]:
         )
         per = t / samples
         ours = f"{fmt_time(t)} ({per * 1e6:.1f} µs/sample)"
-        if samples == MILLION:  # issue 20: a 10⁶-point path in seconds
-            rows.append(
-                Row(
-                    f"speed: scale(), {samples:,} samples",
-                    ours,
-                    "—",
-                    "—",
-                    f"≤ {fmt_time(MILLION_SECONDS)}",
-                    t <= MILLION_SECONDS,
-                )
+        if samples >= 100_000:  # issue 12: the time per sample; issue 20: 10⁶ in seconds
+            million = samples == MILLION
+            target = (
+                f"≤ {fmt_time(MILLION_SECONDS)}"
+                if million
+                else f"≤ {PER_SAMPLE_TARGET_US:g} µs/sample"
             )
-        elif samples >= 100_000:  # issue 12: the time per sample itself
-            rows.append(
-                Row(
-                    f"speed: scale(), {samples:,} samples",
-                    ours,
-                    "—",
-                    "—",
-                    f"≤ {PER_SAMPLE_TARGET_US:g} µs/sample",
-                    per * 1e6 <= PER_SAMPLE_TARGET_US,
-                )
-            )
+            met = t <= MILLION_SECONDS if million else per * 1e6 <= PER_SAMPLE_TARGET_US
+            rows.append(Row(f"speed: scale(), {samples:,} samples", ours, "—", "—", target, met))
         if best is None:
             rows.append(
                 Row(f"growth: scale(), {samples:,} samples", ours, "—", "—", "(first size)", True)
