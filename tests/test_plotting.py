@@ -347,3 +347,24 @@ def test_a_long_torque_line_is_drawn_through_fewer_points_with_its_extremes() ->
         assert (y.max(), y.min()) == (u[:, j].max(), u[:, j].min())
         assert np.isin(x, t).all()
     plt.close("all")
+
+
+def test_many_samples_draw_the_union_of_each_runs_sets() -> None:
+    # Beyond 4,000 samples, Λ(i, t) is drawn per run of 6 consecutive samples (at 6,000
+    # samples): the oracle is the union of the run's sets by IntervalSet's own |, clipped
+    # to the axis, at the run's first time; the empty markers stay at every empty sample.
+    from functools import reduce
+
+    case = paper_case("III")
+    r = dynscale.scale(case.robot, case.trajectory, case.limits, samples=6000)
+    drawn = plots.plot_intervals(r, 1, lam_range=(0.05, 50.0))
+    sets = r.sample_sets(1)
+    want = []
+    for i in range(0, 6000, 6):
+        for lo, hi in reduce(lambda a, b: a | b, sets[i : i + 6]):
+            want.append(((r.times[i], min(max(lo, 0.05), 50.0)), (r.times[i], min(hi, 50.0))))
+    np.testing.assert_allclose(np.array(drawn.segments.get_segments()), np.array(want))
+    empty = [t for t, s in zip(r.times, sets, strict=True) if s.is_empty]
+    got = [] if drawn.empty is None else list(drawn.empty.get_xdata())
+    np.testing.assert_array_equal(got, empty)
+    plt.close("all")

@@ -20,6 +20,7 @@ from ..errors import InputError
 from ..limits import LimitRows
 from .style import (
     LAM_LABEL,
+    THIN_BUCKETS,
     check_joint,
     check_range,
     clip,
@@ -37,12 +38,14 @@ if TYPE_CHECKING:
     from matplotlib.lines import Line2D
     from matplotlib.patches import Rectangle
 
+    from ..intervals import IntervalSet
     from ..scaling import LimitingEnd, ScalingResult
 
 __all__ = [
     "IntervalArtists",
     "SetArtists",
     "TorqueArtists",
+    "drawn_sets",
     "end_words",
     "ends_at",
     "limit_rows",
@@ -93,6 +96,8 @@ class IntervalArtists:
         One vertical segment per interval of Λ(joint, t) per sample, from its lower to its
         upper end clipped to the λ range of the axis (an end at 0 or ∞ is drawn at the
         axis edge). Its ``get_segments()`` are ((t, lo), (t, hi)) pairs, in sample order.
+        Beyond ``4 * THIN_BUCKETS`` samples (4,000), one per interval of the union of each
+        run of consecutive samples, at the run's first time (see :func:`drawn_sets`).
     empty : Line2D or None
         Markers at the bottom edge at the samples where Λ(joint, t) is empty.
     joint_ends : list of Line2D
@@ -410,10 +415,9 @@ def plot_intervals(
         lo_ax, hi_ax = check_range(lam_range)
     color = f"C{joint}"
 
-    segs, empty_t = [], []
-    for t, s in zip(result.times, sets, strict=True):
-        if s.is_empty:
-            empty_t.append(t)
+    segs = []
+    empty_t = [t for t, s in zip(result.times, sets, strict=True) if s.is_empty]
+    for t, s in drawn_sets(result.times, sets):
         for lo, hi in s:
             segs.append(((t, clip(lo, lo_ax, hi_ax)), (t, clip(hi, lo_ax, hi_ax))))
     width = 2.2 if result.times.size <= 80 else 1.2
@@ -503,6 +507,31 @@ def plot_intervals(
     return IntervalArtists(
         ax, segments, empty, joint_ends, bands, feasible_ends, (float(lo_ax), float(hi_ax))
     )
+
+
+def drawn_sets(
+    times: np.ndarray, sets: Sequence[IntervalSet], buckets: int = THIN_BUCKETS
+) -> list[tuple[float, IntervalSet]]:
+    """(t, Λ(t)) of every sample, or, beyond ``4 * buckets`` samples, of each run of
+    consecutive samples the union of their sets at its first time.
+
+    The runs are :func:`~dynscale.plots.style.thin`'s, each within a pixel column, where
+    the vertical segments of its samples draw their union. The cost of drawing grows with
+    the segments (on the log axis each is transformed alone), so 100,000 samples cost what
+    1,000 runs do.
+    """
+    n = len(sets)
+    if n <= 4 * buckets:
+        return [(float(t), s) for t, s in zip(times, sets, strict=True)]
+    from ..intervals import IntervalSet
+
+    def union(run: Sequence[IntervalSet]) -> IntervalSet:  # one merge, not len(run) - 1
+        lo = np.concatenate([s.lo for s in run]).tolist()
+        hi = np.concatenate([s.hi for s in run]).tolist()
+        return IntervalSet.from_pairs(zip(lo, hi, strict=True))
+
+    per = -(-n // buckets)
+    return [(float(times[i]), union(sets[i : i + per])) for i in range(0, n, per)]
 
 
 # -- sets side by side -------------------------------------------------------------------------
