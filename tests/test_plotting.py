@@ -10,8 +10,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 from matplotlib.figure import Figure
 
 import dynscale
@@ -301,52 +299,6 @@ def test_paper_figures_skips_scaled_figures_when_empty(tmp_path):
         "fig05_caseII_intervals_joint1.png",
         "caseII_sets.png",
     ]
-
-
-@settings(max_examples=60, deadline=None)
-@given(
-    n=st.integers(2, 400),
-    buckets=st.integers(1, 30),
-    seed=st.integers(0, 2**16),
-)
-def test_thin_keeps_each_runs_ends_and_extremes(n, buckets, seed) -> None:
-    # The oracle: a plain loop over runs of ceil(n / buckets) consecutive samples, each
-    # drawn by its first, last, lowest and highest point; short lines are kept whole.
-    from dynscale.plots.style import thin
-
-    rng = np.random.default_rng(seed)
-    x = np.cumsum(rng.uniform(0.1, 1.0, n))
-    y = rng.normal(size=n).round(1)  # ties: equal values in a run
-    tx, ty = thin(x, y, buckets)
-    if n <= 4 * buckets:
-        np.testing.assert_array_equal(tx, x)
-        np.testing.assert_array_equal(ty, y)
-        return
-    per = -(-n // buckets)
-    want: set[int] = set()
-    for start in range(0, n, per):
-        run = y[start : start + per]
-        want |= {start, start + run.size - 1, start + int(np.argmin(run))}
-        want.add(start + int(np.argmax(run)))
-    keep = sorted(want)
-    np.testing.assert_array_equal(tx, x[keep])
-    np.testing.assert_array_equal(ty, y[keep])
-    assert tx.size <= 4 * buckets
-
-
-def test_a_long_torque_line_is_drawn_through_fewer_points_with_its_extremes() -> None:
-    # 20,001 samples are drawn through at most 4,000 of them, the ends, the peaks and the
-    # troughs of the torque among them (the oracle: the torque itself).
-    case = paper_case("I")
-    r = dynscale.scale(case.robot, case.trajectory, case.limits, samples=20_001)
-    drawn = plots.plot_torques(r, lam=2.0)
-    u, t = r.scaled_torque(2.0), r.scaled_times(2.0)
-    for j, line in enumerate(drawn.torques):
-        x, y = line.get_xdata(), line.get_ydata()
-        assert x.size <= 4000 and (x[0], x[-1]) == (t[0], t[-1])
-        assert (y.max(), y.min()) == (u[:, j].max(), u[:, j].min())
-        assert np.isin(x, t).all()
-    plt.close("all")
 
 
 def test_many_samples_draw_the_union_of_each_runs_sets() -> None:

@@ -15,7 +15,7 @@ import numpy as np
 from ..limits import limit_ratio
 from ..quantities import QUANTITIES, by_kind
 from .scaling import limit_rows, mark_ends, plot_intervals, torque_bounds
-from .style import default_lam_range, joint_label, new_figure, panel_grid, thin
+from .style import default_lam_range, joint_label, new_figure, panel_grid
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -106,13 +106,13 @@ def torque_panels(
     ylabel = QUANTITY_LABELS.get(kind, (kind, kind))[1]
     for j in range(dof):
         ax = axes[j]
-        ax.plot(*thin(t, u[:, j]), color=f"C{j}", linewidth=1.6)
+        ax.plot(t, u[:, j], color=f"C{j}", linewidth=1.6)
         for lower, upper in bounds:
             for b in (lower[:, j], upper[:, j]):
                 if np.all(b == b[0]):
                     ax.axhline(b[0], color="0.25", linestyle=(0, (1, 1.5)), linewidth=1.1)
                 else:
-                    ax.plot(*thin(t, b), color="0.25", linestyle=(0, (1, 1.5)), linewidth=1.1)
+                    ax.plot(t, b, color="0.25", linestyle=(0, (1, 1.5)), linewidth=1.1)
         ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
         # How far through its bounds the quantity gets (limit_ratio: ≤ 1 within them).
         peak = max(
@@ -155,7 +155,8 @@ def compare_torque_panels(
         ax = axes[j]
         for model, res in results.items():
             ax.plot(
-                *thin(res.scaled_times(lam), res.scaled_torque(lam)[:, j]),
+                res.scaled_times(lam),
+                res.scaled_torque(lam)[:, j],
                 color=f"C{j}",
                 linestyle=MODEL_STYLES.get(model, ":"),
                 linewidth=1.6,
@@ -164,7 +165,7 @@ def compare_torque_panels(
         t = first.scaled_times(lam)
         for lower, upper in bounds:
             for b in (lower[:, j], upper[:, j]):
-                ax.plot(*thin(t, b), color="0.25", linestyle=(0, (1, 1.5)), linewidth=1.1)
+                ax.plot(t, b, color="0.25", linestyle=(0, (1, 1.5)), linewidth=1.1)
         ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
         ax.set_title(joint_label(j, joint_names), fontsize="small")
         ax.tick_params(labelsize="small")

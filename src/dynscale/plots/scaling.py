@@ -29,7 +29,6 @@ from .style import (
     joint_label,
     joint_style,
     new_axes,
-    thin,
 )
 
 if TYPE_CHECKING:
@@ -312,9 +311,7 @@ def plot_torques(
     for j in range(u.shape[1]):
         color, style = f"C{j}", joint_style(j)
         name = joint_label(j, joint_names)
-        (line,) = ax.plot(
-            *thin(t, y[:, j]), color=color, linestyle=style, linewidth=1.8, label=name
-        )
+        (line,) = ax.plot(t, y[:, j], color=color, linestyle=style, linewidth=1.8, label=name)
         drawn.torques.append(line)
         lowers, uppers = [], []
         sub = str(j + 1).translate(_SUB)
@@ -324,8 +321,8 @@ def plot_torques(
             if shift_gravity:
                 kw: dict[str, Any] = dict(color=color, linestyle="-.", linewidth=1.1, alpha=0.9)
                 lab = f"±U{sub} − g{sub}(q)" if first else None
-                (lo_line,) = ax.plot(*thin(t, lo_j - g[:, j]), label=lab, **kw)
-                (hi_line,) = ax.plot(*thin(t, hi_j - g[:, j]), **kw)
+                (lo_line,) = ax.plot(t, lo_j - g[:, j], label=lab, **kw)
+                (hi_line,) = ax.plot(t, hi_j - g[:, j], **kw)
             else:
                 kw = dict(color=color, linestyle=(0, (1, 1.5)), linewidth=1.3, alpha=0.9)
                 constant = np.all(lo_j == lo_j[0]) and np.all(hi_j == hi_j[0])
@@ -344,8 +341,8 @@ def plot_torques(
                     hi_line = ax.axhline(hi_j[0], **kw)
                 else:
                     lab = f"U{sub}±(t)" if first else None
-                    (lo_line,) = ax.plot(*thin(t, lo_j), label=lab, **kw)
-                    (hi_line,) = ax.plot(*thin(t, hi_j), **kw)
+                    (lo_line,) = ax.plot(t, lo_j, label=lab, **kw)
+                    (hi_line,) = ax.plot(t, hi_j, **kw)
             lowers.append(lo_line)
             uppers.append(hi_line)
         drawn.lower.append(lowers)
@@ -515,10 +512,11 @@ def drawn_sets(
     """(t, Λ(t)) of every sample, or, beyond ``4 * buckets`` samples, of each run of
     consecutive samples the union of their sets at its first time.
 
-    The runs are :func:`~dynscale.plots.style.thin`'s, each within a pixel column, where
-    the vertical segments of its samples draw their union. The cost of drawing grows with
-    the segments (on the log axis each is transformed alone), so 100,000 samples cost what
-    1,000 runs do.
+    Runs of ``ceil(S / buckets)`` samples: on an axes at most ``buckets`` pixels wide (a
+    figure of 7 in at 130 dpi is 910) each is within a pixel column of an equally spaced
+    grid, where the vertical segments of its samples draw their union. The cost of drawing
+    grows with the segments (on the log axis each is transformed alone), so 100,000 samples
+    cost what 1,000 runs do.
     """
     n = len(sets)
     if n <= 4 * buckets:

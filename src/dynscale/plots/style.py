@@ -40,7 +40,6 @@ __all__ = [
     "new_figure",
     "panel_grid",
     "save_figure",
-    "thin",
 ]
 
 #: Line styles of joints 1, 2, 3, ...: solid, dashed, then dotted and mixed dashes.
@@ -175,39 +174,9 @@ def legend_below(ax: Axes, ncol: int) -> None:
     )
 
 
-#: Lines of more than 4 × this many points are drawn through fewer (see :func:`thin`).
+#: Beyond 4 × this many samples, Λ(i, t) is drawn per run of samples (see
+#: :func:`dynscale.plots.scaling.drawn_sets`).
 THIN_BUCKETS = 1000
-
-
-def thin(x: Any, y: Any, buckets: int = THIN_BUCKETS) -> tuple[np.ndarray, np.ndarray]:
-    """The points of the line (x, y) that a figure can show.
-
-    All of them up to ``4 * buckets`` points; beyond, the points are split into ``buckets``
-    runs of consecutive samples and each keeps its first, last, lowest and highest point (M4
-    aggregation). Drawn on an axes at most ``buckets`` pixels wide (a figure of 7 in at 130
-    dpi is 910), each run spans at most one pixel column of an equally spaced grid, where
-    the kept points draw what all of them draw. Rendering time grows with the points drawn,
-    so 100,000 samples cost what 4,000 do.
-
-    Examples
-    --------
-    >>> x = np.linspace(0.0, 1.0, 100_001)
-    >>> tx, ty = thin(x, np.sin(40 * x))
-    >>> tx.size <= 4000, bool(ty.max() == np.sin(40 * x).max()), (tx[0], tx[-1]) == (0.0, 1.0)
-    (True, True, True)
-    """
-    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    n = y.size
-    if n <= 4 * buckets:
-        return x, y
-    per = -(-n // buckets)
-    first = np.arange(0, n, per)
-    padded = np.concatenate([y, np.full(first.size * per - n, y[-1])]).reshape(-1, per)
-    last = np.minimum(first + per - 1, n - 1)
-    low = first + np.argmin(padded, axis=1)
-    high = first + np.argmax(padded, axis=1)
-    keep = np.unique(np.concatenate([first, last, np.minimum(low, last), np.minimum(high, last)]))
-    return x[keep], y[keep]
 
 
 def save_figure(fig: Figure, folder: str | Path, stem: str, *, dpi: float | None = None) -> Path:

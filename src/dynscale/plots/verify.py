@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .style import joint_label, new_axes, thin
+from .style import joint_label, new_axes
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -146,7 +146,8 @@ def plot_limits(
     if not traces:
         for j, c in enumerate(colors):
             (line,) = ax.plot(
-                *thin(taus, result.simulation.torque[:, j]),
+                taus,
+                result.simulation.torque[:, j],
                 color=c,
                 label=f"u, {joint_label(j, joint_names)}",
             )
@@ -154,9 +155,9 @@ def plot_limits(
     for b, tr in enumerate(traces):
         for j, c in enumerate(colors):
             label = joint_label(j, joint_names) if b == 0 else None
-            (line,) = ax.plot(*thin(taus, tr.values[:, j]), color=c, label=label)
-            (hi,) = ax.plot(*thin(taus, tr.upper[:, j]), color=c, linestyle="-.", linewidth=0.8)
-            (lo,) = ax.plot(*thin(taus, tr.lower[:, j]), color=c, linestyle="-.", linewidth=0.8)
+            (line,) = ax.plot(taus, tr.values[:, j], color=c, label=label)
+            (hi,) = ax.plot(taus, tr.upper[:, j], color=c, linestyle="-.", linewidth=0.8)
+            (lo,) = ax.plot(taus, tr.lower[:, j], color=c, linestyle="-.", linewidth=0.8)
             drawn.values[j].append(line)
             drawn.upper[j].append(hi)
             drawn.lower[j].append(lo)
