@@ -20,6 +20,7 @@ from ..errors import InputError
 from ..limits import LimitRows
 from .style import (
     LAM_LABEL,
+    THIN_BUCKETS,
     check_joint,
     check_range,
     clip,
@@ -37,12 +38,14 @@ if TYPE_CHECKING:
     from matplotlib.lines import Line2D
     from matplotlib.patches import Rectangle
 
+    from ..intervals import IntervalSet
     from ..scaling import LimitingEnd, ScalingResult
 
 __all__ = [
     "IntervalArtists",
     "SetArtists",
     "TorqueArtists",
+    "drawn_sets",
     "end_words",
     "ends_at",
     "limit_rows",
@@ -100,6 +103,8 @@ class IntervalArtists:
         One vertical segment per interval of Λ(joint, t) per sample, from its lower to its
         upper end clipped to the λ range of the axis (an end at 0 or ∞ is drawn at the
         axis edge). Its ``get_segments()`` are ((t, lo), (t, hi)) pairs, in sample order.
+        Beyond ``4 * THIN_BUCKETS`` samples (4,000), one per interval of the union of each
+        run of consecutive samples, at the run's first time (see :func:`drawn_sets`).
     empty : Line2D or None
         Markers at the bottom edge at the samples where Λ(joint, t) is empty.
     joint_ends : list of Line2D
@@ -486,7 +491,9 @@ def plot_intervals(
     segments = LineCollection(
         segs, colors=color, linewidths=width, label=f"Λ({joint + 1}, t)", zorder=3
     )
-    ax.add_collection(segments)
+    # no autoscaling: the limits are set below, and on the log axis the collection's data
+    # limits cost one transform per segment (16 s of 33 at 5,000 Panda samples, profiled)
+    ax.add_collection(segments, autolim=False)
     empty = None
     if empty_t:
         (empty,) = ax.plot(
@@ -573,14 +580,39 @@ def _segments(
     result: ScalingResult, sets: Sequence[Any], lo_ax: float, hi_ax: float
 ) -> tuple[list, list[float]]:
     """The vertical segments of Λ(joint, t) at each sample, clipped to the axis, and the
-    times where it is empty."""
-    segs, empty_t = [], []
-    for t, s in zip(result.times, sets, strict=True):
-        if s.is_empty:
-            empty_t.append(t)
+    times where it is empty (the sets of long runs drawn per pixel column: :func:`drawn_sets`)."""
+    empty_t = [t for t, s in zip(result.times, sets, strict=True) if s.is_empty]
+    segs = []
+    for t, s in drawn_sets(result.times, sets):
         for lo, hi in s:
             segs.append(((t, clip(lo, lo_ax, hi_ax)), (t, clip(hi, lo_ax, hi_ax))))
     return segs, empty_t
+
+
+def drawn_sets(
+    times: np.ndarray, sets: Sequence[IntervalSet], buckets: int = THIN_BUCKETS
+) -> list[tuple[float, IntervalSet]]:
+    """(t, Λ(t)) of every sample, or, beyond ``4 * buckets`` samples, of each run of
+    consecutive samples the union of their sets at its first time.
+
+    Runs of ``ceil(S / buckets)`` samples: on an axes at most ``buckets`` pixels wide (a
+    figure of 7 in at 130 dpi is 910) each is within a pixel column of an equally spaced
+    grid, where the vertical segments of its samples draw their union. The cost of drawing
+    grows with the segments (on the log axis each is transformed alone), so 100,000 samples
+    cost what 1,000 runs do.
+    """
+    n = len(sets)
+    if n <= 4 * buckets:
+        return [(float(t), s) for t, s in zip(times, sets, strict=True)]
+    from ..intervals import IntervalSet
+
+    def union(run: Sequence[IntervalSet]) -> IntervalSet:  # one merge, not len(run) - 1
+        lo = np.concatenate([s.lo for s in run]).tolist()
+        hi = np.concatenate([s.hi for s in run]).tolist()
+        return IntervalSet.from_pairs(zip(lo, hi, strict=True))
+
+    per = -(-n // buckets)
+    return [(float(times[i]), union(sets[i : i + per])) for i in range(0, n, per)]
 
 
 # -- sets side by side -------------------------------------------------------------------------

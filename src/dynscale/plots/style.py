@@ -174,6 +174,11 @@ def legend_below(ax: Axes, ncol: int) -> None:
     )
 
 
+#: Beyond 4 × this many samples, Λ(i, t) is drawn per run of samples (see
+#: :func:`dynscale.plots.scaling.drawn_sets`).
+THIN_BUCKETS = 1000
+
+
 def save_figure(fig: Figure, folder: str | Path, stem: str, *, dpi: float | None = None) -> Path:
     """Write ``fig`` as ``<folder>/<stem>.png`` atomically (:func:`dynscale._files.write_atomic`).
 
