@@ -14,13 +14,14 @@ from matplotlib.figure import Figure
 
 import dynscale
 from dynscale import plots
+from dynscale.plots import style
 from dynscale.polynomials import polyval
 
 
 @pytest.mark.parametrize("n", range(1, 11))
 def test_panel_grid_has_no_empty_panels(n):
     fig = Figure()
-    axes = plots.style.panel_grid(fig, n)
+    axes = style.panel_grid(fig, n)
     assert len(axes) == n == len(fig.axes)
     assert all(ax.get_visible() for ax in fig.axes)
     # every row is centred: the panels of a row span the same width
