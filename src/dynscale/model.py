@@ -284,6 +284,7 @@ class ElasticRobot:
     compliance: Any = None
     link_coulomb: np.ndarray = field(default_factory=lambda: np.zeros(()))
     motor_coulomb: np.ndarray = field(default_factory=lambda: np.zeros(()))
+    damping: np.ndarray = field(default_factory=lambda: np.zeros(()))
     tree: KinematicTree = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -315,6 +316,7 @@ class ElasticRobot:
             ),
             "link_coulomb": per_joint("link_coulomb", self.link_coulomb, n, sign="nonnegative"),
             "motor_coulomb": per_joint("motor_coulomb", self.motor_coulomb, n, sign="nonnegative"),
+            "damping": per_joint("damping", self.damping, n, sign="nonnegative"),
             "gravity": finite_array("gravity", self.gravity, (3,)),
         }
         for name, value in checked.items():
@@ -330,6 +332,26 @@ class ElasticRobot:
                 "link_coulomb: expected 0 (no Coulomb friction) with a nonlinear compliance "
                 "(c3 or c5 not 0), got both",
                 field="link_coulomb" if self.link_coulomb.any() else "motor_coulomb",
+            )
+        self._check_damping()
+
+    def _check_damping(self) -> None:
+        """Refuse the drive models a damper does not combine with yet (dynscale.damping):
+        its filter is linear in the spring torque, which a nonlinear spring or a Coulomb
+        step is not."""
+        if not self.damping.any():
+            return
+        if self.compliance_degree > 1:
+            raise InputError(
+                "damping: expected 0 (no damper) with a nonlinear compliance (c3 or c5 not "
+                "0), got both",
+                field="damping",
+            )
+        if self.link_coulomb.any() or self.motor_coulomb.any():
+            raise InputError(
+                "damping: expected 0 (no damper) with Coulomb friction (link_coulomb or "
+                "motor_coulomb not 0), got both",
+                field="damping",
             )
 
     def _springs(self, springs: np.ndarray | None, n: int) -> np.ndarray:
@@ -433,6 +455,7 @@ class ElasticRobot:
         compliance: object = None,
         link_coulomb: object = 0.0,
         motor_coulomb: object = 0.0,
+        damping: object = 0.0,
     ) -> ElasticRobot:
         """Attach elasticity data to a Pinocchio model.
 
@@ -449,6 +472,8 @@ class ElasticRobot:
             Fq ≥ 0 and Fθ ≥ 0.
         link_coulomb, motor_coulomb : float or array_like, shape (n,)
             Coulomb friction Fc,q ≥ 0 and Fc,θ ≥ 0 (0: none).
+        damping : float or array_like, shape (n,)
+            Joint damping D ≥ 0 in parallel with the spring, N·m·s/rad (0: none).
         gravity : bool or array_like, shape (3,)
             True uses the model's gravity vector, False turns gravity off, or give the vector.
         name : str, optional
@@ -477,6 +502,7 @@ class ElasticRobot:
             "compliance": compliance,
             "link_coulomb": link_coulomb,
             "motor_coulomb": motor_coulomb,
+            "damping": damping,
         }
         return cls(model=model, name=name or model.name or "robot", **values)
 
@@ -707,6 +733,7 @@ def planar_2r(
     motor_friction: object = 0.0,
     link_coulomb: object = 0.0,
     motor_coulomb: object = 0.0,
+    damping: object = 0.0,
 ) -> ElasticRobot:
     """The planar 2R arm of De Luca and Farina (2002), Section 5.
 
@@ -734,4 +761,5 @@ def planar_2r(
         name="planar_2r",
         link_coulomb=link_coulomb,
         motor_coulomb=motor_coulomb,
+        damping=damping,
     )

@@ -14,6 +14,7 @@ from ._checks import joint_text
 from ._problem import check_problem, sample_times, sampled_polynomials
 from ._rows import Rows, solved_rows
 from .coulomb import coulomb_rows, has_coulomb
+from .damping import LAM_RTOL, check_damping, damped_rows, has_damping
 from .errors import InputError, InputTypeError
 from .feasible import RowSets, intersect_bounds, intersect_rows
 from .intervals import IntervalSet, format_inward
@@ -375,6 +376,8 @@ def scale(
     2.5365
     """
     model, lims = check_problem(robot, trajectory, limits, model)
+    if has_damping(robot):
+        check_damping(lims, uncertainty)
     box = None if uncertainty is None else check_uncertainty(uncertainty, robot)
     times = sample_times(samples, trajectory.duration, robot.dof)
     nominal = solve_at(robot, trajectory, lims, times, model)
@@ -412,6 +415,7 @@ def solve_at(
     polynomials of the first when they are solved already (see
     :func:`dynscale.uncertainty.robust_rows`; the first is then not counted in
     ``vertices``)."""
+    damped = None
     if vertices:
         rows, poly = robust_rows(vertices, trajectory, lims, times, model, known)
     else:
@@ -419,11 +423,29 @@ def solve_at(
         blocks = limit_blocks(lims, poly, times, trajectory.duration)
         if has_coulomb(robot):
             rows = coulomb_rows(blocks, poly, robot, times, trajectory.duration)
+        elif has_damping(robot) and model == "elastic":  # the rigid model has no damper
+            rows, damped = damped_rows(blocks, robot, trajectory, times, trajectory.duration)
         else:
             rows = solved_rows(blocks, trajectory.duration)
     res = _result(model, trajectory.duration, times, poly, lims, rows, robot.joint_names, vertices)
     count = max(1, len(vertices) - (known is not None))
-    return replace(res, robot=robot, trajectory=trajectory, vertices=count)
+    res = replace(res, robot=robot, trajectory=trajectory, vertices=count)
+    if damped is not None:
+        res = replace(res, certificate=Certificate(message=_damped_text(damped)))
+    return res
+
+
+def _damped_text(done: bool) -> str:
+    """The certificate's words for the damped model's sets at the samples."""
+    if not done:
+        return (
+            "damped joints: limits imposed at the samples; the λ refinement stopped before "
+            "every end was enclosed (cell budget or search window): Λ is given from inside"
+        )
+    return (
+        f"damped joints: limits imposed at the samples, Λ enclosed in λ by interval "
+        f"arithmetic (every end to {LAM_RTOL:g} relative, from inside)"
+    )
 
 
 def limit_blocks(

@@ -1,0 +1,488 @@
+"""Visco-elastic joints: a damper D in parallel with the spring K, and its certified Λ.
+
+The drive model (per joint, D ≥ 0 the damping, δ = θ − q the deflection)::
+
+    M(q) q̈ + c(q, q̇) + Fq q̇ + g(q) = τ_L = K δ + D δ̇
+    J θ̈ + Fθ θ̇ + τ_L = u
+
+The link equation fixes τ_L(t) from the path as before; the joint is now a first-order
+filter of it, δ̇ = (τ_L − K δ) / D, of time constant D / K.
+
+Structure under uniform scaling
+-------------------------------
+In the original time s (t = s / λ) the input is τ_L(λ, s) = g + λ Fq q' + λ² τ, and the
+filter reads ε δ' + δ = τ_L / K with ε = λ D / K: its time constant meets the slowed input,
+so δ is not a polynomial in λ. On the sample grid τ_L is taken as the quintic Hermite
+interpolant of its value and first two s-derivatives at the samples (the jets give them; C²,
+exact to O(h⁶)), and for that piecewise-polynomial input δ is exact. On a piece with input
+w(σ) (σ = s − s_k ∈ [0, h_k]) the particular solution is the polynomial
+P(σ) = Σ_m (−ε)^m w⁽ᵐ⁾(σ) / K, and δ = P + r e^{−σ/ε}. Because w is C², the transient r
+changes at a knot only by the jumps of w''', w⁽⁴⁾, w⁽⁵⁾: with ρ = r / ε³,
+
+    ρ_{k+1} = ρ_k e^{−h_k/ε} + Σ_{m=3..5} (−1)^m ε^{m−3} [w⁽ᵐ⁾]_{k+1} / K
+
+and at sample k: δ = P_k + ε³ ρ_k, δ' = P'_k − ε² ρ_k, δ'' = P''_k + ε ρ_k. So each damped
+quantity is a polynomial in λ (degree 7) plus β λ³ ρ_k(λ), β per joint:
+
+    θ − q = P(λ) + (D/K)³ λ³ ρ
+    θ̇ = λ (q' + P'(λ)) − (D/K)² λ³ ρ
+    u = τ_L + J λ² (q'' + P''(λ)) + Fθ λ (q' + P'(λ)) + (J D/K − Fθ (D/K)²) λ³ ρ
+
+Nothing is divided by ε: D → 0 is the elastic model (ρ's terms vanish, P → τ_L / K), K → ∞
+the rigid one (P → 0). The transmission torque is the joint's whole torque τ_L = Kδ + Dδ̇,
+a polynomial in λ as before.
+
+*Initial condition.* The filter starts in the steady state of the second-order Taylor
+polynomial of its input at the start: δ(0) = (τ_L − ε τ_L' + ε² τ_L'') / K at s = 0 (exact
+jets, no interpolated derivative), i.e. ρ_0 = Σ_{m=3..5} (−1)^{m+1} ε^{m−3} w⁽ᵐ⁾(0) / K. Then
+δ''(0) = τ_L''(0) / K: the motor starts with the elastic model's acceleration, and
+θ̇(0) = q̇ + (τ_L' − ε τ_L'') / K. At a rest start whose τ_L has no derivatives that is the
+static equilibrium δ = τ_L / K = g / K. A start in motion (or a rest start with a jerk, where
+the elastic model too has the motor moving at t = 0, θ̇ = q̇ + τ̇_L / K) is taken the same way:
+it keeps the damped model continuous with the elastic one as D → 0. The held rest start
+(δ = τ_L / K, δ̇ = 0 with a jerk) is not built: it needs a motor torque ∝ 1 / D at t = 0 and
+has no D → 0 limit. The simulation starts from this state.
+
+Certified Λ
+-----------
+The λ axis (0, λ_top] is cut into cells; on a cell [a, b] every quantity is enclosed by
+interval arithmetic: each polynomial term c_h λʰ is monotone for λ ≥ 0, e^{−h/ε} is
+increasing in λ, and the recurrence of ρ is run on intervals (its factor is in [0, 1], so
+the enclosures do not blow up). A row is certainly met on a cell when its enclosure lies
+within its bounds, certainly broken when it lies outside; a cell where some joint is
+neither is halved, down to a width of ``lam_rtol`` relative. No interval or island of Λ is
+missed: a λ counts as feasible only when its cell is certainly met, and every end lies in a
+cell of relative width at most ``lam_rtol`` (the undecided cells, left out: Λ is given from
+inside). The enclosures are padded by 1e-13 of their terms' magnitudes for the round-off of
+the sums. λ_top starts at twice the largest finite end of the undamped model's sets and is
+doubled until some limit is certainly broken on the top cell (at most 30 times).
+
+Supported: linear springs, viscous friction, every limit kind but torque_speed, the elastic
+model (the rigid model has no spring, and no damper: its results do not change). Nonlinear
+springs, Coulomb friction, parameter boxes, torque-speed limits and ``optimize`` are refused
+with damping. With D = 0 (the default) this module is never called: every result is bit for
+bit that of the elastic model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._numba import njit
+from ._problem import sample_derivatives
+from ._rows import Rows, solved_rows, stacked_rows
+from .errors import InputError
+from .feasible import LOWER, NO_BOUND, UPPER, RowSets, intersect_rows
+from .jets import dynamics_jets
+from .limits import Limit, LimitRows
+from .model import ElasticRobot
+from .polynomials import polyval, without_roundoff
+from .quantities import by_kind
+from .trajectory import Trajectory
+
+__all__ = [
+    "DAMPED",
+    "LAM_RTOL",
+    "DampedSeries",
+    "check_damping",
+    "damped_rows",
+    "damped_series",
+    "damped_values",
+    "has_damping",
+]
+
+#: The quantities the damper changes (the others stay polynomials in λ).
+DAMPED = ("deflection", "motor_velocity", "torque")
+#: Relative width of the λ-cells at which the refinement stops: the ends' tolerance.
+LAM_RTOL = 1e-9
+_WIDTH = 5  # λ-coefficients of the damped quantities' polynomial parts (degree 4)
+_PAD = 1e-13  # round-off padding of an enclosure, relative to its terms' magnitudes
+_START_CELLS = 32
+_DOUBLINGS = 30
+_MAX_CELLS = 200_000
+
+
+def has_damping(robot: ElasticRobot) -> bool:
+    """Whether any joint of the robot has a damper."""
+    return bool(np.any(robot.damping))
+
+
+def check_damping(limits: tuple[Limit, ...], uncertainty: object = None) -> None:
+    """Refuse what the damped model does not support (the robot's own drive models are
+    checked by :class:`~dynscale.model.ElasticRobot`).
+
+    Raises
+    ------
+    InputError
+        For a torque_speed limit or a parameter box, naming the field.
+    """
+    for lim in limits:
+        if lim.kind not in (*DAMPED, *_PLAIN):
+            raise InputError(
+                f"limits: expected limits of kinds {', '.join((*DAMPED, *_PLAIN))} with "
+                f"damping, got {lim.kind} (its bound moves with θ̇, not built for the damper)",
+                field=lim.kind,
+            )
+    if uncertainty is not None:
+        raise InputError(
+            "uncertainty: expected no parameter box with damping (the damped sets are not "
+            "multi-affine in the parameters), got one",
+            field="uncertainty",
+        )
+
+
+_PLAIN = ("transmission_torque", "velocity", "acceleration", "jerk")
+
+
+# -- the filter's input and the damped quantities' structure ----------------------------
+
+
+def _input(robot: ElasticRobot, derivs: np.ndarray) -> np.ndarray:
+    """W (3, 3, S, n): the λʰ-coefficient (axis 1) of the m-th s-derivative (axis 0) of τ_L."""
+    jets = without_roundoff(robot, derivs, dynamics_jets(robot, derivs))
+    tau, grav, fq = jets.inertial, jets.gravity, robot.link_friction
+    return np.stack([np.stack([grav[m], fq * derivs[1 + m], tau[m]]) for m in range(3)])
+
+
+def _hermite(w: np.ndarray, gaps: np.ndarray) -> np.ndarray:
+    """Derivatives d_m = w⁽ᵐ⁾ at the start of each piece, m = 0..5, and their values e_m at its
+    end, m = 3..5, of the C² quintic through value, slope and curvature at the samples.
+
+    ``w`` (3, H, S, n) as from :func:`_input`; returns (9, H, S, n): d0..d5 then e3..e5,
+    with the last sample a piece of zero higher derivatives (its jump ends the recurrence).
+    """
+    h = gaps[None, :, None]
+    w0, w1, w2 = w[0, :, :-1], w[1, :, :-1], w[2, :, :-1]
+    a = w[0, :, 1:] - (w0 + w1 * h + 0.5 * w2 * h * h)
+    b = (w[1, :, 1:] - (w1 + w2 * h)) * h
+    c = (w[2, :, 1:] - w2) * h * h
+    x3, x4, x5 = 10 * a - 4 * b + 0.5 * c, -15 * a + 7 * b - c, 6 * a - 3 * b + 0.5 * c
+    c3, c4, c5 = x3 / h**3, x4 / h**4, x5 / h**5
+    out = np.zeros((9, *w.shape[1:]))
+    out[:3] = w
+    out[3, :, :-1], out[4, :, :-1], out[5, :, :-1] = 6 * c3, 24 * c4, 120 * c5
+    out[6, :, :-1] = 6 * c3 + 24 * c4 * h + 60 * c5 * h * h
+    out[7, :, :-1] = 24 * c4 + 120 * c5 * h
+    out[8, :, :-1] = 120 * c5
+    return out
+
+
+def _taylor(w: np.ndarray, ratio: np.ndarray, first: int, shift: int) -> np.ndarray:
+    """Σ_{m=first..2} (−ratio λ)^(m−first) w_m(λ) λ^shift as (S, n, _WIDTH) coefficients."""
+    out = np.zeros((*w.shape[2:], _WIDTH))
+    for m in range(first, 3):
+        for h in range(3):
+            out[..., m - first + h + shift] += (-ratio) ** (m - first) * w[m, h]
+    return out
+
+
+def _tail(d: np.ndarray, ratio: np.ndarray, kinv: np.ndarray) -> np.ndarray:
+    """Σ_{m=3..5} (−1)^m (ratio λ)^(m−3) d_m(λ) / K as (..., n, 5) coefficients, ``d`` the
+    (3, 3, ..., n) derivatives of orders 3..5 by λ-power."""
+    out = np.zeros((*d.shape[2:], 5))
+    for m in range(3):
+        for h in range(3):
+            out[..., m + h] += (-1.0) ** (m + 3) * ratio**m * kinv * d[m, h]
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class DampedSeries:
+    """The damped quantities at the samples, each ``poly(λ) + beta λ³ ρ(λ)``, with
+    ρ_{k+1} = E_k ρ_k + (A_k − B_k)(λ) + (1 − E_k) B_k(λ), ρ_0 = 0, E_k = e^{−h_k / ε}
+    (module text; the change A_k − B_k is formed in the coefficients, exactly).
+
+    Attributes
+    ----------
+    polys : dict of str to ndarray, shape (S, n, 5)
+        λ-coefficients of the polynomial part of "deflection", "motor_velocity", "torque".
+    beta : dict of str to ndarray, shape (n,)
+        Weight of λ³ ρ in each.
+    start, change : ndarray, shape (S - 1, n, 5)
+        λ-coefficients of B_k and A_k − B_k, A_k and B_k the tails
+        Σ_{m≥3} (−1)^m ε^{m−3} w⁽ᵐ⁾ / K of each piece's input at its end and its start.
+    gaps : ndarray, shape (S - 1,)
+        Sample spacing h_k, s.
+    ratio : ndarray, shape (n,)
+        D / K, s.
+    """
+
+    polys: dict[str, np.ndarray]
+    beta: dict[str, np.ndarray]
+    start: np.ndarray
+    change: np.ndarray
+    gaps: np.ndarray
+    ratio: np.ndarray
+
+    def rho(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Enclosures (lo, hi) of ρ at every sample on the λ-cells [a, b], (C, S, n)."""
+        b_lo, b_hi = enclose(self.start, a, b)
+        g_lo, g_hi = enclose(self.change, a, b)
+        e_lo, e_hi = (_decay(self.gaps, self.ratio, x) for x in (a, b))
+        return _recurrence(g_lo, g_hi, b_lo, b_hi, e_lo, e_hi)
+
+    def enclose(self, name: str, a: np.ndarray, b: np.ndarray, rho=None):
+        """Enclosures (lo, hi) of a damped quantity on the λ-cells [a, b], (C, S, n)."""
+        r_lo, r_hi = self.rho(a, b) if rho is None else rho
+        p_lo, p_hi = enclose(self.polys[name], a, b)
+        beta = self.beta[name]
+        lo3, hi3 = (a**3)[:, None, None], (b**3)[:, None, None]
+        # beta λ³ ρ: a product of intervals, λ³ ≥ 0
+        cands = [beta * x * y for x in (lo3, hi3) for y in (r_lo, r_hi)]
+        t_lo, t_hi = np.minimum.reduce(cands), np.maximum.reduce(cands)
+        pad = _PAD * np.maximum(np.abs(t_lo), np.abs(t_hi))
+        return p_lo + t_lo - pad, p_hi + t_hi + pad
+
+    def values(self, lam: float) -> dict[str, np.ndarray]:
+        """The damped quantities at one λ, (S, n) each."""
+        x = np.array([float(lam)])
+        lo, hi = self.rho(x, x)
+        rho = 0.5 * (lo + hi)[0]
+        return {
+            name: polyval(p, lam) + self.beta[name] * lam**3 * rho for name, p in self.polys.items()
+        }
+
+
+def damped_series(robot: ElasticRobot, derivs: np.ndarray, times: np.ndarray) -> DampedSeries:
+    """The structure of the damped quantities of the module text at the sample ``times``
+    (``derivs`` (5, S, n) the path's derivatives there, in the original time)."""
+    gaps = np.diff(times)
+    w = _input(robot, derivs)
+    d = _hermite(w, gaps)
+    kinv, ratio = robot.inverse_stiffness, robot.damping / robot.stiffness
+    jm, ft = robot.rotor_inertia, robot.motor_friction
+    deflection = kinv[:, None] * _taylor(w, ratio, 0, 0)  # (τ_L − ε τ_L' + ε² τ_L'') / K
+    velocity = kinv[:, None] * _taylor(w, ratio, 1, 1)  # λ (τ_L' − ε τ_L'') / K
+    velocity[..., 1] += derivs[1]
+    torque = ft[:, None] * velocity
+    torque[..., :3] += np.moveaxis(w[0], 0, -1)  # τ_L
+    torque[..., 2:5] += (jm * kinv)[:, None] * np.moveaxis(w[2], 0, -1)  # J λ² τ_L'' / K
+    torque[..., 2] += jm * derivs[2]
+    beta = {
+        "deflection": ratio**3,
+        "motor_velocity": -(ratio**2),
+        "torque": jm * ratio - ft * ratio**2,
+    }
+    polys = {"deflection": deflection, "motor_velocity": velocity, "torque": torque}
+    start = _tail(d[3:6, :, :-1], ratio, kinv)
+    change = _tail(d[6:9, :, :-1] - d[3:6, :, :-1], ratio, kinv)
+    return DampedSeries(polys, beta, start, change, gaps, ratio)
+
+
+def damped_values(
+    robot: ElasticRobot, trajectory: Trajectory, times: np.ndarray, lam: float
+) -> dict[str, np.ndarray]:
+    """θ − q, θ̇ and u of the damped model for the motion scaled by λ, at the original
+    ``times`` (sorted, the sample grid of the filter's input), (S, n) each."""
+    derivs = sample_derivatives(trajectory, times)
+    return damped_series(robot, derivs, times).values(lam)
+
+
+# -- interval enclosures ----------------------------------------------------------------
+
+
+def enclose(coeffs: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Enclosure (lo, hi) of polynomials (..., k) in λ ≥ 0 on the cells [a, b], (C, ...):
+    term by term (each c_h λʰ is monotone), padded for round-off."""
+    shape = (a.size,) + (1,) * (coeffs.ndim - 1)
+    lo = np.zeros((a.size, *coeffs.shape[:-1]))
+    hi, size = lo.copy(), lo.copy()
+    for h in range(coeffs.shape[-1]):
+        c = coeffs[..., h]
+        if not c.any():
+            continue
+        x, y = c * (a**h).reshape(shape), c * (b**h).reshape(shape)
+        lo += np.minimum(x, y)
+        hi += np.maximum(x, y)
+        size += np.maximum(np.abs(x), np.abs(y))
+    return lo - _PAD * size, hi + _PAD * size
+
+
+def _decay(gaps: np.ndarray, ratio: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """e^{−h_k / ε} at each λ, (C, S - 1, n); 0 where ε = λ D / K is 0."""
+    eps = lam[:, None, None] * ratio
+    with np.errstate(divide="ignore"):
+        return np.where(eps > 0, np.exp(-gaps[None, :, None] / np.where(eps > 0, eps, 1.0)), 0.0)
+
+
+@njit
+def _recurrence(g_lo, g_hi, b_lo, b_hi, e_lo, e_hi):  # pragma: no cover - compiled
+    """ρ_{k+1} = E_k ρ_k + G_k + (1 − E_k) B_k on intervals, E_k ∈ [e_lo, e_hi] ⊂ [0, 1],
+    ρ_0 = 0; G, B, E of shape (C, S - 1, n), ρ of (C, S, n)."""
+    cells, pieces, dof = g_lo.shape
+    lo = np.zeros((cells, pieces + 1, dof))
+    hi = np.zeros((cells, pieces + 1, dof))
+    for c in range(cells):
+        for j in range(dof):
+            x = 0.0
+            y = 0.0
+            for k in range(pieces):
+                ea, eb = e_lo[c, k, j], e_hi[c, k, j]
+                fa, fb = 1.0 - eb, 1.0 - ea  # 1 − E ∈ [fa, fb], ≥ 0
+                ba, bb = b_lo[c, k, j], b_hi[c, k, j]
+                x = x * (ea if x >= 0.0 else eb) + g_lo[c, k, j] + ba * (fa if ba >= 0.0 else fb)
+                y = y * (eb if y >= 0.0 else ea) + g_hi[c, k, j] + bb * (fb if bb >= 0.0 else fa)
+                lo[c, k + 1, j] = x
+                hi[c, k + 1, j] = y
+    return lo, hi
+
+
+# -- the certified row sets -------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Table:
+    """The rows in the order of :func:`dynscale._rows.stacked_rows`, for enclosing them."""
+
+    blocks: list[LimitRows]
+    lower: np.ndarray
+    upper: np.ndarray
+    joint: np.ndarray
+    dof: int
+
+
+def _row_enclosures(
+    table: _Table, series: DampedSeries, a: np.ndarray, b: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Enclosures (lo, hi) of every row on the cells [a, b], (C, R)."""
+    rho = series.rho(a, b)
+    parts_lo, parts_hi = [], []
+    for blk in table.blocks:
+        name = by_kind(blk.kind).name
+        if name in DAMPED:
+            lo, hi = series.enclose(name, a, b, rho)
+        else:
+            lo, hi = enclose(blk.coeffs, a, b)
+        parts_lo.append(lo.reshape(a.size, -1))
+        parts_hi.append(hi.reshape(a.size, -1))
+    return np.concatenate(parts_lo, axis=1), np.concatenate(parts_hi, axis=1)
+
+
+@dataclass
+class _Cells:
+    """Decided cells: their ends, and per row met (1), broken (-1), undecided (0), and the
+    side a row leaves its bounds on (for naming ends)."""
+
+    a: list[np.ndarray]
+    b: list[np.ndarray]
+    status: list[np.ndarray]
+    side: list[np.ndarray]
+
+
+def _classify(table: _Table, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Row status (C, R) and the side broken or nearest breaking (UPPER or LOWER)."""
+    met = (lo >= table.lower) & (hi <= table.upper)
+    broken = (hi < table.lower) | (lo > table.upper)
+    status = np.where(met, 1, np.where(broken, -1, 0)).astype(np.int8)
+    side = np.where(hi - table.upper >= table.lower - lo, UPPER, LOWER).astype(np.int8)
+    return status, side
+
+
+def _joint_open(table: _Table, status: np.ndarray) -> np.ndarray:
+    """Cells (C,) on which some joint is neither certainly met nor certainly broken."""
+    onehot = np.zeros((table.joint.size, table.dof))
+    onehot[np.arange(table.joint.size), table.joint] = 1.0
+    broken = ((status == -1).astype(float) @ onehot) > 0
+    unknown = ((status == 0).astype(float) @ onehot) > 0
+    return np.any(unknown & ~broken, axis=1)
+
+
+def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
+    """Decide the cells [a, b], halving the open ones; False when the cell budget ran out.
+
+    A cell at 0 is halved down to a width of ``lam_rtol`` of the first cells' top."""
+    count, floor = 0, lam_rtol * float(b.max(initial=0.0))
+    while a.size:
+        count += a.size
+        lo, hi = _row_enclosures(table, series, a, b)
+        status, side = _classify(table, lo, hi)
+        split = _joint_open(table, status) & (b - a > lam_rtol * np.maximum(b, floor))
+        keep = ~split
+        cells.a.append(a[keep])
+        cells.b.append(b[keep])
+        cells.status.append(status[keep])
+        cells.side.append(side[keep])
+        if count > _MAX_CELLS:
+            return False
+        mid = 0.5 * (a[split] + b[split])
+        a, b = np.concatenate([a[split], mid]), np.concatenate([mid, b[split]])
+    return True
+
+
+def _top_broken(table: _Table, cells: _Cells) -> bool:
+    """Whether some row is certainly broken on the topmost cell."""
+    top = int(np.argmax(np.concatenate(cells.b)))
+    return bool(np.any(np.concatenate(cells.status)[top] == -1))
+
+
+def _row_sets(table: _Table, cells: _Cells, top: float) -> RowSets:
+    """Each row's set: the union of the cells where it is certainly met (from inside)."""
+    a, b = np.concatenate(cells.a), np.concatenate(cells.b)
+    order = np.argsort(a, kind="stable")
+    a, b = a[order], b[order]
+    met = (np.concatenate(cells.status)[order] == 1).T  # (R, C)
+    side = np.concatenate(cells.side)[order].T
+    rows = met.shape[0]
+    padded = np.pad(met, ((0, 0), (1, 1)))
+    starts = padded[:, 1:-1] & ~padded[:, :-2]
+    stops = padded[:, 1:-1] & ~padded[:, 2:]
+    width = max(1, int(starts.sum(axis=1).max(initial=0)))
+    out = RowSets(
+        np.full((rows, width), np.nan),
+        np.full((rows, width), np.nan),
+        np.zeros((rows, width), dtype=bool),
+        np.full((rows, width), NO_BOUND, dtype=np.int8),
+        np.full((rows, width), NO_BOUND, dtype=np.int8),
+    )
+    r_start, c_start = np.nonzero(starts)
+    r_stop, c_stop = np.nonzero(stops)
+    slot = np.arange(r_start.size) - np.searchsorted(r_start, r_start)  # rank within its row
+    out.lo[r_start, slot] = a[c_start]
+    out.hi[r_start, slot] = b[c_stop]
+    out.valid[r_start, slot] = True
+    below = np.maximum(c_start - 1, 0)
+    out.lo_side[r_start, slot] = np.where(c_start == 0, NO_BOUND, side[r_start, below])
+    above = np.minimum(c_stop + 1, a.size - 1)
+    at_top = c_stop == a.size - 1
+    out.hi_side[r_start, slot] = np.where(at_top, NO_BOUND, side[r_start, above])
+    out.hi[r_start[at_top], slot[at_top]] = top
+    return out
+
+
+def _start_top(blocks: list[LimitRows], dof: int, lam_unit: float) -> float:
+    """Twice the largest finite end of the undamped model's per-joint sets (2 if none)."""
+    rows = solved_rows(blocks, lam_unit)
+    ends = [e for b in intersect_rows(rows.sets, rows.joint, dof) for e in b.set.finite_ends]
+    return 2.0 * max(ends) if ends else 2.0
+
+
+def damped_rows(
+    blocks: list[LimitRows],
+    robot: ElasticRobot,
+    trajectory: Trajectory,
+    times: np.ndarray,
+    lam_unit: float,
+    lam_rtol: float = LAM_RTOL,
+) -> tuple[Rows, bool]:
+    """The rows of the limit blocks of the damped model with their certified sets (see the
+    module text), and whether the refinement finished (every end to ``lam_rtol``, a broken
+    limit on the top cell). ``blocks`` are the undamped model's: their coefficients stay in
+    the rows (the damped values are not polynomials; their λ⁰ terms, the static values, are
+    the same)."""
+    stacked = stacked_rows(blocks)
+    table = _Table(blocks, stacked[1], stacked[2], stacked[5], robot.dof)
+    series = damped_series(robot, sample_derivatives(trajectory, times), times)
+    top = _start_top(blocks, robot.dof, lam_unit)
+    cells = _Cells([], [], [], [])
+    edges = np.linspace(0.0, top, _START_CELLS + 1)
+    done = _refine(table, series, edges[:-1], edges[1:], lam_rtol, cells)
+    for _ in range(_DOUBLINGS):
+        if not done or _top_broken(table, cells):
+            break
+        edges = np.linspace(top, 2.0 * top, _START_CELLS + 1)
+        top *= 2.0
+        done = _refine(table, series, edges[:-1], edges[1:], lam_rtol, cells)
+    done = done and _top_broken(table, cells)
+    return Rows(*stacked, _row_sets(table, cells, top)), done
