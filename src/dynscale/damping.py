@@ -437,7 +437,7 @@ def _row_sets(table: _Table, cells: _Cells, top: float) -> RowSets:
         np.full((rows, width), NO_BOUND, dtype=np.int8),
     )
     r_start, c_start = np.nonzero(starts)
-    r_stop, c_stop = np.nonzero(stops)
+    _, c_stop = np.nonzero(stops)
     slot = np.arange(r_start.size) - np.searchsorted(r_start, r_start)  # rank within its row
     out.lo[r_start, slot] = a[c_start]
     out.hi[r_start, slot] = b[c_stop]
