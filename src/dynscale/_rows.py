@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -51,6 +52,9 @@ class Rows:
     vertex : ndarray of int32, shape (R,), or None
         For robust rows (:mod:`dynscale.uncertainty`), the vertex model of each row; None
         for the rows of one model.
+    damped : dynscale.damping.DampedRows or None
+        For visco-elastic joints (:mod:`dynscale.damping`), what gives the rows' values at
+        a λ (not polynomials; ``coeffs`` are the undamped model's); None otherwise.
     """
 
     coeffs: np.ndarray
@@ -64,6 +68,7 @@ class Rows:
     coulomb: np.ndarray | None = None
     switch: np.ndarray | None = None
     vertex: np.ndarray | None = None
+    damped: Any = None
 
 
 _Stacked = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple]
@@ -152,7 +157,7 @@ def excess(rows: Rows, lam: float, mask: np.ndarray | None = None) -> np.ndarray
     if mask is None:
         mask = np.ones(rows.coeffs.shape[0], dtype=bool)
     c, lo, hi = rows.coeffs[mask], rows.lower[mask], rows.upper[mask]
-    value = polyval(c, lam)
+    value = polyval(c, lam) if rows.damped is None else rows.damped.values(lam)[mask]
     if rows.coulomb is None or rows.switch is None:
         return limit_ratio(value, lo, hi) - 1.0
     # Coulomb friction of sign θ̇(λ); where θ̇ vanishes, the worse of its two extremes

@@ -19,7 +19,10 @@ a peak that does not is added to the samples (an exchange step at the true peak,
 ends it sets are those of the continuous trajectory). Not covered: a peak narrower than two
 dense steps, which no dense point shows rising; and, with Coulomb friction
 (:mod:`dynscale.coulomb`) and for robust sets (:mod:`dynscale.uncertainty`), the peaks
-between the dense points: there only the dense grid checks the limits.
+between the dense points: there only the dense grid checks the limits. The same holds for
+visco-elastic joints (:mod:`dynscale.damping`), whose rows are not polynomials in λ: their
+sets at each grid are enclosed in λ by interval arithmetic, and the dense check evaluates the
+damped model on the dense grid.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from ._problem import check_problem, sampled_polynomials
 from ._progress import Reporter, reporter
 from ._rows import densify, local_maxima, neighbours, sample_series, slot_series
 from .coulomb import has_coulomb
+from .damping import check_damping, has_damping
 from .errors import InputError
 from .feasible import intersect_rows
 from .intervals import IntervalSet
@@ -257,11 +261,13 @@ def _check_peaks(problem: _Problem, peaks: _Peaks, *, robust: bool) -> tuple[flo
     """Largest excess at the peaks between the dense points, each refined on the continuous
     trajectory, and the times of those that exceed their bound (the exchange step).
 
-    Not with Coulomb friction nor for the robust rows of many vertex models: their rows
+    Not with Coulomb friction, damping (whose rows are not polynomials) nor for the robust
+    rows of many vertex models: their rows
     (variants per sign of the friction, unions where θ̇ changes sign with λ; one block per
     vertex) are not those of :func:`_slot_excess` (the one model's), so only the dense grid
     checks them (said in the module text)."""
-    if robust or has_coulomb(problem[0]):
+    robot, model = problem[0], problem[3]
+    if robust or has_coulomb(robot) or (has_damping(robot) and model == "elastic"):
         return 0.0, np.empty(0)
     peaks = _refine(problem, peaks)
     return max(0.0, float(peaks.value.max(initial=-np.inf))), peaks.t[peaks.value > 0]
@@ -331,6 +337,8 @@ def scale_certified(
     (True, 2.53588)
     """
     model, lims = check_problem(robot, trajectory, limits, model)
+    if has_damping(robot):
+        check_damping(lims, uncertainty)
     box = None if uncertainty is None else check_uncertainty(uncertainty, robot)
     if not (isinstance(rtol, float | int | np.floating) and 0 < rtol < 1):
         raise InputError(f"rtol: expected a number in (0, 1), got {rtol!r}")
@@ -401,7 +409,9 @@ def _certify(
         # settle, agree with the dense grid and hold on it and between its points.
         if all(s.is_empty for s in _all_sets(result)):
             return _certified(result, rtol, largest, dense_times.size, iteration, history)
-        if settled and _same_all(result, dense, rtol) and largest <= rtol:
+        # damped rows: only once their λ enclosure finished (dynscale.damping)
+        enclosed = result.rows.damped is None or result.rows.damped.enclosed
+        if settled and enclosed and _same_all(result, dense, rtol) and largest <= rtol:
             # only now: the peaks are refined once or twice per run, not every pass
             between, peak_times = _check_peaks(problem, peaks, robust=bool(vertices))
             say(f"pass {iteration}: excess between the dense points {between:.2e}")
@@ -432,6 +442,12 @@ def _certified(result, rtol, excess, dense_size, iteration, history) -> ScalingR
         f"certified: ends settled to {rtol:g} and a {DENSITY}x denser check, its peaks "
         f"refined between its points, found a largest excess of {excess:.2e}"
     )
+    if result.rows.damped is not None:  # the damped rows' peaks: on the dense grid only
+        message = (
+            f"certified: ends settled to {rtol:g}, the damped model's Λ enclosed in λ, and a "
+            f"{DENSITY}x denser check found a largest excess of {excess:.2e} (peaks between "
+            "its points not refined for damped joints)"
+        )
     if result.feasible.is_empty:
         message = "certified: Λ is empty already at the samples" + (
             "" if all(s.is_empty for s in result.per_joint) else f"; {message[11:]}"

@@ -85,6 +85,7 @@ from .trajectory import Trajectory
 __all__ = [
     "DAMPED",
     "LAM_RTOL",
+    "DampedRows",
     "DampedSeries",
     "check_damping",
     "damped_rows",
@@ -218,10 +219,7 @@ class DampedSeries:
 
     def rho(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Enclosures (lo, hi) of ρ at every sample on the λ-cells [a, b], (C, S, n)."""
-        b_lo, b_hi = enclose(self.start, a, b)
-        g_lo, g_hi = enclose(self.change, a, b)
-        e_lo, e_hi = (_decay(self.gaps, self.ratio, x) for x in (a, b))
-        return _recurrence(g_lo, g_hi, b_lo, b_hi, e_lo, e_hi)
+        return _recurrence(self.start, self.change, self.gaps, self.ratio, a, b)
 
     def enclose(self, name: str, a: np.ndarray, b: np.ndarray, rho=None):
         """Enclosures (lo, hi) of a damped quantity on the λ-cells [a, b], (C, S, n)."""
@@ -300,18 +298,38 @@ def enclose(coeffs: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarra
     return lo - _PAD * size, hi + _PAD * size
 
 
-def _decay(gaps: np.ndarray, ratio: np.ndarray, lam: np.ndarray) -> np.ndarray:
-    """e^{−h_k / ε} at each λ, (C, S - 1, n); 0 where ε = λ D / K is 0."""
-    eps = lam[:, None, None] * ratio
-    with np.errstate(divide="ignore"):
-        return np.where(eps > 0, np.exp(-gaps[None, :, None] / np.where(eps > 0, eps, 1.0)), 0.0)
+@njit
+def _enclose_one(c, x, y):  # pragma: no cover - compiled
+    """Enclosure (lo, hi) of Σ_h c[h] λʰ on [x, y], x ≥ 0, padded (see :func:`enclose`)."""
+    lo = 0.0
+    hi = 0.0
+    size = 0.0
+    px = 1.0
+    py = 1.0
+    for h in range(c.size):
+        u, v = c[h] * px, c[h] * py
+        lo += min(u, v)
+        hi += max(u, v)
+        size += max(abs(u), abs(v))
+        px *= x
+        py *= y
+    return lo - 1e-13 * size, hi + 1e-13 * size
 
 
 @njit
-def _recurrence(g_lo, g_hi, b_lo, b_hi, e_lo, e_hi):  # pragma: no cover - compiled
-    """ρ_{k+1} = E_k ρ_k + G_k + (1 − E_k) B_k on intervals, E_k ∈ [e_lo, e_hi] ⊂ [0, 1],
-    ρ_0 = 0; G, B, E of shape (C, S - 1, n), ρ of (C, S, n)."""
-    cells, pieces, dof = g_lo.shape
+def _decay_at(gap, ratio, lam):  # pragma: no cover - compiled
+    """e^{−h / ε}, ε = λ D / K (0 where ε is 0)."""
+    eps = lam * ratio
+    return np.exp(-gap / eps) if eps > 0.0 else 0.0
+
+
+@njit
+def _recurrence(start, change, gaps, ratio, a, b):  # pragma: no cover - compiled
+    """ρ_{k+1} = E_k ρ_k + G_k + (1 − E_k) B_k on the cells [a, b] in intervals, ρ_0 = 0:
+    B (``start``) and G (``change``) enclosed term by term, E_k ∈ [E(a), E(b)] ⊂ [0, 1]
+    (increasing in λ); returns (lo, hi) of shape (C, S, n)."""
+    pieces, dof = start.shape[0], start.shape[1]
+    cells = a.size
     lo = np.zeros((cells, pieces + 1, dof))
     hi = np.zeros((cells, pieces + 1, dof))
     for c in range(cells):
@@ -319,11 +337,13 @@ def _recurrence(g_lo, g_hi, b_lo, b_hi, e_lo, e_hi):  # pragma: no cover - compi
             x = 0.0
             y = 0.0
             for k in range(pieces):
-                ea, eb = e_lo[c, k, j], e_hi[c, k, j]
+                ea = _decay_at(gaps[k], ratio[j], a[c])
+                eb = _decay_at(gaps[k], ratio[j], b[c])
                 fa, fb = 1.0 - eb, 1.0 - ea  # 1 − E ∈ [fa, fb], ≥ 0
-                ba, bb = b_lo[c, k, j], b_hi[c, k, j]
-                x = x * (ea if x >= 0.0 else eb) + g_lo[c, k, j] + ba * (fa if ba >= 0.0 else fb)
-                y = y * (eb if y >= 0.0 else ea) + g_hi[c, k, j] + bb * (fb if bb >= 0.0 else fa)
+                ba, bb = _enclose_one(start[k, j], a[c], b[c])
+                ga, gb = _enclose_one(change[k, j], a[c], b[c])
+                x = x * (ea if x >= 0.0 else eb) + ga + ba * (fa if ba >= 0.0 else fb)
+                y = y * (eb if y >= 0.0 else ea) + gb + bb * (fb if bb >= 0.0 else fa)
                 lo[c, k + 1, j] = x
                 hi[c, k + 1, j] = y
     return lo, hi
@@ -334,30 +354,58 @@ def _recurrence(g_lo, g_hi, b_lo, b_hi, e_lo, e_hi):  # pragma: no cover - compi
 
 @dataclass(frozen=True)
 class _Table:
-    """The rows in the order of :func:`dynscale._rows.stacked_rows`, for enclosing them."""
+    """Every row (in the order of :func:`dynscale._rows.stacked_rows`) as poly(λ) + beta λ³
+    ρ[sample, joint](λ), with its bounds (beta = 0 for the quantities without a damper)."""
 
-    blocks: list[LimitRows]
+    poly: np.ndarray  # (R, 5)
+    beta: np.ndarray  # (R,)
+    sample: np.ndarray
+    joint: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
-    joint: np.ndarray
     dof: int
 
 
-def _row_enclosures(
-    table: _Table, series: DampedSeries, a: np.ndarray, b: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Enclosures (lo, hi) of every row on the cells [a, b], (C, R)."""
-    rho = series.rho(a, b)
-    parts_lo, parts_hi = [], []
-    for blk in table.blocks:
+def _table(blocks: list[LimitRows], series: DampedSeries, dof: int) -> _Table:
+    """The rows of the blocks in the form of :class:`_Table`."""
+    stacked = stacked_rows(blocks)
+    polys, betas = [], []
+    for blk in blocks:
         name = by_kind(blk.kind).name
+        s, n, k = blk.coeffs.shape
+        poly = np.zeros((s, n, _WIDTH))
         if name in DAMPED:
-            lo, hi = series.enclose(name, a, b, rho)
+            poly[...] = series.polys[name]
+            beta = np.broadcast_to(series.beta[name], (s, n))
         else:
-            lo, hi = enclose(blk.coeffs, a, b)
-        parts_lo.append(lo.reshape(a.size, -1))
-        parts_hi.append(hi.reshape(a.size, -1))
-    return np.concatenate(parts_lo, axis=1), np.concatenate(parts_hi, axis=1)
+            poly[..., :k] = blk.coeffs
+            beta = np.zeros((s, n))
+        polys.append(poly.reshape(-1, _WIDTH))
+        betas.append(beta.ravel())
+    return _Table(
+        np.concatenate(polys),
+        np.concatenate(betas),
+        stacked[4],
+        stacked[5],
+        stacked[1],
+        stacked[2],
+        dof,
+    )
+
+
+def _row_enclosures(
+    table: _Table, series: DampedSeries, a: np.ndarray, b: np.ndarray, rows: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Enclosures (lo, hi) of the ``rows`` on the cells [a, b], (C, len(rows))."""
+    r_lo, r_hi = series.rho(a, b)
+    sample, joint, beta = table.sample[rows], table.joint[rows], table.beta[rows]
+    p_lo, p_hi = enclose(table.poly[rows], a, b)
+    lo, hi = r_lo[:, sample, joint], r_hi[:, sample, joint]
+    lo3, hi3 = (a**3)[:, None], (b**3)[:, None]
+    cands = [beta * x * y for x in (lo3, hi3) for y in (lo, hi)]
+    t_lo, t_hi = np.minimum.reduce(cands), np.maximum.reduce(cands)
+    pad = _PAD * np.maximum(np.abs(t_lo), np.abs(t_hi))
+    return p_lo + t_lo - pad, p_hi + t_hi + pad
 
 
 @dataclass
@@ -371,12 +419,15 @@ class _Cells:
     side: list[np.ndarray]
 
 
-def _classify(table: _Table, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Row status (C, R) and the side broken or nearest breaking (UPPER or LOWER)."""
-    met = (lo >= table.lower) & (hi <= table.upper)
-    broken = (hi < table.lower) | (lo > table.upper)
+def _classify(
+    table: _Table, lo: np.ndarray, hi: np.ndarray, rows: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Status (C, len(rows)) of the rows and the side broken or nearest breaking."""
+    lower, upper = table.lower[rows], table.upper[rows]
+    met = (lo >= lower) & (hi <= upper)
+    broken = (hi < lower) | (lo > upper)
     status = np.where(met, 1, np.where(broken, -1, 0)).astype(np.int8)
-    side = np.where(hi - table.upper >= table.lower - lo, UPPER, LOWER).astype(np.int8)
+    side = np.where(hi - upper >= lower - lo, UPPER, LOWER).astype(np.int8)
     return status, side
 
 
@@ -392,12 +443,18 @@ def _joint_open(table: _Table, status: np.ndarray) -> np.ndarray:
 def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
     """Decide the cells [a, b], halving the open ones; False when the cell budget ran out.
 
-    A cell at 0 is halved down to a width of ``lam_rtol`` of the first cells' top."""
+    A row certainly met or broken on a cell is so on its halves: only the rows undecided on
+    some halved cell are enclosed again. A cell at 0 is halved down to a width of
+    ``lam_rtol`` of the first cells' top."""
     count, floor = 0, lam_rtol * float(b.max(initial=0.0))
+    every = np.arange(table.joint.size)
+    status = np.zeros((a.size, every.size), dtype=np.int8)
+    side = np.zeros((a.size, every.size), dtype=np.int8)
+    todo = every
     while a.size:
         count += a.size
-        lo, hi = _row_enclosures(table, series, a, b)
-        status, side = _classify(table, lo, hi)
+        lo, hi = _row_enclosures(table, series, a, b, todo)
+        status[:, todo], side[:, todo] = _classify(table, lo, hi, todo)
         split = _joint_open(table, status) & (b - a > lam_rtol * np.maximum(b, floor))
         keep = ~split
         cells.a.append(a[keep])
@@ -408,6 +465,9 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
             return False
         mid = 0.5 * (a[split] + b[split])
         a, b = np.concatenate([a[split], mid]), np.concatenate([mid, b[split]])
+        status = np.concatenate([status[split], status[split]])
+        side = np.concatenate([side[split], side[split]])
+        todo = np.flatnonzero((status == 0).any(axis=0))
     return True
 
 
@@ -458,6 +518,35 @@ def _start_top(blocks: list[LimitRows], dof: int, lam_unit: float) -> float:
     return 2.0 * max(ends) if ends else 2.0
 
 
+@dataclass(frozen=True, eq=False)
+class DampedRows:
+    """The values of the rows of a damped problem at a λ (``Rows.damped``).
+
+    Attributes
+    ----------
+    series : DampedSeries
+    blocks : list of LimitRows
+        The undamped model's blocks, in the order of the rows.
+    enclosed : bool
+        Whether the λ refinement finished: every end of every set to :data:`LAM_RTOL`, a
+        limit certainly broken on the top cell.
+    """
+
+    series: DampedSeries
+    blocks: list[LimitRows]
+    enclosed: bool
+
+    def values(self, lam: float) -> np.ndarray:
+        """Every row's value at λ, (R,) in the order of the rows."""
+        damped = self.series.values(lam)
+        parts = []
+        for blk in self.blocks:
+            name = by_kind(blk.kind).name
+            value = damped[name] if name in DAMPED else polyval(blk.coeffs, lam)
+            parts.append(value.ravel())
+        return np.concatenate(parts)
+
+
 def damped_rows(
     blocks: list[LimitRows],
     robot: ElasticRobot,
@@ -465,15 +554,15 @@ def damped_rows(
     times: np.ndarray,
     lam_unit: float,
     lam_rtol: float = LAM_RTOL,
-) -> tuple[Rows, bool]:
+) -> Rows:
     """The rows of the limit blocks of the damped model with their certified sets (see the
-    module text), and whether the refinement finished (every end to ``lam_rtol``, a broken
-    limit on the top cell). ``blocks`` are the undamped model's: their coefficients stay in
-    the rows (the damped values are not polynomials; their λ⁰ terms, the static values, are
-    the same)."""
+    module text); ``Rows.damped`` says whether the refinement finished (every end to
+    ``lam_rtol``, a broken limit on the top cell) and gives the rows' values. ``blocks`` are
+    the undamped model's: their coefficients stay in the rows (the damped values are not
+    polynomials; their λ⁰ terms, the static values, are the same)."""
     stacked = stacked_rows(blocks)
-    table = _Table(blocks, stacked[1], stacked[2], stacked[5], robot.dof)
     series = damped_series(robot, sample_derivatives(trajectory, times), times)
+    table = _table(blocks, series, robot.dof)
     top = _start_top(blocks, robot.dof, lam_unit)
     cells = _Cells([], [], [], [])
     edges = np.linspace(0.0, top, _START_CELLS + 1)
@@ -485,4 +574,4 @@ def damped_rows(
         top *= 2.0
         done = _refine(table, series, edges[:-1], edges[1:], lam_rtol, cells)
     done = done and _top_broken(table, cells)
-    return Rows(*stacked, _row_sets(table, cells, top)), done
+    return Rows(*stacked, _row_sets(table, cells, top), damped=DampedRows(series, blocks, done))

@@ -155,6 +155,7 @@ def _joint_table(job) -> str:
         ("Fq [N·m·s/rad]", [f"{x:g}" for x in r.link_friction]),
         ("Fθ [N·m·s/rad]", [f"{x:g}" for x in r.motor_friction]),
         *_coulomb_columns(r),
+        *([("D [N·m·s/rad]", [f"{x:g}" for x in r.damping])] if np.any(r.damping) else []),
         *_limit_columns(job),
     ]
     lines = ["| " + " | ".join(h for h, _ in cols) + " |", "|" + "---|" * len(cols)]

@@ -415,7 +415,6 @@ def solve_at(
     polynomials of the first when they are solved already (see
     :func:`dynscale.uncertainty.robust_rows`; the first is then not counted in
     ``vertices``)."""
-    damped = None
     if vertices:
         rows, poly = robust_rows(vertices, trajectory, lims, times, model, known)
     else:
@@ -424,18 +423,18 @@ def solve_at(
         if has_coulomb(robot):
             rows = coulomb_rows(blocks, poly, robot, times, trajectory.duration)
         elif has_damping(robot) and model == "elastic":  # the rigid model has no damper
-            rows, damped = damped_rows(blocks, robot, trajectory, times, trajectory.duration)
+            rows = damped_rows(blocks, robot, trajectory, times, trajectory.duration)
         else:
             rows = solved_rows(blocks, trajectory.duration)
     res = _result(model, trajectory.duration, times, poly, lims, rows, robot.joint_names, vertices)
     count = max(1, len(vertices) - (known is not None))
     res = replace(res, robot=robot, trajectory=trajectory, vertices=count)
-    if damped is not None:
-        res = replace(res, certificate=Certificate(message=_damped_text(damped)))
+    if rows.damped is not None:
+        res = replace(res, certificate=Certificate(message=damped_text(rows.damped.enclosed)))
     return res
 
 
-def _damped_text(done: bool) -> str:
+def damped_text(done: bool) -> str:
     """The certificate's words for the damped model's sets at the samples."""
     if not done:
         return (

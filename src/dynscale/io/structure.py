@@ -65,6 +65,7 @@ ELASTIC_KEYS = (
     "datasheet",
     "link_coulomb",
     "motor_coulomb",
+    "damping",
 )
 #: Fields of [elasticity.datasheet]: a harmonic drive's stiffness segments.
 DATASHEET_KEYS = ("K1", "K2", "K3", "T1", "T2")

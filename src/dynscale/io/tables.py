@@ -189,6 +189,8 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
         key: numbers(f"elasticity.{key}", elastic.get(key, 0.0))
         for key in ("link_coulomb", "motor_coulomb")
     }
+    # the damper beside the spring (dynscale.damping), N·m·s/rad
+    coulomb["damping"] = numbers("elasticity.damping", elastic.get("damping", 0.0))
     if model is None:
         with renamed_fields(ROBOT_FIELDS, error=JobFileError):
             robot = planar_2r(

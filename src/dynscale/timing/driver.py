@@ -52,6 +52,7 @@ from .._problem import check_problem
 from .._progress import reporter
 from .._rows import local_maxima
 from ..coulomb import has_coulomb
+from ..damping import has_damping
 from ..errors import InputError, InputTypeError
 from ..limits import Limit
 from ..model import ElasticRobot
@@ -311,6 +312,12 @@ def optimize_timing(
     spline space (``start = "toppra"``; see :class:`TimingOptions` for why it is not the
     default).
     """
+    if isinstance(robot, ElasticRobot) and has_damping(robot):
+        raise InputError(
+            "damping: expected 0 (no damper) for optimize, which does not model visco-elastic "
+            "joints yet; scale and verify do",
+            field="damping",
+        )
     import casadi  # noqa: F401  (fail early and clearly when the extra is missing)
 
     t_start = time.perf_counter()
