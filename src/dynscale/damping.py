@@ -397,10 +397,20 @@ def _row_enclosures(
     table: _Table, series: DampedSeries, a: np.ndarray, b: np.ndarray, rows: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Enclosures (lo, hi) of the ``rows`` on the cells [a, b], (C, len(rows))."""
-    r_lo, r_hi = series.rho(a, b)
     sample, joint, beta = table.sample[rows], table.joint[rows], table.beta[rows]
+    # ρ of the rows' joints up to their last sample only (few rows are left deep down)
+    joints, column = np.unique(joint, return_inverse=True)
+    last = int(sample.max(initial=0))
+    r_lo, r_hi = _recurrence(
+        np.ascontiguousarray(series.start[:last, joints]),
+        np.ascontiguousarray(series.change[:last, joints]),
+        series.gaps[:last],
+        series.ratio[joints],
+        a,
+        b,
+    )
     p_lo, p_hi = enclose(table.poly[rows], a, b)
-    lo, hi = r_lo[:, sample, joint], r_hi[:, sample, joint]
+    lo, hi = r_lo[:, sample, column], r_hi[:, sample, column]
     lo3, hi3 = (a**3)[:, None], (b**3)[:, None]
     cands = [beta * x * y for x in (lo3, hi3) for y in (lo, hi)]
     t_lo, t_hi = np.minimum.reduce(cands), np.maximum.reduce(cands)

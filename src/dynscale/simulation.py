@@ -7,7 +7,9 @@ full elastic model (4n states x = (q, θ, q̇, θ̇))::
     M(q) q̈ + c(q, q̇) + Fq q̇ + g(q) = K (θ − q)
     J θ̈ + Fθ θ̇ + K (θ − q) = u
 
-(a nonlinear spring, θ − q = φ(τ), carries τ = φ⁻¹(θ − q) instead of K (θ − q))
+(a nonlinear spring, θ − q = φ(τ), carries τ = φ⁻¹(θ − q) instead of K (θ − q); a damper D
+beside the spring adds D (θ̇ − q̇) to the joint's torque, and the feed-forward, θ and θ̇ are
+then the damped model's of :mod:`dynscale.damping`, from its initial state)
 or of the rigid model (2n states), (M + J) q̈ + c + (Fq + Fθ) q̇ + g = u, from the initial
 state matched to the trajectory (θ(0) = q(0) + K⁻¹ τ_L(0), θ̇(0) = q̇(0) + K⁻¹ τ̇_L(0)). If
 the inverse dynamics is right the links follow the scaled path up to the integration error.
@@ -67,6 +69,7 @@ from ._problem import sample_derivatives, sampled_polynomials
 from ._progress import Reporter, Throttle, reporter
 from .compliance import spring_torque
 from .coulomb import breakaway_signs, check_reversals, has_coulomb
+from .damping import damped_values, has_damping
 from .errors import InputError, InputTypeError
 from .model import ElasticRobot
 from .polynomials import MODELS, LambdaPolynomials, Model, at_rest, link_coulomb_term, polyval
@@ -255,9 +258,15 @@ class _FeedForward:
     t: np.ndarray  # (S,) original times
     derivs: np.ndarray  # (5, S, n) unscaled derivatives
     poly: LambdaPolynomials
+    # visco-elastic joints (dynscale.damping): θ − q, θ̇, u at λ on the grid and between its
+    # points (computed on the grid with its midpoints: one filter input for both)
+    damped: dict[str, np.ndarray] | None = None
+    damped_mid: dict[str, np.ndarray] | None = None
 
     @property
     def torque(self) -> np.ndarray:
+        if self.damped is not None:
+            return self.damped["torque"]
         return polyval(self.poly.torque, self.lam)
 
 
@@ -277,6 +286,17 @@ def feedforward(
     poly = sampled_polynomials(robot, trajectory, t, cast(Model, model))
     check_reversals(robot, poly, t)
     ff = _FeedForward(lam, t, derivs, poly)
+    if model == "elastic" and has_damping(robot):
+        both = np.sort(np.concatenate([t, 0.5 * (t[:-1] + t[1:])]))
+        values = damped_values(robot, trajectory, both, lam)
+        ff = _FeedForward(
+            lam,
+            t,
+            derivs,
+            poly,
+            {k: v[::2] for k, v in values.items()},
+            {k: v[1::2] for k, v in values.items()},
+        )
     with np.errstate(over="ignore", invalid="ignore"):
         finite = all(
             np.isfinite(polyval(c, lam)).all()
@@ -635,16 +655,25 @@ def run(
     times = ff.t / lam
     q_d = ff.derivs[0]
     dq_d = lam * ff.derivs[1]
-    theta_d = q_d + polyval(ff.poly.deflection, lam)
-    dtheta_d = polyval(ff.poly.motor_velocity, lam)
+    if ff.damped is None:
+        theta_d = q_d + polyval(ff.poly.deflection, lam)
+        dtheta_d = polyval(ff.poly.motor_velocity, lam)
+    else:  # the damped filter's state, from its initial state (dynscale.damping)
+        theta_d = q_d + ff.damped["deflection"]
+        dtheta_d = ff.damped["motor_velocity"]
     coulomb = _Coulomb(robot, ff, times, dq_d, dtheta_d, pieces) if has_coulomb(robot) else None
     # the spline holds the torque without Coulomb friction, whose steps it could not follow
-    spline = _Piecewise(times, _free_torque(robot, ff.poly, lam), pieces)
+    free = _free_torque(robot, ff.poly, lam) if ff.damped is None else ff.damped["torque"]
+    spline = _Piecewise(times, free, pieces)
     u = ff.torque if coulomb is None else coulomb.torque(spline(times), times)
     if coulomb is not None and not rigid:  # the spring preloaded at rest, to the break-away
         theta_d = theta_d + coulomb.preload
     interp_err = 0.0
-    if check_interpolation:
+    if check_interpolation and ff.damped_mid is not None:
+        mid = 0.5 * (ff.t[:-1] + ff.t[1:])
+        err = np.abs(spline(mid / lam) - ff.damped_mid["torque"])
+        interp_err = float(np.max(err, initial=0.0))
+    elif check_interpolation:
         mid = 0.5 * (ff.t[:-1] + ff.t[1:])
         for first in range(0, mid.size, _CHUNK):  # a chunk at a time: only the error is kept
             t_mid = mid[first : first + _CHUNK]
@@ -671,7 +700,7 @@ def run(
 
     pmodel = _plant_model(plant)
     data = pmodel.createData()
-    k, jm = plant.stiffness, plant.rotor_inertia
+    k, jm, damper = plant.stiffness, plant.rotor_inertia, plant.damping
     fq, ft = plant.link_friction, plant.motor_friction
     linear = plant.compliance_degree == 1
     cq, ct = plant.link_coulomb, plant.motor_coulomb
@@ -698,6 +727,8 @@ def run(
             q, th, v, w = x[:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n :]
             # the spring torque of the deflection: K δ, or φ⁻¹(δ) for a nonlinear spring
             spring = k * (th - q) if linear else spring_torque(plant.compliance, th - q)
+            if damper.any():  # the damper beside the spring: the joint carries both
+                spring = spring + damper * (w - v)
             link = fq * v + cq * np.tanh(v / COULOMB_WIDTH)
             acc = pin.aba(pmodel, data, q, v, spring - link)
             drive = motor_torque(scaled_time, th, w) - ft * w - ct * np.tanh(w / COULOMB_WIDTH)

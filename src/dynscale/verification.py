@@ -36,10 +36,12 @@ import numpy as np
 from ._checks import choice, joint_text, positive_scalar, renamed_keyword
 from ._problem import check_problem
 from .coulomb import coulomb_values, has_coulomb
+from .damping import check_damping, has_damping
 from .errors import InputError
 from .limits import limit_ratio
 from .model import ElasticRobot
 from .polynomials import polyval
+from .quantities import by_kind
 from .simulation import METHODS, Simulation, check_samples, check_steps, feedforward, run
 from .trajectory import Trajectory
 
@@ -455,6 +457,8 @@ def verify(
     (True, 0.665)
     """
     model, lims = check_problem(robot, trajectory, limits, model)
+    if has_damping(robot):
+        check_damping(lims)
     lam = positive_scalar("lam", lam)
     samples = check_samples(samples)
     rtol = positive_scalar("rtol", rtol)
@@ -479,6 +483,9 @@ def verify(
                     if has_coulomb(robot)
                     else polyval(rows.coeffs, lam)
                 )
+            name = by_kind(rows.kind).name
+            if ff.damped is not None and name in ff.damped:  # visco-elastic joints
+                values = ff.damped[name]
             if not np.isfinite(values).all():
                 raise InputError(
                     f"lam: expected a λ at which the scaled motion is finite, got {lam:g}: "

@@ -1,0 +1,231 @@
+"""Visco-elastic joints (issue 22, item 3): the damped model's values and feasible sets against
+a numerically integrated filter (tests/oracles/damped.py), the laws D → 0 (elastic) and
+K → ∞ (rigid), the soundness of the interval enclosures, the simulation of the damped plant
+at λ_max, the job file and the refusals."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import dynscale as ds
+from dynscale._problem import sample_derivatives
+from dynscale.damping import DAMPED, damped_series, damped_values
+from dynscale.errors import InputError
+from dynscale.paper import paper_case
+from oracles import damped as oracle
+
+EXAMPLE = Path(__file__).parent.parent / "examples" / "case1_damped.toml"
+
+
+def damped_case(name: str, ratio: float, stiffness: float = 100.0):
+    """Paper case ``name`` with joint dampers D = ratio · K (ratio in s)."""
+    case = paper_case(name)
+    robot = case.robot.with_parameters(stiffness=[stiffness, stiffness])
+    robot = dataclasses.replace(robot, damping=np.array([ratio * stiffness] * 2))
+    return case, robot
+
+
+def test_values_equal_integrated_filter():
+    # Case II (gravity) with D/K = 0.1 s, at a λ inside Λ: every damped quantity as the
+    # Radau integration of K δ + D δ̇ = τ_L (relative 1e-8; the input is interpolated
+    # differently in both: quintic Hermite pieces between the samples vs a fine spline)
+    case, robot = damped_case("II", 0.1)
+    times = np.linspace(0.0, 1.0, 51)
+    lam = 0.42
+    got = damped_values(robot, case.trajectory, times, lam)
+    want = oracle.damped_values(robot, case.trajectory, times, lam)
+    for name in DAMPED:
+        scale = np.max(np.abs(want[name]))
+        assert np.max(np.abs(got[name] - want[name])) <= 1e-8 * scale, name
+
+
+@pytest.mark.parametrize(
+    ("name", "ratio"), [("I", 0.1), pytest.param("II", 0.5, marks=pytest.mark.slow)]
+)
+def test_ends_against_oracle(name, ratio):
+    # each finite end of Λ: the oracle's margin changes sign across it (λ ∓ 1e-5 relative)
+    case, robot = damped_case(name, ratio)
+    result = ds.scale(robot, case.trajectory, case.limits, samples=51)
+    assert result.certificate.message.startswith("damped joints: limits imposed at the samples")
+    ends = result.feasible.finite_ends
+    assert ends.size >= 1
+    for end in ends:
+        inside = result.feasible.contains(np.array([end * (1 - 1e-5)]))[0]
+        below = oracle.margin(
+            robot, case.trajectory, result.times, end * (1 - 1e-5), case.limits.upper
+        )
+        above = oracle.margin(
+            robot, case.trajectory, result.times, end * (1 + 1e-5), case.limits.upper
+        )
+        assert (below > 0) == bool(inside) and (above > 0) != bool(inside), (end, below, above)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["I", "II", "III"])
+@pytest.mark.parametrize("ratio", [0.0, 0.01, 0.1, 0.5])
+def test_sets_against_oracle_scan(name, ratio):
+    # a dense λ scan of the integrated damped model (D from 0 to 0.5 K·s) decides every λ
+    # the oracle is sure of (|margin| > 1e-6) as Λ does
+    case, robot = damped_case(name, max(ratio, 1e-9))
+    result = ds.scale(robot, case.trajectory, case.limits, samples=51)
+    top = 1.3 * result.feasible.sup if np.isfinite(result.feasible.sup) else 50.0
+    lams = np.linspace(0.02 * top, top, 40)
+    margins = [
+        oracle.margin(robot, case.trajectory, result.times, x, case.limits.upper) for x in lams
+    ]
+    sure = np.abs(margins) > 1e-6
+    assert sure.sum() >= 0.9 * lams.size
+    got = result.feasible.contains(lams[sure])
+    assert np.array_equal(got, np.array(margins)[sure] > 0), result.feasible
+
+
+@pytest.mark.parametrize("name", ["I", "II", "III"])
+def test_small_damping_gives_elastic_sets(name):
+    # D → 0: D/K = 1e-9 s gives the elastic Λ, every end to 1e-6 relative (III: an island
+    # too, whose ends move first order in D: by 1.3e-6 at D/K = 1e-7 s)
+    case, robot = damped_case(name, 1e-9)
+    damped = ds.scale(robot, case.trajectory, case.limits, samples=51)
+    elastic = ds.scale(case.robot, case.trajectory, case.limits, samples=51)
+    assert len(damped.feasible) == len(elastic.feasible)
+    np.testing.assert_allclose(damped.feasible.lo, elastic.feasible.lo, rtol=1e-6, atol=0)
+    np.testing.assert_allclose(damped.feasible.hi, elastic.feasible.hi, rtol=1e-6)
+    assert [e.describe() for e in damped.ends] == [e.describe() for e in elastic.ends]
+
+
+def test_stiff_damped_joint_gives_rigid_sets():
+    # K → ∞ with D/K → 0: K = 1e8 N·m/rad and D = 1e4 N·m·s/rad give the rigid Λ (1e-5)
+    case, robot = damped_case("II", 1e-4, stiffness=1e8)
+    damped = ds.scale(robot, case.trajectory, case.limits, samples=51)
+    rigid = ds.scale(case.robot, case.trajectory, case.limits, samples=51, model="rigid")
+    np.testing.assert_allclose(damped.feasible.lo, rigid.feasible.lo, rtol=1e-5)
+    np.testing.assert_allclose(damped.feasible.hi, rigid.feasible.hi, rtol=1e-5)
+
+
+def test_zero_damping_is_the_elastic_path_bit_for_bit():
+    case = paper_case("III")
+    zero = dataclasses.replace(case.robot, damping=np.zeros(2))
+    a = ds.scale(case.robot, case.trajectory, case.limits, samples=51)
+    b = ds.scale(zero, case.trajectory, case.limits, samples=51)
+    assert b.rows.damped is None
+    assert np.array_equal(a.feasible.lo, b.feasible.lo)
+    assert np.array_equal(a.feasible.hi, b.feasible.hi)
+    assert np.array_equal(a.rows.coeffs, b.rows.coeffs)
+
+
+def test_damped_rigid_model_unchanged():
+    # the rigid model (K → ∞) has no deflection for the damper to act on
+    case, robot = damped_case("I", 0.1)
+    a = ds.scale(case.robot, case.trajectory, case.limits, samples=51, model="rigid")
+    b = ds.scale(robot, case.trajectory, case.limits, samples=51, model="rigid")
+    assert np.array_equal(a.feasible.hi, b.feasible.hi)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    ratio=st.floats(1e-4, 0.5),
+    a=st.floats(0.0, 3.0),
+    width=st.floats(1e-6, 1.0),
+    where=st.floats(0.0, 1.0),
+)
+def test_enclosures_hold_the_values(ratio, a, width, where):
+    # soundness of the certificate: on any λ-cell the interval enclosure of every damped
+    # quantity holds its exact value at any λ of the cell
+    case, robot = damped_case("II", ratio)
+    times = np.linspace(0.0, 1.0, 21)
+    series = damped_series(robot, sample_derivatives(case.trajectory, times), times)
+    lam = a + where * width
+    values = series.values(lam)
+    cell_a, cell_b = np.array([a]), np.array([a + width])
+    for name in DAMPED:
+        lo, hi = series.enclose(name, cell_a, cell_b)
+        assert np.all(lo[0] <= values[name]) and np.all(values[name] <= hi[0]), name
+
+
+def test_simulation_at_lambda_max_within_limits():
+    # the damped plant (pinocchio's forward dynamics with the damper beside the spring),
+    # driven by the damped feed-forward at λ_max, tracks the path and meets every limit
+    case, robot = damped_case("I", 0.1)
+    result = ds.scale(robot, case.trajectory, case.limits, samples=201)
+    check = ds.verify(robot, case.trajectory, case.limits, result.lambda_max, samples=2001)
+    assert check.simulation.tracking_error < 1e-8
+    assert check.max_ratio <= 1.0 + 1e-4  # between the 201 samples the torque peaks a bit
+    # the elastic feed-forward on the damped plant does not track: the damper matters
+    sim = ds.simulate(case.robot, case.trajectory, result.lambda_max, samples=2001, plant=robot)
+    assert sim.tracking_error > 1e-4
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "ratio"), [("II", 0.5), ("III", 0.1)])
+def test_simulation_at_lambda_max_slow(name, ratio):
+    case, robot = damped_case(name, ratio)
+    result = ds.scale(robot, case.trajectory, case.limits, samples=201)
+    check = ds.verify(robot, case.trajectory, case.limits, result.lambda_max, samples=4001)
+    assert check.simulation.tracking_error < 1e-8
+    assert check.max_ratio <= 1.0 + 1e-4
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        ({"compliance": [0.01, 1e-5, 0.0]}, "damping"),
+        ({"motor_coulomb": 1.0}, "damping"),
+    ],
+)
+def test_refused_drive_combinations(change, field):
+    case = paper_case("I")
+    kwargs = {"stiffness": None if "compliance" in change else 100.0, "rotor_inertia": 0.05}
+    with pytest.raises(InputError, match=r"^damping: expected 0") as e:
+        ds.ElasticRobot.from_model(case.robot.model, damping=1.0, **kwargs, **change)
+    assert e.value.field == field
+
+
+def test_refused_limits_and_box():
+    case, robot = damped_case("I", 0.1)
+    with pytest.raises(InputError, match=r"^limits: expected limits of kinds") as e:
+        ds.scale(robot, case.trajectory, [ds.TorqueSpeed(90.0, 1.0)], samples=11)
+    assert e.value.field == "torque_speed"
+    box = ds.Uncertainty(stiffness=(0.9, 1.1))
+    with pytest.raises(InputError, match=r"^uncertainty: expected no parameter box") as e:
+        ds.scale(robot, case.trajectory, case.limits, samples=11, uncertainty=box)
+    from dynscale.timing import optimize_timing
+
+    with pytest.raises(InputError, match=r"^damping: expected 0 .* for optimize"):
+        optimize_timing(robot, case.trajectory, case.limits)
+
+
+def test_negative_damping_refused_in_job_file(tmp_path):
+    text = EXAMPLE.read_text().replace("damping = 10.0", "damping = [10.0, -1.0]")
+    job = tmp_path / "bad.toml"
+    job.write_text(text)
+    run = subprocess.run(
+        [sys.executable, "-m", "dynscale.cli", "scale", str(job), "--samples", "11"],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 2
+    assert "elasticity.damping: expected 2 non-negative values, got [10, -1]" in run.stderr
+
+
+def test_example_job_from_the_cli():
+    # the example job as a subprocess: the damped λ_max of scale() and its end
+    run = subprocess.run(
+        [sys.executable, "-m", "dynscale.cli", "scale", str(EXAMPLE), "--samples", "51", "--json"],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)["cases"]["case1_damped"]
+    _, robot = damped_case("I", 0.1)
+    case = paper_case("I")
+    want = ds.scale(robot, case.trajectory, case.limits, samples=51).lambda_max
+    assert out["elastic"]["lambda_max"] == pytest.approx(want, rel=1e-12)
+    assert out["elastic"]["lambda_max"] == pytest.approx(2.35982, abs=1e-5)
