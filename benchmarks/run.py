@@ -28,6 +28,8 @@ and its baseline measured in the same run, on the same data. Rows:
   and 100,000 points, against a baseline reading of the same file (``benchmarks/bench_io.py``);
 * ``drives``: :func:`dynscale.scale` of the Panda with Coulomb friction against the same
   robot without it (``benchmarks/bench_drives.py``);
+* ``visco``: :func:`dynscale.scale` of the Panda with joint dampers against the same robot
+  with elastic joints (``benchmarks/bench_visco.py``);
 * ``robust``: robust ``scale`` and ``scale_certified`` of the Panda over a box of 32 vertex
   models against the nominal ones, in the same run (``benchmarks/bench_robust.py``);
 * ``planner``: the ten planner cases of issue 18 (printed on stderr, not timed): Λ per model
@@ -35,7 +37,7 @@ and its baseline measured in the same run, on the same data. Rows:
 
 Options: ``--quick`` (fewer repeats, growth up to 10,000 samples), ``--markdown PATH`` (also
 write the table and the machine to PATH), ``--only GROUP`` (run only that group of rows:
-jets, feasible, growth, memory, cli, io, compile, robust, drives, optimize, sweep or
+jets, feasible, growth, memory, cli, io, compile, robust, drives, visco, optimize, sweep or
 planner;
 repeatable).
 """
@@ -440,6 +442,7 @@ GROUPS = (
     "compile",
     "robust",
     "drives",
+    "visco",
     "optimize",
     "sweep",
     "planner",
@@ -531,6 +534,10 @@ def main(argv: list[str] | None = None) -> int:
         from bench_drives import bench_drives
 
         rows += bench_drives(3 if args.quick else 5)
+    if "visco" in wanted:
+        from bench_visco import bench_visco  # issue 22 item 3: the damper's cost in scale
+
+        rows += bench_visco(3 if args.quick else 5)
     if "optimize" in wanted:
         rows += optimize_rows()
     if "sweep" in wanted:

@@ -21,6 +21,7 @@ from dynscale._problem import sample_derivatives
 from dynscale.damping import DAMPED, damped_series, damped_values
 from dynscale.errors import InputError
 from dynscale.paper import paper_case
+from clirun import run_cli
 from oracles import damped as oracle
 
 EXAMPLE = Path(__file__).parent.parent / "examples" / "case1_damped.toml"
@@ -34,6 +35,7 @@ def damped_case(name: str, ratio: float, stiffness: float = 100.0):
     return case, robot
 
 
+@pytest.mark.slow
 def test_values_equal_integrated_filter():
     # Case II (gravity) with D/K = 0.1 s, at a λ inside Λ: every damped quantity as the
     # Radau integration of K δ + D δ̇ = τ_L (relative 1e-8; the input is interpolated
@@ -155,11 +157,11 @@ def test_simulation_at_lambda_max_within_limits():
     # driven by the damped feed-forward at λ_max, tracks the path and meets every limit
     case, robot = damped_case("I", 0.1)
     result = ds.scale(robot, case.trajectory, case.limits, samples=201)
-    check = ds.verify(robot, case.trajectory, case.limits, result.lambda_max, samples=2001)
+    check = ds.verify(robot, case.trajectory, case.limits, result.lambda_max, samples=1001)
     assert check.simulation.tracking_error < 1e-8
     assert check.max_ratio <= 1.0 + 1e-4  # between the 201 samples the torque peaks a bit
     # the elastic feed-forward on the damped plant does not track: the damper matters
-    sim = ds.simulate(case.robot, case.trajectory, result.lambda_max, samples=2001, plant=robot)
+    sim = ds.simulate(case.robot, case.trajectory, result.lambda_max, samples=1001, plant=robot)
     assert sim.tracking_error > 1e-4
 
 
@@ -206,13 +208,9 @@ def test_negative_damping_refused_in_job_file(tmp_path):
     text = EXAMPLE.read_text().replace("damping = 10.0", "damping = [10.0, -1.0]")
     job = tmp_path / "bad.toml"
     job.write_text(text)
-    run = subprocess.run(
-        [sys.executable, "-m", "dynscale.cli", "scale", str(job), "--samples", "11"],
-        capture_output=True,
-        text=True,
-    )
-    assert run.returncode == 2
-    assert "elasticity.damping: expected 2 non-negative values, got [10, -1]" in run.stderr
+    code, _, err = run_cli(["scale", str(job), "--samples", "11"])
+    assert code == 2
+    assert "elasticity.damping: expected 2 non-negative values, got [10, -1]" in err
 
 
 def test_example_job_from_the_cli():

@@ -50,7 +50,7 @@ interval arithmetic: each polynomial term c_h λʰ is monotone for λ ≥ 0, e^{
 increasing in λ, and the recurrence of ρ is run on intervals (its factor is in [0, 1], so
 the enclosures do not blow up). A row is certainly met on a cell when its enclosure lies
 within its bounds, certainly broken when it lies outside; a cell where some joint is
-neither is halved, down to a width of ``lam_rtol`` relative. No interval or island of Λ is
+neither is cut into 4, down to a width of ``lam_rtol`` relative. No interval or island of Λ is
 missed: a λ counts as feasible only when its cell is certainly met, and every end lies in a
 cell of relative width at most ``lam_rtol`` (the undecided cells, left out: Λ is given from
 inside). The enclosures are padded by 1e-13 of their terms' magnitudes for the round-off of
@@ -101,6 +101,7 @@ LAM_RTOL = 1e-9
 _WIDTH = 5  # λ-coefficients of the damped quantities' polynomial parts (degree 4)
 _PAD = 1e-13  # round-off padding of an enclosure, relative to its terms' magnitudes
 _START_CELLS = 32
+_SPLIT = 4  # parts an open cell is cut into
 _DOUBLINGS = 30
 _MAX_CELLS = 200_000
 
@@ -219,7 +220,8 @@ class DampedSeries:
 
     def rho(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Enclosures (lo, hi) of ρ at every sample on the λ-cells [a, b], (C, S, n)."""
-        return _recurrence(self.start, self.change, self.gaps, self.ratio, a, b)
+        need = np.ones((a.size, self.ratio.size), dtype=np.bool_)
+        return _recurrence(self.start, self.change, self.gaps, self.ratio, a, b, need)
 
     def enclose(self, name: str, a: np.ndarray, b: np.ndarray, rho=None):
         """Enclosures (lo, hi) of a damped quantity on the λ-cells [a, b], (C, S, n)."""
@@ -299,49 +301,48 @@ def enclose(coeffs: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarra
 
 
 @njit
-def _enclose_one(c, x, y):  # pragma: no cover - compiled
-    """Enclosure (lo, hi) of Σ_h c[h] λʰ on [x, y], x ≥ 0, padded (see :func:`enclose`)."""
-    lo = 0.0
-    hi = 0.0
-    size = 0.0
-    px = 1.0
-    py = 1.0
-    for h in range(c.size):
-        u, v = c[h] * px, c[h] * py
-        lo += min(u, v)
-        hi += max(u, v)
-        size += max(abs(u), abs(v))
-        px *= x
-        py *= y
-    return lo - 1e-13 * size, hi + 1e-13 * size
-
-
-@njit
-def _decay_at(gap, ratio, lam):  # pragma: no cover - compiled
-    """e^{−h / ε}, ε = λ D / K (0 where ε is 0)."""
-    eps = lam * ratio
-    return np.exp(-gap / eps) if eps > 0.0 else 0.0
-
-
-@njit
-def _recurrence(start, change, gaps, ratio, a, b):  # pragma: no cover - compiled
+def _recurrence(start, change, gaps, ratio, a, b, need):  # pragma: no cover - compiled
     """ρ_{k+1} = E_k ρ_k + G_k + (1 − E_k) B_k on the cells [a, b] in intervals, ρ_0 = 0:
-    B (``start``) and G (``change``) enclosed term by term, E_k ∈ [E(a), E(b)] ⊂ [0, 1]
-    (increasing in λ); returns (lo, hi) of shape (C, S, n)."""
-    pieces, dof = start.shape[0], start.shape[1]
+    B (``start``) and G (``change``) enclosed term by term (each c_h λʰ monotone for λ ≥ 0,
+    padded by 1e-13 of the terms for round-off), E_k ∈ [E(a), E(b)] ⊂ [0, 1] (increasing
+    in λ); returns (lo, hi) of shape (C, S, n), 0 where ``need`` (C, n) is False."""
+    pieces, dof, width = start.shape
     cells = a.size
     lo = np.zeros((cells, pieces + 1, dof))
     hi = np.zeros((cells, pieces + 1, dof))
+    pa = np.ones(width)
+    pb = np.ones(width)
     for c in range(cells):
+        for h in range(1, width):
+            pa[h] = pa[h - 1] * a[c]
+            pb[h] = pb[h - 1] * b[c]
         for j in range(dof):
+            if not need[c, j]:
+                continue
             x = 0.0
             y = 0.0
+            gap = -1.0
+            ea = eb = 0.0
             for k in range(pieces):
-                ea = _decay_at(gaps[k], ratio[j], a[c])
-                eb = _decay_at(gaps[k], ratio[j], b[c])
+                if gaps[k] != gap:  # a uniform grid: one exponential per cell and joint
+                    gap = gaps[k]
+                    ea = np.exp(-gap / (a[c] * ratio[j])) if a[c] * ratio[j] > 0.0 else 0.0
+                    eb = np.exp(-gap / (b[c] * ratio[j])) if b[c] * ratio[j] > 0.0 else 0.0
+                ba = bb = ga = gb = size_b = size_g = 0.0
+                for h in range(width):
+                    u, v = start[k, j, h] * pa[h], start[k, j, h] * pb[h]
+                    ba += min(u, v)
+                    bb += max(u, v)
+                    size_b += max(abs(u), abs(v))
+                    u, v = change[k, j, h] * pa[h], change[k, j, h] * pb[h]
+                    ga += min(u, v)
+                    gb += max(u, v)
+                    size_g += max(abs(u), abs(v))
+                ba -= 1e-13 * size_b
+                bb += 1e-13 * size_b
+                ga -= 1e-13 * size_g
+                gb += 1e-13 * size_g
                 fa, fb = 1.0 - eb, 1.0 - ea  # 1 − E ∈ [fa, fb], ≥ 0
-                ba, bb = _enclose_one(start[k, j], a[c], b[c])
-                ga, gb = _enclose_one(change[k, j], a[c], b[c])
                 x = x * (ea if x >= 0.0 else eb) + ga + ba * (fa if ba >= 0.0 else fb)
                 y = y * (eb if y >= 0.0 else ea) + gb + bb * (fb if bb >= 0.0 else fa)
                 lo[c, k + 1, j] = x
@@ -394,9 +395,15 @@ def _table(blocks: list[LimitRows], series: DampedSeries, dof: int) -> _Table:
 
 
 def _row_enclosures(
-    table: _Table, series: DampedSeries, a: np.ndarray, b: np.ndarray, rows: np.ndarray
+    table: _Table,
+    series: DampedSeries,
+    a: np.ndarray,
+    b: np.ndarray,
+    rows: np.ndarray,
+    need: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Enclosures (lo, hi) of the ``rows`` on the cells [a, b], (C, len(rows))."""
+    """Enclosures (lo, hi) of the ``rows`` on the cells [a, b], (C, len(rows)); ρ only of the
+    joints ``need`` (C, n) marks on each cell (the other rows' values there are not used)."""
     sample, joint, beta = table.sample[rows], table.joint[rows], table.beta[rows]
     # ρ of the rows' joints up to their last sample only (few rows are left deep down)
     joints, column = np.unique(joint, return_inverse=True)
@@ -408,6 +415,7 @@ def _row_enclosures(
         series.ratio[joints],
         a,
         b,
+        np.ascontiguousarray(need[:, joints]),
     )
     p_lo, p_hi = enclose(table.poly[rows], a, b)
     lo, hi = r_lo[:, sample, column], r_hi[:, sample, column]
@@ -441,17 +449,22 @@ def _classify(
     return status, side
 
 
-def _joint_open(table: _Table, status: np.ndarray) -> np.ndarray:
-    """Cells (C,) on which some joint is neither certainly met nor certainly broken."""
-    onehot = np.zeros((table.joint.size, table.dof))
-    onehot[np.arange(table.joint.size), table.joint] = 1.0
-    broken = ((status == -1).astype(float) @ onehot) > 0
-    unknown = ((status == 0).astype(float) @ onehot) > 0
-    return np.any(unknown & ~broken, axis=1)
+def _joint_flags(table: _Table, status: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per cell and joint (C, n): some row broken, some row undecided."""
+    order = np.argsort(table.joint, kind="stable")
+    first = np.searchsorted(table.joint[order], np.arange(table.dof))
+    broken = np.zeros((status.shape[0], table.dof), dtype=bool)
+    unknown = np.zeros_like(broken)
+    used = np.flatnonzero(first < order.size)  # joints with rows
+    if used.size:
+        by_joint = status[:, order]
+        broken[:, used] = np.logical_or.reduceat(by_joint == -1, first[used], axis=1)
+        unknown[:, used] = np.logical_or.reduceat(by_joint == 0, first[used], axis=1)
+    return broken, unknown
 
 
 def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
-    """Decide the cells [a, b], halving the open ones; False when the cell budget ran out.
+    """Decide the cells [a, b], cutting the open ones; False when the cell budget ran out.
 
     A row certainly met or broken on a cell is so on its halves: only the rows undecided on
     some halved cell are enclosed again. A cell at 0 is halved down to a width of
@@ -461,11 +474,18 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
     status = np.zeros((a.size, every.size), dtype=np.int8)
     side = np.zeros((a.size, every.size), dtype=np.int8)
     todo = every
+    need = np.ones((a.size, table.dof), dtype=bool)
     while a.size:
         count += a.size
-        lo, hi = _row_enclosures(table, series, a, b, todo)
-        status[:, todo], side[:, todo] = _classify(table, lo, hi, todo)
-        split = _joint_open(table, status) & (b - a > lam_rtol * np.maximum(b, floor))
+        lo, hi = _row_enclosures(table, series, a, b, todo, need)
+        fresh, old_side = _classify(table, lo, hi, todo)
+        # a joint not needed on a cell keeps its rows' parent status there
+        keep_old = ~need[:, table.joint[todo]]
+        status[:, todo] = np.where(keep_old, status[:, todo], fresh)
+        side[:, todo] = np.where(keep_old, side[:, todo], old_side)
+        broken, unknown = _joint_flags(table, status)
+        open_joint = unknown & ~broken
+        split = open_joint.any(axis=1) & (b - a > lam_rtol * np.maximum(b, floor))
         keep = ~split
         cells.a.append(a[keep])
         cells.b.append(b[keep])
@@ -473,10 +493,14 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
         cells.side.append(side[keep])
         if count > _MAX_CELLS:
             return False
-        mid = 0.5 * (a[split] + b[split])
-        a, b = np.concatenate([a[split], mid]), np.concatenate([mid, b[split]])
-        status = np.concatenate([status[split], status[split]])
-        side = np.concatenate([side[split], side[split]])
+        # each open cell into _SPLIT equal parts (fewer passes than halving, same cells)
+        frac = np.arange(_SPLIT + 1) / _SPLIT
+        edges = a[split, None] + (b[split] - a[split])[:, None] * frac
+        a, b = edges[:, :-1].ravel(), edges[:, 1:].ravel()
+        b[_SPLIT - 1 :: _SPLIT] = edges[:, -1]  # the old ends exactly
+        status = np.repeat(status[split], _SPLIT, axis=0)
+        side = np.repeat(side[split], _SPLIT, axis=0)
+        need = np.repeat(open_joint[split], _SPLIT, axis=0)
         todo = np.flatnonzero((status == 0).any(axis=0))
     return True
 
