@@ -17,11 +17,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import dynscale as ds
+from clirun import run_cli
 from dynscale._problem import sample_derivatives
 from dynscale.damping import DAMPED, damped_series, damped_values
 from dynscale.errors import InputError
 from dynscale.paper import paper_case
-from clirun import run_cli
 from oracles import damped as oracle
 
 EXAMPLE = Path(__file__).parent.parent / "examples" / "case1_damped.toml"
