@@ -389,9 +389,13 @@ def _certify(
         times = np.union1d(times, given)
     history: list[tuple[int, tuple[float, ...]]] = []
     previous = None
+    largest, dense_times, why = 0.0, times, "refinement stopped before the ends settled"
     for iteration in range(1, _MAX_PASSES + 1):
         result = solve_at(robot, trajectory, lims, times, model, vertices)
         history.append((times.size, tuple(result.feasible.finite_ends.tolist())))
+        if result.rows.damped is not None and not result.rows.damped.enclosed:
+            why = _NOT_ENCLOSED  # finer grids fare worse (dynscale.damping)
+            break
         # refining around the samples that set the ends halves the local spacing each pass:
         # an end that moves by less than rtol in one pass has settled
         # every set shown is certified: Λ and each Λ(joint)
@@ -399,6 +403,9 @@ def _certify(
         settled = no_ends or (previous is not None and _same_all(result, previous, rtol))
         dense_times = densify(times, DENSITY)
         dense = solve_at(robot, trajectory, lims, dense_times, model, vertices)
+        if dense.rows.damped is not None and not dense.rows.damped.enclosed:
+            why = _NOT_ENCLOSED
+            break
         probe_sets = _probe_sets(result, dense)
         largest, worst, peaks = _check_dense(dense, robot.dof, probe_sets)
         say(
@@ -432,9 +439,16 @@ def _certify(
         dense_times.size,
         iteration,
         tuple(history),
-        "refinement stopped before the ends settled",
+        why,
     )
     return replace(result, certificate=cert)
+
+
+_NOT_ENCLOSED = (
+    "refinement stopped: the damped sets could not be enclosed in λ on the grid (its spacing "
+    "far below the filter's time constant λ D / K, where the pieces' higher derivatives are "
+    "round-off)"
+)
 
 
 def _certified(result, rtol, excess, dense_size, iteration, history) -> ScalingResult:

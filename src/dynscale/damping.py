@@ -103,7 +103,7 @@ _PAD = 1e-13  # round-off padding of an enclosure, relative to its terms' magnit
 _START_CELLS = 32
 _SPLIT = 4  # parts an open cell is cut into
 _DOUBLINGS = 30
-_MAX_CELLS = 200_000
+_MAX_CELLS = 50_000
 
 
 def has_damping(robot: ElasticRobot) -> bool:
@@ -209,6 +209,8 @@ class DampedSeries:
         Sample spacing h_k, s.
     ratio : ndarray, shape (n,)
         D / K, s.
+    noise : ndarray, shape (S - 1, n, 5)
+        Non-negative λ-coefficients of a bound of the tails' round-off.
     """
 
     polys: dict[str, np.ndarray]
@@ -217,11 +219,13 @@ class DampedSeries:
     change: np.ndarray
     gaps: np.ndarray
     ratio: np.ndarray
+    noise: np.ndarray
 
     def rho(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Enclosures (lo, hi) of ρ at every sample on the λ-cells [a, b], (C, S, n)."""
         need = np.ones((a.size, self.ratio.size), dtype=np.bool_)
-        return _recurrence(self.start, self.change, self.gaps, self.ratio, a, b, need)
+        args = (self.start, self.change, self.noise, self.gaps, self.ratio)
+        return _recurrence(*args, a, b, need)
 
     def enclose(self, name: str, a: np.ndarray, b: np.ndarray, rho=None):
         """Enclosures (lo, hi) of a damped quantity on the λ-cells [a, b], (C, S, n)."""
@@ -268,7 +272,24 @@ def damped_series(robot: ElasticRobot, derivs: np.ndarray, times: np.ndarray) ->
     polys = {"deflection": deflection, "motor_velocity": velocity, "torque": torque}
     start = _tail(d[3:6, :, :-1], ratio, kinv)
     change = _tail(d[6:9, :, :-1] - d[3:6, :, :-1], ratio, kinv)
-    return DampedSeries(polys, beta, start, change, gaps, ratio)
+    return DampedSeries(polys, beta, start, change, gaps, ratio, _noise(w, gaps, ratio, kinv))
+
+
+def _noise(w: np.ndarray, gaps: np.ndarray, ratio: np.ndarray, kinv: np.ndarray) -> np.ndarray:
+    """A bound of the round-off of the tails (both ``start`` and ``change``), (S − 1, n, 5)
+    non-negative λ-coefficients: the pieces' third to fifth derivatives are differences of
+    the samples' values divided by h³ to h⁵, so their round-off grows like (ε / h)^m
+    against the deflection; on a grid much finer than the filter's time constant the
+    enclosures widen with it (and the refinement stops: Λ from inside, not certified)."""
+    h = gaps[None, :, None]
+    size = (
+        np.abs(w[0, :, 1:])
+        + np.abs(w[0, :, :-1])
+        + (np.abs(w[1, :, :-1]) + np.abs(w[1, :, 1:])) * h
+        + (np.abs(w[2, :, :-1]) + np.abs(w[2, :, 1:])) * h * h
+    )
+    bound = np.stack([64.0 * np.finfo(float).eps * size / h**m for m in (3, 4, 5)])
+    return np.abs(_tail(bound, ratio, kinv))
 
 
 def damped_values(
@@ -301,11 +322,12 @@ def enclose(coeffs: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarra
 
 
 @njit
-def _recurrence(start, change, gaps, ratio, a, b, need):  # pragma: no cover - compiled
+def _recurrence(start, change, noise, gaps, ratio, a, b, need):  # pragma: no cover
     """ρ_{k+1} = E_k ρ_k + G_k + (1 − E_k) B_k on the cells [a, b] in intervals, ρ_0 = 0:
     B (``start``) and G (``change``) enclosed term by term (each c_h λʰ monotone for λ ≥ 0,
     padded by 1e-13 of the terms for round-off), E_k ∈ [E(a), E(b)] ⊂ [0, 1] (increasing
-    in λ); returns (lo, hi) of shape (C, S, n), 0 where ``need`` (C, n) is False."""
+    in λ), both widened by their round-off bound ``noise``; returns (lo, hi) of shape
+    (C, S, n), 0 where ``need`` (C, n) is False."""
     pieces, dof, width = start.shape
     cells = a.size
     lo = np.zeros((cells, pieces + 1, dof))
@@ -328,8 +350,9 @@ def _recurrence(start, change, gaps, ratio, a, b, need):  # pragma: no cover - c
                     gap = gaps[k]
                     ea = np.exp(-gap / (a[c] * ratio[j])) if a[c] * ratio[j] > 0.0 else 0.0
                     eb = np.exp(-gap / (b[c] * ratio[j])) if b[c] * ratio[j] > 0.0 else 0.0
-                ba = bb = ga = gb = size_b = size_g = 0.0
+                ba = bb = ga = gb = size_b = size_g = nz = 0.0
                 for h in range(width):
+                    nz += noise[k, j, h] * pb[h]  # non-negative: largest at b
                     u, v = start[k, j, h] * pa[h], start[k, j, h] * pb[h]
                     ba += min(u, v)
                     bb += max(u, v)
@@ -338,10 +361,10 @@ def _recurrence(start, change, gaps, ratio, a, b, need):  # pragma: no cover - c
                     ga += min(u, v)
                     gb += max(u, v)
                     size_g += max(abs(u), abs(v))
-                ba -= 1e-13 * size_b
-                bb += 1e-13 * size_b
-                ga -= 1e-13 * size_g
-                gb += 1e-13 * size_g
+                ba -= 1e-13 * size_b + nz
+                bb += 1e-13 * size_b + nz
+                ga -= 1e-13 * size_g + nz
+                gb += 1e-13 * size_g + nz
                 fa, fb = 1.0 - eb, 1.0 - ea  # 1 − E ∈ [fa, fb], ≥ 0
                 x = x * (ea if x >= 0.0 else eb) + ga + ba * (fa if ba >= 0.0 else fb)
                 y = y * (eb if y >= 0.0 else ea) + gb + bb * (fb if bb >= 0.0 else fa)
@@ -411,6 +434,7 @@ def _row_enclosures(
     r_lo, r_hi = _recurrence(
         np.ascontiguousarray(series.start[:last, joints]),
         np.ascontiguousarray(series.change[:last, joints]),
+        np.ascontiguousarray(series.noise[:last, joints]),
         series.gaps[:last],
         series.ratio[joints],
         a,
