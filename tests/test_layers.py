@@ -45,6 +45,7 @@ LAYERS: tuple[tuple[str, frozenset[str]], ...] = tuple(
                 "_problem",
                 "_rows",
                 "coulomb",
+                "damping",
                 "uncertainty",
                 "scaling",
                 "certify",
