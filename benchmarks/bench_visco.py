@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -20,20 +19,13 @@ TARGET = 10.0  # at most this many times the elastic scaling (issue 22's bound)
 TIME_CONSTANT = 0.005  # D / K, s
 
 
-def _median(call, repeats: int) -> float:
-    call()  # warm-up: compiled kernels loaded
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        call()
-        times.append(time.perf_counter() - start)
-    return sorted(times)[len(times) // 2]
-
-
 def measure(repeats: int = 5, sizes: tuple[int, ...] = (201, 1000)) -> dict:
     """{samples: (seconds with dampers, seconds without, λ_max damped, λ_max elastic)}."""
     import dynscale
     from dynscale.jobs import load_job
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from run import median_time  # warm-up runs first: compiled kernels loaded
 
     job = load_job(ROOT / "examples" / "panda.toml")
     plain = job.robot
@@ -44,7 +36,7 @@ def measure(repeats: int = 5, sizes: tuple[int, ...] = (201, 1000)) -> dict:
         def run(robot, n=samples):
             return dynscale.scale(robot, job.trajectory, job.limits, samples=n)
 
-        timed = [_median(lambda r=robot: run(r), repeats) for robot in (damped, plain)]
+        timed = [median_time(lambda r=robot: run(r), repeats) for robot in (damped, plain)]
         out[samples] = (*timed, run(damped).lambda_max, run(plain).lambda_max)
     return out
 

@@ -608,7 +608,7 @@ def test_error_unknown_fields():
     assert _error(_base(elasticity={"stifness": 1, "rotor_inertia": 1})) == (
         "elasticity.stifness: unknown field (did you mean 'stiffness'?); expected one of "
         "stiffness, rotor_inertia, link_friction, motor_friction, compliance, datasheet, "
-        "link_coulomb, motor_coulomb"
+        "link_coulomb, motor_coulomb, damping"
     )
     assert _error({**_base(), "sample": 3}).startswith(
         "sample: unknown field (did you mean 'samples'?)"

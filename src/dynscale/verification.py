@@ -483,9 +483,8 @@ def verify(
                     if has_coulomb(robot)
                     else polyval(rows.coeffs, lam)
                 )
-            name = by_kind(rows.kind).name
-            if ff.damped is not None and name in ff.damped:  # visco-elastic joints
-                values = ff.damped[name]
+            if ff.damped is not None:  # visco-elastic joints (no torque_speed: refused)
+                values = ff.damped.get(by_kind(rows.kind).name, values)
             if not np.isfinite(values).all():
                 raise InputError(
                     f"lam: expected a λ at which the scaled motion is finite, got {lam:g}: "
