@@ -48,6 +48,8 @@ def test_values_equal_integrated_filter():
     for name in DAMPED:
         scale = np.max(np.abs(want[name]))
         assert np.max(np.abs(got[name] - want[name])) <= 1e-8 * scale, name
+    result = ds.scale(robot, case.trajectory, case.limits, samples=times)
+    np.testing.assert_allclose(result.scaled_torque(lam), want["torque"], rtol=0, atol=1e-8 * 9)
 
 
 @pytest.mark.parametrize(

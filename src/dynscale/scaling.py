@@ -14,7 +14,7 @@ from ._checks import joint_text
 from ._problem import check_problem, sample_times, sampled_polynomials
 from ._rows import Rows, solved_rows
 from .coulomb import coulomb_rows, has_coulomb
-from .damping import LAM_RTOL, check_damping, damped_rows, has_damping
+from .damping import LAM_RTOL, check_damping, damped_rows, damped_values, has_damping
 from .errors import InputError, InputTypeError
 from .feasible import RowSets, intersect_bounds, intersect_rows
 from .intervals import IntervalSet, format_inward
@@ -236,7 +236,8 @@ class ScalingResult:
         """Motor torque of the motion scaled by λ at the samples, shape (S, n), N·m.
 
         With Coulomb friction, its kinetic value (0 where the joint is at rest, the middle of
-        the static friction's range [−Fc, Fc]).
+        the static friction's range [−Fc, Fc]); with dampers, the damped model's
+        (:mod:`dynscale.damping`).
 
         Raises
         ------
@@ -244,6 +245,10 @@ class ScalingResult:
             If ``lam`` is not a finite number > 0 (InputTypeError if not a number).
         """
         lam = _check_lam(lam)
+        robot, trajectory = self.robot, self.trajectory
+        if robot is not None and trajectory is not None and self.model == "elastic":
+            if has_damping(robot):  # visco-elastic joints: the damped filter's torque
+                return damped_values(robot, trajectory, self.times, lam)["torque"]
         torque = polyval(self.polynomials.torque, lam)
         if self.robot is not None and np.any(self.robot.motor_coulomb):
             torque = torque + motor_coulomb_torque(self.polynomials, self.robot, lam)
