@@ -54,8 +54,13 @@ neither is cut into 4, down to a width of ``lam_rtol`` relative. No interval or 
 missed: a λ counts as feasible only when its cell is certainly met, and every end lies in a
 cell of relative width at most ``lam_rtol`` (the undecided cells, left out: Λ is given from
 inside). The enclosures are padded by 1e-13 of their terms' magnitudes for the round-off of
-the sums. λ_top starts at twice the largest finite end of the undamped model's sets and is
-doubled until some limit is certainly broken on the top cell (at most 30 times).
+the sums, and the pieces' third to fifth derivatives (differences of the samples' values over
+h³ to h⁵) by a bound of their round-off, 64 ε_mach of those values over h^m: on a grid much
+finer than the filter's time constant λ D / K this widens the enclosures until the
+refinement stops within its budget of 50,000 cells, and the result says so (Λ from inside,
+not enclosed to ``lam_rtol``; certified scaling then stops, not certified). λ_top starts
+at twice the largest finite end of the undamped model's sets and is doubled until some limit
+is certainly broken on the top cell (at most 30 times).
 
 Supported: linear springs, viscous friction, every limit kind but torque_speed, the elastic
 model (the rigid model has no spring, and no damper: its results do not change). Nonlinear
@@ -490,8 +495,8 @@ def _joint_flags(table: _Table, status: np.ndarray) -> tuple[np.ndarray, np.ndar
 def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
     """Decide the cells [a, b], cutting the open ones; False when the cell budget ran out.
 
-    A row certainly met or broken on a cell is so on its halves: only the rows undecided on
-    some halved cell are enclosed again. A cell at 0 is halved down to a width of
+    A row certainly met or broken on a cell is so on its parts: only the rows undecided on
+    some cut cell are enclosed again. A cell at 0 is cut down to a width of
     ``lam_rtol`` of the first cells' top."""
     count, floor = 0, lam_rtol * float(b.max(initial=0.0))
     every = np.arange(table.joint.size)
