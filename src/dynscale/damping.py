@@ -57,7 +57,7 @@ inside). The enclosures are padded by 1e-13 of their terms' magnitudes for the r
 the sums, and the pieces' third to fifth derivatives (differences of the samples' values over
 h³ to h⁵) by a bound of their round-off, 64 ε_mach of those values over h^m: on a grid much
 finer than the filter's time constant λ D / K this widens the enclosures until the
-refinement stops within its budget of 50,000 cells, and the result says so (Λ from inside,
+refinement stops within its budget of 20,000 cells, and the result says so (Λ from inside,
 not enclosed to ``lam_rtol``; certified scaling then stops, not certified). λ_top starts
 at twice the largest finite end of the undamped model's sets and is doubled until some limit
 is certainly broken on the top cell (at most 30 times).
@@ -108,7 +108,7 @@ _PAD = 1e-13  # round-off padding of an enclosure, relative to its terms' magnit
 _START_CELLS = 32
 _SPLIT = 4  # parts an open cell is cut into
 _DOUBLINGS = 30
-_MAX_CELLS = 50_000
+_MAX_CELLS = 20_000
 
 
 def has_damping(robot: ElasticRobot) -> bool:
@@ -530,7 +530,7 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
         status = np.repeat(status[split], _SPLIT, axis=0)
         side = np.repeat(side[split], _SPLIT, axis=0)
         need = np.repeat(open_joint[split], _SPLIT, axis=0)
-        todo = np.flatnonzero((status == 0).any(axis=0))
+        todo = np.flatnonzero(((status == 0) & need[:, table.joint]).any(axis=0))
     return True
 
 
