@@ -493,7 +493,8 @@ def _joint_flags(table: _Table, status: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 
 def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
-    """Decide the cells [a, b], cutting the open ones; False when the cell budget ran out.
+    """Decide the cells [a, b], cutting the open ones; False when the cell budget ran out
+    or some cell's enclosures stopped narrowing before it reached ``lam_rtol``.
 
     A row certainly met or broken on a cell is so on its parts: only the rows undecided on
     some cut cell are enclosed again. A cell at 0 is cut down to a width of
@@ -504,10 +505,13 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
     side = np.zeros((a.size, every.size), dtype=np.int8)
     todo = every
     need = np.ones((a.size, table.dof), dtype=bool)
+    parent = np.full(a.size, np.inf)  # widest enclosure of an undecided row on the parent
+    finished = True
     while a.size:
         count += a.size
         lo, hi = _row_enclosures(table, series, a, b, todo, need)
         fresh, old_side = _classify(table, lo, hi, todo)
+        width = np.max(np.where(fresh == 0, hi - lo, 0.0), axis=1, initial=0.0)
         # a joint not needed on a cell keeps its rows' parent status there
         keep_old = ~need[:, table.joint[todo]]
         status[:, todo] = np.where(keep_old, status[:, todo], fresh)
@@ -515,6 +519,12 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
         broken, unknown = _joint_flags(table, status)
         open_joint = unknown & ~broken
         split = open_joint.any(axis=1) & (b - a > lam_rtol * np.maximum(b, floor))
+        # an enclosure that no longer narrows when its cell is cut is at its round-off
+        # floor (the tails' padding; looked for on cells below 1e-6 relative): further cuts
+        # cannot decide, the cell stays open
+        stalled = split & (width > 0.9 * parent) & (b - a < 1e-6 * b)
+        finished = finished and not stalled.any()
+        split &= ~stalled
         keep = ~split
         cells.a.append(a[keep])
         cells.b.append(b[keep])
@@ -530,8 +540,9 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
         status = np.repeat(status[split], _SPLIT, axis=0)
         side = np.repeat(side[split], _SPLIT, axis=0)
         need = np.repeat(open_joint[split], _SPLIT, axis=0)
+        parent = np.repeat(width[split], _SPLIT)
         todo = np.flatnonzero(((status == 0) & need[:, table.joint]).any(axis=0))
-    return True
+    return finished
 
 
 def _top_broken(table: _Table, cells: _Cells) -> bool:
