@@ -75,11 +75,12 @@ def test_ends_against_oracle(name, ratio):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["I", "II", "III"])
-@pytest.mark.parametrize("ratio", [0.0, 0.01, 0.1, 0.5])
+@pytest.mark.parametrize("ratio", [0.01, 0.1, 0.5])
 def test_sets_against_oracle_scan(name, ratio):
-    # a dense λ scan of the integrated damped model (D from 0 to 0.5 K·s) decides every λ
+    # a dense λ scan of the integrated damped model (D from 0.01 to 0.5 K·s; D → 0 is the
+    # law test below: the oracle's δ̇ = (τ_L − K δ) / D is round-off there) decides every λ
     # the oracle is sure of (|margin| > 1e-6) as Λ does
-    case, robot = damped_case(name, max(ratio, 1e-9))
+    case, robot = damped_case(name, ratio)
     result = ds.scale(robot, case.trajectory, case.limits, samples=51)
     top = 1.3 * result.feasible.sup if np.isfinite(result.feasible.sup) else 50.0
     lams = np.linspace(0.02 * top, top, 40)
