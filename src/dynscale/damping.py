@@ -56,9 +56,10 @@ cell of relative width at most ``lam_rtol`` (the undecided cells, left out: Λ i
 inside). The enclosures are padded by 1e-13 of their terms' magnitudes for the round-off of
 the sums, and the pieces' third to fifth derivatives (differences of the samples' values over
 h³ to h⁵) by a bound of their round-off, 64 ε_mach of those values over h^m: on a grid much
-finer than the filter's time constant λ D / K this widens the enclosures until the
-refinement stops within its budget of 20,000 cells, and the result says so (Λ from inside,
-not enclosed to ``lam_rtol``; certified scaling then stops, not certified). λ_top starts
+finer than the filter's time constant λ D / K this widens the enclosures: a cell (below 1e-6
+relative) whose enclosures stop narrowing when cut is left open, as is every cell once the
+budget of 20,000 cells is spent, and the result says so (Λ from inside, not enclosed to
+``lam_rtol``; certified scaling then stops, not certified). λ_top starts
 at twice the largest finite end of the undamped model's sets and is doubled until some limit
 is certainly broken on the top cell (at most 30 times).
 
