@@ -14,6 +14,7 @@ from ._checks import joint_text
 from ._problem import check_problem, sample_times, sampled_polynomials
 from ._rows import Rows, solved_rows
 from .coulomb import coulomb_rows, has_coulomb
+from .damping import LAM_RTOL, check_damping, damped_rows, damped_values, has_damping
 from .errors import InputError, InputTypeError
 from .feasible import RowSets, intersect_bounds, intersect_rows
 from .intervals import IntervalSet, format_inward
@@ -235,7 +236,8 @@ class ScalingResult:
         """Motor torque of the motion scaled by λ at the samples, shape (S, n), N·m.
 
         With Coulomb friction, its kinetic value (0 where the joint is at rest, the middle of
-        the static friction's range [−Fc, Fc]).
+        the static friction's range [−Fc, Fc]); with dampers, the damped model's
+        (:mod:`dynscale.damping`).
 
         Raises
         ------
@@ -243,6 +245,10 @@ class ScalingResult:
             If ``lam`` is not a finite number > 0 (InputTypeError if not a number).
         """
         lam = _check_lam(lam)
+        robot, trajectory = self.robot, self.trajectory
+        if robot is not None and trajectory is not None and self.model == "elastic":
+            if has_damping(robot):  # visco-elastic joints: the damped filter's torque
+                return damped_values(robot, trajectory, self.times, lam)["torque"]
         torque = polyval(self.polynomials.torque, lam)
         if self.robot is not None and np.any(self.robot.motor_coulomb):
             torque = torque + motor_coulomb_torque(self.polynomials, self.robot, lam)
@@ -375,6 +381,8 @@ def scale(
     2.5365
     """
     model, lims = check_problem(robot, trajectory, limits, model)
+    if has_damping(robot):
+        check_damping(lims, uncertainty)
     box = None if uncertainty is None else check_uncertainty(uncertainty, robot)
     times = sample_times(samples, trajectory.duration, robot.dof)
     nominal = solve_at(robot, trajectory, lims, times, model)
@@ -419,11 +427,29 @@ def solve_at(
         blocks = limit_blocks(lims, poly, times, trajectory.duration)
         if has_coulomb(robot):
             rows = coulomb_rows(blocks, poly, robot, times, trajectory.duration)
+        elif has_damping(robot) and model == "elastic":  # the rigid model has no damper
+            rows = damped_rows(blocks, robot, trajectory, times, trajectory.duration)
         else:
             rows = solved_rows(blocks, trajectory.duration)
     res = _result(model, trajectory.duration, times, poly, lims, rows, robot.joint_names, vertices)
     count = max(1, len(vertices) - (known is not None))
-    return replace(res, robot=robot, trajectory=trajectory, vertices=count)
+    res = replace(res, robot=robot, trajectory=trajectory, vertices=count)
+    if rows.damped is not None:
+        res = replace(res, certificate=Certificate(message=damped_text(rows.damped.enclosed)))
+    return res
+
+
+def damped_text(done: bool) -> str:
+    """The certificate's words for the damped model's sets at the samples."""
+    if not done:
+        return (
+            "damped joints: limits imposed at the samples; the λ refinement stopped before "
+            "every end was enclosed (cell budget or search window): Λ is given from inside"
+        )
+    return (
+        f"damped joints: limits imposed at the samples, Λ enclosed in λ by interval "
+        f"arithmetic (every end to {LAM_RTOL:g} relative, from inside)"
+    )
 
 
 def limit_blocks(

@@ -1,0 +1,652 @@
+"""Visco-elastic joints: a damper D in parallel with the spring K, and its certified Λ.
+
+The drive model (per joint, D ≥ 0 the damping, δ = θ − q the deflection)::
+
+    M(q) q̈ + c(q, q̇) + Fq q̇ + g(q) = τ_L = K δ + D δ̇
+    J θ̈ + Fθ θ̇ + τ_L = u
+
+The link equation fixes τ_L(t) from the path as before; the joint is now a first-order
+filter of it, δ̇ = (τ_L − K δ) / D, of time constant D / K.
+
+Structure under uniform scaling
+-------------------------------
+In the original time s (t = s / λ) the input is τ_L(λ, s) = g + λ Fq q' + λ² τ, and the
+filter reads ε δ' + δ = τ_L / K with ε = λ D / K: its time constant meets the slowed input,
+so δ is not a polynomial in λ. On the sample grid τ_L is taken as the quintic Hermite
+interpolant of its value and first two s-derivatives at the samples (the jets give them; C²,
+exact to O(h⁶)), and for that piecewise-polynomial input δ is exact. On a piece with input
+w(σ) (σ = s − s_k ∈ [0, h_k]) the particular solution is the polynomial
+P(σ) = Σ_m (−ε)^m w⁽ᵐ⁾(σ) / K, and δ = P + r e^{−σ/ε}. Because w is C², the transient r
+changes at a knot only by the jumps of w''', w⁽⁴⁾, w⁽⁵⁾: with ρ = r / ε³,
+
+    ρ_{k+1} = ρ_k e^{−h_k/ε} + Σ_{m=3..5} (−1)^m ε^{m−3} [w⁽ᵐ⁾]_{k+1} / K
+
+and at sample k: δ = P_k + ε³ ρ_k, δ' = P'_k − ε² ρ_k, δ'' = P''_k + ε ρ_k. So each damped
+quantity is a polynomial in λ (degree 7) plus β λ³ ρ_k(λ), β per joint:
+
+    θ − q = P(λ) + (D/K)³ λ³ ρ
+    θ̇ = λ (q' + P'(λ)) − (D/K)² λ³ ρ
+    u = τ_L + J λ² (q'' + P''(λ)) + Fθ λ (q' + P'(λ)) + (J D/K − Fθ (D/K)²) λ³ ρ
+
+Nothing is divided by ε: D → 0 is the elastic model (ρ's terms vanish, P → τ_L / K), K → ∞
+the rigid one (P → 0). The transmission torque is the joint's whole torque τ_L = Kδ + Dδ̇,
+a polynomial in λ as before.
+
+*Initial condition.* The filter starts in the steady state of the second-order Taylor
+polynomial of its input at the start: δ(0) = (τ_L − ε τ_L' + ε² τ_L'') / K at s = 0 (exact
+jets, no interpolated derivative), i.e. ρ_0 = Σ_{m=3..5} (−1)^{m+1} ε^{m−3} w⁽ᵐ⁾(0) / K. Then
+δ''(0) = τ_L''(0) / K: the motor starts with the elastic model's acceleration, and
+θ̇(0) = q̇ + (τ_L' − ε τ_L'') / K. At a rest start whose τ_L has no derivatives that is the
+static equilibrium δ = τ_L / K = g / K. A start in motion (or a rest start with a jerk, where
+the elastic model too has the motor moving at t = 0, θ̇ = q̇ + τ̇_L / K) is taken the same way:
+it keeps the damped model continuous with the elastic one as D → 0. The held rest start
+(δ = τ_L / K, δ̇ = 0 with a jerk) is not built: it needs a motor torque ∝ 1 / D at t = 0 and
+has no D → 0 limit. The simulation starts from this state.
+
+Certified Λ
+-----------
+The λ axis (0, λ_top] is cut into cells; on a cell [a, b] every quantity is enclosed by
+interval arithmetic: each polynomial term c_h λʰ is monotone for λ ≥ 0, e^{−h/ε} is
+increasing in λ, and the recurrence of ρ is run on intervals (its factor is in [0, 1], so
+the enclosures do not blow up). A row is certainly met on a cell when its enclosure lies
+within its bounds, certainly broken when it lies outside; a cell where some joint is
+neither is cut into 4, down to a width of ``lam_rtol`` relative. No interval or island of Λ is
+missed: a λ counts as feasible only when its cell is certainly met, and every end lies in a
+cell of relative width at most ``lam_rtol`` (the undecided cells, left out: Λ is given from
+inside). The enclosures are padded by 1e-13 of their terms' magnitudes for the round-off of
+the sums, and the pieces' third to fifth derivatives (differences of the samples' values over
+h³ to h⁵) by a bound of their round-off, 64 ε_mach of those values over h^m: on a grid much
+finer than the filter's time constant λ D / K this widens the enclosures: a cell (below 1e-6
+relative) whose enclosures stop narrowing when cut is left open, as is every cell once the
+budget of 20,000 cells is spent, and the result says so (Λ from inside, not enclosed to
+``lam_rtol``; certified scaling then stops, not certified). λ_top starts
+at twice the largest finite end of the undamped model's sets and is doubled until some limit
+is certainly broken on the top cell (at most 30 times).
+
+Supported: linear springs, viscous friction, every limit kind but torque_speed, the elastic
+model (the rigid model has no spring, and no damper: its results do not change). Nonlinear
+springs, Coulomb friction, parameter boxes, torque-speed limits and ``optimize`` are refused
+with damping. With D = 0 (the default) this module is never called: every result is bit for
+bit that of the elastic model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._numba import njit
+from ._problem import sample_derivatives
+from ._rows import Rows, solved_rows, stacked_rows
+from .errors import InputError
+from .feasible import LOWER, NO_BOUND, UPPER, RowSets, intersect_rows
+from .jets import dynamics_jets
+from .limits import Limit, LimitRows
+from .model import ElasticRobot
+from .polynomials import polyval, without_roundoff
+from .quantities import by_kind
+from .trajectory import Trajectory
+
+__all__ = [
+    "DAMPED",
+    "LAM_RTOL",
+    "DampedRows",
+    "DampedSeries",
+    "check_damping",
+    "damped_rows",
+    "damped_series",
+    "damped_values",
+    "has_damping",
+]
+
+#: The quantities the damper changes (the others stay polynomials in λ).
+DAMPED = ("deflection", "motor_velocity", "torque")
+#: Relative width of the λ-cells at which the refinement stops: the ends' tolerance.
+LAM_RTOL = 1e-9
+_WIDTH = 5  # λ-coefficients of the damped quantities' polynomial parts (degree 4)
+_PAD = 1e-13  # round-off padding of an enclosure, relative to its terms' magnitudes
+_START_CELLS = 32
+_SPLIT = 4  # parts an open cell is cut into
+_DOUBLINGS = 30
+_MAX_CELLS = 20_000
+
+
+def has_damping(robot: ElasticRobot) -> bool:
+    """Whether any joint of the robot has a damper."""
+    return bool(np.any(robot.damping))
+
+
+def check_damping(limits: tuple[Limit, ...], uncertainty: object = None) -> None:
+    """Refuse what the damped model does not support (the robot's own drive models are
+    checked by :class:`~dynscale.model.ElasticRobot`).
+
+    Raises
+    ------
+    InputError
+        For a torque_speed limit or a parameter box, naming the field.
+    """
+    for lim in limits:
+        if lim.kind not in (*DAMPED, *_PLAIN):
+            raise InputError(
+                f"limits: expected limits of kinds {', '.join((*DAMPED, *_PLAIN))} with "
+                f"damping, got {lim.kind} (its bound moves with θ̇, not built for the damper)",
+                field=lim.kind,
+            )
+    if uncertainty is not None:
+        raise InputError(
+            "uncertainty: expected no parameter box with damping (the damped sets are not "
+            "multi-affine in the parameters), got one",
+            field="uncertainty",
+        )
+
+
+_PLAIN = ("transmission_torque", "velocity", "acceleration", "jerk")
+
+
+# -- the filter's input and the damped quantities' structure ----------------------------
+
+
+def _input(robot: ElasticRobot, derivs: np.ndarray) -> np.ndarray:
+    """W (3, 3, S, n): the λʰ-coefficient (axis 1) of the m-th s-derivative (axis 0) of τ_L."""
+    jets = without_roundoff(robot, derivs, dynamics_jets(robot, derivs))
+    tau, grav, fq = jets.inertial, jets.gravity, robot.link_friction
+    return np.stack([np.stack([grav[m], fq * derivs[1 + m], tau[m]]) for m in range(3)])
+
+
+def _hermite(w: np.ndarray, gaps: np.ndarray) -> np.ndarray:
+    """Derivatives d_m = w⁽ᵐ⁾ at the start of each piece, m = 0..5, and their values e_m at its
+    end, m = 3..5, of the C² quintic through value, slope and curvature at the samples.
+
+    ``w`` (3, H, S, n) as from :func:`_input`; returns (9, H, S, n): d0..d5 then e3..e5,
+    with the last sample a piece of zero higher derivatives (its jump ends the recurrence).
+    """
+    h = gaps[None, :, None]
+    w0, w1, w2 = w[0, :, :-1], w[1, :, :-1], w[2, :, :-1]
+    a = w[0, :, 1:] - (w0 + w1 * h + 0.5 * w2 * h * h)
+    b = (w[1, :, 1:] - (w1 + w2 * h)) * h
+    c = (w[2, :, 1:] - w2) * h * h
+    x3, x4, x5 = 10 * a - 4 * b + 0.5 * c, -15 * a + 7 * b - c, 6 * a - 3 * b + 0.5 * c
+    c3, c4, c5 = x3 / h**3, x4 / h**4, x5 / h**5
+    out = np.zeros((9, *w.shape[1:]))
+    out[:3] = w
+    out[3, :, :-1], out[4, :, :-1], out[5, :, :-1] = 6 * c3, 24 * c4, 120 * c5
+    out[6, :, :-1] = 6 * c3 + 24 * c4 * h + 60 * c5 * h * h
+    out[7, :, :-1] = 24 * c4 + 120 * c5 * h
+    out[8, :, :-1] = 120 * c5
+    return out
+
+
+def _taylor(w: np.ndarray, ratio: np.ndarray, first: int, shift: int) -> np.ndarray:
+    """Σ_{m=first..2} (−ratio λ)^(m−first) w_m(λ) λ^shift as (S, n, _WIDTH) coefficients."""
+    out = np.zeros((*w.shape[2:], _WIDTH))
+    for m in range(first, 3):
+        for h in range(3):
+            out[..., m - first + h + shift] += (-ratio) ** (m - first) * w[m, h]
+    return out
+
+
+def _tail(d: np.ndarray, ratio: np.ndarray, kinv: np.ndarray) -> np.ndarray:
+    """Σ_{m=3..5} (−1)^m (ratio λ)^(m−3) d_m(λ) / K as (..., n, 5) coefficients, ``d`` the
+    (3, 3, ..., n) derivatives of orders 3..5 by λ-power."""
+    out = np.zeros((*d.shape[2:], 5))
+    for m in range(3):
+        for h in range(3):
+            out[..., m + h] += (-1.0) ** (m + 3) * ratio**m * kinv * d[m, h]
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class DampedSeries:
+    """The damped quantities at the samples, each ``poly(λ) + beta λ³ ρ(λ)``, with
+    ρ_{k+1} = E_k ρ_k + (A_k − B_k)(λ) + (1 − E_k) B_k(λ), ρ_0 = 0, E_k = e^{−h_k / ε}
+    (module text; the change A_k − B_k is formed in the coefficients, exactly).
+
+    Attributes
+    ----------
+    polys : dict of str to ndarray, shape (S, n, 5)
+        λ-coefficients of the polynomial part of "deflection", "motor_velocity", "torque".
+    beta : dict of str to ndarray, shape (n,)
+        Weight of λ³ ρ in each.
+    start, change : ndarray, shape (S - 1, n, 5)
+        λ-coefficients of B_k and A_k − B_k, A_k and B_k the tails
+        Σ_{m≥3} (−1)^m ε^{m−3} w⁽ᵐ⁾ / K of each piece's input at its end and its start.
+    gaps : ndarray, shape (S - 1,)
+        Sample spacing h_k, s.
+    ratio : ndarray, shape (n,)
+        D / K, s.
+    noise : ndarray, shape (S - 1, n, 5)
+        Non-negative λ-coefficients of a bound of the tails' round-off.
+    """
+
+    polys: dict[str, np.ndarray]
+    beta: dict[str, np.ndarray]
+    start: np.ndarray
+    change: np.ndarray
+    gaps: np.ndarray
+    ratio: np.ndarray
+    noise: np.ndarray
+
+    def rho(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Enclosures (lo, hi) of ρ at every sample on the λ-cells [a, b], (C, S, n)."""
+        need = np.ones((a.size, self.ratio.size), dtype=np.bool_)
+        args = (self.start, self.change, self.noise, self.gaps, self.ratio)
+        return _recurrence(*args, a, b, need)
+
+    def enclose(self, name: str, a: np.ndarray, b: np.ndarray, rho=None):
+        """Enclosures (lo, hi) of a damped quantity on the λ-cells [a, b], (C, S, n)."""
+        r_lo, r_hi = self.rho(a, b) if rho is None else rho
+        p_lo, p_hi = enclose(self.polys[name], a, b)
+        beta = self.beta[name]
+        lo3, hi3 = (a**3)[:, None, None], (b**3)[:, None, None]
+        # beta λ³ ρ: a product of intervals, λ³ ≥ 0
+        cands = [beta * x * y for x in (lo3, hi3) for y in (r_lo, r_hi)]
+        t_lo, t_hi = np.minimum.reduce(cands), np.maximum.reduce(cands)
+        pad = _PAD * np.maximum(np.abs(t_lo), np.abs(t_hi))
+        return p_lo + t_lo - pad, p_hi + t_hi + pad
+
+    def values(self, lam: float) -> dict[str, np.ndarray]:
+        """The damped quantities at one λ, (S, n) each."""
+        x = np.array([float(lam)])
+        lo, hi = self.rho(x, x)
+        rho = 0.5 * (lo + hi)[0]
+        return {
+            name: polyval(p, lam) + self.beta[name] * lam**3 * rho for name, p in self.polys.items()
+        }
+
+
+def damped_series(robot: ElasticRobot, derivs: np.ndarray, times: np.ndarray) -> DampedSeries:
+    """The structure of the damped quantities of the module text at the sample ``times``
+    (``derivs`` (5, S, n) the path's derivatives there, in the original time)."""
+    gaps = np.diff(times)
+    w = _input(robot, derivs)
+    d = _hermite(w, gaps)
+    kinv, ratio = robot.inverse_stiffness, robot.damping / robot.stiffness
+    jm, ft = robot.rotor_inertia, robot.motor_friction
+    deflection = kinv[:, None] * _taylor(w, ratio, 0, 0)  # (τ_L − ε τ_L' + ε² τ_L'') / K
+    velocity = kinv[:, None] * _taylor(w, ratio, 1, 1)  # λ (τ_L' − ε τ_L'') / K
+    velocity[..., 1] += derivs[1]
+    torque = ft[:, None] * velocity
+    torque[..., :3] += np.moveaxis(w[0], 0, -1)  # τ_L
+    torque[..., 2:5] += (jm * kinv)[:, None] * np.moveaxis(w[2], 0, -1)  # J λ² τ_L'' / K
+    torque[..., 2] += jm * derivs[2]
+    beta = {
+        "deflection": ratio**3,
+        "motor_velocity": -(ratio**2),
+        "torque": jm * ratio - ft * ratio**2,
+    }
+    polys = {"deflection": deflection, "motor_velocity": velocity, "torque": torque}
+    start = _tail(d[3:6, :, :-1], ratio, kinv)
+    change = _tail(d[6:9, :, :-1] - d[3:6, :, :-1], ratio, kinv)
+    return DampedSeries(polys, beta, start, change, gaps, ratio, _noise(w, gaps, ratio, kinv))
+
+
+def _noise(w: np.ndarray, gaps: np.ndarray, ratio: np.ndarray, kinv: np.ndarray) -> np.ndarray:
+    """A bound of the round-off of the tails (both ``start`` and ``change``), (S − 1, n, 5)
+    non-negative λ-coefficients: the pieces' third to fifth derivatives are differences of
+    the samples' values divided by h³ to h⁵, so their round-off grows like (ε / h)^m
+    against the deflection; on a grid much finer than the filter's time constant the
+    enclosures widen with it (and the refinement stops: Λ from inside, not certified)."""
+    h = gaps[None, :, None]
+    size = (
+        np.abs(w[0, :, 1:])
+        + np.abs(w[0, :, :-1])
+        + (np.abs(w[1, :, :-1]) + np.abs(w[1, :, 1:])) * h
+        + (np.abs(w[2, :, :-1]) + np.abs(w[2, :, 1:])) * h * h
+    )
+    bound = np.stack([64.0 * np.finfo(float).eps * size / h**m for m in (3, 4, 5)])
+    return np.abs(_tail(bound, ratio, kinv))
+
+
+def damped_values(
+    robot: ElasticRobot, trajectory: Trajectory, times: np.ndarray, lam: float
+) -> dict[str, np.ndarray]:
+    """θ − q, θ̇ and u of the damped model for the motion scaled by λ, at the original
+    ``times`` (sorted, the sample grid of the filter's input), (S, n) each."""
+    derivs = sample_derivatives(trajectory, times)
+    return damped_series(robot, derivs, times).values(lam)
+
+
+# -- interval enclosures ----------------------------------------------------------------
+
+
+def enclose(coeffs: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Enclosure (lo, hi) of polynomials (..., k) in λ ≥ 0 on the cells [a, b], (C, ...):
+    term by term (each c_h λʰ is monotone), padded for round-off."""
+    shape = (a.size,) + (1,) * (coeffs.ndim - 1)
+    lo = np.zeros((a.size, *coeffs.shape[:-1]))
+    hi, size = lo.copy(), lo.copy()
+    for h in range(coeffs.shape[-1]):
+        c = coeffs[..., h]
+        if not c.any():
+            continue
+        x, y = c * (a**h).reshape(shape), c * (b**h).reshape(shape)
+        lo += np.minimum(x, y)
+        hi += np.maximum(x, y)
+        size += np.maximum(np.abs(x), np.abs(y))
+    return lo - _PAD * size, hi + _PAD * size
+
+
+@njit
+def _recurrence(start, change, noise, gaps, ratio, a, b, need):  # pragma: no cover
+    """ρ_{k+1} = E_k ρ_k + G_k + (1 − E_k) B_k on the cells [a, b] in intervals, ρ_0 = 0:
+    B (``start``) and G (``change``) enclosed term by term (each c_h λʰ monotone for λ ≥ 0,
+    padded by 1e-13 of the terms for round-off), E_k ∈ [E(a), E(b)] ⊂ [0, 1] (increasing
+    in λ), both widened by their round-off bound ``noise``; returns (lo, hi) of shape
+    (C, S, n), 0 where ``need`` (C, n) is False."""
+    pieces, dof, width = start.shape
+    cells = a.size
+    lo = np.zeros((cells, pieces + 1, dof))
+    hi = np.zeros((cells, pieces + 1, dof))
+    pa = np.ones(width)
+    pb = np.ones(width)
+    for c in range(cells):
+        for h in range(1, width):
+            pa[h] = pa[h - 1] * a[c]
+            pb[h] = pb[h - 1] * b[c]
+        for j in range(dof):
+            if not need[c, j]:
+                continue
+            x = 0.0
+            y = 0.0
+            gap = -1.0
+            ea = eb = 0.0
+            for k in range(pieces):
+                if gaps[k] != gap:  # a uniform grid: one exponential per cell and joint
+                    gap = gaps[k]
+                    ea = np.exp(-gap / (a[c] * ratio[j])) if a[c] * ratio[j] > 0.0 else 0.0
+                    eb = np.exp(-gap / (b[c] * ratio[j])) if b[c] * ratio[j] > 0.0 else 0.0
+                ba = bb = ga = gb = size_b = size_g = nz = 0.0
+                for h in range(width):
+                    nz += noise[k, j, h] * pb[h]  # non-negative: largest at b
+                    u, v = start[k, j, h] * pa[h], start[k, j, h] * pb[h]
+                    ba += min(u, v)
+                    bb += max(u, v)
+                    size_b += max(abs(u), abs(v))
+                    u, v = change[k, j, h] * pa[h], change[k, j, h] * pb[h]
+                    ga += min(u, v)
+                    gb += max(u, v)
+                    size_g += max(abs(u), abs(v))
+                ba -= 1e-13 * size_b + nz
+                bb += 1e-13 * size_b + nz
+                ga -= 1e-13 * size_g + nz
+                gb += 1e-13 * size_g + nz
+                fa, fb = 1.0 - eb, 1.0 - ea  # 1 − E ∈ [fa, fb], ≥ 0
+                x = x * (ea if x >= 0.0 else eb) + ga + ba * (fa if ba >= 0.0 else fb)
+                y = y * (eb if y >= 0.0 else ea) + gb + bb * (fb if bb >= 0.0 else fa)
+                lo[c, k + 1, j] = x
+                hi[c, k + 1, j] = y
+    return lo, hi
+
+
+# -- the certified row sets -------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Table:
+    """Every row (in the order of :func:`dynscale._rows.stacked_rows`) as poly(λ) + beta λ³
+    ρ[sample, joint](λ), with its bounds (beta = 0 for the quantities without a damper)."""
+
+    poly: np.ndarray  # (R, 5)
+    beta: np.ndarray  # (R,)
+    sample: np.ndarray
+    joint: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    dof: int
+
+
+def _table(blocks: list[LimitRows], series: DampedSeries, dof: int) -> _Table:
+    """The rows of the blocks in the form of :class:`_Table`."""
+    stacked = stacked_rows(blocks)
+    polys, betas = [], []
+    for blk in blocks:
+        name = by_kind(blk.kind).name
+        s, n, k = blk.coeffs.shape
+        poly = np.zeros((s, n, _WIDTH))
+        if name in DAMPED:
+            poly[...] = series.polys[name]
+            beta = np.broadcast_to(series.beta[name], (s, n))
+        else:
+            poly[..., :k] = blk.coeffs
+            beta = np.zeros((s, n))
+        polys.append(poly.reshape(-1, _WIDTH))
+        betas.append(beta.ravel())
+    return _Table(
+        np.concatenate(polys),
+        np.concatenate(betas),
+        stacked[4],
+        stacked[5],
+        stacked[1],
+        stacked[2],
+        dof,
+    )
+
+
+def _row_enclosures(
+    table: _Table,
+    series: DampedSeries,
+    a: np.ndarray,
+    b: np.ndarray,
+    rows: np.ndarray,
+    need: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Enclosures (lo, hi) of the ``rows`` on the cells [a, b], (C, len(rows)); ρ only of the
+    joints ``need`` (C, n) marks on each cell (the other rows' values there are not used)."""
+    sample, joint, beta = table.sample[rows], table.joint[rows], table.beta[rows]
+    # ρ of the rows' joints up to their last sample only (few rows are left deep down)
+    joints, column = np.unique(joint, return_inverse=True)
+    last = int(sample.max(initial=0))
+    r_lo, r_hi = _recurrence(
+        np.ascontiguousarray(series.start[:last, joints]),
+        np.ascontiguousarray(series.change[:last, joints]),
+        np.ascontiguousarray(series.noise[:last, joints]),
+        series.gaps[:last],
+        series.ratio[joints],
+        a,
+        b,
+        np.ascontiguousarray(need[:, joints]),
+    )
+    p_lo, p_hi = enclose(table.poly[rows], a, b)
+    lo, hi = r_lo[:, sample, column], r_hi[:, sample, column]
+    lo3, hi3 = (a**3)[:, None], (b**3)[:, None]
+    cands = [beta * x * y for x in (lo3, hi3) for y in (lo, hi)]
+    t_lo, t_hi = np.minimum.reduce(cands), np.maximum.reduce(cands)
+    pad = _PAD * np.maximum(np.abs(t_lo), np.abs(t_hi))
+    return p_lo + t_lo - pad, p_hi + t_hi + pad
+
+
+@dataclass
+class _Cells:
+    """Decided cells: their ends, and per row met (1), broken (-1), undecided (0), and the
+    side a row leaves its bounds on (for naming ends)."""
+
+    a: list[np.ndarray]
+    b: list[np.ndarray]
+    status: list[np.ndarray]
+    side: list[np.ndarray]
+
+
+def _classify(
+    table: _Table, lo: np.ndarray, hi: np.ndarray, rows: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Status (C, len(rows)) of the rows and the side broken or nearest breaking."""
+    lower, upper = table.lower[rows], table.upper[rows]
+    met = (lo >= lower) & (hi <= upper)
+    broken = (hi < lower) | (lo > upper)
+    status = np.where(met, 1, np.where(broken, -1, 0)).astype(np.int8)
+    side = np.where(hi - upper >= lower - lo, UPPER, LOWER).astype(np.int8)
+    return status, side
+
+
+def _joint_flags(table: _Table, status: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per cell and joint (C, n): some row broken, some row undecided."""
+    order = np.argsort(table.joint, kind="stable")
+    first = np.searchsorted(table.joint[order], np.arange(table.dof))
+    broken = np.zeros((status.shape[0], table.dof), dtype=bool)
+    unknown = np.zeros_like(broken)
+    used = np.flatnonzero(first < order.size)  # joints with rows
+    if used.size:
+        by_joint = status[:, order]
+        broken[:, used] = np.logical_or.reduceat(by_joint == -1, first[used], axis=1)
+        unknown[:, used] = np.logical_or.reduceat(by_joint == 0, first[used], axis=1)
+    return broken, unknown
+
+
+def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
+    """Decide the cells [a, b], cutting the open ones; False when the cell budget ran out
+    or some cell's enclosures stopped narrowing before it reached ``lam_rtol``.
+
+    A row certainly met or broken on a cell is so on its parts: only the rows undecided on
+    some cut cell are enclosed again. A cell at 0 is cut down to a width of
+    ``lam_rtol`` of the first cells' top."""
+    count, floor = 0, lam_rtol * float(b.max(initial=0.0))
+    every = np.arange(table.joint.size)
+    status = np.zeros((a.size, every.size), dtype=np.int8)
+    side = np.zeros((a.size, every.size), dtype=np.int8)
+    todo = every
+    need = np.ones((a.size, table.dof), dtype=bool)
+    parent = np.full(a.size, np.inf)  # widest enclosure of an undecided row on the parent
+    finished = True
+    while a.size:
+        count += a.size
+        lo, hi = _row_enclosures(table, series, a, b, todo, need)
+        fresh, old_side = _classify(table, lo, hi, todo)
+        width = np.max(np.where(fresh == 0, hi - lo, 0.0), axis=1, initial=0.0)
+        # a joint not needed on a cell keeps its rows' parent status there
+        keep_old = ~need[:, table.joint[todo]]
+        status[:, todo] = np.where(keep_old, status[:, todo], fresh)
+        side[:, todo] = np.where(keep_old, side[:, todo], old_side)
+        broken, unknown = _joint_flags(table, status)
+        open_joint = unknown & ~broken
+        split = open_joint.any(axis=1) & (b - a > lam_rtol * np.maximum(b, floor))
+        # an enclosure that no longer narrows when its cell is cut is at its round-off
+        # floor (the tails' padding; looked for on cells below 1e-6 relative): further cuts
+        # cannot decide, the cell stays open
+        stalled = split & (width > 0.9 * parent) & (b - a < 1e-6 * b)
+        finished = finished and not stalled.any()
+        split &= ~stalled
+        keep = ~split
+        cells.a.append(a[keep])
+        cells.b.append(b[keep])
+        cells.status.append(status[keep])
+        cells.side.append(side[keep])
+        if count > _MAX_CELLS:
+            return False
+        # each open cell into _SPLIT equal parts (fewer passes than halving, same cells)
+        frac = np.arange(_SPLIT + 1) / _SPLIT
+        edges = a[split, None] + (b[split] - a[split])[:, None] * frac
+        a, b = edges[:, :-1].ravel(), edges[:, 1:].ravel()
+        b[_SPLIT - 1 :: _SPLIT] = edges[:, -1]  # the old ends exactly
+        status = np.repeat(status[split], _SPLIT, axis=0)
+        side = np.repeat(side[split], _SPLIT, axis=0)
+        need = np.repeat(open_joint[split], _SPLIT, axis=0)
+        parent = np.repeat(width[split], _SPLIT)
+        todo = np.flatnonzero(((status == 0) & need[:, table.joint]).any(axis=0))
+    return finished
+
+
+def _top_broken(table: _Table, cells: _Cells) -> bool:
+    """Whether some row is certainly broken on the topmost cell."""
+    top = int(np.argmax(np.concatenate(cells.b)))
+    return bool(np.any(np.concatenate(cells.status)[top] == -1))
+
+
+def _row_sets(table: _Table, cells: _Cells, top: float) -> RowSets:
+    """Each row's set: the union of the cells where it is certainly met (from inside)."""
+    a, b = np.concatenate(cells.a), np.concatenate(cells.b)
+    order = np.argsort(a, kind="stable")
+    a, b = a[order], b[order]
+    met = (np.concatenate(cells.status)[order] == 1).T  # (R, C)
+    side = np.concatenate(cells.side)[order].T
+    rows = met.shape[0]
+    padded = np.pad(met, ((0, 0), (1, 1)))
+    starts = padded[:, 1:-1] & ~padded[:, :-2]
+    stops = padded[:, 1:-1] & ~padded[:, 2:]
+    width = max(1, int(starts.sum(axis=1).max(initial=0)))
+    out = RowSets(
+        np.full((rows, width), np.nan),
+        np.full((rows, width), np.nan),
+        np.zeros((rows, width), dtype=bool),
+        np.full((rows, width), NO_BOUND, dtype=np.int8),
+        np.full((rows, width), NO_BOUND, dtype=np.int8),
+    )
+    r_start, c_start = np.nonzero(starts)
+    _, c_stop = np.nonzero(stops)
+    slot = np.arange(r_start.size) - np.searchsorted(r_start, r_start)  # rank within its row
+    out.lo[r_start, slot] = a[c_start]
+    out.hi[r_start, slot] = b[c_stop]
+    out.valid[r_start, slot] = True
+    below = np.maximum(c_start - 1, 0)
+    out.lo_side[r_start, slot] = np.where(c_start == 0, NO_BOUND, side[r_start, below])
+    above = np.minimum(c_stop + 1, a.size - 1)
+    at_top = c_stop == a.size - 1
+    out.hi_side[r_start, slot] = np.where(at_top, NO_BOUND, side[r_start, above])
+    out.hi[r_start[at_top], slot[at_top]] = top
+    return out
+
+
+def _start_top(blocks: list[LimitRows], dof: int, lam_unit: float) -> float:
+    """Twice the largest finite end of the undamped model's per-joint sets (2 if none)."""
+    rows = solved_rows(blocks, lam_unit)
+    ends = [e for b in intersect_rows(rows.sets, rows.joint, dof) for e in b.set.finite_ends]
+    return 2.0 * max(ends) if ends else 2.0
+
+
+@dataclass(frozen=True, eq=False)
+class DampedRows:
+    """The values of the rows of a damped problem at a λ (``Rows.damped``).
+
+    Attributes
+    ----------
+    series : DampedSeries
+    blocks : list of LimitRows
+        The undamped model's blocks, in the order of the rows.
+    enclosed : bool
+        Whether the λ refinement finished: every end of every set to :data:`LAM_RTOL`, a
+        limit certainly broken on the top cell.
+    """
+
+    series: DampedSeries
+    blocks: list[LimitRows]
+    enclosed: bool
+
+    def values(self, lam: float) -> np.ndarray:
+        """Every row's value at λ, (R,) in the order of the rows."""
+        damped = self.series.values(lam)
+        parts = []
+        for blk in self.blocks:
+            name = by_kind(blk.kind).name
+            value = damped[name] if name in DAMPED else polyval(blk.coeffs, lam)
+            parts.append(value.ravel())
+        return np.concatenate(parts)
+
+
+def damped_rows(
+    blocks: list[LimitRows],
+    robot: ElasticRobot,
+    trajectory: Trajectory,
+    times: np.ndarray,
+    lam_unit: float,
+    lam_rtol: float = LAM_RTOL,
+) -> Rows:
+    """The rows of the limit blocks of the damped model with their certified sets (see the
+    module text); ``Rows.damped`` says whether the refinement finished (every end to
+    ``lam_rtol``, a broken limit on the top cell) and gives the rows' values. ``blocks`` are
+    the undamped model's: their coefficients stay in the rows (the damped values are not
+    polynomials; their λ⁰ terms, the static values, are the same)."""
+    stacked = stacked_rows(blocks)
+    series = damped_series(robot, sample_derivatives(trajectory, times), times)
+    table = _table(blocks, series, robot.dof)
+    top = _start_top(blocks, robot.dof, lam_unit)
+    cells = _Cells([], [], [], [])
+    edges = np.linspace(0.0, top, _START_CELLS + 1)
+    done = _refine(table, series, edges[:-1], edges[1:], lam_rtol, cells)
+    for _ in range(_DOUBLINGS):
+        if not done or _top_broken(table, cells):
+            break
+        edges = np.linspace(top, 2.0 * top, _START_CELLS + 1)
+        top *= 2.0
+        done = _refine(table, series, edges[:-1], edges[1:], lam_rtol, cells)
+    done = done and _top_broken(table, cells)
+    return Rows(*stacked, _row_sets(table, cells, top), damped=DampedRows(series, blocks, done))
