@@ -230,3 +230,20 @@ def test_example_job_from_the_cli():
     want = ds.scale(robot, case.trajectory, case.limits, samples=51).lambda_max
     assert out["elastic"]["lambda_max"] == pytest.approx(want, rel=1e-12)
     assert out["elastic"]["lambda_max"] == pytest.approx(2.35982, abs=1e-5)
+
+
+def test_damped_motion_export_refused_and_drive_record_names_the_dampers(tmp_path):
+    # the motion file would carry the undamped spring's θ, θ̇, u: refused, nothing written
+    target = tmp_path / "motion.csv"
+    code, _, err = run_cli(["scale", str(EXAMPLE), "--samples", "11", "--export", str(target)])
+    assert code == 2
+    assert "motion: expected a robot without dampers" in err
+    assert not target.exists()
+    from dynscale.io.drives import drive_from_json, drive_json
+
+    _, robot = damped_case("I", 0.1)
+    record = drive_json(robot)
+    assert record["damping"] == [10.0, 10.0]
+    assert drive_from_json(record, 2)["damping"].tolist() == [10.0, 10.0]
+    del record["damping"]  # a record written before dampers existed: none
+    assert "damping" not in drive_from_json(record, 2)

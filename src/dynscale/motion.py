@@ -347,6 +347,14 @@ def scaled_motion(
     """
     lam = positive_scalar("lam", lam)
     rate = positive_scalar("rate", rate)
+    if model == "elastic" and np.any(robot.damping):
+        # its θ, θ̇ and u would be the undamped spring's: refused rather than written wrong
+        raise InputError(
+            "motion: expected a robot without dampers (damping all 0) for the elastic "
+            "model's motion file: the damped motor motion is not exported yet (scale, "
+            "certify and verify model it; the rigid model's motion is exported)",
+            field="damping",
+        )
     check_motion_size(trajectory.duration, lam, rate, robot.dof)
     scaled_times = motion_times(trajectory.duration / lam, rate)
     t = check_times(scaled_times * lam, trajectory.duration, name="times")

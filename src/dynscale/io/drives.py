@@ -63,8 +63,8 @@ def drive_json(robot: ElasticRobot, datasheet: Sequence[DatasheetFit] = ()) -> d
         ``springs`` ("linear" or "nonlinear"), ``stiffness`` (K = 1/c1, per joint),
         ``compliance`` ([c1, c3, c5] per joint), ``datasheet`` (per joint K1 … T2, ``span``,
         ``max_error`` in rad and ``relative_error``; None when not fitted, or when the
-        robot's compliance is no longer the fit's), ``link_coulomb``
-        and ``motor_coulomb`` (per joint).
+        robot's compliance is no longer the fit's), ``link_coulomb``, ``motor_coulomb``
+        and ``damping`` (per joint).
     """
     fitted = bool(datasheet) and np.array_equal(
         robot.compliance, [f.coefficients for f in datasheet]
@@ -76,6 +76,7 @@ def drive_json(robot: ElasticRobot, datasheet: Sequence[DatasheetFit] = ()) -> d
         "datasheet": [_sheet_json(f) for f in datasheet] if fitted else None,
         "link_coulomb": robot.link_coulomb.tolist(),
         "motor_coulomb": robot.motor_coulomb.tolist(),
+        "damping": robot.damping.tolist(),
     }
 
 
@@ -95,12 +96,11 @@ def drive_from_json(record: object, dof: int, name: str = "drive") -> dict:
         raise InputError(
             f"{name}: expected the fields {', '.join(DRIVE_ARRAYS)}, got no {missing[0]}"
         )
+    # damping is optional: records written before dampers existed have none (no damper)
+    keys = [*DRIVE_ARRAYS[1:], *(["damping"] if "damping" in record else [])]
     return {
         "compliance": check_compliance(f"{name}.compliance", record["compliance"], dof),
-        **{
-            key: per_joint(f"{name}.{key}", record[key], dof, sign="nonnegative")
-            for key in DRIVE_ARRAYS[1:]
-        },
+        **{key: per_joint(f"{name}.{key}", record[key], dof, sign="nonnegative") for key in keys},
     }
 
 
@@ -110,6 +110,7 @@ def drive_arrays(robot: ElasticRobot) -> dict[str, np.ndarray]:
         "compliance": np.array(robot.compliance, dtype=float),
         "link_coulomb": np.array(robot.link_coulomb, dtype=float),
         "motor_coulomb": np.array(robot.motor_coulomb, dtype=float),
+        "damping": np.array(robot.damping, dtype=float),
     }
 
 
@@ -143,6 +144,8 @@ def drive_summary(robot: ElasticRobot, datasheet: Sequence[DatasheetFit] = ()) -
             f"Fc,q = {_values(robot.link_coulomb)} N·m, Fc,θ = {_values(robot.motor_coulomb)} N·m"
         )
         out.append(("Coulomb friction", text))
+    if np.any(robot.damping):
+        out.append(("dampers", f"D = {_values(robot.damping)} N·m·s/rad beside the springs"))
     return out
 
 
