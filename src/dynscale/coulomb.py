@@ -214,13 +214,7 @@ def _with_unions(
     m = old.lo.shape[1]
     width = max(m, 2 * (m + max(pos.lo.shape[1], neg.lo.shape[1])))
     r = old.n_rows
-    new = RowSets(
-        np.full((r, width), np.nan),
-        np.full((r, width), np.nan),
-        np.zeros((r, width), dtype=bool),
-        np.full((r, width), NO_BOUND, dtype=np.int8),
-        np.full((r, width), NO_BOUND, dtype=np.int8),
-    )
+    new = RowSets.empty(r, width)
     for name in ("lo", "hi", "valid", "lo_side", "hi_side"):
         getattr(new, name)[:, :m] = getattr(old, name)
     lo, hi, count = _k_unions(

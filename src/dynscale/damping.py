@@ -564,13 +564,7 @@ def _row_sets(table: _Table, cells: _Cells, top: float) -> RowSets:
     starts = padded[:, 1:-1] & ~padded[:, :-2]
     stops = padded[:, 1:-1] & ~padded[:, 2:]
     width = max(1, int(starts.sum(axis=1).max(initial=0)))
-    out = RowSets(
-        np.full((rows, width), np.nan),
-        np.full((rows, width), np.nan),
-        np.zeros((rows, width), dtype=bool),
-        np.full((rows, width), NO_BOUND, dtype=np.int8),
-        np.full((rows, width), NO_BOUND, dtype=np.int8),
-    )
+    out = RowSets.empty(rows, width)
     r_start, c_start = np.nonzero(starts)
     _, c_stop = np.nonzero(stops)
     slot = np.arange(r_start.size) - np.searchsorted(r_start, r_start)  # rank within its row

@@ -82,6 +82,23 @@ class RowSets:
     lo_side: np.ndarray
     hi_side: np.ndarray
 
+    @classmethod
+    def empty(cls, rows: int, width: int) -> RowSets:
+        """``rows`` rows of ``width`` columns, none holding an interval (to be filled).
+
+        Examples
+        --------
+        >>> RowSets.empty(2, 3).row(1).is_empty
+        True
+        """
+        return cls(
+            np.full((rows, width), np.nan),
+            np.full((rows, width), np.nan),
+            np.zeros((rows, width), dtype=bool),
+            np.full((rows, width), NO_BOUND, dtype=np.int8),
+            np.full((rows, width), NO_BOUND, dtype=np.int8),
+        )
+
     @property
     def n_rows(self) -> int:
         """Number of rows ``R``."""
@@ -272,7 +289,7 @@ def solve_compact(
         return sets
     more = np.flatnonzero(count > _COMPACT)
     extra, _ = _solve(c[more], lo_b[more], hi_b[more], touch_rtol, need, lam_unit)
-    wide = _padded(c.shape[0], need)
+    wide = RowSets.empty(c.shape[0], need)
     for name in _FIELDS:
         column = getattr(wide, name)
         column[:, :_COMPACT] = getattr(sets, name)
@@ -365,17 +382,6 @@ def _arrays(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The arrays of a RowSets, in the order of ``_FIELDS``."""
     return sets.lo, sets.hi, sets.valid, sets.lo_side, sets.hi_side
-
-
-def _padded(n: int, width: int) -> RowSets:
-    """RowSets of ``n`` rows and ``width`` columns without any interval."""
-    return RowSets(
-        np.full((n, width), np.nan),
-        np.full((n, width), np.nan),
-        np.zeros((n, width), dtype=bool),
-        np.full((n, width), NO_BOUND, dtype=np.int8),
-        np.full((n, width), NO_BOUND, dtype=np.int8),
-    )
 
 
 # -- intersection ----------------------------------------------------------------
