@@ -1,9 +1,9 @@
-"""The drive model of a robot as a result file records it: springs and Coulomb friction.
+"""The drive model of a robot as a result file records it: springs, Coulomb friction, dampers.
 
 A result says what it was computed with: the JSON of ``scale``, ``verify`` and ``optimize``
 (``--json``), the exported ``.npz`` motion and the text header of a job carry the springs'
 compliance δ = c1 τ + c3 τ³ + c5 τ⁵ per joint (c1 = 1/K), the datasheet a compliance was
-fitted to with the fit's error, and the Coulomb friction of both sides.
+fitted to with the fit's error, the Coulomb friction of both sides and the dampers.
 :func:`drive_from_json` reads the record back into the keyword arguments of
 :meth:`dynscale.ElasticRobot.from_model`, checked and named.
 
@@ -14,7 +14,7 @@ Examples
 >>> record["springs"], record["compliance"][0], record["motor_coulomb"]
 ('linear', [0.01, 0.0, 0.0], [0.5, 0.5])
 >>> sorted(drive_from_json(record, 2))
-['compliance', 'link_coulomb', 'motor_coulomb']
+['compliance', 'damping', 'link_coulomb', 'motor_coulomb']
 """
 
 from __future__ import annotations
