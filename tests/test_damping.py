@@ -247,3 +247,21 @@ def test_damped_motion_export_refused_and_drive_record_names_the_dampers(tmp_pat
     assert drive_from_json(record, 2)["damping"].tolist() == [10.0, 10.0]
     del record["damping"]  # a record written before dampers existed: none
     assert "damping" not in drive_from_json(record, 2)
+
+
+def test_damped_quantities_in_figures_and_refusals_elsewhere():
+    # the deflection a figure draws is the damped filter's, not the undamped polynomial's
+    case, robot = damped_case("I", 0.1)
+    res = ds.scale(robot, case.trajectory, case.limits, samples=21)
+    lam = 0.5 * res.lambda_max
+    want = damped_values(robot, case.trajectory, res.times, lam)["deflection"]
+    assert np.array_equal(res.scaled_quantity(lam, "deflection"), want)
+    undamped = ds.polynomials.polyval(res.polynomials.deflection, lam)
+    assert np.max(np.abs(want - undamped)) > 1e-6  # the damper matters here
+    from dynscale.timing import timing_polynomials
+    from dynscale.uncertainty import check_uncertainty
+
+    with pytest.raises(InputError, match=r"^damping: expected 0 .* timing rows"):
+        timing_polynomials(robot, np.zeros((5, 3, 2)))
+    with pytest.raises(InputError, match=r"^uncertainty: expected no dampers"):
+        check_uncertainty(ds.Uncertainty(stiffness=(0.9, 1.1)), robot)

@@ -14,7 +14,7 @@ from ._checks import joint_text
 from ._problem import check_problem, sample_times, sampled_polynomials
 from ._rows import Rows, solved_rows
 from .coulomb import coulomb_rows, has_coulomb
-from .damping import LAM_RTOL, check_damping, damped_rows, damped_values, has_damping
+from .damping import DAMPED, LAM_RTOL, check_damping, damped_rows, damped_values, has_damping
 from .errors import InputError, InputTypeError
 from .feasible import RowSets, intersect_bounds, intersect_rows
 from .intervals import IntervalSet, format_inward
@@ -253,6 +253,30 @@ class ScalingResult:
         if self.robot is not None and np.any(self.robot.motor_coulomb):
             torque = torque + motor_coulomb_torque(self.polynomials, self.robot, lam)
         return torque
+
+    def scaled_quantity(self, lam: float, name: str) -> np.ndarray:
+        """A limited quantity of the motion scaled by λ at the samples, shape (S, n).
+
+        ``name`` is a field of :class:`~dynscale.polynomials.LambdaPolynomials` (e.g.
+        "deflection", "motor_velocity"); the torque is :meth:`scaled_torque`'s, and with
+        dampers the damped model's values replace the polynomials'.
+
+        Examples
+        --------
+        >>> import dynscale as ds
+        >>> case = ds.paper_case("I")
+        >>> res = ds.scale(case.robot, case.trajectory, case.limits, samples=11)
+        >>> res.scaled_quantity(2.0, "deflection").shape
+        (11, 2)
+        """
+        lam = _check_lam(lam)
+        if name == "torque":
+            return self.scaled_torque(lam)
+        robot, trajectory = self.robot, self.trajectory
+        if robot is not None and trajectory is not None and self.model == "elastic":
+            if has_damping(robot) and name in DAMPED:
+                return damped_values(robot, trajectory, self.times, lam)[name]
+        return polyval(getattr(self.polynomials, name), lam)
 
     def sample_sets(self, joint: int) -> list[IntervalSet]:
         """Λ(joint, t) at every sample: the λ meeting all limits of that joint there.

@@ -270,6 +270,11 @@ def check_uncertainty(uncertainty: object, robot: ElasticRobot) -> Uncertainty:
             "for a parameter box, got some",
             field="uncertainty",
         )
+    if robot.damping.any():  # the damped filter is not multi-affine in K and D either
+        raise InputError(
+            "uncertainty: expected no dampers (damping all 0) for a parameter box, got some",
+            field="uncertainty",
+        )
     return uncertainty
 
 

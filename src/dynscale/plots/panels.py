@@ -58,10 +58,9 @@ def _panels_figure(n: int, extra_height: float = 0.9) -> tuple[Figure, list[Axes
 
 
 def _quantity(result: ScalingResult, lam: float, kind: str) -> np.ndarray:
-    """The values (S, n) that limits of ``kind`` bound, of the motion scaled by λ."""
-    from ..polynomials import polyval
-
-    return polyval(getattr(result.polynomials, by_kind(kind).name), lam)
+    """The values (S, n) that limits of ``kind`` bound, of the motion scaled by λ (the
+    damped model's for dampers: :meth:`~dynscale.ScalingResult.scaled_quantity`)."""
+    return result.scaled_quantity(lam, by_kind(kind).name)
 
 
 def _label_panels(axes: list[Axes], lam: float, ylabel: str) -> None:

@@ -267,11 +267,24 @@ def direct_quantities(
         The fields of :class:`~dynscale.polynomials.LambdaPolynomials` at λ = 1 (motor torque
         u, transmission torque, deflection, motor velocity θ̇, q̇, q̈, q⁽³⁾).
     """
-    model = choice("model", model, MODELS)
+    model = _undamped_model(robot, model)
     if jets is None:
         jets = dynamics_jets(robot, derivs)
     poly = lambda_polynomials(robot, derivs, jets, model)
     return {name: polyval(getattr(poly, name), 1.0) for name in NAMES}
+
+
+def _undamped_model(robot: ElasticRobot, model: object) -> str:
+    """The model, checked; the elastic one refused for dampers, whose deflection is a
+    filter of the timing's past, not a polynomial in its local derivatives."""
+    model = choice("model", model, MODELS)
+    if model == "elastic" and np.any(robot.damping):
+        raise InputError(
+            "damping: expected 0 (no damper) for the elastic model's timing rows "
+            "(dynscale.damping models the damped joints under uniform scaling only)",
+            field="damping",
+        )
+    return model
 
 
 @dataclass(frozen=True, eq=False)
@@ -362,7 +375,7 @@ def timing_polynomials(
     >>> poly.torque.shape
     (5, 2, 12)
     """
-    model = choice("model", model, MODELS)
+    model = _undamped_model(robot, model)
     p = np.asarray(path, dtype=float)
     if p.ndim != 3 or p.shape[0] != ORDER + 1 or p.shape[2] != robot.dof:
         raise InputError(f"path: expected shape (5, S, {robot.dof}), got {p.shape}")

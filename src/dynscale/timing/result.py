@@ -116,7 +116,8 @@ class TimingResult:
         The parameter box the timing is robust over (None: the robot alone). Then
         ``max_ratio``, ``check`` (its rows vertex by vertex), ``uniform_T``, the
         certificates and ``tracking_error`` are over every vertex model; ``robot``, the
-        samples and the figures are the nominal robot's.
+        samples and the torque figures are the nominal robot's, ``simulation`` the first
+        (heaviest) vertex model's.
     vertices : int
         Vertex models the timing was optimized and checked at (1 without a box).
     """
