@@ -708,6 +708,7 @@ def run(
     pmodel = _plant_model(plant)
     data = pmodel.createData()
     k, jm, damper = plant.stiffness, plant.rotor_inertia, plant.damping
+    damped = bool(damper.any())  # once, not at every call of the dynamics
     fq, ft = plant.link_friction, plant.motor_friction
     linear = plant.compliance_degree == 1
     cq, ct = plant.link_coulomb, plant.motor_coulomb
@@ -734,7 +735,7 @@ def run(
             q, th, v, w = x[:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n :]
             # the spring torque of the deflection: K δ, or φ⁻¹(δ) for a nonlinear spring
             spring = k * (th - q) if linear else spring_torque(plant.compliance, th - q)
-            if damper.any():  # the damper beside the spring: the joint carries both
+            if damped:  # the damper beside the spring: the joint carries both
                 spring = spring + damper * (w - v)
             link = fq * v + cq * np.tanh(v / COULOMB_WIDTH)
             acc = pin.aba(pmodel, data, q, v, spring - link)
