@@ -6,10 +6,19 @@ may write into their arrays.
 
 from __future__ import annotations
 
+import os
+import tempfile
+
 import pytest
 
 import dynscale
 from dynscale.paper import PaperCase, paper_case
+
+# matplotlib's font cache of this run, not the home folder's: a cache written there by
+# another matplotlib (e.g. a system one without its own fonts) makes it log "findfont"
+# warnings, which the CLI tests would read as extra lines on stderr. The CLI subprocesses
+# inherit it. A folder given by the user is kept.
+os.environ.setdefault("MPLCONFIGDIR", tempfile.mkdtemp(prefix="dynscale-tests-mpl-"))
 
 
 def _both_models(case: PaperCase, samples: int = 51) -> dict:
