@@ -490,6 +490,28 @@ def sweep_rows(quick: bool) -> list[Row]:
     return bench_sweep(quick)
 
 
+#: Groups measured by a script of their own: (module, function, repeats quick, repeats full);
+#: repeats None for a function taking none.
+SCRIPT_GROUPS = {
+    "cli": ("bench_cli", "bench_cli", 5, 11),
+    "cli_panda": ("bench_cli", "panda_rows", 1, 3),  # --plots --report, memory, CPU vs pin
+    "verify": ("bench_verify", "bench_verify", 1, 3),
+    "compile": ("bench_compile", "bench_compile", None, None),
+    "robust": ("bench_robust", "bench_robust", 3, 7),
+    "drives": ("bench_drives", "bench_drives", 3, 5),
+    "visco": ("bench_visco", "bench_visco", 3, 5),  # issue 22 item 3: the damper's cost
+}
+
+
+def script_rows(group: str, quick: bool) -> list[Row]:
+    """The rows of a group of :data:`SCRIPT_GROUPS`, its script imported when it runs."""
+    import importlib
+
+    module, name, fast, full = SCRIPT_GROUPS[group]
+    bench = getattr(importlib.import_module(module), name)
+    return bench() if fast is None else bench(fast if quick else full)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats, smaller growth")
@@ -523,36 +545,9 @@ def main(argv: list[str] | None = None) -> int:
         rows += bench_growth(robot, model, sizes)
     if memory is not None:
         rows.append(memory)
-    if "cli" in wanted:
-        from bench_cli import bench_cli
-
-        rows += bench_cli(5 if args.quick else 11)
-    if "cli_panda" in wanted:
-        from bench_cli import panda_rows  # --plots --report, memory, CPU against Pinocchio
-
-        rows += panda_rows(1 if args.quick else 3)
-    if "verify" in wanted:
-        from bench_verify import bench_verify
-
-        rows += bench_verify(1 if args.quick else 3)
-    if "io" in wanted:
-        rows += io_rows(args.quick)
-    if "compile" in wanted:
-        from bench_compile import bench_compile
-
-        rows += bench_compile()
-    if "robust" in wanted:
-        from bench_robust import bench_robust
-
-        rows += bench_robust(3 if args.quick else 7)
-    if "drives" in wanted:
-        from bench_drives import bench_drives
-
-        rows += bench_drives(3 if args.quick else 5)
-    if "visco" in wanted:
-        from bench_visco import bench_visco  # issue 22 item 3: the damper's cost in scale
-
-        rows += bench_visco(3 if args.quick else 5)
+    for group in ("cli", "cli_panda", "verify", "io", "compile", "robust", "drives", "visco"):
+        if group in wanted:
+            rows += io_rows(args.quick) if group == "io" else script_rows(group, args.quick)
     if "optimize" in wanted:
         rows += optimize_rows()
     if "sweep" in wanted:
