@@ -28,10 +28,19 @@ from ..compliance import DatasheetFit, check_compliance
 from ..errors import InputError
 from ..model import ElasticRobot
 
-__all__ = ["DRIVE_ARRAYS", "drive_arrays", "drive_from_json", "drive_json", "drive_summary"]
+__all__ = [
+    "DRIVE_ARRAYS",
+    "OPTIONAL_DRIVE_ARRAYS",
+    "drive_arrays",
+    "drive_from_json",
+    "drive_json",
+    "drive_summary",
+]
 
-#: Arrays an exported ``.npz`` holds besides the motion: (n, 3), (n,), (n,).
+#: Arrays a drive record must hold, (n, 3), (n,), (n,); an exported ``.npz`` holds them too.
 DRIVE_ARRAYS = ("compliance", "link_coulomb", "motor_coulomb")
+#: Drive arrays a record may lack: records written before dampers existed have none.
+OPTIONAL_DRIVE_ARRAYS = ("damping",)
 
 #: The datasheet's fields in a record, as the job file names them.
 _SHEET = ("K1", "K2", "K3", "T1", "T2")
@@ -96,8 +105,7 @@ def drive_from_json(record: object, dof: int, name: str = "drive") -> dict:
         raise InputError(
             f"{name}: expected the fields {', '.join(DRIVE_ARRAYS)}, got no {missing[0]}"
         )
-    # damping is optional: records written before dampers existed have none (no damper)
-    keys = [*DRIVE_ARRAYS[1:], *(["damping"] if "damping" in record else [])]
+    keys = [*DRIVE_ARRAYS[1:], *(k for k in OPTIONAL_DRIVE_ARRAYS if k in record)]
     return {
         "compliance": check_compliance(f"{name}.compliance", record["compliance"], dof),
         **{key: per_joint(f"{name}.{key}", record[key], dof, sign="nonnegative") for key in keys},
@@ -105,13 +113,10 @@ def drive_from_json(record: object, dof: int, name: str = "drive") -> dict:
 
 
 def drive_arrays(robot: ElasticRobot) -> dict[str, np.ndarray]:
-    """The arrays :data:`DRIVE_ARRAYS` of the robot, for an ``.npz`` beside its motion."""
-    return {
-        "compliance": np.array(robot.compliance, dtype=float),
-        "link_coulomb": np.array(robot.link_coulomb, dtype=float),
-        "motor_coulomb": np.array(robot.motor_coulomb, dtype=float),
-        "damping": np.array(robot.damping, dtype=float),
-    }
+    """The arrays :data:`DRIVE_ARRAYS` and :data:`OPTIONAL_DRIVE_ARRAYS` of the robot, for an
+    ``.npz`` beside its motion."""
+    keys = (*DRIVE_ARRAYS, *OPTIONAL_DRIVE_ARRAYS)
+    return {key: np.array(getattr(robot, key), dtype=float) for key in keys}
 
 
 def drive_summary(robot: ElasticRobot, datasheet: Sequence[DatasheetFit] = ()) -> list:
