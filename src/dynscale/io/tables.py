@@ -135,8 +135,11 @@ def robot_locked(table: dict) -> tuple[str, ...]:
     return EXAMPLE_ROBOTS.get(model, ()) if isinstance(model, str) else ()
 
 
-def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, str]:
-    """The [robot] and [elasticity] tables, their keys checked by ``check_structure``."""
+def read_robot(
+    table: dict, elastic: dict, base: Path
+) -> tuple[ElasticRobot, str, tuple[DatasheetFit, ...]]:
+    """The [robot] and [elasticity] tables, their keys checked by ``check_structure``: the
+    robot, words on its source, and the datasheet fits of its springs (() without one)."""
     gravity = table.get("gravity", True)
     if not isinstance(gravity, bool):
         gravity = (
@@ -178,7 +181,7 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
         raise JobFileError(f"{field_name}: {e}", field=field_name) from e
     # Only the TOML types here: the robot checks its parameters (shape, sign) once, and
     # names them as the job file does.
-    compliance, fitted = _springs(elastic, n)
+    compliance, fitted, fits = _springs(elastic, n)
     k = None if compliance is not None else _elastic(elastic, "stiffness", "K, N·m/rad")
     source += fitted
     j = _rotor_inertia(elastic, n, model, armature)
@@ -208,7 +211,7 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
                 robot = ElasticRobot(
                     robot.model, robot.stiffness, j, fq, ft, gravity, robot.name, **coulomb
                 )
-        return robot, source
+        return robot, source, fits
     # the parameters named as in the job file; other errors of the model as the robot's
     with field_prefix("robot: "), renamed_fields(ROBOT_FIELDS, error=JobFileError):
         robot = ElasticRobot.from_model(
@@ -222,13 +225,13 @@ def read_robot(table: dict, elastic: dict, base: Path) -> tuple[ElasticRobot, st
             compliance=compliance,
             **coulomb,
         )
-    return robot, source
+    return robot, source, fits
 
 
-def _springs(elastic: dict, n: int) -> tuple[np.ndarray | None, str]:
+def _springs(elastic: dict, n: int) -> tuple[np.ndarray | None, str, tuple[DatasheetFit, ...]]:
     """``elasticity.compliance`` (its TOML types; the robot checks it), or the compliance
-    fitted to ``[elasticity.datasheet]``, None for linear springs of ``stiffness``; and words
-    on the fit for the robot's description."""
+    fitted to ``[elasticity.datasheet]``, None for linear springs of ``stiffness``; words
+    on the fit for the robot's description; the fits (() without a datasheet)."""
     given = [key for key in ("stiffness", "compliance", "datasheet") if key in elastic]
     if len(given) > 1:
         raise fail(
@@ -237,16 +240,16 @@ def _springs(elastic: dict, n: int) -> tuple[np.ndarray | None, str]:
             " and ".join(given),
         )
     if "compliance" in elastic:
-        return numbers("elasticity.compliance", elastic["compliance"]), ""
+        return numbers("elasticity.compliance", elastic["compliance"]), "", ()
     fits = datasheet_fits(elastic, n)
     if not fits:
-        return None, ""
+        return None, "", ()
     worst = max(fits, key=lambda f: f.relative_error)
     note = (
         f", springs fitted to the datasheet (deflection within {worst.max_error:.3g} rad, "
         f"{100 * worst.relative_error:.2g} % of the deflection at 2 T2)"
     )
-    return np.array([f.coefficients for f in fits]), note
+    return np.array([f.coefficients for f in fits]), note, fits
 
 
 def datasheet_fits(elastic: dict, n: int) -> tuple[DatasheetFit, ...]:

@@ -76,7 +76,6 @@ from ..io.fields import (
 from ..io.structure import check_structure, read_job_file
 from ..io.tables import (
     PositionBounds,
-    datasheet_fits,
     read_limits,
     read_payload,
     read_positions,
@@ -646,7 +645,7 @@ def job_from_dict(
     elastic_t = get_table(data, "elasticity")
     traj_t = get_table(data, "trajectory")
     limits_t = get_table(data, "limits")
-    robot, source = read_robot(robot_t, elastic_t, base)
+    robot, source, fits = read_robot(robot_t, elastic_t, base)
     payload_t = optional_table(data, "payload")
     if payload_t is not None:
         robot, text = read_payload(payload_t, robot)
@@ -678,5 +677,5 @@ def job_from_dict(
         path=path,
         positions=position,
         uncertainty=uncertainty,
-        datasheet=datasheet_fits(elastic_t, robot.dof),
+        datasheet=fits,
     )
