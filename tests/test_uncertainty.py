@@ -12,6 +12,7 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -126,6 +127,39 @@ def test_pruning_leaves_out_rows_but_not_the_answer():
     for v in vertices:
         want = want & ds.scale(v.robot, TRAJ, LIMITS, samples=101).feasible
     assert same_sets(res.feasible, want, 1e-12)
+
+
+def crossed_arm() -> ds.ElasticRobot:
+    """Two crossed axes (z, then x) through one point, link 2's centre of mass on both: a
+    still joint 1 feels nothing of joint 2's motion, until a payload off the axes couples
+    them."""
+    model = pin.Model()
+    diag = (np.diag([0.01, 0.01, 0.02]), np.diag([0.05, 0.03, 0.03]))
+    parent = 0
+    for k, (joint, mass) in enumerate(((pin.JointModelRZ(), 1.0), (pin.JointModelRX(), 2.0))):
+        parent = model.addJoint(parent, joint, pin.SE3.Identity(), f"j{k + 1}")
+        model.appendBodyToJoint(parent, pin.Inertia(mass, np.zeros(3), diag[k]), pin.SE3.Identity())
+        model.addJointFrame(parent)
+    return ds.ElasticRobot.from_model(model, stiffness=100.0, rotor_inertia=0.05)
+
+
+def test_a_joint_whose_set_has_no_upper_end_keeps_the_rows_other_vertices_need():
+    """The nominal joint 1 is still and uncoupled: its set is (0, ∞), so its rows of the
+    payload vertex are pruned against B = ∞, where a torque polynomial whose every
+    coefficient is within 2 N·m still grows past it (the old test took it as never reached). The robust Λ is the intersection of
+    the vertex models' Λ, each scaled on its own, and joint 1 sets it."""
+    robot = crossed_arm()
+    traj = ds.RestToRest(np.array([0.0, -0.5]), np.array([0.0, 1.0]), 1.0)
+    box = ds.Uncertainty(payload_mass=[0.0, 2.0], payload_com=[0.2, 0.3, 0.0], payload_frame="j2")
+    limits = ds.MotorTorque([2.0, 20.0])
+    robust = ds.scale(robot, traj, limits, samples=101, uncertainty=box)
+    assert robust.nominal.per_joint[0].sup == np.inf
+    want = ds.IntervalSet.positive()
+    for v in vertex_models(box, robot, "elastic"):
+        want = want & ds.scale(v.robot, traj, limits, samples=101).feasible
+    assert same_sets(robust.feasible, want, 1e-12), (robust.feasible, want)
+    assert robust.lambda_max == pytest.approx(1.16062, rel=1e-5)
+    assert robust.lambda_max == robust.per_joint[0].sup < robust.per_joint[1].sup
 
 
 # -- a box shrunk to a point ------------------------------------------------------------------

@@ -564,8 +564,11 @@ def _needed(c: np.ndarray, lower: np.ndarray, upper: np.ndarray, reach: np.ndarr
     upper bound is implied where its coefficients are all ≤ the bound (never reached), or
     all ≤ those of the vertex whose polynomial is largest at B, which is then the larger on
     all of [0, B] (and whose own upper bound is solved, or never reached itself); the lower
-    bound likewise. For B = ∞ the same holds of the coefficients in powers of λ. Joints
-    whose first vertex has an empty set (B = 0) need no other row.
+    bound likewise. For B = ∞ (a joint whose first vertex's rows hold for every λ) the
+    comparison of two vertices holds of the coefficients in powers of λ, but never reached
+    is a constant term within the bound and no higher power growing towards it (not every
+    coefficient within the bound). Joints whose first vertex has an empty set (B = 0) need
+    no other row.
     """
     keep = np.empty((c.shape[0], c.shape[2]), dtype=np.bool_)
     w = _bernstein_matrix(c.shape[1] - 1)
@@ -619,17 +622,25 @@ def _needed_kernel(c, w, lower, upper, reach, keep):
                 bottom = v
         for v in range(n_v):
             keep[v, r] = not (
-                _side(b, v, top, upper[r], 1.0) and _side(b, v, bottom, lower[r], -1.0)
+                _side(b, v, top, upper[r], 1.0, finite)
+                and _side(b, v, bottom, lower[r], -1.0, finite)
             )
 
 
 @njit(inline="always")
-def _side(b, v, extreme, bound, sign):
-    """Whether vertex v's bound on one side (upper: sign 1, lower: -1) is implied: every
-    Bernstein coefficient within the bound, or within the extreme vertex's (v not it)."""
+def _side(b, v, extreme, bound, sign, finite):
+    """Whether vertex v's bound on one side (upper: sign 1, lower: -1) is implied: never
+    reached, or every Bernstein coefficient within the extreme vertex's (v not it).
+
+    Never reached: on [0, B] every Bernstein coefficient within the bound (they sum the
+    basis, which is 1, so p − bound has the coefficients b − bound); on [0, ∞) the
+    constant term within the bound and every higher power's coefficient ≤ 0 (≥ 0 for a
+    lower bound): coefficients within the bound still grow past it, 0.5 + 0.5 λ exceeds 1
+    at λ > 1.
+    """
     within = True
     for i in range(b.shape[1]):
-        if sign * b[v, i] > sign * bound:
+        if sign * b[v, i] > (sign * bound if finite or i == 0 else 0.0):
             within = False
             break
     if within:
