@@ -146,8 +146,9 @@ def crossed_arm() -> ds.ElasticRobot:
 def test_a_joint_whose_set_has_no_upper_end_keeps_the_rows_other_vertices_need():
     """The nominal joint 1 is still and uncoupled: its set is (0, ∞), so its rows of the
     payload vertex are pruned against B = ∞, where a torque polynomial whose every
-    coefficient is within 2 N·m still grows past it (the old test took it as never reached). The robust Λ is the intersection of
-    the vertex models' Λ, each scaled on its own, and joint 1 sets it."""
+    coefficient is within 2 N·m still grows past it (once taken as never reached). The
+    robust Λ is the intersection of the vertex models' Λ, each scaled on its own, and
+    joint 1 sets it."""
     robot = crossed_arm()
     traj = ds.RestToRest(np.array([0.0, -0.5]), np.array([0.0, 1.0]), 1.0)
     box = ds.Uncertainty(payload_mass=[0.0, 2.0], payload_com=[0.2, 0.3, 0.0], payload_frame="j2")
