@@ -57,6 +57,7 @@ from .polynomials import (
     polyval,
     without_roundoff,
 )
+from .quantities import NAMES
 from .robots import inertia_matrix, with_payload
 from .trajectory import Trajectory
 
@@ -404,6 +405,7 @@ def vertex_models(box: Uncertainty, robot: ElasticRobot, model: Model) -> tuple[
     # corner 0 of every kind is its heavy end (payload: the largest mass), so the first
     # vertex is the heaviest
     heavy = {**_HEAVY, "payload_mass": 1}
+    ranges = {k: box.factors(k, dof) for k in FACTOR_KINDS}
     for corner in itertools.product((0, 1), repeat=len(kinds)):
         end = {k: heavy[k] if c == 0 else 1 - heavy[k] for k, c in zip(kinds, corner, strict=True)}
         high = {k: bool(end[k]) for k in kinds}
@@ -413,7 +415,7 @@ def vertex_models(box: Uncertainty, robot: ElasticRobot, model: Model) -> tuple[
         base = jets_robots[mass]
         factors, values = {}, {}
         for k in FACTOR_KINDS:
-            f = box.factors(k, dof)
+            f = ranges[k]
             factors[k] = np.array(f[:, end[k]] if k in end else f[:, 0])
             values[k] = np.asarray(getattr(robot, k)) * factors[k]
         vrobot = base.with_parameters(**values)
@@ -520,26 +522,10 @@ def _kept_rows(
     that :func:`_needed` keeps: coeffs, lower, upper, kind, sample, joint, vertex."""
     piece = slice(start, start + step)
     derivs = sample_derivatives(trajectory, times[piece])
-    jets = {}
-    c: np.ndarray = np.array(())
-    stacked: tuple = ()
-    for k, v in enumerate(vertices):
-        if v.mass not in jets:  # the link dynamics once per payload mass, cleaned once
-            raw = dynamics_jets(v.jets_robot, derivs)
-            jets[v.mass] = without_roundoff(v.jets_robot, derivs, raw)
-        poly = empty_polynomials(derivs.shape[1], v.robot.dof, model)
-        fill_polynomials(poly, 0, v.robot, derivs, jets[v.mass], clean=False)
-        blocks = [r for lim in lims for r in lim.rows(poly, s[piece])]
-        if k == 0:  # the rows' bounds, samples and joints: the same for every vertex
-            stacked = stacked_rows(blocks)
-            # coefficient planes (V, 5, R): the blocks' planes are copied whole
-            c = np.zeros((len(vertices), stacked[0].shape[1], stacked[0].shape[0]))
-        stacked_coeffs(blocks, c[k].T)
+    c, stacked = _vertex_coeffs(vertices, derivs, lims, s[piece], model)
     if not np.isfinite(c).all():
         for v in vertices:  # which vertex overflows, said as for one model
-            poly = empty_polynomials(derivs.shape[1], v.robot.dof, model)
-            fill_polynomials(poly, 0, v.robot, derivs, jets[v.mass], clean=False)
-            check_finite(poly, trajectory.duration)
+            check_finite(sampled_polynomials(v.robot, trajectory, times[piece], model), 1.0)
     lower, upper, kind, sample, joint = (np.asarray(x) for x in stacked[1:6])
     keep = _needed(c, lower, upper, reach[joint])
     keep[0] = False  # the first vertex's rows are solved already
@@ -553,6 +539,42 @@ def _kept_rows(
         joint[r_idx],
         v_idx.astype(np.int32),
     )
+
+
+def _vertex_coeffs(
+    vertices: tuple[Vertex, ...],
+    derivs: np.ndarray,
+    lims: tuple[Limit, ...],
+    s: np.ndarray,
+    model: Model,
+) -> tuple[np.ndarray, tuple]:
+    """Every vertex's rows at the samples of ``derivs`` (5, S, n): their coefficient planes
+    (V, D + 1, R) and the rest of the rows (:func:`~dynscale._rows.stacked_rows`: the same
+    at every vertex).
+
+    Vertex by vertex into one set of polynomials, zeroed again for each (cheaper than new
+    ones), the link dynamics once per payload mass (cleaned once): one vertex's
+    polynomials stay in the cache while its rows are copied, which measured faster than
+    filling all vertices side by side and reading their rows at once.
+    """
+    jets = {}
+    poly = empty_polynomials(derivs.shape[1], vertices[0].robot.dof, model)
+    arrays = [getattr(poly, name) for name in NAMES]
+    c: np.ndarray = np.array(())
+    stacked: tuple = ()
+    for k, v in enumerate(vertices):
+        if v.mass not in jets:
+            raw = dynamics_jets(v.jets_robot, derivs)
+            jets[v.mass] = without_roundoff(v.jets_robot, derivs, raw)
+        for x in arrays if k else ():
+            x[...] = 0.0
+        fill_polynomials(poly, 0, v.robot, derivs, jets[v.mass], clean=False)
+        blocks = [r for lim in lims for r in lim.rows(poly, s)]
+        if k == 0:  # the rows' bounds, samples and joints: the same for every vertex
+            stacked = stacked_rows(blocks)  # (its coefficients may be a view of poly's)
+            c = np.zeros((len(vertices), stacked[0].shape[1], stacked[0].shape[0]))
+        stacked_coeffs(blocks, c[k].T)  # the blocks' planes copied whole
+    return c, stacked
 
 
 def _needed(c: np.ndarray, lower: np.ndarray, upper: np.ndarray, reach: np.ndarray) -> np.ndarray:
@@ -588,43 +610,59 @@ def _bernstein_matrix(degree: int) -> np.ndarray:
     return w
 
 
+#: Rows of the planes whose Bernstein coefficients :func:`_needed_kernel` holds at once.
+_CHUNK = 64
+
+
 @njit()
 def _needed_kernel(c, w, lower, upper, reach, keep):
-    """:func:`_needed` on the coefficient planes ``c`` (V, D + 1, R), row by row: the
-    Bernstein coefficients of every vertex on [0, B] (c itself for B = ∞), then the tests
-    against the bounds and against the vertices largest and smallest at B (the last
-    Bernstein coefficient)."""
+    """:func:`_needed` on the coefficient planes ``c`` (V, D + 1, R), in chunks of rows:
+    the Bernstein coefficients of every vertex on [0, B] (c itself for B = ∞), each plane
+    read along its rows, then per row the tests against the bounds and against the
+    vertices largest and smallest at B (the last Bernstein coefficient)."""
     n_v, k, n_r = c.shape
-    b = np.empty((n_v, k))
-    for r in range(n_r):
-        big = reach[r]
-        if big <= 0.0:
-            for v in range(n_v):
-                keep[v, r] = False
-            continue
-        finite = np.isfinite(big)
-        top = 0
-        bottom = 0
-        for v in range(n_v):
-            for i in range(k):
-                if not finite:
-                    b[v, i] = c[v, i, r]
+    b = np.empty((_CHUNK, n_v, k))
+    power = np.empty((_CHUNK, k))
+    for r0 in range(0, n_r, _CHUNK):
+        size = min(_CHUNK, n_r - r0)
+        for x in range(size):
+            p = 1.0
+            for j in range(k):
+                power[x, j] = p
+                p *= reach[r0 + x]
+        for v in range(n_v):  # plane by plane along the rows
+            for x in range(size):
+                r = r0 + x
+                if not np.isfinite(reach[r]):
+                    for i in range(k):
+                        b[x, v, i] = c[v, i, r]
                     continue
-                acc = 0.0
-                p = 1.0
-                for j in range(i + 1):
-                    acc += w[i, j] * c[v, j, r] * p
-                    p *= big
-                b[v, i] = acc
-            if b[v, k - 1] > b[top, k - 1]:
-                top = v
-            if b[v, k - 1] < b[bottom, k - 1]:
-                bottom = v
-        for v in range(n_v):
-            keep[v, r] = not (
-                _side(b, v, top, upper[r], 1.0, finite)
-                and _side(b, v, bottom, lower[r], -1.0, finite)
-            )
+                for i in range(k):
+                    acc = 0.0
+                    for j in range(i + 1):
+                        acc += w[i, j] * c[v, j, r] * power[x, j]
+                    b[x, v, i] = acc
+        for x in range(size):
+            r = r0 + x
+            big = reach[r]
+            if big <= 0.0:
+                for v in range(n_v):
+                    keep[v, r] = False
+                continue
+            finite = np.isfinite(big)
+            bx = b[x]
+            top = 0
+            bottom = 0
+            for v in range(n_v):
+                if bx[v, k - 1] > bx[top, k - 1]:
+                    top = v
+                if bx[v, k - 1] < bx[bottom, k - 1]:
+                    bottom = v
+            for v in range(n_v):
+                keep[v, r] = not (
+                    _side(bx, v, top, upper[r], 1.0, finite)
+                    and _side(bx, v, bottom, lower[r], -1.0, finite)
+                )
 
 
 @njit(inline="always")
