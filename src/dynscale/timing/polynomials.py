@@ -69,6 +69,7 @@ __all__ = [
     "Exponents",
     "TimingPolynomials",
     "chain_rule",
+    "design_derivatives",
     "direct_quantities",
     "monomial_gradient",
     "monomial_table",
@@ -348,7 +349,12 @@ class TimingPolynomials:
 
 
 def timing_polynomials(
-    robot: ElasticRobot, path: np.ndarray, model: str = "elastic", *, s: np.ndarray | None = None
+    robot: ElasticRobot,
+    path: np.ndarray,
+    model: str = "elastic",
+    *,
+    s: np.ndarray | None = None,
+    jets: DynamicsJets | None = None,
 ) -> TimingPolynomials:
     """Coefficients in the timing monomials of every limited quantity at the path points.
 
@@ -360,6 +366,10 @@ def timing_polynomials(
     model : {"elastic", "rigid"}
     s : ndarray, shape (S,), optional
         The path points, stored for the limits whose bounds depend on s.
+    jets : DynamicsJets, optional
+        :func:`~dynscale.jets.dynamics_jets` of the robot's links at
+        :func:`design_derivatives` of the path, computed already (the vertex models of a
+        parameter box share them per payload mass); linear springs only.
 
     Returns
     -------
@@ -381,13 +391,21 @@ def timing_polynomials(
         raise InputError(f"path: expected shape (5, S, {robot.dof}), got {p.shape}")
     samples = p.shape[1]
     s_arr = np.linspace(0.0, 1.0, samples) if s is None else finite_array("s", s, (samples,))
-    # All twelve design evaluations in one vectorized pass: samples × designs stacked.
-    tiled, timing = np.repeat(p, _DESIGN.shape[0], axis=1), np.tile(_DESIGN.T, (1, samples))
+    derivs = design_derivatives(p)
     if model == "elastic" and robot.compliance_degree > 1:
-        return _spring_timing(robot, p, chain_rule(tiled, timing), s_arr)
-    values = direct_quantities(robot, chain_rule(tiled, timing), model)
+        return _spring_timing(robot, p, derivs, s_arr)
+    values = direct_quantities(robot, derivs, model, jets=jets)
     out: dict[str, Any] = {name: _identify(v, samples) for name, v in values.items()}
     return TimingPolynomials(model, s_arr, **out)
+
+
+def design_derivatives(path: np.ndarray) -> np.ndarray:
+    """The time derivatives (5, S·12, n) at which :func:`timing_polynomials` evaluates the
+    dynamics: the path derivatives (5, S, n) under each of the twelve design timings, all
+    in one vectorized pass (samples × designs stacked)."""
+    p = np.asarray(path, dtype=float)
+    tiled = np.repeat(p, _DESIGN.shape[0], axis=1)
+    return chain_rule(tiled, np.tile(_DESIGN.T, (1, p.shape[1])))
 
 
 def _identify(values: np.ndarray, samples: int) -> np.ndarray:

@@ -24,9 +24,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..jets import DynamicsJets, dynamics_jets
 from ..limits import Limit
 from ..trajectory import Trajectory
 from ..uncertainty import Vertex
+from .polynomials import design_derivatives, path_derivatives
 from .rows import RowTable, row_table
 
 __all__ = ["robust_table"]
@@ -45,9 +47,16 @@ def robust_table(
 
     Each vertex's table is :func:`~dynscale.timing.rows.row_table` of its robot (the bounds
     narrowed by ``margin`` and scaled as there: the bounds and hence the scales are the
-    same at every vertex).
+    same at every vertex), the link dynamics computed once per payload mass.
     """
-    tables = [row_table(v.robot, path, lims, model, samples, margin) for v in vertices]
+    derivs = design_derivatives(path_derivatives(path, np.linspace(0.0, 1.0, samples)))
+    jets: dict[float, DynamicsJets] = {}
+    for v in vertices:  # the link dynamics once per payload mass (as dense_check)
+        if v.mass not in jets:
+            jets[v.mass] = dynamics_jets(v.jets_robot, derivs)
+    tables = [
+        row_table(v.robot, path, lims, model, samples, margin, jets=jets[v.mass]) for v in vertices
+    ]
     first = tables[0]
     keep: list[tuple[int, int]] = []  # (vertex, row)
     for r in range(first.coeffs.shape[1]):

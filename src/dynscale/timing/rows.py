@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ..jets import dynamics_jets
+from ..jets import DynamicsJets, dynamics_jets
 from ..limits import Limit, limit_ratio
 from ..model import ElasticRobot
 from ..polynomials import LambdaPolynomials
@@ -141,11 +141,21 @@ def rows_of(lims: tuple[Limit, ...], poly: Any, s: np.ndarray, width: int = len(
 
 
 def row_table(
-    robot: ElasticRobot, path: Trajectory, lims, model: str, samples: int, margin: float
+    robot: ElasticRobot,
+    path: Trajectory,
+    lims,
+    model: str,
+    samples: int,
+    margin: float,
+    *,
+    jets: DynamicsJets | None = None,
 ) -> RowTable:
-    """The rows on a fine s-grid; the NLP's bounds are narrowed by the relative margin."""
+    """The rows on a fine s-grid; the NLP's bounds are narrowed by the relative margin.
+
+    ``jets``: the link dynamics of :func:`~dynscale.timing.polynomials.timing_polynomials`
+    at these points, computed already (see there)."""
     s = np.linspace(0.0, 1.0, samples)
-    poly = timing_polynomials(robot, path_derivatives(path, s), model, s=s)
+    poly = timing_polynomials(robot, path_derivatives(path, s), model, s=s, jets=jets)
     coeffs, lower, upper, kinds, joints = rows_of(lims, poly, s, len(poly.monomials))
     mid, half = 0.5 * (upper + lower), 0.5 * (upper - lower)
     straddle = (lower < 0) & (upper > 0)
