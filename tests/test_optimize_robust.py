@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import dynscale as ds
-from dynscale.timing import direct_quantities, optimize_timing
+from dynscale.timing import direct_quantities, optimize_timing, torque_ratios
 from dynscale.timing.robust import robust_table
 from dynscale.timing.rows import dense_check, row_table
 from dynscale.uncertainty import vertex_models
@@ -101,6 +101,55 @@ def test_the_check_of_every_vertex_is_each_vertex_checked_alone(robust):
     alone = [dense_check(v.robot, robust.motion, LIMITS, "elastic", t) for v in vertices]
     assert np.array_equal(both.ratio, np.concatenate([a.ratio for a in alone], axis=1))
     assert both.kinds == sum((a.kinds for a in alone), ())
+
+
+def test_the_torque_band_is_the_worst_of_all_corners(robust):
+    """The figures' band over the box is the least and greatest normalized torque over all
+    32 corners (each joint's K and J on its own), evaluated here directly; the nominal line
+    lies in it."""
+    series = torque_ratios(robust, samples=801)
+    t, band = series["box"]
+    assert band.shape == (801, 2, 2) and np.array_equal(t, series["optimized"][0])
+    derivs = robust.motion.derivatives(t)
+    each = np.stack(
+        [direct_quantities(r, derivs, "elastic")["torque"] / TORQUE for r in corner_robots()]
+    )
+    np.testing.assert_allclose(band[..., 0], each.min(axis=0), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(band[..., 1], each.max(axis=0), rtol=0, atol=1e-9)
+    nominal = series["optimized"][1]
+    assert np.all(band[..., 0] <= nominal + 1e-12) and np.all(nominal <= band[..., 1] + 1e-12)
+    assert np.max(band[..., 1] - band[..., 0]) > 0.05  # the box is visible
+
+
+def test_the_torque_figure_draws_the_band_under_the_nominal_line(robust):
+    from matplotlib.collections import PolyCollection
+
+    from dynscale.plots import plot_torque_ratios
+
+    drawn = plot_torque_ratios(torque_ratios(robust, samples=201), 1, color="tab:blue")
+    bands = [c for c in drawn.ax.collections if isinstance(c, PolyCollection)]
+    assert [b.get_label() for b in bands] == ["over the box"]
+    assert drawn.lines["optimized"].get_label().startswith("optimized, nominal")
+    assert "uniform" in drawn.lines
+
+
+def test_active_limits_name_the_vertex_model_whose_limit_it_is(robust):
+    spans = robust.active_limits()
+    assert spans and all(a["vertex"] for a in spans if a["kind"] == "torque")
+    vertices = vertex_models(BOX, ROBOT, "elastic")
+    t = robust.check.times
+    for a in spans:
+        joint = a["joint"] - 1
+        named = [v for v in vertices if v.describe(joint, a["kind"]) == a["vertex"]]
+        inside = (t >= a["start"]) & (t <= a["end"])
+        # the vertex named has the limit active over the span, each checked on its own
+        best = 0.0
+        for v in named:
+            alone = dense_check(v.robot, robust.motion, LIMITS, "elastic", t[inside])
+            mine = [k == a["kind"] for k in alone.kinds] & (alone.joints == joint)
+            best = max(best, float(alone.ratio[:, mine].min()))
+        assert best >= 1.0 - 1e-3, a
+    assert len({tuple(a.items()) for a in spans}) == len(spans)  # no span twice
 
 
 def test_a_box_of_the_nominal_point_gives_the_nominal_timing():

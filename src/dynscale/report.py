@@ -294,6 +294,7 @@ def optimize_text(label: str, results: Mapping[str, Any], out: Mapping[str, Any]
                     "  active limits: "
                     + "; ".join(
                         f"{a['kind']} joint {a['joint']} [{a['start']:.4g}, {a['end']:.4g}] s"
+                        + (f" at {a['vertex']}" if a.get("vertex") else "")
                         for a in spans[:8]
                     )
                     + (" …" if len(spans) > 8 else "")
@@ -428,6 +429,7 @@ def optimize_markdown(
             lines.append(
                 f"- {model} model: {a['kind']} of joint {a['joint']}, "
                 f"t ∈ [{a['start']:.4g}, {a['end']:.4g}] s"
+                + (f", vertex model {a['vertex']}" if a.get("vertex") else "")
             )
     if figures:
         from .plots.figures import captions, optimize_figure_plan

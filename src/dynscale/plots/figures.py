@@ -168,7 +168,8 @@ FIGURES: dict[str, FigureKind] = {
             "timing_torque",
             "{stem}_{model}_torque",
             "{model} model: each joint's motor torque normalized to its bounds (±1 at the "
-            "limits) along the optimized (solid) and the uniform (dashed) timing{toppra}.",
+            "limits) along the optimized (solid) and the uniform (dashed) timing{toppra}"
+            "{box}.",
         ),
     )
 }
@@ -659,7 +660,13 @@ def optimize_figure_plan(
         series = (ratios or {}).get(model)
         if series and "optimized" in series:
             toppra = ", and TOPP-RA's (dotted)" if "toppra" in series else ""
-            plan.append(_planned("timing_torque", stem=stem, model=model, toppra=toppra))
+            box = (
+                "; the lines are the nominal robot's, the band the optimized timing's "
+                "torque over the parameter box (its vertex models)"
+                if "box" in series
+                else ""
+            )
+            plan.append(_planned("timing_torque", stem=stem, model=model, toppra=toppra, box=box))
     return plan
 
 

@@ -164,7 +164,10 @@ def plot_torque_ratios(
     series : mapping of str to (t, u)
         From :func:`dynscale.timing.torque_ratios` ("optimized" solid, "uniform" dashed)
         and :func:`dynscale.timing.toppra_torque_ratios` ("toppra", dotted, in TOPP-RA's
-        colour); u is (S, n). Each line is labelled with its name and T = t[-1].
+        colour); u is (S, n). Each line is labelled with its name and T = t[-1]. A
+        robust result's ``"box": (t, band)``, band (S, n, 2), is drawn as a band in the
+        lines' colour under them: the torque's least and greatest over the box (the
+        "optimized" line is then the nominal robot's).
     joint : int
         Joint index (from 0).
     ax : Axes, optional
@@ -178,8 +181,18 @@ def plot_torque_ratios(
     """
     ax = new_axes(ax)
     lines = {}
+    band = series.get("box")
+    if band is not None:  # drawn first, under the lines
+        t, u = band
+        ax.fill_between(
+            t, u[:, joint, 0], u[:, joint, 1], color=color, alpha=0.25, lw=0, label="over the box"
+        )
     for name, (t, u) in series.items():
+        if name == "box":
+            continue
         style, lw, words = _RATIO_STYLES[name]
+        if band is not None and name == "optimized":
+            words = "optimized, nominal"
         c = TIMING_COLORS["toppra"] if name == "toppra" else color
         (lines[name],) = ax.plot(
             t, u[:, joint], style, color=c, lw=lw, label=f"{words}, T = {t[-1]:.4g} s"

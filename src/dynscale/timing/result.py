@@ -4,14 +4,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
 from .._checks import finite_or_none
 from ..errors import InputError
+from ..jets import DynamicsJets, dynamics_jets
 from ..limits import Limit
 from ..model import ElasticRobot
-from ..uncertainty import Uncertainty
+from ..polynomials import Model
+from ..uncertainty import Uncertainty, Vertex, vertex_models
 from .polynomials import direct_quantities
 from .rows import DenseCheck, torque_rows
 from .spline import SplineTiming, TimedPath, uniform_law
@@ -162,26 +165,33 @@ class TimingResult:
         Returns
         -------
         list of dict
-            kind, joint (1-based), start, end (s) of each span.
+            kind, joint (1-based), start, end (s) of each span; over a parameter box also
+            the vertex model whose limit it is, in words ("K = 0.8 K₀, payload 3 kg": the
+            parameters the limited quantity depends on; "" for none, e.g. a velocity).
         """
         if self.check is None:
             return []
         out = []
         t = self.check.times
+        vertices = _vertices(self)
+        per_vertex = self.check.ratio.shape[1] // max(1, len(vertices))
         for r in range(self.check.ratio.shape[1]):
             on = self.check.ratio[:, r] >= 1.0 - threshold
             if not on.any():
                 continue
+            kind, joint = self.check.kinds[r], int(self.check.joints[r])
             edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
             for a, b in zip(edges[::2], edges[1::2], strict=True):
-                out.append(
-                    {
-                        "kind": self.check.kinds[r],
-                        "joint": int(self.check.joints[r]) + 1,
-                        "start": float(t[a]),
-                        "end": float(t[b - 1]),
-                    }
-                )
+                span = {
+                    "kind": kind,
+                    "joint": joint + 1,
+                    "start": float(t[a]),
+                    "end": float(t[b - 1]),
+                }
+                if vertices:  # the check's rows are side by side vertex by vertex
+                    span["vertex"] = vertices[r // per_vertex].describe(joint, kind)
+                if span not in out:  # vertices that differ only where it does not depend
+                    out.append(span)
         return sorted(out, key=lambda d: d["start"])
 
     def samples(self, count: int = 1001) -> dict[str, np.ndarray]:
@@ -311,7 +321,9 @@ def torque_ratios(
 
     Returns ``{"optimized": (t, u), "uniform": (t, u)}``, u (samples, n) equal to
     (2u − (hi + lo)) / (hi − lo), ±1 at the limits; "uniform" only where the uniform
-    optimum is finite; empty without a timing or a torque limit.
+    optimum is finite; empty without a timing or a torque limit. A robust result's
+    "optimized" is the nominal robot's, and ``"box": (t, band)`` beside it the least and
+    greatest over the box at its vertex models, band (samples, n, 2).
     """
     if result.motion is None or result.timing is None:
         return {}
@@ -322,6 +334,9 @@ def torque_ratios(
     if u is None:
         return {}
     out = {"optimized": (t, u)}
+    band = _torque_band(result, t, s)
+    if band is not None:
+        out["box"] = (t, band)
     if np.isfinite(result.uniform_T):
         tu = np.linspace(0.0, result.uniform_T, samples)
         motion = TimedPath(result.motion.path, uniform_law(result.uniform_T))
@@ -332,3 +347,36 @@ def torque_ratios(
             ),
         )
     return out
+
+
+def _vertices(result: TimingResult) -> tuple[Vertex, ...]:
+    """The vertex models of a robust result's box (the driver's, in its order); none
+    without a box."""
+    if result.uncertainty is None:
+        return ()
+    return vertex_models(result.uncertainty, result.robot, cast(Model, result.model))
+
+
+def _torque_band(result: TimingResult, t: np.ndarray, s: np.ndarray) -> np.ndarray | None:
+    """The normalized motor torque's least and greatest over a robust result's box along
+    the optimized timing, (S, n, 2); None without a box.
+
+    At the vertex models (the torque is multi-affine in the box's parameters and the
+    normalization affine in it, so its extremes over the box are there), the link dynamics
+    once per payload mass.
+    """
+    vertices = _vertices(result)
+    if not vertices or result.motion is None:
+        return None
+    derivs = result.motion.derivatives(t)
+    jets: dict[float, DynamicsJets] = {}
+    each = []
+    for v in vertices:
+        if v.mass not in jets:
+            jets[v.mass] = dynamics_jets(v.jets_robot, derivs)
+        values = direct_quantities(v.robot, derivs, result.model, jets=jets[v.mass])
+        each.append(torque_rows(v.robot, result.limits, result.model, None, s, values=values))
+    if any(u is None for u in each):
+        return None
+    stacked = np.stack(each)
+    return np.stack([stacked.min(axis=0), stacked.max(axis=0)], axis=-1)
