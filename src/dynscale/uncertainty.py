@@ -33,6 +33,7 @@ row of the same (limit, sample, joint): its Bernstein coefficients on [0, B_i] l
 
 from __future__ import annotations
 
+import functools
 import itertools
 from dataclasses import dataclass, field, replace
 from math import comb
@@ -279,8 +280,13 @@ def check_uncertainty(uncertainty: object, robot: ElasticRobot) -> Uncertainty:
     return uncertainty
 
 
+@functools.lru_cache(maxsize=8)
 def _payload_robot(box: Uncertainty, robot: ElasticRobot, mass: float) -> ElasticRobot:
-    """The robot with the box's payload of ``mass`` kg (the robot itself at 0 kg)."""
+    """The robot with the box's payload of ``mass`` kg (the robot itself at 0 kg).
+
+    Kept for the last few (box, robot) pairs, both immutable and keyed by identity (held
+    here, so their ids stay theirs): checking a box and building its vertex models asks
+    for the same loaded robot."""
     if mass == 0.0:
         return robot
     hi = float(box.payload_mass[1])
@@ -616,22 +622,48 @@ _CHUNK = 64
 
 @njit()
 def _needed_kernel(c, w, lower, upper, reach, keep):
-    """:func:`_needed` on the coefficient planes ``c`` (V, D + 1, R), in chunks of rows:
-    the Bernstein coefficients of every vertex on [0, B] (c itself for B = ∞), each plane
-    read along its rows, then per row the tests against the bounds and against the
-    vertices largest and smallest at B (the last Bernstein coefficient)."""
+    """:func:`_needed` on the coefficient planes ``c`` (V, D + 1, R), in chunks of rows,
+    each plane read along its rows.
+
+    First a cheap test of whole rows: on [0, B], p(λ) lies between c₀ + Σ min(c_j B^j, 0)
+    and c₀ + Σ max(c_j B^j, 0) (j ≥ 1); a row none of whose vertices can leave its bounds
+    so needs none of them (the Bernstein test would say the same: b_i = c₀ + Σ w_ij c_j B^j
+    with 0 ≤ w_ij ≤ 1). The other rows: the Bernstein coefficients of every vertex on
+    [0, B] (c itself for B = ∞), then the tests against the bounds and against the
+    vertices largest and smallest at B (the last Bernstein coefficient).
+    """
     n_v, k, n_r = c.shape
     b = np.empty((_CHUNK, n_v, k))
     power = np.empty((_CHUNK, k))
+    cheap = np.empty(_CHUNK, dtype=np.bool_)
     for r0 in range(0, n_r, _CHUNK):
         size = min(_CHUNK, n_r - r0)
         for x in range(size):
+            big = reach[r0 + x]
+            cheap[x] = not big > 0.0 or np.isfinite(big)  # B = 0: no vertex needed
             p = 1.0
             for j in range(k):
                 power[x, j] = p
-                p *= reach[r0 + x]
-        for v in range(n_v):  # plane by plane along the rows
+                p *= big
+        for v in range(n_v):
             for x in range(size):
+                r = r0 + x
+                if not cheap[x] or not reach[r] > 0.0:
+                    continue
+                hi = c[v, 0, r]
+                lo = hi
+                for j in range(1, k):
+                    t = c[v, j, r] * power[x, j]
+                    if t > 0.0:
+                        hi += t
+                    else:
+                        lo += t
+                if hi > upper[r] or lo < lower[r]:
+                    cheap[x] = False
+        for v in range(n_v):
+            for x in range(size):
+                if cheap[x]:
+                    continue
                 r = r0 + x
                 if not np.isfinite(reach[r]):
                     for i in range(k):
@@ -644,12 +676,11 @@ def _needed_kernel(c, w, lower, upper, reach, keep):
                     b[x, v, i] = acc
         for x in range(size):
             r = r0 + x
-            big = reach[r]
-            if big <= 0.0:
+            if cheap[x]:
                 for v in range(n_v):
                     keep[v, r] = False
                 continue
-            finite = np.isfinite(big)
+            finite = np.isfinite(reach[r])
             bx = b[x]
             top = 0
             bottom = 0
