@@ -74,8 +74,9 @@ def check(robot, traj, limits, box) -> tuple[float, float, int, int]:
     )
 
 
-def measure(repeats: int) -> dict[str, tuple[float, float]]:
-    """Median seconds (robust, nominal) of each row, interleaved run by run."""
+def measure(repeats: int) -> dict[str, tuple[float, float, float, float]]:
+    """Median seconds (robust, nominal) of each row, interleaved run by run: wall clock,
+    then CPU time of the process (time.process_time, less moved by other processes)."""
     import dynscale
 
     robot, traj, limits, box = problem()
@@ -92,13 +93,15 @@ def measure(repeats: int) -> dict[str, tuple[float, float]]:
     out = {}
     for name, (robust, nominal) in calls.items():
         robust(), nominal()  # warm
-        times: tuple[list[float], list[float]] = ([], [])
+        times: tuple[list[float], ...] = ([], [], [], [])
         for _ in range(repeats):
             for k, fn in enumerate((robust, nominal)):
-                start = time.perf_counter()
+                start, cpu = time.perf_counter(), time.process_time()
                 fn()
                 times[k].append(time.perf_counter() - start)
-        out[name] = (float(np.median(times[0])), float(np.median(times[1])))
+                times[k + 2].append(time.process_time() - cpu)
+        wall_r, wall_n, cpu_r, cpu_n = (float(np.median(x)) for x in times)
+        out[name] = (wall_r, wall_n, cpu_r, cpu_n)
     return out
 
 
@@ -116,15 +119,16 @@ def optimize_row():
     job = load_job(ROOT / "examples" / "panda_uncertain.toml")
     kw = dict(levels=OPTIMIZE_LEVELS, initial_intervals=8, simulate=False)
     optimize_timing(job.robot, job.trajectory, job.limits, **kw)  # warm
-    seconds, results = [], []
+    seconds, cpu, results = [], [], []
     for box in (job.uncertainty, None):
-        start = time.perf_counter()
+        start, used = time.perf_counter(), time.process_time()
         results.append(
             optimize_timing(
                 job.robot, job.trajectory, job.limits, uncertainty=box, levels=OPTIMIZE_LEVELS
             )
         )
         seconds.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - used)
     (robust, nominal), ratio = results, seconds[0] / seconds[1]
     assert robust.certified and nominal.certified and robust.T >= nominal.T
     return Row(
@@ -135,7 +139,8 @@ def optimize_row():
         f"≤ {OPTIMIZE_TARGET:g}× nominal",
         ratio <= OPTIMIZE_TARGET,
         f"T {robust.T:.6g} s robust, {nominal.T:.6g} s nominal (elastic, {OPTIMIZE_LEVELS} "
-        "levels, simulated at every vertex); one run each",
+        f"levels, simulated at every vertex); one run each; CPU {fmt_time(cpu[0])} against "
+        f"{fmt_time(cpu[1])}, {cpu[0] / cpu[1]:.1f}×",
     )
 
 
@@ -147,7 +152,7 @@ def bench_robust(repeats: int = 5) -> list:
     robot, traj, limits, box = problem()
     robust_max, nominal_max, solved, rows = check(robot, traj, limits, box)
     out = []
-    for name, (robust, nominal) in measure(repeats).items():
+    for name, (robust, nominal, cpu_robust, cpu_nominal) in measure(repeats).items():
         ratio = robust / nominal
         where = f"{SAMPLES} samples" if name == "scale" else "certified"
         out.append(
@@ -160,7 +165,8 @@ def bench_robust(repeats: int = 5) -> list:
                 ratio <= TARGET if name == "scale" else True,
                 f"λ_max {robust_max:.6g} robust, {nominal_max:.6g} nominal; {solved:,} of "
                 f"{rows:,} vertex rows solved at {SAMPLES} samples (the rest implied); median "
-                f"of {repeats}, interleaved",
+                f"of {repeats}, interleaved; CPU {fmt_time(cpu_robust)} against "
+                f"{fmt_time(cpu_nominal)}, {cpu_robust / cpu_nominal:.1f}×",
             )
         )
     row = optimize_row()
