@@ -135,7 +135,7 @@ def test_the_torque_figure_draws_the_band_under_the_nominal_line(robust):
 
 def test_active_limits_name_the_vertex_model_whose_limit_it_is(robust):
     spans = robust.active_limits()
-    assert spans and all(a["vertex"] for a in spans if a["kind"] == "torque")
+    assert spans and all(a["vertex"] for a in spans)  # θ̇ depends on K and the payload
     vertices = vertex_models(BOX, ROBOT, "elastic")
     t = robust.check.times
     for a in spans:
