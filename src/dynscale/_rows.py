@@ -10,7 +10,7 @@ import numpy as np
 
 from .feasible import RowSets, solve_compact
 from .limits import LimitRows, limit_ratio
-from .polynomials import polyval
+from .polynomials import polyval, zero_planes
 
 __all__ = [
     "Rows",
@@ -18,6 +18,7 @@ __all__ = [
     "excess",
     "local_maxima",
     "neighbours",
+    "no_rows",
     "sample_series",
     "slot_series",
     "solved_rows",
@@ -71,6 +72,20 @@ class Rows:
     damped: Any = None
 
 
+def no_rows(rows: Rows) -> Rows:
+    """``rows`` with none of its rows left (every array empty, its own memory freed): the
+    rows of a result kept only for its sets and ends (:meth:`ScalingResult.summary
+    <dynscale.scaling.ScalingResult.summary>`)."""
+
+    def empty(x: Any) -> Any:
+        return None if x is None else np.array(x[:0])  # a copy: no view keeps the buffer
+
+    sets = RowSets(*(empty(getattr(rows.sets, f)) for f in RowSets.__dataclass_fields__))
+    arrays = {f: empty(getattr(rows, f)) for f in ("coeffs", "lower", "upper", "kind")}
+    arrays |= {f: empty(getattr(rows, f)) for f in ("sample", "joint", "coulomb", "switch")}
+    return Rows(**arrays, kinds=rows.kinds, sets=sets, vertex=empty(rows.vertex))
+
+
 _Stacked = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple]
 
 
@@ -84,8 +99,10 @@ def _stacked(blocks: list[LimitRows]) -> _Stacked:
     n_rows = sum(sizes)
     width = max([5, *(b.coeffs.shape[-1] for b in blocks)])
     single = len(blocks) == 1 and blocks[0].coeffs.shape[-1] == width
-    # one block of the widest (motor torque alone, the common case) is used as it is
-    c = blocks[0].coeffs.reshape(n_rows, width) if single else np.zeros((n_rows, width))
+    # One block of the widest (motor torque alone, the common case) is used as it is; else
+    # the coefficients are stored plane by plane, as the row kernel reads them (no copy
+    # there), and a block's planes that are zero are never written (nor backed by memory).
+    c = blocks[0].coeffs.reshape(n_rows, width) if single else zero_planes(width, (n_rows,))
     lo, hi = np.empty(n_rows), np.empty(n_rows)
     sample, joint = np.empty(n_rows, dtype=np.int32), np.empty(n_rows, dtype=np.int32)
     # one kind (the common case): every row's index is 0, a read-only view of one value
@@ -112,13 +129,16 @@ def stacked_coeffs(blocks: list[LimitRows], out: np.ndarray) -> None:
     order of :func:`stacked_rows` (a block of lower degree leaves its top columns zero).
 
     ``out`` may be any (R, 5) view, e.g. the transpose of coefficient planes (5, R): each
-    block is copied in one pass, plane by plane where both are stored so."""
+    block is copied plane by plane, and its planes that are all zero are left as they are."""
     start = 0
     for b in blocks:
         s, n, d = b.coeffs.shape
         part = out[start : start + s * n].view()
         part.shape = (s, n, out.shape[1])  # a view of out (raises rather than copy)
-        np.copyto(part[..., :d], b.coeffs)
+        for h in range(d):
+            plane = b.coeffs[..., h]
+            if plane.any():  # zero already (e.g. the odd powers of a torque without friction)
+                np.copyto(part[..., h], plane)
         start += s * n
 
 

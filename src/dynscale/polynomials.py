@@ -178,7 +178,7 @@ def empty_polynomials(
     quantity's (S * n, k) coefficients are a view (no copy).
     """
     shape = (samples, dof)
-    out = {q.name: _planes(q.width(model, compliance_degree), shape) for q in QUANTITIES}
+    out = {q.name: zero_planes(q.width(model, compliance_degree), shape) for q in QUANTITIES}
     return LambdaPolynomials(model=model, **out)
 
 
@@ -284,7 +284,7 @@ def _zero_below(x: np.ndarray, tol: np.ndarray) -> np.ndarray:
     return np.where(np.abs(x) <= tol[..., None], 0.0, x)
 
 
-def _planes(k: int, shape: tuple[int, ...]) -> np.ndarray:
+def zero_planes(k: int, shape: tuple[int, ...]) -> np.ndarray:
     """Zeros of shape (*shape, k) stored plane by plane (coefficient axis first).
 
     Large ones are an anonymous memory map, whose pages the operating system backs only
