@@ -12,6 +12,13 @@ decorates with :func:`njit` instead of ``numba.njit``:
   stderr when it is a terminal; loads from the cache say nothing. The compile is seen through
   numba's event API (``numba:compile`` is broadcast on a cache miss only), so no cache file is
   read twice and a warm call costs nothing extra.
+
+Kernels that work on independent rows or samples take the range ``first:last`` they compute
+and release the GIL: :func:`run_chunks` runs one on a few Python threads, chunk by chunk.
+Each row or sample is computed alone by the same code, so the results are the same for any
+number of threads (``NUMBA_NUM_THREADS``, default: the CPUs this process may run on). Plain
+threads rather than numba's ``parallel=True``: no threading layer to load at start-up, none
+that spins on a loaded machine, and safe in forked processes and threaded callers.
 """
 
 from __future__ import annotations
@@ -22,13 +29,14 @@ import stat
 import sys
 import tempfile
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numba
 from numba.core import event
 
-__all__ = ["COMPILE_NOTICE", "njit"]
+__all__ = ["COMPILE_NOTICE", "njit", "run_chunks", "thread_count"]
 
 #: Said on stderr (a terminal), once per process, when a kernel compiles that no cache spares.
 COMPILE_NOTICE = (
@@ -119,3 +127,28 @@ def _terminal() -> bool:
 
 _NOTICE = _Notice()
 event.register("numba:compile", _NOTICE)
+
+
+def thread_count() -> int:
+    """Threads for :func:`run_chunks`: ``NUMBA_NUM_THREADS`` (numba's default: the CPU
+    count), at most the CPUs this process may run on."""
+    config: Any = numba.config
+    allowed = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return max(1, min(int(config.NUMBA_NUM_THREADS), allowed or 1))
+
+
+def run_chunks(kernel: Callable, args: tuple, size: int, chunk: int) -> None:
+    """``kernel(*args, first, last)`` over ``0:size`` in chunks of ``chunk`` (a multiple of
+    what the kernel needs its ``first`` to be), on :func:`thread_count` threads.
+
+    One chunk, or one thread, runs in the calling thread; a failing chunk raises here.
+    """
+    starts = range(0, size, chunk)
+    threads = min(thread_count(), len(starts))
+    if threads <= 1:
+        kernel(*args, 0, size)
+        return
+    with ThreadPoolExecutor(threads, thread_name_prefix="dynscale") as pool:
+        done = [pool.submit(kernel, *args, s, min(s + chunk, size)) for s in starts]
+        for future in done:
+            future.result()

@@ -405,8 +405,8 @@ def _k_emit(c, cand, m, low, up, rtol, side, gap_ok, r, lo, hi, valid, lo_side, 
     count[r] = ns
 
 
-@njit(cache=True, fastmath={"contract"}, error_model="numpy")
-def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, count):
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", nogil=True)
+def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, count, first, last):
     """Feasible intervals of every row, written into the padded arrays (the kernel of
     :func:`dynscale.feasible.solve_rows`; inputs checked there).
 
@@ -427,12 +427,15 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
         are then written.
     count : ndarray of int, shape (R,)
         Output: the number of intervals of each row (also those past ``M``).
+    first, last : int
+        The rows solved, ``first:last`` (the others are not touched): each row is solved
+        alone, so that chunks of rows may be solved on threads of their own (the GIL is
+        released) with the same sets.
     """
-    n_rows = c.shape[1]
     cand = np.empty(12)
     side = np.empty(12, dtype=np.int8)
     gap_ok = np.empty(13, dtype=np.bool_)
-    for r in range(n_rows):
+    for r in range(first, last):
         # Trim the leading coefficients that are round-off (in the unit of lam). The row is
         # held as a tuple of 5 (zero-padded): in registers, and every loop over it unrolled.
         deg = _k_degree(c, r, unit_pow)

@@ -41,7 +41,7 @@ import numpy as np
 from dynscale.intervals import IntervalSet
 
 from ._checks import as_float_array
-from ._numba import njit
+from ._numba import njit, run_chunks
 from ._roots import MAX_DEGREE, row_sets, row_sets_high
 from .errors import InputError, InputTypeError
 
@@ -53,6 +53,7 @@ UPPER: int = 1
 NO_BOUND: int = -1
 
 _COMPACT = 2  # columns that solve_compact solves every row into
+_CHUNK_ROWS = 1 << 16  # rows of one task on a thread of its own (see _numba.run_chunks)
 
 
 @dataclass(frozen=True, eq=False)
@@ -372,8 +373,11 @@ def _solve(
     unit_pow = float(lam_unit) ** np.arange(k)
     # Quartics (every linear-spring problem) by the kernel that holds a row in registers;
     # higher degrees (nonlinear compliance) by the cascade of any depth.
-    kernel = row_sets if k <= 5 else row_sets_high
-    kernel(planes, lower, upper, float(rtol), unit_pow, *_arrays(out), count)
+    args = (planes, lower, upper, float(rtol), unit_pow, *_arrays(out), count)
+    if k <= 5:  # rows solved alone: chunks of them on threads (the same sets)
+        run_chunks(row_sets, args, n, _CHUNK_ROWS)
+    else:
+        row_sets_high(*args)
     return out, count
 
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._numba import COMPILE_NOTICE as COMPILE_NOTICE  # where it was before ``_numba``
-from ._numba import njit
+from ._numba import njit, run_chunks
 from .model import ElasticRobot, KinematicTree
 
 __all__ = ["DynamicsJets", "dynamics_jets"]
@@ -178,17 +178,23 @@ def _ez_cross_add(s, x, col, out, co, sign):
 # -- the kernel ------------------------------------------------------------------------------
 
 
-@njit()
+_CHUNK = 64 * _LANES  # samples of one task on a thread of its own (see _numba.run_chunks)
+
+
+@njit(nogil=True)
 def _rnea_kernel(
-    parent, prismatic, rot_t, trans, mass, com, inertia, q, dq, ddq, base, gravity, out
-):
-    """Torque jets ``out`` (passes, K+1, S, n) of the dynamic pass and of a gravity pass.
+    parent, prismatic, rot_t, trans, mass, com, inertia, q, dq, ddq, base, gravity, out,
+    first, last,
+):  # fmt: skip
+    """Torque jets ``out`` (passes, K+1, S, n) of the dynamic pass and of a gravity pass, at
+    the samples ``first:last`` (``first`` a multiple of :data:`_LANES`; each block of
+    samples is computed alone, so chunks may run on threads of their own, the GIL released).
 
     q, dq, ddq are (K+1, S, n) raw derivatives; base the linear base acceleration of the
     dynamic pass, raw derivatives (K+1, 1 or S, 3); gravity the linear base acceleration of
     the pass at rest, (3,), used when out has two passes.
     """
-    passes, order, samples, n = out.shape
+    passes, order, _, n = out.shape
     lanes = _LANES
     fac = np.empty(order)
     fac[0] = 1.0
@@ -204,8 +210,8 @@ def _rnea_kernel(
     f = np.empty((n, passes, order, 6, lanes))  # link forces [lin, ang]
     nb = np.empty((order, 12, lanes))  # Newton-Euler work rows [v_c, I_c w, acc, I_c a_ang]
     tmp = np.empty((order, 2, lanes))
-    for s0 in range(0, samples, lanes):
-        valid = min(lanes, samples - s0)
+    for s0 in range(first, last, lanes):
+        valid = min(lanes, last - s0)
         # -- forward: velocities, accelerations and link forces --
         for i in range(n):
             for k in range(order):
@@ -399,21 +405,10 @@ def _run(
     g = np.zeros(3) if gravity is None else np.ascontiguousarray(gravity, dtype=float)
     out = np.empty((passes, order, samples, n))
     q, dq, ddq = (np.ascontiguousarray(x, dtype=float) for x in (q, dq, ddq))
-    _rnea_kernel(
-        plan.parent,
-        plan.prismatic,
-        plan.rot_t,
-        plan.translation,
-        plan.mass,
-        plan.com,
-        plan.inertia,
-        q,
-        dq,
-        ddq,
-        b,
-        g,
-        out,
-    )
+    tree_arrays = (plan.parent, plan.prismatic, plan.rot_t, plan.translation)
+    link_arrays = (plan.mass, plan.com, plan.inertia)
+    args = (*tree_arrays, *link_arrays, q, dq, ddq, b, g, out)
+    run_chunks(_rnea_kernel, args, samples, _CHUNK)
     return out
 
 
