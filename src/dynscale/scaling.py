@@ -6,13 +6,14 @@ The pipeline: trajectory samples → dynamics jets → λ-polynomials → one in
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
 
 import numpy as np
 
 from ._checks import joint_text
 from ._problem import check_problem, sample_times, sampled_polynomials
-from ._rows import Rows, solved_rows
+from ._rows import Rows, no_rows, solved_rows
 from .coulomb import coulomb_rows, has_coulomb
 from .damping import DAMPED, LAM_RTOL, check_damping, damped_rows, damped_values, has_damping
 from .errors import InputError, InputTypeError
@@ -167,6 +168,8 @@ class ScalingResult:
         For a robust result, the same scaling of the nominal robot, computed alike.
     vertices : int
         Vertex models intersected (1 for one model).
+    trimmed : bool
+        Whether the rows and polynomials were dropped (:meth:`summary`).
     """
 
     model: Model
@@ -186,6 +189,42 @@ class ScalingResult:
     uncertainty: Uncertainty | None = field(default=None, repr=False)
     nominal: ScalingResult | None = field(default=None, repr=False)
     vertices: int = 1
+    trimmed: bool = False
+
+    def summary(self) -> ScalingResult:
+        """The result without its rows and λ-polynomials, the arrays of the size of the
+        samples: its sets, ends, certificate, text and JSON are the same.
+
+        For a caller that keeps many results, or large ones, only to report them (the
+        command line keeps one per model). What needs the samples' values refuses
+        (:meth:`sample_sets`, :meth:`scaled_torque`, :meth:`scaled_quantity`).
+
+        Examples
+        --------
+        >>> import dynscale as ds
+        >>> case = ds.paper_case("I")
+        >>> res = ds.scale(case.robot, case.trajectory, case.limits, samples=11)
+        >>> small = res.summary()
+        >>> str(small) == str(res), small.rows.coeffs.shape, small.trimmed
+        (True, (0, 5), True)
+        """
+        poly = self.polynomials
+        arrays: dict[str, Any] = {
+            f.name: np.array(getattr(poly, f.name)[:0])  # copies: no view keeps a buffer
+            for f in fields(poly)
+            if isinstance(getattr(poly, f.name), np.ndarray)
+        }
+        nominal = None if self.nominal is None else self.nominal.summary()
+        rows = no_rows(self.rows)
+        return replace(
+            self, rows=rows, polynomials=replace(poly, **arrays), nominal=nominal, trimmed=True
+        )
+
+    def _check_whole(self, what: str) -> None:
+        if self.trimmed:
+            raise InputError(
+                f"{what}: expected a result with its rows (of scale()), got its summary()"
+            )
 
     def motion(
         self, lam: float, rate: float = DEFAULT_RATE, tolerance: float | None = None
@@ -245,6 +284,7 @@ class ScalingResult:
             If ``lam`` is not a finite number > 0 (InputTypeError if not a number).
         """
         lam = _check_lam(lam)
+        self._check_whole("scaled_torque")
         robot, trajectory = self.robot, self.trajectory
         if robot is not None and trajectory is not None and self.model == "elastic":
             if has_damping(robot):  # visco-elastic joints: the damped filter's torque
@@ -270,6 +310,7 @@ class ScalingResult:
         (11, 2)
         """
         lam = _check_lam(lam)
+        self._check_whole("scaled_quantity")
         if name == "torque":
             return self.scaled_torque(lam)
         robot, trajectory = self.robot, self.trajectory
@@ -287,6 +328,7 @@ class ScalingResult:
             Joint index, 0-based, ``0 <= joint < n``.
         """
         dof = len(self.per_joint)
+        self._check_whole("sample_sets")
         if isinstance(joint, bool) or not isinstance(joint, int | np.integer):
             raise InputTypeError(f"joint: expected an int index, got {joint!r}")
         if not 0 <= joint < dof:

@@ -52,8 +52,11 @@ def run(args: argparse.Namespace) -> int:
 
             with flag_names(EXPORT_FLAGS):
                 check_export(options, job)
+    # Without figures, report or export, only the sets and ends are printed: each model's
+    # rows go before the next model is scaled (one model's memory at a time).
+    whole = plots is not None or report_path is not None or options is not None
     with about_job(args.job):
-        result = job.run(samples=args.samples)
+        result = job.run(samples=args.samples, keep_rows=whole)
     files: list[Path] = []
     if plots is not None:
         from ..plots import job_figures

@@ -207,9 +207,9 @@ class Job:
             with field_prefix("uncertainty."):
                 self.uncertainty.check(self.robot)
 
-    def run(self, *, samples: int | None = None) -> JobResult:
+    def run(self, *, samples: int | None = None, keep_rows: bool = True) -> JobResult:
         """Solve the job; see :func:`run_job`."""
-        return run_job(self, samples=samples)
+        return run_job(self, samples=samples, keep_rows=keep_rows)
 
     def __str__(self) -> str:
         return "\n".join(f"{k}: {v}" for k, v in self.summary())
@@ -448,7 +448,7 @@ def _outside(result: ScalingResult, why: str) -> ScalingResult:
     )
 
 
-def run_job(job: Job, *, samples: int | None = None) -> JobResult:
+def run_job(job: Job, *, samples: int | None = None, keep_rows: bool = True) -> JobResult:
     """Scale the job's trajectory under each of its models.
 
     Parameters
@@ -457,6 +457,10 @@ def run_job(job: Job, *, samples: int | None = None) -> JobResult:
     samples : int, optional
         Overrides ``job.samples`` (checked as that is). With neither, the sets are certified
         on the whole trajectory (:func:`dynscale.scale_certified`).
+    keep_rows : bool, optional
+        False keeps each model's :meth:`~dynscale.scaling.ScalingResult.summary` only, made
+        before the next model is scaled: enough for the text, the table and the JSON, not
+        for figures, reports or exports, and the memory of one model's scaling at a time.
 
     Returns
     -------
@@ -465,7 +469,7 @@ def run_job(job: Job, *, samples: int | None = None) -> JobResult:
     if samples is not None:
         job = replace(job, samples=samples)
     n = job.samples
-    results = _scale_all(job, job.trajectory)
+    results = _scale_all(job, job.trajectory, keep_rows)
     if job.positions is not None:
         outside = job.positions.first_violation(job.robot, job.trajectory)
         if outside:
@@ -476,8 +480,11 @@ def run_job(job: Job, *, samples: int | None = None) -> JobResult:
     return JobResult(job, results, n, certified, _mode_text(n, job.rtol), blend, segments)
 
 
-def _scale_all(job: Job, trajectory: Trajectory) -> dict[str, ScalingResult]:
-    """The job's scaling of ``trajectory`` under each of its models."""
+def _scale_all(
+    job: Job, trajectory: Trajectory, keep_rows: bool = True
+) -> dict[str, ScalingResult]:
+    """The job's scaling of ``trajectory`` under each of its models (their summaries
+    without ``keep_rows``)."""
     results = {}
     for model in job.models:
         if job.samples is None:
@@ -498,6 +505,8 @@ def _scale_all(job: Job, trajectory: Trajectory) -> dict[str, ScalingResult]:
                 model=cast(Model, model),
                 uncertainty=job.uncertainty,
             )
+        if not keep_rows:  # dropped before the next model is scaled
+            results[model] = results[model].summary()
     return results
 
 
