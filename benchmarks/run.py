@@ -337,6 +337,56 @@ def bench_feasible(robot, model, repeats: int, subset: int) -> Row:
     )
 
 
+def median_wall_cpu(fn: Callable[[], object], repeats: int, warmup: int = 1) -> tuple[float, float]:
+    """Median wall and CPU time (``time.process_time``: every thread of this process) of
+    ``fn`` over ``repeats`` runs after ``warmup`` runs, s."""
+    for _ in range(warmup):
+        fn()
+    walls, cpus = [], []
+    for _ in range(repeats):
+        wall, cpu = time.perf_counter(), time.process_time()
+        fn()
+        walls.append(time.perf_counter() - wall)
+        cpus.append(time.process_time() - cpu)
+    return float(np.median(walls)), float(np.median(cpus))
+
+
+def speed_note(cpu: float, samples: int) -> str:
+    """The CPU time of a timed row, the threads of the kernels and the machine's load."""
+    from dynscale._numba import thread_count
+
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    return (
+        f"CPU {fmt_time(cpu)} ({cpu / samples * 1e6:.1f} µs/sample, all threads); kernels "
+        f"on {thread_count()} threads; load average {load:.1f} on {os.cpu_count()} CPUs"
+    )
+
+
+def speed_row(name: str, t: float, cpu: float, samples: int) -> Row:
+    """A row of issue 12's time per sample (issue 20: a 10⁶-point path in seconds)."""
+    per = t / samples
+    ours = f"{fmt_time(t)} ({per * 1e6:.1f} µs/sample)"
+    million = samples == MILLION
+    target = f"≤ {PER_SAMPLE_TARGET_US:g} µs/sample"
+    if million:
+        target = f"≤ {fmt_time(MILLION_SECONDS)}"
+    met = t <= MILLION_SECONDS if million else per * 1e6 <= PER_SAMPLE_TARGET_US
+    return Row(name, ours, "—", "—", target, met, speed_note(cpu, samples))
+
+
+def bench_panda_job(samples: int) -> Row:
+    """scale() of the shipped Panda job (examples/panda.toml: torque and motor-speed limits,
+    two rows per sample and joint), elastic, at ``samples``, its model loaded once."""
+    import dynscale
+    from dynscale.jobs import load_job
+
+    job = load_job(Path(__file__).resolve().parents[1] / "examples" / "panda.toml")
+    t, cpu = median_wall_cpu(
+        lambda: dynscale.scale(job.robot, job.trajectory, job.limits, samples=samples), 3
+    )
+    return speed_row(f"speed: scale() of examples/panda.toml, {samples:,} samples", t, cpu, samples)
+
+
 def bench_growth(robot, model, sizes: list[int]) -> list[Row]:
     """End-to-end scale() at growing sizes.
 
@@ -351,20 +401,15 @@ def bench_growth(robot, model, sizes: list[int]) -> list[Row]:
     rows, best = [], None
     for samples in sorted(sizes):
         repeats = max(1, min(7, 300_000 // samples))
-        t = median_time(
-            lambda s=samples: dynscale.scale(robot, traj, limits, samples=s), repeats, warmup=1
+        t, cpu = median_wall_cpu(
+            lambda s=samples: dynscale.scale(robot, traj, limits, samples=s), repeats
         )
         per = t / samples
         ours = f"{fmt_time(t)} ({per * 1e6:.1f} µs/sample)"
         if samples >= 100_000:  # issue 12: the time per sample; issue 20: 10⁶ in seconds
-            million = samples == MILLION
-            target = (
-                f"≤ {fmt_time(MILLION_SECONDS)}"
-                if million
-                else f"≤ {PER_SAMPLE_TARGET_US:g} µs/sample"
-            )
-            met = t <= MILLION_SECONDS if million else per * 1e6 <= PER_SAMPLE_TARGET_US
-            rows.append(Row(f"speed: scale(), {samples:,} samples", ours, "—", "—", target, met))
+            rows.append(speed_row(f"speed: scale(), {samples:,} samples", t, cpu, samples))
+            if samples == 100_000:
+                rows.append(bench_panda_job(samples))
         if best is None:
             rows.append(
                 Row(f"growth: scale(), {samples:,} samples", ours, "—", "—", "(first size)", True)

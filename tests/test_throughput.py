@@ -64,7 +64,9 @@ def test_results_do_not_depend_on_the_thread_count():
 def test_run_chunks_covers_the_range_once(monkeypatch):
     from dynscale import _numba
 
+    monkeypatch.setenv("NUMBA_NUM_THREADS", "2")
     monkeypatch.setattr(_numba.numba.config, "NUMBA_NUM_THREADS", 2)
+    assert _numba.thread_count() == 2
     seen: list[tuple[int, int]] = []
 
     def kernel(out, first, last):
@@ -79,9 +81,24 @@ def test_run_chunks_covers_the_range_once(monkeypatch):
     assert seen == [(0, 3)]
 
 
+def test_thread_count_leaves_busy_cpus_alone(monkeypatch):
+    from dynscale import _numba
+
+    monkeypatch.delenv("NUMBA_NUM_THREADS", raising=False)
+    monkeypatch.setattr(_numba.numba.config, "NUMBA_NUM_THREADS", 8)
+    monkeypatch.setattr(_numba.os, "sched_getaffinity", lambda pid: {0, 1, 2, 3}, raising=False)
+    for load, threads in ((0.2, 4), (1.0, 4), (2.5, 2), (3.9, 1), (12.0, 1)):
+        monkeypatch.setattr(_numba.os, "getloadavg", lambda load=load: (load, load, load))
+        assert _numba.thread_count() == threads, load
+    monkeypatch.setattr(_numba.numba.config, "NUMBA_NUM_THREADS", 3)  # never above numba's
+    monkeypatch.setattr(_numba.os, "getloadavg", lambda: (0.0, 0.0, 0.0))
+    assert _numba.thread_count() == 3
+
+
 def test_run_chunks_raises_a_failing_chunk(monkeypatch):
     from dynscale import _numba
 
+    monkeypatch.setenv("NUMBA_NUM_THREADS", "2")
     monkeypatch.setattr(_numba.numba.config, "NUMBA_NUM_THREADS", 2)
 
     def kernel(first, last):

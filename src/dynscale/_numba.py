@@ -16,7 +16,7 @@ decorates with :func:`njit` instead of ``numba.njit``:
 Kernels that work on independent rows or samples take the range ``first:last`` they compute
 and release the GIL: :func:`run_chunks` runs one on a few Python threads, chunk by chunk.
 Each row or sample is computed alone by the same code, so the results are the same for any
-number of threads (``NUMBA_NUM_THREADS``, default: the CPUs this process may run on). Plain
+number of threads (``NUMBA_NUM_THREADS``, default: the idle CPUs, :func:`thread_count`). Plain
 threads rather than numba's ``parallel=True``: no threading layer to load at start-up, none
 that spins on a loaded machine, and safe in forked processes and threaded callers.
 """
@@ -130,11 +130,22 @@ event.register("numba:compile", _NOTICE)
 
 
 def thread_count() -> int:
-    """Threads for :func:`run_chunks`: ``NUMBA_NUM_THREADS`` (numba's default: the CPU
-    count), at most the CPUs this process may run on."""
+    """Threads for :func:`run_chunks`: ``NUMBA_NUM_THREADS`` when it is set; else the CPUs
+    this process may run on that the load average leaves idle, and this thread.
+
+    On a loaded machine more threads than idle CPUs only wait for each other at every
+    chunk's end (measured: a 100,000-sample Panda scale() took twice the wall time on 2
+    threads as on 1 at a load of 4.4 on 2 CPUs); the results are the same either way.
+    """
     config: Any = numba.config
-    allowed = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return max(1, min(int(config.NUMBA_NUM_THREADS), allowed or 1))
+    if os.environ.get("NUMBA_NUM_THREADS"):
+        return max(1, int(config.NUMBA_NUM_THREADS))
+    getaffinity = getattr(os, "sched_getaffinity", None)
+    allowed = len(getaffinity(0)) if getaffinity is not None else (os.cpu_count() or 1)
+    getload = getattr(os, "getloadavg", None)
+    busy = getload()[0] if getload is not None else 0.0
+    idle = int(allowed - busy + 1.0)  # the load counts this thread
+    return max(1, min(int(config.NUMBA_NUM_THREADS), allowed, idle))
 
 
 def run_chunks(kernel: Callable, args: tuple, size: int, chunk: int) -> None:
