@@ -29,7 +29,6 @@ import stat
 import sys
 import tempfile
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -159,6 +158,8 @@ def run_chunks(kernel: Callable, args: tuple, size: int, chunk: int) -> None:
     if threads <= 1:
         kernel(*args, 0, size)
         return
+    from concurrent.futures import ThreadPoolExecutor  # not on a small job's start-up path
+
     with ThreadPoolExecutor(threads, thread_name_prefix="dynscale") as pool:
         done = [pool.submit(kernel, *args, s, min(s + chunk, size)) for s in starts]
         for future in done:
