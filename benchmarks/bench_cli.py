@@ -314,8 +314,9 @@ def panda_rows(repeats: int = 3) -> list:
             f"≤ {MEMORY_RATIO:g}× scale()",
             mb_cli <= MEMORY_RATIO * mb_alone,
             "fresh processes, peak RSS (VmHWM) of each, median of "
-            f"{repeats}; the command scales both models (elastic, then rigid) and prints the "
-            "table; the baseline loads the same job and runs one scale() of its elastic model",
+            f"{repeats}; the command scales both models (elastic, then rigid, keeping each "
+            "one's summary() only: no figures asked) and prints the table; the baseline loads "
+            "the same job and runs one scale() of its elastic model",
         ),
         Row(
             "cli: certified scale examples/panda.toml, CPU",
