@@ -12,6 +12,13 @@ decorates with :func:`njit` instead of ``numba.njit``:
   stderr when it is a terminal; loads from the cache say nothing. The compile is seen through
   numba's event API (``numba:compile`` is broadcast on a cache miss only), so no cache file is
   read twice and a warm call costs nothing extra.
+
+Kernels that work on independent rows or samples take the range ``first:last`` they compute
+and release the GIL: :func:`run_chunks` runs one on a few Python threads, chunk by chunk.
+Each row or sample is computed alone by the same code, so the results are the same for any
+number of threads (``NUMBA_NUM_THREADS``, default: the idle CPUs, :func:`thread_count`). Plain
+threads rather than numba's ``parallel=True``: no threading layer to load at start-up, none
+that spins on a loaded machine, and safe in forked processes and threaded callers.
 """
 
 from __future__ import annotations
@@ -28,7 +35,7 @@ from typing import Any
 import numba
 from numba.core import event
 
-__all__ = ["COMPILE_NOTICE", "njit"]
+__all__ = ["COMPILE_NOTICE", "njit", "run_chunks", "thread_count"]
 
 #: Said on stderr (a terminal), once per process, when a kernel compiles that no cache spares.
 COMPILE_NOTICE = (
@@ -119,3 +126,41 @@ def _terminal() -> bool:
 
 _NOTICE = _Notice()
 event.register("numba:compile", _NOTICE)
+
+
+def thread_count() -> int:
+    """Threads for :func:`run_chunks`: ``NUMBA_NUM_THREADS`` when it is set; else the CPUs
+    this process may run on that the load average leaves idle, and this thread.
+
+    On a loaded machine more threads than idle CPUs only wait for each other at every
+    chunk's end (measured: a 100,000-sample Panda scale() took twice the wall time on 2
+    threads as on 1 at a load of 4.4 on 2 CPUs); the results are the same either way.
+    """
+    config: Any = numba.config
+    if os.environ.get("NUMBA_NUM_THREADS"):
+        return max(1, int(config.NUMBA_NUM_THREADS))
+    getaffinity = getattr(os, "sched_getaffinity", None)
+    allowed = len(getaffinity(0)) if getaffinity is not None else (os.cpu_count() or 1)
+    getload = getattr(os, "getloadavg", None)
+    busy = getload()[0] if getload is not None else 0.0
+    idle = int(allowed - busy + 1.0)  # the load counts this thread
+    return max(1, min(int(config.NUMBA_NUM_THREADS), allowed, idle))
+
+
+def run_chunks(kernel: Callable, args: tuple, size: int, chunk: int) -> None:
+    """``kernel(*args, first, last)`` over ``0:size`` in chunks of ``chunk`` (a multiple of
+    what the kernel needs its ``first`` to be), on :func:`thread_count` threads.
+
+    One chunk, or one thread, runs in the calling thread; a failing chunk raises here.
+    """
+    starts = range(0, size, chunk)
+    threads = min(thread_count(), len(starts))
+    if threads <= 1:
+        kernel(*args, 0, size)
+        return
+    from concurrent.futures import ThreadPoolExecutor  # not on a small job's start-up path
+
+    with ThreadPoolExecutor(threads, thread_name_prefix="dynscale") as pool:
+        done = [pool.submit(kernel, *args, s, min(s + chunk, size)) for s in starts]
+        for future in done:
+            future.result()
