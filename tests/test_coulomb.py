@@ -387,13 +387,6 @@ def test_a_resting_joint_with_friction_is_simulated_with_radau():
     assert sim.success and sim.tracking_error < 1e-7
 
 
-def test_optimize_refuses_coulomb_friction_naming_it():
-    pytest.importorskip("casadi")
-    robot = ds.planar_2r(motor_coulomb=0.5)
-    with pytest.raises(ds.InputError, match=r"robot: expected no Coulomb friction.*nonsmooth"):
-        ds.optimize_timing(robot, CASE_I, [90.0, 30.0])
-
-
 def test_scaled_motion_and_torque_hold_the_motor_friction(paper_i):
     robot = ds.planar_2r(motor_coulomb=[2.0, 1.0])
     result = ds.scale(robot, paper_i.trajectory, paper_i.limits)

@@ -169,16 +169,3 @@ def test_panda_harmonic_optimized():
     assert np.max(np.abs(u) / torque.upper) <= 1 + 1e-4
     assert np.max(np.abs(dtheta) / velocity.maximum) <= 1 + 1e-9
     assert res.tracking_error < 1e-8
-
-
-@pytest.mark.parametrize(
-    ("friction", "why"),
-    [
-        ({"motor_coulomb": 0.5}, r"Fc,θ sign\(θ̇\) is a nonsmooth function of the timing"),
-        ({"link_coulomb": 0.5}, r"where the timing rests \(ṡ = 0\) the static friction"),
-    ],
-)
-def test_optimize_refuses_coulomb_friction_saying_why(friction, why):
-    pytest.importorskip("casadi")
-    with pytest.raises(ds.InputError, match=r"robot: expected no Coulomb friction.*" + why):
-        ds.optimize_timing(ds.planar_2r(**friction), TRAJ, [20.0, 10.0])

@@ -66,6 +66,7 @@ __all__ = [
     "coulomb_rows",
     "coulomb_values",
     "has_coulomb",
+    "without_coulomb",
 ]
 
 #: Limit kinds whose rows hold the motor torque u (motor- and link-side friction).
@@ -79,6 +80,14 @@ FREE_KINDS = ("motor_velocity", "velocity", "acceleration", "jerk")
 def has_coulomb(robot: ElasticRobot) -> bool:
     """Whether the robot has any Coulomb friction."""
     return bool(np.any(robot.link_coulomb) or np.any(robot.motor_coulomb))
+
+
+def without_coulomb(robot: ElasticRobot) -> ElasticRobot:
+    """The same robot without Coulomb friction (the robot itself when it has none)."""
+    if not has_coulomb(robot):
+        return robot
+    zero = np.zeros(robot.dof)
+    return replace(robot, link_coulomb=zero, motor_coulomb=zero)
 
 
 def _weights(kind: str, robot: ElasticRobot, model: str) -> tuple[np.ndarray, np.ndarray]:

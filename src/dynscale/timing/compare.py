@@ -17,10 +17,13 @@ import numpy as np
 from scipy.interpolate import make_lsq_spline
 
 from .._problem import check_problem
+from ..coulomb import has_coulomb
+from ..jets import dynamics_jets
 from ..limits import limit_ratio
 from ..model import ElasticRobot
 from ..quantities import NAMES
 from ..trajectory import Trajectory
+from .coulomb import coulomb_ratio
 from .polynomials import (
     MONOMIALS,
     direct_quantities,
@@ -29,7 +32,7 @@ from .polynomials import (
     timing_polynomials,
 )
 from .result import TimingResult
-from .rows import DenseCheck, dense_check, rows_of, torque_rows, value_poly
+from .rows import DenseCheck, dense_check, rows_of, table_rows, torque_rows, value_poly
 from .spline import SplineTiming, TimedPath, uniform_knots
 
 __all__ = [
@@ -166,6 +169,10 @@ def elastic_ratio(
     s = t / motion.duration
     if isinstance(motion, TimedPath):
         s = np.clip(motion.timing.derivatives(t)[0], 0.0, 1.0)
+    if has_coulomb(robot):  # the friction's sign is the motion's
+        return float(
+            coulomb_ratio(robot, derivs, dynamics_jets(robot, derivs), lims, "elastic", s).max()
+        )
     values = direct_quantities(robot, derivs, "elastic")
     coeffs, lower, upper, _, _ = rows_of(lims, value_poly(values), s, 1)
     return float(limit_ratio(coeffs[..., 0], lower, upper).max())
@@ -180,7 +187,7 @@ def _toppra_rows(robot: ElasticRobot, path: Trajectory, lims, s: np.ndarray):
     others, such as viscous friction, or of weighted degree 3, such as jerk).
     """
     poly = timing_polynomials(robot, path_derivatives(path, s), "rigid", s=s)
-    coeffs, lower, upper, kinds, _ = rows_of(lims, poly, s)
+    coeffs, lower, upper, kinds, _ = table_rows(robot, lims, poly)  # with Coulomb friction
     size = np.abs(coeffs).max(axis=(0, 2))
     used = np.abs(coeffs).max(axis=0) > 1e-12 * np.where(size > 0, size, 1.0)[:, None]
     second = np.zeros(len(MONOMIALS), bool)
@@ -313,7 +320,7 @@ def toppra_rigid(
     timing = np.zeros((4, s_chk.size))
     timing[0], timing[1] = np.sqrt(np.maximum(x_chk, 0.0)), u_chk
     poly = timing_polynomials(robot, path_derivatives(path, s_chk), "rigid", s=s_chk)
-    coeffs, lo, hi, _, _ = rows_of(lims, poly, s_chk)
+    coeffs, lo, hi, _, _ = table_rows(robot, lims, poly)
     values = np.einsum("srm,sm->sr", coeffs, monomial_values(timing))
     rigid_ratio = float(limit_ratio(values, lo, hi).max())
     return ToppraResult(

@@ -57,7 +57,6 @@ from scipy.interpolate import BSpline
 from .._problem import check_problem
 from .._progress import reporter
 from .._rows import local_maxima
-from ..coulomb import has_coulomb
 from ..damping import has_damping
 from ..errors import InputError, InputTypeError
 from ..limits import Limit
@@ -66,12 +65,21 @@ from ..polynomials import Model
 from ..scaling import solve_at
 from ..trajectory import Trajectory
 from ..uncertainty import Uncertainty, Vertex, check_uncertainty, vertex_models
+from .coulomb import motor_signs, motor_velocity_at
 from .nlp import NormalizedRows, SlotNlp, Slots
 from .options import ACCEPTED, IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, TimingOptions
 from .polynomials import path_derivatives
 from .result import LevelStats, TimingResult
 from .robust import robust_table
-from .rows import DenseCheck, RowSpline, RowTable, dense_check, rest_reason, row_table
+from .rows import (
+    DenseCheck,
+    RowSpline,
+    RowTable,
+    dense_check,
+    rest_reason,
+    row_table,
+    table_polynomials,
+)
 from .spline import (
     FIXED_POINTS,
     SplineTiming,
@@ -345,8 +353,6 @@ def optimize_timing(
 
     t_start = time.perf_counter()
     model, lims = check_problem(robot, path, limits, model)
-    if has_coulomb(cast(ElasticRobot, robot)):
-        raise InputError(_coulomb_reason(cast(ElasticRobot, robot)))
     box = None if uncertainty is None else check_uncertainty(uncertainty, robot)
     opts = _options(options, overrides)
     prob = _problem(robot, path, lims, model, opts, reporter(progress), box)
@@ -355,26 +361,7 @@ def optimize_timing(
         return _failure(prob, reason, t_start)
     prob.say(f"optimize ({model}): uniform optimum T = {prob.uniform_T:.6g} s")
     law, best = _start(prob)
-    return _finish(prob, _refine(prob, law, best, t_start), t_start)
-
-
-def _coulomb_reason(robot: ElasticRobot) -> str:
-    """Why optimize refuses the robot's Coulomb friction (see docs/theory.md)."""
-    if np.any(robot.motor_coulomb):
-        why = (
-            "under a timing law Fc,θ sign(θ̇) is a nonsmooth function of the timing, which "
-            "the NLP cannot take exactly (a smoothed one would certify another drive)"
-        )
-    else:
-        why = (
-            "Fc,q sign(q̇) = Fc,q sign(q'(s)) wherever ṡ > 0, but where the timing rests "
-            "(ṡ = 0) the static friction must meet the limits at both signs, which the "
-            "timing rows and their dense check do not model yet"
-        )
-    return (
-        "robot: expected no Coulomb friction (link_coulomb, motor_coulomb all 0) for "
-        f"optimize: {why}; scale, certify and verify model it exactly"
-    )
+    return _finish(prob, _signed(prob, _refine(prob, law, best, t_start)), t_start)
 
 
 def _options(options: object, overrides: dict[str, Any]) -> TimingOptions:
@@ -526,6 +513,88 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
             )
             say(out.ended)
     out.best = _best_with_coarse(prob, out.best, coarse)
+    return out
+
+
+#: Coarse solves of the signed pass at most (:func:`_signed`), before its last one.
+SIGN_ROUNDS = 6
+
+
+def _signed(prob: _Problem, out: _Refinement) -> _Refinement:
+    """The signed pass of the elastic model's motor-side Coulomb friction
+    (``TimingOptions.coulomb``), after the conservative levels: the last level's knots
+    solved again with sign(θ̇) fixed where the best law has it clearly away from 0
+    (:func:`~dynscale.timing.coulomb.motor_signs`), both extremes elsewhere; these rows
+    are a relaxation of the conservative ones, so the best law is a feasible start.
+
+    Re-checked after each solve: where the solution's θ̇ at a table point has not the sign
+    assumed, that point takes both extremes and the pass solves again, from the solution
+    and its points. The solves exchange to ``coarse_tol`` while signs still change, then
+    once more to ``exchange_tol`` (measured on Case I, Fc,θ = (5, 2.5) N·m: 9-11 solves a
+    round at ``exchange_tol``). Kept when its certified T is the better.
+    """
+    robot, opts = prob.robot, prob.opts
+    if (
+        opts.coulomb != "signed"
+        or prob.model != "elastic"
+        or not np.any(robot.motor_coulomb)
+        or out.failure
+        or not out.best.certified
+    ):
+        return out
+    t_pass, law = time.perf_counter(), out.best.law
+    poly = table_polynomials(robot, prob.path, prob.model, opts.table_samples)
+    assumed = motor_signs(poly, law)
+    intervals = np.unique(law.knots).size - 1
+    run: _Run | None = None
+    points, rounds, settled = np.empty(0), 0, False
+    while True:  # coarse solves until the signs settle, then one to exchange_tol
+        table = row_table(
+            robot,
+            prob.path,
+            prob.lims,
+            prob.model,
+            opts.table_samples,
+            0.5 * opts.rtol,  # the margin of the conservative table
+            motor_sign=assumed,
+            poly=poly,
+        )
+        last = settled or rounds == SIGN_ROUNDS
+        tol = opts.exchange_tol if last else opts.coarse_tol
+        more = _solve_level(dataclasses.replace(prob, table=table), law, intervals, points, tol)
+        run = more if run is None else run.then(more)
+        if not more.solved:
+            break
+        wrong = (assumed != 0) & (np.sign(motor_velocity_at(poly, more.law)) != assumed)
+        prob.say(
+            f"  signed pass: T = {more.law.duration:.8g} s, {more.solves} solves, "
+            f"{int(wrong.sum())} signs wrong"
+        )
+        law, points = more.law, more.points
+        if last:
+            break
+        assumed = np.where(wrong, 0.0, assumed)
+        settled, rounds = not wrong.any(), rounds + 1
+    if run is None or not run.solved:
+        return out
+    candidate, raw_ratio = _candidate(prob, run.law, run.points.size)
+    out.best = out.best.better(candidate)
+    out.iterations += run.iterations
+    elapsed = time.perf_counter() - t_pass
+    out.stats.append(
+        LevelStats(
+            intervals,
+            run.points.size,
+            run.solves,
+            run.law.duration,
+            out.best.T,
+            raw_ratio,
+            run.status,
+            run.iterations,
+            elapsed,
+        )
+    )
+    prob.say(f"signed pass: T = {out.best.T:.6g} s (own {candidate.T:.6g} s), {elapsed:.2f} s")
     return out
 
 

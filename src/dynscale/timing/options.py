@@ -12,6 +12,7 @@ from ..errors import InputError
 
 __all__ = [
     "ACCEPTED",
+    "COULOMB",
     "DEFAULT_LEVELS",
     "HESSIANS",
     "IPOPT_OPTIONS",
@@ -32,6 +33,9 @@ REFINEMENTS = ("auto", "uniform", "adaptive")
 DEFAULT_LEVELS = {"uniform": 6, "adaptive": 10}
 #: IPOPT's Hessian of the Lagrangian (see :class:`TimingOptions`).
 HESSIANS = ("limited-memory", "exact")
+#: How the elastic model's motor-side Coulomb friction enters the rows (see
+#: :class:`TimingOptions`).
+COULOMB = ("signed", "conservative")
 
 
 #: IPOPT options of every solve (CasADi ``nlpsol`` names); ``ipopt.max_iter`` is an option.
@@ -160,6 +164,14 @@ class TimingOptions:
         L-BFGS's 217 and 8.8 s; the Panda through 4 waypoints 519 and 29.3 s against
         433 and 25.8 s; the UR5 tour (6 uniform levels) 328 and 29.8 s against 329 and
         27.5 s. Hence the default.
+    coulomb : {"signed", "conservative"}
+        How the elastic model's motor-side Coulomb friction Fc,θ sign(θ̇) enters the rows
+        (:mod:`dynscale.timing.coulomb`; the link side and the rigid model's are exact
+        whatever this is). "conservative": the rows hold for u + Fc,θ and u − Fc,θ, valid
+        for any sign. "signed": then one more solve at the last level's knots with sign(θ̇)
+        fixed per table point where the conservative optimum has it clearly away from 0
+        (both extremes elsewhere), re-solved until the solution has the signs it assumed;
+        kept when its certified T is shorter. See docs/theory.md for what each costs.
     """
 
     degree: int = 5
@@ -183,6 +195,7 @@ class TimingOptions:
     start: str = "uniform"
     refinement: str = "auto"
     hessian: str = "limited-memory"
+    coulomb: str = "signed"
 
     def __post_init__(self) -> None:
         if self.degree not in (5, 7):
@@ -216,6 +229,7 @@ class TimingOptions:
         object.__setattr__(self, "start", choice("start", self.start, STARTS))
         object.__setattr__(self, "refinement", choice("refinement", self.refinement, REFINEMENTS))
         object.__setattr__(self, "hessian", choice("hessian", self.hessian, HESSIANS))
+        object.__setattr__(self, "coulomb", choice("coulomb", self.coulomb, COULOMB))
 
     @property
     def max_levels(self) -> int:

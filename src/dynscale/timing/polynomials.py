@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import choice, finite_array
+from ..coulomb import without_coulomb
 from ..errors import InputError
 from ..jets import DynamicsJets, dynamics_jets
 from ..model import ElasticRobot
@@ -365,7 +366,9 @@ def timing_polynomials(
     -------
     TimingPolynomials
         In the twelve :data:`MONOMIALS`, or for the elastic model of a robot with nonlinear
-        springs in the ``monomial_table(robot.compliance_degree)``.
+        springs in the ``monomial_table(robot.compliance_degree)``. Without the robot's
+        Coulomb friction, which is no polynomial in the timing (its sign is the motion's):
+        :mod:`dynscale.timing.coulomb` adds it to the rows.
 
     Examples
     --------
@@ -376,6 +379,7 @@ def timing_polynomials(
     (5, 2, 12)
     """
     model = _undamped_model(robot, model)
+    robot = without_coulomb(robot)  # its identification would take sign(q̇) for a monomial
     p = np.asarray(path, dtype=float)
     if p.ndim != 3 or p.shape[0] != ORDER + 1 or p.shape[2] != robot.dof:
         raise InputError(f"path: expected shape (5, S, {robot.dof}), got {p.shape}")

@@ -8,11 +8,12 @@ tabulated on an s-grid (:func:`row_table`), the rows of already evaluated quanti
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from ..coulomb import check_reversals, has_coulomb
 from ..errors import InputError
 from ..jets import dynamics_jets
 from ..limits import Limit, limit_ratio
@@ -20,9 +21,11 @@ from ..model import ElasticRobot
 from ..polynomials import LambdaPolynomials
 from ..trajectory import Trajectory
 from ..uncertainty import Vertex
+from .coulomb import coulomb_ratio, coulomb_variants
 from .polynomials import (
     MONOMIALS,
     Exponents,
+    TimingPolynomials,
     direct_quantities,
     monomial_values,
     path_derivatives,
@@ -35,9 +38,12 @@ __all__ = [
     "RowSpline",
     "RowTable",
     "dense_check",
+    "narrowed_table",
     "rest_reason",
     "row_table",
     "rows_of",
+    "table_polynomials",
+    "table_rows",
     "torque_rows",
     "value_poly",
 ]
@@ -80,6 +86,7 @@ class RowTable:
     kinds: tuple[str, ...]
     joints: np.ndarray  # (R,)
     monomials: Exponents = MONOMIALS  # the M monomials of the coefficients (monomial_table)
+    rest: RowTable | None = None  # with Coulomb friction: the ends at rest (row_table)
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,12 +148,80 @@ def rows_of(lims: tuple[Limit, ...], poly: Any, s: np.ndarray, width: int = len(
 
 
 def row_table(
-    robot: ElasticRobot, path: Trajectory, lims, model: str, samples: int, margin: float
+    robot: ElasticRobot,
+    path: Trajectory,
+    lims,
+    model: str,
+    samples: int,
+    margin: float,
+    *,
+    motor_sign: np.ndarray | None = None,
+    poly: TimingPolynomials | None = None,
 ) -> RowTable:
-    """The rows on a fine s-grid; the NLP's bounds are narrowed by the relative margin."""
+    """The rows on a fine s-grid; the NLP's bounds are narrowed by the relative margin.
+
+    With Coulomb friction (:mod:`dynscale.timing.coulomb`) the rows that hold it are there
+    at the friction's high and low extreme (``motor_sign``: the sign of θ̇ where it is
+    known, :func:`~dynscale.timing.coulomb.motor_signs`), and ``rest`` holds the rows of
+    the two ends at rest with the static friction at both extremes (for
+    :func:`rest_reason`). ``poly``: the :func:`table_polynomials`, computed already.
+    """
+    poly = table_polynomials(robot, path, model, samples) if poly is None else poly
+    s = poly.s
+    table = narrowed_table(s, table_rows(robot, lims, poly, motor_sign=motor_sign), margin, poly)
+    if not has_coulomb(robot):
+        return table
+    if model == "elastic":  # the core's refusal, with the path's own times
+        check_reversals(robot, poly.uniform(path.duration), s * path.duration)
+    ends = np.array([0.0, 1.0])
+    end_poly = timing_polynomials(robot, path_derivatives(path, ends), model, s=ends)
+    rest = narrowed_table(ends, table_rows(robot, lims, end_poly, rest=True), margin, poly)
+    return replace(table, rest=rest)
+
+
+def table_polynomials(
+    robot: ElasticRobot, path: Trajectory, model: str, samples: int
+) -> TimingPolynomials:
+    """The timing polynomials of the path at the ``samples`` even points of a row table."""
     s = np.linspace(0.0, 1.0, samples)
-    poly = timing_polynomials(robot, path_derivatives(path, s), model, s=s)
-    coeffs, lower, upper, kinds, joints = rows_of(lims, poly, s, len(poly.monomials))
+    return timing_polynomials(robot, path_derivatives(path, s), model, s=s)
+
+
+def table_rows(
+    robot: ElasticRobot,
+    lims,
+    poly: TimingPolynomials,
+    *,
+    rest: bool = False,
+    motor_sign: np.ndarray | None = None,
+):
+    """The rows of :func:`rows_of` of the limits on the timing polynomials of ``robot``.
+
+    With Coulomb friction, the rows at the friction's high extreme, then those at its low
+    extreme that differ (:func:`~dynscale.timing.coulomb.coulomb_variants`; ``rest``: every
+    point at rest; ``motor_sign``: sign(θ̇) where known).
+    """
+    width = len(poly.monomials)
+    if not has_coulomb(robot):
+        return rows_of(lims, poly, poly.s, width)
+    variants = coulomb_variants(robot, poly, rest=rest, motor_sign=motor_sign)
+    high, low = (rows_of(lims, p, p.s, width) for p in variants)
+    differ = np.flatnonzero(np.any(high[0] != low[0], axis=(0, 2)))
+    kinds = high[3] + tuple(low[3][r] for r in differ)
+    return (
+        *(
+            np.concatenate([h, lo[:, differ]], axis=1)
+            for h, lo in zip(high[:3], low[:3], strict=True)
+        ),
+        kinds,
+        np.concatenate([high[4], low[4][differ]]),
+    )
+
+
+def narrowed_table(s: np.ndarray, rows, margin: float, poly: TimingPolynomials) -> RowTable:
+    """A :class:`RowTable` of ``rows`` (as :func:`rows_of` returns them) at the points ``s``,
+    the bounds narrowed by the relative ``margin`` and every row scaled to its bounds."""
+    coeffs, lower, upper, kinds, joints = rows
     mid, half = 0.5 * (upper + lower), 0.5 * (upper - lower)
     straddle = (lower < 0) & (upper > 0)
     lower = np.where(straddle, lower * (1 - margin), mid - half * (1 - margin))
@@ -192,7 +267,10 @@ def dense_check(
                 jets[mass] = dynamics_jets(links, derivs)
             values = direct_quantities(each, derivs, model, jets=jets[mass])
             coeffs, lower, upper, kinds, joints = rows_of(lims, value_poly(values), s, 1)
-            parts[k].append(limit_ratio(coeffs[..., 0], lower, upper))
+            if has_coulomb(each):  # the friction's sign is the motion's, exactly
+                parts[k].append(coulomb_ratio(each, derivs, jets[mass], lims, model, s))
+            else:
+                parts[k].append(limit_ratio(coeffs[..., 0], lower, upper))
     ratio = np.concatenate([np.concatenate(p) for p in parts], axis=1)
     return DenseCheck(times, ratio, kinds * len(models), np.tile(joints, len(models)))
 
@@ -219,17 +297,20 @@ def torque_rows(robot, lims, model: str, derivs: np.ndarray | None, s: np.ndarra
 
 
 def rest_reason(table: RowTable, lims_desc: str = "") -> str | None:
-    """At the ends of a rest-to-rest motion u equals its constant term: check it."""
-    for end, k in (("start (s = 0)", 0), ("end (s = 1)", -1)):
-        c0 = table.coeffs[k, :, 0]
-        bad = (c0 > table.upper[k] + 1e-12) | (c0 < table.lower[k] - 1e-12)
-        if bad.any():
-            r = int(np.argmax(bad))
-            sc = table.scale[r]
-            return (
-                f"no feasible timing: at rest at the {end} the {table.kinds[r]} of joint "
-                f"{table.joints[r] + 1} is {c0[r] * sc:.6g} whatever the timing (gravity "
-                f"alone), outside its bounds [{table.lower[k, r] * sc:.6g}, "
-                f"{table.upper[k, r] * sc:.6g}]"
-            )
+    """At the ends of a rest-to-rest motion u equals its constant term: check it (with
+    Coulomb friction, at both extremes of the static friction: ``table.rest``)."""
+    for t, why in ((table, "gravity alone"), (table.rest, "gravity and static friction")):
+        if t is None:
+            continue
+        for end, k in (("start (s = 0)", 0), ("end (s = 1)", -1)):
+            c0 = t.coeffs[k, :, 0]
+            bad = (c0 > t.upper[k] + 1e-12) | (c0 < t.lower[k] - 1e-12)
+            if bad.any():
+                r = int(np.argmax(bad))
+                sc = t.scale[r]
+                return (
+                    f"no feasible timing: at rest at the {end} the {t.kinds[r]} of joint "
+                    f"{t.joints[r] + 1} is {c0[r] * sc:.6g} whatever the timing ({why}), "
+                    f"outside its bounds [{t.lower[k, r] * sc:.6g}, {t.upper[k, r] * sc:.6g}]"
+                )
     return None
