@@ -77,7 +77,6 @@ def test_one_dof_elastic_signed_rows_use_the_braking_friction():
     )
     assert signed.certified and signed.continuous and cons.certified, (signed.message, cons.message)
     assert 0.99 * bang_bang(3.0) <= signed.T < bang_bang(1.0, TORQUE - 2.0) <= 1.01 * cons.T
-    assert len(signed.levels) == len(cons.levels) + 1  # the signed pass is a level of its own
 
 
 # -- the 2R arm, checked by direct inverse dynamics ----------------------------------------

@@ -100,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
         args.time_limit = JOB_TIME_LIMIT
     say = reporter(not args.quiet)
     # Options left out keep the library's defaults (TimingOptions).
-    given = {"levels": args.levels, "level_rtol": args.level_rtol}
+    given = {"levels": args.levels, "level_rtol": args.level_rtol, "coulomb": args.coulomb}
     options = {k: v for k, v in given.items() if v is not None}
     options |= dict(
         degree=args.degree,
@@ -198,6 +198,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--rest",
         default="auto",
         help="how the rest at the ends is imposed: auto or timing (default auto)",
+    )
+    # dynscale.timing.COULOMB, checked by optimize_timing (as --rest).
+    cmd.add_argument(
+        "--coulomb",
+        default=None,
+        help="the elastic model's motor-side Coulomb rows: signed or conservative (default "
+        "TimingOptions.coulomb; see docs/theory.md)",
     )
     cmd.add_argument(
         "--time-limit",

@@ -71,10 +71,12 @@ def path_signs(slope: np.ndarray, *, rest: bool = False) -> np.ndarray:
 
 
 #: Table points over which the friction's band narrows from [−Fc, Fc] to its sign beside a
-#: point where the sign is not known: a ramp, not a step, for the table's cubic splines in s
-#: (a step between two points rings through its neighbours). Inside the known region, so
-#: the band still holds the friction.
-RAMP = 8
+#: point where the sign is not known: a ramp, not a step, for the table's cubic splines in s,
+#: inside the known region, so the band still holds the friction. Measured on Case I with
+#: Fc,θ = (5, 2.5) N·m, signed rows: with 8 points (a steep ramp, whose splines the
+#: exchange rounds kept finding violated) the 24-interval level took 217 IPOPT iterations
+#: and 9.6 s, with 40 points 107 and 6.3 s (three levels: 10.4 s of CPU in all).
+RAMP = 40
 
 
 def sign_band(sign: np.ndarray, ramp: int = RAMP) -> tuple[np.ndarray, np.ndarray]:
@@ -147,9 +149,10 @@ def motor_velocity_at(poly: TimingPolynomials, law: Any) -> np.ndarray:
     return np.einsum("snm,sm->sn", poly.motor_velocity, values)
 
 
-#: ... and at this many table points on either side (the crossings of 0 move a little
-#: from one solve to the next: measured on Case I with Fc,θ = (5, 2.5) N·m, 1 point took 6
-#: solves of the signed pass to settle, ... took ...).
+#: ... and at this many table points on either side. Measured on Case I with
+#: Fc,θ = (5, 2.5) N·m: 16 points left more of the path at both extremes and took more
+#: solves of the signed pass to settle than 1 (whose neighbours, with the band's ramp
+#: beside every unknown point, already keep the rows off the crossings of 0).
 SIGN_SPREAD = 1
 
 

@@ -68,7 +68,7 @@ from ..uncertainty import Uncertainty, Vertex, check_uncertainty, vertex_models
 from .coulomb import motor_signs, motor_velocity_at
 from .nlp import NormalizedRows, SlotNlp, Slots
 from .options import ACCEPTED, IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, TimingOptions
-from .polynomials import path_derivatives
+from .polynomials import TimingPolynomials, path_derivatives
 from .result import LevelStats, TimingResult
 from .robust import robust_table
 from .rows import (
@@ -131,6 +131,10 @@ class _Problem:
     uniform_T: float  # the certified uniform optimum (inf when none is feasible)
     box: Uncertainty | None = None
     vertices: tuple[Vertex, ...] = ()  # the box's vertex models (none without a box)
+    # The signed rows of motor-side Coulomb friction (_signs_apply): the table's timing
+    # polynomials, and the sign of θ̇ the table assumes (None: conservative rows).
+    poly: TimingPolynomials | None = None
+    motor_sign: np.ndarray | None = None
 
     @cached_property
     def nlp_rows(self) -> NormalizedRows:
@@ -289,6 +293,7 @@ class _Refinement:
     status: str = ""  # IPOPT's, of the last solve
     failure: str = ""  # why a level failed
     ended: str = ""  # why the refinement ended before its last level
+    motor_sign: np.ndarray | None = None  # the sign of θ̇ the last level's rows assumed
 
 
 def optimize_timing(
@@ -450,6 +455,9 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
             full = refine(law.knots, law.coefficients, opts.degree, knots, prob.fixed)
             law = SplineTiming(knots, full, opts.degree, law.duration)
             intervals = np.unique(knots).size - 1
+            if _signs_apply(prob):  # sign(θ̇) from the last level's solution
+                prob = _signed_problem(prob, motor_signs(_table_poly(prob), law))
+                out.motor_sign = prob.motor_sign
         run, stop, tight = _run_level(
             prob, level, law, intervals, extra, (nlp_T, last_gain), t_start, t_level
         )
@@ -520,48 +528,74 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
 SIGN_ROUNDS = 6
 
 
-def _signed(prob: _Problem, out: _Refinement) -> _Refinement:
-    """The signed pass of the elastic model's motor-side Coulomb friction
-    (``TimingOptions.coulomb``), after the conservative levels: the last level's knots
-    solved again with sign(θ̇) fixed where the best law has it clearly away from 0
-    (:func:`~dynscale.timing.coulomb.motor_signs`), both extremes elsewhere; these rows
-    are a relaxation of the conservative ones, so the best law is a feasible start.
+def _signs_apply(prob: _Problem) -> bool:
+    """Whether the rows take the sign of θ̇ (``TimingOptions.coulomb``): motor-side Coulomb
+    friction in the elastic model, whose θ̇ depends on the timing."""
+    return (
+        prob.opts.coulomb == "signed"
+        and prob.model == "elastic"
+        and bool(np.any(prob.robot.motor_coulomb))
+    )
 
-    Re-checked after each solve: where the solution's θ̇ at a table point has not the sign
-    assumed, that point takes both extremes and the pass solves again, from the solution
-    and its points. The solves exchange to ``coarse_tol`` while signs still change, then
-    once more to ``exchange_tol`` (measured on Case I, Fc,θ = (5, 2.5) N·m: 9-11 solves a
-    round at ``exchange_tol``). Kept when its certified T is the better.
+
+def _table_poly(prob: _Problem) -> TimingPolynomials:
+    """The timing polynomials of the problem's table points."""
+    if prob.poly is not None:
+        return prob.poly
+    return table_polynomials(prob.robot, prob.path, prob.model, prob.opts.table_samples)
+
+
+def _signed_problem(prob: _Problem, motor_sign: np.ndarray) -> _Problem:
+    """The problem with the rows of the motor friction at the sign ``motor_sign`` (S, n) of
+    θ̇ at the table points (both extremes where it is 0)."""
+    poly = _table_poly(prob)
+    table = row_table(
+        prob.robot,
+        prob.path,
+        prob.lims,
+        prob.model,
+        prob.opts.table_samples,
+        0.5 * prob.opts.rtol,  # the margin of the conservative table (_problem)
+        motor_sign=motor_sign,
+        poly=poly,
+    )
+    return dataclasses.replace(prob, table=table, poly=poly, motor_sign=motor_sign)
+
+
+def _signed(prob: _Problem, out: _Refinement) -> _Refinement:
+    """The re-check of the signed rows of the elastic model's motor-side Coulomb friction
+    (``TimingOptions.coulomb``), after the levels.
+
+    The levels after the first take sign(θ̇) at each table point from the last level's
+    solution where it is clearly away from 0 (:func:`~dynscale.timing.coulomb.motor_signs`),
+    both extremes elsewhere; the first level's rows hold for either sign. The best law's θ̇
+    is compared with the signs its rows assumed: where a table point has not the sign
+    assumed (or a single level ran: none was), a signed pass solves the last level's knots
+    again, that point at both extremes, from the law and its points, until the solution
+    has the signs it assumed (coarse solves while signs change, then one to
+    ``exchange_tol``). Kept when its certified T is the better.
     """
-    robot, opts = prob.robot, prob.opts
-    if (
-        opts.coulomb != "signed"
-        or prob.model != "elastic"
-        or not np.any(robot.motor_coulomb)
-        or out.failure
-        or not out.best.certified
-    ):
+    if not _signs_apply(prob) or out.failure or not out.best.certified:
         return out
     t_pass, law = time.perf_counter(), out.best.law
-    poly = table_polynomials(robot, prob.path, prob.model, opts.table_samples)
-    assumed = motor_signs(poly, law)
+    poly = _table_poly(prob)
+    theta_sign = np.sign(motor_velocity_at(poly, law))
+    if out.motor_sign is None:
+        assumed = motor_signs(poly, law)
+    else:
+        wrong = (out.motor_sign != 0) & (theta_sign != out.motor_sign)
+        prob.say(f"signed rows: {int(wrong.sum())} signs of θ̇ not as assumed")
+        if not wrong.any():
+            return out
+        assumed = np.where(wrong, 0.0, out.motor_sign)
     intervals = np.unique(law.knots).size - 1
     run: _Run | None = None
     points, rounds, settled = np.empty(0), 0, False
+    opts = prob.opts
     while True:  # coarse solves until the signs settle, then one to exchange_tol
-        table = row_table(
-            robot,
-            prob.path,
-            prob.lims,
-            prob.model,
-            opts.table_samples,
-            0.5 * opts.rtol,  # the margin of the conservative table
-            motor_sign=assumed,
-            poly=poly,
-        )
         last = settled or rounds == SIGN_ROUNDS
         tol = opts.exchange_tol if last else opts.coarse_tol
-        more = _solve_level(dataclasses.replace(prob, table=table), law, intervals, points, tol)
+        more = _solve_level(_signed_problem(prob, assumed), law, intervals, points, tol)
         run = more if run is None else run.then(more)
         if not more.solved:
             break
