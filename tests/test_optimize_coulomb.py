@@ -5,6 +5,7 @@ joint, direct inverse dynamics with sign(q̇) and sign(θ̇) on a dense grid
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -191,3 +192,28 @@ def test_cli_optimizes_a_job_with_coulomb_friction(tmp_path, rigid_run):
     )
     moving = slice(1, -1)  # at rest (the ends) the file has the static friction 0
     np.testing.assert_allclose(u[moving], want[0][0][moving], rtol=0, atol=1e-6)
+
+
+@pytest.mark.slow
+def test_panda_with_coulomb_friction_meets_its_limits_by_pinocchio():
+    """examples/panda.toml with Fc,θ = 4 / 1 N·m and Fc,q = 2 / 0.5 N·m (joints 1-4 / 5-7),
+    elastic, signed rows: certified, and on 2001 points the drive model written out with
+    Pinocchio's RNEA and its derivatives meets |u| ≤ U and |θ̇| ≤ the motor speed limit."""
+    from pathlib import Path
+
+    from dynscale.jobs import load_job
+
+    job = load_job(Path(__file__).resolve().parents[1] / "examples" / "panda.toml")
+    friction = {"motor_coulomb": [4.0] * 4 + [1.0] * 3, "link_coulomb": [2.0] * 4 + [0.5] * 3}
+    robot = dataclasses.replace(job.robot, **friction)
+    res = ds.optimize_timing(robot, job.trajectory, job.limits, levels=2)
+    plain = ds.optimize_timing(job.robot, job.trajectory, job.limits, levels=2, simulate=False)
+    assert res.success and res.certified and res.continuous, res.message
+    assert res.T > plain.T
+    torque, velocity = job.limits
+    times = np.linspace(0.0, res.T, 2001)
+    margin = drives.margin(robot, res.motion, times, 1.0, torque.upper)
+    assert margin >= -1e-5
+    speed = drives.motor_velocity(robot, res.motion, times, 1.0)
+    assert np.max(np.abs(speed) / velocity.maximum) <= 1 + 1e-5
+    assert res.tracking_error < 1e-7

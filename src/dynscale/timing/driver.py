@@ -37,6 +37,12 @@ of every vertex model (:func:`~dynscale.timing.robust.robust_table`), and every 
 (the dense grid, the uniform slowing, the continuous certificate, the simulation) runs at
 every vertex model: the law meets every limit for every model in the box.
 
+With Coulomb friction the rows hold it as :mod:`dynscale.timing.coulomb` says: the link side
+and the rigid model's motor side exactly, the elastic model's motor side at both extremes
+where sign(θ̇) is not known; with ``coulomb = "signed"`` every level after the first takes
+sign(θ̇) from the last level's solution, re-checked after the last (:func:`_signed`). The
+dense check, the certificate and the simulation take the friction exactly.
+
 The TOPP-RA comparison is in :mod:`dynscale.timing.compare`, the figures in
 :func:`dynscale.plots.optimize_figures`, the text in :mod:`dynscale.report` and the
 ``dynscale optimize`` command in :mod:`dynscale.cli`.
