@@ -116,6 +116,20 @@ def test_rigid_timing_meets_every_limit_by_direct_inverse_dynamics(rigid_run):
     _meets_every_limit(rigid_run)
 
 
+def test_samples_and_figures_hold_the_friction(rigid_run):
+    """The result's samples (its CSV) and the figures' normalized torque are the drive's u
+    with the kinetic friction (0 at rest, as the core's motion)."""
+    _, robot, res = rigid_run
+    data = res.samples(801)
+    want = drives.drive_values(
+        robot, res.motion, data["t"], 1.0, model="rigid", jets=drives.sympy_jets
+    )
+    inner = slice(1, -1)  # the ends are at rest
+    np.testing.assert_allclose(data["u"][inner], want[0][0][inner], rtol=0, atol=1e-6)
+    _, ratio = ds.timing.torque_ratios(res)["optimized"]
+    assert 0.999 <= np.max(np.abs(ratio)) <= 1 + 1e-6
+
+
 @pytest.mark.slow
 def test_elastic_timing_meets_every_limit_by_direct_inverse_dynamics(elastic_run):
     _meets_every_limit(elastic_run)

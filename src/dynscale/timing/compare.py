@@ -23,7 +23,7 @@ from ..limits import limit_ratio
 from ..model import ElasticRobot
 from ..quantities import NAMES
 from ..trajectory import Trajectory
-from .coulomb import coulomb_ratio
+from .coulomb import coulomb_ratio, kinetic_torque
 from .polynomials import (
     MONOMIALS,
     direct_quantities,
@@ -418,5 +418,6 @@ def toppra_torque_ratios(
         result.robot, path_derivatives(result.motion.path, grid), "rigid", s=grid
     )
     values = {name: poly.evaluate(name, timing) for name in NAMES}
+    values["torque"] = kinetic_torque(value_poly(values), result.robot, link=True)  # rigid: θ̇ = q̇
     ut = torque_rows(result.robot, result.limits, "rigid", None, grid, values)
     return None if ut is None else (topp["t"], ut)

@@ -33,11 +33,17 @@ from typing import Any
 
 import numpy as np
 
-from ..coulomb import breakaway_signs, coulomb_values
+from ..coulomb import breakaway_signs, coulomb_values, has_coulomb
 from ..jets import DynamicsJets
 from ..limits import Limit, limit_ratio
 from ..model import ElasticRobot
-from ..polynomials import at_rest, lambda_polynomials
+from ..polynomials import (
+    LambdaPolynomials,
+    at_rest,
+    lambda_polynomials,
+    link_coulomb_term,
+    motor_coulomb_torque,
+)
 from .polynomials import TimingPolynomials, monomial_values
 
 __all__ = [
@@ -46,6 +52,7 @@ __all__ = [
     "SIGN_SPREAD",
     "coulomb_ratio",
     "coulomb_variants",
+    "kinetic_torque",
     "motor_signs",
     "motor_velocity_at",
     "path_signs",
@@ -193,6 +200,21 @@ def _with_friction(
         transmission_torque=plus(poly.transmission_torque, link),
         deflection=deflection,
     )
+
+
+def kinetic_torque(
+    values: LambdaPolynomials, robot: ElasticRobot, *, link: bool = False
+) -> np.ndarray:
+    """The motor torque of evaluated quantities (degree-0 polynomials,
+    :func:`~dynscale.timing.rows.value_poly`) with the motion's kinetic Coulomb friction,
+    (S, n): + Fc,θ sign(θ̇), and with ``link`` + Fc,q sign(q̇) (evaluated timing polynomials
+    leave it out; the core's quantities have it), each 0 where its velocity is, as in the
+    core's motion."""
+    u = values.torque[..., 0]
+    if not has_coulomb(robot):
+        return u
+    u = u + motor_coulomb_torque(values, robot, 1.0)
+    return u + link_coulomb_term(values, robot) if link else u
 
 
 def coulomb_ratio(

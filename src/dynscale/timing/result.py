@@ -11,8 +11,8 @@ from .._checks import finite_or_none
 from ..errors import InputError
 from ..limits import Limit
 from ..model import ElasticRobot
-from ..polynomials import motor_coulomb_torque
 from ..uncertainty import Uncertainty
+from .coulomb import kinetic_torque
 from .polynomials import direct_quantities
 from .rows import DenseCheck, torque_rows, value_poly
 from .spline import SplineTiming, TimedPath, uniform_law
@@ -198,14 +198,11 @@ class TimingResult:
         t = np.linspace(0.0, self.T, int(count))
         derivs = self.motion.derivatives(t)
         values = direct_quantities(self.robot, derivs, self.model)
-        u = values["torque"]
-        if np.any(self.robot.motor_coulomb):  # + Fc,θ sign(θ̇), 0 at rest, as the core's motion
-            u = u + motor_coulomb_torque(value_poly(values), self.robot, 1.0)
         return {
             "t": t,
             "s": self.timing.derivatives(t),
             "q": derivs,
-            "u": u,
+            "u": kinetic_torque(value_poly(values), self.robot),
             "theta": derivs[0] + values["deflection"],
             "theta_dot": values["motor_velocity"],
         }

@@ -21,7 +21,7 @@ from ..model import ElasticRobot
 from ..polynomials import LambdaPolynomials
 from ..trajectory import Trajectory
 from ..uncertainty import Vertex
-from .coulomb import coulomb_ratio, coulomb_variants
+from .coulomb import coulomb_ratio, coulomb_variants, kinetic_torque
 from .polynomials import (
     MONOMIALS,
     Exponents,
@@ -288,6 +288,7 @@ def torque_rows(robot, lims, model: str, derivs: np.ndarray | None, s: np.ndarra
         if derivs is None:
             raise InputError("derivs: expected the motion's derivatives without values, got None")
         values = direct_quantities(robot, derivs, model)
+        values = {**values, "torque": kinetic_torque(value_poly(values), robot)}
     coeffs, lower, upper, kinds, _ = rows_of(lims, value_poly(values), s, 1)
     torque = np.array([k == "torque" for k in kinds])
     if not torque.any():
