@@ -340,8 +340,18 @@ def optimize_timing(
     TimingResult
         ``success`` False, with the reason in ``message``, when no feasible timing was found.
 
+    Raises
+    ------
+    InputError
+        For bad input; among it link-side Coulomb friction on a joint whose path reverses,
+        in the elastic model (naming the joint and the times, as :func:`dynscale.scale`).
+
     Notes
     -----
+    Coulomb friction (``link_coulomb``, ``motor_coulomb``) is in the rows as
+    :mod:`dynscale.timing.coulomb` says (``TimingOptions.coulomb`` for the elastic model's
+    motor side); the result is certified with the exact friction.
+
     ``rest``: "timing" fixes σ⁽¹⁾…σ⁽⁴⁾ = 0 at both ends (the first and last five control
     points). "auto" does the same except at an end where the path itself is at rest
     (q', …, q'''' = 0 there, as for a trajectory read as a path): the motion is at rest there
