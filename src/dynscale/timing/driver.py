@@ -382,7 +382,7 @@ def optimize_timing(
         return _failure(prob, reason, t_start)
     prob.say(f"optimize ({model}): uniform optimum T = {prob.uniform_T:.6g} s")
     law, best = _start(prob)
-    return _finish(prob, _signed(prob, _refine(prob, law, best, t_start)), t_start)
+    return _finish(prob, _signed(prob, _refine(prob, law, best, t_start), t_start), t_start)
 
 
 def _options(options: object, overrides: dict[str, Any]) -> TimingOptions:
@@ -578,7 +578,7 @@ def _signed_problem(prob: _Problem, motor_sign: np.ndarray) -> _Problem:
     return dataclasses.replace(prob, table=table, poly=poly, motor_sign=motor_sign)
 
 
-def _signed(prob: _Problem, out: _Refinement) -> _Refinement:
+def _signed(prob: _Problem, out: _Refinement, t_start: float) -> _Refinement:
     """The re-check of the signed rows of the elastic model's motor-side Coulomb friction
     (``TimingOptions.coulomb``), after the levels.
 
@@ -589,9 +589,15 @@ def _signed(prob: _Problem, out: _Refinement) -> _Refinement:
     assumed (or a single level ran: none was), a signed pass solves the last level's knots
     again, that point at both extremes, from the law and its points, until the solution
     has the signs it assumed (coarse solves while signs change, then one to
-    ``exchange_tol``). Kept when its certified T is the better.
+    ``exchange_tol``). Kept when its certified T is the better. Not started when it would
+    end past the ``time_limit`` (it costs about what the last level did).
     """
     if not _signs_apply(prob) or out.failure or not out.best.certified:
+        return out
+    limit, spent = prob.opts.time_limit, time.perf_counter() - t_start
+    last_level = out.stats[-1].solve_time if out.stats else 0.0
+    if limit is not None and spent + last_level > limit:
+        prob.say(f"signed rows: not re-checked, the {TIME_LIMIT} {limit:g} s")
         return out
     t_pass, law = time.perf_counter(), out.best.law
     poly = _table_poly(prob)

@@ -168,10 +168,14 @@ class TimingOptions:
         How the elastic model's motor-side Coulomb friction Fc,θ sign(θ̇) enters the rows
         (:mod:`dynscale.timing.coulomb`; the link side and the rigid model's are exact
         whatever this is). "conservative": the rows hold for u + Fc,θ and u − Fc,θ, valid
-        for any sign. "signed": then one more solve at the last level's knots with sign(θ̇)
-        fixed per table point where the conservative optimum has it clearly away from 0
-        (both extremes elsewhere), re-solved until the solution has the signs it assumed;
-        kept when its certified T is shorter. See docs/theory.md for what each costs.
+        for any sign. "signed": the first level's rows are those; every later level fixes
+        sign(θ̇) per table point where the last level's solution has it clearly away from 0
+        (both extremes elsewhere), and after the last level the signs are re-checked: where
+        one is wrong its point takes both extremes and the last level's knots are solved
+        again (kept when its certified T is shorter). Measured on Case I with
+        Fc,θ = (5, 2.5), Fc,q = (2, 1) N·m: T 0.287595 s signed, 29.6 s of CPU, against
+        0.294689 s, 6.6 s conservative. See docs/theory.md, "Coulomb friction in the
+        timing rows".
     """
 
     degree: int = 5
