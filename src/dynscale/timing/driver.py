@@ -37,6 +37,12 @@ of every vertex model (:func:`~dynscale.timing.robust.robust_table`), and every 
 (the dense grid, the uniform slowing, the continuous certificate, the simulation) runs at
 every vertex model: the law meets every limit for every model in the box.
 
+With Coulomb friction the rows hold it as :mod:`dynscale.timing.coulomb` says: the link side
+and the rigid model's motor side exactly, the elastic model's motor side at both extremes
+where sign(θ̇) is not known; with ``coulomb = "signed"`` every level after the first takes
+sign(θ̇) from the last level's solution, re-checked after the last (:func:`_signed`). The
+dense check, the certificate and the simulation take the friction exactly.
+
 The TOPP-RA comparison is in :mod:`dynscale.timing.compare`, the figures in
 :func:`dynscale.plots.optimize_figures`, the text in :mod:`dynscale.report` and the
 ``dynscale optimize`` command in :mod:`dynscale.cli`.
@@ -57,7 +63,6 @@ from scipy.interpolate import BSpline
 from .._problem import check_problem
 from .._progress import reporter
 from .._rows import local_maxima
-from ..coulomb import has_coulomb
 from ..damping import has_damping
 from ..errors import InputError, InputTypeError
 from ..limits import Limit
@@ -66,12 +71,21 @@ from ..polynomials import Model
 from ..scaling import solve_at
 from ..trajectory import Trajectory
 from ..uncertainty import Uncertainty, Vertex, check_uncertainty, vertex_models
+from .coulomb import motor_signs, motor_velocity_at
 from .nlp import NormalizedRows, SlotNlp, Slots
 from .options import ACCEPTED, IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, TimingOptions
-from .polynomials import path_derivatives
+from .polynomials import TimingPolynomials, path_derivatives
 from .result import LevelStats, TimingResult
 from .robust import robust_table
-from .rows import DenseCheck, RowSpline, RowTable, dense_check, rest_reason, row_table
+from .rows import (
+    DenseCheck,
+    RowSpline,
+    RowTable,
+    dense_check,
+    rest_reason,
+    row_table,
+    table_polynomials,
+)
 from .spline import (
     FIXED_POINTS,
     SplineTiming,
@@ -123,6 +137,10 @@ class _Problem:
     uniform_T: float  # the certified uniform optimum (inf when none is feasible)
     box: Uncertainty | None = None
     vertices: tuple[Vertex, ...] = ()  # the box's vertex models (none without a box)
+    # The signed rows of motor-side Coulomb friction (_signs_apply): the table's timing
+    # polynomials, and the sign of θ̇ the table assumes (None: conservative rows).
+    poly: TimingPolynomials | None = None
+    motor_sign: np.ndarray | None = None
 
     @cached_property
     def nlp_rows(self) -> NormalizedRows:
@@ -281,6 +299,7 @@ class _Refinement:
     status: str = ""  # IPOPT's, of the last solve
     failure: str = ""  # why a level failed
     ended: str = ""  # why the refinement ended before its last level
+    motor_sign: np.ndarray | None = None  # the sign of θ̇ the last level's rows assumed
 
 
 def optimize_timing(
@@ -321,8 +340,18 @@ def optimize_timing(
     TimingResult
         ``success`` False, with the reason in ``message``, when no feasible timing was found.
 
+    Raises
+    ------
+    InputError
+        For bad input; among it link-side Coulomb friction on a joint whose path reverses,
+        in the elastic model (naming the joint and the times, as :func:`dynscale.scale`).
+
     Notes
     -----
+    Coulomb friction (``link_coulomb``, ``motor_coulomb``) is in the rows as
+    :mod:`dynscale.timing.coulomb` says (``TimingOptions.coulomb`` for the elastic model's
+    motor side); the result is certified with the exact friction.
+
     ``rest``: "timing" fixes σ⁽¹⁾…σ⁽⁴⁾ = 0 at both ends (the first and last five control
     points). "auto" does the same except at an end where the path itself is at rest
     (q', …, q'''' = 0 there, as for a trajectory read as a path): the motion is at rest there
@@ -345,8 +374,6 @@ def optimize_timing(
 
     t_start = time.perf_counter()
     model, lims = check_problem(robot, path, limits, model)
-    if has_coulomb(cast(ElasticRobot, robot)):
-        raise InputError(_coulomb_reason(cast(ElasticRobot, robot)))
     box = None if uncertainty is None else check_uncertainty(uncertainty, robot)
     opts = _options(options, overrides)
     prob = _problem(robot, path, lims, model, opts, reporter(progress), box)
@@ -355,26 +382,7 @@ def optimize_timing(
         return _failure(prob, reason, t_start)
     prob.say(f"optimize ({model}): uniform optimum T = {prob.uniform_T:.6g} s")
     law, best = _start(prob)
-    return _finish(prob, _refine(prob, law, best, t_start), t_start)
-
-
-def _coulomb_reason(robot: ElasticRobot) -> str:
-    """Why optimize refuses the robot's Coulomb friction (see docs/theory.md)."""
-    if np.any(robot.motor_coulomb):
-        why = (
-            "under a timing law Fc,θ sign(θ̇) is a nonsmooth function of the timing, which "
-            "the NLP cannot take exactly (a smoothed one would certify another drive)"
-        )
-    else:
-        why = (
-            "Fc,q sign(q̇) = Fc,q sign(q'(s)) wherever ṡ > 0, but where the timing rests "
-            "(ṡ = 0) the static friction must meet the limits at both signs, which the "
-            "timing rows and their dense check do not model yet"
-        )
-    return (
-        "robot: expected no Coulomb friction (link_coulomb, motor_coulomb all 0) for "
-        f"optimize: {why}; scale, certify and verify model it exactly"
-    )
+    return _finish(prob, _signed(prob, _refine(prob, law, best, t_start), t_start), t_start)
 
 
 def _options(options: object, overrides: dict[str, Any]) -> TimingOptions:
@@ -463,6 +471,9 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
             full = refine(law.knots, law.coefficients, opts.degree, knots, prob.fixed)
             law = SplineTiming(knots, full, opts.degree, law.duration)
             intervals = np.unique(knots).size - 1
+            if _signs_apply(prob):  # sign(θ̇) from the last level's solution
+                prob = _signed_problem(prob, motor_signs(_table_poly(prob), law))
+                out.motor_sign = prob.motor_sign
         run, stop, tight = _run_level(
             prob, level, law, intervals, extra, (nlp_T, last_gain), t_start, t_level
         )
@@ -526,6 +537,120 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
             )
             say(out.ended)
     out.best = _best_with_coarse(prob, out.best, coarse)
+    return out
+
+
+#: Coarse solves of the signed pass at most (:func:`_signed`), before its last one.
+SIGN_ROUNDS = 6
+
+
+def _signs_apply(prob: _Problem) -> bool:
+    """Whether the rows take the sign of θ̇ (``TimingOptions.coulomb``): motor-side Coulomb
+    friction in the elastic model, whose θ̇ depends on the timing."""
+    return (
+        prob.opts.coulomb == "signed"
+        and prob.model == "elastic"
+        and bool(np.any(prob.robot.motor_coulomb))
+    )
+
+
+def _table_poly(prob: _Problem) -> TimingPolynomials:
+    """The timing polynomials of the problem's table points."""
+    if prob.poly is not None:
+        return prob.poly
+    return table_polynomials(prob.robot, prob.path, prob.model, prob.opts.table_samples)
+
+
+def _signed_problem(prob: _Problem, motor_sign: np.ndarray) -> _Problem:
+    """The problem with the rows of the motor friction at the sign ``motor_sign`` (S, n) of
+    θ̇ at the table points (both extremes where it is 0)."""
+    poly = _table_poly(prob)
+    table = row_table(
+        prob.robot,
+        prob.path,
+        prob.lims,
+        prob.model,
+        prob.opts.table_samples,
+        0.5 * prob.opts.rtol,  # the margin of the conservative table (_problem)
+        motor_sign=motor_sign,
+        poly=poly,
+    )
+    return dataclasses.replace(prob, table=table, poly=poly, motor_sign=motor_sign)
+
+
+def _signed(prob: _Problem, out: _Refinement, t_start: float) -> _Refinement:
+    """The re-check of the signed rows of the elastic model's motor-side Coulomb friction
+    (``TimingOptions.coulomb``), after the levels.
+
+    The levels after the first take sign(θ̇) at each table point from the last level's
+    solution where it is clearly away from 0 (:func:`~dynscale.timing.coulomb.motor_signs`),
+    both extremes elsewhere; the first level's rows hold for either sign. The best law's θ̇
+    is compared with the signs its rows assumed: where a table point has not the sign
+    assumed (or a single level ran: none was), a signed pass solves the last level's knots
+    again, that point at both extremes, from the law and its points, until the solution
+    has the signs it assumed (coarse solves while signs change, then one to
+    ``exchange_tol``). Kept when its certified T is the better. Not started when it would
+    end past the ``time_limit`` (it costs about what the last level did).
+    """
+    if not _signs_apply(prob) or out.failure or not out.best.certified:
+        return out
+    limit, spent = prob.opts.time_limit, time.perf_counter() - t_start
+    last_level = out.stats[-1].solve_time if out.stats else 0.0
+    if limit is not None and spent + last_level > limit:
+        prob.say(f"signed rows: not re-checked, the {TIME_LIMIT} {limit:g} s")
+        return out
+    t_pass, law = time.perf_counter(), out.best.law
+    poly = _table_poly(prob)
+    theta_sign = np.sign(motor_velocity_at(poly, law))
+    if out.motor_sign is None:
+        assumed = motor_signs(poly, law)
+    else:
+        wrong = (out.motor_sign != 0) & (theta_sign != out.motor_sign)
+        prob.say(f"signed rows: {int(wrong.sum())} signs of θ̇ not as assumed")
+        if not wrong.any():
+            return out
+        assumed = np.where(wrong, 0.0, out.motor_sign)
+    intervals = np.unique(law.knots).size - 1
+    run: _Run | None = None
+    points, rounds, settled = np.empty(0), 0, False
+    opts = prob.opts
+    while True:  # coarse solves until the signs settle, then one to exchange_tol
+        last = settled or rounds == SIGN_ROUNDS
+        tol = opts.exchange_tol if last else opts.coarse_tol
+        more = _solve_level(_signed_problem(prob, assumed), law, intervals, points, tol)
+        run = more if run is None else run.then(more)
+        if not more.solved:
+            break
+        wrong = (assumed != 0) & (np.sign(motor_velocity_at(poly, more.law)) != assumed)
+        prob.say(
+            f"  signed pass: T = {more.law.duration:.8g} s, {more.solves} solves, "
+            f"{int(wrong.sum())} signs wrong"
+        )
+        law, points = more.law, more.points
+        if last:
+            break
+        assumed = np.where(wrong, 0.0, assumed)
+        settled, rounds = not wrong.any(), rounds + 1
+    if run is None or not run.solved:
+        return out
+    candidate, raw_ratio = _candidate(prob, run.law, run.points.size)
+    out.best = out.best.better(candidate)
+    out.iterations += run.iterations
+    elapsed = time.perf_counter() - t_pass
+    out.stats.append(
+        LevelStats(
+            intervals,
+            run.points.size,
+            run.solves,
+            run.law.duration,
+            out.best.T,
+            raw_ratio,
+            run.status,
+            run.iterations,
+            elapsed,
+        )
+    )
+    prob.say(f"signed pass: T = {out.best.T:.6g} s (own {candidate.T:.6g} s), {elapsed:.2f} s")
     return out
 
 

@@ -12,6 +12,7 @@ from ..errors import InputError
 
 __all__ = [
     "ACCEPTED",
+    "COULOMB",
     "DEFAULT_LEVELS",
     "HESSIANS",
     "IPOPT_OPTIONS",
@@ -32,6 +33,9 @@ REFINEMENTS = ("auto", "uniform", "adaptive")
 DEFAULT_LEVELS = {"uniform": 6, "adaptive": 10}
 #: IPOPT's Hessian of the Lagrangian (see :class:`TimingOptions`).
 HESSIANS = ("limited-memory", "exact")
+#: How the elastic model's motor-side Coulomb friction enters the rows (see
+#: :class:`TimingOptions`).
+COULOMB = ("signed", "conservative")
 
 
 #: IPOPT options of every solve (CasADi ``nlpsol`` names); ``ipopt.max_iter`` is an option.
@@ -160,6 +164,18 @@ class TimingOptions:
         L-BFGS's 217 and 8.8 s; the Panda through 4 waypoints 519 and 29.3 s against
         433 and 25.8 s; the UR5 tour (6 uniform levels) 328 and 29.8 s against 329 and
         27.5 s. Hence the default.
+    coulomb : {"signed", "conservative"}
+        How the elastic model's motor-side Coulomb friction Fc,θ sign(θ̇) enters the rows
+        (:mod:`dynscale.timing.coulomb`; the link side and the rigid model's are exact
+        whatever this is). "conservative": the rows hold for u + Fc,θ and u − Fc,θ, valid
+        for any sign. "signed": the first level's rows are those; every later level fixes
+        sign(θ̇) per table point where the last level's solution has it clearly away from 0
+        (both extremes elsewhere), and after the last level the signs are re-checked: where
+        one is wrong its point takes both extremes and the last level's knots are solved
+        again (kept when its certified T is shorter). Measured on Case I with
+        Fc,θ = (5, 2.5), Fc,q = (2, 1) N·m: T 0.287595 s signed, 29.6 s of CPU, against
+        0.294689 s, 6.6 s conservative. See docs/theory.md, "Coulomb friction in the
+        timing rows".
     """
 
     degree: int = 5
@@ -183,6 +199,7 @@ class TimingOptions:
     start: str = "uniform"
     refinement: str = "auto"
     hessian: str = "limited-memory"
+    coulomb: str = "signed"
 
     def __post_init__(self) -> None:
         if self.degree not in (5, 7):
@@ -216,6 +233,7 @@ class TimingOptions:
         object.__setattr__(self, "start", choice("start", self.start, STARTS))
         object.__setattr__(self, "refinement", choice("refinement", self.refinement, REFINEMENTS))
         object.__setattr__(self, "hessian", choice("hessian", self.hessian, HESSIANS))
+        object.__setattr__(self, "coulomb", choice("coulomb", self.coulomb, COULOMB))
 
     @property
     def max_levels(self) -> int:

@@ -15,8 +15,9 @@ from ..limits import Limit
 from ..model import ElasticRobot
 from ..polynomials import Model
 from ..uncertainty import Uncertainty, Vertex, vertex_models
+from .coulomb import kinetic_torque
 from .polynomials import direct_quantities
-from .rows import DenseCheck, torque_rows
+from .rows import DenseCheck, torque_rows, value_poly
 from .spline import SplineTiming, TimedPath, uniform_law
 
 __all__ = ["LevelStats", "TimingResult", "torque_ratios"]
@@ -211,7 +212,7 @@ class TimingResult:
             "t": t,
             "s": self.timing.derivatives(t),
             "q": derivs,
-            "u": values["torque"],
+            "u": kinetic_torque(value_poly(values), self.robot),
             "theta": derivs[0] + values["deflection"],
             "theta_dot": values["motor_velocity"],
         }
