@@ -72,6 +72,7 @@ bit that of the elastic model.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -328,54 +329,72 @@ def enclose(coeffs: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarra
 
 
 @njit
+def _rho_joint(start, change, noise, gaps, ratio, j, a, b, last, lo, hi):  # pragma: no cover
+    """ρ of joint ``j`` on the cell [a, b] at samples 1..``last`` into ``lo``/``hi`` (ρ_0 =
+    0), as :func:`_recurrence` describes; the λ powers by repeated products."""
+    width = start.shape[2]
+    pa = np.ones(width)
+    pb = np.ones(width)
+    for h in range(1, width):
+        pa[h] = pa[h - 1] * a
+        pb[h] = pb[h - 1] * b
+    x = 0.0
+    y = 0.0
+    gap = -1.0
+    ea = eb = 0.0
+    for k in range(last):
+        if gaps[k] != gap:  # a uniform grid: one exponential per cell and joint
+            gap = gaps[k]
+            ea = np.exp(-gap / (a * ratio)) if a * ratio > 0.0 else 0.0
+            eb = np.exp(-gap / (b * ratio)) if b * ratio > 0.0 else 0.0
+        ba = bb = ga = gb = size_b = size_g = nz = 0.0
+        for h in range(width):
+            nz += noise[k, j, h] * pb[h]  # non-negative: largest at b
+            u, v = start[k, j, h] * pa[h], start[k, j, h] * pb[h]
+            ba += min(u, v)
+            bb += max(u, v)
+            size_b += max(abs(u), abs(v))
+            u, v = change[k, j, h] * pa[h], change[k, j, h] * pb[h]
+            ga += min(u, v)
+            gb += max(u, v)
+            size_g += max(abs(u), abs(v))
+        ba -= 1e-13 * size_b + nz
+        bb += 1e-13 * size_b + nz
+        ga -= 1e-13 * size_g + nz
+        gb += 1e-13 * size_g + nz
+        fa, fb = 1.0 - eb, 1.0 - ea  # 1 − E ∈ [fa, fb], ≥ 0
+        x = x * (ea if x >= 0.0 else eb) + ga + ba * (fa if ba >= 0.0 else fb)
+        y = y * (eb if y >= 0.0 else ea) + gb + bb * (fb if bb >= 0.0 else fa)
+        lo[k + 1] = x
+        hi[k + 1] = y
+
+
+@njit
 def _recurrence(start, change, noise, gaps, ratio, a, b, need):  # pragma: no cover
     """ρ_{k+1} = E_k ρ_k + G_k + (1 − E_k) B_k on the cells [a, b] in intervals, ρ_0 = 0:
     B (``start``) and G (``change``) enclosed term by term (each c_h λʰ monotone for λ ≥ 0,
     padded by 1e-13 of the terms for round-off), E_k ∈ [E(a), E(b)] ⊂ [0, 1] (increasing
     in λ), both widened by their round-off bound ``noise``; returns (lo, hi) of shape
     (C, S, n), 0 where ``need`` (C, n) is False."""
-    pieces, dof, width = start.shape
-    cells = a.size
-    lo = np.zeros((cells, pieces + 1, dof))
-    hi = np.zeros((cells, pieces + 1, dof))
-    pa = np.ones(width)
-    pb = np.ones(width)
-    for c in range(cells):
-        for h in range(1, width):
-            pa[h] = pa[h - 1] * a[c]
-            pb[h] = pb[h - 1] * b[c]
+    pieces, dof, _ = start.shape
+    lo = np.zeros((a.size, pieces + 1, dof))
+    hi = np.zeros((a.size, pieces + 1, dof))
+    for c in range(a.size):
         for j in range(dof):
-            if not need[c, j]:
-                continue
-            x = 0.0
-            y = 0.0
-            gap = -1.0
-            ea = eb = 0.0
-            for k in range(pieces):
-                if gaps[k] != gap:  # a uniform grid: one exponential per cell and joint
-                    gap = gaps[k]
-                    ea = np.exp(-gap / (a[c] * ratio[j])) if a[c] * ratio[j] > 0.0 else 0.0
-                    eb = np.exp(-gap / (b[c] * ratio[j])) if b[c] * ratio[j] > 0.0 else 0.0
-                ba = bb = ga = gb = size_b = size_g = nz = 0.0
-                for h in range(width):
-                    nz += noise[k, j, h] * pb[h]  # non-negative: largest at b
-                    u, v = start[k, j, h] * pa[h], start[k, j, h] * pb[h]
-                    ba += min(u, v)
-                    bb += max(u, v)
-                    size_b += max(abs(u), abs(v))
-                    u, v = change[k, j, h] * pa[h], change[k, j, h] * pb[h]
-                    ga += min(u, v)
-                    gb += max(u, v)
-                    size_g += max(abs(u), abs(v))
-                ba -= 1e-13 * size_b + nz
-                bb += 1e-13 * size_b + nz
-                ga -= 1e-13 * size_g + nz
-                gb += 1e-13 * size_g + nz
-                fa, fb = 1.0 - eb, 1.0 - ea  # 1 − E ∈ [fa, fb], ≥ 0
-                x = x * (ea if x >= 0.0 else eb) + ga + ba * (fa if ba >= 0.0 else fb)
-                y = y * (eb if y >= 0.0 else ea) + gb + bb * (fb if bb >= 0.0 else fa)
-                lo[c, k + 1, j] = x
-                hi[c, k + 1, j] = y
+            if need[c, j]:
+                _rho_joint(
+                    start,
+                    change,
+                    noise,
+                    gaps,
+                    ratio[j],
+                    j,
+                    a[c],
+                    b[c],
+                    pieces,
+                    lo[c, :, j],
+                    hi[c, :, j],
+                )
     return lo, hi
 
 
@@ -394,6 +413,14 @@ class _Table:
     lower: np.ndarray
     upper: np.ndarray
     dof: int
+
+    @property
+    def kernel_args(self) -> tuple:
+        """The arrays :func:`_decide` reads: the rows' terms and bounds, their samples, and
+        the rows grouped by joint (``order[first[j]:first[j + 1]]`` those of joint j)."""
+        order = np.argsort(self.joint, kind="stable")
+        first = np.searchsorted(self.joint[order], np.arange(self.dof + 1))
+        return self.poly, self.beta, self.lower, self.upper, self.sample, order, first
 
 
 def _table(blocks: list[LimitRows], series: DampedSeries, dof: int) -> _Table:
@@ -423,39 +450,6 @@ def _table(blocks: list[LimitRows], series: DampedSeries, dof: int) -> _Table:
     )
 
 
-def _row_enclosures(
-    table: _Table,
-    series: DampedSeries,
-    a: np.ndarray,
-    b: np.ndarray,
-    rows: np.ndarray,
-    need: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Enclosures (lo, hi) of the ``rows`` on the cells [a, b], (C, len(rows)); ρ only of the
-    joints ``need`` (C, n) marks on each cell (the other rows' values there are not used)."""
-    sample, joint, beta = table.sample[rows], table.joint[rows], table.beta[rows]
-    # ρ of the rows' joints up to their last sample only (few rows are left deep down)
-    joints, column = np.unique(joint, return_inverse=True)
-    last = int(sample.max(initial=0))
-    r_lo, r_hi = _recurrence(
-        np.ascontiguousarray(series.start[:last, joints]),
-        np.ascontiguousarray(series.change[:last, joints]),
-        np.ascontiguousarray(series.noise[:last, joints]),
-        series.gaps[:last],
-        series.ratio[joints],
-        a,
-        b,
-        np.ascontiguousarray(need[:, joints]),
-    )
-    p_lo, p_hi = enclose(table.poly[rows], a, b)
-    lo, hi = r_lo[:, sample, column], r_hi[:, sample, column]
-    lo3, hi3 = (a**3)[:, None], (b**3)[:, None]
-    cands = [beta * x * y for x in (lo3, hi3) for y in (lo, hi)]
-    t_lo, t_hi = np.minimum.reduce(cands), np.maximum.reduce(cands)
-    pad = _PAD * np.maximum(np.abs(t_lo), np.abs(t_hi))
-    return p_lo + t_lo - pad, p_hi + t_hi + pad
-
-
 @dataclass
 class _Cells:
     """Decided cells: their ends, and per row met (1), broken (-1), undecided (0), and the
@@ -467,30 +461,71 @@ class _Cells:
     side: list[np.ndarray]
 
 
-def _classify(
-    table: _Table, lo: np.ndarray, hi: np.ndarray, rows: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Status (C, len(rows)) of the rows and the side broken or nearest breaking."""
-    lower, upper = table.lower[rows], table.upper[rows]
-    met = (lo >= lower) & (hi <= upper)
-    broken = (hi < lower) | (lo > upper)
-    status = np.where(met, 1, np.where(broken, -1, 0)).astype(np.int8)
-    side = np.where(hi - upper >= lower - lo, UPPER, LOWER).astype(np.int8)
-    return status, side
+@njit
+def _decide(
+    poly, beta, lower, upper, sample, order, first, series, a, b, need, status, side
+):  # pragma: no cover
+    """One pass of :func:`_refine` on the cells [a, b]: the rows of the joints ``need``
+    (C, n) marks that are undecided (``status`` 0) are enclosed and classified in place
+    (``status``, ``side``, (C, R)); returns per cell and joint some row broken, some row
+    undecided, and per cell the widest enclosure of an undecided row of a needed joint.
 
-
-def _joint_flags(table: _Table, status: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per cell and joint (C, n): some row broken, some row undecided."""
-    order = np.argsort(table.joint, kind="stable")
-    first = np.searchsorted(table.joint[order], np.arange(table.dof))
-    broken = np.zeros((status.shape[0], table.dof), dtype=bool)
-    unknown = np.zeros_like(broken)
-    used = np.flatnonzero(first < order.size)  # joints with rows
-    if used.size:
-        by_joint = status[:, order]
-        broken[:, used] = np.logical_or.reduceat(by_joint == -1, first[used], axis=1)
-        unknown[:, used] = np.logical_or.reduceat(by_joint == 0, first[used], axis=1)
-    return broken, unknown
+    The enclosures are :func:`enclose`'s and :meth:`DampedSeries.enclose`'s, operation for
+    operation: the polynomial part term by term, beta λ³ ρ a product of intervals, each
+    padded by 1e-13 of its terms."""
+    start, change, noise, gaps, ratio = series
+    cells, dof = need.shape
+    width = poly.shape[1]
+    broken = np.zeros((cells, dof), dtype=np.bool_)
+    unknown = np.zeros((cells, dof), dtype=np.bool_)
+    widest = np.zeros(cells)
+    r_lo = np.zeros(start.shape[0] + 1)
+    r_hi = np.zeros(start.shape[0] + 1)
+    qa = np.ones(width)
+    qb = np.ones(width)
+    for c in range(cells):
+        for h in range(1, width):  # as numpy's a ** h: a square, then pow
+            qa[h] = a[c] * a[c] if h == 2 else math.pow(a[c], float(h))
+            qb[h] = b[c] * b[c] if h == 2 else math.pow(b[c], float(h))
+        lo3, hi3 = math.pow(a[c], 3.0), math.pow(b[c], 3.0)
+        for j in range(dof):
+            rows = order[first[j] : first[j + 1]]
+            if need[c, j]:
+                last = 0
+                for r in rows:
+                    if status[c, r] == 0 and beta[r] != 0.0:
+                        last = max(last, sample[r])
+                _rho_joint(start, change, noise, gaps, ratio[j], j, a[c], b[c], last, r_lo, r_hi)
+                for r in rows:
+                    if status[c, r] != 0:
+                        continue
+                    lo = hi = size = 0.0
+                    for h in range(width):
+                        u, v = poly[r, h] * qa[h], poly[r, h] * qb[h]
+                        lo += min(u, v)
+                        hi += max(u, v)
+                        size += max(abs(u), abs(v))
+                    lo -= _PAD * size
+                    hi += _PAD * size
+                    if beta[r] != 0.0:
+                        k = sample[r]
+                        t1, t2 = beta[r] * lo3 * r_lo[k], beta[r] * lo3 * r_hi[k]
+                        t3, t4 = beta[r] * hi3 * r_lo[k], beta[r] * hi3 * r_hi[k]
+                        t_lo, t_hi = min(t1, t2, t3, t4), max(t1, t2, t3, t4)
+                        pad = _PAD * max(abs(t_lo), abs(t_hi))
+                        lo = lo + t_lo - pad
+                        hi = hi + t_hi + pad
+                    if lo >= lower[r] and hi <= upper[r]:
+                        status[c, r] = 1
+                    elif hi < lower[r] or lo > upper[r]:
+                        status[c, r] = -1
+                    else:
+                        widest[c] = max(widest[c], hi - lo)
+                    side[c, r] = UPPER if hi - upper[r] >= lower[r] - lo else LOWER
+            for r in rows:
+                broken[c, j] |= status[c, r] == -1
+                unknown[c, j] |= status[c, r] == 0
+    return broken, unknown, widest
 
 
 def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
@@ -498,26 +533,18 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
     or some cell's enclosures stopped narrowing before it reached ``lam_rtol``.
 
     A row certainly met or broken on a cell is so on its parts: only the rows undecided on
-    some cut cell are enclosed again. A cell at 0 is cut down to a width of
-    ``lam_rtol`` of the first cells' top."""
+    a cut cell, of its open joints, are enclosed again (:func:`_decide`). A cell at 0 is cut
+    down to a width of ``lam_rtol`` of the first cells' top."""
     count, floor = 0, lam_rtol * float(b.max(initial=0.0))
-    every = np.arange(table.joint.size)
-    status = np.zeros((a.size, every.size), dtype=np.int8)
-    side = np.zeros((a.size, every.size), dtype=np.int8)
-    todo = every
+    status = np.zeros((a.size, table.joint.size), dtype=np.int8)
+    side = np.zeros_like(status)
     need = np.ones((a.size, table.dof), dtype=bool)
     parent = np.full(a.size, np.inf)  # widest enclosure of an undecided row on the parent
+    terms = (series.start, series.change, series.noise, series.gaps, series.ratio)
     finished = True
     while a.size:
         count += a.size
-        lo, hi = _row_enclosures(table, series, a, b, todo, need)
-        fresh, old_side = _classify(table, lo, hi, todo)
-        width = np.max(np.where(fresh == 0, hi - lo, 0.0), axis=1, initial=0.0)
-        # a joint not needed on a cell keeps its rows' parent status there
-        keep_old = ~need[:, table.joint[todo]]
-        status[:, todo] = np.where(keep_old, status[:, todo], fresh)
-        side[:, todo] = np.where(keep_old, side[:, todo], old_side)
-        broken, unknown = _joint_flags(table, status)
+        broken, unknown, width = _decide(*table.kernel_args, terms, a, b, need, status, side)
         open_joint = unknown & ~broken
         split = open_joint.any(axis=1) & (b - a > lam_rtol * np.maximum(b, floor))
         # an enclosure that no longer narrows when its cell is cut is at its round-off
@@ -542,42 +569,79 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
         side = np.repeat(side[split], _SPLIT, axis=0)
         need = np.repeat(open_joint[split], _SPLIT, axis=0)
         parent = np.repeat(width[split], _SPLIT)
-        todo = np.flatnonzero(((status == 0) & need[:, table.joint]).any(axis=0))
     return finished
 
 
-def _top_broken(table: _Table, cells: _Cells) -> bool:
+def _top_broken(cells: _Cells) -> bool:
     """Whether some row is certainly broken on the topmost cell."""
-    top = int(np.argmax(np.concatenate(cells.b)))
-    return bool(np.any(np.concatenate(cells.status)[top] == -1))
+    tops = [float(b.max(initial=-np.inf)) for b in cells.b]
+    part = int(np.argmax(tops))
+    cell = int(np.argmax(cells.b[part]))
+    return bool(np.any(cells.status[part][cell] == -1))
 
 
 def _row_sets(table: _Table, cells: _Cells, top: float) -> RowSets:
     """Each row's set: the union of the cells where it is certainly met (from inside)."""
     a, b = np.concatenate(cells.a), np.concatenate(cells.b)
     order = np.argsort(a, kind="stable")
-    a, b = a[order], b[order]
-    met = (np.concatenate(cells.status)[order] == 1).T  # (R, C)
-    side = np.concatenate(cells.side)[order].T
-    rows = met.shape[0]
-    padded = np.pad(met, ((0, 0), (1, 1)))
-    starts = padded[:, 1:-1] & ~padded[:, :-2]
-    stops = padded[:, 1:-1] & ~padded[:, 2:]
-    width = max(1, int(starts.sum(axis=1).max(initial=0)))
-    out = RowSets.empty(rows, width)
-    r_start, c_start = np.nonzero(starts)
-    _, c_stop = np.nonzero(stops)
-    slot = np.arange(r_start.size) - np.searchsorted(r_start, r_start)  # rank within its row
-    out.lo[r_start, slot] = a[c_start]
-    out.hi[r_start, slot] = b[c_stop]
-    out.valid[r_start, slot] = True
-    below = np.maximum(c_start - 1, 0)
-    out.lo_side[r_start, slot] = np.where(c_start == 0, NO_BOUND, side[r_start, below])
-    above = np.minimum(c_stop + 1, a.size - 1)
-    at_top = c_stop == a.size - 1
-    out.hi_side[r_start, slot] = np.where(at_top, NO_BOUND, side[r_start, above])
-    out.hi[r_start[at_top], slot[at_top]] = top
+    status, side = np.concatenate(cells.status), np.concatenate(cells.side)
+    runs = _met_runs(status, order)
+    out = RowSets.empty(table.joint.size, max(1, int(runs.max(initial=0))))
+    _fill_runs(
+        status,
+        side,
+        order,
+        a[order],
+        b[order],
+        top,
+        out.lo,
+        out.hi,
+        out.valid,
+        out.lo_side,
+        out.hi_side,
+    )
     return out
+
+
+@njit
+def _met_runs(status, order):  # pragma: no cover
+    """Per row, the runs of consecutive cells (in the ``order`` of their λ) where it is met."""
+    runs = np.zeros(status.shape[1], dtype=np.int64)
+    before = np.zeros(status.shape[1], dtype=np.bool_)
+    for k in order:
+        for r in range(status.shape[1]):
+            met = status[k, r] == 1
+            if met and not before[r]:
+                runs[r] += 1
+            before[r] = met
+    return runs
+
+
+@njit
+def _fill_runs(status, side, order, a, b, top, lo, hi, valid, lo_side, hi_side):  # pragma: no cover
+    """Each row's met runs as its intervals (:class:`~dynscale.feasible.RowSets` arrays),
+    an end named by the side of the row on the cell beyond it; a run to the topmost cell is
+    open above (``top``, no bound)."""
+    rows = status.shape[1]
+    slot = np.zeros(rows, dtype=np.int64)
+    before = np.zeros(rows, dtype=np.bool_)
+    for i in range(order.size):
+        k = order[i]
+        for r in range(rows):
+            met = status[k, r] == 1
+            if met and not before[r]:
+                lo[r, slot[r]] = a[i]
+                valid[r, slot[r]] = True
+                lo_side[r, slot[r]] = NO_BOUND if i == 0 else side[order[i - 1], r]
+            elif before[r] and not met:
+                hi[r, slot[r]] = b[i - 1]
+                hi_side[r, slot[r]] = side[k, r]
+                slot[r] += 1
+            before[r] = met
+    for r in range(rows):
+        if before[r]:
+            hi[r, slot[r]] = top
+            hi_side[r, slot[r]] = NO_BOUND
 
 
 def _start_top(blocks: list[LimitRows], dof: int, lam_unit: float) -> float:
@@ -637,10 +701,10 @@ def damped_rows(
     edges = np.linspace(0.0, top, _START_CELLS + 1)
     done = _refine(table, series, edges[:-1], edges[1:], lam_rtol, cells)
     for _ in range(_DOUBLINGS):
-        if not done or _top_broken(table, cells):
+        if not done or _top_broken(cells):
             break
         edges = np.linspace(top, 2.0 * top, _START_CELLS + 1)
         top *= 2.0
         done = _refine(table, series, edges[:-1], edges[1:], lam_rtol, cells)
-    done = done and _top_broken(table, cells)
+    done = done and _top_broken(cells)
     return Rows(*stacked, _row_sets(table, cells, top), damped=DampedRows(series, blocks, done))
