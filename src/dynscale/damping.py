@@ -231,8 +231,14 @@ class DampedSeries:
     def rho(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Enclosures (lo, hi) of ρ at every sample on the λ-cells [a, b], (C, S, n)."""
         need = np.ones((a.size, self.ratio.size), dtype=np.bool_)
-        args = (self.start, self.change, self.noise, self.gaps, self.ratio)
-        return _recurrence(*args, a, b, need)
+        return _recurrence(self.terms, a, b, need)
+
+    @property
+    def terms(self) -> tuple[np.ndarray, ...]:
+        """What :func:`_recurrence` reads: ``start``, ``change``, ``noise``, the distinct
+        gaps and each piece's index into them, ``ratio``."""
+        gaps, gap_of = np.unique(self.gaps, return_inverse=True)
+        return self.start, self.change, self.noise, gaps, gap_of, self.ratio
 
     def enclose(self, name: str, a: np.ndarray, b: np.ndarray, rho=None):
         """Enclosures (lo, hi) of a damped quantity on the λ-cells [a, b], (C, S, n)."""
@@ -329,72 +335,74 @@ def enclose(coeffs: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarra
 
 
 @njit
-def _rho_joint(start, change, noise, gaps, ratio, j, a, b, last, lo, hi):  # pragma: no cover
-    """ρ of joint ``j`` on the cell [a, b] at samples 1..``last`` into ``lo``/``hi`` (ρ_0 =
-    0), as :func:`_recurrence` describes; the λ powers by repeated products."""
-    width = start.shape[2]
-    pa = np.ones(width)
-    pb = np.ones(width)
-    for h in range(1, width):
+def _rho_cells(terms, j, a, b, last):  # pragma: no cover
+    """ρ of joint ``j`` at samples 0..``last`` on the cells [a, b], (C, last + 1), as
+    :func:`_recurrence` says; ``terms`` as :meth:`DampedSeries.terms`.
+
+    Written for speed, the values unchanged: the cells are the inner loop (one recurrence
+    per cell, side by side: vectorized), the tails' terms enclosed in a loop of their own
+    before the serial step, the λ powers of a fixed count (:data:`_WIDTH`: unrolled), the
+    exponentials once per distinct gap (a uniform grid's gaps differ by round-off only)."""
+    start, change, noise, gaps, gap_of, ratios = terms
+    cells, ratio = a.size, ratios[j]
+    pa = np.ones((_WIDTH, cells))
+    pb = np.ones((_WIDTH, cells))
+    for h in range(1, _WIDTH):
         pa[h] = pa[h - 1] * a
         pb[h] = pb[h - 1] * b
-    x = 0.0
-    y = 0.0
-    gap = -1.0
-    ea = eb = 0.0
+    ea = np.zeros((gaps.size, cells))
+    eb = np.zeros((gaps.size, cells))
+    for g in range(gaps.size):
+        for c in range(cells):
+            ea[g, c] = np.exp(-gaps[g] / (a[c] * ratio)) if a[c] * ratio > 0.0 else 0.0
+            eb[g, c] = np.exp(-gaps[g] / (b[c] * ratio)) if b[c] * ratio > 0.0 else 0.0
+    lo = np.zeros((last + 1, cells))
+    hi = np.zeros((last + 1, cells))
+    b_lo, b_hi, g_lo, g_hi = np.zeros(cells), np.zeros(cells), np.zeros(cells), np.zeros(cells)
     for k in range(last):
-        if gaps[k] != gap:  # a uniform grid: one exponential per cell and joint
-            gap = gaps[k]
-            ea = np.exp(-gap / (a * ratio)) if a * ratio > 0.0 else 0.0
-            eb = np.exp(-gap / (b * ratio)) if b * ratio > 0.0 else 0.0
-        ba = bb = ga = gb = size_b = size_g = nz = 0.0
-        for h in range(width):
-            nz += noise[k, j, h] * pb[h]  # non-negative: largest at b
-            u, v = start[k, j, h] * pa[h], start[k, j, h] * pb[h]
-            ba += min(u, v)
-            bb += max(u, v)
-            size_b += max(abs(u), abs(v))
-            u, v = change[k, j, h] * pa[h], change[k, j, h] * pb[h]
-            ga += min(u, v)
-            gb += max(u, v)
-            size_g += max(abs(u), abs(v))
-        ba -= 1e-13 * size_b + nz
-        bb += 1e-13 * size_b + nz
-        ga -= 1e-13 * size_g + nz
-        gb += 1e-13 * size_g + nz
-        fa, fb = 1.0 - eb, 1.0 - ea  # 1 − E ∈ [fa, fb], ≥ 0
-        x = x * (ea if x >= 0.0 else eb) + ga + ba * (fa if ba >= 0.0 else fb)
-        y = y * (eb if y >= 0.0 else ea) + gb + bb * (fb if bb >= 0.0 else fa)
-        lo[k + 1] = x
-        hi[k + 1] = y
+        for c in range(cells):  # B_k and G_k on each cell, term by term
+            ba = bb = ga = gb = size_b = size_g = nz = 0.0
+            for h in range(_WIDTH):
+                nz += noise[k, j, h] * pb[h, c]  # non-negative: largest at b
+                u, v = start[k, j, h] * pa[h, c], start[k, j, h] * pb[h, c]
+                ba += u if u < v else v
+                bb += v if u < v else u
+                size_b += max(abs(u), abs(v))
+                u, v = change[k, j, h] * pa[h, c], change[k, j, h] * pb[h, c]
+                ga += u if u < v else v
+                gb += v if u < v else u
+                size_g += max(abs(u), abs(v))
+            b_lo[c] = ba - (1e-13 * size_b + nz)
+            b_hi[c] = bb + (1e-13 * size_b + nz)
+            g_lo[c] = ga - (1e-13 * size_g + nz)
+            g_hi[c] = gb + (1e-13 * size_g + nz)
+        e_a, e_b = ea[gap_of[k]], eb[gap_of[k]]
+        for c in range(cells):  # the step, E_k ∈ [E(a), E(b)], 1 − E_k ∈ [fa, fb] ≥ 0
+            x, y, ba, bb = lo[k, c], hi[k, c], b_lo[c], b_hi[c]
+            fa, fb = 1.0 - e_b[c], 1.0 - e_a[c]
+            x = x * (e_a[c] if x >= 0.0 else e_b[c]) + g_lo[c] + ba * (fa if ba >= 0.0 else fb)
+            y = y * (e_b[c] if y >= 0.0 else e_a[c]) + g_hi[c] + bb * (fb if bb >= 0.0 else fa)
+            lo[k + 1, c] = x
+            hi[k + 1, c] = y
+    return lo.T, hi.T
 
 
 @njit
-def _recurrence(start, change, noise, gaps, ratio, a, b, need):  # pragma: no cover
+def _recurrence(terms, a, b, need):  # pragma: no cover
     """ρ_{k+1} = E_k ρ_k + G_k + (1 − E_k) B_k on the cells [a, b] in intervals, ρ_0 = 0:
     B (``start``) and G (``change``) enclosed term by term (each c_h λʰ monotone for λ ≥ 0,
     padded by 1e-13 of the terms for round-off), E_k ∈ [E(a), E(b)] ⊂ [0, 1] (increasing
     in λ), both widened by their round-off bound ``noise``; returns (lo, hi) of shape
     (C, S, n), 0 where ``need`` (C, n) is False."""
-    pieces, dof, _ = start.shape
+    pieces, dof, _ = terms[0].shape
     lo = np.zeros((a.size, pieces + 1, dof))
     hi = np.zeros((a.size, pieces + 1, dof))
-    for c in range(a.size):
-        for j in range(dof):
-            if need[c, j]:
-                _rho_joint(
-                    start,
-                    change,
-                    noise,
-                    gaps,
-                    ratio[j],
-                    j,
-                    a[c],
-                    b[c],
-                    pieces,
-                    lo[c, :, j],
-                    hi[c, :, j],
-                )
+    for j in range(dof):
+        cells = np.flatnonzero(need[:, j])
+        r_lo, r_hi = _rho_cells(terms, j, a[cells], b[cells], pieces)
+        for i in range(cells.size):
+            lo[cells[i], :, j] = r_lo[i]
+            hi[cells[i], :, j] = r_hi[i]
     return lo, hi
 
 
@@ -403,24 +411,26 @@ def _recurrence(start, change, noise, gaps, ratio, a, b, need):  # pragma: no co
 
 @dataclass(frozen=True)
 class _Table:
-    """Every row (in the order of :func:`dynscale._rows.stacked_rows`) as poly(λ) + beta λ³
-    ρ[sample, joint](λ), with its bounds (beta = 0 for the quantities without a damper)."""
+    """Every row as poly(λ) + beta λ³ ρ[sample, joint](λ), with its bounds (beta = 0 for
+    the quantities without a damper), grouped by joint: rows ``first[j]:first[j + 1]`` are
+    joint j's, row i is row ``order[i]`` of :func:`dynscale._rows.stacked_rows`."""
 
     poly: np.ndarray  # (R, 5)
     beta: np.ndarray  # (R,)
     sample: np.ndarray
-    joint: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
-    dof: int
+    first: np.ndarray  # (n + 1,)
+    order: np.ndarray  # (R,)
 
     @property
     def kernel_args(self) -> tuple:
-        """The arrays :func:`_decide` reads: the rows' terms and bounds, their samples, and
-        the rows grouped by joint (``order[first[j]:first[j + 1]]`` those of joint j)."""
-        order = np.argsort(self.joint, kind="stable")
-        first = np.searchsorted(self.joint[order], np.arange(self.dof + 1))
-        return self.poly, self.beta, self.lower, self.upper, self.sample, order, first
+        """The arrays :func:`_decide` reads."""
+        return self.poly, self.beta, self.lower, self.upper, self.sample, self.first
+
+    @property
+    def dof(self) -> int:
+        return self.first.size - 1
 
 
 def _table(blocks: list[LimitRows], series: DampedSeries, dof: int) -> _Table:
@@ -439,14 +449,16 @@ def _table(blocks: list[LimitRows], series: DampedSeries, dof: int) -> _Table:
             beta = np.zeros((s, n))
         polys.append(poly.reshape(-1, _WIDTH))
         betas.append(beta.ravel())
+    order = np.argsort(stacked[5], kind="stable")
+    first = np.searchsorted(stacked[5][order], np.arange(dof + 1))
     return _Table(
-        np.concatenate(polys),
-        np.concatenate(betas),
-        stacked[4],
-        stacked[5],
-        stacked[1],
-        stacked[2],
-        dof,
+        np.concatenate(polys)[order],
+        np.concatenate(betas)[order],
+        stacked[4][order],
+        stacked[1][order],
+        stacked[2][order],
+        first,
+        order,
     )
 
 
@@ -463,69 +475,90 @@ class _Cells:
 
 @njit
 def _decide(
-    poly, beta, lower, upper, sample, order, first, series, a, b, need, status, side
+    poly, beta, lower, upper, sample, first, terms, a, b, need, status, side, flags
 ):  # pragma: no cover
     """One pass of :func:`_refine` on the cells [a, b]: the rows of the joints ``need``
     (C, n) marks that are undecided (``status`` 0) are enclosed and classified in place
-    (``status``, ``side``, (C, R)); returns per cell and joint some row broken, some row
-    undecided, and per cell the widest enclosure of an undecided row of a needed joint.
+    (``status``, ``side``, (C, R)), and so are the flags (2, C, n) of those joints: some
+    row broken, some row undecided (the other joints keep their parent's); returns per
+    cell the widest enclosure of an undecided row of a needed joint.
 
     The enclosures are :func:`enclose`'s and :meth:`DampedSeries.enclose`'s, operation for
     operation: the polynomial part term by term, beta λ³ ρ a product of intervals, each
-    padded by 1e-13 of its terms."""
-    start, change, noise, gaps, ratio = series
-    cells, dof = need.shape
-    width = poly.shape[1]
-    broken = np.zeros((cells, dof), dtype=np.bool_)
-    unknown = np.zeros((cells, dof), dtype=np.bool_)
-    widest = np.zeros(cells)
-    r_lo = np.zeros(start.shape[0] + 1)
-    r_hi = np.zeros(start.shape[0] + 1)
-    qa = np.ones(width)
-    qb = np.ones(width)
-    for c in range(cells):
-        for h in range(1, width):  # as numpy's a ** h: a square, then pow
-            qa[h] = a[c] * a[c] if h == 2 else math.pow(a[c], float(h))
-            qb[h] = b[c] * b[c] if h == 2 else math.pow(b[c], float(h))
-        lo3, hi3 = math.pow(a[c], 3.0), math.pow(b[c], 3.0)
-        for j in range(dof):
-            rows = order[first[j] : first[j + 1]]
-            if need[c, j]:
-                last = 0
-                for r in rows:
-                    if status[c, r] == 0 and beta[r] != 0.0:
-                        last = max(last, sample[r])
-                _rho_joint(start, change, noise, gaps, ratio[j], j, a[c], b[c], last, r_lo, r_hi)
-                for r in rows:
-                    if status[c, r] != 0:
-                        continue
-                    lo = hi = size = 0.0
-                    for h in range(width):
-                        u, v = poly[r, h] * qa[h], poly[r, h] * qb[h]
-                        lo += min(u, v)
-                        hi += max(u, v)
-                        size += max(abs(u), abs(v))
-                    lo -= _PAD * size
-                    hi += _PAD * size
-                    if beta[r] != 0.0:
-                        k = sample[r]
-                        t1, t2 = beta[r] * lo3 * r_lo[k], beta[r] * lo3 * r_hi[k]
-                        t3, t4 = beta[r] * hi3 * r_lo[k], beta[r] * hi3 * r_hi[k]
-                        t_lo, t_hi = min(t1, t2, t3, t4), max(t1, t2, t3, t4)
-                        pad = _PAD * max(abs(t_lo), abs(t_hi))
-                        lo = lo + t_lo - pad
-                        hi = hi + t_hi + pad
-                    if lo >= lower[r] and hi <= upper[r]:
-                        status[c, r] = 1
-                    elif hi < lower[r] or lo > upper[r]:
-                        status[c, r] = -1
-                    else:
-                        widest[c] = max(widest[c], hi - lo)
-                    side[c, r] = UPPER if hi - upper[r] >= lower[r] - lo else LOWER
+    padded by 1e-13 of its terms; ρ up to the last undecided sample of the joint."""
+    widest = np.zeros(a.size)
+    for j in range(need.shape[1]):
+        rows = np.arange(first[j], first[j + 1])
+        chosen = np.flatnonzero(need[:, j])
+        last = 0
+        for c in chosen:
             for r in rows:
-                broken[c, j] |= status[c, r] == -1
-                unknown[c, j] |= status[c, r] == 0
-    return broken, unknown, widest
+                if status[c, r] == 0 and beta[r] != 0.0:
+                    last = max(last, sample[r])
+        r_lo, r_hi = _rho_cells(terms, j, a[chosen], b[chosen], last)
+        for i in range(chosen.size):
+            c = chosen[i]
+            _classify(
+                poly,
+                beta,
+                lower,
+                upper,
+                sample,
+                rows,
+                a[c],
+                b[c],
+                r_lo[i],
+                r_hi[i],
+                status[c],
+                side[c],
+                widest,
+                c,
+            )
+            flags[0, c, j] = flags[1, c, j] = False
+            for r in rows:
+                flags[0, c, j] |= status[c, r] == -1
+                flags[1, c, j] |= status[c, r] == 0
+    return widest
+
+
+@njit
+def _classify(
+    poly, beta, lower, upper, sample, rows, a, b, r_lo, r_hi, status, side, widest, c
+):  # pragma: no cover
+    """Enclose the undecided ``rows`` on the cell [a, b] (ρ ``r_lo``, ``r_hi`` by sample),
+    set their ``status`` and ``side``, and widen ``widest[c]`` by those left undecided."""
+    qa = np.ones(_WIDTH)
+    qb = np.ones(_WIDTH)
+    for h in range(1, _WIDTH):  # as numpy's a ** h: a square, then pow
+        qa[h] = a * a if h == 2 else math.pow(a, float(h))
+        qb[h] = b * b if h == 2 else math.pow(b, float(h))
+    lo3, hi3 = math.pow(a, 3.0), math.pow(b, 3.0)
+    for r in rows:
+        if status[r] != 0:
+            continue
+        lo = hi = size = 0.0
+        for h in range(_WIDTH):
+            u, v = poly[r, h] * qa[h], poly[r, h] * qb[h]
+            lo += min(u, v)
+            hi += max(u, v)
+            size += max(abs(u), abs(v))
+        lo -= _PAD * size
+        hi += _PAD * size
+        if beta[r] != 0.0:
+            k = sample[r]
+            t1, t2 = beta[r] * lo3 * r_lo[k], beta[r] * lo3 * r_hi[k]
+            t3, t4 = beta[r] * hi3 * r_lo[k], beta[r] * hi3 * r_hi[k]
+            t_lo, t_hi = min(t1, t2, t3, t4), max(t1, t2, t3, t4)
+            pad = _PAD * max(abs(t_lo), abs(t_hi))
+            lo = lo + t_lo - pad
+            hi = hi + t_hi + pad
+        if lo >= lower[r] and hi <= upper[r]:
+            status[r] = 1
+        elif hi < lower[r] or lo > upper[r]:
+            status[r] = -1
+        else:
+            widest[c] = max(widest[c], hi - lo)
+        side[r] = UPPER if hi - upper[r] >= lower[r] - lo else LOWER
 
 
 def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
@@ -536,16 +569,17 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
     a cut cell, of its open joints, are enclosed again (:func:`_decide`). A cell at 0 is cut
     down to a width of ``lam_rtol`` of the first cells' top."""
     count, floor = 0, lam_rtol * float(b.max(initial=0.0))
-    status = np.zeros((a.size, table.joint.size), dtype=np.int8)
+    status = np.zeros((a.size, -(-table.order.size // 8) * 8), dtype=np.int8)  # 8-byte rows
     side = np.zeros_like(status)
     need = np.ones((a.size, table.dof), dtype=bool)
     parent = np.full(a.size, np.inf)  # widest enclosure of an undecided row on the parent
-    terms = (series.start, series.change, series.noise, series.gaps, series.ratio)
+    args, terms = table.kernel_args, series.terms
+    flags = np.zeros((2, *need.shape), dtype=bool)  # per cell and joint: broken, undecided
     finished = True
     while a.size:
         count += a.size
-        broken, unknown, width = _decide(*table.kernel_args, terms, a, b, need, status, side)
-        open_joint = unknown & ~broken
+        width = _decide(*args, terms, a, b, need, status, side, flags)
+        open_joint = flags[1] & ~flags[0]
         split = open_joint.any(axis=1) & (b - a > lam_rtol * np.maximum(b, floor))
         # an enclosure that no longer narrows when its cell is cut is at its round-off
         # floor (the tails' padding; looked for on cells below 1e-6 relative): further cuts
@@ -568,6 +602,7 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
         status = np.repeat(status[split], _SPLIT, axis=0)
         side = np.repeat(side[split], _SPLIT, axis=0)
         need = np.repeat(open_joint[split], _SPLIT, axis=0)
+        flags = np.repeat(flags[:, split], _SPLIT, axis=1)
         parent = np.repeat(width[split], _SPLIT)
     return finished
 
@@ -585,59 +620,66 @@ def _row_sets(table: _Table, cells: _Cells, top: float) -> RowSets:
     a, b = np.concatenate(cells.a), np.concatenate(cells.b)
     order = np.argsort(a, kind="stable")
     status, side = np.concatenate(cells.status), np.concatenate(cells.side)
-    runs = _met_runs(status, order)
-    out = RowSets.empty(table.joint.size, max(1, int(runs.max(initial=0))))
-    _fill_runs(
-        status,
-        side,
-        order,
-        a[order],
-        b[order],
-        top,
-        out.lo,
-        out.hi,
-        out.valid,
-        out.lo_side,
-        out.hi_side,
-    )
-    return out
+    words = status.view(np.uint64)  # 8 rows at a time: most rows keep their status
+    rows = table.order.size
+    runs = _met_runs(status, words, order, rows)
+    out = RowSets.empty(rows, max(1, int(runs.max(initial=0))))
+    sets = (out.lo, out.hi, out.valid, out.lo_side, out.hi_side)
+    _fill_runs(status, words, side, order, a[order], b[order], top, sets)
+    fields = [getattr(out, name) for name in RowSets.__dataclass_fields__]
+    back = [np.empty_like(field) for field in fields]
+    for new, field in zip(back, fields, strict=True):
+        new[table.order] = field  # back to the order of the rows
+    return RowSets(*back)
 
 
 @njit
-def _met_runs(status, order):  # pragma: no cover
+def _changed(words, order, i):  # pragma: no cover
+    """The groups of 8 rows whose status differs between the cells ``order[i - 1]`` and
+    ``order[i]`` (all of them at i = 0)."""
+    if i == 0:
+        return np.arange(words.shape[1])
+    return np.flatnonzero(words[order[i]] != words[order[i - 1]])
+
+
+@njit
+def _met_runs(status, words, order, rows):  # pragma: no cover
     """Per row, the runs of consecutive cells (in the ``order`` of their λ) where it is met."""
-    runs = np.zeros(status.shape[1], dtype=np.int64)
-    before = np.zeros(status.shape[1], dtype=np.bool_)
-    for k in order:
-        for r in range(status.shape[1]):
-            met = status[k, r] == 1
-            if met and not before[r]:
-                runs[r] += 1
-            before[r] = met
+    runs = np.zeros(rows, dtype=np.int64)
+    before = np.zeros(rows, dtype=np.bool_)
+    for i in range(order.size):
+        for w in _changed(words, order, i):
+            for r in range(8 * w, min(8 * w + 8, rows)):
+                met = status[order[i], r] == 1
+                if met and not before[r]:
+                    runs[r] += 1
+                before[r] = met
     return runs
 
 
 @njit
-def _fill_runs(status, side, order, a, b, top, lo, hi, valid, lo_side, hi_side):  # pragma: no cover
-    """Each row's met runs as its intervals (:class:`~dynscale.feasible.RowSets` arrays),
-    an end named by the side of the row on the cell beyond it; a run to the topmost cell is
-    open above (``top``, no bound)."""
-    rows = status.shape[1]
+def _fill_runs(status, words, side, order, a, b, top, sets):  # pragma: no cover
+    """Each row's met runs as its intervals (``sets`` the arrays of
+    :class:`~dynscale.feasible.RowSets`), an end named by the side of the row on the cell
+    beyond it; a run to the topmost cell is open above (``top``, no bound)."""
+    lo, hi, valid, lo_side, hi_side = sets
+    rows = lo.shape[0]
     slot = np.zeros(rows, dtype=np.int64)
     before = np.zeros(rows, dtype=np.bool_)
     for i in range(order.size):
         k = order[i]
-        for r in range(rows):
-            met = status[k, r] == 1
-            if met and not before[r]:
-                lo[r, slot[r]] = a[i]
-                valid[r, slot[r]] = True
-                lo_side[r, slot[r]] = NO_BOUND if i == 0 else side[order[i - 1], r]
-            elif before[r] and not met:
-                hi[r, slot[r]] = b[i - 1]
-                hi_side[r, slot[r]] = side[k, r]
-                slot[r] += 1
-            before[r] = met
+        for w in _changed(words, order, i):
+            for r in range(8 * w, min(8 * w + 8, rows)):
+                met = status[k, r] == 1
+                if met and not before[r]:
+                    lo[r, slot[r]] = a[i]
+                    valid[r, slot[r]] = True
+                    lo_side[r, slot[r]] = NO_BOUND if i == 0 else side[order[i - 1], r]
+                elif before[r] and not met:
+                    hi[r, slot[r]] = b[i - 1]
+                    hi_side[r, slot[r]] = side[k, r]
+                    slot[r] += 1
+                before[r] = met
     for r in range(rows):
         if before[r]:
             hi[r, slot[r]] = top
