@@ -155,27 +155,90 @@ def _input(robot: ElasticRobot, derivs: np.ndarray) -> np.ndarray:
     return np.stack([np.stack([grav[m], fq * derivs[1 + m], tau[m]]) for m in range(3)])
 
 
-def _hermite(w: np.ndarray, gaps: np.ndarray) -> np.ndarray:
-    """Derivatives d_m = w⁽ᵐ⁾ at the start of each piece, m = 0..5, and their values e_m at its
-    end, m = 3..5, of the C² quintic through value, slope and curvature at the samples.
+def _hermite(w: np.ndarray, gaps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Derivatives d_m = w⁽ᵐ⁾ at the start of each piece, m = 0..5, and their changes Δ_m
+    across it, m = 3..5, of the C² quintic through value, slope and curvature at the
+    samples, with a bound of their round-off.
 
-    ``w`` (3, H, S, n) as from :func:`_input`; returns (9, H, S, n): d0..d5 then e3..e5,
-    with the last sample a piece of zero higher derivatives (its jump ends the recurrence).
+    ``w`` (3, H, S, n) as from :func:`_input`; returns (9, H, S, n): d0..d5 then Δ3..Δ5,
+    with the last sample a piece of zero higher derivatives (its jump ends the recurrence),
+    and the bound (3, H, S − 1, n) of orders 3..5 (both d_m and Δ_m).
+
+    The quintic's top coefficients are differences of the samples' values over h³ to h⁵:
+    formed in double-double arithmetic (:func:`_dd_sum`), their cancellation costs ε² of
+    the values, not ε, so that a grid much finer than the filter's time constant λ D / K
+    (whose tails weigh w⁽⁵⁾ by ε²) stays decidable. The changes Δ_m are formed as such,
+    not as differences of the ends' derivatives.
     """
     h = gaps[None, :, None]
     w0, w1, w2 = w[0, :, :-1], w[1, :, :-1], w[2, :, :-1]
-    a = w[0, :, 1:] - (w0 + w1 * h + 0.5 * w2 * h * h)
-    b = (w[1, :, 1:] - (w1 + w2 * h)) * h
-    c = (w[2, :, 1:] - w2) * h * h
-    x3, x4, x5 = 10 * a - 4 * b + 0.5 * c, -15 * a + 7 * b - c, 6 * a - 3 * b + 0.5 * c
-    c3, c4, c5 = x3 / h**3, x4 / h**4, x5 / h**5
+    half_w2 = 0.5 * w2
+    a = _dd_sum((w[0, :, 1:], 1.0), (w0, -1.0), (_two_prod(w1, h), -1.0))
+    a = _dd_sum((a, 1.0), (_dd_times(_two_prod(half_w2, h), h), -1.0))
+    b = _dd_times(_dd_sum((w[1, :, 1:], 1.0), (w1, -1.0), (_two_prod(w2, h), -1.0)), h)
+    c = _dd_times(_dd_times(_dd_sum((w[2, :, 1:], 1.0), (w2, -1.0)), h), h)
+    x3 = _dd_sum((a, 10.0), (b, -4.0), (c, 0.5))
+    x4 = _dd_sum((a, -15.0), (b, 7.0), (c, -1.0))
+    x5 = _dd_sum((a, 6.0), (b, -3.0), (c, 0.5))
+    c3, c4, c5 = (x[0] / h**m for x, m in ((x3, 3), (x4, 4), (x5, 5)))
     out = np.zeros((9, *w.shape[1:]))
     out[:3] = w
     out[3, :, :-1], out[4, :, :-1], out[5, :, :-1] = 6 * c3, 24 * c4, 120 * c5
-    out[6, :, :-1] = 6 * c3 + 24 * c4 * h + 60 * c5 * h * h
-    out[7, :, :-1] = 24 * c4 + 120 * c5 * h
-    out[8, :, :-1] = 120 * c5
-    return out
+    out[6, :, :-1] = 24 * c4 * h + 60 * c5 * h * h
+    out[7, :, :-1] = 120 * c5 * h
+    # round-off: relative (the divisions, products, the sums of Δ3) plus the absolute ε²
+    # of the double-double differences (≤ 150 ε² of the values in each x_m, times the
+    # factors up to 120 over h^m: 2^16 covers it)
+    size = (
+        np.abs(w[0, :, 1:])
+        + np.abs(w0)
+        + (np.abs(w1) + np.abs(w[1, :, 1:])) * h
+        + (np.abs(w2) + np.abs(w[2, :, 1:])) * h * h
+    )
+    eps = np.finfo(float).eps
+    magnitude = np.abs(out[3:6, :, :-1]) + np.stack(
+        [np.abs(24 * c4 * h) + np.abs(60 * c5 * h * h), np.abs(out[7, :, :-1]), 0 * c5]
+    )
+    bound = 64 * eps * magnitude + np.stack([2.0**16 * eps**2 * size / h**m for m in (3, 4, 5)])
+    return out, bound
+
+
+_SPLITTER = 2.0**27 + 1.0  # Veltkamp's split of a double into two halves of 26 bits
+
+
+def _two_prod(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """x y as a double-double (hi, lo), exactly (Dekker's product)."""
+    p = x * y
+    t = _SPLITTER * x
+    xh = t - (t - x)
+    t = _SPLITTER * y
+    yh = t - (t - y)
+    xl, yl = x - xh, y - yh
+    return p, ((xh * yh - p) + xh * yl + xl * yh) + xl * yl
+
+
+def _dd_times(x: tuple[np.ndarray, np.ndarray], y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A double-double times doubles (error ≤ a few ε² of the product)."""
+    p, e = _two_prod(x[0], y)
+    e = e + x[1] * y
+    hi = p + e
+    return hi, e - (hi - p)
+
+
+def _dd_sum(*terms: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """Σ factor · x over the (x, factor) ``terms`` as a double-double, x a double or a
+    double-double, the factors small (error ≤ a few ε² of the terms' magnitudes)."""
+    hi = lo = 0.0
+    for x, factor in terms:
+        x_hi, x_lo = x if isinstance(x, tuple) else (x, 0.0)
+        p, e = _two_prod(x_hi, np.broadcast_to(factor, np.shape(x_hi)))
+        s = hi + p  # Knuth's two-sum of hi and p
+        v = s - hi
+        err = (hi - (s - v)) + (p - v)
+        lo = lo + err + e + x_lo * factor
+        hi = s + lo
+        lo = lo - (hi - s)
+    return hi, lo
 
 
 def _taylor(w: np.ndarray, ratio: np.ndarray, first: int, shift: int) -> np.ndarray:
@@ -267,7 +330,7 @@ def damped_series(robot: ElasticRobot, derivs: np.ndarray, times: np.ndarray) ->
     (``derivs`` (5, S, n) the path's derivatives there, in the original time)."""
     gaps = np.diff(times)
     w = _input(robot, derivs)
-    d = _hermite(w, gaps)
+    d, bound = _hermite(w, gaps)
     kinv, ratio = robot.inverse_stiffness, robot.damping / robot.stiffness
     jm, ft = robot.rotor_inertia, robot.motor_friction
     deflection = kinv[:, None] * _taylor(w, ratio, 0, 0)  # (τ_L − ε τ_L' + ε² τ_L'') / K
@@ -284,25 +347,16 @@ def damped_series(robot: ElasticRobot, derivs: np.ndarray, times: np.ndarray) ->
     }
     polys = {"deflection": deflection, "motor_velocity": velocity, "torque": torque}
     start = _tail(d[3:6, :, :-1], ratio, kinv)
-    change = _tail(d[6:9, :, :-1] - d[3:6, :, :-1], ratio, kinv)
-    return DampedSeries(polys, beta, start, change, gaps, ratio, _noise(w, gaps, ratio, kinv))
+    change = _tail(d[6:9, :, :-1], ratio, kinv)
+    return DampedSeries(polys, beta, start, change, gaps, ratio, _noise(bound, ratio, kinv))
 
 
-def _noise(w: np.ndarray, gaps: np.ndarray, ratio: np.ndarray, kinv: np.ndarray) -> np.ndarray:
+def _noise(bound: np.ndarray, ratio: np.ndarray, kinv: np.ndarray) -> np.ndarray:
     """A bound of the round-off of the tails (both ``start`` and ``change``), (S − 1, n, 5)
-    non-negative λ-coefficients: the pieces' third to fifth derivatives are differences of
-    the samples' values divided by h³ to h⁵, so their round-off grows like (ε / h)^m
-    against the deflection; on a grid much finer than the filter's time constant the
-    enclosures widen with it (and the refinement stops: Λ from inside, not certified)."""
-    h = gaps[None, :, None]
-    size = (
-        np.abs(w[0, :, 1:])
-        + np.abs(w[0, :, :-1])
-        + (np.abs(w[1, :, :-1]) + np.abs(w[1, :, 1:])) * h
-        + (np.abs(w[2, :, :-1]) + np.abs(w[2, :, 1:])) * h * h
-    )
-    bound = np.stack([64.0 * np.finfo(float).eps * size / h**m for m in (3, 4, 5)])
-    return np.abs(_tail(bound, ratio, kinv))
+    non-negative λ-coefficients: the tail of the round-off ``bound`` of orders 3..5
+    (:func:`_hermite`) with every term counted positive, and its own products and sums."""
+    signs = np.array([-1.0, 1.0, -1.0])[:, None, None, None]  # undo _tail's (−1)^m
+    return (1 + 64 * np.finfo(float).eps) * _tail(signs * bound, ratio, kinv)
 
 
 def damped_values(
@@ -587,13 +641,14 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
         stalled = split & (width > 0.9 * parent) & (b - a < 1e-6 * b)
         finished = finished and not stalled.any()
         split &= ~stalled
+        if count > _MAX_CELLS:  # the budget is spent: the open cells stay as they are (a
+            finished = False  # dropped cell would join its neighbours' runs in the sets)
+            split[:] = False
         keep = ~split
         cells.a.append(a[keep])
         cells.b.append(b[keep])
         cells.status.append(status[keep])
         cells.side.append(side[keep])
-        if count > _MAX_CELLS:
-            return False
         # each open cell into _SPLIT equal parts (fewer passes than halving, same cells)
         frac = np.arange(_SPLIT + 1) / _SPLIT
         edges = a[split, None] + (b[split] - a[split])[:, None] * frac
