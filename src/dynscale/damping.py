@@ -228,7 +228,7 @@ def _dd_times(x: tuple[np.ndarray, np.ndarray], y: np.ndarray) -> tuple[np.ndarr
 def _dd_sum(*terms: tuple) -> tuple[np.ndarray, np.ndarray]:
     """Σ factor · x over the (x, factor) ``terms`` as a double-double, x a double or a
     double-double, the factors small (error ≤ a few ε² of the terms' magnitudes)."""
-    hi = lo = 0.0
+    hi = lo = np.zeros(())
     for x, factor in terms:
         x_hi, x_lo = x if isinstance(x, tuple) else (x, 0.0)
         p, e = _two_prod(x_hi, np.broadcast_to(factor, np.shape(x_hi)))
