@@ -76,6 +76,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba.typed import List
 
 from ._numba import njit
 from ._problem import sample_derivatives
@@ -109,6 +110,7 @@ _WIDTH = 5  # λ-coefficients of the damped quantities' polynomial parts (degree
 _PAD = 1e-13  # round-off padding of an enclosure, relative to its terms' magnitudes
 _START_CELLS = 32
 _SPLIT = 4  # parts an open cell is cut into
+_SCREEN = 8  # first cells per wider cell whose decided rows they take (_screened)
 _DOUBLINGS = 30
 _MAX_CELLS = 20_000
 
@@ -165,48 +167,74 @@ def _hermite(w: np.ndarray, gaps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     and the bound (3, H, S − 1, n) of orders 3..5 (both d_m and Δ_m).
 
     The quintic's top coefficients are differences of the samples' values over h³ to h⁵:
-    formed in double-double arithmetic (:func:`_dd_sum`), their cancellation costs ε² of
+    formed in double-double arithmetic (:func:`_pieces`), their cancellation costs ε² of
     the values, not ε, so that a grid much finer than the filter's time constant λ D / K
     (whose tails weigh w⁽⁵⁾ by ε²) stays decidable. The changes Δ_m are formed as such,
     not as differences of the ends' derivatives.
     """
-    h = gaps[None, :, None]
-    w0, w1, w2 = w[0, :, :-1], w[1, :, :-1], w[2, :, :-1]
-    half_w2 = 0.5 * w2
-    a = _dd_sum((w[0, :, 1:], 1.0), (w0, -1.0), (_two_prod(w1, h), -1.0))
-    a = _dd_sum((a, 1.0), (_dd_times(_two_prod(half_w2, h), h), -1.0))
-    b = _dd_times(_dd_sum((w[1, :, 1:], 1.0), (w1, -1.0), (_two_prod(w2, h), -1.0)), h)
-    c = _dd_times(_dd_times(_dd_sum((w[2, :, 1:], 1.0), (w2, -1.0)), h), h)
-    x3 = _dd_sum((a, 10.0), (b, -4.0), (c, 0.5))
-    x4 = _dd_sum((a, -15.0), (b, 7.0), (c, -1.0))
-    x5 = _dd_sum((a, 6.0), (b, -3.0), (c, 0.5))
-    c3, c4, c5 = (x[0] / h**m for x, m in ((x3, 3), (x4, 4), (x5, 5)))
     out = np.zeros((9, *w.shape[1:]))
     out[:3] = w
-    out[3, :, :-1], out[4, :, :-1], out[5, :, :-1] = 6 * c3, 24 * c4, 120 * c5
-    out[6, :, :-1] = 24 * c4 * h + 60 * c5 * h * h
-    out[7, :, :-1] = 120 * c5 * h
-    # round-off: relative (the divisions, products, the sums of Δ3) plus the absolute ε²
-    # of the double-double differences (≤ 150 ε² of the values in each x_m, times the
-    # factors up to 120 over h^m: 2^16 covers it)
-    size = (
-        np.abs(w[0, :, 1:])
-        + np.abs(w0)
-        + (np.abs(w1) + np.abs(w[1, :, 1:])) * h
-        + (np.abs(w2) + np.abs(w[2, :, 1:])) * h * h
-    )
-    eps = np.finfo(float).eps
-    magnitude = np.abs(out[3:6, :, :-1]) + np.stack(
-        [np.abs(24 * c4 * h) + np.abs(60 * c5 * h * h), np.abs(out[7, :, :-1]), 0 * c5]
-    )
-    bound = 64 * eps * magnitude + np.stack([2.0**16 * eps**2 * size / h**m for m in (3, 4, 5)])
+    bound = np.zeros((3, w.shape[1], gaps.size, w.shape[3]))
+    _pieces(np.ascontiguousarray(w), gaps, out, bound)
     return out, bound
 
 
 _SPLITTER = 2.0**27 + 1.0  # Veltkamp's split of a double into two halves of 26 bits
+_EPS = float(np.finfo(float).eps)
 
 
-def _two_prod(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+@njit
+def _pieces(w, gaps, out, bound):  # pragma: no cover
+    """:func:`_hermite`'s derivatives and bounds of every piece, into ``out`` and
+    ``bound``. The round-off: relative (the divisions, products, the sum of Δ3) plus the
+    absolute ε² of the double-double differences (≤ 150 ε² of the values in each x_m, times
+    the factors up to 120, over h^m: 2^16 covers it)."""
+    for p in range(w.shape[1]):
+        for k in range(gaps.size):
+            h = gaps[k]
+            hm = (math.pow(h, 3.0), math.pow(h, 4.0), math.pow(h, 5.0))
+            for j in range(w.shape[3]):
+                v0, v1, v2 = w[0, p, k, j], w[1, p, k, j], w[2, p, k, j]
+                n0, n1, n2 = w[0, p, k + 1, j], w[1, p, k + 1, j], w[2, p, k + 1, j]
+                # a = n0 − v0 − v1 h − ½ v2 h², b = (n1 − v1 − v2 h) h, c = (n2 − v2) h²
+                ah, al = _dd_add(0.0, 0.0, n0, 0.0, 1.0)
+                ah, al = _dd_add(ah, al, v0, 0.0, -1.0)
+                ph, pl = _two_prod(v1, h)
+                ah, al = _dd_add(ah, al, ph, pl, -1.0)
+                ph, pl = _two_prod(0.5 * v2, h)
+                ph, pl = _dd_times(ph, pl, h)
+                ah, al = _dd_add(ah, al, ph, pl, -1.0)
+                bh, bl = _dd_add(0.0, 0.0, n1, 0.0, 1.0)
+                bh, bl = _dd_add(bh, bl, v1, 0.0, -1.0)
+                ph, pl = _two_prod(v2, h)
+                bh, bl = _dd_add(bh, bl, ph, pl, -1.0)
+                bh, bl = _dd_times(bh, bl, h)
+                ch, cl = _dd_add(0.0, 0.0, n2, 0.0, 1.0)
+                ch, cl = _dd_add(ch, cl, v2, 0.0, -1.0)
+                ch, cl = _dd_times(ch, cl, h)
+                ch, cl = _dd_times(ch, cl, h)
+                coeffs = ((10.0, -4.0, 0.5), (-15.0, 7.0, -1.0), (6.0, -3.0, 0.5))
+                top = np.zeros(3)  # c3, c4, c5: the quintic's top coefficients
+                for m in range(3):
+                    xh, xl = _dd_add(0.0, 0.0, ah, al, coeffs[m][0])
+                    xh, xl = _dd_add(xh, xl, bh, bl, coeffs[m][1])
+                    xh, xl = _dd_add(xh, xl, ch, cl, coeffs[m][2])
+                    top[m] = xh / hm[m]
+                c3, c4, c5 = top[0], top[1], top[2]
+                d3, d4, d5 = 6 * c3, 24 * c4, 120 * c5
+                t3, t4 = 24 * c4 * h, 60 * c5 * h * h
+                out[3, p, k, j], out[4, p, k, j], out[5, p, k, j] = d3, d4, d5
+                out[6, p, k, j] = t3 + t4
+                out[7, p, k, j] = 120 * c5 * h
+                size = abs(n0) + abs(v0) + (abs(v1) + abs(n1)) * h + (abs(v2) + abs(n2)) * h * h
+                magnitude = (abs(d3) + abs(t3) + abs(t4), abs(d4) + abs(out[7, p, k, j]), abs(d5))
+                for m in range(3):
+                    tiny = 2.0**16 * _EPS**2 * size / hm[m]
+                    bound[m, p, k, j] = 64 * _EPS * magnitude[m] + tiny
+
+
+@njit(inline="always")
+def _two_prod(x, y):  # pragma: no cover
     """x y as a double-double (hi, lo), exactly (Dekker's product)."""
     p = x * y
     t = _SPLITTER * x
@@ -217,28 +245,26 @@ def _two_prod(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return p, ((xh * yh - p) + xh * yl + xl * yh) + xl * yl
 
 
-def _dd_times(x: tuple[np.ndarray, np.ndarray], y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A double-double times doubles (error ≤ a few ε² of the product)."""
-    p, e = _two_prod(x[0], y)
-    e = e + x[1] * y
+@njit(inline="always")
+def _dd_times(xh, xl, y):  # pragma: no cover
+    """A double-double times a double (error ≤ a few ε² of the product)."""
+    p, e = _two_prod(xh, y)
+    e = e + xl * y
     hi = p + e
     return hi, e - (hi - p)
 
 
-def _dd_sum(*terms: tuple) -> tuple[np.ndarray, np.ndarray]:
-    """Σ factor · x over the (x, factor) ``terms`` as a double-double, x a double or a
-    double-double, the factors small (error ≤ a few ε² of the terms' magnitudes)."""
-    hi = lo = np.zeros(())
-    for x, factor in terms:
-        x_hi, x_lo = x if isinstance(x, tuple) else (x, 0.0)
-        p, e = _two_prod(x_hi, np.broadcast_to(factor, np.shape(x_hi)))
-        s = hi + p  # Knuth's two-sum of hi and p
-        v = s - hi
-        err = (hi - (s - v)) + (p - v)
-        lo = lo + err + e + x_lo * factor
-        hi = s + lo
-        lo = lo - (hi - s)
-    return hi, lo
+@njit(inline="always")
+def _dd_add(hi, lo, xh, xl, factor):  # pragma: no cover
+    """(hi, lo) + factor · (xh, xl) as a double-double, the factor small (error ≤ a few ε²
+    of the terms' magnitudes)."""
+    p, e = _two_prod(xh, factor)
+    s = hi + p  # Knuth's two-sum of hi and p
+    v = s - hi
+    err = (hi - (s - v)) + (p - v)
+    lo = lo + err + e + xl * factor
+    hi = s + lo
+    return hi, lo - (hi - s)
 
 
 def _taylor(w: np.ndarray, ratio: np.ndarray, first: int, shift: int) -> np.ndarray:
@@ -623,11 +649,10 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
     a cut cell, of its open joints, are enclosed again (:func:`_decide`). A cell at 0 is cut
     down to a width of ``lam_rtol`` of the first cells' top."""
     count, floor = 0, lam_rtol * float(b.max(initial=0.0))
-    status = np.zeros((a.size, -(-table.order.size // 8) * 8), dtype=np.int8)  # 8-byte rows
-    side = np.zeros_like(status)
+    args, terms = table.kernel_args, series.terms
+    status, side = _screened(args, terms, a, b, table.dof)
     need = np.ones((a.size, table.dof), dtype=bool)
     parent = np.full(a.size, np.inf)  # widest enclosure of an undecided row on the parent
-    args, terms = table.kernel_args, series.terms
     flags = np.zeros((2, *need.shape), dtype=bool)  # per cell and joint: broken, undecided
     finished = True
     while a.size:
@@ -662,6 +687,24 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
     return finished
 
 
+def _screened(args: tuple, terms: tuple, a: np.ndarray, b: np.ndarray, dof: int) -> tuple:
+    """Status and side (C, R rounded up to 8) of the rows on the cells [a, b] as far as
+    the unions of :data:`_SCREEN` neighbouring cells decide them (0 where not): a row met
+    or broken on a cell is so, on the same side, on its parts (the enclosures only narrow,
+    every operation being monotone), so the cells' own pass encloses the others only."""
+    rows = args[0].shape[0]
+    status = np.zeros((a.size, -(-rows // 8) * 8), dtype=np.int8)  # 8 rows to a word
+    side = np.zeros_like(status)
+    if a.size % _SCREEN or a.size == _SCREEN:
+        return status, side
+    wide_a, wide_b = a[::_SCREEN], b[_SCREEN - 1 :: _SCREEN]
+    wide, wide_side = status[: wide_a.size].copy(), side[: wide_a.size].copy()
+    need = np.ones((wide_a.size, dof), dtype=bool)
+    flags = np.zeros((2, *need.shape), dtype=bool)
+    _decide(*args, terms, wide_a, wide_b, need, wide, wide_side, flags)
+    return np.repeat(wide, _SCREEN, axis=0), np.repeat(wide_side, _SCREEN, axis=0)
+
+
 def _top_broken(cells: _Cells) -> bool:
     """Whether some row is certainly broken on the topmost cell."""
     tops = [float(b.max(initial=-np.inf)) for b in cells.b]
@@ -674,13 +717,16 @@ def _row_sets(table: _Table, cells: _Cells, top: float) -> RowSets:
     """Each row's set: the union of the cells where it is certainly met (from inside)."""
     a, b = np.concatenate(cells.a), np.concatenate(cells.b)
     order = np.argsort(a, kind="stable")
-    status, side = np.concatenate(cells.status), np.concatenate(cells.side)
-    words = status.view(np.uint64)  # 8 rows at a time: most rows keep their status
+    # the cells by λ as (pass, index in its pass): the passes' arrays are not copied
+    part = np.repeat(np.arange(len(cells.a)), [x.size for x in cells.a])[order]
+    index = np.concatenate([np.arange(x.size) for x in cells.a])[order]
+    status, side = List(cells.status), List(cells.side)
+    words = List([x.view(np.uint64) for x in cells.status])  # 8 rows to a word
     rows = table.order.size
-    runs = _met_runs(status, words, order, rows)
+    runs = _met_runs(status, words, part, index, rows)
     out = RowSets.empty(rows, max(1, int(runs.max(initial=0))))
     sets = (out.lo, out.hi, out.valid, out.lo_side, out.hi_side)
-    _fill_runs(status, words, side, order, a[order], b[order], top, sets)
+    _fill_runs(status, words, side, part, index, a[order], b[order], top, sets)
     fields = [getattr(out, name) for name in RowSets.__dataclass_fields__]
     back = [np.empty_like(field) for field in fields]
     for new, field in zip(back, fields, strict=True):
@@ -689,23 +735,25 @@ def _row_sets(table: _Table, cells: _Cells, top: float) -> RowSets:
 
 
 @njit
-def _changed(words, order, i):  # pragma: no cover
-    """The groups of 8 rows whose status differs between the cells ``order[i - 1]`` and
-    ``order[i]`` (all of them at i = 0)."""
+def _changed(words, part, index, i):  # pragma: no cover
+    """The groups of 8 rows whose status differs between the cells i − 1 and i (by λ; all
+    of them at i = 0)."""
+    now = words[part[i]][index[i]]
     if i == 0:
-        return np.arange(words.shape[1])
-    return np.flatnonzero(words[order[i]] != words[order[i - 1]])
+        return np.arange(now.size)
+    return np.flatnonzero(now != words[part[i - 1]][index[i - 1]])
 
 
 @njit
-def _met_runs(status, words, order, rows):  # pragma: no cover
-    """Per row, the runs of consecutive cells (in the ``order`` of their λ) where it is met."""
+def _met_runs(status, words, part, index, rows):  # pragma: no cover
+    """Per row, the runs of consecutive cells (by λ) where it is met."""
     runs = np.zeros(rows, dtype=np.int64)
     before = np.zeros(rows, dtype=np.bool_)
-    for i in range(order.size):
-        for w in _changed(words, order, i):
+    for i in range(part.size):
+        now = status[part[i]][index[i]]
+        for w in _changed(words, part, index, i):
             for r in range(8 * w, min(8 * w + 8, rows)):
-                met = status[order[i], r] == 1
+                met = now[r] == 1
                 if met and not before[r]:
                     runs[r] += 1
                 before[r] = met
@@ -713,7 +761,7 @@ def _met_runs(status, words, order, rows):  # pragma: no cover
 
 
 @njit
-def _fill_runs(status, words, side, order, a, b, top, sets):  # pragma: no cover
+def _fill_runs(status, words, side, part, index, a, b, top, sets):  # pragma: no cover
     """Each row's met runs as its intervals (``sets`` the arrays of
     :class:`~dynscale.feasible.RowSets`), an end named by the side of the row on the cell
     beyond it; a run to the topmost cell is open above (``top``, no bound)."""
@@ -721,18 +769,19 @@ def _fill_runs(status, words, side, order, a, b, top, sets):  # pragma: no cover
     rows = lo.shape[0]
     slot = np.zeros(rows, dtype=np.int64)
     before = np.zeros(rows, dtype=np.bool_)
-    for i in range(order.size):
-        k = order[i]
-        for w in _changed(words, order, i):
+    for i in range(part.size):
+        now, now_side = status[part[i]][index[i]], side[part[i]][index[i]]
+        for w in _changed(words, part, index, i):
             for r in range(8 * w, min(8 * w + 8, rows)):
-                met = status[k, r] == 1
+                met = now[r] == 1
                 if met and not before[r]:
                     lo[r, slot[r]] = a[i]
                     valid[r, slot[r]] = True
-                    lo_side[r, slot[r]] = NO_BOUND if i == 0 else side[order[i - 1], r]
+                    below = side[part[i - 1]][index[i - 1], r] if i else NO_BOUND
+                    lo_side[r, slot[r]] = below
                 elif before[r] and not met:
                     hi[r, slot[r]] = b[i - 1]
-                    hi_side[r, slot[r]] = side[k, r]
+                    hi_side[r, slot[r]] = now_side[r]
                     slot[r] += 1
                 before[r] = met
     for r in range(rows):
