@@ -265,3 +265,28 @@ def test_damped_quantities_in_figures_and_refusals_elsewhere():
         timing_polynomials(robot, np.zeros((5, 3, 2)))
     with pytest.raises(InputError, match=r"^uncertainty: expected no dampers"):
         check_uncertainty(ds.Uncertainty(stiffness=(0.9, 1.1)), robot)
+
+
+def test_scaled_quantities_use_the_stored_series(monkeypatch):
+    # a result's damped torque, deflection and motor velocity come from the series its rows
+    # were solved with (the filter is not run again per call), the same values bit for bit;
+    # a result whose times are not the rows' runs the filter at its own times
+    case, robot = damped_case("I", 0.1)
+    res = ds.scale(robot, case.trajectory, case.limits, samples=21)
+    lam = 0.5 * res.lambda_max
+    want = damped_values(robot, case.trajectory, res.times, lam)
+    calls = []
+
+    def counted(*args):
+        calls.append(args[2])
+        return damped_values(*args)
+
+    monkeypatch.setattr("dynscale.scaling.damped_values", counted)
+    assert np.array_equal(res.scaled_torque(lam), want["torque"])
+    for name in ("deflection", "motor_velocity"):
+        assert np.array_equal(res.scaled_quantity(lam, name), want[name])
+    assert calls == []
+    other = dataclasses.replace(res, times=np.linspace(0.0, 1.0, 11))
+    got = other.scaled_torque(lam)
+    assert len(calls) == 1 and np.array_equal(calls[0], other.times)
+    assert np.array_equal(got, damped_values(robot, case.trajectory, other.times, lam)["torque"])

@@ -307,6 +307,8 @@ class DampedSeries:
         D / K, s.
     noise : ndarray, shape (S - 1, n, 5)
         Non-negative λ-coefficients of a bound of the tails' round-off.
+    times : ndarray, shape (S,)
+        The sample times, s.
     """
 
     polys: dict[str, np.ndarray]
@@ -316,6 +318,7 @@ class DampedSeries:
     gaps: np.ndarray
     ratio: np.ndarray
     noise: np.ndarray
+    times: np.ndarray
 
     def rho(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Enclosures (lo, hi) of ρ at every sample on the λ-cells [a, b], (C, S, n)."""
@@ -374,7 +377,8 @@ def damped_series(robot: ElasticRobot, derivs: np.ndarray, times: np.ndarray) ->
     polys = {"deflection": deflection, "motor_velocity": velocity, "torque": torque}
     start = _tail(d[3:6, :, :-1], ratio, kinv)
     change = _tail(d[6:9, :, :-1], ratio, kinv)
-    return DampedSeries(polys, beta, start, change, gaps, ratio, _noise(bound, ratio, kinv))
+    noise = _noise(bound, ratio, kinv)
+    return DampedSeries(polys, beta, start, change, gaps, ratio, noise, np.asarray(times))
 
 
 def _noise(bound: np.ndarray, ratio: np.ndarray, kinv: np.ndarray) -> np.ndarray:

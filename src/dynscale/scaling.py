@@ -248,7 +248,7 @@ class ScalingResult:
         robot, trajectory = self.robot, self.trajectory
         if robot is not None and trajectory is not None and self.model == "elastic":
             if has_damping(robot):  # visco-elastic joints: the damped filter's torque
-                return damped_values(robot, trajectory, self.times, lam)["torque"]
+                return self._damped_values(robot, trajectory, lam)["torque"]
         torque = polyval(self.polynomials.torque, lam)
         if self.robot is not None and np.any(self.robot.motor_coulomb):
             torque = torque + motor_coulomb_torque(self.polynomials, self.robot, lam)
@@ -275,8 +275,18 @@ class ScalingResult:
         robot, trajectory = self.robot, self.trajectory
         if robot is not None and trajectory is not None and self.model == "elastic":
             if has_damping(robot) and name in DAMPED:
-                return damped_values(robot, trajectory, self.times, lam)[name]
+                return self._damped_values(robot, trajectory, lam)[name]
         return polyval(getattr(self.polynomials, name), lam)
+
+    def _damped_values(
+        self, robot: ElasticRobot, trajectory: Trajectory, lam: float
+    ) -> dict[str, np.ndarray]:
+        """The damped model's quantities at the samples: from the series the rows were
+        solved with when they are at these times, else anew."""
+        damped = self.rows.damped
+        if damped is not None and np.array_equal(damped.series.times, self.times):
+            return damped.series.values(lam)
+        return damped_values(robot, trajectory, self.times, lam)
 
     def sample_sets(self, joint: int) -> list[IntervalSet]:
         """Λ(joint, t) at every sample: the λ meeting all limits of that joint there.
