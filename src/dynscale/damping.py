@@ -670,8 +670,8 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
         stalled = split & (width > 0.9 * parent) & (b - a < 1e-6 * b)
         finished = finished and not stalled.any()
         split &= ~stalled
-        if count > _MAX_CELLS:  # the budget is spent: the open cells stay as they are (a
-            finished = False  # dropped cell would join its neighbours' runs in the sets)
+        if count > _MAX_CELLS and split.any():  # the budget is spent: the open cells stay
+            finished = False  # as they are (dropped, they would join their neighbours' runs)
             split[:] = False
         keep = ~split
         cells.a.append(a[keep])
