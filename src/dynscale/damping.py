@@ -197,30 +197,31 @@ def _pieces(w, gaps, out, bound):  # pragma: no cover
                 v0, v1, v2 = w[0, p, k, j], w[1, p, k, j], w[2, p, k, j]
                 n0, n1, n2 = w[0, p, k + 1, j], w[1, p, k + 1, j], w[2, p, k + 1, j]
                 # a = n0 − v0 − v1 h − ½ v2 h², b = (n1 − v1 − v2 h) h, c = (n2 − v2) h²
-                ah, al = _dd_add(0.0, 0.0, n0, 0.0, 1.0)
-                ah, al = _dd_add(ah, al, v0, 0.0, -1.0)
+                ah, al = _dd_add(n0, 0.0, -v0, 0.0)
                 ph, pl = _two_prod(v1, h)
-                ah, al = _dd_add(ah, al, ph, pl, -1.0)
+                ah, al = _dd_add(ah, al, -ph, -pl)
                 ph, pl = _two_prod(0.5 * v2, h)
                 ph, pl = _dd_times(ph, pl, h)
-                ah, al = _dd_add(ah, al, ph, pl, -1.0)
-                bh, bl = _dd_add(0.0, 0.0, n1, 0.0, 1.0)
-                bh, bl = _dd_add(bh, bl, v1, 0.0, -1.0)
+                ah, al = _dd_add(ah, al, -ph, -pl)
+                bh, bl = _dd_add(n1, 0.0, -v1, 0.0)
                 ph, pl = _two_prod(v2, h)
-                bh, bl = _dd_add(bh, bl, ph, pl, -1.0)
+                bh, bl = _dd_add(bh, bl, -ph, -pl)
                 bh, bl = _dd_times(bh, bl, h)
-                ch, cl = _dd_add(0.0, 0.0, n2, 0.0, 1.0)
-                ch, cl = _dd_add(ch, cl, v2, 0.0, -1.0)
+                ch, cl = _dd_add(n2, 0.0, -v2, 0.0)
                 ch, cl = _dd_times(ch, cl, h)
                 ch, cl = _dd_times(ch, cl, h)
-                coeffs = ((10.0, -4.0, 0.5), (-15.0, 7.0, -1.0), (6.0, -3.0, 0.5))
-                top = np.zeros(3)  # c3, c4, c5: the quintic's top coefficients
-                for m in range(3):
-                    xh, xl = _dd_add(0.0, 0.0, ah, al, coeffs[m][0])
-                    xh, xl = _dd_add(xh, xl, bh, bl, coeffs[m][1])
-                    xh, xl = _dd_add(xh, xl, ch, cl, coeffs[m][2])
-                    top[m] = xh / hm[m]
-                c3, c4, c5 = top[0], top[1], top[2]
+                # the quintic's top coefficients c3, c4, c5 (factors of powers of 2: exact)
+                xh, xl = _dd_times(ah, al, 10.0)
+                xh, xl = _dd_add(xh, xl, -4.0 * bh, -4.0 * bl)
+                c3 = _dd_add(xh, xl, 0.5 * ch, 0.5 * cl)[0] / hm[0]
+                xh, xl = _dd_times(ah, al, -15.0)
+                ph, pl = _dd_times(bh, bl, 7.0)
+                xh, xl = _dd_add(xh, xl, ph, pl)
+                c4 = _dd_add(xh, xl, -ch, -cl)[0] / hm[1]
+                xh, xl = _dd_times(ah, al, 6.0)
+                ph, pl = _dd_times(bh, bl, -3.0)
+                xh, xl = _dd_add(xh, xl, ph, pl)
+                c5 = _dd_add(xh, xl, 0.5 * ch, 0.5 * cl)[0] / hm[2]
                 d3, d4, d5 = 6 * c3, 24 * c4, 120 * c5
                 t3, t4 = 24 * c4 * h, 60 * c5 * h * h
                 out[3, p, k, j], out[4, p, k, j], out[5, p, k, j] = d3, d4, d5
@@ -255,14 +256,12 @@ def _dd_times(xh, xl, y):  # pragma: no cover
 
 
 @njit(inline="always")
-def _dd_add(hi, lo, xh, xl, factor):  # pragma: no cover
-    """(hi, lo) + factor · (xh, xl) as a double-double, the factor small (error ≤ a few ε²
-    of the terms' magnitudes)."""
-    p, e = _two_prod(xh, factor)
-    s = hi + p  # Knuth's two-sum of hi and p
+def _dd_add(hi, lo, xh, xl):  # pragma: no cover
+    """(hi, lo) + (xh, xl) as a double-double (error ≤ a few ε² of the terms)."""
+    s = hi + xh  # Knuth's two-sum of hi and xh
     v = s - hi
-    err = (hi - (s - v)) + (p - v)
-    lo = lo + err + e + xl * factor
+    err = (hi - (s - v)) + (xh - v)
+    lo = lo + err + xl
     hi = s + lo
     return hi, lo - (hi - s)
 
