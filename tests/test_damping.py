@@ -290,3 +290,50 @@ def test_scaled_quantities_use_the_stored_series(monkeypatch):
     got = other.scaled_torque(lam)
     assert len(calls) == 1 and np.array_equal(calls[0], other.times)
     assert np.array_equal(got, damped_values(robot, case.trajectory, other.times, lam)["torque"])
+
+
+@pytest.mark.parametrize("budget", [60, 300, 1500])
+def test_spent_cell_budget_gives_sets_from_inside(monkeypatch, budget):
+    # a refinement stopped by its cell budget keeps its open cells: its Λ, per-joint and row
+    # sets lie inside those of the finished refinement (dropped cells used to join their
+    # neighbours' runs: case III with D/K = 0.5 s at 201 samples claimed (0, 101.6], the
+    # oracle's margin is negative from 8.74 on)
+    case, robot = damped_case("III", 0.1)
+    full = ds.scale(robot, case.trajectory, case.limits, samples=51)
+    assert full.rows.damped.enclosed
+    monkeypatch.setattr("dynscale.damping._MAX_CELLS", budget)
+    cut = ds.scale(robot, case.trajectory, case.limits, samples=51)
+    assert not cut.rows.damped.enclosed
+    pairs = [(cut.feasible, full.feasible), *zip(cut.per_joint, full.per_joint, strict=True)]
+    rows = cut.rows.sets
+    pairs += [(rows.row(r), full.rows.sets.row(r)) for r in range(rows.n_rows)]
+    for small, large in pairs:
+        assert (small & large) == small, (small, large)
+
+
+def test_fine_grid_is_enclosed_tightly():
+    # 201 samples of case I with D/K = 0.1 s (spacing 0.005 s, 20 times finer than the
+    # filter): once not enclosed, now every end to 1e-9, the model's own values (the
+    # series at one λ) meeting every limit just below λ_max and breaking one just above
+    case, robot = damped_case("I", 0.1)
+    result = ds.scale(robot, case.trajectory, case.limits, samples=201)
+    assert result.rows.damped.enclosed
+    rows, end = result.rows, result.lambda_max
+    for lam, inside in ((end * (1 - 3e-9), True), (end * (1 + 3e-9), False)):
+        values = rows.damped.values(lam)
+        met = np.all((values >= rows.lower) & (values <= rows.upper))
+        assert met == inside, lam
+
+
+@pytest.mark.slow
+def test_fine_grid_is_enclosed():
+    # 1,001 samples of case I with D/K = 0.1 s: a spacing 100 times finer than the filter's
+    # time constant, whose tails' round-off used to leave the ends open (λ_max 2.26591, 4 %
+    # short); now enclosed, its end where the integrated filter's margin changes sign
+    case, robot = damped_case("I", 0.1)
+    result = ds.scale(robot, case.trajectory, case.limits, samples=1001)
+    assert result.rows.damped.enclosed
+    end = result.lambda_max
+    for lam, inside in ((end * (1 - 1e-5), True), (end * (1 + 1e-5), False)):
+        margin = oracle.margin(robot, case.trajectory, result.times, lam, case.limits.upper)
+        assert (margin > 0) == inside, (lam, margin)

@@ -53,12 +53,16 @@ within its bounds, certainly broken when it lies outside; a cell where some join
 neither is cut into 4, down to a width of ``lam_rtol`` relative. No interval or island of Λ is
 missed: a λ counts as feasible only when its cell is certainly met, and every end lies in a
 cell of relative width at most ``lam_rtol`` (the undecided cells, left out: Λ is given from
-inside). The enclosures are padded by 1e-13 of their terms' magnitudes for the round-off of
-the sums, and the pieces' third to fifth derivatives (differences of the samples' values over
-h³ to h⁵) by a bound of their round-off, 64 ε_mach of those values over h^m: on a grid much
-finer than the filter's time constant λ D / K this widens the enclosures: a cell (below 1e-6
-relative) whose enclosures stop narrowing when cut is left open, as is every cell once the
-budget of 20,000 cells is spent, and the result says so (Λ from inside, not enclosed to
+inside; where the enclosures' round-off spans more than one cell, the undecided cells at an
+end are a few, each that narrow). The enclosures are padded by 1e-13 of their terms'
+magnitudes for the round-off of the sums, and the pieces' third to fifth derivatives
+(differences of the samples' values over h³ to h⁵, formed in double-double arithmetic: their
+cancellation costs ε_mach² of the values, not ε_mach) by a bound of their round-off,
+2^16 ε_mach² of those values over h^m plus 64 ε_mach of the terms (:func:`_hermite`). On a
+grid still far finer than the filter's time constant λ D / K this widens the enclosures (the
+round-off enters the tails weighted by (λ D / (K h))⁵): a cell (below 1e-6 relative) whose
+enclosures stop narrowing when cut is left open, as is every open cell once the budget of
+20,000 cells is spent, and the result says so (Λ from inside, not enclosed to
 ``lam_rtol``; certified scaling then stops, not certified). λ_top starts
 at twice the largest finite end of the undamped model's sets and is doubled until some limit
 is certainly broken on the top cell (at most 30 times).
