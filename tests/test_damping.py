@@ -155,6 +155,21 @@ def test_enclosures_hold_the_values(ratio, a, width, where):
         assert np.all(lo[0] <= values[name]) and np.all(values[name] <= hi[0]), name
 
 
+@settings(max_examples=25, deadline=None)
+@given(ratio=st.floats(1e-3, 0.5), lam=st.floats(0.05, 3.0))
+def test_rows_met_where_their_sets_say(ratio, lam):
+    # soundness of the refinement's kernels: every row whose certified set holds λ meets
+    # its bounds there, by the model's own values at λ (the series, not the enclosures)
+    case, robot = damped_case("II", ratio)
+    res = ds.scale(robot, case.trajectory, case.limits, samples=21)
+    rows = res.rows
+    inside = np.array([lam in rows.sets.row(r) for r in range(rows.sets.n_rows)])
+    values = rows.damped.values(lam)
+    met = (values >= rows.lower) & (values <= rows.upper)
+    assert np.all(met[inside]), np.flatnonzero(inside & ~met)
+    assert lam not in res.feasible or np.all(met)
+
+
 def test_simulation_at_lambda_max_within_limits():
     # the damped plant (pinocchio's forward dynamics with the damper beside the spring),
     # driven by the damped feed-forward at λ_max, tracks the path and meets every limit

@@ -517,6 +517,7 @@ class _Table:
 
     @property
     def dof(self) -> int:
+        """Joints n."""
         return self.first.size - 1
 
 
