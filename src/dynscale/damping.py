@@ -53,12 +53,16 @@ within its bounds, certainly broken when it lies outside; a cell where some join
 neither is cut into 4, down to a width of ``lam_rtol`` relative. No interval or island of Λ is
 missed: a λ counts as feasible only when its cell is certainly met, and every end lies in a
 cell of relative width at most ``lam_rtol`` (the undecided cells, left out: Λ is given from
-inside). The enclosures are padded by 1e-13 of their terms' magnitudes for the round-off of
-the sums, and the pieces' third to fifth derivatives (differences of the samples' values over
-h³ to h⁵) by a bound of their round-off, 64 ε_mach of those values over h^m: on a grid much
-finer than the filter's time constant λ D / K this widens the enclosures: a cell (below 1e-6
-relative) whose enclosures stop narrowing when cut is left open, as is every cell once the
-budget of 20,000 cells is spent, and the result says so (Λ from inside, not enclosed to
+inside; where the enclosures' round-off spans more than one cell, the undecided cells at an
+end are a few, each that narrow). The enclosures are padded by 1e-13 of their terms'
+magnitudes for the round-off of the sums, and the pieces' third to fifth derivatives
+(differences of the samples' values over h³ to h⁵, formed in double-double arithmetic: their
+cancellation costs ε_mach² of the values, not ε_mach) by a bound of their round-off,
+2^16 ε_mach² of those values over h^m plus 64 ε_mach of the terms (:func:`_hermite`). On a
+grid still far finer than the filter's time constant λ D / K this widens the enclosures (the
+round-off enters the tails weighted by (λ D / (K h))⁵): a cell (below 1e-6 relative) whose
+enclosures stop narrowing when cut is left open, as is every open cell once the budget of
+20,000 cells is spent, and the result says so (Λ from inside, not enclosed to
 ``lam_rtol``; certified scaling then stops, not certified). λ_top starts
 at twice the largest finite end of the undamped model's sets and is doubled until some limit
 is certainly broken on the top cell (at most 30 times).
@@ -72,9 +76,11 @@ bit that of the elastic model.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba.typed import List
 
 from ._numba import njit
 from ._problem import sample_derivatives
@@ -108,6 +114,7 @@ _WIDTH = 5  # λ-coefficients of the damped quantities' polynomial parts (degree
 _PAD = 1e-13  # round-off padding of an enclosure, relative to its terms' magnitudes
 _START_CELLS = 32
 _SPLIT = 4  # parts an open cell is cut into
+_SCREEN = 8  # first cells per wider cell whose decided rows they take (_screened)
 _DOUBLINGS = 30
 _MAX_CELLS = 20_000
 
@@ -154,27 +161,113 @@ def _input(robot: ElasticRobot, derivs: np.ndarray) -> np.ndarray:
     return np.stack([np.stack([grav[m], fq * derivs[1 + m], tau[m]]) for m in range(3)])
 
 
-def _hermite(w: np.ndarray, gaps: np.ndarray) -> np.ndarray:
-    """Derivatives d_m = w⁽ᵐ⁾ at the start of each piece, m = 0..5, and their values e_m at its
-    end, m = 3..5, of the C² quintic through value, slope and curvature at the samples.
+def _hermite(w: np.ndarray, gaps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Derivatives d_m = w⁽ᵐ⁾ at the start of each piece, m = 0..5, and their changes Δ_m
+    across it, m = 3..5, of the C² quintic through value, slope and curvature at the
+    samples, with a bound of their round-off.
 
-    ``w`` (3, H, S, n) as from :func:`_input`; returns (9, H, S, n): d0..d5 then e3..e5,
-    with the last sample a piece of zero higher derivatives (its jump ends the recurrence).
+    ``w`` (3, H, S, n) as from :func:`_input`; returns (9, H, S, n): d0..d5 then Δ3..Δ5,
+    with the last sample a piece of zero higher derivatives (its jump ends the recurrence),
+    and the bound (3, H, S − 1, n) of orders 3..5 (both d_m and Δ_m).
+
+    The quintic's top coefficients are differences of the samples' values over h³ to h⁵:
+    formed in double-double arithmetic (:func:`_pieces`), their cancellation costs ε² of
+    the values, not ε, so that a grid much finer than the filter's time constant λ D / K
+    (whose tails weigh w⁽⁵⁾ by ε²) stays decidable. The changes Δ_m are formed as such,
+    not as differences of the ends' derivatives.
     """
-    h = gaps[None, :, None]
-    w0, w1, w2 = w[0, :, :-1], w[1, :, :-1], w[2, :, :-1]
-    a = w[0, :, 1:] - (w0 + w1 * h + 0.5 * w2 * h * h)
-    b = (w[1, :, 1:] - (w1 + w2 * h)) * h
-    c = (w[2, :, 1:] - w2) * h * h
-    x3, x4, x5 = 10 * a - 4 * b + 0.5 * c, -15 * a + 7 * b - c, 6 * a - 3 * b + 0.5 * c
-    c3, c4, c5 = x3 / h**3, x4 / h**4, x5 / h**5
     out = np.zeros((9, *w.shape[1:]))
     out[:3] = w
-    out[3, :, :-1], out[4, :, :-1], out[5, :, :-1] = 6 * c3, 24 * c4, 120 * c5
-    out[6, :, :-1] = 6 * c3 + 24 * c4 * h + 60 * c5 * h * h
-    out[7, :, :-1] = 24 * c4 + 120 * c5 * h
-    out[8, :, :-1] = 120 * c5
-    return out
+    bound = np.zeros((3, w.shape[1], gaps.size, w.shape[3]))
+    _pieces(np.ascontiguousarray(w), gaps, out, bound)
+    return out, bound
+
+
+_SPLITTER = 2.0**27 + 1.0  # Veltkamp's split of a double into two halves of 26 bits
+_EPS = float(np.finfo(float).eps)
+
+
+@njit
+def _pieces(w, gaps, out, bound):  # pragma: no cover
+    """:func:`_hermite`'s derivatives and bounds of every piece, into ``out`` and
+    ``bound``. The round-off: relative (the divisions, products, the sum of Δ3) plus the
+    absolute ε² of the double-double differences (≤ 150 ε² of the values in each x_m, times
+    the factors up to 120, over h^m: 2^16 covers it)."""
+    for p in range(w.shape[1]):
+        for k in range(gaps.size):
+            h = gaps[k]
+            hm = (math.pow(h, 3.0), math.pow(h, 4.0), math.pow(h, 5.0))
+            for j in range(w.shape[3]):
+                v0, v1, v2 = w[0, p, k, j], w[1, p, k, j], w[2, p, k, j]
+                n0, n1, n2 = w[0, p, k + 1, j], w[1, p, k + 1, j], w[2, p, k + 1, j]
+                # a = n0 − v0 − v1 h − ½ v2 h², b = (n1 − v1 − v2 h) h, c = (n2 − v2) h²
+                ah, al = _dd_add(n0, 0.0, -v0, 0.0)
+                ph, pl = _two_prod(v1, h)
+                ah, al = _dd_add(ah, al, -ph, -pl)
+                ph, pl = _two_prod(0.5 * v2, h)
+                ph, pl = _dd_times(ph, pl, h)
+                ah, al = _dd_add(ah, al, -ph, -pl)
+                bh, bl = _dd_add(n1, 0.0, -v1, 0.0)
+                ph, pl = _two_prod(v2, h)
+                bh, bl = _dd_add(bh, bl, -ph, -pl)
+                bh, bl = _dd_times(bh, bl, h)
+                ch, cl = _dd_add(n2, 0.0, -v2, 0.0)
+                ch, cl = _dd_times(ch, cl, h)
+                ch, cl = _dd_times(ch, cl, h)
+                # the quintic's top coefficients c3, c4, c5 (factors of powers of 2: exact)
+                xh, xl = _dd_times(ah, al, 10.0)
+                xh, xl = _dd_add(xh, xl, -4.0 * bh, -4.0 * bl)
+                c3 = _dd_add(xh, xl, 0.5 * ch, 0.5 * cl)[0] / hm[0]
+                xh, xl = _dd_times(ah, al, -15.0)
+                ph, pl = _dd_times(bh, bl, 7.0)
+                xh, xl = _dd_add(xh, xl, ph, pl)
+                c4 = _dd_add(xh, xl, -ch, -cl)[0] / hm[1]
+                xh, xl = _dd_times(ah, al, 6.0)
+                ph, pl = _dd_times(bh, bl, -3.0)
+                xh, xl = _dd_add(xh, xl, ph, pl)
+                c5 = _dd_add(xh, xl, 0.5 * ch, 0.5 * cl)[0] / hm[2]
+                d3, d4, d5 = 6 * c3, 24 * c4, 120 * c5
+                t3, t4 = 24 * c4 * h, 60 * c5 * h * h
+                out[3, p, k, j], out[4, p, k, j], out[5, p, k, j] = d3, d4, d5
+                out[6, p, k, j] = t3 + t4
+                out[7, p, k, j] = 120 * c5 * h
+                size = abs(n0) + abs(v0) + (abs(v1) + abs(n1)) * h + (abs(v2) + abs(n2)) * h * h
+                magnitude = (abs(d3) + abs(t3) + abs(t4), abs(d4) + abs(out[7, p, k, j]), abs(d5))
+                for m in range(3):
+                    tiny = 2.0**16 * _EPS**2 * size / hm[m]
+                    bound[m, p, k, j] = 64 * _EPS * magnitude[m] + tiny
+
+
+@njit(inline="always")
+def _two_prod(x, y):  # pragma: no cover
+    """x y as a double-double (hi, lo), exactly (Dekker's product)."""
+    p = x * y
+    t = _SPLITTER * x
+    xh = t - (t - x)
+    t = _SPLITTER * y
+    yh = t - (t - y)
+    xl, yl = x - xh, y - yh
+    return p, ((xh * yh - p) + xh * yl + xl * yh) + xl * yl
+
+
+@njit(inline="always")
+def _dd_times(xh, xl, y):  # pragma: no cover
+    """A double-double times a double (error ≤ a few ε² of the product)."""
+    p, e = _two_prod(xh, y)
+    e = e + xl * y
+    hi = p + e
+    return hi, e - (hi - p)
+
+
+@njit(inline="always")
+def _dd_add(hi, lo, xh, xl):  # pragma: no cover
+    """(hi, lo) + (xh, xl) as a double-double (error ≤ a few ε² of the terms)."""
+    s = hi + xh  # Knuth's two-sum of hi and xh
+    v = s - hi
+    err = (hi - (s - v)) + (xh - v)
+    lo = lo + err + xl
+    hi = s + lo
+    return hi, lo - (hi - s)
 
 
 def _taylor(w: np.ndarray, ratio: np.ndarray, first: int, shift: int) -> np.ndarray:
@@ -217,6 +310,8 @@ class DampedSeries:
         D / K, s.
     noise : ndarray, shape (S - 1, n, 5)
         Non-negative λ-coefficients of a bound of the tails' round-off.
+    times : ndarray, shape (S,)
+        The sample times, s.
     """
 
     polys: dict[str, np.ndarray]
@@ -226,12 +321,19 @@ class DampedSeries:
     gaps: np.ndarray
     ratio: np.ndarray
     noise: np.ndarray
+    times: np.ndarray
 
     def rho(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Enclosures (lo, hi) of ρ at every sample on the λ-cells [a, b], (C, S, n)."""
         need = np.ones((a.size, self.ratio.size), dtype=np.bool_)
-        args = (self.start, self.change, self.noise, self.gaps, self.ratio)
-        return _recurrence(*args, a, b, need)
+        return _recurrence(self.terms, a, b, need)
+
+    @property
+    def terms(self) -> tuple[np.ndarray, ...]:
+        """What :func:`_recurrence` reads: ``start``, ``change``, ``noise``, the distinct
+        gaps and each piece's index into them, ``ratio``."""
+        gaps, gap_of = np.unique(self.gaps, return_inverse=True)
+        return self.start, self.change, self.noise, gaps, gap_of, self.ratio
 
     def enclose(self, name: str, a: np.ndarray, b: np.ndarray, rho=None):
         """Enclosures (lo, hi) of a damped quantity on the λ-cells [a, b], (C, S, n)."""
@@ -260,7 +362,7 @@ def damped_series(robot: ElasticRobot, derivs: np.ndarray, times: np.ndarray) ->
     (``derivs`` (5, S, n) the path's derivatives there, in the original time)."""
     gaps = np.diff(times)
     w = _input(robot, derivs)
-    d = _hermite(w, gaps)
+    d, bound = _hermite(w, gaps)
     kinv, ratio = robot.inverse_stiffness, robot.damping / robot.stiffness
     jm, ft = robot.rotor_inertia, robot.motor_friction
     deflection = kinv[:, None] * _taylor(w, ratio, 0, 0)  # (τ_L − ε τ_L' + ε² τ_L'') / K
@@ -277,25 +379,17 @@ def damped_series(robot: ElasticRobot, derivs: np.ndarray, times: np.ndarray) ->
     }
     polys = {"deflection": deflection, "motor_velocity": velocity, "torque": torque}
     start = _tail(d[3:6, :, :-1], ratio, kinv)
-    change = _tail(d[6:9, :, :-1] - d[3:6, :, :-1], ratio, kinv)
-    return DampedSeries(polys, beta, start, change, gaps, ratio, _noise(w, gaps, ratio, kinv))
+    change = _tail(d[6:9, :, :-1], ratio, kinv)
+    noise = _noise(bound, ratio, kinv)
+    return DampedSeries(polys, beta, start, change, gaps, ratio, noise, np.asarray(times))
 
 
-def _noise(w: np.ndarray, gaps: np.ndarray, ratio: np.ndarray, kinv: np.ndarray) -> np.ndarray:
+def _noise(bound: np.ndarray, ratio: np.ndarray, kinv: np.ndarray) -> np.ndarray:
     """A bound of the round-off of the tails (both ``start`` and ``change``), (S − 1, n, 5)
-    non-negative λ-coefficients: the pieces' third to fifth derivatives are differences of
-    the samples' values divided by h³ to h⁵, so their round-off grows like (ε / h)^m
-    against the deflection; on a grid much finer than the filter's time constant the
-    enclosures widen with it (and the refinement stops: Λ from inside, not certified)."""
-    h = gaps[None, :, None]
-    size = (
-        np.abs(w[0, :, 1:])
-        + np.abs(w[0, :, :-1])
-        + (np.abs(w[1, :, :-1]) + np.abs(w[1, :, 1:])) * h
-        + (np.abs(w[2, :, :-1]) + np.abs(w[2, :, 1:])) * h * h
-    )
-    bound = np.stack([64.0 * np.finfo(float).eps * size / h**m for m in (3, 4, 5)])
-    return np.abs(_tail(bound, ratio, kinv))
+    non-negative λ-coefficients: the tail of the round-off ``bound`` of orders 3..5
+    (:func:`_hermite`) with every term counted positive, and its own products and sums."""
+    signs = np.array([-1.0, 1.0, -1.0])[:, None, None, None]  # undo _tail's (−1)^m
+    return (1 + 64 * np.finfo(float).eps) * _tail(signs * bound, ratio, kinv)
 
 
 def damped_values(
@@ -328,54 +422,74 @@ def enclose(coeffs: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarra
 
 
 @njit
-def _recurrence(start, change, noise, gaps, ratio, a, b, need):  # pragma: no cover
+def _rho_cells(terms, j, a, b, last):  # pragma: no cover
+    """ρ of joint ``j`` at samples 0..``last`` on the cells [a, b], (C, last + 1), as
+    :func:`_recurrence` says; ``terms`` as :meth:`DampedSeries.terms`.
+
+    Written for speed, the values unchanged: the cells are the inner loop (one recurrence
+    per cell, side by side: vectorized), the tails' terms enclosed in a loop of their own
+    before the serial step, the λ powers of a fixed count (:data:`_WIDTH`: unrolled), the
+    exponentials once per distinct gap (a uniform grid's gaps differ by round-off only)."""
+    start, change, noise, gaps, gap_of, ratios = terms
+    cells, ratio = a.size, ratios[j]
+    pa = np.ones((_WIDTH, cells))
+    pb = np.ones((_WIDTH, cells))
+    for h in range(1, _WIDTH):
+        pa[h] = pa[h - 1] * a
+        pb[h] = pb[h - 1] * b
+    ea = np.zeros((gaps.size, cells))
+    eb = np.zeros((gaps.size, cells))
+    for g in range(gaps.size):
+        for c in range(cells):
+            ea[g, c] = np.exp(-gaps[g] / (a[c] * ratio)) if a[c] * ratio > 0.0 else 0.0
+            eb[g, c] = np.exp(-gaps[g] / (b[c] * ratio)) if b[c] * ratio > 0.0 else 0.0
+    lo = np.zeros((last + 1, cells))
+    hi = np.zeros((last + 1, cells))
+    b_lo, b_hi, g_lo, g_hi = np.zeros(cells), np.zeros(cells), np.zeros(cells), np.zeros(cells)
+    for k in range(last):
+        for c in range(cells):  # B_k and G_k on each cell, term by term
+            ba = bb = ga = gb = size_b = size_g = nz = 0.0
+            for h in range(_WIDTH):
+                nz += noise[k, j, h] * pb[h, c]  # non-negative: largest at b
+                u, v = start[k, j, h] * pa[h, c], start[k, j, h] * pb[h, c]
+                ba += u if u < v else v
+                bb += v if u < v else u
+                size_b += max(abs(u), abs(v))
+                u, v = change[k, j, h] * pa[h, c], change[k, j, h] * pb[h, c]
+                ga += u if u < v else v
+                gb += v if u < v else u
+                size_g += max(abs(u), abs(v))
+            b_lo[c] = ba - (1e-13 * size_b + nz)
+            b_hi[c] = bb + (1e-13 * size_b + nz)
+            g_lo[c] = ga - (1e-13 * size_g + nz)
+            g_hi[c] = gb + (1e-13 * size_g + nz)
+        e_a, e_b = ea[gap_of[k]], eb[gap_of[k]]
+        for c in range(cells):  # the step, E_k ∈ [E(a), E(b)], 1 − E_k ∈ [fa, fb] ≥ 0
+            x, y, ba, bb = lo[k, c], hi[k, c], b_lo[c], b_hi[c]
+            fa, fb = 1.0 - e_b[c], 1.0 - e_a[c]
+            x = x * (e_a[c] if x >= 0.0 else e_b[c]) + g_lo[c] + ba * (fa if ba >= 0.0 else fb)
+            y = y * (e_b[c] if y >= 0.0 else e_a[c]) + g_hi[c] + bb * (fb if bb >= 0.0 else fa)
+            lo[k + 1, c] = x
+            hi[k + 1, c] = y
+    return lo.T, hi.T
+
+
+@njit
+def _recurrence(terms, a, b, need):  # pragma: no cover
     """ρ_{k+1} = E_k ρ_k + G_k + (1 − E_k) B_k on the cells [a, b] in intervals, ρ_0 = 0:
     B (``start``) and G (``change``) enclosed term by term (each c_h λʰ monotone for λ ≥ 0,
     padded by 1e-13 of the terms for round-off), E_k ∈ [E(a), E(b)] ⊂ [0, 1] (increasing
     in λ), both widened by their round-off bound ``noise``; returns (lo, hi) of shape
     (C, S, n), 0 where ``need`` (C, n) is False."""
-    pieces, dof, width = start.shape
-    cells = a.size
-    lo = np.zeros((cells, pieces + 1, dof))
-    hi = np.zeros((cells, pieces + 1, dof))
-    pa = np.ones(width)
-    pb = np.ones(width)
-    for c in range(cells):
-        for h in range(1, width):
-            pa[h] = pa[h - 1] * a[c]
-            pb[h] = pb[h - 1] * b[c]
-        for j in range(dof):
-            if not need[c, j]:
-                continue
-            x = 0.0
-            y = 0.0
-            gap = -1.0
-            ea = eb = 0.0
-            for k in range(pieces):
-                if gaps[k] != gap:  # a uniform grid: one exponential per cell and joint
-                    gap = gaps[k]
-                    ea = np.exp(-gap / (a[c] * ratio[j])) if a[c] * ratio[j] > 0.0 else 0.0
-                    eb = np.exp(-gap / (b[c] * ratio[j])) if b[c] * ratio[j] > 0.0 else 0.0
-                ba = bb = ga = gb = size_b = size_g = nz = 0.0
-                for h in range(width):
-                    nz += noise[k, j, h] * pb[h]  # non-negative: largest at b
-                    u, v = start[k, j, h] * pa[h], start[k, j, h] * pb[h]
-                    ba += min(u, v)
-                    bb += max(u, v)
-                    size_b += max(abs(u), abs(v))
-                    u, v = change[k, j, h] * pa[h], change[k, j, h] * pb[h]
-                    ga += min(u, v)
-                    gb += max(u, v)
-                    size_g += max(abs(u), abs(v))
-                ba -= 1e-13 * size_b + nz
-                bb += 1e-13 * size_b + nz
-                ga -= 1e-13 * size_g + nz
-                gb += 1e-13 * size_g + nz
-                fa, fb = 1.0 - eb, 1.0 - ea  # 1 − E ∈ [fa, fb], ≥ 0
-                x = x * (ea if x >= 0.0 else eb) + ga + ba * (fa if ba >= 0.0 else fb)
-                y = y * (eb if y >= 0.0 else ea) + gb + bb * (fb if bb >= 0.0 else fa)
-                lo[c, k + 1, j] = x
-                hi[c, k + 1, j] = y
+    pieces, dof, _ = terms[0].shape
+    lo = np.zeros((a.size, pieces + 1, dof))
+    hi = np.zeros((a.size, pieces + 1, dof))
+    for j in range(dof):
+        cells = np.flatnonzero(need[:, j])
+        r_lo, r_hi = _rho_cells(terms, j, a[cells], b[cells], pieces)
+        for i in range(cells.size):
+            lo[cells[i], :, j] = r_lo[i]
+            hi[cells[i], :, j] = r_hi[i]
     return lo, hi
 
 
@@ -384,16 +498,27 @@ def _recurrence(start, change, noise, gaps, ratio, a, b, need):  # pragma: no co
 
 @dataclass(frozen=True)
 class _Table:
-    """Every row (in the order of :func:`dynscale._rows.stacked_rows`) as poly(λ) + beta λ³
-    ρ[sample, joint](λ), with its bounds (beta = 0 for the quantities without a damper)."""
+    """Every row as poly(λ) + beta λ³ ρ[sample, joint](λ), with its bounds (beta = 0 for
+    the quantities without a damper), grouped by joint: rows ``first[j]:first[j + 1]`` are
+    joint j's, row i is row ``order[i]`` of :func:`dynscale._rows.stacked_rows`."""
 
     poly: np.ndarray  # (R, 5)
     beta: np.ndarray  # (R,)
     sample: np.ndarray
-    joint: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
-    dof: int
+    first: np.ndarray  # (n + 1,)
+    order: np.ndarray  # (R,)
+
+    @property
+    def kernel_args(self) -> tuple:
+        """The arrays :func:`_decide` reads."""
+        return self.poly, self.beta, self.lower, self.upper, self.sample, self.first
+
+    @property
+    def dof(self) -> int:
+        """Joints n."""
+        return self.first.size - 1
 
 
 def _table(blocks: list[LimitRows], series: DampedSeries, dof: int) -> _Table:
@@ -412,48 +537,17 @@ def _table(blocks: list[LimitRows], series: DampedSeries, dof: int) -> _Table:
             beta = np.zeros((s, n))
         polys.append(poly.reshape(-1, _WIDTH))
         betas.append(beta.ravel())
+    order = np.argsort(stacked[5], kind="stable")
+    first = np.searchsorted(stacked[5][order], np.arange(dof + 1))
     return _Table(
-        np.concatenate(polys),
-        np.concatenate(betas),
-        stacked[4],
-        stacked[5],
-        stacked[1],
-        stacked[2],
-        dof,
+        np.concatenate(polys)[order],
+        np.concatenate(betas)[order],
+        stacked[4][order],
+        stacked[1][order],
+        stacked[2][order],
+        first,
+        order,
     )
-
-
-def _row_enclosures(
-    table: _Table,
-    series: DampedSeries,
-    a: np.ndarray,
-    b: np.ndarray,
-    rows: np.ndarray,
-    need: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Enclosures (lo, hi) of the ``rows`` on the cells [a, b], (C, len(rows)); ρ only of the
-    joints ``need`` (C, n) marks on each cell (the other rows' values there are not used)."""
-    sample, joint, beta = table.sample[rows], table.joint[rows], table.beta[rows]
-    # ρ of the rows' joints up to their last sample only (few rows are left deep down)
-    joints, column = np.unique(joint, return_inverse=True)
-    last = int(sample.max(initial=0))
-    r_lo, r_hi = _recurrence(
-        np.ascontiguousarray(series.start[:last, joints]),
-        np.ascontiguousarray(series.change[:last, joints]),
-        np.ascontiguousarray(series.noise[:last, joints]),
-        series.gaps[:last],
-        series.ratio[joints],
-        a,
-        b,
-        np.ascontiguousarray(need[:, joints]),
-    )
-    p_lo, p_hi = enclose(table.poly[rows], a, b)
-    lo, hi = r_lo[:, sample, column], r_hi[:, sample, column]
-    lo3, hi3 = (a**3)[:, None], (b**3)[:, None]
-    cands = [beta * x * y for x in (lo3, hi3) for y in (lo, hi)]
-    t_lo, t_hi = np.minimum.reduce(cands), np.maximum.reduce(cands)
-    pad = _PAD * np.maximum(np.abs(t_lo), np.abs(t_hi))
-    return p_lo + t_lo - pad, p_hi + t_hi + pad
 
 
 @dataclass
@@ -467,30 +561,92 @@ class _Cells:
     side: list[np.ndarray]
 
 
+@njit
+def _decide(
+    poly, beta, lower, upper, sample, first, terms, a, b, need, status, side, flags
+):  # pragma: no cover
+    """One pass of :func:`_refine` on the cells [a, b]: the rows of the joints ``need``
+    (C, n) marks that are undecided (``status`` 0) are enclosed and classified in place
+    (``status``, ``side``, (C, R)), and so are the flags (2, C, n) of those joints: some
+    row broken, some row undecided (the other joints keep their parent's); returns per
+    cell the widest enclosure of an undecided row of a needed joint.
+
+    The enclosures are :func:`enclose`'s and :meth:`DampedSeries.enclose`'s, operation for
+    operation: the polynomial part term by term, beta λ³ ρ a product of intervals, each
+    padded by 1e-13 of its terms; ρ up to the last undecided sample of the joint."""
+    widest = np.zeros(a.size)
+    for j in range(need.shape[1]):
+        rows = np.arange(first[j], first[j + 1])
+        chosen = np.flatnonzero(need[:, j])
+        last = 0
+        for c in chosen:
+            for r in rows:
+                if status[c, r] == 0 and beta[r] != 0.0:
+                    last = max(last, sample[r])
+        r_lo, r_hi = _rho_cells(terms, j, a[chosen], b[chosen], last)
+        for i in range(chosen.size):
+            c = chosen[i]
+            _classify(
+                poly,
+                beta,
+                lower,
+                upper,
+                sample,
+                rows,
+                a[c],
+                b[c],
+                r_lo[i],
+                r_hi[i],
+                status[c],
+                side[c],
+                widest,
+                c,
+            )
+            flags[0, c, j] = flags[1, c, j] = False
+            for r in rows:
+                flags[0, c, j] |= status[c, r] == -1
+                flags[1, c, j] |= status[c, r] == 0
+    return widest
+
+
+@njit
 def _classify(
-    table: _Table, lo: np.ndarray, hi: np.ndarray, rows: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Status (C, len(rows)) of the rows and the side broken or nearest breaking."""
-    lower, upper = table.lower[rows], table.upper[rows]
-    met = (lo >= lower) & (hi <= upper)
-    broken = (hi < lower) | (lo > upper)
-    status = np.where(met, 1, np.where(broken, -1, 0)).astype(np.int8)
-    side = np.where(hi - upper >= lower - lo, UPPER, LOWER).astype(np.int8)
-    return status, side
-
-
-def _joint_flags(table: _Table, status: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per cell and joint (C, n): some row broken, some row undecided."""
-    order = np.argsort(table.joint, kind="stable")
-    first = np.searchsorted(table.joint[order], np.arange(table.dof))
-    broken = np.zeros((status.shape[0], table.dof), dtype=bool)
-    unknown = np.zeros_like(broken)
-    used = np.flatnonzero(first < order.size)  # joints with rows
-    if used.size:
-        by_joint = status[:, order]
-        broken[:, used] = np.logical_or.reduceat(by_joint == -1, first[used], axis=1)
-        unknown[:, used] = np.logical_or.reduceat(by_joint == 0, first[used], axis=1)
-    return broken, unknown
+    poly, beta, lower, upper, sample, rows, a, b, r_lo, r_hi, status, side, widest, c
+):  # pragma: no cover
+    """Enclose the undecided ``rows`` on the cell [a, b] (ρ ``r_lo``, ``r_hi`` by sample),
+    set their ``status`` and ``side``, and widen ``widest[c]`` by those left undecided."""
+    qa = np.ones(_WIDTH)
+    qb = np.ones(_WIDTH)
+    for h in range(1, _WIDTH):  # as numpy's a ** h: a square, then pow
+        qa[h] = a * a if h == 2 else math.pow(a, float(h))
+        qb[h] = b * b if h == 2 else math.pow(b, float(h))
+    lo3, hi3 = math.pow(a, 3.0), math.pow(b, 3.0)
+    for r in rows:
+        if status[r] != 0:
+            continue
+        lo = hi = size = 0.0
+        for h in range(_WIDTH):
+            u, v = poly[r, h] * qa[h], poly[r, h] * qb[h]
+            lo += min(u, v)
+            hi += max(u, v)
+            size += max(abs(u), abs(v))
+        lo -= _PAD * size
+        hi += _PAD * size
+        if beta[r] != 0.0:
+            k = sample[r]
+            t1, t2 = beta[r] * lo3 * r_lo[k], beta[r] * lo3 * r_hi[k]
+            t3, t4 = beta[r] * hi3 * r_lo[k], beta[r] * hi3 * r_hi[k]
+            t_lo, t_hi = min(t1, t2, t3, t4), max(t1, t2, t3, t4)
+            pad = _PAD * max(abs(t_lo), abs(t_hi))
+            lo = lo + t_lo - pad
+            hi = hi + t_hi + pad
+        if lo >= lower[r] and hi <= upper[r]:
+            status[r] = 1
+        elif hi < lower[r] or lo > upper[r]:
+            status[r] = -1
+        else:
+            widest[c] = max(widest[c], hi - lo)
+        side[r] = UPPER if hi - upper[r] >= lower[r] - lo else LOWER
 
 
 def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
@@ -498,27 +654,19 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
     or some cell's enclosures stopped narrowing before it reached ``lam_rtol``.
 
     A row certainly met or broken on a cell is so on its parts: only the rows undecided on
-    some cut cell are enclosed again. A cell at 0 is cut down to a width of
-    ``lam_rtol`` of the first cells' top."""
+    a cut cell, of its open joints, are enclosed again (:func:`_decide`). A cell at 0 is cut
+    down to a width of ``lam_rtol`` of the first cells' top."""
     count, floor = 0, lam_rtol * float(b.max(initial=0.0))
-    every = np.arange(table.joint.size)
-    status = np.zeros((a.size, every.size), dtype=np.int8)
-    side = np.zeros((a.size, every.size), dtype=np.int8)
-    todo = every
+    args, terms = table.kernel_args, series.terms
+    status, side = _screened(args, terms, a, b, table.dof)
     need = np.ones((a.size, table.dof), dtype=bool)
     parent = np.full(a.size, np.inf)  # widest enclosure of an undecided row on the parent
+    flags = np.zeros((2, *need.shape), dtype=bool)  # per cell and joint: broken, undecided
     finished = True
     while a.size:
         count += a.size
-        lo, hi = _row_enclosures(table, series, a, b, todo, need)
-        fresh, old_side = _classify(table, lo, hi, todo)
-        width = np.max(np.where(fresh == 0, hi - lo, 0.0), axis=1, initial=0.0)
-        # a joint not needed on a cell keeps its rows' parent status there
-        keep_old = ~need[:, table.joint[todo]]
-        status[:, todo] = np.where(keep_old, status[:, todo], fresh)
-        side[:, todo] = np.where(keep_old, side[:, todo], old_side)
-        broken, unknown = _joint_flags(table, status)
-        open_joint = unknown & ~broken
+        width = _decide(*args, terms, a, b, need, status, side, flags)
+        open_joint = flags[1] & ~flags[0]
         split = open_joint.any(axis=1) & (b - a > lam_rtol * np.maximum(b, floor))
         # an enclosure that no longer narrows when its cell is cut is at its round-off
         # floor (the tails' padding; looked for on cells below 1e-6 relative): further cuts
@@ -526,13 +674,14 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
         stalled = split & (width > 0.9 * parent) & (b - a < 1e-6 * b)
         finished = finished and not stalled.any()
         split &= ~stalled
+        if count > _MAX_CELLS and split.any():  # the budget is spent: the open cells stay
+            finished = False  # as they are (dropped, they would join their neighbours' runs)
+            split[:] = False
         keep = ~split
         cells.a.append(a[keep])
         cells.b.append(b[keep])
         cells.status.append(status[keep])
         cells.side.append(side[keep])
-        if count > _MAX_CELLS:
-            return False
         # each open cell into _SPLIT equal parts (fewer passes than halving, same cells)
         frac = np.arange(_SPLIT + 1) / _SPLIT
         edges = a[split, None] + (b[split] - a[split])[:, None] * frac
@@ -541,43 +690,112 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
         status = np.repeat(status[split], _SPLIT, axis=0)
         side = np.repeat(side[split], _SPLIT, axis=0)
         need = np.repeat(open_joint[split], _SPLIT, axis=0)
+        flags = np.repeat(flags[:, split], _SPLIT, axis=1)
         parent = np.repeat(width[split], _SPLIT)
-        todo = np.flatnonzero(((status == 0) & need[:, table.joint]).any(axis=0))
     return finished
 
 
-def _top_broken(table: _Table, cells: _Cells) -> bool:
+def _screened(args: tuple, terms: tuple, a: np.ndarray, b: np.ndarray, dof: int) -> tuple:
+    """Status and side (C, R rounded up to 8) of the rows on the cells [a, b] as far as
+    the unions of :data:`_SCREEN` neighbouring cells decide them (0 where not): a row met
+    or broken on a cell is so, on the same side, on its parts (the enclosures only narrow,
+    every operation being monotone), so the cells' own pass encloses the others only."""
+    rows = args[0].shape[0]
+    status = np.zeros((a.size, -(-rows // 8) * 8), dtype=np.int8)  # 8 rows to a word
+    side = np.zeros_like(status)
+    if a.size % _SCREEN or a.size == _SCREEN:
+        return status, side
+    wide_a, wide_b = a[::_SCREEN], b[_SCREEN - 1 :: _SCREEN]
+    wide, wide_side = status[: wide_a.size].copy(), side[: wide_a.size].copy()
+    need = np.ones((wide_a.size, dof), dtype=bool)
+    flags = np.zeros((2, *need.shape), dtype=bool)
+    _decide(*args, terms, wide_a, wide_b, need, wide, wide_side, flags)
+    return np.repeat(wide, _SCREEN, axis=0), np.repeat(wide_side, _SCREEN, axis=0)
+
+
+def _top_broken(cells: _Cells) -> bool:
     """Whether some row is certainly broken on the topmost cell."""
-    top = int(np.argmax(np.concatenate(cells.b)))
-    return bool(np.any(np.concatenate(cells.status)[top] == -1))
+    tops = [float(b.max(initial=-np.inf)) for b in cells.b]
+    part = int(np.argmax(tops))
+    cell = int(np.argmax(cells.b[part]))
+    return bool(np.any(cells.status[part][cell] == -1))
 
 
 def _row_sets(table: _Table, cells: _Cells, top: float) -> RowSets:
     """Each row's set: the union of the cells where it is certainly met (from inside)."""
     a, b = np.concatenate(cells.a), np.concatenate(cells.b)
     order = np.argsort(a, kind="stable")
-    a, b = a[order], b[order]
-    met = (np.concatenate(cells.status)[order] == 1).T  # (R, C)
-    side = np.concatenate(cells.side)[order].T
-    rows = met.shape[0]
-    padded = np.pad(met, ((0, 0), (1, 1)))
-    starts = padded[:, 1:-1] & ~padded[:, :-2]
-    stops = padded[:, 1:-1] & ~padded[:, 2:]
-    width = max(1, int(starts.sum(axis=1).max(initial=0)))
-    out = RowSets.empty(rows, width)
-    r_start, c_start = np.nonzero(starts)
-    _, c_stop = np.nonzero(stops)
-    slot = np.arange(r_start.size) - np.searchsorted(r_start, r_start)  # rank within its row
-    out.lo[r_start, slot] = a[c_start]
-    out.hi[r_start, slot] = b[c_stop]
-    out.valid[r_start, slot] = True
-    below = np.maximum(c_start - 1, 0)
-    out.lo_side[r_start, slot] = np.where(c_start == 0, NO_BOUND, side[r_start, below])
-    above = np.minimum(c_stop + 1, a.size - 1)
-    at_top = c_stop == a.size - 1
-    out.hi_side[r_start, slot] = np.where(at_top, NO_BOUND, side[r_start, above])
-    out.hi[r_start[at_top], slot[at_top]] = top
-    return out
+    # the cells by λ as (pass, index in its pass): the passes' arrays are not copied
+    part = np.repeat(np.arange(len(cells.a)), [x.size for x in cells.a])[order]
+    index = np.concatenate([np.arange(x.size) for x in cells.a])[order]
+    status, side = List(cells.status), List(cells.side)
+    words = List([x.view(np.uint64) for x in cells.status])  # 8 rows to a word
+    rows = table.order.size
+    runs = _met_runs(status, words, part, index, rows)
+    out = RowSets.empty(rows, max(1, int(runs.max(initial=0))))
+    sets = (out.lo, out.hi, out.valid, out.lo_side, out.hi_side)
+    _fill_runs(status, words, side, part, index, a[order], b[order], top, sets)
+    fields = [getattr(out, name) for name in RowSets.__dataclass_fields__]
+    back = [np.empty_like(field) for field in fields]
+    for new, field in zip(back, fields, strict=True):
+        new[table.order] = field  # back to the order of the rows
+    return RowSets(*back)
+
+
+@njit
+def _changed(words, part, index, i):  # pragma: no cover
+    """The groups of 8 rows whose status differs between the cells i − 1 and i (by λ; all
+    of them at i = 0)."""
+    now = words[part[i]][index[i]]
+    if i == 0:
+        return np.arange(now.size)
+    return np.flatnonzero(now != words[part[i - 1]][index[i - 1]])
+
+
+@njit
+def _met_runs(status, words, part, index, rows):  # pragma: no cover
+    """Per row, the runs of consecutive cells (by λ) where it is met."""
+    runs = np.zeros(rows, dtype=np.int64)
+    before = np.zeros(rows, dtype=np.bool_)
+    for i in range(part.size):
+        now = status[part[i]][index[i]]
+        for w in _changed(words, part, index, i):
+            for r in range(8 * w, min(8 * w + 8, rows)):
+                met = now[r] == 1
+                if met and not before[r]:
+                    runs[r] += 1
+                before[r] = met
+    return runs
+
+
+@njit
+def _fill_runs(status, words, side, part, index, a, b, top, sets):  # pragma: no cover
+    """Each row's met runs as its intervals (``sets`` the arrays of
+    :class:`~dynscale.feasible.RowSets`), an end named by the side of the row on the cell
+    beyond it; a run to the topmost cell is open above (``top``, no bound)."""
+    lo, hi, valid, lo_side, hi_side = sets
+    rows = lo.shape[0]
+    slot = np.zeros(rows, dtype=np.int64)
+    before = np.zeros(rows, dtype=np.bool_)
+    for i in range(part.size):
+        now, now_side = status[part[i]][index[i]], side[part[i]][index[i]]
+        for w in _changed(words, part, index, i):
+            for r in range(8 * w, min(8 * w + 8, rows)):
+                met = now[r] == 1
+                if met and not before[r]:
+                    lo[r, slot[r]] = a[i]
+                    valid[r, slot[r]] = True
+                    below = side[part[i - 1]][index[i - 1], r] if i else NO_BOUND
+                    lo_side[r, slot[r]] = below
+                elif before[r] and not met:
+                    hi[r, slot[r]] = b[i - 1]
+                    hi_side[r, slot[r]] = now_side[r]
+                    slot[r] += 1
+                before[r] = met
+    for r in range(rows):
+        if before[r]:
+            hi[r, slot[r]] = top
+            hi_side[r, slot[r]] = NO_BOUND
 
 
 def _start_top(blocks: list[LimitRows], dof: int, lam_unit: float) -> float:
@@ -637,10 +855,10 @@ def damped_rows(
     edges = np.linspace(0.0, top, _START_CELLS + 1)
     done = _refine(table, series, edges[:-1], edges[1:], lam_rtol, cells)
     for _ in range(_DOUBLINGS):
-        if not done or _top_broken(table, cells):
+        if not done or _top_broken(cells):
             break
         edges = np.linspace(top, 2.0 * top, _START_CELLS + 1)
         top *= 2.0
         done = _refine(table, series, edges[:-1], edges[1:], lam_rtol, cells)
-    done = done and _top_broken(table, cells)
+    done = done and _top_broken(cells)
     return Rows(*stacked, _row_sets(table, cells, top), damped=DampedRows(series, blocks, done))
