@@ -72,7 +72,7 @@ def test_the_reference_lists_every_robot_name():
 @pytest.mark.parametrize("name", sorted(EXPECTED))
 def test_a_robot_name_loads_that_robot(name, tmp_path):
     """robot.model = "ur3" loaded the UR5 (example-robot-data maps the name so)."""
-    robot, source = read_robot(
+    robot, source, _fits = read_robot(
         {"model": name}, {"stiffness": 100.0, "rotor_inertia": 0.05}, tmp_path
     )
     joints, mass = EXPECTED[name]
