@@ -76,7 +76,7 @@ from .nlp import NormalizedRows, SlotNlp, Slots
 from .options import ACCEPTED, IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, TimingOptions
 from .polynomials import TimingPolynomials, path_derivatives
 from .result import LevelStats, TimingResult
-from .robust import robust_table
+from .robust import near_rows, robust_table, table_subset
 from .rows import (
     DenseCheck,
     RowSpline,
@@ -174,7 +174,9 @@ def _solve_level(
     slots = Slots(intervals, ends)
     slots.add(np.linspace(ends[:-1], ends[1:], m + 1).ravel())
     slots.add(extra)
-    rows = prob.table.coeffs.shape[1]
+    active = _start_rows(prob, law, slots.layout().size)  # None: every row (no box)
+    nlp_rows = prob.nlp_rows if active is None else NormalizedRows(table_subset(prob.table, active))
+    rows = nlp_rows.rows
     cold = {**IPOPT_OPTIONS, "ipopt.max_iter": opts.max_iter}
     warm = {**cold, **IPOPT_WARM_OPTIONS}
 
@@ -190,7 +192,7 @@ def _solve_level(
         caps = list(slots.caps)
         # Built for this round's points (about 30 ms): see Slots.
         nlp = SlotNlp(
-            prob.nlp_rows, intervals, degree, fixed, caps, warm if use_warm else cold, opts.hessian
+            nlp_rows, intervals, degree, fixed, caps, warm if use_warm else cold, opts.hessian
         )
         tau = slots.layout()
         x, lam_new, status, ok, it, mult = nlp.solve(
@@ -213,13 +215,48 @@ def _solve_level(
         )
         if excess <= tol or last:
             break
-        found = _exchange_points(scan_ratio, scan, 1.0 + 0.5 * opts.exchange_tol, 4 * intervals)
+        threshold = 1.0 + 0.5 * opts.exchange_tol
+        found = _exchange_points(scan_ratio, scan, threshold, 4 * intervals)
+        if active is not None:  # the rows left out that the law violates join the NLP
+            table = prob.table
+            violated = near_rows(scan_ratio, table.kinds, table.joints, threshold)
+            more = np.union1d(active, violated)
+            if more.size > active.size:
+                if duals is not None:
+                    duals = (_remap_rows(duals[0], free.size - 1, caps, active, more), duals[1])
+                active, nlp_rows = more, NormalizedRows(table_subset(prob.table, more))
+                rows = nlp_rows.rows
+                prob.say(f"    {rows} of {prob.table.lower.shape[1]} rows in the NLP")
         found_all.append(found)
         slots.add(found)
         # Restart inside the new constraints (slower by the excess): an interior point.
         lam = lam / (1.0 + excess)
     found = np.concatenate(found_all) if found_all else np.empty(0)
     return _Run(law, status, ok, iters, solves, slots.points(), found, ratio)
+
+
+def _start_rows(prob: _Problem, law: SplineTiming, points: int) -> np.ndarray | None:
+    """The rows a level's NLP of ``points`` points starts with: with a box,
+    :func:`~dynscale.timing.robust.near_rows` on a scan of its start law as coarse as an
+    exchange round's first; None (every row) without a box."""
+    if not prob.vertices:
+        return None
+    scan = np.linspace(0.0, 1.0, max(prob.opts.scan_density // COARSE_SCAN, 1) * points + 1)
+    table = prob.table
+    rows = near_rows(prob.rows.ratio(law, scan), table.kinds, table.joints)
+    prob.say(f"    {rows.size} of {table.lower.shape[1]} rows in the NLP")
+    return rows
+
+
+def _remap_rows(
+    lam_g: np.ndarray, head: int, caps: list[int], old: np.ndarray, new: np.ndarray
+) -> np.ndarray:
+    """Constraint multipliers of an NLP of the rows ``old`` moved to one of the rows ``new``
+    (a superset, both sorted) at the same slots; a row added starts at 0."""
+    slots = int(sum(caps))
+    out = np.zeros((slots, new.size))
+    out[:, np.searchsorted(new, old)] = lam_g[head:].reshape(slots, old.size)
+    return np.r_[lam_g[:head], out.ravel()]
 
 
 #: A first scan is this many times coarser than the level's certificate grid; it decides

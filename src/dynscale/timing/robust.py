@@ -18,6 +18,14 @@ a kind of the box (the velocity on none, the transmission torque on Fq and the p
 the deflection and θ̇ not on J or Fθ) has the same row at the vertices that differ only in
 that kind, and a row equal to an earlier vertex's at every table point is left out (found
 by comparing the rows themselves, bit for bit, not assumed).
+
+Which rows the NLP holds (a row exchange, as the points'). Of the vertex rows of one limit
+kind and joint, at a point only the worst binds, and which one it is hardly changes with the
+timing (a heavier payload or a softer spring is the worse on most of the path). Each level
+starts its NLP with the rows of :func:`near_rows` on a scan of its start law and adds every
+row an exchange scan finds violated (:func:`~dynscale.timing.driver._solve_level`); the
+scans, the dense check and the certificate still see every row, so nothing is left
+unchecked.
 """
 
 from __future__ import annotations
@@ -31,7 +39,7 @@ from ..uncertainty import Vertex
 from .polynomials import design_derivatives, path_derivatives
 from .rows import RowTable, row_table
 
-__all__ = ["robust_table"]
+__all__ = ["ROW_NEAR", "near_rows", "robust_table", "table_subset"]
 
 
 def robust_table(
@@ -85,3 +93,41 @@ def robust_table(
         first.monomials,
     )
     return table, v_idx
+
+
+#: A group's worst row is kept where the group's ratio reaches this (:func:`near_rows`).
+ROW_NEAR = 0.5
+
+
+def near_rows(
+    ratio: np.ndarray, kinds: tuple[str, ...], joints: np.ndarray, near: float = ROW_NEAR
+) -> np.ndarray:
+    """The rows an NLP needs by a scan's ratios ``ratio`` (S, R), sorted indices.
+
+    Of each group of rows of one kind and joint (the vertices' rows of one quantity), the
+    worst row at every point where it reaches ``near``: another row of the group is
+    implied there.
+    """
+    keep = np.zeros(ratio.shape[1], dtype=bool)
+    groups: dict[tuple[str, int], list[int]] = {}
+    for r, (kind, joint) in enumerate(zip(kinds, joints.tolist(), strict=True)):
+        groups.setdefault((kind, joint), []).append(r)
+    for cols in groups.values():
+        part = ratio[:, cols]
+        at = part.max(axis=1) >= near
+        keep[np.asarray(cols)[np.argmax(part[at], axis=1)]] = True
+    return np.flatnonzero(keep)
+
+
+def table_subset(table: RowTable, rows: np.ndarray) -> RowTable:
+    """The table of the rows ``rows`` (indices) alone."""
+    return RowTable(
+        table.s,
+        np.ascontiguousarray(table.coeffs[:, rows]),
+        np.ascontiguousarray(table.lower[:, rows]),
+        np.ascontiguousarray(table.upper[:, rows]),
+        table.scale[rows],
+        tuple(table.kinds[r] for r in rows),
+        table.joints[rows],
+        table.monomials,
+    )
