@@ -14,10 +14,12 @@ import itertools
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import dynscale as ds
-from dynscale.timing import direct_quantities, optimize_timing, torque_ratios
-from dynscale.timing.robust import robust_table
+from dynscale.timing import direct_quantities, driver, optimize_timing, torque_ratios
+from dynscale.timing.robust import near_rows, robust_table
 from dynscale.timing.rows import dense_check, row_table
 from dynscale.uncertainty import vertex_models
 
@@ -184,3 +186,46 @@ def test_a_bad_box_is_refused_naming_the_argument():
         optimize_timing(ROBOT, PATH, LIMITS, uncertainty={"stiffness": [0.8, 1.2]}, **OPTS)
     with pytest.raises(ds.InputError, match="stiffness: expected 1 or 2 ranges"):
         optimize_timing(ROBOT, PATH, LIMITS, uncertainty=ds.Uncertainty(stiffness=[[1, 1]] * 3))
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.1, 1.5))
+def test_the_nlp_keeps_each_groups_worst_row_where_it_nears_its_bound(seed, near):
+    rng = np.random.default_rng(seed)
+    kinds = ("torque",) * 6 + ("motor_velocity",) * 3
+    joints = np.array([0, 1, 0, 1, 0, 1, 0, 0, 0])
+    ratio = rng.uniform(0.0, 2.0, (30, len(kinds)))
+    keep = set(near_rows(ratio, kinds, joints, near).tolist())
+    want = set()  # by brute force: point by point, group by group
+    for p in range(ratio.shape[0]):
+        for group in {(k, j) for k, j in zip(kinds, joints, strict=True)}:
+            cols = [r for r in range(len(kinds)) if (kinds[r], joints[r]) == group]
+            best = max(cols, key=lambda r: ratio[p, r])
+            if ratio[p, best] >= near:
+                want.add(best)
+    assert keep == want
+
+
+def every_row(prob, law, points):
+    return np.arange(prob.table.lower.shape[1])
+
+
+def test_the_row_exchange_gives_the_timing_of_every_row(robust, monkeypatch):
+    monkeypatch.setattr(driver, "_start_rows", every_row)
+    full = optimize_timing(ROBOT, PATH, LIMITS, uncertainty=BOX, simulate=False, **OPTS)
+    assert full.certified and robust.certified
+    assert robust.T == pytest.approx(full.T, rel=1e-6)
+
+
+def test_a_row_left_out_that_the_law_violates_joins_the_nlp(robust, monkeypatch):
+    """The NLP starts with one row (joint 1's torque at the first vertex): the scans find
+    the others violated and add them, and the timing is that of the exchange's own start."""
+    monkeypatch.setattr(driver, "_start_rows", lambda prob, law, points: np.array([0]))
+    lines: list[str] = []
+    one = optimize_timing(
+        ROBOT, PATH, LIMITS, uncertainty=BOX, simulate=False, progress=lines.append, **OPTS
+    )
+    counts = [int(line.split()[0]) for line in lines if line.endswith("rows in the NLP")]
+    assert counts and counts[0] > 1 and counts == sorted(counts)
+    assert one.certified
+    assert one.T == pytest.approx(robust.T, rel=1e-6)
