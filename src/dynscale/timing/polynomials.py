@@ -356,6 +356,7 @@ def timing_polynomials(
     *,
     s: np.ndarray | None = None,
     jets: DynamicsJets | None = None,
+    design: np.ndarray | None = None,
 ) -> TimingPolynomials:
     """Coefficients in the timing monomials of every limited quantity at the path points.
 
@@ -371,6 +372,9 @@ def timing_polynomials(
         :func:`~dynscale.jets.dynamics_jets` of the robot's links at
         :func:`design_derivatives` of the path, computed already (the vertex models of a
         parameter box share them per payload mass); linear springs only.
+    design : ndarray, shape (5, S·12, n), optional
+        :func:`design_derivatives` of the path, computed already (the vertex models of a
+        box share them).
 
     Returns
     -------
@@ -395,7 +399,7 @@ def timing_polynomials(
         raise InputError(f"path: expected shape (5, S, {robot.dof}), got {p.shape}")
     samples = p.shape[1]
     s_arr = np.linspace(0.0, 1.0, samples) if s is None else finite_array("s", s, (samples,))
-    derivs = design_derivatives(p)
+    derivs = design_derivatives(p) if design is None else design
     if model == "elastic" and robot.compliance_degree > 1:
         return _spring_timing(robot, p, derivs, s_arr)
     values = direct_quantities(robot, derivs, model, jets=jets)

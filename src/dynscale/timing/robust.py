@@ -36,7 +36,7 @@ from ..jets import DynamicsJets, dynamics_jets
 from ..limits import Limit
 from ..trajectory import Trajectory
 from ..uncertainty import Vertex
-from .polynomials import design_derivatives, path_derivatives
+from .polynomials import design_derivatives, path_derivatives, timing_polynomials
 from .rows import RowTable, row_table
 
 __all__ = ["ROW_NEAR", "near_rows", "robust_table", "table_subset"]
@@ -57,13 +57,24 @@ def robust_table(
     narrowed by ``margin`` and scaled as there: the bounds and hence the scales are the
     same at every vertex), the link dynamics computed once per payload mass.
     """
-    derivs = design_derivatives(path_derivatives(path, np.linspace(0.0, 1.0, samples)))
+    s = np.linspace(0.0, 1.0, samples)
+    at_s = path_derivatives(path, s)
+    derivs = design_derivatives(at_s)
     jets: dict[float, DynamicsJets] = {}
     for v in vertices:  # the link dynamics once per payload mass (as dense_check)
         if v.mass not in jets:
             jets[v.mass] = dynamics_jets(v.jets_robot, derivs)
     tables = [
-        row_table(v.robot, path, lims, model, samples, margin, jets=jets[v.mass]) for v in vertices
+        row_table(
+            v.robot,
+            path,
+            lims,
+            model,
+            samples,
+            margin,
+            poly=timing_polynomials(v.robot, at_s, model, s=s, jets=jets[v.mass], design=derivs),
+        )
+        for v in vertices
     ]
     first = tables[0]
     keep: list[tuple[int, int]] = []  # (vertex, row)
