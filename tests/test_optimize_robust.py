@@ -206,26 +206,30 @@ def test_the_nlp_keeps_each_groups_worst_row_where_it_nears_its_bound(seed, near
     assert keep == want
 
 
-def every_row(prob, law, points):
-    return np.arange(prob.table.lower.shape[1])
+def every_row(ratio, kinds, joints, near=None):
+    return np.arange(ratio.shape[1])
 
 
 def test_the_row_exchange_gives_the_timing_of_every_row(robust, monkeypatch):
-    monkeypatch.setattr(driver, "_start_rows", every_row)
+    monkeypatch.setattr(driver, "near_rows", every_row)  # the NLP holds every row
     full = optimize_timing(ROBOT, PATH, LIMITS, uncertainty=BOX, simulate=False, **OPTS)
     assert full.certified and robust.certified
     assert robust.T == pytest.approx(full.T, rel=1e-6)
 
 
+def start_with_one_row(ratio, kinds, joints, near=None):
+    """The NLP's start (``near`` left at its default) is joint 1's torque at the first
+    vertex; the rows violated after a solve are those of near_rows."""
+    return np.array([0]) if near is None else near_rows(ratio, kinds, joints, near)
+
+
 def test_a_row_left_out_that_the_law_violates_joins_the_nlp(robust, monkeypatch):
-    """The NLP starts with one row (joint 1's torque at the first vertex): the scans find
-    the others violated and add them, and the timing is that of the exchange's own start."""
-    monkeypatch.setattr(driver, "_start_rows", lambda prob, law, points: np.array([0]))
+    monkeypatch.setattr(driver, "near_rows", start_with_one_row)
     lines: list[str] = []
     one = optimize_timing(
         ROBOT, PATH, LIMITS, uncertainty=BOX, simulate=False, progress=lines.append, **OPTS
     )
     counts = [int(line.split()[0]) for line in lines if line.endswith("rows in the NLP")]
-    assert counts and counts[0] > 1 and counts == sorted(counts)
+    assert counts[0] == 1 and counts[-1] > 1 and counts == sorted(counts)
     assert one.certified
     assert one.T == pytest.approx(robust.T, rel=1e-6)

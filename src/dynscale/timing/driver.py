@@ -33,7 +33,9 @@ Formulation (CasADi + IPOPT):
   only if it could beat the best).
 
 With a parameter box (``uncertainty=``, :class:`dynscale.Uncertainty`) the table holds the rows
-of every vertex model (:func:`~dynscale.timing.robust.robust_table`), and every check above
+of every vertex model (:func:`~dynscale.timing.robust.robust_table`), the NLP those of them
+that bind (a row exchange beside the points', :func:`~dynscale.timing.robust.near_rows`; the
+scans see every row), and every check above
 (the dense grid, the uniform slowing, the continuous certificate, the simulation) runs at
 every vertex model: the law meets every limit for every model in the box.
 

@@ -23,7 +23,7 @@ Which rows the NLP holds (a row exchange, as the points'). Of the vertex rows of
 kind and joint, at a point only the worst binds, and which one it is hardly changes with the
 timing (a heavier payload or a softer spring is the worse on most of the path). Each level
 starts its NLP with the rows of :func:`near_rows` on a scan of its start law and adds every
-row an exchange scan finds violated (:func:`~dynscale.timing.driver._solve_level`); the
+row an exchange scan finds violated (the driver's exchange rounds); the
 scans, the dense check and the certificate still see every row, so nothing is left
 unchecked.
 """
