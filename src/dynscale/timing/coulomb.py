@@ -16,7 +16,9 @@ core's :func:`~dynscale.coulomb.check_reversals` (the motor position would have 
 
 *Motor side.* In the rigid model θ̇ = q̇: the link's sign, exact. In the elastic model
 θ̇ = q̇ + τ̇_L / K depends on the timing; the rows hold for both u + Fc,θ and u − Fc,θ
-(valid whatever the sign: conservative, see docs/theory.md for what it costs in T).
+(valid whatever the sign: conservative) except where a sign of θ̇ is given
+(``motor_sign``: the driver's signed rows, taken from the last level's solution by
+:func:`motor_signs` and re-checked after the solve); docs/theory.md says what each costs in T.
 
 A row is linear in the friction values and they enter every row through u (or τ_L) with
 the same coefficient, so it holds for every value of the box [−Fc,q, Fc,q] × [−Fc,θ, Fc,θ]
