@@ -22,7 +22,7 @@ from .scaling import (
     robust_envelope,
     torque_bounds,
 )
-from .style import default_lam_range, joint_label, new_figure, panel_grid
+from .style import default_lam_range, fixed_figure, grid_shape, joint_label, panel_grid
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -45,16 +45,37 @@ __all__ = [
 QUANTITY_LABELS = {q.kind: (q.words, q.label) for q in QUANTITIES}
 
 
-def _grid(n: int) -> tuple[int, int]:
-    """(rows, columns) of the panels of ``n`` joints."""
-    cols = 1 if n == 1 else 2 if n <= 4 else 3 if n <= 9 else 4
-    return -(-n // cols), cols
+# The fixed layout of the panels (inches): the heading and the first row's titles above, the
+# tick labels and x label below, and between rows a title, and the tick labels and x label of
+# a panel with none below it.
+_TOP, _BOTTOM, _HGAP, _LEGEND = 0.62, 0.55, 0.78, 0.32
 
 
-def _panels_figure(n: int, extra_height: float = 0.9) -> tuple[Figure, list[Axes]]:
-    rows, cols = _grid(n)
-    fig = new_figure((max(7.0, 3.3 * cols), 2.0 * rows + extra_height))
-    return fig, panel_grid(fig, n)
+def _panels_figure(
+    n: int,
+    axes_height: float = 1.6,
+    *,
+    legend_rows: int = 0,
+    right: float = 0.2,
+    wgap: float = 0.6,
+    sharey: bool = False,
+) -> tuple[Figure, list[Axes]]:
+    """A figure of ``n`` panels (:func:`~dynscale.plots.style.panel_grid`) in a fixed
+    layout, with room for ``legend_rows`` rows of a legend below them."""
+    rows, cols = grid_shape(n)
+    bottom = _BOTTOM + _LEGEND * legend_rows
+    height = rows * axes_height + _TOP + bottom + (rows - 1) * _HGAP
+    fig = fixed_figure(
+        (max(7.0, 3.3 * cols), height),
+        rows,
+        2 * cols,
+        top=_TOP,
+        bottom=bottom,
+        right=right,
+        wgap=wgap,
+        hgap=_HGAP,
+    )
+    return fig, panel_grid(fig, n, sharey=sharey)
 
 
 def _quantity(result: ScalingResult, lam: float, kind: str) -> np.ndarray:
@@ -142,7 +163,8 @@ def torque_panels(
             default=None,
         )
         share = f", peak {100 * peak:.0f} % of limit" if peak is not None else ""
-        ax.set_title(f"{joint_label(j, joint_names)}{share}", fontsize="small")
+        # y given: matplotlib then skips placing the title above the other axes' texts
+        ax.set_title(f"{joint_label(j, joint_names)}{share}", fontsize="small", y=1.0)
         ax.tick_params(labelsize="small")
         ax.grid(True, alpha=0.3)
         ax.set_xlim(float(t[0]), float(t[-1]))
@@ -173,7 +195,7 @@ def compare_torque_panels(
     """
     first = nominal_of(next(iter(results.values())))
     dof = len(first.per_joint)
-    fig, axes = _panels_figure(dof, extra_height=1.3)
+    fig, axes = _panels_figure(dof, legend_rows=1)
     bounds = torque_bounds(first)
     for j in range(dof):
         ax = axes[j]
@@ -192,7 +214,7 @@ def compare_torque_panels(
             for b in (lower[:, j], upper[:, j]):
                 ax.plot(t, b, color="0.25", linestyle=(0, (1, 1.5)), linewidth=1.1)
         ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
-        ax.set_title(joint_label(j, joint_names), fontsize="small")
+        ax.set_title(joint_label(j, joint_names), fontsize="small", y=1.0)
         ax.tick_params(labelsize="small")
         ax.grid(True, alpha=0.3)
         ax.set_xlim(float(t[0]), float(t[-1]))
@@ -225,9 +247,12 @@ def interval_panels(
     from matplotlib.ticker import NullLocator
 
     dof = len(result.per_joint)
-    rows, cols = _grid(dof)
-    fig = new_figure((max(7.0, 3.3 * cols), 2.2 * rows + 1.1))
-    axes = panel_grid(fig, dof, sharey=True)
+    cols = grid_shape(dof)[1]
+    legend_rows = 1 if cols >= 3 else 2
+    # right of each panel: the value of the upper end of Λ(i)
+    fig, axes = _panels_figure(
+        dof, 1.75, legend_rows=legend_rows, right=0.6, wgap=0.95, sharey=True
+    )
     sets = [s for j in range(dof) for s in result.sample_sets(j)]
     nominal = result.nominal
     beside = [] if nominal is None else [*nominal.per_joint, nominal.feasible]
@@ -243,6 +268,7 @@ def interval_panels(
         ax.set_title(
             f"{joint_label(j, joint_names)}: Λ({j + 1}) = {result.per_joint[j]}",
             fontsize="small",
+            y=1.0,
         )
         ax.set_xlabel("")
         ax.set_ylabel("")
@@ -269,7 +295,7 @@ def interval_panels(
     fig.legend(
         handles=handles,
         loc="outside lower center",
-        ncol=3 if cols >= 3 else 2,
+        ncol=3 if legend_rows == 1 else 2,
         fontsize="small",
         frameon=False,
     )
@@ -288,8 +314,12 @@ def spring_panels(
     from .spring import plot_spring
 
     dof = len(result.per_joint)
-    rows, cols = _grid(dof)
-    fig = new_figure((max(7.0, 3.3 * cols), 2.6 * rows + 0.9))
+    rows, cols = grid_shape(dof)
+    top, bottom, gap = _TOP, _BOTTOM + _LEGEND, _HGAP
+    height = rows * 2.0 + top + bottom + (rows - 1) * gap
+    fig = fixed_figure(
+        (max(7.0, 3.3 * cols), height), rows, cols, top=top, bottom=bottom, hgap=gap, wgap=0.8
+    )
     grid = fig.subplots(rows, cols, squeeze=False).ravel()
     for ax in grid[dof:]:
         ax.remove()

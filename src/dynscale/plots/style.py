@@ -32,7 +32,9 @@ __all__ = [
     "clip",
     "default_lam_range",
     "finite_ends",
+    "fixed_figure",
     "fmt_lam",
+    "grid_shape",
     "joint_label",
     "joint_style",
     "legend_below",
@@ -80,6 +82,44 @@ def new_figure(figsize: tuple[float, float] = FIGSIZE) -> Figure:
     return Figure(figsize=figsize, dpi=DPI, layout="constrained")
 
 
+def fixed_figure(
+    figsize: tuple[float, float],
+    rows: int = 1,
+    cols: int = 1,
+    *,
+    left: float = 0.8,
+    right: float = 0.2,
+    top: float = 0.45,
+    bottom: float = 0.6,
+    wgap: float = 0.6,
+    hgap: float = 0.6,
+) -> Figure:
+    """A figure outside pyplot laid out once, from the shape of its grid of axes.
+
+    Margins and gaps are in inches, for the texts the figure will hold (titles, tick labels,
+    a legend below); ``rows`` and ``cols`` are those of the grid its axes are placed on
+    (:func:`panel_grid`: twice the panel columns). Constrained layout measures every text
+    of every axes, and the figure is drawn twice per save for it: most of the time of a
+    figure of many panels (13.7 s of 16.8 s CPU for the Panda job's figures).
+    """
+    from matplotlib.figure import Figure
+
+    w, h = figsize
+    width = (w - left - right - (cols - 1) * wgap) / cols
+    height = (h - top - bottom - (rows - 1) * hgap) / rows
+    fig = Figure(figsize=figsize, dpi=DPI)  # (its subplotpars= is reset by its own clear())
+    fig.subplots_adjust(
+        left / w, bottom / h, 1 - right / w, 1 - top / h, wgap / width, hgap / height
+    )
+    return fig
+
+
+def grid_shape(n: int) -> tuple[int, int]:
+    """(rows, columns) of the panels of ``n`` joints."""
+    cols = 1 if n == 1 else 2 if n <= 4 else 3 if n <= 9 else 4
+    return -(-n // cols), cols
+
+
 def panel_grid(fig: Figure, n: int, *, sharey: bool = False) -> list[Axes]:
     """``n`` axes in rows of equal width, with no empty panel: a short last row is centred.
 
@@ -87,8 +127,7 @@ def panel_grid(fig: Figure, n: int, *, sharey: bool = False) -> list[Axes]:
     """
     if n < 1:
         raise InputError(f"panels: expected at least 1, got {n}")
-    cols = 1 if n == 1 else 2 if n <= 4 else 3 if n <= 9 else 4
-    rows = -(-n // cols)
+    rows, cols = grid_shape(n)
     grid = fig.add_gridspec(rows, 2 * cols)
     axes: list[Axes] = []
     for k in range(n):
