@@ -27,7 +27,16 @@ from .panels import (
     torque_panels,
 )
 from .scaling import end_words, ends_at, plot_intervals, plot_sets, plot_torques
-from .style import FIGSIZE, joint_label, legend_below, new_figure, save_figure
+from .style import (
+    FIGSIZE,
+    fixed_figure,
+    joint_label,
+    legend_below,
+    new_figure,
+    save_figure,
+    set_margins,
+    text_inches,
+)
 from .timing import TIMING_COLORS, plot_timing_speed, plot_torque_ratios
 from .verify import plot_limits, plot_tracking
 
@@ -420,11 +429,12 @@ def job_figures(
             fig = interval_panels(res, p.heading, joint_names=names)
         elif p.key == "intervals_joint":
             assert res is not None and p.joint is not None
-            fig = new_figure()
+            fig = fixed_figure(FIGSIZE)
             ax = fig.add_subplot()
             plot_intervals(res, p.joint, ax=ax, joint_names=names)
-            legend_below(ax, 3)
-            ax.set_title(p.heading, fontsize="medium")
+            below = legend_below(ax, 3)
+            ax.set_title(p.heading, fontsize="medium", y=1.0)
+            set_margins(fig, left=0.85, right=0.7, top=0.35, bottom=0.55 + 0.28 * below)
         else:  # torques_compared
             fig = compare_torque_panels(
                 {m: results[m] for m in ("elastic", "rigid")}, 1.0, p.heading, joint_names=names
@@ -450,9 +460,19 @@ def _sets_figure(
     results = _with_nominal(results)
     rows = len(next(iter(results.values())).per_joint) + 1
     height = max(FIGSIZE[1], 1.2 + 0.3 * len(results) * rows)
-    fig = new_figure((FIGSIZE[0], height))
+    fig = fixed_figure((FIGSIZE[0], height))
     ax = fig.add_subplot()
     drawn = plot_sets(results, ax=ax, joint_names=names)
+    # left: the rows' labels, as wide as the joint names make them
+    labels = [t.get_text() for t in ax.get_yticklabels()]
+    lines = textwrap.wrap(title, width=72)
+    set_margins(
+        fig,
+        left=0.3 + text_inches(labels, 10.0),
+        right=0.25,
+        top=0.2 + 0.2 * len(lines),
+        bottom=0.6,
+    )
     if drawn.lam_range[0] < 1.0 < drawn.lam_range[1]:
         line = ax.axvline(1.0, color="0.3", linestyle="--", linewidth=1.0)
         ax.legend(
@@ -462,7 +482,7 @@ def _sets_figure(
             fontsize="small",
             framealpha=0.9,
         )
-    ax.set_title(textwrap.fill(title, width=80), fontsize="medium")
+    ax.set_title("\n".join(lines), fontsize="medium", y=1.0)
     return fig
 
 
@@ -471,11 +491,12 @@ def _torques_figure(
 ) -> Figure:
     if len(res.per_joint) > 3:
         return torque_panels(res, lam, heading, joint_names=names)
-    fig = new_figure()
+    fig = fixed_figure(FIGSIZE)
     ax = fig.add_subplot()
     plot_torques(res, lam, ax=ax, joint_names=names)
-    legend_below(ax, 4)
-    ax.set_title(heading, fontsize="medium")
+    below = legend_below(ax, 4)
+    ax.set_title(heading, fontsize="medium", y=1.0)
+    set_margins(fig, left=0.85, top=0.35, bottom=0.55 + 0.28 * below)
     return fig
 
 

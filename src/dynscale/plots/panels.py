@@ -84,8 +84,9 @@ def _quantity(result: ScalingResult, lam: float, kind: str) -> np.ndarray:
     return result.scaled_quantity(lam, by_kind(kind).name)
 
 
-def _label_panels(axes: list[Axes], lam: float, ylabel: str) -> None:
-    """x labels on the panels with nothing below them, y labels on the first of each row."""
+def _label_panels(axes: list[Axes], lam: float, ylabel: str, *, sharey: bool = False) -> None:
+    """x labels on the panels with nothing below them, y labels on the first of each row
+    (and, for a shared y axis, its tick labels only there)."""
     bottoms: dict[float, Axes] = {}
     boxes = [(ax, ax.get_subplotspec()) for ax in axes]
     for ax, box in boxes:
@@ -107,6 +108,8 @@ def _label_panels(axes: list[Axes], lam: float, ylabel: str) -> None:
         first = bottoms.setdefault(box.rowspan.start, ax)
         if first is ax:
             ax.set_ylabel(ylabel, fontsize="small")
+        elif sharey:
+            ax.yaxis.set_tick_params(labelleft=False)
 
 
 def torque_panels(
@@ -166,6 +169,10 @@ def torque_panels(
         # y given: matplotlib then skips placing the title above the other axes' texts
         ax.set_title(f"{joint_label(j, joint_names)}{share}", fontsize="small", y=1.0)
         ax.tick_params(labelsize="small")
+        # a power of ten above the axis for small values (deflections of 1e-3 rad): tick
+        # labels of a few digits fit the fixed gap between panels
+        ax.ticklabel_format(axis="y", scilimits=(-2, 4))
+        ax.yaxis.get_offset_text().set_fontsize("small")
         ax.grid(True, alpha=0.3)
         ax.set_xlim(float(t[0]), float(t[-1]))
     mark_ends(result, lam, kind, lambda j: axes[j], u, joint_names, panels=True, envelope=envelope)
@@ -250,9 +257,7 @@ def interval_panels(
     cols = grid_shape(dof)[1]
     legend_rows = 1 if cols >= 3 else 2
     # right of each panel: the value of the upper end of Λ(i)
-    fig, axes = _panels_figure(
-        dof, 1.75, legend_rows=legend_rows, right=0.6, wgap=0.95, sharey=True
-    )
+    fig, axes = _panels_figure(dof, 1.75, legend_rows=legend_rows, right=0.6, wgap=0.6, sharey=True)
     sets = [s for j in range(dof) for s in result.sample_sets(j)]
     nominal = result.nominal
     beside = [] if nominal is None else [*nominal.per_joint, nominal.feasible]
@@ -273,7 +278,7 @@ def interval_panels(
         ax.set_xlabel("")
         ax.set_ylabel("")
         ax.tick_params(labelsize="small")
-    _label_panels(axes, 1.0, "λ (> 1: faster)")
+    _label_panels(axes, 1.0, "λ (> 1: faster)", sharey=True)
     handles = [
         Line2D([], [], color="C0", linewidth=2.2, label="Λ(i, t): feasible λ at each sample"),
         Patch(color="C3", alpha=0.25, label="Λ(i) = ∩ₜ Λ(i, t)"),
