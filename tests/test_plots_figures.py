@@ -103,9 +103,12 @@ def test_job_figures_follow_their_plan_and_captions(models_ii, tmp_path):
         "c2_elastic_torques_lambda_min",
         "c2_elastic_deflection_lambda_max",
         "c2_torques_compared",
-        "c2_elastic_intervals_joint2",
+        "c2_elastic_intervals",
     ):
         assert want in stems
+    # the joint setting λ_max is named in the caption of Λ(i, t), not drawn again alone
+    assert not any("intervals_joint" in stem for stem in stems)
+    assert "Λ(2) of joint 2 (elbow) sets λ_max" in plots.captions(plan)["c2_elastic_intervals"]
     caption = plots.captions(plan)["c2_elastic_torques_lambda_max"]
     assert "torque upper bound of joint 2 (elbow)" in caption
     assert f"{res['elastic'].lambda_max:.4g}" in caption
@@ -164,8 +167,9 @@ def test_report_reads_captions_from_the_table(tmp_path, monkeypatch):
         "c2_elastic_torques_lambda_min": f"Motor torques of the elastic model at λ_min = "
         f"{res.lambda_min:.4g}, the slowest feasible scaling; the circle marks where λ_min "
         "is set: the torque upper bound of joint 1.",
-        "c2_elastic_intervals_joint2": "Λ(2, t) of joint 2, the joint that sets λ_max of the "
-        "elastic model.",
+        "c2_elastic_intervals": "Λ(i, t), the feasible λ of each joint at each sample, "
+        "elastic model (λ > 1 is faster); shaded: Λ(i), their intersection over t. Λ(2) of "
+        f"joint 2 sets λ_max = {res.lambda_max:.4g}.",
     }
     assert {stem: found[stem] for stem in expected} == expected
     # The table is where the report reads them: a caption changed there is changed in it.

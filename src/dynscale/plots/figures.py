@@ -132,12 +132,7 @@ FIGURES: dict[str, FigureKind] = {
             "intervals",
             "{name}_{model}_intervals",
             "Λ(i, t), the feasible λ of each joint at each sample, {model} model (λ > 1 is "
-            "faster); shaded: Λ(i), their intersection over t.",
-        ),
-        FigureKind(
-            "intervals_joint",
-            "{name}_{model}_intervals_joint{number}",
-            "Λ({number}, t) of {joint_text}, the joint that sets λ_max of the {model} model.",
+            "faster); shaded: Λ(i), their intersection over t.{setter}",
         ),
         FigureKind(
             "paper_torques",
@@ -320,27 +315,22 @@ def job_figure_plan(
                         **f,
                     )
                 )
+        # The joint setting λ_max is named, not drawn again alone: its panel is in this one.
+        top = ends_at(res, res.lambda_max) if res.success else []
+        setter = (
+            f" Λ({top[0].joint + 1}) of {joint_label(top[0].joint, names)} sets λ_max = "
+            f"{res.lambda_max:.4g}."
+            if top
+            else ""
+        )
         plan.append(
             _planned(
                 "intervals",
                 heading=f"{name}, {model} model: feasible λ of each joint at each sample",
+                setter=setter,
                 **f,
             )
         )
-        top = ends_at(res, res.lambda_max) if res.success else []
-        if top:
-            j = top[0].joint
-            plan.append(
-                _planned(
-                    "intervals_joint",
-                    joint=j,
-                    number=j + 1,
-                    heading=f"{name}, {model} model: Λ({j + 1}, t) of "
-                    f"{joint_label(j, names)}, the joint setting λ_max = {res.lambda_max:.4g}",
-                    joint_text=joint_label(j, names),
-                    **f,
-                )
-            )
     if {"elastic", "rigid"} <= set(results):
         plan.append(
             _planned(
@@ -390,8 +380,8 @@ def job_figures(
           elastic model, the spring deflection θ − q (``deflection``), one panel per joint,
           ``<name>_<m>_spring_lambda_max.png`` for nonlinear springs (their characteristic
           with the motion's operating points at λ_max, the linear spring beside it),
-          ``<name>_<m>_intervals.png`` (Λ(i, t) of every joint) and
-          ``<name>_<m>_intervals_joint<i>.png`` for the joint setting λ_max;
+          ``<name>_<m>_intervals.png`` (Λ(i, t) of every joint; its caption names the
+          joint setting λ_max);
         * with both models, ``<name>_torques_compared.png``: their torques in one figure.
 
         Torques of robots with more than three joints are drawn one panel per joint.
@@ -427,14 +417,6 @@ def job_figures(
         elif p.key == "intervals":
             assert res is not None
             fig = interval_panels(res, p.heading, joint_names=names)
-        elif p.key == "intervals_joint":
-            assert res is not None and p.joint is not None
-            fig = fixed_figure(FIGSIZE)
-            ax = fig.add_subplot()
-            plot_intervals(res, p.joint, ax=ax, joint_names=names)
-            below = legend_below(ax, 3)
-            ax.set_title(p.heading, fontsize="medium", y=1.0)
-            set_margins(fig, left=0.85, right=0.7, top=0.35, bottom=0.55 + 0.28 * below)
         else:  # torques_compared
             fig = compare_torque_panels(
                 {m: results[m] for m in ("elastic", "rigid")}, 1.0, p.heading, joint_names=names
