@@ -304,7 +304,8 @@ def panda_rows(repeats: int = 3) -> list:
             f"≤ {PLOTS_RATIO:g}× without",
             t_fig <= PLOTS_RATIO * t_plain,
             f"fresh processes, warm, median of {repeats}; CPU {c_fig:.2f} s against "
-            f"{c_plain:.2f} s ({c_fig / c_plain:.1f}×): 13 figures (146 axes) and the report",
+            f"{c_plain:.2f} s ({c_fig / c_plain:.1f}×): 11 figures (71 axes, fixed layout) "
+            "and the report",
         ),
         Row(
             f"cli: scale examples/panda.toml --samples {MEMORY_SAMPLES:,}, memory",
