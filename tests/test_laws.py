@@ -19,8 +19,10 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq, minimize_scalar
 
 import dynscale as ds
+from dynscale import _numba, _problem, feasible, jets, polynomials
 from dynscale.feasible import intersect_rows, solve_rows
 from dynscale.limits import limit_ratio
+from dynscale.quantities import NAMES
 
 # The fast variants run a fixed sequence of examples (CI cannot flake); the slow ones explore.
 FAST = settings(
@@ -509,3 +511,41 @@ def test_certified_ends_of_one_link_hold_on_the_continuous_motion(body, elastic,
         if lam > 0:
             peak = _one_link_peak(traj, float(lam), body, elastic, limit)
             assert peak <= 1.0 + 1e-6, (lam, peak)
+
+
+# -- chunking: the pieces a long run is computed in do not show in the result -------------
+
+
+def _arrays(res: ds.ScalingResult) -> dict[str, np.ndarray]:
+    """Every array of a result that the chunked stages write: polynomials, rows, row sets."""
+    rows, poly = res.rows, res.polynomials
+    out = {f"poly.{name}": getattr(poly, name) for name in NAMES}
+    out |= {f"rows.{f}": getattr(rows, f) for f in ("coeffs", "lower", "upper", "sample", "joint")}
+    out |= {f"sets.{f}": getattr(rows.sets, f) for f in ("lo", "hi", "valid", "lo_side", "hi_side")}
+    return out
+
+
+@FAST
+@given(problem(), st.integers(2, 200), st.data())
+def test_results_do_not_depend_on_the_chunks_or_threads(prob, samples, data):
+    """Every chunked stage forced to tiny chunks (derivative pieces, polynomial blocks, jet
+    and row tasks) and its tasks run on 2 threads: the same arrays, sets and ends, to the
+    bit, as the defaults (one chunk, or a few, in the calling thread)."""
+    robot, traj, limits = prob
+    lims = [ds.MotorTorque(limits), ds.MotorVelocity(data.draw(log_uniform(0.5, 50.0)))]
+    whole = ds.scale(robot, traj, lims, samples=samples)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(_problem, "PIECE_SAMPLES", data.draw(st.integers(1, 40), "piece"))
+        mp.setattr(polynomials, "BLOCK_SAMPLES", data.draw(st.integers(1, 9), "block"))
+        mp.setattr(jets, "CHUNK_SAMPLES", jets.LANES * data.draw(st.integers(1, 3), "lanes"))
+        mp.setattr(feasible, "CHUNK_ROWS", data.draw(st.integers(7, 60), "rows"))
+        mp.setattr(_numba, "thread_count", lambda: 2)
+        chunked = ds.scale(robot, traj, lims, samples=samples)
+    for name, value in _arrays(whole).items():
+        other = _arrays(chunked)[name]
+        assert value.shape == other.shape and value.dtype == other.dtype, name
+        assert np.ascontiguousarray(value).tobytes() == np.ascontiguousarray(other).tobytes(), name
+    assert str(chunked) == str(whole)
+    assert chunked.feasible.lo.tobytes() == whole.feasible.lo.tobytes()
+    assert chunked.feasible.hi.tobytes() == whole.feasible.hi.tobytes()
+    assert chunked.ends == whole.ends

@@ -138,7 +138,8 @@ def check_finite(poly: LambdaPolynomials, duration: float, rows: slice = slice(N
             )
 
 
-_PIECE = 8192  # samples whose derivatives and jets are computed at once
+#: Samples whose derivatives and jets are computed at once (sampled_polynomials).
+PIECE_SAMPLES = 8192
 
 
 def sampled_polynomials(
@@ -146,7 +147,7 @@ def sampled_polynomials(
 ) -> LambdaPolynomials:
     """The λ-polynomials at the times, computed piece by piece.
 
-    Derivatives and jets are per-sample quantities: computed for ``_PIECE`` samples at a
+    Derivatives and jets are per-sample quantities: computed for ``PIECE_SAMPLES`` samples at a
     time they are the same, and only the coefficients are ever held whole (at 100,000
     Panda samples this saves the 28 MB of derivatives and 34 MB of jets). Each piece's
     coefficients are checked to be finite (:func:`check_finite`) unless their inputs bound
@@ -154,12 +155,12 @@ def sampled_polynomials(
     """
     poly = empty_polynomials(times.size, robot.dof, model, robot.compliance_degree)
     factor = _factor_bound(robot)
-    for start in range(0, times.size, _PIECE):
-        derivs = sample_derivatives(trajectory, times[start : start + _PIECE])
+    for start in range(0, times.size, PIECE_SAMPLES):
+        derivs = sample_derivatives(trajectory, times[start : start + PIECE_SAMPLES])
         jets = dynamics_jets(robot, derivs)
         fill_polynomials(poly, start, robot, derivs, jets)
         if not _surely_finite(factor, derivs, jets):
-            check_finite(poly, trajectory.duration, slice(start, start + _PIECE))
+            check_finite(poly, trajectory.duration, slice(start, start + PIECE_SAMPLES))
     add_link_coulomb(poly, robot)  # needs every sample: rest is judged against them all
     return poly
 

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ._memory import RECYCLED_BYTES, mapped_zeros
 from .feasible import RowSets, solve_compact
 from .limits import LimitRows, limit_ratio
 from .polynomials import polyval, zero_planes
@@ -103,8 +104,9 @@ def _stacked(blocks: list[LimitRows]) -> _Stacked:
     # the coefficients are stored plane by plane, as the row kernel reads them (no copy
     # there), and a block's planes that are zero are never written (nor backed by memory).
     c = blocks[0].coeffs.reshape(n_rows, width) if single else zero_planes(width, (n_rows,))
-    lo, hi = np.empty(n_rows), np.empty(n_rows)
-    sample, joint = np.empty(n_rows, dtype=np.int32), np.empty(n_rows, dtype=np.int32)
+    # Past what the C library recycles, small-page maps (see dynscale._memory).
+    lo, hi = (mapped_zeros((n_rows,), float, RECYCLED_BYTES) for _ in range(2))
+    sample, joint = (mapped_zeros((n_rows,), np.int32, RECYCLED_BYTES) for _ in range(2))
     # one kind (the common case): every row's index is 0, a read-only view of one value
     one = len(kinds) == 1
     kind = np.broadcast_to(np.int32(0), (n_rows,)) if one else np.empty(n_rows, dtype=np.int32)

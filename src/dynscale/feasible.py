@@ -41,6 +41,7 @@ import numpy as np
 from dynscale.intervals import IntervalSet
 
 from ._checks import as_float_array
+from ._memory import RECYCLED_BYTES, mapped_zeros
 from ._numba import njit, run_chunks
 from ._roots import MAX_DEGREE, row_sets, row_sets_high
 from .errors import InputError, InputTypeError
@@ -53,7 +54,8 @@ UPPER: int = 1
 NO_BOUND: int = -1
 
 _COMPACT = 2  # columns that solve_compact solves every row into
-_CHUNK_ROWS = 1 << 16  # rows of one task on a thread of its own (see _numba.run_chunks)
+#: Rows of one task on a thread of its own (see _numba.run_chunks).
+CHUNK_ROWS = 1 << 16
 
 
 @dataclass(frozen=True, eq=False)
@@ -360,14 +362,18 @@ def _solve(
     that way (the λ-polynomials) are not copied.
     """
     n, k = c.shape
+    # Every entry is written by the kernel. Past what the C library recycles, small-page
+    # maps (see dynscale._memory), not numpy's huge pages: at 10⁶ Panda samples 224 MB
+    # taken fresh on every call.
+    big = RECYCLED_BYTES
     out = RowSets(
-        np.empty((n, width)),
-        np.empty((n, width)),
-        np.empty((n, width), dtype=bool),
-        np.empty((n, width), dtype=np.int8),
-        np.empty((n, width), dtype=np.int8),
+        mapped_zeros((n, width), least=big),
+        mapped_zeros((n, width), least=big),
+        mapped_zeros((n, width), bool, big),
+        mapped_zeros((n, width), np.int8, big),
+        mapped_zeros((n, width), np.int8, big),
     )
-    count = np.empty(n, dtype=np.int8)  # at most 3 * 12 - 1 intervals
+    count = mapped_zeros((n,), np.int8, big)  # at most 3 * 12 - 1 intervals
     planes = np.ascontiguousarray(c.T, dtype=float)
     lower, upper = np.ascontiguousarray(lower), np.ascontiguousarray(upper)
     unit_pow = float(lam_unit) ** np.arange(k)
@@ -375,7 +381,7 @@ def _solve(
     # higher degrees (nonlinear compliance) by the cascade of any depth.
     args = (planes, lower, upper, float(rtol), unit_pow, *_arrays(out), count)
     if k <= 5:  # rows solved alone: chunks of them on threads (the same sets)
-        run_chunks(row_sets, args, n, _CHUNK_ROWS)
+        run_chunks(row_sets, args, n, CHUNK_ROWS)
     else:
         row_sets_high(*args)
     return out, count

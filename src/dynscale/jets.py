@@ -1,7 +1,7 @@
 """Dynamics jets: inverse dynamics and its time derivatives along a trajectory.
 
 A Taylor-mode recursive Newton-Euler over a :class:`~dynscale.model.KinematicTree`, compiled
-with numba: one kernel loops over blocks of :data:`_LANES` samples and, for each, runs the
+with numba: one kernel loops over blocks of :data:`LANES` samples and, for each, runs the
 textbook forward and backward passes on jets. Spatial vectors have rows [linear, angular],
 in joint frames (Pinocchio's convention: a joint frame is placed in its parent's by
 ``jointPlacement * exp(S q)``).
@@ -104,7 +104,8 @@ def _make_plan(tree: KinematicTree) -> _Plan:
 # lanes are samples, processed together: the innermost loops run over contiguous data, which
 # the compiler vectorizes.
 
-_LANES = 32  # samples per block (a compile-time constant of the kernel)
+#: Samples per block (a compile-time constant of the kernel).
+LANES = 32
 
 
 @njit(inline="always")
@@ -113,19 +114,19 @@ def _cis(q, re, im):
 
     From ``u' = -i q' u``: ``(k+1) u[k+1] = -i sum_j (j+1) q[j+1] u[k-j]``.
     """
-    for ln in range(_LANES):
+    for ln in range(LANES):
         re[0, ln] = np.cos(q[0, ln])
         im[0, ln] = -np.sin(q[0, ln])
     for k in range(q.shape[0] - 1):
-        for ln in range(_LANES):
+        for ln in range(LANES):
             re[k + 1, ln] = 0.0
             im[k + 1, ln] = 0.0
         for j in range(k + 1):
-            for ln in range(_LANES):
+            for ln in range(LANES):
                 w = (j + 1) * q[j + 1, ln]
                 re[k + 1, ln] += w * im[k - j, ln]
                 im[k + 1, ln] += w * re[k - j, ln]
-        for ln in range(_LANES):
+        for ln in range(LANES):
             re[k + 1, ln] /= k + 1
             im[k + 1, ln] /= -(k + 1)
 
@@ -135,18 +136,18 @@ def _rotate(x, col, re, im, sign, tmp):
     """Multiply ``x[:, col] + i x[:, col+1]`` by the complex jet ``re + i sign im``, in place."""
     order = x.shape[0]
     for k in range(order):
-        for ln in range(_LANES):
+        for ln in range(LANES):
             tmp[k, 0, ln] = 0.0
             tmp[k, 1, ln] = 0.0
         for j in range(k + 1):
-            for ln in range(_LANES):
+            for ln in range(LANES):
                 xr = x[k - j, col, ln]
                 xi = x[k - j, col + 1, ln]
                 u = sign * im[j, ln]
                 tmp[k, 0, ln] += re[j, ln] * xr - u * xi
                 tmp[k, 1, ln] += re[j, ln] * xi + u * xr
     for k in range(order):
-        for ln in range(_LANES):
+        for ln in range(LANES):
             x[k, col, ln] = tmp[k, 0, ln]
             x[k, col + 1, ln] = tmp[k, 1, ln]
 
@@ -156,7 +157,7 @@ def _cross_add(a, ca, b, cb, out, co):
     """``out[:, co:co+3] += a[:, ca:ca+3] × b[:, cb:cb+3]``, a jet product."""
     for k in range(a.shape[0]):
         for j in range(k + 1):
-            for ln in range(_LANES):
+            for ln in range(LANES):
                 a0, a1, a2 = a[j, ca, ln], a[j, ca + 1, ln], a[j, ca + 2, ln]
                 b0, b1, b2 = b[k - j, cb, ln], b[k - j, cb + 1, ln], b[k - j, cb + 2, ln]
                 out[k, co, ln] += a1 * b2 - a2 * b1
@@ -169,7 +170,7 @@ def _ez_cross_add(s, x, col, out, co, sign):
     """``out[:, co:co+2] += sign * (x[:, col:col+3] × e_z s)`` for the scalar jet s."""
     for k in range(s.shape[0]):
         for j in range(k + 1):
-            for ln in range(_LANES):
+            for ln in range(LANES):
                 w = sign * s[k - j, ln]
                 out[k, co, ln] += x[j, col + 1, ln] * w
                 out[k, co + 1, ln] -= x[j, col, ln] * w
@@ -178,7 +179,8 @@ def _ez_cross_add(s, x, col, out, co, sign):
 # -- the kernel ------------------------------------------------------------------------------
 
 
-_CHUNK = 64 * _LANES  # samples of one task on a thread of its own (see _numba.run_chunks)
+#: Samples of one task on a thread of its own (see _numba.run_chunks), a multiple of LANES.
+CHUNK_SAMPLES = 64 * LANES
 
 
 @njit(nogil=True)
@@ -187,7 +189,7 @@ def _rnea_kernel(
     first, last,
 ):  # fmt: skip
     """Torque jets ``out`` (passes, K+1, S, n) of the dynamic pass and of a gravity pass, at
-    the samples ``first:last`` (``first`` a multiple of :data:`_LANES`; each block of
+    the samples ``first:last`` (``first`` a multiple of :data:`LANES`; each block of
     samples is computed alone, so chunks may run on threads of their own, the GIL released).
 
     q, dq, ddq are (K+1, S, n) raw derivatives; base the linear base acceleration of the
@@ -195,7 +197,7 @@ def _rnea_kernel(
     the pass at rest, (3,), used when out has two passes.
     """
     passes, order, _, n = out.shape
-    lanes = _LANES
+    lanes = LANES
     fac = np.empty(order)
     fac[0] = 1.0
     for k in range(1, order):
@@ -408,7 +410,7 @@ def _run(
     tree_arrays = (plan.parent, plan.prismatic, plan.rot_t, plan.translation)
     link_arrays = (plan.mass, plan.com, plan.inertia)
     args = (*tree_arrays, *link_arrays, q, dq, ddq, b, g, out)
-    run_chunks(_rnea_kernel, args, samples, _CHUNK)
+    run_chunks(_rnea_kernel, args, samples, CHUNK_SAMPLES)
     return out
 
 

@@ -96,6 +96,21 @@ def bound_values(
     return arr
 
 
+def negated(bound: np.ndarray) -> np.ndarray:
+    """−bound for a bound of :func:`bound_values`, a broadcast view kept as one (a bound
+    constant in s is not spread over the samples: at 10⁶ Panda samples that is 56 MB).
+
+    Examples
+    --------
+    >>> lower = negated(np.broadcast_to([90.0, 30.0], (1000, 2)))
+    >>> lower[999].tolist(), lower.strides[0]
+    ([-90.0, -30.0], 0)
+    """
+    if bound.ndim == 2 and bound.strides[0] == 0:
+        return np.broadcast_to(-bound[:1], bound.shape)
+    return -bound
+
+
 def _frozen(name: str, bound: Bound | None) -> Bound | None:
     """Array-like bounds as read-only float arrays; callables and None unchanged."""
     if bound is None or callable(bound):
@@ -225,7 +240,7 @@ class _Symmetric(Limit):
     def rows(self, poly: LambdaPolynomials, s: np.ndarray) -> list[LimitRows]:
         coeffs = getattr(poly, self.quantity)
         upper = bound_values(f"{self.kind}.maximum", self.maximum, s, coeffs.shape[1])
-        return [LimitRows(self.kind, coeffs, -upper, upper)]
+        return [LimitRows(self.kind, coeffs, negated(upper), upper)]
 
 
 @dataclass(frozen=True, eq=False)
@@ -253,7 +268,7 @@ class MotorTorque(Limit):
         dof = poly.torque.shape[1]
         if self.lower is None:
             upper = bound_values("torque.upper", self.upper, s, dof)
-            return [LimitRows(self.kind, poly.torque, -upper, upper)]
+            return [LimitRows(self.kind, poly.torque, negated(upper), upper)]
         upper = bound_values("torque.upper", self.upper, s, dof, sign="any")
         lower = bound_values("torque.lower", self.lower, s, dof, sign="any")
         if np.any(lower >= upper):

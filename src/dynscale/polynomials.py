@@ -32,14 +32,13 @@ All coefficient arrays are (samples, dof, degree + 1) in ascending powers of λ.
 
 from __future__ import annotations
 
-import math
-import mmap
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
+from ._memory import mapped_zeros
 from .jets import DynamicsJets
 from .model import ElasticRobot
 from .quantities import NAMES, QUANTITIES
@@ -91,7 +90,8 @@ class LambdaPolynomials:
     link_jerk: np.ndarray
 
 
-_BLOCK = 4096  # samples computed at once: the temporaries of a block stay in cache
+#: Samples computed at once by fill_polynomials: the temporaries of a block stay in cache.
+BLOCK_SAMPLES = 4096
 
 
 def lambda_polynomials(
@@ -201,9 +201,9 @@ def fill_polynomials(
     """
     reach = _reach(robot) if clean else np.zeros(0)
     fields = {name: getattr(out, name) for name in NAMES}
-    for first in range(0, derivs.shape[1], _BLOCK):
-        rows = slice(first, first + _BLOCK)
-        dest = slice(start + first, start + min(first + _BLOCK, derivs.shape[1]))
+    for first in range(0, derivs.shape[1], BLOCK_SAMPLES):
+        rows = slice(first, first + BLOCK_SAMPLES)
+        dest = slice(start + first, start + min(first + BLOCK_SAMPLES, derivs.shape[1]))
         block = {name: v[dest] for name, v in fields.items()}
         d = derivs[:, rows]
         tau, grav = jets.inertial[:, rows], jets.gravity[:, rows]
@@ -287,18 +287,11 @@ def _zero_below(x: np.ndarray, tol: np.ndarray) -> np.ndarray:
 def zero_planes(k: int, shape: tuple[int, ...]) -> np.ndarray:
     """Zeros of shape (*shape, k) stored plane by plane (coefficient axis first).
 
-    Large ones are an anonymous memory map, whose pages the operating system backs only
-    when written: ``np.zeros`` may instead hand out (and clear) memory the process used
-    before, so the planes that stay zero would take memory after all.
+    Large ones are an anonymous memory map (:func:`dynscale._memory.mapped_zeros`), whose
+    pages the operating system backs only when written: the planes that stay zero take no
+    memory.
     """
-    size = k * math.prod(shape)
-    if size * 8 < _MAPPED_BYTES or not hasattr(mmap, "MAP_PRIVATE"):  # (not on Windows)
-        return np.moveaxis(np.zeros((k, *shape)), 0, -1)
-    buffer = np.frombuffer(mmap.mmap(-1, size * 8, flags=mmap.MAP_PRIVATE), dtype=float)
-    return np.moveaxis(buffer.reshape(k, *shape), 0, -1)
-
-
-_MAPPED_BYTES = 1 << 20  # planes of at least this many bytes are memory-mapped
+    return np.moveaxis(mapped_zeros((k, *shape)), 0, -1)
 
 
 def _fill_block(
