@@ -31,6 +31,7 @@ LAYERS: tuple[tuple[str, frozenset[str]], ...] = tuple(
                 "_choices",
                 "_files",
                 "_lazy",
+                "_memory",
                 "_numba",
                 "_progress",
                 "quantities",
