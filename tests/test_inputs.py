@@ -390,7 +390,7 @@ def test_wrong_types_and_joint_counts(case) -> None:
         (
             {"lam": 1.0, "method": "RK45"},
             ValueError,
-            "method: expected one of 'DOP853', 'Radau', got 'RK45'",
+            "method: expected one of 'auto', 'LSODA', 'DOP853', 'Radau', got 'RK45'",
         ),
         ({"lam": 1.0, "rtol": 0.0}, ValueError, "rtol: expected a positive number, got 0.0"),
         ({"lam": 1.0, "atol": -1.0}, ValueError, "atol: expected a positive number, got -1.0"),

@@ -238,12 +238,21 @@ def test_open_loop_long_motion_tracks_until_the_instability(case_ii) -> None:
     assert np.max(np.abs(sim.theta[first_half] - theta[first_half])) <= LINK_TOL
 
 
+#: What the failing integrators below say (ODEPACK's message for mxstep exceeded, and
+#: solve_ivp's for a step below the spacing of floats).
+LSODA_FAILURE = "Excess work done on this call (perhaps wrong Dfun type)."
+IVP_FAILURE = "Required step size is less than spacing between numbers."
+
+
 def _failing_solve_ivp(monkeypatch, stop: float):
-    """solve_ivp that integrates to ``stop`` × the end, then reports a failure, as a real
-    integrator that cannot keep its tolerance does (status -1, the grid points reached)."""
+    """Integrators that integrate to ``stop`` × the end, then report a failure, as a real
+    integrator that cannot keep its tolerance does: solve_ivp (DOP853, Radau) with status -1
+    and the grid points reached; odeint (LSODA) with the layout of ODEPACK's output after a
+    failure (measured on scipy 1.17): the rows and the ``tcur`` and ``nfe`` entries past the
+    failure are garbage, and ``tcur`` at the failure is the time reached."""
     from dynscale import simulation as module
 
-    real = module.solve_ivp
+    real, real_odeint = module.solve_ivp, module.odeint
 
     def give_up(fun, t_span, y0, *, t_eval, **kwargs):
         end = stop * t_span[1]
@@ -253,20 +262,35 @@ def _failing_solve_ivp(monkeypatch, stop: float):
         else:
             sol = real(fun, (t_span[0], end), y0, t_eval=t_eval[t_eval <= end], **kwargs)
         sol.success, sol.status = False, -1
-        sol.message = "Required step size is less than spacing between numbers."
+        sol.message = IVP_FAILURE
         return sol
 
+    def give_up_lsoda(fun, y0, t, **kwargs):
+        end = stop * t[-1]
+        reached = int(np.sum(t <= end))  # ≥ 1: t[0] = 0 is the initial state
+        y = np.full((t.size, y0.size), 1e300)
+        tcur, nfe = np.full(t.size - 1, 1e300), np.full(t.size - 1, -7, dtype=np.int32)
+        y[0] = y0
+        if reached > 1:
+            part, info = real_odeint(fun, y0, t[:reached], **{**kwargs, "tcrit": [end]})
+            y[:reached], tcur[: reached - 1] = part, info["tcur"]
+            nfe[: reached - 1] = info["nfe"]
+        tcur[reached - 1], nfe[reached - 1] = end, nfe[max(reached - 2, 0)] + 1
+        return y, {"tcur": tcur, "nfe": nfe, "message": LSODA_FAILURE}
+
     monkeypatch.setattr(module, "solve_ivp", give_up)
+    monkeypatch.setattr(module, "odeint", give_up_lsoda)
 
 
+@pytest.mark.parametrize("method", ["LSODA", "DOP853"])
 @pytest.mark.parametrize("model", ["elastic", "rigid"])
-def test_failed_integration_returns_the_part_reached(case_i, monkeypatch, model) -> None:
+def test_failed_integration_returns_the_part_reached(case_i, monkeypatch, model, method) -> None:
     case, result = case_i
     lam = result.lambda_max
-    full = simulate(case.robot, case.trajectory, lam, model=model, samples=201)
+    full = simulate(case.robot, case.trajectory, lam, model=model, samples=201, method=method)
     _failing_solve_ivp(monkeypatch, 0.4)
-    sim = simulate(case.robot, case.trajectory, lam, model=model, samples=201)
-    assert not sim.success and sim.message.startswith("Required step size")
+    sim = simulate(case.robot, case.trajectory, lam, model=model, samples=201, method=method)
+    assert not sim.success and sim.message in (LSODA_FAILURE, IVP_FAILURE)
     reached = int(np.sum(sim.times <= 0.4 * sim.times[-1]))  # grid points up to 0.4 T/λ
     assert reached == 81
     for x in (sim.q, sim.theta, sim.dq, sim.dtheta, sim.link_error):
@@ -283,12 +307,15 @@ def test_failed_integration_returns_the_part_reached(case_i, monkeypatch, model)
     assert f"stopped at τ = {sim.reached_time:.6g} s" in str(sim)
 
 
-def test_failed_first_step_returns_no_state(case_i, monkeypatch) -> None:
+@pytest.mark.parametrize(("method", "rows"), [("DOP853", 0), ("LSODA", 1)])
+def test_failed_first_step_returns_no_state(case_i, monkeypatch, method, rows) -> None:
+    # solve_ivp gives no sample when it fails in its first step; odeint's first row is the
+    # initial state, the only one reached.
     case, result = case_i
     _failing_solve_ivp(monkeypatch, 0.0)
-    sim = simulate(case.robot, case.trajectory, result.lambda_max, samples=101)
-    assert not sim.success and sim.reached_time == 0.0
-    assert sim.q.shape == sim.dtheta.shape == sim.link_error.shape == (0, 2)
+    sim = simulate(case.robot, case.trajectory, result.lambda_max, samples=101, method=method)
+    assert not sim.success and sim.reached_time == 0.0 and sim.method == method
+    assert sim.q.shape == sim.dtheta.shape == sim.link_error.shape == (rows, 2)
     assert sim.tracking_error == np.inf
 
 
@@ -304,7 +331,8 @@ def test_verify_of_a_failed_integration_does_not_track(case_i, monkeypatch) -> N
         case.robot, case.trajectory, case.limits, result.lambda_max, samples=101
     )
     assert not check.tracks and not check.ok and check.within_limits
-    assert "simulation failed: Required step size" in str(check)
+    assert f"simulation failed: {check.simulation.message}" in str(check)
+    assert check.simulation.message in (LSODA_FAILURE, IVP_FAILURE)
     drawn = plot_tracking(check)
     assert all(line.get_xdata().size == check.simulation.q.shape[0] == 51 for line in drawn.errors)
 

@@ -481,7 +481,7 @@ def test_old_ode_tolerance_keyword_still_works(case_i) -> None:
 
 def test_cli_verify_ode_tolerance_reaches_the_integrator(capsys) -> None:
     nfev = []
-    for extra in ([], ["--ode-tolerance", "1e-6"]):
+    for extra in ([], ["--ode-tolerance", "1e-9"]):  # at 1e-6 LSODA's links are 2e-6 off
         argv = ["verify", "--case", "I", "--lam", "2", "--samples", "201", "--json", *extra]
         assert main(argv) == 0
         nfev.append(json.loads(capsys.readouterr().out)["simulation"]["nfev"])

@@ -56,29 +56,31 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
 import pinocchio as pin
-from scipy.integrate import solve_ivp
+from scipy.integrate import ODEintWarning, odeint, solve_ivp
 from scipy.interpolate import make_interp_spline
 
 from ._checks import choice, positive_scalar, renamed_keyword
 from ._problem import check_inputs as _check_inputs
 from ._problem import sample_derivatives, sampled_polynomials
 from ._progress import Reporter, Throttle, reporter
-from .compliance import spring_torque
 from .coulomb import breakaway_signs, check_reversals, has_coulomb
 from .damping import damped_values, has_damping
 from .errors import InputError, InputTypeError
 from .model import ElasticRobot
+from .plant import GridPolynomials, PlantDynamics, plant_model
 from .polynomials import MODELS, LambdaPolynomials, Model, at_rest, link_coulomb_term, polyval
 from .trajectory import Trajectory
 
 __all__ = [
     "COULOMB_WIDTH",
     "FEEDBACKS",
+    "LSODA_GROWTH",
     "MAX_STEPS",
     "METHODS",
     "Simulation",
@@ -89,8 +91,14 @@ __all__ = [
 #: Width w of the smoothed Coulomb friction of the simulated plant, Fc tanh(v / w), rad/s.
 COULOMB_WIDTH = 1e-8
 
-#: Integrators of :func:`scipy.integrate.solve_ivp` that :func:`simulate` accepts.
-METHODS = ("DOP853", "Radau")
+#: Integrators that :func:`simulate` accepts: ``"auto"`` (see :func:`integrator`), ODEPACK's
+#: LSODA (:func:`scipy.integrate.odeint`), or DOP853 and Radau of :func:`scipy.integrate.solve_ivp`.
+METHODS = ("auto", "LSODA", "DOP853", "Radau")
+
+#: Growth exp(σ T/λ) of small errors over the motion up to which ``method="auto"`` integrates
+#: with LSODA: its error stays near its tolerance where the plant does not amplify it, and
+#: DOP853's, smaller per step, is needed where it does (see :func:`integrator`).
+LSODA_GROWTH = 10.0
 
 #: Feedback of a simulation: the feed-forward alone, or a motor-side PD around it.
 FEEDBACKS = ("open", "closed")
@@ -187,6 +195,8 @@ class Simulation:
         σ, the largest real part of the eigenvalues of the plant's dynamics linearized at
         rest at 5 configurations of the path (with the PD when closed loop), 1/s: small
         errors grow like exp(σt) where σ > 0.
+    method : str
+        The integrator that ran: "LSODA", "DOP853" or "Radau" (see :func:`simulate`).
     """
 
     model: str
@@ -216,6 +226,7 @@ class Simulation:
     feedback_ratio: float = 0.0
     divergence: str = ""
     instability: float = 0.0
+    method: str = ""
 
     @property
     def diverged(self) -> bool:
@@ -247,7 +258,8 @@ class Simulation:
             f"{self.model} simulation at λ = {self.lam:.6g} (T/λ = {self.duration:.6g} s"
             f"{stopped}): "
             f"link error {self.tracking_error:.3g}, motor error {self.motor_error:.3g}, "
-            f"{self.nfev} evaluations in {self.wall_time:.2f} s ({self.message}){loop}{diverged}"
+            f"{self.nfev} evaluations by {self.method} in {self.wall_time:.2f} s ({self.message})"
+            f"{loop}{diverged}"
         )
 
 
@@ -346,7 +358,7 @@ def linear_modes(
     bounds the step of an explicit integrator; σ > 0 is the rate at which small errors grow
     where the motion is unstable (an arm above the horizontal under gravity, open loop).
     """
-    pmodel = _plant_model(plant)
+    pmodel = plant_model(plant)
     data = pmodel.createData()
     n = plant.dof
     k, jm = plant.stiffness, plant.rotor_inertia
@@ -379,17 +391,38 @@ def _path_configurations(ff: _FeedForward, count: int = 5) -> np.ndarray:
     return ff.derivs[0][np.linspace(0, ff.t.size - 1, count).astype(int)]
 
 
+def integrator(plant: ElasticRobot, ff: _FeedForward, feedback: str, method: str) -> str:
+    """The integrator that runs for ``method``: itself, or for ``"auto"`` LSODA or DOP853.
+
+    LSODA (stiff BDF steps in Fortran, with Pinocchio's analytic Jacobian) is the fast one: on
+    the 10 s Panda tour closed loop, 16,400 evaluations of the dynamics against DOP853's
+    159,356, agreeing with DOP853 to 2e-12 rad. Its error stays near its tolerance, while
+    DOP853's (order 8) is far below it; where the plant amplifies errors (open loop under
+    gravity, growth exp(σ T/λ) above :data:`LSODA_GROWTH` with σ of :func:`linear_modes`)
+    that difference is amplified too (2.9e-8 against 2.1e-11 rad measured on a Panda over 2 s
+    open loop, σ = 5.7/s), so DOP853 runs there.
+    """
+    if method != "auto":
+        return method
+    gains = pd_gains(plant) if feedback == "closed" else None
+    _, sigma = linear_modes(plant, _path_configurations(ff), ff.poly.model, gains)
+    growth = sigma * float(ff.t[-1]) / ff.lam
+    return "LSODA" if growth <= math.log(LSODA_GROWTH) else "DOP853"
+
+
 def check_steps(
     plant: ElasticRobot, ff: _FeedForward, trajectory: Trajectory, feedback: str, method: str
 ) -> None:
-    """Refuse a λ for which DOP853 would need more than :data:`MAX_STEPS` steps.
+    """Refuse a λ for which the integrator would need more than :data:`MAX_STEPS` steps.
 
     An explicit integrator's step is bounded by the fastest mode ρ of the system (the
     elastic vibration, the PD, gravity) whatever the motion: over T/λ it needs about
-    ρ T / (3 λ) steps, a time that grows like 1/λ. Radau (implicit) is not bounded so and is
-    not checked.
+    ρ T / (3 λ) steps, a time that grows like 1/λ. LSODA's BDF steps are bounded alike by
+    the lightly damped fastest mode (its orders 3 to 5 are not stable near the imaginary
+    axis), so it is checked the same way; Radau (A-stable) is not bounded so and is not.
     """
-    if method != "DOP853":
+    method = integrator(plant, ff, feedback, method)
+    if method == "Radau":
         return
     gains = pd_gains(plant) if feedback == "closed" else None
     rho, _ = linear_modes(plant, _path_configurations(ff), ff.poly.model, gains)
@@ -399,7 +432,7 @@ def check_steps(
         lowest = rho * trajectory.duration / (_STABLE_STEP * MAX_STEPS)
         raise InputError(
             f"lam: expected λ ≥ {lowest:.3g} for this robot and trajectory, got {ff.lam:g}: "
-            f"the motion would last T/λ = {duration:.3g} s and the integrator (DOP853) would "
+            f"the motion would last T/λ = {duration:.3g} s and the integrator ({method}) would "
             f"need about {steps:.2g} steps to follow the fastest mode of the {feedback}-loop "
             f"system, {rho:.3g} rad/s (at most {MAX_STEPS:.0e}); verify at a larger λ"
         )
@@ -412,18 +445,6 @@ def check_samples(samples: object, minimum: int = _MIN_SAMPLES) -> int:
     if samples < minimum:
         raise InputError(f"samples: expected at least {minimum} samples, got {samples}")
     return int(samples)
-
-
-def _plant_model(plant: ElasticRobot) -> pin.Model:
-    """A copy of the link model with the robot's gravity vector.
-
-    dynscale's Newton-Euler reads only the link inertias, so any armature of the Pinocchio
-    model is cleared: the motor inertia is J, given separately.
-    """
-    model = pin.Model(plant.model)
-    model.gravity = pin.Motion(np.asarray(plant.gravity, dtype=float), np.zeros(3))
-    model.armature = np.zeros(model.nv)
-    return model
 
 
 class _Progress:
@@ -463,7 +484,7 @@ def simulate(
     model: str = "elastic",
     samples: int = 20001,
     plant: ElasticRobot | None = None,
-    method: str = "DOP853",
+    method: str = "auto",
     ode_rtol: float = 1e-12,
     ode_atol: float = 1e-12,
     progress: bool | Reporter | None = None,
@@ -491,8 +512,11 @@ def simulate(
     plant : ElasticRobot, optional
         The robot simulated, when it differs from ``robot`` (model-error studies); same
         number of joints. The initial state is still matched to ``robot``.
-    method : {"DOP853", "Radau"}
-        Integrator of :func:`scipy.integrate.solve_ivp`.
+    method : {"auto", "LSODA", "DOP853", "Radau"}
+        Integrator: ODEPACK's LSODA (:func:`scipy.integrate.odeint`, with Pinocchio's
+        analytic Jacobian), or DOP853 or Radau of :func:`scipy.integrate.solve_ivp`;
+        ``"auto"`` is LSODA unless the plant amplifies errors over the motion (see
+        :func:`integrator`), then DOP853. ``Simulation.method`` says which ran.
     ode_rtol, ode_atol : float
         Tolerances of the integrator (the state is in rad and rad/s); not limit tolerances.
     progress : bool or callable, optional
@@ -619,17 +643,26 @@ class _Solution:
     nfev: int
 
 
-def _integrate(rhs, times: np.ndarray, x0: np.ndarray, pieces: int, **options) -> _Solution:
-    """``solve_ivp`` over each piece of the grid in turn, from where the last one ended.
+def _integrate(
+    rhs, times: np.ndarray, x0: np.ndarray, pieces: int, *, method: str, jac=None, **options
+) -> _Solution:
+    """The integrator over each piece of the grid in turn, from where the last one ended.
 
     The feed-forward is interpolated on each piece separately, so it has kinks at their
     boundaries; one integration across them would shrink and reject its steps there
     (measured: 43 % of the DOP853 steps of an optimized Panda timing at 96 pieces).
+    ``jac`` (the Jacobian of ``rhs``) serves the implicit methods, LSODA and Radau.
     """
     ts, ys, nfev, x = [], [], 0, x0
     for i, part in enumerate(_piece_slices(times.size, pieces)):
         grid = times[part]
-        sol = solve_ivp(rhs, (grid[0], grid[-1]), x, t_eval=grid, **options)
+        if method == "LSODA":
+            sol = _lsoda(rhs, jac, grid, x, **options)
+        else:
+            implicit = {} if method == "DOP853" else {"jac": jac}
+            sol = solve_ivp(
+                rhs, (grid[0], grid[-1]), x, t_eval=grid, method=method, **implicit, **options
+            )
         first = 1 if i else 0  # a piece starts where the last one's samples ended
         ts.append(sol.t[first:])
         ys.append(sol.y[:, first:])
@@ -638,6 +671,46 @@ def _integrate(rhs, times: np.ndarray, x0: np.ndarray, pieces: int, **options) -
             break
         x = sol.y[:, -1]
     return _Solution(np.concatenate(ts), np.hstack(ys), bool(sol.success), str(sol.message), nfev)
+
+
+#: Most LSODA steps between two grid points (odeint's ``mxstep``): the λ for which the
+#: whole run would take more than :data:`MAX_STEPS` steps are refused before integrating.
+_LSODA_STEPS = MAX_STEPS
+
+
+def _lsoda(rhs, jac, grid: np.ndarray, x0: np.ndarray, *, rtol: float, atol: float) -> _Solution:
+    """:func:`scipy.integrate.odeint` (ODEPACK's LSODA, stepping in Fortran) on the grid.
+
+    It never steps past the end of the grid (``tcrit``). When it gives up, its output holds
+    the grid points reached and garbage after them: those reached are the ones up to the
+    first whose time is beyond the integration time reached (``tcur``).
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ODEintWarning)  # the failure is in the result
+        y, info = odeint(
+            rhs,
+            x0,
+            grid,
+            Dfun=jac,
+            tfirst=True,
+            rtol=rtol,
+            atol=atol,
+            tcrit=grid[-1:],
+            mxstep=_LSODA_STEPS,
+            full_output=True,
+        )
+    message = str(info["message"])
+    success = message == _LSODA_SUCCESS
+    rows, last = grid.size, -1  # info's entry i is of grid point i + 1
+    short = np.flatnonzero(info["tcur"] < grid[1:])
+    if not success and short.size:
+        last = int(short[0])
+        rows = last + 1
+    nfev = int(info["nfe"][last])
+    return _Solution(grid[:rows], y[:rows].T, success, message, nfev)
+
+
+_LSODA_SUCCESS = "Integration successful."
 
 
 def run(
@@ -687,68 +760,42 @@ def run(
             err = np.max(np.abs(spline(t_mid / lam) - _free_torque(robot, mid_poly, lam)))
             interp_err = max(interp_err, float(err))
 
-    # The PD acts on the motor (on the links for the rigid model): its reference, interpolated
-    # like the torque (closed loop only: 11 MB at 100,001 Panda samples).
+    # The PD acts on the motor (on the links for the rigid model). Its desired state enters
+    # the dynamics only through Kp x_d + Kd ẋ_d, interpolated with the torque as one drive
+    # (closed loop only: 11 MB at 100,001 Panda samples).
     ref_d = np.hstack([q_d, dq_d] if rigid else [theta_d, dtheta_d]) if closed else None
     gains = pd_gains(plant) if closed else np.zeros((2, n))
     kp, kd = gains
-    # the torque and the reference in one spline: one evaluation per call of the dynamics
-    # (a spline's columns are independent, so each is the torque spline's to the bit)
-    both = None if ref_d is None else _Piecewise(times, np.hstack([free, ref_d]), pieces)
+    drive = spline
+    if ref_d is not None:
+        drive = _Piecewise(times, free + kp * ref_d[:, :n] + kd * ref_d[:, n:], pieces)
+    zero = np.zeros(n)
+    report = _Progress(float(times[-1]), progress)
+    dynamics = PlantDynamics(
+        plant,
+        model,
+        gains,
+        COULOMB_WIDTH,
+        GridPolynomials(times, drive.splines),
+        friction=None if coulomb is None else lambda t: coulomb.torque(zero, t),
+        report=report,
+    )
+    x0 = np.concatenate([q_d[0], dq_d[0]] if rigid else [q_d[0], theta_d[0], dq_d[0], dtheta_d[0]])
 
-    def feed(base: np.ndarray, scaled_time: float) -> np.ndarray:
-        return base if coulomb is None else coulomb.torque(base, scaled_time)
-
-    def motor_torque(scaled_time: float, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
-        if both is None:
-            return feed(spline(scaled_time), scaled_time)
-        r = both(scaled_time)
-        return feed(r[:n], scaled_time) + kp * (r[n : 2 * n] - pos) + kd * (r[2 * n :] - vel)
-
-    pmodel = _plant_model(plant)
-    data = pmodel.createData()
-    k, jm, damper = plant.stiffness, plant.rotor_inertia, plant.damping
-    damped = bool(damper.any())  # once, not at every call of the dynamics
-    fq, ft = plant.link_friction, plant.motor_friction
-    linear = plant.compliance_degree == 1
-    cq, ct = plant.link_coulomb, plant.motor_coulomb
-    end = float(times[-1])
-    report = _Progress(end, progress)
-
-    if rigid:
-
-        def rhs(scaled_time: float, x: np.ndarray) -> np.ndarray:
-            report(scaled_time)
-            q, v = x[:n], x[n:]
-            mass = pin.crba(pmodel, data, q)
-            mass = np.triu(mass) + np.triu(mass, 1).T + np.diag(jm)
-            nle = pin.nonLinearEffects(pmodel, data, q, v)
-            friction = (fq + ft) * v + (cq + ct) * np.tanh(v / COULOMB_WIDTH)
-            acc = np.linalg.solve(mass, motor_torque(scaled_time, q, v) - nle - friction)
-            return np.concatenate([v, acc])
-
-        x0 = np.concatenate([q_d[0], dq_d[0]])
-    else:
-
-        def rhs(scaled_time: float, x: np.ndarray) -> np.ndarray:
-            report(scaled_time)
-            q, th, v, w = x[:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n :]
-            # the spring torque of the deflection: K δ, or φ⁻¹(δ) for a nonlinear spring
-            spring = k * (th - q) if linear else spring_torque(plant.compliance, th - q)
-            if damped:  # the damper beside the spring: the joint carries both
-                spring = spring + damper * (w - v)
-            link = fq * v + cq * np.tanh(v / COULOMB_WIDTH)
-            acc = pin.aba(pmodel, data, q, v, spring - link)
-            drive = motor_torque(scaled_time, th, w) - ft * w - ct * np.tanh(w / COULOMB_WIDTH)
-            motor = (drive - spring) / jm
-            return np.concatenate([v, w, acc, motor])
-
-        x0 = np.concatenate([q_d[0], theta_d[0], dq_d[0], dtheta_d[0]])
-
+    method = integrator(plant, ff, feedback, method)
     if method == "DOP853" and _resting_friction(plant, dq_d, dtheta_d):
         method = "Radau"  # the smoothed friction of a joint at rest is too stiff for DOP853
     start = time.perf_counter()
-    sol = _integrate(rhs, times, x0, pieces, method=method, rtol=ode_rtol, atol=ode_atol)
+    sol = _integrate(
+        dynamics.rhs,
+        times,
+        x0,
+        pieces,
+        method=method,
+        rtol=ode_rtol,
+        atol=ode_atol,
+        jac=dynamics.jac,
+    )
     wall = time.perf_counter() - start
     report.finish()
     states = sol.y.T  # (R, 4n) or (R, 2n): the grid points reached
@@ -806,6 +853,7 @@ def run(
         feedback_ratio=ratio,
         divergence=divergence,
         instability=sigma,
+        method=method,
     )
 
 

@@ -312,6 +312,7 @@ class Verification:
                 "success": sim.success,
                 "message": sim.message,
                 "nfev": sim.nfev,
+                "method": sim.method,
                 "wall_time": sim.wall_time,
                 "feedback": sim.feedback,
                 "gains": None if sim.gains is None else np.asarray(sim.gains).tolist(),
@@ -330,7 +331,8 @@ class Verification:
             f"{sim.times.size} grid points): {verdict}",
             f"  link tracking error {self.tracking_error:.3g} rad (tolerance "
             f"{self.tracking_tolerance:.3g}), motor {sim.motor_error:.3g} rad, torque "
-            f"interpolation {sim.interpolation_error:.3g} N·m, {sim.nfev} evaluations ({loop})",
+            f"interpolation {sim.interpolation_error:.3g} N·m, {sim.nfev} evaluations "
+            f"by {sim.method} ({loop})",
         ]
         if self.open_loop is not None:
             lines.append(f"  open loop diverged, closed loop used: {self.open_loop.divergence}")
@@ -401,7 +403,7 @@ def verify(
     samples: int = 20001,
     rtol: float = 1e-6,
     tracking_tolerance: float = 1e-6,
-    method: str = "DOP853",
+    method: str = "auto",
     ode_tolerance: float = 1e-12,
     progress: bool | None = None,
     mode: str = "auto",
@@ -425,8 +427,9 @@ def verify(
         Tolerance on the limits: a limit holds when its ratio is ≤ 1 + rtol.
     tracking_tolerance : float
         Largest link tracking error accepted, rad (m for prismatic joints).
-    method : {"DOP853", "Radau"}
-        Integrator.
+    method : {"auto", "LSODA", "DOP853", "Radau"}
+        Integrator (see :func:`dynscale.simulation.simulate`; ``"auto"``: LSODA unless the
+        plant amplifies errors over the motion, then DOP853).
     ode_tolerance : float
         rtol and atol of the integrator (not a limit tolerance).
     progress : bool, optional

@@ -157,7 +157,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="simulate open loop, closed loop (motor-side PD around the feed-forward), or "
         "auto: closed under gravity or when open loop diverges (default)",
     )
-    verify.add_argument("--method", default="DOP853", choices=["DOP853", "Radau"])
+    # dynscale.simulation.METHODS, not imported here: the CLI starts without scipy.integrate
+    verify.add_argument("--method", default="auto", choices=["auto", "LSODA", "DOP853", "Radau"])
     verify.add_argument(
         "--quiet", action="store_true", help="no progress on stderr (else after 2 s)"
     )

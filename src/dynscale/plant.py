@@ -1,0 +1,235 @@
+"""The equations of motion of a simulated plant, and their Jacobian, for the integrators.
+
+:func:`dynscale.simulation.simulate` integrates x' = f(τ, x) for the elastic model
+(x = (q, θ, q̇, θ̇)) or the rigid one (x = (q, q̇)), driven by a reference r(τ): the
+feed-forward torque free of Coulomb friction, and the PD's desired state when closed loop.
+Every term but the link dynamics and the smooth Coulomb friction (and a nonlinear spring) is
+linear in x and r, so f is written as
+
+    f(τ, x) = A x + B r(τ),  with the link acceleration rows replaced by ABA(q, q̇, T x + U r + …)
+
+(``pin.aba``; the rigid model's motor inertia J is the Pinocchio model's armature, so ABA is
+(M + J)⁻¹ (τ − c − g)). A stiff integrator also wants ∂f/∂x: the linear rows are A, the
+link rows ∂q̈/∂q and ∂q̈/∂q̇ at a fixed torque plus M⁻¹ ∂τ/∂x, all three from
+``pin.computeABADerivatives``.
+
+The reference is a quintic spline on a uniform grid, read per call of f by an integrator:
+:class:`GridPolynomials` holds it as one polynomial per grid cell, so that a call is an
+index and a short product instead of a spline search.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from .compliance import spring_torque
+from .model import ElasticRobot
+
+__all__ = ["GridPolynomials", "PlantDynamics", "plant_model"]
+
+_DEGREE = 5  # the reference splines are quintic
+
+
+def plant_model(plant: ElasticRobot, armature: bool = False) -> pin.Model:
+    """A copy of the link model with the robot's gravity vector.
+
+    dynscale's Newton-Euler reads only the link inertias, so any armature of the Pinocchio
+    model is cleared: the motor inertia is J, given separately; with ``armature`` the copy
+    carries J as its armature instead (the rigid model, whose inertia is M + J).
+    """
+    model = pin.Model(plant.model)
+    model.gravity = pin.Motion(np.asarray(plant.gravity, dtype=float), np.zeros(3))
+    model.armature = plant.rotor_inertia.copy() if armature else np.zeros(model.nv)
+    return model
+
+
+class GridPolynomials:
+    """Splines on equal pieces of a uniform grid as one Taylor polynomial per grid cell.
+
+    Each cell [t_i, t_i+1] lies in one polynomial piece of its spline (the knots are grid
+    points), where the spline is the quintic Σ_k s⁽ᵏ⁾(m_i) (t − m_i)ᵏ / k! about the cell's
+    midpoint m_i: the same polynomial up to round-off, evaluated with |t − m_i| ≤ h/2. Outside
+    the grid the end cells are extended, as the splines are.
+
+    Parameters
+    ----------
+    times : ndarray, shape (S,)
+        The uniform grid.
+    splines : sequence of scipy.interpolate.BSpline
+        The splines of ``pieces`` equal pieces of the grid, in order, each with values of
+        shape (m,).
+    """
+
+    def __init__(self, times: np.ndarray, splines: Sequence) -> None:
+        cells = times.size - 1
+        per = cells // len(splines)
+        self.start = float(times[0])
+        self.inverse = cells / float(times[-1] - times[0])
+        self.last = cells - 1
+        self.mid = 0.5 * (times[:-1] + times[1:])
+        factorial = np.array([math.factorial(k) for k in range(_DEGREE + 1)], dtype=float)
+        width = np.asarray(splines[0](times[:1])).reshape(1, -1).shape[1]
+        coeffs = np.empty((cells, width, _DEGREE + 1))
+        for p, spline in enumerate(splines):
+            mid = self.mid[p * per : (p + 1) * per]
+            for k in range(_DEGREE + 1):
+                values = np.asarray(spline(mid, nu=k)).reshape(mid.size, width)
+                coeffs[p * per : (p + 1) * per, :, k] = values / factorial[k]
+        self.coeffs = coeffs
+
+    def __call__(self, t: float) -> np.ndarray:
+        """The splines' values at one time, shape (m,)."""
+        cell = min(max(math.floor((t - self.start) * self.inverse), 0), self.last)
+        s = t - self.mid[cell]
+        s2 = s * s
+        return self.coeffs[cell] @ np.array([1.0, s, s2, s2 * s, s2 * s2, s2 * s2 * s])
+
+
+class PlantDynamics:
+    """x' = f(τ, x) of the elastic or rigid plant, and ∂f/∂x, under a drive d(τ).
+
+    The drive is the torque that does not depend on the state: the feed-forward u free of
+    Coulomb friction, plus Kp x_d + Kd ẋ_d of the PD's desired motor position and velocity
+    (the link ones for the rigid model) when closed loop; it acts on the motors (on the
+    links for the rigid model), with −Kp x − Kd ẋ of the PD in the state's linear terms.
+
+    Parameters
+    ----------
+    plant : ElasticRobot
+        The robot simulated.
+    model : {"elastic", "rigid"}
+    gains : ndarray, shape (2, n)
+        The PD gains (Kp, Kd); zeros open loop.
+    width : float
+        Width w of the smoothed Coulomb friction Fc tanh(v / w).
+    drive : callable
+        d(τ), shape (n,), at one time (a :class:`GridPolynomials`).
+    friction : callable, optional
+        The feed-forward's Coulomb friction at one time, shape (n,), beside the drive.
+    report : callable, optional
+        Called with the time at every evaluation of f (progress).
+    """
+
+    def __init__(
+        self,
+        plant: ElasticRobot,
+        model: str,
+        gains: np.ndarray,
+        width: float,
+        drive,
+        friction=None,
+        report=None,
+    ) -> None:
+        n = plant.dof
+        self.n, self.width, self.rigid = n, width, model == "rigid"
+        self.drive, self.friction, self.report = drive, friction, report
+        self.pmodel = plant_model(plant, armature=self.rigid)
+        self.data = self.pmodel.createData()
+        kp, kd = gains
+        fq, ft, jm = plant.link_friction, plant.motor_friction, plant.rotor_inertia
+        self.inverse_j = 1.0 / jm
+        if self.rigid:
+            self.dim = 2 * n
+            self.vel = self.acc = slice(n, 2 * n)  # q̇ and the rows of q̈
+            # the link torque's linear terms: −Kp q − (Kd + Fq + Fθ) q̇
+            self.linear = np.hstack([-np.diag(kp), -np.diag(kd + fq + ft)])
+            self.link_coulomb = plant.link_coulomb + plant.motor_coulomb
+            self.motor_coulomb = np.zeros(n)
+            self.spring = None
+        else:
+            self.dim = 4 * n
+            self.vel = self.acc = slice(2 * n, 3 * n)
+            linear = plant.compliance_degree == 1
+            k = plant.stiffness if linear else np.zeros(n)
+            d = plant.damping
+            # the joint torque K (θ − q) + D (θ̇ − q̇), the linear spring's part
+            joint = np.hstack([-np.diag(k), np.diag(k), -np.diag(d), np.diag(d)])
+            motor = -joint
+            motor[:, n : 2 * n] -= np.diag(kp)
+            motor[:, 3 * n :] -= np.diag(kd + ft)
+            link = joint.copy()
+            link[:, 2 * n : 3 * n] -= np.diag(fq)
+            # one product gives both: J θ̈ − d(τ) (rows :n) and the link torque (rows n:)
+            self.linear = np.vstack([motor / jm[:, None], link])
+            self.link_coulomb, self.motor_coulomb = plant.link_coulomb, plant.motor_coulomb
+            self.spring = None if linear else plant.compliance
+        self.has_link_coulomb = bool(np.any(self.link_coulomb))
+        self.has_motor_coulomb = bool(np.any(self.motor_coulomb))
+
+    def _parts(self, t: float, x: np.ndarray):
+        """(θ̈ of the elastic motors or None, the link torque of ABA, the nonlinear spring's
+        torque or None)."""
+        n = self.n
+        y = self.linear @ x
+        spring = None
+        if self.rigid:
+            motor, tau = None, y + self.drive(t)
+            if self.friction is not None:
+                tau += self.friction(t)
+        else:
+            motor, tau = y[:n] + self.drive(t) * self.inverse_j, y[n:]
+            if self.spring is not None:
+                spring = spring_torque(self.spring, x[n : 2 * n] - x[:n])
+                tau += spring
+                motor -= spring * self.inverse_j
+            if self.has_motor_coulomb:
+                w = x[3 * n :]
+                motor -= self.motor_coulomb * np.tanh(w / self.width) * self.inverse_j
+            if self.friction is not None:
+                motor += self.friction(t) * self.inverse_j
+        if self.has_link_coulomb:
+            tau -= self.link_coulomb * np.tanh(x[self.vel] / self.width)
+        return motor, tau, spring
+
+    def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
+        """f(τ, x), shape (N,)."""
+        if self.report is not None:
+            self.report(t)
+        n = self.n
+        motor, tau, _ = self._parts(t, x)
+        out = np.empty(self.dim)
+        out[: self.acc.start] = x[self.acc.start :] if self.rigid else x[2 * n :]
+        out[self.acc] = pin.aba(self.pmodel, self.data, x[:n], x[self.vel], tau)
+        if motor is not None:
+            out[3 * n :] = motor
+        return out
+
+    def jac(self, t: float, x: np.ndarray) -> np.ndarray:
+        """∂f/∂x, shape (N, N)."""
+        n, dim = self.n, self.dim
+        _, tau, spring = self._parts(t, x)
+        out = np.zeros((dim, dim))
+        half = dim // 2
+        out[:half, half:] = np.eye(half)  # the positions' rows
+        diag = np.arange(n)
+        vel = diag + self.vel.start
+        if self.rigid:
+            dtau = self.linear.copy()  # ∂τ/∂x of the link torque
+        else:
+            out[3 * n :] = self.linear[:n]
+            dtau = self.linear[n:].copy()
+            if spring is not None and self.spring is not None:
+                # dτ/dδ = 1 / φ'(τ) of φ(τ) = c1 τ + c3 τ³ + c5 τ⁵
+                c, t2 = self.spring, spring * spring
+                slope = 1.0 / (c[:, 0] + t2 * (3.0 * c[:, 1] + 5.0 * c[:, 2] * t2))
+                dtau[diag, diag] -= slope
+                dtau[diag, n + diag] += slope
+                out[3 * n + diag, diag] += slope * self.inverse_j
+                out[3 * n + diag, n + diag] -= slope * self.inverse_j
+            if self.has_motor_coulomb:
+                sech2 = 1.0 - np.tanh(x[3 * n :] / self.width) ** 2
+                slope = self.motor_coulomb * sech2 / self.width
+                out[3 * n + diag, 3 * n + diag] -= slope * self.inverse_j
+        if self.has_link_coulomb:
+            sech2 = 1.0 - np.tanh(x[self.vel] / self.width) ** 2
+            dtau[diag, vel] -= self.link_coulomb * sech2 / self.width
+        dq, dv, minv = pin.computeABADerivatives(self.pmodel, self.data, x[:n], x[self.vel], tau)
+        rows = minv @ dtau
+        rows[:, :n] += dq
+        rows[:, vel] += dv
+        out[self.acc] = rows
+        return out
