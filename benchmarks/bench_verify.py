@@ -5,8 +5,9 @@
 through 12 waypoints) timed over 10 s instead of 5.5 s, elastic model. In one process, warm
 (numba's kernels loaded): the certified :func:`dynscale.scale_certified` of the job, then
 :func:`dynscale.verify` of the 10 s motion (λ = 1, inside the certified Λ) with its default
-options: 20,001 grid points, DOP853 at 1e-12, closed loop (the arm is under gravity). Wall
-and CPU time of each, the median of the repeats; the target of issue 20 is verify ≤ 3× scale.
+options: 20,001 grid points, the integrator of ``method="auto"`` (LSODA here) at 1e-12, closed
+loop (the arm is under gravity). Wall and CPU time of each, the median of the repeats; the
+target of issue 20 is verify ≤ 3× scale.
 """
 
 from __future__ import annotations
@@ -66,6 +67,7 @@ def measure(repeats: int = 3) -> dict:
     out["contains_1"] = 1.0 in result.feasible
     out["ok"] = bool(verified.ok)
     out["nfev"] = int(verified.simulation.nfev)
+    out["method"] = verified.simulation.method
     out["samples"] = int(result.times.size)
     return out
 
@@ -88,7 +90,7 @@ def bench_verify(repeats: int = 3) -> list:
             ratio <= TARGET and m["ok"] and m["contains_1"],
             f"elastic model, warm, median of {repeats}; CPU {c_verify:.2f} s against "
             f"{c_scale:.2f} s ({c_verify / c_scale:.1f}×); scale: {m['samples']} samples, "
-            f"λ_max = {m['lam_max']:.6g}; verify at λ = 1: 20,001 points, DOP853 at 1e-12, "
+            f"λ_max = {m['lam_max']:.6g}; verify at λ = 1: 20,001 points, {m['method']} at 1e-12, "
             f"closed loop, {m['nfev']:,} evaluations of the dynamics, OK: {m['ok']}",
         )
     ]

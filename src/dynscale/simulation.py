@@ -14,9 +14,9 @@ or of the rigid model (2n states), (M + J) q̈ + c + (Fq + Fθ) q̇ + g = u, fro
 state matched to the trajectory (θ(0) = q(0) + K⁻¹ τ_L(0), θ̇(0) = q̇(0) + K⁻¹ τ̇_L(0)). If
 the inverse dynamics is right the links follow the scaled path up to the integration error.
 
-The link dynamics of the simulation is Pinocchio's (``pin.aba`` for the elastic model,
-``pin.crba`` and ``pin.nonLinearEffects`` for the rigid one), not dynscale's jet Newton-Euler,
-so the two are independent. The feed-forward torque is computed with dynscale's vectorized
+The link dynamics of the simulation is Pinocchio's (``pin.aba``, with the motor inertia as
+armature for the rigid model; :mod:`dynscale.plant`), not dynscale's jet Newton-Euler, so
+the two are independent. The feed-forward torque is computed with dynscale's vectorized
 pipeline on a dense grid of the scaled time and interpolated by a quintic spline; the
 interpolation error is measured at the midpoints of the grid and reported. On the paper's
 cases it falls like h⁶ (1.6e-6 N·m at 101 points, 4e-10 at 401) down to the round-off of u
@@ -47,9 +47,21 @@ the tracking error grows with the width, linearly (measured on Case I at λ = 2,
 rad/s; 100 times more at 1e-6). Where a joint with Coulomb friction rests on more than 1 % of
 the grid the smoothed friction is too stiff for DOP853, and Radau integrates instead.
 
+The integrator (``method="auto"``, the default, :func:`integrator`) is ODEPACK's LSODA
+(:func:`scipy.integrate.odeint`: its steps in Fortran, stiff BDF steps with the analytic
+Jacobian of :mod:`dynscale.plant` from ``pin.computeABADerivatives``), or DOP853 where the
+plant amplifies errors over the motion (open loop under gravity). The elastic joints make the
+system stiff: on the 10 s Panda tour of ``benchmarks/bench_verify.py`` (closed loop, fastest
+mode 713 rad/s at a damping ratio of 0.015) DOP853 at 1e-12 needs 159,356 evaluations of the
+dynamics, LSODA 16,400 (12,542 steps, 1,112 Jacobians); the two agree to 1.5e-12 rad on q and
+1.2e-10 rad/s on q̇. LSODA's error stays near its tolerance (1e-12, on states of order 1),
+DOP853's is smaller: on Case I at λ_max (open loop, 20,001 points) the links track to 5.1e-11
+rad with LSODA and 4.5e-12 with DOP853, either far below verify's 1e-6 rad. ``method``
+chooses one (LSODA, DOP853, Radau) and ``Simulation.method`` says which ran.
+
 Either way the run is checked for divergence (see :attr:`Simulation.divergence`), and a λ for
-which the explicit integrator would need more than :data:`MAX_STEPS` steps (its step is bounded
-by the fastest mode of the system, its count grows like T/λ) is refused before integrating.
+which the integrator would need more than :data:`MAX_STEPS` steps (its step is bounded by the
+fastest mode of the system, its count grows like T/λ) is refused before integrating.
 """
 
 from __future__ import annotations
