@@ -158,7 +158,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "auto: closed under gravity or when open loop diverges (default)",
     )
     # dynscale.simulation.METHODS, not imported here: the CLI starts without scipy.integrate
-    verify.add_argument("--method", default="auto", choices=["auto", "LSODA", "DOP853", "Radau"])
+    verify.add_argument(
+        "--method",
+        default="auto",
+        choices=["auto", "LSODA", "DOP853", "Radau"],
+        help="integrator: auto is LSODA (stiff, Pinocchio's Jacobian) unless the plant "
+        "amplifies errors over the motion (open loop under gravity), then DOP853 (default)",
+    )
     verify.add_argument(
         "--quiet", action="store_true", help="no progress on stderr (else after 2 s)"
     )
