@@ -38,7 +38,7 @@ LAYERS: tuple[tuple[str, frozenset[str]], ...] = tuple(
             },
         ),
         ("models", {"model", "compliance", "robots", "trajectory", "_roots", "intervals"}),
-        ("dynamics", {"jets", "polynomials", "limits", "feasible", "motion", "paper"}),
+        ("dynamics", {"jets", "polynomials", "limits", "feasible", "motion", "paper", "plant"}),
         (
             "scaling",
             {
