@@ -74,7 +74,7 @@ from ..scaling import solve_at
 from ..trajectory import Trajectory
 from ..uncertainty import Uncertainty, Vertex, check_uncertainty, vertex_models
 from .coulomb import motor_signs, motor_velocity_at
-from .nlp import NormalizedRows, SlotNlp, Slots
+from .nlp import NormalizedRows, SlotNlp, Slots, near_slot_rows
 from .options import ACCEPTED, IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, TimingOptions
 from .polynomials import TimingPolynomials, path_derivatives
 from .result import LevelStats, TimingResult
@@ -156,11 +156,17 @@ class _Problem:
 
 
 def _solve_level(
-    prob: _Problem, law: SplineTiming, intervals: int, extra: np.ndarray, tol: float
+    prob: _Problem,
+    law: SplineTiming,
+    intervals: int,
+    extra: np.ndarray,
+    tol: float,
 ) -> _Run:
     """Exchange rounds of one level from ``law`` (in this level's spline space).
 
-    The rounds stop when the scan's max ratio is ≤ 1 + ``tol``.
+    The rounds stop when the scan's max ratio is ≤ 1 + ``tol``. The warm re-solves (with
+    the L-BFGS Hessian) have only the rows near their bounds at the last law, slot by slot
+    (:func:`near_slot_rows`, :func:`_solve_near`).
 
     The first solve starts from ``law`` (the last level's law, knot-inserted) with IPOPT's
     own barrier (a level moves T by percents: measured, a warm barrier from the coarser
@@ -186,34 +192,48 @@ def _solve_level(
     found_all: list[np.ndarray] = []
     duals: tuple[np.ndarray, np.ndarray] | None = None
     caps = list(slots.caps)
-    iters, solves, status, ok, ratio = 0, 0, "", False, np.inf
+    iters, solves, rounds, status, ok, ratio = 0, 0, 0, "", False, np.inf
     while True:
         use_warm = duals is not None and opts.warm_start
         if duals is not None and use_warm and caps != slots.caps:  # new points: carry over
             duals = (slots.remap(caps, duals[0], free.size - 1, rows), duals[1])
         caps = list(slots.caps)
-        # Built for this round's points (about 30 ms): see Slots.
-        nlp = SlotNlp(
-            nlp_rows, intervals, degree, fixed, caps, warm if use_warm else cold, opts.hessian
-        )
         tau = slots.layout()
-        x, lam_new, status, ok, it, mult = nlp.solve(
-            free, lam, nlp.params(law.knots, degree, tau), duals if use_warm else None
+        options = warm if use_warm else cold
+        start = spline_law(law.knots, free, degree, 1.0 / lam, fixed)
+        # A warm re-solve has the rows near their bounds at the last law (not at its slowed
+        # restart: slowed by a large excess, no row would be near); a cold solve every row
+        # (its barrier moves the law far: measured on the Panda line, elastic, 96 intervals,
+        # a cold solve of the near rows exceeded one left out by 93 %).
+        near_ratio = (
+            _nlp_ratio(prob, active, law, tau) if use_warm and opts.hessian != "exact" else None
         )
-        iters, solves = iters + it, solves + 1
+        (x, lam_new, status, ok, it, mult), tries, keep = _solve_near(
+            prob,
+            (nlp_rows, active),
+            start,
+            caps,
+            tau,
+            options,
+            duals if use_warm else None,
+            near_ratio,
+            tol,
+        )
+        iters, solves, rounds = iters + it, solves + tries, rounds + 1
         if not ok and status not in ACCEPTED:
             break
         duals = mult
         free = np.maximum.accumulate(np.clip(x, 0.0, 1.0))
         lam = lam_new
         law = spline_law(law.knots, free, degree, 1.0 / lam, fixed)
-        last = solves > opts.max_exchanges  # its ratio is the run's: on the fine grid
+        last = rounds > opts.max_exchanges  # its ratio is the run's: on the fine grid
         scan, scan_ratio = _scan(prob, law, tau.size, tol, fine_only=last)
         ratio = float(scan_ratio.max())
         excess = ratio - 1.0
+        kept = "" if keep is None else f", {keep.size} of {tau.size * rows} rows"
         prob.say(
             f"    solve {solves}: {status} ({it} it), T = {1 / lam:.8g} s, "
-            f"{tau.size} points, scan excess {excess:.3e}"
+            f"{tau.size} points{kept}, scan excess {excess:.3e}"
         )
         if excess <= tol or last:
             break
@@ -235,6 +255,80 @@ def _solve_level(
         lam = lam / (1.0 + excess)
     found = np.concatenate(found_all) if found_all else np.empty(0)
     return _Run(law, status, ok, iters, solves, slots.points(), found, ratio)
+
+
+def _nlp_ratio(
+    prob: _Problem, active: np.ndarray | None, law: SplineTiming, tau: np.ndarray
+) -> np.ndarray:
+    """The limit ratio of the NLP's rows (``active``; None: every row) at ``tau``, (P, R)."""
+    ratio = prob.rows.ratio(law, tau)
+    return ratio if active is None else ratio[:, active]
+
+
+def _solve_near(
+    prob: _Problem,
+    nlp_rows: tuple[NormalizedRows, np.ndarray | None],
+    start: SplineTiming,
+    caps: list[int],
+    tau: np.ndarray,
+    options: dict,
+    duals: tuple[np.ndarray, np.ndarray] | None,
+    near_ratio: np.ndarray | None,
+    tol: float,
+) -> tuple[tuple, int, np.ndarray | None]:
+    """One exchange round's solve from ``start`` at the slots ``tau``: IPOPT's answer
+    (:meth:`SlotNlp.solve`), the solves it took and the rows kept (None: every row).
+
+    With ``near_ratio`` (the NLP rows' ratios at the last law, (P, R)) only the rows near
+    their bounds are in the NLP (:func:`near_slot_rows`); if its solution exceeds a row
+    left out at a slot by more than ``tol``, it is solved again from the same start with
+    that row (the iterations of every try are counted). ``nlp_rows`` is the NLP's rows and
+    their indices in the table (None: every row).
+    """
+    rows, active = nlp_rows
+    kinds, opts = _nlp_kinds(prob, active), prob.opts
+    intervals, degree = np.unique(start.knots).size - 1, start.degree
+    free, lam, tries, iters = free_points(start.coefficients, prob.fixed), 1 / start.duration, 0, 0
+    while True:
+        keep = None if near_ratio is None else near_slot_rows(near_ratio, kinds)
+        # Built for this round's points (about 30 ms): see Slots.
+        nlp = SlotNlp(rows, intervals, degree, prob.fixed, caps, options, opts.hessian, keep)
+        out = nlp.solve(free, lam, nlp.params(start.knots, degree, tau), duals)
+        tries, iters = tries + 1, iters + out[4]
+        if near_ratio is None or keep is None or not (out[3] or out[2] in ACCEPTED):
+            break
+        left, at_slots = _left_out(prob, active, start, out[0], out[1], tau, keep)
+        if left <= tol or tries > opts.max_exchanges:
+            break
+        prob.say(f"    rows left out exceeded by {left:.3e}: solved again with them")
+        near_ratio = np.maximum(near_ratio, at_slots)
+    return (*out[:4], iters, out[5]), tries, keep
+
+
+def _nlp_kinds(prob: _Problem, active: np.ndarray | None) -> tuple[str, ...]:
+    """The kind of each of the NLP's rows (``active``; None: every row)."""
+    kinds = prob.table.kinds
+    return kinds if active is None else tuple(kinds[i] for i in active)
+
+
+def _left_out(
+    prob: _Problem,
+    active: np.ndarray | None,
+    law: SplineTiming,
+    x: np.ndarray,
+    lam: float,
+    tau: np.ndarray,
+    keep: np.ndarray,
+) -> tuple[float, np.ndarray]:
+    """How far the rows left out of an NLP (all but ``keep``) exceed their bounds at its
+    slots ``tau`` under its solution (x, λ) in the spline space of ``law`` (0 when none
+    does), and every NLP row's ratio there, (P, R)."""
+    free = np.maximum.accumulate(np.clip(x, 0.0, 1.0))
+    solved = spline_law(law.knots, free, law.degree, 1.0 / lam, prob.fixed)
+    ratio = _nlp_ratio(prob, active, solved, tau)
+    left = ratio.ravel().copy()
+    left[keep] = -np.inf
+    return max(float(left.max()) - 1.0, 0.0), ratio
 
 
 def _start_rows(prob: _Problem, law: SplineTiming, points: int) -> np.ndarray | None:

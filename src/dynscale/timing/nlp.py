@@ -8,7 +8,7 @@ from scipy.interpolate import BSpline
 from .polynomials import Exponents, monomial_gradient, monomial_values
 from .rows import RowTable
 
-__all__ = ["NormalizedRows", "SlotNlp", "Slots", "monomial_hessian"]
+__all__ = ["NEAR_RATIO", "NormalizedRows", "SlotNlp", "Slots", "monomial_hessian", "near_slot_rows"]
 
 
 class Slots:
@@ -65,6 +65,50 @@ class Slots:
         return out
 
 
+#: A row joins a slot's NLP where its ratio at the law the solve starts from is at least
+#: this (see :func:`near_slot_rows`).
+NEAR_RATIO = 0.5
+
+
+def near_slot_rows(
+    ratio: np.ndarray, kinds: tuple[str, ...] | None = None, near: float = NEAR_RATIO
+) -> np.ndarray:
+    """The rows an NLP needs at its slots: indices into the slots' rows (slot by slot) of
+    those whose limit ratio ``ratio`` (slots, R) is at least ``near``, and at each slot
+    the worst row of each of the ``kinds`` (one per row; None: all rows one kind); every
+    row at a slot where none is near.
+
+    A time-optimal law keeps one or two rows at their bound at each point; the others are
+    far inside (the motor-speed rows where the torque binds, the torques of the joints
+    that move little) and stay there while a level moves T by a few percent. Left out, they
+    do not enlarge IPOPT's KKT system. The worst row of each kind keeps every slot's
+    timing bounded (one torque row alone bounds a combination of ṡ² and s̈, not each:
+    measured on the Panda, slots with the torque rows only let ṡ grow tenfold), and where
+    no row is near (the ends of a rest-to-rest path) the next level's law moves most. The
+    driver checks the rows left out at the slots after each solve and solves again with
+    those exceeded.
+
+    Examples
+    --------
+    >>> ratio = np.array([[0.9, 0.1, 0.2], [0.2, 0.6, 0.1]])
+    >>> near_slot_rows(ratio).tolist()
+    [0, 4]
+    >>> near_slot_rows(ratio, ("torque", "torque", "speed")).tolist()
+    [0, 2, 4, 5]
+    >>> near_slot_rows(np.array([[0.3, 0.2]])).tolist()
+    [0, 1]
+    """
+    ratio = np.asarray(ratio, dtype=float)
+    keep = ratio >= near
+    keep[~keep.any(axis=1)] = True  # a slot with no row near: the law is free to move there
+    names = ("",) * ratio.shape[1] if kinds is None else kinds
+    for kind in dict.fromkeys(names):
+        cols = np.flatnonzero(np.asarray(names) == kind)
+        worst = cols[np.argmax(ratio[:, cols], axis=1)]
+        keep[np.arange(ratio.shape[0]), worst] = True
+    return np.flatnonzero(keep.ravel())
+
+
 class SlotNlp:
     """The NLP of a level's constraint points, ``caps[i]`` of them in knot interval i.
 
@@ -78,6 +122,11 @@ class SlotNlp:
     (:class:`_LagrangianHessian`, ``hess_lag``); "limited-memory" leaves it to IPOPT's
     quasi-Newton (L-BFGS) one. The solver and ``constraints`` call back into this object:
     they work while it lives.
+
+    ``keep`` (indices into the slots' rows, slot by slot) gives IPOPT only those rows: the
+    others are far from their bounds at the level's law and would only enlarge its KKT
+    system (:func:`near_slot_rows`). Multipliers go in
+    and come out in the layout of every row, the rows left out at 0.
     """
 
     def __init__(
@@ -89,10 +138,14 @@ class SlotNlp:
         caps: list[int],
         options: dict,
         hessian: str = "limited-memory",
+        keep: np.ndarray | None = None,
     ) -> None:
         import casadi as ca
 
+        if keep is not None and hessian == "exact":
+            raise ValueError("keep: the exact Hessian takes every row's multiplier")
         self.caps, self.rows = list(caps), table.rows
+        self.keep = keep
         nb, nc = degree + 1, intervals + degree
         self.nfree = nc - fixed[0] - fixed[1]
         self.slots = int(sum(caps))
@@ -110,7 +163,8 @@ class SlotNlp:
         basis = [ca.MX(self.sparsity, par[k * nnz : (k + 1) * nnz]) for k in range(5)]
         sigma = ca.horzcat(*[ca.mtimes(b, c) for b in basis]).T  # (5, slots)
         self.callback = _row_callback(table, self.slots)  # CasADi holds no reference
-        g = ca.vertcat(x[1:] - x[:-1], self.callback(sigma, lam))
+        rows = self.callback(sigma, lam)
+        g = ca.vertcat(x[1:] - x[:-1], rows if keep is None else rows[keep.tolist()])
         z = ca.vertcat(x, lam)
         self.constraints = ca.Function("g", [z, par], [g])  # for checks: g(z, p)
         options = {**options, "ipopt.hessian_approximation": hessian}
@@ -129,7 +183,8 @@ class SlotNlp:
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """lbg, ubg: monotone control points, then every row within ±1."""
-        mono, size = self.nfree - 1, self.slots * self.rows
+        mono = self.nfree - 1
+        size = self.slots * self.rows if self.keep is None else self.keep.size
         return (np.r_[np.zeros(mono), -np.ones(size)], np.r_[np.full(mono, np.inf), np.ones(size)])
 
     def solve(self, x0, lam0, params, duals=None) -> tuple:
@@ -141,13 +196,26 @@ class SlotNlp:
             Free control points, λ, IPOPT status, success, iterations, (lam_g, lam_x).
         """
         lbg, ubg = self.bounds()
-        kwargs = {} if duals is None else {"lam_g0": duals[0], "lam_x0": duals[1]}
+        head = self.nfree - 1
+        kwargs = {}
+        if duals is not None:
+            lam_g = (
+                duals[0]
+                if self.keep is None
+                else np.r_[duals[0][:head], duals[0][head + self.keep]]
+            )
+            kwargs = {"lam_g0": lam_g, "lam_x0": duals[1]}
         sol = self.solver(
             x0=np.r_[x0, lam0], p=params, lbx=self.lbx, ubx=self.ubx, lbg=lbg, ubg=ubg, **kwargs
         )
         stats = self.solver.stats()
         z = np.asarray(sol["x"]).ravel()
-        mult = (np.asarray(sol["lam_g"]).ravel(), np.asarray(sol["lam_x"]).ravel())
+        lam_g = np.asarray(sol["lam_g"]).ravel()
+        if self.keep is not None:  # back in the layout of every row
+            full = np.zeros(head + self.slots * self.rows)
+            full[:head], full[head + self.keep] = lam_g[:head], lam_g[head:]
+            lam_g = full
+        mult = (lam_g, np.asarray(sol["lam_x"]).ravel())
         return (
             z[:-1],
             float(z[-1]),

@@ -1,0 +1,149 @@
+"""Tests of the NLP's rows near their bounds (the others left out, slot by slot)."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import dynscale.timing.driver as driver
+from dynscale.paper import paper_case
+from dynscale.timing import optimize_timing
+from dynscale.timing.nlp import NEAR_RATIO, near_slot_rows
+
+pytest.importorskip("casadi")
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 6), st.integers(1, 5), st.data())
+def test_near_slot_rows_keeps_the_near_the_worst_of_each_kind_and_free_slots(slots, rows, data):
+    # The oracle: a loop over the slots with the rule written out.
+    ratio = np.array(
+        data.draw(st.lists(st.floats(-0.5, 1.5), min_size=slots * rows, max_size=slots * rows))
+    ).reshape(slots, rows)
+    kinds = tuple(data.draw(st.lists(st.sampled_from("ab"), min_size=rows, max_size=rows)))
+    want = []
+    for p in range(slots):
+        near = {r for r in range(rows) if ratio[p, r] >= NEAR_RATIO}
+        if not near:
+            near = set(range(rows))
+        for kind in set(kinds):
+            cols = [r for r in range(rows) if kinds[r] == kind]
+            near.add(cols[int(np.argmax(ratio[p, cols]))])
+        want += sorted(p * rows + r for r in near)
+    assert near_slot_rows(ratio, kinds).tolist() == want
+
+
+#: Case I, elastic, two levels: the second level's NLPs leave rows out.
+KW = dict(levels=2, initial_intervals=6, simulate=False)
+
+
+@pytest.fixture(scope="module")
+def every_row():
+    """Case I's result with every row in every NLP (the oracle of the tests below)."""
+    case = paper_case("I")
+    patch = pytest.MonkeyPatch()
+    patch.setattr(driver, "near_slot_rows", _every_row)
+    try:
+        yield optimize_timing(case.robot, case.trajectory, case.limits, **KW)
+    finally:
+        patch.undo()
+
+
+def _every_row(ratio, kinds=None):
+    return np.arange(np.asarray(ratio).size)
+
+
+def _every_other_slot(ratio, kinds=None):
+    # No row at the odd slots but those above 1 (exceeded by a try, which the driver's
+    # ratios hold): the NLP's law is free to bulge there, and exceeds them.
+    ratio = np.asarray(ratio)
+    keep = ratio > 1.0
+    keep[::2] = True
+    return np.flatnonzero(keep.ravel())
+
+
+def test_rows_near_their_bounds_give_the_optimum_of_every_row(every_row):
+    case = paper_case("I")
+    lines: list[str] = []
+    near = optimize_timing(case.robot, case.trajectory, case.limits, progress=lines.append, **KW)
+    assert near.certified and every_row.certified
+    assert near.T == pytest.approx(every_row.T, rel=2e-6)
+    assert any(" rows, scan excess" in line for line in lines)  # solves with rows left out
+
+
+@pytest.mark.slow
+def test_rows_near_their_bounds_give_the_rigid_optimum_of_every_row(monkeypatch):
+    case = paper_case("I")
+    kw = dict(KW, model="rigid")
+    near = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
+    monkeypatch.setattr(driver, "near_slot_rows", _every_row)
+    every = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
+    assert near.certified and every.certified
+    assert near.T == pytest.approx(every.T, rel=2e-6)
+
+
+def test_rows_left_out_that_the_law_exceeds_are_solved_again(monkeypatch, every_row):
+    # Without the rows of every other slot the NLP's law exceeds them there; each such
+    # solve is done again with them, and the run ends at the optimum of every row.
+    case = paper_case("I")
+    lines: list[str] = []
+    monkeypatch.setattr(driver, "near_slot_rows", _every_other_slot)
+    few = optimize_timing(case.robot, case.trajectory, case.limits, progress=lines.append, **KW)
+    assert any("rows left out exceeded" in line for line in lines)
+    assert few.certified
+    assert few.T == pytest.approx(every_row.T, rel=1e-5)  # the exchange rounds end at 1e-6
+
+
+def test_an_nlp_of_the_near_rows_has_the_solution_of_every_row():
+    # The oracle: the same NLP with every row. Left out where they are far from their
+    # bounds at its solution, the rows change neither the solution nor the multipliers of
+    # the rows kept; those left out come back at 0 in the layout of every row.
+    from dynscale.timing.driver import _nlp_ratio, _problem, _start
+    from dynscale.timing.nlp import SlotNlp, Slots
+    from dynscale.timing.options import IPOPT_OPTIONS, TimingOptions
+    from dynscale.timing.spline import free_points, spline_law
+
+    case = paper_case("I")
+    prob = _problem(
+        case.robot, case.trajectory, (case.limits,), "elastic", TimingOptions(), lambda s: None
+    )
+    law, _ = _start(prob)
+    ends = np.unique(law.knots)
+    slots = Slots(ends.size - 1, ends)
+    slots.add(np.linspace(ends[:-1], ends[1:], 5).ravel())
+    tau, fixed, free = slots.layout(), prob.fixed, free_points(law.coefficients, prob.fixed)
+
+    def solve(keep):
+        nlp = SlotNlp(prob.nlp_rows, ends.size - 1, 5, fixed, slots.caps, IPOPT_OPTIONS, keep=keep)
+        out = nlp.solve(free, 1.0 / law.duration, nlp.params(law.knots, 5, tau))
+        assert out[3], out[2]
+        return out
+
+    x, lam, *_, (lam_g, _) = solve(None)
+    solved = spline_law(law.knots, np.maximum.accumulate(np.clip(x, 0, 1)), 5, 1 / lam, fixed)
+    keep = near_slot_rows(_nlp_ratio(prob, None, solved, tau), prob.table.kinds)
+    rows = tau.size * prob.nlp_rows.rows
+    assert 0 < keep.size < rows
+    x2, lam2, *_, (lam_g2, _) = solve(keep)
+    assert lam2 == pytest.approx(lam, rel=1e-7)
+    assert np.max(np.abs(x2 - x)) < 1e-5
+    head = x.size - 1
+    assert lam_g2.size == lam_g.size == head + rows
+    out = np.ones(rows, dtype=bool)
+    out[keep] = False
+    assert np.all(lam_g2[head:][out] == 0.0)
+    big = np.abs(lam_g) > 1e-3 * np.abs(lam_g).max()  # the rows that bind
+    assert np.allclose(lam_g2[big], lam_g[big], rtol=1e-3)
+
+
+def test_the_exact_hessian_takes_every_row():
+    from dynscale.timing.driver import _problem
+    from dynscale.timing.nlp import SlotNlp
+    from dynscale.timing.options import TimingOptions
+
+    case = paper_case("I")
+    prob = _problem(
+        case.robot, case.trajectory, (case.limits,), "elastic", TimingOptions(), lambda s: None
+    )
+    with pytest.raises(ValueError, match="exact Hessian"):
+        SlotNlp(prob.nlp_rows, 4, 5, (5, 5), [2] * 4, {}, "exact", np.arange(3))
