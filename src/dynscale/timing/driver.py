@@ -161,12 +161,15 @@ def _solve_level(
     intervals: int,
     extra: np.ndarray,
     tol: float,
+    *,
+    cold_near: bool = False,
 ) -> _Run:
     """Exchange rounds of one level from ``law`` (in this level's spline space).
 
     The rounds stop when the scan's max ratio is ≤ 1 + ``tol``. The warm re-solves (with
     the L-BFGS Hessian) have only the rows near their bounds at the last law, slot by slot
-    (:func:`near_slot_rows`, :func:`_solve_near`).
+    (:func:`near_slot_rows`, :func:`_solve_near`); the first, cold, solve too with
+    ``cold_near`` (:func:`_run_level` says when).
 
     The first solve starts from ``law`` (the last level's law, knot-inserted) with IPOPT's
     own barrier (a level moves T by percents: measured, a warm barrier from the coarser
@@ -201,12 +204,12 @@ def _solve_level(
         tau = slots.layout()
         options = warm if use_warm else cold
         start = spline_law(law.knots, free, degree, 1.0 / lam, fixed)
-        # A warm re-solve has the rows near their bounds at the last law (not at its slowed
-        # restart: slowed by a large excess, no row would be near); a cold solve every row
-        # (its barrier moves the law far: measured on the Panda line, elastic, 96 intervals,
-        # a cold solve of the near rows exceeded one left out by 93 %).
+        # The rows near their bounds at the last law (not at its slowed restart: slowed by
+        # a large excess, no row would be near): see cold_near.
         near_ratio = (
-            _nlp_ratio(prob, active, law, tau) if use_warm and opts.hessian != "exact" else None
+            _nlp_ratio(prob, active, law, tau)
+            if (use_warm or cold_near) and opts.hessian != "exact"
+            else None
         )
         (x, lam_new, status, ok, it, mult), tries, keep = _solve_near(
             prob,
@@ -845,7 +848,14 @@ def _run_level(
         or opts.coarse_tol <= opts.exchange_tol
         or last_gain < LAST_GAIN * opts.level_rtol
     )
-    run = _solve_level(prob, law, intervals, extra, opts.exchange_tol if tight else opts.coarse_tol)
+    # A level's cold solve has the near rows when the level refines a solved law where it
+    # has slack only (adaptive): measured on the Panda line, rigid, no row left out was
+    # exceeded (10.1 -> 5.3 s CPU with them, against 8.3 -> 7.8 s without); uniform levels
+    # free the law's higher derivatives everywhere, and there a cold solve of the near rows
+    # exceeded one left out by 93 % (elastic, 96 intervals), which cost a solve again.
+    cold_near = level > 0 and opts.refinement == "adaptive"
+    tol = opts.exchange_tol if tight else opts.coarse_tol
+    run = _solve_level(prob, law, intervals, extra, tol, cold_near=cold_near)
     if not run.solved:
         return run, "", tight
     gain = (nlp_T - run.law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf

@@ -65,8 +65,8 @@ class Slots:
         return out
 
 
-#: A row joins a slot's NLP where its ratio at the law the solve starts from is at least
-#: this (see :func:`near_slot_rows`).
+#: A row joins a slot's NLP where its ratio at the last law is at least this (see
+#: :func:`near_slot_rows`).
 NEAR_RATIO = 0.5
 
 
@@ -125,8 +125,8 @@ class SlotNlp:
 
     ``keep`` (indices into the slots' rows, slot by slot) gives IPOPT only those rows: the
     others are far from their bounds at the level's law and would only enlarge its KKT
-    system (:func:`near_slot_rows`). Multipliers go in
-    and come out in the layout of every row, the rows left out at 0.
+    system (:func:`near_slot_rows`). Multipliers go in and come out in the layout of every
+    row, the rows left out at 0. The exact Hessian takes every row (``keep`` None).
     """
 
     def __init__(
