@@ -850,9 +850,10 @@ def _run_level(
     )
     # A level's cold solve has the near rows when the level refines a solved law where it
     # has slack only (adaptive): measured on the Panda line, rigid, no row left out was
-    # exceeded (10.1 -> 5.3 s CPU with them, against 8.3 -> 7.8 s without); uniform levels
-    # free the law's higher derivatives everywhere, and there a cold solve of the near rows
-    # exceeded one left out by 93 % (elastic, 96 intervals), which cost a solve again.
+    # exceeded (8.3 s CPU with every row, 7.8 s with the near rows in the warm solves
+    # only, 6.5 s in the cold ones too); uniform levels free the law's higher derivatives
+    # everywhere, and there a cold solve of the near rows exceeded one left out by 93 %
+    # (elastic, 96 intervals), which cost a solve again.
     cold_near = level > 0 and opts.refinement == "adaptive"
     tol = opts.exchange_tol if tight else opts.coarse_tol
     run = _solve_level(prob, law, intervals, extra, tol, cold_near=cold_near)
