@@ -87,45 +87,42 @@ def tiny_sweep(tasks: int):
     )
 
 
-def serial_loop(sweep) -> float:
-    """Wall time of a plain loop over the sweep's tasks: build each job and run it."""
+def serial_loop(sweep) -> tuple[float, float]:
+    """Wall and CPU time of a plain loop over the sweep's tasks: build each job and run it."""
     from dynscale.jobs import iter_tasks
     from dynscale.sweep import build_job
 
     tasks = list(iter_tasks(sweep))
     build_job(sweep.task_table(tasks[0].params), sweep.base_dir, "warm-up").run()
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     for t in tasks:
         build_job(sweep.task_table(t.params), sweep.base_dir, "task").run()
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
+
+
+def _cpu() -> float:
+    """This process's CPU time, s (run on each worker)."""
+    return time.process_time()
 
 
 def throughput(tasks: int) -> dict:
-    import logging
-
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     from dynscale.jobs import iter_tasks
-    from dynscale.sweep import execute, read_results, run_batch
+    from dynscale.sweep import execute, local_cluster, read_results, run_batch
 
     sweep = panda_sweep(tasks)
-    serial = serial_loop(sweep)
-    with (
-        tempfile.TemporaryDirectory() as folder,
-        LocalCluster(
-            n_workers=WORKERS,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        ) as cluster,
-    ):
+    serial, serial_cpu = serial_loop(sweep)
+    with tempfile.TemporaryDirectory() as folder, local_cluster(WORKERS) as cluster:
         with Client(cluster) as client:  # numba's cache and the model, on every worker
             warm = panda_sweep(4)
             client.run(run_batch, warm, list(iter_tasks(warm))[:1])
-        start = time.perf_counter()
-        execute(sweep, Path(folder, "out"), scheduler=cluster.scheduler_address, progress=False)
-        wall = time.perf_counter() - start
+            before = client.run(_cpu)
+            start, cpu = time.perf_counter(), time.process_time()
+            execute(sweep, Path(folder, "out"), scheduler=cluster.scheduler_address, progress=False)
+            wall = time.perf_counter() - start
+            client_cpu = time.process_time() - cpu  # the client, its scheduler and nannies
+            after = client.run(_cpu)
         table = read_results(Path(folder, "out"))
         start = time.perf_counter()
         execute(sweep, Path(folder, "inproc"), workers=0, progress=False)
@@ -134,7 +131,10 @@ def throughput(tasks: int) -> dict:
     return {
         "tasks": sweep.size,
         "serial": serial,
+        "serial_cpu": serial_cpu,
         "sweep": wall,
+        "workers_cpu": sum(after[w] - before[w] for w in before),
+        "client_cpu": client_cpu,
         "inproc": inproc,
         "compute": float(table["run_time"].sum()),
     }
@@ -195,9 +195,12 @@ def bench_sweep(quick: bool = False) -> list:
             f"{speedup:.2f}× faster",
             f"≥ {TARGET_SPEEDUP}×",
             speedup >= TARGET_SPEEDUP,
-            f"local cluster (started and warmed up before timing) against a serial "
-            f"in-process loop over the same tasks; tasks' own compute on the workers "
-            f"{m['compute']:.2f} s",
+            f"local cluster (dynscale.sweep.local_cluster, started and warmed up before "
+            f"timing) against a serial in-process loop over the same tasks; tasks' own "
+            f"compute on the workers {m['compute']:.2f} s (wall); CPU: workers "
+            f"{m['workers_cpu']:.2f} s ({m['workers_cpu'] / m['serial_cpu']:.2f}× the "
+            f"serial loop's {m['serial_cpu']:.2f} s), client with its scheduler and "
+            f"nannies {m['client_cpu']:.2f} s",
         ),
         Row(
             "sweep: overhead per task",

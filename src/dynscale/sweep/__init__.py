@@ -41,6 +41,7 @@ from pathlib import Path
 from typing import Any
 
 from ..jobs.sweepfile import Sweep, load_sweep
+from ._cluster import local_cluster
 from ._jobs import build_job
 from ._run import TIMEOUT, RunSummary, execute
 from ._table import read_table
@@ -50,6 +51,7 @@ __all__ = [
     "RunSummary",
     "build_job",
     "execute",
+    "local_cluster",
     "read_results",
     "run_batch",
     "run_sweep",

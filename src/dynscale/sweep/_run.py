@@ -8,7 +8,6 @@ import contextlib
 import itertools
 import logging
 import math
-import os
 import sys
 import time
 import warnings
@@ -21,6 +20,7 @@ from .._progress import Throttle
 from ..errors import OutputError
 from ..jobs.sweepfile import Sweep, SweepError
 from ..jobs.tasks import Task, iter_tasks
+from ._cluster import cpus, local_cluster
 from ._folder import kept_tasks, locked
 from ._table import ResultWriter, failed_tasks
 from ._work import batch_table
@@ -148,12 +148,7 @@ def batch_size(tasks: int, workers: int) -> int:
 
 
 def _local_workers(workers: int | None) -> int:
-    if workers is not None:
-        return workers
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:
-        return os.cpu_count() or 1
+    return cpus() if workers is None else workers
 
 
 def check_scheduler(address: object) -> str:
@@ -319,16 +314,10 @@ def _short_message_logs() -> Iterator[None]:
 
 
 def _client(scheduler: str | None, workers: int | None, timeout: float) -> tuple[Any, Any]:
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler is None:
-        cluster = LocalCluster(
-            n_workers=_local_workers(workers),
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        )
+        cluster = local_cluster(_local_workers(workers))
         return Client(cluster, set_as_default=False), cluster
     try:
         _probe(scheduler, timeout)
