@@ -94,44 +94,53 @@ def run_measured(argv: list[str], status: int = 0) -> tuple[float, float, float]
 
 
 def _env() -> dict[str, str]:
+    """This checkout's dynscale first on the path; Python allowed to write byte-code.
+
+    An installed dynscale has its byte-code (pip compiles it), an editable one writes it
+    on its first import: a warm command reads it. Where the environment forbids writing it
+    (PYTHONDONTWRITEBYTECODE), every run of a checkout compiled dynscale's ~50 modules from
+    source again (measured: about a sixth of the warm command's CPU).
+    """
     env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     src = str(ROOT / "src")
     env["PYTHONPATH"] = os.pathsep.join(p for p in (src, env.get("PYTHONPATH")) if p)
     return env
 
 
-# The warm scale command, its start-up split into steps; prints the seconds of each. The
-# collector is paused over the imports, as the command line's start-up does.
+# The warm scale command, its start-up split into steps; prints the wall seconds of each,
+# then their CPU seconds. The collector is paused over the imports, as the command line's
+# start-up does.
 _STEPS = """
 import contextlib, gc, io, sys, time
-marks = [time.perf_counter()]
+marks = [(time.perf_counter(), time.process_time())]
 gc.disable()
 import numpy
-marks.append(time.perf_counter())
+marks.append((time.perf_counter(), time.process_time()))
 for name in ("coverage", "yaml"):  # numba imports them when they are installed
     try:
         __import__(name)
     except ImportError:
         pass
-marks.append(time.perf_counter())
+marks.append((time.perf_counter(), time.process_time()))
 import numba
-marks.append(time.perf_counter())
+marks.append((time.perf_counter(), time.process_time()))
 import pinocchio
-marks.append(time.perf_counter())
+marks.append((time.perf_counter(), time.process_time()))
 import scipy.linalg
-marks.append(time.perf_counter())
+marks.append((time.perf_counter(), time.process_time()))
 from numba.core.registry import cpu_target
 cpu_target.target_context.refresh()
 cpu_target.typing_context.refresh()
-marks.append(time.perf_counter())
+marks.append((time.perf_counter(), time.process_time()))
 import dynscale.certify, dynscale.cli.scale, dynscale.jobs.job, dynscale.report
 gc.enable()
-marks.append(time.perf_counter())
+marks.append((time.perf_counter(), time.process_time()))
 from dynscale.cli import main
 with contextlib.redirect_stdout(io.StringIO()):
     main(["scale", sys.argv[1]])
-marks.append(time.perf_counter())
-print(" ".join(f"{b - a:.6f}" for a, b in zip(marks, marks[1:])))
+marks.append((time.perf_counter(), time.process_time()))
+print(" ".join(f"{b[k] - a[k]:.6f}" for k in (0, 1) for a, b in zip(marks, marks[1:])))
 """
 STEPS = (
     "numpy",
@@ -145,8 +154,9 @@ STEPS = (
 )
 
 
-def steps(repeats: int) -> dict[str, float]:
-    """Median seconds of each step of :data:`STEPS` over ``repeats`` fresh processes."""
+def steps(repeats: int) -> dict[str, tuple[float, float]]:
+    """Median (wall, CPU) seconds of each step of :data:`STEPS` over ``repeats`` fresh
+    processes."""
     runs = []
     for _ in range(repeats):
         out = subprocess.run(
@@ -158,8 +168,9 @@ def steps(repeats: int) -> dict[str, float]:
             check=True,
         )
         runs.append([float(x) for x in out.stdout.split()])
-    columns = zip(*runs, strict=True)
-    return {name: sorted(col)[len(col) // 2] for name, col in zip(STEPS, columns, strict=True)}
+    medians = [sorted(col)[len(col) // 2] for col in zip(*runs, strict=True)]
+    n = len(STEPS)
+    return {name: (medians[k], medians[n + k]) for k, name in enumerate(STEPS)}
 
 
 def median_run(
@@ -342,7 +353,9 @@ def bench_cli(repeats: int = 7) -> list:
     (t_help, mb_help), (t_eager, mb_eager) = m["help"], m["eager"]
     t_bare, mb_bare = m["bare"]
     t_scale, t_scale_eager = m["scale"][0], m["scale_eager"][0]
-    made_of = ", ".join(f"{name} {fmt_time(t)}" for name, t in m["steps"].items())
+    made_of = ", ".join(
+        f"{name} {fmt_time(t)} ({fmt_time(cpu)} CPU)" for name, (t, cpu) in m["steps"].items()
+    )
     t_error, t_error_eager = m["job_error"][0], m["job_error_eager"][0]
     return [
         Row(
@@ -389,8 +402,8 @@ def main() -> int:
         if key != "steps":
             print(f"{key:11s} {value[0]:.3f} s {value[1]:.0f} MB")
     print("warm scale, made of:")
-    for name, t in m["steps"].items():
-        print(f"  {name:40s} {t:.3f} s")
+    for name, (t, cpu) in m["steps"].items():
+        print(f"  {name:40s} {t:.3f} s, {cpu:.3f} s CPU")
     ok = m["help"][0] <= HELP_SECONDS and m["help"][1] <= HELP_MB
     return 0 if ok and m["scale"][0] <= SCALE_SECONDS else 1
 
