@@ -117,6 +117,32 @@ def test_start_up_pauses_the_collector_then_freezes_what_it_made():
         gc.enable()
 
 
+# Counts the collector's passes by generation over a warm `scale case1` in this process.
+_COLLECTIONS = """
+import contextlib, gc, io, sys
+counts = [0, 0, 0]
+gc.callbacks.append(lambda phase, info: phase == "stop" and counts.__setitem__(
+    info["generation"], counts[info["generation"]] + 1))
+from dynscale.cli import main
+with contextlib.redirect_stdout(io.StringIO()):
+    main(["scale", sys.argv[1]])
+print(*counts)
+"""
+
+
+def test_numba_target_is_made_inside_the_paused_start_up():
+    """numba's target (some 60,000 objects, made before its first kernel loads) is
+    initialised while the collector is paused and frozen with the imports: without it the
+    collector ran 121 young and 10 middle passes over a warm ``scale case1``, 13 and 1
+    with it."""
+    subprocess.run([sys.executable, "-c", _COLLECTIONS, str(CASE1)], check=True)  # warm
+    out = subprocess.run(
+        [sys.executable, "-c", _COLLECTIONS, str(CASE1)], capture_output=True, text=True
+    )
+    young, middle, old = (int(x) for x in out.stdout.split())
+    assert young < 40 and middle < 4 and old == 0, (young, middle, old)
+
+
 def test_main_gives_the_collector_back_as_it_was(capsys):
     from dynscale.cli import main
 

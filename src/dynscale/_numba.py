@@ -35,7 +35,7 @@ from typing import Any
 import numba
 from numba.core import event
 
-__all__ = ["COMPILE_NOTICE", "njit", "run_chunks", "thread_count"]
+__all__ = ["COMPILE_NOTICE", "load_target", "njit", "run_chunks", "thread_count"]
 
 #: Said on stderr (a terminal), once per process, when a kernel compiles that no cache spares.
 COMPILE_NOTICE = (
@@ -126,6 +126,26 @@ def _terminal() -> bool:
 
 _NOTICE = _Notice()
 event.register("numba:compile", _NOTICE)
+
+
+def load_target() -> None:
+    """Initialise numba's CPU target now rather than at the first kernel call.
+
+    numba does it before it loads any kernel, even from its cache: it imports all its
+    implementations (and the scipy.linalg of its BLAS check) and makes some 60,000
+    long-lived objects. Called by the command line's start-up, with the collector paused,
+    so that they are frozen with the imports' objects: left to the first kernel call, they
+    cost a warm ``dynscale scale examples/case1.toml`` 121 young and 10 middle-generation
+    collections (0.1 s of its 1.2 s CPU, measured on a loaded machine), 13 and 1 this way.
+    Nothing where numba's registry has moved (the kernels then initialise it as before).
+    """
+    try:
+        from numba.core.registry import cpu_target
+
+        refresh = cpu_target.target_context.refresh
+    except (ImportError, AttributeError):
+        return
+    refresh()
 
 
 def thread_count() -> int:

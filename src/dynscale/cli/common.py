@@ -176,8 +176,11 @@ def start_up() -> Iterator[None]:
     and none of them is garbage: the collector would traverse them again and again (about
     50 ms of a warm ``dynscale scale``). So it is paused while they are made, and resumes
     with them frozen (out of its way; :func:`dynscale.cli.main` gives them back when the
-    command ends). The command's own work runs with the collector on. Left alone when the
-    caller manages the collector (disabled, or objects already frozen).
+    command ends). numba's target, which its first kernel call would initialise, is
+    initialised here too when the imports brought in dynscale's kernels
+    (:func:`dynscale._numba.load_target`). The command's own work runs with the collector
+    on. Left alone when the caller manages the collector (disabled, or objects already
+    frozen).
     """
     if not gc.isenabled() or gc.get_freeze_count():
         yield
@@ -185,6 +188,9 @@ def start_up() -> Iterator[None]:
     gc.disable()
     try:
         yield
+        kernels = sys.modules.get("dynscale._numba")  # imported: the command runs kernels
+        if kernels is not None:
+            kernels.load_target()  # numba's own long-lived objects, frozen with the rest
     finally:
         gc.freeze()
         gc.enable()
