@@ -8,7 +8,6 @@ cluster in the same run.
 """
 
 import os
-import resource
 import sys
 from pathlib import Path
 
@@ -69,6 +68,8 @@ def test_cpus_shared_and_callers_environment_kept(monkeypatch):
 
 
 def _faults(sweep, tasks) -> int:
+    import resource  # POSIX only, like the test
+
     before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
     run_batch(sweep, tasks)
     return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
