@@ -7,6 +7,7 @@ edit here.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -44,11 +45,23 @@ def optimized_time(job: Job, model: str) -> tuple[float, bool, str]:
 def scaling_results(job: Job) -> dict[str, tuple[ScalingResult, float]]:
     """Each model's ScalingResult and its run time, s."""
     import time
-    from dataclasses import replace
 
     out = {}
     for model in job.models:
         start = time.perf_counter()
-        res = replace(job, models=(model,)).run()[model]
+        res = _one_model(job, model).run()[model]
         out[model] = (res, time.perf_counter() - start)
     return out
+
+
+def _one_model(job: Job, model: str) -> Job:
+    """The job with only ``model`` (one of its own, already checked).
+
+    A copy, not ``dataclasses.replace``: that checks the whole job again (the robot's link
+    inertias among it), which cost a Panda task of the sweep about a quarter more CPU than
+    the job itself run once (measured: the sweep in one process 1.37× the CPU of a loop of
+    ``job.run()``).
+    """
+    one = copy.copy(job)
+    object.__setattr__(one, "models", (model,))  # a frozen dataclass
+    return one
