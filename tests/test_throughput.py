@@ -95,6 +95,23 @@ def test_thread_count_leaves_busy_cpus_alone(monkeypatch):
     assert _numba.thread_count() == 3
 
 
+@pytest.mark.skipif(not hasattr(os, "sched_setaffinity"), reason="no CPU affinity here")
+def test_one_cpu_count_for_kernel_threads_and_sweep_workers(monkeypatch):
+    from dynscale import _cpus, _numba
+    from dynscale.sweep import _cluster
+
+    assert _cluster.cpus is _cpus.cpus  # one home, not a twin
+    monkeypatch.delenv("NUMBA_NUM_THREADS", raising=False)
+    monkeypatch.setattr(_numba.os, "getloadavg", lambda: (0.0, 0.0, 0.0))
+    allowed = os.sched_getaffinity(0)
+    try:
+        os.sched_setaffinity(0, {min(allowed)})  # this thread pinned to one CPU
+        assert (_cpus.cpus(), _numba.thread_count(), _cluster.numba_threads(1)) == (1, 1, 1)
+    finally:
+        os.sched_setaffinity(0, allowed)
+    assert _cpus.cpus() == len(allowed) == _cluster.numba_threads(1)
+
+
 def test_run_chunks_raises_a_failing_chunk(monkeypatch):
     from dynscale import _numba
 

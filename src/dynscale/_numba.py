@@ -35,6 +35,8 @@ from typing import Any
 import numba
 from numba.core import event
 
+from ._cpus import cpus
+
 __all__ = ["COMPILE_NOTICE", "load_target", "njit", "run_chunks", "thread_count"]
 
 #: Said on stderr (a terminal), once per process, when a kernel compiles that no cache spares.
@@ -159,8 +161,7 @@ def thread_count() -> int:
     config: Any = numba.config
     if os.environ.get("NUMBA_NUM_THREADS"):
         return max(1, int(config.NUMBA_NUM_THREADS))
-    getaffinity = getattr(os, "sched_getaffinity", None)
-    allowed = len(getaffinity(0)) if getaffinity is not None else (os.cpu_count() or 1)
+    allowed = cpus()
     getload = getattr(os, "getloadavg", None)
     busy = getload()[0] if getload is not None else 0.0
     idle = int(allowed - busy + 1.0)  # the load counts this thread

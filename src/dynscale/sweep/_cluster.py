@@ -10,8 +10,9 @@ same run, as CPU time); :data:`LOCAL_CONFIG` brings that to about 5 %.
 from __future__ import annotations
 
 import logging
-import os
 from typing import Any
+
+from .._cpus import cpus
 
 __all__ = ["LOCAL_CONFIG", "cpus", "local_cluster", "numba_threads"]
 
@@ -33,14 +34,6 @@ LOCAL_CONFIG: dict[str, Any] = {
     "distributed.admin.tick.interval": "200ms",
     "distributed.admin.system-monitor.interval": "2s",
 }
-
-
-def cpus() -> int:
-    """The CPUs this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:
-        return os.cpu_count() or 1
 
 
 def numba_threads(workers: int) -> int:
