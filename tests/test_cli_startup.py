@@ -49,6 +49,46 @@ def test_scale_does_not_import_plotting_optimizer_or_integrator(tmp_path):
         assert name not in loaded, name
 
 
+# After a run of case1: whether a kernel compiled (a cold cache), how many kernels the
+# imported modules define, and the numba dispatchers made for them.
+_DISPATCHERS = """
+import contextlib, gc, io, sys
+from numba.core import event
+from numba.core.dispatcher import Dispatcher
+from dynscale._numba import Kernel
+from dynscale.cli import main
+compiled = []
+class Seen(event.Listener):
+    def on_start(self, ev):
+        compiled.append(ev)
+    def on_end(self, ev):
+        pass
+event.register("numba:compile", Seen())
+with contextlib.redirect_stdout(io.StringIO()):
+    main(["scale", sys.argv[1]])
+objects = gc.get_objects()
+kernels = [o for o in objects if isinstance(o, Kernel)]
+made = [o for o in objects if isinstance(o, Dispatcher)
+        and o.py_func.__module__.startswith("dynscale.")]
+print(bool(compiled), len(kernels), " ".join(sorted(d.py_func.__name__ for d in made)))
+"""
+
+
+def test_scale_makes_only_the_dispatchers_of_the_kernels_it_calls():
+    for _ in range(2):  # a cold cache is filled by the first run
+        out = subprocess.run(
+            [sys.executable, "-c", _DISPATCHERS, str(CASE1)], capture_output=True, text=True
+        )
+        assert out.returncode == 0, out.stderr
+        compiled, kernels, *made = out.stdout.split()
+        if compiled == "False":
+            break
+    assert compiled == "False"
+    assert int(kernels) > 40  # every kernel and helper of the modules the command imported
+    # the three that case1 runs (loaded from the cache: the helpers they inline are not made)
+    assert made == ["_intersect_groups", "_rnea_kernel", "row_sets"]
+
+
 def test_lazy_namespace_is_complete():
     assert sorted(dynscale.__all__) == sorted(dynscale._EXPORTS)
     assert set(dynscale.__all__) <= set(dir(dynscale))

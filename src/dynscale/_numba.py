@@ -7,6 +7,8 @@ decorates with :func:`njit` instead of ``numba.njit``:
   user-wide cache; where neither can be written (a system-wide install run by a user without
   a writable home) in a folder of the user's own under the temporary directory, else not at
   all;
+* a kernel's numba dispatcher is made at its first call (:class:`Kernel`), not when its
+  module is imported: a command makes those of the kernels it runs, not all ~50;
 * the first time a kernel of dynscale really compiles in a process (a cold cache: a new
   install, a new version of a kernel's source), one line, :data:`COMPILE_NOTICE`, goes to
   stderr when it is a terminal; loads from the cache say nothing. The compile is seen through
@@ -23,21 +25,24 @@ that spins on a loaded machine, and safe in forked processes and threaded caller
 
 from __future__ import annotations
 
+import functools
 import inspect
 import os
 import stat
 import sys
 import tempfile
+import threading
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numba
 from numba.core import event
+from numba.extending import typeof_impl
 
 from ._cpus import cpus
 
-__all__ = ["COMPILE_NOTICE", "load_target", "njit", "run_chunks", "thread_count"]
+__all__ = ["COMPILE_NOTICE", "Kernel", "load_target", "njit", "run_chunks", "thread_count"]
 
 #: Said on stderr (a terminal), once per process, when a kernel compiles that no cache spares.
 COMPILE_NOTICE = (
@@ -57,8 +62,54 @@ def njit(*signatures: Any, **options: Any) -> Any:
     """
     options.setdefault("cache", True)
     if len(signatures) == 1 and inspect.isfunction(signatures[0]):  # bare @njit
-        return _decorate((), options, signatures[0])
-    return lambda func: _decorate(signatures, options, func)
+        return Kernel(options, signatures[0])
+    if signatures:  # compiled at decoration, as numba does
+        return lambda func: _decorate(signatures, options, func)
+    return lambda func: Kernel(options, func)
+
+
+class Kernel:
+    """A kernel whose numba dispatcher is made at its first use, not on import.
+
+    Making one costs about 0.5 ms of CPU and a test file written in its cache folder (2 ms
+    of wall time on a loaded machine); dynscale's modules define some 50 kernels and
+    helpers, of which a small job calls three, loaded from the cache: the helpers they
+    inline are then never needed. Called, or used as a global by another kernel being
+    compiled (numba types it through :func:`numba.extending.typeof_impl`, as a dispatcher),
+    it is the dispatcher; its attributes (``py_func``, ``signatures``, ``stats`` ...) are
+    the dispatcher's.
+    """
+
+    def __init__(self, options: dict[str, Any], func: Callable) -> None:
+        self._options = options
+        self._made: Any = None
+        self._lock = threading.Lock()  # run_chunks may make the first call on threads
+        functools.update_wrapper(self, func)
+
+    @property
+    def dispatcher(self) -> Any:
+        """The numba dispatcher, made on the first call."""
+        made = self._made
+        if made is None:
+            with self._lock:
+                if self._made is None:
+                    self._made = _decorate((), self._options, self.__wrapped__)
+                made = self._made
+        return made
+
+    def __call__(self, *args: Any) -> Any:
+        return self.dispatcher(*args)
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("__"):  # copy, pickle and inspect probe these: not numba's
+            raise AttributeError(name)
+        return getattr(self.dispatcher, name)
+
+
+@typeof_impl.register(Kernel)
+def _typeof_kernel(kernel: Kernel, context: Any) -> Any:
+    """A kernel met as a global while numba compiles another: its dispatcher's type."""
+    return typeof_impl(kernel.dispatcher, context)
 
 
 def _decorate(signatures: tuple, options: dict[str, Any], func: Callable) -> Any:
