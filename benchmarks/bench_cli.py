@@ -9,12 +9,18 @@
   a process that imports what ``import dynscale`` loaded before the package became lazy
   (the previous start-up of every command);
 * ``dynscale scale examples/case1.toml``, warm (numba's cache filled by a first run): wall
-  time, against the same command after the eager imports (issue 12 recorded 1.0 s before
-  this work), and what that time is made of: the same command in a process that first
-  imports numpy, numba (with coverage and yaml, which numba imports when they are
+  and CPU time, against the same command after the eager imports (issue 12 recorded 1.0 s
+  before this work), and what that time is made of: the same command in a process that
+  first imports numpy, numba (with coverage and yaml, which numba imports when they are
   installed), Pinocchio and scipy.linalg (which numba's target initialisation imports),
   initialises numba's CPU target and imports dynscale's modules, each step timed (with the
-  collector paused, as in the command's start-up).
+  collector paused, as in the command's start-up). The libraries' steps and the interpreter
+  are the floor of any process that loads a numba kernel from the cache with them;
+* the same warm command in a user's install, when ``DYNSCALE_BENCH_USER_PYTHON`` names the
+  interpreter of an environment with dynscale's dependencies only (``python -m venv V &&
+  V/bin/pip install .``): the test extras bring coverage and yaml, which numba imports at
+  ``import numba`` when they are installed (no numba setting turns that off), and
+  requests' charset_normalizer, which the scipy.linalg import pulls in through numpy.f2py.
 
 Each figure is the median over the repeats; the peak RSS is the child's own high-water mark
 (``VmHWM``, written by the child at exit: ``ru_maxrss`` of a child carries the parent's peak
@@ -38,6 +44,8 @@ HELP_SECONDS, HELP_MB = 0.25, 60.0
 SCALE_SECONDS = 0.6
 JOB_ERROR_SECONDS = 0.5
 SCALE_RECORDED = 1.0  # s, `dynscale scale examples/case1.toml` warm before the lazy imports
+#: The interpreter of a user's install (dynscale's dependencies only), when set.
+USER_PYTHON = os.environ.get("DYNSCALE_BENCH_USER_PYTHON") or None
 
 #: What ``import dynscale`` imported before it became lazy (the eager ``__init__``).
 EAGER_IMPORT = (
@@ -70,14 +78,16 @@ def run_once(argv: list[str], status: int = 0) -> tuple[float, float]:
     return elapsed, mb
 
 
-def run_measured(argv: list[str], status: int = 0) -> tuple[float, float, float]:
+def run_measured(
+    argv: list[str], status: int = 0, python: str = sys.executable
+) -> tuple[float, float, float]:
     """(wall time s, CPU time s, peak RSS MB) of one fresh process running ``python
     argv...``, which must exit with ``status`` (the CPU time is the child's user + system
     time, from the rusage of waited-for children before and after)."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     proc = subprocess.run(
-        [sys.executable, "-c", _WRAP, *argv],
+        [python, "-c", _WRAP, *argv],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
@@ -154,13 +164,13 @@ STEPS = (
 )
 
 
-def steps(repeats: int) -> dict[str, tuple[float, float]]:
+def steps(repeats: int, python: str = sys.executable) -> dict[str, tuple[float, float]]:
     """Median (wall, CPU) seconds of each step of :data:`STEPS` over ``repeats`` fresh
     processes."""
     runs = []
     for _ in range(repeats):
         out = subprocess.run(
-            [sys.executable, "-c", _STEPS, CASE1],
+            [python, "-c", _STEPS, CASE1],
             capture_output=True,
             text=True,
             cwd=ROOT,
@@ -205,18 +215,41 @@ def measure(repeats: int = 7) -> dict[str, Any]:
                 repeats,
             ),
         }
-    return {
+    out = {
         **errors,
         "help": median_run(["dynscale.cli", "--help"], repeats),
         "eager": median_run(["-c", EAGER_IMPORT], repeats),
-        "bare": median_run(["-c", "pass"], repeats),
-        "scale": median_run(["dynscale.cli", "scale", CASE1], warm),
+        "bare": median_measured(["-c", "pass"], repeats),
+        "scale": median_measured(["dynscale.cli", "scale", CASE1], warm),
         "scale_eager": median_run(
             ["-c", f"{EAGER_IMPORT}\nfrom dynscale.cli import main\nmain(['scale', {CASE1!r}])"],
             warm,
         ),
         "steps": steps(warm),
     }
+    if USER_PYTHON is not None:
+        out["user"] = median_measured(["dynscale.cli", "scale", CASE1], warm, python=USER_PYTHON)
+        out["user_bare"] = median_measured(["-c", "pass"], warm, python=USER_PYTHON)
+        out["user_steps"] = steps(warm, python=USER_PYTHON)
+    return out
+
+
+#: The steps of :data:`STEPS` that are the libraries' (the floor with the interpreter).
+LIBRARY_STEPS = STEPS[:6]
+
+
+def made_of(parts: dict[str, tuple[float, float]], bare: tuple[float, float]) -> str:
+    """The steps, and the floor: the interpreter and the libraries' steps."""
+    from run import fmt_time
+
+    floor = [sum(x) for x in zip(bare, *(parts[k] for k in LIBRARY_STEPS), strict=True)]
+    listed = ", ".join(
+        f"{name} {fmt_time(t)} ({fmt_time(cpu)} CPU)" for name, (t, cpu) in parts.items()
+    )
+    return (
+        f"{listed}; floor (interpreter and libraries, up to the numba target) "
+        f"{fmt_time(floor[0])} ({fmt_time(floor[1])} CPU)"
+    )
 
 
 PANDA = str(ROOT / "examples" / "panda.toml")
@@ -253,11 +286,13 @@ dynscale.scale(job.robot, job.trajectory, job.limits, samples=int(sys.argv[-1]),
 """
 
 
-def median_measured(argv: list[str], repeats: int, warmup: int = 1) -> tuple[float, ...]:
+def median_measured(
+    argv: list[str], repeats: int, warmup: int = 1, python: str = sys.executable
+) -> tuple[float, ...]:
     """Median wall time, CPU time and peak RSS of ``repeats`` fresh processes."""
     for _ in range(warmup):
-        run_measured(argv)
-    runs = [run_measured(argv) for _ in range(repeats)]
+        run_measured(argv, python=python)
+    runs = [run_measured(argv, python=python) for _ in range(repeats)]
     return tuple(sorted(col)[len(col) // 2] for col in zip(*runs, strict=True))
 
 
@@ -352,13 +387,10 @@ def bench_cli(repeats: int = 7) -> list:
 
     m = measure(repeats)
     (t_help, mb_help), (t_eager, mb_eager) = m["help"], m["eager"]
-    t_bare, mb_bare = m["bare"]
-    t_scale, t_scale_eager = m["scale"][0], m["scale_eager"][0]
-    made_of = ", ".join(
-        f"{name} {fmt_time(t)} ({fmt_time(cpu)} CPU)" for name, (t, cpu) in m["steps"].items()
-    )
+    t_bare, c_bare, mb_bare = m["bare"]
+    (t_scale, c_scale, _), t_scale_eager = m["scale"], m["scale_eager"][0]
     t_error, t_error_eager = m["job_error"][0], m["job_error_eager"][0]
-    return [
+    rows = [
         Row(
             "cli: a job-file error (dynscale scale bad.toml)",
             fmt_time(t_error),
@@ -383,7 +415,7 @@ def bench_cli(repeats: int = 7) -> list:
         ),
         Row(
             "cli: dynscale scale examples/case1.toml (warm)",
-            fmt_time(t_scale),
+            f"{fmt_time(t_scale)} ({fmt_time(c_scale)} CPU)",
             f"{fmt_time(t_scale_eager)} (eager imports)",
             f"{t_scale_eager / t_scale:.2f}× faster",
             f"≤ {fmt_time(SCALE_SECONDS)}",
@@ -392,19 +424,39 @@ def bench_cli(repeats: int = 7) -> list:
             "of both models and the text table; baseline: the same command after importing "
             f"what the eager `import dynscale` loaded ({fmt_time(SCALE_RECORDED)} recorded "
             f"in issue 12 before this work); made of (medians, interpreter "
-            f"{fmt_time(m['bare'][0])}): {made_of}",
+            f"{fmt_time(t_bare)}, {fmt_time(c_bare)} CPU): "
+            f"{made_of(m['steps'], (t_bare, c_bare))}",
         ),
     ]
+    if "user" in m:
+        (t_user, c_user, _), (t_ubare, c_ubare, _) = m["user"], m["user_bare"]
+        rows.append(
+            Row(
+                "cli: dynscale scale examples/case1.toml (warm, a user's install)",
+                f"{fmt_time(t_user)} ({fmt_time(c_user)} CPU)",
+                f"{fmt_time(t_scale)} ({fmt_time(c_scale)} CPU, this environment)",
+                f"{t_scale / t_user:.2f}× faster",
+                f"≤ {fmt_time(SCALE_SECONDS)}",
+                t_user <= SCALE_SECONDS,
+                "the same command, this checkout's code, run by the interpreter of "
+                "DYNSCALE_BENCH_USER_PYTHON (dynscale's dependencies only: no coverage, "
+                "yaml or charset_normalizer); made of (medians, interpreter "
+                f"{fmt_time(t_ubare)}, {fmt_time(c_ubare)} CPU): "
+                f"{made_of(m['user_steps'], (t_ubare, c_ubare))}",
+            )
+        )
+    return rows
 
 
 def main() -> int:
     m = measure()
     for key, value in m.items():
-        if key != "steps":
-            print(f"{key:11s} {value[0]:.3f} s {value[1]:.0f} MB")
-    print("warm scale, made of:")
-    for name, (t, cpu) in m["steps"].items():
-        print(f"  {name:40s} {t:.3f} s, {cpu:.3f} s CPU")
+        if not key.endswith("steps"):
+            print(f"{key:11s} {value[0]:.3f} s {value[-1]:.0f} MB")
+    for key in ("steps", "user_steps"):
+        print(f"warm scale ({'a user' if key == 'user_steps' else 'this'} install), made of:")
+        for name, (t, cpu) in m.get(key, {}).items():
+            print(f"  {name:40s} {t:.3f} s, {cpu:.3f} s CPU")
     ok = m["help"][0] <= HELP_SECONDS and m["help"][1] <= HELP_MB
     return 0 if ok and m["scale"][0] <= SCALE_SECONDS else 1
 
