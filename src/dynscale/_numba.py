@@ -97,11 +97,11 @@ class Kernel:
                 made = self._made
         return made
 
-    def __call__(self, *args: Any) -> Any:
-        return self.dispatcher(*args)
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        return self.dispatcher(*args, **kwargs)
 
     def __getattr__(self, name: str) -> Any:
-        if name.startswith("__"):  # copy, pickle and inspect probe these: not numba's
+        if name.startswith("_"):  # copy, pickle, inspect (and __init__) probe these
             raise AttributeError(name)
         return getattr(self.dispatcher, name)
 
