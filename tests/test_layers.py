@@ -29,6 +29,7 @@ LAYERS: tuple[tuple[str, frozenset[str]], ...] = tuple(
                 "errors",
                 "_checks",
                 "_choices",
+                "_cpus",
                 "_files",
                 "_lazy",
                 "_memory",
