@@ -55,10 +55,12 @@ def njit(*signatures: Any, **options: Any) -> Any:
     """``numba.njit`` (``cache=True`` by default) that works where no cache can be written.
 
     Used as ``numba.njit`` is: ``@njit``, ``@njit(**options)`` or ``@njit(signature,
-    **options)``. numba looks for a cache folder next to the source, then in the user's cache
-    folder (or ``NUMBA_CACHE_DIR``), and raises at decoration, on import, when none is
-    writable. Then: a private folder under the temporary directory (set as numba's cache
-    folder), else no on-disk cache; either silently.
+    **options)``; without a signature it returns a :class:`Kernel`, whose dispatcher is made
+    at its first call (with a signature numba compiles at decoration, so it is made then).
+    numba looks for a cache folder next to the source, then in the user's cache folder (or
+    ``NUMBA_CACHE_DIR``), and raises when it makes the dispatcher if none is writable. Then:
+    a private folder under the temporary directory (set as numba's cache folder), else no
+    on-disk cache; either silently.
     """
     options.setdefault("cache", True)
     if len(signatures) == 1 and inspect.isfunction(signatures[0]):  # bare @njit
