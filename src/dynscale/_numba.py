@@ -7,6 +7,8 @@ decorates with :func:`njit` instead of ``numba.njit``:
   user-wide cache; where neither can be written (a system-wide install run by a user without
   a writable home) in a folder of the user's own under the temporary directory, else not at
   all;
+* a kernel's numba dispatcher is made at its first call (:class:`Kernel`), not when its
+  module is imported: a command makes those of the kernels it runs, not all ~50;
 * the first time a kernel of dynscale really compiles in a process (a cold cache: a new
   install, a new version of a kernel's source), one line, :data:`COMPILE_NOTICE`, goes to
   stderr when it is a terminal; loads from the cache say nothing. The compile is seen through
@@ -23,19 +25,24 @@ that spins on a loaded machine, and safe in forked processes and threaded caller
 
 from __future__ import annotations
 
+import functools
 import inspect
 import os
 import stat
 import sys
 import tempfile
+import threading
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numba
 from numba.core import event
+from numba.extending import typeof_impl
 
-__all__ = ["COMPILE_NOTICE", "load_target", "njit", "run_chunks", "thread_count"]
+from ._cpus import cpus
+
+__all__ = ["COMPILE_NOTICE", "Kernel", "load_target", "njit", "run_chunks", "thread_count"]
 
 #: Said on stderr (a terminal), once per process, when a kernel compiles that no cache spares.
 COMPILE_NOTICE = (
@@ -48,15 +55,63 @@ def njit(*signatures: Any, **options: Any) -> Any:
     """``numba.njit`` (``cache=True`` by default) that works where no cache can be written.
 
     Used as ``numba.njit`` is: ``@njit``, ``@njit(**options)`` or ``@njit(signature,
-    **options)``. numba looks for a cache folder next to the source, then in the user's cache
-    folder (or ``NUMBA_CACHE_DIR``), and raises at decoration, on import, when none is
-    writable. Then: a private folder under the temporary directory (set as numba's cache
-    folder), else no on-disk cache; either silently.
+    **options)``; without a signature it returns a :class:`Kernel`, whose dispatcher is made
+    at its first call (with a signature numba compiles at decoration, so it is made then).
+    numba looks for a cache folder next to the source, then in the user's cache folder (or
+    ``NUMBA_CACHE_DIR``), and raises when it makes the dispatcher if none is writable. Then:
+    a private folder under the temporary directory (set as numba's cache folder), else no
+    on-disk cache; either silently.
     """
     options.setdefault("cache", True)
     if len(signatures) == 1 and inspect.isfunction(signatures[0]):  # bare @njit
-        return _decorate((), options, signatures[0])
-    return lambda func: _decorate(signatures, options, func)
+        return Kernel(options, signatures[0])
+    if signatures:  # compiled at decoration, as numba does
+        return lambda func: _decorate(signatures, options, func)
+    return lambda func: Kernel(options, func)
+
+
+class Kernel:
+    """A kernel whose numba dispatcher is made at its first use, not on import.
+
+    Making one costs about 0.5 ms of CPU and a test file written in its cache folder (2 ms
+    of wall time on a loaded machine); dynscale's modules define some 50 kernels and
+    helpers, of which a small job calls three, loaded from the cache: the helpers they
+    inline are then never needed. Called, or used as a global by another kernel being
+    compiled (numba types it through :func:`numba.extending.typeof_impl`, as a dispatcher),
+    it is the dispatcher; its attributes (``py_func``, ``signatures``, ``stats`` ...) are
+    the dispatcher's.
+    """
+
+    def __init__(self, options: dict[str, Any], func: Callable) -> None:
+        self._options = options
+        self._made: Any = None
+        self._lock = threading.Lock()  # run_chunks may make the first call on threads
+        functools.update_wrapper(self, func)
+
+    @property
+    def dispatcher(self) -> Any:
+        """The numba dispatcher, made on the first call."""
+        made = self._made
+        if made is None:
+            with self._lock:
+                if self._made is None:
+                    self._made = _decorate((), self._options, self.__wrapped__)
+                made = self._made
+        return made
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        return self.dispatcher(*args, **kwargs)
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_"):  # copy, pickle, inspect (and __init__) probe these
+            raise AttributeError(name)
+        return getattr(self.dispatcher, name)
+
+
+@typeof_impl.register(Kernel)
+def _typeof_kernel(kernel: Kernel, context: Any) -> Any:
+    """A kernel met as a global while numba compiles another: its dispatcher's type."""
+    return typeof_impl(kernel.dispatcher, context)
 
 
 def _decorate(signatures: tuple, options: dict[str, Any], func: Callable) -> Any:
@@ -159,8 +214,7 @@ def thread_count() -> int:
     config: Any = numba.config
     if os.environ.get("NUMBA_NUM_THREADS"):
         return max(1, int(config.NUMBA_NUM_THREADS))
-    getaffinity = getattr(os, "sched_getaffinity", None)
-    allowed = len(getaffinity(0)) if getaffinity is not None else (os.cpu_count() or 1)
+    allowed = cpus()
     getload = getattr(os, "getloadavg", None)
     busy = getload()[0] if getload is not None else 0.0
     idle = int(allowed - busy + 1.0)  # the load counts this thread
