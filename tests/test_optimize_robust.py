@@ -159,7 +159,9 @@ def test_a_box_of_the_nominal_point_gives_the_nominal_timing():
     one = optimize_timing(ROBOT, PATH, LIMITS, uncertainty=point, simulate=False, **OPTS)
     nominal = optimize_timing(ROBOT, PATH, LIMITS, simulate=False, **OPTS)
     assert one.vertices == 1 and one.uncertainty is point
-    assert one.T == pytest.approx(nominal.T, rel=1e-12)
+    # The same optimum; the box's NLPs start from its near rows, the nominal one's from
+    # every row, so IPOPT's iterates differ (measured 1.4e-11 apart): to its tolerance.
+    assert one.T == pytest.approx(nominal.T, rel=1e-8)
     assert one.uniform_T == pytest.approx(nominal.uniform_T, rel=1e-12)
 
 

@@ -163,10 +163,15 @@ def _solve_level(
     tol: float,
     *,
     cold_near: bool = False,
+    then: Callable[[SplineTiming], float | None] | None = None,
 ) -> _Run:
     """Exchange rounds of one level from ``law`` (in this level's spline space).
 
-    The rounds stop when the scan's max ratio is ≤ 1 + ``tol``. The warm re-solves (with
+    The rounds stop when the scan's max ratio is ≤ 1 + ``tol``; then ``then`` (if given)
+    is asked, with the law, for a tighter tolerance to go on to (None: stop), and the
+    rounds go on warm, as they were (measured on Case II at 192 intervals, the level the
+    run ends at: 8 solves and 282 IPOPT iterations when its tight rounds restarted from a
+    cold solve, 7 and 193 going on). The warm re-solves (with
     the L-BFGS Hessian) have only the rows near their bounds at the last law, slot by slot
     (:func:`near_slot_rows`, :func:`_solve_near`); the first, cold, solve too with
     ``cold_near`` (:func:`_run_level` says when).
@@ -184,6 +189,7 @@ def _solve_level(
     ends = np.unique(law.knots)
     slots = Slots(intervals, ends)
     slots.add(np.linspace(ends[:-1], ends[1:], m + 1).ravel())
+    slots.add(_end_points(ends, fixed, m))
     slots.add(extra)
     active = _start_rows(prob, law, slots.layout().size)  # None: every row (no box)
     nlp_rows = prob.nlp_rows if active is None else NormalizedRows(table_subset(prob.table, active))
@@ -196,6 +202,7 @@ def _solve_level(
     duals: tuple[np.ndarray, np.ndarray] | None = None
     caps = list(slots.caps)
     iters, solves, rounds, status, ok, ratio = 0, 0, 0, "", False, np.inf
+    base = 0  # the rounds before the tolerance last changed
     while True:
         use_warm = duals is not None and opts.warm_start
         if duals is not None and use_warm and caps != slots.caps:  # new points: carry over
@@ -229,7 +236,7 @@ def _solve_level(
         free = np.maximum.accumulate(np.clip(x, 0.0, 1.0))
         lam = lam_new
         law = spline_law(law.knots, free, degree, 1.0 / lam, fixed)
-        last = rounds > opts.max_exchanges  # its ratio is the run's: on the fine grid
+        last = rounds - base > opts.max_exchanges  # its ratio is the run's: on the fine grid
         scan, scan_ratio = _scan(prob, law, tau.size, tol, fine_only=last)
         ratio = float(scan_ratio.max())
         excess = ratio - 1.0
@@ -238,6 +245,10 @@ def _solve_level(
             f"    solve {solves}: {status} ({it} it), T = {1 / lam:.8g} s, "
             f"{tau.size} points{kept}, scan excess {excess:.3e}"
         )
+        if excess <= tol and then is not None and not last:
+            tighter, then = then(law), None
+            if tighter is not None and tighter < tol:
+                tol, base = tighter, rounds  # the tight rounds have their own max_exchanges
         if excess <= tol or last:
             break
         threshold = 1.0 + 0.5 * opts.exchange_tol
@@ -258,6 +269,30 @@ def _solve_level(
         lam = lam / (1.0 + excess)
     found = np.concatenate(found_all) if found_all else np.empty(0)
     return _Run(law, status, ok, iters, solves, slots.points(), found, ratio)
+
+
+#: Constraint points added towards each end where the law may leave at speed (see
+#: :func:`_end_points`).
+END_POINTS = 6
+
+
+def _end_points(ends: np.ndarray, fixed: tuple[int, int], m: int) -> np.ndarray:
+    """Points packed geometrically towards an end where only σ is fixed (the path rests
+    there, ``rest = "auto"``): h/m · 2⁻ᵏ, k = 1..:data:`END_POINTS`, from it.
+
+    There the law leaves the end at speed while the path's derivatives vanish, so the
+    rows' coefficients change by orders of magnitude inside the first interval, and a
+    level's first solve, free in σ⁽⁴⁾ between its points, exceeded a torque 7-fold in
+    its first quarter (Case II, every uniform level from 96 intervals): the exchange
+    rounds then restarted from a law 7 times slower.
+    """
+    step = 2.0 ** -np.arange(1, END_POINTS + 1)
+    out = []
+    if fixed[0] == 1:
+        out.append(ends[0] + (ends[1] - ends[0]) / m * step)
+    if fixed[1] == 1:
+        out.append(ends[-1] - (ends[-1] - ends[-2]) / m * step)
+    return np.concatenate(out) if out else np.empty(0)
 
 
 def _nlp_ratio(
@@ -598,7 +633,8 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
     """The refinement levels from ``law``: each doubles the knots, warm-started from the last."""
     opts, say = prob.opts, prob.say
     out = _Refinement(best, [])
-    intervals, extra, nlp_T, last_gain = opts.initial_intervals, np.empty(0), np.inf, np.inf
+    intervals, extra, nlp_T = opts.initial_intervals, np.empty(0), np.inf
+    gains = (np.inf, np.inf)  # the last two levels' gains in T, the latest last
     coarse: list[tuple[SplineTiming, int]] = []  # coarse levels' laws and points: see below
     for level in range(opts.max_levels):
         t_level = time.perf_counter()
@@ -611,7 +647,7 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
                 prob = _signed_problem(prob, motor_signs(_table_poly(prob), law))
                 out.motor_sign = prob.motor_sign
         run, stop, tight = _run_level(
-            prob, level, law, intervals, extra, (nlp_T, last_gain), t_start, t_level
+            prob, level, law, intervals, extra, (nlp_T, *gains), t_start, t_level
         )
         law, out.status = run.law, run.status
         extra = np.concatenate([extra, run.found])
@@ -628,7 +664,7 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
             say(f"level {level + 1}: {intervals} intervals: IPOPT {run.status}")
             out.failure = f"level {level + 1} ({intervals} intervals): IPOPT returned {run.status}"
             break
-        last_gain = (nlp_T - law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf
+        gains = (gains[1], (nlp_T - law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf)
         nlp_T = law.duration
         if tight:
             candidate, raw_ratio = _candidate(prob, law, size)
@@ -828,25 +864,26 @@ def _run_level(
     law: SplineTiming,
     intervals: int,
     extra: np.ndarray,
-    last: tuple[float, float],
+    last: tuple[float, float, float],
     t_start: float,
     t_level: float,
 ) -> tuple[_Run, str, bool]:
     """One level's exchange rounds; the reason the run may end after it; whether it was
     exchanged to ``exchange_tol`` (a level the run ends at always is).
 
-    ``last`` is the last level's NLP T and the gain it made. A level expected to be the
-    last (the gains about halve: the last one was below :data:`LAST_GAIN` × level_rtol)
-    is exchanged to ``exchange_tol`` from its start; otherwise it is exchanged to
+    ``last`` is the last level's NLP T and the gains of the two levels before, the latest
+    last. A level expected to be the last (the gap :func:`_left_after` its predicted gain,
+    the last one times their rate, is below level_rtol) is exchanged to ``exchange_tol``
+    from its start; otherwise it is exchanged to
     ``coarse_tol`` and, if it ends the run, exchanged on from a fresh solve (measured on
     the Panda line, rigid: that last level took 9 solves, 2 of them coarse).
     """
     opts = prob.opts
-    nlp_T, last_gain = last
+    nlp_T, before, last_gain = last
     tight = (
         level == opts.max_levels - 1
         or opts.coarse_tol <= opts.exchange_tol
-        or last_gain < LAST_GAIN * opts.level_rtol
+        or _left_after(last_gain * _rate(before, last_gain), last_gain) < opts.level_rtol
     )
     # A level's cold solve has the near rows when the level refines a solved law where it
     # has slack only (adaptive): measured on the Panda line, rigid, no row left out was
@@ -856,22 +893,62 @@ def _run_level(
     # (elastic, 96 intervals), which cost a solve again.
     cold_near = level > 0 and opts.refinement == "adaptive"
     tol = opts.exchange_tol if tight else opts.coarse_tol
-    run = _solve_level(prob, law, intervals, extra, tol, cold_near=cold_near)
+    decided: list[str] = []
+
+    def stop_here(law: SplineTiming) -> float | None:
+        """Why the run ends after this level's law (kept in ``decided``), and the tolerance
+        to go on to if it does (the level the run ends at: exchanged on, to exchange_tol)."""
+        gain = (nlp_T - law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf
+        spent = time.perf_counter() - t_start
+        decided.append(
+            _stop_reason(opts, level, (last_gain, gain), law.duration, spent, t_level, tight)
+        )
+        return opts.exchange_tol if decided[-1] and not tight else None
+
+    run = _solve_level(
+        prob, law, intervals, extra, tol, cold_near=cold_near, then=None if tight else stop_here
+    )
     if not run.solved:
         return run, "", tight
-    gain = (nlp_T - run.law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf
-    spent = time.perf_counter() - t_start
-    stop = _stop_reason(opts, level, gain, run.law.duration, spent, t_level, tight)
-    if stop and not tight:  # the level the run ends at: exchanged on, to exchange_tol
-        points = np.concatenate([extra, run.points])
-        run = run.then(_solve_level(prob, run.law, intervals, points, opts.exchange_tol))
-        tight = True
-    return run, stop, tight
+    if not decided:  # a tight level, or the coarse rounds ended at max_exchanges
+        stop_here(run.law)
+    return run, decided[0], tight or (bool(decided[0]) and run.ratio - 1.0 <= opts.exchange_tol)
 
 
-#: A level whose predecessor gained less than this times ``level_rtol`` is expected to be
-#: the last (see :func:`_run_level`).
-LAST_GAIN = 2.0
+#: The gap :func:`_left_after` a level is taken this much above what the levels' measured
+#: rate predicts (see there).
+RATE_MARGIN = 1.5
+
+
+def _rate(before: float, gain: float) -> float:
+    """The rate at which the levels' gains shrink, ``gain`` / ``before``, at most 1/2 (the
+    halving of a level that halves a first-order error); 1/2 when it is not known."""
+    if not (np.isfinite(before) and np.isfinite(gain)) or before <= 0.0:
+        return 0.5
+    return float(np.clip(gain / before, 0.0, 0.5))
+
+
+def _left_after(gain: float, before: float) -> float:
+    """The gap to the converged optimum, a fraction of T, left after a level that shortened
+    T by ``gain`` following one that shortened it by ``before``.
+
+    Each level shrinks the gap by about the same rate r (:func:`_rate`), so what is left is
+    the sum of the gains to come, ``gain`` r / (1 − r): ``gain`` itself for levels that halve
+    it (r = 1/2, the rule "stop at a gain below level_rtol"). A faster measured rate is
+    taken :data:`RATE_MARGIN` times larger, and never leaves more than ``gain``: measured,
+    the rate of the last two levels predicted 20-25 % too little (Case II, 96 -> 192
+    intervals: r = 0.26, 0.157 % predicted, 0.19 % left; the Panda line, elastic, 48 -> 96:
+    r = 0.28, 0.23 % predicted, 0.30 % left).
+
+    Examples
+    --------
+    >>> _left_after(0.004, 0.008), round(_left_after(0.001, 0.01), 6)
+    (0.004, 0.000167)
+    """
+    r = _rate(before, gain)
+    return gain * min(1.0, RATE_MARGIN * r / (1.0 - r))
+
+
 #: :func:`_stop_reason` when the NLP's T reaches the target: the run ends if the
 #: certified T does too.
 TARGET = "target"
@@ -884,7 +961,7 @@ NOT_CONVERGED = "not converged"
 def _stop_reason(
     opts: TimingOptions,
     level: int,
-    gain: float,
+    gains: tuple[float, float],
     nlp_T: float,
     spent: float,
     t_level: float,
@@ -893,15 +970,19 @@ def _stop_reason(
     """Why the run may end after this level ("" to go on); ``{level}`` is left to fill in.
 
     Judged on the level's NLP, not its certified T: a level exchanged to ``coarse_tol`` is
-    certified a little slower than its NLP, by what its scan left. Converged when the NLP
-    shortened T by less than ``level_rtol``; :data:`TARGET` when its T reaches the
+    certified a little slower than its NLP, by what its scan left. Converged when the gap
+    :func:`_left_after` the NLP's gain (the level before's and this one's, ``gains``) is
+    below ``level_rtol``; :data:`TARGET` when its T reaches the
     target. A level costs about 2-3 times the last one, 5 times after a ``coarse_tol``
     one: a level that would overrun the time limit is not started.
     """
     if opts.target is not None and nlp_T <= opts.target:
         return TARGET
-    if level > 0 and gain < opts.level_rtol:
-        return f"level {{level}} shortened T by {gain:.2e} < level_rtol: converged"
+    before, gain = gains
+    left = _left_after(gain, before)
+    if level > 0 and left < opts.level_rtol:
+        rate = "" if left == gain else f", about {left:.2e} left at the levels' rate"
+        return f"level {{level}} shortened T by {gain:.2e}{rate} < level_rtol: converged"
     elapsed = time.perf_counter() - t_level
     if (
         opts.time_limit is not None
