@@ -398,6 +398,21 @@ def test_case_ii_acceptance():
 
 
 @pytest.mark.slow
+def test_case_ii_default_run_stops_at_the_levels_rate_near_the_finer_optimum():
+    # Issue 20: the rule "stop at a gain < level_rtol" ran Case II to 384 intervals (35.8 s).
+    # The gains 48 -> 96 -> 192 fall at a rate of 0.26, which leaves about 0.16 % (0.24 %
+    # with the rule's margin) < 0.3 %: the run ends at 192. The oracle is the 384-interval
+    # level measured before (0.965812 s; the finer optimum is below it, so the default
+    # stays within 0.3 % of it only if the prediction holds).
+    case = paper_case("II")
+    res = optimize_timing(case.robot, case.trajectory, case.limits)
+    assert res.certified and res.continuous and res.simulation is not None
+    assert res.stop.endswith("converged") and res.levels[-1].intervals == 192
+    assert 0.965812 * (1 - 1e-6) <= res.T <= 0.965812 * 1.003
+    assert res.tracking_error <= 1e-7
+
+
+@pytest.mark.slow
 def test_panda_cli_default_run_is_near_the_converged_optimum(capsys):
     # The best certified T of examples/panda.toml known: long runs at 384 intervals
     # (levels = 6, level_rtol = 0), elastic and rigid. The default run (levels until one

@@ -167,3 +167,33 @@ def test_rigid_default_run_is_within_half_a_percent_of_toppra_on_a_tour():
     assert res.stop.endswith("converged")
     assert res.T <= topp.T * 1.005
     assert res.levels[-1].intervals < 384  # fewer intervals than the uniform levels had
+
+
+def test_a_free_end_is_held_by_points_packed_towards_it():
+    # Case II's path rests at both ends, so only σ is fixed there and the law leaves at
+    # speed. Without points packed towards the ends a level's first solve exceeded a torque
+    # 6.8-fold in the first quarter of an end interval (measured at 12 intervals; every
+    # uniform level from 96). The oracle is the core's dynamics on the dense grid of that
+    # first law (the level's max_ratio, before the uniform slowing) and of the result.
+    from dynscale.timing.driver import END_POINTS, _end_points
+
+    ends = np.linspace(0.0, 1.0, 13)
+    packed = _end_points(ends, (1, 1), 4)
+    assert packed.size == 2 * END_POINTS
+    h = ends[1] / 4  # the first constraint point after τ = 0
+    assert np.all((packed[:END_POINTS] > 0) & (packed[:END_POINTS] < h))
+    assert np.allclose(packed[END_POINTS:], 1.0 - packed[:END_POINTS])
+    assert _end_points(ends, (5, 5), 4).size == 0  # σ⁽¹⁾…σ⁽⁴⁾ fixed: nothing to hold
+    case = paper_case("II")
+    kw = dict(levels=1, max_exchanges=0, simulate=False)
+    res = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
+    law = res.levels[0]
+    assert law.exchanges == 1
+    tau = np.linspace(0.0, 1.0, 4001)
+    check = dense_check(case.robot, res.motion, (case.limits,), "elastic", tau * res.T)
+    # The one solve's law (its own T, NLP) exceeds the torque by a few % at most, not 7-fold.
+    assert law.max_ratio < 1.1
+    assert law.T < 0.5 * res.uniform_T  # the fast law, unexchanged
+    # What is reported is certified (here the uniform start: a law slowed uniformly does
+    # not shed an excess at rest, the exchange rounds do).
+    assert res.certified and check.max_ratio <= 1.0 + 1e-6
