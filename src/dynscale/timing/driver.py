@@ -17,15 +17,17 @@ Formulation (CasADi + IPOPT):
   Jacobian in numpy (:class:`~dynscale.timing.nlp.NormalizedRows`): the NLP stays small,
   smooth and cheap (the recursive Newton-Euler jets inside CasADi would cost an expression
   graph per collocation point, for the same values).
-* Limits are imposed at a few points per knot interval; an exchange step adds the points of
+* Limits are imposed at a few points per knot interval (and a few packed towards an end
+  where the law may leave at speed, :func:`_end_points`); an exchange step adds the points of
   a grid 100× denser where the tabulated rows (:class:`~dynscale.timing.rows.RowSpline`, the
   NLP's model) find a violation (a 10× coarser grid first, while the violation is large),
   and re-solves warm-started; mesh refinement doubles the knots, each level warm-started by
-  exact knot insertion from the last, until a level shortens T by less than
-  ``level_rtol``; the first level starts from the uniform timing, scaled to be feasible,
-  or from TOPP-RA's rigid optimum fitted in its spline space (``start = "toppra"``,
-  :func:`~dynscale.timing.compare.toppra_rigid`). The levels before the last are exchanged
-  to a coarse tolerance only (they give the next level its start).
+  exact knot insertion from the last, until the gap a level's gain leaves at the levels'
+  measured rate is below ``level_rtol`` (:func:`_left_after`); the first level starts from
+  the uniform timing, scaled to be feasible, or from TOPP-RA's rigid optimum fitted in its
+  spline space (``start = "toppra"``, :func:`~dynscale.timing.compare.toppra_rigid`). The
+  levels before the last are exchanged to a coarse tolerance only (they give the next level
+  its start); the one the run ends at goes on, warm, to ``exchange_tol``.
 * The level a run ends at is checked independently of the NLP: the motion s ↦ q(s(t)) is
   evaluated on the dense grid by the core's dynamics (not the table) and, if a limit is
   exceeded there, the law is slowed uniformly by the largest λ ≤ 1 the core's scaling

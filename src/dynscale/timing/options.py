@@ -89,9 +89,13 @@ class TimingOptions:
         intervals). Measured: a 3-waypoint Panda path ran 8 uniform levels to 1536
         intervals in 124 s of CPU and 2.1 GB, 0.3 % from its limit at 768.
     level_rtol : float
-        Stop refining when a level shortens T by less than this fraction. Each level about
-        halves the gap to the converged optimum (measured on the Panda: 1.7, 0.86, 0.42 %),
-        so the run ends about this far above it.
+        Stop refining when the gap to the converged optimum a level leaves is below this
+        fraction of T. Each level shrinks the gap by about the same rate r (the Panda: gains
+        1.7, 0.86, 0.42 %, r = 1/2), so a level that shortened T by g leaves about
+        g r / (1 − r): g itself at r = 1/2, the rate taken at most 1/2 and, when the last two
+        levels measure it faster, 1.5 times what it predicts (Case II: gains 1.72 and 0.45 %,
+        r = 0.26, 0.24 % left by the rule: it stops at 192 intervals, 0.13 % above the
+        384-interval T, in a fifth of the time).
     points_per_interval : int
         Constraint points per knot interval.
     density : int
@@ -152,7 +156,12 @@ class TimingOptions:
         1.13524 s (+0.11 %), converged to level_rtol, 36.5 s. The elastic optimum is smooth
         in s̈ and its gap is spread over the path: adaptive levels split about 40 % of the
         intervals and gained 0.5-0.9 % each (the Panda line: 70 intervals after 6 levels,
-        1.1 % above the converged optimum), so elastic levels are uniform.
+        1.1 % above the converged optimum), so elastic levels are uniform. Re-measured on
+        Case II, elastic: the slack rule stopped at 31 intervals, 0.995444 s, 3 % above the
+        uniform levels' 0.965812 s; splitting instead where σ⁽⁴⁾ changes most, or σ⁽⁵⁾ jumps
+        (9 of 10 of the total, 7 levels), gave 0.98835 s at 53 intervals against the uniform
+        48's 0.98842 s: the elastic gap is spread over the path, and no interval is worth
+        more than another.
     hessian : {"limited-memory", "exact"}
         IPOPT's Hessian of the Lagrangian: its quasi-Newton (L-BFGS) approximation, or the
         exact one (each point's rows are polynomials in its few local values,
