@@ -876,9 +876,10 @@ def _run_level(
     ``last`` is the last level's NLP T and the gains of the two levels before, the latest
     last. A level expected to be the last (the gap :func:`_left_after` its predicted gain,
     the last one times their rate, is below level_rtol) is exchanged to ``exchange_tol``
-    from its start; otherwise it is exchanged to
-    ``coarse_tol`` and, if it ends the run, exchanged on from a fresh solve (measured on
-    the Panda line, rigid: that last level took 9 solves, 2 of them coarse).
+    from its start; otherwise it is exchanged to ``coarse_tol`` and, if it ends the run,
+    its rounds go on warm to ``exchange_tol`` (:func:`_solve_level`'s ``then``). A level
+    whose coarse rounds end at ``max_exchanges`` above ``coarse_tol`` stays coarse (it is
+    certified with the others, :func:`_best_with_coarse`).
     """
     opts = prob.opts
     nlp_T, before, last_gain = last
