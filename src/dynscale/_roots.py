@@ -138,10 +138,11 @@ def _k_start(lo, hi):
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy")
-def _k_root(c, n, rhs, a, b, inc):
+def _k_root(c, n, rhs, a, b, inc, guess0, guess1):
     """Root of ``p - rhs`` in ``(a, b)``, where it changes sign once.
 
-    Plain Halley steps from the middle of the bracket first (a few steps: they converge
+    Plain Halley steps from a guess inside the bracket (``guess0`` or ``guess1``; NaN for
+    none), else from its middle, first (a few steps: they converge
     inside the bracket almost always); when they leave the bracket or do not converge, a
     safeguarded Laguerre iteration: the step is taken when it stays in the bracket, at
     least halves the step before last (as in Numerical Recipes' ``rtsafe``) and is not the
@@ -149,7 +150,12 @@ def _k_root(c, n, rhs, a, b, inc):
     is bisected, geometrically when it spans a large ratio, and ever harder from 0 so that
     tiny roots take few steps. ``inc``: whether ``p`` increases over the bracket.
     """
-    x = _k_start(a, b)
+    if guess0 > a and guess0 < b:
+        x = guess0
+    elif guess1 > a and guess1 < b:
+        x = guess1
+    else:
+        x = _k_start(a, b)
     dxold = 0.0
     root = np.nan
     for it in range(_PLAIN_STEPS):
@@ -228,6 +234,8 @@ def _k_bound(c, deg, rhs0, live0, rhs1, live1):
         else:
             v = max(-c[h] / lead, 0.0)
         order = deg - h
+        if v == 0.0:
+            continue  # its root is 0 (an absent term, e.g. the odd powers of a torque)
         if order == 4:
             v = np.sqrt(np.sqrt(v))
         elif order == 3:
@@ -258,30 +266,32 @@ def _k_ends(c, breaks, nb, bound):
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
-def _k_piece(c, n, rhs, bound, ends, p_ends, j):
+def _k_piece(c, n, rhs, bound, ends, p_ends, j, guess):
     """Root of ``p - rhs`` on piece ``j`` of :func:`_k_ends`, where ``p`` is monotone: the
-    root, or the piece's left break where ``p - rhs`` is 0 there, else NaN."""
+    root, or the piece's left break where ``p - rhs`` is 0 there, else NaN (``guess``: two
+    starts of the iteration, see :func:`_k_root`)."""
     f0, f1 = p_ends[j] - rhs, p_ends[j + 1] - rhs
     if (f0 < 0.0 and f1 > 0.0) or (f0 > 0.0 and f1 < 0.0):
-        return _k_root(c, n, rhs, ends[j], ends[j + 1], f1 > 0.0)
+        return _k_root(c, n, rhs, ends[j], ends[j + 1], f1 > 0.0, guess[0], guess[1])
     if j > 0 and f0 == 0.0 and ends[j] < bound:
         return ends[j]
     return np.nan
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
-def _k_bracket(c, deg, nb, rhs, live, bound, ends, p_ends):
+def _k_bracket(c, deg, nb, rhs, live, bound, ends, p_ends, guess):
     """Roots of ``p - rhs`` on the ``nb + 1`` pieces of :func:`_k_ends` (see
-    :func:`_k_piece`): a 4-tuple, NaN past them and where there is none."""
+    :func:`_k_piece`; ``guess``: two starts of the iteration, NaN for none): a 4-tuple, NaN
+    past them and where there is none."""
     nan = np.nan
     if not live:
         return (nan, nan, nan, nan)
     n = float(deg)
     return (
-        _k_piece(c, n, rhs, bound, ends, p_ends, 0),
-        _k_piece(c, n, rhs, bound, ends, p_ends, 1) if nb >= 1 else nan,
-        _k_piece(c, n, rhs, bound, ends, p_ends, 2) if nb >= 2 else nan,
-        _k_piece(c, n, rhs, bound, ends, p_ends, 3) if nb >= 3 else nan,
+        _k_piece(c, n, rhs, bound, ends, p_ends, 0, guess),
+        _k_piece(c, n, rhs, bound, ends, p_ends, 1, guess) if nb >= 1 else nan,
+        _k_piece(c, n, rhs, bound, ends, p_ends, 2, guess) if nb >= 2 else nan,
+        _k_piece(c, n, rhs, bound, ends, p_ends, 3, guess) if nb >= 3 else nan,
     )
 
 
@@ -306,6 +316,70 @@ def _k_small_roots(c0, c1, c2, deg):
     if r2 > 0.0:
         return 1, (r2, inf, inf)
     return 0, (inf, inf, inf)
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_binomial_root(d):
+    """The positive root of ``d`` (4, ascending) when it has exactly two nonzero
+    coefficients of opposite signs, ``a x**i + b x**k``: ``(-a / b)**(1 / (k - i))``, in
+    closed form; else 0 (also where that power under- or overflows).
+
+    Such are p' of the rows of most problems: a motor torque ``c0 + c2 λ² + c4 λ⁴``
+    without friction, a motor speed ``c1 λ + c3 λ³``. The closed form is correctly rounded
+    to about an ulp, where the bracketed iteration stops within a few (and costs a third
+    of a row's time).
+    """
+    d0, d1, d2, d3 = d
+    # the lowest and highest nonzero coefficient (a and b) and the gap of their powers
+    if d0 != 0.0:
+        a, gap = d0, 0
+    elif d1 != 0.0:
+        a, gap = d1, 1
+    else:
+        a, gap = d2, 2
+    if d3 != 0.0:
+        b, gap = d3, 3 - gap
+    elif d2 != 0.0:
+        b, gap = d2, 2 - gap
+    else:
+        b, gap = d1, 1 - gap
+    nonzero = (d0 != 0.0) + (d1 != 0.0) + (d2 != 0.0) + (d3 != 0.0)
+    ratio = -a / b
+    if nonzero != 2 or not ratio > 0.0:  # not two terms, one sign, or an underflow to 0
+        return 0.0
+    if gap == 1:
+        x = ratio
+    elif gap == 2:
+        x = np.sqrt(ratio)
+    else:
+        x = np.cbrt(ratio)
+    return x if x < np.inf else 0.0
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _k_even_guess(c, deg, rhs):
+    """For a row of even powers only (``c1 = c3 = 0``: a motor torque without friction),
+    the roots of ``p - rhs``, a quadratic in ``λ²``, in closed form: two starts for the
+    iteration of :func:`_k_root` (NaN where there is none, and for other rows).
+
+    Only a start: near a double root the closed form loses digits, which the iteration
+    (whose result stays within its tolerance of the root, as from any start) restores.
+    From it the first Halley step has converged almost always, where the middle of the
+    bracket takes four or five.
+    """
+    nan = np.nan
+    if deg < 2 or c[1] != 0.0 or c[3] != 0.0:
+        return nan, nan
+    a, b, k = c[4], c[2], c[0] - rhs  # a μ² + b μ + k, μ = λ²
+    if a == 0.0:
+        return np.sqrt(max(-k / b, 0.0)), nan
+    disc = b * b - 4.0 * a * k
+    if not disc >= 0.0:
+        return nan, nan
+    t = -0.5 * (b + np.copysign(np.sqrt(disc), b))
+    if t == 0.0:
+        return nan, nan
+    return np.sqrt(max(t / a, 0.0)), np.sqrt(max(k / t, 0.0))
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
@@ -456,10 +530,16 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
         rising = d1[0] > 0.0 or d1[1] > 0.0 or d1[2] > 0.0 or d1[3] > 0.0
         falling = d1[0] < 0.0 or d1[1] < 0.0 or d1[2] < 0.0 or d1[3] < 0.0
         if deg >= 2 and rising and falling:
-            nb, brk = _k_small_roots(d1[1], d1[2] * 2.0, d1[3] * 3.0, deg - 2)
-            bound = _k_bound(d1, deg - 1, 0.0, True, 0.0, False)
-            ends, p_ends = _k_ends(d1, brk, nb, bound)
-            nc, crit = _k_compact(_k_bracket(d1, deg - 1, nb, 0.0, True, bound, ends, p_ends))
+            x = _k_binomial_root(d1)
+            if x > 0.0:
+                nc, crit = 1, (x, np.inf, np.inf)
+            else:
+                nb, brk = _k_small_roots(d1[1], d1[2] * 2.0, d1[3] * 3.0, deg - 2)
+                bound = _k_bound(d1, deg - 1, 0.0, True, 0.0, False)
+                ends, p_ends = _k_ends(d1, brk, nb, bound)
+                none = (np.nan, np.nan)
+                tips = _k_bracket(d1, deg - 1, nb, 0.0, True, bound, ends, p_ends, none)
+                nc, crit = _k_compact(tips)
 
         # Candidates: touches of a bound at critical points, roots of p - lower, p - upper.
         live0 = np.isfinite(low) and deg >= 1
@@ -474,8 +554,10 @@ def row_sets(c, lower, upper, rtol, unit_pow, lo, hi, valid, lo_side, hi_side, c
             if abs(p - low) <= tol or abs(p - up) <= tol:
                 cand[m] = x
                 m += 1
-        r0 = _k_bracket(ct, deg, nc, low, live0, bound, ends, p_ends)
-        r1 = _k_bracket(ct, deg, nc, up, live1, bound, ends, p_ends)
+        g0 = _k_even_guess(ct, deg, low) if live0 else (np.nan, np.nan)
+        g1 = _k_even_guess(ct, deg, up) if live1 else (np.nan, np.nan)
+        r0 = _k_bracket(ct, deg, nc, low, live0, bound, ends, p_ends, g0)
+        r1 = _k_bracket(ct, deg, nc, up, live1, bound, ends, p_ends, g1)
         for j in range(4):
             if not np.isnan(r0[j]):
                 cand[m] = r0[j]
@@ -534,7 +616,7 @@ def _k_roots_between(c, deg, rhs, bound, breaks, nb, out, m):
         b = min(breaks[j], bound) if j < nb else bound
         fb = _k_polyval(c, b) - rhs
         if (fa < 0.0 and fb > 0.0) or (fa > 0.0 and fb < 0.0):
-            out[m] = _k_root(c, n, rhs, a, b, fb > 0.0)
+            out[m] = _k_root(c, n, rhs, a, b, fb > 0.0, np.nan, np.nan)
             m += 1
         elif fb == 0.0 and j < nb and b < bound:
             out[m] = b
