@@ -487,3 +487,62 @@ def test_far_start_does_not_stall_laguerre():
     c = [[0.0, 1.6235548673577e-310, -0.13506432229474163, 7.6017395e-317, -6.3672906e-09]]
     rows = _check_all(c, [-1.75109485], [1.75109485])
     assert rows.row(0).isclose(IntervalSet.from_pairs([(0.0, 3.600678790)]), rtol=1e-9)
+
+
+# -- rows whose iteration starts from a closed form (dynscale._roots) ----------------------
+
+
+@st.composite
+def even_row(draw):
+    """p = a (lam² - r1²)(lam² - r2²) + b, or a touch a (lam² - r²)² + b: the even rows
+    (a motor torque without friction) whose roots the kernel starts from in closed form;
+    the bound at b, the other bound anywhere."""
+    a = draw(st.sampled_from([-1.0, 1.0])) * draw(positive)
+    r1 = draw(positive)
+    r2 = r1 if draw(st.booleans()) else draw(positive)
+    b = draw(level)
+    c = np.zeros(5)
+    c[0], c[2], c[4] = a * r1 * r1 * r2 * r2 + b, -a * (r1 * r1 + r2 * r2), a
+    width = draw(st.one_of(st.just(INF), st.floats(1e-2, 100)))
+    lower, upper = draw(st.sampled_from([(b, b + width), (b - width, b)]))
+    return c.tolist(), lower, upper
+
+
+@st.composite
+def two_term_row(draw):
+    """p = k + a lam^i + c lam^j (0 < i < j <= 4) with a and c of opposite signs: p' has
+    one positive root, which the kernel takes in closed form."""
+    i = draw(st.integers(1, 3))
+    j = draw(st.integers(i + 1, 4))
+    a = draw(st.sampled_from([-1.0, 1.0])) * draw(positive)
+    c = np.zeros(5)
+    c[0], c[i], c[j] = draw(level), a, -np.sign(a) * draw(positive)
+    return c.tolist(), *draw(bounds())
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.one_of(even_row(), two_term_row()), min_size=1, max_size=4))
+def test_closed_form_starts_match_grid(rows):
+    """The rows whose roots or critical point the kernel starts from closed forms: their
+    sets against the dense grid (no feasible λ left out, none let in)."""
+    _check_all(*_unzip(rows))
+
+
+def test_even_rows_have_their_chosen_roots():
+    """p - b = (lam² - r1²)(lam² - r2²): the ends are r1 and r2 (to 1e-11: the coefficients
+    are rounded), also where the closed form of the start loses digits (r2 close to r1),
+    and a double root r1 = r2 is an isolated point."""
+    for r1, r2 in ((0.5, 3.0), (1.0, 1.0 + 1e-4), (2e-3, 7e2)):
+        c = [r1 * r1 * r2 * r2 - 1.0, 0.0, -(r1 * r1 + r2 * r2), 0.0, 1.0]
+        s = _check_all([c], [-1.0], [INF]).row(0)  # p >= -1 outside (r1, r2)
+        assert s.hi[0] == pytest.approx(r1, rel=1e-11) and s.lo[1] == pytest.approx(r2, rel=1e-11)
+    c = [4.0 - 1.0, 0.0, -4.0, 0.0, 1.0]  # (lam² - 2)² - 1 <= -1: only lam = sqrt 2
+    s = solve_rows([c], [-INF], [-1.0]).row(0)
+    assert len(s) == 1 and s.lo[0] == s.hi[0] == pytest.approx(np.sqrt(2.0), rel=1e-7)
+
+
+def test_binomial_critical_point_is_exact():
+    """A touch at the critical point of p = lam³ - 3 lam (p' = 3 lam² - 3, root 1):
+    p(1) = -2 touches the upper bound -2: an isolated point at exactly 1."""
+    s = solve_rows([[0.0, -3.0, 0.0, 1.0, 0.0]], [-INF], [-2.0]).row(0)
+    assert len(s) == 1 and s.lo[0] == s.hi[0] == 1.0
