@@ -8,6 +8,14 @@ steps and bisection); the resulting critical points cut
 ``p - upper`` are found the same way. ``B`` (Kioustelidis' bound) bounds the positive
 roots. So no sign change is missed and roots are accurate to a few ulps.
 
+Closed forms replace the iteration where they are cheap and exact, or serve as its start:
+where ``p'`` has two terms (a torque ``c0 + c2 λ² + c4 λ⁴`` without friction, a motor
+speed ``c1 λ + c3 λ³``) its positive root is a power of their ratio; on a row of even powers
+the roots of ``p - rhs``, a quadratic in ``λ²``, start the iteration, which then converges
+in one step (1.0005 Halley steps per root on 100,000 Panda samples, against 4.65 from the
+middle of the bracket). The sets are the same; an end moves within the iteration's
+tolerance of the root (1.3e-14 relative at most on those rows).
+
 One compiled kernel, :func:`row_sets`, runs the whole cascade, both bounds and the
 feasible pieces of each row while its coefficients are in registers (a tuple of 5, so
 that every loop over them is unrolled): the two bounds share
