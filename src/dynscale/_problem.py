@@ -143,7 +143,11 @@ PIECE_SAMPLES = 8192
 
 
 def sampled_polynomials(
-    robot: ElasticRobot, trajectory: Trajectory, times: np.ndarray, model: Model
+    robot: ElasticRobot,
+    trajectory: Trajectory,
+    times: np.ndarray,
+    model: Model,
+    derivs: np.ndarray | None = None,
 ) -> LambdaPolynomials:
     """The λ-polynomials at the times, computed piece by piece.
 
@@ -151,16 +155,18 @@ def sampled_polynomials(
     time they are the same, and only the coefficients are ever held whole (at 100,000
     Panda samples this saves the 28 MB of derivatives and 34 MB of jets). Each piece's
     coefficients are checked to be finite (:func:`check_finite`) unless their inputs bound
-    them far from overflow (:func:`_surely_finite`).
+    them far from overflow (:func:`_surely_finite`). ``derivs``: those of
+    :func:`sample_derivatives` at the times, when the caller holds them already.
     """
     poly = empty_polynomials(times.size, robot.dof, model, robot.compliance_degree)
     factor = _factor_bound(robot)
     for start in range(0, times.size, PIECE_SAMPLES):
-        derivs = sample_derivatives(trajectory, times[start : start + PIECE_SAMPLES])
-        jets = dynamics_jets(robot, derivs)
-        fill_polynomials(poly, start, robot, derivs, jets)
-        if not _surely_finite(factor, derivs, jets):
-            check_finite(poly, trajectory.duration, slice(start, start + PIECE_SAMPLES))
+        piece = slice(start, start + PIECE_SAMPLES)
+        d = sample_derivatives(trajectory, times[piece]) if derivs is None else derivs[:, piece]
+        jets = dynamics_jets(robot, d)
+        fill_polynomials(poly, start, robot, d, jets)
+        if not _surely_finite(factor, d, jets):
+            check_finite(poly, trajectory.duration, piece)
     add_link_coulomb(poly, robot)  # needs every sample: rest is judged against them all
     return poly
 

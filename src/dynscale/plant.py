@@ -20,6 +20,7 @@ index and a short product instead of a spline search.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Sequence
 
@@ -70,14 +71,15 @@ class GridPolynomials:
         self.start = float(times[0])
         self.inverse = cells / float(times[-1] - times[0])
         self.last = cells - 1
-        self.mid = 0.5 * (times[:-1] + times[1:])
+        mid = 0.5 * (times[:-1] + times[1:])
+        self.mid = mid.tolist()  # Python floats: the powers below in float arithmetic
         factorial = np.array([math.factorial(k) for k in range(_DEGREE + 1)], dtype=float)
         width = np.asarray(splines[0](times[:1])).reshape(1, -1).shape[1]
         coeffs = np.empty((cells, width, _DEGREE + 1))
         for p, spline in enumerate(splines):
-            mid = self.mid[p * per : (p + 1) * per]
+            part = mid[p * per : (p + 1) * per]
             for k in range(_DEGREE + 1):
-                values = np.asarray(spline(mid, nu=k)).reshape(mid.size, width)
+                values = np.asarray(spline(part, nu=k)).reshape(part.size, width)
                 coeffs[p * per : (p + 1) * per, :, k] = values / factorial[k]
         self.coeffs = coeffs
 
@@ -86,7 +88,13 @@ class GridPolynomials:
         cell = min(max(math.floor((t - self.start) * self.inverse), 0), self.last)
         s = t - self.mid[cell]
         s2 = s * s
-        return self.coeffs[cell] @ np.array([1.0, s, s2, s2 * s, s2 * s2, s2 * s2 * s])
+        return self.coeffs[cell].dot(np.array([1.0, s, s2, s2 * s, s2 * s2, s2 * s2 * s]))
+
+    def scaled(self, weights: np.ndarray) -> GridPolynomials:
+        """The same polynomials times ``weights``, one per value, shape (m,)."""
+        out = copy.copy(self)
+        out.coeffs = self.coeffs * np.asarray(weights, dtype=float)[:, None]
+        return out
 
 
 class PlantDynamics:
@@ -126,23 +134,28 @@ class PlantDynamics:
     ) -> None:
         n = plant.dof
         self.n, self.width, self.rigid = n, width, model == "rigid"
-        self.drive, self.friction, self.report = drive, friction, report
+        self.friction, self.report = friction, report
         self.pmodel = plant_model(plant, armature=self.rigid)
         self.data = self.pmodel.createData()
         kp, kd = gains
         fq, ft, jm = plant.link_friction, plant.motor_friction, plant.rotor_inertia
         self.inverse_j = 1.0 / jm
+        eye = np.eye(n)
         if self.rigid:
             self.dim = 2 * n
-            self.vel = self.acc = slice(n, 2 * n)  # q̇ and the rows of q̈
-            # the link torque's linear terms: −Kp q − (Kd + Fq + Fθ) q̇
-            self.linear = np.hstack([-np.diag(kp), -np.diag(kd + fq + ft)])
+            self.vel = self.acc = self.driven = slice(n, 2 * n)  # q̇, the rows of q̈
+            # q̇, and the link torque's linear terms: −Kp q − (Kd + Fq + Fθ) q̇
+            self.matrix = np.block(
+                [[np.zeros((n, n)), eye], [-np.diag(kp), -np.diag(kd + fq + ft)]]
+            )
             self.link_coulomb = plant.link_coulomb + plant.motor_coulomb
             self.motor_coulomb = np.zeros(n)
             self.spring = None
+            self.drive = drive
         else:
             self.dim = 4 * n
             self.vel = self.acc = slice(2 * n, 3 * n)
+            self.driven = slice(3 * n, 4 * n)  # the rows of θ̈
             linear = plant.compliance_degree == 1
             k = plant.stiffness if linear else np.zeros(n)
             d = plant.damping
@@ -153,25 +166,41 @@ class PlantDynamics:
             motor[:, 3 * n :] -= np.diag(kd + ft)
             link = joint.copy()
             link[:, 2 * n : 3 * n] -= np.diag(fq)
-            # one product gives both: J θ̈ − d(τ) (rows :n) and the link torque (rows n:)
-            self.linear = np.vstack([motor / jm[:, None], link])
+            velocities = np.hstack([np.zeros((2 * n, 2 * n)), np.eye(2 * n)])
+            self.matrix = np.vstack([velocities, link, motor / jm[:, None]])
             self.link_coulomb, self.motor_coulomb = plant.link_coulomb, plant.motor_coulomb
             self.spring = None if linear else plant.compliance
+            # θ̈ takes d(τ) / J: the drive's polynomials divided once, not at every call
+            inverse_j = self.inverse_j
+            self.drive = (
+                drive.scaled(inverse_j)
+                if isinstance(drive, GridPolynomials)
+                else lambda t: drive(t) * inverse_j
+            )
         self.has_link_coulomb = bool(np.any(self.link_coulomb))
         self.has_motor_coulomb = bool(np.any(self.motor_coulomb))
+        self.nonlinear = (
+            self.spring is not None
+            or friction is not None
+            or self.has_link_coulomb
+            or self.has_motor_coulomb
+        )
+        self.diag = np.arange(n)
 
-    def _parts(self, t: float, x: np.ndarray):
-        """(θ̈ of the elastic motors or None, the link torque of ABA, the nonlinear spring's
+    def _torques(self, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """(f with the link torque, ABA's input, in the rows of q̈; the nonlinear spring's
         torque or None)."""
-        n = self.n
-        y = self.linear @ x
-        spring = None
+        out = self.matrix.dot(x)
+        out[self.driven] += self.drive(t)
+        if not self.nonlinear:
+            return out, None
+        n, spring = self.n, None
+        tau = out[self.acc]  # views: the terms below add to out
         if self.rigid:
-            motor, tau = None, y + self.drive(t)
             if self.friction is not None:
                 tau += self.friction(t)
         else:
-            motor, tau = y[:n] + self.drive(t) * self.inverse_j, y[n:]
+            motor = out[3 * n :]
             if self.spring is not None:
                 spring = spring_torque(self.spring, x[n : 2 * n] - x[:n])
                 tau += spring
@@ -183,52 +212,42 @@ class PlantDynamics:
                 motor += self.friction(t) * self.inverse_j
         if self.has_link_coulomb:
             tau -= self.link_coulomb * np.tanh(x[self.vel] / self.width)
-        return motor, tau, spring
+        return out, spring
 
     def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
         """f(τ, x), shape (N,)."""
         if self.report is not None:
             self.report(t)
-        n = self.n
-        motor, tau, _ = self._parts(t, x)
-        out = np.empty(self.dim)
-        out[: self.acc.start] = x[self.acc.start :] if self.rigid else x[2 * n :]
-        out[self.acc] = pin.aba(self.pmodel, self.data, x[:n], x[self.vel], tau)
-        if motor is not None:
-            out[3 * n :] = motor
+        out, _ = self._torques(t, x)
+        acc = self.acc
+        out[acc] = pin.aba(self.pmodel, self.data, x[: self.n], x[self.vel], out[acc])
         return out
 
     def jac(self, t: float, x: np.ndarray) -> np.ndarray:
         """∂f/∂x, shape (N, N)."""
-        n, dim = self.n, self.dim
-        _, tau, spring = self._parts(t, x)
-        out = np.zeros((dim, dim))
-        half = dim // 2
-        out[:half, half:] = np.eye(half)  # the positions' rows
-        diag = np.arange(n)
+        n, diag = self.n, self.diag
+        torques, spring = self._torques(t, x)
+        out = self.matrix.copy()  # the linear rows; those of q̈ hold ∂τ/∂x until replaced
+        dtau = out[self.acc]
         vel = diag + self.vel.start
-        if self.rigid:
-            dtau = self.linear.copy()  # ∂τ/∂x of the link torque
-        else:
-            out[3 * n :] = self.linear[:n]
-            dtau = self.linear[n:].copy()
-            if spring is not None and self.spring is not None:
-                # dτ/dδ = 1 / φ'(τ) of φ(τ) = c1 τ + c3 τ³ + c5 τ⁵
-                c, t2 = self.spring, spring * spring
-                slope = 1.0 / (c[:, 0] + t2 * (3.0 * c[:, 1] + 5.0 * c[:, 2] * t2))
-                dtau[diag, diag] -= slope
-                dtau[diag, n + diag] += slope
-                out[3 * n + diag, diag] += slope * self.inverse_j
-                out[3 * n + diag, n + diag] -= slope * self.inverse_j
-            if self.has_motor_coulomb:
-                sech2 = 1.0 - np.tanh(x[3 * n :] / self.width) ** 2
-                slope = self.motor_coulomb * sech2 / self.width
-                out[3 * n + diag, 3 * n + diag] -= slope * self.inverse_j
+        if spring is not None and self.spring is not None:
+            # dτ/dδ = 1 / φ'(τ) of φ(τ) = c1 τ + c3 τ³ + c5 τ⁵
+            c, t2 = self.spring, spring * spring
+            slope = 1.0 / (c[:, 0] + t2 * (3.0 * c[:, 1] + 5.0 * c[:, 2] * t2))
+            dtau[diag, diag] -= slope
+            dtau[diag, n + diag] += slope
+            out[3 * n + diag, diag] += slope * self.inverse_j
+            out[3 * n + diag, n + diag] -= slope * self.inverse_j
+        if self.has_motor_coulomb:  # elastic only: the rigid model's is on the link
+            sech2 = 1.0 - np.tanh(x[3 * n :] / self.width) ** 2
+            slope = self.motor_coulomb * sech2 / self.width
+            out[3 * n + diag, 3 * n + diag] -= slope * self.inverse_j
         if self.has_link_coulomb:
             sech2 = 1.0 - np.tanh(x[self.vel] / self.width) ** 2
             dtau[diag, vel] -= self.link_coulomb * sech2 / self.width
+        tau = torques[self.acc]
         dq, dv, minv = pin.computeABADerivatives(self.pmodel, self.data, x[:n], x[self.vel], tau)
-        rows = minv @ dtau
+        rows = minv.dot(dtau)
         rows[:, :n] += dq
         rows[:, vel] += dv
         out[self.acc] = rows

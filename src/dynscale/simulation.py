@@ -69,7 +69,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import cast
 
 import numpy as np
@@ -287,6 +287,8 @@ class _FeedForward:
     # points (computed on the grid with its midpoints: one filter input for both)
     damped: dict[str, np.ndarray] | None = None
     damped_mid: dict[str, np.ndarray] | None = None
+    # linear_modes of (plant, feedback) at the path's configurations, once each
+    modes: dict = field(default_factory=dict)
 
     @property
     def torque(self) -> np.ndarray:
@@ -308,7 +310,7 @@ def feedforward(
     """
     t = np.linspace(0.0, trajectory.duration, samples)
     derivs = sample_derivatives(trajectory, t)
-    poly = sampled_polynomials(robot, trajectory, t, cast(Model, model))
+    poly = sampled_polynomials(robot, trajectory, t, cast(Model, model), derivs)
     check_reversals(robot, poly, t)
     ff = _FeedForward(lam, t, derivs, poly)
     if model == "elastic" and has_damping(robot):
@@ -403,6 +405,17 @@ def _path_configurations(ff: _FeedForward, count: int = 5) -> np.ndarray:
     return ff.derivs[0][np.linspace(0, ff.t.size - 1, count).astype(int)]
 
 
+def _modes(plant: ElasticRobot, ff: _FeedForward, feedback: str) -> tuple[float, float]:
+    """:func:`linear_modes` of the plant at the path's configurations, with the PD when
+    closed loop (computed once per plant and feedback: the steps' check, the integrator's
+    choice and the divergence test all ask)."""
+    key = (plant, feedback)
+    if key not in ff.modes:
+        gains = pd_gains(plant) if feedback == "closed" else None
+        ff.modes[key] = linear_modes(plant, _path_configurations(ff), ff.poly.model, gains)
+    return ff.modes[key]
+
+
 def integrator(plant: ElasticRobot, ff: _FeedForward, feedback: str, method: str) -> str:
     """The integrator that runs for ``method``: itself, or for ``"auto"`` LSODA or DOP853.
 
@@ -416,8 +429,7 @@ def integrator(plant: ElasticRobot, ff: _FeedForward, feedback: str, method: str
     """
     if method != "auto":
         return method
-    gains = pd_gains(plant) if feedback == "closed" else None
-    _, sigma = linear_modes(plant, _path_configurations(ff), ff.poly.model, gains)
+    _, sigma = _modes(plant, ff, feedback)
     growth = sigma * float(ff.t[-1]) / ff.lam
     return "LSODA" if growth <= math.log(LSODA_GROWTH) else "DOP853"
 
@@ -436,8 +448,7 @@ def check_steps(
     method = integrator(plant, ff, feedback, method)
     if method == "Radau":
         return
-    gains = pd_gains(plant) if feedback == "closed" else None
-    rho, _ = linear_modes(plant, _path_configurations(ff), ff.poly.model, gains)
+    rho, _ = _modes(plant, ff, feedback)
     duration = trajectory.duration / ff.lam
     steps = rho * duration / _STABLE_STEP
     if steps > MAX_STEPS:
@@ -834,7 +845,7 @@ def run(
         scale = float(np.max(np.abs(u))) if u.size else 0.0
         top = worst(fb)
         ratio = top / scale if scale > 0 else (0.0 if top == 0 else float("inf"))
-    _, sigma = linear_modes(plant, _path_configurations(ff), model, gains if closed else None)
+    _, sigma = _modes(plant, ff, feedback)
     divergence = _divergence(times, q - q_d[:rows], sol, reached, feedback, sigma)
 
     return Simulation(
