@@ -52,7 +52,8 @@ def measure(repeats: int = 3) -> dict:
     def check():
         return dynscale.verify(job.robot, job.trajectory, job.limits, 1.0, progress=False)
 
-    scale()  # warm-up: the kernels loaded from numba's cache
+    scale()  # warm-up: the kernels loaded from numba's cache (verify's too, on a short grid)
+    dynscale.verify(job.robot, job.trajectory, job.limits, 1.0, samples=201, progress=False)
     runs = {"scale": [], "verify": []}
     for _ in range(repeats):  # interleaved: a change of the machine's load hits both
         runs["scale"].append(_timed(scale))

@@ -20,13 +20,13 @@ index and a short product instead of a spline search.
 
 from __future__ import annotations
 
-import copy
 import math
 from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
 
+from ._numba import njit
 from .compliance import spring_torque
 from .model import ElasticRobot
 
@@ -70,9 +70,7 @@ class GridPolynomials:
         per = cells // len(splines)
         self.start = float(times[0])
         self.inverse = cells / float(times[-1] - times[0])
-        self.last = cells - 1
-        mid = 0.5 * (times[:-1] + times[1:])
-        self.mid = mid.tolist()  # Python floats: the powers below in float arithmetic
+        self.mid = mid = 0.5 * (times[:-1] + times[1:])
         factorial = np.array([math.factorial(k) for k in range(_DEGREE + 1)], dtype=float)
         width = np.asarray(splines[0](times[:1])).reshape(1, -1).shape[1]
         coeffs = np.empty((cells, width, _DEGREE + 1))
@@ -85,16 +83,39 @@ class GridPolynomials:
 
     def __call__(self, t: float) -> np.ndarray:
         """The splines' values at one time, shape (m,)."""
-        cell = min(max(math.floor((t - self.start) * self.inverse), 0), self.last)
-        s = t - self.mid[cell]
-        s2 = s * s
-        return self.coeffs[cell].dot(np.array([1.0, s, s2, s2 * s, s2 * s2, s2 * s2 * s]))
-
-    def scaled(self, weights: np.ndarray) -> GridPolynomials:
-        """The same polynomials times ``weights``, one per value, shape (m,)."""
-        out = copy.copy(self)
-        out.coeffs = self.coeffs * np.asarray(weights, dtype=float)[:, None]
+        out, ones = np.zeros(self.coeffs.shape[1]), np.ones(self.coeffs.shape[1])
+        _linear_and_cell(
+            t, _NO_STATE, _NO_MATRIX, self.coeffs, self.mid, self.start, self.inverse, 0, ones, out
+        )
         return out
+
+
+_NO_STATE = np.zeros(0)
+_NO_MATRIX = np.zeros((0, 0))
+
+
+@njit
+def _linear_and_cell(t, x, matrix, coeffs, mid, start, inv, first, weight, out):  # pragma: no cover
+    """out = matrix @ x, plus the polynomials of the cell of t times ``weight`` in
+    out[first:] (zeroed there when the matrix has no rows).
+
+    One compiled call per evaluation of f, where numpy's would be a few, each about a
+    microsecond of overhead on 28 values; ``out`` is the caller's, as an array made here
+    would cost its boxing on every call.
+    """
+    cells, width, terms = coeffs.shape
+    cell = min(max(math.floor((t - start) * inv), 0), cells - 1)
+    s = t - mid[cell]
+    for i in range(matrix.shape[0]):
+        total = 0.0
+        for j in range(x.size):
+            total += matrix[i, j] * x[j]
+        out[i] = total
+    for i in range(width):
+        value = coeffs[cell, i, terms - 1]
+        for k in range(terms - 2, -1, -1):  # Horner, about the cell's midpoint
+            value = value * s + coeffs[cell, i, k]
+        out[first + i] += value * weight[i]
 
 
 class PlantDynamics:
@@ -134,7 +155,7 @@ class PlantDynamics:
     ) -> None:
         n = plant.dof
         self.n, self.width, self.rigid = n, width, model == "rigid"
-        self.friction, self.report = friction, report
+        self.drive, self.friction, self.report = drive, friction, report
         self.pmodel = plant_model(plant, armature=self.rigid)
         self.data = self.pmodel.createData()
         kp, kd = gains
@@ -151,7 +172,7 @@ class PlantDynamics:
             self.link_coulomb = plant.link_coulomb + plant.motor_coulomb
             self.motor_coulomb = np.zeros(n)
             self.spring = None
-            self.drive = drive
+            self.weights = np.ones(n)
         else:
             self.dim = 4 * n
             self.vel = self.acc = slice(2 * n, 3 * n)
@@ -170,13 +191,7 @@ class PlantDynamics:
             self.matrix = np.vstack([velocities, link, motor / jm[:, None]])
             self.link_coulomb, self.motor_coulomb = plant.link_coulomb, plant.motor_coulomb
             self.spring = None if linear else plant.compliance
-            # θ̈ takes d(τ) / J: the drive's polynomials divided once, not at every call
-            inverse_j = self.inverse_j
-            self.drive = (
-                drive.scaled(inverse_j)
-                if isinstance(drive, GridPolynomials)
-                else lambda t: drive(t) * inverse_j
-            )
+            self.weights = self.inverse_j  # θ̈ takes d(τ) / J
         self.has_link_coulomb = bool(np.any(self.link_coulomb))
         self.has_motor_coulomb = bool(np.any(self.motor_coulomb))
         self.nonlinear = (
@@ -186,12 +201,30 @@ class PlantDynamics:
             or self.has_motor_coulomb
         )
         self.diag = np.arange(n)
+        self.grid = self.drive if isinstance(self.drive, GridPolynomials) else None
+        self.first = self.driven.start
 
     def _torques(self, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """(f with the link torque, ABA's input, in the rows of q̈; the nonlinear spring's
         torque or None)."""
-        out = self.matrix.dot(x)
-        out[self.driven] += self.drive(t)
+        grid = self.grid
+        if grid is None:
+            out = self.matrix.dot(x)
+            out[self.driven] += self.drive(t) * self.weights
+        else:
+            out = np.empty(self.dim)
+            _linear_and_cell(
+                t,
+                x,
+                self.matrix,
+                grid.coeffs,
+                grid.mid,
+                grid.start,
+                grid.inverse,
+                self.first,
+                self.weights,
+                out,
+            )
         if not self.nonlinear:
             return out, None
         n, spring = self.n, None
@@ -229,7 +262,6 @@ class PlantDynamics:
         torques, spring = self._torques(t, x)
         out = self.matrix.copy()  # the linear rows; those of q̈ hold ∂τ/∂x until replaced
         dtau = out[self.acc]
-        vel = diag + self.vel.start
         if spring is not None and self.spring is not None:
             # dτ/dδ = 1 / φ'(τ) of φ(τ) = c1 τ + c3 τ³ + c5 τ⁵
             c, t2 = self.spring, spring * spring
@@ -244,11 +276,11 @@ class PlantDynamics:
             out[3 * n + diag, 3 * n + diag] -= slope * self.inverse_j
         if self.has_link_coulomb:
             sech2 = 1.0 - np.tanh(x[self.vel] / self.width) ** 2
-            dtau[diag, vel] -= self.link_coulomb * sech2 / self.width
+            dtau[diag, diag + self.vel.start] -= self.link_coulomb * sech2 / self.width
         tau = torques[self.acc]
         dq, dv, minv = pin.computeABADerivatives(self.pmodel, self.data, x[:n], x[self.vel], tau)
         rows = minv.dot(dtau)
         rows[:, :n] += dq
-        rows[:, vel] += dv
+        rows[:, self.vel] += dv
         out[self.acc] = rows
         return out

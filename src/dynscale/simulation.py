@@ -289,12 +289,14 @@ class _FeedForward:
     damped_mid: dict[str, np.ndarray] | None = None
     # linear_modes of (plant, feedback) at the path's configurations, once each
     modes: dict = field(default_factory=dict)
+    # the torque, deflection and motor velocity at λ (the damped model's in ``damped``)
+    values: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def torque(self) -> np.ndarray:
         if self.damped is not None:
             return self.damped["torque"]
-        return polyval(self.poly.torque, self.lam)
+        return self.values["torque"]
 
 
 def feedforward(
@@ -325,10 +327,9 @@ def feedforward(
             {k: v[1::2] for k, v in values.items()},
         )
     with np.errstate(over="ignore", invalid="ignore"):
-        finite = all(
-            np.isfinite(polyval(c, lam)).all()
-            for c in (poly.torque, poly.deflection, poly.motor_velocity)
-        )
+        for name in ("torque", "deflection", "motor_velocity"):
+            ff.values[name] = polyval(getattr(poly, name), lam)
+    finite = all(np.isfinite(v).all() for v in ff.values.values())
     if not finite or not np.isfinite(trajectory.duration / lam):
         raise InputError(
             f"lam: expected a λ at which the scaled motion is finite, got {lam:g}: the "
@@ -758,14 +759,14 @@ def run(
     q_d = ff.derivs[0]
     dq_d = lam * ff.derivs[1]
     if ff.damped is None:
-        theta_d = q_d + polyval(ff.poly.deflection, lam)
-        dtheta_d = polyval(ff.poly.motor_velocity, lam)
+        theta_d = q_d + ff.values["deflection"]
+        dtheta_d = ff.values["motor_velocity"]
     else:  # the damped filter's state, from its initial state (dynscale.damping)
         theta_d = q_d + ff.damped["deflection"]
         dtheta_d = ff.damped["motor_velocity"]
     coulomb = _Coulomb(robot, ff, times, dq_d, dtheta_d, pieces) if has_coulomb(robot) else None
     # the spline holds the torque without Coulomb friction, whose steps it could not follow
-    free = _free_torque(robot, ff.poly, lam) if ff.damped is None else ff.damped["torque"]
+    free = _free_torque(robot, ff.poly, ff.torque) if ff.damped is None else ff.damped["torque"]
     spline = _Piecewise(times, free, pieces)
     u = ff.torque if coulomb is None else coulomb.torque(spline(times), times)
     if coulomb is not None and not rigid:  # the spring preloaded at rest, to the break-away
@@ -780,7 +781,8 @@ def run(
         for first in range(0, mid.size, _CHUNK):  # a chunk at a time: only the error is kept
             t_mid = mid[first : first + _CHUNK]
             mid_poly = sampled_polynomials(robot, trajectory, t_mid, cast(Model, model))
-            err = np.max(np.abs(spline(t_mid / lam) - _free_torque(robot, mid_poly, lam)))
+            exact = _free_torque(robot, mid_poly, polyval(mid_poly.torque, lam))
+            err = np.max(np.abs(spline(t_mid / lam) - exact))
             interp_err = max(interp_err, float(err))
 
     # The PD acts on the motor (on the links for the rigid model). Its desired state enters
@@ -892,9 +894,8 @@ def _resting_friction(plant: ElasticRobot, dq: np.ndarray, dtheta: np.ndarray) -
     return bool(np.any(rest & friction))
 
 
-def _free_torque(robot: ElasticRobot, poly: LambdaPolynomials, lam: float) -> np.ndarray:
-    """The feed-forward torque at λ without its Coulomb friction, (S, n)."""
-    u = polyval(poly.torque, lam)
+def _free_torque(robot: ElasticRobot, poly: LambdaPolynomials, u: np.ndarray) -> np.ndarray:
+    """The feed-forward torque ``u`` at λ (S, n) without its Coulomb friction."""
     return u - link_coulomb_term(poly, robot) if np.any(robot.link_coulomb) else u
 
 
