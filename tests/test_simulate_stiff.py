@@ -165,3 +165,31 @@ def test_grid_polynomials_are_the_splines(t, pieces) -> None:
     cell = min(max(int(np.floor(t * 50)), 0), 49)
     oracle = splines[min(cell // step, pieces - 1)](t)
     np.testing.assert_allclose(poly(t), oracle, rtol=1e-13, atol=1e-13)
+
+
+@settings(max_examples=20, deadline=None)
+@given(
+    name=st.sampled_from(sorted(ROBOTS)),
+    model=st.sampled_from(["elastic", "rigid"]),
+    closed=st.booleans(),
+    t=st.floats(-0.05, 1.05),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_compiled_drive_is_the_spline_drive(name, model, closed, t, seed) -> None:
+    # The dynamics read a GridPolynomials drive in one compiled call (the linear terms and
+    # the cell's polynomial); the oracle is the same plant driven by scipy's spline itself,
+    # through numpy: f and ∂f/∂x equal up to round-off.
+    robot = ROBOTS[name]
+    if model == "rigid" and name == "spring":
+        robot = ROBOTS["coulomb"]
+    rng = np.random.default_rng(seed)
+    times = np.linspace(0.0, 1.0, 41)
+    spline = make_interp_spline(times, rng.uniform(-5.0, 5.0, (times.size, robot.dof)), k=5)
+    gains = pd_gains(robot) if closed else np.zeros((2, robot.dof))
+    compiled = PlantDynamics(robot, model, gains, 0.5, GridPolynomials(times, [spline]))
+    oracle = PlantDynamics(robot, model, gains, 0.5, lambda s: spline(s))
+    x = rng.uniform(-1.0, 1.0, compiled.dim)
+    f = oracle.rhs(t, x)
+    np.testing.assert_allclose(compiled.rhs(t, x), f, rtol=0, atol=1e-11 * np.max(np.abs(f)))
+    j = oracle.jac(t, x)
+    np.testing.assert_allclose(compiled.jac(t, x), j, rtol=0, atol=1e-11 * np.max(np.abs(j)))

@@ -66,6 +66,7 @@ fastest mode of the system, its count grows like T/λ) is refused before integra
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 import warnings
@@ -75,7 +76,7 @@ from typing import cast
 import numpy as np
 import pinocchio as pin
 from scipy.integrate import ODEintWarning, odeint, solve_ivp
-from scipy.interpolate import make_interp_spline
+from scipy.interpolate import BSpline, make_interp_spline
 
 from ._checks import choice, positive_scalar, renamed_keyword
 from ._problem import check_inputs as _check_inputs
@@ -133,7 +134,9 @@ DIVERGENCE_GROWTH = 100.0
 #: A link error above this (rad, or m) means the links have left the path.
 LOST = 1.0
 
-_CHUNK = 4096  # samples per vectorized pipeline call (bounds the memory of the jets)
+# Midpoints per pipeline call of the interpolation check: the default grid in one call (5
+# calls of 4,096 cost 15 % more), at most 44 MB of Panda coefficients held at a time.
+_CHUNK = 32768
 _MIN_SAMPLES = 11  # a quintic spline needs a handful of points; fewer is surely a mistake
 _PROGRESS_AFTER = 2.0  # seconds before an automatic progress report starts
 
@@ -636,6 +639,13 @@ class _Piecewise:
             for part in _piece_slices(times.size, pieces)
         ]
 
+    def mapped(self, weights: np.ndarray) -> _Piecewise:
+        """The interpolation of the values times ``weights.T`` (the spline of a linear map of
+        the values is that map of their splines: one solve serves several)."""
+        out = copy.copy(self)
+        out.splines = [BSpline(s.t, s.c @ weights.T, s.k) for s in self.splines]
+        return out
+
     def _piece(self, t):
         last = len(self.splines) - 1
         return np.clip(np.floor((np.asarray(t) - self.start) / self.width), 0, last).astype(int)
@@ -765,12 +775,23 @@ def run(
         theta_d = q_d + ff.damped["deflection"]
         dtheta_d = ff.damped["motor_velocity"]
     coulomb = _Coulomb(robot, ff, times, dq_d, dtheta_d, pieces) if has_coulomb(robot) else None
-    # the spline holds the torque without Coulomb friction, whose steps it could not follow
-    free = _free_torque(robot, ff.poly, ff.torque) if ff.damped is None else ff.damped["torque"]
-    spline = _Piecewise(times, free, pieces)
-    u = ff.torque if coulomb is None else coulomb.torque(spline(times), times)
     if coulomb is not None and not rigid:  # the spring preloaded at rest, to the break-away
         theta_d = theta_d + coulomb.preload
+    # the spline holds the torque without Coulomb friction, whose steps it could not follow
+    free = _free_torque(robot, ff.poly, ff.torque) if ff.damped is None else ff.damped["torque"]
+    # The PD acts on the motor (on the links for the rigid model). Its desired state enters
+    # the dynamics only through Kp x_d + Kd ẋ_d, interpolated with the torque as one drive
+    # (closed loop only: 11 MB at 100,001 Panda samples).
+    ref_d = np.hstack([q_d, dq_d] if rigid else [theta_d, dtheta_d]) if closed else None
+    gains = pd_gains(plant) if closed else np.zeros((2, n))
+    kp, kd = gains
+    if ref_d is None:
+        spline = drive = _Piecewise(times, free, pieces)
+    else:  # one banded solve for both: interpolation is linear in the values
+        both = _Piecewise(times, np.hstack([free, kp * ref_d[:, :n] + kd * ref_d[:, n:]]), pieces)
+        eye = np.eye(n)
+        spline, drive = both.mapped(np.hstack([eye, 0 * eye])), both.mapped(np.hstack([eye, eye]))
+    u = ff.torque if coulomb is None else coulomb.torque(spline(times), times)
     interp_err = 0.0
     if check_interpolation and ff.damped_mid is not None:
         mid = 0.5 * (ff.t[:-1] + ff.t[1:])
@@ -785,15 +806,6 @@ def run(
             err = np.max(np.abs(spline(t_mid / lam) - exact))
             interp_err = max(interp_err, float(err))
 
-    # The PD acts on the motor (on the links for the rigid model). Its desired state enters
-    # the dynamics only through Kp x_d + Kd ẋ_d, interpolated with the torque as one drive
-    # (closed loop only: 11 MB at 100,001 Panda samples).
-    ref_d = np.hstack([q_d, dq_d] if rigid else [theta_d, dtheta_d]) if closed else None
-    gains = pd_gains(plant) if closed else np.zeros((2, n))
-    kp, kd = gains
-    drive = spline
-    if ref_d is not None:
-        drive = _Piecewise(times, free + kp * ref_d[:, :n] + kd * ref_d[:, n:], pieces)
     zero = np.zeros(n)
     report = _Progress(float(times[-1]), progress)
     dynamics = PlantDynamics(
@@ -803,7 +815,7 @@ def run(
         COULOMB_WIDTH,
         GridPolynomials(times, drive.splines),
         friction=None if coulomb is None else lambda t: coulomb.torque(zero, t),
-        report=report,
+        report=None if progress is False else report,  # a call saved per evaluation
     )
     x0 = np.concatenate([q_d[0], dq_d[0]] if rigid else [q_d[0], theta_d[0], dq_d[0], dtheta_d[0]])
 
