@@ -15,7 +15,11 @@ link rows ∂q̈/∂q and ∂q̈/∂q̇ at a fixed torque plus M⁻¹ ∂τ/∂x
 
 The reference is a quintic spline on a uniform grid, read per call of f by an integrator:
 :class:`GridPolynomials` holds it as one polynomial per grid cell, so that a call is an
-index and a short product instead of a spline search.
+index and a short product instead of a spline search. A call of f costs its Python overhead
+more than its arithmetic (28 states for a 7-joint arm): A x and the drive's cell polynomial
+are one compiled call (numba), then ``pin.aba`` (measured on the 10 s Panda tour of
+``benchmarks/bench_verify.py``: 7.2 µs of CPU per call, 3.2 µs of it ABA, against 14.9 µs
+with numpy's products; the Jacobian 22 µs against 53 µs).
 """
 
 from __future__ import annotations

@@ -53,11 +53,13 @@ Jacobian of :mod:`dynscale.plant` from ``pin.computeABADerivatives``), or DOP853
 plant amplifies errors over the motion (open loop under gravity). The elastic joints make the
 system stiff: on the 10 s Panda tour of ``benchmarks/bench_verify.py`` (closed loop, fastest
 mode 713 rad/s at a damping ratio of 0.015) DOP853 at 1e-12 needs 159,356 evaluations of the
-dynamics, LSODA 16,400 (12,542 steps, 1,112 Jacobians); the two agree to 1.5e-12 rad on q and
-1.2e-10 rad/s on q̇. LSODA's error stays near its tolerance (1e-12, on states of order 1),
-DOP853's is smaller: on Case I at λ_max (open loop, 20,001 points) the links track to 5.1e-11
-rad with LSODA and 4.5e-12 with DOP853, either far below verify's 1e-6 rad. ``method``
-chooses one (LSODA, DOP853, Radau) and ``Simulation.method`` says which ran.
+dynamics, LSODA 16,658 (12,618 steps, 1,194 Jacobians); the two agree to 1.9e-12 rad on q and
+1.1e-10 rad/s on q̇ (the count moves by a few % with the round-off of f: 16,400 before the
+dynamics were compiled, the motion within 1.6e-12 rad of that run's). LSODA's error stays
+near its tolerance (1e-12, on states of order 1), DOP853's is smaller: on Case I at λ_max
+(open loop, 20,001 points) the links track to 5.1e-11 rad with LSODA and 4.5e-12 with
+DOP853, either far below verify's 1e-6 rad. ``method`` chooses one (LSODA, DOP853, Radau)
+and ``Simulation.method`` says which ran.
 
 Either way the run is checked for divergence (see :attr:`Simulation.divergence`), and a λ for
 which the integrator would need more than :data:`MAX_STEPS` steps (its step is bounded by the
@@ -424,7 +426,7 @@ def integrator(plant: ElasticRobot, ff: _FeedForward, feedback: str, method: str
     """The integrator that runs for ``method``: itself, or for ``"auto"`` LSODA or DOP853.
 
     LSODA (stiff BDF steps in Fortran, with Pinocchio's analytic Jacobian) is the fast one: on
-    the 10 s Panda tour closed loop, 16,400 evaluations of the dynamics against DOP853's
+    the 10 s Panda tour closed loop, 16,658 evaluations of the dynamics against DOP853's
     159,356, agreeing with DOP853 to 2e-12 rad. Its error stays near its tolerance, while
     DOP853's (order 8) is far below it; where the plant amplifies errors (open loop under
     gravity, growth exp(σ T/λ) above :data:`LSODA_GROWTH` with σ of :func:`linear_modes`)
