@@ -53,11 +53,13 @@ Jacobian of :mod:`dynscale.plant` from ``pin.computeABADerivatives``), or DOP853
 plant amplifies errors over the motion (open loop under gravity). The elastic joints make the
 system stiff: on the 10 s Panda tour of ``benchmarks/bench_verify.py`` (closed loop, fastest
 mode 713 rad/s at a damping ratio of 0.015) DOP853 at 1e-12 needs 159,356 evaluations of the
-dynamics, LSODA 16,400 (12,542 steps, 1,112 Jacobians); the two agree to 1.5e-12 rad on q and
-1.2e-10 rad/s on q̇. LSODA's error stays near its tolerance (1e-12, on states of order 1),
-DOP853's is smaller: on Case I at λ_max (open loop, 20,001 points) the links track to 5.1e-11
-rad with LSODA and 4.5e-12 with DOP853, either far below verify's 1e-6 rad. ``method``
-chooses one (LSODA, DOP853, Radau) and ``Simulation.method`` says which ran.
+dynamics, LSODA 16,658 (12,618 steps, 1,194 Jacobians); the two agree to 1.9e-12 rad on q and
+1.1e-10 rad/s on q̇ (the count moves by a few % with the round-off of f: 16,400 before the
+dynamics were compiled, the motion within 1.6e-12 rad of that run's). LSODA's error stays
+near its tolerance (1e-12, on states of order 1), DOP853's is smaller: on Case I at λ_max
+(open loop, 20,001 points) the links track to 5.1e-11 rad with LSODA and 4.5e-12 with
+DOP853, either far below verify's 1e-6 rad. ``method`` chooses one (LSODA, DOP853, Radau)
+and ``Simulation.method`` says which ran.
 
 Either way the run is checked for divergence (see :attr:`Simulation.divergence`), and a λ for
 which the integrator would need more than :data:`MAX_STEPS` steps (its step is bounded by the
@@ -66,16 +68,17 @@ fastest mode of the system, its count grows like T/λ) is refused before integra
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import cast
 
 import numpy as np
 import pinocchio as pin
 from scipy.integrate import ODEintWarning, odeint, solve_ivp
-from scipy.interpolate import make_interp_spline
+from scipy.interpolate import BSpline, make_interp_spline
 
 from ._checks import choice, positive_scalar, renamed_keyword
 from ._problem import check_inputs as _check_inputs
@@ -133,7 +136,9 @@ DIVERGENCE_GROWTH = 100.0
 #: A link error above this (rad, or m) means the links have left the path.
 LOST = 1.0
 
-_CHUNK = 4096  # samples per vectorized pipeline call (bounds the memory of the jets)
+# Midpoints per pipeline call of the interpolation check: the default grid in one call (5
+# calls of 4,096 cost 15 % more), at most 44 MB of Panda coefficients held at a time.
+_CHUNK = 32768
 _MIN_SAMPLES = 11  # a quintic spline needs a handful of points; fewer is surely a mistake
 _PROGRESS_AFTER = 2.0  # seconds before an automatic progress report starts
 
@@ -287,12 +292,16 @@ class _FeedForward:
     # points (computed on the grid with its midpoints: one filter input for both)
     damped: dict[str, np.ndarray] | None = None
     damped_mid: dict[str, np.ndarray] | None = None
+    # linear_modes of (plant, feedback) at the path's configurations, once each
+    modes: dict = field(default_factory=dict)
+    # the torque, deflection and motor velocity at λ (the damped model's in ``damped``)
+    values: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def torque(self) -> np.ndarray:
         if self.damped is not None:
             return self.damped["torque"]
-        return polyval(self.poly.torque, self.lam)
+        return self.values["torque"]
 
 
 def feedforward(
@@ -308,7 +317,7 @@ def feedforward(
     """
     t = np.linspace(0.0, trajectory.duration, samples)
     derivs = sample_derivatives(trajectory, t)
-    poly = sampled_polynomials(robot, trajectory, t, cast(Model, model))
+    poly = sampled_polynomials(robot, trajectory, t, cast(Model, model), derivs)
     check_reversals(robot, poly, t)
     ff = _FeedForward(lam, t, derivs, poly)
     if model == "elastic" and has_damping(robot):
@@ -323,10 +332,9 @@ def feedforward(
             {k: v[1::2] for k, v in values.items()},
         )
     with np.errstate(over="ignore", invalid="ignore"):
-        finite = all(
-            np.isfinite(polyval(c, lam)).all()
-            for c in (poly.torque, poly.deflection, poly.motor_velocity)
-        )
+        for name in ("torque", "deflection", "motor_velocity"):
+            ff.values[name] = polyval(getattr(poly, name), lam)
+    finite = all(np.isfinite(v).all() for v in ff.values.values())
     if not finite or not np.isfinite(trajectory.duration / lam):
         raise InputError(
             f"lam: expected a λ at which the scaled motion is finite, got {lam:g}: the "
@@ -403,11 +411,22 @@ def _path_configurations(ff: _FeedForward, count: int = 5) -> np.ndarray:
     return ff.derivs[0][np.linspace(0, ff.t.size - 1, count).astype(int)]
 
 
+def _modes(plant: ElasticRobot, ff: _FeedForward, feedback: str) -> tuple[float, float]:
+    """:func:`linear_modes` of the plant at the path's configurations, with the PD when
+    closed loop (computed once per plant and feedback: the steps' check, the integrator's
+    choice and the divergence test all ask)."""
+    key = (plant, feedback)
+    if key not in ff.modes:
+        gains = pd_gains(plant) if feedback == "closed" else None
+        ff.modes[key] = linear_modes(plant, _path_configurations(ff), ff.poly.model, gains)
+    return ff.modes[key]
+
+
 def integrator(plant: ElasticRobot, ff: _FeedForward, feedback: str, method: str) -> str:
     """The integrator that runs for ``method``: itself, or for ``"auto"`` LSODA or DOP853.
 
     LSODA (stiff BDF steps in Fortran, with Pinocchio's analytic Jacobian) is the fast one: on
-    the 10 s Panda tour closed loop, 16,400 evaluations of the dynamics against DOP853's
+    the 10 s Panda tour closed loop, 16,658 evaluations of the dynamics against DOP853's
     159,356, agreeing with DOP853 to 2e-12 rad. Its error stays near its tolerance, while
     DOP853's (order 8) is far below it; where the plant amplifies errors (open loop under
     gravity, growth exp(σ T/λ) above :data:`LSODA_GROWTH` with σ of :func:`linear_modes`)
@@ -416,8 +435,7 @@ def integrator(plant: ElasticRobot, ff: _FeedForward, feedback: str, method: str
     """
     if method != "auto":
         return method
-    gains = pd_gains(plant) if feedback == "closed" else None
-    _, sigma = linear_modes(plant, _path_configurations(ff), ff.poly.model, gains)
+    _, sigma = _modes(plant, ff, feedback)
     growth = sigma * float(ff.t[-1]) / ff.lam
     return "LSODA" if growth <= math.log(LSODA_GROWTH) else "DOP853"
 
@@ -436,8 +454,7 @@ def check_steps(
     method = integrator(plant, ff, feedback, method)
     if method == "Radau":
         return
-    gains = pd_gains(plant) if feedback == "closed" else None
-    rho, _ = linear_modes(plant, _path_configurations(ff), ff.poly.model, gains)
+    rho, _ = _modes(plant, ff, feedback)
     duration = trajectory.duration / ff.lam
     steps = rho * duration / _STABLE_STEP
     if steps > MAX_STEPS:
@@ -624,6 +641,13 @@ class _Piecewise:
             for part in _piece_slices(times.size, pieces)
         ]
 
+    def mapped(self, weights: np.ndarray) -> _Piecewise:
+        """The interpolation of the values times ``weights.T`` (the spline of a linear map of
+        the values is that map of their splines: one solve serves several)."""
+        out = copy.copy(self)
+        out.splines = [BSpline(s.t, s.c @ weights.T, s.k) for s in self.splines]
+        return out
+
     def _piece(self, t):
         last = len(self.splines) - 1
         return np.clip(np.floor((np.asarray(t) - self.start) / self.width), 0, last).astype(int)
@@ -747,18 +771,29 @@ def run(
     q_d = ff.derivs[0]
     dq_d = lam * ff.derivs[1]
     if ff.damped is None:
-        theta_d = q_d + polyval(ff.poly.deflection, lam)
-        dtheta_d = polyval(ff.poly.motor_velocity, lam)
+        theta_d = q_d + ff.values["deflection"]
+        dtheta_d = ff.values["motor_velocity"]
     else:  # the damped filter's state, from its initial state (dynscale.damping)
         theta_d = q_d + ff.damped["deflection"]
         dtheta_d = ff.damped["motor_velocity"]
     coulomb = _Coulomb(robot, ff, times, dq_d, dtheta_d, pieces) if has_coulomb(robot) else None
-    # the spline holds the torque without Coulomb friction, whose steps it could not follow
-    free = _free_torque(robot, ff.poly, lam) if ff.damped is None else ff.damped["torque"]
-    spline = _Piecewise(times, free, pieces)
-    u = ff.torque if coulomb is None else coulomb.torque(spline(times), times)
     if coulomb is not None and not rigid:  # the spring preloaded at rest, to the break-away
         theta_d = theta_d + coulomb.preload
+    # the spline holds the torque without Coulomb friction, whose steps it could not follow
+    free = _free_torque(robot, ff.poly, ff.torque) if ff.damped is None else ff.damped["torque"]
+    # The PD acts on the motor (on the links for the rigid model). Its desired state enters
+    # the dynamics only through Kp x_d + Kd ẋ_d, interpolated with the torque as one drive
+    # (closed loop only: 11 MB at 100,001 Panda samples).
+    ref_d = np.hstack([q_d, dq_d] if rigid else [theta_d, dtheta_d]) if closed else None
+    gains = pd_gains(plant) if closed else np.zeros((2, n))
+    kp, kd = gains
+    if ref_d is None:
+        spline = drive = _Piecewise(times, free, pieces)
+    else:  # one banded solve for both: interpolation is linear in the values
+        both = _Piecewise(times, np.hstack([free, kp * ref_d[:, :n] + kd * ref_d[:, n:]]), pieces)
+        eye = np.eye(n)
+        spline, drive = both.mapped(np.hstack([eye, 0 * eye])), both.mapped(np.hstack([eye, eye]))
+    u = ff.torque if coulomb is None else coulomb.torque(spline(times), times)
     interp_err = 0.0
     if check_interpolation and ff.damped_mid is not None:
         mid = 0.5 * (ff.t[:-1] + ff.t[1:])
@@ -769,18 +804,10 @@ def run(
         for first in range(0, mid.size, _CHUNK):  # a chunk at a time: only the error is kept
             t_mid = mid[first : first + _CHUNK]
             mid_poly = sampled_polynomials(robot, trajectory, t_mid, cast(Model, model))
-            err = np.max(np.abs(spline(t_mid / lam) - _free_torque(robot, mid_poly, lam)))
+            exact = _free_torque(robot, mid_poly, polyval(mid_poly.torque, lam))
+            err = np.max(np.abs(spline(t_mid / lam) - exact))
             interp_err = max(interp_err, float(err))
 
-    # The PD acts on the motor (on the links for the rigid model). Its desired state enters
-    # the dynamics only through Kp x_d + Kd ẋ_d, interpolated with the torque as one drive
-    # (closed loop only: 11 MB at 100,001 Panda samples).
-    ref_d = np.hstack([q_d, dq_d] if rigid else [theta_d, dtheta_d]) if closed else None
-    gains = pd_gains(plant) if closed else np.zeros((2, n))
-    kp, kd = gains
-    drive = spline
-    if ref_d is not None:
-        drive = _Piecewise(times, free + kp * ref_d[:, :n] + kd * ref_d[:, n:], pieces)
     zero = np.zeros(n)
     report = _Progress(float(times[-1]), progress)
     dynamics = PlantDynamics(
@@ -790,7 +817,7 @@ def run(
         COULOMB_WIDTH,
         GridPolynomials(times, drive.splines),
         friction=None if coulomb is None else lambda t: coulomb.torque(zero, t),
-        report=report,
+        report=None if progress is False else report,  # a call saved per evaluation
     )
     x0 = np.concatenate([q_d[0], dq_d[0]] if rigid else [q_d[0], theta_d[0], dq_d[0], dtheta_d[0]])
 
@@ -834,7 +861,7 @@ def run(
         scale = float(np.max(np.abs(u))) if u.size else 0.0
         top = worst(fb)
         ratio = top / scale if scale > 0 else (0.0 if top == 0 else float("inf"))
-    _, sigma = linear_modes(plant, _path_configurations(ff), model, gains if closed else None)
+    _, sigma = _modes(plant, ff, feedback)
     divergence = _divergence(times, q - q_d[:rows], sol, reached, feedback, sigma)
 
     return Simulation(
@@ -881,9 +908,8 @@ def _resting_friction(plant: ElasticRobot, dq: np.ndarray, dtheta: np.ndarray) -
     return bool(np.any(rest & friction))
 
 
-def _free_torque(robot: ElasticRobot, poly: LambdaPolynomials, lam: float) -> np.ndarray:
-    """The feed-forward torque at λ without its Coulomb friction, (S, n)."""
-    u = polyval(poly.torque, lam)
+def _free_torque(robot: ElasticRobot, poly: LambdaPolynomials, u: np.ndarray) -> np.ndarray:
+    """The feed-forward torque ``u`` at λ (S, n) without its Coulomb friction."""
     return u - link_coulomb_term(poly, robot) if np.any(robot.link_coulomb) else u
 
 
