@@ -100,7 +100,8 @@ class Kernel:
         return made
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
-        return self.dispatcher(*args, **kwargs)
+        made = self._made  # read directly: a simulation calls small kernels ~10^4 times
+        return (made if made is not None else self.dispatcher)(*args, **kwargs)
 
     def __getattr__(self, name: str) -> Any:
         if name.startswith("_"):  # copy, pickle, inspect (and __init__) probe these
