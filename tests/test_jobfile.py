@@ -397,6 +397,29 @@ def test_job_in_code_is_checked():
         Job("x", "panda", dynscale.RestToRest([0], [1], 1.0), dynscale.MotorTorque(1.0))
 
 
+def test_limits_are_checked_once_per_robot(monkeypatch):
+    """A job made again with other models (as a sweep runs each model) does not check its
+    limits again; the same limits on another robot are checked, and a misfit is refused."""
+    import dataclasses
+
+    calls = []
+    check = dynscale.MotorTorque.check
+    monkeypatch.setattr(
+        dynscale.MotorTorque, "check", lambda self, dof: (calls.append(dof), check(self, dof))
+    )
+    torque = dynscale.MotorTorque([90.0, 30.0])
+    job = Job("x", dynscale.planar_2r(), dynscale.RestToRest([0, 0], [1, 1], 1.0), torque)
+    rigid = dataclasses.replace(job, models=("rigid",))
+    assert calls == [2] and rigid.models == ("rigid",) and rigid.limits == job.limits
+    other = dataclasses.replace(job, robot=dynscale.planar_2r(gravity=False))
+    assert calls == [2, 2] and other.limits == job.limits
+    misfit = dynscale.MotorTorque([1.0, 1.0, 1.0])
+    for _ in range(2):  # a refusal is not remembered as a fit
+        with pytest.raises(JobFileError, match=r"limits\.torque\.upper: expected 1 or 2"):
+            dataclasses.replace(job, limits=misfit)
+    assert calls == [2, 2, 2, 2]
+
+
 # -- documented errors: each message names the field ----------------------------------------------
 
 

@@ -47,6 +47,7 @@ Examples
 from __future__ import annotations
 
 import os
+import weakref
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -186,7 +187,7 @@ class Job:
             limits = as_limits(self.limits)
         with field_prefix("limits."):
             for lim in limits:
-                lim.check(self.robot.dof)
+                _check_fit(lim, self.robot)
         object.__setattr__(self, "limits", limits)
         object.__setattr__(self, "models", as_models(self.models))
         if self.samples is not None:
@@ -204,7 +205,7 @@ class Job:
                 got = kind_of(self.uncertainty)
                 raise fail("uncertainty", "a dynscale.Uncertainty", got, typ=True)
             with field_prefix("uncertainty."):
-                self.uncertainty.check(self.robot)
+                _check_fit(self.uncertainty, self.robot)
 
     def run(self, *, samples: int | None = None, keep_rows: bool = True) -> JobResult:
         """Solve the job; see :func:`run_job`."""
@@ -238,6 +239,26 @@ class Job:
             *drive_summary(r, self.datasheet),
             ("scaling", _mode_text(self.samples, self.rtol)),
         ]
+
+
+#: Per robot, the limits and uncertainty boxes found to fit it. A job made again from a
+#: checked one (``dataclasses.replace`` with other models or samples: a sweep runs each
+#: model of a task so) keeps both, and checking them again (each limit's bounds evaluated
+#: on a grid of s, a payload box's robot built with its link inertias checked) cost a
+#: Panda job 0.15 ms, 3 % of a sweep task's CPU. Weak: a robot's entry goes with it.
+_FITTING: weakref.WeakKeyDictionary[ElasticRobot, weakref.WeakSet] = weakref.WeakKeyDictionary()
+
+
+def _check_fit(part: Limit | Uncertainty, robot: ElasticRobot) -> None:
+    """Check that ``part`` fits ``robot``, once per pair (both are frozen)."""
+    fitting = _FITTING.setdefault(robot, weakref.WeakSet())
+    if part in fitting:
+        return
+    if isinstance(part, Uncertainty):
+        part.check(robot)
+    else:
+        part.check(robot.dof)
+    fitting.add(part)
 
 
 def _check_name(name: object) -> None:

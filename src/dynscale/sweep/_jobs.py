@@ -7,8 +7,8 @@ edit here.
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -49,19 +49,7 @@ def scaling_results(job: Job) -> dict[str, tuple[ScalingResult, float]]:
     out = {}
     for model in job.models:
         start = time.perf_counter()
-        res = _one_model(job, model).run()[model]
+        # cheap: a Job checks its limits (and uncertainty box) once per robot
+        res = replace(job, models=(model,)).run()[model]
         out[model] = (res, time.perf_counter() - start)
     return out
-
-
-def _one_model(job: Job, model: str) -> Job:
-    """The job with only ``model`` (one of its own, already checked).
-
-    A copy, not ``dataclasses.replace``: that checks the whole job again (the robot's link
-    inertias among it), which cost a Panda task of the sweep about a quarter more CPU than
-    the job itself run once (measured: the sweep in one process 1.37× the CPU of a loop of
-    ``job.run()``).
-    """
-    one = copy.copy(job)
-    object.__setattr__(one, "models", (model,))  # a frozen dataclass
-    return one
