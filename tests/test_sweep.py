@@ -767,3 +767,30 @@ def test_stdout_full_or_closed_is_exit_3(tmp_path):
     err = proc.stderr.read()
     assert proc.wait(timeout=300) == 3
     one_line(err, "standard output", "broken pipe")
+
+
+@given(tasks=st.integers(1, 200_000), workers=st.integers(1, 64))
+@settings(max_examples=200, deadline=None)
+def test_guided_batches_shrink_to_the_end_and_cover_every_task(tasks, workers):
+    """Batch sizes from the tasks left: never growing, at most MAX_BATCH, each at least the
+    share of the tasks left that keeps the last ones small, and together every task once."""
+    from dynscale.sweep._run import GUIDE, MAX_BATCH, MIN_BATCH_SHARE, batch_size
+
+    left, sizes = tasks, []
+    while left:
+        size = min(left, batch_size(left, tasks, workers))
+        sizes.append(size)
+        left -= size
+    assert sum(sizes) == tasks
+    assert all(1 <= s <= MAX_BATCH for s in sizes)
+    assert all(a >= b for a, b in itertools.pairwise(sizes))
+    least = math.ceil(tasks / workers * MIN_BATCH_SHARE)
+    # the guided share, unless capped (MAX_BATCH) or floored (the least batch)
+    done = 0
+    for s in sizes[:-1]:
+        share = math.ceil((tasks - done) / (GUIDE * workers))
+        assert s == min(MAX_BATCH, max(share, least, 1))
+        done += s
+    # batches: the guided ones shrink by 1 - 1/(GUIDE workers) each, then the floor
+    bound = tasks / MAX_BATCH + GUIDE * workers * (1 + math.log(1 + tasks)) + GUIDE * 64 + 1
+    assert len(sizes) <= bound

@@ -32,7 +32,10 @@ MAX_BATCH = 256
 #: Each batch holds the tasks not yet sent divided by this many times the workers, so the
 #: first batches are large and the last small (guided self-scheduling): every batch costs
 #: Dask about 8 ms of CPU between the client, its scheduler and a worker (measured under
-#: load, no-op tasks), and the small last ones keep the workers ending together.
+#: load, no-op tasks), and the small last ones keep the workers ending together. Not 1:
+#: Dask hands a one-thread worker two tasks at once (worker-saturation 1.1), so one worker
+#: would hold the first two halves of the work (simulated: 1.5× the ideal run time; 2:
+#: within 2 %, where fixed batches of 13 were within 3 %).
 GUIDE = 2
 #: Smallest batch, as a fraction of the tasks per worker (the tail stops shrinking there).
 MIN_BATCH_SHARE = 1 / 64
