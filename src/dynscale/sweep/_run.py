@@ -11,7 +11,7 @@ import math
 import sys
 import time
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
@@ -147,8 +147,11 @@ class Progress:
         self.stream.flush()
 
 
-def _batches(tasks: Iterator[Task], size: int) -> Iterator[list[Task]]:
-    while batch := list(itertools.islice(tasks, size)):
+def _batches(tasks: Iterator[Task], size: Callable[[int], int], total: int) -> Iterator[list[Task]]:
+    """The ``total`` tasks in batches of ``size(left)`` each (left: not yet taken)."""
+    left = total
+    while batch := list(itertools.islice(tasks, size(left))):
+        left -= len(batch)
         yield batch
 
 
@@ -166,14 +169,6 @@ def batch_size(left: int, tasks: int, workers: int) -> int:
     guided = math.ceil(left / (GUIDE * workers))
     least = math.ceil(tasks / workers * MIN_BATCH_SHARE)
     return max(1, min(MAX_BATCH, max(guided, least)))
-
-
-def _guided_batches(tasks: Iterator[Task], total: int, workers: int) -> Iterator[list[Task]]:
-    """The tasks in batches of :func:`batch_size`, each sized when it is taken."""
-    left = total
-    while batch := list(itertools.islice(tasks, batch_size(left, total, workers))):
-        left -= len(batch)
-        yield batch
 
 
 def _local_workers(workers: int | None) -> int:
@@ -302,7 +297,7 @@ def _in_process(
     writer = ResultWriter(out, sweep, flush_seconds=flush_seconds)
     start = time.monotonic()
     try:
-        for chunk in _batches(tasks, batch or 1):
+        for chunk in _batches(tasks, lambda _: batch or 1, bar.total):
             rows = batch_table(sweep, chunk)
             writer.add(rows)
             bar.update(len(chunk), failed_tasks(rows))
@@ -409,10 +404,9 @@ def _distributed(
     from distributed import as_completed
 
     nworkers = max(1, len(client.scheduler_info(n_workers=-1)["workers"]))
-    if batch:
-        batches = _batches(tasks, batch)
-    else:
-        batches = _guided_batches(tasks, bar.total, nworkers)
+    total = bar.total
+    size = (lambda _: batch) if batch else (lambda left: batch_size(left, total, nworkers))
+    batches = _batches(tasks, size, total)
     light = sweep.for_workers()  # a few kB with each batch, however long the axes are
     pending: dict[Any, tuple[list[Task], int]] = {}
     queue = as_completed(loop=client.loop)  # (the client is not the default one)
