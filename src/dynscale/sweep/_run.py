@@ -11,7 +11,7 @@ import math
 import sys
 import time
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
@@ -29,6 +29,16 @@ __all__ = ["ATTEMPTS", "TIMEOUT", "Progress", "RunSummary", "check_scheduler", "
 
 #: Largest batch of tasks sent to a worker at once.
 MAX_BATCH = 256
+#: Each batch holds the tasks not yet sent divided by this many times the workers, so the
+#: first batches are large and the last small (guided self-scheduling): every batch costs
+#: Dask about 8 ms of CPU between the client, its scheduler and a worker (measured under
+#: load, no-op tasks), and the small last ones keep the workers ending together. Not 1:
+#: Dask hands a one-thread worker two tasks at once (worker-saturation 1.1), so one worker
+#: would hold the first two halves of the work (simulated: 1.5× the ideal run time; 2:
+#: within 2 %, where fixed batches of 13 were within 3 %).
+GUIDE = 2
+#: Smallest batch, as a fraction of the tasks per worker (the tail stops shrinking there).
+MIN_BATCH_SHARE = 1 / 64
 #: Batches per worker the client keeps in flight.
 WINDOW_PER_WORKER = 4
 #: Times a batch is sent before its tasks are given up as lost to the cluster (a worker
@@ -137,14 +147,28 @@ class Progress:
         self.stream.flush()
 
 
-def _batches(tasks: Iterator[Task], size: int) -> Iterator[list[Task]]:
-    while batch := list(itertools.islice(tasks, size)):
+def _batches(tasks: Iterator[Task], size: Callable[[int], int], total: int) -> Iterator[list[Task]]:
+    """The ``total`` tasks in batches of ``size(left)`` each (left: not yet taken)."""
+    left = total
+    while batch := list(itertools.islice(tasks, size(left))):
+        left -= len(batch)
         yield batch
 
 
-def batch_size(tasks: int, workers: int) -> int:
-    """Tasks per batch: about 16 batches per worker, at most :data:`MAX_BATCH`."""
-    return max(1, min(MAX_BATCH, math.ceil(tasks / (16 * max(1, workers)))))
+def batch_size(left: int, tasks: int, workers: int) -> int:
+    """Tasks of the next batch with ``left`` of ``tasks`` not yet sent to ``workers``.
+
+    ``left / (GUIDE × workers)``, at least ``tasks / workers × MIN_BATCH_SHARE`` and 1, at
+    most :data:`MAX_BATCH`: for 400 tasks on 2 workers, 15 batches of 100, 75, 57, ... 4
+    tasks, where a fixed size of 13 made 31.
+
+    >>> [batch_size(left, 400, 2) for left in (400, 300, 8)]
+    [100, 75, 4]
+    """
+    workers = max(1, workers)
+    guided = math.ceil(left / (GUIDE * workers))
+    least = math.ceil(tasks / workers * MIN_BATCH_SHARE)
+    return max(1, min(MAX_BATCH, max(guided, least)))
 
 
 def _local_workers(workers: int | None) -> int:
@@ -227,7 +251,7 @@ def execute(
     progress : bool
         A progress line on stderr.
     batch : int, optional
-        Tasks per batch (default: :func:`batch_size`).
+        Tasks per batch (default: sized from the tasks left, :func:`batch_size`).
     flush_seconds : float
         Rows are written to a new part at least this often while results arrive, s.
     timeout : float
@@ -273,7 +297,7 @@ def _in_process(
     writer = ResultWriter(out, sweep, flush_seconds=flush_seconds)
     start = time.monotonic()
     try:
-        for chunk in _batches(tasks, batch or 1):
+        for chunk in _batches(tasks, lambda _: batch or 1, bar.total):
             rows = batch_table(sweep, chunk)
             writer.add(rows)
             bar.update(len(chunk), failed_tasks(rows))
@@ -380,8 +404,9 @@ def _distributed(
     from distributed import as_completed
 
     nworkers = max(1, len(client.scheduler_info(n_workers=-1)["workers"]))
-    size = batch or batch_size(bar.total, nworkers)
-    batches = _batches(tasks, size)
+    total = bar.total
+    size = (lambda _: batch) if batch else (lambda left: batch_size(left, total, nworkers))
+    batches = _batches(tasks, size, total)
     light = sweep.for_workers()  # a few kB with each batch, however long the axes are
     pending: dict[Any, tuple[list[Task], int]] = {}
     queue = as_completed(loop=client.loop)  # (the client is not the default one)
