@@ -99,9 +99,8 @@ def test_job_figures_follow_their_plan_and_captions(models_ii, tmp_path):
     stems = [p.stem for p in plan]
     for want in (
         "c2_sets",
-        "c2_elastic_torques_lambda_max",
+        "c2_elastic_lambda_max",
         "c2_elastic_torques_lambda_min",
-        "c2_elastic_deflection_lambda_max",
         "c2_torques_compared",
         "c2_elastic_intervals",
     ):
@@ -109,8 +108,12 @@ def test_job_figures_follow_their_plan_and_captions(models_ii, tmp_path):
     # the joint setting λ_max is named in the caption of Λ(i, t), not drawn again alone
     assert not any("intervals_joint" in stem for stem in stems)
     assert "Λ(2) of joint 2 (elbow) sets λ_max" in plots.captions(plan)["c2_elastic_intervals"]
-    caption = plots.captions(plan)["c2_elastic_torques_lambda_max"]
+    caption = plots.captions(plan)["c2_elastic_lambda_max"]
     assert "torque upper bound of joint 2 (elbow)" in caption
+    # one axes per quantity: the torque, and the deflection θ − q no limit bounds
+    (at_max,) = [p for p in plan if p.stem == "c2_elastic_lambda_max"]
+    assert at_max.kind == "torque,deflection"
+    assert "spring deflection θ − q: no limit, in its unit" in caption
     assert f"{res['elastic'].lambda_max:.4g}" in caption
     assert all(f.read_bytes()[:4] == b"\x89PNG" for f in files)
 
@@ -159,17 +162,18 @@ def test_report_reads_captions_from_the_table(tmp_path, monkeypatch):
     low = next(e for e in res.ends if e.end == "lower" and e.lam == res.lambda_min)
     assert (top.joint, low.joint) == (1, 0)  # λ_max set by joint 2, λ_min by joint 1
     expected = {
-        "c2_elastic_torques_lambda1": "Motor torques of the elastic model for the motion as "
-        "given (λ = 1), against the torque limits.",
-        "c2_elastic_torques_lambda_max": f"Motor torques of the elastic model at λ_max = "
-        f"{res.lambda_max:.4g}, the fastest feasible scaling; the circle marks where λ_max "
-        "is set: the torque upper bound of joint 2.",
+        "c2_elastic_lambda_max": f"The elastic model at λ_max = {res.lambda_max:.4g}, the "
+        "fastest feasible scaling, one axes per quantity with every joint drawn together: "
+        "motor torque u, spring deflection θ − q, each normalized to its limits (±1, dotted) "
+        "(spring deflection θ − q: no limit, in its unit); the circle marks where λ_max is "
+        "set: the torque upper bound of joint 2.",
         "c2_elastic_torques_lambda_min": f"Motor torques of the elastic model at λ_min = "
-        f"{res.lambda_min:.4g}, the slowest feasible scaling; the circle marks where λ_min "
-        "is set: the torque upper bound of joint 1.",
+        f"{res.lambda_min:.4g}, the slowest feasible scaling, normalized to their limits "
+        "(±1, dotted); the circle marks where λ_min is set: the torque upper bound of joint 1.",
         "c2_elastic_intervals": "Λ(i, t), the feasible λ of each joint at each sample, "
-        "elastic model (λ > 1 is faster); shaded: Λ(i), their intersection over t. Λ(2) of "
-        f"joint 2 sets λ_max = {res.lambda_max:.4g}.",
+        "elastic model (λ > 1 is faster), the joints side by side on one λ axis; shaded: "
+        "Λ(i), their intersection over t, its upper end written; dashed: the ends of Λ. "
+        f"Λ(2) of joint 2 sets λ_max = {res.lambda_max:.4g}.",
     }
     assert {stem: found[stem] for stem in expected} == expected
     # The table is where the report reads them: a caption changed there is changed in it.

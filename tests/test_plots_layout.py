@@ -122,8 +122,8 @@ def test_job_figures_written_once_each(arm7, tmp_path, monkeypatch):
     one = {"elastic": results["elastic"]}  # the rigid model's figures are of the same kinds
     files = plots.job_figures(one, tmp_path, name="arm", joint_names=names)
     assert [f.stem for f in files] == [stem for stem, _ in saved]
-    assert len(saved) == 6
+    # sets, torques at λ = 1, at λ_max (torque, motor velocity, deflection), Λ(i, t)
+    assert [len(fig.axes) for _, fig in saved] == [1, 1, 3, 1]
     for stem, fig in saved:
         assert fig.get_layout_engine() is None, stem
-        if len(fig.axes) == 1:  # (the panels: the test above)
-            _check_layout(fig)
+        _check_layout(fig)

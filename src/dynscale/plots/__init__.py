@@ -10,7 +10,9 @@ matplotlib is imported only inside the functions. Each axes-level plot function 
 
 Modules: :mod:`~dynscale.plots.style` (what all figures share),
 :mod:`~dynscale.plots.scaling` (torques, Λ(i, t), sets on one axes),
-:mod:`~dynscale.plots.panels` (one panel per joint), :mod:`~dynscale.plots.verify`,
+:mod:`~dynscale.plots.overlay` (every joint on one axes: quantities normalized to their
+limits, Λ(i, t) side by side; what the job figures draw), :mod:`~dynscale.plots.panels`
+(one panel per joint), :mod:`~dynscale.plots.verify`,
 :mod:`~dynscale.plots.timing`, :mod:`~dynscale.plots.spring` (a spring's characteristic),
 :mod:`~dynscale.plots.figures` (the files and their table).
 
@@ -46,8 +48,10 @@ _EXPORTS: dict[str, str] = {
     "TIMING_COLORS": "timing",
     "FigureKind": "figures",
     "IntervalArtists": "scaling",
+    "JointIntervalArtists": "overlay",
     "LimitArtists": "verify",
     "PlannedFigure": "figures",
+    "RatioArtists": "overlay",
     "SetArtists": "scaling",
     "SpeedArtists": "timing",
     "SpringArtists": "spring",
@@ -65,7 +69,9 @@ _EXPORTS: dict[str, str] = {
     "paper_figure_plan": "figures",
     "paper_figures": "figures",
     "plot_intervals": "scaling",
+    "plot_joint_intervals": "overlay",
     "plot_limits": "verify",
+    "plot_ratios": "overlay",
     "plot_sets": "scaling",
     "plot_spring": "spring",
     "plot_timing_speed": "timing",
@@ -88,8 +94,10 @@ __all__ = [
     "TIMING_COLORS",
     "FigureKind",
     "IntervalArtists",
+    "JointIntervalArtists",
     "LimitArtists",
     "PlannedFigure",
+    "RatioArtists",
     "SetArtists",
     "SpeedArtists",
     "SpringArtists",
@@ -107,7 +115,9 @@ __all__ = [
     "paper_figure_plan",
     "paper_figures",
     "plot_intervals",
+    "plot_joint_intervals",
     "plot_limits",
+    "plot_ratios",
     "plot_sets",
     "plot_spring",
     "plot_timing_speed",
@@ -141,6 +151,7 @@ if TYPE_CHECKING:  # the names for type checkers and IDEs
         verification_figure_plan,
         verification_figures,
     )
+    from .overlay import JointIntervalArtists, RatioArtists, plot_joint_intervals, plot_ratios
     from .panels import compare_torque_panels, interval_panels, spring_panels, torque_panels
     from .scaling import (
         IntervalArtists,

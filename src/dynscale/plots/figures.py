@@ -19,13 +19,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import InputError
-from .panels import (
-    QUANTITY_LABELS,
-    compare_torque_panels,
-    interval_panels,
-    spring_panels,
-    torque_panels,
-)
+from .overlay import plot_joint_intervals, plot_ratios
+from .panels import MODEL_STYLES, QUANTITY_LABELS, spring_panels
 from .scaling import end_words, ends_at, plot_intervals, plot_sets, plot_torques
 from .style import (
     FIGSIZE,
@@ -41,6 +36,7 @@ from .timing import TIMING_COLORS, plot_timing_speed, plot_torque_ratios
 from .verify import plot_limits, plot_tracking
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
     from ..paper import PaperCase
@@ -94,26 +90,22 @@ FIGURES: dict[str, FigureKind] = {
         FigureKind(
             "torques_given",
             "{name}_{model}_torques_lambda1",
-            "Motor torques of the {model} model for the motion as given (λ = 1), against the "
-            "torque limits.",
+            "Motor torques of the {model} model for the motion as given (λ = 1), normalized "
+            "to the torque limits (±1, dotted).",
         ),
         FigureKind(
-            "torques_max",
-            "{name}_{model}_torques_lambda_max",
-            "Motor torques of the {model} model at λ_max = {lam:.4g}, the fastest feasible "
-            "scaling; the circle marks where λ_max is set: the {end}.",
+            "limits_max",
+            "{name}_{model}_lambda_max",
+            "The {model} model at λ_max = {lam:.4g}, the fastest feasible scaling, one axes "
+            "per quantity with every joint drawn together: {words}, each normalized to its "
+            "limits (±1, dotted){free}; the circle marks where λ_max is set: the {end}.",
         ),
         FigureKind(
             "torques_min",
             "{name}_{model}_torques_lambda_min",
             "Motor torques of the {model} model at λ_min = {lam:.4g}, the slowest feasible "
-            "scaling; the circle marks where λ_min is set: the {end}.",
-        ),
-        FigureKind(
-            "quantity_max",
-            "{name}_{model}_{kind}_lambda_max",
-            "The {words} of the {model} model at λ_max = {lam:.4g}, {against} (λ_max is set "
-            "by the {end}).",
+            "scaling, normalized to their limits (±1, dotted); the circle marks where λ_min "
+            "is set: the {end}.",
         ),
         FigureKind(
             "spring",
@@ -126,13 +118,15 @@ FIGURES: dict[str, FigureKind] = {
             "torques_compared",
             "{name}_torques_compared",
             "Motor torques of the elastic (solid) and the rigid (dashed) model for the motion "
-            "as given (λ = 1), against the torque limits: the torque the joint springs add.",
+            "as given (λ = 1), normalized to the torque limits (±1, dotted): the torque the "
+            "joint springs add.",
         ),
         FigureKind(
             "intervals",
             "{name}_{model}_intervals",
             "Λ(i, t), the feasible λ of each joint at each sample, {model} model (λ > 1 is "
-            "faster); shaded: Λ(i), their intersection over t.{setter}",
+            "faster), the joints side by side on one λ axis; shaded: Λ(i), their "
+            "intersection over t, its upper end written; dashed: the ends of Λ.{setter}",
         ),
         FigureKind(
             "paper_torques",
@@ -244,6 +238,22 @@ def _check_dof(results: Mapping[str, ScalingResult]) -> None:
 # -- jobs ---------------------------------------------------------------------------------------
 
 
+def _limited(res: ScalingResult) -> set[str]:
+    return {lim.kind for lim in res.limits}
+
+
+def _max_kinds(model: str, res: ScalingResult) -> list[str]:
+    """What the figure at λ_max draws, one axes each: the motor torque, every other limit
+    kind with symmetric bounds (e.g. motor_velocity) and, for the elastic model, the spring
+    deflection θ − q, limited or not; none where λ_max is 0, ∞ or Λ is empty."""
+    if not (res.success and _ok(res.lambda_max)):
+        return []
+    kinds = dict.fromkeys(["torque", *(lim.kind for lim in res.limits if hasattr(lim, "maximum"))])
+    if model == "elastic":
+        kinds.setdefault("deflection")
+    return list(kinds)
+
+
 def job_figure_plan(
     results: Mapping[str, ScalingResult],
     name: str = "job",
@@ -254,53 +264,47 @@ def job_figure_plan(
     _check_dof(results)
     names = joint_names
     plan = [_planned("sets", name=name)]
+    # With both models, the figure comparing their torques at λ = 1 holds each one's.
+    both = {"elastic", "rigid"} <= set(results)
     for model, res in results.items():
         f = {"name": name, "model": model}
-        plan.append(
-            _planned(
-                "torques_given",
-                lam=1.0,
-                heading=f"{name}, {model} model: motor torques as given, λ = 1, "
-                f"T = {res.duration:.4g} s",
-                **f,
-            )
-        )
-        if res.success:
-            for key, lam, words in (
-                ("torques_max", res.lambda_max, "at λ_max (fastest)"),
-                ("torques_min", res.lambda_min, "at λ_min (slowest)"),
-            ):
-                if _ok(lam):
-                    plan.append(
-                        _planned(
-                            key,
-                            lam=lam,
-                            end=_end_text(res, lam, names, "torque"),
-                            heading=f"{name}, {model} model: motor torques {words}, "
-                            f"λ = {lam:.4g}, T = {res.duration / lam:.4g} s",
-                            **f,
-                        )
-                    )
-        kinds = dict.fromkeys(lim.kind for lim in res.limits if hasattr(lim, "maximum"))
-        if model == "elastic":
-            kinds.setdefault("deflection")  # the spring deflection θ − q, limited or not
-        if not (res.success and _ok(res.lambda_max)):
-            kinds = {}
-        for kind in kinds:
-            lam = res.lambda_max
-            limited = any(lim.kind == kind for lim in res.limits)
-            words = QUANTITY_LABELS.get(kind, (kind,))[0]
-            at = f"λ_max = {lam:.4g}"
+        if not both:
             plan.append(
                 _planned(
-                    "quantity_max",
-                    kind=kind,
+                    "torques_given",
+                    lam=1.0,
+                    heading=f"{name}, {model} model: motor torques as given, λ = 1, "
+                    f"T = {res.duration:.4g} s",
+                    **f,
+                )
+            )
+        kinds = _max_kinds(model, res)
+        if kinds:
+            lam = res.lambda_max
+            words = [QUANTITY_LABELS.get(k, (k,))[0] for k in kinds]
+            free = [w for k, w in zip(kinds, words, strict=True) if k not in _limited(res)]
+            plan.append(
+                _planned(
+                    "limits_max",
+                    kind=",".join(kinds),
                     lam=lam,
-                    words=words,
-                    against="against its limits" if limited else "which no limit bounds",
+                    words=", ".join(words),
+                    free=f" ({' and '.join(free)}: no limit, in its unit)" if free else "",
                     end=_end_text(res, lam, names),
-                    heading=f"{name}, {model} model: {words} at {at}, "
+                    heading=f"{name}, {model} model at λ_max = {lam:.4g} (fastest), "
                     f"T = {res.duration / lam:.4g} s",
+                    **f,
+                )
+            )
+        if res.success and _ok(res.lambda_min):
+            lam = res.lambda_min
+            plan.append(
+                _planned(
+                    "torques_min",
+                    lam=lam,
+                    end=_end_text(res, lam, names, "torque"),
+                    heading=f"{name}, {model} model: motor torques at λ_min (slowest), "
+                    f"λ = {lam:.4g}, T = {res.duration / lam:.4g} s",
                     **f,
                 )
             )
@@ -331,7 +335,7 @@ def job_figure_plan(
                 **f,
             )
         )
-    if {"elastic", "rigid"} <= set(results):
+    if both:
         plan.append(
             _planned(
                 "torques_compared",
@@ -405,22 +409,17 @@ def job_figures(
         res = results[p.model] if p.model is not None else None
         if p.key == "sets":
             fig = _sets_figure(results, title or f"{name}: feasible scalings per joint", names)
-        elif p.key in ("torques_given", "torques_max", "torques_min"):
+        elif p.key in ("torques_given", "torques_min", "limits_max"):
             assert res is not None and p.lam is not None
-            fig = _torques_figure(res, p.lam, p.heading, names)
-        elif p.key == "quantity_max":
-            assert res is not None and p.lam is not None and p.kind is not None
-            fig = torque_panels(res, p.lam, p.heading, p.kind, joint_names=names)
+            fig = _limits_figure(res, p.lam, p.heading, (p.kind or "torque").split(","), names)
         elif p.key == "spring":
             assert res is not None and p.lam is not None
             fig = spring_panels(res, p.lam, p.heading, joint_names=names)
         elif p.key == "intervals":
             assert res is not None
-            fig = interval_panels(res, p.heading, joint_names=names)
+            fig = _intervals_figure(res, p.heading, names)
         else:  # torques_compared
-            fig = compare_torque_panels(
-                {m: results[m] for m in ("elastic", "rigid")}, 1.0, p.heading, joint_names=names
-            )
+            fig = _compare_figure({m: results[m] for m in ("elastic", "rigid")}, p.heading, names)
         written.append(save_figure(fig, outdir, p.stem))
     return written
 
@@ -441,10 +440,10 @@ def _sets_figure(
 ) -> Figure:
     results = _with_nominal(results)
     rows = len(next(iter(results.values())).per_joint) + 1
-    height = max(FIGSIZE[1], 1.2 + 0.3 * len(results) * rows)
+    height = max(3.0, 1.2 + 0.2 * len(results) * rows)
     fig = fixed_figure((FIGSIZE[0], height))
     ax = fig.add_subplot()
-    drawn = plot_sets(results, ax=ax, joint_names=names)
+    drawn = plot_sets(results, ax=ax, joint_names=names, values=False)
     # left: the rows' labels, as wide as the joint names make them
     labels = [t.get_text() for t in ax.get_yticklabels()]
     lines = textwrap.wrap(title, width=72)
@@ -456,29 +455,136 @@ def _sets_figure(
         bottom=0.6,
     )
     if drawn.lam_range[0] < 1.0 < drawn.lam_range[1]:
-        line = ax.axvline(1.0, color="0.3", linestyle="--", linewidth=1.0)
-        ax.legend(
-            [line],
-            ["λ = 1: the motion as given"],
-            loc="lower right",
-            fontsize="small",
-            framealpha=0.9,
-        )
+        ax.axvline(1.0, color="0.3", linestyle="--", linewidth=1.0, label="λ = 1: as given")
+    ax.legend(loc="lower right", fontsize="small", framealpha=0.9)
     ax.set_title("\n".join(lines), fontsize="medium", y=1.0)
     return fig
 
 
-def _torques_figure(
-    res: ScalingResult, lam: float, heading: str, names: Sequence[str] | None
+def _one_axes(legend_rows: int, *, height: float = FIGSIZE[1]) -> tuple[Figure, Axes]:
+    """A figure of one axes, a heading above and room for a legend below, laid out once."""
+    fig = fixed_figure((FIGSIZE[0], height + 0.25 * legend_rows))
+    set_margins(fig, left=0.85, right=0.25, top=0.35, bottom=0.55 + 0.25 * legend_rows)
+    return fig, fig.add_subplot()
+
+
+def _legend_rows(entries: int) -> int:
+    return -(-entries // _LEGEND_COLUMNS)
+
+
+_LEGEND_COLUMNS = 3
+
+
+def _limits_figure(
+    res: ScalingResult,
+    lam: float,
+    heading: str,
+    kinds: Sequence[str],
+    names: Sequence[str] | None,
 ) -> Figure:
-    if len(res.per_joint) > 3:
-        return torque_panels(res, lam, heading, joint_names=names)
-    fig = fixed_figure(FIGSIZE)
-    ax = fig.add_subplot()
-    plot_torques(res, lam, ax=ax, joint_names=names)
-    below = legend_below(ax, 4)
+    """One axes per kind, stacked on a shared time axis, the joints together on each
+    (normalized to their limits: :func:`~dynscale.plots.overlay.plot_ratios`), one legend of
+    the joints below."""
+    n, dof = len(kinds), len(res.per_joint)
+    rows = _legend_rows(dof + 1)
+    top, bottom, gap, each = 0.62, 0.5 + 0.18 * rows, 0.35, 1.9 if n > 1 else 3.2
+    fig = fixed_figure(
+        (FIGSIZE[0], top + bottom + n * each + (n - 1) * gap),
+        n,
+        1,
+        left=0.85,
+        right=0.25,
+        top=top,
+        bottom=bottom,
+        hgap=gap,
+    )
+    axes = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
+    box = False
+    for ax, kind in zip(axes, kinds, strict=True):
+        drawn = plot_ratios(res, lam, kind, ax=ax, joint_names=names, legend=False)
+        box = box or bool(drawn.envelopes)
+        words = QUANTITY_LABELS.get(kind, (kind,))[0]
+        if drawn.peaks:  # the share of its limit each joint reaches: the panels' titles before
+            words += ", peak % of limit: " + ", ".join(f"{100 * p:.0f}" for p in drawn.peaks)
+        ax.set_title(words, fontsize="small", loc="left", y=1.0)
+        ax.tick_params(labelsize="small")
+        ax.yaxis.label.set_fontsize("small")
+    for ax in axes[:-1]:
+        ax.set_xlabel("")
+    handles, labels = axes[0].get_legend_handles_labels()
+    for ax in axes[1:]:  # the circle where λ_max is set, wherever it is
+        for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            if label not in labels:
+                handles.append(h)
+                labels.append(label)
+    fig.legend(
+        handles,
+        labels,
+        loc="outside lower center",
+        ncol=_LEGEND_COLUMNS,
+        fontsize="x-small",
+        frameon=False,
+    )
+    note = "; band: the box, line: nominal" if box else ""
+    fig.suptitle(heading + note, fontsize="medium", y=1 - 0.1 / fig.get_figheight(), va="top")
+    return fig
+
+
+def _compare_figure(
+    results: Mapping[str, ScalingResult], heading: str, names: Sequence[str] | None
+) -> Figure:
+    """The motor torques of both models at λ = 1 on one axes: elastic solid, rigid dashed."""
+    from matplotlib.lines import Line2D
+
+    dof = len(next(iter(results.values())).per_joint)
+    handles = [Line2D([], [], color=f"C{j}", label=joint_label(j, names)) for j in range(dof)]
+    handles += [
+        Line2D([], [], color="0.2", linestyle=MODEL_STYLES.get(m, ":"), label=f"{m} model")
+        for m in results
+    ]
+    fig, ax = _one_axes(_legend_rows(len(handles)))
+    for model, res in results.items():
+        plot_ratios(
+            res, 1.0, ax=ax, linestyle=MODEL_STYLES.get(model, ":"), joint_names=names, legend=False
+        )
+    fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncol=_LEGEND_COLUMNS,
+        fontsize="x-small",
+        frameon=False,
+    )
     ax.set_title(heading, fontsize="medium", y=1.0)
-    set_margins(fig, left=0.85, top=0.35, bottom=0.55 + 0.28 * below)
+    return fig
+
+
+def _intervals_figure(res: ScalingResult, heading: str, names: Sequence[str] | None) -> Figure:
+    """Λ(i, t) of all joints side by side on one λ axis, the legend below."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [
+        Line2D([], [], color="C0", linewidth=2.2, label="Λ(i, t): feasible λ at each sample"),
+        Patch(color="C3", alpha=0.25, label="Λ(i) = ∩ₜ Λ(i, t) (upper end written)"),
+        Line2D(
+            [], [], color="k", linestyle="--", linewidth=1.1, label=f"ends of Λ = {res.feasible}"
+        ),
+    ]
+    if res.nominal is not None:  # a robust result: the nominal sets behind
+        handles.append(
+            Line2D(
+                [],
+                [],
+                color="0.7",
+                linewidth=3.0,
+                label=f"nominal Λ(i, t), Λ = {res.nominal.feasible}",
+            )
+        )
+    fig, ax = _one_axes(-(-len(handles) // 2))
+    set_margins(fig, left=0.85, right=0.25, top=0.35, bottom=0.75 + 0.22 * -(-len(handles) // 2))
+    plot_joint_intervals(res, ax=ax, joint_names=names)
+    fig.legend(handles=handles, loc="outside lower center", ncol=2, fontsize="small", frameon=False)
+    ax.set_title(heading, fontsize="medium", y=1.0)
     return fig
 
 

@@ -30,6 +30,7 @@ from .style import (
     joint_label,
     joint_style,
     new_axes,
+    plain_log_ticks,
 )
 
 if TYPE_CHECKING:
@@ -624,12 +625,14 @@ def plot_sets(
     ax: Axes | None = None,
     lam_range: Sequence[float] | None = None,
     joint_names: Sequence[str] | None = None,
+    values: bool = True,
 ) -> SetArtists:
     """Compare the feasible sets of several results, per joint and overall.
 
     One row per joint and one for the overall Λ; within a row one thick horizontal bar per
     result (e.g. the elastic and the rigid model), on a logarithmic λ axis. Ends at 0 or ∞
-    run to the edge of the axis; each bar is labelled with its set.
+    run to the edge of the axis; each bar is labelled with its set (``values``) and carries
+    its result's label (for a legend).
 
     Parameters
     ----------
@@ -643,6 +646,9 @@ def plot_sets(
         all the sets drawn.
     joint_names : sequence of str, optional
         The model's joint names, shown on the rows.
+    values : bool, default True
+        Write each set above its bar (the job figures leave them to the report's table: a
+        text each costs more than the bars).
 
     Returns
     -------
@@ -688,8 +694,12 @@ def plot_sets(
                         linewidth=7,
                         solid_capstyle="butt",
                     )
+                if row is None and not lines:  # one legend entry per result
+                    line.set_label(label)
                 lines.append(line)
             bars[(label, row)] = lines
+            if not values:
+                continue
             # The set, written just above its bar from the left edge.
             ax.annotate(
                 f"{label}: {s}",
@@ -704,6 +714,7 @@ def plot_sets(
         if i:
             ax.axhline(base + 0.5, color="0.8", linewidth=0.8)
     ax.set_xscale("log")
+    plain_log_ticks(ax.xaxis)
     ax.set_xlim(lo_ax, hi_ax)
     ax.set_ylim(-0.5, len(rows) - 0.5)
     ax.set_yticks(yticks, yticklabels)

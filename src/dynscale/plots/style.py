@@ -41,6 +41,7 @@ __all__ = [
     "new_axes",
     "new_figure",
     "panel_grid",
+    "plain_log_ticks",
     "save_figure",
     "set_margins",
     "text_inches",
@@ -134,6 +135,18 @@ def text_inches(texts: Sequence[str], points: float) -> float:
     return max(widths, default=0.0) / 72.0
 
 
+def plain_log_ticks(axis: Any) -> None:
+    """The decades of a log axis written as plain numbers (0.1, 1, 10), without minor ticks.
+
+    matplotlib writes them as mathtext (10 to the k) by default: its parser is built on first
+    use (a tenth of a second or more) and every label is parsed.
+    """
+    from matplotlib.ticker import FuncFormatter, NullLocator
+
+    axis.set_minor_locator(NullLocator())
+    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+
+
 def grid_shape(n: int) -> tuple[int, int]:
     """(rows, columns) of the panels of ``n`` joints."""
     cols = 1 if n == 1 else 2 if n <= 4 else 3 if n <= 9 else 4
@@ -215,7 +228,7 @@ def clip(x: float, lo: float, hi: float) -> float:
     return float(min(max(x, lo), hi))
 
 
-def legend_below(ax: Axes, ncol: int) -> int:
+def legend_below(ax: Axes, ncol: int, fontsize: str = "small") -> int:
     """Move the legend of the axes below them, out of the way of the curves; returns its
     number of rows."""
     handles, labels = ax.get_legend_handles_labels()
@@ -229,7 +242,7 @@ def legend_below(ax: Axes, ncol: int) -> int:
         labels,
         loc="outside lower center",
         ncol=min(ncol, len(labels)),
-        fontsize="small",
+        fontsize=fontsize,
         frameon=False,
     )
     return -(-len(labels) // ncol)
