@@ -99,7 +99,7 @@ def test_scale_plots_and_report(capsys, tmp_path):
     )
     assert code == 0
     names = sorted(p.name for p in plots.glob("*.png"))
-    assert "case1_sets.png" in names and "case1_elastic_torques_lambda_max.png" in names
+    assert "case1_sets.png" in names and "case1_elastic_lambda_max.png" in names
     assert "case1_elastic_intervals.png" in names and "case1_rigid_intervals.png" in names
     assert f"wrote {len(names)} figures to {plots}" in out and f"wrote {report}" in out
     text = report.read_text()
@@ -141,8 +141,8 @@ def test_shipped_robot_jobs_write_report_and_figures(capsys, tmp_path, name, dof
     assert "## Figures" in text and "certified: ends settled" in text
     for link in re.findall(r"!\[Figure \d+\]\(([^)]+)\)", text):
         assert (plots / link).is_file()
-    assert (plots / f"{name}_elastic_torques_lambda_max.png").is_file()
-    assert (plots / f"{name}_elastic_motor_velocity_lambda_max.png").is_file()
+    assert (plots / f"{name}_elastic_lambda_max.png").is_file()
+    assert (plots / f"{name}_torques_compared.png").is_file()
 
 
 def test_scale_bad_job_file_exit_2(capsys, tmp_path):

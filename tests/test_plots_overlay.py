@@ -78,9 +78,9 @@ def test_joint_intervals_are_each_joints_sample_sets(models_i):
     span = r.times[-1] - r.times[0]
     assert drawn.offsets[1] >= span  # the blocks do not overlap
     for j, collection in enumerate(drawn.segments):
+        x0 = drawn.offsets[j] - r.times[0]
         want = [
-            [[t - r.times[0] + drawn.offsets[j], np.clip(lo, lo_ax, hi_ax)]]
-            + [[t - r.times[0] + drawn.offsets[j], np.clip(hi, lo_ax, hi_ax)]]
+            [[t + x0, np.clip(lo, lo_ax, hi_ax)], [t + x0, np.clip(hi, lo_ax, hi_ax)]]
             for t, s in zip(r.times, r.sample_sets(j), strict=True)
             for lo, hi in s
         ]

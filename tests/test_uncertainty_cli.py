@@ -117,7 +117,7 @@ def test_scale_plots_of_a_robust_job(job_file, tmp_path):
     proc = _run("scale", str(job_file), "--plots", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
     names = {p.name for p in tmp_path.glob("*.png")}
-    assert {"arm_box_elastic_torques_lambda_max.png", "arm_box_elastic_intervals.png"} <= names
+    assert {"arm_box_elastic_lambda_max.png", "arm_box_elastic_intervals.png"} <= names
 
 
 @pytest.mark.slow

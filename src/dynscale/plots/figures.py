@@ -238,6 +238,11 @@ def _check_dof(results: Mapping[str, ScalingResult]) -> None:
 # -- jobs ---------------------------------------------------------------------------------------
 
 
+#: The resolution of the job figures: 7 in wide, 700 pixels (the others' 130 dpi: 40 % more
+#: pixels to raster, glyphs among them, and to compress).
+JOB_DPI = 100
+
+
 def _limited(res: ScalingResult) -> set[str]:
     return {lim.kind for lim in res.limits}
 
@@ -420,7 +425,7 @@ def job_figures(
             fig = _intervals_figure(res, p.heading, names)
         else:  # torques_compared
             fig = _compare_figure({m: results[m] for m in ("elastic", "rigid")}, p.heading, names)
-        written.append(save_figure(fig, outdir, p.stem))
+        written.append(save_figure(fig, outdir, p.stem, dpi=JOB_DPI))
     return written
 
 
@@ -487,7 +492,7 @@ def _limits_figure(
     the joints below."""
     n, dof = len(kinds), len(res.per_joint)
     rows = _legend_rows(dof + 1)
-    top, bottom, gap, each = 0.62, 0.5 + 0.18 * rows, 0.35, 1.9 if n > 1 else 3.2
+    top, bottom, gap, each = 0.62, 0.5 + 0.2 * rows, 0.35, 1.9 if n > 1 else 3.2
     fig = fixed_figure(
         (FIGSIZE[0], top + bottom + n * each + (n - 1) * gap),
         n,
@@ -522,7 +527,7 @@ def _limits_figure(
         labels,
         loc="outside lower center",
         ncol=_LEGEND_COLUMNS,
-        fontsize="x-small",
+        fontsize="small",
         frameon=False,
     )
     note = "; band: the box, line: nominal" if box else ""
@@ -551,7 +556,7 @@ def _compare_figure(
         handles=handles,
         loc="outside lower center",
         ncol=_LEGEND_COLUMNS,
-        fontsize="x-small",
+        fontsize="small",
         frameon=False,
     )
     ax.set_title(heading, fontsize="medium", y=1.0)

@@ -390,6 +390,8 @@ def _joint_sets(
                 va="bottom",
                 fontsize="x-small",
                 color="C3",
+                bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8},
+                zorder=5,  # above the segments it is written over
             )
     ax.add_collection(
         PolyCollection(boxes, facecolors="C3", alpha=0.12, linewidths=0, zorder=1), autolim=False

@@ -681,7 +681,7 @@ def plot_sets(
             r = results[label]
             s = r.feasible if row is None else r.per_joint[row]
             y = base + 0.4 - height * (k + 0.5)
-            lines = []
+            lines: list[Line2D] = []
             for lo, hi in s:
                 a, b = clip(lo, lo_ax, hi_ax), clip(hi, lo_ax, hi_ax)
                 if a == b:  # an isolated point: draw a marker so it shows
