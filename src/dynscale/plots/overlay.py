@@ -45,15 +45,19 @@ if TYPE_CHECKING:
     from ..scaling import ScalingResult
 
 __all__ = [
+    "QUANTITY_LABELS",
     "JointIntervalArtists",
     "RatioArtists",
     "bounds_of",
     "normalized",
+    "peak_shares",
     "plot_joint_intervals",
     "plot_ratios",
 ]
 
-_WORDS = {q.kind: (q.words, q.label) for q in QUANTITIES}
+#: Per limit kind of a quantity: what it is in words, and its axis label (from
+#: :mod:`dynscale.quantities`).
+QUANTITY_LABELS = {q.kind: (q.words, q.label) for q in QUANTITIES}
 
 
 @dataclass
@@ -121,9 +125,16 @@ def _values(result: ScalingResult, lam: float, kind: str) -> np.ndarray:
     return result.scaled_quantity(lam, by_kind(kind).name)
 
 
-def _peaks(t, t_box, u, envelope, bounds) -> list[float]:
-    """Per joint the largest :func:`limit_ratio` of the line (or of the band, read at the
-    band's samples with the bounds interpolated there)."""
+def peak_shares(
+    t: np.ndarray,
+    t_box: np.ndarray,
+    u: np.ndarray,
+    envelope: tuple[np.ndarray, np.ndarray] | None,
+    bounds: Sequence[tuple[np.ndarray, np.ndarray]],
+) -> list[float]:
+    """Per joint how far through its bounds the quantity gets: the largest
+    :func:`~dynscale.limits.limit_ratio` of the line ``u`` at ``t`` (or of a robust band,
+    at its samples ``t_box`` with the bounds interpolated there); ≤ 1 within them."""
     out = []
     for j in range(u.shape[1]):
         worst = [(t, u[:, j])] if envelope is None else [(t_box, e[:, j]) for e in envelope]
@@ -187,7 +198,7 @@ def plot_ratios(
     envelope = robust_envelope(result, lam, kind)
     drawn = RatioArtists(ax, [], normalized=bool(bounds))
     if bounds:
-        drawn.peaks = _peaks(t, t_box, u, envelope, bounds)
+        drawn.peaks = peak_shares(t, t_box, u, envelope, bounds)
         box_bounds = [(_at(lo, t, t_box), _at(hi, t, t_box)) for lo, hi in bounds]
         u = normalized(u, bounds)
         if envelope is not None:
@@ -217,7 +228,7 @@ def plot_ratios(
         ax.set_ylim(-1.1, 1.1)  # the same scale on every axes of normalized values
         ax.set_yticks([-1.0, -0.5, 0.0, 0.5, 1.0])
     ax.set_xlabel("time t/λ [s]" if lam != 1.0 else "time t [s]")
-    _words, unit_label = _WORDS.get(kind, (kind, kind))
+    _words, unit_label = QUANTITY_LABELS.get(kind, (kind, kind))
     symbol = unit_label.split(" [")[0]
     ax.set_ylabel(f"{symbol} / limit (±1: limits)" if bounds else unit_label)
     ax.grid(True, alpha=0.3)

@@ -12,8 +12,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..limits import limit_ratio
-from ..quantities import QUANTITIES, by_kind
+from ..quantities import by_kind
+from .overlay import QUANTITY_LABELS, peak_shares
 from .scaling import (
     limit_rows,
     mark_ends,
@@ -38,11 +38,6 @@ __all__ = [
     "spring_panels",
     "torque_panels",
 ]
-
-
-#: Per limit kind of a quantity: what it is in words, and its axis label (from
-#: :mod:`dynscale.quantities`).
-QUANTITY_LABELS = {q.kind: (q.words, q.label) for q in QUANTITIES}
 
 
 # The fixed layout of the panels (inches): the heading and the first row's titles above, the
@@ -139,6 +134,7 @@ def torque_panels(
         bounds = [(r.lower, r.upper) for r in limit_rows(shown, kind)]
     ylabel = QUANTITY_LABELS.get(kind, (kind, kind))[1]
     envelope = robust_envelope(result, lam, kind)
+    peaks = peak_shares(t, t_box, u, envelope, bounds) if bounds else []
     for j in range(dof):
         ax = axes[j]
         if envelope is not None:
@@ -152,20 +148,7 @@ def torque_panels(
                 else:
                     ax.plot(t, b, color="0.25", linestyle=(0, (1, 1.5)), linewidth=1.1)
         ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
-        # How far through its bounds the quantity gets (limit_ratio: ≤ 1 within them).
-        # A band is at the robust result's samples: the bounds read there (interpolated).
-        worst = [(t, u[:, j])] if envelope is None else [(t_box, e[:, j]) for e in envelope]
-        peak = max(
-            (
-                float(
-                    np.max(limit_ratio(w, np.interp(tw, t, lo[:, j]), np.interp(tw, t, hi[:, j])))
-                )
-                for lo, hi in bounds
-                for tw, w in worst
-            ),
-            default=None,
-        )
-        share = f", peak {100 * peak:.0f} % of limit" if peak is not None else ""
+        share = f", peak {100 * peaks[j]:.0f} % of limit" if peaks else ""
         # y given: matplotlib then skips placing the title above the other axes' texts
         ax.set_title(f"{joint_label(j, joint_names)}{share}", fontsize="small", y=1.0)
         ax.tick_params(labelsize="small")
