@@ -381,19 +381,21 @@ def job_figures(
         The files of :func:`job_figure_plan`, in order:
 
         * ``<name>_sets.png``: Λ(i) and Λ of every result side by side;
-        * per model ``<m>``: ``<name>_<m>_torques_lambda1.png`` (the motion as given),
-          ``<name>_<m>_torques_lambda_max.png`` and ``<name>_<m>_torques_lambda_min.png``
+        * per model ``<m>``: ``<name>_<m>_torques_lambda1.png`` (the motion as given; only
+          without both models, whose torques the compared figure holds),
+          ``<name>_<m>_lambda_max.png`` (one axes per quantity at λ_max: the motor torque,
+          every other limit kind with symmetric bounds, e.g. ``motor_velocity``, and for the
+          elastic model the spring deflection θ − q), ``<name>_<m>_torques_lambda_min.png``
           (skipped where λ_max or λ_min is 0, ∞ or Λ is empty; a circle marks where and by
-          which joint the end is set), ``<name>_<m>_<kind>_lambda_max.png`` for every
-          other limit kind with symmetric bounds (e.g. ``motor_velocity``) and, for the
-          elastic model, the spring deflection θ − q (``deflection``), one panel per joint,
-          ``<name>_<m>_spring_lambda_max.png`` for nonlinear springs (their characteristic
-          with the motion's operating points at λ_max, the linear spring beside it),
-          ``<name>_<m>_intervals.png`` (Λ(i, t) of every joint; its caption names the
-          joint setting λ_max);
-        * with both models, ``<name>_torques_compared.png``: their torques in one figure.
+          which joint the end is set), ``<name>_<m>_spring_lambda_max.png`` for nonlinear
+          springs (their characteristic with the motion's operating points at λ_max, the
+          linear spring beside it), ``<name>_<m>_intervals.png`` (Λ(i, t) of all joints
+          side by side, :func:`~dynscale.plots.overlay.plot_joint_intervals`; its caption
+          names the joint setting λ_max);
+        * with both models, ``<name>_torques_compared.png``: their torques at λ = 1.
 
-        Torques of robots with more than three joints are drawn one panel per joint.
+        Every joint is drawn on the same axes, in its colour, a quantity with limits
+        normalized to them (±1: :func:`~dynscale.plots.overlay.plot_ratios`).
 
     Examples
     --------
@@ -405,7 +407,7 @@ def job_figures(
     >>> with tempfile.TemporaryDirectory() as folder:
     ...     files = job_figures(res, folder, name="case1")
     >>> [f.name for f in files][:3]
-    ['case1_sets.png', 'case1_elastic_torques_lambda1.png', 'case1_elastic_torques_lambda_max.png']
+    ['case1_sets.png', 'case1_elastic_lambda_max.png', 'case1_elastic_intervals.png']
     """
     plan = job_figure_plan(results, name, joint_names=joint_names)
     names = joint_names
