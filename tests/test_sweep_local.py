@@ -88,7 +88,7 @@ samples = 201
 def test_panda_tasks_do_not_fault_their_memory_in_again(tmp_path):
     """Page faults per Panda task on a worker: local_cluster against Dask's defaults (the
     memory a task frees is faulted in again by the next one there: measured 340 a task,
-    and 3 with local_cluster)."""
+    and 3 with local_cluster; 36 and 1.4 after a later round's changes to the tasks)."""
     path = tmp_path / "panda_sweep.toml"
     path.write_text(PANDA, encoding="utf-8")
     sweep = load_sweep(path)
@@ -104,5 +104,5 @@ def test_panda_tasks_do_not_fault_their_memory_in_again(tmp_path):
             client.submit(run_batch, light, warm, pure=False).result()
             faults = client.submit(_faults, light, tasks, pure=False).result()
         per_task[name] = faults / len(tasks)
-    assert per_task["dask"] > 50, per_task  # the cause is still there without the fix
+    assert per_task["dask"] > 20, per_task  # the cause is still there without the fix
     assert per_task["local"] < 0.2 * per_task["dask"], per_task
