@@ -213,7 +213,8 @@ class Simulation:
         rest at 5 configurations of the path (with the PD when closed loop), 1/s: small
         errors grow like exp(σt) where σ > 0.
     method : str
-        The integrator that ran: "LSODA", "DOP853" or "Radau" (see :func:`simulate`).
+        The integrator that ran: "LSODA", "DOP853" or "Radau" (see :func:`simulate`), or
+        "LSODA, then Radau" where ``method="auto"`` ran Radau on a piece LSODA gave up on.
     """
 
     model: str
@@ -545,7 +546,8 @@ def simulate(
         Integrator: ODEPACK's LSODA (:func:`scipy.integrate.odeint`, with Pinocchio's
         analytic Jacobian), or DOP853 or Radau of :func:`scipy.integrate.solve_ivp`;
         ``"auto"`` is LSODA unless the plant amplifies errors over the motion (see
-        :func:`integrator`), then DOP853. ``Simulation.method`` says which ran.
+        :func:`integrator`), then DOP853; a piece on which its LSODA gives up runs again
+        by Radau. ``Simulation.method`` says which ran.
     ode_rtol, ode_atol : float
         Tolerances of the integrator (the state is in rad and rad/s); not limit tolerances.
     progress : bool or callable, optional
@@ -677,10 +679,19 @@ class _Solution:
     success: bool
     message: str
     nfev: int
+    fell_back: bool = False
 
 
 def _integrate(
-    rhs, times: np.ndarray, x0: np.ndarray, pieces: int, *, method: str, jac=None, **options
+    rhs,
+    times: np.ndarray,
+    x0: np.ndarray,
+    pieces: int,
+    *,
+    method: str,
+    jac=None,
+    fallback: bool = False,
+    **options,
 ) -> _Solution:
     """The integrator over each piece of the grid in turn, from where the last one ended.
 
@@ -688,12 +699,21 @@ def _integrate(
     boundaries; one integration across them would shrink and reject its steps there
     (measured: 43 % of the DOP853 steps of an optimized Panda timing at 96 pieces).
     ``jac`` (the Jacobian of ``rhs``) serves the implicit methods, LSODA and Radau.
+    ``fallback`` (for ``method="auto"``): a piece on which LSODA gives up after
+    :data:`_AUTO_LSODA_STEPS` steps between two grid points is integrated again by Radau.
     """
-    ts, ys, nfev, x = [], [], 0, x0
+    ts, ys, nfev, x, fell_back = [], [], 0, x0, False
     for i, part in enumerate(_piece_slices(times.size, pieces)):
         grid = times[part]
         if method == "LSODA":
-            sol = _lsoda(rhs, jac, grid, x, **options)
+            steps = _AUTO_LSODA_STEPS if fallback else _LSODA_STEPS
+            sol = _lsoda(rhs, jac, grid, x, mxstep=steps, **options)
+            if fallback and not sol.success:
+                nfev += sol.nfev
+                sol = solve_ivp(
+                    rhs, (grid[0], grid[-1]), x, t_eval=grid, method="Radau", jac=jac, **options
+                )
+                fell_back = True
         else:
             implicit = {} if method == "DOP853" else {"jac": jac}
             sol = solve_ivp(
@@ -706,15 +726,24 @@ def _integrate(
         if not sol.success or sol.t.size < grid.size:
             break
         x = sol.y[:, -1]
-    return _Solution(np.concatenate(ts), np.hstack(ys), bool(sol.success), str(sol.message), nfev)
+    success, message = bool(sol.success), str(sol.message)
+    return _Solution(np.concatenate(ts), np.hstack(ys), success, message, nfev, fell_back)
 
 
 #: Most LSODA steps between two grid points (odeint's ``mxstep``): the λ for which the
 #: whole run would take more than :data:`MAX_STEPS` steps are refused before integrating.
 _LSODA_STEPS = MAX_STEPS
 
+#: The same for ``method="auto"``, which then integrates the piece by Radau: a healthy run
+#: takes about one step per grid point (16,658 evaluations on the 20,001 points of the 10 s
+#: Panda tour), while on an optimized Panda timing with Coulomb friction LSODA was seen
+#: stalling (about 70 s before it gave up at 10⁶ steps; Radau took 4.5 s on that motion).
+_AUTO_LSODA_STEPS = 20_000
 
-def _lsoda(rhs, jac, grid: np.ndarray, x0: np.ndarray, *, rtol: float, atol: float) -> _Solution:
+
+def _lsoda(
+    rhs, jac, grid: np.ndarray, x0: np.ndarray, *, rtol: float, atol: float, mxstep: int
+) -> _Solution:
     """:func:`scipy.integrate.odeint` (ODEPACK's LSODA, stepping in Fortran) on the grid.
 
     It never steps past the end of the grid (``tcrit``). When it gives up, its output holds
@@ -732,7 +761,7 @@ def _lsoda(rhs, jac, grid: np.ndarray, x0: np.ndarray, *, rtol: float, atol: flo
             rtol=rtol,
             atol=atol,
             tcrit=grid[-1:],
-            mxstep=_LSODA_STEPS,
+            mxstep=mxstep,
             full_output=True,
         )
     message = str(info["message"])
@@ -821,7 +850,7 @@ def run(
     )
     x0 = np.concatenate([q_d[0], dq_d[0]] if rigid else [q_d[0], theta_d[0], dq_d[0], dtheta_d[0]])
 
-    method = integrator(plant, ff, feedback, method)
+    auto, method = method == "auto", integrator(plant, ff, feedback, method)
     if method == "DOP853" and _resting_friction(plant, dq_d, dtheta_d):
         method = "Radau"  # the smoothed friction of a joint at rest is too stiff for DOP853
     start = time.perf_counter()
@@ -834,6 +863,7 @@ def run(
         rtol=ode_rtol,
         atol=ode_atol,
         jac=dynamics.jac,
+        fallback=auto,
     )
     wall = time.perf_counter() - start
     report.finish()
@@ -892,7 +922,7 @@ def run(
         feedback_ratio=ratio,
         divergence=divergence,
         instability=sigma,
-        method=method,
+        method="LSODA, then Radau" if sol.fell_back else method,
     )
 
 
