@@ -90,7 +90,6 @@ def test_lsoda_that_gives_up_returns_the_part_reached(stiff, monkeypatch) -> Non
     np.testing.assert_allclose(sim.q, full.q[:rows], rtol=0, atol=1e-12)
 
 
-
 def test_auto_integrates_again_by_radau_where_lsoda_gives_up(stiff, monkeypatch) -> None:
     """method="auto" does not stop where LSODA gives up (seen on an optimized Panda timing
     with Coulomb friction): that piece runs again by Radau, and the motion is DOP853's."""
@@ -104,6 +103,7 @@ def test_auto_integrates_again_by_radau_where_lsoda_gives_up(stiff, monkeypatch)
     assert sim.q.shape == ref.q.shape
     np.testing.assert_allclose(sim.q, ref.q, rtol=0, atol=1e-9)
     assert abs(sim.tracking_error - ref.tracking_error) <= 1e-9
+
 
 def _robots():
     """Plants with every term of the dynamics: viscous and Coulomb friction, a damper, a
