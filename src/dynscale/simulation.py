@@ -710,15 +710,10 @@ def _integrate(
             sol = _lsoda(rhs, jac, grid, x, mxstep=steps, **options)
             if fallback and not sol.success:
                 nfev += sol.nfev
-                sol = solve_ivp(
-                    rhs, (grid[0], grid[-1]), x, t_eval=grid, method="Radau", jac=jac, **options
-                )
+                sol = _solve_ivp(rhs, jac, grid, x, "Radau", options)
                 fell_back = True
         else:
-            implicit = {} if method == "DOP853" else {"jac": jac}
-            sol = solve_ivp(
-                rhs, (grid[0], grid[-1]), x, t_eval=grid, method=method, **implicit, **options
-            )
+            sol = _solve_ivp(rhs, jac, grid, x, method, options)
         first = 1 if i else 0  # a piece starts where the last one's samples ended
         ts.append(sol.t[first:])
         ys.append(sol.y[:, first:])
@@ -728,6 +723,13 @@ def _integrate(
         x = sol.y[:, -1]
     success, message = bool(sol.success), str(sol.message)
     return _Solution(np.concatenate(ts), np.hstack(ys), success, message, nfev, fell_back)
+
+
+def _solve_ivp(rhs, jac, grid: np.ndarray, x0: np.ndarray, method: str, options: dict):
+    """:func:`scipy.integrate.solve_ivp` on the grid; the implicit Radau gets ``jac``."""
+    implicit = {} if method == "DOP853" else {"jac": jac}
+    span = (grid[0], grid[-1])
+    return solve_ivp(rhs, span, x0, t_eval=grid, method=method, **implicit, **options)
 
 
 #: Most LSODA steps between two grid points (odeint's ``mxstep``): the λ for which the
