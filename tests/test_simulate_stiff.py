@@ -7,6 +7,8 @@ the right-hand side for the analytic Jacobian; scipy's B-spline for the polynomi
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -208,3 +210,39 @@ def test_compiled_drive_is_the_spline_drive(name, model, closed, t, seed) -> Non
     np.testing.assert_allclose(compiled.rhs(t, x), f, rtol=0, atol=1e-11 * np.max(np.abs(f)))
     j = oracle.jac(t, x)
     np.testing.assert_allclose(compiled.jac(t, x), j, rtol=0, atol=1e-11 * np.max(np.abs(j)))
+
+
+@pytest.mark.parametrize("pieces", [1, 4, 25])
+def test_grid_polynomials_hold_the_spline_derivatives_of_every_cell(pieces) -> None:
+    # Every cell's Taylor coefficients against scipy's evaluation of the spline's
+    # derivatives at its midpoint: the interior cells come from the uniform-knot map of six
+    # B-spline coefficients, those near the ends of each piece (and all cells of pieces of
+    # 8 cells) from the evaluation itself. The grid is not [0, 1]: its knots are uniform
+    # only to the round-off of linspace, which the map ignores (~1e-13 of a term).
+    times = np.linspace(2.0, 7.0, 201)
+    values = np.column_stack([np.sin(3 * times), np.exp(times / 7), np.cos(times) ** 5])
+    step = (times.size - 1) // pieces
+    parts = [slice(i * step, (i + 1) * step + 1) for i in range(pieces)]
+    splines = [make_interp_spline(times[p], values[p], k=5) for p in parts]
+    poly = GridPolynomials(times, splines)
+    h = times[1] - times[0]
+    for k in range(6):
+        want = np.concatenate(
+            [s(poly.mid[i * step : (i + 1) * step], nu=k) for i, s in enumerate(splines)]
+        )
+        term = (poly.coeffs[:, :, k] - want / math.factorial(k)) * (h / 2) ** k
+        np.testing.assert_allclose(term, 0.0, rtol=0, atol=1e-13 * np.max(np.abs(values)))
+
+
+@pytest.mark.parametrize("name", [*sorted(ROBOTS), "linear"])
+def test_integrators_call_the_same_right_hand_side(name) -> None:
+    # PlantDynamics.fun is what the integrators call: for a linear plant under a grid drive
+    # the closure of the same compiled call and ABA, equal to rhs to the bit; else rhs.
+    robot = ROBOTS.get(name) or dynscale.planar_2r(gravity=True)
+    times = np.linspace(0.0, 1.0, 41)
+    spline = make_interp_spline(times, np.cos(np.outer(times, [1.0, 2.0])), k=5)
+    plant = PlantDynamics(robot, "elastic", pd_gains(robot), 0.5, GridPolynomials(times, [spline]))
+    x = np.random.default_rng(3).uniform(-1.0, 1.0, plant.dim)
+    assert (plant.fun == plant.rhs) == plant.nonlinear
+    for t in (-0.1, 0.0, 0.37, 1.0, 1.2):
+        assert np.array_equal(plant.fun(t, x), plant.rhs(t, x))

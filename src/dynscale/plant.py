@@ -29,6 +29,7 @@ from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
+from scipy.interpolate import BSpline
 
 from ._numba import njit
 from .compliance import spring_torque
@@ -75,14 +76,11 @@ class GridPolynomials:
         self.start = float(times[0])
         self.inverse = cells / float(times[-1] - times[0])
         self.mid = mid = 0.5 * (times[:-1] + times[1:])
-        factorial = np.array([math.factorial(k) for k in range(_DEGREE + 1)], dtype=float)
         width = np.asarray(splines[0](times[:1])).reshape(1, -1).shape[1]
         coeffs = np.empty((cells, width, _DEGREE + 1))
         for p, spline in enumerate(splines):
-            part = mid[p * per : (p + 1) * per]
-            for k in range(_DEGREE + 1):
-                values = np.asarray(spline(part, nu=k)).reshape(part.size, width)
-                coeffs[p * per : (p + 1) * per, :, k] = values / factorial[k]
+            cell = slice(p * per, (p + 1) * per)
+            coeffs[cell] = _taylor(spline, mid[cell], width, 1.0 / self.inverse)
         self.coeffs = coeffs
 
     def __call__(self, t: float) -> np.ndarray:
@@ -92,6 +90,50 @@ class GridPolynomials:
             t, _NO_STATE, _NO_MATRIX, self.coeffs, self.mid, self.start, self.inverse, 0, ones, out
         )
         return out
+
+
+def _taylor(spline, mid: np.ndarray, width: int, h: float) -> np.ndarray:
+    """The Taylor coefficients s⁽ᵏ⁾(m) / k! of a quintic spline at the midpoints m of cells
+    of width h, shape (cells, width, 6).
+
+    Where the 12 knots around a cell are equally spaced (all but the cells near the ends of
+    an interpolating spline) the six B-splines that do not vanish there are the same up to a
+    shift, so the coefficients are one 6 × 6 map of six spline coefficients (half the time
+    of six evaluations of the spline and its derivatives, which the other cells take).
+    """
+    knots, coef = spline.t, np.asarray(spline.c).reshape(spline.c.shape[0], width)
+    factorial = np.array([math.factorial(k) for k in range(_DEGREE + 1)], dtype=float)
+    out = np.empty((mid.size, width, _DEGREE + 1))
+    interval = np.clip(np.searchsorted(knots, mid, side="right") - 1, _DEGREE, coef.shape[0] - 1)
+    gaps = np.lib.stride_tricks.sliding_window_view(np.diff(knots), 2 * _DEGREE + 1)
+    first = np.clip(interval - _DEGREE, 0, gaps.shape[0] - 1)
+    uniform = (interval - _DEGREE < gaps.shape[0]) & np.all(
+        np.abs(gaps[first] - h) <= 1e-9 * h, axis=1
+    )
+    # the six B-splines of uniform knots about the middle interval, at its midpoint
+    basis = BSpline(h * np.arange(-_DEGREE, _DEGREE + 2), np.eye(_DEGREE + 1), _DEGREE)
+    weights = np.stack([basis(0.5 * h, nu=k) / factorial[k] for k in range(_DEGREE + 1)])
+    _uniform_cells(np.ascontiguousarray(coef), first, weights, np.flatnonzero(uniform), out)
+    rest = np.flatnonzero(~uniform)
+    for k in range(_DEGREE + 1):
+        out[rest, :, k] = (
+            np.asarray(spline(mid[rest], nu=k)).reshape(rest.size, width) / factorial[k]
+        )
+    return out
+
+
+@njit
+def _uniform_cells(coef, first, weights, rows, out):  # pragma: no cover
+    """out[i, c, k] = Σ_r weights[k, r] coef[first[i] + r, c] for the cells i in ``rows``
+    (compiled: numpy's matmul of these small blocks goes to BLAS, whose threads spin on a
+    busy machine, 86 ms for 20,000 cells measured against 1 ms here)."""
+    for i in rows:
+        for c in range(coef.shape[1]):
+            for k in range(weights.shape[0]):
+                total = 0.0
+                for r in range(weights.shape[1]):
+                    total += weights[k, r] * coef[first[i] + r, c]
+                out[i, c, k] = total
 
 
 _NO_STATE = np.zeros(0)
@@ -207,6 +249,34 @@ class PlantDynamics:
         self.diag = np.arange(n)
         self.grid = self.drive if isinstance(self.drive, GridPolynomials) else None
         self.first = self.driven.start
+        #: f as the integrators call it: :meth:`rhs`, or the same arithmetic with no
+        #: attribute look-ups where the drive is a GridPolynomials and f is linear but ABA.
+        self.fun = self.rhs if self.grid is None or self.nonlinear else self._grid_rhs(self.grid)
+
+    def _grid_rhs(self, grid: GridPolynomials):
+        """:meth:`rhs` of a linear plant under a GridPolynomials drive, as a closure: the
+        same two calls, bit for bit, without the method's look-ups and branches (0.8 µs of
+        CPU, 12 %, less per call on the 10 s Panda tour, ~16,000 calls)."""
+        report, n, dim, acc, vel = self.report, self.n, self.dim, self.acc, self.vel
+        matrix, coeffs, mid, start, inverse = (
+            self.matrix,
+            grid.coeffs,
+            grid.mid,
+            grid.start,
+            grid.inverse,
+        )
+        first, weights, model, data = self.first, self.weights, self.pmodel, self.data
+        kernel, aba, empty = _linear_and_cell.dispatcher, pin.aba, np.empty
+
+        def rhs(t: float, x: np.ndarray) -> np.ndarray:
+            if report is not None:
+                report(t)
+            out = empty(dim)
+            kernel(t, x, matrix, coeffs, mid, start, inverse, first, weights, out)
+            out[acc] = aba(model, data, x[:n], x[vel], out[acc])
+            return out
+
+        return rhs
 
     def _torques(self, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """(f with the link torque, ABA's input, in the rows of q̈; the nonlinear spring's

@@ -857,7 +857,7 @@ def run(
         method = "Radau"  # the smoothed friction of a joint at rest is too stiff for DOP853
     start = time.perf_counter()
     sol = _integrate(
-        dynamics.rhs,
+        dynamics.fun,
         times,
         x0,
         pieces,
