@@ -235,14 +235,22 @@ def test_grid_polynomials_hold_the_spline_derivatives_of_every_cell(pieces) -> N
 
 
 @pytest.mark.parametrize("name", [*sorted(ROBOTS), "linear"])
-def test_integrators_call_the_same_right_hand_side(name) -> None:
-    # PlantDynamics.fun is what the integrators call: for a linear plant under a grid drive
-    # the closure of the same compiled call and ABA, equal to rhs to the bit; else rhs.
+@pytest.mark.parametrize("model", ["elastic", "rigid"])
+def test_integrators_call_the_same_dynamics(name, model) -> None:
+    # PlantDynamics.fun and fun_jac are what the integrators call: for a linear plant under
+    # a grid drive closures of the same compiled calls and ABA (f equal to rhs to the bit,
+    # ∂f/∂x to jac up to round-off: the same products summed in another order); else the
+    # methods themselves.
     robot = ROBOTS.get(name) or dynscale.planar_2r(gravity=True)
+    if model == "rigid" and name == "spring":
+        robot = dynscale.planar_2r(gravity=True)
     times = np.linspace(0.0, 1.0, 41)
     spline = make_interp_spline(times, np.cos(np.outer(times, [1.0, 2.0])), k=5)
-    plant = PlantDynamics(robot, "elastic", pd_gains(robot), 0.5, GridPolynomials(times, [spline]))
+    drive = GridPolynomials(times, [spline])
+    plant = PlantDynamics(robot, model, pd_gains(robot), 0.5, drive)
     x = np.random.default_rng(3).uniform(-1.0, 1.0, plant.dim)
-    assert (plant.fun == plant.rhs) == plant.nonlinear
+    assert (plant.fun == plant.rhs) == (plant.fun_jac == plant.jac) == plant.nonlinear
     for t in (-0.1, 0.0, 0.37, 1.0, 1.2):
         assert np.array_equal(plant.fun(t, x), plant.rhs(t, x))
+        j = plant.jac(t, x)
+        np.testing.assert_allclose(plant.fun_jac(t, x), j, rtol=0, atol=1e-14 * np.max(np.abs(j)))

@@ -25,7 +25,7 @@ with numpy's products; the Jacobian 22 µs against 53 µs).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -136,7 +136,28 @@ def _uniform_cells(coef, first, weights, rows, out):  # pragma: no cover
                 out[i, c, k] = total
 
 
+@njit
+def _link_rows(matrix, minv, dq, dv, acc, vel, out):  # pragma: no cover
+    """out = ∂f/∂x of a linear plant: ``matrix``, whose rows acc:acc + n (those of q̈) hold
+    ∂τ/∂x, with those rows replaced by M⁻¹ ∂τ/∂x plus ABA's ∂q̈/∂q and ∂q̈/∂q̇ in the
+    columns of q (0:n) and of q̇ (vel:vel + n)."""
+    dim, n = matrix.shape[0], minv.shape[0]
+    for i in range(dim):
+        for j in range(dim):
+            out[i, j] = matrix[i, j]
+    for i in range(n):
+        for j in range(dim):
+            total = 0.0
+            for k in range(n):
+                total += minv[i, k] * matrix[acc + k, j]
+            out[acc + i, j] = total
+        for j in range(n):
+            out[acc + i, j] += dq[i, j]
+            out[acc + i, vel + j] += dv[i, j]
+
+
 _NO_STATE = np.zeros(0)
+_Function = Callable[[float, np.ndarray], np.ndarray]  # f(τ, x) or ∂f/∂x(τ, x)
 _NO_MATRIX = np.zeros((0, 0))
 
 
@@ -249,24 +270,28 @@ class PlantDynamics:
         self.diag = np.arange(n)
         self.grid = self.drive if isinstance(self.drive, GridPolynomials) else None
         self.first = self.driven.start
-        #: f as the integrators call it: :meth:`rhs`, or the same arithmetic with no
-        #: attribute look-ups where the drive is a GridPolynomials and f is linear but ABA.
-        self.fun = self.rhs if self.grid is None or self.nonlinear else self._grid_rhs(self.grid)
+        #: f and ∂f/∂x as the integrators call them: :meth:`rhs` and :meth:`jac`, or the
+        #: same arithmetic in closures where the drive is a GridPolynomials and f is linear
+        #: but for ABA (see :meth:`_grid_functions`).
+        self.fun: _Function = self.rhs
+        self.fun_jac: _Function = self.jac
+        if self.grid is not None and not self.nonlinear:
+            self.fun, self.fun_jac = self._grid_functions(self.grid)
 
-    def _grid_rhs(self, grid: GridPolynomials):
-        """:meth:`rhs` of a linear plant under a GridPolynomials drive, as a closure: the
-        same two calls, bit for bit, without the method's look-ups and branches (0.8 µs of
-        CPU, 12 %, less per call on the 10 s Panda tour, ~16,000 calls)."""
+    def _grid_functions(self, grid: GridPolynomials) -> tuple[_Function, _Function]:
+        """:meth:`rhs` and :meth:`jac` of a linear plant under a GridPolynomials drive, as
+        closures, without the methods' look-ups and branches.
+
+        f is the same two calls, bit for bit (0.8 µs of CPU, 12 %, less per call on the
+        10 s Panda tour, ~16,000 calls); ∂f/∂x puts M⁻¹ ∂τ/∂x, with ∂τ/∂x the constant
+        link rows of the linear terms, and ABA's derivatives in one compiled call instead
+        of five numpy operations (~30 → ~15 µs, ~1,200 calls), equal up to round-off.
+        """
         report, n, dim, acc, vel = self.report, self.n, self.dim, self.acc, self.vel
-        matrix, coeffs, mid, start, inverse = (
-            self.matrix,
-            grid.coeffs,
-            grid.mid,
-            grid.start,
-            grid.inverse,
-        )
-        first, weights, model, data = self.first, self.weights, self.pmodel, self.data
-        kernel, aba, empty = _linear_and_cell.dispatcher, pin.aba, np.empty
+        matrix, coeffs, mid = self.matrix, grid.coeffs, grid.mid
+        start, inverse, first, weights = grid.start, grid.inverse, self.first, self.weights
+        model, data, aba, derivatives = self.pmodel, self.data, pin.aba, pin.computeABADerivatives
+        kernel, rows, empty = _linear_and_cell.dispatcher, _link_rows.dispatcher, np.empty
 
         def rhs(t: float, x: np.ndarray) -> np.ndarray:
             if report is not None:
@@ -276,7 +301,14 @@ class PlantDynamics:
             out[acc] = aba(model, data, x[:n], x[vel], out[acc])
             return out
 
-        return rhs
+        def jac(t: float, x: np.ndarray) -> np.ndarray:
+            torques, out = empty(dim), empty((dim, dim))
+            kernel(t, x, matrix, coeffs, mid, start, inverse, first, weights, torques)
+            dq, dv, minv = derivatives(model, data, x[:n], x[vel], torques[acc])
+            rows(matrix, minv, dq, dv, acc.start, vel.start, out)
+            return out
+
+        return rhs, jac
 
     def _torques(self, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """(f with the link torque, ABA's input, in the rows of q̈; the nonlinear spring's

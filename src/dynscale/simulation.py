@@ -864,7 +864,7 @@ def run(
         method=method,
         rtol=ode_rtol,
         atol=ode_atol,
-        jac=dynamics.jac,
+        jac=dynamics.fun_jac,
         fallback=auto,
     )
     wall = time.perf_counter() - start
