@@ -254,3 +254,63 @@ def test_integrators_call_the_same_dynamics(name, model) -> None:
         assert np.array_equal(plant.fun(t, x), plant.rhs(t, x))
         j = plant.jac(t, x)
         np.testing.assert_allclose(plant.fun_jac(t, x), j, rtol=0, atol=1e-14 * np.max(np.abs(j)))
+
+
+def _spy_odeint(monkeypatch):
+    """Record each odeint call's critical times and LSODA's method per output point."""
+    from dynscale import simulation as module
+
+    real, calls = module.odeint, []
+
+    def spy(fun, y0, t, **kwargs):
+        y, info = real(fun, y0, t, **kwargs)
+        calls.append((np.asarray(kwargs["tcrit"]), info["mused"]))
+        return y, info
+
+    monkeypatch.setattr(module, "odeint", spy)
+    return calls
+
+
+def test_lsoda_keeps_its_stiff_mode_from_piece_to_piece(monkeypatch) -> None:
+    """Joint 2 rests with Coulomb friction on its link: the smoothed friction makes the plant
+    stiff (∂q̈/∂q̇ ~ Fc / (w M) ~ 1e9 /s), where LSODA's non-stiff mode, in which each new
+    call starts, can stall. The pieces are one call that stops at each piece's end (the
+    kinks) and goes on in BDF (method 2), and the motion is Radau's."""
+    robot = dynscale.planar_2r(link_coulomb=[0.0, 0.5])
+    trajectory = dynscale.RestToRest([0.0, 0.0], [0.6, 0.0], 0.5)
+    calls = _spy_odeint(monkeypatch)
+    sim = simulate(robot, trajectory, 1.0, samples=401, pieces=4)
+    assert sim.success and sim.method == "LSODA"
+    [(tcrit, mused)] = calls
+    np.testing.assert_array_equal(tcrit, sim.times[[100, 200, 300, 400]])
+    assert np.all(mused[100:] == 2)
+    ref = simulate(robot, trajectory, 1.0, samples=401, pieces=4, method="Radau")
+    np.testing.assert_allclose(sim.q, ref.q, rtol=0, atol=1e-9)
+
+
+def test_auto_falls_back_to_radau_from_the_piece_lsoda_gave_up_in(stiff, monkeypatch) -> None:
+    """LSODA gives up in the third of four pieces: the grid points of the first two are its
+    own, the last two pieces are Radau's, from the state at the end of the second; the
+    motion is DOP853's."""
+    from dynscale import simulation as module
+
+    robot, trajectory = _stiff_problem()
+    real_odeint, real_ivp, starts = module.odeint, module.solve_ivp, []
+
+    def give_up(fun, y0, t, **kwargs):  # a failure reported at grid point 1201 of 2001
+        y, info = real_odeint(fun, y0, t, **kwargs)
+        info["tcur"][1200:], info["message"] = t[1200], "Excess work done on this call."
+        y[1201:] = 1e300
+        return y, info
+
+    def ivp(fun, t_span, y0, **kwargs):
+        starts.append(t_span[0])
+        return real_ivp(fun, t_span, y0, **kwargs)
+
+    monkeypatch.setattr(module, "odeint", give_up)
+    monkeypatch.setattr(module, "solve_ivp", ivp)
+    sim = simulate(robot, trajectory, 1.0, samples=2001, pieces=4)
+    assert sim.success and sim.method == "LSODA, then Radau"
+    assert starts == [sim.times[1000], sim.times[1500]]
+    ref = stiff["open"]["DOP853"]
+    np.testing.assert_allclose(sim.q, ref.q, rtol=0, atol=1e-9)

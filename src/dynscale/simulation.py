@@ -693,27 +693,45 @@ def _integrate(
     fallback: bool = False,
     **options,
 ) -> _Solution:
-    """The integrator over each piece of the grid in turn, from where the last one ended.
+    """The integrator over the pieces of the grid, each from where the last one ended.
 
     The feed-forward is interpolated on each piece separately, so it has kinks at their
-    boundaries; one integration across them would shrink and reject its steps there
-    (measured: 43 % of the DOP853 steps of an optimized Panda timing at 96 pieces).
-    ``jac`` (the Jacobian of ``rhs``) serves the implicit methods, LSODA and Radau.
-    ``fallback`` (for ``method="auto"``): a piece on which LSODA gives up after
-    :data:`_AUTO_LSODA_STEPS` steps between two grid points is integrated again by Radau.
+    boundaries, which no step may straddle (one DOP853 integration across them shrinks and
+    rejects its steps there: measured 43 % of the steps of an optimized Panda timing at 96
+    pieces). ``solve_ivp``'s methods integrate one piece after the other. LSODA integrates
+    the grid in one call that steps onto each boundary (odeint's critical points) and goes
+    on from there with its state: a new call would start again in its non-stiff mode
+    (Adams, functional iteration), which where the smoothed Coulomb friction of a joint at
+    rest makes the plant stiff (∂q̈/∂q̇ ≈ −5e9 /s on the Panda) can step at 2e-10 s without
+    ever switching to BDF (the last of 12 pieces of an optimized Panda timing with Coulomb
+    friction: 20,000 steps in 8 s for 4e-6 s of motion; in one call the whole motion took
+    3,277 steps, 2.4 s). ``jac`` (the Jacobian of ``rhs``) serves LSODA and Radau.
+    ``fallback`` (for ``method="auto"``): where LSODA gives up after
+    :data:`_AUTO_LSODA_STEPS` steps between two grid points, the pieces from the one it
+    gave up in are integrated by Radau.
     """
-    ts, ys, nfev, x, fell_back = [], [], 0, x0, False
-    for i, part in enumerate(_piece_slices(times.size, pieces)):
+    slices = _piece_slices(times.size, pieces)
+    if method != "LSODA":
+        return _pieces(rhs, jac, times, x0, slices, method, options)
+    steps = _AUTO_LSODA_STEPS if fallback else _LSODA_STEPS
+    ends = times[[part.stop - 1 for part in slices]]
+    sol = _lsoda(rhs, jac, times, x0, ends, mxstep=steps, **options)
+    if sol.success or not fallback or sol.t.size == times.size:
+        return sol
+    done = sum(part.stop <= sol.t.size for part in slices)  # pieces LSODA reached the end of
+    first = slices[done].start
+    rest = _pieces(rhs, jac, times, sol.y[:, first], slices[done:], "Radau", options)
+    t, y = np.concatenate([sol.t[:first], rest.t]), np.hstack([sol.y[:, :first], rest.y])
+    return _Solution(t, y, rest.success, rest.message, sol.nfev + rest.nfev, fell_back=True)
+
+
+def _pieces(rhs, jac, times: np.ndarray, x0: np.ndarray, slices, method, options) -> _Solution:
+    """``solve_ivp``'s ``method`` on the pieces ``slices`` of the grid in turn, from ``x0``
+    at the start of the first; it stops at the first piece that fails."""
+    ts, ys, nfev, x = [], [], 0, x0
+    for i, part in enumerate(slices):
         grid = times[part]
-        if method == "LSODA":
-            steps = _AUTO_LSODA_STEPS if fallback else _LSODA_STEPS
-            sol = _lsoda(rhs, jac, grid, x, mxstep=steps, **options)
-            if fallback and not sol.success:
-                nfev += sol.nfev
-                sol = _solve_ivp(rhs, jac, grid, x, "Radau", options)
-                fell_back = True
-        else:
-            sol = _solve_ivp(rhs, jac, grid, x, method, options)
+        sol = _solve_ivp(rhs, jac, grid, x, method, options)
         first = 1 if i else 0  # a piece starts where the last one's samples ended
         ts.append(sol.t[first:])
         ys.append(sol.y[:, first:])
@@ -721,8 +739,7 @@ def _integrate(
         if not sol.success or sol.t.size < grid.size:
             break
         x = sol.y[:, -1]
-    success, message = bool(sol.success), str(sol.message)
-    return _Solution(np.concatenate(ts), np.hstack(ys), success, message, nfev, fell_back)
+    return _Solution(np.concatenate(ts), np.hstack(ys), bool(sol.success), str(sol.message), nfev)
 
 
 def _solve_ivp(rhs, jac, grid: np.ndarray, x0: np.ndarray, method: str, options: dict):
@@ -744,11 +761,20 @@ _AUTO_LSODA_STEPS = 20_000
 
 
 def _lsoda(
-    rhs, jac, grid: np.ndarray, x0: np.ndarray, *, rtol: float, atol: float, mxstep: int
+    rhs,
+    jac,
+    grid: np.ndarray,
+    x0: np.ndarray,
+    tcrit: np.ndarray,
+    *,
+    rtol: float,
+    atol: float,
+    mxstep: int,
 ) -> _Solution:
     """:func:`scipy.integrate.odeint` (ODEPACK's LSODA, stepping in Fortran) on the grid.
 
-    It never steps past the end of the grid (``tcrit``). When it gives up, its output holds
+    It never steps past a time of ``tcrit`` before reaching it (the ends of the pieces, the
+    last the end of the grid), and goes on from there. When it gives up, its output holds
     the grid points reached and garbage after them: those reached are the ones up to the
     first whose time is beyond the integration time reached (``tcur``).
     """
@@ -762,7 +788,7 @@ def _lsoda(
             tfirst=True,
             rtol=rtol,
             atol=atol,
-            tcrit=grid[-1:],
+            tcrit=tcrit,
             mxstep=mxstep,
             full_output=True,
         )
