@@ -53,9 +53,10 @@ Jacobian of :mod:`dynscale.plant` from ``pin.computeABADerivatives``), or DOP853
 plant amplifies errors over the motion (open loop under gravity). The elastic joints make the
 system stiff: on the 10 s Panda tour of ``benchmarks/bench_verify.py`` (closed loop, fastest
 mode 713 rad/s at a damping ratio of 0.015) DOP853 at 1e-12 needs 159,356 evaluations of the
-dynamics, LSODA 16,658 (12,618 steps, 1,194 Jacobians); the two agree to 1.9e-12 rad on q and
-1.1e-10 rad/s on q̇ (the count moves by a few % with the round-off of f: 16,400 before the
-dynamics were compiled, the motion within 1.6e-12 rad of that run's). LSODA's error stays
+dynamics, LSODA 16,207 (12,405 steps, 1,106 Jacobians); the two agree to 2.5e-12 rad on q and
+1.0e-10 rad/s on q̇ (the count moves by a few % with the round-off of f: 16,400 and 16,658 in
+earlier rounds, the motion within 2e-12 rad of theirs). Its step is bounded by that mode, not
+by the tolerance (at 1e-9 to 1e-11 it takes 17,700-18,700 evaluations). LSODA's error stays
 near its tolerance (1e-12, on states of order 1), DOP853's is smaller: on Case I at λ_max
 (open loop, 20,001 points) the links track to 5.1e-11 rad with LSODA and 4.5e-12 with
 DOP853, either far below verify's 1e-6 rad. ``method`` chooses one (LSODA, DOP853, Radau)
@@ -427,8 +428,8 @@ def integrator(plant: ElasticRobot, ff: _FeedForward, feedback: str, method: str
     """The integrator that runs for ``method``: itself, or for ``"auto"`` LSODA or DOP853.
 
     LSODA (stiff BDF steps in Fortran, with Pinocchio's analytic Jacobian) is the fast one: on
-    the 10 s Panda tour closed loop, 16,658 evaluations of the dynamics against DOP853's
-    159,356, agreeing with DOP853 to 2e-12 rad. Its error stays near its tolerance, while
+    the 10 s Panda tour closed loop, 16,207 evaluations of the dynamics against DOP853's
+    159,371, agreeing with DOP853 to 2.5e-12 rad. Its error stays near its tolerance, while
     DOP853's (order 8) is far below it; where the plant amplifies errors (open loop under
     gravity, growth exp(σ T/λ) above :data:`LSODA_GROWTH` with σ of :func:`linear_modes`)
     that difference is amplified too (2.9e-8 against 2.1e-11 rad measured on a Panda over 2 s
@@ -559,9 +560,9 @@ def simulate(
     pieces : int
         The feed-forward is smooth on each of this many equal parts of the motion and is
         interpolated on each separately (a spline timing law's knot intervals, where the
-        torque, which has s⁽⁴⁾ in it, has kinks), and integrated one part after the other;
-        ``samples - 1`` must be a multiple of ``pieces``, with at least 5 sample intervals
-        in each.
+        torque, which has s⁽⁴⁾ in it, has kinks), and integrated with no step across the
+        ends of the parts; ``samples - 1`` must be a multiple of ``pieces``, with at least
+        5 sample intervals in each.
     rtol, atol : float, optional
         Deprecated names of ``ode_rtol`` and ``ode_atol``.
 
@@ -753,10 +754,10 @@ def _solve_ivp(rhs, jac, grid: np.ndarray, x0: np.ndarray, method: str, options:
 #: whole run would take more than :data:`MAX_STEPS` steps are refused before integrating.
 _LSODA_STEPS = MAX_STEPS
 
-#: The same for ``method="auto"``, which then integrates the piece by Radau: a healthy run
-#: takes about one step per grid point (16,658 evaluations on the 20,001 points of the 10 s
-#: Panda tour), while on an optimized Panda timing with Coulomb friction LSODA was seen
-#: stalling (about 70 s before it gave up at 10⁶ steps; Radau took 4.5 s on that motion).
+#: The same for ``method="auto"``, which then integrates the rest by Radau: a healthy run
+#: takes about one step per grid point (16,207 evaluations on the 20,001 points of the 10 s
+#: Panda tour). LSODA stalled on an optimized Panda timing with Coulomb friction (about 70 s
+#: before it gave up at 10⁶ steps) while it restarted on each piece: see :func:`_integrate`.
 _AUTO_LSODA_STEPS = 20_000
 
 
