@@ -110,6 +110,7 @@ def _taylor(spline, mid: np.ndarray, width: int, h: float) -> np.ndarray:
     uniform = (interval - _DEGREE < gaps.shape[0]) & np.all(
         np.abs(gaps[first] - h) <= 1e-9 * h, axis=1
     )
+    uniform &= spline.k == _DEGREE  # the map is of quintic B-splines
     # the six B-splines of uniform knots about the middle interval, at its midpoint
     basis = BSpline(h * np.arange(-_DEGREE, _DEGREE + 2), np.eye(_DEGREE + 1), _DEGREE)
     weights = np.stack([basis(0.5 * h, nu=k) / factorial[k] for k in range(_DEGREE + 1)])
