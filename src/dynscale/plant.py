@@ -126,8 +126,8 @@ def _taylor(spline, mid: np.ndarray, width: int, h: float) -> np.ndarray:
 @njit
 def _uniform_cells(coef, first, weights, rows, out):  # pragma: no cover
     """out[i, c, k] = Σ_r weights[k, r] coef[first[i] + r, c] for the cells i in ``rows``
-    (compiled: numpy's matmul of these small blocks goes to BLAS, whose threads spin on a
-    busy machine, 86 ms for 20,000 cells measured against 1 ms here)."""
+    (compiled: numpy's batched matmul took 10 ms for 20,000 cells of 7 columns at load 4,
+    86 ms as one product in OpenBLAS, whose threads spin on a busy machine; this 5 ms)."""
     for i in rows:
         for c in range(coef.shape[1]):
             for k in range(weights.shape[0]):
@@ -158,8 +158,8 @@ def _link_rows(matrix, minv, dq, dv, acc, vel, out):  # pragma: no cover
 
 
 _NO_STATE = np.zeros(0)
-_Function = Callable[[float, np.ndarray], np.ndarray]  # f(τ, x) or ∂f/∂x(τ, x)
 _NO_MATRIX = np.zeros((0, 0))
+_Function = Callable[[float, np.ndarray], np.ndarray]  # f(τ, x) or ∂f/∂x(τ, x)
 
 
 @njit
@@ -286,7 +286,7 @@ class PlantDynamics:
         f is the same two calls, bit for bit (0.8 µs of CPU, 12 %, less per call on the
         10 s Panda tour, ~16,000 calls); ∂f/∂x puts M⁻¹ ∂τ/∂x, with ∂τ/∂x the constant
         link rows of the linear terms, and ABA's derivatives in one compiled call instead
-        of five numpy operations (~30 → ~15 µs, ~1,200 calls), equal up to round-off.
+        of five numpy operations (21 → 13 µs of CPU, ~1,100 calls), equal up to round-off.
         """
         report, n, dim, acc, vel = self.report, self.n, self.dim, self.acc, self.vel
         matrix, coeffs, mid = self.matrix, grid.coeffs, grid.mid
