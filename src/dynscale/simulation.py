@@ -215,7 +215,8 @@ class Simulation:
         errors grow like exp(σt) where σ > 0.
     method : str
         The integrator that ran: "LSODA", "DOP853" or "Radau" (see :func:`simulate`), or
-        "LSODA, then Radau" where ``method="auto"`` ran Radau on a piece LSODA gave up on.
+        "LSODA, then Radau" where ``method="auto"`` ran Radau from the piece (of
+        :func:`simulate`'s ``pieces``) in which LSODA gave up.
     """
 
     model: str
@@ -547,8 +548,9 @@ def simulate(
         Integrator: ODEPACK's LSODA (:func:`scipy.integrate.odeint`, with Pinocchio's
         analytic Jacobian), or DOP853 or Radau of :func:`scipy.integrate.solve_ivp`;
         ``"auto"`` is LSODA unless the plant amplifies errors over the motion (see
-        :func:`integrator`), then DOP853; a piece on which its LSODA gives up runs again
-        by Radau. ``Simulation.method`` says which ran.
+        :func:`integrator`), then DOP853; where its LSODA gives up, the rest runs by
+        Radau, from the start of the piece LSODA was in. ``Simulation.method`` says
+        which ran.
     ode_rtol, ode_atol : float
         Tolerances of the integrator (the state is in rad and rad/s); not limit tolerances.
     progress : bool or callable, optional
