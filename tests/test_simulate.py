@@ -515,8 +515,8 @@ def test_pieces_interpolate_a_kinked_feedforward_far_better(kinked) -> None:
     assert pieces.interpolation_error < 1e-3
     assert pieces.tracking_error < 1e-7 and pieces.tracking_error < whole.tracking_error
     np.testing.assert_array_equal(pieces.times, whole.times)  # the same grid
-    # Integrated piece after piece, no step straddles a kink (measured: 2,089 against
-    # 6,959 evaluations of the dynamics).
+    # No step straddles a kink: LSODA stops at each piece's end and goes on (measured:
+    # 2,114 against 7,072 evaluations of the dynamics; 1,862 when it restarted on each).
     assert pieces.nfev < 0.5 * whole.nfev
 
 
