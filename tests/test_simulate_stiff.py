@@ -275,7 +275,9 @@ def test_lsoda_keeps_its_stiff_mode_from_piece_to_piece(monkeypatch) -> None:
     """Joint 2 rests with Coulomb friction on its link: the smoothed friction makes the plant
     stiff (∂q̈/∂q̇ ~ Fc / (w M) ~ 1e9 /s), where LSODA's non-stiff mode, in which each new
     call starts, can stall. The pieces are one call that stops at each piece's end (the
-    kinks) and goes on in BDF (method 2), and the motion is Radau's."""
+    kinks) and goes on in BDF (method 2); the links follow the path, as one piece's do (the
+    trajectory is smooth: pieces change only the interpolation; Radau, 12 s here, agrees
+    with both to 2.3e-11 rad)."""
     robot = dynscale.planar_2r(link_coulomb=[0.0, 0.5])
     trajectory = dynscale.RestToRest([0.0, 0.0], [0.6, 0.0], 0.5)
     calls = _spy_odeint(monkeypatch)
@@ -284,8 +286,9 @@ def test_lsoda_keeps_its_stiff_mode_from_piece_to_piece(monkeypatch) -> None:
     [(tcrit, mused)] = calls
     np.testing.assert_array_equal(tcrit, sim.times[[100, 200, 300, 400]])
     assert np.all(mused[100:] == 2)
-    ref = simulate(robot, trajectory, 1.0, samples=401, pieces=4, method="Radau")
-    np.testing.assert_allclose(sim.q, ref.q, rtol=0, atol=1e-9)
+    assert sim.tracking_error < 1e-9
+    whole = simulate(robot, trajectory, 1.0, samples=401)
+    np.testing.assert_allclose(sim.q, whole.q, rtol=0, atol=1e-10)
 
 
 def test_auto_falls_back_to_radau_from_the_piece_lsoda_gave_up_in(stiff, monkeypatch) -> None:
