@@ -7,6 +7,8 @@ the right-hand side for the analytic Jacobian; scipy's B-spline for the polynomi
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -208,3 +210,110 @@ def test_compiled_drive_is_the_spline_drive(name, model, closed, t, seed) -> Non
     np.testing.assert_allclose(compiled.rhs(t, x), f, rtol=0, atol=1e-11 * np.max(np.abs(f)))
     j = oracle.jac(t, x)
     np.testing.assert_allclose(compiled.jac(t, x), j, rtol=0, atol=1e-11 * np.max(np.abs(j)))
+
+
+@pytest.mark.parametrize("pieces", [1, 4, 25])
+def test_grid_polynomials_hold_the_spline_derivatives_of_every_cell(pieces) -> None:
+    # Every cell's Taylor coefficients against scipy's evaluation of the spline's
+    # derivatives at its midpoint: the interior cells come from the uniform-knot map of six
+    # B-spline coefficients, those near the ends of each piece (and all cells of pieces of
+    # 8 cells) from the evaluation itself. The grid is not [0, 1]: its knots are uniform
+    # only to the round-off of linspace, which the map ignores (~1e-13 of a term).
+    times = np.linspace(2.0, 7.0, 201)
+    values = np.column_stack([np.sin(3 * times), np.exp(times / 7), np.cos(times) ** 5])
+    step = (times.size - 1) // pieces
+    parts = [slice(i * step, (i + 1) * step + 1) for i in range(pieces)]
+    splines = [make_interp_spline(times[p], values[p], k=5) for p in parts]
+    poly = GridPolynomials(times, splines)
+    h = times[1] - times[0]
+    for k in range(6):
+        want = np.concatenate(
+            [s(poly.mid[i * step : (i + 1) * step], nu=k) for i, s in enumerate(splines)]
+        )
+        term = (poly.coeffs[:, :, k] - want / math.factorial(k)) * (h / 2) ** k
+        np.testing.assert_allclose(term, 0.0, rtol=0, atol=1e-13 * np.max(np.abs(values)))
+
+
+@pytest.mark.parametrize("name", [*sorted(ROBOTS), "linear"])
+@pytest.mark.parametrize("model", ["elastic", "rigid"])
+def test_integrators_call_the_same_dynamics(name, model) -> None:
+    # PlantDynamics.fun and fun_jac are what the integrators call: for a linear plant under
+    # a grid drive closures of the same compiled calls and ABA (f equal to rhs to the bit,
+    # ∂f/∂x to jac up to round-off: the same products summed in another order); else the
+    # methods themselves.
+    robot = ROBOTS.get(name) or dynscale.planar_2r(gravity=True)
+    if model == "rigid" and name == "spring":
+        robot = dynscale.planar_2r(gravity=True)
+    times = np.linspace(0.0, 1.0, 41)
+    spline = make_interp_spline(times, np.cos(np.outer(times, [1.0, 2.0])), k=5)
+    drive = GridPolynomials(times, [spline])
+    plant = PlantDynamics(robot, model, pd_gains(robot), 0.5, drive)
+    x = np.random.default_rng(3).uniform(-1.0, 1.0, plant.dim)
+    assert (plant.fun == plant.rhs) == (plant.fun_jac == plant.jac) == plant.nonlinear
+    for t in (-0.1, 0.0, 0.37, 1.0, 1.2):
+        assert np.array_equal(plant.fun(t, x), plant.rhs(t, x))
+        j = plant.jac(t, x)
+        np.testing.assert_allclose(plant.fun_jac(t, x), j, rtol=0, atol=1e-14 * np.max(np.abs(j)))
+
+
+def _spy_odeint(monkeypatch):
+    """Record each odeint call's critical times and LSODA's method per output point."""
+    from dynscale import simulation as module
+
+    real, calls = module.odeint, []
+
+    def spy(fun, y0, t, **kwargs):
+        y, info = real(fun, y0, t, **kwargs)
+        calls.append((np.asarray(kwargs["tcrit"]), info["mused"]))
+        return y, info
+
+    monkeypatch.setattr(module, "odeint", spy)
+    return calls
+
+
+def test_lsoda_keeps_its_stiff_mode_from_piece_to_piece(monkeypatch) -> None:
+    """Joint 2 rests with Coulomb friction on its link: the smoothed friction makes the plant
+    stiff (∂q̈/∂q̇ ~ Fc / (w M) ~ 1e9 /s), where LSODA's non-stiff mode, in which each new
+    call starts, can stall. The pieces are one call that stops at each piece's end (the
+    kinks) and goes on in BDF (method 2); the links follow the path, as one piece's do (the
+    trajectory is smooth: pieces change only the interpolation; Radau, 12 s here, agrees
+    with both to 2.3e-11 rad)."""
+    robot = dynscale.planar_2r(link_coulomb=[0.0, 0.5])
+    trajectory = dynscale.RestToRest([0.0, 0.0], [0.6, 0.0], 0.5)
+    calls = _spy_odeint(monkeypatch)
+    sim = simulate(robot, trajectory, 1.0, samples=401, pieces=4)
+    assert sim.success and sim.method == "LSODA"
+    [(tcrit, mused)] = calls
+    np.testing.assert_array_equal(tcrit, sim.times[[100, 200, 300, 400]])
+    assert np.all(mused[100:] == 2)
+    assert sim.tracking_error < 1e-9
+    whole = simulate(robot, trajectory, 1.0, samples=401)
+    np.testing.assert_allclose(sim.q, whole.q, rtol=0, atol=1e-10)
+
+
+def test_auto_falls_back_to_radau_from_the_piece_lsoda_gave_up_in(stiff, monkeypatch) -> None:
+    """LSODA gives up in the third of four pieces: the grid points of the first two are its
+    own, the last two pieces are Radau's, from the state at the end of the second; the
+    motion is DOP853's."""
+    from dynscale import simulation as module
+
+    robot, trajectory = _stiff_problem()
+    real_odeint, real_ivp, starts = module.odeint, module.solve_ivp, []
+
+    def give_up(fun, y0, t, **kwargs):  # a failure reported at grid point 1201 of 2001
+        y, info = real_odeint(fun, y0, t, **kwargs)
+        info["tcur"][1200:], info["message"] = t[1200], "Excess work done on this call."
+        y[1201:] = 1e300
+        return y, info
+
+    def ivp(fun, t_span, y0, **kwargs):
+        starts.append(t_span[0])
+        return real_ivp(fun, t_span, y0, **kwargs)
+
+    monkeypatch.setattr(module, "odeint", give_up)
+    monkeypatch.setattr(module, "solve_ivp", ivp)
+    sim = simulate(robot, trajectory, 1.0, samples=2001, pieces=4)
+    assert sim.success and sim.method == "LSODA, then Radau"
+    assert starts == [sim.times[1000], sim.times[1500]]
+    ref = stiff["open"]["DOP853"]
+    np.testing.assert_allclose(sim.q, ref.q, rtol=0, atol=1e-9)

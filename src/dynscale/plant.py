@@ -25,10 +25,11 @@ with numpy's products; the Jacobian 22 µs against 53 µs).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import pinocchio as pin
+from scipy.interpolate import BSpline
 
 from ._numba import njit
 from .compliance import spring_torque
@@ -75,14 +76,11 @@ class GridPolynomials:
         self.start = float(times[0])
         self.inverse = cells / float(times[-1] - times[0])
         self.mid = mid = 0.5 * (times[:-1] + times[1:])
-        factorial = np.array([math.factorial(k) for k in range(_DEGREE + 1)], dtype=float)
         width = np.asarray(splines[0](times[:1])).reshape(1, -1).shape[1]
         coeffs = np.empty((cells, width, _DEGREE + 1))
         for p, spline in enumerate(splines):
-            part = mid[p * per : (p + 1) * per]
-            for k in range(_DEGREE + 1):
-                values = np.asarray(spline(part, nu=k)).reshape(part.size, width)
-                coeffs[p * per : (p + 1) * per, :, k] = values / factorial[k]
+            cell = slice(p * per, (p + 1) * per)
+            coeffs[cell] = _taylor(spline, mid[cell], width, 1.0 / self.inverse)
         self.coeffs = coeffs
 
     def __call__(self, t: float) -> np.ndarray:
@@ -94,8 +92,74 @@ class GridPolynomials:
         return out
 
 
+def _taylor(spline, mid: np.ndarray, width: int, h: float) -> np.ndarray:
+    """The Taylor coefficients s⁽ᵏ⁾(m) / k! of a quintic spline at the midpoints m of cells
+    of width h, shape (cells, width, 6).
+
+    Where the 12 knots around a cell are equally spaced (all but the cells near the ends of
+    an interpolating spline) the six B-splines that do not vanish there are the same up to a
+    shift, so the coefficients are one 6 × 6 map of six spline coefficients (half the time
+    of six evaluations of the spline and its derivatives, which the other cells take).
+    """
+    knots, coef = spline.t, np.asarray(spline.c).reshape(spline.c.shape[0], width)
+    factorial = np.array([math.factorial(k) for k in range(_DEGREE + 1)], dtype=float)
+    out = np.empty((mid.size, width, _DEGREE + 1))
+    interval = np.clip(np.searchsorted(knots, mid, side="right") - 1, _DEGREE, coef.shape[0] - 1)
+    gaps = np.lib.stride_tricks.sliding_window_view(np.diff(knots), 2 * _DEGREE + 1)
+    first = np.clip(interval - _DEGREE, 0, gaps.shape[0] - 1)
+    uniform = (interval - _DEGREE < gaps.shape[0]) & np.all(
+        np.abs(gaps[first] - h) <= 1e-9 * h, axis=1
+    )
+    uniform &= spline.k == _DEGREE  # the map is of quintic B-splines
+    # the six B-splines of uniform knots about the middle interval, at its midpoint
+    basis = BSpline(h * np.arange(-_DEGREE, _DEGREE + 2), np.eye(_DEGREE + 1), _DEGREE)
+    weights = np.stack([basis(0.5 * h, nu=k) / factorial[k] for k in range(_DEGREE + 1)])
+    _uniform_cells(np.ascontiguousarray(coef), first, weights, np.flatnonzero(uniform), out)
+    rest = np.flatnonzero(~uniform)
+    for k in range(_DEGREE + 1):
+        out[rest, :, k] = (
+            np.asarray(spline(mid[rest], nu=k)).reshape(rest.size, width) / factorial[k]
+        )
+    return out
+
+
+@njit
+def _uniform_cells(coef, first, weights, rows, out):  # pragma: no cover
+    """out[i, c, k] = Σ_r weights[k, r] coef[first[i] + r, c] for the cells i in ``rows``
+    (compiled: numpy's batched matmul took 10 ms for 20,000 cells of 7 columns at load 4,
+    86 ms as one product in OpenBLAS, whose threads spin on a busy machine; this 5 ms)."""
+    for i in rows:
+        for c in range(coef.shape[1]):
+            for k in range(weights.shape[0]):
+                total = 0.0
+                for r in range(weights.shape[1]):
+                    total += weights[k, r] * coef[first[i] + r, c]
+                out[i, c, k] = total
+
+
+@njit
+def _link_rows(matrix, minv, dq, dv, acc, vel, out):  # pragma: no cover
+    """out = ∂f/∂x of a linear plant: ``matrix``, whose rows acc:acc + n (those of q̈) hold
+    ∂τ/∂x, with those rows replaced by M⁻¹ ∂τ/∂x plus ABA's ∂q̈/∂q and ∂q̈/∂q̇ in the
+    columns of q (0:n) and of q̇ (vel:vel + n)."""
+    dim, n = matrix.shape[0], minv.shape[0]
+    for i in range(dim):
+        for j in range(dim):
+            out[i, j] = matrix[i, j]
+    for i in range(n):
+        for j in range(dim):
+            total = 0.0
+            for k in range(n):
+                total += minv[i, k] * matrix[acc + k, j]
+            out[acc + i, j] = total
+        for j in range(n):
+            out[acc + i, j] += dq[i, j]
+            out[acc + i, vel + j] += dv[i, j]
+
+
 _NO_STATE = np.zeros(0)
 _NO_MATRIX = np.zeros((0, 0))
+_Function = Callable[[float, np.ndarray], np.ndarray]  # f(τ, x) or ∂f/∂x(τ, x)
 
 
 @njit
@@ -207,6 +271,45 @@ class PlantDynamics:
         self.diag = np.arange(n)
         self.grid = self.drive if isinstance(self.drive, GridPolynomials) else None
         self.first = self.driven.start
+        #: f and ∂f/∂x as the integrators call them: :meth:`rhs` and :meth:`jac`, or the
+        #: same arithmetic in closures where the drive is a GridPolynomials and f is linear
+        #: but for ABA (see :meth:`_grid_functions`).
+        self.fun: _Function = self.rhs
+        self.fun_jac: _Function = self.jac
+        if self.grid is not None and not self.nonlinear:
+            self.fun, self.fun_jac = self._grid_functions(self.grid)
+
+    def _grid_functions(self, grid: GridPolynomials) -> tuple[_Function, _Function]:
+        """:meth:`rhs` and :meth:`jac` of a linear plant under a GridPolynomials drive, as
+        closures, without the methods' look-ups and branches.
+
+        f is the same two calls, bit for bit (0.8 µs of CPU, 12 %, less per call on the
+        10 s Panda tour, ~16,000 calls); ∂f/∂x puts M⁻¹ ∂τ/∂x, with ∂τ/∂x the constant
+        link rows of the linear terms, and ABA's derivatives in one compiled call instead
+        of five numpy operations (21 → 13 µs of CPU, ~1,100 calls), equal up to round-off.
+        """
+        report, n, dim, acc, vel = self.report, self.n, self.dim, self.acc, self.vel
+        matrix, coeffs, mid = self.matrix, grid.coeffs, grid.mid
+        start, inverse, first, weights = grid.start, grid.inverse, self.first, self.weights
+        model, data, aba, derivatives = self.pmodel, self.data, pin.aba, pin.computeABADerivatives
+        kernel, rows, empty = _linear_and_cell.dispatcher, _link_rows.dispatcher, np.empty
+
+        def rhs(t: float, x: np.ndarray) -> np.ndarray:
+            if report is not None:
+                report(t)
+            out = empty(dim)
+            kernel(t, x, matrix, coeffs, mid, start, inverse, first, weights, out)
+            out[acc] = aba(model, data, x[:n], x[vel], out[acc])
+            return out
+
+        def jac(t: float, x: np.ndarray) -> np.ndarray:
+            torques, out = empty(dim), empty((dim, dim))
+            kernel(t, x, matrix, coeffs, mid, start, inverse, first, weights, torques)
+            dq, dv, minv = derivatives(model, data, x[:n], x[vel], torques[acc])
+            rows(matrix, minv, dq, dv, acc.start, vel.start, out)
+            return out
+
+        return rhs, jac
 
     def _torques(self, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """(f with the link torque, ABA's input, in the rows of q̈; the nonlinear spring's

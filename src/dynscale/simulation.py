@@ -53,9 +53,10 @@ Jacobian of :mod:`dynscale.plant` from ``pin.computeABADerivatives``), or DOP853
 plant amplifies errors over the motion (open loop under gravity). The elastic joints make the
 system stiff: on the 10 s Panda tour of ``benchmarks/bench_verify.py`` (closed loop, fastest
 mode 713 rad/s at a damping ratio of 0.015) DOP853 at 1e-12 needs 159,356 evaluations of the
-dynamics, LSODA 16,658 (12,618 steps, 1,194 Jacobians); the two agree to 1.9e-12 rad on q and
-1.1e-10 rad/s on q̇ (the count moves by a few % with the round-off of f: 16,400 before the
-dynamics were compiled, the motion within 1.6e-12 rad of that run's). LSODA's error stays
+dynamics, LSODA 16,207 (12,405 steps, 1,106 Jacobians); the two agree to 2.5e-12 rad on q and
+1.0e-10 rad/s on q̇ (the count moves by a few % with the round-off of f: 16,400 and 16,658 in
+earlier rounds, the motion within 2e-12 rad of theirs). Its step is bounded by that mode, not
+by the tolerance (at 1e-9 to 1e-11 it takes 17,700-18,700 evaluations). LSODA's error stays
 near its tolerance (1e-12, on states of order 1), DOP853's is smaller: on Case I at λ_max
 (open loop, 20,001 points) the links track to 5.1e-11 rad with LSODA and 4.5e-12 with
 DOP853, either far below verify's 1e-6 rad. ``method`` chooses one (LSODA, DOP853, Radau)
@@ -214,7 +215,8 @@ class Simulation:
         errors grow like exp(σt) where σ > 0.
     method : str
         The integrator that ran: "LSODA", "DOP853" or "Radau" (see :func:`simulate`), or
-        "LSODA, then Radau" where ``method="auto"`` ran Radau on a piece LSODA gave up on.
+        "LSODA, then Radau" where ``method="auto"`` ran Radau from the piece (of
+        :func:`simulate`'s ``pieces``) in which LSODA gave up.
     """
 
     model: str
@@ -427,8 +429,8 @@ def integrator(plant: ElasticRobot, ff: _FeedForward, feedback: str, method: str
     """The integrator that runs for ``method``: itself, or for ``"auto"`` LSODA or DOP853.
 
     LSODA (stiff BDF steps in Fortran, with Pinocchio's analytic Jacobian) is the fast one: on
-    the 10 s Panda tour closed loop, 16,658 evaluations of the dynamics against DOP853's
-    159,356, agreeing with DOP853 to 2e-12 rad. Its error stays near its tolerance, while
+    the 10 s Panda tour closed loop, 16,207 evaluations of the dynamics against DOP853's
+    159,371, agreeing with DOP853 to 2.5e-12 rad. Its error stays near its tolerance, while
     DOP853's (order 8) is far below it; where the plant amplifies errors (open loop under
     gravity, growth exp(σ T/λ) above :data:`LSODA_GROWTH` with σ of :func:`linear_modes`)
     that difference is amplified too (2.9e-8 against 2.1e-11 rad measured on a Panda over 2 s
@@ -546,8 +548,9 @@ def simulate(
         Integrator: ODEPACK's LSODA (:func:`scipy.integrate.odeint`, with Pinocchio's
         analytic Jacobian), or DOP853 or Radau of :func:`scipy.integrate.solve_ivp`;
         ``"auto"`` is LSODA unless the plant amplifies errors over the motion (see
-        :func:`integrator`), then DOP853; a piece on which its LSODA gives up runs again
-        by Radau. ``Simulation.method`` says which ran.
+        :func:`integrator`), then DOP853; where its LSODA gives up, the rest runs by
+        Radau, from the start of the piece LSODA was in. ``Simulation.method`` says
+        which ran.
     ode_rtol, ode_atol : float
         Tolerances of the integrator (the state is in rad and rad/s); not limit tolerances.
     progress : bool or callable, optional
@@ -559,9 +562,9 @@ def simulate(
     pieces : int
         The feed-forward is smooth on each of this many equal parts of the motion and is
         interpolated on each separately (a spline timing law's knot intervals, where the
-        torque, which has s⁽⁴⁾ in it, has kinks), and integrated one part after the other;
-        ``samples - 1`` must be a multiple of ``pieces``, with at least 5 sample intervals
-        in each.
+        torque, which has s⁽⁴⁾ in it, has kinks), and integrated with no step across the
+        ends of the parts; ``samples - 1`` must be a multiple of ``pieces``, with at least
+        5 sample intervals in each.
     rtol, atol : float, optional
         Deprecated names of ``ode_rtol`` and ``ode_atol``.
 
@@ -693,27 +696,45 @@ def _integrate(
     fallback: bool = False,
     **options,
 ) -> _Solution:
-    """The integrator over each piece of the grid in turn, from where the last one ended.
+    """The integrator over the pieces of the grid, each from where the last one ended.
 
     The feed-forward is interpolated on each piece separately, so it has kinks at their
-    boundaries; one integration across them would shrink and reject its steps there
-    (measured: 43 % of the DOP853 steps of an optimized Panda timing at 96 pieces).
-    ``jac`` (the Jacobian of ``rhs``) serves the implicit methods, LSODA and Radau.
-    ``fallback`` (for ``method="auto"``): a piece on which LSODA gives up after
-    :data:`_AUTO_LSODA_STEPS` steps between two grid points is integrated again by Radau.
+    boundaries, which no step may straddle (one DOP853 integration across them shrinks and
+    rejects its steps there: measured 43 % of the steps of an optimized Panda timing at 96
+    pieces). ``solve_ivp``'s methods integrate one piece after the other. LSODA integrates
+    the grid in one call that steps onto each boundary (odeint's critical points) and goes
+    on from there with its state: a new call would start again in its non-stiff mode
+    (Adams, functional iteration), which where the smoothed Coulomb friction of a joint at
+    rest makes the plant stiff (∂q̈/∂q̇ ≈ −5e9 /s on the Panda) can step at 2e-10 s without
+    ever switching to BDF (the last of 12 pieces of an optimized Panda timing with Coulomb
+    friction: 20,000 steps in 8 s for 4e-6 s of motion; in one call the whole motion took
+    3,277 steps, 2.4 s). ``jac`` (the Jacobian of ``rhs``) serves LSODA and Radau.
+    ``fallback`` (for ``method="auto"``): where LSODA gives up after
+    :data:`_AUTO_LSODA_STEPS` steps between two grid points, the pieces from the one it
+    gave up in are integrated by Radau.
     """
-    ts, ys, nfev, x, fell_back = [], [], 0, x0, False
-    for i, part in enumerate(_piece_slices(times.size, pieces)):
+    slices = _piece_slices(times.size, pieces)
+    if method != "LSODA":
+        return _pieces(rhs, jac, times, x0, slices, method, options)
+    steps = _AUTO_LSODA_STEPS if fallback else _LSODA_STEPS
+    ends = times[[part.stop - 1 for part in slices]]
+    sol = _lsoda(rhs, jac, times, x0, ends, mxstep=steps, **options)
+    if sol.success or not fallback or sol.t.size == times.size:
+        return sol
+    done = sum(part.stop <= sol.t.size for part in slices)  # pieces LSODA reached the end of
+    first = slices[done].start
+    rest = _pieces(rhs, jac, times, sol.y[:, first], slices[done:], "Radau", options)
+    t, y = np.concatenate([sol.t[:first], rest.t]), np.hstack([sol.y[:, :first], rest.y])
+    return _Solution(t, y, rest.success, rest.message, sol.nfev + rest.nfev, fell_back=True)
+
+
+def _pieces(rhs, jac, times: np.ndarray, x0: np.ndarray, slices, method, options) -> _Solution:
+    """``solve_ivp``'s ``method`` on the pieces ``slices`` of the grid in turn, from ``x0``
+    at the start of the first; it stops at the first piece that fails."""
+    ts, ys, nfev, x = [], [], 0, x0
+    for i, part in enumerate(slices):
         grid = times[part]
-        if method == "LSODA":
-            steps = _AUTO_LSODA_STEPS if fallback else _LSODA_STEPS
-            sol = _lsoda(rhs, jac, grid, x, mxstep=steps, **options)
-            if fallback and not sol.success:
-                nfev += sol.nfev
-                sol = _solve_ivp(rhs, jac, grid, x, "Radau", options)
-                fell_back = True
-        else:
-            sol = _solve_ivp(rhs, jac, grid, x, method, options)
+        sol = _solve_ivp(rhs, jac, grid, x, method, options)
         first = 1 if i else 0  # a piece starts where the last one's samples ended
         ts.append(sol.t[first:])
         ys.append(sol.y[:, first:])
@@ -721,8 +742,7 @@ def _integrate(
         if not sol.success or sol.t.size < grid.size:
             break
         x = sol.y[:, -1]
-    success, message = bool(sol.success), str(sol.message)
-    return _Solution(np.concatenate(ts), np.hstack(ys), success, message, nfev, fell_back)
+    return _Solution(np.concatenate(ts), np.hstack(ys), bool(sol.success), str(sol.message), nfev)
 
 
 def _solve_ivp(rhs, jac, grid: np.ndarray, x0: np.ndarray, method: str, options: dict):
@@ -736,19 +756,28 @@ def _solve_ivp(rhs, jac, grid: np.ndarray, x0: np.ndarray, method: str, options:
 #: whole run would take more than :data:`MAX_STEPS` steps are refused before integrating.
 _LSODA_STEPS = MAX_STEPS
 
-#: The same for ``method="auto"``, which then integrates the piece by Radau: a healthy run
-#: takes about one step per grid point (16,658 evaluations on the 20,001 points of the 10 s
-#: Panda tour), while on an optimized Panda timing with Coulomb friction LSODA was seen
-#: stalling (about 70 s before it gave up at 10⁶ steps; Radau took 4.5 s on that motion).
+#: The same for ``method="auto"``, which then integrates the rest by Radau: a healthy run
+#: takes about one step per grid point (16,207 evaluations on the 20,001 points of the 10 s
+#: Panda tour). LSODA stalled on an optimized Panda timing with Coulomb friction (about 70 s
+#: before it gave up at 10⁶ steps) while it restarted on each piece: see :func:`_integrate`.
 _AUTO_LSODA_STEPS = 20_000
 
 
 def _lsoda(
-    rhs, jac, grid: np.ndarray, x0: np.ndarray, *, rtol: float, atol: float, mxstep: int
+    rhs,
+    jac,
+    grid: np.ndarray,
+    x0: np.ndarray,
+    tcrit: np.ndarray,
+    *,
+    rtol: float,
+    atol: float,
+    mxstep: int,
 ) -> _Solution:
     """:func:`scipy.integrate.odeint` (ODEPACK's LSODA, stepping in Fortran) on the grid.
 
-    It never steps past the end of the grid (``tcrit``). When it gives up, its output holds
+    It never steps past a time of ``tcrit`` before reaching it (the ends of the pieces, the
+    last the end of the grid), and goes on from there. When it gives up, its output holds
     the grid points reached and garbage after them: those reached are the ones up to the
     first whose time is beyond the integration time reached (``tcur``).
     """
@@ -762,7 +791,7 @@ def _lsoda(
             tfirst=True,
             rtol=rtol,
             atol=atol,
-            tcrit=grid[-1:],
+            tcrit=tcrit,
             mxstep=mxstep,
             full_output=True,
         )
@@ -857,14 +886,14 @@ def run(
         method = "Radau"  # the smoothed friction of a joint at rest is too stiff for DOP853
     start = time.perf_counter()
     sol = _integrate(
-        dynamics.rhs,
+        dynamics.fun,
         times,
         x0,
         pieces,
         method=method,
         rtol=ode_rtol,
         atol=ode_atol,
-        jac=dynamics.jac,
+        jac=dynamics.fun_jac,
         fallback=auto,
     )
     wall = time.perf_counter() - start
