@@ -397,27 +397,46 @@ def test_job_in_code_is_checked():
         Job("x", "panda", dynscale.RestToRest([0], [1], 1.0), dynscale.MotorTorque(1.0))
 
 
-def test_limits_are_checked_once_per_robot(monkeypatch):
-    """A job made again with other models (as a sweep runs each model) does not check its
-    limits again; the same limits on another robot are checked, and a misfit is refused."""
+def test_limits_are_checked_once_per_joint_count(monkeypatch):
+    """A limit's bounds are evaluated on the check's grid of s (11 points) once per joint
+    count: not again for a job made again with other models (as a sweep runs each model),
+    nor for another robot of as many joints, nor by each scale() the job runs; a misfit is
+    refused every time (a refusal is not remembered as a fit)."""
     import dataclasses
 
-    calls = []
-    check = dynscale.MotorTorque.check
-    monkeypatch.setattr(
-        dynscale.MotorTorque, "check", lambda self, dof: (calls.append(dof), check(self, dof))
-    )
+    checks = []
+    rows = dynscale.MotorTorque.rows
+
+    def spy(self, poly, s):
+        if s.size == 11:  # the check's grid; the job scales at 51 samples
+            checks.append(poly.torque.shape[1])
+        return rows(self, poly, s)
+
+    monkeypatch.setattr(dynscale.MotorTorque, "rows", spy)
     torque = dynscale.MotorTorque([90.0, 30.0])
-    job = Job("x", dynscale.planar_2r(), dynscale.RestToRest([0, 0], [1, 1], 1.0), torque)
+    traj = dynscale.RestToRest([0, 0], [1, 1], 1.0)
+    job = Job("x", dynscale.planar_2r(), traj, torque, samples=51)
     rigid = dataclasses.replace(job, models=("rigid",))
-    assert calls == [2] and rigid.models == ("rigid",) and rigid.limits == job.limits
+    assert checks == [2] and rigid.models == ("rigid",) and rigid.limits == job.limits
     other = dataclasses.replace(job, robot=dynscale.planar_2r(gravity=False))
-    assert calls == [2, 2] and other.limits == job.limits
+    assert other.run().success and checks == [2] and other.limits == job.limits
     misfit = dynscale.MotorTorque([1.0, 1.0, 1.0])
-    for _ in range(2):  # a refusal is not remembered as a fit
+    for _ in range(2):
         with pytest.raises(JobFileError, match=r"limits\.torque\.upper: expected 1 or 2"):
             dataclasses.replace(job, limits=misfit)
-    assert calls == [2, 2, 2, 2]
+    with pytest.raises(dynscale.InputError, match=r"torque\.upper: expected 1 or 2"):
+        dynscale.scale(job.robot, traj, misfit, samples=51)
+    assert checks == [2, 2, 2, 2]
+
+
+def test_job_file_robot_bodies_are_checked_once(monkeypatch):
+    """Reading a job's robot checks its link inertias once (when the robot is built), not
+    also while its joints are counted (the refusals: test_model.py)."""
+    calls = []
+    check = dynscale.model.check_inertias
+    monkeypatch.setattr(dynscale.model, "check_inertias", lambda m: (calls.append(1), check(m)))
+    job = load_job(EXAMPLES / "panda.toml")
+    assert job.robot.dof == 7 and calls == [1]
 
 
 # -- documented errors: each message names the field ----------------------------------------------

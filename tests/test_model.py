@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import dynscale as ds
 
@@ -151,6 +153,37 @@ def test_a_mimic_joint_locked_with_its_leader_is_accepted(tmp_path):
         _load(path, locked_joints=("elbow",))  # the follower alone is not enough
     model = ds.model.read_urdf(path, locked_joints=("shoulder", "elbow"))
     assert model.nq == 0
+
+
+_PARAMETER = st.floats(-1.0, 1.0) | st.sampled_from([0.0, 1e-16, -1e-16, np.inf, np.nan])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.lists(_PARAMETER, min_size=10, max_size=10), min_size=2, max_size=2))
+def test_bodies_are_refused_exactly_as_inertia_problem_says(bodies):
+    """check_inertias tests every body at once; it refuses a model exactly when
+    inertia_problem (without the triangle inequality) or a centre of mass that is not finite
+    finds something wrong with a body, and names the first such body with that message.
+    Bodies from dynamic parameters [m, m c, I at the origin]: negative, zero (c = m c / 0)
+    and NaN masses, indefinite and infinite inertias, all of which pin.Inertia takes so."""
+    model = ds.planar_2r().model
+    expected = None
+    for joint, params in enumerate(bodies, start=1):
+        body = pin.Inertia.FromDynamicParameters(np.array(params))
+        model.inertias[joint] = body
+        problem = ds.model.inertia_problem(
+            float(body.mass), np.asarray(body.inertia), triangle=False
+        )
+        if problem is None and not np.isfinite(body.lever).all():
+            problem = f"expected a finite centre of mass, got {np.asarray(body.lever).tolist()}"
+        if expected is None and problem is not None:
+            expected = f"joint 'joint{joint}' (link 'link{joint}'): {problem}"
+    if expected is None:
+        ds.model.check_inertias(model)
+    else:
+        with pytest.raises(ds.InputError) as info:
+            ds.model.check_inertias(model)
+        assert str(info.value) == expected
 
 
 def test_invalid_physics_in_code_is_refused():

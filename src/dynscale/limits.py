@@ -8,6 +8,7 @@ scaled).
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import ClassVar
@@ -223,12 +224,32 @@ class Limit:
     def check(self, dof: int) -> None:
         """Raise ValueError where the bounds do not fit ``dof`` joints.
 
-        Bounds given as functions of s are evaluated on a few points of [0, 1].
+        Bounds given as functions of s are evaluated on a few points of [0, 1]. A limit is
+        frozen, so a joint count it fits is checked once: a job checks its limits, and each
+        ``scale()`` it runs checks them again at its public boundary.
         """
+        fits = _fitting(self)
+        if fits is not None and dof in fits:
+            return
         s = np.linspace(0.0, 1.0, 11)
         zeros = np.zeros((s.size, dof, 5))
         quantities = dict.fromkeys(NAMES, zeros)
         self.rows(LambdaPolynomials(model="elastic", **quantities), s)
+        if fits is not None:
+            fits.add(dof)
+
+
+#: Per limit, the joint counts it was found to fit (weak: an entry goes with its limit).
+#: Checking one again cost a Panda sweep task 4 checks, 0.3 ms of its 10 ms.
+_FITS: weakref.WeakKeyDictionary[Limit, set[int]] = weakref.WeakKeyDictionary()
+
+
+def _fitting(limit: Limit) -> set[int] | None:
+    """The joint counts ``limit`` fits, as far as checked; None for a limit that cannot be
+    a weak key (a subclass made hashable by value, or unhashable: checked every time)."""
+    if type(limit).__hash__ is not object.__hash__:
+        return None
+    return _FITS.setdefault(limit, set())
 
 
 @dataclass(frozen=True, eq=False)

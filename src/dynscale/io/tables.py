@@ -20,7 +20,7 @@ from ..compliance import DatasheetFit, fit_datasheet
 from ..errors import renamed_fields
 from ..limits import KINDS, Limit, MotorTorque, PathProfile, TorqueSpeed
 from ..limits import UNITS as LIMIT_UNITS
-from ..model import ElasticRobot, UnsupportedJointError, kinematic_tree, planar_2r
+from ..model import ElasticRobot, UnsupportedJointError, joint_kinds, planar_2r
 from ..robots import (
     BUILTIN_ROBOTS,
     EXAMPLE_ROBOTS,
@@ -175,8 +175,8 @@ def read_robot(
     if model is not None:
         model, armature = split_armature(model)
     field_name = "robot.urdf" if "urdf" in table else "robot.model"
-    try:
-        n = 2 if model is None else kinematic_tree(model).dof
+    try:  # the joints only: the robot checks the bodies (once) when it is built below
+        n = 2 if model is None else len(joint_kinds(model))
     except UnsupportedJointError as e:
         raise JobFileError(f"{field_name}: {e}", field=field_name) from e
     # Only the TOML types here: the robot checks its parameters (shape, sign) once, and

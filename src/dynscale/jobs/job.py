@@ -187,7 +187,7 @@ class Job:
             limits = as_limits(self.limits)
         with field_prefix("limits."):
             for lim in limits:
-                _check_fit(lim, self.robot)
+                lim.check(self.robot.dof)
         object.__setattr__(self, "limits", limits)
         object.__setattr__(self, "models", as_models(self.models))
         if self.samples is not None:
@@ -241,24 +241,20 @@ class Job:
         ]
 
 
-#: Per robot, the limits and uncertainty boxes found to fit it. A job made again from a
-#: checked one (``dataclasses.replace`` with other models or samples: a sweep runs each
-#: model of a task so) keeps both, and checking them again (each limit's bounds evaluated
-#: on a grid of s, a payload box's robot built with its link inertias checked) cost a
-#: Panda job 0.15 ms, 3 % of a sweep task's CPU. Weak: a robot's entry goes with it.
+#: Per robot, the uncertainty boxes found to fit it. A job made again from a checked one
+#: (``dataclasses.replace`` with other models or samples: a sweep runs each model of a task
+#: so) keeps them, and checking one again (a payload box's robot built with its link
+#: inertias checked) would cost each copy of the job as much again. Weak: a robot's entry
+#: goes with it. (A limit keeps the joint counts it fits itself, see ``Limit.check``.)
 _FITTING: weakref.WeakKeyDictionary[ElasticRobot, weakref.WeakSet] = weakref.WeakKeyDictionary()
 
 
-def _check_fit(part: Limit | Uncertainty, robot: ElasticRobot) -> None:
-    """Check that ``part`` fits ``robot``, once per pair (both are frozen)."""
+def _check_fit(box: Uncertainty, robot: ElasticRobot) -> None:
+    """Check that ``box`` fits ``robot``, once per pair (both are frozen)."""
     fitting = _FITTING.setdefault(robot, weakref.WeakSet())
-    if part in fitting:
-        return
-    if isinstance(part, Uncertainty):
-        part.check(robot)
-    else:
-        part.check(robot.dof)
-    fitting.add(part)
+    if box not in fitting:
+        box.check(robot)
+        fitting.add(box)
 
 
 def _check_name(name: object) -> None:
