@@ -430,13 +430,22 @@ def test_limits_are_checked_once_per_joint_count(monkeypatch):
 
 
 def test_job_file_robot_bodies_are_checked_once(monkeypatch):
-    """Reading a job's robot checks its link inertias once (when the robot is built), not
-    also while its joints are counted (the refusals: test_model.py)."""
+    """Reading a job's robot derives its kinematic tree, which checks the link inertias,
+    once (when the robot is built), not also while its joints are counted (the refusals:
+    test_model.py)."""
+    import dynscale.io.tables
+
     calls = []
-    check = dynscale.model.check_inertias
-    monkeypatch.setattr(dynscale.model, "check_inertias", lambda m: (calls.append(1), check(m)))
+    tree = dynscale.model.kinematic_tree
+
+    def spy(model):
+        calls.append(model.njoints)
+        return tree(model)
+
+    monkeypatch.setattr(dynscale.model, "kinematic_tree", spy)
+    monkeypatch.setattr(dynscale.io.tables, "kinematic_tree", spy, raising=False)
     job = load_job(EXAMPLES / "panda.toml")
-    assert job.robot.dof == 7 and calls == [1]
+    assert job.robot.dof == 7 and calls == [8]
 
 
 # -- documented errors: each message names the field ----------------------------------------------

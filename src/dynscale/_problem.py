@@ -4,9 +4,10 @@ to the package: these names have no leading underscore so that modules can share
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 from dataclasses import fields
-from typing import cast
+from typing import TypeGuard, cast
 
 import numpy as np
 
@@ -32,6 +33,7 @@ __all__ = [
     "check_inputs",
     "check_problem",
     "check_sample_count",
+    "is_trajectory",
     "sample_count",
     "sample_derivatives",
     "sample_times",
@@ -94,11 +96,28 @@ def sample_times(samples: object, duration: float, dof: int) -> np.ndarray:
     return times
 
 
+#: Classes whose instances were found to be Trajectory objects. Trajectory is a runtime
+#: Protocol: ``isinstance`` looks each member up, 30 µs in Python 3.11, and a sweep task
+#: asked 5 times (its job, each model's copy of it, each ``scale()``). Weak: a class goes.
+_TRAJECTORY_CLASSES: weakref.WeakSet[type] = weakref.WeakSet()
+
+
+def is_trajectory(value: object) -> TypeGuard[Trajectory]:
+    """``isinstance(value, Trajectory)``, its answer for a class remembered once true."""
+    cls = type(value)
+    if cls in _TRAJECTORY_CLASSES:
+        return True
+    if not isinstance(value, Trajectory):
+        return False
+    _TRAJECTORY_CLASSES.add(cls)
+    return True
+
+
 def check_inputs(robot: object, trajectory: object) -> None:
     """Refuse a robot or trajectory of the wrong type or joint count."""
     if not isinstance(robot, ElasticRobot):
         raise InputTypeError(f"robot: expected an ElasticRobot, got {type(robot).__name__}")
-    if not isinstance(trajectory, Trajectory):
+    if not is_trajectory(trajectory):
         raise InputTypeError(
             f"trajectory: expected a Trajectory (with duration and derivatives), "
             f"got {type(trajectory).__name__}"

@@ -189,28 +189,39 @@ def check_inertias(model: pin.Model) -> None:
         See :func:`inertia_problem`.
     """
     bodies = [model.inertias[i] for i in range(1, model.njoints)]
-    if _all_bodies_valid(bodies):
+    _check_bodies(model, *_body_arrays(bodies))
+
+
+def _body_arrays(bodies: list[pin.Inertia]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Masses (n,), centres of mass (n, 3) and inertias (n, 3, 3) of the bodies."""
+    mass = np.array([y.mass for y in bodies], dtype=float)
+    lever = np.array([y.lever for y in bodies], dtype=float).reshape(-1, 3)
+    inertia = np.array([y.inertia for y in bodies], dtype=float).reshape(-1, 3, 3)
+    return mass, lever, inertia
+
+
+def _check_bodies(
+    model: pin.Model, mass: np.ndarray, lever: np.ndarray, inertia: np.ndarray
+) -> None:
+    """:func:`check_inertias` of the bodies' arrays: the tests of :func:`inertia_problem`
+    (without the triangle inequality) and a finite centre of mass on all bodies at once (one
+    stacked eigvalsh, a seventh of the body-by-body loop's time for the Panda, which a sweep
+    builds a robot of per task); where one fails, the loop names the first invalid body."""
+    if _all_valid(mass, lever, inertia):
         return
-    for i, y in enumerate(bodies, start=1):  # the first invalid body, named
-        problem = inertia_problem(float(y.mass), np.asarray(y.inertia), triangle=False)
-        if problem is None and not np.isfinite(np.asarray(y.lever)).all():
-            problem = f"expected a finite centre of mass, got {np.asarray(y.lever).tolist()}"
+    for i in range(1, model.njoints):
+        problem = inertia_problem(float(mass[i - 1]), inertia[i - 1], triangle=False)
+        if problem is None and not np.isfinite(lever[i - 1]).all():
+            problem = f"expected a finite centre of mass, got {lever[i - 1].tolist()}"
         if problem is not None:
             raise InputError(f"joint {model.names[i]!r} (link {_body_name(model, i)!r}): {problem}")
 
 
-def _all_bodies_valid(bodies: list[pin.Inertia]) -> bool:
-    """Whether every body passes :func:`inertia_problem` (without the triangle inequality)
-    and has a finite centre of mass: the same tests on all bodies at once (one stacked
-    eigvalsh), a seventh of the body-by-body loop's time for the Panda, which a sweep builds
-    a robot of per task."""
-    if not bodies:
-        return True
-    mass = np.array([y.mass for y in bodies], dtype=float)
-    inertia = np.array([y.inertia for y in bodies], dtype=float)
-    lever = np.array([y.lever for y in bodies], dtype=float)
+def _all_valid(mass: np.ndarray, lever: np.ndarray, inertia: np.ndarray) -> bool:
     if not (np.isfinite(mass).all() and np.isfinite(inertia).all() and np.isfinite(lever).all()):
         return False
+    if not mass.size:
+        return True
     tol = INERTIA_RTOL * np.abs(inertia).max(axis=(1, 2)) + INERTIA_ATOL
     asym = np.abs(inertia - inertia.transpose(0, 2, 1)).max(axis=(1, 2))
     if (mass < 0).any() or (asym > tol).any():
@@ -258,18 +269,18 @@ def kinematic_tree(model: pin.Model) -> KinematicTree:
             f"model: expected zero armature (the rigid rotor inertia Pinocchio adds to M), got "
             f"{armature.tolist()}; give motor inertias as rotor_inertia instead"
         )
-    check_inertias(model)
+    mass, com, inertia = _body_arrays([model.inertias[i] for i in range(1, n + 1)])
+    _check_bodies(model, mass, com, inertia)
     placements = [model.jointPlacements[i] for i in range(1, n + 1)]
-    inertias = [model.inertias[i] for i in range(1, n + 1)]
     return KinematicTree(
         parent=np.array([model.parents[i] - 1 for i in range(1, n + 1)], dtype=int),
         prismatic=np.array([k[0] for k in kinds], dtype=bool),
         axis=np.array([k[1] for k in kinds]),
         rotation=np.array([p.rotation for p in placements]),
         translation=np.array([p.translation for p in placements]),
-        mass=np.array([y.mass for y in inertias]),
-        com=np.array([y.lever for y in inertias]),
-        inertia=np.array([y.inertia for y in inertias]),
+        mass=mass,
+        com=com,
+        inertia=inertia,
     )
 
 

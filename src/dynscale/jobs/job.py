@@ -56,7 +56,7 @@ from typing import Any, cast
 import numpy as np
 
 from .._checks import finite_or_none
-from .._problem import as_limits, check_sample_count, sample_count
+from .._problem import as_limits, check_sample_count, is_trajectory, sample_count
 from ..certify import scale_certified
 from ..errors import InputError
 from ..intervals import IntervalSet
@@ -174,7 +174,7 @@ class Job:
                 f"robot: expected an ElasticRobot, got {type(self.robot).__name__}",
                 field="robot",
             )
-        if not isinstance(self.trajectory, Trajectory):
+        if not is_trajectory(self.trajectory):
             raise JobFileTypeError(
                 f"trajectory: expected a Trajectory, got {type(self.trajectory).__name__}",
                 field="trajectory",
