@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import dataclasses
+import functools
 import os
 import sys
 import tempfile
@@ -481,8 +482,10 @@ class ElasticRobot:
         """1/K per joint, rad/(N·m): the one inversion of the stiffness (K > 0, checked)."""
         return 1.0 / self.stiffness
 
-    @property
+    @functools.cached_property
     def joint_names(self) -> tuple[str, ...]:
+        """The joints' names (of the private model, never changed: read once; Pinocchio's
+        names cost 40 µs to convert, and each scale() of a sweep task asked)."""
         return tuple(self.model.names[1:])
 
     @property
