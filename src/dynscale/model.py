@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import dataclasses
+import functools
 import os
 import sys
 import tempfile
@@ -39,6 +40,7 @@ __all__ = [
     "UnsupportedJointError",
     "UrdfParseError",
     "check_urdf",
+    "joint_kinds",
     "kinematic_tree",
     "lock_joints",
     "quiet_output",
@@ -187,13 +189,66 @@ def check_inertias(model: pin.Model) -> None:
     InputError
         See :func:`inertia_problem`.
     """
+    bodies = [model.inertias[i] for i in range(1, model.njoints)]
+    _check_bodies(model, *_body_arrays(bodies))
+
+
+def _body_arrays(bodies: list[pin.Inertia]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Masses (n,), centres of mass (n, 3) and inertias (n, 3, 3) of the bodies."""
+    mass = np.array([y.mass for y in bodies], dtype=float)
+    lever = np.array([y.lever for y in bodies], dtype=float).reshape(-1, 3)
+    inertia = np.array([y.inertia for y in bodies], dtype=float).reshape(-1, 3, 3)
+    return mass, lever, inertia
+
+
+def _check_bodies(
+    model: pin.Model, mass: np.ndarray, lever: np.ndarray, inertia: np.ndarray
+) -> None:
+    """:func:`check_inertias` of the bodies' arrays: the tests of :func:`inertia_problem`
+    (without the triangle inequality) and a finite centre of mass on all bodies at once (one
+    stacked eigvalsh, a seventh of the body-by-body loop's time for the Panda, which a sweep
+    builds a robot of per task); where one fails, the loop names the first invalid body."""
+    if _all_valid(mass, lever, inertia):
+        return
     for i in range(1, model.njoints):
-        y = model.inertias[i]
-        problem = inertia_problem(float(y.mass), np.asarray(y.inertia), triangle=False)
-        if problem is None and not np.isfinite(np.asarray(y.lever)).all():
-            problem = f"expected a finite centre of mass, got {np.asarray(y.lever).tolist()}"
+        problem = inertia_problem(float(mass[i - 1]), inertia[i - 1], triangle=False)
+        if problem is None and not np.isfinite(lever[i - 1]).all():
+            problem = f"expected a finite centre of mass, got {lever[i - 1].tolist()}"
         if problem is not None:
             raise InputError(f"joint {model.names[i]!r} (link {_body_name(model, i)!r}): {problem}")
+
+
+def _all_valid(mass: np.ndarray, lever: np.ndarray, inertia: np.ndarray) -> bool:
+    if not (np.isfinite(mass).all() and np.isfinite(inertia).all() and np.isfinite(lever).all()):
+        return False
+    if not mass.size:
+        return True
+    tol = INERTIA_RTOL * np.abs(inertia).max(axis=(1, 2)) + INERTIA_ATOL
+    asym = np.abs(inertia - inertia.transpose(0, 2, 1)).max(axis=(1, 2))
+    if (mass < 0).any() or (asym > tol).any():
+        return False
+    moments = np.linalg.eigvalsh(0.5 * (inertia + inertia.transpose(0, 2, 1)))
+    return bool((moments[:, 0] >= -tol).all())
+
+
+def joint_kinds(model: pin.Model) -> list[tuple[bool, np.ndarray]]:
+    """Each joint's (prismatic, unit axis): the joints of ``model`` checked, not its bodies.
+
+    Raises
+    ------
+    UnsupportedJointError
+        For any joint other than 1-DoF revolute or prismatic.
+    InputError
+        For a joint axis of zero length.
+    """
+    n = model.njoints - 1
+    kinds = [_joint_kind(model.joints[i], model.names[i]) for i in range(1, n + 1)]
+    if model.nq != n or model.nv != n:
+        raise UnsupportedJointError(
+            f"model: expected one configuration variable per joint, got nq={model.nq}, "
+            f"nv={model.nv} for {n} joints"
+        )
+    return kinds
 
 
 def kinematic_tree(model: pin.Model) -> KinematicTree:
@@ -207,31 +262,26 @@ def kinematic_tree(model: pin.Model) -> KinematicTree:
         For a joint axis of zero length, or a body of invalid mass or inertia (see
         :func:`inertia_problem`).
     """
-    n = model.njoints - 1
-    kinds = [_joint_kind(model.joints[i], model.names[i]) for i in range(1, n + 1)]
-    if model.nq != n or model.nv != n:
-        raise UnsupportedJointError(
-            f"model: expected one configuration variable per joint, got nq={model.nq}, "
-            f"nv={model.nv} for {n} joints"
-        )
+    kinds = joint_kinds(model)
+    n = len(kinds)
     armature = np.asarray(model.armature, dtype=float)
     if np.any(armature != 0):
         raise InputError(
             f"model: expected zero armature (the rigid rotor inertia Pinocchio adds to M), got "
             f"{armature.tolist()}; give motor inertias as rotor_inertia instead"
         )
-    check_inertias(model)
+    mass, com, inertia = _body_arrays([model.inertias[i] for i in range(1, n + 1)])
+    _check_bodies(model, mass, com, inertia)
     placements = [model.jointPlacements[i] for i in range(1, n + 1)]
-    inertias = [model.inertias[i] for i in range(1, n + 1)]
     return KinematicTree(
         parent=np.array([model.parents[i] - 1 for i in range(1, n + 1)], dtype=int),
         prismatic=np.array([k[0] for k in kinds], dtype=bool),
         axis=np.array([k[1] for k in kinds]),
         rotation=np.array([p.rotation for p in placements]),
         translation=np.array([p.translation for p in placements]),
-        mass=np.array([y.mass for y in inertias]),
-        com=np.array([y.lever for y in inertias]),
-        inertia=np.array([y.inertia for y in inertias]),
+        mass=mass,
+        com=com,
+        inertia=inertia,
     )
 
 
@@ -432,8 +482,10 @@ class ElasticRobot:
         """1/K per joint, rad/(N·m): the one inversion of the stiffness (K > 0, checked)."""
         return 1.0 / self.stiffness
 
-    @property
+    @functools.cached_property
     def joint_names(self) -> tuple[str, ...]:
+        """The joints' names (of the private model, never changed: read once; Pinocchio's
+        names cost 40 µs to convert, and each scale() of a sweep task asked)."""
         return tuple(self.model.names[1:])
 
     @property
