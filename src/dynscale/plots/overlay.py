@@ -32,6 +32,7 @@ from .style import (
     default_lam_range,
     finite_ends,
     fmt_lam,
+    hline,
     joint_label,
     new_axes,
     plain_log_ticks,
@@ -218,10 +219,10 @@ def plot_ratios(
     if bounds and not any(line.get_gid() == "limits" for line in ax.lines):  # once per axes
         for y in (-1.0, 1.0):
             drawn.limits.append(
-                ax.axhline(y, color="0.2", linestyle=(0, (1, 1.5)), lw=1.1, gid="limits")
+                hline(ax, y, color="0.2", linestyle=(0, (1, 1.5)), lw=1.1, gid="limits")
             )
     drawn.ends = mark_ends(result, lam, kind, lambda j: ax, u, joint_names, envelope=envelope)
-    ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
+    hline(ax, 0.0, color="0.6", linewidth=0.6, zorder=0)
     ax.set_xlim(float(t[0]), float(t[-1]))
     ax.locator_params(axis="x", nbins=4)  # few ticks: each costs a tick and a label
     if bounds and float(np.max(np.abs(u), initial=0.0)) <= 1.05:
@@ -342,7 +343,7 @@ def plot_joint_intervals(
     if empty_x:
         ax.plot(empty_x, np.full(len(empty_x), lo_ax), "kx", markersize=4, clip_on=False)
     feasible_ends = [
-        ax.axhline(end, color="k", linestyle="--", linewidth=1.0, zorder=4)
+        hline(ax, end, color="k", linestyle="--", linewidth=1.0, zorder=4)
         for end in finite_ends([result.feasible])
         if end > 0.0
     ]

@@ -18,6 +18,7 @@ from ..errors import InputError, InputTypeError
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
 
     from ..intervals import IntervalSet
 
@@ -27,6 +28,7 @@ __all__ = [
     "JOINT_STYLES",
     "LAM_AXIS_CLIP",
     "LAM_LABEL",
+    "TEXT_HINTING",
     "check_joint",
     "check_range",
     "clip",
@@ -35,6 +37,7 @@ __all__ = [
     "fixed_figure",
     "fmt_lam",
     "grid_shape",
+    "hline",
     "joint_label",
     "joint_style",
     "legend_below",
@@ -147,6 +150,19 @@ def plain_log_ticks(axis: Any) -> None:
     axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
 
 
+def hline(ax: Axes, y: float, **kwargs: Any) -> Line2D:
+    """A line across ``ax`` at height ``y``, as ``ax.axhline(y, **kwargs)`` draws it.
+
+    ``axhline`` first reads the y limits to decide whether to rescale them, which autoscales
+    the axes over everything drawn so far: several ms a line. ``y`` joins the data limits as
+    with ``axhline`` (the limits come out the same).
+    """
+    from matplotlib.lines import Line2D
+
+    line = Line2D([0.0, 1.0], [y, y], transform=ax.get_yaxis_transform(which="grid"), **kwargs)
+    return ax.add_line(line)
+
+
 def grid_shape(n: int) -> tuple[int, int]:
     """(rows, columns) of the panels of ``n`` joints."""
     cols = 1 if n == 1 else 2 if n <= 4 else 3 if n <= 9 else 4
@@ -253,24 +269,36 @@ def legend_below(ax: Axes, ncol: int, fontsize: str = "small") -> int:
 THIN_BUCKETS = 1000
 
 
+#: How the texts of every figure file are hinted (``rcParams["text.hinting"]``): not at all.
+#: matplotlib 3.11 sets the font size anew for each glyph it draws, and FreeType then re-runs
+#: the font's TrueType hinting program (DejaVu Sans) before loading the glyph: 76 µs a glyph
+#: against 21 µs unhinted, and the glyphs were most of a job figure's drawing time. At the
+#: figures' 100-130 dpi a glyph moves by a fraction of a pixel; what is drawn is the same.
+TEXT_HINTING = "no_hinting"
+
+
 def save_figure(fig: Figure, folder: str | Path, stem: str, *, dpi: float | None = None) -> Path:
     """Write ``fig`` as ``<folder>/<stem>.png`` atomically (:func:`dynscale._files.write_atomic`).
 
     ``stem`` must be a file name (no path separator: a job named "../x" cannot write outside
-    ``folder``); the folder is created when missing. Raises
-    :class:`~dynscale.errors.OutputError` when the file cannot be written.
+    ``folder``); the folder is created when missing. Its texts are drawn unhinted
+    (:data:`TEXT_HINTING`). Raises :class:`~dynscale.errors.OutputError` when the file cannot
+    be written.
     """
     import io
+
+    import matplotlib
 
     from .._files import file_in, write_atomic
 
     path = file_in(folder, f"{stem}.png")
     buffer = io.BytesIO()
     # zlib level 3: 35 % less time than the default 6 for files 18 % larger
-    fig.savefig(
-        buffer,
-        format="png",
-        dpi=dpi if dpi is not None else "figure",
-        pil_kwargs={"compress_level": 3},
-    )
+    with matplotlib.rc_context({"text.hinting": TEXT_HINTING}):
+        fig.savefig(
+            buffer,
+            format="png",
+            dpi=dpi if dpi is not None else "figure",
+            pil_kwargs={"compress_level": 3},
+        )
     return write_atomic(path, buffer.getvalue())
