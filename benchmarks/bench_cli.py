@@ -351,7 +351,7 @@ def panda_rows(repeats: int = 3) -> list:
             t_fig <= PLOTS_RATIO * t_plain,
             f"fresh processes, warm, median of {repeats}; CPU {c_fig:.2f} s against "
             f"{c_plain:.2f} s ({c_fig / c_plain:.1f}×): 6 figures of 9 axes (every joint on "
-            "one axes, fixed layout; 11 of 71 before) and the report",
+            "one axes, fixed layout, unhinted glyphs; 11 of 71 before) and the report",
         ),
         Row(
             f"cli: scale examples/panda.toml --samples {MEMORY_SAMPLES:,}, memory",

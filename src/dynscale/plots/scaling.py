@@ -27,6 +27,7 @@ from .style import (
     default_lam_range,
     finite_ends,
     fmt_lam,
+    hline,
     joint_label,
     joint_style,
     new_axes,
@@ -712,7 +713,7 @@ def plot_sets(
                 color=f"C{k}",
             )
         if i:
-            ax.axhline(base + 0.5, color="0.8", linewidth=0.8)
+            hline(ax, base + 0.5, color="0.8", linewidth=0.8)
     ax.set_xscale("log")
     plain_log_ticks(ax.xaxis)
     ax.set_xlim(lo_ax, hi_ax)
