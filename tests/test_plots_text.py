@@ -26,15 +26,14 @@ class _Probe(Artist):
 
 
 def test_figure_files_are_drawn_unhinted_and_rcparams_left_as_they_were(tmp_path):
-    before = matplotlib.rcParams["text.hinting"]
-    assert before != style.TEXT_HINTING  # matplotlib's default hints: the test means something
     seen: list[str] = []
     fig = style.fixed_figure((3.0, 2.0))
     fig.add_subplot().set_title("θ̇ / limit")
     fig.add_artist(_Probe(seen))
-    path = style.save_figure(fig, tmp_path, "probe", dpi=50)
-    assert seen == ["no_hinting"]
-    assert matplotlib.rcParams["text.hinting"] == before
+    with matplotlib.rc_context({"text.hinting": "default"}):  # matplotlib's own default
+        path = style.save_figure(fig, tmp_path, "probe", dpi=50)
+        assert matplotlib.rcParams["text.hinting"] == "default"
+    assert seen == ["no_hinting"] == [style.TEXT_HINTING]
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
