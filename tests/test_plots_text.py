@@ -6,6 +6,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import numpy as np
+import pytest
 from matplotlib.artist import Artist
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -50,6 +51,10 @@ def _ink(text: str, rotation: float) -> tuple[int, int, int, int]:
     return int(cols[0]), int(rows[0]), int(cols[-1]), int(rows[-1])
 
 
+@pytest.mark.skipif(
+    tuple(int(p) for p in matplotlib.__version__.split(".")[:2]) < (3, 11),
+    reason="the combining dot is laid out over its letter by matplotlib >= 3.11's text layout",
+)
 def test_the_combining_dot_of_theta_dot_is_drawn_over_the_theta():
     """The motor velocity's symbol θ̇ is θ and U+0307: laid out by matplotlib ≥ 3.11 (its
     complex text layout) the dot sits above the θ; without it, it would be a glyph of its
