@@ -62,7 +62,6 @@ from functools import cached_property
 from typing import Any, cast
 
 import numpy as np
-from scipy.interpolate import BSpline
 
 from .._problem import check_problem
 from .._progress import reporter
@@ -76,6 +75,7 @@ from ..scaling import solve_at
 from ..trajectory import Trajectory
 from ..uncertainty import Uncertainty, Vertex, check_uncertainty, vertex_models
 from .coulomb import motor_signs, motor_velocity_at
+from .knots import fit_profile, profile_knots
 from .nlp import NormalizedRows, SlotNlp, Slots, near_slot_rows
 from .options import ACCEPTED, IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, TimingOptions
 from .polynomials import TimingPolynomials, path_derivatives
@@ -596,46 +596,104 @@ def _problem(
 
 def _start(prob: _Problem) -> tuple[SplineTiming, _Candidate]:
     """The first level's start, and the first candidate: the uniform timing in the spline
-    space, slowed to be feasible (the result is never worse than the uniform timing)."""
+    space, slowed to be feasible (the result is never worse than the uniform timing).
+
+    With ``knots = "toppra"`` the first level's knots are placed from TOPP-RA's rigid
+    profile (:func:`~dynscale.timing.knots.profile_knots`) and it starts from TOPP-RA's
+    fit in them; otherwise, uniform knots, and the start ``start`` says."""
     opts, fixed, degree = prob.opts, prob.fixed, prob.opts.degree
     knots = uniform_knots(opts.initial_intervals, degree)
     free = free_points(greville(knots, degree), fixed)
     start_T = prob.uniform_T if np.isfinite(prob.uniform_T) else prob.path.duration
     uniform = spline_law(knots, free, degree, start_T, fixed)
     best, _ = _candidate(prob, uniform, opts.points_per_interval * opts.initial_intervals)
-    law = _toppra_law(prob, knots) if opts.start == "toppra" else None
+    law = None
+    if opts.knots == "toppra" or opts.start == "toppra":
+        profile = _toppra_profile(prob)
+        if profile is not None and opts.knots == "toppra":
+            knots = _profile_knots(prob, profile)
+        if profile is not None:
+            law = _fitted(prob, knots, profile)
     return (best.law if law is None else law), best
 
 
-def _toppra_law(prob: _Problem, knots: np.ndarray) -> SplineTiming | None:
-    """TOPP-RA's rigid optimum as a law of the spline space of ``knots``, or None.
+#: The first level's knots from TOPP-RA's profile (:func:`_profile_knots`): the fit's error
+#: in σ' at most (a fraction of the mean speed), the intervals at most per initial one,
+#: and the halvings of an initial interval at most.
+PROFILE_TOL = 1e-2
+PROFILE_INTERVALS = 4
+PROFILE_DEPTH = 7
+#: Samples of TOPP-RA's s(t) per grid segment (s is quadratic in t on each).
+PROFILE_SAMPLES = 4
 
-    Its s(t) is fitted by least squares with the fixed control points held, in its own T
-    (the elastic optimum is about 1 % slower: IPOPT starts just outside the limits, which
-    it handles as well as a start inside). None when toppra is missing or fails.
-    """
+
+def _toppra_profile(prob: _Problem) -> tuple[float, np.ndarray, np.ndarray, np.ndarray] | None:
+    """TOPP-RA's rigid optimum as its T and σ, σ' (in τ = t/T) sampled exactly on each of its
+    grid segments (constant s̈ there), or None when toppra is missing or finds none."""
     from .compare import toppra_rigid
 
     topp = toppra_rigid(prob.robot, prob.path, prob.lims)
     if topp is None or not topp.success or topp.t is None or topp.T is None:
         prob.say("start: the uniform timing (no TOPP-RA optimum)")
         return None
-    degree, (lo, hi) = prob.opts.degree, prob.fixed
-    tau = np.linspace(0.0, 1.0, 16 * knots.size + 1)
-    s = np.interp(tau * topp.T, topp.t, np.asarray(topp.s))
-    basis = BSpline.design_matrix(tau, knots, degree).toarray()
-    held = np.r_[np.zeros(lo), np.zeros(basis.shape[1] - lo - hi), np.ones(hi)]
-    free = np.linalg.lstsq(basis[:, lo : basis.shape[1] - hi], s - basis @ held, rcond=None)[0]
-    free = np.maximum.accumulate(np.clip(free, 0.0, 1.0))
-    prob.say(f"start: TOPP-RA's rigid optimum T = {topp.T:.6g} s")
-    return spline_law(knots, free, degree, topp.T, prob.fixed)
+    T, t = float(topp.T), np.asarray(topp.t)
+    s, sd, sdd = np.asarray(topp.s), np.asarray(topp.sdot), np.asarray(topp.sddot)
+    frac = np.arange(PROFILE_SAMPLES) / PROFILE_SAMPLES
+    dt = np.diff(t)[:, None] * frac  # (G - 1, PROFILE_SAMPLES) from each segment's start
+    sigma = s[:-1, None] + sd[:-1, None] * dt + 0.5 * sdd[:, None] * dt**2
+    speed = sd[:-1, None] + sdd[:, None] * dt
+    tau = np.r_[((t[:-1, None] + dt) / T).ravel(), 1.0]
+    prob.say(f"start: TOPP-RA's rigid optimum T = {T:.6g} s")
+    return T, tau, np.r_[sigma.ravel(), s[-1]], np.r_[speed.ravel(), sd[-1]] * T
+
+
+def _profile_knots(
+    prob: _Problem, profile: tuple[float, np.ndarray, np.ndarray, np.ndarray]
+) -> np.ndarray:
+    """The first level's knots from TOPP-RA's profile (see ``TimingOptions.knots``)."""
+    opts = prob.opts
+    _, tau, sigma, speed = profile
+    knots = profile_knots(
+        tau,
+        sigma,
+        speed,
+        opts.degree,
+        prob.fixed,
+        opts.initial_intervals,
+        tol=PROFILE_TOL,
+        max_intervals=PROFILE_INTERVALS * opts.initial_intervals,
+        depth=PROFILE_DEPTH,
+    )
+    prob.say(f"knots from TOPP-RA's profile: {np.unique(knots).size - 1} intervals")
+    return knots
+
+
+def _fitted(
+    prob: _Problem, knots: np.ndarray, profile: tuple[float, np.ndarray, np.ndarray, np.ndarray]
+) -> SplineTiming:
+    """TOPP-RA's rigid optimum as a law of the spline space of ``knots``.
+
+    Its s(t) is fitted by least squares with the fixed control points held, in its own T
+    (the elastic optimum is about 1 % slower: IPOPT starts just outside the limits, which
+    it handles as well as a start inside).
+    """
+    T, tau, sigma, _ = profile
+    free = fit_profile(knots, prob.opts.degree, prob.fixed, tau, sigma)
+    return spline_law(knots, free, prob.opts.degree, T, prob.fixed)
+
+
+def _toppra_law(prob: _Problem, knots: np.ndarray) -> SplineTiming | None:
+    """TOPP-RA's rigid optimum as a law of the spline space of ``knots`` (:func:`_fitted`),
+    or None when toppra is missing or fails."""
+    profile = _toppra_profile(prob)
+    return None if profile is None else _fitted(prob, knots, profile)
 
 
 def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float) -> _Refinement:
     """The refinement levels from ``law``: each doubles the knots, warm-started from the last."""
     opts, say = prob.opts, prob.say
     out = _Refinement(best, [])
-    intervals, extra, nlp_T = opts.initial_intervals, np.empty(0), np.inf
+    intervals, extra, nlp_T = np.unique(law.knots).size - 1, np.empty(0), np.inf
     gains = (np.inf, np.inf)  # the last two levels' gains in T, the latest last
     coarse: list[tuple[SplineTiming, int]] = []  # coarse levels' laws and points: see below
     for level in range(opts.max_levels):
@@ -1131,18 +1189,35 @@ def _simulate_all(prob: _Problem, motion: TimedPath) -> tuple[Any, float, float]
     return runs[0][0], max(r[1] for r in runs), max(r[2] for r in runs)
 
 
+def _sim_grid(ends: np.ndarray, dense: int) -> tuple[int, int]:
+    """The simulation's pieces and samples per piece for the knot intervals ``ends``.
+
+    The torque's kinks are at the knots, all on the uniform grid of the finest interval:
+    its samples are that grid's cells times ``dense`` samples per knot interval on
+    average (at least 10 per cell), and its pieces the coarsest grid of cells, halving
+    that one, with at least as many pieces as knot intervals (uniform knots: one piece
+    each). A piece is integrated on its own, so one per cell of the finest grid cost
+    every adaptive knot's restarts: measured on the UR5 tour, rigid (142 intervals, cells
+    of 1/3072), 3072 pieces 4.0 s of CPU, tracking 2.1e-8 rad; 192 pieces of the same
+    30,721 samples 0.7 s, 2.4e-10 rad.
+    """
+    cells = round(float(1.0 / np.diff(ends).min()))
+    per = max(10, round(dense * (ends.size - 1) / cells))
+    pieces = cells
+    while pieces % 2 == 0 and pieces // 2 >= ends.size - 1:
+        pieces //= 2
+    return pieces, per * cells // pieces
+
+
 def _simulate(robot, motion: TimedPath, model: str, say: Callable[[str], None]):
     from ..simulation import simulate
 
     # The simulation's progress goes where the optimizer's goes: dropped when it is quiet.
-    # The torque's kinks are at the knots, all on a uniform grid of the finest interval:
-    # one piece per cell of that grid, about SIM_PER_INTERVAL samples per knot interval.
     law = motion.timing
     ends = np.unique(law.knots)
-    pieces = round(float(1.0 / np.diff(ends).min()))
     spring = model == "elastic" and robot.compliance_degree > 1
     dense = SIM_PER_INTERVAL_SPRING if spring else SIM_PER_INTERVAL
-    per = max(10, round(dense * (ends.size - 1) / pieces))
+    pieces, per = _sim_grid(ends, dense)
     sim = simulate(
         robot,
         cast(Trajectory, motion),

@@ -17,6 +17,7 @@ __all__ = [
     "HESSIANS",
     "IPOPT_OPTIONS",
     "IPOPT_WARM_OPTIONS",
+    "KNOTS",
     "REFINEMENTS",
     "RESTS",
     "STARTS",
@@ -27,6 +28,8 @@ __all__ = [
 RESTS = ("timing", "auto")
 #: Where the first level starts (see :class:`TimingOptions`).
 STARTS = ("uniform", "toppra")
+#: Where the first level's knots are (see :class:`TimingOptions`).
+KNOTS = ("auto", "uniform", "toppra")
 #: Which knot intervals a level halves (see :class:`TimingOptions`).
 REFINEMENTS = ("auto", "uniform", "adaptive")
 #: Levels at most by default, of uniform and of adaptive refinement (see :class:`TimingOptions`).
@@ -162,6 +165,13 @@ class TimingOptions:
         (9 of 10 of the total, 7 levels), gave 0.98835 s at 53 intervals against the uniform
         48's 0.98842 s: the elastic gap is spread over the path, and no interval is worth
         more than another.
+    knots : {"auto", "uniform", "toppra"}
+        The first level's knots: ``initial_intervals`` uniform ones, or placed from
+        TOPP-RA's rigid profile (:func:`~dynscale.timing.knots.profile_knots`: intervals
+        halved, without a solve, where the spline's fit of its σ' is worst, typically where
+        its s̈ jumps), the level then started from TOPP-RA's fit in them. "auto" is
+        "toppra" with adaptive refinement (the rigid model) when toppra is installed.
+        MEASURED-KNOTS
     hessian : {"limited-memory", "exact"}
         IPOPT's Hessian of the Lagrangian: its quasi-Newton (L-BFGS) approximation, or the
         exact one (each point's rows are polynomials in its few local values,
@@ -207,6 +217,7 @@ class TimingOptions:
     warm_start: bool = True
     start: str = "uniform"
     refinement: str = "auto"
+    knots: str = "auto"
     hessian: str = "limited-memory"
     coulomb: str = "signed"
 
@@ -241,6 +252,7 @@ class TimingOptions:
         object.__setattr__(self, "rest", choice("rest", self.rest, RESTS))
         object.__setattr__(self, "start", choice("start", self.start, STARTS))
         object.__setattr__(self, "refinement", choice("refinement", self.refinement, REFINEMENTS))
+        object.__setattr__(self, "knots", choice("knots", self.knots, KNOTS))
         object.__setattr__(self, "hessian", choice("hessian", self.hessian, HESSIANS))
         object.__setattr__(self, "coulomb", choice("coulomb", self.coulomb, COULOMB))
 
@@ -258,4 +270,14 @@ class TimingOptions:
         if refinement == "auto":
             refinement = "adaptive" if model == "rigid" else "uniform"
         levels = DEFAULT_LEVELS[refinement] if self.levels is None else self.levels
-        return dataclasses.replace(self, refinement=refinement, levels=levels)
+        knots = self.knots
+        if knots == "auto":
+            knots = "toppra" if refinement == "adaptive" and _has_toppra() else "uniform"
+        return dataclasses.replace(self, refinement=refinement, levels=levels, knots=knots)
+
+
+def _has_toppra() -> bool:
+    """Whether the toppra package can be imported (without importing it)."""
+    from importlib.util import find_spec
+
+    return find_spec("toppra") is not None
