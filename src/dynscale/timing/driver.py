@@ -118,6 +118,14 @@ SIM_PER_INTERVAL = 80
 SIM_PER_INTERVAL_SPRING = 320
 
 
+#: Samples of the forward simulation at least: knots graded towards a free end (TOPP-RA's,
+#: ``knots = "toppra"``) leave the finest intervals too few samples at SIM_PER_INTERVAL on
+#: average. Measured on Case I, rigid, 43 intervals, 20 of them of the finest width 1/192:
+#: 18 samples each tracked to 8.8e-6 rad, 40 to 1.0e-7, 72 to 2.7e-9 (13,825 samples,
+#: 0.16 s of CPU).
+SIM_MIN_SAMPLES = 12288
+
+
 def _path_rests(path: Trajectory, tol: float = 1e-9) -> tuple[bool, bool]:
     """Whether the path's derivatives 1..4 vanish at s = 0 and at s = 1."""
     d = path_derivatives(path, np.array([0.0, 1.0]))
@@ -586,12 +594,18 @@ def _problem(
     uniform_T = _uniform_optimum(robot, path, lims, model, box)
     if box is None:
         vertices: tuple[Vertex, ...] = ()
-        table = row_table(robot, path, lims, model, opts.table_samples, 0.5 * opts.rtol)
+        table = row_table(robot, path, lims, model, opts.table_samples, _margin(opts))
     else:
         vertices = vertex_models(box, robot, cast(Model, model))
-        table, _ = robust_table(vertices, path, lims, model, opts.table_samples, 0.5 * opts.rtol)
+        table, _ = robust_table(vertices, path, lims, model, opts.table_samples, _margin(opts))
         say(f"robust over {box}: {len(vertices)} vertex models, {table.lower.shape[1]} rows")
     return _Problem(robot, path, lims, model, table, fixed, opts, say, uniform_T, box, vertices)
+
+
+def _margin(opts: TimingOptions) -> float:
+    """The row table's margin below each bound: half the certificate's ``rtol``, so that a
+    law the NLP keeps within the table's rows passes the dense check."""
+    return 0.5 * opts.rtol
 
 
 def _start(prob: _Problem) -> tuple[SplineTiming, _Candidate]:
@@ -724,7 +738,7 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
             say(f"level {level + 1}: {intervals} intervals: IPOPT {run.status}")
             out.failure = f"level {level + 1} ({intervals} intervals): IPOPT returned {run.status}"
             break
-        gains = (gains[1], (nlp_T - law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf)
+        gains = (gains[1], _gain(nlp_T, law.duration))
         nlp_T = law.duration
         if tight:
             candidate, raw_ratio = _candidate(prob, law, size)
@@ -803,7 +817,7 @@ def _signed_problem(prob: _Problem, motor_sign: np.ndarray) -> _Problem:
         prob.lims,
         prob.model,
         prob.opts.table_samples,
-        0.5 * prob.opts.rtol,  # the margin of the conservative table (_problem)
+        _margin(prob.opts),
         motor_sign=motor_sign,
         poly=poly,
     )
@@ -959,7 +973,7 @@ def _run_level(
     def stop_here(law: SplineTiming) -> float | None:
         """Why the run ends after this level's law (kept in ``decided``), and the tolerance
         to go on to if it does (the level the run ends at: exchanged on, to exchange_tol)."""
-        gain = (nlp_T - law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf
+        gain = _gain(nlp_T, law.duration)
         spent = time.perf_counter() - t_start
         decided.append(
             _stop_reason(opts, level, (last_gain, gain), law.duration, spent, t_level, tight)
@@ -974,6 +988,12 @@ def _run_level(
     if not decided:  # a tight level, or the coarse rounds ended at max_exchanges
         stop_here(run.law)
     return run, decided[0], tight or (bool(decided[0]) and run.ratio - 1.0 <= opts.exchange_tol)
+
+
+def _gain(before: float, T: float) -> float:
+    """The fraction of ``before`` (the last level's NLP T; inf for none) that T shortens it
+    by: inf at the first level."""
+    return (before - T) / before if np.isfinite(before) else np.inf
 
 
 #: The gap :func:`_left_after` a level is taken this much above what the levels' measured
@@ -1194,7 +1214,8 @@ def _sim_grid(ends: np.ndarray, dense: int) -> tuple[int, int]:
 
     The torque's kinks are at the knots, all on the uniform grid of the finest interval:
     its samples are that grid's cells times ``dense`` samples per knot interval on
-    average (at least 10 per cell), and its pieces the coarsest grid of cells, halving
+    average (at least 10 per cell, and :data:`SIM_MIN_SAMPLES` in all), and its pieces
+    the coarsest grid of cells, halving
     that one, with at least as many pieces as knot intervals (uniform knots: one piece
     each). A piece is integrated on its own, so one per cell of the finest grid cost
     every adaptive knot's restarts: measured on the UR5 tour, rigid (142 intervals, cells
@@ -1202,7 +1223,7 @@ def _sim_grid(ends: np.ndarray, dense: int) -> tuple[int, int]:
     30,721 samples 0.7 s, 2.4e-10 rad.
     """
     cells = round(float(1.0 / np.diff(ends).min()))
-    per = max(10, round(dense * (ends.size - 1) / cells))
+    per = max(10, round(dense * (ends.size - 1) / cells), -(-SIM_MIN_SAMPLES // cells))
     pieces = cells
     while pieces % 2 == 0 and pieces // 2 >= ends.size - 1:
         pieces //= 2
