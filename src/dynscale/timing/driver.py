@@ -625,12 +625,12 @@ def _start(prob: _Problem) -> tuple[SplineTiming, _Candidate]:
     uniform = spline_law(knots, free, degree, start_T, fixed)
     best, _ = _candidate(prob, uniform, opts.points_per_interval * opts.initial_intervals)
     law = None
-    if opts.knots == "toppra" or opts.start == "toppra":
+    if opts.knots == "toppra":
         profile = _toppra_profile(prob)
-        if profile is not None and opts.knots == "toppra":
-            knots = _profile_knots(prob, profile)
         if profile is not None:
-            law = _fitted(prob, knots, profile)
+            law = _fitted(prob, _profile_knots(prob, profile), profile)
+    elif opts.start == "toppra":
+        law = _toppra_law(prob, knots)
     return (best.law if law is None else law), best
 
 
@@ -700,10 +700,16 @@ def _fitted(
 
 
 def _toppra_law(prob: _Problem, knots: np.ndarray) -> SplineTiming | None:
-    """TOPP-RA's rigid optimum as a law of the spline space of ``knots`` (:func:`_fitted`),
-    or None when toppra is missing or fails."""
+    """TOPP-RA's rigid optimum as a law of the spline space of ``knots`` (:func:`_fitted`
+    to its s(τ) on a uniform grid of 16 points per knot, not to its samples, which crowd
+    where the law is fast), or None when toppra is missing or fails."""
     profile = _toppra_profile(prob)
-    return None if profile is None else _fitted(prob, knots, profile)
+    if profile is None:
+        return None
+    T, tau, sigma, speed = profile
+    grid = np.linspace(0.0, 1.0, 16 * knots.size + 1)
+    uniform = (T, grid, np.interp(grid, tau, sigma), np.interp(grid, tau, speed))
+    return _fitted(prob, knots, uniform)
 
 
 def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float) -> _Refinement:
