@@ -115,7 +115,11 @@ class TimingOptions:
         final dense check then slows the law uniformly by what is left, if anything).
         1e-4 saved 27 % of the CPU time on the Panda (rigid, T 0.003 % longer), but on
         Case II the law left at 1 + 6e-5 was not certified at any level (T stayed the
-        uniform optimum 2.1167 s, against 0.9715 s at 1e-6): hence 1e-6.
+        uniform optimum 2.1167 s, against 0.9715 s at 1e-6): hence 1e-6. Re-measured for
+        the rigid model alone (the adaptive levels, TOPP-RA's knots): 1e-4 cut the UR5
+        tour 14.2 → 10.7 s and the Panda through 4 waypoints 10.7 → 6.0 s of CPU (T
+        +0.006 % and +0.003 %), but Case II, rigid, again ended at its uniform optimum
+        (2.14598 s against 0.96193 s): 1e-6 for both models.
     coarse_tol : float
         The same for the levels before the one the run ends at: they only give the next
         level its start and its constraint points, and the next level moves T by percents
