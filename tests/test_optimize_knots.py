@@ -69,8 +69,11 @@ def test_simulation_pieces_are_fewer_but_hold_the_same_samples(intervals, picks)
     # The samples are those of one piece per cell of the finest grid (the rule before, with
     # a floor), so every knot is a sample; the pieces divide the cells, at least one per
     # knot interval.
-    rule = max(10, round(SIM_PER_INTERVAL * (ends.size - 1) / cells), -(-SIM_MIN_SAMPLES // cells))
-    assert pieces * per == cells * rule >= SIM_MIN_SAMPLES
+    rule = max(10, round(SIM_PER_INTERVAL * (ends.size - 1) / cells))
+    graded = cells > ends.size - 1  # then at least SIM_MIN_SAMPLES
+    rule = max(rule, -(-SIM_MIN_SAMPLES // cells)) if graded else rule
+    assert pieces * per == cells * rule
+    assert pieces * per >= (SIM_MIN_SAMPLES if graded else SIM_PER_INTERVAL * (ends.size - 1))
     assert cells % pieces == 0 and pieces >= ends.size - 1
     assert np.allclose(np.round(ends * pieces * per), ends * pieces * per)
     if np.allclose(np.diff(ends), np.diff(ends)[0]):  # uniform knots: one piece each

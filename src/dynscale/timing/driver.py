@@ -1223,7 +1223,8 @@ def _sim_grid(ends: np.ndarray, dense: int) -> tuple[int, int]:
 
     The torque's kinks are at the knots, all on the uniform grid of the finest interval:
     its samples are that grid's cells times ``dense`` samples per knot interval on
-    average (at least 10 per cell, and :data:`SIM_MIN_SAMPLES` in all), and its pieces
+    average (at least 10 per cell, and :data:`SIM_MIN_SAMPLES` in all when the knots are
+    graded), and its pieces
     the coarsest grid of cells, halving
     that one, with at least as many pieces as knot intervals (uniform knots: one piece
     each). A piece is integrated on its own, so one per cell of the finest grid cost
@@ -1232,7 +1233,9 @@ def _sim_grid(ends: np.ndarray, dense: int) -> tuple[int, int]:
     30,721 samples 0.7 s, 2.4e-10 rad.
     """
     cells = round(float(1.0 / np.diff(ends).min()))
-    per = max(10, round(dense * (ends.size - 1) / cells), -(-SIM_MIN_SAMPLES // cells))
+    per = max(10, round(dense * (ends.size - 1) / cells))
+    if cells > ends.size - 1:  # graded knots: the finest intervals have fewer than dense
+        per = max(per, -(-SIM_MIN_SAMPLES // cells))
     pieces = cells
     while pieces % 2 == 0 and pieces // 2 >= ends.size - 1:
         pieces //= 2
