@@ -80,21 +80,25 @@ def test_simulation_pieces_are_fewer_but_hold_the_same_samples(intervals, picks)
         assert pieces == ends.size - 1
 
 
-def test_default_rigid_run_starts_at_toppra_knots():
+def test_auto_knots_start_the_rigid_run_at_toppra_knots():
     pytest.importorskip("toppra")
     case = paper_case("I")
     lines: list[str] = []
     kw = dict(model="rigid", levels=1, progress=lines.append)
-    res = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
-    uniform = optimize_timing(
-        case.robot, case.trajectory, case.limits, **kw, knots="uniform", simulate=False
-    )
+    res = optimize_timing(case.robot, case.trajectory, case.limits, **kw, knots="auto")
     assert any(line.startswith("knots from TOPP-RA's profile") for line in lines)
+    lines.clear()
+    uniform = optimize_timing(case.robot, case.trajectory, case.limits, **kw, simulate=False)
+    assert not any(line.startswith("knots from") for line in lines)  # the default: uniform
     assert res.levels[0].intervals > TimingOptions().initial_intervals
     assert uniform.levels[0].intervals == TimingOptions().initial_intervals
     # Kept: the certificate and the forward simulation; finer knots, a shorter first level.
     assert res.certified and res.continuous and res.simulation is not None
     assert res.tracking_error <= 1e-7
     assert res.T < uniform.T
+    # "auto": TOPP-RA's knots for the adaptive (rigid) levels only.
+    auto = TimingOptions(knots="auto")
+    assert auto.for_model("rigid").knots == "toppra"
+    assert auto.for_model("elastic").knots == "uniform"
     with pytest.raises(ValueError, match="knots: expected one of"):
         TimingOptions(knots="random")

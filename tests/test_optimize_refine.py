@@ -150,7 +150,8 @@ def test_rigid_default_run_is_within_half_a_percent_of_toppra_on_a_tour():
     # Issue 20: on the UR5 tour the uniform levels ended +1.23 % above TOPP-RA's rigid T
     # (384 intervals, still falling by 1.3 % a level). The default (adaptive) rigid levels
     # refine where the binding limit switches and converge to level_rtol: measured
-    # 1.13524 s against TOPP-RA's 1.13401 s (+0.11 %), 142 intervals. The oracle is
+    # 1.13524 s against TOPP-RA's 1.13401 s (+0.11 %), 142 intervals (from TOPP-RA's knots,
+    # knots = "toppra": 1.13522 s, 144 intervals, 7 levels instead of 9). The oracle is
     # TOPP-RA's own optimum (feasible at its gridpoints only, so it may also be above ours).
     pytest.importorskip("toppra")
     from pathlib import Path

@@ -25,9 +25,9 @@ Formulation (CasADi + IPOPT):
   exact knot insertion from the last, until the gap a level's gain leaves at the levels'
   measured rate is below ``level_rtol`` (:func:`_left_after`); the first level starts from
   the uniform timing, scaled to be feasible, or from TOPP-RA's rigid optimum fitted in its
-  spline space (``start = "toppra"``, :func:`~dynscale.timing.compare.toppra_rigid`); for
-  the rigid model its knots are placed from TOPP-RA's profile (``knots = "toppra"``,
-  :func:`~dynscale.timing.knots.profile_knots`) and it starts from TOPP-RA's fit. The
+  spline space (``start = "toppra"``, :func:`~dynscale.timing.compare.toppra_rigid`); with
+  ``knots = "toppra"`` its knots are placed from TOPP-RA's profile
+  (:func:`~dynscale.timing.knots.profile_knots`) and it starts from TOPP-RA's fit. The
   levels before the last are exchanged to a coarse tolerance only (they give the next level
   its start); the one the run ends at goes on, warm, to ``exchange_tol``.
 * The level a run ends at is checked independently of the NLP: the motion s ↦ q(s(t)) is
@@ -545,7 +545,7 @@ def optimize_timing(
     by less than ``level_rtol`` (or ``levels`` is reached, or the ``time_limit``). The
     first starts from the uniform timing, or from TOPP-RA's rigid optimum fitted in its
     spline space (``start = "toppra"``; see :class:`TimingOptions` for why it is not the
-    default); with ``knots = "toppra"`` (the default for the rigid model when toppra is
+    default); with ``knots = "toppra"`` (or "auto" for the rigid model, when toppra is
     installed) its knots are placed from TOPP-RA's profile and it starts from that fit.
     """
     if isinstance(robot, ElasticRobot) and has_damping(robot):

@@ -187,7 +187,11 @@ class TimingOptions:
         level at 47 intervals of the 12-waypoint tour: NLP T 1.7457 s, the adaptive levels'
         at 45: 1.7311 s), and a finer first level (up to 144 intervals: the UR5 tour's
         126, NLP T 1.14205 s, 3 levels) made the run slower, not faster (the last level's
-        exchange rounds, 7-10 solves, are what cost most).
+        exchange rounds, 7-10 solves, are what cost most). Not the default ("uniform"):
+        the Panda line and the 12-waypoint tour gain nothing, and the graded knots (the
+        finest 1.3 ms on the 2R arm of tests/test_round_trip.py, 46 intervals at one
+        level) change the motion faster than a 1 kHz export resolves: read back, its
+        λ_max was 0.999965, not 1 to 1e-6 (the uniform level's finest interval: 22 ms).
     hessian : {"limited-memory", "exact"}
         IPOPT's Hessian of the Lagrangian: its quasi-Newton (L-BFGS) approximation, or the
         exact one (each point's rows are polynomials in its few local values,
@@ -233,7 +237,7 @@ class TimingOptions:
     warm_start: bool = True
     start: str = "uniform"
     refinement: str = "auto"
-    knots: str = "auto"
+    knots: str = "uniform"
     hessian: str = "limited-memory"
     coulomb: str = "signed"
 
