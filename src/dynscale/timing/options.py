@@ -170,28 +170,27 @@ class TimingOptions:
         48's 0.98842 s: the elastic gap is spread over the path, and no interval is worth
         more than another.
     knots : {"auto", "uniform", "toppra"}
-        The first level's knots: ``initial_intervals`` uniform ones, or placed from
-        TOPP-RA's rigid profile (:func:`~dynscale.timing.knots.profile_knots`: intervals
-        halved, without a solve, where the spline's fit of its σ' is worst, typically where
-        its s̈ jumps), the level then started from TOPP-RA's fit in them. "auto" is
-        "toppra" with adaptive refinement (the rigid model) when toppra is installed.
-        The rounds stop at an error of 1e-2 or 4 × ``initial_intervals`` intervals,
-        before a solve (``PROFILE_*`` in :mod:`dynscale.timing.driver`). Measured against
-        uniform knots (CPU, the same session, paired runs, load 4-5 on 2 cores; TOPP-RA's
-        0.4-0.6 s included): the Panda through 4 waypoints 12.7 → 9.7 s, 6 → 3 levels, T
-        0.678531 → 0.678220 s; the UR5 tour 15.7 → 14.1 s, 9 → 7 levels, T 1.135237 →
-        1.135216 s; the Panda line 4.4 → 4.9 s (within the noise), 5 → 2 levels, T
-        0.230905 → 0.230737 s; the 12-waypoint tour 25.6 → 25.7 s, 9 → 6 levels, T
-        1.634873 → 1.634820 s. The knots save only the first, cheap levels: the fit's
-        error does not place knots better than the solved levels' slack does (its first
-        level at 47 intervals of the 12-waypoint tour: NLP T 1.7457 s, the adaptive levels'
-        at 45: 1.7311 s), and a finer first level (up to 144 intervals: the UR5 tour's
-        126, NLP T 1.14205 s, 3 levels) made the run slower, not faster (the last level's
-        exchange rounds, 7-10 solves, are what cost most). Not the default ("uniform"):
-        the Panda line and the 12-waypoint tour gain nothing, and the graded knots (the
-        finest 1.3 ms on the 2R arm of tests/test_round_trip.py, 46 intervals at one
-        level) change the motion faster than a 1 kHz export resolves: read back, its
-        λ_max was 0.999965, not 1 to 1e-6 (the uniform level's finest interval: 22 ms).
+        The first level's knots: ``initial_intervals`` uniform ones, or placed from TOPP-RA's rigid
+        profile (:func:`~dynscale.timing.knots.profile_knots`: intervals halved, without a solve,
+        where the spline's fit of its σ' is worst, typically where its s̈ jumps), the level then
+        started from TOPP-RA's fit in them. "auto" is "toppra" with adaptive refinement (the rigid
+        model) when toppra is installed. The rounds stop at an error of 1e-2 or 4 ×
+        ``initial_intervals`` intervals, before a solve (``PROFILE_*`` in
+        :mod:`dynscale.timing.driver`). Measured against uniform knots (CPU, the same session,
+        paired runs, load 4-5 on 2 cores; TOPP-RA's 0.4-0.6 s included): the Panda through 4
+        waypoints 12.7 → 9.7 s, 6 → 3 levels, T 0.678531 → 0.678220 s; the UR5 tour 15.7 → 14.1 s, 9
+        → 7 levels, T 1.135237 → 1.135216 s; against the code before (its simulation's pieces too):
+        the Panda line 4.4 → 4.9 s (within the noise), 5 → 2 levels, T 0.230905 → 0.230737 s; the
+        12-waypoint tour 25.6 → 25.7 s, 9 → 6 levels, T 1.634873 → 1.634820 s. The knots save only
+        the first, cheap levels: the fit's error does not place knots better than the solved levels'
+        slack does (its first level at 47 intervals of the 12-waypoint tour: NLP T 1.7457 s, the
+        adaptive levels' at 45: 1.7311 s), and a finer first level (up to 144 intervals: the UR5
+        tour's 126, NLP T 1.14205 s, 3 levels) made the run slower, not faster (the last level's
+        exchange rounds, 7-10 solves, are what cost most). Not the default ("uniform"): the Panda
+        line and the 12-waypoint tour gain nothing, and the graded knots (the finest 1.3 ms on the
+        2R arm of tests/test_round_trip.py, 46 intervals at one level) change the motion faster than
+        a 1 kHz export resolves: read back, its λ_max was 0.999965, not 1 to 1e-6 (the uniform
+        level's finest interval: 22 ms).
     hessian : {"limited-memory", "exact"}
         IPOPT's Hessian of the Lagrangian: its quasi-Newton (L-BFGS) approximation, or the
         exact one (each point's rows are polynomials in its few local values,
