@@ -643,8 +643,11 @@ PROFILE_DEPTH = 7
 #: Samples of TOPP-RA's s(t) per grid segment (s is quadratic in t on each).
 PROFILE_SAMPLES = 4
 
+#: TOPP-RA's rigid optimum as :func:`_toppra_profile` gives it: T, and τ, σ, σ' (G,).
+_Profile = tuple[float, np.ndarray, np.ndarray, np.ndarray]
 
-def _toppra_profile(prob: _Problem) -> tuple[float, np.ndarray, np.ndarray, np.ndarray] | None:
+
+def _toppra_profile(prob: _Problem) -> _Profile | None:
     """TOPP-RA's rigid optimum as its T and σ, σ' (in τ = t/T) sampled exactly on each of its
     grid segments (constant s̈ there), or None when toppra is missing or finds none."""
     from .compare import toppra_rigid
@@ -664,9 +667,7 @@ def _toppra_profile(prob: _Problem) -> tuple[float, np.ndarray, np.ndarray, np.n
     return T, tau, np.r_[sigma.ravel(), s[-1]], np.r_[speed.ravel(), sd[-1]] * T
 
 
-def _profile_knots(
-    prob: _Problem, profile: tuple[float, np.ndarray, np.ndarray, np.ndarray]
-) -> np.ndarray:
+def _profile_knots(prob: _Problem, profile: _Profile) -> np.ndarray:
     """The first level's knots from TOPP-RA's profile (see ``TimingOptions.knots``)."""
     opts = prob.opts
     _, tau, sigma, speed = profile
@@ -685,9 +686,7 @@ def _profile_knots(
     return knots
 
 
-def _fitted(
-    prob: _Problem, knots: np.ndarray, profile: tuple[float, np.ndarray, np.ndarray, np.ndarray]
-) -> SplineTiming:
+def _fitted(prob: _Problem, knots: np.ndarray, profile: _Profile) -> SplineTiming:
     """TOPP-RA's rigid optimum as a law of the spline space of ``knots``.
 
     Its s(t) is fitted by least squares with the fixed control points held, in its own T
