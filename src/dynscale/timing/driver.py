@@ -25,7 +25,9 @@ Formulation (CasADi + IPOPT):
   exact knot insertion from the last, until the gap a level's gain leaves at the levels'
   measured rate is below ``level_rtol`` (:func:`_left_after`); the first level starts from
   the uniform timing, scaled to be feasible, or from TOPP-RA's rigid optimum fitted in its
-  spline space (``start = "toppra"``, :func:`~dynscale.timing.compare.toppra_rigid`). The
+  spline space (``start = "toppra"``, :func:`~dynscale.timing.compare.toppra_rigid`); with
+  ``knots = "toppra"`` its knots are placed from TOPP-RA's profile
+  (:func:`~dynscale.timing.knots.profile_knots`) and it starts from TOPP-RA's fit. The
   levels before the last are exchanged to a coarse tolerance only (they give the next level
   its start); the one the run ends at goes on, warm, to ``exchange_tol``.
 * The level a run ends at is checked independently of the NLP: the motion s ↦ q(s(t)) is
@@ -62,7 +64,6 @@ from functools import cached_property
 from typing import Any, cast
 
 import numpy as np
-from scipy.interpolate import BSpline
 
 from .._problem import check_problem
 from .._progress import reporter
@@ -76,6 +77,7 @@ from ..scaling import solve_at
 from ..trajectory import Trajectory
 from ..uncertainty import Uncertainty, Vertex, check_uncertainty, vertex_models
 from .coulomb import motor_signs, motor_velocity_at
+from .knots import fit_profile, profile_knots
 from .nlp import NormalizedRows, SlotNlp, Slots, near_slot_rows
 from .options import ACCEPTED, IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, TimingOptions
 from .polynomials import TimingPolynomials, path_derivatives
@@ -116,6 +118,14 @@ SIM_PER_INTERVAL = 80
 #: between the knots: measured on the 2R arm with c3 = 5e-5 (tests/test_optimize_spring.py),
 #: 80 per interval tracked to 2e-6 rad, 160 to 5e-8 and 320 to 7e-10, each in about 2 s.
 SIM_PER_INTERVAL_SPRING = 320
+
+
+#: Samples of the forward simulation at least: knots graded towards a free end (TOPP-RA's,
+#: ``knots = "toppra"``) leave the finest intervals too few samples at SIM_PER_INTERVAL on
+#: average. Measured on Case I, rigid, 43 intervals, 20 of them of the finest width 1/192:
+#: 18 samples each tracked to 8.8e-6 rad, 40 to 1.0e-7, 72 to 2.7e-9 (13,825 samples,
+#: 0.16 s of CPU).
+SIM_MIN_SAMPLES = 12288
 
 
 def _path_rests(path: Trajectory, tol: float = 1e-9) -> tuple[bool, bool]:
@@ -535,7 +545,8 @@ def optimize_timing(
     by less than ``level_rtol`` (or ``levels`` is reached, or the ``time_limit``). The
     first starts from the uniform timing, or from TOPP-RA's rigid optimum fitted in its
     spline space (``start = "toppra"``; see :class:`TimingOptions` for why it is not the
-    default).
+    default); with ``knots = "toppra"`` (or "auto" for the rigid model, when toppra is
+    installed) its knots are placed from TOPP-RA's profile and it starts from that fit.
     """
     if isinstance(robot, ElasticRobot) and has_damping(robot):
         raise InputError(
@@ -586,56 +597,125 @@ def _problem(
     uniform_T = _uniform_optimum(robot, path, lims, model, box)
     if box is None:
         vertices: tuple[Vertex, ...] = ()
-        table = row_table(robot, path, lims, model, opts.table_samples, 0.5 * opts.rtol)
+        table = row_table(robot, path, lims, model, opts.table_samples, _margin(opts))
     else:
         vertices = vertex_models(box, robot, cast(Model, model))
-        table, _ = robust_table(vertices, path, lims, model, opts.table_samples, 0.5 * opts.rtol)
+        table, _ = robust_table(vertices, path, lims, model, opts.table_samples, _margin(opts))
         say(f"robust over {box}: {len(vertices)} vertex models, {table.lower.shape[1]} rows")
     return _Problem(robot, path, lims, model, table, fixed, opts, say, uniform_T, box, vertices)
 
 
+def _margin(opts: TimingOptions) -> float:
+    """The row table's margin below each bound: half the certificate's ``rtol``, so that a
+    law the NLP keeps within the table's rows passes the dense check."""
+    return 0.5 * opts.rtol
+
+
 def _start(prob: _Problem) -> tuple[SplineTiming, _Candidate]:
     """The first level's start, and the first candidate: the uniform timing in the spline
-    space, slowed to be feasible (the result is never worse than the uniform timing)."""
+    space, slowed to be feasible (the result is never worse than the uniform timing).
+
+    With ``knots = "toppra"`` the first level's knots are placed from TOPP-RA's rigid
+    profile (:func:`~dynscale.timing.knots.profile_knots`) and it starts from TOPP-RA's
+    fit in them; otherwise, uniform knots, and the start ``start`` says."""
     opts, fixed, degree = prob.opts, prob.fixed, prob.opts.degree
     knots = uniform_knots(opts.initial_intervals, degree)
     free = free_points(greville(knots, degree), fixed)
     start_T = prob.uniform_T if np.isfinite(prob.uniform_T) else prob.path.duration
     uniform = spline_law(knots, free, degree, start_T, fixed)
     best, _ = _candidate(prob, uniform, opts.points_per_interval * opts.initial_intervals)
-    law = _toppra_law(prob, knots) if opts.start == "toppra" else None
+    law = None
+    if opts.knots == "toppra":
+        profile = _toppra_profile(prob)
+        if profile is not None:
+            law = _fitted(prob, _profile_knots(prob, profile), profile)
+    elif opts.start == "toppra":
+        law = _toppra_law(prob, knots)
     return (best.law if law is None else law), best
 
 
-def _toppra_law(prob: _Problem, knots: np.ndarray) -> SplineTiming | None:
-    """TOPP-RA's rigid optimum as a law of the spline space of ``knots``, or None.
+#: The first level's knots from TOPP-RA's profile (:func:`_profile_knots`): the fit's error
+#: in σ' at most (a fraction of the mean speed), the intervals at most per initial one,
+#: and the halvings of an initial interval at most.
+PROFILE_TOL = 1e-2
+PROFILE_INTERVALS = 4
+PROFILE_DEPTH = 7
+#: Samples of TOPP-RA's s(t) per grid segment (s is quadratic in t on each).
+PROFILE_SAMPLES = 4
 
-    Its s(t) is fitted by least squares with the fixed control points held, in its own T
-    (the elastic optimum is about 1 % slower: IPOPT starts just outside the limits, which
-    it handles as well as a start inside). None when toppra is missing or fails.
-    """
+#: TOPP-RA's rigid optimum as :func:`_toppra_profile` gives it: T, and τ, σ, σ' (G,).
+_Profile = tuple[float, np.ndarray, np.ndarray, np.ndarray]
+
+
+def _toppra_profile(prob: _Problem) -> _Profile | None:
+    """TOPP-RA's rigid optimum as its T and σ, σ' (in τ = t/T) sampled exactly on each of its
+    grid segments (constant s̈ there), or None when toppra is missing or finds none."""
     from .compare import toppra_rigid
 
     topp = toppra_rigid(prob.robot, prob.path, prob.lims)
     if topp is None or not topp.success or topp.t is None or topp.T is None:
         prob.say("start: the uniform timing (no TOPP-RA optimum)")
         return None
-    degree, (lo, hi) = prob.opts.degree, prob.fixed
-    tau = np.linspace(0.0, 1.0, 16 * knots.size + 1)
-    s = np.interp(tau * topp.T, topp.t, np.asarray(topp.s))
-    basis = BSpline.design_matrix(tau, knots, degree).toarray()
-    held = np.r_[np.zeros(lo), np.zeros(basis.shape[1] - lo - hi), np.ones(hi)]
-    free = np.linalg.lstsq(basis[:, lo : basis.shape[1] - hi], s - basis @ held, rcond=None)[0]
-    free = np.maximum.accumulate(np.clip(free, 0.0, 1.0))
-    prob.say(f"start: TOPP-RA's rigid optimum T = {topp.T:.6g} s")
-    return spline_law(knots, free, degree, topp.T, prob.fixed)
+    T, t = float(topp.T), np.asarray(topp.t)
+    s, sd, sdd = np.asarray(topp.s), np.asarray(topp.sdot), np.asarray(topp.sddot)
+    frac = np.arange(PROFILE_SAMPLES) / PROFILE_SAMPLES
+    dt = np.diff(t)[:, None] * frac  # (G - 1, PROFILE_SAMPLES) from each segment's start
+    sigma = s[:-1, None] + sd[:-1, None] * dt + 0.5 * sdd[:, None] * dt**2
+    speed = sd[:-1, None] + sdd[:, None] * dt
+    tau = np.r_[((t[:-1, None] + dt) / T).ravel(), 1.0]
+    prob.say(f"start: TOPP-RA's rigid optimum T = {T:.6g} s")
+    return T, tau, np.r_[sigma.ravel(), s[-1]], np.r_[speed.ravel(), sd[-1]] * T
+
+
+def _profile_knots(prob: _Problem, profile: _Profile) -> np.ndarray:
+    """The first level's knots from TOPP-RA's profile (see ``TimingOptions.knots``)."""
+    opts = prob.opts
+    _, tau, sigma, speed = profile
+    knots = profile_knots(
+        tau,
+        sigma,
+        speed,
+        opts.degree,
+        prob.fixed,
+        opts.initial_intervals,
+        tol=PROFILE_TOL,
+        max_intervals=PROFILE_INTERVALS * opts.initial_intervals,
+        depth=PROFILE_DEPTH,
+    )
+    prob.say(f"knots from TOPP-RA's profile: {np.unique(knots).size - 1} intervals")
+    return knots
+
+
+def _fitted(prob: _Problem, knots: np.ndarray, profile: _Profile) -> SplineTiming:
+    """TOPP-RA's rigid optimum as a law of the spline space of ``knots``.
+
+    Its s(t) is fitted by least squares with the fixed control points held, in its own T
+    (the elastic optimum is about 1 % slower: IPOPT starts just outside the limits, which
+    it handles as well as a start inside).
+    """
+    T, tau, sigma, _ = profile
+    free = fit_profile(knots, prob.opts.degree, prob.fixed, tau, sigma)
+    return spline_law(knots, free, prob.opts.degree, T, prob.fixed)
+
+
+def _toppra_law(prob: _Problem, knots: np.ndarray) -> SplineTiming | None:
+    """TOPP-RA's rigid optimum as a law of the spline space of ``knots`` (:func:`_fitted`
+    to its s(τ) on a uniform grid of 16 points per knot, not to its samples, which crowd
+    where the law is fast), or None when toppra is missing or fails."""
+    profile = _toppra_profile(prob)
+    if profile is None:
+        return None
+    T, tau, sigma, speed = profile
+    grid = np.linspace(0.0, 1.0, 16 * knots.size + 1)
+    uniform = (T, grid, np.interp(grid, tau, sigma), np.interp(grid, tau, speed))
+    return _fitted(prob, knots, uniform)
 
 
 def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float) -> _Refinement:
     """The refinement levels from ``law``: each doubles the knots, warm-started from the last."""
     opts, say = prob.opts, prob.say
     out = _Refinement(best, [])
-    intervals, extra, nlp_T = opts.initial_intervals, np.empty(0), np.inf
+    intervals, extra, nlp_T = np.unique(law.knots).size - 1, np.empty(0), np.inf
     gains = (np.inf, np.inf)  # the last two levels' gains in T, the latest last
     coarse: list[tuple[SplineTiming, int]] = []  # coarse levels' laws and points: see below
     for level in range(opts.max_levels):
@@ -666,7 +746,7 @@ def _refine(prob: _Problem, law: SplineTiming, best: _Candidate, t_start: float)
             say(f"level {level + 1}: {intervals} intervals: IPOPT {run.status}")
             out.failure = f"level {level + 1} ({intervals} intervals): IPOPT returned {run.status}"
             break
-        gains = (gains[1], (nlp_T - law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf)
+        gains = (gains[1], _gain(nlp_T, law.duration))
         nlp_T = law.duration
         if tight:
             candidate, raw_ratio = _candidate(prob, law, size)
@@ -745,7 +825,7 @@ def _signed_problem(prob: _Problem, motor_sign: np.ndarray) -> _Problem:
         prob.lims,
         prob.model,
         prob.opts.table_samples,
-        0.5 * prob.opts.rtol,  # the margin of the conservative table (_problem)
+        _margin(prob.opts),
         motor_sign=motor_sign,
         poly=poly,
     )
@@ -901,7 +981,7 @@ def _run_level(
     def stop_here(law: SplineTiming) -> float | None:
         """Why the run ends after this level's law (kept in ``decided``), and the tolerance
         to go on to if it does (the level the run ends at: exchanged on, to exchange_tol)."""
-        gain = (nlp_T - law.duration) / nlp_T if np.isfinite(nlp_T) else np.inf
+        gain = _gain(nlp_T, law.duration)
         spent = time.perf_counter() - t_start
         decided.append(
             _stop_reason(opts, level, (last_gain, gain), law.duration, spent, t_level, tight)
@@ -916,6 +996,12 @@ def _run_level(
     if not decided:  # a tight level, or the coarse rounds ended at max_exchanges
         stop_here(run.law)
     return run, decided[0], tight or (bool(decided[0]) and run.ratio - 1.0 <= opts.exchange_tol)
+
+
+def _gain(before: float, T: float) -> float:
+    """The fraction of ``before`` (the last level's NLP T; inf for none) that T shortens it
+    by: inf at the first level."""
+    return (before - T) / before if np.isfinite(before) else np.inf
 
 
 #: The gap :func:`_left_after` a level is taken this much above what the levels' measured
@@ -1131,18 +1217,39 @@ def _simulate_all(prob: _Problem, motion: TimedPath) -> tuple[Any, float, float]
     return runs[0][0], max(r[1] for r in runs), max(r[2] for r in runs)
 
 
+def _sim_grid(ends: np.ndarray, dense: int) -> tuple[int, int]:
+    """The simulation's pieces and samples per piece for the knot intervals ``ends``.
+
+    The torque's kinks are at the knots, all on the uniform grid of the finest interval:
+    its samples are that grid's cells times ``dense`` samples per knot interval on
+    average (at least 10 per cell, and :data:`SIM_MIN_SAMPLES` in all when the knots are
+    graded), and its pieces
+    the coarsest grid of cells, halving
+    that one, with at least as many pieces as knot intervals (uniform knots: one piece
+    each). A piece is integrated on its own, so one per cell of the finest grid cost
+    every adaptive knot's restarts: measured on the UR5 tour, rigid (142 intervals, cells
+    of 1/3072), 3072 pieces 4.0 s of CPU, tracking 2.1e-8 rad; 192 pieces of the same
+    30,721 samples 0.7 s, 2.4e-10 rad.
+    """
+    cells = round(float(1.0 / np.diff(ends).min()))
+    per = max(10, round(dense * (ends.size - 1) / cells))
+    if cells > ends.size - 1:  # graded knots: the finest intervals have fewer than dense
+        per = max(per, -(-SIM_MIN_SAMPLES // cells))
+    pieces = cells
+    while pieces % 2 == 0 and pieces // 2 >= ends.size - 1:
+        pieces //= 2
+    return pieces, per * cells // pieces
+
+
 def _simulate(robot, motion: TimedPath, model: str, say: Callable[[str], None]):
     from ..simulation import simulate
 
     # The simulation's progress goes where the optimizer's goes: dropped when it is quiet.
-    # The torque's kinks are at the knots, all on a uniform grid of the finest interval:
-    # one piece per cell of that grid, about SIM_PER_INTERVAL samples per knot interval.
     law = motion.timing
     ends = np.unique(law.knots)
-    pieces = round(float(1.0 / np.diff(ends).min()))
     spring = model == "elastic" and robot.compliance_degree > 1
     dense = SIM_PER_INTERVAL_SPRING if spring else SIM_PER_INTERVAL
-    per = max(10, round(dense * (ends.size - 1) / pieces))
+    pieces, per = _sim_grid(ends, dense)
     sim = simulate(
         robot,
         cast(Trajectory, motion),

@@ -17,6 +17,7 @@ __all__ = [
     "HESSIANS",
     "IPOPT_OPTIONS",
     "IPOPT_WARM_OPTIONS",
+    "KNOTS",
     "REFINEMENTS",
     "RESTS",
     "STARTS",
@@ -27,6 +28,8 @@ __all__ = [
 RESTS = ("timing", "auto")
 #: Where the first level starts (see :class:`TimingOptions`).
 STARTS = ("uniform", "toppra")
+#: Where the first level's knots are (see :class:`TimingOptions`).
+KNOTS = ("auto", "uniform", "toppra")
 #: Which knot intervals a level halves (see :class:`TimingOptions`).
 REFINEMENTS = ("auto", "uniform", "adaptive")
 #: Levels at most by default, of uniform and of adaptive refinement (see :class:`TimingOptions`).
@@ -112,7 +115,11 @@ class TimingOptions:
         final dense check then slows the law uniformly by what is left, if anything).
         1e-4 saved 27 % of the CPU time on the Panda (rigid, T 0.003 % longer), but on
         Case II the law left at 1 + 6e-5 was not certified at any level (T stayed the
-        uniform optimum 2.1167 s, against 0.9715 s at 1e-6): hence 1e-6.
+        uniform optimum 2.1167 s, against 0.9715 s at 1e-6): hence 1e-6. Re-measured for
+        the rigid model alone (the adaptive levels, TOPP-RA's knots): 1e-4 cut the UR5
+        tour 14.2 → 10.7 s and the Panda through 4 waypoints 10.7 → 6.0 s of CPU (T
+        +0.006 % and +0.003 %), but Case II, rigid, again ended at its uniform optimum
+        (2.14598 s against 0.96193 s): 1e-6 for both models.
     coarse_tol : float
         The same for the levels before the one the run ends at: they only give the next
         level its start and its constraint points, and the next level moves T by percents
@@ -162,6 +169,28 @@ class TimingOptions:
         (9 of 10 of the total, 7 levels), gave 0.98835 s at 53 intervals against the uniform
         48's 0.98842 s: the elastic gap is spread over the path, and no interval is worth
         more than another.
+    knots : {"auto", "uniform", "toppra"}
+        The first level's knots: ``initial_intervals`` uniform ones, or placed from TOPP-RA's rigid
+        profile (:func:`~dynscale.timing.knots.profile_knots`: intervals halved, without a solve,
+        where the spline's fit of its σ' is worst, typically where its s̈ jumps), the level then
+        started from TOPP-RA's fit in them. "auto" is "toppra" with adaptive refinement (the rigid
+        model) when toppra is installed. The rounds stop at an error of 1e-2 or 4 ×
+        ``initial_intervals`` intervals, before a solve (``PROFILE_*`` in
+        :mod:`dynscale.timing.driver`). Measured against uniform knots (CPU, the same session,
+        paired runs, load 4-5 on 2 cores; TOPP-RA's 0.4-0.6 s included): the Panda through 4
+        waypoints 12.7 → 9.7 s, 6 → 3 levels, T 0.678531 → 0.678220 s; the UR5 tour 15.7 → 14.1 s, 9
+        → 7 levels, T 1.135237 → 1.135216 s; against the code before (its simulation's pieces too):
+        the Panda line 4.4 → 4.9 s (within the noise), 5 → 2 levels, T 0.230905 → 0.230737 s; the
+        12-waypoint tour 25.6 → 25.7 s, 9 → 6 levels, T 1.634873 → 1.634820 s. The knots save only
+        the first, cheap levels: the fit's error does not place knots better than the solved levels'
+        slack does (its first level at 47 intervals of the 12-waypoint tour: NLP T 1.7457 s, the
+        adaptive levels' at 45: 1.7311 s), and a finer first level (up to 144 intervals: the UR5
+        tour's 126, NLP T 1.14205 s, 3 levels) made the run slower, not faster (the last level's
+        exchange rounds, 7-10 solves, are what cost most). Not the default ("uniform"): the Panda
+        line and the 12-waypoint tour gain nothing, and the graded knots (the finest 1.3 ms on the
+        2R arm of tests/test_round_trip.py, 46 intervals at one level) change the motion faster than
+        a 1 kHz export resolves: read back, its λ_max was 0.999965, not 1 to 1e-6 (the uniform
+        level's finest interval: 22 ms).
     hessian : {"limited-memory", "exact"}
         IPOPT's Hessian of the Lagrangian: its quasi-Newton (L-BFGS) approximation, or the
         exact one (each point's rows are polynomials in its few local values,
@@ -207,6 +236,7 @@ class TimingOptions:
     warm_start: bool = True
     start: str = "uniform"
     refinement: str = "auto"
+    knots: str = "uniform"
     hessian: str = "limited-memory"
     coulomb: str = "signed"
 
@@ -241,6 +271,7 @@ class TimingOptions:
         object.__setattr__(self, "rest", choice("rest", self.rest, RESTS))
         object.__setattr__(self, "start", choice("start", self.start, STARTS))
         object.__setattr__(self, "refinement", choice("refinement", self.refinement, REFINEMENTS))
+        object.__setattr__(self, "knots", choice("knots", self.knots, KNOTS))
         object.__setattr__(self, "hessian", choice("hessian", self.hessian, HESSIANS))
         object.__setattr__(self, "coulomb", choice("coulomb", self.coulomb, COULOMB))
 
@@ -258,4 +289,14 @@ class TimingOptions:
         if refinement == "auto":
             refinement = "adaptive" if model == "rigid" else "uniform"
         levels = DEFAULT_LEVELS[refinement] if self.levels is None else self.levels
-        return dataclasses.replace(self, refinement=refinement, levels=levels)
+        knots = self.knots
+        if knots == "auto":
+            knots = "toppra" if refinement == "adaptive" and _has_toppra() else "uniform"
+        return dataclasses.replace(self, refinement=refinement, levels=levels, knots=knots)
+
+
+def _has_toppra() -> bool:
+    """Whether the toppra package can be imported (without importing it)."""
+    from importlib.util import find_spec
+
+    return find_spec("toppra") is not None
