@@ -39,6 +39,7 @@ from typing import Literal
 import numpy as np
 
 from ._memory import mapped_zeros
+from ._numba import njit
 from .jets import DynamicsJets
 from .model import ElasticRobot
 from .quantities import NAMES, QUANTITIES
@@ -207,12 +208,12 @@ def fill_polynomials(
         block = {name: v[dest] for name, v in fields.items()}
         d = derivs[:, rows]
         tau, grav = jets.inertial[:, rows], jets.gravity[:, rows]
-        if clean:
-            tau, grav = _without_roundoff(robot, reach, d, tau, grav)
         if out.model == "elastic" and robot.compliance_degree > 1:
+            if clean:
+                tau, grav = _without_roundoff(robot, reach, d, tau, grav)
             _fill_nonlinear(block, robot, d, tau, grav)
-        else:
-            _fill_block(block, robot, d, tau, grav, out.model)
+        else:  # the round-off cleaned in the same pass
+            _fill_block(block, robot, d, tau, grav, out.model, reach if clean else None)
 
 
 # Jets below this fraction of the magnitude of the terms they are sums of are round-off
@@ -252,23 +253,122 @@ def _without_roundoff(
     """
     if robot.dof == 0:  # nothing moves: no sums, no round-off
         return tau, grav
+    tol_tau, tol_grav = _roundoff_tols(robot, reach, derivs)
+    # Every order at once, against its own tolerance (H, S).
+    return _zero_below(tau, tol_tau[: len(tau)]), _zero_below(grav, tol_grav[: len(grav)])
+
+
+def _roundoff_tols(
+    robot: ElasticRobot, reach: np.ndarray, derivs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The round-off tolerances of :func:`_without_roundoff` of the jets τ, τ̇, τ̈ and g, ġ,
+    g̈ at each sample, (3, S) each."""
+    c_tau, c_grav = _tol_scales(robot, reach)
+    d = np.asarray(derivs, dtype=float)
+    out = np.empty((2, 3, d.shape[1]))
+    _tols_kernel(d, c_tau, c_grav, out)
+    return out[0], out[1]
+
+
+def _tol_scales(robot: ElasticRobot, reach: np.ndarray) -> tuple[float, float]:
+    """The factors of the Taylor bounds ``e_h`` in the tolerances of τ's jets and g's."""
     tree = robot.tree
-    v1, v2, v3, v4 = np.abs(derivs[1:5]).sum(axis=-1)
-    e = np.stack(
-        [
-            np.ones_like(v1),
-            v1,
-            v2 + v1 * v1,
-            v3 + 3.0 * v2 * v1 + v1**3,
-            v4 + 4.0 * v3 * v1 + 3.0 * v2 * v2 + 6.0 * v2 * v1 * v1 + v1**4,
-        ]
-    )
     inertia = float(np.sum(tree.mass * reach**2 + np.trace(tree.inertia, axis1=1, axis2=2)))
     weight = float(np.linalg.norm(robot.gravity)) * float(np.sum(tree.mass * reach))
-    # Every order at once, against its own tolerance (H, S).
-    tau = _zero_below(tau, _ROUNDOFF_RTOL * inertia * e[2 : 2 + len(tau)])
-    grav = _zero_below(grav, _ROUNDOFF_RTOL * weight * e[: len(grav)])
-    return tau, grav
+    return _ROUNDOFF_RTOL * inertia, _ROUNDOFF_RTOL * weight
+
+
+@njit
+def _tols_kernel(d, c_tau, c_grav, out):
+    """:func:`_sample_tols` at every sample of ``d`` (5, S, n), into ``out`` (2, 3, S)."""
+    for s in range(d.shape[1]):
+        tau, grav = _sample_tols(d, s, c_tau, c_grav)
+        for h in range(3):
+            out[0, h, s], out[1, h, s] = tau[h], grav[h]
+
+
+@njit(inline="always")
+def _sample_tols(d, s, c_tau, c_grav):
+    """The tolerances of τ, τ̇, τ̈ and of g, ġ, g̈ at sample ``s`` of the derivatives ``d``
+    (5, S, n): ``c_tau e_{h+2}`` and ``c_grav e_h`` (see :func:`_without_roundoff`), each
+    sum and power formed as numpy forms them on arrays (``np.abs(x).sum(axis=-1)``,
+    ``x**3``), so the same bits."""
+    n = d.shape[2]
+    if n <= 128:  # inline (a call would count references to d)
+        v1, v2 = _abs_block(d, 1, s, 0, n), _abs_block(d, 2, s, 0, n)
+        v3, v4 = _abs_block(d, 3, s, 0, n), _abs_block(d, 4, s, 0, n)
+    else:
+        v1, v2 = _abs_sum(d, 1, s, 0, n), _abs_sum(d, 2, s, 0, n)
+        v3, v4 = _abs_sum(d, 3, s, 0, n), _abs_sum(d, 4, s, 0, n)
+    e2 = v2 + v1 * v1
+    e3 = v3 + 3.0 * v2 * v1 + v1**3.0
+    e4 = v4 + 4.0 * v3 * v1 + 3.0 * v2 * v2 + 6.0 * v2 * v1 * v1 + v1**4.0
+    return (c_tau * e2, c_tau * e3, c_tau * e4), (c_grav * 1.0, c_grav * v1, c_grav * e2)
+
+
+@njit
+def _abs_sum(x, h, s, first, n):
+    """``sum_j |x[h, s, first + j]|`` over ``j < n`` in the order of numpy's pairwise sum:
+    a running sum below 8 terms, 8 running sums up to 128 (:func:`_abs_block`), halves
+    above (a multiple of 8 on the left), summed as numpy's recursion does, on a stack of
+    its own (numba does not cache recursive functions)."""
+    if n <= 128:
+        return _abs_block(x, h, s, first, n)
+    firsts, sizes = np.empty(64, np.int64), np.empty(64, np.int64)
+    left, done_left = np.empty(64), np.zeros(64, np.bool_)
+    firsts[0], sizes[0] = first, n
+    top, value, rising = 0, 0.0, False
+    while True:
+        if not rising:  # descend into frame ``top``
+            f, m = firsts[top], sizes[top]
+            if m <= 128:
+                value, rising, top = _abs_block(x, h, s, f, m), True, top - 1
+                continue
+            half = m // 2 - (m // 2) % 8
+            done_left[top] = False
+            top += 1
+            firsts[top], sizes[top] = f, half
+            continue
+        if top < 0:  # ``value`` is the root's
+            return value
+        if not done_left[top]:  # the left half's sum is in: now the right half
+            left[top], done_left[top] = value, True
+            f, m = firsts[top], sizes[top]
+            half = m // 2 - (m // 2) % 8
+            top += 1
+            firsts[top], sizes[top] = f + half, m - half
+            rising = False
+        else:
+            value, top = left[top] + value, top - 1
+
+
+@njit(inline="always")
+def _abs_block(x, h, s, first, n):
+    """numpy's pairwise sum of ``|x[h, s, first:first + n]|`` for ``n <= 128``."""
+    if n < 8:
+        r = 0.0
+        for j in range(first, first + n):
+            r += abs(x[h, s, j])
+        return r
+    r0, r1, r2, r3, r4, r5, r6, r7 = _abs8(x, h, s, first)
+    end = first + n - n % 8
+    for i in range(first + 8, end, 8):
+        a0, a1, a2, a3, a4, a5, a6, a7 = _abs8(x, h, s, i)
+        r0, r1, r2, r3 = r0 + a0, r1 + a1, r2 + a2, r3 + a3
+        r4, r5, r6, r7 = r4 + a4, r5 + a5, r6 + a6, r7 + a7
+    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    for j in range(end, first + n):
+        total += abs(x[h, s, j])
+    return total
+
+
+@njit(inline="always")
+def _abs8(x, h, s, i):
+    """``|x[h, s, i:i + 8]|`` as a tuple."""
+    return (
+        abs(x[h, s, i]), abs(x[h, s, i + 1]), abs(x[h, s, i + 2]), abs(x[h, s, i + 3]),
+        abs(x[h, s, i + 4]), abs(x[h, s, i + 5]), abs(x[h, s, i + 6]), abs(x[h, s, i + 7]),
+    )  # fmt: skip
 
 
 def without_roundoff(robot: ElasticRobot, derivs: np.ndarray, jets: DynamicsJets) -> DynamicsJets:
@@ -301,56 +401,89 @@ def _fill_block(
     tau: np.ndarray,
     grav: np.ndarray,
     model: str,
+    reach: np.ndarray | None = None,
 ) -> None:
-    """The nonzero coefficients of one block of samples, written into ``out`` (zeroed).
+    """The nonzero coefficients of one block of samples, written into ``out`` (zeroed); with
+    ``reach`` (:func:`_reach`), the jets' round-off is zeroed first, as
+    :func:`_without_roundoff` does.
 
-    Each coefficient is computed into its own plane (``out=``), without temporaries of
-    the block's size but where a term needs one.
+    One compiled pass (:func:`_fill_kernel`) reads each sample's derivatives and jets once
+    and writes every coefficient, where numpy took a pass over the block per term and wrote
+    the cleaned jets whole first: the same operations in the same order, so the same bits.
     """
-    k_inv = robot.inverse_stiffness
-    jm, fq, ft = robot.rotor_inertia, robot.link_friction, robot.motor_friction
-    q1, q2, q3 = derivs[1], derivs[2], derivs[3]
+    clean = reach is not None and robot.dof > 0
+    c_tau, c_grav = _tol_scales(robot, reach) if reach is not None and clean else (0.0, 0.0)
+    params = np.stack(
+        [robot.rotor_inertia, robot.inverse_stiffness, robot.link_friction, robot.motor_friction]
+    ).astype(float)
     # Terms of a friction that is zero are not written: their planes stay untouched zeros.
-    has_fq, has_ft = bool(np.any(fq)), bool(np.any(ft))
-    torque, velocity = out["torque"], out["motor_velocity"]
-    torque[..., 0] = grav[0]
-    if model == "elastic":
-        if has_fq or has_ft:
-            torque[..., 1] = (fq + ft) * q1 + ft * k_inv * grav[1]
-        # u2 = τ + J q̈ + J K⁻¹ g̈ + Fθ K⁻¹ Fq q̈, summed in this order
-        u2 = torque[..., 2]
-        np.multiply(jm, q2, out=u2)
-        np.add(tau[0], u2, out=u2)
-        u2 += (jm * k_inv) * grav[2]
-        if has_fq and has_ft:
-            u2 += (ft * k_inv * fq) * q2
-        if has_fq or has_ft:
-            torque[..., 3] = ft * k_inv * tau[1] + jm * k_inv * fq * q3
-        np.multiply(jm * k_inv, tau[2], out=torque[..., 4])
-        # θ̇ = q̇ + K⁻¹ (ġ + Fq q̈ + τ̇), each term with its own power of λ.
-        np.multiply(k_inv, grav[1], out=velocity[..., 1])
-        np.add(q1, velocity[..., 1], out=velocity[..., 1])
-        if has_fq:
-            velocity[..., 2] = k_inv * fq * q2
-        np.multiply(k_inv, tau[1], out=velocity[..., 3])
-    else:
-        if has_fq or has_ft:
-            torque[..., 1] = (fq + ft) * q1
-        np.multiply(jm, q2, out=torque[..., 2])
-        np.add(tau[0], torque[..., 2], out=torque[..., 2])
-        velocity[..., 1] = q1
-    transmission = out["transmission_torque"]
-    transmission[..., 0] = grav[0]
-    if has_fq:
-        transmission[..., 1] = fq * q1
-    transmission[..., 2] = tau[0]
-    if model != "rigid":  # zero for the rigid model, the limit K → ∞
-        deflection = out["deflection"]
-        for h in (0, 1, 2) if has_fq else (0, 2):
-            np.multiply(transmission[..., h], k_inv, out=deflection[..., h])
-    out["link_velocity"][..., 1] = q1
-    out["link_acceleration"][..., 2] = q2
-    out["link_jerk"][..., 3] = q3
+    has_fq, has_ft = bool(np.any(robot.link_friction)), bool(np.any(robot.motor_friction))
+    planes = [np.moveaxis(out[name], -1, 0) for name in NAMES]  # (k, B, n) views
+    flags = (clean, has_fq, has_ft, model == "elastic")
+    _fill_kernel(derivs, tau, grav, c_tau, c_grav, params, *flags, *planes)
+
+
+@njit(nogil=True)
+def _fill_kernel(
+    d, tau, grav, c_tau, c_grav, params, clean, has_fq, has_ft, elastic,
+    torque, transmission, deflection, velocity, link_velocity, link_acceleration, link_jerk,
+):  # fmt: skip
+    """The coefficients of the module's formulas at every sample and joint of a block: the
+    planes (k, B, n) of each quantity (in the order of :data:`dynscale.quantities.NAMES`),
+    the jets within their round-off tolerance (:func:`_sample_tols`, scaled by ``c_tau``
+    and ``c_grav``) taken for 0 when ``clean``. Every sum is formed in the order of the
+    numpy code it replaced, without contraction into FMAs: the same bits."""
+    samples, n = d.shape[1], d.shape[2]
+    for s in range(samples):
+        (tt0, tt1, tt2), (tg0, tg1, tg2) = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+        if clean:
+            (tt0, tt1, tt2), (tg0, tg1, tg2) = _sample_tols(d, s, c_tau, c_grav)
+        for j in range(n):
+            jm, ki, fq, ft = params[0, j], params[1, j], params[2, j], params[3, j]
+            q1, q2, q3 = d[1, s, j], d[2, s, j], d[3, s, j]
+            t0, t1, t2 = tau[0, s, j], tau[1, s, j], tau[2, s, j]
+            g0, g1, g2 = grav[0, s, j], grav[1, s, j], grav[2, s, j]
+            if clean:
+                t0 = 0.0 if abs(t0) <= tt0 else t0
+                t1 = 0.0 if abs(t1) <= tt1 else t1
+                t2 = 0.0 if abs(t2) <= tt2 else t2
+                g0 = 0.0 if abs(g0) <= tg0 else g0
+                g1 = 0.0 if abs(g1) <= tg1 else g1
+                g2 = 0.0 if abs(g2) <= tg2 else g2
+            torque[0, s, j] = g0
+            if elastic:
+                if has_fq or has_ft:
+                    torque[1, s, j] = (fq + ft) * q1 + ft * ki * g1
+                # u2 = τ + J q̈ + J K⁻¹ g̈ + Fθ K⁻¹ Fq q̈, summed in this order
+                u2 = t0 + jm * q2 + (jm * ki) * g2
+                if has_fq and has_ft:
+                    u2 += (ft * ki * fq) * q2
+                torque[2, s, j] = u2
+                if has_fq or has_ft:
+                    torque[3, s, j] = ft * ki * t1 + jm * ki * fq * q3
+                torque[4, s, j] = (jm * ki) * t2
+                # θ̇ = q̇ + K⁻¹ (ġ + Fq q̈ + τ̇), each term with its own power of λ.
+                velocity[1, s, j] = q1 + ki * g1
+                if has_fq:
+                    velocity[2, s, j] = ki * fq * q2
+                velocity[3, s, j] = ki * t1
+            else:
+                if has_fq or has_ft:
+                    torque[1, s, j] = (fq + ft) * q1
+                torque[2, s, j] = t0 + jm * q2
+                velocity[1, s, j] = q1
+            transmission[0, s, j] = g0
+            if has_fq:
+                transmission[1, s, j] = fq * q1
+            transmission[2, s, j] = t0
+            if elastic:  # zero for the rigid model, the limit K → ∞
+                deflection[0, s, j] = g0 * ki
+                if has_fq:
+                    deflection[1, s, j] = (fq * q1) * ki
+                deflection[2, s, j] = t0 * ki
+            link_velocity[1, s, j] = q1
+            link_acceleration[2, s, j] = q2
+            link_jerk[3, s, j] = q3
 
 
 def _fill_nonlinear(
