@@ -81,13 +81,26 @@ def test_run_chunks_covers_the_range_once(monkeypatch):
     assert seen == [(0, 3)]
 
 
-def test_thread_count_leaves_busy_cpus_alone(monkeypatch):
+def test_thread_count_leaves_busy_cpus_alone(monkeypatch, tmp_path):
+    """The CPUs that other tasks run on now are left alone: Linux's count of running tasks
+    less this thread, not the load average (which counts this process's own threads of
+    the calls before: on an idle 2-CPU machine a run on 2 threads made it 2, and the rule
+    before chose 1 thread from then on)."""
     from dynscale import _numba
 
     monkeypatch.delenv("NUMBA_NUM_THREADS", raising=False)
     monkeypatch.setattr(_numba.numba.config, "NUMBA_NUM_THREADS", 8)
     monkeypatch.setattr(_numba.os, "sched_getaffinity", lambda pid: {0, 1, 2, 3}, raising=False)
-    for load, threads in ((0.2, 4), (1.0, 4), (2.5, 2), (3.9, 1), (12.0, 1)):
+    loadavg = tmp_path / "loadavg"
+    monkeypatch.setattr(_numba, "LOADAVG", str(loadavg))
+    # the load average says busy (this process's own threads before): not read
+    monkeypatch.setattr(_numba.os, "getloadavg", lambda: (4.0, 4.0, 4.0))
+    for running, threads in ((1, 4), (2, 3), (4, 1), (9, 1)):
+        loadavg.write_text(f"4.00 4.00 4.00 {running}/321 4567\n")
+        assert _numba.thread_count() == threads, running
+    # without the count (not Linux): the 1-minute load average less this thread, rounded
+    loadavg.unlink()
+    for load, threads in ((0.2, 4), (1.0, 4), (1.4, 4), (2.5, 3), (3.9, 1), (12.0, 1)):
         monkeypatch.setattr(_numba.os, "getloadavg", lambda load=load: (load, load, load))
         assert _numba.thread_count() == threads, load
     monkeypatch.setattr(_numba.numba.config, "NUMBA_NUM_THREADS", 3)  # never above numba's

@@ -42,7 +42,16 @@ from numba.extending import typeof_impl
 
 from ._cpus import cpus
 
-__all__ = ["COMPILE_NOTICE", "Kernel", "load_target", "njit", "run_chunks", "thread_count"]
+__all__ = [
+    "COMPILE_NOTICE",
+    "LOADAVG",
+    "Kernel",
+    "load_target",
+    "njit",
+    "others_running",
+    "run_chunks",
+    "thread_count",
+]
 
 #: Said on stderr (a terminal), once per process, when a kernel compiles that no cache spares.
 COMPILE_NOTICE = (
@@ -206,7 +215,8 @@ def load_target() -> None:
 
 def thread_count() -> int:
     """Threads for :func:`run_chunks`: ``NUMBA_NUM_THREADS`` when it is set; else the CPUs
-    this process may run on that the load average leaves idle, and this thread.
+    this process may run on that no other task is running on now (:func:`others_running`),
+    at least one.
 
     On a loaded machine more threads than idle CPUs only wait for each other at every
     chunk's end (measured: a 100,000-sample Panda scale() took twice the wall time on 2
@@ -216,10 +226,35 @@ def thread_count() -> int:
     if os.environ.get("NUMBA_NUM_THREADS"):
         return max(1, int(config.NUMBA_NUM_THREADS))
     allowed = cpus()
-    getload = getattr(os, "getloadavg", None)
-    busy = getload()[0] if getload is not None else 0.0
-    idle = int(allowed - busy + 1.0)  # the load counts this thread
+    idle = int(allowed - others_running() + 0.5)
     return max(1, min(int(config.NUMBA_NUM_THREADS), allowed, idle))
+
+
+#: Linux's count of the tasks running or waiting for a CPU now ("running/total" in it).
+LOADAVG = "/proc/loadavg"
+
+
+def others_running() -> float:
+    """Tasks other than this thread running or waiting for a CPU: Linux's current count
+    (:data:`LOADAVG`) less this thread; where there is none, the 1-minute load average
+    less one (it counts this thread once it has run a while), or 0.
+
+    Not the load average where the current count exists: it trails the last minute, and
+    counts this process's own threads of the calls before (a scale() on 2 threads makes
+    it 2 on an idle 2-CPU machine, which then looks busy: the rule before this one never
+    chose 2 threads there), and a load just ended.
+    """
+    try:
+        with open(LOADAVG, encoding="ascii") as f:
+            running = f.read().split()[3].split("/")[0]
+        return max(0.0, float(running) - 1.0)
+    except (OSError, IndexError, ValueError):
+        pass
+    getload = getattr(os, "getloadavg", None)
+    try:
+        return max(0.0, getload()[0] - 1.0) if getload is not None else 0.0
+    except OSError:
+        return 0.0
 
 
 def run_chunks(kernel: Callable, args: tuple, size: int, chunk: int) -> None:
