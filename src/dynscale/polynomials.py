@@ -39,7 +39,7 @@ from typing import Literal
 import numpy as np
 
 from ._memory import mapped_zeros
-from ._numba import njit
+from ._numba import njit, run_chunks
 from .jets import DynamicsJets
 from .model import ElasticRobot
 from .quantities import NAMES, QUANTITIES
@@ -91,7 +91,8 @@ class LambdaPolynomials:
     link_jerk: np.ndarray
 
 
-#: Samples computed at once by fill_polynomials: the temporaries of a block stay in cache.
+#: Samples computed at once by fill_polynomials: a block of a nonlinear spring's temporaries
+#: stays in cache; linear springs' samples go in chunks of this many to threads.
 BLOCK_SAMPLES = 4096
 
 
@@ -196,24 +197,27 @@ def fill_polynomials(
 
     ``derivs`` (5, S, n) and ``jets`` are those of these samples only, so that a caller
     can compute a long motion piece by piece and never hold its derivatives and jets
-    whole. Written block by block: every temporary is one block of samples, so the time
-    per sample does not grow with S, and no extra copy is made. ``clean=False`` takes jets
-    that :func:`without_roundoff` cleaned already (once for robots of the same links).
+    whole. Linear springs in one compiled pass, in chunks of ``BLOCK_SAMPLES`` on threads
+    (:func:`_fill_block`); nonlinear ones block by block (every temporary is one block of
+    samples, so the time per sample does not grow with S). ``clean=False`` takes jets that
+    :func:`without_roundoff` cleaned already (once for robots of the same links).
     """
-    reach = _reach(robot) if clean else np.zeros(0)
+    reach = _reach(robot) if clean else None
     fields = {name: getattr(out, name) for name in NAMES}
+    if out.model != "elastic" or robot.compliance_degree == 1:
+        dest = slice(start, start + derivs.shape[1])
+        block = {name: v[dest] for name, v in fields.items()}
+        _fill_block(block, robot, derivs, jets.inertial, jets.gravity, out.model, reach)
+        return
     for first in range(0, derivs.shape[1], BLOCK_SAMPLES):
         rows = slice(first, first + BLOCK_SAMPLES)
         dest = slice(start + first, start + min(first + BLOCK_SAMPLES, derivs.shape[1]))
         block = {name: v[dest] for name, v in fields.items()}
         d = derivs[:, rows]
         tau, grav = jets.inertial[:, rows], jets.gravity[:, rows]
-        if out.model == "elastic" and robot.compliance_degree > 1:
-            if clean:
-                tau, grav = _without_roundoff(robot, reach, d, tau, grav)
-            _fill_nonlinear(block, robot, d, tau, grav)
-        else:  # the round-off cleaned in the same pass
-            _fill_block(block, robot, d, tau, grav, out.model, reach if clean else None)
+        if reach is not None:
+            tau, grav = _without_roundoff(robot, reach, d, tau, grav)
+        _fill_nonlinear(block, robot, d, tau, grav)
 
 
 # Jets below this fraction of the magnitude of the terms they are sums of are round-off
@@ -403,13 +407,15 @@ def _fill_block(
     model: str,
     reach: np.ndarray | None = None,
 ) -> None:
-    """The nonzero coefficients of one block of samples, written into ``out`` (zeroed); with
-    ``reach`` (:func:`_reach`), the jets' round-off is zeroed first, as
+    """The nonzero coefficients of linear springs at these samples, written into ``out``
+    (zeroed); with ``reach`` (:func:`_reach`), the jets' round-off is zeroed first, as
     :func:`_without_roundoff` does.
 
     One compiled pass (:func:`_fill_kernel`) reads each sample's derivatives and jets once
     and writes every coefficient, where numpy took a pass over the block per term and wrote
     the cleaned jets whole first: the same operations in the same order, so the same bits.
+    Each sample is computed alone: chunks of ``BLOCK_SAMPLES`` run on threads
+    (:func:`dynscale._numba.run_chunks`) with the same results.
     """
     clean = reach is not None and robot.dof > 0
     c_tau, c_grav = _tol_scales(robot, reach) if reach is not None and clean else (0.0, 0.0)
@@ -420,21 +426,23 @@ def _fill_block(
     has_fq, has_ft = bool(np.any(robot.link_friction)), bool(np.any(robot.motor_friction))
     planes = [np.moveaxis(out[name], -1, 0) for name in NAMES]  # (k, B, n) views
     flags = (clean, has_fq, has_ft, model == "elastic")
-    _fill_kernel(derivs, tau, grav, c_tau, c_grav, params, *flags, *planes)
+    args = (derivs, tau, grav, c_tau, c_grav, params, *flags, *planes)
+    run_chunks(_fill_kernel, args, derivs.shape[1], BLOCK_SAMPLES)
 
 
 @njit(nogil=True)
 def _fill_kernel(
     d, tau, grav, c_tau, c_grav, params, clean, has_fq, has_ft, elastic,
     torque, transmission, deflection, velocity, link_velocity, link_acceleration, link_jerk,
+    first, last,
 ):  # fmt: skip
-    """The coefficients of the module's formulas at every sample and joint of a block: the
-    planes (k, B, n) of each quantity (in the order of :data:`dynscale.quantities.NAMES`),
+    """The coefficients of the module's formulas at the samples ``first:last`` (every joint):
+    the planes (k, S, n) of each quantity (in the order of :data:`dynscale.quantities.NAMES`),
     the jets within their round-off tolerance (:func:`_sample_tols`, scaled by ``c_tau``
     and ``c_grav``) taken for 0 when ``clean``. Every sum is formed in the order of the
     numpy code it replaced, without contraction into FMAs: the same bits."""
-    samples, n = d.shape[1], d.shape[2]
-    for s in range(samples):
+    n = d.shape[2]
+    for s in range(first, last):
         (tt0, tt1, tt2), (tg0, tg1, tg2) = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         if clean:
             (tt0, tt1, tt2), (tg0, tg1, tg2) = _sample_tols(d, s, c_tau, c_grav)
