@@ -203,12 +203,10 @@ def fill_polynomials(
     :func:`without_roundoff` cleaned already (once for robots of the same links).
     """
     reach = _reach(robot) if clean else None
-    fields = {name: getattr(out, name) for name in NAMES}
     if out.model != "elastic" or robot.compliance_degree == 1:
-        dest = slice(start, start + derivs.shape[1])
-        block = {name: v[dest] for name, v in fields.items()}
-        _fill_block(block, robot, derivs, jets.inertial, jets.gravity, out.model, reach)
+        _fill_block(out, start, robot, derivs, jets.inertial, jets.gravity, reach)
         return
+    fields = {name: getattr(out, name) for name in NAMES}
     for first in range(0, derivs.shape[1], BLOCK_SAMPLES):
         rows = slice(first, first + BLOCK_SAMPLES)
         dest = slice(start + first, start + min(first + BLOCK_SAMPLES, derivs.shape[1]))
@@ -399,17 +397,17 @@ def zero_planes(k: int, shape: tuple[int, ...]) -> np.ndarray:
 
 
 def _fill_block(
-    out: dict[str, np.ndarray],
+    out: LambdaPolynomials,
+    start: int,
     robot: ElasticRobot,
     derivs: np.ndarray,
     tau: np.ndarray,
     grav: np.ndarray,
-    model: str,
     reach: np.ndarray | None = None,
 ) -> None:
-    """The nonzero coefficients of linear springs at these samples, written into ``out``
-    (zeroed); with ``reach`` (:func:`_reach`), the jets' round-off is zeroed first, as
-    :func:`_without_roundoff` does.
+    """The nonzero coefficients of linear springs at samples ``start:start + S``, written
+    into ``out`` (zeroed there); with ``reach`` (:func:`_reach`), the jets' round-off is
+    zeroed first, as :func:`_without_roundoff` does.
 
     One compiled pass (:func:`_fill_kernel`) reads each sample's derivatives and jets once
     and writes every coefficient, where numpy took a pass over the block per term and wrote
@@ -424,9 +422,11 @@ def _fill_block(
     ).astype(float)
     # Terms of a friction that is zero are not written: their planes stay untouched zeros.
     has_fq, has_ft = bool(np.any(robot.link_friction)), bool(np.any(robot.motor_friction))
-    planes = [np.moveaxis(out[name], -1, 0) for name in NAMES]  # (k, B, n) views
-    flags = (clean, has_fq, has_ft, model == "elastic")
-    args = (derivs, tau, grav, c_tau, c_grav, params, *flags, *planes)
+    # Whole planes (k, S, n) and an offset, not a piece's views: C-ordered as made
+    # (empty_polynomials), so one compiled signature serves every piece and size.
+    planes = [np.moveaxis(getattr(out, name), -1, 0) for name in NAMES]
+    flags = (clean, has_fq, has_ft, out.model == "elastic")
+    args = (derivs, tau, grav, c_tau, c_grav, params, *flags, *planes, start)
     run_chunks(_fill_kernel, args, derivs.shape[1], BLOCK_SAMPLES)
 
 
@@ -434,15 +434,17 @@ def _fill_block(
 def _fill_kernel(
     d, tau, grav, c_tau, c_grav, params, clean, has_fq, has_ft, elastic,
     torque, transmission, deflection, velocity, link_velocity, link_acceleration, link_jerk,
-    first, last,
+    start, first, last,
 ):  # fmt: skip
-    """The coefficients of the module's formulas at the samples ``first:last`` (every joint):
-    the planes (k, S, n) of each quantity (in the order of :data:`dynscale.quantities.NAMES`),
-    the jets within their round-off tolerance (:func:`_sample_tols`, scaled by ``c_tau``
-    and ``c_grav``) taken for 0 when ``clean``. Every sum is formed in the order of the
+    """The coefficients of the module's formulas at the samples ``first:last`` of ``d``
+    (every joint), written at ``start + first:start + last`` of the planes (k, S, n) of each
+    quantity (in the order of :data:`dynscale.quantities.NAMES`), the jets within their
+    round-off tolerance (:func:`_sample_tols`, scaled by ``c_tau`` and ``c_grav``) taken
+    for 0 when ``clean``. Every sum is formed in the order of the
     numpy code it replaced, without contraction into FMAs: the same bits."""
     n = d.shape[2]
     for s in range(first, last):
+        o = start + s
         (tt0, tt1, tt2), (tg0, tg1, tg2) = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         if clean:
             (tt0, tt1, tt2), (tg0, tg1, tg2) = _sample_tols(d, s, c_tau, c_grav)
@@ -458,40 +460,40 @@ def _fill_kernel(
                 g0 = 0.0 if abs(g0) <= tg0 else g0
                 g1 = 0.0 if abs(g1) <= tg1 else g1
                 g2 = 0.0 if abs(g2) <= tg2 else g2
-            torque[0, s, j] = g0
+            torque[0, o, j] = g0
             if elastic:
                 if has_fq or has_ft:
-                    torque[1, s, j] = (fq + ft) * q1 + ft * ki * g1
+                    torque[1, o, j] = (fq + ft) * q1 + ft * ki * g1
                 # u2 = τ + J q̈ + J K⁻¹ g̈ + Fθ K⁻¹ Fq q̈, summed in this order
                 u2 = t0 + jm * q2 + (jm * ki) * g2
                 if has_fq and has_ft:
                     u2 += (ft * ki * fq) * q2
-                torque[2, s, j] = u2
+                torque[2, o, j] = u2
                 if has_fq or has_ft:
-                    torque[3, s, j] = ft * ki * t1 + jm * ki * fq * q3
-                torque[4, s, j] = (jm * ki) * t2
+                    torque[3, o, j] = ft * ki * t1 + jm * ki * fq * q3
+                torque[4, o, j] = (jm * ki) * t2
                 # θ̇ = q̇ + K⁻¹ (ġ + Fq q̈ + τ̇), each term with its own power of λ.
-                velocity[1, s, j] = q1 + ki * g1
+                velocity[1, o, j] = q1 + ki * g1
                 if has_fq:
-                    velocity[2, s, j] = ki * fq * q2
-                velocity[3, s, j] = ki * t1
+                    velocity[2, o, j] = ki * fq * q2
+                velocity[3, o, j] = ki * t1
             else:
                 if has_fq or has_ft:
-                    torque[1, s, j] = (fq + ft) * q1
-                torque[2, s, j] = t0 + jm * q2
-                velocity[1, s, j] = q1
-            transmission[0, s, j] = g0
+                    torque[1, o, j] = (fq + ft) * q1
+                torque[2, o, j] = t0 + jm * q2
+                velocity[1, o, j] = q1
+            transmission[0, o, j] = g0
             if has_fq:
-                transmission[1, s, j] = fq * q1
-            transmission[2, s, j] = t0
+                transmission[1, o, j] = fq * q1
+            transmission[2, o, j] = t0
             if elastic:  # zero for the rigid model, the limit K → ∞
-                deflection[0, s, j] = g0 * ki
+                deflection[0, o, j] = g0 * ki
                 if has_fq:
-                    deflection[1, s, j] = (fq * q1) * ki
-                deflection[2, s, j] = t0 * ki
-            link_velocity[1, s, j] = q1
-            link_acceleration[2, s, j] = q2
-            link_jerk[3, s, j] = q3
+                    deflection[1, o, j] = (fq * q1) * ki
+                deflection[2, o, j] = t0 * ki
+            link_velocity[1, o, j] = q1
+            link_acceleration[2, o, j] = q2
+            link_jerk[3, o, j] = q3
 
 
 def _fill_nonlinear(
