@@ -244,10 +244,13 @@ def others_running() -> float:
     it 2 on an idle 2-CPU machine, which then looks busy: the rule before this one never
     chose 2 threads there), and a load just ended.
     """
-    try:
-        with open(LOADAVG, encoding="ascii") as f:
-            running = f.read().split()[3].split("/")[0]
-        return max(0.0, float(running) - 1.0)
+    try:  # os.read: a third of open()'s 50 µs here
+        fd = os.open(LOADAVG, os.O_RDONLY)
+        try:
+            text = os.read(fd, 256)
+        finally:
+            os.close(fd)
+        return max(0.0, float(text.split()[3].split(b"/")[0]) - 1.0)
     except (OSError, IndexError, ValueError):
         pass
     getload = getattr(os, "getloadavg", None)
@@ -264,7 +267,7 @@ def run_chunks(kernel: Callable, args: tuple, size: int, chunk: int) -> None:
     One chunk, or one thread, runs in the calling thread; a failing chunk raises here.
     """
     starts = range(0, size, chunk)
-    threads = min(thread_count(), len(starts))
+    threads = min(thread_count(), len(starts)) if len(starts) > 1 else 1
     if threads <= 1:
         kernel(*args, 0, size)
         return
