@@ -11,11 +11,13 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import dynscale as ds
 from dynscale import polynomials
+from dynscale.errors import InputError
 from dynscale.jets import DynamicsJets
 from dynscale.polynomials import empty_polynomials, fill_polynomials
 
@@ -126,3 +128,18 @@ def test_roundoff_tolerances_have_the_bits_of_numpy_sums(seed, dof):
     polynomials._tols_kernel(derivs, 1.7e-13, 3.1e-12, out)
     tol_tau, tol_grav = _numpy_tols(derivs, 1.7e-13, 3.1e-12)
     assert out[0].tobytes() == tol_tau.tobytes() and out[1].tobytes() == tol_grav.tobytes()
+
+
+def test_too_few_orders_are_refused_not_read_past():
+    """The compiled passes read q⁽⁴⁾ and the jets' second derivatives: fewer orders are
+    refused, naming what is short (numpy raised an unnamed error; numba would read on)."""
+    case = ds.paper_case("I")
+    derivs = case.trajectory.derivatives(np.linspace(0.0, 1.0, 5))
+    jets = DynamicsJets(inertial=np.zeros((3, 5, 2)), gravity=np.zeros((3, 5, 2)))
+    poly = empty_polynomials(5, 2, "elastic")
+    with pytest.raises(InputError, match=r"derivs: expected q and 4 derivatives .* \(4, 5, 2\)"):
+        fill_polynomials(poly, 0, case.robot, derivs[:4], jets)
+    short = DynamicsJets(inertial=np.zeros((2, 5, 2)), gravity=np.zeros((3, 5, 2)))
+    with pytest.raises(InputError, match=r"jets.inertial: expected shape \(3, 5, 2\), got"):
+        polynomials.without_roundoff(case.robot, derivs, short)
+    assert not poly.torque.any()  # bad input changes nothing

@@ -40,6 +40,7 @@ import numpy as np
 
 from ._memory import mapped_zeros
 from ._numba import njit, run_chunks
+from .errors import InputError
 from .jets import DynamicsJets
 from .model import ElasticRobot
 from .quantities import NAMES, QUANTITIES
@@ -202,6 +203,7 @@ def fill_polynomials(
     samples, so the time per sample does not grow with S). ``clean=False`` takes jets that
     :func:`without_roundoff` cleaned already (once for robots of the same links).
     """
+    _check_orders(derivs, jets)
     reach = _reach(robot) if clean else None
     if out.model != "elastic" or robot.compliance_degree == 1:
         _fill_block(out, start, robot, derivs, jets.inertial, jets.gravity, reach)
@@ -216,6 +218,16 @@ def fill_polynomials(
         if reach is not None:
             tau, grav = _without_roundoff(robot, reach, d, tau, grav)
         _fill_nonlinear(block, robot, d, tau, grav)
+
+
+def _check_orders(derivs: np.ndarray, jets: DynamicsJets) -> None:
+    """Refuse derivatives or jets of too few orders (the compiled passes read q⁽⁴⁾, τ̈, g̈)."""
+    if derivs.ndim != 3 or derivs.shape[0] < 5:
+        raise InputError(f"derivs: expected q and 4 derivatives (5, S, n), got {derivs.shape}")
+    for name, x in (("inertial", jets.inertial), ("gravity", jets.gravity)):
+        if x.ndim != 3 or x.shape[0] < 3 or x.shape[1:] != derivs.shape[1:]:
+            want = f"(3, {derivs.shape[1]}, {derivs.shape[2]})"
+            raise InputError(f"jets.{name}: expected shape {want}, got {x.shape}")
 
 
 # Jets below this fraction of the magnitude of the terms they are sums of are round-off
@@ -377,6 +389,7 @@ def without_roundoff(robot: ElasticRobot, derivs: np.ndarray, jets: DynamicsJets
     """The jets with the entries that are round-off of their own terms set to 0, as
     :func:`fill_polynomials` sets them (see ``_without_roundoff``): for robots that share
     these links and jets, cleaned once and filled with ``clean=False``."""
+    _check_orders(derivs, jets)
     tau, grav = _without_roundoff(robot, _reach(robot), derivs, jets.inertial, jets.gravity)
     return DynamicsJets(inertial=tau, gravity=grav)
 
