@@ -85,8 +85,8 @@ def test_scale_makes_only_the_dispatchers_of_the_kernels_it_calls():
             break
     assert compiled == "False"
     assert int(kernels) > 40  # every kernel and helper of the modules the command imported
-    # the three that case1 runs (loaded from the cache: the helpers they inline are not made)
-    assert made == ["_intersect_groups", "_rnea_kernel", "row_sets"]
+    # the four that case1 runs (loaded from the cache: the helpers they inline are not made)
+    assert made == ["_fill_kernel", "_intersect_groups", "_rnea_kernel", "row_sets"]
 
 
 def test_lazy_namespace_is_complete():
