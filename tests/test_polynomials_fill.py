@@ -29,8 +29,8 @@ def _numpy_tols(derivs: np.ndarray, c_tau: float, c_grav: float):
             np.ones_like(v1),
             v1,
             v2 + v1 * v1,
-            v3 + 3.0 * v2 * v1 + v1**3,
-            v4 + 4.0 * v3 * v1 + 3.0 * v2 * v2 + 6.0 * v2 * v1 * v1 + v1**4,
+            v3 + 3.0 * v2 * v1 + v1 * v1 * v1,
+            v4 + 4.0 * v3 * v1 + 3.0 * v2 * v2 + 6.0 * v2 * v1 * v1 + v1 * v1 * v1 * v1,
         ]
     )
     return c_tau * e[2:5], c_grav * e[:3]
@@ -120,8 +120,9 @@ def test_fill_has_the_bits_of_the_numpy_formulas(seed, samples, fq, ft, model):
 @given(seed=st.integers(0, 2**32 - 1), dof=st.sampled_from([1, 2, 7, 8, 9, 16, 17, 128, 129, 300]))
 def test_roundoff_tolerances_have_the_bits_of_numpy_sums(seed, dof):
     """The compiled tolerances sum |q⁽ʰ⁾| over the joints in numpy's pairwise order (a
-    running sum below 8 joints, 8 running sums to 128, halves above) and take numpy's
-    powers: the same bits for any number of joints."""
+    running sum below 8 joints, 8 running sums to 128, halves above) and form powers as
+    products (numpy's SIMD ``pow`` differs from libm's in the last bit on some CPUs): the
+    same bits for any number of joints, on any CPU."""
     rng = np.random.default_rng(seed)
     derivs = rng.standard_normal((5, 6, dof)) * 10.0 ** rng.uniform(-6, 6, (5, 6, dof))
     out = np.empty((2, 3, 6))

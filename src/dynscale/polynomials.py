@@ -305,8 +305,9 @@ def _tols_kernel(d, c_tau, c_grav, out):
 def _sample_tols(d, s, c_tau, c_grav):
     """The tolerances of τ, τ̇, τ̈ and of g, ġ, g̈ at sample ``s`` of the derivatives ``d``
     (5, S, n): ``c_tau e_{h+2}`` and ``c_grav e_h`` (see :func:`_without_roundoff`), each
-    sum and power formed as numpy forms them on arrays (``np.abs(x).sum(axis=-1)``,
-    ``x**3``), so the same bits."""
+    sum formed as numpy forms it on arrays (``np.abs(x).sum(axis=-1)``), so the same bits.
+    Powers are products: a SIMD ``pow`` (numpy's on AVX-512) and libm's differ in the last
+    bit, and a tolerance must not depend on the CPU."""
     n = d.shape[2]
     if n <= 128:  # inline (a call would count references to d)
         v1, v2 = _abs_block(d, 1, s, 0, n), _abs_block(d, 2, s, 0, n)
@@ -315,8 +316,8 @@ def _sample_tols(d, s, c_tau, c_grav):
         v1, v2 = _abs_sum(d, 1, s, 0, n), _abs_sum(d, 2, s, 0, n)
         v3, v4 = _abs_sum(d, 3, s, 0, n), _abs_sum(d, 4, s, 0, n)
     e2 = v2 + v1 * v1
-    e3 = v3 + 3.0 * v2 * v1 + v1**3.0
-    e4 = v4 + 4.0 * v3 * v1 + 3.0 * v2 * v2 + 6.0 * v2 * v1 * v1 + v1**4.0
+    e3 = v3 + 3.0 * v2 * v1 + v1 * v1 * v1
+    e4 = v4 + 4.0 * v3 * v1 + 3.0 * v2 * v2 + 6.0 * v2 * v1 * v1 + v1 * v1 * v1 * v1
     return (c_tau * e2, c_tau * e3, c_tau * e4), (c_grav * 1.0, c_grav * v1, c_grav * e2)
 
 
