@@ -147,3 +147,26 @@ def test_the_exact_hessian_takes_every_row():
     )
     with pytest.raises(ValueError, match="exact Hessian"):
         SlotNlp(prob.nlp_rows, 4, 5, (5, 5), [2] * 4, {}, "exact", np.arange(3))
+
+
+@settings(max_examples=200, deadline=None)
+@given(ends=st.lists(st.tuples(st.floats(1e-3, 1e3), st.floats(0.0, 1.0)), min_size=0, max_size=5))
+def test_the_scaling_of_a_law_is_the_feasible_lam_nearest_one(ends):
+    """A law is rescaled by the λ of Λ nearest 1 in ratio, inside Λ: never 0 when Λ has a
+    point, and faster when Λ lies just above 1 (an optimal law feasible only faster than
+    itself, as Case II's elastic one came out on one CPU: Λ = [1 + 8e-8, 1 + 1.7e-7])."""
+    feasible = [(lo, lo * (1.0 + width)) for lo, width in ends]
+    lam = driver._lam_nearest_one(feasible)
+    if not feasible:
+        assert lam == 0.0
+        return
+    assert any(lo <= lam <= hi for lo, hi in feasible)
+    # a dense oracle: the ends and 1 clipped into each interval
+    near = min(abs(np.log(min(max(1.0, lo), hi))) for lo, hi in feasible)
+    assert abs(np.log(lam)) <= near + 1e-9
+
+
+def test_a_law_feasible_only_just_faster_is_run_faster():
+    assert driver._lam_nearest_one([(0.3463837, 0.4724364), (1.0000000792, 1.0000001735)]) > 1.0
+    assert driver._lam_nearest_one([(0.5, 0.99), (1.0, 1.0)]) == 1.0
+    assert driver._lam_nearest_one([(0.25, 0.75), (2.0, 3.0)]) == pytest.approx(0.75)

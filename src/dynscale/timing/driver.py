@@ -1112,7 +1112,7 @@ def _finish(prob: _Problem, out: _Refinement, t_start: float) -> TimingResult:
     robot, path, lims, model, rtol = prob.robot, prob.path, prob.lims, prob.model, prob.opts.rtol
     law, continuous = _certify_continuous(robot, path, out.best.law, lims, model, rtol, prob.box)
     check = out.best.check
-    if law is not out.best.law:  # slowed by the continuous certificate: check what is reported
+    if law is not out.best.law:  # rescaled by the continuous certificate: check what is reported
         check = _dense_check(
             prob, TimedPath(path, law), check.times * law.duration / check.times[-1]
         )
@@ -1126,7 +1126,7 @@ def _finish(prob: _Problem, out: _Refinement, t_start: float) -> TimingResult:
     if not certified:
         message += f"; NOT certified: dense max ratio {check.max_ratio:.9g}"
     elif not continuous:
-        message += "; the continuous certificate of scale_certified did not settle"
+        message += "; no continuous certificate (scale_certified did not settle, or its Λ is empty)"
     if out.failure:
         message += f"; refinement stopped: {out.failure}"
     elif out.ended.startswith(NOT_CONVERGED):
@@ -1291,10 +1291,22 @@ def bounds_on_timing(lims: tuple[Limit, ...], law: SplineTiming) -> tuple[Limit,
     return tuple(out)
 
 
-def _largest_lam_to_one(feasible: Iterable[tuple[float, float]]) -> float:
-    """The largest λ ≤ 1 of a feasible set (1 when λ = 1 is feasible), 0 when there is none:
-    how much a law must be slowed uniformly to keep its limits."""
-    return max((min(hi, 1.0) for lo, hi in feasible if lo <= 1.0), default=0.0)
+def _lam_nearest_one(feasible: Iterable[tuple[float, float]]) -> float:
+    """The λ of a feasible set nearest to 1 in ratio (1 when λ = 1 is feasible), a hair
+    inside its interval; 0 when the set is empty: the uniform scaling that makes a law keep
+    its limits. An optimal law can be feasible only just faster than itself (Λ = [1 + 8e-8,
+    1 + 1.7e-7] for Case II's): then it is run that much faster, not given up."""
+    best = 0.0
+    for lo, hi in feasible:
+        if lo <= 1.0 <= hi:
+            return 1.0
+        if hi < 1.0:
+            lam = hi * (1.0 - 1e-12) if hi * (1.0 - 1e-12) >= lo else 0.5 * (lo + hi)
+        else:
+            lam = lo * (1.0 + 1e-12) if lo * (1.0 + 1e-12) <= hi else 0.5 * (lo + hi)
+        if lam > 0 and (best == 0.0 or abs(np.log(lam)) < abs(np.log(best))):
+            best = lam
+    return best
 
 
 def _certify_law(
@@ -1307,15 +1319,14 @@ def _certify_law(
     check = _dense_check(prob, motion, times_tau * law.duration)
     if check.max_ratio <= 1.0 + rtol:
         return law, check, check.max_ratio
-    # The law run uniformly slower: λ ≤ 1 from the core's uniform scaling on the dense grid.
+    # The law run uniformly scaled: the λ nearest 1 of the core's scaling on the dense grid.
     timed = cast(Trajectory, motion)
     tau = times_tau * law.duration
     res = solve_at(
         robot, timed, bounds_on_timing(lims, law), tau, cast(Model, model), prob.vertices
     )
-    lam = _largest_lam_to_one(res.feasible)
+    lam = _lam_nearest_one(res.feasible)
     if lam > 0:
-        lam *= 1.0 - 1e-12
         slow = law.with_duration(law.duration / lam)
         check2 = _dense_check(prob, TimedPath(path, slow), times_tau * slow.duration)
         if check2.max_ratio <= 1.0 + rtol:
@@ -1344,10 +1355,11 @@ def _certify_continuous(
     """Certify the law on the whole continuous motion with the core's certified scaling.
 
     :func:`dynscale.scale_certified` refines its samples of the motion until Λ settles; if
-    λ = 1 is not in Λ the law is slowed to the largest feasible λ below 1. Returns the law
-    (the same object when it is not slowed) and whether the certificate holds. Bounds that
-    depend on the path parameter are composed with σ first (:func:`bounds_on_timing`): the
-    core reads them at t/T. With a ``box``, the robust certificate (every vertex model).
+    λ = 1 is not in Λ the law is scaled by the feasible λ nearest 1
+    (:func:`_lam_nearest_one`). Returns the law (the same object when it is not scaled) and
+    whether the certificate holds. Bounds that depend on the path parameter are composed
+    with σ first (:func:`bounds_on_timing`): the core reads them at t/T. With a ``box``,
+    the robust certificate (every vertex model).
     """
     from ..certify import scale_certified
 
@@ -1361,12 +1373,12 @@ def _certify_continuous(
     )
     if not res.certified or not res.success:
         return law, False
-    lam = _largest_lam_to_one(res.feasible)
+    lam = _lam_nearest_one(res.feasible)
     if lam <= 0:
         return law, False
-    if lam >= 1.0:
+    if lam == 1.0:
         return law, True
-    return law.with_duration(law.duration / (lam * (1.0 - 1e-12))), True
+    return law.with_duration(law.duration / lam), True
 
 
 def _exchange_points(
