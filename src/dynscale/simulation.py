@@ -646,11 +646,14 @@ class _Piecewise:
             for part in _piece_slices(times.size, pieces)
         ]
 
-    def mapped(self, weights: np.ndarray) -> _Piecewise:
-        """The interpolation of the values times ``weights.T`` (the spline of a linear map of
-        the values is that map of their splines: one solve serves several)."""
+    def columns(self, first: int, count: int, added: int | None = None) -> _Piecewise:
+        """The interpolation of ``count`` columns of the values from ``first``, plus as many
+        from ``added`` when given (the spline of a sum of values is the sum of their
+        splines: one solve serves several). The coefficients are sliced and added, not
+        multiplied by a 0/1 matrix: the same numbers without a product that went to
+        OpenBLAS's threads (8-14 ms at load 4-7 for the closed loop's two maps)."""
         out = copy.copy(self)
-        out.splines = [BSpline(s.t, s.c @ weights.T, s.k) for s in self.splines]
+        out.splines = [BSpline(s.t, _summed(s.c, first, count, added), s.k) for s in self.splines]
         return out
 
     def _piece(self, t):
@@ -671,6 +674,12 @@ class _Piecewise:
         for i in np.unique(idx):
             out[idx == i] = self.splines[i](t[idx == i])
         return out
+
+
+def _summed(coeffs: np.ndarray, first: int, count: int, added: int | None) -> np.ndarray:
+    """coeffs[:, first:first + count], plus coeffs[:, added:added + count] when given."""
+    part = coeffs[:, first : first + count]
+    return part.copy() if added is None else part + coeffs[:, added : added + count]
 
 
 @dataclass(frozen=True)
@@ -851,8 +860,7 @@ def run(
         spline = drive = _Piecewise(times, free, pieces)
     else:  # one banded solve for both: interpolation is linear in the values
         both = _Piecewise(times, np.hstack([free, kp * ref_d[:, :n] + kd * ref_d[:, n:]]), pieces)
-        eye = np.eye(n)
-        spline, drive = both.mapped(np.hstack([eye, 0 * eye])), both.mapped(np.hstack([eye, eye]))
+        spline, drive = both.columns(0, n), both.columns(0, n, added=n)
     u = ff.torque if coulomb is None else coulomb.torque(spline(times), times)
     interp_err = 0.0
     if check_interpolation and ff.damped_mid is not None:
