@@ -165,7 +165,7 @@ gc.callbacks.append(lambda phase, info: phase == "stop" and counts.__setitem__(
     info["generation"], counts[info["generation"]] + 1))
 from dynscale.cli import main
 with contextlib.redirect_stdout(io.StringIO()):
-    main(["scale", sys.argv[1]])
+    main(["scale", *sys.argv[1:]])
 print(*counts)
 """
 
@@ -181,6 +181,44 @@ def test_numba_target_is_made_inside_the_paused_start_up():
     )
     young, middle, old = (int(x) for x in out.stdout.split())
     assert young < 40 and middle < 4 and old == 0, (young, middle, old)
+
+
+def test_drawing_pauses_the_collector_and_gives_it_back():
+    from dynscale.cli.common import drawing
+
+    assert gc.isenabled()
+    with drawing():
+        assert not gc.isenabled()
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+    with pytest.raises(ValueError, match="a figure failed"), drawing():  # given back too
+        raise ValueError("a figure failed")
+    assert gc.isenabled()
+    gc.disable()  # a caller that manages the collector: left alone
+    try:
+        with drawing():
+            assert not gc.isenabled()
+        assert not gc.isenabled()
+    finally:
+        gc.enable()
+
+
+def test_figures_are_drawn_with_the_collector_paused(tmp_path):
+    """The figures of ``scale case1 --plots`` (matplotlib's import and six figures) run no
+    pass of the collector: with it on they ran about 150 young, 13 middle and 1 full pass
+    over a Panda job (0.09-0.10 s of CPU)."""
+    argv = [sys.executable, "-c", _COLLECTIONS, str(CASE1)]
+    subprocess.run(argv, check=True, capture_output=True)  # warm
+    plain = subprocess.run(argv, capture_output=True, text=True, check=True)
+    plots = [*argv, "--plots", str(tmp_path / "plots")]
+    drawn = subprocess.run(plots, capture_output=True, text=True, check=True)
+    assert len(list((tmp_path / "plots").glob("*.png"))) >= 4
+    before = [int(x) for x in plain.stdout.split()]
+    after = [int(x) for x in drawn.stdout.split()]
+    # the same passes as without figures, give or take the rows kept for them
+    assert after[0] <= before[0] + 10 and after[1] <= before[1] + 1 and after[2] == 0, (
+        before,
+        after,
+    )
 
 
 def test_main_gives_the_collector_back_as_it_was(capsys):

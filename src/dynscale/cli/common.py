@@ -197,6 +197,28 @@ def start_up() -> Iterator[None]:
 
 
 @contextlib.contextmanager
+def drawing() -> Iterator[None]:
+    """A command's figures (matplotlib's import and drawing), with the collector paused.
+
+    The import makes some 100,000 long-lived objects and each figure thousands more (its
+    artists, transforms, texts), in cycles that only the collector frees; with it on, the
+    figures of ``dynscale scale examples/panda.toml --plots`` ran some 180 collections, one
+    of them through every object of the process (measured: 0.09-0.10 s of CPU of the 1.8 s
+    the figures add). Paused, the figures' garbage waits for the first collection after
+    them (a few MB per figure, for the command's last seconds). Left alone when the caller
+    manages the collector (disabled).
+    """
+    if not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
+
+
+@contextlib.contextmanager
 def about_job(path: str) -> Iterator[None]:
     """Name the job file in a bad-input error found while solving its job (the library,
     which raises it, does not know the file)."""

@@ -14,6 +14,7 @@ from .common import (
     EXPORT_FLAGS,
     PAPER_CASES,
     add_export,
+    drawing,
     emit,
     emit_json,
     export_options,
@@ -133,11 +134,17 @@ def run(args: argparse.Namespace) -> int:
     figures: list[Path] = []
     ratios = torque_ratio_series(results, topp) if plots else {}
     if plots:
-        from ..plots import optimize_figures
+        with drawing():
+            from ..plots import optimize_figures
 
-        figures = optimize_figures(
-            results, plots, stem=label, toppra=topp, ratios=ratios, joint_names=robot.joint_names
-        )
+            figures = optimize_figures(
+                results,
+                plots,
+                stem=label,
+                toppra=topp,
+                ratios=ratios,
+                joint_names=robot.joint_names,
+            )
         out["plots"] = [str(f) for f in figures]
     if report_path is not None:
         text = report.optimize_markdown(

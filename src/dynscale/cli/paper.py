@@ -8,6 +8,7 @@ from pathlib import Path
 from .common import (
     EXIT_OK,
     PAPER_CASES,
+    drawing,
     emit,
     emit_json,
     samples_count,
@@ -39,9 +40,10 @@ def run(args: argparse.Namespace) -> int:
         out["cases"][name] = scaling_json(results, case.robot)
         texts.append(report.paper_case_text(case, results))
         if args.plots:
-            from ..plots import paper_figures
+            with drawing():
+                from ..plots import paper_figures
 
-            files = paper_figures(case, results, Path(args.plots))
+                files = paper_figures(case, results, Path(args.plots))
             texts.append(f"case {name}: wrote " + ", ".join(str(f) for f in files))
     if args.json:
         emit_json(out)

@@ -11,6 +11,7 @@ from .common import (
     EXPORT_FLAGS,
     about_job,
     add_export,
+    drawing,
     emit,
     emit_json,
     export_options,
@@ -59,15 +60,16 @@ def run(args: argparse.Namespace) -> int:
         result = job.run(samples=args.samples, keep_rows=whole)
     files: list[Path] = []
     if plots is not None:
-        from ..plots import job_figures
+        with drawing():
+            from ..plots import job_figures
 
-        files = job_figures(
-            result.results,
-            plots,
-            name=job.name,
-            title=job.description or None,
-            joint_names=job.robot.joint_names,
-        )
+            files = job_figures(
+                result.results,
+                plots,
+                name=job.name,
+                title=job.description or None,
+                joint_names=job.robot.joint_names,
+            )
     if report_path is not None:
         text = report.markdown_report(job, result, files, base=report_path.parent)
         write_text(report_path, text)

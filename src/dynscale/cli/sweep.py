@@ -8,7 +8,7 @@ import math
 import sys
 from pathlib import Path
 
-from .common import count_at_least, emit, flag_names, positive, start_up
+from .common import count_at_least, drawing, emit, flag_names, positive, start_up
 
 __all__ = ["add_parser", "run"]
 
@@ -79,7 +79,8 @@ def _run(args: argparse.Namespace) -> int:
         from ..plots.sweep import sweep_figures
 
         try:
-            files = sweep_figures(table, sweep, Path(args.plots))
+            with drawing():
+                files = sweep_figures(table, sweep, Path(args.plots))
         except OutputError:
             raise
         except OSError as e:

@@ -10,6 +10,7 @@ from .common import (
     EXIT_LIMIT,
     EXIT_OK,
     PAPER_CASES,
+    drawing,
     emit,
     emit_json,
     lam_or_end,
@@ -114,13 +115,17 @@ def run(args: argparse.Namespace) -> int:
 
     out = {"problem": label, **result.to_dict(), "drive": drive_json(robot, datasheet)}
     if args.plots:
-        from ..plots import verification_figures
-
         # Written before the verdict is printed: a folder that cannot be written is an
         # output error (exit 3), never "OK" followed by a failure status.
-        files = verification_figures(
-            result, args.plots, stem=f"verify_{label}_{args.model}", joint_names=robot.joint_names
-        )
+        with drawing():
+            from ..plots import verification_figures
+
+            files = verification_figures(
+                result,
+                args.plots,
+                stem=f"verify_{label}_{args.model}",
+                joint_names=robot.joint_names,
+            )
         out["plots"] = [str(f) for f in files]
     if args.json:
         emit_json(out)
