@@ -198,24 +198,56 @@ def start_up() -> Iterator[None]:
 
 @contextlib.contextmanager
 def drawing() -> Iterator[None]:
-    """A command's figures (matplotlib's import and drawing), with the collector paused.
+    """A command's figures, with matplotlib imported lean and the collector paused.
 
     The import makes some 100,000 long-lived objects and each figure thousands more (its
     artists, transforms, texts), in cycles that only the collector frees; with it on, the
     figures of ``dynscale scale examples/panda.toml --plots`` ran some 180 collections, one
     of them through every object of the process (measured: 0.09-0.10 s of CPU of the 1.8 s
     the figures add). Paused, the figures' garbage waits for the first collection after
-    them (a few MB per figure, for the command's last seconds). Left alone when the caller
-    manages the collector (disabled).
+    them (a few MB per figure, for the command's last seconds). The collector is left
+    alone when the caller manages it (disabled). matplotlib is imported by
+    :func:`import_matplotlib`.
     """
-    if not gc.isenabled():
-        yield
-        return
-    gc.disable()
+    paused = gc.isenabled()
+    if paused:
+        gc.disable()
     try:
+        import_matplotlib()
         yield
     finally:
-        gc.enable()
+        if paused:
+            gc.enable()
+
+
+def import_matplotlib() -> None:
+    """Import matplotlib's figure and Agg canvas, the artists' ``set()`` docstrings without
+    their property tables.
+
+    Each artist class matplotlib defines lists its settable properties in its ``set()``
+    docstring (``matplotlib.artist.kwdoc``, parsing every setter's docstring): 0.15-0.19 s
+    of the 0.45-0.6 s CPU of the import, for help text that no command shows. ``kwdoc``
+    returns an empty table while these modules are imported and is restored after; the
+    signatures of ``set()`` and all behaviour are matplotlib's. In a process that imports
+    matplotlib first through a command (``dynscale.cli.main`` called from Python), those
+    docstrings stay short. Nothing is done when matplotlib's figure is imported already.
+    """
+    if "matplotlib.figure" in sys.modules:
+        return
+    import matplotlib.artist as artist
+
+    kwdoc = artist.kwdoc
+    artist.kwdoc = _no_property_table
+    try:
+        import matplotlib.backends.backend_agg
+        import matplotlib.figure  # noqa: F401
+    finally:
+        artist.kwdoc = kwdoc
+
+
+def _no_property_table(artist: object) -> str:
+    """``matplotlib.artist.kwdoc`` while :func:`import_matplotlib` imports: no table."""
+    return ""
 
 
 @contextlib.contextmanager
