@@ -205,9 +205,10 @@ def drawing() -> Iterator[None]:
     figures of ``dynscale scale examples/panda.toml --plots`` ran some 180 collections, one
     of them through every object of the process (measured: 0.09-0.10 s of CPU of the 1.8 s
     the figures add). Paused, the figures' garbage waits for the first collection after
-    them (a few MB per figure, for the command's last seconds). The collector is left
-    alone when the caller manages it (disabled). matplotlib is imported by
-    :func:`import_matplotlib`.
+    them (a few MB per figure, for the command's last seconds; that one young pass through
+    everything the figures made costs about 0.035 s, so the net saving is about 0.06 s).
+    The collector is left alone when the caller manages it (disabled). matplotlib is
+    imported by :func:`import_matplotlib`.
     """
     paused = gc.isenabled()
     if paused:
