@@ -221,37 +221,6 @@ def test_figures_are_drawn_with_the_collector_paused(tmp_path):
     )
 
 
-# matplotlib imported as a command's figures import it, in a fresh process.
-_LEAN_IMPORT = """
-import inspect
-import matplotlib.artist
-kwdoc = matplotlib.artist.kwdoc
-from dynscale.cli.common import import_matplotlib
-import_matplotlib()
-from matplotlib.lines import Line2D
-from matplotlib.figure import Figure
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-print(matplotlib.artist.kwdoc is kwdoc)
-print("linewidth" in inspect.signature(Line2D.set).parameters)
-print("Properties:" in (Line2D.set.__doc__ or ""), "Properties:" in kwdoc(Line2D))
-fig = Figure()
-FigureCanvasAgg(fig)
-line, = fig.add_subplot().plot([0, 1], [1, 0])
-line.set(linewidth=3.0, color="red")
-print(line.get_linewidth())
-"""
-
-
-def test_matplotlib_is_imported_without_the_property_tables():
-    """The commands' figures import matplotlib with ``kwdoc`` returning no table (0.15-0.19 s
-    of CPU): ``set()`` keeps its signature and works, ``kwdoc`` is matplotlib's again after,
-    and only the ``set()`` docstrings made meanwhile lack the table."""
-    out = subprocess.run(
-        [sys.executable, "-c", _LEAN_IMPORT], capture_output=True, text=True, check=True
-    )
-    assert out.stdout.split() == ["True", "True", "False", "True", "3.0"]
-
-
 def test_main_gives_the_collector_back_as_it_was(capsys):
     from dynscale.cli import main
 

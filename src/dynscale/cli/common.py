@@ -198,7 +198,7 @@ def start_up() -> Iterator[None]:
 
 @contextlib.contextmanager
 def drawing() -> Iterator[None]:
-    """A command's figures, with matplotlib imported lean and the collector paused.
+    """A command's figures (matplotlib's import and drawing), with the collector paused.
 
     The import makes some 100,000 long-lived objects and each figure thousands more (its
     artists, transforms, texts), in cycles that only the collector frees; with it on, the
@@ -207,48 +207,16 @@ def drawing() -> Iterator[None]:
     the figures add). Paused, the figures' garbage waits for the first collection after
     them (a few MB per figure, for the command's last seconds; that one young pass through
     everything the figures made costs about 0.035 s, so the net saving is about 0.06 s).
-    The collector is left alone when the caller manages it (disabled). matplotlib is
-    imported by :func:`import_matplotlib`.
+    The collector is left alone when the caller manages it (disabled).
     """
-    paused = gc.isenabled()
-    if paused:
-        gc.disable()
+    if not gc.isenabled():
+        yield
+        return
+    gc.disable()
     try:
-        import_matplotlib()
         yield
     finally:
-        if paused:
-            gc.enable()
-
-
-def import_matplotlib() -> None:
-    """Import matplotlib's figure and Agg canvas, the artists' ``set()`` docstrings without
-    their property tables.
-
-    Each artist class matplotlib defines lists its settable properties in its ``set()``
-    docstring (``matplotlib.artist.kwdoc``, parsing every setter's docstring): 0.15-0.19 s
-    of the 0.45-0.6 s CPU of the import, for help text that no command shows. ``kwdoc``
-    returns an empty table while these modules are imported and is restored after; the
-    signatures of ``set()`` and all behaviour are matplotlib's. In a process that imports
-    matplotlib first through a command (``dynscale.cli.main`` called from Python), those
-    docstrings stay short. Nothing is done when matplotlib's figure is imported already.
-    """
-    if "matplotlib.figure" in sys.modules:
-        return
-    import matplotlib.artist as artist
-
-    kwdoc = artist.kwdoc
-    artist.kwdoc = _no_property_table
-    try:
-        import matplotlib.backends.backend_agg
-        import matplotlib.figure  # noqa: F401
-    finally:
-        artist.kwdoc = kwdoc
-
-
-def _no_property_table(artist: object) -> str:
-    """``matplotlib.artist.kwdoc`` while :func:`import_matplotlib` imports: no table."""
-    return ""
+        gc.enable()
 
 
 @contextlib.contextmanager
