@@ -97,7 +97,9 @@ from .spline import (
     SplineTiming,
     TimedPath,
     free_points,
+    graded_ends,
     greville,
+    interval_spans,
     refine,
     spline_law,
     split_knots,
@@ -338,11 +340,14 @@ def _solve_near(
     rows, active = nlp_rows
     kinds, opts = _nlp_kinds(prob, active), prob.opts
     intervals, degree = np.unique(start.knots).size - 1, start.degree
+    spans = interval_spans(start.knots, degree)
     free, lam, tries, iters = free_points(start.coefficients, prob.fixed), 1 / start.duration, 0, 0
     while True:
         keep = None if near_ratio is None else near_slot_rows(near_ratio, kinds)
         # Built for this round's points (about 30 ms): see Slots.
-        nlp = SlotNlp(rows, intervals, degree, prob.fixed, caps, options, opts.hessian, keep)
+        nlp = SlotNlp(
+            rows, intervals, degree, prob.fixed, caps, options, opts.hessian, keep, spans
+        )
         out = nlp.solve(free, lam, nlp.params(start.knots, degree, tau), duals)
         tries, iters = tries + 1, iters + out[4]
         if near_ratio is None or keep is None or not (out[3] or out[2] in ACCEPTED):
@@ -619,7 +624,7 @@ def _start(prob: _Problem) -> tuple[SplineTiming, _Candidate]:
     profile (:func:`~dynscale.timing.knots.profile_knots`) and it starts from TOPP-RA's
     fit in them; otherwise, uniform knots, and the start ``start`` says."""
     opts, fixed, degree = prob.opts, prob.fixed, prob.opts.degree
-    knots = uniform_knots(opts.initial_intervals, degree)
+    knots = graded_ends(uniform_knots(opts.initial_intervals, degree), degree, _end_depth(prob))
     free = free_points(greville(knots, degree), fixed)
     start_T = prob.uniform_T if np.isfinite(prob.uniform_T) else prob.path.duration
     uniform = spline_law(knots, free, degree, start_T, fixed)
@@ -914,6 +919,24 @@ SPLIT_SHARE = 0.9
 SLACK_SCAN = 16
 
 
+#: Halvings of the first and last knot interval below the uniform width, with uniform
+#: levels (see :func:`_end_depth`).
+END_DEPTH = 3
+END_WHEN = "fixed"
+
+
+def _end_depth(prob: _Problem) -> int:
+    """How many times uniform levels halve their end knot intervals again.
+
+    xxx
+    """
+    if prob.opts.refinement != "uniform":
+        return 0
+    if END_WHEN == "fixed" and FIXED_POINTS not in prob.fixed:
+        return 0
+    return END_DEPTH
+
+
 def _finer_knots(prob: _Problem, law: SplineTiming) -> np.ndarray:
     """The next level's knots: every interval halved, or (``refinement = "adaptive"``)
     those that hold the most slack.
@@ -929,7 +952,14 @@ def _finer_knots(prob: _Problem, law: SplineTiming) -> np.ndarray:
     ends = np.unique(law.knots)
     every = np.arange(ends.size - 1)
     if prob.opts.refinement == "uniform":
-        return split_knots(law.knots, law.degree, every)
+        depth = _end_depth(prob)
+        if depth == 0:
+            return split_knots(law.knots, law.degree, every)
+        # The widest (the uniform ones) halved, the end ones once more: the same grading
+        # of the ends below the new width, and the last level's knots kept (exact refine).
+        width = np.diff(ends)
+        knots = split_knots(law.knots, law.degree, np.flatnonzero(width >= 0.75 * width.max()))
+        return graded_ends(knots, law.degree, 1)
     tau = np.linspace(ends[:-1], ends[1:], SLACK_SCAN + 1).T  # (intervals, SLACK_SCAN + 1)
     ratio = prob.rows.ratio(law, tau.ravel()).reshape(*tau.shape, -1)
     slack = np.clip(1.0 - ratio.max(axis=2), 0.0, None).mean(axis=1) * np.diff(ends)
