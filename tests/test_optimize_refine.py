@@ -198,3 +198,68 @@ def test_a_free_end_is_held_by_points_packed_towards_it():
     # What is reported is certified (here the uniform start: a law slowed uniformly does
     # not shed an excess at rest, the exchange rounds do).
     assert res.certified and check.max_ratio <= 1.0 + 1e-6
+
+
+def test_uniform_levels_grade_the_ends_where_the_law_starts_at_rest():
+    from dynscale.timing.driver import END_DEPTH, _finer_knots, _first_knots, _problem
+    from dynscale.timing.spline import SplineTiming, greville
+
+    case = paper_case("I")
+    lims = (case.limits,)
+    for rest, graded in (("timing", True), ("auto", False)):
+        opts = TimingOptions(rest=rest)
+        prob = _problem(case.robot, case.trajectory, lims, "elastic", opts, lambda s: None)
+        assert prob.fixed == ((5, 5) if graded else (1, 1))
+        knots = _first_knots(prob)
+        for level in range(4):
+            ends = np.unique(knots)
+            width, n = np.diff(ends), 12 * 2**level
+            if graded:  # the uniform width, and at each end h/2^d, h/2^d, h/2^(d-1), ..., h/2
+                end = np.r_[2.0**-END_DEPTH, 2.0 ** -np.arange(END_DEPTH, 0, -1)] / n
+                assert width.size == n - 2 + 2 * (END_DEPTH + 1)
+                np.testing.assert_allclose(width[: END_DEPTH + 1], end, rtol=1e-12)
+                np.testing.assert_allclose(width[::-1][: END_DEPTH + 1], end, rtol=1e-12)
+                np.testing.assert_allclose(width[END_DEPTH + 1 : -END_DEPTH - 1], 1 / n)
+            else:  # every interval halved, as before
+                np.testing.assert_allclose(width, 1 / n, rtol=1e-12)
+            law = SplineTiming(knots, greville(knots, 5) ** 2, 5, 1.0)
+            new = _finer_knots(prob, law)
+            assert set(ends) <= set(np.unique(new))  # nested: the law carried over exactly
+            full = refine(knots, law.coefficients, 5, new, (1, 1))
+            tau = np.linspace(0.0, 1.0, 997)
+            fine = BSpline(new, full, 5)(tau)
+            np.testing.assert_allclose(fine, law.spline(tau), atol=1e-12)
+            knots = new
+
+
+def test_graded_ends_shorten_a_law_that_starts_and_ends_at_rest():
+    """σ' … σ'''' held at 0 at both ends (``rest = "timing"``): the law's s⁽⁴⁾ must ramp up
+    from 0 inside its first knot interval, so uniform levels lose time in proportion to
+    its width; graded ends take it back. The oracle for how far: the optimum that may leave
+    its ends at speed (``rest = "auto"``, Case I's path rests there), a bound below."""
+    import dynscale.timing.driver as driver
+
+    case = paper_case("I")
+    runs = {}
+    for depth in (0, driver.END_DEPTH):
+        old, driver.END_DEPTH = driver.END_DEPTH, depth
+        try:
+            runs[depth] = optimize_timing(
+                case.robot, case.trajectory, case.limits, rest="timing", levels=3
+            )
+        finally:
+            driver.END_DEPTH = old
+    free = optimize_timing(case.robot, case.trajectory, case.limits, levels=3, simulate=False)
+    uniform, graded = runs[0], runs[driver.END_DEPTH]
+    for res in (uniform, graded):
+        assert res.certified and res.continuous and res.tracking_error < 1e-8
+        # At rest at both ends: s' ... s'''' vanish there.
+        size = np.abs(res.timing.derivatives(np.linspace(0.0, res.T, 2001))).max(axis=1)
+        ends = res.timing.derivatives(np.array([0.0, res.T]))
+        assert np.all(np.abs(ends[1:]).max(axis=1) < 1e-8 * size[1:])
+        assert res.T > free.T
+    # Measured: 12, 24, 48 uniform intervals 0.4677, 0.3561, 0.3165 s; graded 0.3146,
+    # 0.2975, 0.2907 s; free ends 0.2865 s.
+    assert graded.T < 0.93 * uniform.T
+    assert graded.T < 1.02 * free.T
+    assert [lv.intervals for lv in graded.levels] == [18, 30, 54]

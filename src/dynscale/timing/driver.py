@@ -99,7 +99,6 @@ from .spline import (
     free_points,
     graded_ends,
     greville,
-    interval_spans,
     refine,
     spline_law,
     split_knots,
@@ -340,14 +339,11 @@ def _solve_near(
     rows, active = nlp_rows
     kinds, opts = _nlp_kinds(prob, active), prob.opts
     intervals, degree = np.unique(start.knots).size - 1, start.degree
-    spans = interval_spans(start.knots, degree)
     free, lam, tries, iters = free_points(start.coefficients, prob.fixed), 1 / start.duration, 0, 0
     while True:
         keep = None if near_ratio is None else near_slot_rows(near_ratio, kinds)
         # Built for this round's points (about 30 ms): see Slots.
-        nlp = SlotNlp(
-            rows, intervals, degree, prob.fixed, caps, options, opts.hessian, keep, spans
-        )
+        nlp = SlotNlp(rows, intervals, degree, prob.fixed, caps, options, opts.hessian, keep)
         out = nlp.solve(free, lam, nlp.params(start.knots, degree, tau), duals)
         tries, iters = tries + 1, iters + out[4]
         if near_ratio is None or keep is None or not (out[3] or out[2] in ACCEPTED):
@@ -616,6 +612,13 @@ def _margin(opts: TimingOptions) -> float:
     return 0.5 * opts.rtol
 
 
+def _first_knots(prob: _Problem) -> np.ndarray:
+    """The first level's uniform knots, the ends graded where :func:`_graded` says."""
+    opts = prob.opts
+    knots = uniform_knots(opts.initial_intervals, opts.degree)
+    return graded_ends(knots, opts.degree, END_DEPTH, _graded(prob))
+
+
 def _start(prob: _Problem) -> tuple[SplineTiming, _Candidate]:
     """The first level's start, and the first candidate: the uniform timing in the spline
     space, slowed to be feasible (the result is never worse than the uniform timing).
@@ -624,7 +627,7 @@ def _start(prob: _Problem) -> tuple[SplineTiming, _Candidate]:
     profile (:func:`~dynscale.timing.knots.profile_knots`) and it starts from TOPP-RA's
     fit in them; otherwise, uniform knots, and the start ``start`` says."""
     opts, fixed, degree = prob.opts, prob.fixed, prob.opts.degree
-    knots = graded_ends(uniform_knots(opts.initial_intervals, degree), degree, _end_depth(prob))
+    knots = _first_knots(prob)
     free = free_points(greville(knots, degree), fixed)
     start_T = prob.uniform_T if np.isfinite(prob.uniform_T) else prob.path.duration
     uniform = spline_law(knots, free, degree, start_T, fixed)
@@ -919,22 +922,26 @@ SPLIT_SHARE = 0.9
 SLACK_SCAN = 16
 
 
-#: Halvings of the first and last knot interval below the uniform width, with uniform
-#: levels (see :func:`_end_depth`).
+#: Halvings of an end knot interval below the uniform width where σ⁽¹⁾…σ⁽⁴⁾ are fixed
+#: (see :func:`_graded`).
 END_DEPTH = 3
-END_WHEN = "fixed"
 
 
-def _end_depth(prob: _Problem) -> int:
-    """How many times uniform levels halve their end knot intervals again.
+def _graded(prob: _Problem) -> tuple[bool, bool]:
+    """The ends whose knot intervals uniform levels grade, :data:`END_DEPTH` halvings
+    below the uniform width: those where σ⁽¹⁾…σ⁽⁴⁾ are fixed at 0 (the path moves there).
 
-    xxx
+    There the law starts (or stops) with s⁽⁴⁾ = 0, and the limits let it jump: the motor
+    torque of the elastic model has s⁽⁴⁾ in it, so the law ramps s⁽⁴⁾ up inside its first
+    knot interval, slower than the limits allow, and the time it loses is in proportion to
+    that interval's width. Measured on the UR5 tour (elastic, 192 -> 384 uniform
+    intervals): 8.6 of the 15.3 ms gained were in the first and last 0.2 % of the path, and
+    the gains halved level by level (first order), ending 0.6 % above the 768-interval T.
+    Where the path rests only σ is fixed (the law leaves at speed): no ramp to grade.
     """
-    if prob.opts.refinement != "uniform":
-        return 0
-    if END_WHEN == "fixed" and FIXED_POINTS not in prob.fixed:
-        return 0
-    return END_DEPTH
+    if prob.opts.refinement != "uniform" or prob.opts.knots != "uniform" or END_DEPTH == 0:
+        return (False, False)
+    return (prob.fixed[0] == FIXED_POINTS, prob.fixed[1] == FIXED_POINTS)
 
 
 def _finer_knots(prob: _Problem, law: SplineTiming) -> np.ndarray:
@@ -952,14 +959,14 @@ def _finer_knots(prob: _Problem, law: SplineTiming) -> np.ndarray:
     ends = np.unique(law.knots)
     every = np.arange(ends.size - 1)
     if prob.opts.refinement == "uniform":
-        depth = _end_depth(prob)
-        if depth == 0:
+        graded = _graded(prob)
+        if not any(graded):
             return split_knots(law.knots, law.degree, every)
-        # The widest (the uniform ones) halved, the end ones once more: the same grading
-        # of the ends below the new width, and the last level's knots kept (exact refine).
+        # The uniform (widest) intervals halved, and the end ones once more: the ends
+        # graded as far below the new width, every knot of the last level kept.
         width = np.diff(ends)
         knots = split_knots(law.knots, law.degree, np.flatnonzero(width >= 0.75 * width.max()))
-        return graded_ends(knots, law.degree, 1)
+        return graded_ends(knots, law.degree, 1, graded)
     tau = np.linspace(ends[:-1], ends[1:], SLACK_SCAN + 1).T  # (intervals, SLACK_SCAN + 1)
     ratio = prob.rows.ratio(law, tau.ravel()).reshape(*tau.shape, -1)
     slack = np.clip(1.0 - ratio.max(axis=2), 0.0, None).mean(axis=1) * np.diff(ends)

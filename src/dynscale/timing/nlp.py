@@ -123,10 +123,6 @@ class SlotNlp:
     quasi-Newton (L-BFGS) one. The solver and ``constraints`` call back into this object:
     they work while it lives.
 
-    ``spans`` is the index of the first control point of each knot interval
-    (:func:`~dynscale.timing.spline.interval_spans`; None: interval i's is i, every inner knot
-    simple).
-
     ``keep`` (indices into the slots' rows, slot by slot) gives IPOPT only those rows: the
     others are far from their bounds at the level's law and would only enlarge its KKT
     system (:func:`near_slot_rows`). Multipliers go in and come out in the layout of every
@@ -143,7 +139,6 @@ class SlotNlp:
         options: dict,
         hessian: str = "limited-memory",
         keep: np.ndarray | None = None,
-        spans: np.ndarray | None = None,
     ) -> None:
         import casadi as ca
 
@@ -151,12 +146,10 @@ class SlotNlp:
             raise ValueError("keep: the exact Hessian takes every row's multiplier")
         self.caps, self.rows = list(caps), table.rows
         self.keep = keep
-        # The first control point of each knot interval: i, unless a knot is repeated.
-        first = np.arange(intervals) if spans is None else np.asarray(spans, dtype=int)
-        nb, nc = degree + 1, int(first[-1]) + degree + 1
+        nb, nc = degree + 1, intervals + degree
         self.nfree = nc - fixed[0] - fixed[1]
         self.slots = int(sum(caps))
-        span = np.repeat(first, caps)
+        span = np.repeat(np.arange(intervals), caps)
         rr = np.repeat(np.arange(self.slots), nb)
         cc = (span[:, None] + np.arange(nb)).ravel()
         self.sparsity = ca.Sparsity.triplet(self.slots, nc, rr.tolist(), cc.tolist())

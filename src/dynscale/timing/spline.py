@@ -21,12 +21,10 @@ __all__ = [
     "FIXED_POINTS",
     "SplineTiming",
     "TimedPath",
-    "double_knots",
     "free_points",
     "full_points",
     "graded_ends",
     "greville",
-    "interval_spans",
     "refine",
     "spline_law",
     "split_knots",
@@ -173,53 +171,29 @@ def split_knots(knots: np.ndarray, degree: int, split: np.ndarray) -> np.ndarray
     """
     ends = np.unique(knots)
     mids = 0.5 * (ends[split] + ends[np.asarray(split) + 1])
-    inner = np.sort(np.r_[knots[degree : knots.size - degree], mids])  # repeated knots kept
+    inner = np.unique(np.r_[ends, mids])
     return np.concatenate([np.zeros(degree), inner, np.ones(degree)])
 
 
-def graded_ends(knots: np.ndarray, degree: int, depth: int) -> np.ndarray:
-    """The clamped knot vector with its first and last knot intervals halved ``depth``
-    times, each halving the one at the end again: widths h/2ᵈ, h/2ᵈ, h/2ᵈ⁻¹, …, h/2.
+def graded_ends(
+    knots: np.ndarray, degree: int, depth: int, ends: tuple[bool, bool] = (True, True)
+) -> np.ndarray:
+    """The clamped knot vector with its first and last knot intervals (those of ``ends``)
+    halved ``depth`` times, each time the one at the end: from the end, widths h/2ᵈ, h/2ᵈ,
+    h/2ᵈ⁻¹, …, h/2 where there was one interval of width h.
 
     Examples
     --------
     >>> graded_ends(uniform_knots(2, 1), 1, 2).tolist()
     [0.0, 0.0, 0.125, 0.25, 0.5, 0.75, 0.875, 1.0, 1.0]
+    >>> graded_ends(uniform_knots(2, 1), 1, 1, (False, True)).tolist()
+    [0.0, 0.0, 0.5, 0.75, 1.0, 1.0]
     """
     for _ in range(depth):
-        knots = split_knots(knots, degree, np.array([0, np.unique(knots).size - 2]))
+        last = np.unique(knots).size - 2
+        split = [i for i, end in zip((0, last), ends, strict=True) if end]
+        knots = split_knots(knots, degree, np.array(split, dtype=int))
     return knots
-
-
-def double_knots(knots: np.ndarray, degree: int, at: np.ndarray) -> np.ndarray:
-    """The clamped knot vector with a double knot at each inner point of ``at`` (a new knot
-    twice, or an existing simple one once more): σ⁽ᵈ⁻¹⁾ (d the degree) may step there.
-
-    Examples
-    --------
-    >>> double_knots(uniform_knots(2, 1), 1, np.array([0.5, 0.25])).tolist()
-    [0.0, 0.0, 0.25, 0.25, 0.5, 0.5, 1.0, 1.0]
-    """
-    inner = knots[degree + 1 : knots.size - degree - 1]
-    at = np.unique(np.asarray(at, dtype=float))
-    at = at[(at > 0.0) & (at < 1.0)]
-    count = np.searchsorted(inner, at, "right") - np.searchsorted(inner, at, "left")
-    add = np.repeat(at, np.clip(2 - count, 0, None))
-    inner = np.sort(np.r_[inner, add])
-    return np.concatenate([np.zeros(degree + 1), inner, np.ones(degree + 1)])
-
-
-def interval_spans(knots: np.ndarray, degree: int) -> np.ndarray:
-    """The index of the first control point whose basis function is nonzero on each knot
-    interval (between consecutive distinct knots): i on the i-th, unless a knot repeats.
-
-    Examples
-    --------
-    >>> interval_spans(double_knots(uniform_knots(2, 5), 5, np.array([0.5])), 5).tolist()
-    [0, 2]
-    """
-    ends = np.unique(knots)
-    return np.searchsorted(knots, ends[:-1], "right") - 1 - degree
 
 
 def free_points(coef: np.ndarray, fixed: tuple[int, int]) -> np.ndarray:
