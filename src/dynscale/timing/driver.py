@@ -8,7 +8,8 @@ Formulation (CasADi + IPOPT):
 
 * s(t) = σ(t/T), σ a clamped B-spline of degree 5 or 7 on uniform knots of τ = t/T; its
   first and last five control points are fixed at 0 and 1 (σ⁽¹⁾…σ⁽⁴⁾ = 0 at both ends),
-  the others non-decreasing (σ monotone); the variable λ = 1/T is maximized.
+  the others non-decreasing (σ monotone); the variable λ = 1/T is maximized. Uniform
+  levels grade the knots towards an end where σ⁽¹⁾…σ⁽⁴⁾ are fixed (:func:`_graded`).
 * With ṡ = λ σ', s̈ = λ² σ'', …, each limited quantity is the polynomial in the timing
   monomials of :mod:`dynscale.timing.polynomials` (twelve; 50 and 120 for the elastic model
   with a cubic and a quintic spring, :func:`~dynscale.timing.monomial_table`) whose

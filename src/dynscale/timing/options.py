@@ -168,7 +168,12 @@ class TimingOptions:
         uniform levels' 0.965812 s; splitting instead where σ⁽⁴⁾ changes most, or σ⁽⁵⁾ jumps
         (9 of 10 of the total, 7 levels), gave 0.98835 s at 53 intervals against the uniform
         48's 0.98842 s: the elastic gap is spread over the path, and no interval is worth
-        more than another.
+        more than another, except at an end where σ⁽¹⁾…σ⁽⁴⁾ are held at 0 (the path moves
+        there): its knot intervals are graded, 3 halvings below the uniform width at every
+        uniform level (the law ramps s⁽⁴⁾ up from 0 in its first interval, losing time in
+        proportion to its width: 56 % of what the UR5 tour's 384-interval level gained;
+        graded, the tour's default elastic T is 1.1352 s at 390 intervals, against
+        1.1448 s at 384 uniform ones and 1.1379 s at 768).
     knots : {"auto", "uniform", "toppra"}
         The first level's knots: ``initial_intervals`` uniform ones, or placed from TOPP-RA's rigid
         profile (:func:`~dynscale.timing.knots.profile_knots`: intervals halved, without a solve,
