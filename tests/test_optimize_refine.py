@@ -232,7 +232,7 @@ def test_uniform_levels_grade_the_ends_where_the_law_starts_at_rest():
             knots = new
 
 
-def test_graded_ends_shorten_a_law_that_starts_and_ends_at_rest():
+def test_graded_ends_shorten_a_law_that_starts_and_ends_at_rest(monkeypatch):
     """σ' … σ'''' held at 0 at both ends (``rest = "timing"``): the law's s⁽⁴⁾ must ramp up
     from 0 inside its first knot interval, so uniform levels lose time in proportion to
     its width; graded ends take it back. The oracle for how far: the optimum that may leave
@@ -240,20 +240,14 @@ def test_graded_ends_shorten_a_law_that_starts_and_ends_at_rest():
     import dynscale.timing.driver as driver
 
     case = paper_case("I")
-    runs = {}
-    for depth in (0, driver.END_DEPTH):
-        old, driver.END_DEPTH = driver.END_DEPTH, depth
-        try:
-            runs[depth] = optimize_timing(
-                case.robot, case.trajectory, case.limits, rest="timing", levels=3
-            )
-        finally:
-            driver.END_DEPTH = old
-    free = optimize_timing(case.robot, case.trajectory, case.limits, levels=3, simulate=False)
-    uniform, graded = runs[0], runs[driver.END_DEPTH]
+    args = (case.robot, case.trajectory, case.limits)
+    free = optimize_timing(*args, levels=3, simulate=False)
+    graded = optimize_timing(*args, rest="timing", levels=3)
+    monkeypatch.setattr(driver, "END_DEPTH", 0)  # the uniform levels of before
+    uniform = optimize_timing(*args, rest="timing", levels=3)
     for res in (uniform, graded):
         assert res.certified and res.continuous and res.tracking_error < 1e-8
-        # At rest at both ends: s' ... s'''' vanish there.
+        # At rest at both ends: s' ... s'''' vanish there (to the round-off of their size).
         size = np.abs(res.timing.derivatives(np.linspace(0.0, res.T, 2001))).max(axis=1)
         ends = res.timing.derivatives(np.array([0.0, res.T]))
         assert np.all(np.abs(ends[1:]).max(axis=1) < 1e-8 * size[1:])
