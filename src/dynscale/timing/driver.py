@@ -8,7 +8,8 @@ Formulation (CasADi + IPOPT):
 
 * s(t) = σ(t/T), σ a clamped B-spline of degree 5 or 7 on uniform knots of τ = t/T; its
   first and last five control points are fixed at 0 and 1 (σ⁽¹⁾…σ⁽⁴⁾ = 0 at both ends),
-  the others non-decreasing (σ monotone); the variable λ = 1/T is maximized.
+  the others non-decreasing (σ monotone); the variable λ = 1/T is maximized. Uniform
+  levels grade the knots towards an end where σ⁽¹⁾…σ⁽⁴⁾ are fixed (:func:`_graded`).
 * With ṡ = λ σ', s̈ = λ² σ'', …, each limited quantity is the polynomial in the timing
   monomials of :mod:`dynscale.timing.polynomials` (twelve; 50 and 120 for the elastic model
   with a cubic and a quintic spring, :func:`~dynscale.timing.monomial_table`) whose
@@ -97,6 +98,7 @@ from .spline import (
     SplineTiming,
     TimedPath,
     free_points,
+    graded_ends,
     greville,
     refine,
     spline_law,
@@ -611,6 +613,13 @@ def _margin(opts: TimingOptions) -> float:
     return 0.5 * opts.rtol
 
 
+def _first_knots(prob: _Problem) -> np.ndarray:
+    """The first level's uniform knots, the ends graded where :func:`_graded` says."""
+    opts = prob.opts
+    knots = uniform_knots(opts.initial_intervals, opts.degree)
+    return graded_ends(knots, opts.degree, END_DEPTH, _graded(prob))
+
+
 def _start(prob: _Problem) -> tuple[SplineTiming, _Candidate]:
     """The first level's start, and the first candidate: the uniform timing in the spline
     space, slowed to be feasible (the result is never worse than the uniform timing).
@@ -619,7 +628,7 @@ def _start(prob: _Problem) -> tuple[SplineTiming, _Candidate]:
     profile (:func:`~dynscale.timing.knots.profile_knots`) and it starts from TOPP-RA's
     fit in them; otherwise, uniform knots, and the start ``start`` says."""
     opts, fixed, degree = prob.opts, prob.fixed, prob.opts.degree
-    knots = uniform_knots(opts.initial_intervals, degree)
+    knots = _first_knots(prob)
     free = free_points(greville(knots, degree), fixed)
     start_T = prob.uniform_T if np.isfinite(prob.uniform_T) else prob.path.duration
     uniform = spline_law(knots, free, degree, start_T, fixed)
@@ -914,6 +923,28 @@ SPLIT_SHARE = 0.9
 SLACK_SCAN = 16
 
 
+#: Halvings of an end knot interval below the uniform width where σ⁽¹⁾…σ⁽⁴⁾ are fixed
+#: (see :func:`_graded`).
+END_DEPTH = 3
+
+
+def _graded(prob: _Problem) -> tuple[bool, bool]:
+    """The ends whose knot intervals uniform levels grade, :data:`END_DEPTH` halvings
+    below the uniform width: those where σ⁽¹⁾…σ⁽⁴⁾ are fixed at 0 (the path moves there).
+
+    There the law starts (or stops) with s⁽⁴⁾ = 0, and the limits let it jump: the motor
+    torque of the elastic model has s⁽⁴⁾ in it, so the law ramps s⁽⁴⁾ up inside its first
+    knot interval, slower than the limits allow, and the time it loses is in proportion to
+    that interval's width. Measured on the UR5 tour (elastic, 192 -> 384 uniform
+    intervals): 8.6 of the 15.3 ms gained were in the first and last 0.2 % of the path, and
+    the gains halved level by level (first order), ending 0.6 % above the 768-interval T.
+    Where the path rests only σ is fixed (the law leaves at speed): no ramp to grade.
+    """
+    if prob.opts.refinement != "uniform" or prob.opts.knots != "uniform" or END_DEPTH == 0:
+        return (False, False)
+    return (prob.fixed[0] == FIXED_POINTS, prob.fixed[1] == FIXED_POINTS)
+
+
 def _finer_knots(prob: _Problem, law: SplineTiming) -> np.ndarray:
     """The next level's knots: every interval halved, or (``refinement = "adaptive"``)
     those that hold the most slack.
@@ -929,7 +960,14 @@ def _finer_knots(prob: _Problem, law: SplineTiming) -> np.ndarray:
     ends = np.unique(law.knots)
     every = np.arange(ends.size - 1)
     if prob.opts.refinement == "uniform":
-        return split_knots(law.knots, law.degree, every)
+        graded = _graded(prob)
+        if not any(graded):
+            return split_knots(law.knots, law.degree, every)
+        # The uniform (widest) intervals halved, and the end ones once more: the ends
+        # graded as far below the new width, every knot of the last level kept.
+        width = np.diff(ends)
+        knots = split_knots(law.knots, law.degree, np.flatnonzero(width >= 0.75 * width.max()))
+        return graded_ends(knots, law.degree, 1, graded)
     tau = np.linspace(ends[:-1], ends[1:], SLACK_SCAN + 1).T  # (intervals, SLACK_SCAN + 1)
     ratio = prob.rows.ratio(law, tau.ravel()).reshape(*tau.shape, -1)
     slack = np.clip(1.0 - ratio.max(axis=2), 0.0, None).mean(axis=1) * np.diff(ends)

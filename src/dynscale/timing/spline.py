@@ -23,6 +23,7 @@ __all__ = [
     "TimedPath",
     "free_points",
     "full_points",
+    "graded_ends",
     "greville",
     "refine",
     "spline_law",
@@ -172,6 +173,27 @@ def split_knots(knots: np.ndarray, degree: int, split: np.ndarray) -> np.ndarray
     mids = 0.5 * (ends[split] + ends[np.asarray(split) + 1])
     inner = np.unique(np.r_[ends, mids])
     return np.concatenate([np.zeros(degree), inner, np.ones(degree)])
+
+
+def graded_ends(
+    knots: np.ndarray, degree: int, depth: int, ends: tuple[bool, bool] = (True, True)
+) -> np.ndarray:
+    """The clamped knot vector with its first and last knot intervals (those of ``ends``)
+    halved ``depth`` times, each time the one at the end: from the end, widths h/2ᵈ, h/2ᵈ,
+    h/2ᵈ⁻¹, …, h/2 where there was one interval of width h.
+
+    Examples
+    --------
+    >>> graded_ends(uniform_knots(2, 1), 1, 2).tolist()
+    [0.0, 0.0, 0.125, 0.25, 0.5, 0.75, 0.875, 1.0, 1.0]
+    >>> graded_ends(uniform_knots(2, 1), 1, 1, (False, True)).tolist()
+    [0.0, 0.0, 0.5, 0.75, 1.0, 1.0]
+    """
+    for _ in range(depth):
+        last = np.unique(knots).size - 2
+        split = [i for i, end in zip((0, last), ends, strict=True) if end]
+        knots = split_knots(knots, degree, np.array(split, dtype=int))
+    return knots
 
 
 def free_points(coef: np.ndarray, fixed: tuple[int, int]) -> np.ndarray:
