@@ -16,6 +16,9 @@ Implementation notes:
   ``exp(-i q)``, computed once per joint and block and reused, conjugated, in the backward
   pass;
 * link forces use the Newton-Euler equations at the centre of mass (two jet cross products);
+* the jets have :data:`ORDER` coefficients, a compile-time constant: each primitive is one
+  loop over the lanes with its orders and Cauchy terms unrolled inside (the same sums in
+  the same order as loops over the orders, so the same bits);
 * the gravity pass (at rest) carries the gravity acceleration only, three rows per joint;
 * the kernel is compiled on first use and cached on disk, with a one-line notice on a
   terminal while it compiles (see :mod:`dynscale._numba`).
@@ -30,6 +33,7 @@ import numpy as np
 
 from ._numba import COMPILE_NOTICE as COMPILE_NOTICE  # where it was before ``_numba``
 from ._numba import njit, run_chunks
+from .errors import InputError
 from .model import ElasticRobot, KinematicTree
 
 __all__ = ["DynamicsJets", "dynamics_jets"]
@@ -106,6 +110,14 @@ def _make_plan(tree: KinematicTree) -> _Plan:
 
 #: Samples per block (a compile-time constant of the kernel).
 LANES = 32
+#: Taylor coefficients of every jet (a compile-time constant of the kernel): τ, τ̇, τ̈ from q
+#: and its first four derivatives.
+ORDER = 3
+
+# Each primitive runs one loop over the lanes, the orders and the terms of its Cauchy
+# products unrolled inside it (ORDER is a constant): one vectorized loop per call instead of
+# one per order and term, whose set-up cost more than their four vectors of work. Every
+# value is summed in the same order as by the textbook loops (k outer, j inner, from 0.0).
 
 
 @njit(inline="always")
@@ -117,63 +129,64 @@ def _cis(q, re, im):
     for ln in range(LANES):
         re[0, ln] = np.cos(q[0, ln])
         im[0, ln] = -np.sin(q[0, ln])
-    for k in range(q.shape[0] - 1):
-        for ln in range(LANES):
-            re[k + 1, ln] = 0.0
-            im[k + 1, ln] = 0.0
-        for j in range(k + 1):
-            for ln in range(LANES):
+    for ln in range(LANES):
+        for k in range(ORDER - 1):
+            r = 0.0
+            m = 0.0
+            for j in range(k + 1):
                 w = (j + 1) * q[j + 1, ln]
-                re[k + 1, ln] += w * im[k - j, ln]
-                im[k + 1, ln] += w * re[k - j, ln]
-        for ln in range(LANES):
-            re[k + 1, ln] /= k + 1
-            im[k + 1, ln] /= -(k + 1)
+                r += w * im[k - j, ln]
+                m += w * re[k - j, ln]
+            re[k + 1, ln] = r / (k + 1)
+            im[k + 1, ln] = m / -(k + 1)
 
 
 @njit(inline="always")
-def _rotate(x, col, re, im, sign, tmp):
-    """Multiply ``x[:, col] + i x[:, col+1]`` by the complex jet ``re + i sign im``, in place."""
-    order = x.shape[0]
-    for k in range(order):
-        for ln in range(LANES):
-            tmp[k, 0, ln] = 0.0
-            tmp[k, 1, ln] = 0.0
-        for j in range(k + 1):
-            for ln in range(LANES):
+def _rotate(x, col, re, im, sign):
+    """Multiply ``x[:, col] + i x[:, col+1]`` by the complex jet ``re + i sign im``, in place
+    (the highest order first: order k reads the orders up to k only)."""
+    for ln in range(LANES):
+        for k in range(ORDER - 1, -1, -1):
+            t0 = 0.0
+            t1 = 0.0
+            for j in range(k + 1):
                 xr = x[k - j, col, ln]
                 xi = x[k - j, col + 1, ln]
                 u = sign * im[j, ln]
-                tmp[k, 0, ln] += re[j, ln] * xr - u * xi
-                tmp[k, 1, ln] += re[j, ln] * xi + u * xr
-    for k in range(order):
-        for ln in range(LANES):
-            x[k, col, ln] = tmp[k, 0, ln]
-            x[k, col + 1, ln] = tmp[k, 1, ln]
+                t0 += re[j, ln] * xr - u * xi
+                t1 += re[j, ln] * xi + u * xr
+            x[k, col, ln] = t0
+            x[k, col + 1, ln] = t1
 
 
 @njit(inline="always")
 def _cross_add(a, ca, b, cb, out, co):
-    """``out[:, co:co+3] += a[:, ca:ca+3] × b[:, cb:cb+3]``, a jet product."""
-    for k in range(a.shape[0]):
-        for j in range(k + 1):
-            for ln in range(LANES):
+    """``out[:, co:co+3] += a[:, ca:ca+3] × b[:, cb:cb+3]``, a jet product (``out``'s
+    columns apart from ``b``'s)."""
+    for ln in range(LANES):
+        for k in range(ORDER):
+            o0, o1, o2 = out[k, co, ln], out[k, co + 1, ln], out[k, co + 2, ln]
+            for j in range(k + 1):
                 a0, a1, a2 = a[j, ca, ln], a[j, ca + 1, ln], a[j, ca + 2, ln]
                 b0, b1, b2 = b[k - j, cb, ln], b[k - j, cb + 1, ln], b[k - j, cb + 2, ln]
-                out[k, co, ln] += a1 * b2 - a2 * b1
-                out[k, co + 1, ln] += a2 * b0 - a0 * b2
-                out[k, co + 2, ln] += a0 * b1 - a1 * b0
+                o0 += a1 * b2 - a2 * b1
+                o1 += a2 * b0 - a0 * b2
+                o2 += a0 * b1 - a1 * b0
+            out[k, co, ln], out[k, co + 1, ln], out[k, co + 2, ln] = o0, o1, o2
 
 
 @njit(inline="always")
 def _ez_cross_add(s, x, col, out, co, sign):
-    """``out[:, co:co+2] += sign * (x[:, col:col+3] × e_z s)`` for the scalar jet s."""
-    for k in range(s.shape[0]):
-        for j in range(k + 1):
-            for ln in range(LANES):
+    """``out[:, co:co+2] += sign * (x[:, col:col+3] × e_z s)`` for the scalar jet s
+    (``out``'s columns apart from ``x``'s)."""
+    for ln in range(LANES):
+        for k in range(ORDER):
+            o0, o1 = out[k, co, ln], out[k, co + 1, ln]
+            for j in range(k + 1):
                 w = sign * s[k - j, ln]
-                out[k, co, ln] += x[j, col + 1, ln] * w
-                out[k, co + 1, ln] -= x[j, col, ln] * w
+                o0 += x[j, col + 1, ln] * w
+                o1 -= x[j, col, ln] * w
+            out[k, co, ln], out[k, co + 1, ln] = o0, o1
 
 
 # -- the kernel ------------------------------------------------------------------------------
@@ -188,15 +201,16 @@ def _rnea_kernel(
     parent, prismatic, rot_t, trans, mass, com, inertia, q, dq, ddq, base, gravity, out,
     first, last,
 ):  # fmt: skip
-    """Torque jets ``out`` (passes, K+1, S, n) of the dynamic pass and of a gravity pass, at
+    """Torque jets ``out`` (passes, ORDER, S, n) of the dynamic pass and of a gravity pass, at
     the samples ``first:last`` (``first`` a multiple of :data:`LANES`; each block of
     samples is computed alone, so chunks may run on threads of their own, the GIL released).
 
-    q, dq, ddq are (K+1, S, n) raw derivatives; base the linear base acceleration of the
-    dynamic pass, raw derivatives (K+1, 1 or S, 3); gravity the linear base acceleration of
+    q, dq, ddq are (ORDER, S, n) raw derivatives; base the linear base acceleration of the
+    dynamic pass, raw derivatives (ORDER, 1 or S, 3); gravity the linear base acceleration of
     the pass at rest, (3,), used when out has two passes.
     """
-    passes, order, _, n = out.shape
+    passes, _, _, n = out.shape
+    order = ORDER
     lanes = LANES
     fac = np.empty(order)
     fac[0] = 1.0
@@ -211,7 +225,6 @@ def _rnea_kernel(
     g = np.empty((n, order, 3, lanes))  # gravity acceleration of the pass at rest
     f = np.empty((n, passes, order, 6, lanes))  # link forces [lin, ang]
     nb = np.empty((order, 12, lanes))  # Newton-Euler work rows [v_c, I_c w, acc, I_c a_ang]
-    tmp = np.empty((order, 2, lanes))
     for s0 in range(first, last, lanes):
         valid = min(lanes, last - s0)
         # -- forward: velocities, accelerations and link forces --
@@ -279,9 +292,9 @@ def _rnea_kernel(
                     _ez_cross_add(qn[i], x, 9, x, 6, 1.0)
             if not prismatic[i]:
                 for col in range(0, 12, 3):
-                    _rotate(x, col, ure[i], uim[i], 1.0, tmp)
+                    _rotate(x, col, ure[i], uim[i], 1.0)
                 if passes > 1:
-                    _rotate(gi, 0, ure[i], uim[i], 1.0, tmp)
+                    _rotate(gi, 0, ure[i], uim[i], 1.0)
             if prismatic[i]:
                 for k in range(order):
                     for ln in range(lanes):
@@ -364,8 +377,8 @@ def _rnea_kernel(
                     # Translation p + C e_z q: f_ang += e_z q × f_lin = -(f_lin × e_z q).
                     _ez_cross_add(qn[i], fi, 0, fi, 3, -1.0)
                 else:
-                    _rotate(fi, 0, ure[i], uim[i], -1.0, tmp)
-                    _rotate(fi, 3, ure[i], uim[i], -1.0, tmp)
+                    _rotate(fi, 0, ure[i], uim[i], -1.0)
+                    _rotate(fi, 3, ure[i], uim[i], -1.0)
                 # Parent force: [C f_lin, p × C f_lin + C f_ang].
                 fp = f[j, h]
                 for k in range(order):
@@ -391,9 +404,9 @@ def _run(
     base: np.ndarray,
     gravity: np.ndarray | None,
 ) -> np.ndarray:
-    """Torque jets (passes, K+1, S, n) of the dynamic pass and, optionally, a gravity pass.
+    """Torque jets (passes, ORDER, S, n) of the dynamic pass and, optionally, a gravity pass.
 
-    base is the linear base acceleration of the dynamic pass, (3,) or a (K+1, S, 3) jet;
+    base is the linear base acceleration of the dynamic pass, (3,) or an (ORDER, S, 3) jet;
     gravity the linear base acceleration of an extra pass at rest (3,), or None.
     """
     plan = _plan(tree)
@@ -445,8 +458,10 @@ def dynamics_jets(robot: ElasticRobot, derivs: np.ndarray) -> DynamicsJets:
     DynamicsJets
     """
     derivs = np.asarray(derivs, dtype=float)
-    order = derivs.shape[0] - 3
-    q, dq, ddq = derivs[: order + 1], derivs[1 : order + 2], derivs[2 : order + 3]
+    if derivs.ndim != 3 or derivs.shape[0] < ORDER + 2:
+        raise InputError(f"derivs: expected q and 4 derivatives (5, S, n), got {derivs.shape}")
+    # the kernel's jets have ORDER coefficients (a compile-time constant): τ, τ̇, τ̈
+    q, dq, ddq = derivs[:ORDER], derivs[1 : ORDER + 1], derivs[2 : ORDER + 2]
     if not np.any(robot.gravity):
         torque = _run(robot.tree, q, dq, ddq, np.zeros(3), None)[0]
         return DynamicsJets(inertial=torque, gravity=np.zeros_like(torque))
