@@ -328,6 +328,22 @@ def test_jets_match_pinocchio(pinocchio_robots, name: str) -> None:
     assert_close(jets.gravity[2], ddg, 1e-10, f"{name} g̈")
 
 
+def test_jets_take_q_and_four_derivatives(pinocchio_robots) -> None:
+    """The kernel's jets have three coefficients (τ, τ̇, τ̈, a compile-time constant): rows
+    past q⁽⁴⁾ are not read, fewer than five are refused."""
+    robot = pinocchio_robots["branching"]
+    traj = random_fourier(np.random.default_rng(4), robot.dof)
+    t = np.linspace(0.0, 1.0, 37)  # a short last block of lanes
+    derivs = traj.derivatives(t)
+    jets = dynamics_jets(robot, derivs)
+    more = dynamics_jets(robot, traj.derivatives(t, order=6))
+    assert jets.inertial.shape == jets.gravity.shape == (3, t.size, robot.dof)
+    assert np.array_equal(more.inertial, jets.inertial)
+    assert np.array_equal(more.gravity, jets.gravity)
+    with pytest.raises(dynscale.InputError, match="4 derivatives"):
+        dynamics_jets(robot, derivs[:4])
+
+
 def test_branching_model_joint_kinds(pinocchio_robots) -> None:
     tree = pinocchio_robots["branching"].tree
     assert tree.prismatic.tolist() == [False, True, False, True, False, False]
