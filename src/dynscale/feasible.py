@@ -411,8 +411,12 @@ def _sweep(rows: RowSets, group: np.ndarray, n_groups: int) -> list[Bound]:
         for f, t in zip(_FIELDS, (float, float, bool, np.int8, np.int8), strict=True)
     ]
     lo_in, hi_in, valid, lo_side_in, hi_side_in = arrays
+    # The rows in group order: int32 where they fit (2.8 MB less at the peak of a 10⁵-sample
+    # Panda scale(), where every result array is held).
+    n_rows = g.shape[0]
+    order = np.empty(n_rows, dtype=np.int32 if n_rows < 2**31 else np.intp)
     lo, hi, lo_row, hi_row, lo_side, hi_side, cuts, start = _intersect_groups(
-        lo_in, hi_in, valid, lo_side_in, hi_side_in, g, int(n_groups)
+        lo_in, hi_in, valid, lo_side_in, hi_side_in, g, int(n_groups), order
     )
     lo_row = np.where(lo == 0.0, -1, lo_row)
     hi_row = np.where(hi == np.inf, -1, hi_row)
@@ -434,8 +438,9 @@ def _grow(x, size):
 
 
 @njit(cache=True)
-def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups):
-    """Intersection of the row sets of each group, with the row and side of every end.
+def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups, order):
+    """Intersection of the row sets of each group, with the row and side of every end
+    (``order``: scratch of one index per row).
 
     Rows of a group are taken in increasing order (a stable counting sort by group); the
     running intersection meets each row's intervals in one merge, and an end moves to
@@ -450,7 +455,6 @@ def _intersect_groups(lo, hi, valid, lo_side, hi_side, group, n_groups):
         start[group[r] + 1] += 1
     for k in range(n_groups):
         start[k + 1] += start[k]
-    order = np.empty(n_rows, dtype=np.intp)
     fill = start[:-1].copy()
     for r in range(n_rows):
         order[fill[group[r]]] = r
