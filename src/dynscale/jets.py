@@ -451,11 +451,16 @@ def dynamics_jets(robot: ElasticRobot, derivs: np.ndarray) -> DynamicsJets:
     ----------
     robot : ElasticRobot
     derivs : ndarray, shape (5, S, n)
-        q, q̇, q̈, q⁽³⁾, q⁽⁴⁾ at S samples.
+        q, q̇, q̈, q⁽³⁾, q⁽⁴⁾ at S samples (rows past q⁽⁴⁾ are not read).
 
     Returns
     -------
     DynamicsJets
+
+    Raises
+    ------
+    InputError
+        When ``derivs`` has fewer than these five rows.
     """
     derivs = np.asarray(derivs, dtype=float)
     if derivs.ndim != 3 or derivs.shape[0] < ORDER + 2:
