@@ -713,3 +713,50 @@ def test_row_spline_scan_equals_the_core_dynamics(case_i_fast):
     assert scan.shape == core.shape == (501, 2)
     assert np.max(np.abs(scan - core)) <= 2e-6
     assert np.max(core) > 0.99  # the optimized law runs at its limits: a real comparison
+
+
+def test_row_spline_ratio_where_equals_the_full_ratio_at_its_marks(case_i_fast):
+    # The oracle: the full scan of every row at every point; marked at random.
+    from dynscale.timing.rows import RowSpline, row_table
+
+    case, res = case_i_fast
+    table = row_table(case.robot, case.trajectory, tuple(res.limits), "elastic", 4001, 0.5e-6)
+    rows = RowSpline.of(table)
+    tau = np.linspace(0.0, 1.0, 20001)  # more than one block of the scan
+    hot = np.random.default_rng(3).random((tau.size, rows.rows)) < 0.3
+    hot[5000:14000] = False  # a whole block with no mark
+    part = rows.ratio_where(res.timing, tau, hot)
+    full = rows.ratio(res.timing, tau)
+    assert np.all(np.isnan(part[~hot]))
+    assert np.max(np.abs(part[hot] - full[hot])) <= 1e-12 * np.max(np.abs(full))
+
+
+@pytest.mark.parametrize("model", ["elastic", "rigid"])
+def test_fine_scan_near_the_bounds_equals_the_full_scan(model):
+    # The fine scan of an exchange round evaluates a row only where the coarse grid finds
+    # it near its bound; the oracle is the full fine scan: the same values wherever a row
+    # reaches 0.9, the same max and the same exchange points, at an optimized law (rows at
+    # their bounds) and at it run 1 % faster (rows over them).
+    from dynscale.timing import driver
+
+    case = paper_case("I")
+    res = optimize_timing(
+        case.robot, case.trajectory, case.limits, model=model, levels=1, simulate=False
+    )
+    opts = driver._options(None, {})
+    prob = driver._problem(
+        case.robot, case.trajectory, tuple(res.limits), model, opts, lambda line: None
+    )
+    points = res.levels[-1].points
+    for law in (res.timing, res.timing.with_duration(0.99 * res.T)):
+        scan, ratio = driver._scan(prob, law, points, 1e-6, fine_only=True)
+        full = prob.rows.ratio(law, scan)
+        assert scan.size == opts.scan_density * points + 1
+        near = full >= driver.HOT_RATIO
+        assert near.any() and not near.all()
+        assert np.max(np.abs(ratio[near] - full[near])) <= 1e-12
+        assert np.all(ratio[~near] < driver.HOT_RATIO)
+        assert ratio.max() == pytest.approx(full.max(), abs=1e-12)
+        found = [driver._exchange_points(r, scan, 1.0 + 5e-7, 10**6) for r in (ratio, full)]
+        assert found[0].size > 0 or law is res.timing
+        assert np.array_equal(*found)

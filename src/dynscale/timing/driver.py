@@ -416,20 +416,56 @@ def _scan(
     """The grid of an exchange scan and every row's ratio on it, (S,) and (S, R).
 
     The fine grid is the one the level's certificate will use (``scan_density`` × the
-    points). Unless ``fine_only``, a grid :data:`COARSE_SCAN` times coarser (a subset of
-    it) is tried first: while it finds an excess above max(10 ``tol``, 1e-3) the round is
+    points). A grid :data:`COARSE_SCAN` times coarser (a subset of it) is scanned first:
+    unless ``fine_only``, while it finds an excess above max(10 ``tol``, 1e-3) the round is
     far from the end and its peaks serve as well (measured on the Panda: the elastic run
     10.8 -> 7.7 s, the same T; below 1e-3 its peaks were too far from the fine ones, and
-    the rounds took longer to converge).
+    the rounds took longer to converge). Otherwise the fine grid is scanned where the
+    coarse one finds a row near its bound (:func:`_fine_ratio`).
     """
     fine = prob.opts.scan_density
-    if not fine_only and fine % COARSE_SCAN == 0 and fine >= 2 * COARSE_SCAN:
-        scan = np.linspace(0.0, 1.0, fine // COARSE_SCAN * points + 1)
-        ratio = prob.rows.ratio(law, scan)
-        if ratio.max() - 1.0 > max(10.0 * tol, 1e-3):
-            return scan, ratio
+    if fine % COARSE_SCAN != 0 or fine < 2 * COARSE_SCAN:
+        scan = np.linspace(0.0, 1.0, fine * points + 1)
+        return scan, prob.rows.ratio(law, scan)
+    coarse = np.linspace(0.0, 1.0, fine // COARSE_SCAN * points + 1)
+    ratio = prob.rows.ratio(law, coarse)
+    if not fine_only and ratio.max() - 1.0 > max(10.0 * tol, 1e-3):
+        return coarse, ratio
     scan = np.linspace(0.0, 1.0, fine * points + 1)
-    return scan, prob.rows.ratio(law, scan)
+    return scan, _fine_ratio(prob.rows, law, scan, ratio)
+
+
+#: The fine scan evaluates a row in a cell of the coarse grid (and the cells beside it)
+#: only where the coarse grid finds it at this ratio or more (see :func:`_fine_ratio`).
+HOT_RATIO = 0.9
+
+
+def _fine_ratio(rows: RowSpline, law: SplineTiming, scan: np.ndarray, coarse: np.ndarray):
+    """Every row's ratio on the fine grid ``scan`` from its values ``coarse`` on the grid
+    :data:`COARSE_SCAN` times coarser, (S, R).
+
+    A row is evaluated on the fine grid only in the coarse cells where it reaches
+    :data:`HOT_RATIO` at an end, and in the cells beside those; elsewhere it stands at the
+    larger of its cell's two coarse values (all below :data:`HOT_RATIO`, so below any
+    exchange threshold). A time-optimal law keeps one or two rows near their bounds at
+    each point: measured on the UR5 tour, rigid, 13 % of the (cell, row) pairs of its last
+    level reach 0.9, and no row rose by more than 0.01 inside a coarse cell. The fine
+    grid's max and peaks are those of a full scan; the level's certificate is the core's
+    dense check, not this scan.
+    """
+    k = COARSE_SCAN
+    cell = np.maximum(coarse[:-1], coarse[1:])  # (C - 1, R): the larger end of each cell
+    near = cell >= HOT_RATIO
+    grow = near.copy()
+    grow[1:] |= near[:-1]
+    grow[:-1] |= near[1:]
+    hot = np.vstack([np.repeat(grow, k, axis=0), grow[-1:]])
+    hot[::k] = False  # the coarse points: known
+    out = rows.ratio_where(law, scan, hot)
+    fill = np.vstack([np.repeat(cell, k, axis=0), cell[-1:]])
+    out = np.where(np.isnan(out), fill, out)
+    out[::k] = coarse
+    return out
 
 
 @dataclass(frozen=True, eq=False)

@@ -9,6 +9,7 @@ tabulated on an s-grid (:func:`row_table`), the rows of already evaluated quanti
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -123,6 +124,41 @@ class RowSpline:
             value = np.einsum("srm,sm->sr", coeffs, monomial_values(timing[1:], self.monomials))
             out[part] = limit_ratio(value, v[:, r * m : r * m + r], v[:, r * m + r :])
         return out
+
+    def ratio_where(self, law: Any, tau: np.ndarray, hot: np.ndarray) -> np.ndarray:
+        """Limit ratio of the rows at normalized times ``tau`` (S,) of ``law`` where ``hot``
+        (S, R) marks them, NaN elsewhere, (S, R).
+
+        The values of :meth:`ratio` at the marks: each row's coefficients are evaluated
+        only where it is marked (one row's spline at a time), so a scan that needs a few
+        rows at each point (those near their bounds) costs a fraction of a full one.
+        """
+        m = len(self.monomials)
+        out = np.full((tau.size, self.rows), np.nan)
+        for start in range(0, tau.size, CHECK_BLOCK):
+            mark = hot[start : start + CHECK_BLOCK]
+            idx = np.flatnonzero(mark.any(axis=1))
+            if idx.size == 0:
+                continue
+            timing = law.derivatives(tau[start + idx] * law.duration)
+            s = np.clip(timing[0], 0.0, 1.0)
+            mono = monomial_values(timing[1:], self.monomials)
+            for row in np.flatnonzero(mark[idx].any(axis=0)):
+                at = np.flatnonzero(mark[idx, row])
+                v = self.row_splines[row](s[at])  # (P, M + 2): coefficients, lower, upper
+                value = np.einsum("pm,pm->p", v[:, :m], mono[at])
+                out[start + idx[at], row] = limit_ratio(value, v[:, m], v[:, m + 1])
+        return out
+
+    @cached_property
+    def row_splines(self) -> tuple[Any, ...]:
+        """Each row's part of :attr:`spline`: its coefficients, lower and upper bound."""
+        from scipy.interpolate import BSpline
+
+        m, r = len(self.monomials), self.rows
+        t, c, k = self.spline.t, self.spline.c, self.spline.k
+        cols = [[*range(i * m, (i + 1) * m), r * m + i, r * m + r + i] for i in range(r)]
+        return tuple(BSpline(t, np.ascontiguousarray(c[:, each]), k) for each in cols)
 
 
 def rows_of(lims: tuple[Limit, ...], poly: Any, s: np.ndarray, width: int = len(MONOMIALS)):
