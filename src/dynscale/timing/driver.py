@@ -33,9 +33,9 @@ Formulation (CasADi + IPOPT):
   its start); the one the run ends at goes on, warm, to ``exchange_tol``.
 * The level a run ends at is checked independently of the NLP: the motion s ↦ q(s(t)) is
   evaluated on the dense grid by the core's dynamics (not the table) and, if a limit is
-  exceeded there, the law is slowed uniformly by the largest λ ≤ 1 the core's scaling
-  allows, so the reported T always passes the dense check (a coarse level is checked so
-  only if it could beat the best).
+  exceeded there, the law is scaled uniformly by the λ nearest 1 the core's scaling
+  allows (:func:`_lam_nearest_one`), so the reported T always passes the dense check (a
+  coarse level is checked so only if it could beat the best).
 
 With a parameter box (``uncertainty=``, :class:`dynscale.Uncertainty`) the table holds the rows
 of every vertex model (:func:`~dynscale.timing.robust.robust_table`), the NLP those of them
@@ -418,7 +418,8 @@ def _scan(
     """The grid of an exchange scan and every row's ratio on it, (S,) and (S, R).
 
     The fine grid is the one the level's certificate will use (``scan_density`` × the
-    points). A grid :data:`COARSE_SCAN` times coarser (a subset of it) is scanned first:
+    points). A grid :data:`COARSE_SCAN` times coarser (its points, up to round-off of
+    ``linspace``) is scanned first:
     unless ``fine_only``, while it finds an excess above max(10 ``tol``, 1e-3) the round is
     far from the end and its peaks serve as well (measured on the Panda: the elastic run
     10.8 -> 7.7 s, the same T; below 1e-3 its peaks were too far from the fine ones, and
@@ -451,9 +452,10 @@ def _fine_ratio(rows: RowSpline, law: SplineTiming, scan: np.ndarray, coarse: np
     larger of its cell's two coarse values (all below :data:`HOT_RATIO`, so below any
     exchange threshold). A time-optimal law keeps one or two rows near their bounds at
     each point: measured on the UR5 tour, rigid, 13 % of the (cell, row) pairs of its last
-    level reach 0.9, and no row rose by more than 0.01 inside a coarse cell. The fine
-    grid's max and peaks are those of a full scan; the level's certificate is the core's
-    dense check, not this scan.
+    level reach 0.9, and no row rose by more than 0.01 inside a coarse cell. That is a
+    measurement, not a bound: on the runs measured the fine grid's max and peaks were
+    those of a full scan. A peak it missed would cost time, not safety: the level's
+    certificate is the core's dense check, not this scan.
     """
     k = COARSE_SCAN
     cell = np.maximum(coarse[:-1], coarse[1:])  # (C - 1, R): the larger end of each cell
@@ -1386,7 +1388,7 @@ def _lam_nearest_one(feasible: Iterable[tuple[float, float]]) -> float:
 def _certify_law(
     prob: _Problem, law: SplineTiming, times_tau: np.ndarray
 ) -> tuple[SplineTiming, DenseCheck, float]:
-    """Dense check of a law (at every vertex model of a box), slowed uniformly if a limit is
+    """Dense check of a law (at every vertex model of a box), scaled uniformly if a limit is
     exceeded: the law, its check, and the max ratio of the law as given."""
     robot, path, lims, model, rtol = prob.robot, prob.path, prob.lims, prob.model, prob.opts.rtol
     motion = TimedPath(path, law)
