@@ -28,6 +28,7 @@ last two levels (each level about halves the gap, so T∞ ≈ T_L − (T_(L−1)
 
 from __future__ import annotations
 
+import argparse
 import json
 import subprocess
 import sys
@@ -296,21 +297,34 @@ def bench_optimize_rows(only: str = "") -> list:
     return [Row(*row) for row in bench_rows(only)]
 
 
+def _arguments() -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        description="optimize against TOPP-RA on the benchmark paths, growth and Cases I/II"
+    )
+    parser.add_argument("--only", default="", help="only the rows whose name holds this text")
+    parser.add_argument(
+        "--converged", action="store_true", help="long runs: the converged optimum of each path"
+    )
+    # One row in this fresh interpreter (what ``measure`` runs), printed as JSON.
+    parser.add_argument("--one", metavar="ROW", help=argparse.SUPPRESS)
+    parser.add_argument("--one-converged", metavar="ROW", help=argparse.SUPPRESS)
+    return parser.parse_args()
+
+
 def main() -> int:
-    if len(sys.argv) == 3 and sys.argv[1] == "--one":
-        print(json.dumps(_one(sys.argv[2])))
+    args = _arguments()
+    if args.one is not None:
+        print(json.dumps(_one(args.one)))
         return 0
-    if len(sys.argv) == 3 and sys.argv[1] == "--one-converged":
-        print(json.dumps(_converged(sys.argv[2])))
+    if args.one_converged is not None:
+        print(json.dumps(_converged(args.one_converged)))
         return 0
-    if "--converged" in sys.argv[1:]:
-        only = sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv else ""
-        for name in (n for n in PATHS if only in n):
+    if args.converged:
+        for name in (n for n in PATHS if args.only in n):
             print("\n".join(converged_lines(name, measure(name, "--one-converged"))), flush=True)
         return 0
-    only = sys.argv[2] if len(sys.argv) == 3 and sys.argv[1] == "--only" else ""
     ok = True
-    for name, ours, base, ratio, target, met, note in bench_rows(only):
+    for name, ours, base, ratio, target, met, note in bench_rows(args.only):
         ok &= met
         print(f"{name}: {ours}; {base}; {ratio}; {target}: {'met' if met else 'MISSED'}; {note}")
     return 0 if ok else 1
