@@ -118,10 +118,10 @@ class RowSpline:
         out = np.empty((tau.size, r))
         for start in range(0, tau.size, CHECK_BLOCK):
             part = slice(start, start + CHECK_BLOCK)
-            timing = law.derivatives(tau[part] * law.duration)
-            v = self.spline(np.clip(timing[0], 0.0, 1.0))
+            s, mono = self._law_at(law, tau[part])
+            v = self.spline(s)
             coeffs = v[:, : r * m].reshape(-1, r, m)
-            value = np.einsum("srm,sm->sr", coeffs, monomial_values(timing[1:], self.monomials))
+            value = np.einsum("srm,sm->sr", coeffs, mono)
             out[part] = limit_ratio(value, v[:, r * m : r * m + r], v[:, r * m + r :])
         return out
 
@@ -140,15 +140,19 @@ class RowSpline:
             idx = np.flatnonzero(mark.any(axis=1))
             if idx.size == 0:
                 continue
-            timing = law.derivatives(tau[start + idx] * law.duration)
-            s = np.clip(timing[0], 0.0, 1.0)
-            mono = monomial_values(timing[1:], self.monomials)
+            s, mono = self._law_at(law, tau[start + idx])
             for row in np.flatnonzero(mark[idx].any(axis=0)):
                 at = np.flatnonzero(mark[idx, row])
                 v = self.row_splines[row](s[at])  # (P, M + 2): coefficients, lower, upper
                 value = np.einsum("pm,pm->p", v[:, :m], mono[at])
                 out[start + idx[at], row] = limit_ratio(value, v[:, m], v[:, m + 1])
         return out
+
+    def _law_at(self, law: Any, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The path parameter s (P,) and the timing monomials (P, M) at normalized times
+        ``tau`` of ``law``."""
+        timing = law.derivatives(tau * law.duration)
+        return np.clip(timing[0], 0.0, 1.0), monomial_values(timing[1:], self.monomials)
 
     @cached_property
     def row_splines(self) -> tuple[Any, ...]:
