@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import BSpline
 
+from .blas import one_blas_thread
 from .polynomials import Exponents, monomial_gradient, monomial_values
 from .rows import RowTable
 
@@ -205,9 +206,10 @@ class SlotNlp:
                 else np.r_[duals[0][:head], duals[0][head + self.keep]]
             )
             kwargs = {"lam_g0": lam_g, "lam_x0": duals[1]}
-        sol = self.solver(
-            x0=np.r_[x0, lam0], p=params, lbx=self.lbx, ubx=self.ubx, lbg=lbg, ubg=ubg, **kwargs
-        )
+        with one_blas_thread():
+            sol = self.solver(
+                x0=np.r_[x0, lam0], p=params, lbx=self.lbx, ubx=self.ubx, lbg=lbg, ubg=ubg, **kwargs
+            )
         stats = self.solver.stats()
         z = np.asarray(sol["x"]).ravel()
         lam_g = np.asarray(sol["lam_g"]).ravel()
