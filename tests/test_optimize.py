@@ -536,6 +536,7 @@ def test_coarse_first_scans_do_not_change_the_optimum(monkeypatch):
 
     case = paper_case("I")
     kw = dict(levels=2, initial_intervals=8, simulate=False, exchange_tol=1e-6)
+    monkeypatch.setattr(driver, "SLOWED_EXCESS", 0.0)  # rounds to 1e-6 (see test_optimize_slowed)
     two = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
     monkeypatch.setattr(driver, "COARSE_SCAN", 10**9)
     fine = optimize_timing(case.robot, case.trajectory, case.limits, **kw)
@@ -637,10 +638,13 @@ def test_toppra_result_is_a_frozen_dataclass():
     assert set(topp.to_dict()) >= {"T", "rigid_ratio", "elastic_by_fit", "ignored"}
 
 
-def test_coarse_levels_end_at_the_same_optimum_as_tight_ones():
+def test_coarse_levels_end_at_the_same_optimum_as_tight_ones(monkeypatch):
     # The levels before the last are exchanged to coarse_tol only: they give the last level
     # its start and points. The last level is exchanged to exchange_tol either way, and the
     # runs must agree on T (the same local optimum of the same NLP) and both be certified.
+    from dynscale.timing import driver
+
+    monkeypatch.setattr(driver, "SLOWED_EXCESS", 0.0)  # rounds to 1e-6 (see test_optimize_slowed)
     case = paper_case("I")
     kw = dict(levels=2, simulate=False)
     tight = optimize_timing(case.robot, case.trajectory, case.limits, coarse_tol=1e-6, **kw)

@@ -234,4 +234,6 @@ def test_a_row_left_out_that_the_law_violates_joins_the_nlp(robust, monkeypatch)
     counts = [int(line.split()[0]) for line in lines if line.endswith("rows in the NLP")]
     assert counts[0] == 1 and counts[-1] > 1 and counts == sorted(counts)
     assert one.certified
-    assert one.T == pytest.approx(robust.T, rel=1e-6)
+    # the same optimum, to what the last rounds leave to slowing (driver.SLOWED_EXCESS):
+    # the runs stop their rounds at other points
+    assert one.T == pytest.approx(robust.T, rel=driver.SLOWED_EXCESS)

@@ -217,6 +217,7 @@ def _solve_level(
     caps = list(slots.caps)
     iters, solves, rounds, status, ok, ratio = 0, 0, 0, "", False, np.inf
     base = 0  # the rounds before the tolerance last changed
+    tried_slowed = False  # once a level: where slowing fails once, it fails again (Case II)
     while True:
         use_warm = duals is not None and opts.warm_start
         if duals is not None and use_warm and caps != slots.caps:  # new points: carry over
@@ -263,6 +264,17 @@ def _solve_level(
             tighter, then = then(law), None
             if tighter is not None and tighter < tol:
                 tol, base = tighter, rounds  # the tight rounds have their own max_exchanges
+        if tol < excess <= SLOWED_EXCESS and not last and not tried_slowed:
+            tried_slowed, (slowed, worst) = True, _slowed(prob, law, tau.size, scan_ratio, tol)
+            passed = worst <= 1.0 + tol
+            prob.say(
+                f"    slowed by {slowed.duration / law.duration - 1.0:.3e}: T = "
+                f"{slowed.duration:.8g} s, scan excess "
+                f"{worst - 1.0:.3e}, " + ("passed" if passed else "the rounds go on")
+            )
+            if passed:
+                law, ratio = slowed, worst
+                break
         if excess <= tol or last:
             break
         threshold = 1.0 + 0.5 * opts.exchange_tol
@@ -283,6 +295,45 @@ def _solve_level(
         lam = lam / (1.0 + excess)
     found = np.concatenate(found_all) if found_all else np.empty(0)
     return _Run(law, status, ok, iters, solves, slots.points(), found, ratio)
+
+
+#: A level's rounds stop once the scan's excess is at most this and the law, slowed
+#: uniformly by it, passes the scan at the rounds' tolerance (:func:`_slowed`).
+SLOWED_EXCESS = 1e-4
+
+
+def _slowed(
+    prob: _Problem, law: SplineTiming, points: int, scan_ratio: np.ndarray, tol: float
+) -> tuple[SplineTiming, float]:
+    """The law slowed uniformly, as little as its scan allows, and the max ratio of its scan.
+
+    The last rounds of a level chase excesses of 1e-5 or less, each a solve for a change of
+    T below 1e-6 (the Panda through 4 waypoints, rigid: the last level's solves 6-8 of 8).
+    Run 1 + e times slower (e the excess of ``scan_ratio``, the law's scan), every ratio
+    falls by that factor to a power (1 for a speed, about 2 for a torque): each (point,
+    row) of the scan about linearly in the log of the slowing, so the two scans give the
+    least slowing that brings every one to 1 + ``tol``/2, scanned too: the law ends at its
+    bound, as a solved one does (a motion read back has λ_max = 1). Slowing need not lower
+    every ratio (Case II: a row whose part at rest is near its bound), hence the scans: the
+    caller goes on with the rounds when the max ratio returned is above 1 + ``tol``.
+    """
+    excess = float(scan_ratio.max()) - 1.0
+    full = np.log1p(excess)
+    slowed = law.with_duration(law.duration * (1.0 + excess))
+    after = _scan(prob, slowed, points, 0.0, fine_only=True)[1]
+    worst = float(after.max())
+    if worst > 1.0 + tol or after.shape != scan_ratio.shape:
+        return slowed, worst
+    target = 1.0 + 0.5 * tol
+    need = (scan_ratio > target) & (after < scan_ratio)
+    fall = scan_ratio[need] - after[need]
+    step = full * float(np.max((scan_ratio[need] - target) / fall)) if need.any() else full
+    if 0.0 < step < full:
+        tight = law.with_duration(law.duration * np.exp(step))
+        ratio = float(_scan(prob, tight, points, 0.0, fine_only=True)[1].max())
+        if ratio <= 1.0 + tol:
+            return tight, ratio
+    return slowed, worst
 
 
 #: Constraint points added towards each end where the law may leave at speed (see
