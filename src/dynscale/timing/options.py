@@ -55,6 +55,12 @@ IPOPT_OPTIONS: dict = {
     # constraint rows, which AMD orders as well at half the cost per iteration (measured:
     # the Panda's 64-interval solves 1.13 -> 0.63 s, the same iterates).
     "ipopt.mumps_pivot_order": 0,
+    # With the L-BFGS Hessian IPOPT updates each factorization by a matrix of rank twice
+    # the history, a solve per column: 3 pairs instead of 6 saved 5-12 % of the CPU at the
+    # same T and iterations (the UR5 tour, elastic, 23.3 -> 20.6 s; the Panda through 4
+    # waypoints, rigid, 7.3 -> 6.8 s; Case II, elastic, 5.9 -> 5.4 s); 2 pairs took more
+    # iterations.
+    "ipopt.limited_memory_max_history": 3,
 }
 
 
