@@ -11,7 +11,7 @@ from scipy.interpolate import BSpline
 from dynscale.paper import paper_case
 from dynscale.timing import TimingOptions, dense_check, optimize_timing
 from dynscale.timing.nlp import Slots
-from dynscale.timing.spline import refine, split_knots, uniform_knots
+from dynscale.timing.spline import SplineTiming, graded_ends, refine, split_knots, uniform_knots
 
 pytest.importorskip("casadi")
 
@@ -38,6 +38,31 @@ def test_refine_onto_split_knots_is_exact(intervals, degree, data):
     fine = refine(knots, coef, degree, new, (1, 1))
     x = np.linspace(0.0, 1.0, 1001)
     assert np.max(np.abs(BSpline(new, fine, degree)(x) - BSpline(knots, coef, degree)(x))) < 1e-9
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(4, 40),
+    st.sampled_from([1, 5, 7]),
+    st.integers(0, 3),
+    st.data(),
+)
+def test_law_derivatives_from_its_pieces_are_scipys(intervals, degree, depth, data):
+    # σ and its four derivatives by Horner's rule on the law's polynomial pieces: the oracle
+    # is scipy's B-spline evaluation of each derivative, on uniform and graded knots, at the
+    # knots themselves and at both ends.
+    knots = graded_ends(uniform_knots(intervals, degree), degree, depth)
+    n = knots.size - degree - 1
+    coef = np.sort(data.draw(st.lists(st.floats(0, 1), min_size=n, max_size=n)))
+    coef[0], coef[-1] = 0.0, 1.0
+    law = SplineTiming(knots, coef, degree, 1.3)
+    tau = np.r_[np.linspace(0.0, 1.0, 257), np.unique(knots), 1.0 - 1e-15]
+    got = law.normalized(tau)
+    assert got.shape == (5, tau.size)
+    for k in range(5):
+        want = BSpline(knots, coef, degree)(tau, nu=k) if k <= degree else np.zeros(tau.size)
+        scale = max(1.0, float(np.abs(want).max()))
+        assert np.abs(got[k] - want).max() <= 1e-11 * scale, k
 
 
 def test_slots_follow_non_uniform_knot_intervals():
