@@ -210,9 +210,32 @@ def monomial_values(timing: np.ndarray, monomials: Exponents = MONOMIALS) -> np.
     [1.0, 2.0, 4.0, 3.0, 8.0, 6.0, 0.0, 16.0, 12.0, 9.0, 0.0, 0.0]
     """
     x = _timing_array(timing)
-    return np.stack(
-        [x[0] ** a * x[1] ** b * x[2] ** c * x[3] ** d for a, b, c, d in monomials], axis=-1
-    )
+    powers = _powers(x, monomials)
+    return np.stack([_monomial(powers, exps, x.shape[1:]) for exps in monomials], axis=-1)
+
+
+def _powers(x: np.ndarray, monomials: Exponents) -> list[list[np.ndarray]]:
+    """x_k^e for each derivative k and e = 0 … its largest exponent in ``monomials``, by
+    repeated products: exact to a rounding each, and the same on every CPU (numpy's
+    ``power`` is vectorized differently by CPU: its last bits differed between AVX-512 and
+    AVX2 machines)."""
+    top = np.max(np.asarray(monomials, dtype=int), axis=0) if len(monomials) else np.zeros(4, int)
+    out = []
+    for k in range(4):
+        row = [np.ones_like(x[k]), x[k]]
+        for _ in range(2, int(top[k]) + 1):
+            row.append(row[-1] * x[k])
+        out.append(row)
+    return out
+
+
+def _monomial(powers: list[list[np.ndarray]], exps: tuple[int, ...], shape: tuple) -> np.ndarray:
+    """The monomial of exponents ``exps`` from the table of :func:`_powers`."""
+    term = None
+    for k, e in enumerate(exps):
+        if e:
+            term = powers[k][e] if term is None else term * powers[k][e]
+    return np.ones(shape) if term is None else term
 
 
 def monomial_gradient(timing: np.ndarray, monomials: Exponents = MONOMIALS) -> np.ndarray:
@@ -236,12 +259,13 @@ def monomial_gradient(timing: np.ndarray, monomials: Exponents = MONOMIALS) -> n
     [12.0, 4.0, 0.0, 0.0]
     """
     x = _timing_array(timing)
+    powers = _powers(x, monomials)
     out = np.zeros((*x.shape[1:], len(monomials), 4))
     for m, exps in enumerate(monomials):
         for k, e in enumerate(exps):
             if e:  # e x_k^(e-1) times the other factors (no division: x_k may be 0)
-                lower = [f - (j == k) for j, f in enumerate(exps)]
-                out[..., m, k] = e * np.prod([x[j] ** f for j, f in enumerate(lower)], axis=0)
+                lower = tuple(f - (j == k) for j, f in enumerate(exps))
+                out[..., m, k] = e * _monomial(powers, lower, x.shape[1:])
     return out
 
 
