@@ -125,7 +125,9 @@ class TimingOptions:
         the rigid model alone (the adaptive levels, TOPP-RA's knots): 1e-4 cut the UR5
         tour 14.2 → 10.7 s and the Panda through 4 waypoints 10.7 → 6.0 s of CPU (T
         +0.006 % and +0.003 %), but Case II, rigid, again ended at its uniform optimum
-        (2.14598 s against 0.96193 s): 1e-6 for both models.
+        (2.14598 s against 0.96193 s): 1e-6 for both models. The rounds stop earlier where
+        slowing the law by the least factor its scan allows passes the scan
+        (``SLOWED_EXCESS`` in :mod:`dynscale.timing.driver`: an excess at most 1e-4).
     coarse_tol : float
         The same for the levels before the one the run ends at: they only give the next
         level its start and its constraint points, and the next level moves T by percents
