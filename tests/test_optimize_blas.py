@@ -56,3 +56,29 @@ def test_every_timing_solve_runs_inside_one_blas_thread(monkeypatch):
     assert res.success and len(seen) >= res.levels[0].exchanges > 0
     assert set(seen) == {1}
     assert len(_loaded_copies()) == 1
+
+
+@linux
+def test_nested_and_concurrent_blocks_restore_the_count_once_the_last_ends():
+    import threading
+
+    _solve_tiny()
+    lib = blas.casadi_openblas()
+    assert lib is not None
+    before = lib.openblas_get_num_threads()
+    inside, release = threading.Barrier(3), threading.Event()
+
+    def solve():
+        with blas.one_blas_thread():
+            inside.wait()
+            release.wait()
+
+    threads = [threading.Thread(target=solve) for _ in range(2)]
+    for t in threads:
+        t.start()
+    inside.wait()  # both blocks entered
+    assert lib.openblas_get_num_threads() == 1
+    release.set()
+    for t in threads:
+        t.join()
+    assert lib.openblas_get_num_threads() == before

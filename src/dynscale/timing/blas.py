@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -48,9 +49,14 @@ def casadi_openblas() -> ctypes.CDLL | None:
     return None
 
 
+_LOCK = threading.Lock()
+_DEPTH = [0, 0]  # the solves inside one_blas_thread now, and the thread count before them
+
+
 @contextmanager
 def one_blas_thread() -> Iterator[None]:
-    """Run the block with CasADi's OpenBLAS on one thread, then restore its thread count.
+    """Run the block with CasADi's OpenBLAS on one thread, then restore its thread count
+    (when the last of the blocks running at once, in threads of a process, ends).
 
     Examples
     --------
@@ -61,9 +67,15 @@ def one_blas_thread() -> Iterator[None]:
     if lib is None:
         yield
         return
-    before = int(lib.openblas_get_num_threads())
-    lib.openblas_set_num_threads(1)
+    with _LOCK:
+        if _DEPTH[0] == 0:
+            _DEPTH[1] = int(lib.openblas_get_num_threads())
+            lib.openblas_set_num_threads(1)
+        _DEPTH[0] += 1
     try:
         yield
     finally:
-        lib.openblas_set_num_threads(before)
+        with _LOCK:
+            _DEPTH[0] -= 1
+            if _DEPTH[0] == 0:
+                lib.openblas_set_num_threads(_DEPTH[1])
