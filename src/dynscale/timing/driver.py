@@ -298,7 +298,8 @@ def _solve_level(
 
 
 #: A level's rounds stop once the scan's excess is at most this and the law, slowed
-#: uniformly by it, passes the scan at the rounds' tolerance (:func:`_slowed`).
+#: uniformly as little as its scan allows, passes the scan at the rounds' tolerance
+#: (:func:`_slowed`); it costs T at most this fraction.
 SLOWED_EXCESS = 1e-4
 
 
