@@ -30,7 +30,9 @@ Formulation (CasADi + IPOPT):
   ``knots = "toppra"`` its knots are placed from TOPP-RA's profile
   (:func:`~dynscale.timing.knots.profile_knots`) and it starts from TOPP-RA's fit. The
   levels before the last are exchanged to a coarse tolerance only (they give the next level
-  its start); the one the run ends at goes on, warm, to ``exchange_tol``.
+  its start); the one the run ends at goes on, warm, to ``exchange_tol``, or until the law,
+  slowed by the least factor its scan allows (an excess of at most :data:`SLOWED_EXCESS`),
+  passes the scan (:func:`_slowed`).
 * The level a run ends at is checked independently of the NLP: the motion s ↦ q(s(t)) is
   evaluated on the dense grid by the core's dynamics (not the table) and, if a limit is
   exceeded there, the law is scaled uniformly by the λ nearest 1 the core's scaling
