@@ -316,27 +316,29 @@ def _slowed(
     falls by that factor to a power (1 for a speed, about 2 for a torque): each (point,
     row) of the scan about linearly in the log of the slowing, so the two scans give the
     least slowing that brings every one to 1 + ``tol``/2, scanned too: the law ends at its
-    bound, as a solved one does (a motion read back has λ_max = 1). Slowing need not lower
-    every ratio (Case II: a row whose part at rest is near its bound), hence the scans: the
-    caller goes on with the rounds when the max ratio returned is above 1 + ``tol``.
+    bound, as a solved one does (a motion read back has λ_max = 1): a law slowed by more
+    than it needs, its ratios well below their bounds, is never returned as passing. Slowing
+    need not lower every ratio (Case II: a row whose part at rest is near its bound), hence
+    the scans: the caller goes on with the rounds when the max ratio returned is above
+    1 + ``tol``.
     """
     excess = float(scan_ratio.max()) - 1.0
     full = np.log1p(excess)
     slowed = law.with_duration(law.duration * (1.0 + excess))
     after = _scan(prob, slowed, points, 0.0, fine_only=True)[1]
     worst = float(after.max())
-    if worst > 1.0 + tol or after.shape != scan_ratio.shape:
+    if after.shape != scan_ratio.shape:  # not the same grid: no step to interpolate
+        return slowed, np.inf
+    if worst > 1.0 + tol:
         return slowed, worst
     target = 1.0 + 0.5 * tol
     need = (scan_ratio > target) & (after < scan_ratio)
     fall = scan_ratio[need] - after[need]
     step = full * float(np.max((scan_ratio[need] - target) / fall)) if need.any() else full
-    if 0.0 < step < full:
-        tight = law.with_duration(law.duration * np.exp(step))
-        ratio = float(_scan(prob, tight, points, 0.0, fine_only=True)[1].max())
-        if ratio <= 1.0 + tol:
-            return tight, ratio
-    return slowed, worst
+    if step >= full:  # the whole excess is needed: the slowed law is at its bound already
+        return slowed, worst
+    tight = law.with_duration(law.duration * np.exp(step))
+    return tight, float(_scan(prob, tight, points, 0.0, fine_only=True)[1].max())
 
 
 #: Constraint points added towards each end where the law may leave at speed (see
