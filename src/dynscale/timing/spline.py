@@ -80,7 +80,7 @@ class SplineTiming:
         """σ and its derivatives d^k σ/dτ^k, k = 0..4, at normalized times, shape (5, S).
 
         Each point's polynomial piece (:attr:`pieces`) is looked up once and every
-        derivative evaluated from it by Horner's rule (measured: a fifth of the time of five
+        derivative evaluated from it by Horner's rule (measured: 3-7 times faster than five
         B-spline evaluations on the exchange scans' grids), in plain products and sums, which
         round alike on every CPU.
         """
