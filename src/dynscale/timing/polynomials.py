@@ -215,14 +215,14 @@ def monomial_values(timing: np.ndarray, monomials: Exponents = MONOMIALS) -> np.
 
 
 def _powers(x: np.ndarray, monomials: Exponents) -> list[list[np.ndarray]]:
-    """x_k^e for each derivative k and e = 0 … its largest exponent in ``monomials``, by
-    repeated products: exact to a rounding each, and the same on every CPU (numpy's
-    ``power`` is vectorized differently by CPU: its last bits differed between AVX-512 and
-    AVX2 machines)."""
+    """x_k^e for each derivative k and e = 1 … its largest exponent in ``monomials`` (entry
+    e - 1), by repeated products: exact to a rounding each, and the same on every CPU
+    (numpy's ``power`` is vectorized differently by CPU: its last bits differed between
+    AVX-512 and AVX2 machines)."""
     top = np.max(np.asarray(monomials, dtype=int), axis=0) if len(monomials) else np.zeros(4, int)
     out = []
     for k in range(4):
-        row = [np.ones_like(x[k]), x[k]]
+        row = [x[k]]
         for _ in range(2, int(top[k]) + 1):
             row.append(row[-1] * x[k])
         out.append(row)
@@ -234,7 +234,7 @@ def _monomial(powers: list[list[np.ndarray]], exps: tuple[int, ...], shape: tupl
     term = None
     for k, e in enumerate(exps):
         if e:
-            term = powers[k][e] if term is None else term * powers[k][e]
+            term = powers[k][e - 1] if term is None else term * powers[k][e - 1]
     return np.ones(shape) if term is None else term
 
 

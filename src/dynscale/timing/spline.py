@@ -7,6 +7,7 @@ level. The free control points are those between the fixed ones at each end.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -93,9 +94,8 @@ class SplineTiming:
         out = np.zeros((ORDER + 1, x.size))
         for nu in range(min(ORDER, k) + 1):
             acc = np.zeros(x.size)
-            for j in range(k - nu + 1):
-                power = k - j
-                acc = acc * dx + local[j] * float(np.prod(np.arange(power - nu + 1, power + 1)))
+            for j in range(k - nu + 1):  # the ν-th derivative of τ^p is p!/(p-ν)! τ^(p-ν)
+                acc = acc * dx + local[j] * float(math.perm(k - j, nu))
             out[nu] = acc
         return out
 
