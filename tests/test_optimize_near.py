@@ -1,5 +1,7 @@
 """Tests of the NLP's rows near their bounds (the others left out, slot by slot)."""
 
+from itertools import pairwise
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -92,6 +94,42 @@ def test_rows_left_out_that_the_law_exceeds_are_solved_again(monkeypatch, every_
     assert any("rows left out exceeded" in line for line in lines)
     assert few.certified
     assert few.T == pytest.approx(every_row.T, rel=1e-5)  # the exchange rounds end at 1e-6
+
+
+def test_a_solve_again_with_rows_left_out_starts_warm_from_the_try_before(monkeypatch):
+    # A spy on the NLP's solves: each try after "rows left out exceeded" starts from the
+    # previous try's solution (clipped monotone, λ slowed) with its multipliers, in the
+    # layout of every row, not from the round's start with IPOPT's own barrier.
+    from dynscale.timing.nlp import SlotNlp
+
+    case = paper_case("I")
+    calls: list[tuple] = []
+    solve = SlotNlp.solve
+
+    def spy(self, x0, lam0, params, duals=None):
+        out = solve(self, x0, lam0, params, duals)
+        calls.append((self.keep, np.array(x0), lam0, duals, out, np.array(params)))
+        return out
+
+    monkeypatch.setattr(SlotNlp, "solve", spy)
+    monkeypatch.setattr(driver, "near_slot_rows", _every_other_slot)
+    lines: list[str] = []
+    optimize_timing(case.robot, case.trajectory, case.limits, progress=lines.append, **KW)
+    assert any("rows left out exceeded" in line for line in lines)
+    again = [  # a try again: the same points (parameters), more rows
+        (before, after)
+        for before, after in pairwise(calls)
+        if before[0] is not None
+        and np.array_equal(before[5], after[5])
+        and after[0].size > before[0].size
+    ]
+    assert again, "no try was solved again with more rows"
+    for before, after in again:
+        x, lam, *_, mult = before[4]
+        assert np.array_equal(after[1], np.maximum.accumulate(np.clip(x, 0.0, 1.0)))
+        assert lam / 1.5 < after[2] < lam  # slowed by the excess the try left
+        assert after[3] is mult  # the try's multipliers, every row's layout
+        assert after[4][4] < 100  # warm: far fewer iterations than a barrier from scratch
 
 
 def test_an_nlp_of_the_near_rows_has_the_solution_of_every_row():

@@ -389,14 +389,18 @@ def _solve_near(
 
     With ``near_ratio`` (the NLP rows' ratios at the last law, (P, R)) only the rows near
     their bounds are in the NLP (:func:`near_slot_rows`); if its solution exceeds a row
-    left out at a slot by more than ``tol``, it is solved again from the same start with
-    that row (the iterations of every try are counted). ``nlp_rows`` is the NLP's rows and
-    their indices in the table (None: every row).
+    left out at a slot by more than ``tol``, it is solved again with that row, warm from
+    that solution slowed by the excess and its multipliers (the rows added at 0), as an
+    exchange round restarts: a cold try again from ``start`` repeated the whole barrier
+    (measured on the Panda through 24 waypoints, rigid: 5 of its 13 levels tried twice,
+    99-178 iterations each time). The iterations of every try are counted. ``nlp_rows`` is
+    the NLP's rows and their indices in the table (None: every row).
     """
     rows, active = nlp_rows
     kinds, opts = _nlp_kinds(prob, active), prob.opts
     intervals, degree = np.unique(start.knots).size - 1, start.degree
     free, lam, tries, iters = free_points(start.coefficients, prob.fixed), 1 / start.duration, 0, 0
+    again = {**options, **IPOPT_WARM_OPTIONS} if opts.warm_start else options
     while True:
         keep = None if near_ratio is None else near_slot_rows(near_ratio, kinds)
         # Built for this round's points (about 30 ms): see Slots.
@@ -410,6 +414,9 @@ def _solve_near(
             break
         prob.say(f"    rows left out exceeded by {left:.3e}: solved again with them")
         near_ratio = np.maximum(near_ratio, at_slots)
+        if opts.warm_start:
+            free, lam = np.maximum.accumulate(np.clip(out[0], 0.0, 1.0)), out[1] / (1.0 + left)
+            options, duals = again, out[5]
     return (*out[:4], iters, out[5]), tries, keep
 
 
