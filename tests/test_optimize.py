@@ -479,7 +479,7 @@ def test_finer_levels_never_end_worse():
 def test_nlp_rows_equal_the_core_dynamics_at_its_points(case_i_fast):
     # The NLP's constraint values at the result's control points against the dense check
     # (core dynamics) at the same points: equal up to the table's interpolation.
-    from dynscale.timing.nlp import NormalizedRows, SlotNlp, Slots
+    from dynscale.timing.nlp import NormalizedRows, SlotNlp, Slots, monotone_rows
     from dynscale.timing.rows import row_table
 
     case, res = case_i_fast
@@ -491,7 +491,7 @@ def test_nlp_rows_equal_the_core_dynamics_at_its_points(case_i_fast):
     tau = slots.layout()
     z = np.r_[law.coefficients[1:-1], 1.0 / law.duration]
     g = np.asarray(nlp.constraints(z, nlp.params(law.knots, law.degree, tau))).ravel()
-    rows = g[nlp.nfree - 1 :].reshape(-1, 2)
+    rows = g[monotone_rows(nlp.nfree) :].reshape(-1, 2)
     check = dense_check(case.robot, res.motion, (case.limits,), "elastic", tau * law.duration)
     # normalized rows: |row| is the limit ratio of a symmetric bound
     assert np.abs(np.abs(rows) - check.ratio).max() < 1e-6

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 import dynscale.timing.driver as driver
 from dynscale.paper import paper_case
 from dynscale.timing import optimize_timing
-from dynscale.timing.nlp import NEAR_RATIO, near_slot_rows
+from dynscale.timing.nlp import NEAR_RATIO, monotone_rows, near_slot_rows
 
 pytest.importorskip("casadi")
 
@@ -165,7 +165,7 @@ def test_an_nlp_of_the_near_rows_has_the_solution_of_every_row():
     x2, lam2, *_, (lam_g2, _) = solve(keep)
     assert lam2 == pytest.approx(lam, rel=1e-7)
     assert np.max(np.abs(x2 - x)) < 1e-5
-    head = x.size - 1
+    head = monotone_rows(x.size)
     assert lam_g2.size == lam_g.size == head + rows
     out = np.ones(rows, dtype=bool)
     out[keep] = False

@@ -160,8 +160,9 @@ def test_a_box_of_the_nominal_point_gives_the_nominal_timing():
     nominal = optimize_timing(ROBOT, PATH, LIMITS, simulate=False, **OPTS)
     assert one.vertices == 1 and one.uncertainty is point
     # The same optimum; the box's NLPs start from its near rows, the nominal one's from
-    # every row, so IPOPT's iterates differ (measured 1.4e-11 apart): to its tolerance.
-    assert one.T == pytest.approx(nominal.T, rel=1e-8)
+    # every row, so IPOPT's iterates differ: to its tolerance on T (ipopt.tol 1e-7;
+    # measured 7.1e-8 apart, 4.6e-12 at ipopt.tol 1e-9).
+    assert one.T == pytest.approx(nominal.T, rel=2e-7)
     assert one.uniform_T == pytest.approx(nominal.uniform_T, rel=1e-12)
 
 

@@ -81,7 +81,7 @@ from ..trajectory import Trajectory
 from ..uncertainty import Uncertainty, Vertex, check_uncertainty, vertex_models
 from .coulomb import motor_signs, motor_velocity_at
 from .knots import fit_profile, profile_knots
-from .nlp import NormalizedRows, SlotNlp, Slots, near_slot_rows
+from .nlp import NormalizedRows, SlotNlp, Slots, monotone_rows, near_slot_rows
 from .options import ACCEPTED, IPOPT_OPTIONS, IPOPT_WARM_OPTIONS, TimingOptions
 from .polynomials import TimingPolynomials, path_derivatives
 from .result import LevelStats, TimingResult
@@ -223,7 +223,7 @@ def _solve_level(
     while True:
         use_warm = duals is not None and opts.warm_start
         if duals is not None and use_warm and caps != slots.caps:  # new points: carry over
-            duals = (slots.remap(caps, duals[0], free.size - 1, rows), duals[1])
+            duals = (slots.remap(caps, duals[0], monotone_rows(free.size), rows), duals[1])
         caps = list(slots.caps)
         tau = slots.layout()
         options = warm if use_warm else cold
@@ -287,7 +287,10 @@ def _solve_level(
             more = np.union1d(active, violated)
             if more.size > active.size:
                 if duals is not None:
-                    duals = (_remap_rows(duals[0], free.size - 1, caps, active, more), duals[1])
+                    duals = (
+                        _remap_rows(duals[0], monotone_rows(free.size), caps, active, more),
+                        duals[1],
+                    )
                 active, nlp_rows = more, NormalizedRows(table_subset(prob.table, more))
                 rows = nlp_rows.rows
                 prob.say(f"    {rows} of {prob.table.lower.shape[1]} rows in the NLP")

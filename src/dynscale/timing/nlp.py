@@ -9,7 +9,22 @@ from .blas import one_blas_thread
 from .polynomials import Exponents, monomial_gradient, monomial_values
 from .rows import RowTable
 
-__all__ = ["NEAR_RATIO", "NormalizedRows", "SlotNlp", "Slots", "monomial_hessian", "near_slot_rows"]
+__all__ = [
+    "NEAR_RATIO",
+    "NormalizedRows",
+    "SlotNlp",
+    "Slots",
+    "monomial_hessian",
+    "monotone_rows",
+    "near_slot_rows",
+]
+
+
+def monotone_rows(free: int) -> int:
+    """The NLP's monotonicity rows for ``free`` control points, the first of its
+    constraints (and multipliers): 0 ≤ c₁, c_(k+1) − c_k ≥ 0, 1 − c_free ≥ 0, the fixed
+    points (0 at the start, 1 at the end) before and after them (see :class:`SlotNlp`)."""
+    return free + 1
 
 
 class Slots:
@@ -165,7 +180,13 @@ class SlotNlp:
         sigma = ca.horzcat(*[ca.mtimes(b, c) for b in basis]).T  # (5, slots)
         self.callback = _row_callback(table, self.slots)  # CasADi holds no reference
         rows = self.callback(sigma, lam)
-        g = ca.vertcat(x[1:] - x[:-1], rows if keep is None else rows[keep.tolist()])
+        # σ monotone from 0 to 1 as rows, not as bounds on the control points: IPOPT would
+        # push a start 1e-2 inside those, and at fine knots the control points near the
+        # ends are closer than that (2.6e-3 apart at 390 intervals), so the law's start,
+        # feasible, would violate its rows 400-fold (measured on the 12-waypoint Panda
+        # tour, elastic: the last level's cold solve took 79 iterations instead of 35).
+        mono = ca.vertcat(x[0], x[1:] - x[:-1], 1.0 - x[-1])
+        g = ca.vertcat(mono, rows if keep is None else rows[keep.tolist()])
         z = ca.vertcat(x, lam)
         self.constraints = ca.Function("g", [z, par], [g])  # for checks: g(z, p)
         options = {**options, "ipopt.hessian_approximation": hessian}
@@ -174,8 +195,8 @@ class SlotNlp:
             self.hess = _hessian_callback(table, self.nz, layout, nnz, int(g.numel()))
             options["hess_lag"] = self.hess
         self.solver = ca.nlpsol("timing", "ipopt", {"x": z, "p": par, "f": -lam, "g": g}, options)
-        self.lbx = np.r_[np.zeros(self.nfree), 1e-8]
-        self.ubx = np.r_[np.ones(self.nfree), np.inf]
+        self.lbx = np.r_[np.full(self.nfree, -np.inf), 1e-8]
+        self.ubx = np.full(self.nfree + 1, np.inf)
 
     def params(self, knots: np.ndarray, degree: int, tau: np.ndarray) -> np.ndarray:
         """Nonzeros of the basis matrices at the slots' points τ (slots,), derivatives 0..4."""
@@ -183,8 +204,8 @@ class SlotNlp:
         return np.concatenate([full(tau, nu=k)[self.nz] for k in range(5)])
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """lbg, ubg: monotone control points, then every row within ±1."""
-        mono = self.nfree - 1
+        """lbg, ubg: monotone control points from 0 to 1, then every row within ±1."""
+        mono = monotone_rows(self.nfree)
         size = self.slots * self.rows if self.keep is None else self.keep.size
         return (np.r_[np.zeros(mono), -np.ones(size)], np.r_[np.full(mono, np.inf), np.ones(size)])
 
@@ -197,7 +218,7 @@ class SlotNlp:
             Free control points, λ, IPOPT status, success, iterations, (lam_g, lam_x).
         """
         lbg, ubg = self.bounds()
-        head = self.nfree - 1
+        head = monotone_rows(self.nfree)
         kwargs = {}
         if duals is not None:
             lam_g = (
@@ -259,7 +280,7 @@ class NormalizedRows:
         """s (P,), coefficients (P, R, M), timing derivatives (4, P) and λ¹…λ⁴."""
         power = lam ** np.arange(1, 5)
         timing = sigma[1:] * power[:, None]  # ṡ, s̈, s⁽³⁾, s⁽⁴⁾
-        s = np.clip(sigma[0], 0.0, 1.0)  # IPOPT may relax the bounds of σ by ~1e-8
+        s = np.clip(sigma[0], 0.0, 1.0)  # σ may leave [0, 1] a little while IPOPT iterates
         return s, self._at(0, s), timing, power
 
     def _at(self, nu: int, s: np.ndarray) -> np.ndarray:
@@ -467,7 +488,7 @@ class _LagrangianHessian:
     def __init__(self, rows: NormalizedRows, nz, layout, nnz: int) -> None:
         span, nb, fixed, nfree = layout
         self.rows, self.span, self.nb, self.fixed = rows, span, nb, fixed
-        self.head = nfree - 1  # the monotone rows come first
+        self.head = monotone_rows(nfree)  # the monotone rows come first
         self.nnz, self.slots = nnz, span.size
         slot, col = nz
         self.where = (slot, col - span[slot])  # basis nonzero i: (slot, local control point)
