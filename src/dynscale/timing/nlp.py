@@ -195,8 +195,14 @@ class SlotNlp:
             self.hess = _hessian_callback(table, self.nz, layout, nnz, int(g.numel()))
             options["hess_lag"] = self.hess
         self.solver = ca.nlpsol("timing", "ipopt", {"x": z, "p": par, "f": -lam, "g": g}, options)
-        self.lbx = np.r_[np.full(self.nfree, -np.inf), 1e-8]
-        self.ubx = np.full(self.nfree + 1, np.inf)
+        # With every row the control points are left unbounded (see the rows above). With
+        # rows left out they keep the bounds [0, 1] as well: there the near rows alone
+        # bound the law loosely, and unbounded points took more iterations (the Panda
+        # through 24 waypoints, rigid: a cold solve of 594 iterations, 2,375 in all
+        # against 1,874); IPOPT pushes little there (warm starts, or coarse knots).
+        box = (-np.inf, np.inf) if keep is None else (0.0, 1.0)
+        self.lbx = np.r_[np.full(self.nfree, box[0]), 1e-8]
+        self.ubx = np.r_[np.full(self.nfree, box[1]), np.inf]
 
     def params(self, knots: np.ndarray, degree: int, tau: np.ndarray) -> np.ndarray:
         """Nonzeros of the basis matrices at the slots' points τ (slots,), derivatives 0..4."""
