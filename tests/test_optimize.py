@@ -497,6 +497,38 @@ def test_nlp_rows_equal_the_core_dynamics_at_its_points(case_i_fast):
     assert np.abs(np.abs(rows) - check.ratio).max() < 1e-6
 
 
+def test_a_cold_solve_of_every_row_starts_at_its_law_at_fine_knots(case_i_fast):
+    # The solved law of 8 intervals, exactly on 256 (control points near the ends about
+    # 4e-3 apart, closer than IPOPT's bound push of 1e-2), slowed 1 %: feasible at every
+    # point, so IPOPT's first iterate is feasible too when nothing moves the control
+    # points (their monotone chain from 0 to 1 is rows, with slacks). Pushed inside bounds
+    # [0, 1], the start violated its rows (measured 4e+02 on the Panda tour at 390).
+    from dynscale.timing.nlp import NormalizedRows, SlotNlp, Slots, monotone_rows
+    from dynscale.timing.options import IPOPT_OPTIONS
+    from dynscale.timing.rows import row_table
+    from dynscale.timing.spline import free_points, refine, uniform_knots
+
+    case, res = case_i_fast
+    law, fixed = res.timing, (1, 1)
+    knots = uniform_knots(256, law.degree)
+    coef = refine(law.knots, law.coefficients, law.degree, knots, fixed)
+    table = row_table(case.robot, case.trajectory, (case.limits,), "elastic", 4001, 0.0)
+    slots = Slots(256)
+    slots.add(np.linspace(0.0, 1.0, 1025))
+    nlp = SlotNlp(NormalizedRows(table), 256, law.degree, fixed, slots.caps, IPOPT_OPTIONS)
+    free, lam = free_points(coef, fixed), 0.99 / law.duration
+    params = nlp.params(knots, law.degree, slots.layout())
+    g = np.asarray(nlp.constraints(np.r_[free, lam], params)).ravel()
+    head = monotone_rows(free.size)
+    np.testing.assert_array_equal(g[:head], np.diff(np.r_[0.0, free, 1.0]))
+    assert np.abs(g[head:]).max() < 1.0  # the start is feasible
+    out = nlp.solve(free, lam, params)
+    assert out[3], out[2]
+    first = nlp.solver.stats()["iterations"]["inf_pr"][0]
+    assert first < 0.05  # at most the slacks' own push (1e-2) inside the rows' bounds
+    assert 1.0 / out[1] <= law.duration / 0.99  # no slower than its feasible start
+
+
 def test_nlp_jacobian_equals_finite_differences(case_i_fast):
     # The constraint callback's own Jacobian, chained by CasADi with the basis matrices,
     # against central differences of the constraint values (the whole NLP, sparsity too).
