@@ -33,7 +33,7 @@ from .polynomials import (
 )
 from .result import TimingResult
 from .rows import DenseCheck, dense_check, rows_of, table_rows, torque_rows, value_poly
-from .spline import SplineTiming, TimedPath, uniform_knots
+from .spline import SplineTiming, TimedPath, monotone_points, uniform_knots
 
 __all__ = [
     "ToppraResult",
@@ -227,7 +227,7 @@ def _fit_timing(t: np.ndarray, s: np.ndarray, intervals: int, degree: int = 7) -
     T = float(t[-1])
     knots = uniform_knots(intervals, degree)
     fit = make_lsq_spline(t / T, s, knots, degree)
-    coef = np.maximum.accumulate(np.clip(fit.c, 0.0, 1.0))
+    coef = monotone_points(fit.c)
     coef[0], coef[-1] = 0.0, 1.0
     return SplineTiming(knots, coef, degree, T)
 

@@ -102,6 +102,7 @@ from .spline import (
     free_points,
     graded_ends,
     greville,
+    monotone_points,
     refine,
     spline_law,
     split_knots,
@@ -250,7 +251,7 @@ def _solve_level(
         if not ok and status not in ACCEPTED:
             break
         duals = mult
-        free = np.maximum.accumulate(np.clip(x, 0.0, 1.0))
+        free = monotone_points(x)
         lam = lam_new
         law = spline_law(law.knots, free, degree, 1.0 / lam, fixed)
         last = rounds - base > opts.max_exchanges  # its ratio is the run's: on the fine grid
@@ -418,7 +419,7 @@ def _solve_near(
         prob.say(f"    rows left out exceeded by {left:.3e}: solved again with them")
         near_ratio = np.maximum(near_ratio, at_slots)
         if opts.warm_start:
-            free, lam = np.maximum.accumulate(np.clip(out[0], 0.0, 1.0)), out[1] / (1.0 + left)
+            free, lam = monotone_points(out[0]), out[1] / (1.0 + left)
             options, duals = again, out[5]
     return (*out[:4], iters, out[5]), tries, keep
 
@@ -441,7 +442,7 @@ def _left_out(
     """How far the rows left out of an NLP (all but ``keep``) exceed their bounds at its
     slots ``tau`` under its solution (x, λ) in the spline space of ``law`` (0 when none
     does), and every NLP row's ratio there, (P, R)."""
-    free = np.maximum.accumulate(np.clip(x, 0.0, 1.0))
+    free = monotone_points(x)
     solved = spline_law(law.knots, free, law.degree, 1.0 / lam, prob.fixed)
     ratio = _nlp_ratio(prob, active, solved, tau)
     left = ratio.ravel().copy()

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import BSpline
 
-from .spline import full_points, split_knots, uniform_knots
+from .spline import full_points, monotone_points, split_knots, uniform_knots
 
 __all__ = ["fit_profile", "profile_knots"]
 
@@ -31,7 +31,7 @@ def fit_profile(
     size = basis.shape[1]
     held = full_points(np.zeros(size - lo - hi), fixed)
     free = np.linalg.lstsq(basis[:, lo : size - hi], sigma - basis @ held, rcond=None)[0]
-    return np.maximum.accumulate(np.clip(free, 0.0, 1.0))
+    return monotone_points(free)
 
 
 def profile_knots(

@@ -27,6 +27,7 @@ __all__ = [
     "full_points",
     "graded_ends",
     "greville",
+    "monotone_points",
     "refine",
     "spline_law",
     "split_knots",
@@ -184,7 +185,7 @@ def refine(
     fine = make_lsq_spline(x, old(x), new, degree)
     c = fine.c.copy()
     c[: fixed[0]], c[c.size - fixed[1] :] = 0.0, 1.0
-    return np.maximum.accumulate(np.clip(c, 0.0, 1.0))
+    return monotone_points(c)
 
 
 def split_knots(knots: np.ndarray, degree: int, split: np.ndarray) -> np.ndarray:
@@ -220,6 +221,18 @@ def graded_ends(
         split = [i for i, end in zip((0, last), ends, strict=True) if end]
         knots = split_knots(knots, degree, np.array(split, dtype=int))
     return knots
+
+
+def monotone_points(coef: np.ndarray) -> np.ndarray:
+    """Control points clipped to [0, 1] and made non-decreasing: those of a monotone σ
+    (an NLP's or a fit's points, which may leave either by a rounding or a fit's error).
+
+    Examples
+    --------
+    >>> monotone_points(np.array([-1e-9, 0.4, 0.39, 1.0 + 1e-9])).tolist()
+    [0.0, 0.4, 0.4, 1.0]
+    """
+    return np.maximum.accumulate(np.clip(coef, 0.0, 1.0))
 
 
 def free_points(coef: np.ndarray, fixed: tuple[int, int]) -> np.ndarray:
