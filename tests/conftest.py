@@ -6,7 +6,9 @@ may write into their arrays.
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import tempfile
 
 import pytest
@@ -17,8 +19,11 @@ from dynscale.paper import PaperCase, paper_case
 # matplotlib's font cache of this run, not the home folder's: a cache written there by
 # another matplotlib (e.g. a system one without its own fonts) makes it log "findfont"
 # warnings, which the CLI tests would read as extra lines on stderr. The CLI subprocesses
-# inherit it. A folder given by the user is kept.
-os.environ.setdefault("MPLCONFIGDIR", tempfile.mkdtemp(prefix="dynscale-tests-mpl-"))
+# inherit it. A folder given by the user is kept; ours is removed when the run ends (only
+# by the process that made it: test workers inherit the variable).
+if "MPLCONFIGDIR" not in os.environ:
+    os.environ["MPLCONFIGDIR"] = tempfile.mkdtemp(prefix="dynscale-tests-mpl-")
+    atexit.register(shutil.rmtree, os.environ["MPLCONFIGDIR"], ignore_errors=True)
 
 
 def _both_models(case: PaperCase, samples: int = 51) -> dict:
