@@ -93,6 +93,7 @@ def test_empty_set_is_certified_and_explained():
     result = ds.scale_certified(case.robot, case.trajectory, [1.0, 1.0])
     assert result.certified and not result.success and result.feasible.is_empty
     assert "joint 1" in result.message and "gravity" in result.message
+    assert result.fastest_time == result.slowest_time == np.inf  # no feasible duration
 
 
 @pytest.mark.parametrize(

@@ -93,6 +93,8 @@ def test_scale_json_empty_set_carries_its_reason(capsys, tmp_path):
         assert not res.success and res.feasible.is_empty  # the oracle: the library's result
         assert got["success"] is False and got["feasible"] == []
         assert got["lambda_max"] is None  # no largest λ: not 0
+        assert res.fastest_time == res.slowest_time == np.inf  # no feasible time (was T/∞ = 0)
+        assert got["fastest_time"] is None and got["slowest_time"] is None
         assert got["message"] == res.message and "gravity" in got["message"]
         assert got["duration"] == 2.0
     assert data["trajectory"]["duration"] == 2.0 and data["trajectory"]["path_deviation"] is None

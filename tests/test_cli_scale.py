@@ -65,6 +65,21 @@ def test_scale_table(capsys):
     assert "elastic model: the motion as given (T = 1 s, λ = 1) breaks the limits" in out
 
 
+@pytest.mark.parametrize("number", [1, 2, 3])
+def test_every_time_the_table_prints_is_feasible_read_back(capsys, number):
+    # The closing line's fastest times were rounded to nearest: Case III's elastic one
+    # printed 0.02295 s, below its true 0.0229503 s (a motion that fast breaks a limit).
+    args = ("scale", str(EXAMPLES / f"case{number}.toml"), "--samples", "51")
+    _, out, _ = _run(capsys, *args)
+    _, data, _ = _run(capsys, *args, "--json")
+    truth = json.loads(data)["cases"][f"case{number}"]
+    line = next(line for line in out.splitlines() if line.startswith("Joint elasticity"))
+    printed = [float(x) for x in re.findall(r"([0-9.]+) s", line.split("fastest times")[1])]
+    fastest = [truth[m]["fastest_time"] for m in ("elastic", "rigid")]
+    assert len(printed) == 2 and all(p >= f for p, f in zip(printed, fastest, strict=True))
+    assert printed == pytest.approx(fastest, rel=1e-3)  # 4 digits, rounded up
+
+
 def test_scale_certified_by_default(capsys):
     code, out, _ = _run(capsys, "scale", str(EXAMPLES / "case1.toml"), "--json")
     data = json.loads(out)

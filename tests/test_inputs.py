@@ -562,3 +562,61 @@ def test_load_job_names_a_path_that_is_no_file_name(path) -> None:
 
     with raises(TypeError, "path: expected the name of a job file (str or Path), got"):
         load_job(path)
+
+
+class _WrongShape:
+    """A user's trajectory that says 2 joints and returns ``joints`` columns (and
+    ``samples`` rows, whatever the times asked): the compiled kernels would read past it."""
+
+    duration, dof = 1.0, 2
+
+    def __init__(self, joints: int, samples: int | None = None) -> None:
+        self.joints, self.samples = joints, samples
+
+    def derivatives(self, t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.zeros((5, self.samples or t.size, self.joints))
+        out[0], out[1] = 0.3, 0.1
+        return out
+
+
+@pytest.mark.parametrize(
+    ("joints", "samples", "got"),
+    [
+        (1, None, "(5, 51, 1)"),
+        (3, None, "(5, 51, 3)"),
+        (8, None, "(5, 51, 8)"),
+        (2, 1, "(5, 1, 2)"),
+    ],
+)
+def test_a_trajectory_whose_derivatives_have_another_shape_is_refused(joints, samples, got):
+    # Before: Λ of the wrong joints (1 or 3 columns), all samples but one at rest (1 row), or
+    # a segmentation fault (8 columns).
+    traj = _WrongShape(joints, samples)
+    expected = "trajectory: expected derivatives of shape (5, 51, 2)"
+    with raises(dynscale.InputError, expected) as err:
+        scale(planar_2r(), traj, [90.0, 30.0], samples=51)
+    assert got in str(err.value)
+    with raises(dynscale.InputError, "trajectory: expected derivatives of shape (5, "):
+        dynscale.scale_certified(planar_2r(), traj, [90.0, 30.0])
+
+
+def test_dynamics_jets_refuses_a_column_count_other_than_the_joints():
+    with raises(
+        dynscale.InputError, "derivs: expected q and 4 derivatives (5, S, 2), got (5, 4, 7)"
+    ):
+        dynscale.dynamics_jets(planar_2r(), np.ones((5, 4, 7)))
+
+
+def test_lambda_polynomials_refuses_an_unknown_model(case):
+    derivs = case.trajectory.derivatives(np.linspace(0.0, case.trajectory.duration, 5))
+    jets = dynscale.dynamics_jets(case.robot, derivs)
+    with raises(dynscale.InputError, "model: expected one of 'elastic', 'rigid', got 'Rigid'"):
+        dynscale.lambda_polynomials(case.robot, derivs, jets, "Rigid")
+
+
+def test_scaled_quantity_refuses_a_name_not_in_the_table(case):
+    res = scale(case.robot, case.trajectory, case.limits, samples=11)
+    for name in ("bogus", "model"):
+        with raises(dynscale.InputError, "name: expected one of 'torque', "):
+            res.scaled_quantity(1.0, name)

@@ -129,8 +129,16 @@ def check_inputs(robot: object, trajectory: object) -> None:
 
 
 def sample_derivatives(trajectory: Trajectory, times: np.ndarray) -> np.ndarray:
-    """q and its derivatives (5, S, n) at the times, refusing NaN or infinite values."""
+    """q and its derivatives (5, S, n) at the times, refusing another shape (a user's
+    trajectory of the wrong joint count would make the compiled kernels read past its
+    arrays) and NaN or infinite values."""
     derivs = np.asarray(trajectory.derivatives(times), dtype=float)
+    expected = (5, np.size(times), int(trajectory.dof))
+    if derivs.shape != expected:
+        raise InputError(
+            f"trajectory: expected derivatives of shape {expected} (q and 4 derivatives, "
+            f"samples, joints), got {derivs.shape}"
+        )
     bad = ~np.isfinite(derivs)
     if bad.any():
         order, sample, joint = np.argwhere(bad)[0]

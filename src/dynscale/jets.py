@@ -460,11 +460,14 @@ def dynamics_jets(robot: ElasticRobot, derivs: np.ndarray) -> DynamicsJets:
     Raises
     ------
     InputError
-        When ``derivs`` has fewer than these five rows.
+        When ``derivs`` has fewer than these five rows, or not one column per joint (the
+        compiled kernel would read past the array).
     """
     derivs = np.asarray(derivs, dtype=float)
-    if derivs.ndim != 3 or derivs.shape[0] < ORDER + 2:
-        raise InputError(f"derivs: expected q and 4 derivatives (5, S, n), got {derivs.shape}")
+    if derivs.ndim != 3 or derivs.shape[0] < ORDER + 2 or derivs.shape[2] != robot.dof:
+        raise InputError(
+            f"derivs: expected q and 4 derivatives (5, S, {robot.dof}), got {derivs.shape}"
+        )
     # the kernel's jets have ORDER coefficients (a compile-time constant): τ, τ̇, τ̈
     q, dq, ddq = derivs[:ORDER], derivs[1 : ORDER + 1], derivs[2 : ORDER + 2]
     if not np.any(robot.gravity):

@@ -38,6 +38,7 @@ from typing import Literal
 
 import numpy as np
 
+from ._checks import choice
 from ._memory import mapped_zeros
 from ._numba import njit, run_chunks
 from .errors import InputError
@@ -111,6 +112,7 @@ def lambda_polynomials(
         From :func:`dynscale.jets.dynamics_jets` on the same samples.
     model : {"elastic", "rigid"}
     """
+    model = choice("model", model, MODELS)
     shape = derivs.shape[1:]
     out = empty_polynomials(shape[0], shape[1], model, robot.compliance_degree)
     fill_polynomials(out, 0, robot, derivs, jets)

@@ -191,6 +191,6 @@ def comparison(results: Mapping[str, ScalingResult]) -> str | None:
     return (
         f"Joint elasticity changes λ_max by {100 * (a / b - 1):+.2f} % (elastic "
         f"{format_inward(a, 'upper')}, rigid {format_inward(b, 'upper')}): fastest times "
-        f"{_seconds(el.fastest_time)} and "
-        f"{_seconds(ri.fastest_time)}."
+        f"{format_inward(el.fastest_time, 'lower', 4)} s and "
+        f"{format_inward(ri.fastest_time, 'lower', 4)} s."  # rounded up: still feasible
     )

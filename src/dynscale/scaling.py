@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from ._checks import joint_text
+from ._checks import choice, joint_text
 from ._problem import check_problem, sample_times, sampled_polynomials
 from ._rows import Rows, no_rows, solved_rows
 from .coulomb import coulomb_rows, has_coulomb
@@ -23,6 +23,7 @@ from .limits import Limit, LimitRows
 from .model import ElasticRobot
 from .motion import DEFAULT_RATE, Motion, scaled_motion
 from .polynomials import LambdaPolynomials, Model, motor_coulomb_torque, polyval
+from .quantities import NAMES
 from .trajectory import Trajectory
 from .uncertainty import (
     Uncertainty,
@@ -265,7 +266,8 @@ class ScalingResult:
     @property
     def slowest_time(self) -> float:
         """T / λ_min, s (inf when Λ reaches 0, i.e. any slower motion is feasible, or is empty)."""
-        return self.duration / self.lambda_min if self.lambda_min > 0 else float("inf")
+        lam = self.lambda_min  # inf when Λ is empty: no slowest motion, not T/∞ = 0
+        return self.duration / lam if 0 < lam < float("inf") else float("inf")
 
     def scaled_times(self, lam: float) -> np.ndarray:
         """Times at which the scaled motion passes the samples, t/λ, shape (S,)."""
@@ -310,6 +312,7 @@ class ScalingResult:
         (11, 2)
         """
         lam = _check_lam(lam)
+        name = choice("name", name, NAMES)
         self._check_whole("scaled_quantity")
         if name == "torque":
             return self.scaled_torque(lam)

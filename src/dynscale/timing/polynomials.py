@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import choice, finite_array
+from .._problem import sample_derivatives
 from ..coulomb import without_coulomb
 from ..errors import InputError
 from ..jets import DynamicsJets, dynamics_jets
@@ -535,5 +536,5 @@ def path_derivatives(trajectory: Trajectory, s: object) -> np.ndarray:
     """
     duration = float(trajectory.duration)
     s_arr = check_times(s, 1.0)
-    derivs = np.asarray(trajectory.derivatives(s_arr * duration), dtype=float)
+    derivs = sample_derivatives(trajectory, s_arr * duration)
     return derivs * (duration ** np.arange(ORDER + 1))[:, None, None]
