@@ -620,3 +620,17 @@ def test_scaled_quantity_refuses_a_name_not_in_the_table(case):
     for name in ("bogus", "model"):
         with raises(dynscale.InputError, "name: expected one of 'torque', "):
             res.scaled_quantity(1.0, name)
+
+
+@pytest.mark.parametrize(
+    ("s", "values", "message"),
+    [
+        ([0.0, np.nan, 1.0], [1.0, 2.0, 3.0], "s: expected increasing values from 0 to 1"),
+        ([0.0, 0.5, 1.0], [1.0, np.inf, 3.0], "values: expected finite values, got inf"),
+    ],
+)
+def test_path_profile_refuses_nan_points_and_infinite_values(s, values, message):
+    # A NaN in s passed the increasing check (NaN ≤ 0 is false) and failed later, at the
+    # limit's rows, under another name.
+    with raises(dynscale.InputError, message):
+        dynscale.PathProfile(s, values)

@@ -178,14 +178,15 @@ class PathProfile:
     def __post_init__(self) -> None:
         s = as_float_array("s", self.s)
         values = as_float_array("values", self.values)
-        if s.ndim != 1 or s.size < 2 or s[0] != 0 or s[-1] != 1 or np.any(np.diff(s) <= 0):
+        if s.ndim != 1 or s.size < 2 or s[0] != 0 or s[-1] != 1 or not np.all(np.diff(s) > 0):
             raise InputError(f"s: expected increasing values from 0 to 1, got {s.tolist()}")
         if values.ndim not in (1, 2) or values.shape[0] != s.size:
             raise InputError(
                 f"values: expected {s.size} rows (one per s), got shape {values.shape}"
             )
         if not np.isfinite(values).all():
-            raise InputError("values: expected finite values")
+            bad = values[~np.isfinite(values)].ravel()[0]
+            raise InputError(f"values: expected finite values, got {bad}")
         values = values.reshape(s.size, -1)
         for name, arr in (("s", s), ("values", values)):
             arr.setflags(write=False)
