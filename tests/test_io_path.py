@@ -64,6 +64,42 @@ def test_straight_line_path_is_timed_exactly_rest_to_rest(tmp_path):
     assert "this looks like a time-optimal planner's output" in msg and 'type = "path"' in msg
 
 
+def _quintic_line(samples: int) -> np.ndarray:
+    u = np.linspace(0.0, 1.0, samples)
+    return Q0 + np.outer(10 * u**3 - 15 * u**4 + 6 * u**5, QF - Q0)
+
+
+@pytest.mark.parametrize("samples", [500, 1000, 2000])
+@pytest.mark.parametrize("noise", ["round 8", "round 9", 1e-9, 1e-8, 1e-7])
+def test_a_straight_line_rounded_or_noisy_is_no_corner(samples, noise):
+    # Rounded to 8 decimals (5e-9 rad) or with noise of 1e-9 rad, a straight line was
+    # refused as "a corner, reversal or jump in curvature": its fits' q⁽³⁾ and q⁽⁴⁾ at 64
+    # knot intervals are the noise's alone.
+    q = _quintic_line(samples)
+    if isinstance(noise, str):
+        q = np.round(q, int(noise.split()[1]))
+    else:
+        q = q + np.random.default_rng(samples).normal(0.0, noise, q.shape)
+    path = fit_path(q)
+    s = np.linspace(0.0, 1.0, 201)
+    line = Q0 + np.outer(s, QF - Q0)  # arc length along a line: q0 + (qf − q0) s
+    assert np.abs(path.derivatives(s)[0] - line).max() <= 1e-4  # within its tolerance
+    assert path.checked == 3 and not path.breaks  # judged to q⁽³⁾, no break
+
+
+@pytest.mark.parametrize("noise", [0.0, 1e-9, 1e-8, 1e-7])
+@pytest.mark.parametrize("kind", ["corner", "jump in q3"])
+def test_a_corner_or_a_jump_in_q3_is_still_found_under_noise(kind, noise):
+    u = np.linspace(0.0, 1.0, 500)
+    if kind == "corner":
+        q = np.c_[np.minimum(u, 0.5), np.maximum(u - 0.5, 0.0)]
+    else:  # q⁽³⁾ jumps by 6 at u = 0.5
+        q = np.c_[u, np.maximum(u - 0.5, 0.0) ** 3]
+    q = q + np.random.default_rng(1).normal(0.0, noise, q.shape) if noise else q
+    with pytest.raises(dynscale.InputError, match="corner, reversal or jump in curvature"):
+        fit_path(q)
+
+
 def test_duration_field_sets_the_timing(tmp_path):
     t = np.linspace(0.0, 1.5, 751)
     q = Q0 + np.outer(_bang_bang(t, 1.5), QF - Q0)

@@ -1153,12 +1153,19 @@ def _breaks(
     def spread(v: np.ndarray) -> np.ndarray:  # a break moves by up to a knot interval
         return maximum_filter1d(v, size=2 * width + 1, axis=0)
 
-    near = [_changes(fits[i], fits[i + 1], x, top) for i in range(2)]
+    # What the samples' noise (or rounding) alone makes of each derivative at each fit's
+    # resolution: a change or a growth below it is no break (a straight line rounded to
+    # 1e-8 rad read as a jump in q⁽³⁾ at 64 intervals).
+    noise = _noise(s, q, fits[2])
+    res = [k.size + 1 for k in (coarser, coarse, fine)]
+    near = [_changes(fits[i], fits[i + 1], x, top, noise, res[i + 1]) for i in range(2)]
     found = np.minimum(*(spread(c) for c in near)).max(axis=1) > BREAK_TOLERANCE
     length = float(np.linalg.norm(fits[2](x, nu=1), axis=1).max())  # |q'(s)|
     peaks = [spread(np.abs(f(x, nu=nu)).max(axis=1)) for f in fits]
     floor = max(1e-2 * max(float(p.max()) for p in peaks), 1e-2 * length)
-    grow = [peaks[i + 1] / np.maximum(peaks[i], floor) for i in range(2)]
+    # a peak that grows is a break if it outgrows what the noise makes at the finer fit
+    low = [max(floor, _noise_floor(noise, res[i + 1], nu, NOISE_GROWTH)) for i in range(2)]
+    grow = [peaks[i + 1] / np.maximum(peaks[i], low[i]) for i in range(2)]
     found |= np.minimum(*grow) > (STEEPENING if full else SPARSE_STEEPENING)
     hot = np.flatnonzero(found)
     out = []
@@ -1195,13 +1202,42 @@ def _locate(x: np.ndarray, s: np.ndarray, q: np.ndarray, fine: BSpline, order: i
     return at
 
 
-def _changes(one: BSpline, other: BSpline, x: np.ndarray, top: int) -> np.ndarray:
-    """Relative change of derivatives 1 to ``top`` between two fits, (x, joint)."""
+#: Noise of amplitude ε in the samples makes a least-squares quintic's ν-th derivative at
+#: knot spacing 1/m up to about (3.1 m)^ν ε (measured on straight lines of 260-2,000
+#: samples, noise or rounding of 1e-9 to 1e-7; the most at 4 samples per knot interval).
+#: A change between two fits is judged against (NOISE_GAIN m)^ν ε: noise changes them by
+#: less than a quarter of it (:data:`BREAK_TOLERANCE`).
+NOISE_GAIN = 5.0
+#: A peak's growth is judged against (NOISE_GROWTH m)^ν ε at the finer fit: noise alone
+#: grows it to at most 0.65 of that, below :data:`STEEPENING` by 2×, while a jump in
+#: q⁽³⁾ of 6 on a path of unit length still shows under noise of 1e-7 (not at 1e-6).
+NOISE_GROWTH = 3.5
+
+
+def _noise(s: np.ndarray, q: np.ndarray, fit: BSpline) -> float:
+    """The samples' noise amplitude, rad: the median of the finest fit's residual (a
+    corner's residual is local, so the median is the noise's), the worst joint's."""
+    return float(np.median(np.abs(fit(s) - q), axis=0).max()) / 0.6745
+
+
+def _noise_floor(noise: float, intervals: int, nu: int, gain: float = NOISE_GAIN) -> float:
+    """A bound on the ν-th derivative that noise of amplitude ``noise`` alone makes at
+    ``intervals`` knot intervals (see :data:`NOISE_GAIN`)."""
+    return noise * (gain * intervals) ** nu
+
+
+def _changes(
+    one: BSpline, other: BSpline, x: np.ndarray, top: int, noise: float, intervals: int
+) -> np.ndarray:
+    """Relative change of derivatives 1 to ``top`` between two fits, (x, joint), the finer
+    at ``intervals`` knot intervals; a derivative below what the noise makes of it at
+    that resolution (:func:`_noise_floor`) is no geometry either."""
     rel = np.zeros((x.size, one.c.shape[1]))
     floor = 0.0  # |q'(s)| is about the length: a derivative below 1 % of it is no geometry
     for nu in range(1, top + 1):
         a, b = one(x, nu=nu), other(x, nu=nu)
         peak = max(float(np.abs(a).max()), float(np.abs(b).max()), floor)
+        peak = max(peak, _noise_floor(noise, intervals, nu))
         floor = floor or 1e-2 * peak
         if peak > 0:
             rel = np.maximum(rel, np.abs(a - b) / peak)
