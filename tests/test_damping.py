@@ -21,6 +21,7 @@ from clirun import run_cli
 from dynscale._problem import sample_derivatives
 from dynscale.damping import DAMPED, damped_series, damped_values
 from dynscale.errors import InputError
+from dynscale.jobs import load_job
 from dynscale.paper import paper_case
 from oracles import damped as oracle
 
@@ -352,3 +353,16 @@ def test_fine_grid_is_enclosed():
     for lam, inside in ((end * (1 - 1e-5), True), (end * (1 + 1e-5), False)):
         margin = oracle.margin(robot, case.trajectory, result.times, lam, case.limits.upper)
         assert (margin > 0) == inside, (lam, margin)
+
+
+def test_a_certified_run_says_which_model_it_could_not_certify():
+    # The text said "scaling: certified" while the elastic (damped) certificate was not
+    # reached, so its set was given from inside only.
+    code, out, _ = run_cli(["scale", str(EXAMPLE)])
+    result = load_job(EXAMPLE).run()
+    cert = result.results["elastic"].certificate
+    assert code == 0 and cert is not None and not cert.certified  # the oracle: the result
+    line = next(line for line in out.splitlines() if line.startswith("  scaling: "))
+    assert line.startswith("  scaling: certified, rtol = 1e-06; elastic: not certified (")
+    assert cert.message in line and "rigid" not in line  # the rigid model's is certified
+    assert result.results["rigid"].certificate.certified

@@ -374,6 +374,18 @@ class JobResult(Mapping):
     segments: tuple[dict, ...] = ()
 
     @property
+    def scaling(self) -> str:
+        """How the sets were computed, in words: the mode, and for a certified run each
+        model whose certificate was not reached, with its reason (the sets are then given
+        from inside, not certified)."""
+        missed = [
+            f"{m}: not certified ({r.certificate.message})"
+            for m, r in self.results.items()
+            if r.certificate is not None and not r.certificate.certified
+        ]
+        return "; ".join([self.mode, *missed])
+
+    @property
     def success(self) -> bool:
         """Every model's result succeeded (its feasible set is non-empty)."""
         return all(r.success for r in self.results.values())
@@ -413,7 +425,7 @@ class JobResult(Mapping):
         if job.path is not None:
             lines.append(f"  file: {job.path}")
         lines += [f"  {label}: {text}" for label, text in job.summary()[:-1]]
-        lines += [f"  scaling: {self.mode}", ""]
+        lines += [f"  scaling: {self.scaling}", ""]
         lines += [result_table(dict(self.results), None, job.robot.joint_names), ""]
         lines += [verdict(m, r) for m, r in self.results.items()]
         compared = comparison(self.results)
@@ -434,7 +446,7 @@ class JobResult(Mapping):
         ]
         lines += [f"- {label}: {text}" for label, text in job.summary()[:-1]]
         table = markdown_table(self.results, None, job.robot.joint_names)
-        lines += [f"- scaling: {self.mode}", "", table, ""]
+        lines += [f"- scaling: {self.scaling}", "", table, ""]
         lines += [f"- {verdict(m, r)}" for m, r in self.results.items()]
         compared = comparison(self.results)
         if compared:
