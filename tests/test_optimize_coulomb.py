@@ -231,3 +231,19 @@ def test_panda_with_coulomb_friction_meets_its_limits_by_pinocchio():
     speed = drives.motor_velocity(robot, res.motion, times, 1.0)
     assert np.max(np.abs(speed) / velocity.maximum) <= 1 + 1e-5
     assert res.tracking_error < 1e-7
+
+
+def test_a_certified_law_steep_at_its_ends_meets_the_limits_between_the_grid_points():
+    # With friction the law starts and ends steep (ṡ(0) > 0): the torque peaks there are a
+    # few µs wide. The certificate's grid (5 µs) stepped over one of ratio 1.0000115 at
+    # 0.5 ms and called the law certified. The oracle: the drive model written out, on a
+    # grid of 0.5 µs over the first and last 3 ms.
+    robot = ds.planar_2r(**FRICTION)
+    res = ds.optimize_timing(robot, CASE_I, LIMITS, model="rigid", simulate=False)
+    assert res.success and res.certified, res.message
+    ends = np.linspace(0.0, 3e-3, 6001)
+    times = np.unique(np.r_[ends, np.linspace(0.0, res.T, 2001), res.T - ends])
+    margin = drives.margin(
+        robot, res.motion, times, 1.0, np.array(LIMITS), model="rigid", jets=drives.sympy_jets
+    )
+    assert -1e-6 <= margin <= 1e-3

@@ -1347,8 +1347,49 @@ def _failure(prob: _Problem, message: str, t_start: float) -> TimingResult:
 
 
 def _dense_check(prob: _Problem, motion: TimedPath, times: np.ndarray) -> DenseCheck:
-    """The dense check of a motion: of the robot, or of every vertex model of the box."""
-    return dense_check(prob.robot, motion, prob.lims, prob.model, times, prob.vertices)
+    """The dense check of a motion: of the robot, or of every vertex model of the box, its
+    peaks refined between the grid's points (:func:`_refine_peaks`)."""
+    check = dense_check(prob.robot, motion, prob.lims, prob.model, times, prob.vertices)
+    return _refine_peaks(prob, motion, check)
+
+
+#: Points a peak's two grid intervals are split into when :func:`_refine_peaks` refines it
+#: (each round cuts the error of the peak's value about 16²-fold), and the rounds at most.
+PEAK_POINTS, PEAK_ROUNDS = 33, 3
+
+
+def _refine_peaks(prob: _Problem, motion: TimedPath, check: DenseCheck) -> DenseCheck:
+    """The check with every row's grid peak refined where a parabola through it and its two
+    neighbours rises above 1 + rtol / 2: a grid finer there, merged into the check.
+
+    A law steep at an end (ṡ(0) > 0, the Coulomb friction's rows binding at once) has
+    peaks a few µs wide: on Case I with friction, rigid, a grid of 5 µs stepped over one
+    of ratio 1.0000115 (found at 0.5 µs), so the law was called certified.
+    """
+    target = 1.0 + 0.5 * prob.opts.rtol
+    for _ in range(PEAK_ROUNDS):
+        t, r = check.times, check.ratio
+        if t.size < 3:
+            return check
+        left, mid, right = r[:-2], r[1:-1], r[2:]
+        curve = left - 2.0 * mid + right  # < 0 at a strict peak
+        with np.errstate(divide="ignore", invalid="ignore"):
+            top = mid - (right - left) ** 2 / (8.0 * curve)
+        peak = (mid >= left) & (mid >= right) & (curve < 0) & (top > target)
+        at = np.unique(np.flatnonzero(peak.any(axis=1)))
+        if at.size == 0:
+            return check
+        fine = np.linspace(t[at], t[at + 2], PEAK_POINTS)[1:-1].T.ravel()
+        fine = np.setdiff1d(fine, t)
+        if fine.size == 0:
+            return check
+        more = dense_check(prob.robot, motion, prob.lims, prob.model, fine, prob.vertices)
+        times = np.r_[t, more.times]
+        order = np.argsort(times, kind="stable")
+        check = dataclasses.replace(
+            check, times=times[order], ratio=np.vstack([r, more.ratio])[order]
+        )
+    return check
 
 
 def _simulate_all(prob: _Problem, motion: TimedPath) -> tuple[Any, float, float]:
