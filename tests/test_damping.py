@@ -366,3 +366,6 @@ def test_a_certified_run_says_which_model_it_could_not_certify():
     assert line.startswith("  scaling: certified, rtol = 1e-06; elastic: not certified (")
     assert cert.message in line and "rigid" not in line  # the rigid model's is certified
     assert result.results["rigid"].certificate.certified
+    # a sampled run certifies nothing, and says only how it sampled
+    _, out, _ = run_cli(["scale", str(EXAMPLE), "--samples", "51"])
+    assert "  scaling: 51 equally spaced samples\n" in out

@@ -376,12 +376,12 @@ class JobResult(Mapping):
     @property
     def scaling(self) -> str:
         """How the sets were computed, in words: the mode, and for a certified run each
-        model whose certificate was not reached, with its reason (the sets are then given
+        model whose certificate was not reached, with its reason (its set is then given
         from inside, not certified)."""
         missed = [
             f"{m}: not certified ({r.certificate.message})"
             for m, r in self.results.items()
-            if r.certificate is not None and not r.certificate.certified
+            if self.samples is None and r.certificate is not None and not r.certificate.certified
         ]
         return "; ".join([self.mode, *missed])
 
