@@ -34,7 +34,8 @@ Formulation (CasADi + IPOPT):
   slowed by the least factor its scan allows (an excess of at most :data:`SLOWED_EXCESS`),
   passes the scan (:func:`_slowed`).
 * The level a run ends at is checked independently of the NLP: the motion s ↦ q(s(t)) is
-  evaluated on the dense grid by the core's dynamics (not the table) and, if a limit is
+  evaluated on the dense grid by the core's dynamics (not the table; each row's peaks
+  refined between the grid's points, :func:`_refine_peaks`) and, if a limit is
   exceeded there, the law is scaled uniformly by the λ nearest 1 the core's scaling
   allows (:func:`_lam_nearest_one`), so the reported T always passes the dense check (a
   coarse level is checked so only if it could beat the best).
