@@ -451,11 +451,28 @@ _NOT_ENCLOSED = (
 )
 
 
+def _unrefined(result: ScalingResult) -> str:
+    """Why the peaks between the dense points were not refined (see :func:`_check_peaks`),
+    in words, or "" when they were."""
+    if result.vertices > 1:
+        return "the vertex models of a parameter box"
+    if result.robot is not None and has_coulomb(result.robot):
+        return "Coulomb friction"
+    return ""
+
+
 def _certified(result, rtol, excess, dense_size, iteration, history) -> ScalingResult:
     message = (
         f"certified: ends settled to {rtol:g} and a {DENSITY}x denser check, its peaks "
         f"refined between its points, found a largest excess of {excess:.2e}"
     )
+    unrefined = _unrefined(result)
+    if unrefined:  # their rows are not the one model's polynomials: the dense grid only
+        message = (
+            f"certified: ends settled to {rtol:g} and a {DENSITY}x denser check found a "
+            f"largest excess of {excess:.2e} (peaks between its points not refined with "
+            f"{unrefined})"
+        )
     if result.rows.damped is not None:  # the damped rows' peaks: on the dense grid only
         message = (
             f"certified: ends settled to {rtol:g}, the damped model's Λ enclosed in λ, and a "
