@@ -257,7 +257,7 @@ def _check_dense(
     return largest, add, _joined(peaks)
 
 
-def _check_peaks(problem: _Problem, peaks: _Peaks, *, robust: bool) -> tuple[float, np.ndarray]:
+def _check_peaks(problem: _Problem, peaks: _Peaks, unrefined: str) -> tuple[float, np.ndarray]:
     """Largest excess at the peaks between the dense points, each refined on the continuous
     trajectory, and the times of those that exceed their bound (the exchange step).
 
@@ -265,9 +265,8 @@ def _check_peaks(problem: _Problem, peaks: _Peaks, *, robust: bool) -> tuple[flo
     rows of many vertex models: their rows
     (variants per sign of the friction, unions where θ̇ changes sign with λ; one block per
     vertex) are not those of :func:`_slot_excess` (the one model's), so only the dense grid
-    checks them (said in the module text)."""
-    robot, model = problem[0], problem[3]
-    if robust or has_coulomb(robot) or (has_damping(robot) and model == "elastic"):
+    checks them (said in the module text): ``unrefined`` says why (:func:`_unrefined`)."""
+    if unrefined:
         return 0.0, np.empty(0)
     peaks = _refine(problem, peaks)
     return max(0.0, float(peaks.value.max(initial=-np.inf))), peaks.t[peaks.value > 0]
@@ -380,6 +379,7 @@ def _certify(
 ) -> ScalingResult:
     """The refinement of :func:`scale_certified` on checked inputs (of the vertex models)."""
     problem: _Problem = (robot, trajectory, lims, model)
+    unrefined = _unrefined(robot, model, bool(vertices))
     times = np.linspace(0.0, trajectory.duration, int(initial_samples))
     # a trajectory of samples names them (GivenSamples): in the grid, the limits hold at each
     # one exactly; beyond SAMPLE_TIMES (a 16x denser check grid of each pass would cost 10x
@@ -415,16 +415,20 @@ def _certify(
         # Sampling only enlarges sets: empty ones are certified as they are; the others must
         # settle, agree with the dense grid and hold on it and between its points.
         if all(s.is_empty for s in _all_sets(result)):
-            return _certified(result, rtol, largest, dense_times.size, iteration, history)
+            return _certified(
+                result, rtol, largest, dense_times.size, iteration, history, unrefined
+            )
         # damped rows: only once their λ enclosure finished (dynscale.damping)
         enclosed = result.rows.damped is None or result.rows.damped.enclosed
         if settled and enclosed and _same_all(result, dense, rtol) and largest <= rtol:
             # only now: the peaks are refined once or twice per run, not every pass
-            between, peak_times = _check_peaks(problem, peaks, robust=bool(vertices))
+            between, peak_times = _check_peaks(problem, peaks, unrefined)
             say(f"pass {iteration}: excess between the dense points {between:.2e}")
             largest = max(largest, between)
             if largest <= rtol:
-                return _certified(result, rtol, largest, dense_times.size, iteration, history)
+                return _certified(
+                    result, rtol, largest, dense_times.size, iteration, history, unrefined
+                )
             worst = np.concatenate([worst, peak_times])
         extra = np.concatenate([worst, _active_times(result)])
         new_times = np.union1d(times, extra)
@@ -451,23 +455,27 @@ _NOT_ENCLOSED = (
 )
 
 
-def _unrefined(result: ScalingResult) -> str:
-    """Why the peaks between the dense points were not refined (see :func:`_check_peaks`),
-    in words, or "" when they were."""
-    if result.vertices > 1:
+def _unrefined(robot: ElasticRobot, model: str, robust: bool) -> str:
+    """Why :func:`_check_peaks` does not refine the peaks between the dense points (their
+    rows are not the one model's polynomials of :func:`_slot_excess`), in words, or ""
+    when it does."""
+    if robust:
         return "the vertex models of a parameter box"
-    if result.robot is not None and has_coulomb(result.robot):
+    if has_coulomb(robot):
         return "Coulomb friction"
+    if has_damping(robot) and model == "elastic":
+        return "damped joints"
     return ""
 
 
-def _certified(result, rtol, excess, dense_size, iteration, history) -> ScalingResult:
+def _certified(
+    result, rtol, excess, dense_size, iteration, history, unrefined: str
+) -> ScalingResult:
     message = (
         f"certified: ends settled to {rtol:g} and a {DENSITY}x denser check, its peaks "
         f"refined between its points, found a largest excess of {excess:.2e}"
     )
-    unrefined = _unrefined(result)
-    if unrefined:  # their rows are not the one model's polynomials: the dense grid only
+    if unrefined:  # the dense grid only
         message = (
             f"certified: ends settled to {rtol:g} and a {DENSITY}x denser check found a "
             f"largest excess of {excess:.2e} (peaks between its points not refined with "
