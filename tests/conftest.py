@@ -20,7 +20,7 @@ from dynscale.paper import PaperCase, paper_case
 # another matplotlib (e.g. a system one without its own fonts) makes it log "findfont"
 # warnings, which the CLI tests would read as extra lines on stderr. The CLI subprocesses
 # inherit it. A folder given by the user is kept; ours is removed when the run ends (only
-# by the process that made it: test workers inherit the variable).
+# by the process that made it: the CLI subprocesses inherit the variable).
 if "MPLCONFIGDIR" not in os.environ:
     os.environ["MPLCONFIGDIR"] = tempfile.mkdtemp(prefix="dynscale-tests-mpl-")
     atexit.register(shutil.rmtree, os.environ["MPLCONFIGDIR"], ignore_errors=True)
