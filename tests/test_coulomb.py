@@ -188,13 +188,9 @@ def test_certified_and_dense_excess_see_the_friction(paper_i):
 
     assert excess(result.rows, lam).max() <= 1e-6
     assert excess(result.rows, lam * (1 + 1e-4)).max() > 0
-    # the peaks between the dense points are not refined with friction: the message says
-    # so (it said they were; a law steep at its ends then hid a peak 8e-6 above λ_max)
-    assert "(peaks between its points not refined with Coulomb friction)" in (
-        result.certificate.message
-    )
-    plain = ds.scale_certified(paper_i.robot, paper_i.trajectory, paper_i.limits, rtol=1e-6)
-    assert "its peaks refined between its points" in plain.certificate.message
+    # the peaks between the dense points are refined with friction too (the largest excess
+    # per time; tests/test_optimize_coulomb.py checks it on a law steep at its ends)
+    assert "its peaks refined between its points" in result.certificate.message
 
 
 # -- job files and the command line ------------------------------------------------------

@@ -233,17 +233,39 @@ def test_panda_with_coulomb_friction_meets_its_limits_by_pinocchio():
     assert res.tracking_error < 1e-7
 
 
-def test_a_certified_law_steep_at_its_ends_meets_the_limits_between_the_grid_points():
-    # With friction the law starts and ends steep (ṡ(0) > 0): the torque peaks there are a
-    # few µs wide. The certificate's grid (5 µs) stepped over one of ratio 1.0000115 at
-    # 0.5 ms and called the law certified. The oracle: the drive model written out, on a
-    # grid of 0.5 µs over the first and last 3 ms.
+@pytest.fixture(scope="module")
+def steep_run():
+    """The rigid law with friction at the default options: it starts and ends steep (ṡ(0) >
+    0), so the torque peaks there are a few µs wide; and the oracle's grid, 0.5 µs over the
+    first and last 3 ms."""
     robot = ds.planar_2r(**FRICTION)
     res = ds.optimize_timing(robot, CASE_I, LIMITS, model="rigid", simulate=False)
     assert res.success and res.certified, res.message
     ends = np.linspace(0.0, 3e-3, 6001)
     times = np.unique(np.r_[ends, np.linspace(0.0, res.T, 2001), res.T - ends])
+    return robot, res, times
+
+
+def test_a_certified_law_steep_at_its_ends_meets_the_limits_between_the_grid_points(steep_run):
+    # The certificate's grid (5 µs) stepped over a peak of ratio 1.0000115 at 0.5 ms and
+    # called the law certified. The oracle: the drive model written out.
+    robot, res, times = steep_run
     margin = drives.margin(
         robot, res.motion, times, 1.0, np.array(LIMITS), model="rigid", jets=drives.sympy_jets
     )
     assert -1e-6 <= margin <= 1e-3
+
+
+def test_the_certified_scaling_of_a_steep_law_holds_between_its_dense_points(steep_run):
+    # scale_certified did not refine the peaks between its dense points with friction: on
+    # this law its λ_max was 8e-6 above what the drive model meets (rtol 1e-6)
+    robot, res, times = steep_run
+    cert = ds.scale_certified(robot, res.motion, LIMITS, model="rigid", rtol=1e-6)
+    assert cert.certified, cert.certificate.message
+    assert "its peaks refined between its points" in cert.certificate.message
+    lam = cert.lambda_max
+    limits = np.array(LIMITS)
+    kw = dict(model="rigid", jets=drives.sympy_jets)
+    assert drives.margin(robot, res.motion, times, lam, limits, **kw) >= -1e-6
+    # and it is the end: 1e-5 beyond it the drive model breaks a limit
+    assert drives.margin(robot, res.motion, times, lam * (1 + 1e-5), limits, **kw) < 0

@@ -238,3 +238,28 @@ def test_a_row_left_out_that_the_law_violates_joins_the_nlp(robust, monkeypatch)
     # the same optimum, to what the last rounds leave to slowing (driver.SLOWED_EXCESS):
     # the runs stop their rounds at other points
     assert one.T == pytest.approx(robust.T, rel=driver.SLOWED_EXCESS)
+
+
+def test_the_certified_robust_set_of_a_steep_law_holds_between_its_dense_points():
+    """The optimized rigid law starts and ends steep; its torque peaks there are µs wide.
+    scale_certified did not refine the peaks between its dense points for a box: its
+    robust λ_max was 3e-5 above what every vertex model, each a robot of its own scaled on
+    a grid of 0.5 µs over the first and last 3 ms, meets; and a box of one point gave 3e-5
+    more than that robot's own certified set."""
+    robot, limits = ds.planar_2r(), [90.0, 30.0]
+    law = optimize_timing(robot, PATH, limits, model="rigid", simulate=False).motion
+    ends = np.linspace(0.0, 3e-3, 6001)
+    times = np.unique(np.r_[ends, np.linspace(0.0, law.duration, 2001), law.duration - ends])
+    box = ds.Uncertainty(rotor_inertia=[0.9, 1.1], payload_mass=[0.0, 0.5])
+    cert = ds.scale_certified(robot, law, limits, model="rigid", uncertainty=box, rtol=1e-6)
+    assert cert.certified, cert.certificate.message
+    brute = np.inf
+    for factor, mass in itertools.product((0.9, 1.1), (0.0, 0.5)):
+        corner = robot.with_parameters(rotor_inertia=np.asarray(robot.rotor_inertia) * factor)
+        corner = ds.with_payload(corner, mass) if mass else corner
+        brute = min(brute, ds.scale(corner, law, limits, model="rigid", samples=times).lambda_max)
+    assert brute * (1 - 1e-5) <= cert.lambda_max <= brute * (1 + 1e-6)
+    point = ds.Uncertainty(rotor_inertia=[1.0, 1.0])
+    one = ds.scale_certified(robot, law, limits, model="rigid", uncertainty=point, rtol=1e-6)
+    plain = ds.scale_certified(robot, law, limits, model="rigid", rtol=1e-6)
+    assert one.lambda_max == pytest.approx(plain.lambda_max, rel=1e-6)

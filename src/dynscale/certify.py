@@ -16,19 +16,21 @@ local maximum in time of a row's excess that the dense grid shows, and that coul
 the bound, is located on the continuous trajectory (a grid 8× finer in its bracket, then
 parabolic steps, to round-off for a smooth row) and must meet the bound within ``rtol``;
 a peak that does not is added to the samples (an exchange step at the true peak, so the
-ends it sets are those of the continuous trajectory). Not covered: a peak narrower than two
-dense steps, which no dense point shows rising; and, with Coulomb friction
-(:mod:`dynscale.coulomb`) and for robust sets (:mod:`dynscale.uncertainty`), the peaks
-between the dense points: there only the dense grid checks the limits. The same holds for
-visco-elastic joints (:mod:`dynscale.damping`), whose rows are not polynomials in λ: their
-sets at each grid are enclosed in λ by interval arithmetic, and the dense check evaluates the
-damped model on the dense grid.
+ends it sets are those of the continuous trajectory). With Coulomb friction
+(:mod:`dynscale.coulomb`) and for robust sets (:mod:`dynscale.uncertainty`) the rows are not
+the one model's polynomials (variants per sign of the friction, one block per vertex model):
+there the largest excess over a set's rows at each time is what is refined, its rows solved
+at the times looked at. Not covered: a peak narrower than two dense steps, which no dense
+point shows rising; and the peaks between the dense points of visco-elastic joints
+(:mod:`dynscale.damping`), whose rows are not polynomials in λ: their sets at each grid are
+enclosed in λ by interval arithmetic, and only the dense check evaluates the damped model.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
+from functools import partial
 
 import numpy as np
 
@@ -116,8 +118,9 @@ def _end_samples(result: ScalingResult) -> np.ndarray:
 class _Peaks:
     """Local maxima in time of the excess of single rows' series at given λ, each in a
     bracket [lo, hi] of the time axis: slot (limit block · n + joint, as in
-    :func:`~dynscale._rows.slot_series`), λ, and the time and excess of the best point found
-    so far."""
+    :func:`~dynscale._rows.slot_series`; or, for peaks of the largest excess over a set's
+    rows, the set's joint, -1 for Λ: :func:`_time_excess`), λ, and the time and excess of the
+    best point found so far."""
 
     slot: np.ndarray
     lam: np.ndarray
@@ -162,6 +165,27 @@ def _slot_excess(problem: _Problem, slot: np.ndarray, lam: np.ndarray, t: np.nda
     return out
 
 
+def _time_excess(
+    problem: _Problem,
+    vertices: tuple[Vertex, ...],
+    code: np.ndarray,
+    lam: np.ndarray,
+    t: np.ndarray,
+) -> np.ndarray:
+    """Largest excess over the rows of each peak's set (``code``: its joint, -1 for Λ) at its
+    λ and time, on the continuous trajectory: the rows solved at these times, as on the grids
+    (Coulomb friction's variants per sign, every vertex model's rows)."""
+    robot, trajectory, lims, model = problem
+    at, where = np.unique(t, return_inverse=True)
+    rows = solve_at(robot, trajectory, lims, at, model, vertices).rows
+    out = np.empty(t.size)
+    for joint, lam_j in set(zip(code.tolist(), lam.tolist(), strict=True)):
+        sel = (code == joint) & (lam == lam_j)
+        series = sample_series(rows, at.size, lam_j, None if joint < 0 else joint)
+        out[sel] = series[where[sel]]
+    return out
+
+
 #: Points per peak's bracket (two dense steps) in the first look between the dense points:
 #: the excess missed there is 1/64 of what the dense grid can miss.
 _SUBGRID = 17
@@ -184,16 +208,19 @@ def _vertex(x: _Three, f: _Three) -> np.ndarray:
     return np.clip(x[1] - 0.5 * shift, x[0], x[2])
 
 
-def _refine(problem: _Problem, peaks: _Peaks) -> _Peaks:
-    """Each peak's maximum on the continuous trajectory: a finer grid in its bracket, then
-    parabolic steps from the best point (all peaks at once, one evaluation of the dynamics
-    per step)."""
+_Excess = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+
+def _refine(excess_at: _Excess, peaks: _Peaks) -> _Peaks:
+    """Each peak's maximum on the continuous trajectory, its excess given by ``excess_at``
+    (slot, λ, time): a finer grid in its bracket, then parabolic steps from the best point
+    (all peaks at once, one evaluation of the dynamics per step)."""
     m = peaks.slot.size
     if m == 0:
         return peaks
     grid = peaks.lo[:, None] + (peaks.hi - peaks.lo)[:, None] * np.linspace(0, 1, _SUBGRID)
     each = np.repeat(peaks.slot, _SUBGRID), np.repeat(peaks.lam, _SUBGRID)
-    values = _slot_excess(problem, *each, grid.ravel()).reshape(m, _SUBGRID)
+    values = excess_at(*each, grid.ravel()).reshape(m, _SUBGRID)
     rows = np.arange(m)
     k = np.argmax(values, axis=1)
     best_t, best = grid[rows, k], values[rows, k]
@@ -202,7 +229,7 @@ def _refine(problem: _Problem, peaks: _Peaks) -> _Peaks:
     f = (values[rows, k - 1], values[rows, k], values[rows, k + 1])
     for _ in range(_PARABOLA_STEPS):
         xv = _vertex(x, f)
-        fv = _slot_excess(problem, peaks.slot, peaks.lam, xv)
+        fv = excess_at(peaks.slot, peaks.lam, xv)
         better = fv > best
         best_t, best = np.where(better, xv, best_t), np.where(better, fv, best)
         # the three points around the better of the vertex and the middle point
@@ -234,22 +261,27 @@ def _probe_sets(result: ScalingResult, dense: ScalingResult) -> list[_ProbeSet]:
 
 
 def _check_dense(
-    dense: ScalingResult, dof: int, probe_sets: list[_ProbeSet]
+    dense: ScalingResult, dof: int, probe_sets: list[_ProbeSet], peak_rows: str
 ) -> tuple[float, np.ndarray, _Peaks]:
     """At the λ of interest of every set, over its rows: the largest excess on the dense
     grid, the dense times to add (where some row exceeds its bound most, local maxima over
     time, with their neighbours: the exchange step) and the peaks to refine between the
-    dense points."""
+    dense points (of each row, or of the largest excess per time: ``peak_rows``,
+    :func:`_peak_rows`)."""
     rows, times = dense.rows, dense.times
     largest, picked, peaks = 0.0, [np.empty(0, dtype=np.intp)], []
     for lams, joint in probe_sets:
         for lam in lams:
-            if rows.vertex is not None:  # robust rows, pruned: per sample, no peaks refined
+            if rows.vertex is not None:  # robust rows, pruned: per sample
                 worst = sample_series(rows, times.size, lam, joint)
             else:
                 slots, series = slot_series(rows, times.size, dof, lam, joint)
                 worst = series.max(axis=0)
+            if peak_rows == "slot":
                 peaks.append(_peaks_of(slots, series, lam, times))
+            elif peak_rows == "time":
+                code = np.array([-1 if joint is None else joint])
+                peaks.append(_peaks_of(code, worst[None], lam, times))
             largest = max(largest, float(worst.max()))
             idx = np.flatnonzero((worst > 0) & local_maxima(worst))
             picked.append(np.concatenate([idx - 1, idx, idx + 1]))
@@ -257,18 +289,19 @@ def _check_dense(
     return largest, add, _joined(peaks)
 
 
-def _check_peaks(problem: _Problem, peaks: _Peaks, unrefined: str) -> tuple[float, np.ndarray]:
+def _check_peaks(
+    problem: _Problem, vertices: tuple[Vertex, ...], peaks: _Peaks, peak_rows: str
+) -> tuple[float, np.ndarray]:
     """Largest excess at the peaks between the dense points, each refined on the continuous
-    trajectory, and the times of those that exceed their bound (the exchange step).
-
-    Not with Coulomb friction, damping (whose rows are not polynomials) nor for the robust
-    rows of many vertex models: their rows
-    (variants per sign of the friction, unions where θ̇ changes sign with λ; one block per
-    vertex) are not those of :func:`_slot_excess` (the one model's), so only the dense grid
-    checks them (said in the module text): ``unrefined`` says why (:func:`_unrefined`)."""
-    if unrefined:
+    trajectory, and the times of those that exceed their bound (the exchange step). None
+    for damped joints (``peak_rows`` "", said in the module text)."""
+    if not peak_rows:
         return 0.0, np.empty(0)
-    peaks = _refine(problem, peaks)
+    if peak_rows == "slot":
+        excess_at: _Excess = partial(_slot_excess, problem)
+    else:
+        excess_at = partial(_time_excess, problem, vertices)
+    peaks = _refine(excess_at, peaks)
     return max(0.0, float(peaks.value.max(initial=-np.inf))), peaks.t[peaks.value > 0]
 
 
@@ -379,7 +412,7 @@ def _certify(
 ) -> ScalingResult:
     """The refinement of :func:`scale_certified` on checked inputs (of the vertex models)."""
     problem: _Problem = (robot, trajectory, lims, model)
-    unrefined = _unrefined(robot, model, bool(vertices))
+    peak_rows = _peak_rows(robot, model, bool(vertices))
     times = np.linspace(0.0, trajectory.duration, int(initial_samples))
     # a trajectory of samples names them (GivenSamples): in the grid, the limits hold at each
     # one exactly; beyond SAMPLE_TIMES (a 16x denser check grid of each pass would cost 10x
@@ -407,7 +440,7 @@ def _certify(
             why = _NOT_ENCLOSED
             break
         probe_sets = _probe_sets(result, dense)
-        largest, worst, peaks = _check_dense(dense, robot.dof, probe_sets)
+        largest, worst, peaks = _check_dense(dense, robot.dof, probe_sets, peak_rows)
         say(
             f"pass {iteration}: {times.size} samples, Λ = {result.feasible}, "
             f"dense Λ = {dense.feasible}, dense excess {largest:.2e}"
@@ -415,20 +448,16 @@ def _certify(
         # Sampling only enlarges sets: empty ones are certified as they are; the others must
         # settle, agree with the dense grid and hold on it and between its points.
         if all(s.is_empty for s in _all_sets(result)):
-            return _certified(
-                result, rtol, largest, dense_times.size, iteration, history, unrefined
-            )
+            return _certified(result, rtol, largest, dense_times.size, iteration, history)
         # damped rows: only once their λ enclosure finished (dynscale.damping)
         enclosed = result.rows.damped is None or result.rows.damped.enclosed
         if settled and enclosed and _same_all(result, dense, rtol) and largest <= rtol:
             # only now: the peaks are refined once or twice per run, not every pass
-            between, peak_times = _check_peaks(problem, peaks, unrefined)
+            between, peak_times = _check_peaks(problem, vertices, peaks, peak_rows)
             say(f"pass {iteration}: excess between the dense points {between:.2e}")
             largest = max(largest, between)
             if largest <= rtol:
-                return _certified(
-                    result, rtol, largest, dense_times.size, iteration, history, unrefined
-                )
+                return _certified(result, rtol, largest, dense_times.size, iteration, history)
             worst = np.concatenate([worst, peak_times])
         extra = np.concatenate([worst, _active_times(result)])
         new_times = np.union1d(times, extra)
@@ -455,32 +484,22 @@ _NOT_ENCLOSED = (
 )
 
 
-def _unrefined(robot: ElasticRobot, model: str, robust: bool) -> str:
-    """Why :func:`_check_peaks` does not refine the peaks between the dense points (their
-    rows are not the one model's polynomials of :func:`_slot_excess`), in words, or ""
-    when it does."""
-    if robust:
-        return "the vertex models of a parameter box"
-    if has_coulomb(robot):
-        return "Coulomb friction"
+def _peak_rows(robot: ElasticRobot, model: str, robust: bool) -> str:
+    """What the peaks between the dense points are refined on: "slot", each row of the one
+    model's polynomials (:func:`_slot_excess`); "time", the largest excess over a set's rows
+    at each time, for rows that are not those (:func:`_time_excess`: Coulomb friction's
+    variants, every vertex model's rows); "" for damped joints, not refined (their rows are
+    not polynomials in λ; the damper combines with neither of the others)."""
     if has_damping(robot) and model == "elastic":
-        return "damped joints"
-    return ""
+        return ""
+    return "time" if robust or has_coulomb(robot) else "slot"
 
 
-def _certified(
-    result, rtol, excess, dense_size, iteration, history, unrefined: str
-) -> ScalingResult:
+def _certified(result, rtol, excess, dense_size, iteration, history) -> ScalingResult:
     message = (
         f"certified: ends settled to {rtol:g} and a {DENSITY}x denser check, its peaks "
         f"refined between its points, found a largest excess of {excess:.2e}"
     )
-    if unrefined:  # the dense grid only
-        message = (
-            f"certified: ends settled to {rtol:g} and a {DENSITY}x denser check found a "
-            f"largest excess of {excess:.2e} (peaks between its points not refined with "
-            f"{unrefined})"
-        )
     if result.rows.damped is not None:  # the damped rows' peaks: on the dense grid only
         message = (
             f"certified: ends settled to {rtol:g}, the damped model's Λ enclosed in λ, and a "
