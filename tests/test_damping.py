@@ -355,9 +355,11 @@ def test_fine_grid_is_enclosed():
         assert (margin > 0) == inside, (lam, margin)
 
 
-def test_a_certified_run_says_which_model_it_could_not_certify():
+def test_a_certified_run_says_which_model_it_could_not_certify(monkeypatch):
     # The text said "scaling: certified" while the elastic (damped) certificate was not
-    # reached, so its set was given from inside only.
+    # reached, so its set was given from inside only. The example is certified now: a cell
+    # budget too small to enclose its sets stands in for a job that is not.
+    monkeypatch.setattr("dynscale.damping._MAX_CELLS", 60)
     code, out, _ = run_cli(["scale", str(EXAMPLE)])
     result = load_job(EXAMPLE).run()
     cert = result.results["elastic"].certificate
@@ -369,3 +371,27 @@ def test_a_certified_run_says_which_model_it_could_not_certify():
     # a sampled run certifies nothing, and says only how it sampled
     _, out, _ = run_cli(["scale", str(EXAMPLE), "--samples", "51"])
     assert "  scaling: 51 equally spaced samples\n" in out
+
+
+@pytest.mark.parametrize("samples", [2001, 10001])
+def test_grids_finer_than_the_knots_keep_the_sets_of_the_coarse_grid(samples):
+    # 10,001 samples of case I with D/K = 0.1 s: the pieces' higher derivatives were
+    # round-off, no cell could be decided, and after 50 s Λ came out from inside at
+    # (0, 1.268] against 2.357, its end named at t = 0.9996 s where no limit is near. The
+    # filter's input now goes through knots no closer than 1/2000 of the duration: enclosed,
+    # the end is where the integrated filter's margin changes sign, at the sample of the
+    # coarse grid's end, and λ_max within 1e-6 of the 2001 samples' (a model within O(h⁶))
+    case, robot = damped_case("I", 0.1)
+    coarse = ds.scale(robot, case.trajectory, case.limits, samples=2001)
+    result = ds.scale(robot, case.trajectory, case.limits, samples=samples)
+    assert result.rows.damped.enclosed
+    assert result.lambda_max == pytest.approx(coarse.lambda_max, rel=1e-6)
+    end = result.ends[-1]
+    assert (end.joint, end.kind) == (1, "torque") and abs(end.time - 0.3105) < 1e-3
+    near = result.times[np.abs(result.times - end.time) < 0.02]
+    for lam, inside in (
+        (result.lambda_max * (1 - 1e-5), True),
+        (result.lambda_max * (1 + 1e-5), False),
+    ):
+        margin = oracle.margin(robot, case.trajectory, near, lam, case.limits.upper)
+        assert (margin > 0) == inside, (lam, margin)

@@ -427,7 +427,7 @@ def _certify(
         result = solve_at(robot, trajectory, lims, times, model, vertices)
         history.append((times.size, tuple(result.feasible.finite_ends.tolist())))
         if result.rows.damped is not None and not result.rows.damped.enclosed:
-            why = _NOT_ENCLOSED  # finer grids fare worse (dynscale.damping)
+            why = _NOT_ENCLOSED
             break
         # refining around the samples that set the ends halves the local spacing each pass:
         # an end that moves by less than rtol in one pass has settled
@@ -478,9 +478,8 @@ def _certify(
 
 
 _NOT_ENCLOSED = (
-    "refinement stopped: the damped sets could not be enclosed in λ on the grid (its spacing "
-    "far below the filter's time constant λ D / K, where the pieces' higher derivatives are "
-    "round-off)"
+    "refinement stopped: the damped sets could not be enclosed in λ on the grid (the cell "
+    "budget spent, or cells whose enclosures stop narrowing: see dynscale.damping)"
 )
 
 

@@ -58,9 +58,11 @@ end are a few, each that narrow). The enclosures are padded by 1e-13 of their te
 magnitudes for the round-off of the sums, and the pieces' third to fifth derivatives
 (differences of the samples' values over h³ to h⁵, formed in double-double arithmetic: their
 cancellation costs ε_mach² of the values, not ε_mach) by a bound of their round-off,
-2^16 ε_mach² of those values over h^m plus 64 ε_mach of the terms (:func:`_hermite`). On a
-grid still far finer than the filter's time constant λ D / K this widens the enclosures (the
-round-off enters the tails weighted by (λ D / (K h))⁵): a cell (below 1e-6 relative) whose
+2^16 ε_mach² of those values over h^m plus 64 ε_mach of the terms (:func:`_hermite`). That
+round-off enters the tails weighted by (λ D / (K h))⁵, so the input is interpolated through
+knots no closer than 1/2000 of the duration (:func:`_knots`): on a finer grid, the samples
+between two knots take the derivatives of their piece's quintic where they are, and the
+sets stay those of the knots' input at every sample. A cell (below 1e-6 relative) whose
 enclosures stop narrowing when cut is left open, as is every open cell once the budget of
 20,000 cells is spent, and the result says so (Λ from inside, not enclosed to
 ``lam_rtol``; certified scaling then stops, not certified). λ_top starts
@@ -357,12 +359,82 @@ class DampedSeries:
         }
 
 
+#: Least spacing of the filter's knots, relative to the duration (see :func:`_knots`).
+KNOT_SPACING = 1 / 2000
+
+
+@njit
+def _greedy(times, gap):  # pragma: no cover
+    """Each next sample at least ``gap`` after the last one picked, from the first; the
+    last sample always (the one picked before it dropped when nearer than gap / 2)."""
+    picked = np.empty(times.size, dtype=np.intp)
+    picked[0], count = 0, 1
+    for i in range(1, times.size - 1):
+        if times[i] - times[picked[count - 1]] >= gap:
+            picked[count] = i
+            count += 1
+    if count > 1 and times[-1] - times[picked[count - 1]] < 0.5 * gap:
+        count -= 1
+    picked[count] = times.size - 1
+    return picked[: count + 1].copy()
+
+
+def _knots(times: np.ndarray) -> np.ndarray:
+    """The samples the filter's input is interpolated through: every one on a grid no finer
+    than :data:`KNOT_SPACING` of the duration, else a subset spaced at least that.
+
+    On a finer grid the pieces' higher derivatives, differences over h³ to h⁵, are round-off
+    weighted by (λ D / (K h))⁵ in the tails: the enclosures widen until no cell is decided
+    (10,001 samples of a 1 s motion with D / K = 0.1 s gave λ_max 1.27 for 2.36, in 50 s).
+    The quintic through the knots is already exact to O(h⁶) there; the samples between
+    them take its derivatives at their place (:func:`_between`)."""
+    gap = KNOT_SPACING * float(times[-1] - times[0]) * (1 - 1e-9)  # a grid of that spacing
+    if times.size < 3 or np.min(np.diff(times)) >= gap:
+        return np.arange(times.size)
+    return _greedy(np.asarray(times, dtype=float), gap)
+
+
+def _between(
+    d: np.ndarray, bound: np.ndarray, w: np.ndarray, knots: np.ndarray, times: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_hermite`'s derivatives and bounds at every sample from those of the pieces
+    between the knots (``d``, ``bound``): a sample at σ into its piece takes that quintic's
+    d3..d5 at σ, its change to the next sample formed as such (no difference of nearly equal
+    values), and a bound of the piece's round-off carried to σ ≤ h (plus its own products')."""
+    piece = np.searchsorted(knots, np.arange(times.size - 1), side="right") - 1
+    c = d[3:6][:, :, piece]  # d3, d4, d5 at each sample's piece start
+    at = times[knots]
+    s0 = (times[:-1] - at[piece])[:, None]
+    step = np.diff(times)[:, None]
+    h = (at[piece + 1] - at[piece])[:, None]
+    out = np.zeros((9, *w.shape[1:]))
+    out[:3] = w
+    out[3, :, :-1] = c[0] + s0 * (c[1] + 0.5 * s0 * c[2])
+    out[4, :, :-1] = c[1] + s0 * c[2]
+    out[5, :, :-1] = c[2]
+    out[6, :, :-1] = step * (c[1] + c[2] * (s0 + 0.5 * step))
+    out[7, :, :-1] = step * c[2]  # a quintic's fifth derivative is constant: Δ5 = 0
+    b, mag = bound[:, :, piece], np.abs(c)
+    carried = np.empty((3, *b.shape[1:]))
+    carried[0] = (
+        b[0] + h * (b[1] + 0.5 * h * b[2]) + 8 * _EPS * (mag[0] + h * (mag[1] + h * mag[2]))
+    )
+    carried[1] = b[1] + h * b[2] + 8 * _EPS * (mag[1] + h * mag[2])
+    carried[2] = b[2]
+    return out, carried
+
+
 def damped_series(robot: ElasticRobot, derivs: np.ndarray, times: np.ndarray) -> DampedSeries:
     """The structure of the damped quantities of the module text at the sample ``times``
     (``derivs`` (5, S, n) the path's derivatives there, in the original time)."""
     gaps = np.diff(times)
     w = _input(robot, derivs)
-    d, bound = _hermite(w, gaps)
+    knots = _knots(times)
+    if knots.size == times.size:
+        d, bound = _hermite(w, gaps)
+    else:  # the quintic through the knots, at every sample
+        d, bound = _hermite(np.ascontiguousarray(w[:, :, knots]), np.diff(times[knots]))
+        d, bound = _between(d, bound, w, knots, times)
     kinv, ratio = robot.inverse_stiffness, robot.damping / robot.stiffness
     jm, ft = robot.rotor_inertia, robot.motor_friction
     deflection = kinv[:, None] * _taylor(w, ratio, 0, 0)  # (τ_L − ε τ_L' + ε² τ_L'') / K
