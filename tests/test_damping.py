@@ -395,3 +395,19 @@ def test_grids_finer_than_the_knots_keep_the_sets_of_the_coarse_grid(samples):
     ):
         margin = oracle.margin(robot, case.trajectory, near, lam, case.limits.upper)
         assert (margin > 0) == inside, (lam, margin)
+
+
+@pytest.mark.parametrize("factor", [1e-2, 7.0, 1e3])
+def test_the_knots_keep_the_sets_proportional_to_the_duration(factor):
+    # Λ(c T) = c Λ(T) on a grid finer than the knots: they are spaced relative to the
+    # duration, and so is everything the damper does (its time constant meets λ).
+    case, robot = damped_case("I", 0.1)
+    traj = case.trajectory
+    slow = ds.RestToRest(traj.q0, traj.qf, factor * traj.duration)
+    a = ds.scale(robot, traj, case.limits, samples=5001)
+    b = ds.scale(robot, slow, case.limits, samples=5001)
+    assert a.rows.damped.enclosed and b.rows.damped.enclosed
+    for sa, sb in zip([a.feasible, *a.per_joint], [b.feasible, *b.per_joint], strict=True):
+        assert len(sa) == len(sb) and sb.isclose(
+            ds.IntervalSet(factor * sa.lo, factor * sa.hi), rtol=1e-8
+        )
