@@ -458,3 +458,24 @@ def test_time_unit_law_holds_with_coulomb_friction():
     assert len(fast.feasible) >= 1
     np.testing.assert_allclose(slow.feasible.lo, 1000.0 * fast.feasible.lo, rtol=1e-12)
     np.testing.assert_allclose(slow.feasible.hi, 1000.0 * fast.feasible.hi, rtol=1e-12)
+
+
+@pytest.mark.parametrize("model", ["elastic", "rigid"])
+def test_peaks_near_a_rest_end_are_judged_with_the_grids_rest(model):
+    # The excess between the dense points re-solves the rows at the times it looks at. A
+    # velocity is at rest relative to its largest over the samples: times within 1e-4 s of
+    # the rest end alone took round-off velocities for motion (the elastic model refused a
+    # "reversal", the rigid one gave the friction a sign and an excess of -0.356 for
+    # -0.134). Judged with the sample grid, it is the excess of those times on that grid.
+    from dynscale._rows import sample_series
+    from dynscale.certify import _time_excess
+
+    case = ds.paper_case("II")
+    robot = ds.planar_2r(gravity=True, link_coulomb=[0.5, 0.5], motor_coulomb=[0.5, 0.5])
+    traj, limits = case.trajectory, (ds.MotorTorque(case.limits.upper),)
+    t = traj.duration - np.linspace(0.0, 1e-4, 9)
+    grid = np.linspace(0.0, traj.duration, 51)
+    got = _time_excess((robot, traj, limits, model), (), grid, np.full(9, -1), np.full(9, 0.4), t)
+    on_grid = ds.scale(robot, traj, limits, model=model, samples=np.union1d(grid, t))
+    series = sample_series(on_grid.rows, on_grid.times.size, 0.4)
+    np.testing.assert_array_equal(got, series[np.searchsorted(on_grid.times, t)])

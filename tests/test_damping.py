@@ -141,13 +141,16 @@ def test_damped_rigid_model_unchanged():
     a=st.floats(0.0, 3.0),
     width=st.floats(1e-6, 1.0),
     where=st.floats(0.0, 1.0),
+    thinned=st.booleans(),
 )
-def test_enclosures_hold_the_values(ratio, a, width, where):
+def test_enclosures_hold_the_values(ratio, a, width, where, thinned):
     # soundness of the certificate: on any λ-cell the interval enclosure of every damped
-    # quantity holds its exact value at any λ of the cell
+    # quantity holds its exact value at any λ of the cell; also with samples between the
+    # filter's knots (81 samples, knots 0.05 s apart)
     case, robot = damped_case("II", ratio)
-    times = np.linspace(0.0, 1.0, 21)
-    series = damped_series(robot, sample_derivatives(case.trajectory, times), times)
+    times = np.linspace(0.0, 1.0, 81 if thinned else 21)
+    derivs = sample_derivatives(case.trajectory, times)
+    series = damped_series(robot, derivs, times, 0.05 if thinned else 0.0)
     lam = a + where * width
     values = series.values(lam)
     cell_a, cell_b = np.array([a]), np.array([a + width])
@@ -378,9 +381,11 @@ def test_grids_finer_than_the_knots_keep_the_sets_of_the_coarse_grid(samples):
     # 10,001 samples of case I with D/K = 0.1 s: the pieces' higher derivatives were
     # round-off, no cell could be decided, and after 50 s Λ came out from inside at
     # (0, 1.268] against 2.357, its end named at t = 0.9996 s where no limit is near. The
-    # filter's input now goes through knots no closer than 1/2000 of the duration: enclosed,
+    # filter's input now goes through knots no closer than 1/2000 of the duration or 1/1000
+    # of its time constant at the undamped model's largest end: enclosed,
     # the end is where the integrated filter's margin changes sign, at the sample of the
-    # coarse grid's end, and λ_max within 1e-6 of the 2001 samples' (a model within O(h⁶))
+    # coarse grid's end, and λ_max within 1e-6 of the 2001 samples' (the input through the
+    # knots is within O(h⁶) of the samples')
     case, robot = damped_case("I", 0.1)
     coarse = ds.scale(robot, case.trajectory, case.limits, samples=2001)
     result = ds.scale(robot, case.trajectory, case.limits, samples=samples)
@@ -411,3 +416,27 @@ def test_the_knots_keep_the_sets_proportional_to_the_duration(factor):
         assert len(sa) == len(sb) and sb.isclose(
             ds.IntervalSet(factor * sa.lo, factor * sa.hi), rtol=1e-8
         )
+
+
+def test_a_move_before_a_long_hold_keeps_the_moves_sets():
+    # Knots spaced by the duration alone were 0.5 s apart for a 1 s move before a 999 s
+    # hold: the interpolant missed the move, and λ_max 2.36809 was enclosed and certified
+    # where the integrated filter breaks the torque limit by 0.9 % (λ_max of the move
+    # alone 2.35695). The filter's time constant now spaces them too.
+    from dynscale.trajectory import PathChain
+
+    case, robot = damped_case("I", 0.1)
+    move = case.trajectory
+    hold = PathChain((move, ds.RestToRest(move.qf, move.qf, 999.0)))
+    times = np.union1d(np.linspace(0.0, 1.0, 2001), np.linspace(1.0, 1000.0, 2001))
+    result = ds.scale(robot, hold, case.limits, samples=times)
+    alone = ds.scale(robot, move, case.limits, samples=2001)
+    assert result.rows.damped.enclosed
+    assert result.lambda_max == pytest.approx(alone.lambda_max, rel=1e-9)
+    near = np.linspace(0.25, 0.37, 241)
+    for lam, inside in (
+        (result.lambda_max * (1 - 1e-5), True),
+        (result.lambda_max * (1 + 1e-5), False),
+    ):
+        margin = oracle.margin(robot, move, near, lam, case.limits.upper)
+        assert (margin > 0) == inside, (lam, margin)

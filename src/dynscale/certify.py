@@ -168,15 +168,20 @@ def _slot_excess(problem: _Problem, slot: np.ndarray, lam: np.ndarray, t: np.nda
 def _time_excess(
     problem: _Problem,
     vertices: tuple[Vertex, ...],
+    grid: np.ndarray,
     code: np.ndarray,
     lam: np.ndarray,
     t: np.ndarray,
 ) -> np.ndarray:
     """Largest excess over the rows of each peak's set (``code``: its joint, -1 for Λ) at its
     λ and time, on the continuous trajectory: the rows solved at these times, as on the grids
-    (Coulomb friction's variants per sign, every vertex model's rows)."""
+    (Coulomb friction's variants per sign, every vertex model's rows). Solved together with
+    the sample ``grid``: a velocity is at rest relative to its largest over the samples
+    (:func:`~dynscale.polynomials.at_rest`), which times near a rest end alone would not
+    show (their round-off velocities would count as motion, or as a reversal)."""
     robot, trajectory, lims, model = problem
-    at, where = np.unique(t, return_inverse=True)
+    at = np.union1d(t, grid)
+    where = np.searchsorted(at, t)
     rows = solve_at(robot, trajectory, lims, at, model, vertices).rows
     out = np.empty(t.size)
     for joint, lam_j in set(zip(code.tolist(), lam.tolist(), strict=True)):
@@ -290,17 +295,22 @@ def _check_dense(
 
 
 def _check_peaks(
-    problem: _Problem, vertices: tuple[Vertex, ...], peaks: _Peaks, peak_rows: str
+    problem: _Problem,
+    vertices: tuple[Vertex, ...],
+    grid: np.ndarray,
+    peaks: _Peaks,
+    peak_rows: str,
 ) -> tuple[float, np.ndarray]:
     """Largest excess at the peaks between the dense points, each refined on the continuous
-    trajectory, and the times of those that exceed their bound (the exchange step). None
-    for damped joints (``peak_rows`` "", said in the module text)."""
+    trajectory, and the times of those that exceed their bound (the exchange step), ``grid``
+    the sample grid (:func:`_time_excess`). None for damped joints (``peak_rows`` "", said in
+    the module text)."""
     if not peak_rows:
         return 0.0, np.empty(0)
     if peak_rows == "slot":
         excess_at: _Excess = partial(_slot_excess, problem)
     else:
-        excess_at = partial(_time_excess, problem, vertices)
+        excess_at = partial(_time_excess, problem, vertices, grid)
     peaks = _refine(excess_at, peaks)
     return max(0.0, float(peaks.value.max(initial=-np.inf))), peaks.t[peaks.value > 0]
 
@@ -453,7 +463,7 @@ def _certify(
         enclosed = result.rows.damped is None or result.rows.damped.enclosed
         if settled and enclosed and _same_all(result, dense, rtol) and largest <= rtol:
             # only now: the peaks are refined once or twice per run, not every pass
-            between, peak_times = _check_peaks(problem, vertices, peaks, peak_rows)
+            between, peak_times = _check_peaks(problem, vertices, times, peaks, peak_rows)
             say(f"pass {iteration}: excess between the dense points {between:.2e}")
             largest = max(largest, between)
             if largest <= rtol:

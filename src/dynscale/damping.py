@@ -14,7 +14,10 @@ In the original time s (t = s / λ) the input is τ_L(λ, s) = g + λ Fq q' + λ
 filter reads ε δ' + δ = τ_L / K with ε = λ D / K: its time constant meets the slowed input,
 so δ is not a polynomial in λ. On the sample grid τ_L is taken as the quintic Hermite
 interpolant of its value and first two s-derivatives at the samples (the jets give them; C²,
-exact to O(h⁶)), and for that piecewise-polynomial input δ is exact. On a piece with input
+exact to O(h⁶)), and for that piecewise-polynomial input δ is exact. On a grid finer than
+the knots' least spacing (:func:`knot_spacing`) the interpolant goes through a subset of
+the samples, the knots, and the samples between them take its value and derivatives where
+they are. On a piece with input
 w(σ) (σ = s − s_k ∈ [0, h_k]) the particular solution is the polynomial
 P(σ) = Σ_m (−ε)^m w⁽ᵐ⁾(σ) / K, and δ = P + r e^{−σ/ε}. Because w is C², the transient r
 changes at a knot only by the jumps of w''', w⁽⁴⁾, w⁽⁵⁾: with ρ = r / ε³,
@@ -60,9 +63,10 @@ magnitudes for the round-off of the sums, and the pieces' third to fifth derivat
 cancellation costs ε_mach² of the values, not ε_mach) by a bound of their round-off,
 2^16 ε_mach² of those values over h^m plus 64 ε_mach of the terms (:func:`_hermite`). That
 round-off enters the tails weighted by (λ D / (K h))⁵, so the input is interpolated through
-knots no closer than 1/2000 of the duration (:func:`_knots`): on a finer grid, the samples
-between two knots take the derivatives of their piece's quintic where they are, and the
-sets stay those of the knots' input at every sample. A cell (below 1e-6 relative) whose
+knots no closer than 1/2000 of the duration or 1/1000 of the filter's time constant at the
+undamped model's largest end, whichever is smaller (:func:`knot_spacing`): on a finer grid,
+the samples between two knots take their piece's quintic where they are, and the sets are
+those of the knots' input at every sample. A cell (below 1e-6 relative) whose
 enclosures stop narrowing when cut is left open, as is every open cell once the budget of
 20,000 cells is spent, and the result says so (Λ from inside, not enclosed to
 ``lam_rtol``; certified scaling then stops, not certified). λ_top starts
@@ -174,9 +178,10 @@ def _hermite(w: np.ndarray, gaps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     The quintic's top coefficients are differences of the samples' values over h³ to h⁵:
     formed in double-double arithmetic (:func:`_pieces`), their cancellation costs ε² of
-    the values, not ε, so that a grid much finer than the filter's time constant λ D / K
-    (whose tails weigh w⁽⁵⁾ by ε²) stays decidable. The changes Δ_m are formed as such,
-    not as differences of the ends' derivatives.
+    the values, not ε, so that a grid finer than the filter's time constant λ D / K (whose
+    tails weigh w⁽⁵⁾ by ε²) stays decidable down to the knots' spacing
+    (:func:`knot_spacing`). The changes Δ_m are formed as such, not as differences of the
+    ends' derivatives.
     """
     out = np.zeros((9, *w.shape[1:]))
     out[:3] = w
@@ -359,8 +364,9 @@ class DampedSeries:
         }
 
 
-#: Least spacing of the filter's knots, relative to the duration (see :func:`_knots`).
-KNOT_SPACING = 1 / 2000
+#: Least spacing of the filter's knots: this fraction of the duration or of the filter's
+#: time constant at the λ of interest, whichever is smaller (see :func:`knot_spacing`).
+KNOT_SPACING = (1 / 2000, 1 / 1000)
 
 
 @njit
@@ -379,16 +385,28 @@ def _greedy(times, gap):  # pragma: no cover
     return picked[: count + 1].copy()
 
 
-def _knots(times: np.ndarray) -> np.ndarray:
-    """The samples the filter's input is interpolated through: every one on a grid no finer
-    than :data:`KNOT_SPACING` of the duration, else a subset spaced at least that.
+def knot_spacing(robot: ElasticRobot, times: np.ndarray, lam: float) -> float:
+    """The least spacing of the filter's knots (s) for the values near ``lam``: the smaller
+    of :data:`KNOT_SPACING` times the duration and times the filter's time constant
+    λ max(D / K) in the original time.
 
-    On a finer grid the pieces' higher derivatives, differences over h³ to h⁵, are round-off
-    weighted by (λ D / (K h))⁵ in the tails: the enclosures widen until no cell is decided
-    (10,001 samples of a 1 s motion with D / K = 0.1 s gave λ_max 1.27 for 2.36, in 50 s).
-    The quintic through the knots is already exact to O(h⁶) there; the samples between
-    them take its derivatives at their place (:func:`_between`)."""
-    gap = KNOT_SPACING * float(times[-1] - times[0]) * (1 - 1e-9)  # a grid of that spacing
+    On a grid much finer than both the pieces' higher derivatives, differences over h³ to
+    h⁵, are round-off weighted by (λ D / (K h))⁵ in the tails: the enclosures widen until
+    no cell is decided (10,001 samples of a 1 s motion with D / K = 0.1 s gave λ_max 1.27
+    for 2.36, in 50 s). Both scales are needed: the duration alone would space the knots of
+    a short move before a long hold far too widely for the move, the time constant alone
+    those of a motion short against the filter. Both scale with the duration (λ does), so
+    the sets of a slower motion are still proportional to it."""
+    duration = float(times[-1] - times[0])
+    filter_time = float(lam) * float(np.max(robot.damping / robot.stiffness, initial=0.0))
+    return min(KNOT_SPACING[0] * duration, KNOT_SPACING[1] * filter_time)
+
+
+def _knots(times: np.ndarray, spacing: float) -> np.ndarray:
+    """The samples the filter's input is interpolated through: every one on a grid no finer
+    than ``spacing`` (:func:`knot_spacing`), else a subset spaced at least that; the samples
+    between two knots take their piece's quintic where they are (:func:`_between`)."""
+    gap = spacing * (1 - 1e-9)  # a grid of that spacing keeps every sample
     if times.size < 3 or np.min(np.diff(times)) >= gap:
         return np.arange(times.size)
     return _greedy(np.asarray(times, dtype=float), gap)
@@ -399,8 +417,10 @@ def _between(
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`_hermite`'s derivatives and bounds at every sample from those of the pieces
     between the knots (``d``, ``bound``): a sample at σ into its piece takes that quintic's
-    d3..d5 at σ, its change to the next sample formed as such (no difference of nearly equal
-    values), and a bound of the piece's round-off carried to σ ≤ h (plus its own products')."""
+    value and derivatives d0..d5 at σ (the input is the knots' quintic at every sample, not
+    the exact jets with the quintic's higher derivatives: that mix is exact only to O(h⁴)),
+    its change to the next sample formed as such (no difference of nearly equal values), and
+    a bound of the piece's round-off carried to σ ≤ h (plus its own products')."""
     piece = np.searchsorted(knots, np.arange(times.size - 1), side="right") - 1
     c = d[3:6][:, :, piece]  # d3, d4, d5 at each sample's piece start
     at = times[knots]
@@ -408,7 +428,12 @@ def _between(
     step = np.diff(times)[:, None]
     h = (at[piece + 1] - at[piece])[:, None]
     out = np.zeros((9, *w.shape[1:]))
-    out[:3] = w
+    out[:3] = w  # the last sample is a knot
+    v = d[:3][:, :, piece]  # value, slope and curvature at each sample's piece start
+    top = c[0] / 6 + s0 * (c[1] / 24 + s0 * c[2] / 120)  # the value's terms of order 3-5 / σ³
+    out[0, :, :-1] = v[0] + s0 * (v[1] + s0 * (v[2] / 2 + s0 * top))
+    out[1, :, :-1] = v[1] + s0 * (v[2] + s0 * (c[0] / 2 + s0 * (c[1] / 6 + s0 * c[2] / 24)))
+    out[2, :, :-1] = v[2] + s0 * (c[0] + s0 * (c[1] / 2 + s0 * c[2] / 6))
     out[3, :, :-1] = c[0] + s0 * (c[1] + 0.5 * s0 * c[2])
     out[4, :, :-1] = c[1] + s0 * c[2]
     out[5, :, :-1] = c[2]
@@ -424,17 +449,21 @@ def _between(
     return out, carried
 
 
-def damped_series(robot: ElasticRobot, derivs: np.ndarray, times: np.ndarray) -> DampedSeries:
+def damped_series(
+    robot: ElasticRobot, derivs: np.ndarray, times: np.ndarray, spacing: float
+) -> DampedSeries:
     """The structure of the damped quantities of the module text at the sample ``times``
-    (``derivs`` (5, S, n) the path's derivatives there, in the original time)."""
+    (``derivs`` (5, S, n) the path's derivatives there, in the original time), the filter's
+    knots spaced at least ``spacing`` (:func:`knot_spacing`)."""
     gaps = np.diff(times)
     w = _input(robot, derivs)
-    knots = _knots(times)
+    knots = _knots(times, spacing)
     if knots.size == times.size:
         d, bound = _hermite(w, gaps)
     else:  # the quintic through the knots, at every sample
         d, bound = _hermite(np.ascontiguousarray(w[:, :, knots]), np.diff(times[knots]))
         d, bound = _between(d, bound, w, knots, times)
+        w = d[:3]
     kinv, ratio = robot.inverse_stiffness, robot.damping / robot.stiffness
     jm, ft = robot.rotor_inertia, robot.motor_friction
     deflection = kinv[:, None] * _taylor(w, ratio, 0, 0)  # (τ_L − ε τ_L' + ε² τ_L'') / K
@@ -468,9 +497,10 @@ def damped_values(
     robot: ElasticRobot, trajectory: Trajectory, times: np.ndarray, lam: float
 ) -> dict[str, np.ndarray]:
     """θ − q, θ̇ and u of the damped model for the motion scaled by λ, at the original
-    ``times`` (sorted, the sample grid of the filter's input), (S, n) each."""
+    ``times`` (sorted; the filter's knots among them, :func:`knot_spacing` at λ), (S, n)
+    each."""
     derivs = sample_derivatives(trajectory, times)
-    return damped_series(robot, derivs, times).values(lam)
+    return damped_series(robot, derivs, times, knot_spacing(robot, times, lam)).values(lam)
 
 
 # -- interval enclosures ----------------------------------------------------------------
@@ -920,9 +950,11 @@ def damped_rows(
     the undamped model's: their coefficients stay in the rows (the damped values are not
     polynomials; their λ⁰ terms, the static values, are the same)."""
     stacked = stacked_rows(blocks)
-    series = damped_series(robot, sample_derivatives(trajectory, times), times)
-    table = _table(blocks, series, robot.dof)
     top = _start_top(blocks, robot.dof, lam_unit)
+    # the knots for λ near the undamped model's largest end (top / 2)
+    spacing = knot_spacing(robot, times, 0.5 * top)
+    series = damped_series(robot, sample_derivatives(trajectory, times), times, spacing)
+    table = _table(blocks, series, robot.dof)
     cells = _Cells([], [], [], [])
     edges = np.linspace(0.0, top, _START_CELLS + 1)
     done = _refine(table, series, edges[:-1], edges[1:], lam_rtol, cells)
