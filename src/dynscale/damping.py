@@ -901,10 +901,11 @@ def _fill_runs(status, words, side, part, index, a, b, top, sets):  # pragma: no
 
 
 def _start_top(blocks: list[LimitRows], dof: int, lam_unit: float) -> float:
-    """Twice the largest finite end of the undamped model's per-joint sets (2 if none)."""
+    """Twice the largest finite end of the undamped model's per-joint sets (if none, twice
+    ``lam_unit``, the duration: sets, and the knots spaced from this, scale with it)."""
     rows = solved_rows(blocks, lam_unit)
     ends = [e for b in intersect_rows(rows.sets, rows.joint, dof) for e in b.set.finite_ends]
-    return 2.0 * max(ends) if ends else 2.0
+    return 2.0 * max(ends) if ends else 2.0 * lam_unit
 
 
 @dataclass(frozen=True, eq=False)
