@@ -794,3 +794,32 @@ def test_guided_batches_shrink_to_the_end_and_cover_every_task(tasks, workers):
     # batches: the guided ones shrink by 1 - 1/(GUIDE workers) each, then the floor
     bound = tasks / MAX_BATCH + GUIDE * workers * (1 + math.log(1 + tasks)) + GUIDE * 64 + 1
     assert len(sizes) <= bound
+
+
+@pytest.mark.parametrize("where", ["after the rename", "in the write"])
+def test_an_interrupted_flush_writes_its_rows_once(tmp_path, monkeypatch, where):
+    # Ctrl-C between a part's rename and the emptying of the buffer wrote its rows twice:
+    # the run's last flush (in its finally) wrote them again (a cluster test saw a task
+    # twice in the kept parts). Interrupted before the rename, they are written by it.
+    from dynscale.sweep._table import ResultWriter
+    from dynscale.sweep._work import batch_table
+
+    sweep = load_sweep(write_sweep(tmp_path, GRID))
+    rows = batch_table(sweep, list(iter_tasks(sweep))[:3])
+    writer = ResultWriter(tmp_path / "out", sweep, flush_seconds=0.0)
+    renamed = where == "after the rename"
+    target = "dynscale._files.os.replace" if renamed else "pyarrow.parquet.write_table"
+    real = os.replace if renamed else pq.write_table
+
+    def interrupted(*args, **kwargs):
+        if renamed:
+            real(*args, **kwargs)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(target, interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        writer.add(rows)
+    monkeypatch.undo()
+    writer.flush()  # the run's finally
+    kept = read_results(tmp_path / "out")
+    assert sorted(kept["index"].tolist()) == sorted(rows.column("index").to_pylist())

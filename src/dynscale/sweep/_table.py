@@ -129,14 +129,27 @@ class ResultWriter:
             self.flush()
 
     def flush(self) -> None:
+        """Write the rows added since the last part as a part of their own.
+
+        Interrupted (Ctrl-C, then the run's own last flush), the rows are written once: the
+        buffer is emptied before the part is renamed into place, and given back only when
+        the part is not there (the rename is atomic); emptied after it, as before, an
+        interrupt between the rename and the emptying wrote them twice."""
         self._last = time.monotonic()
-        if not self._rows:
+        tables = self._tables
+        if not tables:
             return
-        table = pa.concat_tables(self._tables)
-        with atomic_path(self.out / f"part-{uuid.uuid4().hex}.parquet") as tmp:
-            pq.write_table(table, tmp)
+        path = self.out / f"part-{uuid.uuid4().hex}.parquet"
+        try:
+            self._tables, self._rows = [], 0
+            with atomic_path(path) as tmp:
+                pq.write_table(pa.concat_tables(tables), tmp)
+        except BaseException:
+            if not path.exists() and self._tables is not tables:  # not written: keep them
+                self._tables = tables + self._tables
+                self._rows = sum(t.num_rows for t in self._tables)
+            raise
         self.parts += 1
-        self._tables, self._rows = [], 0
 
 
 def read_table(out: str | Path) -> Any:
