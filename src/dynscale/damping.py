@@ -413,7 +413,7 @@ def _knots(times: np.ndarray, spacing: float) -> np.ndarray:
 
 
 def _between(
-    d: np.ndarray, bound: np.ndarray, w: np.ndarray, knots: np.ndarray, times: np.ndarray
+    d: np.ndarray, bound: np.ndarray, knots: np.ndarray, times: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`_hermite`'s derivatives and bounds at every sample from those of the pieces
     between the knots (``d``, ``bound``): a sample at σ into its piece takes that quintic's
@@ -427,8 +427,8 @@ def _between(
     s0 = (times[:-1] - at[piece])[:, None]
     step = np.diff(times)[:, None]
     h = (at[piece + 1] - at[piece])[:, None]
-    out = np.zeros((9, *w.shape[1:]))
-    out[:3] = w  # the last sample is a knot
+    out = np.zeros((9, d.shape[1], times.size, d.shape[3]))
+    out[:3, :, -1] = d[:3, :, -1]  # the last sample is the last knot
     v = d[:3][:, :, piece]  # value, slope and curvature at each sample's piece start
     top = c[0] / 6 + s0 * (c[1] / 24 + s0 * c[2] / 120)  # the value's terms of order 3-5 / σ³
     out[0, :, :-1] = v[0] + s0 * (v[1] + s0 * (v[2] / 2 + s0 * top))
@@ -462,7 +462,7 @@ def damped_series(
         d, bound = _hermite(w, gaps)
     else:  # the quintic through the knots, at every sample
         d, bound = _hermite(np.ascontiguousarray(w[:, :, knots]), np.diff(times[knots]))
-        d, bound = _between(d, bound, w, knots, times)
+        d, bound = _between(d, bound, knots, times)
         w = d[:3]
     kinv, ratio = robot.inverse_stiffness, robot.damping / robot.stiffness
     jm, ft = robot.rotor_inertia, robot.motor_friction
