@@ -330,6 +330,23 @@ def test_spent_cell_budget_gives_sets_from_inside(monkeypatch, budget):
         assert (small & large) == small, (small, large)
 
 
+@pytest.mark.parametrize("name", ["I", "II"])
+def test_the_sets_do_not_depend_on_how_many_cells_are_enclosed_at_once(monkeypatch, name):
+    # ρ's enclosures are held for a block of cells at a time (every cell at once took 5 GB
+    # at 20,001 samples): one cell at a time must give the same row sets, bit for bit,
+    # with the same side named at every end, on a refinement that cuts cells many times
+    case, robot = damped_case(name, 0.3)
+    whole = ds.scale(robot, case.trajectory, case.limits, samples=101)
+    monkeypatch.setattr("dynscale.damping._RHO_VALUES", 1)
+    single = ds.scale(robot, case.trajectory, case.limits, samples=101)
+    assert whole.rows.damped.enclosed == single.rows.damped.enclosed
+    for field in dataclasses.fields(whole.rows.sets):  # NaN where a row has fewer intervals
+        np.testing.assert_array_equal(
+            getattr(single.rows.sets, field.name), getattr(whole.rows.sets, field.name)
+        )
+    assert whole.feasible == single.feasible and whole.ends == single.ends
+
+
 def test_fine_grid_is_enclosed_tightly():
     # 201 samples of case I with D/K = 0.1 s (spacing 0.005 s, 20 times finer than the
     # filter): once not enclosed, now every end to 1e-9, the model's own values (the

@@ -123,6 +123,7 @@ _SPLIT = 4  # parts an open cell is cut into
 _SCREEN = 8  # first cells per wider cell whose decided rows they take (_screened)
 _DOUBLINGS = 30
 _MAX_CELLS = 20_000
+_RHO_VALUES = 2_000_000  # ρ's enclosures held at once by _decide (both bounds: 32 MB)
 
 
 def has_damping(robot: ElasticRobot) -> bool:
@@ -652,26 +653,32 @@ def _table(blocks: list[LimitRows], series: DampedSeries, dof: int) -> _Table:
     )
 
 
+#: A row's status on a cell, one byte: undecided, met or broken (the low two bits), and
+#: the side it leaves its bounds on (for naming ends; the bit :data:`_UPPER_BIT`).
+_MET, _BROKEN, _STATE, _UPPER_BIT = 1, 2, 3, 4
+
+
 @dataclass
 class _Cells:
-    """Decided cells: their ends, and per row met (1), broken (-1), undecided (0), and the
-    side a row leaves its bounds on (for naming ends)."""
+    """Decided cells: their ends, and per row its status (``_MET``, ``_BROKEN`` or 0,
+    undecided, with the side bit ``_UPPER_BIT``)."""
 
     a: list[np.ndarray]
     b: list[np.ndarray]
     status: list[np.ndarray]
-    side: list[np.ndarray]
 
 
 @njit
 def _decide(
-    poly, beta, lower, upper, sample, first, terms, a, b, need, status, side, flags
+    poly, beta, lower, upper, sample, first, terms, a, b, need, status, flags, budget
 ):  # pragma: no cover
     """One pass of :func:`_refine` on the cells [a, b]: the rows of the joints ``need``
-    (C, n) marks that are undecided (``status`` 0) are enclosed and classified in place
-    (``status``, ``side``, (C, R)), and so are the flags (2, C, n) of those joints: some
-    row broken, some row undecided (the other joints keep their parent's); returns per
-    cell the widest enclosure of an undecided row of a needed joint.
+    (C, n) marks that are undecided (``status`` 0 in its low bits) are enclosed and
+    classified in place (``status``, (C, R): see :class:`_Cells`), and so are the flags
+    (2, C, n) of those joints: some row broken, some row undecided (the other joints keep
+    their parent's); returns per cell the widest enclosure of an undecided row of a needed
+    joint. ρ is enclosed for as many cells at a time as keep ``budget`` values of each
+    bound in memory.
 
     The enclosures are :func:`enclose`'s and :meth:`DampedSeries.enclose`'s, operation for
     operation: the polynomial part term by term, beta λ³ ρ a product of intervals, each
@@ -683,40 +690,44 @@ def _decide(
         last = 0
         for c in chosen:
             for r in rows:
-                if status[c, r] == 0 and beta[r] != 0.0:
+                if status[c, r] & _STATE == 0 and beta[r] != 0.0:
                     last = max(last, sample[r])
-        r_lo, r_hi = _rho_cells(terms, j, a[chosen], b[chosen], last)
-        for i in range(chosen.size):
-            c = chosen[i]
-            _classify(
-                poly,
-                beta,
-                lower,
-                upper,
-                sample,
-                rows,
-                a[c],
-                b[c],
-                r_lo[i],
-                r_hi[i],
-                status[c],
-                side[c],
-                widest,
-                c,
-            )
-            flags[0, c, j] = flags[1, c, j] = False
-            for r in rows:
-                flags[0, c, j] |= status[c, r] == -1
-                flags[1, c, j] |= status[c, r] == 0
+        # ρ of a block of cells at a time: (cells, samples) at once took 5 GB at 20,001
+        # samples (D/K = 0.5 s, case I); each cell's recurrence is its own
+        block = max(1, budget // (last + 1))
+        for lo in range(0, chosen.size, block):
+            part = chosen[lo : lo + block]
+            r_lo, r_hi = _rho_cells(terms, j, a[part], b[part], last)
+            for i in range(part.size):
+                c = part[i]
+                _classify(
+                    poly,
+                    beta,
+                    lower,
+                    upper,
+                    sample,
+                    rows,
+                    a[c],
+                    b[c],
+                    r_lo[i],
+                    r_hi[i],
+                    status[c],
+                    widest,
+                    c,
+                )
+                flags[0, c, j] = flags[1, c, j] = False
+                for r in rows:
+                    flags[0, c, j] |= status[c, r] & _STATE == _BROKEN
+                    flags[1, c, j] |= status[c, r] & _STATE == 0
     return widest
 
 
 @njit
 def _classify(
-    poly, beta, lower, upper, sample, rows, a, b, r_lo, r_hi, status, side, widest, c
+    poly, beta, lower, upper, sample, rows, a, b, r_lo, r_hi, status, widest, c
 ):  # pragma: no cover
     """Enclose the undecided ``rows`` on the cell [a, b] (ρ ``r_lo``, ``r_hi`` by sample),
-    set their ``status`` and ``side``, and widen ``widest[c]`` by those left undecided."""
+    set their ``status`` with its side, and widen ``widest[c]`` by those left undecided."""
     qa = np.ones(_WIDTH)
     qb = np.ones(_WIDTH)
     for h in range(1, _WIDTH):  # as numpy's a ** h: a square, then pow
@@ -724,7 +735,7 @@ def _classify(
         qb[h] = b * b if h == 2 else math.pow(b, float(h))
     lo3, hi3 = math.pow(a, 3.0), math.pow(b, 3.0)
     for r in rows:
-        if status[r] != 0:
+        if status[r] & _STATE:
             continue
         lo = hi = size = 0.0
         for h in range(_WIDTH):
@@ -742,13 +753,14 @@ def _classify(
             pad = _PAD * max(abs(t_lo), abs(t_hi))
             lo = lo + t_lo - pad
             hi = hi + t_hi + pad
+        state = 0
         if lo >= lower[r] and hi <= upper[r]:
-            status[r] = 1
+            state = _MET
         elif hi < lower[r] or lo > upper[r]:
-            status[r] = -1
+            state = _BROKEN
         else:
             widest[c] = max(widest[c], hi - lo)
-        side[r] = UPPER if hi - upper[r] >= lower[r] - lo else LOWER
+        status[r] = state | (_UPPER_BIT if hi - upper[r] >= lower[r] - lo else 0)
 
 
 def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
@@ -760,14 +772,14 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
     down to a width of ``lam_rtol`` of the first cells' top."""
     count, floor = 0, lam_rtol * float(b.max(initial=0.0))
     args, terms = table.kernel_args, series.terms
-    status, side = _screened(args, terms, a, b, table.dof)
+    status = _screened(args, terms, a, b, table.dof)
     need = np.ones((a.size, table.dof), dtype=bool)
     parent = np.full(a.size, np.inf)  # widest enclosure of an undecided row on the parent
     flags = np.zeros((2, *need.shape), dtype=bool)  # per cell and joint: broken, undecided
     finished = True
     while a.size:
         count += a.size
-        width = _decide(*args, terms, a, b, need, status, side, flags)
+        width = _decide(*args, terms, a, b, need, status, flags, _RHO_VALUES)
         open_joint = flags[1] & ~flags[0]
         split = open_joint.any(axis=1) & (b - a > lam_rtol * np.maximum(b, floor))
         # an enclosure that no longer narrows when its cell is cut is at its round-off
@@ -783,36 +795,33 @@ def _refine(table, series, a, b, lam_rtol, cells: _Cells) -> bool:
         cells.a.append(a[keep])
         cells.b.append(b[keep])
         cells.status.append(status[keep])
-        cells.side.append(side[keep])
         # each open cell into _SPLIT equal parts (fewer passes than halving, same cells)
         frac = np.arange(_SPLIT + 1) / _SPLIT
         edges = a[split, None] + (b[split] - a[split])[:, None] * frac
         a, b = edges[:, :-1].ravel(), edges[:, 1:].ravel()
         b[_SPLIT - 1 :: _SPLIT] = edges[:, -1]  # the old ends exactly
         status = np.repeat(status[split], _SPLIT, axis=0)
-        side = np.repeat(side[split], _SPLIT, axis=0)
         need = np.repeat(open_joint[split], _SPLIT, axis=0)
         flags = np.repeat(flags[:, split], _SPLIT, axis=1)
         parent = np.repeat(width[split], _SPLIT)
     return finished
 
 
-def _screened(args: tuple, terms: tuple, a: np.ndarray, b: np.ndarray, dof: int) -> tuple:
-    """Status and side (C, R rounded up to 8) of the rows on the cells [a, b] as far as
-    the unions of :data:`_SCREEN` neighbouring cells decide them (0 where not): a row met
+def _screened(args: tuple, terms: tuple, a: np.ndarray, b: np.ndarray, dof: int) -> np.ndarray:
+    """Status (C, R rounded up to 8; see :class:`_Cells`) of the rows on the cells [a, b]
+    as far as the unions of :data:`_SCREEN` neighbouring cells decide them (0 where not): a row met
     or broken on a cell is so, on the same side, on its parts (the enclosures only narrow,
     every operation being monotone), so the cells' own pass encloses the others only."""
     rows = args[0].shape[0]
     status = np.zeros((a.size, -(-rows // 8) * 8), dtype=np.int8)  # 8 rows to a word
-    side = np.zeros_like(status)
     if a.size % _SCREEN or a.size == _SCREEN:
-        return status, side
+        return status
     wide_a, wide_b = a[::_SCREEN], b[_SCREEN - 1 :: _SCREEN]
-    wide, wide_side = status[: wide_a.size].copy(), side[: wide_a.size].copy()
+    wide = status[: wide_a.size].copy()
     need = np.ones((wide_a.size, dof), dtype=bool)
     flags = np.zeros((2, *need.shape), dtype=bool)
-    _decide(*args, terms, wide_a, wide_b, need, wide, wide_side, flags)
-    return np.repeat(wide, _SCREEN, axis=0), np.repeat(wide_side, _SCREEN, axis=0)
+    _decide(*args, terms, wide_a, wide_b, need, wide, flags, _RHO_VALUES)
+    return np.repeat(wide, _SCREEN, axis=0)
 
 
 def _top_broken(cells: _Cells) -> bool:
@@ -820,7 +829,7 @@ def _top_broken(cells: _Cells) -> bool:
     tops = [float(b.max(initial=-np.inf)) for b in cells.b]
     part = int(np.argmax(tops))
     cell = int(np.argmax(cells.b[part]))
-    return bool(np.any(cells.status[part][cell] == -1))
+    return bool(np.any(cells.status[part][cell] & _STATE == _BROKEN))
 
 
 def _row_sets(table: _Table, cells: _Cells, top: float) -> RowSets:
@@ -830,13 +839,13 @@ def _row_sets(table: _Table, cells: _Cells, top: float) -> RowSets:
     # the cells by λ as (pass, index in its pass): the passes' arrays are not copied
     part = np.repeat(np.arange(len(cells.a)), [x.size for x in cells.a])[order]
     index = np.concatenate([np.arange(x.size) for x in cells.a])[order]
-    status, side = List(cells.status), List(cells.side)
+    status = List(cells.status)
     words = List([x.view(np.uint64) for x in cells.status])  # 8 rows to a word
     rows = table.order.size
     runs = _met_runs(status, words, part, index, rows)
     out = RowSets.empty(rows, max(1, int(runs.max(initial=0))))
     sets = (out.lo, out.hi, out.valid, out.lo_side, out.hi_side)
-    _fill_runs(status, words, side, part, index, a[order], b[order], top, sets)
+    _fill_runs(status, words, part, index, a[order], b[order], top, sets)
     fields = [getattr(out, name) for name in RowSets.__dataclass_fields__]
     back = [np.empty_like(field) for field in fields]
     for new, field in zip(back, fields, strict=True):
@@ -863,7 +872,7 @@ def _met_runs(status, words, part, index, rows):  # pragma: no cover
         now = status[part[i]][index[i]]
         for w in _changed(words, part, index, i):
             for r in range(8 * w, min(8 * w + 8, rows)):
-                met = now[r] == 1
+                met = now[r] & _STATE == _MET
                 if met and not before[r]:
                     runs[r] += 1
                 before[r] = met
@@ -871,7 +880,7 @@ def _met_runs(status, words, part, index, rows):  # pragma: no cover
 
 
 @njit
-def _fill_runs(status, words, side, part, index, a, b, top, sets):  # pragma: no cover
+def _fill_runs(status, words, part, index, a, b, top, sets):  # pragma: no cover
     """Each row's met runs as its intervals (``sets`` the arrays of
     :class:`~dynscale.feasible.RowSets`), an end named by the side of the row on the cell
     beyond it; a run to the topmost cell is open above (``top``, no bound)."""
@@ -880,24 +889,30 @@ def _fill_runs(status, words, side, part, index, a, b, top, sets):  # pragma: no
     slot = np.zeros(rows, dtype=np.int64)
     before = np.zeros(rows, dtype=np.bool_)
     for i in range(part.size):
-        now, now_side = status[part[i]][index[i]], side[part[i]][index[i]]
+        now = status[part[i]][index[i]]
         for w in _changed(words, part, index, i):
             for r in range(8 * w, min(8 * w + 8, rows)):
-                met = now[r] == 1
+                met = now[r] & _STATE == _MET
                 if met and not before[r]:
                     lo[r, slot[r]] = a[i]
                     valid[r, slot[r]] = True
-                    below = side[part[i - 1]][index[i - 1], r] if i else NO_BOUND
+                    below = _side(status[part[i - 1]][index[i - 1], r]) if i else NO_BOUND
                     lo_side[r, slot[r]] = below
                 elif before[r] and not met:
                     hi[r, slot[r]] = b[i - 1]
-                    hi_side[r, slot[r]] = now_side[r]
+                    hi_side[r, slot[r]] = _side(now[r])
                     slot[r] += 1
                 before[r] = met
     for r in range(rows):
         if before[r]:
             hi[r, slot[r]] = top
             hi_side[r, slot[r]] = NO_BOUND
+
+
+@njit
+def _side(status):  # pragma: no cover
+    """The bound a row's status names (UPPER or LOWER)."""
+    return UPPER if status & _UPPER_BIT else LOWER
 
 
 def _start_top(blocks: list[LimitRows], dof: int, lam_unit: float) -> float:
@@ -956,7 +971,7 @@ def damped_rows(
     spacing = knot_spacing(robot, times, 0.5 * top)
     series = damped_series(robot, sample_derivatives(trajectory, times), times, spacing)
     table = _table(blocks, series, robot.dof)
-    cells = _Cells([], [], [], [])
+    cells = _Cells([], [], [])
     edges = np.linspace(0.0, top, _START_CELLS + 1)
     done = _refine(table, series, edges[:-1], edges[1:], lam_rtol, cells)
     for _ in range(_DOUBLINGS):
