@@ -15,7 +15,13 @@ from hypothesis import strategies as st
 import dynscale
 from dynscale.io import JobFileError, read_samples
 from dynscale.jobs import job_from_dict
-from dynscale.trajectory import DERIVATIVE_TOLERANCE, ORDER, given_samples
+from dynscale.trajectory import (
+    DERIVATIVE_TOLERANCE,
+    ORDER,
+    RATE_TOLERANCE,
+    given_samples,
+    rate_deviation,
+)
 
 LIMITS = [90.0, 30.0]
 START, MOVE = np.array([-1.2, 0.3]), np.array([1.9, -1.4])
@@ -208,3 +214,54 @@ def test_non_finite_derivatives_are_refused(tmp_path, body, message):
     with pytest.raises(JobFileError) as info:
         read_samples(tmp_path / "bad.csv", "trajectory.file")
     assert str(info.value).startswith("trajectory.file: " + message)
+
+
+@pytest.mark.parametrize(
+    ("factor", "models", "got"),
+    [
+        (180 / np.pi, ["rigid"], "steps off by 56.3"),  # q̇ in deg/s beside q in rad
+        (0.0, ["rigid"], "steps off by 1 of it"),  # rates left at 0
+        (1e-3, ["rigid"], "steps off by 0.999"),  # q̇ per millisecond
+    ],
+)
+def test_rates_that_do_not_follow_the_positions_are_refused(tmp_path, factor, models, got):
+    """A file's own q̇ and q̈ are used as they are for the rigid model: unchecked, velocities
+    in deg/s gave λ_max 0.0128 and zeros 0.0967 for a true 2.33 (the elastic model's fit
+    refused the same file). Now the rates must integrate to the positions' steps."""
+    traj = dynscale.RestToRest(START, START + MOVE, 2.0)
+    t = np.linspace(0.0, 2.0, 401)
+    d = traj.derivatives(t)
+    header = "t,joint1,joint2,dq:joint1,dq:joint2,ddq:joint1,ddq:joint2"
+    rows = np.column_stack([t, d[0], factor * d[1], factor * d[2]])
+    np.savetxt(tmp_path / "bad.csv", rows, delimiter=",", header=header, comments="")
+    with pytest.raises(JobFileError) as info:
+        job_from_dict(_job("bad.csv", models), base=tmp_path)
+    msg = str(info.value)
+    assert msg.startswith(
+        "trajectory.file: expected velocities that integrate to the steps of the positions"
+    )
+    assert got in msg and "near t = " in msg
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    unit=st.sampled_from([1e-3, 1.0, 60.0, 1e3]),
+    samples=st.integers(21, 400),
+    four=st.booleans(),
+)
+def test_the_rate_check_passes_exact_rates_in_any_time_unit(unit, samples, four):
+    """Exact rates of a degree-9 rest-to-rest move pass from 21 samples on, and the deviation
+    does not change with the time unit (times × c, q⁽ᵏ⁾ / cᵏ); 2 % wrong accelerations move
+    the check of q̇'s steps by more than 1 % (there it refuses gross errors only, 10 %)."""
+    traj = dynscale.RestToRest(START, START + MOVE, 2.0)
+    t = np.linspace(0.0, 2.0, samples)
+    d = traj.derivatives(t)[: 5 if four else 3]
+    base = rate_deviation(t, tuple(d))[0]
+    scaled = rate_deviation(unit * t, tuple(d[k] / unit**k for k in range(d.shape[0])))[0]
+    np.testing.assert_allclose(scaled, base, rtol=1e-6, atol=1e-15)
+    assert np.all(base <= RATE_TOLERANCE[: base.size])
+    given_samples(unit * t, *(d[k] / unit**k for k in range(d.shape[0])))  # accepted
+    if four:
+        wrong = d.copy()
+        wrong[2] *= 1.02
+        assert rate_deviation(t, tuple(wrong))[0][1] > 0.01

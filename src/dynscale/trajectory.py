@@ -35,6 +35,7 @@ __all__ = [
     "fit_samples",
     "given_samples",
     "path_stops",
+    "rate_deviation",
     "rest_to_rest_profile",
 ]
 
@@ -438,7 +439,60 @@ def given_samples(
             f"rates: expected 2 or 4 derivatives (q̇, q̈[, q⁽³⁾, q⁽⁴⁾]), got {len(rates)}"
         )
     given = tuple(finite_array(name, d, q.shape) for d in rates)
+    dev, at = rate_deviation(t, (q, *given))
+    for k, tol in enumerate(RATE_TOLERANCE[: dev.size]):
+        if dev[k] > tol:
+            names = ("positions", "velocities", "accelerations", "jerks")
+            raise InputError(
+                f"{name}: expected {names[k + 1]} that integrate to the steps of the "
+                f"{names[k]} between samples (within {tol:g} of the largest step), got "
+                f"steps off by {dev[k]:.3g} of it near t = {t[at[k]] - t[0]:.6g} s: another "
+                "unit, another trajectory's data, or samples too coarse for their rates"
+            )
     return GivenSamples(t - t[0], q, given)
+
+
+#: How far the given rates' integrals may miss the steps of the derivative below them
+#: (:func:`rate_deviation`): of the positions, as the fits' q̇ and q̈ may miss a file's
+#: (:data:`DERIVATIVE_TOLERANCE`); of q̇ and q̈ more, since their rule's error grows with
+#: q⁽⁶⁾, q⁽⁷⁾ (exact rates of a degree-9 rest-to-rest move at 11 samples a second miss
+#: by 2.9e-3 and 4.2e-3): the check there is for another unit or other data.
+RATE_TOLERANCE = (DERIVATIVE_TOLERANCE, 0.1, 0.1)
+
+
+def rate_deviation(times: np.ndarray, values: tuple[np.ndarray, ...]) -> tuple:
+    """How far each given derivative's steps between samples are from the integral of the
+    next ones: q⁽ᵏ⁾(t₁) − q⁽ᵏ⁾(t₀) against the Euler-Maclaurin rule for f = q⁽ᵏ⁺¹⁾,
+    h (f₀ + f₁)/2 − h² (f₁′ − f₀′)/12 [+ h⁴ (f₁‴ − f₀‴)/720 where f‴ is given], over the
+    largest step; one per k with two derivatives above it.
+
+    Returns the deviations (k,) and the sample where each is largest. Invariant under a
+    change of time unit; 1 where the rates are 0 and the data moves.
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 1.0, 11)[:, None]
+    >>> dev, _ = rate_deviation(t[:, 0], (t**4, 4 * t**3, 12 * t**2))
+    >>> bool(dev[0] < 1e-15)
+    True
+    >>> float(rate_deviation(t[:, 0], (t**4, 0 * t, 0 * t))[0][0])
+    1.0
+    """
+    h = np.diff(times)[:, None]
+    dev, at = [], []
+    for k in range(len(values) - 2):
+        d, f, g = values[k], values[k + 1], values[k + 2]
+        step = np.diff(d, axis=0)
+        rule = 0.5 * h * (f[1:] + f[:-1]) - h**2 / 12.0 * (g[1:] - g[:-1])
+        if k + 4 < len(values):
+            rule += h**4 / 720.0 * (values[k + 4][1:] - values[k + 4][:-1])
+        peak = float(np.abs(step).max(initial=0.0))
+        miss = np.abs(step - rule).max(axis=1)
+        dev.append(
+            float(miss.max(initial=0.0)) / peak if peak > 0 else float(miss.max(initial=0.0) > 0)
+        )
+        at.append(int(np.argmax(miss)) if miss.size else 0)
+    return np.array(dev), at
 
 
 def derivative_deviation(traj: Trajectory, times: np.ndarray, given: np.ndarray) -> np.ndarray:
