@@ -509,6 +509,51 @@ def test_cli_scale_export_errors(tmp_path, capsys):
     assert not (tmp_path / "x.csv").exists()
 
 
+@pytest.mark.parametrize(
+    ("target", "extra", "code", "message"),
+    [
+        ("x.csv", ["--lam", "min"], 2, "--lam: λ_min of the elastic model is 0"),
+        ("folder.csv", [], 3, "folder.csv: cannot write: it is a folder"),
+        ("file/x.csv", [], 3, "cannot make the folder: Not a directory"),
+        ("run.mcap", [], 3, "it exists and is not a ROS 2 bag"),
+        ("x.csv", ["--model", "rigid"], 2, "--model: expected one of the job's models (elastic)"),
+    ],
+)
+def test_a_refused_export_writes_no_figure_or_report(
+    tmp_path, capsys, target, extra, code, message
+):
+    # the figures and the report were written before the export was refused (bad input
+    # changed files on disk); the target's checks come before the scaling, λ's before
+    # anything is written
+    (tmp_path / "folder.csv").mkdir()
+    (tmp_path / "file").write_text("")
+    (tmp_path / "run").mkdir()
+    job = tmp_path / "job.toml"
+    text = (EXAMPLES / "case1.toml").read_text()
+    job.write_text(text.replace('models = ["elastic", "rigid"]', 'models = ["elastic"]'))
+    before = sorted(p.name for p in tmp_path.iterdir())
+    argv = ["scale", str(job), "--samples", "51", "--plots", str(tmp_path / "figs")]
+    argv += ["--report", str(tmp_path / "r.md"), "--export", str(tmp_path / target), *extra]
+    assert main(argv) == code
+    assert message in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("lam", "banana", "lam: expected 'max', 'min' or a number > 0, got 'banana'"),
+        ("lam", 0.0, "lam: expected 'max', 'min' or a finite number > 0, got 0.0"),
+        ("lam", True, "lam: expected 'max', 'min' or a number > 0, got True"),
+        ("rate", -5.0, "rate: expected a finite number > 0 (per second), got -5.0"),
+        ("model", "stiff", "model: expected one of elastic, rigid, got 'stiff'"),
+    ],
+)
+def test_export_options_are_checked_where_they_are_made(field, value, message):
+    with pytest.raises(InputError, match=re.escape(message)):
+        export.ExportOptions(Path("x.csv"), **{field: value})
+
+
 def _cli(*argv: str) -> subprocess.CompletedProcess:
     command = [sys.executable, "-m", "dynscale.cli", *argv]
     return subprocess.run(command, capture_output=True, text=True, check=False)

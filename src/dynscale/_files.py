@@ -19,6 +19,7 @@ from .errors import InputError, OutputError
 
 __all__ = [
     "atomic_path",
+    "check_parent",
     "file_in",
     "make_parent",
     "output_error",
@@ -37,8 +38,9 @@ def output_error(path: str | Path, error: OSError) -> OutputError:
     return OutputError(f"{path}: cannot write: {_reason(error)}")
 
 
-def make_parent(path: str | Path) -> None:
-    """Create the folder of ``path`` and its parents where missing (OutputError if not)."""
+def check_parent(path: str | Path) -> None:
+    """Refuse (OutputError) a ``path`` whose folder cannot be made because a file is in the
+    way, as :func:`make_parent` would, without making anything."""
     parent = Path(path).parent
     for folder in (parent, *parent.parents):
         if folder.exists():
@@ -47,6 +49,12 @@ def make_parent(path: str | Path) -> None:
                     f"{parent}: cannot make the folder: Not a directory ({folder} is a file)"
                 )
             break
+
+
+def make_parent(path: str | Path) -> None:
+    """Create the folder of ``path`` and its parents where missing (OutputError if not)."""
+    parent = Path(path).parent
+    check_parent(path)
     try:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as e:

@@ -58,6 +58,11 @@ def run(args: argparse.Namespace) -> int:
     whole = plots is not None or report_path is not None or options is not None
     with about_job(args.job):
         result = job.run(samples=args.samples, keep_rows=whole)
+    if options is not None:  # a refused export (no λ_max, too large) writes no figure either
+        from ..io.export import export_plan
+
+        with flag_names(EXPORT_FLAGS):
+            export_plan(options, job, result.results)
     files: list[Path] = []
     if plots is not None:
         with drawing():

@@ -49,7 +49,7 @@ from typing import Any
 
 import numpy as np
 
-from .._files import atomic_path, make_parent, output_error, temporary_beside
+from .._files import atomic_path, check_parent, make_parent, output_error, temporary_beside
 from ..errors import InputError, OutputError
 from ..motion import (
     DEFAULT_RATE,
@@ -59,6 +59,7 @@ from ..motion import (
     check_motion_size,
     scaled_motion,
 )
+from ..polynomials import MODELS
 from ..scaling import ScalingResult
 from .ros import JERK_FRAME, JERK_SUFFIX
 
@@ -72,7 +73,9 @@ __all__ = [
     "bag_folder",
     "check_export",
     "check_target",
+    "check_writable",
     "csv_header",
+    "export_plan",
     "export_scaled",
     "export_timings",
     "joint_trajectory",
@@ -244,6 +247,12 @@ def _motor_states(motion: Motion, typestore):
         yield offset, typestore.serialize_cdr(msg, MOTOR_MSGTYPE)
 
 
+_NOT_A_BAG = (
+    "{folder}: cannot write the bag folder: it exists and is not a ROS 2 bag "
+    "(no metadata.yaml), not overwriting it"
+)
+
+
 def _write_bag(motion: Motion, path: Path) -> Path:
     """The bag folder of ``path`` (:func:`bag_folder`), replacing an earlier bag there."""
     from rosbags.rosbag2 import StoragePlugin, Writer
@@ -251,10 +260,7 @@ def _write_bag(motion: Motion, path: Path) -> Path:
 
     folder = bag_folder(path)
     if folder.exists() and not (folder / "metadata.yaml").is_file():
-        raise OutputError(
-            f"{folder}: cannot write the bag folder: it exists and is not a ROS 2 bag "
-            "(no metadata.yaml), not overwriting it"
-        )
+        raise OutputError(_NOT_A_BAG.format(folder=folder))
     make_parent(folder)
     try:
         staging = temporary_beside(folder)
@@ -375,6 +381,23 @@ class ExportOptions:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "path", check_target(self.path))
+        lam = self.lam
+        if isinstance(lam, str):
+            if lam not in ("max", "min"):
+                raise InputError(f"lam: expected 'max', 'min' or a number > 0, got {lam!r}")
+        elif isinstance(lam, bool) or not isinstance(lam, (int, float, np.floating)):
+            raise InputError(f"lam: expected 'max', 'min' or a number > 0, got {lam!r}")
+        elif not (np.isfinite(lam) and lam > 0):
+            raise InputError(f"lam: expected 'max', 'min' or a finite number > 0, got {lam!r}")
+        if self.model is not None and self.model not in MODELS:
+            raise InputError(f"model: expected one of {', '.join(MODELS)}, got {self.model!r}")
+        rate = self.rate
+        if rate is not None and (
+            isinstance(rate, bool)
+            or not isinstance(rate, (int, float, np.floating))
+            or not (np.isfinite(rate) and rate > 0)
+        ):
+            raise InputError(f"rate: expected a finite number > 0 (per second), got {rate!r}")
 
 
 def check_target(path: str | Path) -> Path:
@@ -389,10 +412,32 @@ def check_target(path: str | Path) -> Path:
 
 
 def check_export(options: ExportOptions, job) -> None:
-    """Refuse, before any scaling is computed, a motion at a given λ that would not fit in
-    memory (``max``/``min`` are checked once known)."""
+    """Refuse, before any scaling is computed, what the export could not do: a model the
+    job does not scale, a target that cannot be written (a folder, a file in the way of its
+    folder, a folder that is not a bag), a motion at a given λ that would not fit in
+    memory (``max``/``min`` are checked by :func:`export_plan` once known)."""
+    if options.model is not None and options.model not in job.models:
+        raise InputError(
+            f"model: expected one of the job's models ({', '.join(job.models)}), "
+            f"got {options.model!r}",
+            field="model",
+        )
+    check_writable(options.path)
     if not isinstance(options.lam, str):
         _check_size(options, job.trajectory.duration, options.lam, job.robot.dof)
+
+
+def check_writable(path: Path) -> None:
+    """Refuse (OutputError) a target :func:`write_motion` could not write, writing nothing."""
+    if path.suffix.lower() in _BAG_STORAGE:
+        folder = bag_folder(path)
+        check_parent(folder)
+        if folder.exists() and not (folder / "metadata.yaml").is_file():
+            raise OutputError(_NOT_A_BAG.format(folder=folder))
+        return
+    if path.is_dir():
+        raise OutputError(f"{path}: cannot write: it is a folder, expected a file name")
+    check_parent(path)
 
 
 def _check_size(
@@ -438,11 +483,10 @@ def _info(path: Path, motion: Motion, feasible: bool | None = None) -> dict:
     return out
 
 
-def export_scaled(options: ExportOptions, job, results) -> dict:
-    """The job's motion at ``options.lam``, written to ``options.path``.
-
-    Returns what was written (path, model, λ, rate, samples, duration, whether λ ∈ Λ). A λ
-    outside Λ is exported with a warning on standard error.
+def export_plan(options: ExportOptions, job, results) -> tuple[str, float]:
+    """The model and λ :func:`export_scaled` writes, checked (the model scaled, λ an end of
+    Λ that exists or a number, the motion within memory): a caller that writes other files
+    first (figures, a report) asks this before them, so that a refused export writes none.
     """
     model = options.model or ("elastic" if "elastic" in results else next(iter(results)))
     if model not in results:
@@ -450,9 +494,19 @@ def export_scaled(options: ExportOptions, job, results) -> dict:
             f"model: expected one of the job's models ({', '.join(results)}), got {model!r}",
             field="model",
         )
-    result = results[model]
-    lam = _chosen_lam(options.lam, result)
+    lam = _chosen_lam(options.lam, results[model])
     _check_size(options, job.trajectory.duration, lam, job.robot.dof)
+    return model, lam
+
+
+def export_scaled(options: ExportOptions, job, results) -> dict:
+    """The job's motion at ``options.lam``, written to ``options.path``.
+
+    Returns what was written (path, model, λ, rate, samples, duration, whether λ ∈ Λ). A λ
+    outside Λ is exported with a warning on standard error.
+    """
+    model, lam = export_plan(options, job, results)
+    result = results[model]
     rate = options.rate or DEFAULT_RATE
     motion = scaled_motion(
         job.robot,
