@@ -8,6 +8,7 @@ import pytest
 import dynscale
 from dynscale.io import JobFileError, read_samples
 from dynscale.jobs import job_from_dict
+from dynscale.trajectory import fit_samples
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -285,3 +286,34 @@ def test_unix_time_stamps_as_floats_are_refused_with_a_hint_at_the_offset(tmp_pa
 def test_read_samples_refuses_a_path_that_is_no_file_name():
     with pytest.raises(TypeError, match=r"^samples: expected the name of a file of samples"):
         read_samples(123)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.1, 3.0, -2.5])
+def test_samples_at_rest_are_at_rest_wherever_the_joints_sit(offset):
+    # the fit's error was estimated on q, not q − q₀: a joint resting at 0.1 rad had
+    # round-off derivatives that were their own peak, and the samples were refused
+    # ("q⁽⁴⁾ changes by 101 % of its peak"); at 0 they were accepted, Λ = (0, ∞)
+    t = np.linspace(0.0, 2.0, 80)
+    q = np.full((t.size, 2), offset)
+    q[:, 1] += 0.3
+    traj = fit_samples(t, q)
+    assert np.array_equal(traj.fit_error, np.zeros(5))
+    assert np.all(traj.derivatives(np.linspace(0.0, 2.0, 7))[1:] == 0.0)
+    robot = dynscale.planar_2r().with_gravity(False)
+    result = dynscale.scale(robot, traj, [90.0, 30.0], samples=51)
+    assert result.feasible == dynscale.IntervalSet([0.0], [np.inf])
+
+
+def test_a_moving_joint_beside_one_at_rest_keeps_its_fit():
+    # the motion is fitted as q − q₀: the moving joint's fit, error estimate and λ_max do
+    # not depend on where the resting joint sits, nor on where the moving one starts
+    t = np.linspace(0.0, 1.0, 400)
+    move = dynscale.RestToRest(np.zeros(1), np.ones(1), 1.0).derivatives(t)[0][:, 0]
+    robot = dynscale.planar_2r().with_gravity(False)
+    lams, errors = [], []
+    for start in (0.0, 1.5):
+        traj = fit_samples(t, np.column_stack([start + move, np.full(t.size, 0.4)]))
+        errors.append(traj.fit_error[1:])
+        lams.append(dynscale.scale(robot, traj, [90.0, 30.0], samples=201).lambda_max)
+    np.testing.assert_allclose(errors[1], errors[0], rtol=1e-4)  # q₀ + move: its round-off
+    assert lams[1] == pytest.approx(lams[0], rel=1e-6)  # M(q) of the 2R arm: q₂ alone

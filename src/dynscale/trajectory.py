@@ -658,17 +658,24 @@ def fit_samples(
 
 def _checked_fit(t: np.ndarray, q: np.ndarray) -> tuple[SampledTrajectory, list]:
     """The fit of samples (times from 0) with its estimated error per derivative, and where
-    (joint, time) each is largest: the fit against one at half the resolution."""
+    (joint, time) each is largest: the fit against one at half the resolution.
+
+    Both fit the motion q − q₀, not q: a joint at rest at 0.1 rad had round-off
+    derivatives that were their own peak (a constant path refused, "q⁽⁴⁾ changes by 101 %"),
+    and a small move was judged by where the joint sits."""
     m = t.size
     stride = max(1, int(np.ceil(m / _MAX_KNOTS)))
+    origin = q[0].copy()
+    motion = q - origin
+    motion[:, np.all(q == origin, axis=0)] = 0.0
     if stride == 1:
-        fine = _fit(t, q, 1)
+        fine = _fit(t, motion, 1)
         idx = np.arange(0, m, 2)
         if idx[-1] != m - 1:
             idx = np.append(idx, m - 1)
-        coarse = _fit(t[idx], q[idx], 1)
+        coarse = _fit(t[idx], motion[idx], 1)
     else:
-        fine, coarse = _fit(t, q, stride), _fit(t, q, 2 * stride)
+        fine, coarse = _fit(t, motion, stride), _fit(t, motion, 2 * stride)
     x = np.linspace(0.0, t[-1], max(2001, 4 * min(m, 5000)))
     err = np.empty(5)
     worst = []
@@ -679,7 +686,10 @@ def _checked_fit(t: np.ndarray, q: np.ndarray) -> tuple[SampledTrajectory, list]
         err[d] = float(diff.max()) / scale_d if scale_d > 0 else 0.0
         j = int(np.argmax(diff.max(axis=0)))
         worst.append((j, float(x[int(np.argmax(diff[:, j]))])))
-    return SampledTrajectory(t, q, fine, err), worst
+    from scipy.interpolate import BSpline
+
+    spline = BSpline(fine.t, fine.c + origin, fine.k, extrapolate=fine.extrapolate)
+    return SampledTrajectory(t, q, spline, err), worst
 
 
 _MAX_DEPTH = 4  # halvings of the samples into pieces: at most 16 pieces
