@@ -110,6 +110,25 @@ def test_verify_corners_holds_at_the_robust_max_and_not_beyond(job_file):
     assert worst["model"].startswith("vertex")
 
 
+def test_verify_corners_reports_each_model_it_checks(capsys):
+    # --corners ran every model with progress=False: 55 s on the uncertain Panda, silent
+    from dynscale.corners import verify_corners
+
+    traj = ds.RestToRest(np.radians([-90, 0]), np.radians([30, 60]), 1.0)
+    box = ds.Uncertainty(stiffness=[0.8, 1.2])
+    args = (ds.planar_2r(), traj, [90.0, 30.0], 2.0, box)
+    lines: list[str] = []
+    check = verify_corners(*args, interior=1, samples=201, progress=lines.append)
+    mine = [line for line in lines if line.startswith("verify ")]
+    assert check.ok and len(mine) == 3
+    assert mine[0].startswith("verify vertex 1 (") and mine[0].endswith("model 1 of 3")
+    assert mine[2].startswith("verify interior 1 (") and mine[2].endswith("model 3 of 3")
+    verify_corners(*args, interior=1, samples=201, progress=True)
+    assert capsys.readouterr().err.count("verify ") == 3
+    verify_corners(*args, interior=1, samples=201, progress=False)
+    assert capsys.readouterr().err == ""
+
+
 @pytest.mark.slow
 def test_scale_plots_of_a_robust_job(job_file, tmp_path):
     """A certified robust result refines its own samples: the figures drew the nominal

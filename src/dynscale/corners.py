@@ -8,6 +8,7 @@ the worst ratio of each limit over all of them: a robust λ holds when every rat
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -15,6 +16,7 @@ import numpy as np
 
 from ._checks import positive_scalar
 from ._problem import check_problem
+from ._progress import Throttle, reporter
 from .errors import InputError
 from .model import ElasticRobot
 from .trajectory import Trajectory
@@ -179,8 +181,19 @@ def verify_corners(
     for k in range(int(interior)):
         point, text = interior_model(box, robot, rng)
         models.append((f"interior {k + 1} ({text})", point))
-    checks = tuple(
-        CornerCheck(label, verify(r, trajectory, limits, lam, model=model, **options))
-        for label, r in models
-    )
-    return CornerVerification(float(lam), box, checks)
+    say = _model_progress(options.get("progress"))
+    checks = []
+    for k, (label, r) in enumerate(models):
+        say(f"verify {label}: model {k + 1} of {len(models)}")
+        check = verify(r, trajectory, limits, lam, model=model, **options)
+        checks.append(CornerCheck(label, check))
+    return CornerVerification(float(lam), box, tuple(checks))
+
+
+def _model_progress(progress: object) -> Callable[[str], None]:
+    """A line per model checked: as ``progress`` of :func:`dynscale.verify` says (a callable
+    or True: every line; None: once the check has run 2 s, then every line; False: none)."""
+    if progress is None:
+        gate, out = Throttle(every=0.0, after=2.0), reporter(True)
+        return lambda line: out(line) if gate.due() else None
+    return reporter(bool(progress) if not callable(progress) else progress)

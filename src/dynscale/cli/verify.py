@@ -86,7 +86,7 @@ def corners(args: argparse.Namespace, label: str, robot, trajectory, limits, box
 
     if box is None:
         raise InputError("--corners: expected a job file with an [uncertainty] table, got none")
-    options = {**_options(args), "progress": False}
+    options = {**_options(args), "progress": False if args.quiet else None}
     result = verify_corners(
         robot, trajectory, limits, args.lam, box, interior=args.interior, **options
     )
