@@ -554,6 +554,18 @@ def test_export_options_are_checked_where_they_are_made(field, value, message):
         export.ExportOptions(Path("x.csv"), **{field: value})
 
 
+def test_a_long_export_says_what_it_writes(tmp_path, capsys, monkeypatch):
+    # 200,000 samples took 21 s with nothing on stderr; from LONG_EXPORT samples on, a line
+    argv = ["scale", str(EXAMPLES / "case1.toml"), "--samples", "51", "--lam", "2"]
+    argv += ["--export", str(tmp_path / "m.csv")]
+    assert main(argv) == 0
+    assert "export:" not in capsys.readouterr().err  # 500 samples
+    monkeypatch.setattr(export, "LONG_EXPORT", 400)
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert "export: 500 samples of the elastic model's motion at 1000 Hz (λ = 2) to " in err
+
+
 def _cli(*argv: str) -> subprocess.CompletedProcess:
     command = [sys.executable, "-m", "dynscale.cli", *argv]
     return subprocess.run(command, capture_output=True, text=True, check=False)

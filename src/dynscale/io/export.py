@@ -483,6 +483,11 @@ def _info(path: Path, motion: Motion, feasible: bool | None = None) -> dict:
     return out
 
 
+#: Samples from which an export says on standard error what it computes and writes (a
+#: 2R motion of 200,000 samples took 21 s, silent).
+LONG_EXPORT = 100_000
+
+
 def export_plan(options: ExportOptions, job, results) -> tuple[str, float]:
     """The model and λ :func:`export_scaled` writes, checked (the model scaled, λ an end of
     Λ that exists or a number, the motion within memory): a caller that writes other files
@@ -508,6 +513,14 @@ def export_scaled(options: ExportOptions, job, results) -> dict:
     model, lam = export_plan(options, job, results)
     result = results[model]
     rate = options.rate or DEFAULT_RATE
+    samples = job.trajectory.duration / lam * rate
+    if samples >= LONG_EXPORT:  # seconds of work: say what it is doing
+        print(
+            f"export: {samples:,.0f} samples of the {model} model's motion at {rate:g} Hz "
+            f"(λ = {lam:.6g}) to {options.path}",
+            file=sys.stderr,
+            flush=True,
+        )
     motion = scaled_motion(
         job.robot,
         job.trajectory,
