@@ -486,3 +486,23 @@ def test_cli_verify_ode_tolerance_reaches_the_integrator(capsys) -> None:
         assert main(argv) == 0
         nfev.append(json.loads(capsys.readouterr().out)["simulation"]["nfev"])
     assert nfev[1] < nfev[0]
+
+
+def test_too_many_samples_for_memory_is_refused(case_i) -> None:
+    """A count whose grid would not fit in memory is refused as scale refuses it, before
+    anything is allocated (it was a MemoryError in numpy)."""
+    case, _ = case_i
+    with pytest.raises(
+        dynscale.InputError, match=r"^samples: expected at most about .* got 1e\+12"
+    ):
+        dynscale.verify(case.robot, case.trajectory, case.limits, 2.0, samples=10**12)
+    with pytest.raises(dynscale.InputError, match=r"^samples: expected at most about "):
+        dynscale.simulate(case.robot, case.trajectory, 2.0, samples=10**12)
+
+
+def test_cli_verify_too_many_samples_exit_2(capsys) -> None:
+    argv = ["verify", "--case", "I", "--lam", "2", "--samples", str(10**12)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "samples: expected at most about " in err and "got 1e+12" in err
+    assert "internal error" not in err and "MemoryError" not in err

@@ -83,7 +83,7 @@ from scipy.interpolate import BSpline, make_interp_spline
 
 from ._checks import choice, positive_scalar, renamed_keyword
 from ._problem import check_inputs as _check_inputs
-from ._problem import sample_derivatives, sampled_polynomials
+from ._problem import check_sample_count, sample_derivatives, sampled_polynomials
 from ._progress import Reporter, Throttle, reporter
 from .coulomb import breakaway_signs, check_reversals, has_coulomb
 from .damping import damped_values, has_damping
@@ -470,12 +470,18 @@ def check_steps(
         )
 
 
-def check_samples(samples: object, minimum: int = _MIN_SAMPLES) -> int:
-    """An int ≥ minimum."""
+def check_samples(samples: object, dof: int, minimum: int = _MIN_SAMPLES) -> int:
+    """An int ≥ minimum whose grid for ``dof`` joints fits in this machine's memory.
+
+    Checked like :func:`dynscale.scale`'s count (see
+    :func:`dynscale._problem.check_sample_count`), so that an absurd count is bad input and
+    not a MemoryError when the grid is allocated.
+    """
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)):
         raise InputTypeError(f"samples: expected an int, got {type(samples).__name__}")
     if samples < minimum:
         raise InputError(f"samples: expected at least {minimum} samples, got {samples}")
+    check_sample_count(int(samples), dof)
     return int(samples)
 
 
@@ -591,7 +597,7 @@ def simulate(
     lam = positive_scalar("lam", lam)
     model = choice("model", model, MODELS)
     method = choice("method", method, METHODS)
-    samples = check_samples(samples)
+    samples = check_samples(samples, robot.dof)
     ode_rtol = positive_scalar(*renamed_keyword("simulate", "rtol", rtol, "ode_rtol", ode_rtol))
     ode_atol = positive_scalar(*renamed_keyword("simulate", "atol", atol, "ode_atol", ode_atol))
     if plant is None:

@@ -463,7 +463,7 @@ def verify(
     if has_damping(robot):
         check_damping(lims)
     lam = positive_scalar("lam", lam)
-    samples = check_samples(samples)
+    samples = check_samples(samples, robot.dof)
     rtol = positive_scalar("rtol", rtol)
     tracking_tolerance = positive_scalar("tracking_tolerance", tracking_tolerance)
     tol = positive_scalar(
