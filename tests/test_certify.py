@@ -214,3 +214,25 @@ def test_certified_per_joint_sets_hold_between_samples(name):
             for x in outside:
                 ratio = np.abs(oracle_torque(case, x, times)[:, i]) / upper[i]
                 assert ratio.max() > 1, (i, lam, x)
+
+
+def test_initial_samples_beyond_memory_are_refused():
+    """An initial grid whose dense check would not fit in memory is bad input, refused
+    before anything is allocated (10**10 was a MemoryError, 5e7 the OOM killer)."""
+    c = ds.paper_case("I")
+    with pytest.raises(ds.InputError, match=r"^initial_samples: expected at most about .*"):
+        ds.scale_certified(
+            c.robot, c.trajectory, c.limits, initial_samples=10**12, max_samples=10**12
+        )
+
+
+def test_max_samples_is_capped_at_what_fits_in_memory(monkeypatch):
+    """A max_samples beyond memory is capped: the refinement gives up there, saying so."""
+    import dynscale.certify as certify
+
+    c = ds.paper_case("I")
+    each = certify.DENSITY * 1000 * c.robot.dof  # bytes of one sample and its dense check
+    monkeypatch.setattr(certify, "machine_memory", lambda: 52 * each, raising=False)
+    result = ds.scale_certified(c.robot, c.trajectory, c.limits, max_samples=10**12)
+    assert not result.certified
+    assert "beyond max_samples or what fits in memory (52)" in result.certificate.message

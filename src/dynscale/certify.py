@@ -34,7 +34,8 @@ from functools import partial
 
 import numpy as np
 
-from ._problem import check_problem, sampled_polynomials
+from ._checks import ASSUMED_MEMORY, fits_in_memory, machine_memory
+from ._problem import BYTES_PER_SAMPLE_JOINT, check_problem, sampled_polynomials
 from ._progress import Reporter, reporter
 from ._rows import densify, local_maxima, neighbours, sample_series, slot_series
 from .coulomb import has_coulomb
@@ -355,7 +356,8 @@ def scale_certified(
     initial_samples : int
         Equally spaced samples to start from (at least 2).
     max_samples : int
-        Give up (``certified`` False) beyond this many samples.
+        Give up (``certified`` False) beyond this many samples, or beyond the grid whose
+        16x denser check would not fit in this machine's memory.
     progress : bool or callable
         True prints one line per pass on stderr; a callable receives each line.
     uncertainty : Uncertainty, optional
@@ -384,13 +386,7 @@ def scale_certified(
     box = None if uncertainty is None else check_uncertainty(uncertainty, robot)
     if not (isinstance(rtol, float | int | np.floating) and 0 < rtol < 1):
         raise InputError(f"rtol: expected a number in (0, 1), got {rtol!r}")
-    if not (isinstance(initial_samples, int | np.integer) and initial_samples >= 2):
-        raise InputError(f"initial_samples: expected an int >= 2, got {initial_samples!r}")
-    if not (isinstance(max_samples, int | np.integer) and max_samples >= initial_samples):
-        raise InputError(
-            f"max_samples: expected an int >= initial_samples ({initial_samples}), "
-            f"got {max_samples!r}"
-        )
+    max_samples = _check_grid_sizes(initial_samples, max_samples, robot.dof)
     say = reporter(progress)
     if box is not None:
         robust = _certify(
@@ -407,6 +403,23 @@ def scale_certified(
         nominal = _certify(robot, trajectory, lims, model, rtol, initial_samples, max_samples, say)
         return with_nominal(robust, nominal, box)
     return _certify(robot, trajectory, lims, model, rtol, initial_samples, max_samples, say)
+
+
+def _check_grid_sizes(initial_samples: object, max_samples: object, dof: int) -> int:
+    """``max_samples`` checked and capped at the largest grid whose dense check fits in this
+    machine's memory, after refusing an ``initial_samples`` whose first one would not."""
+    if not (isinstance(initial_samples, int | np.integer) and initial_samples >= 2):
+        raise InputError(f"initial_samples: expected an int >= 2, got {initial_samples!r}")
+    each = DENSITY * BYTES_PER_SAMPLE_JOINT * max(dof, 1)
+    what = f"samples for {dof} joints (each pass also checks a grid {DENSITY}x denser)"
+    fits_in_memory("initial_samples", int(initial_samples), each, what)
+    if not (isinstance(max_samples, int | np.integer) and max_samples >= initial_samples):
+        raise InputError(
+            f"max_samples: expected an int >= initial_samples ({initial_samples}), "
+            f"got {max_samples!r}"
+        )
+    most = int((machine_memory() or ASSUMED_MEMORY) // each)
+    return min(int(max_samples), most)
 
 
 def _certify(
@@ -471,7 +484,13 @@ def _certify(
             worst = np.concatenate([worst, peak_times])
         extra = np.concatenate([worst, _active_times(result)])
         new_times = np.union1d(times, extra)
-        if new_times.size == times.size or new_times.size > max_samples:
+        if new_times.size > max_samples:
+            why = (
+                f"refinement stopped before the ends settled: the next grid, {new_times.size} "
+                f"samples, is beyond max_samples or what fits in memory ({max_samples})"
+            )
+            break
+        if new_times.size == times.size:
             break
         previous, times = result, new_times
     cert = Certificate(
