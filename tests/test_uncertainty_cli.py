@@ -174,6 +174,12 @@ def test_corners_needs_a_box(tmp_path):
     assert "--corners: expected a job file with an [uncertainty] table" in proc.stderr
 
 
+def test_corners_bad_interior_names_the_flag(job_file):
+    proc = _run("verify", str(job_file), "--lam", "0.5", "--corners", "--interior", "-1")
+    assert proc.returncode == 2
+    assert proc.stderr == "dynscale: error: --interior: expected an int >= 0, got -1\n"
+
+
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 

@@ -198,15 +198,24 @@ def test_cli_verify_rigid(capsys) -> None:
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--case", "I", "--lam", "0"], "lam: expected a positive number, got 0.0"),
-        (["--case", "I", "--lam", "nan"], "lam: expected a positive number"),
-        (["--case", "I", "--lam", "2", "--samples", "5"], "samples: expected at least 11"),
-        (["--case", "I", "--lam", "2", "--rtol", "-1"], "rtol: expected a positive number"),
+        (["--case", "I", "--lam", "0"], "--lam: expected a positive number, got 0.0"),
+        (["--case", "I", "--lam", "nan"], "--lam: expected a positive number"),
+        (["--case", "I", "--lam", "2", "--samples", "5"], "--samples: expected at least 11"),
+        (["--case", "I", "--lam", "2", "--rtol", "-1"], "--rtol: expected a positive number"),
+        (
+            ["--case", "I", "--lam", "2", "--ode-tolerance", "0"],
+            "--ode-tolerance: expected a positive number, got 0.0",
+        ),
+        (
+            ["--case", "I", "--lam", "2", "--tracking-tolerance", "-1"],
+            "--tracking-tolerance: expected a positive number, got -1.0",
+        ),
     ],
 )
 def test_cli_verify_bad_values_exit_2(capsys, argv, message) -> None:
+    """Bad values are named by their flag, not by the argument of dynscale.verify."""
     assert main(["verify", *argv]) == 2
-    assert message in capsys.readouterr().err
+    assert capsys.readouterr().err.startswith(f"dynscale: error: {message}")
 
 
 def test_cli_verify_job_and_case_exit_2(capsys) -> None:
@@ -378,8 +387,8 @@ def test_broken_limit_message(broken_i) -> None:
 @pytest.mark.parametrize(
     ("lam", "message"),
     [
-        (1e-8, "lam: expected λ ≥ 2.8"),
-        (1e300, "lam: expected a λ at which the scaled motion is finite, got 1e+300"),
+        (1e-8, "--lam: expected λ ≥ 2.8"),
+        (1e300, "--lam: expected a λ at which the scaled motion is finite, got 1e+300"),
     ],
 )
 def test_cli_verify_extreme_lambda_one_line_exit_2(capsys, lam, message) -> None:

@@ -341,7 +341,8 @@ def feedforward(
     if not finite or not np.isfinite(trajectory.duration / lam):
         raise InputError(
             f"lam: expected a λ at which the scaled motion is finite, got {lam:g}: the "
-            f"motor torque (a polynomial of degree {poly.torque.shape[-1] - 1} in λ) overflows"
+            f"motor torque (a polynomial of degree {poly.torque.shape[-1] - 1} in λ) overflows",
+            field="lam",
         )
     return ff
 
@@ -466,7 +467,8 @@ def check_steps(
             f"lam: expected λ ≥ {lowest:.3g} for this robot and trajectory, got {ff.lam:g}: "
             f"the motion would last T/λ = {duration:.3g} s and the integrator ({method}) would "
             f"need about {steps:.2g} steps to follow the fastest mode of the {feedback}-loop "
-            f"system, {rho:.3g} rad/s (at most {MAX_STEPS:.0e}); verify at a larger λ"
+            f"system, {rho:.3g} rad/s (at most {MAX_STEPS:.0e}); verify at a larger λ",
+            field="lam",
         )
 
 
@@ -478,9 +480,13 @@ def check_samples(samples: object, dof: int, minimum: int = _MIN_SAMPLES) -> int
     not a MemoryError when the grid is allocated.
     """
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)):
-        raise InputTypeError(f"samples: expected an int, got {type(samples).__name__}")
+        raise InputTypeError(
+            f"samples: expected an int, got {type(samples).__name__}", field="samples"
+        )
     if samples < minimum:
-        raise InputError(f"samples: expected at least {minimum} samples, got {samples}")
+        raise InputError(
+            f"samples: expected at least {minimum} samples, got {samples}", field="samples"
+        )
     check_sample_count(int(samples), dof)
     return int(samples)
 

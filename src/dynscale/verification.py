@@ -491,7 +491,8 @@ def verify(
             if not np.isfinite(values).all():
                 raise InputError(
                     f"lam: expected a λ at which the scaled motion is finite, got {lam:g}: "
-                    f"the {rows.kind} overflows"
+                    f"the {rows.kind} overflows",
+                    field="lam",
                 )
             lower = np.broadcast_to(rows.lower, values.shape)
             upper = np.broadcast_to(rows.upper, values.shape)

@@ -13,12 +13,29 @@ from .common import (
     drawing,
     emit,
     emit_json,
+    flag_names,
     lam_or_end,
     load_job,
     start_up,
 )
 
-__all__ = ["add_parser", "run"]
+__all__ = ["FLAGS", "add_parser", "run"]
+
+#: The flags of verify, by the argument of :func:`dynscale.verify` (and of
+#: :func:`~dynscale.corners.verify_corners`) that an error names.
+FLAGS = {
+    "lam": "--lam",
+    "model": "--model",
+    "samples": "--samples",
+    "rtol": "--rtol",
+    "ode_tolerance": "--ode-tolerance",
+    "tracking_tolerance": "--tracking-tolerance",
+    "mode": "--mode",
+    "method": "--method",
+    "interior": "--interior",
+}
+#: Those of the certified end (``--lam max|min``): its rtol is the job's, no flag's.
+CERTIFIED_FLAGS = {"model": "--model"}
 
 
 def problem(args: argparse.Namespace) -> tuple[str, Any, Any, Any, float, Any, tuple]:
@@ -52,9 +69,10 @@ def certified_end(
     one over the job's parameter box ``box``)."""
     from ..certify import scale_certified
 
-    result = scale_certified(
-        robot, trajectory, limits, model=args.model, rtol=rtol, uncertainty=box
-    )
+    with flag_names(CERTIFIED_FLAGS):
+        result = scale_certified(
+            robot, trajectory, limits, model=args.model, rtol=rtol, uncertainty=box
+        )
     feasible = result.feasible
     end = 0.0 if feasible.is_empty else feasible.sup if args.lam == "max" else feasible.inf
     if not result.certified or not 0.0 < end < float("inf"):
@@ -87,9 +105,10 @@ def corners(args: argparse.Namespace, label: str, robot, trajectory, limits, box
     if box is None:
         raise InputError("--corners: expected a job file with an [uncertainty] table, got none")
     options = {**_options(args), "progress": False}
-    result = verify_corners(
-        robot, trajectory, limits, args.lam, box, interior=args.interior, **options
-    )
+    with flag_names(FLAGS):
+        result = verify_corners(
+            robot, trajectory, limits, args.lam, box, interior=args.interior, **options
+        )
     if args.json:
         emit_json({"problem": label, **result.to_dict()})
     else:
@@ -110,7 +129,8 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("--corners: expected no --plots (figures are of one model), got both")
         return corners(args, label, robot, trajectory, limits, box)
     progress = False if args.quiet else None
-    result = verify(robot, trajectory, limits, args.lam, **_options(args), progress=progress)
+    with flag_names(FLAGS):
+        result = verify(robot, trajectory, limits, args.lam, **_options(args), progress=progress)
     from ..io.drives import drive_json
 
     out = {"problem": label, **result.to_dict(), "drive": drive_json(robot, datasheet)}
