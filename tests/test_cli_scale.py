@@ -205,3 +205,16 @@ def test_console_script_runs():
         check=True,
     )
     assert json.loads(out.stdout)["cases"]["case1"]["elastic"]["feasible"]
+
+
+@pytest.mark.parametrize("duration", ["1e100", "1e80", "1e-90"])
+def test_scale_extreme_duration_exit_2_naming_it(capsys, tmp_path, duration):
+    """A job's duration whose T⁻⁴ leaves the float range is bad input naming the duration
+    (1e100 printed the rigid set as the elastic one, certified; 1e80 printed (0, ∞))."""
+    text = (EXAMPLES / "case1.toml").read_text()
+    job = tmp_path / "long.toml"
+    job.write_text(re.sub(r"(?m)^duration = .*$", f"duration = {duration}", text))
+    code, out, err = _run(capsys, "scale", str(job))
+    assert code == 2 and out == ""
+    assert "trajectory.duration: expected a duration in [1e-06, 1e+09] s" in err
+    assert err.rstrip().endswith(f"got {float(duration):g}") and err.count("\n") == 1

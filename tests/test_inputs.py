@@ -634,3 +634,32 @@ def test_path_profile_refuses_nan_points_and_infinite_values(s, values, message)
     # limit's rows, under another name.
     with raises(dynscale.InputError, message):
         dynscale.PathProfile(s, values)
+
+
+@pytest.mark.parametrize("duration", [1e100, 1e80, 1.01e9, 9.9e-7, 1e-90])
+@pytest.mark.parametrize("kind", ["RestToRest", "ConstantVelocity", "PathRestToRest"])
+def test_durations_beyond_the_float_range_are_refused(kind, duration) -> None:
+    """Beyond 1e-6 to 1e9 s the derivatives (T⁻⁴) and the λ-polynomials near the range of a
+    double: at 1e100 s T⁻⁴ underflowed to the rigid answer, marked certified; at 1e80 s
+    Λ = (0, ∞); at 1e-90 s a NaN in derivative 4 that did not name the duration."""
+    from dynscale.trajectory import PathRestToRest
+
+    build = {
+        "RestToRest": lambda d: RestToRest([0, 0], [1, 2], d),
+        "ConstantVelocity": lambda d: ConstantVelocity([0, 0], [1, 2], d),
+        "PathRestToRest": lambda d: PathRestToRest(SplineTrajectory([0, 1], [[0], [1]]), d),
+    }[kind]
+    with raises(ValueError, "duration: expected a duration in [1e-06, 1e+09] s") as info:
+        build(duration)
+    assert str(info.value).endswith(f"got {duration:g}")
+
+
+@pytest.mark.parametrize("duration", [1e-6, 1e9])
+def test_durations_at_the_ends_scale_exactly(duration) -> None:
+    """Λ(cT) = c Λ(T) holds at both ends of the accepted durations, for both models."""
+    robot, limits = planar_2r(), [90.0, 30.0]
+    q0, qf = np.radians([-90, 0]), np.radians([30, 60])
+    for model in ("elastic", "rigid"):
+        unit = scale(robot, RestToRest(q0, qf, 1.0), limits, samples=51, model=model)
+        got = scale(robot, RestToRest(q0, qf, duration), limits, samples=51, model=model)
+        assert got.lambda_max == pytest.approx(duration * unit.lambda_max, rel=1e-9)

@@ -40,6 +40,14 @@ __all__ = [
 
 ORDER = 4  # highest derivative the elastic inverse dynamics needs
 
+#: The durations accepted, s. The derivatives scale like T⁻ʰ (h ≤ 4) and the ends of Λ like
+#: T, so the λ-polynomials' terms take T⁴ and T⁻⁴ (times the robot's parameters and
+#: limits, and squared where roots are found): beyond about 1e±76 s these leave the range of
+#: a double (T⁻⁴ underflows to 0 at 1e100 s: the rigid answer, marked certified; λ⁴ overflows
+#: at 1e80 s: Λ = (0, ∞)). A microsecond to 30 years keeps T⁴ and T⁻⁴ within 1e±36, far from
+#: the range's 1e±308, and is beyond any robot's motion either way.
+DURATIONS = (1e-6, 1e9)
+
 
 @runtime_checkable
 class Trajectory(Protocol):
@@ -73,6 +81,29 @@ def check_times(t: object, duration: float, *, name: str = "t") -> np.ndarray:
 # The degree-9 polynomial s(x), x in [0, 1], with s(0)=0, s(1)=1 and derivatives 1..4 zero at
 # both ends: s = 126 x^5 - 420 x^6 + 540 x^7 - 315 x^8 + 70 x^9 (ascending coefficients).
 _S9 = np.array([0, 0, 0, 0, 0, 126, -420, 540, -315, 70], dtype=float)
+
+
+def check_duration(value: object, name: str = "duration") -> float:
+    """A duration T in seconds, within :data:`DURATIONS`.
+
+    Examples
+    --------
+    >>> check_duration(2.5)
+    2.5
+    >>> check_duration(1e100)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    dynscale.errors.InputError: duration: expected a duration in [1e-06, 1e+09] s (...), got 1e+100
+    """
+    duration = positive_scalar(name, value)
+    low, high = DURATIONS
+    if not low <= duration <= high:
+        raise InputError(
+            f"{name}: expected a duration in [{low:g}, {high:g}] s (which keeps its derivatives, "
+            f"like T⁻⁴, and the λ-polynomials well within floating point), got {duration:g}",
+            field=name,
+        )
+    return duration
 
 
 def _poly_derivatives(coef: np.ndarray, x: np.ndarray, order: int) -> np.ndarray:
@@ -116,7 +147,7 @@ class _Segment:
         q0, qf = _endpoints(self.q0, self.qf)
         object.__setattr__(self, "q0", q0)
         object.__setattr__(self, "qf", qf)
-        object.__setattr__(self, "duration", positive_scalar("duration", self.duration))
+        object.__setattr__(self, "duration", check_duration(self.duration))
 
     @property
     def dof(self) -> int:
@@ -132,7 +163,7 @@ class RestToRest(_Segment):
     q0, qf : array_like, shape (dof,)
         Start and end configurations, rad (m for prismatic joints).
     duration : float
-        T, seconds.
+        T, seconds, within :data:`DURATIONS` (1e-6 to 1e9 s).
 
     Examples
     --------
@@ -831,14 +862,14 @@ class PathRestToRest:
     path : PathSpline or Trajectory
         The path, read over s ∈ [0, 1] as q(s) = path(s · path.duration).
     duration : float
-        T, seconds.
+        T, seconds, within :data:`DURATIONS` (1e-6 to 1e9 s).
     """
 
     path: Trajectory
     duration: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "duration", positive_scalar("duration", self.duration))
+        object.__setattr__(self, "duration", check_duration(self.duration))
 
     @property
     def dof(self) -> int:
