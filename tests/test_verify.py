@@ -198,15 +198,24 @@ def test_cli_verify_rigid(capsys) -> None:
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--case", "I", "--lam", "0"], "lam: expected a positive number, got 0.0"),
-        (["--case", "I", "--lam", "nan"], "lam: expected a positive number"),
-        (["--case", "I", "--lam", "2", "--samples", "5"], "samples: expected at least 11"),
-        (["--case", "I", "--lam", "2", "--rtol", "-1"], "rtol: expected a positive number"),
+        (["--case", "I", "--lam", "0"], "--lam: expected a positive number, got 0.0"),
+        (["--case", "I", "--lam", "nan"], "--lam: expected a positive number"),
+        (["--case", "I", "--lam", "2", "--samples", "5"], "--samples: expected at least 11"),
+        (["--case", "I", "--lam", "2", "--rtol", "-1"], "--rtol: expected a positive number"),
+        (
+            ["--case", "I", "--lam", "2", "--ode-tolerance", "0"],
+            "--ode-tolerance: expected a positive number, got 0.0",
+        ),
+        (
+            ["--case", "I", "--lam", "2", "--tracking-tolerance", "-1"],
+            "--tracking-tolerance: expected a positive number, got -1.0",
+        ),
     ],
 )
 def test_cli_verify_bad_values_exit_2(capsys, argv, message) -> None:
+    """Bad values are named by their flag, not by the argument of dynscale.verify."""
     assert main(["verify", *argv]) == 2
-    assert message in capsys.readouterr().err
+    assert capsys.readouterr().err.startswith(f"dynscale: error: {message}")
 
 
 def test_cli_verify_job_and_case_exit_2(capsys) -> None:
@@ -378,8 +387,8 @@ def test_broken_limit_message(broken_i) -> None:
 @pytest.mark.parametrize(
     ("lam", "message"),
     [
-        (1e-8, "lam: expected λ ≥ 2.8"),
-        (1e300, "lam: expected a λ at which the scaled motion is finite, got 1e+300"),
+        (1e-8, "--lam: expected λ ≥ 2.8"),
+        (1e300, "--lam: expected a λ at which the scaled motion is finite, got 1e+300"),
     ],
 )
 def test_cli_verify_extreme_lambda_one_line_exit_2(capsys, lam, message) -> None:
@@ -486,3 +495,23 @@ def test_cli_verify_ode_tolerance_reaches_the_integrator(capsys) -> None:
         assert main(argv) == 0
         nfev.append(json.loads(capsys.readouterr().out)["simulation"]["nfev"])
     assert nfev[1] < nfev[0]
+
+
+def test_too_many_samples_for_memory_is_refused(case_i) -> None:
+    """A count whose grid would not fit in memory is refused as scale refuses it, before
+    anything is allocated (it was a MemoryError in numpy)."""
+    case, _ = case_i
+    with pytest.raises(
+        dynscale.InputError, match=r"^samples: expected at most about .* got 1e\+12"
+    ):
+        dynscale.verify(case.robot, case.trajectory, case.limits, 2.0, samples=10**12)
+    with pytest.raises(dynscale.InputError, match=r"^samples: expected at most about "):
+        dynscale.simulate(case.robot, case.trajectory, 2.0, samples=10**12)
+
+
+def test_cli_verify_too_many_samples_exit_2(capsys) -> None:
+    argv = ["verify", "--case", "I", "--lam", "2", "--samples", str(10**12)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "samples: expected at most about " in err and "got 1e+12" in err
+    assert "internal error" not in err and "MemoryError" not in err

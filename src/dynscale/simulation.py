@@ -83,7 +83,7 @@ from scipy.interpolate import BSpline, make_interp_spline
 
 from ._checks import choice, positive_scalar, renamed_keyword
 from ._problem import check_inputs as _check_inputs
-from ._problem import sample_derivatives, sampled_polynomials
+from ._problem import check_sample_count, sample_derivatives, sampled_polynomials
 from ._progress import Reporter, Throttle, reporter
 from .coulomb import breakaway_signs, check_reversals, has_coulomb
 from .damping import damped_values, has_damping
@@ -341,7 +341,8 @@ def feedforward(
     if not finite or not np.isfinite(trajectory.duration / lam):
         raise InputError(
             f"lam: expected a λ at which the scaled motion is finite, got {lam:g}: the "
-            f"motor torque (a polynomial of degree {poly.torque.shape[-1] - 1} in λ) overflows"
+            f"motor torque (a polynomial of degree {poly.torque.shape[-1] - 1} in λ) overflows",
+            field="lam",
         )
     return ff
 
@@ -466,16 +467,27 @@ def check_steps(
             f"lam: expected λ ≥ {lowest:.3g} for this robot and trajectory, got {ff.lam:g}: "
             f"the motion would last T/λ = {duration:.3g} s and the integrator ({method}) would "
             f"need about {steps:.2g} steps to follow the fastest mode of the {feedback}-loop "
-            f"system, {rho:.3g} rad/s (at most {MAX_STEPS:.0e}); verify at a larger λ"
+            f"system, {rho:.3g} rad/s (at most {MAX_STEPS:.0e}); verify at a larger λ",
+            field="lam",
         )
 
 
-def check_samples(samples: object, minimum: int = _MIN_SAMPLES) -> int:
-    """An int ≥ minimum."""
+def check_samples(samples: object, dof: int, minimum: int = _MIN_SAMPLES) -> int:
+    """An int ≥ minimum whose grid for ``dof`` joints fits in this machine's memory.
+
+    Checked like :func:`dynscale.scale`'s count (see
+    :func:`dynscale._problem.check_sample_count`), so that an absurd count is bad input and
+    not a MemoryError when the grid is allocated.
+    """
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)):
-        raise InputTypeError(f"samples: expected an int, got {type(samples).__name__}")
+        raise InputTypeError(
+            f"samples: expected an int, got {type(samples).__name__}", field="samples"
+        )
     if samples < minimum:
-        raise InputError(f"samples: expected at least {minimum} samples, got {samples}")
+        raise InputError(
+            f"samples: expected at least {minimum} samples, got {samples}", field="samples"
+        )
+    check_sample_count(int(samples), dof)
     return int(samples)
 
 
@@ -591,7 +603,7 @@ def simulate(
     lam = positive_scalar("lam", lam)
     model = choice("model", model, MODELS)
     method = choice("method", method, METHODS)
-    samples = check_samples(samples)
+    samples = check_samples(samples, robot.dof)
     ode_rtol = positive_scalar(*renamed_keyword("simulate", "rtol", rtol, "ode_rtol", ode_rtol))
     ode_atol = positive_scalar(*renamed_keyword("simulate", "atol", atol, "ode_atol", ode_atol))
     if plant is None:

@@ -463,7 +463,7 @@ def verify(
     if has_damping(robot):
         check_damping(lims)
     lam = positive_scalar("lam", lam)
-    samples = check_samples(samples)
+    samples = check_samples(samples, robot.dof)
     rtol = positive_scalar("rtol", rtol)
     tracking_tolerance = positive_scalar("tracking_tolerance", tracking_tolerance)
     tol = positive_scalar(
@@ -491,7 +491,8 @@ def verify(
             if not np.isfinite(values).all():
                 raise InputError(
                     f"lam: expected a λ at which the scaled motion is finite, got {lam:g}: "
-                    f"the {rows.kind} overflows"
+                    f"the {rows.kind} overflows",
+                    field="lam",
                 )
             lower = np.broadcast_to(rows.lower, values.shape)
             upper = np.broadcast_to(rows.upper, values.shape)
