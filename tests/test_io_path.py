@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 import dynscale
 from dynscale.io import JobFileError
 from dynscale.jobs import job_from_dict, load_job
-from dynscale.trajectory import PathRestToRest, fit_path
+from dynscale.trajectory import PathRestToRest, fit_path, path_stops
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -198,6 +198,18 @@ def test_fit_path_errors():
     noisy = np.column_stack([np.sin(2 * u), u]) + noise
     with pytest.raises(dynscale.InputError, match=r"largest deviation of [0-9.e-]+ rad near s ="):
         fit_path(noisy, tolerance=1e-5, order=2)
+
+
+def test_a_two_sample_path_file_is_refused_naming_the_file(tmp_path):
+    # path_stops took the peak speed of no speeds (over 2 steps of 1) and crashed before
+    # fit_path could count the samples
+    (tmp_path / "two.csv").write_text("t,joint1,joint2\n0,0,0\n1,1,1\n")
+    assert path_stops([[0.0, 0.0], [1.0, 1.0]], [0.0, 1.0]).tolist() == []
+    with pytest.raises(JobFileError) as info:
+        job_from_dict(_job("two.csv"), base=tmp_path)
+    assert str(info.value) == (
+        "trajectory.file: expected at least 12 samples for a C⁴ (quintic) spline fit, got 2 samples"
+    )
 
 
 def test_path_rest_to_rest_derivatives_by_finite_differences():

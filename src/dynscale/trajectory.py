@@ -1438,8 +1438,9 @@ def path_stops(positions: object, times: object = None) -> np.ndarray:
     if times is not None:
         t = np.asarray(times, dtype=float)
         dt = np.diff(t)
-        if t.size == m and np.all(dt > 0) and np.isfinite(t).all():
-            h = max(1, m // 2000)  # speed over 2h steps: noise does not look like a rest
+        h = max(1, m // 2000)  # speed over 2h steps: noise does not look like a rest
+        # m <= 2h: no speed over 2h steps, so no rest to find (and no peak to compare with)
+        if t.size == m > 2 * h and np.all(dt > 0) and np.isfinite(t).all():
             speed = np.linalg.norm(q[2 * h :] - q[: -2 * h], axis=1) / (t[2 * h :] - t[: -2 * h])
             slow = np.flatnonzero(speed < REST_SPEED * speed.max())  # speed[i]: sample i + h
             for run in np.split(slow, np.flatnonzero(np.diff(slow) > 1) + 1):
