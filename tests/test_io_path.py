@@ -212,6 +212,45 @@ def test_a_two_sample_path_file_is_refused_naming_the_file(tmp_path):
     )
 
 
+def _csv(path: Path, t: np.ndarray, q: np.ndarray) -> None:
+    rows = [f"{float(a)!r},{float(b)!r},{float(c)!r}" for a, (b, c) in zip(t, q, strict=True)]
+    path.write_text("t,joint1,joint2\n" + "\n".join(rows) + "\n")
+
+
+def test_a_repeated_sample_is_dropped_as_a_repeated_point(tmp_path):
+    """A sample written twice, its time included: the times of a path give only its
+    duration, and fit_path drops the repeated point, so it is the path without the copy."""
+    t = np.linspace(0.0, 1.2, 121)
+    q = _quintic_line(121)
+    _csv(tmp_path / "once.csv", t, q)
+    _csv(tmp_path / "twice.csv", np.insert(t, 60, t[60]), np.insert(q, 60, q[60], axis=0))
+    once = job_from_dict(_job("once.csv"), base=tmp_path)
+    twice = job_from_dict(_job("twice.csv"), base=tmp_path)
+    assert twice.trajectory.duration == pytest.approx(1.2, rel=1e-15)
+    grid = np.linspace(0.0, 1.2, 61)
+    np.testing.assert_allclose(
+        twice.trajectory.derivatives(grid), once.trajectory.derivatives(grid), rtol=0, atol=1e-9
+    )
+    assert "1 sample(s) repeat the time before them (first at t = 0.6 s)" in (
+        twice.trajectory_source
+    )
+    # a rest inside the path is still found from the times (here a corner at rest)
+    rest = np.r_[q, np.repeat(q[-1:], 20, axis=0), q[-1] + np.outer(q[1:] - q[0], [0.6, -1.0])]
+    at = np.arange(rest.shape[0]) * 0.01
+    _csv(tmp_path / "rest.csv", np.insert(at, 30, at[30]), np.insert(rest, 30, rest[30], axis=0))
+    split = job_from_dict(_job("rest.csv"), base=tmp_path).trajectory_source
+    found = re.search(r"split where it stops or reverses \(t = ([0-9.]+) s\) into 2", split)
+    assert found and 1.2 <= float(found.group(1)) <= 1.4  # at the rest
+    # times that go back are still refused, saying where
+    _csv(tmp_path / "back.csv", np.r_[t[:60], t[59] - 0.005, t[61:]], q)
+    with pytest.raises(JobFileError) as info:
+        job_from_dict(_job("back.csv"), base=tmp_path)
+    assert str(info.value).startswith(
+        "trajectory.file: expected times that never decrease, got t = 0.59 s then 0.585 s "
+        "at samples 60 and 61 of back.csv"
+    )
+
+
 def test_path_rest_to_rest_derivatives_by_finite_differences():
     u = np.linspace(0, 1, 300)
     path = fit_path(np.column_stack([np.sin(2 * u), u**2]))

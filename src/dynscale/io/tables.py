@@ -488,7 +488,10 @@ def _path(
     else:
         raise missing("trajectory.duration", "T in seconds (the file has no duration)")
     t = times - times[0]
-    bounds = np.r_[0, path_stops(q, t if own > 0 else None), q.shape[0] - 1]
+    bounds = np.r_[0, _stops(q, t if own > 0 else None), q.shape[0] - 1]
+    # repeated times (a sample written twice): fit_path drops the repeated points, and is
+    # given no times, which it would refuse; they only say where a break is
+    increasing = bool(own > 0 and np.all(np.diff(t) > 0))
     pieces = []
     for i, (lo, hi) in enumerate(itertools.pairwise(bounds)):
         label = "trajectory.file" + (
@@ -501,18 +504,23 @@ def _path(
                     tolerance=tol,
                     blend=blend,
                     order=order,
-                    times=t[lo : hi + 1],
+                    times=t[lo : hi + 1] if increasing else None,
                     name=label,
                 )
             )
-    # each segment takes its share of the file's time (of the path's length without times)
-    share = np.diff(t[bounds]) if own > 0 else np.array([p.length for p in pieces])
+    # each segment takes its share of the file's time (of the path's length without times,
+    # or when a segment's samples share one time)
+    share = np.diff(t[bounds])
+    if not (own > 0 and np.all(share > 0)):
+        share = np.array([p.length for p in pieces])
     durations = duration * share / share.sum()
     timed = [PathRestToRest(p, d) for p, d in zip(pieces, durations, strict=True)]
     text = (
         f"path fitted to {q.shape[0]} samples of {source} (largest deviation "
         f"{max(p.deviation for p in pieces):.2g} rad, tolerance {tol:g}"
     )
+    if own > 0:
+        text += _repeats(t)
     breaks = [b for p in pieces for b in p.breaks]
     if breaks:
         text += f"; {len(breaks)} break(s) blended within {blend:g}, first at {breaks[0].where()}"
@@ -534,6 +542,27 @@ def _path(
         f"), split where it stops or reverses (t = {where} s) into {len(timed)} segments, "
         "each timed rest to rest (degree-9 law)"
     )
+
+
+def _repeats(t: np.ndarray) -> str:
+    """Words on the samples that repeat the time before them ("" for none)."""
+    repeats = np.flatnonzero(np.diff(t) == 0)
+    if not repeats.size:
+        return ""
+    return (
+        f"; {repeats.size} sample(s) repeat the time before them (first at t = "
+        f"{t[repeats[0]]:.4g} s), used for the geometry only"
+    )
+
+
+def _stops(q: np.ndarray, t: np.ndarray | None) -> np.ndarray:
+    """:func:`path_stops` of the samples, its rests found from the samples of distinct
+    times (it looks for rests only in strictly increasing times; the files' times never
+    decrease, but a repeated sample repeats its time)."""
+    if t is None:
+        return path_stops(q)
+    first = np.flatnonzero(np.r_[True, np.diff(t) > 0])  # the first sample of each time
+    return first[path_stops(q[first], t[first])]
 
 
 def _spline(
