@@ -7,7 +7,9 @@ and the round trip: a motion exported at λ_max and scaled again has λ_max = 1.
 """
 
 import csv
+import errno
 import json
+import os
 import re
 import subprocess
 import sys
@@ -363,6 +365,38 @@ def test_a_failed_write_leaves_the_earlier_file(motion, tmp_path, monkeypatch):
         write_motion(motion, path)
     assert path.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["m.csv"]
+
+
+def test_a_failed_bag_rewrite_leaves_the_earlier_bag(motion, tmp_path, monkeypatch):
+    # the earlier bag is moved aside before the new one is moved in: when that last move
+    # failed, only the hidden folder aside was left
+    folder = write_motion(motion, tmp_path / "run.mcap")
+    before = {p.name: p.read_bytes() for p in folder.iterdir()}
+    real = os.replace
+
+    def full_disk(src, dst):
+        if Path(dst) == folder and Path(src).parent != tmp_path:  # the new bag moved in
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(src, dst)
+
+    monkeypatch.setattr(export.os, "replace", full_disk)
+    with pytest.raises(OutputError) as info:
+        write_motion(motion, tmp_path / "run.mcap")
+    assert str(info.value) == f"{folder}: cannot write: No space left on device"
+    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before
+    assert [p.name for p in tmp_path.iterdir()] == ["run"]  # no temporary folder left
+
+    # when it cannot be moved back either, the message says where it is
+    def fuller(src, dst):
+        if Path(dst) == folder:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(src, dst)
+
+    monkeypatch.setattr(export.os, "replace", fuller)
+    with pytest.raises(OutputError, match="the earlier bag is kept in ") as info:
+        write_motion(motion, tmp_path / "run.mcap")
+    kept = Path(str(info.value).rpartition(" kept in ")[2])
+    assert kept.parent == tmp_path and {p.name: p.read_bytes() for p in kept.iterdir()} == before
 
 
 # -- round trip (issue 10, item 8) ---------------------------------------------------------

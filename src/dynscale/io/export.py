@@ -244,6 +244,30 @@ def _motor_states(motion: Motion, typestore):
         yield offset, typestore.serialize_cdr(msg, MOTOR_MSGTYPE)
 
 
+def _move_in(bag: Path, folder: Path) -> None:
+    """Rename the finished ``bag`` to ``folder``, replacing an earlier bag there.
+
+    A folder cannot be renamed over another, so the earlier one is moved aside first; when
+    the bag then cannot be moved in, the earlier one is moved back (a failed write leaves
+    it untouched, as for every writer).
+    """
+    old = temporary_beside(folder)
+    if folder.exists():
+        os.replace(folder, old)
+    try:
+        os.replace(bag, folder)
+    except OSError as e:
+        if old.exists():
+            try:
+                os.replace(old, folder)
+            except OSError:
+                raise OutputError(
+                    f"{folder}: cannot write: {e.strerror or e}; the earlier bag is kept in {old}"
+                ) from e
+        raise
+    shutil.rmtree(old, ignore_errors=True)
+
+
 def _write_bag(motion: Motion, path: Path) -> Path:
     """The bag folder of ``path`` (:func:`bag_folder`), replacing an earlier bag there."""
     from rosbags.rosbag2 import StoragePlugin, Writer
@@ -276,11 +300,9 @@ def _write_bag(motion: Motion, path: Path) -> Path:
                 writer.write(c, start, typestore.serialize_cdr(msg, MSGTYPE))
             for offset, state in _motor_states(motion, typestore):  # played back in time
                 writer.write(motor, start + offset, state)
-        old = temporary_beside(folder)
-        if folder.exists():
-            os.replace(folder, old)
-        os.replace(bag, folder)
-        shutil.rmtree(old, ignore_errors=True)
+        _move_in(bag, folder)
+    except OutputError:  # an OSError that names the folder already
+        raise
     except OSError as e:
         raise output_error(folder, e) from e
     finally:
