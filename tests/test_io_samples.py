@@ -99,6 +99,26 @@ def test_npz_joint_names(tmp_path):
     assert "q with one column per joint name (1)" in _error(_job("short.npz", tmp_path), tmp_path)
 
 
+def test_npz_joint_names_stored_as_bytes_are_decoded(tmp_path):
+    # dtype "S" (bytes) names were read as "b'joint1'", an unknown joint
+    raw = np.array(["joint2", "joint1"], dtype="S")
+    np.savez(tmp_path / "bytes.npz", t=T, q=Q[:, ::-1], joint_names=raw)
+    assert read_samples(tmp_path / "bytes.npz").joint_names == ("joint2", "joint1")
+    np.savez(tmp_path / "plain.npz", t=T, q=Q)
+    assert _sets(_job("bytes.npz", tmp_path), tmp_path) == _sets(
+        _job("plain.npz", tmp_path), tmp_path
+    )
+    utf8 = np.array(["épaule".encode(), b"joint1"], dtype="S")  # UTF-8, not ASCII
+    np.savez(tmp_path / "utf8.npz", t=T, q=Q, joint_names=utf8)
+    assert read_samples(tmp_path / "utf8.npz").joint_names == ("épaule", "joint1")
+    latin = np.array(["épaule".encode("latin-1"), b"joint1"], dtype="S")
+    np.savez(tmp_path / "latin.npz", t=T, q=Q, joint_names=latin)
+    assert _error(_job("latin.npz", tmp_path), tmp_path) == (
+        "trajectory.file: expected joint_names as UTF-8 text in the .npz, got "
+        "b'\\xe9paule' in latin.npz"
+    )
+
+
 @pytest.mark.parametrize(
     "header,message",
     [

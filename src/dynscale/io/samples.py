@@ -8,7 +8,7 @@ File conventions (shared with the writers of :mod:`dynscale.io`):
   (quantity one of :data:`DERIVED_COLUMNS`) are ignored, any other name is refused as an
   unknown joint. Without a header the columns after the time are the model's joints in order.
 - NPZ: arrays ``t`` (samples,), ``q`` (samples, joints), optionally ``dq`` and ``ddq``
-  (like ``q``) and ``joint_names`` (joints,) of str.
+  (like ``q``) and ``joint_names`` (joints,) of str (or of UTF-8 bytes, dtype "S").
 - NPY: one array (samples, 1 + joints), time first, joints in model order.
 - ROS: see :mod:`dynscale.io.ros`.
 
@@ -146,7 +146,7 @@ def _read_npz(path: Path, name: str) -> Samples:
                     "joint_names as a 1-D array of strings in the .npz",
                     f"dtype {raw.dtype} and shape {raw.shape}",
                 )
-            names = check_names(name, [str(x) for x in raw], path.name)
+            names = check_names(name, _texts(name, raw, path), path.name)
             if q.ndim != 2 or q.shape[1] != len(names):
                 raise fail(
                     name,
@@ -154,6 +154,22 @@ def _read_npz(path: Path, name: str) -> Samples:
                     f"q of shape {q.shape} in {path.name}",
                 )
     return from_first(name, t, q, names, path.name, rates=rates)
+
+
+def _texts(name: str, raw: np.ndarray, path: Path) -> list[str]:
+    """The joint names of an .npz as str: bytes (``dtype="S"``, as Python 2 and some
+    writers store text) decoded as UTF-8, not shown as ``"b'joint1'"``."""
+    if raw.dtype.kind == "U":
+        return [str(x) for x in raw]
+    out = []
+    for x in raw:
+        try:
+            out.append(bytes(x).decode("utf-8"))
+        except UnicodeDecodeError as e:
+            raise fail(
+                name, "joint_names as UTF-8 text in the .npz", f"{bytes(x)!r} in {path.name}"
+            ) from e
+    return out
 
 
 #: A CSV header: the position columns, their joint names, and the columns of the rates it
