@@ -286,6 +286,30 @@ def test_unix_time_stamps_in_a_csv_are_read_from_the_first(tmp_path):
         assert _sets(_job(name, tmp_path), tmp_path) == ref
 
 
+@pytest.mark.parametrize("kind", ["samples", "path"])
+def test_unix_time_stamps_that_go_back_by_less_than_a_float_resolves_are_refused(tmp_path, kind):
+    # as floats the first two times are equal, so they passed, and the exact times since
+    # the first were returned going back: [0, -1e-07, 0.0999999]
+    (tmp_path / "back.csv").write_text(
+        "t,joint1,joint2\n1700000000.0000001,0,0\n1700000000.0,1,1\n1700000000.1,2,2\n"
+    )
+    message = (
+        "trajectory.file: expected times that never decrease, got t = 0 s then -1e-07 s "
+        "(counted from the first) at samples 1 and 2 of back.csv"
+    )
+    with pytest.raises(JobFileError) as info:
+        read_samples(tmp_path / "back.csv", "trajectory.file")
+    assert str(info.value) == message
+    data = _job("back.csv", tmp_path)
+    data["trajectory"]["type"] = kind
+    assert _error(data, tmp_path) == message
+    # the same times in order are read, exactly from the first
+    (tmp_path / "ok.csv").write_text(
+        "t,joint1,joint2\n1700000000.0,0,0\n1700000000.0000001,1,1\n1700000000.1,2,2\n"
+    )
+    assert read_samples(tmp_path / "ok.csv").times.tolist() == [0.0, 1e-07, 0.1]
+
+
 def test_unix_time_stamps_as_floats_are_refused_with_a_hint_at_the_offset(tmp_path):
     """An .npz holds the floats themselves: the rounding is in the file, so the fit is
     refused, and the message says why (the offset) instead of only "too coarse, noisy"."""
