@@ -180,6 +180,21 @@ def test_waypoints_from_a_file_match_inline_waypoints(tmp_path):
     assert _error(both, tmp_path).startswith("trajectory.times: expected no times with a")
 
 
+def test_a_waypoints_file_with_repeated_times_names_the_waypoints_and_the_file(tmp_path):
+    # the spline's own check named trajectory.times, which the job does not give
+    (tmp_path / "wp.csv").write_text("t,joint1,joint2\n0,0,0\n0.5,1,1\n0.5,1,2\n1,2,2\n")
+    (tmp_path / "one.csv").write_text("t,joint1,joint2\n0,0,0\n")
+    spline = {"type": "spline", "waypoints": "wp.csv"}
+    assert _error({**_job("", tmp_path), "trajectory": spline}, tmp_path) == (
+        "trajectory.waypoints: expected strictly increasing times, got t = 0.5 s then 0.5 s "
+        "at waypoints 2 and 3 of wp.csv"
+    )
+    one = {**spline, "waypoints": "one.csv"}
+    assert _error({**_job("", tmp_path), "trajectory": one}, tmp_path) == (
+        "trajectory.waypoints: expected at least 2 waypoints, got 1 in one.csv"
+    )
+
+
 def test_rigid_only_job_needs_only_the_second_derivative(tmp_path):
     """q = (t - 0.5)³ for t > 0.5: C², its q⁽³⁾ jumps. The elastic model needs q⁽⁴⁾ (refused);
     the rigid model needs q̈ only, and gets the sets of the exact motion."""

@@ -583,7 +583,7 @@ def _spline(
                 kind_of(table["times"]),
             )
         data, note = _without(read_samples(base / value, "trajectory.waypoints"), skip)
-        times = data.times
+        times = _waypoint_times(data)
         pts = data.in_model_order(robot.joint_names, name="trajectory.waypoints")
         where = f" of {data.source}{note}"
     else:
@@ -614,6 +614,25 @@ def _spline(
         traj = SplineTrajectory(times, pts, degree=degree, rest=rest)
     ends = "rest ends" if rest else "not-a-knot ends"
     return traj, f"degree-{degree} spline through {times.size} waypoints{where}, {ends}"
+
+
+def _waypoint_times(data: Samples) -> np.ndarray:
+    """The times of a waypoints file: at least 2, strictly increasing (the spline's check
+    would name trajectory.times, a field the job does not give with a file)."""
+    t = data.times
+    name = "trajectory.waypoints"
+    if t.size < 2:
+        raise fail(name, "at least 2 waypoints", f"{t.size} in {data.source}")
+    same = np.diff(t) <= 0  # the reader refuses times that go back: these repeat
+    if same.any():
+        i = int(np.argmax(same))
+        raise fail(
+            name,
+            "strictly increasing times",
+            f"t = {t[i]:.10g} s then {t[i + 1]:.10g} s at waypoints {i + 1} and {i + 2} "
+            f"of {data.source}",
+        )
+    return t
 
 
 def _urdf_limit(name: str, robot: ElasticRobot, which: str) -> np.ndarray:
