@@ -33,7 +33,7 @@ from dynscale.io.export import (
     write_motion,
 )
 from dynscale.io.ros import JERK_FRAME
-from dynscale.jobs import load_job
+from dynscale.jobs import job_from_dict, load_job
 from dynscale.motion import (
     MOTION_ARRAYS,
     READ_BACK_TOLERANCE,
@@ -399,6 +399,31 @@ def test_a_failed_bag_rewrite_leaves_the_earlier_bag(motion, tmp_path, monkeypat
     assert kept.parent == tmp_path and {p.name: p.read_bytes() for p in kept.iterdir()} == before
 
 
+def test_every_format_reads_back_the_same_lambda_max_off_the_nanosecond_grid(tmp_path):
+    """At 300 Hz the steps k / 300 s are no whole nanoseconds: the ROS formats, which hold
+    only those, read back 1.3e-5 off in λ_max (the motion's derivatives were at k / 300 s),
+    100 times READ_BACK_TOLERANCE; the motion is now computed at the rounded times."""
+    robot = planar_2r().with_gravity(False)
+    traj = RestToRest(Q0, QF, 1.0)
+    motion = scaled_motion(robot, traj, 1 / 0.3940000123, rate=300.0, tolerance=READ_BACK_TOLERANCE)
+    job = {
+        "models": ["elastic"],
+        "robot": {"model": "planar_2r", "gravity": False},
+        "elasticity": {"stiffness": 100.0, "rotor_inertia": 0.05},
+        "limits": {"torque": [90, 30]},
+    }
+    lams = {}
+    for suffix in (".csv", ".yaml", ".mcap"):
+        written = write_motion(motion, tmp_path / f"x{suffix}")
+        trajectory = {"type": "samples", "file": written.name}
+        again = job_from_dict({**job, "trajectory": trajectory}, base=tmp_path)
+        lams[suffix] = again.run()["elastic"].lambda_max
+    assert lams[".csv"] == pytest.approx(0.9991376, abs=1e-6)  # the motion's, λ_max 1/0.394
+    for suffix in (".yaml", ".mcap"):
+        assert abs(lams[suffix] - lams[".csv"]) <= READ_BACK_TOLERANCE, lams
+    assert np.array_equal(motion.time, np.round(motion.time * 1e9) / 1e9)
+
+
 # -- round trip (issue 10, item 8) ---------------------------------------------------------
 
 
@@ -477,7 +502,10 @@ def test_cli_scale_export_default_is_the_elastic_lambda_max(tmp_path, capsys):
         # the steps of 1 ms, halved where the reading of the file needs it: nowhere for a
         # rest-to-rest motion, whose time scale is far above 1 ms
         ref = res.motion(res.lambda_max, tolerance=READ_BACK_TOLERANCE)
-        assert np.array_equal(ref.time, res.motion(res.lambda_max).time)
+        # (at whole nanoseconds, the end rounded down)
+        grid = res.motion(res.lambda_max).time
+        assert np.array_equal(ref.time[:-1], np.round(grid[:-1] * 1e9) / 1e9)
+        assert 0 <= grid[-1] - ref.time[-1] < 1e-9
         assert np.array_equal(data["t"], ref.time) and np.array_equal(data["u"], ref.u)
     assert info["samples"] == ref.time.size and info["duration"] == ref.duration
 
@@ -493,7 +521,10 @@ def test_cli_scale_export_lam_min_rigid_rate(tmp_path, capsys):
     )
     assert f"wrote {target} (rigid model, λ = {res.lambda_min:.6g})" in out
     msg = next(yaml.safe_load_all(target.read_text()))  # the trajectory, its jerk message
-    _check_points(msg["points"], res.motion(res.lambda_min, rate=250.0))
+    # the motion of a file: at whole nanoseconds, as the YAML holds them
+    _check_points(
+        msg["points"], res.motion(res.lambda_min, rate=250.0, tolerance=READ_BACK_TOLERANCE)
+    )
 
 
 def test_cli_scale_export_outside_lambda_warns(tmp_path, capsys):
@@ -576,7 +607,7 @@ def test_optimize_export_writes_the_optimized_motion(case_i_timing, tmp_path):
     ]
     info = export.export_timings(targets, {"elastic": res})["elastic"]
     assert info["path"] == str(target) and info["rate"] == 500.0 and info["lam"] == 1.0
-    assert info["duration"] == pytest.approx(res.T, rel=1e-12)
+    assert 0 <= res.T - info["duration"] < 1e-9  # rounded down to the nanosecond
     with np.load(target) as data:
         t = data["t"]
         # steps of 2 ms, a sample at each knot of the timing (where q⁽⁵⁾ steps; a grid time

@@ -55,11 +55,12 @@ class Motion:
         Time of the motion that runs (the scaled time τ = t/λ for a uniform scaling), s,
         from 0; steps of 1 / rate, the last one possibly shorter so that the motion's end is
         a sample. With a ``tolerance`` (:func:`scaled_motion`; every export of the command
-        line), also a sample at each knot of a trajectory that names them (an optimized
-        timing's, where q⁽⁵⁾ steps) and halved steps where the motion changes faster than
-        its step resolves, at whole nanoseconds: so that the file, read back (one
-        polynomial between each two samples, :class:`dynscale.trajectory.GivenSamples`),
-        is the motion.
+        line), rounded to whole nanoseconds (the end down; as a ROS time holds them), and a sample
+        at each knot of a trajectory that names them (an optimized timing's, where q⁽⁵⁾
+        steps) and halved steps where the motion changes faster than its step resolves,
+        at whole nanoseconds: so that the file, read back (one polynomial between each two
+        samples, :class:`dynscale.trajectory.GivenSamples`), is the motion, in every
+        format.
     q, dq, ddq : ndarray, shape (S, n)
         Link position, velocity and acceleration, rad, rad/s, rad/s².
     d3q, d4q : ndarray, shape (S, n)
@@ -305,6 +306,17 @@ def motion_from_derivatives(
     )
 
 
+def _nanoseconds(times: np.ndarray) -> np.ndarray:
+    """``times`` rounded to whole nanoseconds, the resolution of a ROS time: the YAML and bag
+    exports write them so, and a motion computed at the unrounded times would read back
+    from them as another (k / 300 s is none: λ_max 1.3e-5 off), unlike its CSV. The end is
+    rounded down, so that every time is one of the trajectory's."""
+    ns = np.round(times * 1e9)
+    ns[-1] = np.floor(np.round(times[-1] * 1e9, 3))  # a whole ns but for round-off stays
+    out = np.unique(np.minimum(ns, ns[-1])) / 1e9  # a last step below 1 ns: one sample
+    return out if out.size > 1 else times  # a motion shorter than 1 ns: as it is
+
+
 def scaled_motion(
     robot: ElasticRobot,
     trajectory: Trajectory,
@@ -330,7 +342,9 @@ def scaled_motion(
         Largest error of the file's reading between samples, relative to the peak of each
         derivative (e.g. :data:`READ_BACK_TOLERANCE`): samples are added at the
         trajectory's ``knot_times`` (if it has them) and steps halved where the reading
-        misses it (see :attr:`Motion.time`). None: the steps of 1 / rate alone.
+        misses it (see :attr:`Motion.time`), and every time is rounded to the nanosecond
+        before the motion is computed there, so that a ROS export (which holds whole
+        nanoseconds) is the motion as its CSV is. None: the steps of 1 / rate alone.
 
     Returns
     -------
@@ -357,6 +371,8 @@ def scaled_motion(
         )
     check_motion_size(trajectory.duration, lam, rate, robot.dof)
     scaled_times = motion_times(trajectory.duration / lam, rate)
+    if tolerance is not None:  # the motion of a file: at the times its formats hold
+        scaled_times = _nanoseconds(scaled_times)
     t = check_times(scaled_times * lam, trajectory.duration, name="times")
     raw = np.asarray(trajectory.derivatives(t), dtype=float)
     with np.errstate(over="ignore", invalid="ignore"):  # refused below, naming λ
