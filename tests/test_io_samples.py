@@ -100,6 +100,26 @@ def test_npz_joint_names(tmp_path):
     assert "q with one column per joint name (1)" in _error(_job("short.npz", tmp_path), tmp_path)
 
 
+def test_npz_joint_names_stored_as_bytes_are_decoded(tmp_path):
+    # dtype "S" (bytes) names were read as "b'joint1'", an unknown joint
+    raw = np.array(["joint2", "joint1"], dtype="S")
+    np.savez(tmp_path / "bytes.npz", t=T, q=Q[:, ::-1], joint_names=raw)
+    assert read_samples(tmp_path / "bytes.npz").joint_names == ("joint2", "joint1")
+    np.savez(tmp_path / "plain.npz", t=T, q=Q)
+    assert _sets(_job("bytes.npz", tmp_path), tmp_path) == _sets(
+        _job("plain.npz", tmp_path), tmp_path
+    )
+    utf8 = np.array(["épaule".encode(), b"joint1"], dtype="S")  # UTF-8, not ASCII
+    np.savez(tmp_path / "utf8.npz", t=T, q=Q, joint_names=utf8)
+    assert read_samples(tmp_path / "utf8.npz").joint_names == ("épaule", "joint1")
+    latin = np.array(["épaule".encode("latin-1"), b"joint1"], dtype="S")
+    np.savez(tmp_path / "latin.npz", t=T, q=Q, joint_names=latin)
+    assert _error(_job("latin.npz", tmp_path), tmp_path) == (
+        "trajectory.file: expected joint_names as UTF-8 text in the .npz, got "
+        "b'\\xe9paule' in latin.npz"
+    )
+
+
 @pytest.mark.parametrize(
     "header,message",
     [
@@ -159,6 +179,21 @@ def test_waypoints_from_a_file_match_inline_waypoints(tmp_path):
     assert "waypoints of w.csv" in b.trajectory_source
     both = {**from_file, "trajectory": {**from_file["trajectory"], "times": [0, 1]}}
     assert _error(both, tmp_path).startswith("trajectory.times: expected no times with a")
+
+
+def test_a_waypoints_file_with_repeated_times_names_the_waypoints_and_the_file(tmp_path):
+    # the spline's own check named trajectory.times, which the job does not give
+    (tmp_path / "wp.csv").write_text("t,joint1,joint2\n0,0,0\n0.5,1,1\n0.5,1,2\n1,2,2\n")
+    (tmp_path / "one.csv").write_text("t,joint1,joint2\n0,0,0\n")
+    spline = {"type": "spline", "waypoints": "wp.csv"}
+    assert _error({**_job("", tmp_path), "trajectory": spline}, tmp_path) == (
+        "trajectory.waypoints: expected strictly increasing times, got t = 0.5 s then 0.5 s "
+        "at waypoints 2 and 3 of wp.csv"
+    )
+    one = {**spline, "waypoints": "one.csv"}
+    assert _error({**_job("", tmp_path), "trajectory": one}, tmp_path) == (
+        "trajectory.waypoints: expected at least 2 waypoints, got 1 in one.csv"
+    )
 
 
 def test_rigid_only_job_needs_only_the_second_derivative(tmp_path):
@@ -265,6 +300,30 @@ def test_unix_time_stamps_in_a_csv_are_read_from_the_first(tmp_path):
         assert samples.offset == 1.7e9
         np.testing.assert_allclose(samples.times, t, rtol=0, atol=1e-15)
         assert _sets(_job(name, tmp_path), tmp_path) == ref
+
+
+@pytest.mark.parametrize("kind", ["samples", "path"])
+def test_unix_time_stamps_that_go_back_by_less_than_a_float_resolves_are_refused(tmp_path, kind):
+    # as floats the first two times are equal, so they passed, and the exact times since
+    # the first were returned going back: [0, -1e-07, 0.0999999]
+    (tmp_path / "back.csv").write_text(
+        "t,joint1,joint2\n1700000000.0000001,0,0\n1700000000.0,1,1\n1700000000.1,2,2\n"
+    )
+    message = (
+        "trajectory.file: expected times that never decrease, got t = 0 s then -1e-07 s "
+        "(counted from the first) at samples 1 and 2 of back.csv"
+    )
+    with pytest.raises(JobFileError) as info:
+        read_samples(tmp_path / "back.csv", "trajectory.file")
+    assert str(info.value) == message
+    data = _job("back.csv", tmp_path)
+    data["trajectory"]["type"] = kind
+    assert _error(data, tmp_path) == message
+    # the same times in order are read, exactly from the first
+    (tmp_path / "ok.csv").write_text(
+        "t,joint1,joint2\n1700000000.0,0,0\n1700000000.0000001,1,1\n1700000000.1,2,2\n"
+    )
+    assert read_samples(tmp_path / "ok.csv").times.tolist() == [0.0, 1e-07, 0.1]
 
 
 def test_unix_time_stamps_as_floats_are_refused_with_a_hint_at_the_offset(tmp_path):
