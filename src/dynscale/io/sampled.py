@@ -14,7 +14,7 @@ import numpy as np
 
 from .fields import fail
 
-__all__ = ["RATES", "RATE_NAMES", "Samples", "check_names", "from_first"]
+__all__ = ["RATES", "RATE_NAMES", "Samples", "check_names", "check_steps", "from_first"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -155,25 +155,34 @@ def from_first(
     if bad.any():
         i = int(np.argmax(bad))
         raise fail(name, "finite times", f"t = {t[i]} at sample {i + 1} of {source}")
-    _never_back(name, t, source)
+    check_steps(name, t, source)
     if exact is not None:
         # the floats of times near 1.7e9 s may tie where the exact times go back
-        _never_back(name, exact, source, " (counted from the first)")
+        check_steps(name, exact, source, " (counted from the first)")
     since = exact if exact is not None else t - t[0]
     kept = list(rates)[: 2 * (min(len(rates), 4) // 2)]
     given = tuple(_like(name, d, q, RATE_NAMES[k], source) for k, d in enumerate(kept))
     return Samples(since, q, names, source, float(t[0]), given)
 
 
-def _never_back(name: str, t: np.ndarray, source: str, since: str = "") -> None:
-    """Refuse times ``t`` that decrease, naming the first two that do."""
-    back = np.diff(t) < 0
-    if back.any():
-        i = int(np.argmax(back))
+def check_steps(
+    name: str,
+    t: np.ndarray,
+    source: str,
+    since: str = "",
+    *,
+    strict: bool = False,
+    what: str = "samples",
+) -> None:
+    """Refuse times ``t`` that decrease (or repeat, if ``strict``), naming the first two
+    that do: ``what`` they are (samples, waypoints) and where (``source``)."""
+    bad = np.diff(t) <= 0 if strict else np.diff(t) < 0
+    if bad.any():
+        i = int(np.argmax(bad))
         raise fail(
             name,
-            "times that never decrease",
-            f"t = {t[i]:.10g} s then {t[i + 1]:.10g} s{since} at samples {i + 1} and {i + 2} "
+            "strictly increasing times" if strict else "times that never decrease",
+            f"t = {t[i]:.10g} s then {t[i + 1]:.10g} s{since} at {what} {i + 1} and {i + 2} "
             f"of {source}",
         )
 

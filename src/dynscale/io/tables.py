@@ -65,7 +65,7 @@ from .fields import (
     string,
     vector,
 )
-from .sampled import Samples
+from .sampled import Samples, check_steps
 from .samples import read_samples
 from .structure import DATASHEET_KEYS, ELASTIC_KEYS, TRAJECTORY_TYPES
 
@@ -623,15 +623,7 @@ def _waypoint_times(data: Samples) -> np.ndarray:
     name = "trajectory.waypoints"
     if t.size < 2:
         raise fail(name, "at least 2 waypoints", f"{t.size} in {data.source}")
-    same = np.diff(t) <= 0  # the reader refuses times that go back: these repeat
-    if same.any():
-        i = int(np.argmax(same))
-        raise fail(
-            name,
-            "strictly increasing times",
-            f"t = {t[i]:.10g} s then {t[i + 1]:.10g} s at waypoints {i + 1} and {i + 2} "
-            f"of {data.source}",
-        )
+    check_steps(name, t, data.source, strict=True, what="waypoints")  # the reader: no decrease
     return t
 
 
