@@ -265,3 +265,24 @@ def test_the_rate_check_passes_exact_rates_in_any_time_unit(unit, samples, four)
         wrong = d.copy()
         wrong[2] *= 1.02
         assert rate_deviation(t, tuple(wrong))[0][1] > 0.01
+
+
+@pytest.mark.parametrize("rate", [50.0, 100.0, 1000.0])
+def test_planner_output_with_steps_of_acceleration_passes_the_rate_check(tmp_path, rate):
+    """A trapezoidal velocity profile (constant acceleration, cruise, constant deceleration,
+    the switches between samples, as a TOPP-RA or bang-coast-bang planner gives it) with its
+    own exact q̇ and q̈: the rule misses there (3.9e-3 at 50 Hz for 1 s, 6.2e-4 at 100 Hz,
+    6.3e-5 at 1 kHz), within RATE_TOLERANCE; the rigid job uses the file's rates."""
+    t = np.append(np.arange(0.0, 1.0, 1.0 / rate), 1.0)
+    t1, acc = 1.0 / 3.0 + 0.37 / rate, 4.0
+    speed, t2 = acc * t1, 1.0 - t1
+    s = np.where(t < t1, acc * t**2 / 2, acc * t1**2 / 2 + speed * (t - t1))
+    s = np.where(t > t2, acc * t1**2 + speed * (t2 - t1) - acc * (1.0 - t) ** 2 / 2, s)
+    ds = np.where(t < t1, acc * t, np.where(t > t2, acc * (1.0 - t), speed))
+    dds = np.where(t < t1, acc, np.where(t > t2, -acc, 0.0))
+    s, ds, dds = (x / s[-1] for x in (s, ds, dds))
+    dev = rate_deviation(t, (s[:, None], ds[:, None], dds[:, None]))[0]
+    assert 1e-5 < dev[0] < RATE_TOLERANCE[0]  # the rule's own error, not zero
+    _write_csv(tmp_path / "trap.csv", t, np.stack([s, ds, dds]))
+    job = job_from_dict(_job("trap.csv", ["rigid"]), base=tmp_path)
+    assert isinstance(job.trajectory, dynscale.trajectory.GivenSamples)

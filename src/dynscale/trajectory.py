@@ -484,11 +484,13 @@ def given_samples(
 
 
 #: How far the given rates' integrals may miss the steps of the derivative below them
-#: (:func:`rate_deviation`): of the positions, as the fits' q̇ and q̈ may miss a file's
-#: (:data:`DERIVATIVE_TOLERANCE`); of q̇ and q̈ more, since their rule's error grows with
-#: q⁽⁶⁾, q⁽⁷⁾ (exact rates of a degree-9 rest-to-rest move at 11 samples a second miss
-#: by 2.9e-3 and 4.2e-3): the check there is for another unit or other data.
-RATE_TOLERANCE = (DERIVATIVE_TOLERANCE, 0.1, 0.1)
+#: (:func:`rate_deviation`). The check is for rates in another unit (deg/s beside rad: 56;
+#: per ms: 0.999), left at 0 (1) or of other data, not for the rule's own error on coarse
+#: samples: of the positions 1e-2, where planner output with steps of q̈ between its samples
+#: (a trapezoidal velocity profile over 1 s) miss by 3.9e-3 at 50 Hz, 6.2e-4 at 100; of q̇ and
+#: q̈ 0.1, where the error grows with q⁽⁶⁾, q⁽⁷⁾ (exact rates of a degree-9 rest-to-rest move
+#: at 11 samples a second miss by 2.9e-3 and 4.2e-3, at 6 by 0.026 and 0.051).
+RATE_TOLERANCE = (1e-2, 0.1, 0.1)
 
 
 def rate_deviation(times: np.ndarray, values: tuple[np.ndarray, ...]) -> tuple:
