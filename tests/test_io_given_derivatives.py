@@ -219,9 +219,9 @@ def test_non_finite_derivatives_are_refused(tmp_path, body, message):
 @pytest.mark.parametrize(
     ("factor", "models", "got"),
     [
-        (180 / np.pi, ["rigid"], "steps off by 56.3"),  # q̇ in deg/s beside q in rad
-        (0.0, ["rigid"], "steps off by 1 of it"),  # rates left at 0
-        (1e-3, ["rigid"], "steps off by 0.999"),  # q̇ per millisecond
+        (180 / np.pi, ["rigid"], "off by 56.3 for joint "),  # q̇ in deg/s beside q in rad
+        (0.0, ["rigid"], "off by 1 for joint 1"),  # rates left at 0
+        (1e-3, ["rigid"], "off by 999 for joint 1"),  # q̇ per millisecond
     ],
 )
 def test_rates_that_do_not_follow_the_positions_are_refused(tmp_path, factor, models, got):
@@ -240,7 +240,7 @@ def test_rates_that_do_not_follow_the_positions_are_refused(tmp_path, factor, mo
     assert msg.startswith(
         "trajectory.file: expected velocities that integrate to the steps of the positions"
     )
-    assert got in msg and "near t = " in msg
+    assert got in msg and "(most near t = " in msg
 
 
 @settings(max_examples=25, deadline=None)
@@ -258,8 +258,8 @@ def test_the_rate_check_passes_exact_rates_in_any_time_unit(unit, samples, four)
     d = traj.derivatives(t)[: 5 if four else 3]
     base = rate_deviation(t, tuple(d))[0]
     scaled = rate_deviation(unit * t, tuple(d[k] / unit**k for k in range(d.shape[0])))[0]
-    np.testing.assert_allclose(scaled, base, rtol=1e-6, atol=1e-15)
-    assert np.all(base <= RATE_TOLERANCE[: base.size])
+    np.testing.assert_allclose(scaled, base, rtol=1e-6, atol=1e-12)
+    assert base.max() <= RATE_TOLERANCE
     given_samples(unit * t, *(d[k] / unit**k for k in range(d.shape[0])))  # accepted
     if four:
         wrong = d.copy()
@@ -267,22 +267,45 @@ def test_the_rate_check_passes_exact_rates_in_any_time_unit(unit, samples, four)
         assert rate_deviation(t, tuple(wrong))[0][1] > 0.01
 
 
-@pytest.mark.parametrize("rate", [50.0, 100.0, 1000.0])
-def test_planner_output_with_steps_of_acceleration_passes_the_rate_check(tmp_path, rate):
-    """A trapezoidal velocity profile (constant acceleration, cruise, constant deceleration,
-    the switches between samples, as a TOPP-RA or bang-coast-bang planner gives it) with its
-    own exact q̇ and q̈: the rule misses there (3.9e-3 at 50 Hz for 1 s, 6.2e-4 at 100 Hz,
-    6.3e-5 at 1 kHz), within RATE_TOLERANCE; the rigid job uses the file's rates."""
+def _trapezoid(rate: float, ramp: float) -> tuple[np.ndarray, np.ndarray]:
+    """A trapezoidal velocity profile of s over 1 s (constant acceleration for ``ramp`` s,
+    cruise, constant deceleration; the switches between samples), as a bang-coast-bang or
+    TOPP-RA planner gives it: times and (3, samples) s, ṡ, s̈, exact."""
     t = np.append(np.arange(0.0, 1.0, 1.0 / rate), 1.0)
-    t1, acc = 1.0 / 3.0 + 0.37 / rate, 4.0
-    speed, t2 = acc * t1, 1.0 - t1
-    s = np.where(t < t1, acc * t**2 / 2, acc * t1**2 / 2 + speed * (t - t1))
-    s = np.where(t > t2, acc * t1**2 + speed * (t2 - t1) - acc * (1.0 - t) ** 2 / 2, s)
-    ds = np.where(t < t1, acc * t, np.where(t > t2, acc * (1.0 - t), speed))
-    dds = np.where(t < t1, acc, np.where(t > t2, -acc, 0.0))
-    s, ds, dds = (x / s[-1] for x in (s, ds, dds))
-    dev = rate_deviation(t, (s[:, None], ds[:, None], dds[:, None]))[0]
-    assert 1e-5 < dev[0] < RATE_TOLERANCE[0]  # the rule's own error, not zero
-    _write_csv(tmp_path / "trap.csv", t, np.stack([s, ds, dds]))
+    t1 = ramp + 0.37 / rate
+    t2 = 1.0 - t1
+    s = np.where(t < t1, t**2 / 2, t1**2 / 2 + t1 * (t - t1))
+    s = np.where(t > t2, t1**2 + t1 * (t2 - t1) - (1.0 - t) ** 2 / 2, s)
+    ds = np.where(t < t1, t, np.where(t > t2, 1.0 - t, t1))
+    dds = np.where(t < t1, 1.0, np.where(t > t2, -1.0, 0.0))
+    return t, np.stack([s, ds, dds]) / s[-1]
+
+
+@pytest.mark.parametrize(
+    ("rate", "ramp", "decimals"),
+    [(50.0, 1 / 3, None), (1000.0, 1 / 3, None), (1000.0, 0.005, None), (1000.0, 0.05, 6)],
+)
+def test_planner_output_passes_the_rate_check(tmp_path, rate, ramp, decimals):
+    """Steps of q̈ between the samples miss the rule locally (5 ms ramps at 1 kHz: 1.7e-2 of
+    the largest step), as do positions rounded to 6 decimals (5e-3): the factor fitted over
+    every sample stays near 1, and the rigid job uses the file's own rates."""
+    t, s = _trapezoid(rate, ramp)
+    q = START + MOVE * s[0][:, None]
+    if decimals is not None:
+        q = np.round(q, decimals)
+    dev = rate_deviation(t, (q, MOVE * s[1][:, None], MOVE * s[2][:, None]))[0]
+    assert dev[0] < 0.2 * RATE_TOLERANCE
+    _write_csv(tmp_path / "trap.csv", t, s)
     job = job_from_dict(_job("trap.csv", ["rigid"]), base=tmp_path)
     assert isinstance(job.trajectory, dynscale.trajectory.GivenSamples)
+
+
+def test_a_jerk_limited_s_curve_with_four_rates_passes_the_rate_check():
+    """Its q⁽³⁾ steps between samples (and q⁽⁴⁾ is 0 but there): the steps of q̈ against
+    q⁽³⁾ missed by 0.4 of the largest; fitted over every sample, the factor is near 1."""
+    t, s = _s_curve(1.9, 500.0)
+    jerk = np.gradient(s[2], t)  # piecewise constant: exact but next to its steps
+    values = [MOVE * x[:, None] for x in (*s, jerk, 0 * jerk)]
+    dev = rate_deviation(t, tuple(values))[0]
+    assert dev.max() < RATE_TOLERANCE
+    given_samples(t, *values)

@@ -470,62 +470,85 @@ def given_samples(
             f"rates: expected 2 or 4 derivatives (q̇, q̈[, q⁽³⁾, q⁽⁴⁾]), got {len(rates)}"
         )
     given = tuple(finite_array(name, d, q.shape) for d in rates)
-    dev, at = rate_deviation(t, (q, *given))
-    for k, tol in enumerate(RATE_TOLERANCE[: dev.size]):
-        if dev[k] > tol:
-            names = ("positions", "velocities", "accelerations", "jerks")
-            raise InputError(
-                f"{name}: expected {names[k + 1]} that integrate to the steps of the "
-                f"{names[k]} between samples (within {tol:g} of the largest step), got "
-                f"steps off by {dev[k]:.3g} of it near t = {t[at[k]] - t[0]:.6g} s: another "
-                "unit, another trajectory's data, or samples too coarse for their rates"
-            )
+    dev, where = rate_deviation(t, (q, *given))
+    if dev.size and dev.max() > RATE_TOLERANCE:
+        k = int(np.argmax(dev))
+        joint, at = where[k]
+        names = ("positions", "velocities", "accelerations", "jerks")
+        raise InputError(
+            f"{name}: expected {names[k + 1]} that integrate to the steps of the {names[k]} "
+            f"between samples (a least-squares factor within {RATE_TOLERANCE:g} of 1), got "
+            f"them off by {dev[k]:.3g} for joint {joint + 1} (most near t = "
+            f"{t[at] - t[0]:.6g} s): another unit, or another trajectory's data"
+        )
     return GivenSamples(t - t[0], q, given)
 
 
-#: How far the given rates' integrals may miss the steps of the derivative below them
-#: (:func:`rate_deviation`). The check is for rates in another unit (deg/s beside rad: 56;
-#: per ms: 0.999), left at 0 (1) or of other data, not for the rule's own error on coarse
-#: samples: of the positions 1e-2, where planner output with steps of q̈ between its samples
-#: (a trapezoidal velocity profile over 1 s) miss by 3.9e-3 at 50 Hz, 6.2e-4 at 100; of q̇ and
-#: q̈ 0.1, where the error grows with q⁽⁶⁾, q⁽⁷⁾ (exact rates of a degree-9 rest-to-rest move
-#: at 11 samples a second miss by 2.9e-3 and 4.2e-3, at 6 by 0.026 and 0.051).
-RATE_TOLERANCE = (1e-2, 0.1, 0.1)
+#: How far the given rates may be from the steps of the derivative below them
+#: (:func:`rate_deviation`): for rates in another unit (deg/s beside rad: 56; per ms: 999),
+#: left at 0 (1) or of other data. Fitted over every sample, the factor is not moved by what
+#: misses the rule locally: steps of q̈ between the samples of planner output (5 ms ramps at
+#: 1 kHz missed the rule by 1.7e-2 of the largest step), a jerk-limited S-curve's steps of
+#: q⁽³⁾ (0.4), positions rounded to 6 decimals (5e-3), coarse grids.
+RATE_TOLERANCE = 0.05
 
 
 def rate_deviation(times: np.ndarray, values: tuple[np.ndarray, ...]) -> tuple:
-    """How far each given derivative's steps between samples are from the integral of the
-    next ones: q⁽ᵏ⁾(t₁) − q⁽ᵏ⁾(t₀) against the Euler-Maclaurin rule for f = q⁽ᵏ⁺¹⁾,
-    h (f₀ + f₁)/2 − h² (f₁′ − f₀′)/12 [+ h⁴ (f₁‴ − f₀‴)/720 where f‴ is given], over the
-    largest step; one per k with two derivatives above it.
+    """How far each given derivative's steps between samples are from what the next ones
+    integrate to, as one factor per joint.
 
-    Returns the deviations (k,) and the sample where each is largest. Invariant under a
-    change of time unit; 1 where the rates are 0 and the data moves.
+    The rule for f = q⁽ᵏ⁺¹⁾ is Euler-Maclaurin's, h (f₀ + f₁)/2 − h² (f₁′ − f₀′)/12
+    [+ h⁴ (f₁‴ − f₀‴)/720 where f‴ is given]; the factor c fits the steps of q⁽ᵏ⁾ to it in
+    least squares over all samples. A joint's deviation is max(c, 1/c) − 1 (1 − c for
+    c ≤ 0), or 1 − the correlation of steps and rule if larger (1 where the rates are 0 and
+    the joint moves, 0 where neither moves). Corners of the next derivative between
+    samples (planner output), rounded positions and coarse grids miss the rule locally and
+    leave c near 1; rates in another unit or of other data do not.
+
+    Parameters
+    ----------
+    times : ndarray, shape (m,)
+        Strictly increasing, s.
+    values : tuple of ndarray, shape (m, dof)
+        q, q̇, q̈ and optionally q⁽³⁾, q⁽⁴⁾ at the times.
+
+    Returns
+    -------
+    dev : ndarray, shape (len(values) - 2,)
+        The largest deviation over the joints, per k; invariant under a change of time unit.
+    where : list of (int, int)
+        The joint of each and the sample where its steps miss the rule most.
 
     Examples
     --------
     >>> t = np.linspace(0.0, 1.0, 11)[:, None]
     >>> dev, _ = rate_deviation(t[:, 0], (t**4, 4 * t**3, 12 * t**2))
-    >>> bool(dev[0] < 1e-15)
+    >>> bool(dev[0] < 1e-12)
     True
-    >>> float(rate_deviation(t[:, 0], (t**4, 0 * t, 0 * t))[0][0])
-    1.0
+    >>> fast = (t**4, 57.3 * 4 * t**3, 57.3 * 12 * t**2)  # rates in deg/s, positions in rad
+    >>> round(float(rate_deviation(t[:, 0], fast)[0][0]), 6)
+    56.3
     """
     h = np.diff(times)[:, None]
-    dev, at = [], []
+    dev, where = [], []
     for k in range(len(values) - 2):
         d, f, g = values[k], values[k + 1], values[k + 2]
         step = np.diff(d, axis=0)
         rule = 0.5 * h * (f[1:] + f[:-1]) - h**2 / 12.0 * (g[1:] - g[:-1])
         if k + 4 < len(values):
             rule += h**4 / 720.0 * (values[k + 4][1:] - values[k + 4][:-1])
-        peak = float(np.abs(step).max(initial=0.0))
-        miss = np.abs(step - rule).max(axis=1)
-        dev.append(
-            float(miss.max(initial=0.0)) / peak if peak > 0 else float(miss.max(initial=0.0) > 0)
-        )
-        at.append(int(np.argmax(miss)) if miss.size else 0)
-    return np.array(dev), at
+        sxy, sxx, syy = (step * rule).sum(0), (rule * rule).sum(0), (step * step).sum(0)
+        moves = (sxx > 0) | (syy > 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            factor = np.where(sxx > 0, sxy / np.where(sxx > 0, sxx, 1.0), 0.0)
+            corr = np.where(sxx * syy > 0, sxy / np.sqrt(sxx * syy), 0.0)
+            # a factor c and 1 / c are as far off (steps 57 times the rule, or 1/57)
+            off = np.where(factor > 0, np.maximum(factor, 1.0 / factor) - 1.0, 1.0 - factor)
+        joint = np.where(moves, np.maximum(off, 1.0 - corr), 0.0)
+        j = int(np.argmax(joint))
+        dev.append(float(joint[j]))
+        where.append((j, int(np.argmax(np.abs(step[:, j] - rule[:, j])))))
+    return np.array(dev), where
 
 
 def derivative_deviation(traj: Trajectory, times: np.ndarray, given: np.ndarray) -> np.ndarray:
