@@ -311,5 +311,6 @@ def test_sigterm_during_an_export_leaves_no_temporary_file(tmp_path):
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 143, err
-    assert err.strip() == "dynscale: error: terminated"
+    lines = err.strip().splitlines()  # the long export's notice, then the one error
+    assert lines[0].startswith("export: ") and lines[1:] == ["dynscale: error: terminated"]
     assert list(tmp_path.iterdir()) == []  # no temporary file, no half-written target
