@@ -619,6 +619,11 @@ def test_export_options_are_checked_where_they_are_made(field, value, message):
         export.ExportOptions(Path("x.csv"), **{field: value})
 
 
+def test_export_options_take_numpy_numbers():
+    options = export.ExportOptions(Path("x.csv"), lam=np.int64(2), rate=np.int32(500))
+    assert options.lam == 2 and options.rate == 500
+
+
 def test_a_long_export_says_what_it_writes(tmp_path, capsys, monkeypatch):
     # 200,000 samples took 21 s with nothing on stderr; from LONG_EXPORT samples on, a line
     argv = ["scale", str(EXAMPLES / "case1.toml"), "--samples", "51", "--lam", "2"]

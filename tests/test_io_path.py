@@ -312,3 +312,17 @@ def test_panda_toppra_path_gets_an_optimized_elastic_timing(tmp_path):
     )
     assert run.returncode == 0, run.stderr
     assert "certified True" in run.stdout and "shorter than the uniform optimum" in run.stdout
+
+
+def test_a_segment_too_short_is_refused_naming_the_duration_it_shares(tmp_path):
+    # a path that goes out and back is two segments, each timed over its share of the
+    # duration: a share below the trajectories' least duration was refused as "duration:"
+    t = np.linspace(0.0, 2.0, 801)
+    there = _bang_bang(np.minimum(t, 2.0 - t), 1.0)
+    np.savez(tmp_path / "back.npz", t=t, q=Q0 + np.outer(there, QF - Q0))
+    assert job_from_dict(_job("back.npz"), base=tmp_path).trajectory.duration == 2.0
+    with pytest.raises(JobFileError) as info:
+        job_from_dict(_job("back.npz", duration=1.5e-6), base=tmp_path)
+    msg = str(info.value)
+    assert msg.startswith("trajectory.duration (segment 1 of 2): expected a duration in [1e-06")
+    assert "got 7.5e-07" in msg

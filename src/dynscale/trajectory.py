@@ -30,6 +30,7 @@ __all__ = [
     "SplineTrajectory",
     "Trajectory",
     "chain_rule",
+    "check_duration",
     "derivative_deviation",
     "fit_path",
     "fit_samples",

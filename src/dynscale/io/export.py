@@ -407,7 +407,7 @@ class ExportOptions:
         if isinstance(lam, str):
             if lam not in ("max", "min"):
                 raise InputError(f"lam: expected 'max', 'min' or a number > 0, got {lam!r}")
-        elif isinstance(lam, bool) or not isinstance(lam, (int, float, np.floating)):
+        elif isinstance(lam, bool) or not isinstance(lam, (int, float, np.integer, np.floating)):
             raise InputError(f"lam: expected 'max', 'min' or a number > 0, got {lam!r}")
         elif not (np.isfinite(lam) and lam > 0):
             raise InputError(f"lam: expected 'max', 'min' or a finite number > 0, got {lam!r}")
@@ -416,7 +416,7 @@ class ExportOptions:
         rate = self.rate
         if rate is not None and (
             isinstance(rate, bool)
-            or not isinstance(rate, (int, float, np.floating))
+            or not isinstance(rate, (int, float, np.integer, np.floating))
             or not (np.isfinite(rate) and rate > 0)
         ):
             raise InputError(f"rate: expected a finite number > 0 (per second), got {rate!r}")

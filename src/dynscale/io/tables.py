@@ -41,6 +41,7 @@ from ..trajectory import (
     SampledTrajectory,
     SplineTrajectory,
     Trajectory,
+    check_duration,
     derivative_deviation,
     fit_path,
     fit_samples,
@@ -514,6 +515,9 @@ def _path(
     if not (own > 0 and np.all(share > 0)):
         share = np.array([p.length for p in pieces])
     durations = duration * share / share.sum()
+    for i, d in enumerate(durations):  # a segment's share, named as the user's duration
+        with field_prefix(""):
+            check_duration(d, name=f"trajectory.duration (segment {i + 1} of {durations.size})")
     timed = [PathRestToRest(p, d) for p, d in zip(pieces, durations, strict=True)]
     text = (
         f"path fitted to {q.shape[0]} samples of {source} (largest deviation "
