@@ -723,8 +723,7 @@ def _checked_fit(t: np.ndarray, q: np.ndarray) -> tuple[SampledTrajectory, list]
     m = t.size
     stride = max(1, int(np.ceil(m / _MAX_KNOTS)))
     origin = q[0].copy()
-    motion = q - origin
-    motion[:, np.all(q == origin, axis=0)] = 0.0
+    motion = q - origin  # exactly 0 for a joint at rest
     if stride == 1:
         fine = _fit(t, motion, 1)
         idx = np.arange(0, m, 2)
