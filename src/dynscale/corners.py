@@ -8,7 +8,6 @@ the worst ratio of each limit over all of them: a robust λ holds when every rat
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -16,7 +15,7 @@ import numpy as np
 
 from ._checks import positive_scalar
 from ._problem import check_problem
-from ._progress import Throttle, reporter
+from ._progress import Reporter, Throttle, reporter
 from .errors import InputError
 from .model import ElasticRobot
 from .trajectory import Trajectory
@@ -190,10 +189,10 @@ def verify_corners(
     return CornerVerification(float(lam), box, tuple(checks))
 
 
-def _model_progress(progress: object) -> Callable[[str], None]:
+def _model_progress(progress: bool | Reporter | None) -> Reporter:
     """A line per model checked: as ``progress`` of :func:`dynscale.verify` says (a callable
     or True: every line; None: once the check has run 2 s, then every line; False: none)."""
     if progress is None:
         gate, out = Throttle(every=0.0, after=2.0), reporter(True)
         return lambda line: out(line) if gate.due() else None
-    return reporter(bool(progress) if not callable(progress) else progress)
+    return reporter(progress)

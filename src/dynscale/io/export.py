@@ -247,12 +247,6 @@ def _motor_states(motion: Motion, typestore):
         yield offset, typestore.serialize_cdr(msg, MOTOR_MSGTYPE)
 
 
-_NOT_A_BAG = (
-    "{folder}: cannot write the bag folder: it exists and is not a ROS 2 bag "
-    "(no metadata.yaml), not overwriting it"
-)
-
-
 def _move_in(bag: Path, folder: Path) -> None:
     """Rename the finished ``bag`` to ``folder``, replacing an earlier bag there.
 
@@ -282,9 +276,8 @@ def _write_bag(motion: Motion, path: Path) -> Path:
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
+    check_writable(path)
     folder = bag_folder(path)
-    if folder.exists() and not (folder / "metadata.yaml").is_file():
-        raise OutputError(_NOT_A_BAG.format(folder=folder))
     make_parent(folder)
     try:
         staging = temporary_beside(folder)
@@ -455,7 +448,10 @@ def check_writable(path: Path) -> None:
         folder = bag_folder(path)
         check_parent(folder)
         if folder.exists() and not (folder / "metadata.yaml").is_file():
-            raise OutputError(_NOT_A_BAG.format(folder=folder))
+            raise OutputError(
+                f"{folder}: cannot write the bag folder: it exists and is not a ROS 2 bag "
+                "(no metadata.yaml), not overwriting it"
+            )
         return
     if path.is_dir():
         raise OutputError(f"{path}: cannot write: it is a folder, expected a file name")
