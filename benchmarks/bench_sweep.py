@@ -108,15 +108,23 @@ def _cpu() -> float:
 def throughput(tasks: int) -> dict:
     from distributed import Client
 
-    from dynscale.jobs import iter_tasks
-    from dynscale.sweep import execute, local_cluster, read_results, run_batch
+    from dynscale.sweep import execute, local_cluster, read_results
 
     sweep = panda_sweep(tasks)
     serial, serial_cpu = serial_loop(sweep)
     with tempfile.TemporaryDirectory() as folder, local_cluster(WORKERS) as cluster:
-        with Client(cluster) as client:  # numba's cache and the model, on every worker
-            warm = panda_sweep(4)
-            client.run(run_batch, warm, list(iter_tasks(warm))[:1])
+        with Client(cluster) as client:
+            # A first sweep through the same path: numba's cache, the model and what
+            # pyarrow imports on its first table (pandas, 0.25 s of CPU a process), on
+            # every worker (16 batches of one: each worker takes two at once) and here.
+            warm = execute(
+                panda_sweep(16),
+                Path(folder, "warm"),
+                batch=1,
+                progress=False,
+                scheduler=cluster.scheduler_address,
+            )
+            assert warm.success, warm.message
             before = client.run(_cpu)
             start, cpu = time.perf_counter(), time.process_time()
             execute(sweep, Path(folder, "out"), scheduler=cluster.scheduler_address, progress=False)

@@ -823,3 +823,41 @@ def test_an_interrupted_flush_writes_its_rows_once(tmp_path, monkeypatch, where)
     writer.flush()  # the run's finally
     kept = read_results(tmp_path / "out")
     assert sorted(kept["index"].tolist()) == sorted(rows.column("index").to_pylist())
+
+
+def test_in_process_tasks_share_tables_and_an_interrupt_keeps_the_rows_before(
+    tmp_path, monkeypatch
+):
+    # In one process a table per task cost 15 % of the tasks' own time; the rows of the
+    # tasks run within TABLE_SECONDS now make one table. An interrupt still writes the rows
+    # of every task that ran before it (resume then runs only the others).
+    import dynscale.sweep._run as run
+    from dynscale.sweep._table import ResultWriter
+
+    sweep = load_sweep(write_sweep(tmp_path, GRID))
+    added = []
+    real_add = ResultWriter.add
+    monkeypatch.setattr(ResultWriter, "add", lambda self, t: (added.append(t), real_add(self, t)))
+    monkeypatch.setattr(run, "TABLE_SECONDS", 60.0)
+    summary = execute(sweep, tmp_path / "all", workers=0, progress=False)
+    assert summary.done == sweep.size and [t.num_rows for t in added] == [2 * sweep.size]
+
+    calls = []
+    real_batch = run.run_batch
+
+    def interrupted(sweep, tasks):
+        calls.append(tasks)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real_batch(sweep, tasks)
+
+    monkeypatch.setattr(run, "run_batch", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        execute(sweep, tmp_path / "cut", workers=0, progress=False)
+    kept = read_results(tmp_path / "cut")
+    assert sorted(set(kept["index"])) == [t.index for c in calls[:2] for t in c]
+    monkeypatch.undo()
+    summary = execute(sweep, tmp_path / "cut", workers=0, resume=True, progress=False)
+    assert (summary.done, summary.skipped) == (sweep.size - 2, 2)
+    same = read_results(tmp_path / "cut").drop(columns=TIMED)
+    pd.testing.assert_frame_equal(same, read_results(tmp_path / "all").drop(columns=TIMED))

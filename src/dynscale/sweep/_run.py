@@ -22,8 +22,8 @@ from ..jobs.sweepfile import Sweep, SweepError
 from ..jobs.tasks import Task, iter_tasks
 from ._cluster import cpus, local_cluster
 from ._folder import kept_tasks, locked
-from ._table import ResultWriter, failed_tasks
-from ._work import batch_table
+from ._table import ResultWriter, failed_tasks, rows_table
+from ._work import batch_table, run_batch
 
 __all__ = ["ATTEMPTS", "TIMEOUT", "Progress", "RunSummary", "check_scheduler", "execute"]
 
@@ -285,6 +285,12 @@ def execute(
                     cluster.close()
 
 
+#: In one process, the rows of the tasks run within this many seconds (or
+#: ``flush_seconds``, if less) make one table: a table per task cost a 400-task Panda sweep
+#: 15 % over the plain loop of its tasks.
+TABLE_SECONDS = 0.2
+
+
 def _in_process(
     sweep: Sweep,
     out: Path,
@@ -296,12 +302,26 @@ def _in_process(
 ) -> RunSummary:
     writer = ResultWriter(out, sweep, flush_seconds=flush_seconds)
     start = time.monotonic()
+    rows: list[dict[str, Any]] = []
+    count, made = 0, start
+    every = min(flush_seconds, TABLE_SECONDS)
+
+    def add() -> None:
+        nonlocal rows, count, made
+        if rows:
+            table, tasks_in = rows_table(sweep, rows), count
+            rows, count, made = [], 0, time.monotonic()
+            writer.add(table)
+            bar.update(tasks_in, failed_tasks(table))
+
     try:
         for chunk in _batches(tasks, lambda _: batch or 1, bar.total):
-            rows = batch_table(sweep, chunk)
-            writer.add(rows)
-            bar.update(len(chunk), failed_tasks(rows))
+            rows.extend(run_batch(sweep, chunk))
+            count += len(chunk)
+            if time.monotonic() - made >= every:
+                add()
     finally:
+        add()  # what ran before an interrupt is written too
         writer.flush()
         bar.update(0, 0, final=True)
     return RunSummary(sweep.size, skipped, bar.done, bar.failed, time.monotonic() - start, 0, out)
