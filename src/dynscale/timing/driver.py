@@ -133,6 +133,15 @@ SIM_PER_INTERVAL_SPRING = 320
 #: 0.16 s of CPU).
 SIM_MIN_SAMPLES = 12288
 
+#: The simulation's samples are doubled, up to this many times, while its torque's
+#: interpolation error is above this fraction of the largest torque. A path fitted to
+#: samples has kinks of its own (its spline's knots in s) that the law's knots do not
+#: show: measured on a stop-and-go chain of S-curves (the 2R arm, elastic), 80 samples per
+#: interval drove the plant with a torque 0.1 N·m off (of 90) and reported a tracking error
+#: of 2.3e-6 rad; 16 times as many samples, 3.5e-9 rad (a simulation costs 0.02 s there).
+SIM_INTERP_RTOL = 1e-6
+SIM_DOUBLINGS = 4
+
 
 def _path_rests(path: Trajectory, tol: float = 1e-9) -> tuple[bool, bool]:
     """Whether the path's derivatives 1..4 vanish at s = 0 and at s = 1."""
@@ -1435,15 +1444,22 @@ def _simulate(robot, motion: TimedPath, model: str, say: Callable[[str], None]):
     spring = model == "elastic" and robot.compliance_degree > 1
     dense = SIM_PER_INTERVAL_SPRING if spring else SIM_PER_INTERVAL
     pieces, per = _sim_grid(ends, dense)
-    sim = simulate(
-        robot,
-        cast(Trajectory, motion),
-        1.0,
-        model=model,
-        samples=pieces * per + 1,
-        pieces=pieces,
-        progress=say,
-    )
+    for _ in range(SIM_DOUBLINGS + 1):
+        sim = simulate(
+            robot,
+            cast(Trajectory, motion),
+            1.0,
+            model=model,
+            samples=pieces * per + 1,
+            pieces=pieces,
+            progress=say,
+        )
+        # The path's own kinks (a fitted path's knots in s) are not at the law's knots:
+        # the torque the plant saw may differ from the feed-forward between the samples.
+        top = float(np.max(np.abs(sim.torque)))
+        if not sim.success or sim.interpolation_error <= SIM_INTERP_RTOL * top:
+            break
+        per *= 2
     if not sim.success:  # it stopped early: no final state to speak of
         return sim, sim.tracking_error, float("inf")
     final = max(float(np.max(np.abs(sim.dq[-1]))), float(np.max(np.abs(sim.dtheta[-1]))))
