@@ -652,7 +652,47 @@ def test_cli_refuses_bad_time_limits(capsys):
 
     for value in ("0", "-1", "nan"):
         assert main(["optimize", "--case", "I", "--quiet", "--time-limit", value]) == 2
-        assert "time_limit" in capsys.readouterr().err
+        assert f"--time-limit: expected a finite number > 0 or None, got {float(value)}" in (
+            capsys.readouterr().err
+        )
+
+
+@pytest.mark.parametrize(
+    ("flag", "value", "expected"),
+    [
+        ("--intervals", "2", "--intervals: expected an int >= 4, got 2"),
+        ("--levels", "0", "--levels: expected an int >= 1, got 0"),
+        ("--level-rtol", "nan", "--level-rtol: expected a finite number >= 0, got nan"),
+        ("--rest", "never", "--rest: expected one of 'timing', 'auto', got 'never'"),
+        ("--coulomb", "x", "--coulomb: expected one of 'signed', 'conservative', got 'x'"),
+    ],
+)
+def test_cli_option_errors_name_the_flag(capsys, flag, value, expected):
+    from dynscale.cli import main
+
+    assert main(["optimize", "--case", "I", "--quiet", flag, value]) == 2
+    err = capsys.readouterr().err
+    assert err.strip() == f"dynscale: error: {expected}"
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "expected"),
+    [
+        ("degree", 5.0, "degree: expected 5 or 7, got 5.0"),
+        ("simulate", "no", "simulate: expected True or False, got 'no'"),
+        ("warm_start", "no", "warm_start: expected True or False, got 'no'"),
+        ("time_limit", True, "time_limit: expected a finite number > 0 or None, got True"),
+        ("level_rtol", True, "level_rtol: expected a finite number >= 0, got True"),
+        ("rtol", 0, "rtol: expected a number in (0, 1), got 0"),
+        ("rtol", 1.5, "rtol: expected a number in (0, 1), got 1.5"),
+    ],
+)
+def test_options_of_the_wrong_type_are_refused_naming_the_field(field, value, expected):
+    """A float degree crashed inside the spline code, a string "no" simulated, True was a
+    time limit of 1 s: each is refused before any solve, with the field and the value."""
+    with pytest.raises(dynscale.InputError) as info:
+        TimingOptions(**{field: value})
+    assert str(info.value) == expected and info.value.field == field
 
 
 def test_toppra_result_is_a_frozen_dataclass():

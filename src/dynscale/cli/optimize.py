@@ -28,7 +28,19 @@ from .common import (
 if TYPE_CHECKING:
     from ..timing import ToppraResult
 
-__all__ = ["add_parser", "run"]
+__all__ = ["FLAGS", "add_parser", "run"]
+
+#: The flags of optimize, by the field of :class:`~dynscale.timing.TimingOptions` that an
+#: error names.
+FLAGS = {
+    "degree": "--degree",
+    "initial_intervals": "--intervals",
+    "levels": "--levels",
+    "level_rtol": "--level-rtol",
+    "rest": "--rest",
+    "coulomb": "--coulomb",
+    "time_limit": "--time-limit",
+}
 
 #: Default --time-limit of a job file, s per model: a level that would end past it is not
 #: started, so a large job answers in about a minute (as before the optimizer's rewrite).
@@ -90,7 +102,13 @@ def run(args: argparse.Namespace) -> int:
     with start_up():
         from .. import report
         from .._progress import reporter
-        from ..timing import elastic_ratio, optimize_timing, toppra_json, toppra_timing
+        from ..timing import (
+            TimingOptions,
+            elastic_ratio,
+            optimize_timing,
+            toppra_json,
+            toppra_timing,
+        )
 
         report_path, plots = report_paths(args)
         label, robot, path, lims, models, datasheet, box = problem(args)
@@ -111,6 +129,8 @@ def run(args: argparse.Namespace) -> int:
         progress=say,
     )
     results, nominal = {}, {}
+    with flag_names(FLAGS):  # the options are checked before any solve
+        TimingOptions(**{k: v for k, v in options.items() if k != "progress"})
     for model in models:
         results[model] = optimize_timing(robot, path, lims, model=model, uncertainty=box, **options)
         if box is not None:  # the robot alone, beside the robust timing
@@ -197,7 +217,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--level-rtol",
         type=float,
         default=None,
-        help="stop refining when a level shortens T by less than this fraction (default 1e-3)",
+        help="stop refining when the gap a level leaves to the converged optimum is below this "
+        "fraction of T (default TimingOptions.level_rtol, 3e-3)",
     )
     # The choices are dynscale.timing.RESTS, checked by optimize_timing (not imported here:
     # casadi and scipy would load for every command).

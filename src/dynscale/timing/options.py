@@ -254,8 +254,8 @@ class TimingOptions:
     coulomb: str = "signed"
 
     def __post_init__(self) -> None:
-        if self.degree not in (5, 7):
-            raise InputError(f"degree: expected 5 or 7, got {self.degree!r}")
+        if isinstance(self.degree, bool) or self.degree not in (5, 7) or not _is_int(self.degree):
+            raise InputError(f"degree: expected 5 or 7, got {self.degree!r}", field="degree")
         for name, low in (
             ("initial_intervals", 4),
             ("levels", 1),
@@ -269,18 +269,27 @@ class TimingOptions:
             value = getattr(self, name)
             if value is None and name == "levels":  # the default of its refinement
                 continue
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-                raise InputError(f"{name}: expected an int >= {low}, got {value!r}")
-        for name in ("level_rtol", "rtol", "exchange_tol", "coarse_tol"):
+            if not _is_int(value) or value < low:
+                raise InputError(f"{name}: expected an int >= {low}, got {value!r}", field=name)
+        for name in ("level_rtol", "exchange_tol", "coarse_tol"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
-                raise InputError(f"{name}: expected a finite number >= 0, got {value!r}")
+            if not (_is_real(value) and np.isfinite(value) and value >= 0):
+                raise InputError(
+                    f"{name}: expected a finite number >= 0, got {value!r}", field=name
+                )
+        # The certificates (dynscale.scale_certified) take an rtol in (0, 1).
+        if not (_is_real(self.rtol) and 0 < self.rtol < 1):
+            raise InputError(f"rtol: expected a number in (0, 1), got {self.rtol!r}", field="rtol")
         for name in ("time_limit", "target"):
             value = getattr(self, name)
-            if value is not None and not (
-                isinstance(value, (int, float)) and np.isfinite(value) and value > 0
-            ):
-                raise InputError(f"{name}: expected a finite number > 0 or None, got {value!r}")
+            if value is not None and not (_is_real(value) and np.isfinite(value) and value > 0):
+                raise InputError(
+                    f"{name}: expected a finite number > 0 or None, got {value!r}", field=name
+                )
+        for name in ("simulate", "warm_start"):  # a string such as "no" would be true
+            value = getattr(self, name)
+            if not isinstance(value, (bool, np.bool_)):
+                raise InputError(f"{name}: expected True or False, got {value!r}", field=name)
         object.__setattr__(self, "rest", choice("rest", self.rest, RESTS))
         object.__setattr__(self, "start", choice("start", self.start, STARTS))
         object.__setattr__(self, "refinement", choice("refinement", self.refinement, REFINEMENTS))
@@ -306,6 +315,18 @@ class TimingOptions:
         if knots == "auto":
             knots = "toppra" if refinement == "adaptive" and _has_toppra() else "uniform"
         return dataclasses.replace(self, refinement=refinement, levels=levels, knots=knots)
+
+
+def _is_int(value: object) -> bool:
+    """An int (numpy's too), not a bool."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
+def _is_real(value: object) -> bool:
+    """A real number (numpy's too), not a bool."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
 
 
 def _has_toppra() -> bool:
