@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from typing import TypeGuard
 
 import numpy as np
 
@@ -24,6 +25,26 @@ def _show(value: object) -> str:
     if not np.issubdtype(arr.dtype, np.number):
         return repr(arr.ravel().tolist())
     return "[" + ", ".join(f"{x:g}" for x in arr.ravel()) + "]"
+
+
+def is_int(value: object) -> TypeGuard[int | np.integer]:
+    """An int (numpy's too), not a bool (a flag taken for 0 or 1 is a mistake).
+
+    >>> is_int(3), is_int(np.int64(3)), is_int(True), is_int(3.0)
+    (True, True, False, False)
+    """
+    return isinstance(value, int | np.integer) and not isinstance(value, bool | np.bool_)
+
+
+def is_real(value: object) -> TypeGuard[int | float | np.integer | np.floating]:
+    """A real number (an int or float, numpy's too), not a bool; NaN and ±inf included.
+
+    >>> is_real(0.5), is_real(np.float32(2)), is_real(False), is_real("1")
+    (True, True, False, False)
+    """
+    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(
+        value, bool | np.bool_
+    )
 
 
 def as_float_array(name: str, value: object) -> np.ndarray:

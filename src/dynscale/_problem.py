@@ -11,7 +11,7 @@ from typing import TypeGuard, cast
 
 import numpy as np
 
-from ._checks import as_float_array, choice, fits_in_memory
+from ._checks import as_float_array, choice, fits_in_memory, is_int
 from .errors import InputError, InputTypeError
 from .jets import DynamicsJets, dynamics_jets
 from .limits import Limit, MotorTorque
@@ -59,7 +59,7 @@ BYTES_PER_SAMPLE_JOINT = 1000
 def sample_count(samples: object, name: str = "samples") -> int:
     """A count of equally spaced samples: an integer >= 2 (not a bool). The one check of a
     count, wherever it is given (``scale``, a job, a sweep file)."""
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)):
+    if not is_int(samples):
         raise InputTypeError(f"{name}: expected an integer >= 2, got {samples!r}", field=name)
     if samples < 2:
         raise InputError(f"{name}: expected an integer >= 2, got {samples}", field=name)
@@ -77,7 +77,7 @@ def sample_times(samples: object, duration: float, dof: int) -> np.ndarray:
 
     A count is checked against the memory its scaling of ``dof`` joints would take.
     """
-    if isinstance(samples, (int, np.integer)) and not isinstance(samples, bool):
+    if is_int(samples):
         count = sample_count(samples)
         check_sample_count(count, dof)
         return np.linspace(0.0, duration, count)

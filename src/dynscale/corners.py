@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ._checks import positive_scalar
+from ._checks import is_int, positive_scalar
 from ._problem import check_problem
 from ._progress import Reporter, Throttle, reporter
 from .errors import InputError
@@ -168,9 +168,9 @@ def verify_corners(
     checked_model, _ = check_problem(robot, trajectory, limits, model)
     box = check_uncertainty(uncertainty, robot)
     positive_scalar("lam", lam)
-    if isinstance(interior, bool) or not isinstance(interior, int | np.integer) or interior < 0:
+    if not is_int(interior) or interior < 0:
         raise InputError(f"interior: expected an int >= 0, got {interior!r}", field="interior")
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
+    if not is_int(seed):
         raise InputError(f"seed: expected an int, got {seed!r}", field="seed")
     models = [
         (f"vertex {k + 1} ({v.label})", v.robot)

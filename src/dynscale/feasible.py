@@ -40,7 +40,7 @@ import numpy as np
 
 from dynscale.intervals import IntervalSet
 
-from ._checks import as_float_array
+from ._checks import as_float_array, is_int
 from ._memory import RECYCLED_BYTES, mapped_zeros
 from ._numba import njit, run_chunks
 from ._roots import MAX_DEGREE, row_sets, row_sets_high
@@ -252,7 +252,7 @@ def intersect_rows(rows: RowSets, group, n_groups: int) -> list[Bound]:
     if not isinstance(rows, RowSets):
         raise InputError(f"rows: expected a RowSets, got {type(rows).__name__}")
     n_rows = rows.n_rows
-    if isinstance(n_groups, bool) or not isinstance(n_groups, int | np.integer) or n_groups < 0:
+    if not is_int(n_groups) or n_groups < 0:
         raise InputError(f"n_groups: expected an int >= 0, got {n_groups!r}")
     g = np.asarray(group)
     if g.shape != (n_rows,):

@@ -13,7 +13,7 @@ from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
 
 import numpy as np
 
-from ._checks import as_float_array
+from ._checks import as_float_array, is_int
 from .errors import InputError, InputTypeError
 
 __all__ = ["IntervalSet", "format_inward"]
@@ -71,7 +71,7 @@ def format_inward(x: float, end: str, digits: int = 6, *, other: float | None = 
     """
     if end not in ("lower", "upper"):
         raise InputError(f"end: expected 'lower' or 'upper', got {end!r}")
-    if isinstance(digits, bool) or not isinstance(digits, int | np.integer):
+    if not is_int(digits):
         raise InputTypeError(f"digits: expected an int, got {digits!r}")
     if not 1 <= digits <= 17:
         raise InputError(f"digits: expected 1 to 17, got {digits}")

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from ._checks import choice, joint_text
+from ._checks import choice, is_int, is_real, joint_text
 from ._problem import check_problem, sample_times, sampled_polynomials
 from ._rows import Rows, no_rows, solved_rows
 from .coulomb import coulomb_rows, has_coulomb
@@ -342,7 +342,7 @@ class ScalingResult:
         """
         dof = len(self.per_joint)
         self._check_whole("sample_sets")
-        if isinstance(joint, bool) or not isinstance(joint, int | np.integer):
+        if not is_int(joint):
             raise InputTypeError(f"joint: expected an int index, got {joint!r}")
         if not 0 <= joint < dof:
             raise InputError(f"joint: expected an index in [0, {dof}), got {joint}")
@@ -410,7 +410,7 @@ class ScalingResult:
 
 def _check_lam(lam: object) -> float:
     """λ as a float, refusing what is not a finite number > 0."""
-    if isinstance(lam, bool) or not isinstance(lam, int | float | np.integer | np.floating):
+    if not is_real(lam):
         raise InputTypeError(f"lam: expected a number > 0, got {lam!r}")
     if not 0.0 < float(lam) < np.inf:
         raise InputError(f"lam: expected a finite number > 0, got {lam!r}")

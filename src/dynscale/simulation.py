@@ -81,7 +81,7 @@ import pinocchio as pin
 from scipy.integrate import ODEintWarning, odeint, solve_ivp
 from scipy.interpolate import BSpline, make_interp_spline
 
-from ._checks import choice, positive_scalar, renamed_keyword
+from ._checks import choice, is_int, positive_scalar, renamed_keyword
 from ._problem import check_inputs as _check_inputs
 from ._problem import check_sample_count, sample_derivatives, sampled_polynomials
 from ._progress import Reporter, Throttle, reporter
@@ -479,7 +479,7 @@ def check_samples(samples: object, dof: int, minimum: int = _MIN_SAMPLES) -> int
     :func:`dynscale._problem.check_sample_count`), so that an absurd count is bad input and
     not a MemoryError when the grid is allocated.
     """
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)):
+    if not is_int(samples):
         raise InputTypeError(
             f"samples: expected an int, got {type(samples).__name__}", field="samples"
         )
@@ -632,7 +632,7 @@ def simulate(
 
 def check_pieces(pieces: object, samples: int) -> int:
     """``pieces`` checked against the sample grid (see :func:`simulate`)."""
-    if isinstance(pieces, bool) or not isinstance(pieces, (int, np.integer)) or pieces < 1:
+    if not is_int(pieces) or pieces < 1:
         raise InputError(f"pieces: expected an int >= 1, got {pieces!r}")
     if (samples - 1) % pieces or (samples - 1) // pieces < 5:
         raise InputError(

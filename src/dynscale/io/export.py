@@ -49,6 +49,7 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import is_real
 from .._files import atomic_path, check_parent, make_parent, output_error, temporary_beside
 from ..errors import InputError, OutputError
 from ..motion import (
@@ -400,7 +401,7 @@ class ExportOptions:
         if isinstance(lam, str):
             if lam not in ("max", "min"):
                 raise InputError(f"lam: expected 'max', 'min' or a number > 0, got {lam!r}")
-        elif isinstance(lam, bool) or not isinstance(lam, (int, float, np.integer, np.floating)):
+        elif not is_real(lam):
             raise InputError(f"lam: expected 'max', 'min' or a number > 0, got {lam!r}")
         elif not (np.isfinite(lam) and lam > 0):
             raise InputError(f"lam: expected 'max', 'min' or a finite number > 0, got {lam!r}")

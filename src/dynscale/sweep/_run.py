@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
+from .._checks import is_real
 from .._progress import Throttle
 from ..errors import OutputError
 from ..jobs.sweepfile import Sweep, SweepError
@@ -215,7 +216,7 @@ def _check_run(scheduler: object, workers: object, timeout: object) -> None:
         )
     if scheduler is not None:
         check_scheduler(scheduler)
-    number = isinstance(timeout, (int, float)) and not isinstance(timeout, bool)
+    number = is_real(timeout)
     if not (number and math.isfinite(timeout) and timeout > 0):  # type: ignore[arg-type, operator]
         raise SweepError(f"timeout: expected seconds > 0, got {timeout!r}", field="timeout")
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import choice
+from .._checks import choice, is_int, is_real
 from ..errors import InputError
 
 __all__ = [
@@ -254,7 +254,7 @@ class TimingOptions:
     coulomb: str = "signed"
 
     def __post_init__(self) -> None:
-        if isinstance(self.degree, bool) or self.degree not in (5, 7) or not _is_int(self.degree):
+        if isinstance(self.degree, bool) or self.degree not in (5, 7) or not is_int(self.degree):
             raise InputError(f"degree: expected 5 or 7, got {self.degree!r}", field="degree")
         for name, low in (
             ("initial_intervals", 4),
@@ -269,20 +269,20 @@ class TimingOptions:
             value = getattr(self, name)
             if value is None and name == "levels":  # the default of its refinement
                 continue
-            if not _is_int(value) or value < low:
+            if not is_int(value) or value < low:
                 raise InputError(f"{name}: expected an int >= {low}, got {value!r}", field=name)
         for name in ("level_rtol", "exchange_tol", "coarse_tol"):
             value = getattr(self, name)
-            if not (_is_real(value) and np.isfinite(value) and value >= 0):
+            if not (is_real(value) and np.isfinite(value) and value >= 0):
                 raise InputError(
                     f"{name}: expected a finite number >= 0, got {value!r}", field=name
                 )
         # The certificates (dynscale.scale_certified) take an rtol in (0, 1).
-        if not (_is_real(self.rtol) and 0 < self.rtol < 1):
+        if not (is_real(self.rtol) and 0 < self.rtol < 1):
             raise InputError(f"rtol: expected a number in (0, 1), got {self.rtol!r}", field="rtol")
         for name in ("time_limit", "target"):
             value = getattr(self, name)
-            if value is not None and not (_is_real(value) and np.isfinite(value) and value > 0):
+            if value is not None and not (is_real(value) and np.isfinite(value) and value > 0):
                 raise InputError(
                     f"{name}: expected a finite number > 0 or None, got {value!r}", field=name
                 )
@@ -315,18 +315,6 @@ class TimingOptions:
         if knots == "auto":
             knots = "toppra" if refinement == "adaptive" and _has_toppra() else "uniform"
         return dataclasses.replace(self, refinement=refinement, levels=levels, knots=knots)
-
-
-def _is_int(value: object) -> bool:
-    """An int (numpy's too), not a bool."""
-    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
-
-
-def _is_real(value: object) -> bool:
-    """A real number (numpy's too), not a bool."""
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
-        value, (bool, np.bool_)
-    )
 
 
 def _has_toppra() -> bool:
