@@ -154,6 +154,15 @@ def test_job_file_compliance_and_datasheet():
         ({"datasheet": {"K1": 1.0, "K2": 2.0, "K3": 3.0, "T1": 1.0}}, r"datasheet.T2: missing"),
         ({"datasheet": {"K1": 1, "K2": 2, "K3": 3, "T1": 1, "T2": 2, "T3": 1}}, r"T3: unknown"),
         ({"datasheet": {"K1": -1, "K2": 2, "K3": 3, "T1": 1, "T2": 2}}, r"datasheet.K1: expected"),
+        # the Coulomb friction refused with a nonlinear spring is the one given
+        (
+            {"compliance": [0.01, 5e-5, 0.0], "motor_coulomb": [0.0, 0.5]},
+            r"^elasticity.motor_coulomb: expected 0 .*got \[0.0, 0.5\]$",
+        ),
+        (
+            {"compliance": [0.01, 5e-5, 0.0], "link_coulomb": 0.3},
+            r"^elasticity.link_coulomb: expected 0 .*got \[0.3, 0.3\]$",
+        ),
     ],
 )
 def test_job_file_spring_errors_name_the_field(elasticity, message):

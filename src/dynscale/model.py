@@ -378,10 +378,12 @@ class ElasticRobot:
         if self.compliance_degree > 1 and (self.link_coulomb.any() or self.motor_coulomb.any()):
             # The friction terms (dynscale.coulomb) shift the spring torque of a linear
             # spring; through a nonlinear φ they would not be a shift: not built yet.
+            # The message names the friction that was given (job files rename by it).
+            given = "link_coulomb" if self.link_coulomb.any() else "motor_coulomb"
             raise InputError(
-                "link_coulomb: expected 0 (no Coulomb friction) with a nonlinear compliance "
-                "(c3 or c5 not 0), got both",
-                field="link_coulomb" if self.link_coulomb.any() else "motor_coulomb",
+                f"{given}: expected 0 (no Coulomb friction) with a nonlinear compliance "
+                f"(c3 or c5 not 0), got {getattr(self, given).tolist()}",
+                field=given,
             )
         self._check_damping()
 
