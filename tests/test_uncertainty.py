@@ -286,6 +286,25 @@ def test_bad_boxes_are_refused_naming_the_field(kwargs, message):
     assert message in str(info.value)
 
 
+def test_one_range_in_a_list_holds_for_every_joint():
+    # [[lo, hi]] is one range for all joints, as the refusal of 3 ranges for 2 joints says
+    # ("expected 1 or 2 ranges"): its robust Λ is the intersection over the 4 corner models
+    base = arm()
+    times = np.linspace(0.0, TRAJ.duration, 41)
+    box = ds.Uncertainty(stiffness=[[0.8, 1.2]], rotor_inertia=[[0.9, 1.1]])
+    robust = ds.scale(base, TRAJ, LIMITS, samples=times, uncertainty=box)
+    expected = IntervalSet.positive()
+    for k, j in itertools.product((0.8, 1.2), (0.9, 1.1)):
+        corner = base.with_parameters(
+            stiffness=base.stiffness * k, rotor_inertia=base.rotor_inertia * j
+        )
+        expected = expected & ds.scale(corner, TRAJ, LIMITS, samples=times).feasible
+    assert robust.vertices == 4
+    assert str(box) == "K ∈ [0.8, 1.2] K₀, J ∈ [0.9, 1.1] J₀"
+    assert expected.sup < robust.nominal.lambda_max
+    assert same_sets(robust.feasible, expected, 1e-12), (robust.feasible, expected)
+
+
 def test_a_box_that_does_not_fit_the_robot_is_refused():
     robot = ds.planar_2r()
     with pytest.raises(ds.InputError, match=r"stiffness: expected 1 or 2 ranges \[lo, hi\]"):

@@ -121,9 +121,10 @@ class Uncertainty:
     Parameters
     ----------
     stiffness, rotor_inertia, motor_friction, link_friction : array_like, optional
-        Factor ranges of the robot's K, J, Fθ and Fq: ``[lo, hi]`` for every joint, or one
-        range per joint ``[[lo, hi], ...]`` (shape (n, 2)). ``[0.8, 1.2]`` is ±20 %. Factors
-        of K and J are > 0, of the frictions ≥ 0 (a friction that is zero stays zero).
+        Factor ranges of the robot's K, J, Fθ and Fq: ``[lo, hi]`` (or ``[[lo, hi]]``) for
+        every joint, or one range per joint ``[[lo, hi], ...]`` (shape (n, 2)).
+        ``[0.8, 1.2]`` is ±20 %. Factors of K and J are > 0, of the frictions ≥ 0 (a
+        friction that is zero stays zero).
         None (the default) is the robot's own value.
     payload_mass : array_like, optional
         ``[lo, hi]`` kg, 0 ≤ lo ≤ hi: a payload of unknown mass in addition to the robot's
@@ -205,7 +206,8 @@ class Uncertainty:
         """
         for kind in FACTOR_KINDS:
             value = getattr(self, kind)
-            if value is not None and value.ndim == 2 and value.shape[0] != robot.dof:
+            # [[lo, hi]] is one range, as the message offers: it holds for every joint
+            if value is not None and value.ndim == 2 and value.shape[0] not in (1, robot.dof):
                 raise InputError(
                     f"{kind}: expected 1 or {robot.dof} ranges [lo, hi] (one per joint), got "
                     f"{value.shape[0]}",
@@ -239,8 +241,9 @@ class Uncertainty:
             if value is None:
                 continue
             sym = _SYMBOLS[kind]
-            if value.ndim == 1:
-                parts.append(f"{sym} ∈ [{value[0]:g}, {value[1]:g}] {sym}₀")
+            if value.size == 2:  # [lo, hi] or [[lo, hi]]: every joint's
+                lo, hi = value.ravel()
+                parts.append(f"{sym} ∈ [{lo:g}, {hi:g}] {sym}₀")
             else:
                 each = ", ".join(f"[{lo:g}, {hi:g}]" for lo, hi in value)
                 parts.append(f"{sym} ∈ ({each}) {sym}₀ per joint")
