@@ -110,6 +110,19 @@ def test_spring_torque_inverts_the_deflection():
     np.testing.assert_allclose(back, tau, rtol=1e-14, atol=1e-300)
 
 
+@pytest.mark.parametrize(
+    "c", [[0.01, 0.0, 1e-3], [1e-6, 1e-3, 0.0], [1e-4, -1e-9, 1e-14], [0.01, 2e-4, 1e-9]]
+)
+def test_spring_torque_inverts_strongly_hardening_springs(c):
+    # far up a hardening spring φ(τ) ≫ c1 τ: the torque of the deflection φ(τ) is τ (the
+    # Newton iteration from δ/c1 returned 2e5 τ for the first spring at τ = 1e4 N·m)
+    coeffs = np.array([c])
+    tau = np.logspace(-6.0, 6.0, 121)[:, None] * np.array([[1.0], [-1.0]])[:, :, None]
+    tau = tau.reshape(-1, 1)
+    back = spring_torque(coeffs, deflection(coeffs, tau))
+    np.testing.assert_allclose(back, tau, rtol=1e-13, atol=0.0)
+
+
 def test_datasheet_fit_reports_its_own_error():
     sheet = {"k1": 3000.0, "k2": 5000.0, "k3": 7000.0, "t1": 10.0, "t2": 40.0}
     fit = fit_datasheet(**sheet)

@@ -104,11 +104,29 @@ def deflection(coefficients: np.ndarray, torque: np.ndarray) -> np.ndarray:
     return torque * (c1 + t2 * (c3 + t2 * c5))
 
 
+def _torque_bound(
+    c1: np.ndarray, c3: np.ndarray, c5: np.ndarray, slope_min: np.ndarray, target: np.ndarray
+) -> np.ndarray:
+    """An upper bound of φ⁻¹(|δ|) within a small factor of it, for Newton's start.
+
+    φ(τ) ≥ min φ' τ, φ(τ) ≥ c3 τ³ (c3 ≥ 0, c5 ≥ 0) and φ(τ) ≥ a c5 τ⁵ with
+    a = 1 − min(c3, 0)² / (4 c1 c5) > 4/9 (c1 + c3 s + (1 − a) c5 s² ≥ 0 for s ≥ 0): each
+    bounds the root from above, and the term of φ that dominates at the root makes its
+    bound tight. From |δ| / c1 alone, Newton on a hardening spring at a large deflection
+    shrinks its step by only 4/5 per iteration and stopped far from the root.
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = 1.0 - np.minimum(c3, 0.0) ** 2 / (4.0 * c1 * c5)
+        cubic = np.where((c3 > 0) & (c5 >= 0), np.cbrt(target / c3), np.inf)
+        quintic = np.where(c5 > 0, (target / (a * c5)) ** 0.2, np.inf)
+    return np.minimum(np.minimum(target / slope_min, cubic), quintic)
+
+
 def spring_torque(coefficients: np.ndarray, delta: np.ndarray) -> np.ndarray:
     """φ⁻¹(δ) per joint: the torque of the deflection ``delta`` (..., n).
 
-    Newton's iteration from δ/c1, kept in the bracket ``[0, |δ| / min φ']`` (φ is odd and
-    increasing, with slope at least ``min φ'``) by bisection; to a few ulps.
+    Newton's iteration from δ/c1 or a tighter upper bound of the root, kept in the bracket
+    ``[0, that bound]`` (φ is odd and increasing) by bisection; to a few ulps.
     """
     c = np.asarray(coefficients, dtype=float)
     c1, c3, c5 = c[:, 0], c[:, 1], c[:, 2]
@@ -116,7 +134,7 @@ def spring_torque(coefficients: np.ndarray, delta: np.ndarray) -> np.ndarray:
         dip = np.where((c3 < 0) & (c5 > 0), 9.0 * c3 * c3 / (20.0 * c5), 0.0)
     slope_min = c1 - dip
     target = np.abs(delta)
-    lo, hi = np.zeros_like(target), target / slope_min
+    lo, hi = np.zeros_like(target), _torque_bound(c1, c3, c5, slope_min, target)
     t = np.minimum(target / c1, hi)
     for _ in range(_NEWTON_STEPS):
         t2 = t * t
