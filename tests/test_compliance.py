@@ -110,6 +110,19 @@ def test_spring_torque_inverts_the_deflection():
     np.testing.assert_allclose(back, tau, rtol=1e-14, atol=1e-300)
 
 
+@pytest.mark.parametrize(
+    "c", [[0.01, 0.0, 1e-3], [1e-6, 1e-3, 0.0], [1e-4, -1e-9, 1e-14], [0.01, 2e-4, 1e-9]]
+)
+def test_spring_torque_inverts_strongly_hardening_springs(c):
+    # far up a hardening spring φ(τ) ≫ c1 τ: the torque of the deflection φ(τ) is τ (the
+    # Newton iteration from δ/c1 returned 2e5 τ for the first spring at τ = 1e4 N·m)
+    coeffs = np.array([c])
+    tau = np.logspace(-6.0, 6.0, 121)[:, None] * np.array([[1.0], [-1.0]])[:, :, None]
+    tau = tau.reshape(-1, 1)
+    back = spring_torque(coeffs, deflection(coeffs, tau))
+    np.testing.assert_allclose(back, tau, rtol=1e-13, atol=0.0)
+
+
 def test_datasheet_fit_reports_its_own_error():
     sheet = {"k1": 3000.0, "k2": 5000.0, "k3": 7000.0, "t1": 10.0, "t2": 40.0}
     fit = fit_datasheet(**sheet)
@@ -154,6 +167,15 @@ def test_job_file_compliance_and_datasheet():
         ({"datasheet": {"K1": 1.0, "K2": 2.0, "K3": 3.0, "T1": 1.0}}, r"datasheet.T2: missing"),
         ({"datasheet": {"K1": 1, "K2": 2, "K3": 3, "T1": 1, "T2": 2, "T3": 1}}, r"T3: unknown"),
         ({"datasheet": {"K1": -1, "K2": 2, "K3": 3, "T1": 1, "T2": 2}}, r"datasheet.K1: expected"),
+        # the Coulomb friction refused with a nonlinear spring is the one given
+        (
+            {"compliance": [0.01, 5e-5, 0.0], "motor_coulomb": [0.0, 0.5]},
+            r"^elasticity.motor_coulomb: expected 0 .*got \[0.0, 0.5\]$",
+        ),
+        (
+            {"compliance": [0.01, 5e-5, 0.0], "link_coulomb": 0.3},
+            r"^elasticity.link_coulomb: expected 0 .*got \[0.3, 0.3\]$",
+        ),
     ],
 )
 def test_job_file_spring_errors_name_the_field(elasticity, message):
