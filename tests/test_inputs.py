@@ -426,6 +426,28 @@ def test_bad_verify_tolerances(case, kwargs, message) -> None:
         verify(case.robot, case.trajectory, case.limits, 1.0, **kwargs)
 
 
+@pytest.mark.parametrize("progress", ["yes", "no", 1, 0.0])
+def test_a_progress_that_is_not_a_flag_is_refused_before_any_work(
+    case, progress, monkeypatch
+) -> None:
+    # "no" was taken as true and printed progress lines; refused before the work starts
+    calls = []
+    spy = lambda *a, **k: calls.append(a)  # noqa: E731
+    monkeypatch.setattr("dynscale.simulation.feedforward", spy)
+    monkeypatch.setattr("dynscale.verification.feedforward", spy)
+    monkeypatch.setattr("dynscale.certify.solve_at", spy)
+    for call in (
+        lambda: simulate(case.robot, case.trajectory, 1.0, samples=101, progress=progress),
+        lambda: verify(case.robot, case.trajectory, case.limits, 1.0, progress=progress),
+        lambda: dynscale.scale_certified(
+            case.robot, case.trajectory, case.limits, progress=progress
+        ),
+    ):
+        with raises(ValueError, "progress: expected True, False"):
+            call()
+    assert calls == []
+
+
 # -- command line ------------------------------------------------------------------------------
 
 

@@ -6,14 +6,35 @@ import sys
 import time
 from collections.abc import Callable
 
-__all__ = ["Reporter", "Throttle", "reporter"]
+from .errors import InputError
+
+__all__ = ["Reporter", "Throttle", "check_progress", "reporter"]
 
 Reporter = Callable[[str], None]
 
 
+def check_progress(progress: object, *, auto: bool = False) -> None:
+    """Refuse a ``progress`` that is neither True, False nor a callable (None too, with
+    ``auto``: the caller's own default): a string such as "no" would be taken as true.
+
+    >>> check_progress("no")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    dynscale.errors.InputError: progress: expected True, False or a function ..., got 'no'
+    """
+    if callable(progress) or isinstance(progress, bool) or (auto and progress is None):
+        return
+    also = ", None" if auto else ""
+    raise InputError(
+        f"progress: expected True, False{also} or a function taking one line, got {progress!r}",
+        field="progress",
+    )
+
+
 def reporter(progress: bool | Reporter) -> Reporter:
     """A function taking one progress line: the callback itself, a printer to stderr (True),
-    or one that drops the line (False)."""
+    or one that drops the line (False); anything else is refused (:func:`check_progress`)."""
+    check_progress(progress)
     if callable(progress):
         return progress
     if progress:

@@ -84,7 +84,7 @@ from scipy.interpolate import BSpline, make_interp_spline
 from ._checks import choice, is_int, positive_scalar, renamed_keyword
 from ._problem import check_inputs as _check_inputs
 from ._problem import check_sample_count, sample_derivatives, sampled_polynomials
-from ._progress import Reporter, Throttle, reporter
+from ._progress import Reporter, Throttle, check_progress, reporter
 from .coulomb import breakaway_signs, check_reversals, has_coulomb
 from .damping import damped_values, has_damping
 from .errors import InputError, InputTypeError
@@ -614,6 +614,7 @@ def simulate(
         raise InputError(f"plant: expected {robot.dof} joints like the robot, got {plant.dof}")
     feedback = choice("feedback", feedback, FEEDBACKS)
     pieces = check_pieces(pieces, samples)
+    check_progress(progress, auto=True)
     ff = feedforward(robot, trajectory, lam, model, samples)
     check_steps(plant, ff, trajectory, feedback, method)
     return run(

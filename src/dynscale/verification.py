@@ -35,6 +35,7 @@ import numpy as np
 
 from ._checks import choice, joint_text, positive_scalar, renamed_keyword
 from ._problem import check_problem
+from ._progress import check_progress
 from .coulomb import coulomb_values, has_coulomb
 from .damping import check_damping, has_damping
 from .errors import InputError
@@ -473,6 +474,7 @@ def verify(
     )
     method = choice("method", method, METHODS)
     mode = choice("mode", mode, MODES)
+    check_progress(progress, auto=True)
     ff = feedforward(robot, trajectory, lam, model, samples)
     loop = mode if mode != "auto" else "closed" if np.any(robot.gravity) else "open"
     check_steps(robot, ff, trajectory, loop, method)
