@@ -836,3 +836,15 @@ def test_fine_scan_near_the_bounds_equals_the_full_scan(model):
         found = [driver._exchange_points(r, scan, 1.0 + 5e-7, 10**6) for r in (ratio, full)]
         assert found[0].size > 0 or law is res.timing
         assert np.array_equal(*found)
+
+
+def test_a_result_no_shorter_than_the_uniform_optimum_says_so():
+    # A table of 8 points leaves the NLP nothing to gain: the result is the uniform law,
+    # certified at its own T (or a hair slower), which the message gave as "-0.0 % shorter".
+    case = paper_case("I")
+    res = optimize_timing(
+        case.robot, case.trajectory, case.limits, levels=1, table_samples=8, simulate=False
+    )
+    uniform = dynscale.scale_certified(case.robot, case.trajectory, case.limits).fastest_time
+    assert res.certified and res.T >= uniform * (1 - 1e-9)
+    assert "no shorter than the uniform optimum" in res.message and "-0.0" not in res.message

@@ -1318,7 +1318,11 @@ def _versus_uniform(prob: _Problem, T: float) -> str:
             f"; the path moves at its ends, so its uniform optimum {uniform_T:.6g} s does not "
             "start and end at rest and is not comparable"
         )
-    return f", {100 * (1 - T / uniform_T):.1f} % shorter than the uniform optimum {uniform_T:.6g} s"
+    gain = 1.0 - T / uniform_T
+    if gain <= 0.0:  # the uniform law itself (a fallback), certified at its own T or slower
+        return f", no shorter than the uniform optimum {uniform_T:.6g} s"
+    share = f"{100 * gain:.1f}" if gain >= 5e-4 else f"{100 * gain:.2g}"
+    return f", {share} % shorter than the uniform optimum {uniform_T:.6g} s"
 
 
 def _problem_fields(prob: _Problem) -> dict[str, Any]:
