@@ -861,3 +861,37 @@ def test_in_process_tasks_share_tables_and_an_interrupt_keeps_the_rows_before(
     assert (summary.done, summary.skipped) == (sweep.size - 2, 2)
     same = read_results(tmp_path / "cut").drop(columns=TIMED)
     pd.testing.assert_frame_equal(same, read_results(tmp_path / "all").drop(columns=TIMED))
+
+
+def test_results_beside_other_files_are_read_from_their_parts_only(tmp_path, capsys):
+    # --out . (the sweep's own folder) or a CSV written into --out: the job and sweep
+    # files, the CSV, are not parts of the results
+    path = write_sweep(
+        tmp_path, 'base = "job.toml"\nsamples = 51\n[vary]\n"elasticity.stiffness" = [100, 400]\n'
+    )
+    argv = ["sweep", str(path), "--workers", "0", "--out", str(tmp_path), "--quiet", "--json"]
+    assert main([*argv, "--csv", str(tmp_path / "table.csv")]) == 0
+    rows = json.loads(capsys.readouterr().out)["rows"]
+    assert main([*argv, "--resume"]) == 0  # the CSV is in the folder now
+    assert json.loads(capsys.readouterr().out)["rows"] == rows
+    assert [(r["elasticity.stiffness"], r["model"]) for r in rows] == [
+        (k, m) for k in (100.0, 400.0) for m in ("elastic", "rigid")
+    ]
+    for k in (100, 400):
+        job = write_job(tmp_path, f"k{k}.toml", stiffness=float(k))
+        cli = scale_json(capsys, job, 51)["cases"][f"k{k}"]
+        for row in (r for r in rows if r["elasticity.stiffness"] == k):
+            assert row["lambda_max"] == cli[row["model"]]["lambda_max"]
+
+
+@pytest.mark.parametrize("bad", [b"garbage", b""])
+def test_an_unreadable_part_is_named_not_a_crash(tmp_path, capsys, bad):
+    out = tmp_path / "out"
+    sweep = load_sweep(write_sweep(tmp_path, GRID.replace("num = 3", "num = 1")))
+    execute(sweep, out, workers=0, progress=False)
+    (out / "part-zz.parquet").write_bytes(bad)
+    with pytest.raises(dynscale.InputError, match=r"part-zz\.parquet: expected a Parquet part"):
+        read_results(out)
+    (out / "part-zz.parquet").unlink()
+    (out / "part-dir.parquet").mkdir()  # not a file: not a part
+    assert len(read_results(out)) == 2 * sweep.size

@@ -22,14 +22,12 @@ import pyarrow.parquet as pq
 from .._files import make_parent
 from ..jobs.sweepfile import Sweep, SweepError
 from ..jobs.tasks import task_id
-from ._table import schema
+from ._table import PARTS, schema
 
 __all__ = ["LOCK", "META", "PARTS", "kept_tasks", "locked"]
 
 META = "_sweep.json"
 LOCK = "_sweep.lock"
-#: The names of the parts of the results (hidden temporary files do not match).
-PARTS = "part-*.parquet"
 
 
 def _refuse(path: Path, message: str) -> SweepError:

@@ -51,6 +51,8 @@ _PARAM_TYPES = {
 }
 #: The record of which sweep a folder holds (see :mod:`._folder`).
 META = "_sweep.json"
+#: The names of the parts of the results (hidden temporary files do not match).
+PARTS = "part-*.parquet"
 
 
 def schema(sweep: Sweep) -> pa.Schema:
@@ -153,12 +155,36 @@ class ResultWriter:
 
 
 def read_table(out: str | Path) -> Any:
-    """The results in ``out`` as a pandas DataFrame, in task order (then model)."""
-    import pandas as pd
+    """The results in ``out`` as a pandas DataFrame, in task order (then model).
 
+    Only the parts are read: other files in the folder (a CSV or figures written there,
+    the sweep file itself with ``--out .``) are not results.
+
+    Raises
+    ------
+    SweepError
+        For a folder without parts, or a part that is not a Parquet part of the results
+        (the message names it).
+    """
     out = Path(out)
-    if not out.is_dir() or not any(out.glob("part-*.parquet")):
+    parts = sorted(p for p in out.glob(PARTS) if p.is_file()) if out.is_dir() else []
+    if not parts:
         raise SweepError(f"results: expected a folder of sweep results, got {out}", field="out")
-
-    df = pd.read_parquet(out)
+    try:
+        table = pa.concat_tables([_read_part(part) for part in parts])
+    except pa.ArrowInvalid as e:  # parts of two sweeps
+        raise SweepError(
+            f"{out}: expected the parts of one sweep, got parts with other columns ({e})",
+            field="out",
+        ) from e
+    df = table.to_pandas()
     return df.sort_values(["index", "model"], kind="stable").reset_index(drop=True)
+
+
+def _read_part(part: Path) -> pa.Table:
+    try:
+        return pq.read_table(part)
+    except (pa.ArrowException, OSError) as e:
+        raise SweepError(
+            f"{part}: expected a Parquet part of sweep results, got {e}", field="out"
+        ) from e
