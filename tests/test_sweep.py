@@ -197,6 +197,19 @@ def test_zip_and_random(tmp_path):
             "vary.trajectory.duration",
             "numbers below 1.8e308",
         ),
+        (  # a ragged per-joint range
+            'base = "job.toml"\n[vary]\n'
+            '"elasticity.stiffness" = {start = [1, [2, 3]], stop = [3, 4], num = 3}\n',
+            "vary.elasticity.stiffness.start",
+            "expected a finite number or an array of numbers, got [1, [2, 3]]",
+        ),
+        (  # factors of a ragged base value
+            'base = {robot = {model = "planar_2r"}, trajectory = {type = "rest_to_rest", '
+            "q0 = [0, 0], qf = [1, 1], duration = 1.0}, limits = {torque = [90, [30]]}}\n"
+            '[vary]\n"limits.torque" = {factor = [1, 2]}\n',
+            "vary.limits.torque",
+            "per-joint numbers as the base value of limits.torque, got [90, [30]]",
+        ),
     ],
 )
 def test_bad_sweep_refused_naming_the_field(tmp_path, capsys, text, field, words):

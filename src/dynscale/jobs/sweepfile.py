@@ -382,11 +382,20 @@ def _list_axis(name: str, values: list) -> tuple[str, tuple]:
         raise _fail(where, "numbers below 1.8e308", "a larger one") from None
 
 
+def _array(value: object) -> np.ndarray:
+    """``value`` as an array; a ragged list (``[1, [2, 3]]``) as an object array, which the
+    callers refuse by its type like any other non-number."""
+    try:
+        return np.asarray(value)
+    except ValueError:
+        return np.empty(0, dtype=object)
+
+
 def _ends(where: str, table: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray, str]:
     for key in ("start", "stop"):
         if key not in table:
             raise SweepError(f"{where}.{key}: missing (a range needs start and stop)", field=where)
-    lo, hi = (np.asarray(table[k]) for k in ("start", "stop"))
+    lo, hi = (_array(table[k]) for k in ("start", "stop"))
     for key, arr in (("start", lo), ("stop", hi)):
         if arr.dtype.kind not in "if" or arr.ndim > 1 or not np.isfinite(arr).all():
             raise _fail(f"{where}.{key}", "a finite number or an array of numbers", table[key])
@@ -419,7 +428,7 @@ def _base_value(name: str, sweep_base: dict, base_dir: Path) -> Any:
     if value == "urdf" and name in _URDF:
         robot = _build(sweep_base, base_dir, "base").robot
         return np.asarray(getattr(robot.model, _URDF[name]), dtype=float)
-    arr = np.asarray(value)
+    arr = _array(value)
     if arr.dtype.kind not in "if" or arr.ndim > 1:
         raise _fail(where, f"a number or per-joint numbers as the base value of {name}", value)
     return arr.astype(float)
