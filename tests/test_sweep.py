@@ -908,3 +908,27 @@ def test_an_unreadable_part_is_named_not_a_crash(tmp_path, capsys, bad):
     (out / "part-zz.parquet").unlink()
     (out / "part-dir.parquet").mkdir()  # not a file: not a part
     assert len(read_results(out)) == 2 * sweep.size
+
+
+def test_random_factor_range_of_a_per_joint_field_with_another_axis(tmp_path, capsys):
+    # The other axis was checked with the factor range's low end (0.9) as the value of
+    # trajectory.qf, not 0.9 × [30, 60]: a valid sweep was refused, naming the other axis.
+    path = write_sweep(
+        tmp_path,
+        'base = "job.toml"\nsamples = 51\nrandom = {n = 3, seed = 2}\n[vary]\n'
+        '"trajectory.duration" = {start = 0.8, stop = 1.2}\n'
+        '"trajectory.qf" = {factor = {start = 0.9, stop = 1.1}}\n',
+    )
+    sweep = load_sweep(path)
+    table = run_sweep(sweep, workers=0)
+    assert set(table["status"]) == {"ok"} and len(table) == 2 * sweep.size
+    for task in iter_tasks(sweep):
+        f, qf = task.factors["trajectory.qf"], task.params["trajectory.qf"]
+        assert 0.9 <= f <= 1.1 and qf == [30.0 * f, 60.0 * f]
+        job = tmp_path / f"task{task.index}.toml"
+        text = JOB.format(**{**BASE, "duration": task.params["trajectory.duration"]})
+        job.write_text(text.replace("qf = [30, 60]", f"qf = {qf}"), encoding="utf-8")
+        cli = scale_json(capsys, job, 51)["cases"][f"task{task.index}"]
+        for model in ("elastic", "rigid"):
+            row = table[(table["task"] == task.id) & (table["model"] == model)].iloc[0]
+            assert row["lambda_max"] == _num(cli[model]["lambda_max"])

@@ -597,7 +597,7 @@ def _sweep(data: Mapping[str, Any], base: str | Path | None, name: str, path: Pa
             "vary: expected at least one varied field or trajectories, got none", field="vary"
         )
     _check_size(combine, axes)
-    first = {a.field: (a.values[0] if a.values else a.low) for a in axes}
+    first = {a.field: _first(a) for a in axes}
     if "trajectories" in data:
         first["trajectory.file"] = _library_base(job_table, base_dir, axes[-1], folder)
     job = _build(job_table, base_dir, "base")
@@ -617,6 +617,16 @@ def _sweep(data: Mapping[str, Any], base: str | Path | None, name: str, path: Pa
     )
     _check_axes(sweep, first)
     return replace(sweep, digest=_digest(sweep))  # a new Sweep: a frozen one stays as made
+
+
+def _first(axis: Axis) -> Any:
+    """The axis's first value (its low end in a random sweep), at which the other axes'
+    values are checked."""
+    if axis.values:
+        return axis.values[0]
+    if axis.base is not None:  # a range of factors: the value, not the factor
+        return plain_value(np.multiply(axis.low, axis.base), axis.kind)
+    return axis.low
 
 
 def _check_size(combine: str, axes: list[Axis]) -> None:
