@@ -932,3 +932,20 @@ def test_random_factor_range_of_a_per_joint_field_with_another_axis(tmp_path, ca
         for model in ("elastic", "rigid"):
             row = table[(table["task"] == task.id) & (table["model"] == model)].iloc[0]
             assert row["lambda_max"] == _num(cli[model]["lambda_max"])
+
+
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        ({"batch": -1}, "batch: expected an integer >= 1, got -1"),
+        ({"batch": 2.5}, "batch: expected an integer >= 1, got 2.5"),
+        ({"batch": True}, "batch: expected an integer >= 1, got True"),
+        ({"flush_seconds": math.nan}, "flush_seconds: expected seconds >= 0, got nan"),
+        ({"flush_seconds": -1.0}, "flush_seconds: expected seconds >= 0, got -1.0"),
+    ],
+)
+def test_batch_and_flush_seconds_are_checked_before_anything_is_written(tmp_path, kwargs, words):
+    sweep = load_sweep(write_sweep(tmp_path, GRID))
+    with pytest.raises(dynscale.InputError, match=re.escape(words)):
+        execute(sweep, tmp_path / "out", workers=0, progress=False, **kwargs)
+    assert not (tmp_path / "out").exists()

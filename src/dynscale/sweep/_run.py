@@ -204,11 +204,19 @@ def check_scheduler(address: object) -> str:
     return address
 
 
-def _check_run(scheduler: object, workers: object, timeout: object) -> None:
+def _check_run(
+    scheduler: object, workers: object, timeout: object, batch: object, flush_seconds: object
+) -> None:
     if workers is not None and (
         not isinstance(workers, int) or isinstance(workers, bool) or workers < 0
     ):
         raise SweepError(f"workers: expected an integer >= 0, got {workers!r}", field="workers")
+    if batch is not None and (not isinstance(batch, int) or isinstance(batch, bool) or batch < 1):
+        raise SweepError(f"batch: expected an integer >= 1, got {batch!r}", field="batch")
+    if not (is_real(flush_seconds) and 0 <= flush_seconds < math.inf):
+        raise SweepError(
+            f"flush_seconds: expected seconds >= 0, got {flush_seconds!r}", field="flush_seconds"
+        )
     if scheduler is not None and workers is not None:
         raise SweepError(
             "workers: expected none with a scheduler (the cluster has its own workers)",
@@ -252,9 +260,9 @@ def execute(
     progress : bool
         A progress line on stderr.
     batch : int, optional
-        Tasks per batch (default: sized from the tasks left, :func:`batch_size`).
+        Tasks per batch, >= 1 (default: sized from the tasks left, :func:`batch_size`).
     flush_seconds : float
-        Rows are written to a new part at least this often while results arrive, s.
+        Rows are written to a new part at least this often while results arrive, s (>= 0).
     timeout : float
         Seconds to wait for the scheduler to answer, and then for its first worker.
 
@@ -268,7 +276,7 @@ def execute(
         written.
     """
     out = Path(out)
-    _check_run(scheduler, workers, timeout)
+    _check_run(scheduler, workers, timeout, batch, flush_seconds)
     with locked(out):
         done = kept_tasks(out, sweep, resume=resume)
         tasks = (t for t in iter_tasks(sweep) if t.id not in done)
