@@ -949,3 +949,30 @@ def test_batch_and_flush_seconds_are_checked_before_anything_is_written(tmp_path
     with pytest.raises(dynscale.InputError, match=re.escape(words)):
         execute(sweep, tmp_path / "out", workers=0, progress=False, **kwargs)
     assert not (tmp_path / "out").exists()
+
+
+def test_a_refused_client_leaves_the_holders_new_folder_alone(tmp_path, monkeypatch):
+    # Two clients started together: the second saw no folder, then the first made it and
+    # took the lock. Refused, the second removed "its" new folder with the first's lock in
+    # it, and a third client could then lock a new file beside the first one's writes.
+    import dynscale.sweep._folder as folder
+
+    sweep = load_sweep(write_sweep(tmp_path, GRID.replace("num = 3", "num = 1")))
+    out = tmp_path / "out"
+    holder = []
+
+    def first_client_gets_there(path):  # between the second's look and its lock
+        out.mkdir()
+        held = (out / LOCK).open("w")
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        held.write(f"{os.getpid()}\n")
+        held.flush()
+        holder.append(held)
+
+    monkeypatch.setattr(folder, "make_parent", first_client_gets_there)
+    with pytest.raises(dynscale.InputError, match=f"in use by pid {os.getpid()}"):
+        execute(sweep, out, workers=0, progress=False)
+    (held,) = holder
+    assert os.stat(out / LOCK).st_ino == os.fstat(held.fileno()).st_ino
+    assert (out / LOCK).read_text() == f"{os.getpid()}\n"
+    held.close()

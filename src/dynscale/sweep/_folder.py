@@ -58,6 +58,7 @@ def locked(out: Path) -> Iterator[None]:
     path = out / LOCK
     make_parent(path)
     fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    held = False
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -67,11 +68,14 @@ def locked(out: Path) -> Iterator[None]:
                 f"expected a folder no other sweep is writing, got one in use by pid "
                 f"{_holder(fd)} (wait for it to end, or choose another folder)",
             ) from None
+        held = True
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
         yield
     finally:
-        if made and [p.name for p in out.iterdir()] == [LOCK]:  # nothing was written
+        # only the holder may remove: a client refused here may have seen the folder
+        # missing just before the holder made it, and would delete the holder's lock
+        if held and made and [p.name for p in out.iterdir()] == [LOCK]:  # nothing written
             path.unlink()
             out.rmdir()
         os.close(fd)  # lets go of the lock
