@@ -197,6 +197,11 @@ def test_zip_and_random(tmp_path):
             "vary.trajectory.duration",
             "numbers below 1.8e308",
         ),
+        (  # an unquoted dotted key: TOML makes it a table "elasticity"
+            'base = "job.toml"\n[vary]\nelasticity.stiffness = [50, 100]\n',
+            "vary.elasticity",
+            'dotted field names in quotes ("elasticity.stiffness" = ...)',
+        ),
         (  # a ragged per-joint range
             'base = "job.toml"\n[vary]\n'
             '"elasticity.stiffness" = {start = [1, [2, 3]], stop = [3, 4], num = 3}\n',

@@ -434,6 +434,18 @@ def _base_value(name: str, sweep_base: dict, base_dir: Path) -> Any:
     return arr.astype(float)
 
 
+def _nested(name: str, spec: dict) -> SweepError:
+    """The error of a table that is no range: TOML reads an unquoted dotted key
+    (``elasticity.stiffness = [...]``) as a table ``elasticity`` holding ``stiffness``."""
+    key = next(iter(spec))
+    return _fail(
+        f"vary.{name}",
+        "a list of values, a range {start, stop, num} or {factor = ...}, and dotted field "
+        f'names in quotes ("{name}.{key}" = ...)',
+        spec,
+    )
+
+
 def _axis(name: str, spec: object, base: dict, base_dir: Path, random: bool) -> Axis:
     where = f"vary.{name}"
     if not name or any(not part for part in name.split(".")):
@@ -444,6 +456,8 @@ def _axis(name: str, spec: object, base: dict, base_dir: Path, random: bool) -> 
     if not isinstance(spec, dict):
         kind, values = _list_axis(name, [spec])
         return Axis(name, kind, values)
+    if spec and not spec.keys() & {"factor", "start", "stop", "num", "scale"}:
+        raise _nested(name, spec)
     if "factor" in spec:
         check_keys(spec, where, ("factor",))
         base_value = _base_value(name, base, base_dir)
