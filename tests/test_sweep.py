@@ -197,6 +197,24 @@ def test_zip_and_random(tmp_path):
             "vary.trajectory.duration",
             "numbers below 1.8e308",
         ),
+        (  # an unquoted dotted key: TOML makes it a table "elasticity"
+            'base = "job.toml"\n[vary]\nelasticity.stiffness = [50, 100]\n',
+            "vary.elasticity",
+            'dotted field names in quotes ("elasticity.stiffness" = ...)',
+        ),
+        (  # a ragged per-joint range
+            'base = "job.toml"\n[vary]\n'
+            '"elasticity.stiffness" = {start = [1, [2, 3]], stop = [3, 4], num = 3}\n',
+            "vary.elasticity.stiffness.start",
+            "expected a finite number or an array of numbers, got [1, [2, 3]]",
+        ),
+        (  # factors of a ragged base value
+            'base = {robot = {model = "planar_2r"}, trajectory = {type = "rest_to_rest", '
+            "q0 = [0, 0], qf = [1, 1], duration = 1.0}, limits = {torque = [90, [30]]}}\n"
+            '[vary]\n"limits.torque" = {factor = [1, 2]}\n',
+            "vary.limits.torque",
+            "per-joint numbers as the base value of limits.torque, got [90, [30]]",
+        ),
     ],
 )
 def test_bad_sweep_refused_naming_the_field(tmp_path, capsys, text, field, words):
@@ -861,3 +879,105 @@ def test_in_process_tasks_share_tables_and_an_interrupt_keeps_the_rows_before(
     assert (summary.done, summary.skipped) == (sweep.size - 2, 2)
     same = read_results(tmp_path / "cut").drop(columns=TIMED)
     pd.testing.assert_frame_equal(same, read_results(tmp_path / "all").drop(columns=TIMED))
+
+
+def test_results_beside_other_files_are_read_from_their_parts_only(tmp_path, capsys):
+    # --out . (the sweep's own folder) or a CSV written into --out: the job and sweep
+    # files, the CSV, are not parts of the results
+    path = write_sweep(
+        tmp_path, 'base = "job.toml"\nsamples = 51\n[vary]\n"elasticity.stiffness" = [100, 400]\n'
+    )
+    argv = ["sweep", str(path), "--workers", "0", "--out", str(tmp_path), "--quiet", "--json"]
+    assert main([*argv, "--csv", str(tmp_path / "table.csv")]) == 0
+    rows = json.loads(capsys.readouterr().out)["rows"]
+    assert main([*argv, "--resume"]) == 0  # the CSV is in the folder now
+    assert json.loads(capsys.readouterr().out)["rows"] == rows
+    assert [(r["elasticity.stiffness"], r["model"]) for r in rows] == [
+        (k, m) for k in (100.0, 400.0) for m in ("elastic", "rigid")
+    ]
+    for k in (100, 400):
+        job = write_job(tmp_path, f"k{k}.toml", stiffness=float(k))
+        cli = scale_json(capsys, job, 51)["cases"][f"k{k}"]
+        for row in (r for r in rows if r["elasticity.stiffness"] == k):
+            assert row["lambda_max"] == cli[row["model"]]["lambda_max"]
+
+
+@pytest.mark.parametrize("bad", [b"garbage", b""])
+def test_an_unreadable_part_is_named_not_a_crash(tmp_path, capsys, bad):
+    out = tmp_path / "out"
+    sweep = load_sweep(write_sweep(tmp_path, GRID.replace("num = 3", "num = 1")))
+    execute(sweep, out, workers=0, progress=False)
+    (out / "part-zz.parquet").write_bytes(bad)
+    with pytest.raises(dynscale.InputError, match=r"part-zz\.parquet: expected a Parquet part"):
+        read_results(out)
+    (out / "part-zz.parquet").unlink()
+    (out / "part-dir.parquet").mkdir()  # not a file: not a part
+    assert len(read_results(out)) == 2 * sweep.size
+
+
+def test_random_factor_range_of_a_per_joint_field_with_another_axis(tmp_path, capsys):
+    # The other axis was checked with the factor range's low end (0.9) as the value of
+    # trajectory.qf, not 0.9 × [30, 60]: a valid sweep was refused, naming the other axis.
+    path = write_sweep(
+        tmp_path,
+        'base = "job.toml"\nsamples = 51\nrandom = {n = 3, seed = 2}\n[vary]\n'
+        '"trajectory.duration" = {start = 0.8, stop = 1.2}\n'
+        '"trajectory.qf" = {factor = {start = 0.9, stop = 1.1}}\n',
+    )
+    sweep = load_sweep(path)
+    table = run_sweep(sweep, workers=0)
+    assert set(table["status"]) == {"ok"} and len(table) == 2 * sweep.size
+    for task in iter_tasks(sweep):
+        f, qf = task.factors["trajectory.qf"], task.params["trajectory.qf"]
+        assert 0.9 <= f <= 1.1 and qf == [30.0 * f, 60.0 * f]
+        job = tmp_path / f"task{task.index}.toml"
+        text = JOB.format(**{**BASE, "duration": task.params["trajectory.duration"]})
+        job.write_text(text.replace("qf = [30, 60]", f"qf = {qf}"), encoding="utf-8")
+        cli = scale_json(capsys, job, 51)["cases"][f"task{task.index}"]
+        for model in ("elastic", "rigid"):
+            row = table[(table["task"] == task.id) & (table["model"] == model)].iloc[0]
+            assert row["lambda_max"] == _num(cli[model]["lambda_max"])
+
+
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        ({"batch": -1}, "batch: expected an integer >= 1, got -1"),
+        ({"batch": 2.5}, "batch: expected an integer >= 1, got 2.5"),
+        ({"batch": True}, "batch: expected an integer >= 1, got True"),
+        ({"flush_seconds": math.nan}, "flush_seconds: expected seconds >= 0, got nan"),
+        ({"flush_seconds": -1.0}, "flush_seconds: expected seconds >= 0, got -1.0"),
+    ],
+)
+def test_batch_and_flush_seconds_are_checked_before_anything_is_written(tmp_path, kwargs, words):
+    sweep = load_sweep(write_sweep(tmp_path, GRID))
+    with pytest.raises(dynscale.InputError, match=re.escape(words)):
+        execute(sweep, tmp_path / "out", workers=0, progress=False, **kwargs)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_refused_client_leaves_the_holders_new_folder_alone(tmp_path, monkeypatch):
+    # Two clients started together: the second saw no folder, then the first made it and
+    # took the lock. Refused, the second removed "its" new folder with the first's lock in
+    # it, and a third client could then lock a new file beside the first one's writes.
+    import dynscale.sweep._folder as folder
+
+    sweep = load_sweep(write_sweep(tmp_path, GRID.replace("num = 3", "num = 1")))
+    out = tmp_path / "out"
+    holder = []
+
+    def first_client_gets_there(path):  # between the second's look and its lock
+        out.mkdir()
+        held = (out / LOCK).open("w")
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        held.write(f"{os.getpid()}\n")
+        held.flush()
+        holder.append(held)
+
+    monkeypatch.setattr(folder, "make_parent", first_client_gets_there)
+    with pytest.raises(dynscale.InputError, match=f"in use by pid {os.getpid()}"):
+        execute(sweep, out, workers=0, progress=False)
+    (held,) = holder
+    assert os.stat(out / LOCK).st_ino == os.fstat(held.fileno()).st_ino
+    assert (out / LOCK).read_text() == f"{os.getpid()}\n"
+    held.close()

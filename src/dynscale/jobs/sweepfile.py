@@ -382,11 +382,20 @@ def _list_axis(name: str, values: list) -> tuple[str, tuple]:
         raise _fail(where, "numbers below 1.8e308", "a larger one") from None
 
 
+def _array(value: object) -> np.ndarray:
+    """``value`` as an array; a ragged list (``[1, [2, 3]]``) as an object array, which the
+    callers refuse by its type like any other non-number."""
+    try:
+        return np.asarray(value)
+    except ValueError:
+        return np.empty(0, dtype=object)
+
+
 def _ends(where: str, table: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray, str]:
     for key in ("start", "stop"):
         if key not in table:
             raise SweepError(f"{where}.{key}: missing (a range needs start and stop)", field=where)
-    lo, hi = (np.asarray(table[k]) for k in ("start", "stop"))
+    lo, hi = (_array(table[k]) for k in ("start", "stop"))
     for key, arr in (("start", lo), ("stop", hi)):
         if arr.dtype.kind not in "if" or arr.ndim > 1 or not np.isfinite(arr).all():
             raise _fail(f"{where}.{key}", "a finite number or an array of numbers", table[key])
@@ -419,10 +428,22 @@ def _base_value(name: str, sweep_base: dict, base_dir: Path) -> Any:
     if value == "urdf" and name in _URDF:
         robot = _build(sweep_base, base_dir, "base").robot
         return np.asarray(getattr(robot.model, _URDF[name]), dtype=float)
-    arr = np.asarray(value)
+    arr = _array(value)
     if arr.dtype.kind not in "if" or arr.ndim > 1:
         raise _fail(where, f"a number or per-joint numbers as the base value of {name}", value)
     return arr.astype(float)
+
+
+def _nested(name: str, spec: dict) -> SweepError:
+    """The error of a table that is no range: TOML reads an unquoted dotted key
+    (``elasticity.stiffness = [...]``) as a table ``elasticity`` holding ``stiffness``."""
+    key = next(iter(spec))
+    return _fail(
+        f"vary.{name}",
+        "a list of values, a range {start, stop, num} or {factor = ...}, and dotted field "
+        f'names in quotes ("{name}.{key}" = ...)',
+        spec,
+    )
 
 
 def _axis(name: str, spec: object, base: dict, base_dir: Path, random: bool) -> Axis:
@@ -435,6 +456,8 @@ def _axis(name: str, spec: object, base: dict, base_dir: Path, random: bool) -> 
     if not isinstance(spec, dict):
         kind, values = _list_axis(name, [spec])
         return Axis(name, kind, values)
+    if spec and not spec.keys() & {"factor", "start", "stop", "num", "scale"}:
+        raise _nested(name, spec)
     if "factor" in spec:
         check_keys(spec, where, ("factor",))
         base_value = _base_value(name, base, base_dir)
@@ -588,7 +611,7 @@ def _sweep(data: Mapping[str, Any], base: str | Path | None, name: str, path: Pa
             "vary: expected at least one varied field or trajectories, got none", field="vary"
         )
     _check_size(combine, axes)
-    first = {a.field: (a.values[0] if a.values else a.low) for a in axes}
+    first = {a.field: _first(a) for a in axes}
     if "trajectories" in data:
         first["trajectory.file"] = _library_base(job_table, base_dir, axes[-1], folder)
     job = _build(job_table, base_dir, "base")
@@ -608,6 +631,16 @@ def _sweep(data: Mapping[str, Any], base: str | Path | None, name: str, path: Pa
     )
     _check_axes(sweep, first)
     return replace(sweep, digest=_digest(sweep))  # a new Sweep: a frozen one stays as made
+
+
+def _first(axis: Axis) -> Any:
+    """The axis's first value (its low end in a random sweep), at which the other axes'
+    values are checked."""
+    if axis.values:
+        return axis.values[0]
+    if axis.base is not None:  # a range of factors: the value, not the factor
+        return plain_value(np.multiply(axis.low, axis.base), axis.kind)
+    return axis.low
 
 
 def _check_size(combine: str, axes: list[Axis]) -> None:
