@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-from .._checks import is_real
+from .._checks import is_int, is_real
 from .._progress import Throttle
 from ..errors import OutputError
 from ..jobs.sweepfile import Sweep, SweepError
@@ -207,11 +207,9 @@ def check_scheduler(address: object) -> str:
 def _check_run(
     scheduler: object, workers: object, timeout: object, batch: object, flush_seconds: object
 ) -> None:
-    if workers is not None and (
-        not isinstance(workers, int) or isinstance(workers, bool) or workers < 0
-    ):
+    if workers is not None and not (is_int(workers) and workers >= 0):
         raise SweepError(f"workers: expected an integer >= 0, got {workers!r}", field="workers")
-    if batch is not None and (not isinstance(batch, int) or isinstance(batch, bool) or batch < 1):
+    if batch is not None and not (is_int(batch) and batch >= 1):
         raise SweepError(f"batch: expected an integer >= 1, got {batch!r}", field="batch")
     if not (is_real(flush_seconds) and 0 <= flush_seconds < math.inf):
         raise SweepError(
