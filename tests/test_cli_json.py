@@ -144,3 +144,25 @@ def test_optimize_json_levels_final_t_and_time_limit(capsys):
     # without a limit all levels run: no stop by the clock
     full = _json(capsys, *argv[:-1], "2", "--quiet", "--json")["rigid"]
     assert full["stopped_by_time_limit"] is False and len(full["levels"]) == 2
+
+
+def test_text_and_report_say_none_where_an_empty_set_has_no_end(capsys, tmp_path):
+    # An empty Λ has no λ_max, λ_min nor times: the table printed 0, ∞, ∞ and ∞ for them
+    # (the API's stand-ins), where the JSON says null.
+    path = _write_job(
+        tmp_path,
+        'type = "rest_to_rest"\nq0 = [0, 0]\nqf = [0.5, 0.5]\nduration = 2.0',
+        "torque = [1, 1]",
+    )
+    report = tmp_path / "r.md"
+    assert main(["scale", str(path), "--report", str(report)]) == 0
+    text = capsys.readouterr().out
+    result = load_job(path).run()
+    models = list(result.results)
+    assert all(r.feasible.is_empty for r in result.results.values())  # the oracle
+    labels = ("λ_max", "λ_min", "fastest T/λ_max [s]", "slowest T/λ_min [s]")
+    for label in labels:
+        line = next(x for x in text.splitlines() if x.startswith(f"{label} "))
+        assert [c.strip() for c in line.split("|")[1:]] == ["none"] * len(models), line
+        row = next(x for x in report.read_text().splitlines() if x.startswith(f"| {label} |"))
+        assert [c.strip() for c in row.split("|")[2:-1]] == ["none"] * len(models), row

@@ -76,16 +76,7 @@ def _table_rows(
         name = joint_label(i, names)[len(f"joint {i + 1}") :].strip(" ()")
         label = f"Λ(joint {i + 1})" + (f" {name}" if name else "")
         rows.append((label, [str(results[m].per_joint[i]) for m in models]))
-    # Rounded so that the printed value is feasible: λ_max and the slowest time down, λ_min
-    # and the fastest time up.
-    rows.append(("λ_max", [results[m].format_end(results[m].lambda_max, "upper") for m in models]))
-    rows.append(("λ_min", [results[m].format_end(results[m].lambda_min, "lower") for m in models]))
-    rows.append(
-        ("fastest T/λ_max [s]", [format_inward(results[m].fastest_time, "lower") for m in models])
-    )
-    rows.append(
-        ("slowest T/λ_min [s]", [format_inward(results[m].slowest_time, "upper") for m in models])
-    )
+    rows += _end_rows([results[m] for m in models])
     ends = {
         m: {
             e.end: e
@@ -100,9 +91,33 @@ def _table_rows(
     if all(r is not None for r in nominal.values()):  # robust results: the nominal beside
         rows.append(("nominal Λ", [str(r.feasible) for r in nominal.values() if r]))
         rows.append(
-            ("nominal λ_max", [r.format_end(r.lambda_max, "upper") for r in nominal.values() if r])
+            (
+                "nominal λ_max",
+                [
+                    r.format_end(r.lambda_max, "upper") if r.success else "none"
+                    for r in nominal.values()
+                    if r
+                ],
+            )
         )
     return rows
+
+
+def _end_rows(results: Sequence[ScalingResult]) -> list[tuple[str, list[str]]]:
+    """The rows of λ_max, λ_min and their times; "none" for an empty Λ, which has no end
+    (the API's λ_max = 0 and λ_min = ∞ stand for that, they are no λ of Λ)."""
+
+    def cells(text) -> list[str]:
+        return [text(r) if r.success else "none" for r in results]
+
+    # Rounded so that the printed value is feasible: λ_max and the slowest time down, λ_min
+    # and the fastest time up.
+    return [
+        ("λ_max", cells(lambda r: r.format_end(r.lambda_max, "upper"))),
+        ("λ_min", cells(lambda r: r.format_end(r.lambda_min, "lower"))),
+        ("fastest T/λ_max [s]", cells(lambda r: format_inward(r.fastest_time, "lower"))),
+        ("slowest T/λ_min [s]", cells(lambda r: format_inward(r.slowest_time, "upper"))),
+    ]
 
 
 def end_text(end: LimitingEnd, joint_names: Sequence[str] | None = None) -> str:
