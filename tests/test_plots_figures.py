@@ -183,6 +183,35 @@ def test_report_reads_captions_from_the_table(tmp_path, monkeypatch):
     assert again["c2_sets"] == "Changed caption of c2."
 
 
+def test_report_links_every_figure_whatever_its_folder_and_job_are_named(tmp_path):
+    # A space or a parenthesis in a link ends it: the report showed no figure of a job
+    # named "case 1 (test)", nor of figures in a folder "my figs".
+    markdown_it = pytest.importorskip("markdown_it")
+    from dynscale.cli import main
+
+    job = tmp_path / "job.toml"
+    source = Path(__file__).resolve().parents[1] / "examples" / "case1.toml"
+    job.write_text(source.read_text().replace('name = "case1"', 'name = "case 1 (test)"'))
+    report = tmp_path / "the report" / "r.md"
+    figures = tmp_path / "my figs"
+    argv = ["scale", str(job), "--samples", "21", "--report", str(report), "--plots"]
+    assert main([*argv, str(figures)]) == 0
+    tokens = markdown_it.MarkdownIt("commonmark").parse(report.read_text())
+    images = [
+        child.attrs["src"]
+        for t in tokens
+        if t.type == "inline"
+        for child in t.children or []
+        if child.type == "image"
+    ]
+    from urllib.parse import unquote
+
+    linked = [(report.parent / unquote(str(src))).resolve() for src in images]
+    written = sorted(figures.iterdir())
+    assert len(written) == 6 and all(f.name.startswith("case 1 (test)_") for f in written)
+    assert sorted(linked) == [f.resolve() for f in written]
+
+
 def test_zero_joints_refused(tmp_path):
     import pinocchio as pin
 

@@ -6,6 +6,7 @@ import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+from urllib.parse import quote
 
 import numpy as np
 
@@ -258,7 +259,9 @@ def _figure_lines(
         path = Path(fig)
         link = os.path.relpath(path, folder) if folder is not None else str(path)
         caption = texts.get(path.stem, path.stem.replace("_", " "))
-        lines += [f"![Figure {k}]({Path(link).as_posix()})", "", f"**Figure {k}.** {caption}", ""]
+        # percent-encoded: a space or parenthesis (a job's name, a folder's) ends a link
+        target = quote(Path(link).as_posix())
+        lines += [f"![Figure {k}]({target})", "", f"**Figure {k}.** {caption}", ""]
     return lines
 
 
