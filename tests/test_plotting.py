@@ -230,6 +230,24 @@ def test_sets_bars(models_i):
                 assert x[-1] == pytest.approx(np.clip(hi, lo_ax, hi_ax))
 
 
+def test_sets_legend_names_every_result_when_its_sets_are_empty():
+    # The legend named a result by its bar of the overall Λ: with Λ empty it had no entry,
+    # and nothing said which colour was which model.
+    case = dynscale.paper_case("II")
+    weak = dynscale.MotorTorque([1.0, 30.0])  # joint 1 cannot hold the arm against gravity
+    res = {
+        m: dynscale.scale(case.robot, case.trajectory, weak, samples=11, model=m)
+        for m in ("elastic", "rigid")
+    }
+    assert all(r.feasible.is_empty for r in res.values())
+    drawn = plots.plot_sets(res, ax=_axes())
+    handles, labels = drawn.ax.get_legend_handles_labels()
+    assert labels == list(res)
+    for handle, label in zip(handles, labels, strict=True):  # each in its bars' colour
+        bars = [line for (name, _), lines in drawn.bars.items() if name == label for line in lines]
+        assert bars and {line.get_color() for line in bars} == {handle.get_color()}
+
+
 # -- paper_figures ----------------------------------------------------------------------------
 
 

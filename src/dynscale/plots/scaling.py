@@ -632,8 +632,8 @@ def plot_sets(
 
     One row per joint and one for the overall Λ; within a row one thick horizontal bar per
     result (e.g. the elastic and the rigid model), on a logarithmic λ axis. Ends at 0 or ∞
-    run to the edge of the axis; each bar is labelled with its set (``values``) and carries
-    its result's label (for a legend).
+    run to the edge of the axis; each bar is labelled with its set (``values``), and each
+    result has a legend entry in its colour (also when all its sets are empty).
 
     Parameters
     ----------
@@ -672,6 +672,8 @@ def plot_sets(
 
     m = len(labels)
     height = 0.8 / m
+    for k, label in enumerate(labels):  # one legend entry per result, even of empty sets only
+        ax.plot([], [], color=f"C{k}", linewidth=7, solid_capstyle="butt", label=label)
     bars: dict[tuple[str, int | None], list[Line2D]] = {}
     yticks, yticklabels = [], []
     for i, row in enumerate(rows):
@@ -695,8 +697,6 @@ def plot_sets(
                         linewidth=7,
                         solid_capstyle="butt",
                     )
-                if row is None and not lines:  # one legend entry per result
-                    line.set_label(label)
                 lines.append(line)
             bars[(label, row)] = lines
             if not values:
