@@ -114,7 +114,7 @@ def test_job_figures_follow_their_plan_and_captions(models_ii, tmp_path):
     (at_max,) = [p for p in plan if p.stem == "c2_elastic_lambda_max"]
     assert at_max.kind == "torque,deflection"
     assert "spring deflection θ − q: no limit, in its unit" in caption
-    assert f"{res['elastic'].lambda_max:.4g}" in caption
+    assert res["elastic"].format_end(res["elastic"].lambda_max, "upper") in caption
     assert all(f.read_bytes()[:4] == b"\x89PNG" for f in files)
 
 
@@ -161,19 +161,21 @@ def test_report_reads_captions_from_the_table(tmp_path, monkeypatch):
     top = next(e for e in res.ends if e.end == "upper" and e.lam == res.lambda_max)
     low = next(e for e in res.ends if e.end == "lower" and e.lam == res.lambda_min)
     assert (top.joint, low.joint) == (1, 0)  # λ_max set by joint 2, λ_min by joint 1
+    top = res.format_end(res.lambda_max, "upper")  # as the table prints it
     expected = {
-        "c2_elastic_lambda_max": f"The elastic model at λ_max = {res.lambda_max:.4g}, the "
+        "c2_elastic_lambda_max": f"The elastic model at λ_max = {top}, the "
         "fastest feasible scaling, one axes per quantity with every joint drawn together: "
         "motor torque u, spring deflection θ − q, each normalized to its limits (±1, dotted) "
         "(spring deflection θ − q: no limit, in its unit); the circle marks where λ_max is "
         "set: the torque upper bound of joint 2.",
         "c2_elastic_torques_lambda_min": f"Motor torques of the elastic model at λ_min = "
-        f"{res.lambda_min:.4g}, the slowest feasible scaling, normalized to their limits "
-        "(±1, dotted); the circle marks where λ_min is set: the torque upper bound of joint 1.",
+        f"{res.format_end(res.lambda_min, 'lower')}, the slowest feasible scaling, normalized "
+        "to their limits (±1, dotted); the circle marks where λ_min is set: the torque upper "
+        "bound of joint 1.",
         "c2_elastic_intervals": "Λ(i, t), the feasible λ of each joint at each sample, "
         "elastic model (λ > 1 is faster), the joints side by side on one λ axis; shaded: "
         "Λ(i), their intersection over t, its upper end written; dashed: the ends of Λ. "
-        f"Λ(2) of joint 2 sets λ_max = {res.lambda_max:.4g}.",
+        f"Λ(2) of joint 2 sets λ_max = {top}.",
     }
     assert {stem: found[stem] for stem in expected} == expected
     # The table is where the report reads them: a caption changed there is changed in it.
@@ -210,6 +212,29 @@ def test_report_links_every_figure_whatever_its_folder_and_job_are_named(tmp_pat
     written = sorted(figures.iterdir())
     assert len(written) == 6 and all(f.name.startswith("case 1 (test)_") for f in written)
     assert sorted(linked) == [f.resolve() for f in written]
+
+
+@pytest.mark.parametrize("which", ["models_i", "models_ii"])
+def test_job_captions_and_headings_print_feasible_numbers(which, request):
+    # Rounded to nearest, case I's λ_max 2.536540 was written 2.537 and its fastest time
+    # 0.3942378 s as 0.3942 s: neither is feasible, unlike the table's numbers.
+    import re
+
+    case, res = request.getfixturevalue(which)
+    plan = plots.job_figure_plan(res, "c", joint_names=case.robot.joint_names)
+    checked = 0
+    for p in plan:
+        if p.model is None or p.key not in ("limits_max", "torques_min", "intervals"):
+            continue
+        r = res[p.model]
+        for text in (p.caption, p.heading):
+            for lam in re.findall(r"λ(?:_max|_min)? = ([0-9]+(?:\.[0-9]+)?)", text):
+                assert float(lam) in r.feasible, (lam, text)  # the oracle: Λ itself
+                checked += 1
+            for t in re.findall(r"T = ([0-9]+(?:\.[0-9]+)?) s", text):
+                assert r.duration / float(t) in r.feasible, (t, text)
+                checked += 1
+    assert checked >= 6
 
 
 def test_zero_joints_refused(tmp_path):

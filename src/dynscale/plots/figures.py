@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import InputError
+from ..intervals import format_inward
 from .overlay import plot_joint_intervals, plot_ratios
 from .panels import MODEL_STYLES, QUANTITY_LABELS, spring_panels
 from .scaling import end_words, ends_at, plot_intervals, plot_sets, plot_torques
@@ -96,14 +97,14 @@ FIGURES: dict[str, FigureKind] = {
         FigureKind(
             "limits_max",
             "{name}_{model}_lambda_max",
-            "The {model} model at λ_max = {lam:.4g}, the fastest feasible scaling, one axes "
+            "The {model} model at λ_max = {at}, the fastest feasible scaling, one axes "
             "per quantity with every joint drawn together: {words}, each normalized to its "
             "limits (±1, dotted){free}; the circle marks where λ_max is set: the {end}.",
         ),
         FigureKind(
             "torques_min",
             "{name}_{model}_torques_lambda_min",
-            "Motor torques of the {model} model at λ_min = {lam:.4g}, the slowest feasible "
+            "Motor torques of the {model} model at λ_min = {at}, the slowest feasible "
             "scaling, normalized to their limits (±1, dotted); the circle marks where λ_min "
             "is set: the {end}.",
         ),
@@ -112,7 +113,7 @@ FIGURES: dict[str, FigureKind] = {
             "{name}_{model}_spring_lambda_max",
             "The joint springs' characteristic (spring torque against deflection θ − q; "
             "dashed: the linear spring of the same c1 = 1/K) with the operating points of the "
-            "{model} model's motion at λ_max = {lam:.4g} (dots).",
+            "{model} model's motion at λ_max = {at} (dots).",
         ),
         FigureKind(
             "torques_compared",
@@ -273,6 +274,8 @@ def job_figure_plan(
     both = {"elastic", "rigid"} <= set(results)
     for model, res in results.items():
         f = {"name": name, "model": model}
+        # λ and T as the table prints them, rounded inward: a number read back is feasible
+        top_lam = res.format_end(res.lambda_max, "upper")
         if not both:
             plan.append(
                 _planned(
@@ -296,8 +299,9 @@ def job_figure_plan(
                     words=", ".join(words),
                     free=f" ({' and '.join(free)}: no limit, in its unit)" if free else "",
                     end=_end_text(res, lam, names),
-                    heading=f"{name}, {model} model at λ_max = {lam:.4g} (fastest), "
-                    f"T = {res.duration / lam:.4g} s",
+                    at=top_lam,
+                    heading=f"{name}, {model} model at λ_max = {top_lam} (fastest), "
+                    f"T = {format_inward(res.fastest_time, 'lower')} s",
                     **f,
                 )
             )
@@ -308,8 +312,10 @@ def job_figure_plan(
                     "torques_min",
                     lam=lam,
                     end=_end_text(res, lam, names, "torque"),
+                    at=res.format_end(lam, "lower"),
                     heading=f"{name}, {model} model: motor torques at λ_min (slowest), "
-                    f"λ = {lam:.4g}, T = {res.duration / lam:.4g} s",
+                    f"λ = {res.format_end(lam, 'lower')}, "
+                    f"T = {format_inward(res.slowest_time, 'upper')} s",
                     **f,
                 )
             )
@@ -319,16 +325,15 @@ def job_figure_plan(
                     _planned(
                         "spring",
                         lam=res.lambda_max,
-                        heading=f"{name}, {model} model: the springs at λ_max = "
-                        f"{res.lambda_max:.4g}",
+                        at=top_lam,
+                        heading=f"{name}, {model} model: the springs at λ_max = {top_lam}",
                         **f,
                     )
                 )
         # The joint setting λ_max is named, not drawn again alone: its panel is in this one.
         top = ends_at(res, res.lambda_max) if res.success else []
         setter = (
-            f" Λ({top[0].joint + 1}) of {joint_label(top[0].joint, names)} sets λ_max = "
-            f"{res.lambda_max:.4g}."
+            f" Λ({top[0].joint + 1}) of {joint_label(top[0].joint, names)} sets λ_max = {top_lam}."
             if top
             else ""
         )
