@@ -166,3 +166,14 @@ def test_text_and_report_say_none_where_an_empty_set_has_no_end(capsys, tmp_path
         assert [c.strip() for c in line.split("|")[1:]] == ["none"] * len(models), line
         row = next(x for x in report.read_text().splitlines() if x.startswith(f"| {label} |"))
         assert [c.strip() for c in row.split("|")[2:-1]] == ["none"] * len(models), row
+
+
+def test_every_key_of_scale_json_is_documented(capsys):
+    # ends' "vertex" and the drive's "damping" were printed but not in docs/cli.md
+    data = _json(capsys, "scale", str(EXAMPLES / "case2.toml"), "--samples", "21", "--json")
+    doc = (EXAMPLES.parent / "docs" / "cli.md").read_text()
+    record = data["cases"]["case2"]["elastic"]
+    keys = {*record, *record["ends"][0], *record["certificate"], *data["trajectory"]}
+    keys |= set(data["drive"])
+    missing = sorted(k for k in keys if f"`{k}`" not in doc)
+    assert missing == []
