@@ -177,3 +177,21 @@ def test_every_key_of_scale_json_is_documented(capsys):
     keys |= set(data["drive"])
     missing = sorted(k for k in keys if f"`{k}`" not in doc)
     assert missing == []
+
+
+def test_scale_json_robust_empty_set_has_no_nominal_lambda_max(capsys, tmp_path):
+    # The nominal's λ_max of an empty nominal Λ was the API's 0.0, beside a null λ_max
+    path = _write_job(
+        tmp_path,
+        'type = "rest_to_rest"\nq0 = [0, 0]\nqf = [0.5, 0.5]\nduration = 2.0',
+        "torque = [1, 30]\n[uncertainty]\nstiffness = [0.8, 1.2]",
+    )
+    data = _json(capsys, "scale", str(path), "--samples", "11", "--json")
+    result = load_job(path).run(samples=11)
+    doc = (EXAMPLES.parent / "docs" / "cli.md").read_text()
+    for model, got in data["cases"]["job"].items():
+        nominal = result.results[model].nominal
+        assert nominal is not None and nominal.feasible.is_empty  # the oracle
+        assert got["nominal"]["feasible"] == [] and got["nominal"]["lambda_max"] is None
+        assert got["lambda_max"] is None
+        assert all(f"`{k}`" in doc for k in (*got, *got["uncertainty"], *got["nominal"]))

@@ -40,7 +40,8 @@ def scaling_json(result: ScalingResult, joint_names: Sequence[str] | None = None
     ``joint_name``, ``time`` s of the original motion, ``sample`` and, for a robust Λ, the
     ``vertex`` model in words, else None), ``certificate``
     (``certified``, ``rtol``, ``samples``, ``check_samples``, ``max_violation``) and
-    ``joint_names``.
+    ``joint_names``; for a robust Λ also ``uncertainty`` (the box) and ``nominal`` (the sets
+    and ends of the nominal robot, λ_max None when its Λ is empty).
     """
     names = list(joint_names) if joint_names is not None else None
     out: dict[str, Any] = dict(result.to_dict())
@@ -48,6 +49,8 @@ def scaling_json(result: ScalingResult, joint_names: Sequence[str] | None = None
     out["message"] = result.message
     if not result.success:  # an empty Λ has no largest λ (the API's 0.0 is not one)
         out["lambda_max"] = None
+    if result.nominal is not None and not result.nominal.success:  # nor an empty nominal Λ
+        out["nominal"]["lambda_max"] = None
     out["duration"] = float(result.duration)
     out["fastest_time"] = _json_num(result.fastest_time)
     out["slowest_time"] = _json_num(result.slowest_time)
