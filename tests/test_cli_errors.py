@@ -121,6 +121,19 @@ def test_report_naming_a_folder_is_exit_3(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_report_under_a_file_is_refused_before_the_figures_are_written(blocker, tmp_path):
+    # The figures of --plots were written, and then the report failed
+    from clirun import run_cli
+
+    figures = tmp_path / "figs"
+    report = blocker / "r.md"
+    argv = ["scale", CASE1, "--samples", "11", "--plots", str(figures), "--report", str(report)]
+    code, out, err = run_cli(argv)
+    assert code == 3 and out == ""
+    assert err.startswith(f"dynscale: error: {blocker}: ") and "is a file" in err
+    assert not figures.exists()
+
+
 def test_missing_folders_are_made(tmp_path):
     report = tmp_path / "a" / "b" / "r.md"
     proc = _run("scale", CASE1, "--samples", "11", "--report", str(report))

@@ -284,14 +284,21 @@ def report_paths(args: argparse.Namespace) -> tuple[Path | None, Path | None]:
     """(report file, figure folder) of ``--report`` and ``--plots``.
 
     Without ``--plots`` the figures of a report go to ``FILE_figures/`` beside it. A report
-    path naming an existing folder is refused before anything is computed.
+    path naming an existing folder, or either path under a file, is refused before anything
+    is computed (else the figures were written, and then the report failed).
     """
+    from .._files import check_parent
+
     report = Path(args.report) if args.report else None
     if report is not None and report.is_dir():
         raise OutputError(f"{report}: cannot write the report: it is a folder, expected a file")
     plots = Path(args.plots) if args.plots else None
     if plots is None and report is not None:
         plots = report.parent / f"{report.stem}_figures"
+    if plots is not None:
+        check_parent(plots / "figure.png")  # the folder itself, not only its parent
+    if report is not None:
+        check_parent(report)
     return report, plots
 
 
