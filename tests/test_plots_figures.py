@@ -237,6 +237,27 @@ def test_job_captions_and_headings_print_feasible_numbers(which, request):
     assert checked >= 6
 
 
+def test_sets_figure_draws_the_line_its_caption_names():
+    # With every end of Λ above 16 the axis began above λ = 1, and the dashed line at
+    # λ = 1 the caption names was left out.
+    from dynscale.plots.figures import FIGURES, _sets_figure
+
+    case = dynscale.paper_case("I")
+    q0 = np.array([-1.5, 0.0])
+    slight = dynscale.RestToRest(q0, q0 + 1e-4, 1.0)  # a tiny move: λ_max in the hundreds
+    res = {
+        m: dynscale.scale(case.robot, slight, case.limits, samples=11, model=m)
+        for m in ("elastic", "rigid")
+    }
+    assert all(r.lambda_max > 20 for r in res.values())  # the case: no end near 1
+    assert "the dashed line λ = 1" in FIGURES["sets"].caption
+    (ax,) = _sets_figure(res, "t", None).axes
+    lo, hi = ax.get_xlim()
+    assert lo < 1.0 < hi
+    dashed = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+    assert [list(ln.get_xdata()) for ln in dashed] == [[1.0, 1.0]]
+
+
 def test_zero_joints_refused(tmp_path):
     import pinocchio as pin
 

@@ -25,6 +25,7 @@ from .panels import MODEL_STYLES, QUANTITY_LABELS, spring_panels
 from .scaling import end_words, ends_at, plot_intervals, plot_sets, plot_torques
 from .style import (
     FIGSIZE,
+    default_lam_range,
     fixed_figure,
     joint_label,
     legend_below,
@@ -455,7 +456,11 @@ def _sets_figure(
     height = max(3.0, 1.2 + 0.2 * len(results) * rows)
     fig = fixed_figure((FIGSIZE[0], height))
     ax = fig.add_subplot()
-    drawn = plot_sets(results, ax=ax, joint_names=names, values=False)
+    # λ = 1, the motion as given, always on the axis: the caption names its line
+    every = [s for r in results.values() for s in (*r.per_joint, r.feasible)]
+    lo, hi = default_lam_range(every, every)
+    lam_range = (min(lo, 0.5), max(hi, 2.0))
+    plot_sets(results, ax=ax, joint_names=names, values=False, lam_range=lam_range)
     # left: the rows' labels, as wide as the joint names make them
     labels = [t.get_text() for t in ax.get_yticklabels()]
     lines = textwrap.wrap(title, width=72)
@@ -466,8 +471,7 @@ def _sets_figure(
         top=0.2 + 0.2 * len(lines),
         bottom=0.6,
     )
-    if drawn.lam_range[0] < 1.0 < drawn.lam_range[1]:
-        ax.axvline(1.0, color="0.3", linestyle="--", linewidth=1.0, label="λ = 1: as given")
+    ax.axvline(1.0, color="0.3", linestyle="--", linewidth=1.0, label="λ = 1: as given")
     ax.legend(loc="lower right", fontsize="small", framealpha=0.9)
     ax.set_title("\n".join(lines), fontsize="medium", y=1.0)
     return fig
