@@ -144,3 +144,54 @@ def test_optimize_json_levels_final_t_and_time_limit(capsys):
     # without a limit all levels run: no stop by the clock
     full = _json(capsys, *argv[:-1], "2", "--quiet", "--json")["rigid"]
     assert full["stopped_by_time_limit"] is False and len(full["levels"]) == 2
+
+
+def test_text_and_report_say_none_where_an_empty_set_has_no_end(capsys, tmp_path):
+    # An empty Λ has no λ_max, λ_min nor times: the table printed 0, ∞, ∞ and ∞ for them
+    # (the API's stand-ins), where the JSON says null.
+    path = _write_job(
+        tmp_path,
+        'type = "rest_to_rest"\nq0 = [0, 0]\nqf = [0.5, 0.5]\nduration = 2.0',
+        "torque = [1, 1]",
+    )
+    report = tmp_path / "r.md"
+    assert main(["scale", str(path), "--report", str(report)]) == 0
+    text = capsys.readouterr().out
+    result = load_job(path).run()
+    models = list(result.results)
+    assert all(r.feasible.is_empty for r in result.results.values())  # the oracle
+    labels = ("λ_max", "λ_min", "fastest T/λ_max [s]", "slowest T/λ_min [s]")
+    for label in labels:
+        line = next(x for x in text.splitlines() if x.startswith(f"{label} "))
+        assert [c.strip() for c in line.split("|")[1:]] == ["none"] * len(models), line
+        row = next(x for x in report.read_text().splitlines() if x.startswith(f"| {label} |"))
+        assert [c.strip() for c in row.split("|")[2:-1]] == ["none"] * len(models), row
+
+
+def test_every_key_of_scale_json_is_documented(capsys):
+    # ends' "vertex" and the drive's "damping" were printed but not in docs/cli.md
+    data = _json(capsys, "scale", str(EXAMPLES / "case2.toml"), "--samples", "21", "--json")
+    doc = (EXAMPLES.parent / "docs" / "cli.md").read_text()
+    record = data["cases"]["case2"]["elastic"]
+    keys = {*record, *record["ends"][0], *record["certificate"], *data["trajectory"]}
+    keys |= set(data["drive"])
+    missing = sorted(k for k in keys if f"`{k}`" not in doc)
+    assert missing == []
+
+
+def test_scale_json_robust_empty_set_has_no_nominal_lambda_max(capsys, tmp_path):
+    # The nominal's λ_max of an empty nominal Λ was the API's 0.0, beside a null λ_max
+    path = _write_job(
+        tmp_path,
+        'type = "rest_to_rest"\nq0 = [0, 0]\nqf = [0.5, 0.5]\nduration = 2.0',
+        "torque = [1, 30]\n[uncertainty]\nstiffness = [0.8, 1.2]",
+    )
+    data = _json(capsys, "scale", str(path), "--samples", "11", "--json")
+    result = load_job(path).run(samples=11)
+    doc = (EXAMPLES.parent / "docs" / "cli.md").read_text()
+    for model, got in data["cases"]["job"].items():
+        nominal = result.results[model].nominal
+        assert nominal is not None and nominal.feasible.is_empty  # the oracle
+        assert got["nominal"]["feasible"] == [] and got["nominal"]["lambda_max"] is None
+        assert got["lambda_max"] is None
+        assert all(f"`{k}`" in doc for k in (*got, *got["uncertainty"], *got["nominal"]))

@@ -6,6 +6,7 @@ import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+from urllib.parse import quote
 
 import numpy as np
 
@@ -39,7 +40,8 @@ def scaling_json(result: ScalingResult, joint_names: Sequence[str] | None = None
     ``joint_name``, ``time`` s of the original motion, ``sample`` and, for a robust Λ, the
     ``vertex`` model in words, else None), ``certificate``
     (``certified``, ``rtol``, ``samples``, ``check_samples``, ``max_violation``) and
-    ``joint_names``.
+    ``joint_names``; for a robust Λ also ``uncertainty`` (the box) and ``nominal`` (the sets
+    and ends of the nominal robot, λ_max None when its Λ is empty).
     """
     names = list(joint_names) if joint_names is not None else None
     out: dict[str, Any] = dict(result.to_dict())
@@ -47,6 +49,8 @@ def scaling_json(result: ScalingResult, joint_names: Sequence[str] | None = None
     out["message"] = result.message
     if not result.success:  # an empty Λ has no largest λ (the API's 0.0 is not one)
         out["lambda_max"] = None
+    if result.nominal is not None and not result.nominal.success:  # nor an empty nominal Λ
+        out["nominal"]["lambda_max"] = None
     out["duration"] = float(result.duration)
     out["fastest_time"] = _json_num(result.fastest_time)
     out["slowest_time"] = _json_num(result.slowest_time)
@@ -258,7 +262,9 @@ def _figure_lines(
         path = Path(fig)
         link = os.path.relpath(path, folder) if folder is not None else str(path)
         caption = texts.get(path.stem, path.stem.replace("_", " "))
-        lines += [f"![Figure {k}]({Path(link).as_posix()})", "", f"**Figure {k}.** {caption}", ""]
+        # percent-encoded: a space or parenthesis (a job's name, a folder's) ends a link
+        target = quote(Path(link).as_posix())
+        lines += [f"![Figure {k}]({target})", "", f"**Figure {k}.** {caption}", ""]
     return lines
 
 
