@@ -134,6 +134,24 @@ def test_report_under_a_file_is_refused_before_the_figures_are_written(blocker, 
     assert not figures.exists()
 
 
+@pytest.mark.parametrize(
+    ("argv", "work"),
+    [
+        (["verify", "--case", "I", "--lam", "1", "--samples", "201"], "verification.verify"),
+        (["paper", "--case", "I", "--samples", "51"], "scaling.scale"),
+    ],
+)
+def test_plots_under_a_file_are_refused_before_the_work(blocker, monkeypatch, argv, work):
+    # verify simulated and paper scaled both models, then the figures failed (exit 3)
+    from clirun import run_cli
+
+    calls = []
+    monkeypatch.setattr(f"dynscale.{work}", lambda *a, **k: calls.append(a))
+    code, out, err = run_cli([*argv, "--plots", str(blocker / "figs")])
+    assert code == 3 and out == "" and calls == []
+    assert err.startswith(f"dynscale: error: {blocker}") and "is a file" in err
+
+
 def test_missing_folders_are_made(tmp_path):
     report = tmp_path / "a" / "b" / "r.md"
     proc = _run("scale", CASE1, "--samples", "11", "--report", str(report))

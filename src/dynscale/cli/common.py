@@ -280,6 +280,17 @@ def load_job(path: str):
     return job
 
 
+def plots_folder(folder: str | Path | None) -> Path | None:
+    """The ``--plots`` folder, refused (OutputError) before anything is computed when a file
+    is in its way (the folder itself or a parent): else the work was done, then lost."""
+    from .._files import check_parent
+
+    if not folder:
+        return None
+    check_parent(Path(folder) / "figure.png")  # the folder itself, not only its parent
+    return Path(folder)
+
+
 def report_paths(args: argparse.Namespace) -> tuple[Path | None, Path | None]:
     """(report file, figure folder) of ``--report`` and ``--plots``.
 
@@ -292,11 +303,9 @@ def report_paths(args: argparse.Namespace) -> tuple[Path | None, Path | None]:
     report = Path(args.report) if args.report else None
     if report is not None and report.is_dir():
         raise OutputError(f"{report}: cannot write the report: it is a folder, expected a file")
-    plots = Path(args.plots) if args.plots else None
+    plots = plots_folder(args.plots)
     if plots is None and report is not None:
-        plots = report.parent / f"{report.stem}_figures"
-    if plots is not None:
-        check_parent(plots / "figure.png")  # the folder itself, not only its parent
+        plots = plots_folder(report.parent / f"{report.stem}_figures")
     if report is not None:
         check_parent(report)
     return report, plots

@@ -11,6 +11,7 @@ from .common import (
     drawing,
     emit,
     emit_json,
+    plots_folder,
     samples_count,
     scaling_json,
     start_up,
@@ -26,6 +27,7 @@ def run(args: argparse.Namespace) -> int:
         from ..paper import paper_case
         from ..scaling import scale
 
+    plots_folder(args.plots)
     names = PAPER_CASES if args.case == "all" else (args.case,)
     out: dict = {"samples": args.samples, "cases": {}}
     texts = []

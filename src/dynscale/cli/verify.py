@@ -16,6 +16,7 @@ from .common import (
     flag_names,
     lam_or_end,
     load_job,
+    plots_folder,
     start_up,
 )
 
@@ -122,6 +123,7 @@ def run(args: argparse.Namespace) -> int:
         from ..verification import verify
 
         label, robot, trajectory, limits, rtol, box, datasheet = problem(args)
+    plots_folder(args.plots)
     if isinstance(args.lam, str):
         args.lam = certified_end(args, robot, trajectory, limits, rtol, box)
     if args.corners:
