@@ -515,3 +515,34 @@ def test_cli_verify_too_many_samples_exit_2(capsys) -> None:
     err = capsys.readouterr().err
     assert "samples: expected at most about " in err and "got 1e+12" in err
     assert "internal error" not in err and "MemoryError" not in err
+
+
+CASE1 = Path(__file__).resolve().parents[1] / "examples" / "case1.toml"
+
+
+def _with_positions(tmp_path: Path, bound: float) -> Path:
+    """examples/case1.toml with limits.position = ±bound rad on both joints."""
+    text = CASE1.read_text().replace("[limits]", f"[limits]\nposition = {bound}")
+    path = tmp_path / "case1_positions.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("command", [["verify", "--lam", "1.0"], ["verify", "--lam", "max"]])
+def test_cli_verify_checks_the_position_limits(capsys, tmp_path, command) -> None:
+    # Case I starts at q1 = -90°: a bound of 1 rad is left at t = 0, at any λ.
+    assert main([*command, str(_with_positions(tmp_path, 1.0)), "--json", "--quiet"]) == 1
+    out = json.loads(capsys.readouterr().out)
+    assert out["ok"] is False
+    assert "joint 1 leaves its position limits at t = 0 s" in out["message"]
+    assert f"q = {np.radians(-90.0):.6g}" in out["message"]
+    # within a bound of 2 rad (|q| ≤ 90°), the same job verifies
+    assert main(["verify", "--lam", "1.0", str(_with_positions(tmp_path, 2.0)), "--quiet"]) == 0
+
+
+def test_cli_optimize_checks_the_position_limits(capsys, tmp_path) -> None:
+    job = _with_positions(tmp_path, 1.0)
+    assert main(["optimize", str(job), "--json", "--quiet"]) == 1
+    out = json.loads(capsys.readouterr().out)
+    assert out["success"] is False
+    assert f"q = {np.radians(-90.0):.6g}" in out["message"]

@@ -35,7 +35,9 @@ __all__ = [
     "export_options",
     "flag_names",
     "lam_or_end",
+    "leaves_positions",
     "load_job",
+    "positions_broken",
     "positive",
     "positive_lam_or_end",
     "rate",
@@ -278,6 +280,24 @@ def load_job(path: str):
     if job.robot.dof == 0:
         raise InputError(f"{path}: robot: expected at least one moving joint, got 0")
     return job
+
+
+def leaves_positions(job: Any) -> str:
+    """Where the job's trajectory leaves its ``limits.position`` ("" when it stays within or
+    the job has none). Positions do not depend on the timing: no timing of the path is
+    feasible, whatever the other limits say."""
+    if job.positions is None:
+        return ""
+    return str(job.positions.first_violation(job.robot, job.trajectory))
+
+
+def positions_broken(args: argparse.Namespace, label: str, why: str) -> int:
+    """Say that the trajectory leaves its position limits (``why``); exit status 1."""
+    if args.json:
+        emit_json({"problem": label, "ok": False, "success": False, "message": why})
+    else:
+        emit(f"{label}: position limits broken: {why}")
+    return EXIT_LIMIT
 
 
 def report_paths(args: argparse.Namespace) -> tuple[Path | None, Path | None]:

@@ -19,7 +19,9 @@ from .common import (
     emit_json,
     export_options,
     flag_names,
+    leaves_positions,
     load_job,
+    positions_broken,
     report_paths,
     start_up,
     write_text,
@@ -49,9 +51,10 @@ JOB_TIME_LIMIT = 50.0
 
 def problem(
     args: argparse.Namespace,
-) -> tuple[str, Any, Any, tuple, tuple[str, ...], tuple, Any]:
-    """(label, robot, path, limits, models, the springs' datasheet fits, box) of an optimize
-    run: a job file or a paper case; ``box`` the job's [uncertainty] (None without one)."""
+) -> tuple[str, Any, Any, tuple, tuple[str, ...], tuple, Any, str]:
+    """(label, robot, path, limits, models, the springs' datasheet fits, box, where the path
+    leaves the job's position limits or "") of an optimize run: a job file or a paper case;
+    ``box`` the job's [uncertainty] (None without one)."""
     if args.job is not None and args.case is not None:
         raise InputError("optimize: expected a JOB file or --case, got both")
     if args.job is None:
@@ -59,10 +62,12 @@ def problem(
         from ..polynomials import MODELS
 
         case = paper_case(args.case or "I")
-        return f"case_{case.name}", case.robot, case.trajectory, (case.limits,), MODELS, (), None
+        case_limits = (case.limits,)
+        return f"case_{case.name}", case.robot, case.trajectory, case_limits, MODELS, (), None, ""
     job = load_job(args.job)
     limits, models = tuple(job.limits), tuple(job.models)
-    return job.name, job.robot, job.trajectory, limits, models, job.datasheet, job.uncertainty
+    box, outside = job.uncertainty, leaves_positions(job)
+    return job.name, job.robot, job.trajectory, limits, models, job.datasheet, box, outside
 
 
 def torque_ratio_series(results: dict, topp: ToppraResult | None) -> dict:
@@ -111,8 +116,10 @@ def run(args: argparse.Namespace) -> int:
         )
 
         report_path, plots = report_paths(args)
-        label, robot, path, lims, models, datasheet, box = problem(args)
+        label, robot, path, lims, models, datasheet, box, outside = problem(args)
         target = export_options(args, model=None)  # a bad target is refused before optimizing
+    if outside:  # any timing of the path visits the same positions
+        return positions_broken(args, label, outside)
     if args.model != "both":
         models = (args.model,)
     if args.time_limit is None and args.job is not None:

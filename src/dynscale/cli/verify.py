@@ -15,7 +15,9 @@ from .common import (
     emit_json,
     flag_names,
     lam_or_end,
+    leaves_positions,
     load_job,
+    positions_broken,
     start_up,
 )
 
@@ -38,9 +40,10 @@ FLAGS = {
 CERTIFIED_FLAGS = {"model": "--model"}
 
 
-def problem(args: argparse.Namespace) -> tuple[str, Any, Any, Any, float, Any, tuple]:
+def problem(args: argparse.Namespace) -> tuple[str, Any, Any, Any, float, Any, tuple, str]:
     """(label, robot, trajectory, limits, rtol of certified scaling, parameter box or None,
-    the springs' datasheet fits) of a verify run: a job file (read once) or a paper case."""
+    the springs' datasheet fits, where the trajectory leaves the job's position limits or
+    "") of a verify run: a job file (read once) or a paper case."""
     if args.job is not None and args.case is not None:
         raise InputError("verify: expected a JOB file or --case, got both")
     if args.job is not None:
@@ -53,13 +56,14 @@ def problem(args: argparse.Namespace) -> tuple[str, Any, Any, Any, float, Any, t
             job.rtol,
             job.uncertainty,
             job.datasheet,
+            leaves_positions(job),
         )
     if args.case is None:
         raise InputError("verify: expected a JOB file or --case I|II|III, got neither")
     from ..paper import paper_case
 
     case = paper_case(args.case)
-    return f"case_{case.name}", case.robot, case.trajectory, case.limits, 1e-6, None, ()
+    return f"case_{case.name}", case.robot, case.trajectory, case.limits, 1e-6, None, (), ""
 
 
 def certified_end(
@@ -121,7 +125,9 @@ def run(args: argparse.Namespace) -> int:
     with start_up():
         from ..verification import verify
 
-        label, robot, trajectory, limits, rtol, box, datasheet = problem(args)
+        label, robot, trajectory, limits, rtol, box, datasheet, outside = problem(args)
+    if outside:  # at every λ: the simulation would check the other limits only
+        return positions_broken(args, label, outside)
     if isinstance(args.lam, str):
         args.lam = certified_end(args, robot, trajectory, limits, rtol, box)
     if args.corners:
