@@ -7,11 +7,14 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import dynscale
+from dynscale.errors import InputTypeError
 from dynscale.io import JobFileError, JobFileTypeError
 from dynscale.jobs import Job, JobResult, job_from_dict, load_job
+from dynscale.model import lock_joints
 from dynscale.paper import paper_case
 from dynscale.trajectory import SampledTrajectory, fit_samples
 
@@ -730,6 +733,46 @@ def test_error_missing_or_unparsable_urdf(tmp_path):
 def test_error_locked_joint_not_in_model():
     msg = _error(_panda(robot={"model": "panda", "locked_joints": ["finger"]}))
     assert msg == "robot.locked_joints: no joint named 'finger' in the model"
+
+
+def _urdf_2r(tmp_path: Path, locked: list) -> dict:
+    src = resources.files("dynscale") / "data" / "planar_2r.urdf"
+    with resources.as_file(src) as path:
+        shutil.copy(path, tmp_path / "arm.urdf")
+    q = [0.0] * (2 - len(set(locked)))
+    return _base(
+        robot={"urdf": "arm.urdf", "locked_joints": locked},
+        trajectory={"type": "rest_to_rest", "q0": q, "qf": [1.0] * len(q), "duration": 1.0},
+        limits={"torque": 90.0},
+    )
+
+
+def test_error_locked_joint_named_twice(tmp_path):
+    # once, joint2 locked leaves the URDF's other joint (Pinocchio's reduced model)
+    once = job_from_dict(_urdf_2r(tmp_path, ["joint2"]), base=tmp_path)
+    assert once.robot.joint_names == ("joint1",)
+    msg = _error(_urdf_2r(tmp_path, ["joint2", "joint2"]), base=tmp_path)
+    assert msg == "robot.locked_joints: expected each joint once, got 'joint2' more than once"
+
+
+def test_error_every_joint_locked(tmp_path):
+    msg = _error(_urdf_2r(tmp_path, ["joint1", "joint2"]), base=tmp_path)
+    assert msg == (
+        "robot.locked_joints: expected at least one joint left to move, got all 2 joints of "
+        "the model locked"
+    )
+
+
+def test_lock_joints_refuses_a_string_of_names():
+    model = pin.buildSampleModelManipulator()
+    assert lock_joints(model, ("wrist1_joint",)).nq == model.nq - 1
+    with pytest.raises(InputTypeError, match=r"expected a tuple of joint names, got a string"):
+        lock_joints(model, "wrist1_joint")
+
+
+def test_error_datasheet_not_a_table():
+    data = _base(elasticity={"rotor_inertia": 0.05, "datasheet": 5})
+    assert _error(data) == "elasticity.datasheet: expected a table, got a number (5)"
 
 
 def test_error_rotor_inertia_model_without_rotor_data():

@@ -762,14 +762,31 @@ def read_urdf(path: str | Path, *, locked_joints: tuple[str, ...] = ()) -> pin.M
 def lock_joints(model: pin.Model, names: tuple[str, ...]) -> pin.Model:
     """The model with the named joints held at 0 (removed from its joints).
 
+    Raises
+    ------
+    InputError
+        For a name that is not a joint of the model or a joint named twice (InputTypeError
+        for a string instead of a tuple of names).
+
     Examples
     --------
     >>> model = lock_joints(pin.buildSampleModelManipulator(), ("wrist1_joint",))
     >>> model.nq
     5
     """
+    if isinstance(names, str):  # a tuple of its letters otherwise
+        raise InputTypeError(
+            f"locked_joints: expected a tuple of joint names, got a string ({names!r})"
+        )
     if not names:
         return model
+    names = tuple(names)
+    twice = sorted({name for name in names if names.count(name) > 1})
+    if twice:  # Pinocchio refuses repeated joints with a message of its own indexes
+        raise InputError(
+            f"locked_joints: expected each joint once, got {', '.join(map(repr, twice))} "
+            "more than once"
+        )
     ids = []
     for name in names:
         if not model.existJointName(name):

@@ -118,13 +118,14 @@ def get_table(data: Mapping[str, Any], key: str) -> dict:
     return value
 
 
-def optional_table(data: Mapping[str, Any], key: str) -> dict | None:
-    """A table, None when absent."""
+def optional_table(data: Mapping[str, Any], key: str, name: str | None = None) -> dict | None:
+    """A table, None when absent; errors name it ``name`` (a nested table's dotted name),
+    else ``key``."""
     if key not in data:
         return None
     value = data[key]
     if not isinstance(value, dict):
-        raise fail(key, "a table", kind_of(value), typ=True)
+        raise fail(name or key, "a table", kind_of(value), typ=True)
     return value
 
 

@@ -131,7 +131,7 @@ def check_structure(data: Mapping[str, Any]) -> None:
     payload = optional_table(data, "payload")
     check_keys(robot, "robot", ROBOT_KEYS)
     check_keys(elastic, "elasticity", ELASTIC_KEYS)
-    datasheet = optional_table(elastic, "datasheet")
+    datasheet = optional_table(elastic, "datasheet", "elasticity.datasheet")
     if datasheet is not None:
         check_keys(datasheet, "elasticity.datasheet", DATASHEET_KEYS)
     if ("model" in robot) == ("urdf" in robot):

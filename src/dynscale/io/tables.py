@@ -180,6 +180,12 @@ def read_robot(
         n = 2 if model is None else len(joint_kinds(model))
     except UnsupportedJointError as e:
         raise JobFileError(f"{field_name}: {e}", field=field_name) from e
+    if n == 0:  # else the first per-joint field would say "expected 0 values"
+        raise fail(
+            "robot.locked_joints" if locked else field_name,
+            "at least one joint left to move",
+            f"all {len(locked)} joints of the model locked" if locked else "a model without joints",
+        )
     # Only the TOML types here: the robot checks its parameters (shape, sign) once, and
     # names them as the job file does.
     compliance, fitted, fits = _springs(elastic, n)
