@@ -413,6 +413,41 @@ def test_optimize_column_equals_optimize_timing(tmp_path):
     assert row["optimized_time"] < row["fastest_time"]  # non-uniform beats uniform
 
 
+def _sweep_with(tmp_path: Path, table: str, sweep: str) -> pd.Series:
+    """The first row of a sweep over the base job with ``table`` appended to it."""
+    path = write_sweep(tmp_path, 'base = "job.toml"\noptimize = true\nmodels = ["rigid"]\n' + sweep)
+    job = tmp_path / "job.toml"
+    job.write_text(job.read_text() + table)
+    return run_sweep(load_sweep(path), workers=0).iloc[0]
+
+
+@pytest.mark.slow
+def test_optimize_column_is_robust_over_the_jobs_box(tmp_path):
+    # as dynscale optimize JOB: the timing of every vertex model of the box, not the nominal
+    row = _sweep_with(
+        tmp_path, "[uncertainty]\nrotor_inertia = [0.8, 1.5]\n", '[vary]\n"samples" = [51]\n'
+    )
+    case = dynscale.paper_case("I")
+    ref = dynscale.optimize_timing(
+        case.robot.with_gravity(False),
+        case.trajectory,
+        case.limits,
+        model="rigid",
+        time_limit=50.0,
+        uncertainty=dynscale.Uncertainty(rotor_inertia=[0.8, 1.5]),
+    )
+    assert row["status"] == "ok" and row["optimized_certified"] == ref.certified
+    assert row["optimized_time"] == pytest.approx(ref.T, rel=1e-9)
+
+
+def test_optimize_column_honours_the_position_limits(tmp_path):
+    # case I starts at q1 = -90°, outside |q| ≤ 1 rad: no timing of its path is feasible
+    row = _sweep_with(tmp_path, "position = 1.0\n", '[vary]\n"samples" = [51]\n')
+    assert row["status"] == "empty" and row["lambda_max"] == 0.0
+    assert f"q = {np.radians(-90.0):.6g}" in row["message"]
+    assert row["optimized_time"] == np.inf and not row["optimized_certified"]
+
+
 # -- identity, resume, the folder ------------------------------------------------------------
 
 

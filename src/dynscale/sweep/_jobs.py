@@ -32,11 +32,23 @@ def optimized_time(job: Job, model: str) -> tuple[float, bool, str]:
 
     The one call of the optimizer in the sweep (its options may change; adapt here), with
     the time limit ``dynscale optimize`` gives a job. T is ``inf`` when no timing was found.
+    As ``dynscale optimize`` does, robust over the job's [uncertainty] box, and infeasible
+    when the path leaves its position limits (any timing visits the same positions).
     """
     from .. import optimize_timing
 
+    outside = (
+        "" if job.positions is None else job.positions.first_violation(job.robot, job.trajectory)
+    )
+    if outside:
+        return float("inf"), False, outside
     res = optimize_timing(
-        job.robot, job.trajectory, job.limits, model=model, time_limit=OPTIMIZE_SECONDS
+        job.robot,
+        job.trajectory,
+        job.limits,
+        model=model,
+        time_limit=OPTIMIZE_SECONDS,
+        uncertainty=job.uncertainty,
     )
     t = float(res.T) if res.success else float("inf")
     return t, bool(res.certified), str(res.message)
