@@ -46,6 +46,9 @@ def test_leaving_the_limits_empties_every_set_naming_joint_time_value():
     msg = job_from_dict(_job({"lower": [-1.4, -1], "upper": [1, 2]})).run()["rigid"].message
     assert msg.startswith("Joint 1 leaves its position limits at t = 0 s")
     assert "reaches q = -1.5 at t = 0 s, below -1.4" in msg
+    # the text table's line ends its sentence once (it read "is feasible..")
+    text = str(job_from_dict(_job({"lower": [-1.4, -1], "upper": [1, 2]})).run())
+    assert "so no scaling is feasible." in text and ".." not in text
 
 
 def test_position_urdf_and_symmetric_bounds():

@@ -188,7 +188,7 @@ def verdict(model: str, result: ScalingResult) -> str:
     """One sentence: is the motion as given feasible, and which durations are."""
     given = f"the motion as given (T = {_seconds(result.duration)}, λ = 1)"
     if not result.success:
-        return f"{model} model: no uniform scaling is feasible: {result.message}."
+        return f"{model} model: no uniform scaling is feasible: {result.message.rstrip('.')}."
     ok = 1.0 in result.feasible
     return (
         f"{model} model: {given} {'meets' if ok else 'breaks'} the limits; feasible "
