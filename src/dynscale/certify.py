@@ -16,7 +16,10 @@ local maximum in time of a row's excess that the dense grid shows, and that coul
 the bound, is located on the continuous trajectory (a grid 8× finer in its bracket, then
 parabolic steps, to round-off for a smooth row) and must meet the bound within ``rtol``;
 a peak that does not is added to the samples (an exchange step at the true peak, so the
-ends it sets are those of the continuous trajectory). With Coulomb friction
+ends it sets are those of the continuous trajectory). Before that, the same is done at λ
+inside every set where some dense row peaks in λ nearest its bound (the critical points of
+its polynomial): a hole that neither grid opens, between ends that all hold, is deepest
+there. With Coulomb friction
 (:mod:`dynscale.coulomb`) and for robust sets (:mod:`dynscale.uncertainty`) the rows are not
 the one model's polynomials (variants per sign of the friction, one block per vertex model):
 there the largest excess over a set's rows at each time is what is refined, its rows solved
@@ -37,11 +40,11 @@ import numpy as np
 from ._checks import ASSUMED_MEMORY, fits_in_memory, machine_memory
 from ._problem import BYTES_PER_SAMPLE_JOINT, check_problem, sampled_polynomials
 from ._progress import Reporter, reporter
-from ._rows import densify, local_maxima, neighbours, sample_series, slot_series
+from ._rows import Rows, densify, local_maxima, neighbours, sample_series, slot_series
 from .coulomb import has_coulomb
 from .damping import check_damping, has_damping
 from .errors import InputError
-from .feasible import intersect_rows
+from .feasible import intersect_rows, solve_compact
 from .intervals import IntervalSet
 from .limits import Limit, limit_ratio
 from .model import ElasticRobot
@@ -77,6 +80,55 @@ def _probes(sampled: IntervalSet, dense: IntervalSet) -> np.ndarray:
         if hi > lo
     ]
     return np.unique(np.concatenate([sampled.finite_ends, dense.finite_ends, np.array(inside)]))
+
+
+#: Most λ inside each set checked for a hole that no grid shows (:func:`_hole_probes`).
+_HOLE_PROBES = 8
+
+
+def _hole_probes(result: ScalingResult, dense: ScalingResult, rtol: float) -> list[_ProbeSet]:
+    """λ inside each set where a dense row peaks in λ nearest its bound: the critical points
+    of the rows' polynomials, largest excess first, at most ``_HOLE_PROBES`` per set.
+
+    A limit exceeded between the dense points only at λ inside a set (a hole of Λ that
+    neither grid opens) exceeds it most where its row peaks in λ, while every end holds:
+    the peaks in time at these λ are then refined like those at the ends. None for damped
+    rows (not polynomials in λ)."""
+    rows = dense.rows
+    if rows.damped is not None or rows.coeffs.shape[1] < 3:
+        return []
+    crit, excess = _row_peaks(rows, dense.duration)
+    out: list[_ProbeSet] = []
+    for joint, s in [(None, result.feasible), *enumerate(result.per_joint)]:
+        here = s.contains(crit)  # NaN is never a member
+        if joint is not None:
+            here &= rows.joint[:, None] == joint
+        out.append((_spread(crit[here], excess[here], s.finite_ends, rtol), joint))
+    return out
+
+
+def _row_peaks(rows: Rows, duration: float) -> tuple[np.ndarray, np.ndarray]:
+    """The λ > 0 where each row's polynomial has a critical point, (R, m) padded with NaN,
+    and the row's excess there (the Coulomb term left out: it only picks the λ)."""
+    c = rows.coeffs
+    deriv = c[:, 1:] * np.arange(1, c.shape[1])
+    sets = solve_compact(deriv, 0.0, np.inf, lam_unit=duration)  # p' >= 0: its ends
+    ends = np.concatenate([np.where(sets.valid, sets.lo, np.nan), sets.hi], axis=1)
+    ends = np.where((ends > 0) & np.isfinite(ends), ends, np.nan)
+    value = polyval(c[:, None, :], np.nan_to_num(ends))
+    excess = limit_ratio(value, rows.lower[:, None], rows.upper[:, None]) - 1.0
+    return ends, np.where(np.isnan(ends), -np.inf, excess)
+
+
+def _spread(lams: np.ndarray, value: np.ndarray, ends: np.ndarray, rtol: float) -> np.ndarray:
+    """Of ``lams``, the best (largest ``value``) per relative 1e-3 of λ, not within ``rtol``
+    of an end (checked already), at most ``_HOLE_PROBES``, best first."""
+    order = np.argsort(-value)
+    lams = lams[order]
+    _, first = np.unique(np.round(np.log(lams) * 1e3), return_index=True)
+    lams = lams[np.sort(first)]  # sorted indices: still best first
+    near = np.abs(lams[:, None] - ends[None, :]) <= rtol * ends[None, :]
+    return lams[~near.any(axis=1)][:_HOLE_PROBES]
 
 
 def _same_sets(a: IntervalSet, b: IntervalSet, rtol: float) -> bool:
@@ -475,6 +527,11 @@ def _certify(
         # damped rows: only once their λ enclosure finished (dynscale.damping)
         enclosed = result.rows.damped is None or result.rows.damped.enclosed
         if settled and enclosed and _same_all(result, dense, rtol) and largest <= rtol:
+            # a hole no grid shows: at the λ where rows peak in λ inside the sets
+            holes = _hole_probes(result, dense, rtol)
+            inner, more, hole_peaks = _check_dense(dense, robot.dof, holes, peak_rows)
+            largest, worst = max(largest, inner), np.concatenate([worst, more])
+            peaks = _joined([peaks, hole_peaks])
             # only now: the peaks are refined once or twice per run, not every pass
             between, peak_times = _check_peaks(problem, vertices, times, peaks, peak_rows)
             say(f"pass {iteration}: excess between the dense points {between:.2e}")
