@@ -711,6 +711,46 @@ def test_cli_optimize_export(tmp_path, capsys):
     assert out["export"]["elastic"]["path"] == str(target)
 
 
+def test_optimize_export_refuses_every_target_before_writing_any(case_i_timing, tmp_path):
+    """The rigid bag's folder is not a bag: the elastic bag is not written either."""
+    (tmp_path / "opt_rigid").mkdir()
+    (tmp_path / "opt_rigid" / "keep.txt").write_text("mine")
+    targets = [export.ExportOptions(tmp_path / "opt.mcap", rate=100.0)]
+    results = {"elastic": case_i_timing, "rigid": case_i_timing}
+    with pytest.raises(OutputError, match="opt_rigid: cannot write the bag folder"):
+        export.export_timings(targets, results)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["opt_rigid"]
+    assert [p.name for p in (tmp_path / "opt_rigid").iterdir()] == ["keep.txt"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (
+            ["--model", "rigid", "--export", "{dir}/opt.csv"],
+            "opt.csv: cannot write: it is a folder",
+        ),
+        (["--export", "{dir}/opt.mcap"], "opt_rigid: cannot write the bag folder"),
+    ],
+)
+def test_cli_optimize_export_unwritable_is_refused_before_optimizing(
+    argv, message, tmp_path, capsys, monkeypatch
+):
+    import dynscale.timing
+
+    (tmp_path / "opt.csv").mkdir()
+    (tmp_path / "opt_rigid").mkdir()  # a folder that is not a bag
+
+    def never(*args, **kwargs):
+        raise AssertionError("optimized before refusing the export target")
+
+    monkeypatch.setattr(dynscale.timing, "optimize_timing", never)
+    given = [a.format(dir=tmp_path) for a in argv]
+    assert main(["optimize", "--case", "I", "--quiet", *given]) == 3
+    assert message in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["opt.csv", "opt_rigid"]
+
+
 def test_optimize_export_that_cannot_fit_is_refused_before_writing(case_i_timing, tmp_path):
     """The optimized motion at 1e12 Hz: refused saying how much memory, nothing written."""
     from dynscale.errors import InputError

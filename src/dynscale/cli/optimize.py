@@ -122,6 +122,10 @@ def run(args: argparse.Namespace) -> int:
         return positions_broken(args, label, outside)
     if args.model != "both":
         models = (args.model,)
+    if target is not None:  # a target that cannot be written is refused before optimizing
+        from ..io.export import check_timing_targets
+
+        check_timing_targets([target], models)
     if args.time_limit is None and args.job is not None:
         args.time_limit = JOB_TIME_LIMIT
     say = reporter(not args.quiet)

@@ -74,6 +74,7 @@ __all__ = [
     "bag_folder",
     "check_export",
     "check_target",
+    "check_timing_targets",
     "check_writable",
     "csv_header",
     "export_plan",
@@ -565,6 +566,27 @@ def _targets(path: Path, models: list[str]) -> dict[str, Path]:
     return {m: path.with_name(f"{path.stem}_{m}{path.suffix}") for m in models}
 
 
+def _timing_files(
+    targets: Sequence[ExportOptions], models: list[str]
+) -> list[tuple[str, Path, ExportOptions]]:
+    """(model, file, options) of every file :func:`export_timings` writes for ``models``."""
+    files: list[tuple[str, Path, ExportOptions]] = []
+    for options in targets:
+        if options.model is None:
+            files += [(m, path, options) for m, path in _targets(options.path, models).items()]
+        elif options.model in models:
+            files.append((options.model, options.path, options))
+    return files
+
+
+def check_timing_targets(targets: Sequence[ExportOptions], models: Sequence[str]) -> None:
+    """Refuse (OutputError), before any timing is optimized, a file :func:`export_timings`
+    could not write when every model of ``models`` has a motion (a folder, a file in the way
+    of its folder, a folder that is not a bag), writing nothing."""
+    for _, path, _ in _timing_files(targets, list(models)):
+        check_writable(path)
+
+
 def export_timings(targets: Sequence[ExportOptions], results) -> dict:
     """The optimized motion of every model that has one, written to each target.
 
@@ -573,13 +595,9 @@ def export_timings(targets: Sequence[ExportOptions], results) -> dict:
     gets that model's only. Returns what was written by model (its first target).
     """
     done = {m: r for m, r in results.items() if r.motion is not None}
-    files: list[tuple[str, Path, ExportOptions]] = []
-    for options in targets:
-        if options.model is None:
-            files += [(m, path, options) for m, path in _targets(options.path, list(done)).items()]
-        elif options.model in done:
-            files.append((options.model, options.path, options))
-    for model, _, options in files:
+    files = _timing_files(targets, list(done))
+    for model, path, options in files:  # every file checked before any is written
+        check_writable(path)
         motion = done[model].motion
         _check_size(options, motion.duration, 1.0, done[model].robot.dof, name="rate")
     out: dict[str, dict] = {}
