@@ -399,6 +399,25 @@ def test_a_failed_bag_rewrite_leaves_the_earlier_bag(motion, tmp_path, monkeypat
     assert kept.parent == tmp_path and {p.name: p.read_bytes() for p in kept.iterdir()} == before
 
 
+@pytest.mark.parametrize("suffix", [".mcap", ".db3"])
+def test_a_bag_too_large_to_write_is_an_output_error(suffix, motion, tmp_path):
+    """A file size limit (as a full disk) stops the bag's storage: an OutputError naming the
+    folder, the earlier bag kept, nothing else left (SQLite raised its own error)."""
+    import resource
+
+    folder = write_motion(motion, tmp_path / f"run{suffix}")
+    before = {p.name: p.read_bytes() for p in folder.iterdir()}
+    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (4096, hard))
+    try:
+        with pytest.raises(OutputError, match=f"^{re.escape(str(folder))}: cannot write: "):
+            write_motion(motion, tmp_path / f"run{suffix}")
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before
+    assert [p.name for p in tmp_path.iterdir()] == [folder.name]
+
+
 def test_every_format_reads_back_the_same_lambda_max_off_the_nanosecond_grid(tmp_path):
     """At 300 Hz the steps k / 300 s are no whole nanoseconds: the ROS formats, which hold
     only those, read back 1.3e-5 off in λ_max (the motion's derivatives were at k / 300 s),

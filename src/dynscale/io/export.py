@@ -40,6 +40,7 @@ from __future__ import annotations
 import csv
 import os
 import shutil
+import sqlite3
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -306,6 +307,8 @@ def _write_bag(motion: Motion, path: Path) -> Path:
         raise
     except OSError as e:
         raise output_error(folder, e) from e
+    except sqlite3.Error as e:  # SQLite storage reports a full disk as its own error
+        raise OutputError(f"{folder}: cannot write: {e}") from e
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     return folder
