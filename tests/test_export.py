@@ -712,6 +712,28 @@ def test_optimize_export_writes_the_optimized_motion(case_i_timing, tmp_path):
     assert np.array_equal(np.array(rows[1:], dtype=float)[:, 0], t)
 
 
+@pytest.mark.parametrize("rate", [10.0, 100.0])
+def test_optimize_export_at_a_low_rate_reads_back_as_the_motion(case_i_timing, rate):
+    """Halving a coarse step first shrinks its reading's error by less than half (the
+    optimized q⁽⁴⁾ rises within the last milliseconds): that is no rounding floor, and the
+    steps there were left unresolved, the file read back 2 % over the torque limit."""
+    from dynscale.motion import GivenSamples
+
+    res = case_i_timing
+    motion = scaled_motion(
+        res.robot, res.motion, 1.0, model="elastic", rate=rate, tolerance=READ_BACK_TOLERANCE
+    )
+    derivs = np.stack([getattr(motion, k) for k in ("q", "dq", "ddq", "d3q", "d4q")])
+    reading = GivenSamples(motion.time, derivs[0], tuple(derivs[1:]))
+    t = np.linspace(0.0, motion.time[-1], 100_001)
+    exact = np.asarray(res.motion.derivatives(t))
+    peak = np.abs(exact).max(axis=1, keepdims=True)
+    assert (np.abs(reading.derivatives(t) - exact) / peak).max() < 1e-4
+    back = scale(res.robot, reading, res.limits, samples=4001)
+    own = scale(res.robot, res.motion, res.limits, samples=4001)
+    assert back.lambda_max == pytest.approx(own.lambda_max, abs=1e-6)
+
+
 def test_optimize_export_of_two_models_names_one_file_each(case_i_timing, tmp_path):
     targets = [export.ExportOptions(tmp_path / "opt.csv", rate=100.0)]
     done = export.export_timings(targets, {"elastic": case_i_timing, "rigid": case_i_timing})

@@ -167,9 +167,10 @@ def _resolved(derive, times: np.ndarray, tolerance: float) -> tuple[np.ndarray, 
     the reading of samples (:class:`GivenSamples`, from q ... q⁽⁴⁾ at both ends) is within
     ``tolerance`` of the derivatives inside every step (relative to their peaks).
 
-    A step whose halves miss by more than half as much as it did is not halved again: there
-    the reading has reached the rounding of the derivatives, which it amplifies as the
-    steps shrink."""
+    A step whose halves miss no less than it did is not halved again: there the reading has
+    reached the rounding of the derivatives, which it amplifies as the steps shrink. (Halves
+    that miss by more than half as much are no such floor: a step still coarser than the
+    motion's fastest change, as at 100 Hz the optimized q⁽⁴⁾ of the last milliseconds.)"""
     derivs = derive(times)
     peak = np.abs(derivs).max(axis=1, keepdims=True)
     peak = np.where(peak > 0, peak, 1.0)
@@ -177,7 +178,7 @@ def _resolved(derive, times: np.ndarray, tolerance: float) -> tuple[np.ndarray, 
     before = np.full(steps.size, np.inf)  # the error of each checked step's parent
     for _ in range(_HALVINGS):
         err = _misses(derive, times, derivs, steps, peak)
-        split = (err > tolerance) & (err < 0.5 * before)
+        split = (err > tolerance) & (err < before)
         bad, err = steps[split], err[split]
         mids = np.round(0.5e9 * (times[bad] + times[bad + 1])) / 1e9
         inside = (mids > times[bad]) & (mids < times[bad + 1])
