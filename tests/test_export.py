@@ -399,6 +399,25 @@ def test_a_failed_bag_rewrite_leaves_the_earlier_bag(motion, tmp_path, monkeypat
     assert kept.parent == tmp_path and {p.name: p.read_bytes() for p in kept.iterdir()} == before
 
 
+@pytest.mark.parametrize("suffix", [".mcap", ".db3"])
+def test_a_bag_too_large_to_write_is_an_output_error(suffix, motion, tmp_path):
+    """A file size limit (as a full disk) stops the bag's storage: an OutputError naming the
+    folder, the earlier bag kept, nothing else left (SQLite raised its own error)."""
+    import resource
+
+    folder = write_motion(motion, tmp_path / f"run{suffix}")
+    before = {p.name: p.read_bytes() for p in folder.iterdir()}
+    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (4096, hard))
+    try:
+        with pytest.raises(OutputError, match=f"^{re.escape(str(folder))}: cannot write: "):
+            write_motion(motion, tmp_path / f"run{suffix}")
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before
+    assert [p.name for p in tmp_path.iterdir()] == [folder.name]
+
+
 def test_every_format_reads_back_the_same_lambda_max_off_the_nanosecond_grid(tmp_path):
     """At 300 Hz the steps k / 300 s are no whole nanoseconds: the ROS formats, which hold
     only those, read back 1.3e-5 off in λ_max (the motion's derivatives were at k / 300 s),
@@ -693,6 +712,28 @@ def test_optimize_export_writes_the_optimized_motion(case_i_timing, tmp_path):
     assert np.array_equal(np.array(rows[1:], dtype=float)[:, 0], t)
 
 
+@pytest.mark.parametrize("rate", [10.0, 100.0])
+def test_optimize_export_at_a_low_rate_reads_back_as_the_motion(case_i_timing, rate):
+    """Halving a coarse step first shrinks its reading's error by less than half (the
+    optimized q⁽⁴⁾ rises within the last milliseconds): that is no rounding floor, and the
+    steps there were left unresolved, the file read back 2 % over the torque limit."""
+    from dynscale.motion import GivenSamples
+
+    res = case_i_timing
+    motion = scaled_motion(
+        res.robot, res.motion, 1.0, model="elastic", rate=rate, tolerance=READ_BACK_TOLERANCE
+    )
+    derivs = np.stack([getattr(motion, k) for k in ("q", "dq", "ddq", "d3q", "d4q")])
+    reading = GivenSamples(motion.time, derivs[0], tuple(derivs[1:]))
+    t = np.linspace(0.0, motion.time[-1], 100_001)
+    exact = np.asarray(res.motion.derivatives(t))
+    peak = np.abs(exact).max(axis=1, keepdims=True)
+    assert (np.abs(reading.derivatives(t) - exact) / peak).max() < 1e-4
+    back = scale(res.robot, reading, res.limits, samples=4001)
+    own = scale(res.robot, res.motion, res.limits, samples=4001)
+    assert back.lambda_max == pytest.approx(own.lambda_max, abs=1e-6)
+
+
 def test_optimize_export_of_two_models_names_one_file_each(case_i_timing, tmp_path):
     targets = [export.ExportOptions(tmp_path / "opt.csv", rate=100.0)]
     done = export.export_timings(targets, {"elastic": case_i_timing, "rigid": case_i_timing})
@@ -709,6 +750,46 @@ def test_cli_optimize_export(tmp_path, capsys):
     end = msg["points"][-1]["time_from_start"]
     assert end["sec"] + 1e-9 * end["nanosec"] == pytest.approx(out["elastic"]["T"], abs=1e-9)
     assert out["export"]["elastic"]["path"] == str(target)
+
+
+def test_optimize_export_refuses_every_target_before_writing_any(case_i_timing, tmp_path):
+    """The rigid bag's folder is not a bag: the elastic bag is not written either."""
+    (tmp_path / "opt_rigid").mkdir()
+    (tmp_path / "opt_rigid" / "keep.txt").write_text("mine")
+    targets = [export.ExportOptions(tmp_path / "opt.mcap", rate=100.0)]
+    results = {"elastic": case_i_timing, "rigid": case_i_timing}
+    with pytest.raises(OutputError, match="opt_rigid: cannot write the bag folder"):
+        export.export_timings(targets, results)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["opt_rigid"]
+    assert [p.name for p in (tmp_path / "opt_rigid").iterdir()] == ["keep.txt"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (
+            ["--model", "rigid", "--export", "{dir}/opt.csv"],
+            "opt.csv: cannot write: it is a folder",
+        ),
+        (["--export", "{dir}/opt.mcap"], "opt_rigid: cannot write the bag folder"),
+    ],
+)
+def test_cli_optimize_export_unwritable_is_refused_before_optimizing(
+    argv, message, tmp_path, capsys, monkeypatch
+):
+    import dynscale.timing
+
+    (tmp_path / "opt.csv").mkdir()
+    (tmp_path / "opt_rigid").mkdir()  # a folder that is not a bag
+
+    def never(*args, **kwargs):
+        raise AssertionError("optimized before refusing the export target")
+
+    monkeypatch.setattr(dynscale.timing, "optimize_timing", never)
+    given = [a.format(dir=tmp_path) for a in argv]
+    assert main(["optimize", "--case", "I", "--quiet", *given]) == 3
+    assert message in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["opt.csv", "opt_rigid"]
 
 
 def test_optimize_export_that_cannot_fit_is_refused_before_writing(case_i_timing, tmp_path):
