@@ -400,17 +400,24 @@ def test_optimize_column_equals_optimize_timing(tmp_path):
         )
     )
     row = run_sweep(sweep, workers=0).iloc[0]
+    ref = _case1_rigid_optimum()
+    assert row["status"] == "ok" and row["optimized_certified"] == ref.certified
+    assert row["optimized_time"] == pytest.approx(ref.T, rel=1e-9)
+    assert row["optimized_time"] < row["fastest_time"]  # non-uniform beats uniform
+
+
+def _case1_rigid_optimum(**kwargs):
+    """The optimizer's own rigid timing of the sweeps' base job (Case I without gravity),
+    with the time limit a sweep gives it."""
     case = dynscale.paper_case("I")
-    ref = dynscale.optimize_timing(
+    return dynscale.optimize_timing(
         case.robot.with_gravity(False),
         case.trajectory,
         case.limits,
         model="rigid",
         time_limit=50.0,
+        **kwargs,
     )
-    assert row["status"] == "ok" and row["optimized_certified"] == ref.certified
-    assert row["optimized_time"] == pytest.approx(ref.T, rel=1e-9)
-    assert row["optimized_time"] < row["fastest_time"]  # non-uniform beats uniform
 
 
 def _sweep_with(tmp_path: Path, table: str, sweep: str) -> pd.Series:
@@ -427,15 +434,7 @@ def test_optimize_column_is_robust_over_the_jobs_box(tmp_path):
     row = _sweep_with(
         tmp_path, "[uncertainty]\nrotor_inertia = [0.8, 1.5]\n", '[vary]\n"samples" = [51]\n'
     )
-    case = dynscale.paper_case("I")
-    ref = dynscale.optimize_timing(
-        case.robot.with_gravity(False),
-        case.trajectory,
-        case.limits,
-        model="rigid",
-        time_limit=50.0,
-        uncertainty=dynscale.Uncertainty(rotor_inertia=[0.8, 1.5]),
-    )
+    ref = _case1_rigid_optimum(uncertainty=dynscale.Uncertainty(rotor_inertia=[0.8, 1.5]))
     assert row["status"] == "ok" and row["optimized_certified"] == ref.certified
     assert row["optimized_time"] == pytest.approx(ref.T, rel=1e-9)
 
