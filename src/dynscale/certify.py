@@ -37,7 +37,7 @@ from functools import partial
 
 import numpy as np
 
-from ._checks import ASSUMED_MEMORY, fits_in_memory, machine_memory
+from ._checks import ASSUMED_MEMORY, fits_in_memory, is_int, is_real, machine_memory
 from ._problem import BYTES_PER_SAMPLE_JOINT, check_problem, sampled_polynomials
 from ._progress import Reporter, reporter
 from ._rows import Rows, densify, local_maxima, neighbours, sample_series, slot_series
@@ -436,7 +436,7 @@ def scale_certified(
     if has_damping(robot):
         check_damping(lims, uncertainty)
     box = None if uncertainty is None else check_uncertainty(uncertainty, robot)
-    if not (isinstance(rtol, float | int | np.floating) and 0 < rtol < 1):
+    if not (is_real(rtol) and 0 < rtol < 1):
         raise InputError(f"rtol: expected a number in (0, 1), got {rtol!r}")
     max_samples = _check_grid_sizes(initial_samples, max_samples, robot.dof)
     say = reporter(progress)
@@ -460,12 +460,12 @@ def scale_certified(
 def _check_grid_sizes(initial_samples: object, max_samples: object, dof: int) -> int:
     """``max_samples`` checked and capped at the largest grid whose dense check fits in this
     machine's memory, after refusing an ``initial_samples`` whose first one would not."""
-    if not (isinstance(initial_samples, int | np.integer) and initial_samples >= 2):
+    if not (is_int(initial_samples) and initial_samples >= 2):
         raise InputError(f"initial_samples: expected an int >= 2, got {initial_samples!r}")
     each = DENSITY * BYTES_PER_SAMPLE_JOINT * max(dof, 1)
     what = f"samples for {dof} joints (each pass also checks a grid {DENSITY}x denser)"
     fits_in_memory("initial_samples", int(initial_samples), each, what)
-    if not (isinstance(max_samples, int | np.integer) and max_samples >= initial_samples):
+    if not (is_int(max_samples) and max_samples >= initial_samples):
         raise InputError(
             f"max_samples: expected an int >= initial_samples ({initial_samples}), "
             f"got {max_samples!r}"

@@ -40,7 +40,7 @@ import numpy as np
 
 from dynscale.intervals import IntervalSet
 
-from ._checks import as_float_array, is_int
+from ._checks import as_float_array, is_int, is_real
 from ._memory import RECYCLED_BYTES, mapped_zeros
 from ._numba import njit, run_chunks
 from ._roots import MAX_DEGREE, row_sets, row_sets_high
@@ -338,7 +338,7 @@ def _check_solve(
     """Checked inputs of :func:`solve_rows`: ``coeffs`` (R, D + 1), ``lower``, ``upper`` (R,)."""
     c, lo, hi = _check_rows(coeffs, lower, upper)
     for name, value, low in (("touch_rtol", touch_rtol, ">= 0"), ("lam_unit", lam_unit, "> 0")):
-        if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        if not is_real(value):
             raise InputTypeError(f"{name}: expected a number {low}, got {value!r}")
     if not touch_rtol >= 0.0:
         raise InputError(f"touch_rtol: expected a number >= 0, got {touch_rtol}")

@@ -412,11 +412,7 @@ class ExportOptions:
         if self.model is not None and self.model not in MODELS:
             raise InputError(f"model: expected one of {', '.join(MODELS)}, got {self.model!r}")
         rate = self.rate
-        if rate is not None and (
-            isinstance(rate, bool)
-            or not isinstance(rate, (int, float, np.integer, np.floating))
-            or not (np.isfinite(rate) and rate > 0)
-        ):
+        if rate is not None and not (is_real(rate) and np.isfinite(rate) and rate > 0):
             raise InputError(f"rate: expected a finite number > 0 (per second), got {rate!r}")
 
 

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._checks import joint_label
+from .._checks import is_int, joint_label
 from ..errors import InputError, InputTypeError
 
 if TYPE_CHECKING:
@@ -195,7 +195,7 @@ def joint_style(j: int) -> Any:
 
 
 def check_joint(dof: int, joint: object) -> int:
-    if not isinstance(joint, (int, np.integer)) or isinstance(joint, bool):
+    if not is_int(joint):
         raise InputTypeError(f"joint: expected an int index, got {type(joint).__name__}")
     if not 0 <= joint < dof:
         raise InputError(f"joint: expected an index in [0, {dof - 1}] (0-based), got {joint}")
