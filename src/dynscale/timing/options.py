@@ -254,7 +254,7 @@ class TimingOptions:
     coulomb: str = "signed"
 
     def __post_init__(self) -> None:
-        if isinstance(self.degree, bool) or self.degree not in (5, 7) or not is_int(self.degree):
+        if not is_int(self.degree) or self.degree not in (5, 7):
             raise InputError(f"degree: expected 5 or 7, got {self.degree!r}", field="degree")
         for name, low in (
             ("initial_intervals", 4),
