@@ -35,7 +35,6 @@ __all__ = [
     "export_options",
     "flag_names",
     "lam_or_end",
-    "leaves_positions",
     "load_job",
     "plots_folder",
     "positions_broken",
@@ -292,15 +291,6 @@ def plots_folder(folder: str | Path | None) -> Path | None:
         return None
     check_parent(Path(folder) / "figure.png")  # the folder itself, not only its parent
     return Path(folder)
-
-
-def leaves_positions(job: Any) -> str:
-    """Where the job's trajectory leaves its ``limits.position`` ("" when it stays within or
-    the job has none). Positions do not depend on the timing: no timing of the path is
-    feasible, whatever the other limits say."""
-    if job.positions is None:
-        return ""
-    return str(job.positions.first_violation(job.robot, job.trajectory))
 
 
 def positions_broken(args: argparse.Namespace, label: str, why: str) -> int:

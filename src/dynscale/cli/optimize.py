@@ -19,7 +19,6 @@ from .common import (
     emit_json,
     export_options,
     flag_names,
-    leaves_positions,
     load_job,
     positions_broken,
     report_paths,
@@ -66,7 +65,7 @@ def problem(
         return f"case_{case.name}", case.robot, case.trajectory, case_limits, MODELS, (), None, ""
     job = load_job(args.job)
     limits, models = tuple(job.limits), tuple(job.models)
-    box, outside = job.uncertainty, leaves_positions(job)
+    box, outside = job.uncertainty, job.leaves_positions()
     return job.name, job.robot, job.trajectory, limits, models, job.datasheet, box, outside
 
 

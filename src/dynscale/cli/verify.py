@@ -15,7 +15,6 @@ from .common import (
     emit_json,
     flag_names,
     lam_or_end,
-    leaves_positions,
     load_job,
     plots_folder,
     positions_broken,
@@ -57,7 +56,7 @@ def problem(args: argparse.Namespace) -> tuple[str, Any, Any, Any, float, Any, t
             job.rtol,
             job.uncertainty,
             job.datasheet,
-            leaves_positions(job),
+            job.leaves_positions(),
         )
     if args.case is None:
         raise InputError("verify: expected a JOB file or --case I|II|III, got neither")

@@ -207,6 +207,14 @@ class Job:
             with field_prefix("uncertainty."):
                 _check_fit(self.uncertainty, self.robot)
 
+    def leaves_positions(self) -> str:
+        """Where the trajectory leaves ``limits.position`` ("" when it stays within, or the
+        job has none). Positions do not depend on the timing: then no scaling or timing of
+        the path is feasible, whatever the other limits say."""
+        if self.positions is None:
+            return ""
+        return self.positions.first_violation(self.robot, self.trajectory)
+
     def run(self, *, samples: int | None = None, keep_rows: bool = True) -> JobResult:
         """Solve the job; see :func:`run_job`."""
         return run_job(self, samples=samples, keep_rows=keep_rows)
@@ -498,10 +506,9 @@ def run_job(job: Job, *, samples: int | None = None, keep_rows: bool = True) -> 
         job = replace(job, samples=samples)
     n = job.samples
     results = _scale_all(job, job.trajectory, keep_rows)
-    if job.positions is not None:
-        outside = job.positions.first_violation(job.robot, job.trajectory)
-        if outside:
-            results = {m: _outside(r, outside) for m, r in results.items()}
+    outside = job.leaves_positions()
+    if outside:
+        results = {m: _outside(r, outside) for m, r in results.items()}
     certified = n is None and all(r.certified for r in results.values())
     blend = _blend_sensitivity(job, results)
     segments = _segments(job)

@@ -37,9 +37,7 @@ def optimized_time(job: Job, model: str) -> tuple[float, bool, str]:
     """
     from .. import optimize_timing
 
-    outside = (
-        "" if job.positions is None else job.positions.first_violation(job.robot, job.trajectory)
-    )
+    outside = job.leaves_positions()
     if outside:
         return float("inf"), False, outside
     res = optimize_timing(
