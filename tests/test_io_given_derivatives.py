@@ -309,3 +309,17 @@ def test_a_jerk_limited_s_curve_with_four_rates_passes_the_rate_check():
     dev = rate_deviation(t, tuple(values))[0]
     assert dev.max() < RATE_TOLERANCE
     given_samples(t, *values)
+
+
+@pytest.mark.parametrize("size", [1e-160, 1e-40, 1.0, 1e40, 1e150])
+def test_the_rate_check_does_not_depend_on_the_motions_size(size):
+    # its sums of squares underflowed for a move of 1e-160 rad (found by the property test
+    # above): rates exactly those of the positions were refused as "off by 1"
+    t = np.linspace(0.0, 1.375, 12)
+    values = [
+        size * np.polyval(np.polyder([1.0, -2.0, 0.5, 0, 0, 0], k), t)[:, None] for k in range(5)
+    ]
+    dev, _ = dynscale.trajectory.rate_deviation(t, tuple(values))
+    ref, _ = dynscale.trajectory.rate_deviation(t, tuple(v / size for v in values))
+    np.testing.assert_allclose(dev, ref, rtol=1e-9, atol=1e-15)
+    given_samples(t, *values)  # accepted, as the same motion of 1 rad is

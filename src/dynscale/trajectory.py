@@ -538,6 +538,11 @@ def rate_deviation(times: np.ndarray, values: tuple[np.ndarray, ...]) -> tuple:
         rule = 0.5 * h * (f[1:] + f[:-1]) - h**2 / 12.0 * (g[1:] - g[:-1])
         if k + 4 < len(values):
             rule += h**4 / 720.0 * (values[k + 4][1:] - values[k + 4][:-1])
+        # one scale per joint for both: the factor and the correlation are unchanged, and
+        # their sums of squares neither underflow (a move of 1e-150 rad) nor overflow
+        scale = np.maximum(np.abs(step).max(0), np.abs(rule).max(0))
+        scale = np.where(scale > 0, scale, 1.0)
+        step, rule = step / scale, rule / scale
         sxy, sxx, syy = (step * rule).sum(0), (rule * rule).sum(0), (step * step).sum(0)
         moves = (sxx > 0) | (syy > 0)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -546,7 +551,8 @@ def rate_deviation(times: np.ndarray, values: tuple[np.ndarray, ...]) -> tuple:
             # a factor c and 1 / c are as far off (steps 57 times the rule, or 1/57)
             off = np.where(factor > 0, np.maximum(factor, 1.0 / factor) - 1.0, 1.0 - factor)
         joint = np.where(moves, np.maximum(off, 1.0 - corr), 0.0)
-        j = int(np.argmax(joint))
+        # the first joint of those off alike (to round-off: rates of one wrong unit)
+        j = int(np.flatnonzero(joint >= joint.max() * (1.0 - 1e-9))[0])
         dev.append(float(joint[j]))
         where.append((j, int(np.argmax(np.abs(step[:, j] - rule[:, j])))))
     return np.array(dev), where
